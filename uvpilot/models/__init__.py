@@ -1,0 +1,1 @@
+"""Vehicle, environment, actuator and fault models: pure numpy, time passed in."""

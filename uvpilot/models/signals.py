@@ -1,0 +1,106 @@
+"""The values that cross the vehicle boundary.
+
+``NavState`` is what the vehicle's sensors report to the GNC pipeline and
+``ActuatorCommand`` is what the pipeline sends back. Both are rounded to the
+precision of the MAVLink fields that carry them (float32), so that the same
+pipeline fed in-process or over MAVLink sees bit-identical numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+__all__ = ["NavState", "ActuatorCommand", "to_f32"]
+
+
+def to_f32(x: float) -> float:
+    """Round a float to the nearest float32, as a MAVLink float field would."""
+    return float(np.float32(x))
+
+
+@dataclass(frozen=True, slots=True)
+class NavState:
+    """Navigation solution in local NED about the mission origin.
+
+    Carried by LOCAL_POSITION_NED (position, ground velocity) and ATTITUDE
+    (angles, rates). ``t_s`` is the autopilot's boot time, at millisecond
+    resolution like ``time_boot_ms``.
+    """
+
+    t_s: float
+    north_m: float
+    east_m: float
+    down_m: float
+    vn_mps: float
+    ve_mps: float
+    vd_mps: float
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    roll_rate_rad_s: float
+    pitch_rate_rad_s: float
+    yaw_rate_rad_s: float
+
+    def wire_rounded(self) -> "NavState":
+        """The same state as it arrives after a MAVLink round trip."""
+        t_ms = int(round(self.t_s * 1000.0))
+        return NavState(
+            t_ms / 1000.0,
+            *(to_f32(getattr(self, f)) for f in _NAV_FLOAT_FIELDS),
+        )
+
+    def is_finite(self) -> bool:
+        return all(math.isfinite(getattr(self, f)) for f in ("t_s",) + _NAV_FLOAT_FIELDS)
+
+    @property
+    def speed_over_ground_mps(self) -> float:
+        return math.hypot(self.vn_mps, self.ve_mps)
+
+    @property
+    def surge_mps(self) -> float:
+        """Ground velocity along the body x axis (rotation (1) inverted)."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        return c * self.vn_mps + s * self.ve_mps
+
+    @property
+    def sway_mps(self) -> float:
+        """Ground velocity along the body y axis (starboard)."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        return -s * self.vn_mps + c * self.ve_mps
+
+
+_NAV_FLOAT_FIELDS = (
+    "north_m", "east_m", "down_m", "vn_mps", "ve_mps", "vd_mps",
+    "roll_rad", "pitch_rad", "yaw_rad",
+    "roll_rate_rad_s", "pitch_rate_rad_s", "yaw_rate_rad_s",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class ActuatorCommand:
+    """Normalised actuator demand, each in [-1, 1].
+
+    ``steering`` +1 is the full positive yaw moment (turn to starboard, heading
+    increasing clockwise in NED); ``throttle`` +1 is full forward thrust. The
+    vehicle scales them by its own limits. Carried by SET_ACTUATOR_CONTROL_TARGET
+    (group 0: controls[2] yaw/steering, controls[3] throttle).
+    """
+
+    steering: float = 0.0
+    throttle: float = 0.0
+
+    def clamped(self) -> "ActuatorCommand":
+        """Setters clamp: NaN becomes 0 (no demand), the rest is limited to [-1, 1]."""
+        def c(v: float) -> float:
+            return 0.0 if not math.isfinite(v) else min(1.0, max(-1.0, v))
+        return ActuatorCommand(c(self.steering), c(self.throttle))
+
+    def wire_rounded(self) -> "ActuatorCommand":
+        return replace(self, steering=to_f32(self.steering), throttle=to_f32(self.throttle))
+
+    @staticmethod
+    def neutral() -> "ActuatorCommand":
+        return ActuatorCommand(0.0, 0.0)

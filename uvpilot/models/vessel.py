@@ -1,0 +1,103 @@
+"""Parameters of a 3-DOF surface vessel and its actuators (Fossen notation).
+
+The numbers come from a vessel YAML in ``config/vessels/`` (loaded by
+``uvpilot.config.load_vessel``); this module only holds and checks them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["ActuatorParams", "SteeringParams", "PropulsionParams", "VesselParams"]
+
+
+@dataclass(frozen=True)
+class ActuatorParams:
+    """First-order actuator (42)-(44): u/u_o = b/(s + a), |u| <= limit, |u_r| <= rate_limit.
+
+    ``unit`` names what the actuator position is (``rad`` for a rudder angle,
+    ``N`` for a force). ``lower``/``upper`` default to -limit/+limit and let a
+    propeller be asymmetric (less thrust astern).
+    """
+
+    limit: float
+    rate_limit: float
+    a_per_s: float
+    b_per_s: float
+    unit: str
+    lower: float | None = None
+    upper: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("limit", "rate_limit", "a_per_s", "b_per_s"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"actuator {name} must be a finite number > 0, got {v!r}")
+        lo, hi = self.bounds
+        if not lo < hi:
+            raise ValueError(f"actuator lower bound {lo} must be below upper bound {hi}")
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        lo = -self.limit if self.lower is None else self.lower
+        hi = self.limit if self.upper is None else self.upper
+        return lo, hi
+
+
+@dataclass(frozen=True)
+class SteeringParams:
+    """How the steering actuator makes a yaw moment tau_r.
+
+    ``kind`` is ``rudder`` (position in rad, tau_r = moment_per_unit * delta) or
+    ``differential_thrust`` (position is the thrust difference port minus
+    starboard in N, tau_r = moment_per_unit * dF with moment_per_unit the lever
+    arm in m). Positive tau_r turns the vessel to starboard (clockwise in NED).
+    """
+
+    kind: str
+    moment_per_unit: float
+    actuator: ActuatorParams
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("rudder", "differential_thrust"):
+            raise ValueError(f"steering kind must be 'rudder' or 'differential_thrust', got {self.kind!r}")
+        if not (math.isfinite(self.moment_per_unit) and self.moment_per_unit > 0):
+            raise ValueError(f"steering moment_per_unit must be > 0, got {self.moment_per_unit!r}")
+
+
+@dataclass(frozen=True)
+class PropulsionParams:
+    """Surge thrust actuator; position is the surge force tau_u in N."""
+
+    actuator: ActuatorParams
+
+
+@dataclass(frozen=True)
+class VesselParams:
+    """Inertia (with added mass) and linear damping of model (3), plus actuators.
+
+    m11, m22, m33 in kg, kg, kg m^2; d11, d22, d33 in kg/s, kg/s, kg m^2/s.
+    """
+
+    name: str
+    m11: float
+    m22: float
+    m33: float
+    d11: float
+    d22: float
+    d33: float
+    steering: SteeringParams
+    propulsion: PropulsionParams
+    length_m: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("m11", "m22", "m33", "d11", "d22", "d33"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"vessel {name} must be a finite number > 0, got {v!r}")
+
+    @property
+    def max_yaw_moment_nm(self) -> float:
+        lo, hi = self.steering.actuator.bounds
+        return self.steering.moment_per_unit * min(-lo, hi)
