@@ -1,0 +1,446 @@
+"""Mission YAML -> Mission (uvpilot.mission), with the shipped mission files."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uvpilot import geo
+from uvpilot.config import REPO_ROOT
+from uvpilot.control.params import ControlParams, HeadingControlParams
+from uvpilot.errors import ConfigError, MissionError
+from uvpilot.guidance.params import AlosParams, GuidanceParams, LookaheadParams, SwitchingParams
+from uvpilot.guidance.route import Route
+from uvpilot.mission import Home, Mission, load_mission, parse_mission, wire_deg, wire_local_m
+from uvpilot.models.current import CurrentParams
+from uvpilot.models.faults import FaultSpec
+
+MISSIONS = REPO_ROOT / "missions"
+BAD = MISSIONS / "examples" / "bad"
+
+BASE = """\
+vehicle: usv
+vessel: thesis-3.1
+frame: local
+speed_mps: 1.5
+waypoints:
+  - [40, 24]
+  - [30, 90]
+"""
+
+
+def parse(text: str) -> Mission:
+    return parse_mission(text, "m.yaml")
+
+
+def error_of(text: str) -> MissionError:
+    with pytest.raises(MissionError) as ei:
+        parse(text)
+    return ei.value
+
+
+# ---------------------------------------------------------------- shipped files
+
+def good_missions() -> list[Path]:
+    return sorted(p for p in MISSIONS.rglob("*.yaml") if BAD not in p.parents)
+
+
+def test_there_are_shipped_missions():
+    names = {p.relative_to(MISSIONS).as_posix() for p in good_missions()}
+    assert {"thesis/alos-scenario1.yaml", "thesis/alos-scenario2.yaml", "lake-survey.yaml"} <= names
+
+
+@pytest.mark.parametrize("path", good_missions(), ids=lambda p: p.relative_to(MISSIONS).as_posix())
+def test_every_mission_file_loads(path):
+    m = load_mission(path)
+    assert m.source == str(path)
+    assert len(m.route()) == len(m.waypoints) >= 1
+
+
+THESIS_WAYPOINTS = np.array([[40.0, 24.0], [30.0, 90.0], [80.0, 100.0], [80.0, 170.0]])
+
+
+@pytest.mark.parametrize("name", ["alos-scenario1.yaml", "alos-scenario2.yaml"])
+def test_thesis_scenarios_hold_the_3_1_4_setup(name):
+    m = load_mission(MISSIONS / "thesis" / name)
+    assert (m.vehicle, m.vessel, m.frame) == ("usv", "thesis-3.1", "local")
+    assert m.speed_mps == 1.5
+    assert m.guidance == GuidanceParams(
+        law="alos", path="hermite",
+        lookahead=LookaheadParams(time_varying=True, min_m=2.0, max_m=6.0, k_e1=4.0, k_e2=1.0),
+        alos=AlosParams(k_o=100.0, kappa=2.1),
+        switching=SwitchingParams(kind="along_track"),
+    )
+    assert m.route() == Route.simple(THESIS_WAYPOINTS, 1.5)
+    sim = m.sim
+    assert (sim.start.north_m, sim.start.east_m, sim.start.heading_rad) == (0.0, 0.0, 0.0)
+    assert sim.current == CurrentParams(speed_mps=0.3, direction_rad=math.pi / 6)
+    assert (sim.duration_s, sim.seed, sim.faults, sim.waves, sim.dt_s) == (400.0, 1, (), None, 0.02)
+
+
+def test_scenario2_differs_from_scenario1_only_by_source_lines():
+    m1 = load_mission(MISSIONS / "thesis" / "alos-scenario1.yaml")
+    m2 = load_mission(MISSIONS / "thesis" / "alos-scenario2.yaml")
+    same_lines = tuple(dataclasses.replace(w2, line=w1.line) for w1, w2 in zip(m1.waypoints, m2.waypoints))
+    assert dataclasses.replace(m2, source=m1.source, waypoints=same_lines) == m1
+
+
+def test_lake_survey_is_five_lanes_60_m_long_12_m_apart():
+    m = load_mission(MISSIONS / "lake-survey.yaml")
+    assert m.frame == "global" and m.home == Home(31.3, 121.4, 0.0)
+    assert m.guidance.path == "straight" and m.guidance.law == "alos" and m.guidance.lookahead.time_varying
+    ne = m.route().waypoints_ne
+    lanes = [(20.0, 10.0), (80.0, 10.0), (80.0, 22.0), (20.0, 22.0), (20.0, 34.0),
+             (80.0, 34.0), (80.0, 46.0), (20.0, 46.0), (20.0, 58.0), (80.0, 58.0)]
+    # 7 decimals: half of 1e-7 deg is 5.5 mm of latitude and 4.8 mm of longitude at 31.3 N
+    assert np.max(np.abs(ne - np.array(lanes))) < 6e-3
+    legs = np.hypot(*np.diff(ne, axis=0).T)
+    assert legs[0::2] == pytest.approx([60.0] * 5, abs=0.012)   # lanes
+    assert legs[1::2] == pytest.approx([12.0] * 4, abs=0.012)   # cross-overs
+    # the file holds geo.geodetic_from_ned of the lanes, to 7 decimals
+    for w, (n, e) in zip(m.waypoints, lanes):
+        lat, lon = geo.geodetic_from_ned(n, e, 31.3, 121.4)
+        assert (w.a, w.b) == (round(lat, 7), round(lon, 7))
+    sim = m.sim
+    assert sim.faults == (FaultSpec(actuator="rudder", kind="loe", start_s=60.0, end_s=200.0, value=0.4),)
+    assert sim.current == CurrentParams(speed_mps=0.25, direction_rad=math.radians(60.0))
+    assert (sim.duration_s, sim.seed) == (600.0, 7)
+
+
+@pytest.mark.parametrize(
+    "name, line, field, text",
+    [
+        ("unknown-key.yaml", 10, "guidance.alos.k_0", "unknown key 'k_0' (did you mean 'k_o'?)"),
+        ("nan-current.yaml", 12, "sim.current.speed_mps", "expected a finite number >= 0, got .nan"),
+        ("negative-speed.yaml", 9, "waypoints[1].speed_mps", "expected a number > 0, got -1"),
+        ("no-waypoints.yaml", 6, "waypoints", "expected at least one waypoint"),
+    ],
+)
+def test_bad_example_files(name, line, field, text):
+    with pytest.raises(MissionError) as ei:
+        load_mission(BAD / name)
+    e = ei.value
+    assert (e.file, e.line, e.field) == (str(BAD / name), line, field)
+    assert text in e.message
+
+
+def test_every_bad_example_is_tested():
+    assert {p.name for p in BAD.glob("*.yaml")} == {
+        "unknown-key.yaml", "nan-current.yaml", "negative-speed.yaml", "no-waypoints.yaml"}
+
+
+def test_unreadable_file():
+    with pytest.raises(MissionError, match="cannot read the file"):
+        load_mission(MISSIONS / "does-not-exist.yaml")
+
+
+# ---------------------------------------------------------------- defaults and forms
+
+def test_defaults_of_a_minimal_mission():
+    m = parse(BASE)
+    assert m.home == Home(0.0, 0.0, 0.0)
+    assert m.guidance == GuidanceParams(path="hermite")
+    assert m.control == ControlParams()
+    assert m.sim is None
+    assert [(w.a, w.b, w.line) for w in m.waypoints] == [(40.0, 24.0, 6), (30.0, 90.0, 7)]
+
+
+def test_mission_is_frozen():
+    m = parse(BASE)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        m.speed_mps = 2.0  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        m.route().waypoints_ne[0, 0] = 1.0
+
+
+def test_constant_lookahead_forms_and_switching_mapping():
+    m = parse(BASE + "guidance:\n  law: ilos\n  lookahead: 4\n  ilos: {sigma: 0.3}\n"
+              "  switching: {kind: circle, acceptance_radius_m: 5}\n")
+    assert m.guidance.law == "ilos" and m.guidance.ilos.sigma == 0.3
+    assert m.guidance.lookahead == LookaheadParams(time_varying=False, delta_m=4.0)
+    assert m.guidance.switching == SwitchingParams(kind="circle", acceptance_radius_m=5.0)
+    m2 = parse(BASE + "guidance: {lookahead: {delta_m: 4}}\n")
+    assert m2.guidance.lookahead == m.guidance.lookahead
+
+
+def test_alos_bounds_in_degrees_become_radians():
+    m = parse(BASE + "guidance:\n  alos: {beta_min_deg: -10, beta_max_deg: 15}\n")
+    assert m.guidance.alos.beta_min_rad == math.radians(-10.0)
+    assert m.guidance.alos.beta_max_rad == math.radians(15.0)
+
+
+def test_control_section_with_inf_integral_time():
+    m = parse(BASE + "control:\n  heading: {omega_n_rad_s: 0.8, zeta: 1, integral_time_s: .inf}\n"
+              "  speed: {integral_time_s: 20}\n")
+    assert m.control.heading == HeadingControlParams(omega_n_rad_s=0.8, zeta=1.0, integral_time_s=math.inf)
+    assert m.control.speed.integral_time_s == 20.0 and m.control.speed.bandwidth_rad_s == 1.0
+
+
+def test_waypoint_mapping_form_overrides_reach_the_route():
+    m = parse(BASE + "  - {north_m: 80, east_m: 100, acceptance_radius_m: 3, speed_mps: 1.25}\n")
+    r = m.route()
+    assert r.speeds_mps == (1.5, 1.5, 1.25)
+    assert r.acceptance_radii_m == (None, None, 3.0)
+    assert r.mission_seq == (0, 1, 2)
+    assert m.waypoints[2].line == 8
+
+
+def test_sim_section_with_waves_gauss_markov_current_and_faults():
+    m = parse(BASE + """\
+sim:
+  start: {north_m: -5, east_m: 2, heading_deg: 90, speed_mps: 1}
+  current: {kind: gauss_markov, speed_mps: 0.3, direction_deg: -45, mu0_per_s: 0.01,
+            sigma: 0.02, min_mps: 0.1, max_mps: 0.5}
+  waves: {gain: 1, omega0_rad_s: 0.8, zeta: 0.1, noise_std: 1, sway_n: 0.5, yaw_nm: 0.05}
+  duration_s: 120
+  seed: 3
+  dt_s: 0.05
+  faults:
+    - {actuator: rudder, kind: bias, value: 0.2, start_s: 20, end_s: 100}
+    - {actuator: thrust, kind: outage, start_s: 50}
+    - {actuator: rudder, kind: stuck, start_s: 10, end_s: 11}
+""")
+    s = m.sim
+    assert (s.start.north_m, s.start.east_m, s.start.heading_rad, s.start.speed_mps) == (-5.0, 2.0, math.pi / 2, 1.0)
+    assert s.current == CurrentParams(speed_mps=0.3, direction_rad=-math.pi / 4, kind="gauss_markov",
+                                      mu0_per_s=0.01, sigma=0.02, min_mps=0.1, max_mps=0.5)
+    assert (s.waves.sway_n, s.waves.yaw_nm, s.waves.surge_n) == (0.5, 0.05, 0.0)
+    assert (s.duration_s, s.seed, s.dt_s) == (120.0, 3, 0.05)
+    assert s.faults == (
+        FaultSpec("rudder", "bias", 20.0, 100.0, 0.2),
+        FaultSpec("thrust", "outage", 50.0, math.inf, None),
+        FaultSpec("rudder", "stuck", 10.0, 11.0, None),
+    )
+
+
+# ---------------------------------------------------------------- wire resolution
+
+def test_global_coordinates_are_rounded_to_1e_7_deg():
+    m = parse("""\
+vehicle: usv
+vessel: thesis-3.1
+frame: global
+home: {lat_deg: 31.300000049, lon_deg: 121.40000001, alt_m: 1.1}
+speed_mps: 1.3
+waypoints:
+  - [31.30012345678, 121.40098765432]
+  - {lat_deg: 31.3001, lon_deg: 121.4, acceptance_radius_m: 2.7}
+""")
+    assert m.home == Home(31.3, 121.4, float(np.float32(1.1)))
+    w = m.waypoints[0]
+    assert (w.a, w.b) == (313001235 / 1e7, 1214009877 / 1e7)
+    # exactly what a MISSION_ITEM_INT receiver rebuilds from the int32 x, y
+    for v in (w.a, w.b, m.home.lat_deg, m.home.lon_deg):
+        assert int(round(v * 1e7)) / 1e7 == v
+    assert m.speed_mps == 1.2999999523162842  # float32(1.3)
+    assert m.waypoints[1].acceptance_radius_m == 2.700000047683716  # float32(2.7)
+
+
+def test_local_coordinates_are_rounded_to_1e_4_m():
+    m = parse(BASE.replace("[40, 24]", "[40.123456, -24.00004]"))
+    assert (m.waypoints[0].a, m.waypoints[0].b) == (401235 / 1e4, -240000 / 1e4)
+
+
+def test_rounding_is_idempotent_so_an_uploaded_mission_is_bit_identical():
+    text = BASE.replace("[40, 24]", "[40.123456, 24.00004]").replace("speed_mps: 1.5", "speed_mps: 1.3")
+    m = parse(text)
+    w = m.waypoints[0]
+    again = parse(BASE.replace("[40, 24]", f"[{w.a!r}, {w.b!r}]").replace("speed_mps: 1.5", f"speed_mps: {m.speed_mps!r}"))
+    assert again == m and again.route() == m.route()
+
+
+@pytest.mark.parametrize("v", [0.0, 31.3, -33.86785, 121.4000001, 179.9999999, -180.0, 12.34567894999])
+def test_wire_deg_matches_int32_deg_e7(v):
+    x = int(round(v * 1e7))
+    assert wire_deg(v) == x / 1e7 and abs(x) < 2**31
+
+
+def test_wire_local_m_refuses_nothing_finite_and_keeps_overflow_infinite():
+    assert wire_local_m(0.00005001) == 0.0001
+    assert wire_local_m(1e305) == math.inf
+
+
+def test_route_converts_global_waypoints_about_home():
+    m = parse("""\
+vehicle: usv
+vessel: thesis-3.1
+frame: global
+home: {lat_deg: 31.3, lon_deg: 121.4}
+speed_mps: 1.5
+waypoints:
+  - [31.30001, 121.4]
+  - [31.3, 121.40001]
+  - [31.301, 121.401]
+""")
+    ne = m.route().waypoints_ne
+    # 1e-5 deg of latitude at 31.3 N is R_M * 1.745329e-7 = 1.10875 m, of longitude 0.95204 m
+    assert ne[0] == pytest.approx([1.10875, 0.0], abs=1e-5)
+    assert ne[1] == pytest.approx([0.0, 0.95204], abs=1e-5)
+    n, e = geo.ned_from_geodetic(31.301, 121.401, 31.3, 121.4)
+    assert tuple(ne[2]) == (n, e)
+
+
+def test_local_route_is_the_waypoints():
+    m = parse(BASE)
+    np.testing.assert_array_equal(m.route().waypoints_ne, [[40.0, 24.0], [30.0, 90.0]])
+
+
+def test_vessel_by_relative_path_from_the_mission_directory(tmp_path):
+    (tmp_path / "boats").mkdir()
+    shutil.copy(REPO_ROOT / "config" / "vessels" / "thesis-3.2.yaml", tmp_path / "boats" / "mine.yaml")
+    f = tmp_path / "m.yaml"
+    f.write_text(BASE.replace("thesis-3.1", "boats/mine.yaml"))
+    m = load_mission(f)
+    assert m.vessel == str((tmp_path / "boats" / "mine.yaml").resolve())
+
+
+def test_broken_vessel_file_is_reported_in_that_file(tmp_path):
+    v = tmp_path / "v.yaml"
+    v.write_text((REPO_ROOT / "config" / "vessels" / "thesis-3.1.yaml").read_text().replace("m11: 1.956", "m11: -1"))
+    f = tmp_path / "m.yaml"
+    f.write_text(BASE.replace("thesis-3.1", "v.yaml"))
+    with pytest.raises(ConfigError) as ei:
+        load_mission(f)
+    assert ei.value.file == str(v.resolve()) and ei.value.field == "m11" and ei.value.line == 8
+
+
+# ---------------------------------------------------------------- errors
+
+SIM = "sim:\n  duration_s: 100\n"
+GLOBAL = """\
+vehicle: usv
+vessel: thesis-3.1
+frame: global
+home: {lat_deg: 31.3, lon_deg: 121.4}
+speed_mps: 1.5
+waypoints:
+  - [31.3001, 121.4001]
+"""
+
+
+@pytest.mark.parametrize(
+    "text, line, field, message",
+    [
+        # unknown keys
+        (BASE + "speed: 2\n", 8, "speed", "unknown key 'speed' (did you mean 'speed_mps'?); allowed keys: "
+         "vehicle, vessel, frame, home, speed_mps, path, guidance, control, waypoints, sim"),
+        (BASE + SIM + "  current: {speed_mps: 0.3, dir_deg: 30}\n", 10, "sim.current.dir_deg", "unknown key 'dir_deg'"),
+        (BASE + "guidance:\n  alos: {k_o: 1, gamma: 2}\n", 9, "guidance.alos.gamma", "allowed keys: k_o, kappa"),
+        # wrong types
+        (BASE + SIM + "  current:\n    speed_mps: fast\n", 11, "sim.current.speed_mps",
+         "expected a number >= 0, got 'fast'"),
+        (BASE.replace("speed_mps: 1.5", "speed_mps: yes"), 4, "speed_mps", "got true (a boolean"),
+        (BASE.replace("waypoints:\n  - [40, 24]\n  - [30, 90]\n", "waypoints: {north_m: 1, east_m: 2}\n"),
+         5, "waypoints", "expected a list of waypoints, got a mapping"),
+        (BASE + "guidance: [alos]\n", 8, "guidance", "expected a mapping, got a list"),
+        (BASE + "guidance: {lookahead: far}\n", 8, "guidance.lookahead", "expected a number (constant lookahead"),
+        # missing keys: the line of the parent mapping
+        ("# c\nvehicle: usv\nframe: local\nspeed_mps: 1\nwaypoints: [[1, 2]]\n", 2, None, "missing required key 'vessel'"),
+        (BASE + "sim:\n  seed: 2\n", 8, "sim", "missing required key 'duration_s' in sim"),
+        (BASE + "  - {north_m: 1}\n", 8, "waypoints[2]", "missing required key 'east_m'"),
+        (BASE.replace("  - [40, 24]\n  - [30, 90]\n", "").replace("waypoints:\n", ""), 1, None,
+         "missing required key 'waypoints'"),
+        (GLOBAL.replace("home: {lat_deg: 31.3, lon_deg: 121.4}\n", ""), 3, "frame", "frame: global needs home"),
+        # no waypoints
+        (BASE.replace("waypoints:\n  - [40, 24]\n  - [30, 90]\n", "waypoints: []\n"), 5, "waypoints",
+         "expected at least one waypoint"),
+        (BASE.replace("waypoints:\n  - [40, 24]\n  - [30, 90]\n", "waypoints:\n"), 5, "waypoints",
+         "expected a list of waypoints, got null"),
+        # NaN and inf
+        (BASE.replace("speed_mps: 1.5", "speed_mps: .nan"), 4, "speed_mps", "expected a finite number > 0, got .nan"),
+        (BASE.replace("[30, 90]", "[.nan, 90]"), 7, "waypoints[1].north_m", "got .nan"),
+        (BASE + "sim:\n  duration_s: .inf\n", 9, "sim.duration_s", "got .inf"),
+        (BASE + "control: {speed: {bandwidth_rad_s: .inf}}\n", 8, "control.speed.bandwidth_rad_s", "got .inf"),
+        # speeds
+        (BASE.replace("speed_mps: 1.5", "speed_mps: 0"), 4, "speed_mps", "expected a number > 0, got 0"),
+        (BASE.replace("speed_mps: 1.5", "speed_mps: -2"), 4, "speed_mps", "expected a number > 0, got -2"),
+        (BASE + "  - {north_m: 1, east_m: 2, speed_mps: 0}\n", 8, "waypoints[2].speed_mps", "> 0, got 0"),
+        (BASE + SIM + "  start: {speed_mps: -1}\n", 10, "sim.start.speed_mps", ">= 0, got -1"),
+        # latitude / longitude
+        (GLOBAL.replace("lat_deg: 31.3,", "lat_deg: 91,"), 4, "home.lat_deg",
+         "expected a number >= -90 and <= 90, got 91"),
+        (GLOBAL.replace("[31.3001, 121.4001]", "[-90.5, 121.4]"), 7, "waypoints[0].lat_deg", "got -90.5"),
+        (GLOBAL.replace("[31.3001, 121.4001]", "[31.3, 181]"), 7, "waypoints[0].lon_deg",
+         "expected a number >= -180 and <= 180, got 181"),
+        (GLOBAL.replace("lat_deg: 31.3,", "lat_deg: 90,"), 4, "home.lat_deg", "a home at a pole"),
+        # distance from home: 1 deg of latitude is 110.9 km, 100.0001 km local
+        (GLOBAL.replace("[31.3001, 121.4001]", "[32.3, 121.4]"), 7, "waypoints[0]",
+         "waypoint is 110.875 km from home; expected within 100 km"),
+        (BASE.replace("[30, 90]", "[100000.1, 0]"), 7, "waypoints[1]", "waypoint is 100.000 km from home"),
+        # 3 numbers for a USV
+        (BASE.replace("[30, 90]", "[30, 90, 5]"), 7, "waypoints[1]",
+         "a USV waypoint takes 2 numbers [north_m, east_m], got 3"),
+        (GLOBAL.replace("[31.3001, 121.4001]", "[31.3001, 121.4001, 10]"), 7, "waypoints[0]",
+         "takes 2 numbers [lat_deg, lon_deg], got 3"),
+        (BASE + "  - {lat_deg: 31.3, lon_deg: 121.4}\n", 8, "waypoints[2].lat_deg",
+         "lat_deg belongs to frame: global; this mission's frame is local"),
+        (BASE + "  - 5\n", 8, "waypoints[2]", "expected a waypoint [north_m, east_m] or a mapping"),
+        # vessel and vehicle
+        (BASE.replace("thesis-3.1", "titanic"), 2, "vessel",
+         "unknown vessel 'titanic'; available vessels: thesis-3.1, thesis-3.2"),
+        (BASE.replace("thesis-3.1", "nowhere/boat.yaml"), 2, "vessel", "vessel file 'nowhere/boat.yaml' not found"),
+        (BASE.replace("vehicle: usv", "vehicle: quadrotor"), 1, "vehicle", "'quadrotor' is not supported yet"),
+        (BASE.replace("vehicle: usv", "vehicle: blimp"), 1, "vehicle", "expected one of usv; got 'blimp'"),
+        (BASE.replace("frame: local", "frame: ecef"), 3, "frame", "expected one of local, global"),
+        (BASE + "path: spline\n", 8, "path", "expected one of straight, hermite; got 'spline'"),
+        # faults
+        (BASE + SIM + "  faults: [{actuator: rudder, kind: bias, value: 0.2, start_s: 50, end_s: 20}]\n",
+         10, "sim.faults[0].end_s", "expected end_s > start_s = 50, got 20"),
+        (BASE + SIM + "  faults:\n    - {actuator: rudder, kind: loe, value: 1.5, start_s: 5}\n",
+         11, "sim.faults[0].value", "expected a number >= 0 and <= 1, got 1.5"),
+        (BASE + SIM + "  faults:\n    - {actuator: rudder, kind: outage, value: 1, start_s: 5}\n",
+         11, "sim.faults[0].value", "an outage fault takes no value"),
+        (BASE + SIM + "  faults:\n    - {actuator: sail, kind: outage, start_s: 5}\n",
+         11, "sim.faults[0].actuator", "expected one of rudder, thrust"),
+        (BASE + SIM + "  faults:\n    - {actuator: rudder, kind: outage, start_s: 150}\n",
+         11, "sim.faults[0].start_s", "before the end of the run (sim.duration_s = 100)"),
+        (BASE + SIM + "  faults: {actuator: rudder}\n", 10, "sim.faults", "expected a list, got a mapping"),
+        # guidance names and values
+        (BASE + "guidance:\n  law: pure_pursuit\n", 9, "guidance.law",
+         "expected one of los, ilos, alos; got 'pure_pursuit'"),
+        (BASE + "guidance: {switching: circles}\n", 8, "guidance.switching", "expected one of along_track, circle"),
+        (BASE + "guidance:\n  lookahead: {delta_m: 4, min_m: 2}\n", 9, "guidance.lookahead.min_m", "not both"),
+        (BASE + "guidance:\n  lookahead: {min_m: 6, max_m: 2}\n", 9, "guidance.lookahead.max_m",
+         "expected min_m <= max_m, got min_m = 6 and max_m = 2"),
+        (BASE + "guidance:\n  lookahead: {}\n", 9, "guidance.lookahead", "expected delta_m"),
+        (BASE + "guidance:\n  alos: {beta_min_deg: 5, beta_max_deg: 5}\n", 9, "guidance.alos.beta_max_deg",
+         "expected beta_min_deg < beta_max_deg"),
+        # sim numbers
+        (BASE + "sim:\n  duration_s: 10\n  dt_s: 0.5\n", 10, "sim.dt_s", "expected a number > 0 and <= 0.1, got 0.5"),
+        (BASE + "sim:\n  duration_s: 10\n  seed: 1.5\n", 10, "sim.seed", "expected an integer >= 0, got 1.5"),
+        (BASE + "sim:\n  duration_s: 10\n  seed: -1\n", 10, "sim.seed", "expected an integer >= 0, got -1"),
+        (BASE + SIM + "  current: {speed_mps: 0.3, sigma: 0.1}\n", 10, "sim.current.sigma",
+         "sigma only applies to kind: gauss_markov"),
+        # a dataclass check re-raised at its section
+        (BASE + SIM + "  current:\n    kind: gauss_markov\n    speed_mps: 0.3\n    min_mps: 0.5\n", 10,
+         "sim.current", "current speed must lie within [min_mps, max_mps]"),
+        (BASE.replace("speed_mps: 1.5", "speed_mps: 1.0e39"), 4, "speed_mps",
+         "survives MAVLink rounding, got 1e+39 -> .inf"),  # float32 tops out at 3.4e38
+        # YAML level
+        ("- [40, 24]\n", 1, None, "expected a mapping of keys at the top level, got a list"),
+        (BASE + "speed_mps: 2\n", 8, "", "duplicate key 'speed_mps' (first at line 4)"),
+        (BASE + "sim: {duration_s: 1\n", 9, "", "YAML syntax error"),
+    ],
+)
+def test_errors_name_line_field_and_expectation(text, line, field, message):
+    e = error_of(text)
+    assert e.file == "m.yaml"
+    assert e.line == line, str(e)
+    assert (e.field or "") == (field or ""), str(e)
+    assert message in e.message, str(e)
+
+
+def test_error_text_format():
+    e = error_of(BASE + SIM + "  current:\n    speed_mps: fast\n")
+    assert str(e) == "m.yaml:11: sim.current.speed_mps: expected a number >= 0, got 'fast'"
+
+
+def test_parse_mission_text_and_relative_vessel_from_base_dir(tmp_path):
+    shutil.copy(REPO_ROOT / "config" / "vessels" / "thesis-3.1.yaml", tmp_path / "v.yaml")
+    m = parse_mission(BASE.replace("thesis-3.1", "v.yaml"), "<text>", base_dir=tmp_path)
+    assert m.vessel == str((tmp_path / "v.yaml").resolve())

@@ -1,0 +1,51 @@
+"""Parameters of the USV heading and surge-speed controllers (``control:`` in YAML)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+__all__ = ["HeadingControlParams", "SpeedControlParams", "ControlParams"]
+
+
+@dataclass(frozen=True)
+class HeadingControlParams:
+    """PID heading autopilot placed on the first-order Nomoto model m33 r' + d33 r = tau_r.
+
+    Closed-loop natural frequency ``omega_n_rad_s`` and damping ``zeta`` give
+    Kp = m33 wn^2 and Kd = 2 zeta wn m33 - d33; ``integral_time_s`` is Ti of the
+    integral action (inf: none). The yaw-rate feed-forward is d/dt psi_d passed
+    through a first-order filter of time constant ``yaw_rate_filter_s`` (3.1.4).
+    """
+
+    omega_n_rad_s: float = 1.0
+    zeta: float = 0.9
+    integral_time_s: float = math.inf
+    yaw_rate_filter_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not (self.omega_n_rad_s > 0 and self.zeta > 0 and self.integral_time_s > 0 and self.yaw_rate_filter_s > 0):
+            raise ValueError("heading control omega_n, zeta, integral_time_s and yaw_rate_filter_s must be > 0")
+
+
+@dataclass(frozen=True)
+class SpeedControlParams:
+    """Surge speed PI on m11 u' + d11 u = tau_u with damping feed-forward:
+    tau_u = d11 u_d + m11 w (e + (1/Ti) int e), e = u_d - u.
+
+    ``bandwidth_rad_s`` is w, the closed-loop speed bandwidth; ``integral_time_s``
+    is Ti (inf: no integral action).
+    """
+
+    bandwidth_rad_s: float = 1.0
+    integral_time_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        if not (self.bandwidth_rad_s > 0 and self.integral_time_s > 0):
+            raise ValueError("speed control bandwidth and integral_time_s must be > 0")
+
+
+@dataclass(frozen=True)
+class ControlParams:
+    heading: HeadingControlParams = field(default_factory=HeadingControlParams)
+    speed: SpeedControlParams = field(default_factory=SpeedControlParams)

@@ -1,0 +1,417 @@
+"""Mission and scenario YAML -> a typed, validated, frozen :class:`Mission`.
+
+A load either returns a complete Mission or raises
+:class:`uvpilot.errors.MissionError` naming the file, the 1-based line, the
+dotted field and what was expected, e.g.
+``missions/x.yaml:12: sim.current.speed_mps: expected a number >= 0, got 'fast'``.
+
+Schema (degrees in YAML become radians in the dataclasses)::
+
+    vehicle: usv                  # required; only usv today
+    vessel: thesis-3.1            # required: config/vessels/<name>.yaml, or a path
+                                  #   (relative to the mission file) to a vessel file
+    frame: local                  # local: waypoints [north_m, east_m] about home (default)
+                                  # global: waypoints [lat_deg, lon_deg]
+    home: {lat_deg: 31.3, lon_deg: 121.4, alt_m: 0}   # required for global; default 0, 0
+    speed_mps: 1.5                # required, > 0: cruise speed
+    path: hermite                 # hermite | straight (default hermite)
+    guidance: {...}               # optional, see uvpilot.param_sections
+    control: {...}                # optional, see uvpilot.param_sections
+    waypoints:                    # required, at least one, each within 100 km of home:
+      - [40, 24]                  #   [a, b], or a mapping with the frame's two keys and
+      - {north_m: 30, east_m: 90, acceptance_radius_m: 3, speed_mps: 1.2}   # optional overrides
+    sim:                          # optional: the simulated world
+      start: {north_m: 0, east_m: 0, heading_deg: 0, speed_mps: 0}        # default all 0
+      current: {speed_mps: 0.3, direction_deg: 30}   # flowing towards direction_deg; or
+               # {kind: gauss_markov, speed_mps, direction_deg, mu0_per_s, sigma, min_mps, max_mps}
+      waves: {gain: 1, omega0_rad_s: 0.8, zeta: 0.1, noise_std: 1, sway_n: 0.5, yaw_nm: 0.05}
+      duration_s: 400             # required, > 0
+      seed: 1                     # integer >= 0 (default 0)
+      dt_s: 0.02                  # > 0 and <= 0.1 (default 0.02)
+      faults: [{actuator: rudder, kind: bias, value: 0.2, start_s: 20, end_s: 100}]
+
+An optional mapping written as ``key:`` with no value (null) counts as absent.
+
+Wire resolution. A mission holds exactly what a MAVLink upload carries, so a
+mission flown in-process and the same mission uploaded over MAVLink are
+bit-identical. At load time:
+
+- global waypoint and home latitudes/longitudes are rounded to 1e-7 deg,
+  ``round(v * 1e7) / 1e7`` (MISSION_ITEM_INT x/y are int32 degE7; the receiver
+  computes ``x / 1e7``, the same float);
+- local waypoint north/east are rounded to 1e-4 m, ``round(v * 1e4) / 1e4``
+  (MISSION_ITEM_INT x/y in MAV_FRAME_LOCAL_NED are metres * 1e4);
+- speeds, acceptance radii and the home altitude are rounded to float32,
+  ``float(np.float32(v))`` (float fields of the mission items).
+
+Range checks are applied to the rounded values as well.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from uvpilot import geo
+from uvpilot.config import load_vessel, resolve_vessel
+from uvpilot.control.params import ControlParams
+from uvpilot.errors import MissionError
+from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
+from uvpilot.guidance.route import Route
+from uvpilot.models.current import CurrentParams
+from uvpilot.models.faults import ACTUATOR_NAMES, FAULT_KINDS, FaultSpec
+from uvpilot.models.signals import to_f32
+from uvpilot.models.waves import WaveParams
+from uvpilot.param_sections import read_control, read_guidance, read_vehicle
+from uvpilot.yaml_source import Item, Section, YamlMap, YamlSeq, describe, load_yaml
+
+__all__ = [
+    "FRAMES", "MAX_WAYPOINT_DISTANCE_M",
+    "Home", "Waypoint", "SimStart", "SimSpec", "Mission",
+    "wire_deg", "wire_local_m", "load_mission", "parse_mission",
+]
+
+FRAMES = ("local", "global")
+#: waypoints farther than this from home are refused (the flat-earth map of geo is local)
+MAX_WAYPOINT_DISTANCE_M = 100_000.0
+
+_TOP_KEYS = ("vehicle", "vessel", "frame", "home", "speed_mps", "path",
+             "guidance", "control", "waypoints", "sim")
+_WAYPOINT_NAMES = {"local": ("north_m", "east_m"), "global": ("lat_deg", "lon_deg")}
+_WAYPOINT_OPTIONS = ("acceptance_radius_m", "speed_mps")
+_SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults")
+_CURRENT_CONSTANT_KEYS = ("kind", "speed_mps", "direction_deg")
+_CURRENT_GM_KEYS = ("mu0_per_s", "sigma", "min_mps", "max_mps")
+_WAVE_KEYS = ("gain", "omega0_rad_s", "zeta", "noise_std", "surge_n", "sway_n", "yaw_nm")
+_FAULT_KEYS = ("actuator", "kind", "value", "start_s", "end_s")
+
+
+def _wire_f32(v: float) -> float:
+    """A float32 MAVLink field; an overflow becomes inf quietly, for the range check to refuse."""
+    with np.errstate(over="ignore"):
+        return to_f32(v)
+
+
+def wire_deg(v: float) -> float:
+    """A latitude or longitude at MISSION_ITEM_INT resolution (int32 degE7)."""
+    x = v * 1e7
+    return round(x) / 1e7 if math.isfinite(x) else x
+
+
+def wire_local_m(v: float) -> float:
+    """A local NED coordinate at MISSION_ITEM_INT resolution (int32, metres * 1e4)."""
+    x = v * 1e4
+    # a huge value would overflow round(); leave it infinite so the range check refuses it
+    return round(x) / 1e4 if math.isfinite(x) else x
+
+
+@dataclass(frozen=True)
+class Home:
+    """The mission origin: WGS84 position (1e-7 deg resolution) and altitude (float32)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """One waypoint; ``a, b`` are north_m, east_m (frame local) or lat_deg, lon_deg (global).
+
+    ``acceptance_radius_m`` overrides the guidance switching distance at this
+    waypoint; ``speed_mps`` overrides the cruise speed on the leg that ends
+    here. ``line`` is where the waypoint is in the source file.
+    """
+
+    a: float
+    b: float
+    acceptance_radius_m: float | None = None
+    speed_mps: float | None = None
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class SimStart:
+    """Initial vessel state of a simulation: position in NED about home, heading, surge speed."""
+
+    north_m: float
+    east_m: float
+    heading_rad: float
+    speed_mps: float = 0.0
+
+
+@dataclass(frozen=True)
+class SimSpec:
+    """The simulated world: start state, environment, faults, duration, seed and step."""
+
+    start: SimStart
+    current: CurrentParams
+    waves: WaveParams | None
+    duration_s: float
+    seed: int
+    faults: tuple[FaultSpec, ...]
+    dt_s: float = 0.02
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A loaded mission; see the module docstring for the YAML and its rounding.
+
+    ``vessel`` is the vessel name as written, or the resolved absolute path of
+    the vessel file when the mission gave a path (so it loads from anywhere).
+    """
+
+    source: str
+    vehicle: str
+    vessel: str
+    frame: str
+    home: Home
+    speed_mps: float
+    guidance: GuidanceParams
+    control: ControlParams
+    waypoints: tuple[Waypoint, ...]
+    sim: SimSpec | None
+
+    def waypoints_ne(self) -> np.ndarray:
+        """(N, 2) north/east of the waypoints in m, about ``home``."""
+        a = np.array([w.a for w in self.waypoints], dtype=float)
+        b = np.array([w.b for w in self.waypoints], dtype=float)
+        if self.frame == "global":
+            a, b = geo.ned_from_geodetic(a, b, self.home.lat_deg, self.home.lon_deg)
+        return np.column_stack((a, b))
+
+    def route(self) -> Route:
+        """The route to fly: waypoints in local NED about home, leg speeds and radii.
+
+        Leg i (ending at waypoint i) flies at the waypoint's ``speed_mps`` when
+        given, else at the mission's; ``mission_seq`` is 0..N-1.
+        """
+        n = len(self.waypoints)
+        return Route(
+            self.waypoints_ne(),
+            tuple(self.speed_mps if w.speed_mps is None else w.speed_mps for w in self.waypoints),
+            tuple(w.acceptance_radius_m for w in self.waypoints),
+            tuple(range(n)),
+        )
+
+
+# ---------------------------------------------------------------- sections
+
+def _read_home(root: Section, frame: str) -> Home:
+    sec = root.section("home", ("lat_deg", "lon_deg", "alt_m"))
+    if sec is None:
+        if frame == "global":
+            root.fail_key("frame", "frame: global needs home: {lat_deg: ..., lon_deg: ...}, "
+                                   "the origin of the local NED frame")
+        return Home(0.0, 0.0, 0.0)
+    lat = sec.number("lat_deg", ge=-90, le=90, wire=wire_deg)
+    lon = sec.number("lon_deg", ge=-180, le=180, wire=wire_deg)
+    if frame == "global" and abs(lat) == 90.0:
+        sec.fail_key("lat_deg", "a home at a pole has no north/east tangent plane; expected |lat_deg| < 90")
+    alt = sec.number("alt_m", 0.0, wire=_wire_f32)
+    return Home(lat, lon, alt)
+
+
+def _coordinate(it: Item, name: str) -> float:
+    if name == "lat_deg":
+        return it.number(ge=-90, le=90, wire=wire_deg)
+    if name == "lon_deg":
+        return it.number(ge=-180, le=180, wire=wire_deg)
+    return it.number(wire=wire_local_m)
+
+
+def _read_waypoint(it: Item, frame: str, home: Home) -> Waypoint:
+    names = _WAYPOINT_NAMES[frame]
+    radius = speed = None
+    if isinstance(it.value, YamlSeq):
+        if len(it.value) != 2:
+            it.fail(f"a USV waypoint takes 2 numbers [{', '.join(names)}], got {len(it.value)}")
+        a, b = (_coordinate(Item(v, ln, f"{it.path}.{n}", it.source, it.error), n)
+                for v, ln, n in zip(it.value, it.value.item_lines, names))
+    elif isinstance(it.value, YamlMap):
+        other = "global" if frame == "local" else "local"
+        for key in _WAYPOINT_NAMES[other]:
+            if key in it.value:
+                line = it.value.key_lines[key]
+                raise it.error(f"{key} belongs to frame: {other}; this mission's frame is {frame}, "
+                               f"so waypoints take {', '.join(names)}",
+                               file=it.source, line=line, field=f"{it.path}.{key}")
+        sec = it.section(names + _WAYPOINT_OPTIONS)
+        a, b = (_coordinate(sec.item(n), n) for n in names)
+        radius = sec.number("acceptance_radius_m", None, gt=0, wire=_wire_f32)
+        speed = sec.number("speed_mps", None, gt=0, wire=_wire_f32)
+    else:
+        it.fail(f"expected a waypoint [{', '.join(names)}] or a mapping "
+                f"{{{names[0]}: ..., {names[1]}: ...}}, got {describe(it.value)}")
+    if frame == "global":
+        n_m, e_m = geo.ned_from_geodetic(a, b, home.lat_deg, home.lon_deg)
+    else:
+        n_m, e_m = a, b
+    dist_m = math.hypot(n_m, e_m)
+    if dist_m > MAX_WAYPOINT_DISTANCE_M:
+        it.fail(f"waypoint is {dist_m / 1000.0:.3f} km from home; expected within "
+                f"{MAX_WAYPOINT_DISTANCE_M / 1000.0:g} km")
+    return Waypoint(a, b, radius, speed, it.line)
+
+
+def _read_waypoints(root: Section, frame: str, home: Home) -> tuple[Waypoint, ...]:
+    it = root.item("waypoints")
+    if not isinstance(it.value, YamlSeq):
+        it.fail(f"expected a list of waypoints, got {describe(it.value)}")
+    if len(it.value) == 0:
+        it.fail("expected at least one waypoint, got an empty list")
+    return tuple(_read_waypoint(w, frame, home) for w in it.items())
+
+
+def _read_current(sim: Section) -> CurrentParams:
+    d = CurrentParams()
+    it = sim.optional("current")
+    if it is None:
+        return d
+    if not isinstance(it.value, YamlMap):
+        it.fail(f"expected a mapping, got {describe(it.value)}")
+    sec = it.section(_CURRENT_CONSTANT_KEYS + _CURRENT_GM_KEYS)
+    kind = sec.choice("kind", ("constant", "gauss_markov"), d.kind)
+    if kind == "constant":
+        for key in _CURRENT_GM_KEYS:
+            if sec.has(key):
+                sec.fail_key(key, f"{key} only applies to kind: gauss_markov (this current is constant)")
+    kw = dict(
+        kind=kind,
+        speed_mps=sec.number("speed_mps", d.speed_mps, ge=0),
+        direction_rad=math.radians(sec.number("direction_deg", 0.0)),
+    )
+    if kind == "gauss_markov":
+        kw.update(
+            mu0_per_s=sec.number("mu0_per_s", d.mu0_per_s, ge=0),
+            sigma=sec.number("sigma", d.sigma, ge=0),
+            min_mps=sec.number("min_mps", d.min_mps, ge=0),
+            max_mps=sec.number("max_mps", d.max_mps, ge=0, allow_inf=True),
+        )
+    return sec.build(CurrentParams, **kw)
+
+
+def _read_waves(sim: Section) -> WaveParams | None:
+    sec = sim.section("waves", _WAVE_KEYS)
+    if sec is None:
+        return None
+    d = WaveParams()
+    return sec.build(
+        WaveParams,
+        gain=sec.number("gain", d.gain),
+        omega0_rad_s=sec.number("omega0_rad_s", d.omega0_rad_s, gt=0),
+        zeta=sec.number("zeta", d.zeta, gt=0),
+        noise_std=sec.number("noise_std", d.noise_std, ge=0),
+        surge_n=sec.number("surge_n", d.surge_n),
+        sway_n=sec.number("sway_n", d.sway_n),
+        yaw_nm=sec.number("yaw_nm", d.yaw_nm),
+    )
+
+
+def _read_fault(it: Item, duration_s: float) -> FaultSpec:
+    sec = it.section(_FAULT_KEYS)
+    actuator = sec.choice("actuator", ACTUATOR_NAMES)
+    kind = sec.choice("kind", FAULT_KINDS)
+    start_s = sec.number("start_s", ge=0)
+    if start_s >= duration_s:
+        sec.fail_key("start_s", f"expected a start before the end of the run (sim.duration_s = "
+                                f"{duration_s:g}), got {start_s:g}")
+    end_s = sec.number("end_s", math.inf, ge=0, allow_inf=True)
+    if not end_s > start_s:
+        sec.fail_key("end_s", f"expected end_s > start_s = {start_s:g}, got {end_s:g}")
+    value: float | None = None
+    if kind == "loe":
+        value = sec.number("value", ge=0, le=1)
+    elif kind == "bias":
+        value = sec.number("value")
+    elif kind == "stuck":
+        value = sec.number("value", None)
+    elif sec.has("value"):
+        sec.fail_key("value", "an outage fault takes no value (the actuator output is 0)")
+    return sec.build(FaultSpec, actuator=actuator, kind=kind, start_s=start_s, end_s=end_s, value=value)
+
+
+def _read_sim(root: Section) -> SimSpec | None:
+    sim = root.section("sim", _SIM_KEYS)
+    if sim is None:
+        return None
+    st = sim.section("start", ("north_m", "east_m", "heading_deg", "speed_mps"))
+    start = SimStart(0.0, 0.0, 0.0, 0.0) if st is None else SimStart(
+        north_m=st.number("north_m", 0.0),
+        east_m=st.number("east_m", 0.0),
+        heading_rad=math.radians(st.number("heading_deg", 0.0)),
+        speed_mps=st.number("speed_mps", 0.0, ge=0),
+    )
+    current = _read_current(sim)
+    waves = _read_waves(sim)
+    duration_s = sim.number("duration_s", gt=0)
+    seed = sim.integer("seed", 0, ge=0)
+    dt_s = sim.number("dt_s", 0.02, gt=0, le=0.1)
+    faults_it = sim.optional("faults")
+    faults = () if faults_it is None else tuple(_read_fault(f, duration_s) for f in faults_it.items())
+    return SimSpec(start=start, current=current, waves=waves, duration_s=duration_s,
+                   seed=seed, faults=faults, dt_s=dt_s)
+
+
+def _read_vessel(root: Section, base_dir: Path | None) -> str:
+    name = root.string("vessel")
+    try:
+        path = resolve_vessel(name, base_dir)
+    except LookupError as exc:
+        root.fail_key("vessel", str(exc))
+    # the vessel file must load too: nothing half-valid runs (its errors name that file)
+    load_vessel(str(path))
+    return str(path) if path.stem != name else name
+
+
+# ---------------------------------------------------------------- entry points
+
+def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None) -> Mission:
+    """Parse a mission from YAML text.
+
+    Parameters
+    ----------
+    text:
+        The YAML.
+    source:
+        Name used in error messages and kept in ``Mission.source``.
+    base_dir:
+        Directory that a relative vessel path is taken from; default: the
+        directory of ``source`` when that is a file, else the working directory.
+
+    Raises
+    ------
+    MissionError
+        Anything wrong, with file, line and field.
+    """
+    if base_dir is None and Path(source).is_file():
+        base_dir = Path(source).parent
+    root = Section.root(load_yaml(text, source), source=source, error=MissionError, allowed=_TOP_KEYS)
+    vehicle = read_vehicle(root)
+    vessel = _read_vessel(root, None if base_dir is None else Path(base_dir))
+    frame = root.choice("frame", FRAMES, "local")
+    home = _read_home(root, frame)
+    speed = root.number("speed_mps", gt=0, wire=_wire_f32)
+    path_kind = root.choice("path", PATH_KINDS, "hermite")
+    guidance = read_guidance(root, path_kind)
+    control = read_control(root)
+    waypoints = _read_waypoints(root, frame, home)
+    sim = _read_sim(root)
+    return Mission(source=source, vehicle=vehicle, vessel=vessel, frame=frame, home=home,
+                   speed_mps=speed, guidance=guidance, control=control,
+                   waypoints=waypoints, sim=sim)
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read and validate a mission file; raises MissionError on any problem."""
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise MissionError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
+    except UnicodeDecodeError as exc:
+        raise MissionError(f"the file is not UTF-8 text ({exc.reason})", file=source) from None
+    return parse_mission(text, source)

@@ -1,0 +1,168 @@
+"""The ``guidance:`` and ``control:`` YAML sections, read once for missions and service configs.
+
+Schema (every key optional; defaults are those of the parameter dataclasses;
+angles in degrees in YAML become radians)::
+
+    guidance:
+      law: alos                 # los | ilos | alos
+      lookahead: 4              # constant Delta (m), or {delta_m: 4}, or the
+                                #   time-varying law (35): {min_m, max_m, k_e1, k_e2}
+      switching: along_track    # along_track | circle, or
+                                #   {kind, switch_distance_m, acceptance_radius_m}
+      alos: {k_o: 100, kappa: 2.1, beta_max_deg: 20, beta_min_deg: -20}
+      ilos: {sigma: 0.2}
+      min_speed_mps: 0.05       # floor of U in the LOS equations
+    control:
+      heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5}
+      speed: {bandwidth_rad_s: 1.0, integral_time_s: 10}
+
+The path kind (``hermite`` | ``straight``) is a top-level key of the file and
+is passed in.
+"""
+
+from __future__ import annotations
+
+import math
+
+from uvpilot.control.params import ControlParams, HeadingControlParams, SpeedControlParams
+from uvpilot.guidance.params import (
+    LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
+)
+from uvpilot.yaml_source import Item, Section, YamlMap, describe, is_number
+
+__all__ = [
+    "VEHICLE_KINDS", "GUIDANCE_KEYS", "CONTROL_KEYS",
+    "read_vehicle", "read_guidance", "read_control", "read_lookahead", "read_switching",
+]
+
+#: vehicles a file may name today
+VEHICLE_KINDS = ("usv",)
+#: vehicles planned but not yet supported (named in the error)
+_PLANNED_VEHICLES = ("quadrotor",)
+
+GUIDANCE_KEYS = ("law", "lookahead", "switching", "alos", "ilos", "min_speed_mps")
+CONTROL_KEYS = ("heading", "speed")
+_CONSTANT_LOOKAHEAD_KEYS = ("delta_m",)
+_VARYING_LOOKAHEAD_KEYS = ("min_m", "max_m", "k_e1", "k_e2")
+_SWITCHING_KINDS = ("along_track", "circle")
+
+
+def read_vehicle(sec: Section) -> str:
+    """The required ``vehicle`` key; only ``usv`` flies today."""
+    it = sec.item("vehicle")
+    if it.value in _PLANNED_VEHICLES:
+        it.fail(f"vehicle {it.value!r} is not supported yet (it comes later); "
+                f"expected one of {', '.join(VEHICLE_KINDS)}")
+    return sec.choice("vehicle", VEHICLE_KINDS)
+
+
+def read_lookahead(it: Item) -> LookaheadParams:
+    """A number (constant Delta in m) or a mapping: {delta_m} or the time-varying (35) keys."""
+    d = LookaheadParams()
+    if is_number(it.value):
+        delta = it.number(gt=0)
+        return LookaheadParams(time_varying=False, delta_m=delta)
+    if not isinstance(it.value, YamlMap):
+        it.fail(f"expected a number (constant lookahead in m) or a mapping, got {describe(it.value)}")
+    sec = it.section(_CONSTANT_LOOKAHEAD_KEYS + _VARYING_LOOKAHEAD_KEYS)
+    constant = [k for k in _CONSTANT_LOOKAHEAD_KEYS if sec.has(k)]
+    varying = [k for k in _VARYING_LOOKAHEAD_KEYS if sec.has(k)]
+    if constant and varying:
+        sec.fail_key(varying[0], "give either delta_m (constant lookahead) or min_m/max_m/k_e1/k_e2 "
+                                 "(time-varying (35)), not both")
+    if constant:
+        return LookaheadParams(time_varying=False, delta_m=sec.number("delta_m", gt=0))
+    if not varying:
+        sec.fail("expected delta_m (constant lookahead) or min_m, max_m, k_e1, k_e2 (time-varying (35))")
+    min_m = sec.number("min_m", d.min_m, gt=0)
+    max_m = sec.number("max_m", d.max_m, gt=0)
+    if not min_m <= max_m:
+        sec.fail_key("max_m" if sec.has("max_m") else "min_m",
+                     f"expected min_m <= max_m, got min_m = {min_m:g} and max_m = {max_m:g}")
+    return sec.build(
+        LookaheadParams, time_varying=True, delta_m=d.delta_m, min_m=min_m, max_m=max_m,
+        k_e1=sec.number("k_e1", d.k_e1, ge=0), k_e2=sec.number("k_e2", d.k_e2, ge=0),
+    )
+
+
+def read_switching(it: Item) -> SwitchingParams:
+    """A kind name, or {kind, switch_distance_m, acceptance_radius_m}."""
+    d = SwitchingParams()
+    if isinstance(it.value, str):
+        if it.value not in _SWITCHING_KINDS:
+            it.fail(f"expected one of {', '.join(_SWITCHING_KINDS)}; got {describe(it.value)}")
+        return SwitchingParams(kind=it.value)
+    if not isinstance(it.value, YamlMap):
+        it.fail(f"expected one of {', '.join(_SWITCHING_KINDS)} or a mapping, got {describe(it.value)}")
+    sec = it.section(("kind", "switch_distance_m", "acceptance_radius_m"))
+    return sec.build(
+        SwitchingParams,
+        kind=sec.choice("kind", _SWITCHING_KINDS, d.kind),
+        switch_distance_m=sec.number("switch_distance_m", d.switch_distance_m, gt=0),
+        acceptance_radius_m=sec.number("acceptance_radius_m", d.acceptance_radius_m, gt=0),
+    )
+
+
+def _read_alos(sec: Section | None) -> AlosParams:
+    d = AlosParams()
+    if sec is None:
+        return d
+    beta_min_deg = sec.number("beta_min_deg", math.degrees(d.beta_min_rad), gt=-90, lt=90)
+    beta_max_deg = sec.number("beta_max_deg", math.degrees(d.beta_max_rad), gt=-90, lt=90)
+    if not beta_min_deg < beta_max_deg:
+        sec.fail_key("beta_max_deg" if sec.has("beta_max_deg") else "beta_min_deg",
+                     f"expected beta_min_deg < beta_max_deg, got {beta_min_deg:g} and {beta_max_deg:g}")
+    return sec.build(
+        AlosParams,
+        k_o=sec.number("k_o", d.k_o, gt=0),
+        kappa=sec.number("kappa", d.kappa, gt=0),
+        beta_min_rad=math.radians(beta_min_deg),
+        beta_max_rad=math.radians(beta_max_deg),
+    )
+
+
+def read_guidance(parent: Section, path_kind: str, key: str = "guidance") -> GuidanceParams:
+    """``parent[key]`` as GuidanceParams (defaults when absent or null), with ``path_kind``."""
+    d = GuidanceParams()
+    sec = parent.section(key, GUIDANCE_KEYS)
+    if sec is None:
+        return parent.build(GuidanceParams, path=path_kind)
+    la = sec.optional("lookahead")
+    sw = sec.optional("switching")
+    ilos = sec.section("ilos", ("sigma",))
+    return sec.build(
+        GuidanceParams,
+        law=sec.choice("law", LAW_NAMES, d.law),
+        path=path_kind,
+        lookahead=d.lookahead if la is None else read_lookahead(la),
+        switching=d.switching if sw is None else read_switching(sw),
+        alos=_read_alos(sec.section("alos", ("k_o", "kappa", "beta_max_deg", "beta_min_deg"))),
+        ilos=d.ilos if ilos is None else ilos.build(IlosParams, sigma=ilos.number("sigma", d.ilos.sigma, gt=0)),
+        min_speed_mps=sec.number("min_speed_mps", d.min_speed_mps, gt=0),
+    )
+
+
+def read_control(parent: Section, key: str = "control") -> ControlParams:
+    """``parent[key]`` as ControlParams (defaults when absent or null)."""
+    sec = parent.section(key, CONTROL_KEYS)
+    if sec is None:
+        return ControlParams()
+    dh, ds = HeadingControlParams(), SpeedControlParams()
+    heading, speed = dh, ds
+    h = sec.section("heading", ("omega_n_rad_s", "zeta", "integral_time_s", "yaw_rate_filter_s"))
+    if h is not None:
+        heading = h.build(
+            HeadingControlParams,
+            omega_n_rad_s=h.number("omega_n_rad_s", dh.omega_n_rad_s, gt=0),
+            zeta=h.number("zeta", dh.zeta, gt=0),
+            integral_time_s=h.number("integral_time_s", dh.integral_time_s, gt=0, allow_inf=True),
+            yaw_rate_filter_s=h.number("yaw_rate_filter_s", dh.yaw_rate_filter_s, gt=0),
+        )
+    s = sec.section("speed", ("bandwidth_rad_s", "integral_time_s"))
+    if s is not None:
+        speed = s.build(
+            SpeedControlParams,
+            bandwidth_rad_s=s.number("bandwidth_rad_s", ds.bandwidth_rad_s, gt=0),
+            integral_time_s=s.number("integral_time_s", ds.integral_time_s, gt=0, allow_inf=True),
+        )
+    return sec.build(ControlParams, heading=heading, speed=speed)
