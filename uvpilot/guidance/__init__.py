@@ -1,0 +1,1 @@
+"""Paths, line-of-sight guidance laws, lookahead laws and waypoint switching."""

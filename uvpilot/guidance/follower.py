@@ -1,0 +1,300 @@
+"""Path following: a path, a LOS law, a lookahead law and waypoint switching, composed.
+
+The first leg starts where the vehicle is at mission start, as ArduPilot and
+PX4 do; the path then runs through the route's waypoints. Each step projects
+the vehicle on the current piece, switches legs by (37)-(39) or the circle of
+acceptance, and asks the LOS law for the heading (25)/(34).
+
+References
+----------
+Thesis sections 2.4.1 and 3.1, equations (14)-(39).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from uvpilot.control.angles import wrap_pi
+from uvpilot.guidance.lookahead import Lookahead, make_lookahead
+from uvpilot.guidance.los import GuidanceLaw, make_law
+from uvpilot.guidance.params import GuidanceParams
+from uvpilot.guidance.path import MIN_PIECE_LENGTH_M, Path, make_path
+from uvpilot.guidance.route import Route
+from uvpilot.guidance.switching import along_track_distance, should_switch
+
+__all__ = ["GuidanceOutput", "PathFollower"]
+
+
+@dataclass(frozen=True)
+class GuidanceOutput:
+    """One guidance step's result.
+
+    Attributes
+    ----------
+    heading_cmd_rad:
+        Desired heading psi_d, rad in [-pi, pi), from north clockwise.
+    xtrack_m:
+        Cross-track error (15), m, > 0 right (starboard) of the path.
+    path_angle_rad:
+        Path-tangential angle gamma (14) at the projection point, rad.
+    lookahead_m:
+        Lookahead distance Delta_d used, m.
+    sideslip_est_rad:
+        The law's sideslip estimate beta_hat (alos), else 0.0, rad.
+    target_index:
+        Index in the route of the waypoint being flown to.
+    reached:
+        Route indices reached during this step, in order.
+    finished:
+        True once the last waypoint is reached; stays True.
+    speed_cmd_mps:
+        ``route.speeds_mps[target_index]``, m/s.
+    wp_dist_m:
+        Straight-line distance to the target waypoint, m.
+    along_track_remaining_m:
+        R_B - R_k of (37) on the current leg, m (negative past its end).
+    curvature_per_m:
+        Signed path curvature at the projection point, 1/m (> 0 turning to starboard).
+    diag:
+        Small mapping of floats: piece index, rho, eps rate, speed used and the law's own.
+    """
+
+    heading_cmd_rad: float
+    xtrack_m: float
+    path_angle_rad: float
+    lookahead_m: float
+    sideslip_est_rad: float
+    target_index: int
+    reached: tuple[int, ...]
+    finished: bool
+    speed_cmd_mps: float
+    wp_dist_m: float
+    along_track_remaining_m: float
+    curvature_per_m: float
+    diag: dict[str, float]
+
+
+def _as_vec(name: str, v: np.ndarray) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a finite (2,) north/east vector, got {v!r}")
+    return a
+
+
+class PathFollower:
+    """Follows a route with the path, law, lookahead and switching ``params`` name.
+
+    Parameters
+    ----------
+    params:
+        Guidance parameters; ``params.path`` picks the path kind, ``params.law``
+        the LOS law, ``params.lookahead`` the lookahead law and
+        ``params.switching`` the switching criterion.
+
+    Notes
+    -----
+    Switching always uses the straight segment between consecutive path points
+    (R_B of (38)), for the Hermite path too. Consecutive route waypoints closer
+    than ``MIN_PIECE_LENGTH_M`` share one path point and are reached together.
+    """
+
+    def __init__(self, params: GuidanceParams) -> None:
+        self.params = params
+        self.law: GuidanceLaw = make_law(params)
+        self.lookahead: Lookahead = make_lookahead(params.lookahead)
+        self._route: Route | None = None
+        self._path: Path | None = None
+        self._points = np.zeros((0, 2))
+        self._route_of_point: list[tuple[int, ...]] = []
+        self._piece = 0
+        self._rho = 0.0
+        self._finished = False
+        self._pending: tuple[int, ...] = ()
+
+    @property
+    def path(self) -> Path | None:
+        """The path being followed (None before ``reset`` or for a route with no leg)."""
+        return self._path
+
+    @property
+    def finished(self) -> bool:
+        return self._finished
+
+    def reset(self, route: Route, start_ne: np.ndarray) -> None:
+        """Begin ``route`` from ``start_ne`` (the vehicle's position at mission start, m)."""
+        start = _as_vec("start_ne", start_ne)
+        for i, r in enumerate(route.acceptance_radii_m):
+            if r is not None and not (math.isfinite(r) and r > 0):
+                raise ValueError(f"route.acceptance_radii_m[{i}] must be None or > 0 m, got {r!r}")
+        points: list[np.ndarray] = [start]
+        owners: list[list[int]] = [[]]
+        for i, wp in enumerate(route.waypoints_ne):
+            if math.hypot(*(wp - points[-1])) <= MIN_PIECE_LENGTH_M:
+                if len(points) == 1 and not owners[0]:
+                    # a start on the first waypoint: the route's point is the path's
+                    points[0] = np.array(wp, dtype=float)
+                owners[-1].append(i)
+            else:
+                points.append(np.array(wp, dtype=float))
+                owners.append([i])
+        self._route = route
+        self._points = np.array(points)
+        self._route_of_point = [tuple(o) for o in owners]
+        # waypoints on the start point are reached on the first step
+        self._pending = self._route_of_point[0]
+        self._path = make_path(self.params.path, self._points) if len(points) >= 2 else None
+        self._piece = 0
+        self._rho = 0.0
+        self._finished = self._path is None
+        self.law.reset()
+        self.lookahead.reset()
+
+    def _radius_for_point(self, j: int) -> float | None:
+        """The acceptance radius of the last route waypoint on path point j, if it has one."""
+        assert self._route is not None
+        radii = [self._route.acceptance_radii_m[i] for i in self._route_of_point[j]]
+        given = [r for r in radii if r is not None]
+        return given[-1] if given else None
+
+    def _target_route_index(self) -> int:
+        assert self._route is not None
+        if self._path is None:
+            return len(self._route) - 1
+        return self._route_of_point[self._piece + 1][0]
+
+    def step(
+        self, t_s: float, dt_s: float, pos_ne: np.ndarray, vel_ne: np.ndarray, heading_rad: float
+    ) -> GuidanceOutput:
+        """One guidance step at time ``t_s`` after ``dt_s`` s, from ground position and velocity.
+
+        Parameters
+        ----------
+        t_s, dt_s:
+            Time of this sample and time since the previous one, s.
+        pos_ne:
+            Position (north, east), m.
+        vel_ne:
+            Velocity over ground (north, east), m/s.
+        heading_rad:
+            Heading, rad (used for diagnostics and when the route has no leg).
+        """
+        if self._route is None:
+            raise RuntimeError("PathFollower.step called before reset(route, start_ne)")
+        if not (math.isfinite(dt_s) and dt_s >= 0.0):
+            raise ValueError(f"dt_s must be finite and >= 0, got {dt_s!r}")
+        pos = _as_vec("pos_ne", pos_ne)
+        vel = _as_vec("vel_ne", vel_ne)
+        reached = list(self._pending)
+        self._pending = ()
+        if self._path is None:
+            return self._no_path_output(pos, heading_rad, tuple(reached))
+        path = self._path
+        if self._finished:
+            return self._finished_output(pos, tuple(reached))
+
+        rho = path.project(self._piece, pos, self._rho)
+        eps_before = path.cross_track(self._piece, pos, rho)
+        switched = False
+        while should_switch(
+            self.params.switching, pos, self._points[self._piece], self._points[self._piece + 1],
+            self._radius_for_point(self._piece + 1),
+        ):
+            reached.extend(self._route_of_point[self._piece + 1])
+            if self._piece + 1 == path.n_pieces:
+                self._finished = True
+                return self._finished_output(pos, tuple(reached))
+            self._piece += 1
+            # the projection restarts at the beginning of the new piece
+            rho = path.project(self._piece, pos, 0.0)
+            switched = True
+        self._rho = rho
+        k = self._piece
+        eps = path.cross_track(k, pos, rho)
+        if switched:
+            self.law.shift_path(eps - eps_before)
+        gamma = path.gamma(k, rho)
+        # (19): rate of (15) at the projection point
+        eps_dot = -vel[0] * math.sin(gamma) + vel[1] * math.cos(gamma)
+        speed = max(math.hypot(vel[0], vel[1]), self.params.min_speed_mps)
+        delta = self.lookahead.step(eps, eps_dot)
+        psi_d, law_diag = self.law.step(t_s, dt_s, eps, speed, delta, gamma)
+        target = self._target_route_index()
+        assert self._route is not None
+        wp = self._points[k + 1]
+        diag = {
+            "piece": float(k),
+            "rho": rho,
+            "eps_dot_mps": eps_dot,
+            "speed_used_mps": speed,
+            "heading_error_rad": wrap_pi(psi_d - heading_rad),
+            **law_diag,
+        }
+        return GuidanceOutput(
+            heading_cmd_rad=psi_d,
+            xtrack_m=eps,
+            path_angle_rad=wrap_pi(gamma),
+            lookahead_m=delta,
+            sideslip_est_rad=float(law_diag.get("beta_hat_rad", 0.0)),
+            target_index=target,
+            reached=tuple(reached),
+            finished=False,
+            speed_cmd_mps=self._route.speeds_mps[target],
+            wp_dist_m=math.hypot(pos[0] - wp[0], pos[1] - wp[1]),
+            along_track_remaining_m=self._remaining(pos, k),
+            curvature_per_m=path.curvature(k, rho),
+            diag=diag,
+        )
+
+    def _remaining(self, pos: np.ndarray, k: int) -> float:
+        a, b = self._points[k], self._points[k + 1]
+        return math.hypot(b[0] - a[0], b[1] - a[1]) - along_track_distance(pos, a, b)
+
+    def _finished_output(self, pos: np.ndarray, reached: tuple[int, ...]) -> GuidanceOutput:
+        """After the last waypoint: hold the path angle at the end of the last piece."""
+        assert self._path is not None and self._route is not None
+        path = self._path
+        k = path.n_pieces - 1
+        rho = path.project(k, pos, 1.0)
+        gamma_end = wrap_pi(path.gamma(k, 1.0))
+        target = len(self._route) - 1
+        wp = self._points[-1]
+        return GuidanceOutput(
+            heading_cmd_rad=gamma_end,
+            xtrack_m=path.cross_track(k, pos, rho),
+            path_angle_rad=gamma_end,
+            lookahead_m=self.lookahead.step(0.0, 0.0),
+            sideslip_est_rad=0.0,
+            target_index=target,
+            reached=reached,
+            finished=True,
+            speed_cmd_mps=self._route.speeds_mps[target],
+            wp_dist_m=math.hypot(pos[0] - wp[0], pos[1] - wp[1]),
+            along_track_remaining_m=self._remaining(pos, k),
+            curvature_per_m=path.curvature(k, 1.0),
+            diag={"piece": float(k), "rho": rho},
+        )
+
+    def _no_path_output(self, pos: np.ndarray, heading_rad: float, reached: tuple[int, ...]) -> GuidanceOutput:
+        """Every waypoint lies on the start: done at once, holding the current heading."""
+        assert self._route is not None
+        target = len(self._route) - 1
+        wp = self._route.waypoints_ne[-1]
+        heading = wrap_pi(heading_rad)
+        return GuidanceOutput(
+            heading_cmd_rad=heading,
+            xtrack_m=0.0,
+            path_angle_rad=heading,
+            lookahead_m=self.lookahead.step(0.0, 0.0),
+            sideslip_est_rad=0.0,
+            target_index=target,
+            reached=reached,
+            finished=True,
+            speed_cmd_mps=self._route.speeds_mps[target],
+            wp_dist_m=math.hypot(pos[0] - wp[0], pos[1] - wp[1]),
+            along_track_remaining_m=0.0,
+            curvature_per_m=0.0,
+            diag={},
+        )
