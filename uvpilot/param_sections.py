@@ -13,8 +13,8 @@ angles in degrees in YAML become radians)::
       ilos: {sigma: 0.2}
       min_speed_mps: 0.05       # floor of U in the LOS equations
     control:
-      heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5}
-      speed: {bandwidth_rad_s: 1.0, integral_time_s: 10}
+      heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5, max_yaw_rate_deg_s: 20}
+      speed: {bandwidth_rad_s: 1.0, integral_time_s: 3}
 
 The path kind (``hermite`` | ``straight``) is a top-level key of the file and
 is passed in.
@@ -149,7 +149,8 @@ def read_control(parent: Section, key: str = "control") -> ControlParams:
         return ControlParams()
     dh, ds = HeadingControlParams(), SpeedControlParams()
     heading, speed = dh, ds
-    h = sec.section("heading", ("omega_n_rad_s", "zeta", "integral_time_s", "yaw_rate_filter_s"))
+    h = sec.section("heading", ("omega_n_rad_s", "zeta", "integral_time_s", "yaw_rate_filter_s",
+                                "max_yaw_rate_deg_s"))
     if h is not None:
         heading = h.build(
             HeadingControlParams,
@@ -157,6 +158,8 @@ def read_control(parent: Section, key: str = "control") -> ControlParams:
             zeta=h.number("zeta", dh.zeta, gt=0),
             integral_time_s=h.number("integral_time_s", dh.integral_time_s, gt=0, allow_inf=True),
             yaw_rate_filter_s=h.number("yaw_rate_filter_s", dh.yaw_rate_filter_s, gt=0),
+            max_yaw_rate_rad_s=math.radians(h.number("max_yaw_rate_deg_s", math.degrees(dh.max_yaw_rate_rad_s),
+                                                     gt=0)),
         )
     s = sec.section("speed", ("bandwidth_rad_s", "integral_time_s"))
     if s is not None:

@@ -15,17 +15,22 @@ class HeadingControlParams:
     Closed-loop natural frequency ``omega_n_rad_s`` and damping ``zeta`` give
     Kp = m33 wn^2 and Kd = 2 zeta wn m33 - d33; ``integral_time_s`` is Ti of the
     integral action (inf: none). The yaw-rate feed-forward is d/dt psi_d passed
-    through a first-order filter of time constant ``yaw_rate_filter_s`` (3.1.4).
+    through a first-order filter of time constant ``yaw_rate_filter_s`` (3.1.4),
+    after limiting it to ``max_yaw_rate_rad_s``: a waypoint switch makes psi_d jump,
+    and differentiating a jump would kick the rudder by the whole jump.
     """
 
     omega_n_rad_s: float = 1.0
     zeta: float = 0.9
     integral_time_s: float = math.inf
     yaw_rate_filter_s: float = 0.5
+    max_yaw_rate_rad_s: float = math.radians(20.0)
 
     def __post_init__(self) -> None:
-        if not (self.omega_n_rad_s > 0 and self.zeta > 0 and self.integral_time_s > 0 and self.yaw_rate_filter_s > 0):
-            raise ValueError("heading control omega_n, zeta, integral_time_s and yaw_rate_filter_s must be > 0")
+        if not (self.omega_n_rad_s > 0 and self.zeta > 0 and self.integral_time_s > 0
+                and self.yaw_rate_filter_s > 0 and self.max_yaw_rate_rad_s > 0):
+            raise ValueError("heading control omega_n, zeta, integral_time_s, yaw_rate_filter_s and "
+                             "max_yaw_rate_rad_s must be > 0")
 
 
 @dataclass(frozen=True)
@@ -38,7 +43,7 @@ class SpeedControlParams:
     """
 
     bandwidth_rad_s: float = 1.0
-    integral_time_s: float = 10.0
+    integral_time_s: float = 3.0
 
     def __post_init__(self) -> None:
         if not (self.bandwidth_rad_s > 0 and self.integral_time_s > 0):
