@@ -1,0 +1,205 @@
+"""MissionItem encoding, Mission <-> items conversion and the upload check."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.mavlink.mission_item import ItemEncodingError, MissionItem
+from uvpilot.mavlink.mission_items import accept_item, items_to_route, mission_to_items, waypoint_seqs
+from uvpilot.mission import parse_mission
+from uvpilot.models.signals import to_f32
+
+ACC = mavlink2.MAV_MISSION_ACCEPTED
+WP = mavlink2.MAV_CMD_NAV_WAYPOINT
+SPEED = mavlink2.MAV_CMD_DO_CHANGE_SPEED
+
+LOCAL_YAML = """
+vehicle: usv
+vessel: thesis-3.1
+frame: local
+speed_mps: 1.5
+waypoints:
+  - [40.1234, 24.0]
+  - {north_m: 30, east_m: 90.5, acceptance_radius_m: 3, speed_mps: 1.1}
+  - [-12.5, 60.25]
+  - {north_m: 0, east_m: 0, speed_mps: 0.8}
+  - {north_m: 5, east_m: 5, speed_mps: 0.8}
+"""
+
+GLOBAL_YAML = """
+vehicle: usv
+vessel: thesis-3.1
+frame: global
+home: {lat_deg: 31.3, lon_deg: 121.4}
+speed_mps: 1.1
+waypoints:
+  - [31.3004, 121.4003]
+  - {lat_deg: 31.3010, lon_deg: 121.4011, speed_mps: 0.7, acceptance_radius_m: 3.3}
+  - [31.30021234, 121.40190001]
+"""
+
+
+def item(seq: int = 0, frame: int = mavlink2.MAV_FRAME_GLOBAL_INT, command: int = WP, **kw: float) -> MissionItem:
+    fields = dict(current=0, autocontinue=1, param1=0.0, param2=0.0, param3=0.0, param4=math.nan,
+                  x=313000000, y=1214000000, z=0.0)
+    fields.update(kw)
+    return MissionItem(seq, frame, command, **fields)  # type: ignore[arg-type]
+
+
+# ----------------------------------------------------------------- MissionItem
+def test_item_rounds_floats_to_float32_and_nan_equals_nan() -> None:
+    a = item(param2=1.1)
+    assert a.param2 == 1.100000023841858  # nearest float32 to 1.1
+    b = MissionItem.from_msg(a.to_msg(1, 1))
+    assert b == a and hash(b) == hash(a) and math.isnan(b.param4)
+    assert item(param2=1.2) != a
+    zero, minus_zero = item(param3=0.0), item(param3=-0.0)
+    assert zero == minus_zero and hash(zero) == hash(minus_zero)
+
+
+@pytest.mark.parametrize("field, value", [("seq", -1), ("seq", 65536), ("frame", 256), ("x", 2**31),
+                                          ("y", 1.5), ("current", True)])
+def test_item_rejects_values_outside_wire_types(field: str, value: object) -> None:
+    kw = dataclasses.asdict(item())
+    kw[field] = value
+    with pytest.raises(ValueError, match=field):
+        MissionItem(**kw)
+
+
+def test_from_float_mission_item_encodes_by_frame() -> None:
+    glob = mavlink2.MAVLink_mission_item_message(1, 1, 3, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, WP, 0, 1,
+                                                 0.0, 2.0, 0.0, 0.0, 31.25, -121.5, 4.0)
+    it = MissionItem.from_msg(glob)
+    # a float global frame becomes its _INT twin with x, y = deg * 1e7
+    assert (it.frame, it.x, it.y, it.z) == (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 312500000, -1215000000, 4.0)
+    loc = mavlink2.MAVLink_mission_item_message(1, 1, 0, mavlink2.MAV_FRAME_LOCAL_NED, WP, 0, 1,
+                                                0.0, 0.0, 0.0, 0.0, 12.5, -0.25, 0.0)
+    it = MissionItem.from_msg(loc)
+    assert (it.frame, it.x, it.y) == (mavlink2.MAV_FRAME_LOCAL_NED, 125000, -2500)  # m * 1e4
+    back = it.to_float_msg(1, 1)
+    assert (back.x, back.y, back.frame) == (12.5, -0.25, mavlink2.MAV_FRAME_LOCAL_NED)
+
+
+@pytest.mark.parametrize("x, y, result", [(math.nan, 0.0, mavlink2.MAV_MISSION_INVALID_PARAM5_X),
+                                          (0.0, math.inf, mavlink2.MAV_MISSION_INVALID_PARAM6_Y),
+                                          (300.0, 0.0, mavlink2.MAV_MISSION_INVALID_PARAM5_X)])
+def test_from_float_item_with_unencodable_position(x: float, y: float, result: int) -> None:
+    # 300 deg * 1e7 = 3e9 > int32 max 2147483647
+    msg = mavlink2.MAVLink_mission_item_message(1, 1, 0, mavlink2.MAV_FRAME_GLOBAL, WP, 0, 1,
+                                                0.0, 0.0, 0.0, 0.0, x, y, 0.0)
+    with pytest.raises(ItemEncodingError) as err:
+        MissionItem.from_msg(msg)
+    assert err.value.result == result
+
+
+# ----------------------------------------------------------------- Mission -> items
+def test_local_mission_layout() -> None:
+    m = parse_mission(LOCAL_YAML, "<local>")
+    items = mission_to_items(m)
+    rows = [(it.seq, it.command, it.frame, it.current, it.param1, it.param2, it.x, it.y) for it in items]
+    L, M = mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_MISSION
+    assert rows == [
+        (0, SPEED, M, 1, 1.0, 1.5, 0, 0),                   # mission speed, ground speed type
+        (1, WP, L, 0, 0.0, 0.0, 401234, 240000),            # 40.1234 m * 1e4
+        (2, SPEED, M, 0, 1.0, to_f32(1.1), 0, 0),              # own speed for the next leg
+        (3, WP, L, 0, 0.0, 3.0, 300000, 905000),            # acceptance radius 3 m
+        (4, SPEED, M, 0, 1.0, 1.5, 0, 0),                   # back to the mission speed
+        (5, WP, L, 0, 0.0, 0.0, -125000, 602500),
+        (6, SPEED, M, 0, 1.0, to_f32(0.8), 0, 0),
+        (7, WP, L, 0, 0.0, 0.0, 0, 0),
+        (8, SPEED, M, 0, 1.0, to_f32(0.8), 0, 0),              # own speed given again: written again
+        (9, WP, L, 0, 0.0, 0.0, 50000, 50000),
+    ]
+    assert all(it.param3 == -1.0 for it in items if it.command == SPEED)  # throttle unchanged
+    assert all(accept_item(it) == ACC for it in items)
+    assert waypoint_seqs(m) == (1, 3, 5, 7, 9)
+
+
+@pytest.mark.parametrize("text", [LOCAL_YAML, GLOBAL_YAML], ids=["local", "global"])
+def test_items_to_route_inverts_mission_to_items_exactly(text: str) -> None:
+    m = parse_mission(text, "<m>")
+    route = items_to_route(mission_to_items(m), m.home.lat_deg, m.home.lon_deg, default_speed_mps=9.0)
+    # Mission.route() numbers waypoints 0..N-1; the MAVLink items put speed changes in between
+    assert route == dataclasses.replace(m.route(), mission_seq=waypoint_seqs(m))
+
+
+def test_global_items_use_degE7_and_the_flat_earth_map() -> None:
+    m = parse_mission(GLOBAL_YAML, "<g>")
+    items = mission_to_items(m)
+    wps = [it for it in items if it.command == WP]
+    assert [(it.frame, it.x, it.y) for it in wps] == [
+        (mavlink2.MAV_FRAME_GLOBAL_INT, 313004000, 1214003000),
+        (mavlink2.MAV_FRAME_GLOBAL_INT, 313010000, 1214011000),
+        (mavlink2.MAV_FRAME_GLOBAL_INT, 313002123, 1214019000),  # 31.30021234 -> 1e-7 deg resolution
+    ]
+    # at the equator 1e-3 deg of latitude is R_M(0) = a (1 - e^2) = 6335439.327 m times 1.7453293e-5 rad = 110.574276 m
+    one = [item(0, x=10000, y=0)]
+    route = items_to_route(one, 0.0, 0.0, 1.0)
+    assert route.waypoints_ne[0, 0] == pytest.approx(110.574276, abs=1e-6)
+    assert route.waypoints_ne[0, 1] == 0.0
+
+
+def test_items_to_route_speeds_and_defaults() -> None:
+    items = [
+        item(0, mavlink2.MAV_FRAME_LOCAL_NED, x=10000, y=0),                       # default speed
+        item(1, mavlink2.MAV_FRAME_MISSION, SPEED, param1=1.0, param2=2.0, param3=-1.0, x=0, y=0),
+        item(2, mavlink2.MAV_FRAME_LOCAL_NED, x=20000, y=0, param2=4.0),
+        item(3, mavlink2.MAV_FRAME_MISSION, SPEED, param1=1.0, param2=-1.0, param3=50.0, x=0, y=0),
+        item(4, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, x=0, y=0),             # -1: speed unchanged
+    ]
+    route = items_to_route(items, 0.0, 0.0, default_speed_mps=0.75)
+    assert route.speeds_mps == (0.75, 2.0, 2.0)
+    assert route.acceptance_radii_m == (None, 4.0, None)
+    assert route.mission_seq == (0, 2, 4)
+    assert route.waypoints_ne.tolist() == [[1.0, 0.0], [2.0, 0.0], [0.0, 0.0]]
+
+
+@pytest.mark.parametrize("bad, match", [
+    (item(2, command=mavlink2.MAV_CMD_NAV_LOITER_UNLIM), "item 2 .*UNSUPPORTED"),
+    (item(2, frame=mavlink2.MAV_FRAME_GLOBAL), "item 2 .*UNSUPPORTED_FRAME"),
+    (item(2, frame=mavlink2.MAV_FRAME_MISSION, command=SPEED, param1=1.0, param2=0.0, param3=-1.0), "item 2 .*PARAM2"),
+])
+def test_items_to_route_names_the_bad_item(bad: MissionItem, match: str) -> None:
+    items = [item(0), item(1), bad]
+    with pytest.raises(ValueError, match=match):
+        items_to_route(items, 31.3, 121.4, 1.0)
+
+
+def test_items_to_route_needs_a_waypoint() -> None:
+    with pytest.raises(ValueError, match="no NAV_WAYPOINT"):
+        items_to_route([item(0, mavlink2.MAV_FRAME_MISSION, SPEED, param1=1.0, param2=2.0, param3=-1.0)],
+                       0.0, 0.0, 1.0)
+
+
+# ----------------------------------------------------------------- accept_item
+G, R, L = (mavlink2.MAV_FRAME_GLOBAL_INT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink2.MAV_FRAME_LOCAL_NED)
+
+
+@pytest.mark.parametrize("it, expected", [
+    (item(frame=G), ACC),
+    (item(frame=R, param2=5.0, param4=90.0), ACC),
+    (item(frame=L, x=-2**31, y=2**31 - 1), ACC),                      # any int32 in a local frame
+    (item(frame=mavlink2.MAV_FRAME_GLOBAL), mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
+    (item(frame=mavlink2.MAV_FRAME_LOCAL_ENU), mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
+    (item(command=mavlink2.MAV_CMD_NAV_LAND), mavlink2.MAV_MISSION_UNSUPPORTED),
+    (item(mission_type=mavlink2.MAV_MISSION_TYPE_FENCE), mavlink2.MAV_MISSION_UNSUPPORTED),
+    (item(param1=math.nan), mavlink2.MAV_MISSION_INVALID_PARAM1),
+    (item(param1=-1.0), mavlink2.MAV_MISSION_INVALID_PARAM1),
+    (item(param2=-0.5), mavlink2.MAV_MISSION_INVALID_PARAM2),
+    (item(param3=math.inf), mavlink2.MAV_MISSION_INVALID_PARAM3),
+    (item(param4=-math.inf), mavlink2.MAV_MISSION_INVALID_PARAM4),
+    (item(x=900_000_001), mavlink2.MAV_MISSION_INVALID_PARAM5_X),     # 90.0000001 deg
+    (item(y=-1_800_000_001), mavlink2.MAV_MISSION_INVALID_PARAM6_Y),
+    (item(z=math.nan), mavlink2.MAV_MISSION_INVALID_PARAM7),
+    (item(frame=mavlink2.MAV_FRAME_MISSION, command=SPEED, param1=1.0, param2=1.5, param3=-1.0), ACC),
+    (item(frame=G, command=SPEED, param1=0.0, param2=-1.0, param3=40.0), ACC),
+    (item(command=SPEED, param1=2.0, param2=1.5, param3=-1.0), mavlink2.MAV_MISSION_INVALID_PARAM1),
+    (item(command=SPEED, param1=1.0, param2=math.nan, param3=-1.0), mavlink2.MAV_MISSION_INVALID_PARAM2),
+    (item(command=SPEED, param1=1.0, param2=1.0, param3=101.0), mavlink2.MAV_MISSION_INVALID_PARAM3),
+])
+def test_accept_item(it: MissionItem, expected: int) -> None:
+    assert accept_item(it) == expected

@@ -1,0 +1,1 @@
+"""MAVLink transport, mission and command protocols, autopilot adapters."""
