@@ -18,16 +18,34 @@ from uvpilot.models.signals import ActuatorCommand
 M33, D33 = 0.403, 0.0564  # Table 3.1
 
 
-def test_pole_placement_gains_by_hand():
+def test_cascade_gains_by_hand():
     g = heading_gains(HeadingControlParams(omega_n_rad_s=1.0, zeta=0.9, integral_time_s=20.0), M33, D33)
-    assert g.kp == pytest.approx(0.403)
-    assert g.kd == pytest.approx(2 * 0.9 * 1.0 * 0.403 - 0.0564)  # 0.669
+    assert g.omega_r_rad_s == pytest.approx(1.8 - 0.0564 / 0.403)  # 2 zeta wn - d33/m33 = 1.660
+    assert g.k_psi_per_s == pytest.approx(1.0 / 1.8)  # wn^2 / (2 zeta wn)
     assert g.ki == pytest.approx(0.403 / 20.0)
 
 
-def test_kd_never_negative_when_hull_damping_exceeds_the_design():
+def test_inner_gain_never_negative_when_hull_damping_exceeds_the_design():
     g = heading_gains(HeadingControlParams(omega_n_rad_s=0.01, zeta=0.5), M33, D33)
-    assert g.kd == 0.0
+    assert g.omega_r_rad_s == 0.0
+    assert g.k_psi_per_s == pytest.approx(0.01**2 / (0.0564 / 0.403))
+
+
+def test_yaw_rate_stays_within_its_limit_on_a_half_turn_and_the_heading_does_not_loop():
+    r_max = math.radians(20.0)
+    ctrl = HeadingController(HeadingControlParams(max_yaw_rate_rad_s=r_max), M33, D33, max_moment_nm=0.42)
+    ctrl.reset(psi_d_rad=math.pi - 0.01)
+    psi, r, dt = 0.0, 0.0, 0.01
+    r_peak, psi_peak = 0.0, 0.0
+    for _ in range(int(40 / dt)):
+        tau, _ = ctrl.step(dt, math.pi - 0.01, wrap_pi(psi), r)
+        r += dt * (tau - D33 * r) / M33
+        psi += dt * r
+        r_peak, psi_peak = max(r_peak, abs(r)), max(psi_peak, psi)
+    # the reference is limited to r_max; the inner loop overshoots it by a few per cent at most
+    assert r_peak <= 1.05 * r_max
+    assert psi == pytest.approx(math.pi - 0.01, abs=1e-3)  # settled on the commanded heading
+    assert psi_peak < math.pi + 0.2  # no loop: it never turned more than ~11 deg past
 
 
 @pytest.mark.parametrize("psi_deg, psi_d_deg, expected_deg", [(179.0, -179.0, 2.0), (-170.0, 170.0, -20.0),

@@ -1,0 +1,113 @@
+"""One GNC step for a USV: navigation -> guidance -> control.
+
+The same ``GncPipeline`` runs in-process (``uvpilot sim``), behind the daemon with
+the built-in SITL over MAVLink, and with a real autopilot. It is pure: time and
+measurements come in as arguments, commands and diagnostics go out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uvpilot.control.allocation import allocate
+from uvpilot.control.heading import HeadingController
+from uvpilot.control.params import ControlParams
+from uvpilot.control.speed import SpeedController
+from uvpilot.guidance.follower import GuidanceOutput, PathFollower
+from uvpilot.guidance.params import GuidanceParams
+from uvpilot.guidance.route import Route
+from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.vessel import VesselParams
+
+__all__ = ["GncParams", "GncOutput", "GncPipeline"]
+
+
+@dataclass(frozen=True)
+class GncParams:
+    vessel: VesselParams
+    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+    control: ControlParams = field(default_factory=ControlParams)
+
+
+@dataclass(frozen=True)
+class GncOutput:
+    """What one step decided. ``guidance`` is None while no route is being flown."""
+
+    command: ActuatorCommand
+    guidance: GuidanceOutput | None
+    tau_u_n: float
+    tau_r_nm: float
+    nav_valid: bool
+    diag: dict[str, float]
+
+
+class GncPipeline:
+    """Guidance (LOS family) + heading and speed control + allocation.
+
+    ``start(route, nav)`` begins a route from the vehicle's present position;
+    ``step(nav, dt_s)`` returns the command for the next period. A non-finite
+    navigation state holds the last command and flags ``nav_valid = False``.
+    """
+
+    def __init__(self, params: GncParams) -> None:
+        self.params = params
+        v = params.vessel
+        self.follower = PathFollower(params.guidance)
+        self.heading = HeadingController(params.control.heading, v.m33, v.d33, v.max_yaw_moment_nm)
+        p_lo, p_hi = v.propulsion.actuator.bounds
+        self.speed = SpeedController(params.control.speed, v.m11, v.d11, p_lo, p_hi)
+        self._route: Route | None = None
+        self._last = ActuatorCommand.neutral()
+        self._finished = False
+
+    @property
+    def active(self) -> bool:
+        return self._route is not None and not self._finished
+
+    @property
+    def route(self) -> Route | None:
+        return self._route
+
+    def start(self, route: Route, nav: NavState) -> None:
+        """Fly ``route``; the first leg starts where the vehicle is now."""
+        self._route = route
+        self._finished = False
+        self.follower.reset(route, np.array([nav.north_m, nav.east_m]))
+        self.heading.reset()
+        self.speed.reset()
+
+    def stop(self) -> None:
+        """Leave the route (hold): neutral actuators from the next step."""
+        self._route = None
+        self._finished = False
+        self._last = ActuatorCommand.neutral()
+
+    def resume_controllers(self) -> None:
+        """After a gap in the loop (link loss), restart filters so no stale derivative kicks."""
+        self.heading.reset()
+        self.speed.reset()
+
+    def step(self, nav: NavState, dt_s: float) -> GncOutput:
+        if not nav.is_finite():
+            return GncOutput(self._last, None, math.nan, math.nan, False, {"nav_valid": 0.0})
+        if self._route is None or self._finished:
+            self._last = ActuatorCommand.neutral()
+            return GncOutput(self._last, None, 0.0, 0.0, True, {"nav_valid": 1.0})
+
+        pos = np.array([nav.north_m, nav.east_m])
+        vel = np.array([nav.vn_mps, nav.ve_mps])
+        g = self.follower.step(nav.t_s, dt_s, pos, vel, nav.yaw_rad)
+        if g.finished:
+            self._finished = True
+            self._last = ActuatorCommand.neutral()
+            return GncOutput(self._last, g, 0.0, 0.0, True, {"nav_valid": 1.0})
+
+        tau_r, hdiag = self.heading.step(dt_s, g.heading_cmd_rad, nav.yaw_rad, nav.yaw_rate_rad_s)
+        tau_u, sdiag = self.speed.step(dt_s, g.speed_cmd_mps, nav.surge_mps)
+        cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
+        self._last = cmd
+        diag = {"nav_valid": 1.0, **hdiag, **sdiag}
+        return GncOutput(cmd, g, tau_u, tau_r, True, diag)
