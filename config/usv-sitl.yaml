@@ -8,7 +8,7 @@ autopilot: {url: "udpin:127.0.0.1:14550", heartbeat_timeout_s: 3}
 gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5}
 loop: {rate_hz: 50, lockstep: true}
 speed_mps: 1.5               # cruise speed when a mission has no DO_CHANGE_SPEED
-path: hermite
+path: straight               # survey legs; missions uploaded over MAVLink carry no path kind
 guidance:
   law: alos
   lookahead: {min_m: 2, max_m: 6, k_e1: 4, k_e2: 1}
@@ -16,7 +16,7 @@ guidance:
   alos: {k_o: 100, kappa: 2.1, beta_max_deg: 20, beta_min_deg: -20}
   ilos: {sigma: 0.2}
 control:
-  heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5}
-  speed: {bandwidth_rad_s: 1.0, integral_time_s: 10}
+  heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5, max_yaw_rate_deg_s: 45}
+  speed: {bandwidth_rad_s: 1.0, integral_time_s: 3}
 log: {dir: logs}
 state: {dir: state}

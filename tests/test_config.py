@@ -47,12 +47,13 @@ def test_usv_sitl_config():
     assert c.gcs == LinkConfig("udpin:127.0.0.1:14560", 5.0)
     assert (c.rate_hz, c.lockstep, c.default_speed_mps) == (50.0, True, 1.5)
     assert c.guidance == GuidanceParams(
-        law="alos", path="hermite",
+        law="alos", path="straight",
         lookahead=LookaheadParams(time_varying=True, min_m=2.0, max_m=6.0, k_e1=4.0, k_e2=1.0),
         alos=AlosParams(k_o=100.0, kappa=2.1, beta_min_rad=-math.radians(20), beta_max_rad=math.radians(20)),
         ilos=IlosParams(sigma=0.2),
     )
-    assert c.control == ControlParams(HeadingControlParams(1.0, 0.9, math.inf, 0.5), SpeedControlParams(1.0, 10.0))
+    assert c.control == ControlParams(HeadingControlParams(1.0, 0.9, math.inf, 0.5, math.radians(45.0)),
+                                     SpeedControlParams(1.0, 3.0))
     assert (c.log_dir, c.state_dir) == ("logs", "state")
 
 

@@ -13,7 +13,7 @@ angles in degrees in YAML become radians)::
       ilos: {sigma: 0.2}
       min_speed_mps: 0.05       # floor of U in the LOS equations
     control:
-      heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5, max_yaw_rate_deg_s: 20}
+      heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5, max_yaw_rate_deg_s: 45}
       speed: {bandwidth_rad_s: 1.0, integral_time_s: 3}
 
 The path kind (``hermite`` | ``straight``) is a top-level key of the file and

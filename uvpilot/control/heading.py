@@ -10,7 +10,7 @@ The inner loop gives r' = (w_r + d33/m33)(r_ref - r); with w_r = 2 zeta wn - d33
 and K_psi = wn / (2 zeta) the unsaturated heading loop is exactly
 psi'' + 2 zeta wn psi' + wn^2 psi = wn^2 psi_d: the same poles, and the same moment,
 as a PD law with Kp = m33 wn^2 and Kd = 2 zeta wn m33 - d33. Unlike that PD law, the
-yaw rate stays within r_max (the 20 deg/s yaw-rate limit of 3.2.2.3), so after a
+yaw rate stays within r_max (45 deg/s by default, above the U / Delta_min = 43 deg/s the LOS laws of 3.1.4 ask for; 3.2.2.3 uses 20 deg/s for its slower vessel), so after a
 large heading change the hull can brake in time: with the small yaw damping of
 Table 3.1 (d33/m33 = 0.14/s) a saturated PD overshoots past +-pi and loops.
 

@@ -24,7 +24,7 @@ class HeadingControlParams:
     zeta: float = 0.9
     integral_time_s: float = math.inf
     yaw_rate_filter_s: float = 0.5
-    max_yaw_rate_rad_s: float = math.radians(20.0)
+    max_yaw_rate_rad_s: float = math.radians(45.0)  # >= U / Delta_min = 1.5 / 2 rad/s of 3.1.4
 
     def __post_init__(self) -> None:
         if not (self.omega_n_rad_s > 0 and self.zeta > 0 and self.integral_time_s > 0
