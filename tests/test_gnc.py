@@ -1,0 +1,67 @@
+"""The GNC pipeline's contract: what it commands before, during and after a route, and on bad data."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from uvpilot.config import load_vessel
+from uvpilot.gnc import GncParams, GncPipeline
+from uvpilot.guidance.params import GuidanceParams
+from uvpilot.guidance.route import Route
+from uvpilot.models.signals import ActuatorCommand, NavState
+
+
+def nav(t: float = 0.0, n: float = 0.0, e: float = 0.0, yaw: float = 0.0, vn: float = 1.5, ve: float = 0.0) -> NavState:
+    return NavState(t, n, e, 0.0, vn, ve, 0.0, 0.0, 0.0, yaw, 0.0, 0.0, 0.0)
+
+
+@pytest.fixture
+def gnc() -> GncPipeline:
+    return GncPipeline(GncParams(vessel=load_vessel("thesis-3.1"), guidance=GuidanceParams(law="los", path="straight")))
+
+
+def test_neutral_before_any_route(gnc):
+    out = gnc.step(nav(), 0.02)
+    assert out.command == ActuatorCommand.neutral() and out.guidance is None and out.nav_valid
+
+
+def test_route_to_the_east_turns_to_starboard_with_forward_thrust(gnc):
+    gnc.start(Route.simple(np.array([[0.0, 100.0]]), 1.5), nav())
+    out = gnc.step(nav(), 0.02)
+    # heading north, path east: LOS asks for 90 deg, a positive (starboard) yaw moment
+    assert out.guidance is not None and out.guidance.heading_cmd_rad == pytest.approx(math.pi / 2)
+    assert out.command.steering > 0 and out.tau_r_nm > 0
+    # at 1.5 m/s surge the speed loop demands the damping feed-forward d11 U = 3.654 N of 8 N
+    assert out.command.throttle == pytest.approx(2.436 * 1.5 / 8.0, rel=1e-6)
+    # the demand leaves at float32 precision, like the MAVLink field that carries it
+    assert out.command == out.command.wire_rounded()
+
+
+def test_non_finite_navigation_holds_the_last_command_and_is_flagged(gnc):
+    gnc.start(Route.simple(np.array([[0.0, 100.0]]), 1.5), nav())
+    good = gnc.step(nav(), 0.02)
+    bad = gnc.step(dataclasses.replace(nav(0.02), north_m=math.nan), 0.02)
+    assert not bad.nav_valid and bad.diag["nav_valid"] == 0.0
+    assert bad.command == good.command  # hold the last safe command, do not act on NaN
+    again = gnc.step(nav(0.04), 0.02)
+    assert again.nav_valid
+
+
+def test_finishing_the_route_stops_the_actuators(gnc):
+    gnc.start(Route.simple(np.array([[10.0, 0.0]]), 1.5), nav())
+    out = gnc.step(nav(n=9.5), 0.02)  # within the 2 m along-track switching distance of the only waypoint
+    assert out.guidance is not None and out.guidance.finished and out.guidance.reached == (0,)
+    assert out.command == ActuatorCommand.neutral()
+    assert not gnc.active
+    assert gnc.step(nav(n=9.6), 0.02).command == ActuatorCommand.neutral()
+
+
+def test_stop_abandons_the_route(gnc):
+    gnc.start(Route.simple(np.array([[0.0, 100.0]]), 1.5), nav())
+    gnc.step(nav(), 0.02)
+    gnc.stop()
+    assert gnc.route is None and gnc.step(nav(), 0.02).command == ActuatorCommand.neutral()

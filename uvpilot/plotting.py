@@ -1,0 +1,103 @@
+"""Plots of a run like the thesis's figures 3.5-3.8: track vs path, cross-track error,
+heading and steering, sideslip estimate. Uses matplotlib's Agg backend (no display)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from uvpilot.sitl.trace import Trace
+
+if TYPE_CHECKING:
+    from uvpilot.mission import Mission
+
+__all__ = ["plot_run", "plot_mission_run", "sample_path"]
+
+
+def plot_run(trace: Trace, out_png: str | Path, *, path_ne: np.ndarray | None = None,
+             waypoints_ne: np.ndarray | None = None, title: str = "") -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = trace.column("t_s")
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8.5))
+    ax = axes[0, 0]
+    if path_ne is not None:
+        ax.plot(path_ne[:, 1], path_ne[:, 0], "k--", lw=1, label="desired path")
+    if waypoints_ne is not None:
+        ax.plot(waypoints_ne[:, 1], waypoints_ne[:, 0], "ko", ms=4, label="waypoints")
+    ax.plot(trace.column("east_m"), trace.column("north_m"), "b", lw=1.2, label="track")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("path following (cf. Fig. 3.5)")
+
+    ax = axes[0, 1]
+    ax.plot(t, trace.column("xtrack_m"), "b", lw=1)
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("cross-track error [m]")
+    ax.set_title("cross-track error (15) (cf. Fig. 3.6)")
+
+    ax = axes[1, 0]
+    ax.plot(t, np.degrees(np.unwrap(trace.column("psi_rad"))), "b", lw=1, label="heading")
+    psi_d = trace.column("psi_d_rad")
+    ok = np.isfinite(psi_d)
+    if ok.any():
+        ax.plot(t[ok], np.degrees(np.unwrap(psi_d[ok])), "r--", lw=1, label="heading command")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("heading [deg]")
+    ax2 = ax.twinx()
+    ax2.plot(t, trace.column("steering_cmd"), "g", lw=0.6, alpha=0.6, label="steering demand")
+    ax2.set_ylabel("steering demand [-1, 1]")
+    ax2.set_ylim(-1.1, 1.1)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title("heading and steering (cf. Fig. 3.7)")
+
+    ax = axes[1, 1]
+    ax.plot(t, np.degrees(trace.column("beta_hat_rad")), "r", lw=1, label="sideslip estimate")
+    crab = trace.column("crab_rad")
+    if np.isfinite(crab).any():
+        ax.plot(t, np.degrees(crab), "b", lw=0.6, alpha=0.7, label="true crab angle")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("angle [deg]")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("sideslip estimate (cf. Fig. 3.8)")
+
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def sample_path(kind: str, waypoints_ne: np.ndarray, start_ne: tuple[float, float] | None,
+                per_piece: int = 40) -> np.ndarray:
+    """Points along the path the follower flies: start -> waypoints, as ``PathFollower.reset`` builds it."""
+    from uvpilot.guidance.path import make_path
+
+    pts = np.asarray(waypoints_ne, dtype=float).reshape(-1, 2)
+    if start_ne is not None and np.linalg.norm(pts[0] - np.asarray(start_ne)) > 1e-6:
+        pts = np.vstack([np.asarray(start_ne, dtype=float), pts])  # once, at set-up
+    if len(pts) < 2:
+        return pts
+    path = make_path(kind, pts)
+    rhos = np.linspace(0.0, 1.0, per_piece)
+    return np.array([path.point(k, r) for k in range(path.n_pieces) for r in rhos])
+
+
+def plot_mission_run(trace: Trace, mission: Mission, out_png: str | Path) -> Path:
+    """Plot a run of ``mission`` with its planned path drawn under the track."""
+    route = mission.route()
+    start = (mission.sim.start.north_m, mission.sim.start.east_m) if mission.sim is not None else None
+    path = sample_path(mission.guidance.path, route.waypoints_ne, start)
+    return plot_run(trace, out_png, path_ne=path, waypoints_ne=route.waypoints_ne,
+                    title=f"{Path(mission.source).name}: {mission.guidance.law}")

@@ -1,0 +1,1 @@
+"""Simulated vehicles (model + actuators + environment + injected faults), in-process or behind MAVLink."""

@@ -1,0 +1,97 @@
+"""Run a mission in one process, in lockstep, as fast as it can: ``uvpilot sim``.
+
+Each step: the SITL vehicle reports its NavState (float32, as on the wire), the
+GNC pipeline computes the command, the vehicle advances one period under it. This
+is exactly the sequence the MAVLink lockstep runs, so both give the same trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+from uvpilot.config import load_vessel
+from uvpilot.gnc import GncOutput, GncParams, GncPipeline
+from uvpilot.guidance.params import GuidanceParams
+from uvpilot.mission import Mission
+from uvpilot.models.signals import NavState
+from uvpilot.sitl.summary import RunSummary, summarise
+from uvpilot.sitl.trace import Trace
+from uvpilot.sitl.usv import SimulatedUsv, UsvTruth
+
+__all__ = ["SimRun", "run_mission", "trace_row"]
+
+
+@dataclass
+class SimRun:
+    summary: RunSummary
+    trace: Trace
+    reached_at_s: list[tuple[int, float]]
+
+
+def trace_row(truth: UsvTruth, out: GncOutput) -> dict[str, float]:
+    """One Trace row from the vehicle's truth and the GNC's decision for that step."""
+    g = out.guidance
+    row = {
+        "t_s": truth.t_s, "north_m": truth.north_m, "east_m": truth.east_m,
+        "psi_rad": truth.psi_rad, "u_mps": truth.u_mps, "v_mps": truth.v_mps,
+        "r_rad_s": truth.r_rad_s, "crab_rad": truth.crab_rad,
+        "steering_cmd": out.command.steering, "throttle_cmd": out.command.throttle,
+        "rudder": truth.rudder, "rudder_saturated": float(truth.rudder_saturated),
+        "thrust_n": truth.thrust_n, "tau_r_nm": out.tau_r_nm,
+    }
+    if g is not None and not g.finished:
+        row.update({
+            "psi_d_rad": g.heading_cmd_rad, "xtrack_m": g.xtrack_m, "gamma_rad": g.path_angle_rad,
+            "lookahead_m": g.lookahead_m, "beta_hat_rad": g.sideslip_est_rad,
+            "target_index": float(g.target_index),
+        })
+    return row
+
+
+def run_mission(
+    mission: Mission,
+    *,
+    seed: int | None = None,
+    guidance: GuidanceParams | None = None,
+    law: str | None = None,
+    substeps: int = 2,
+) -> SimRun:
+    """Fly ``mission`` in its ``sim:`` world until the last waypoint or ``duration_s``.
+
+    ``guidance`` replaces the mission's guidance parameters, ``law`` only its law.
+    """
+    if mission.sim is None:
+        raise ValueError(f"{mission.source}: the mission has no sim: section to simulate")
+    sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
+    gparams = guidance or mission.guidance
+    if law is not None:
+        gparams = replace(gparams, law=law)
+    vessel = load_vessel(mission.vessel)
+    vehicle = SimulatedUsv(vessel, sim, substeps=substeps)
+    gnc = GncPipeline(GncParams(vessel=vessel, guidance=gparams, control=mission.control))
+    route = mission.route()
+    n_steps = int(math.floor(sim.duration_s * 1000.0 / vehicle.dt_ms + 1e-9))
+    trace = Trace(n_steps + 1)
+    reached: list[tuple[int, float]] = []
+
+    wall0 = time.perf_counter()
+    nav: NavState = vehicle.nav()
+    gnc.start(route, nav)
+    completed = False
+    for _ in range(n_steps):
+        out = gnc.step(nav, vehicle.dt_s)
+        g = out.guidance
+        if g is not None:
+            reached.extend((i, nav.t_s) for i in g.reached)
+        trace.append(trace_row(vehicle.truth(), out))
+        if g is not None and g.finished:
+            completed = True
+            break
+        vehicle.step(out.command)
+        nav = vehicle.nav()
+    wall = time.perf_counter() - wall0
+    summary = summarise(trace, completed=completed, reached=len(reached), total=len(route),
+                        dt_s=vehicle.dt_s, wall_time_s=wall)
+    return SimRun(summary=summary, trace=trace, reached_at_s=reached)

@@ -1,0 +1,313 @@
+"""The built-in SITL as a MAVLink 2 peer: a simulated autopilot on a socket.
+
+It announces itself as MAV_TYPE_SURFACE_BOAT / MAV_AUTOPILOT_GENERIC, streams the
+telemetry an autopilot streams (HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED,
+GLOBAL_POSITION_INT, GPS_GLOBAL_ORIGIN, HOME_POSITION, SERVO_OUTPUT_RAW) and obeys
+COMMAND_LONG (arm/disarm, MAV_CMD_INJECT_FAILURE, MAV_CMD_REQUEST_MESSAGE,
+MAV_CMD_SET_MESSAGE_INTERVAL for the streams) with COMMAND_ACK, and actuator demands
+in SET_ACTUATOR_CONTROL_TARGET (group 0: controls[2] steering, controls[3] throttle).
+
+Two clocks:
+- real time (``speedup``): the world advances every dt/speedup wall seconds with the
+  latest demand held; a demand older than 1 s wall is dropped to neutral.
+- lockstep: the world advances one period only when a demand stamped with the
+  present frame's time (time_usec == time_boot_ms * 1000) arrives while armed; until
+  then the present frame is re-sent every 0.2 s. Nothing advances while disarmed.
+
+This module is synchronous (plain pymavlink): asyncio lives in service/ and mavlink/.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from struct import error as struct_error
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.geo import geodetic_from_ned
+from uvpilot.mission import Home
+from uvpilot.models.signals import ActuatorCommand
+from uvpilot.sitl.fault_commands import fault_from_inject_failure
+from uvpilot.sitl.trace import Trace
+from uvpilot.sitl.usv import SimulatedUsv
+
+__all__ = ["SitlPeer", "SitlStats"]
+
+_RESEND_S = 0.2
+_STALE_DEMAND_S = 1.0
+
+
+@dataclass
+class SitlStats:
+    steps: int = 0
+    rx_packets: int = 0
+    rx_bad: int = 0
+    demands: int = 0
+    stale_demands: int = 0
+    commands: dict[int, int] = field(default_factory=dict)
+
+
+class SitlPeer:
+    """Serve ``vehicle`` on ``conn`` (a pymavlink mavfile) until ``should_stop()`` is true."""
+
+    def __init__(
+        self,
+        conn: Any,
+        vehicle: SimulatedUsv,
+        home: Home,
+        *,
+        lockstep: bool,
+        speedup: float = 1.0,
+        record: Trace | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        if not speedup > 0:
+            raise ValueError("speedup must be > 0")
+        self.conn = conn
+        self.mav = conn.mav
+        self.vehicle = vehicle
+        self.home = home
+        self.lockstep = lockstep
+        self.speedup = speedup
+        self.record = record
+        self.clock = clock
+        self.armed = False
+        self.demand = ActuatorCommand.neutral()
+        self._demand_wall = -math.inf
+        self.stats = SitlStats()
+        self.sysid = conn.mav.srcSystem
+        self.compid = conn.mav.srcComponent
+        # stream periods in simulated seconds (MAV_CMD_SET_MESSAGE_INTERVAL changes them)
+        self.intervals_s: dict[int, float] = {
+            mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.1,
+            mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 0.1,
+            mavlink2.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+        }
+        self._last_sent_sim: dict[int, float] = {}
+
+    # ----------------------------------------------------------------- sending
+    def _send(self, msg: Any) -> None:
+        self.mav.send(msg)
+
+    def send_heartbeat(self) -> None:
+        base = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if self.armed:
+            base |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
+        state = mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
+        self._send(mavlink2.MAVLink_heartbeat_message(
+            mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base, 0, state, 3))
+
+    def send_origin(self) -> None:
+        lat, lon = int(round(self.home.lat_deg * 1e7)), int(round(self.home.lon_deg * 1e7))
+        alt_mm = int(round(self.home.alt_m * 1000))
+        t_us = int(round(self.vehicle.t_s * 1e6))
+        self._send(mavlink2.MAVLink_gps_global_origin_message(lat, lon, alt_mm, t_us))
+        self._send(mavlink2.MAVLink_home_position_message(
+            lat, lon, alt_mm, 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, t_us))
+
+    def send_frame(self) -> None:
+        """The navigation frame of the present step, plus the slower streams that are due."""
+        nav = self.vehicle.nav()
+        t_ms = int(round(nav.t_s * 1000))
+        self._send(mavlink2.MAVLink_local_position_ned_message(
+            t_ms, nav.north_m, nav.east_m, nav.down_m, nav.vn_mps, nav.ve_mps, nav.vd_mps))
+        self._send(mavlink2.MAVLink_attitude_message(
+            t_ms, nav.roll_rad, nav.pitch_rad, nav.yaw_rad,
+            nav.roll_rate_rad_s, nav.pitch_rate_rad_s, nav.yaw_rate_rad_s))
+        for msg_id, period in self.intervals_s.items():
+            if period <= 0:
+                continue
+            last = self._last_sent_sim.get(msg_id)
+            if last is None or nav.t_s - last >= period - 1e-9 or nav.t_s < last:
+                self._last_sent_sim[msg_id] = nav.t_s
+                self._send_stream(msg_id, t_ms)
+
+    def _send_stream(self, msg_id: int, t_ms: int) -> None:
+        v = self.vehicle
+        if msg_id == mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            nav = v.nav()
+            lat, lon = geodetic_from_ned(nav.north_m, nav.east_m, self.home.lat_deg, self.home.lon_deg)
+            hdg = int(round(math.degrees(nav.yaw_rad) % 360.0 * 100)) % 36000
+            self._send(mavlink2.MAVLink_global_position_int_message(
+                t_ms, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)),
+                int(round(self.home.alt_m * 1000)), 0,
+                _i16(nav.vn_mps * 100), _i16(nav.ve_mps * 100), 0, hdg))
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
+            s_lo, s_hi = v.vessel.steering.actuator.bounds
+            p_lo, p_hi = v.vessel.propulsion.actuator.bounds
+            steer = _pwm(v.rudder.output, s_lo, s_hi)
+            thr = _pwm(v.thruster.output, p_lo, p_hi)
+            self._send(mavlink2.MAVLink_servo_output_raw_message(
+                (t_ms * 1000) & 0xFFFFFFFF, 0, steer, 0, thr, 0, 0, 0, 0, 0))
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_SYS_STATUS:
+            sensors = (mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink2.MAV_SYS_STATUS_SENSOR_3D_MAG
+                       | mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
+            health = sensors
+            if any(f.active(v.t_s) for f in v.faults):
+                health &= ~mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+            self._send(mavlink2.MAVLink_sys_status_message(
+                sensors, sensors, health, 0, 12600, -1, -1, 0, 0, 0, 0, 0, 0))
+
+    def _ack(self, command: int, result: int, src_sys: int, src_comp: int) -> None:
+        self._send(mavlink2.MAVLink_command_ack_message(command, result, 0, 0, src_sys, src_comp))
+
+    # --------------------------------------------------------------- receiving
+    def _for_us(self, msg: Any) -> bool:
+        ts = getattr(msg, "target_system", 0)
+        tc = getattr(msg, "target_component", 0)
+        return ts in (0, self.sysid) and tc in (0, self.compid)
+
+    def handle(self, msg: Any) -> bool:
+        """Process one message; True when it was the demand that lets lockstep advance."""
+        mtype = msg.get_type()
+        if mtype == "BAD_DATA":
+            self.stats.rx_bad += 1
+            return False
+        self.stats.rx_packets += 1
+        if mtype == "SET_ACTUATOR_CONTROL_TARGET":
+            if not self._for_us(msg) or msg.group_mlx != 0:
+                return False
+            c = ActuatorCommand(steering=float(msg.controls[2]), throttle=float(msg.controls[3])).clamped()
+            self.stats.demands += 1
+            if self.lockstep:
+                if msg.time_usec != int(round(self.vehicle.t_s * 1e6)):
+                    self.stats.stale_demands += 1
+                    return False
+                self.demand = c
+                return self.armed
+            self.demand = c
+            self._demand_wall = self.clock()
+            return False
+        if mtype == "COMMAND_LONG" and self._for_us(msg):
+            self._command(msg)
+        return False
+
+    def _command(self, msg: Any) -> None:
+        cmd = msg.command
+        self.stats.commands[cmd] = self.stats.commands.get(cmd, 0) + 1
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        ok, denied = mavlink2.MAV_RESULT_ACCEPTED, mavlink2.MAV_RESULT_DENIED
+        if cmd == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM:
+            if params[0] not in (0.0, 1.0):
+                self._ack(cmd, denied, *src)
+                return
+            self.armed = params[0] == 1.0
+            if not self.armed:
+                self.demand = ActuatorCommand.neutral()
+            self._ack(cmd, ok, *src)
+            self.send_heartbeat()
+        elif cmd == mavlink2.MAV_CMD_INJECT_FAILURE:
+            try:
+                actuator, fault = fault_from_inject_failure(params, self.vehicle.t_s)
+            except LookupError:
+                self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
+                return
+            except ValueError:
+                self._ack(cmd, denied, *src)
+                return
+            if fault is None:
+                self.vehicle.clear_faults(actuator)
+            else:
+                self.vehicle.inject_fault(fault)
+            self._ack(cmd, ok, *src)
+        elif cmd == mavlink2.MAV_CMD_REQUEST_MESSAGE:
+            wanted = int(params[0]) if math.isfinite(params[0]) else -1
+            if wanted in (mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, mavlink2.MAVLINK_MSG_ID_HOME_POSITION):
+                self._ack(cmd, ok, *src)
+                self.send_origin()
+            elif wanted in self.intervals_s:
+                self._ack(cmd, ok, *src)
+                self._send_stream(wanted, int(round(self.vehicle.t_s * 1000)))
+            else:
+                self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
+        elif cmd == mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL:
+            wanted = int(params[0]) if math.isfinite(params[0]) else -1
+            interval_us = params[1]
+            if wanted not in self.intervals_s or not math.isfinite(interval_us):
+                self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
+                return
+            self.intervals_s[wanted] = -1.0 if interval_us < 0 else interval_us / 1e6
+            self._ack(cmd, ok, *src)
+        else:
+            self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
+
+    # -------------------------------------------------------------------- loop
+    def _advance(self, cmd: ActuatorCommand) -> None:
+        self.vehicle.step(cmd)
+        self.stats.steps += 1
+        if self.record is not None:
+            self._record_row(cmd)
+
+    def _record_row(self, cmd: ActuatorCommand) -> None:
+        tr = self.vehicle.truth()
+        assert self.record is not None
+        self.record.append({
+            "t_s": tr.t_s, "north_m": tr.north_m, "east_m": tr.east_m, "psi_rad": tr.psi_rad,
+            "u_mps": tr.u_mps, "v_mps": tr.v_mps, "r_rad_s": tr.r_rad_s, "crab_rad": tr.crab_rad,
+            "steering_cmd": cmd.steering, "throttle_cmd": cmd.throttle,
+            "rudder": tr.rudder, "rudder_saturated": float(tr.rudder_saturated), "thrust_n": tr.thrust_n,
+        })
+
+    def _recv(self, timeout_s: float) -> Any | None:
+        try:
+            return self.conn.recv_match(blocking=True, timeout=max(0.0, timeout_s))
+        except (OSError, ValueError, IndexError, KeyError, TypeError, struct_error):
+            # pymavlink may raise on a malformed packet; count it and carry on
+            self.stats.rx_bad += 1
+            return None
+
+    def run(self, should_stop: Callable[[], bool]) -> None:
+        if self.record is not None and len(self.record) == 0:
+            self._record_row(ActuatorCommand.neutral())
+        next_hb = self.clock()
+        next_origin = self.clock()
+        last_frame = -math.inf
+        next_step = self.clock()
+        step_wall = self.vehicle.dt_s / self.speedup
+        self.send_frame()
+        last_frame = self.clock()
+        while not should_stop():
+            now = self.clock()
+            if now >= next_hb:
+                self.send_heartbeat()
+                next_hb = now + 1.0
+            if now >= next_origin:
+                self.send_origin()
+                next_origin = now + 5.0
+            if self.lockstep:
+                if now - last_frame >= _RESEND_S:
+                    self.send_frame()
+                    last_frame = now
+                msg = self._recv(min(_RESEND_S, next_hb - now))
+                if msg is not None and self.handle(msg):
+                    self._advance(self.demand)
+                    self.send_frame()
+                    last_frame = self.clock()
+            else:
+                msg = self._recv(max(0.0, min(next_step, next_hb) - now))
+                if msg is not None:
+                    self.handle(msg)
+                now = self.clock()
+                if now >= next_step:
+                    fresh = now - self._demand_wall <= _STALE_DEMAND_S
+                    cmd = self.demand if (self.armed and fresh) else ActuatorCommand.neutral()
+                    self._advance(cmd)
+                    self.send_frame()
+                    next_step += step_wall
+                    if next_step < now - 1.0:  # fell far behind (suspended): do not sprint to catch up
+                        next_step = now + step_wall
+
+
+def _i16(x: float) -> int:
+    return int(max(-32768, min(32767, round(x))))
+
+
+def _pwm(value: float, lower: float, upper: float) -> int:
+    """1500 us neutral, 1000/2000 us at the lower/upper bound."""
+    frac = value / upper if value >= 0 else -value / lower
+    return int(round(1500 + 500 * max(-1.0, min(1.0, frac))))
+

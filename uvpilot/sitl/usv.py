@@ -1,0 +1,141 @@
+"""A simulated USV: model (1), (3) + actuators (42)-(44) + current (13) + waves (12) + faults (11).
+
+Integrated with fixed-step RK4; every random stream is seeded from the mission
+seed, so the same mission and seed give the same trajectory bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from uvpilot.control.allocation import commanded_positions
+from uvpilot.control.angles import wrap_pi
+from uvpilot.mission import SimSpec
+from uvpilot.models.actuator import Actuator
+from uvpilot.models.current import Current
+from uvpilot.models.faults import FaultSpec
+from uvpilot.models.integrators import rk4_step
+from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.usv import UsvModel
+from uvpilot.models.vessel import VesselParams
+from uvpilot.models.waves import WaveDisturbance
+
+__all__ = ["SimulatedUsv", "UsvTruth"]
+
+
+@dataclass(frozen=True)
+class UsvTruth:
+    """The simulator's true state, for logs and tests (never fed to the GNC)."""
+
+    t_s: float
+    north_m: float
+    east_m: float
+    psi_rad: float
+    u_mps: float
+    v_mps: float
+    r_rad_s: float
+    rudder: float
+    rudder_saturated: bool
+    thrust_n: float
+    current_ne: tuple[float, float]
+    crab_rad: float
+
+
+class SimulatedUsv:
+    """Parameters: the vessel, the mission's ``sim:`` world, and ``substeps`` physics steps per control period."""
+
+    def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2) -> None:
+        if substeps < 1:
+            raise ValueError("substeps must be >= 1")
+        dt_ms = sim.dt_s * 1000.0
+        if abs(dt_ms - round(dt_ms)) > 1e-9:
+            raise ValueError(f"sim dt_s must be a whole number of milliseconds, got {sim.dt_s}")
+        self.vessel = vessel
+        self.sim = sim
+        self.substeps = substeps
+        self.dt_ms = int(round(dt_ms))
+        self.model = UsvModel(vessel)
+        self._faults: list[FaultSpec] = list(sim.faults)
+        self.reset()
+
+    @property
+    def dt_s(self) -> float:
+        return self.dt_ms / 1000.0
+
+    def reset(self) -> None:
+        s = self.sim
+        seeds = np.random.SeedSequence(s.seed).spawn(2)
+        self.current = Current(s.current)
+        self.current.reset(np.random.default_rng(seeds[0]))
+        self.waves = WaveDisturbance(s.waves) if s.waves is not None else None
+        if self.waves is not None:
+            self.waves.reset(np.random.default_rng(seeds[1]))
+        self._make_actuators()
+        st = s.start
+        self.state = np.array([st.north_m, st.east_m, st.heading_rad, st.speed_mps, 0.0, 0.0])
+        self.step_index = 0
+
+    def _make_actuators(self) -> None:
+        rudder_faults = [f for f in self._faults if f.actuator == "rudder"]
+        thrust_faults = [f for f in self._faults if f.actuator == "thrust"]
+        self.rudder = Actuator(self.vessel.steering.actuator, rudder_faults, name="rudder")
+        self.thruster = Actuator(self.vessel.propulsion.actuator, thrust_faults, name="thrust")
+
+    @property
+    def t_s(self) -> float:
+        return self.step_index * self.dt_ms / 1000.0
+
+    @property
+    def faults(self) -> tuple[FaultSpec, ...]:
+        return tuple(self._faults)
+
+    def inject_fault(self, fault: FaultSpec) -> None:
+        """Add a fault at run time (MAV_CMD_INJECT_FAILURE); faults already active are kept."""
+        self._faults.append(fault)
+        (self.rudder if fault.actuator == "rudder" else self.thruster).add_fault(fault)
+
+    def clear_faults(self, actuator: str) -> None:
+        """Repair one actuator: remove its scheduled and injected faults."""
+        self._faults = [f for f in self._faults if f.actuator != actuator]
+        (self.rudder if actuator == "rudder" else self.thruster).clear_faults()
+
+    def step(self, cmd: ActuatorCommand) -> None:
+        """Advance one control period with ``cmd`` held (zero-order hold)."""
+        steer_cmd, thrust_cmd = commanded_positions(self.vessel, cmd)
+        h = self.dt_s / self.substeps
+        k_per = self.vessel.steering.moment_per_unit
+        for i in range(self.substeps):
+            t = self.t_s + i * h
+            steer = self.rudder.step(steer_cmd, t, h)
+            thrust = self.thruster.step(thrust_cmd, t, h)
+            self.current.step(h)
+            tau_env = self.waves.step(h) if self.waves is not None else np.zeros(3)
+            tau = np.array([thrust, 0.0, k_per * steer]) + tau_env
+            vc = self.current.velocity_ne()
+            self.state = rk4_step(lambda x: self.model.derivatives(x, tau, vc), self.state, h)
+        self.state[2] = wrap_pi(float(self.state[2]))
+        self.step_index += 1
+
+    def nav(self) -> NavState:
+        """What the sensors report, at MAVLink float32 precision."""
+        n, e, psi, u, v, r = (float(x) for x in self.state)
+        c, s = math.cos(psi), math.sin(psi)
+        return NavState(
+            t_s=self.t_s, north_m=n, east_m=e, down_m=0.0,
+            vn_mps=c * u - s * v, ve_mps=s * u + c * v, vd_mps=0.0,
+            roll_rad=0.0, pitch_rad=0.0, yaw_rad=wrap_pi(psi),
+            roll_rate_rad_s=0.0, pitch_rate_rad_s=0.0, yaw_rate_rad_s=r,
+        ).wire_rounded()
+
+    def truth(self) -> UsvTruth:
+        n, e, psi, u, v, r = (float(x) for x in self.state)
+        vc = self.current.velocity_ne()
+        return UsvTruth(
+            t_s=self.t_s, north_m=n, east_m=e, psi_rad=psi, u_mps=u, v_mps=v, r_rad_s=r,
+            rudder=self.rudder.output, rudder_saturated=bool(self.rudder.saturated),
+            thrust_n=self.thruster.output, current_ne=(float(vc[0]), float(vc[1])),
+            crab_rad=math.atan2(v, u) if abs(u) + abs(v) > 1e-9 else 0.0,
+        )
