@@ -1,0 +1,163 @@
+"""End to end over real loopback sockets: SITL process + daemon process + a ground-station client.
+
+These fly whole missions, so they are marked slow (they still run in CI).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import random
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.mavlink.gcs_client import upload_mission
+from uvpilot.mavlink.mission_items import mission_to_items, waypoint_seqs
+from uvpilot.mavlink.transport import open_endpoint
+from uvpilot.mission import load_mission
+from uvpilot.service.ground_station import MissionProgress, _announce_and_wait, start_mission, watch_mission
+from uvpilot.sitl.inprocess import run_mission
+from uvpilot.sitl.trace import Trace
+
+pytestmark = [pytest.mark.slow, pytest.mark.asyncio]
+ROOT = Path(__file__).resolve().parents[1]
+
+
+async def _gcs(url: str):  # type: ignore[no-untyped-def]
+    ep = await open_endpoint(url, source_system=255, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
+    assert await _announce_and_wait(ep, 1, timeout_s=20.0) is not None, "no HEARTBEAT from the daemon"
+    return ep
+
+
+def _compare_with_in_process(mission_path: Path, sitl_csv: Path) -> float:
+    """Largest position/heading difference between the MAVLink run's truth and the in-process run."""
+    over = Trace.read_csv(sitl_csv)
+    local = run_mission(load_mission(mission_path)).trace
+    n = min(len(over), len(local))
+    assert n > 1000 and abs(len(over) - len(local)) <= 1, (len(over), len(local))
+    assert np.array_equal(over.column("t_s")[:n], local.column("t_s")[:n])
+    return max(float(np.max(np.abs(over.column(c)[:n] - local.column(c)[:n])))
+               for c in ("north_m", "east_m", "psi_rad", "u_mps", "v_mps", "r_rad_s"))
+
+
+async def test_lockstep_mission_over_mavlink_equals_the_in_process_run(make_stack, tmp_path):
+    mpath = ROOT / "missions/thesis/alos-scenario1.yaml"
+    mission = load_mission(mpath)
+    stack = make_stack(mpath, lockstep=True, path="hermite")
+    ep = await _gcs(stack.gcs_url)
+    try:
+        items = mission_to_items(mission)
+        assert await upload_mission(ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+        assert await start_mission(ep, 1)
+        progress = await watch_mission(ep, MissionProgress(len(items)), wall_timeout_s=90.0)
+    finally:
+        ep.close()
+    assert progress.completed, stack.logs()
+    assert progress.reached == list(waypoint_seqs(mission))  # MISSION_ITEM_REACHED for items 1..4, in order
+    assert any(abs(x) > 0.05 for x in progress.xtrack_samples)  # NAV_CONTROLLER_OUTPUT carries xtrack_error
+    assert any("mission complete" in t for t in progress.statustext)
+    sitl_rc, daemon_rc = stack.stop()
+    assert (sitl_rc, daemon_rc) == (0, 0), stack.logs()  # SIGTERM shuts both down cleanly
+    # same mission, same seed: the lockstep MAVLink run is the in-process run, to the last bit
+    assert _compare_with_in_process(mpath, tmp_path / "sitl/sitl-truth.csv") == 0.0
+    # the daemon's ground-station .tlog is readable by the standard MAVLink tool
+    tlog = next((tmp_path / "daemon").glob("*-gcs.tlog"))
+    dump = subprocess.run([sys.executable, str(Path(sys.executable).parent / "mavlogdump.py"),
+                           "--types", "HEARTBEAT,MISSION_ITEM_REACHED", str(tlog)],
+                          capture_output=True, text=True, timeout=60)
+    assert dump.returncode == 0 and "MISSION_ITEM_REACHED" in dump.stdout and "HEARTBEAT" in dump.stdout
+
+
+async def test_cli_upload_of_a_global_frame_survey_completes_and_matches_in_process(make_stack, tmp_path):
+    mpath = ROOT / "missions/lake-survey.yaml"
+    stack = make_stack(mpath, lockstep=True, path="straight")
+    ep = await _gcs(stack.gcs_url)  # a second ground station, watching
+    try:
+        upload = await asyncio.create_subprocess_exec(
+            sys.executable, "-m", "uvpilot.cli", "mission", "upload", str(mpath), "--connect", stack.gcs_url,
+            "--start", stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.STDOUT, cwd=ROOT)
+        out, _ = await asyncio.wait_for(upload.communicate(), timeout=60)
+        assert upload.returncode == 0, out.decode()
+        assert "uploaded 11 items" in out.decode() and "mission started" in out.decode()
+        progress = await watch_mission(ep, MissionProgress(11), wall_timeout_s=120.0)
+    finally:
+        ep.close()
+    assert progress.completed, stack.logs()
+    assert progress.reached == list(range(1, 11))
+    assert stack.stop() == (0, 0)
+    assert _compare_with_in_process(mpath, tmp_path / "sitl/sitl-truth.csv") == 0.0
+
+
+async def test_autopilot_link_loss_stops_thrust_says_so_and_resumes(make_stack, tmp_path):
+    mpath = ROOT / "missions/lake-survey.yaml"
+    stack = make_stack(mpath, lockstep=False, speedup=1.0, heartbeat_timeout_s=1.0)
+    ep = await _gcs(stack.gcs_url)
+    garbage = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        items = mission_to_items(load_mission(mpath))
+        assert await upload_mission(ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+        assert await start_mission(ep, 1)
+        rng = random.Random(5)
+        for _ in range(200):  # hostile bytes at the ground-station port mid-mission
+            garbage.sendto(bytes(rng.randrange(256) for _ in range(rng.randrange(1, 300))),
+                           ("127.0.0.1", stack.gcs_port))
+        await asyncio.sleep(2.0)
+        stack.suspend_sitl()
+        t_suspend = time.time()
+        lost = await _wait_statustext(ep, "autopilot link lost", 4.0)
+        t_lost = time.time()
+        assert lost, stack.logs()
+        assert t_lost - t_suspend < 1.0 + 1.5  # timeout 1 s, monitor period 0.1 s, heartbeat period 1 s
+        hb = await _wait_msg(ep, "HEARTBEAT", 2.0)
+        assert hb is not None and hb.system_status == mavlink2.MAV_STATE_CRITICAL
+        await asyncio.sleep(1.5)
+        t_resume = time.time()
+        stack.resume_sitl()
+        assert await _wait_statustext(ep, "autopilot link regained", 4.0), stack.logs()
+        mc = await _wait_msg(ep, "MISSION_CURRENT", 3.0)
+        assert mc is not None and mc.mission_state == mavlink2.MISSION_STATE_ACTIVE
+        await asyncio.sleep(1.0)
+    finally:
+        garbage.close()
+        ep.close()
+    assert stack.daemon is not None and stack.daemon.poll() is None, "the daemon died"
+    assert stack.stop()[1] == 0
+    # from the moment it declared the link lost until the SITL came back, no thrust was demanded
+    throttles = _demands(next((tmp_path / "daemon").glob("*-autopilot.tlog")))
+    during = [th for t, th in throttles if t_lost <= t <= t_resume]
+    before = [th for t, th in throttles if t < t_suspend]
+    assert during and all(th == 0.0 for th in during)
+    assert max(before) > 0.1  # it was driving before
+
+
+def _demands(tlog: Path) -> list[tuple[float, float]]:
+    conn = mavutil.mavlink_connection(str(tlog), dialect="common")
+    out = []
+    while (m := conn.recv_match(type="SET_ACTUATOR_CONTROL_TARGET")) is not None:
+        out.append((m._timestamp, float(m.controls[3])))
+    return out
+
+
+async def _wait_msg(ep, mtype: str, timeout_s: float):  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        m = await ep.recv(timeout_s=max(0.01, deadline - time.monotonic()))
+        if m is not None and m.get_type() == mtype:
+            return m
+    return None
+
+
+async def _wait_statustext(ep, text: str, timeout_s: float) -> bool:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        m = await _wait_msg(ep, "STATUSTEXT", deadline - time.monotonic())
+        if m is not None and text in (m.text if isinstance(m.text, str) else m.text.decode()):
+            return True
+    return False

@@ -1,0 +1,232 @@
+"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload, demo, plot."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import logging
+import os
+import signal
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from uvpilot.errors import MissionError, UvpilotError
+
+__all__ = ["main"]
+
+EXIT_OK = 0
+EXIT_MISSION_INCOMPLETE = 1
+EXIT_USAGE = 2
+
+
+def _cmd_sim(args: argparse.Namespace) -> int:
+    from uvpilot.mission import load_mission
+    from uvpilot.sitl.inprocess import run_mission
+
+    mission = load_mission(args.mission)
+    run = run_mission(mission, seed=args.seed, law=args.guidance)
+    s = run.summary
+    if args.log:
+        d = Path(args.log)
+        run.trace.write_csv(d / f"{Path(args.mission).stem}-gnc.csv")
+        from uvpilot.mavlink.trace_tlog import write_trace_tlog
+
+        write_trace_tlog(run.trace, d / f"{Path(args.mission).stem}.tlog")
+    if args.plot:
+        from uvpilot.plotting import plot_mission_run
+
+        plot_mission_run(run.trace, mission, args.plot)
+    if args.json:
+        print(json.dumps(s.as_dict()))
+    else:
+        print(f"{mission.source}: {'completed' if s.completed else 'NOT completed'}: "
+              f"{s.waypoints_reached}/{s.waypoints_total} waypoints in {s.sim_time_s:.1f} s simulated "
+              f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
+              f"cross-track RMS {s.xtrack_rms_m:.3f} m, max {s.xtrack_max_m:.3f} m; "
+              f"rudder saturated {s.rudder_saturated_s:.1f} s; final sideslip estimate "
+              f"{s.sideslip_est_final_rad:.4f} rad")
+    return EXIT_OK if s.completed else EXIT_MISSION_INCOMPLETE
+
+
+def _cmd_sitl(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MAVLINK20", "1")  # this process speaks MAVLink 2 only
+    from pymavlink import mavutil
+
+    from uvpilot.config import load_vessel
+    from uvpilot.mission import load_mission
+    from uvpilot.sitl.mavlink_peer import SitlPeer
+    from uvpilot.sitl.trace import Trace
+    from uvpilot.sitl.usv import SimulatedUsv
+
+    if args.vehicle != "usv":
+        raise MissionError(f"vehicle {args.vehicle!r} is not simulated yet (usv is)", field="--vehicle")
+    mission = load_mission(args.mission_sim)
+    if mission.sim is None:
+        raise MissionError("the mission has no sim: section to build the world from", file=mission.source,
+                           field="sim")
+    mavutil.set_dialect("common")
+    conn = mavutil.mavlink_connection(args.connect, source_system=args.system_id, source_component=1,
+                                      dialect="common")
+    vehicle = SimulatedUsv(load_vessel(mission.vessel), mission.sim)
+    record = Trace() if args.log else None
+    peer = SitlPeer(conn, vehicle, mission.home, lockstep=args.lockstep, speedup=args.speedup, record=record)
+    stopping = {"flag": False}
+
+    def _stop(_sig: int, _frm: object) -> None:
+        stopping["flag"] = True
+
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    logging.getLogger("uvpilot.sitl").info("SITL usv on %s (%s)", args.connect,
+                                           "lockstep" if args.lockstep else f"x{args.speedup:g}")
+    try:
+        peer.run(lambda: stopping["flag"])
+    finally:
+        if record is not None:
+            record.write_csv(Path(args.log) / "sitl-truth.csv")
+        conn.close()
+    st = peer.stats
+    print(json.dumps({"steps": st.steps, "rx_packets": st.rx_packets, "rx_bad": st.rx_bad,
+                      "demands": st.demands, "stale_demands": st.stale_demands,
+                      "sim_time_s": vehicle.t_s}), file=sys.stderr)
+    return EXIT_OK
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from uvpilot.config import load_config, load_vessel
+    from uvpilot.service.daemon import Daemon, install_signal_handlers
+
+    cfg = load_config(args.config).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs,
+                                                   log_dir=args.log_dir)
+    daemon = Daemon(cfg, load_vessel(cfg.vessel))
+
+    async def _main() -> int:
+        install_signal_handlers(daemon)
+        return await daemon.run()
+
+    return asyncio.run(_main())
+
+
+def _cmd_mission_validate(args: argparse.Namespace) -> int:
+    from uvpilot.mission import load_mission
+
+    m = load_mission(args.file)
+    print(f"{args.file}: ok: {m.vehicle} {m.vessel}, {len(m.waypoints)} waypoints ({m.frame} frame), "
+          f"{m.guidance.law} on a {m.guidance.path} path at {m.speed_mps:g} m/s"
+          + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
+    return EXIT_OK
+
+
+def _cmd_mission_upload(args: argparse.Namespace) -> int:
+    from uvpilot.mission import load_mission
+    from uvpilot.service.ground_station import upload_and_start
+
+    mission = load_mission(args.file)
+    return asyncio.run(upload_and_start(mission, args.connect, target_system=args.target_system,
+                                        start=args.start, timeout_s=args.timeout))
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from uvpilot.service.demo import run_demo
+
+    return run_demo(mission_path=args.mission, config_path=args.config, out_dir=args.out,
+                    wall_timeout_s=args.timeout)
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from uvpilot.plotting import plot_run
+    from uvpilot.sitl.trace import Trace
+
+    trace = Trace.read_csv(args.csv)
+    if args.mission:
+        from uvpilot.mission import load_mission
+
+        from uvpilot.plotting import plot_mission_run
+
+        plot_mission_run(trace, load_mission(args.mission), args.out)
+    else:
+        plot_run(trace, args.out, title=Path(args.csv).name)
+    print(args.out)
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="uvpilot", description=__doc__)
+    p.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("sim", help="run a mission in-process, in lockstep, as fast as possible")
+    s.add_argument("mission")
+    s.add_argument("--guidance", choices=("los", "ilos", "alos"), help="override the mission's guidance law")
+    s.add_argument("--seed", type=int, help="override the sim seed")
+    s.add_argument("--json", action="store_true", help="print one JSON object with the run's figures")
+    s.add_argument("--plot", metavar="FILE.png")
+    s.add_argument("--log", metavar="DIR", help="write the GNC CSV and a .tlog here")
+    s.set_defaults(func=_cmd_sim)
+
+    s = sub.add_parser("sitl", help="the simulated autopilot, a MAVLink 2 peer")
+    s.add_argument("--vehicle", default="usv")
+    s.add_argument("--mission-sim", required=True, metavar="MISSION", help="mission whose sim: section is the world")
+    s.add_argument("--connect", required=True, metavar="URL", help="pymavlink URL, e.g. udpout:127.0.0.1:14550")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--speedup", type=float, default=1.0, help="real-time factor (default 1)")
+    g.add_argument("--lockstep", action="store_true", help="advance only when the demand for a frame arrives")
+    s.add_argument("--system-id", type=int, default=1)
+    s.add_argument("--log", metavar="DIR", help="write the true trajectory (sitl-truth.csv) here on exit")
+    s.set_defaults(func=_cmd_sitl)
+
+    s = sub.add_parser("run", help="the companion-computer daemon")
+    s.add_argument("--config", required=True)
+    s.add_argument("--autopilot", metavar="URL", help="override the config's autopilot URL")
+    s.add_argument("--gcs", metavar="URL", help="override the config's ground-station URL")
+    s.add_argument("--log-dir", metavar="DIR", help="override the config's log directory")
+    s.set_defaults(func=_cmd_run)
+
+    m = sub.add_parser("mission", help="validate or upload a mission file").add_subparsers(dest="mission_cmd",
+                                                                                          required=True)
+    s = m.add_parser("validate", help="exit 0 for a valid file, else print FILE:LINE: what is wrong")
+    s.add_argument("file")
+    s.set_defaults(func=_cmd_mission_validate)
+    s = m.add_parser("upload", help="upload a mission over MAVLink (mission protocol) and optionally start it")
+    s.add_argument("file")
+    s.add_argument("--connect", required=True, metavar="URL", help="the daemon's ground-station URL, e.g. udpout:127.0.0.1:14560")
+    s.add_argument("--target-system", type=int, default=1)
+    s.add_argument("--start", action="store_true", help="arm and start the mission after the upload")
+    s.add_argument("--timeout", type=float, default=10.0)
+    s.set_defaults(func=_cmd_mission_upload)
+
+    s = sub.add_parser("demo", help="SITL + daemon + upload of the lake survey on loopback")
+    s.add_argument("--mission", default="missions/lake-survey.yaml")
+    s.add_argument("--config", default="config/usv-sitl.yaml")
+    s.add_argument("--out", default="demo-output")
+    s.add_argument("--timeout", type=float, default=300.0, help="wall-clock limit, s")
+    s.set_defaults(func=_cmd_demo)
+
+    s = sub.add_parser("plot", help="plot a GNC CSV log")
+    s.add_argument("csv")
+    s.add_argument("--out", required=True, metavar="FILE.png")
+    s.add_argument("--mission", help="draw this mission's path too")
+    s.set_defaults(func=_cmd_plot)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s", stream=sys.stderr)
+    try:
+        return int(args.func(args))
+    except MissionError as exc:  # includes ConfigError: FILE:LINE: field: what is wrong
+        print(f"uvpilot: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except (UvpilotError, OSError) as exc:
+        print(f"uvpilot: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

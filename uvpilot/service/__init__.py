@@ -1,0 +1,1 @@
+"""The asyncio daemon: autopilot and ground-station links, GNC loop timing, failsafes, logs."""

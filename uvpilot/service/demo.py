@@ -1,0 +1,168 @@
+"""``make demo``: the lake survey flown over MAVLink on loopback, end to end.
+
+Starts the built-in SITL (lockstep, so faster than real time and deterministic) and
+the daemon as separate processes on 127.0.0.1, uploads ``missions/lake-survey.yaml``
+through the mission protocol as a ground station would, arms and starts it, prints
+progress (waypoint k of n, cross-track error), then prints a summary, writes a plot,
+and stops every process it started. Exit 0 only if the mission completed.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import socket
+import subprocess
+import sys
+import time
+from contextlib import ExitStack
+from pathlib import Path
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.mavlink.gcs_client import upload_mission
+from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.transport import open_endpoint
+from uvpilot.mission import Mission, load_mission
+from uvpilot.service.ground_station import (GCS_SYSTEM_ID, MissionProgress, _announce_and_wait, start_mission,
+                                            watch_mission)
+from uvpilot.sitl.trace import Trace
+
+__all__ = ["run_demo", "free_udp_ports", "stop_process"]
+
+
+def free_udp_ports(n: int) -> list[int]:
+    """Ports the kernel says are free on 127.0.0.1 now (held together so they differ)."""
+    socks = []
+    try:
+        for _ in range(n):
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            s.bind(("127.0.0.1", 0))
+            socks.append(s)
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+def stop_process(p: subprocess.Popen, timeout_s: float = 5.0) -> int | None:  # type: ignore[type-arg]
+    """SIGTERM, then SIGKILL if it does not exit in time; returns the exit code."""
+    if p.poll() is None:
+        p.terminate()
+        try:
+            p.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(timeout_s)
+    return p.returncode
+
+
+def _uvpilot(*args: str) -> list[str]:
+    return [sys.executable, "-m", "uvpilot.cli", *args]
+
+
+async def _fly(mission: Mission, gcs_port: int, wall_timeout_s: float) -> MissionProgress:
+    ep = await open_endpoint(f"udpout:127.0.0.1:{gcs_port}", source_system=GCS_SYSTEM_ID,
+                             source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER, name="demo-gcs")
+    hb_task: asyncio.Task[None] | None = None
+    try:
+        if await _announce_and_wait(ep, 1, timeout_s=15.0) is None:
+            raise RuntimeError("the daemon sent no HEARTBEAT within 15 s")
+
+        async def heartbeats() -> None:
+            while True:
+                ep.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID,
+                                                           0, 0, mavlink2.MAV_STATE_ACTIVE, 3))
+                await asyncio.sleep(1.0)
+
+        hb_task = asyncio.create_task(heartbeats(), name="demo-gcs-heartbeat")
+        items = mission_to_items(mission)
+        result = await upload_mission(ep, items, 1, 1, timeout_s=10.0)
+        if result != mavlink2.MAV_MISSION_ACCEPTED:
+            raise RuntimeError(f"mission upload refused: MAV_MISSION_RESULT {result}")
+        n_wp = sum(1 for it in items if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT)
+        wp_seqs = [it.seq for it in items if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT]
+        print(f"demo: uploaded {len(items)} mission items ({n_wp} waypoints) over MAVLink")
+        if not await start_mission(ep, 1):
+            raise RuntimeError("the vehicle refused to arm or start")
+        print("demo: armed, mission started")
+        progress = MissionProgress(total_items=len(items))
+
+        def show(p: MissionProgress) -> None:
+            k = sum(1 for s in p.reached if s in wp_seqs)
+            print(f"  t_sim {p.sim_time_s:7.1f} s   waypoint {min(k + 1, n_wp)} of {n_wp}   "
+                  f"cross-track {p.xtrack_m:+7.2f} m", flush=True)
+
+        sim_limit = mission.sim.duration_s if mission.sim is not None else math.inf
+        return await watch_mission(ep, progress, wall_timeout_s=wall_timeout_s, sim_timeout_s=sim_limit,
+                                   on_update=show)
+    finally:
+        if hb_task is not None:
+            hb_task.cancel()
+            await asyncio.gather(hb_task, return_exceptions=True)
+        ep.close()
+
+
+def run_demo(*, mission_path: str, config_path: str, out_dir: str, wall_timeout_s: float) -> int:
+    mission = load_mission(mission_path)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ap_port, gcs_port = free_udp_ports(2)
+    print(f"demo: {mission_path} on 127.0.0.1 (autopilot link :{ap_port}, ground station :{gcs_port})")
+    if mission.sim is not None:
+        cur = mission.sim.current
+        print(f"demo: current {cur.speed_mps:g} m/s towards {math.degrees(cur.direction_rad):g} deg; faults: "
+              + ", ".join(f"{f.actuator} {f.kind} {f.value if f.value is not None else ''} "
+                          f"{f.start_s:g}-{f.end_s:g} s" for f in mission.sim.faults))
+    t0 = time.monotonic()
+    with ExitStack() as stack:
+        daemon_log = stack.enter_context((out / "daemon.stderr").open("w"))
+        sitl_log = stack.enter_context((out / "sitl.stderr").open("w"))
+        daemon = subprocess.Popen(_uvpilot("run", "--config", config_path,
+                                           "--autopilot", f"udpin:127.0.0.1:{ap_port}",
+                                           "--gcs", f"udpin:127.0.0.1:{gcs_port}",
+                                           "--log-dir", str(out / "daemon")),
+                                  stdout=daemon_log, stderr=subprocess.STDOUT)
+        stack.callback(stop_process, daemon)
+        sitl = subprocess.Popen(_uvpilot("sitl", "--vehicle", "usv", "--mission-sim", mission_path,
+                                         "--connect", f"udpout:127.0.0.1:{ap_port}", "--lockstep",
+                                         "--log", str(out / "sitl")),
+                                stdout=sitl_log, stderr=subprocess.STDOUT)
+        stack.callback(stop_process, sitl)
+        try:
+            progress = asyncio.run(_fly(mission, gcs_port, wall_timeout_s))
+        except (RuntimeError, OSError) as exc:
+            print(f"demo: failed: {exc} (see {out}/daemon.stderr and sitl.stderr)")
+            return 1
+    wall = time.monotonic() - t0
+    return _report(mission, out, progress, wall)
+
+
+def _report(mission: Mission, out: Path, progress: MissionProgress, wall_s: float) -> int:
+    from uvpilot.plotting import plot_mission_run
+
+    csvs = sorted((out / "daemon").glob("*-gnc.csv"))
+    n_wp = len(mission.waypoints)
+    print(f"demo: {'COMPLETED' if progress.completed else 'NOT completed'}: "
+          f"{len(progress.reached)} mission items reached, {progress.sim_time_s:.1f} s simulated in {wall_s:.1f} s "
+          f"wall (x{progress.sim_time_s / max(wall_s, 1e-9):.1f} real time)")
+    if csvs:
+        tr = Trace.read_csv(csvs[-1])
+        x = tr.column("xtrack_m")
+        x = x[np.isfinite(x)]
+        t = tr.column("t_s")
+        dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+        sat = float(np.nansum(tr.column("rudder_saturated")) * dt)
+        beta = tr.column("beta_hat_rad")
+        beta = beta[np.isfinite(beta)]
+        if x.size:
+            print(f"demo: {n_wp} waypoints; cross-track RMS {np.sqrt(np.mean(x * x)):.3f} m, "
+                  f"max {np.max(np.abs(x)):.3f} m; steering demand at its limit {sat:.1f} s; "
+                  f"final sideslip estimate {math.degrees(beta[-1]) if beta.size else 0.0:.2f} deg")
+        png = out / "lake-survey.png"
+        plot_mission_run(tr, mission, png)
+        print(f"demo: plot {png}; logs in {out}/daemon (.tlog, GNC CSV) and {out}/sitl")
+    for line in progress.statustext[-5:]:
+        print(f"demo: vehicle said: {line}")
+    return 0 if progress.completed else 1

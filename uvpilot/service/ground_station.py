@@ -1,0 +1,140 @@
+"""A small ground-station client: upload a mission, arm, start, and watch it fly.
+
+Used by ``uvpilot mission upload`` and by the demo. It talks to the daemon exactly
+as QGroundControl or MAVProxy would: mission protocol, COMMAND_LONG with
+COMMAND_ACK, and the telemetry the vehicle streams.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable, TextIO
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.mavlink.gcs_client import command_long, upload_mission, wait_heartbeat
+from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
+from uvpilot.mission import Mission
+
+__all__ = ["MissionProgress", "upload_and_start", "start_mission", "watch_mission", "GCS_SYSTEM_ID"]
+
+GCS_SYSTEM_ID = 255
+_RESULT_NAMES = {v: k for k, v in vars(mavlink2).items() if k.startswith("MAV_RESULT_") and isinstance(v, int)}
+_MISSION_RESULT_NAMES = {v: k for k, v in vars(mavlink2).items()
+                         if k.startswith("MAV_MISSION_") and isinstance(v, int) and k != "MAV_MISSION_TYPE_ALL"
+                         and not k.startswith("MAV_MISSION_TYPE")}
+
+
+@dataclass
+class MissionProgress:
+    """What a ground station saw of a mission."""
+
+    total_items: int
+    reached: list[int] = field(default_factory=list)
+    current_seq: int = 0
+    completed: bool = False
+    xtrack_m: float = math.nan
+    xtrack_samples: list[float] = field(default_factory=list)
+    sim_time_s: float = 0.0
+    statustext: list[str] = field(default_factory=list)
+
+
+async def start_mission(ep: MavlinkEndpoint, target_system: int, out: TextIO = sys.stdout) -> bool:
+    """Arm, then MAV_CMD_MISSION_START; say what was refused."""
+    for cmd, params, what in (
+        (mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, (1, 0, 0, 0, 0, 0, 0), "arm"),
+        (mavlink2.MAV_CMD_MISSION_START, (0, 0, 0, 0, 0, 0, 0), "mission start"),
+    ):
+        result = await _command_retrying(ep, target_system, cmd, params)
+        if result != mavlink2.MAV_RESULT_ACCEPTED:
+            print(f"{what}: refused ({_RESULT_NAMES.get(result, result)})", file=out)
+            return False
+    return True
+
+
+async def _command_retrying(ep: MavlinkEndpoint, target_system: int, cmd: int, params: tuple[float, ...],
+                            attempts: int = 10) -> int:
+    """TEMPORARILY_REJECTED (e.g. no navigation yet) is retried for a few seconds."""
+    result = mavlink2.MAV_RESULT_FAILED
+    for _ in range(attempts):
+        result = await command_long(ep, target_system, 1, cmd, params, timeout_s=0.5, retries=3)
+        if result != mavlink2.MAV_RESULT_TEMPORARILY_REJECTED:
+            return result
+        await asyncio.sleep(0.5)
+    return result
+
+
+async def watch_mission(ep: MavlinkEndpoint, progress: MissionProgress, *, wall_timeout_s: float,
+                        sim_timeout_s: float = math.inf,
+                        on_update: Callable[[MissionProgress], None] | None = None) -> MissionProgress:
+    """Follow MISSION_CURRENT / MISSION_ITEM_REACHED / NAV_CONTROLLER_OUTPUT until complete or timeout."""
+    deadline = time.monotonic() + wall_timeout_s
+    next_update = 0.0
+    while time.monotonic() < deadline and not progress.completed and progress.sim_time_s <= sim_timeout_s:
+        msg = await ep.recv(timeout_s=0.5)
+        if msg is None:
+            continue
+        t = msg.get_type()
+        if t == "MISSION_ITEM_REACHED":
+            if msg.seq not in progress.reached:
+                progress.reached.append(msg.seq)
+        elif t == "MISSION_CURRENT":
+            progress.current_seq = msg.seq
+            if msg.mission_state == mavlink2.MISSION_STATE_COMPLETE:
+                progress.completed = True
+        elif t == "NAV_CONTROLLER_OUTPUT":
+            progress.xtrack_m = float(msg.xtrack_error)
+            progress.xtrack_samples.append(progress.xtrack_m)
+        elif t in ("ATTITUDE", "GLOBAL_POSITION_INT"):
+            progress.sim_time_s = msg.time_boot_ms / 1000.0
+        elif t == "STATUSTEXT":
+            progress.statustext.append(msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace"))
+        now = time.monotonic()
+        if on_update is not None and now >= next_update:
+            on_update(progress)
+            next_update = now + 1.0
+    return progress
+
+
+async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1, start: bool = False,
+                           timeout_s: float = 10.0, out: TextIO = sys.stdout) -> int:
+    """``uvpilot mission upload``: 0 when the upload (and the start, if asked) was accepted."""
+    ep = await open_endpoint(url, source_system=GCS_SYSTEM_ID, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER,
+                             name="gcs-client")
+    try:
+        hb = await _announce_and_wait(ep, target_system, timeout_s)
+        if hb is None:
+            print(f"no HEARTBEAT from system {target_system} on {url} within {timeout_s:g} s", file=out)
+            return 1
+        items = mission_to_items(mission)
+        result = await upload_mission(ep, items, target_system, 1, timeout_s=timeout_s)
+        if result != mavlink2.MAV_MISSION_ACCEPTED:
+            print(f"upload refused: {_MISSION_RESULT_NAMES.get(result, result)}", file=out)
+            return 1
+        print(f"uploaded {len(items)} items to system {target_system}", file=out)
+        if start and not await start_mission(ep, target_system, out):
+            return 1
+        if start:
+            print("mission started", file=out)
+        return 0
+    finally:
+        ep.close()
+
+
+async def _announce_and_wait(ep: MavlinkEndpoint, target_system: int, timeout_s: float):  # type: ignore[no-untyped-def]
+    """A udpin vehicle only learns our address when we speak: send GCS heartbeats while waiting."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        ep.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
+                                                   mavlink2.MAV_STATE_ACTIVE, 3))
+        try:
+            return await wait_heartbeat(ep, timeout_s=min(1.0, max(0.05, deadline - time.monotonic())),
+                                        system_id=target_system)
+        except TimeoutError:
+            continue
+    return None
