@@ -1,0 +1,69 @@
+"""The uvpilot command as a user runs it: exit codes, FILE:LINE errors, the --json figures."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def uvpilot(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "uvpilot.cli", *args], capture_output=True, text=True,
+                          cwd=ROOT, timeout=timeout)
+
+
+@pytest.mark.parametrize("path", sorted(str(p.relative_to(ROOT)) for p in (ROOT / "missions").rglob("*.yaml")
+                                        if "bad" not in p.parts))
+def test_validate_accepts_every_shipped_mission(path):
+    r = uvpilot("mission", "validate", path)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith(f"{path}: ok")
+
+
+@pytest.mark.parametrize("name", ["unknown-key", "nan-current", "negative-speed", "no-waypoints"])
+def test_validate_rejects_broken_files_with_file_line_and_field(name):
+    path = f"missions/examples/bad/{name}.yaml"
+    r = uvpilot("mission", "validate", path)
+    assert r.returncode == 2
+    # "uvpilot: FILE:LINE: field: what is wrong"
+    head = r.stderr.strip().splitlines()[-1]
+    assert head.startswith(f"uvpilot: {path}:")
+    line = head.split(":")[2]
+    assert line.strip().isdigit()
+
+
+def test_validate_of_a_missing_file_is_a_clear_error():
+    r = uvpilot("mission", "validate", "missions/none.yaml")
+    assert r.returncode == 2 and "missions/none.yaml" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_sim_json_has_the_documented_fields_and_exit_0_when_completed(tmp_path):
+    r = uvpilot("sim", "missions/thesis/alos-scenario1.yaml", "--json", "--plot", str(tmp_path / "p.png"),
+                "--log", str(tmp_path / "log"))
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    for key in ("completed", "waypoints_reached", "waypoints_total", "sim_time_s", "wall_time_s", "xtrack_rms_m",
+                "xtrack_max_m", "rudder_saturated_s", "sideslip_est_final_rad"):
+        assert key in s
+    assert s["completed"] is True and s["waypoints_reached"] == s["waypoints_total"] == 4
+    assert 0.0 < s["xtrack_rms_m"] < s["xtrack_max_m"] < 2.0
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    conn = mavutil.mavlink_connection(str(tmp_path / "log/alos-scenario1.tlog"), dialect="common")
+    assert conn.recv_match(type="NAV_CONTROLLER_OUTPUT") is not None
+    assert (tmp_path / "log/alos-scenario1-gnc.csv").read_text().startswith("t_s,north_m,east_m")
+
+
+def test_sim_exits_1_when_the_mission_is_not_completed_in_time(tmp_path):
+    short = tmp_path / "short.yaml"
+    text = (ROOT / "missions/thesis/alos-scenario1.yaml").read_text().replace("duration_s: 400", "duration_s: 30")
+    short.write_text(text.replace("vessel: thesis-3.1", f"vessel: {ROOT / 'config/vessels/thesis-3.1.yaml'}"))
+    r = uvpilot("sim", str(short), "--json", "--guidance", "los")
+    assert r.returncode == 1, r.stderr
+    s = json.loads(r.stdout)
+    assert s["completed"] is False and s["waypoints_reached"] < 4 and s["sim_time_s"] == pytest.approx(30.0, abs=0.05)
