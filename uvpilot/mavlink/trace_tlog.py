@@ -8,12 +8,15 @@ simulated time from a fixed epoch, so ``mavlogdump.py`` and MAVExplorer read a
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.tlog import TlogWriter
+from uvpilot.models.signals import NavState
 from uvpilot.sitl.trace import Trace
 
 __all__ = ["write_trace_tlog", "SIM_EPOCH_USEC"]
@@ -36,22 +39,22 @@ def write_trace_tlog(trace: Trace, path: str | Path, *, system_id: int = 1) -> P
             t = float(cols["t_s"][i])
             t_ms = int(round(t * 1000))
             stamp = SIM_EPOCH_USEC + int(round(t * 1e6))
-            psi, u, v = _f(cols["psi_rad"][i]), _f(cols["u_mps"][i]), _f(cols["v_mps"][i])
-            c, s = math.cos(psi), math.sin(psi)
+            nav = NavState(t, _f(cols["north_m"][i]), _f(cols["east_m"][i]), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+                           _f(cols["psi_rad"][i]), 0.0, 0.0, _f(cols["r_rad_s"][i]))
+            c, s = math.cos(nav.yaw_rad), math.sin(nav.yaw_rad)
+            u, v = _f(cols["u_mps"][i]), _f(cols["v_mps"][i])
+            nav = dataclasses.replace(nav, vn_mps=c * u - s * v, ve_mps=s * u + c * v)
             msgs = [
-                mavlink2.MAVLink_local_position_ned_message(
-                    t_ms, _f(cols["north_m"][i]), _f(cols["east_m"][i]), 0.0, c * u - s * v, s * u + c * v, 0.0),
-                mavlink2.MAVLink_attitude_message(t_ms, 0.0, 0.0, psi, 0.0, 0.0, _f(cols["r_rad_s"][i])),
+                telemetry.local_position_ned(nav),
+                telemetry.attitude(nav),
                 mavlink2.MAVLink_servo_output_raw_message(
                     (t_ms * 1000) & 0xFFFFFFFF, 0,
                     int(round(1500 + 500 * _f(cols["steering_cmd"][i]))), 0,
                     int(round(1500 + 500 * _f(cols["throttle_cmd"][i]))), 0, 0, 0, 0, 0),
             ]
             if math.isfinite(cols["xtrack_m"][i]):
-                bearing = int(round(math.degrees(_f(cols["psi_d_rad"][i])))) % 360
-                msgs.append(mavlink2.MAVLink_nav_controller_output_message(
-                    0.0, 0.0, bearing - 360 if bearing > 180 else bearing, bearing - 360 if bearing > 180 else bearing,
-                    0, 0.0, 0.0, _f(cols["xtrack_m"][i])))
+                msgs.append(telemetry.nav_controller_output(_f(cols["psi_d_rad"][i]), 0.0, 0.0,
+                                                            _f(cols["xtrack_m"][i])))
             for m in msgs:
                 tl.write(m.pack(mav), stamp)
     return p

@@ -29,12 +29,12 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.config import ServiceConfig
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
 from uvpilot.guidance.route import Route
+from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.mission_items import accept_item, items_to_route
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
-from uvpilot.geo import geodetic_from_ned
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
@@ -319,27 +319,16 @@ class Daemon:
                                                            0, 0, 0, 0, 0, 0))
 
     def _send_position(self, nav: NavState) -> None:
-        t_ms = int(round(nav.t_s * 1000)) & 0xFFFFFFFF
-        self._send_gcs(mavlink2.MAVLink_attitude_message(
-            t_ms, nav.roll_rad, nav.pitch_rad, nav.yaw_rad,
-            nav.roll_rate_rad_s, nav.pitch_rate_rad_s, nav.yaw_rate_rad_s))
-        self._send_gcs(mavlink2.MAVLink_local_position_ned_message(
-            t_ms, nav.north_m, nav.east_m, nav.down_m, nav.vn_mps, nav.ve_mps, nav.vd_mps))
+        self._send_gcs(telemetry.attitude(nav))
+        self._send_gcs(telemetry.local_position_ned(nav))
         if self.ap.origin_lat_deg is not None and self.ap.origin_lon_deg is not None:
-            lat, lon = geodetic_from_ned(nav.north_m, nav.east_m, self.ap.origin_lat_deg, self.ap.origin_lon_deg)
-            hdg = int(round(math.degrees(nav.yaw_rad) % 360.0 * 100)) % 36000
-            self._send_gcs(mavlink2.MAVLink_global_position_int_message(
-                t_ms, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)), 0, 0,
-                _i16(nav.vn_mps * 100), _i16(nav.ve_mps * 100), 0, hdg))
+            self._send_gcs(telemetry.global_position_int(nav, self.ap.origin_lat_deg, self.ap.origin_lon_deg))
 
     def _send_nav_controller(self, nav: NavState, out: GncOutput) -> None:
         g = out.guidance
         assert g is not None
-        bearing = int(round(math.degrees(g.heading_cmd_rad))) % 360
-        bearing = bearing - 360 if bearing > 180 else bearing
-        self._send_gcs(mavlink2.MAVLink_nav_controller_output_message(
-            0.0, 0.0, bearing, bearing, int(min(65535, max(0, round(g.wp_dist_m)))), 0.0,
-            float(g.speed_cmd_mps - nav.speed_over_ground_mps), float(g.xtrack_m)))
+        self._send_gcs(telemetry.nav_controller_output(g.heading_cmd_rad, g.wp_dist_m,
+                                                       g.speed_cmd_mps - nav.speed_over_ground_mps, g.xtrack_m))
 
     async def _gcs_rx(self) -> None:
         assert self.gcs_ep is not None
@@ -481,10 +470,6 @@ class Daemon:
             return route
         return Route(route.waypoints_ne[keep], tuple(route.speeds_mps[i] for i in keep),
                      tuple(route.acceptance_radii_m[i] for i in keep), tuple(route.mission_seq[i] for i in keep))
-
-
-def _i16(x: float) -> int:
-    return int(max(-32768, min(32767, round(x))))
 
 
 def install_signal_handlers(daemon: Daemon) -> None:

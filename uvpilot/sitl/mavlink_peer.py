@@ -27,7 +27,7 @@ from typing import Any, Callable
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.geo import geodetic_from_ned
+from uvpilot.mavlink import telemetry
 from uvpilot.mission import Home
 from uvpilot.models.signals import ActuatorCommand
 from uvpilot.sitl.fault_commands import fault_from_inject_failure
@@ -111,12 +111,9 @@ class SitlPeer:
     def send_frame(self) -> None:
         """The navigation frame of the present step, plus the slower streams that are due."""
         nav = self.vehicle.nav()
-        t_ms = int(round(nav.t_s * 1000))
-        self._send(mavlink2.MAVLink_local_position_ned_message(
-            t_ms, nav.north_m, nav.east_m, nav.down_m, nav.vn_mps, nav.ve_mps, nav.vd_mps))
-        self._send(mavlink2.MAVLink_attitude_message(
-            t_ms, nav.roll_rad, nav.pitch_rad, nav.yaw_rad,
-            nav.roll_rate_rad_s, nav.pitch_rate_rad_s, nav.yaw_rate_rad_s))
+        t_ms = telemetry.time_boot_ms(nav.t_s)
+        self._send(telemetry.local_position_ned(nav))
+        self._send(telemetry.attitude(nav))
         for msg_id, period in self.intervals_s.items():
             if period <= 0:
                 continue
@@ -128,13 +125,7 @@ class SitlPeer:
     def _send_stream(self, msg_id: int, t_ms: int) -> None:
         v = self.vehicle
         if msg_id == mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
-            nav = v.nav()
-            lat, lon = geodetic_from_ned(nav.north_m, nav.east_m, self.home.lat_deg, self.home.lon_deg)
-            hdg = int(round(math.degrees(nav.yaw_rad) % 360.0 * 100)) % 36000
-            self._send(mavlink2.MAVLink_global_position_int_message(
-                t_ms, int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)),
-                int(round(self.home.alt_m * 1000)), 0,
-                _i16(nav.vn_mps * 100), _i16(nav.ve_mps * 100), 0, hdg))
+            self._send(telemetry.global_position_int(v.nav(), self.home.lat_deg, self.home.lon_deg, self.home.alt_m))
         elif msg_id == mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
             s_lo, s_hi = v.vessel.steering.actuator.bounds
             p_lo, p_hi = v.vessel.propulsion.actuator.bounds
@@ -300,10 +291,6 @@ class SitlPeer:
                     next_step += step_wall
                     if next_step < now - 1.0:  # fell far behind (suspended): do not sprint to catch up
                         next_step = now + step_wall
-
-
-def _i16(x: float) -> int:
-    return int(max(-32768, min(32767, round(x))))
 
 
 def _pwm(value: float, lower: float, upper: float) -> int:
