@@ -139,7 +139,11 @@ class Daemon:
         await asyncio.gather(*self._tasks, return_exceptions=True)
         for ep in (self.ap_ep, self.gcs_ep):
             if ep is not None:
+                log.info("%s link: %s", ep.name, ep.stats)
                 ep.close()
+        st = self.stats
+        log.info("gnc: %d steps, %d deadline misses, %d ground-station commands (%d dropped), %d autopilot losses",
+                 st.gnc_steps, st.deadline_misses, st.gcs_commands, st.gcs_rejected, st.autopilot_losses)
         if self._csv is not None:
             self._csv.close()
         for tl in self._tlogs:
