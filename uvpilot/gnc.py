@@ -13,9 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uvpilot.control.allocation import allocate
-from uvpilot.control.heading import HeadingController
 from uvpilot.control.params import ControlParams
-from uvpilot.control.speed import SpeedController
+from uvpilot.control.tracking import TrackingReference, make_controller
 from uvpilot.guidance.follower import GuidanceOutput, PathFollower
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
@@ -45,7 +44,7 @@ class GncOutput:
 
 
 class GncPipeline:
-    """Guidance (LOS family) + heading and speed control + allocation.
+    """Guidance (LOS family) + a tracking controller chosen by name + allocation.
 
     ``start(route, nav)`` begins a route from the vehicle's present position;
     ``step(nav, dt_s)`` returns the command for the next period. A non-finite
@@ -54,11 +53,8 @@ class GncPipeline:
 
     def __init__(self, params: GncParams) -> None:
         self.params = params
-        v = params.vessel
         self.follower = PathFollower(params.guidance)
-        self.heading = HeadingController(params.control.heading, v.m33, v.d33, v.max_yaw_moment_nm)
-        p_lo, p_hi = v.propulsion.actuator.bounds
-        self.speed = SpeedController(params.control.speed, v.m11, v.d11, p_lo, p_hi)
+        self.controller = make_controller(params.vessel, params.control)
         self._route: Route | None = None
         self._last = ActuatorCommand.neutral()
         self._finished = False
@@ -76,8 +72,7 @@ class GncPipeline:
         self._route = route
         self._finished = False
         self.follower.reset(route, np.array([nav.north_m, nav.east_m]))
-        self.heading.reset()
-        self.speed.reset()
+        self.controller.reset()
 
     def stop(self) -> None:
         """Leave the route (hold): neutral actuators from the next step."""
@@ -87,8 +82,7 @@ class GncPipeline:
 
     def resume_controllers(self) -> None:
         """After a gap in the loop (link loss), restart filters so no stale derivative kicks."""
-        self.heading.reset()
-        self.speed.reset()
+        self.controller.reset()
 
     def step(self, nav: NavState, dt_s: float) -> GncOutput:
         if not nav.is_finite():
@@ -105,9 +99,9 @@ class GncPipeline:
             self._last = ActuatorCommand.neutral()
             return GncOutput(self._last, g, 0.0, 0.0, True, {"nav_valid": 1.0})
 
-        tau_r, hdiag = self.heading.step(dt_s, g.heading_cmd_rad, nav.yaw_rad, nav.yaw_rate_rad_s)
-        tau_u, sdiag = self.speed.step(dt_s, g.speed_cmd_mps, nav.surge_mps)
+        ref = TrackingReference(g.heading_cmd_rad, g.speed_cmd_mps, g.xtrack_m, g.path_angle_rad, g.curvature_per_m)
+        tau_u, tau_r, cdiag = self.controller.step(dt_s, nav, ref)
         cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
         self._last = cmd
-        diag = {"nav_valid": 1.0, **hdiag, **sdiag}
+        diag = {"nav_valid": 1.0, **cdiag}
         return GncOutput(cmd, g, tau_u, tau_r, True, diag)

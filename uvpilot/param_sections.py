@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 
-from uvpilot.control.params import ControlParams, HeadingControlParams, SpeedControlParams
+from uvpilot.control.params import CONTROL_LAWS, ControlParams, HeadingControlParams, SpeedControlParams
 from uvpilot.guidance.params import (
     LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
 )
@@ -41,7 +41,7 @@ VEHICLE_KINDS = ("usv",)
 _PLANNED_VEHICLES = ("quadrotor",)
 
 GUIDANCE_KEYS = ("law", "lookahead", "switching", "alos", "ilos", "min_speed_mps")
-CONTROL_KEYS = ("heading", "speed")
+CONTROL_KEYS = ("law", "heading", "speed")
 _CONSTANT_LOOKAHEAD_KEYS = ("delta_m",)
 _VARYING_LOOKAHEAD_KEYS = ("min_m", "max_m", "k_e1", "k_e2")
 _SWITCHING_KINDS = ("along_track", "circle")
@@ -168,4 +168,5 @@ def read_control(parent: Section, key: str = "control") -> ControlParams:
             bandwidth_rad_s=s.number("bandwidth_rad_s", ds.bandwidth_rad_s, gt=0),
             integral_time_s=s.number("integral_time_s", ds.integral_time_s, gt=0, allow_inf=True),
         )
-    return sec.build(ControlParams, heading=heading, speed=speed)
+    law = sec.choice("law", CONTROL_LAWS, ControlParams().law)
+    return sec.build(ControlParams, heading=heading, speed=speed, law=law)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["HeadingControlParams", "SpeedControlParams", "ControlParams"]
+__all__ = ["HeadingControlParams", "SpeedControlParams", "ControlParams", "CONTROL_LAWS"]
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,18 @@ class SpeedControlParams:
             raise ValueError("speed control bandwidth and integral_time_s must be > 0")
 
 
+#: tracking controllers known by name (uvpilot.control.tracking registers their factories)
+CONTROL_LAWS = ("los-heading",)
+
+
 @dataclass(frozen=True)
 class ControlParams:
+    """``law`` names the tracking controller; ``heading`` and ``speed`` parametrise the default one."""
+
     heading: HeadingControlParams = field(default_factory=HeadingControlParams)
     speed: SpeedControlParams = field(default_factory=SpeedControlParams)
+    law: str = "los-heading"
+
+    def __post_init__(self) -> None:
+        if self.law not in CONTROL_LAWS:
+            raise ValueError(f"control law must be one of {CONTROL_LAWS}, got {self.law!r}")
