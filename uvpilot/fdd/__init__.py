@@ -1,0 +1,1 @@
+"""Fault detection and diagnosis: fault and parameter estimators, detection and isolation decisions."""

@@ -1,0 +1,359 @@
+"""The scenarios of thesis 4.3.3: adaptive FTC heading tracking on the ALOS mission of 3.1.
+
+The USV of ``missions/thesis/alos-scenario1.yaml`` (Table 3.1 vessel, Hermite path
+through WP1-WP4 at 1.5 m/s, current 0.3 m/s at 30 deg) is flown by the mission's
+guidance (PathFollower, ALOS, lookahead (35)) and speed controller; its heading is
+controlled either by the normal law (157) or by the adaptive FTC law (177). The rudder
+fault is an additive yaw moment on top of the steering's moment:
+
+* ``step``: 0.2 N m from 20 s to 100 s (4.3.3.1, scenario 1);
+* ``sine``: 0.1 + 0.2 sin(pi t / 5) N m from 20 s to 180 s (scenario 2).
+
+The steering authority is |tau_r| <= 0.42 N m (two thrusters, lever 0.07 m, +-6 N of
+difference), so the step fault takes about half of it and the sine fault peaks at
+0.3 N m. Everything here is pure: time is the simulation's.
+
+References
+----------
+Thesis section 4.3.3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from uvpilot.config import load_vessel
+from uvpilot.control.adaptive_ftc import (
+    AdaptiveFtcController,
+    AdaptiveFtcParams,
+    AftcGains,
+    NormalTrackingLaw,
+)
+from uvpilot.control.allocation import allocate, commanded_positions
+from uvpilot.control.angles import wrap_pi
+from uvpilot.control.nomoto import NomotoModel
+from uvpilot.control.speed import SpeedController
+from uvpilot.control.synthesis import TrackingProblem, error_feedback_gain, synthesize_tracking
+from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams
+from uvpilot.guidance.follower import PathFollower
+from uvpilot.mission import Mission, load_mission
+from uvpilot.models.integrators import rk4_step
+from uvpilot.models.signals import ActuatorCommand
+from uvpilot.sitl.usv import SimulatedUsv
+
+__all__ = [
+    "YawMomentFault",
+    "SCENARIOS",
+    "CONTROLLERS",
+    "AftcDesign",
+    "design_gains",
+    "FaultMomentUsv",
+    "AftcRun",
+    "run_scenario",
+    "scenario_metrics",
+    "fault_deviation",
+    "report_rows",
+]
+
+MISSION_PATH = Path(__file__).resolve().parents[2] / "missions" / "thesis" / "alos-scenario1.yaml"
+
+
+@dataclass(frozen=True)
+class YawMomentFault:
+    """f(t) = offset_nm + amplitude_nm sin(omega_rad_s t) for start_s <= t < end_s, else 0 (N m)."""
+
+    offset_nm: float
+    amplitude_nm: float
+    omega_rad_s: float
+    start_s: float
+    end_s: float
+
+    def __call__(self, t_s: float) -> float:
+        if not self.start_s <= t_s < self.end_s:
+            return 0.0
+        return self.offset_nm + self.amplitude_nm * math.sin(self.omega_rad_s * t_s)
+
+
+#: 4.3.3.1: scenario 1 (step) and scenario 2 (time-varying)
+SCENARIOS: dict[str, YawMomentFault] = {
+    "step": YawMomentFault(0.2, 0.0, 0.0, 20.0, 100.0),
+    "sine": YawMomentFault(0.1, 0.2, math.pi / 5.0, 20.0, 180.0),
+}
+CONTROLLERS = ("normal", "adaptive")
+
+
+@dataclass(frozen=True)
+class AftcDesign:
+    """Our design choices for the 4.3 gains (the thesis gives none).
+
+    K by Theorem 5 ((98)-(99), ``synthesize_tracking``) with Bryson's rule
+    Q = diag(1/z_max^2, 1/psi_max^2, 1/r_max^2), R = 1/u_max^2 and gamma minimised
+    (reference channel G_a). F and P = X_a^{-1} by (165) (``error_feedback_gain``) with
+    every pole of A_a + B_a F at Re <= -``f_decay_per_s``. k_P, k_D of (166) put the
+    slowest pole of the linear error/estimate loop (``estimation_poles``) near -0.9 1/s,
+    so a step fault is estimated to 10 % in about 2.3 / 0.9 = 2.6 s; the fault
+    interval of the projection is +-u_max (a larger fault cannot be compensated).
+    """
+
+    z_max_rad_s: float = 1.0
+    psi_max_rad: float = math.radians(30.0)
+    r_max_rad_s: float = math.radians(20.0)
+    f_decay_per_s: float = 1.0
+    k_p: float = 30.0
+    k_d: float = 0.3
+
+
+def design_gains(model: NomotoModel, u_max_nm: float, design: AftcDesign = AftcDesign()) -> AftcGains:
+    """K (Theorem 5), F and P ((165)) for the augmented Nomoto model; SynthesisError when a design fails."""
+    aug = model.augmented()
+    q = np.diag([1.0 / design.z_max_rad_s**2, 1.0 / design.psi_max_rad**2, 1.0 / design.r_max_rad_s**2])
+    r = np.array([[1.0 / u_max_nm**2]])
+    k = synthesize_tracking(TrackingProblem(aug.a, aug.b, aug.g, q, r, gamma=None)).K
+    ef = error_feedback_gain(aug.a, aug.b, decay_rate_per_s=design.f_decay_per_s)
+    gains = AftcGains.from_arrays(k, ef.F, ef.P)
+    gains.check(model)
+    return gains
+
+
+class FaultMomentUsv(SimulatedUsv):
+    """``SimulatedUsv`` with an extra yaw moment f(t) added to the steering's moment."""
+
+    def __init__(self, *args, fault: YawMomentFault | None = None, **kwargs) -> None:  # type: ignore[no-untyped-def]
+        self.fault = fault
+        super().__init__(*args, **kwargs)
+
+    def step(self, cmd: ActuatorCommand) -> None:
+        """One control period as ``SimulatedUsv.step``, with tau_r += f(t) in every substep."""
+        steer_cmd, thrust_cmd = commanded_positions(self.vessel, cmd)
+        h = self.dt_s / self.substeps
+        k_per = self.vessel.steering.moment_per_unit
+        for i in range(self.substeps):
+            t = self.t_s + i * h
+            steer = self.rudder.step(steer_cmd, t, h)
+            thrust = self.thruster.step(thrust_cmd, t, h)
+            self.current.step(h)
+            tau_env = self.waves.step(h) if self.waves is not None else np.zeros(3)
+            f = self.fault(t) if self.fault is not None else 0.0
+            tau = np.array([thrust, 0.0, k_per * steer + f]) + tau_env
+            vc = self.current.velocity_ne()
+            self.state = rk4_step(lambda x: self.model.derivatives(x, tau, vc), self.state, h)
+        self.state[2] = wrap_pi(float(self.state[2]))
+        self.step_index += 1
+
+
+@dataclass(frozen=True)
+class AftcRun:
+    """Time histories of one run (arrays of equal length, one entry per control period)."""
+
+    scenario: str
+    controller: str
+    completed: bool
+    t_s: np.ndarray
+    north_m: np.ndarray
+    east_m: np.ndarray
+    psi_rad: np.ndarray
+    psi_d_rad: np.ndarray
+    r_rad_s: np.ndarray
+    xtrack_m: np.ndarray
+    lookahead_m: np.ndarray
+    tau_cmd_nm: np.ndarray
+    tau_applied_nm: np.ndarray
+    fault_nm: np.ndarray
+    f_hat_nm: np.ndarray
+
+    @property
+    def heading_error_rad(self) -> np.ndarray:
+        return np.array([wrap_pi(float(a - b)) for a, b in zip(self.psi_d_rad, self.psi_rad)])
+
+
+def _heading_law(controller: str, model: NomotoModel, gains: AftcGains, u_max: float, design: AftcDesign):  # type: ignore[no-untyped-def]
+    if controller == "normal":
+        return NormalTrackingLaw(u_max, gains.k_row)
+    if controller == "adaptive":
+        est = AdaptiveFaultEstimatorParams(k_p=design.k_p, k_d=design.k_d, lower=-u_max, upper=u_max)
+        return AdaptiveFtcController(AdaptiveFtcParams(max_moment_nm=u_max, estimator=est), model, gains)
+    raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+
+
+def run_scenario(
+    scenario: str,
+    controller: str,
+    *,
+    mission: Mission | None = None,
+    design: AftcDesign = AftcDesign(),
+    gains: AftcGains | None = None,
+    duration_s: float | None = None,
+) -> AftcRun:
+    """Fly the ALOS mission of 3.1 under fault ``scenario`` (``step``, ``sine`` or ``none``).
+
+    Parameters
+    ----------
+    scenario:
+        A key of SCENARIOS, or ``none`` for the fault-free run.
+    controller:
+        ``normal`` (157) or ``adaptive`` (177).
+    mission:
+        Defaults to ``missions/thesis/alos-scenario1.yaml``.
+    duration_s:
+        Stop earlier than the mission's ``sim.duration_s``.
+    """
+    if scenario != "none" and scenario not in SCENARIOS:
+        raise ValueError(f"scenario must be one of {tuple(SCENARIOS) + ('none',)}, got {scenario!r}")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+    m = mission if mission is not None else load_mission(MISSION_PATH)
+    if m.sim is None:
+        raise ValueError(f"{m.source}: the mission has no sim: section")
+    sim = m.sim if duration_s is None else replace(m.sim, duration_s=duration_s)
+    vessel = load_vessel(m.vessel)
+    fault = SCENARIOS.get(scenario)
+    usv = FaultMomentUsv(vessel, sim, fault=fault)
+    model = NomotoModel.from_vessel(vessel)
+    u_max = vessel.max_yaw_moment_nm
+    g = gains if gains is not None else design_gains(model, u_max, design)
+    law = _heading_law(controller, model, g, u_max, design)
+    p_lo, p_hi = vessel.propulsion.actuator.bounds
+    speed = SpeedController(m.control.speed, vessel.m11, vessel.d11, p_lo, p_hi)
+    follower = PathFollower(m.guidance)
+    route = m.route()
+    nav = usv.nav()
+    follower.reset(route, np.array([nav.north_m, nav.east_m]))
+
+    n = int(math.floor(sim.duration_s / usv.dt_s + 1e-9))
+    cols = {k: np.full(n, math.nan) for k in (
+        "t_s", "north_m", "east_m", "psi_rad", "psi_d_rad", "r_rad_s", "xtrack_m", "lookahead_m",
+        "tau_cmd_nm", "tau_applied_nm", "fault_nm", "f_hat_nm")}
+    k_per = vessel.steering.moment_per_unit
+    completed = False
+    i = 0
+    for i in range(n):
+        dt = usv.dt_s
+        go = follower.step(nav.t_s, dt, np.array([nav.north_m, nav.east_m]),
+                           np.array([nav.vn_mps, nav.ve_mps]), nav.yaw_rad)
+        if go.finished:
+            completed = True
+            break
+        tau_r, hdiag = law.step(dt, go.heading_cmd_rad, nav.yaw_rad, nav.yaw_rate_rad_s)
+        tau_u, _ = speed.step(dt, go.speed_cmd_mps, nav.surge_mps)
+        cmd = allocate(vessel, tau_u, tau_r).wire_rounded()
+        truth = usv.truth()
+        row = cols
+        row["t_s"][i] = nav.t_s
+        row["north_m"][i], row["east_m"][i] = truth.north_m, truth.east_m
+        row["psi_rad"][i], row["r_rad_s"][i] = truth.psi_rad, truth.r_rad_s
+        row["psi_d_rad"][i] = go.heading_cmd_rad
+        row["xtrack_m"][i], row["lookahead_m"][i] = go.xtrack_m, go.lookahead_m
+        row["tau_cmd_nm"][i] = tau_r
+        row["tau_applied_nm"][i] = k_per * truth.rudder
+        row["fault_nm"][i] = fault(nav.t_s) if fault is not None else 0.0
+        row["f_hat_nm"][i] = hdiag.get("f_hat_nm", math.nan)
+        usv.step(cmd)
+        nav = usv.nav()
+    else:
+        i = n
+    cut = {k: v[:i] for k, v in cols.items()}
+    return AftcRun(scenario=scenario, controller=controller, completed=completed, **cut)
+
+
+def _window(run: AftcRun, t0: float, t1: float) -> np.ndarray:
+    return (run.t_s >= t0) & (run.t_s < t1)
+
+
+def scenario_metrics(run: AftcRun) -> dict[str, float]:
+    """Figures of merit of one run over the fault window (onset to end + 20 s, or the run's end)."""
+    fault = SCENARIOS.get(run.scenario, SCENARIOS["step"])
+    w = _window(run, fault.start_s, fault.end_s + 20.0)
+    he = run.heading_error_rad[w]
+    out = {
+        "xtrack_max_m": float(np.max(np.abs(run.xtrack_m[w]))),
+        "xtrack_rms_m": float(np.sqrt(np.mean(run.xtrack_m[w] ** 2))),
+        "heading_error_rms_deg": math.degrees(float(np.sqrt(np.mean(he**2)))),
+        "lookahead_std_m": float(np.std(run.lookahead_m[w])),
+        "tau_cmd_max_nm": float(np.max(np.abs(run.tau_cmd_nm))),
+    }
+    if run.controller == "adaptive":
+        wf = _window(run, fault.start_s + 10.0, fault.end_s)
+        err = run.f_hat_nm[wf] - run.fault_nm[wf]
+        out["f_hat_rms_error_nm"] = float(np.sqrt(np.mean(err**2)))
+        out["f_hat_max_error_after_10s_nm"] = float(np.max(np.abs(err)))
+        out["f_hat_settle_s"] = _settle_time(run, fault)
+        peak = abs(fault.offset_nm) + abs(fault.amplitude_nm)
+        out["f_hat_within_10pct_fraction"] = float(np.mean(np.abs(err) <= 0.1 * peak))
+    return out
+
+
+def _settle_time(run: AftcRun, fault: YawMomentFault, tol: float = 0.1, hold_s: float = 5.0) -> float:
+    """Seconds after onset until |f_hat - f| <= tol * peak |f| holds for ``hold_s`` on end (inf if never).
+
+    Not "for ever after": on the turns the estimate also takes in moments the
+    Nomoto model leaves out (sway-yaw coupling, actuator lag), see the README.
+    """
+    w = _window(run, fault.start_s, fault.end_s)
+    t = run.t_s[w]
+    peak = abs(fault.offset_nm) + abs(fault.amplitude_nm)
+    good = np.abs(run.f_hat_nm[w] - run.fault_nm[w]) <= tol * peak
+    need = max(1, int(round(hold_s / float(t[1] - t[0])))) if t.size > 1 else 1
+    run_len = 0
+    for i, ok in enumerate(good):
+        run_len = run_len + 1 if ok else 0
+        if run_len >= need:
+            return float(t[i - need + 1] - fault.start_s)
+    return math.inf
+
+
+def fault_deviation(run: AftcRun, baseline: AftcRun) -> dict[str, float]:
+    """How far the fault pushed ``run`` from the same controller's fault-free ``baseline``.
+
+    Over the fault window (onset to end + 20 s): max |xtrack - xtrack_0| and max
+    |psi - psi_0|, sample by sample (both runs share the step and the start).
+    """
+    fault = SCENARIOS[run.scenario]
+    n = min(len(run.t_s), len(baseline.t_s))
+    w = _window(run, fault.start_s, fault.end_s + 20.0)[:n]
+    dx = np.abs(run.xtrack_m[:n] - baseline.xtrack_m[:n])[w]
+    dpsi = np.abs([wrap_pi(float(a - b)) for a, b in zip(run.psi_rad[:n][w], baseline.psi_rad[:n][w])])
+    return {"xtrack_deviation_max_m": float(np.max(dx)), "heading_deviation_max_deg": math.degrees(float(np.max(dpsi)))}
+
+
+def report_rows(design: AftcDesign = AftcDesign(), gains: AftcGains | None = None) -> list[dict]:
+    """One row per claim of 4.3.3: {section, scenario, metric, controller, thesis, ours}."""
+    if gains is None:
+        vessel = load_vessel(load_mission(MISSION_PATH).vessel)
+        gains = design_gains(NomotoModel.from_vessel(vessel), vessel.max_yaw_moment_nm, design)
+    base = {c: run_scenario("none", c, design=design, gains=gains) for c in CONTROLLERS}
+    rows: list[dict] = []
+    for scenario, label in (("step", "scenario 1: 0.2 N m step 20-100 s"),
+                            ("sine", "scenario 2: 0.1 + 0.2 sin(pi t/5) N m 20-180 s")):
+        mets = {}
+        for c in CONTROLLERS:
+            run = run_scenario(scenario, c, design=design, gains=gains)
+            mets[c] = {**scenario_metrics(run), **fault_deviation(run, base[c])}
+
+        def row(metric: str, controller: str, thesis: str, ours: float) -> None:
+            rows.append({"section": "4.3", "scenario": label, "metric": metric, "controller": controller,
+                         "thesis": thesis, "ours": round(ours, 4)})
+
+        for c in CONTROLLERS:
+            row("max |cross-track error| in fault window, m", c,
+                "smaller with adaptive (Fig. 4.35/4.38, no number)", mets[c]["xtrack_max_m"])
+            row("max cross-track deviation from the fault-free run, m", c,
+                "smaller with adaptive (Fig. 4.35/4.38, no number)", mets[c]["xtrack_deviation_max_m"])
+            row("max heading deviation from the fault-free run, deg", c,
+                "smaller with adaptive (Fig. 4.36/4.39, no number)", mets[c]["heading_deviation_max_deg"])
+            row("RMS heading error in fault window, deg", c,
+                "smaller with adaptive (Fig. 4.36/4.39, no number)", mets[c]["heading_error_rms_deg"])
+            row("std of lookahead distance in fault window, m", c,
+                "less and smoother with adaptive (Fig. 4.36/4.39)", mets[c]["lookahead_std_m"])
+            row("max |commanded yaw moment|, N m (limit 0.42)", c, "not stated", mets[c]["tau_cmd_max_nm"])
+        a = mets["adaptive"]
+        row("fault estimate within 10 % of peak, s after onset", "adaptive",
+            "'well and rapidly estimated' (Fig. 4.37/4.40)", a["f_hat_settle_s"])
+        row("fraction of time from onset + 10 s with the estimate within 10 %", "adaptive",
+            "'well and rapidly estimated' (Fig. 4.37/4.40)", a["f_hat_within_10pct_fraction"])
+        row("RMS fault estimation error from onset + 10 s, N m", "adaptive",
+            "'consistently estimated' (Fig. 4.37/4.40)", a["f_hat_rms_error_nm"])
+    return rows
