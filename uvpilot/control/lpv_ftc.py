@@ -1,0 +1,477 @@
+"""LPV fault-tolerant state feedback: vertex gains (188)-(189), bounding-box scheduling (194), (226), smooth switch (225).
+
+The closed loop is the integral-augmented system (182) with ``x_a = [z, x - x_r]``,
+``z = int(y_r - y)``. Vertex gains ``K_i = Y_i X^-1`` come from one polytopic LMI
+problem with a Lyapunov matrix X common to all vertices, so that the scheduled gain
+``K(delta) = sum mu_i K_i`` of (194) equals ``Y(delta) X^-1`` exactly and the closed
+loop is quadratically stable for any (even fast) variation of ``delta`` in the box.
+
+References
+----------
+S. Boyd, L. El Ghaoui, E. Feron, V. Balakrishnan, *Linear Matrix Inequalities in
+System and Control Theory*, SIAM, 1994, sec. 5.1 (quadratic stabilization of
+polytopic systems), 6.3.2 (L2 gain), 7.2.3 (input amplitude constraints).
+H. D. Tuan, P. Apkarian, T. Narikiyo, Y. Yamamoto, "Parameterized linear matrix
+inequality techniques in fuzzy control system design", IEEE TFS 9(2), 2001
+(the double-sum relaxation (188)).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike
+
+from uvpilot.errors import SynthesisError
+
+__all__ = [
+    "BoundingBox",
+    "VertexDesign",
+    "VertexGains",
+    "synthesize_vertex_gains",
+    "lqr_gain",
+    "GainSwitch",
+    "LpvFtcParams",
+    "LpvFtcController",
+]
+
+
+# ---------------------------------------------------------------- scheduling (194), (226)
+
+class BoundingBox:
+    """Convex coordinates of a point in a box of scheduling parameters, (194), (226).
+
+    Vertex ``k`` of ``2**p`` has, for parameter ``j``, the upper value when bit
+    ``p-1-j`` of ``k`` is set; its weight is the product over parameters of
+    ``(delta_j - lo_j)/(hi_j - lo_j)`` (upper) or ``(hi_j - delta_j)/(hi_j - lo_j)``.
+    The weights are >= 0, sum to 1 and reproduce ``delta`` (and any multi-affine
+    function of it) exactly.
+
+    Parameters
+    ----------
+    lower, upper:
+        Box corners, ``lower < upper`` elementwise.
+    """
+
+    def __init__(self, lower: ArrayLike, upper: ArrayLike) -> None:
+        lo = np.asarray(lower, dtype=float).ravel()
+        hi = np.asarray(upper, dtype=float).ravel()
+        if lo.shape != hi.shape or lo.size == 0:
+            raise ValueError("lower and upper must be non-empty and of one shape")
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi > lo)):
+            raise ValueError("the box needs finite lower < upper in every parameter")
+        self.lower = lo
+        self.upper = hi
+
+    @property
+    def n_params(self) -> int:
+        return self.lower.size
+
+    @property
+    def n_vertices(self) -> int:
+        return 2 ** self.lower.size
+
+    def vertices(self) -> np.ndarray:
+        """The ``2**p`` corners, one a row, in the weight order."""
+        rows = []
+        for bits in itertools.product((0, 1), repeat=self.n_params):
+            rows.append(np.where(np.array(bits) == 1, self.upper, self.lower))
+        return np.array(rows)
+
+    def weights(self, delta: ArrayLike) -> np.ndarray:
+        """``mu`` of (194) for ``delta``; points outside the box are clipped onto it first."""
+        d = np.asarray(delta, dtype=float).ravel()
+        if d.shape != self.lower.shape:
+            raise ValueError(f"delta must have {self.n_params} entries, got {d.size}")
+        if not np.all(np.isfinite(d)):
+            raise ValueError(f"delta must be finite, got {d}")
+        s = (np.clip(d, self.lower, self.upper) - self.lower) / (self.upper - self.lower)
+        mu = np.empty(self.n_vertices)
+        for k, bits in enumerate(itertools.product((0, 1), repeat=self.n_params)):
+            mu[k] = float(np.prod(np.where(np.array(bits) == 1, s, 1.0 - s)))
+        return mu
+
+
+# ---------------------------------------------------------------- synthesis (188)-(189)
+
+@dataclass(frozen=True)
+class VertexDesign:
+    """Weights and limits of the polytopic mixed LQ/H-infinity design.
+
+    Attributes
+    ----------
+    Q, R:
+        LQ weights on ``x_a`` and ``u`` (positive definite).
+    input_limits:
+        Per-input amplitude bound the linear feedback may use, or None for no bound.
+    initial_states:
+        Points of ``x_a`` the invariant ellipsoid must contain (Boyd 7.2.3); the
+        input bound holds along every trajectory starting inside it.
+    gamma_max:
+        Bound on ``gamma`` of (189) (the squared L2 gain from ``w`` to ``[Q^1/2 x; R^1/2 u]``).
+    gamma_weight:
+        The objective is ``trace(Z) + gamma_weight gamma`` with ``Z >= X^-1`` (the LQ
+        cost bound averaged over unit initial states, Boyd 7.2.1, plus the attenuation).
+    decay_rate:
+        Guaranteed exponential decay alpha (1/s): ``A X + X A' + 2 alpha X`` in (189).
+    """
+
+    Q: np.ndarray
+    R: np.ndarray
+    input_limits: np.ndarray | None = None
+    initial_states: tuple[np.ndarray, ...] = ()
+    gamma_max: float = 1e6
+    gamma_weight: float = 1.0
+    decay_rate: float = 0.0
+
+    def key(self) -> bytes:
+        parts = [np.asarray(self.Q, float).tobytes(), np.asarray(self.R, float).tobytes(),
+                 b"none" if self.input_limits is None else np.asarray(self.input_limits, float).tobytes(),
+                 *[np.asarray(x, float).tobytes() for x in self.initial_states],
+                 repr((self.gamma_max, self.gamma_weight, self.decay_rate)).encode()]
+        return b"|".join(parts)
+
+
+@dataclass(frozen=True)
+class VertexGains:
+    """Result of :func:`synthesize_vertex_gains`: ``K[i] = Y_i X^-1`` and the certificate."""
+
+    K: np.ndarray  # (N, m, n)
+    X: np.ndarray
+    gamma: float
+    solver: str
+    cached: bool = False
+
+    def scheduled(self, mu: ArrayLike) -> np.ndarray:
+        """``K(delta) = sum mu_i K_i`` (194)."""
+        return np.tensordot(np.asarray(mu, dtype=float), self.K, axes=1)
+
+
+def _cache_path(cache_dir: Path, A: np.ndarray, B: np.ndarray, G: np.ndarray, design: VertexDesign) -> Path:
+    h = hashlib.sha256()
+    for arr in (A, B, G):
+        h.update(np.ascontiguousarray(arr, dtype=float).tobytes())
+        h.update(repr(arr.shape).encode())
+    h.update(design.key())
+    return cache_dir / f"lpv-vertex-{h.hexdigest()[:24]}.npz"
+
+
+def synthesize_vertex_gains(A: ArrayLike, B: ArrayLike, G: ArrayLike, design: VertexDesign,
+                            cache_dir: str | Path | None = None) -> VertexGains:
+    """Vertex gains of the LPV state feedback from LMIs (188)-(189) with a common X.
+
+    For every pair of vertices ``i <= j`` the LMI ``Xi_ij + Xi_ji < 0`` with
+
+        Xi_ij = [[A_j X + B_j Y_i + (.)' + 2 alpha X, G_j, Y_i' R^1/2, X Q^1/2],
+                 [*, -gamma I, 0, 0], [*, *, -I, 0], [*, *, *, -I]]
+
+    guarantees ``V' + x'Qx + u'Ru < gamma |w|^2`` for ``V = x' X^-1 x`` under
+    ``K(delta)``; input bounds add ``[[X, Y_i' e_c], [e_c' Y_i, u_c^2]] >= 0`` and
+    ``[[1, x0'], [x0, X]] >= 0`` (Boyd 7.2.3). ``trace(Z) + w gamma`` is minimised, ``Z >= X^-1``.
+
+    Parameters
+    ----------
+    A, B, G:
+        Vertex matrices stacked on the first axis: ``(N, n, n)``, ``(N, n, m)``, ``(N, n, q)``.
+    design:
+        Weights and limits.
+    cache_dir:
+        When given, the result is stored there keyed by a hash of every input and
+        read back on the next call with the same inputs.
+
+    Raises
+    ------
+    SynthesisError
+        When the LMIs are infeasible or the solution fails its checks.
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    G = np.asarray(G, dtype=float)
+    if A.ndim != 3 or A.shape[1] != A.shape[2]:
+        raise ValueError(f"A must be (N, n, n), got {A.shape}")
+    N, n, _ = A.shape
+    if B.ndim != 3 or B.shape[:2] != (N, n):
+        raise ValueError(f"B must be (N, {n}, m), got {B.shape}")
+    if G.ndim != 3 or G.shape[:2] != (N, n):
+        raise ValueError(f"G must be (N, {n}, q), got {G.shape}")
+    if not all(np.all(np.isfinite(M)) for M in (A, B, G)):
+        raise SynthesisError("vertex matrices contain NaN or inf")
+    m = B.shape[2]
+    Q = np.asarray(design.Q, dtype=float)
+    R = np.asarray(design.R, dtype=float)
+    if Q.shape != (n, n) or R.shape != (m, m):
+        raise ValueError(f"Q must be ({n}, {n}) and R ({m}, {m}), got {Q.shape} and {R.shape}")
+    if np.min(np.linalg.eigvalsh(Q)) <= 0 or np.min(np.linalg.eigvalsh(R)) <= 0:
+        raise ValueError("Q and R must be positive definite")
+    for k in range(N):
+        ctrb = np.hstack([np.linalg.matrix_power(A[k], p) @ B[k] for p in range(n)])
+        if np.linalg.matrix_rank(ctrb, tol=1e-9 * max(1.0, np.abs(ctrb).max())) < n:
+            raise SynthesisError(f"vertex {k}: (A, B) is not controllable (singular model), no stabilising gain")
+
+    cache_file = None
+    if cache_dir is not None:
+        cache_file = _cache_path(Path(cache_dir), A, B, G, design)
+        if cache_file.is_file():
+            with np.load(cache_file, allow_pickle=False) as data:
+                return VertexGains(K=data["K"], X=data["X"], gamma=float(data["gamma"]),
+                                   solver=str(data["solver"]), cached=True)
+
+    import cvxpy as cp  # solver import kept local: only configuration time needs it
+
+    q = G.shape[2]
+    X = cp.Variable((n, n), symmetric=True)
+    Ys = [cp.Variable((m, n)) for _ in range(N)]
+    gam = cp.Variable()
+    Qh = scipy.linalg.sqrtm(Q).real
+    Rh = scipy.linalg.sqrtm(R).real
+    eps = 1e-6
+    size = n + q + m + n
+
+    def xi(i: int, j: int) -> Any:
+        AX = A[j] @ X + B[j] @ Ys[i]
+        return cp.bmat([
+            [AX + AX.T + 2 * design.decay_rate * X, G[j], Ys[i].T @ Rh, X @ Qh],
+            [G[j].T, -gam * np.eye(q), np.zeros((q, m)), np.zeros((q, n))],
+            [Rh @ Ys[i], np.zeros((m, q)), -np.eye(m), np.zeros((m, n))],
+            [Qh @ X, np.zeros((n, q)), np.zeros((n, m)), -np.eye(n)],
+        ])
+
+    cons = [X >> eps * np.eye(n), gam <= design.gamma_max, gam >= 0]
+    for i in range(N):
+        for j in range(i, N):
+            M = xi(i, i) if i == j else xi(i, j) + xi(j, i)
+            cons.append((M + M.T) / 2 << -eps * np.eye(size))
+    if design.input_limits is not None:
+        lim = np.asarray(design.input_limits, dtype=float).ravel()
+        if lim.shape != (m,) or not np.all(lim > 0):
+            raise ValueError(f"input_limits must be {m} numbers > 0")
+        for Y in Ys:
+            for c in range(m):
+                row = Y[c:c + 1, :]
+                cons.append(cp.bmat([[X, row.T], [row, np.array([[lim[c] ** 2]])]]) >> 0)
+        for x0 in design.initial_states:
+            x0 = np.asarray(x0, dtype=float).reshape(n, 1)
+            cons.append(cp.bmat([[np.eye(1), x0.T], [x0, X]]) >> 0)
+    # trace(Z) >= trace(X^-1) is the LQ cost bound averaged over unit initial states
+    Z = cp.Variable((n, n), symmetric=True)
+    cons.append(cp.bmat([[Z, np.eye(n)], [np.eye(n), X]]) >> 0)
+    prob = cp.Problem(cp.Minimize(cp.trace(Z) + design.gamma_weight * gam), cons)
+    status, solver = "not run", ""
+    for solver in ("CLARABEL", "SCS"):
+        try:
+            prob.solve(solver=solver)
+        except cp.error.SolverError:
+            status = "solver error"
+            continue
+        status = prob.status
+        if status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and X.value is not None:
+            break
+    if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or X.value is None:
+        raise SynthesisError(
+            f"LPV vertex LMIs (188)-(189) are infeasible ({status}) for {N} vertices"
+            + (f" with input limits {list(design.input_limits)}" if design.input_limits is not None else "")
+            + "; relax the limits, shrink the initial-state set or the scheduling box")
+    Xv = (X.value + X.value.T) / 2
+    Xinv = np.linalg.inv(Xv)
+    K = np.array([Y.value @ Xinv for Y in Ys])
+    _check(A, B, K, Xv, design)
+    result = VertexGains(K=K, X=Xv, gamma=float(gam.value), solver=solver)
+    if cache_file is not None:
+        cache_file.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(cache_file, K=K, X=Xv, gamma=result.gamma, solver=solver)
+    return result
+
+
+def _check(A: np.ndarray, B: np.ndarray, K: np.ndarray, X: np.ndarray, design: VertexDesign) -> None:
+    """Closed loop Hurwitz at every vertex pair's midpoint and the ellipsoid's input bound."""
+    N = A.shape[0]
+    P = np.linalg.inv(X)
+    for i in range(N):
+        for j in range(N):
+            # same common-X certificate must show V' < 0 for the mixed pair's average
+            Acl = 0.5 * ((A[i] + B[i] @ K[j]) + (A[j] + B[j] @ K[i])) if i != j else A[i] + B[i] @ K[i]
+            L = Acl.T @ P + P @ Acl
+            if np.max(np.linalg.eigvalsh((L + L.T) / 2)) >= 0:
+                raise SynthesisError(f"synthesised gains fail the Lyapunov check at vertices ({i}, {j})")
+        if np.max(np.linalg.eigvals(A[i] + B[i] @ K[i]).real) >= 0:
+            raise SynthesisError(f"closed loop not Hurwitz at vertex {i}")
+    if design.input_limits is not None:
+        lim = np.asarray(design.input_limits, dtype=float)
+        for i in range(N):
+            peak = np.sqrt(np.einsum("cn,nk,ck->c", K[i], X, K[i]))
+            if np.any(peak > lim * (1 + 1e-3)):
+                raise SynthesisError(f"vertex {i}: ellipsoid input bound {peak} exceeds limits {lim}")
+        for x0 in design.initial_states:
+            if float(x0 @ P @ x0) > 1 + 1e-3:
+                raise SynthesisError("an initial state lies outside the invariant ellipsoid")
+
+
+def lqr_gain(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike) -> np.ndarray:
+    """Continuous LQR gain ``K = -R^-1 B' P`` (sign convention ``u = K x``)."""
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    try:
+        P = scipy.linalg.solve_continuous_are(A, B, np.asarray(Q, float), np.asarray(R, float))
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        raise SynthesisError(f"LQR Riccati equation has no stabilising solution: {exc}") from None
+    return -np.linalg.solve(np.asarray(R, float), B.T @ P)
+
+
+# ---------------------------------------------------------------- smooth switch (225)
+
+class GainSwitch:
+    """Smooth gain transition (225): ``K(t) = K_f + (K(t0) - K_f) exp(-tau (t - t0))``.
+
+    Applied step by step toward a target that may itself move, it is the first-order
+    filter ``K' = -tau (K - K_target)`` whose response to a step of the target is (225).
+
+    Parameters
+    ----------
+    rate_per_s:
+        ``tau`` of (225), 1/s; ``inf`` switches at once.
+    """
+
+    def __init__(self, rate_per_s: float) -> None:
+        if not (rate_per_s > 0):
+            raise ValueError(f"rate_per_s must be > 0, got {rate_per_s!r}")
+        self.rate_per_s = rate_per_s
+        self.K: np.ndarray | None = None
+
+    def reset(self, K0: ArrayLike | None = None) -> None:
+        self.K = None if K0 is None else np.array(K0, dtype=float)
+
+    def step(self, K_target: ArrayLike, dt_s: float) -> np.ndarray:
+        target = np.asarray(K_target, dtype=float)
+        if self.K is None:
+            self.K = target.copy()
+        else:
+            self.K = target + (self.K - target) * math.exp(-self.rate_per_s * dt_s)
+        return self.K
+
+
+# ---------------------------------------------------------------- controller
+
+@dataclass(frozen=True)
+class LpvFtcParams:
+    """Parameters of :class:`LpvFtcController`.
+
+    Attributes
+    ----------
+    input_limits:
+        ``[thrust N, rudder rad]``; commands are clipped to these and flagged.
+    d11:
+        Surge damping for the speed feedforward ``tau_ff = d11 u_r``.
+    switch_rate_per_s:
+        ``tau`` of (225).
+    """
+
+    input_limits: tuple[float, float]
+    d11: float
+    switch_rate_per_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        if len(self.input_limits) != 2 or not all(math.isfinite(v) and v > 0 for v in self.input_limits):
+            raise ValueError("input_limits must be two finite numbers > 0")
+        if not (math.isfinite(self.d11) and self.d11 >= 0):
+            raise ValueError("d11 must be finite and >= 0")
+        if not self.switch_rate_per_s > 0:
+            raise ValueError("switch_rate_per_s must be > 0")
+
+
+@dataclass
+class _State:
+    z: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    last_cmd: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+
+class LpvFtcController:
+    """Scheduled state feedback (185), (194) with the smooth switch (225) and integral action.
+
+    ``u = u_ff + K(t) [z, x - x_r]`` with ``z = int(y_r - y)``, ``x_r = [u_r, psi_r, 0]``,
+    ``u_ff = [d11 u_r, 0]``; ``K(t)`` follows ``sum mu_i(delta) K_i`` through (225).
+    With a box of one vertex (``gains.K`` of length 1) it is the fixed-gain controller.
+
+    Parameters
+    ----------
+    params:
+        Limits, feedforward and switch rate.
+    gains:
+        Vertex gains from :func:`synthesize_vertex_gains` (or one fixed gain).
+    box:
+        Scheduling box matching ``gains``; None for a fixed gain.
+    """
+
+    def __init__(self, params: LpvFtcParams, gains: VertexGains, box: BoundingBox | None = None) -> None:
+        if box is not None and box.n_vertices != gains.K.shape[0]:
+            raise ValueError(f"box has {box.n_vertices} vertices but gains {gains.K.shape[0]}")
+        if box is None and gains.K.shape[0] != 1:
+            raise ValueError("a controller without a box needs exactly one gain")
+        self.params = params
+        self.gains = gains
+        self.box = box
+        self._switch = GainSwitch(params.switch_rate_per_s)
+        self._s = _State()
+
+    def reset(self) -> None:
+        self._switch.reset()
+        self._s = _State()
+
+    def step(self, dt_s: float, x: ArrayLike, y_ref: ArrayLike, delta: ArrayLike | None = None
+             ) -> tuple[np.ndarray, dict[str, Any]]:
+        """One control step.
+
+        Parameters
+        ----------
+        dt_s:
+            Step length (s), > 0.
+        x:
+            Measured ``[u_u m/s, psi rad, r rad/s]``.
+        y_ref:
+            ``[u_r m/s, psi_r rad]``.
+        delta:
+            Estimated scheduling vector (ignored by a fixed gain).
+
+        Returns
+        -------
+        command, diagnostics
+            ``[tau N, theta rad]`` within the limits; diagnostics hold the unclipped
+            command ``raw``, ``saturated`` flags, ``mu``, ``fallback`` (True when a
+            NaN input made it hold the last safe command) and the applied gain.
+        """
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
+        x = np.asarray(x, dtype=float).reshape(3)
+        y_ref = np.asarray(y_ref, dtype=float).reshape(2)
+        lim = np.asarray(self.params.input_limits)
+        bad = not (np.all(np.isfinite(x)) and np.all(np.isfinite(y_ref)))
+        if self.box is not None:
+            d = None if delta is None else np.asarray(delta, dtype=float)
+            bad = bad or d is None or not np.all(np.isfinite(d))
+        if bad:
+            # hold the last command that was computed from finite data
+            return self._s.last_cmd.copy(), {"raw": self._s.last_cmd.copy(), "saturated": np.zeros(2, bool),
+                                             "mu": None, "fallback": True, "K": self._switch.K}
+        mu = np.ones(1) if self.box is None else self.box.weights(delta)
+        K = self._switch.step(self.gains.scheduled(mu), dt_s)
+        e_psi = math.remainder(x[1] - y_ref[1], 2 * math.pi)
+        err = np.array([x[0] - y_ref[0], e_psi, x[2]])
+        u_ff = np.array([self.params.d11 * y_ref[0], 0.0])
+        raw = u_ff + K @ np.concatenate([self._s.z, err])
+        cmd = np.clip(raw, -lim, lim)
+        sat = np.abs(raw) > lim
+        # conditional integration: freeze an integrator whose channel it would push further into saturation
+        zdot = -err[:2]
+        push = K[:, :2] @ np.diag(zdot)  # effect of each integrator on each input
+        for k in range(2):
+            if any(sat[c] and np.sign(raw[c]) == np.sign(push[c, k]) and push[c, k] != 0 for c in range(2)):
+                zdot[k] = 0.0
+        self._s.z = self._s.z + dt_s * zdot
+        self._s.last_cmd = cmd
+        return cmd.copy(), {"raw": raw, "saturated": sat, "mu": mu, "fallback": False, "K": K}
