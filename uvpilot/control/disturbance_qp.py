@@ -1,0 +1,246 @@
+"""Disturbance-compensating input by a small QP, (80)-(82), solved with OSQP.
+
+The added input u_ad of (62) is the solution of
+
+    min  || A x_eq + B u_ad + G wc ||^2 + rho u_ad^2 + mu s^2 + nu s     (80)
+    s.t. lo_amp  <= u_ad <= hi_amp        |u + u_ad| <= T              (82)
+         lo_rate <= u_ad <= hi_rate       |b (u + u_ad) - a theta| <= phi_r  (43)-(45)
+         | S x(t+h | u_ad) | <= F + s,    s >= 0                       (81)
+
+with u the normal command, x_eq(wc) the equilibrium the disturbance forces (the
+tracked states pinned at their references: zero integral, zero cross-track error; the
+heading settles at the crab angle, the sway at its drift) and x(t+h | u_ad) the state
+predicted h seconds ahead with the command and the estimate held. The minimiser is the
+input that holds that equilibrium; the normal controller regulates about x_eq (see
+:mod:`uvpilot.control.sf_controllers`). Because the normal command is held to T - Delta T (the safety margin of
+3.2.2.2), the box of (82) always contains [-Delta T, Delta T]: the added input stays
+available when the normal input saturates.
+
+Deviations from the thesis, with reasons: (80) as printed minimises
+||B u_ad + G wc||; for (49) B and G have disjoint supports (the command enters the
+rudder state, the disturbance the yaw and sway rows), so every u_ad gives the same
+value and the minimiser is u_ad = 0. Evaluating the residual at the disturbed
+equilibrium x_eq makes u_ad the steady input that holds the path against the
+disturbance (the unmatched-disturbance compensation of Yang, Chen, Li 2011). (81) as printed has S B = 0 for the
+yaw-rate selector S of (91), so it does not involve u_ad; we apply S to the state
+predicted h ahead instead, and soften it with a slack s so that the QP is always
+feasible (the slack is reported).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sparse
+
+from uvpilot.errors import SynthesisError
+
+__all__ = ["DisturbanceQpParams", "DisturbanceQp", "QpResult"]
+
+
+@dataclass(frozen=True)
+class DisturbanceQpParams:
+    """Limits and weights of (80)-(82).
+
+    Attributes
+    ----------
+    rudder_limit_rad:
+        T of (82): bound on the total command |u + u_ad|.
+    rate_limit_rad_s:
+        phi_r of (45) on the demanded rudder rate b u_c - a theta.
+    state_limit:
+        F of (81): bound on |S x| (the yaw rate, rad/s, in 3.2).
+    horizon_s:
+        h of the prediction used in (81), > 0.
+    regularization:
+        rho > 0, keeps the QP strictly convex.
+    slack_weight:
+        mu = nu of the soft state constraint, large.
+    constrained:
+        False: the unconstrained least-squares minimiser of (80) (Controller-4).
+    """
+
+    rudder_limit_rad: float
+    rate_limit_rad_s: float
+    state_limit: float
+    horizon_s: float = 1.0
+    regularization: float = 1e-6
+    slack_weight: float = 1e4
+    constrained: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("rudder_limit_rad", "rate_limit_rad_s", "state_limit", "horizon_s", "regularization",
+                     "slack_weight"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class QpResult:
+    """u_ad, the soft-constraint slack, the solver status and whether the box was empty."""
+
+    u_ad: float
+    slack: float
+    status: str
+    box_empty: bool
+
+
+class DisturbanceQp:
+    """The compensator (80)-(82) for a single-input augmented model.
+
+    Parameters
+    ----------
+    A, B, G:
+        Augmented model (49): n x n, n x 1, n x q.
+    pinned:
+        Indices of the states held at zero in the equilibrium x_eq (the integral and
+        the cross-track error in 3.2).
+    S:
+        Row selecting the constrained state (the yaw rate), length n.
+    rudder_index:
+        Index of the rudder position theta in the state.
+    actuator_a_per_s, actuator_b_per_s:
+        a and b of (42)-(43).
+    params:
+        Limits and weights.
+
+    Raises
+    ------
+    SynthesisError
+        No equilibrium holds the pinned states for every disturbance, or non-finite
+        matrices.
+    """
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, G: np.ndarray, pinned: tuple[int, ...], S: np.ndarray,
+                 rudder_index: int, actuator_a_per_s: float, actuator_b_per_s: float,
+                 params: DisturbanceQpParams) -> None:
+        A = np.array(A, dtype=float, ndmin=2)
+        B = np.array(B, dtype=float, ndmin=2)
+        G = np.array(G, dtype=float, ndmin=2)
+        S = np.array(S, dtype=float).reshape(-1)
+        n = A.shape[0]
+        if B.shape != (n, 1) or G.shape[0] != n or S.shape != (n,):
+            raise ValueError(f"shapes: A {A.shape}, B {B.shape}, G {G.shape}, S {S.shape} "
+                             "do not fit one input and n states")
+        for name, M in (("A", A), ("B", B), ("G", G), ("S", S)):
+            if not np.all(np.isfinite(M)):
+                raise SynthesisError(f"disturbance QP: {name} has non-finite entries")
+        pins = tuple(int(i) for i in pinned)
+        if any(not 0 <= i < n for i in pins):
+            raise ValueError(f"pinned indices must lie in [0, {n}), got {pinned!r}")
+        q = G.shape[1]
+        # equilibrium: A x + B u + G w = 0 with the pinned states at 0, for each unit w
+        M = np.vstack([np.hstack([A, B]), np.eye(n + 1)[list(pins)]])
+        rhs = np.vstack([-G, np.zeros((len(pins), q))])
+        sol, *_ = np.linalg.lstsq(M, rhs, rcond=None)
+        if np.linalg.norm(M @ sol - rhs) > 1e-9 * (1.0 + np.linalg.norm(rhs)) or np.linalg.matrix_rank(M) < n + 1:
+            raise SynthesisError("disturbance QP: no unique equilibrium holds the pinned states against "
+                                 "the disturbance (the model is singular for this compensation)")
+        self._x_eq = sol[:n]  # n x q: x_eq = X_w w
+        self._params = params
+        self._a, self._b = float(actuator_a_per_s), float(actuator_b_per_s)
+        self._iu = int(rudder_index)
+        self._nb = B.reshape(-1)  # (80) residual per unit u_ad
+        self._ng = A @ self._x_eq + G  # (80) residual per unit disturbance, at x_eq
+        # open-loop prediction over h with command and disturbance held (zero-order hold)
+        h = params.horizon_s
+        big = np.zeros((n + 1 + q, n + 1 + q))
+        big[:n, :n] = A * h
+        big[:n, n:n + 1] = B * h
+        big[:n, n + 1:] = G * h
+        ex = scipy.linalg.expm(big)
+        self._s_phi = S @ ex[:n, :n]
+        self._s_gu = float(S @ ex[:n, n])
+        self._s_gw = S @ ex[:n, n + 1:]
+        self._solver = None
+        if params.constrained:
+            self._setup_osqp()
+        self._last = QpResult(0.0, 0.0, "not run", False)
+
+    def _setup_osqp(self) -> None:
+        import osqp
+
+        p = self._params
+        nb2 = float(self._nb @ self._nb)
+        Pm = sparse.csc_matrix(np.array([[2.0 * (nb2 + p.regularization), 0.0], [0.0, 2.0 * p.slack_weight]]))
+        c1 = self._s_gu
+        Am = sparse.csc_matrix(np.array([
+            [1.0, 0.0],    # amplitude and rate box on u_ad
+            [0.0, 1.0],    # s >= 0
+            [c1, -1.0],    # S x+ - s <= F
+            [-c1, -1.0],   # -S x+ - s <= F
+        ]))
+        self._solver = osqp.OSQP()
+        inf = np.inf
+        self._solver.setup(P=Pm, q=np.zeros(2), A=Am, l=np.array([-1.0, 0.0, -inf, -inf]),
+                           u=np.array([1.0, inf, 0.0, 0.0]), verbose=False, warm_starting=True,
+                           polishing=True, eps_abs=1e-8, eps_rel=1e-8, max_iter=4000)
+
+    @property
+    def params(self) -> DisturbanceQpParams:
+        return self._params
+
+    def reset(self) -> None:
+        """Forget the warm start and the last result."""
+        if self._solver is not None:
+            self._setup_osqp()
+        self._last = QpResult(0.0, 0.0, "not run", False)
+
+    def equilibrium(self, w_estimate: np.ndarray) -> np.ndarray:
+        """x_eq: the state the disturbance estimate forces with the pinned states at zero."""
+        return self._x_eq @ np.asarray(w_estimate, dtype=float).reshape(-1)
+
+    def box(self, u_normal: float, theta: float) -> tuple[float, float]:
+        """Bounds on u_ad from (82) and the rate window of (43)-(45)."""
+        p = self._params
+        lo = max(-p.rudder_limit_rad - u_normal, (self._a * theta - p.rate_limit_rad_s) / self._b - u_normal)
+        hi = min(p.rudder_limit_rad - u_normal, (self._a * theta + p.rate_limit_rad_s) / self._b - u_normal)
+        return lo, hi
+
+    def solve(self, x: np.ndarray, u_normal: float, w_estimate: np.ndarray) -> QpResult:
+        """u_ad for the measured augmented state ``x``, normal command and estimate.
+
+        Raises
+        ------
+        ValueError
+            Non-finite arguments.
+        """
+        xv = np.asarray(x, dtype=float).reshape(-1)
+        wv = np.asarray(w_estimate, dtype=float).reshape(-1)
+        if not (np.all(np.isfinite(xv)) and np.all(np.isfinite(wv)) and math.isfinite(u_normal)):
+            raise ValueError("disturbance QP got a non-finite state, command or estimate")
+        nb2 = float(self._nb @ self._nb)
+        lin = 2.0 * float(self._nb @ (self._ng @ wv))
+        p = self._params
+        if not p.constrained:
+            u = -lin / (2.0 * (nb2 + p.regularization))
+            self._last = QpResult(u, 0.0, "unconstrained", False)
+            return self._last
+        lo, hi = self.box(u_normal, float(xv[self._iu]))
+        empty = lo > hi
+        if empty:  # the rate window and the amplitude box do not meet: stay as close as allowed
+            lo = hi = 0.5 * (lo + hi)
+        c0 = float(self._s_phi @ xv + self._s_gu * u_normal + self._s_gw @ wv)
+        F = p.state_limit
+        self._solver.update(q=np.array([lin, p.slack_weight]),
+                            l=np.array([lo, 0.0, -np.inf, -np.inf]),
+                            u=np.array([hi, np.inf, F - c0, F + c0]))
+        res = self._solver.solve(raise_error=False)
+        status = str(res.info.status)
+        if res.x is None or not np.all(np.isfinite(res.x)) or "solved" not in status:
+            # keep the command inside the box even if OSQP failed
+            u = min(max(0.0, lo), hi)
+            self._last = QpResult(u, 0.0, status, empty)
+            return self._last
+        u = min(max(float(res.x[0]), lo), hi)
+        self._last = QpResult(u, max(float(res.x[1]), 0.0), status, empty)
+        return self._last
+
+    def diagnostics(self) -> Mapping[str, object]:
+        r = self._last
+        return {"u_ad": r.u_ad, "slack": r.slack, "status": r.status, "box_empty": r.box_empty}
