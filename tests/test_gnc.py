@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -65,3 +66,30 @@ def test_stop_abandons_the_route(gnc):
     gnc.step(nav(), 0.02)
     gnc.stop()
     assert gnc.route is None and gnc.step(nav(), 0.02).command == ActuatorCommand.neutral()
+
+
+@pytest.mark.slow
+def test_adaptive_ftc_is_selectable_by_name_flies_the_thesis_mission_and_caches_its_gains(tmp_path, monkeypatch):
+    from uvpilot.control.synthesis_cache import SynthesisCache
+    from uvpilot.mission import load_mission
+    from uvpilot.sitl.inprocess import run_mission
+
+    monkeypatch.chdir(tmp_path)  # the gain cache lives under the working directory
+    m = load_mission(Path(__file__).resolve().parents[1] / "missions/thesis/alos-scenario1.yaml")
+    m = dataclasses.replace(m, control=dataclasses.replace(m.control, law="adaptive-ftc"))
+    run = run_mission(m)
+    assert run.summary.completed and run.summary.waypoints_reached == 4
+    steer = run.trace.column("steering_cmd")
+    assert np.nanmax(np.abs(steer)) <= 1.0  # never commands beyond the steering limit
+    cache = SynthesisCache()
+    entries = list(cache.directory.glob("*.json"))
+    assert len(entries) == 2  # K (Theorem 5) and F, P ((165)), solved once at configuration time
+    GncPipeline(GncParams(vessel=load_vessel("thesis-3.1"), control=m.control))
+    assert sorted(cache.directory.glob("*.json")) == sorted(entries)  # the second start solved nothing new
+
+
+def test_unknown_control_law_is_refused_with_the_known_names():
+    from uvpilot.control.params import ControlParams
+
+    with pytest.raises(ValueError, match="los-heading"):
+        ControlParams(law="pid-of-the-month")

@@ -1,4 +1,4 @@
-"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload, demo, plot."""
+"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload, demo, thesis-report, plot."""
 
 from __future__ import annotations
 
@@ -135,6 +135,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
                     wall_timeout_s=args.timeout)
 
 
+def _cmd_thesis_report(args: argparse.Namespace) -> int:
+    from uvpilot.thesis_report import SECTIONS, collect_rows, print_rows
+
+    sections = [args.section] if args.section else list(SECTIONS)
+    print_rows(collect_rows(sections), sys.stdout, as_json=args.json)
+    return EXIT_OK
+
+
 def _cmd_plot(args: argparse.Namespace) -> int:
     from uvpilot.plotting import plot_run
     from uvpilot.sitl.trace import Trace
@@ -203,6 +211,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="demo-output")
     s.add_argument("--timeout", type=float, default=300.0, help="wall-clock limit, s")
     s.set_defaults(func=_cmd_demo)
+
+    s = sub.add_parser("thesis-report", help="run the thesis scenarios; print the thesis's numbers beside ours")
+    s.add_argument("--section", choices=("3.2", "4.3", "4.4"))
+    s.add_argument("--json", action="store_true", help="one JSON object per row")
+    s.set_defaults(func=_cmd_thesis_report)
 
     s = sub.add_parser("plot", help="plot a GNC CSV log")
     s.add_argument("csv")

@@ -44,10 +44,14 @@ import scipy.linalg
 
 from uvpilot.control.angles import wrap_pi
 from uvpilot.control.nomoto import NomotoModel
+from uvpilot.control.synthesis import TrackingProblem, error_feedback_gain, synthesize_tracking
+from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.errors import SynthesisError
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimator, AdaptiveFaultEstimatorParams
 
 __all__ = [
+    "AftcDesign",
+    "design_gains",
     "AftcGains",
     "AdaptiveFtcParams",
     "NormalTrackingLaw",
@@ -318,3 +322,45 @@ class AdaptiveFtcController:
             "projection_active": ediag["projection_active"],
             "input_valid": 1.0,
         }
+
+
+@dataclass(frozen=True)
+class AftcDesign:
+    """Our design choices for the 4.3 gains (the thesis gives none).
+
+    K by Theorem 5 ((98)-(99), ``synthesize_tracking``) with Bryson's rule
+    Q = diag(1/z_max^2, 1/psi_max^2, 1/r_max^2), R = 1/u_max^2 and gamma minimised
+    (reference channel G_a). F and P = X_a^{-1} by (165) (``error_feedback_gain``) with
+    every pole of A_a + B_a F at Re <= -``f_decay_per_s``. k_P, k_D of (166) put the
+    slowest pole of the linear error/estimate loop (``estimation_poles``) near -0.9 1/s,
+    so a step fault is estimated to 10 % in about 2.3 / 0.9 = 2.6 s; the fault
+    interval of the projection is +-u_max (a larger fault cannot be compensated).
+    """
+
+    z_max_rad_s: float = 1.0
+    psi_max_rad: float = math.radians(30.0)
+    r_max_rad_s: float = math.radians(20.0)
+    f_decay_per_s: float = 1.0
+    k_p: float = 30.0
+    k_d: float = 0.3
+
+
+def design_gains(model: NomotoModel, u_max_nm: float, design: AftcDesign = AftcDesign(),
+                 cache: SynthesisCache | None = None) -> AftcGains:
+    """K (Theorem 5), F and P ((165)) for the augmented Nomoto model; SynthesisError when a design fails.
+
+    With ``cache`` the LMI solutions are read from / stored on disk, keyed by their inputs.
+    """
+    aug = model.augmented()
+    q = np.diag([1.0 / design.z_max_rad_s**2, 1.0 / design.psi_max_rad**2, 1.0 / design.r_max_rad_s**2])
+    r = np.array([[1.0 / u_max_nm**2]])
+    problem = TrackingProblem(aug.a, aug.b, aug.g, q, r, gamma=None)
+    if cache is None:
+        k = synthesize_tracking(problem).K
+        ef = error_feedback_gain(aug.a, aug.b, decay_rate_per_s=design.f_decay_per_s)
+    else:
+        k = cache.tracking(problem).K
+        ef = cache.error_feedback(aug.a, aug.b, decay_rate_per_s=design.f_decay_per_s)
+    gains = AftcGains.from_arrays(k, ef.F, ef.P)
+    gains.check(model)
+    return gains

@@ -51,7 +51,7 @@ class SpeedControlParams:
 
 
 #: tracking controllers known by name (uvpilot.control.tracking registers their factories)
-CONTROL_LAWS = ("los-heading",)
+CONTROL_LAWS = ("los-heading", "adaptive-ftc")
 
 
 @dataclass(frozen=True)

@@ -58,10 +58,45 @@ class LosHeadingController:
         return tau_u, tau_r, {**hdiag, **sdiag}
 
 
+class AdaptiveFtcTracking:
+    """Thesis 4.3: the adaptive fault-tolerant heading law (157)-(177) with the surge PI.
+
+    Gains come from LMI synthesis at construction (configuration) time, cached on disk
+    in ``.uvpilot-cache/synthesis`` keyed by the model and weights, so a second start
+    does not solve again.
+    """
+
+    def __init__(self, vessel: VesselParams, control: ControlParams) -> None:
+        from uvpilot.control.adaptive_ftc import (AdaptiveFtcController, AdaptiveFtcParams, AftcDesign,
+                                                  design_gains)
+        from uvpilot.control.nomoto import NomotoModel
+        from uvpilot.control.synthesis_cache import SynthesisCache
+        from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams
+
+        model = NomotoModel.from_vessel(vessel)
+        u_max = vessel.max_yaw_moment_nm
+        design = AftcDesign()
+        gains = design_gains(model, u_max, design, cache=SynthesisCache())
+        est = AdaptiveFaultEstimatorParams(k_p=design.k_p, k_d=design.k_d, lower=-u_max, upper=u_max)
+        self.heading = AdaptiveFtcController(AdaptiveFtcParams(max_moment_nm=u_max, estimator=est), model, gains)
+        lo, hi = vessel.propulsion.actuator.bounds
+        self.speed = SpeedController(control.speed, vessel.m11, vessel.d11, lo, hi)
+
+    def reset(self) -> None:
+        self.heading.reset()
+        self.speed.reset()
+
+    def step(self, dt_s: float, nav: NavState, ref: TrackingReference) -> tuple[float, float, dict[str, float]]:
+        tau_r, hdiag = self.heading.step(dt_s, ref.heading_cmd_rad, nav.yaw_rad, nav.yaw_rate_rad_s)
+        tau_u, sdiag = self.speed.step(dt_s, ref.speed_cmd_mps, nav.surge_mps)
+        return tau_u, tau_r, {**{k: float(v) for k, v in hdiag.items()}, **sdiag}
+
+
 ControllerFactory = Callable[[VesselParams, ControlParams], TrackingController]
 
 CONTROLLERS: Mapping[str, ControllerFactory] = MappingProxyType({
     "los-heading": LosHeadingController,
+    "adaptive-ftc": AdaptiveFtcTracking,
 })
 
 

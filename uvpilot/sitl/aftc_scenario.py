@@ -28,20 +28,20 @@ import numpy as np
 
 from uvpilot.config import load_vessel
 from uvpilot.control.adaptive_ftc import (
+    AftcDesign,
+    design_gains,
     AdaptiveFtcController,
     AdaptiveFtcParams,
     AftcGains,
     NormalTrackingLaw,
 )
-from uvpilot.control.allocation import allocate, commanded_positions
+from uvpilot.control.allocation import allocate
 from uvpilot.control.angles import wrap_pi
 from uvpilot.control.nomoto import NomotoModel
 from uvpilot.control.speed import SpeedController
-from uvpilot.control.synthesis import TrackingProblem, error_feedback_gain, synthesize_tracking
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams
 from uvpilot.guidance.follower import PathFollower
 from uvpilot.mission import Mission, load_mission
-from uvpilot.models.integrators import rk4_step
 from uvpilot.models.signals import ActuatorCommand
 from uvpilot.sitl.usv import SimulatedUsv
 
@@ -51,7 +51,7 @@ __all__ = [
     "CONTROLLERS",
     "AftcDesign",
     "design_gains",
-    "FaultMomentUsv",
+    "fault_moment_usv",
     "AftcRun",
     "run_scenario",
     "scenario_metrics",
@@ -86,63 +86,11 @@ SCENARIOS: dict[str, YawMomentFault] = {
 CONTROLLERS = ("normal", "adaptive")
 
 
-@dataclass(frozen=True)
-class AftcDesign:
-    """Our design choices for the 4.3 gains (the thesis gives none).
-
-    K by Theorem 5 ((98)-(99), ``synthesize_tracking``) with Bryson's rule
-    Q = diag(1/z_max^2, 1/psi_max^2, 1/r_max^2), R = 1/u_max^2 and gamma minimised
-    (reference channel G_a). F and P = X_a^{-1} by (165) (``error_feedback_gain``) with
-    every pole of A_a + B_a F at Re <= -``f_decay_per_s``. k_P, k_D of (166) put the
-    slowest pole of the linear error/estimate loop (``estimation_poles``) near -0.9 1/s,
-    so a step fault is estimated to 10 % in about 2.3 / 0.9 = 2.6 s; the fault
-    interval of the projection is +-u_max (a larger fault cannot be compensated).
-    """
-
-    z_max_rad_s: float = 1.0
-    psi_max_rad: float = math.radians(30.0)
-    r_max_rad_s: float = math.radians(20.0)
-    f_decay_per_s: float = 1.0
-    k_p: float = 30.0
-    k_d: float = 0.3
-
-
-def design_gains(model: NomotoModel, u_max_nm: float, design: AftcDesign = AftcDesign()) -> AftcGains:
-    """K (Theorem 5), F and P ((165)) for the augmented Nomoto model; SynthesisError when a design fails."""
-    aug = model.augmented()
-    q = np.diag([1.0 / design.z_max_rad_s**2, 1.0 / design.psi_max_rad**2, 1.0 / design.r_max_rad_s**2])
-    r = np.array([[1.0 / u_max_nm**2]])
-    k = synthesize_tracking(TrackingProblem(aug.a, aug.b, aug.g, q, r, gamma=None)).K
-    ef = error_feedback_gain(aug.a, aug.b, decay_rate_per_s=design.f_decay_per_s)
-    gains = AftcGains.from_arrays(k, ef.F, ef.P)
-    gains.check(model)
-    return gains
-
-
-class FaultMomentUsv(SimulatedUsv):
-    """``SimulatedUsv`` with an extra yaw moment f(t) added to the steering's moment."""
-
-    def __init__(self, *args, fault: YawMomentFault | None = None, **kwargs) -> None:  # type: ignore[no-untyped-def]
-        self.fault = fault
-        super().__init__(*args, **kwargs)
-
-    def step(self, cmd: ActuatorCommand) -> None:
-        """One control period as ``SimulatedUsv.step``, with tau_r += f(t) in every substep."""
-        steer_cmd, thrust_cmd = commanded_positions(self.vessel, cmd)
-        h = self.dt_s / self.substeps
-        k_per = self.vessel.steering.moment_per_unit
-        for i in range(self.substeps):
-            t = self.t_s + i * h
-            steer = self.rudder.step(steer_cmd, t, h)
-            thrust = self.thruster.step(thrust_cmd, t, h)
-            self.current.step(h)
-            tau_env = self.waves.step(h) if self.waves is not None else np.zeros(3)
-            f = self.fault(t) if self.fault is not None else 0.0
-            tau = np.array([thrust, 0.0, k_per * steer + f]) + tau_env
-            vc = self.current.velocity_ne()
-            self.state = rk4_step(lambda x: self.model.derivatives(x, tau, vc), self.state, h)
-        self.state[2] = wrap_pi(float(self.state[2]))
-        self.step_index += 1
+def fault_moment_usv(*args, fault: YawMomentFault | None = None, **kwargs) -> SimulatedUsv:  # type: ignore[no-untyped-def]
+    """``SimulatedUsv`` with the fault's yaw moment f(t) added to the steering's moment at every substep."""
+    if fault is None:
+        return SimulatedUsv(*args, **kwargs)
+    return SimulatedUsv(*args, external_force=lambda t: np.array([0.0, 0.0, fault(t)]), **kwargs)
 
 
 @dataclass(frozen=True)
@@ -211,7 +159,7 @@ def run_scenario(
     sim = m.sim if duration_s is None else replace(m.sim, duration_s=duration_s)
     vessel = load_vessel(m.vessel)
     fault = SCENARIOS.get(scenario)
-    usv = FaultMomentUsv(vessel, sim, fault=fault)
+    usv = fault_moment_usv(vessel, sim, fault=fault)
     model = NomotoModel.from_vessel(vessel)
     u_max = vessel.max_yaw_moment_nm
     g = gains if gains is not None else design_gains(model, u_max, design)

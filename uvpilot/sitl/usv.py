@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -45,9 +46,14 @@ class UsvTruth:
 
 
 class SimulatedUsv:
-    """Parameters: the vessel, the mission's ``sim:`` world, and ``substeps`` physics steps per control period."""
+    """Parameters: the vessel, the mission's ``sim:`` world, and ``substeps`` physics steps per control period.
 
-    def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2) -> None:
+    ``external_force`` optionally adds a generalised force [tau_u N, tau_v N, tau_r N m] as a
+    function of time at every substep (a scenario's fault moment or lateral disturbance).
+    """
+
+    def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2,
+                 external_force: Callable[[float], np.ndarray] | None = None) -> None:
         if substeps < 1:
             raise ValueError("substeps must be >= 1")
         dt_ms = sim.dt_s * 1000.0
@@ -58,6 +64,7 @@ class SimulatedUsv:
         self.substeps = substeps
         self.dt_ms = int(round(dt_ms))
         self.model = UsvModel(vessel)
+        self.external_force = external_force
         self._faults: list[FaultSpec] = list(sim.faults)
         self.reset()
 
@@ -114,6 +121,8 @@ class SimulatedUsv:
             self.current.step(h)
             tau_env = self.waves.step(h) if self.waves is not None else np.zeros(3)
             tau = np.array([thrust, 0.0, k_per * steer]) + tau_env
+            if self.external_force is not None:
+                tau = tau + self.external_force(t)
             vc = self.current.velocity_ne()
             self.state = rk4_step(lambda x: self.model.derivatives(x, tau, vc), self.state, h)
         self.state[2] = wrap_pi(float(self.state[2]))
