@@ -40,6 +40,8 @@ def collect_rows(sections: Iterable[str]) -> list[dict[str, Any]]:
 
 
 def _cell(v: Any) -> str:
+    if v is None:
+        return "-"  # the thesis states no number
     if isinstance(v, float):
         return "nan" if math.isnan(v) else f"{v:.4g}"
     return str(v)

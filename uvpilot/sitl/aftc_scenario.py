@@ -42,7 +42,6 @@ from uvpilot.control.speed import SpeedController
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams
 from uvpilot.guidance.follower import PathFollower
 from uvpilot.mission import Mission, load_mission
-from uvpilot.models.signals import ActuatorCommand
 from uvpilot.sitl.usv import SimulatedUsv
 
 __all__ = [
