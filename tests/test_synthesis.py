@@ -343,3 +343,36 @@ def test_too_small_r_max_for_the_initial_states_says_how_large_it_must_be() -> N
     ok = synthesize_tracking(TrackingProblem(A_DI, B_DI, None, np.eye(2), np.eye(1), r_max=13.2,
                                              initial_states=[[10.0, 0.0]]))
     assert ok.in_ellipsoid([10.0, 0.0])
+
+
+@pytest.mark.parametrize("limit", [10.0, 1.0])
+def test_polytopic_initial_states_and_cost_weight_match_the_tracking_design(limit: float) -> None:
+    # one vertex: (188)-(189) is the tracking LMI (54) itself, so with the same bound, initial
+    # states and W0 both must find the same optimum of trace(W0 X^-1) in the original coordinates
+    X0 = np.eye(2)
+    W0 = np.diag([1.0, 4.0])
+    bnd = (command_bound(0, limit, 2, 1),)
+    tr = synthesize_tracking(TrackingProblem(A_DI, B_DI, None, np.eye(2), np.eye(1), bounds=bnd, r_max=2.0,
+                                             initial_states=X0, cost_weight=W0))
+    po = synthesize_polytopic(PolytopicProblem([A_DI], [B_DI], None, np.eye(2), np.eye(1), bounds=bnd, r_max=2.0,
+                                               initial_states=X0, cost_weight=W0))
+    np.testing.assert_allclose(po.K[0], tr.K, rtol=1e-3)
+    P = np.linalg.inv(po.X[0])
+    assert np.trace(W0 @ P) == pytest.approx(np.trace(W0 @ tr.P), rel=1e-5)
+    assert all(x0 @ P @ x0 <= 4.0 * (1 + 1e-6) for x0 in X0)  # r_max^2 = 4
+    if limit == 10.0:  # bound inactive (worst |u| on E is 2.63): the LQR gain [-1, -sqrt3] by hand
+        np.testing.assert_allclose(po.K[0], [[-1.0, -SQ3]], rtol=1e-4)
+    else:  # active: worst |u| on E equals the limit
+        assert po.margins[0].worst_case == pytest.approx(1.0, rel=1e-4)
+
+
+def test_polytopic_initial_state_outside_every_admissible_ellipsoid_is_infeasible() -> None:
+    # any admissible P is >= P_DI (the Riccati solution), so x0 = [0, 100] has
+    # x0^T P x0 >= 1e4 sqrt3 > r_max^2 = 4: infeasible only because of the initial state
+    base = dict(A_vertices=[A_DI], B_vertices=[B_DI], G_vertices=None, Q=np.eye(2), R=np.eye(1), r_max=2.0)
+    assert synthesize_polytopic(PolytopicProblem(**base)).K.shape == (1, 1, 2)
+    with pytest.raises(SynthesisError, match="infeasible"):
+        synthesize_polytopic(PolytopicProblem(**base, initial_states=np.array([[0.0, 100.0]])))
+    # unset options leave the cache payload (and so stored keys) as before they existed
+    assert "initial_states" not in PolytopicProblem(**base).cache_payload()
+    assert "cost_weight" in PolytopicProblem(**base, cost_weight=np.eye(2)).cache_payload()

@@ -18,10 +18,8 @@ inequality techniques in fuzzy control system design", IEEE TFS 9(2), 2001
 
 from __future__ import annotations
 
-import hashlib
-import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +27,9 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
+from uvpilot.control.synthesis import (PolytopicGain, PolytopicProblem, bounding_box_vertices, bounding_box_weights,
+                                       command_bound, schedule_gain, synthesize_polytopic)
+from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.errors import SynthesisError
 
 __all__ = [
@@ -48,11 +49,11 @@ __all__ = [
 class BoundingBox:
     """Convex coordinates of a point in a box of scheduling parameters, (194), (226).
 
-    Vertex ``k`` of ``2**p`` has, for parameter ``j``, the upper value when bit
-    ``p-1-j`` of ``k`` is set; its weight is the product over parameters of
-    ``(delta_j - lo_j)/(hi_j - lo_j)`` (upper) or ``(hi_j - delta_j)/(hi_j - lo_j)``.
-    The weights are >= 0, sum to 1 and reproduce ``delta`` (and any multi-affine
-    function of it) exactly.
+    A view of :func:`uvpilot.control.synthesis.bounding_box_vertices` and
+    :func:`~uvpilot.control.synthesis.bounding_box_weights` with their vertex order:
+    vertex ``k`` of ``2**p`` has parameter ``j`` at its upper value when bit ``j`` of
+    ``k`` is set. The weights are >= 0, sum to 1 and reproduce ``delta`` (and any
+    multi-affine function of it) exactly.
 
     Parameters
     ----------
@@ -61,14 +62,9 @@ class BoundingBox:
     """
 
     def __init__(self, lower: ArrayLike, upper: ArrayLike) -> None:
-        lo = np.asarray(lower, dtype=float).ravel()
-        hi = np.asarray(upper, dtype=float).ravel()
-        if lo.shape != hi.shape or lo.size == 0:
-            raise ValueError("lower and upper must be non-empty and of one shape")
-        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi > lo)):
-            raise ValueError("the box needs finite lower < upper in every parameter")
-        self.lower = lo
-        self.upper = hi
+        self._vertices = bounding_box_vertices(lower, upper)  # validates: ValueError unless finite lower < upper
+        self.lower = np.asarray(lower, dtype=float).ravel()
+        self.upper = np.asarray(upper, dtype=float).ravel()
 
     @property
     def n_params(self) -> int:
@@ -80,23 +76,11 @@ class BoundingBox:
 
     def vertices(self) -> np.ndarray:
         """The ``2**p`` corners, one a row, in the weight order."""
-        rows = []
-        for bits in itertools.product((0, 1), repeat=self.n_params):
-            rows.append(np.where(np.array(bits) == 1, self.upper, self.lower))
-        return np.array(rows)
+        return self._vertices.copy()
 
     def weights(self, delta: ArrayLike) -> np.ndarray:
         """``mu`` of (194) for ``delta``; points outside the box are clipped onto it first."""
-        d = np.asarray(delta, dtype=float).ravel()
-        if d.shape != self.lower.shape:
-            raise ValueError(f"delta must have {self.n_params} entries, got {d.size}")
-        if not np.all(np.isfinite(d)):
-            raise ValueError(f"delta must be finite, got {d}")
-        s = (np.clip(d, self.lower, self.upper) - self.lower) / (self.upper - self.lower)
-        mu = np.empty(self.n_vertices)
-        for k, bits in enumerate(itertools.product((0, 1), repeat=self.n_params)):
-            mu[k] = float(np.prod(np.where(np.array(bits) == 1, s, 1.0 - s)))
-        return mu
+        return bounding_box_weights(delta, self.lower, self.upper)
 
 
 # ---------------------------------------------------------------- synthesis (188)-(189)
@@ -113,7 +97,8 @@ class VertexDesign:
         Per-input amplitude bound the linear feedback may use, or None for no bound.
     initial_states:
         Points of ``x_a`` the invariant ellipsoid must contain (Boyd 7.2.3); the
-        input bound holds along every trajectory starting inside it.
+        input bound holds along every trajectory starting inside it. Used only
+        together with ``input_limits``.
     gamma_max:
         Bound on ``gamma`` of (189) (the squared L2 gain from ``w`` to ``[Q^1/2 x; R^1/2 u]``).
     gamma_weight:
@@ -131,13 +116,6 @@ class VertexDesign:
     gamma_weight: float = 1.0
     decay_rate: float = 0.0
 
-    def key(self) -> bytes:
-        parts = [np.asarray(self.Q, float).tobytes(), np.asarray(self.R, float).tobytes(),
-                 b"none" if self.input_limits is None else np.asarray(self.input_limits, float).tobytes(),
-                 *[np.asarray(x, float).tobytes() for x in self.initial_states],
-                 repr((self.gamma_max, self.gamma_weight, self.decay_rate)).encode()]
-        return b"|".join(parts)
-
 
 @dataclass(frozen=True)
 class VertexGains:
@@ -151,16 +129,7 @@ class VertexGains:
 
     def scheduled(self, mu: ArrayLike) -> np.ndarray:
         """``K(delta) = sum mu_i K_i`` (194)."""
-        return np.tensordot(np.asarray(mu, dtype=float), self.K, axes=1)
-
-
-def _cache_path(cache_dir: Path, A: np.ndarray, B: np.ndarray, G: np.ndarray, design: VertexDesign) -> Path:
-    h = hashlib.sha256()
-    for arr in (A, B, G):
-        h.update(np.ascontiguousarray(arr, dtype=float).tobytes())
-        h.update(repr(arr.shape).encode())
-    h.update(design.key())
-    return cache_dir / f"lpv-vertex-{h.hexdigest()[:24]}.npz"
+        return schedule_gain(self.K, mu)
 
 
 def synthesize_vertex_gains(A: ArrayLike, B: ArrayLike, G: ArrayLike, design: VertexDesign,
@@ -175,6 +144,8 @@ def synthesize_vertex_gains(A: ArrayLike, B: ArrayLike, G: ArrayLike, design: Ve
     guarantees ``V' + x'Qx + u'Ru < gamma |w|^2`` for ``V = x' X^-1 x`` under
     ``K(delta)``; input bounds add ``[[X, Y_i' e_c], [e_c' Y_i, u_c^2]] >= 0`` and
     ``[[1, x0'], [x0, X]] >= 0`` (Boyd 7.2.3). ``trace(Z) + w gamma`` is minimised, ``Z >= X^-1``.
+    Solved by :func:`uvpilot.control.synthesis.synthesize_polytopic` (its ``gamma^2`` is
+    this ``gamma``; ``2 alpha X`` is the shift ``A_j + alpha I``).
 
     Parameters
     ----------
@@ -183,8 +154,9 @@ def synthesize_vertex_gains(A: ArrayLike, B: ArrayLike, G: ArrayLike, design: Ve
     design:
         Weights and limits.
     cache_dir:
-        When given, the result is stored there keyed by a hash of every input and
-        read back on the next call with the same inputs.
+        When given, the result is stored there by
+        :class:`uvpilot.control.synthesis_cache.SynthesisCache` and read back on the
+        next call with the same inputs.
 
     Raises
     ------
@@ -208,109 +180,64 @@ def synthesize_vertex_gains(A: ArrayLike, B: ArrayLike, G: ArrayLike, design: Ve
     R = np.asarray(design.R, dtype=float)
     if Q.shape != (n, n) or R.shape != (m, m):
         raise ValueError(f"Q must be ({n}, {n}) and R ({m}, {m}), got {Q.shape} and {R.shape}")
+    # (189) needs Q > 0; the shared problem accepts Q >= 0, so the stricter 4.4 precondition stays here
     if np.min(np.linalg.eigvalsh(Q)) <= 0 or np.min(np.linalg.eigvalsh(R)) <= 0:
         raise ValueError("Q and R must be positive definite")
     for k in range(N):
+        # 4.4 promises controllable vertices, stricter than the shared stabilisability (PBH) test
         ctrb = np.hstack([np.linalg.matrix_power(A[k], p) @ B[k] for p in range(n)])
         if np.linalg.matrix_rank(ctrb, tol=1e-9 * max(1.0, np.abs(ctrb).max())) < n:
             raise SynthesisError(f"vertex {k}: (A, B) is not controllable (singular model), no stabilising gain")
-
-    cache_file = None
-    if cache_dir is not None:
-        cache_file = _cache_path(Path(cache_dir), A, B, G, design)
-        if cache_file.is_file():
-            with np.load(cache_file, allow_pickle=False) as data:
-                return VertexGains(K=data["K"], X=data["X"], gamma=float(data["gamma"]),
-                                   solver=str(data["solver"]), cached=True)
-
-    import cvxpy as cp  # solver import kept local: only configuration time needs it
-
-    q = G.shape[2]
-    X = cp.Variable((n, n), symmetric=True)
-    Ys = [cp.Variable((m, n)) for _ in range(N)]
-    gam = cp.Variable()
-    Qh = scipy.linalg.sqrtm(Q).real
-    Rh = scipy.linalg.sqrtm(R).real
-    eps = 1e-6
-    size = n + q + m + n
-
-    def xi(i: int, j: int) -> Any:
-        AX = A[j] @ X + B[j] @ Ys[i]
-        return cp.bmat([
-            [AX + AX.T + 2 * design.decay_rate * X, G[j], Ys[i].T @ Rh, X @ Qh],
-            [G[j].T, -gam * np.eye(q), np.zeros((q, m)), np.zeros((q, n))],
-            [Rh @ Ys[i], np.zeros((m, q)), -np.eye(m), np.zeros((m, n))],
-            [Qh @ X, np.zeros((n, q)), np.zeros((n, m)), -np.eye(n)],
-        ])
-
-    cons = [X >> eps * np.eye(n), gam <= design.gamma_max, gam >= 0]
-    for i in range(N):
-        for j in range(i, N):
-            M = xi(i, i) if i == j else xi(i, j) + xi(j, i)
-            cons.append((M + M.T) / 2 << -eps * np.eye(size))
+    bounds: tuple = ()
+    x0s = None
     if design.input_limits is not None:
         lim = np.asarray(design.input_limits, dtype=float).ravel()
         if lim.shape != (m,) or not np.all(lim > 0):
             raise ValueError(f"input_limits must be {m} numbers > 0")
-        for Y in Ys:
-            for c in range(m):
-                row = Y[c:c + 1, :]
-                cons.append(cp.bmat([[X, row.T], [row, np.array([[lim[c] ** 2]])]]) >> 0)
-        for x0 in design.initial_states:
-            x0 = np.asarray(x0, dtype=float).reshape(n, 1)
-            cons.append(cp.bmat([[np.eye(1), x0.T], [x0, X]]) >> 0)
-    # trace(Z) >= trace(X^-1) is the LQ cost bound averaged over unit initial states
-    Z = cp.Variable((n, n), symmetric=True)
-    cons.append(cp.bmat([[Z, np.eye(n)], [np.eye(n), X]]) >> 0)
-    prob = cp.Problem(cp.Minimize(cp.trace(Z) + design.gamma_weight * gam), cons)
-    status, solver = "not run", ""
-    for solver in ("CLARABEL", "SCS"):
-        try:
-            prob.solve(solver=solver)
-        except cp.error.SolverError:
-            status = "solver error"
-            continue
-        status = prob.status
-        if status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and X.value is not None:
-            break
-    if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or X.value is None:
-        raise SynthesisError(
-            f"LPV vertex LMIs (188)-(189) are infeasible ({status}) for {N} vertices"
-            + (f" with input limits {list(design.input_limits)}" if design.input_limits is not None else "")
-            + "; relax the limits, shrink the initial-state set or the scheduling box")
-    Xv = (X.value + X.value.T) / 2
-    Xinv = np.linalg.inv(Xv)
-    K = np.array([Y.value @ Xinv for Y in Ys])
-    _check(A, B, K, Xv, design)
-    result = VertexGains(K=K, X=Xv, gamma=float(gam.value), solver=solver)
-    if cache_file is not None:
-        cache_file.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(cache_file, K=K, X=Xv, gamma=result.gamma, solver=solver)
-    return result
+        bounds = tuple(command_bound(c, lim[c], n, m, name=f"input {c}") for c in range(m))
+        if design.initial_states:
+            x0s = np.array([np.asarray(x0, dtype=float).reshape(n) for x0 in design.initial_states])
+    problem = PolytopicProblem(
+        A_vertices=tuple(A[k] + design.decay_rate * np.eye(n) for k in range(N)),  # A X + X A' + 2 alpha X
+        B_vertices=tuple(B), G_vertices=tuple(G), Q=Q, R=R, gamma=None, lyapunov="common", bounds=bounds,
+        r_max=1.0, gamma_weight=design.gamma_weight, initial_states=x0s,
+        cost_weight=np.eye(n))  # trace(X^-1) in the original coordinates, as (189)'s objective
+    cache = None if cache_dir is None else SynthesisCache(cache_dir)
+    res = _solve_polytopic(problem, cache, N)
+    gamma = 0.0 if res.gamma is None else res.gamma ** 2
+    if gamma > design.gamma_max:
+        # the shared problem has no cap on a free gamma; a binding cap is the design with gamma fixed at it
+        res = _solve_polytopic(replace(problem, gamma=math.sqrt(design.gamma_max)), cache, N)
+        gamma = float(design.gamma_max)
+    Xv = np.array(res.X[0])
+    K = np.array(res.K)
+    _check_pairs(A, B, K, Xv)
+    return VertexGains(K=K, X=Xv, gamma=gamma, solver=res.solver,
+                       cached=cache is not None and cache.solves == 0)
 
 
-def _check(A: np.ndarray, B: np.ndarray, K: np.ndarray, X: np.ndarray, design: VertexDesign) -> None:
-    """Closed loop Hurwitz at every vertex pair's midpoint and the ellipsoid's input bound."""
+def _solve_polytopic(problem: PolytopicProblem, cache: SynthesisCache | None, N: int) -> PolytopicGain:
+    try:
+        return synthesize_polytopic(problem) if cache is None else cache.polytopic(problem)
+    except SynthesisError as exc:
+        raise SynthesisError(f"LPV vertex LMIs (188)-(189) for {N} vertices: {exc}; relax the limits, "
+                             "shrink the initial-state set or the scheduling box") from None
+
+
+def _check_pairs(A: np.ndarray, B: np.ndarray, K: np.ndarray, X: np.ndarray) -> None:
+    """V' < 0 for every vertex pair's average loop under the common X of (188).
+
+    Kept here: the shared routine checks the vertex loops (i, i) only, and the mixed
+    pairs are what make fast variation of ``delta`` safe.
+    """
     N = A.shape[0]
     P = np.linalg.inv(X)
     for i in range(N):
         for j in range(N):
-            # same common-X certificate must show V' < 0 for the mixed pair's average
             Acl = 0.5 * ((A[i] + B[i] @ K[j]) + (A[j] + B[j] @ K[i])) if i != j else A[i] + B[i] @ K[i]
             L = Acl.T @ P + P @ Acl
             if np.max(np.linalg.eigvalsh((L + L.T) / 2)) >= 0:
                 raise SynthesisError(f"synthesised gains fail the Lyapunov check at vertices ({i}, {j})")
-        if np.max(np.linalg.eigvals(A[i] + B[i] @ K[i]).real) >= 0:
-            raise SynthesisError(f"closed loop not Hurwitz at vertex {i}")
-    if design.input_limits is not None:
-        lim = np.asarray(design.input_limits, dtype=float)
-        for i in range(N):
-            peak = np.sqrt(np.einsum("cn,nk,ck->c", K[i], X, K[i]))
-            if np.any(peak > lim * (1 + 1e-3)):
-                raise SynthesisError(f"vertex {i}: ellipsoid input bound {peak} exceeds limits {lim}")
-        for x0 in design.initial_states:
-            if float(x0 @ P @ x0) > 1 + 1e-3:
-                raise SynthesisError("an initial state lies outside the invariant ellipsoid")
 
 
 def lqr_gain(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike) -> np.ndarray:

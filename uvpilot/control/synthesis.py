@@ -1122,6 +1122,14 @@ class PolytopicProblem:
         frozen vertex is stable, nothing is guaranteed while mu varies.
     bounds, r_max:
         Bounds imposed at every vertex, as in :class:`TrackingProblem`.
+    initial_states:
+        (k, n) states every vertex ellipsoid ``x^T X_i^-1 x <= r_max^2`` must hold
+        (Boyd 7.2.3), as in :class:`TrackingProblem`; None: none.
+    cost_weight:
+        W0 (n, n) >= 0: the objective's LQ part becomes sum trace(W0 Z_i) in the
+        original coordinates (trace(W0 = I) is Remark 1's min trace X^-1). None: sum
+        trace(Z_i) taken in the solver's scaled coordinates (x = diag(t) x~, see
+        :func:`synthesize_polytopic`), which weights P_jj by t_j^2.
     """
 
     A_vertices: tuple[np.ndarray, ...]
@@ -1135,6 +1143,8 @@ class PolytopicProblem:
     r_max: float = 1.0
     gamma_weight: float = 1.0
     solver: str | None = None
+    initial_states: np.ndarray | None = None
+    cost_weight: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         As = tuple(_matrix(f"A_vertices[{i}]", a) for i, a in enumerate(self.A_vertices))
@@ -1178,19 +1188,32 @@ class PolytopicProblem:
                 raise ValueError(f"bound {b.name!r}: F must have {n} and H {m} entries")
         if self.solver not in (None, "CLARABEL", "SCS"):
             raise ValueError(f"solver must be 'CLARABEL', 'SCS' or None, got {self.solver!r}")
+        if self.initial_states is not None:
+            object.__setattr__(self, "initial_states", _matrix("initial_states", self.initial_states, cols=n))
+        if self.cost_weight is not None:
+            W0 = _matrix("cost_weight", self.cost_weight, rows=n, cols=n)
+            if not np.allclose(W0, W0.T, atol=1e-12 * (1 + np.abs(W0).max())) or \
+                    np.linalg.eigvalsh(W0).min() < -1e-10 * (1 + np.abs(W0).max()):
+                raise SynthesisError("cost_weight must be symmetric positive semidefinite")
+            object.__setattr__(self, "cost_weight", W0)
 
     @property
     def n_vertices(self) -> int:
         return len(self.A_vertices)
 
     def cache_payload(self) -> dict[str, Any]:
-        return {
+        payload: dict[str, Any] = {
             "kind": "polytopic", "A": list(self.A_vertices), "B": list(self.B_vertices),
             "G": None if self.G_vertices is None else list(self.G_vertices), "Q": self.Q, "R": self.R,
             "gamma": self.gamma, "lyapunov": self.lyapunov, "r_max": self.r_max,
             "gamma_weight": self.gamma_weight, "solver": self.solver,
             "bounds": [{"name": b.name, "kind": b.kind, "F": b.F, "H": b.H, "limit": b.limit} for b in self.bounds],
         }
+        # added only when set, so that the keys of entries stored before these options existed still match
+        for name in ("initial_states", "cost_weight"):
+            if getattr(self, name) is not None:
+                payload[name] = getattr(self, name)
+        return payload
 
 
 @dataclass(frozen=True, eq=False)
@@ -1279,15 +1302,22 @@ def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minim
             cons.append(_sym(M) << -_EPS * scale * np.eye(size))
     for i in range(N):
         cons.extend(_bound_lmi(cp, b, Xs[i], Ys[i], p.r_max) for b in p.bounds)
+    if p.initial_states is not None:
+        r2 = np.array([[p.r_max ** 2]])
+        for X in ({id(x): x for x in Xs}).values():
+            for x0 in p.initial_states:  # x0^T X^-1 x0 <= r_max^2 by Schur complement
+                cons.append(_sym(cp.bmat([[r2, x0[None, :]], [x0[:, None], X]])) >> 0)
     Zs = []
     for X in ({id(x): x for x in Xs}).values():
         Z = cp.Variable((n, n), symmetric=True)
         cons.append(_sym(cp.bmat([[Z, np.eye(n)], [np.eye(n), X]])) >> 0)
         Zs.append(Z)
+    W0 = np.eye(n) if p.cost_weight is None else p.cost_weight
+    cost = sum(cp.trace(W0 @ Z) for Z in Zs)
     if p.G_vertices is not None and minimise_gamma:
-        objective = cp.Minimize(sum(cp.trace(Z) for Z in Zs) + p.gamma_weight * g2)
+        objective = cp.Minimize(cost + p.gamma_weight * g2)
     else:
-        objective = cp.Minimize(sum(cp.trace(Z) for Z in Zs))
+        objective = cp.Minimize(cost)
     return cp.Problem(objective, cons), Xs, Ys, g2
 
 
@@ -1336,6 +1366,11 @@ def synthesize_polytopic(problem: PolytopicProblem) -> PolytopicGain:
                 raise SynthesisError(f"{what}: bound {mg.name!r} not kept at vertex {i} "
                                      f"({mg.worst_case:.4g} > {mg.limit:.4g})")
             margins.append(BoundMargin(f"{mg.name} @ vertex {i}", mg.kind, mg.limit, mg.worst_case))
+        if p.initial_states is not None:
+            worst = max(float(x0 @ np.linalg.solve(Xv[i], x0)) for x0 in p.initial_states)
+            if worst > p.r_max ** 2 * (1 + 1e-4):
+                raise SynthesisError(f"{what}: an initial state lies outside the ellipsoid of vertex {i} "
+                                     f"(x0^T P x0 = {worst:.4g} > r_max^2 = {p.r_max ** 2:.4g})")
     gamma = None if p.G_vertices is None else math.sqrt(gamma_sq)  # type: ignore[arg-type]
     return PolytopicGain(K=_frozen(K), X=_frozen(np.stack(Xv)), gamma=gamma, lyapunov=p.lyapunov,
                          eigenvalues=eig, solver=status, margins=tuple(margins))
@@ -1351,6 +1386,8 @@ def _scaled_polytopic(p: PolytopicProblem, t: np.ndarray, s: np.ndarray) -> Poly
         B_vertices=tuple(B * s[None, :] / t[:, None] for B in p.B_vertices),
         G_vertices=None if p.G_vertices is None else tuple(G / t[:, None] for G in p.G_vertices),
         Q=p.Q * np.outer(t, t), R=p.R * np.outer(s, s), bounds=bounds,
+        initial_states=None if p.initial_states is None else p.initial_states / t[None, :],
+        cost_weight=None if p.cost_weight is None else p.cost_weight / np.outer(t, t),
     )
 
 

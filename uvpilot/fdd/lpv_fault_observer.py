@@ -31,6 +31,7 @@ from typing import Any, Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uvpilot.control.synthesis import schedule_gain
 from uvpilot.errors import SynthesisError
 
 __all__ = ["LpvFaultObserverParams", "observer_vertex_gains", "LpvFaultObserver"]
@@ -38,6 +39,8 @@ __all__ = ["LpvFaultObserverParams", "observer_vertex_gains", "LpvFaultObserver"
 
 def observer_vertex_gains(A: ArrayLike, decay_per_s: float) -> tuple[np.ndarray, np.ndarray]:
     """Observer gains ``K_oi`` (C = I) and the common Lyapunov matrix T of (200).
+
+    Kept here: :mod:`uvpilot.control.synthesis` has no observer (dual, common-T) vertex LMI.
 
     Solves ``A_i'T + T A_i - F_i - F_i' <= -2 alpha T``, ``T >= I`` with the smallest
     ``sum |F_i|``; returns ``(K_o stacked (N, n, n), T)``.
@@ -158,7 +161,7 @@ class LpvFaultObserver:
             self._xi = x / p.filter_rate_per_s
         A, B = self._matrices(d)
         mu = self._weights(d)
-        K_o = np.tensordot(mu, self.K_o, axes=1)  # (198)
+        K_o = schedule_gain(self.K_o, mu)  # (198)
         Phi = B * u  # B diag(u)
         e = self._xhat - x
         # (202) on measurable filtered signals: y_f = H[Phi] l
