@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def config_text(*, ap_port: int, gcs_port: int, log_dir: Path, lockstep: bool, path: str = "straight",
-                heartbeat_timeout_s: float = 3.0, extra_guidance: str = "") -> str:
+                heartbeat_timeout_s: float = 3.0, extra_guidance: str = "", state_dir: Path | None = None) -> str:
     """A service config whose guidance and control equal a mission's defaults plus ``path``."""
     return f"""
 vehicle: usv
@@ -34,20 +34,21 @@ guidance:
   alos: {{k_o: 100, kappa: 2.1}}
 {extra_guidance}
 log: {{dir: "{log_dir}"}}
-"""
+""" + (f'state: {{dir: "{state_dir}"}}\n' if state_dir is not None else "")
 
 
 class Stack:
     """A daemon and a SITL as separate processes, wired on free loopback ports."""
 
     def __init__(self, tmp: Path, mission: Path, *, lockstep: bool, path: str = "straight",
-                 speedup: float = 1.0, heartbeat_timeout_s: float = 3.0) -> None:
+                 speedup: float = 1.0, heartbeat_timeout_s: float = 3.0, state_dir: Path | None = None) -> None:
         self.tmp = tmp
         self.mission = mission
         self.ap_port, self.gcs_port = free_udp_ports(2)
         self.config = tmp / "service.yaml"
         self.config.write_text(config_text(ap_port=self.ap_port, gcs_port=self.gcs_port, log_dir=tmp / "daemon",
-                                           lockstep=lockstep, path=path, heartbeat_timeout_s=heartbeat_timeout_s))
+                                           lockstep=lockstep, path=path, heartbeat_timeout_s=heartbeat_timeout_s,
+                                           state_dir=state_dir))
         self.lockstep = lockstep
         self.speedup = speedup
         self.daemon: subprocess.Popen | None = None  # type: ignore[type-arg]
@@ -63,8 +64,17 @@ class Stack:
         return subprocess.Popen([sys.executable, "-m", "uvpilot.cli", *args], stdout=fh, stderr=subprocess.STDOUT,
                                 cwd=ROOT, env=env)
 
+    def start_daemon(self, log: str = "daemon.log") -> None:
+        self.daemon = self._popen(["run", "--config", str(self.config)], log)
+
+    def kill_daemon(self) -> None:
+        """SIGKILL: no clean shutdown, as a power cut or the OOM killer would."""
+        assert self.daemon is not None
+        self.daemon.kill()
+        self.daemon.wait(5)
+
     def start(self) -> "Stack":
-        self.daemon = self._popen(["run", "--config", str(self.config)], "daemon.log")
+        self.start_daemon()
         clock = ["--lockstep"] if self.lockstep else ["--speedup", str(self.speedup)]
         self.sitl = self._popen(["sitl", "--vehicle", "usv", "--mission-sim", str(self.mission),
                                  "--connect", f"udpout:127.0.0.1:{self.ap_port}", *clock,

@@ -6,6 +6,7 @@ These fly whole missions, so they are marked slow (they still run in CI).
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import random
 import socket
 import subprocess
@@ -161,3 +162,41 @@ async def _wait_statustext(ep, text: str, timeout_s: float) -> bool:  # type: ig
         if m is not None and text in (m.text if isinstance(m.text, str) else m.text.decode()):
             return True
     return False
+
+
+async def test_sigkill_mid_mission_restart_reports_the_same_mission_and_resumes_only_on_start(make_stack, tmp_path):
+    from uvpilot.mavlink.gcs_client import download_mission
+    from uvpilot.service.modes import Mode
+
+    mpath = ROOT / "missions/lake-survey.yaml"
+    items = mission_to_items(load_mission(mpath))
+    stack = make_stack(mpath, lockstep=True, path="straight", state_dir=tmp_path / "state")
+    ep = await _gcs(stack.gcs_url)
+    try:
+        assert await upload_mission(ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+        assert await start_mission(ep, 1)
+        before = MissionProgress(len(items))
+        deadline = time.monotonic() + 60
+        while len(before.reached) < 3 and time.monotonic() < deadline:
+            await watch_mission(ep, before, wall_timeout_s=0.5)
+        assert len(before.reached) >= 3, stack.logs()
+        stack.kill_daemon()
+        current_at_kill = before.reached[-1] + 1  # the waypoint it was flying to
+        stack.start_daemon("daemon-2.log")
+        assert await _announce_and_wait(ep, 1, timeout_s=20.0) is not None
+        # the same mission, item by item, from the restarted daemon
+        got = await download_mission(ep, 1, 1, timeout_s=10.0)
+        assert [dataclasses.replace(it, current=0) for it in got] == [dataclasses.replace(it, current=0) for it in items]
+        assert [it.seq for it in got if it.current] == [current_at_kill]  # the download marks the current item
+        mc = await _wait_msg(ep, "MISSION_CURRENT", 3.0)
+        assert mc is not None and mc.seq == current_at_kill and mc.total == len(items)
+        assert mc.mission_state == mavlink2.MISSION_STATE_PAUSED
+        hb = await _wait_msg(ep, "HEARTBEAT", 3.0)
+        assert hb is not None and hb.custom_mode == Mode.HOLD
+        assert await _wait_msg(ep, "MISSION_ITEM_REACHED", 1.5) is None  # not moving on its own
+        assert await start_mission(ep, 1)  # the explicit start
+        after = await watch_mission(ep, MissionProgress(len(items)), wall_timeout_s=120.0)
+    finally:
+        ep.close()
+    assert after.completed, stack.logs()
+    assert after.reached == list(range(current_at_kill, len(items)))

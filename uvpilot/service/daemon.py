@@ -38,6 +38,7 @@ from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
+from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.modes import Mode
 
 __all__ = ["Daemon", "DaemonStats"]
@@ -82,6 +83,7 @@ class Daemon:
         self._last_out: GncOutput | None = None
         self._period_s = 1.0 / config.rate_hz
         self._ack_events: dict[int, asyncio.Event] = {}
+        self.store = MissionStore(config.state_dir) if config.state_dir else None
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -98,6 +100,7 @@ class Daemon:
             gcs_tlog = TlogWriter(d / f"{stamp}-gcs.tlog")
             self._tlogs = [ap_tlog, gcs_tlog]
             self._csv = GncCsvLog(d / f"{stamp}-gnc.csv")
+        restored = self._restore_mission()
         self.ap_ep = await open_endpoint(cfg.autopilot.url, source_system=cfg.system_id,
                                          source_component=mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
                                          tlog=ap_tlog, name="autopilot")
@@ -105,6 +108,8 @@ class Daemon:
                                           source_component=cfg.component_id, tlog=gcs_tlog, name="gcs")
         log.info("uvpilot daemon: autopilot %s, ground stations %s, %s at %.0f Hz",
                  cfg.autopilot.url, cfg.gcs.url, "lockstep" if cfg.lockstep else "real time", cfg.rate_hz)
+        if restored:
+            self._statustext(mavlink2.MAV_SEVERITY_NOTICE, restored)
         self._spawn(self._autopilot_rx(), "autopilot-rx")
         self._spawn(self._gcs_rx(), "gcs-rx")
         self._spawn(self._telemetry(), "gcs-telemetry")
@@ -116,6 +121,30 @@ class Daemon:
         finally:
             await self._shutdown()
         return 0
+
+    def _restore_mission(self) -> str:
+        """Seed the mission server from disk; the vehicle stays in HOLD until an explicit start."""
+        if self.store is None:
+            return ""
+        try:
+            stored = self.store.load()
+        except ValueError as exc:
+            log.error("%s", exc)
+            return "uvpilot: stored mission unreadable, none loaded"
+        if stored is None or not stored.items:
+            return ""
+        self.missions.seed(stored.items, stored.current_seq)
+        self.mission_state = mavlink2.MISSION_STATE_PAUSED if stored.current_seq > 0 else \
+            mavlink2.MISSION_STATE_NOT_STARTED
+        return f"uvpilot: restored mission, {len(stored.items)} items, current {stored.current_seq}"
+
+    def _persist(self) -> None:
+        if self.store is not None:
+            try:
+                self.store.save(self.missions.items, self.missions.current_seq)
+            except OSError as exc:  # a full or read-only disk must not stop the vehicle
+                log.error("could not store the mission: %s", exc)
+                self._statustext(mavlink2.MAV_SEVERITY_ERROR, "uvpilot: could not store the mission")
 
     def _spawn(self, coro: Any, name: str) -> None:
         task = asyncio.create_task(coro, name=name)
@@ -213,12 +242,16 @@ class Daemon:
         if g is not None and self._route is not None:
             for idx in g.reached:
                 self._send_gcs(mavlink2.MAVLink_mission_item_reached_message(self._route.mission_seq[idx]))
-            if g.reached:
-                self._send_mission_current()
             if g.finished:
                 self.mode = Mode.HOLD
                 self.mission_state = mavlink2.MISSION_STATE_COMPLETE
+                self.missions.set_current(0)  # a new start flies the mission again from the top
+                self._persist()
                 self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: mission complete")
+                self._send_mission_current()
+            elif g.reached:
+                self.missions.set_current(self._route.mission_seq[g.target_index])
+                self._persist()  # a restart resumes from the waypoint being flown to
                 self._send_mission_current()
         self.ap_ep.send(self.ap.demand(out.command, nav.t_s))
         if self._csv is not None:
@@ -273,14 +306,9 @@ class Daemon:
         self._send_gcs(mavlink2.MAVLink_statustext_message(severity, text.encode()[:50]))
 
     def _send_mission_current(self) -> None:
-        seq = 0
-        if self._last_out is not None and self._last_out.guidance is not None and self._route is not None:
-            g = self._last_out.guidance
-            seq = self._route.mission_seq[min(g.target_index, len(self._route) - 1)]
-        elif self.missions.items:
-            seq = self.missions.current_seq
+        """The mission server's current item is kept on the waypoint being flown to."""
         self._send_gcs(mavlink2.MAVLink_mission_current_message(
-            seq, len(self.missions.items), self._reported_mission_state(), 0))
+            self.missions.current_seq, len(self.missions.items), self._reported_mission_state(), 0))
 
     def _reported_mission_state(self) -> int:
         if not self.missions.items:
@@ -356,11 +384,13 @@ class Daemon:
         mtype = msg.get_type()
         now = time.monotonic()
         if mtype.startswith("MISSION_"):
-            before = self.missions.revision
+            before = (self.missions.revision, self.missions.current_seq)
             for reply in self.missions.handle(msg, now, msg.get_srcSystem(), msg.get_srcComponent()):
                 self._send_gcs(reply)
-            if self.missions.revision != before:
+            if self.missions.revision != before[0]:
                 self._on_mission_changed()
+            if (self.missions.revision, self.missions.current_seq) != before:
+                self._persist()
             return
         if mtype == "COMMAND_LONG" and self._for_us(msg):
             self.stats.gcs_commands += 1
@@ -447,6 +477,8 @@ class Daemon:
             return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED  # no origin yet for a global mission
         self._route = route
         self.gnc.start(route, nav)
+        self.missions.set_current(route.mission_seq[0])
+        self._persist()
         self.mode = Mode.AUTO
         self.mission_state = mavlink2.MISSION_STATE_ACTIVE
         self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: mission started, {len(route)} waypoints")
