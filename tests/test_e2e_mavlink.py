@@ -200,3 +200,45 @@ async def test_sigkill_mid_mission_restart_reports_the_same_mission_and_resumes_
         ep.close()
     assert after.completed, stack.logs()
     assert after.reached == list(range(current_at_kill, len(items)))
+
+
+async def test_ground_station_requests_autopilot_version_home_and_message_intervals(make_stack):
+    from uvpilot.mavlink.gcs_client import command_long
+
+    stack = make_stack(ROOT / "missions/lake-survey.yaml", lockstep=False, speedup=1.0)
+    ep = await _gcs(stack.gcs_url)
+    try:
+        req = mavlink2.MAV_CMD_REQUEST_MESSAGE
+        assert await command_long(ep, 1, 1, req, (mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION,)) == \
+            mavlink2.MAV_RESULT_ACCEPTED
+        av = await _wait_msg(ep, "AUTOPILOT_VERSION", 2.0)
+        assert av is not None
+        assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        assert not av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE  # not claimed: not built yet
+        await asyncio.sleep(1.0)  # let the daemon learn the origin from the SITL
+        assert await command_long(ep, 1, 1, req, (mavlink2.MAVLINK_MSG_ID_HOME_POSITION,)) == \
+            mavlink2.MAV_RESULT_ACCEPTED
+        home = await _wait_msg(ep, "HOME_POSITION", 2.0)
+        assert home is not None and (home.latitude, home.longitude) == (313000000, 1214000000)
+        assert await command_long(ep, 1, 1, req, (9999,)) == mavlink2.MAV_RESULT_UNSUPPORTED
+
+        async def attitudes(seconds: float) -> int:
+            n, end = 0, time.monotonic() + seconds
+            while time.monotonic() < end:
+                m = await ep.recv(timeout_s=max(0.01, end - time.monotonic()))
+                n += m is not None and m.get_type() == "ATTITUDE"
+            return n
+
+        default = await attitudes(2.0)  # 5 Hz by default: about 10
+        interval = mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL
+        assert await command_long(ep, 1, 1, interval, (mavlink2.MAVLINK_MSG_ID_ATTITUDE, 50_000)) == \
+            mavlink2.MAV_RESULT_ACCEPTED
+        fast = await attitudes(2.0)  # 20 Hz: about 40
+        assert await command_long(ep, 1, 1, interval, (mavlink2.MAVLINK_MSG_ID_ATTITUDE, -1)) == \
+            mavlink2.MAV_RESULT_ACCEPTED
+        await attitudes(0.3)
+        stopped = await attitudes(1.0)
+    finally:
+        ep.close()
+    assert 6 <= default <= 14 and fast >= 2 * default and stopped == 0, (default, fast, stopped)

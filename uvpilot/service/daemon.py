@@ -29,6 +29,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.config import ServiceConfig
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
 from uvpilot.guidance.route import Route
+from uvpilot import __version__
+from uvpilot.geo import geodetic_from_ned
 from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.mission_items import accept_item, items_to_route
@@ -39,6 +41,7 @@ from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.service.mission_store import MissionStore
+from uvpilot.service.streams import StreamSchedule
 from uvpilot.service.modes import Mode
 
 __all__ = ["Daemon", "DaemonStats"]
@@ -46,7 +49,6 @@ __all__ = ["Daemon", "DaemonStats"]
 log = logging.getLogger("uvpilot.daemon")
 
 _NAV_STALE_S = 0.5
-_TELEMETRY_PERIOD_S = 0.2
 _AP_ACK_WAIT_S = 0.4
 
 
@@ -84,6 +86,9 @@ class Daemon:
         self._period_s = 1.0 / config.rate_hz
         self._ack_events: dict[int, asyncio.Event] = {}
         self.store = MissionStore(config.state_dir) if config.state_dir else None
+        self.streams = StreamSchedule()
+        self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
+        self._home_ne = (0.0, 0.0)
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -316,20 +321,63 @@ class Daemon:
         return self.mission_state
 
     async def _telemetry(self) -> None:
-        next_hb = 0.0
         while True:
             now = time.monotonic()
-            if now >= next_hb:
-                self._send_heartbeat()
-                self._send_sys_status()
-                self._send_mission_current()
-                next_hb = now + 1.0
-            nav = self.ap.nav
-            if nav is not None:
-                self._send_position(nav)
-                if self._last_out is not None and self._last_out.guidance is not None and self.mode == Mode.AUTO:
-                    self._send_nav_controller(nav, self._last_out)
-            await asyncio.sleep(_TELEMETRY_PERIOD_S)
+            for msg_id in self.streams.due(now):
+                self._send_stream(msg_id)
+            await asyncio.sleep(min(0.2, max(0.005, self.streams.next_due_s(time.monotonic()) - time.monotonic())))
+
+    def _send_stream(self, msg_id: int) -> bool:
+        """Send one message of a stream (or on request); False when there is nothing to send yet."""
+        nav = self.ap.nav
+        if msg_id == mavlink2.MAVLINK_MSG_ID_HEARTBEAT:
+            self._send_heartbeat()
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_SYS_STATUS:
+            self._send_sys_status()
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_MISSION_CURRENT:
+            self._send_mission_current()
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            self._send_gcs(self._autopilot_version())
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_HOME_POSITION:
+            home = self._home_position()
+            if home is None:
+                return False
+            self._send_gcs(home)
+        elif nav is None:
+            return False
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_ATTITUDE:
+            self._send_gcs(telemetry.attitude(nav))
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED:
+            self._send_gcs(telemetry.local_position_ned(nav))
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            if self.ap.origin_lat_deg is None or self.ap.origin_lon_deg is None:
+                return False
+            self._send_gcs(telemetry.global_position_int(nav, self.ap.origin_lat_deg, self.ap.origin_lon_deg))
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT:
+            if self._last_out is None or self._last_out.guidance is None or self.mode != Mode.AUTO:
+                return False
+            self._send_nav_controller(nav, self._last_out)
+        else:
+            return False
+        return True
+
+    def _autopilot_version(self) -> Any:
+        """Only the capabilities uvpilot really has."""
+        caps = mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        major, minor, patch = (int(x) for x in __version__.split(".")[:3])
+        sw = (major << 24) | (minor << 16) | (patch << 8) | mavlink2.FIRMWARE_VERSION_TYPE_DEV
+        return mavlink2.MAVLink_autopilot_version_message(caps, sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
+                                                          self.cfg.system_id)
+
+    def _home_position(self) -> Any | None:
+        """Home is where the vehicle was armed (the origin before that)."""
+        if self.ap.origin_lat_deg is None or self.ap.origin_lon_deg is None:
+            return None
+        n, e = self._home_ne
+        lat, lon = geodetic_from_ned(n, e, self.ap.origin_lat_deg, self.ap.origin_lon_deg)
+        return mavlink2.MAVLink_home_position_message(
+            int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)), 0, float(n), float(e), 0.0,
+            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0)
 
     def _send_heartbeat(self) -> None:
         base = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink2.MAV_MODE_FLAG_GUIDED_ENABLED
@@ -349,12 +397,6 @@ class Daemon:
         health = 0 if self.ap_lost else sensors
         self._send_gcs(mavlink2.MAVLink_sys_status_message(sensors, sensors, health, 0, 0, -1, -1,
                                                            0, 0, 0, 0, 0, 0))
-
-    def _send_position(self, nav: NavState) -> None:
-        self._send_gcs(telemetry.attitude(nav))
-        self._send_gcs(telemetry.local_position_ned(nav))
-        if self.ap.origin_lat_deg is not None and self.ap.origin_lon_deg is not None:
-            self._send_gcs(telemetry.global_position_int(nav, self.ap.origin_lat_deg, self.ap.origin_lon_deg))
 
     def _send_nav_controller(self, nav: NavState, out: GncOutput) -> None:
         g = out.guidance
@@ -394,9 +436,17 @@ class Daemon:
             return
         if mtype == "COMMAND_LONG" and self._for_us(msg):
             self.stats.gcs_commands += 1
+            self._requested = []
             result = await self._command(msg)
+            for wanted in self._requested:  # REQUEST_MESSAGE: answer what we can, refuse the rest
+                if not (self.streams.supports(wanted) or wanted == mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION):
+                    result = mavlink2.MAV_RESULT_UNSUPPORTED
             self._send_gcs(mavlink2.MAVLink_command_ack_message(
                 msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+            if result == mavlink2.MAV_RESULT_ACCEPTED:
+                for wanted in self._requested:
+                    if not self._send_stream(wanted):
+                        log.info("requested message %d not available yet", wanted)
         elif mtype == "SET_MODE" and msg.target_system == self.cfg.system_id:
             self._set_mode(int(msg.custom_mode))
 
@@ -427,6 +477,14 @@ class Daemon:
             return self._set_mode(int(p[1]))
         if c == mavlink2.MAV_CMD_DO_PAUSE_CONTINUE:
             return self._set_mode(Mode.AUTO if p[0] == 1.0 else Mode.HOLD)
+        if c == mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL:
+            return self.streams.set_interval(int(p[0]), p[1]) if math.isfinite(p[0]) else mavlink2.MAV_RESULT_DENIED
+        if c in (mavlink2.MAV_CMD_REQUEST_MESSAGE, mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
+            wanted = mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION if c != mavlink2.MAV_CMD_REQUEST_MESSAGE else p[0]
+            if not math.isfinite(wanted):
+                return mavlink2.MAV_RESULT_DENIED
+            self._requested.append(int(wanted))  # sent after the ACK, as the protocol asks
+            return mavlink2.MAV_RESULT_ACCEPTED
         return mavlink2.MAV_RESULT_UNSUPPORTED
 
     async def _arm(self, arm: bool) -> int:
@@ -450,6 +508,11 @@ class Daemon:
         result = self.ap.acks.get(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, mavlink2.MAV_RESULT_FAILED)
         if result == mavlink2.MAV_RESULT_ACCEPTED:
             self.ap.armed = arm  # the autopilot's next HEARTBEAT will confirm it
+            if arm and self.ap.nav is not None:
+                self._home_ne = (self.ap.nav.north_m, self.ap.nav.east_m)
+                home = self._home_position()
+                if home is not None:
+                    self._send_gcs(home)
             self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: armed" if arm else "uvpilot: disarmed")
         return result
 
