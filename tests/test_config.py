@@ -228,3 +228,13 @@ def test_unknown_vessel_names_the_referring_file():
 def test_vessel_path_relative_to_the_referring_file(tmp_path):
     shutil.copy(REPO_ROOT / "config" / "vessels" / "thesis-3.2.yaml", tmp_path / "b.yaml")
     assert load_vessel("b.yaml", source=str(tmp_path / "cfg.yaml")) == load_vessel("thesis-3.2")
+
+
+def test_control_sf_section_selects_a_serret_frenet_law():
+    c = parse(BASE.replace("thesis-3.1", "thesis-3.2")
+              + "control:\n  law: sf-controller-3\n  sf: {design_speed_mps: 0.2}\n")
+    assert c.control.law == "sf-controller-3" and c.control.sf.design_speed_mps == 0.2
+    assert c.control.heading == HeadingControlParams() and c.control.speed == SpeedControlParams()
+    e = error_of(BASE + "control:\n  sf: {design_speed_mps: -1}\n")
+    assert (e.line, e.field) == (7, "control.sf.design_speed_mps")
+    assert "> 0" in e.message

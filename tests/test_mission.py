@@ -444,3 +444,22 @@ def test_parse_mission_text_and_relative_vessel_from_base_dir(tmp_path):
     shutil.copy(REPO_ROOT / "config" / "vessels" / "thesis-3.1.yaml", tmp_path / "v.yaml")
     m = parse_mission(BASE.replace("thesis-3.1", "v.yaml"), "<text>", base_dir=tmp_path)
     assert m.vessel == str((tmp_path / "v.yaml").resolve())
+
+
+@pytest.mark.parametrize("n, disturbance", [
+    (1, ("sway", "constant", -0.4, 60.0, 140.0, 0.0)),
+    (2, ("sway", "sine", 0.4, 60.0, math.inf, 0.1)),
+    (3, ("sway", "constant", 0.5, 60.0, 140.0, 0.0)),
+])
+def test_sf_scenarios_hold_the_3_2_5_setup(n, disturbance):
+    from uvpilot.models.disturbance import DisturbanceSpec
+
+    m = load_mission(MISSIONS / "thesis" / f"sf-scenario{n}.yaml")
+    assert (m.vessel, m.speed_mps, m.control.law, m.control.sf.design_speed_mps) == (
+        "thesis-3.2", pytest.approx(0.1), "sf-controller-3", 0.1)
+    assert m.guidance.path == "straight"
+    np.testing.assert_array_equal(m.route().waypoints_ne, [[0.0, 2.0], [20.0, 2.0]])
+    assert m.sim is not None
+    assert (m.sim.start.north_m, m.sim.start.east_m, m.sim.start.speed_mps) == (1.6, 1.0, 0.1)
+    assert m.sim.start.heading_rad == pytest.approx(math.pi / 2)
+    assert m.sim.disturbances == (DisturbanceSpec(*disturbance),)

@@ -29,6 +29,10 @@ Schema (degrees in YAML become radians in the dataclasses)::
       seed: 1                     # integer >= 0 (default 0)
       dt_s: 0.02                  # > 0 and <= 0.1 (default 0.02)
       faults: [{actuator: rudder, kind: bias, value: 0.2, start_s: 20, end_s: 100}]
+      disturbances:               # body-axis accelerations on [start_s, end_s) (end_s default .inf)
+        - {axis: sway, kind: constant, accel_mps2: -0.4, start_s: 60, end_s: 140}
+        - {axis: sway, kind: sine, amplitude_mps2: 0.4, omega_rad_s: 0.1, start_s: 60}
+        # axis surge | sway | yaw; yaw takes accel_rad_s2 / amplitude_rad_s2 instead
 
 An optional mapping written as ``key:`` with no value (null) counts as absent.
 
@@ -57,15 +61,17 @@ import numpy as np
 
 from uvpilot import geo
 from uvpilot.config import load_vessel, resolve_vessel
-from uvpilot.control.params import ControlParams
+from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
 from uvpilot.errors import MissionError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.models.current import CurrentParams
+from uvpilot.models.disturbance import DISTURBANCE_AXES, DISTURBANCE_KINDS, DisturbanceSpec
 from uvpilot.models.faults import ACTUATOR_NAMES, FAULT_KINDS, FaultSpec
 from uvpilot.models.signals import to_f32
+from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveParams
-from uvpilot.param_sections import read_control, read_guidance, read_vehicle
+from uvpilot.param_sections import CONTROL_KEYS, read_control, read_guidance, read_vehicle
 from uvpilot.yaml_source import Item, Section, YamlMap, YamlSeq, describe, load_yaml
 
 __all__ = [
@@ -82,11 +88,13 @@ _TOP_KEYS = ("vehicle", "vessel", "frame", "home", "speed_mps", "path",
              "guidance", "control", "waypoints", "sim")
 _WAYPOINT_NAMES = {"local": ("north_m", "east_m"), "global": ("lat_deg", "lon_deg")}
 _WAYPOINT_OPTIONS = ("acceptance_radius_m", "speed_mps")
-_SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults")
+_SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults", "disturbances")
 _CURRENT_CONSTANT_KEYS = ("kind", "speed_mps", "direction_deg")
 _CURRENT_GM_KEYS = ("mu0_per_s", "sigma", "min_mps", "max_mps")
 _WAVE_KEYS = ("gain", "omega0_rad_s", "zeta", "noise_std", "surge_n", "sway_n", "yaw_nm")
 _FAULT_KEYS = ("actuator", "kind", "value", "start_s", "end_s")
+_DISTURBANCE_KEYS = ("axis", "kind", "accel_mps2", "accel_rad_s2", "amplitude_mps2", "amplitude_rad_s2",
+                     "omega_rad_s", "start_s", "end_s")
 
 
 def _wire_f32(v: float) -> float:
@@ -145,7 +153,7 @@ class SimStart:
 
 @dataclass(frozen=True)
 class SimSpec:
-    """The simulated world: start state, environment, faults, duration, seed and step."""
+    """The simulated world: start state, environment, faults, duration, seed, step and disturbances."""
 
     start: SimStart
     current: CurrentParams
@@ -154,6 +162,7 @@ class SimSpec:
     seed: int
     faults: tuple[FaultSpec, ...]
     dt_s: float = 0.02
+    disturbances: tuple[DisturbanceSpec, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -334,6 +343,32 @@ def _read_fault(it: Item, duration_s: float) -> FaultSpec:
     return sec.build(FaultSpec, actuator=actuator, kind=kind, start_s=start_s, end_s=end_s, value=value)
 
 
+def _read_disturbance(it: Item, duration_s: float) -> DisturbanceSpec:
+    if not isinstance(it.value, YamlMap):
+        it.fail(f"expected a disturbance mapping {{axis, kind, ...}}, got {describe(it.value)}")
+    sec = it.section(_DISTURBANCE_KEYS)
+    axis = sec.choice("axis", DISTURBANCE_AXES)
+    kind = sec.choice("kind", DISTURBANCE_KINDS)
+    unit = "rad_s2" if axis == "yaw" else "mps2"
+    name = ("accel_" if kind == "constant" else "amplitude_") + unit
+    for key in _DISTURBANCE_KEYS[2:6]:
+        if key != name and sec.has(key):
+            sec.fail_key(key, f"a {kind} {axis} disturbance takes {name}, not {key}")
+    if kind == "constant" and sec.has("omega_rad_s"):
+        sec.fail_key("omega_rad_s", "omega_rad_s only applies to kind: sine (this disturbance is constant)")
+    amplitude = sec.number(name)
+    omega = sec.number("omega_rad_s", gt=0) if kind == "sine" else 0.0
+    start_s = sec.number("start_s", 0.0, ge=0)
+    if start_s >= duration_s:
+        sec.fail_key("start_s", f"expected a start before the end of the run (sim.duration_s = "
+                                f"{duration_s:g}), got {start_s:g}")
+    end_s = sec.number("end_s", math.inf, ge=0, allow_inf=True)
+    if not end_s > start_s:
+        sec.fail_key("end_s", f"expected end_s > start_s = {start_s:g}, got {end_s:g}")
+    return sec.build(DisturbanceSpec, axis=axis, kind=kind, amplitude=amplitude, start_s=start_s, end_s=end_s,
+                     omega_rad_s=omega)
+
+
 def _read_sim(root: Section) -> SimSpec | None:
     sim = root.section("sim", _SIM_KEYS)
     if sim is None:
@@ -352,19 +387,21 @@ def _read_sim(root: Section) -> SimSpec | None:
     dt_s = sim.number("dt_s", 0.02, gt=0, le=0.1)
     faults_it = sim.optional("faults")
     faults = () if faults_it is None else tuple(_read_fault(f, duration_s) for f in faults_it.items())
+    dist_it = sim.optional("disturbances")
+    disturbances = () if dist_it is None else tuple(_read_disturbance(d, duration_s) for d in dist_it.items())
     return SimSpec(start=start, current=current, waves=waves, duration_s=duration_s,
-                   seed=seed, faults=faults, dt_s=dt_s)
+                   seed=seed, faults=faults, dt_s=dt_s, disturbances=disturbances)
 
 
-def _read_vessel(root: Section, base_dir: Path | None) -> str:
+def _read_vessel(root: Section, base_dir: Path | None) -> tuple[str, VesselParams]:
     name = root.string("vessel")
     try:
         path = resolve_vessel(name, base_dir)
     except LookupError as exc:
         root.fail_key("vessel", str(exc))
     # the vessel file must load too: nothing half-valid runs (its errors name that file)
-    load_vessel(str(path))
-    return str(path) if path.stem != name else name
+    params = load_vessel(str(path))
+    return (str(path) if path.stem != name else name), params
 
 
 # ---------------------------------------------------------------- entry points
@@ -391,13 +428,20 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
         base_dir = Path(source).parent
     root = Section.root(load_yaml(text, source), source=source, error=MissionError, allowed=_TOP_KEYS)
     vehicle = read_vehicle(root)
-    vessel = _read_vessel(root, None if base_dir is None else Path(base_dir))
+    vessel, vessel_params = _read_vessel(root, None if base_dir is None else Path(base_dir))
     frame = root.choice("frame", FRAMES, "local")
     home = _read_home(root, frame)
     speed = root.number("speed_mps", gt=0, wire=_wire_f32)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
     guidance = read_guidance(root, path_kind)
     control = read_control(root)
+    if control.law in SF_CONTROL_LAWS:
+        steering = vessel_params.steering.kind
+        if steering != "rudder":
+            ctrl = root.section("control", CONTROL_KEYS)
+            assert ctrl is not None  # a non-default law was read from it
+            ctrl.fail_key("law", f"control law {control.law} steers with a rudder (Serret-Frenet model (40)-(43)); "
+                                 f"vessel {vessel} steers with {steering}")
     waypoints = _read_waypoints(root, frame, home)
     sim = _read_sim(root)
     return Mission(source=source, vehicle=vehicle, vessel=vessel, frame=frame, home=home,

@@ -15,6 +15,8 @@ angles in degrees in YAML become radians)::
     control:
       heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5, max_yaw_rate_deg_s: 45}
       speed: {bandwidth_rad_s: 1.0, integral_time_s: 3}
+      law: los-heading          # los-heading | adaptive-ftc | sf-controller-1 .. sf-controller-5
+      sf: {design_speed_mps: 0.1}   # surge speed the Serret-Frenet controllers are designed at
 
 The path kind (``hermite`` | ``straight``) is a top-level key of the file and
 is passed in.
@@ -24,7 +26,9 @@ from __future__ import annotations
 
 import math
 
-from uvpilot.control.params import CONTROL_LAWS, ControlParams, HeadingControlParams, SpeedControlParams
+from uvpilot.control.params import (
+    CONTROL_LAWS, ControlParams, HeadingControlParams, SfControlParams, SpeedControlParams,
+)
 from uvpilot.guidance.params import (
     LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
 )
@@ -41,7 +45,7 @@ VEHICLE_KINDS = ("usv",)
 _PLANNED_VEHICLES = ("quadrotor",)
 
 GUIDANCE_KEYS = ("law", "lookahead", "switching", "alos", "ilos", "min_speed_mps")
-CONTROL_KEYS = ("law", "heading", "speed")
+CONTROL_KEYS = ("law", "heading", "speed", "sf")
 _CONSTANT_LOOKAHEAD_KEYS = ("delta_m",)
 _VARYING_LOOKAHEAD_KEYS = ("min_m", "max_m", "k_e1", "k_e2")
 _SWITCHING_KINDS = ("along_track", "circle")
@@ -168,5 +172,10 @@ def read_control(parent: Section, key: str = "control") -> ControlParams:
             bandwidth_rad_s=s.number("bandwidth_rad_s", ds.bandwidth_rad_s, gt=0),
             integral_time_s=s.number("integral_time_s", ds.integral_time_s, gt=0, allow_inf=True),
         )
+    dsf = SfControlParams()
+    sf = dsf
+    f = sec.section("sf", ("design_speed_mps",))
+    if f is not None:
+        sf = f.build(SfControlParams, design_speed_mps=f.number("design_speed_mps", dsf.design_speed_mps, gt=0))
     law = sec.choice("law", CONTROL_LAWS, ControlParams().law)
-    return sec.build(ControlParams, heading=heading, speed=speed, law=law)
+    return sec.build(ControlParams, heading=heading, speed=speed, law=law, sf=sf)

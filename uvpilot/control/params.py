@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["HeadingControlParams", "SpeedControlParams", "ControlParams", "CONTROL_LAWS"]
+__all__ = ["HeadingControlParams", "SpeedControlParams", "SfControlParams", "ControlParams", "CONTROL_LAWS",
+           "SF_CONTROL_LAWS"]
 
 
 @dataclass(frozen=True)
@@ -50,17 +51,36 @@ class SpeedControlParams:
             raise ValueError("speed control bandwidth and integral_time_s must be > 0")
 
 
+@dataclass(frozen=True)
+class SfControlParams:
+    """The Serret-Frenet controllers of 3.2 (``control: {sf: ...}``).
+
+    ``design_speed_mps`` is the surge speed u the model (40)-(41) is linearised at and
+    the gains are designed for (3.2.5 flies at 0.1 m/s).
+    """
+
+    design_speed_mps: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.design_speed_mps) and self.design_speed_mps > 0):
+            raise ValueError(f"sf design_speed_mps must be a finite number > 0, got {self.design_speed_mps!r}")
+
+
+#: the five controllers of Table 3.3; they steer with a rudder
+SF_CONTROL_LAWS = tuple(f"sf-controller-{i}" for i in range(1, 6))
 #: tracking controllers known by name (uvpilot.control.tracking registers their factories)
-CONTROL_LAWS = ("los-heading", "adaptive-ftc")
+CONTROL_LAWS = ("los-heading", "adaptive-ftc") + SF_CONTROL_LAWS
 
 
 @dataclass(frozen=True)
 class ControlParams:
-    """``law`` names the tracking controller; ``heading`` and ``speed`` parametrise the default one."""
+    """``law`` names the tracking controller; ``heading`` and ``speed`` parametrise the default one,
+    ``speed`` also the surge loop of the others, ``sf`` the Serret-Frenet controllers."""
 
     heading: HeadingControlParams = field(default_factory=HeadingControlParams)
     speed: SpeedControlParams = field(default_factory=SpeedControlParams)
     law: str = "los-heading"
+    sf: SfControlParams = field(default_factory=SfControlParams)
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:

@@ -8,17 +8,20 @@ controllers of 3.2) register here, so the vehicle swaps laws without other chang
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Callable, Mapping, Protocol
 
+from uvpilot.control.angles import wrap_pi
 from uvpilot.control.heading import HeadingController
-from uvpilot.control.params import ControlParams
+from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
 from uvpilot.control.speed import SpeedController
 from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import VesselParams
 
-__all__ = ["TrackingReference", "TrackingController", "LosHeadingController", "CONTROLLERS", "make_controller"]
+__all__ = ["TrackingReference", "TrackingController", "LosHeadingController", "AdaptiveFtcTracking",
+           "SfTracking", "CONTROLLERS", "make_controller"]
 
 
 @dataclass(frozen=True)
@@ -92,11 +95,101 @@ class AdaptiveFtcTracking:
         return tau_u, tau_r, {**{k: float(v) for k, v in hdiag.items()}, **sdiag}
 
 
+class SfTracking:
+    """Thesis 3.2: one of the five Serret-Frenet controllers of Table 3.3, with the surge PI.
+
+    Each step builds the measurement [e, psi_e, r, v, theta] of (40)-(41) from the
+    guidance and the navigation state: e is the cross-track error (15) (positive right of
+    the path), psi_e = wrap(psi - gamma), r the yaw rate, v the sway speed over ground.
+    The rudder position theta is not reported over the navigation messages, so it is
+    estimated by running the vessel's own actuator (42)-(44), with its lag and limits, on
+    this controller's commands, as the rudder does. The rudder command u_c becomes
+    tau_r = moment_per_unit u_c.
+
+    The design (Theorem 2's gain, the LQ gain, the observer gains) is made at
+    construction for ``control.sf.design_speed_mps`` with the vessel's rudder limit and
+    rate limit, and cached on disk in ``.uvpilot-cache/synthesis`` (``cache``).
+
+    Parameters
+    ----------
+    vessel, control:
+        The vessel (its steering must be a rudder) and the control parameters.
+    table_name:
+        ``controller-1`` .. ``controller-5`` of Table 3.3.
+
+    Raises
+    ------
+    ValueError
+        The vessel does not steer with a rudder, or its rudder limit is not above the
+        7 deg safety margin of 3.2.2.2.
+    """
+
+    def __init__(self, vessel: VesselParams, control: ControlParams, table_name: str) -> None:
+        from uvpilot.control.sf_controllers import SfControllerParams, design_sf, make_sf_controller
+        from uvpilot.control.synthesis_cache import SynthesisCache
+        from uvpilot.models.actuator import Actuator
+
+        if vessel.steering.kind != "rudder":
+            raise ValueError(f"the Serret-Frenet controller {table_name} steers with a rudder (model (40)-(43)); "
+                             f"vessel {vessel.name!r} steers with {vessel.steering.kind}")
+        act = vessel.steering.actuator
+        params = SfControllerParams(rudder_limit_deg=math.degrees(act.limit),
+                                    rudder_rate_limit_deg_s=math.degrees(act.rate_limit))
+        self.cache = SynthesisCache()
+        self.design = design_sf(vessel, control.sf.design_speed_mps, params, cache=self.cache)
+        self.law = make_sf_controller(table_name, self.design)
+        self.rudder = Actuator(act, name="rudder")
+        self._k_per = vessel.steering.moment_per_unit
+        lo, hi = vessel.propulsion.actuator.bounds
+        self.speed = SpeedController(control.speed, vessel.m11, vessel.d11, lo, hi)
+        self._t_s = 0.0
+
+    def reset(self) -> None:
+        # after a gap the true rudder is unknown; the estimate restarts at rest like the law's memory
+        self.law.reset()
+        self.rudder.reset()
+        self.speed.reset()
+        self._t_s = 0.0
+
+    def measurement(self, nav: NavState, ref: TrackingReference) -> list[float]:
+        """[e, psi_e, r, v, theta] of this step (theta: the rudder estimate before this step's command)."""
+        psi_e = wrap_pi(nav.yaw_rad - ref.path_angle_rad)
+        return [ref.xtrack_m, psi_e, nav.yaw_rate_rad_s, nav.sway_mps, self.rudder.output]
+
+    def step(self, dt_s: float, nav: NavState, ref: TrackingReference) -> tuple[float, float, dict[str, float]]:
+        meas = self.measurement(nav, ref)
+        u_c = self.law.step(meas, dt_s)
+        self.rudder.step(u_c, self._t_s, dt_s)
+        self._t_s += dt_s
+        tau_u, sdiag = self.speed.step(dt_s, ref.speed_cmd_mps, nav.surge_mps)
+        d = self.law.diagnostics()
+        w_hat = [float(x) for x in d["w_hat"]]  # type: ignore[union-attr]
+        diag = {
+            "sf_e_m": meas[0], "sf_psi_e_rad": meas[1], "sf_rudder_est_rad": meas[4], "sf_u_c_rad": u_c,
+            "sf_u_normal_rad": float(d["u_normal"]), "sf_u_ad_rad": float(d["u_ad"]),  # type: ignore[arg-type]
+            "sf_w_hat_yaw": w_hat[0], "sf_w_hat_sway": w_hat[1],
+            "sf_fallback": float(bool(d["fallback"])), "sf_saturated": float(bool(d["saturated"])),
+        }
+        return tau_u, self._k_per * u_c, {**diag, **sdiag}
+
+
 ControllerFactory = Callable[[VesselParams, ControlParams], TrackingController]
+
+
+def _sf_factory(law: str) -> ControllerFactory:
+    table_name = law.removeprefix("sf-")
+
+    def factory(vessel: VesselParams, control: ControlParams) -> TrackingController:
+        return SfTracking(vessel, control, table_name)
+
+    factory.__name__ = f"SfTracking[{table_name}]"
+    return factory
+
 
 CONTROLLERS: Mapping[str, ControllerFactory] = MappingProxyType({
     "los-heading": LosHeadingController,
     "adaptive-ftc": AdaptiveFtcTracking,
+    **{law: _sf_factory(law) for law in SF_CONTROL_LAWS},
 })
 
 

@@ -1,4 +1,5 @@
-"""A simulated USV: model (1), (3) + actuators (42)-(44) + current (13) + waves (12) + faults (11).
+"""A simulated USV: model (1), (3) + actuators (42)-(44) + current (13) + waves (12) + faults (11)
++ the mission's time-windowed disturbances (:mod:`uvpilot.models.disturbance`).
 
 Integrated with fixed-step RK4; every random stream is seeded from the mission
 seed, so the same mission and seed give the same trajectory bit for bit.
@@ -17,6 +18,7 @@ from uvpilot.control.angles import wrap_pi
 from uvpilot.mission import SimSpec
 from uvpilot.models.actuator import Actuator
 from uvpilot.models.current import Current
+from uvpilot.models.disturbance import total_force
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.integrators import rk4_step
 from uvpilot.models.signals import ActuatorCommand, NavState
@@ -49,7 +51,8 @@ class SimulatedUsv:
     """Parameters: the vessel, the mission's ``sim:`` world, and ``substeps`` physics steps per control period.
 
     ``external_force`` optionally adds a generalised force [tau_u N, tau_v N, tau_r N m] as a
-    function of time at every substep (a scenario's fault moment or lateral disturbance).
+    function of time at every substep (a scenario's fault moment or lateral disturbance), on
+    top of the forces of ``sim.disturbances``.
     """
 
     def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2,
@@ -64,9 +67,19 @@ class SimulatedUsv:
         self.substeps = substeps
         self.dt_ms = int(round(dt_ms))
         self.model = UsvModel(vessel)
-        self.external_force = external_force
+        self.external_force = self._compose_forces(external_force)
         self._faults: list[FaultSpec] = list(sim.faults)
         self.reset()
+
+    def _compose_forces(self, extra: Callable[[float], np.ndarray] | None) -> Callable[[float], np.ndarray] | None:
+        """One force function of time: the mission's disturbances plus ``extra``; None when both are absent."""
+        specs = self.sim.disturbances
+        if not specs:
+            return extra
+        vessel = self.vessel
+        if extra is None:
+            return lambda t: total_force(specs, t, vessel)
+        return lambda t: total_force(specs, t, vessel) + np.asarray(extra(t), dtype=float)
 
     @property
     def dt_s(self) -> float:
