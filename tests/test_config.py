@@ -184,6 +184,19 @@ def test_thesis_3_2_vessel_rudder_in_radians():
     assert v.propulsion.actuator.bounds == (-5.0, 10.0)
 
 
+def test_thesis_4_3_vessel_at_nominal_mass():
+    v = load_vessel("thesis-4.3")
+    # Table 4.3 at m = 23.8 kg: m11 = m + 2, m22 = m - 10, d33 = 1.9 + 0.046 m
+    assert (v.m11, v.m22, v.m33, v.d11, v.d22) == (25.8, 13.8, 2.76, 0.7225, 0.8897)
+    assert v.d33 == pytest.approx(1.9 + 0.046 * 23.8, abs=1e-12)
+    a = v.steering.actuator
+    assert v.steering.kind == "rudder" and a.unit == "rad" and a.limit == math.radians(30.0)
+    # N_theta = 0.0284 N m/deg in N m/rad; the thesis's B_r = N_theta / m33 = 0.01028 per degree
+    assert v.steering.moment_per_unit == pytest.approx(0.0284 * 180.0 / math.pi, abs=1e-5)
+    assert v.steering.moment_per_unit * math.pi / 180.0 / v.m33 == pytest.approx(0.01028, abs=1e-5)
+    assert v.propulsion.actuator.bounds == (-2.0, 2.0)
+
+
 def vessel_error(tmp_path, old: str, new: str, name: str = "thesis-3.1") -> ConfigError:
     f = tmp_path / "v.yaml"
     text = (REPO_ROOT / "config" / "vessels" / f"{name}.yaml").read_text()

@@ -21,7 +21,7 @@ from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import VesselParams
 
 __all__ = ["TrackingReference", "TrackingController", "LosHeadingController", "AdaptiveFtcTracking",
-           "SfTracking", "CONTROLLERS", "make_controller"]
+           "SfTracking", "LpvFtcTracking", "CONTROLLERS", "make_controller"]
 
 
 @dataclass(frozen=True)
@@ -173,6 +173,107 @@ class SfTracking:
         return tau_u, self._k_per * u_c, {**diag, **sdiag}
 
 
+class LpvFtcTracking:
+    """Thesis 4.4: the LPV fault-tolerant surge-steering law (185), (194), (225) with its estimators.
+
+    Each step builds the state ``x = [u_u, psi, r]`` of (178) and the reference
+    ``y_r = [u_r, psi_r]`` of (182) from the navigation state and the guidance: u_u is
+    the surge speed over ground, psi the heading made continuous across +-180 deg (the
+    scenario runner integrates psi, so its psi never jumps; the controller forms the
+    wrapped error psi - psi_r itself), r the yaw rate, u_r the commanded speed and
+    psi_r the LOS heading. As in ``uvpilot.sitl.lpv_scenario.run``, the scheduling
+    vector ``delta = [1/m11, m_hat, l_r_hat]`` comes from the mass estimator (217)-(220)
+    and the LPV fault observer (197)-(206), both fed with the command sent to the
+    actuators; the law returns ``[tau_u, theta]`` and ``tau_r = moment_per_unit theta``.
+
+    The vertex gains of (188)-(189) are designed at construction by
+    :func:`uvpilot.sitl.lpv_scenario.design` for Table 4.3's model
+    (``config/lpv/thesis-table-4.3.yaml``), cached on disk in
+    ``.uvpilot-cache/synthesis`` of the working directory. Commands are clipped to the
+    smaller of Table 4.3's limits and the vessel's own.
+
+    Parameters
+    ----------
+    vessel, control:
+        The vessel (its steering must be a rudder) and the control parameters.
+
+    Raises
+    ------
+    ValueError
+        The vessel does not steer with a rudder.
+    """
+
+    def __init__(self, vessel: VesselParams, control: ControlParams) -> None:
+        import numpy as np
+
+        from uvpilot.control.lpv_ftc import LpvFtcController, LpvFtcParams
+        from uvpilot.control.synthesis_cache import SynthesisCache
+        from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
+        from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
+        from uvpilot.sitl.lpv_scenario import design
+
+        if vessel.steering.kind != "rudder":
+            raise ValueError(f"the LPV fault-tolerant controller lpv-ftc steers with a rudder (model (178)); "
+                             f"vessel {vessel.name!r} steers with {vessel.steering.kind}")
+        self._np = np
+        self.cache_dir = SynthesisCache().directory
+        self.design = design(cache_dir=self.cache_dir)
+        model, p = self.design.model, self.design.model.params
+        s_lo, s_hi = vessel.steering.actuator.bounds
+        t_lo, t_hi = vessel.propulsion.actuator.bounds
+        limits = (min(p.thrust_limit_n, -t_lo, t_hi), min(p.rudder_limit_rad, -s_lo, s_hi))
+        self.law = LpvFtcController(LpvFtcParams(input_limits=limits, d11=p.d11), self.design.gains,
+                                    self.design.box)
+        self.mass_estimator = MassEstimator(p, MassEstimatorParams())
+        vertex_A = np.array([model.matrices(v)[0] for v in self.design.box.vertices()])
+        self.observer = LpvFaultObserver(LpvFaultObserverParams(), model.matrices, vertex_A, self.design.box.weights)
+        self._k_per = vessel.steering.moment_per_unit
+        self.reset()
+
+    def reset(self) -> None:
+        # the estimates restart at the design point (nominal mass, healthy actuators) like the runner
+        self.law.reset()
+        self.mass_estimator.reset()
+        self.observer.reset()
+        self._mass_kg = self.mass_estimator.mass_kg
+        self._eff = self._np.ones(2)
+        self._psi_rad: float | None = None
+        self._yaw_rad = 0.0
+
+    def state(self, nav: NavState) -> list[float]:
+        """``[u_u, psi, r]`` of (178) for this step (psi continuous from the previous step)."""
+        if math.isfinite(nav.yaw_rad):
+            if self._psi_rad is None or not math.isfinite(self._psi_rad):
+                self._psi_rad = nav.yaw_rad
+            else:
+                self._psi_rad += wrap_pi(nav.yaw_rad - self._yaw_rad)
+            self._yaw_rad = nav.yaw_rad
+        psi = math.nan if self._psi_rad is None or not math.isfinite(nav.yaw_rad) else self._psi_rad
+        return [nav.surge_mps, psi, nav.yaw_rate_rad_s]
+
+    def step(self, dt_s: float, nav: NavState, ref: TrackingReference) -> tuple[float, float, dict[str, float]]:
+        model = self.design.model
+        x = self._np.array(self.state(nav))
+        y_ref = self._np.array([ref.speed_cmd_mps, ref.heading_cmd_rad])
+        delta = model.scheduling(self._mass_kg, float(self._eff[1]))
+        cmd, d = self.law.step(dt_s, x, y_ref, delta)
+        # the estimators see the command the actuators are sent, as in the scenario runner
+        self._mass_kg, mdiag = self.mass_estimator.step(dt_s, x, cmd, float(self._eff[1]))
+        self._eff, odiag = self.observer.step(dt_s, x, cmd, model.scheduling(self._mass_kg, 1.0))
+        tau_u, theta = float(cmd[0]), float(cmd[1])
+        raw = [float(v) for v in d["raw"]]
+        sat = [bool(v) for v in d["saturated"]]
+        diag = {
+            "lpv_u_mps": float(x[0]), "lpv_psi_rad": float(x[1]), "lpv_r_rad_s": float(x[2]),
+            "lpv_tau_n": tau_u, "lpv_theta_rad": theta, "lpv_raw_tau_n": raw[0], "lpv_raw_theta_rad": raw[1],
+            "lpv_saturated_thrust": float(sat[0]), "lpv_saturated_rudder": float(sat[1]),
+            "lpv_mass_hat_kg": float(self._mass_kg), "lpv_eff_thrust": float(self._eff[0]),
+            "lpv_eff_rudder": float(self._eff[1]),
+            "lpv_fallback": float(bool(d["fallback"]) or bool(mdiag["fallback"]) or bool(odiag["fallback"])),
+        }
+        return tau_u, self._k_per * theta, diag
+
+
 ControllerFactory = Callable[[VesselParams, ControlParams], TrackingController]
 
 
@@ -189,6 +290,7 @@ def _sf_factory(law: str) -> ControllerFactory:
 CONTROLLERS: Mapping[str, ControllerFactory] = MappingProxyType({
     "los-heading": LosHeadingController,
     "adaptive-ftc": AdaptiveFtcTracking,
+    "lpv-ftc": LpvFtcTracking,
     **{law: _sf_factory(law) for law in SF_CONTROL_LAWS},
 })
 
