@@ -43,11 +43,17 @@ class TrackingController(Protocol):
         ...
 
 
-class LosHeadingController:
-    """The default: the heading cascade of ``uvpilot.control.heading`` and the surge PI."""
+class HeadingLaw(Protocol):
+    def reset(self) -> None: ...
 
-    def __init__(self, vessel: VesselParams, control: ControlParams) -> None:
-        self.heading = HeadingController(control.heading, vessel.m33, vessel.d33, vessel.max_yaw_moment_nm)
+    def step(self, dt_s: float, psi_d_rad: float, psi_rad: float, r_rad_s: float) -> tuple[float, Mapping]: ...
+
+
+class _HeadingWithSpeed:
+    """A heading law for tau_r composed with the surge PI of ``uvpilot.control.speed`` for tau_u."""
+
+    def __init__(self, heading: HeadingLaw, vessel: VesselParams, control: ControlParams) -> None:
+        self.heading = heading
         lo, hi = vessel.propulsion.actuator.bounds
         self.speed = SpeedController(control.speed, vessel.m11, vessel.d11, lo, hi)
 
@@ -58,10 +64,18 @@ class LosHeadingController:
     def step(self, dt_s: float, nav: NavState, ref: TrackingReference) -> tuple[float, float, dict[str, float]]:
         tau_r, hdiag = self.heading.step(dt_s, ref.heading_cmd_rad, nav.yaw_rad, nav.yaw_rate_rad_s)
         tau_u, sdiag = self.speed.step(dt_s, ref.speed_cmd_mps, nav.surge_mps)
-        return tau_u, tau_r, {**hdiag, **sdiag}
+        return tau_u, tau_r, {**{k: float(v) for k, v in hdiag.items()}, **sdiag}
 
 
-class AdaptiveFtcTracking:
+class LosHeadingController(_HeadingWithSpeed):
+    """The default: the heading cascade of ``uvpilot.control.heading`` and the surge PI."""
+
+    def __init__(self, vessel: VesselParams, control: ControlParams) -> None:
+        super().__init__(HeadingController(control.heading, vessel.m33, vessel.d33, vessel.max_yaw_moment_nm),
+                         vessel, control)
+
+
+class AdaptiveFtcTracking(_HeadingWithSpeed):
     """Thesis 4.3: the adaptive fault-tolerant heading law (157)-(177) with the surge PI.
 
     Gains come from LMI synthesis at construction (configuration) time, cached on disk
@@ -81,18 +95,8 @@ class AdaptiveFtcTracking:
         design = AftcDesign()
         gains = design_gains(model, u_max, design, cache=SynthesisCache())
         est = AdaptiveFaultEstimatorParams(k_p=design.k_p, k_d=design.k_d, lower=-u_max, upper=u_max)
-        self.heading = AdaptiveFtcController(AdaptiveFtcParams(max_moment_nm=u_max, estimator=est), model, gains)
-        lo, hi = vessel.propulsion.actuator.bounds
-        self.speed = SpeedController(control.speed, vessel.m11, vessel.d11, lo, hi)
-
-    def reset(self) -> None:
-        self.heading.reset()
-        self.speed.reset()
-
-    def step(self, dt_s: float, nav: NavState, ref: TrackingReference) -> tuple[float, float, dict[str, float]]:
-        tau_r, hdiag = self.heading.step(dt_s, ref.heading_cmd_rad, nav.yaw_rad, nav.yaw_rate_rad_s)
-        tau_u, sdiag = self.speed.step(dt_s, ref.speed_cmd_mps, nav.surge_mps)
-        return tau_u, tau_r, {**{k: float(v) for k, v in hdiag.items()}, **sdiag}
+        super().__init__(AdaptiveFtcController(AdaptiveFtcParams(max_moment_nm=u_max, estimator=est), model, gains),
+                         vessel, control)
 
 
 class SfTracking:
