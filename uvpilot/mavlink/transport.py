@@ -31,6 +31,7 @@ told otherwise); here ``udp:`` sends, as the uvpilot configuration documents.
 
 from __future__ import annotations
 
+import abc
 import asyncio
 import collections
 import errno
@@ -270,7 +271,7 @@ def _find_magic(buf: bytearray, start: int = 0) -> int:
 
 
 # ----------------------------------------------------------------- endpoint
-class MavlinkEndpoint:
+class MavlinkEndpoint(abc.ABC):
     """One MAVLink link: receive queue, packing, counters and an optional tlog.
 
     Use :func:`open_endpoint`; the subclasses are private. ``recv`` and the
@@ -427,11 +428,13 @@ class MavlinkEndpoint:
         await self.aclose()
 
     # ------------------------------------------------------------ for subclasses
+    @abc.abstractmethod
     def _transmit(self, data: bytes) -> bool:
-        raise NotImplementedError
+        """Hand ``data`` to the transport; False when it could not be sent (no peer, closed)."""
 
+    @abc.abstractmethod
     def _close_transport(self) -> None:
-        raise NotImplementedError
+        """Release the socket or device."""
 
     def _spawn(self, coro: object, name: str) -> None:
         task = asyncio.get_running_loop().create_task(coro, name=f"mavlink-{self.name}-{name}")  # type: ignore[arg-type]
