@@ -86,6 +86,7 @@ class Daemon:
         self._period_s = 1.0 / config.rate_hz
         self._ack_events: dict[int, asyncio.Event] = {}
         self.store = MissionStore(config.state_dir) if config.state_dir else None
+        self._persist_wanted = asyncio.Event()
         self.streams = StreamSchedule()
         self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
         self._home_ne = (0.0, 0.0)
@@ -121,6 +122,8 @@ class Daemon:
         self._spawn(self._monitor(), "link-monitor")
         if not cfg.lockstep:
             self._spawn(self._gnc_timer(), "gnc-loop")
+        if self.store is not None:
+            self._spawn(self._store_writer(), "mission-store")
         try:
             await self._stop.wait()
         finally:
@@ -144,12 +147,30 @@ class Daemon:
         return f"uvpilot: restored mission, {len(stored.items)} items, current {stored.current_seq}"
 
     def _persist(self) -> None:
+        """Ask the store writer to save the mission; never blocks the GNC loop on the disk."""
         if self.store is not None:
-            try:
-                self.store.save(self.missions.items, self.missions.current_seq)
-            except OSError as exc:  # a full or read-only disk must not stop the vehicle
-                log.error("could not store the mission: %s", exc)
+            self._persist_wanted.set()
+
+    async def _store_writer(self) -> None:
+        """Writes the latest mission state off the event loop; later requests supersede earlier ones."""
+        while True:
+            await self._persist_wanted.wait()
+            self._persist_wanted.clear()
+            snapshot = (self.missions.items, self.missions.current_seq)  # taken on the loop thread
+            error = await asyncio.to_thread(self._save, *snapshot)
+            if error:
                 self._statustext(mavlink2.MAV_SEVERITY_ERROR, "uvpilot: could not store the mission")
+
+    def _save(self, items: tuple[Any, ...], current_seq: int) -> str:
+        """Runs on a worker thread: touches only the store; returns an error text or ''."""
+        if self.store is None:
+            return ""
+        try:
+            self.store.save(items, current_seq)
+        except OSError as exc:  # a full or read-only disk must not stop the vehicle
+            log.error("could not store the mission: %s", exc)
+            return str(exc)
+        return ""
 
     def _spawn(self, coro: Any, name: str) -> None:
         task = asyncio.create_task(coro, name=name)
@@ -171,6 +192,8 @@ class Daemon:
         for t in self._tasks:
             t.cancel()
         await asyncio.gather(*self._tasks, return_exceptions=True)
+        if self._persist_wanted.is_set():
+            self._save(self.missions.items, self.missions.current_seq)  # the last change reaches the disk
         for ep in (self.ap_ep, self.gcs_ep):
             if ep is not None:
                 log.info("%s link: %s", ep.name, ep.stats)
