@@ -40,6 +40,7 @@ from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
+from uvpilot.sitl.trace import decision_columns
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.streams import StreamSchedule
 from uvpilot.service.modes import Mode
@@ -287,19 +288,14 @@ class Daemon:
 
     @staticmethod
     def _log_row(nav: NavState, out: GncOutput) -> dict[str, float]:
-        g = out.guidance
-        row = {
+        """The daemon has no truth: its rows carry the navigation solution in the truth columns."""
+        return {
             "t_s": nav.t_s, "north_m": nav.north_m, "east_m": nav.east_m, "psi_rad": nav.yaw_rad,
             "u_mps": nav.surge_mps, "v_mps": nav.sway_mps, "r_rad_s": nav.yaw_rate_rad_s,
             "crab_rad": math.atan2(nav.sway_mps, nav.surge_mps) if nav.speed_over_ground_mps > 1e-6 else 0.0,
-            "steering_cmd": out.command.steering, "throttle_cmd": out.command.throttle,
-            "rudder_saturated": float(abs(out.command.steering) >= 1.0), "tau_r_nm": out.tau_r_nm,
+            "rudder_saturated": float(abs(out.command.steering) >= 1.0),
+            **decision_columns(out.command, out.guidance, out.tau_r_nm),
         }
-        if g is not None and not g.finished:
-            row.update({"psi_d_rad": g.heading_cmd_rad, "xtrack_m": g.xtrack_m, "gamma_rad": g.path_angle_rad,
-                        "lookahead_m": g.lookahead_m, "beta_hat_rad": g.sideslip_est_rad,
-                        "target_index": float(g.target_index)})
-        return row
 
     async def _monitor(self) -> None:
         timeout = self.cfg.autopilot.heartbeat_timeout_s

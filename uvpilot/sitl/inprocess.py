@@ -17,7 +17,7 @@ from uvpilot.guidance.params import GuidanceParams
 from uvpilot.mission import Mission
 from uvpilot.models.signals import NavState
 from uvpilot.sitl.summary import RunSummary, summarise
-from uvpilot.sitl.trace import Trace
+from uvpilot.sitl.trace import Trace, decision_columns
 from uvpilot.sitl.usv import SimulatedUsv, UsvTruth
 
 __all__ = ["SimRun", "run_mission", "trace_row"]
@@ -32,22 +32,7 @@ class SimRun:
 
 def trace_row(truth: UsvTruth, out: GncOutput) -> dict[str, float]:
     """One Trace row from the vehicle's truth and the GNC's decision for that step."""
-    g = out.guidance
-    row = {
-        "t_s": truth.t_s, "north_m": truth.north_m, "east_m": truth.east_m,
-        "psi_rad": truth.psi_rad, "u_mps": truth.u_mps, "v_mps": truth.v_mps,
-        "r_rad_s": truth.r_rad_s, "crab_rad": truth.crab_rad,
-        "steering_cmd": out.command.steering, "throttle_cmd": out.command.throttle,
-        "rudder": truth.rudder, "rudder_saturated": float(truth.rudder_saturated),
-        "thrust_n": truth.thrust_n, "tau_r_nm": out.tau_r_nm,
-    }
-    if g is not None and not g.finished:
-        row.update({
-            "psi_d_rad": g.heading_cmd_rad, "xtrack_m": g.xtrack_m, "gamma_rad": g.path_angle_rad,
-            "lookahead_m": g.lookahead_m, "beta_hat_rad": g.sideslip_est_rad,
-            "target_index": float(g.target_index),
-        })
-    return row
+    return {**truth.columns(), **decision_columns(out.command, out.guidance, out.tau_r_nm)}
 
 
 def run_mission(

@@ -29,9 +29,9 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink import telemetry
 from uvpilot.mission import Home
-from uvpilot.models.signals import ActuatorCommand
+from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.sitl.fault_commands import fault_from_inject_failure
-from uvpilot.sitl.trace import Trace
+from uvpilot.sitl.trace import Trace, decision_columns
 from uvpilot.sitl.usv import SimulatedUsv
 
 __all__ = ["SitlPeer", "SitlStats"]
@@ -111,7 +111,6 @@ class SitlPeer:
     def send_frame(self) -> None:
         """The navigation frame of the present step, plus the slower streams that are due."""
         nav = self.vehicle.nav()
-        t_ms = telemetry.time_boot_ms(nav.t_s)
         self._send(telemetry.local_position_ned(nav))
         self._send(telemetry.attitude(nav))
         for msg_id, period in self.intervals_s.items():
@@ -120,12 +119,13 @@ class SitlPeer:
             last = self._last_sent_sim.get(msg_id)
             if last is None or nav.t_s - last >= period - 1e-9 or nav.t_s < last:
                 self._last_sent_sim[msg_id] = nav.t_s
-                self._send_stream(msg_id, t_ms)
+                self._send_stream(msg_id, nav)
 
-    def _send_stream(self, msg_id: int, t_ms: int) -> None:
+    def _send_stream(self, msg_id: int, nav: NavState) -> None:
         v = self.vehicle
+        t_ms = telemetry.time_boot_ms(nav.t_s)
         if msg_id == mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
-            self._send(telemetry.global_position_int(v.nav(), self.home.lat_deg, self.home.lon_deg, self.home.alt_m))
+            self._send(telemetry.global_position_int(nav, self.home.lat_deg, self.home.lon_deg, self.home.alt_m))
         elif msg_id == mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
             s_lo, s_hi = v.vessel.steering.actuator.bounds
             p_lo, p_hi = v.vessel.propulsion.actuator.bounds
@@ -212,7 +212,7 @@ class SitlPeer:
                 self.send_origin()
             elif wanted in self.intervals_s:
                 self._ack(cmd, ok, *src)
-                self._send_stream(wanted, int(round(self.vehicle.t_s * 1000)))
+                self._send_stream(wanted, self.vehicle.nav())
             else:
                 self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
         elif cmd == mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL:
@@ -234,14 +234,8 @@ class SitlPeer:
             self._record_row(cmd)
 
     def _record_row(self, cmd: ActuatorCommand) -> None:
-        tr = self.vehicle.truth()
         assert self.record is not None
-        self.record.append({
-            "t_s": tr.t_s, "north_m": tr.north_m, "east_m": tr.east_m, "psi_rad": tr.psi_rad,
-            "u_mps": tr.u_mps, "v_mps": tr.v_mps, "r_rad_s": tr.r_rad_s, "crab_rad": tr.crab_rad,
-            "steering_cmd": cmd.steering, "throttle_cmd": cmd.throttle,
-            "rudder": tr.rudder, "rudder_saturated": float(tr.rudder_saturated), "thrust_n": tr.thrust_n,
-        })
+        self.record.append({**self.vehicle.truth().columns(), **decision_columns(cmd, None)})
 
     def _recv(self, timeout_s: float) -> Any | None:
         try:

@@ -5,10 +5,11 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-__all__ = ["Trace", "TRACE_COLUMNS"]
+__all__ = ["Trace", "TRACE_COLUMNS", "decision_columns"]
 
 #: (name, meaning) - the CSV header is the names
 TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -33,6 +34,19 @@ TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("thrust_n", "propulsion output, N"),
     ("tau_r_nm", "commanded yaw moment, N m"),
 )
+
+
+def decision_columns(command: Any, guidance: Any | None, tau_r_nm: float = math.nan) -> dict[str, float]:
+    """The GNC's side of a row: demands, and the guidance's signals while a route is flown."""
+    row = {"steering_cmd": command.steering, "throttle_cmd": command.throttle, "tau_r_nm": tau_r_nm}
+    if guidance is not None and not guidance.finished:
+        g = guidance
+        row.update({
+            "psi_d_rad": g.heading_cmd_rad, "xtrack_m": g.xtrack_m, "gamma_rad": g.path_angle_rad,
+            "lookahead_m": g.lookahead_m, "beta_hat_rad": g.sideslip_est_rad,
+            "target_index": float(g.target_index),
+        })
+    return row
 
 
 class Trace:

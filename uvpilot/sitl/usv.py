@@ -46,6 +46,14 @@ class UsvTruth:
     current_ne: tuple[float, float]
     crab_rad: float
 
+    def columns(self) -> dict[str, float]:
+        """The truth side of a Trace row."""
+        return {
+            "t_s": self.t_s, "north_m": self.north_m, "east_m": self.east_m, "psi_rad": self.psi_rad,
+            "u_mps": self.u_mps, "v_mps": self.v_mps, "r_rad_s": self.r_rad_s, "crab_rad": self.crab_rad,
+            "rudder": self.rudder, "rudder_saturated": float(self.rudder_saturated), "thrust_n": self.thrust_n,
+        }
+
 
 class SimulatedUsv:
     """Parameters: the vessel, the mission's ``sim:`` world, and ``substeps`` physics steps per control period.
