@@ -23,7 +23,7 @@ from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items, waypoint_seqs
 from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.mission import load_mission
-from uvpilot.service.ground_station import MissionProgress, _announce_and_wait, start_mission, watch_mission
+from uvpilot.service.ground_station import MissionProgress, announce_and_wait, start_mission, watch_mission
 from uvpilot.sitl.inprocess import run_mission
 from uvpilot.sitl.trace import Trace
 
@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 async def _gcs(url: str):  # type: ignore[no-untyped-def]
     ep = await open_endpoint(url, source_system=255, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
-    assert await _announce_and_wait(ep, 1, timeout_s=20.0) is not None, "no HEARTBEAT from the daemon"
+    assert await announce_and_wait(ep, 1, timeout_s=20.0) is not None, "no HEARTBEAT from the daemon"
     return ep
 
 
@@ -183,7 +183,7 @@ async def test_sigkill_mid_mission_restart_reports_the_same_mission_and_resumes_
         stack.kill_daemon()
         current_at_kill = before.reached[-1] + 1  # the waypoint it was flying to
         stack.start_daemon("daemon-2.log")
-        assert await _announce_and_wait(ep, 1, timeout_s=20.0) is not None
+        assert await announce_and_wait(ep, 1, timeout_s=20.0) is not None
         # the same mission, item by item, from the restarted daemon
         got = await download_mission(ep, 1, 1, timeout_s=10.0)
         assert [dataclasses.replace(it, current=0) for it in got] == [dataclasses.replace(it, current=0) for it in items]

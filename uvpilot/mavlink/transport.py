@@ -9,7 +9,7 @@
 ``udp:HOST:PORT``          socket (same as udpout here; see Notes)
 ``tcp:HOST:PORT``          client; reconnects with back-off if the peer goes away
 ``tcpin:HOST:PORT``        server; any number of clients, replies go to all
-``/dev/ttyXXX[,BAUD]``     serial line (default 115200 baud), raw 8N1
+``/dev/<tty>[,BAUD]``     serial line (default 115200 baud), raw 8N1
 =========================  ===================================================
 
 Each endpoint packs with its own ``pymavlink`` MAVLink instance (MAVLink 2, the
@@ -108,7 +108,7 @@ def parse_url(url: str) -> EndpointUrl:
     kinds = {"udpin": "udpin", "udpout": "udpout", "udp": "udpout", "tcp": "tcp", "tcpin": "tcpin"}
     if not sep or scheme not in kinds:
         raise ValueError(f"endpoint URL {url!r}: expected udpin:, udpout:, udp:, tcp:, tcpin:HOST:PORT "
-                         "or /dev/ttyXXX[,BAUD]")
+                         "or /dev/<tty>[,BAUD]")
     host, sep, port_s = rest.rpartition(":")
     if not sep or not port_s.isdigit() or not 0 <= int(port_s) <= 65535:
         raise ValueError(f"endpoint URL {url!r}: expected HOST:PORT with a port in 0..65535")

@@ -25,8 +25,9 @@ from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.mission import Mission, load_mission
-from uvpilot.service.ground_station import (GCS_SYSTEM_ID, MissionProgress, _announce_and_wait, start_mission,
+from uvpilot.service.ground_station import (GCS_SYSTEM_ID, MissionProgress, announce_and_wait, start_mission,
                                             watch_mission)
+from uvpilot.sitl.summary import summarise
 from uvpilot.sitl.trace import Trace
 
 __all__ = ["run_demo", "free_udp_ports", "stop_process"]
@@ -67,7 +68,7 @@ async def _fly(mission: Mission, gcs_port: int, wall_timeout_s: float) -> Missio
                              source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER, name="demo-gcs")
     hb_task: asyncio.Task[None] | None = None
     try:
-        if await _announce_and_wait(ep, 1, timeout_s=15.0) is None:
+        if await announce_and_wait(ep, 1, timeout_s=15.0) is None:
             raise RuntimeError("the daemon sent no HEARTBEAT within 15 s")
 
         async def heartbeats() -> None:
@@ -149,17 +150,14 @@ def _report(mission: Mission, out: Path, progress: MissionProgress, wall_s: floa
           f"wall (x{progress.sim_time_s / max(wall_s, 1e-9):.1f} real time)")
     if csvs:
         tr = Trace.read_csv(csvs[-1])
-        x = tr.column("xtrack_m")
-        x = x[np.isfinite(x)]
         t = tr.column("t_s")
         dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-        sat = float(np.nansum(tr.column("rudder_saturated")) * dt)
-        beta = tr.column("beta_hat_rad")
-        beta = beta[np.isfinite(beta)]
-        if x.size:
-            print(f"demo: {n_wp} waypoints; cross-track RMS {np.sqrt(np.mean(x * x)):.3f} m, "
-                  f"max {np.max(np.abs(x)):.3f} m; steering demand at its limit {sat:.1f} s; "
-                  f"final sideslip estimate {math.degrees(beta[-1]) if beta.size else 0.0:.2f} deg")
+        s = summarise(tr, completed=progress.completed, reached=len(progress.reached), total=n_wp, dt_s=dt,
+                      wall_time_s=wall_s)
+        if math.isfinite(s.xtrack_rms_m):
+            print(f"demo: {n_wp} waypoints; cross-track RMS {s.xtrack_rms_m:.3f} m, max {s.xtrack_max_m:.3f} m; "
+                  f"steering demand at its limit {s.rudder_saturated_s:.1f} s; "
+                  f"final sideslip estimate {math.degrees(s.sideslip_est_final_rad):.2f} deg")
         png = out / "lake-survey.png"
         plot_mission_run(tr, mission, png)
         print(f"demo: plot {png}; logs in {out}/daemon (.tlog, GNC CSV) and {out}/sitl")

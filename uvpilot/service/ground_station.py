@@ -21,7 +21,8 @@ from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.mission import Mission
 
-__all__ = ["MissionProgress", "upload_and_start", "start_mission", "watch_mission", "GCS_SYSTEM_ID"]
+__all__ = ["MissionProgress", "upload_and_start", "start_mission", "watch_mission", "announce_and_wait",
+           "GCS_SYSTEM_ID"]
 
 GCS_SYSTEM_ID = 255
 _RESULT_NAMES = {v: k for k, v in vars(mavlink2).items() if k.startswith("MAV_RESULT_") and isinstance(v, int)}
@@ -107,7 +108,7 @@ async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1
     ep = await open_endpoint(url, source_system=GCS_SYSTEM_ID, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER,
                              name="gcs-client")
     try:
-        hb = await _announce_and_wait(ep, target_system, timeout_s)
+        hb = await announce_and_wait(ep, target_system, timeout_s)
         if hb is None:
             print(f"no HEARTBEAT from system {target_system} on {url} within {timeout_s:g} s", file=out)
             return 1
@@ -126,7 +127,7 @@ async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1
         ep.close()
 
 
-async def _announce_and_wait(ep: MavlinkEndpoint, target_system: int, timeout_s: float):  # type: ignore[no-untyped-def]
+async def announce_and_wait(ep: MavlinkEndpoint, target_system: int, timeout_s: float):  # type: ignore[no-untyped-def]
     """A udpin vehicle only learns our address when we speak: send GCS heartbeats while waiting."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
