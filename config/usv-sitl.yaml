@@ -6,6 +6,9 @@ system_id: 1                 # the id the daemon uses as the vehicle towards gro
 component_id: 1
 autopilot: {url: "udpin:127.0.0.1:14550", heartbeat_timeout_s: 3}
 gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5}
+# Links bind 127.0.0.1; write another address (e.g. udpin:0.0.0.0:14560) only to reach other machines.
+# MAVLink 2 signing on a link: a 32-byte key file next to this one, chmod 600 (docs/mavlink.md, Signing):
+# gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5, signing_key_file: gcs.key}
 loop: {rate_hz: 50, lockstep: true}
 speed_mps: 1.5               # cruise speed when a mission has no DO_CHANGE_SPEED
 path: straight               # survey legs; missions uploaded over MAVLink carry no path kind

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import shutil
 
 import pytest
@@ -251,3 +252,52 @@ def test_control_sf_section_selects_a_serret_frenet_law():
     e = error_of(BASE + "control:\n  sf: {design_speed_mps: -1}\n")
     assert (e.line, e.field) == (7, "control.sf.design_speed_mps")
     assert "> 0" in e.message
+
+
+# ---------------------------------------------------------------- signing key files
+SIGNED = """\
+vehicle: usv
+vessel: thesis-3.1
+autopilot: {url: "udpin:127.0.0.1:14550"}
+gcs:
+  url: "udpin:127.0.0.1:14560"
+  signing_key_file: KEYFILE
+speed_mps: 1.5
+"""
+
+
+def _signed_config(tmp_path, key_file: str, data: bytes = bytes(32), mode: int = 0o600, write: bool = True):
+    if write:
+        key = tmp_path / "keys" / "gcs.key"
+        key.parent.mkdir(exist_ok=True)
+        key.write_bytes(data)
+        os.chmod(key, mode)
+    cfg = tmp_path / "service.yaml"
+    cfg.write_text(SIGNED.replace("KEYFILE", key_file))
+    return cfg
+
+
+def test_signing_key_file_is_taken_from_the_config_directory(tmp_path, monkeypatch):
+    monkeypatch.chdir("/")  # the working directory must not matter
+    c = load_config(_signed_config(tmp_path, "keys/gcs.key"))
+    assert c.gcs.signing_key_file == str((tmp_path / "keys/gcs.key").resolve())
+    assert c.autopilot.signing_key_file is None
+    assert c.with_overrides(gcs_url="udpin:127.0.0.1:9999").gcs.signing_key_file == c.gcs.signing_key_file
+    absolute = load_config(_signed_config(tmp_path, str(tmp_path / "keys/gcs.key")))
+    assert absolute.gcs.signing_key_file == c.gcs.signing_key_file
+
+
+@pytest.mark.parametrize("key_file, data, mode, write, message", [
+    ("keys/missing.key", bytes(32), 0o600, True, "does not exist"),
+    ("keys/gcs.key", bytes(32), 0o644, True, "permissions 0644"),
+    ("keys/gcs.key", bytes(32), 0o640, True, "chmod 600"),
+    ("keys/gcs.key", bytes(31), 0o600, True, "exactly 32 raw bytes"),
+])
+def test_signing_key_file_errors_name_file_line_and_field(tmp_path, key_file, data, mode, write, message):
+    cfg = _signed_config(tmp_path, key_file, data, mode, write)
+    with pytest.raises(ConfigError) as ei:
+        load_config(cfg)
+    e = ei.value
+    assert (e.file, e.line, e.field) == (str(cfg), 6, "gcs.signing_key_file"), str(e)
+    assert message in e.message, str(e)
+    assert str(e).startswith(f"{cfg}:6: gcs.signing_key_file: "), str(e)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import hashlib
 import os
 import random
 import socket
@@ -11,6 +12,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import LinkError
+from uvpilot.mavlink.signing import SigningCounters, SigningPolicy
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import (
     EndpointStats,
@@ -157,7 +159,7 @@ def test_parser_datagram_mode_drops_truncated_tail() -> None:
 # ----------------------------------------------------------------- URLs
 @pytest.mark.parametrize("url, expected", [
     ("udpin:0.0.0.0:14550", EndpointUrl("udpin", "0.0.0.0", 14550)),
-    ("udpin::14550", EndpointUrl("udpin", "0.0.0.0", 14550)),
+    ("udpin::14550", EndpointUrl("udpin", "127.0.0.1", 14550)),  # no host: loopback, never all interfaces
     ("udpout:127.0.0.1:14551", EndpointUrl("udpout", "127.0.0.1", 14551)),
     ("udp:10.0.0.2:14550", EndpointUrl("udpout", "10.0.0.2", 14550)),
     ("tcp:localhost:5760", EndpointUrl("tcp", "localhost", 5760)),
@@ -392,3 +394,82 @@ async def test_serial_over_pty() -> None:
         await ep.aclose()
         os.close(slave)
         os.close(master)
+
+
+# ----------------------------------------------------------------- signing
+SIGN_KEY = bytes(range(100, 132))
+#: the frozen clock of the signing tests: 2026-01-01 00:00:00 UTC
+SIGN_NOW_US = 1_767_225_600 * 1_000_000
+SIGN_NOW_TS = (1_767_225_600 - 1_420_070_400) * 100_000
+
+
+def _signed(msg: mavlink2.MAVLink_message, ts: int, key: bytes = SIGN_KEY, sysid: int = 7) -> bytes:
+    mav = mavlink2.MAVLink(None, sysid, 1)
+    mav.signing.secret_key, mav.signing.timestamp, mav.signing.sign_outgoing = key, ts, True
+    return msg.pack(mav)
+
+
+def _arm() -> mavlink2.MAVLink_message:
+    return mavlink2.MAVLink_command_long_message(1, 1, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+
+
+def test_parser_with_signing_delivers_only_what_the_policy_accepts() -> None:
+    policy = SigningPolicy(SIGN_KEY)
+    stats = EndpointStats()
+    p = FrameParser(mavlink2.MAVLink(None, 1, 1), stats, policy, lambda: SIGN_NOW_US / 1e6)
+    good = _signed(_arm(), SIGN_NOW_TS)
+    stream = (good + packed(_arm())                         # signed: in; unsigned command: out
+              + good                                         # the same bytes again: a replay
+              + _signed(_arm(), SIGN_NOW_TS + 1, key=bytes(32))  # signed with another key
+              + packed(heartbeat(9))                         # unsigned HEARTBEAT: allowed
+              + _signed(heartbeat(10), SIGN_NOW_TS + 2))
+    got = p.feed(stream)
+    assert [(m.get_type(), m.get_signed()) for m in got] == [
+        ("COMMAND_LONG", True), ("HEARTBEAT", False), ("HEARTBEAT", True)]
+    assert policy.counters == SigningCounters(accepted_signed=2, rejected_unsigned=1, rejected_bad_signature=1,
+                                              rejected_replay=1, passed_unsigned=1)
+    assert stats.rx_bad == 0 and p.pending_bytes == 0  # rejected frames are real frames, skipped whole
+
+
+def test_parser_refuses_a_decoder_that_checks_signatures_itself() -> None:
+    mav = mavlink2.MAVLink(None, 1, 1)
+    mav.signing.secret_key = SIGN_KEY
+    with pytest.raises(ValueError):
+        FrameParser(mav, EndpointStats(), SigningPolicy(SIGN_KEY))
+
+
+@pytest.mark.asyncio
+async def test_udp_signed_link_signs_everything_and_rejects_unsigned_commands() -> None:
+    clock = lambda: SIGN_NOW_US  # noqa: E731
+    server = await open_endpoint("udpin:127.0.0.1:0", source_system=1, source_component=1, name="vehicle",
+                                 signing=SigningPolicy(SIGN_KEY, link_id=1), clock_usec=clock)
+    port = server.local_address[1]
+    signed_gcs = await open_endpoint(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190,
+                                     signing=SigningPolicy(SIGN_KEY, link_id=4), clock_usec=clock)
+    plain_gcs = await open_endpoint(f"udpout:127.0.0.1:{port}", source_system=254, source_component=190)
+    try:
+        signed_gcs.send(_arm())
+        msg = await server.recv(2.0)
+        assert msg.get_type() == "COMMAND_LONG" and msg.get_signed()
+        raw = bytes(msg.get_msgbuf())
+        assert raw[2] == mavlink2.MAVLINK_IFLAG_SIGNED and raw[-13] == 4
+        assert int.from_bytes(raw[-12:-6], "little") == SIGN_NOW_TS  # the first timestamp is the clock's
+        assert hashlib.sha256(SIGN_KEY + raw[:-6]).digest()[:6] == raw[-6:]
+        plain_gcs.send(_arm())
+        plain_gcs.send(heartbeat(3, mavlink2.MAV_TYPE_GCS))
+        hb = await server.recv(2.0)
+        assert hb.get_type() == "HEARTBEAT" and hb.custom_mode == 3 and not hb.get_signed()
+        assert server.signing is not None
+        assert server.signing.counters == SigningCounters(accepted_signed=1, rejected_unsigned=1, passed_unsigned=1)
+        assert server.stats.rx_packets == 2 and server.stats.rx_bad == 0
+        server.send(heartbeat(42))  # to both peers, signed; the frozen clock: timestamps still grow by one
+        server.send(heartbeat(43))
+        replies = [await signed_gcs.recv(2.0), await signed_gcs.recv(2.0)]
+        assert [(m.custom_mode, m.get_signed()) for m in replies] == [(42, True), (43, True)]
+        stamps = [int.from_bytes(bytes(m.get_msgbuf())[-12:-6], "little") for m in replies]
+        assert stamps == [SIGN_NOW_TS + 1, SIGN_NOW_TS + 2]  # after the accepted SIGN_NOW_TS: strictly newer
+        seen_plain = await plain_gcs.recv(2.0)  # an unsigned peer can read signed traffic, not command
+        assert seen_plain.custom_mode == 42 and not seen_plain.get_signed()
+    finally:
+        for ep in (server, signed_gcs, plain_gcs):
+            await ep.aclose()

@@ -18,9 +18,16 @@
 
 Link URLs are pymavlink connection strings: ``udpin:``, ``udpout:``, ``udp:``,
 ``tcp:`` or ``tcpin:`` followed by ``host:port``, or a serial device path
-(``/dev/ttyUSB0``, ``COM3``) with an optional ``,baud``. Relative log and state
-directories are kept as written (the daemon resolves them from its working
-directory, like the command-line overrides).
+(``/dev/ttyUSB0``, ``COM3``) with an optional ``,baud``. The host must be
+written out; the examples bind 127.0.0.1, and any other address (``0.0.0.0``,
+a radio's interface) is used only when the configuration names it. Relative log
+and state directories are kept as written (the daemon resolves them from its
+working directory, like the command-line overrides).
+
+A link may add ``signing_key_file: PATH`` (relative to the configuration file's
+directory): MAVLink 2 signing with the 32-byte key in that file, which must not
+be accessible by group or others (``uvpilot.mavlink.signing.load_key``). The
+key itself is never written in the YAML or given on the command line.
 
 ``load_vessel`` reads ``config/vessels/<name>.yaml``: inertia ``m11 m22 m33``,
 damping ``d11 d22 d33``, optional ``length_m``, and
@@ -43,6 +50,7 @@ from pathlib import Path
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
+from uvpilot.mavlink.signing import SigningKeyError, load_key
 from uvpilot.models.vessel import ActuatorParams, PropulsionParams, SteeringParams, VesselParams
 from uvpilot.param_sections import read_control, read_guidance, read_vehicle
 from uvpilot.yaml_source import Section, load_yaml
@@ -193,10 +201,12 @@ def check_link_url(url: str) -> str | None:
 
 @dataclass(frozen=True)
 class LinkConfig:
-    """One MAVLink link: its pymavlink URL and how long without a HEARTBEAT means lost."""
+    """One MAVLink link: its pymavlink URL, how long without a HEARTBEAT means lost,
+    and the absolute path of its signing key file (None: unsigned)."""
 
     url: str
     heartbeat_timeout_s: float = 3.0
+    signing_key_file: str | None = None
 
 
 @dataclass(frozen=True)
@@ -241,14 +251,24 @@ class ServiceConfig:
         return cfg
 
 
-def _read_link(root: Section, key: str) -> LinkConfig:
-    sec = root.section(key, ("url", "heartbeat_timeout_s"), required=True)
+def _read_link(root: Section, key: str, base: Path) -> LinkConfig:
+    sec = root.section(key, ("url", "heartbeat_timeout_s", "signing_key_file"), required=True)
     assert sec is not None
     url = sec.string("url")
     why = check_link_url(url)
     if why is not None:
         sec.fail_key("url", why)
-    return LinkConfig(url=url, heartbeat_timeout_s=sec.number("heartbeat_timeout_s", 3.0, gt=0))
+    key_file = None
+    if sec.optional("signing_key_file") is not None:
+        p = Path(sec.string("signing_key_file")).expanduser()
+        p = p if p.is_absolute() else base / p
+        try:
+            load_key(p)  # checked now so that a bad file is reported at its line; the daemon reads it again
+        except SigningKeyError as exc:
+            sec.fail_key("signing_key_file", str(exc))
+        key_file = str(p.resolve())
+    return LinkConfig(url=url, heartbeat_timeout_s=sec.number("heartbeat_timeout_s", 3.0, gt=0),
+                      signing_key_file=key_file)
 
 
 def _read_dir(root: Section, key: str) -> str | None:
@@ -273,8 +293,8 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     vessel = vessel_name if not _looks_like_path(vessel_name) else str(vessel_path)
     system_id = root.integer("system_id", 1, ge=1, le=255)
     component_id = root.integer("component_id", 1, ge=1, le=255)
-    autopilot = _read_link(root, "autopilot")
-    gcs = _read_link(root, "gcs")
+    autopilot = _read_link(root, "autopilot", base if base is not None else Path.cwd())
+    gcs = _read_link(root, "gcs", base if base is not None else Path.cwd())
     loop = root.section("loop", ("rate_hz", "lockstep"))
     rate_hz = 50.0 if loop is None else loop.number("rate_hz", 50.0, ge=1, le=1000)
     lockstep = False if loop is None else loop.boolean("lockstep", False)

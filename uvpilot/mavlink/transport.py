@@ -13,10 +13,21 @@
 =========================  ===================================================
 
 Each endpoint packs with its own ``pymavlink`` MAVLink instance (MAVLink 2, the
-endpoint's system/component id and sequence numbers), so signing can later be
-enabled per link on :attr:`MavlinkEndpoint.mav`. The v20 dialect module packs
-MAVLink 2 by itself (its ``WIRE_PROTOCOL_VERSION`` is "2.0"); no environment
-variable or global switch is touched.
+endpoint's system/component id and sequence numbers) and decodes with a second
+one that never checks signatures itself. The v20 dialect module packs MAVLink 2
+by itself (its ``WIRE_PROTOCOL_VERSION`` is "2.0"); no environment variable or
+global switch is touched.
+
+A listening URL without a host (``udpin::14550``) binds 127.0.0.1, never all
+interfaces; another address must be written out.
+
+Signing: give ``open_endpoint(..., signing=SigningPolicy(key, link_id))``. Every
+packet sent with :meth:`MavlinkEndpoint.send` is then signed (pymavlink appends
+the signature; the timestamp comes from the policy, so it never goes
+backwards), and every received frame must pass :meth:`SigningPolicy.check`:
+unsigned (except HEARTBEAT and RADIO_STATUS), badly signed and replayed frames
+are dropped and counted in ``endpoint.signing.counters``. ``send_raw`` forwards
+bytes as they are.
 
 Received bytes go through :class:`FrameParser`, which never raises: garbage,
 bad CRCs, bad lengths, unknown message ids and truncated frames are counted in
@@ -46,6 +57,7 @@ from types import TracebackType
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import LinkError
+from uvpilot.mavlink.signing import SigningPolicy, Verdict
 from uvpilot.mavlink.tlog import TlogWriter
 
 __all__ = [
@@ -116,7 +128,7 @@ def parse_url(url: str) -> EndpointUrl:
     if not host:
         if kind in ("udpout", "tcp"):
             raise ValueError(f"endpoint URL {url!r}: a {scheme} endpoint needs the peer's host")
-        host = "0.0.0.0"
+        host = "127.0.0.1"  # loopback unless the configuration names another address
     return EndpointUrl(kind, host=host, port=int(port_s))
 
 
@@ -146,8 +158,11 @@ class EndpointStats:
 class FrameParser:
     """Splits a byte stream into MAVLink 1/2 frames and decodes them; never raises.
 
-    Frames are decoded by the endpoint's MAVLink instance (so CRC_EXTRA and,
-    later, signatures are checked there). A candidate frame that fails is
+    Frames are decoded by the endpoint's MAVLink instance (so CRC_EXTRA is
+    checked there); with a ``signing`` policy each CRC-valid frame of a known
+    message must then pass :meth:`SigningPolicy.check` (``clock_unix_s`` gives
+    the time it needs), and a rejected one is dropped whole, counted by the
+    policy and not in ``rx_bad``. A candidate frame that fails is
     skipped by one byte only and the search for a start-of-frame byte resumes,
     so the packets that a corrupt length field would have swallowed are still
     found. A frame with an unknown message id cannot be CRC-checked; it is
@@ -156,9 +171,14 @@ class FrameParser:
     garbage; so is one that has a valid known frame starting inside it.
     """
 
-    def __init__(self, mav: mavlink2.MAVLink, stats: EndpointStats) -> None:
+    def __init__(self, mav: mavlink2.MAVLink, stats: EndpointStats, signing: SigningPolicy | None = None,
+                 clock_unix_s: Callable[[], float] = time.time) -> None:
+        if signing is not None and mav.signing.secret_key is not None:
+            raise ValueError("the decoding MAVLink instance must not check signatures itself")
         self._mav = mav
         self._stats = stats
+        self._signing = signing
+        self._clock_unix_s = clock_unix_s
         self._buf = bytearray()
         self._in_bad = False
 
@@ -240,8 +260,14 @@ class FrameParser:
                     self._bad()
                     del buf[:1]
                 continue
+            frame = bytes(buf[:total])
             del buf[:total]
             self._in_bad = False
+            if self._signing is not None:
+                verdict = self._signing.check(frame, self._clock_unix_s())
+                if not verdict.accepted:
+                    continue
+                msg._signed = verdict is Verdict.ACCEPTED_SIGNED  # what pymavlink's get_signed() reports
             out.append(msg)
         return out
 
@@ -282,13 +308,20 @@ class MavlinkEndpoint(abc.ABC):
 
     def __init__(self, name: str, source_system: int, source_component: int, *,
                  tlog: TlogWriter | None = None, queue_size: int = DEFAULT_QUEUE_SIZE,
-                 clock_usec: Callable[[], int] | None = None) -> None:
+                 clock_usec: Callable[[], int] | None = None, signing: SigningPolicy | None = None) -> None:
         if queue_size < 1:
             raise ValueError(f"queue_size must be >= 1, got {queue_size}")
         self.name = name
         self.stats = EndpointStats()
         self._mav = mavlink2.MAVLink(None, source_system, source_component)
         self._mav.robust_parsing = True
+        self._rx_mav = mavlink2.MAVLink(None, source_system, source_component)  # decodes; never holds the key
+        self._rx_mav.robust_parsing = True
+        self._signing = signing
+        if signing is not None:
+            self._mav.signing.secret_key = signing.key
+            self._mav.signing.link_id = signing.link_id
+            self._mav.signing.sign_outgoing = True
         self._tlog = tlog
         self._clock_usec = clock_usec or (lambda: time.time_ns() // 1000)
         self._rx: collections.deque[mavlink2.MAVLink_message] = collections.deque()
@@ -302,8 +335,13 @@ class MavlinkEndpoint(abc.ABC):
     # ------------------------------------------------------------ public
     @property
     def mav(self) -> mavlink2.MAVLink:
-        """This endpoint's MAVLink instance (sequence numbers, ids, later signing)."""
+        """This endpoint's packing MAVLink instance (sequence numbers, ids, outgoing signing)."""
         return self._mav
+
+    @property
+    def signing(self) -> SigningPolicy | None:
+        """The link's signing policy and its counters; None on an unsigned link."""
+        return self._signing
 
     @property
     def source_system(self) -> int:
@@ -378,6 +416,9 @@ class MavlinkEndpoint(abc.ABC):
         if self._closed or not self.connected:
             self.stats.tx_dropped += 1
             return
+        if self._signing is not None:
+            # pymavlink signs with this timestamp; ours never goes backwards
+            self._mav.signing.timestamp = self._signing.next_timestamp(self._clock_usec() / 1e6)
         try:
             data = msg.pack(self._mav)
         except struct.error as exc:
@@ -447,7 +488,7 @@ class MavlinkEndpoint(abc.ABC):
             log.error("endpoint %s: task %s failed", self.name, task.get_name(), exc_info=task.exception())
 
     def _new_parser(self) -> FrameParser:
-        return FrameParser(self._mav, self.stats)
+        return FrameParser(self._rx_mav, self.stats, self._signing, lambda: self._clock_usec() / 1e6)
 
     def _deliver(self, msgs: list[mavlink2.MAVLink_message]) -> None:
         if self._closed:
@@ -808,6 +849,7 @@ async def open_endpoint(
     connect_timeout_s: float = 5.0,
     reconnect_min_s: float = 0.1,
     reconnect_max_s: float = 5.0,
+    signing: SigningPolicy | None = None,
 ) -> MavlinkEndpoint:
     """Open a MAVLink 2 endpoint (URL forms in the module docstring).
 
@@ -824,12 +866,16 @@ async def open_endpoint(
     queue_size:
         Received messages kept before the oldest is dropped.
     clock_usec:
-        Time stamp for the tlog, Unix microseconds (default: the system clock).
+        Unix microseconds (default: the system clock), for the tlog and the
+        signing timestamps.
     connect_timeout_s:
         tcp: the first connection must succeed within this; later losses reconnect.
     reconnect_min_s, reconnect_max_s:
         tcp and serial: back-off between reconnection attempts, doubling from
         min to max.
+    signing:
+        Sign every packet sent and accept only what the policy accepts
+        (module docstring); None: an unsigned link.
 
     Raises
     ------
@@ -842,7 +888,8 @@ async def open_endpoint(
         raise ValueError(f"source ids must be in 0..255, got {source_system}/{source_component}")
     u = parse_url(url)
     name = name or url
-    kw: dict[str, object] = {"tlog": tlog, "queue_size": queue_size, "clock_usec": clock_usec}
+    kw: dict[str, object] = {"tlog": tlog, "queue_size": queue_size, "clock_usec": clock_usec,
+                             "signing": signing}
     ep: MavlinkEndpoint
     if u.kind in ("udpin", "udpout"):
         udp = _UdpEndpoint(name, source_system, source_component, server=(u.kind == "udpin"), **kw)

@@ -26,7 +26,8 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.config import ServiceConfig
+from uvpilot.config import LinkConfig, ServiceConfig
+from uvpilot.errors import ConfigError
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
 from uvpilot.guidance.route import Route
 from uvpilot import __version__
@@ -35,6 +36,7 @@ from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.mission_items import accept_item, items_to_route
 from uvpilot.mavlink.mission_protocol import MissionServer
+from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.signals import ActuatorCommand, NavState
@@ -51,6 +53,10 @@ log = logging.getLogger("uvpilot.daemon")
 
 _NAV_STALE_S = 0.5
 _AP_ACK_WAIT_S = 0.4
+#: a STATUSTEXT about rejected unsigned/forged/replayed packets at most this often per link
+_SIGNING_REPORT_PERIOD_S = 5.0
+#: the link ids we sign with: autopilot 0, ground stations 1
+_AP_LINK_ID, _GCS_LINK_ID = 0, 1
 
 
 @dataclass
@@ -91,6 +97,7 @@ class Daemon:
         self.streams = StreamSchedule()
         self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
         self._home_ne = (0.0, 0.0)
+        self._signing_reported: dict[str, tuple[int, float]] = {}  # link -> (rejected count, time) last told
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -110,9 +117,11 @@ class Daemon:
         restored = self._restore_mission()
         self.ap_ep = await open_endpoint(cfg.autopilot.url, source_system=cfg.system_id,
                                          source_component=mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
-                                         tlog=ap_tlog, name="autopilot")
+                                         tlog=ap_tlog, name="autopilot",
+                                         signing=self._signing_policy(cfg.autopilot, "autopilot", _AP_LINK_ID))
         self.gcs_ep = await open_endpoint(cfg.gcs.url, source_system=cfg.system_id,
-                                          source_component=cfg.component_id, tlog=gcs_tlog, name="gcs")
+                                          source_component=cfg.component_id, tlog=gcs_tlog, name="gcs",
+                                          signing=self._signing_policy(cfg.gcs, "gcs", _GCS_LINK_ID))
         log.info("uvpilot daemon: autopilot %s, ground stations %s, %s at %.0f Hz",
                  cfg.autopilot.url, cfg.gcs.url, "lockstep" if cfg.lockstep else "real time", cfg.rate_hz)
         if restored:
@@ -130,6 +139,30 @@ class Daemon:
         finally:
             await self._shutdown()
         return 0
+
+    def _signing_policy(self, link: LinkConfig, name: str, link_id: int) -> SigningPolicy | None:
+        """The link's signing policy from its key file (checked again here: it may have changed)."""
+        if link.signing_key_file is None:
+            return None
+        try:
+            key = load_key(link.signing_key_file)
+        except SigningKeyError as exc:
+            raise ConfigError(str(exc), file=self.cfg.source, field=f"{name}.signing_key_file") from None
+        log.info("%s link: MAVLink 2 signing on (key file %s, link id %d)", name, link.signing_key_file, link_id)
+        return SigningPolicy(key, link_id)
+
+    def _report_signing(self, now: float) -> None:
+        """A STATUSTEXT when a link rejected packets since the last one, rate-limited per link."""
+        for ep, tag in ((self.ap_ep, "ap"), (self.gcs_ep, "gcs")):
+            if ep is None or ep.signing is None:
+                continue
+            c = ep.signing.counters
+            told, t_told = self._signing_reported.get(tag, (0, -math.inf))
+            if c.rejected != told and now - t_told >= _SIGNING_REPORT_PERIOD_S:
+                self._signing_reported[tag] = (c.rejected, now)
+                self._statustext(mavlink2.MAV_SEVERITY_WARNING,
+                                 f"{tag} rejected {c.rejected_unsigned} unsigned {c.rejected_bad_signature} "
+                                 f"badsig {c.rejected_replay} replay")
 
     def _restore_mission(self) -> str:
         """Seed the mission server from disk; the vehicle stays in HOLD until an explicit start."""
@@ -198,6 +231,8 @@ class Daemon:
         for ep in (self.ap_ep, self.gcs_ep):
             if ep is not None:
                 log.info("%s link: %s", ep.name, ep.stats)
+                if ep.signing is not None:
+                    log.info("%s link signing: %s", ep.name, ep.signing.counters.summary())
                 ep.close()
         st = self.stats
         log.info("gnc: %d steps, %d deadline misses, %d ground-station commands (%d dropped), %d autopilot losses",
@@ -215,6 +250,8 @@ class Daemon:
             if msg is None:
                 continue
             now = time.monotonic()
+            if msg.get_type() == "COMMAND_ACK" and not self._ack_for_us(msg):
+                continue  # an answer to another companion's command
             if msg.get_type() == "COMMAND_ACK":
                 ev = self._ack_events.get(msg.command)
                 if ev is not None:
@@ -315,6 +352,7 @@ class Daemon:
                 self._statustext(mavlink2.MAV_SEVERITY_CRITICAL,
                                  f"uvpilot: autopilot link lost > {timeout:g} s, thrust stopped")
             self._poll_missions(now)
+            self._report_signing(now)
 
     def _poll_missions(self, now: float) -> None:
         for m in self.missions.poll(now):
@@ -435,6 +473,11 @@ class Daemon:
                 # a well-formed packet with values we cannot use: drop it, never crash
                 self.stats.gcs_rejected += 1
                 log.warning("dropped %s from GCS: %s", msg.get_type(), exc)
+
+    def _ack_for_us(self, msg: Any) -> bool:
+        """A COMMAND_ACK from the autopilot answers us (or is broadcast, 0, as MAVLink 1 senders leave it)."""
+        ts, tc = getattr(msg, "target_system", 0), getattr(msg, "target_component", 0)
+        return ts in (0, self.cfg.system_id) and tc in (0, mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER)
 
     def _for_us(self, msg: Any) -> bool:
         ts = getattr(msg, "target_system", 0)
