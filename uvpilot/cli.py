@@ -1,4 +1,4 @@
-"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload, demo, thesis-report, plot."""
+"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload|convert, demo, thesis-report, plot."""
 
 from __future__ import annotations
 
@@ -10,9 +10,12 @@ import os
 import signal
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from uvpilot.errors import MissionError, UvpilotError
+
+if TYPE_CHECKING:
+    from uvpilot.mission import Mission
 
 __all__ = ["main"]
 
@@ -20,12 +23,32 @@ EXIT_OK = 0
 EXIT_MISSION_INCOMPLETE = 1
 EXIT_USAGE = 2
 
+_CONFIG_HELP = ("service config whose vessel, default speed, guidance and control a .plan or WPL mission flies "
+                "with (default config/usv-sitl.yaml); not read for YAML missions")
+
+
+def _sim_world(mission: "Mission") -> "Mission":
+    """``mission`` with a sim world: its own, or calm water for a .plan/WPL file (which cannot hold one)."""
+    if mission.sim is not None:
+        return mission
+    from dataclasses import replace
+
+    from uvpilot.mission_formats import detect_format
+    from uvpilot.mission_formats.calm_world import calm_sim
+
+    if detect_format(mission.source, Path(mission.source).read_text(encoding="utf-8")) == "yaml":
+        raise MissionError("the mission has no sim: section to simulate", file=mission.source, field="sim")
+    sim = calm_sim(mission)
+    print(f"uvpilot: note: {mission.source} holds no sim world; flying it in calm water (no current, no waves) "
+          f"from home for at most {sim.duration_s:g} s", file=sys.stderr)
+    return replace(mission, sim=sim)
+
 
 def _cmd_sim(args: argparse.Namespace) -> int:
     from uvpilot.mission import load_mission
     from uvpilot.sitl.inprocess import run_mission
 
-    mission = load_mission(args.mission)
+    mission = _sim_world(load_mission(args.mission, config=args.config))
     run = run_mission(mission, seed=args.seed, law=args.guidance)
     s = run.summary
     if args.log:
@@ -112,7 +135,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_mission_validate(args: argparse.Namespace) -> int:
     from uvpilot.mission import load_mission
 
-    m = load_mission(args.file)
+    m = load_mission(args.file, config=args.config)
     print(f"{args.file}: ok: {m.vehicle} {m.vessel}, {len(m.waypoints)} waypoints ({m.frame} frame), "
           f"{m.guidance.law} on a {m.guidance.path} path at {m.speed_mps:g} m/s"
           + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
@@ -123,9 +146,38 @@ def _cmd_mission_upload(args: argparse.Namespace) -> int:
     from uvpilot.mission import load_mission
     from uvpilot.service.ground_station import upload_and_start
 
-    mission = load_mission(args.file)
+    mission = load_mission(args.file, config=args.config)
     return asyncio.run(upload_and_start(mission, args.connect, target_system=args.target_system,
                                         start=args.start, timeout_s=args.timeout))
+
+
+def _cmd_mission_convert(args: argparse.Namespace) -> int:
+    from uvpilot.mission import load_mission
+    from uvpilot.mission_formats import detect_format, format_of_suffix, write_mission
+
+    mission = load_mission(args.input, config=args.config)
+    fmt = args.to or format_of_suffix(args.output)
+    if fmt is None:
+        raise MissionError("cannot tell the output format from the suffix; expected .yaml, .plan or .waypoints, "
+                           "or --to yaml|plan|wpl", file=args.output, field="--to")
+    in_fmt = detect_format(args.input, Path(args.input).read_text(encoding="utf-8"))
+    comment = None
+    if in_fmt != "yaml":
+        from uvpilot.mission_formats import import_defaults
+
+        from uvpilot.config import REPO_ROOT
+
+        cfg_path = Path(import_defaults(args.config).source).resolve()
+        cfg = cfg_path.relative_to(REPO_ROOT) if cfg_path.is_relative_to(REPO_ROOT) else cfg_path
+        comment = (f"Converted from {args.input} by uvpilot mission convert. That file holds the route only;\n"
+                   f"vessel, path, guidance and control are those of {cfg}.")
+    if fmt != "yaml":
+        lost = ["vessel", f"path ({mission.guidance.path})", "guidance", "control"] + (["sim"] if mission.sim else [])
+        print(f"uvpilot: note: {args.output} holds the route only (home, speeds, waypoints, acceptance radii); "
+              f"{', '.join(lost)} are not written", file=sys.stderr)
+    write_mission(mission, args.output, fmt, comment=comment)
+    print(f"{args.input} -> {args.output} ({fmt}): {len(mission.waypoints)} waypoints ({mission.frame} frame)")
+    return EXIT_OK
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -172,6 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object with the run's figures")
     s.add_argument("--plot", metavar="FILE.png")
     s.add_argument("--log", metavar="DIR", help="write the GNC CSV and a .tlog here")
+    s.add_argument("--config", metavar="CONFIG", help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_sim)
 
     s = sub.add_parser("sitl", help="the simulated autopilot, a MAVLink 2 peer")
@@ -192,10 +245,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--log-dir", metavar="DIR", help="override the config's log directory")
     s.set_defaults(func=_cmd_run)
 
-    m = sub.add_parser("mission", help="validate or upload a mission file").add_subparsers(dest="mission_cmd",
+    m = sub.add_parser("mission", help="validate, upload or convert a mission file").add_subparsers(dest="mission_cmd",
                                                                                           required=True)
     s = m.add_parser("validate", help="exit 0 for a valid file, else print FILE:LINE: what is wrong")
     s.add_argument("file")
+    s.add_argument("--config", metavar="CONFIG", help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_mission_validate)
     s = m.add_parser("upload", help="upload a mission over MAVLink (mission protocol) and optionally start it")
     s.add_argument("file")
@@ -203,7 +257,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--target-system", type=int, default=1)
     s.add_argument("--start", action="store_true", help="arm and start the mission after the upload")
     s.add_argument("--timeout", type=float, default=10.0)
+    s.add_argument("--config", metavar="CONFIG", help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_mission_upload)
+    s = m.add_parser("convert", help="convert a mission between uvpilot YAML, QGroundControl .plan and QGC WPL 110")
+    s.add_argument("input", metavar="IN", help="a mission: .yaml, .plan, or a QGC WPL 110 file")
+    s.add_argument("output", metavar="OUT", help="the file to write (.yaml, .plan or .waypoints)")
+    s.add_argument("--to", choices=("yaml", "plan", "wpl"), help="output format (default: from OUT's suffix)")
+    s.add_argument("--config", metavar="CONFIG", help=_CONFIG_HELP)
+    s.set_defaults(func=_cmd_mission_convert)
 
     s = sub.add_parser("demo", help="SITL + daemon + upload of the lake survey on loopback")
     s.add_argument("--mission", default="missions/lake-survey.yaml")

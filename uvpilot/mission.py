@@ -449,8 +449,21 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
                    waypoints=waypoints, sim=sim)
 
 
-def load_mission(path: str | Path) -> Mission:
-    """Read and validate a mission file; raises MissionError on any problem."""
+def load_mission(path: str | Path, *, config: str | Path | None = None) -> Mission:
+    """Read and validate a mission file: YAML, a QGroundControl ``.plan`` or a ``QGC WPL 110`` file.
+
+    The format comes from the file (:func:`uvpilot.mission_formats.detect_format`:
+    ``.plan`` suffix, a ``QGC WPL`` first line or ``.waypoints`` suffix, else
+    YAML). A .plan or WPL mission flies with the vessel, default speed,
+    guidance and control of the service configuration ``config`` (default
+    ``config/usv-sitl.yaml``), as the daemon flies the same items uploaded by a
+    ground station; ``config`` is not read for YAML.
+
+    Raises
+    ------
+    MissionError
+        Anything wrong, with file, line (or JSON path) and field.
+    """
     source = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -458,4 +471,9 @@ def load_mission(path: str | Path) -> Mission:
         raise MissionError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
     except UnicodeDecodeError as exc:
         raise MissionError(f"the file is not UTF-8 text ({exc.reason})", file=source) from None
-    return parse_mission(text, source)
+    from uvpilot.mission_formats import detect_format, import_defaults, parse_foreign  # imports this module
+
+    fmt = detect_format(source, text)
+    if fmt == "yaml":
+        return parse_mission(text, source)
+    return parse_foreign(text, source, fmt, defaults=import_defaults(config))

@@ -1,0 +1,185 @@
+"""``QGC WPL 110`` waypoint files (MAVProxy ``wp save``, Mission Planner, QGC) <-> uvpilot Mission.
+
+The format (mavlink.io, "File Formats", mission plain-text file): a header line
+``QGC WPL 110``, then one mission item per line, 12 tab-separated fields::
+
+    INDEX  CURRENT  COORD_FRAME  COMMAND  P1  P2  P3  P4  X/LAT  Y/LON  Z  AUTOCONTINUE
+
+- Item 0 is the home position (ArduPilot's convention, followed by MAVProxy,
+  Mission Planner and QGC): its X/LAT, Y/LON, Z are the home latitude,
+  longitude and altitude (AMSL, m). Its command is MAV_CMD_NAV_WAYPOINT (16);
+  0 is accepted too, as Mission Planner writes it and pymavlink reads it.
+- Items 1.. become the Mission by :func:`uvpilot.mission_formats.items.build_mission`
+  (the rules are there); the item number in errors is INDEX.
+- INDEX must count 0, 1, 2, ... in order; CURRENT and AUTOCONTINUE are 0 or 1.
+  The file names no vehicle, so a waypoint's Z must be 0.
+- Reading is as liberal as pymavlink's loader about layout: fields may be
+  separated by any whitespace, blank lines and ``#`` comment lines (MAVProxy
+  writes comments) are skipped.
+
+Errors name the file, the 1-based line and the column, e.g.
+``survey.waypoints:4: X/LAT: expected a latitude in [-90, 90] deg, got nan``.
+
+What is written is the layout of MAVProxy's ``wp save``: the header, then per
+item ``%u`` for the integer fields and ``%f`` for the floats, separated by tabs,
+with two differences so a file holds a mission exactly: latitudes and
+longitudes are written with 7 decimals (``%f`` has 6, 11 cm; MISSION_ITEM_INT
+carries 1e-7 deg), and a float32 parameter that ``%f`` would round is written
+with the shortest digits that give the same float32. Home is item 0
+(CURRENT 1, MAV_FRAME_GLOBAL), yaw is written 0 (some tools cannot read ``nan``).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.errors import MissionError
+from uvpilot.mission import Mission
+from uvpilot.mission_formats.items import (
+    CMD_WAYPOINT, GLOBAL_WAYPOINT_FRAMES, FileItem, ImportDefaults, build_mission, export_items,
+    import_defaults, read_home,
+)
+from uvpilot.models.signals import to_f32
+
+__all__ = ["WPL_HEADER", "WPL_COLUMNS", "is_wpl_text", "parse_wpl", "load_wpl", "dump_wpl", "write_wpl"]
+
+WPL_HEADER = "QGC WPL 110"
+WPL_COLUMNS = ("INDEX", "CURRENT", "COORD_FRAME", "COMMAND", "P1", "P2", "P3", "P4", "X/LAT", "Y/LON", "Z",
+               "AUTOCONTINUE")
+_INT_COLUMNS = (0, 1, 2, 3, 11)
+_FIELDS = {"command": "COMMAND", "frame": "COORD_FRAME", "p1": "P1", "p2": "P2", "p3": "P3", "p4": "P4",
+           "x": "X/LAT", "y": "Y/LON", "z": "Z", "autocontinue": "AUTOCONTINUE"}
+_MP_HOME_COMMAND = 0  # Mission Planner writes home with command 0
+
+
+def is_wpl_text(text: str) -> bool:
+    """True when the first line starts ``QGC WPL`` (any version: the reader names a wrong one)."""
+    return text.lstrip("\ufeff").startswith("QGC WPL")
+
+
+def _row(line: str, lineno: int, source: str) -> tuple[list[int], list[float]]:
+    cols = line.split()
+    if len(cols) != len(WPL_COLUMNS):
+        raise MissionError(f"expected {len(WPL_COLUMNS)} tab-separated fields ({' '.join(WPL_COLUMNS)}), "
+                           f"got {len(cols)}", file=source, line=lineno)
+    ints: list[int] = []
+    floats: list[float] = []
+    for k, (name, text) in enumerate(zip(WPL_COLUMNS, cols)):
+        if k in _INT_COLUMNS:
+            try:
+                ints.append(int(text))
+            except ValueError:
+                raise MissionError(f"expected an integer, got {text!r}", file=source, line=lineno,
+                                   field=name) from None
+        else:
+            try:
+                floats.append(float(text))
+            except ValueError:
+                raise MissionError(f"expected a number, got {text!r}", file=source, line=lineno,
+                                   field=name) from None
+    for k, name in ((1, "CURRENT"), (4, "AUTOCONTINUE")):
+        if ints[k] not in (0, 1):
+            raise MissionError(f"expected 0 or 1, got {ints[k]}", file=source, line=lineno, field=name)
+    return ints, floats
+
+
+def parse_wpl(text: str, source: str, *, defaults: ImportDefaults | None = None) -> Mission:
+    """The Mission in ``QGC WPL 110`` ``text``; ``source`` names it in errors.
+
+    ``defaults`` supplies what the file does not hold (vessel, default speed,
+    guidance, control); None: :func:`import_defaults` of the default config.
+
+    Raises
+    ------
+    MissionError
+        With the file, the line and the column.
+    """
+    lines = text.lstrip("\ufeff").splitlines()
+    header = lines[0].strip() if lines else ""
+    if header != WPL_HEADER:
+        what = "unsupported waypoint file version" if header.startswith("QGC WPL") else "not a waypoint file"
+        raise MissionError(f"{what}: expected the header line {WPL_HEADER!r}, got {header!r}", file=source, line=1)
+    items: list[FileItem] = []
+    home: tuple[float, float, float, int] | None = None
+    for lineno, raw in enumerate(lines[1:], start=2):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        (index, _current, frame, command, autocontinue), (p1, p2, p3, p4, x, y, z) = _row(line, lineno, source)
+        expected = len(items) + (home is not None)
+        if index != expected:
+            raise MissionError(f"expected index {expected} (items are numbered 0, 1, 2, ... in order), "
+                               f"got {index}", file=source, line=lineno, field="INDEX")
+        if index == 0:
+            if command not in (CMD_WAYPOINT, _MP_HOME_COMMAND):
+                raise MissionError(f"item 0 is home (ArduPilot's convention); expected command 16 "
+                                   f"(MAV_CMD_NAV_WAYPOINT) or 0, got {command}", file=source, line=lineno,
+                                   field="COMMAND")
+            if frame not in GLOBAL_WAYPOINT_FRAMES:
+                raise MissionError(f"item 0 is home, a global position; expected frame 0, 3, 5 or 6, got {frame}",
+                                   file=source, line=lineno, field="COORD_FRAME")
+            home = (x, y, z, lineno)
+            continue
+        items.append(FileItem(index=index, command=command, frame=frame, params=(p1, p2, p3, p4, x, y, z),
+                              autocontinue=bool(autocontinue), fields=_FIELDS, line=lineno))
+    if home is None or not items:
+        raise MissionError(f"expected item 0 (home) and at least one waypoint after the header, got "
+                           f"{'no items' if home is None else 'home only'}", file=source)
+    lat, lon, alt, home_line = home
+    is_global = any(it.command == CMD_WAYPOINT and it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items)
+    origin = read_home(source, lat, lon, alt, field_lat="X/LAT", field_lon="Y/LON", field_alt="Z",
+                       line=int(home_line), is_global=is_global)
+    return build_mission(items, origin, source=source, defaults=defaults or import_defaults(), boat=False)
+
+
+def load_wpl(path: str | Path, *, defaults: ImportDefaults | None = None) -> Mission:
+    """Read a ``QGC WPL 110`` file (see :func:`parse_wpl`)."""
+    source = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise MissionError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
+    except UnicodeDecodeError as exc:
+        raise MissionError(f"the file is not UTF-8 text ({exc.reason})", file=source) from None
+    return parse_wpl(text, source, defaults=defaults)
+
+
+def _f32_text(v: float) -> str:
+    """``%f`` of a float32 value, or its shortest exact digits when ``%f`` would change it."""
+    s = "%f" % v
+    if to_f32(float(s)) == to_f32(v):
+        return s
+    return np.format_float_positional(np.float32(v), unique=True, trim="0")
+
+
+def _line(index: int, current: int, frame: int, command: int, params: tuple[float, float, float, float],
+          x: str, y: str, z: float, autocontinue: bool) -> str:
+    fields = [str(index), str(current), str(frame), str(command), *(_f32_text(p) for p in params), x, y,
+              _f32_text(z), "1" if autocontinue else "0"]
+    return "\t".join(fields)
+
+
+def dump_wpl(mission: Mission) -> str:
+    """The ``QGC WPL 110`` text of ``mission`` (layout in the module docstring)."""
+    h = mission.home
+    out = [WPL_HEADER,
+           _line(0, 1, mavlink2.MAV_FRAME_GLOBAL, CMD_WAYPOINT, (0.0, 0.0, 0.0, 0.0), "%.7f" % h.lat_deg,
+                 "%.7f" % h.lon_deg, h.alt_m, True)]
+    for k, it in enumerate(export_items(mission), start=1):
+        yaw = 0.0 if math.isnan(it.param4) else it.param4
+        if it.command == CMD_WAYPOINT and mission.frame == "global":
+            x, y = "%.7f" % it.x, "%.7f" % it.y
+        else:
+            x, y = "%f" % it.x, "%f" % it.y
+        out.append(_line(k, 0, it.frame, it.command, (it.param1, it.param2, it.param3, yaw), x, y, it.z,
+                         it.autocontinue))
+    return "\n".join(out) + "\n"
+
+
+def write_wpl(mission: Mission, path: str | Path) -> None:
+    """Write ``mission`` as a ``QGC WPL 110`` file."""
+    Path(path).write_text(dump_wpl(mission), encoding="utf-8")
