@@ -125,3 +125,29 @@ def test_controller_nan_holds_last_command():
     assert d["fallback"] and np.array_equal(held, first)
     _, d = c.step(0.01, [0.5, 0.0, 0.0], [0.5, 0.1])
     assert not d["fallback"]
+
+
+def test_polytopic_default_objective_is_trace_z_in_the_models_own_coordinates():
+    """cost_weight=None is Remark 1's min trace(Z), Z >= X^-1, in the model's coordinates (Theorem 9).
+
+    So it is the same problem as cost_weight = I and gives the same gains; the solver's
+    internal rescaling must not change it. Before the fix (SYNTHESIS_VERSION 1) the default
+    minimised trace(Z) in rescaled coordinates: on these two vertices (the augmented
+    (183) with A_u, A_r, B_u of 23.8 kg and 80 kg) its gains differed by 130 %, and its
+    trace(X^-1) was 8703 against 8643.
+    """
+    from uvpilot.control.synthesis import SYNTHESIS_VERSION, PolytopicProblem, synthesize_polytopic
+
+    def a(au: float, ar: float) -> np.ndarray:
+        return np.array([[0, 0, -1, 0, 0], [0, 0, 0, -1, 0], [0, 0, au, 0, 0], [0, 0, 0, 0, 1], [0, 0, 0, 0, ar]],
+                        dtype=float)
+
+    def b(bu: float) -> np.ndarray:
+        return np.array([[0, 0], [0, 0], [bu, 0], [0, 0], [0, 0.01028]])
+
+    As, Bs = [a(-0.028, -1.085), a(-0.0088, -2.0217)], [b(0.03876), b(0.012195)]
+    default = synthesize_polytopic(PolytopicProblem(As, Bs, None, np.eye(5), np.eye(2)))
+    explicit = synthesize_polytopic(PolytopicProblem(As, Bs, None, np.eye(5), np.eye(2), cost_weight=np.eye(5)))
+    np.testing.assert_allclose(default.K, explicit.K, rtol=1e-9, atol=1e-12)
+    assert np.trace(np.linalg.inv(default.X[0])) == pytest.approx(np.trace(np.linalg.inv(explicit.X[0])), rel=1e-9)
+    assert SYNTHESIS_VERSION == "2"

@@ -1,7 +1,8 @@
 """The 4.4 LPV fault-tolerant controller as control law ``lpv-ftc`` of the GNC pipeline (issue 3).
 
-The whole-mission runs fly the Table 4.3 vessel (config/vessels/thesis-4.3.yaml) in our
-3-DOF model (3). There the Coriolis/added-mass yaw moment (m11 - m22) u v, with
+The whole-mission runs here fly the Table 4.3 vessel (config/vessels/thesis-4.3.yaml) in
+our 3-DOF model (3), chosen explicitly with ``sim.dynamics = VesselDynamics()`` (the
+vessel file itself selects ``dynamics: lpv-178``; tests/test_lpv_missions.py flies that). There the Coriolis/added-mass yaw moment (m11 - m22) u v, with
 Table 4.3's small sway damping d22 = 0.8897 kg/s, adds a yaw damping of
 (m11 - m22) m11 u^2 / d22 = 12 * 25.8 * 0.25 / 0.8897 = 87.0 kg m^2/s at 0.5 m/s to
 d33 = 2.9948, so the vessel turns about 30 times slower than the model (178) the
@@ -17,7 +18,7 @@ import os
 import numpy as np
 import pytest
 
-from uvpilot.config import REPO_ROOT, load_vessel
+from uvpilot.config import REPO_ROOT, VesselDynamics, load_vessel
 from uvpilot.control.lpv_ftc import LpvFtcController, LpvFtcParams
 from uvpilot.control.params import CONTROL_LAWS, ControlParams
 from uvpilot.control.synthesis_cache import DEFAULT_CACHE_DIR
@@ -136,7 +137,7 @@ def test_second_construction_reads_the_design_from_the_cache(tmp_path, monkeypat
 # ---------------------------------------------------------------- whole missions
 
 def mission_43(faults: tuple[FaultSpec, ...] = ()):
-    """4.4.4's rudder scenario as a mission: from 0.5 m/s heading 0, a straight path at 45 deg."""
+    """4.4.4's rudder scenario as a mission on model (3): from 0.5 m/s heading 0, a straight path at 45 deg."""
     m = load_mission(REPO_ROOT / "missions" / "thesis" / "alos-scenario1.yaml")
     return dataclasses.replace(
         m, vessel="thesis-4.3", speed_mps=0.5,
@@ -144,7 +145,7 @@ def mission_43(faults: tuple[FaultSpec, ...] = ()):
         guidance=dataclasses.replace(m.guidance, path="straight"),
         control=dataclasses.replace(m.control, law="lpv-ftc"),
         sim=dataclasses.replace(m.sim, current=CurrentParams(), faults=faults, duration_s=200.0,
-                                start=SimStart(0.0, 0.0, 0.0, 0.5)))
+                                start=SimStart(0.0, 0.0, 0.0, 0.5), dynamics=VesselDynamics()))
 
 
 @pytest.fixture(scope="module")

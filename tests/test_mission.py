@@ -463,3 +463,84 @@ def test_sf_scenarios_hold_the_3_2_5_setup(n, disturbance):
     assert (m.sim.start.north_m, m.sim.start.east_m, m.sim.start.speed_mps) == (1.6, 1.0, 0.1)
     assert m.sim.start.heading_rad == pytest.approx(math.pi / 2)
     assert m.sim.disturbances == (DisturbanceSpec(*disturbance),)
+
+
+# ---------------------------------------------------------------- vessel dynamics and payload (4.4)
+
+BASE43 = BASE.replace("thesis-3.1", "thesis-4.3")
+
+
+def test_the_vessels_dynamics_come_with_the_mission():
+    m43 = parse(BASE43 + SIM)
+    assert m43.sim is not None and m43.sim.dynamics.kind == "lpv-178"
+    # Table 4.3's model at the vessel file's start mass 23.8 kg: d33 = 1.9 + 0.046 * 23.8
+    lpv = m43.sim.dynamics.lpv
+    assert m43.sim.dynamics.mass_kg == 23.8 and lpv is not None
+    assert lpv.d33_0 + lpv.d33_per_kg * 23.8 == pytest.approx(2.9948, abs=1e-12)
+    assert m43.sim.payload == ()
+    m31 = parse(BASE + SIM)
+    assert m31.sim is not None and m31.sim.dynamics.kind == "3dof" and m31.sim.dynamics.lpv is None
+
+
+def test_payload_changes_are_read_in_time_order():
+    from uvpilot.mission import PayloadChange
+
+    m = parse(BASE43 + SIM + "  payload:\n    - {t_s: 0, mass_kg: 63.8}\n    - {t_s: 50, mass_kg: 30}\n")
+    assert m.sim is not None
+    assert m.sim.payload == (PayloadChange(0.0, 63.8), PayloadChange(50.0, 30.0))
+
+
+@pytest.mark.parametrize("payload, line, field, words", [
+    ("  payload:\n    - {t_s: 1, mass_kg: 0}\n", 11, "sim.payload[0].mass_kg", "expected a number > 0"),
+    ("  payload:\n    - {t_s: 1, mass_kg: -5}\n", 11, "sim.payload[0].mass_kg", "expected a number > 0"),
+    ("  payload:\n    - {t_s: 100, mass_kg: 40}\n", 11, "sim.payload[0].t_s", "before the end of the run"),
+    ("  payload:\n    - {t_s: -1, mass_kg: 40}\n", 11, "sim.payload[0].t_s", "expected a number >= 0"),
+    ("  payload:\n    - {t_s: 5, mass_kg: 40}\n    - {t_s: 5, mass_kg: 50}\n", 12, "sim.payload[1].t_s",
+     "increasing time"),
+    ("  payload:\n    - {t_s: 5, kg: 40}\n", 11, "sim.payload[0].kg", None),
+    ("  payload: {t_s: 5, mass_kg: 40}\n", 10, "sim.payload", "expected a list"),
+])
+def test_bad_payload_is_reported_with_line_and_field(payload, line, field, words):
+    e = error_of(BASE43 + SIM + payload)
+    assert (e.file, e.line, e.field) == ("m.yaml", line, field)
+    if words is not None:
+        assert words in e.message
+
+
+def test_payload_needs_a_vessel_whose_dynamics_depend_on_the_mass():
+    e = error_of(BASE + SIM + "  payload:\n    - {t_s: 1, mass_kg: 40}\n")
+    assert (e.line, e.field) == (10, "sim.payload")
+    assert "dynamics: lpv-178" in e.message and "dynamics: 3dof" in e.message
+
+
+def test_a_sway_disturbance_is_refused_for_the_sway_free_lpv_model():
+    e = error_of(BASE43 + SIM + "  disturbances:\n    - {axis: sway, kind: constant, accel_mps2: 0.1}\n")
+    assert (e.line, e.field) == (11, "sim.disturbances[0].axis") and "no sway" in e.message
+    m = parse(BASE43 + SIM + "  disturbances:\n    - {axis: yaw, kind: constant, accel_rad_s2: 0.1}\n")
+    assert m.sim is not None and m.sim.disturbances[0].axis == "yaw"
+
+
+def _vessel_43(tmp_path: Path, old: str, new: str) -> Path:
+    v = tmp_path / "v43.yaml"
+    text = (REPO_ROOT / "config" / "vessels" / "thesis-4.3.yaml").read_text()
+    assert old in text
+    v.write_text(text.replace(old, new))
+    (tmp_path / "m.yaml").write_text(BASE.replace("thesis-3.1", "v43.yaml") + SIM)
+    return v
+
+
+@pytest.mark.parametrize("old, new, field, words", [
+    # m11 = m + 2 = 25.8 kg at 23.8 kg: 26 is 0.8 % off, beyond the 0.1 % allowed
+    ("m11: 25.8", "m11: 26.0", "m11", "expected the LPV model's m11 = 25.8"),
+    # at 30 kg the LPV model has m11 = 32 and d33 = 3.28: the file's 23.8 kg numbers no longer fit
+    ("mass_kg: 23.8", "mass_kg: 30", "m11", "m11 = 32"),
+    ("dynamics: lpv-178", "dynamics: 6dof", "dynamics", "expected one of 3dof, lpv-178"),
+    ("dynamics: lpv-178", "dynamics: 3dof", "lpv", "only applies to dynamics: lpv-178"),
+    ("params: thesis-table-4.3", "params: no-such-table", "lpv.params", "no LPV parameter file"),
+])
+def test_bad_vessel_dynamics_are_reported_in_the_vessel_file(tmp_path, old, new, field, words):
+    v = _vessel_43(tmp_path, old, new)
+    with pytest.raises(MissionError) as ei:
+        load_mission(tmp_path / "m.yaml")
+    assert ei.value.file == str(v.resolve()) and ei.value.field == field and ei.value.line is not None
+    assert words in ei.value.message

@@ -28,6 +28,15 @@ damping ``d11 d22 d33``, optional ``length_m``, and
 - ``steering: {kind: rudder, moment_per_rad_nm, limit_deg, rate_limit_deg_s, a_per_s, b_per_s}``
 - ``steering: {kind: differential_thrust, arm_m, limit_n, rate_limit_n_s, a_per_s, b_per_s}``
 - ``propulsion: {max_n, min_n, rate_limit_n_s, a_per_s, b_per_s}`` (``min_n <= 0 < max_n``)
+- ``dynamics: 3dof | lpv-178`` (default ``3dof``): the model the SITL integrates for this vessel
+  (``load_vessel_dynamics``): ``3dof`` is kinematics (1) with kinetics (3) from the coefficients
+  above; ``lpv-178`` is the surge-steering LPV model (178)-(184), whose coefficients depend on
+  the mass, with
+- ``lpv: {params: thesis-table-4.3, mass_kg: 23.8}`` (``lpv-178`` only): the LPV parameter file
+  (``config/lpv/<name>.yaml`` or a path relative to the vessel file) and the mass at the start
+  of a run (default the file's ``mass_min_kg``). The diagonal coefficients ``m11 m33 d11 d33``
+  and the rudder moment above must be the LPV model's at that mass (to 0.1 %), so the
+  controllers that read them see the vessel the SITL flies.
 
 Every problem raises :class:`uvpilot.errors.ConfigError` with file, line and field.
 """
@@ -43,6 +52,7 @@ from pathlib import Path
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
+from uvpilot.models.lpv_usv import LpvUsvParams, load_lpv_params
 from uvpilot.models.vessel import ActuatorParams, PropulsionParams, SteeringParams, VesselParams
 from uvpilot.param_sections import read_control, read_guidance, read_vehicle
 from uvpilot.yaml_source import Section, load_yaml
@@ -51,6 +61,7 @@ __all__ = [
     "REPO_ROOT", "VESSEL_DIR", "LINK_SCHEMES",
     "LinkConfig", "ServiceConfig", "load_config", "parse_config",
     "available_vessels", "resolve_vessel", "load_vessel", "check_link_url",
+    "DYNAMICS_KINDS", "VesselDynamics", "load_vessel_dynamics",
 ]
 
 #: the repository root: the parent of the ``uvpilot`` package
@@ -60,7 +71,13 @@ LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
 
 _TOP_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
              "speed_mps", "path", "guidance", "control", "log", "state")
-_VESSEL_KEYS = ("name", "length_m", "m11", "m22", "m33", "d11", "d22", "d33", "steering", "propulsion")
+_VESSEL_KEYS = ("name", "length_m", "m11", "m22", "m33", "d11", "d22", "d33", "steering", "propulsion",
+                "dynamics", "lpv")
+#: vessel models the SITL can integrate: model (1)+(3), or the LPV model (178)-(184)
+DYNAMICS_KINDS = ("3dof", "lpv-178")
+_LPV_KEYS = ("params", "mass_kg")
+#: relative mismatch allowed between a vessel's coefficients and its LPV model's at the start mass
+_LPV_MATCH_REL = 1e-3
 _LAG_KEYS = ("a_per_s", "b_per_s")
 _STEERING_KEYS = {
     "rudder": ("kind", "moment_per_rad_nm", "limit_deg", "rate_limit_deg_s") + _LAG_KEYS,
@@ -149,6 +166,91 @@ def _parse_vessel(text: str, source: str) -> VesselParams:
         length_m=root.number("length_m", None, gt=0),
         **mass,
     )
+
+
+@dataclass(frozen=True)
+class VesselDynamics:
+    """Which model the SITL integrates for a vessel (the vessel file's ``dynamics`` and ``lpv``).
+
+    Attributes
+    ----------
+    kind:
+        ``"3dof"``: kinematics (1) and kinetics (3) with the vessel's diagonal coefficients;
+        ``"lpv-178"``: the surge-steering model (178)-(184) with ``lpv``'s mass-dependent
+        coefficients (Table 4.3), kinematics (1) for the position.
+    lpv:
+        The LPV coefficients (``lpv-178`` only).
+    mass_kg:
+        Mass at the start of a run (``lpv-178`` only); a mission's ``sim.payload`` changes it.
+    """
+
+    kind: str = "3dof"
+    lpv: LpvUsvParams | None = None
+    mass_kg: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in DYNAMICS_KINDS:
+            raise ValueError(f"dynamics must be one of {DYNAMICS_KINDS}, got {self.kind!r}")
+        if self.kind == "lpv-178":
+            if self.lpv is None or self.mass_kg is None:
+                raise ValueError("lpv-178 dynamics need LPV parameters and a mass")
+            if not (math.isfinite(self.mass_kg) and self.mass_kg > 0):
+                raise ValueError(f"mass_kg must be a finite number > 0, got {self.mass_kg!r}")
+        elif self.lpv is not None or self.mass_kg is not None:
+            raise ValueError("only lpv-178 dynamics take LPV parameters and a mass")
+
+    @property
+    def mass_dependent(self) -> bool:
+        """True when the model's coefficients depend on the mass (a payload can change them)."""
+        return self.kind == "lpv-178"
+
+
+def _read_dynamics(root: Section, vessel: VesselParams, base_dir: Path) -> VesselDynamics:
+    kind = root.choice("dynamics", DYNAMICS_KINDS, "3dof")
+    sec = root.section("lpv", _LPV_KEYS)
+    if kind == "3dof":
+        if sec is not None:
+            root.fail_key("lpv", "lpv: only applies to dynamics: lpv-178 (this vessel is dynamics: 3dof)")
+        return VesselDynamics()
+    if vessel.steering.kind != "rudder":
+        root.fail_key("dynamics", f"dynamics lpv-178 steers with a rudder (model (178)); this vessel steers "
+                                  f"with {vessel.steering.kind}")
+    name = "thesis-table-4.3" if sec is None else sec.string("params", "thesis-table-4.3")
+    lpv_path = Path(name).expanduser() if _looks_like_path(name) else REPO_ROOT / "config" / "lpv" / f"{name}.yaml"
+    if not lpv_path.is_absolute():
+        lpv_path = base_dir / lpv_path
+    if not lpv_path.is_file():
+        where = (sec.fail_key, "params") if sec is not None else (root.fail_key, "dynamics")
+        where[0](where[1], f"no LPV parameter file {name!r} (looked for {lpv_path})")
+    lpv = load_lpv_params(str(lpv_path))
+    mass = lpv.mass_min_kg if sec is None else sec.number("mass_kg", lpv.mass_min_kg, gt=0)
+    m11 = mass + lpv.m11_offset_kg
+    expected = {"m11": m11, "m33": lpv.m33_kg, "d11": lpv.d11, "d33": lpv.d33_0 + lpv.d33_per_kg * mass}
+    for key, want in expected.items():
+        got = getattr(vessel, key)
+        if abs(got - want) > _LPV_MATCH_REL * abs(want):
+            root.fail_key(key, f"dynamics lpv-178 at mass_kg = {mass:g}: expected the LPV model's {key} = "
+                               f"{want:.6g}, got {got:g}")
+    want = lpv.rudder_moment_per_rad_nm
+    if abs(vessel.steering.moment_per_unit - want) > _LPV_MATCH_REL * want:
+        root.fail_key("steering", f"dynamics lpv-178: expected the LPV model's rudder moment "
+                                  f"moment_per_rad_nm = {want:.6g}, got {vessel.steering.moment_per_unit:g}")
+    return root.build(VesselDynamics, kind=kind, lpv=lpv, mass_kg=mass)
+
+
+def load_vessel_dynamics(name_or_path: str, source: str | None = None) -> VesselDynamics:
+    """The SITL model of a vessel file (its ``dynamics`` and ``lpv`` keys), as :func:`load_vessel` finds it."""
+    base = Path(source).parent if source else None
+    try:
+        path = resolve_vessel(name_or_path, base)
+    except LookupError as exc:
+        raise ConfigError(str(exc), file=source, field="vessel") from None
+    src = str(path)
+    text = path.read_text(encoding="utf-8")
+    vessel = _parse_vessel(text, src)
+    root = Section.root(load_yaml(text, src, error=ConfigError), source=src, error=ConfigError,
+                        allowed=_VESSEL_KEYS)
+    return _read_dynamics(root, vessel, path.parent)
 
 
 def load_vessel(name_or_path: str, source: str | None = None) -> VesselParams:

@@ -33,6 +33,14 @@ Schema (degrees in YAML become radians in the dataclasses)::
         - {axis: sway, kind: constant, accel_mps2: -0.4, start_s: 60, end_s: 140}
         - {axis: sway, kind: sine, amplitude_mps2: 0.4, omega_rad_s: 0.1, start_s: 60}
         # axis surge | sway | yaw; yaw takes accel_rad_s2 / amplitude_rad_s2 instead
+      payload:                    # only for a vessel with dynamics: lpv-178 (mass-dependent model):
+        - {t_s: 0, mass_kg: 63.8} #   from t_s on, the vessel's total mass is mass_kg (> 0);
+                                  #   t_s >= 0, before duration_s, strictly increasing
+
+The vessel file's ``dynamics`` (``3dof`` or ``lpv-178``, see :mod:`uvpilot.config`) is
+read with the mission and kept in ``SimSpec.dynamics``: the SITL integrates that
+model. A vessel with ``lpv-178`` has no sway, so ``sim.disturbances`` on the sway
+axis are refused for it.
 
 An optional mapping written as ``key:`` with no value (null) counts as absent.
 
@@ -60,7 +68,7 @@ from pathlib import Path
 import numpy as np
 
 from uvpilot import geo
-from uvpilot.config import load_vessel, resolve_vessel
+from uvpilot.config import VesselDynamics, load_vessel, load_vessel_dynamics, resolve_vessel
 from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
 from uvpilot.errors import MissionError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
@@ -76,7 +84,7 @@ from uvpilot.yaml_source import Item, Section, YamlMap, YamlSeq, describe, load_
 
 __all__ = [
     "FRAMES", "MAX_WAYPOINT_DISTANCE_M",
-    "Home", "Waypoint", "SimStart", "SimSpec", "Mission",
+    "Home", "Waypoint", "SimStart", "PayloadChange", "SimSpec", "Mission",
     "wire_deg", "wire_local_m", "load_mission", "parse_mission",
 ]
 
@@ -88,7 +96,8 @@ _TOP_KEYS = ("vehicle", "vessel", "frame", "home", "speed_mps", "path",
              "guidance", "control", "waypoints", "sim")
 _WAYPOINT_NAMES = {"local": ("north_m", "east_m"), "global": ("lat_deg", "lon_deg")}
 _WAYPOINT_OPTIONS = ("acceptance_radius_m", "speed_mps")
-_SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults", "disturbances")
+_SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults", "disturbances", "payload")
+_PAYLOAD_KEYS = ("t_s", "mass_kg")
 _CURRENT_CONSTANT_KEYS = ("kind", "speed_mps", "direction_deg")
 _CURRENT_GM_KEYS = ("mu0_per_s", "sigma", "min_mps", "max_mps")
 _WAVE_KEYS = ("gain", "omega0_rad_s", "zeta", "noise_std", "surge_n", "sway_n", "yaw_nm")
@@ -152,8 +161,26 @@ class SimStart:
 
 
 @dataclass(frozen=True)
+class PayloadChange:
+    """From ``t_s`` on, the vessel's total mass is ``mass_kg`` (a payload loaded or dropped)."""
+
+    t_s: float
+    mass_kg: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.t_s) and self.t_s >= 0):
+            raise ValueError(f"t_s must be a finite number >= 0, got {self.t_s!r}")
+        if not (math.isfinite(self.mass_kg) and self.mass_kg > 0):
+            raise ValueError(f"mass_kg must be a finite number > 0, got {self.mass_kg!r}")
+
+
+@dataclass(frozen=True)
 class SimSpec:
-    """The simulated world: start state, environment, faults, duration, seed, step and disturbances."""
+    """The simulated world: start state, environment, faults, duration, seed, step and disturbances.
+
+    ``dynamics`` is the vessel's model (from its file), ``payload`` the mass changes in
+    time order (``dynamics.mass_dependent`` only).
+    """
 
     start: SimStart
     current: CurrentParams
@@ -163,6 +190,16 @@ class SimSpec:
     faults: tuple[FaultSpec, ...]
     dt_s: float = 0.02
     disturbances: tuple[DisturbanceSpec, ...] = ()
+    dynamics: VesselDynamics = VesselDynamics()
+    payload: tuple[PayloadChange, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.payload and not self.dynamics.mass_dependent:
+            raise ValueError(f"a payload change needs a vessel whose dynamics depend on the mass (lpv-178); "
+                             f"this vessel's dynamics are {self.dynamics.kind}")
+        times = [c.t_s for c in self.payload]
+        if any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError(f"payload changes must be in strictly increasing t_s, got {times}")
 
 
 @dataclass(frozen=True)
@@ -369,7 +406,33 @@ def _read_disturbance(it: Item, duration_s: float) -> DisturbanceSpec:
                      omega_rad_s=omega)
 
 
-def _read_sim(root: Section) -> SimSpec | None:
+def _read_payload(sim: Section, duration_s: float, dynamics: VesselDynamics) -> tuple[PayloadChange, ...]:
+    it = sim.optional("payload")
+    if it is None:
+        return ()
+    if not dynamics.mass_dependent:
+        sim.fail_key("payload", f"a payload change needs a vessel whose dynamics depend on the mass "
+                                f"(dynamics: lpv-178); this mission's vessel has dynamics: {dynamics.kind}")
+    if not isinstance(it.value, YamlSeq):
+        it.fail(f"expected a list of {{t_s, mass_kg}} changes, got {describe(it.value)}")
+    out: list[PayloadChange] = []
+    for ch in it.items():
+        if not isinstance(ch.value, YamlMap):
+            ch.fail(f"expected a payload change {{t_s: ..., mass_kg: ...}}, got {describe(ch.value)}")
+        sec = ch.section(_PAYLOAD_KEYS)
+        t_s = sec.number("t_s", ge=0)
+        if t_s >= duration_s:
+            sec.fail_key("t_s", f"expected a time before the end of the run (sim.duration_s = {duration_s:g}), "
+                                f"got {t_s:g}")
+        if out and t_s <= out[-1].t_s:
+            sec.fail_key("t_s", f"expected payload changes in increasing time, after t_s = {out[-1].t_s:g}; "
+                                f"got {t_s:g}")
+        mass = sec.number("mass_kg", gt=0)
+        out.append(sec.build(PayloadChange, t_s=t_s, mass_kg=mass))
+    return tuple(out)
+
+
+def _read_sim(root: Section, dynamics: VesselDynamics = VesselDynamics()) -> SimSpec | None:
     sim = root.section("sim", _SIM_KEYS)
     if sim is None:
         return None
@@ -389,11 +452,19 @@ def _read_sim(root: Section) -> SimSpec | None:
     faults = () if faults_it is None else tuple(_read_fault(f, duration_s) for f in faults_it.items())
     dist_it = sim.optional("disturbances")
     disturbances = () if dist_it is None else tuple(_read_disturbance(d, duration_s) for d in dist_it.items())
+    if dynamics.kind == "lpv-178" and dist_it is not None:
+        for d_it, d in zip(dist_it.items(), disturbances):
+            if d.axis == "sway":
+                sec = d_it.section(_DISTURBANCE_KEYS)
+                sec.fail_key("axis", "the vessel's dynamics lpv-178 (model (178)) have no sway; "
+                                     "expected axis surge or yaw")
+    payload = _read_payload(sim, duration_s, dynamics)
     return SimSpec(start=start, current=current, waves=waves, duration_s=duration_s,
-                   seed=seed, faults=faults, dt_s=dt_s, disturbances=disturbances)
+                   seed=seed, faults=faults, dt_s=dt_s, disturbances=disturbances,
+                   dynamics=dynamics, payload=payload)
 
 
-def _read_vessel(root: Section, base_dir: Path | None) -> tuple[str, VesselParams]:
+def _read_vessel(root: Section, base_dir: Path | None) -> tuple[str, VesselParams, VesselDynamics]:
     name = root.string("vessel")
     try:
         path = resolve_vessel(name, base_dir)
@@ -401,7 +472,7 @@ def _read_vessel(root: Section, base_dir: Path | None) -> tuple[str, VesselParam
         root.fail_key("vessel", str(exc))
     # the vessel file must load too: nothing half-valid runs (its errors name that file)
     params = load_vessel(str(path))
-    return (str(path) if path.stem != name else name), params
+    return (str(path) if path.stem != name else name), params, load_vessel_dynamics(str(path))
 
 
 # ---------------------------------------------------------------- entry points
@@ -428,7 +499,7 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
         base_dir = Path(source).parent
     root = Section.root(load_yaml(text, source), source=source, error=MissionError, allowed=_TOP_KEYS)
     vehicle = read_vehicle(root)
-    vessel, vessel_params = _read_vessel(root, None if base_dir is None else Path(base_dir))
+    vessel, vessel_params, dynamics = _read_vessel(root, None if base_dir is None else Path(base_dir))
     frame = root.choice("frame", FRAMES, "local")
     home = _read_home(root, frame)
     speed = root.number("speed_mps", gt=0, wire=_wire_f32)
@@ -443,7 +514,7 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
             ctrl.fail_key("law", f"control law {control.law} steers with a rudder (Serret-Frenet model (40)-(43)); "
                                  f"vessel {vessel} steers with {steering}")
     waypoints = _read_waypoints(root, frame, home)
-    sim = _read_sim(root)
+    sim = _read_sim(root, dynamics)
     return Mission(source=source, vehicle=vehicle, vessel=vessel, frame=frame, home=home,
                    speed_mps=speed, guidance=guidance, control=control,
                    waypoints=waypoints, sim=sim)

@@ -6,15 +6,24 @@
 #   d33 = 1.9 + 0.046 m = 1.9 + 1.0948 = 2.9948 kg m^2/s
 #   N_theta = 0.0284 N m per degree of rudder = 0.0284 * 180/pi = 1.62720 N m/rad
 # (B_r = N_theta / m33 = 0.01028 per degree, the thesis's B_a1.)
-# Our model (3) has diagonal M and D, so only the diagonal entries above are used.
+# The SITL flies this vessel on the thesis's surge-steering model (178)-(184)
+# (dynamics: lpv-178) with the mass-dependent coefficients of config/lpv/thesis-table-4.3.yaml,
+# starting at 23.8 kg; a mission's sim.payload changes the mass. The diagonal entries
+# above are that model's at 23.8 kg (the loader checks them to 0.1 %) and are what the
+# controllers read; m22 and d22 only matter with dynamics: 3dof, where model (3) with
+# this small sway damping turns ~30 times slower than (178) (docs/thesis-deviations.md 47).
 # The sway-yaw couplings m23 = m32 = 0.046 m and d23 = 9.25 + m, d32 = 7.9687 are
 # left out: with them Table 4.3's sway-yaw block is open-loop unstable (an eigenvalue
 # of +2.67/s at 23.8 kg, docs/thesis-deviations.md item 41), and (178) itself neglects
-# sway (Assumption 7), so the controller is designed on the decoupled model anyway.
+# sway (Assumption 7).
 # Limits of 4.4.4: thrust within +-2 N, rudder within +-30 deg. The thesis models no
 # actuator lag or rate limit ((178) takes theta and tau directly); the lags and rates
 # below are ours, fast against the closed loop so that (178) stays a fair model.
 name: thesis-4.3
+dynamics: lpv-178
+lpv:
+  params: thesis-table-4.3     # config/lpv/thesis-table-4.3.yaml
+  mass_kg: 23.8                # m_0 of 4.4.4
 m11: 25.8
 m22: 13.8
 m33: 2.76

@@ -69,7 +69,7 @@ class SfControlParams:
 #: the five controllers of Table 3.3; they steer with a rudder
 SF_CONTROL_LAWS = tuple(f"sf-controller-{i}" for i in range(1, 6))
 #: tracking controllers known by name (uvpilot.control.tracking registers their factories)
-CONTROL_LAWS = ("los-heading", "adaptive-ftc", "lpv-ftc") + SF_CONTROL_LAWS
+CONTROL_LAWS = ("los-heading", "adaptive-ftc", "lpv-ftc", "lpv-lqr") + SF_CONTROL_LAWS
 
 
 @dataclass(frozen=True)

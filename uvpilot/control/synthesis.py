@@ -100,7 +100,7 @@ __all__ = [
 ]
 
 #: Bumped whenever a change here can change a result; part of every cache key.
-SYNTHESIS_VERSION = "1"
+SYNTHESIS_VERSION = "2"
 
 #: A free gamma (gamma=None) is searched in (0, GAMMA_MAX]; beyond it the H-infinity part is void.
 GAMMA_MAX = 1e4
@@ -1113,7 +1113,8 @@ class PolytopicProblem:
         N matrices (n, r), or None (pure LQ).
     Q, R, gamma:
         As in :class:`TrackingProblem`; gamma None: the objective is
-        sum trace(Z_i) + gamma_weight gamma^2.
+        sum trace(W0 Z_i) + gamma_weight gamma^2 (W0 of ``cost_weight``), with one Z_i
+        per distinct X_i (one in all for ``lyapunov="common"``).
     lyapunov:
         "common" (default): one X for all vertices and one Y_i per vertex, with
         Xi_ii < 0 and Xi_ij + Xi_ji < 0 (188). Then K(mu) = sum mu_i K_i (194) is
@@ -1126,10 +1127,11 @@ class PolytopicProblem:
         (k, n) states every vertex ellipsoid ``x^T X_i^-1 x <= r_max^2`` must hold
         (Boyd 7.2.3), as in :class:`TrackingProblem`; None: none.
     cost_weight:
-        W0 (n, n) >= 0: the objective's LQ part becomes sum trace(W0 Z_i) in the
-        original coordinates (trace(W0 = I) is Remark 1's min trace X^-1). None: sum
-        trace(Z_i) taken in the solver's scaled coordinates (x = diag(t) x~, see
-        :func:`synthesize_polytopic`), which weights P_jj by t_j^2.
+        W0 (n, n) >= 0 of the objective's LQ part sum trace(W0 Z_i), Z_i >= X_i^-1, in
+        the model's own coordinates. None: the identity, Remark 1's min trace(Z) taken
+        by Theorem 9 (Z(delta) = sum mu_i Z_i), as :class:`TrackingProblem` does. The
+        solver's internal rescaling (x = diag(t) x~, see :func:`synthesize_polytopic`)
+        does not change this objective.
     """
 
     A_vertices: tuple[np.ndarray, ...]
@@ -1387,7 +1389,8 @@ def _scaled_polytopic(p: PolytopicProblem, t: np.ndarray, s: np.ndarray) -> Poly
         G_vertices=None if p.G_vertices is None else tuple(G / t[:, None] for G in p.G_vertices),
         Q=p.Q * np.outer(t, t), R=p.R * np.outer(s, s), bounds=bounds,
         initial_states=None if p.initial_states is None else p.initial_states / t[None, :],
-        cost_weight=None if p.cost_weight is None else p.cost_weight / np.outer(t, t),
+        # the objective stays trace(W0 Z) in the original coordinates, W0 = I by default
+        cost_weight=(np.eye(t.size) if p.cost_weight is None else p.cost_weight) / np.outer(t, t),
     )
 
 

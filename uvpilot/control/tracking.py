@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Callable, Mapping, Protocol
+from typing import TYPE_CHECKING, Callable, Mapping, Protocol
 
 from uvpilot.control.angles import wrap_pi
 from uvpilot.control.heading import HeadingController
@@ -20,8 +20,11 @@ from uvpilot.control.speed import SpeedController
 from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import VesselParams
 
+if TYPE_CHECKING:
+    from uvpilot.control.lpv_ftc import BoundingBox, VertexGains
+
 __all__ = ["TrackingReference", "TrackingController", "LosHeadingController", "AdaptiveFtcTracking",
-           "SfTracking", "LpvFtcTracking", "CONTROLLERS", "make_controller"]
+           "SfTracking", "LpvFtcTracking", "LpvLqrTracking", "CONTROLLERS", "make_controller"]
 
 
 @dataclass(frozen=True)
@@ -207,6 +210,9 @@ class LpvFtcTracking:
         The vessel does not steer with a rudder.
     """
 
+    #: the law's name in messages
+    law_name = "lpv-ftc"
+
     def __init__(self, vessel: VesselParams, control: ControlParams) -> None:
         import numpy as np
 
@@ -217,7 +223,7 @@ class LpvFtcTracking:
         from uvpilot.sitl.lpv_scenario import design
 
         if vessel.steering.kind != "rudder":
-            raise ValueError(f"the LPV fault-tolerant controller lpv-ftc steers with a rudder (model (178)); "
+            raise ValueError(f"the LPV controller {self.law_name} steers with a rudder (model (178)); "
                              f"vessel {vessel.name!r} steers with {vessel.steering.kind}")
         self._np = np
         self.cache_dir = SynthesisCache().directory
@@ -226,13 +232,17 @@ class LpvFtcTracking:
         s_lo, s_hi = vessel.steering.actuator.bounds
         t_lo, t_hi = vessel.propulsion.actuator.bounds
         limits = (min(p.thrust_limit_n, -t_lo, t_hi), min(p.rudder_limit_rad, -s_lo, s_hi))
-        self.law = LpvFtcController(LpvFtcParams(input_limits=limits, d11=p.d11), self.design.gains,
-                                    self.design.box)
+        gains, box = self.gains_and_box()
+        self.law = LpvFtcController(LpvFtcParams(input_limits=limits, d11=p.d11), gains, box)
         self.mass_estimator = MassEstimator(p, MassEstimatorParams())
         vertex_A = np.array([model.matrices(v)[0] for v in self.design.box.vertices()])
         self.observer = LpvFaultObserver(LpvFaultObserverParams(), model.matrices, vertex_A, self.design.box.weights)
         self._k_per = vessel.steering.moment_per_unit
         self.reset()
+
+    def gains_and_box(self) -> tuple[VertexGains, BoundingBox | None]:
+        """The vertex gains and box the law schedules with: all vertices, scheduled by (194)."""
+        return self.design.gains, self.design.box
 
     def reset(self) -> None:
         # the estimates restart at the design point (nominal mass, healthy actuators) like the runner
@@ -278,6 +288,24 @@ class LpvFtcTracking:
         return tau_u, self._k_per * theta, diag
 
 
+class LpvLqrTracking(LpvFtcTracking):
+    """Thesis 4.4.4's comparison law: the fixed vertex gain ``K_st1`` (23.8 kg, healthy rudder).
+
+    Everything else is :class:`LpvFtcTracking`'s (the same feedforward, integrators,
+    saturation and, for the diagnostics, the same estimators), as the scenario runner's
+    ``fixed_kst1``; only the gain is not scheduled on the estimates.
+    """
+
+    law_name = "lpv-lqr"
+
+    def gains_and_box(self) -> tuple[VertexGains, BoundingBox | None]:
+        """``K_st1`` alone, no box: the law ignores the scheduling vector."""
+        from uvpilot.control.lpv_ftc import VertexGains
+
+        g, i = self.design.gains, self.design.kst1_index
+        return VertexGains(K=g.K[i:i + 1], X=g.X, gamma=g.gamma, solver=g.solver), None
+
+
 ControllerFactory = Callable[[VesselParams, ControlParams], TrackingController]
 
 
@@ -295,6 +323,7 @@ CONTROLLERS: Mapping[str, ControllerFactory] = MappingProxyType({
     "los-heading": LosHeadingController,
     "adaptive-ftc": AdaptiveFtcTracking,
     "lpv-ftc": LpvFtcTracking,
+    "lpv-lqr": LpvLqrTracking,
     **{law: _sf_factory(law) for law in SF_CONTROL_LAWS},
 })
 

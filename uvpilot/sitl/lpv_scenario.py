@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from uvpilot.control.lpv_ftc import (BoundingBox, LpvFtcController, LpvFtcParams, VertexDesign, VertexGains,
                                      synthesize_vertex_gains)
@@ -29,7 +30,8 @@ from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverPar
 from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
 from uvpilot.models.lpv_usv import LpvUsvModel, LpvUsvParams, load_lpv_params
 
-__all__ = ["LpvScenario", "LpvRun", "LpvDesign", "SCENARIOS", "CONTROLLERS", "design", "run", "report_rows"]
+__all__ = ["LpvScenario", "LpvRun", "LpvDesign", "SCENARIOS", "CONTROLLERS", "design", "run", "open_loop",
+           "report_rows"]
 
 CONTROLLERS = ("proposed", "fixed_kst1")
 
@@ -137,6 +139,41 @@ def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | Non
         xs[k], raws[k], cmds[k], mh[k], eh[k], fb[k] = x, diag["raw"], cmd, m_hat, l_hat, diag["fallback"]
         x = model.step(x, cmd, scn.dt_s, scn.true_mass_kg, eff)
     return LpvRun(t, xs, raws, cmds, mh, eh, fb)
+
+
+def open_loop(model: LpvUsvModel, x0: ArrayLike, inputs: ArrayLike, dt_s: float, mass_kg: ArrayLike,
+              effectiveness: ArrayLike = (1.0, 1.0)) -> np.ndarray:
+    """The plant of :func:`run` driven by a given input sequence: states after each step.
+
+    Parameters
+    ----------
+    model:
+        The LPV model (178).
+    x0:
+        ``[u_u, psi, r]`` at the start.
+    inputs:
+        (n, 2) ``[tau_u N, theta rad]`` held over each step.
+    dt_s:
+        Step length.
+    mass_kg:
+        The true mass, one number or one per step.
+    effectiveness:
+        ``L_f`` of (11) applied to every input.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) states at the end of each step.
+    """
+    u = np.asarray(inputs, dtype=float).reshape(-1, 2)
+    masses = np.broadcast_to(np.asarray(mass_kg, dtype=float), (u.shape[0],))
+    eff = np.asarray(effectiveness, dtype=float)
+    out = np.empty((u.shape[0], 3))
+    x = np.asarray(x0, dtype=float).reshape(3)
+    for k in range(u.shape[0]):
+        x = model.step(x, u[k], dt_s, float(masses[k]), eff)
+        out[k] = x
+    return out
 
 
 def _time_within(t: np.ndarray, v: np.ndarray, target: float, tol: float) -> float:

@@ -1,6 +1,15 @@
 """A simulated USV: model (1), (3) + actuators (42)-(44) + current (13) + waves (12) + faults (11)
 + the mission's time-windowed disturbances (:mod:`uvpilot.models.disturbance`).
 
+The vessel file chooses the model (``sim.dynamics``, read from it when the mission
+loads): ``3dof`` is kinematics (1) with kinetics (3); ``lpv-178`` is the surge-steering
+model (178)-(184) with Table 4.3's mass-dependent coefficients, whose mass the
+mission's ``sim.payload`` events change. In (178) the surge speed ``u_w`` is through
+the water and there is no sway, so the position follows (1) with ``v = 0`` plus the
+current, the surge and yaw parts of waves, disturbances and ``external_force`` enter
+as ``tau_u / m11`` and ``tau_r / m33`` at the present mass, and their sway parts are
+dropped.
+
 Integrated with fixed-step RK4; every random stream is seeded from the mission
 seed, so the same mission and seed give the same trajectory bit for bit.
 """
@@ -21,8 +30,9 @@ from uvpilot.models.current import Current
 from uvpilot.models.disturbance import total_force
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.integrators import rk4_step
+from uvpilot.models.lpv_usv import LpvUsvModel
 from uvpilot.models.signals import ActuatorCommand, NavState
-from uvpilot.models.usv import UsvModel
+from uvpilot.models.usv import UsvModel, ned_to_body
 from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveDisturbance
 
@@ -61,6 +71,9 @@ class SimulatedUsv:
     ``external_force`` optionally adds a generalised force [tau_u N, tau_v N, tau_r N m] as a
     function of time at every substep (a scenario's fault moment or lateral disturbance), on
     top of the forces of ``sim.disturbances``.
+
+    ``sim.dynamics`` selects the model integrated (see the module docstring); with
+    ``lpv-178``, :attr:`mass_kg` is the mass at the present time, from ``sim.payload``.
     """
 
     def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2,
@@ -74,7 +87,9 @@ class SimulatedUsv:
         self.sim = sim
         self.substeps = substeps
         self.dt_ms = int(round(dt_ms))
-        self.model = UsvModel(vessel)
+        self.dynamics = sim.dynamics
+        self.model: UsvModel | LpvUsvModel = (LpvUsvModel(sim.dynamics.lpv) if sim.dynamics.kind == "lpv-178"
+                                              else UsvModel(vessel))
         self.external_force = self._compose_forces(external_force)
         self._faults: list[FaultSpec] = list(sim.faults)
         self.reset()
@@ -105,6 +120,10 @@ class SimulatedUsv:
         st = s.start
         self.state = np.array([st.north_m, st.east_m, st.heading_rad, st.speed_mps, 0.0, 0.0])
         self.step_index = 0
+        if self.dynamics.kind == "lpv-178":
+            # (178)'s states [u_w, psi, r] and the position [n, e]; start.speed_mps is through the water
+            self._z = np.array([st.speed_mps, st.heading_rad, 0.0, st.north_m, st.east_m])
+            self._sync_lpv_state()
 
     def _make_actuators(self) -> None:
         rudder_faults = [f for f in self._faults if f.actuator == "rudder"]
@@ -115,6 +134,19 @@ class SimulatedUsv:
     @property
     def t_s(self) -> float:
         return self.step_index * self.dt_ms / 1000.0
+
+    def mass_at(self, t_s: float) -> float | None:
+        """The vessel's mass at ``t_s``: the last ``sim.payload`` change at or before it (None for 3dof)."""
+        mass = self.dynamics.mass_kg
+        for change in self.sim.payload:
+            if change.t_s <= t_s + 1e-9:
+                mass = change.mass_kg
+        return mass
+
+    @property
+    def mass_kg(self) -> float | None:
+        """The mass now (lpv-178), None with dynamics 3dof (model (3) has no mass parameter)."""
+        return self.mass_at(self.t_s)
 
     @property
     def faults(self) -> tuple[FaultSpec, ...]:
@@ -141,13 +173,51 @@ class SimulatedUsv:
             thrust = self.thruster.step(thrust_cmd, t, h)
             self.current.step(h)
             tau_env = self.waves.step(h) if self.waves is not None else np.zeros(3)
-            tau = np.array([thrust, 0.0, k_per * steer]) + tau_env
-            if self.external_force is not None:
-                tau = tau + self.external_force(t)
+            ext = None if self.external_force is None else self.external_force(t)
             vc = self.current.velocity_ne()
-            self.state = rk4_step(lambda x: self.model.derivatives(x, tau, vc), self.state, h)
+            if self.dynamics.kind == "lpv-178":
+                self._lpv_substep(thrust, steer, tau_env if ext is None else tau_env + ext, t, vc, h)
+            else:
+                tau = np.array([thrust, 0.0, k_per * steer]) + tau_env
+                if ext is not None:
+                    tau = tau + ext
+                self.state = rk4_step(lambda x: self.model.derivatives(x, tau, vc), self.state, h)
+        if self.dynamics.kind == "lpv-178":
+            self._sync_lpv_state()
         self.state[2] = wrap_pi(float(self.state[2]))
         self.step_index += 1
+
+    def _lpv_substep(self, thrust: float, steer: float, tau_env: np.ndarray, t: float, vc: np.ndarray,
+                     h: float) -> None:
+        """One RK4 step of (178) at the mass of time ``t`` with the actuator positions held, plus (1).
+
+        ``tau_env`` is the environment's and external generalised force [N, N, N m].
+        """
+        model = self.model
+        assert isinstance(model, LpvUsvModel)
+        mass = self.mass_at(t)
+        assert mass is not None
+        A, B = model.matrices_at(mass, 1.0)
+        # B u as LpvUsvModel.step forms it (the faults (11) are already in the actuator outputs)
+        bu = B @ np.array([thrust, steer])
+        extra = np.asarray(tau_env, dtype=float)
+        if np.any(extra != 0.0):
+            p = model.params
+            bu = bu + np.array([extra[0] / (mass + p.m11_offset_kg), 0.0, extra[2] / p.m33_kg])
+        vn, ve = float(vc[0]), float(vc[1])
+
+        def f(z: np.ndarray) -> np.ndarray:
+            x = A @ z[:3] + bu
+            return np.array([x[0], x[1], x[2], math.cos(z[1]) * z[0] + vn, math.sin(z[1]) * z[0] + ve])
+
+        self._z = rk4_step(f, self._z, h)
+
+    def _sync_lpv_state(self) -> None:
+        """The 6-state view [n, e, psi, u, v, r] of (178)'s state: ground velocity in body axes."""
+        u_w, psi, r, n, e = (float(v) for v in self._z)
+        vc = self.current.velocity_ne()
+        u_c, v_c = ned_to_body(psi, float(vc[0]), float(vc[1]))
+        self.state = np.array([n, e, psi, u_w + u_c, v_c, r])
 
     def nav(self) -> NavState:
         """What the sensors report, at MAVLink float32 precision."""
