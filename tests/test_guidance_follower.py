@@ -280,3 +280,85 @@ def test_output_is_frozen() -> None:
     out = follower.step(0.0, 0.02, np.zeros(2), np.array([1.0, 0.0]), 0.0)
     with pytest.raises(dataclasses.FrozenInstanceError):
         out.heading_cmd_rad = 0.0  # type: ignore[misc]
+
+
+# ----------------------------------------------------------------- loiter, hold at the end (RTL)
+from uvpilot.guidance.follower import StationParams  # noqa: E402
+
+
+def fly_station(route: Route, t_max_s: float, dt_s: float = 0.05, current_ne: tuple[float, float] = (0.0, 0.0)):
+    """A unicycle at the commanded speed (0 with thrust off) plus a current; returns times, positions, outputs."""
+    follower = PathFollower(GuidanceParams(path="straight"), StationParams())
+    follower.reset(route, np.zeros(2))
+    pos, psi, t = np.zeros(2), 0.0, 0.0
+    v_c = np.array(current_ne)
+    log = []
+    while t < t_max_s:
+        out = follower.step(t, dt_s, pos, np.zeros(2), psi)
+        log.append((t, pos.copy(), out))
+        speed = 0.0 if out.thrust_off else out.speed_cmd_mps
+        psi = out.heading_cmd_rad
+        pos = pos + dt_s * (speed * np.array([math.cos(psi), math.sin(psi)]) + v_c)
+        t += dt_s
+    return log
+
+
+def test_loiter_then_leg_then_hold_at_the_end() -> None:
+    route = Route(np.array([(30.0, 0.0), (30.0, 30.0)]), (1.5, 1.5), (3.0, None), (1, 2), (10.0, 0.0), True)
+    log = fly_station(route, 80.0)
+    reached = [(t, i) for t, _, o in log for i in o.reached]
+    # reached inside R = 3 m: after 27 m at 1.5 m/s = 18 s (+ one 0.05 s step)
+    assert [i for _, i in reached] == [0, 1]
+    assert reached[0][0] == pytest.approx(18.0, abs=0.06)
+    in_loiter = [(t, p) for t, p, o in log if o.keeping_station and o.target_index == 0]
+    # 10 s of loiter, standing still where it arrived (the unicycle stops with the thrust)
+    assert in_loiter[-1][0] - in_loiter[0][0] == pytest.approx(10.0, abs=0.06)
+    assert all(np.allclose(p, in_loiter[0][1]) for _, p in in_loiter)
+    # then the leg to (30, 30) from (27, 0), 3 m off its line, reached 3 m short (default radius):
+    # at least the 27.2 m straight distance to that circle, at most 27 m + the 3 m offset, at 1.5 m/s
+    assert 28.0 + 27.2 / 1.5 - 0.06 <= reached[1][0] <= 28.0 + 30.0 / 1.5
+    tail = [o for t, _, o in log if t > reached[1][0] + 0.01]
+    assert tail and all(o.finished and o.keeping_station and o.thrust_off for o in tail)
+
+
+def test_station_keeping_against_a_current_is_a_hysteresis_cycle() -> None:
+    # hold at the start point; a 0.2 m/s current pushes the vessel out. It coasts to R = 3 m
+    # (first exit 3 / 0.2 = 15 s), then approaches at 0.5 m/s (net 0.3 m/s) to 0.5 R = 1.5 m (5 s),
+    # then drifts 1.5 m again (7.5 s): approaches start at 15 + 12.5 k s, so 15 of them in 200 s.
+    route = Route(np.array([(0.0, 0.0)]), (1.5,), (None,), (0,), (), True)
+    log = fly_station(route, 200.0, current_ne=(0.0, 0.2))
+    dist = np.array([math.hypot(*p) for _, p, _ in log])
+    off = np.array([o.thrust_off for _, _, o in log])
+    starts = np.flatnonzero(off[:-1] & ~off[1:]) + 1
+    assert len(starts) == 15
+    assert log[starts[0]][0] == pytest.approx(15.0, abs=0.06)
+    assert dist.max() <= 3.0 + 0.2 * 0.05 + 1e-9  # one step of drift past R at most
+    assert all(o.finished for _, _, o in log)  # the hold point is reached on the first step
+
+
+def test_loiter_and_return_to_launch_in_the_simulator() -> None:
+    from uvpilot.mission import parse_mission
+    from uvpilot.sitl.inprocess import run_mission
+    text = """
+vehicle: usv
+vessel: thesis-3.1
+speed_mps: 1.5
+path: straight
+return_to_launch: true
+waypoints:
+  - {north_m: 30, east_m: 0, loiter_s: 15, acceptance_radius_m: 3}
+  - [30, 30]
+sim: {duration_s: 200, start: {north_m: 0, east_m: 0}}
+"""
+    run = run_mission(parse_mission(text, "loiter.yaml"))
+    tr = run.trace
+    t, n, e = tr.column("t_s"), tr.column("north_m"), tr.column("east_m")
+    dt = float(t[1] - t[0])
+    inside = np.hypot(n - 30.0, e) <= 3.0
+    # >= 15 s: the loiter clock runs from the first entry and the vessel coasts ~ u m11/d11 = 1.2 m
+    # inside; < 15 + 10 s: leaving from rest needs a turn (<= ~3.5 s at 0.42 N m on 0.403 kg m^2)
+    # and at most 2 R = 6 m at up to 1.5 m/s (4 s) plus the 0.8 s surge time constant.
+    time_inside = float(np.count_nonzero(inside)) * dt
+    assert 15.0 <= time_inside < 25.0
+    assert [i for i, _ in run.reached_at_s] == [0, 1, 2]
+    assert math.hypot(n[-1], e[-1]) <= 3.0  # ended within the default radius of the launch point

@@ -328,7 +328,7 @@ waypoints:
     [
         # unknown keys
         (BASE + "speed: 2\n", 8, "speed", "unknown key 'speed' (did you mean 'speed_mps'?); allowed keys: "
-         "vehicle, vessel, frame, home, speed_mps, path, guidance, control, waypoints, sim"),
+         "vehicle, vessel, frame, home, speed_mps, path, guidance, control, waypoints, return_to_launch, sim"),
         (BASE + SIM + "  current: {speed_mps: 0.3, dir_deg: 30}\n", 10, "sim.current.dir_deg", "unknown key 'dir_deg'"),
         (BASE + "guidance:\n  alos: {k_o: 1, gamma: 2}\n", 9, "guidance.alos.gamma", "allowed keys: k_o, kappa"),
         # wrong types
@@ -463,3 +463,48 @@ def test_sf_scenarios_hold_the_3_2_5_setup(n, disturbance):
     assert (m.sim.start.north_m, m.sim.start.east_m, m.sim.start.speed_mps) == (1.6, 1.0, 0.1)
     assert m.sim.start.heading_rad == pytest.approx(math.pi / 2)
     assert m.sim.disturbances == (DisturbanceSpec(*disturbance),)
+
+
+LOITER_RTL_YAML = """
+vehicle: usv
+vessel: thesis-3.1
+speed_mps: 1.5
+return_to_launch: true
+waypoints:
+  - {north_m: 30, east_m: 0, loiter_s: 12.5, acceptance_radius_m: 3}
+  - [30, 30]
+sim: {duration_s: 200, start: {north_m: -5, east_m: 2}}
+"""
+
+
+def test_loiter_s_and_return_to_launch_make_the_route() -> None:
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.mavlink.mission_items import items_to_route, mission_to_items, waypoint_seqs
+    m = parse_mission(LOITER_RTL_YAML, "m.yaml")
+    assert m.return_to_launch and m.waypoints[0].loiter_s == 12.5 and m.waypoints[1].loiter_s == 0.0
+    r = m.route()
+    # the launch point is the sim start: (-5, 2), held at the end
+    assert r.waypoints_ne.tolist() == [[30, 0], [30, 30], [-5, 2]]
+    assert r.loiter_s == (12.5, 0.0, 0.0) and r.hold_at_end and r.mission_seq == (0, 1, 2)
+    items = mission_to_items(m)
+    assert [it.command for it in items] == [mavlink2.MAV_CMD_DO_CHANGE_SPEED, mavlink2.MAV_CMD_NAV_LOITER_TIME,
+                                            mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH]
+    assert items[1].param1 == 12.5 and items[1].param3 == 3.0
+    back = items_to_route(items, 0.0, 0.0, 9.9, home_ne=m.launch_ne())
+    assert back == dataclasses.replace(r, mission_seq=waypoint_seqs(m))
+
+
+@pytest.mark.parametrize("bad, message", [
+    ("loiter_s: -1", "expected a number >= 0"),
+    ("loiter_s: soon", "expected a number"),
+])
+def test_loiter_s_is_checked(bad: str, message: str) -> None:
+    text = LOITER_RTL_YAML.replace("loiter_s: 12.5", bad)
+    with pytest.raises(MissionError, match=message):
+        parse_mission(text, "m.yaml")
+
+
+def test_return_to_launch_must_be_a_boolean() -> None:
+    with pytest.raises(MissionError, match="return_to_launch: expected true or false"):
+        parse_mission(LOITER_RTL_YAML.replace("return_to_launch: true", "return_to_launch: 1"), "m.yaml")

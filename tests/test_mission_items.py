@@ -9,7 +9,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink.mission_item import ItemEncodingError, MissionItem
-from uvpilot.mavlink.mission_items import accept_item, items_to_route, mission_to_items, waypoint_seqs
+from uvpilot.mavlink.mission_items import UploadCheck, accept_item, items_to_route, mission_to_items, waypoint_seqs
 from uvpilot.mission import parse_mission
 from uvpilot.models.signals import to_f32
 
@@ -181,7 +181,9 @@ G, R, L = (mavlink2.MAV_FRAME_GLOBAL_INT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT
 
 @pytest.mark.parametrize("it, expected", [
     (item(frame=G), ACC),
-    (item(frame=R, param2=5.0, param4=90.0), ACC),
+    (item(frame=R, param2=5.0, param4=0.0), ACC),
+    (item(frame=R, param2=5.0, param4=90.0), mavlink2.MAV_MISSION_INVALID_PARAM4),  # a boat cannot hold a yaw
+    (item(param3=2.0), mavlink2.MAV_MISSION_INVALID_PARAM3),  # pass radius not flown
     (item(frame=L, x=-2**31, y=2**31 - 1), ACC),                      # any int32 in a local frame
     (item(frame=mavlink2.MAV_FRAME_GLOBAL), mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
     (item(frame=mavlink2.MAV_FRAME_LOCAL_ENU), mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
@@ -203,3 +205,131 @@ G, R, L = (mavlink2.MAV_FRAME_GLOBAL_INT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT
 ])
 def test_accept_item(it: MissionItem, expected: int) -> None:
     assert accept_item(it) == expected
+
+
+# ----------------------------------------------------------------- loiter, RTL, DO_JUMP
+LOITER = mavlink2.MAV_CMD_NAV_LOITER_TIME
+RTL = mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH
+JUMP = mavlink2.MAV_CMD_DO_JUMP
+L = mavlink2.MAV_FRAME_LOCAL_NED
+M = mavlink2.MAV_FRAME_MISSION
+
+
+def wp(seq: int, n_m: float, e_m: float, **kw: float) -> MissionItem:
+    return item(seq, L, WP, x=int(round(n_m * 1e4)), y=int(round(e_m * 1e4)), **kw)
+
+
+def jump(seq: int, target: int, repeat: int) -> MissionItem:
+    return item(seq, M, JUMP, param1=float(target), param2=float(repeat), param4=0.0, x=0, y=0)
+
+
+@pytest.mark.parametrize("it, expected", [
+    (item(command=LOITER, param1=20.0, param3=-4.0, param4=0.0), ACC),
+    (item(command=LOITER, param1=-1.0), mavlink2.MAV_MISSION_INVALID_PARAM1),
+    (item(command=LOITER, param1=math.nan), mavlink2.MAV_MISSION_INVALID_PARAM1),
+    (item(command=LOITER, param1=5.0, param2=0.5), mavlink2.MAV_MISSION_INVALID_PARAM2),
+    (item(command=LOITER, param1=5.0, param3=math.nan), mavlink2.MAV_MISSION_INVALID_PARAM3),
+    (item(frame=M, command=LOITER, param1=5.0), mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
+    (item(frame=M, command=RTL, x=0, y=0), ACC),
+    (jump(3, 1, 2), ACC),
+    (jump(3, 1, -1), mavlink2.MAV_MISSION_INVALID_PARAM2),   # forever: refused, see the module docstring
+    (jump(3, 1, 1.5), mavlink2.MAV_MISSION_INVALID_PARAM2),  # type: ignore[arg-type]
+    (jump(3, -2, 1), mavlink2.MAV_MISSION_INVALID_PARAM1),
+    (item(frame=M, command=JUMP, param1=math.nan, param2=1.0), mavlink2.MAV_MISSION_INVALID_PARAM1),
+    (item(command=mavlink2.MAV_CMD_NAV_LOITER_UNLIM), mavlink2.MAV_MISSION_UNSUPPORTED),
+    (item(command=mavlink2.MAV_CMD_DO_SET_SERVO), mavlink2.MAV_MISSION_UNSUPPORTED),
+])
+def test_accept_new_items(it: MissionItem, expected: int) -> None:
+    assert accept_item(it) == expected
+
+
+def test_do_jump_expansion_by_hand() -> None:
+    # 0 speed 1.0, 1 wp A, 2 wp B, 3 jump->1 x2, 4 wp C: A B A B A B C (body flown 2 + 1 times)
+    items = [item(0, M, SPEED, param1=1.0, param2=1.0, param3=-1.0, x=0, y=0),
+             wp(1, 10, 0), wp(2, 10, 10), jump(3, 1, 2), wp(4, 0, 10)]
+    route = items_to_route(items, 0.0, 0.0, 1.5)
+    assert route.mission_seq == (1, 2, 1, 2, 1, 2, 4)
+    assert route.waypoints_ne.tolist() == [[10, 0], [10, 10]] * 3 + [[0, 10]]
+    assert route.speeds_mps == (1.0,) * 7
+    # starting at item 2 (DO_SET_MISSION_CURRENT 2): B, then the jump still runs twice
+    assert items_to_route(items, 0.0, 0.0, 1.5, first_seq=2).mission_seq == (2, 1, 2, 1, 2, 4)
+
+
+def test_nested_jumps_keep_their_counters_as_ardupilot_does() -> None:
+    # 0 A, 1 B, 2 jump->1 x1, 3 jump->0 x1: A B B | A B (inner exhausted) = A B B A B
+    items = [wp(0, 10, 0), wp(1, 20, 0), jump(2, 1, 1), jump(3, 0, 1)]
+    assert items_to_route(items, 0.0, 0.0, 1.5).mission_seq == (0, 1, 1, 0, 1)
+
+
+def test_loiter_and_rtl_items_to_route() -> None:
+    items = [wp(0, 10, 0, param1=3.0), item(1, L, LOITER, param1=20.0, param3=-4.0, param4=0.0, x=200000, y=0),
+             item(2, M, RTL, x=0, y=0)]
+    route = items_to_route(items, 0.0, 0.0, 1.5, home_ne=(1.0, -2.0))
+    assert route.mission_seq == (0, 1, 2) and route.hold_at_end
+    assert route.loiter_s == (3.0, 20.0, 0.0)
+    assert route.acceptance_radii_m == (None, 4.0, None)
+    assert route.waypoints_ne[-1].tolist() == [1.0, -2.0]
+    with pytest.raises(ValueError, match="item 2: NAV_RETURN_TO_LAUNCH needs a home"):
+        items_to_route(items, 0.0, 0.0, 1.5)
+
+
+def _check(items: list[MissionItem]) -> int:
+    """The daemon's check, item by item as the mission server calls it, with the count announced."""
+    check = UploadCheck()
+    count = mavlink2.MAVLink_mission_count_message(1, 1, len(items), 0)
+    count._header.srcSystem, count._header.srcComponent = 255, 190
+    check.note(count, 255, 190)
+    msg = mavlink2.MAVLink_mission_item_int_message(1, 1, 0, 0, 16, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0)
+    check.note(msg, 255, 190)
+    for it in items:
+        result = check(it)
+        if result != ACC:
+            return result
+    return ACC
+
+
+@pytest.mark.parametrize("items, expected", [
+    ([wp(0, 10, 0), wp(1, 20, 0), jump(2, 0, 2)], ACC),
+    ([wp(0, 10, 0), jump(1, 1, 2)], mavlink2.MAV_MISSION_INVALID_SEQUENCE),               # to itself
+    ([wp(0, 10, 0), jump(1, 5, 1), wp(2, 20, 0)], mavlink2.MAV_MISSION_INVALID_SEQUENCE),  # past the end
+    ([wp(0, 10, 0), jump(1, 2, 1), wp(2, 20, 0)], ACC),                                    # forward skip
+    ([item(0, M, SPEED, param1=1.0, param2=1.0, param3=-1.0, x=0, y=0), wp(1, 5, 0),
+      item(2, M, SPEED, param1=1.0, param2=2.0, param3=-1.0, x=0, y=0), jump(3, 2, 3)],
+     mavlink2.MAV_MISSION_INVALID_SEQUENCE),                                               # a loop of no waypoint
+    ([wp(0, 10, 0), item(1, M, RTL, x=0, y=0), wp(2, 20, 0)], mavlink2.MAV_MISSION_INVALID_SEQUENCE),
+    ([wp(0, 10, 0), jump(1, 0, 9_999), jump(2, 0, 2)], mavlink2.MAV_MISSION_NO_SPACE),     # 30000 waypoints
+])
+def test_whole_mission_rules_at_upload(items: list[MissionItem], expected: int) -> None:
+    assert _check(items) == expected
+
+
+def test_a_bad_upload_over_the_protocol_keeps_the_previous_mission() -> None:
+    from uvpilot.mavlink.mission_protocol import MissionClient, MissionServer
+    check = UploadCheck()
+    server = MissionServer(1, 1, check)
+    old = [wp(0, 10, 0), wp(1, 20, 0)]
+    server.seed(old)
+
+    def run(client: MissionClient, first: list) -> None:  # type: ignore[type-arg]
+        pending, t = list(first), 0.0
+        while pending and not client.done:
+            msg = pending.pop(0)
+            packed = msg.pack(mavlink2.MAVLink(None, srcSystem=255, srcComponent=190))
+            decoded = mavlink2.MAVLink(None).decode(bytearray(packed))
+            if decoded.get_type().startswith("MISSION_") and decoded.target_system == 1:
+                check.note(decoded, 255, 190)
+                pending += server.handle(decoded, t, 255, 190)
+            else:
+                pending += client.handle(decoded, t, 1, 1)
+            t += 0.01
+
+    for bad, result in [([wp(0, 1, 1), wp(1, 2, 2), jump(2, 7, 1)], mavlink2.MAV_MISSION_INVALID_SEQUENCE),
+                        ([wp(0, 1, 1), item(1, L, LOITER, param1=-5.0, x=0, y=0)], mavlink2.MAV_MISSION_INVALID_PARAM1),
+                        ([wp(0, 1, 1), item(1, L, mavlink2.MAV_CMD_NAV_LOITER_TURNS)], mavlink2.MAV_MISSION_UNSUPPORTED)]:
+        client = MissionClient(1, 1, system_id=255, component_id=190)
+        run(client, client.start_upload(bad, 0.0))
+        assert client.result == result
+        down = MissionClient(1, 1, system_id=255, component_id=190)
+        run(down, down.start_download(0.0))
+        # the download marks the current item (0); otherwise the old mission, unchanged
+        assert down.result == ACC and list(down.items) == [dataclasses.replace(old[0], current=1), old[1]]

@@ -15,7 +15,7 @@ import numpy as np
 from uvpilot.control.allocation import allocate
 from uvpilot.control.params import ControlParams
 from uvpilot.control.tracking import TrackingReference, make_controller
-from uvpilot.guidance.follower import GuidanceOutput, PathFollower
+from uvpilot.guidance.follower import GuidanceOutput, PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.models.signals import ActuatorCommand, NavState
@@ -29,6 +29,7 @@ class GncParams:
     vessel: VesselParams
     guidance: GuidanceParams = field(default_factory=GuidanceParams)
     control: ControlParams = field(default_factory=ControlParams)
+    station: StationParams = field(default_factory=StationParams)
 
 
 @dataclass(frozen=True)
@@ -49,15 +50,24 @@ class GncPipeline:
     ``start(route, nav)`` begins a route from the vehicle's present position;
     ``step(nav, dt_s)`` returns the command for the next period. A non-finite
     navigation state holds the last command and flags ``nav_valid = False``.
+
+    While the follower keeps station (a loiter, a held route end) the pipeline
+    stays active: neutral thrust inside the dead band, a slow approach outside.
+    A route with ``hold_at_end`` therefore never ends by itself; ``stop()`` ends it.
+    ``set_speed`` overrides the route's leg speeds until the route's own
+    programmed speed changes (a later DO_CHANGE_SPEED item) or a new start.
     """
 
     def __init__(self, params: GncParams) -> None:
         self.params = params
-        self.follower = PathFollower(params.guidance)
+        self.follower = PathFollower(params.guidance, params.station)
         self.controller = make_controller(params.vessel, params.control)
         self._route: Route | None = None
         self._last = ActuatorCommand.neutral()
         self._finished = False
+        self._speed_override_mps: float | None = None
+        self._override_base_mps: float | None = None  # the programmed speed when the override was set
+        self._programmed_mps: float | None = None
 
     @property
     def active(self) -> bool:
@@ -71,8 +81,21 @@ class GncPipeline:
         """Fly ``route``; the first leg starts where the vehicle is now."""
         self._route = route
         self._finished = False
+        self._speed_override_mps = self._override_base_mps = self._programmed_mps = None
         self.follower.reset(route, np.array([nav.north_m, nav.east_m]))
         self.controller.reset()
+
+    def set_speed(self, speed_mps: float | None) -> None:
+        """Fly the route's legs at ``speed_mps`` from now (None: the programmed speeds again)."""
+        if speed_mps is not None and not (math.isfinite(speed_mps) and speed_mps > 0):
+            raise ValueError(f"speed_mps must be a finite number > 0 m/s or None, got {speed_mps!r}")
+        self._speed_override_mps = speed_mps
+        self._override_base_mps = self._programmed_mps
+
+    @property
+    def speed_cmd_mps(self) -> float | None:
+        """The leg speed being flown now (override or programmed), m/s; None before a step."""
+        return self._speed_override_mps if self._speed_override_mps is not None else self._programmed_mps
 
     def stop(self) -> None:
         """Leave the route (hold): neutral actuators from the next step."""
@@ -94,14 +117,33 @@ class GncPipeline:
         pos = np.array([nav.north_m, nav.east_m])
         vel = np.array([nav.vn_mps, nav.ve_mps])
         g = self.follower.step(nav.t_s, dt_s, pos, vel, nav.yaw_rad)
-        if g.finished:
+        if g.keeping_station and g.thrust_off:
+            self.controller.reset()  # no integrator state carried across a coast
+            self._last = ActuatorCommand.neutral()
+            return GncOutput(self._last, g, 0.0, 0.0, True, {"nav_valid": 1.0})
+        if g.finished and not g.keeping_station:
             self._finished = True
             self._last = ActuatorCommand.neutral()
             return GncOutput(self._last, g, 0.0, 0.0, True, {"nav_valid": 1.0})
 
-        ref = TrackingReference(g.heading_cmd_rad, g.speed_cmd_mps, g.xtrack_m, g.path_angle_rad, g.curvature_per_m)
+        speed_cmd = g.speed_cmd_mps
+        if not g.keeping_station:
+            self._update_override(g.speed_cmd_mps)
+            if self._speed_override_mps is not None:
+                speed_cmd = self._speed_override_mps
+        ref = TrackingReference(g.heading_cmd_rad, speed_cmd, g.xtrack_m, g.path_angle_rad, g.curvature_per_m)
         tau_u, tau_r, cdiag = self.controller.step(dt_s, nav, ref)
         cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
         self._last = cmd
         diag = {"nav_valid": 1.0, **cdiag}
         return GncOutput(cmd, g, tau_u, tau_r, True, diag)
+
+    def _update_override(self, programmed_mps: float) -> None:
+        """Drop a speed override once the route's programmed speed changes under it."""
+        self._programmed_mps = programmed_mps
+        if self._speed_override_mps is None:
+            return
+        if self._override_base_mps is None:
+            self._override_base_mps = programmed_mps  # set before the first step of the route
+        elif programmed_mps != self._override_base_mps:
+            self._speed_override_mps = self._override_base_mps = None

@@ -20,6 +20,9 @@ Schema (degrees in YAML become radians in the dataclasses)::
     waypoints:                    # required, at least one, each within 100 km of home:
       - [40, 24]                  #   [a, b], or a mapping with the frame's two keys and
       - {north_m: 30, east_m: 90, acceptance_radius_m: 3, speed_mps: 1.2}   # optional overrides
+      - {north_m: 60, east_m: 90, loiter_s: 20}   # keep station 20 s once within the radius
+    return_to_launch: false       # true: after the last waypoint, a leg back to the launch
+                                  #   point (sim.start; where armed over MAVLink), then hold there
     sim:                          # optional: the simulated world
       start: {north_m: 0, east_m: 0, heading_deg: 0, speed_mps: 0}        # default all 0
       current: {speed_mps: 0.3, direction_deg: 30}   # flowing towards direction_deg; or
@@ -85,9 +88,9 @@ FRAMES = ("local", "global")
 MAX_WAYPOINT_DISTANCE_M = 100_000.0
 
 _TOP_KEYS = ("vehicle", "vessel", "frame", "home", "speed_mps", "path",
-             "guidance", "control", "waypoints", "sim")
+             "guidance", "control", "waypoints", "return_to_launch", "sim")
 _WAYPOINT_NAMES = {"local": ("north_m", "east_m"), "global": ("lat_deg", "lon_deg")}
-_WAYPOINT_OPTIONS = ("acceptance_radius_m", "speed_mps")
+_WAYPOINT_OPTIONS = ("acceptance_radius_m", "speed_mps", "loiter_s")
 _SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults", "disturbances")
 _CURRENT_CONSTANT_KEYS = ("kind", "speed_mps", "direction_deg")
 _CURRENT_GM_KEYS = ("mu0_per_s", "sigma", "min_mps", "max_mps")
@@ -131,7 +134,9 @@ class Waypoint:
 
     ``acceptance_radius_m`` overrides the guidance switching distance at this
     waypoint; ``speed_mps`` overrides the cruise speed on the leg that ends
-    here. ``line`` is where the waypoint is in the source file.
+    here. ``line`` is where the waypoint is in the source file. ``loiter_s``
+    (float32, >= 0) is how long the vessel keeps station here once within the
+    acceptance radius (a MAV_CMD_NAV_LOITER_TIME when uploaded).
     """
 
     a: float
@@ -139,6 +144,7 @@ class Waypoint:
     acceptance_radius_m: float | None = None
     speed_mps: float | None = None
     line: int = 0
+    loiter_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -183,6 +189,13 @@ class Mission:
     control: ControlParams
     waypoints: tuple[Waypoint, ...]
     sim: SimSpec | None
+    return_to_launch: bool = False
+
+    def launch_ne(self) -> tuple[float, float]:
+        """Where a return to launch goes in-process: the sim start (where it is armed), else home."""
+        if self.sim is None:
+            return (0.0, 0.0)
+        return (self.sim.start.north_m, self.sim.start.east_m)
 
     def waypoints_ne(self) -> np.ndarray:
         """(N, 2) north/east of the waypoints in m, about ``home``."""
@@ -196,15 +209,22 @@ class Mission:
         """The route to fly: waypoints in local NED about home, leg speeds and radii.
 
         Leg i (ending at waypoint i) flies at the waypoint's ``speed_mps`` when
-        given, else at the mission's; ``mission_seq`` is 0..N-1.
+        given, else at the mission's; ``mission_seq`` is 0..N-1. With
+        ``return_to_launch`` a last waypoint at :meth:`launch_ne` is added (seq N,
+        mission speed, default radius) and the route holds there.
         """
         n = len(self.waypoints)
-        return Route(
-            self.waypoints_ne(),
-            tuple(self.speed_mps if w.speed_mps is None else w.speed_mps for w in self.waypoints),
-            tuple(w.acceptance_radius_m for w in self.waypoints),
-            tuple(range(n)),
-        )
+        wps = self.waypoints_ne()
+        speeds = tuple(self.speed_mps if w.speed_mps is None else w.speed_mps for w in self.waypoints)
+        radii = tuple(w.acceptance_radius_m for w in self.waypoints)
+        loiters = tuple(w.loiter_s for w in self.waypoints)
+        if self.return_to_launch:
+            wps = np.vstack((wps, np.array(self.launch_ne()).reshape(1, 2)))
+            speeds += (self.speed_mps,)
+            radii += (None,)
+            loiters += (0.0,)
+            n += 1
+        return Route(wps, speeds, radii, tuple(range(n)), loiters if any(loiters) else (), self.return_to_launch)
 
 
 # ---------------------------------------------------------------- sections
@@ -235,6 +255,7 @@ def _coordinate(it: Item, name: str) -> float:
 def _read_waypoint(it: Item, frame: str, home: Home) -> Waypoint:
     names = _WAYPOINT_NAMES[frame]
     radius = speed = None
+    loiter = 0.0
     if isinstance(it.value, YamlSeq):
         if len(it.value) != 2:
             it.fail(f"a USV waypoint takes 2 numbers [{', '.join(names)}], got {len(it.value)}")
@@ -252,6 +273,7 @@ def _read_waypoint(it: Item, frame: str, home: Home) -> Waypoint:
         a, b = (_coordinate(sec.item(n), n) for n in names)
         radius = sec.number("acceptance_radius_m", None, gt=0, wire=_wire_f32)
         speed = sec.number("speed_mps", None, gt=0, wire=_wire_f32)
+        loiter = sec.number("loiter_s", 0.0, ge=0, wire=_wire_f32)
     else:
         it.fail(f"expected a waypoint [{', '.join(names)}] or a mapping "
                 f"{{{names[0]}: ..., {names[1]}: ...}}, got {describe(it.value)}")
@@ -263,7 +285,7 @@ def _read_waypoint(it: Item, frame: str, home: Home) -> Waypoint:
     if dist_m > MAX_WAYPOINT_DISTANCE_M:
         it.fail(f"waypoint is {dist_m / 1000.0:.3f} km from home; expected within "
                 f"{MAX_WAYPOINT_DISTANCE_M / 1000.0:g} km")
-    return Waypoint(a, b, radius, speed, it.line)
+    return Waypoint(a, b, radius, speed, it.line, loiter)
 
 
 def _read_waypoints(root: Section, frame: str, home: Home) -> tuple[Waypoint, ...]:
@@ -443,10 +465,11 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
             ctrl.fail_key("law", f"control law {control.law} steers with a rudder (Serret-Frenet model (40)-(43)); "
                                  f"vessel {vessel} steers with {steering}")
     waypoints = _read_waypoints(root, frame, home)
+    rtl = root.boolean("return_to_launch", False)
     sim = _read_sim(root)
     return Mission(source=source, vehicle=vehicle, vessel=vessel, frame=frame, home=home,
                    speed_mps=speed, guidance=guidance, control=control,
-                   waypoints=waypoints, sim=sim)
+                   waypoints=waypoints, sim=sim, return_to_launch=rtl)
 
 
 def load_mission(path: str | Path) -> Mission:

@@ -5,6 +5,14 @@ PX4 do; the path then runs through the route's waypoints. Each step projects
 the vehicle on the current piece, switches legs by (37)-(39) or the circle of
 acceptance, and asks the LOS law for the heading (25)/(34).
 
+Keeping station. A boat cannot hover, so "loiter" at a waypoint (and the hold
+after a return-to-launch or a GUIDED target) is a dead band about the point of
+radius R (the waypoint's acceptance radius, else ``StationParams.radius_m``):
+inside it the thrust is neutral and the vessel coasts and drifts; once it drifts
+out beyond R it steers straight at the point at ``approach_speed_mps`` until it is
+within ``inner_fraction * R``, then coasts again. The waypoint counts as reached
+(and its loiter clock starts) when the vessel is first within R.
+
 References
 ----------
 Thesis sections 2.4.1 and 3.1, equations (14)-(39).
@@ -25,7 +33,45 @@ from uvpilot.guidance.path import MIN_PIECE_LENGTH_M, Path, make_path
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.switching import along_track_distance, should_switch
 
-__all__ = ["GuidanceOutput", "PathFollower"]
+__all__ = ["GuidanceOutput", "PathFollower", "StationParams"]
+
+
+@dataclass(frozen=True)
+class StationParams:
+    """Station keeping about a point (see the module docstring).
+
+    Parameters
+    ----------
+    radius_m:
+        Dead-band radius R where the waypoint gives none, m.
+    approach_speed_mps:
+        Speed commanded back towards the point from outside R, m/s.
+    inner_fraction:
+        An approach ends inside ``inner_fraction * R`` (hysteresis, so the
+        vessel is not re-engaged at every wave on the boundary).
+    """
+
+    radius_m: float = 3.0
+    approach_speed_mps: float = 0.5
+    inner_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.radius_m) and self.radius_m > 0):
+            raise ValueError(f"radius_m must be > 0 m, got {self.radius_m!r}")
+        if not (math.isfinite(self.approach_speed_mps) and self.approach_speed_mps > 0):
+            raise ValueError(f"approach_speed_mps must be > 0 m/s, got {self.approach_speed_mps!r}")
+        if not 0.0 < self.inner_fraction <= 1.0:
+            raise ValueError(f"inner_fraction must be in (0, 1], got {self.inner_fraction!r}")
+
+
+@dataclass
+class _Station:
+    """Station being kept at path point ``point``; ``duration_s`` is inf for a hold."""
+
+    point: int
+    duration_s: float
+    arrived_t_s: float | None = None
+    coasting: bool = False
 
 
 @dataclass(frozen=True)
@@ -60,6 +106,10 @@ class GuidanceOutput:
         Signed path curvature at the projection point, 1/m (> 0 turning to starboard).
     diag:
         Small mapping of floats: piece index, rho, eps rate, speed used and the law's own.
+    keeping_station:
+        True while loitering at a waypoint or holding at the end of the route.
+    thrust_off:
+        True inside the station dead band: the command is neutral thrust.
     """
 
     heading_cmd_rad: float
@@ -75,6 +125,8 @@ class GuidanceOutput:
     along_track_remaining_m: float
     curvature_per_m: float
     diag: dict[str, float]
+    keeping_station: bool = False
+    thrust_off: bool = False
 
 
 def _as_vec(name: str, v: np.ndarray) -> np.ndarray:
@@ -93,6 +145,8 @@ class PathFollower:
         Guidance parameters; ``params.path`` picks the path kind, ``params.law``
         the LOS law, ``params.lookahead`` the lookahead law and
         ``params.switching`` the switching criterion.
+    station:
+        Station keeping at loiter waypoints and at a held route end.
 
     Notes
     -----
@@ -101,8 +155,10 @@ class PathFollower:
     than ``MIN_PIECE_LENGTH_M`` share one path point and are reached together.
     """
 
-    def __init__(self, params: GuidanceParams) -> None:
+    def __init__(self, params: GuidanceParams, station: StationParams = StationParams()) -> None:
         self.params = params
+        self.station = station
+        self._station: _Station | None = None
         self.law: GuidanceLaw = make_law(params)
         self.lookahead: Lookahead = make_lookahead(params.lookahead)
         self._route: Route | None = None
@@ -149,8 +205,30 @@ class PathFollower:
         self._piece = 0
         self._rho = 0.0
         self._finished = self._path is None
+        self._station = None
+        need = self._station_need(0)
+        if need > 0 and (self._path is None or self._loiter_of(0) > 0):
+            # a loiter or hold on the start point: reached there, on the first step
+            self._station = _Station(0, need)
+            self._pending = ()
+            self._finished = False
         self.law.reset()
         self.lookahead.reset()
+
+    def _loiter_of(self, j: int) -> float:
+        assert self._route is not None
+        return max((self._route.loiter_at(i) for i in self._route_of_point[j]), default=0.0)
+
+    def _station_need(self, j: int) -> float:
+        """How long to keep station at path point j once reached, s (inf: hold; 0: pass)."""
+        assert self._route is not None
+        if j == len(self._points) - 1 and self._route.hold_at_end:
+            return math.inf
+        return self._loiter_of(j)
+
+    def _station_radius(self, j: int) -> float:
+        r = self._radius_for_point(j)
+        return self.station.radius_m if r is None else r
 
     def _radius_for_point(self, j: int) -> float | None:
         """The acceptance radius of the last route waypoint on path point j, if it has one."""
@@ -189,20 +267,37 @@ class PathFollower:
         vel = _as_vec("vel_ne", vel_ne)
         reached = list(self._pending)
         self._pending = ()
+        if self._station is not None:
+            return self._station_step(t_s, dt_s, pos, vel, heading_rad, reached)
         if self._path is None:
             return self._no_path_output(pos, heading_rad, tuple(reached))
-        path = self._path
         if self._finished:
             return self._finished_output(pos, tuple(reached))
+        return self._follow(t_s, dt_s, pos, vel, heading_rad, reached)
 
+    def _follow(self, t_s: float, dt_s: float, pos: np.ndarray, vel: np.ndarray, heading_rad: float,
+                reached: list[int]) -> GuidanceOutput:
+        """Path following on the current piece (the step with no station being kept)."""
+        assert self._path is not None
+        path = self._path
         rho = path.project(self._piece, pos, self._rho)
         eps_before = path.cross_track(self._piece, pos, rho)
         switched = False
-        while should_switch(
-            self.params.switching, pos, self._points[self._piece], self._points[self._piece + 1],
-            self._radius_for_point(self._piece + 1),
-        ):
-            reached.extend(self._route_of_point[self._piece + 1])
+        while True:
+            j = self._piece + 1
+            passed = should_switch(self.params.switching, pos, self._points[self._piece], self._points[j],
+                                   self._radius_for_point(j))
+            need = self._station_need(j)
+            if need > 0:
+                inside = math.hypot(*(pos - self._points[j])) <= self._station_radius(j)
+                if inside or passed:
+                    # a loiter point counts as reached only inside its radius: go and keep station there
+                    self._station = _Station(j, need)
+                    return self._station_step(t_s, dt_s, pos, vel, heading_rad, reached)
+                break
+            if not passed:
+                break
+            reached.extend(self._route_of_point[j])
             if self._piece + 1 == path.n_pieces:
                 self._finished = True
                 return self._finished_output(pos, tuple(reached))
@@ -246,6 +341,60 @@ class PathFollower:
             along_track_remaining_m=self._remaining(pos, k),
             curvature_per_m=path.curvature(k, rho),
             diag=diag,
+        )
+
+    def _station_step(self, t_s: float, dt_s: float, pos: np.ndarray, vel: np.ndarray, heading_rad: float,
+                      reached: list[int]) -> GuidanceOutput:
+        """Keep station at the current station point; leave it when its loiter time is over."""
+        st = self._station
+        assert st is not None and self._route is not None
+        point = self._points[st.point]
+        radius = self._station_radius(st.point)
+        d = math.hypot(point[0] - pos[0], point[1] - pos[1])
+        if st.arrived_t_s is None and d <= radius:
+            st.arrived_t_s = t_s
+            st.coasting = True
+            reached.extend(self._route_of_point[st.point])
+        if st.arrived_t_s is not None and t_s - st.arrived_t_s >= st.duration_s:
+            self._station = None
+            if st.point == len(self._points) - 1:
+                self._finished = True
+                if self._path is None:
+                    return self._no_path_output(pos, heading_rad, tuple(reached))
+                return self._finished_output(pos, tuple(reached))
+            self._piece = st.point
+            self._rho = 0.0
+            self.law.reset()  # a fresh leg from the station point
+            self.lookahead.reset()
+            return self._follow(t_s, dt_s, pos, vel, heading_rad, reached)
+        if st.coasting and d > radius:
+            st.coasting = False
+        elif not st.coasting and d <= self.station.inner_fraction * radius:
+            st.coasting = True
+        target = self._route_of_point[st.point][-1]
+        last = st.point == len(self._points) - 1
+        finished = last and st.arrived_t_s is not None and math.isinf(st.duration_s)
+        if finished:
+            self._finished = True
+        heading = wrap_pi(heading_rad) if st.coasting else math.atan2(point[1] - pos[1], point[0] - pos[0])
+        speed = 0.0 if st.coasting else min(self.station.approach_speed_mps, self._route.speeds_mps[target])
+        left = math.inf if st.arrived_t_s is None else st.duration_s - (t_s - st.arrived_t_s)
+        return GuidanceOutput(
+            heading_cmd_rad=heading,
+            xtrack_m=0.0,
+            path_angle_rad=heading,
+            lookahead_m=0.0,
+            sideslip_est_rad=0.0,
+            target_index=target,
+            reached=tuple(reached),
+            finished=finished,
+            speed_cmd_mps=speed,
+            wp_dist_m=d,
+            along_track_remaining_m=d,
+            curvature_per_m=0.0,
+            diag={"station_point": float(st.point), "station_radius_m": radius, "loiter_left_s": left},
+            keeping_station=True,
+            thrust_off=st.coasting,
         )
 
     def _remaining(self, pos: np.ndarray, k: int) -> float:

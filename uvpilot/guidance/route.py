@@ -24,12 +24,20 @@ class Route:
     (None: use the guidance default). ``mission_seq[i]`` is the MAVLink mission
     sequence number of waypoint i (what MISSION_CURRENT / MISSION_ITEM_REACHED
     report); it defaults to 0..N-1.
+
+    ``loiter_s[i]`` is how long to keep station at waypoint i once it is reached
+    (s, >= 0; an empty tuple means 0 everywhere). ``hold_at_end``: after the last
+    waypoint keep station there (a return-to-launch leg, a GUIDED target) instead
+    of stopping the thrust. A waypoint with a loiter time, and the last one when
+    ``hold_at_end``, counts as reached only inside its acceptance radius.
     """
 
     waypoints_ne: np.ndarray
     speeds_mps: tuple[float, ...]
     acceptance_radii_m: tuple[float | None, ...]
     mission_seq: tuple[int, ...]
+    loiter_s: tuple[float, ...] = ()
+    hold_at_end: bool = False
 
     def __post_init__(self) -> None:
         wp = np.array(self.waypoints_ne, dtype=float, ndmin=2)
@@ -42,6 +50,10 @@ class Route:
             raise ValueError("speeds_mps, acceptance_radii_m and mission_seq need one entry per waypoint")
         if not all(math.isfinite(s) and s > 0 for s in self.speeds_mps):
             raise ValueError("every leg speed must be a finite number > 0 m/s")
+        if self.loiter_s and len(self.loiter_s) != n:
+            raise ValueError("loiter_s needs one entry per waypoint (or none)")
+        if not all(math.isfinite(t) and t >= 0 for t in self.loiter_s):
+            raise ValueError("every loiter time must be a finite number >= 0 s")
         wp.setflags(write=False)
         object.__setattr__(self, "waypoints_ne", wp)
 
@@ -49,6 +61,16 @@ class Route:
     def simple(waypoints_ne: np.ndarray, speed_mps: float) -> "Route":
         n = np.asarray(waypoints_ne).reshape(-1, 2).shape[0]
         return Route(np.asarray(waypoints_ne, dtype=float), (speed_mps,) * n, (None,) * n, tuple(range(n)))
+
+    def loiter_at(self, i: int) -> float:
+        """Loiter time at waypoint ``i``, s (0 when the route has none)."""
+        return self.loiter_s[i] if self.loiter_s else 0.0
+
+    def select(self, keep: "list[int]") -> "Route":
+        """The route through waypoints ``keep`` (route indices, in order); ``hold_at_end`` kept."""
+        return Route(self.waypoints_ne[keep], tuple(self.speeds_mps[i] for i in keep),
+                     tuple(self.acceptance_radii_m[i] for i in keep), tuple(self.mission_seq[i] for i in keep),
+                     tuple(self.loiter_s[i] for i in keep) if self.loiter_s else (), self.hold_at_end)
 
     def __len__(self) -> int:
         return int(self.waypoints_ne.shape[0])
@@ -61,4 +83,6 @@ class Route:
             and self.speeds_mps == other.speeds_mps
             and self.acceptance_radii_m == other.acceptance_radii_m
             and self.mission_seq == other.mission_seq
+            and tuple(self.loiter_at(i) for i in range(len(self))) == tuple(other.loiter_at(i) for i in range(len(other)))
+            and self.hold_at_end == other.hold_at_end
         )

@@ -9,7 +9,30 @@ Layout written by :func:`mission_to_items` (and read back by :func:`items_to_rou
   MAV_FRAME_LOCAL_NED (x, y = round(m * 1e4)), z = 0;
 - a DO_CHANGE_SPEED before every waypoint that has its own speed, and one
   back to the mission speed before the next waypoint that has none (a MAVLink
-  speed change holds until the next change; a Mission override holds for one leg).
+  speed change holds until the next change; a Mission override holds for one leg);
+- a waypoint with ``loiter_s`` > 0 is a MAV_CMD_NAV_LOITER_TIME instead
+  (param1 = loiter_s, param3 = acceptance radius, 0 = default);
+- a mission with ``return_to_launch`` ends with MAV_CMD_NAV_RETURN_TO_LAUNCH.
+
+Items flown (:func:`accept_item` refuses everything else at upload):
+
+- NAV_WAYPOINT (16): param1 hold time (s, a loiter at the waypoint), param2
+  acceptance radius (m, 0 = default), param3 pass radius must be 0, param4 yaw
+  NaN or 0 (the vessel keeps the guidance heading; it cannot hold a yaw while
+  transiting, so another value is refused with INVALID_PARAM4).
+- NAV_LOITER_TIME (19): param1 loiter time (s), param3 |radius| (m) is the
+  station radius (its sign, the circling direction, means nothing to a boat).
+- NAV_RETURN_TO_LAUNCH (20): a leg to the launch point (where the vehicle was
+  armed); the mission completes there and the vehicle keeps station. It must
+  be the last item.
+- DO_JUMP (177): param1 target seq, param2 repeat count >= 0; the jump is taken
+  param2 times, so its body is flown param2 + 1 times (ArduPilot and PX4 count
+  the same way); jump counters are not reset by an enclosing loop. Repeat -1
+  (forever) is refused with INVALID_PARAM2: a route is expanded when the mission
+  starts, and a GCS can restart a finished survey. A jump to itself, past the
+  end, or backwards over no position item is refused with INVALID_SEQUENCE.
+- DO_CHANGE_SPEED (178): param2 speed (m/s, -1 = no change), the surge speed
+  commanded on the following legs.
 
 References
 ----------
@@ -36,8 +59,13 @@ __all__ = [
     "SPEED_TYPE_GROUND",
     "mission_to_items",
     "waypoint_seqs",
+    "MAX_ROUTE_WAYPOINTS",
+    "MissionSequenceError",
     "items_to_route",
+    "flight_order",
     "accept_item",
+    "check_sequence",
+    "UploadCheck",
 ]
 
 #: frames a NAV_WAYPOINT may use
@@ -54,7 +82,24 @@ SPEED_TYPE_GROUND = 1
 _NO_CHANGE = -1.0
 
 _WP = mavlink2.MAV_CMD_NAV_WAYPOINT
+_LOITER = mavlink2.MAV_CMD_NAV_LOITER_TIME
+_RTL = mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH
+_JUMP = mavlink2.MAV_CMD_DO_JUMP
 _SPEED = mavlink2.MAV_CMD_DO_CHANGE_SPEED
+_POSITIONED = frozenset({_WP, _LOITER})
+_NAV = frozenset({_WP, _LOITER, _RTL})
+#: longest route a mission may expand to (DO_JUMP repeats included), waypoints
+MAX_ROUTE_WAYPOINTS = 10_000
+#: items visited while expanding, a bound on nested-jump blow-up
+_MAX_VISITS = 200_000
+
+
+class MissionSequenceError(ValueError):
+    """A mission whose items cannot be put in flight order; ``result`` is the MAV_MISSION_RESULT."""
+
+    def __init__(self, message: str, result: int) -> None:
+        super().__init__(message)
+        self.result = result
 
 
 def _speed_item(seq: int, speed_mps: float) -> MissionItem:
@@ -74,7 +119,10 @@ def _layout(mission: Any) -> list[tuple[str, Any]]:
         elif in_force != float(mission.speed_mps):
             out.append(("speed", float(mission.speed_mps)))
             in_force = float(mission.speed_mps)
-        out.append(("wp", wp))
+        loiter = getattr(wp, "loiter_s", None)
+        out.append(("loiter", wp) if loiter else ("wp", wp))
+    if getattr(mission, "return_to_launch", False):
+        out.append(("rtl", None))
     return out
 
 
@@ -102,11 +150,23 @@ def mission_to_items(mission: Any) -> list[MissionItem]:
         if kind == "speed":
             items.append(_speed_item(seq, payload))
             continue
+        if kind == "rtl":
+            items.append(MissionItem(seq=seq, frame=mavlink2.MAV_FRAME_MISSION, command=_RTL, current=0,
+                                     autocontinue=1, param1=0.0, param2=0.0, param3=0.0, param4=0.0,
+                                     x=0, y=0, z=0.0))
+            continue
         radius = 0.0 if payload.acceptance_radius_m is None else float(payload.acceptance_radius_m)
+        x, y = int(round(payload.a * scale)), int(round(payload.b * scale))
+        if kind == "loiter":
+            items.append(MissionItem(
+                seq=seq, frame=frame, command=_LOITER, current=0, autocontinue=1,
+                param1=float(payload.loiter_s), param2=0.0, param3=radius, param4=0.0, x=x, y=y, z=0.0,
+            ))
+            continue
         items.append(MissionItem(
             seq=seq, frame=frame, command=_WP, current=0, autocontinue=1,
             param1=0.0, param2=radius, param3=0.0, param4=math.nan,  # NaN yaw: keep the guidance heading
-            x=int(round(payload.a * scale)), y=int(round(payload.b * scale)), z=0.0,
+            x=x, y=y, z=0.0,
         ))
     first = items[0]
     items[0] = MissionItem(first.seq, first.frame, first.command, 1, first.autocontinue, first.param1,
@@ -115,52 +175,123 @@ def mission_to_items(mission: Any) -> list[MissionItem]:
 
 
 def waypoint_seqs(mission: Any) -> tuple[int, ...]:
-    """The item seq of each waypoint in :func:`mission_to_items` (a Route's ``mission_seq``)."""
-    return tuple(seq for seq, (kind, _) in enumerate(_layout(mission)) if kind == "wp")
+    """The item seq of each route waypoint in :func:`mission_to_items` (a Route's ``mission_seq``).
+
+    The return-to-launch item, when there is one, is the last route waypoint (home).
+    """
+    return tuple(seq for seq, (kind, _) in enumerate(_layout(mission)) if kind != "speed")
+
+
+def flight_order(items: Sequence[MissionItem], first_seq: int = 0) -> list[int]:
+    """The item indices in the order they are executed from ``first_seq``, DO_JUMPs taken.
+
+    DO_JUMP items themselves are left out; the walk stops after a
+    NAV_RETURN_TO_LAUNCH. Each DO_JUMP is taken param2 times in the whole walk.
+
+    Raises
+    ------
+    MissionSequenceError
+        INVALID_SEQUENCE for a jump target outside the mission or a start past
+        its end; NO_SPACE when the walk exceeds ``MAX_ROUTE_WAYPOINTS`` position
+        items (or 200 000 visits).
+    """
+    n = len(items)
+    if not 0 <= first_seq < n:
+        raise MissionSequenceError(f"no mission item {first_seq} ({n} items)", mavlink2.MAV_MISSION_INVALID_SEQUENCE)
+    taken: dict[int, int] = {}
+    order: list[int] = []
+    n_nav = visits = 0
+    i = first_seq
+    while i < n:
+        visits += 1
+        if visits > _MAX_VISITS:
+            raise MissionSequenceError("the DO_JUMP loops expand beyond 200000 item visits",
+                                       mavlink2.MAV_MISSION_NO_SPACE)
+        it = items[i]
+        if it.command == _JUMP:
+            target = int(it.param1)
+            if not 0 <= target < n:
+                raise MissionSequenceError(f"item {it.seq}: DO_JUMP to item {target}, the mission has {n}",
+                                           mavlink2.MAV_MISSION_INVALID_SEQUENCE)
+            if taken.get(i, 0) < int(it.param2):
+                taken[i] = taken.get(i, 0) + 1
+                i = target
+            else:
+                i += 1
+            continue
+        order.append(i)
+        if it.command in _NAV:
+            n_nav += 1
+            if n_nav > MAX_ROUTE_WAYPOINTS:
+                raise MissionSequenceError(f"the mission expands to more than {MAX_ROUTE_WAYPOINTS} waypoints",
+                                           mavlink2.MAV_MISSION_NO_SPACE)
+        if it.command == _RTL:
+            break
+        i += 1
+    return order
 
 
 def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_lon_deg: float,
-                   default_speed_mps: float) -> Route:
+                   default_speed_mps: float, *, home_ne: tuple[float, float] | None = None,
+                   first_seq: int = 0) -> Route:
     """The Route a list of mission items describes (inverse of :func:`mission_to_items`).
 
     Global waypoints are placed in NED about the origin with
     :func:`uvpilot.geo.ned_from_geodetic` at x / 1e7, y / 1e7 degrees; local
-    ones at x / 1e4, y / 1e4 metres. Each leg flies at the speed of the last
-    DO_CHANGE_SPEED before it (``default_speed_mps`` before any); a
-    NAV_WAYPOINT's param2 > 0 is its acceptance radius. ``mission_seq`` holds
-    each waypoint's item seq.
+    ones at x / 1e4, y / 1e4 metres. The items are walked in flight order
+    (:func:`flight_order`, from ``first_seq``), so a DO_JUMP repeats its
+    waypoints with their own seqs in ``mission_seq``. Each leg flies at the
+    speed of the last DO_CHANGE_SPEED executed before it (those before
+    ``first_seq`` count; ``default_speed_mps`` before any); a NAV_WAYPOINT's
+    param2 > 0 is its acceptance radius and param1 its loiter time; a
+    NAV_LOITER_TIME's param1 is its loiter time and |param3| > 0 its radius.
+    A NAV_RETURN_TO_LAUNCH adds a last waypoint at ``home_ne`` (its seq) and
+    sets ``hold_at_end``.
 
     Raises
     ------
     ValueError
-        Naming the item seq, for a command other than NAV_WAYPOINT or
-        DO_CHANGE_SPEED, an unsupported frame or value, or no waypoint at all.
+        Naming the item seq, for an item :func:`accept_item` refuses, a jump
+        :func:`flight_order` cannot follow (a :class:`MissionSequenceError`), a
+        return to launch without ``home_ne``, or no waypoint at all.
     """
-    speed = float(default_speed_mps)
-    kinds: list[bool] = []  # True: global waypoint
-    a: list[float] = []
-    b: list[float] = []
-    speeds: list[float] = []
-    radii: list[float | None] = []
-    seqs: list[int] = []
     for item in items:
         result = accept_item(item)
         if result != mavlink2.MAV_MISSION_ACCEPTED:
             name = mavlink2.enums["MAV_MISSION_RESULT"][result].name
             raise ValueError(f"mission item {item.seq} (command {item.command}, frame {item.frame}): {name}")
+    speed = float(default_speed_mps)
+    for item in items[:first_seq]:
+        if item.command == _SPEED and item.param2 != _NO_CHANGE:
+            speed = item.param2
+    kinds: list[bool] = []  # True: global waypoint
+    a: list[float] = []
+    b: list[float] = []
+    speeds: list[float] = []
+    radii: list[float | None] = []
+    loiters: list[float] = []
+    seqs: list[int] = []
+    rtl_seq: int | None = None
+    for i in flight_order(items, first_seq):
+        item = items[i]
         if item.command == _SPEED:
             if item.param2 != _NO_CHANGE:
                 speed = item.param2
             continue
+        if item.command == _RTL:
+            rtl_seq = item.seq
+            break
         is_global = item.frame in _GLOBAL
         scale = 1e7 if is_global else 1e4
         kinds.append(is_global)
         a.append(item.x / scale)
         b.append(item.y / scale)
         speeds.append(speed)
-        radii.append(item.param2 if item.param2 > 0 else None)
+        radius = item.param2 if item.command == _WP else abs(item.param3)
+        radii.append(radius if radius > 0 else None)
+        loiters.append(float(item.param1))
         seqs.append(item.seq)
-    if not seqs:
+    if not seqs and rtl_seq is None:
         raise ValueError("the mission has no NAV_WAYPOINT item")
     north = np.array(a, dtype=float)
     east = np.array(b, dtype=float)
@@ -169,50 +300,27 @@ def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_l
         # one vectorised call, as Mission.waypoints_ne() makes, so both give the same floats
         n_g, e_g = geo.ned_from_geodetic(north[g], east[g], origin_lat_deg, origin_lon_deg)
         north[g], east[g] = n_g, e_g
-    return Route(np.column_stack((north, east)), tuple(speeds), tuple(radii), tuple(seqs))
+    wps = np.column_stack((north, east)).reshape(-1, 2)
+    if rtl_seq is not None:
+        if home_ne is None:
+            raise ValueError(f"mission item {rtl_seq}: NAV_RETURN_TO_LAUNCH needs a home position")
+        wps = np.vstack((wps, np.array(home_ne, dtype=float).reshape(1, 2)))
+        speeds.append(speed)
+        radii.append(None)
+        loiters.append(0.0)
+        seqs.append(rtl_seq)
+    return Route(wps, tuple(speeds), tuple(radii), tuple(seqs),
+                 tuple(loiters) if any(loiters) else (), rtl_seq is not None)
 
 
 def _finite(v: float) -> bool:
     return math.isfinite(v)
 
 
-def accept_item(item: MissionItem) -> int:
-    """Whether uvpilot can fly an uploaded item; a MAV_MISSION_RESULT.
-
-    ACCEPTED for NAV_WAYPOINT in GLOBAL_INT / GLOBAL_RELATIVE_ALT_INT /
-    LOCAL_NED and for DO_CHANGE_SPEED (any frame: it has no position).
-    Otherwise MAV_MISSION_UNSUPPORTED (other commands or mission types),
-    MAV_MISSION_UNSUPPORTED_FRAME, or MAV_MISSION_INVALID_PARAMn for NaN or
-    out-of-range values:
-
-    - NAV_WAYPOINT: param1 hold time finite >= 0; param2 acceptance radius finite
-      >= 0; param3 pass radius finite; param4 yaw finite or NaN ("unchanged");
-      |lat| <= 90 deg, |lon| <= 180 deg in global frames; z finite.
-    - DO_CHANGE_SPEED: param1 speed type 0 (air/through-water) or 1 (ground);
-      param2 > 0 and finite, or -1 (no change); param3 throttle -2, -1 or in [0, 100].
-    """
-    if item.mission_type != mavlink2.MAV_MISSION_TYPE_MISSION:
-        return mavlink2.MAV_MISSION_UNSUPPORTED
-    if item.command == _SPEED:
-        if item.param1 not in (SPEED_TYPE_AIR, SPEED_TYPE_GROUND):
-            return mavlink2.MAV_MISSION_INVALID_PARAM1
-        if not (item.param2 == _NO_CHANGE or (_finite(item.param2) and item.param2 > 0)):
-            return mavlink2.MAV_MISSION_INVALID_PARAM2
-        if not (item.param3 in (-2.0, -1.0) or 0.0 <= item.param3 <= 100.0):
-            return mavlink2.MAV_MISSION_INVALID_PARAM3
-        return mavlink2.MAV_MISSION_ACCEPTED
-    if item.command != _WP:
-        return mavlink2.MAV_MISSION_UNSUPPORTED
+def _position_result(item: MissionItem) -> int:
+    """Frame and position checks shared by NAV_WAYPOINT and NAV_LOITER_TIME."""
     if item.frame not in WAYPOINT_FRAMES:
         return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
-    if not (_finite(item.param1) and item.param1 >= 0):
-        return mavlink2.MAV_MISSION_INVALID_PARAM1
-    if not (_finite(item.param2) and item.param2 >= 0):
-        return mavlink2.MAV_MISSION_INVALID_PARAM2
-    if not _finite(item.param3):
-        return mavlink2.MAV_MISSION_INVALID_PARAM3
-    if math.isinf(item.param4):
-        return mavlink2.MAV_MISSION_INVALID_PARAM4
     if item.frame in _GLOBAL:
         if abs(item.x) > 900_000_000:
             return mavlink2.MAV_MISSION_INVALID_PARAM5_X
@@ -221,3 +329,139 @@ def accept_item(item: MissionItem) -> int:
     if not _finite(item.z):
         return mavlink2.MAV_MISSION_INVALID_PARAM7
     return mavlink2.MAV_MISSION_ACCEPTED
+
+
+def _is_count(v: float) -> bool:
+    return _finite(v) and v >= 0 and v == int(v)
+
+
+def accept_item(item: MissionItem) -> int:
+    """Whether uvpilot can fly an uploaded item on its own; a MAV_MISSION_RESULT.
+
+    ACCEPTED for the items of the module docstring. Otherwise
+    MAV_MISSION_UNSUPPORTED (other commands or mission types),
+    MAV_MISSION_UNSUPPORTED_FRAME, or MAV_MISSION_INVALID_PARAMn:
+
+    - NAV_WAYPOINT: param1 hold time finite >= 0; param2 acceptance radius finite
+      >= 0; param3 pass radius 0; param4 yaw NaN or 0; |lat| <= 90 deg,
+      |lon| <= 180 deg in global frames; z finite.
+    - NAV_LOITER_TIME: param1 finite >= 0; param2 (heading required) 0 or 1;
+      param3 finite; param4 finite or NaN; position as NAV_WAYPOINT.
+    - NAV_RETURN_TO_LAUNCH: any frame, parameters unused.
+    - DO_JUMP: param1 an integer >= 0; param2 an integer >= 0 (-1, forever, is refused).
+    - DO_CHANGE_SPEED: param1 speed type 0 (air/through-water) or 1 (ground);
+      param2 > 0 and finite, or -1 (no change); param3 throttle -2, -1 or in [0, 100].
+
+    Whole-mission rules (jump targets, nothing after a return to launch) are
+    :func:`check_sequence`'s.
+    """
+    if item.mission_type != mavlink2.MAV_MISSION_TYPE_MISSION:
+        return mavlink2.MAV_MISSION_UNSUPPORTED
+    c = item.command
+    if c == _SPEED:
+        if item.param1 not in (SPEED_TYPE_AIR, SPEED_TYPE_GROUND):
+            return mavlink2.MAV_MISSION_INVALID_PARAM1
+        if not (item.param2 == _NO_CHANGE or (_finite(item.param2) and item.param2 > 0)):
+            return mavlink2.MAV_MISSION_INVALID_PARAM2
+        if not (item.param3 in (-2.0, -1.0) or 0.0 <= item.param3 <= 100.0):
+            return mavlink2.MAV_MISSION_INVALID_PARAM3
+        return mavlink2.MAV_MISSION_ACCEPTED
+    if c == _RTL:
+        return mavlink2.MAV_MISSION_ACCEPTED
+    if c == _JUMP:
+        if not _is_count(item.param1) or item.param1 > 0xFFFF:
+            return mavlink2.MAV_MISSION_INVALID_PARAM1
+        if not _is_count(item.param2):
+            return mavlink2.MAV_MISSION_INVALID_PARAM2
+        return mavlink2.MAV_MISSION_ACCEPTED
+    if c == _LOITER:
+        if item.frame not in WAYPOINT_FRAMES:
+            return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+        if not (_finite(item.param1) and item.param1 >= 0):
+            return mavlink2.MAV_MISSION_INVALID_PARAM1
+        if item.param2 not in (0.0, 1.0):
+            return mavlink2.MAV_MISSION_INVALID_PARAM2
+        if not _finite(item.param3):
+            return mavlink2.MAV_MISSION_INVALID_PARAM3
+        if math.isinf(item.param4):
+            return mavlink2.MAV_MISSION_INVALID_PARAM4
+        return _position_result(item)
+    if c != _WP:
+        return mavlink2.MAV_MISSION_UNSUPPORTED
+    if item.frame not in WAYPOINT_FRAMES:
+        return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+    if not (_finite(item.param1) and item.param1 >= 0):
+        return mavlink2.MAV_MISSION_INVALID_PARAM1
+    if not (_finite(item.param2) and item.param2 >= 0):
+        return mavlink2.MAV_MISSION_INVALID_PARAM2
+    if item.param3 != 0.0:
+        return mavlink2.MAV_MISSION_INVALID_PARAM3
+    if not (math.isnan(item.param4) or item.param4 == 0.0):
+        return mavlink2.MAV_MISSION_INVALID_PARAM4
+    return _position_result(item)
+
+
+def check_sequence(items: Sequence[MissionItem], count: int | None = None) -> int:
+    """Whole-mission rules for the last of ``items`` (items 0..k, each accepted alone).
+
+    INVALID_SEQUENCE when an item follows a NAV_RETURN_TO_LAUNCH, or the last
+    item is a DO_JUMP to itself, to an item >= ``count`` (when the count is
+    known), or backwards over no position item. When ``items`` is the whole
+    mission (k = count - 1), its flight order must exist within the size limits
+    (:func:`flight_order`; NO_SPACE beyond them).
+    """
+    last = items[-1]
+    if any(it.command == _RTL for it in items[:-1]):
+        return mavlink2.MAV_MISSION_INVALID_SEQUENCE
+    if last.command == _JUMP:
+        target = int(last.param1)
+        if target == last.seq:
+            return mavlink2.MAV_MISSION_INVALID_SEQUENCE
+        if target < last.seq and not any(it.command in _NAV for it in items[target:last.seq]):
+            return mavlink2.MAV_MISSION_INVALID_SEQUENCE
+        if target > last.seq and count is not None and target >= count:
+            return mavlink2.MAV_MISSION_INVALID_SEQUENCE
+    if count is not None and len(items) == count:
+        try:
+            flight_order(items)
+        except MissionSequenceError as exc:
+            return exc.result
+    return mavlink2.MAV_MISSION_ACCEPTED
+
+
+class UploadCheck:
+    """The daemon's item check: :func:`accept_item` plus :func:`check_sequence` on the upload so far.
+
+    Feed every MISSION_COUNT and MISSION_ITEM(_INT) the mission server is given
+    to :meth:`note` first, so the check knows the announced count of the peer
+    whose items it is judging; call the instance as the server's
+    ``accept_item``. Pure: no I/O, no clock.
+    """
+
+    def __init__(self) -> None:
+        self._counts: dict[tuple[int, int], int] = {}
+        self._peer: tuple[int, int] | None = None
+        self._items: list[MissionItem] = []
+
+    def note(self, msg: Any, src_system: int, src_component: int) -> None:
+        """Remember a peer's MISSION_COUNT, and whose item is being judged next."""
+        mtype = msg.get_type()
+        if int(getattr(msg, "mission_type", mavlink2.MAV_MISSION_TYPE_MISSION)) != mavlink2.MAV_MISSION_TYPE_MISSION:
+            return
+        if mtype == "MISSION_COUNT":
+            self._counts[(src_system, src_component)] = int(msg.count)
+        elif mtype in ("MISSION_ITEM", "MISSION_ITEM_INT"):
+            self._peer = (src_system, src_component)
+
+    def __call__(self, item: MissionItem) -> int:
+        result = accept_item(item)
+        if result != mavlink2.MAV_MISSION_ACCEPTED:
+            return result
+        del self._items[item.seq:]  # seq 0 starts a new upload
+        if len(self._items) != item.seq:
+            return mavlink2.MAV_MISSION_INVALID_SEQUENCE
+        count = self._counts.get(self._peer) if self._peer is not None else None
+        result = check_sequence([*self._items, item], count)
+        if result == mavlink2.MAV_MISSION_ACCEPTED:
+            self._items.append(item)
+        return result

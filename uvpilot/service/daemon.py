@@ -24,16 +24,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import ServiceConfig
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
 from uvpilot.guidance.route import Route
 from uvpilot import __version__
-from uvpilot.geo import geodetic_from_ned
+from uvpilot.geo import geodetic_from_ned, ned_from_geodetic
 from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
-from uvpilot.mavlink.mission_items import accept_item, items_to_route
+from uvpilot.mavlink.mission_items import UploadCheck, items_to_route
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
@@ -51,6 +52,10 @@ log = logging.getLogger("uvpilot.daemon")
 
 _NAV_STALE_S = 0.5
 _AP_ACK_WAIT_S = 0.4
+#: modes in which the GNC steers the vessel
+_STEERED = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL})
+#: a DO_REPOSITION target farther than this from the origin is refused (the flat-earth map is local)
+_MAX_REPOSITION_M = 100_000.0
 
 
 @dataclass
@@ -69,8 +74,9 @@ class Daemon:
         self.vessel = vessel
         self.gnc = GncPipeline(GncParams(vessel=vessel, guidance=config.guidance, control=config.control))
         self.ap = ActuatorAutopilot()
+        self._upload_check = UploadCheck()
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
-                                      accept_item=accept_item)
+                                      accept_item=self._upload_check)
         self.mode = Mode.HOLD
         self.mission_state = mavlink2.MISSION_STATE_NO_MISSION
         self.stats = DaemonStats()
@@ -91,6 +97,7 @@ class Daemon:
         self.streams = StreamSchedule()
         self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
         self._home_ne = (0.0, 0.0)
+        self._guided_speed_mps = config.default_speed_mps
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -256,7 +263,7 @@ class Daemon:
             self.ap_ep.send(self.ap.demand(ActuatorCommand.neutral(), t))
 
     def _flying(self) -> bool:
-        return self.mode == Mode.AUTO and self.ap.armed and not self.ap_lost and self.gnc.active
+        return self.mode in _STEERED and self.ap.armed and not self.ap_lost and self.gnc.active
 
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
         assert self.ap_ep is not None
@@ -268,11 +275,12 @@ class Daemon:
         self.stats.gnc_steps += 1
         self._last_out = out
         g = out.guidance
-        if g is not None and self._route is not None:
+        if g is not None and self._route is not None and self.mode == Mode.AUTO:
             for idx in g.reached:
                 self._send_gcs(mavlink2.MAVLink_mission_item_reached_message(self._route.mission_seq[idx]))
             if g.finished:
-                self.mode = Mode.HOLD
+                # a mission ending in NAV_RETURN_TO_LAUNCH keeps station at home (RTL); others stop (HOLD)
+                self.mode = Mode.RTL if self._route.hold_at_end else Mode.HOLD
                 self.mission_state = mavlink2.MISSION_STATE_COMPLETE
                 self.missions.set_current(0)  # a new start flies the mission again from the top
                 self._persist()
@@ -373,7 +381,7 @@ class Daemon:
                 return False
             self._send_gcs(telemetry.global_position_int(nav, self.ap.origin_lat_deg, self.ap.origin_lon_deg))
         elif msg_id == mavlink2.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT:
-            if self._last_out is None or self._last_out.guidance is None or self.mode != Mode.AUTO:
+            if self._last_out is None or self._last_out.guidance is None or self.mode not in _STEERED:
                 return False
             self._send_nav_controller(nav, self._last_out)
         else:
@@ -445,6 +453,7 @@ class Daemon:
         mtype = msg.get_type()
         now = time.monotonic()
         if mtype.startswith("MISSION_"):
+            self._upload_check.note(msg, msg.get_srcSystem(), msg.get_srcComponent())
             before = (self.missions.revision, self.missions.current_seq)
             for reply in self.missions.handle(msg, now, msg.get_srcSystem(), msg.get_srcComponent()):
                 self._send_gcs(reply)
@@ -453,7 +462,7 @@ class Daemon:
             if (self.missions.revision, self.missions.current_seq) != before:
                 self._persist()
             return
-        if mtype == "COMMAND_LONG" and self._for_us(msg):
+        if mtype in ("COMMAND_LONG", "COMMAND_INT") and self._for_us(msg):
             self.stats.gcs_commands += 1
             self._requested = []
             result = await self._command(msg)
@@ -482,7 +491,14 @@ class Daemon:
 
     async def _command(self, msg: Any) -> int:
         c = msg.command
-        p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        if msg.get_type() == "COMMAND_INT":
+            # x, y are degE7 in a global frame; as floats here they are only used by DO_REPOSITION
+            p = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z)
+        else:
+            p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        handled = self._guidance_command(msg, c, p)
+        if handled is not None:
+            return handled
         if c == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM:
             if p[0] not in (0.0, 1.0):
                 return mavlink2.MAV_RESULT_DENIED
@@ -537,14 +553,114 @@ class Daemon:
 
     def _set_mode(self, custom_mode: int) -> int:
         if custom_mode == Mode.HOLD:
-            if self.mode == Mode.AUTO:
+            if self.mode in _STEERED:
+                if self.mode == Mode.AUTO:
+                    self.mission_state = mavlink2.MISSION_STATE_PAUSED
                 self.mode = Mode.HOLD
                 self.gnc.stop()
-                self.mission_state = mavlink2.MISSION_STATE_PAUSED
             return mavlink2.MAV_RESULT_ACCEPTED
         if custom_mode == Mode.AUTO:
             return self._start_mission(None)
+        if custom_mode == Mode.GUIDED:
+            if self.mode == Mode.GUIDED:
+                return mavlink2.MAV_RESULT_ACCEPTED
+            nav = self.ap.nav
+            if nav is None or not self.ap.armed or self.ap_lost:
+                return mavlink2.MAV_RESULT_DENIED
+            return self._fly_to((nav.north_m, nav.east_m), self.cfg.default_speed_mps, Mode.GUIDED)
+        if custom_mode == Mode.RTL:
+            return self._return_to_launch("mode change")
         return mavlink2.MAV_RESULT_UNSUPPORTED
+
+    # ------------------------------------------------------------ guided, return to launch
+    def _max_speed_mps(self) -> float:
+        """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
+        return self.vessel.propulsion.actuator.bounds[1] / self.vessel.d11
+
+    def _fly_to(self, target_ne: tuple[float, float], speed_mps: float, mode: Mode) -> int:
+        """Fly straight to ``target_ne`` and keep station there, in ``mode`` (GUIDED or RTL)."""
+        nav = self.ap.nav
+        if nav is None or not self.ap.armed or self.ap_lost:
+            return mavlink2.MAV_RESULT_DENIED
+        if self.mode == Mode.AUTO:
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+        route = Route(np.array([target_ne], dtype=float), (speed_mps,), (None,), (0,), (), True)
+        self.gnc.start(route, nav)
+        self._guided_speed_mps = speed_mps
+        self.mode = mode
+        if self.cfg.lockstep:
+            self._gnc_step(nav, self._period_s)  # answer the frame the autopilot is waiting on
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def _return_to_launch(self, reason: str) -> int:
+        """Fly to home (where armed) and keep station there; the mission, if any, is paused."""
+        result = self._fly_to(self._home_ne, self.cfg.default_speed_mps, Mode.RTL)
+        if result == mavlink2.MAV_RESULT_ACCEPTED:
+            self._statustext(mavlink2.MAV_SEVERITY_NOTICE, f"uvpilot: returning to launch ({reason})"[:50])
+        return result
+
+    def _guidance_command(self, msg: Any, c: int, p: tuple[float, ...]) -> int | None:
+        """Commands of modes and guidance; None for a command this does not handle."""
+        if c == mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return self._return_to_launch("commanded")
+        if c == mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT:
+            return self._set_mission_current(p[0])
+        if c == mavlink2.MAV_CMD_DO_CHANGE_SPEED:
+            return self._change_speed(p[1])
+        if c == mavlink2.MAV_CMD_DO_REPOSITION:
+            return self._reposition(msg, p)
+        return None
+
+    def _set_mission_current(self, seq_f: float) -> int:
+        n = len(self.missions.items)
+        if not (math.isfinite(seq_f) and seq_f == int(seq_f) and 0 <= seq_f < n):
+            return mavlink2.MAV_RESULT_FAILED  # the spec's answer for a seq out of range or no mission
+        seq = int(seq_f)
+        if self.mode == Mode.AUTO:
+            result = self._start_mission(seq)  # re-route from that item, sends MISSION_CURRENT
+            if result != mavlink2.MAV_RESULT_ACCEPTED:
+                return result
+        else:
+            self.missions.set_current(seq)
+            self._persist()
+            self._send_mission_current()
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def _change_speed(self, speed_mps: float) -> int:
+        if speed_mps == -1.0:
+            return mavlink2.MAV_RESULT_ACCEPTED  # "no change"
+        if not (math.isfinite(speed_mps) and speed_mps > 0) or speed_mps > self._max_speed_mps():
+            return mavlink2.MAV_RESULT_DENIED
+        if self.mode not in _STEERED or not self.gnc.active:
+            return mavlink2.MAV_RESULT_DENIED  # nothing is being flown to apply it to
+        self.gnc.set_speed(speed_mps)
+        self._guided_speed_mps = speed_mps
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def _reposition(self, msg: Any, p: tuple[float, ...]) -> int:
+        change_mode = int(p[1]) & mavlink2.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE if math.isfinite(p[1]) else 0
+        if self.mode != Mode.GUIDED and not change_mode:
+            return mavlink2.MAV_RESULT_DENIED
+        speed = p[0]
+        if speed == -1.0 or math.isnan(speed) or speed == 0.0:
+            speed = self._guided_speed_mps if self.mode == Mode.GUIDED else self.cfg.default_speed_mps
+        elif not (math.isfinite(speed) and 0 < speed <= self._max_speed_mps()):
+            return mavlink2.MAV_RESULT_DENIED
+        if msg.get_type() == "COMMAND_INT":
+            if msg.frame not in (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT,
+                                 mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+                return mavlink2.MAV_RESULT_UNSUPPORTED
+            lat, lon = p[4] / 1e7, p[5] / 1e7
+        else:
+            lat, lon = p[4], p[5]
+        if not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90 and abs(lon) <= 180):
+            return mavlink2.MAV_RESULT_DENIED
+        if self.ap.origin_lat_deg is None or self.ap.origin_lon_deg is None:
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED  # no origin to place the target yet
+        n, e = ned_from_geodetic(lat, lon, self.ap.origin_lat_deg, self.ap.origin_lon_deg)
+        if math.hypot(float(n), float(e)) > _MAX_REPOSITION_M:
+            return mavlink2.MAV_RESULT_DENIED
+        return self._fly_to((float(n), float(e)), float(speed), Mode.GUIDED)
 
     def _start_mission(self, first_seq: int | None) -> int:
         nav = self.ap.nav
@@ -572,22 +688,17 @@ class Daemon:
     def _route_from(self, first_seq: int | None) -> Route | None:
         items = self.missions.items
         needs_origin = any(it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items
-                           if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT)
+                           if it.command in (mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_LOITER_TIME))
         if needs_origin and self.ap.origin_lat_deg is None:
             if self.ap_ep is not None:
                 self.ap_ep.send(self.ap.request_origin())
             return None
         lat = self.ap.origin_lat_deg if self.ap.origin_lat_deg is not None else 0.0
         lon = self.ap.origin_lon_deg if self.ap.origin_lon_deg is not None else 0.0
-        route = items_to_route(list(items), lat, lon, self.cfg.default_speed_mps)
         start = first_seq if first_seq is not None else self.missions.current_seq
-        keep = [i for i, s in enumerate(route.mission_seq) if s >= start]
-        if not keep:
-            raise ValueError(f"no waypoint at or after item {start}")
-        if len(keep) == len(route):
-            return route
-        return Route(route.waypoints_ne[keep], tuple(route.speeds_mps[i] for i in keep),
-                     tuple(route.acceptance_radii_m[i] for i in keep), tuple(route.mission_seq[i] for i in keep))
+        # flown in execution order from ``start`` (DO_JUMPs expanded); RTL goes to where armed
+        return items_to_route(list(items), lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
+                              first_seq=start)
 
 
 def install_signal_handlers(daemon: Daemon) -> None:
