@@ -57,7 +57,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.errors import MissionError
 from uvpilot.mission import Mission
 from uvpilot.mission_formats.items import (
-    CMD_WAYPOINT, FileItem, ImportDefaults, build_mission, export_items, import_defaults, read_home,
+    CMD_LOITER_TIME, CMD_WAYPOINT, FileItem, ImportDefaults, build_mission, export_items, import_defaults, read_home,
 )
 
 __all__ = ["PLAN_FILE_TYPE", "PLAN_VERSION", "PLAN_MISSION_VERSION", "parse_plan", "load_plan", "plan_dict",
@@ -248,7 +248,7 @@ def parse_plan(text: str, source: str, *, defaults: ImportDefaults | None = None
         if len(hp) != 3:
             hp_node.fail(f"expected [latitude_deg, longitude_deg, altitude_m], got {len(hp)} values")
         lat, lon, alt = (h.number() for h in hp)
-        is_global = any(it.command == CMD_WAYPOINT and it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items)
+        is_global = any(it.command in (CMD_WAYPOINT, CMD_LOITER_TIME) and it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items)
         home = read_home(source, lat, lon, alt, field_lat=hp[0].path, field_lon=hp[1].path, field_alt=hp[2].path,
                          is_global=is_global)
     return build_mission(items, home, source=source, defaults=defaults or import_defaults(), boat=boat)
@@ -279,7 +279,7 @@ def plan_dict(mission: Mission) -> dict[str, Any]:
             "params": [_json_float(v) for v in (it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)],
             "type": "SimpleItem",
         }
-        if it.command == CMD_WAYPOINT:
+        if it.command in (CMD_WAYPOINT, CMD_LOITER_TIME):
             d.update({"AMSLAltAboveTerrain": None, "Altitude": it.z, "AltitudeMode": _ALT_MODE_RELATIVE})
         items.append(d)
     speed = float(mission.speed_mps)

@@ -40,7 +40,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.errors import MissionError
 from uvpilot.mission import Mission
 from uvpilot.mission_formats.items import (
-    CMD_WAYPOINT, GLOBAL_WAYPOINT_FRAMES, FileItem, ImportDefaults, build_mission, export_items,
+    CMD_LOITER_TIME, CMD_WAYPOINT, GLOBAL_WAYPOINT_FRAMES, FileItem, ImportDefaults, build_mission, export_items,
     import_defaults, read_home,
 )
 from uvpilot.models.signals import to_f32
@@ -130,7 +130,7 @@ def parse_wpl(text: str, source: str, *, defaults: ImportDefaults | None = None)
         raise MissionError(f"expected item 0 (home) and at least one waypoint after the header, got "
                            f"{'no items' if home is None else 'home only'}", file=source)
     lat, lon, alt, home_line = home
-    is_global = any(it.command == CMD_WAYPOINT and it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items)
+    is_global = any(it.command in (CMD_WAYPOINT, CMD_LOITER_TIME) and it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items)
     origin = read_home(source, lat, lon, alt, field_lat="X/LAT", field_lon="Y/LON", field_alt="Z",
                        line=int(home_line), is_global=is_global)
     return build_mission(items, origin, source=source, defaults=defaults or import_defaults(), boat=False)
@@ -171,7 +171,7 @@ def dump_wpl(mission: Mission) -> str:
                  "%.7f" % h.lon_deg, h.alt_m, True)]
     for k, it in enumerate(export_items(mission), start=1):
         yaw = 0.0 if math.isnan(it.param4) else it.param4
-        if it.command == CMD_WAYPOINT and mission.frame == "global":
+        if it.command in (CMD_WAYPOINT, CMD_LOITER_TIME) and mission.frame == "global":
             x, y = "%.7f" % it.x, "%.7f" % it.y
         else:
             x, y = "%f" % it.x, "%f" % it.y
