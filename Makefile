@@ -26,6 +26,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_gnc.py
+	$(PY) benchmarks/bench_daemon.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

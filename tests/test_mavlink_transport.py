@@ -392,3 +392,78 @@ async def test_serial_over_pty() -> None:
         await ep.aclose()
         os.close(slave)
         os.close(master)
+
+
+# ----------------------------------------------------------------- udpin peer selection
+async def _wait_rx(ep, n: int) -> None:  # type: ignore[no-untyped-def]
+    for _ in range(400):
+        if ep.stats.rx_packets + ep.stats.rx_bad >= n:
+            return
+        await asyncio.sleep(0.005)
+
+
+@pytest.mark.asyncio
+async def test_udpin_noise_does_not_make_its_sender_a_peer() -> None:
+    server, client = await _udp_pair()
+    noise = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        noise.bind(("127.0.0.1", 0))
+        noise.sendto(bytes(range(40)) + packed(heartbeat())[:-3], server.local_address)  # no valid packet
+        await _wait_rx(server, 1)
+        assert server.stats.rx_bad == 1 and server.peers == {} and not server.connected
+        server.send(heartbeat(1))
+        assert server.stats.tx_dropped == 1  # still nobody to answer
+    finally:
+        noise.close()
+        await server.aclose()
+        await client.aclose()
+
+
+@pytest.mark.asyncio
+async def test_udpin_a_second_sender_cannot_take_the_replies_away() -> None:
+    # pymavlink's udpin answers the last address it heard: one packet from another host would hijack the link
+    server, gcs = await _udp_pair()
+    intruder = await open_endpoint(f"udpout:127.0.0.1:{server.local_address[1]}", source_system=66,
+                                   source_component=1, name="intruder")
+    try:
+        gcs.send(heartbeat(1, mavlink2.MAV_TYPE_GCS))
+        await _wait_rx(server, 1)
+        intruder.send(heartbeat(2, mavlink2.MAV_TYPE_GCS))
+        await _wait_rx(server, 2)
+        assert set(server.peers) == {gcs.local_address, intruder.local_address}
+        server.send(heartbeat(42))
+        assert (await gcs.recv(2.0)).custom_mode == 42  # the first ground station still gets every reply
+        assert (await intruder.recv(2.0)).custom_mode == 42
+    finally:
+        await server.aclose()
+        await gcs.aclose()
+        await intruder.aclose()
+
+
+@pytest.mark.asyncio
+async def test_udpin_peer_table_is_bounded_and_only_stale_peers_are_replaced() -> None:
+    server, first = await _udp_pair()
+    server.max_peers, server.peer_timeout_s = 2, 0.3
+    port = server.local_address[1]
+    others = [await open_endpoint(f"udpout:127.0.0.1:{port}", source_system=60 + i, source_component=1)
+              for i in range(3)]
+    try:
+        first.send(heartbeat(0))
+        others[0].send(heartbeat(1))
+        await _wait_rx(server, 2)
+        others[1].send(heartbeat(2))  # table full, both peers fresh: refused as a peer, packet still received
+        await _wait_rx(server, 3)
+        assert set(server.peers) == {first.local_address, others[0].local_address}
+        assert server.refused_peers == 1 and server.stats.rx_packets == 3
+        await asyncio.sleep(0.35)  # both go stale
+        first.send(heartbeat(3))  # the ground station refreshes itself
+        await _wait_rx(server, 4)
+        others[2].send(heartbeat(4))  # replaces the peer silent longest (others[0]), not the live one
+        await _wait_rx(server, 5)
+        assert set(server.peers) == {first.local_address, others[2].local_address}
+        assert server.refused_peers == 1
+    finally:
+        await server.aclose()
+        await first.aclose()
+        for o in others:
+            await o.aclose()

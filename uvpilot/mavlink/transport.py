@@ -4,7 +4,8 @@
 :class:`MavlinkEndpoint`. URLs follow pymavlink's spelling:
 
 =========================  ===================================================
-``udpin:HOST:PORT``        bind; replies go to every peer that has sent to us
+``udpin:HOST:PORT``        bind; replies go to every peer that has sent us a
+                           valid MAVLink packet (see Notes)
 ``udpout:HOST:PORT``       send to HOST:PORT, receive its replies on the same
 ``udp:HOST:PORT``          socket (same as udpout here; see Notes)
 ``tcp:HOST:PORT``          client; reconnects with back-off if the peer goes away
@@ -27,6 +28,16 @@ Notes
 -----
 pymavlink's own ``mavlink_connection("udp:...")`` binds (it is ``udpin`` unless
 told otherwise); here ``udp:`` sends, as the uvpilot configuration documents.
+
+A ``udpin`` endpoint learns its peers from what it receives. An address becomes a
+peer only with a datagram that holds at least one valid (CRC-checked, known) packet,
+so noise does not subscribe its sender. At most :data:`UDP_MAX_PEERS` are kept;
+when the table is full a new address replaces the peer heard from least recently
+only if that one has been silent for :data:`UDP_PEER_TIMEOUT_S`, otherwise the new
+address is refused (``refused_peers``; its packets are still received). So one
+packet from another host can neither take the replies away from the ground station
+(unlike pymavlink's udpin, which answers the last sender) nor grow the fan-out of
+every send without bound.
 """
 
 from __future__ import annotations
@@ -51,6 +62,8 @@ from uvpilot.mavlink.tlog import TlogWriter
 __all__ = [
     "DEFAULT_QUEUE_SIZE",
     "DEFAULT_BAUD",
+    "UDP_MAX_PEERS",
+    "UDP_PEER_TIMEOUT_S",
     "EndpointUrl",
     "EndpointStats",
     "FrameParser",
@@ -63,6 +76,10 @@ log = logging.getLogger(__name__)
 
 DEFAULT_QUEUE_SIZE = 10_000
 DEFAULT_BAUD = 115_200
+#: udpin: peers a reply is sent to, at most
+UDP_MAX_PEERS = 8
+#: udpin: a peer silent this long may be replaced by a new one when the table is full
+UDP_PEER_TIMEOUT_S = 10.0
 #: bytes queued for a slow TCP/serial peer beyond which new packets are dropped
 _MAX_WRITE_BUFFER = 256 * 1024
 
@@ -487,7 +504,11 @@ class _UdpEndpoint(MavlinkEndpoint):
         self._transport: asyncio.DatagramTransport | None = None
         self._parser = self._new_parser()
         self.peers: dict[tuple[str, int], float] = {}
-        """udpin: address -> loop time it was last heard from."""
+        """udpin: address -> loop time it last sent a valid packet."""
+        self.max_peers = UDP_MAX_PEERS
+        self.peer_timeout_s = UDP_PEER_TIMEOUT_S
+        self.refused_peers = 0
+        """udpin: datagrams with valid packets from an address not taken as a peer (table full)."""
 
     async def _open(self, host: str, port: int) -> None:
         loop = asyncio.get_running_loop()
@@ -513,9 +534,22 @@ class _UdpEndpoint(MavlinkEndpoint):
         return self._transport is not None and (not self._server or bool(self.peers))
 
     def _on_datagram(self, data: bytes, addr: tuple[str, int]) -> None:
-        if self._server:
-            self.peers[addr[:2]] = asyncio.get_running_loop().time()
-        self._deliver(self._parser.feed_datagram(data))
+        msgs = self._parser.feed_datagram(data)
+        if self._server and msgs:
+            self._note_peer(addr[:2], asyncio.get_running_loop().time())
+        self._deliver(msgs)
+
+    def _note_peer(self, addr: tuple[str, int], now: float) -> None:
+        """Refresh a known peer; admit a new one if there is room or a stale peer to replace."""
+        if addr in self.peers or len(self.peers) < self.max_peers:
+            self.peers[addr] = now
+            return
+        oldest = min(self.peers, key=self.peers.__getitem__)
+        if now - self.peers[oldest] >= self.peer_timeout_s:
+            del self.peers[oldest]
+            self.peers[addr] = now
+        else:
+            self.refused_peers += 1  # never evict a live ground station for a newcomer
 
     def _transmit(self, data: bytes) -> bool:
         t = self._transport

@@ -42,6 +42,7 @@ from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.service.mission_store import MissionStore
+from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
 from uvpilot.service.streams import StreamSchedule
 from uvpilot.service.modes import Mode
 
@@ -61,6 +62,8 @@ class DaemonStats:
     gcs_commands: int = 0
     gcs_rejected: int = 0
     autopilot_losses: int = 0
+    gcs_messages: int = 0
+    gcs_refused: int = 0
 
 
 class Daemon:
@@ -91,6 +94,8 @@ class Daemon:
         self.streams = StreamSchedule()
         self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
         self._home_ne = (0.0, 0.0)
+        self._started_s = time.monotonic()
+        self.stats_path: Path | None = None  # <log_dir>/<stamp>-stats.json, written at shutdown and on SIGUSR1
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -107,6 +112,7 @@ class Daemon:
             gcs_tlog = TlogWriter(d / f"{stamp}-gcs.tlog")
             self._tlogs = [ap_tlog, gcs_tlog]
             self._csv = GncCsvLog(d / f"{stamp}-gnc.csv")
+            self.stats_path = d / f"{stamp}-stats.json"
         restored = self._restore_mission()
         self.ap_ep = await open_endpoint(cfg.autopilot.url, source_system=cfg.system_id,
                                          source_component=mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
@@ -206,6 +212,34 @@ class Daemon:
             self._csv.close()
         for tl in self._tlogs:
             tl.close()
+        self.write_stats()
+
+    def run_summary(self) -> dict[str, Any]:
+        """Counters, loop timing and mission state now, as :mod:`uvpilot.service.run_stats` lays them out."""
+        st = self.stats
+        links = {ep.name: link_counters(ep.stats, ep.mav.total_bytes_sent)
+                 for ep in (self.ap_ep, self.gcs_ep) if ep is not None}
+        state = self._reported_mission_state()
+        state_enum = mavlink2.enums["MISSION_STATE"].get(state)
+        return build_run_summary(
+            rate_hz=self.cfg.rate_hz, lockstep=self.cfg.lockstep, uptime_s=time.monotonic() - self._started_s,
+            gnc_steps=st.gnc_steps, deadline_misses=st.deadline_misses, loop_periods_s=st.loop_periods_s,
+            gcs_messages=st.gcs_messages, gcs_commands=st.gcs_commands, gcs_rejected=st.gcs_rejected,
+            gcs_refused=st.gcs_refused, autopilot_losses=st.autopilot_losses, links=links,
+            mission={"state": state, "state_name": state_enum.name if state_enum is not None else str(state),
+                     "mode": self.mode.name, "items": len(self.missions.items),
+                     "current_seq": self.missions.current_seq})
+
+    def write_stats(self) -> None:
+        """Write the run summary to :attr:`stats_path` (nothing without a log directory)."""
+        if self.stats_path is None:
+            return
+        try:
+            write_run_summary(self.stats_path, self.run_summary())
+        except OSError as exc:  # a full disk must not turn a clean shutdown into a crash
+            log.error("could not write %s: %s", self.stats_path, exc)
+            return
+        log.info("run summary: %s", self.stats_path)
 
     # ------------------------------------------------------------ autopilot
     async def _autopilot_rx(self) -> None:
@@ -429,6 +463,7 @@ class Daemon:
             msg = await self.gcs_ep.recv()
             if msg is None:
                 continue
+            self.stats.gcs_messages += 1
             try:
                 await self._handle_gcs(msg)
             except (ValueError, TypeError, OverflowError, KeyError, IndexError) as exc:
@@ -460,6 +495,8 @@ class Daemon:
             for wanted in self._requested:  # REQUEST_MESSAGE: answer what we can, refuse the rest
                 if not (self.streams.supports(wanted) or wanted == mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION):
                     result = mavlink2.MAV_RESULT_UNSUPPORTED
+            if result != mavlink2.MAV_RESULT_ACCEPTED:
+                self.stats.gcs_refused += 1
             self._send_gcs(mavlink2.MAVLink_command_ack_message(
                 msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
             if result == mavlink2.MAV_RESULT_ACCEPTED:
@@ -595,3 +632,4 @@ def install_signal_handlers(daemon: Daemon) -> None:
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, daemon.request_stop)
+    loop.add_signal_handler(signal.SIGUSR1, daemon.write_stats)  # a snapshot of the run summary, keeps running

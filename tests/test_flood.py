@@ -1,0 +1,45 @@
+"""A 10 000 packet/s telemetry flood at the ground-station port while a real-time mission flies.
+
+Another process sends valid MAVLink 2 HEARTBEAT (from other systems), ATTITUDE,
+GLOBAL_POSITION_INT, RADIO_STATUS and PARAM_VALUE at 10 000/s for 10 s. The window
+is bracketed by two SIGUSR1 run summaries of the daemon, so the loop periods and
+steps counted are those inside the flood. Run with ``-s`` for the figures.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.slow, pytest.mark.asyncio, pytest.mark.timeout(150)]
+ROOT = Path(__file__).resolve().parents[1]
+
+# the flight runner and traffic sender live in the benchmark, which times the same flights
+if "bench_daemon" not in sys.modules:
+    _spec = importlib.util.spec_from_file_location("bench_daemon", ROOT / "benchmarks/bench_daemon.py")
+    assert _spec is not None and _spec.loader is not None
+    sys.modules["bench_daemon"] = importlib.util.module_from_spec(_spec)
+    _spec.loader.exec_module(sys.modules["bench_daemon"])
+bench = sys.modules["bench_daemon"]
+
+
+async def test_gnc_loop_keeps_its_rate_under_a_telemetry_flood(tmp_path: Path) -> None:
+    f = await bench.fly(tmp_path, "flood", rate_hz=10_000.0, traffic_s=10.0, seed=1)
+    w = f.window
+    print(f"\nflood: sent {f.sender['sent']} in {f.sender['elapsed_s']:.2f} s ({f.send_rate:.0f}/s wanted 10000); "
+          f"daemon handled {w['gcs_messages']} ({w['gcs_messages'] / w['window_s']:.0f}/s), "
+          f"queue drops {w['rx_overflow']}; loop p50 {1e3 * w['p50_s']:.2f} ms p99 {1e3 * w['p99_s']:.2f} ms "
+          f"max {1e3 * w['max_s']:.2f} ms; {w['ticks']} ticks, {w['steps']} steps in {w['window_s']:.2f} s; "
+          f"{w['deadline_misses']} deadline misses")
+    assert f.daemon_alive and f.exit_codes == (0, 0), f.logs
+    assert f.completed, f.logs
+    assert bench.same_mission(f.uploaded, f.downloaded)
+    assert f.sender["sent"] > 10_000 and f.sender["errors"] == 0  # the flood ran (its rate is reported, not asserted)
+    assert w["rx_packets"] > 10_000 and w["rx_bad"] == 0  # it reached the daemon, and it was all valid MAVLink 2
+    # the loop kept its rate: at 50 Hz a window of T s holds 50 T ticks, and the vehicle flew (one GNC step per
+    # tick) through all of it; 10 % slack for the scheduler of a shared machine, not a speed bound
+    expected = 50.0 * w["window_s"]
+    assert w["ticks"] >= 0.9 * expected and w["steps"] >= 0.9 * expected, (w, expected)
