@@ -146,6 +146,8 @@ async def test_ground_station_commands_modes_and_do_jump(make_stack, tmp_path: P
         # state forbids / unknown, before anything is flown
         await expect(DENIED, mavlink2.MAV_CMD_DO_REPOSITION, -1, 0, 0, 0, HOME_LAT, HOME_LON, 0)  # not GUIDED
         await expect(mavlink2.MAV_RESULT_UNSUPPORTED, mavlink2.MAV_CMD_DO_SET_SERVO, 1, 1500)
+        for not_0_or_1 in (math.nan, 7.0, -3.0):  # DO_PAUSE_CONTINUE is 0 (pause) or 1 (continue), nothing else
+            await expect(DENIED, mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, not_0_or_1)
         await expect(mavlink2.MAV_RESULT_FAILED, mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT, 3)  # no mission yet
         assert await upload_mission(ep, _jump_mission(), 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
         await expect(mavlink2.MAV_RESULT_FAILED, mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT, 5)  # 5 items: 0..4
