@@ -15,7 +15,7 @@ angles in degrees in YAML become radians)::
     control:
       heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5, max_yaw_rate_deg_s: 45}
       speed: {bandwidth_rad_s: 1.0, integral_time_s: 3}
-      law: los-heading          # los-heading | adaptive-ftc | sf-controller-1 .. sf-controller-5
+      law: los-heading          # los-heading | adaptive-ftc | sf-controller-1 .. sf-controller-5 | lpv-ftc | lpv-lqr
       sf: {design_speed_mps: 0.1}   # surge speed the Serret-Frenet controllers are designed at
 
 The path kind (``hermite`` | ``straight``) is a top-level key of the file and
