@@ -20,3 +20,21 @@ control:
   speed: {bandwidth_rad_s: 1.0, integral_time_s: 3}
 log: {dir: logs}
 state: {dir: state}
+# failsafes (docs/mavlink.md "Failsafes"); these are the defaults written out
+failsafe:
+  gcs_timeout_s: 5             # ArduCopter's FS_GCS_TIMEOUT default
+  nav_stale_s: 0.5
+  clear_after_s: 2             # a cause must be gone this long before it clears
+  battery_low_fraction: 0.2
+  battery_clear_fraction: 0.25
+  actions:
+    gcs_lost: continue         # warn only (Rover's FS_GCS_ENABLE = 0); "return" to come home
+    autopilot_lost: stop-thrust
+    nav_stale: stop-thrust
+    geofence: hold
+    battery_low: return
+    actuator_fault: hold
+  fence:
+    margin_m: 2
+    clear_m: 1
+    zones: []                  # e.g. - {type: inclusion, frame: global, polygon: [[lat, lon], ...]}

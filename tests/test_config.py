@@ -251,3 +251,91 @@ def test_control_sf_section_selects_a_serret_frenet_law():
     e = error_of(BASE + "control:\n  sf: {design_speed_mps: -1}\n")
     assert (e.line, e.field) == (7, "control.sf.design_speed_mps")
     assert "> 0" in e.message
+
+
+# ---------------------------------------------------------------- failsafe section
+
+def test_failsafe_defaults_follow_the_link_timeouts():
+    from uvpilot.service.failsafe import FailsafeParams
+
+    c = parse(BASE)
+    assert c.failsafe == FailsafeParams(autopilot_timeout_s=3.0, gcs_timeout_s=5.0) and c.fence_items == ()
+    c = parse(BASE.replace('"udpin:127.0.0.1:14550"}', '"udpin:127.0.0.1:14550", heartbeat_timeout_s: 1.5}')
+              .replace('"udpout:10.0.0.2:14550"}', '"udpout:10.0.0.2:14550", heartbeat_timeout_s: 8}'))
+    assert (c.failsafe.autopilot_timeout_s, c.failsafe.gcs_timeout_s) == (1.5, 8.0)
+
+
+def test_failsafe_section_maps_to_failsafe_params_and_fence_items():
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.service.failsafe import Action, Cause
+
+    c = parse(BASE + """\
+failsafe:
+  gcs_timeout_s: 1
+  autopilot_timeout_s: 2
+  nav_stale_s: 0.3
+  clear_after_s: 4
+  battery_low_fraction: 0.15
+  battery_clear_fraction: 0.3
+  actions: {gcs_lost: return, geofence: stop-thrust}
+  fence:
+    margin_m: 3
+    clear_m: 0.5
+    zones:
+      - {type: inclusion, frame: global, group: 2, polygon: [[31.3, 121.4], [31.301, 121.4], [31.301, 121.401]]}
+      - {type: exclusion, frame: local, center: [40, -25.5], radius_m: 8}
+""")
+    f = c.failsafe
+    assert (f.gcs_timeout_s, f.autopilot_timeout_s, f.nav_stale_s, f.clear_after_s) == (1.0, 2.0, 0.3, 4.0)
+    assert (f.battery_low_fraction, f.battery_clear_fraction) == (0.15, 0.3)
+    assert (f.fence_margin_m, f.fence_clear_m) == (3.0, 0.5)
+    assert f.actions[Cause.GCS_LOST] == Action.RETURN and f.actions[Cause.GEOFENCE] == Action.STOP_THRUST
+    assert f.actions[Cause.BATTERY_LOW] == Action.RETURN  # unchanged default
+    items = c.fence_items
+    assert [it.command for it in items] == [mavlink2.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION] * 3 + \
+        [mavlink2.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION]
+    assert [it.seq for it in items] == [0, 1, 2, 3]
+    assert {it.mission_type for it in items} == {mavlink2.MAV_MISSION_TYPE_FENCE}
+    assert (items[1].x, items[1].y, items[1].param1, items[1].param2) == (313010000, 1214000000, 3.0, 2.0)
+    assert (items[3].frame, items[3].x, items[3].y, items[3].param1) == (mavlink2.MAV_FRAME_LOCAL_NED, 400000,
+                                                                          -255000, 8.0)
+
+
+FS = BASE + "failsafe:\n"
+
+
+@pytest.mark.parametrize("text, line, field, message", [
+    (FS + "  actions: {geofence: rtl}\n", 7, "failsafe.actions.geofence",
+     "expected one of continue, return, hold, stop-thrust; got 'rtl'"),
+    (FS + "  actions: {fence: hold}\n", 7, "failsafe.actions.fence", "unknown key 'fence'"),
+    (FS + "  gcs_timeout_s: 0\n", 7, "failsafe.gcs_timeout_s", "expected a number > 0, got 0"),
+    (FS + "  battery_low_fraction: 0.3\n", 6, "failsafe", "battery thresholds need 0 <= low < clear <= 1"),
+    (FS + "  fence:\n    zones:\n      - {type: inclusion, frame: local, polygon: [[0, 0], [0, 5]]}\n", 9,
+     "failsafe.fence.zones[0].polygon", "at least 3 points, got 2"),
+    (FS + "  fence:\n    zones:\n      - {type: inclusion, frame: global, center: [91, 0], radius_m: 5}\n", 9,
+     "failsafe.fence.zones[0].center[0]", "expected a number >= -90 and <= 90, got 91"),
+    (FS + "  fence:\n    zones:\n      - {type: inclusion, frame: local, center: [0, 0], radius_m: 0}\n", 9,
+     "failsafe.fence.zones[0].radius_m", "expected a number > 0, got 0"),
+    (FS + "  fence:\n    zones:\n      - {type: exclusion, frame: local, group: 1, center: [0, 0], radius_m: 3}\n",
+     9, "failsafe.fence.zones[0].group", "only an inclusion zone has a group"),
+    (FS + "  fence:\n    zones:\n      - {type: inclusion, frame: local}\n", 9, "failsafe.fence.zones[0]",
+     "expected exactly one of 'polygon'"),
+    (FS + "  fence:\n    zones:\n      - {type: inside, frame: local, center: [0, 0], radius_m: 3}\n", 9,
+     "failsafe.fence.zones[0].type", "expected one of inclusion, exclusion"),
+    (FS + "  fence:\n    zones:\n      - {type: inclusion, frame: local, center: [0, 0, 1], radius_m: 3}\n", 9,
+     "failsafe.fence.zones[0].center", "expected a pair [north_m, east_m], got 3 values"),
+    (FS + "  fence: {margin: 2}\n", 7, "failsafe.fence.margin", "unknown key 'margin' (did you mean 'margin_m'?)"),
+])
+def test_failsafe_config_errors(text, line, field, message):
+    e = error_of(text)
+    assert (e.file, e.line, e.field or None) == ("c.yaml", line, field), str(e)
+    assert message in e.message, str(e)
+
+
+def test_example_config_failsafe_section():
+    from uvpilot.service.failsafe import Action, Cause
+
+    c = load_config(SITL)
+    assert c.failsafe.gcs_timeout_s == 5.0 and c.failsafe.actions[Cause.GCS_LOST] == Action.CONTINUE
+    assert c.fence_items == ()

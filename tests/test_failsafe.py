@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from uvpilot.guidance.geofence import CircleZone, Geofence, PolygonZone
-from uvpilot.service.failsafe import Action, Cause, FailsafeInputs, FailsafeMonitor, FailsafeParams
+from uvpilot.service.failsafe import (Action, Cause, FailsafeDecision, FailsafeInputs, FailsafeMonitor,
+                                      FailsafeParams, actuator_fault_unrecoverable)
 
 
 def healthy(t: float, **kw) -> FailsafeInputs:
@@ -29,13 +30,20 @@ def test_all_healthy_continues():
     assert d.action == Action.CONTINUE and not d.active and not d.events
 
 
+def with_actions(**kw) -> dict:  # type: ignore[no-untyped-def]
+    actions = dict(FailsafeParams().actions)
+    actions.update({Cause[k.upper()]: v for k, v in kw.items()})
+    return actions
+
+
 def test_gcs_heartbeat_loss_triggers_after_the_timeout_and_clears_with_hysteresis():
-    mon = FailsafeMonitor(FailsafeParams(gcs_timeout_s=5.0, clear_after_s=2.0))
+    mon = FailsafeMonitor(FailsafeParams(gcs_timeout_s=5.0, clear_after_s=2.0,
+                                         actions=with_actions(gcs_lost=Action.RETURN)))
     last = 100.0
     # 4.9 s of silence: nothing; 5.1 s: return
     assert mon.step(healthy(104.9, last_gcs_heartbeat_s=last)).action == Action.CONTINUE
     d = mon.step(healthy(105.1, last_gcs_heartbeat_s=last))
-    assert d.action == Action.RETURN and d.events == (("failsafe: ground station heartbeat lost: return",
+    assert d.action == Action.RETURN and d.events == (("failsafe: ground station lost: return",
                                                        Cause.GCS_LOST, True),)
     # the GCS is back at 110 s: still returning until 2 s of good link
     assert mon.step(healthy(110.0)).action == Action.RETURN
@@ -45,7 +53,8 @@ def test_gcs_heartbeat_loss_triggers_after_the_timeout_and_clears_with_hysteresi
 
 
 def test_a_flapping_link_does_not_clear_the_failsafe():
-    mon = FailsafeMonitor(FailsafeParams(gcs_timeout_s=1.0, clear_after_s=2.0))
+    mon = FailsafeMonitor(FailsafeParams(gcs_timeout_s=1.0, clear_after_s=2.0,
+                                         actions=with_actions(gcs_lost=Action.RETURN)))
     mon.step(healthy(10.0, last_gcs_heartbeat_s=8.0))
     t, last = 10.0, 8.0
     for _ in range(10):  # heard every 1.5 s: good, then bad again, never 2 s of good
@@ -117,3 +126,329 @@ def test_fence_breach_holds_and_clears_only_well_inside():
     assert mon.step(healthy(3.0, fence_clearance_m=2.5)).action == Action.HOLD
     mon.step(healthy(4.0, fence_clearance_m=3.1))
     assert mon.step(healthy(5.0, fence_clearance_m=3.1)).action == Action.CONTINUE
+
+
+# ---------------------------------------------------------------- stepped in time, PX4 style
+
+
+class Vehicle:
+    """Feeds the monitor as the daemon does, every 0.1 s; a link is heard at every step unless cut.
+
+    Time is ``tick / 10`` so that the thresholds are hit exactly (5.0 s of silence is
+    not yet "more than 5 s").
+    """
+
+    def __init__(self, params: FailsafeParams) -> None:
+        self.mon = FailsafeMonitor(params)
+        self.tick = 0
+        self.cut: set[str] = set()  # "gcs", "autopilot", "nav"
+        self.last = {"gcs": 0.0, "autopilot": 0.0, "nav": 0.0}
+        self.battery = 0.9
+        self.clearance_m = 50.0
+        self.actuator_failed = False
+        self.events: list[tuple[float, str, bool]] = []
+        self.decision = self.step()
+
+    @property
+    def t(self) -> float:
+        return self.tick / 10
+
+    def step(self) -> FailsafeDecision:
+        for link in self.last:
+            if link not in self.cut:
+                self.last[link] = self.t
+        d = self.mon.step(FailsafeInputs(
+            t_s=self.t, last_gcs_heartbeat_s=self.last["gcs"], last_autopilot_heartbeat_s=self.last["autopilot"],
+            last_nav_s=self.last["nav"], battery_fraction=self.battery, fence_clearance_m=self.clearance_m,
+            actuator_fault_unrecoverable=self.actuator_failed))
+        self.events += [(self.t, text, raised) for text, _, raised in d.events]
+        self.decision = d
+        return d
+
+    def run_until(self, t_s: float) -> FailsafeDecision:
+        while self.tick < round(t_s * 10):
+            self.tick += 1
+            self.step()
+        return self.decision
+
+
+def _break(v: Vehicle, cause: Cause) -> None:
+    if cause == Cause.GCS_LOST:
+        v.cut.add("gcs")
+    elif cause == Cause.AUTOPILOT_LOST:
+        v.cut.add("autopilot")
+    elif cause == Cause.NAV_STALE:
+        v.cut.add("nav")
+    elif cause == Cause.BATTERY_LOW:
+        v.battery = 0.19
+    elif cause == Cause.GEOFENCE:
+        v.clearance_m = 1.5
+    else:
+        v.actuator_failed = True
+
+
+def _repair(v: Vehicle, cause: Cause) -> None:
+    v.cut.discard({Cause.GCS_LOST: "gcs", Cause.AUTOPILOT_LOST: "autopilot", Cause.NAV_STALE: "nav"}.get(cause, ""))
+    if cause == Cause.BATTERY_LOW:
+        v.battery = 0.9  # a swapped battery
+    elif cause == Cause.GEOFENCE:
+        v.clearance_m = 50.0
+    elif cause == Cause.ACTUATOR_FAULT:
+        v.actuator_failed = False
+
+
+ALL_RETURN = {c: Action.RETURN for c in Cause}
+P = FailsafeParams(gcs_timeout_s=5.0, autopilot_timeout_s=3.0, nav_stale_s=0.5, clear_after_s=2.0)
+
+
+@pytest.mark.parametrize("cause, delay_s, action", [
+    # detection delay: the timeout for the links (the first 0.1 s step beyond it), none for the rest
+    (Cause.GCS_LOST, 5.0, Action.CONTINUE),
+    (Cause.AUTOPILOT_LOST, 3.0, Action.STOP_THRUST),
+    (Cause.NAV_STALE, 0.5, Action.STOP_THRUST),
+    (Cause.BATTERY_LOW, None, Action.RETURN),
+    (Cause.GEOFENCE, None, Action.HOLD),
+    (Cause.ACTUATOR_FAULT, None, Action.HOLD),
+])
+def test_each_cause_raises_on_time_selects_its_default_action_and_clears_after_clear_after_s(cause, delay_s, action):
+    v = Vehicle(P)
+    v.run_until(10.0)
+    _break(v, cause)
+    if delay_s is not None:
+        d = v.run_until(10.0 + delay_s)  # silent for exactly the timeout: not yet "more than"
+        assert not d.active and d.action == Action.CONTINUE
+    raised_at = round(10.0 + (delay_s or 0.0) + 0.1, 1)  # the first 0.1 s step that sees it
+    d = v.run_until(raised_at)
+    assert d.active == {cause} and d.action == action
+    assert v.events == [(raised_at, f"failsafe: {cause.value}: {action.name.lower().replace('_', ' ')}", True)]
+    v.run_until(20.0)
+    _repair(v, cause)
+    assert v.run_until(21.9).active == {cause}  # good for 1.9 s (from 20.1): still held
+    d = v.run_until(22.1)  # good since 20.1 s, cleared at 22.1 s
+    assert not d.active and d.action == Action.CONTINUE
+    assert v.events[-1] == (22.1, f"failsafe cleared: {cause.value}", False)
+
+
+def test_configured_actions_are_selected_for_every_cause():
+    for cause in Cause:
+        v = Vehicle(dataclasses.replace(P, actions=ALL_RETURN))
+        v.run_until(1.0)
+        _break(v, cause)
+        assert v.run_until(10.0).action == Action.RETURN, cause
+
+
+def test_default_ground_station_loss_only_warns():
+    v = Vehicle(FailsafeParams())
+    v.run_until(1.0)
+    v.cut.add("gcs")
+    d = v.run_until(6.1)
+    assert d.active == {Cause.GCS_LOST} and d.action == Action.CONTINUE
+    assert v.events == [(6.1, "failsafe: ground station lost: continue", True)]
+
+
+def test_all_causes_at_once_then_cleared_one_by_one_step_down_in_severity():
+    v = Vehicle(dataclasses.replace(P, actions=with_actions(gcs_lost=Action.RETURN)))
+    v.run_until(10.0)
+    for c in Cause:
+        _break(v, c)
+    assert v.run_until(15.1).action == Action.STOP_THRUST and v.decision.active == set(Cause)
+    expected = [
+        (Cause.AUTOPILOT_LOST, Action.STOP_THRUST),  # nav still stale: still no thrust
+        (Cause.NAV_STALE, Action.HOLD),  # fence breach and actuator failure both hold
+        (Cause.GEOFENCE, Action.HOLD),
+        (Cause.ACTUATOR_FAULT, Action.RETURN),  # battery low and ground station lost both return
+        (Cause.BATTERY_LOW, Action.RETURN),
+        (Cause.GCS_LOST, Action.CONTINUE),
+    ]
+    t = 20.0
+    for cause, after in expected:
+        _repair(v, cause)
+        t += 3.0
+        assert v.run_until(t).action == after, cause
+        assert cause not in v.decision.active
+
+
+def test_ground_station_loss_during_a_fence_breach_holds_then_returns_when_the_fence_clears():
+    v = Vehicle(dataclasses.replace(P, actions=with_actions(gcs_lost=Action.RETURN)))
+    v.run_until(1.0)
+    v.clearance_m = 0.5
+    assert v.run_until(1.1).action == Action.HOLD
+    v.cut.add("gcs")
+    assert v.run_until(8.0).action == Action.HOLD and v.decision.active == {Cause.GEOFENCE, Cause.GCS_LOST}
+    v.clearance_m = 10.0
+    assert v.run_until(10.0).action == Action.HOLD  # 1.9 s in the clear
+    assert v.run_until(10.2).action == Action.RETURN
+
+
+@pytest.mark.parametrize("cause", list(Cause))
+@pytest.mark.parametrize("action", list(Action))
+def test_every_event_text_fits_a_statustext(cause, action):
+    actions = {c: action for c in Cause}
+    v = Vehicle(dataclasses.replace(P, actions=actions))
+    v.run_until(1.0)
+    _break(v, cause)
+    v.run_until(10.0)
+    _repair(v, cause)
+    v.run_until(20.0)
+    assert len(v.events) == 2 and all(len(text) <= 50 for _, text, _ in v.events)
+
+
+def test_inclusion_groups_any_group_suffices_and_all_zones_of_a_group_count():
+    square = PolygonZone(np.array([[0, 0], [0, 100], [100, 100], [100, 0]], dtype=float), group=0)
+    far = CircleZone(300.0, 0.0, 50.0, group=1)
+    two_groups = Geofence((square, far))
+    assert two_groups.signed_clearance_m(np.array([300.0, 10.0])) == pytest.approx(40.0)  # in group 1: 50 - 10
+    assert two_groups.signed_clearance_m(np.array([200.0, 0.0])) == pytest.approx(-50.0)  # best: 50 - 100
+    one_group = Geofence((square, CircleZone(50.0, 50.0, 30.0)))
+    assert one_group.signed_clearance_m(np.array([50.0, 50.0])) == pytest.approx(30.0)  # min(50, 30)
+    assert one_group.signed_clearance_m(np.array([10.0, 10.0])) == pytest.approx(30.0 - math.hypot(40.0, 40.0))
+
+
+@pytest.mark.parametrize("diag, failed", [
+    ({}, False),  # the LOS heading controller has no fault estimate
+    ({"lpv_eff_thrust": 1.0, "lpv_eff_rudder": 0.1}, False),  # at the threshold: not below it
+    ({"lpv_eff_thrust": 1.0, "lpv_eff_rudder": 0.09}, True),
+    ({"lpv_eff_thrust": 0.0, "lpv_eff_rudder": 1.0}, True),  # thruster outage
+    ({"lpv_eff_thrust": math.nan, "lpv_eff_rudder": 1.0}, False),
+    ({"f_hat_nm": 900.0}, False),  # 90 % of the 1000 N m authority: not beyond it
+    ({"f_hat_nm": -901.0}, True),
+    ({"f_hat_nm": math.nan}, False),
+])
+def test_unrecoverable_actuator_fault_from_the_controller_estimates(diag, failed):
+    p = FailsafeParams(actuator_min_effectiveness=0.1, actuator_max_fault_fraction=0.9)
+    assert actuator_fault_unrecoverable(diag, 1000.0, p) is failed
+
+
+def test_the_sitl_battery_drains_linearly_with_armed_time_only():
+    from types import SimpleNamespace
+
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.mission import Home
+    from uvpilot.sitl.mavlink_peer import SitlPeer
+
+    sent: list = []
+    mav = SimpleNamespace(srcSystem=1, srcComponent=1, send=sent.append)
+    vehicle = SimpleNamespace(dt_s=0.02, t_s=0.0, faults=[], step=lambda cmd: None)
+    peer = SitlPeer(SimpleNamespace(mav=mav), vehicle, Home(31.3, 121.4, 0.0), lockstep=True,  # type: ignore[arg-type]
+                    battery_endurance_s=10.0)
+    assert peer.battery_remaining_pct() == 100
+    peer.armed = True
+    for _ in range(100):  # 100 steps of 0.02 s armed: 2 s of 10 s -> 80 %
+        peer._advance(peer.demand)
+    peer.armed = False
+    for _ in range(100):  # disarmed: no drain
+        peer._advance(peer.demand)
+    assert peer.battery_remaining_pct() == 80
+    peer._send_stream(mavlink2.MAVLINK_MSG_ID_SYS_STATUS, SimpleNamespace(t_s=4.0))  # type: ignore[arg-type]
+    assert sent[-1].get_type() == "SYS_STATUS" and sent[-1].battery_remaining == 80
+
+
+# ---------------------------------------------------------------- how the daemon applies a decision
+
+
+def _daemon(actions: str = ""):  # type: ignore[no-untyped-def]
+    from uvpilot.config import load_vessel, parse_config
+    from uvpilot.models.signals import NavState
+    from uvpilot.service.daemon import Daemon
+
+    cfg = parse_config(f"""\
+vehicle: usv
+vessel: thesis-3.1
+autopilot: {{url: "udpin:127.0.0.1:14550"}}
+gcs: {{url: "udpin:127.0.0.1:14560"}}
+speed_mps: 1.5
+failsafe: {{actions: {{{actions}}}}}
+""", "c.yaml")
+    d = Daemon(cfg, load_vessel("thesis-3.1"))
+    d._ap_seen, d.ap_lost, d.ap.armed = True, False, True
+    d.ap.nav = NavState(10.0, 30.0, 40.0, 0, 1.0, 0, 0, 0, 0, 0.3, 0, 0, 0)
+    d._home_ne = (1.0, 2.0)
+    return d
+
+
+def _flying(d):  # type: ignore[no-untyped-def]
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.guidance.route import Route
+    from uvpilot.service.modes import Mode
+
+    from uvpilot.mavlink.mission_item import MissionItem
+
+    d.missions.seed([MissionItem(0, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0,
+                                 math.nan, 1_000_000, 1_000_000, 0.0)])  # (100 m, 100 m)
+    d.gnc.start(Route.simple(np.array([[100.0, 100.0]]), 1.5), d.ap.nav)
+    d.mode, d.mission_state = Mode.AUTO, mavlink2.MISSION_STATE_ACTIVE
+    return d
+
+
+def _decide(action: Action, *causes: Cause) -> FailsafeDecision:
+    return FailsafeDecision(action, frozenset(causes), ())
+
+
+def test_daemon_stop_thrust_from_the_link_resumes_the_mission_when_it_clears():
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.service.modes import Mode
+
+    d = _flying(_daemon())
+    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.AUTOPILOT_LOST, Cause.NAV_STALE))
+    assert d.ap_lost and not d._flying() and d._system_status() == mavlink2.MAV_STATE_CRITICAL
+    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.NAV_STALE))  # link back, nav not yet
+    assert not d.ap_lost and not d._flying()
+    d._apply_failsafe(_decide(Action.CONTINUE))
+    assert d.mode == Mode.AUTO and d._flying()
+
+
+def test_daemon_stop_thrust_from_any_other_cause_holds_when_it_clears():
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.service.modes import Mode
+
+    d = _flying(_daemon("geofence: stop-thrust"))
+    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.GEOFENCE))
+    assert d.mode == Mode.AUTO and not d._flying()
+    assert d._start_mission(None) == mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
+    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.GEOFENCE, Cause.NAV_STALE))
+    d._apply_failsafe(_decide(Action.CONTINUE))
+    assert d.mode == Mode.HOLD and d.mission_state == mavlink2.MISSION_STATE_PAUSED and not d.gnc.active
+
+
+def test_daemon_hold_and_return_and_what_heartbeat_says():
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.service.modes import Mode
+
+    d = _flying(_daemon())
+    d._apply_failsafe(_decide(Action.HOLD, Cause.ACTUATOR_FAULT))
+    assert d.mode == Mode.HOLD and d._system_status() == mavlink2.MAV_STATE_EMERGENCY
+    d._apply_failsafe(_decide(Action.CONTINUE))
+    assert d.mode == Mode.HOLD and d._system_status() == mavlink2.MAV_STATE_ACTIVE  # no automatic resume
+    d = _flying(_daemon())
+    d._apply_failsafe(_decide(Action.RETURN, Cause.BATTERY_LOW))
+    assert d.mode == Mode.RTL and d._system_status() == mavlink2.MAV_STATE_CRITICAL
+    assert d.gnc.route is not None and d.gnc.route.waypoints_ne.tolist() == [[1.0, 2.0]]  # one leg, to home
+    d._apply_failsafe(_decide(Action.HOLD, Cause.BATTERY_LOW, Cause.GEOFENCE))  # more severe: hold
+    assert d.mode == Mode.HOLD
+    d.ap.armed = False
+    d._apply_failsafe(_decide(Action.RETURN, Cause.BATTERY_LOW))
+    assert d.mode == Mode.HOLD and d._return_to_launch("test") == mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
+
+
+def test_daemon_fence_clearance_uses_the_uploaded_fence_over_the_configured_one_and_keeps_it_without_nav():
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.mavlink.fence_items import circle_item
+
+    local = mavlink2.MAV_FRAME_LOCAL_NED
+    d = _daemon()
+    assert d._fence_clearance_m() == math.inf  # no fence at all
+    d.cfg = dataclasses.replace(d.cfg, fence_items=(circle_item((0.0, 0.0), 60.0, inclusion=True, frame=local, seq=0),))
+    assert d._fence_clearance_m() == pytest.approx(10.0)  # at (30, 40): 60 - 50
+    d.missions.seed_fence([circle_item((30.0, 0.0), 45.0, inclusion=True, frame=local, seq=0)])
+    assert d._fence_clearance_m() == pytest.approx(5.0)  # the uploaded one: 45 - 40
+    d.ap.forget_frames()  # link lost: no position
+    assert d._fence_clearance_m() == pytest.approx(5.0)
+    d.missions.seed_fence([])
+    d.ap.nav = None
+    assert d._fence_clearance_m() == pytest.approx(5.0)  # configured fence back, still no position

@@ -296,8 +296,8 @@ def test_messages_for_another_target_are_ignored(target: tuple[int, int], answer
     assert server.items == tuple(mission(2))
 
 
-@pytest.mark.parametrize("mission_type", [mavlink2.MAV_MISSION_TYPE_FENCE, mavlink2.MAV_MISSION_TYPE_RALLY])
-def test_fence_and_rally_are_unsupported(mission_type: int) -> None:
+@pytest.mark.parametrize("mission_type", [mavlink2.MAV_MISSION_TYPE_RALLY, 7])
+def test_rally_and_unknown_types_are_unsupported(mission_type: int) -> None:  # FENCE: tests/test_fence_protocol.py
     server = MissionServer(*VEHICLE, accept_all)
     for m in (mavlink2.MAVLink_mission_count_message(1, 1, 3, mission_type),
               mavlink2.MAVLink_mission_request_list_message(1, 1, mission_type),

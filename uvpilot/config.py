@@ -15,6 +15,35 @@
     control: {...}
     log: {dir: logs}             # optional; absent or null: no logs
     state: {dir: state}          # optional
+    failsafe: {...}              # optional, see below
+
+``failsafe`` (every key optional; the defaults are :class:`FailsafeParams`'s)::
+
+    failsafe:
+      gcs_timeout_s: 5           # no ground-station HEARTBEAT for this long: gcs_lost
+                                 # (default: gcs.heartbeat_timeout_s when written, else 5)
+      autopilot_timeout_s: 3     # default: autopilot.heartbeat_timeout_s
+      nav_stale_s: 0.5           # no navigation frame for this long: nav_stale
+      clear_after_s: 2           # a cause clears after this long without its condition
+      battery_low_fraction: 0.2  # battery_low below this, cleared at or above the next
+      battery_clear_fraction: 0.25
+      actuator_min_effectiveness: 0.1   # see uvpilot.service.failsafe.actuator_fault_unrecoverable
+      actuator_max_fault_fraction: 0.9
+      actions: {gcs_lost: continue, autopilot_lost: stop-thrust, nav_stale: stop-thrust,
+                geofence: hold, battery_low: return, actuator_fault: hold}
+      fence:
+        margin_m: 2              # breach when closer than this to leaving the fence
+        clear_m: 1               # cleared only beyond margin_m + clear_m
+        zones:                   # inclusion/exclusion polygons and circles
+          - {type: inclusion, frame: global, polygon: [[31.300, 121.400], [31.302, 121.400], [31.302, 121.403]]}
+          - {type: exclusion, frame: local, center: [40, 25], radius_m: 8}
+
+Actions are ``continue``, ``return``, ``hold`` and ``stop-thrust``. A zone's points are
+``[lat_deg, lon_deg]`` in ``frame: global`` and ``[north_m, east_m]`` (about the
+autopilot's origin) in ``frame: local``; an inclusion zone may name an inclusion
+``group`` (an integer >= 0, as MAVLink's FENCE param2). The configured zones become
+FENCE mission items (:attr:`ServiceConfig.fence_items`); a fence uploaded over MAVLink
+replaces them while it is stored, and clearing it brings them back.
 
 Link URLs are pymavlink connection strings: ``udpin:``, ``udpout:``, ``udp:``,
 ``tcp:`` or ``tcpin:`` followed by ``host:port``, or a serial device path
@@ -43,13 +72,18 @@ from pathlib import Path
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.mavlink.fence_items import check_fence, circle_item, polygon_items
+from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.models.vessel import ActuatorParams, PropulsionParams, SteeringParams, VesselParams
+from uvpilot.service.failsafe import Action, Cause, FailsafeParams
 from uvpilot.param_sections import read_control, read_guidance, read_vehicle
-from uvpilot.yaml_source import Section, load_yaml
+from uvpilot.yaml_source import Item, Section, load_yaml
 
 __all__ = [
     "REPO_ROOT", "VESSEL_DIR", "LINK_SCHEMES",
-    "LinkConfig", "ServiceConfig", "load_config", "parse_config",
+    "LinkConfig", "ServiceConfig", "load_config", "parse_config", "ACTION_NAMES", "CAUSE_KEYS",
     "available_vessels", "resolve_vessel", "load_vessel", "check_link_url",
 ]
 
@@ -59,7 +93,7 @@ VESSEL_DIR = REPO_ROOT / "config" / "vessels"
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
 
 _TOP_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
-             "speed_mps", "path", "guidance", "control", "log", "state")
+             "speed_mps", "path", "guidance", "control", "log", "state", "failsafe")
 _VESSEL_KEYS = ("name", "length_m", "m11", "m22", "m33", "d11", "d22", "d33", "steering", "propulsion")
 _LAG_KEYS = ("a_per_s", "b_per_s")
 _STEERING_KEYS = {
@@ -68,6 +102,20 @@ _STEERING_KEYS = {
 }
 _PROPULSION_KEYS = ("max_n", "min_n", "rate_limit_n_s") + _LAG_KEYS
 _SERIAL_RE = re.compile(r"^(?:/[^\s,]+|COM[0-9]+)$", re.IGNORECASE)
+
+#: YAML name of each failsafe action
+ACTION_NAMES = {"continue": Action.CONTINUE, "return": Action.RETURN, "hold": Action.HOLD,
+                "stop-thrust": Action.STOP_THRUST}
+#: YAML key of each failsafe cause under ``failsafe.actions``
+CAUSE_KEYS = {c.name.lower(): c for c in Cause}
+_FAILSAFE_NUMBERS: dict[str, dict[str, float]] = {
+    "gcs_timeout_s": {"gt": 0}, "autopilot_timeout_s": {"gt": 0}, "nav_stale_s": {"gt": 0},
+    "clear_after_s": {"gt": 0}, "battery_low_fraction": {"ge": 0, "le": 1},
+    "battery_clear_fraction": {"ge": 0, "le": 1}, "actuator_min_effectiveness": {"ge": 0, "lt": 1},
+    "actuator_max_fault_fraction": {"gt": 0},
+}
+_FAILSAFE_KEYS = tuple(_FAILSAFE_NUMBERS) + ("actions", "fence")
+_ZONE_KEYS = ("type", "frame", "polygon", "center", "radius_m", "group")
 
 
 # ---------------------------------------------------------------- vessels
@@ -217,6 +265,8 @@ class ServiceConfig:
     default_speed_mps: float
     log_dir: str | None
     state_dir: str | None
+    failsafe: FailsafeParams = FailsafeParams()
+    fence_items: tuple[MissionItem, ...] = ()
 
     def with_overrides(
         self,
@@ -258,6 +308,74 @@ def _read_dir(root: Section, key: str) -> str | None:
     return sec.string("dir")
 
 
+def _read_point(it: Item, global_frame: bool) -> tuple[float, float]:
+    values = list(it.items())
+    if len(values) != 2:
+        it.fail(f"expected a pair [{'lat_deg, lon_deg' if global_frame else 'north_m, east_m'}], "
+                f"got {len(values)} values")
+    if global_frame:
+        return values[0].number(ge=-90, le=90), values[1].number(ge=-180, le=180)
+    return values[0].number(), values[1].number()
+
+
+def _read_zones(fence: Section) -> tuple[MissionItem, ...]:
+    zones = fence.optional("zones")
+    if zones is None:
+        return ()
+    items: list[MissionItem] = []
+    for zit in zones.items():
+        z = zit.section(_ZONE_KEYS)
+        inclusion = z.choice("type", ("inclusion", "exclusion")) == "inclusion"
+        frame_name = z.choice("frame", ("global", "local"))
+        frame = mavlink2.MAV_FRAME_GLOBAL_INT if frame_name == "global" else mavlink2.MAV_FRAME_LOCAL_NED
+        group = z.integer("group", 0, ge=0, le=255)
+        if group and not inclusion:
+            z.fail_key("group", "only an inclusion zone has a group")
+        if z.has("polygon") == z.has("center"):
+            z.fail("expected exactly one of 'polygon' (a list of points) or 'center' with 'radius_m'")
+        if z.has("polygon"):
+            if z.has("radius_m"):
+                z.fail_key("radius_m", "a polygon has no radius")
+            pts = [_read_point(p, frame_name == "global") for p in z.item("polygon").items()]
+            if len(pts) < 3:
+                z.fail_key("polygon", f"a fence polygon needs at least 3 points, got {len(pts)}")
+            items += polygon_items(pts, inclusion=inclusion, frame=frame, first_seq=len(items), group=group)
+        else:
+            centre = _read_point(z.item("center"), frame_name == "global")
+            radius = z.number("radius_m", gt=0)
+            items.append(circle_item(centre, radius, inclusion=inclusion, frame=frame, seq=len(items), group=group))
+    result, why = check_fence(items)
+    if result != mavlink2.MAV_MISSION_ACCEPTED:
+        fence.fail_key("zones", f"the zones do not make a valid fence: {why}")
+    return tuple(items)
+
+
+def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig) -> tuple[FailsafeParams,
+                                                                                  tuple[MissionItem, ...]]:
+    gcs_sec = root.value.get("gcs")
+    gcs_timeout = gcs.heartbeat_timeout_s if "heartbeat_timeout_s" in gcs_sec else FailsafeParams.gcs_timeout_s
+    defaults = FailsafeParams(autopilot_timeout_s=autopilot.heartbeat_timeout_s, gcs_timeout_s=gcs_timeout)
+    sec = root.section("failsafe", _FAILSAFE_KEYS)
+    if sec is None:
+        return defaults, ()
+    kw: dict[str, object] = {}
+    for key, bounds in _FAILSAFE_NUMBERS.items():
+        kw[key] = sec.number(key, getattr(defaults, key), **bounds)
+    actions = dict(defaults.actions)
+    act = sec.section("actions", tuple(CAUSE_KEYS))
+    if act is not None:
+        for key, cause in CAUSE_KEYS.items():
+            if act.has(key):
+                actions[cause] = ACTION_NAMES[act.choice(key, tuple(ACTION_NAMES))]
+    fence = sec.section("fence", ("margin_m", "clear_m", "zones"))
+    items: tuple[MissionItem, ...] = ()
+    if fence is not None:
+        kw["fence_margin_m"] = fence.number("margin_m", defaults.fence_margin_m, ge=0)
+        kw["fence_clear_m"] = fence.number("clear_m", defaults.fence_clear_m, ge=0)
+        items = _read_zones(fence)
+    return sec.build(FailsafeParams, actions=actions, **kw), items
+
+
 def parse_config(text: str, source: str) -> ServiceConfig:
     """Parse a service configuration from text (``source`` names it in errors)."""
     root = Section.root(load_yaml(text, source, error=ConfigError), source=source,
@@ -280,6 +398,7 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     lockstep = False if loop is None else loop.boolean("lockstep", False)
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
+    failsafe, fence_items = _read_failsafe(root, autopilot, gcs)
     return ServiceConfig(
         source=source,
         vehicle=vehicle,
@@ -295,6 +414,8 @@ def parse_config(text: str, source: str) -> ServiceConfig:
         default_speed_mps=speed,
         log_dir=_read_dir(root, "log"),
         state_dir=_read_dir(root, "state"),
+        failsafe=failsafe,
+        fence_items=fence_items,
     )
 
 

@@ -1,9 +1,13 @@
 """Geofence geometry in local NED: inclusion/exclusion polygons and circles, with a margin.
 
-A fence is breached when the vehicle is outside any inclusion zone or inside any
-exclusion zone. ``signed_clearance_m`` is how far the vehicle is from breaching (negative
-once it has), so a failsafe can trigger at ``clearance < margin`` and clear only when
-the clearance is back above ``margin + hysteresis``.
+A fence is breached when the vehicle is inside any exclusion zone, or outside every
+inclusion group; it is inside an inclusion group when it is inside all of that group's
+inclusion zones (the MAVLink FENCE rule: MAV_CMD_NAV_FENCE_*_INCLUSION param2). With one
+group (the default, 0) that is "outside any inclusion zone".
+
+``signed_clearance_m`` is how far the vehicle is from breaching (negative once it has),
+so a failsafe can trigger at ``clearance < margin`` and clear only when the clearance
+is back above ``margin + hysteresis``.
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ class PolygonZone:
 
     vertices_ne: np.ndarray
     inclusion: bool = True
+    group: int = 0
 
     def __post_init__(self) -> None:
         v = np.array(self.vertices_ne, dtype=float, ndmin=2)
@@ -65,6 +70,7 @@ class CircleZone:
     east_m: float
     radius_m: float
     inclusion: bool = True
+    group: int = 0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.north_m) and math.isfinite(self.east_m) and self.radius_m > 0):
@@ -80,5 +86,15 @@ class Geofence:
     zones: tuple[PolygonZone | CircleZone, ...] = ()
 
     def signed_clearance_m(self, p_ne: np.ndarray) -> float:
-        """Smallest clearance over all zones (+inf with no zones)."""
-        return min((z.clearance_m(p_ne) for z in self.zones), default=math.inf)
+        """How far from a breach (+inf with no zones; negative once breached).
+
+        min(exclusion clearances, max over inclusion groups of the group's min clearance):
+        inside a group means inside all its zones, and one group is enough.
+        """
+        excl = min((z.clearance_m(p_ne) for z in self.zones if not z.inclusion), default=math.inf)
+        groups: dict[int, float] = {}
+        for z in self.zones:
+            if z.inclusion:
+                groups[z.group] = min(groups.get(z.group, math.inf), z.clearance_m(p_ne))
+        incl = max(groups.values(), default=math.inf)
+        return min(excl, incl)

@@ -6,6 +6,11 @@ ground-station side. Neither touches a socket or a clock: messages go in
 through ``handle(msg, now_s, ...)``, timeouts are driven by ``poll(now_s)``,
 and both return the messages to send.
 
+Two mission types are served: the flight plan (MAV_MISSION_TYPE_MISSION) and the
+geofence (MAV_MISSION_TYPE_FENCE, items checked by :mod:`uvpilot.mavlink.fence_items`),
+stored apart, each with its own revision; rally points and any other type are answered
+with MAV_MISSION_UNSUPPORTED. MISSION_CLEAR_ALL with MAV_MISSION_TYPE_ALL clears both.
+
 The recommended protocol values are the defaults: 1500 ms for a response,
 250 ms for a mission item, 5 retries.
 
@@ -22,6 +27,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.mavlink.fence_items import check_fence, check_fence_item
 from uvpilot.mavlink.mission_item import ItemEncodingError, MissionItem
 
 __all__ = [
@@ -36,6 +42,9 @@ Msg = mavlink2.MAVLink_message
 _ACCEPTED = mavlink2.MAV_MISSION_ACCEPTED
 _CANCELLED = mavlink2.MAV_MISSION_OPERATION_CANCELLED
 _MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+_FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
+_ALL = mavlink2.MAV_MISSION_TYPE_ALL
+_SERVED = (_MISSION, _FENCE)
 
 
 @dataclass(frozen=True)
@@ -75,7 +84,8 @@ class MissionEvent:
 
     ``kind`` is one of ``"uploaded"``, ``"cleared"``, ``"seeded"``,
     ``"current"`` (current item changed) or ``"upload_failed"`` (the previous
-    mission was kept; ``result`` says why).
+    mission was kept; ``result`` says why). ``mission_type`` says which store it is
+    about (MISSION or FENCE); ``revision`` is that store's.
     """
 
     kind: str
@@ -83,6 +93,7 @@ class MissionEvent:
     revision: int
     result: int = _ACCEPTED
     peer: tuple[int, int] = (0, 0)
+    mission_type: int = _MISSION
 
 
 def _addressed_to(msg: Msg, system_id: int, component_id: int) -> bool:
@@ -100,6 +111,7 @@ class _Upload:
     deadline_s: float = 0.0
     tries: int = 0
     float_requests: bool = False  # the uploader speaks the deprecated MISSION_REQUEST/MISSION_ITEM
+    mission_type: int = _MISSION
 
     @property
     def next_seq(self) -> int:
@@ -121,7 +133,7 @@ class _LastAck:
 
 
 class MissionServer:
-    """Vehicle side of the mission protocol (flight-plan missions only).
+    """Vehicle side of the mission protocol: the flight plan and the geofence.
 
     Parameters
     ----------
@@ -144,6 +156,10 @@ class MissionServer:
     A new mission replaces the stored one only when its last item has been
     accepted; cancelled, timed-out or rejected uploads leave the stored mission
     untouched. ``revision`` counts accepted changes (upload, clear, seed).
+    The same holds for the fence (``fence_items``, ``fence_revision``): each fence
+    item is checked on arrival and the whole fence once its last item is in
+    (:func:`uvpilot.mavlink.fence_items.check_fence`); one upload of either type
+    runs at a time.
     """
 
     def __init__(
@@ -164,8 +180,10 @@ class MissionServer:
         self._items: tuple[MissionItem, ...] = ()
         self._current_seq = 0
         self._revision = 0
+        self._fence: tuple[MissionItem, ...] = ()
+        self._fence_revision = 0
         self._upload: _Upload | None = None
-        self._downloads: dict[tuple[int, int], _Download] = {}
+        self._downloads: dict[tuple[tuple[int, int], int], _Download] = {}
         self._last_ack: _LastAck | None = None
         self._events: list[MissionEvent] = []
         self.accepted_uploads = 0
@@ -186,6 +204,16 @@ class MissionServer:
     def revision(self) -> int:
         """Increments on every accepted change of the stored mission."""
         return self._revision
+
+    @property
+    def fence_items(self) -> tuple[MissionItem, ...]:
+        """The stored geofence (MAV_MISSION_TYPE_FENCE items), as uploaded."""
+        return self._fence
+
+    @property
+    def fence_revision(self) -> int:
+        """Increments on every accepted change of the stored fence."""
+        return self._fence_revision
 
     @property
     def upload_in_progress(self) -> bool:
@@ -216,6 +244,23 @@ class MissionServer:
         if items and not 0 <= current_seq < len(items) or (not items and current_seq != 0):
             raise ValueError(f"current_seq {current_seq} out of range for {len(items)} items")
         self._install(items, current_seq, "seeded", now_s, (0, 0))
+
+    def seed_fence(self, items: Sequence[MissionItem], now_s: float = 0.0) -> None:
+        """Install a stored fence without the protocol (e.g. read back from disk).
+
+        Raises
+        ------
+        ValueError
+            If the items are not numbered 0..N-1, are not FENCE items, or fail the fence check.
+        """
+        items = tuple(items)
+        for i, item in enumerate(items):
+            if item.seq != i or item.mission_type != _FENCE:
+                raise ValueError(f"fence item {i}: seq {item.seq}, mission_type {item.mission_type}")
+        result, why = check_fence(items)
+        if result != _ACCEPTED:
+            raise ValueError(f"invalid fence ({result}): {why}")
+        self._install(items, 0, "seeded", now_s, (0, 0), _FENCE)
 
     def set_current(self, seq: int, now_s: float = 0.0) -> bool:
         """Make item ``seq`` current; False (and nothing changes) if out of range."""
@@ -265,52 +310,65 @@ class MissionServer:
     def _ack(self, peer: tuple[int, int], result: int, mission_type: int = _MISSION) -> Msg:
         return mavlink2.MAVLink_mission_ack_message(peer[0], peer[1], result, mission_type)
 
+    def _stored(self, mission_type: int) -> tuple[MissionItem, ...]:
+        return self._fence if mission_type == _FENCE else self._items
+
+    def _rev(self, mission_type: int) -> int:
+        return self._fence_revision if mission_type == _FENCE else self._revision
+
     def _install(self, items: tuple[MissionItem, ...], current_seq: int, kind: str,
-                 now_s: float, peer: tuple[int, int]) -> None:
-        self._items = items
-        self._current_seq = current_seq
-        self._revision += 1
-        self._events.append(MissionEvent(kind, now_s, self._revision, _ACCEPTED, peer))
+                 now_s: float, peer: tuple[int, int], mission_type: int = _MISSION) -> None:
+        if mission_type == _FENCE:
+            self._fence = items
+            self._fence_revision += 1
+        else:
+            self._items = items
+            self._current_seq = current_seq
+            self._revision += 1
+        self._events.append(MissionEvent(kind, now_s, self._rev(mission_type), _ACCEPTED, peer, mission_type))
 
     def _request(self, up: _Upload, now_s: float) -> Msg:
         up.tries += 1
         up.deadline_s = now_s + self.params.item_timeout_s
         cls = (mavlink2.MAVLink_mission_request_message if up.float_requests
                else mavlink2.MAVLink_mission_request_int_message)
-        return cls(up.peer[0], up.peer[1], up.next_seq, _MISSION)
+        return cls(up.peer[0], up.peer[1], up.next_seq, up.mission_type)
 
     def _abort_upload(self, result: int, now_s: float) -> list[Msg]:
         up = self._upload
         assert up is not None
         self._upload = None
-        self._events.append(MissionEvent("upload_failed", now_s, self._revision, result, up.peer))
-        return [self._ack(up.peer, result)]
+        self._events.append(MissionEvent("upload_failed", now_s, self._rev(up.mission_type), result, up.peer,
+                                         up.mission_type))
+        return [self._ack(up.peer, result, up.mission_type)]
 
-    def _unsupported_type(self, msg: Msg, peer: tuple[int, int]) -> list[Msg] | None:
+    def _unsupported_type(self, msg: Msg, peer: tuple[int, int], allowed: tuple[int, ...] = _SERVED
+                          ) -> list[Msg] | None:
         mission_type = int(getattr(msg, "mission_type", _MISSION))
-        if mission_type != _MISSION:
+        if mission_type not in allowed:
             return [self._ack(peer, mavlink2.MAV_MISSION_UNSUPPORTED, mission_type)]
         return None
 
     def _on_count(self, msg: Msg, now_s: float, peer: tuple[int, int]) -> list[Msg]:
         if (bad := self._unsupported_type(msg, peer)) is not None:
             return bad
+        mtype = int(getattr(msg, "mission_type", _MISSION))
         count = int(msg.count)
         up = self._upload
         if up is not None and up.peer != peer:
-            return [self._ack(peer, mavlink2.MAV_MISSION_DENIED)]  # busy with another GCS
-        if up is not None and up.count == count and up.next_seq == 0:
+            return [self._ack(peer, mavlink2.MAV_MISSION_DENIED, mtype)]  # busy with another GCS
+        if up is not None and up.count == count and up.next_seq == 0 and up.mission_type == mtype:
             return [self._request(up, now_s)]  # the GCS resent MISSION_COUNT: our request was lost
         self._upload = None
         if count > self.params.max_items:
-            self._events.append(MissionEvent("upload_failed", now_s, self._revision,
-                                             mavlink2.MAV_MISSION_NO_SPACE, peer))
-            return [self._ack(peer, mavlink2.MAV_MISSION_NO_SPACE)]
+            self._events.append(MissionEvent("upload_failed", now_s, self._rev(mtype),
+                                             mavlink2.MAV_MISSION_NO_SPACE, peer, mtype))
+            return [self._ack(peer, mavlink2.MAV_MISSION_NO_SPACE, mtype)]
         if count == 0:
-            self._install((), 0, "cleared", now_s, peer)  # an empty upload is a clear
-            return [self._ack(peer, _ACCEPTED)]
+            self._install((), 0, "cleared", now_s, peer, mtype)  # an empty upload is a clear
+            return [self._ack(peer, _ACCEPTED, mtype)]
         self._last_ack = None
-        self._upload = _Upload(peer=peer, count=count)
+        self._upload = _Upload(peer=peer, count=count, mission_type=mtype)
         return [self._request(self._upload, now_s)]
 
     def _on_item(self, msg: Msg, now_s: float, peer: tuple[int, int]) -> list[Msg]:
@@ -320,11 +378,11 @@ class MissionServer:
             if last is not None and last.peer == peer and int(msg.seq) == last.item.seq:
                 try:
                     if MissionItem.from_msg(msg) == last.item:
-                        return [self._ack(peer, last.result)]  # our final ACK was lost
+                        return [self._ack(peer, last.result, last.item.mission_type)]  # our final ACK was lost
                 except (ItemEncodingError, ValueError):
                     return []
             return []
-        if int(getattr(msg, "mission_type", _MISSION)) != _MISSION:
+        if int(getattr(msg, "mission_type", _MISSION)) != up.mission_type:
             return self._abort_upload(mavlink2.MAV_MISSION_UNSUPPORTED, now_s)
         seq = int(msg.seq)
         if seq < up.next_seq:
@@ -337,7 +395,8 @@ class MissionServer:
             return self._abort_upload(exc.result, now_s)
         except ValueError:
             return self._abort_upload(mavlink2.MAV_MISSION_INVALID, now_s)
-        result = int(self._accept_item(item))
+        fence = up.mission_type == _FENCE
+        result = int(check_fence_item(item) if fence else self._accept_item(item))
         if result != _ACCEPTED:
             return self._abort_upload(result, now_s)
         if msg.get_type() == "MISSION_ITEM":
@@ -346,18 +405,24 @@ class MissionServer:
         up.tries = 0
         if up.next_seq < up.count:
             return [self._request(up, now_s)]
+        if fence:
+            result, _why = check_fence(up.received)  # polygon runs can only be judged whole
+            if result != _ACCEPTED:
+                return self._abort_upload(result, now_s)
         self._upload = None
         self.accepted_uploads += 1
-        self._install(tuple(up.received), 0, "uploaded", now_s, peer)
+        self._install(tuple(up.received), 0, "uploaded", now_s, peer, up.mission_type)
         self._last_ack = _LastAck(peer, item, _ACCEPTED,
                                   now_s + self.params.timeout_s * (self.params.retries + 1))
-        return [self._ack(peer, _ACCEPTED)]
+        return [self._ack(peer, _ACCEPTED, up.mission_type)]
 
     def _on_request_list(self, msg: Msg, now_s: float, peer: tuple[int, int]) -> list[Msg]:
         if (bad := self._unsupported_type(msg, peer)) is not None:
             return bad
-        self._downloads[peer] = _Download(self._items, self._download_deadline(now_s))
-        return [mavlink2.MAVLink_mission_count_message(peer[0], peer[1], len(self._items), _MISSION)]
+        mtype = int(getattr(msg, "mission_type", _MISSION))
+        items = self._stored(mtype)
+        self._downloads[(peer, mtype)] = _Download(items, self._download_deadline(now_s))
+        return [mavlink2.MAVLink_mission_count_message(peer[0], peer[1], len(items), mtype)]
 
     def _download_deadline(self, now_s: float) -> float:
         return now_s + self.params.timeout_s * (self.params.retries + 1)
@@ -365,15 +430,16 @@ class MissionServer:
     def _on_request(self, msg: Msg, now_s: float, peer: tuple[int, int]) -> list[Msg]:
         if (bad := self._unsupported_type(msg, peer)) is not None:
             return bad
-        session = self._downloads.get(peer)
-        items = session.items if session is not None else self._items
+        mtype = int(getattr(msg, "mission_type", _MISSION))
+        session = self._downloads.get((peer, mtype))
+        items = session.items if session is not None else self._stored(mtype)
         if session is not None:
             session.deadline_s = self._download_deadline(now_s)
         seq = int(msg.seq)
         if not 0 <= seq < len(items):
-            return [self._ack(peer, mavlink2.MAV_MISSION_INVALID_SEQUENCE)]
+            return [self._ack(peer, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mtype)]
         item = items[seq]
-        current = 1 if seq == self._current_seq else 0
+        current = 1 if seq == self._current_seq and mtype == _MISSION else 0
         item = MissionItem(item.seq, item.frame, item.command, current, item.autocontinue, item.param1,
                            item.param2, item.param3, item.param4, item.x, item.y, item.z, item.mission_type)
         if msg.get_type() == "MISSION_REQUEST" and self._float_item_replies:
@@ -381,22 +447,26 @@ class MissionServer:
         return [item.to_msg(peer[0], peer[1])]
 
     def _on_ack(self, msg: Msg, now_s: float, peer: tuple[int, int]) -> list[Msg]:
-        if int(getattr(msg, "mission_type", _MISSION)) != _MISSION:
+        mtype = int(getattr(msg, "mission_type", _MISSION))
+        if mtype not in _SERVED:
             return []
-        self._downloads.pop(peer, None)  # the GCS's final ACK ends its download
+        self._downloads.pop((peer, mtype), None)  # the GCS's final ACK ends its download
         up = self._upload
-        if up is not None and up.peer == peer:
+        if up is not None and up.peer == peer and up.mission_type == mtype:
             self._upload = None  # the uploader cancelled or failed: keep the stored mission
-            self._events.append(MissionEvent("upload_failed", now_s, self._revision, int(msg.type), peer))
+            self._events.append(MissionEvent("upload_failed", now_s, self._rev(mtype), int(msg.type), peer, mtype))
         return []
 
     def _on_clear_all(self, msg: Msg, now_s: float, peer: tuple[int, int]) -> list[Msg]:
-        if (bad := self._unsupported_type(msg, peer)) is not None:
+        if (bad := self._unsupported_type(msg, peer, _SERVED + (_ALL,))) is not None:
             return bad
-        if self._upload is not None and self._upload.peer == peer:
+        mtype = int(getattr(msg, "mission_type", _MISSION))
+        up = self._upload
+        if up is not None and up.peer == peer and mtype in (_ALL, up.mission_type):
             self._upload = None
-        self._install((), 0, "cleared", now_s, peer)
-        return [self._ack(peer, _ACCEPTED)]
+        for t in (_SERVED if mtype == _ALL else (mtype,)):
+            self._install((), 0, "cleared", now_s, peer, t)
+        return [self._ack(peer, _ACCEPTED, mtype)]
 
     def _on_set_current(self, msg: Msg, now_s: float, peer: tuple[int, int]) -> list[Msg]:
         seq = int(msg.seq)
@@ -467,6 +537,7 @@ class MissionClient:
         self._received: list[MissionItem] = []
         self._deadline_s: float | None = None
         self._tries = 0
+        self.mission_type = _MISSION
 
     @property
     def next_deadline_s(self) -> float | None:
@@ -474,35 +545,36 @@ class MissionClient:
         return None if self.done else self._deadline_s
 
     # ------------------------------------------------------------- operations
-    def start_upload(self, items: Sequence[MissionItem], now_s: float) -> list[Msg]:
-        """Begin uploading ``items`` (numbered 0..N-1); returns MISSION_COUNT."""
+    def start_upload(self, items: Sequence[MissionItem], now_s: float, mission_type: int = _MISSION) -> list[Msg]:
+        """Begin uploading ``items`` (numbered 0..N-1) as ``mission_type``; returns MISSION_COUNT."""
         items = tuple(items)
         for i, item in enumerate(items):
             if item.seq != i:
                 raise ValueError(f"item {i} has seq {item.seq}; a mission is numbered 0..N-1")
-        self._begin("upload")
+        self._begin("upload", mission_type)
         self._upload_items = items
         self._requested = False
         return [self._send(mavlink2.MAVLink_mission_count_message(
-            self.target_system, self.target_component, len(items), _MISSION), now_s, self.params.timeout_s)]
+            self.target_system, self.target_component, len(items), mission_type), now_s, self.params.timeout_s)]
 
-    def start_download(self, now_s: float) -> list[Msg]:
-        """Begin downloading the vehicle's mission; returns MISSION_REQUEST_LIST."""
-        self._begin("download")
+    def start_download(self, now_s: float, mission_type: int = _MISSION) -> list[Msg]:
+        """Begin downloading the vehicle's mission of ``mission_type``; returns MISSION_REQUEST_LIST."""
+        self._begin("download", mission_type)
         self._count = None
         self._received = []
         return [self._send(mavlink2.MAVLink_mission_request_list_message(
-            self.target_system, self.target_component, _MISSION), now_s, self.params.timeout_s)]
+            self.target_system, self.target_component, mission_type), now_s, self.params.timeout_s)]
 
-    def start_clear(self, now_s: float) -> list[Msg]:
-        """Begin clearing the vehicle's mission; returns MISSION_CLEAR_ALL."""
-        self._begin("clear")
+    def start_clear(self, now_s: float, mission_type: int = _MISSION) -> list[Msg]:
+        """Begin clearing the vehicle's mission of ``mission_type`` (or ALL); returns MISSION_CLEAR_ALL."""
+        self._begin("clear", mission_type)
         return [self._send(mavlink2.MAVLink_mission_clear_all_message(
-            self.target_system, self.target_component, _MISSION), now_s, self.params.timeout_s)]
+            self.target_system, self.target_component, mission_type), now_s, self.params.timeout_s)]
 
-    def _begin(self, operation: str) -> None:
+    def _begin(self, operation: str, mission_type: int = _MISSION) -> None:
         if not self.done:
             raise RuntimeError(f"a mission {self.operation} is still in progress")
+        self.mission_type = mission_type
         self.operation = operation
         self.done = False
         self.result = None
@@ -520,12 +592,13 @@ class MissionClient:
         self._deadline_s = None
 
     def _ack(self, result: int) -> Msg:
-        return mavlink2.MAVLink_mission_ack_message(self.target_system, self.target_component, result, _MISSION)
+        return mavlink2.MAVLink_mission_ack_message(self.target_system, self.target_component, result,
+                                                    self.mission_type)
 
     def _request(self, seq: int, now_s: float) -> Msg:
         cls = (mavlink2.MAVLink_mission_request_int_message if self.use_int
                else mavlink2.MAVLink_mission_request_message)
-        return self._send(cls(self.target_system, self.target_component, seq, _MISSION),
+        return self._send(cls(self.target_system, self.target_component, seq, self.mission_type),
                           now_s, self.params.item_timeout_s)
 
     # --------------------------------------------------------------- protocol
@@ -542,7 +615,7 @@ class MissionClient:
             return []
         if not _addressed_to(msg, self.system_id, self.component_id):
             return []
-        if int(getattr(msg, "mission_type", _MISSION)) != _MISSION:
+        if int(getattr(msg, "mission_type", _MISSION)) != self.mission_type:
             return []
         mtype = msg.get_type()
         if mtype == "MISSION_ACK":

@@ -7,6 +7,12 @@ HEARTBEAT, position and attitude, the mission protocol, MISSION_CURRENT,
 MISSION_ITEM_REACHED, NAV_CONTROLLER_OUTPUT, STATUSTEXT, and the arm / mission
 start / hold commands.
 
+A failsafe state machine (:mod:`uvpilot.service.failsafe`) is stepped every 0.1 s once
+the autopilot has been heard: lost ground station, lost autopilot, stale navigation,
+geofence breach, low battery and an unrecoverable actuator fault each select a
+configured action (continue, return, hold, stop thrust); docs/mavlink.md "Failsafes"
+gives the rules.
+
 The GNC loop runs at ``rate_hz`` on the wall clock, or, with ``lockstep``, once per
 navigation frame the autopilot sends (the SITL then advances only when our demand
 for that frame has arrived). Every task is owned, named, cancelled on shutdown,
@@ -24,15 +30,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import ServiceConfig
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
+from uvpilot.guidance.geofence import Geofence
 from uvpilot.guidance.route import Route
 from uvpilot import __version__
 from uvpilot.geo import geodetic_from_ned
 from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
+from uvpilot.mavlink.fence_items import fence_from_items
 from uvpilot.mavlink.mission_items import accept_item, items_to_route
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.tlog import TlogWriter
@@ -41,6 +50,8 @@ from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
+from uvpilot.service.failsafe import (RESUMES_ON_CLEAR, Action, Cause, FailsafeDecision, FailsafeInputs,
+                                      FailsafeMonitor, actuator_fault_unrecoverable)
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.streams import StreamSchedule
 from uvpilot.service.modes import Mode
@@ -91,6 +102,17 @@ class Daemon:
         self.streams = StreamSchedule()
         self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
         self._home_ne = (0.0, 0.0)
+        self.failsafe = FailsafeMonitor(config.failsafe)
+        self.failsafe_action = Action.CONTINUE
+        self._fs_active: frozenset[Cause] = frozenset()
+        self._fs_stop = False  # a STOP_THRUST failsafe is in force: neutral demand in any mode
+        self._fs_stop_causes: set[Cause] = set()
+        self._last_gcs_heartbeat_s = -math.inf
+        self._last_nav_rx_s = -math.inf
+        self._battery_fraction = 1.0  # until the autopilot reports one: not monitored
+        self._fence: Geofence | None = None
+        self._fence_key: tuple[Any, ...] | None = None
+        self._fence_last_m = math.inf  # clearance at the last known position
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -140,6 +162,11 @@ class Daemon:
         except ValueError as exc:
             log.error("%s", exc)
             return "uvpilot: stored mission unreadable, none loaded"
+        if stored is not None and stored.fence:
+            try:
+                self.missions.seed_fence(stored.fence)
+            except ValueError as exc:
+                log.error("stored fence not loaded: %s", exc)
         if stored is None or not stored.items:
             return ""
         self.missions.seed(stored.items, stored.current_seq)
@@ -157,17 +184,17 @@ class Daemon:
         while True:
             await self._persist_wanted.wait()
             self._persist_wanted.clear()
-            snapshot = (self.missions.items, self.missions.current_seq)  # taken on the loop thread
+            snapshot = (self.missions.items, self.missions.current_seq, self.missions.fence_items)  # on the loop thread
             error = await asyncio.to_thread(self._save, *snapshot)
             if error:
                 self._statustext(mavlink2.MAV_SEVERITY_ERROR, "uvpilot: could not store the mission")
 
-    def _save(self, items: tuple[Any, ...], current_seq: int) -> str:
+    def _save(self, items: tuple[Any, ...], current_seq: int, fence: tuple[Any, ...] = ()) -> str:
         """Runs on a worker thread: touches only the store; returns an error text or ''."""
         if self.store is None:
             return ""
         try:
-            self.store.save(items, current_seq)
+            self.store.save(items, current_seq, fence)
         except OSError as exc:  # a full or read-only disk must not stop the vehicle
             log.error("could not store the mission: %s", exc)
             return str(exc)
@@ -194,7 +221,7 @@ class Daemon:
             t.cancel()
         await asyncio.gather(*self._tasks, return_exceptions=True)
         if self._persist_wanted.is_set():
-            self._save(self.missions.items, self.missions.current_seq)  # the last change reaches the disk
+            self._save(self.missions.items, self.missions.current_seq, self.missions.fence_items)  # last change
         for ep in (self.ap_ep, self.gcs_ep):
             if ep is not None:
                 log.info("%s link: %s", ep.name, ep.stats)
@@ -220,8 +247,10 @@ class Daemon:
                 if ev is not None:
                     ev.set()
             nav = self.ap.handle(msg, now)
+            self._note_autopilot(msg, now)
             if not self._ap_seen and self.ap.identity is not None:
                 self._ap_seen = True
+                self._last_nav_rx_s = max(self._last_nav_rx_s, now)  # nav_stale_s of grace for the first frame
                 self.ap_ep.send(self.ap.request_origin())
             if nav is not None and self.cfg.lockstep:
                 self._gnc_step(nav, self._period_s)
@@ -256,7 +285,8 @@ class Daemon:
             self.ap_ep.send(self.ap.demand(ActuatorCommand.neutral(), t))
 
     def _flying(self) -> bool:
-        return self.mode == Mode.AUTO and self.ap.armed and not self.ap_lost and self.gnc.active
+        return (self.mode in (Mode.AUTO, Mode.RTL) and self.ap.armed and not self.ap_lost and not self._fs_stop
+                and self.gnc.active)
 
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
         assert self.ap_ep is not None
@@ -268,7 +298,10 @@ class Daemon:
         self.stats.gnc_steps += 1
         self._last_out = out
         g = out.guidance
-        if g is not None and self._route is not None:
+        if g is not None and self.mode == Mode.RTL:
+            if g.finished:
+                self._rtl_arrived()
+        elif g is not None and self._route is not None:
             for idx in g.reached:
                 self._send_gcs(mavlink2.MAVLink_mission_item_reached_message(self._route.mission_seq[idx]))
             if g.finished:
@@ -298,23 +331,162 @@ class Daemon:
         }
 
     async def _monitor(self) -> None:
-        timeout = self.cfg.autopilot.heartbeat_timeout_s
         while True:
             await asyncio.sleep(0.1)
             now = time.monotonic()
-            alive = self.ap.link_alive(now, timeout)
-            if alive and self.ap_lost:
-                self.ap_lost = False
-                if self._ap_seen and self.stats.autopilot_losses:
-                    self.gnc.resume_controllers()
-                    self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: autopilot link regained")
-            elif not alive and not self.ap_lost:
-                self.ap_lost = True
-                self.stats.autopilot_losses += 1
-                self.ap.forget_frames()
-                self._statustext(mavlink2.MAV_SEVERITY_CRITICAL,
-                                 f"uvpilot: autopilot link lost > {timeout:g} s, thrust stopped")
+            if self._ap_seen:  # before the first autopilot HEARTBEAT the daemon is booting: nothing to guard
+                self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now)))
             self._poll_missions(now)
+
+    # ------------------------------------------------------------ failsafes
+    def _note_autopilot(self, msg: Any, now: float) -> None:
+        """Failsafe inputs from the autopilot: when navigation frames arrive, and the battery."""
+        ident = self.ap.identity
+        if ident is None or msg.get_srcSystem() != ident.system_id:
+            return
+        mtype = msg.get_type()
+        if mtype in ("LOCAL_POSITION_NED", "ATTITUDE") and self.ap.nav is not None:
+            self._last_nav_rx_s = now  # a re-sent lockstep frame counts: the solution is current
+        elif mtype in ("SYS_STATUS", "BATTERY_STATUS") and msg.battery_remaining >= 0:  # -1: not reported
+            self._battery_fraction = min(1.0, msg.battery_remaining / 100.0)
+
+    def _failsafe_inputs(self, now: float) -> FailsafeInputs:
+        return FailsafeInputs(
+            t_s=now, last_gcs_heartbeat_s=self._last_gcs_heartbeat_s,
+            last_autopilot_heartbeat_s=self.ap.last_heartbeat_s, last_nav_s=self._last_nav_rx_s,
+            battery_fraction=self._battery_fraction, fence_clearance_m=self._fence_clearance_m(),
+            actuator_fault_unrecoverable=self._actuator_failed(), gcs_required=True)
+
+    def _fence_clearance_m(self) -> float:
+        """Signed distance to the fence in force (uploaded, else configured); +inf without one.
+
+        Without a position (link loss) the last known clearance stands, so a breach is
+        neither raised nor cleared on no evidence; NAV_STALE guards that case.
+        """
+        items = self.missions.fence_items or self.cfg.fence_items
+        nav = self.ap.nav
+        if not items:
+            self._fence_last_m = math.inf
+            return math.inf
+        if nav is None:
+            return self._fence_last_m
+        lat, lon = self.ap.origin_lat_deg, self.ap.origin_lon_deg
+        origin = (lat, lon) if lat is not None and lon is not None else None
+        key = (self.missions.fence_revision, bool(self.missions.fence_items), origin)
+        if key != self._fence_key:
+            self._fence_key = key
+            try:
+                self._fence = fence_from_items(items, origin)
+            except ValueError:
+                self._fence = None  # a global fence before the origin is known
+        if self._fence is None:
+            return math.nan if self.ap.armed else math.inf  # unverifiable: unsafe only when it can move
+        self._fence_last_m = self._fence.signed_clearance_m((nav.north_m, nav.east_m))
+        return self._fence_last_m
+
+    def _actuator_failed(self) -> bool:
+        """The last controller estimate says an actuator is beyond compensation (see failsafe.py)."""
+        if self._last_out is None:
+            return False
+        st = self.vessel.steering
+        return actuator_fault_unrecoverable(self._last_out.diag, st.moment_per_unit * st.actuator.limit,
+                                            self.cfg.failsafe)
+
+    def _apply_failsafe(self, d: FailsafeDecision) -> None:
+        """Report every raised / cleared cause, then act on the selected action when it changes."""
+        actions = self.cfg.failsafe.actions
+        for text, cause, raised in d.events:
+            if not raised:
+                sev = mavlink2.MAV_SEVERITY_NOTICE
+            elif actions[cause] == Action.CONTINUE:
+                sev = mavlink2.MAV_SEVERITY_WARNING
+            else:
+                sev = mavlink2.MAV_SEVERITY_CRITICAL
+            self._statustext(sev, text)
+            if cause == Cause.AUTOPILOT_LOST and raised:
+                self.stats.autopilot_losses += 1
+                self.ap.forget_frames()  # frames from before the loss are not trusted
+            elif cause == Cause.AUTOPILOT_LOST:
+                self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: autopilot link regained")
+        self.ap_lost = Cause.AUTOPILOT_LOST in d.active
+        self._fs_active = d.active
+        prev, act = self.failsafe_action, d.action
+        self.failsafe_action = act
+        if act == Action.STOP_THRUST:
+            self._fs_stop = True
+            self._fs_stop_causes |= {c for c in d.active if actions[c] == Action.STOP_THRUST}
+        elif self._fs_stop:
+            self._release_stop()
+        if act == prev:
+            return
+        reason = ", ".join(sorted(c.value for c in d.active if actions[c] == act))
+        if act == Action.HOLD:
+            self._failsafe_hold(reason)
+        elif act == Action.RETURN:
+            self._return_to_launch(reason)
+
+    def _release_stop(self) -> None:
+        """A STOP_THRUST ended: resume after a data-path gap, otherwise hold."""
+        causes, self._fs_stop_causes = self._fs_stop_causes, set()
+        self._fs_stop = False
+        if causes <= RESUMES_ON_CLEAR:
+            if self.mode in (Mode.AUTO, Mode.RTL):
+                self.gnc.resume_controllers()  # no stale derivative kick after the gap
+        else:
+            self._failsafe_hold(", ".join(sorted(c.value for c in causes)))
+
+    def _failsafe_hold(self, reason: str) -> None:
+        if self.mode not in (Mode.AUTO, Mode.RTL):
+            return
+        if self.mode == Mode.AUTO:
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+        self.mode = Mode.HOLD
+        self.gnc.stop()
+        self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: holding: {reason}"[:50])
+        self._send_mission_current()
+
+    def _return_to_launch(self, reason: str) -> int:
+        """Fly one leg from the present position to home (where armed), then hold; a MAV_RESULT."""
+        nav = self.ap.nav
+        if not self.ap.armed or self.ap_lost or self._fs_stop or nav is None:
+            self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: cannot return: {reason}"[:50])
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
+        route = Route(np.array([self._home_ne]), (self.cfg.default_speed_mps,), (None,), (0,))
+        if self.mode == Mode.AUTO:
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+        self.gnc.start(route, nav)
+        self.mode = Mode.RTL
+        self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: returning to launch: {reason}"[:50])
+        self._send_mission_current()
+        if self.cfg.lockstep:
+            self._gnc_step(nav, self._period_s)
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def _rtl_arrived(self) -> None:
+        self.mode = Mode.HOLD
+        self.gnc.stop()
+        self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: returned to launch, holding")
+
+    def _on_fence_changed(self) -> None:
+        n = len(self.missions.fence_items)
+        if n:
+            text = f"uvpilot: fence uploaded, {n} items"
+        elif self.cfg.fence_items:
+            text = "uvpilot: fence cleared, configured fence in force"
+        else:
+            text = "uvpilot: fence cleared"
+        self._statustext(mavlink2.MAV_SEVERITY_INFO, text)
+
+    def _system_status(self) -> int:
+        """HEARTBEAT system_status: EMERGENCY with an actuator failure acted on, CRITICAL in a failsafe."""
+        if self.ap_lost:
+            return mavlink2.MAV_STATE_CRITICAL if self._ap_seen else mavlink2.MAV_STATE_BOOT
+        if self.failsafe_action != Action.CONTINUE:
+            acting = self.cfg.failsafe.actions.get(Cause.ACTUATOR_FAULT) != Action.CONTINUE
+            if Cause.ACTUATOR_FAULT in self._fs_active and acting:
+                return mavlink2.MAV_STATE_EMERGENCY  # it has lost control over part of the vehicle
+            return mavlink2.MAV_STATE_CRITICAL
+        return mavlink2.MAV_STATE_ACTIVE if self.ap.armed else mavlink2.MAV_STATE_STANDBY
 
     def _poll_missions(self, now: float) -> None:
         for m in self.missions.poll(now):
@@ -400,14 +572,11 @@ class Daemon:
 
     def _send_heartbeat(self) -> None:
         base = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink2.MAV_MODE_FLAG_GUIDED_ENABLED
-        if self.mode == Mode.AUTO:
+        if self.mode in (Mode.AUTO, Mode.RTL):
             base |= mavlink2.MAV_MODE_FLAG_AUTO_ENABLED
         if self.ap.armed:
             base |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
-        if self.ap_lost:
-            state = mavlink2.MAV_STATE_CRITICAL if self._ap_seen else mavlink2.MAV_STATE_BOOT
-        else:
-            state = mavlink2.MAV_STATE_ACTIVE if self.ap.armed else mavlink2.MAV_STATE_STANDBY
+        state = self._system_status()
         self._send_gcs(mavlink2.MAVLink_heartbeat_message(
             mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base, int(self.mode), state, 3))
 
@@ -444,13 +613,19 @@ class Daemon:
     async def _handle_gcs(self, msg: Any) -> None:
         mtype = msg.get_type()
         now = time.monotonic()
+        if mtype == "HEARTBEAT":
+            if msg.type == mavlink2.MAV_TYPE_GCS:
+                self._last_gcs_heartbeat_s = now  # what the ground-station-loss failsafe watches
+            return
         if mtype.startswith("MISSION_"):
-            before = (self.missions.revision, self.missions.current_seq)
+            before = (self.missions.revision, self.missions.current_seq, self.missions.fence_revision)
             for reply in self.missions.handle(msg, now, msg.get_srcSystem(), msg.get_srcComponent()):
                 self._send_gcs(reply)
             if self.missions.revision != before[0]:
                 self._on_mission_changed()
-            if (self.missions.revision, self.missions.current_seq) != before:
+            if self.missions.fence_revision != before[2]:
+                self._on_fence_changed()
+            if (self.missions.revision, self.missions.current_seq, self.missions.fence_revision) != before:
                 self._persist()
             return
         if mtype == "COMMAND_LONG" and self._for_us(msg):
@@ -537,10 +712,11 @@ class Daemon:
 
     def _set_mode(self, custom_mode: int) -> int:
         if custom_mode == Mode.HOLD:
-            if self.mode == Mode.AUTO:
+            if self.mode in (Mode.AUTO, Mode.RTL):
+                if self.mode == Mode.AUTO:
+                    self.mission_state = mavlink2.MISSION_STATE_PAUSED
                 self.mode = Mode.HOLD
                 self.gnc.stop()
-                self.mission_state = mavlink2.MISSION_STATE_PAUSED
             return mavlink2.MAV_RESULT_ACCEPTED
         if custom_mode == Mode.AUTO:
             return self._start_mission(None)
@@ -550,6 +726,8 @@ class Daemon:
         nav = self.ap.nav
         if not self.missions.items or not self.ap.armed or self.ap_lost or nav is None:
             return mavlink2.MAV_RESULT_DENIED
+        if self._fs_stop:
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED  # no thrust may be given now
         try:
             route = self._route_from(first_seq)
         except ValueError as exc:

@@ -5,7 +5,13 @@ as soon as its condition holds (link and navigation timeouts are the detection
 delay), and clears only after its condition has been false for ``clear_after_s``
 (hysteresis in time; battery and geofence also have hysteresis in value). While
 several causes are active the most severe action wins:
-CONTINUE < RETURN < HOLD < STOP_THRUST. Every change yields a STATUSTEXT-ready event.
+CONTINUE < RETURN < HOLD < STOP_THRUST. Every change yields a STATUSTEXT-ready event
+(at most 50 characters, the STATUSTEXT text field).
+
+The default action for a lost ground station is CONTINUE (a warning only), as ArduPilot
+Rover's FS_GCS_ENABLE defaults to 0: one-shot ground-station tools (``uvpilot mission
+upload --start``) send no heartbeats after they leave, and a vehicle must not turn home
+because of that unless it was configured to.
 """
 
 from __future__ import annotations
@@ -16,16 +22,17 @@ from enum import Enum, IntEnum
 from types import MappingProxyType
 from typing import Mapping
 
-__all__ = ["Cause", "Action", "FailsafeParams", "FailsafeInputs", "FailsafeDecision", "FailsafeMonitor"]
+__all__ = ["Cause", "Action", "RESUMES_ON_CLEAR", "FailsafeParams", "FailsafeInputs", "FailsafeDecision",
+           "FailsafeMonitor", "actuator_fault_unrecoverable"]
 
 
 class Cause(str, Enum):
-    GCS_LOST = "ground station heartbeat lost"
+    GCS_LOST = "ground station lost"  # no HEARTBEAT within gcs_timeout_s
     AUTOPILOT_LOST = "autopilot link lost"
     NAV_STALE = "navigation data stale"
     GEOFENCE = "geofence breach"
     BATTERY_LOW = "battery low"
-    ACTUATOR_FAULT = "unrecoverable actuator fault"
+    ACTUATOR_FAULT = "actuator failure"  # unrecoverable: see actuator_fault_unrecoverable
 
 
 class Action(IntEnum):
@@ -38,7 +45,7 @@ class Action(IntEnum):
 
 
 _DEFAULT_ACTIONS = MappingProxyType({
-    Cause.GCS_LOST: Action.RETURN,
+    Cause.GCS_LOST: Action.CONTINUE,
     Cause.AUTOPILOT_LOST: Action.STOP_THRUST,
     Cause.NAV_STALE: Action.STOP_THRUST,
     Cause.GEOFENCE: Action.HOLD,
@@ -46,10 +53,19 @@ _DEFAULT_ACTIONS = MappingProxyType({
     Cause.ACTUATOR_FAULT: Action.HOLD,
 })
 
+#: causes whose clearing resumes a mission that a STOP_THRUST paused: they are gaps in the
+#: autopilot's data path, after which the vehicle is where it was; any other cause that
+#: stopped the thrust leaves the vehicle in HOLD when it clears (the ground station restarts)
+RESUMES_ON_CLEAR = frozenset({Cause.AUTOPILOT_LOST, Cause.NAV_STALE})
+
 
 @dataclass(frozen=True)
 class FailsafeParams:
-    """Timeouts as ArduPilot's defaults where it has one (FS_GCS_TIMEOUT 5 s)."""
+    """Timeouts as ArduPilot's defaults where it has one (FS_GCS_TIMEOUT 5 s).
+
+    ``actuator_min_effectiveness`` and ``actuator_max_fault_fraction`` define an
+    unrecoverable actuator fault (see :func:`actuator_fault_unrecoverable`).
+    """
 
     gcs_timeout_s: float = 5.0
     autopilot_timeout_s: float = 3.0
@@ -59,6 +75,8 @@ class FailsafeParams:
     fence_margin_m: float = 2.0
     fence_clear_m: float = 1.0  # the clearance must exceed margin + this to clear
     clear_after_s: float = 2.0
+    actuator_min_effectiveness: float = 0.1
+    actuator_max_fault_fraction: float = 0.9
     actions: Mapping[Cause, Action] = field(default_factory=lambda: _DEFAULT_ACTIONS)
 
     def __post_init__(self) -> None:
@@ -69,9 +87,41 @@ class FailsafeParams:
             raise ValueError("battery thresholds need 0 <= low < clear <= 1")
         if self.fence_margin_m < 0 or self.fence_clear_m < 0:
             raise ValueError("fence margin and clear distance must be >= 0")
+        if not 0 <= self.actuator_min_effectiveness < 1:
+            raise ValueError("actuator_min_effectiveness must be in [0, 1)")
+        if not 0 < self.actuator_max_fault_fraction:
+            raise ValueError("actuator_max_fault_fraction must be > 0")
         missing = set(Cause) - set(self.actions)
         if missing:
             raise ValueError(f"no action configured for {sorted(c.name for c in missing)}")
+
+
+def actuator_fault_unrecoverable(diag: Mapping[str, float], yaw_authority_nm: float, params: FailsafeParams) -> bool:
+    """True when the active controller's own fault estimate says it cannot compensate.
+
+    Two estimates exist in the pipeline: the LPV fault observer's actuator
+    effectiveness (``lpv_eff_thrust``, ``lpv_eff_rudder``: 1 healthy, 0 outage) and the
+    adaptive FTC's additive yaw-moment fault ``f_hat_nm``. A channel whose effectiveness
+    is below ``actuator_min_effectiveness`` is an outage in all but name; a fault moment
+    above ``actuator_max_fault_fraction`` of the steering's moment authority
+    (``yaw_authority_nm``) leaves too little to steer with. Controllers with neither
+    estimate never report one. A NaN estimate is not evidence of a fault.
+
+    Parameters
+    ----------
+    diag:
+        The last GNC step's diagnostics (``GncOutput.diag``).
+    yaw_authority_nm:
+        Largest yaw moment the steering can give (moment per unit times limit), N m.
+    params:
+        The thresholds.
+    """
+    for key in ("lpv_eff_thrust", "lpv_eff_rudder"):
+        eff = diag.get(key)
+        if eff is not None and eff < params.actuator_min_effectiveness:
+            return True
+    f_hat = diag.get("f_hat_nm")
+    return f_hat is not None and abs(f_hat) > params.actuator_max_fault_fraction * yaw_authority_nm
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,10 @@ Two clocks:
   present frame's time (time_usec == time_boot_ms * 1000) arrives while armed; until
   then the present frame is re-sent every 0.2 s. Nothing advances while disarmed.
 
+The battery is a linear drain: SYS_STATUS battery_remaining falls from 100 % to 0 % over
+``battery_endurance_s`` of simulated armed time (a constant load; nothing else of the
+vehicle depends on it).
+
 This module is synchronous (plain pymavlink): asyncio lives in service/ and mavlink/.
 """
 
@@ -63,9 +67,12 @@ class SitlPeer:
         speedup: float = 1.0,
         record: Trace | None = None,
         clock: Callable[[], float] = time.monotonic,
+        battery_endurance_s: float = 7200.0,
     ) -> None:
         if not speedup > 0:
             raise ValueError("speedup must be > 0")
+        if not battery_endurance_s > 0:
+            raise ValueError("battery_endurance_s must be > 0")
         self.conn = conn
         self.mav = conn.mav
         self.vehicle = vehicle
@@ -75,6 +82,8 @@ class SitlPeer:
         self.record = record
         self.clock = clock
         self.armed = False
+        self.battery_endurance_s = battery_endurance_s
+        self.armed_s = 0.0  # simulated time spent armed: what drains the battery
         self.demand = ActuatorCommand.neutral()
         self._demand_wall = -math.inf
         self.stats = SitlStats()
@@ -140,7 +149,11 @@ class SitlPeer:
             if any(f.active(v.t_s) for f in v.faults):
                 health &= ~mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
             self._send(mavlink2.MAVLink_sys_status_message(
-                sensors, sensors, health, 0, 12600, -1, -1, 0, 0, 0, 0, 0, 0))
+                sensors, sensors, health, 0, 12600, -1, self.battery_remaining_pct(), 0, 0, 0, 0, 0, 0))
+
+    def battery_remaining_pct(self) -> int:
+        """SYS_STATUS battery_remaining: 100 % when full, linear in armed time to 0 %."""
+        return int(round(100.0 * max(0.0, 1.0 - self.armed_s / self.battery_endurance_s)))
 
     def _ack(self, command: int, result: int, src_sys: int, src_comp: int) -> None:
         self._send(mavlink2.MAVLink_command_ack_message(command, result, 0, 0, src_sys, src_comp))
@@ -228,6 +241,8 @@ class SitlPeer:
 
     # -------------------------------------------------------------------- loop
     def _advance(self, cmd: ActuatorCommand) -> None:
+        if self.armed:
+            self.armed_s += self.vehicle.dt_s
         self.vehicle.step(cmd)
         self.stats.steps += 1
         if self.record is not None:

@@ -1,0 +1,194 @@
+"""Failsafes end to end: SITL process + daemon process + a pymavlink ground station on loopback.
+
+Marked slow like the other end-to-end tests (each starts two processes and flies a few seconds).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink2
+
+from conftest import Stack
+from uvpilot.mavlink.fence_items import circle_item
+from uvpilot.mavlink.gcs_client import upload_mission
+from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.mission_protocol import MissionClient
+from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
+from uvpilot.mission import load_mission
+from uvpilot.service.ground_station import announce_and_wait, start_mission
+from uvpilot.service.modes import Mode
+
+pytestmark = [pytest.mark.slow, pytest.mark.asyncio]
+ROOT = Path(__file__).resolve().parents[1]
+SURVEY = ROOT / "missions/lake-survey.yaml"
+FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
+
+
+def _stack(tmp_path: Path, failsafe_yaml: str) -> Stack:
+    """A real-time stack whose service config ends with ``failsafe_yaml``."""
+    stack = Stack(tmp_path, SURVEY, lockstep=False, speedup=1.0, heartbeat_timeout_s=1.0)
+    stack.config.write_text(stack.config.read_text() + failsafe_yaml)
+    return stack.start()
+
+
+class Gcs:
+    """A ground station: heartbeats at 1 Hz while ``beating``, and a log of what it heard."""
+
+    def __init__(self, ep: MavlinkEndpoint) -> None:
+        self.ep = ep
+        self.beating = True
+        self.last_beat_s = -math.inf
+        self._task = asyncio.create_task(self._beat(), name="test-gcs-heartbeat")
+
+    async def _beat(self) -> None:
+        while True:
+            if self.beating:
+                self.ep.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID,
+                                                                0, 0, mavlink2.MAV_STATE_ACTIVE, 3))
+                self.last_beat_s = time.monotonic()
+            await asyncio.sleep(1.0)
+
+    def resume(self) -> float:
+        """Beat now and every second after; returns when the first beat left."""
+        self.ep.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID,
+                                                        0, 0, mavlink2.MAV_STATE_ACTIVE, 3))
+        self.last_beat_s = time.monotonic()
+        self.beating = True
+        return self.last_beat_s
+
+    async def wait(self, mtype: str, timeout_s: float, text: str | None = None):  # type: ignore[no-untyped-def]
+        """The next ``mtype`` (a STATUSTEXT containing ``text``) and when it arrived, or (None, nan)."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            m = await self.ep.recv(timeout_s=max(0.01, deadline - time.monotonic()))
+            if m is None or m.get_type() != mtype:
+                continue
+            if text is None or text in (m.text if isinstance(m.text, str) else m.text.decode()):
+                return m, time.monotonic()
+        return None, math.nan
+
+    async def fresh(self, mtype: str, timeout_s: float):  # type: ignore[no-untyped-def]
+        """The first ``mtype`` sent after now: what queued up meanwhile is dropped."""
+        while await self.ep.recv(timeout_s=0.01) is not None:
+            pass
+        return (await self.wait(mtype, timeout_s))[0]
+
+    def close(self) -> None:
+        self._task.cancel()
+        self.ep.close()
+
+
+async def _gcs(stack: Stack) -> Gcs:
+    ep = await open_endpoint(stack.gcs_url, source_system=255, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
+    assert await announce_and_wait(ep, 1, timeout_s=20.0) is not None, "no HEARTBEAT from the daemon"
+    return Gcs(ep)
+
+
+async def _upload_fence(ep: MavlinkEndpoint, items: list, timeout_s: float = 10.0) -> int | None:
+    client = MissionClient(1, 1)
+    for m in client.start_upload(items, time.monotonic(), FENCE):
+        ep.send(m)
+    deadline = time.monotonic() + timeout_s
+    while not client.done and time.monotonic() < deadline:
+        msg = await ep.recv(timeout_s=0.05)
+        now = time.monotonic()
+        for m in (client.handle(msg, now) if msg is not None else []) + client.poll(now):
+            ep.send(m)
+    return client.result
+
+
+async def test_ground_station_loss_returns_and_clears_after_clear_after_s(tmp_path):
+    stack = _stack(tmp_path, "failsafe: {gcs_timeout_s: 1, clear_after_s: 1, actions: {gcs_lost: return}}\n")
+    gcs = await _gcs(stack)
+    try:
+        items = mission_to_items(load_mission(SURVEY))
+        assert await upload_mission(gcs.ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+        assert await start_mission(gcs.ep, 1)
+        hb, _ = await gcs.wait("HEARTBEAT", 2.0)
+        assert hb is not None and hb.custom_mode == Mode.AUTO
+        await asyncio.sleep(3.0)
+        gcs.beating = False
+        await asyncio.sleep(0.05)  # a beat already on its way has left
+        silent_since = gcs.last_beat_s
+        raised, t_raised = await gcs.wait("STATUSTEXT", 4.0, "failsafe: ground station lost: return")
+        assert raised is not None, stack.logs()
+        assert raised.severity == mavlink2.MAV_SEVERITY_CRITICAL
+        # more than the 1 s timeout of silence; then within one 0.1 s monitor step, plus scheduling slack
+        assert 1.0 <= t_raised - silent_since < 2.0, t_raised - silent_since
+        hb, _ = await gcs.wait("HEARTBEAT", 2.0)
+        assert hb is not None and hb.custom_mode == Mode.RTL and hb.system_status == mavlink2.MAV_STATE_CRITICAL
+        await asyncio.sleep(1.0)
+        t_back = gcs.resume()
+        cleared, t_cleared = await gcs.wait("STATUSTEXT", 4.0, "failsafe cleared: ground station lost")
+        assert cleared is not None, stack.logs()
+        assert 1.0 <= t_cleared - t_back < 2.5, t_cleared - t_back  # clear_after_s = 1 of good link
+        hb, _ = await gcs.wait("HEARTBEAT", 2.0)
+        # the cause went; the vehicle does not resume the mission by itself
+        assert hb is not None and hb.custom_mode in (Mode.RTL, Mode.HOLD)
+        assert hb.system_status == mavlink2.MAV_STATE_ACTIVE
+        mc, _ = await gcs.wait("MISSION_CURRENT", 2.0)
+        assert mc is not None and mc.mission_state == mavlink2.MISSION_STATE_PAUSED
+    finally:
+        gcs.close()
+        codes = stack.stop()
+    assert codes[1] == 0, stack.logs()
+
+
+def _throttles(tlog: Path) -> list[tuple[float, float]]:
+    conn = mavutil.mavlink_connection(str(tlog), dialect="common")
+    out = []
+    while (m := conn.recv_match(type="SET_ACTUATOR_CONTROL_TARGET")) is not None:
+        out.append((m._timestamp, float(m.controls[3])))
+    return out
+
+
+async def test_uploaded_fence_breach_holds_and_a_killed_autopilot_stops_thrust(tmp_path):
+    stack = _stack(tmp_path, "failsafe: {clear_after_s: 1, fence: {margin_m: 2, clear_m: 1}}\n")
+    gcs = await _gcs(stack)
+    try:
+        # an 8 m circle about home: the first lane (north 20 m, east 10 m) leaves it; breach at 6 m from home
+        fence = [circle_item((0.0, 0.0), 8.0, inclusion=True, frame=mavlink2.MAV_FRAME_LOCAL_NED, seq=0)]
+        assert await _upload_fence(gcs.ep, fence) == mavlink2.MAV_MISSION_ACCEPTED
+        items = mission_to_items(load_mission(SURVEY))
+        assert await upload_mission(gcs.ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+        assert await start_mission(gcs.ep, 1)
+        breach, _ = await gcs.wait("STATUSTEXT", 20.0, "failsafe: geofence breach: hold")
+        assert breach is not None, stack.logs()
+        hb, _ = await gcs.wait("HEARTBEAT", 2.0)
+        assert hb is not None and hb.custom_mode == Mode.HOLD and hb.system_status == mavlink2.MAV_STATE_CRITICAL
+        pos, _ = await gcs.wait("LOCAL_POSITION_NED", 1.0)
+        assert pos is not None and 5.0 < math.hypot(pos.x, pos.y) < 9.0, (pos.x, pos.y)  # see below
+        # neutral thrust: surge decays with m11/d11 = 0.80 s; after 3 s (3.7 time constants) what is left is
+        # the 0.25 m/s current plus < 0.1 m/s of coasting
+        await asyncio.sleep(3.0)
+        pos = await gcs.fresh("LOCAL_POSITION_NED", 1.0)
+        assert pos is not None and math.hypot(pos.vx, pos.vy) < 0.5, (pos.vx, pos.vy)
+        reached, _ = await gcs.wait("MISSION_ITEM_REACHED", 1.0)
+        assert reached is None  # not progressing along the mission
+        # the autopilot dies: stop thrust, said within its 1 s heartbeat timeout (+ up to 1 s of heartbeat phase)
+        assert stack.sitl is not None
+        stack.sitl.kill()
+        stack.sitl.wait(5)
+        t_killed = time.time()
+        lost, _ = await gcs.wait("STATUSTEXT", 4.0, "autopilot link lost: stop thrust")
+        assert lost is not None, stack.logs()
+        t_lost = time.time()
+        assert t_lost - t_killed < 1.0 + 1.0 + 0.5
+        hb, _ = await gcs.wait("HEARTBEAT", 2.0)
+        assert hb is not None and hb.system_status == mavlink2.MAV_STATE_CRITICAL
+        # no position now: the breach stands on the last known one, it is not "cleared" on no evidence
+        cleared, _ = await gcs.wait("STATUSTEXT", 2.0, "failsafe cleared: geofence")
+        assert cleared is None
+    finally:
+        gcs.close()
+        codes = stack.stop()
+    assert codes[1] == 0, stack.logs()
+    throttles = _throttles(next((tmp_path / "daemon").glob("*-autopilot.tlog")))
+    assert max(th for _, th in throttles) > 0.1  # it was driving before the breach
+    assert all(th == 0.0 for t, th in throttles if t >= t_lost)
