@@ -17,13 +17,18 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def config_text(*, ap_port: int, gcs_port: int, log_dir: Path, lockstep: bool, path: str = "straight",
-                heartbeat_timeout_s: float = 3.0, extra_guidance: str = "", state_dir: Path | None = None) -> str:
-    """A service config whose guidance and control equal a mission's defaults plus ``path``."""
+                heartbeat_timeout_s: float = 3.0, extra_guidance: str = "", state_dir: Path | None = None,
+                mode_encoding: str | None = None) -> str:
+    """A service config whose guidance and control equal a mission's defaults plus ``path``.
+
+    ``mode_encoding`` sets ``gcs.mode_encoding``; None leaves the key out (the default).
+    """
+    gcs_extra = f", mode_encoding: {mode_encoding}" if mode_encoding is not None else ""
     return f"""
 vehicle: usv
 vessel: thesis-3.1
 autopilot: {{url: "udpin:127.0.0.1:{ap_port}", heartbeat_timeout_s: {heartbeat_timeout_s}}}
-gcs: {{url: "udpin:127.0.0.1:{gcs_port}", heartbeat_timeout_s: 5}}
+gcs: {{url: "udpin:127.0.0.1:{gcs_port}", heartbeat_timeout_s: 5{gcs_extra}}}
 loop: {{rate_hz: 50, lockstep: {'true' if lockstep else 'false'}}}
 speed_mps: 1.5
 path: {path}
@@ -41,14 +46,15 @@ class Stack:
     """A daemon and a SITL as separate processes, wired on free loopback ports."""
 
     def __init__(self, tmp: Path, mission: Path, *, lockstep: bool, path: str = "straight",
-                 speedup: float = 1.0, heartbeat_timeout_s: float = 3.0, state_dir: Path | None = None) -> None:
+                 speedup: float = 1.0, heartbeat_timeout_s: float = 3.0, state_dir: Path | None = None,
+                 mode_encoding: str | None = None) -> None:
         self.tmp = tmp
         self.mission = mission
         self.ap_port, self.gcs_port = free_udp_ports(2)
         self.config = tmp / "service.yaml"
         self.config.write_text(config_text(ap_port=self.ap_port, gcs_port=self.gcs_port, log_dir=tmp / "daemon",
                                            lockstep=lockstep, path=path, heartbeat_timeout_s=heartbeat_timeout_s,
-                                           state_dir=state_dir))
+                                           state_dir=state_dir, mode_encoding=mode_encoding))
         self.lockstep = lockstep
         self.speedup = speedup
         self.daemon: subprocess.Popen | None = None  # type: ignore[type-arg]
@@ -114,3 +120,67 @@ def make_stack(tmp_path: Path) -> Iterator:
     yield make
     for s in stacks:
         s.stop()
+
+
+#: home of the ground-station interop missions
+INTEROP_HOME_DEG = (31.3, 121.4)
+
+
+def write_global_mission(tmp: Path, waypoints_ne: list[tuple[float, float]],
+                         name: str = "interop.yaml") -> tuple[Path, list[tuple[float, float]]]:
+    """A global-frame mission about :data:`INTEROP_HOME_DEG` for a ground station to upload.
+
+    Returns the YAML (the SITL's world: calm water, starting at home heading north) and
+    the waypoints' latitude/longitude in degrees, rounded to the 1e-7 deg of MISSION_ITEM_INT.
+    """
+    from uvpilot.geo import geodetic_from_ned
+
+    lat0, lon0 = INTEROP_HOME_DEG
+    wps = [tuple(round(float(v), 7) for v in geodetic_from_ned(n, e, lat0, lon0)) for n, e in waypoints_ne]
+    lines = "\n".join(f"  - [{lat:.7f}, {lon:.7f}]" for lat, lon in wps)
+    path = tmp / name
+    path.write_text(f"""vehicle: usv
+vessel: thesis-3.1
+frame: global
+home: {{lat_deg: {lat0}, lon_deg: {lon0}, alt_m: 0}}
+speed_mps: 1.5
+path: straight
+waypoints:
+{lines}
+sim:
+  start: {{north_m: 0, east_m: 0, heading_deg: 0, speed_mps: 0}}
+  duration_s: 300
+  seed: 3
+""")
+    return path, wps  # type: ignore[return-value]
+
+
+def wait_vehicle_ready(gcs_port: int, timeout_s: float = 30.0) -> bool:
+    """True once the daemon on ``gcs_port`` has its autopilot (MAV_STATE_STANDBY) and a global position.
+
+    Until then an arm is TEMPORARILY_REJECTED and a global mission cannot start, which a
+    ground-station test would otherwise meet as a race with the SITL's start-up.
+    """
+    import time
+
+    from pymavlink import mavutil
+
+    conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{gcs_port}", source_system=253, dialect="common")
+    try:
+        deadline = time.monotonic() + timeout_s
+        standby = positioned = False
+        next_hb = 0.0
+        while time.monotonic() < deadline and not (standby and positioned):
+            if time.monotonic() >= next_hb:  # udpin: the daemon answers only peers that have spoken
+                conn.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                next_hb = time.monotonic() + 0.5
+            m = conn.recv_match(type=["HEARTBEAT", "GLOBAL_POSITION_INT"], blocking=True, timeout=0.2)
+            if m is None or m.get_srcSystem() != 1:
+                continue
+            if m.get_type() == "HEARTBEAT":
+                standby = m.system_status == mavutil.mavlink.MAV_STATE_STANDBY
+            else:
+                positioned = True
+        return standby and positioned
+    finally:
+        conn.close()

@@ -8,6 +8,9 @@
     component_id: 1              # 1..255 (default 1)
     autopilot: {url: "udpin:127.0.0.1:14550", heartbeat_timeout_s: 3}   # required
     gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5}         # required
+                                 # gcs.mode_encoding: ardupilot | px4 (default ardupilot): the
+                                 # numbering of the HEARTBEAT's custom_mode (uvpilot.service.modes);
+                                 # set/do-set-mode requests are read in both
     loop: {rate_hz: 50, lockstep: true}   # rate 1..1000 Hz (default 50), lockstep default false
     speed_mps: 1.5               # required: cruise speed when a mission has no DO_CHANGE_SPEED
     path: hermite                # hermite | straight (default hermite)
@@ -50,13 +53,15 @@ from uvpilot.yaml_source import Section, load_yaml
 __all__ = [
     "REPO_ROOT", "VESSEL_DIR", "LINK_SCHEMES",
     "LinkConfig", "ServiceConfig", "load_config", "parse_config",
-    "available_vessels", "resolve_vessel", "load_vessel", "check_link_url",
+    "available_vessels", "resolve_vessel", "load_vessel", "check_link_url", "MODE_ENCODINGS",
 ]
 
 #: the repository root: the parent of the ``uvpilot`` package
 REPO_ROOT = Path(__file__).resolve().parent.parent
 VESSEL_DIR = REPO_ROOT / "config" / "vessels"
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
+#: ``gcs.mode_encoding`` values (see uvpilot.service.modes); the first is the default
+MODE_ENCODINGS = ("ardupilot", "px4")
 
 _TOP_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
              "speed_mps", "path", "guidance", "control", "log", "state")
@@ -217,6 +222,7 @@ class ServiceConfig:
     default_speed_mps: float
     log_dir: str | None
     state_dir: str | None
+    mode_encoding: str = MODE_ENCODINGS[0]  # gcs.mode_encoding: how the HEARTBEAT numbers custom modes
 
     def with_overrides(
         self,
@@ -241,8 +247,8 @@ class ServiceConfig:
         return cfg
 
 
-def _read_link(root: Section, key: str) -> LinkConfig:
-    sec = root.section(key, ("url", "heartbeat_timeout_s"), required=True)
+def _read_link(root: Section, key: str, extra: tuple[str, ...] = ()) -> LinkConfig:
+    sec = root.section(key, ("url", "heartbeat_timeout_s") + extra, required=True)
     assert sec is not None
     url = sec.string("url")
     why = check_link_url(url)
@@ -274,7 +280,10 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     system_id = root.integer("system_id", 1, ge=1, le=255)
     component_id = root.integer("component_id", 1, ge=1, le=255)
     autopilot = _read_link(root, "autopilot")
-    gcs = _read_link(root, "gcs")
+    gcs = _read_link(root, "gcs", ("mode_encoding",))
+    gcs_sec = root.section("gcs", ("url", "heartbeat_timeout_s", "mode_encoding"), required=True)
+    assert gcs_sec is not None
+    mode_encoding = gcs_sec.choice("mode_encoding", MODE_ENCODINGS, MODE_ENCODINGS[0])
     loop = root.section("loop", ("rate_hz", "lockstep"))
     rate_hz = 50.0 if loop is None else loop.number("rate_hz", 50.0, ge=1, le=1000)
     lockstep = False if loop is None else loop.boolean("lockstep", False)
@@ -295,6 +304,7 @@ def parse_config(text: str, source: str) -> ServiceConfig:
         default_speed_mps=speed,
         log_dir=_read_dir(root, "log"),
         state_dir=_read_dir(root, "state"),
+        mode_encoding=mode_encoding,
     )
 
 

@@ -43,7 +43,7 @@ from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.streams import StreamSchedule
-from uvpilot.service.modes import Mode
+from uvpilot.service.modes import Mode, decode_set_mode, encode_custom_mode
 
 __all__ = ["Daemon", "DaemonStats"]
 
@@ -331,8 +331,10 @@ class Daemon:
 
     def _send_mission_current(self) -> None:
         """The mission server's current item is kept on the waypoint being flown to."""
-        self._send_gcs(mavlink2.MAVLink_mission_current_message(
-            self.missions.current_seq, len(self.missions.items), self._reported_mission_state(), 0))
+        state, seq = self._reported_mission_state(), self.missions.current_seq
+        if state == mavlink2.MISSION_STATE_COMPLETE and self._route is not None:
+            seq = self._route.mission_seq[-1]  # done: report the last item reached, as PX4 does and MAVSDK expects
+        self._send_gcs(mavlink2.MAVLink_mission_current_message(seq, len(self.missions.items), state, 0))
 
     def _reported_mission_state(self) -> int:
         if not self.missions.items:
@@ -409,7 +411,8 @@ class Daemon:
         else:
             state = mavlink2.MAV_STATE_ACTIVE if self.ap.armed else mavlink2.MAV_STATE_STANDBY
         self._send_gcs(mavlink2.MAVLink_heartbeat_message(
-            mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base, int(self.mode), state, 3))
+            mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base,
+            encode_custom_mode(self.mode, self.cfg.mode_encoding), state, 3))
 
     def _send_sys_status(self) -> None:
         sensors = mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
@@ -467,7 +470,9 @@ class Daemon:
                     if not self._send_stream(wanted):
                         log.info("requested message %d not available yet", wanted)
         elif mtype == "SET_MODE" and msg.target_system == self.cfg.system_id:
-            self._set_mode(int(msg.custom_mode))
+            mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode))
+            if mode is not None:
+                self._set_mode(mode)
 
     def _on_mission_changed(self) -> None:
         """A new, cleared or re-pointed mission: never keep flying the old one."""
@@ -491,9 +496,11 @@ class Daemon:
             first = int(p[0]) if math.isfinite(p[0]) and p[0] > 0 else None
             return self._start_mission(first)
         if c == mavlink2.MAV_CMD_DO_SET_MODE:
-            if not math.isfinite(p[1]):
+            sub = p[2] if math.isfinite(p[2]) else 0.0  # an unused param3 may come as NaN
+            if not all(math.isfinite(x) and x == int(x) for x in (p[0], p[1], sub)):
                 return mavlink2.MAV_RESULT_DENIED
-            return self._set_mode(int(p[1]))
+            mode = decode_set_mode(int(p[0]), int(p[1]), int(sub))  # Rover or PX4 numbering
+            return mavlink2.MAV_RESULT_UNSUPPORTED if mode is None else self._set_mode(mode)
         if c == mavlink2.MAV_CMD_DO_PAUSE_CONTINUE:
             return self._set_mode(Mode.AUTO if p[0] == 1.0 else Mode.HOLD)
         if c == mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL:
@@ -535,7 +542,7 @@ class Daemon:
             self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: armed" if arm else "uvpilot: disarmed")
         return result
 
-    def _set_mode(self, custom_mode: int) -> int:
+    def _set_mode(self, custom_mode: Mode) -> int:
         if custom_mode == Mode.HOLD:
             if self.mode == Mode.AUTO:
                 self.mode = Mode.HOLD

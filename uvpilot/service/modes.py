@@ -1,19 +1,47 @@
 """Flight modes the daemon reports and accepts, and their custom-mode numbers.
 
-The numbers are ArduPilot Rover's (MANUAL 0, HOLD 4, AUTO 10, RTL 11, GUIDED 15), so
-a ground station that knows Rover's table labels them correctly; the HEARTBEAT's
-autopilot field stays honest (MAV_AUTOPILOT_GENERIC). Only HOLD and AUTO are flown
-in this release: the others are refused with MAV_RESULT_UNSUPPORTED.
+The HEARTBEAT's autopilot field stays honest (MAV_AUTOPILOT_GENERIC), and ground
+stations then guess a numbering of their own: pymavlink/MAVProxy (and Mission Planner)
+read ``custom_mode`` with ArduPilot's table for the vehicle type, Rover's for
+MAV_TYPE_SURFACE_BOAT; MAVSDK reads it as PX4's packed main/sub mode. No single number
+is right for both, so the encoding of the *reported* mode is a setting
+(``gcs.mode_encoding``):
+
+==========  =================  ===============================================
+uvpilot     ``ardupilot``      ``px4`` (main mode << 16 | sub mode << 24)
+==========  =================  ===============================================
+MANUAL      0  MANUAL          1 MANUAL, sub 0          -> 0x00010000
+HOLD        4  HOLD            4 AUTO, sub 3 LOITER     -> 0x03040000
+AUTO        10 AUTO            4 AUTO, sub 4 MISSION    -> 0x04040000
+RTL         11 RTL             4 AUTO, sub 5 RTL        -> 0x05040000
+GUIDED      15 GUIDED          6 OFFBOARD, sub 0        -> 0x00060000
+==========  =================  ===============================================
+
+Requests are decoded in both encodings, always, by :func:`decode_set_mode`. The
+encodings cannot be told apart by the numbers alone below 2**16 (Rover's 1 ACRO is
+PX4's main mode 1 MANUAL, Rover's 4 HOLD is PX4's main mode 4 AUTO, Rover's 6 FOLLOW is
+PX4's 6 OFFBOARD), so the rule is: a custom mode of 2**16 or more is PX4's packed form;
+a non-zero sub mode (DO_SET_MODE param3) means PX4's main/sub pair; otherwise the
+number is Rover's. MAVProxy sends Rover numbers with param3 = 0, MAVSDK sends PX4's AUTO
+with a non-zero sub mode, so both are read as meant. The price: PX4's main-only modes
+(MANUAL, OFFBOARD) sent as DO_SET_MODE(param2 = main, param3 = 0) read as Rover's ACRO
+and FOLLOW and are refused; as SET_MODE's packed custom_mode they are understood.
 """
 
 from __future__ import annotations
 
 from enum import IntEnum
 
-__all__ = ["Mode", "FLOWN_MODES"]
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.config import MODE_ENCODINGS
+
+__all__ = ["Mode", "FLOWN_MODES", "MODE_ENCODINGS", "encode_custom_mode", "decode_set_mode"]
 
 
 class Mode(IntEnum):
+    """uvpilot's modes; the values are ArduPilot Rover's numbers (the ``ardupilot`` encoding)."""
+
     MANUAL = 0
     HOLD = 4
     AUTO = 10
@@ -22,3 +50,80 @@ class Mode(IntEnum):
 
 
 FLOWN_MODES = frozenset({Mode.HOLD, Mode.AUTO})
+
+_PX4_MAIN_SHIFT = 16
+_PX4_SUB_SHIFT = 24
+_PX4_MAIN_MANUAL = 1
+_PX4_MAIN_AUTO = 4
+_PX4_MAIN_OFFBOARD = 6
+_PX4_SUB_LOITER = 3
+_PX4_SUB_MISSION = 4
+_PX4_SUB_RTL = 5
+
+_TO_PX4: dict[Mode, tuple[int, int]] = {
+    Mode.MANUAL: (_PX4_MAIN_MANUAL, 0),
+    Mode.HOLD: (_PX4_MAIN_AUTO, _PX4_SUB_LOITER),
+    Mode.AUTO: (_PX4_MAIN_AUTO, _PX4_SUB_MISSION),
+    Mode.RTL: (_PX4_MAIN_AUTO, _PX4_SUB_RTL),
+    Mode.GUIDED: (_PX4_MAIN_OFFBOARD, 0),
+}
+_FROM_PX4 = {pair: mode for mode, pair in _TO_PX4.items()}
+_FROM_ARDUPILOT = {int(m): m for m in Mode}
+
+
+def encode_custom_mode(mode: Mode, encoding: str) -> int:
+    """The HEARTBEAT ``custom_mode`` that shows ``mode`` in ``encoding``'s numbering.
+
+    Parameters
+    ----------
+    mode:
+        The daemon's mode.
+    encoding:
+        ``"ardupilot"`` (Rover's number) or ``"px4"`` (main mode in bits 16-23, sub mode
+        in bits 24-31).
+
+    Raises
+    ------
+    ValueError
+        An encoding not in :data:`MODE_ENCODINGS`.
+    """
+    if encoding == "ardupilot":
+        return int(mode)
+    if encoding == "px4":
+        main, sub = _TO_PX4[Mode(mode)]
+        return (main << _PX4_MAIN_SHIFT) | (sub << _PX4_SUB_SHIFT)
+    raise ValueError(f"unknown mode encoding {encoding!r}; expected one of {', '.join(MODE_ENCODINGS)}")
+
+
+def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0) -> Mode | None:
+    """The mode a SET_MODE or DO_SET_MODE asks for, in either encoding; None if none of ours.
+
+    Parameters
+    ----------
+    base_mode:
+        SET_MODE ``base_mode`` or DO_SET_MODE param1; without
+        MAV_MODE_FLAG_CUSTOM_MODE_ENABLED the request names no custom mode.
+    custom_mode:
+        SET_MODE ``custom_mode`` or DO_SET_MODE param2: a Rover number, PX4's main
+        mode, or PX4's packed ``main << 16 | sub << 24``.
+    custom_sub_mode:
+        DO_SET_MODE param3 (PX4's sub mode); 0 for SET_MODE.
+
+    Returns
+    -------
+    Mode or None
+        None for a request without the custom-mode flag, out-of-range numbers, a
+        malformed packed value, or a mode uvpilot does not have.
+    """
+    if not base_mode & mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return None
+    if not (0 <= custom_mode < 1 << 32 and 0 <= custom_sub_mode <= 0xFF):
+        return None
+    if custom_mode >= 1 << _PX4_MAIN_SHIFT:
+        low, main, sub = custom_mode & 0xFFFF, (custom_mode >> _PX4_MAIN_SHIFT) & 0xFF, custom_mode >> _PX4_SUB_SHIFT
+        if low or (custom_sub_mode and custom_sub_mode != sub):
+            return None  # not PX4's packed form, or a param3 that contradicts it
+        return _FROM_PX4.get((main, sub))
+    if custom_sub_mode:
+        return _FROM_PX4.get((custom_mode, custom_sub_mode))
+    return _FROM_ARDUPILOT.get(custom_mode)
