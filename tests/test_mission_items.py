@@ -84,6 +84,20 @@ def test_from_float_mission_item_encodes_by_frame() -> None:
     assert (back.x, back.y, back.frame) == (12.5, -0.25, mavlink2.MAV_FRAME_LOCAL_NED)
 
 
+@pytest.mark.parametrize("sent, stored", [(mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                                           mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT),
+                                          (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT),
+                                          (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                           mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)])
+def test_mission_item_int_in_a_plain_global_frame_is_stored_as_its_int_twin(sent: int, stored: int) -> None:
+    """MAVProxy sends Mission Planner's frame-3 rows as MISSION_ITEM_INT frame 3 (x, y still deg * 1e7)."""
+    msg = mavlink2.MAVLink_mission_item_int_message(1, 1, 1, sent, WP, 0, 1, 0.0, 0.0, 0.0, 0.0,
+                                                    312500000, -1215000000, 0.0)
+    it = MissionItem.from_msg(msg)
+    assert (it.frame, it.x, it.y) == (stored, 312500000, -1215000000)
+    assert accept_item(it) == mavlink2.MAV_MISSION_ACCEPTED
+
+
 @pytest.mark.parametrize("x, y, result", [(math.nan, 0.0, mavlink2.MAV_MISSION_INVALID_PARAM5_X),
                                           (0.0, math.inf, mavlink2.MAV_MISSION_INVALID_PARAM6_Y),
                                           (300.0, 0.0, mavlink2.MAV_MISSION_INVALID_PARAM5_X)])

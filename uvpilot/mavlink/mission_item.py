@@ -181,8 +181,11 @@ class MissionItem:
         """Build from MISSION_ITEM_INT, or from the deprecated float MISSION_ITEM.
 
         A float item's x/y are encoded by its frame (degrees * 1e7 global,
-        metres * 1e4 local, rounded to nearest) and a float global frame is
-        replaced by its ``_INT`` twin, as the mission protocol asks.
+        metres * 1e4 local, rounded to nearest). In both messages a global frame
+        is stored as its ``_INT`` twin: MISSION_ITEM_INT may carry the plain
+        global frames (the current spec deprecates the ``_INT`` ones, and
+        MAVProxy sends Mission Planner's frame 3 as is), while its x/y are
+        degrees * 1e7 either way.
 
         Raises
         ------
@@ -195,7 +198,7 @@ class MissionItem:
         mtype = msg.get_type()
         mission_type = int(getattr(msg, "mission_type", 0))
         if mtype == "MISSION_ITEM_INT":
-            x, y, frame = int(msg.x), int(msg.y), int(msg.frame)
+            x, y, frame = int(msg.x), int(msg.y), int_frame_of(int(msg.frame))
         elif mtype == "MISSION_ITEM":
             scale = _scale_of(int(msg.frame))
             x = _encode_xy(float(msg.x), scale, "x", mavlink2.MAV_MISSION_INVALID_PARAM5_X)
