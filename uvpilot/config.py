@@ -7,6 +7,13 @@
     system_id: 1                 # 1..255 (default 1): the daemon's id towards ground stations
     component_id: 1              # 1..255 (default 1)
     autopilot: {url: "udpin:127.0.0.1:14550", heartbeat_timeout_s: 3}   # required
+    # autopilot.kind: sitl (default) | ardupilot-rover | ardupilot-copter | px4
+    # autopilot.setpoint, per kind (first = default):
+    #   sitl: actuator
+    #   ardupilot-rover: velocity_yaw | velocity_yaw_rate | attitude_yaw_rate | rc_override
+    #   ardupilot-copter, px4: velocity_yaw | position
+    # ardupilot-rover only: wp_speed_mps (Rover's WP_SPEED, for attitude_yaw_rate, default 2),
+    #   rc: {steering_channel: 1, throttle_channel: 3, pwm_min: 1100, pwm_trim: 1500, pwm_max: 1900}
     gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5}         # required
     loop: {rate_hz: 50, lockstep: true}   # rate 1..1000 Hz (default 50), lockstep default false
     speed_mps: 1.5               # required: cruise speed when a mission has no DO_CHANGE_SPEED
@@ -43,13 +50,14 @@ from pathlib import Path
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
+from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, SETPOINT_KINDS
 from uvpilot.models.vessel import ActuatorParams, PropulsionParams, SteeringParams, VesselParams
 from uvpilot.param_sections import read_control, read_guidance, read_vehicle
 from uvpilot.yaml_source import Section, load_yaml
 
 __all__ = [
     "REPO_ROOT", "VESSEL_DIR", "LINK_SCHEMES",
-    "LinkConfig", "ServiceConfig", "load_config", "parse_config",
+    "LinkConfig", "AutopilotConfig", "ServiceConfig", "load_config", "parse_config",
     "available_vessels", "resolve_vessel", "load_vessel", "check_link_url",
 ]
 
@@ -200,6 +208,20 @@ class LinkConfig:
 
 
 @dataclass(frozen=True)
+class AutopilotConfig:
+    """Which adapter drives the autopilot and how (see ``uvpilot.mavlink.autopilot``); the link is separate."""
+
+    kind: str = "sitl"
+    setpoint: str = "actuator"
+    wp_speed_mps: float = 2.0
+    rc_steering_channel: int = 1
+    rc_throttle_channel: int = 3
+    pwm_min: int = 1100
+    pwm_trim: int = 1500
+    pwm_max: int = 1900
+
+
+@dataclass(frozen=True)
 class ServiceConfig:
     """The daemon's configuration (see the module docstring for the YAML)."""
 
@@ -217,6 +239,7 @@ class ServiceConfig:
     default_speed_mps: float
     log_dir: str | None
     state_dir: str | None
+    adapter: AutopilotConfig = AutopilotConfig()
 
     def with_overrides(
         self,
@@ -241,14 +264,48 @@ class ServiceConfig:
         return cfg
 
 
-def _read_link(root: Section, key: str) -> LinkConfig:
-    sec = root.section(key, ("url", "heartbeat_timeout_s"), required=True)
+def _read_link(root: Section, key: str, allowed: tuple[str, ...] = ("url", "heartbeat_timeout_s")) -> LinkConfig:
+    sec = root.section(key, allowed, required=True)
     assert sec is not None
     url = sec.string("url")
     why = check_link_url(url)
     if why is not None:
         sec.fail_key("url", why)
     return LinkConfig(url=url, heartbeat_timeout_s=sec.number("heartbeat_timeout_s", 3.0, gt=0))
+
+
+_AUTOPILOT_KEYS = ("url", "heartbeat_timeout_s", "kind", "setpoint", "wp_speed_mps", "rc")
+_RC_KEYS = ("steering_channel", "throttle_channel", "pwm_min", "pwm_trim", "pwm_max")
+
+
+def _read_autopilot(root: Section) -> AutopilotConfig:
+    sec = root.section("autopilot", _AUTOPILOT_KEYS, required=True)
+    assert sec is not None
+    kind = sec.choice("kind", AUTOPILOT_KINDS, "sitl")
+    allowed = SETPOINT_KINDS[kind]
+    if sec.has("setpoint") and sec.value["setpoint"] not in allowed:
+        sec.fail_key("setpoint", f"kind {kind} takes setpoint {' | '.join(allowed)}; "
+                                 f"got {sec.value['setpoint']!r}")
+    setpoint = sec.string("setpoint", allowed[0])
+    for key in ("wp_speed_mps", "rc"):
+        if sec.has(key) and kind != "ardupilot-rover":
+            sec.fail_key(key, f"{key} applies to kind ardupilot-rover only, not {kind}")
+    wp_speed = sec.number("wp_speed_mps", 2.0, gt=0)
+    rc = sec.section("rc", _RC_KEYS)
+    ch = {"steering_channel": 1, "throttle_channel": 3, "pwm_min": 1100, "pwm_trim": 1500, "pwm_max": 1900}
+    if rc is not None:
+        for key in ("steering_channel", "throttle_channel"):
+            ch[key] = rc.integer(key, ch[key], ge=1, le=8)
+        for key in ("pwm_min", "pwm_trim", "pwm_max"):
+            ch[key] = rc.integer(key, ch[key], ge=800, le=2200)
+        if ch["steering_channel"] == ch["throttle_channel"]:
+            rc.fail_key("throttle_channel", "steering and throttle need different RC channels")
+        if not ch["pwm_min"] < ch["pwm_trim"] < ch["pwm_max"]:
+            rc.fail("expected pwm_min < pwm_trim < pwm_max")
+    return AutopilotConfig(kind=kind, setpoint=setpoint,
+                           wp_speed_mps=wp_speed, rc_steering_channel=ch["steering_channel"],
+                           rc_throttle_channel=ch["throttle_channel"], pwm_min=ch["pwm_min"],
+                           pwm_trim=ch["pwm_trim"], pwm_max=ch["pwm_max"])
 
 
 def _read_dir(root: Section, key: str) -> str | None:
@@ -273,11 +330,17 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     vessel = vessel_name if not _looks_like_path(vessel_name) else str(vessel_path)
     system_id = root.integer("system_id", 1, ge=1, le=255)
     component_id = root.integer("component_id", 1, ge=1, le=255)
-    autopilot = _read_link(root, "autopilot")
+    autopilot = _read_link(root, "autopilot", _AUTOPILOT_KEYS)
+    adapter = _read_autopilot(root)
     gcs = _read_link(root, "gcs")
     loop = root.section("loop", ("rate_hz", "lockstep"))
     rate_hz = 50.0 if loop is None else loop.number("rate_hz", 50.0, ge=1, le=1000)
     lockstep = False if loop is None else loop.boolean("lockstep", False)
+    if loop is not None and lockstep and adapter.kind != "sitl":
+        loop.fail_key("lockstep", f"lockstep needs autopilot.kind sitl; {adapter.kind} runs on its own clock")
+    if adapter.kind == "px4" and rate_hz <= 2.0:
+        where = loop if loop is not None else root
+        where.fail_key("rate_hz", "PX4 leaves OFFBOARD unless setpoints stream above 2 Hz; use rate_hz > 2")
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
     return ServiceConfig(
@@ -295,6 +358,7 @@ def parse_config(text: str, source: str) -> ServiceConfig:
         default_speed_mps=speed,
         log_dir=_read_dir(root, "log"),
         state_dir=_read_dir(root, "state"),
+        adapter=adapter,
     )
 
 

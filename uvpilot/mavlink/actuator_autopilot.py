@@ -9,6 +9,9 @@ Messages it sends:
   throttle (normalised, [-1, 1]), time_usec = the navigation frame's time (so a
   lockstep autopilot knows which frame the demand answers);
 - COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN).
+It satisfies :class:`uvpilot.mavlink.autopilot.Autopilot` (``autopilot.kind: sitl``):
+there is no mode to take, so ``engage``/``disengage``/``periodic`` send nothing,
+``in_control`` is ``armed`` and it reports no events (link loss is the daemon's).
 Messages it reads: HEARTBEAT, LOCAL_POSITION_NED + ATTITUDE (one NavState per
 matching time_boot_ms), GPS_GLOBAL_ORIGIN, COMMAND_ACK.
 """
@@ -111,6 +114,30 @@ class ActuatorAutopilot:
         controls = [0.0, 0.0, c.steering, c.throttle, 0.0, 0.0, 0.0, 0.0]
         return mavlink2.MAVLink_set_actuator_control_target_message(
             int(round(frame_t_s * 1e6)), 0, ts, tc, controls)
+
+    def setpoints(self, out: Any, nav: NavState, now_s: float) -> list[Any]:
+        """The Autopilot interface: one actuator demand answering ``nav``'s frame."""
+        return [self.demand(out.command, nav.t_s)]
+
+    def neutral(self, now_s: float) -> list[Any]:
+        t = self.nav.t_s if self.nav is not None else 0.0
+        return [self.demand(ActuatorCommand.neutral(), t)]
+
+    def engage(self, now_s: float) -> list[Any]:
+        return []
+
+    def disengage(self, now_s: float) -> list[Any]:
+        return []
+
+    def periodic(self, now_s: float) -> list[Any]:
+        return []
+
+    @property
+    def in_control(self) -> bool:
+        return self.armed
+
+    def pop_events(self) -> list[Any]:
+        return []
 
     def arm_command(self, arm: bool, confirmation: int = 0) -> Any:
         ts, tc = self._target()

@@ -32,12 +32,12 @@ from uvpilot.guidance.route import Route
 from uvpilot import __version__
 from uvpilot.geo import geodetic_from_ned
 from uvpilot.mavlink import telemetry
-from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
+from uvpilot.mavlink.autopilot import AutopilotEvent, build_autopilot
 from uvpilot.mavlink.mission_items import accept_item, items_to_route
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
-from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
@@ -68,7 +68,7 @@ class Daemon:
         self.cfg = config
         self.vessel = vessel
         self.gnc = GncPipeline(GncParams(vessel=vessel, guidance=config.guidance, control=config.control))
-        self.ap = ActuatorAutopilot()
+        self.ap = build_autopilot(config.adapter, config.rate_hz)
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
                                       accept_item=accept_item)
         self.mode = Mode.HOLD
@@ -188,6 +188,7 @@ class Daemon:
 
     async def _shutdown(self) -> None:
         self._send_neutral()
+        self._send_ap(self.ap.disengage(time.monotonic()))
         self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: shutting down, thrust stopped")
         await asyncio.sleep(0.05)  # let the last datagrams leave
         for t in self._tasks:
@@ -252,11 +253,26 @@ class Daemon:
 
     def _send_neutral(self) -> None:
         if self.ap_ep is not None and self.ap.identity is not None:
-            t = self.ap.nav.t_s if self.ap.nav is not None else 0.0
-            self.ap_ep.send(self.ap.demand(ActuatorCommand.neutral(), t))
+            self._send_ap(self.ap.neutral(time.monotonic()))
+
+    def _send_ap(self, msgs: list[Any]) -> None:
+        if self.ap_ep is not None:
+            for m in msgs:
+                self.ap_ep.send(m)
+
+    def _on_autopilot_event(self, ev: AutopilotEvent) -> None:
+        """Rebooted, control taken or engage failed: hold, report, and do not take control back."""
+        log.warning("autopilot: %s", ev.detail)
+        if self.mode == Mode.AUTO:
+            self.mode = Mode.HOLD
+            self.gnc.stop()
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+            self._send_mission_current()
+        self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, f"uvpilot: {ev.text}, holding")
 
     def _flying(self) -> bool:
-        return self.mode == Mode.AUTO and self.ap.armed and not self.ap_lost and self.gnc.active
+        return (self.mode == Mode.AUTO and self.ap.armed and not self.ap_lost and self.gnc.active
+                and self.ap.in_control)
 
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
         assert self.ap_ep is not None
@@ -282,7 +298,7 @@ class Daemon:
                 self.missions.set_current(self._route.mission_seq[g.target_index])
                 self._persist()  # a restart resumes from the waypoint being flown to
                 self._send_mission_current()
-        self.ap_ep.send(self.ap.demand(out.command, nav.t_s))
+        self._send_ap(self.ap.setpoints(out, nav, time.monotonic()))
         if self._csv is not None:
             self._csv.write(self._log_row(nav, out), time.monotonic())
 
@@ -314,6 +330,9 @@ class Daemon:
                 self.ap.forget_frames()
                 self._statustext(mavlink2.MAV_SEVERITY_CRITICAL,
                                  f"uvpilot: autopilot link lost > {timeout:g} s, thrust stopped")
+            self._send_ap(self.ap.periodic(now))
+            for ev in self.ap.pop_events():
+                self._on_autopilot_event(ev)
             self._poll_missions(now)
 
     def _poll_missions(self, now: float) -> None:
@@ -563,6 +582,7 @@ class Daemon:
         self._persist()
         self.mode = Mode.AUTO
         self.mission_state = mavlink2.MISSION_STATE_ACTIVE
+        self._send_ap(self.ap.engage(time.monotonic()))
         self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: mission started, {len(route)} waypoints")
         self._send_mission_current()
         if self.cfg.lockstep:

@@ -1,0 +1,1 @@
+"""Scripted MAVLink autopilot peers that the adapter tests run as real processes on loopback."""

@@ -1,0 +1,238 @@
+"""``uvpilot run`` with each real-autopilot adapter against its scripted firmware peer on loopback.
+
+Each test starts the daemon and a peer from tests/peers as processes, uploads a
+short mission from a ground-station client, arms and starts it, then stops both
+and reads the peer's JSON report: what it received, at what intervals, with
+which type masks, and which firmware rules were broken. Marked slow: each run
+flies for 10-30 s of wall time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.mavlink.gcs_client import upload_mission
+from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.transport import open_endpoint
+from uvpilot.mission import load_mission
+from uvpilot.service.demo import free_udp_ports, stop_process
+from uvpilot.service.ground_station import MissionProgress, announce_and_wait, start_mission, watch_mission
+
+pytestmark = [pytest.mark.slow, pytest.mark.asyncio]
+ROOT = Path(__file__).resolve().parents[1]
+PEERS = ROOT / "tests" / "peers"
+RATE_HZ = 20.0
+MISSION = """
+vehicle: usv
+vessel: thesis-3.1
+frame: local
+speed_mps: 1.5
+path: straight
+guidance:
+  law: los
+  lookahead: {min_m: 2, max_m: 4, k_e1: 4, k_e2: 1}
+  switching: circle
+waypoints:
+  - [10, 0]
+  - [10, 8]
+"""
+
+
+class PeerStack:
+    """The daemon and one firmware peer, wired on free loopback ports."""
+
+    def __init__(self, tmp: Path, kind: str, setpoint: str, peer: str, peer_args: tuple[str, ...] = ()) -> None:
+        self.tmp = tmp
+        self.ap_port, self.gcs_port = free_udp_ports(2)
+        self.report = tmp / "peer-report.json"
+        cfg = tmp / "service.yaml"
+        cfg.write_text(f"""
+vehicle: usv
+vessel: thesis-3.1
+autopilot: {{url: "udpin:127.0.0.1:{self.ap_port}", heartbeat_timeout_s: 3, kind: {kind}, setpoint: {setpoint}}}
+gcs: {{url: "udpin:127.0.0.1:{self.gcs_port}", heartbeat_timeout_s: 5}}
+loop: {{rate_hz: {RATE_HZ:g}}}
+speed_mps: 1.5
+path: straight
+guidance:
+  law: los
+  lookahead: {{min_m: 2, max_m: 4, k_e1: 4, k_e2: 1}}
+  switching: circle
+log: {{dir: "{tmp / 'daemon'}"}}
+""")
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self.daemon = subprocess.Popen([sys.executable, "-m", "uvpilot.cli", "run", "--config", str(cfg)],
+                                       stdout=(tmp / "daemon.log").open("w"), stderr=subprocess.STDOUT,
+                                       cwd=ROOT, env=env)
+        self.peer = subprocess.Popen([sys.executable, str(PEERS / peer), "--port", str(self.ap_port),
+                                      "--report", str(self.report), *peer_args],
+                                     stdout=(tmp / "peer.log").open("w"), stderr=subprocess.STDOUT, cwd=ROOT, env=env)
+
+    def stop(self) -> dict[str, Any]:
+        """Stop the daemon first (its shutdown messages reach the peer), then the peer; its report."""
+        stop_process(self.daemon)
+        time.sleep(0.3)
+        stop_process(self.peer)
+        assert self.report.exists(), self.logs()
+        return json.loads(self.report.read_text())
+
+    def kill(self) -> None:
+        for p in (self.daemon, self.peer):
+            if p.poll() is None:
+                p.kill()
+                p.wait(5)
+
+    def logs(self) -> str:
+        return "\n".join(f"--- {p.name}\n{p.read_text()[-3000:]}" for p in sorted(self.tmp.glob("*.log")))
+
+
+@pytest.fixture
+def stacks():  # type: ignore[no-untyped-def]
+    made: list[PeerStack] = []
+    yield made
+    for s in made:
+        s.kill()
+
+
+async def _fly(stack: PeerStack, tmp: Path, wall_timeout_s: float, watch: bool = True) -> MissionProgress:
+    mpath = tmp / "mission.yaml"
+    mpath.write_text(MISSION)
+    items = mission_to_items(load_mission(mpath))
+    ep = await open_endpoint(f"udpout:127.0.0.1:{stack.gcs_port}", source_system=255,
+                             source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
+    try:
+        assert await announce_and_wait(ep, 1, timeout_s=20.0) is not None, stack.logs()
+        assert await upload_mission(ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+        assert await start_mission(ep, 1), stack.logs()
+        return await watch_mission(ep, MissionProgress(len(items)), wall_timeout_s=wall_timeout_s)
+    finally:
+        ep.close()
+
+
+def _setpoint_stats(report: dict[str, Any], mtype: str) -> dict[str, Any]:
+    assert mtype in report["setpoints"], report["counts"]
+    return report["setpoints"][mtype]
+
+
+def _assert_rate(stats: dict[str, Any]) -> None:
+    # one setpoint per GNC period: the median interval is 1 / rate_hz = 50 ms (+-20 % for a loaded machine)
+    med = stats["interval_s"]["median"]
+    assert abs(med - 1.0 / RATE_HZ) <= 0.2 / RATE_HZ, stats["interval_s"]
+
+
+@pytest.mark.parametrize("setpoint, mtype, masks", [
+    ("velocity_yaw", "SET_POSITION_TARGET_LOCAL_NED", {2535, 3559}),
+    ("velocity_yaw_rate", "SET_POSITION_TARGET_LOCAL_NED", {1511}),
+    ("attitude_yaw_rate", "SET_ATTITUDE_TARGET", {131}),
+])
+async def test_rover_guided_mission_completes(stacks, tmp_path, setpoint, mtype, masks):
+    s = PeerStack(tmp_path, "ardupilot-rover", setpoint, "ardupilot_rover_peer.py")
+    stacks.append(s)
+    progress = await _fly(s, tmp_path, 60.0)
+    report = s.stop()
+    assert progress.completed, s.logs()
+    assert report["violations"] == [], report["violations"]
+    st = _setpoint_stats(report, mtype)
+    assert set(map(int, st["masks"])) <= masks and set(map(int, st["masks"])) & masks
+    _assert_rate(st)
+    # engaged with DO_SET_MODE GUIDED (15), handed back with HOLD (4) on shutdown
+    assert [c["param2"] for c in report["mode_commands"]] == [15.0, 4.0], report["mode_commands"]
+    assert report["final_mode"] == "HOLD"
+    assert report["guided_timeouts"] == 0
+    assert abs(report["position_ne"][0] - 10.0) < 3.0 and abs(report["position_ne"][1] - 8.0) < 3.0
+
+
+async def test_rover_manual_rc_override_streams_within_rc_override_time(stacks, tmp_path):
+    s = PeerStack(tmp_path, "ardupilot-rover", "rc_override", "ardupilot_rover_peer.py")
+    stacks.append(s)
+    progress = await _fly(s, tmp_path, 40.0)
+    report = s.stop()
+    assert progress.completed, s.logs()  # uvpilot's own controllers steer the peer's actuators to the end
+    assert report["violations"] == [], report["violations"]
+    st = _setpoint_stats(report, "RC_CHANNELS_OVERRIDE")
+    _assert_rate(st)
+    assert st["interval_s"]["max"] < 3.0  # RC_OVERRIDE_TIME
+    assert report["mode_commands"][0]["param2"] == 0.0  # MANUAL
+    assert report["entered_control_t"] is not None
+    # steering on channel 1 and throttle on channel 3 stay inside the documented 1100..1900 mapping
+    for ch in ("1", "3"):
+        assert 1100 <= report["rc_pwm"][ch]["min"] <= report["rc_pwm"][ch]["max"] <= 1900
+    assert report["rc_pwm"]["3"]["max"] > 1500  # driven forward
+
+
+@pytest.mark.parametrize("setpoint, masks", [("velocity_yaw", {2503, 3527}), ("position", {2552, 3527})])
+async def test_copter_guided_targets_are_accepted_and_followed(stacks, tmp_path, setpoint, masks):
+    s = PeerStack(tmp_path, "ardupilot-copter", setpoint, "ardupilot_copter_peer.py")
+    stacks.append(s)
+    progress = await _fly(s, tmp_path, 60.0)
+    report = s.stop()
+    assert progress.completed, s.logs()
+    assert report["violations"] == [], report["violations"]
+    st = _setpoint_stats(report, "SET_POSITION_TARGET_LOCAL_NED")
+    assert set(map(int, st["masks"])) <= masks
+    assert st["frames"] == {"1": st["count"]}
+    _assert_rate(st)
+    assert [c["param2"] for c in report["mode_commands"]] == [4.0, 5.0]  # GUIDED, then LOITER
+    assert abs(report["down_m"] + 10.0) < 0.5  # the altitude found at engage is held
+
+
+@pytest.mark.parametrize("setpoint", ["velocity_yaw", "position"])
+async def test_px4_streams_before_offboard_and_completes(stacks, tmp_path, setpoint):
+    s = PeerStack(tmp_path, "px4", setpoint, "px4_peer.py")
+    stacks.append(s)
+    progress = await _fly(s, tmp_path, 60.0)
+    report = s.stop()
+    assert progress.completed, s.logs()
+    assert report["violations"] == [], report["violations"]
+    assert report["offboard_refusals"] == 0
+    first_mode = report["mode_commands"][0]
+    assert (first_mode["param2"], first_mode["param3"]) == (6.0, 0.0)  # OFFBOARD
+    # the stream ran > 1 s before the switch (PX4's rule); the adapter waits 1.2 s
+    assert first_mode["t"] - report["first_setpoint_t"] >= 1.2 - 0.05
+    _assert_rate(_setpoint_stats(report, "SET_POSITION_TARGET_LOCAL_NED"))
+
+
+async def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(stacks, tmp_path):
+    s = PeerStack(tmp_path, "ardupilot-rover", "velocity_yaw", "ardupilot_rover_peer.py",
+                  ("--reboot-after", "2", "--reboot-silence", "3"))
+    stacks.append(s)
+    progress = await _fly(s, tmp_path, 12.0)
+    report = s.stop()
+    assert not progress.completed
+    assert any("autopilot rebooted, holding" in t for t in progress.statustext), progress.statustext
+    assert report["reboots"] == 1
+    # one GUIDED request before the reboot, none after it (HOLD on shutdown is not sent: not in GUIDED)
+    assert [c["param2"] for c in report["mode_commands"]] == [15.0]
+    assert report["final_mode"] == "HOLD"
+    assert report["violations"] == [], report["violations"]
+    # the daemon sees the first HEARTBEAT after the 3 s silence (a gap >= 2.5 s) and stops at once
+    booted = next(m["t"] for m in report["modes"] if m["by"] == "reboot")
+    assert report["last_rx_t"]["SET_POSITION_TARGET_LOCAL_NED"] < booted + 0.5
+
+
+@pytest.mark.parametrize("kind, peer, taken_to", [
+    ("px4", "px4_peer.py", "POSCTL"),
+    ("ardupilot-rover", "ardupilot_rover_peer.py", "HOLD"),
+])
+async def test_mode_taken_by_another_client_stops_the_setpoints(stacks, tmp_path, kind, peer, taken_to):
+    s = PeerStack(tmp_path, kind, "velocity_yaw", peer, ("--take-control-after", "2"))
+    stacks.append(s)
+    progress = await _fly(s, tmp_path, 8.0)
+    report = s.stop()
+    assert not progress.completed
+    assert any(f"mode taken: {taken_to}, holding" in t for t in progress.statustext), progress.statustext
+    taken = next(m["t"] for m in report["modes"] if m["by"] == "other client")
+    # the daemon sees the next HEARTBEAT (<= 1 s later) and stops: nothing arrives 1.2 s after the take-over
+    assert report["last_rx_t"]["SET_POSITION_TARGET_LOCAL_NED"] < taken + 1.2
+    assert len(report["mode_commands"]) == 1  # the mode was asked for once, never again
+    assert report["final_mode"] == taken_to
+    assert report["violations"] == [], report["violations"]

@@ -1,0 +1,460 @@
+"""The interface between the daemon and one autopilot, and the state every MAVLink autopilot shares.
+
+An adapter is sans-IO: the daemon feeds it every message from the autopilot with
+``handle(msg, now_s)`` and sends whatever lists of messages its methods return.
+Time comes in as arguments (``now_s`` is the daemon's monotonic clock).
+
+The daemon's side of the contract:
+
+- ``setpoints(out, nav, now_s)`` each GNC step while flying, ``neutral(now_s)``
+  each period while not (stop or hold, in the form the autopilot obeys);
+- ``engage(now_s)`` when a mission starts (take control: GUIDED, OFFBOARD or
+  MANUAL, in the order the firmware needs), ``disengage(now_s)`` when it hands
+  the vehicle back (shutdown);
+- ``periodic(now_s)`` about ten times a second (keep-alive HEARTBEAT, stream-rate
+  requests, the delayed or repeated mode command);
+- ``in_control``: the autopilot is armed and in the mode we put it in; the GNC
+  demands reach the actuators only then;
+- ``pop_events()``: :class:`AutopilotEvent` for "rebooted" (a HEARTBEAT gap
+  longer than ``reboot_gap_s``, or ``time_boot_ms`` going backwards) and
+  "control taken" (the mode changed while we held it, without our asking). Both
+  drop the wish for control: the daemon holds and reports, and does not engage
+  again until the next mission start.
+
+:class:`MavlinkAutopilot` implements the shared part: identity, armed state,
+custom mode, the navigation frame (LOCAL_POSITION_NED + the latest ATTITUDE),
+GPS_GLOBAL_ORIGIN, COMMAND_ACK, the mode handshake with retries, and the events.
+Subclasses give the firmware's mode numbers and setpoint messages.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.control.angles import wrap_pi
+from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot, AutopilotIdentity
+from uvpilot.models.signals import NavState
+
+if TYPE_CHECKING:
+    from uvpilot.config import AutopilotConfig
+    from uvpilot.gnc import GncOutput
+
+__all__ = [
+    "Autopilot", "AutopilotEvent", "EventKind", "MavlinkAutopilot", "RateThrustSetpoint",
+    "AUTOPILOT_KINDS", "SETPOINT_KINDS", "DEFAULT_SETPOINT", "build_autopilot",
+    "POS_IGNORE", "VEL_IGNORE", "ACC_IGNORE", "yaw_rate_reference", "los_point",
+]
+
+#: ``autopilot.kind`` values and the ``autopilot.setpoint`` values each accepts (the first is the default)
+SETPOINT_KINDS: dict[str, tuple[str, ...]] = {
+    "sitl": ("actuator",),
+    "ardupilot-rover": ("velocity_yaw", "velocity_yaw_rate", "attitude_yaw_rate", "rc_override"),
+    "ardupilot-copter": ("velocity_yaw", "position"),
+    "px4": ("velocity_yaw", "position"),
+}
+AUTOPILOT_KINDS = tuple(SETPOINT_KINDS)
+DEFAULT_SETPOINT = {k: v[0] for k, v in SETPOINT_KINDS.items()}
+
+# POSITION_TARGET_TYPEMASK groups (bits set = ignored): x 1, y 2, z 4 / vx 8, vy 16, vz 32 / ax 64, ay 128, az 256
+POS_IGNORE = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_Y_IGNORE
+              | mavlink2.POSITION_TARGET_TYPEMASK_Z_IGNORE)
+VEL_IGNORE = (mavlink2.POSITION_TARGET_TYPEMASK_VX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_VY_IGNORE
+              | mavlink2.POSITION_TARGET_TYPEMASK_VZ_IGNORE)
+ACC_IGNORE = (mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE
+              | mavlink2.POSITION_TARGET_TYPEMASK_AZ_IGNORE)
+
+_HEARTBEAT_PERIOD_S = 1.0
+_MODE_RETRY_S = 1.5   # resend the mode command when no HEARTBEAT shows it by then
+_MODE_TRIES = 3
+_ATT_MAX_AGE_MS = 200  # an ATTITUDE older than this does not complete a frame
+_BOOT_BACKWARDS_MS = 1000  # time_boot_ms falling this much is a reboot, not reordering
+
+
+#: fallback heading-error gain and limit when the controller publishes no yaw-rate reference
+YAW_RATE_GAIN_PER_S = 0.5
+YAW_RATE_MAX_RAD_S = 0.5
+
+
+def yaw_rate_reference(out: "GncOutput", nav: NavState) -> float:
+    """The heading cascade's yaw-rate reference r_ref (rad/s), else a saturated P law on the heading error."""
+    r = out.diag.get("yaw_rate_ref_rad_s")
+    if r is not None and math.isfinite(r):
+        return float(r)
+    g = out.guidance
+    if g is None:
+        return 0.0
+    r = YAW_RATE_GAIN_PER_S * wrap_pi(g.heading_cmd_rad - nav.yaw_rad)
+    return max(-YAW_RATE_MAX_RAD_S, min(YAW_RATE_MAX_RAD_S, r))
+
+
+def los_point(out: "GncOutput", nav: NavState) -> tuple[float, float]:
+    """The guidance's target point: lookahead_m ahead of the vehicle along the commanded heading (NE, m)."""
+    g = out.guidance
+    if g is None:
+        return nav.north_m, nav.east_m
+    d = g.lookahead_m
+    return nav.north_m + d * math.cos(g.heading_cmd_rad), nav.east_m + d * math.sin(g.heading_cmd_rad)
+
+
+class EventKind(enum.Enum):
+    REBOOTED = "rebooted"
+    CONTROL_TAKEN = "control taken"
+    ENGAGE_FAILED = "engage failed"
+
+
+@dataclass(frozen=True)
+class AutopilotEvent:
+    """Something the daemon must answer with HOLD and a STATUSTEXT."""
+
+    kind: EventKind
+    text: str  # short: it goes into a 50-character STATUSTEXT
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class RateThrustSetpoint:
+    """Body rates (FRD, rad/s) and collective thrust (0..1, -1..1 with reverse) for SET_ATTITUDE_TARGET."""
+
+    roll_rate_rad_s: float
+    pitch_rate_rad_s: float
+    yaw_rate_rad_s: float
+    thrust: float
+
+
+class Autopilot(ABC):
+    """What the daemon needs from an autopilot adapter."""
+
+    identity: AutopilotIdentity | None
+    armed: bool
+    origin_lat_deg: float | None
+    origin_lon_deg: float | None
+    nav: NavState | None
+    acks: dict[int, int]
+
+    @abstractmethod
+    def handle(self, msg: Any, now_s: float) -> NavState | None:
+        """Digest one message from the autopilot; a NavState when it completes a new frame."""
+
+    @abstractmethod
+    def forget_frames(self) -> None:
+        """Drop the navigation frame (link loss, reboot)."""
+
+    @abstractmethod
+    def link_alive(self, now_s: float, timeout_s: float) -> bool:
+        """A HEARTBEAT arrived within ``timeout_s``."""
+
+    @abstractmethod
+    def arm_command(self, arm: bool, confirmation: int = 0) -> Any:
+        """COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM."""
+
+    @abstractmethod
+    def request_origin(self) -> Any:
+        """COMMAND_LONG MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN)."""
+
+    @abstractmethod
+    def setpoints(self, out: "GncOutput", nav: NavState, now_s: float) -> list[Any]:
+        """The messages carrying one GNC step's decision (``nav`` is the frame it answers)."""
+
+    @abstractmethod
+    def neutral(self, now_s: float) -> list[Any]:
+        """Stop / hold, or nothing when we have no business commanding the vehicle."""
+
+    @abstractmethod
+    def engage(self, now_s: float) -> list[Any]:
+        """Start taking control (the mode command may follow from ``periodic``)."""
+
+    @abstractmethod
+    def disengage(self, now_s: float) -> list[Any]:
+        """Hand the vehicle back (a hold mode of the firmware)."""
+
+    @abstractmethod
+    def periodic(self, now_s: float) -> list[Any]:
+        """Keep-alive, stream-rate requests and pending mode commands; call about every 0.1 s."""
+
+    @property
+    @abstractmethod
+    def in_control(self) -> bool:
+        """Armed and in the mode we put it in."""
+
+    @abstractmethod
+    def pop_events(self) -> list[AutopilotEvent]:
+        """Events since the last call (reboot, control taken, engage failed)."""
+
+
+class MavlinkAutopilot(Autopilot):
+    """Telemetry, mode handshake and events shared by the ArduPilot and PX4 adapters.
+
+    Parameters
+    ----------
+    setpoint:
+        One of ``SETPOINT_KINDS`` for the adapter's kind.
+    telemetry_rate_hz:
+        Rate asked for LOCAL_POSITION_NED and ATTITUDE with MAV_CMD_SET_MESSAGE_INTERVAL.
+    reboot_gap_s:
+        A HEARTBEAT gap at least this long while we want control counts as a reboot.
+    """
+
+    #: MAV_AUTOPILOT value in the autopilot's HEARTBEAT
+    autopilot_type: int = mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
+    mode_names: dict[int, str] = {}
+
+    def __init__(self, setpoint: str, *, telemetry_rate_hz: float = 25.0, reboot_gap_s: float = 2.5) -> None:
+        self.setpoint = setpoint
+        self.telemetry_rate_hz = telemetry_rate_hz
+        self.reboot_gap_s = reboot_gap_s
+        self.identity: AutopilotIdentity | None = None
+        self.armed = False
+        self.custom_mode: int | None = None
+        self.origin_lat_deg: float | None = None
+        self.origin_lon_deg: float | None = None
+        self.last_heartbeat_s = -math.inf
+        self.nav: NavState | None = None
+        self.acks: dict[int, int] = {}
+        self._att: Any | None = None
+        self._last_boot_ms: int | None = None
+        self._events: list[AutopilotEvent] = []
+        self._want = False          # we asked for control and nobody took it back
+        self._held = False          # a HEARTBEAT confirmed our mode since we asked
+        self._mode_due_s: float | None = None
+        self._mode_tries = 0
+        self._next_hb_s = -math.inf
+        self._streams_asked = False
+
+    # ------------------------------------------------------------ firmware specifics
+    @property
+    @abstractmethod
+    def control_mode(self) -> int:
+        """The custom mode uvpilot drives in (as in the HEARTBEAT)."""
+
+    @abstractmethod
+    def set_mode_command(self, custom_mode: int) -> Any:
+        """The COMMAND_LONG that selects ``custom_mode``."""
+
+    @property
+    @abstractmethod
+    def release_mode(self) -> int:
+        """The custom mode handed back on ``disengage``."""
+
+    def mode_name(self, custom_mode: int | None) -> str:
+        if custom_mode is None:
+            return "unknown"
+        return self.mode_names.get(custom_mode, str(custom_mode))
+
+    def _mode_ready(self, now_s: float) -> bool:
+        """True when the mode command may be sent now (PX4 waits for its setpoint stream)."""
+        return True
+
+    # ------------------------------------------------------------ incoming
+    def handle(self, msg: Any, now_s: float) -> NavState | None:
+        mtype = msg.get_type()
+        if mtype == "HEARTBEAT":
+            self._heartbeat(msg, now_s)
+            return None
+        if self.identity is None or msg.get_srcSystem() != self.identity.system_id:
+            return None
+        if mtype == "GPS_GLOBAL_ORIGIN":
+            self.origin_lat_deg = msg.latitude / 1e7
+            self.origin_lon_deg = msg.longitude / 1e7
+        elif mtype == "COMMAND_ACK":
+            self.acks[msg.command] = msg.result
+        elif mtype == "ATTITUDE":
+            if self._boot_time(msg.time_boot_ms):
+                self._att = msg
+        elif mtype == "LOCAL_POSITION_NED":
+            if self._boot_time(msg.time_boot_ms):
+                return self._frame(msg)
+        elif mtype == "SYSTEM_TIME":
+            self._boot_time(msg.time_boot_ms)
+        return None
+
+    def _heartbeat(self, msg: Any, now_s: float) -> None:
+        if msg.autopilot != self.autopilot_type or msg.type == mavlink2.MAV_TYPE_GCS:
+            return  # a ground station, a companion, or another kind of autopilot
+        ident = AutopilotIdentity(msg.get_srcSystem(), msg.get_srcComponent(), msg.type, msg.autopilot)
+        if self.identity is not None and ident.system_id != self.identity.system_id:
+            return
+        if self.identity is not None and now_s - self.last_heartbeat_s >= self.reboot_gap_s and self._want:
+            self._rebooted(f"no HEARTBEAT for {now_s - self.last_heartbeat_s:.1f} s")
+        self.identity = ident
+        self.last_heartbeat_s = now_s
+        self.armed = bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
+        previous, self.custom_mode = self.custom_mode, int(msg.custom_mode)
+        if not self._want:
+            return
+        if self.custom_mode == self.control_mode:
+            self._held = True
+            self._mode_due_s = None
+        elif self._held and previous == self.control_mode:
+            self._want = self._held = False
+            self._mode_due_s = None
+            name = self.mode_name(self.custom_mode)
+            self._events.append(AutopilotEvent(
+                EventKind.CONTROL_TAKEN, f"mode taken: {name}",
+                f"the autopilot left {self.mode_name(self.control_mode)} for {name} without our asking"))
+
+    def _boot_time(self, t_ms: int) -> bool:
+        """Track time_boot_ms; False for a message from before a reboot we already saw."""
+        last = self._last_boot_ms
+        if last is not None and t_ms + _BOOT_BACKWARDS_MS < last:
+            self._last_boot_ms = t_ms
+            self._rebooted(f"boot time went back from {last / 1000:.1f} s to {t_ms / 1000:.1f} s")
+            return True
+        self._last_boot_ms = t_ms if last is None else max(last, t_ms)
+        return True
+
+    def _rebooted(self, why: str) -> None:
+        self.forget_frames()
+        self._streams_asked = False  # a rebooted autopilot forgets our stream rates
+        if self._want:
+            self._want = self._held = False
+            self._mode_due_s = None
+            self._events.append(AutopilotEvent(EventKind.REBOOTED, "autopilot rebooted", f"autopilot rebooted: {why}"))
+
+    def _frame(self, p: Any) -> NavState | None:
+        a = self._att
+        if a is None or abs(int(p.time_boot_ms) - int(a.time_boot_ms)) > _ATT_MAX_AGE_MS:
+            return None
+        if self.nav is not None and int(round(self.nav.t_s * 1000)) == p.time_boot_ms:
+            return None
+        self.nav = NavState(
+            t_s=p.time_boot_ms / 1000.0,
+            north_m=float(p.x), east_m=float(p.y), down_m=float(p.z),
+            vn_mps=float(p.vx), ve_mps=float(p.vy), vd_mps=float(p.vz),
+            roll_rad=float(a.roll), pitch_rad=float(a.pitch), yaw_rad=float(a.yaw),
+            roll_rate_rad_s=float(a.rollspeed), pitch_rate_rad_s=float(a.pitchspeed),
+            yaw_rate_rad_s=float(a.yawspeed),
+        )
+        return self.nav
+
+    def forget_frames(self) -> None:
+        self._att = None
+        self.nav = None
+
+    def link_alive(self, now_s: float, timeout_s: float) -> bool:
+        return now_s - self.last_heartbeat_s <= timeout_s
+
+    def pop_events(self) -> list[AutopilotEvent]:
+        ev, self._events = self._events, []
+        return ev
+
+    @property
+    def in_control(self) -> bool:
+        return self._want and self._held and self.armed and self.custom_mode == self.control_mode
+
+    @property
+    def wants_control(self) -> bool:
+        return self._want
+
+    # ------------------------------------------------------------ outgoing
+    def _target(self) -> tuple[int, int]:
+        if self.identity is None:
+            return 0, 0
+        return self.identity.system_id, self.identity.component_id
+
+    def _boot_ms(self, nav: NavState | None) -> int:
+        return int(round(nav.t_s * 1000)) if nav is not None else 0
+
+    def arm_command(self, arm: bool, confirmation: int = 0) -> Any:
+        ts, tc = self._target()
+        return mavlink2.MAVLink_command_long_message(
+            ts, tc, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, confirmation, 1.0 if arm else 0.0, 0, 0, 0, 0, 0, 0)
+
+    def request_origin(self) -> Any:
+        ts, tc = self._target()
+        return mavlink2.MAVLink_command_long_message(
+            ts, tc, mavlink2.MAV_CMD_REQUEST_MESSAGE, 0,
+            float(mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN), 0, 0, 0, 0, 0, 0)
+
+    def message_interval(self, msg_id: int, rate_hz: float) -> Any:
+        ts, tc = self._target()
+        return mavlink2.MAVLink_command_long_message(
+            ts, tc, mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, 0, float(msg_id), 1e6 / rate_hz, 0, 0, 0, 0, 0)
+
+    def engage(self, now_s: float) -> list[Any]:
+        self._want = True
+        self._held = self.custom_mode == self.control_mode
+        self._mode_tries = 0
+        self._mode_due_s = None if self._held else now_s
+        return self._mode_step(now_s)
+
+    def disengage(self, now_s: float) -> list[Any]:
+        was = self._want
+        self._want = self._held = False
+        self._mode_due_s = None
+        if not was or self.identity is None or self.custom_mode != self.control_mode:
+            return []
+        return [self.set_mode_command(self.release_mode)]
+
+    def _mode_step(self, now_s: float) -> list[Any]:
+        if self._mode_due_s is None or now_s < self._mode_due_s or not self._mode_ready(now_s):
+            return []
+        if self.identity is None:
+            return []
+        if self._mode_tries >= _MODE_TRIES:
+            self._want = False
+            self._mode_due_s = None
+            want = self.mode_name(self.control_mode)
+            self._events.append(AutopilotEvent(
+                EventKind.ENGAGE_FAILED, f"no {want}",
+                f"autopilot stayed in {self.mode_name(self.custom_mode)} after {_MODE_TRIES} requests for {want}"))
+            return []
+        self._mode_tries += 1
+        self._mode_due_s = now_s + _MODE_RETRY_S
+        return [self.set_mode_command(self.control_mode)]
+
+    def periodic(self, now_s: float) -> list[Any]:
+        out: list[Any] = []
+        if now_s >= self._next_hb_s:
+            self._next_hb_s = now_s + _HEARTBEAT_PERIOD_S
+            out.append(mavlink2.MAVLink_heartbeat_message(
+                mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
+                mavlink2.MAV_STATE_ACTIVE, 3))
+        if self.identity is not None and not self._streams_asked:
+            self._streams_asked = True
+            out += [self.message_interval(mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, self.telemetry_rate_hz),
+                    self.message_interval(mavlink2.MAVLINK_MSG_ID_ATTITUDE, self.telemetry_rate_hz)]
+        out += self._mode_step(now_s)
+        return out
+
+    # ------------------------------------------------------------ setpoint helpers
+    def _local_ned(self, nav: NavState | None, mask: int, *, frame: int = mavlink2.MAV_FRAME_LOCAL_NED,
+                   x: float = 0.0, y: float = 0.0, z: float = 0.0, vx: float = 0.0, vy: float = 0.0,
+                   vz: float = 0.0, yaw: float = 0.0, yaw_rate: float = 0.0) -> Any:
+        ts, tc = self._target()
+        return mavlink2.MAVLink_set_position_target_local_ned_message(
+            self._boot_ms(nav), ts, tc, frame, mask, x, y, z, vx, vy, vz, 0.0, 0.0, 0.0, yaw, yaw_rate)
+
+    def _attitude_target(self, nav: NavState | None, mask: int, q: tuple[float, float, float, float],
+                         rates: tuple[float, float, float], thrust: float) -> Any:
+        ts, tc = self._target()
+        return mavlink2.MAVLink_set_attitude_target_message(
+            self._boot_ms(nav), ts, tc, mask, list(q), rates[0], rates[1], rates[2], thrust)
+
+
+Autopilot.register(ActuatorAutopilot)  # it cannot subclass: this module imports it
+
+
+def build_autopilot(cfg: "AutopilotConfig", rate_hz: float) -> Autopilot:
+    """The adapter ``cfg.kind`` names, set up from the configuration."""
+    if cfg.kind == "sitl":
+        return ActuatorAutopilot()
+    # imported here: the adapters import this module
+    if cfg.kind == "ardupilot-rover":
+        from uvpilot.mavlink.ardupilot_rover import ArduPilotRover, RcMapping
+        return ArduPilotRover(cfg.setpoint, wp_speed_mps=cfg.wp_speed_mps,
+                              rc=RcMapping(cfg.rc_steering_channel, cfg.rc_throttle_channel,
+                                           cfg.pwm_min, cfg.pwm_trim, cfg.pwm_max),
+                              telemetry_rate_hz=min(50.0, rate_hz))
+    if cfg.kind == "ardupilot-copter":
+        from uvpilot.mavlink.ardupilot_copter import ArduCopter
+        return ArduCopter(cfg.setpoint, telemetry_rate_hz=min(50.0, rate_hz))
+    if cfg.kind == "px4":
+        from uvpilot.mavlink.px4 import Px4
+        return Px4(cfg.setpoint, telemetry_rate_hz=min(50.0, rate_hz))
+    raise ValueError(f"unknown autopilot kind {cfg.kind!r}")
