@@ -7,6 +7,13 @@
     system_id: 1                 # 1..255 (default 1): the daemon's id towards ground stations
     component_id: 1              # 1..255 (default 1)
     autopilot: {url: "udpin:127.0.0.1:14550", heartbeat_timeout_s: 3}   # required
+    # autopilot.kind: sitl (default) | ardupilot-rover | ardupilot-copter | px4
+    # autopilot.setpoint, per kind (first = default):
+    #   sitl: actuator
+    #   ardupilot-rover: velocity_yaw | velocity_yaw_rate | attitude_yaw_rate | rc_override
+    #   ardupilot-copter, px4: velocity_yaw | position
+    # ardupilot-rover only: wp_speed_mps (Rover's WP_SPEED, for attitude_yaw_rate, default 2),
+    #   rc: {steering_channel: 1, throttle_channel: 3, pwm_min: 1100, pwm_trim: 1500, pwm_max: 1900}
     gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5}         # required
                                  # gcs.mode_encoding: ardupilot | px4 (default ardupilot): the
                                  # numbering of the HEARTBEAT's custom_mode (uvpilot.service.modes);
@@ -93,6 +100,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
+from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, SETPOINT_KINDS
 from uvpilot.mavlink.fence_items import check_fence, circle_item, polygon_items
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.signing import SigningKeyError, load_key
@@ -104,8 +112,8 @@ from uvpilot.yaml_source import Item, Section, load_yaml
 
 __all__ = [
     "REPO_ROOT", "VESSEL_DIR", "LINK_SCHEMES",
-    "LinkConfig", "ServiceConfig", "load_config", "parse_config", "ACTION_NAMES", "CAUSE_KEYS",
-    "available_vessels", "resolve_vessel", "load_vessel", "check_link_url", "MODE_ENCODINGS",
+    "LinkConfig", "AutopilotConfig", "ServiceConfig", "load_config", "parse_config", "ACTION_NAMES",
+    "CAUSE_KEYS", "available_vessels", "resolve_vessel", "load_vessel", "check_link_url", "MODE_ENCODINGS",
     "DYNAMICS_KINDS", "VesselDynamics", "load_vessel_dynamics",
 ]
 
@@ -365,6 +373,20 @@ class LinkConfig:
 
 
 @dataclass(frozen=True)
+class AutopilotConfig:
+    """Which adapter drives the autopilot and how (see ``uvpilot.mavlink.autopilot``); the link is separate."""
+
+    kind: str = "sitl"
+    setpoint: str = "actuator"
+    wp_speed_mps: float = 2.0
+    rc_steering_channel: int = 1
+    rc_throttle_channel: int = 3
+    pwm_min: int = 1100
+    pwm_trim: int = 1500
+    pwm_max: int = 1900
+
+
+@dataclass(frozen=True)
 class ServiceConfig:
     """The daemon's configuration (see the module docstring for the YAML)."""
 
@@ -385,6 +407,7 @@ class ServiceConfig:
     failsafe: FailsafeParams = FailsafeParams()
     fence_items: tuple[MissionItem, ...] = ()
     mode_encoding: str = MODE_ENCODINGS[0]  # gcs.mode_encoding: how the HEARTBEAT numbers custom modes
+    adapter: AutopilotConfig = AutopilotConfig()
 
     def with_overrides(
         self,
@@ -427,6 +450,40 @@ def _read_link(root: Section, key: str, base: Path, extra: tuple[str, ...] = ())
         key_file = str(p.resolve())
     return LinkConfig(url=url, heartbeat_timeout_s=sec.number("heartbeat_timeout_s", 3.0, gt=0),
                       signing_key_file=key_file)
+
+
+_AUTOPILOT_KEYS = ("url", "heartbeat_timeout_s", "signing_key_file", "kind", "setpoint", "wp_speed_mps", "rc")
+_RC_KEYS = ("steering_channel", "throttle_channel", "pwm_min", "pwm_trim", "pwm_max")
+
+
+def _read_autopilot(root: Section) -> AutopilotConfig:
+    sec = root.section("autopilot", _AUTOPILOT_KEYS, required=True)
+    assert sec is not None
+    kind = sec.choice("kind", AUTOPILOT_KINDS, "sitl")
+    allowed = SETPOINT_KINDS[kind]
+    if sec.has("setpoint") and sec.value["setpoint"] not in allowed:
+        sec.fail_key("setpoint", f"kind {kind} takes setpoint {' | '.join(allowed)}; "
+                                 f"got {sec.value['setpoint']!r}")
+    setpoint = sec.string("setpoint", allowed[0])
+    for key in ("wp_speed_mps", "rc"):
+        if sec.has(key) and kind != "ardupilot-rover":
+            sec.fail_key(key, f"{key} applies to kind ardupilot-rover only, not {kind}")
+    wp_speed = sec.number("wp_speed_mps", 2.0, gt=0)
+    rc = sec.section("rc", _RC_KEYS)
+    ch = {"steering_channel": 1, "throttle_channel": 3, "pwm_min": 1100, "pwm_trim": 1500, "pwm_max": 1900}
+    if rc is not None:
+        for key in ("steering_channel", "throttle_channel"):
+            ch[key] = rc.integer(key, ch[key], ge=1, le=8)
+        for key in ("pwm_min", "pwm_trim", "pwm_max"):
+            ch[key] = rc.integer(key, ch[key], ge=800, le=2200)
+        if ch["steering_channel"] == ch["throttle_channel"]:
+            rc.fail_key("throttle_channel", "steering and throttle need different RC channels")
+        if not ch["pwm_min"] < ch["pwm_trim"] < ch["pwm_max"]:
+            rc.fail("expected pwm_min < pwm_trim < pwm_max")
+    return AutopilotConfig(kind=kind, setpoint=setpoint,
+                           wp_speed_mps=wp_speed, rc_steering_channel=ch["steering_channel"],
+                           rc_throttle_channel=ch["throttle_channel"], pwm_min=ch["pwm_min"],
+                           pwm_trim=ch["pwm_trim"], pwm_max=ch["pwm_max"])
 
 
 def _read_dir(root: Section, key: str) -> str | None:
@@ -519,7 +576,9 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     vessel = vessel_name if not _looks_like_path(vessel_name) else str(vessel_path)
     system_id = root.integer("system_id", 1, ge=1, le=255)
     component_id = root.integer("component_id", 1, ge=1, le=255)
-    autopilot = _read_link(root, "autopilot", base if base is not None else Path.cwd())
+    autopilot = _read_link(root, "autopilot", base if base is not None else Path.cwd(),
+                           tuple(k for k in _AUTOPILOT_KEYS if k not in ("url", "heartbeat_timeout_s")))
+    adapter = _read_autopilot(root)
     gcs = _read_link(root, "gcs", base if base is not None else Path.cwd(), ("mode_encoding",))
     gcs_sec = root.section("gcs", ("url", "heartbeat_timeout_s", "signing_key_file", "mode_encoding"),
                            required=True)
@@ -528,6 +587,11 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     loop = root.section("loop", ("rate_hz", "lockstep"))
     rate_hz = 50.0 if loop is None else loop.number("rate_hz", 50.0, ge=1, le=1000)
     lockstep = False if loop is None else loop.boolean("lockstep", False)
+    if loop is not None and lockstep and adapter.kind != "sitl":
+        loop.fail_key("lockstep", f"lockstep needs autopilot.kind sitl; {adapter.kind} runs on its own clock")
+    if adapter.kind == "px4" and rate_hz <= 2.0:
+        where = loop if loop is not None else root
+        where.fail_key("rate_hz", "PX4 leaves OFFBOARD unless setpoints stream above 2 Hz; use rate_hz > 2")
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
     failsafe, fence_items = _read_failsafe(root, autopilot, gcs)
@@ -549,6 +613,7 @@ def parse_config(text: str, source: str) -> ServiceConfig:
         failsafe=failsafe,
         fence_items=fence_items,
         mode_encoding=mode_encoding,
+        adapter=adapter,
     )
 
 
