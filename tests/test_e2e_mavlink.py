@@ -181,13 +181,18 @@ async def test_sigkill_mid_mission_restart_reports_the_same_mission_and_resumes_
             await watch_mission(ep, before, wall_timeout_s=0.5)
         assert len(before.reached) >= 3, stack.logs()
         stack.kill_daemon()
-        current_at_kill = before.reached[-1] + 1  # the waypoint it was flying to
+        # The store writer runs off the GNC loop, so a SIGKILL in the milliseconds between a
+        # MISSION_ITEM_REACHED and the write of the next current item finds the one before:
+        # the restart then resumes towards the waypoint just reached, never further back.
+        allowed = (before.reached[-1] + 1, before.reached[-1])
         stack.start_daemon("daemon-2.log")
         assert await announce_and_wait(ep, 1, timeout_s=20.0) is not None
         # the same mission, item by item, from the restarted daemon
         got = await download_mission(ep, 1, 1, timeout_s=10.0)
         assert [dataclasses.replace(it, current=0) for it in got] == [dataclasses.replace(it, current=0) for it in items]
-        assert [it.seq for it in got if it.current] == [current_at_kill]  # the download marks the current item
+        marked = [it.seq for it in got if it.current]  # the download marks the current item
+        assert len(marked) == 1 and marked[0] in allowed, (marked, before.reached)
+        current_at_kill = marked[0]
         mc = await _wait_msg(ep, "MISSION_CURRENT", 3.0)
         assert mc is not None and mc.seq == current_at_kill and mc.total == len(items)
         assert mc.mission_state == mavlink2.MISSION_STATE_PAUSED
