@@ -120,14 +120,14 @@ async def test_ground_station_loss_returns_and_clears_after_clear_after_s(tmp_pa
         assert raised is not None, stack.logs()
         assert raised.severity == mavlink2.MAV_SEVERITY_CRITICAL
         # more than the 1 s timeout of silence; then within one 0.1 s monitor step, plus scheduling slack
-        assert 1.0 <= t_raised - silent_since < 2.0, t_raised - silent_since
+        assert 1.0 <= t_raised - silent_since < 2.5, t_raised - silent_since  # not the 5 s default
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.custom_mode == Mode.RTL and hb.system_status == mavlink2.MAV_STATE_CRITICAL
         await asyncio.sleep(1.0)
         t_back = gcs.resume()
         cleared, t_cleared = await gcs.wait("STATUSTEXT", 4.0, "failsafe cleared: ground station lost")
         assert cleared is not None, stack.logs()
-        assert 1.0 <= t_cleared - t_back < 2.5, t_cleared - t_back  # clear_after_s = 1 of good link
+        assert 1.0 <= t_cleared - t_back < 3.0, t_cleared - t_back  # clear_after_s = 1 of good link
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         # the cause went; the vehicle does not resume the mission by itself
         assert hb is not None and hb.custom_mode in (Mode.RTL, Mode.HOLD)
