@@ -21,6 +21,7 @@ SECTIONS: Mapping[str, str] = MappingProxyType({
     "3.2": "uvpilot.sitl.sf_scenario",
     "4.3": "uvpilot.sitl.aftc_scenario",
     "4.4": "uvpilot.sitl.lpv_scenario",
+    "4.4.5": "uvpilot.sitl.quad_lpv_scenario",
 })
 COLUMNS = ("section", "scenario", "metric", "controller", "thesis", "ours")
 

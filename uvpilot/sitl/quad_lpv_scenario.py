@@ -1,0 +1,166 @@
+"""The 4.4.5 experiment in simulation: take-off with a 0.2 kg payload on a drained battery.
+
+Setting (4.4.5): a 0.2 kg payload hangs under the vehicle and the battery sits at
+11.7 V instead of 12.5 V (effectiveness 80 % instead of 100 %), both from the
+start. The state is partly measured (the pose, with the sensor noise of 4.1.3:
+variance 1e-4, sampled every 0.01 s), filtered by (228) and observed by a
+Luenberger observer. The thesis shows a take-off followed by trajectory tracking
+(Figs. 4.50-4.52) without the trajectory's numbers; we fly the take-off: the
+height reference climbs at 0.2 m/s from 0 to 1 m and then holds, x = y = 0,
+psi = 0, for 30 s.
+
+The sim has no ground: the vehicle starts at rest at the origin with its motors at
+the trim of the unloaded, fully charged airframe (the instant of lift-off of the
+nominal vehicle); a sink below z = 0 at the start is reported as the minimum
+height, not stopped.
+
+Controllers (:data:`CONTROLLERS`):
+
+- ``lpv``: gains (194) on the bounding box (227), trim and observer model scheduled
+  on delta = (mass, effectiveness), read from the sim (the thesis treats delta as
+  known; see :mod:`uvpilot.control.quad_lpv`);
+- ``lpv_gain_only``: the same with the nominal trim, to separate the two effects;
+- ``k_lqr``: the vertex gain at (1.4 kg, 100 %), nominal trim and model.
+
+Metrics: the largest lateral deviation |y| (thesis: about 0.6 m for K_lqr during
+take-off), the height residual z_ref - z averaged over the last 5 s (thesis: about
+0.1 m for K_lqr), the largest height error after the climb and the minimum height.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvParams, design_lpv
+from uvpilot.control.synthesis import PolytopicGain
+from uvpilot.control.synthesis_cache import DEFAULT_CACHE_DIR
+from uvpilot.models.quadrotor import (BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise,
+                                      load_airframe)
+
+__all__ = ["CONTROLLERS", "QuadLpvScenario", "QuadLpvRun", "SCENARIO", "design", "run", "metrics", "report_rows"]
+
+CONTROLLERS = ("lpv", "lpv_gain_only", "k_lqr")
+
+
+@dataclass(frozen=True)
+class QuadLpvScenario:
+    """One 4.4.5 run (s, m, kg, V)."""
+
+    duration_s: float = 30.0
+    dt_s: float = 0.01
+    payload_kg: float = 0.2
+    battery_start_v: float = 11.7
+    climb_rate_mps: float = 0.2
+    target_height_m: float = 1.0
+    noise_variance: float = 1e-4
+    noise_period_s: float = 0.01
+    noise_seed: int = 0
+    residual_window_s: float = 5.0
+
+    def reference(self, t_s: float) -> np.ndarray:
+        """[x, y, z, psi] at ``t_s``: the climb, then the hold."""
+        return np.array([0.0, 0.0, min(self.target_height_m, self.climb_rate_mps * t_s), 0.0])
+
+    @property
+    def climb_end_s(self) -> float:
+        return self.target_height_m / self.climb_rate_mps
+
+
+SCENARIO = QuadLpvScenario()
+
+
+@dataclass
+class QuadLpvRun:
+    """Time histories of one run (one row per step, the state after the step)."""
+
+    controller: str
+    t_s: np.ndarray
+    state: np.ndarray
+    reference: np.ndarray
+    pwm: np.ndarray
+    saturated: np.ndarray
+    estimate: np.ndarray
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def design(quad: QuadrotorParams | None = None, params: QuadLpvParams = QuadLpvParams(),
+           cache_dir: str | Path | None = None) -> PolytopicGain:
+    """The vertex gains for the scenario (cold solve: a minute or two; cached under ``cache_dir``)."""
+    return design_lpv(quad or load_airframe("thesis-4.1"), params, cache_dir)
+
+
+def run(controller: str, gain: PolytopicGain, scn: QuadLpvScenario = SCENARIO,
+        quad: QuadrotorParams | None = None, params: QuadLpvParams = QuadLpvParams()) -> QuadLpvRun:
+    """Fly the scenario with one of :data:`CONTROLLERS` on the nonlinear model."""
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+    quad = quad or load_airframe("thesis-4.1")
+    battery = BatteryDrain(start_v=scn.battery_start_v, end_v=scn.battery_start_v)  # at the start, as in 4.4.5
+    sim = QuadrotorSim(quad, battery=battery, payload=[PayloadChange(0.0, scn.payload_kg)],
+                       noise=SensorNoise(scn.noise_variance, scn.noise_period_s, scn.noise_seed))
+    sim.reset()
+    if controller == "k_lqr":
+        ctl = QuadLpvController(quad, gain, params, fixed_vertex=NOMINAL_VERTEX)
+    else:
+        ctl = QuadLpvController(quad, gain, params if controller == "lpv" else replace(params, scheduled_trim=False))
+    ctl.reset(pwm=quad.hover_pwm)  # the motors start at the nominal trim, as the sim's
+    n = int(round(scn.duration_s / scn.dt_s))
+    t = (np.arange(n) + 1) * scn.dt_s
+    states, refs, pwms = np.empty((n, 12)), np.empty((n, 4)), np.empty((n, 4))
+    est, sat = np.empty((n, 12)), np.zeros(n, dtype=bool)
+    for k in range(n):
+        t0 = k * scn.dt_s
+        # delta is taken as known (4.4.5 gives no estimator): the mass the sim carries and the battery's effectiveness
+        ctl.schedule(sim.mass_kg(t0), sim.motors.effectiveness(t0))
+        ref = scn.reference(t0)
+        pwm, diag = ctl.step(sim.measure(), ref, scn.dt_s)
+        states[k] = sim.step(pwm, scn.dt_s)
+        refs[k], pwms[k], est[k] = ref, pwm, diag["estimate"]
+        sat[k] = bool(np.any(diag["saturated"]))
+    return QuadLpvRun(controller, t, states, refs, pwms, sat, est)
+
+
+def metrics(r: QuadLpvRun, scn: QuadLpvScenario = SCENARIO) -> dict[str, float]:
+    """Lateral deviation, height residual and the rest (see the module docstring)."""
+    err_z = r.reference[:, 2] - r.state[:, 2]
+    late = r.t_s > scn.duration_s - scn.residual_window_s
+    after = r.t_s >= scn.climb_end_s
+    return {
+        "max_lateral_deviation_m": float(np.max(np.abs(r.state[:, 1]))),
+        "max_horizontal_deviation_m": float(np.max(np.hypot(r.state[:, 0], r.state[:, 1]))),
+        "height_residual_m": float(np.mean(err_z[late])),
+        "max_height_error_after_climb_m": float(np.max(np.abs(err_z[after]))),
+        "rms_height_error_m": float(np.sqrt(np.mean(err_z ** 2))),
+        "min_height_m": float(np.min(r.state[:, 2])),
+        "max_pwm": float(np.max(r.pwm)),
+        "saturated_steps": float(np.count_nonzero(r.saturated)),
+    }
+
+
+def report_rows(gain: PolytopicGain | None = None, cache_dir: str | Path | None = None) -> list[dict[str, Any]]:
+    """Thesis-versus-ours rows for the claims of 4.4.5.
+
+    ``gain`` None: designed (and cached under ``cache_dir``, default ``./.uvpilot-cache/synthesis``).
+    """
+    if gain is None:
+        gain = design(cache_dir=Path.cwd() / DEFAULT_CACHE_DIR if cache_dir is None else cache_dir)
+    scn = SCENARIO
+    res = {c: metrics(run(c, gain, scn), scn) for c in CONTROLLERS}
+    name = "take-off, 0.2 kg payload, 11.7 V (80 %)"
+    thesis = {
+        "max_lateral_deviation_m": {"k_lqr": 0.6, "lpv": "smaller than K_lqr"},
+        "height_residual_m": {"k_lqr": 0.1, "lpv": "smaller than K_lqr"},
+        "max_height_error_after_climb_m": {"k_lqr": None, "lpv": "smaller than K_lqr"},
+        "min_height_m": {},
+        "max_pwm": {"k_lqr": "little PWM change", "lpv": "PWM raised to compensate"},
+    }
+    rows: list[dict[str, Any]] = []
+    for metric, claims in thesis.items():
+        for c in CONTROLLERS:
+            rows.append(dict(section="4.4.5", scenario=name, metric=metric, controller=c,
+                             thesis=claims.get(c), ours=round(res[c][metric], 4)))
+    return rows
