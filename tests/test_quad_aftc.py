@@ -1,0 +1,280 @@
+"""4.2 adaptive FTTC of the quadrotor: Theorem 6 design, (143)-(144), (152), and the 4.2.3 scenarios.
+
+Numbers: Table 4.1 airframe, hover PWM m g / (4 K_m) = 0.0286125, PWM in [0, 0.05] and
+0.05 / s, so the PWM amplitude budget about hover is 0.05 - 0.0286125 = 0.0213875 and the
+motor-rate limit K_m * 0.05 / s = 6 N/s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uvpilot.control.quad_aftc import (
+    N_STATES,
+    QuadAdaptiveController,
+    QuadAftcParams,
+    QuadNormalController,
+    aftc_problem,
+    design_quad_aftc,
+    estimation_poles,
+    fault_matrix,
+)
+from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorSim, hover_linearization, load_airframe
+from uvpilot.sitl.quad_aftc_scenario import (
+    CONTROLLERS,
+    DT_S,
+    SCENARIOS,
+    QuadAftcScenario,
+    max_thrust_n,
+    run_scenario,
+    scenario_metrics,
+)
+from uvpilot.thesis_report import SECTIONS
+
+P = load_airframe("thesis-4.1")
+HOVER_PWM = 1.4 * 9.81 / (4 * 120.0)
+BUDGET = 0.05 - HOVER_PWM
+
+
+@pytest.fixture(scope="module")
+def design(request):
+    # a cold solve takes about a minute on a loaded machine; pytest's cache directory keeps it
+    # between runs and away from ./.uvpilot-cache
+    cache = SynthesisCache(request.config.cache.mkdir("uvpilot-quad-aftc-synthesis"))
+    return design_quad_aftc(P, QuadAftcParams(), cache=cache)
+
+
+@pytest.fixture(scope="module")
+def runs(design):
+    return {(s, c): run_scenario(s, c, design) for s in SCENARIOS for c in CONTROLLERS}
+
+
+# --------------------------------------------------------------------------- design
+
+
+def test_problem_is_theorem_6_on_the_20_state_model():
+    prob = aftc_problem(P)
+    assert prob.A.shape == (N_STATES, N_STATES) and prob.B.shape == (N_STATES, 4)
+    # (8): dF' = -omega_m dF + K_m omega_m du
+    np.testing.assert_allclose(prob.A[16:, 16:], -15.0 * np.eye(4))
+    np.testing.assert_allclose(prob.B[16:, :], 1800.0 * np.eye(4))
+    amp = [b for b in prob.bounds if b.kind == "command"]
+    rate = [b for b in prob.bounds if b.kind == "rate"]
+    assert len(amp) == 4 and len(rate) == 4
+    assert amp[0].limit == pytest.approx(BUDGET) and BUDGET == pytest.approx(0.0213875)
+    assert rate[0].limit == pytest.approx(6.0)
+    # (130): |K_m omega_m u_i - omega_m F_i|
+    assert rate[1].F[17] == pytest.approx(-15.0) and rate[1].H[1] == pytest.approx(1800.0)
+
+
+def test_fault_matrix_is_minus_b_for_the_static_motor():
+    _, BF = hover_linearization(P, "thrust")
+    E = fault_matrix(P)
+    np.testing.assert_allclose(E[4:16], -120.0 * BF)
+    assert np.all(E[:4] == 0) and np.all(E[16:] == 0)
+    # a 0.01 PWM loss on every motor is 1.2 N each, 4.8 N less lift: z'' = -4.8 / 1.4
+    assert (E @ np.full(4, 0.01))[12] == pytest.approx(-4.8 / 1.4)
+
+
+def test_design_is_hurwitz_meets_128_and_keeps_the_bounds_on_the_ellipsoid(design):
+    g = design.gain
+    assert g.max_real_eigenvalue < -0.1
+    assert g.lmi_residual < 0
+    for mg in g.margins:
+        assert mg.worst_case <= mg.limit * (1 + 1e-4)
+    amp = [mg for mg in g.margins if mg.kind == "command"]
+    assert all(0 < mg.worst_case < BUDGET for mg in amp)  # PWM never leaves [0, 0.05] from inside E
+    # a 1 m step on x, y or z and every other axis state at its expected size lie in E
+    assert design.ellipsoid_holds().all()
+    ev = np.linalg.eigvals(design.A + design.B @ design.Gamma)
+    assert ev.real.max() <= -1.0 + 1e-6  # (143) with the certified decay rate 1 / s
+    Acl = design.A + design.B @ design.Gamma
+    lyap = design.error_feedback.P @ Acl + Acl.T @ design.error_feedback.P
+    assert np.linalg.eigvalsh(0.5 * (lyap + lyap.T)).max() < 0  # (149)
+
+
+def test_pwm_rate_on_the_ellipsoid_is_reported(design):
+    # (130) bounds the thrust rate, not the PWM rate: the PWM rate of u = K s on E is a check, and
+    # the rate clip enforces 0.05 / s; on our design the worst case is just above it
+    worst = design.pwm_rate_worst_case
+    assert worst.shape == (4,) and np.all(np.isfinite(worst))
+    assert 0.03 < worst.min() and worst.max() < 0.07
+
+
+def test_estimation_loop_is_stable(design):
+    poles = estimation_poles(design)
+    assert poles.shape == (24,) and poles.real.max() < 0
+
+
+# --------------------------------------------------------------------------- controllers
+
+
+def fly(ctl, seconds, ref=(0.0, 0.0, 1.0, 0.0), faults=None):
+    sim = QuadrotorSim(P, motor_faults=faults)
+    sim.reset()
+    ctl.reset()
+    n = int(round(seconds / DT_S))
+    states, pwms, fh = np.empty((n, 12)), np.empty((n, 4)), np.empty((n, 4))
+    for k in range(n):
+        pwm, diag = ctl.step(sim.measure(), np.asarray(ref), DT_S)
+        states[k] = sim.step(pwm, DT_S)
+        pwms[k], fh[k] = pwm, diag["f_hat"]
+    return states, pwms, fh
+
+
+@pytest.mark.parametrize("cls", [QuadNormalController, QuadAdaptiveController])
+def test_climbs_to_1_m_within_the_pwm_limits(design, cls):
+    # the slowest closed-loop pole is at -0.25 / s (the integrals): 40 s is 10 time constants
+    states, pwms, fh = fly(cls(design), 40.0)
+    assert states[-1, 2] == pytest.approx(1.0, abs=1e-3)
+    # measured: the 1 m climb peaks at 1.63 m (the PWM-rate clip of 0.05 / s slows the braking); bounded
+    assert 1.0 < states[:, 2].max() < 1.7
+    np.testing.assert_allclose(states[:, [0, 1, 5]], 0.0, atol=1e-6)
+    assert pwms.min() >= 0.0 and pwms.max() <= 0.05
+    assert np.abs(np.diff(pwms, axis=0)).max() <= 0.05 * DT_S + 1e-15
+    np.testing.assert_allclose(pwms[-1], HOVER_PWM, atol=2e-5)
+
+
+def test_adaptive_equals_normal_without_a_fault(design):
+    # (152): with e = 0 and f_hat = 0, u_ad = 0; only the nonlinear plant's small mismatch moves e
+    s_n, p_n, _ = fly(QuadNormalController(design), 10.0)
+    s_a, p_a, fh = fly(QuadAdaptiveController(design), 10.0)
+    assert np.abs(fh).max() < 1e-3  # under 0.12 N of thrust
+    assert np.abs(s_n[:, 2] - s_a[:, 2]).max() < 0.05  # measured 0.029 m during the climb
+
+
+def test_projection_keeps_f_hat_in_its_bounds(design):
+    ctl = QuadAdaptiveController(design)
+    ctl.reset()
+    x = np.zeros(12)
+    ctl.step(x, np.zeros(4), DT_S)
+    lo, hi = design.params.fault_lower_pwm, design.params.fault_upper_pwm
+    seen = []
+    for k in range(300):
+        x = np.zeros(12)
+        x[2] = -5.0 if k < 150 else 5.0  # huge errors drive (144) hard both ways
+        _, diag = ctl.step(x, np.zeros(4), DT_S)
+        seen.append(diag["f_hat"])
+    seen = np.array(seen)
+    assert seen.min() >= lo and seen.max() <= hi
+    assert seen.max() == pytest.approx(hi) or seen.min() == pytest.approx(lo)  # it did reach a bound
+
+
+def test_reset_and_arguments_are_checked(design):
+    ctl = QuadNormalController(design)
+    with pytest.raises(ValueError):
+        ctl.step(np.zeros(11), np.zeros(4), DT_S)
+    with pytest.raises(ValueError):
+        ctl.step(np.zeros(12), np.zeros(4), 0.0)
+    with pytest.raises(ValueError):
+        QuadAftcParams(adaptation_gain=(1.0, 1.0, 1.0))
+    with pytest.raises(ValueError):
+        QuadAftcParams(fault_lower_pwm=0.1, fault_upper_pwm=0.05)
+
+
+# --------------------------------------------------------------------------- scenarios
+
+
+def test_registered_in_the_thesis_report():
+    assert SECTIONS["4.2"] == "uvpilot.sitl.quad_aftc_scenario"
+
+
+def test_scenario_1_faults_leave_less_thrust_than_the_weight():
+    # 60 % in all: 4 * 0.4 * 6 = 9.6 N; 50 % rear and left: pairs held to 3 N, 2 * 3 + 2 * 3 = 12 N
+    assert max_thrust_n(P, SCENARIOS["all-60"].losses) == pytest.approx(9.6)
+    assert max_thrust_n(P, SCENARIOS["rear-left-50"].losses) == pytest.approx(12.0)
+    assert P.weight_n == pytest.approx(13.734)
+    assert max_thrust_n(P, SCENARIOS["rear-30-gust"].losses) == pytest.approx(2 * 4.2 + 2 * 6.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_crash_is_detected_and_reported_not_raised(runs, scenario):
+    for c in CONTROLLERS:
+        run = runs[(scenario, c)]
+        m = scenario_metrics(run)
+        assert m["crashed"] == float(run.crashed)
+        if run.crashed:
+            assert run.state[-1, 2] < 0 and run.state[-1, 8] < 0  # QuadrotorSim.crashed()
+            assert math.isinf(m["settling_s"])
+            assert run.crash_time_s == pytest.approx(run.t_s[-1])
+            assert run.crash_time_s > SCENARIOS[scenario].fault_start_s  # only after the fault
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_pwm_within_amplitude_and_rate_limits(runs, scenario):
+    for c in CONTROLLERS:
+        run = runs[(scenario, c)]
+        assert run.pwm.min() >= 0.0 and run.pwm.max() <= 0.05
+        assert np.abs(np.diff(run.pwm, axis=0)).max() <= 0.05 * DT_S + 1e-15
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", ["all-60", "rear-left-50"])
+def test_scenario_1_crashes_both_controllers_on_our_numbers(runs, scenario):
+    # the thrust left is below the weight (see above): a fall from 1 m within about 1 s
+    for c in CONTROLLERS:
+        run = runs[(scenario, c)]
+        assert run.crashed and run.crash_time_s < 30.0 + 1.5
+
+
+@pytest.mark.slow
+def test_scenario_2_normal_controller_crashes_and_it_is_reported(runs):
+    run = runs[("rear-30-gust", "normal")]
+    assert run.crashed
+    # on our numbers it crashes from the rear-motor loss alone, before the 40 s gust
+    assert 20.0 < run.crash_time_s < 40.0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "on our numbers the adaptive controller crashes too in every 4.2.3 case: scenario 1's faults leave "
+    "less thrust than the weight, and in scenario 2 the rear loss makes a 1 N m yaw torque (C = 1 m) "
+    "that the rate-bounded design does not cancel before the heading runs away"))
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_adaptive_beats_normal_on_overshoot(runs, scenario):
+    a = scenario_metrics(runs[(scenario, "adaptive")])
+    n = scenario_metrics(runs[(scenario, "normal")])
+    assert not a["crashed"]
+    assert a["overshoot_pct"] < n["overshoot_pct"] or n["crashed"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "scenario 1 (60 % in all motors) crashes within 0.7 s of the onset, before (144) converges; "
+    "the estimate reaches about a quarter of the injected loss"))
+def test_fault_estimate_converges_in_scenario_1(runs):
+    run = runs[("all-60", "adaptive")]
+    late = run.t_s >= 30.0 + 10.0
+    assert late.any()
+    # 10 % of the injected PWM-equivalent loss (0.6 of the motors' healthy command)
+    assert np.abs(run.f_hat[late] - run.fault_pwm[late]).max() < 0.1 * run.fault_pwm[late].max()
+
+
+@pytest.mark.slow
+def test_fault_estimate_moves_towards_the_injected_loss_in_scenario_1(runs):
+    # what does hold before the crash: f_hat has the loss's sign and is equal on the four motors
+    run = runs[("all-60", "adaptive")]
+    f_end, true_end = run.f_hat[-1], run.fault_pwm[-1]
+    assert np.all(true_end > 0.02)  # 0.6 of a command near 0.036 and more
+    assert np.all(f_end > 0.1 * true_end) and np.all(f_end < true_end)
+    np.testing.assert_allclose(f_end, f_end[0], rtol=1e-3)
+
+
+def test_custom_scenario_without_fault_holds_the_set_point(design):
+    sc = QuadAftcScenario("none", {}, 30.0, duration_s=35.0)
+    run = run_scenario(sc, "adaptive", design)
+    m = scenario_metrics(run)
+    # after 30 s the climb has settled: measured 0.11 % from 30 s on
+    assert not run.crashed and m["overshoot_pct"] < 1.0 and m["settling_s"] == 0.0
+    assert np.abs(run.fault_pwm).max() == 0.0
+    with pytest.raises(ValueError):
+        run_scenario("no-such", "normal", design)
+    with pytest.raises(ValueError):
+        run_scenario(sc, "lqr", design)
+    assert set(MOTOR_NAMES) >= set(SCENARIOS["rear-left-50"].losses)

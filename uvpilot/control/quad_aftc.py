@@ -1,0 +1,451 @@
+"""Adaptive fault-tolerant tracking of the quadrotor with actuator dynamics (thesis 4.2, (119)-(152)).
+
+Design model. The hover linearisation (6) with motor-thrust inputs, integral-augmented
+(122) and actuator-augmented (125) as in :func:`uvpilot.models.quadrotor.actuator_augmented_model`
+(item 57: 20 states)::
+
+    s = [xi (4), x (12), dF (4)],  s' = A s + B du + E f + G_ref y_ref
+    xi' = y_ref - C x,  x' = A6 x + B_F dF,  dF' = -omega_m dF + K_m omega_m du
+
+with ``du = u_pwm - u_hover`` and ``dF`` the motors' healthy thrust minus the hover
+thrust. The thrust states are not measured; both controllers run the motor lag (8) on
+the PWM they applied, which reproduces the healthy thrust exactly (the PWM is known).
+
+Normal controller (121), (127), Theorem 6: ``u_pwm = u_hover + K (s - s_ref)`` with
+K from :func:`uvpilot.control.synthesis.synthesize_tracking`: the performance LMI (128)
+and, on the invariant ellipsoid ``s^T P s <= r_max^2``, the PWM amplitude bound (129)
+``|du_i| <= pwm_max - u_hover`` and the motor-rate bound (130)
+``|K_m omega_m du_i - omega_m dF_i| <= Phi_r``. ``s_ref`` puts the reference position and
+yaw in x (the state is fed back relative to the reference: same K and poles as (121),
+no integrator transient on a reference step).
+
+Fault (120). A motor that loses a fraction l_i of its effectiveness delivers
+``(1 - l_i) F_i``: the rigid body sees ``-B_F f_F`` with ``f_F,i = l_i F_i`` (N). We
+measure the fault in PWM units, ``f = f_F / K_m`` (the PWM that would make the lost
+thrust), so ``E = -K_m [0; B_F; 0]``, which is (120)'s ``E = -B`` for the static motor.
+
+Adaptive part. The target model (140)-(141) is the design model driven by the target
+input r and the estimate f_hat; the error ``e = s_hat - s`` obeys (142)
+``e' = (A + B Gamma) e + E f~`` with ``u = r - Gamma e`` and Gamma from (143)
+(:func:`uvpilot.control.synthesis.error_feedback_gain`, P = X_2^-1). The fault law is
+(144), ``f_hat_i' = Proj_[f_lo, f_hi] {-k_i e^T P E_i}`` (the shared
+:class:`uvpilot.fdd.adaptive_fault_estimator.AdaptiveFaultEstimator` with k_D = 0, fed
+``-e``). The compensating input is (152)
+
+    u = K (s_hat - s_ref) - B_a^+ E_a f_hat - Gamma e + u_hover,   B_a^+ E_a = -I.
+
+Notes
+-----
+* B_a^+ of (151)-(152) is that of the rigid-body model (122), whose input is the motor
+  thrust (static motor F = K_m u). In the actuator-augmented model (125) the fault acts
+  after the motor lag and is not in the range of its input matrix (the pseudo-inverse
+  would be 0): the compensation ``+f_hat`` reaches the rigid body through the 1/omega_m
+  = 67 ms lag. The target model is therefore (151) plus the transient of that lag.
+* The plant's PWM is clipped to [pwm_min, pwm_max] and moved at most pwm_rate * dt per
+  step. The target model is driven with the same saturation deficit (Karason and
+  Annaswamy 1994, as in :mod:`uvpilot.control.adaptive_ftc`), so saturation does not
+  appear in e and is not estimated as a fault.
+* The PWM-rate limit of 4.2.3 is enforced by the rate clip; the LMIs bound the rate of
+  the motor thrust, Phi_r = K_m * 0.05 / s (130). :attr:`QuadAftcDesign.pwm_rate_worst_case`
+  reports the PWM rate ``|K_i (A + B K) s|`` on the ellipsoid as a check.
+
+References
+----------
+Thesis section 4.2, equations (119)-(152), Theorems 6 and 7.
+S. Boyd et al., Linear Matrix Inequalities in System and Control Theory, SIAM 1994, sec. 7.2.3.
+S. P. Karason and A. M. Annaswamy, "Adaptive control in the presence of input constraints", IEEE TAC 39(11), 1994.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike
+
+from uvpilot.control.synthesis import (
+    ErrorFeedbackGain,
+    TrackingGain,
+    TrackingProblem,
+    actuator_rate_bounds,
+    command_bound,
+    error_feedback_gain,
+    synthesize_tracking,
+)
+from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.errors import SynthesisError
+from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimator, AdaptiveFaultEstimatorParams
+from uvpilot.models.quadrotor import (
+    TRACKED_OUTPUTS,
+    QuadrotorParams,
+    actuator_augmented_model,
+    hover_linearization,
+    output_matrix,
+)
+
+__all__ = [
+    "N_STATES",
+    "QuadAftcParams",
+    "aftc_problem",
+    "QuadAftcDesign",
+    "design_quad_aftc",
+    "fault_matrix",
+    "estimation_poles",
+    "QuadNormalController",
+    "QuadAdaptiveController",
+]
+
+#: Size of the design state [xi (4), x (12), dF (4)] of (125) (item 57).
+N_STATES = 20
+_L = len(TRACKED_OUTPUTS)
+_F0 = _L + 12  # index of the first thrust state
+
+
+@dataclass(frozen=True)
+class QuadAftcParams:
+    """Design choices for 4.2 (the thesis gives no Q, R, gamma, r_max, k_i or Gamma's size).
+
+    Parameters
+    ----------
+    state_scales:
+        Bryson scales of Q (Q_ii = 1 / scale_i^2) on [xi_x, xi_y, xi_z, xi_psi (m s, rad s),
+        x, y, z (m), phi, theta, psi (rad), x', y', z' (m/s), phi', theta', psi' (rad/s),
+        dF_1..dF_4 (N)], the sizes of each signal we accept.
+    pwm_scale:
+        Bryson scale of R on each motor's PWM deviation.
+    ellipsoid_states:
+        One state per axis at its expected size (same ordering) that the invariant ellipsoid
+        should hold (Boyd 7.2.3): from each, the bounds hold for all time
+        (:meth:`QuadAftcDesign.ellipsoid_holds`).
+    r_max:
+        Radius of the ellipsoid in sqrt(cost) units (Theorem 6's r_max).
+    gamma:
+        H-infinity bound of (128); None: minimised with the cost bound.
+    error_decay_per_s:
+        Certified decay rate of (142) for Gamma from (143).
+    adaptation_gain:
+        k_i of (144), one per motor, in PWM^2 per unit of e^T P E_i per s.
+    fault_lower_pwm, fault_upper_pwm:
+        [f_lo, f_hi] of the projection in PWM units: a loss is between none and the whole
+        command; a small negative part admits the lumped disturbances of Remark 7.
+    """
+
+    state_scales: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 0.5, 0.5, 0.5, 0.2, 0.2, 0.5,
+                                       1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 2.0)
+    pwm_scale: float = 0.01
+    ellipsoid_states: tuple[float, ...] = (0.5, 0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 0.1, 0.1, 0.5,
+                                           0.5, 0.5, 0.5, 0.2, 0.2, 0.2, 0.5, 0.5, 0.5, 0.5)
+    r_max: float = 5.0
+    gamma: float | None = None
+    error_decay_per_s: float = 1.0
+    adaptation_gain: tuple[float, float, float, float] = (1e-3, 1e-3, 1e-3, 1e-3)
+    fault_lower_pwm: float = -0.01
+    fault_upper_pwm: float = 0.05
+
+    def __post_init__(self) -> None:
+        for name in ("state_scales", "ellipsoid_states"):
+            v = tuple(float(s) for s in getattr(self, name))
+            if len(v) != N_STATES or not all(math.isfinite(s) and s > 0 for s in v):
+                raise ValueError(f"{name} needs {N_STATES} finite numbers > 0, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, v)
+        k = tuple(float(s) for s in self.adaptation_gain)
+        if len(k) != 4 or not all(math.isfinite(s) and s > 0 for s in k):
+            raise ValueError(f"adaptation_gain needs 4 finite numbers > 0, got {self.adaptation_gain!r}")
+        object.__setattr__(self, "adaptation_gain", k)
+        for name in ("pwm_scale", "r_max"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if self.gamma is not None and not (math.isfinite(self.gamma) and self.gamma > 0):
+            raise ValueError(f"gamma must be finite and > 0, or None, got {self.gamma!r}")
+        if not (math.isfinite(self.error_decay_per_s) and self.error_decay_per_s >= 0):
+            raise ValueError(f"error_decay_per_s must be finite and >= 0, got {self.error_decay_per_s!r}")
+        if not (math.isfinite(self.fault_lower_pwm) and math.isfinite(self.fault_upper_pwm)
+                and self.fault_lower_pwm < self.fault_upper_pwm):
+            raise ValueError("need finite fault_lower_pwm < fault_upper_pwm")
+
+
+def fault_matrix(quad: QuadrotorParams) -> np.ndarray:
+    """E (20, 4) of (120)/(124) in PWM units: ``-K_m [0; B_F; 0]`` (thrust lost after the motor lag)."""
+    _, BF = hover_linearization(quad, "thrust")
+    E = np.zeros((N_STATES, 4))
+    E[_L:_F0, :] = -quad.motor_gain_n * BF
+    return E
+
+
+def aftc_problem(quad: QuadrotorParams, params: QuadAftcParams = QuadAftcParams()) -> TrackingProblem:
+    """Theorem 6 on (125): LMI (128) with the PWM amplitude (129) and motor-rate (130) bounds."""
+    Ab, Bb, Gb, _ = actuator_augmented_model(quad)
+    n, m = Bb.shape
+    dmax = min(quad.pwm_max - quad.hover_pwm, quad.hover_pwm - quad.pwm_min)
+    bounds = tuple(command_bound(i, dmax, n, m, f"motor {i} PWM amplitude") for i in range(m))
+    w1 = quad.motor_bandwidth_rad_s * np.eye(m)
+    w2 = quad.motor_gain_n * quad.motor_bandwidth_rad_s * np.eye(m)
+    bounds += actuator_rate_bounds(_F0, w1, w2, [quad.thrust_rate_limit_n_s] * m, n)
+    Q = np.diag(1.0 / np.array(params.state_scales) ** 2)
+    R = np.eye(m) / params.pwm_scale ** 2
+    # no initial_states LMIs: they make the solve 6 times slower, and the trace(Z) objective already
+    # keeps the ellipsoid from shrinking; QuadAftcDesign.ellipsoid_holds checks the states afterwards
+    return TrackingProblem(Ab, Bb, Gb, Q, R, gamma=params.gamma, bounds=bounds, r_max=params.r_max)
+
+
+@dataclass(frozen=True, eq=False)
+class QuadAftcDesign:
+    """Everything the two 4.2 controllers need: the model, K (Theorem 6), Gamma and P ((143)).
+
+    Attributes
+    ----------
+    A, B, G_ref, E:
+        (125) (20, 20), (20, 4), its reference input columns (20, 4) and the fault matrix (20, 4).
+    gain:
+        The Theorem 6 result: K (4, 20), P, margins of the bounds on the ellipsoid.
+    error_feedback:
+        Gamma = F (4, 20) with A + B Gamma Hurwitz, and P = X_2^-1 of (144)/(149).
+    """
+
+    quad: QuadrotorParams
+    params: QuadAftcParams
+    A: np.ndarray
+    B: np.ndarray
+    G_ref: np.ndarray
+    E: np.ndarray
+    gain: TrackingGain
+    error_feedback: ErrorFeedbackGain
+
+    @property
+    def K(self) -> np.ndarray:
+        return self.gain.K
+
+    @property
+    def Gamma(self) -> np.ndarray:
+        return self.error_feedback.F
+
+    @property
+    def pwm_rate_worst_case(self) -> np.ndarray:
+        """Per motor, max |d(du_i)/dt| = r_max sqrt(c X c^T), c = K_i (A + B K), on the ellipsoid (w = 0)."""
+        Acl = self.A + self.B @ self.gain.K
+        rows = self.gain.K @ Acl
+        return np.array([self.gain.r_max * math.sqrt(max(float(c @ self.gain.X @ c), 0.0)) for c in rows])
+
+    def ellipsoid_holds(self) -> np.ndarray:
+        """Per row of ``params.ellipsoid_states`` (as axis states), whether s^T P s <= r_max^2."""
+        return np.array([self.gain.in_ellipsoid(s) for s in np.diag(self.params.ellipsoid_states)])
+
+    def check(self) -> None:
+        """A + B K and A + B Gamma Hurwitz, P > 0 and (149) negative definite; SynthesisError otherwise."""
+        for name, g in (("A + B K", self.K), ("A + B Gamma", self.Gamma)):
+            ev = np.linalg.eigvals(self.A + self.B @ g)
+            if ev.real.max() >= 0:
+                raise SynthesisError(f"{name} is not Hurwitz: max Re(eig) = {ev.real.max():.3g}")
+        P = self.error_feedback.P
+        if np.linalg.eigvalsh(P).min() <= 0:
+            raise SynthesisError("P of (144) is not positive definite")
+        Acl = self.A + self.B @ self.Gamma
+        lyap = P @ Acl + Acl.T @ P
+        if np.linalg.eigvalsh(0.5 * (lyap + lyap.T)).max() >= 0:
+            raise SynthesisError("P (A + B Gamma) + (A + B Gamma)^T P is not negative definite (149)")
+
+
+def design_quad_aftc(quad: QuadrotorParams, params: QuadAftcParams = QuadAftcParams(),
+                     cache: SynthesisCache | None = None) -> QuadAftcDesign:
+    """K by Theorem 6 and Gamma, P by (143); with ``cache`` both come from / go to disk."""
+    problem = aftc_problem(quad, params)
+    if cache is None:
+        gain = synthesize_tracking(problem)
+        ef = error_feedback_gain(problem.A, problem.B, decay_rate_per_s=params.error_decay_per_s)
+    else:
+        gain = cache.tracking(problem)
+        ef = cache.error_feedback(problem.A, problem.B, decay_rate_per_s=params.error_decay_per_s)
+    g_ref = np.zeros((N_STATES, _L))
+    g_ref[0:_L, :] = np.eye(_L)
+    design = QuadAftcDesign(quad=quad, params=params, A=np.array(problem.A), B=np.array(problem.B), G_ref=g_ref,
+                            E=fault_matrix(quad), gain=gain, error_feedback=ef)
+    design.check()
+    return design
+
+
+def estimation_poles(design: QuadAftcDesign) -> np.ndarray:
+    """Eigenvalues of the linear loop (142) + (144) for a constant fault, projection inactive.
+
+    With f~ = f_hat - f: ``e' = (A + B Gamma) e + E f~``, ``f~' = -k E^T P e``, i.e. the
+    24-state matrix [[A + B Gamma, E], [-diag(k) E^T P, 0]].
+    """
+    Acl = design.A + design.B @ design.Gamma
+    k = np.diag(design.params.adaptation_gain)
+    top = np.hstack([Acl, design.E])
+    bottom = np.hstack([-k @ design.E.T @ design.error_feedback.P, np.zeros((4, 4))])
+    return np.linalg.eigvals(np.vstack([top, bottom]))
+
+
+def _reference_state(reference: np.ndarray) -> np.ndarray:
+    s = np.zeros(N_STATES)
+    s[_L + np.array(TRACKED_OUTPUTS)] = reference
+    return s
+
+
+class _QuadAftcBase:
+    """State shared by the two controllers: integrals, the motor-lag copy, the last PWM."""
+
+    def __init__(self, design: QuadAftcDesign) -> None:
+        self._design = design
+        self._quad = design.quad
+        self._C = output_matrix(TRACKED_OUTPUTS)
+        self._dt_cached: float | None = None
+        self.reset()
+
+    @property
+    def design(self) -> QuadAftcDesign:
+        return self._design
+
+    def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
+        """Integrals at zero; the motor copy and the rate limit start at steady ``pwm`` (default hover).
+
+        ``state`` is accepted for :class:`uvpilot.control.quad_baseline.QuadBaseline`'s
+        interface; it is not needed because the state is fed back relative to the reference.
+        """
+        q = self._quad
+        if state is not None and np.asarray(state, dtype=float).shape != (12,):
+            raise ValueError(f"state must be (12,), got {np.shape(state)}")
+        self._pwm = (np.full(4, q.hover_pwm) if pwm is None
+                     else np.broadcast_to(np.asarray(pwm, dtype=float), (4,)).copy())
+        self._xi = np.zeros(_L)
+        self._dF = q.motor_gain_n * (self._pwm - q.hover_pwm)  # steady motors: F = K_m u
+        self._diag: dict[str, object] = {}
+
+    def _check(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        x = np.asarray(state, dtype=float)
+        r = np.asarray(reference, dtype=float)
+        if x.shape != (12,) or r.shape != (4,):
+            raise ValueError(f"state must be (12,) and reference (4,), got {x.shape} and {r.shape}")
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
+        return x, r
+
+    def _limit(self, pwm_raw: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q = self._quad
+        pwm = np.clip(pwm_raw, q.pwm_min, q.pwm_max)
+        saturated = pwm != pwm_raw
+        step_max = q.pwm_rate_limit_per_s * dt_s
+        limited = np.clip(pwm, self._pwm - step_max, self._pwm + step_max)
+        return limited, saturated, limited != pwm
+
+    def _advance_motors(self, pwm: np.ndarray, dt_s: float) -> None:
+        """(8) exactly over the step with the applied PWM held: the healthy thrust."""
+        q = self._quad
+        target = q.motor_gain_n * (pwm - q.hover_pwm)
+        self._dF = target + (self._dF - target) * math.exp(-q.motor_bandwidth_rad_s * dt_s)
+
+    def _plant_state(self, x: np.ndarray) -> np.ndarray:
+        return np.concatenate([self._xi, x, self._dF])
+
+    def diagnostics(self) -> dict[str, object]:
+        return dict(self._diag)
+
+
+class QuadNormalController(_QuadAftcBase):
+    """The normal controller (121)/(127) of 4.2: ``u_pwm = u_hover + K (s - s_ref)``, no adaptation.
+
+    Same interface as :class:`uvpilot.control.quad_baseline.QuadBaseline`.
+    """
+
+    def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
+        """One control step: PWM (4,) front, rear, left, right and diagnostics.
+
+        Diagnostics: ``pwm_unclipped``, ``error`` (y_ref - C x), ``integral``, ``saturated``,
+        ``rate_saturated``, ``f_hat`` (zeros: no estimation).
+        """
+        x, r = self._check(state, reference, dt_s)
+        q, K = self._quad, self._design.K
+        s = self._plant_state(x)
+        err = r - self._C @ x
+        pwm_raw = q.hover_pwm + K @ (s - _reference_state(r))  # (121)
+        pwm, sat, rate_sat = self._limit(pwm_raw, dt_s)
+        self._pwm = pwm
+        self._advance_motors(pwm, dt_s)
+        self._xi = self._xi + err * dt_s
+        self._diag = {"pwm_unclipped": pwm_raw, "error": err, "integral": self._xi.copy(), "saturated": sat,
+                      "rate_saturated": rate_sat, "f_hat": np.zeros(4)}
+        return pwm.copy(), dict(self._diag)
+
+
+class QuadAdaptiveController(_QuadAftcBase):
+    """The adaptive FTTC (139)-(152) of 4.2: target model, error feedback Gamma, fault law (144).
+
+    Same interface as :class:`uvpilot.control.quad_baseline.QuadBaseline`; ``diag["f_hat"]``
+    is the fault estimate per motor in PWM units (thrust lost / K_m).
+    """
+
+    def __init__(self, design: QuadAftcDesign) -> None:
+        p = design.params
+        est = AdaptiveFaultEstimatorParams(k_p=p.adaptation_gain, k_d=0.0, lower=p.fault_lower_pwm,
+                                           upper=p.fault_upper_pwm)
+        self.estimator = AdaptiveFaultEstimator(est, design.error_feedback.P, design.E)
+        # (152): B_a^+ E_a of the rigid-body model (122), E_a = -B_a K_m / K_m
+        _, BF = hover_linearization(design.quad, "thrust")
+        Ba = design.quad.motor_gain_n * BF
+        self._bpe = np.linalg.pinv(Ba) @ (-Ba)
+        self._phi = np.eye(N_STATES)
+        self._gam = np.zeros((N_STATES, 4 + 4 + _L))
+        super().__init__(design)
+
+    @property
+    def fault_estimate(self) -> np.ndarray:
+        """f_hat per motor, PWM units."""
+        return self.estimator.estimate
+
+    def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
+        """As :meth:`QuadNormalController.reset`; the target model starts at the plant (e = 0), f_hat = 0."""
+        super().reset(state, pwm)
+        self._target: np.ndarray | None = None
+        self.estimator.reset()
+
+    def _discretize(self, dt_s: float) -> None:
+        """Zero-order-hold (Phi, Gamma_d) of (141) for the inputs [du, f_hat, y_ref]."""
+        if self._dt_cached == dt_s:
+            return
+        d = self._design
+        inputs = np.hstack([d.B, d.E, d.G_ref])
+        n, m = N_STATES, inputs.shape[1]
+        M = np.zeros((n + m, n + m))
+        M[:n, :n] = d.A
+        M[:n, n:] = inputs
+        ex = scipy.linalg.expm(M * dt_s)
+        self._phi, self._gam = ex[:n, :n], ex[:n, n:]
+        self._dt_cached = dt_s
+
+    def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
+        """One control step: PWM (4,) and diagnostics.
+
+        Diagnostics: ``f_hat`` (4,), ``u_n`` (K x_a + u_hover), ``u_ad`` (u - u_n), ``error_norm``
+        (|e|), ``projection_active``, and those of :meth:`QuadNormalController.step`.
+        """
+        x, r = self._check(state, reference, dt_s)
+        self._discretize(dt_s)
+        q, d = self._quad, self._design
+        s = self._plant_state(x)
+        if self._target is None:
+            self._target = s.copy()  # e(0) = 0
+        e = self._target - s
+        f_hat, ediag = self.estimator.step(dt_s, -e)  # (144): the estimator's error is s - s_hat
+        s_ref = _reference_state(r)
+        r_target = d.K @ (self._target - s_ref) - self._bpe @ f_hat  # r(t) of (151)
+        du = r_target - d.Gamma @ e  # (152)
+        pwm_raw = q.hover_pwm + du
+        pwm, sat, rate_sat = self._limit(pwm_raw, dt_s)
+        # (141) over the step, with the saturation deficit so that e keeps (142)
+        du_target = r_target + (pwm - pwm_raw)
+        nxt = self._phi @ self._target + self._gam @ np.concatenate([du_target, f_hat, r])
+        # the integrals advance by Euler as the plant's do, so the two discretisations do not differ
+        nxt[:_L] = self._target[:_L] + (r - self._C @ self._target[_L:_F0]) * dt_s
+        self._target = nxt
+        err = r - self._C @ x
+        self._pwm = pwm
+        self._advance_motors(pwm, dt_s)
+        self._xi = self._xi + err * dt_s
+        u_n = q.hover_pwm + d.K @ (s - s_ref)
+        self._diag = {"pwm_unclipped": pwm_raw, "error": err, "integral": self._xi.copy(), "saturated": sat,
+                      "rate_saturated": rate_sat, "f_hat": f_hat.copy(), "u_n": u_n, "u_ad": pwm_raw - u_n,
+                      "error_norm": float(np.linalg.norm(e)), "projection_active": bool(ediag["projection_active"])}
+        return pwm.copy(), dict(self._diag)

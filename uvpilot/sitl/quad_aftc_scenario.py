@@ -1,0 +1,272 @@
+"""The scenarios of thesis 4.2.3: the normal and the adaptive FTTC of 4.2 on the nonlinear quadrotor.
+
+Every run starts at rest at the origin in hover trim and tracks the set-point
+``(x, y, z, psi) = (0, 0, 1 m, 0)`` from t = 0 (a 1 m climb, then a hold), on
+:class:`uvpilot.models.quadrotor.QuadrotorSim` with Table 4.1's airframe and the PWM
+limits of 4.2.3 ([0, 0.05], 0.05 / s), at dt = 0.01 s:
+
+* ``all-60``: 60 % loss of effectiveness in all four motors from 30 s (4.2.3.1 scenario 1, first case);
+* ``rear-left-50``: 50 % loss in the rear and left motors from 30 s (scenario 1, second case);
+* ``rear-30-gust``: 30 % loss in the rear motor from 20 s, a 1 N longitudinal (+x) and 1 N
+  vertical (downward) force from 40 s to 50 s, and sensor noise of variance 1e-4 held
+  for 0.01 s on every state (4.2.3.1 scenario 2).
+
+The thesis's metric is the vertical response (Fig. 4.23, 4.25): overshoot in percent of the
+1 m set-point, ``100 max |z - z_ref| / z_ref`` after the first event, and the settling time,
+seconds from the last event until ``|z - z_ref|`` stays within 5 % of z_ref. A crash
+(:meth:`QuadrotorSim.crashed`: below the ground and descending) ends the run and is
+reported as a failure, not raised. Everything is pure: time is the simulation's.
+
+Physics of the first two cases on our numbers: at PWM 0.05 a motor makes K_m * 0.05 = 6 N, and
+the vehicle weighs m g = 13.73 N. With 60 % loss in every motor the four can give at most
+4 * 0.4 * 6 = 9.6 N; with 50 % loss in the rear and left motors, hovering needs F_front =
+F_rear and F_left = F_right (zero pitch and roll torque), so at most 2 * 3 + 2 * 3 = 12 N.
+Both are below the weight: no controller can hold altitude, and both controllers crash.
+
+References
+----------
+Thesis section 4.2.3, Figs. 4.23-4.28.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from uvpilot.control.quad_aftc import (
+    QuadAdaptiveController,
+    QuadAftcDesign,
+    QuadAftcParams,
+    QuadNormalController,
+    design_quad_aftc,
+)
+from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.models.faults import FaultSpec
+from uvpilot.models.quadrotor import (
+    MOTOR_NAMES,
+    ForceDisturbance,
+    QuadrotorParams,
+    QuadrotorSim,
+    SensorNoise,
+    load_airframe,
+)
+
+__all__ = [
+    "AIRFRAME",
+    "REFERENCE",
+    "DT_S",
+    "QuadAftcScenario",
+    "SCENARIOS",
+    "CONTROLLERS",
+    "QuadAftcRun",
+    "make_controller",
+    "run_scenario",
+    "scenario_metrics",
+    "max_thrust_n",
+    "report_rows",
+]
+
+AIRFRAME = "thesis-4.1"
+#: The set-point (x, y, z, psi) every scenario tracks from t = 0.
+REFERENCE = (0.0, 0.0, 1.0, 0.0)
+DT_S = 0.01
+#: 5 % of the set-point: the settling band.
+SETTLING_BAND = 0.05
+
+
+@dataclass(frozen=True)
+class QuadAftcScenario:
+    """One 4.2.3 case: per-motor loss of effectiveness, external forces, noise, duration."""
+
+    label: str
+    losses: dict[str, float]
+    fault_start_s: float
+    disturbances: tuple[ForceDisturbance, ...] = ()
+    noise_variance: float = 0.0
+    duration_s: float = 70.0
+    thesis: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def first_event_s(self) -> float:
+        return min([self.fault_start_s] + [d.start_s for d in self.disturbances])
+
+    @property
+    def last_event_s(self) -> float:
+        return max([self.fault_start_s] + [d.end_s for d in self.disturbances])
+
+    def motor_faults(self) -> dict[str, list[FaultSpec]]:
+        return {name: [FaultSpec("thrust", "loe", start_s=self.fault_start_s, value=loss)]
+                for name, loss in self.losses.items()}
+
+
+#: 4.2.3.1; ``thesis`` holds the numbers and claims of 4.2.3.2-4.2.3.3 per controller.
+SCENARIOS: dict[str, QuadAftcScenario] = {
+    "all-60": QuadAftcScenario(
+        "scenario 1a: 60 % loss in all motors at 30 s", {m: 0.6 for m in MOTOR_NAMES}, 30.0,
+        thesis={"overshoot_pct": {"normal": 80.0, "adaptive": 20.0},
+                "settling_s": {"normal": 30.0, "adaptive": 10.0},
+                "crashed": {"normal": "no (returns to the set-point)", "adaptive": "no"}}),
+    "rear-left-50": QuadAftcScenario(
+        "scenario 1b: 50 % loss in rear and left motors at 30 s", {"rear": 0.5, "left": 0.5}, 30.0,
+        thesis={"overshoot_pct": {"normal": "larger (Fig. 4.25 is scenario 2; no number)",
+                                  "adaptive": "smaller (no number)"},
+                "settling_s": {"normal": "not stated", "adaptive": "not stated"},
+                "crashed": {"normal": "not stated", "adaptive": "not stated"}}),
+    "rear-30-gust": QuadAftcScenario(
+        "scenario 2: 30 % loss in rear motor at 20 s, 1 N +x and 1 N down 40-50 s, noise 1e-4",
+        {"rear": 0.3}, 20.0,
+        disturbances=(ForceDisturbance(40.0, 50.0, (1.0, 0.0, -1.0)),), noise_variance=1e-4,
+        thesis={"overshoot_pct": {"normal": "crashes", "adaptive": 60.0},
+                "settling_s": {"normal": "crashes", "adaptive": "not stated"},
+                "crashed": {"normal": "yes", "adaptive": "no"}}),
+}
+CONTROLLERS = ("normal", "adaptive")
+
+
+@dataclass(frozen=True)
+class QuadAftcRun:
+    """Time histories of one run, one entry per control step (cut at a crash)."""
+
+    scenario: QuadAftcScenario
+    controller: str
+    crashed: bool
+    crash_time_s: float
+    t_s: np.ndarray
+    state: np.ndarray        # (n, 12) true state after each step
+    pwm: np.ndarray          # (n, 4) applied
+    f_hat: np.ndarray        # (n, 4) estimate (PWM units), zeros for the normal controller
+    fault_pwm: np.ndarray    # (n, 4) injected: (healthy - delivered thrust) / K_m
+    saturated: np.ndarray    # (n,) any motor at its amplitude limit
+    rate_saturated: np.ndarray
+
+
+def make_controller(controller: str, design: QuadAftcDesign) -> QuadNormalController | QuadAdaptiveController:
+    if controller == "normal":
+        return QuadNormalController(design)
+    if controller == "adaptive":
+        return QuadAdaptiveController(design)
+    raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+
+
+def run_scenario(scenario: str | QuadAftcScenario, controller: str, design: QuadAftcDesign, *, seed: int = 0,
+                 duration_s: float | None = None) -> QuadAftcRun:
+    """Fly one 4.2.3 case (a key of SCENARIOS, or a case of one's own) with one controller.
+
+    A crash ends the run (``crashed`` True); the noise generator is seeded with ``seed``.
+    """
+    if isinstance(scenario, QuadAftcScenario):
+        sc = scenario
+    elif scenario in SCENARIOS:
+        sc = SCENARIOS[scenario]
+    else:
+        raise ValueError(f"scenario must be one of {tuple(SCENARIOS)} or a QuadAftcScenario, got {scenario!r}")
+    quad = design.quad
+    noise = SensorNoise(sc.noise_variance, DT_S, seed=seed) if sc.noise_variance > 0 else None
+    sim = QuadrotorSim(quad, motor_faults=sc.motor_faults(), disturbances=sc.disturbances, noise=noise)
+    sim.reset()
+    ctl = make_controller(controller, design)
+    ctl.reset()
+    ref = np.array(REFERENCE)
+    n = int(round((sc.duration_s if duration_s is None else duration_s) / DT_S))
+    t = np.empty(n)
+    states = np.empty((n, 12))
+    pwms = np.empty((n, 4))
+    f_hat = np.empty((n, 4))
+    fault = np.empty((n, 4))
+    sat = np.zeros(n, dtype=bool)
+    rate_sat = np.zeros(n, dtype=bool)
+    crashed = False
+    crash_t = math.inf
+    k = 0
+    for k in range(n):
+        pwm, diag = ctl.step(sim.measure(), ref, DT_S)
+        states[k] = sim.step(pwm, DT_S)
+        md = sim.motors.diagnostics()
+        t[k] = sim.t_s
+        pwms[k] = pwm
+        f_hat[k] = diag["f_hat"]
+        fault[k] = (np.asarray(md["healthy_thrust_n"]) - np.asarray(md["thrust_n"])) / quad.motor_gain_n
+        sat[k] = bool(np.any(diag["saturated"]))
+        rate_sat[k] = bool(np.any(diag["rate_saturated"]))
+        if sim.crashed() or not np.all(np.isfinite(states[k])):
+            crashed, crash_t = True, float(sim.t_s)
+            break
+    else:
+        k = n - 1
+    cut = slice(0, k + 1)
+    return QuadAftcRun(sc, controller, crashed, crash_t, t[cut], states[cut], pwms[cut], f_hat[cut],
+                       fault[cut], sat[cut], rate_sat[cut])
+
+
+def scenario_metrics(run: QuadAftcRun) -> dict[str, float]:
+    """Overshoot (%), settling time (s), crash, and the estimate's error (adaptive) of one run."""
+    sc = run.scenario
+    z_ref = REFERENCE[2]
+    after = run.t_s >= sc.first_event_s
+    dz = np.abs(run.state[:, 2] - z_ref)
+    out: dict[str, float] = {
+        "crashed": float(run.crashed),
+        "crash_time_s": run.crash_time_s,
+        "overshoot_pct": 100.0 * float(dz[after].max()) / z_ref if after.any() else math.nan,
+        "min_altitude_m": float(run.state[after, 2].min()) if after.any() else math.nan,
+        "settling_s": math.inf if run.crashed else _settling(run.t_s, dz, sc.last_event_s, SETTLING_BAND * z_ref),
+        "pwm_max": float(run.pwm.max()),
+        "pwm_min": float(run.pwm.min()),
+        "pwm_rate_max_per_s": float(np.abs(np.diff(run.pwm, axis=0)).max() / DT_S) if len(run.pwm) > 1 else 0.0,
+    }
+    late = run.t_s >= sc.fault_start_s + 10.0
+    if run.controller == "adaptive" and late.any():
+        out["f_hat_max_error_pwm"] = float(np.abs(run.f_hat[late] - run.fault_pwm[late]).max())
+    return out
+
+
+def _settling(t: np.ndarray, dz: np.ndarray, t0: float, band: float) -> float:
+    """Seconds from t0 until dz stays within band to the end of the run (inf if it never does)."""
+    outside = np.nonzero((dz > band) & (t >= t0))[0]
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    if last == len(t) - 1:
+        return math.inf
+    return float(t[last + 1] - t0)
+
+
+def max_thrust_n(quad: QuadrotorParams, losses: dict[str, float]) -> float:
+    """The most total thrust the motors can give with zero pitch and roll torque under ``losses``.
+
+    Level hover needs F_front = F_rear and F_left = F_right (mixer (5)); each pair is held to
+    its weaker motor, which makes at most (1 - loss) K_m pwm_max.
+    """
+    cap = {m: (1.0 - losses.get(m, 0.0)) * quad.motor_gain_n * quad.pwm_max for m in MOTOR_NAMES}
+    return 2.0 * min(cap["front"], cap["rear"]) + 2.0 * min(cap["left"], cap["right"])
+
+
+def report_rows(design: QuadAftcDesign | None = None, cache: SynthesisCache | None = None) -> list[dict]:
+    """One row per claim of 4.2.3: {section, scenario, metric, controller, thesis, ours}."""
+    if design is None:
+        design = design_quad_aftc(load_airframe(AIRFRAME), QuadAftcParams(), cache=cache or SynthesisCache())
+    quad = design.quad
+    rows: list[dict] = []
+    for key, sc in SCENARIOS.items():
+        mets = {c: scenario_metrics(run_scenario(key, c, design)) for c in CONTROLLERS}
+        for c in CONTROLLERS:
+            m = mets[c]
+            for metric, name in (("overshoot_pct", "altitude overshoot, % of the 1 m set-point"),
+                                 ("settling_s", "settling time to 5 % after the last event, s")):
+                rows.append({"section": "4.2", "scenario": sc.label, "metric": name, "controller": c,
+                             "thesis": sc.thesis[metric][c],
+                             "ours": f"crashed at {m['crash_time_s']:.2f} s" if m["crashed"] else round(m[metric], 3)})
+            rows.append({"section": "4.2", "scenario": sc.label, "metric": "crash", "controller": c,
+                         "thesis": sc.thesis["crashed"][c], "ours": "yes" if m["crashed"] else "no"})
+            rows.append({"section": "4.2", "scenario": sc.label, "metric": "max PWM (limit 0.05)",
+                         "controller": c, "thesis": "within [0, 0.05]", "ours": round(m["pwm_max"], 5)})
+            if "f_hat_max_error_pwm" in m:
+                rows.append({"section": "4.2", "scenario": sc.label,
+                             "metric": "max |f_hat - f| from onset + 10 s, PWM", "controller": c,
+                             "thesis": "estimated (Fig. 4.23(b))", "ours": round(m["f_hat_max_error_pwm"], 5)})
+        rows.append({"section": "4.2", "scenario": sc.label, "metric": "most level thrust with the fault, N",
+                     "controller": "-", "thesis": "enough to return to the set-point",
+                     "ours": f"{max_thrust_n(quad, sc.losses):.2f} (weight {quad.weight_n:.2f})"})
+    return rows
