@@ -215,7 +215,8 @@ async def test_ground_station_requests_autopilot_version_home_and_message_interv
         assert av is not None
         assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
         assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-        assert not av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE  # not claimed: not built yet
+        assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE  # FENCE uploads are stored and flown
+        assert not av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY  # not claimed: not built
         await asyncio.sleep(1.0)  # let the daemon learn the origin from the SITL
         assert await command_long(ep, 1, 1, req, (mavlink2.MAVLINK_MSG_ID_HOME_POSITION,)) == \
             mavlink2.MAV_RESULT_ACCEPTED

@@ -16,7 +16,7 @@ from uvpilot.config import load_config
 from uvpilot.errors import MissionError
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mission import Home, Mission, Waypoint, load_mission, parse_mission
-from uvpilot.mission_formats import detect_format, dump_mission, import_defaults, write_mission
+from uvpilot.mission_formats import detect_format, dump_mission, import_defaults, parse_foreign, write_mission
 from uvpilot.mission_formats.calm_world import calm_sim, route_length_m
 from uvpilot.mission_formats.items import export_items
 from uvpilot.mission_formats.qgc_plan import dump_plan, parse_plan
@@ -299,7 +299,8 @@ def _key(i, k, v):
     return lambda d: d["mission"]["items"][i].__setitem__(k, v)
 
 
-_NOT_FLOWN = "not supported; uvpilot flies MAV_CMD_NAV_WAYPOINT (16) and MAV_CMD_DO_CHANGE_SPEED (178)"
+_NOT_FLOWN = ("not supported; uvpilot flies MAV_CMD_NAV_WAYPOINT (16), NAV_LOITER_TIME (19), NAV_RETURN_TO_LAUNCH (20) "
+              "and DO_CHANGE_SPEED (178)")
 _FENCE = ("uvpilot missions have no geofence yet, and importing the route without it would let the vessel go "
           "where the plan forbids; remove the fence from the plan (QGroundControl: Plan > Fence) to import the route")
 
@@ -314,15 +315,15 @@ BAD_PLANS = {
                                           "got 'three'"),
     "yaw": (_param(1, 3, 90), "x.plan: mission.items[1].params[3]: yaw 90 deg: uvpilot waypoints hold no heading "
                               "(the guidance steers along the path); expected 0 or NaN (null)"),
-    "hold": (_param(1, 0, 5), "x.plan: mission.items[1].params[0]: hold time 5 s: uvpilot waypoints do not hold; "
-                              "expected 0"),
+    "hold": (_param(1, 0, -5), "x.plan: mission.items[1].params[0]: expected a hold (loiter) time >= 0 s, got -5"),
     "land": (_key(1, "command", 21), f"x.plan: item 1: command 21 (MAV_CMD_NAV_LAND): {_NOT_FLOWN}"),
-    "rtl": (_key(5, "command", 20), "x.plan: item 5: command 20 (MAV_CMD_NAV_RETURN_TO_LAUNCH): not supported yet "
-                                    "(uvpilot missions cannot hold a return to launch yet)"),
-    "loiter-time": (_key(2, "command", 19), "x.plan: item 2: command 19 (MAV_CMD_NAV_LOITER_TIME): not supported "
-                                            "yet (uvpilot missions cannot hold a timed loiter yet)"),
-    "do-jump": (_key(3, "command", 177), "x.plan: item 3: command 177 (MAV_CMD_DO_JUMP): not supported yet "
-                                         "(uvpilot missions cannot hold a jump yet)"),
+    "rtl-not-last": (_key(2, "command", 20), "x.plan: item 2: MAV_CMD_NAV_RETURN_TO_LAUNCH (20) must be the last "
+                                             "item (the mission ends at the launch point)"),
+    "loiter-negative": (lambda d: (_key(2, "command", 19)(d), _param(2, 0, -1)(d), _param(2, 1, 0)(d)),
+                        "x.plan: mission.items[2].params[0]: expected a hold (loiter) time >= 0 s, got -1"),
+    "do-jump": (_key(3, "command", 177), "x.plan: item 3: command 177 (MAV_CMD_DO_JUMP): not supported in a mission "
+                                         "file (a uvpilot mission cannot hold a jump; upload it over MAVLink, where "
+                                         "the daemon flies it)"),
     "terrain-frame": (_key(1, "frame", 10), "x.plan: mission.items[1].frame: frame 10 (MAV_FRAME_GLOBAL_TERRAIN_ALT) "
                                             "is not supported; expected 0, 3, 5 or 6 (global: MAV_FRAME_GLOBAL, "
                                             "_RELATIVE_ALT and their _INT forms) or 1 (MAV_FRAME_LOCAL_NED)"),
@@ -404,8 +405,8 @@ BAD_WPLS = {
     "index-gap": (_wpl(4, 0, "5"), "x.waypoints:4: INDEX: expected index 2 (items are numbered 0, 1, 2, ... in "
                                    "order), got 5"),
     "land": (_wpl(4, 3, "21"), f"x.waypoints:4: item 2: command 21 (MAV_CMD_NAV_LAND): {_NOT_FLOWN}"),
-    "rtl": (_wpl(8, 3, "20"), "x.waypoints:8: item 6: command 20 (MAV_CMD_NAV_RETURN_TO_LAUNCH): not supported yet "
-                              "(uvpilot missions cannot hold a return to launch yet)"),
+    "rtl-not-last": (_wpl(5, 3, "20"), "x.waypoints:5: item 3: MAV_CMD_NAV_RETURN_TO_LAUNCH (20) must be the last "
+                                       "item (the mission ends at the launch point)"),
     "altitude": (_wpl(4, 10, "10"), "x.waypoints:4: Z: altitude 10 m: a USV waypoint is at the surface and a "
                                     "uvpilot mission has no altitude field; expected 0 (or a file whose vehicle "
                                     "is a boat, MAV_TYPE_SURFACE_BOAT)"),
@@ -503,3 +504,23 @@ def test_cli_sim_flies_a_plan_in_calm_water_to_the_end(capsys):
 def test_dump_mission_names_an_unknown_format():
     with pytest.raises(ValueError, match="format must be one of yaml, plan, wpl"):
         dump_mission(load_mission(PLAN), "kml")
+
+
+def test_loiter_items_and_a_final_return_to_launch_are_read(tmp_path):
+    """Item 2 (WP2, 4 m radius) as NAV_LOITER_TIME 12 s with radius -4 (anticlockwise), item 5 (WP4) hold 3 s,
+    and a NAV_RETURN_TO_LAUNCH appended: loiter_s 12 and 3, radius |-4| = 4 m, return_to_launch."""
+    def mutate(d):
+        items = d["mission"]["items"]
+        items[2]["command"] = 19
+        items[2]["params"][0], items[2]["params"][1], items[2]["params"][2] = 12, 0, -4
+        items[5]["params"][0] = 3
+        items.append(dict(items[0], command=20, doJumpId=len(items) + 1, params=[0, 0, 0, 0, 0, 0, 0]))
+    m = parse_foreign(_plan(mutate), "x.plan", "plan")
+    assert m.return_to_launch
+    assert [wp.loiter_s for wp in m.waypoints] == [0.0, 12.0, 0.0, 3.0]
+    assert m.waypoints[1].acceptance_radius_m == 4.0
+    # and back: the written plan/WPL hold the loiters and the return, and read to the same mission
+    for fmt in ("plan", "wpl"):
+        back = parse_foreign(dump_mission(m, fmt), f"x.{fmt}", fmt)
+        assert back.return_to_launch and [wp.loiter_s for wp in back.waypoints] == [0.0, 12.0, 0.0, 3.0]
+        assert route_part(back) == route_part(m)

@@ -8,6 +8,9 @@
     component_id: 1              # 1..255 (default 1)
     autopilot: {url: "udpin:127.0.0.1:14550", heartbeat_timeout_s: 3}   # required
     gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5}         # required
+                                 # gcs.mode_encoding: ardupilot | px4 (default ardupilot): the
+                                 # numbering of the HEARTBEAT's custom_mode (uvpilot.service.modes);
+                                 # set/do-set-mode requests are read in both
     loop: {rate_hz: 50, lockstep: true}   # rate 1..1000 Hz (default 50), lockstep default false
     speed_mps: 1.5               # required: cruise speed when a mission has no DO_CHANGE_SPEED
     path: hermite                # hermite | straight (default hermite)
@@ -15,6 +18,35 @@
     control: {...}
     log: {dir: logs}             # optional; absent or null: no logs
     state: {dir: state}          # optional
+    failsafe: {...}              # optional, see below
+
+``failsafe`` (every key optional; the defaults are :class:`FailsafeParams`'s)::
+
+    failsafe:
+      gcs_timeout_s: 5           # no ground-station HEARTBEAT for this long: gcs_lost
+                                 # (default: gcs.heartbeat_timeout_s when written, else 5)
+      autopilot_timeout_s: 3     # default: autopilot.heartbeat_timeout_s
+      nav_stale_s: 0.5           # no navigation frame for this long: nav_stale
+      clear_after_s: 2           # a cause clears after this long without its condition
+      battery_low_fraction: 0.2  # battery_low below this, cleared at or above the next
+      battery_clear_fraction: 0.25
+      actuator_min_effectiveness: 0.1   # see uvpilot.service.failsafe.actuator_fault_unrecoverable
+      actuator_max_fault_fraction: 0.9
+      actions: {gcs_lost: continue, autopilot_lost: stop-thrust, nav_stale: stop-thrust,
+                geofence: hold, battery_low: return, actuator_fault: hold}
+      fence:
+        margin_m: 2              # breach when closer than this to leaving the fence
+        clear_m: 1               # cleared only beyond margin_m + clear_m
+        zones:                   # inclusion/exclusion polygons and circles
+          - {type: inclusion, frame: global, polygon: [[31.300, 121.400], [31.302, 121.400], [31.302, 121.403]]}
+          - {type: exclusion, frame: local, center: [40, 25], radius_m: 8}
+
+Actions are ``continue``, ``return``, ``hold`` and ``stop-thrust``. A zone's points are
+``[lat_deg, lon_deg]`` in ``frame: global`` and ``[north_m, east_m]`` (about the
+autopilot's origin) in ``frame: local``; an inclusion zone may name an inclusion
+``group`` (an integer >= 0, as MAVLink's FENCE param2). The configured zones become
+FENCE mission items (:attr:`ServiceConfig.fence_items`); a fence uploaded over MAVLink
+replaces them while it is stored, and clearing it brings them back.
 
 Link URLs are pymavlink connection strings: ``udpin:``, ``udpout:``, ``udp:``,
 ``tcp:`` or ``tcpin:`` followed by ``host:port``, or a serial device path
@@ -35,6 +67,15 @@ damping ``d11 d22 d33``, optional ``length_m``, and
 - ``steering: {kind: rudder, moment_per_rad_nm, limit_deg, rate_limit_deg_s, a_per_s, b_per_s}``
 - ``steering: {kind: differential_thrust, arm_m, limit_n, rate_limit_n_s, a_per_s, b_per_s}``
 - ``propulsion: {max_n, min_n, rate_limit_n_s, a_per_s, b_per_s}`` (``min_n <= 0 < max_n``)
+- ``dynamics: 3dof | lpv-178`` (default ``3dof``): the model the SITL integrates for this vessel
+  (``load_vessel_dynamics``): ``3dof`` is kinematics (1) with kinetics (3) from the coefficients
+  above; ``lpv-178`` is the surge-steering LPV model (178)-(184), whose coefficients depend on
+  the mass, with
+- ``lpv: {params: thesis-table-4.3, mass_kg: 23.8}`` (``lpv-178`` only): the LPV parameter file
+  (``config/lpv/<name>.yaml`` or a path relative to the vessel file) and the mass at the start
+  of a run (default the file's ``mass_min_kg``). The diagonal coefficients ``m11 m33 d11 d33``
+  and the rudder moment above must be the LPV model's at that mass (to 0.1 %), so the
+  controllers that read them see the vessel the SITL flies.
 
 Every problem raises :class:`uvpilot.errors.ConfigError` with file, line and field.
 """
@@ -47,28 +88,43 @@ import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from pymavlink.dialects.v20 import common as mavlink2
+
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
+from uvpilot.mavlink.fence_items import check_fence, circle_item, polygon_items
+from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.signing import SigningKeyError, load_key
+from uvpilot.models.lpv_usv import LpvUsvParams, load_lpv_params
 from uvpilot.models.vessel import ActuatorParams, PropulsionParams, SteeringParams, VesselParams
+from uvpilot.service.failsafe import Action, Cause, FailsafeParams
 from uvpilot.param_sections import read_control, read_guidance, read_vehicle
-from uvpilot.yaml_source import Section, load_yaml
+from uvpilot.yaml_source import Item, Section, load_yaml
 
 __all__ = [
     "REPO_ROOT", "VESSEL_DIR", "LINK_SCHEMES",
-    "LinkConfig", "ServiceConfig", "load_config", "parse_config",
-    "available_vessels", "resolve_vessel", "load_vessel", "check_link_url",
+    "LinkConfig", "ServiceConfig", "load_config", "parse_config", "ACTION_NAMES", "CAUSE_KEYS",
+    "available_vessels", "resolve_vessel", "load_vessel", "check_link_url", "MODE_ENCODINGS",
+    "DYNAMICS_KINDS", "VesselDynamics", "load_vessel_dynamics",
 ]
 
 #: the repository root: the parent of the ``uvpilot`` package
 REPO_ROOT = Path(__file__).resolve().parent.parent
 VESSEL_DIR = REPO_ROOT / "config" / "vessels"
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
+#: ``gcs.mode_encoding`` values (see uvpilot.service.modes); the first is the default
+MODE_ENCODINGS = ("ardupilot", "px4")
 
 _TOP_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
-             "speed_mps", "path", "guidance", "control", "log", "state")
-_VESSEL_KEYS = ("name", "length_m", "m11", "m22", "m33", "d11", "d22", "d33", "steering", "propulsion")
+             "speed_mps", "path", "guidance", "control", "log", "state", "failsafe")
+_VESSEL_KEYS = ("name", "length_m", "m11", "m22", "m33", "d11", "d22", "d33", "steering", "propulsion",
+                "dynamics", "lpv")
+#: vessel models the SITL can integrate: model (1)+(3), or the LPV model (178)-(184)
+DYNAMICS_KINDS = ("3dof", "lpv-178")
+_LPV_KEYS = ("params", "mass_kg")
+#: relative mismatch allowed between a vessel's coefficients and its LPV model's at the start mass
+_LPV_MATCH_REL = 1e-3
 _LAG_KEYS = ("a_per_s", "b_per_s")
 _STEERING_KEYS = {
     "rudder": ("kind", "moment_per_rad_nm", "limit_deg", "rate_limit_deg_s") + _LAG_KEYS,
@@ -76,6 +132,20 @@ _STEERING_KEYS = {
 }
 _PROPULSION_KEYS = ("max_n", "min_n", "rate_limit_n_s") + _LAG_KEYS
 _SERIAL_RE = re.compile(r"^(?:/[^\s,]+|COM[0-9]+)$", re.IGNORECASE)
+
+#: YAML name of each failsafe action
+ACTION_NAMES = {"continue": Action.CONTINUE, "return": Action.RETURN, "hold": Action.HOLD,
+                "stop-thrust": Action.STOP_THRUST}
+#: YAML key of each failsafe cause under ``failsafe.actions``
+CAUSE_KEYS = {c.name.lower(): c for c in Cause}
+_FAILSAFE_NUMBERS: dict[str, dict[str, float]] = {
+    "gcs_timeout_s": {"gt": 0}, "autopilot_timeout_s": {"gt": 0}, "nav_stale_s": {"gt": 0},
+    "clear_after_s": {"gt": 0}, "battery_low_fraction": {"ge": 0, "le": 1},
+    "battery_clear_fraction": {"ge": 0, "le": 1}, "actuator_min_effectiveness": {"ge": 0, "lt": 1},
+    "actuator_max_fault_fraction": {"gt": 0},
+}
+_FAILSAFE_KEYS = tuple(_FAILSAFE_NUMBERS) + ("actions", "fence")
+_ZONE_KEYS = ("type", "frame", "polygon", "center", "radius_m", "group")
 
 
 # ---------------------------------------------------------------- vessels
@@ -159,6 +229,91 @@ def _parse_vessel(text: str, source: str) -> VesselParams:
     )
 
 
+@dataclass(frozen=True)
+class VesselDynamics:
+    """Which model the SITL integrates for a vessel (the vessel file's ``dynamics`` and ``lpv``).
+
+    Attributes
+    ----------
+    kind:
+        ``"3dof"``: kinematics (1) and kinetics (3) with the vessel's diagonal coefficients;
+        ``"lpv-178"``: the surge-steering model (178)-(184) with ``lpv``'s mass-dependent
+        coefficients (Table 4.3), kinematics (1) for the position.
+    lpv:
+        The LPV coefficients (``lpv-178`` only).
+    mass_kg:
+        Mass at the start of a run (``lpv-178`` only); a mission's ``sim.payload`` changes it.
+    """
+
+    kind: str = "3dof"
+    lpv: LpvUsvParams | None = None
+    mass_kg: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in DYNAMICS_KINDS:
+            raise ValueError(f"dynamics must be one of {DYNAMICS_KINDS}, got {self.kind!r}")
+        if self.kind == "lpv-178":
+            if self.lpv is None or self.mass_kg is None:
+                raise ValueError("lpv-178 dynamics need LPV parameters and a mass")
+            if not (math.isfinite(self.mass_kg) and self.mass_kg > 0):
+                raise ValueError(f"mass_kg must be a finite number > 0, got {self.mass_kg!r}")
+        elif self.lpv is not None or self.mass_kg is not None:
+            raise ValueError("only lpv-178 dynamics take LPV parameters and a mass")
+
+    @property
+    def mass_dependent(self) -> bool:
+        """True when the model's coefficients depend on the mass (a payload can change them)."""
+        return self.kind == "lpv-178"
+
+
+def _read_dynamics(root: Section, vessel: VesselParams, base_dir: Path) -> VesselDynamics:
+    kind = root.choice("dynamics", DYNAMICS_KINDS, "3dof")
+    sec = root.section("lpv", _LPV_KEYS)
+    if kind == "3dof":
+        if sec is not None:
+            root.fail_key("lpv", "lpv: only applies to dynamics: lpv-178 (this vessel is dynamics: 3dof)")
+        return VesselDynamics()
+    if vessel.steering.kind != "rudder":
+        root.fail_key("dynamics", f"dynamics lpv-178 steers with a rudder (model (178)); this vessel steers "
+                                  f"with {vessel.steering.kind}")
+    name = "thesis-table-4.3" if sec is None else sec.string("params", "thesis-table-4.3")
+    lpv_path = Path(name).expanduser() if _looks_like_path(name) else REPO_ROOT / "config" / "lpv" / f"{name}.yaml"
+    if not lpv_path.is_absolute():
+        lpv_path = base_dir / lpv_path
+    if not lpv_path.is_file():
+        where = (sec.fail_key, "params") if sec is not None else (root.fail_key, "dynamics")
+        where[0](where[1], f"no LPV parameter file {name!r} (looked for {lpv_path})")
+    lpv = load_lpv_params(str(lpv_path))
+    mass = lpv.mass_min_kg if sec is None else sec.number("mass_kg", lpv.mass_min_kg, gt=0)
+    m11 = mass + lpv.m11_offset_kg
+    expected = {"m11": m11, "m33": lpv.m33_kg, "d11": lpv.d11, "d33": lpv.d33_0 + lpv.d33_per_kg * mass}
+    for key, want in expected.items():
+        got = getattr(vessel, key)
+        if abs(got - want) > _LPV_MATCH_REL * abs(want):
+            root.fail_key(key, f"dynamics lpv-178 at mass_kg = {mass:g}: expected the LPV model's {key} = "
+                               f"{want:.6g}, got {got:g}")
+    want = lpv.rudder_moment_per_rad_nm
+    if abs(vessel.steering.moment_per_unit - want) > _LPV_MATCH_REL * want:
+        root.fail_key("steering", f"dynamics lpv-178: expected the LPV model's rudder moment "
+                                  f"moment_per_rad_nm = {want:.6g}, got {vessel.steering.moment_per_unit:g}")
+    return root.build(VesselDynamics, kind=kind, lpv=lpv, mass_kg=mass)
+
+
+def load_vessel_dynamics(name_or_path: str, source: str | None = None) -> VesselDynamics:
+    """The SITL model of a vessel file (its ``dynamics`` and ``lpv`` keys), as :func:`load_vessel` finds it."""
+    base = Path(source).parent if source else None
+    try:
+        path = resolve_vessel(name_or_path, base)
+    except LookupError as exc:
+        raise ConfigError(str(exc), file=source, field="vessel") from None
+    src = str(path)
+    text = path.read_text(encoding="utf-8")
+    vessel = _parse_vessel(text, src)
+    root = Section.root(load_yaml(text, src, error=ConfigError), source=src, error=ConfigError,
+                        allowed=_VESSEL_KEYS)
+    return _read_dynamics(root, vessel, path.parent)
+
+
 def load_vessel(name_or_path: str, source: str | None = None) -> VesselParams:
     """Read a vessel file by name (``config/vessels/<name>.yaml``) or path.
 
@@ -227,6 +382,9 @@ class ServiceConfig:
     default_speed_mps: float
     log_dir: str | None
     state_dir: str | None
+    failsafe: FailsafeParams = FailsafeParams()
+    fence_items: tuple[MissionItem, ...] = ()
+    mode_encoding: str = MODE_ENCODINGS[0]  # gcs.mode_encoding: how the HEARTBEAT numbers custom modes
 
     def with_overrides(
         self,
@@ -251,8 +409,8 @@ class ServiceConfig:
         return cfg
 
 
-def _read_link(root: Section, key: str, base: Path) -> LinkConfig:
-    sec = root.section(key, ("url", "heartbeat_timeout_s", "signing_key_file"), required=True)
+def _read_link(root: Section, key: str, base: Path, extra: tuple[str, ...] = ()) -> LinkConfig:
+    sec = root.section(key, ("url", "heartbeat_timeout_s", "signing_key_file") + extra, required=True)
     assert sec is not None
     url = sec.string("url")
     why = check_link_url(url)
@@ -278,6 +436,74 @@ def _read_dir(root: Section, key: str) -> str | None:
     return sec.string("dir")
 
 
+def _read_point(it: Item, global_frame: bool) -> tuple[float, float]:
+    values = list(it.items())
+    if len(values) != 2:
+        it.fail(f"expected a pair [{'lat_deg, lon_deg' if global_frame else 'north_m, east_m'}], "
+                f"got {len(values)} values")
+    if global_frame:
+        return values[0].number(ge=-90, le=90), values[1].number(ge=-180, le=180)
+    return values[0].number(), values[1].number()
+
+
+def _read_zones(fence: Section) -> tuple[MissionItem, ...]:
+    zones = fence.optional("zones")
+    if zones is None:
+        return ()
+    items: list[MissionItem] = []
+    for zit in zones.items():
+        z = zit.section(_ZONE_KEYS)
+        inclusion = z.choice("type", ("inclusion", "exclusion")) == "inclusion"
+        frame_name = z.choice("frame", ("global", "local"))
+        frame = mavlink2.MAV_FRAME_GLOBAL_INT if frame_name == "global" else mavlink2.MAV_FRAME_LOCAL_NED
+        group = z.integer("group", 0, ge=0, le=255)
+        if group and not inclusion:
+            z.fail_key("group", "only an inclusion zone has a group")
+        if z.has("polygon") == z.has("center"):
+            z.fail("expected exactly one of 'polygon' (a list of points) or 'center' with 'radius_m'")
+        if z.has("polygon"):
+            if z.has("radius_m"):
+                z.fail_key("radius_m", "a polygon has no radius")
+            pts = [_read_point(p, frame_name == "global") for p in z.item("polygon").items()]
+            if len(pts) < 3:
+                z.fail_key("polygon", f"a fence polygon needs at least 3 points, got {len(pts)}")
+            items += polygon_items(pts, inclusion=inclusion, frame=frame, first_seq=len(items), group=group)
+        else:
+            centre = _read_point(z.item("center"), frame_name == "global")
+            radius = z.number("radius_m", gt=0)
+            items.append(circle_item(centre, radius, inclusion=inclusion, frame=frame, seq=len(items), group=group))
+    result, why = check_fence(items)
+    if result != mavlink2.MAV_MISSION_ACCEPTED:
+        fence.fail_key("zones", f"the zones do not make a valid fence: {why}")
+    return tuple(items)
+
+
+def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig) -> tuple[FailsafeParams,
+                                                                                  tuple[MissionItem, ...]]:
+    gcs_sec = root.value.get("gcs")
+    gcs_timeout = gcs.heartbeat_timeout_s if "heartbeat_timeout_s" in gcs_sec else FailsafeParams.gcs_timeout_s
+    defaults = FailsafeParams(autopilot_timeout_s=autopilot.heartbeat_timeout_s, gcs_timeout_s=gcs_timeout)
+    sec = root.section("failsafe", _FAILSAFE_KEYS)
+    if sec is None:
+        return defaults, ()
+    kw: dict[str, object] = {}
+    for key, bounds in _FAILSAFE_NUMBERS.items():
+        kw[key] = sec.number(key, getattr(defaults, key), **bounds)
+    actions = dict(defaults.actions)
+    act = sec.section("actions", tuple(CAUSE_KEYS))
+    if act is not None:
+        for key, cause in CAUSE_KEYS.items():
+            if act.has(key):
+                actions[cause] = ACTION_NAMES[act.choice(key, tuple(ACTION_NAMES))]
+    fence = sec.section("fence", ("margin_m", "clear_m", "zones"))
+    items: tuple[MissionItem, ...] = ()
+    if fence is not None:
+        kw["fence_margin_m"] = fence.number("margin_m", defaults.fence_margin_m, ge=0)
+        kw["fence_clear_m"] = fence.number("clear_m", defaults.fence_clear_m, ge=0)
+        items = _read_zones(fence)
+    return sec.build(FailsafeParams, actions=actions, **kw), items
+
+
 def parse_config(text: str, source: str) -> ServiceConfig:
     """Parse a service configuration from text (``source`` names it in errors)."""
     root = Section.root(load_yaml(text, source, error=ConfigError), source=source,
@@ -294,12 +520,17 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     system_id = root.integer("system_id", 1, ge=1, le=255)
     component_id = root.integer("component_id", 1, ge=1, le=255)
     autopilot = _read_link(root, "autopilot", base if base is not None else Path.cwd())
-    gcs = _read_link(root, "gcs", base if base is not None else Path.cwd())
+    gcs = _read_link(root, "gcs", base if base is not None else Path.cwd(), ("mode_encoding",))
+    gcs_sec = root.section("gcs", ("url", "heartbeat_timeout_s", "signing_key_file", "mode_encoding"),
+                           required=True)
+    assert gcs_sec is not None
+    mode_encoding = gcs_sec.choice("mode_encoding", MODE_ENCODINGS, MODE_ENCODINGS[0])
     loop = root.section("loop", ("rate_hz", "lockstep"))
     rate_hz = 50.0 if loop is None else loop.number("rate_hz", 50.0, ge=1, le=1000)
     lockstep = False if loop is None else loop.boolean("lockstep", False)
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
+    failsafe, fence_items = _read_failsafe(root, autopilot, gcs)
     return ServiceConfig(
         source=source,
         vehicle=vehicle,
@@ -315,6 +546,9 @@ def parse_config(text: str, source: str) -> ServiceConfig:
         default_speed_mps=speed,
         log_dir=_read_dir(root, "log"),
         state_dir=_read_dir(root, "state"),
+        failsafe=failsafe,
+        fence_items=fence_items,
+        mode_encoding=mode_encoding,
     )
 
 

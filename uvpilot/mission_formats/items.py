@@ -9,10 +9,14 @@ same things with the same words:
 - MAV_CMD_NAV_WAYPOINT (16): x/y are the position, in MAV_FRAME_GLOBAL (0),
   GLOBAL_RELATIVE_ALT (3), GLOBAL_INT (5), GLOBAL_RELATIVE_ALT_INT (6) -> a
   global mission, or MAV_FRAME_LOCAL_NED (1) -> a local one (north, east in m);
-  param2 > 0 is the waypoint's acceptance radius (0: the guidance default).
-  param1 (hold time), param3 (pass radius) must be 0 and param4 (yaw) 0 or NaN,
-  and autocontinue 1: a uvpilot Waypoint cannot hold them, and dropping them
-  would fly a different mission. z must be 0 unless the file says the vehicle
+  param2 > 0 is the waypoint's acceptance radius (0: the guidance default);
+  param1 (hold time, s) becomes the waypoint's ``loiter_s``. param3 (pass
+  radius) must be 0 and param4 (yaw) 0 or NaN, and autocontinue 1: a uvpilot
+  Waypoint cannot hold them, and dropping them would fly a different mission.
+- MAV_CMD_NAV_LOITER_TIME (19): a waypoint with ``loiter_s`` = param1 and
+  acceptance radius |param3| (0: default); param2 (heading required) 0 or 1.
+- MAV_CMD_NAV_RETURN_TO_LAUNCH (20): the mission's ``return_to_launch``; it
+  must be the last item. z must be 0 unless the file says the vehicle
   is a boat (a surface vessel has no altitude to fly; a Mission has no field
   for one).
 - MAV_CMD_DO_CHANGE_SPEED (178): param1 speed type 0 or 1, param2 the speed
@@ -22,7 +26,8 @@ same things with the same words:
   the service default (what the daemon flies when an uploaded mission sets no
   speed). A waypoint whose leg flies at another speed gets it as its
   ``speed_mps`` override.
-- MAV_CMD_NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, DO_JUMP: "not supported yet";
+- MAV_CMD_DO_JUMP: refused: a uvpilot mission file cannot hold a jump (the
+  daemon flies DO_JUMP when a ground station uploads it over MAVLink);
   every other command: "not supported". Nothing is skipped.
 
 The writer side (:func:`export_items`) is :func:`uvpilot.mavlink.mission_items.mission_to_items`
@@ -48,7 +53,7 @@ from uvpilot.mission import MAX_WAYPOINT_DISTANCE_M, Home, Mission, Waypoint, wi
 from uvpilot.models.signals import to_f32
 
 __all__ = [
-    "DEFAULT_CONFIG", "CMD_WAYPOINT", "CMD_CHANGE_SPEED", "NOT_YET_COMMANDS",
+    "DEFAULT_CONFIG", "CMD_WAYPOINT", "CMD_CHANGE_SPEED", "CMD_LOITER_TIME", "CMD_RTL", "NOT_IN_FILES",
     "GLOBAL_WAYPOINT_FRAMES", "LOCAL_WAYPOINT_FRAMES", "WRITE_GLOBAL_FRAME",
     "ImportDefaults", "FileItem", "ExportItem",
     "import_defaults", "command_name", "mission_frame", "build_mission", "read_home", "export_items",
@@ -59,10 +64,10 @@ DEFAULT_CONFIG = REPO_ROOT / "config" / "usv-sitl.yaml"
 
 CMD_WAYPOINT = mavlink2.MAV_CMD_NAV_WAYPOINT
 CMD_CHANGE_SPEED = mavlink2.MAV_CMD_DO_CHANGE_SPEED
-#: commands the mission model is about to gain; refused with "not supported yet" until then
-NOT_YET_COMMANDS = {
-    mavlink2.MAV_CMD_NAV_LOITER_TIME: "a timed loiter",
-    mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH: "a return to launch",
+CMD_LOITER_TIME = mavlink2.MAV_CMD_NAV_LOITER_TIME
+CMD_RTL = mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH
+#: commands a ground station may upload over MAVLink but a mission file cannot hold
+NOT_IN_FILES = {
     mavlink2.MAV_CMD_DO_JUMP: "a jump",
 }
 GLOBAL_WAYPOINT_FRAMES = frozenset({
@@ -138,14 +143,15 @@ def _item_fail(source: str, item: FileItem, message: str) -> MissionError:
 
 
 def _check_command(source: str, item: FileItem) -> None:
-    if item.command in (CMD_WAYPOINT, CMD_CHANGE_SPEED):
+    if item.command in (CMD_WAYPOINT, CMD_CHANGE_SPEED, CMD_LOITER_TIME, CMD_RTL):
         return
     what = f"command {item.command} ({command_name(item.command)})"
-    if item.command in NOT_YET_COMMANDS:
-        raise _item_fail(source, item, f"{what}: not supported yet (uvpilot missions cannot hold "
-                                       f"{NOT_YET_COMMANDS[item.command]} yet)")
-    raise _item_fail(source, item, f"{what}: not supported; uvpilot flies MAV_CMD_NAV_WAYPOINT (16) "
-                                   f"and MAV_CMD_DO_CHANGE_SPEED (178)")
+    if item.command in NOT_IN_FILES:
+        raise _item_fail(source, item, f"{what}: not supported in a mission file (a uvpilot mission cannot "
+                                       f"hold {NOT_IN_FILES[item.command]}; upload it over MAVLink, where the "
+                                       f"daemon flies it)")
+    raise _item_fail(source, item, f"{what}: not supported; uvpilot flies MAV_CMD_NAV_WAYPOINT (16), "
+                                   f"NAV_LOITER_TIME (19), NAV_RETURN_TO_LAUNCH (20) and DO_CHANGE_SPEED (178)")
 
 
 def _speed_change(source: str, item: FileItem) -> float | None:
@@ -181,15 +187,24 @@ def _coordinate(source: str, item: FileItem, key: str, is_global: bool) -> float
 
 
 def _waypoint(source: str, item: FileItem, is_global: bool, home: Home, boat: bool) -> Waypoint:
-    hold, radius, pass_radius, yaw, _, _, z = item.params
-    if hold != 0.0:
-        raise _fail(source, item, "p1", f"hold time {hold:g} s: uvpilot waypoints do not hold; expected 0")
+    if item.command == CMD_LOITER_TIME:
+        hold, heading_required, radius, yaw, _, _, z = item.params
+        if heading_required not in (0.0, 1.0):
+            raise _fail(source, item, "p2", f"expected heading-required 0 or 1, got {heading_required:g}")
+        radius = abs(radius) if math.isfinite(radius) else radius  # the sign is a circling direction
+        radius_key = "p3"
+        yaw = 0.0  # param4 of a loiter is its exit track, not a yaw; a boat leaves along the next leg
+    else:
+        hold, radius, pass_radius, yaw, _, _, z = item.params
+        radius_key = "p2"
+        if pass_radius != 0.0:
+            raise _fail(source, item, "p3", f"pass radius {pass_radius:g} m: uvpilot waypoints have no pass "
+                                            f"radius; expected 0")
+    if not (math.isfinite(hold) and hold >= 0):
+        raise _fail(source, item, "p1", f"expected a hold (loiter) time >= 0 s, got {hold:g}")
     if not (math.isfinite(radius) and radius >= 0):
-        raise _fail(source, item, "p2", f"expected an acceptance radius >= 0 m (0: guidance default), "
-                                        f"got {radius:g}")
-    if pass_radius != 0.0:
-        raise _fail(source, item, "p3", f"pass radius {pass_radius:g} m: uvpilot waypoints have no pass "
-                                        f"radius; expected 0")
+        raise _fail(source, item, radius_key, f"expected an acceptance radius >= 0 m (0: guidance default), "
+                                              f"got {radius:g}")
     if not (yaw == 0.0 or math.isnan(yaw)):
         raise _fail(source, item, "p4", f"yaw {yaw:g} deg: uvpilot waypoints hold no heading (the guidance "
                                         f"steers along the path); expected 0 or NaN (null)")
@@ -211,7 +226,7 @@ def _waypoint(source: str, item: FileItem, is_global: bool, home: Home, boat: bo
         raise _item_fail(source, item, f"waypoint is {dist_m / 1000.0:.3f} km from home; expected within "
                                        f"{MAX_WAYPOINT_DISTANCE_M / 1000.0:g} km")
     r = to_f32(radius)
-    return Waypoint(a, b, r if r > 0 else None, None, item.line or 0)
+    return Waypoint(a, b, r if r > 0 else None, None, item.line or 0, to_f32(hold))
 
 
 def read_home(source: str, lat: float, lon: float, alt: float, *, field_lat: str, field_lon: str,
@@ -238,7 +253,7 @@ def mission_frame(source: str, items: Sequence[FileItem]) -> str:
     frame: str | None = None
     first: FileItem | None = None
     for item in items:
-        if item.command != CMD_WAYPOINT:
+        if item.command not in (CMD_WAYPOINT, CMD_LOITER_TIME):
             continue
         if item.frame in GLOBAL_WAYPOINT_FRAMES:
             this = "global"
@@ -287,6 +302,11 @@ def build_mission(items: Sequence[FileItem], home: Home | None, *, source: str, 
     """
     for item in items:
         _check_command(source, item)
+    rtl = [item for item in items if item.command == CMD_RTL]
+    if rtl and (len(rtl) > 1 or items[-1] is not rtl[0]):
+        raise _item_fail(source, rtl[0], "MAV_CMD_NAV_RETURN_TO_LAUNCH (20) must be the last item "
+                                         "(the mission ends at the launch point)")
+    items = [item for item in items if item.command != CMD_RTL]
     frame = mission_frame(source, items)
     if home is None:
         if frame == "global":
@@ -308,12 +328,12 @@ def build_mission(items: Sequence[FileItem], home: Home | None, *, source: str, 
     speed = defaults.speed_mps if mission_speed is None else mission_speed
     waypoints = tuple(
         wp if leg_speed is None or leg_speed == speed else Waypoint(wp.a, wp.b, wp.acceptance_radius_m, leg_speed,
-                                                                    wp.line)
+                                                                    wp.line, wp.loiter_s)
         for wp, leg_speed in legs
     )
     return Mission(source=source, vehicle=defaults.vehicle, vessel=defaults.vessel, frame=frame, home=home,
                    speed_mps=speed, guidance=defaults.guidance, control=defaults.control, waypoints=waypoints,
-                   sim=None)
+                   sim=None, return_to_launch=bool(rtl))
 
 
 @dataclass(frozen=True)
@@ -343,7 +363,7 @@ def export_items(mission: Mission) -> list[ExportItem]:
     """
     out: list[ExportItem] = []
     for it in mission_to_items(mission):
-        if it.command == CMD_CHANGE_SPEED:
+        if it.command in (CMD_CHANGE_SPEED, CMD_RTL):
             out.append(ExportItem(it.command, mavlink2.MAV_FRAME_MISSION, it.param1, it.param2, it.param3,
                                   it.param4, 0.0, 0.0, 0.0, bool(it.autocontinue)))
             continue

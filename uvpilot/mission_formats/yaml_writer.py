@@ -98,13 +98,15 @@ def _control(c: ControlParams) -> list[str]:
 
 def _waypoint(wp: Waypoint, frame: str) -> str:
     ka, kb = _WAYPOINT_KEYS[frame]
-    if wp.acceptance_radius_m is None and wp.speed_mps is None:
+    if wp.acceptance_radius_m is None and wp.speed_mps is None and not wp.loiter_s:
         return f"  - [{_num(wp.a)}, {_num(wp.b)}]"
     pairs = [(ka, _num(wp.a)), (kb, _num(wp.b))]
     if wp.acceptance_radius_m is not None:
         pairs.append(("acceptance_radius_m", _num(wp.acceptance_radius_m)))
     if wp.speed_mps is not None:
         pairs.append(("speed_mps", _num(wp.speed_mps)))
+    if wp.loiter_s:
+        pairs.append(("loiter_s", _num(wp.loiter_s)))
     return "  - " + _flow(pairs)
 
 
@@ -155,6 +157,9 @@ def _sim(s: SimSpec) -> list[str]:
     if s.disturbances:
         out.append("  disturbances:")
         out += [_disturbance(d) for d in s.disturbances]
+    if s.payload:
+        out.append("  payload:")
+        out += ["    - " + _flow([("t_s", _num(p.t_s)), ("mass_kg", _num(p.mass_kg))]) for p in s.payload]
     return out
 
 
@@ -168,6 +173,7 @@ def dump_yaml(mission: Mission, *, comment: str | None = None) -> str:
         f"frame: {mission.frame}",
         "home: " + _flow([("lat_deg", _num(h.lat_deg)), ("lon_deg", _num(h.lon_deg)), ("alt_m", _num(h.alt_m))]),
         f"speed_mps: {_num(mission.speed_mps)}",
+        *(["return_to_launch: true"] if mission.return_to_launch else []),
         f"path: {mission.guidance.path}",
         *_guidance(mission.guidance),
         *_control(mission.control),

@@ -7,6 +7,12 @@ HEARTBEAT, position and attitude, the mission protocol, MISSION_CURRENT,
 MISSION_ITEM_REACHED, NAV_CONTROLLER_OUTPUT, STATUSTEXT, and the arm / mission
 start / hold commands.
 
+A failsafe state machine (:mod:`uvpilot.service.failsafe`) is stepped every 0.1 s once
+the autopilot has been heard: lost ground station, lost autopilot, stale navigation,
+geofence breach, low battery and an unrecoverable actuator fault each select a
+configured action (continue, return, hold, stop thrust); docs/mavlink.md "Failsafes"
+gives the rules.
+
 The GNC loop runs at ``rate_hz`` on the wall clock, or, with ``lockstep``, once per
 navigation frame the autopilot sends (the SITL then advances only when our demand
 for that frame has arrived). Every task is owned, named, cancelled on shutdown,
@@ -24,17 +30,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import LinkConfig, ServiceConfig
 from uvpilot.errors import ConfigError
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
+from uvpilot.guidance.geofence import Geofence
 from uvpilot.guidance.route import Route
 from uvpilot import __version__
-from uvpilot.geo import geodetic_from_ned
+from uvpilot.geo import geodetic_from_ned, ned_from_geodetic
 from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
-from uvpilot.mavlink.mission_items import accept_item, items_to_route
+from uvpilot.mavlink.fence_items import fence_from_items
+from uvpilot.mavlink.mission_items import UploadCheck, items_to_route
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.tlog import TlogWriter
@@ -43,9 +52,12 @@ from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
+from uvpilot.service.failsafe import (RESUMES_ON_CLEAR, Action, Cause, FailsafeDecision, FailsafeInputs,
+                                      FailsafeMonitor, actuator_fault_unrecoverable)
 from uvpilot.service.mission_store import MissionStore
+from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
 from uvpilot.service.streams import StreamSchedule
-from uvpilot.service.modes import Mode
+from uvpilot.service.modes import Mode, decode_set_mode, encode_custom_mode
 
 __all__ = ["Daemon", "DaemonStats"]
 
@@ -57,6 +69,10 @@ _AP_ACK_WAIT_S = 0.4
 _SIGNING_REPORT_PERIOD_S = 5.0
 #: the link ids we sign with: autopilot 0, ground stations 1
 _AP_LINK_ID, _GCS_LINK_ID = 0, 1
+#: modes in which the GNC steers the vessel
+_STEERED = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL})
+#: a DO_REPOSITION target farther than this from the origin is refused (the flat-earth map is local)
+_MAX_REPOSITION_M = 100_000.0
 
 
 @dataclass
@@ -67,6 +83,8 @@ class DaemonStats:
     gcs_commands: int = 0
     gcs_rejected: int = 0
     autopilot_losses: int = 0
+    gcs_messages: int = 0
+    gcs_refused: int = 0
 
 
 class Daemon:
@@ -75,8 +93,9 @@ class Daemon:
         self.vessel = vessel
         self.gnc = GncPipeline(GncParams(vessel=vessel, guidance=config.guidance, control=config.control))
         self.ap = ActuatorAutopilot()
+        self._upload_check = UploadCheck()
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
-                                      accept_item=accept_item)
+                                      accept_item=self._upload_check)
         self.mode = Mode.HOLD
         self.mission_state = mavlink2.MISSION_STATE_NO_MISSION
         self.stats = DaemonStats()
@@ -98,6 +117,20 @@ class Daemon:
         self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
         self._home_ne = (0.0, 0.0)
         self._signing_reported: dict[str, tuple[int, float]] = {}  # link -> (rejected count, time) last told
+        self._guided_speed_mps = config.default_speed_mps
+        self._started_s = time.monotonic()
+        self.stats_path: Path | None = None  # <log_dir>/<stamp>-stats.json, written at shutdown and on SIGUSR1
+        self.failsafe = FailsafeMonitor(config.failsafe)
+        self.failsafe_action = Action.CONTINUE
+        self._fs_active: frozenset[Cause] = frozenset()
+        self._fs_stop = False  # a STOP_THRUST failsafe is in force: neutral demand in any mode
+        self._fs_stop_causes: set[Cause] = set()
+        self._last_gcs_heartbeat_s = -math.inf
+        self._last_nav_rx_s = -math.inf
+        self._battery_fraction = 1.0  # until the autopilot reports one: not monitored
+        self._fence: Geofence | None = None
+        self._fence_key: tuple[Any, ...] | None = None
+        self._fence_last_m = math.inf  # clearance at the last known position
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -114,6 +147,7 @@ class Daemon:
             gcs_tlog = TlogWriter(d / f"{stamp}-gcs.tlog")
             self._tlogs = [ap_tlog, gcs_tlog]
             self._csv = GncCsvLog(d / f"{stamp}-gnc.csv")
+            self.stats_path = d / f"{stamp}-stats.json"
         restored = self._restore_mission()
         self.ap_ep = await open_endpoint(cfg.autopilot.url, source_system=cfg.system_id,
                                          source_component=mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
@@ -173,6 +207,11 @@ class Daemon:
         except ValueError as exc:
             log.error("%s", exc)
             return "uvpilot: stored mission unreadable, none loaded"
+        if stored is not None and stored.fence:
+            try:
+                self.missions.seed_fence(stored.fence)
+            except ValueError as exc:
+                log.error("stored fence not loaded: %s", exc)
         if stored is None or not stored.items:
             return ""
         self.missions.seed(stored.items, stored.current_seq)
@@ -190,17 +229,17 @@ class Daemon:
         while True:
             await self._persist_wanted.wait()
             self._persist_wanted.clear()
-            snapshot = (self.missions.items, self.missions.current_seq)  # taken on the loop thread
+            snapshot = (self.missions.items, self.missions.current_seq, self.missions.fence_items)  # on the loop thread
             error = await asyncio.to_thread(self._save, *snapshot)
             if error:
                 self._statustext(mavlink2.MAV_SEVERITY_ERROR, "uvpilot: could not store the mission")
 
-    def _save(self, items: tuple[Any, ...], current_seq: int) -> str:
+    def _save(self, items: tuple[Any, ...], current_seq: int, fence: tuple[Any, ...] = ()) -> str:
         """Runs on a worker thread: touches only the store; returns an error text or ''."""
         if self.store is None:
             return ""
         try:
-            self.store.save(items, current_seq)
+            self.store.save(items, current_seq, fence)
         except OSError as exc:  # a full or read-only disk must not stop the vehicle
             log.error("could not store the mission: %s", exc)
             return str(exc)
@@ -227,7 +266,7 @@ class Daemon:
             t.cancel()
         await asyncio.gather(*self._tasks, return_exceptions=True)
         if self._persist_wanted.is_set():
-            self._save(self.missions.items, self.missions.current_seq)  # the last change reaches the disk
+            self._save(self.missions.items, self.missions.current_seq, self.missions.fence_items)  # last change
         for ep in (self.ap_ep, self.gcs_ep):
             if ep is not None:
                 log.info("%s link: %s", ep.name, ep.stats)
@@ -241,6 +280,34 @@ class Daemon:
             self._csv.close()
         for tl in self._tlogs:
             tl.close()
+        self.write_stats()
+
+    def run_summary(self) -> dict[str, Any]:
+        """Counters, loop timing and mission state now, as :mod:`uvpilot.service.run_stats` lays them out."""
+        st = self.stats
+        links = {ep.name: link_counters(ep.stats, ep.mav.total_bytes_sent)
+                 for ep in (self.ap_ep, self.gcs_ep) if ep is not None}
+        state = self._reported_mission_state()
+        state_enum = mavlink2.enums["MISSION_STATE"].get(state)
+        return build_run_summary(
+            rate_hz=self.cfg.rate_hz, lockstep=self.cfg.lockstep, uptime_s=time.monotonic() - self._started_s,
+            gnc_steps=st.gnc_steps, deadline_misses=st.deadline_misses, loop_periods_s=st.loop_periods_s,
+            gcs_messages=st.gcs_messages, gcs_commands=st.gcs_commands, gcs_rejected=st.gcs_rejected,
+            gcs_refused=st.gcs_refused, autopilot_losses=st.autopilot_losses, links=links,
+            mission={"state": state, "state_name": state_enum.name if state_enum is not None else str(state),
+                     "mode": self.mode.name, "items": len(self.missions.items),
+                     "current_seq": self.missions.current_seq})
+
+    def write_stats(self) -> None:
+        """Write the run summary to :attr:`stats_path` (nothing without a log directory)."""
+        if self.stats_path is None:
+            return
+        try:
+            write_run_summary(self.stats_path, self.run_summary())
+        except OSError as exc:  # a full disk must not turn a clean shutdown into a crash
+            log.error("could not write %s: %s", self.stats_path, exc)
+            return
+        log.info("run summary: %s", self.stats_path)
 
     # ------------------------------------------------------------ autopilot
     async def _autopilot_rx(self) -> None:
@@ -257,8 +324,10 @@ class Daemon:
                 if ev is not None:
                     ev.set()
             nav = self.ap.handle(msg, now)
+            self._note_autopilot(msg, now)
             if not self._ap_seen and self.ap.identity is not None:
                 self._ap_seen = True
+                self._last_nav_rx_s = max(self._last_nav_rx_s, now)  # nav_stale_s of grace for the first frame
                 self.ap_ep.send(self.ap.request_origin())
             if nav is not None and self.cfg.lockstep:
                 self._gnc_step(nav, self._period_s)
@@ -293,7 +362,8 @@ class Daemon:
             self.ap_ep.send(self.ap.demand(ActuatorCommand.neutral(), t))
 
     def _flying(self) -> bool:
-        return self.mode == Mode.AUTO and self.ap.armed and not self.ap_lost and self.gnc.active
+        return (self.mode in _STEERED and self.ap.armed and not self.ap_lost and not self._fs_stop
+                and self.gnc.active)
 
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
         assert self.ap_ep is not None
@@ -305,11 +375,12 @@ class Daemon:
         self.stats.gnc_steps += 1
         self._last_out = out
         g = out.guidance
-        if g is not None and self._route is not None:
+        if g is not None and self._route is not None and self.mode == Mode.AUTO:
             for idx in g.reached:
                 self._send_gcs(mavlink2.MAVLink_mission_item_reached_message(self._route.mission_seq[idx]))
             if g.finished:
-                self.mode = Mode.HOLD
+                # a mission ending in NAV_RETURN_TO_LAUNCH keeps station at home (RTL); others stop (HOLD)
+                self.mode = Mode.RTL if self._route.hold_at_end else Mode.HOLD
                 self.mission_state = mavlink2.MISSION_STATE_COMPLETE
                 self.missions.set_current(0)  # a new start flies the mission again from the top
                 self._persist()
@@ -335,24 +406,141 @@ class Daemon:
         }
 
     async def _monitor(self) -> None:
-        timeout = self.cfg.autopilot.heartbeat_timeout_s
         while True:
             await asyncio.sleep(0.1)
             now = time.monotonic()
-            alive = self.ap.link_alive(now, timeout)
-            if alive and self.ap_lost:
-                self.ap_lost = False
-                if self._ap_seen and self.stats.autopilot_losses:
-                    self.gnc.resume_controllers()
-                    self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: autopilot link regained")
-            elif not alive and not self.ap_lost:
-                self.ap_lost = True
-                self.stats.autopilot_losses += 1
-                self.ap.forget_frames()
-                self._statustext(mavlink2.MAV_SEVERITY_CRITICAL,
-                                 f"uvpilot: autopilot link lost > {timeout:g} s, thrust stopped")
+            if self._ap_seen:  # before the first autopilot HEARTBEAT the daemon is booting: nothing to guard
+                self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now)))
             self._poll_missions(now)
             self._report_signing(now)
+
+    # ------------------------------------------------------------ failsafes
+    def _note_autopilot(self, msg: Any, now: float) -> None:
+        """Failsafe inputs from the autopilot: when navigation frames arrive, and the battery."""
+        ident = self.ap.identity
+        if ident is None or msg.get_srcSystem() != ident.system_id:
+            return
+        mtype = msg.get_type()
+        if mtype in ("LOCAL_POSITION_NED", "ATTITUDE") and self.ap.nav is not None:
+            self._last_nav_rx_s = now  # a re-sent lockstep frame counts: the solution is current
+        elif mtype in ("SYS_STATUS", "BATTERY_STATUS") and msg.battery_remaining >= 0:  # -1: not reported
+            self._battery_fraction = min(1.0, msg.battery_remaining / 100.0)
+
+    def _failsafe_inputs(self, now: float) -> FailsafeInputs:
+        return FailsafeInputs(
+            t_s=now, last_gcs_heartbeat_s=self._last_gcs_heartbeat_s,
+            last_autopilot_heartbeat_s=self.ap.last_heartbeat_s, last_nav_s=self._last_nav_rx_s,
+            battery_fraction=self._battery_fraction, fence_clearance_m=self._fence_clearance_m(),
+            actuator_fault_unrecoverable=self._actuator_failed(), gcs_required=True)
+
+    def _fence_clearance_m(self) -> float:
+        """Signed distance to the fence in force (uploaded, else configured); +inf without one.
+
+        Without a position (link loss) the last known clearance stands, so a breach is
+        neither raised nor cleared on no evidence; NAV_STALE guards that case.
+        """
+        items = self.missions.fence_items or self.cfg.fence_items
+        nav = self.ap.nav
+        if not items:
+            self._fence_last_m = math.inf
+            return math.inf
+        if nav is None:
+            return self._fence_last_m
+        lat, lon = self.ap.origin_lat_deg, self.ap.origin_lon_deg
+        origin = (lat, lon) if lat is not None and lon is not None else None
+        key = (self.missions.fence_revision, bool(self.missions.fence_items), origin)
+        if key != self._fence_key:
+            self._fence_key = key
+            try:
+                self._fence = fence_from_items(items, origin)
+            except ValueError:
+                self._fence = None  # a global fence before the origin is known
+        if self._fence is None:
+            return math.nan if self.ap.armed else math.inf  # unverifiable: unsafe only when it can move
+        self._fence_last_m = self._fence.signed_clearance_m((nav.north_m, nav.east_m))
+        return self._fence_last_m
+
+    def _actuator_failed(self) -> bool:
+        """The last controller estimate says an actuator is beyond compensation (see failsafe.py)."""
+        if self._last_out is None:
+            return False
+        st = self.vessel.steering
+        return actuator_fault_unrecoverable(self._last_out.diag, st.moment_per_unit * st.actuator.limit,
+                                            self.cfg.failsafe)
+
+    def _apply_failsafe(self, d: FailsafeDecision) -> None:
+        """Report every raised / cleared cause, then act on the selected action when it changes."""
+        actions = self.cfg.failsafe.actions
+        for text, cause, raised in d.events:
+            if not raised:
+                sev = mavlink2.MAV_SEVERITY_NOTICE
+            elif actions[cause] == Action.CONTINUE:
+                sev = mavlink2.MAV_SEVERITY_WARNING
+            else:
+                sev = mavlink2.MAV_SEVERITY_CRITICAL
+            self._statustext(sev, text)
+            if cause == Cause.AUTOPILOT_LOST and raised:
+                self.stats.autopilot_losses += 1
+                self.ap.forget_frames()  # frames from before the loss are not trusted
+            elif cause == Cause.AUTOPILOT_LOST:
+                self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: autopilot link regained")
+        self.ap_lost = Cause.AUTOPILOT_LOST in d.active
+        self._fs_active = d.active
+        prev, act = self.failsafe_action, d.action
+        self.failsafe_action = act
+        if act == Action.STOP_THRUST:
+            self._fs_stop = True
+            self._fs_stop_causes |= {c for c in d.active if actions[c] == Action.STOP_THRUST}
+        elif self._fs_stop:
+            self._release_stop()
+        if act == prev:
+            return
+        reason = ", ".join(sorted(c.value for c in d.active if actions[c] == act))
+        if act == Action.HOLD:
+            self._failsafe_hold(reason)
+        elif act == Action.RETURN and self._return_to_launch(reason) != mavlink2.MAV_RESULT_ACCEPTED:
+            self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: cannot return: {reason}"[:50])
+
+    def _release_stop(self) -> None:
+        """A STOP_THRUST ended: resume after a data-path gap, otherwise hold."""
+        causes, self._fs_stop_causes = self._fs_stop_causes, set()
+        self._fs_stop = False
+        if causes <= RESUMES_ON_CLEAR:
+            if self.mode in _STEERED:
+                self.gnc.resume_controllers()  # no stale derivative kick after the gap
+        else:
+            self._failsafe_hold(", ".join(sorted(c.value for c in causes)))
+
+    def _failsafe_hold(self, reason: str) -> None:
+        if self.mode not in _STEERED:
+            return
+        if self.mode == Mode.AUTO:
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+        self.mode = Mode.HOLD
+        self.gnc.stop()
+        self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: holding: {reason}"[:50])
+        self._send_mission_current()
+
+    def _on_fence_changed(self) -> None:
+        n = len(self.missions.fence_items)
+        if n:
+            text = f"uvpilot: fence uploaded, {n} items"
+        elif self.cfg.fence_items:
+            text = "uvpilot: fence cleared, configured fence in force"
+        else:
+            text = "uvpilot: fence cleared"
+        self._statustext(mavlink2.MAV_SEVERITY_INFO, text)
+
+    def _system_status(self) -> int:
+        """HEARTBEAT system_status: EMERGENCY with an actuator failure acted on, CRITICAL in a failsafe."""
+        if self.ap_lost:
+            return mavlink2.MAV_STATE_CRITICAL if self._ap_seen else mavlink2.MAV_STATE_BOOT
+        if self.failsafe_action != Action.CONTINUE:
+            acting = self.cfg.failsafe.actions.get(Cause.ACTUATOR_FAULT) != Action.CONTINUE
+            if Cause.ACTUATOR_FAULT in self._fs_active and acting:
+                return mavlink2.MAV_STATE_EMERGENCY  # it has lost control over part of the vehicle
+            return mavlink2.MAV_STATE_CRITICAL
+        return mavlink2.MAV_STATE_ACTIVE if self.ap.armed else mavlink2.MAV_STATE_STANDBY
 
     def _poll_missions(self, now: float) -> None:
         for m in self.missions.poll(now):
@@ -369,8 +557,10 @@ class Daemon:
 
     def _send_mission_current(self) -> None:
         """The mission server's current item is kept on the waypoint being flown to."""
-        self._send_gcs(mavlink2.MAVLink_mission_current_message(
-            self.missions.current_seq, len(self.missions.items), self._reported_mission_state(), 0))
+        state, seq = self._reported_mission_state(), self.missions.current_seq
+        if state == mavlink2.MISSION_STATE_COMPLETE and self._route is not None:
+            seq = self._route.mission_seq[-1]  # done: report the last item reached, as PX4 does and MAVSDK expects
+        self._send_gcs(mavlink2.MAVLink_mission_current_message(seq, len(self.missions.items), state, 0))
 
     def _reported_mission_state(self) -> int:
         if not self.missions.items:
@@ -411,7 +601,7 @@ class Daemon:
                 return False
             self._send_gcs(telemetry.global_position_int(nav, self.ap.origin_lat_deg, self.ap.origin_lon_deg))
         elif msg_id == mavlink2.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT:
-            if self._last_out is None or self._last_out.guidance is None or self.mode != Mode.AUTO:
+            if self._last_out is None or self._last_out.guidance is None or self.mode not in _STEERED:
                 return False
             self._send_nav_controller(nav, self._last_out)
         else:
@@ -420,7 +610,8 @@ class Daemon:
 
     def _autopilot_version(self) -> Any:
         """Only the capabilities uvpilot really has."""
-        caps = mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        caps = (mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+                | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE)
         major, minor, patch = (int(x) for x in __version__.split(".")[:3])
         sw = (major << 24) | (minor << 16) | (patch << 8) | mavlink2.FIRMWARE_VERSION_TYPE_DEV
         return mavlink2.MAVLink_autopilot_version_message(caps, sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
@@ -438,16 +629,14 @@ class Daemon:
 
     def _send_heartbeat(self) -> None:
         base = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink2.MAV_MODE_FLAG_GUIDED_ENABLED
-        if self.mode == Mode.AUTO:
+        if self.mode in (Mode.AUTO, Mode.RTL):
             base |= mavlink2.MAV_MODE_FLAG_AUTO_ENABLED
         if self.ap.armed:
             base |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
-        if self.ap_lost:
-            state = mavlink2.MAV_STATE_CRITICAL if self._ap_seen else mavlink2.MAV_STATE_BOOT
-        else:
-            state = mavlink2.MAV_STATE_ACTIVE if self.ap.armed else mavlink2.MAV_STATE_STANDBY
+        state = self._system_status()
         self._send_gcs(mavlink2.MAVLink_heartbeat_message(
-            mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base, int(self.mode), state, 3))
+            mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base,
+            encode_custom_mode(self.mode, self.cfg.mode_encoding), state, 3))
 
     def _send_sys_status(self) -> None:
         sensors = mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
@@ -467,6 +656,7 @@ class Daemon:
             msg = await self.gcs_ep.recv()
             if msg is None:
                 continue
+            self.stats.gcs_messages += 1
             try:
                 await self._handle_gcs(msg)
             except (ValueError, TypeError, OverflowError, KeyError, IndexError) as exc:
@@ -487,22 +677,31 @@ class Daemon:
     async def _handle_gcs(self, msg: Any) -> None:
         mtype = msg.get_type()
         now = time.monotonic()
+        if mtype == "HEARTBEAT":
+            if msg.type == mavlink2.MAV_TYPE_GCS:
+                self._last_gcs_heartbeat_s = now  # what the ground-station-loss failsafe watches
+            return
         if mtype.startswith("MISSION_"):
-            before = (self.missions.revision, self.missions.current_seq)
+            self._upload_check.note(msg, msg.get_srcSystem(), msg.get_srcComponent())
+            before = (self.missions.revision, self.missions.current_seq, self.missions.fence_revision)
             for reply in self.missions.handle(msg, now, msg.get_srcSystem(), msg.get_srcComponent()):
                 self._send_gcs(reply)
             if self.missions.revision != before[0]:
                 self._on_mission_changed()
-            if (self.missions.revision, self.missions.current_seq) != before:
+            if self.missions.fence_revision != before[2]:
+                self._on_fence_changed()
+            if (self.missions.revision, self.missions.current_seq, self.missions.fence_revision) != before:
                 self._persist()
             return
-        if mtype == "COMMAND_LONG" and self._for_us(msg):
+        if mtype in ("COMMAND_LONG", "COMMAND_INT") and self._for_us(msg):
             self.stats.gcs_commands += 1
             self._requested = []
             result = await self._command(msg)
             for wanted in self._requested:  # REQUEST_MESSAGE: answer what we can, refuse the rest
                 if not (self.streams.supports(wanted) or wanted == mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION):
                     result = mavlink2.MAV_RESULT_UNSUPPORTED
+            if result != mavlink2.MAV_RESULT_ACCEPTED:
+                self.stats.gcs_refused += 1
             self._send_gcs(mavlink2.MAVLink_command_ack_message(
                 msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
             if result == mavlink2.MAV_RESULT_ACCEPTED:
@@ -510,7 +709,9 @@ class Daemon:
                     if not self._send_stream(wanted):
                         log.info("requested message %d not available yet", wanted)
         elif mtype == "SET_MODE" and msg.target_system == self.cfg.system_id:
-            self._set_mode(int(msg.custom_mode))
+            mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode))
+            if mode is not None:
+                self._set_mode(mode)
 
     def _on_mission_changed(self) -> None:
         """A new, cleared or re-pointed mission: never keep flying the old one."""
@@ -525,7 +726,14 @@ class Daemon:
 
     async def _command(self, msg: Any) -> int:
         c = msg.command
-        p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        if msg.get_type() == "COMMAND_INT":
+            # x, y are degE7 in a global frame; as floats here they are only used by DO_REPOSITION
+            p = (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z)
+        else:
+            p = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        handled = self._guidance_command(msg, c, p)
+        if handled is not None:
+            return handled
         if c == mavlink2.MAV_CMD_COMPONENT_ARM_DISARM:
             if p[0] not in (0.0, 1.0):
                 return mavlink2.MAV_RESULT_DENIED
@@ -534,10 +742,14 @@ class Daemon:
             first = int(p[0]) if math.isfinite(p[0]) and p[0] > 0 else None
             return self._start_mission(first)
         if c == mavlink2.MAV_CMD_DO_SET_MODE:
-            if not math.isfinite(p[1]):
+            sub = p[2] if math.isfinite(p[2]) else 0.0  # an unused param3 may come as NaN
+            if not all(math.isfinite(x) and x == int(x) for x in (p[0], p[1], sub)):
                 return mavlink2.MAV_RESULT_DENIED
-            return self._set_mode(int(p[1]))
+            mode = decode_set_mode(int(p[0]), int(p[1]), int(sub))  # Rover or PX4 numbering
+            return mavlink2.MAV_RESULT_UNSUPPORTED if mode is None else self._set_mode(mode)
         if c == mavlink2.MAV_CMD_DO_PAUSE_CONTINUE:
+            if p[0] not in (0.0, 1.0):  # the spec has 0 pause, 1 continue; anything else is not a request
+                return mavlink2.MAV_RESULT_DENIED
             return self._set_mode(Mode.AUTO if p[0] == 1.0 else Mode.HOLD)
         if c == mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL:
             return self.streams.set_interval(int(p[0]), p[1]) if math.isfinite(p[0]) else mavlink2.MAV_RESULT_DENIED
@@ -578,21 +790,125 @@ class Daemon:
             self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: armed" if arm else "uvpilot: disarmed")
         return result
 
-    def _set_mode(self, custom_mode: int) -> int:
+    def _set_mode(self, custom_mode: Mode) -> int:
         if custom_mode == Mode.HOLD:
-            if self.mode == Mode.AUTO:
+            if self.mode in _STEERED:
+                if self.mode == Mode.AUTO:
+                    self.mission_state = mavlink2.MISSION_STATE_PAUSED
                 self.mode = Mode.HOLD
                 self.gnc.stop()
-                self.mission_state = mavlink2.MISSION_STATE_PAUSED
             return mavlink2.MAV_RESULT_ACCEPTED
         if custom_mode == Mode.AUTO:
             return self._start_mission(None)
+        if custom_mode == Mode.GUIDED:
+            if self.mode == Mode.GUIDED:
+                return mavlink2.MAV_RESULT_ACCEPTED
+            nav = self.ap.nav
+            if nav is None or not self.ap.armed or self.ap_lost:
+                return mavlink2.MAV_RESULT_DENIED
+            return self._fly_to((nav.north_m, nav.east_m), self.cfg.default_speed_mps, Mode.GUIDED)
+        if custom_mode == Mode.RTL:
+            return self._return_to_launch("mode change")
         return mavlink2.MAV_RESULT_UNSUPPORTED
+
+    # ------------------------------------------------------------ guided, return to launch
+    def _max_speed_mps(self) -> float:
+        """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
+        return self.vessel.propulsion.actuator.bounds[1] / self.vessel.d11
+
+    def _fly_to(self, target_ne: tuple[float, float], speed_mps: float, mode: Mode) -> int:
+        """Fly straight to ``target_ne`` and keep station there, in ``mode`` (GUIDED or RTL)."""
+        nav = self.ap.nav
+        if self._fs_stop:
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED  # a stop-thrust failsafe is in force
+        if nav is None or not self.ap.armed or self.ap_lost:
+            return mavlink2.MAV_RESULT_DENIED
+        if self.mode == Mode.AUTO:
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+        route = Route(np.array([target_ne], dtype=float), (speed_mps,), (None,), (0,), (), True)
+        self.gnc.start(route, nav)
+        self._guided_speed_mps = speed_mps
+        self.mode = mode
+        if self.cfg.lockstep:
+            self._gnc_step(nav, self._period_s)  # answer the frame the autopilot is waiting on
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def _return_to_launch(self, reason: str) -> int:
+        """Fly to home (where armed) and keep station there; the mission, if any, is paused."""
+        result = self._fly_to(self._home_ne, self.cfg.default_speed_mps, Mode.RTL)
+        if result == mavlink2.MAV_RESULT_ACCEPTED:
+            self._statustext(mavlink2.MAV_SEVERITY_NOTICE, f"uvpilot: returning to launch ({reason})"[:50])
+        return result
+
+    def _guidance_command(self, msg: Any, c: int, p: tuple[float, ...]) -> int | None:
+        """Commands of modes and guidance; None for a command this does not handle."""
+        if c == mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return self._return_to_launch("commanded")
+        if c == mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT:
+            return self._set_mission_current(p[0])
+        if c == mavlink2.MAV_CMD_DO_CHANGE_SPEED:
+            return self._change_speed(p[1])
+        if c == mavlink2.MAV_CMD_DO_REPOSITION:
+            return self._reposition(msg, p)
+        return None
+
+    def _set_mission_current(self, seq_f: float) -> int:
+        n = len(self.missions.items)
+        if not (math.isfinite(seq_f) and seq_f == int(seq_f) and 0 <= seq_f < n):
+            return mavlink2.MAV_RESULT_FAILED  # the spec's answer for a seq out of range or no mission
+        seq = int(seq_f)
+        if self.mode == Mode.AUTO:
+            result = self._start_mission(seq)  # re-route from that item, sends MISSION_CURRENT
+            if result != mavlink2.MAV_RESULT_ACCEPTED:
+                return result
+        else:
+            self.missions.set_current(seq)
+            self._persist()
+            self._send_mission_current()
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def _change_speed(self, speed_mps: float) -> int:
+        if speed_mps == -1.0:
+            return mavlink2.MAV_RESULT_ACCEPTED  # "no change"
+        if not (math.isfinite(speed_mps) and speed_mps > 0) or speed_mps > self._max_speed_mps():
+            return mavlink2.MAV_RESULT_DENIED
+        if self.mode not in _STEERED or not self.gnc.active:
+            return mavlink2.MAV_RESULT_DENIED  # nothing is being flown to apply it to
+        self.gnc.set_speed(speed_mps)
+        self._guided_speed_mps = speed_mps
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def _reposition(self, msg: Any, p: tuple[float, ...]) -> int:
+        change_mode = int(p[1]) & mavlink2.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE if math.isfinite(p[1]) else 0
+        if self.mode != Mode.GUIDED and not change_mode:
+            return mavlink2.MAV_RESULT_DENIED
+        speed = p[0]
+        if speed == -1.0 or math.isnan(speed) or speed == 0.0:
+            speed = self._guided_speed_mps if self.mode == Mode.GUIDED else self.cfg.default_speed_mps
+        elif not (math.isfinite(speed) and 0 < speed <= self._max_speed_mps()):
+            return mavlink2.MAV_RESULT_DENIED
+        if msg.get_type() == "COMMAND_INT":
+            if msg.frame not in (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT,
+                                 mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+                return mavlink2.MAV_RESULT_UNSUPPORTED
+            lat, lon = p[4] / 1e7, p[5] / 1e7
+        else:
+            lat, lon = p[4], p[5]
+        if not (math.isfinite(lat) and math.isfinite(lon) and abs(lat) <= 90 and abs(lon) <= 180):
+            return mavlink2.MAV_RESULT_DENIED
+        if self.ap.origin_lat_deg is None or self.ap.origin_lon_deg is None:
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED  # no origin to place the target yet
+        n, e = ned_from_geodetic(lat, lon, self.ap.origin_lat_deg, self.ap.origin_lon_deg)
+        if math.hypot(float(n), float(e)) > _MAX_REPOSITION_M:
+            return mavlink2.MAV_RESULT_DENIED
+        return self._fly_to((float(n), float(e)), float(speed), Mode.GUIDED)
 
     def _start_mission(self, first_seq: int | None) -> int:
         nav = self.ap.nav
         if not self.missions.items or not self.ap.armed or self.ap_lost or nav is None:
             return mavlink2.MAV_RESULT_DENIED
+        if self._fs_stop:
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED  # no thrust may be given now
         try:
             route = self._route_from(first_seq)
         except ValueError as exc:
@@ -615,22 +931,17 @@ class Daemon:
     def _route_from(self, first_seq: int | None) -> Route | None:
         items = self.missions.items
         needs_origin = any(it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items
-                           if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT)
+                           if it.command in (mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_LOITER_TIME))
         if needs_origin and self.ap.origin_lat_deg is None:
             if self.ap_ep is not None:
                 self.ap_ep.send(self.ap.request_origin())
             return None
         lat = self.ap.origin_lat_deg if self.ap.origin_lat_deg is not None else 0.0
         lon = self.ap.origin_lon_deg if self.ap.origin_lon_deg is not None else 0.0
-        route = items_to_route(list(items), lat, lon, self.cfg.default_speed_mps)
         start = first_seq if first_seq is not None else self.missions.current_seq
-        keep = [i for i, s in enumerate(route.mission_seq) if s >= start]
-        if not keep:
-            raise ValueError(f"no waypoint at or after item {start}")
-        if len(keep) == len(route):
-            return route
-        return Route(route.waypoints_ne[keep], tuple(route.speeds_mps[i] for i in keep),
-                     tuple(route.acceptance_radii_m[i] for i in keep), tuple(route.mission_seq[i] for i in keep))
+        # flown in execution order from ``start`` (DO_JUMPs expanded); RTL goes to where armed
+        return items_to_route(list(items), lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
+                              first_seq=start)
 
 
 def install_signal_handlers(daemon: Daemon) -> None:
@@ -638,3 +949,4 @@ def install_signal_handlers(daemon: Daemon) -> None:
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, daemon.request_stop)
+    loop.add_signal_handler(signal.SIGUSR1, daemon.write_stats)  # a snapshot of the run summary, keeps running
