@@ -19,6 +19,7 @@ __all__ = ["SECTIONS", "collect_rows", "print_rows"]
 #: section -> module with report_rows()
 SECTIONS: Mapping[str, str] = MappingProxyType({
     "3.2": "uvpilot.sitl.sf_scenario",
+    "4.1": "uvpilot.sitl.quad_fuzzy_scenario",
     "4.3": "uvpilot.sitl.aftc_scenario",
     "4.4": "uvpilot.sitl.lpv_scenario",
 })

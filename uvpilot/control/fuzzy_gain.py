@@ -74,6 +74,10 @@ _CONSEQUENT.setflags(write=False)
 # flat rule indices (row * 5 + column) of the rules behind each output set
 _RULES_OF: tuple[tuple[int, ...], ...] = tuple(tuple(int(r) for r in np.flatnonzero(_CONSEQUENT == j))
                                                for j in range(N_OUTPUT_SETS))
+_RULES_PAD = np.array([list(r) + [r[0]] * (max(map(len, _RULES_OF)) - len(r)) for r in _RULES_OF])
+_RULES_MASK = np.array([[k < len(r) for k in range(_RULES_PAD.shape[1])] for r in _RULES_OF])
+_RULES_PAD.setflags(write=False)
+_RULES_MASK.setflags(write=False)
 _OUT0 = 6 * N_INPUT_SETS  # index of the first output parameter in (112)
 _EPS_AREA = 1e-12  # activation-weighted area below which no rule is taken to fire
 
@@ -168,7 +172,8 @@ def rule_activation(mu_error: ArrayLike, mu_d_error: ArrayLike) -> tuple[np.ndar
     mu_e = np.asarray(mu_error, dtype=float).reshape(N_INPUT_SETS)
     mu_de = np.asarray(mu_d_error, dtype=float).reshape(N_INPUT_SETS)
     strength = np.minimum(mu_de[:, None], mu_e[None, :]).ravel()  # (105), rows = |de|
-    winner = np.array([rules[int(np.argmax(strength[list(rules)]))] for rules in _RULES_OF])
+    cand = np.where(_RULES_MASK, strength[_RULES_PAD], -1.0)  # rules of each output set, padded
+    winner = _RULES_PAD[np.arange(N_OUTPUT_SETS), np.argmax(cand, axis=1)]  # first on ties
     return strength[winner], winner
 
 

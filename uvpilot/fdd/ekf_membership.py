@@ -13,10 +13,11 @@ say how it is formed in closed loop, so it is an argument of :meth:`MembershipEk
 :func:`~uvpilot.control.fuzzy_gain.fuzzy_output_jacobian`):
 
     s = H P H^T + r,   k = P H^T / s,   theta <- theta + k (d - h(theta)),
-    P <- (I - k H) P (I - k H)^T + k r k^T + Q
+    P <- P - (P h^T)(P h^T)^T / s + Q
 
-The covariance update is the Joseph form, equal to (111)'s ``P - k H P`` for this
-optimal gain but symmetric and positive definite by construction in floating point.
+The covariance update is (111)'s ``P - k H P``, written as ``P - (P h)(P h)^T / s``:
+symmetric by construction and O(n^2) (the Joseph form it equals for this gain costs two
+n x n products per channel); Q on the diagonal keeps it positive definite.
 
 After the update the estimate is projected onto the admissible set (Simon 2010, the
 estimate-projection method with an identity weight):
@@ -46,7 +47,6 @@ D. Simon, "Training fuzzy systems with the extended Kalman filter", Fuzzy Sets a
 Systems 132(2), 2002.
 D. Simon, "Kalman filtering with state constraints: a survey of linear and nonlinear
 algorithms", IET Control Theory & Applications 4(8), 2010, sec. 2.3.
-R. S. Bucy, P. D. Joseph, *Filtering for Stochastic Processes*, 1968 (the Joseph form).
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ from numpy.typing import ArrayLike
 
 from uvpilot.control.fuzzy_gain import (
     N_INPUT_SETS, N_MEMBERSHIP_PARAMS, N_OUTPUT_SETS, OUTPUT_UNIVERSE, UNIVERSE,
-    FuzzyGainParams, check_membership, fuzzy_output_jacobian, normalise_input,
+    FuzzyGainParams, fuzzy_output_jacobian, normalise_input,
 )
 
 __all__ = ["MembershipEkfParams", "MembershipEkf", "project_membership", "isotonic"]
@@ -116,8 +116,11 @@ class MembershipEkfParams:
 
 def isotonic(values: ArrayLike) -> np.ndarray:
     """Least-squares nondecreasing fit of ``values`` (pool-adjacent-violators)."""
+    vals = np.asarray(values, dtype=float).ravel()
+    if np.all(vals[1:] >= vals[:-1]):
+        return vals.copy()  # already ordered: its own fit
     blocks: list[list[float]] = []  # [sum, count] of each pooled block
-    for v in np.asarray(values, dtype=float).ravel():
+    for v in vals:
         blocks.append([float(v), 1.0])
         while len(blocks) > 1 and blocks[-2][0] / blocks[-2][1] > blocks[-1][0] / blocks[-1][1]:
             s, c = blocks.pop()
@@ -129,18 +132,22 @@ def isotonic(values: ArrayLike) -> np.ndarray:
 def _project_group(sets: np.ndarray, half_width: tuple[float, float], universe: tuple[float, float],
                    cover: bool) -> np.ndarray:
     out = sets.copy()
-    c = np.clip(isotonic(out[:, 2]), universe[0], universe[1])
+    c = np.minimum(np.maximum(isotonic(out[:, 2]), universe[0]), universe[1])
     out[:, 2] = c
-    lo = np.full(out.shape[0], half_width[0])
-    hi_floor = np.full(out.shape[0], half_width[0])
+    hw_min, hw_max = half_width
     if cover:
         # each triangle reaches its neighbours' centres; the outer ones pass the ends
-        lo = np.maximum(lo, np.diff(c, prepend=universe[0]))
-        hi_floor = np.maximum(hi_floor, np.diff(c, append=universe[1]))
-        lo[0] = c[0] - universe[0] + half_width[0]
-        hi_floor[-1] = universe[1] - c[-1] + half_width[0]
-    out[:, 0] = np.clip(out[:, 0], np.minimum(lo, half_width[1]), half_width[1])
-    out[:, 1] = np.clip(out[:, 1], np.minimum(hi_floor, half_width[1]), half_width[1])
+        gap = np.maximum(c[1:] - c[:-1], hw_min)
+        lo = np.empty_like(c)
+        hi = np.empty_like(c)
+        lo[1:], lo[0] = gap, c[0] - universe[0] + hw_min
+        hi[:-1], hi[-1] = gap, universe[1] - c[-1] + hw_min
+        lo = np.minimum(lo, hw_max)
+        hi = np.minimum(hi, hw_max)
+    else:
+        lo = hi = hw_min
+    out[:, 0] = np.minimum(np.maximum(out[:, 0], lo), hw_max)
+    out[:, 1] = np.minimum(np.maximum(out[:, 1], hi), hw_max)
     return out
 
 
@@ -231,7 +238,7 @@ class MembershipEkf:
         updated = np.zeros(self._n, dtype=bool)
         projected = np.zeros(self._n, dtype=bool)
         r, q = self.params.measurement_variance, self.params.process_variance
-        eye = np.eye(N_MEMBERSHIP_PARAMS)
+        diag_idx = np.diag_indices(N_MEMBERSHIP_PARAMS)
         for i in range(self._n):
             if not (math.isfinite(e[i]) and math.isfinite(de[i]) and math.isfinite(d[i])):
                 continue
@@ -245,12 +252,14 @@ class MembershipEkf:
             s = float(h @ ph) + r
             k = ph / s
             theta = self._theta[i] + k * (d[i] - y)
-            ikh = eye - np.outer(k, h)
-            P = ikh @ P @ ikh.T + r * np.outer(k, k)  # Joseph form
-            self._P[i] = 0.5 * (P + P.T) + q * eye
+            P = P - np.outer(ph, ph) / s  # (111)'s P - k H P as a symmetric rank-one downdate
+            P[diag_idx] += q
+            self._P[i] = P
             proj = project_membership(theta, self.params)
+            if not np.all(np.isfinite(proj)):
+                continue  # the projection bounds every half-width away from 0, so only NaN can fail
             projected[i] = not np.array_equal(proj, theta)
-            self._theta[i] = check_membership(proj)
+            self._theta[i] = proj
             out[i], innov[i], s_var[i], updated[i] = y, d[i] - y, s, True
         return self._theta.copy(), {"output": out, "innovation": innov, "innovation_variance": s_var,
                                     "updated": updated, "projected": projected}

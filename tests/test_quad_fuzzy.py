@@ -1,0 +1,212 @@
+"""Learning-based FTTC of 4.1 on the Table 4.1 quadrotor: gain rule, regulation (113),
+reference-model target, and the 4.1.3 scenarios against the Theorem 5 baseline."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from uvpilot.control.fuzzy_gain import FuzzyGainParams, FuzzyGainScheduler
+from uvpilot.control.quad_baseline import baseline_problem
+from uvpilot.control.quad_fuzzy import (
+    QuadFuzzy, QuadFuzzyParams, critical_gain_factor, gain_factor_limits, plant_zoh, sampled_loop,
+)
+from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.models.quadrotor import QuadrotorSim, actuator_augmented_model, hover_state, load_airframe, mixer_matrix
+from uvpilot.sitl import quad_fuzzy_scenario as qs
+from uvpilot.thesis_report import SECTIONS
+
+P = load_airframe("thesis-4.1")
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def gain(request):
+    # pytest's cache directory, away from ./.uvpilot-cache (tests/test_gnc.py counts its entries)
+    return SynthesisCache(request.config.cache.mkdir("uvpilot-quad-synthesis")).tracking(baseline_problem(P))
+
+
+def _radius(A):
+    return float(np.abs(np.linalg.eigvals(A)).max())
+
+
+def test_sampled_loop_matches_the_continuous_loop_with_motor_lag(gain):
+    # the continuous closed loop of (6) + lag (8) + (95): its slowest pole p gives exp(p dt)
+    # in the sampled loop; forward Euler on the integral moves it by O(dt^2) only
+    Ab, Bb, _, _ = actuator_augmented_model(P)
+    Acl = Ab.copy()
+    Acl[:, :16] += Bb @ np.linalg.inv(mixer_matrix(P)) @ gain.K / P.motor_gain_n
+    slow = np.linalg.eigvals(Acl).real.max()
+    assert -0.8 < slow < -0.5  # -0.685 rad/s: the integral mode
+    assert _radius(sampled_loop(P, gain.K, DT)[0]) == pytest.approx(math.exp(slow * DT), abs=1e-4)
+    Phi, Gam = plant_zoh(P, DT)
+    # the motor lag over one step: exp(-15 * 0.01) on the thrust states, K_m (1 - exp(-0.15)) from PWM
+    np.testing.assert_allclose(np.diag(Phi)[12:], math.exp(-15 * DT), rtol=1e-12)
+    np.testing.assert_allclose(np.diag(Gam[12:]), 120.0 * (1 - math.exp(-15 * DT)), rtol=1e-12)
+
+
+def test_gain_rule_and_stability_at_the_extreme_gains(gain):
+    K = gain.K
+    crit = [critical_gain_factor(P, K, DT, c) for c in range(3)]
+    for c, k in enumerate(crit):  # the bisection brackets the loss of stability
+        f = np.ones(3)
+        f[c] = k * (1 - 1e-3)
+        assert _radius(sampled_loop(P, K, DT, f)[0]) < 1.0
+        f[c] = k * (1 + 1e-3)
+        assert _radius(sampled_loop(P, K, DT, f)[0]) > 1.0
+    assert crit[1] == pytest.approx(crit[2], rel=1e-3)  # x-theta and y-phi are mirror images
+    assert crit[0] > 5 * crit[1]  # the lift loop has no attitude lag inside it
+    kmax = gain_factor_limits(P, K, DT)
+    assert kmax == pytest.approx((min(crit) / 2,) * 3)  # 6 dB kept at K_max
+    assert 3.0 < kmax[0] < 6.0
+    # K_min and K_max in every combination (the channels are decoupled, so the corners bound
+    # every frozen gain in the box): sampled loop inside the unit circle, and with a 25 %
+    # loss in all motors (loop gain times 0.75) too
+    for corner in itertools.product((1.0, kmax[0]), repeat=3):
+        assert _radius(sampled_loop(P, K, DT, corner)[0]) < 1.0
+        assert _radius(sampled_loop(P, K, DT, 0.75 * np.array(corner))[0]) < 1.0
+    assert QuadFuzzy(P, gain).gain_max_factor == pytest.approx(kmax)
+
+
+def test_hover_is_bumpless_and_the_gain_stays_at_the_baseline(gain):
+    start = hover_state(0.5, -0.3, 2.0)
+    ctl = QuadFuzzy(P, gain)
+    ctl.reset(start)
+    for _ in range(20):
+        pwm, diag = ctl.step(start, np.array([0.5, -0.3, 2.0, 0.0]), DT)
+        np.testing.assert_allclose(pwm, P.hover_pwm, atol=1e-12)  # 0.0286125
+        np.testing.assert_allclose(diag["gain_factor"], 1.0, atol=1e-12)  # T = centroid of Z = 0
+    assert diag["ekf_updated"].all()  # step 20 is an update step (every 5)
+    np.testing.assert_allclose(diag["ekf_target"], 0.0, atol=1e-12)
+    np.testing.assert_allclose(diag["model_error"], 0.0, atol=1e-12)
+
+
+def test_wrench_is_the_law_95_with_the_regulated_gain_113(gain):
+    ctl = QuadFuzzy(P, gain)
+    ctl.reset()
+    x = hover_state(0.0, 0.0, 0.0)
+    x[6:9] = [0.2, -0.1, -0.3]
+    ref = np.array([0.3, 0.2, 0.25, 0.0])
+    _, diag = ctl.step(x, ref, DT)
+    kmax = ctl.gain_max_factor
+    sched = FuzzyGainScheduler(FuzzyGainParams(error_max_m=0.5, d_error_max_mps=1.0, gain_min=1.0,
+                                               gain_max=tuple(kmax)))
+    e = ref - x[[0, 1, 2, 5]]
+    kappa, fz = sched.step([e[2], e[0], e[1]], [-x[8], -x[6], -x[7]])
+    np.testing.assert_allclose(diag["gain_factor"], kappa, rtol=1e-14)
+    np.testing.assert_allclose(kappa, 1.0 + fz["regulation"] * (kmax - 1.0), rtol=1e-14)  # (113)
+    assert kappa.min() > 1.0  # these errors fire rules beyond Z in every channel
+    Kbar = np.diag([*kappa, 1.0]) @ gain.K
+    wrench = np.array([P.weight_n, 0, 0, 0]) + Kbar @ np.concatenate([np.zeros(4), x])  # integrals start at 0
+    np.testing.assert_allclose(diag["wrench"], wrench, rtol=1e-12, atol=1e-12)
+
+
+def test_target_is_zero_without_fault_and_grows_after_one(gain):
+    """Hover at 1 m: no error, target 0, kappa 1; a 25 % loss in all motors at 2 s makes the
+    measured error exceed the (fault-free) model's, and the target, T and kappa rise."""
+    scn = qs.QuadFuzzyScenario("f", "f", tuple((m, 0.25) for m in ("front", "rear", "left", "right")),
+                               fault_start_s=2.0, duration_s=4.0, start_m=(0.0, 0.0, 1.0),
+                               reference=(0.0, 0.0, 1.0, 0.0))
+    ctl = QuadFuzzy(P, gain)
+    sim = QuadrotorSim(P, motor_faults=scn.faults())
+    sim.reset(hover_state(0, 0, 1.0))
+    ctl.reset(hover_state(0, 0, 1.0))
+    targets, kappas = [], []
+    for _ in range(400):
+        pwm, d = ctl.step(sim.measure(), np.array([0.0, 0.0, 1.0, 0.0]), DT)
+        sim.step(pwm, DT)
+        if d["ekf_updated"].any():
+            targets.append(d["ekf_target"][0])
+        kappas.append(d["gain_factor"][0])
+    targets, kappas = np.array(targets), np.array(kappas)
+    assert np.all(targets[:40] == 0.0) and np.all(kappas[:200] == 1.0)  # 0-2 s: no fault, no excess
+    assert targets[40:].max() > 0.25 and kappas[200:].max() > 1.8  # measured 0.364 and 2.39
+    assert kappas.max() <= ctl.gain_max_factor[0]
+
+
+def test_reference_model_is_the_fault_free_baseline_loop(gain):
+    """The model error the target is built on equals the error of the baseline flying the
+    nonlinear model (4) without faults, up to the linearisation (1 m steps, 3 s)."""
+    scn = qs.QuadFuzzyScenario("t", "t", (), duration_s=3.0)
+    base = qs.run(scn, "baseline", gain)
+    ctl = QuadFuzzy(P, gain)
+    start = hover_state(*scn.start_m)
+    ctl.reset(start)
+    ref = np.asarray(scn.reference)
+    x = start.copy()
+    err_m = []
+    for _ in range(300):  # the model does not depend on the state fed in: hold hover
+        _, d = ctl.step(x, ref, DT)
+        err_m.append(d["model_error"])
+    err_m = np.array(err_m)  # model error before each step; the run records the state after it
+    err_base = (ref[[2, 0, 1]] - base.state[:, [2, 0, 1]])
+    np.testing.assert_allclose(err_m[0], 1.0, atol=1e-12)
+    gap = np.abs(err_m[1:] - err_base[:-1]).max()
+    assert gap < 0.01, gap  # measured 0.0028 m
+    assert np.abs(err_base).max() == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("kwargs", [{"error_max_m": 0.0}, {"gain_margin": 1.0}, {"ekf_period_steps": 0},
+                                    {"gain_max_factor": (0.5, 1.0, 1.0)}, {"control_period_s": math.nan}])
+def test_bad_params_are_rejected(kwargs):
+    with pytest.raises(ValueError):
+        QuadFuzzyParams(**kwargs)
+
+
+def test_thesis_report_registers_section_4_1():
+    assert SECTIONS["4.1"] == "uvpilot.sitl.quad_fuzzy_scenario"
+
+
+# --------------------------------------------------------------------------- whole scenarios
+
+
+@pytest.fixture(scope="module")
+def runs(gain):
+    return {(s, c): qs.run(qs.SCENARIOS[s], c, gain) for s in qs.SCENARIOS for c in qs.CONTROLLERS}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", list(qs.SCENARIOS))
+def test_proposed_beats_the_baseline_on_the_post_fault_overshoot(runs, scenario):
+    base = qs.scenario_metrics(runs[scenario, "baseline"])
+    prop = qs.scenario_metrics(runs[scenario, "proposed"])
+    assert not base["crashed"] and not prop["crashed"]
+    # ours: 0.630 vs 0.367 (1), 0.233 vs 0.199 (2), 0.636 vs 0.365 (3); thesis 0.9 vs 0.15, > 0.6 vs < 0.1
+    assert prop["deviation_z_m"] < 0.9 * base["deviation_z_m"]
+    if scenario == "two_motors":  # the asymmetric loss tilts the vehicle: 0.278 vs 0.250 m
+        assert prop["deviation_x_m"] < base["deviation_x_m"] and prop["deviation_y_m"] < base["deviation_y_m"]
+    else:  # a symmetric loss leaves x and y alone (noise aside)
+        assert max(prop["deviation_x_m"], prop["deviation_y_m"]) < 0.05
+    for m in (base, prop):
+        assert math.isfinite(m["settling_z_s"]) and m["settling_z_s"] < 15.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario", list(qs.SCENARIOS))
+def test_pwm_limits_gain_bounds_and_admissible_membership(runs, scenario):
+    for c in qs.CONTROLLERS:
+        r = runs[scenario, c]
+        assert r.pwm.min() >= P.pwm_min and r.pwm.max() <= P.pwm_max
+        assert np.abs(np.diff(r.pwm, axis=0)).max() <= P.pwm_rate_limit_per_s * DT + 1e-15
+    r = runs[scenario, "proposed"]
+    kmax = r.info["gain_max_factor"]
+    assert r.gain_factor.min() >= 1.0 and np.all(r.gain_factor <= kmax + 1e-12)
+    assert r.gain_factor[:, 0].max() > 1.5  # the regulation does act
+    # 3000 steps, EKF every 5th: 600 updates, each one admissible
+    assert r.membership.shape == (600, 3, 42)
+    assert all(qs.membership_admissible(th) for th in r.membership)
+    assert np.abs(r.membership[-1] - r.membership[0]).max() > 0.1  # and the EKF did reshape them
+
+
+@pytest.mark.slow
+def test_report_rows(gain):
+    rows = qs.report_rows(gain)
+    assert {r["section"] for r in rows} == {"4.1"}
+    z1 = {r["controller"]: r for r in rows if r["scenario"].startswith("scenario 1")
+          and r["metric"].startswith("max |z")}
+    assert z1["baseline"]["thesis"] == 0.9 and z1["proposed"]["thesis"] == 0.15
+    assert z1["proposed"]["ours"] < z1["baseline"]["ours"]
+    assert len(rows) == 3 * (2 * 6 + 1)

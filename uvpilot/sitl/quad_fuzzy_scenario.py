@@ -1,0 +1,222 @@
+"""Scenarios of thesis 4.1.3 for the learning-based FTTC, run in process on QuadrotorSim.
+
+The Table 4.1 quadrotor starts at rest in hover trim at (0, 0, 1) m and tracks, from
+t = 0, the simultaneous vertical, longitudinal and lateral references x = y = 1 m,
+z = 2 m (psi = 0): 4.1.3 flies the three directions at once and gives no numbers, so a
+unit step in each is our choice (airborne at the start, so that sensor noise at the
+start cannot put it below ground). At 12 s, settled by then, a motor fault occurs:
+
+1. ``all_motors``: 25 % loss of effectiveness in all four motors;
+2. ``two_motors``: 20 % loss in two neighbouring motors (front and left);
+3. ``all_motors_noise``: scenario 1 with Gaussian noise of variance 1e-4 on every
+   measured state, redrawn every 0.01 s (:class:`~uvpilot.models.quadrotor.SensorNoise`).
+
+Each is flown by the Theorem 5 baseline and by the proposed controller with the same
+initial gain, PWM in [0, 0.05] with the airframe's rate limit. Metrics, from the fault
+on: the largest deviation from the reference per axis (the thesis's "overshoot"), the
+time until every later error stays within ``settle_band_m``, and the PWM range and rate.
+A crash (below ground and descending) ends the run and is reported, not raised.
+
+References
+----------
+Thesis section 4.1.3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from uvpilot.control.fuzzy_gain import check_membership, split_membership
+from uvpilot.control.quad_baseline import QuadBaseline, baseline_problem
+from uvpilot.control.quad_fuzzy import QuadFuzzy, QuadFuzzyParams
+from uvpilot.control.synthesis import TrackingGain
+from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.models.faults import FaultSpec
+from uvpilot.models.quadrotor import QuadrotorParams, QuadrotorSim, SensorNoise, hover_state, load_airframe
+
+__all__ = ["QuadFuzzyScenario", "QuadFuzzyRun", "SCENARIOS", "CONTROLLERS", "AXES", "design", "run",
+           "scenario_metrics", "membership_admissible", "report_rows"]
+
+CONTROLLERS = ("baseline", "proposed")
+#: Metric axes and their state indices.
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class QuadFuzzyScenario:
+    """One run of 4.1.3 (times s, positions m)."""
+
+    name: str
+    label: str
+    motor_losses: tuple[tuple[str, float], ...]
+    fault_start_s: float = 12.0
+    noise_variance: float | None = None
+    noise_seed: int = 0
+    duration_s: float = 30.0
+    dt_s: float = 0.01
+    start_m: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    reference: tuple[float, float, float, float] = (1.0, 1.0, 2.0, 0.0)
+    settle_band_m: float = 0.05
+
+    def faults(self) -> dict[str, list[FaultSpec]]:
+        return {m: [FaultSpec("thrust", "loe", start_s=self.fault_start_s, value=v)] for m, v in self.motor_losses}
+
+
+_ALL = tuple((m, 0.25) for m in ("front", "rear", "left", "right"))
+SCENARIOS: dict[str, QuadFuzzyScenario] = {
+    "all_motors": QuadFuzzyScenario("all_motors", "scenario 1: 25 % loss in all motors at 12 s", _ALL),
+    "two_motors": QuadFuzzyScenario("two_motors", "scenario 2: 20 % loss in front and left motors at 12 s",
+                                    (("front", 0.20), ("left", 0.20))),
+    "all_motors_noise": QuadFuzzyScenario("all_motors_noise", "scenario 3: scenario 1 with sensor noise 1e-4",
+                                          _ALL, noise_variance=1e-4),
+}
+
+
+@dataclass
+class QuadFuzzyRun:
+    """Time histories of one run (one row per step; ``membership`` at each EKF update)."""
+
+    scenario: QuadFuzzyScenario
+    controller: str
+    t_s: np.ndarray
+    state: np.ndarray
+    pwm: np.ndarray
+    gain_factor: np.ndarray
+    ekf_updated: np.ndarray
+    membership: np.ndarray
+    crashed: bool
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def design(quad: QuadrotorParams | None = None, cache_dir: str | Path | None = None) -> TrackingGain:
+    """The Theorem 5 gain of the Table 4.1 airframe, through the synthesis cache."""
+    quad = quad or load_airframe("thesis-4.1")
+    return SynthesisCache(cache_dir).tracking(baseline_problem(quad))
+
+
+def run(scn: QuadFuzzyScenario, controller: str, gain: TrackingGain, quad: QuadrotorParams | None = None,
+        params: QuadFuzzyParams | None = None) -> QuadFuzzyRun:
+    """Fly ``scn`` with ``controller`` (one of :data:`CONTROLLERS`)."""
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+    quad = quad or load_airframe("thesis-4.1")
+    noise = None if scn.noise_variance is None else SensorNoise(scn.noise_variance, scn.dt_s, seed=scn.noise_seed)
+    sim = QuadrotorSim(quad, motor_faults=scn.faults(), noise=noise)
+    start = hover_state(*scn.start_m)
+    sim.reset(start)
+    ctl = QuadBaseline(quad, gain) if controller == "baseline" else QuadFuzzy(quad, gain, params)
+    ctl.reset(start)
+    n = int(round(scn.duration_s / scn.dt_s))
+    ref = np.asarray(scn.reference, dtype=float)
+    t = np.empty(n)
+    states = np.empty((n, 12))
+    pwms = np.empty((n, 4))
+    kappa = np.ones((n, 3))
+    updated = np.zeros((n, 3), dtype=bool)
+    members: list[np.ndarray] = []
+    crashed = False
+    for k in range(n):
+        pwm, diag = ctl.step(sim.measure(), ref, scn.dt_s)
+        states[k] = sim.step(pwm, scn.dt_s)
+        t[k] = sim.t_s
+        pwms[k] = pwm
+        if controller == "proposed":
+            kappa[k] = diag["gain_factor"]
+            updated[k] = diag["ekf_updated"]
+            if updated[k].any():
+                members.append(ctl.membership)
+        if sim.crashed() or not np.all(np.isfinite(states[k])):
+            crashed = True
+            n = k + 1
+            break
+    info: dict[str, Any] = {}
+    if isinstance(ctl, QuadFuzzy):
+        info["gain_max_factor"] = ctl.gain_max_factor
+    return QuadFuzzyRun(scn, controller, t[:n], states[:n], pwms[:n], kappa[:n], updated[:n],
+                        np.array(members) if members else np.empty((0, 3, 42)), crashed, info)
+
+
+def _settling_s(t: np.ndarray, err: np.ndarray, band: float, t0: float) -> float:
+    """Time after ``t0`` from which ``|err|`` stays within ``band`` (NaN if it ends outside)."""
+    outside = np.flatnonzero(np.abs(err) > band)
+    if outside.size == 0:
+        return 0.0
+    last = outside[-1]
+    if last == len(t) - 1:
+        return math.nan
+    return max(0.0, float(t[last + 1] - t0))
+
+
+def scenario_metrics(r: QuadFuzzyRun) -> dict[str, float]:
+    """Post-fault deviation and settling per axis, PWM range and rate, gain factors."""
+    scn = r.scenario
+    after = r.t_s > scn.fault_start_s
+    out: dict[str, float] = {"crashed": float(r.crashed)}
+    for axis, i in AXES.items():
+        err = r.state[:, i] - scn.reference[i]
+        out[f"deviation_{axis}_m"] = float(np.abs(err[after]).max()) if after.any() else math.nan
+        out[f"settling_{axis}_s"] = _settling_s(r.t_s[after], err[after], scn.settle_band_m, scn.fault_start_s)
+    out["pwm_min"] = float(r.pwm.min())
+    out["pwm_max"] = float(r.pwm.max())
+    out["pwm_rate_max_per_s"] = float(np.abs(np.diff(r.pwm, axis=0)).max() / scn.dt_s) if len(r.pwm) > 1 else 0.0
+    out["gain_factor_max"] = float(r.gain_factor.max())
+    out["ekf_updates"] = float(r.ekf_updated.any(axis=1).sum())
+    return out
+
+
+def membership_admissible(theta: np.ndarray) -> bool:
+    """True if every channel's parameters (112) are valid, ordered and cover the universe."""
+    for row in np.asarray(theta, dtype=float).reshape(-1, 42):
+        try:
+            check_membership(row)
+        except ValueError:
+            return False
+        for k, part in enumerate(split_membership(row)):
+            lo, hi, c = part[:, 0], part[:, 1], part[:, 2]
+            if np.any(np.diff(c) < 0):
+                return False
+            if k < 2 and not (c[0] - lo[0] < -2.0 and c[-1] + hi[-1] > 2.0
+                              and np.all(c[:-1] + hi[:-1] >= c[1:] - 1e-12)):
+                return False
+    return True
+
+
+_THESIS = {
+    ("all_motors", "z"): {"baseline": 0.9, "proposed": 0.15},
+    ("two_motors", "z"): {"baseline": "> 0.6", "proposed": "< 0.1"},
+}
+
+
+def report_rows(gain: TrackingGain | None = None, cache_dir: str | Path | None = None) -> list[dict]:
+    """One row per claim of 4.1.3: {section, scenario, metric, controller, thesis, ours}."""
+    gain = gain or design(cache_dir=cache_dir)
+    rows: list[dict] = []
+    for name, scn in SCENARIOS.items():
+        mets = {c: scenario_metrics(run(scn, c, gain)) for c in CONTROLLERS}
+        for c in CONTROLLERS:
+            m = mets[c]
+            for axis in AXES:
+                thesis = _THESIS.get((name, axis), {}).get(c)
+                if thesis is None:
+                    thesis = ("smaller with the proposed controller (Fig. 4.9-4.10)" if name == "two_motors"
+                              else "almost the same (Fig. 4.4-4.5, 4.15)" if axis != "z"
+                              else "stable, satisfactory tracking (Fig. 4.15)")
+                rows.append({"section": "4.1", "scenario": scn.label, "metric": f"max |{axis} error| after fault, m",
+                             "controller": c, "thesis": thesis, "ours": round(m[f"deviation_{axis}_m"], 4)})
+            rows.append({"section": "4.1", "scenario": scn.label,
+                         "metric": f"settling of z to {scn.settle_band_m} m after fault, s", "controller": c,
+                         "thesis": "faster with the proposed controller (Fig. 4.3/4.8)",
+                         "ours": round(m["settling_z_s"], 2)})
+            rows.append({"section": "4.1", "scenario": scn.label, "metric": "PWM range (limits [0, 0.05])",
+                         "controller": c, "thesis": "within [0, 0.05] (Fig. 4.6/4.11)",
+                         "ours": f"[{m['pwm_min']:.4f}, {m['pwm_max']:.4f}]"})
+            rows.append({"section": "4.1", "scenario": scn.label, "metric": "crashed", "controller": c,
+                         "thesis": "no", "ours": "yes" if m["crashed"] else "no"})
+        rows.append({"section": "4.1", "scenario": scn.label, "metric": "largest gain factor K_bar / K",
+                     "controller": "proposed", "thesis": None, "ours": round(mets["proposed"]["gain_factor_max"], 3)})
+    return rows
