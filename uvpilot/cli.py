@@ -10,7 +10,7 @@ import os
 import signal
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 from uvpilot.errors import MissionError, UvpilotError
 
@@ -49,20 +49,32 @@ def _cmd_sim(args: argparse.Namespace) -> int:
     from uvpilot.sitl.inprocess import run_mission
 
     mission = _sim_world(load_mission(args.mission, config=args.config))
-    run = run_mission(mission, seed=args.seed, law=args.guidance)
+    if mission.is_quadrotor and args.guidance:
+        raise MissionError("--guidance chooses a USV guidance law; a quadrotor flies its carrot reference",
+                           file=mission.source, field="--guidance")
+    run = run_mission(mission, seed=args.seed, law=None if mission.is_quadrotor else args.guidance)
     s = run.summary
     if args.log:
         d = Path(args.log)
         run.trace.write_csv(d / f"{Path(args.mission).stem}-gnc.csv")
-        from uvpilot.mavlink.trace_tlog import write_trace_tlog
+        if not mission.is_quadrotor:  # the tlog replays a USV's telemetry
+            from uvpilot.mavlink.trace_tlog import write_trace_tlog
 
-        write_trace_tlog(run.trace, d / f"{Path(args.mission).stem}.tlog")
+            write_trace_tlog(run.trace, d / f"{Path(args.mission).stem}.tlog")
     if args.plot:
         from uvpilot.plotting import plot_mission_run
 
         plot_mission_run(run.trace, mission, args.plot)
     if args.json:
         print(json.dumps(s.as_dict()))
+    elif mission.is_quadrotor:
+        print(f"{mission.source}: {'completed' if s.completed else 'NOT completed'}"
+              + (f" ({s.failure})" if s.failure else "") + ": "
+              f"{s.waypoints_reached}/{s.waypoints_total} points in {s.sim_time_s:.1f} s simulated "
+              f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
+              f"cross-track RMS {s.xtrack_rms_m:.3f} m, max {s.xtrack_max_m:.3f} m; "
+              f"altitude error RMS {s.alt_error_rms_m:.3f} m, max {s.alt_error_max_m:.3f} m; "
+              f"motors saturated {s.motor_saturated_s:.1f} s")
     else:
         print(f"{mission.source}: {'completed' if s.completed else 'NOT completed'}: "
               f"{s.waypoints_reached}/{s.waypoints_total} waypoints in {s.sim_time_s:.1f} s simulated "
@@ -83,17 +95,33 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
     from uvpilot.sitl.trace import Trace
     from uvpilot.sitl.usv import SimulatedUsv
 
-    if args.vehicle != "usv":
-        raise MissionError(f"vehicle {args.vehicle!r} is not simulated yet (usv is)", field="--vehicle")
+    if args.vehicle not in ("usv", "quadrotor"):
+        raise MissionError(f"vehicle {args.vehicle!r} is not simulated (usv and quadrotor are)", field="--vehicle")
     mission = load_mission(args.mission_sim)
     if mission.sim is None:
         raise MissionError("the mission has no sim: section to build the world from", file=mission.source,
                            field="sim")
+    if mission.vehicle != args.vehicle:
+        raise MissionError(f"--vehicle {args.vehicle} but the mission is for a {mission.vehicle}",
+                           file=mission.source, field="vehicle")
+    if args.airframe and args.vehicle != "quadrotor":
+        raise MissionError("--airframe applies to --vehicle quadrotor", field="--airframe")
+    vehicle: Any
+    if args.vehicle == "quadrotor":
+        from uvpilot.mission import QuadSimSpec
+        from uvpilot.models.quadrotor import load_airframe
+        from uvpilot.sitl.quadrotor import SimulatedQuadrotor
+        from uvpilot.sitl.trace import QUAD_TRACE_COLUMNS
+
+        assert isinstance(mission.sim, QuadSimSpec)
+        vehicle = SimulatedQuadrotor(load_airframe(args.airframe or mission.airframe), mission.sim)
+        record = Trace(columns=QUAD_TRACE_COLUMNS) if args.log else None
+    else:
+        vehicle = SimulatedUsv(load_vessel(mission.vessel), mission.sim)
+        record = Trace() if args.log else None
     mavutil.set_dialect("common")
     conn = mavutil.mavlink_connection(args.connect, source_system=args.system_id, source_component=1,
                                       dialect="common")
-    vehicle = SimulatedUsv(load_vessel(mission.vessel), mission.sim)
-    record = Trace() if args.log else None
     peer = SitlPeer(conn, vehicle, mission.home, lockstep=args.lockstep, speedup=args.speedup, record=record)
     stopping = {"flag": False}
 
@@ -102,7 +130,7 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
 
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    logging.getLogger("uvpilot.sitl").info("SITL usv on %s (%s)", args.connect,
+    logging.getLogger("uvpilot.sitl").info("SITL %s on %s (%s)", args.vehicle, args.connect,
                                            "lockstep" if args.lockstep else f"x{args.speedup:g}")
     try:
         peer.run(lambda: stopping["flag"])
@@ -123,7 +151,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs,
                                                    log_dir=args.log_dir)
-    daemon = Daemon(cfg, load_vessel(cfg.vessel))
+    if cfg.vehicle == "quadrotor":
+        from uvpilot.models.quadrotor import load_airframe
+
+        daemon = Daemon(cfg, load_airframe(cfg.airframe))
+    else:
+        daemon = Daemon(cfg, load_vessel(cfg.vessel))
 
     async def _main() -> int:
         install_signal_handlers(daemon)
@@ -136,6 +169,11 @@ def _cmd_mission_validate(args: argparse.Namespace) -> int:
     from uvpilot.mission import load_mission
 
     m = load_mission(args.file, config=args.config)
+    if m.is_quadrotor:
+        print(f"{args.file}: ok: quadrotor {m.airframe}, {len(m.waypoints)} waypoints ({m.frame} frame)"
+              + (f", take-off to {m.takeoff_alt_m:g} m" if m.takeoff_alt_m is not None else "")
+              + f", {m.quad_law} at {m.speed_mps:g} m/s" + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
+        return EXIT_OK
     print(f"{args.file}: ok: {m.vehicle} {m.vessel}, {len(m.waypoints)} waypoints ({m.frame} frame), "
           f"{m.guidance.law} on a {m.guidance.path} path at {m.speed_mps:g} m/s"
           + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
@@ -228,7 +266,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_sim)
 
     s = sub.add_parser("sitl", help="the simulated autopilot, a MAVLink 2 peer")
-    s.add_argument("--vehicle", default="usv")
+    s.add_argument("--vehicle", default="usv", choices=("usv", "quadrotor"))
+    s.add_argument("--airframe", metavar="NAME", help="quadrotor airframe (default: the mission's)")
     s.add_argument("--mission-sim", required=True, metavar="MISSION", help="mission whose sim: section is the world")
     s.add_argument("--connect", required=True, metavar="URL", help="pymavlink URL, e.g. udpout:127.0.0.1:14550")
     g = s.add_mutually_exclusive_group()

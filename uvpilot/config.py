@@ -16,6 +16,12 @@
     log: {dir: logs}             # optional; absent or null: no logs
     state: {dir: state}          # optional
 
+A quadrotor's configuration (``vehicle: quadrotor``) names ``airframe:
+thesis-4.1`` (``config/airframes/<name>.yaml``, or a path) instead of a vessel,
+has no ``path``, and reads a quadrotor's ``guidance`` and ``control`` sections
+(:func:`uvpilot.param_sections.read_quad_guidance`, ``read_quad_control``); its
+``loop.rate_hz`` should be the SITL's step rate (100 Hz for ``dt_s: 0.01``).
+
 Link URLs are pymavlink connection strings: ``udpin:``, ``udpout:``, ``udp:``,
 ``tcp:`` or ``tcpin:`` followed by ``host:port``, or a serial device path
 (``/dev/ttyUSB0``, ``COM3``) with an optional ``,baud``. The host must be
@@ -62,7 +68,9 @@ from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
 from uvpilot.mavlink.signing import SigningKeyError, load_key
 from uvpilot.models.lpv_usv import LpvUsvParams, load_lpv_params
 from uvpilot.models.vessel import ActuatorParams, PropulsionParams, SteeringParams, VesselParams
-from uvpilot.param_sections import read_control, read_guidance, read_vehicle
+from uvpilot.guidance.quad_reference import QuadReferenceParams
+from uvpilot.models.quadrotor import load_airframe
+from uvpilot.param_sections import read_control, read_guidance, read_quad_control, read_quad_guidance, read_vehicle
 from uvpilot.yaml_source import Section, load_yaml
 
 __all__ = [
@@ -78,7 +86,7 @@ VESSEL_DIR = REPO_ROOT / "config" / "vessels"
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
 
 _TOP_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
-             "speed_mps", "path", "guidance", "control", "log", "state")
+             "speed_mps", "path", "guidance", "control", "log", "state", "airframe")
 _VESSEL_KEYS = ("name", "length_m", "m11", "m22", "m33", "d11", "d22", "d33", "steering", "propulsion",
                 "dynamics", "lpv")
 #: vessel models the SITL can integrate: model (1)+(3), or the LPV model (178)-(184)
@@ -329,6 +337,9 @@ class ServiceConfig:
     default_speed_mps: float
     log_dir: str | None
     state_dir: str | None
+    airframe: str = ""
+    reference: QuadReferenceParams | None = None
+    quad_law: str = ""
 
     def with_overrides(
         self,
@@ -385,8 +396,12 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     root = Section.root(load_yaml(text, source, error=ConfigError), source=source,
                         error=ConfigError, allowed=_TOP_KEYS)
     vehicle = read_vehicle(root)
-    vessel_name = root.string("vessel")
     base = Path(source).parent if Path(source).is_file() else None
+    if vehicle == "quadrotor":
+        return _parse_quad_config(root, source, base)
+    if root.has("airframe"):
+        root.fail_key("airframe", "airframe belongs to vehicle: quadrotor; a usv names a vessel")
+    vessel_name = root.string("vessel")
     try:
         vessel_path = resolve_vessel(vessel_name, base)
     except LookupError as exc:
@@ -417,6 +432,37 @@ def parse_config(text: str, source: str) -> ServiceConfig:
         default_speed_mps=speed,
         log_dir=_read_dir(root, "log"),
         state_dir=_read_dir(root, "state"),
+    )
+
+
+def _parse_quad_config(root: Section, source: str, base: Path | None) -> ServiceConfig:
+    """The quadrotor variant of :func:`parse_config` (airframe, the quadrotor's guidance and control)."""
+    for key in ("vessel", "path"):
+        if root.has(key):
+            root.fail_key(key, f"a quadrotor configuration has no {key}; it names an airframe")
+    name = root.string("airframe")
+    p = Path(name)
+    if p.suffix in (".yaml", ".yml") and not p.is_absolute() and base is not None:
+        name = str((base / p).resolve())
+    try:
+        load_airframe(name)
+    except ConfigError as exc:
+        if "not found" in str(exc):
+            root.fail_key("airframe", str(exc))
+        raise
+    loop = root.section("loop", ("rate_hz", "lockstep"))
+    return ServiceConfig(
+        source=source, vehicle="quadrotor", vessel="",
+        system_id=root.integer("system_id", 1, ge=1, le=255),
+        component_id=root.integer("component_id", 1, ge=1, le=255),
+        autopilot=_read_link(root, "autopilot", base if base is not None else Path.cwd()),
+        gcs=_read_link(root, "gcs", base if base is not None else Path.cwd()),
+        rate_hz=100.0 if loop is None else loop.number("rate_hz", 100.0, ge=1, le=1000),
+        lockstep=False if loop is None else loop.boolean("lockstep", False),
+        guidance=GuidanceParams(), control=ControlParams(),
+        default_speed_mps=root.number("speed_mps", gt=0),
+        log_dir=_read_dir(root, "log"), state_dir=_read_dir(root, "state"),
+        airframe=name, reference=read_quad_guidance(root), quad_law=read_quad_control(root),
     )
 
 

@@ -47,6 +47,34 @@ axis are refused for it.
 
 An optional mapping written as ``key:`` with no value (null) counts as absent.
 
+A quadrotor mission (``vehicle: quadrotor``) names an airframe instead of a vessel and
+carries altitude::
+
+    vehicle: quadrotor
+    airframe: thesis-4.1          # required: config/airframes/<name>.yaml, or a path
+    frame: local                  # local: [north_m, east_m, up_m]; global: [lat_deg, lon_deg, up_m]
+    speed_mps: 0.8                # required, > 0: leg speed
+    takeoff: {altitude_m: 2}      # optional: climb vertically where the vehicle is, then the route
+    guidance: {lookahead_m: 2, acceptance_radius_m: 0.5, vertical_speed_mps: 0.5}
+    control: {law: quad-baseline}
+    waypoints:                    # up_m >= 0 above home; loiter_s: hover there once within the radius
+      - [10, 0, 2]
+      - {north_m: 10, east_m: 10, up_m: 2, loiter_s: 3, acceptance_radius_m: 0.4, speed_mps: 0.5}
+    return_to_launch: false       # true: back to the launch north/east at the last altitude, then hover
+    land: false                   # true: at the end, descend vertically and land (motors idle once down)
+    sim:
+      start: {north_m: 0, east_m: 0, up_m: 0, heading_deg: 0}   # hovering there, motors at hover PWM
+      duration_s: 120             # required
+      seed: 0
+      dt_s: 0.01                  # control and physics period (default 0.01, whole milliseconds)
+      faults: [{motor: rear, kind: loe, value: 0.3, start_s: 20, end_s: .inf}]  # kinds as uvpilot.models.faults
+      battery: {start_v: 12.5, end_v: 11.7, start_s: 0, end_s: 60}   # effectiveness 100 % -> 80 %
+      payload: [{t_s: 10, mass_kg: 1.6}]    # from t_s on the total mass is mass_kg (as for the boat)
+      disturbances: [{axis: up, force_n: 1, start_s: 40, end_s: 50}]  # axis north | east | up
+      noise: {variance: 0.0001, sample_s: 0.01, seed: 0}   # on every measured state
+
+The ``up_m`` of a waypoint and the take-off altitude are float32 (the z of MISSION_ITEM_INT).
+
 Wire resolution. A mission holds exactly what a MAVLink upload carries, so a
 mission flown in-process and the same mission uploaded over MAVLink are
 bit-identical. At load time:
@@ -67,27 +95,33 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from uvpilot import geo
 from uvpilot.config import VesselDynamics, load_vessel, load_vessel_dynamics, resolve_vessel
 from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
-from uvpilot.errors import MissionError
+from uvpilot.errors import ConfigError, MissionError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.disturbance import DISTURBANCE_AXES, DISTURBANCE_KINDS, DisturbanceSpec
 from uvpilot.models.faults import ACTUATOR_NAMES, FAULT_KINDS, FaultSpec
+from uvpilot.guidance.quad_reference import QuadReferenceParams, QuadRoute
+from uvpilot.models.quadrotor import MOTOR_NAMES, BatteryDrain, ForceDisturbance, load_airframe
 from uvpilot.models.signals import to_f32
 from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveParams
-from uvpilot.param_sections import CONTROL_KEYS, read_control, read_guidance, read_vehicle
-from uvpilot.yaml_source import Item, Section, YamlMap, YamlSeq, describe, load_yaml
+from uvpilot.param_sections import (
+    CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance, read_vehicle,
+)
+from uvpilot.yaml_source import MISSING, Item, Section, YamlMap, YamlSeq, describe, load_yaml
 
 __all__ = [
     "FRAMES", "MAX_WAYPOINT_DISTANCE_M",
     "Home", "Waypoint", "SimStart", "PayloadChange", "SimSpec", "Mission",
+    "QuadSimStart", "MotorFault", "NoiseSpec", "QuadSimSpec", "QUAD_DISTURBANCE_AXES",
     "wire_deg", "wire_local_m", "load_mission", "parse_mission",
 ]
 
@@ -97,6 +131,12 @@ MAX_WAYPOINT_DISTANCE_M = 100_000.0
 
 _TOP_KEYS = ("vehicle", "vessel", "frame", "home", "speed_mps", "path",
              "guidance", "control", "waypoints", "return_to_launch", "sim")
+_QUAD_TOP_KEYS = ("vehicle", "airframe", "frame", "home", "speed_mps", "takeoff",
+                  "guidance", "control", "waypoints", "return_to_launch", "land", "sim")
+_QUAD_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "faults", "battery", "payload", "disturbances", "noise")
+_QUAD_FAULT_KEYS = ("motor", "kind", "value", "start_s", "end_s")
+#: axes of a quadrotor force disturbance (NED north, east; up)
+QUAD_DISTURBANCE_AXES = ("north", "east", "up")
 _WAYPOINT_NAMES = {"local": ("north_m", "east_m"), "global": ("lat_deg", "lon_deg")}
 _WAYPOINT_OPTIONS = ("acceptance_radius_m", "speed_mps", "loiter_s")
 _SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults", "disturbances", "payload")
@@ -154,6 +194,7 @@ class Waypoint:
     speed_mps: float | None = None
     line: int = 0
     loiter_s: float = 0.0
+    up_m: float | None = None  # a quadrotor's altitude above home (float32, >= 0); None for a USV
 
 
 @dataclass(frozen=True)
@@ -209,6 +250,59 @@ class SimSpec:
 
 
 @dataclass(frozen=True)
+class QuadSimStart:
+    """Where a simulated quadrotor starts, hovering: NED north/east, altitude up, heading."""
+
+    north_m: float = 0.0
+    east_m: float = 0.0
+    up_m: float = 0.0
+    heading_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class MotorFault:
+    """A fault (11) of one motor; ``spec.actuator`` is ``thrust``."""
+
+    motor: str
+    spec: FaultSpec
+
+    def __post_init__(self) -> None:
+        if self.motor not in MOTOR_NAMES:
+            raise ValueError(f"motor must be one of {', '.join(MOTOR_NAMES)}, got {self.motor!r}")
+
+
+@dataclass(frozen=True)
+class NoiseSpec:
+    """Gaussian sensor noise on every measured state (:class:`uvpilot.models.quadrotor.SensorNoise`).
+
+    ``seed`` None: the sim's seed.
+    """
+
+    variance: float = 1e-4
+    sample_s: float = 0.01
+    seed: int | None = None
+
+
+@dataclass(frozen=True)
+class QuadSimSpec:
+    """A quadrotor's simulated world.
+
+    ``payload`` holds total-mass changes (as the boat's); ``disturbances`` are
+    forces in the model's earth frame (z up, y west: :mod:`uvpilot.models.quadrotor`).
+    """
+
+    start: QuadSimStart
+    duration_s: float
+    seed: int = 0
+    dt_s: float = 0.01
+    faults: tuple[MotorFault, ...] = ()
+    battery: BatteryDrain | None = None
+    payload: tuple[PayloadChange, ...] = ()
+    disturbances: tuple[ForceDisturbance, ...] = ()
+    noise: NoiseSpec | None = None
+
+
+@dataclass(frozen=True)
 class Mission:
     """A loaded mission; see the module docstring for the YAML and its rounding.
 
@@ -225,8 +319,57 @@ class Mission:
     guidance: GuidanceParams
     control: ControlParams
     waypoints: tuple[Waypoint, ...]
-    sim: SimSpec | None
+    sim: "SimSpec | QuadSimSpec | None"
     return_to_launch: bool = False
+    airframe: str = ""
+    takeoff_alt_m: float | None = None
+    reference: QuadReferenceParams | None = None
+    quad_law: str = ""
+    land: bool = False
+
+    @property
+    def is_quadrotor(self) -> bool:
+        return self.vehicle == "quadrotor"
+
+    def quad_route(self) -> QuadRoute:
+        """A quadrotor's route: the take-off (when given), the waypoints with altitude, the return to launch.
+
+        ``mission_seq`` is 0..N-1 over these points, as :meth:`route` numbers a USV's.
+        """
+        if not self.is_quadrotor:
+            raise ValueError("quad_route() is for a quadrotor mission")
+        wps = self.waypoints_ne()
+        pts: list[list[float]] = []
+        kinds: list[str] = []
+        speeds: list[float] = []
+        radii: list[float | None] = []
+        hover: list[float] = []
+        if self.takeoff_alt_m is not None:
+            pts.append([math.nan, math.nan, self.takeoff_alt_m])
+            kinds.append("takeoff")
+            speeds.append(self.speed_mps)
+            radii.append(None)
+            hover.append(0.0)
+        for w, (n, e) in zip(self.waypoints, wps):
+            pts.append([float(n), float(e), float(w.up_m or 0.0)])
+            kinds.append("waypoint")
+            speeds.append(self.speed_mps if w.speed_mps is None else w.speed_mps)
+            radii.append(w.acceptance_radius_m)
+            hover.append(w.loiter_s)
+        if self.return_to_launch:
+            pts.append([*self.launch_ne(), math.nan])
+            kinds.append("rtl")
+            speeds.append(self.speed_mps)
+            radii.append(None)
+            hover.append(0.0)
+        if self.land:
+            pts.append([math.nan, math.nan, math.nan])
+            kinds.append("land")
+            speeds.append(self.speed_mps)
+            radii.append(None)
+            hover.append(0.0)
+        return QuadRoute(np.array(pts), tuple(kinds), tuple(speeds), tuple(radii), tuple(range(len(pts))),
+                         tuple(hover) if any(hover) else (), self.return_to_launch)
 
     def launch_ne(self) -> tuple[float, float]:
         """Where a return to launch goes in-process: the sim start (where it is armed), else home."""
@@ -428,11 +571,12 @@ def _read_disturbance(it: Item, duration_s: float) -> DisturbanceSpec:
                      omega_rad_s=omega)
 
 
-def _read_payload(sim: Section, duration_s: float, dynamics: VesselDynamics) -> tuple[PayloadChange, ...]:
+def _read_payload(sim: Section, duration_s: float, dynamics: VesselDynamics,
+                  quadrotor: bool = False) -> tuple[PayloadChange, ...]:
     it = sim.optional("payload")
     if it is None:
         return ()
-    if not dynamics.mass_dependent:
+    if not quadrotor and not dynamics.mass_dependent:
         sim.fail_key("payload", f"a payload change needs a vessel whose dynamics depend on the mass "
                                 f"(dynamics: lpv-178); this mission's vessel has dynamics: {dynamics.kind}")
     if not isinstance(it.value, YamlSeq):
@@ -497,6 +641,175 @@ def _read_vessel(root: Section, base_dir: Path | None) -> tuple[str, VesselParam
     return (str(path) if path.stem != name else name), params, load_vessel_dynamics(str(path))
 
 
+# ---------------------------------------------------------------- quadrotor
+
+def _read_quad_waypoint(it: Item, frame: str, home: Home) -> Waypoint:
+    names = _WAYPOINT_NAMES[frame] + ("up_m",)
+    radius = speed = None
+    loiter = 0.0
+    if isinstance(it.value, YamlSeq):
+        if len(it.value) != 3:
+            it.fail(f"a quadrotor waypoint takes 3 numbers [{', '.join(names)}], got {len(it.value)}")
+        items = [Item(v, ln, f"{it.path}.{n}", it.source, it.error)
+                 for v, ln, n in zip(it.value, it.value.item_lines, names)]
+        a, b = (_coordinate(i, n) for i, n in zip(items[:2], names))
+        up = items[2].number(ge=0, wire=_wire_f32)
+    elif isinstance(it.value, YamlMap):
+        other = "global" if frame == "local" else "local"
+        for key in _WAYPOINT_NAMES[other]:
+            if key in it.value:
+                raise it.error(f"{key} belongs to frame: {other}; this mission's frame is {frame}, "
+                               f"so waypoints take {', '.join(names)}",
+                               file=it.source, line=it.value.key_lines[key], field=f"{it.path}.{key}")
+        sec = it.section(names + _WAYPOINT_OPTIONS)
+        a, b = (_coordinate(sec.item(n), n) for n in names[:2])
+        up = sec.number("up_m", ge=0, wire=_wire_f32)
+        radius = sec.number("acceptance_radius_m", None, gt=0, wire=_wire_f32)
+        speed = sec.number("speed_mps", None, gt=0, wire=_wire_f32)
+        loiter = sec.number("loiter_s", 0.0, ge=0, wire=_wire_f32)
+    else:
+        it.fail(f"expected a waypoint [{', '.join(names)}] or a mapping "
+                f"{{{names[0]}: ..., {names[1]}: ..., up_m: ...}}, got {describe(it.value)}")
+    n_m, e_m = geo.ned_from_geodetic(a, b, home.lat_deg, home.lon_deg) if frame == "global" else (a, b)
+    dist_m = math.hypot(n_m, e_m)
+    if dist_m > MAX_WAYPOINT_DISTANCE_M:
+        it.fail(f"waypoint is {dist_m / 1000.0:.3f} km from home; expected within "
+                f"{MAX_WAYPOINT_DISTANCE_M / 1000.0:g} km")
+    return Waypoint(a, b, radius, speed, it.line, loiter, up)
+
+
+def _read_window(sec: Section, duration_s: float, start_default: Any = MISSING) -> tuple[float, float]:
+    start_s = sec.number("start_s", start_default, ge=0) if start_default is not MISSING else sec.number(
+        "start_s", ge=0)
+    if start_s >= duration_s:
+        sec.fail_key("start_s", f"expected a start before the end of the run (sim.duration_s = "
+                                f"{duration_s:g}), got {start_s:g}")
+    end_s = sec.number("end_s", math.inf, ge=0, allow_inf=True)
+    if not end_s > start_s:
+        sec.fail_key("end_s", f"expected end_s > start_s = {start_s:g}, got {end_s:g}")
+    return start_s, end_s
+
+
+def _read_motor_fault(it: Item, duration_s: float) -> MotorFault:
+    if not isinstance(it.value, YamlMap):
+        it.fail(f"expected a motor fault {{motor, kind, ...}}, got {describe(it.value)}")
+    sec = it.section(_QUAD_FAULT_KEYS)
+    motor = sec.choice("motor", MOTOR_NAMES)
+    kind = sec.choice("kind", FAULT_KINDS)
+    start_s, end_s = _read_window(sec, duration_s)
+    value: float | None = None
+    if kind == "loe":
+        value = sec.number("value", ge=0, le=1)
+    elif kind == "bias":
+        value = sec.number("value")
+    elif kind == "stuck":
+        value = sec.number("value", None, ge=0)
+    elif sec.has("value"):
+        sec.fail_key("value", "an outage fault takes no value (the motor's thrust is 0)")
+    spec = sec.build(FaultSpec, actuator="thrust", kind=kind, start_s=start_s, end_s=end_s, value=value)
+    return MotorFault(motor, spec)
+
+
+def _read_quad_disturbance(it: Item, duration_s: float) -> ForceDisturbance:
+    if not isinstance(it.value, YamlMap):
+        it.fail(f"expected a force disturbance {{axis, force_n, start_s, end_s}}, got {describe(it.value)}")
+    sec = it.section(("axis", "force_n", "start_s", "end_s"))
+    axis = sec.choice("axis", QUAD_DISTURBANCE_AXES)
+    force = sec.number("force_n")
+    start_s, end_s = _read_window(sec, duration_s, 0.0)
+    if not math.isfinite(end_s):
+        end_s = math.inf
+    # the model's earth frame is north-west-up: east is -y
+    vec = {"north": (force, 0.0, 0.0), "east": (0.0, -force, 0.0), "up": (0.0, 0.0, force)}[axis]
+    return sec.build(ForceDisturbance, start_s=start_s, end_s=end_s, force_n=vec)
+
+
+def _read_battery(sim: Section, duration_s: float) -> BatteryDrain | None:
+    sec = sim.section("battery", ("start_v", "end_v", "start_s", "end_s"))
+    if sec is None:
+        return None
+    d = BatteryDrain()
+    start_s = sec.number("start_s", 0.0, ge=0)
+    end_s = sec.number("end_s", start_s, ge=0)
+    if end_s < start_s:
+        sec.fail_key("end_s", f"expected end_s >= start_s = {start_s:g}, got {end_s:g}")
+    return sec.build(BatteryDrain, start_s=start_s, end_s=end_s,
+                     start_v=sec.number("start_v", d.start_v, gt=0), end_v=sec.number("end_v", d.end_v, gt=0))
+
+
+def _read_noise(sim: Section) -> NoiseSpec | None:
+    sec = sim.section("noise", ("variance", "sample_s", "seed"))
+    if sec is None:
+        return None
+    d = NoiseSpec()
+    return sec.build(NoiseSpec, variance=sec.number("variance", d.variance, ge=0),
+                     sample_s=sec.number("sample_s", d.sample_s, gt=0), seed=sec.integer("seed", None, ge=0))
+
+
+def _read_quad_sim(root: Section) -> QuadSimSpec | None:
+    sim = root.section("sim", _QUAD_SIM_KEYS)
+    if sim is None:
+        return None
+    st = sim.section("start", ("north_m", "east_m", "up_m", "heading_deg"))
+    start = QuadSimStart() if st is None else QuadSimStart(
+        north_m=st.number("north_m", 0.0), east_m=st.number("east_m", 0.0), up_m=st.number("up_m", 0.0, ge=0),
+        heading_rad=math.radians(st.number("heading_deg", 0.0)))
+    duration_s = sim.number("duration_s", gt=0)
+    seed = sim.integer("seed", 0, ge=0)
+    dt_s = sim.number("dt_s", 0.01, gt=0, le=0.05)
+    if abs(dt_s * 1000.0 - round(dt_s * 1000.0)) > 1e-9:
+        sim.fail_key("dt_s", f"expected a whole number of milliseconds, got {dt_s:g}")
+    faults_it = sim.optional("faults")
+    faults = () if faults_it is None else tuple(_read_motor_fault(f, duration_s) for f in faults_it.items())
+    dist_it = sim.optional("disturbances")
+    dist = () if dist_it is None else tuple(_read_quad_disturbance(d, duration_s) for d in dist_it.items())
+    payload = _read_payload(sim, duration_s, VesselDynamics(), quadrotor=True)
+    return QuadSimSpec(start=start, duration_s=duration_s, seed=seed, dt_s=dt_s, faults=faults,
+                       battery=_read_battery(sim, duration_s), payload=payload, disturbances=dist,
+                       noise=_read_noise(sim))
+
+
+def _parse_quad_mission(root: Section, source: str, base_dir: Path | None) -> Mission:
+    for key in ("vessel", "path"):
+        if root.has(key):
+            root.fail_key(key, f"a quadrotor mission has no {key}; it names an airframe "
+                               f"(config/airframes/<name>.yaml)")
+    name = root.string("airframe")
+    path = Path(name)
+    if path.suffix in (".yaml", ".yml") and not path.is_absolute() and base_dir is not None:
+        path = base_dir / path
+    try:
+        load_airframe(str(path) if path.suffix in (".yaml", ".yml") else name)  # it must load: nothing half-valid
+    except ConfigError as exc:
+        if "not found" in str(exc):
+            root.fail_key("airframe", str(exc))
+        raise
+    airframe = str(path.resolve()) if path.suffix in (".yaml", ".yml") else name
+    frame = root.choice("frame", FRAMES, "local")
+    home = _read_home(root, frame)
+    speed = root.number("speed_mps", gt=0, wire=_wire_f32)
+    reference = read_quad_guidance(root)
+    law = read_quad_control(root)
+    to = root.section("takeoff", ("altitude_m",))
+    takeoff = None if to is None else to.number("altitude_m", gt=0, wire=_wire_f32)
+    it = root.item("waypoints")
+    if not isinstance(it.value, YamlSeq):
+        it.fail(f"expected a list of waypoints, got {describe(it.value)}")
+    if len(it.value) == 0:
+        it.fail("expected at least one waypoint, got an empty list")
+    waypoints = tuple(_read_quad_waypoint(w, frame, home) for w in it.items())
+    rtl = root.boolean("return_to_launch", False)
+    land = root.boolean("land", False)
+    if land and rtl:
+        root.fail_key("land", "a mission ends with either return_to_launch or land (MAVLink allows no item "
+                              "after NAV_RETURN_TO_LAUNCH)")
+    sim = _read_quad_sim(root)
+    return Mission(source=source, vehicle="quadrotor", vessel=airframe, frame=frame, home=home, speed_mps=speed,
+                   guidance=GuidanceParams(), control=ControlParams(), waypoints=waypoints, sim=sim,
+                   return_to_launch=rtl, airframe=airframe, takeoff_alt_m=takeoff, reference=reference,
+                   quad_law=law, land=land)
+
+
 # ---------------------------------------------------------------- entry points
 
 def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None) -> Mission:
@@ -519,8 +832,14 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
     """
     if base_dir is None and Path(source).is_file():
         base_dir = Path(source).parent
-    root = Section.root(load_yaml(text, source), source=source, error=MissionError, allowed=_TOP_KEYS)
+    root = Section.root(load_yaml(text, source), source=source, error=MissionError,
+                        allowed=tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS)))
     vehicle = read_vehicle(root)
+    if vehicle == "quadrotor":
+        return _parse_quad_mission(root, source, None if base_dir is None else Path(base_dir))
+    for key in ("airframe", "takeoff", "land"):
+        if root.has(key):
+            root.fail_key(key, f"{key} belongs to a quadrotor mission (vehicle: quadrotor); this one is a usv")
     vessel, vessel_params, dynamics = _read_vessel(root, None if base_dir is None else Path(base_dir))
     frame = root.choice("frame", FRAMES, "local")
     home = _read_home(root, frame)

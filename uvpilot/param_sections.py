@@ -20,6 +20,16 @@ angles in degrees in YAML become radians)::
 
 The path kind (``hermite`` | ``straight``) is a top-level key of the file and
 is passed in.
+
+A quadrotor (``vehicle: quadrotor``) has its own two sections::
+
+    guidance: {lookahead_m: 2, acceptance_radius_m: 0.5, vertical_speed_mps: 0.5, max_speed_mps: 3,
+               land_target_m: 0.1, landed_altitude_m: 0.03, landed_s: 1}
+    control: {law: quad-baseline}   # a name of uvpilot.control.quad_tracking.QUAD_CONTROLLERS
+
+(:class:`uvpilot.guidance.quad_reference.QuadReferenceParams`: the carrot's most lead,
+the default acceptance radius, the take-off and landing speed, the highest commanded
+speed, how far below the ground a landing aims and when it counts as done).
 """
 
 from __future__ import annotations
@@ -32,17 +42,18 @@ from uvpilot.control.params import (
 from uvpilot.guidance.params import (
     LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
 )
+from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS
+from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.yaml_source import Item, Section, YamlMap, describe, is_number
 
 __all__ = [
     "VEHICLE_KINDS", "GUIDANCE_KEYS", "CONTROL_KEYS",
     "read_vehicle", "read_guidance", "read_control", "read_lookahead", "read_switching",
+    "QUAD_GUIDANCE_KEYS", "read_quad_guidance", "read_quad_control",
 ]
 
-#: vehicles a file may name today
-VEHICLE_KINDS = ("usv",)
-#: vehicles planned but not yet supported (named in the error)
-_PLANNED_VEHICLES = ("quadrotor",)
+#: vehicles a file may name
+VEHICLE_KINDS = ("usv", "quadrotor")
 
 GUIDANCE_KEYS = ("law", "lookahead", "switching", "alos", "ilos", "min_speed_mps")
 CONTROL_KEYS = ("law", "heading", "speed", "sf")
@@ -52,11 +63,7 @@ _SWITCHING_KINDS = ("along_track", "circle")
 
 
 def read_vehicle(sec: Section) -> str:
-    """The required ``vehicle`` key; only ``usv`` flies today."""
-    it = sec.item("vehicle")
-    if it.value in _PLANNED_VEHICLES:
-        it.fail(f"vehicle {it.value!r} is not supported yet (it comes later); "
-                f"expected one of {', '.join(VEHICLE_KINDS)}")
+    """The required ``vehicle`` key: ``usv`` or ``quadrotor``."""
     return sec.choice("vehicle", VEHICLE_KINDS)
 
 
@@ -179,3 +186,24 @@ def read_control(parent: Section, key: str = "control") -> ControlParams:
         sf = f.build(SfControlParams, design_speed_mps=f.number("design_speed_mps", dsf.design_speed_mps, gt=0))
     law = sec.choice("law", CONTROL_LAWS, ControlParams().law)
     return sec.build(ControlParams, heading=heading, speed=speed, law=law, sf=sf)
+
+
+QUAD_GUIDANCE_KEYS = ("lookahead_m", "acceptance_radius_m", "vertical_speed_mps", "max_speed_mps",
+                      "land_target_m", "landed_altitude_m", "landed_s")
+
+
+def read_quad_guidance(parent: Section, key: str = "guidance") -> QuadReferenceParams:
+    """A quadrotor's ``parent[key]`` as QuadReferenceParams (defaults when absent or null)."""
+    d = QuadReferenceParams()
+    sec = parent.section(key, QUAD_GUIDANCE_KEYS)
+    if sec is None:
+        return d
+    return sec.build(QuadReferenceParams, **{k: sec.number(k, getattr(d, k), gt=0) for k in QUAD_GUIDANCE_KEYS})
+
+
+def read_quad_control(parent: Section, key: str = "control") -> str:
+    """A quadrotor's ``parent[key]``: the inner controller's name (default quad-baseline)."""
+    sec = parent.section(key, ("law",))
+    if sec is None:
+        return DEFAULT_QUAD_LAW
+    return sec.choice("law", QUAD_CONTROL_LAWS, DEFAULT_QUAD_LAW)

@@ -13,11 +13,13 @@ from uvpilot.sitl.trace import Trace
 if TYPE_CHECKING:
     from uvpilot.mission import Mission
 
-__all__ = ["plot_run", "plot_mission_run", "sample_path"]
+__all__ = ["plot_run", "plot_mission_run", "plot_quad_run", "sample_path"]
 
 
 def plot_run(trace: Trace, out_png: str | Path, *, path_ne: np.ndarray | None = None,
              waypoints_ne: np.ndarray | None = None, title: str = "") -> Path:
+    if trace.is_quadrotor:
+        return plot_quad_run(trace, out_png, title=title)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -94,8 +96,68 @@ def sample_path(kind: str, waypoints_ne: np.ndarray, start_ne: tuple[float, floa
     return np.array([path.point(k, r) for k in range(path.n_pieces) for r in rhos])
 
 
+def plot_quad_run(trace: Trace, out_png: str | Path, *, points_neu: np.ndarray | None = None,
+                  title: str = "") -> Path:
+    """A quadrotor run: track (north/east), altitude and its reference, track errors, motor PWM."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = trace.column("t_s")
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8.5))
+    ax = axes[0, 0]
+    ax.plot(trace.column("east_ref_m"), trace.column("north_ref_m"), "k--", lw=1, label="reference (carrot)")
+    if points_neu is not None:
+        ax.plot(points_neu[:, 1], points_neu[:, 0], "ko", ms=4, label="points")
+    ax.plot(trace.column("east_m"), trace.column("north_m"), "b", lw=1.2, label="track")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("track")
+
+    ax = axes[0, 1]
+    ax.plot(t, trace.column("up_m"), "b", lw=1.2, label="altitude")
+    ax.plot(t, trace.column("up_ref_m"), "r--", lw=1, label="reference")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("altitude [m]")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("altitude")
+
+    ax = axes[1, 0]
+    ax.plot(t, trace.column("xtrack_m"), "b", lw=1, label="cross-track")
+    ax.plot(t, trace.column("alt_error_m"), "r", lw=1, label="altitude error")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("error [m]")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("track errors")
+
+    ax = axes[1, 1]
+    for name in ("front", "rear", "left", "right"):
+        ax.plot(t, trace.column(f"pwm_{name}"), lw=0.8, label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("PWM")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("motor PWM")
+
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
 def plot_mission_run(trace: Trace, mission: Mission, out_png: str | Path) -> Path:
     """Plot a run of ``mission`` with its planned path drawn under the track."""
+    if mission.is_quadrotor:
+        pts = mission.quad_route().points_neu
+        return plot_quad_run(trace, out_png, points_neu=pts[np.all(np.isfinite(pts), axis=1)],
+                             title=f"{Path(mission.source).name}: {mission.quad_law}")
     route = mission.route()
     start = (mission.sim.start.north_m, mission.sim.start.east_m) if mission.sim is not None else None
     path = sample_path(mission.guidance.path, route.waypoints_ne, start)

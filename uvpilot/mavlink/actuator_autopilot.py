@@ -7,7 +7,9 @@ from another autopilot of this kind except by its HEARTBEAT.
 Messages it sends:
 - SET_ACTUATOR_CONTROL_TARGET, group 0, controls[2] = steering, controls[3] =
   throttle (normalised, [-1, 1]), time_usec = the navigation frame's time (so a
-  lockstep autopilot knows which frame the demand answers);
+  lockstep autopilot knows which frame the demand answers); for a quadrotor's
+  :class:`MotorCommand`, controls[0..3] = the front, rear, left, right motor's PWM
+  normalised to [0, 1] over [pwm_min, pwm_max];
 - COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN).
 Messages it reads: HEARTBEAT, LOCAL_POSITION_NED + ATTITUDE (one NavState per
 matching time_boot_ms), GPS_GLOBAL_ORIGIN, COMMAND_ACK.
@@ -21,7 +23,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.signals import ActuatorCommand, MotorCommand, NavState
 
 __all__ = ["AutopilotIdentity", "ActuatorAutopilot"]
 
@@ -105,10 +107,13 @@ class ActuatorAutopilot:
             return 0, 0
         return self.identity.system_id, self.identity.component_id
 
-    def demand(self, cmd: ActuatorCommand, frame_t_s: float) -> Any:
+    def demand(self, cmd: ActuatorCommand | MotorCommand, frame_t_s: float) -> Any:
         ts, tc = self._target()
-        c = cmd.clamped()
-        controls = [0.0, 0.0, c.steering, c.throttle, 0.0, 0.0, 0.0, 0.0]
+        if isinstance(cmd, MotorCommand):
+            controls = [*cmd.clamped().values(), 0.0, 0.0, 0.0, 0.0]
+        else:
+            c = cmd.clamped()
+            controls = [0.0, 0.0, c.steering, c.throttle, 0.0, 0.0, 0.0, 0.0]
         return mavlink2.MAVLink_set_actuator_control_target_message(
             int(round(frame_t_s * 1e6)), 0, ts, tc, controls)
 

@@ -34,6 +34,18 @@ Items flown (:func:`accept_item` refuses everything else at upload):
 - DO_CHANGE_SPEED (178): param2 speed (m/s, -1 = no change), the surge speed
   commanded on the following legs.
 
+Quadrotor missions (``mission.is_quadrotor``) carry altitude: waypoints and loiters
+are in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT with z = up (m above home) or
+MAV_FRAME_LOCAL_NED with z = -up; a take-off is MAV_CMD_NAV_TAKEOFF (22) right
+after item 0, z the altitude in the same convention (its x, y are 0 and not used:
+the climb is vertical where the vehicle is), and a landing is MAV_CMD_NAV_LAND (21)
+last, x, y, z = 0 (it descends vertically where the vehicle is; param1 abort
+altitude and param2 precision-land mode must be 0). :func:`accept_quad_item` checks them
+(MAV_FRAME_GLOBAL_INT, an altitude above mean sea level, is refused with
+UNSUPPORTED_FRAME; a waypoint below home with INVALID_PARAM7) and
+:func:`items_to_quad_route` turns them into a :class:`QuadRoute` (a
+NAV_RETURN_TO_LAUNCH flies to the launch point at the altitude of the point before).
+
 References
 ----------
 MAVLink common messages, MAV_CMD_NAV_WAYPOINT (16), MAV_CMD_DO_CHANGE_SPEED (178);
@@ -50,6 +62,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot import geo
+from uvpilot.guidance.quad_reference import QuadRoute
 from uvpilot.guidance.route import Route
 from uvpilot.mavlink.mission_item import MissionItem
 
@@ -66,6 +79,9 @@ __all__ = [
     "accept_item",
     "check_sequence",
     "UploadCheck",
+    "QUAD_FRAMES",
+    "accept_quad_item",
+    "items_to_quad_route",
 ]
 
 #: frames a NAV_WAYPOINT may use
@@ -86,7 +102,11 @@ _LOITER = mavlink2.MAV_CMD_NAV_LOITER_TIME
 _RTL = mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH
 _JUMP = mavlink2.MAV_CMD_DO_JUMP
 _SPEED = mavlink2.MAV_CMD_DO_CHANGE_SPEED
+_TAKEOFF = mavlink2.MAV_CMD_NAV_TAKEOFF
+_LAND = mavlink2.MAV_CMD_NAV_LAND
 _POSITIONED = frozenset({_WP, _LOITER})
+#: frames a quadrotor's positioned items may use (altitude relative to home)
+QUAD_FRAMES = frozenset({mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink2.MAV_FRAME_LOCAL_NED})
 _NAV = frozenset({_WP, _LOITER, _RTL})
 #: longest route a mission may expand to (DO_JUMP repeats included), waypoints
 MAX_ROUTE_WAYPOINTS = 10_000
@@ -111,6 +131,8 @@ def _speed_item(seq: int, speed_mps: float) -> MissionItem:
 def _layout(mission: Any) -> list[tuple[str, Any]]:
     """The item sequence as (kind, payload): ("speed", m/s) or ("wp", waypoint)."""
     out: list[tuple[str, Any]] = [("speed", float(mission.speed_mps))]
+    if getattr(mission, "takeoff_alt_m", None) is not None:
+        out.append(("takeoff", float(mission.takeoff_alt_m)))
     in_force = float(mission.speed_mps)
     for wp in mission.waypoints:
         if wp.speed_mps is not None:
@@ -123,6 +145,8 @@ def _layout(mission: Any) -> list[tuple[str, Any]]:
         out.append(("loiter", wp) if loiter else ("wp", wp))
     if getattr(mission, "return_to_launch", False):
         out.append(("rtl", None))
+    if getattr(mission, "land", False):
+        out.append(("land", None))
     return out
 
 
@@ -138,17 +162,33 @@ def mission_to_items(mission: Any) -> list[MissionItem]:
     ValueError
         For an unknown frame or a coordinate that does not fit the int32 encoding.
     """
+    quad = getattr(mission, "is_quadrotor", False)
     if mission.frame == "global":
-        frame, scale = mavlink2.MAV_FRAME_GLOBAL_INT, 1e7
+        frame, scale = (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT if quad else mavlink2.MAV_FRAME_GLOBAL_INT), 1e7
     elif mission.frame == "local":
         frame, scale = mavlink2.MAV_FRAME_LOCAL_NED, 1e4
     else:
         raise ValueError(f"mission frame must be 'local' or 'global', got {mission.frame!r}")
+    sign = -1.0 if frame == mavlink2.MAV_FRAME_LOCAL_NED else 1.0  # LOCAL_NED z is down
+
+    def z_of(wp: Any) -> float:
+        up = getattr(wp, "up_m", None)
+        return 0.0 if up is None else sign * float(up)
+
     items: list[MissionItem] = []
     for kind, payload in _layout(mission):
         seq = len(items)
         if kind == "speed":
             items.append(_speed_item(seq, payload))
+            continue
+        if kind == "takeoff":
+            items.append(MissionItem(seq=seq, frame=frame, command=_TAKEOFF, current=0, autocontinue=1,
+                                     param1=0.0, param2=0.0, param3=0.0, param4=math.nan, x=0, y=0,
+                                     z=sign * payload))
+            continue
+        if kind == "land":
+            items.append(MissionItem(seq=seq, frame=frame, command=_LAND, current=0, autocontinue=1,
+                                     param1=0.0, param2=0.0, param3=0.0, param4=math.nan, x=0, y=0, z=0.0))
             continue
         if kind == "rtl":
             items.append(MissionItem(seq=seq, frame=mavlink2.MAV_FRAME_MISSION, command=_RTL, current=0,
@@ -160,13 +200,13 @@ def mission_to_items(mission: Any) -> list[MissionItem]:
         if kind == "loiter":
             items.append(MissionItem(
                 seq=seq, frame=frame, command=_LOITER, current=0, autocontinue=1,
-                param1=float(payload.loiter_s), param2=0.0, param3=radius, param4=0.0, x=x, y=y, z=0.0,
+                param1=float(payload.loiter_s), param2=0.0, param3=radius, param4=0.0, x=x, y=y, z=z_of(payload),
             ))
             continue
         items.append(MissionItem(
             seq=seq, frame=frame, command=_WP, current=0, autocontinue=1,
             param1=0.0, param2=radius, param3=0.0, param4=math.nan,  # NaN yaw: keep the guidance heading
-            x=x, y=y, z=0.0,
+            x=x, y=y, z=z_of(payload),
         ))
     first = items[0]
     items[0] = MissionItem(first.seq, first.frame, first.command, 1, first.autocontinue, first.param1,
@@ -438,7 +478,8 @@ class UploadCheck:
     ``accept_item``. Pure: no I/O, no clock.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, accept: Any = None) -> None:
+        self._accept = accept_item if accept is None else accept  # accept_quad_item for a quadrotor
         self._counts: dict[tuple[int, int], int] = {}
         self._peer: tuple[int, int] | None = None
         self._items: list[MissionItem] = []
@@ -454,7 +495,7 @@ class UploadCheck:
             self._peer = (src_system, src_component)
 
     def __call__(self, item: MissionItem) -> int:
-        result = accept_item(item)
+        result = self._accept(item)
         if result != mavlink2.MAV_MISSION_ACCEPTED:
             return result
         del self._items[item.seq:]  # seq 0 starts a new upload
@@ -465,3 +506,132 @@ class UploadCheck:
         if result == mavlink2.MAV_MISSION_ACCEPTED:
             self._items.append(item)
         return result
+
+
+def _up_of(item: MissionItem) -> float:
+    """Altitude above home of a quadrotor item (LOCAL_NED z is down)."""
+    return -float(item.z) if item.frame == mavlink2.MAV_FRAME_LOCAL_NED else float(item.z)
+
+
+def accept_quad_item(item: MissionItem) -> int:
+    """:func:`accept_item` for a quadrotor: altitude frames, NAV_TAKEOFF, no waypoint below home.
+
+    NAV_TAKEOFF (22): frame GLOBAL_RELATIVE_ALT_INT or LOCAL_NED, param4 yaw NaN or 0,
+    altitude (z, or -z in LOCAL_NED) finite and > 0. NAV_WAYPOINT and NAV_LOITER_TIME:
+    :func:`accept_item`'s checks, then frame GLOBAL_RELATIVE_ALT_INT or LOCAL_NED and
+    altitude >= 0 (INVALID_PARAM7).
+    """
+    if item.mission_type != mavlink2.MAV_MISSION_TYPE_MISSION:
+        return mavlink2.MAV_MISSION_UNSUPPORTED
+    if item.command == _LAND:
+        if item.frame not in QUAD_FRAMES:
+            return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+        if item.param1 != 0.0:
+            return mavlink2.MAV_MISSION_INVALID_PARAM1
+        if item.param2 != 0.0:
+            return mavlink2.MAV_MISSION_INVALID_PARAM2
+        if not (math.isnan(item.param4) or item.param4 == 0.0):
+            return mavlink2.MAV_MISSION_INVALID_PARAM4
+        if not math.isfinite(item.z):
+            return mavlink2.MAV_MISSION_INVALID_PARAM7
+        return mavlink2.MAV_MISSION_ACCEPTED
+    if item.command == _TAKEOFF:
+        if item.frame not in QUAD_FRAMES:
+            return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+        if not (math.isnan(item.param4) or item.param4 == 0.0):
+            return mavlink2.MAV_MISSION_INVALID_PARAM4
+        up = _up_of(item)
+        if not (math.isfinite(up) and up > 0):
+            return mavlink2.MAV_MISSION_INVALID_PARAM7
+        return mavlink2.MAV_MISSION_ACCEPTED
+    result = accept_item(item)
+    if result != mavlink2.MAV_MISSION_ACCEPTED or item.command not in _POSITIONED:
+        return result
+    if item.frame not in QUAD_FRAMES:
+        return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+    if not _up_of(item) >= 0:
+        return mavlink2.MAV_MISSION_INVALID_PARAM7
+    return mavlink2.MAV_MISSION_ACCEPTED
+
+
+def items_to_quad_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_lon_deg: float,
+                        default_speed_mps: float, *, home_ne: tuple[float, float] | None = None,
+                        first_seq: int = 0) -> QuadRoute:
+    """The QuadRoute of a quadrotor's items (inverse of :func:`mission_to_items` for a quadrotor mission).
+
+    As :func:`items_to_route`, with the altitude of each item, NAV_TAKEOFF as a
+    vertical climb where the vehicle is, and NAV_RETURN_TO_LAUNCH as a leg to
+    ``home_ne`` at the altitude of the point before it.
+
+    Raises
+    ------
+    ValueError
+        Naming the item seq, for an item :func:`accept_quad_item` refuses, a jump
+        that cannot be followed, a return to launch without ``home_ne``, or no point at all.
+    """
+    for item in items:
+        result = accept_quad_item(item)
+        if result != mavlink2.MAV_MISSION_ACCEPTED:
+            name = mavlink2.enums["MAV_MISSION_RESULT"][result].name
+            raise ValueError(f"mission item {item.seq} (command {item.command}, frame {item.frame}): {name}")
+    speed = float(default_speed_mps)
+    for item in items[:first_seq]:
+        if item.command == _SPEED and item.param2 != _NO_CHANGE:
+            speed = item.param2
+    pts: list[list[float]] = []
+    kinds: list[str] = []
+    speeds: list[float] = []
+    radii: list[float | None] = []
+    hover: list[float] = []
+    seqs: list[int] = []
+    is_global: list[bool] = []
+    rtl = False
+    for i in flight_order(items, first_seq):
+        item = items[i]
+        if item.command == _SPEED:
+            if item.param2 != _NO_CHANGE:
+                speed = item.param2
+            continue
+        if item.command == _JUMP:
+            continue
+        if item.command == _RTL:
+            if home_ne is None:
+                raise ValueError(f"mission item {item.seq}: NAV_RETURN_TO_LAUNCH needs a home position")
+            pts.append([float(home_ne[0]), float(home_ne[1]), math.nan])
+            kinds.append("rtl")
+            radii.append(None)
+            hover.append(0.0)
+            rtl = True
+        elif item.command == _LAND:
+            pts.append([math.nan, math.nan, math.nan])
+            kinds.append("land")
+            radii.append(None)
+            hover.append(0.0)
+        elif item.command == _TAKEOFF:
+            pts.append([math.nan, math.nan, _up_of(item)])
+            kinds.append("takeoff")
+            radii.append(None)
+            hover.append(0.0)
+        else:
+            glob = item.frame != mavlink2.MAV_FRAME_LOCAL_NED
+            scale = 1e7 if glob else 1e4
+            pts.append([item.x / scale, item.y / scale, _up_of(item)])
+            kinds.append("waypoint")
+            radius = item.param2 if item.command == _WP else abs(item.param3)
+            radii.append(radius if radius > 0 else None)
+            hover.append(float(item.param1))
+        is_global.append(kinds[-1] == "waypoint" and item.frame != mavlink2.MAV_FRAME_LOCAL_NED)
+        speeds.append(speed)
+        seqs.append(item.seq)
+        if rtl or kinds[-1] == "land":
+            break  # nothing is flown after a return to launch or a landing
+    if not seqs:
+        raise ValueError("the mission has no NAV_TAKEOFF or NAV_WAYPOINT item")
+    arr = np.array(pts, dtype=float).reshape(-1, 3)
+    g = np.array(is_global, dtype=bool)
+    if g.any():
+        # one vectorised call, as Mission.waypoints_ne() makes, so both give the same floats
+        n_g, e_g = geo.ned_from_geodetic(arr[g, 0], arr[g, 1], origin_lat_deg, origin_lon_deg)
+        arr[g, 0], arr[g, 1] = n_g, e_g
+    return QuadRoute(arr, tuple(kinds), tuple(speeds), tuple(radii), tuple(seqs),
+                     tuple(hover) if any(hover) else (), rtl)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["NavState", "ActuatorCommand", "to_f32"]
+__all__ = ["NavState", "ActuatorCommand", "MotorCommand", "to_f32"]
 
 
 def to_f32(x: float) -> float:
@@ -104,3 +104,52 @@ class ActuatorCommand:
     @staticmethod
     def neutral() -> "ActuatorCommand":
         return ActuatorCommand(0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class MotorCommand:
+    """A quadrotor's four motor demands, each normalised to [0, 1] over [pwm_min, pwm_max].
+
+    Order front, rear, left, right (:data:`uvpilot.models.quadrotor.MOTOR_NAMES`).
+    Carried by SET_ACTUATOR_CONTROL_TARGET (group 0: controls[0..3] in that order),
+    so like :class:`ActuatorCommand` it is rounded to float32 before it leaves the
+    pipeline; the vehicle maps ``c`` back to ``pwm_min + c (pwm_max - pwm_min)``.
+    """
+
+    front: float = 0.0
+    rear: float = 0.0
+    left: float = 0.0
+    right: float = 0.0
+
+    @staticmethod
+    def from_pwm(pwm: "np.ndarray | tuple[float, ...]", pwm_min: float, pwm_max: float) -> "MotorCommand":
+        """Normalise four PWM values (front, rear, left, right) over [pwm_min, pwm_max]."""
+        span = pwm_max - pwm_min
+        if not span > 0:
+            raise ValueError(f"need pwm_min < pwm_max, got {pwm_min!r}, {pwm_max!r}")
+        v = [(float(x) - pwm_min) / span for x in pwm]
+        if len(v) != 4:
+            raise ValueError(f"need 4 PWM values, got {len(v)}")
+        return MotorCommand(*v)
+
+    def values(self) -> tuple[float, float, float, float]:
+        return (self.front, self.rear, self.left, self.right)
+
+    def to_pwm(self, pwm_min: float, pwm_max: float) -> np.ndarray:
+        """The PWM values the vehicle applies: ``pwm_min + c (pwm_max - pwm_min)`` of the clamped demand."""
+        c = np.array(self.clamped().values())
+        return pwm_min + c * (pwm_max - pwm_min)
+
+    def clamped(self) -> "MotorCommand":
+        """NaN becomes 0 (motor stopped), the rest is limited to [0, 1]."""
+        def c(v: float) -> float:
+            return 0.0 if not math.isfinite(v) else min(1.0, max(0.0, v))
+        return MotorCommand(*(c(v) for v in self.values()))
+
+    def wire_rounded(self) -> "MotorCommand":
+        return MotorCommand(*(to_f32(v) for v in self.values()))
+
+    @staticmethod
+    def idle() -> "MotorCommand":
+        """All motors at pwm_min."""
+        return MotorCommand(0.0, 0.0, 0.0, 0.0)

@@ -30,18 +30,21 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.config import LinkConfig, ServiceConfig
 from uvpilot.errors import ConfigError
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
+from uvpilot.guidance.quad_reference import QuadRoute
 from uvpilot.guidance.route import Route
 from uvpilot import __version__
 from uvpilot.geo import geodetic_from_ned, ned_from_geodetic
 from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
-from uvpilot.mavlink.mission_items import UploadCheck, items_to_route
+from uvpilot.mavlink.mission_items import UploadCheck, accept_quad_item, items_to_quad_route, items_to_route
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
+from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.service.mission_store import MissionStore
@@ -78,12 +81,13 @@ class DaemonStats:
 
 
 class Daemon:
-    def __init__(self, config: ServiceConfig, vessel: VesselParams) -> None:
+    def __init__(self, config: ServiceConfig, vessel: VesselParams | QuadrotorParams) -> None:
         self.cfg = config
         self.vessel = vessel
-        self.gnc = GncPipeline(GncParams(vessel=vessel, guidance=config.guidance, control=config.control))
+        self.quad = isinstance(vessel, QuadrotorParams)
+        self.gnc: GncPipeline | QuadGncPipeline = self._make_gnc(config, vessel)
         self.ap = ActuatorAutopilot()
-        self._upload_check = UploadCheck()
+        self._upload_check = UploadCheck(accept_quad_item if self.quad else None)
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
                                       accept_item=self._upload_check)
         self.mode = Mode.HOLD
@@ -97,8 +101,8 @@ class Daemon:
         self.gcs_ep: MavlinkEndpoint | None = None
         self._tlogs: list[TlogWriter] = []
         self._csv: GncCsvLog | None = None
-        self._route: Route | None = None
-        self._last_out: GncOutput | None = None
+        self._route: Route | QuadRoute | None = None
+        self._last_out: GncOutput | Any | None = None
         self._period_s = 1.0 / config.rate_hz
         self._ack_events: dict[int, asyncio.Event] = {}
         self.store = MissionStore(config.state_dir) if config.state_dir else None
@@ -110,6 +114,14 @@ class Daemon:
         self._guided_speed_mps = config.default_speed_mps
         self._started_s = time.monotonic()
         self.stats_path: Path | None = None  # <log_dir>/<stamp>-stats.json, written at shutdown and on SIGUSR1
+
+    @staticmethod
+    def _make_gnc(config: ServiceConfig, vehicle: VesselParams | QuadrotorParams) -> GncPipeline | QuadGncPipeline:
+        """The boat's pipeline, or a quadrotor's for an airframe (``vehicle: quadrotor``)."""
+        if isinstance(vehicle, QuadrotorParams):
+            assert config.reference is not None
+            return QuadGncPipeline(QuadGncParams(vehicle, config.quad_law, config.reference))
+        return GncPipeline(GncParams(vessel=vehicle, guidance=config.guidance, control=config.control))
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -334,7 +346,10 @@ class Daemon:
             self.ap_ep.send(self.ap.demand(ActuatorCommand.neutral(), t))
 
     def _flying(self) -> bool:
-        return self.mode in _STEERED and self.ap.armed and not self.ap_lost and self.gnc.active
+        # a quadrotor cannot stop its thrust in the air: in HOLD it hovers where it is (in lockstep the
+        # world waits instead, as it does for a boat that holds)
+        steered = self.mode in _STEERED or (self.quad and self.mode == Mode.HOLD and not self.cfg.lockstep)
+        return steered and self.ap.armed and not self.ap_lost and self.gnc.active
 
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
         assert self.ap_ep is not None
@@ -372,7 +387,7 @@ class Daemon:
             "t_s": nav.t_s, "north_m": nav.north_m, "east_m": nav.east_m, "psi_rad": nav.yaw_rad,
             "u_mps": nav.surge_mps, "v_mps": nav.sway_mps, "r_rad_s": nav.yaw_rate_rad_s,
             "crab_rad": math.atan2(nav.sway_mps, nav.surge_mps) if nav.speed_over_ground_mps > 1e-6 else 0.0,
-            "rudder_saturated": float(abs(out.command.steering) >= 1.0),
+            "rudder_saturated": float(abs(getattr(out.command, "steering", 0.0)) >= 1.0),
             **decision_columns(out.command, out.guidance, out.tau_r_nm),
         }
 
@@ -488,8 +503,9 @@ class Daemon:
             state = mavlink2.MAV_STATE_CRITICAL if self._ap_seen else mavlink2.MAV_STATE_BOOT
         else:
             state = mavlink2.MAV_STATE_ACTIVE if self.ap.armed else mavlink2.MAV_STATE_STANDBY
+        mav_type = mavlink2.MAV_TYPE_QUADROTOR if self.quad else mavlink2.MAV_TYPE_SURFACE_BOAT
         self._send_gcs(mavlink2.MAVLink_heartbeat_message(
-            mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base, int(self.mode), state, 3))
+            mav_type, mavlink2.MAV_AUTOPILOT_GENERIC, base, int(self.mode), state, 3))
 
     def _send_sys_status(self) -> None:
         sensors = mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
@@ -657,6 +673,9 @@ class Daemon:
     # ------------------------------------------------------------ guided, return to launch
     def _max_speed_mps(self) -> float:
         """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
+        if isinstance(self.vessel, QuadrotorParams):
+            assert self.cfg.reference is not None
+            return self.cfg.reference.max_speed_mps  # the outer loop's limit
         return self.vessel.propulsion.actuator.bounds[1] / self.vessel.d11
 
     def _fly_to(self, target_ne: tuple[float, float], speed_mps: float, mode: Mode) -> int:
@@ -767,7 +786,7 @@ class Daemon:
             self._gnc_step(nav, self._period_s)  # answer the frame the autopilot is waiting on
         return mavlink2.MAV_RESULT_ACCEPTED
 
-    def _route_from(self, first_seq: int | None) -> Route | None:
+    def _route_from(self, first_seq: int | None) -> Route | QuadRoute | None:
         items = self.missions.items
         needs_origin = any(it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items
                            if it.command in (mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_LOITER_TIME))
@@ -779,6 +798,9 @@ class Daemon:
         lon = self.ap.origin_lon_deg if self.ap.origin_lon_deg is not None else 0.0
         start = first_seq if first_seq is not None else self.missions.current_seq
         # flown in execution order from ``start`` (DO_JUMPs expanded); RTL goes to where armed
+        if self.quad:
+            return items_to_quad_route(list(items), lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
+                                       first_seq=start)
         return items_to_route(list(items), lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
                               first_seq=start)
 

@@ -10,22 +10,23 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 from uvpilot.config import load_vessel
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.mission import Mission
 from uvpilot.models.signals import NavState
-from uvpilot.sitl.summary import RunSummary, summarise
-from uvpilot.sitl.trace import Trace, decision_columns
+from uvpilot.sitl.summary import QuadRunSummary, RunSummary, summarise, summarise_quad
+from uvpilot.sitl.trace import QUAD_TRACE_COLUMNS, Trace, decision_columns, quad_decision_columns
 from uvpilot.sitl.usv import SimulatedUsv, UsvTruth
 
-__all__ = ["SimRun", "run_mission", "trace_row"]
+__all__ = ["SimRun", "run_mission", "run_quad_mission", "trace_row"]
 
 
 @dataclass
 class SimRun:
-    summary: RunSummary
+    summary: RunSummary | QuadRunSummary
     trace: Trace
     reached_at_s: list[tuple[int, float]]
 
@@ -42,13 +43,21 @@ def run_mission(
     guidance: GuidanceParams | None = None,
     law: str | None = None,
     substeps: int = 2,
+    cache_dir: str | Path | None = None,
 ) -> SimRun:
     """Fly ``mission`` in its ``sim:`` world until the last waypoint or ``duration_s``.
 
     ``guidance`` replaces the mission's guidance parameters, ``law`` only its law.
+    A quadrotor mission goes to :func:`run_quad_mission` (``guidance``, ``law`` and
+    ``substeps`` are USV settings and must be left out); ``cache_dir`` is where its
+    inner controller's LMI result is cached (default ./.uvpilot-cache).
     """
     if mission.sim is None:
         raise ValueError(f"{mission.source}: the mission has no sim: section to simulate")
+    if mission.is_quadrotor:
+        if guidance is not None or law is not None:
+            raise ValueError("a guidance law override applies to a USV mission, not a quadrotor's")
+        return run_quad_mission(mission, seed=seed, cache_dir=cache_dir)
     sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
     gparams = guidance or mission.guidance
     if law is not None:
@@ -79,4 +88,52 @@ def run_mission(
     wall = time.perf_counter() - wall0
     summary = summarise(trace, completed=completed, reached=len(reached), total=len(route),
                         dt_s=vehicle.dt_s, wall_time_s=wall)
+    return SimRun(summary=summary, trace=trace, reached_at_s=reached)
+
+
+def run_quad_mission(mission: Mission, *, seed: int | None = None, law: str | None = None,
+                     cache_dir: str | Path | None = None) -> SimRun:
+    """Fly a quadrotor mission in its ``sim:`` world until the last point, a crash or ``duration_s``.
+
+    ``law`` replaces the mission's inner controller. A crash ends the run: the
+    summary says ``crashed at t = ...`` and the mission is not completed.
+    """
+    from uvpilot.mission import QuadSimSpec
+    from uvpilot.models.quadrotor import load_airframe
+    from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
+    from uvpilot.sitl.quadrotor import SimulatedQuadrotor
+
+    if not isinstance(mission.sim, QuadSimSpec):
+        raise ValueError(f"{mission.source}: a quadrotor mission needs a quadrotor sim: section")
+    sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
+    airframe = load_airframe(mission.airframe)
+    vehicle = SimulatedQuadrotor(airframe, sim)
+    assert mission.reference is not None
+    gnc = QuadGncPipeline(QuadGncParams(airframe, law or mission.quad_law, mission.reference, cache_dir))
+    route = mission.quad_route()
+    n_steps = int(math.floor(sim.duration_s * 1000.0 / vehicle.dt_ms + 1e-9))
+    trace = Trace(n_steps + 1, QUAD_TRACE_COLUMNS)
+    reached: list[tuple[int, float]] = []
+
+    wall0 = time.perf_counter()
+    nav: NavState = vehicle.nav()
+    gnc.start(route, nav)
+    completed = False
+    for _ in range(n_steps):
+        out = gnc.step(nav, vehicle.dt_s)
+        g = out.guidance
+        if g is not None:
+            reached.extend((i, nav.t_s) for i in g.reached)
+        trace.append({**vehicle.truth().columns(), **quad_decision_columns(out)})
+        if g is not None and g.finished:
+            completed = True
+            break
+        vehicle.step(out.command)
+        if vehicle.crashed():
+            trace.append(vehicle.truth().columns())
+            break
+        nav = vehicle.nav()
+    wall = time.perf_counter() - wall0
+    summary = summarise_quad(trace, completed=completed, reached=len(reached), total=len(route),
+                             dt_s=vehicle.dt_s, wall_time_s=wall, crash_t_s=vehicle.crash_t_s)
     return SimRun(summary=summary, trace=trace, reached_at_s=reached)

@@ -1,5 +1,13 @@
 """The built-in SITL as a MAVLink 2 peer: a simulated autopilot on a socket.
 
+A :class:`SimulatedQuadrotor` is served the same way with MAV_TYPE_QUADROTOR, demands
+in SET_ACTUATOR_CONTROL_TARGET group 0 controls[0..3] (front, rear, left, right motor,
+each its PWM normalised to [0, 1] over [pwm_min, pwm_max]), SERVO_OUTPUT_RAW channels
+1-4 as those four (1000 + 1000 x normalised PWM, us), MAV_CMD_INJECT_FAILURE per
+motor, and a crash reported once by STATUSTEXT (CRITICAL) with MAV_STATE_EMERGENCY
+in every later HEARTBEAT. Without a demand (disarmed or stale) a quadrotor on the
+ground stays there and one in the air has its motors at pwm_min.
+
 It announces itself as MAV_TYPE_SURFACE_BOAT / MAV_AUTOPILOT_GENERIC, streams the
 telemetry an autopilot streams (HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED,
 GLOBAL_POSITION_INT, GPS_GLOBAL_ORIGIN, HOME_POSITION, SERVO_OUTPUT_RAW) and obeys
@@ -29,8 +37,9 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink import telemetry
 from uvpilot.mission import Home
-from uvpilot.models.signals import ActuatorCommand, NavState
-from uvpilot.sitl.fault_commands import fault_from_inject_failure
+from uvpilot.models.signals import ActuatorCommand, MotorCommand, NavState
+from uvpilot.sitl.fault_commands import fault_from_inject_failure, motor_fault_from_inject_failure
+from uvpilot.sitl.quadrotor import SimulatedQuadrotor
 from uvpilot.sitl.trace import Trace, decision_columns
 from uvpilot.sitl.usv import SimulatedUsv
 
@@ -56,7 +65,7 @@ class SitlPeer:
     def __init__(
         self,
         conn: Any,
-        vehicle: SimulatedUsv,
+        vehicle: SimulatedUsv | SimulatedQuadrotor,
         home: Home,
         *,
         lockstep: bool,
@@ -75,7 +84,9 @@ class SitlPeer:
         self.record = record
         self.clock = clock
         self.armed = False
-        self.demand = ActuatorCommand.neutral()
+        self.quad = isinstance(vehicle, SimulatedQuadrotor)
+        self._crash_reported = False
+        self.demand: ActuatorCommand | MotorCommand | None = self._neutral()
         self._demand_wall = -math.inf
         self.stats = SitlStats()
         self.sysid = conn.mav.srcSystem
@@ -88,6 +99,10 @@ class SitlPeer:
         }
         self._last_sent_sim: dict[int, float] = {}
 
+    def _neutral(self) -> ActuatorCommand | None:
+        """No demand: neutral actuators for a boat; None (ground stays, air falls) for a quadrotor."""
+        return None if self.quad else ActuatorCommand.neutral()
+
     # ----------------------------------------------------------------- sending
     def _send(self, msg: Any) -> None:
         self.mav.send(msg)
@@ -97,8 +112,10 @@ class SitlPeer:
         if self.armed:
             base |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
         state = mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
-        self._send(mavlink2.MAVLink_heartbeat_message(
-            mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base, 0, state, 3))
+        if self.quad and self.vehicle.crashed():
+            state = mavlink2.MAV_STATE_EMERGENCY
+        mav_type = mavlink2.MAV_TYPE_QUADROTOR if self.quad else mavlink2.MAV_TYPE_SURFACE_BOAT
+        self._send(mavlink2.MAVLink_heartbeat_message(mav_type, mavlink2.MAV_AUTOPILOT_GENERIC, base, 0, state, 3))
 
     def send_origin(self) -> None:
         lat, lon = int(round(self.home.lat_deg * 1e7)), int(round(self.home.lon_deg * 1e7))
@@ -126,7 +143,13 @@ class SitlPeer:
         t_ms = telemetry.time_boot_ms(nav.t_s)
         if msg_id == mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
             self._send(telemetry.global_position_int(nav, self.home.lat_deg, self.home.lon_deg, self.home.alt_m))
+        elif msg_id == mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW and isinstance(v, SimulatedQuadrotor):
+            p = v.params
+            us = [int(round(1000 + 1000 * (x - p.pwm_min) / (p.pwm_max - p.pwm_min))) for x in v.model.motors.pwm]
+            self._send(mavlink2.MAVLink_servo_output_raw_message(
+                (t_ms * 1000) & 0xFFFFFFFF, 0, *us, 0, 0, 0, 0))
         elif msg_id == mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
+            assert isinstance(v, SimulatedUsv)
             s_lo, s_hi = v.vessel.steering.actuator.bounds
             p_lo, p_hi = v.vessel.propulsion.actuator.bounds
             steer = _pwm(v.rudder.output, s_lo, s_hi)
@@ -137,7 +160,8 @@ class SitlPeer:
             sensors = (mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink2.MAV_SYS_STATUS_SENSOR_3D_MAG
                        | mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
             health = sensors
-            if any(f.active(v.t_s) for f in v.faults):
+            specs = [f for _, f in v.faults] if isinstance(v, SimulatedQuadrotor) else list(v.faults)
+            if any(f.active(v.t_s) for f in specs):
                 health &= ~mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
             self._send(mavlink2.MAVLink_sys_status_message(
                 sensors, sensors, health, 0, 12600, -1, -1, 0, 0, 0, 0, 0, 0))
@@ -161,7 +185,11 @@ class SitlPeer:
         if mtype == "SET_ACTUATOR_CONTROL_TARGET":
             if not self._for_us(msg) or msg.group_mlx != 0:
                 return False
-            c = ActuatorCommand(steering=float(msg.controls[2]), throttle=float(msg.controls[3])).clamped()
+            c: ActuatorCommand | MotorCommand
+            if self.quad:
+                c = MotorCommand(*(float(x) for x in msg.controls[0:4])).clamped()
+            else:
+                c = ActuatorCommand(steering=float(msg.controls[2]), throttle=float(msg.controls[3])).clamped()
             self.stats.demands += 1
             if self.lockstep:
                 if msg.time_usec != int(round(self.vehicle.t_s * 1e6)):
@@ -188,10 +216,26 @@ class SitlPeer:
                 return
             self.armed = params[0] == 1.0
             if not self.armed:
-                self.demand = ActuatorCommand.neutral()
+                self.demand = self._neutral()
             self._ack(cmd, ok, *src)
             self.send_heartbeat()
+        elif cmd == mavlink2.MAV_CMD_INJECT_FAILURE and isinstance(self.vehicle, SimulatedQuadrotor):
+            try:
+                motors, mfault = motor_fault_from_inject_failure(params, self.vehicle.t_s)
+            except LookupError:
+                self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
+                return
+            except ValueError:
+                self._ack(cmd, denied, *src)
+                return
+            for motor in motors:
+                if mfault is None:
+                    self.vehicle.clear_faults(motor)
+                else:
+                    self.vehicle.inject_fault(motor, mfault)
+            self._ack(cmd, ok, *src)
         elif cmd == mavlink2.MAV_CMD_INJECT_FAILURE:
+            assert isinstance(self.vehicle, SimulatedUsv)
             try:
                 actuator, fault = fault_from_inject_failure(params, self.vehicle.t_s)
             except LookupError:
@@ -227,14 +271,24 @@ class SitlPeer:
             self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
 
     # -------------------------------------------------------------------- loop
-    def _advance(self, cmd: ActuatorCommand) -> None:
+    def _advance(self, cmd: Any) -> None:
         self.vehicle.step(cmd)
         self.stats.steps += 1
         if self.record is not None:
             self._record_row(cmd)
+        if self.quad and self.vehicle.crashed() and not self._crash_reported:
+            self._crash_reported = True
+            self._send(mavlink2.MAVLink_statustext_message(
+                mavlink2.MAV_SEVERITY_CRITICAL, f"sitl: crashed at t = {self.vehicle.crash_t_s:.2f} s".encode()))
+            self.send_heartbeat()
 
-    def _record_row(self, cmd: ActuatorCommand) -> None:
+    def _record_row(self, cmd: Any) -> None:
         assert self.record is not None
+        if isinstance(cmd, MotorCommand) or self.quad:
+            c = cmd if isinstance(cmd, MotorCommand) else MotorCommand(math.nan, math.nan, math.nan, math.nan)
+            self.record.append({**self.vehicle.truth().columns(), "cmd_front": c.front, "cmd_rear": c.rear,
+                                "cmd_left": c.left, "cmd_right": c.right})
+            return
         self.record.append({**self.vehicle.truth().columns(), **decision_columns(cmd, None)})
 
     def _recv(self, timeout_s: float) -> Any | None:
@@ -247,7 +301,7 @@ class SitlPeer:
 
     def run(self, should_stop: Callable[[], bool]) -> None:
         if self.record is not None and len(self.record) == 0:
-            self._record_row(ActuatorCommand.neutral())
+            self._record_row(self._neutral())
         next_hb = self.clock()
         next_origin = self.clock()
         last_frame = -math.inf
@@ -279,7 +333,7 @@ class SitlPeer:
                 now = self.clock()
                 if now >= next_step:
                     fresh = now - self._demand_wall <= _STALE_DEMAND_S
-                    cmd = self.demand if (self.armed and fresh) else ActuatorCommand.neutral()
+                    cmd = self.demand if (self.armed and fresh) else self._neutral()
                     self._advance(cmd)
                     self.send_frame()
                     next_step += step_wall

@@ -9,7 +9,7 @@ import numpy as np
 
 from uvpilot.sitl.trace import Trace
 
-__all__ = ["RunSummary", "summarise"]
+__all__ = ["RunSummary", "summarise", "QuadRunSummary", "summarise_quad"]
 
 
 @dataclass(frozen=True)
@@ -47,5 +47,52 @@ def summarise(trace: Trace, *, completed: bool, reached: int, total: int, dt_s: 
         xtrack_max_m=float(np.max(np.abs(x))) if x.size else math.nan,
         rudder_saturated_s=float(np.nansum(sat) * dt_s),
         sideslip_est_final_rad=float(beta[-1]) if beta.size else 0.0,
+        real_time_factor=sim_time / wall_time_s if wall_time_s > 0 else math.inf,
+    )
+
+
+@dataclass(frozen=True)
+class QuadRunSummary:
+    """A quadrotor run's figures. ``failure`` is "" or why the mission failed (a crash)."""
+
+    completed: bool
+    crashed: bool
+    crash_t_s: float | None
+    failure: str
+    waypoints_reached: int
+    waypoints_total: int
+    sim_time_s: float
+    wall_time_s: float
+    xtrack_rms_m: float
+    xtrack_max_m: float
+    alt_error_rms_m: float
+    alt_error_max_m: float
+    motor_saturated_s: float
+    real_time_factor: float
+
+    def as_dict(self) -> dict[str, float | int | bool | str | None]:
+        return asdict(self)
+
+
+def _rms_max(x: np.ndarray) -> tuple[float, float]:
+    x = x[np.isfinite(x)]
+    if not x.size:
+        return math.nan, math.nan
+    return float(np.sqrt(np.mean(x * x))), float(np.max(np.abs(x)))
+
+
+def summarise_quad(trace: Trace, *, completed: bool, reached: int, total: int, dt_s: float, wall_time_s: float,
+                   crash_t_s: float | None = None) -> QuadRunSummary:
+    """Horizontal cross-track and altitude-error statistics over the steps a route was flown."""
+    sim_time = float(trace.column("t_s")[-1]) if len(trace) else 0.0
+    x_rms, x_max = _rms_max(trace.column("xtrack_m"))
+    a_rms, a_max = _rms_max(trace.column("alt_error_m"))
+    crashed = crash_t_s is not None
+    return QuadRunSummary(
+        completed=completed and not crashed, crashed=crashed, crash_t_s=crash_t_s,
+        failure=f"crashed at t = {crash_t_s:.2f} s" if crashed else "",
+        waypoints_reached=reached, waypoints_total=total, sim_time_s=sim_time, wall_time_s=wall_time_s,
+        xtrack_rms_m=x_rms, xtrack_max_m=x_max, alt_error_rms_m=a_rms, alt_error_max_m=a_max,
+        motor_saturated_s=float(np.nansum(trace.column("motor_saturated")) * dt_s),
         real_time_factor=sim_time / wall_time_s if wall_time_s > 0 else math.inf,
     )

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Trace", "TRACE_COLUMNS", "decision_columns"]
+__all__ = ["Trace", "TRACE_COLUMNS", "QUAD_TRACE_COLUMNS", "decision_columns", "quad_decision_columns"]
 
 #: (name, meaning) - the CSV header is the names
 TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -36,9 +36,67 @@ TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
 )
 
 
+#: the columns of a quadrotor run (``uvpilot sim`` of a quadrotor mission, its SITL truth)
+QUAD_TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("t_s", "time since boot, s"),
+    ("north_m", "true north position, m"),
+    ("east_m", "true east position, m"),
+    ("up_m", "true altitude above home, m"),
+    ("vn_mps", "true north velocity, m/s"),
+    ("ve_mps", "true east velocity, m/s"),
+    ("vu_mps", "true climb rate, m/s"),
+    ("roll_rad", "true roll (NED/FRD), rad"),
+    ("pitch_rad", "true pitch (NED/FRD), rad"),
+    ("psi_rad", "true heading, rad"),
+    ("north_ref_m", "reference (carrot) north, m"),
+    ("east_ref_m", "reference (carrot) east, m"),
+    ("up_ref_m", "reference (carrot) altitude, m"),
+    ("psi_d_rad", "heading reference, rad"),
+    ("xtrack_m", "horizontal cross-track error from the leg (15), m"),
+    ("alt_error_m", "altitude minus the leg's at the vehicle's projection, m"),
+    ("wp_dist_m", "distance to the point being flown to, m"),
+    ("lookahead_m", "distance from the vehicle to the carrot, m"),
+    ("target_index", "route index of the point being flown to"),
+    ("cmd_front", "normalised demand of the front motor"),
+    ("cmd_rear", "normalised demand of the rear motor"),
+    ("cmd_left", "normalised demand of the left motor"),
+    ("cmd_right", "normalised demand of the right motor"),
+    ("pwm_front", "applied PWM of the front motor"),
+    ("pwm_rear", "applied PWM of the rear motor"),
+    ("pwm_left", "applied PWM of the left motor"),
+    ("pwm_right", "applied PWM of the right motor"),
+    ("thrust_front_n", "delivered thrust of the front motor, N"),
+    ("thrust_rear_n", "delivered thrust of the rear motor, N"),
+    ("thrust_left_n", "delivered thrust of the left motor, N"),
+    ("thrust_right_n", "delivered thrust of the right motor, N"),
+    ("motor_saturated", "1 when a motor's PWM is at its amplitude or rate limit"),
+    ("mass_kg", "total mass, kg"),
+    ("effectiveness", "battery thrust effectiveness"),
+)
+
+
+def quad_decision_columns(out: Any) -> dict[str, float]:
+    """A quadrotor GNC's side of a row (a :class:`uvpilot.quad_gnc.QuadGncOutput`)."""
+    c = out.command
+    row = {"cmd_front": c.front, "cmd_rear": c.rear, "cmd_left": c.left, "cmd_right": c.right}
+    ref = out.reference_neu
+    if out.guidance is not None:
+        g = out.guidance
+        row.update({
+            "north_ref_m": float(ref[0]), "east_ref_m": float(ref[1]), "up_ref_m": float(ref[2]),
+            "psi_d_rad": g.heading_cmd_rad, "xtrack_m": g.xtrack_m, "alt_error_m": out.vertical_error_m,
+            "wp_dist_m": g.wp_dist_m, "lookahead_m": g.lookahead_m, "target_index": float(g.target_index),
+        })
+    return row
+
+
 def decision_columns(command: Any, guidance: Any | None, tau_r_nm: float = math.nan) -> dict[str, float]:
-    """The GNC's side of a row: demands, and the guidance's signals while a route is flown."""
-    row = {"steering_cmd": command.steering, "throttle_cmd": command.throttle, "tau_r_nm": tau_r_nm}
+    """The GNC's side of a row: demands, and the guidance's signals while a route is flown.
+
+    A quadrotor's :class:`MotorCommand` has no steering or throttle: those are NaN.
+    """
+    row = {"steering_cmd": getattr(command, "steering", math.nan), "throttle_cmd": getattr(command, "throttle", math.nan),
+           "tau_r_nm": tau_r_nm}
     if guidance is not None and not guidance.finished:
         g = guidance
         row.update({
@@ -52,8 +110,8 @@ def decision_columns(command: Any, guidance: Any | None, tau_r_nm: float = math.
 class Trace:
     """Columns are numpy arrays grown by doubling (amortised O(1) append, no vstack)."""
 
-    def __init__(self, capacity: int = 1024) -> None:
-        self.names = tuple(n for n, _ in TRACE_COLUMNS)
+    def __init__(self, capacity: int = 1024, columns: tuple[tuple[str, str], ...] = TRACE_COLUMNS) -> None:
+        self.names = tuple(n for n, _ in columns)
         self._data = np.full((max(16, capacity), len(self.names)), np.nan)
         self._n = 0
 
@@ -69,6 +127,10 @@ class Trace:
         for j, name in enumerate(self.names):
             r[j] = row.get(name, math.nan)
         self._n += 1
+
+    @property
+    def is_quadrotor(self) -> bool:
+        return "up_m" in self.names
 
     def column(self, name: str) -> np.ndarray:
         return self._data[: self._n, self.names.index(name)]
@@ -89,7 +151,8 @@ class Trace:
         with Path(path).open(newline="") as fh:
             rows = list(csv.reader(fh))
         header, body = rows[0], rows[1:]
-        tr = Trace(len(body) + 1)
+        quad = tuple(n for n, _ in QUAD_TRACE_COLUMNS)
+        tr = Trace(len(body) + 1, QUAD_TRACE_COLUMNS if tuple(header) == quad else TRACE_COLUMNS)
         for row in body:
             tr.append({h: (float(x) if x != "" else math.nan) for h, x in zip(header, row)})
         return tr

@@ -1,0 +1,171 @@
+"""One GNC step for a quadrotor: navigation -> carrot reference (outer loop) -> inner controller.
+
+``QuadGncPipeline`` has :class:`uvpilot.gnc.GncPipeline`'s API (``start``, ``step``,
+``stop``, ``resume_controllers``, ``set_speed``, ``active``, ``route``) so the
+daemon and ``uvpilot sim`` drive either vehicle the same way. Differences that
+follow from the vehicle: a quadrotor cannot stop its thrust in the air, so
+``stop()`` and the end of a route hover where the vehicle is (the pipeline stays
+active) unless the route ends with a landing (then the motors go idle once
+landed), and the command is a :class:`MotorCommand` (four PWM demands) rather
+than steering and throttle.
+
+Frames: the NavState is NED; the inner controllers work in the thesis earth
+frame (NWU, z up), reached by :func:`uvpilot.models.quadrotor.from_nav_state`;
+the reference ``[x, y, z, psi]`` is ``[north, -east, up, -yaw]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from uvpilot.control.angles import wrap_pi
+from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, make_quad_controller
+from uvpilot.guidance.follower import GuidanceOutput
+from uvpilot.guidance.quad_reference import QuadReference, QuadReferenceParams, QuadRoute
+from uvpilot.guidance.route import Route
+from uvpilot.models.quadrotor import QuadrotorParams, from_nav_state
+from uvpilot.models.signals import MotorCommand, NavState
+
+__all__ = ["QuadGncParams", "QuadGncOutput", "QuadGncPipeline"]
+
+
+@dataclass(frozen=True)
+class QuadGncParams:
+    """The airframe, the inner controller's name, the outer loop, and where LMI results are cached."""
+
+    airframe: QuadrotorParams
+    law: str = DEFAULT_QUAD_LAW
+    reference: QuadReferenceParams = field(default_factory=QuadReferenceParams)
+    cache_dir: str | Path | None = None
+
+
+@dataclass(frozen=True)
+class QuadGncOutput:
+    """What one step decided; ``guidance`` is None before the first start.
+
+    ``reference_neu`` is the carrot (north, east, up), ``pwm`` the inner
+    controller's PWM (front, rear, left, right) and ``command`` the same as sent
+    on the wire. ``tau_u_n`` and ``tau_r_nm`` are NaN (a USV's surge force and yaw
+    moment, kept so logs and the daemon read either output).
+    """
+
+    command: MotorCommand
+    guidance: GuidanceOutput | None
+    reference_neu: np.ndarray
+    pwm: np.ndarray
+    vertical_error_m: float
+    nav_valid: bool
+    diag: dict[str, float]
+    tau_u_n: float = math.nan
+    tau_r_nm: float = math.nan
+
+
+def _neu(nav: NavState) -> np.ndarray:
+    return np.array([nav.north_m, nav.east_m, -nav.down_m])
+
+
+class QuadGncPipeline:
+    """The carrot reference of :mod:`uvpilot.guidance.quad_reference` and an inner controller by name."""
+
+    def __init__(self, params: QuadGncParams) -> None:
+        self.params = params
+        self.reference = QuadReference(params.reference)
+        self.controller = make_quad_controller(params.law, params.airframe, params.cache_dir)
+        self._route: QuadRoute | None = None
+        self._engaged = False  # the inner controller has been reset at the vehicle's state
+        self._reengage = False
+        self._hold_pending = False
+        self._started = False
+        q = params.airframe
+        self._last = MotorCommand.idle()
+        self._last_pwm = np.full(4, q.pwm_min)
+
+    @property
+    def active(self) -> bool:
+        """True once started: the vehicle is flown (a route, or hovering where it was left)."""
+        return self._started
+
+    @property
+    def route(self) -> QuadRoute | None:
+        return self._route
+
+    def start(self, route: QuadRoute | Route, nav: NavState) -> None:
+        """Fly ``route`` from where the vehicle is; a 2-D :class:`Route` is flown at the present altitude."""
+        pos = _neu(nav)
+        if isinstance(route, Route):
+            route = QuadRoute.from_route(route, float(pos[2]))
+        self._route = route
+        self.reference.set_speed(None)
+        self.reference.reset(route, pos, nav.yaw_rad)
+        self._hold_pending = False
+        self._started = True
+        if not self._engaged:
+            self._reengage = True
+
+    def stop(self) -> None:
+        """Leave the route and hover where the vehicle is at the next step."""
+        self._route = None
+        if self._started:
+            self._hold_pending = True
+
+    def disengage(self) -> None:
+        """Stop flying altogether (disarmed on the ground): idle motors, controller reset at the next start."""
+        self._route = None
+        self._started = self._engaged = self._reengage = self._hold_pending = False
+        self._last = MotorCommand.idle()
+
+    def resume_controllers(self) -> None:
+        """After a gap in the loop, restart the inner controller at the vehicle's state (bumpless)."""
+        if self._engaged:
+            self._reengage = True
+
+    def set_speed(self, speed_mps: float | None) -> None:
+        """Fly the route's legs at ``speed_mps`` from now (None: the programmed speeds)."""
+        if speed_mps is not None and not (math.isfinite(speed_mps) and speed_mps > 0):
+            raise ValueError(f"speed_mps must be a finite number > 0 m/s or None, got {speed_mps!r}")
+        self.reference.set_speed(speed_mps)
+
+    @property
+    def speed_cmd_mps(self) -> float | None:
+        return self.reference.speed_override_mps
+
+    def step(self, nav: NavState, dt_s: float) -> QuadGncOutput:
+        q = self.params.airframe
+        if not nav.is_finite():
+            return QuadGncOutput(self._last, None, np.full(3, math.nan), self._last_pwm.copy(), math.nan, False,
+                                 {"nav_valid": 0.0})
+        if not self._started:
+            self._last = MotorCommand.idle()
+            return QuadGncOutput(self._last, None, np.full(3, math.nan), np.full(4, q.pwm_min), math.nan, True,
+                                 {"nav_valid": 1.0})
+        pos = _neu(nav)
+        state = from_nav_state(nav)
+        if self._hold_pending:
+            self.reference.reset(QuadRoute.hold(pos), pos, nav.yaw_rad)
+            self._hold_pending = False
+        if self._reengage:
+            self.controller.reset(state, self._last_pwm if self._engaged else None)
+            self._engaged, self._reengage = True, False
+        qg = self.reference.step(dt_s, pos)
+        if qg.guidance.finished and self._route is not None and self._route.lands:
+            # landed: motors idle; a later start restarts the inner controller at the state it finds
+            self._engaged, self._reengage = False, True
+            self._last, self._last_pwm = MotorCommand.idle(), np.full(4, q.pwm_min)
+            return QuadGncOutput(self._last, qg.guidance, qg.reference_neu, self._last_pwm.copy(),
+                                 qg.vertical_error_m, True, {"nav_valid": 1.0, "landed": 1.0})
+        psi_ref = float(state[5]) + wrap_pi(-qg.yaw_rad - float(state[5]))  # the same turn, unwrapped
+        ref = np.array([qg.reference_neu[0], -qg.reference_neu[1], qg.reference_neu[2], psi_ref])
+        pwm, cdiag = self.controller.step(state, ref, dt_s)
+        self._last_pwm = np.asarray(pwm, dtype=float).copy()
+        cmd = MotorCommand.from_pwm(pwm, q.pwm_min, q.pwm_max).clamped().wire_rounded()
+        self._last = cmd
+        sat = np.asarray(cdiag.get("saturated", np.zeros(4)), dtype=bool)
+        rate = np.asarray(cdiag.get("rate_saturated", np.zeros(4)), dtype=bool)
+        diag = {"nav_valid": 1.0, "saturated": float(sat.any()), "rate_saturated": float(rate.any()),
+                "lead_m": qg.guidance.lookahead_m}
+        return QuadGncOutput(cmd, qg.guidance, qg.reference_neu, self._last_pwm.copy(), qg.vertical_error_m, True,
+                             diag)
