@@ -138,7 +138,7 @@ def test_bad_urls(url, why):
         (BASE.replace('gcs: {url: "udpout:10.0.0.2:14550"}\n', ""), 1, None, "missing required key 'gcs'"),
         (BASE.replace("speed_mps: 1.5", "speed_mps: -1"), 5, "speed_mps", "expected a number > 0"),
         (BASE.replace("thesis-3.1", "ghost"), 2, "vessel", "unknown vessel 'ghost'; available vessels: thesis-3.1"),
-        (BASE.replace("vehicle: usv", "vehicle: quadrotor"), 1, "vehicle", "not supported yet"),
+        (BASE.replace("vehicle: usv", "vehicle: quadrotor"), 2, "vessel", "a quadrotor configuration has no vessel"),
         (BASE + "guidance: {law: lqr}\n", 6, "guidance.law", "expected one of los, ilos, alos"),
         (BASE + "log: {dir: 3}\n", 6, "log.dir", "expected a non-empty string, got 3"),
         (BASE + "state: logs\n", 6, "state", "expected a mapping, got 'logs'"),

@@ -169,6 +169,10 @@ ROUND_TRIP_MISSIONS = {
 @pytest.mark.parametrize("path", SHIPPED_YAML)
 def test_yaml_writer_round_trips_every_shipped_mission(path):
     m = load_mission(ROOT / path)
+    if m.is_quadrotor:
+        with pytest.raises(MissionError, match="quadrotor mission as YAML is not supported yet"):
+            dump_yaml(m)
+        return
     again = parse_mission(dump_yaml(m), "again.yaml")
     assert stripped(again) == stripped(m)
 

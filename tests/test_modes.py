@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import pytest
 from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import parse_config
 from uvpilot.errors import ConfigError
@@ -127,3 +128,26 @@ def test_the_autopilot_link_has_no_mode_encoding():
     with pytest.raises(ConfigError, match="mode_encoding"):
         parse_config(_config('{url: "udpin:127.0.0.1:14560"}').replace(
             '"udpin:127.0.0.1:14550"}', '"udpin:127.0.0.1:14550", mode_encoding: px4}'), "t.yaml")
+
+
+# ---------------------------------------------------------------- quadrotor: ArduCopter's table
+COPTER = {Mode.MANUAL: 0, Mode.AUTO: 3, Mode.GUIDED: 4, Mode.HOLD: 5, Mode.RTL: 6}  # STABILIZE AUTO GUIDED LOITER RTL
+
+
+@pytest.mark.parametrize("mode, number", sorted(COPTER.items()))
+def test_quadrotor_modes_use_arducopters_numbers_both_ways(mode, number):
+    from pymavlink import mavutil
+
+    assert encode_custom_mode(mode, "ardupilot", "quadrotor") == number
+    assert decode_set_mode(CUSTOM, number, 0, "quadrotor") == mode
+    # what MAVProxy would print for a GENERIC quadrotor: pymavlink's Copter names
+    names = {Mode.MANUAL: "STABILIZE", Mode.AUTO: "AUTO", Mode.GUIDED: "GUIDED", Mode.HOLD: "LOITER", Mode.RTL: "RTL"}
+    assert mavutil.mode_mapping_bynumber(mavlink2.MAV_TYPE_QUADROTOR)[number] == names[mode]
+
+
+def test_quadrotor_reads_rovers_hold_number_as_copters_guided_and_px4_is_unchanged():
+    assert decode_set_mode(CUSTOM, 4, 0, "quadrotor") == Mode.GUIDED  # 4 is Copter's GUIDED, not Rover's HOLD
+    assert decode_set_mode(CUSTOM, 10, 0, "quadrotor") is None  # Rover's AUTO is Copter's AUTOTUNE: not ours
+    assert encode_custom_mode(Mode.HOLD, "px4", "quadrotor") == encode_custom_mode(Mode.HOLD, "px4", "usv")
+    with pytest.raises(ValueError):
+        encode_custom_mode(Mode.HOLD, "ardupilot", "blimp")

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from uvpilot.control.params import ControlParams
 from uvpilot.guidance.params import GuidanceParams
+from uvpilot.errors import MissionError
 from uvpilot.mission import Mission, SimSpec, Waypoint
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.disturbance import DisturbanceSpec
@@ -165,6 +166,9 @@ def _sim(s: SimSpec) -> list[str]:
 
 def dump_yaml(mission: Mission, *, comment: str | None = None) -> str:
     """The mission YAML of ``mission``; ``comment`` (may be several lines) goes on top as ``#`` lines."""
+    if mission.is_quadrotor:
+        raise MissionError("writing a quadrotor mission as YAML is not supported yet (its altitude, take-off, "
+                           "landing and motor-fault fields have no writer)", file=mission.source, field="vehicle")
     out = [f"# {line}".rstrip() for line in comment.splitlines()] if comment else []
     h = mission.home
     out += [

@@ -37,19 +37,22 @@ from uvpilot.config import LinkConfig, ServiceConfig
 from uvpilot.errors import ConfigError
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
 from uvpilot.guidance.geofence import Geofence
+from uvpilot.guidance.quad_reference import QuadRoute
 from uvpilot.guidance.route import Route
 from uvpilot import __version__
 from uvpilot.geo import geodetic_from_ned, ned_from_geodetic
 from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.autopilot import AutopilotEvent, build_autopilot
 from uvpilot.mavlink.fence_items import fence_from_items
-from uvpilot.mavlink.mission_items import UploadCheck, items_to_route
+from uvpilot.mavlink.mission_items import UploadCheck, accept_quad_item, items_to_quad_route, items_to_route
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
-from uvpilot.models.signals import NavState
+from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
+from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.service.failsafe import (RESUMES_ON_CLEAR, Action, Cause, FailsafeDecision, FailsafeInputs,
@@ -88,12 +91,13 @@ class DaemonStats:
 
 
 class Daemon:
-    def __init__(self, config: ServiceConfig, vessel: VesselParams) -> None:
+    def __init__(self, config: ServiceConfig, vessel: VesselParams | QuadrotorParams) -> None:
         self.cfg = config
         self.vessel = vessel
-        self.gnc = GncPipeline(GncParams(vessel=vessel, guidance=config.guidance, control=config.control))
+        self.quad = isinstance(vessel, QuadrotorParams)
+        self.gnc: GncPipeline | QuadGncPipeline = self._make_gnc(config, vessel)
         self.ap = build_autopilot(config.adapter, config.rate_hz)
-        self._upload_check = UploadCheck()
+        self._upload_check = UploadCheck(accept_quad_item if self.quad else None)
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
                                       accept_item=self._upload_check)
         self.mode = Mode.HOLD
@@ -107,8 +111,8 @@ class Daemon:
         self.gcs_ep: MavlinkEndpoint | None = None
         self._tlogs: list[TlogWriter] = []
         self._csv: GncCsvLog | None = None
-        self._route: Route | None = None
-        self._last_out: GncOutput | None = None
+        self._route: Route | QuadRoute | None = None
+        self._last_out: GncOutput | Any | None = None
         self._period_s = 1.0 / config.rate_hz
         self._ack_events: dict[int, asyncio.Event] = {}
         self.store = MissionStore(config.state_dir) if config.state_dir else None
@@ -131,6 +135,14 @@ class Daemon:
         self._fence: Geofence | None = None
         self._fence_key: tuple[Any, ...] | None = None
         self._fence_last_m = math.inf  # clearance at the last known position
+
+    @staticmethod
+    def _make_gnc(config: ServiceConfig, vehicle: VesselParams | QuadrotorParams) -> GncPipeline | QuadGncPipeline:
+        """The boat's pipeline, or a quadrotor's for an airframe (``vehicle: quadrotor``)."""
+        if isinstance(vehicle, QuadrotorParams):
+            assert config.reference is not None
+            return QuadGncPipeline(QuadGncParams(vehicle, config.quad_law, config.reference))
+        return GncPipeline(GncParams(vessel=vehicle, guidance=config.guidance, control=config.control))
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -377,9 +389,16 @@ class Daemon:
             self._send_mission_current()
         self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, f"uvpilot: {ev.text}, holding")
 
+    def _vehicle_kind(self) -> str:
+        """Which ArduPilot mode table ground stations read our modes with (uvpilot.service.modes)."""
+        return "quadrotor" if self.quad else "usv"
+
     def _flying(self) -> bool:
-        return (self.mode in _STEERED and self.ap.armed and not self.ap_lost and not self._fs_stop
-                and self.gnc.active and self.ap.in_control)
+        # a quadrotor cannot stop its thrust in the air: in HOLD it hovers where it is (in lockstep the
+        # world waits instead, as it does for a boat that holds)
+        steered = self.mode in _STEERED or (self.quad and self.mode == Mode.HOLD and not self.cfg.lockstep)
+        return (steered and self.ap.armed and not self.ap_lost and not self._fs_stop and self.gnc.active
+                and self.ap.in_control)
 
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
         assert self.ap_ep is not None
@@ -417,7 +436,7 @@ class Daemon:
             "t_s": nav.t_s, "north_m": nav.north_m, "east_m": nav.east_m, "psi_rad": nav.yaw_rad,
             "u_mps": nav.surge_mps, "v_mps": nav.sway_mps, "r_rad_s": nav.yaw_rate_rad_s,
             "crab_rad": math.atan2(nav.sway_mps, nav.surge_mps) if nav.speed_over_ground_mps > 1e-6 else 0.0,
-            "rudder_saturated": float(abs(out.command.steering) >= 1.0),
+            "rudder_saturated": float(abs(getattr(out.command, "steering", 0.0)) >= 1.0),
             **decision_columns(out.command, out.guidance, out.tau_r_nm),
         }
 
@@ -481,8 +500,8 @@ class Daemon:
 
     def _actuator_failed(self) -> bool:
         """The last controller estimate says an actuator is beyond compensation (see failsafe.py)."""
-        if self._last_out is None:
-            return False
+        if self._last_out is None or self.quad:
+            return False  # the quadrotor's laws do not yet estimate a motor's remaining authority
         st = self.vessel.steering
         return actuator_fault_unrecoverable(self._last_out.diag, st.moment_per_unit * st.actuator.limit,
                                             self.cfg.failsafe)
@@ -653,9 +672,10 @@ class Daemon:
         if self.ap.armed:
             base |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
         state = self._system_status()
+        mav_type = mavlink2.MAV_TYPE_QUADROTOR if self.quad else mavlink2.MAV_TYPE_SURFACE_BOAT
         self._send_gcs(mavlink2.MAVLink_heartbeat_message(
-            mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, base,
-            encode_custom_mode(self.mode, self.cfg.mode_encoding), state, 3))
+            mav_type, mavlink2.MAV_AUTOPILOT_GENERIC, base,
+            encode_custom_mode(self.mode, self.cfg.mode_encoding, self._vehicle_kind()), state, 3))
 
     def _send_sys_status(self) -> None:
         sensors = mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
@@ -728,7 +748,7 @@ class Daemon:
                     if not self._send_stream(wanted):
                         log.info("requested message %d not available yet", wanted)
         elif mtype == "SET_MODE" and msg.target_system == self.cfg.system_id:
-            mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode))
+            mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode), 0, self._vehicle_kind())
             if mode is not None:
                 self._set_mode(mode)
 
@@ -764,7 +784,7 @@ class Daemon:
             sub = p[2] if math.isfinite(p[2]) else 0.0  # an unused param3 may come as NaN
             if not all(math.isfinite(x) and x == int(x) for x in (p[0], p[1], sub)):
                 return mavlink2.MAV_RESULT_DENIED
-            mode = decode_set_mode(int(p[0]), int(p[1]), int(sub))  # Rover or PX4 numbering
+            mode = decode_set_mode(int(p[0]), int(p[1]), int(sub), self._vehicle_kind())  # ArduPilot or PX4
             return mavlink2.MAV_RESULT_UNSUPPORTED if mode is None else self._set_mode(mode)
         if c == mavlink2.MAV_CMD_DO_PAUSE_CONTINUE:
             if p[0] not in (0.0, 1.0):  # the spec has 0 pause, 1 continue; anything else is not a request
@@ -833,6 +853,9 @@ class Daemon:
     # ------------------------------------------------------------ guided, return to launch
     def _max_speed_mps(self) -> float:
         """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
+        if isinstance(self.vessel, QuadrotorParams):
+            assert self.cfg.reference is not None
+            return self.cfg.reference.max_speed_mps  # the outer loop's limit
         return self.vessel.propulsion.actuator.bounds[1] / self.vessel.d11
 
     def _fly_to(self, target_ne: tuple[float, float], speed_mps: float, mode: Mode) -> int:
@@ -949,7 +972,7 @@ class Daemon:
             self._gnc_step(nav, self._period_s)  # answer the frame the autopilot is waiting on
         return mavlink2.MAV_RESULT_ACCEPTED
 
-    def _route_from(self, first_seq: int | None) -> Route | None:
+    def _route_from(self, first_seq: int | None) -> Route | QuadRoute | None:
         items = self.missions.items
         needs_origin = any(it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items
                            if it.command in (mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_LOITER_TIME))
@@ -961,6 +984,9 @@ class Daemon:
         lon = self.ap.origin_lon_deg if self.ap.origin_lon_deg is not None else 0.0
         start = first_seq if first_seq is not None else self.missions.current_seq
         # flown in execution order from ``start`` (DO_JUMPs expanded); RTL goes to where armed
+        if self.quad:
+            return items_to_quad_route(list(items), lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
+                                       first_seq=start)
         return items_to_route(list(items), lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
                               first_seq=start)
 

@@ -27,6 +27,10 @@ with a non-zero sub mode, so both are read as meant. The price: PX4's main-only 
 (MANUAL, OFFBOARD) sent as DO_SET_MODE(param2 = main, param3 = 0) read as Rover's ACRO
 and FOLLOW and are refused; as SET_MODE's packed custom_mode they are understood.
 
+For a quadrotor (MAV_TYPE_QUADROTOR) the ``ardupilot`` encoding is ArduCopter's table,
+the one pymavlink picks for that type: MANUAL 0 (STABILIZE), AUTO 3, GUIDED 4, HOLD 5
+(LOITER), RTL 6; the same decoding rule applies (Copter's numbers arrive with param3 = 0).
+
 HOLD, AUTO, GUIDED and RTL are flown; MANUAL is refused with MAV_RESULT_UNSUPPORTED.
 """
 
@@ -38,7 +42,10 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import MODE_ENCODINGS
 
-__all__ = ["Mode", "FLOWN_MODES", "MODE_ENCODINGS", "encode_custom_mode", "decode_set_mode"]
+__all__ = ["Mode", "FLOWN_MODES", "MODE_ENCODINGS", "VEHICLES", "encode_custom_mode", "decode_set_mode"]
+
+#: vehicle kinds whose ArduPilot mode table differs: usv (Rover's) and quadrotor (Copter's)
+VEHICLES = ("usv", "quadrotor")
 
 
 class Mode(IntEnum):
@@ -70,10 +77,21 @@ _TO_PX4: dict[Mode, tuple[int, int]] = {
     Mode.GUIDED: (_PX4_MAIN_OFFBOARD, 0),
 }
 _FROM_PX4 = {pair: mode for mode, pair in _TO_PX4.items()}
-_FROM_ARDUPILOT = {int(m): m for m in Mode}
+_TO_ARDUPILOT: dict[str, dict[Mode, int]] = {
+    "usv": {m: int(m) for m in Mode},
+    # ArduCopter: STABILIZE 0, AUTO 3, GUIDED 4, LOITER 5, RTL 6
+    "quadrotor": {Mode.MANUAL: 0, Mode.AUTO: 3, Mode.GUIDED: 4, Mode.HOLD: 5, Mode.RTL: 6},
+}
+_FROM_ARDUPILOT = {v: {n: m for m, n in table.items()} for v, table in _TO_ARDUPILOT.items()}
 
 
-def encode_custom_mode(mode: Mode, encoding: str) -> int:
+def _table(vehicle: str) -> dict[Mode, int]:
+    if vehicle not in _TO_ARDUPILOT:
+        raise ValueError(f"unknown vehicle {vehicle!r}; expected one of {', '.join(VEHICLES)}")
+    return _TO_ARDUPILOT[vehicle]
+
+
+def encode_custom_mode(mode: Mode, encoding: str, vehicle: str = "usv") -> int:
     """The HEARTBEAT ``custom_mode`` that shows ``mode`` in ``encoding``'s numbering.
 
     Parameters
@@ -81,23 +99,25 @@ def encode_custom_mode(mode: Mode, encoding: str) -> int:
     mode:
         The daemon's mode.
     encoding:
-        ``"ardupilot"`` (Rover's number) or ``"px4"`` (main mode in bits 16-23, sub mode
-        in bits 24-31).
+        ``"ardupilot"`` (the vehicle's ArduPilot number) or ``"px4"`` (main mode in bits
+        16-23, sub mode in bits 24-31).
+    vehicle:
+        ``"usv"`` (Rover's table) or ``"quadrotor"`` (Copter's), see :data:`VEHICLES`.
 
     Raises
     ------
     ValueError
-        An encoding not in :data:`MODE_ENCODINGS`.
+        An encoding not in :data:`MODE_ENCODINGS` or a vehicle not in :data:`VEHICLES`.
     """
     if encoding == "ardupilot":
-        return int(mode)
+        return _table(vehicle)[Mode(mode)]
     if encoding == "px4":
         main, sub = _TO_PX4[Mode(mode)]
         return (main << _PX4_MAIN_SHIFT) | (sub << _PX4_SUB_SHIFT)
     raise ValueError(f"unknown mode encoding {encoding!r}; expected one of {', '.join(MODE_ENCODINGS)}")
 
 
-def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0) -> Mode | None:
+def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0, vehicle: str = "usv") -> Mode | None:
     """The mode a SET_MODE or DO_SET_MODE asks for, in either encoding; None if none of ours.
 
     Parameters
@@ -110,6 +130,8 @@ def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0) 
         mode, or PX4's packed ``main << 16 | sub << 24``.
     custom_sub_mode:
         DO_SET_MODE param3 (PX4's sub mode); 0 for SET_MODE.
+    vehicle:
+        Whose ArduPilot table a plain number is read with (:data:`VEHICLES`).
 
     Returns
     -------
@@ -128,4 +150,5 @@ def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0) 
         return _FROM_PX4.get((main, sub))
     if custom_sub_mode:
         return _FROM_PX4.get((custom_mode, custom_sub_mode))
-    return _FROM_ARDUPILOT.get(custom_mode)
+    _table(vehicle)
+    return _FROM_ARDUPILOT[vehicle].get(custom_mode)
