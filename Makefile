@@ -27,6 +27,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_gnc.py
 	$(PY) benchmarks/bench_daemon.py
+	$(PY) benchmarks/bench_quad.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -169,12 +169,69 @@ ROUND_TRIP_MISSIONS = {
 @pytest.mark.parametrize("path", SHIPPED_YAML)
 def test_yaml_writer_round_trips_every_shipped_mission(path):
     m = load_mission(ROOT / path)
-    if m.is_quadrotor:
-        with pytest.raises(MissionError, match="quadrotor mission as YAML is not supported yet"):
-            dump_yaml(m)
-        return
     again = parse_mission(dump_yaml(m), "again.yaml")
     assert stripped(again) == stripped(m)
+
+
+QUAD_EVERY_FIELD = """\
+vehicle: quadrotor
+airframe: thesis-4.1
+frame: global
+home: {lat_deg: 31.3, lon_deg: 121.4, alt_m: 4.5}
+speed_mps: 0.7
+takeoff: {altitude_m: 1.5}
+guidance: {lookahead_m: 1.5, acceptance_radius_m: 0.4, vertical_speed_mps: 0.3, max_speed_mps: 2,
+           land_target_m: 0.2, landed_altitude_m: 0.05, landed_s: 2}
+control: {law: quad-lpv, lpv: {mass_kg: 1.55, effectiveness: 0.85}}
+waypoints:
+  - [31.30001, 121.40001, 2.5]
+  - {lat_deg: 31.30002, lon_deg: 121.40001, up_m: 0.1, acceptance_radius_m: 0.3, speed_mps: 0.4, loiter_s: 2.5}
+return_to_launch: true
+sim:
+  start: {north_m: 1, east_m: -2, up_m: 0.5, heading_deg: 30}
+  duration_s: 80
+  seed: 3
+  dt_s: 0.005
+  faults:
+    - {motor: rear, kind: loe, value: 0.3, start_s: 20, end_s: 40}
+    - {motor: left, kind: outage, start_s: 50}
+    - {motor: front, kind: stuck, start_s: 60}
+    - {motor: right, kind: bias, value: -0.5, start_s: 1.5}
+  battery: {start_v: 12.4, end_v: 11.8, start_s: 5, end_s: 70}
+  payload: [{t_s: 10, mass_kg: 1.6}, {t_s: 30, mass_kg: 1.45}]
+  disturbances:
+    - {axis: north, force_n: 1, start_s: 40, end_s: 50}
+    - {axis: east, force_n: 0.5, start_s: 0}
+    - {axis: up, force_n: -1, start_s: 40, end_s: 50}
+  noise: {variance: 0.0002, sample_s: 0.02, seed: 7}
+"""
+
+
+def test_yaml_writer_round_trips_every_quadrotor_field():
+    m = parse_mission(QUAD_EVERY_FIELD, "q.yaml")
+    # the file sets every field away from its default, so an unwritten one cannot pass unseen
+    assert m.quad_schedule == (1.55, 0.85) and m.return_to_launch and m.takeoff_alt_m == 1.5
+    assert [f.spec.kind for f in m.sim.faults] == ["loe", "outage", "stuck", "bias"]
+    assert [d.force_n for d in m.sim.disturbances] == [(1.0, 0.0, 0.0), (0.0, -0.5, 0.0), (0.0, 0.0, -1.0)]
+    text = dump_yaml(m, comment="every field")
+    assert text.startswith("# every field\nvehicle: quadrotor\n")
+    assert stripped(parse_mission(text, "again.yaml")) == stripped(m)
+
+
+def test_yaml_writer_refuses_a_force_on_two_axes():
+    from uvpilot.models.quadrotor import ForceDisturbance
+
+    m = parse_mission(QUAD_EVERY_FIELD, "q.yaml")
+    two = replace(m, sim=replace(m.sim, disturbances=(ForceDisturbance(0.0, 1.0, (1.0, 1.0, 0.0)),)))
+    with pytest.raises(ValueError, match="one axis"):
+        dump_yaml(two)
+
+
+@pytest.mark.parametrize("fmt", ["plan", "wpl"])
+def test_a_quadrotor_mission_is_not_exported_to_plan_or_wpl(fmt):
+    m = load_mission(ROOT / "missions/quad-example.yaml")
+    with pytest.raises(MissionError, match="quadrotor mission is kept as YAML"):
+        dump_mission(m, fmt)
 
 
 @pytest.mark.parametrize("fmt", ["plan", "wpl"])

@@ -313,7 +313,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_demo)
 
     s = sub.add_parser("thesis-report", help="run the thesis scenarios; print the thesis's numbers beside ours")
-    s.add_argument("--section", choices=("3.2", "4.3", "4.4"))
+    from uvpilot.thesis_report import SECTIONS  # light: the scenario modules load only when a section runs
+
+    s.add_argument("--section", choices=tuple(SECTIONS))
     s.add_argument("--json", action="store_true", help="one JSON object per row")
     s.set_defaults(func=_cmd_thesis_report)
 

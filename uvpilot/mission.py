@@ -56,7 +56,9 @@ carries altitude::
     speed_mps: 0.8                # required, > 0: leg speed
     takeoff: {altitude_m: 2}      # optional: climb vertically where the vehicle is, then the route
     guidance: {lookahead_m: 2, acceptance_radius_m: 0.5, vertical_speed_mps: 0.5}
-    control: {law: quad-baseline}
+    control: {law: quad-baseline} # quad-baseline | quad-fuzzy | quad-normal | quad-aftc | quad-lpv | quad-lqr
+                                  # quad-lpv also takes lpv: {mass_kg: 1.6, effectiveness: 0.8}: the
+                                  # scheduling delta, known and constant (default: airframe mass, 1.0)
     waypoints:                    # up_m >= 0 above home; loiter_s: hover there once within the radius
       - [10, 0, 2]
       - {north_m: 10, east_m: 10, up_m: 2, loiter_s: 3, acceptance_radius_m: 0.4, speed_mps: 0.5}
@@ -114,7 +116,8 @@ from uvpilot.models.signals import to_f32
 from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveParams
 from uvpilot.param_sections import (
-    CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance, read_vehicle,
+    CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance, read_quad_schedule,
+    read_vehicle,
 )
 from uvpilot.yaml_source import MISSING, Item, Section, YamlMap, YamlSeq, describe, load_yaml
 
@@ -326,6 +329,7 @@ class Mission:
     reference: QuadReferenceParams | None = None
     quad_law: str = ""
     land: bool = False
+    quad_schedule: tuple[float, float] | None = None  # control.lpv (mass_kg, effectiveness) of quad-lpv
 
     @property
     def is_quadrotor(self) -> bool:
@@ -789,7 +793,8 @@ def _parse_quad_mission(root: Section, source: str, base_dir: Path | None) -> Mi
     home = _read_home(root, frame)
     speed = root.number("speed_mps", gt=0, wire=_wire_f32)
     reference = read_quad_guidance(root)
-    law = read_quad_control(root)
+    law = read_quad_control(root, allow_schedule=True)
+    schedule = read_quad_schedule(root)
     to = root.section("takeoff", ("altitude_m",))
     takeoff = None if to is None else to.number("altitude_m", gt=0, wire=_wire_f32)
     it = root.item("waypoints")
@@ -807,7 +812,7 @@ def _parse_quad_mission(root: Section, source: str, base_dir: Path | None) -> Mi
     return Mission(source=source, vehicle="quadrotor", vessel=airframe, frame=frame, home=home, speed_mps=speed,
                    guidance=GuidanceParams(), control=ControlParams(), waypoints=waypoints, sim=sim,
                    return_to_launch=rtl, airframe=airframe, takeoff_alt_m=takeoff, reference=reference,
-                   quad_law=law, land=land)
+                   quad_law=law, land=land, quad_schedule=schedule)
 
 
 # ---------------------------------------------------------------- entry points

@@ -25,7 +25,15 @@ A quadrotor (``vehicle: quadrotor``) has its own two sections::
 
     guidance: {lookahead_m: 2, acceptance_radius_m: 0.5, vertical_speed_mps: 0.5, max_speed_mps: 3,
                land_target_m: 0.1, landed_altitude_m: 0.03, landed_s: 1}
-    control: {law: quad-baseline}   # a name of uvpilot.control.quad_tracking.QUAD_CONTROLLERS
+    control: {law: quad-baseline}   # a name of uvpilot.control.quad_tracking.QUAD_CONTROLLERS:
+                                    #   quad-baseline | quad-fuzzy | quad-normal | quad-aftc | quad-lpv | quad-lqr
+    control: {law: quad-lpv, lpv: {mass_kg: 1.6, effectiveness: 0.8}}   # a mission's scheduled law
+
+``control.lpv`` is delta = (total mass, thrust effectiveness) that ``quad-lpv`` is
+scheduled on, known as 4.4.5 assumes and constant for the flight (absent: the
+airframe's mass and 1.0, a full battery). A mission takes it
+(``read_quad_control(..., allow_schedule=True)``); a service config reads ``law`` only,
+so the daemon schedules ``quad-lpv`` at the airframe's own delta.
 
 (:class:`uvpilot.guidance.quad_reference.QuadReferenceParams`: the carrot's most lead,
 the default acceptance radius, the take-off and landing speed, the highest commanded
@@ -42,14 +50,15 @@ from uvpilot.control.params import (
 from uvpilot.guidance.params import (
     LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
 )
-from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS
+from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, SCHEDULED_QUAD_LAWS
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.yaml_source import Item, Section, YamlMap, describe, is_number
 
 __all__ = [
     "VEHICLE_KINDS", "GUIDANCE_KEYS", "CONTROL_KEYS",
     "read_vehicle", "read_guidance", "read_control", "read_lookahead", "read_switching",
-    "QUAD_GUIDANCE_KEYS", "read_quad_guidance", "read_quad_control",
+    "QUAD_GUIDANCE_KEYS", "QUAD_CONTROL_KEYS", "QUAD_SCHEDULE_KEYS", "read_quad_guidance", "read_quad_control",
+    "read_quad_schedule",
 ]
 
 #: vehicles a file may name
@@ -190,6 +199,8 @@ def read_control(parent: Section, key: str = "control") -> ControlParams:
 
 QUAD_GUIDANCE_KEYS = ("lookahead_m", "acceptance_radius_m", "vertical_speed_mps", "max_speed_mps",
                       "land_target_m", "landed_altitude_m", "landed_s")
+QUAD_CONTROL_KEYS = ("law", "lpv")
+QUAD_SCHEDULE_KEYS = ("mass_kg", "effectiveness")
 
 
 def read_quad_guidance(parent: Section, key: str = "guidance") -> QuadReferenceParams:
@@ -201,9 +212,31 @@ def read_quad_guidance(parent: Section, key: str = "guidance") -> QuadReferenceP
     return sec.build(QuadReferenceParams, **{k: sec.number(k, getattr(d, k), gt=0) for k in QUAD_GUIDANCE_KEYS})
 
 
-def read_quad_control(parent: Section, key: str = "control") -> str:
-    """A quadrotor's ``parent[key]``: the inner controller's name (default quad-baseline)."""
-    sec = parent.section(key, ("law",))
+def read_quad_control(parent: Section, key: str = "control", *, allow_schedule: bool = False) -> str:
+    """A quadrotor's ``parent[key]``: the inner controller's name (default quad-baseline).
+
+    ``allow_schedule``: the section may also hold ``lpv`` (read by :func:`read_quad_schedule`).
+    """
+    sec = parent.section(key, QUAD_CONTROL_KEYS if allow_schedule else ("law",))
     if sec is None:
         return DEFAULT_QUAD_LAW
     return sec.choice("law", QUAD_CONTROL_LAWS, DEFAULT_QUAD_LAW)
+
+
+def read_quad_schedule(parent: Section, key: str = "control") -> tuple[float, float] | None:
+    """``parent[key].lpv`` as delta = (mass_kg, effectiveness), or None when absent.
+
+    Both keys are required (a known payload and battery, as 4.4.5 assumes); mass > 0,
+    effectiveness in (0, 1]. Only a scheduled law (``quad-lpv``) takes it.
+    """
+    sec = parent.section(key, QUAD_CONTROL_KEYS)
+    if sec is None:
+        return None
+    lpv = sec.section("lpv", QUAD_SCHEDULE_KEYS)
+    if lpv is None:
+        return None
+    law = sec.choice("law", QUAD_CONTROL_LAWS, DEFAULT_QUAD_LAW)
+    if law not in SCHEDULED_QUAD_LAWS:
+        sec.fail_key("lpv", f"lpv holds the scheduling parameters of {', '.join(SCHEDULED_QUAD_LAWS)}; "
+                            f"law {law} is not scheduled")
+    return (lpv.number("mass_kg", gt=0), lpv.number("effectiveness", gt=0, le=1))

@@ -35,12 +35,19 @@ __all__ = ["QuadGncParams", "QuadGncOutput", "QuadGncPipeline"]
 
 @dataclass(frozen=True)
 class QuadGncParams:
-    """The airframe, the inner controller's name, the outer loop, and where LMI results are cached."""
+    """The airframe, the inner controller's name, the outer loop, and where LMI results are cached.
+
+    ``schedule`` is delta = (mass_kg, effectiveness) of a scheduled law (``quad-lpv``),
+    known as 4.4.5 assumes: ``control.lpv`` of the mission or config; None: the
+    airframe's mass and a full battery. The inner controller gets the state built from
+    the NavState, which is the measurement (noisy when the world has noise).
+    """
 
     airframe: QuadrotorParams
     law: str = DEFAULT_QUAD_LAW
     reference: QuadReferenceParams = field(default_factory=QuadReferenceParams)
     cache_dir: str | Path | None = None
+    schedule: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -74,7 +81,7 @@ class QuadGncPipeline:
     def __init__(self, params: QuadGncParams) -> None:
         self.params = params
         self.reference = QuadReference(params.reference)
-        self.controller = make_quad_controller(params.law, params.airframe, params.cache_dir)
+        self.controller = make_quad_controller(params.law, params.airframe, params.cache_dir, params.schedule)
         self._route: QuadRoute | None = None
         self._engaged = False  # the inner controller has been reset at the vehicle's state
         self._reengage = False

@@ -360,7 +360,17 @@ def export_items(mission: Mission) -> list[ExportItem]:
     change, the waypoints), with global waypoints in MAV_FRAME_GLOBAL_RELATIVE_ALT
     (float degrees, z = 0 at home level) and local ones in MAV_FRAME_LOCAL_NED
     (float metres). A waypoint's yaw is NaN (unchanged).
+
+    A quadrotor mission is refused (MissionError): the files are written as a surface
+    boat's (vehicleType 11) and read back as USV missions, whose items have no take-off,
+    landing or altitude, so the file would not mean the mission; its YAML is the file
+    to keep (``uvpilot mission upload`` sends the take-off, altitudes and landing).
     """
+    if getattr(mission, "is_quadrotor", False):
+        raise MissionError("a quadrotor mission is kept as YAML: .plan and WPL files are written and read as a "
+                           "USV's (surface boat, no take-off, landing or altitude), so this one would not read "
+                           "back; `uvpilot mission upload` sends it over MAVLink as it is", file=mission.source,
+                           field="vehicle")
     out: list[ExportItem] = []
     for it in mission_to_items(mission):
         if it.command in (CMD_CHANGE_SPEED, CMD_RTL):

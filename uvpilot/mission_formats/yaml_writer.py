@@ -5,7 +5,10 @@ full, not only what differs from the defaults), so the file says exactly what
 flies and does not change meaning when a default changes. Floats are written
 with ``repr`` (the shortest digits that read back to the same double); angles
 held in radians are written in degrees chosen so that ``math.radians`` of the
-written value gives back the same radians. Equal means equal except
+written value gives back the same radians. A quadrotor mission (``vehicle:
+quadrotor``) is written with its airframe, take-off, waypoints with ``up_m``,
+hover times, landing or return to launch, outer-loop (``guidance``) settings, control
+law (with ``control.lpv`` when scheduled) and its quadrotor ``sim`` world. Equal means equal except
 ``Mission.source`` and each ``Waypoint.line``, which say where the values were
 read from.
 """
@@ -19,10 +22,13 @@ from pathlib import Path
 from uvpilot.control.params import ControlParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.errors import MissionError
-from uvpilot.mission import Mission, SimSpec, Waypoint
+from uvpilot.guidance.quad_reference import QuadReferenceParams
+from uvpilot.mission import QUAD_DISTURBANCE_AXES, Mission, MotorFault, QuadSimSpec, SimSpec, Waypoint
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.disturbance import DisturbanceSpec
 from uvpilot.models.faults import FaultSpec
+from uvpilot.models.quadrotor import ForceDisturbance
+from uvpilot.param_sections import QUAD_GUIDANCE_KEYS
 
 __all__ = ["dump_yaml", "write_yaml"]
 
@@ -164,12 +170,114 @@ def _sim(s: SimSpec) -> list[str]:
     return out
 
 
+# ---------------------------------------------------------------- quadrotor
+
+def _quad_guidance(r: QuadReferenceParams) -> str:
+    return "guidance: " + _flow([(k, _num(getattr(r, k))) for k in QUAD_GUIDANCE_KEYS])
+
+
+def _quad_control(law: str, schedule: tuple[float, float] | None) -> str:
+    pairs = [("law", law)]
+    if schedule is not None:
+        pairs.append(("lpv", _flow([("mass_kg", _num(schedule[0])), ("effectiveness", _num(schedule[1]))])))
+    return "control: " + _flow(pairs)
+
+
+def _quad_waypoint(wp: Waypoint, frame: str) -> str:
+    ka, kb = _WAYPOINT_KEYS[frame]
+    up = _num(wp.up_m if wp.up_m is not None else 0.0)
+    if wp.acceptance_radius_m is None and wp.speed_mps is None and not wp.loiter_s:
+        return f"  - [{_num(wp.a)}, {_num(wp.b)}, {up}]"
+    pairs = [(ka, _num(wp.a)), (kb, _num(wp.b)), ("up_m", up)]
+    if wp.acceptance_radius_m is not None:
+        pairs.append(("acceptance_radius_m", _num(wp.acceptance_radius_m)))
+    if wp.speed_mps is not None:
+        pairs.append(("speed_mps", _num(wp.speed_mps)))
+    if wp.loiter_s:
+        pairs.append(("loiter_s", _num(wp.loiter_s)))
+    return "  - " + _flow(pairs)
+
+
+def _motor_fault(f: MotorFault) -> str:
+    pairs = [("motor", f.motor), ("kind", f.spec.kind)]
+    if f.spec.value is not None:
+        pairs.append(("value", _num(f.spec.value)))
+    pairs += [("start_s", _num(f.spec.start_s)), ("end_s", _num(f.spec.end_s))]
+    return "    - " + _flow(pairs)
+
+
+def _force(d: ForceDisturbance) -> str:
+    """One ``{axis, force_n, ...}`` item; the model's vector is (north, west, up), east = -west."""
+    x, y, z = (float(v) for v in d.force_n)
+    nonzero = [i for i, v in enumerate((x, y, z)) if v != 0.0]
+    if len(nonzero) > 1:
+        raise ValueError(f"a force disturbance acts on one axis in a mission; got {d.force_n!r}")
+    axis = "north" if not nonzero else QUAD_DISTURBANCE_AXES[nonzero[0]]
+    force = {"north": x, "east": -y, "up": z}[axis]
+    return "    - " + _flow([("axis", axis), ("force_n", _num(force)), ("start_s", _num(d.start_s)),
+                             ("end_s", _num(d.end_s))])
+
+
+def _quad_sim(s: QuadSimSpec) -> list[str]:
+    st = s.start
+    out = [
+        "sim:",
+        "  start: " + _flow([("north_m", _num(st.north_m)), ("east_m", _num(st.east_m)), ("up_m", _num(st.up_m)),
+                             ("heading_deg", _deg(st.heading_rad))]),
+        f"  duration_s: {_num(s.duration_s)}", f"  seed: {int(s.seed)}", f"  dt_s: {_num(s.dt_s)}",
+    ]
+    if s.faults:
+        out.append("  faults:")
+        out += [_motor_fault(f) for f in s.faults]
+    if s.battery is not None:
+        b = s.battery
+        out.append("  battery: " + _flow([("start_v", _num(b.start_v)), ("end_v", _num(b.end_v)),
+                                          ("start_s", _num(b.start_s)), ("end_s", _num(b.end_s))]))
+    if s.payload:
+        out.append("  payload:")
+        out += ["    - " + _flow([("t_s", _num(p.t_s)), ("mass_kg", _num(p.mass_kg))]) for p in s.payload]
+    if s.disturbances:
+        out.append("  disturbances:")
+        out += [_force(d) for d in s.disturbances]
+    if s.noise is not None:
+        n = s.noise
+        pairs = [("variance", _num(n.variance)), ("sample_s", _num(n.sample_s))]
+        if n.seed is not None:
+            pairs.append(("seed", str(int(n.seed))))
+        out.append("  noise: " + _flow(pairs))
+    return out
+
+
+def _dump_quad(mission: Mission) -> list[str]:
+    h = mission.home
+    reference = mission.reference if mission.reference is not None else QuadReferenceParams()
+    out = [
+        "vehicle: quadrotor",
+        f"airframe: {_str(mission.airframe)}",
+        f"frame: {mission.frame}",
+        "home: " + _flow([("lat_deg", _num(h.lat_deg)), ("lon_deg", _num(h.lon_deg)), ("alt_m", _num(h.alt_m))]),
+        f"speed_mps: {_num(mission.speed_mps)}",
+        *([f"takeoff: {{altitude_m: {_num(mission.takeoff_alt_m)}}}"] if mission.takeoff_alt_m is not None else []),
+        _quad_guidance(reference),
+        _quad_control(mission.quad_law, mission.quad_schedule),
+        f"waypoints:                    # {', '.join(_WAYPOINT_KEYS[mission.frame])}, up_m",
+        *(_quad_waypoint(wp, mission.frame) for wp in mission.waypoints),
+        *(["return_to_launch: true"] if mission.return_to_launch else []),
+        *(["land: true"] if mission.land else []),
+    ]
+    if mission.sim is not None:
+        if not isinstance(mission.sim, QuadSimSpec):
+            raise MissionError("a quadrotor mission's sim must be a quadrotor world", file=mission.source,
+                               field="sim")
+        out += _quad_sim(mission.sim)
+    return out
+
+
 def dump_yaml(mission: Mission, *, comment: str | None = None) -> str:
     """The mission YAML of ``mission``; ``comment`` (may be several lines) goes on top as ``#`` lines."""
-    if mission.is_quadrotor:
-        raise MissionError("writing a quadrotor mission as YAML is not supported yet (its altitude, take-off, "
-                           "landing and motor-fault fields have no writer)", file=mission.source, field="vehicle")
     out = [f"# {line}".rstrip() for line in comment.splitlines()] if comment else []
+    if mission.is_quadrotor:
+        return "\n".join(out + _dump_quad(mission)) + "\n"
     h = mission.home
     out += [
         f"vehicle: {mission.vehicle}",

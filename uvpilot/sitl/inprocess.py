@@ -109,7 +109,8 @@ def run_quad_mission(mission: Mission, *, seed: int | None = None, law: str | No
     airframe = load_airframe(mission.airframe)
     vehicle = SimulatedQuadrotor(airframe, sim)
     assert mission.reference is not None
-    gnc = QuadGncPipeline(QuadGncParams(airframe, law or mission.quad_law, mission.reference, cache_dir))
+    gnc = QuadGncPipeline(QuadGncParams(airframe, law or mission.quad_law, mission.reference, cache_dir,
+                                        mission.quad_schedule))
     route = mission.quad_route()
     n_steps = int(math.floor(sim.duration_s * 1000.0 / vehicle.dt_ms + 1e-9))
     trace = Trace(n_steps + 1, QUAD_TRACE_COLUMNS)
