@@ -214,3 +214,18 @@ def test_quadrotor_service_config_errors(old, new, line, field, text):
     with pytest.raises(ConfigError) as exc:
         parse_config(base.replace(old, new), "c.yaml")
     assert str(exc.value).startswith(f"c.yaml:{line}: {field}:") and text in str(exc.value)
+
+
+def test_quadrotor_service_config_takes_the_4_4_5_schedule_and_the_shared_sections():
+    """control.lpv reaches the daemon's pipeline; failsafe and mode encoding are read as for a boat."""
+    from uvpilot.config import parse_config
+    from uvpilot.service.failsafe import Action, Cause
+
+    text = ("vehicle: quadrotor\nairframe: thesis-4.1\n"
+            'autopilot: {url: "udpin:127.0.0.1:14550"}\ngcs: {url: "udpin:127.0.0.1:14560", mode_encoding: px4}\n'
+            "speed_mps: 0.8\ncontrol: {law: quad-lpv, lpv: {mass_kg: 1.6, effectiveness: 0.8}}\n"
+            "failsafe: {gcs_timeout_s: 2, actions: {gcs_lost: hold}}\n")
+    cfg = parse_config(text, "c.yaml")
+    assert cfg.quad_law == "quad-lpv" and cfg.quad_schedule == (1.6, 0.8)
+    assert cfg.rate_hz == 100.0 and cfg.mode_encoding == "px4"  # a quadrotor's default GNC rate
+    assert cfg.failsafe.gcs_timeout_s == 2.0 and cfg.failsafe.actions[Cause.GCS_LOST] == Action.HOLD

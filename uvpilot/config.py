@@ -99,6 +99,7 @@ import math
 import os
 import re
 from dataclasses import dataclass, replace
+from typing import Any
 from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -114,7 +115,8 @@ from uvpilot.models.lpv_usv import LpvUsvParams, load_lpv_params
 from uvpilot.models.vessel import ActuatorParams, PropulsionParams, SteeringParams, VesselParams
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.quadrotor import load_airframe
-from uvpilot.param_sections import read_control, read_guidance, read_quad_control, read_quad_guidance, read_vehicle
+from uvpilot.param_sections import (read_control, read_guidance, read_quad_control, read_quad_guidance,
+                                    read_quad_schedule, read_vehicle)
 from uvpilot.service.failsafe import Action, Cause, FailsafeParams
 from uvpilot.yaml_source import Item, Section, load_yaml
 
@@ -419,6 +421,7 @@ class ServiceConfig:
     airframe: str = ""
     reference: QuadReferenceParams | None = None
     quad_law: str = ""
+    quad_schedule: tuple[float, float] | None = None  # control.lpv: (mass_kg, effectiveness) for quad-lpv
 
     def with_overrides(
         self,
@@ -572,6 +575,35 @@ def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig) -> tup
     return sec.build(FailsafeParams, actions=actions, **kw), items
 
 
+def _read_service(root: Section, base: Path | None, default_rate_hz: float) -> dict[str, Any]:
+    """The sections every vehicle's configuration shares: ids, links, loop, logs, failsafes."""
+    here = base if base is not None else Path.cwd()
+    autopilot = _read_link(root, "autopilot", here,
+                           tuple(k for k in _AUTOPILOT_KEYS if k not in ("url", "heartbeat_timeout_s")))
+    adapter = _read_autopilot(root)
+    gcs = _read_link(root, "gcs", here, ("mode_encoding",))
+    gcs_sec = root.section("gcs", ("url", "heartbeat_timeout_s", "signing_key_file", "mode_encoding"),
+                           required=True)
+    assert gcs_sec is not None
+    mode_encoding = gcs_sec.choice("mode_encoding", MODE_ENCODINGS, MODE_ENCODINGS[0])
+    loop = root.section("loop", ("rate_hz", "lockstep"))
+    rate_hz = default_rate_hz if loop is None else loop.number("rate_hz", default_rate_hz, ge=1, le=1000)
+    lockstep = False if loop is None else loop.boolean("lockstep", False)
+    if loop is not None and lockstep and adapter.kind != "sitl":
+        loop.fail_key("lockstep", f"lockstep needs autopilot.kind sitl; {adapter.kind} runs on its own clock")
+    if adapter.kind == "px4" and rate_hz <= 2.0:
+        where = loop if loop is not None else root
+        where.fail_key("rate_hz", "PX4 leaves OFFBOARD unless setpoints stream above 2 Hz; use rate_hz > 2")
+    failsafe, fence_items = _read_failsafe(root, autopilot, gcs)
+    return dict(
+        system_id=root.integer("system_id", 1, ge=1, le=255),
+        component_id=root.integer("component_id", 1, ge=1, le=255),
+        autopilot=autopilot, gcs=gcs, rate_hz=rate_hz, lockstep=lockstep,
+        log_dir=_read_dir(root, "log"), state_dir=_read_dir(root, "state"),
+        failsafe=failsafe, fence_items=fence_items, mode_encoding=mode_encoding, adapter=adapter,
+    )
+
+
 def parse_config(text: str, source: str) -> ServiceConfig:
     """Parse a service configuration from text (``source`` names it in errors)."""
     root = Section.root(load_yaml(text, source, error=ConfigError), source=source,
@@ -589,47 +621,11 @@ def parse_config(text: str, source: str) -> ServiceConfig:
         root.fail_key("vessel", str(exc))
     _parse_vessel(vessel_path.read_text(encoding="utf-8"), str(vessel_path))
     vessel = vessel_name if not _looks_like_path(vessel_name) else str(vessel_path)
-    system_id = root.integer("system_id", 1, ge=1, le=255)
-    component_id = root.integer("component_id", 1, ge=1, le=255)
-    autopilot = _read_link(root, "autopilot", base if base is not None else Path.cwd(),
-                           tuple(k for k in _AUTOPILOT_KEYS if k not in ("url", "heartbeat_timeout_s")))
-    adapter = _read_autopilot(root)
-    gcs = _read_link(root, "gcs", base if base is not None else Path.cwd(), ("mode_encoding",))
-    gcs_sec = root.section("gcs", ("url", "heartbeat_timeout_s", "signing_key_file", "mode_encoding"),
-                           required=True)
-    assert gcs_sec is not None
-    mode_encoding = gcs_sec.choice("mode_encoding", MODE_ENCODINGS, MODE_ENCODINGS[0])
-    loop = root.section("loop", ("rate_hz", "lockstep"))
-    rate_hz = 50.0 if loop is None else loop.number("rate_hz", 50.0, ge=1, le=1000)
-    lockstep = False if loop is None else loop.boolean("lockstep", False)
-    if loop is not None and lockstep and adapter.kind != "sitl":
-        loop.fail_key("lockstep", f"lockstep needs autopilot.kind sitl; {adapter.kind} runs on its own clock")
-    if adapter.kind == "px4" and rate_hz <= 2.0:
-        where = loop if loop is not None else root
-        where.fail_key("rate_hz", "PX4 leaves OFFBOARD unless setpoints stream above 2 Hz; use rate_hz > 2")
+    common = _read_service(root, base, 50.0)
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
-    failsafe, fence_items = _read_failsafe(root, autopilot, gcs)
-    return ServiceConfig(
-        source=source,
-        vehicle=vehicle,
-        vessel=vessel,
-        system_id=system_id,
-        component_id=component_id,
-        autopilot=autopilot,
-        gcs=gcs,
-        rate_hz=rate_hz,
-        lockstep=lockstep,
-        guidance=read_guidance(root, path_kind),
-        control=read_control(root),
-        default_speed_mps=speed,
-        log_dir=_read_dir(root, "log"),
-        state_dir=_read_dir(root, "state"),
-        failsafe=failsafe,
-        fence_items=fence_items,
-        mode_encoding=mode_encoding,
-        adapter=adapter,
-    )
+    return ServiceConfig(source=source, vehicle=vehicle, vessel=vessel, guidance=read_guidance(root, path_kind),
+                         control=read_control(root), default_speed_mps=speed, **common)
 
 
 def _parse_quad_config(root: Section, source: str, base: Path | None) -> ServiceConfig:
@@ -647,19 +643,14 @@ def _parse_quad_config(root: Section, source: str, base: Path | None) -> Service
         if "not found" in str(exc):
             root.fail_key("airframe", str(exc))
         raise
-    loop = root.section("loop", ("rate_hz", "lockstep"))
+    common = _read_service(root, base, 100.0)
     return ServiceConfig(
         source=source, vehicle="quadrotor", vessel="",
-        system_id=root.integer("system_id", 1, ge=1, le=255),
-        component_id=root.integer("component_id", 1, ge=1, le=255),
-        autopilot=_read_link(root, "autopilot", base if base is not None else Path.cwd()),
-        gcs=_read_link(root, "gcs", base if base is not None else Path.cwd()),
-        rate_hz=100.0 if loop is None else loop.number("rate_hz", 100.0, ge=1, le=1000),
-        lockstep=False if loop is None else loop.boolean("lockstep", False),
         guidance=GuidanceParams(), control=ControlParams(),
         default_speed_mps=root.number("speed_mps", gt=0),
-        log_dir=_read_dir(root, "log"), state_dir=_read_dir(root, "state"),
-        airframe=name, reference=read_quad_guidance(root), quad_law=read_quad_control(root),
+        airframe=name, reference=read_quad_guidance(root),
+        quad_law=read_quad_control(root, allow_schedule=True), quad_schedule=read_quad_schedule(root),
+        **common,
     )
 
 

@@ -141,7 +141,8 @@ class Daemon:
         """The boat's pipeline, or a quadrotor's for an airframe (``vehicle: quadrotor``)."""
         if isinstance(vehicle, QuadrotorParams):
             assert config.reference is not None
-            return QuadGncPipeline(QuadGncParams(vehicle, config.quad_law, config.reference))
+            return QuadGncPipeline(QuadGncParams(vehicle, config.quad_law, config.reference,
+                                                 schedule=config.quad_schedule))
         return GncPipeline(GncParams(vessel=vehicle, guidance=config.guidance, control=config.control))
 
     # ------------------------------------------------------------ lifecycle
