@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import signal
 import subprocess
 import sys
 from pathlib import Path
+from types import ModuleType
 from typing import Iterator
 
 import pytest
@@ -14,6 +16,17 @@ import pytest
 from uvpilot.service.demo import free_udp_ports, stop_process
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_bench_daemon() -> ModuleType:
+    """benchmarks/bench_daemon.py as the module ``bench_daemon`` (loaded once; it is not a package)."""
+    if "bench_daemon" not in sys.modules:
+        spec = importlib.util.spec_from_file_location(
+            "bench_daemon", ROOT / "benchmarks/bench_daemon.py")
+        assert spec is not None and spec.loader is not None
+        sys.modules["bench_daemon"] = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(sys.modules["bench_daemon"])
+    return sys.modules["bench_daemon"]
 
 
 def config_text(*, ap_port: int, gcs_port: int, log_dir: Path, lockstep: bool, path: str = "straight",

@@ -118,6 +118,15 @@ async def _fly(stack: PeerStack, tmp: Path, wall_timeout_s: float, watch: bool =
         ep.close()
 
 
+async def _flight(stacks: list[PeerStack], tmp: Path, wall_timeout_s: float, kind: str, setpoint: str, peer: str,
+                  peer_args: tuple[str, ...] = ()) -> tuple[PeerStack, MissionProgress, dict[str, Any]]:
+    """Start the daemon and ``peer``, fly the mission for at most ``wall_timeout_s``, stop both."""
+    s = PeerStack(tmp, kind, setpoint, peer, peer_args)
+    stacks.append(s)
+    progress = await _fly(s, tmp, wall_timeout_s)
+    return s, progress, s.stop()
+
+
 def _setpoint_stats(report: dict[str, Any], mtype: str) -> dict[str, Any]:
     assert mtype in report["setpoints"], report["counts"]
     return report["setpoints"][mtype]
@@ -135,10 +144,8 @@ def _assert_rate(stats: dict[str, Any]) -> None:
     ("attitude_yaw_rate", "SET_ATTITUDE_TARGET", {131}),
 ])
 async def test_rover_guided_mission_completes(stacks, tmp_path, setpoint, mtype, masks):
-    s = PeerStack(tmp_path, "ardupilot-rover", setpoint, "ardupilot_rover_peer.py")
-    stacks.append(s)
-    progress = await _fly(s, tmp_path, 60.0)
-    report = s.stop()
+    s, progress, report = await _flight(stacks, tmp_path, 60.0, "ardupilot-rover", setpoint,
+                                        "ardupilot_rover_peer.py")
     assert progress.completed, s.logs()
     assert report["violations"] == [], report["violations"]
     st = _setpoint_stats(report, mtype)
@@ -152,10 +159,8 @@ async def test_rover_guided_mission_completes(stacks, tmp_path, setpoint, mtype,
 
 
 async def test_rover_manual_rc_override_streams_within_rc_override_time(stacks, tmp_path):
-    s = PeerStack(tmp_path, "ardupilot-rover", "rc_override", "ardupilot_rover_peer.py")
-    stacks.append(s)
-    progress = await _fly(s, tmp_path, 40.0)
-    report = s.stop()
+    s, progress, report = await _flight(stacks, tmp_path, 40.0, "ardupilot-rover", "rc_override",
+                                        "ardupilot_rover_peer.py")
     assert progress.completed, s.logs()  # uvpilot's own controllers steer the peer's actuators to the end
     assert report["violations"] == [], report["violations"]
     st = _setpoint_stats(report, "RC_CHANNELS_OVERRIDE")
@@ -171,10 +176,8 @@ async def test_rover_manual_rc_override_streams_within_rc_override_time(stacks, 
 
 @pytest.mark.parametrize("setpoint, masks", [("velocity_yaw", {2503, 3527}), ("position", {2552, 3527})])
 async def test_copter_guided_targets_are_accepted_and_followed(stacks, tmp_path, setpoint, masks):
-    s = PeerStack(tmp_path, "ardupilot-copter", setpoint, "ardupilot_copter_peer.py")
-    stacks.append(s)
-    progress = await _fly(s, tmp_path, 60.0)
-    report = s.stop()
+    s, progress, report = await _flight(stacks, tmp_path, 60.0, "ardupilot-copter", setpoint,
+                                        "ardupilot_copter_peer.py")
     assert progress.completed, s.logs()
     assert report["violations"] == [], report["violations"]
     st = _setpoint_stats(report, "SET_POSITION_TARGET_LOCAL_NED")
@@ -187,10 +190,7 @@ async def test_copter_guided_targets_are_accepted_and_followed(stacks, tmp_path,
 
 @pytest.mark.parametrize("setpoint", ["velocity_yaw", "position"])
 async def test_px4_streams_before_offboard_and_completes(stacks, tmp_path, setpoint):
-    s = PeerStack(tmp_path, "px4", setpoint, "px4_peer.py")
-    stacks.append(s)
-    progress = await _fly(s, tmp_path, 60.0)
-    report = s.stop()
+    s, progress, report = await _flight(stacks, tmp_path, 60.0, "px4", setpoint, "px4_peer.py")
     assert progress.completed, s.logs()
     assert report["violations"] == [], report["violations"]
     assert report["offboard_refusals"] == 0
@@ -202,11 +202,8 @@ async def test_px4_streams_before_offboard_and_completes(stacks, tmp_path, setpo
 
 
 async def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(stacks, tmp_path):
-    s = PeerStack(tmp_path, "ardupilot-rover", "velocity_yaw", "ardupilot_rover_peer.py",
-                  ("--reboot-after", "2", "--reboot-silence", "3"))
-    stacks.append(s)
-    progress = await _fly(s, tmp_path, 12.0)
-    report = s.stop()
+    s, progress, report = await _flight(stacks, tmp_path, 12.0, "ardupilot-rover", "velocity_yaw",
+                                        "ardupilot_rover_peer.py", ("--reboot-after", "2", "--reboot-silence", "3"))
     assert not progress.completed
     assert any("autopilot rebooted, holding" in t for t in progress.statustext), progress.statustext
     assert report["reboots"] == 1
@@ -224,10 +221,8 @@ async def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(stacks, tmp_p
     ("ardupilot-rover", "ardupilot_rover_peer.py", "HOLD"),
 ])
 async def test_mode_taken_by_another_client_stops_the_setpoints(stacks, tmp_path, kind, peer, taken_to):
-    s = PeerStack(tmp_path, kind, "velocity_yaw", peer, ("--take-control-after", "2"))
-    stacks.append(s)
-    progress = await _fly(s, tmp_path, 8.0)
-    report = s.stop()
+    s, progress, report = await _flight(stacks, tmp_path, 8.0, kind, "velocity_yaw", peer,
+                                        ("--take-control-after", "2"))
     assert not progress.completed
     assert any(f"mode taken: {taken_to}, holding" in t for t in progress.statustext), progress.statustext
     taken = next(m["t"] for m in report["modes"] if m["by"] == "other client")

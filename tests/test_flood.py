@@ -8,22 +8,16 @@ steps counted are those inside the flood. Run with ``-s`` for the figures.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
 
+from conftest import load_bench_daemon
+
 pytestmark = [pytest.mark.slow, pytest.mark.asyncio, pytest.mark.timeout(150)]
-ROOT = Path(__file__).resolve().parents[1]
 
 # the flight runner and traffic sender live in the benchmark, which times the same flights
-if "bench_daemon" not in sys.modules:
-    _spec = importlib.util.spec_from_file_location("bench_daemon", ROOT / "benchmarks/bench_daemon.py")
-    assert _spec is not None and _spec.loader is not None
-    sys.modules["bench_daemon"] = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(sys.modules["bench_daemon"])
-bench = sys.modules["bench_daemon"]
+bench = load_bench_daemon()
 
 
 async def test_gnc_loop_keeps_its_rate_under_a_telemetry_flood(tmp_path: Path) -> None:

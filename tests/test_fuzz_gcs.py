@@ -8,23 +8,17 @@ end, downloads it again. Run with ``-s`` to see the report line.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
+from conftest import load_bench_daemon
+
 pytestmark = [pytest.mark.slow, pytest.mark.asyncio, pytest.mark.timeout(150)]
-ROOT = Path(__file__).resolve().parents[1]
 
 # the flight runner and traffic sender live in the benchmark, which times the same flights
-if "bench_daemon" not in sys.modules:
-    _spec = importlib.util.spec_from_file_location("bench_daemon", ROOT / "benchmarks/bench_daemon.py")
-    assert _spec is not None and _spec.loader is not None
-    sys.modules["bench_daemon"] = importlib.util.module_from_spec(_spec)
-    _spec.loader.exec_module(sys.modules["bench_daemon"])
-bench = sys.modules["bench_daemon"]
+bench = load_bench_daemon()
 
 #: COMMAND_LONGs addressed to the vehicle with values it must refuse (NaN, huge, unknown ids, bad intervals)
 _HOSTILE_COMMANDS = ("command_nonfinite", "command_huge", "request_unknown_message", "message_interval_bad")

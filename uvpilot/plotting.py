@@ -4,7 +4,7 @@ heading and steering, sideslip estimate. Uses matplotlib's Agg backend (no displ
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -14,6 +14,30 @@ if TYPE_CHECKING:
     from uvpilot.mission import Mission
 
 __all__ = ["plot_run", "plot_mission_run", "plot_quad_run", "sample_path"]
+
+
+def _plot_track(ax: Any, trace: Trace, title: str) -> None:
+    """The run's track on ``ax`` over what is drawn already, east right and north up at equal scale."""
+    ax.plot(trace.column("east_m"), trace.column("north_m"), "b", lw=1.2, label="track")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title)
+
+
+def _save_figure(fig: Any, out_png: str | Path, title: str) -> Path:
+    """Title, lay out and write ``fig`` to ``out_png`` (its folder made if missing), then close it."""
+    import matplotlib.pyplot as plt
+
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    out = Path(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
 
 
 def plot_run(trace: Trace, out_png: str | Path, *, path_ne: np.ndarray | None = None,
@@ -32,12 +56,7 @@ def plot_run(trace: Trace, out_png: str | Path, *, path_ne: np.ndarray | None = 
         ax.plot(path_ne[:, 1], path_ne[:, 0], "k--", lw=1, label="desired path")
     if waypoints_ne is not None:
         ax.plot(waypoints_ne[:, 1], waypoints_ne[:, 0], "ko", ms=4, label="waypoints")
-    ax.plot(trace.column("east_m"), trace.column("north_m"), "b", lw=1.2, label="track")
-    ax.set_xlabel("east [m]")
-    ax.set_ylabel("north [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(loc="best", fontsize=8)
-    ax.set_title("path following (cf. Fig. 3.5)")
+    _plot_track(ax, trace, "path following (cf. Fig. 3.5)")
 
     ax = axes[0, 1]
     ax.plot(t, trace.column("xtrack_m"), "b", lw=1)
@@ -71,14 +90,7 @@ def plot_run(trace: Trace, out_png: str | Path, *, path_ne: np.ndarray | None = 
     ax.legend(loc="best", fontsize=8)
     ax.set_title("sideslip estimate (cf. Fig. 3.8)")
 
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return _save_figure(fig, out_png, title)
 
 
 def sample_path(kind: str, waypoints_ne: np.ndarray, start_ne: tuple[float, float] | None,
@@ -110,12 +122,7 @@ def plot_quad_run(trace: Trace, out_png: str | Path, *, points_neu: np.ndarray |
     ax.plot(trace.column("east_ref_m"), trace.column("north_ref_m"), "k--", lw=1, label="reference (carrot)")
     if points_neu is not None:
         ax.plot(points_neu[:, 1], points_neu[:, 0], "ko", ms=4, label="points")
-    ax.plot(trace.column("east_m"), trace.column("north_m"), "b", lw=1.2, label="track")
-    ax.set_xlabel("east [m]")
-    ax.set_ylabel("north [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(loc="best", fontsize=8)
-    ax.set_title("track")
+    _plot_track(ax, trace, "track")
 
     ax = axes[0, 1]
     ax.plot(t, trace.column("up_m"), "b", lw=1.2, label="altitude")
@@ -142,14 +149,7 @@ def plot_quad_run(trace: Trace, out_png: str | Path, *, points_neu: np.ndarray |
     ax.legend(loc="best", fontsize=8)
     ax.set_title("motor PWM")
 
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    out = Path(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return _save_figure(fig, out_png, title)
 
 
 def plot_mission_run(trace: Trace, mission: Mission, out_png: str | Path) -> Path:

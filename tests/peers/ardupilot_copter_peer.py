@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from firmware import FirmwarePeer, Target, mav, parse_args  # noqa: E402
+from firmware import FirmwarePeer, Target, mav, parse_args, yaw_target  # noqa: E402
 
 GUIDED, LOITER = 4, 5
 
@@ -37,7 +37,6 @@ class CopterPeer(FirmwarePeer):
         self.start_down_m = -args.altitude
         super().__init__(args)
         self.timed_target_t: float | None = None
-        self.ignored = 0
         self.attitude_targets = 0
         self.rates_seen: list[list[float]] = []
 
@@ -45,14 +44,10 @@ class CopterPeer(FirmwarePeer):
         self.timed_target_t = None
 
     def on_setpoint(self, m: Any, t: float) -> None:
-        mtype = m.get_type()
-        if mtype not in ("SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET"):
-            self.violation("unsupported", f"{mtype} is not a Copter GUIDED input")
+        if not self.accepts(m, ("SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET"),
+                            "is not a Copter GUIDED input", GUIDED):
             return
-        if self.mode != GUIDED:
-            self.ignored += 1
-            return
-        if mtype == "SET_ATTITUDE_TARGET":
+        if m.get_type() == "SET_ATTITUDE_TARGET":
             self.attitude(m, t)
             return
         mask = m.type_mask
@@ -71,11 +66,7 @@ class CopterPeer(FirmwarePeer):
         if not (use_pos or use_vel or use_acc):
             self.violation("yaw_only", f"type_mask {mask}: yaw or yaw rate alone is refused")
             return
-        tgt = Target()
-        if not mask & 1024:
-            tgt.heading_rad = m.yaw
-        elif not mask & 2048:
-            tgt.yaw_rate_rad_s = m.yaw_rate
+        tgt = yaw_target(m)
         if use_pos:
             tgt.position_ne = (m.x, m.y) if m.coordinate_frame == 1 else (self.vehicle.n + m.x, self.vehicle.e + m.y)
             self.vehicle.d = m.z if m.coordinate_frame == 1 else self.vehicle.d

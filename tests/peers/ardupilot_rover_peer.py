@@ -40,7 +40,6 @@ class RoverPeer(FirmwarePeer):
         self.last_target_t: float | None = None
         self.rc: dict[int, int] = {}
         self.rc_t: float | None = None
-        self.ignored = 0
         self.timeouts = 0
         self.pwm_seen: dict[int, list[int]] = {}
 
@@ -52,11 +51,8 @@ class RoverPeer(FirmwarePeer):
         if mtype == "RC_CHANNELS_OVERRIDE":
             self.rc_override(m, t)
             return
-        if mtype not in ("SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET"):
-            self.violation("unsupported", f"{mtype} is not an ArduPilot Rover input")
-            return
-        if self.mode != GUIDED:
-            self.ignored += 1
+        if not self.accepts(m, ("SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET"),
+                            "is not an ArduPilot Rover input", GUIDED):
             return
         if mtype == "SET_ATTITUDE_TARGET":
             self.attitude(m, t)

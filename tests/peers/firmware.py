@@ -56,6 +56,16 @@ class Target:
     position_ne: tuple[float, float] | None = None
 
 
+def yaw_target(m: Any) -> Target:
+    """A Target with a LOCAL_NED setpoint's yaw (type_mask bit 1024 clear), else its yaw rate (bit 2048 clear)."""
+    tgt = Target()
+    if not m.type_mask & 1024:
+        tgt.heading_rad = m.yaw
+    elif not m.type_mask & 2048:
+        tgt.yaw_rate_rad_s = m.yaw_rate
+    return tgt
+
+
 class Vehicle:
     """A boat-like kinematic vehicle: first-order surge speed, heading P law with a rate limit.
 
@@ -138,6 +148,7 @@ class FirmwarePeer:
         self.modes: list[dict[str, Any]] = [{"t": 0.0, "mode": self.mode_name(self.mode), "by": "boot"}]
         self.mode_commands: list[dict[str, Any]] = []
         self.first_setpoint_t: float | None = None
+        self.ignored = 0  # setpoints that arrived outside the mode that takes them
         self.entered_control_t: float | None = None
         self.reboots = 0
         self.take_overs = 0
@@ -196,6 +207,16 @@ class FirmwarePeer:
 
     def on_setpoint(self, m: Any, t: float) -> None:
         """Check one setpoint against the firmware's rules and maybe set ``self.target``."""
+
+    def accepts(self, m: Any, inputs: tuple[str, ...], refusal: str, mode: int) -> bool:
+        """``m`` is one of ``inputs`` (else violation "unsupported") and came in ``mode`` (else counted ignored)."""
+        if m.get_type() not in inputs:
+            self.violation("unsupported", f"{m.get_type()} {refusal}")
+            return False
+        if self.mode != mode:
+            self.ignored += 1
+            return False
+        return True
 
     def supervise(self, t: float) -> None:
         """Timeouts (GUID_TIMEOUT, RC_OVERRIDE_TIME, COM_OF_LOSS_T)."""

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from firmware import FirmwarePeer, Target, mav, parse_args  # noqa: E402
+from firmware import FirmwarePeer, Target, mav, parse_args, yaw_target  # noqa: E402
 
 
 def custom(main: int, sub: int = 0) -> int:
@@ -102,11 +102,7 @@ class Px4Peer(FirmwarePeer):
         if not (use_pos or use_vel or use_acc):
             self.violation("empty", f"type_mask {mask}: no position, velocity or acceleration")
             return None
-        tgt = Target()
-        if not mask & 1024:
-            tgt.heading_rad = m.yaw
-        elif not mask & 2048:
-            tgt.yaw_rate_rad_s = m.yaw_rate
+        tgt = yaw_target(m)
         if use_pos:
             tgt.position_ne = (m.x, m.y)
         elif use_vel:

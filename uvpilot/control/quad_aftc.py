@@ -65,6 +65,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
+from uvpilot.control.quad_pwm import check_step_args, limit_pwm, start_pwm
 from uvpilot.control.synthesis import (
     ErrorFeedbackGain,
     TrackingGain,
@@ -308,28 +309,10 @@ class _QuadAftcBase:
         q = self._quad
         if state is not None and np.asarray(state, dtype=float).shape != (12,):
             raise ValueError(f"state must be (12,), got {np.shape(state)}")
-        self._pwm = (np.full(4, q.hover_pwm) if pwm is None
-                     else np.broadcast_to(np.asarray(pwm, dtype=float), (4,)).copy())
+        self._pwm = start_pwm(q.hover_pwm, pwm)
         self._xi = np.zeros(_L)
         self._dF = q.motor_gain_n * (self._pwm - q.hover_pwm)  # steady motors: F = K_m u
         self._diag: dict[str, object] = {}
-
-    def _check(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        x = np.asarray(state, dtype=float)
-        r = np.asarray(reference, dtype=float)
-        if x.shape != (12,) or r.shape != (4,):
-            raise ValueError(f"state must be (12,) and reference (4,), got {x.shape} and {r.shape}")
-        if not (math.isfinite(dt_s) and dt_s > 0):
-            raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
-        return x, r
-
-    def _limit(self, pwm_raw: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        q = self._quad
-        pwm = np.clip(pwm_raw, q.pwm_min, q.pwm_max)
-        saturated = pwm != pwm_raw
-        step_max = q.pwm_rate_limit_per_s * dt_s
-        limited = np.clip(pwm, self._pwm - step_max, self._pwm + step_max)
-        return limited, saturated, limited != pwm
 
     def _advance_motors(self, pwm: np.ndarray, dt_s: float) -> None:
         """(8) exactly over the step with the applied PWM held: the healthy thrust."""
@@ -356,12 +339,12 @@ class QuadNormalController(_QuadAftcBase):
         Diagnostics: ``pwm_unclipped``, ``error`` (y_ref - C x), ``integral``, ``saturated``,
         ``rate_saturated``, ``f_hat`` (zeros: no estimation).
         """
-        x, r = self._check(state, reference, dt_s)
+        x, r = check_step_args(state, reference, dt_s)
         q, K = self._quad, self._design.K
         s = self._plant_state(x)
         err = r - self._C @ x
         pwm_raw = q.hover_pwm + K @ (s - _reference_state(r))  # (121)
-        pwm, sat, rate_sat = self._limit(pwm_raw, dt_s)
+        pwm, sat, rate_sat = limit_pwm(self._quad, pwm_raw, self._pwm, dt_s)
         self._pwm = pwm
         self._advance_motors(pwm, dt_s)
         self._xi = self._xi + err * dt_s
@@ -421,7 +404,7 @@ class QuadAdaptiveController(_QuadAftcBase):
         Diagnostics: ``f_hat`` (4,), ``u_n`` (K x_a + u_hover), ``u_ad`` (u - u_n), ``error_norm``
         (|e|), ``projection_active``, and those of :meth:`QuadNormalController.step`.
         """
-        x, r = self._check(state, reference, dt_s)
+        x, r = check_step_args(state, reference, dt_s)
         self._discretize(dt_s)
         q, d = self._quad, self._design
         s = self._plant_state(x)
@@ -433,7 +416,7 @@ class QuadAdaptiveController(_QuadAftcBase):
         r_target = d.K @ (self._target - s_ref) - self._bpe @ f_hat  # r(t) of (151)
         du = r_target - d.Gamma @ e  # (152)
         pwm_raw = q.hover_pwm + du
-        pwm, sat, rate_sat = self._limit(pwm_raw, dt_s)
+        pwm, sat, rate_sat = limit_pwm(self._quad, pwm_raw, self._pwm, dt_s)
         # (141) over the step, with the saturation deficit so that e keeps (142)
         du_target = r_target + (pwm - pwm_raw)
         nxt = self._phi @ self._target + self._gam @ np.concatenate([du_target, f_hat, r])

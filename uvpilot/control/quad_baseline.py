@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uvpilot.control.quad_pwm import check_step_args, limit_pwm, start_pwm
 from uvpilot.control.synthesis import TrackingGain, TrackingProblem, augment_integral, synthesize_tracking
 from uvpilot.models.quadrotor import (
     TRACKED_OUTPUTS,
@@ -167,8 +168,7 @@ class QuadBaseline:
             if x.shape != (12,):
                 raise ValueError(f"state must be (12,), got {x.shape}")
             self._integral = -np.linalg.solve(self._K[:, :4], self._K[:, 4:] @ x)
-        self._pwm = (np.full(4, q.hover_pwm) if pwm is None
-                     else np.broadcast_to(np.asarray(pwm, dtype=float), (4,)).copy())
+        self._pwm = start_pwm(q.hover_pwm, pwm)
         self._diag: dict[str, object] = {}
 
     def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
@@ -189,21 +189,12 @@ class QuadBaseline:
         limit; diagnostics: ``wrench`` demanded, ``pwm_unclipped``, ``error``,
         ``integral``, ``saturated`` (amplitude, per motor), ``rate_saturated``.
         """
-        x = np.asarray(state, dtype=float)
-        r = np.asarray(reference, dtype=float)
-        if x.shape != (12,) or r.shape != (4,):
-            raise ValueError(f"state must be (12,) and reference (4,), got {x.shape} and {r.shape}")
-        if not (math.isfinite(dt_s) and dt_s > 0):
-            raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
+        x, r = check_step_args(state, reference, dt_s)
         q = self._quad
         err = r - self._C @ x
         wrench = self._trim + self._K @ np.concatenate([self._integral, x])  # (95)
         pwm_raw = thrust_from_wrench(q, wrench) / q.motor_gain_n  # inverse (5), then F = K_m u_pwm
-        pwm = np.clip(pwm_raw, q.pwm_min, q.pwm_max)
-        saturated = pwm != pwm_raw
-        step_max = q.pwm_rate_limit_per_s * dt_s
-        limited = np.clip(pwm, self._pwm - step_max, self._pwm + step_max)
-        rate_saturated = limited != pwm
+        limited, saturated, rate_saturated = limit_pwm(q, pwm_raw, self._pwm, dt_s)
         self._pwm = limited
         self._integral = self._integral + err * dt_s
         self._diag = {"wrench": wrench, "pwm_unclipped": pwm_raw, "error": err, "integral": self._integral.copy(),

@@ -68,6 +68,7 @@ from scipy.linalg import expm
 
 from uvpilot.control.fuzzy_gain import CHANNELS, FuzzyGainParams, FuzzyGainScheduler, default_membership
 from uvpilot.control.quad_baseline import QuadBaseline
+from uvpilot.control.quad_pwm import check_step_args, start_pwm
 from uvpilot.control.synthesis import TrackingGain
 from uvpilot.fdd.ekf_membership import MembershipEkf, MembershipEkfParams
 from uvpilot.models.quadrotor import (
@@ -291,7 +292,7 @@ class QuadFuzzy(QuadBaseline):
         self._twin.reset(state, pwm)
         q = self._quad
         x0 = np.zeros(_N_X) if state is None else np.asarray(state, dtype=float).copy()
-        u0 = np.full(4, q.hover_pwm) if pwm is None else np.broadcast_to(np.asarray(pwm, dtype=float), (4,))
+        u0 = start_pwm(q.hover_pwm, pwm)
         self._model = np.concatenate([x0, q.motor_gain_n * (u0 - q.hover_pwm)])
         self._steps = 0
         self._kappa = np.ones(3)
@@ -308,12 +309,7 @@ class QuadFuzzy(QuadBaseline):
 
     def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
         """One control step; see :meth:`QuadBaseline.step` for the arguments and the PWM."""
-        x = np.asarray(state, dtype=float)
-        r = np.asarray(reference, dtype=float)
-        if x.shape != (12,) or r.shape != (4,):
-            raise ValueError(f"state must be (12,) and reference (4,), got {x.shape} and {r.shape}")
-        if not (math.isfinite(dt_s) and dt_s > 0):
-            raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
+        x, r = check_step_args(state, reference, dt_s)
         out_idx, vel_idx = list(CHANNEL_OUTPUTS), list(CHANNEL_VELOCITIES)
         err = (r - self._C @ x)[out_idx]
         d_err = -x[vel_idx]

@@ -58,6 +58,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike
 
 from uvpilot.control.quad_baseline import QuadBaselineParams
+from uvpilot.control.quad_pwm import check_step_args, limit_pwm, start_pwm
 from uvpilot.control.synthesis import (PolytopicGain, PolytopicProblem, augment_integral, bounding_box_vertices,
                                        bounding_box_weights, schedule_gain, synthesize_polytopic)
 from uvpilot.control.synthesis_cache import SynthesisCache
@@ -429,8 +430,7 @@ class QuadLpvController:
         pose = x[list(MEASURED_STATES)]
         self._observer.reset(np.concatenate([x, pose]))
         self._filter.reset(pose)
-        self._pwm = (np.full(4, self.trim_pwm()) if pwm is None
-                     else np.broadcast_to(np.asarray(pwm, dtype=float), (4,)).copy())
+        self._pwm = start_pwm(self.trim_pwm(), pwm)
         self._diag: dict[str, object] = {}
 
     def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
@@ -456,22 +456,13 @@ class QuadLpvController:
         (the observer's state used), ``filtered`` pose, ``mu``, ``trim_pwm``,
         ``pwm_unclipped``, ``error``, ``integral``, ``saturated``, ``rate_saturated``.
         """
-        y = np.asarray(state, dtype=float)
-        r = np.asarray(reference, dtype=float)
-        if y.shape != (12,) or r.shape != (4,):
-            raise ValueError(f"state must be (12,) and reference (4,), got {y.shape} and {r.shape}")
-        if not (math.isfinite(dt_s) and dt_s > 0):
-            raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
+        y, r = check_step_args(state, reference, dt_s)
         q = self._quad
         x_hat = self._observer.estimate[:12]
         K, trim = self._gain, self._trim
         err = r - self._C @ x_hat
         pwm_raw = trim + K @ np.concatenate([self._integral, x_hat])  # (185) in deviations from the trim
-        pwm = np.clip(pwm_raw, q.pwm_min, q.pwm_max)
-        saturated = pwm != pwm_raw
-        step_max = q.pwm_rate_limit_per_s * dt_s
-        limited = np.clip(pwm, self._pwm - step_max, self._pwm + step_max)
-        rate_saturated = limited != pwm
+        limited, saturated, rate_saturated = limit_pwm(q, pwm_raw, self._pwm, dt_s)
         self._pwm = limited
         filtered = self._filter.step(y[list(MEASURED_STATES)], dt_s)  # (228)
         self._observer.step(filtered, self._obs_B, limited - self._obs_trim, dt_s)

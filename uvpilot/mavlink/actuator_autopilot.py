@@ -28,7 +28,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.models.signals import ActuatorCommand, MotorCommand, NavState
 
-__all__ = ["AutopilotIdentity", "ActuatorAutopilot"]
+__all__ = ["AutopilotIdentity", "ActuatorAutopilot", "nav_from_mavlink", "arm_disarm_command",
+           "request_origin_command"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,32 @@ class AutopilotIdentity:
     component_id: int
     mav_type: int
     autopilot: int
+
+
+def nav_from_mavlink(p: Any, a: Any) -> NavState:
+    """The NavState of a LOCAL_POSITION_NED ``p`` and an ATTITUDE ``a`` (its time is ``p``'s time_boot_ms)."""
+    return NavState(
+        t_s=p.time_boot_ms / 1000.0,
+        north_m=float(p.x), east_m=float(p.y), down_m=float(p.z),
+        vn_mps=float(p.vx), ve_mps=float(p.vy), vd_mps=float(p.vz),
+        roll_rad=float(a.roll), pitch_rad=float(a.pitch), yaw_rad=float(a.yaw),
+        roll_rate_rad_s=float(a.rollspeed), pitch_rate_rad_s=float(a.pitchspeed),
+        yaw_rate_rad_s=float(a.yawspeed),
+    )
+
+
+def arm_disarm_command(target: tuple[int, int], arm: bool, confirmation: int = 0) -> Any:
+    """COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM to ``target`` = (system, component)."""
+    return mavlink2.MAVLink_command_long_message(
+        target[0], target[1], mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, confirmation,
+        1.0 if arm else 0.0, 0, 0, 0, 0, 0, 0)
+
+
+def request_origin_command(target: tuple[int, int]) -> Any:
+    """COMMAND_LONG MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN) to ``target`` = (system, component)."""
+    return mavlink2.MAVLink_command_long_message(
+        target[0], target[1], mavlink2.MAV_CMD_REQUEST_MESSAGE, 0,
+        float(mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN), 0, 0, 0, 0, 0, 0)
 
 
 class ActuatorAutopilot:
@@ -86,14 +113,7 @@ class ActuatorAutopilot:
             return None
         if self.nav is not None and int(round(self.nav.t_s * 1000)) == p.time_boot_ms:
             return None  # a re-sent frame: nothing new
-        self.nav = NavState(
-            t_s=p.time_boot_ms / 1000.0,
-            north_m=float(p.x), east_m=float(p.y), down_m=float(p.z),
-            vn_mps=float(p.vx), ve_mps=float(p.vy), vd_mps=float(p.vz),
-            roll_rad=float(a.roll), pitch_rad=float(a.pitch), yaw_rad=float(a.yaw),
-            roll_rate_rad_s=float(a.rollspeed), pitch_rate_rad_s=float(a.pitchspeed),
-            yaw_rate_rad_s=float(a.yawspeed),
-        )
+        self.nav = nav_from_mavlink(p, a)
         return self.nav
 
     def forget_frames(self) -> None:
@@ -145,13 +165,7 @@ class ActuatorAutopilot:
         return []
 
     def arm_command(self, arm: bool, confirmation: int = 0) -> Any:
-        ts, tc = self._target()
-        return mavlink2.MAVLink_command_long_message(
-            ts, tc, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, confirmation,
-            1.0 if arm else 0.0, 0, 0, 0, 0, 0, 0)
+        return arm_disarm_command(self._target(), arm, confirmation)
 
     def request_origin(self) -> Any:
-        ts, tc = self._target()
-        return mavlink2.MAVLink_command_long_message(
-            ts, tc, mavlink2.MAV_CMD_REQUEST_MESSAGE, 0,
-            float(mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN), 0, 0, 0, 0, 0, 0)
+        return request_origin_command(self._target())

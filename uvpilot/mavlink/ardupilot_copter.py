@@ -39,17 +39,12 @@ LOCAL_POSITION_NED + ATTITUDE, GPS_GLOBAL_ORIGIN, COMMAND_ACK, SYSTEM_TIME).
 
 from __future__ import annotations
 
-import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.mavlink.autopilot import (ACC_IGNORE, POS_IGNORE, VEL_IGNORE, MavlinkAutopilot, RateThrustSetpoint,
-                                       los_point)
-from uvpilot.models.signals import NavState
-
-if TYPE_CHECKING:
-    from uvpilot.gnc import GncOutput
+from uvpilot.mavlink.autopilot import (MASK_POS_YAW, MASK_RATES_THRUST, MASK_VEL_3D, MASK_VEL_YAW_3D,
+                                       LocalNedAutopilot)
 
 __all__ = ["ArduCopter", "COPTER_MODES", "COPTER_GUIDED", "COPTER_LOITER",
            "MASK_VEL_YAW_3D", "MASK_POS_YAW", "MASK_VEL_3D", "MASK_RATES_THRUST"]
@@ -59,26 +54,14 @@ COPTER_LOITER = 5
 COPTER_MODES = {0: "STABILIZE", 1: "ACRO", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 5: "LOITER", 6: "RTL",
                 7: "CIRCLE", 9: "LAND", 16: "POSHOLD", 17: "BRAKE", 20: "GUIDED_NOGPS", 21: "SMART_RTL"}
 
-_YAW = mavlink2.POSITION_TARGET_TYPEMASK_YAW_IGNORE
-_YAW_RATE = mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
-MASK_VEL_YAW_3D = POS_IGNORE | ACC_IGNORE | _YAW_RATE          # 2503
-MASK_POS_YAW = VEL_IGNORE | ACC_IGNORE | _YAW_RATE             # 2552
-MASK_VEL_3D = POS_IGNORE | ACC_IGNORE | _YAW | _YAW_RATE       # 3527
-MASK_RATES_THRUST = mavlink2.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE  # 128
 
-
-class ArduCopter(MavlinkAutopilot):
-    """ArduCopter in GUIDED: velocity + yaw or position targets, or body rates + thrust."""
+class ArduCopter(LocalNedAutopilot):
+    """ArduCopter in GUIDED: velocity + yaw or position targets, or body rates + thrust (0..1)."""
 
     autopilot_type = mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
     mode_names = COPTER_MODES
-
-    def __init__(self, setpoint: str = "velocity_yaw", *, telemetry_rate_hz: float = 25.0,
-                 reboot_gap_s: float = 2.5) -> None:
-        if setpoint not in ("velocity_yaw", "position"):
-            raise ValueError(f"unknown Copter setpoint {setpoint!r}")
-        super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s)
-        self._hold_down_m: float | None = None
+    firmware_name = "Copter"
+    min_thrust = 0.0
 
     @property
     def control_mode(self) -> int:
@@ -93,32 +76,3 @@ class ArduCopter(MavlinkAutopilot):
         return mavlink2.MAVLink_command_long_message(
             ts, tc, mavlink2.MAV_CMD_DO_SET_MODE, 0,
             float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(custom_mode), 0, 0, 0, 0, 0)
-
-    def engage(self, now_s: float) -> list[Any]:
-        self._hold_down_m = self.nav.down_m if self.nav is not None else None
-        return super().engage(now_s)
-
-    def setpoints(self, out: "GncOutput", nav: NavState, now_s: float) -> list[Any]:
-        g = out.guidance
-        if g is None or g.finished:
-            return self.neutral(now_s)
-        psi = g.heading_cmd_rad
-        if self.setpoint == "position":
-            if self._hold_down_m is None:
-                self._hold_down_m = nav.down_m
-            x, y = los_point(out, nav)
-            return [self._local_ned(nav, MASK_POS_YAW, x=x, y=y, z=self._hold_down_m, yaw=psi)]
-        speed = max(0.0, g.speed_cmd_mps)
-        return [self._local_ned(nav, MASK_VEL_YAW_3D, vx=speed * math.cos(psi), vy=speed * math.sin(psi),
-                                vz=0.0, yaw=psi)]
-
-    def rate_thrust(self, sp: RateThrustSetpoint, nav: NavState | None = None) -> Any:
-        """SET_ATTITUDE_TARGET with body rates and thrust (attitude ignored); thrust clamped to [0, 1]."""
-        thrust = max(0.0, min(1.0, sp.thrust))
-        return self._attitude_target(nav if nav is not None else self.nav, MASK_RATES_THRUST, (1.0, 0.0, 0.0, 0.0),
-                                     (sp.roll_rate_rad_s, sp.pitch_rate_rad_s, sp.yaw_rate_rad_s), thrust)
-
-    def neutral(self, now_s: float) -> list[Any]:
-        if not self.wants_control or self.identity is None:
-            return []
-        return [self._local_ned(self.nav, MASK_VEL_3D)]

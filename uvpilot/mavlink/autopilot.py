@@ -38,7 +38,8 @@ from typing import TYPE_CHECKING, Any
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.control.angles import wrap_pi
-from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot, AutopilotIdentity
+from uvpilot.mavlink.actuator_autopilot import (ActuatorAutopilot, AutopilotIdentity, arm_disarm_command,
+                                                 nav_from_mavlink, request_origin_command)
 from uvpilot.models.signals import NavState
 
 if TYPE_CHECKING:
@@ -49,6 +50,7 @@ __all__ = [
     "Autopilot", "AutopilotEvent", "EventKind", "MavlinkAutopilot", "RateThrustSetpoint",
     "AUTOPILOT_KINDS", "SETPOINT_KINDS", "DEFAULT_SETPOINT", "build_autopilot",
     "POS_IGNORE", "VEL_IGNORE", "ACC_IGNORE", "yaw_rate_reference", "los_point",
+    "LocalNedAutopilot", "MASK_VEL_YAW_3D", "MASK_POS_YAW", "MASK_VEL_3D", "MASK_RATES_THRUST",
 ]
 
 #: ``autopilot.kind`` values and the ``autopilot.setpoint`` values each accepts (the first is the default)
@@ -68,6 +70,12 @@ VEL_IGNORE = (mavlink2.POSITION_TARGET_TYPEMASK_VX_IGNORE | mavlink2.POSITION_TA
               | mavlink2.POSITION_TARGET_TYPEMASK_VZ_IGNORE)
 ACC_IGNORE = (mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE
               | mavlink2.POSITION_TARGET_TYPEMASK_AZ_IGNORE)
+_YAW = mavlink2.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+_YAW_RATE = mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+MASK_VEL_YAW_3D = POS_IGNORE | ACC_IGNORE | _YAW_RATE          # 2503
+MASK_POS_YAW = VEL_IGNORE | ACC_IGNORE | _YAW_RATE             # 2552
+MASK_VEL_3D = POS_IGNORE | ACC_IGNORE | _YAW | _YAW_RATE       # 3527
+MASK_RATES_THRUST = mavlink2.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE  # 128
 
 _HEARTBEAT_PERIOD_S = 1.0
 _MODE_RETRY_S = 1.5   # resend the mode command when no HEARTBEAT shows it by then
@@ -322,14 +330,7 @@ class MavlinkAutopilot(Autopilot):
             return None
         if self.nav is not None and int(round(self.nav.t_s * 1000)) == p.time_boot_ms:
             return None
-        self.nav = NavState(
-            t_s=p.time_boot_ms / 1000.0,
-            north_m=float(p.x), east_m=float(p.y), down_m=float(p.z),
-            vn_mps=float(p.vx), ve_mps=float(p.vy), vd_mps=float(p.vz),
-            roll_rad=float(a.roll), pitch_rad=float(a.pitch), yaw_rad=float(a.yaw),
-            roll_rate_rad_s=float(a.rollspeed), pitch_rate_rad_s=float(a.pitchspeed),
-            yaw_rate_rad_s=float(a.yawspeed),
-        )
+        self.nav = nav_from_mavlink(p, a)
         return self.nav
 
     def forget_frames(self) -> None:
@@ -361,15 +362,10 @@ class MavlinkAutopilot(Autopilot):
         return int(round(nav.t_s * 1000)) if nav is not None else 0
 
     def arm_command(self, arm: bool, confirmation: int = 0) -> Any:
-        ts, tc = self._target()
-        return mavlink2.MAVLink_command_long_message(
-            ts, tc, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, confirmation, 1.0 if arm else 0.0, 0, 0, 0, 0, 0, 0)
+        return arm_disarm_command(self._target(), arm, confirmation)
 
     def request_origin(self) -> Any:
-        ts, tc = self._target()
-        return mavlink2.MAVLink_command_long_message(
-            ts, tc, mavlink2.MAV_CMD_REQUEST_MESSAGE, 0,
-            float(mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN), 0, 0, 0, 0, 0, 0)
+        return request_origin_command(self._target())
 
     def message_interval(self, msg_id: int, rate_hz: float) -> Any:
         ts, tc = self._target()
@@ -435,6 +431,63 @@ class MavlinkAutopilot(Autopilot):
         ts, tc = self._target()
         return mavlink2.MAVLink_set_attitude_target_message(
             self._boot_ms(nav), ts, tc, mask, list(q), rates[0], rates[1], rates[2], thrust)
+
+
+class LocalNedAutopilot(MavlinkAutopilot):
+    """A multirotor firmware driven by LOCAL_NED velocity + yaw or position targets (ArduCopter, PX4).
+
+    ``setpoint: velocity_yaw`` sends vx = U_d cos(psi_d), vy = U_d sin(psi_d), vz = 0,
+    yaw = psi_d (type_mask 2503); ``setpoint: position`` sends the guidance's LOS point
+    at the down position held since engaging, yaw = psi_d (type_mask 2552); neutral is
+    a zero-velocity target (type_mask 3527). Subclasses give the modes, the thrust range
+    of ``rate_thrust`` and, through ``_on_stream``, what a streamed setpoint means to them.
+    """
+
+    #: name of the firmware in error messages
+    firmware_name = "multirotor"
+    #: lower bound of SET_ATTITUDE_TARGET's thrust (0 without reverse thrust, -1 with)
+    min_thrust = 0.0
+
+    def __init__(self, setpoint: str = "velocity_yaw", *, telemetry_rate_hz: float = 25.0,
+                 reboot_gap_s: float = 2.5) -> None:
+        if setpoint not in ("velocity_yaw", "position"):
+            raise ValueError(f"unknown {self.firmware_name} setpoint {setpoint!r}")
+        super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s)
+        self._hold_down_m: float | None = None
+
+    def _on_stream(self, now_s: float) -> None:
+        """A setpoint or neutral target goes out at ``now_s`` (PX4 counts its stream here)."""
+
+    def engage(self, now_s: float) -> list[Any]:
+        self._hold_down_m = self.nav.down_m if self.nav is not None else None
+        return super().engage(now_s)
+
+    def setpoints(self, out: "GncOutput", nav: NavState, now_s: float) -> list[Any]:
+        g = out.guidance
+        if g is None or g.finished:
+            return self.neutral(now_s)
+        self._on_stream(now_s)
+        psi = g.heading_cmd_rad
+        if self.setpoint == "position":
+            if self._hold_down_m is None:
+                self._hold_down_m = nav.down_m
+            x, y = los_point(out, nav)
+            return [self._local_ned(nav, MASK_POS_YAW, x=x, y=y, z=self._hold_down_m, yaw=psi)]
+        speed = max(0.0, g.speed_cmd_mps)
+        return [self._local_ned(nav, MASK_VEL_YAW_3D, vx=speed * math.cos(psi), vy=speed * math.sin(psi),
+                                vz=0.0, yaw=psi)]
+
+    def rate_thrust(self, sp: RateThrustSetpoint, nav: NavState | None = None) -> Any:
+        """SET_ATTITUDE_TARGET with body rates and thrust (attitude ignored); thrust clamped to [min_thrust, 1]."""
+        thrust = max(self.min_thrust, min(1.0, sp.thrust))
+        return self._attitude_target(nav if nav is not None else self.nav, MASK_RATES_THRUST, (1.0, 0.0, 0.0, 0.0),
+                                     (sp.roll_rate_rad_s, sp.pitch_rate_rad_s, sp.yaw_rate_rad_s), thrust)
+
+    def neutral(self, now_s: float) -> list[Any]:
+        if not self.wants_control or self.identity is None:
+            return []
+        self._on_stream(now_s)
+        return [self._local_ned(self.nav, MASK_VEL_3D)]
 
 
 Autopilot.register(ActuatorAutopilot)  # it cannot subclass: this module imports it

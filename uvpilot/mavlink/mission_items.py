@@ -55,7 +55,7 @@ mission protocol "Frames & Positional Information", https://mavlink.io/en/servic
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -295,15 +295,7 @@ def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_l
         :func:`flight_order` cannot follow (a :class:`MissionSequenceError`), a
         return to launch without ``home_ne``, or no waypoint at all.
     """
-    for item in items:
-        result = accept_item(item)
-        if result != mavlink2.MAV_MISSION_ACCEPTED:
-            name = mavlink2.enums["MAV_MISSION_RESULT"][result].name
-            raise ValueError(f"mission item {item.seq} (command {item.command}, frame {item.frame}): {name}")
-    speed = float(default_speed_mps)
-    for item in items[:first_seq]:
-        if item.command == _SPEED and item.param2 != _NO_CHANGE:
-            speed = item.param2
+    speed = _checked_start_speed(items, accept_item, default_speed_mps, first_seq)
     kinds: list[bool] = []  # True: global waypoint
     a: list[float] = []
     b: list[float] = []
@@ -312,12 +304,7 @@ def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_l
     loiters: list[float] = []
     seqs: list[int] = []
     rtl_seq: int | None = None
-    for i in flight_order(items, first_seq):
-        item = items[i]
-        if item.command == _SPEED:
-            if item.param2 != _NO_CHANGE:
-                speed = item.param2
-            continue
+    for item, speed in _flown(items, first_seq, speed):
         if item.command == _RTL:
             rtl_seq = item.seq
             break
@@ -351,6 +338,33 @@ def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_l
         seqs.append(rtl_seq)
     return Route(wps, tuple(speeds), tuple(radii), tuple(seqs),
                  tuple(loiters) if any(loiters) else (), rtl_seq is not None)
+
+
+def _checked_start_speed(items: Sequence[MissionItem], accept: Callable[[MissionItem], int],
+                         default_speed_mps: float, first_seq: int) -> float:
+    """Check every item with ``accept`` (ValueError naming the first refused); the speed in force at ``first_seq``."""
+    for item in items:
+        result = accept(item)
+        if result != mavlink2.MAV_MISSION_ACCEPTED:
+            name = mavlink2.enums["MAV_MISSION_RESULT"][result].name
+            raise ValueError(f"mission item {item.seq} (command {item.command}, frame {item.frame}): {name}")
+    speed = float(default_speed_mps)
+    for item in items[:first_seq]:
+        if item.command == _SPEED and item.param2 != _NO_CHANGE:
+            speed = item.param2
+    return speed
+
+
+def _flown(items: Sequence[MissionItem], first_seq: int,
+           speed_mps: float) -> Iterator[tuple[MissionItem, float]]:
+    """The items in :func:`flight_order` but DO_CHANGE_SPEED, each with the speed in force there."""
+    for i in flight_order(items, first_seq):
+        item = items[i]
+        if item.command == _SPEED:
+            if item.param2 != _NO_CHANGE:
+                speed_mps = item.param2
+            continue
+        yield item, speed_mps
 
 
 def _finite(v: float) -> bool:
@@ -569,15 +583,7 @@ def items_to_quad_route(items: Sequence[MissionItem], origin_lat_deg: float, ori
         Naming the item seq, for an item :func:`accept_quad_item` refuses, a jump
         that cannot be followed, a return to launch without ``home_ne``, or no point at all.
     """
-    for item in items:
-        result = accept_quad_item(item)
-        if result != mavlink2.MAV_MISSION_ACCEPTED:
-            name = mavlink2.enums["MAV_MISSION_RESULT"][result].name
-            raise ValueError(f"mission item {item.seq} (command {item.command}, frame {item.frame}): {name}")
-    speed = float(default_speed_mps)
-    for item in items[:first_seq]:
-        if item.command == _SPEED and item.param2 != _NO_CHANGE:
-            speed = item.param2
+    speed = _checked_start_speed(items, accept_quad_item, default_speed_mps, first_seq)
     pts: list[list[float]] = []
     kinds: list[str] = []
     speeds: list[float] = []
@@ -586,12 +592,7 @@ def items_to_quad_route(items: Sequence[MissionItem], origin_lat_deg: float, ori
     seqs: list[int] = []
     is_global: list[bool] = []
     rtl = False
-    for i in flight_order(items, first_seq):
-        item = items[i]
-        if item.command == _SPEED:
-            if item.param2 != _NO_CHANGE:
-                speed = item.param2
-            continue
+    for item, speed in _flown(items, first_seq, speed):
         if item.command == _JUMP:
             continue
         if item.command == _RTL:

@@ -38,16 +38,11 @@ ATTITUDE, GPS_GLOBAL_ORIGIN, COMMAND_ACK, SYSTEM_TIME.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.mavlink.ardupilot_copter import MASK_POS_YAW, MASK_RATES_THRUST, MASK_VEL_3D, MASK_VEL_YAW_3D
-from uvpilot.mavlink.autopilot import MavlinkAutopilot, RateThrustSetpoint, los_point
-from uvpilot.models.signals import NavState
-
-if TYPE_CHECKING:
-    from uvpilot.gnc import GncOutput
+from uvpilot.mavlink.autopilot import LocalNedAutopilot
 
 __all__ = ["Px4", "px4_custom_mode", "PX4_OFFBOARD", "PX4_AUTO_LOITER", "PX4_MODES", "PRESTREAM_S"]
 
@@ -70,20 +65,19 @@ PRESTREAM_S = 1.2
 _STREAM_GAP_S = 0.5  # a longer pause restarts the pre-stream count (PX4 needs > 2 Hz)
 
 
-class Px4(MavlinkAutopilot):
-    """PX4 in OFFBOARD: the setpoint stream first, the mode switch after."""
+class Px4(LocalNedAutopilot):
+    """PX4 in OFFBOARD: the setpoint stream first, the mode switch after; thrust -1..1."""
 
     autopilot_type = mavlink2.MAV_AUTOPILOT_PX4
     mode_names = PX4_MODES
+    firmware_name = "PX4"
+    min_thrust = -1.0
 
     def __init__(self, setpoint: str = "velocity_yaw", *, telemetry_rate_hz: float = 25.0,
                  reboot_gap_s: float = 2.5) -> None:
-        if setpoint not in ("velocity_yaw", "position"):
-            raise ValueError(f"unknown PX4 setpoint {setpoint!r}")
         super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s)
         self._stream_start_s: float | None = None
         self._stream_last_s = -math.inf
-        self._hold_down_m: float | None = None
 
     @property
     def control_mode(self) -> int:
@@ -100,7 +94,7 @@ class Px4(MavlinkAutopilot):
             ts, tc, mavlink2.MAV_CMD_DO_SET_MODE, 0,
             float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(main), float(sub), 0, 0, 0, 0)
 
-    def _note_stream(self, now_s: float) -> None:
+    def _on_stream(self, now_s: float) -> None:
         if self._stream_start_s is None or now_s - self._stream_last_s > _STREAM_GAP_S:
             self._stream_start_s = now_s
         self._stream_last_s = now_s
@@ -108,34 +102,3 @@ class Px4(MavlinkAutopilot):
     def _mode_ready(self, now_s: float) -> bool:
         return (self._stream_start_s is not None and now_s - self._stream_last_s <= _STREAM_GAP_S
                 and now_s - self._stream_start_s >= PRESTREAM_S)
-
-    def engage(self, now_s: float) -> list[Any]:
-        self._hold_down_m = self.nav.down_m if self.nav is not None else None
-        return super().engage(now_s)
-
-    def setpoints(self, out: "GncOutput", nav: NavState, now_s: float) -> list[Any]:
-        g = out.guidance
-        if g is None or g.finished:
-            return self.neutral(now_s)
-        self._note_stream(now_s)
-        psi = g.heading_cmd_rad
-        if self.setpoint == "position":
-            if self._hold_down_m is None:
-                self._hold_down_m = nav.down_m
-            x, y = los_point(out, nav)
-            return [self._local_ned(nav, MASK_POS_YAW, x=x, y=y, z=self._hold_down_m, yaw=psi)]
-        speed = max(0.0, g.speed_cmd_mps)
-        return [self._local_ned(nav, MASK_VEL_YAW_3D, vx=speed * math.cos(psi), vy=speed * math.sin(psi),
-                                vz=0.0, yaw=psi)]
-
-    def rate_thrust(self, sp: RateThrustSetpoint, nav: NavState | None = None) -> Any:
-        """SET_ATTITUDE_TARGET with body rates and thrust (attitude ignored); thrust clamped to [-1, 1]."""
-        thrust = max(-1.0, min(1.0, sp.thrust))
-        return self._attitude_target(nav if nav is not None else self.nav, MASK_RATES_THRUST, (1.0, 0.0, 0.0, 0.0),
-                                     (sp.roll_rate_rad_s, sp.pitch_rate_rad_s, sp.yaw_rate_rad_s), thrust)
-
-    def neutral(self, now_s: float) -> list[Any]:
-        if not self.wants_control or self.identity is None:
-            return []
-        self._note_stream(now_s)
-        return [self._local_ned(self.nav, MASK_VEL_3D)]

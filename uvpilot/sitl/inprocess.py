@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 from uvpilot.config import load_vessel
 from uvpilot.gnc import GncOutput, GncParams, GncPipeline
@@ -34,6 +36,36 @@ class SimRun:
 def trace_row(truth: UsvTruth, out: GncOutput) -> dict[str, float]:
     """One Trace row from the vehicle's truth and the GNC's decision for that step."""
     return {**truth.columns(), **decision_columns(out.command, out.guidance, out.tau_r_nm)}
+
+
+def _lockstep(vehicle: Any, gnc: Any, route: Any, trace: Trace, n_steps: int,
+              row: Callable[[Any], dict[str, float]], *, crashed: Callable[[], bool] | None = None,
+              ) -> tuple[bool, list[tuple[int, float]], float]:
+    """Step ``gnc`` and ``vehicle`` in turn for at most ``n_steps``, a row into ``trace`` per step.
+
+    Stops when the guidance finishes or ``crashed()`` turns true (then the truth at the
+    crash is a last row). Returns (completed, the (waypoint, t_s) reached, wall time s).
+    """
+    reached: list[tuple[int, float]] = []
+    wall0 = time.perf_counter()
+    nav: NavState = vehicle.nav()
+    gnc.start(route, nav)
+    completed = False
+    for _ in range(n_steps):
+        out = gnc.step(nav, vehicle.dt_s)
+        g = out.guidance
+        if g is not None:
+            reached.extend((i, nav.t_s) for i in g.reached)
+        trace.append(row(out))
+        if g is not None and g.finished:
+            completed = True
+            break
+        vehicle.step(out.command)
+        if crashed is not None and crashed():
+            trace.append(vehicle.truth().columns())
+            break
+        nav = vehicle.nav()
+    return completed, reached, time.perf_counter() - wall0
 
 
 def run_mission(
@@ -68,24 +100,8 @@ def run_mission(
     route = mission.route()
     n_steps = int(math.floor(sim.duration_s * 1000.0 / vehicle.dt_ms + 1e-9))
     trace = Trace(n_steps + 1)
-    reached: list[tuple[int, float]] = []
-
-    wall0 = time.perf_counter()
-    nav: NavState = vehicle.nav()
-    gnc.start(route, nav)
-    completed = False
-    for _ in range(n_steps):
-        out = gnc.step(nav, vehicle.dt_s)
-        g = out.guidance
-        if g is not None:
-            reached.extend((i, nav.t_s) for i in g.reached)
-        trace.append(trace_row(vehicle.truth(), out))
-        if g is not None and g.finished:
-            completed = True
-            break
-        vehicle.step(out.command)
-        nav = vehicle.nav()
-    wall = time.perf_counter() - wall0
+    completed, reached, wall = _lockstep(vehicle, gnc, route, trace, n_steps,
+                                         lambda out: trace_row(vehicle.truth(), out))
     summary = summarise(trace, completed=completed, reached=len(reached), total=len(route),
                         dt_s=vehicle.dt_s, wall_time_s=wall)
     return SimRun(summary=summary, trace=trace, reached_at_s=reached)
@@ -113,27 +129,9 @@ def run_quad_mission(mission: Mission, *, seed: int | None = None, law: str | No
     route = mission.quad_route()
     n_steps = int(math.floor(sim.duration_s * 1000.0 / vehicle.dt_ms + 1e-9))
     trace = Trace(n_steps + 1, QUAD_TRACE_COLUMNS)
-    reached: list[tuple[int, float]] = []
-
-    wall0 = time.perf_counter()
-    nav: NavState = vehicle.nav()
-    gnc.start(route, nav)
-    completed = False
-    for _ in range(n_steps):
-        out = gnc.step(nav, vehicle.dt_s)
-        g = out.guidance
-        if g is not None:
-            reached.extend((i, nav.t_s) for i in g.reached)
-        trace.append({**vehicle.truth().columns(), **quad_decision_columns(out)})
-        if g is not None and g.finished:
-            completed = True
-            break
-        vehicle.step(out.command)
-        if vehicle.crashed():
-            trace.append(vehicle.truth().columns())
-            break
-        nav = vehicle.nav()
-    wall = time.perf_counter() - wall0
+    completed, reached, wall = _lockstep(
+        vehicle, gnc, route, trace, n_steps,
+        lambda out: {**vehicle.truth().columns(), **quad_decision_columns(out)}, crashed=vehicle.crashed)
     summary = summarise_quad(trace, completed=completed, reached=len(reached), total=len(route),
                              dt_s=vehicle.dt_s, wall_time_s=wall, crash_t_s=vehicle.crash_t_s)
     return SimRun(summary=summary, trace=trace, reached_at_s=reached)

@@ -232,35 +232,29 @@ class SitlPeer:
                 self.demand = self._neutral()
             self._ack(cmd, ok, *src)
             self.send_heartbeat()
-        elif cmd == mavlink2.MAV_CMD_INJECT_FAILURE and isinstance(self.vehicle, SimulatedQuadrotor):
-            try:
-                motors, mfault = motor_fault_from_inject_failure(params, self.vehicle.t_s)
-            except LookupError:
-                self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
-                return
-            except ValueError:
-                self._ack(cmd, denied, *src)
-                return
-            for motor in motors:
-                if mfault is None:
-                    self.vehicle.clear_faults(motor)
-                else:
-                    self.vehicle.inject_fault(motor, mfault)
-            self._ack(cmd, ok, *src)
         elif cmd == mavlink2.MAV_CMD_INJECT_FAILURE:
-            assert isinstance(self.vehicle, SimulatedUsv)
+            quad = isinstance(self.vehicle, SimulatedQuadrotor)
+            parse = motor_fault_from_inject_failure if quad else fault_from_inject_failure
             try:
-                actuator, fault = fault_from_inject_failure(params, self.vehicle.t_s)
+                target, fault = parse(params, self.vehicle.t_s)
             except LookupError:
                 self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
                 return
             except ValueError:
                 self._ack(cmd, denied, *src)
                 return
-            if fault is None:
-                self.vehicle.clear_faults(actuator)
+            if isinstance(self.vehicle, SimulatedQuadrotor):
+                for motor in target:
+                    if fault is None:
+                        self.vehicle.clear_faults(motor)
+                    else:
+                        self.vehicle.inject_fault(motor, fault)
             else:
-                self.vehicle.inject_fault(fault)
+                assert isinstance(self.vehicle, SimulatedUsv)
+                if fault is None:
+                    self.vehicle.clear_faults(target)
+                else:
+                    self.vehicle.inject_fault(fault)
             self._ack(cmd, ok, *src)
         elif cmd == mavlink2.MAV_CMD_REQUEST_MESSAGE:
             wanted = int(params[0]) if math.isfinite(params[0]) else -1
