@@ -197,3 +197,18 @@ def wait_vehicle_ready(gcs_port: int, timeout_s: float = 30.0) -> bool:
         return standby and positioned
     finally:
         conn.close()
+
+
+@pytest.fixture(scope="session")
+def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
+    """The one LMI cache of every quadrotor test (kept in pytest's cache directory).
+
+    A cold 4.2 or 4.4.5 design takes about a minute; sharing one directory solves each
+    design once per run of the suite (and not again on the next run), and keeps the
+    entries out of ./.uvpilot-cache, which tests/test_gnc.py counts. The layout is the
+    CLI's (``<cwd>/.uvpilot-cache/synthesis``) so that tests running ``uvpilot`` from
+    ``uvpilot-quad-cwd`` find the same entries.
+    """
+    d = request.config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache" / "synthesis"
+    d.mkdir(parents=True, exist_ok=True)
+    return d

@@ -41,10 +41,10 @@ BUDGET = 0.05 - HOVER_PWM
 
 
 @pytest.fixture(scope="module")
-def design(request):
+def design(quad_synthesis_dir):
     # a cold solve takes about a minute on a loaded machine; pytest's cache directory keeps it
     # between runs and away from ./.uvpilot-cache
-    cache = SynthesisCache(request.config.cache.mkdir("uvpilot-quad-aftc-synthesis"))
+    cache = SynthesisCache(quad_synthesis_dir)
     return design_quad_aftc(P, QuadAftcParams(), cache=cache)
 
 

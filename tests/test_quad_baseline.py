@@ -16,10 +16,10 @@ DT = 0.01
 
 
 @pytest.fixture(scope="module")
-def gain(request):
+def gain(quad_synthesis_dir):
     # a cold solve takes seconds; pytest's own cache directory keeps it between runs (and
     # away from ./.uvpilot-cache, whose entries other tests count)
-    cache = SynthesisCache(request.config.cache.mkdir("uvpilot-quad-synthesis"))
+    cache = SynthesisCache(quad_synthesis_dir)
     return cache.tracking(baseline_problem(P))
 
 

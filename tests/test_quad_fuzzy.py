@@ -24,9 +24,9 @@ DT = 0.01
 
 
 @pytest.fixture(scope="module")
-def gain(request):
+def gain(quad_synthesis_dir):
     # pytest's cache directory, away from ./.uvpilot-cache (tests/test_gnc.py counts its entries)
-    return SynthesisCache(request.config.cache.mkdir("uvpilot-quad-synthesis")).tracking(baseline_problem(P))
+    return SynthesisCache(quad_synthesis_dir).tracking(baseline_problem(P))
 
 
 def _radius(A):

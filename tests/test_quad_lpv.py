@@ -26,9 +26,9 @@ CORNERS = [(1.4, 0.7), (1.6, 0.7), (1.4, 1.0), (1.6, 1.0)]
 
 
 @pytest.fixture(scope="module")
-def gain(request):
+def gain(quad_synthesis_dir):
     # a cold solve takes one to two minutes; pytest's cache directory keeps it (and stays out of ./.uvpilot-cache)
-    return SynthesisCache(request.config.cache.mkdir("uvpilot-quad-lpv-synthesis")).polytopic(lpv_problem(P))
+    return SynthesisCache(quad_synthesis_dir).polytopic(lpv_problem(P))
 
 
 @pytest.fixture(scope="module")

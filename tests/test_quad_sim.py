@@ -225,8 +225,8 @@ def test_sitl_peer_serves_a_quadrotor_motor_faults_and_reports_the_crash():
 
 
 @pytest.fixture(scope="module")
-def quad_cache(request):
-    return request.config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache" / "synthesis"
+def quad_cache(quad_synthesis_dir):
+    return quad_synthesis_dir
 
 
 def _fly(gnc, v, seconds):

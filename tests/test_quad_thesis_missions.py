@@ -53,9 +53,8 @@ EXPECTED = {
 
 
 @pytest.fixture(scope="session")
-def cache_dir(request):
-    # the directory tests/test_quad_sim.py and the quadrotor CLI tests share: a design solved once
-    return request.config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache" / "synthesis"
+def cache_dir(quad_synthesis_dir):
+    return quad_synthesis_dir
 
 
 @pytest.fixture(scope="session")
