@@ -92,8 +92,10 @@ async def _fly(mission: Mission, gcs_port: int, wall_timeout_s: float) -> Missio
 
         def show(p: MissionProgress) -> None:
             k = sum(1 for s in p.reached if s in wp_seqs)
+            # before the first NAV_CONTROLLER_OUTPUT there is no cross-track error to show
+            xtrack = f"{p.xtrack_m:+7.2f} m" if math.isfinite(p.xtrack_m) else "      - m"
             print(f"  t_sim {p.sim_time_s:7.1f} s   waypoint {min(k + 1, n_wp)} of {n_wp}   "
-                  f"cross-track {p.xtrack_m:+7.2f} m", flush=True)
+                  f"cross-track {xtrack}", flush=True)
 
         sim_limit = mission.sim.duration_s if mission.sim is not None else math.inf
         return await watch_mission(ep, progress, wall_timeout_s=wall_timeout_s, sim_timeout_s=sim_limit,
