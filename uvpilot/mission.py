@@ -122,6 +122,7 @@ from uvpilot.param_sections import (
 from uvpilot.yaml_source import MISSING, Item, Section, YamlMap, YamlSeq, describe, load_yaml
 
 __all__ = [
+    "read_mission_text",
     "FRAMES", "MAX_WAYPOINT_DISTANCE_M",
     "Home", "Waypoint", "SimStart", "PayloadChange", "SimSpec", "Mission",
     "QuadSimStart", "MotorFault", "NoiseSpec", "QuadSimSpec", "QUAD_DISTURBANCE_AXES",
@@ -867,6 +868,16 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
                    waypoints=waypoints, sim=sim, return_to_launch=rtl)
 
 
+def read_mission_text(path: str | Path) -> str:
+    """The text of a mission file; MissionError (naming the file) when it cannot be read as UTF-8."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise MissionError(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from None
+    except UnicodeDecodeError as exc:
+        raise MissionError(f"the file is not UTF-8 text ({exc.reason})", file=str(path)) from None
+
+
 def load_mission(path: str | Path, *, config: str | Path | None = None) -> Mission:
     """Read and validate a mission file: YAML, a QGroundControl ``.plan`` or a ``QGC WPL 110`` file.
 
@@ -883,12 +894,7 @@ def load_mission(path: str | Path, *, config: str | Path | None = None) -> Missi
         Anything wrong, with file, line (or JSON path) and field.
     """
     source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MissionError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
-    except UnicodeDecodeError as exc:
-        raise MissionError(f"the file is not UTF-8 text ({exc.reason})", file=source) from None
+    text = read_mission_text(path)
     from uvpilot.mission_formats import detect_format, import_defaults, parse_foreign  # imports this module
 
     fmt = detect_format(source, text)

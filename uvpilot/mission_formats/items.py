@@ -56,7 +56,7 @@ __all__ = [
     "DEFAULT_CONFIG", "CMD_WAYPOINT", "CMD_CHANGE_SPEED", "CMD_LOITER_TIME", "CMD_RTL", "NOT_IN_FILES",
     "GLOBAL_WAYPOINT_FRAMES", "LOCAL_WAYPOINT_FRAMES", "WRITE_GLOBAL_FRAME",
     "ImportDefaults", "FileItem", "ExportItem",
-    "import_defaults", "command_name", "mission_frame", "build_mission", "read_home", "export_items",
+    "import_defaults", "command_name", "has_global_positions", "mission_frame", "build_mission", "read_home", "export_items",
 ]
 
 #: the service configuration whose vessel, speed, guidance and control an imported mission flies with
@@ -246,6 +246,12 @@ def read_home(source: str, lat: float, lon: float, alt: float, *, field_lat: str
         raise MissionError(f"expected a finite home altitude in m (float32), got {alt:g}", file=source, line=line,
                            field=field_alt)
     return Home(wire_deg(lat), wire_deg(lon), a)
+
+
+def has_global_positions(items: Sequence[FileItem]) -> bool:
+    """True when a waypoint or loiter of ``items`` is not in the local frame (home is then the origin)."""
+    return any(it.command in (CMD_WAYPOINT, CMD_LOITER_TIME) and it.frame != mavlink2.MAV_FRAME_LOCAL_NED
+               for it in items)
 
 
 def mission_frame(source: str, items: Sequence[FileItem]) -> str:

@@ -55,9 +55,9 @@ from typing import Any, NoReturn
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import MissionError
-from uvpilot.mission import Mission
+from uvpilot.mission import Mission, read_mission_text
 from uvpilot.mission_formats.items import (
-    CMD_LOITER_TIME, CMD_WAYPOINT, FileItem, ImportDefaults, build_mission, export_items, import_defaults, read_home,
+    CMD_LOITER_TIME, CMD_WAYPOINT, FileItem, ImportDefaults, build_mission, export_items, has_global_positions, import_defaults, read_home,
 )
 
 __all__ = ["PLAN_FILE_TYPE", "PLAN_VERSION", "PLAN_MISSION_VERSION", "parse_plan", "load_plan", "plan_dict",
@@ -248,7 +248,7 @@ def parse_plan(text: str, source: str, *, defaults: ImportDefaults | None = None
         if len(hp) != 3:
             hp_node.fail(f"expected [latitude_deg, longitude_deg, altitude_m], got {len(hp)} values")
         lat, lon, alt = (h.number() for h in hp)
-        is_global = any(it.command in (CMD_WAYPOINT, CMD_LOITER_TIME) and it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items)
+        is_global = has_global_positions(items)
         home = read_home(source, lat, lon, alt, field_lat=hp[0].path, field_lon=hp[1].path, field_alt=hp[2].path,
                          is_global=is_global)
     return build_mission(items, home, source=source, defaults=defaults or import_defaults(), boat=boat)
@@ -256,14 +256,7 @@ def parse_plan(text: str, source: str, *, defaults: ImportDefaults | None = None
 
 def load_plan(path: str | Path, *, defaults: ImportDefaults | None = None) -> Mission:
     """Read a ``.plan`` file (see :func:`parse_plan`)."""
-    source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MissionError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
-    except UnicodeDecodeError as exc:
-        raise MissionError(f"the file is not UTF-8 text ({exc.reason})", file=source) from None
-    return parse_plan(text, source, defaults=defaults)
+    return parse_plan(read_mission_text(path), str(path), defaults=defaults)
 
 
 def _json_float(v: float) -> float | None:

@@ -38,10 +38,10 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import MissionError
-from uvpilot.mission import Mission
+from uvpilot.mission import Mission, read_mission_text
 from uvpilot.mission_formats.items import (
     CMD_LOITER_TIME, CMD_WAYPOINT, GLOBAL_WAYPOINT_FRAMES, FileItem, ImportDefaults, build_mission, export_items,
-    import_defaults, read_home,
+    has_global_positions, import_defaults, read_home,
 )
 from uvpilot.models.signals import to_f32
 
@@ -130,7 +130,7 @@ def parse_wpl(text: str, source: str, *, defaults: ImportDefaults | None = None)
         raise MissionError(f"expected item 0 (home) and at least one waypoint after the header, got "
                            f"{'no items' if home is None else 'home only'}", file=source)
     lat, lon, alt, home_line = home
-    is_global = any(it.command in (CMD_WAYPOINT, CMD_LOITER_TIME) and it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items)
+    is_global = has_global_positions(items)
     origin = read_home(source, lat, lon, alt, field_lat="X/LAT", field_lon="Y/LON", field_alt="Z",
                        line=int(home_line), is_global=is_global)
     return build_mission(items, origin, source=source, defaults=defaults or import_defaults(), boat=False)
@@ -138,14 +138,7 @@ def parse_wpl(text: str, source: str, *, defaults: ImportDefaults | None = None)
 
 def load_wpl(path: str | Path, *, defaults: ImportDefaults | None = None) -> Mission:
     """Read a ``QGC WPL 110`` file (see :func:`parse_wpl`)."""
-    source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MissionError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
-    except UnicodeDecodeError as exc:
-        raise MissionError(f"the file is not UTF-8 text ({exc.reason})", file=source) from None
-    return parse_wpl(text, source, defaults=defaults)
+    return parse_wpl(read_mission_text(path), str(path), defaults=defaults)
 
 
 def _f32_text(v: float) -> str:
