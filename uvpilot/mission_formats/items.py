@@ -56,7 +56,8 @@ __all__ = [
     "DEFAULT_CONFIG", "CMD_WAYPOINT", "CMD_CHANGE_SPEED", "CMD_LOITER_TIME", "CMD_RTL", "NOT_IN_FILES",
     "GLOBAL_WAYPOINT_FRAMES", "LOCAL_WAYPOINT_FRAMES", "WRITE_GLOBAL_FRAME",
     "ImportDefaults", "FileItem", "ExportItem",
-    "import_defaults", "command_name", "has_global_positions", "mission_frame", "build_mission", "read_home", "export_items",
+    "import_defaults", "command_name", "has_global_positions", "mission_frame", "build_mission", "read_home",
+    "export_items",
 ]
 
 #: the service configuration whose vessel, speed, guidance and control an imported mission flies with

@@ -57,7 +57,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.errors import MissionError
 from uvpilot.mission import Mission, read_mission_text
 from uvpilot.mission_formats.items import (
-    CMD_LOITER_TIME, CMD_WAYPOINT, FileItem, ImportDefaults, build_mission, export_items, has_global_positions, import_defaults, read_home,
+    CMD_LOITER_TIME, CMD_WAYPOINT, FileItem, ImportDefaults, build_mission, export_items, has_global_positions,
+    import_defaults, read_home,
 )
 
 __all__ = ["PLAN_FILE_TYPE", "PLAN_VERSION", "PLAN_MISSION_VERSION", "parse_plan", "load_plan", "plan_dict",
