@@ -103,11 +103,12 @@ def _control(c: ControlParams) -> list[str]:
     ]
 
 
-def _waypoint(wp: Waypoint, frame: str) -> str:
+def _waypoint(wp: Waypoint, frame: str, up: str | None = None) -> str:
+    """One waypoint line; ``up`` (the altitude, already formatted) for a quadrotor's third coordinate."""
     ka, kb = _WAYPOINT_KEYS[frame]
     if wp.acceptance_radius_m is None and wp.speed_mps is None and not wp.loiter_s:
-        return f"  - [{_num(wp.a)}, {_num(wp.b)}]"
-    pairs = [(ka, _num(wp.a)), (kb, _num(wp.b))]
+        return f"  - [{_num(wp.a)}, {_num(wp.b)}{'' if up is None else ', ' + up}]"
+    pairs = [(ka, _num(wp.a)), (kb, _num(wp.b))] + ([] if up is None else [("up_m", up)])
     if wp.acceptance_radius_m is not None:
         pairs.append(("acceptance_radius_m", _num(wp.acceptance_radius_m)))
     if wp.speed_mps is not None:
@@ -184,18 +185,7 @@ def _quad_control(law: str, schedule: tuple[float, float] | None) -> str:
 
 
 def _quad_waypoint(wp: Waypoint, frame: str) -> str:
-    ka, kb = _WAYPOINT_KEYS[frame]
-    up = _num(wp.up_m if wp.up_m is not None else 0.0)
-    if wp.acceptance_radius_m is None and wp.speed_mps is None and not wp.loiter_s:
-        return f"  - [{_num(wp.a)}, {_num(wp.b)}, {up}]"
-    pairs = [(ka, _num(wp.a)), (kb, _num(wp.b)), ("up_m", up)]
-    if wp.acceptance_radius_m is not None:
-        pairs.append(("acceptance_radius_m", _num(wp.acceptance_radius_m)))
-    if wp.speed_mps is not None:
-        pairs.append(("speed_mps", _num(wp.speed_mps)))
-    if wp.loiter_s:
-        pairs.append(("loiter_s", _num(wp.loiter_s)))
-    return "  - " + _flow(pairs)
+    return _waypoint(wp, frame, _num(wp.up_m if wp.up_m is not None else 0.0))
 
 
 def _motor_fault(f: MotorFault) -> str:
