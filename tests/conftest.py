@@ -212,3 +212,13 @@ def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
     d = request.config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache" / "synthesis"
     d.mkdir(parents=True, exist_ok=True)
     return d
+
+
+@pytest.fixture(scope="module")
+def module_tmp_cwd(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    """Run a module in its own temporary working directory (where ./.uvpilot-cache lands)."""
+    d = tmp_path_factory.mktemp("cwd")
+    old = os.getcwd()
+    os.chdir(d)
+    yield d
+    os.chdir(old)

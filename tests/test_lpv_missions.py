@@ -11,7 +11,6 @@ numbers asserted are compared with the runner's, which has none of those.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
@@ -41,14 +40,8 @@ PSI_REF = math.radians(45.0)
 TURN_DELAY_S = math.radians(30.0) / math.radians(60.0) + 0.1
 
 
-@pytest.fixture(scope="module", autouse=True)
-def cache_cwd(tmp_path_factory):
-    """The LPV design is solved once and cached in a temporary working directory."""
-    d = tmp_path_factory.mktemp("lpvcache")
-    old = os.getcwd()
-    os.chdir(d)
-    yield d
-    os.chdir(old)
+# the LPV design is solved once per module and cached in a temporary working directory
+pytestmark = pytest.mark.usefixtures("module_tmp_cwd")
 
 
 @pytest.fixture(scope="module")

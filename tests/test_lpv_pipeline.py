@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 
 import numpy as np
 import pytest
@@ -35,14 +34,8 @@ V43 = load_vessel("thesis-4.3")
 LPV = ControlParams(law="lpv-ftc")
 
 
-@pytest.fixture(scope="module", autouse=True)
-def cache_cwd(tmp_path_factory):
-    """Every construction in this module caches its design in one temporary directory."""
-    d = tmp_path_factory.mktemp("lpvcache")
-    old = os.getcwd()
-    os.chdir(d)
-    yield d
-    os.chdir(old)
+# the LPV design is solved once per module and cached in a temporary working directory
+pytestmark = pytest.mark.usefixtures("module_tmp_cwd")
 
 
 @pytest.fixture(scope="module")
