@@ -26,13 +26,26 @@ thrust), so ``E = -K_m [0; B_F; 0]``, which is (120)'s ``E = -B`` for the static
 
 Adaptive part. The target model (140)-(141) is the design model driven by the target
 input r and the estimate f_hat; the error ``e = s_hat - s`` obeys (142)
-``e' = (A + B Gamma) e + E f~`` with ``u = r - Gamma e`` and Gamma from (143)
-(:func:`uvpilot.control.synthesis.error_feedback_gain`, P = X_2^-1). The fault law is
-(144), ``f_hat_i' = Proj_[f_lo, f_hi] {-k_i e^T P E_i}`` (the shared
+``e' = (A + B Gamma) e + E f~`` with ``u = r - Gamma e``. Gamma is a solution of (143):
+the Theorem 5 baseline's gain (:mod:`uvpilot.control.quad_baseline`, the loop that flies
+this airframe with its sensor noise in 4.1) carried to PWM by the inverse mixer and 1/K_m,
+zero on the thrust states, with X_2 = P^-1 and P from the Lyapunov equation
+``(A + B Gamma)^T P + P (A + B Gamma) = -Q_e`` (Q_e the baseline's Bryson weights; then
+(143) holds with Y_2 = Gamma X_2). The fault law is (144),
+``f_hat_i' = Proj_[f_lo, f_hi] {-k_i e^T P E_i}`` (the shared
 :class:`uvpilot.fdd.adaptive_fault_estimator.AdaptiveFaultEstimator` with k_D = 0, fed
 ``-e``). The compensating input is (152)
 
-    u = K (s_hat - s_ref) - B_a^+ E_a f_hat - Gamma e + u_hover,   B_a^+ E_a = -I.
+    u = K (s_hat - D f_hat - s_ref) - B_a^+ E_a f_hat - Gamma e + u_hover,   B_a^+ E_a = -I,
+
+with ``D f_hat = [0; 0; K_m f_hat]``: K acts on the target's *delivered* thrust. Because
+``A D + B + E = 0`` (the lost thrust K_m f_hat, made up by the PWM f_hat, leaves the rigid
+body unchanged), in the coordinates ``s_hat - D f_hat`` the target model is exactly the
+nominal closed loop (151), ``(A + B K)``, whatever f_hat is, less the term ``-D f_hat'``
+(while f_hat rises after a 25 % loss it moves the target by up to 0.68 m; cancelling it with a
+lead ``f_hat' / omega_m`` in r made the loop noise-sensitive, so it is left in).
+Without D, K (whose z gain is soft, item 87) reads the K_m f_hat that B adds to the target's
+thrust states as altitude, and the target model wanders by metres for a 0.001 PWM estimate.
 
 Notes
 -----
@@ -40,7 +53,7 @@ Notes
   thrust (static motor F = K_m u). In the actuator-augmented model (125) the fault acts
   after the motor lag and is not in the range of its input matrix (the pseudo-inverse
   would be 0): the compensation ``+f_hat`` reaches the rigid body through the 1/omega_m
-  = 67 ms lag. The target model is therefore (151) plus the transient of that lag.
+  = 67 ms lag, and the target's K sees its delivered thrust (above).
 * The plant's PWM is clipped to [pwm_min, pwm_max] and moved at most pwm_rate * dt per
   step. The target model is driven with the same saturation deficit (Karason and
   Annaswamy 1994, as in :mod:`uvpilot.control.adaptive_ftc`), so saturation does not
@@ -65,6 +78,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
+from uvpilot.control.quad_baseline import QuadBaselineParams, baseline_problem
 from uvpilot.control.quad_pwm import check_step_args, limit_pwm, start_pwm
 from uvpilot.control.synthesis import (
     ErrorFeedbackGain,
@@ -72,7 +86,6 @@ from uvpilot.control.synthesis import (
     TrackingProblem,
     actuator_rate_bounds,
     command_bound,
-    error_feedback_gain,
     synthesize_tracking,
 )
 from uvpilot.control.synthesis_cache import SynthesisCache
@@ -83,6 +96,7 @@ from uvpilot.models.quadrotor import (
     QuadrotorParams,
     actuator_augmented_model,
     hover_linearization,
+    mixer_matrix,
     output_matrix,
 )
 
@@ -91,6 +105,7 @@ __all__ = [
     "QuadAftcParams",
     "aftc_problem",
     "QuadAftcDesign",
+    "baseline_error_feedback",
     "design_quad_aftc",
     "fault_matrix",
     "estimation_poles",
@@ -124,10 +139,15 @@ class QuadAftcParams:
         Radius of the ellipsoid in sqrt(cost) units (Theorem 6's r_max).
     gamma:
         H-infinity bound of (128); None: minimised with the cost bound.
-    error_decay_per_s:
-        Certified decay rate of (142) for Gamma from (143).
+    baseline:
+        The Theorem 5 design whose gain is Gamma (and whose Q weighs the Lyapunov equation for P).
+    thrust_error_scale_n:
+        Bryson scale (N) of the thrust states in that Lyapunov equation's Q_e (the baseline has none).
     adaptation_gain:
-        k_i of (144), one per motor, in PWM^2 per unit of e^T P E_i per s.
+        k_i of (144), one per motor, in PWM^2 per unit of e^T P E_i per s: the smallest value on a
+        1-3-10 grid whose linear estimation loop (:func:`estimation_poles`) has its slowest pole at
+        or below -0.3 / s (1e-4: -0.313 / s; 3e-5: -0.142 / s); the rule was fixed before any fault
+        run (docs/thesis-deviations.md item 89).
     fault_lower_pwm, fault_upper_pwm:
         [f_lo, f_hi] of the projection in PWM units: a loss is between none and the whole
         command; a small negative part admits the lumped disturbances of Remark 7.
@@ -140,8 +160,9 @@ class QuadAftcParams:
                                            0.5, 0.5, 0.5, 0.2, 0.2, 0.2, 0.5, 0.5, 0.5, 0.5)
     r_max: float = 5.0
     gamma: float | None = None
-    error_decay_per_s: float = 1.0
-    adaptation_gain: tuple[float, float, float, float] = (1e-3, 1e-3, 1e-3, 1e-3)
+    baseline: QuadBaselineParams = QuadBaselineParams()
+    thrust_error_scale_n: float = 2.0
+    adaptation_gain: tuple[float, float, float, float] = (1e-4, 1e-4, 1e-4, 1e-4)
     fault_lower_pwm: float = -0.01
     fault_upper_pwm: float = 0.05
 
@@ -161,8 +182,8 @@ class QuadAftcParams:
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
         if self.gamma is not None and not (math.isfinite(self.gamma) and self.gamma > 0):
             raise ValueError(f"gamma must be finite and > 0, or None, got {self.gamma!r}")
-        if not (math.isfinite(self.error_decay_per_s) and self.error_decay_per_s >= 0):
-            raise ValueError(f"error_decay_per_s must be finite and >= 0, got {self.error_decay_per_s!r}")
+        if not (math.isfinite(self.thrust_error_scale_n) and self.thrust_error_scale_n > 0):
+            raise ValueError(f"thrust_error_scale_n must be a finite number > 0, got {self.thrust_error_scale_n!r}")
         if not (math.isfinite(self.fault_lower_pwm) and math.isfinite(self.fault_upper_pwm)
                 and self.fault_lower_pwm < self.fault_upper_pwm):
             raise ValueError("need finite fault_lower_pwm < fault_upper_pwm")
@@ -249,16 +270,48 @@ class QuadAftcDesign:
             raise SynthesisError("P (A + B Gamma) + (A + B Gamma)^T P is not negative definite (149)")
 
 
+def baseline_error_feedback(quad: QuadrotorParams, A: np.ndarray, B: np.ndarray, baseline_K: ArrayLike,
+                            params: QuadAftcParams = QuadAftcParams()) -> ErrorFeedbackGain:
+    """Gamma and P of (143)-(144) from the Theorem 5 gain (4, 16) on the wrench.
+
+    ``Gamma = [M^-1 K_b / K_m, 0]`` (inverse mixer (5), static motor F = K_m u; no feedback of
+    the thrust states, which the baseline does not have) and P solves
+    ``(A + B Gamma)^T P + P (A + B Gamma) = -Q_e``, ``Q_e = diag(Q_b, I / s_F^2)``; X_2 = P^-1,
+    Y_2 = Gamma X_2 then satisfy (143). ``decay_rate_per_s`` of the result is -max Re(eig).
+
+    Raises
+    ------
+    SynthesisError
+        If A + B Gamma is not Hurwitz (then no P > 0 exists).
+    """
+    Kb = np.asarray(baseline_K, dtype=float)
+    if Kb.shape != (4, N_STATES - 4):
+        raise ValueError(f"baseline_K must be (4, {N_STATES - 4}), got {Kb.shape}")
+    gamma = np.zeros((4, N_STATES))
+    gamma[:, :_F0] = np.linalg.solve(mixer_matrix(quad), Kb) / quad.motor_gain_n
+    acl = A + B @ gamma
+    ev = np.linalg.eigvals(acl)
+    if ev.real.max() >= 0:
+        raise SynthesisError(f"A + B Gamma (baseline gain) is not Hurwitz: max Re(eig) = {ev.real.max():.3g}")
+    qb, _ = params.baseline.weights()
+    q_e = scipy.linalg.block_diag(qb, np.eye(4) / params.thrust_error_scale_n ** 2)
+    P = scipy.linalg.solve_continuous_lyapunov(acl.T, -q_e)
+    return ErrorFeedbackGain(F=gamma, P=0.5 * (P + P.T), eigenvalues=ev, decay_rate_per_s=float(-ev.real.max()),
+                             solver="lyapunov")
+
+
 def design_quad_aftc(quad: QuadrotorParams, params: QuadAftcParams = QuadAftcParams(),
                      cache: SynthesisCache | None = None) -> QuadAftcDesign:
-    """K by Theorem 6 and Gamma, P by (143); with ``cache`` both come from / go to disk."""
+    """K by Theorem 6, Gamma and P by :func:`baseline_error_feedback`; with ``cache`` the LMIs come from / go to disk."""
     problem = aftc_problem(quad, params)
+    base = baseline_problem(quad, params.baseline)
     if cache is None:
         gain = synthesize_tracking(problem)
-        ef = error_feedback_gain(problem.A, problem.B, decay_rate_per_s=params.error_decay_per_s)
+        base_gain = synthesize_tracking(base)
     else:
         gain = cache.tracking(problem)
-        ef = cache.error_feedback(problem.A, problem.B, decay_rate_per_s=params.error_decay_per_s)
+        base_gain = cache.tracking(base)
+    ef = baseline_error_feedback(quad, problem.A, problem.B, base_gain.K, params)
     g_ref = np.zeros((N_STATES, _L))
     g_ref[0:_L, :] = np.eye(_L)
     design = QuadAftcDesign(quad=quad, params=params, A=np.array(problem.A), B=np.array(problem.B), G_ref=g_ref,
@@ -378,6 +431,15 @@ class QuadAdaptiveController(_QuadAftcBase):
         """f_hat per motor, PWM units."""
         return self.estimator.estimate
 
+    @property
+    def target_model_state(self) -> np.ndarray | None:
+        """s_hat (20,) of (141) in delivered-thrust coordinates, ``s_hat - D f_hat`` (None before the first step)."""
+        if self._target is None:
+            return None
+        out = self._target.copy()
+        out[_F0:] -= self._quad.motor_gain_n * self.estimator.estimate
+        return out
+
     def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
         """As :meth:`QuadNormalController.reset`; the target model starts at the plant (e = 0), f_hat = 0."""
         super().reset(state, pwm)
@@ -413,13 +475,14 @@ class QuadAdaptiveController(_QuadAftcBase):
         e = self._target - s
         f_hat, ediag = self.estimator.step(dt_s, -e)  # (144): the estimator's error is s - s_hat
         s_ref = _reference_state(r)
-        r_target = d.K @ (self._target - s_ref) - self._bpe @ f_hat  # r(t) of (151)
+        lost = np.zeros(N_STATES)
+        lost[_F0:] = q.motor_gain_n * f_hat  # D f_hat: K acts on the target's delivered thrust
+        r_target = d.K @ (self._target - lost - s_ref) - self._bpe @ f_hat  # r(t) of (151)
         du = r_target - d.Gamma @ e  # (152)
         pwm_raw = q.hover_pwm + du
         pwm, sat, rate_sat = limit_pwm(self._quad, pwm_raw, self._pwm, dt_s)
         # (141) over the step, with the saturation deficit so that e keeps (142)
-        du_target = r_target + (pwm - pwm_raw)
-        nxt = self._phi @ self._target + self._gam @ np.concatenate([du_target, f_hat, r])
+        nxt = self._phi @ self._target + self._gam @ np.concatenate([r_target + (pwm - pwm_raw), f_hat, r])
         # the integrals advance by Euler as the plant's do, so the two discretisations do not differ
         nxt[:_L] = self._target[:_L] + (r - self._C @ self._target[_L:_F0]) * dt_s
         self._target = nxt

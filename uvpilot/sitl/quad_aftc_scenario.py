@@ -9,7 +9,11 @@ limits of 4.2.3 ([0, 0.05], 0.05 / s), at dt = 0.01 s:
 * ``rear-left-50``: 50 % loss in the rear and left motors from 30 s (scenario 1, second case);
 * ``rear-30-gust``: 30 % loss in the rear motor from 20 s, a 1 N longitudinal (+x) and 1 N
   vertical (downward) force from 40 s to 50 s, and sensor noise of variance 1e-4 held
-  for 0.01 s on every state (4.2.3.1 scenario 2).
+  for 0.01 s on every state (4.2.3.1 scenario 2);
+* ``all-25``: 25 % loss in all four motors from 30 s: the fault of the thesis's experiment
+  (4.2.3.1 scenario 3, "25 % of overall power of all motors"), flown here in simulation;
+* ``rear-left-25``: 25 % loss in the rear and left motors from 30 s: ours, scenario 1b at a
+  size the vehicle can carry (the thesis's 50 % cannot be, below).
 
 The thesis's metric is the vertical response (Fig. 4.23, 4.25): overshoot in percent of the
 1 m set-point, ``100 max |z - z_ref| / z_ref`` after the first event, and the settling time,
@@ -121,6 +125,18 @@ SCENARIOS: dict[str, QuadAftcScenario] = {
         thesis={"overshoot_pct": {"normal": "crashes", "adaptive": 60.0},
                 "settling_s": {"normal": "crashes", "adaptive": "not stated"},
                 "crashed": {"normal": "yes", "adaptive": "no"}}),
+    "all-25": QuadAftcScenario(
+        "scenario 3 (simulated): 25 % loss in all motors at 30 s", {m: 0.25 for m in MOTOR_NAMES}, 30.0,
+        thesis={"overshoot_pct": {"normal": "83 (0.83 m height loss, experiment, Fig. 4.30)",
+                                  "adaptive": "33 (0.33 m height loss, experiment)"},
+                "settling_s": {"normal": "not stated", "adaptive": "not stated"},
+                "crashed": {"normal": "no", "adaptive": "no"}}),
+    "rear-left-25": QuadAftcScenario(
+        "ours (scenario 1b at a feasible size): 25 % loss in rear and left motors at 30 s",
+        {"rear": 0.25, "left": 0.25}, 30.0,
+        thesis={"overshoot_pct": {"normal": "not in the thesis", "adaptive": "not in the thesis"},
+                "settling_s": {"normal": "not in the thesis", "adaptive": "not in the thesis"},
+                "crashed": {"normal": "not in the thesis", "adaptive": "not in the thesis"}}),
 }
 CONTROLLERS = ("normal", "adaptive")
 
