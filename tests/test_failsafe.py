@@ -452,3 +452,40 @@ def test_daemon_fence_clearance_uses_the_uploaded_fence_over_the_configured_one_
     d.missions.seed_fence([])
     d.ap.nav = None
     assert d._fence_clearance_m() == pytest.approx(5.0)  # configured fence back, still no position
+
+
+def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synthesis_dir, monkeypatch):
+    from uvpilot.config import parse_config
+    from uvpilot.models.quadrotor import load_airframe
+    from uvpilot.quad_gnc import QuadGncOutput
+    from uvpilot.service.daemon import Daemon
+
+    monkeypatch.chdir(quad_synthesis_dir.parents[1])  # the daemon caches under ./.uvpilot-cache: the shared one
+    quad = load_airframe("thesis-4.1")
+
+    def daemon(law):  # type: ignore[no-untyped-def]
+        cfg = parse_config(f"""\
+vehicle: quadrotor
+airframe: thesis-4.1
+autopilot: {{url: "udpin:127.0.0.1:14550"}}
+gcs: {{url: "udpin:127.0.0.1:14560"}}
+speed_mps: 0.8
+control: {{law: {law}}}
+""", "q.yaml")
+        return Daemon(cfg, quad)
+
+    def output(f_hat, pwm):  # type: ignore[no-untyped-def]
+        diag = {"nav_valid": 1.0}
+        if f_hat is not None:
+            diag.update({f"f_hat_{m}": v for m, v in zip(("front", "rear", "left", "right"), f_hat)})
+        return QuadGncOutput(None, None, np.zeros(3), np.asarray(pwm, dtype=float), 0.0, True, diag)  # type: ignore[arg-type]
+
+    d = daemon("quad-aftc")
+    assert not d._actuator_failed()  # no step yet
+    d._last_out = output([0.0095] * 4, [0.0382] * 4)  # 25 % lost everywhere: 18 N, flyable
+    assert not d._actuator_failed()
+    d._last_out = output([0.03] * 4, [0.05] * 4)  # 60 %: 9.6 N for 13.7 N
+    assert d._actuator_failed()
+    b = daemon("quad-baseline")
+    b._last_out = output(None, [0.05] * 4)  # a law without an estimate never reports one
+    assert not b._actuator_failed()

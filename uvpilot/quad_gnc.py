@@ -27,7 +27,7 @@ from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, make_quad_controller
 from uvpilot.guidance.follower import GuidanceOutput
 from uvpilot.guidance.quad_reference import QuadReference, QuadReferenceParams, QuadRoute
 from uvpilot.guidance.route import Route
-from uvpilot.models.quadrotor import QuadrotorParams, from_nav_state
+from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams, from_nav_state
 from uvpilot.models.signals import MotorCommand, NavState
 
 __all__ = ["QuadGncParams", "QuadGncOutput", "QuadGncPipeline"]
@@ -174,5 +174,7 @@ class QuadGncPipeline:
         rate = np.asarray(cdiag.get("rate_saturated", np.zeros(4)), dtype=bool)
         diag = {"nav_valid": 1.0, "saturated": float(sat.any()), "rate_saturated": float(rate.any()),
                 "lead_m": qg.guidance.lookahead_m}
+        if "f_hat" in cdiag:  # the 4.2 laws' per-motor fault estimate, PWM units (zeros for quad-normal)
+            diag.update({f"f_hat_{m}": float(v) for m, v in zip(MOTOR_NAMES, np.asarray(cdiag["f_hat"]))})
         return QuadGncOutput(cmd, qg.guidance, qg.reference_neu, self._last_pwm.copy(), qg.vertical_error_m, True,
                              diag)

@@ -47,7 +47,7 @@ from uvpilot.yaml_source import Section, load_yaml
 __all__ = [
     "STATE_NAMES", "MOTOR_NAMES", "WRENCH_NAMES", "TRACKED_OUTPUTS", "AIRFRAME_DIR",
     "QuadrotorParams", "load_airframe",
-    "mixer_matrix", "wrench_from_thrust", "thrust_from_wrench",
+    "mixer_matrix", "max_level_thrust_n", "wrench_from_thrust", "thrust_from_wrench",
     "derivatives", "hover_state", "hover_linearization", "output_matrix", "disturbance_matrix",
     "actuator_augmented_model",
     "to_nav_state", "from_nav_state",
@@ -229,6 +229,23 @@ def mixer_matrix(params: QuadrotorParams) -> np.ndarray:
         [0.0, 0.0, L, -L],
         [C, C, -C, -C],
     ])
+
+
+def max_level_thrust_n(params: QuadrotorParams, effectiveness: ArrayLike) -> float:
+    """The most total thrust the motors give with zero pitch and roll torque, N.
+
+    ``effectiveness`` (4,) front, rear, left, right, each in [0, 1]: motor i makes at most
+    ``effectiveness_i K_m pwm_max``. With the mixer (5), zero pitch torque needs
+    F_front = F_rear and zero roll torque F_left = F_right, so each opposite pair is held to
+    its weaker motor: ``2 min(front, rear) + 2 min(left, right)`` (the yaw torque of the
+    pairs is then ``2 C (min_fr - min_lr)``, which the pairs' split can trim only within
+    this total, so this is an upper bound for a level hover that also holds its heading).
+    """
+    eff = _vector(effectiveness, 4, "effectiveness")
+    if np.any((eff < 0) | (eff > 1)):
+        raise ValueError(f"effectiveness must be in [0, 1], got {eff}")
+    cap = eff * params.motor_gain_n * params.pwm_max
+    return float(2.0 * min(cap[0], cap[1]) + 2.0 * min(cap[2], cap[3]))
 
 
 def wrench_from_thrust(params: QuadrotorParams, thrust_n: ArrayLike) -> np.ndarray:

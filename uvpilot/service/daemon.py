@@ -50,7 +50,8 @@ from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.signals import ActuatorCommand, NavState
-from uvpilot.models.quadrotor import QuadrotorParams
+from uvpilot.fdd.motor_authority import hover_authority_lost
+from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams
 from uvpilot.models.vessel import VesselParams
 from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
 from uvpilot.service.gnc_log import GncCsvLog
@@ -501,8 +502,15 @@ class Daemon:
 
     def _actuator_failed(self) -> bool:
         """The last controller estimate says an actuator is beyond compensation (see failsafe.py)."""
-        if self._last_out is None or self.quad:
-            return False  # the quadrotor's laws do not yet estimate a motor's remaining authority
+        if self._last_out is None:
+            return False
+        if self.quad:  # only quad-aftc estimates its motors' losses; other laws report no evidence
+            diag = self._last_out.diag
+            if "f_hat_front" not in diag:
+                return False
+            f_hat = [diag[f"f_hat_{m}"] for m in MOTOR_NAMES]
+            return hover_authority_lost(self.vessel, f_hat, self._last_out.pwm,
+                                        self.cfg.failsafe.actuator_min_effectiveness)
         st = self.vessel.steering
         return actuator_fault_unrecoverable(self._last_out.diag, st.moment_per_unit * st.actuator.limit,
                                             self.cfg.failsafe)

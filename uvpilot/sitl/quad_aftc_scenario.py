@@ -55,6 +55,7 @@ from uvpilot.models.quadrotor import (
     QuadrotorSim,
     SensorNoise,
     load_airframe,
+    max_level_thrust_n,
 )
 
 __all__ = [
@@ -250,13 +251,8 @@ def _settling(t: np.ndarray, dz: np.ndarray, t0: float, band: float) -> float:
 
 
 def max_thrust_n(quad: QuadrotorParams, losses: dict[str, float]) -> float:
-    """The most total thrust the motors can give with zero pitch and roll torque under ``losses``.
-
-    Level hover needs F_front = F_rear and F_left = F_right (mixer (5)); each pair is held to
-    its weaker motor, which makes at most (1 - loss) K_m pwm_max.
-    """
-    cap = {m: (1.0 - losses.get(m, 0.0)) * quad.motor_gain_n * quad.pwm_max for m in MOTOR_NAMES}
-    return 2.0 * min(cap["front"], cap["rear"]) + 2.0 * min(cap["left"], cap["right"])
+    """The most level thrust under ``losses`` ({motor: fraction lost}): :func:`max_level_thrust_n`."""
+    return max_level_thrust_n(quad, [1.0 - losses.get(m, 0.0) for m in MOTOR_NAMES])
 
 
 def report_rows(design: QuadAftcDesign | None = None, cache: SynthesisCache | None = None) -> list[dict]:
