@@ -332,7 +332,7 @@ def test_target_model_stays_on_the_nominal_trajectory_under_the_fault(design):
     "on our numbers: scenario 1's faults leave less thrust than the weight (no law can hold it), and in "
     "scenario 2 the step loss of one motor makes pitch and yaw torques (1 N m of yaw with C = 1 m: 1 rad "
     "in 0.3 s) that neither 4.2 law nor the Theorem 5 baseline cancels under the 0.05 / s PWM rate before "
-    "the attitude runs away; a what-if with C = 0.05 m crashes too (item 90)"))
+    "the attitude runs away; the adaptive law holds it from 0.06 / s up (item 90)"))
 @pytest.mark.parametrize("scenario", INFEASIBLE + ["rear-30-gust"])
 def test_adaptive_beats_normal_in_the_thesis_cases(runs, scenario):
     a = scenario_metrics(runs[(scenario, "adaptive")])
@@ -343,11 +343,25 @@ def test_adaptive_beats_normal_in_the_thesis_cases(runs, scenario):
 
 @pytest.mark.slow
 def test_scenario_2_adaptive_crashes_later_than_normal(runs):
-    # what does hold in scenario 2: the adaptive law keeps the heading longer (measured 23.37 s vs 21.10 s),
-    # and both are lost to the rear loss's yaw torque before the 40 s gust
+    # what does hold in scenario 2: the adaptive law keeps the vehicle up longer (measured 23.37 s against
+    # 21.10 s with noise seed 0; with seeds 1-5, 0.25 s to 0.59 s longer), and both are lost to the rear
+    # loss's pitch and yaw torques before the 40 s gust
     a, n = runs[("rear-30-gust", "adaptive")], runs[("rear-30-gust", "normal")]
-    assert a.crashed and n.crashed and a.crash_time_s > n.crash_time_s + 1.0
+    assert a.crashed and n.crashed and a.crash_time_s > n.crash_time_s + 0.2
     assert a.crash_time_s < 40.0
+
+
+@pytest.mark.slow
+def test_scenario_2_as_the_thesis_says_once_the_pwm_may_move_twice_as_fast(design):
+    # the diagnosis of item 90: the 0.05 / s PWM rate is what loses scenario 2. With 0.1 / s (the same
+    # design; plant and clip both faster) the normal law still crashes and the adaptive law holds through
+    # the fault, the gust and the noise (measured overshoot 55 %, thesis 60 %; settling 10.0 s)
+    fast = dataclasses.replace(design, quad=dataclasses.replace(P, pwm_rate_limit_per_s=0.1))
+    n = scenario_metrics(run_scenario("rear-30-gust", "normal", fast))
+    a = scenario_metrics(run_scenario("rear-30-gust", "adaptive", fast))
+    assert n["crashed"] and 20.0 < n["crash_time_s"] < 40.0
+    assert not a["crashed"] and a["overshoot_pct"] < 70.0 and a["settling_s"] < 15.0
+    assert a["pwm_rate_max_per_s"] <= 0.1 + 1e-12
 
 
 @pytest.mark.slow
