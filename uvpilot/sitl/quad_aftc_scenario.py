@@ -131,13 +131,15 @@ SCENARIOS: dict[str, QuadAftcScenario] = {
         thesis={"overshoot_pct": {"normal": "83 (0.83 m height loss, experiment, Fig. 4.30)",
                                   "adaptive": "33 (0.33 m height loss, experiment)"},
                 "settling_s": {"normal": "not stated", "adaptive": "not stated"},
-                "crashed": {"normal": "no", "adaptive": "no"}}),
+                "crashed": {"normal": "no", "adaptive": "no"},
+                "estimate": "not shown for the experiment", "thrust": "enough (both return)"}),
     "rear-left-25": QuadAftcScenario(
         "ours (scenario 1b at a feasible size): 25 % loss in rear and left motors at 30 s",
         {"rear": 0.25, "left": 0.25}, 30.0,
         thesis={"overshoot_pct": {"normal": "not in the thesis", "adaptive": "not in the thesis"},
                 "settling_s": {"normal": "not in the thesis", "adaptive": "not in the thesis"},
-                "crashed": {"normal": "not in the thesis", "adaptive": "not in the thesis"}}),
+                "crashed": {"normal": "not in the thesis", "adaptive": "not in the thesis"},
+                "estimate": "not in the thesis", "thrust": "not in the thesis"}),
 }
 CONTROLLERS = ("normal", "adaptive")
 
@@ -277,8 +279,9 @@ def report_rows(design: QuadAftcDesign | None = None, cache: SynthesisCache | No
             if "f_hat_max_error_pwm" in m:
                 rows.append({"section": "4.2", "scenario": sc.label,
                              "metric": "max |f_hat - f| from onset + 10 s, PWM", "controller": c,
-                             "thesis": "estimated (Fig. 4.23(b))", "ours": round(m["f_hat_max_error_pwm"], 5)})
+                             "thesis": sc.thesis.get("estimate", "estimated (Fig. 4.23(b))"),
+                             "ours": round(m["f_hat_max_error_pwm"], 5)})
         rows.append({"section": "4.2", "scenario": sc.label, "metric": "most level thrust with the fault, N",
-                     "controller": "-", "thesis": "enough to return to the set-point",
+                     "controller": "-", "thesis": sc.thesis.get("thrust", "enough to return to the set-point"),
                      "ours": f"{max_thrust_n(quad, sc.losses):.2f} (weight {quad.weight_n:.2f})"})
     return rows
