@@ -284,8 +284,8 @@ def test_adaptive_survives_a_loss_the_normal_controller_does_not(runs, scenario)
     a = scenario_metrics(runs[(scenario, "adaptive")])
     n = scenario_metrics(runs[(scenario, "normal")])
     # measured: the normal law crashes about 1 s after the onset (its PWM never reaches the faulty
-    # hover PWM 0.0381 in time, item 87); the adaptive law comes down to 0.22 m (all) / 0.42 m
-    # (rear and left) and returns within 5 % of the set-point in 15.5 s / 14.3 s
+    # hover PWM 0.0381 in time, item 87); the adaptive law comes down to 0.22 m (all) / 0.51 m
+    # (rear and left) and returns within 5 % of the set-point in 15.5 s / 14.2 s
     assert n["crashed"] and 30.0 < n["crash_time_s"] < 32.0
     assert not a["crashed"]
     assert a["min_altitude_m"] > 0.1 and a["overshoot_pct"] < 90.0
@@ -329,11 +329,8 @@ def test_target_model_stays_on_the_nominal_trajectory_under_the_fault(design):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "on our numbers: scenario 1's faults leave less thrust than the weight (no law can hold it), and in "
-    "scenario 2 the step loss of one motor makes pitch and yaw torques (1 N m of yaw with C = 1 m: 1 rad "
-    "in 0.3 s) that neither 4.2 law nor the Theorem 5 baseline cancels under the 0.05 / s PWM rate before "
-    "the attitude runs away; the adaptive law holds it from 0.06 / s up (item 90)"))
-@pytest.mark.parametrize("scenario", INFEASIBLE + ["rear-30-gust"])
+    "on our numbers scenario 1's faults leave less thrust than the weight: no law can hold it (item 84)"))
+@pytest.mark.parametrize("scenario", INFEASIBLE)
 def test_adaptive_beats_normal_in_the_thesis_cases(runs, scenario):
     a = scenario_metrics(runs[(scenario, "adaptive")])
     n = scenario_metrics(runs[(scenario, "normal")])
@@ -342,13 +339,35 @@ def test_adaptive_beats_normal_in_the_thesis_cases(runs, scenario):
 
 
 @pytest.mark.slow
-def test_scenario_2_adaptive_crashes_later_than_normal(runs):
-    # what does hold in scenario 2: the adaptive law keeps the vehicle up longer (measured 23.37 s against
-    # 21.10 s with noise seed 0; with seeds 1-5, 0.25 s to 0.59 s longer), and both are lost to the rear
-    # loss's pitch and yaw torques before the 40 s gust
-    a, n = runs[("rear-30-gust", "adaptive")], runs[("rear-30-gust", "normal")]
-    assert a.crashed and n.crashed and a.crash_time_s > n.crash_time_s + 0.2
-    assert a.crash_time_s < 40.0
+def test_scenario_2_is_on_the_edge_the_noise_draw_decides(runs, design):
+    # measured over noise seeds 0-9: the normal law crashes in all ten at 21.1 s; the adaptive law holds
+    # in two (seed 0: 66 % overshoot, settling 9.8 s; seed 7: 64 %; thesis: holds, 60 %) and crashes in
+    # eight, 1.1 s to 2.3 s after the normal law, before the gust. Seeds 0-4 here.
+    for seed in range(5):
+        if seed == 0:
+            a_run, n_run = runs[("rear-30-gust", "adaptive")], runs[("rear-30-gust", "normal")]
+        else:
+            a_run = run_scenario("rear-30-gust", "adaptive", design, seed=seed)
+            n_run = run_scenario("rear-30-gust", "normal", design, seed=seed)
+        assert n_run.crashed and 20.0 < n_run.crash_time_s < 22.0
+        if seed == 0:
+            a = scenario_metrics(a_run)
+            assert not a_run.crashed and a["overshoot_pct"] < 70.0 and a["settling_s"] < 15.0
+        else:
+            assert a_run.crashed and n_run.crash_time_s + 0.9 < a_run.crash_time_s < 40.0
+
+
+@pytest.mark.slow
+def test_noise_does_not_change_the_25_percent_case(runs, design):
+    # the rate clip acts on most steps with this noise; because its deficit is not fed to the target
+    # model, the noisy runs give the noise-free numbers (measured 78.43 / 78.51 % against 78.33 %)
+    clean = scenario_metrics(runs[("all-25", "adaptive")])
+    for seed in (0, 1):
+        sc = QuadAftcScenario("all-25 with noise", SCENARIOS["all-25"].losses, 30.0, noise_variance=1e-4)
+        run = run_scenario(sc, "adaptive", design, seed=seed)
+        m = scenario_metrics(run)
+        assert not run.crashed and m["overshoot_pct"] == pytest.approx(clean["overshoot_pct"], abs=1.0)
+        assert run.rate_saturated.mean() > 0.5  # the clip is busy: the test is about noise, not luck
 
 
 @pytest.mark.slow

@@ -12,8 +12,9 @@
 # a crash is a descent through it faster than 0.5 m/s (the runner: any descent below
 # z = 0), so the crash times differ by the last few centimetres of the fall; the run ends
 # after the hover of loiter_s 70 s inside the 0.5 m radius (about 71 s) instead of at 70 s.
-# On our numbers the vehicle crashes (see the runner and the README): `uvpilot sim`
-# reports "crashed at t = ..." and exits 1, the honest result.
+# On our numbers this case is on the edge (docs/thesis-deviations.md item 90): with noise
+# seed 0 the adaptive law holds (largest altitude error about 0.68 m); over seeds 0-9 of the
+# runner it holds in two and crashes in eight. Its normal twin crashes with every seed.
 vehicle: quadrotor
 airframe: thesis-4.1
 frame: local

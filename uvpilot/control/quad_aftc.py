@@ -55,9 +55,12 @@ Notes
   would be 0): the compensation ``+f_hat`` reaches the rigid body through the 1/omega_m
   = 67 ms lag, and the target's K sees its delivered thrust (above).
 * The plant's PWM is clipped to [pwm_min, pwm_max] and moved at most pwm_rate * dt per
-  step. The target model is driven with the same saturation deficit (Karason and
-  Annaswamy 1994, as in :mod:`uvpilot.control.adaptive_ftc`), so saturation does not
-  appear in e and is not estimated as a fault.
+  step. The target model is driven with the amplitude clip's deficit (Karason and
+  Annaswamy 1994, as in :mod:`uvpilot.control.adaptive_ftc`), so a PWM held at its bound
+  does not appear in e and is not estimated as a fault. The rate clip's deficit is not
+  fed: with the 4.2.3 sensor noise the rate clip acts on about 80 % of the steps (noise
+  through Gamma), and fed into the target model that jitter random-walks it and the plant
+  with it; left out, a rate-limited transient shows in e (and briefly in f_hat) instead.
 * The PWM-rate limit of 4.2.3 is enforced by the rate clip; the LMIs bound the rate of
   the motor thrust, Phi_r = K_m * 0.05 / s (130). :attr:`QuadAftcDesign.pwm_rate_worst_case`
   reports the PWM rate ``|K_i (A + B K) s|`` on the ellipsoid as a check.
@@ -481,8 +484,10 @@ class QuadAdaptiveController(_QuadAftcBase):
         du = r_target - d.Gamma @ e  # (152)
         pwm_raw = q.hover_pwm + du
         pwm, sat, rate_sat = limit_pwm(self._quad, pwm_raw, self._pwm, dt_s)
-        # (141) over the step, with the saturation deficit so that e keeps (142)
-        nxt = self._phi @ self._target + self._gam @ np.concatenate([r_target + (pwm - pwm_raw), f_hat, r])
+        # (141) over the step, with the amplitude-saturation deficit so that e keeps (142) at the PWM bounds;
+        # the rate clip's part is not fed (see the module notes)
+        deficit = np.clip(pwm_raw, q.pwm_min, q.pwm_max) - pwm_raw
+        nxt = self._phi @ self._target + self._gam @ np.concatenate([r_target + deficit, f_hat, r])
         # the integrals advance by Euler as the plant's do, so the two discretisations do not differ
         nxt[:_L] = self._target[:_L] + (r - self._C @ self._target[_L:_F0]) * dt_s
         self._target = nxt
