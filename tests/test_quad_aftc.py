@@ -372,9 +372,9 @@ def test_noise_does_not_change_the_25_percent_case(runs, design):
 
 @pytest.mark.slow
 def test_scenario_2_as_the_thesis_says_once_the_pwm_may_move_twice_as_fast(design):
-    # the diagnosis of item 90: the 0.05 / s PWM rate is what loses scenario 2. With 0.1 / s (the same
-    # design; plant and clip both faster) the normal law still crashes and the adaptive law holds through
-    # the fault, the gust and the noise (measured overshoot 55 %, thesis 60 %; settling 10.0 s)
+    # the diagnosis of item 90: the 0.05 / s PWM rate is what puts scenario 2 on the edge. With 0.1 / s (the
+    # same design; plant and clip both faster) the normal law still crashes and the adaptive law holds
+    # through the fault, the gust and the noise (measured 49 % overshoot, settling 9.8 s; thesis 60 %)
     fast = dataclasses.replace(design, quad=dataclasses.replace(P, pwm_rate_limit_per_s=0.1))
     n = scenario_metrics(run_scenario("rear-30-gust", "normal", fast))
     a = scenario_metrics(run_scenario("rear-30-gust", "adaptive", fast))
