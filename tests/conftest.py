@@ -199,6 +199,35 @@ def wait_vehicle_ready(gcs_port: int, timeout_s: float = 30.0) -> bool:
         conn.close()
 
 
+_WARMER = pytest.StashKey[subprocess.Popen]()
+
+
+def _quad_cache_dir(config: pytest.Config) -> Path:
+    d = config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache" / "synthesis"
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """Start solving the shared quadrotor designs in a child process if any selected test needs them."""
+    if not any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
+        return
+    d = _quad_cache_dir(session.config)
+    log = open(d.parents[1] / "warm.log", "w")  # noqa: SIM115 (the child keeps its own descriptor)
+    session.config.stash[_WARMER] = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name("warm_quad_cache.py")), str(d)],
+        stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    log.close()  # the child has its own descriptor
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """The warming child never outlives the session."""
+    proc = session.config.stash.get(_WARMER, None)
+    if proc is not None and proc.poll() is None:
+        proc.kill()
+        proc.wait()
+
+
 @pytest.fixture(scope="session")
 def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
     """The one LMI cache of every quadrotor test (kept in pytest's cache directory).
@@ -207,10 +236,16 @@ def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
     design once per run of the suite (and not again on the next run), and keeps the
     entries out of ./.uvpilot-cache, which tests/test_gnc.py counts. The layout is the
     CLI's (``<cwd>/.uvpilot-cache/synthesis``) so that tests running ``uvpilot`` from
-    ``uvpilot-quad-cwd`` find the same entries.
+    ``uvpilot-quad-cwd`` find the same entries. The designs are solved by a child process
+    started after collection (tests/warm_quad_cache.py); this waits for it, so no test
+    writes the cache while the child does.
     """
-    d = request.config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache" / "synthesis"
-    d.mkdir(parents=True, exist_ok=True)
+    d = _quad_cache_dir(request.config)
+    proc = request.config.stash.get(_WARMER, None)
+    if proc is not None and proc.wait() != 0:
+        import warnings
+
+        warnings.warn(f"warming the quadrotor designs failed (exit {proc.returncode}); see {d.parents[1] / 'warm.log'}")
     return d
 
 

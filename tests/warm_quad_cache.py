@@ -1,0 +1,37 @@
+"""Solve the quadrotor LMI designs the tests share into one cache directory.
+
+tests/conftest.py runs this in a child process at the start of a session that will use
+``quad_synthesis_dir``, so the cold solves (about a minute of one core: Theorem 5, Theorem 6
++ (143), Theorem 9) overlap the tests that come before the first quadrotor test instead of
+stalling it. The fixture waits for the child; if it failed, the tests solve for themselves.
+
+Usage: python tests/warm_quad_cache.py CACHE_DIR
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from uvpilot.control.quad_aftc import design_quad_aftc
+from uvpilot.control.quad_baseline import baseline_problem
+from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.models.quadrotor import load_airframe
+from uvpilot.sitl import quad_lpv_scenario
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 1:
+        print(__doc__, file=sys.stderr)
+        return 2
+    cache_dir = Path(argv[0])
+    quad = load_airframe("thesis-4.1")
+    cache = SynthesisCache(cache_dir)
+    cache.tracking(baseline_problem(quad))  # quad-baseline, 4.1, and Gamma of 4.2
+    design_quad_aftc(quad, cache=cache)  # 4.2 (tests/test_failsafe.py needs it early)
+    quad_lpv_scenario.design(quad, cache_dir=cache_dir)  # 4.4.5
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
