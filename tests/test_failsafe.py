@@ -284,7 +284,8 @@ def test_ground_station_loss_during_a_fence_breach_holds_then_returns_when_the_f
 @pytest.mark.parametrize("action", list(Action))
 def test_every_event_text_fits_a_statustext(cause, action):
     actions = {c: action for c in Cause}
-    v = Vehicle(dataclasses.replace(P, actions=actions))
+    kind = "quadrotor" if action == Action.LAND else "usv"  # a boat cannot land
+    v = Vehicle(dataclasses.replace(P, actions=actions, vehicle_kind=kind))
     v.run_until(1.0)
     _break(v, cause)
     v.run_until(10.0)

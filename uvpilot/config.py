@@ -40,7 +40,9 @@
       actuator_min_effectiveness: 0.1   # see uvpilot.service.failsafe.actuator_fault_unrecoverable
       actuator_max_fault_fraction: 0.9
       actions: {gcs_lost: continue, autopilot_lost: stop-thrust, nav_stale: stop-thrust,
-                geofence: hold, battery_low: return, actuator_fault: hold}
+                geofence: hold, battery_low: return, actuator_fault: hold}   # a boat's defaults
+      # a quadrotor's defaults: {gcs_lost: continue, autopilot_lost: land, nav_stale: land,
+      #                          geofence: hold, battery_low: return, actuator_fault: land}
       fence:
         margin_m: 2              # breach when closer than this to leaving the fence
         clear_m: 1               # cleared only beyond margin_m + clear_m
@@ -48,7 +50,10 @@
           - {type: inclusion, frame: global, polygon: [[31.300, 121.400], [31.302, 121.400], [31.302, 121.403]]}
           - {type: exclusion, frame: local, center: [40, 25], radius_m: 8}
 
-Actions are ``continue``, ``return``, ``hold`` and ``stop-thrust``. A zone's points are
+Actions are ``continue``, ``return``, ``hold``, ``land`` (a quadrotor only: refused for a
+boat) and ``stop-thrust`` (a quadrotor applies it on the ground only; in the air it
+lands, see :func:`uvpilot.service.failsafe.quadrotor_action`). An action not written
+takes the vehicle's default (:func:`uvpilot.service.failsafe.default_actions`). A zone's points are
 ``[lat_deg, lon_deg]`` in ``frame: global`` and ``[north_m, east_m]`` (about the
 autopilot's origin) in ``frame: local``; an inclusion zone may name an inclusion
 ``group`` (an integer >= 0, as MAVLink's FENCE param2). The configured zones become
@@ -117,7 +122,7 @@ from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.quadrotor import load_airframe
 from uvpilot.param_sections import (read_control, read_guidance, read_quad_control, read_quad_guidance,
                                     read_quad_schedule, read_vehicle)
-from uvpilot.service.failsafe import Action, Cause, FailsafeParams
+from uvpilot.service.failsafe import Action, Cause, FailsafeParams, default_actions
 from uvpilot.yaml_source import Item, Section, load_yaml
 
 __all__ = [
@@ -153,7 +158,7 @@ _SERIAL_RE = re.compile(r"^(?:/[^\s,]+|COM[0-9]+)$", re.IGNORECASE)
 
 #: YAML name of each failsafe action
 ACTION_NAMES = {"continue": Action.CONTINUE, "return": Action.RETURN, "hold": Action.HOLD,
-                "stop-thrust": Action.STOP_THRUST}
+                "land": Action.LAND, "stop-thrust": Action.STOP_THRUST}
 #: YAML key of each failsafe cause under ``failsafe.actions``
 CAUSE_KEYS = {c.name.lower(): c for c in Cause}
 _FAILSAFE_NUMBERS: dict[str, dict[str, float]] = {
@@ -549,11 +554,12 @@ def _read_zones(fence: Section) -> tuple[MissionItem, ...]:
     return tuple(items)
 
 
-def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig) -> tuple[FailsafeParams,
-                                                                                  tuple[MissionItem, ...]]:
+def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig,
+                   vehicle: str = "usv") -> tuple[FailsafeParams, tuple[MissionItem, ...]]:
     gcs_sec = root.value.get("gcs")
     gcs_timeout = gcs.heartbeat_timeout_s if "heartbeat_timeout_s" in gcs_sec else FailsafeParams.gcs_timeout_s
-    defaults = FailsafeParams(autopilot_timeout_s=autopilot.heartbeat_timeout_s, gcs_timeout_s=gcs_timeout)
+    defaults = FailsafeParams(autopilot_timeout_s=autopilot.heartbeat_timeout_s, gcs_timeout_s=gcs_timeout,
+                              actions=default_actions(vehicle), vehicle_kind=vehicle)
     sec = root.section("failsafe", _FAILSAFE_KEYS)
     if sec is None:
         return defaults, ()
@@ -563,19 +569,23 @@ def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig) -> tup
     actions = dict(defaults.actions)
     act = sec.section("actions", tuple(CAUSE_KEYS))
     if act is not None:
+        names = tuple(n for n, a in ACTION_NAMES.items() if vehicle == "quadrotor" or a != Action.LAND)
         for key, cause in CAUSE_KEYS.items():
             if act.has(key):
-                actions[cause] = ACTION_NAMES[act.choice(key, tuple(ACTION_NAMES))]
+                if vehicle != "quadrotor" and act.value.get(key) == "land":
+                    act.fail_key(key, "land is a quadrotor action: a boat cannot land (use hold or stop-thrust)")
+                actions[cause] = ACTION_NAMES[act.choice(key, names)]
     fence = sec.section("fence", ("margin_m", "clear_m", "zones"))
     items: tuple[MissionItem, ...] = ()
     if fence is not None:
         kw["fence_margin_m"] = fence.number("margin_m", defaults.fence_margin_m, ge=0)
         kw["fence_clear_m"] = fence.number("clear_m", defaults.fence_clear_m, ge=0)
         items = _read_zones(fence)
-    return sec.build(FailsafeParams, actions=actions, **kw), items
+    return sec.build(FailsafeParams, actions=actions, vehicle_kind=vehicle, **kw), items
 
 
-def _read_service(root: Section, base: Path | None, default_rate_hz: float) -> dict[str, Any]:
+def _read_service(root: Section, base: Path | None, default_rate_hz: float,
+                  vehicle: str = "usv") -> dict[str, Any]:
     """The sections every vehicle's configuration shares: ids, links, loop, logs, failsafes."""
     here = base if base is not None else Path.cwd()
     autopilot = _read_link(root, "autopilot", here,
@@ -594,7 +604,7 @@ def _read_service(root: Section, base: Path | None, default_rate_hz: float) -> d
     if adapter.kind == "px4" and rate_hz <= 2.0:
         where = loop if loop is not None else root
         where.fail_key("rate_hz", "PX4 leaves OFFBOARD unless setpoints stream above 2 Hz; use rate_hz > 2")
-    failsafe, fence_items = _read_failsafe(root, autopilot, gcs)
+    failsafe, fence_items = _read_failsafe(root, autopilot, gcs, vehicle)
     return dict(
         system_id=root.integer("system_id", 1, ge=1, le=255),
         component_id=root.integer("component_id", 1, ge=1, le=255),
@@ -643,7 +653,7 @@ def _parse_quad_config(root: Section, source: str, base: Path | None) -> Service
         if "not found" in str(exc):
             root.fail_key("airframe", str(exc))
         raise
-    common = _read_service(root, base, 100.0)
+    common = _read_service(root, base, 100.0, "quadrotor")
     return ServiceConfig(
         source=source, vehicle="quadrotor", vessel="",
         guidance=GuidanceParams(), control=ControlParams(),

@@ -10,8 +10,10 @@ start / hold commands.
 A failsafe state machine (:mod:`uvpilot.service.failsafe`) is stepped every 0.1 s once
 the autopilot has been heard: lost ground station, lost autopilot, stale navigation,
 geofence breach, low battery and an unrecoverable actuator fault each select a
-configured action (continue, return, hold, stop thrust); docs/mavlink.md "Failsafes"
-gives the rules.
+configured action (continue, return, hold, land, stop thrust); docs/mavlink.md "Failsafes"
+gives the rules. A quadrotor lands instead of cutting its thrust in the air, lands at home
+at the end of a return, and descends blind while it has no navigation (see
+:mod:`uvpilot.service.quad_landing` and the "quadrotor failsafes" methods below).
 
 The GNC loop runs at ``rate_hz`` on the wall clock, or, with ``lockstep``, once per
 navigation frame the autopilot sends (the SITL then advances only when our demand
@@ -42,6 +44,7 @@ from uvpilot.guidance.route import Route
 from uvpilot import __version__
 from uvpilot.geo import geodetic_from_ned, ned_from_geodetic
 from uvpilot.mavlink import telemetry
+from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.autopilot import AutopilotEvent, build_autopilot
 from uvpilot.mavlink.fence_items import fence_from_items
 from uvpilot.mavlink.mission_items import UploadCheck, accept_quad_item, items_to_quad_route, items_to_route
@@ -49,14 +52,16 @@ from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
-from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.signals import ActuatorCommand, MotorCommand, NavState
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
 from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.service.failsafe import (RESUMES_ON_CLEAR, Action, Cause, FailsafeDecision, FailsafeInputs,
-                                      FailsafeMonitor, actuator_fault_unrecoverable)
+                                      FailsafeMonitor, actuator_fault_unrecoverable, quadrotor_action)
+from uvpilot.service.quad_landing import (BlindDescent, land_here_route, nav_on_ground,
+                                          return_and_land_route)
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
 from uvpilot.service.streams import StreamSchedule
@@ -135,6 +140,13 @@ class Daemon:
         self._fence: Geofence | None = None
         self._fence_key: tuple[Any, ...] | None = None
         self._fence_last_m = math.inf  # clearance at the last known position
+        # quadrotor failsafes: the landing route a failsafe started, the blind descent while navigation is gone
+        self._fs_land_route: QuadRoute | None = None
+        self._blind = BlindDescent(vessel) if isinstance(vessel, QuadrotorParams) else None
+        self._blind_active = False
+        self._quad_last_nav: NavState | None = None  # the last navigation frame flown on
+        self._pwm_at_nav: np.ndarray | None = None  # the PWMs in force when that frame came
+        self._pwm_since_nav: list[np.ndarray] = []  # the PWMs sent since, for the blind descent's prediction
 
     @staticmethod
     def _make_gnc(config: ServiceConfig, vehicle: VesselParams | QuadrotorParams) -> GncPipeline | QuadGncPipeline:
@@ -364,7 +376,8 @@ class Daemon:
                 self.stats.loop_periods_s.append(now - last)
             last = now
             if self.ap_lost:
-                self._send_neutral()  # reaches the autopilot if only its downlink died
+                if not self._quad_blind_step(self._period_s):
+                    self._send_neutral()  # reaches the autopilot if only its downlink died
                 continue
             nav = self.ap.nav
             if nav is not None:
@@ -403,6 +416,8 @@ class Daemon:
 
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
         assert self.ap_ep is not None
+        if self.quad and self._quad_nav_gap(nav, dt_s):
+            return  # no navigation: the blind descent was sent instead
         if not self._flying():
             if not self.cfg.lockstep:
                 self._send_neutral()
@@ -410,6 +425,8 @@ class Daemon:
         out = self.gnc.step(nav, dt_s)
         self.stats.gnc_steps += 1
         self._last_out = out
+        if self.quad:
+            self._quad_after_step(out, nav)
         g = out.guidance
         if g is not None and self._route is not None and self.mode == Mode.AUTO:
             for idx in g.reached:
@@ -526,6 +543,8 @@ class Daemon:
         self.ap_lost = Cause.AUTOPILOT_LOST in d.active
         self._fs_active = d.active
         prev, act = self.failsafe_action, d.action
+        if self.quad:
+            act = self._quad_action(act)  # no stop thrust in the air
         self.failsafe_action = act
         if act == Action.STOP_THRUST:
             self._fs_stop = True
@@ -534,9 +553,13 @@ class Daemon:
             self._release_stop()
         if act == prev:
             return
-        reason = ", ".join(sorted(c.value for c in d.active if actions[c] == act))
+        reason = ", ".join(sorted(c.value for c in d.active if actions[c] == d.action))
+        if self._quad_landing() and act < Action.LAND:
+            return  # a failsafe landing goes on when its cause clears or a milder one comes
         if act == Action.HOLD:
             self._failsafe_hold(reason)
+        elif act == Action.LAND:
+            self._failsafe_land(reason)
         elif act == Action.RETURN and self._return_to_launch(reason) != mavlink2.MAV_RESULT_ACCEPTED:
             self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: cannot return: {reason}"[:50])
 
@@ -559,6 +582,124 @@ class Daemon:
         self.gnc.stop()
         self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: holding: {reason}"[:50])
         self._send_mission_current()
+
+    # ------------------------------------------------------------ quadrotor failsafes
+    def _quad_on_ground(self) -> bool:
+        """Disarmed, not flown, landed by the pipeline, or shown on the ground by the last frame flown on."""
+        if not self.ap.armed or not self.gnc.active:
+            return True
+        if self._last_out is not None and self._last_out.diag.get("landed") == 1.0:
+            return True
+        nav = self._quad_last_nav
+        return not self._blind_active and nav is not None and nav_on_ground(nav, self._landed_altitude_m())
+
+    def _landed_altitude_m(self) -> float:
+        assert self.cfg.reference is not None
+        return self.cfg.reference.landed_altitude_m
+
+    def _quad_action(self, act: Action) -> Action:
+        """STOP_THRUST acts only on the ground; in the air it is LAND (said once when it changes)."""
+        applied = quadrotor_action(act, self._quad_on_ground())
+        if applied != act and self.failsafe_action != applied:
+            self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, "uvpilot: no stop thrust in the air: landing")
+        return applied
+
+    def _quad_landing(self) -> bool:
+        """A landing a failsafe started is being flown (a ground-station command replaces the route)."""
+        return self.quad and self._fs_land_route is not None and self.gnc.route is self._fs_land_route
+
+    def _failsafe_land(self, reason: str) -> None:
+        """Descend where the vehicle is (GUIDED, the pipeline's land leg); blind while navigation is gone."""
+        nav = self.ap.nav or self._quad_last_nav
+        if self._quad_on_ground() or nav is None or self._quad_landing():
+            return  # nothing to land, or landing already
+        assert self.cfg.reference is not None
+        if self.mode == Mode.AUTO:
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+        route = land_here_route(self.cfg.reference.vertical_speed_mps)
+        self._fs_land_route = route
+        self.gnc.start(route, nav)
+        self.mode = Mode.GUIDED  # uvpilot flies the landing, as it flies a GUIDED target
+        self._send_ap(self.ap.engage(time.monotonic()))
+        self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: landing: {reason}"[:50])
+        self._send_mission_current()
+
+    def _quad_return_and_land(self) -> int:
+        """RTL for a quadrotor: fly home at the present altitude and land there."""
+        nav = self.ap.nav
+        if self._fs_stop:
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
+        if nav is None or not self.ap.armed or self.ap_lost:
+            return mavlink2.MAV_RESULT_DENIED
+        if self.mode == Mode.AUTO:
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+        self.gnc.start(return_and_land_route(self._home_ne, -nav.down_m, self.cfg.default_speed_mps), nav)
+        self._guided_speed_mps = self.cfg.default_speed_mps
+        self.mode = Mode.RTL
+        self._send_ap(self.ap.engage(time.monotonic()))
+        if self.cfg.lockstep:
+            self._gnc_step(nav, self._period_s)
+        return mavlink2.MAV_RESULT_ACCEPTED
+
+    def _quad_after_step(self, out: Any, nav: NavState) -> None:
+        """Remember the frame flown on; a failsafe landing or an RTL that has landed leaves the mode for HOLD."""
+        if self._quad_last_nav is None or nav.t_s != self._quad_last_nav.t_s:
+            self._pwm_at_nav = self._pwm_since_nav[-1] if self._pwm_since_nav else None
+            self._pwm_since_nav = []
+        self._quad_last_nav = nav
+        if len(self._pwm_since_nav) < 1000:  # 10 s at 100 Hz: a prediction that old is not worth replaying
+            self._pwm_since_nav.append(np.asarray(out.pwm, dtype=float).copy())
+        if out.diag.get("landed") == 1.0 and self.mode in (Mode.GUIDED, Mode.RTL):
+            self.mode = Mode.HOLD  # idle on the ground; HOLD does not take off again
+            self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: landed, motors idle")
+
+    def _quad_in_air(self) -> bool:
+        return self.ap.armed and self.gnc.active and not self._quad_on_ground()
+
+    def _quad_nav_gap(self, nav: NavState, dt_s: float) -> bool:
+        """True when the navigation is stale in the air and the blind descent was sent for this period.
+
+        When fresh frames come back after a blind descent: on the ground the motors idle, in
+        the air the landing goes on closed loop from where the vehicle is.
+        """
+        stale = time.monotonic() - self._last_nav_rx_s > self.cfg.failsafe.nav_stale_s
+        if stale and not self.cfg.lockstep:
+            return self._quad_blind_step(dt_s)
+        if self._blind_active:
+            self._blind_active = False
+            self._quad_last_nav, self._pwm_since_nav = nav, []
+            if nav_on_ground(nav, self._landed_altitude_m()):
+                self.gnc.disengage()
+                self.mode = Mode.HOLD
+                self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: navigation back: on the ground, idle")
+            else:
+                assert self.cfg.reference is not None
+                if not self._quad_landing():
+                    self._fs_land_route = land_here_route(self.cfg.reference.vertical_speed_mps)
+                assert self._fs_land_route is not None
+                self.gnc.start(self._fs_land_route, nav)
+                self.gnc.resume_controllers()
+                self.mode = Mode.GUIDED
+                self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: navigation back: landing")
+        return False
+
+    def _quad_blind_step(self, dt_s: float) -> bool:
+        """In the air without navigation: send one period of the blind descent; False when not applicable."""
+        if self._blind is None or not isinstance(self.ap, ActuatorAutopilot) or self.ap.identity is None:
+            return False  # a flight controller (ArduCopter, PX4) runs its own failsafe on a neutral target
+        if not self._blind_active:
+            if not (self.ap.armed and self.gnc.active) or self._quad_on_ground():
+                return False
+            last = self._quad_last_nav
+            self._blind.reset(last, self._pwm_at_nav, self._pwm_since_nav, self._period_s)
+            self._blind_active = True
+            self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, "uvpilot: no navigation: blind descent")
+        q = self.vessel
+        assert isinstance(q, QuadrotorParams)
+        cmd = MotorCommand.from_pwm(self._blind.step(dt_s), q.pwm_min, q.pwm_max).clamped().wire_rounded()
+        frame_t = self._quad_last_nav.t_s if self._quad_last_nav is not None else 0.0
+        self._send_ap([self.ap.demand(cmd, frame_t)])
+        return True
 
     def _on_fence_changed(self) -> None:
         n = len(self.missions.fence_items)
@@ -878,8 +1019,11 @@ class Daemon:
         return mavlink2.MAV_RESULT_ACCEPTED
 
     def _return_to_launch(self, reason: str) -> int:
-        """Fly to home (where armed) and keep station there; the mission, if any, is paused."""
-        result = self._fly_to(self._home_ne, self.cfg.default_speed_mps, Mode.RTL)
+        """Fly to home (where armed) and keep station there (a quadrotor lands); the mission, if any, is paused."""
+        if self.quad:
+            result = self._quad_return_and_land()
+        else:
+            result = self._fly_to(self._home_ne, self.cfg.default_speed_mps, Mode.RTL)
         if result == mavlink2.MAV_RESULT_ACCEPTED:
             self._statustext(mavlink2.MAV_SEVERITY_NOTICE, f"uvpilot: returning to launch ({reason})"[:50])
         return result

@@ -5,8 +5,17 @@ as soon as its condition holds (link and navigation timeouts are the detection
 delay), and clears only after its condition has been false for ``clear_after_s``
 (hysteresis in time; battery and geofence also have hysteresis in value). While
 several causes are active the most severe action wins:
-CONTINUE < RETURN < HOLD < STOP_THRUST. Every change yields a STATUSTEXT-ready event
-(at most 50 characters, the STATUSTEXT text field).
+CONTINUE < RETURN < HOLD < LAND < STOP_THRUST. Every change yields a STATUSTEXT-ready
+event (at most 50 characters, the STATUSTEXT text field).
+
+The actions differ by vehicle (:func:`default_actions`). A boat's defaults cut the thrust
+when the autopilot link or the navigation is lost (it drifts to a stop). A quadrotor
+cannot: there LAND (descend where it is, idle the motors on the ground) is the default
+for those causes, and a configured STOP_THRUST is applied only on the ground
+(:func:`quadrotor_action`); in the air it becomes LAND, as ArduCopter cuts the motors in
+flight only on an explicit emergency stop. LAND means nothing to a boat:
+:class:`FailsafeParams` refuses it for ``vehicle_kind="usv"``, so a boat's monitor never
+selects it.
 
 The default action for a lost ground station is CONTINUE (a warning only), as ArduPilot
 Rover's FS_GCS_ENABLE defaults to 0: one-shot ground-station tools (``uvpilot mission
@@ -22,8 +31,9 @@ from enum import Enum, IntEnum
 from types import MappingProxyType
 from typing import Mapping
 
-__all__ = ["Cause", "Action", "RESUMES_ON_CLEAR", "FailsafeParams", "FailsafeInputs", "FailsafeDecision",
-           "FailsafeMonitor", "actuator_fault_unrecoverable"]
+__all__ = ["Cause", "Action", "VEHICLE_KINDS", "RESUMES_ON_CLEAR", "FailsafeParams", "FailsafeInputs",
+           "FailsafeDecision", "FailsafeMonitor", "actuator_fault_unrecoverable", "default_actions",
+           "quadrotor_action"]
 
 
 class Cause(str, Enum):
@@ -41,7 +51,12 @@ class Action(IntEnum):
     CONTINUE = 0
     RETURN = 1
     HOLD = 2
-    STOP_THRUST = 3
+    LAND = 3  # a quadrotor only: descend where it is, motors idle once landed
+    STOP_THRUST = 4
+
+
+#: the vehicle kinds of the configuration's ``vehicle`` key
+VEHICLE_KINDS = ("usv", "quadrotor")
 
 
 _DEFAULT_ACTIONS = MappingProxyType({
@@ -52,6 +67,43 @@ _DEFAULT_ACTIONS = MappingProxyType({
     Cause.BATTERY_LOW: Action.RETURN,
     Cause.ACTUATOR_FAULT: Action.HOLD,
 })
+
+#: a quadrotor never cuts its thrust by default: it lands where it is when it cannot be flown
+#: safely (links, navigation, motors), hovers at a fence and flies home to land on a low battery
+_QUAD_DEFAULT_ACTIONS = MappingProxyType({
+    Cause.GCS_LOST: Action.CONTINUE,
+    Cause.AUTOPILOT_LOST: Action.LAND,
+    Cause.NAV_STALE: Action.LAND,
+    Cause.GEOFENCE: Action.HOLD,
+    Cause.BATTERY_LOW: Action.RETURN,
+    Cause.ACTUATOR_FAULT: Action.LAND,
+})
+
+
+def default_actions(vehicle_kind: str) -> Mapping[Cause, Action]:
+    """The action of each cause when the configuration names none, for ``vehicle_kind`` (usv, quadrotor).
+
+    Raises
+    ------
+    ValueError
+        For a kind not in :data:`VEHICLE_KINDS`.
+    """
+    if vehicle_kind == "usv":
+        return _DEFAULT_ACTIONS
+    if vehicle_kind == "quadrotor":
+        return _QUAD_DEFAULT_ACTIONS
+    raise ValueError(f"vehicle_kind must be one of {VEHICLE_KINDS}, got {vehicle_kind!r}")
+
+
+def quadrotor_action(action: Action, on_ground: bool) -> Action:
+    """What a quadrotor does for the selected ``action``: STOP_THRUST in the air is LAND.
+
+    Idle motors in the air are a fall; on the ground (disarmed or landed) they are safe,
+    so STOP_THRUST acts there as it does for a boat. Every other action is unchanged.
+    """
+    if action == Action.STOP_THRUST and not on_ground:
+        return Action.LAND
+    return action
 
 #: causes whose clearing resumes a mission that a STOP_THRUST paused: they are gaps in the
 #: autopilot's data path, after which the vehicle is where it was; any other cause that
@@ -65,6 +117,9 @@ class FailsafeParams:
 
     ``actuator_min_effectiveness`` and ``actuator_max_fault_fraction`` define an
     unrecoverable actuator fault (see :func:`actuator_fault_unrecoverable`).
+    ``vehicle_kind`` (usv, quadrotor) only guards ``actions``: LAND is refused for a
+    boat. The default ``actions`` are a boat's; a quadrotor's come from
+    ``default_actions("quadrotor")`` (the configuration loader passes them).
     """
 
     gcs_timeout_s: float = 5.0
@@ -78,6 +133,7 @@ class FailsafeParams:
     actuator_min_effectiveness: float = 0.1
     actuator_max_fault_fraction: float = 0.9
     actions: Mapping[Cause, Action] = field(default_factory=lambda: _DEFAULT_ACTIONS)
+    vehicle_kind: str = "usv"
 
     def __post_init__(self) -> None:
         for name in ("gcs_timeout_s", "autopilot_timeout_s", "nav_stale_s", "clear_after_s"):
@@ -94,6 +150,11 @@ class FailsafeParams:
         missing = set(Cause) - set(self.actions)
         if missing:
             raise ValueError(f"no action configured for {sorted(c.name for c in missing)}")
+        if self.vehicle_kind not in VEHICLE_KINDS:
+            raise ValueError(f"vehicle_kind must be one of {VEHICLE_KINDS}, got {self.vehicle_kind!r}")
+        landing = sorted(c.name.lower() for c, a in self.actions.items() if a == Action.LAND)
+        if self.vehicle_kind == "usv" and landing:
+            raise ValueError(f"a boat cannot land: action land for {', '.join(landing)}")
 
 
 def actuator_fault_unrecoverable(diag: Mapping[str, float], yaw_authority_nm: float, params: FailsafeParams) -> bool:
