@@ -78,3 +78,15 @@ def test_thesis_report_json_rows_have_the_documented_columns():
     assert {row["section"] for row in rows} == {"4.4"}
     mass = [row for row in rows if "5 %" in row["metric"] or "mass" in row["metric"].lower()]
     assert mass and any(isinstance(row["ours"], (int, float)) for row in mass)
+
+
+def test_sitl_battery_endurance_must_be_a_finite_positive_number(capsys):
+    from uvpilot.cli import build_parser
+
+    base = ["sitl", "--mission-sim", "m.yaml", "--connect", "udpout:127.0.0.1:14550"]
+    assert build_parser().parse_args(base).battery_endurance_s == 7200.0
+    assert build_parser().parse_args(base + ["--battery-endurance-s", "300"]).battery_endurance_s == 300.0
+    for bad in ("0", "-5", "inf", "nan", "abc"):
+        with pytest.raises(SystemExit):
+            build_parser().parse_args(base + ["--battery-endurance-s", bad])
+        assert "--battery-endurance-s" in capsys.readouterr().err

@@ -129,7 +129,8 @@ class Relay:
 class QuadStack:
     """SITL + daemon in real time, the autopilot link through a :class:`Relay`, in ``tmp``."""
 
-    def __init__(self, tmp: Path, cache: Path, failsafe_yaml: str, north: float, east: float, up: float) -> None:
+    def __init__(self, tmp: Path, cache: Path, failsafe_yaml: str, north: float, east: float, up: float,
+                 battery_endurance_s: float = 7200.0) -> None:
         self.tmp = tmp
         (tmp / ".uvpilot-cache").symlink_to(cache)  # the daemon's LMI cache, shared between runs
         ap_port, self.gcs_port = free_udp_ports(2)
@@ -143,7 +144,7 @@ class QuadStack:
         self.sitl = self._popen("sitl.log", "sitl", "--vehicle", "quadrotor", "--airframe", "thesis-4.1",
                                 "--mission-sim", str(self.mission), "--connect",
                                 f"udpout:127.0.0.1:{self.relay.port}", "--speedup", "1", "--log",
-                                str(tmp / "sitl"))
+                                str(tmp / "sitl"), "--battery-endurance-s", str(battery_endurance_s))
 
     def _popen(self, log: str, *args: str) -> subprocess.Popen:  # type: ignore[type-arg]
         env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -284,18 +285,19 @@ async def test_fence_breach_hovers_then_lost_navigation_descends_blind_and_lands
 
 
 async def test_battery_low_returns_home_and_lands(tmp_path, cache):
-    # the SITL drains 100 % over 7200 s of armed time and reports whole percent: 99 % after 36 s
-    # (round(100 (1 - t / 7200)) = 99 for t > 36 s); 0.99 < 0.995 is low, so the return starts ~37 s in
+    # the SITL drains 100 % over 3000 s of armed time here and reports whole percent: 99 % after 15 s
+    # (round(100 (1 - t / 3000)) = 99 for t > 15 s); 0.99 < 0.995 is low, so the return starts ~15 s in,
+    # after the 2 m climb (4 s at 0.5 m/s) and the 5 m leg (6.3 s at 0.8 m/s)
     fs = "failsafe: {battery_low_fraction: 0.995, battery_clear_fraction: 1.0}"
-    stack = QuadStack(tmp_path, cache, fs, north=4.0, east=3.0, up=2.0)
+    stack = QuadStack(tmp_path, cache, fs, north=4.0, east=3.0, up=2.0, battery_endurance_s=3000.0)
     gcs = await _fly(stack)
     try:
         await _start(gcs, stack)
         t_armed = time.monotonic()
-        low, t_low = await gcs.wait("STATUSTEXT", 60.0, "failsafe: battery low: return")
+        low, t_low = await gcs.wait("STATUSTEXT", 40.0, "failsafe: battery low: return")
         assert low is not None, stack.logs()
-        # 36 s of armed time + up to 1 s until the next 1 Hz SYS_STATUS + the 0.1 s monitor step + slack
-        assert 35.0 < t_low - t_armed < 40.0, t_low - t_armed
+        # 15 s of armed time + up to 1 s until the next 1 Hz SYS_STATUS + the 0.1 s monitor step + slack
+        assert 14.0 < t_low - t_armed < 19.0, t_low - t_armed
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.custom_mode == RTL
         texts = await _texts(gcs, 30.0, "landed, motors idle")

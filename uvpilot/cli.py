@@ -122,7 +122,8 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
     mavutil.set_dialect("common")
     conn = mavutil.mavlink_connection(args.connect, source_system=args.system_id, source_component=1,
                                       dialect="common")
-    peer = SitlPeer(conn, vehicle, mission.home, lockstep=args.lockstep, speedup=args.speedup, record=record)
+    peer = SitlPeer(conn, vehicle, mission.home, lockstep=args.lockstep, speedup=args.speedup, record=record,
+                    battery_endurance_s=args.battery_endurance_s)
     stopping = {"flag": False}
 
     def _stop(_sig: int, _frm: object) -> None:
@@ -250,6 +251,17 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v > 0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="uvpilot", description=__doc__)
     p.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -274,6 +286,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--speedup", type=float, default=1.0, help="real-time factor (default 1)")
     g.add_argument("--lockstep", action="store_true", help="advance only when the demand for a frame arrives")
     s.add_argument("--system-id", type=int, default=1)
+    s.add_argument("--battery-endurance-s", type=_positive_float, default=7200.0, metavar="S",
+                   help="armed time that drains the reported battery from 100 %% to 0 %% (default 7200)")
     s.add_argument("--log", metavar="DIR", help="write the true trajectory (sitl-truth.csv) here on exit")
     s.set_defaults(func=_cmd_sitl)
 
