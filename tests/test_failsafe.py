@@ -348,19 +348,22 @@ def test_the_sitl_battery_drains_linearly_with_armed_time_only():
 # ---------------------------------------------------------------- how the daemon applies a decision
 
 
+def _service_yaml(vehicle: str, rest: str) -> str:
+    """A daemon configuration for in-process tests: ``vehicle`` lines, the two loopback links, ``rest``."""
+    return f"""{vehicle}
+autopilot: {{url: "udpin:127.0.0.1:14550"}}
+gcs: {{url: "udpin:127.0.0.1:14560"}}
+{rest}
+"""
+
+
 def _daemon(actions: str = ""):  # type: ignore[no-untyped-def]
     from uvpilot.config import load_vessel, parse_config
     from uvpilot.models.signals import NavState
     from uvpilot.service.daemon import Daemon
 
-    cfg = parse_config(f"""\
-vehicle: usv
-vessel: thesis-3.1
-autopilot: {{url: "udpin:127.0.0.1:14550"}}
-gcs: {{url: "udpin:127.0.0.1:14560"}}
-speed_mps: 1.5
-failsafe: {{actions: {{{actions}}}}}
-""", "c.yaml")
+    cfg = parse_config(_service_yaml("vehicle: usv\nvessel: thesis-3.1",
+                                     f"speed_mps: 1.5\nfailsafe: {{actions: {{{actions}}}}}"), "c.yaml")
     d = Daemon(cfg, load_vessel("thesis-3.1"))
     d._ap_seen, d.ap_lost, d.ap.armed = True, False, True
     d.ap.nav = NavState(10.0, 30.0, 40.0, 0, 1.0, 0, 0, 0, 0, 0.3, 0, 0, 0)
@@ -465,14 +468,8 @@ def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synt
     quad = load_airframe("thesis-4.1")
 
     def daemon(law):  # type: ignore[no-untyped-def]
-        cfg = parse_config(f"""\
-vehicle: quadrotor
-airframe: thesis-4.1
-autopilot: {{url: "udpin:127.0.0.1:14550"}}
-gcs: {{url: "udpin:127.0.0.1:14560"}}
-speed_mps: 0.8
-control: {{law: {law}}}
-""", "q.yaml")
+        cfg = parse_config(_service_yaml("vehicle: quadrotor\nairframe: thesis-4.1",
+                                         f"speed_mps: 0.8\ncontrol: {{law: {law}}}"), "q.yaml")
         return Daemon(cfg, quad)
 
     def output(f_hat, pwm):  # type: ignore[no-untyped-def]
