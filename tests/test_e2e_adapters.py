@@ -41,9 +41,9 @@ guidance:
   law: los
   lookahead: {min_m: 2, max_m: 4, k_e1: 4, k_e2: 1}
   switching: circle
-waypoints:
-  - [10, 0]
-  - [10, 8]
+waypoints:        # short (about 8 s at 1.5 m/s): long enough for the setpoint statistics, and these tests are many
+  - [6, 0]
+  - [6, 5]
 """
 
 
@@ -155,7 +155,7 @@ async def test_rover_guided_mission_completes(stacks, tmp_path, setpoint, mtype,
     assert [c["param2"] for c in report["mode_commands"]] == [15.0, 4.0], report["mode_commands"]
     assert report["final_mode"] == "HOLD"
     assert report["guided_timeouts"] == 0
-    assert abs(report["position_ne"][0] - 10.0) < 3.0 and abs(report["position_ne"][1] - 8.0) < 3.0
+    assert abs(report["position_ne"][0] - 6.0) < 3.0 and abs(report["position_ne"][1] - 5.0) < 3.0
 
 
 async def test_rover_manual_rc_override_streams_within_rc_override_time(stacks, tmp_path):
@@ -202,7 +202,7 @@ async def test_px4_streams_before_offboard_and_completes(stacks, tmp_path, setpo
 
 
 async def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(stacks, tmp_path):
-    s, progress, report = await _flight(stacks, tmp_path, 12.0, "ardupilot-rover", "velocity_yaw",
+    s, progress, report = await _flight(stacks, tmp_path, 8.0, "ardupilot-rover", "velocity_yaw",
                                         "ardupilot_rover_peer.py", ("--reboot-after", "2", "--reboot-silence", "3"))
     assert not progress.completed
     assert any("autopilot rebooted, holding" in t for t in progress.statustext), progress.statustext
@@ -221,7 +221,7 @@ async def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(stacks, tmp_p
     ("ardupilot-rover", "ardupilot_rover_peer.py", "HOLD"),
 ])
 async def test_mode_taken_by_another_client_stops_the_setpoints(stacks, tmp_path, kind, peer, taken_to):
-    s, progress, report = await _flight(stacks, tmp_path, 8.0, kind, "velocity_yaw", peer,
+    s, progress, report = await _flight(stacks, tmp_path, 5.0, kind, "velocity_yaw", peer,
                                         ("--take-control-after", "2"))
     assert not progress.completed
     assert any(f"mode taken: {taken_to}, holding" in t for t in progress.statustext), progress.statustext
