@@ -301,7 +301,7 @@ def test_daemon_stop_thrust_in_the_air_lands_and_on_the_ground_stops():
     d = _quad_daemon("nav_stale: stop-thrust")
     d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.NAV_STALE))
     assert d.failsafe_action == Action.LAND and not d._fs_stop and d._flying()
-    assert d.mode == Mode.GUIDED and d.gnc.route is d._fs_land_route and d.gnc.route.kinds == ("land",)
+    assert d.mode == Mode.LAND and d.gnc.route is d._fs_land_route and d.gnc.route.kinds == ("land",)
     # the land point is where the vehicle is, 0.1 m below the ground
     np.testing.assert_allclose(d.gnc.reference.points_neu, [[10.0, 30.0, -0.1]], atol=1e-12)
     # on the ground (disarmed) the same decision stops the thrust
@@ -369,3 +369,36 @@ def test_a_boat_never_flies_blind():
 
     d = Daemon(parse_config(BOAT_CONFIG, "b.yaml"), load_vessel("thesis-3.1"))
     assert d._blind is None and not d._quad_blind_step(0.01) and not d._quad_landing()
+
+
+def test_daemon_a_ground_station_can_command_land_on_a_quadrotor_only():
+    from pymavlink.dialects.v20 import common as mavlink2
+
+    from uvpilot.service.modes import Mode
+
+    d = _quad_daemon("")
+    assert d._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_ACCEPTED  # flying (armed, hovering 5 m up)
+    assert d.mode == Mode.LAND and d.gnc.route.kinds == ("land",)
+    np.testing.assert_allclose(d.gnc.reference.points_neu, [[10.0, 30.0, -0.1]], atol=1e-12)
+    assert d._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_ACCEPTED  # already landing: the same landing
+    assert d._set_mode(Mode.HOLD) == mavlink2.MAV_RESULT_ACCEPTED and d.mode == Mode.HOLD  # a pilot may leave LAND
+    # MAV_CMD_NAV_LAND lands here with latitude/longitude 0 (or NaN); elsewhere is a mission's job
+    args = (0.0, 0.0, 0.0, math.nan)
+    assert d._guidance_command(None, mavlink2.MAV_CMD_NAV_LAND, args + (47.1, 8.5, 0.0)) == mavlink2.MAV_RESULT_UNSUPPORTED
+    assert d._guidance_command(None, mavlink2.MAV_CMD_NAV_LAND, args + (0.0, 0.0, 0.0)) == mavlink2.MAV_RESULT_ACCEPTED
+    assert d.mode == Mode.LAND
+    on_ground = _quad_daemon("")
+    on_ground.ap.armed = False
+    assert on_ground._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_DENIED  # nothing to land
+    from uvpilot.config import load_vessel
+    from uvpilot.service.daemon import Daemon
+
+    boat = Daemon(parse_config("""\
+vehicle: usv
+vessel: thesis-3.1
+autopilot: {url: "udpin:127.0.0.1:14550"}
+gcs: {url: "udpin:127.0.0.1:14560"}
+speed_mps: 1.5
+""", "b.yaml"), load_vessel("thesis-3.1"))
+    assert boat._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_UNSUPPORTED
+    assert boat._guidance_command(None, mavlink2.MAV_CMD_NAV_LAND, args + (0.0, 0.0, 0.0)) is None

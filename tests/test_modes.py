@@ -38,7 +38,10 @@ def test_encode_rejects_an_unknown_encoding():
         encode_custom_mode(Mode.HOLD, "qgc")
 
 
-@pytest.mark.parametrize("mode", list(Mode))
+BOAT_MODES = [m for m in Mode if m != Mode.LAND]  # a boat has no LAND (test_land_is_a_quadrotors_mode_only)
+
+
+@pytest.mark.parametrize("mode", BOAT_MODES)
 def test_the_ardupilot_encoding_is_what_pymavlink_names_for_a_surface_boat(mode):
     # what MAVProxy prints for our HEARTBEAT: GENERIC autopilot, so Rover's table by MAV_TYPE
     names = mavutil.mode_mapping_bynumber(mavutil.mavlink.MAV_TYPE_SURFACE_BOAT)
@@ -47,8 +50,9 @@ def test_the_ardupilot_encoding_is_what_pymavlink_names_for_a_surface_boat(mode)
 
 @pytest.mark.parametrize("mode", list(Mode))
 def test_every_encoded_mode_decodes_back_as_a_packed_set_mode(mode):
+    vehicle = "quadrotor" if mode == Mode.LAND else "usv"
     for encoding in MODE_ENCODINGS:
-        assert decode_set_mode(CUSTOM, encode_custom_mode(mode, encoding)) == mode
+        assert decode_set_mode(CUSTOM, encode_custom_mode(mode, encoding, vehicle), 0, vehicle) == mode
 
 
 @pytest.mark.parametrize("custom_mode, expected", [
@@ -131,7 +135,8 @@ def test_the_autopilot_link_has_no_mode_encoding():
 
 
 # ---------------------------------------------------------------- quadrotor: ArduCopter's table
-COPTER = {Mode.MANUAL: 0, Mode.AUTO: 3, Mode.GUIDED: 4, Mode.HOLD: 5, Mode.RTL: 6}  # STABILIZE AUTO GUIDED LOITER RTL
+COPTER = {Mode.MANUAL: 0, Mode.AUTO: 3, Mode.GUIDED: 4, Mode.HOLD: 5, Mode.RTL: 6,
+          Mode.LAND: 9}  # STABILIZE AUTO GUIDED LOITER RTL LAND
 
 
 @pytest.mark.parametrize("mode, number", sorted(COPTER.items()))
@@ -141,7 +146,8 @@ def test_quadrotor_modes_use_arducopters_numbers_both_ways(mode, number):
     assert encode_custom_mode(mode, "ardupilot", "quadrotor") == number
     assert decode_set_mode(CUSTOM, number, 0, "quadrotor") == mode
     # what MAVProxy would print for a GENERIC quadrotor: pymavlink's Copter names
-    names = {Mode.MANUAL: "STABILIZE", Mode.AUTO: "AUTO", Mode.GUIDED: "GUIDED", Mode.HOLD: "LOITER", Mode.RTL: "RTL"}
+    names = {Mode.MANUAL: "STABILIZE", Mode.AUTO: "AUTO", Mode.GUIDED: "GUIDED", Mode.HOLD: "LOITER", Mode.RTL: "RTL",
+             Mode.LAND: "LAND"}
     assert mavutil.mode_mapping_bynumber(mavlink2.MAV_TYPE_QUADROTOR)[number] == names[mode]
 
 
@@ -151,3 +157,16 @@ def test_quadrotor_reads_rovers_hold_number_as_copters_guided_and_px4_is_unchang
     assert encode_custom_mode(Mode.HOLD, "px4", "quadrotor") == encode_custom_mode(Mode.HOLD, "px4", "usv")
     with pytest.raises(ValueError):
         encode_custom_mode(Mode.HOLD, "ardupilot", "blimp")
+
+
+def test_land_is_a_quadrotors_mode_only():
+    # PX4's AUTO (4) . LAND (6) packed, and ArduCopter's 9; a boat has no LAND (Rover's 9 is CIRCLE)
+    assert encode_custom_mode(Mode.LAND, "px4", "quadrotor") == 0x0604_0000
+    assert decode_set_mode(CUSTOM, 0x0604_0000, 0, "quadrotor") == Mode.LAND
+    assert decode_set_mode(CUSTOM, 4, 6, "quadrotor") == Mode.LAND  # MAVSDK's main + sub in param2, param3
+    for enc in ("ardupilot", "px4"):
+        with pytest.raises(ValueError, match="no mode LAND"):
+            encode_custom_mode(Mode.LAND, enc, "usv")
+    assert decode_set_mode(CUSTOM, 9, 0, "usv") is None
+    assert decode_set_mode(CUSTOM, 0x0604_0000, 0, "usv") is None
+    assert decode_set_mode(CUSTOM, 4, 6, "usv") is None

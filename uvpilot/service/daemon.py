@@ -79,7 +79,7 @@ _SIGNING_REPORT_PERIOD_S = 5.0
 #: the link ids we sign with: autopilot 0, ground stations 1
 _AP_LINK_ID, _GCS_LINK_ID = 0, 1
 #: modes in which the GNC steers the vessel
-_STEERED = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL})
+_STEERED = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND})
 #: a DO_REPOSITION target farther than this from the origin is refused (the flat-earth map is local)
 _MAX_REPOSITION_M = 100_000.0
 
@@ -617,7 +617,7 @@ class Daemon:
         return self.quad and self._fs_land_route is not None and self.gnc.route is self._fs_land_route
 
     def _failsafe_land(self, reason: str) -> None:
-        """Descend where the vehicle is (GUIDED, the pipeline's land leg); blind while navigation is gone."""
+        """Descend where the vehicle is (mode LAND, the pipeline's land leg); blind while navigation is gone."""
         nav = self.ap.nav or self._quad_last_nav
         if self._quad_on_ground() or nav is None or self._quad_landing():
             return  # nothing to land, or landing already
@@ -627,10 +627,19 @@ class Daemon:
         route = land_here_route(self.cfg.reference.vertical_speed_mps)
         self._fs_land_route = route
         self.gnc.start(route, nav)
-        self.mode = Mode.GUIDED  # uvpilot flies the landing, as it flies a GUIDED target
+        self.mode = Mode.LAND  # ArduCopter's LAND (9) / PX4's AUTO.LAND in the HEARTBEAT
         self._send_ap(self.ap.engage(time.monotonic()))
         self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: landing: {reason}"[:50])
         self._send_mission_current()
+
+    def _land_here(self, reason: str) -> int:
+        """A ground station's LAND (the mode, or MAV_CMD_NAV_LAND here): the failsafe's landing, commanded."""
+        if self._fs_stop:
+            return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
+        if self.ap.nav is None or self.ap_lost or self._quad_on_ground():
+            return mavlink2.MAV_RESULT_DENIED  # nothing to land, or nothing to land on
+        self._failsafe_land(reason)
+        return mavlink2.MAV_RESULT_ACCEPTED
 
     def _quad_return_and_land(self) -> int:
         """RTL for a quadrotor: fly home at the present altitude and land there."""
@@ -657,7 +666,7 @@ class Daemon:
         self._quad_last_nav = nav
         if len(self._pwm_since_nav) < 1000:  # 10 s at 100 Hz: a prediction that old is not worth replaying
             self._pwm_since_nav.append(np.asarray(out.pwm, dtype=float).copy())
-        if out.diag.get("landed") == 1.0 and self.mode in (Mode.GUIDED, Mode.RTL):
+        if out.diag.get("landed") == 1.0 and self.mode in (Mode.GUIDED, Mode.RTL, Mode.LAND):
             self.mode = Mode.HOLD  # idle on the ground; HOLD does not take off again
             self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: landed, motors idle")
 
@@ -687,7 +696,7 @@ class Daemon:
                 assert self._fs_land_route is not None
                 self.gnc.start(self._fs_land_route, nav)
                 self.gnc.resume_controllers()
-                self.mode = Mode.GUIDED
+                self.mode = Mode.LAND
                 self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: navigation back: landing")
         return False
 
@@ -817,7 +826,7 @@ class Daemon:
 
     def _send_heartbeat(self) -> None:
         base = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink2.MAV_MODE_FLAG_GUIDED_ENABLED
-        if self.mode in (Mode.AUTO, Mode.RTL):
+        if self.mode in (Mode.AUTO, Mode.RTL, Mode.LAND):
             base |= mavlink2.MAV_MODE_FLAG_AUTO_ENABLED
         if self.ap.armed:
             base |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
@@ -998,6 +1007,8 @@ class Daemon:
             return self._fly_to((nav.north_m, nav.east_m), self.cfg.default_speed_mps, Mode.GUIDED)
         if custom_mode == Mode.RTL:
             return self._return_to_launch("mode change")
+        if custom_mode == Mode.LAND and self.quad:
+            return self._land_here("mode change")
         return mavlink2.MAV_RESULT_UNSUPPORTED
 
     # ------------------------------------------------------------ guided, return to launch
@@ -1040,6 +1051,11 @@ class Daemon:
         """Commands of modes and guidance; None for a command this does not handle."""
         if c == mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             return self._return_to_launch("commanded")
+        if c == mavlink2.MAV_CMD_NAV_LAND and self.quad:
+            # here only: latitude/longitude 0 or NaN (ArduCopter's "current location"); elsewhere is a mission's job
+            if not all(x == 0.0 or math.isnan(x) for x in (p[4], p[5])):
+                return mavlink2.MAV_RESULT_UNSUPPORTED
+            return self._land_here("commanded")
         if c == mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT:
             return self._set_mission_current(p[0])
         if c == mavlink2.MAV_CMD_DO_CHANGE_SPEED:

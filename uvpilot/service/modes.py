@@ -15,6 +15,7 @@ HOLD        4  HOLD            4 AUTO, sub 3 LOITER     -> 0x03040000
 AUTO        10 AUTO            4 AUTO, sub 4 MISSION    -> 0x04040000
 RTL         11 RTL             4 AUTO, sub 5 RTL        -> 0x05040000
 GUIDED      15 GUIDED          6 OFFBOARD, sub 0        -> 0x00060000
+LAND        (quadrotor only)   4 AUTO, sub 6 LAND       -> 0x06040000
 ==========  =================  ===============================================
 
 Requests are decoded in both encodings, always, by :func:`decode_set_mode`. The
@@ -29,9 +30,11 @@ and FOLLOW and are refused; as SET_MODE's packed custom_mode they are understood
 
 For a quadrotor (MAV_TYPE_QUADROTOR) the ``ardupilot`` encoding is ArduCopter's table,
 the one pymavlink picks for that type: MANUAL 0 (STABILIZE), AUTO 3, GUIDED 4, HOLD 5
-(LOITER), RTL 6; the same decoding rule applies (Copter's numbers arrive with param3 = 0).
+(LOITER), RTL 6, LAND 9; the same decoding rule applies (Copter's numbers arrive with
+param3 = 0).
 
-HOLD, AUTO, GUIDED and RTL are flown; MANUAL is refused with MAV_RESULT_UNSUPPORTED.
+HOLD, AUTO, GUIDED and RTL are flown, and LAND by a quadrotor (descend where it is, motors
+idle on the ground); MANUAL, and LAND asked of a boat, are refused with MAV_RESULT_UNSUPPORTED.
 """
 
 from __future__ import annotations
@@ -49,16 +52,23 @@ VEHICLES = ("usv", "quadrotor")
 
 
 class Mode(IntEnum):
-    """uvpilot's modes; the values are ArduPilot Rover's numbers (the ``ardupilot`` encoding)."""
+    """uvpilot's modes; the values are ArduPilot Rover's numbers (the ``ardupilot`` encoding).
+
+    LAND is a quadrotor's only (Rover has none; its value is ArduCopter's LAND, 9, and is
+    not in Rover's table, where 9 is CIRCLE).
+    """
 
     MANUAL = 0
     HOLD = 4
+    LAND = 9
     AUTO = 10
     RTL = 11
     GUIDED = 15
 
 
-FLOWN_MODES = frozenset({Mode.HOLD, Mode.AUTO, Mode.GUIDED, Mode.RTL})
+FLOWN_MODES = frozenset({Mode.HOLD, Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND})
+#: modes only some vehicles have (a request for one on another vehicle is not a mode of ours)
+_VEHICLE_MODES = {"usv": frozenset(Mode) - {Mode.LAND}, "quadrotor": frozenset(Mode)}
 
 _PX4_MAIN_SHIFT = 16
 _PX4_SUB_SHIFT = 24
@@ -68,6 +78,7 @@ _PX4_MAIN_OFFBOARD = 6
 _PX4_SUB_LOITER = 3
 _PX4_SUB_MISSION = 4
 _PX4_SUB_RTL = 5
+_PX4_SUB_LAND = 6
 
 _TO_PX4: dict[Mode, tuple[int, int]] = {
     Mode.MANUAL: (_PX4_MAIN_MANUAL, 0),
@@ -75,12 +86,13 @@ _TO_PX4: dict[Mode, tuple[int, int]] = {
     Mode.AUTO: (_PX4_MAIN_AUTO, _PX4_SUB_MISSION),
     Mode.RTL: (_PX4_MAIN_AUTO, _PX4_SUB_RTL),
     Mode.GUIDED: (_PX4_MAIN_OFFBOARD, 0),
+    Mode.LAND: (_PX4_MAIN_AUTO, _PX4_SUB_LAND),
 }
 _FROM_PX4 = {pair: mode for mode, pair in _TO_PX4.items()}
 _TO_ARDUPILOT: dict[str, dict[Mode, int]] = {
-    "usv": {m: int(m) for m in Mode},
-    # ArduCopter: STABILIZE 0, AUTO 3, GUIDED 4, LOITER 5, RTL 6
-    "quadrotor": {Mode.MANUAL: 0, Mode.AUTO: 3, Mode.GUIDED: 4, Mode.HOLD: 5, Mode.RTL: 6},
+    "usv": {m: int(m) for m in Mode if m != Mode.LAND},
+    # ArduCopter: STABILIZE 0, AUTO 3, GUIDED 4, LOITER 5, RTL 6, LAND 9
+    "quadrotor": {Mode.MANUAL: 0, Mode.AUTO: 3, Mode.GUIDED: 4, Mode.HOLD: 5, Mode.RTL: 6, Mode.LAND: 9},
 }
 _FROM_ARDUPILOT = {v: {n: m for m, n in table.items()} for v, table in _TO_ARDUPILOT.items()}
 
@@ -109,6 +121,8 @@ def encode_custom_mode(mode: Mode, encoding: str, vehicle: str = "usv") -> int:
     ValueError
         An encoding not in :data:`MODE_ENCODINGS` or a vehicle not in :data:`VEHICLES`.
     """
+    if Mode(mode) not in _VEHICLE_MODES.get(vehicle, frozenset(Mode)):
+        raise ValueError(f"a {vehicle} has no mode {Mode(mode).name}")
     if encoding == "ardupilot":
         return _table(vehicle)[Mode(mode)]
     if encoding == "px4":
@@ -147,8 +161,14 @@ def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0, 
         low, main, sub = custom_mode & 0xFFFF, (custom_mode >> _PX4_MAIN_SHIFT) & 0xFF, custom_mode >> _PX4_SUB_SHIFT
         if low or (custom_sub_mode and custom_sub_mode != sub):
             return None  # not PX4's packed form, or a param3 that contradicts it
-        return _FROM_PX4.get((main, sub))
+        return _ours(_FROM_PX4.get((main, sub)), vehicle)
     if custom_sub_mode:
-        return _FROM_PX4.get((custom_mode, custom_sub_mode))
+        return _ours(_FROM_PX4.get((custom_mode, custom_sub_mode)), vehicle)
     _table(vehicle)
     return _FROM_ARDUPILOT[vehicle].get(custom_mode)
+
+
+def _ours(mode: Mode | None, vehicle: str) -> Mode | None:
+    """``mode`` if ``vehicle`` has it (PX4's numbering names a LAND a boat does not have)."""
+    _table(vehicle)
+    return mode if mode in _VEHICLE_MODES[vehicle] else None
