@@ -104,7 +104,9 @@ async def _upload_fence(ep: MavlinkEndpoint, items: list, timeout_s: float = 10.
 
 
 async def test_ground_station_loss_returns_and_clears_after_clear_after_s(tmp_path):
-    stack = _stack(tmp_path, "failsafe: {gcs_timeout_s: 1, clear_after_s: 1, actions: {gcs_lost: return}}\n")
+    # 1.5 s, not 1 s: this GCS beats at 1 Hz, and a 1 s timeout raised (and cleared) the cause whenever one
+    # period came a few ms late, which queued a stale "cleared" ahead of the one this test waits for
+    stack = _stack(tmp_path, "failsafe: {gcs_timeout_s: 1.5, clear_after_s: 1, actions: {gcs_lost: return}}\n")
     gcs = await _gcs(stack)
     try:
         items = mission_to_items(load_mission(SURVEY))
@@ -119,8 +121,8 @@ async def test_ground_station_loss_returns_and_clears_after_clear_after_s(tmp_pa
         raised, t_raised = await gcs.wait("STATUSTEXT", 4.0, "failsafe: ground station lost: return")
         assert raised is not None, stack.logs()
         assert raised.severity == mavlink2.MAV_SEVERITY_CRITICAL
-        # more than the 1 s timeout of silence; then within one 0.1 s monitor step, plus scheduling slack
-        assert 1.0 <= t_raised - silent_since < 2.5, t_raised - silent_since  # not the 5 s default
+        # more than the 1.5 s timeout of silence; then within one 0.1 s monitor step, plus scheduling slack
+        assert 1.5 <= t_raised - silent_since < 3.0, t_raised - silent_since  # not the 5 s default
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.custom_mode == Mode.RTL and hb.system_status == mavlink2.MAV_STATE_CRITICAL
         await asyncio.sleep(1.0)
