@@ -437,10 +437,12 @@ class QuadAdaptiveController(_QuadAftcBase):
     @property
     def target_model_state(self) -> np.ndarray | None:
         """s_hat (20,) of (141) in delivered-thrust coordinates, ``s_hat - D f_hat`` (None before the first step)."""
-        if self._target is None:
-            return None
+        return None if self._target is None else self._delivered_target(self.estimator.estimate)
+
+    def _delivered_target(self, f_hat: np.ndarray) -> np.ndarray:
+        """``s_hat - D f_hat``: the target's thrust states less the estimated loss, what K acts on."""
         out = self._target.copy()
-        out[_F0:] -= self._quad.motor_gain_n * self.estimator.estimate
+        out[_F0:] -= self._quad.motor_gain_n * f_hat
         return out
 
     def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
@@ -478,9 +480,7 @@ class QuadAdaptiveController(_QuadAftcBase):
         e = self._target - s
         f_hat, ediag = self.estimator.step(dt_s, -e)  # (144): the estimator's error is s - s_hat
         s_ref = _reference_state(r)
-        lost = np.zeros(N_STATES)
-        lost[_F0:] = q.motor_gain_n * f_hat  # D f_hat: K acts on the target's delivered thrust
-        r_target = d.K @ (self._target - lost - s_ref) - self._bpe @ f_hat  # r(t) of (151)
+        r_target = d.K @ (self._delivered_target(f_hat) - s_ref) - self._bpe @ f_hat  # r(t) of (151)
         du = r_target - d.Gamma @ e  # (152)
         pwm_raw = q.hover_pwm + du
         pwm, sat, rate_sat = limit_pwm(self._quad, pwm_raw, self._pwm, dt_s)
