@@ -4,14 +4,26 @@ PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3)
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# Every install, build isolation included, takes the exact versions in constraints.txt.
+export PIP_CONSTRAINT := $(CURDIR)/constraints.txt
 
-.PHONY: demo test bench install clean
+.PHONY: demo test bench install clean lock
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
 	@touch $(STAMP)
+
+# constraints.txt anew from the newest versions pyproject.toml allows (then run make test).
+lock:
+	@rm -rf .lock-venv && $(PYTHON) -m venv .lock-venv
+	PIP_CONSTRAINT= .lock-venv/bin/python -m pip install --quiet --upgrade pip setuptools wheel
+	PIP_CONSTRAINT= .lock-venv/bin/python -m pip install --quiet '.[test]'
+	@{ sed -n '1,2p' constraints.txt; \
+	   .lock-venv/bin/python -m pip freeze --all --exclude uvpilot | sort -f; } > constraints.txt.new
+	@mv constraints.txt.new constraints.txt && rm -rf .lock-venv build *.egg-info
+	@echo "constraints.txt: $$(grep -vc '^#' constraints.txt) exact versions"
 
 install: $(STAMP)
 

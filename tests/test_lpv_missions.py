@@ -186,7 +186,10 @@ def test_cross_track_error_is_bounded_by_the_runners_turn(flights, runner, name)
     r = runs[(scenario, controller)]
     offset = float(np.max(np.abs(_runner_offset_m(r, lpv_scenario.SCENARIOS[scenario].dt_s))))
     bound = offset + 0.5 * math.sin(PSI_REF) * TURN_DELAY_S
-    assert offset <= run.summary.xtrack_max_m <= bound
+    # the lower bound is the same hard-over turn; its last part, once the demand leaves the 30 deg
+    # limit, is shaped by the LMI gain, which differs between solver builds (the runner's offset
+    # was measured 0.1109 m here and 0.1155 m on another machine of the same kind): 10 % below it
+    assert 0.9 * offset <= run.summary.xtrack_max_m <= bound
 
 
 @pytest.mark.slow

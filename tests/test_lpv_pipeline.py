@@ -202,6 +202,9 @@ def test_rudder_estimate_reads_the_weak_yaw_response_as_a_loss(runs, name):
     _, spy = runs
     t = np.array([d["t_s"] for d in spy[name]])
     eff = np.array([d["lpv_eff_rudder"] for d in spy[name]])
-    assert eff[-1] == pytest.approx(LpvFaultObserverParams().bounds[0])
-    assert abs(eff[-1] - 0.5) > 0.1
+    # pinned at the floor from 20 s on: within 0.01 of it (45 times closer to it than to 0.5). The
+    # projection holds it there to within 2e-7 here; how far it lifts off between steps depends
+    # on the LMI gain's solver noise, so the check is not to the last bit
+    floor = LpvFaultObserverParams().bounds[0]
+    assert np.all(np.abs(eff[t >= 20.0] - floor) <= 0.01)
     assert eff[t < 4.0].min() < 0.5  # already below the true 1.0 before the fault

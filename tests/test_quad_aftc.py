@@ -173,7 +173,10 @@ def test_climbs_to_1_m_within_the_pwm_limits(design, cls):
     assert states[-1, 2] == pytest.approx(1.0, abs=1e-3)
     # measured: the 1 m climb peaks at 1.63 m (the PWM-rate clip of 0.05 / s slows the braking); bounded
     assert 1.0 < states[:, 2].max() < 1.7
-    np.testing.assert_allclose(states[:, [0, 1, 5]], 0.0, atol=1e-6)
+    # a vertical climb stays vertical: x, y and yaw stay within 0.1 % of the 1 m step. The hover
+    # model decouples them exactly; what couples them is the LMI gain's solver noise (measured
+    # 3.7e-6 and 6.5e-6 rad on two machines), and a real coupling (a wrong mixer sign) moves them by 0.1-1
+    np.testing.assert_allclose(states[:, [0, 1, 5]], 0.0, atol=1e-3)
     assert pwms.min() >= 0.0 and pwms.max() <= 0.05
     assert np.abs(np.diff(pwms, axis=0)).max() <= 0.05 * DT_S + 1e-15
     np.testing.assert_allclose(pwms[-1], HOVER_PWM, atol=2e-5)
