@@ -22,7 +22,7 @@ from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.service.ground_station import announce_and_wait
-from uvpilot.service.modes import Mode
+from uvpilot.vehicles.modes import Mode
 
 pytestmark = [pytest.mark.slow, pytest.mark.asyncio]
 

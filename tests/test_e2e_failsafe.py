@@ -22,7 +22,7 @@ from uvpilot.mavlink.mission_protocol import MissionClient
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.mission import load_mission
 from uvpilot.service.ground_station import announce_and_wait, start_mission
-from uvpilot.service.modes import Mode
+from uvpilot.vehicles.modes import Mode
 
 pytestmark = [pytest.mark.slow, pytest.mark.asyncio]
 ROOT = Path(__file__).resolve().parents[1]

@@ -35,14 +35,16 @@ from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.mission import load_mission
 from uvpilot.service.demo import free_udp_ports, stop_process
 from uvpilot.service.ground_station import announce_and_wait, start_mission
-from uvpilot.service.modes import Mode, encode_custom_mode
+from uvpilot.vehicles.modes import Mode, encode_custom_mode
+from uvpilot.vehicles.registry import vehicle_kind
 from uvpilot.sitl.trace import Trace
 
 pytestmark = [pytest.mark.slow, pytest.mark.asyncio]
 
-HOLD = encode_custom_mode(Mode.HOLD, "ardupilot", "quadrotor")  # Copter's LOITER, 5
-GUIDED = encode_custom_mode(Mode.GUIDED, "ardupilot", "quadrotor")
-RTL = encode_custom_mode(Mode.RTL, "ardupilot", "quadrotor")
+COPTER = vehicle_kind("quadrotor").modes
+HOLD = encode_custom_mode(Mode.HOLD, "ardupilot", COPTER)  # Copter's LOITER, 5
+GUIDED = encode_custom_mode(Mode.GUIDED, "ardupilot", COPTER)
+RTL = encode_custom_mode(Mode.RTL, "ardupilot", COPTER)
 
 CONFIG = """\
 vehicle: quadrotor

@@ -166,7 +166,7 @@ async def _wait_statustext(ep, text: str, timeout_s: float) -> bool:  # type: ig
 
 async def test_sigkill_mid_mission_restart_reports_the_same_mission_and_resumes_only_on_start(make_stack, tmp_path):
     from uvpilot.mavlink.gcs_client import download_mission
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     mpath = ROOT / "missions/lake-survey.yaml"
     items = mission_to_items(load_mission(mpath))

@@ -284,8 +284,7 @@ def test_ground_station_loss_during_a_fence_breach_holds_then_returns_when_the_f
 @pytest.mark.parametrize("action", list(Action))
 def test_every_event_text_fits_a_statustext(cause, action):
     actions = {c: action for c in Cause}
-    kind = "quadrotor" if action == Action.LAND else "usv"  # a boat cannot land
-    v = Vehicle(dataclasses.replace(P, actions=actions, vehicle_kind=kind))
+    v = Vehicle(dataclasses.replace(P, actions=actions, can_land=action == Action.LAND))  # a boat cannot land
     v.run_until(1.0)
     _break(v, cause)
     v.run_until(10.0)
@@ -325,23 +324,27 @@ def test_the_sitl_battery_drains_linearly_with_armed_time_only():
 
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from uvpilot.mission import Home
+    from uvpilot.config import REPO_ROOT, load_vessel
+    from uvpilot.mission import load_mission
     from uvpilot.sitl.mavlink_peer import SitlPeer
+    from uvpilot.sitl.usv import SimulatedUsv
 
+    m = load_mission(REPO_ROOT / "missions" / "thesis" / "alos-scenario1.yaml")
+    vehicle = SimulatedUsv(load_vessel(m.vessel), m.sim)
     sent: list = []
-    mav = SimpleNamespace(srcSystem=1, srcComponent=1, send=sent.append)
-    vehicle = SimpleNamespace(dt_s=0.02, t_s=0.0, faults=[], step=lambda cmd: None)
-    peer = SitlPeer(SimpleNamespace(mav=mav), vehicle, Home(31.3, 121.4, 0.0), lockstep=True,  # type: ignore[arg-type]
+    mav = SimpleNamespace(srcSystem=1, srcComponent=1, send=sent.append)  # the peer's outgoing side only
+    peer = SitlPeer(SimpleNamespace(mav=mav), vehicle, m.home, lockstep=True,  # type: ignore[arg-type]
                     battery_endurance_s=10.0)
     assert peer.battery_remaining_pct() == 100
+    steps_2_s = round(2.0 / vehicle.dt_s)
     peer.armed = True
-    for _ in range(100):  # 100 steps of 0.02 s armed: 2 s of 10 s -> 80 %
+    for _ in range(steps_2_s):  # 2 s of 10 s armed -> 80 %
         peer._advance(peer.demand)
     peer.armed = False
-    for _ in range(100):  # disarmed: no drain
+    for _ in range(steps_2_s):  # disarmed: no drain
         peer._advance(peer.demand)
     assert peer.battery_remaining_pct() == 80
-    peer._send_stream(mavlink2.MAVLINK_MSG_ID_SYS_STATUS, SimpleNamespace(t_s=4.0))  # type: ignore[arg-type]
+    peer._send_stream(mavlink2.MAVLINK_MSG_ID_SYS_STATUS, vehicle.nav())
     assert sent[-1].get_type() == "SYS_STATUS" and sent[-1].battery_remaining == 80
 
 
@@ -375,7 +378,7 @@ def _flying(d):  # type: ignore[no-untyped-def]
     from pymavlink.dialects.v20 import common as mavlink2
 
     from uvpilot.guidance.route import Route
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     from uvpilot.mavlink.mission_item import MissionItem
 
@@ -393,7 +396,7 @@ def _decide(action: Action, *causes: Cause) -> FailsafeDecision:
 def test_daemon_stop_thrust_from_the_link_resumes_the_mission_when_it_clears():
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     d = _flying(_daemon())
     d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.AUTOPILOT_LOST, Cause.NAV_STALE))
@@ -407,7 +410,7 @@ def test_daemon_stop_thrust_from_the_link_resumes_the_mission_when_it_clears():
 def test_daemon_stop_thrust_from_any_other_cause_holds_when_it_clears():
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     d = _flying(_daemon("geofence: stop-thrust"))
     d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.GEOFENCE))
@@ -421,7 +424,7 @@ def test_daemon_stop_thrust_from_any_other_cause_holds_when_it_clears():
 def test_daemon_hold_and_return_and_what_heartbeat_says():
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     d = _flying(_daemon())
     d._apply_failsafe(_decide(Action.HOLD, Cause.ACTUATOR_FAULT))

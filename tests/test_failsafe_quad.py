@@ -13,13 +13,14 @@ from uvpilot.config import parse_config
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.quadrotor import QuadrotorSim, hover_state, load_airframe, to_nav_state
-from uvpilot.service.failsafe import (Action, Cause, FailsafeInputs, FailsafeMonitor, FailsafeParams,
-                                      default_actions, quadrotor_action)
+from uvpilot.service.failsafe import Action, Cause, FailsafeInputs, FailsafeMonitor, FailsafeParams
+from uvpilot.vehicles.registry import vehicle_kind
 from uvpilot.service.quad_landing import (BlindDescent, BlindDescentParams, land_here_route, nav_on_ground,
                                           return_and_land_route)
 
 Q = load_airframe("thesis-4.1")
-QUAD = FailsafeParams(actions=default_actions("quadrotor"), vehicle_kind="quadrotor")
+QUADROTOR, USV = vehicle_kind("quadrotor"), vehicle_kind("usv")
+QUAD = FailsafeParams(actions=QUADROTOR.failsafe_defaults, can_land=True)
 DT = 0.01
 
 
@@ -47,38 +48,37 @@ def test_the_most_severe_of_a_quadrotors_causes_wins():
     assert d.events == (("failsafe: navigation data stale: land", Cause.NAV_STALE, True),)
     # a low battery (RETURN) does not lower it
     assert mon.step(healthy(10.8, fence_clearance_m=1.0, last_nav_s=10.1, battery_fraction=0.1)).action == Action.LAND
-    # a configured STOP_THRUST is above LAND: the daemon then applies quadrotor_action
+    # a configured STOP_THRUST is above LAND: the daemon then applies the kind's failsafe_action
     stop = dict(QUAD.actions) | {Cause.BATTERY_LOW: Action.STOP_THRUST}
     mon = FailsafeMonitor(dataclasses.replace(QUAD, actions=stop))
     assert mon.step(healthy(5.0, last_nav_s=4.0, battery_fraction=0.1)).action == Action.STOP_THRUST
 
 
 def test_vehicle_defaults():
-    assert dict(default_actions("quadrotor")) == {
+    assert dict(QUADROTOR.failsafe_defaults) == {
         Cause.GCS_LOST: Action.CONTINUE, Cause.AUTOPILOT_LOST: Action.LAND, Cause.NAV_STALE: Action.LAND,
         Cause.GEOFENCE: Action.HOLD, Cause.BATTERY_LOW: Action.RETURN, Cause.ACTUATOR_FAULT: Action.LAND}
     # the boat's are unchanged, and still FailsafeParams' own default
-    assert dict(default_actions("usv")) == dict(FailsafeParams().actions) == {
+    assert dict(USV.failsafe_defaults) == dict(FailsafeParams().actions) == {
         Cause.GCS_LOST: Action.CONTINUE, Cause.AUTOPILOT_LOST: Action.STOP_THRUST, Cause.NAV_STALE: Action.STOP_THRUST,
         Cause.GEOFENCE: Action.HOLD, Cause.BATTERY_LOW: Action.RETURN, Cause.ACTUATOR_FAULT: Action.HOLD}
-    with pytest.raises(ValueError, match="vehicle_kind must be one of"):
-        default_actions("boat")
+    with pytest.raises(LookupError, match="unknown vehicle 'boat'; expected one of usv, quadrotor"):
+        vehicle_kind("boat")
 
 
 @pytest.mark.parametrize("action", list(Action))
 def test_stop_thrust_in_the_air_is_land_on_the_ground_it_stops(action):
     expected_in_air = Action.LAND if action == Action.STOP_THRUST else action
-    assert quadrotor_action(action, on_ground=False) == expected_in_air
-    assert quadrotor_action(action, on_ground=True) == action
+    assert QUADROTOR.failsafe_action(action, on_ground=False) == expected_in_air
+    assert QUADROTOR.failsafe_action(action, on_ground=True) == action
+    assert USV.failsafe_action(action, on_ground=False) == action  # a boat's actions are safe anywhere
 
 
 def test_params_refuse_land_for_a_boat():
     land = dict(FailsafeParams().actions) | {Cause.NAV_STALE: Action.LAND, Cause.GEOFENCE: Action.LAND}
-    with pytest.raises(ValueError, match="a boat cannot land: action land for geofence, nav_stale"):
+    with pytest.raises(ValueError, match="this vehicle cannot land: action land for geofence, nav_stale"):
         FailsafeParams(actions=land)
-    assert FailsafeParams(actions=land, vehicle_kind="quadrotor").actions[Cause.NAV_STALE] == Action.LAND
-    with pytest.raises(ValueError, match="vehicle_kind must be one of"):
-        FailsafeParams(vehicle_kind="plane")
+    assert FailsafeParams(actions=land, can_land=True).actions[Cause.NAV_STALE] == Action.LAND
 
 
 # ------------------------------------------------------------------ configuration
@@ -101,15 +101,15 @@ speed_mps: 1.5
 
 def test_a_quadrotor_config_takes_the_quadrotor_defaults_and_may_override_them():
     c = parse_config(QUAD_CONFIG, "q.yaml")
-    assert c.failsafe.vehicle_kind == "quadrotor" and dict(c.failsafe.actions) == dict(default_actions("quadrotor"))
+    assert c.failsafe.can_land and dict(c.failsafe.actions) == dict(QUADROTOR.failsafe_defaults)
     c = parse_config(QUAD_CONFIG + "failsafe:\n  actions: {geofence: land, nav_stale: stop-thrust}\n", "q.yaml")
-    want = dict(default_actions("quadrotor")) | {Cause.GEOFENCE: Action.LAND, Cause.NAV_STALE: Action.STOP_THRUST}
+    want = dict(QUADROTOR.failsafe_defaults) | {Cause.GEOFENCE: Action.LAND, Cause.NAV_STALE: Action.STOP_THRUST}
     assert dict(c.failsafe.actions) == want
 
 
 def test_a_boat_config_keeps_its_defaults():
     c = parse_config(BOAT_CONFIG, "b.yaml")
-    assert c.failsafe.vehicle_kind == "usv" and dict(c.failsafe.actions) == dict(default_actions("usv"))
+    assert not c.failsafe.can_land and dict(c.failsafe.actions) == dict(USV.failsafe_defaults)
 
 
 def test_land_for_a_boat_is_a_config_error_at_its_file_line_and_field():
@@ -119,7 +119,7 @@ def test_land_for_a_boat_is_a_config_error_at_its_file_line_and_field():
     e = ei.value
     # line 10: the five lines of BOAT_CONFIG, failsafe, clear_after_s, actions, geofence, then autopilot_lost
     assert (e.file, e.line, e.field) == ("b.yaml", 10, "failsafe.actions.autopilot_lost"), str(e)
-    assert "a boat cannot land" in e.message
+    assert "land is not an action of a usv: it cannot land" in e.message
     assert str(e).startswith("b.yaml:10: failsafe.actions.autopilot_lost: ")
 
 
@@ -272,7 +272,7 @@ def _quad_daemon(actions: str = "", up_m: float = 5.0):  # type: ignore[no-untyp
     from uvpilot.guidance.quad_reference import QuadRoute
     from uvpilot.mavlink.actuator_autopilot import AutopilotIdentity
     from uvpilot.service.daemon import Daemon
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
     from pymavlink.dialects.v20 import common as mavlink2
 
     cfg = parse_config(QUAD_CONFIG + f"failsafe: {{actions: {{{actions}}}}}\n", "q.yaml")
@@ -296,7 +296,7 @@ def _decide(action: Action, *causes: Cause):  # type: ignore[no-untyped-def]
 
 
 def test_daemon_stop_thrust_in_the_air_lands_and_on_the_ground_stops():
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     d = _quad_daemon("nav_stale: stop-thrust")
     d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.NAV_STALE))
@@ -323,7 +323,7 @@ def test_daemon_keeps_landing_when_the_cause_clears_or_a_milder_one_comes():
 
 
 def test_daemon_return_for_a_quadrotor_lands_at_home():
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     d = _quad_daemon()
     d._apply_failsafe(_decide(Action.RETURN, Cause.BATTERY_LOW))
@@ -352,7 +352,7 @@ def test_daemon_sends_the_blind_descent_while_the_link_is_down():
 
 
 def test_daemon_idles_when_navigation_comes_back_on_the_ground():
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     d = _quad_daemon()
     d.ap_lost = True
@@ -374,7 +374,7 @@ def test_a_boat_never_flies_blind():
 def test_daemon_a_ground_station_can_command_land_on_a_quadrotor_only():
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from uvpilot.service.modes import Mode
+    from uvpilot.vehicles.modes import Mode
 
     d = _quad_daemon("")
     assert d._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_ACCEPTED  # flying (armed, hovering 5 m up)

@@ -111,9 +111,7 @@ def test_mavproxy_loads_a_waypoint_file_arms_and_flies_it_in_auto(make_stack, tm
         assert mp.expect(r"(?:^|> )ARMED$", 5.0), mp.output()
         mp.send("mode AUTO")
         assert mp.expect(r"DO_SET_MODE: ACCEPTED", 5.0), mp.output()
-        assert mp.expect(r"Mode AUTO", 5.0), mp.output()
         assert mp.expect(r"uvpilot: mission complete", 60.0), mp.output() + stack.logs()
-        assert mp.expect(r"Mode HOLD", 5.0), mp.output()
         # the daemon's own account, on a second ground-station link
         watch = mavutil.mavlink_connection(f"udpout:127.0.0.1:{stack.gcs_port}", source_system=254,
                                            dialect="common")
@@ -125,8 +123,11 @@ def test_mavproxy_loads_a_waypoint_file_arms_and_flies_it_in_auto(make_stack, tm
             watch.close()
     finally:
         rc = mp.stop()
-    # a line may start with MAVProxy's prompt ("HOLD> ")
-    modes = [m.group(1) for line in mp.lines if (m := re.search(r"(?:^|> )Mode (\w+)$", line))]
+    # the modes the prompt went through ("HOLD> ", ...; MAVProxy's own "MAV> " before a vehicle): MAVProxy
+    # announces "Mode X" at most every 2 s, so a lockstep mission may start unannounced, but its prompt
+    # follows every HEARTBEAT's mode
+    prompts = [p for line in mp.lines for p in re.findall(r"(?<!\S)([A-Z]+)> ", line) if p != "MAV"]
+    modes = [p for i, p in enumerate(prompts) if i == 0 or p != prompts[i - 1]]
     assert modes == ["HOLD", "AUTO", "HOLD"], mp.output()
     # MISSION_CURRENT changes that MAVProxy announced: items 1..3 while flying, none back to 0
     reported = [int(m.group(1)) for line in mp.lines if (m := re.search(r"(?:^|> )waypoint (\d+)$", line))]

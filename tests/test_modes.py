@@ -15,7 +15,10 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import parse_config
 from uvpilot.errors import ConfigError
-from uvpilot.service.modes import MODE_ENCODINGS, Mode, decode_set_mode, encode_custom_mode
+from uvpilot.vehicles.modes import MODE_ENCODINGS, Mode, decode_set_mode, encode_custom_mode
+from uvpilot.vehicles.registry import vehicle_kind
+
+COPTER_TABLE, ROVER_TABLE = vehicle_kind("quadrotor").modes, vehicle_kind("usv").modes
 
 CUSTOM = 1  # MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, what MAVProxy puts in DO_SET_MODE param1
 CUSTOM_ARMED = 1 | 128  # with MAV_MODE_FLAG_SAFETY_ARMED, as an armed client may send
@@ -50,9 +53,9 @@ def test_the_ardupilot_encoding_is_what_pymavlink_names_for_a_surface_boat(mode)
 
 @pytest.mark.parametrize("mode", list(Mode))
 def test_every_encoded_mode_decodes_back_as_a_packed_set_mode(mode):
-    vehicle = "quadrotor" if mode == Mode.LAND else "usv"
+    table = COPTER_TABLE if mode == Mode.LAND else ROVER_TABLE
     for encoding in MODE_ENCODINGS:
-        assert decode_set_mode(CUSTOM, encode_custom_mode(mode, encoding, vehicle), 0, vehicle) == mode
+        assert decode_set_mode(CUSTOM, encode_custom_mode(mode, encoding, table), 0, table) == mode
 
 
 @pytest.mark.parametrize("custom_mode, expected", [
@@ -143,8 +146,8 @@ COPTER = {Mode.MANUAL: 0, Mode.AUTO: 3, Mode.GUIDED: 4, Mode.HOLD: 5, Mode.RTL: 
 def test_quadrotor_modes_use_arducopters_numbers_both_ways(mode, number):
     from pymavlink import mavutil
 
-    assert encode_custom_mode(mode, "ardupilot", "quadrotor") == number
-    assert decode_set_mode(CUSTOM, number, 0, "quadrotor") == mode
+    assert encode_custom_mode(mode, "ardupilot", COPTER_TABLE) == number
+    assert decode_set_mode(CUSTOM, number, 0, COPTER_TABLE) == mode
     # what MAVProxy would print for a GENERIC quadrotor: pymavlink's Copter names
     names = {Mode.MANUAL: "STABILIZE", Mode.AUTO: "AUTO", Mode.GUIDED: "GUIDED", Mode.HOLD: "LOITER", Mode.RTL: "RTL",
              Mode.LAND: "LAND"}
@@ -152,21 +155,21 @@ def test_quadrotor_modes_use_arducopters_numbers_both_ways(mode, number):
 
 
 def test_quadrotor_reads_rovers_hold_number_as_copters_guided_and_px4_is_unchanged():
-    assert decode_set_mode(CUSTOM, 4, 0, "quadrotor") == Mode.GUIDED  # 4 is Copter's GUIDED, not Rover's HOLD
-    assert decode_set_mode(CUSTOM, 10, 0, "quadrotor") is None  # Rover's AUTO is Copter's AUTOTUNE: not ours
-    assert encode_custom_mode(Mode.HOLD, "px4", "quadrotor") == encode_custom_mode(Mode.HOLD, "px4", "usv")
-    with pytest.raises(ValueError):
-        encode_custom_mode(Mode.HOLD, "ardupilot", "blimp")
+    assert decode_set_mode(CUSTOM, 4, 0, COPTER_TABLE) == Mode.GUIDED  # 4 is Copter's GUIDED, not Rover's HOLD
+    assert decode_set_mode(CUSTOM, 10, 0, COPTER_TABLE) is None  # Rover's AUTO is Copter's AUTOTUNE: not ours
+    assert encode_custom_mode(Mode.HOLD, "px4", COPTER_TABLE) == encode_custom_mode(Mode.HOLD, "px4", ROVER_TABLE)
+    with pytest.raises(LookupError):
+        vehicle_kind("blimp")
 
 
 def test_land_is_a_quadrotors_mode_only():
     # PX4's AUTO (4) . LAND (6) packed, and ArduCopter's 9; a boat has no LAND (Rover's 9 is CIRCLE)
-    assert encode_custom_mode(Mode.LAND, "px4", "quadrotor") == 0x0604_0000
-    assert decode_set_mode(CUSTOM, 0x0604_0000, 0, "quadrotor") == Mode.LAND
-    assert decode_set_mode(CUSTOM, 4, 6, "quadrotor") == Mode.LAND  # MAVSDK's main + sub in param2, param3
+    assert encode_custom_mode(Mode.LAND, "px4", COPTER_TABLE) == 0x0604_0000
+    assert decode_set_mode(CUSTOM, 0x0604_0000, 0, COPTER_TABLE) == Mode.LAND
+    assert decode_set_mode(CUSTOM, 4, 6, COPTER_TABLE) == Mode.LAND  # MAVSDK's main + sub in param2, param3
     for enc in ("ardupilot", "px4"):
         with pytest.raises(ValueError, match="no mode LAND"):
-            encode_custom_mode(Mode.LAND, enc, "usv")
-    assert decode_set_mode(CUSTOM, 9, 0, "usv") is None
-    assert decode_set_mode(CUSTOM, 0x0604_0000, 0, "usv") is None
-    assert decode_set_mode(CUSTOM, 4, 6, "usv") is None
+            encode_custom_mode(Mode.LAND, enc, ROVER_TABLE)
+    assert decode_set_mode(CUSTOM, 9, 0, ROVER_TABLE) is None
+    assert decode_set_mode(CUSTOM, 0x0604_0000, 0, ROVER_TABLE) is None
+    assert decode_set_mode(CUSTOM, 4, 6, ROVER_TABLE) is None

@@ -39,7 +39,7 @@ sim:
 
 def test_quadrotor_mission_values():
     m = parse_mission(BASE, "q.yaml")
-    assert m.is_quadrotor and m.airframe == "thesis-4.1" and m.quad_law == "quad-baseline"
+    assert m.kind.name == "quadrotor" and m.airframe == "thesis-4.1" and m.quad_law == "quad-baseline"
     assert m.takeoff_alt_m == 2.0
     assert m.reference.lookahead_m == 1.5 and m.reference.acceptance_radius_m == 0.4
     assert [w.up_m for w in m.waypoints] == [2.0, float(np.float32(2.3)), float(np.float32(1.1))]  # float32 z

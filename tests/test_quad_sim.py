@@ -78,7 +78,7 @@ def test_short_mission_completes_with_bounded_track_errors(tmp_path, in_cache_di
     from uvpilot.sitl.trace import Trace
 
     tr = Trace.read_csv(tmp_path / "log" / "m-gnc.csv")
-    assert tr.is_quadrotor
+    assert tr.has_altitude
     up = tr.column("up_m")
     # take-off: the climb to 1 m happens before the first horizontal leg, and no dip below the start
     assert up.min() > -1e-6 and up.max() < 1.6

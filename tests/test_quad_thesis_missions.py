@@ -85,7 +85,7 @@ def test_the_shipped_quadrotor_thesis_missions_are_these():
 def test_each_mission_loads_with_its_law_and_the_runners_world(name):
     law, faults, noise = EXPECTED[name]
     m = load_mission(THESIS / name)
-    assert m.is_quadrotor and m.airframe == "thesis-4.1" and m.quad_law == law
+    assert m.kind.name == "quadrotor" and m.airframe == "thesis-4.1" and m.quad_law == law
     got = {f.motor: (f.spec.value, f.spec.start_s) for f in m.sim.faults}
     assert got == faults and all(f.spec.kind == "loe" and f.spec.end_s == math.inf for f in m.sim.faults)
     assert (m.sim.noise.variance if m.sim.noise else None) == noise

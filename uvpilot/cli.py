@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
 from uvpilot.errors import MissionError, UvpilotError
+from uvpilot.vehicles.registry import KIND_NAMES
 
 if TYPE_CHECKING:
     from uvpilot.mission import Mission
@@ -49,39 +50,22 @@ def _cmd_sim(args: argparse.Namespace) -> int:
     from uvpilot.sitl.inprocess import run_mission
 
     mission = _sim_world(load_mission(args.mission, config=args.config))
-    if mission.is_quadrotor and args.guidance:
-        raise MissionError("--guidance chooses a USV guidance law; a quadrotor flies its carrot reference",
-                           file=mission.source, field="--guidance")
-    run = run_mission(mission, seed=args.seed, law=None if mission.is_quadrotor else args.guidance)
+    kind = mission.kind
+    run = run_mission(mission, seed=args.seed, law=args.guidance)
     s = run.summary
     if args.log:
         d = Path(args.log)
         run.trace.write_csv(d / f"{Path(args.mission).stem}-gnc.csv")
-        if not mission.is_quadrotor:  # the tlog replays a USV's telemetry
+        if not kind.has_altitude:  # the tlog replays a boat's telemetry
             from uvpilot.mavlink.trace_tlog import write_trace_tlog
 
             write_trace_tlog(run.trace, d / f"{Path(args.mission).stem}.tlog")
     if args.plot:
-        from uvpilot.plotting import plot_mission_run
-
-        plot_mission_run(run.trace, mission, args.plot)
+        kind.plot_run(run.trace, mission, args.plot)
     if args.json:
         print(json.dumps(s.as_dict()))
-    elif mission.is_quadrotor:
-        print(f"{mission.source}: {'completed' if s.completed else 'NOT completed'}"
-              + (f" ({s.failure})" if s.failure else "") + ": "
-              f"{s.waypoints_reached}/{s.waypoints_total} points in {s.sim_time_s:.1f} s simulated "
-              f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
-              f"cross-track RMS {s.xtrack_rms_m:.3f} m, max {s.xtrack_max_m:.3f} m; "
-              f"altitude error RMS {s.alt_error_rms_m:.3f} m, max {s.alt_error_max_m:.3f} m; "
-              f"motors saturated {s.motor_saturated_s:.1f} s")
     else:
-        print(f"{mission.source}: {'completed' if s.completed else 'NOT completed'}: "
-              f"{s.waypoints_reached}/{s.waypoints_total} waypoints in {s.sim_time_s:.1f} s simulated "
-              f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
-              f"cross-track RMS {s.xtrack_rms_m:.3f} m, max {s.xtrack_max_m:.3f} m; "
-              f"rudder saturated {s.rudder_saturated_s:.1f} s; final sideslip estimate "
-              f"{s.sideslip_est_final_rad:.4f} rad")
+        print(kind.describe_run(mission.source, s))
     return EXIT_OK if s.completed else EXIT_MISSION_INCOMPLETE
 
 
@@ -89,36 +73,23 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
     os.environ.setdefault("MAVLINK20", "1")  # this process speaks MAVLink 2 only
     from pymavlink import mavutil
 
-    from uvpilot.config import load_vessel
     from uvpilot.mission import load_mission
     from uvpilot.sitl.mavlink_peer import SitlPeer
     from uvpilot.sitl.trace import Trace
-    from uvpilot.sitl.usv import SimulatedUsv
+    from uvpilot.vehicles.registry import vehicle_kind
 
-    if args.vehicle not in ("usv", "quadrotor"):
-        raise MissionError(f"vehicle {args.vehicle!r} is not simulated (usv and quadrotor are)", field="--vehicle")
+    kind = vehicle_kind(args.vehicle)  # argparse has checked the name
     mission = load_mission(args.mission_sim)
     if mission.sim is None:
         raise MissionError("the mission has no sim: section to build the world from", file=mission.source,
                            field="sim")
-    if mission.vehicle != args.vehicle:
+    if mission.kind is not kind:
         raise MissionError(f"--vehicle {args.vehicle} but the mission is for a {mission.vehicle}",
                            file=mission.source, field="vehicle")
-    if args.airframe and args.vehicle != "quadrotor":
-        raise MissionError("--airframe applies to --vehicle quadrotor", field="--airframe")
-    vehicle: Any
-    if args.vehicle == "quadrotor":
-        from uvpilot.mission import QuadSimSpec
-        from uvpilot.models.quadrotor import load_airframe
-        from uvpilot.sitl.quadrotor import SimulatedQuadrotor
-        from uvpilot.sitl.trace import QUAD_TRACE_COLUMNS
-
-        assert isinstance(mission.sim, QuadSimSpec)
-        vehicle = SimulatedQuadrotor(load_airframe(args.airframe or mission.airframe), mission.sim)
-        record = Trace(columns=QUAD_TRACE_COLUMNS) if args.log else None
-    else:
-        vehicle = SimulatedUsv(load_vessel(mission.vessel), mission.sim)
-        record = Trace() if args.log else None
+    if args.airframe and not mission.airframe:
+        raise MissionError(f"--airframe applies to a vehicle with an airframe, not a {kind.name}", field="--airframe")
+    vehicle = kind.plant(kind.load_params(args.airframe or kind.params_name(mission)), mission.sim)
+    record = Trace(columns=kind.trace_columns()) if args.log else None
     mavutil.set_dialect("common")
     conn = mavutil.mavlink_connection(args.connect, source_system=args.system_id, source_component=1,
                                       dialect="common")
@@ -147,17 +118,12 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from uvpilot.config import load_config, load_vessel
+    from uvpilot.config import load_config
     from uvpilot.service.daemon import Daemon, install_signal_handlers
 
     cfg = load_config(args.config).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs,
                                                    log_dir=args.log_dir)
-    if cfg.vehicle == "quadrotor":
-        from uvpilot.models.quadrotor import load_airframe
-
-        daemon = Daemon(cfg, load_airframe(cfg.airframe))
-    else:
-        daemon = Daemon(cfg, load_vessel(cfg.vessel))
+    daemon = Daemon(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg)))
 
     async def _main() -> int:
         install_signal_handlers(daemon)
@@ -170,14 +136,7 @@ def _cmd_mission_validate(args: argparse.Namespace) -> int:
     from uvpilot.mission import load_mission
 
     m = load_mission(args.file, config=args.config)
-    if m.is_quadrotor:
-        print(f"{args.file}: ok: quadrotor {m.airframe}, {len(m.waypoints)} waypoints ({m.frame} frame)"
-              + (f", take-off to {m.takeoff_alt_m:g} m" if m.takeoff_alt_m is not None else "")
-              + f", {m.quad_law} at {m.speed_mps:g} m/s" + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
-        return EXIT_OK
-    print(f"{args.file}: ok: {m.vehicle} {m.vessel}, {len(m.waypoints)} waypoints ({m.frame} frame), "
-          f"{m.guidance.law} on a {m.guidance.path} path at {m.speed_mps:g} m/s"
-          + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
+    print(m.kind.describe_mission(args.file, m))
     return EXIT_OK
 
 
@@ -278,7 +237,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_sim)
 
     s = sub.add_parser("sitl", help="the simulated autopilot, a MAVLink 2 peer")
-    s.add_argument("--vehicle", default="usv", choices=("usv", "quadrotor"))
+    s.add_argument("--vehicle", default=KIND_NAMES[0], choices=KIND_NAMES)
     s.add_argument("--airframe", metavar="NAME", help="quadrotor airframe (default: the mission's)")
     s.add_argument("--mission-sim", required=True, metavar="MISSION", help="mission whose sim: section is the world")
     s.add_argument("--connect", required=True, metavar="URL", help="pymavlink URL, e.g. udpout:127.0.0.1:14550")

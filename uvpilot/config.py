@@ -16,7 +16,7 @@
     #   rc: {steering_channel: 1, throttle_channel: 3, pwm_min: 1100, pwm_trim: 1500, pwm_max: 1900}
     gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5}         # required
                                  # gcs.mode_encoding: ardupilot | px4 (default ardupilot): the
-                                 # numbering of the HEARTBEAT's custom_mode (uvpilot.service.modes);
+                                 # numbering of the HEARTBEAT's custom_mode (uvpilot.vehicles.modes);
                                  # set/do-set-mode requests are read in both
     loop: {rate_hz: 50, lockstep: true}   # rate 1..1000 Hz (default 50), lockstep default false
     speed_mps: 1.5               # required: cruise speed when a mission has no DO_CHANGE_SPEED
@@ -122,7 +122,10 @@ from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.quadrotor import load_airframe
 from uvpilot.param_sections import (read_control, read_guidance, read_quad_control, read_quad_guidance,
                                     read_quad_schedule, read_vehicle)
-from uvpilot.service.failsafe import Action, Cause, FailsafeParams, default_actions
+from uvpilot.service.failsafe import Action, Cause, FailsafeParams
+from uvpilot.vehicles.kind import VehicleKind
+from uvpilot.vehicles.modes import MODE_ENCODINGS
+from uvpilot.vehicles.registry import vehicle_kind
 from uvpilot.yaml_source import Item, Section, load_yaml
 
 __all__ = [
@@ -136,8 +139,6 @@ __all__ = [
 REPO_ROOT = Path(__file__).resolve().parent.parent
 VESSEL_DIR = REPO_ROOT / "config" / "vessels"
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
-#: ``gcs.mode_encoding`` values (see uvpilot.service.modes); the first is the default
-MODE_ENCODINGS = ("ardupilot", "px4")
 
 _TOP_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
              "speed_mps", "path", "guidance", "control", "log", "state", "failsafe", "airframe")
@@ -428,6 +429,11 @@ class ServiceConfig:
     quad_law: str = ""
     quad_schedule: tuple[float, float] | None = None  # control.lpv: (mass_kg, effectiveness) for quad-lpv
 
+    @property
+    def kind(self) -> VehicleKind:
+        """The vehicle kind this configuration is for (``vehicle:``)."""
+        return vehicle_kind(self.vehicle)
+
     def with_overrides(
         self,
         *,
@@ -555,11 +561,11 @@ def _read_zones(fence: Section) -> tuple[MissionItem, ...]:
 
 
 def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig,
-                   vehicle: str = "usv") -> tuple[FailsafeParams, tuple[MissionItem, ...]]:
+                   kind: VehicleKind) -> tuple[FailsafeParams, tuple[MissionItem, ...]]:
     gcs_sec = root.value.get("gcs")
     gcs_timeout = gcs.heartbeat_timeout_s if "heartbeat_timeout_s" in gcs_sec else FailsafeParams.gcs_timeout_s
     defaults = FailsafeParams(autopilot_timeout_s=autopilot.heartbeat_timeout_s, gcs_timeout_s=gcs_timeout,
-                              actions=default_actions(vehicle), vehicle_kind=vehicle)
+                              actions=kind.failsafe_defaults, can_land=kind.can_land)
     sec = root.section("failsafe", _FAILSAFE_KEYS)
     if sec is None:
         return defaults, ()
@@ -569,11 +575,12 @@ def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig,
     actions = dict(defaults.actions)
     act = sec.section("actions", tuple(CAUSE_KEYS))
     if act is not None:
-        names = tuple(n for n, a in ACTION_NAMES.items() if vehicle == "quadrotor" or a != Action.LAND)
+        names = tuple(n for n, a in ACTION_NAMES.items() if kind.can_land or a != Action.LAND)
         for key, cause in CAUSE_KEYS.items():
             if act.has(key):
-                if vehicle != "quadrotor" and act.value.get(key) == "land":
-                    act.fail_key(key, "land is a quadrotor action: a boat cannot land (use hold or stop-thrust)")
+                if not kind.can_land and act.value.get(key) == "land":
+                    act.fail_key(key, f"land is not an action of a {kind.name}: it cannot land "
+                                      f"(use hold or stop-thrust)")
                 actions[cause] = ACTION_NAMES[act.choice(key, names)]
     fence = sec.section("fence", ("margin_m", "clear_m", "zones"))
     items: tuple[MissionItem, ...] = ()
@@ -581,11 +588,10 @@ def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig,
         kw["fence_margin_m"] = fence.number("margin_m", defaults.fence_margin_m, ge=0)
         kw["fence_clear_m"] = fence.number("clear_m", defaults.fence_clear_m, ge=0)
         items = _read_zones(fence)
-    return sec.build(FailsafeParams, actions=actions, vehicle_kind=vehicle, **kw), items
+    return sec.build(FailsafeParams, actions=actions, can_land=kind.can_land, **kw), items
 
 
-def _read_service(root: Section, base: Path | None, default_rate_hz: float,
-                  vehicle: str = "usv") -> dict[str, Any]:
+def _read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[str, Any]:
     """The sections every vehicle's configuration shares: ids, links, loop, logs, failsafes."""
     here = base if base is not None else Path.cwd()
     autopilot = _read_link(root, "autopilot", here,
@@ -597,6 +603,7 @@ def _read_service(root: Section, base: Path | None, default_rate_hz: float,
     assert gcs_sec is not None
     mode_encoding = gcs_sec.choice("mode_encoding", MODE_ENCODINGS, MODE_ENCODINGS[0])
     loop = root.section("loop", ("rate_hz", "lockstep"))
+    default_rate_hz = kind.default_rate_hz
     rate_hz = default_rate_hz if loop is None else loop.number("rate_hz", default_rate_hz, ge=1, le=1000)
     lockstep = False if loop is None else loop.boolean("lockstep", False)
     if loop is not None and lockstep and adapter.kind != "sitl":
@@ -604,7 +611,7 @@ def _read_service(root: Section, base: Path | None, default_rate_hz: float,
     if adapter.kind == "px4" and rate_hz <= 2.0:
         where = loop if loop is not None else root
         where.fail_key("rate_hz", "PX4 leaves OFFBOARD unless setpoints stream above 2 Hz; use rate_hz > 2")
-    failsafe, fence_items = _read_failsafe(root, autopilot, gcs, vehicle)
+    failsafe, fence_items = _read_failsafe(root, autopilot, gcs, kind)
     return dict(
         system_id=root.integer("system_id", 1, ge=1, le=255),
         component_id=root.integer("component_id", 1, ge=1, le=255),
@@ -618,10 +625,13 @@ def parse_config(text: str, source: str) -> ServiceConfig:
     """Parse a service configuration from text (``source`` names it in errors)."""
     root = Section.root(load_yaml(text, source, error=ConfigError), source=source,
                         error=ConfigError, allowed=_TOP_KEYS)
-    vehicle = read_vehicle(root)
+    kind = read_vehicle(root)
     base = Path(source).parent if Path(source).is_file() else None
-    if vehicle == "quadrotor":
-        return _parse_quad_config(root, source, base)
+    return _CONFIG_READERS[kind.name](root, source, base, kind)
+
+
+def _parse_usv_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:
+    """A boat's configuration (vessel, path, the LOS guidance and its tracking controller)."""
     if root.has("airframe"):
         root.fail_key("airframe", "airframe belongs to vehicle: quadrotor; a usv names a vessel")
     vessel_name = root.string("vessel")
@@ -631,14 +641,14 @@ def parse_config(text: str, source: str) -> ServiceConfig:
         root.fail_key("vessel", str(exc))
     _parse_vessel(vessel_path.read_text(encoding="utf-8"), str(vessel_path))
     vessel = vessel_name if not _looks_like_path(vessel_name) else str(vessel_path)
-    common = _read_service(root, base, 50.0)
+    common = _read_service(root, base, kind)
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
-    return ServiceConfig(source=source, vehicle=vehicle, vessel=vessel, guidance=read_guidance(root, path_kind),
+    return ServiceConfig(source=source, vehicle=kind.name, vessel=vessel, guidance=read_guidance(root, path_kind),
                          control=read_control(root), default_speed_mps=speed, **common)
 
 
-def _parse_quad_config(root: Section, source: str, base: Path | None) -> ServiceConfig:
+def _parse_quad_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:
     """The quadrotor variant of :func:`parse_config` (airframe, the quadrotor's guidance and control)."""
     for key in ("vessel", "path"):
         if root.has(key):
@@ -653,15 +663,19 @@ def _parse_quad_config(root: Section, source: str, base: Path | None) -> Service
         if "not found" in str(exc):
             root.fail_key("airframe", str(exc))
         raise
-    common = _read_service(root, base, 100.0, "quadrotor")
+    common = _read_service(root, base, kind)
     return ServiceConfig(
-        source=source, vehicle="quadrotor", vessel="",
+        source=source, vehicle=kind.name, vessel="",
         guidance=GuidanceParams(), control=ControlParams(),
         default_speed_mps=root.number("speed_mps", gt=0),
         airframe=name, reference=read_quad_guidance(root),
         quad_law=read_quad_control(root, allow_schedule=True), quad_schedule=read_quad_schedule(root),
         **common,
     )
+
+
+#: each kind's configuration reader (the part of the schema that is the kind's own), by kind name
+_CONFIG_READERS = {"usv": _parse_usv_config, "quadrotor": _parse_quad_config}
 
 
 def load_config(path: str | Path) -> ServiceConfig:

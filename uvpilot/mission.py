@@ -113,6 +113,8 @@ from uvpilot.models.faults import ACTUATOR_NAMES, FAULT_KINDS, FaultSpec
 from uvpilot.guidance.quad_reference import QuadReferenceParams, QuadRoute
 from uvpilot.models.quadrotor import MOTOR_NAMES, BatteryDrain, ForceDisturbance, load_airframe
 from uvpilot.models.signals import to_f32
+from uvpilot.vehicles.kind import VehicleKind
+from uvpilot.vehicles.registry import vehicle_kind
 from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveParams
 from uvpilot.param_sections import (
@@ -333,16 +335,17 @@ class Mission:
     quad_schedule: tuple[float, float] | None = None  # control.lpv (mass_kg, effectiveness) of quad-lpv
 
     @property
-    def is_quadrotor(self) -> bool:
-        return self.vehicle == "quadrotor"
+    def kind(self) -> VehicleKind:
+        """The vehicle kind this mission is for (``vehicle:``)."""
+        return vehicle_kind(self.vehicle)
 
     def quad_route(self) -> QuadRoute:
         """A quadrotor's route: the take-off (when given), the waypoints with altitude, the return to launch.
 
         ``mission_seq`` is 0..N-1 over these points, as :meth:`route` numbers a USV's.
         """
-        if not self.is_quadrotor:
-            raise ValueError("quad_route() is for a quadrotor mission")
+        if self.reference is None:
+            raise ValueError("quad_route() is for a quadrotor mission (one with a carrot reference)")
         wps = self.waypoints_ne()
         pts: list[list[float]] = []
         kinds: list[str] = []
@@ -774,7 +777,7 @@ def _read_quad_sim(root: Section) -> QuadSimSpec | None:
                        noise=_read_noise(sim))
 
 
-def _parse_quad_mission(root: Section, source: str, base_dir: Path | None) -> Mission:
+def _parse_quad_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
     for key in ("vessel", "path"):
         if root.has(key):
             root.fail_key(key, f"a quadrotor mission has no {key}; it names an airframe "
@@ -810,7 +813,7 @@ def _parse_quad_mission(root: Section, source: str, base_dir: Path | None) -> Mi
         root.fail_key("land", "a mission ends with either return_to_launch or land (MAVLink allows no item "
                               "after NAV_RETURN_TO_LAUNCH)")
     sim = _read_quad_sim(root)
-    return Mission(source=source, vehicle="quadrotor", vessel=airframe, frame=frame, home=home, speed_mps=speed,
+    return Mission(source=source, vehicle=kind.name, vessel=airframe, frame=frame, home=home, speed_mps=speed,
                    guidance=GuidanceParams(), control=ControlParams(), waypoints=waypoints, sim=sim,
                    return_to_launch=rtl, airframe=airframe, takeoff_alt_m=takeoff, reference=reference,
                    quad_law=law, land=land, quad_schedule=schedule)
@@ -840,13 +843,16 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
         base_dir = Path(source).parent
     root = Section.root(load_yaml(text, source), source=source, error=MissionError,
                         allowed=tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS)))
-    vehicle = read_vehicle(root)
-    if vehicle == "quadrotor":
-        return _parse_quad_mission(root, source, None if base_dir is None else Path(base_dir))
+    kind = read_vehicle(root)
+    return _MISSION_READERS[kind.name](root, source, None if base_dir is None else Path(base_dir), kind)
+
+
+def _parse_usv_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
+    """A boat's mission (vessel, path, LOS guidance, its tracking controller, a sea world)."""
     for key in ("airframe", "takeoff", "land"):
         if root.has(key):
             root.fail_key(key, f"{key} belongs to a quadrotor mission (vehicle: quadrotor); this one is a usv")
-    vessel, vessel_params, dynamics = _read_vessel(root, None if base_dir is None else Path(base_dir))
+    vessel, vessel_params, dynamics = _read_vessel(root, base_dir)
     frame = root.choice("frame", FRAMES, "local")
     home = _read_home(root, frame)
     speed = root.number("speed_mps", gt=0, wire=_wire_f32)
@@ -863,9 +869,13 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
     waypoints = _read_waypoints(root, frame, home)
     rtl = root.boolean("return_to_launch", False)
     sim = _read_sim(root, dynamics)
-    return Mission(source=source, vehicle=vehicle, vessel=vessel, frame=frame, home=home,
+    return Mission(source=source, vehicle=kind.name, vessel=vessel, frame=frame, home=home,
                    speed_mps=speed, guidance=guidance, control=control,
                    waypoints=waypoints, sim=sim, return_to_launch=rtl)
+
+
+#: each kind's mission reader (the part of the schema that is the kind's own), by kind name
+_MISSION_READERS = {"usv": _parse_usv_mission, "quadrotor": _parse_quad_mission}
 
 
 def read_mission_text(path: str | Path) -> str:

@@ -42,7 +42,7 @@ def _save_figure(fig: Any, out_png: str | Path, title: str) -> Path:
 
 def plot_run(trace: Trace, out_png: str | Path, *, path_ne: np.ndarray | None = None,
              waypoints_ne: np.ndarray | None = None, title: str = "") -> Path:
-    if trace.is_quadrotor:
+    if trace.has_altitude:
         return plot_quad_run(trace, out_png, title=title)
     import matplotlib
 
@@ -153,13 +153,5 @@ def plot_quad_run(trace: Trace, out_png: str | Path, *, points_neu: np.ndarray |
 
 
 def plot_mission_run(trace: Trace, mission: Mission, out_png: str | Path) -> Path:
-    """Plot a run of ``mission`` with its planned path drawn under the track."""
-    if mission.is_quadrotor:
-        pts = mission.quad_route().points_neu
-        return plot_quad_run(trace, out_png, points_neu=pts[np.all(np.isfinite(pts), axis=1)],
-                             title=f"{Path(mission.source).name}: {mission.quad_law}")
-    route = mission.route()
-    start = (mission.sim.start.north_m, mission.sim.start.east_m) if mission.sim is not None else None
-    path = sample_path(mission.guidance.path, route.waypoints_ne, start)
-    return plot_run(trace, out_png, path_ne=path, waypoints_ne=route.waypoints_ne,
-                    title=f"{Path(mission.source).name}: {mission.guidance.law}")
+    """Plot a run of ``mission`` with its planned path drawn under the track (as its vehicle kind draws it)."""
+    return mission.kind.plot_run(trace, mission, out_png)

@@ -34,7 +34,7 @@ Items flown (:func:`accept_item` refuses everything else at upload):
 - DO_CHANGE_SPEED (178): param2 speed (m/s, -1 = no change), the surge speed
   commanded on the following legs.
 
-Quadrotor missions (``mission.is_quadrotor``) carry altitude: waypoints and loiters
+Missions of a kind with altitude (``mission.kind.has_altitude``, a quadrotor's) carry altitude: waypoints and loiters
 are in MAV_FRAME_GLOBAL_RELATIVE_ALT_INT with z = up (m above home) or
 MAV_FRAME_LOCAL_NED with z = -up; a take-off is MAV_CMD_NAV_TAKEOFF (22) right
 after item 0, z the altitude in the same convention (its x, y are 0 and not used:
@@ -162,7 +162,7 @@ def mission_to_items(mission: Any) -> list[MissionItem]:
     ValueError
         For an unknown frame or a coordinate that does not fit the int32 encoding.
     """
-    quad = getattr(mission, "is_quadrotor", False)
+    quad = mission.kind.has_altitude
     if mission.frame == "global":
         frame, scale = (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT if quad else mavlink2.MAV_FRAME_GLOBAL_INT), 1e7
     elif mission.frame == "local":

@@ -373,8 +373,8 @@ def export_items(mission: Mission) -> list[ExportItem]:
     landing or altitude, so the file would not mean the mission; its YAML is the file
     to keep (``uvpilot mission upload`` sends the take-off, altitudes and landing).
     """
-    if getattr(mission, "is_quadrotor", False):
-        raise MissionError("a quadrotor mission is kept as YAML: .plan and WPL files are written and read as a "
+    if mission.kind.has_altitude:
+        raise MissionError(f"a {mission.kind.name} mission is kept as YAML: .plan and WPL files are written and read as a "
                            "USV's (surface boat, no take-off, landing or altitude), so this one would not read "
                            "back; `uvpilot mission upload` sends it over MAVLink as it is", file=mission.source,
                            field="vehicle")

@@ -266,7 +266,7 @@ def _dump_quad(mission: Mission) -> list[str]:
 def dump_yaml(mission: Mission, *, comment: str | None = None) -> str:
     """The mission YAML of ``mission``; ``comment`` (may be several lines) goes on top as ``#`` lines."""
     out = [f"# {line}".rstrip() for line in comment.splitlines()] if comment else []
-    if mission.is_quadrotor:
+    if mission.kind.has_altitude:
         return "\n".join(out + _dump_quad(mission)) + "\n"
     h = mission.home
     out += [

@@ -37,7 +37,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import LinkConfig, ServiceConfig
 from uvpilot.errors import ConfigError
-from uvpilot.gnc import GncOutput, GncParams, GncPipeline
+from uvpilot.gnc import GncOutput, GncPipeline
 from uvpilot.guidance.geofence import Geofence
 from uvpilot.guidance.quad_reference import QuadRoute
 from uvpilot.guidance.route import Route
@@ -47,26 +47,25 @@ from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.autopilot import AutopilotEvent, build_autopilot
 from uvpilot.mavlink.fence_items import fence_from_items
-from uvpilot.mavlink.mission_items import UploadCheck, accept_quad_item, items_to_quad_route, items_to_route
+from uvpilot.mavlink.mission_items import UploadCheck
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.signals import ActuatorCommand, MotorCommand, NavState
-from uvpilot.fdd.motor_authority import hover_authority_lost
-from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams
+from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
-from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
+from uvpilot.quad_gnc import QuadGncPipeline
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.service.failsafe import (RESUMES_ON_CLEAR, Action, Cause, FailsafeDecision, FailsafeInputs,
-                                      FailsafeMonitor, actuator_fault_unrecoverable, quadrotor_action)
+                                      FailsafeMonitor)
 from uvpilot.service.quad_landing import (BlindDescent, land_here_route, nav_on_ground,
                                           return_and_land_route)
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
 from uvpilot.service.streams import StreamSchedule
-from uvpilot.service.modes import Mode, decode_set_mode, encode_custom_mode
+from uvpilot.vehicles.modes import Mode, decode_set_mode, encode_custom_mode
 
 __all__ = ["Daemon", "DaemonStats"]
 
@@ -100,13 +99,13 @@ class Daemon:
     def __init__(self, config: ServiceConfig, vessel: VesselParams | QuadrotorParams) -> None:
         self.cfg = config
         self.vessel = vessel
-        self.quad = isinstance(vessel, QuadrotorParams)
-        self.gnc: GncPipeline | QuadGncPipeline = self._make_gnc(config, vessel)
+        self.kind = config.kind
+        self.gnc: GncPipeline | QuadGncPipeline = self.kind.pipeline(vessel, config)
         self.ap = build_autopilot(config.adapter, config.rate_hz)
-        self._upload_check = UploadCheck(accept_quad_item if self.quad else None)
+        self._upload_check = UploadCheck(self.kind.accept_item())
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
                                       accept_item=self._upload_check)
-        self.mode = Mode.HOLD
+        self._mode = Mode.HOLD
         self.mission_state = mavlink2.MISSION_STATE_NO_MISSION
         self.stats = DaemonStats()
         self.ap_lost = True
@@ -143,20 +142,24 @@ class Daemon:
         self._fence_last_m = math.inf  # clearance at the last known position
         # quadrotor failsafes: the landing route a failsafe started, the blind descent while navigation is gone
         self._fs_land_route: QuadRoute | None = None
-        self._blind = BlindDescent(vessel) if isinstance(vessel, QuadrotorParams) else None
+        self._blind = BlindDescent(vessel) if self.kind.can_land else None
         self._blind_active = False
         self._quad_last_nav: NavState | None = None  # the last navigation frame flown on
         self._pwm_at_nav: np.ndarray | None = None  # the PWMs in force when that frame came
         self._pwm_since_nav: list[np.ndarray] = []  # the PWMs sent since, for the blind descent's prediction
 
-    @staticmethod
-    def _make_gnc(config: ServiceConfig, vehicle: VesselParams | QuadrotorParams) -> GncPipeline | QuadGncPipeline:
-        """The boat's pipeline, or a quadrotor's for an airframe (``vehicle: quadrotor``)."""
-        if isinstance(vehicle, QuadrotorParams):
-            assert config.reference is not None
-            return QuadGncPipeline(QuadGncParams(vehicle, config.quad_law, config.reference,
-                                                 schedule=config.quad_schedule))
-        return GncPipeline(GncParams(vessel=vehicle, guidance=config.guidance, control=config.control))
+    @property
+    def mode(self) -> Mode:
+        return self._mode
+
+    @mode.setter
+    def mode(self, mode: Mode) -> None:
+        """A new mode is told at once: a HEARTBEAT now, so a mission shorter than the 1 s beat is still seen."""
+        if mode == self._mode:
+            return
+        self._mode = mode
+        if self.gcs_ep is not None:
+            self._send_heartbeat()
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:
@@ -404,20 +407,17 @@ class Daemon:
             self._send_mission_current()
         self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, f"uvpilot: {ev.text}, holding")
 
-    def _vehicle_kind(self) -> str:
-        """Which ArduPilot mode table ground stations read our modes with (uvpilot.service.modes)."""
-        return "quadrotor" if self.quad else "usv"
-
     def _flying(self) -> bool:
         # a quadrotor cannot stop its thrust in the air: in HOLD it hovers where it is (in lockstep the
         # world waits instead, as it does for a boat that holds)
-        steered = self.mode in _STEERED or (self.quad and self.mode == Mode.HOLD and not self.cfg.lockstep)
+        steered = self.mode in _STEERED or (self.kind.hovers_in_hold and self.mode == Mode.HOLD
+                                            and not self.cfg.lockstep)
         return (steered and self.ap.armed and not self.ap_lost and not self._fs_stop and self.gnc.active
                 and self.ap.in_control)
 
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
         assert self.ap_ep is not None
-        if self.quad and self._quad_nav_gap(nav, dt_s):
+        if self.kind.can_land and self._quad_nav_gap(nav, dt_s):
             return  # no navigation: the blind descent was sent instead
         if not self._flying():
             if not self.cfg.lockstep:
@@ -426,7 +426,7 @@ class Daemon:
         out = self.gnc.step(nav, dt_s)
         self.stats.gnc_steps += 1
         self._last_out = out
-        if self.quad:
+        if self.kind.can_land:
             self._quad_after_step(out, nav)
         g = out.guidance
         if g is not None and self._route is not None and self.mode == Mode.AUTO:
@@ -521,16 +521,7 @@ class Daemon:
         """The last controller estimate says an actuator is beyond compensation (see failsafe.py)."""
         if self._last_out is None:
             return False
-        if self.quad:  # only quad-aftc estimates its motors' losses; other laws report no evidence
-            diag = self._last_out.diag
-            if "f_hat_front" not in diag:
-                return False
-            f_hat = [diag[f"f_hat_{m}"] for m in MOTOR_NAMES]
-            return hover_authority_lost(self.vessel, f_hat, self._last_out.pwm,
-                                        self.cfg.failsafe.actuator_min_effectiveness)
-        st = self.vessel.steering
-        return actuator_fault_unrecoverable(self._last_out.diag, st.moment_per_unit * st.actuator.limit,
-                                            self.cfg.failsafe)
+        return self.kind.actuator_failed(self.vessel, self._last_out, self.cfg.failsafe)
 
     def _apply_failsafe(self, d: FailsafeDecision) -> None:
         """Report every raised / cleared cause, then act on the selected action when it changes."""
@@ -551,7 +542,7 @@ class Daemon:
         self.ap_lost = Cause.AUTOPILOT_LOST in d.active
         self._fs_active = d.active
         prev, act = self.failsafe_action, d.action
-        if self.quad:
+        if self.kind.can_land:
             act = self._quad_action(act)  # no stop thrust in the air
         self.failsafe_action = act
         if act == Action.STOP_THRUST:
@@ -607,14 +598,14 @@ class Daemon:
 
     def _quad_action(self, act: Action) -> Action:
         """STOP_THRUST acts only on the ground; in the air it is LAND (said once when it changes)."""
-        applied = quadrotor_action(act, self._quad_on_ground())
+        applied = self.kind.failsafe_action(act, self._quad_on_ground())
         if applied != act and self.failsafe_action != applied:
             self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, "uvpilot: no stop thrust in the air: landing")
         return applied
 
     def _quad_landing(self) -> bool:
         """A landing a failsafe started is being flown (a ground-station command replaces the route)."""
-        return self.quad and self._fs_land_route is not None and self.gnc.route is self._fs_land_route
+        return self._fs_land_route is not None and self.gnc.route is self._fs_land_route
 
     def _failsafe_land(self, reason: str) -> None:
         """Descend where the vehicle is (mode LAND, the pipeline's land leg); blind while navigation is gone."""
@@ -831,10 +822,9 @@ class Daemon:
         if self.ap.armed:
             base |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
         state = self._system_status()
-        mav_type = mavlink2.MAV_TYPE_QUADROTOR if self.quad else mavlink2.MAV_TYPE_SURFACE_BOAT
         self._send_gcs(mavlink2.MAVLink_heartbeat_message(
-            mav_type, mavlink2.MAV_AUTOPILOT_GENERIC, base,
-            encode_custom_mode(self.mode, self.cfg.mode_encoding, self._vehicle_kind()), state, 3))
+            self.kind.mav_type, mavlink2.MAV_AUTOPILOT_GENERIC, base,
+            encode_custom_mode(self.mode, self.cfg.mode_encoding, self.kind.modes), state, 3))
 
     def _send_sys_status(self) -> None:
         sensors = mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
@@ -907,7 +897,7 @@ class Daemon:
                     if not self._send_stream(wanted):
                         log.info("requested message %d not available yet", wanted)
         elif mtype == "SET_MODE" and msg.target_system == self.cfg.system_id:
-            mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode), 0, self._vehicle_kind())
+            mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode), 0, self.kind.modes)
             if mode is not None:
                 self._set_mode(mode)
 
@@ -943,7 +933,7 @@ class Daemon:
             sub = p[2] if math.isfinite(p[2]) else 0.0  # an unused param3 may come as NaN
             if not all(math.isfinite(x) and x == int(x) for x in (p[0], p[1], sub)):
                 return mavlink2.MAV_RESULT_DENIED
-            mode = decode_set_mode(int(p[0]), int(p[1]), int(sub), self._vehicle_kind())  # ArduPilot or PX4
+            mode = decode_set_mode(int(p[0]), int(p[1]), int(sub), self.kind.modes)  # ArduPilot or PX4
             return mavlink2.MAV_RESULT_UNSUPPORTED if mode is None else self._set_mode(mode)
         if c == mavlink2.MAV_CMD_DO_PAUSE_CONTINUE:
             if p[0] not in (0.0, 1.0):  # the spec has 0 pause, 1 continue; anything else is not a request
@@ -1007,17 +997,14 @@ class Daemon:
             return self._fly_to((nav.north_m, nav.east_m), self.cfg.default_speed_mps, Mode.GUIDED)
         if custom_mode == Mode.RTL:
             return self._return_to_launch("mode change")
-        if custom_mode == Mode.LAND and self.quad:
+        if custom_mode == Mode.LAND and self.kind.can_land:
             return self._land_here("mode change")
         return mavlink2.MAV_RESULT_UNSUPPORTED
 
     # ------------------------------------------------------------ guided, return to launch
     def _max_speed_mps(self) -> float:
-        """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
-        if isinstance(self.vessel, QuadrotorParams):
-            assert self.cfg.reference is not None
-            return self.cfg.reference.max_speed_mps  # the outer loop's limit
-        return self.vessel.propulsion.actuator.bounds[1] / self.vessel.d11
+        """The fastest a guided target may ask for (the vehicle kind's limit)."""
+        return self.kind.max_speed_mps(self.vessel, self.cfg)
 
     def _fly_to(self, target_ne: tuple[float, float], speed_mps: float, mode: Mode) -> int:
         """Fly straight to ``target_ne`` and keep station there, in ``mode`` (GUIDED or RTL)."""
@@ -1039,7 +1026,7 @@ class Daemon:
 
     def _return_to_launch(self, reason: str) -> int:
         """Fly to home (where armed) and keep station there (a quadrotor lands); the mission, if any, is paused."""
-        if self.quad:
+        if self.kind.can_land:
             result = self._quad_return_and_land()
         else:
             result = self._fly_to(self._home_ne, self.cfg.default_speed_mps, Mode.RTL)
@@ -1051,7 +1038,7 @@ class Daemon:
         """Commands of modes and guidance; None for a command this does not handle."""
         if c == mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             return self._return_to_launch("commanded")
-        if c == mavlink2.MAV_CMD_NAV_LAND and self.quad:
+        if c == mavlink2.MAV_CMD_NAV_LAND and self.kind.can_land:
             # here only: latitude/longitude 0 or NaN (ArduCopter's "current location"); elsewhere is a mission's job
             if not all(x == 0.0 or math.isnan(x) for x in (p[4], p[5])):
                 return mavlink2.MAV_RESULT_UNSUPPORTED
@@ -1153,11 +1140,8 @@ class Daemon:
         lon = self.ap.origin_lon_deg if self.ap.origin_lon_deg is not None else 0.0
         start = first_seq if first_seq is not None else self.missions.current_seq
         # flown in execution order from ``start`` (DO_JUMPs expanded); RTL goes to where armed
-        if self.quad:
-            return items_to_quad_route(list(items), lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
-                                       first_seq=start)
-        return items_to_route(list(items), lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
-                              first_seq=start)
+        return self.kind.items_route(items, lat, lon, self.cfg.default_speed_mps, home_ne=self._home_ne,
+                                     first_seq=start)
 
 
 def install_signal_handlers(daemon: Daemon) -> None:

@@ -8,14 +8,15 @@ several causes are active the most severe action wins:
 CONTINUE < RETURN < HOLD < LAND < STOP_THRUST. Every change yields a STATUSTEXT-ready
 event (at most 50 characters, the STATUSTEXT text field).
 
-The actions differ by vehicle (:func:`default_actions`). A boat's defaults cut the thrust
-when the autopilot link or the navigation is lost (it drifts to a stop). A quadrotor
-cannot: there LAND (descend where it is, idle the motors on the ground) is the default
-for those causes, and a configured STOP_THRUST is applied only on the ground
-(:func:`quadrotor_action`); in the air it becomes LAND, as ArduCopter cuts the motors in
-flight only on an explicit emergency stop. LAND means nothing to a boat:
-:class:`FailsafeParams` refuses it for ``vehicle_kind="usv"``, so a boat's monitor never
-selects it.
+The actions differ by vehicle: each kind states its defaults
+(``VehicleKind.failsafe_defaults``) and what an action means where the vehicle is
+(``VehicleKind.failsafe_action``). A boat's defaults cut the thrust when the autopilot
+link or the navigation is lost (it drifts to a stop). A quadrotor cannot: there LAND
+(descend where it is, idle the motors on the ground) is the default for those causes, and
+a configured STOP_THRUST is applied only on the ground; in the air it becomes LAND, as
+ArduCopter cuts the motors in flight only on an explicit emergency stop. LAND means
+nothing to a boat: :class:`FailsafeParams` refuses it unless ``can_land``, so a boat's
+monitor never selects it.
 
 The default action for a lost ground station is CONTINUE (a warning only), as ArduPilot
 Rover's FS_GCS_ENABLE defaults to 0: one-shot ground-station tools (``uvpilot mission
@@ -27,83 +28,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum, IntEnum
-from types import MappingProxyType
 from typing import Mapping
 
-__all__ = ["Cause", "Action", "VEHICLE_KINDS", "RESUMES_ON_CLEAR", "FailsafeParams", "FailsafeInputs",
-           "FailsafeDecision", "FailsafeMonitor", "actuator_fault_unrecoverable", "default_actions",
-           "quadrotor_action"]
+from uvpilot.vehicles.failsafe_actions import Action, Cause
+from uvpilot.vehicles.usv.kind import USV
 
+__all__ = ["Cause", "Action", "RESUMES_ON_CLEAR", "FailsafeParams", "FailsafeInputs",
+           "FailsafeDecision", "FailsafeMonitor", "actuator_fault_unrecoverable"]
 
-class Cause(str, Enum):
-    GCS_LOST = "ground station lost"  # no HEARTBEAT within gcs_timeout_s
-    AUTOPILOT_LOST = "autopilot link lost"
-    NAV_STALE = "navigation data stale"
-    GEOFENCE = "geofence breach"
-    BATTERY_LOW = "battery low"
-    ACTUATOR_FAULT = "actuator failure"  # unrecoverable: see actuator_fault_unrecoverable
-
-
-class Action(IntEnum):
-    """Ordered by severity: the larger wins."""
-
-    CONTINUE = 0
-    RETURN = 1
-    HOLD = 2
-    LAND = 3  # a quadrotor only: descend where it is, motors idle once landed
-    STOP_THRUST = 4
-
-
-#: the vehicle kinds of the configuration's ``vehicle`` key
-VEHICLE_KINDS = ("usv", "quadrotor")
-
-
-_DEFAULT_ACTIONS = MappingProxyType({
-    Cause.GCS_LOST: Action.CONTINUE,
-    Cause.AUTOPILOT_LOST: Action.STOP_THRUST,
-    Cause.NAV_STALE: Action.STOP_THRUST,
-    Cause.GEOFENCE: Action.HOLD,
-    Cause.BATTERY_LOW: Action.RETURN,
-    Cause.ACTUATOR_FAULT: Action.HOLD,
-})
-
-#: a quadrotor never cuts its thrust by default: it lands where it is when it cannot be flown
-#: safely (links, navigation, motors), hovers at a fence and flies home to land on a low battery
-_QUAD_DEFAULT_ACTIONS = MappingProxyType({
-    Cause.GCS_LOST: Action.CONTINUE,
-    Cause.AUTOPILOT_LOST: Action.LAND,
-    Cause.NAV_STALE: Action.LAND,
-    Cause.GEOFENCE: Action.HOLD,
-    Cause.BATTERY_LOW: Action.RETURN,
-    Cause.ACTUATOR_FAULT: Action.LAND,
-})
-
-
-def default_actions(vehicle_kind: str) -> Mapping[Cause, Action]:
-    """The action of each cause when the configuration names none, for ``vehicle_kind`` (usv, quadrotor).
-
-    Raises
-    ------
-    ValueError
-        For a kind not in :data:`VEHICLE_KINDS`.
-    """
-    if vehicle_kind == "usv":
-        return _DEFAULT_ACTIONS
-    if vehicle_kind == "quadrotor":
-        return _QUAD_DEFAULT_ACTIONS
-    raise ValueError(f"vehicle_kind must be one of {VEHICLE_KINDS}, got {vehicle_kind!r}")
-
-
-def quadrotor_action(action: Action, on_ground: bool) -> Action:
-    """What a quadrotor does for the selected ``action``: STOP_THRUST in the air is LAND.
-
-    Idle motors in the air are a fall; on the ground (disarmed or landed) they are safe,
-    so STOP_THRUST acts there as it does for a boat. Every other action is unchanged.
-    """
-    if action == Action.STOP_THRUST and not on_ground:
-        return Action.LAND
-    return action
 
 #: causes whose clearing resumes a mission that a STOP_THRUST paused: they are gaps in the
 #: autopilot's data path, after which the vehicle is where it was; any other cause that
@@ -117,9 +49,9 @@ class FailsafeParams:
 
     ``actuator_min_effectiveness`` and ``actuator_max_fault_fraction`` define an
     unrecoverable actuator fault (see :func:`actuator_fault_unrecoverable`).
-    ``vehicle_kind`` (usv, quadrotor) only guards ``actions``: LAND is refused for a
-    boat. The default ``actions`` are a boat's; a quadrotor's come from
-    ``default_actions("quadrotor")`` (the configuration loader passes them).
+    ``can_land`` (the vehicle kind's) only guards ``actions``: LAND is refused for a
+    vehicle that cannot land. The default ``actions`` are a boat's; another kind's come
+    from its ``failsafe_defaults`` (the configuration loader passes them).
     """
 
     gcs_timeout_s: float = 5.0
@@ -132,8 +64,8 @@ class FailsafeParams:
     clear_after_s: float = 2.0
     actuator_min_effectiveness: float = 0.1
     actuator_max_fault_fraction: float = 0.9
-    actions: Mapping[Cause, Action] = field(default_factory=lambda: _DEFAULT_ACTIONS)
-    vehicle_kind: str = "usv"
+    actions: Mapping[Cause, Action] = field(default_factory=lambda: USV.failsafe_defaults)
+    can_land: bool = False
 
     def __post_init__(self) -> None:
         for name in ("gcs_timeout_s", "autopilot_timeout_s", "nav_stale_s", "clear_after_s"):
@@ -150,11 +82,9 @@ class FailsafeParams:
         missing = set(Cause) - set(self.actions)
         if missing:
             raise ValueError(f"no action configured for {sorted(c.name for c in missing)}")
-        if self.vehicle_kind not in VEHICLE_KINDS:
-            raise ValueError(f"vehicle_kind must be one of {VEHICLE_KINDS}, got {self.vehicle_kind!r}")
         landing = sorted(c.name.lower() for c, a in self.actions.items() if a == Action.LAND)
-        if self.vehicle_kind == "usv" and landing:
-            raise ValueError(f"a boat cannot land: action land for {', '.join(landing)}")
+        if not self.can_land and landing:
+            raise ValueError(f"this vehicle cannot land: action land for {', '.join(landing)}")
 
 
 def actuator_fault_unrecoverable(diag: Mapping[str, float], yaw_authority_nm: float, params: FailsafeParams) -> bool:

@@ -14,16 +14,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from uvpilot.config import load_vessel
-from uvpilot.gnc import GncOutput, GncParams, GncPipeline
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.mission import Mission
 from uvpilot.models.signals import NavState
-from uvpilot.sitl.summary import QuadRunSummary, RunSummary, summarise, summarise_quad
-from uvpilot.sitl.trace import QUAD_TRACE_COLUMNS, Trace, decision_columns, quad_decision_columns
-from uvpilot.sitl.usv import SimulatedUsv, UsvTruth
+from uvpilot.sitl.summary import QuadRunSummary, RunSummary
+from uvpilot.sitl.trace import Trace
+from uvpilot.vehicles.kind import Pipeline, Plant
 
-__all__ = ["SimRun", "run_mission", "run_quad_mission", "trace_row"]
+__all__ = ["SimRun", "run_mission"]
 
 
 @dataclass
@@ -33,13 +31,8 @@ class SimRun:
     reached_at_s: list[tuple[int, float]]
 
 
-def trace_row(truth: UsvTruth, out: GncOutput) -> dict[str, float]:
-    """One Trace row from the vehicle's truth and the GNC's decision for that step."""
-    return {**truth.columns(), **decision_columns(out.command, out.guidance, out.tau_r_nm)}
-
-
-def _lockstep(vehicle: Any, gnc: Any, route: Any, trace: Trace, n_steps: int,
-              row: Callable[[Any], dict[str, float]], *, crashed: Callable[[], bool] | None = None,
+def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: int,
+              row: Callable[[Any], dict[str, float]], *, crashed: Callable[[], bool],
               ) -> tuple[bool, list[tuple[int, float]], float]:
     """Step ``gnc`` and ``vehicle`` in turn for at most ``n_steps``, a row into ``trace`` per step.
 
@@ -61,7 +54,7 @@ def _lockstep(vehicle: Any, gnc: Any, route: Any, trace: Trace, n_steps: int,
             completed = True
             break
         vehicle.step(out.command)
-        if crashed is not None and crashed():
+        if crashed():
             trace.append(vehicle.truth().columns())
             break
         nav = vehicle.nav()
@@ -74,65 +67,30 @@ def run_mission(
     seed: int | None = None,
     guidance: GuidanceParams | None = None,
     law: str | None = None,
-    substeps: int = 2,
     cache_dir: str | Path | None = None,
 ) -> SimRun:
-    """Fly ``mission`` in its ``sim:`` world until the last waypoint or ``duration_s``.
+    """Fly ``mission`` in its ``sim:`` world until the last waypoint, a crash or ``duration_s``.
 
-    ``guidance`` replaces the mission's guidance parameters, ``law`` only its law.
-    A quadrotor mission goes to :func:`run_quad_mission` (``guidance``, ``law`` and
-    ``substeps`` are USV settings and must be left out); ``cache_dir`` is where its
-    inner controller's LMI result is cached (default ./.uvpilot-cache).
+    ``guidance`` replaces the mission's guidance parameters, ``law`` only its guidance
+    law (a vehicle kind without LOS guidance refuses either); ``cache_dir`` is where an
+    inner controller's LMI result is cached (default: the user's cache directory). A
+    crash ends the run: the summary says ``crashed at t = ...`` and the mission is not
+    completed.
     """
     if mission.sim is None:
         raise ValueError(f"{mission.source}: the mission has no sim: section to simulate")
-    if mission.is_quadrotor:
-        if guidance is not None or law is not None:
-            raise ValueError("a guidance law override applies to a USV mission, not a quadrotor's")
-        return run_quad_mission(mission, seed=seed, cache_dir=cache_dir)
+    kind = mission.kind
+    mission = kind.with_guidance(mission, guidance, law)
     sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
-    gparams = guidance or mission.guidance
-    if law is not None:
-        gparams = replace(gparams, law=law)
-    vessel = load_vessel(mission.vessel)
-    vehicle = SimulatedUsv(vessel, sim, substeps=substeps)
-    gnc = GncPipeline(GncParams(vessel=vessel, guidance=gparams, control=mission.control))
-    route = mission.route()
+    params = kind.load_params(kind.params_name(mission))
+    vehicle = kind.plant(params, sim)
+    gnc = kind.pipeline(params, mission, cache_dir)
+    route = kind.mission_route(mission)
     n_steps = int(math.floor(sim.duration_s * 1000.0 / vehicle.dt_ms + 1e-9))
-    trace = Trace(n_steps + 1)
+    trace = Trace(n_steps + 1, kind.trace_columns())
     completed, reached, wall = _lockstep(vehicle, gnc, route, trace, n_steps,
-                                         lambda out: trace_row(vehicle.truth(), out))
-    summary = summarise(trace, completed=completed, reached=len(reached), total=len(route),
-                        dt_s=vehicle.dt_s, wall_time_s=wall)
-    return SimRun(summary=summary, trace=trace, reached_at_s=reached)
-
-
-def run_quad_mission(mission: Mission, *, seed: int | None = None, law: str | None = None,
-                     cache_dir: str | Path | None = None) -> SimRun:
-    """Fly a quadrotor mission in its ``sim:`` world until the last point, a crash or ``duration_s``.
-
-    ``law`` replaces the mission's inner controller. A crash ends the run: the
-    summary says ``crashed at t = ...`` and the mission is not completed.
-    """
-    from uvpilot.mission import QuadSimSpec
-    from uvpilot.models.quadrotor import load_airframe
-    from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
-    from uvpilot.sitl.quadrotor import SimulatedQuadrotor
-
-    if not isinstance(mission.sim, QuadSimSpec):
-        raise ValueError(f"{mission.source}: a quadrotor mission needs a quadrotor sim: section")
-    sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
-    airframe = load_airframe(mission.airframe)
-    vehicle = SimulatedQuadrotor(airframe, sim)
-    assert mission.reference is not None
-    gnc = QuadGncPipeline(QuadGncParams(airframe, law or mission.quad_law, mission.reference, cache_dir,
-                                        mission.quad_schedule))
-    route = mission.quad_route()
-    n_steps = int(math.floor(sim.duration_s * 1000.0 / vehicle.dt_ms + 1e-9))
-    trace = Trace(n_steps + 1, QUAD_TRACE_COLUMNS)
-    completed, reached, wall = _lockstep(
-        vehicle, gnc, route, trace, n_steps,
-        lambda out: {**vehicle.truth().columns(), **quad_decision_columns(out)}, crashed=vehicle.crashed)
-    summary = summarise_quad(trace, completed=completed, reached=len(reached), total=len(route),
-                             dt_s=vehicle.dt_s, wall_time_s=wall, crash_t_s=vehicle.crash_t_s)
+                                         lambda out: kind.trace_row(vehicle, out),
+                                         crashed=lambda: kind.crashed(vehicle))
+    summary = kind.summarise(trace, vehicle, completed=completed, reached=len(reached), total=len(route),
+                             wall_time_s=wall)
     return SimRun(summary=summary, trace=trace, reached_at_s=reached)

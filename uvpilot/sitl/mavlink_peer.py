@@ -1,19 +1,24 @@
 """The built-in SITL as a MAVLink 2 peer: a simulated autopilot on a socket.
 
-A :class:`SimulatedQuadrotor` is served the same way with MAV_TYPE_QUADROTOR, demands
-in SET_ACTUATOR_CONTROL_TARGET group 0 controls[0..3] (front, rear, left, right motor,
-each its PWM normalised to [0, 1] over [pwm_min, pwm_max]), SERVO_OUTPUT_RAW channels
-1-4 as those four (1000 + 1000 x normalised PWM, us), MAV_CMD_INJECT_FAILURE per
-motor, and a crash reported once by STATUSTEXT (CRITICAL) with MAV_STATE_EMERGENCY
-in every later HEARTBEAT. Without a demand (disarmed or stale) a quadrotor on the
-ground stays there and one in the air has its motors at pwm_min.
+It serves any vehicle kind's plant the same way. It streams the telemetry an autopilot
+streams (HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED, GLOBAL_POSITION_INT,
+GPS_GLOBAL_ORIGIN, HOME_POSITION, SERVO_OUTPUT_RAW), obeys COMMAND_LONG (arm/disarm,
+MAV_CMD_INJECT_FAILURE, MAV_CMD_REQUEST_MESSAGE, MAV_CMD_SET_MESSAGE_INTERVAL for the
+streams) with COMMAND_ACK, and takes actuator demands in SET_ACTUATOR_CONTROL_TARGET
+group 0. What differs by vehicle the plant says itself: its MAV_TYPE (with
+MAV_AUTOPILOT_GENERIC), how it reads the demand's controls, its servo outputs, the
+failures it can be given and what it gets without a demand.
 
-It announces itself as MAV_TYPE_SURFACE_BOAT / MAV_AUTOPILOT_GENERIC, streams the
-telemetry an autopilot streams (HEARTBEAT, SYS_STATUS, ATTITUDE, LOCAL_POSITION_NED,
-GLOBAL_POSITION_INT, GPS_GLOBAL_ORIGIN, HOME_POSITION, SERVO_OUTPUT_RAW) and obeys
-COMMAND_LONG (arm/disarm, MAV_CMD_INJECT_FAILURE, MAV_CMD_REQUEST_MESSAGE,
-MAV_CMD_SET_MESSAGE_INTERVAL for the streams) with COMMAND_ACK, and actuator demands
-in SET_ACTUATOR_CONTROL_TARGET (group 0: controls[2] steering, controls[3] throttle).
+- A boat (:class:`uvpilot.sitl.usv.SimulatedUsv`, MAV_TYPE_SURFACE_BOAT): controls[2]
+  steering, controls[3] throttle; SERVO_OUTPUT_RAW 1 steering, 3 throttle; neutral
+  actuators without a demand.
+- A quadrotor (:class:`uvpilot.sitl.quadrotor.SimulatedQuadrotor`, MAV_TYPE_QUADROTOR):
+  controls[0..3] the front, rear, left, right motor, each its PWM normalised to [0, 1]
+  over [pwm_min, pwm_max]; SERVO_OUTPUT_RAW 1-4 those four (1000 + 1000 x normalised
+  PWM, us); MAV_CMD_INJECT_FAILURE per motor; a crash reported once by STATUSTEXT
+  (CRITICAL) with MAV_STATE_EMERGENCY in every later HEARTBEAT. Without a demand
+  (disarmed or stale) one on the ground stays there and one in the air has its motors
+  at pwm_min.
 
 Two clocks:
 - real time (``speedup``): the world advances every dt/speedup wall seconds with the
@@ -41,11 +46,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink import telemetry
 from uvpilot.mission import Home
-from uvpilot.models.signals import ActuatorCommand, MotorCommand, NavState
-from uvpilot.sitl.fault_commands import fault_from_inject_failure, motor_fault_from_inject_failure
-from uvpilot.sitl.quadrotor import SimulatedQuadrotor
-from uvpilot.sitl.trace import Trace, decision_columns
-from uvpilot.sitl.usv import SimulatedUsv
+from uvpilot.models.signals import NavState
+from uvpilot.sitl.trace import Trace
 
 __all__ = ["SitlPeer", "SitlStats"]
 
@@ -69,7 +71,7 @@ class SitlPeer:
     def __init__(
         self,
         conn: Any,
-        vehicle: SimulatedUsv | SimulatedQuadrotor,
+        vehicle: Any,
         home: Home,
         *,
         lockstep: bool,
@@ -93,9 +95,8 @@ class SitlPeer:
         self.armed = False
         self.battery_endurance_s = battery_endurance_s
         self.armed_s = 0.0  # simulated time spent armed: what drains the battery
-        self.quad = isinstance(vehicle, SimulatedQuadrotor)
         self._crash_reported = False
-        self.demand: ActuatorCommand | MotorCommand | None = self._neutral()
+        self.demand: Any = self._neutral()
         self._demand_wall = -math.inf
         self.stats = SitlStats()
         self.sysid = conn.mav.srcSystem
@@ -108,9 +109,9 @@ class SitlPeer:
         }
         self._last_sent_sim: dict[int, float] = {}
 
-    def _neutral(self) -> ActuatorCommand | None:
-        """No demand: neutral actuators for a boat; None (ground stays, air falls) for a quadrotor."""
-        return None if self.quad else ActuatorCommand.neutral()
+    def _neutral(self) -> Any:
+        """No demand: what the vehicle's actuators get without one (a boat's neutral; a quadrotor's None)."""
+        return self.vehicle.idle_command()
 
     # ----------------------------------------------------------------- sending
     def _send(self, msg: Any) -> None:
@@ -121,10 +122,10 @@ class SitlPeer:
         if self.armed:
             base |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
         state = mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
-        if self.quad and self.vehicle.crashed():
+        if self.vehicle.crashed():
             state = mavlink2.MAV_STATE_EMERGENCY
-        mav_type = mavlink2.MAV_TYPE_QUADROTOR if self.quad else mavlink2.MAV_TYPE_SURFACE_BOAT
-        self._send(mavlink2.MAVLink_heartbeat_message(mav_type, mavlink2.MAV_AUTOPILOT_GENERIC, base, 0, state, 3))
+        self._send(mavlink2.MAVLink_heartbeat_message(self.vehicle.mav_type, mavlink2.MAV_AUTOPILOT_GENERIC, base, 0,
+                                                      state, 3))
 
     def send_origin(self) -> None:
         lat, lon = int(round(self.home.lat_deg * 1e7)), int(round(self.home.lon_deg * 1e7))
@@ -152,25 +153,13 @@ class SitlPeer:
         t_ms = telemetry.time_boot_ms(nav.t_s)
         if msg_id == mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
             self._send(telemetry.global_position_int(nav, self.home.lat_deg, self.home.lon_deg, self.home.alt_m))
-        elif msg_id == mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW and isinstance(v, SimulatedQuadrotor):
-            p = v.params
-            us = [int(round(1000 + 1000 * (x - p.pwm_min) / (p.pwm_max - p.pwm_min))) for x in v.model.motors.pwm]
-            self._send(mavlink2.MAVLink_servo_output_raw_message(
-                (t_ms * 1000) & 0xFFFFFFFF, 0, *us, 0, 0, 0, 0))
         elif msg_id == mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW:
-            assert isinstance(v, SimulatedUsv)
-            s_lo, s_hi = v.vessel.steering.actuator.bounds
-            p_lo, p_hi = v.vessel.propulsion.actuator.bounds
-            steer = _pwm(v.rudder.output, s_lo, s_hi)
-            thr = _pwm(v.thruster.output, p_lo, p_hi)
-            self._send(mavlink2.MAVLink_servo_output_raw_message(
-                (t_ms * 1000) & 0xFFFFFFFF, 0, steer, 0, thr, 0, 0, 0, 0, 0))
+            self._send(mavlink2.MAVLink_servo_output_raw_message((t_ms * 1000) & 0xFFFFFFFF, 0, *v.servo_output_us()))
         elif msg_id == mavlink2.MAVLINK_MSG_ID_SYS_STATUS:
             sensors = (mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink2.MAV_SYS_STATUS_SENSOR_3D_MAG
                        | mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
             health = sensors
-            specs = [f for _, f in v.faults] if isinstance(v, SimulatedQuadrotor) else list(v.faults)
-            if any(f.active(v.t_s) for f in specs):
+            if v.fault_active():
                 health &= ~mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
             self._send(mavlink2.MAVLink_sys_status_message(
                 sensors, sensors, health, 0, 12600, -1, self.battery_remaining_pct(), 0, 0, 0, 0, 0, 0))
@@ -198,11 +187,7 @@ class SitlPeer:
         if mtype == "SET_ACTUATOR_CONTROL_TARGET":
             if not self._for_us(msg) or msg.group_mlx != 0:
                 return False
-            c: ActuatorCommand | MotorCommand
-            if self.quad:
-                c = MotorCommand(*(float(x) for x in msg.controls[0:4])).clamped()
-            else:
-                c = ActuatorCommand(steering=float(msg.controls[2]), throttle=float(msg.controls[3])).clamped()
+            c = self.vehicle.command_from_controls(msg.controls)
             self.stats.demands += 1
             if self.lockstep:
                 if msg.time_usec != int(round(self.vehicle.t_s * 1e6)):
@@ -233,28 +218,14 @@ class SitlPeer:
             self._ack(cmd, ok, *src)
             self.send_heartbeat()
         elif cmd == mavlink2.MAV_CMD_INJECT_FAILURE:
-            quad = isinstance(self.vehicle, SimulatedQuadrotor)
-            parse = motor_fault_from_inject_failure if quad else fault_from_inject_failure
             try:
-                target, fault = parse(params, self.vehicle.t_s)
+                self.vehicle.inject_failure(params)
             except LookupError:
                 self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
                 return
             except ValueError:
                 self._ack(cmd, denied, *src)
                 return
-            if isinstance(self.vehicle, SimulatedQuadrotor):
-                for motor in target:
-                    if fault is None:
-                        self.vehicle.clear_faults(motor)
-                    else:
-                        self.vehicle.inject_fault(motor, fault)
-            else:
-                assert isinstance(self.vehicle, SimulatedUsv)
-                if fault is None:
-                    self.vehicle.clear_faults(target)
-                else:
-                    self.vehicle.inject_fault(fault)
             self._ack(cmd, ok, *src)
         elif cmd == mavlink2.MAV_CMD_REQUEST_MESSAGE:
             wanted = int(params[0]) if math.isfinite(params[0]) else -1
@@ -285,7 +256,7 @@ class SitlPeer:
         self.stats.steps += 1
         if self.record is not None:
             self._record_row(cmd)
-        if self.quad and self.vehicle.crashed() and not self._crash_reported:
+        if self.vehicle.crashed() and not self._crash_reported:
             self._crash_reported = True
             self._send(mavlink2.MAVLink_statustext_message(
                 mavlink2.MAV_SEVERITY_CRITICAL, f"sitl: crashed at t = {self.vehicle.crash_t_s:.2f} s".encode()))
@@ -293,12 +264,7 @@ class SitlPeer:
 
     def _record_row(self, cmd: Any) -> None:
         assert self.record is not None
-        if isinstance(cmd, MotorCommand) or self.quad:
-            c = cmd if isinstance(cmd, MotorCommand) else MotorCommand(math.nan, math.nan, math.nan, math.nan)
-            self.record.append({**self.vehicle.truth().columns(), "cmd_front": c.front, "cmd_rear": c.rear,
-                                "cmd_left": c.left, "cmd_right": c.right})
-            return
-        self.record.append({**self.vehicle.truth().columns(), **decision_columns(cmd, None)})
+        self.record.append(self.vehicle.record_row(cmd))
 
     def _recv(self, timeout_s: float) -> Any | None:
         try:
@@ -348,10 +314,4 @@ class SitlPeer:
                     next_step += step_wall
                     if next_step < now - 1.0:  # fell far behind (suspended): do not sprint to catch up
                         next_step = now + step_wall
-
-
-def _pwm(value: float, lower: float, upper: float) -> int:
-    """1500 us neutral, 1000/2000 us at the lower/upper bound."""
-    frac = value / upper if value >= 0 else -value / lower
-    return int(round(1500 + 500 * max(-1.0, min(1.0, frac))))
 

@@ -20,9 +20,11 @@ advance the clock.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mission import QuadSimSpec
 from uvpilot.models.faults import FaultSpec
@@ -30,6 +32,7 @@ from uvpilot.models.quadrotor import (
     MOTOR_NAMES, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise, hover_state, to_nav_state,
 )
 from uvpilot.models.signals import MotorCommand, NavState
+from uvpilot.sitl.fault_commands import motor_fault_from_inject_failure
 
 __all__ = ["QuadTruth", "SimulatedQuadrotor"]
 
@@ -148,6 +151,41 @@ class SimulatedQuadrotor:
     @property
     def crash_t_s(self) -> float | None:
         return self._crash_t_s
+
+    # ------------------------------------------------------------ as the SITL serves it
+    mav_type = mavlink2.MAV_TYPE_QUADROTOR
+
+    def idle_command(self) -> None:
+        """No demand (disarmed, stale): None, so the ground holds it and in the air it falls."""
+        return None
+
+    def command_from_controls(self, controls: Sequence[float]) -> MotorCommand:
+        """SET_ACTUATOR_CONTROL_TARGET group 0: controls 0-3 are the front, rear, left and right motors."""
+        return MotorCommand(*(float(x) for x in controls[0:4])).clamped()
+
+    def fault_active(self) -> bool:
+        return any(f.active(self.t_s) for _, f in self._faults)
+
+    def inject_failure(self, params: tuple[float, ...]) -> None:
+        """Apply MAV_CMD_INJECT_FAILURE; LookupError: not simulated, ValueError: a bad instance or value."""
+        motors, fault = motor_fault_from_inject_failure(params, self.t_s)
+        for motor in motors:
+            if fault is None:
+                self.clear_faults(motor)
+            else:
+                self.inject_fault(motor, fault)
+
+    def servo_output_us(self) -> tuple[int, ...]:
+        """SERVO_OUTPUT_RAW servo1..8: the four motors' PWM on 1-4, 1000-2000 us over pwm_min..pwm_max."""
+        p = self.params
+        us = [int(round(1000 + 1000 * (x - p.pwm_min) / (p.pwm_max - p.pwm_min))) for x in self.model.motors.pwm]
+        return (*us, 0, 0, 0, 0)
+
+    def record_row(self, cmd: MotorCommand | None) -> dict[str, float]:
+        """A SITL truth row: the truth and the motor command in force (NaN without one)."""
+        c = cmd if cmd is not None else MotorCommand(math.nan, math.nan, math.nan, math.nan)
+        return {**self.truth().columns(), "cmd_front": c.front, "cmd_rear": c.rear, "cmd_left": c.left,
+                "cmd_right": c.right}
 
     def on_ground(self) -> bool:
         """At or below altitude 0, level and at rest (where :meth:`reset` and the ground contact put it)."""

@@ -129,7 +129,7 @@ class Trace:
         self._n += 1
 
     @property
-    def is_quadrotor(self) -> bool:
+    def has_altitude(self) -> bool:
         return "up_m" in self.names
 
     def column(self, name: str) -> np.ndarray:

@@ -17,10 +17,13 @@ seed, so the same mission and seed give the same trajectory bit for bit.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.control.allocation import commanded_positions
 from uvpilot.control.angles import wrap_pi
@@ -35,6 +38,7 @@ from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.usv import UsvModel, ned_to_body
 from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveDisturbance
+from uvpilot.sitl.fault_commands import fault_from_inject_failure
 
 __all__ = ["SimulatedUsv", "UsvTruth"]
 
@@ -162,6 +166,47 @@ class SimulatedUsv:
         self._faults = [f for f in self._faults if f.actuator != actuator]
         (self.rudder if actuator == "rudder" else self.thruster).clear_faults()
 
+    # ------------------------------------------------------------ as the SITL serves it
+    mav_type = mavlink2.MAV_TYPE_SURFACE_BOAT
+
+    def idle_command(self) -> ActuatorCommand:
+        """What the actuators get without a demand (disarmed, stale): neutral, the boat drifts to a stop."""
+        return ActuatorCommand.neutral()
+
+    def command_from_controls(self, controls: Sequence[float]) -> ActuatorCommand:
+        """SET_ACTUATOR_CONTROL_TARGET group 0: yaw (2) steers, throttle (3) drives."""
+        return ActuatorCommand(steering=float(controls[2]), throttle=float(controls[3])).clamped()
+
+    def crashed(self) -> bool:
+        return False  # a boat has nothing to crash into in this world
+
+    @property
+    def crash_t_s(self) -> float | None:
+        return None
+
+    def fault_active(self) -> bool:
+        return any(f.active(self.t_s) for f in self._faults)
+
+    def inject_failure(self, params: tuple[float, ...]) -> None:
+        """Apply MAV_CMD_INJECT_FAILURE; LookupError: not simulated, ValueError: a bad instance or value."""
+        target, fault = fault_from_inject_failure(params, self.t_s)
+        if fault is None:
+            self.clear_faults(target)
+        else:
+            self.inject_fault(fault)
+
+    def servo_output_us(self) -> tuple[int, ...]:
+        """SERVO_OUTPUT_RAW servo1..8: steering on 1 and throttle on 3, as Rover's defaults."""
+        s_lo, s_hi = self.vessel.steering.actuator.bounds
+        p_lo, p_hi = self.vessel.propulsion.actuator.bounds
+        return (_pwm(self.rudder.output, s_lo, s_hi), 0, _pwm(self.thruster.output, p_lo, p_hi), 0, 0, 0, 0, 0)
+
+    def record_row(self, cmd: ActuatorCommand | None) -> dict[str, float]:
+        """A SITL truth row: the truth and the command in force."""
+        from uvpilot.sitl.trace import decision_columns
+
+        return {**self.truth().columns(), **decision_columns(cmd, None)}
+
     def step(self, cmd: ActuatorCommand) -> None:
         """Advance one control period with ``cmd`` held (zero-order hold)."""
         steer_cmd, thrust_cmd = commanded_positions(self.vessel, cmd)
@@ -239,3 +284,9 @@ class SimulatedUsv:
             thrust_n=self.thruster.output, current_ne=(float(vc[0]), float(vc[1])),
             crab_rad=math.atan2(v, u) if abs(u) + abs(v) > 1e-9 else 0.0,
         )
+
+
+def _pwm(value: float, lower: float, upper: float) -> int:
+    """1500 us neutral, 1000/2000 us at the lower/upper bound."""
+    frac = value / upper if value >= 0 else -value / lower
+    return int(round(1500 + 500 * max(-1.0, min(1.0, frac))))

@@ -28,7 +28,8 @@ with a non-zero sub mode, so both are read as meant. The price: PX4's main-only 
 (MANUAL, OFFBOARD) sent as DO_SET_MODE(param2 = main, param3 = 0) read as Rover's ACRO
 and FOLLOW and are refused; as SET_MODE's packed custom_mode they are understood.
 
-For a quadrotor (MAV_TYPE_QUADROTOR) the ``ardupilot`` encoding is ArduCopter's table,
+Each vehicle kind brings its :class:`ModeTable` (the modes it has and its ArduPilot numbers);
+for a quadrotor (MAV_TYPE_QUADROTOR) the ``ardupilot`` encoding is ArduCopter's table,
 the one pymavlink picks for that type: MANUAL 0 (STABILIZE), AUTO 3, GUIDED 4, HOLD 5
 (LOITER), RTL 6, LAND 9; the same decoding rule applies (Copter's numbers arrive with
 param3 = 0).
@@ -39,16 +40,18 @@ idle on the ground); MANUAL, and LAND asked of a boat, are refused with MAV_RESU
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass
 from enum import IntEnum
+from types import MappingProxyType
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.config import MODE_ENCODINGS
+__all__ = ["Mode", "ModeTable", "FLOWN_MODES", "MODE_ENCODINGS", "ROVER_MODES", "encode_custom_mode",
+           "decode_set_mode"]
 
-__all__ = ["Mode", "FLOWN_MODES", "MODE_ENCODINGS", "VEHICLES", "encode_custom_mode", "decode_set_mode"]
-
-#: vehicle kinds whose ArduPilot mode table differs: usv (Rover's) and quadrotor (Copter's)
-VEHICLES = ("usv", "quadrotor")
+#: ``gcs.mode_encoding`` values; the first is the default
+MODE_ENCODINGS = ("ardupilot", "px4")
 
 
 class Mode(IntEnum):
@@ -67,8 +70,34 @@ class Mode(IntEnum):
 
 
 FLOWN_MODES = frozenset({Mode.HOLD, Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND})
-#: modes only some vehicles have (a request for one on another vehicle is not a mode of ours)
-_VEHICLE_MODES = {"usv": frozenset(Mode) - {Mode.LAND}, "quadrotor": frozenset(Mode)}
+
+
+@dataclass(frozen=True)
+class ModeTable:
+    """The modes a vehicle kind has and their ArduPilot ``custom_mode`` numbers (its firmware's table).
+
+    ``ardupilot`` maps every mode of the kind to its number; a mode not in it is not the
+    kind's (a request for it is refused, a report of it is a programming error).
+    """
+
+    ardupilot: Mapping[Mode, int]
+
+    def __post_init__(self) -> None:
+        numbers = list(self.ardupilot.values())
+        if len(set(numbers)) != len(numbers):
+            raise ValueError("two modes share an ArduPilot number")
+        object.__setattr__(self, "ardupilot", MappingProxyType(dict(self.ardupilot)))
+
+    @property
+    def modes(self) -> frozenset[Mode]:
+        return frozenset(self.ardupilot)
+
+    def from_ardupilot(self, number: int) -> Mode | None:
+        return next((m for m, n in self.ardupilot.items() if n == number), None)
+
+
+#: ArduPilot Rover's numbers (uvpilot's own values): every mode but LAND
+ROVER_MODES = ModeTable({m: int(m) for m in Mode if m != Mode.LAND})
 
 _PX4_MAIN_SHIFT = 16
 _PX4_SUB_SHIFT = 24
@@ -89,21 +118,9 @@ _TO_PX4: dict[Mode, tuple[int, int]] = {
     Mode.LAND: (_PX4_MAIN_AUTO, _PX4_SUB_LAND),
 }
 _FROM_PX4 = {pair: mode for mode, pair in _TO_PX4.items()}
-_TO_ARDUPILOT: dict[str, dict[Mode, int]] = {
-    "usv": {m: int(m) for m in Mode if m != Mode.LAND},
-    # ArduCopter: STABILIZE 0, AUTO 3, GUIDED 4, LOITER 5, RTL 6, LAND 9
-    "quadrotor": {Mode.MANUAL: 0, Mode.AUTO: 3, Mode.GUIDED: 4, Mode.HOLD: 5, Mode.RTL: 6, Mode.LAND: 9},
-}
-_FROM_ARDUPILOT = {v: {n: m for m, n in table.items()} for v, table in _TO_ARDUPILOT.items()}
 
 
-def _table(vehicle: str) -> dict[Mode, int]:
-    if vehicle not in _TO_ARDUPILOT:
-        raise ValueError(f"unknown vehicle {vehicle!r}; expected one of {', '.join(VEHICLES)}")
-    return _TO_ARDUPILOT[vehicle]
-
-
-def encode_custom_mode(mode: Mode, encoding: str, vehicle: str = "usv") -> int:
+def encode_custom_mode(mode: Mode, encoding: str, table: ModeTable = ROVER_MODES) -> int:
     """The HEARTBEAT ``custom_mode`` that shows ``mode`` in ``encoding``'s numbering.
 
     Parameters
@@ -113,25 +130,27 @@ def encode_custom_mode(mode: Mode, encoding: str, vehicle: str = "usv") -> int:
     encoding:
         ``"ardupilot"`` (the vehicle's ArduPilot number) or ``"px4"`` (main mode in bits
         16-23, sub mode in bits 24-31).
-    vehicle:
-        ``"usv"`` (Rover's table) or ``"quadrotor"`` (Copter's), see :data:`VEHICLES`.
+    table:
+        The vehicle kind's modes (``VehicleKind.modes``): Rover's for a boat, Copter's for
+        a quadrotor.
 
     Raises
     ------
     ValueError
-        An encoding not in :data:`MODE_ENCODINGS` or a vehicle not in :data:`VEHICLES`.
+        An encoding not in :data:`MODE_ENCODINGS` or a mode the vehicle does not have.
     """
-    if Mode(mode) not in _VEHICLE_MODES.get(vehicle, frozenset(Mode)):
-        raise ValueError(f"a {vehicle} has no mode {Mode(mode).name}")
+    if Mode(mode) not in table.modes:
+        raise ValueError(f"this vehicle has no mode {Mode(mode).name}")
     if encoding == "ardupilot":
-        return _table(vehicle)[Mode(mode)]
+        return table.ardupilot[Mode(mode)]
     if encoding == "px4":
         main, sub = _TO_PX4[Mode(mode)]
         return (main << _PX4_MAIN_SHIFT) | (sub << _PX4_SUB_SHIFT)
     raise ValueError(f"unknown mode encoding {encoding!r}; expected one of {', '.join(MODE_ENCODINGS)}")
 
 
-def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0, vehicle: str = "usv") -> Mode | None:
+def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0,
+                    table: ModeTable = ROVER_MODES) -> Mode | None:
     """The mode a SET_MODE or DO_SET_MODE asks for, in either encoding; None if none of ours.
 
     Parameters
@@ -144,14 +163,14 @@ def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0, 
         mode, or PX4's packed ``main << 16 | sub << 24``.
     custom_sub_mode:
         DO_SET_MODE param3 (PX4's sub mode); 0 for SET_MODE.
-    vehicle:
-        Whose ArduPilot table a plain number is read with (:data:`VEHICLES`).
+    table:
+        The vehicle kind's modes, whose ArduPilot numbers a plain number is read with.
 
     Returns
     -------
     Mode or None
         None for a request without the custom-mode flag, out-of-range numbers, a
-        malformed packed value, or a mode uvpilot does not have.
+        malformed packed value, or a mode this vehicle does not have.
     """
     if not base_mode & mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return None
@@ -161,14 +180,12 @@ def decode_set_mode(base_mode: int, custom_mode: int, custom_sub_mode: int = 0, 
         low, main, sub = custom_mode & 0xFFFF, (custom_mode >> _PX4_MAIN_SHIFT) & 0xFF, custom_mode >> _PX4_SUB_SHIFT
         if low or (custom_sub_mode and custom_sub_mode != sub):
             return None  # not PX4's packed form, or a param3 that contradicts it
-        return _ours(_FROM_PX4.get((main, sub)), vehicle)
+        return _ours(_FROM_PX4.get((main, sub)), table)
     if custom_sub_mode:
-        return _ours(_FROM_PX4.get((custom_mode, custom_sub_mode)), vehicle)
-    _table(vehicle)
-    return _FROM_ARDUPILOT[vehicle].get(custom_mode)
+        return _ours(_FROM_PX4.get((custom_mode, custom_sub_mode)), table)
+    return table.from_ardupilot(custom_mode)
 
 
-def _ours(mode: Mode | None, vehicle: str) -> Mode | None:
-    """``mode`` if ``vehicle`` has it (PX4's numbering names a LAND a boat does not have)."""
-    _table(vehicle)
-    return mode if mode in _VEHICLE_MODES[vehicle] else None
+def _ours(mode: Mode | None, table: ModeTable) -> Mode | None:
+    """``mode`` if the vehicle has it (PX4's numbering names a LAND a boat does not have)."""
+    return mode if mode in table.modes else None

@@ -1,0 +1,1 @@
+"""The unmanned surface vehicle kind (thesis chapters 3 and 4.3-4.4)."""

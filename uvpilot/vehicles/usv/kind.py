@@ -1,0 +1,144 @@
+"""The unmanned surface vehicle (USV): thesis chapter 3 and 4.3-4.4, as a :class:`VehicleKind`.
+
+Its parameters are a vessel file, its pipeline :class:`uvpilot.gnc.GncPipeline` (LOS
+guidance, a tracking controller by name, allocation), its plant
+:class:`uvpilot.sitl.usv.SimulatedUsv`, its modes ArduPilot Rover's. A boat cannot land:
+its failsafes cut the thrust when the autopilot or the navigation is lost (it drifts to a
+stop) and hold at a fence.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.vehicles.failsafe_actions import Action, Cause
+from uvpilot.vehicles.modes import ROVER_MODES
+
+__all__ = ["UsvKind", "USV"]
+
+
+class UsvKind:
+    name = "usv"
+    mav_type = mavlink2.MAV_TYPE_SURFACE_BOAT
+    modes = ROVER_MODES
+    failsafe_defaults = MappingProxyType({
+        Cause.GCS_LOST: Action.CONTINUE,
+        Cause.AUTOPILOT_LOST: Action.STOP_THRUST,
+        Cause.NAV_STALE: Action.STOP_THRUST,
+        Cause.GEOFENCE: Action.HOLD,
+        Cause.BATTERY_LOW: Action.RETURN,
+        Cause.ACTUATOR_FAULT: Action.HOLD,
+    })
+    can_land = False
+    hovers_in_hold = False
+    has_altitude = False
+    default_rate_hz = 50.0
+
+    def __repr__(self) -> str:
+        return "UsvKind()"
+
+    def failsafe_action(self, action: Action, on_ground: bool) -> Action:
+        return action  # a boat's actions are safe wherever it is
+
+    def load_params(self, name_or_path: str) -> Any:
+        from uvpilot.config import load_vessel
+
+        return load_vessel(name_or_path)
+
+    def params_name(self, settings: Any) -> str:
+        return settings.vessel
+
+    def pipeline(self, params: Any, settings: Any, cache_dir: str | Path | None = None) -> Any:
+        from uvpilot.gnc import GncParams, GncPipeline
+
+        return GncPipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control))
+
+    def plant(self, params: Any, sim: Any) -> Any:
+        from uvpilot.sitl.usv import SimulatedUsv
+
+        return SimulatedUsv(params, sim)
+
+    def with_guidance(self, mission: Any, guidance: Any | None, law: str | None) -> Any:
+        """``mission`` with its guidance parameters (or only the LOS law: los, ilos, alos) replaced."""
+        from dataclasses import replace
+
+        g = guidance or mission.guidance
+        if law is not None:
+            g = replace(g, law=law)
+        return mission if g is mission.guidance else replace(mission, guidance=g)
+
+    def mission_route(self, mission: Any) -> Any:
+        return mission.route()
+
+    def items_route(self, items: Sequence[Any], origin_lat_deg: float, origin_lon_deg: float,
+                    default_speed_mps: float, *, home_ne: tuple[float, float], first_seq: int) -> Any:
+        from uvpilot.mavlink.mission_items import items_to_route
+
+        return items_to_route(list(items), origin_lat_deg, origin_lon_deg, default_speed_mps, home_ne=home_ne,
+                              first_seq=first_seq)
+
+    def accept_item(self) -> Callable[[Any], int] | None:
+        return None
+
+    def max_speed_mps(self, params: Any, settings: Any) -> float:
+        """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
+        return params.propulsion.actuator.bounds[1] / params.d11
+
+    def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:
+        from uvpilot.service.failsafe import actuator_fault_unrecoverable
+
+        st = params.steering
+        return actuator_fault_unrecoverable(out.diag, st.moment_per_unit * st.actuator.limit, failsafe)
+
+    def trace_columns(self) -> tuple[tuple[str, str], ...]:
+        from uvpilot.sitl.trace import TRACE_COLUMNS
+
+        return TRACE_COLUMNS
+
+    def trace_row(self, plant: Any, out: Any) -> dict[str, float]:
+        from uvpilot.sitl.trace import decision_columns
+
+        return {**plant.truth().columns(), **decision_columns(out.command, out.guidance, out.tau_r_nm)}
+
+    def crashed(self, plant: Any) -> bool:
+        return False
+
+    def summarise(self, trace: Any, plant: Any, *, completed: bool, reached: int, total: int,
+                  wall_time_s: float) -> Any:
+        from uvpilot.sitl.summary import summarise
+
+        return summarise(trace, completed=completed, reached=reached, total=total, dt_s=plant.dt_s,
+                         wall_time_s=wall_time_s)
+
+    def describe_run(self, source: str, summary: Any) -> str:
+        s = summary
+        return (f"{source}: {'completed' if s.completed else 'NOT completed'}: "
+                f"{s.waypoints_reached}/{s.waypoints_total} waypoints in {s.sim_time_s:.1f} s simulated "
+                f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
+                f"cross-track RMS {s.xtrack_rms_m:.3f} m, max {s.xtrack_max_m:.3f} m; "
+                f"rudder saturated {s.rudder_saturated_s:.1f} s; final sideslip estimate "
+                f"{s.sideslip_est_final_rad:.4f} rad")
+
+    def describe_mission(self, source: str, mission: Any) -> str:
+        m = mission
+        return (f"{source}: ok: {self.name} {m.vessel}, {len(m.waypoints)} waypoints ({m.frame} frame), "
+                f"{m.guidance.law} on a {m.guidance.path} path at {m.speed_mps:g} m/s"
+                + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
+
+    def plot_run(self, trace: Any, mission: Any, out_png: str | Path) -> Path:
+        from uvpilot.plotting import plot_run, sample_path
+
+        route = mission.route()
+        start = (mission.sim.start.north_m, mission.sim.start.east_m) if mission.sim is not None else None
+        path = sample_path(mission.guidance.path, route.waypoints_ne, start)
+        return plot_run(trace, out_png, path_ne=path, waypoints_ne=route.waypoints_ne,
+                        title=f"{Path(mission.source).name}: {mission.guidance.law}")
+
+
+USV = UsvKind()
