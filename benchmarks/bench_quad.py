@@ -77,7 +77,7 @@ def _loop(quad: QuadrotorParams, sim: QuadrotorSim, ctl: Any, ref: Callable[[flo
         x = sim.measure()
         r = ref(t)
         t0 = time.perf_counter()
-        pwm, diag = ctl.step(x, r, DT_S)
+        pwm, diag = ctl.step(DT_S, x, r)
         t1 = time.perf_counter()
         sim.step(pwm, DT_S)
         t2 = time.perf_counter()

@@ -60,7 +60,7 @@ def main() -> None:
         out = np.empty(n)
         for i in range(n):
             t1 = clock()
-            ctrl.step(meas[i], scen.dt_s)
+            ctrl.step(scen.dt_s, meas[i])
             out[i] = clock() - t1
         med, p99 = _stats(out)
         print(f"  {name}: {med:8.1f} {p99:8.1f}")
@@ -70,7 +70,7 @@ def main() -> None:
     assert qp is not None
     out = np.empty(n)
     for i in range(n):
-        ctrl.step(meas[i], scen.dt_s)
+        ctrl.step(scen.dt_s, meas[i])
         x = np.concatenate([[0.0], meas[i]])
         w = np.asarray(ctrl.diagnostics()["w_hat"], dtype=float)
         t1 = clock()

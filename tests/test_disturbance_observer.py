@@ -19,14 +19,14 @@ def _params(tv=True, gain=1.0, lo=-5.0, hi=5.0, lam=2.0):
 
 def _run(obs, w_of_t, t_end, dt=0.01):
     x, u, t = 0.0, 0.0, 0.0
-    obs.step([x], u, dt)
+    obs.step(dt, [x], u)
     out = []
     while t < t_end - 1e-12:
         # exact plant step with u and w held
         w = w_of_t(t)
         x = math.exp(-dt) * x + (1 - math.exp(-dt)) * (u + w)
         t += dt
-        out.append((t, obs.step([x], u, dt)[0], w_of_t(t)))
+        out.append((t, obs.step(dt, [x], u)[0], w_of_t(t)))
     return np.array(out)
 
 
@@ -84,17 +84,17 @@ def test_equilibrium_gives_zero_error():
     # x = u = 0.5 is an equilibrium of x' = -x + u: the observer sees no error and no disturbance
     obs = DisturbanceObserver(A, B, G, _params(tv=True))
     for _ in range(50):
-        w = obs.step([0.5], 0.5, 0.1)
+        w = obs.step(0.1, [0.5], 0.5)
     assert obs.diagnostics()["error_norm"] == pytest.approx(0.0, abs=1e-12)
     assert w[0] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_nan_measurement_raises_and_leaves_state():
     obs = DisturbanceObserver(A, B, G, _params())
-    obs.step([0.0], 0.0, 0.1)
+    obs.step(0.1, [0.0], 0.0)
     before = obs.estimate.copy()
     with pytest.raises(ValueError, match="non-finite"):
-        obs.step([math.nan], 0.0, 0.1)
+        obs.step(0.1, [math.nan], 0.0)
     assert np.array_equal(obs.estimate, before)
 
 

@@ -38,9 +38,9 @@ def test_box_rejects_bad_input():
 
 def test_gain_switch_is_225():
     sw = GainSwitch(2.0)
-    sw.step(np.zeros((1, 2)), 0.01)
+    sw.step(0.01, np.zeros((1, 2)))
     for _ in range(50):
-        K = sw.step(np.ones((1, 2)), 0.01)
+        K = sw.step(0.01, np.ones((1, 2)))
     np.testing.assert_allclose(K, 1 - math.exp(-2.0 * 0.5), rtol=1e-12)
 
 

@@ -83,7 +83,7 @@ def test_the_4_2_estimate_flags_a_battery_drain_below_hover_shortly_after_it_hap
     ctl.reset()
     flagged_s = math.inf
     for _ in range(int(70.0 / 0.01)):
-        pwm, diag = ctl.step(sim.measure(), np.array([0.0, 0.0, 1.0, 0.0]), 0.01)
+        pwm, diag = ctl.step(0.01, sim.measure(), np.array([0.0, 0.0, 1.0, 0.0]))
         sim.step(pwm, 0.01)
         if math.isinf(flagged_s) and hover_authority_lost(P, diag["f_hat"], pwm, 0.1):
             flagged_s = sim.t_s

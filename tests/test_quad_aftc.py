@@ -160,7 +160,7 @@ def fly(ctl, seconds, ref=(0.0, 0.0, 1.0, 0.0), faults=None):
     n = int(round(seconds / DT_S))
     states, pwms, fh = np.empty((n, 12)), np.empty((n, 4)), np.empty((n, 4))
     for k in range(n):
-        pwm, diag = ctl.step(sim.measure(), np.asarray(ref), DT_S)
+        pwm, diag = ctl.step(DT_S, sim.measure(), np.asarray(ref))
         states[k] = sim.step(pwm, DT_S)
         pwms[k], fh[k] = pwm, diag["f_hat"]
     return states, pwms, fh
@@ -194,13 +194,13 @@ def test_projection_keeps_f_hat_in_its_bounds(design):
     ctl = QuadAdaptiveController(design)
     ctl.reset()
     x = np.zeros(12)
-    ctl.step(x, np.zeros(4), DT_S)
+    ctl.step(DT_S, x, np.zeros(4))
     lo, hi = design.params.fault_lower_pwm, design.params.fault_upper_pwm
     seen = []
     for k in range(300):
         x = np.zeros(12)
         x[2] = -5.0 if k < 150 else 5.0  # huge errors drive (144) hard both ways
-        _, diag = ctl.step(x, np.zeros(4), DT_S)
+        _, diag = ctl.step(DT_S, x, np.zeros(4))
         seen.append(diag["f_hat"])
     seen = np.array(seen)
     assert seen.min() >= lo and seen.max() <= hi
@@ -210,9 +210,9 @@ def test_projection_keeps_f_hat_in_its_bounds(design):
 def test_reset_and_arguments_are_checked(design):
     ctl = QuadNormalController(design)
     with pytest.raises(ValueError):
-        ctl.step(np.zeros(11), np.zeros(4), DT_S)
+        ctl.step(DT_S, np.zeros(11), np.zeros(4))
     with pytest.raises(ValueError):
-        ctl.step(np.zeros(12), np.zeros(4), 0.0)
+        ctl.step(0.0, np.zeros(12), np.zeros(4))
     with pytest.raises(ValueError):
         QuadAftcParams(adaptation_gain=(1.0, 1.0, 1.0))
     with pytest.raises(ValueError):
@@ -321,7 +321,7 @@ def test_target_model_stays_on_the_nominal_trajectory_under_the_fault(design):
     assert ctl.target_model_state is None
     z_target = []
     for _ in range(int(round(45.0 / DT_S))):
-        pwm, _ = ctl.step(sim.measure(), ref, DT_S)
+        pwm, _ = ctl.step(DT_S, sim.measure(), ref)
         sim.step(pwm, DT_S)
         if sim.t_s >= 29.0:
             z_target.append(ctl.target_model_state[6])

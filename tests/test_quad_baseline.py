@@ -41,7 +41,7 @@ def fly(gain, ref, seconds, start=None, faults=None):
     pwms = np.empty((n, 4))
     sat = rate_sat = False
     for k in range(n):
-        pwm, diag = ctl.step(sim.measure(), np.asarray(ref, dtype=float), DT)
+        pwm, diag = ctl.step(DT, sim.measure(), np.asarray(ref, dtype=float))
         sat |= bool(diag["saturated"].any())
         rate_sat |= bool(diag["rate_saturated"].any())
         states[k] = sim.step(pwm, DT)

@@ -76,7 +76,7 @@ def test_hover_is_bumpless_and_the_gain_stays_at_the_baseline(gain):
     ctl = QuadFuzzy(P, gain)
     ctl.reset(start)
     for _ in range(20):
-        pwm, diag = ctl.step(start, np.array([0.5, -0.3, 2.0, 0.0]), DT)
+        pwm, diag = ctl.step(DT, start, np.array([0.5, -0.3, 2.0, 0.0]))
         np.testing.assert_allclose(pwm, P.hover_pwm, atol=1e-12)  # 0.0286125
         np.testing.assert_allclose(diag["gain_factor"], 1.0, atol=1e-12)  # T = centroid of Z = 0
     assert diag["ekf_updated"].all()  # step 20 is an update step (every 5)
@@ -90,7 +90,7 @@ def test_wrench_is_the_law_95_with_the_regulated_gain_113(gain):
     x = hover_state(0.0, 0.0, 0.0)
     x[6:9] = [0.2, -0.1, -0.3]
     ref = np.array([0.3, 0.2, 0.25, 0.0])
-    _, diag = ctl.step(x, ref, DT)
+    _, diag = ctl.step(DT, x, ref)
     kmax = ctl.gain_max_factor
     sched = FuzzyGainScheduler(FuzzyGainParams(error_max_m=0.5, d_error_max_mps=1.0, gain_min=1.0,
                                                gain_max=tuple(kmax)))
@@ -116,7 +116,7 @@ def test_target_is_zero_without_fault_and_grows_after_one(gain):
     ctl.reset(hover_state(0, 0, 1.0))
     targets, kappas = [], []
     for _ in range(400):
-        pwm, d = ctl.step(sim.measure(), np.array([0.0, 0.0, 1.0, 0.0]), DT)
+        pwm, d = ctl.step(DT, sim.measure(), np.array([0.0, 0.0, 1.0, 0.0]))
         sim.step(pwm, DT)
         if d["ekf_updated"].any():
             targets.append(d["ekf_target"][0])
@@ -139,7 +139,7 @@ def test_reference_model_is_the_fault_free_baseline_loop(gain):
     x = start.copy()
     err_m = []
     for _ in range(300):  # the model does not depend on the state fed in: hold hover
-        _, d = ctl.step(x, ref, DT)
+        _, d = ctl.step(DT, x, ref)
         err_m.append(d["model_error"])
     err_m = np.array(err_m)  # model error before each step; the run records the state after it
     err_base = (ref[[2, 0, 1]] - base.state[:, [2, 0, 1]])

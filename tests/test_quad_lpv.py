@@ -109,7 +109,7 @@ def test_scheduled_input_matrix_interpolates_1_over_m():
 @pytest.mark.parametrize("dt", [0.01, 0.003])
 def test_filter_step_response_is_1_minus_exp_minus_30t_at_the_samples(dt):
     f = LowPassFilter(30.0, 2)
-    out = np.array([f.step([1.0, -2.0], dt) for _ in range(200)])
+    out = np.array([f.step(dt, [1.0, -2.0]) for _ in range(200)])
     k = np.arange(1, 201)
     np.testing.assert_allclose(out[:, 0], 1 - np.exp(-30 * k * dt), rtol=1e-12)
     np.testing.assert_allclose(out[:, 1], -2 * (1 - np.exp(-30 * k * dt)), rtol=1e-12)
@@ -120,13 +120,13 @@ def test_filter_step_response_is_1_minus_exp_minus_30t_at_the_samples(dt):
 
 def test_filter_validates_and_resets():
     f = LowPassFilter(30.0, 1)
-    f.step(1.0, 0.01)
+    f.step(0.01, 1.0)
     f.reset(0.5)
-    np.testing.assert_allclose(f.step(0.5, 0.01), 0.5)  # steady at its input
+    np.testing.assert_allclose(f.step(0.01, 0.5), 0.5)  # steady at its input
     with pytest.raises(ValueError):
         LowPassFilter(0.0)
     with pytest.raises(ValueError):
-        f.step(1.0, 0.0)
+        f.step(0.0, 1.0)
 
 
 # ------------------------------------------------------------------ observer
@@ -153,11 +153,11 @@ def test_observer_is_the_exact_zoh_map_and_its_error_decays():
     obs.reset(e0)
     # the vehicle hovers at the origin and the filtered measurement is 0: the estimate is the error
     dt = 0.01
-    first = obs.step(np.zeros(6), np.zeros((18, 4)), np.zeros(4), dt)
+    first = obs.step(dt, np.zeros(6), np.zeros((18, 4)), np.zeros(4))
     np.testing.assert_allclose(first, scipy.linalg.expm(obs.error_matrix * dt) @ e0, atol=1e-12)
     norms = [np.linalg.norm(first)]
     for _ in range(199):
-        norms.append(np.linalg.norm(obs.step(np.zeros(6), np.zeros((18, 4)), np.zeros(4), dt)))
+        norms.append(np.linalg.norm(obs.step(dt, np.zeros(6), np.zeros((18, 4)), np.zeros(4))))
     # the slowest mode is e^-8t (times a polynomial from the repeated poles): after 2 s below 1e-4 of the start
     assert norms[-1] < 1e-4 * np.linalg.norm(e0)
     assert norms[50] < 0.1 * np.linalg.norm(e0)
@@ -171,7 +171,7 @@ def test_observer_tracks_a_constant_velocity_without_bias():
     dt, v = 0.001, 0.5
     for k in range(5000):  # 5 s
         pose = np.array([v * k * dt, 0, 0, 0, 0, 0])
-        est = obs.step(f.step(pose, dt), np.zeros((18, 4)), np.zeros(4), dt)
+        est = obs.step(dt, f.step(dt, pose), np.zeros((18, 4)), np.zeros(4))
     assert est[6] == pytest.approx(v, abs=2e-3)  # the sampled filter differs from the continuous one by O(dt)
 
 
@@ -216,7 +216,7 @@ def test_holds_nominal_hover_exactly_without_noise(gain):
     ctl = QuadLpvController(P, gain, PARAMS)
     ctl.reset(hover_state(0, 0, 1.0))
     for _ in range(300):
-        pwm, diag = ctl.step(sim.measure(), np.array([0, 0, 1.0, 0]), 0.01)
+        pwm, diag = ctl.step(0.01, sim.measure(), np.array([0, 0, 1.0, 0]))
         sim.step(pwm, 0.01)
     np.testing.assert_allclose(pwm, 1.4 * 9.81 / 480, atol=1e-12)
     np.testing.assert_allclose(sim.state, hover_state(0, 0, 1.0), atol=1e-10)

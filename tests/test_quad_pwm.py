@@ -52,9 +52,9 @@ def test_start_pwm_broadcasts_and_copies() -> None:
 ])
 def test_bad_step_arguments_are_refused(state, reference, dt_s, match) -> None:
     with pytest.raises(ValueError, match=match):
-        check_step_args(state, reference, dt_s)
+        check_step_args(dt_s, state, reference)
 
 
 def test_good_step_arguments_come_back_as_float_arrays() -> None:
-    x, r = check_step_args(list(range(12)), [1, 2, 3, 4], 0.01)
+    x, r = check_step_args(0.01, list(range(12)), [1, 2, 3, 4])
     assert x.dtype == float and r.dtype == float and x.shape == (12,) and r.tolist() == [1.0, 2.0, 3.0, 4.0]

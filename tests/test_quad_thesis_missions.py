@@ -119,7 +119,7 @@ def test_every_law_asks_for_its_trim_in_hover_at_the_origin(law, designs, cache_
     # so the PWM is the trim m g / (4 eta K_m): 0.0286125 on every motor at the nominal 1.4 kg, eta 1
     ctl = make_quad_controller(law, P, cache_dir)
     ctl.reset()
-    pwm, diag = ctl.step(np.zeros(12), np.zeros(4), 0.01)
+    pwm, diag = ctl.step(0.01, np.zeros(12), np.zeros(4))
     np.testing.assert_allclose(pwm, HOVER_PWM, rtol=0, atol=1e-12)
     assert not np.any(diag["saturated"]) and not np.any(diag["rate_saturated"])
 

@@ -142,8 +142,8 @@ def test_pipeline_controller_commands_what_the_scenario_runner_controller_comman
         t = i * dt
         nav = nav_of(state, t)
         theta = act.output
-        u_runner = runner.step([state[1] - 2.0, (state[2] + math.pi) % (2 * math.pi) - math.pi, state[5],
-                                state[4], theta], dt)
+        u_runner = runner.step(dt, [state[1] - 2.0, (state[2] + math.pi) % (2 * math.pi) - math.pi, state[5],
+                                    state[4], theta])
         g = follower.step(t, dt, np.array([nav.north_m, nav.east_m]), np.array([nav.vn_mps, nav.ve_mps]),
                           nav.yaw_rad)
         _, tau_r, d = sf3.step(dt, nav, TrackingReference(g.heading_cmd_rad, 0.1, g.xtrack_m,

@@ -134,7 +134,7 @@ def test_constrained_commands_stay_in_the_box_and_rate_window(setup):
     theta = 0.0
     for _ in range(300):
         meas = [rng.normal(0, 0.5), rng.normal(0, 0.5), rng.normal(0, 0.2), rng.normal(0, 0.1), theta]
-        u = ctrl.step(meas, 0.02)
+        u = ctrl.step(0.02, meas)
         assert abs(u) <= math.radians(35) + 1e-12
         assert abs(u - theta) <= math.radians(20) + 1e-9  # |b u - a theta| with a = b = 1
         theta = float(np.clip(theta + 0.02 * (u - theta), -math.radians(35), math.radians(35)))
@@ -143,10 +143,10 @@ def test_constrained_commands_stay_in_the_box_and_rate_window(setup):
 def test_nan_step_directly(setup):
     _, design, _ = setup
     ctrl = make_sf_controller("controller-2", design)
-    u0 = ctrl.step([0.1, 0.05, 0.0, 0.0, 0.0], 0.02)
-    u1 = ctrl.step([math.nan, 0.05, 0.0, 0.0, 0.0], 0.02)
+    u0 = ctrl.step(0.02, [0.1, 0.05, 0.0, 0.0, 0.0])
+    u1 = ctrl.step(0.02, [math.nan, 0.05, 0.0, 0.0, 0.0])
     assert u1 == u0 and ctrl.diagnostics()["fallback"] is True
-    ctrl.step([0.1, 0.05, 0.0, 0.0, 0.0], 0.02)
+    ctrl.step(0.02, [0.1, 0.05, 0.0, 0.0, 0.0])
     assert ctrl.diagnostics()["fallback"] is False
     with pytest.raises(ValueError, match="measurement"):
-        ctrl.step([0.0, 0.0], 0.02)
+        ctrl.step(0.02, [0.0, 0.0])

@@ -166,7 +166,7 @@ class QuadGncPipeline:
                                  qg.vertical_error_m, True, {"nav_valid": 1.0, "landed": 1.0})
         psi_ref = float(state[5]) + wrap_pi(-qg.yaw_rad - float(state[5]))  # the same turn, unwrapped
         ref = np.array([qg.reference_neu[0], -qg.reference_neu[1], qg.reference_neu[2], psi_ref])
-        pwm, cdiag = self.controller.step(state, ref, dt_s)
+        pwm, cdiag = self.controller.step(dt_s, state, ref)
         self._last_pwm = np.asarray(pwm, dtype=float).copy()
         cmd = MotorCommand.from_pwm(pwm, q.pwm_min, q.pwm_max).clamped().wire_rounded()
         self._last = cmd

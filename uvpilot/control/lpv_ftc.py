@@ -274,7 +274,8 @@ class GainSwitch:
     def reset(self, K0: ArrayLike | None = None) -> None:
         self.K = None if K0 is None else np.array(K0, dtype=float)
 
-    def step(self, K_target: ArrayLike, dt_s: float) -> np.ndarray:
+    def step(self, dt_s: float, K_target: ArrayLike) -> np.ndarray:
+        """Move K toward ``K_target`` over ``dt_s`` by (225); with no K yet (reset without K0) take it at once."""
         target = np.asarray(K_target, dtype=float)
         if self.K is None:
             self.K = target.copy()
@@ -386,7 +387,7 @@ class LpvFtcController:
             return self._s.last_cmd.copy(), {"raw": self._s.last_cmd.copy(), "saturated": np.zeros(2, bool),
                                              "mu": None, "fallback": True, "K": self._switch.K}
         mu = np.ones(1) if self.box is None else self.box.weights(delta)
-        K = self._switch.step(self.gains.scheduled(mu), dt_s)
+        K = self._switch.step(dt_s, self.gains.scheduled(mu))
         e_psi = math.remainder(x[1] - y_ref[1], 2 * math.pi)
         err = np.array([x[0] - y_ref[0], e_psi, x[2]])
         u_ff = np.array([self.params.d11 * y_ref[0], 0.0])

@@ -389,13 +389,13 @@ class QuadNormalController(_QuadAftcBase):
     Same interface as :class:`uvpilot.control.quad_baseline.QuadBaseline`.
     """
 
-    def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
+    def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One control step: PWM (4,) front, rear, left, right and diagnostics.
 
         Diagnostics: ``pwm_unclipped``, ``error`` (y_ref - C x), ``integral``, ``saturated``,
         ``rate_saturated``, ``f_hat`` (zeros: no estimation).
         """
-        x, r = check_step_args(state, reference, dt_s)
+        x, r = check_step_args(dt_s, state, reference)
         q, K = self._quad, self._design.K
         s = self._plant_state(x)
         err = r - self._C @ x
@@ -465,13 +465,13 @@ class QuadAdaptiveController(_QuadAftcBase):
         self._phi, self._gam = ex[:n, :n], ex[:n, n:]
         self._dt_cached = dt_s
 
-    def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
+    def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One control step: PWM (4,) and diagnostics.
 
         Diagnostics: ``f_hat`` (4,), ``u_n`` (K x_a + u_hover), ``u_ad`` (u - u_n), ``error_norm``
         (|e|), ``projection_active``, and those of :meth:`QuadNormalController.step`.
         """
-        x, r = check_step_args(state, reference, dt_s)
+        x, r = check_step_args(dt_s, state, reference)
         self._discretize(dt_s)
         q, d = self._quad, self._design
         s = self._plant_state(x)

@@ -171,17 +171,17 @@ class QuadBaseline:
         self._pwm = start_pwm(q.hover_pwm, pwm)
         self._diag: dict[str, object] = {}
 
-    def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
+    def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One control step.
 
         Parameters
         ----------
+        dt_s:
+            Time since the previous step; the integral advances by eps(t) dt after u(t) is formed.
         state:
             The measured 12-state (:data:`uvpilot.models.quadrotor.STATE_NAMES`).
         reference:
             ``[x_ref_m, y_ref_m, z_ref_m, psi_ref_rad]`` (thesis earth frame, z up).
-        dt_s:
-            Time since the previous step; the integral advances by eps(t) dt after u(t) is formed.
 
         Returns
         -------
@@ -189,7 +189,7 @@ class QuadBaseline:
         limit; diagnostics: ``wrench`` demanded, ``pwm_unclipped``, ``error``,
         ``integral``, ``saturated`` (amplitude, per motor), ``rate_saturated``.
         """
-        x, r = check_step_args(state, reference, dt_s)
+        x, r = check_step_args(dt_s, state, reference)
         q = self._quad
         err = r - self._C @ x
         wrench = self._trim + self._K @ np.concatenate([self._integral, x])  # (95)

@@ -297,19 +297,19 @@ class QuadFuzzy(QuadBaseline):
         self._steps = 0
         self._kappa = np.ones(3)
 
-    def _model_step(self, reference: np.ndarray, dt_s: float) -> np.ndarray:
+    def _model_step(self, dt_s: float, reference: np.ndarray) -> np.ndarray:
         """Advance the fault-free reference model one step; return its x (12) before the step."""
         if dt_s != self._zoh_dt:
             self._phi, self._gam = plant_zoh(self._quad, dt_s)
             self._zoh_dt = dt_s
         x_m = self._model[:_N_X].copy()
-        pwm_m, _ = self._twin.step(x_m, reference, dt_s)
+        pwm_m, _ = self._twin.step(dt_s, x_m, reference)
         self._model = self._phi @ self._model + self._gam @ (pwm_m - self._quad.hover_pwm)
         return x_m
 
-    def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
+    def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One control step; see :meth:`QuadBaseline.step` for the arguments and the PWM."""
-        x, r = check_step_args(state, reference, dt_s)
+        x, r = check_step_args(dt_s, state, reference)
         out_idx, vel_idx = list(CHANNEL_OUTPUTS), list(CHANNEL_VELOCITIES)
         err = (r - self._C @ x)[out_idx]
         d_err = -x[vel_idx]
@@ -318,9 +318,9 @@ class QuadFuzzy(QuadBaseline):
         K = self._K_nominal.copy()
         K[list(CHANNEL_ROWS)] *= kappa[:, None]
         self._K = K
-        pwm, diag = super().step(x, r, dt_s)
+        pwm, diag = super().step(dt_s, x, r)
 
-        x_m = self._model_step(r, dt_s)
+        x_m = self._model_step(dt_s, r)
         err_m = (r - self._C @ x_m)[out_idx]
         d_err_m = -x_m[vel_idx]
         self._steps += 1

@@ -216,7 +216,8 @@ class LowPassFilter:
         self._y = np.zeros(self._size) if value is None else np.broadcast_to(
             np.asarray(value, dtype=float), (self._size,)).copy()
 
-    def step(self, value: ArrayLike, dt_s: float) -> np.ndarray:
+    def step(self, dt_s: float, value: ArrayLike) -> np.ndarray:
+        """Hold ``value`` over the next ``dt_s`` (> 0); the filtered output at its end."""
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
         u = np.broadcast_to(np.asarray(value, dtype=float), (self._size,))
@@ -313,8 +314,9 @@ class LuenbergerObserver:
             self._phi, self._gamma, self._dt = E[:n, :n], E[:n, n:], dt_s
         return self._phi, self._gamma
 
-    def step(self, y: ArrayLike, B: ArrayLike, du: ArrayLike, dt_s: float) -> np.ndarray:
-        """Advance over dt with the measured output ``y`` and input deviation ``du`` held; the new estimate."""
+    def step(self, dt_s: float, y: ArrayLike, B: ArrayLike, du: ArrayLike) -> np.ndarray:
+        """Advance over ``dt_s`` with the measured output ``y``, the input matrix ``B`` and the input
+        deviation ``du`` held; the new estimate."""
         phi, gamma = self._maps(float(dt_s))
         self._x = phi @ self._x + gamma @ (np.asarray(B, dtype=float) @ np.asarray(du, dtype=float)
                                            + self._L @ np.asarray(y, dtype=float))
@@ -433,7 +435,7 @@ class QuadLpvController:
         self._pwm = start_pwm(self.trim_pwm(), pwm)
         self._diag: dict[str, object] = {}
 
-    def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, object]]:
+    def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One control step on the measured state.
 
         The law uses the observer's estimate for this instant, predicted from the
@@ -442,13 +444,13 @@ class QuadLpvController:
 
         Parameters
         ----------
+        dt_s:
+            Step length; the filter, observer and integrals advance by it after u is formed.
         state:
             The measured 12-state (``QuadrotorSim.measure()``); only the pose entries
             :data:`MEASURED_STATES` are read.
         reference:
             ``[x_ref_m, y_ref_m, z_ref_m, psi_ref_rad]``.
-        dt_s:
-            Step length; the filter, observer and integrals advance by it after u is formed.
 
         Returns
         -------
@@ -456,7 +458,7 @@ class QuadLpvController:
         (the observer's state used), ``filtered`` pose, ``mu``, ``trim_pwm``,
         ``pwm_unclipped``, ``error``, ``integral``, ``saturated``, ``rate_saturated``.
         """
-        y, r = check_step_args(state, reference, dt_s)
+        y, r = check_step_args(dt_s, state, reference)
         q = self._quad
         x_hat = self._observer.estimate[:12]
         K, trim = self._gain, self._trim
@@ -464,8 +466,8 @@ class QuadLpvController:
         pwm_raw = trim + K @ np.concatenate([self._integral, x_hat])  # (185) in deviations from the trim
         limited, saturated, rate_saturated = limit_pwm(q, pwm_raw, self._pwm, dt_s)
         self._pwm = limited
-        filtered = self._filter.step(y[list(MEASURED_STATES)], dt_s)  # (228)
-        self._observer.step(filtered, self._obs_B, limited - self._obs_trim, dt_s)
+        filtered = self._filter.step(dt_s, y[list(MEASURED_STATES)])  # (228)
+        self._observer.step(dt_s, filtered, self._obs_B, limited - self._obs_trim)
         self._integral = self._integral + err * dt_s
         self._diag = {"estimate": x_hat, "filtered": filtered, "mu": self._mu.copy(), "trim_pwm": trim,
                       "pwm_unclipped": pwm_raw, "error": err, "integral": self._integral.copy(),

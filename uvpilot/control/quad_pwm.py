@@ -17,7 +17,7 @@ from uvpilot.models.quadrotor import QuadrotorParams
 __all__ = ["check_step_args", "start_pwm", "limit_pwm"]
 
 
-def check_step_args(state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+def check_step_args(dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """``state`` (12,) and ``reference`` (4,) as float arrays.
 
     Raises

@@ -1,8 +1,8 @@
 """The quadrotor's inner controllers by name (``control.law`` of a quadrotor mission or config).
 
 Every inner controller follows :class:`uvpilot.control.quad_baseline.QuadBaseline`'s
-interface: ``reset(state=None, pwm=None)`` and ``step(state(12), reference [x, y, z,
-psi], dt_s) -> (pwm(4), diag)`` with ``diag["saturated"]`` and
+interface: ``reset(state=None, pwm=None)`` and ``step(dt_s, state(12), reference [x, y,
+z, psi]) -> (pwm(4), diag)`` with ``diag["saturated"]`` and
 ``diag["rate_saturated"]`` per motor. A factory builds one for an airframe; it gets
 the synthesis cache so an LMI design is solved once per machine. Adding a
 controller is one entry in :data:`QUAD_CONTROLLERS`.
@@ -53,7 +53,7 @@ __all__ = ["QuadInnerController", "ScheduledQuadController", "QUAD_CONTROLLERS",
 class QuadInnerController(Protocol):
     def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None: ...
 
-    def step(self, state: ArrayLike, reference: ArrayLike, dt_s: float) -> tuple[np.ndarray, dict[str, Any]]: ...
+    def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, Any]]: ...
 
 
 @runtime_checkable

@@ -213,7 +213,7 @@ def _clip(x: float, lo: float, hi: float) -> float:
 
 
 class SfController:
-    """One Table 3.3 controller: ``reset()`` then ``step(measurement, dt_s)`` each sample.
+    """One Table 3.3 controller: ``reset()`` then ``step(dt_s, measurement)`` each sample.
 
     Parameters
     ----------
@@ -277,7 +277,7 @@ class SfController:
         if self._qp is not None:
             self._qp.reset()
 
-    def step(self, measurement: Sequence[float] | np.ndarray, dt_s: float) -> float:
+    def step(self, dt_s: float, measurement: Sequence[float] | np.ndarray) -> float:
         """Rudder command u_c (rad) for ``[e, psi_e, r, v, theta]`` held over the next ``dt_s``.
 
         Raises
@@ -300,7 +300,7 @@ class SfController:
         w_hat = np.zeros(2)
         x_eq = np.zeros_like(x)
         if self._observer is not None and self._qp is not None:
-            w_hat = self._observer.step(x, self._u_prev, dt_s)
+            w_hat = self._observer.step(dt_s, x, self._u_prev)
             x_eq = self._qp.equilibrium(w_hat)
         u_n = float(self._K @ (x - x_eq))  # (50), about the equilibrium the disturbance forces
         if self._spec.constrained:

@@ -165,7 +165,7 @@ class SfTracking:
 
     def step(self, dt_s: float, nav: NavState, ref: TrackingReference) -> tuple[float, float, dict[str, float]]:
         meas = self.measurement(nav, ref)
-        u_c = self.law.step(meas, dt_s)
+        u_c = self.law.step(dt_s, meas)
         self.rudder.step(u_c, self._t_s, dt_s)
         self._t_s += dt_s
         tau_u, sdiag = self.speed.step(dt_s, ref.speed_cmd_mps, nav.surge_mps)

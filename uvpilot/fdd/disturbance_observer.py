@@ -212,8 +212,8 @@ class DisturbanceObserver:
         # (75)
         return -(L0 @ self._AL + L0 @ self._G @ L0 + self._gamma @ self._H)
 
-    def step(self, x: Sequence[float] | np.ndarray, u_prev: Sequence[float] | np.ndarray | float,
-             dt_s: float, reference: Sequence[float] | np.ndarray | float = 0.0) -> np.ndarray:
+    def step(self, dt_s: float, x: Sequence[float] | np.ndarray, u_prev: Sequence[float] | np.ndarray | float,
+             reference: Sequence[float] | np.ndarray | float = 0.0) -> np.ndarray:
         """Take the measurement at time t; return the estimate to compensate with at t.
 
         The state estimate is first propagated from the previous measurement over
@@ -223,12 +223,12 @@ class DisturbanceObserver:
 
         Parameters
         ----------
+        dt_s:
+            Time since the previous call, > 0.
         x:
             Measured state at t.
         u_prev:
             Input applied over [t - dt_s, t] (the total command of (62)).
-        dt_s:
-            Time since the previous call, > 0.
         reference:
             Known reference input over [t - dt_s, t].
 

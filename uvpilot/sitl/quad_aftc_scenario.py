@@ -200,7 +200,7 @@ def run_scenario(scenario: str | QuadAftcScenario, controller: str, design: Quad
     crash_t = math.inf
     k = 0
     for k in range(n):
-        pwm, diag = ctl.step(sim.measure(), ref, DT_S)
+        pwm, diag = ctl.step(DT_S, sim.measure(), ref)
         states[k] = sim.step(pwm, DT_S)
         md = sim.motors.diagnostics()
         t[k] = sim.t_s

@@ -121,7 +121,7 @@ def run(scn: QuadFuzzyScenario, controller: str, gain: TrackingGain, quad: Quadr
     members: list[np.ndarray] = []
     crashed = False
     for k in range(n):
-        pwm, diag = ctl.step(sim.measure(), ref, scn.dt_s)
+        pwm, diag = ctl.step(scn.dt_s, sim.measure(), ref)
         states[k] = sim.step(pwm, scn.dt_s)
         t[k] = sim.t_s
         pwms[k] = pwm

@@ -117,7 +117,7 @@ def run(controller: str, gain: PolytopicGain, scn: QuadLpvScenario = SCENARIO,
         # delta is taken as known (4.4.5 gives no estimator): the mass the sim carries and the battery's effectiveness
         ctl.schedule(sim.mass_kg(t0), sim.motors.effectiveness(t0))
         ref = scn.reference(t0)
-        pwm, diag = ctl.step(sim.measure(), ref, scn.dt_s)
+        pwm, diag = ctl.step(scn.dt_s, sim.measure(), ref)
         states[k] = sim.step(pwm, scn.dt_s)
         refs[k], pwms[k], est[k] = ref, pwm, diag["estimate"]
         sat[k] = bool(np.any(diag["saturated"]))

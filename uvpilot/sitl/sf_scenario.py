@@ -210,7 +210,7 @@ def run_sf_scenario(
         meas = [e, psi_e, r, v, theta]
         if i in nan_steps:
             meas = [e, math.nan, r, v, theta]
-        cmd = ctrl.step(meas, dt)
+        cmd = ctrl.step(dt, meas)
         diag = ctrl.diagnostics()
         acc = scenario.acceleration_mps2(t)
         out["t"][i], out["e"][i], out["psi"][i], out["r"][i], out["v"][i] = t, e, psi_e, r, v
