@@ -25,7 +25,7 @@ def per_step_us(law, n: int = 20000, dt_s: float = 0.02) -> tuple[float, float]:
     for k in range(n):
         psi_d = math.radians(30.0) * math.sin(0.05 * k * dt_s)
         t0 = time.perf_counter_ns()
-        tau, _ = law.step(dt_s, psi_d, float(x[0]), float(x[1]))
+        tau, _ = law.step(dt_s, float(x[0]), float(x[1]), psi_d)
         times[k] = (time.perf_counter_ns() - t0) / 1000.0
         x = phi @ x + gam[:, 0] * (tau + (0.2 if k * dt_s > 20 else 0.0))
     return float(np.median(times)), float(np.percentile(times, 99))

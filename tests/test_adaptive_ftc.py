@@ -35,7 +35,7 @@ def simulate(law, psi_d, fault_nm, t_end_s, psi0=0.0):
     out = []
     for k in range(int(round(t_end_s / DT))):
         t = k * DT
-        tau, d = law.step(DT, psi_d, float(x[0]), float(x[1]))
+        tau, d = law.step(DT, float(x[0]), float(x[1]), psi_d)
         out.append((t, x[0], tau, d.get("f_hat_nm", math.nan), d.get("u_ad_nm", math.nan)))
         x = phi @ x + gam[:, 0] * (tau + fault_nm(t))
     return np.array(out).T
@@ -59,9 +59,9 @@ def test_derivative_term_speeds_up_estimation(gains):
 
 def test_normal_law_is_k_times_x_a():
     law = NormalTrackingLaw(U_MAX, np.array([0.5, -1.0, -0.8]))
-    tau, d = law.step(DT, 0.1, 0.0, 0.05)  # x_a = [0, -0.1, 0.05]: u = 0.1 - 0.04 = 0.06
+    tau, d = law.step(DT, 0.0, 0.05, 0.1)  # x_a = [0, -0.1, 0.05]: u = 0.1 - 0.04 = 0.06
     assert tau == pytest.approx(0.06)
-    tau, _ = law.step(DT, 0.1, 0.0, 0.05)  # z = 0.1 * 0.02 -> + 0.5 * 0.002
+    tau, _ = law.step(DT, 0.0, 0.05, 0.1)  # z = 0.1 * 0.02 -> + 0.5 * 0.002
     assert tau == pytest.approx(0.061)
 
 
@@ -93,13 +93,13 @@ def test_saturation_is_kept_and_not_taken_for_a_fault(gains):
 
 def test_nan_input_holds_last_command_and_flags(gains):
     c = controller(gains)
-    tau1, _ = c.step(DT, 0.3, 0.0, 0.0)
-    tau2, d = c.step(DT, 0.3, math.nan, 0.0)
+    tau1, _ = c.step(DT, 0.0, 0.0, 0.3)
+    tau2, d = c.step(DT, math.nan, 0.0, 0.3)
     assert tau2 == tau1 and d["input_valid"] == 0.0
     ref = controller(gains)
-    ref.step(DT, 0.3, 0.0, 0.0)
+    ref.step(DT, 0.0, 0.0, 0.3)
     # the NaN step left every state alone
-    assert c.step(DT, 0.3, 0.01, 0.02)[0] == ref.step(DT, 0.3, 0.01, 0.02)[0]
+    assert c.step(DT, 0.01, 0.02, 0.3)[0] == ref.step(DT, 0.01, 0.02, 0.3)[0]
 
 
 def test_check_rejects_unstable_gains(gains):

@@ -38,7 +38,7 @@ def test_yaw_rate_stays_within_its_limit_on_a_half_turn_and_the_heading_does_not
     psi, r, dt = 0.0, 0.0, 0.01
     r_peak, psi_peak = 0.0, 0.0
     for _ in range(int(40 / dt)):
-        tau, _ = ctrl.step(dt, math.pi - 0.01, wrap_pi(psi), r)
+        tau, _ = ctrl.step(dt, wrap_pi(psi), r, math.pi - 0.01)
         r += dt * (tau - D33 * r) / M33
         psi += dt * r
         r_peak, psi_peak = max(r_peak, abs(r)), max(psi_peak, psi)
@@ -53,14 +53,14 @@ def test_yaw_rate_stays_within_its_limit_on_a_half_turn_and_the_heading_does_not
 def test_heading_error_takes_the_short_way_round(psi_deg, psi_d_deg, expected_deg):
     ctrl = HeadingController(HeadingControlParams(), M33, D33, max_moment_nm=100.0)
     ctrl.reset(psi_d_rad=math.radians(psi_d_deg))
-    _, diag = ctrl.step(0.02, math.radians(psi_d_deg), math.radians(psi_deg), 0.0)
+    _, diag = ctrl.step(0.02, math.radians(psi_deg), 0.0, math.radians(psi_d_deg))
     assert math.degrees(diag["heading_error_rad"]) == pytest.approx(expected_deg)
 
 
 def test_a_jump_in_the_command_does_not_kick_the_feedforward():
     ctrl = HeadingController(HeadingControlParams(max_yaw_rate_rad_s=0.35), M33, D33, max_moment_nm=100.0)
     ctrl.reset(psi_d_rad=0.0)
-    _, diag = ctrl.step(0.02, 1.0, 0.0, 0.0)  # psi_d jumps 1 rad in one sample (a waypoint switch)
+    _, diag = ctrl.step(0.02, 0.0, 0.0, 1.0)  # psi_d jumps 1 rad in one sample (a waypoint switch)
     alpha = 1 - math.exp(-0.02 / 0.5)
     assert diag["yaw_rate_cmd_rad_s"] == pytest.approx(alpha * 0.35)  # not alpha * 50 rad/s
 
@@ -69,7 +69,7 @@ def _nomoto_step_response(ctrl: HeadingController, psi_d: float, t_end: float, d
     psi, r = 0.0, 0.0
     out = []
     for k in range(int(t_end / dt)):
-        tau, _ = ctrl.step(dt, psi_d, psi, r)
+        tau, _ = ctrl.step(dt, psi, r, psi_d)
         r += dt * (tau - D33 * r) / M33  # m33 r' + d33 r = tau
         psi += dt * r
         out.append(psi)
@@ -91,7 +91,7 @@ def test_closed_loop_on_nomoto_model_matches_the_placed_second_order_response():
 
 def test_output_is_limited_and_flagged():
     ctrl = HeadingController(HeadingControlParams(), M33, D33, max_moment_nm=0.1)
-    tau, diag = ctrl.step(0.02, 1.0, 0.0, 0.0)
+    tau, diag = ctrl.step(0.02, 0.0, 0.0, 1.0)
     assert tau == pytest.approx(0.1)
     assert diag["heading_saturated"] == 1.0
 
@@ -101,13 +101,13 @@ def test_integral_does_not_wind_up_while_saturated():
     ctrl = HeadingController(p, M33, D33, max_moment_nm=0.05)
     ctrl.reset(psi_d_rad=1.0)
     for _ in range(500):  # 10 s held at +1 rad error, output pinned at the limit
-        ctrl.step(0.02, 1.0, 0.0, 0.0)
+        ctrl.step(0.02, 0.0, 0.0, 1.0)
     assert ctrl._integral == 0.0
     # an unsaturated error does integrate: e dt per step
     ctrl2 = HeadingController(p, M33, D33, max_moment_nm=100.0)
     ctrl2.reset(psi_d_rad=0.01)
     for _ in range(50):
-        ctrl2.step(0.02, 0.01, 0.0, 0.0)
+        ctrl2.step(0.02, 0.0, 0.0, 0.01)
     assert ctrl2._integral == pytest.approx(50 * 0.02 * 0.01)
 
 
@@ -117,7 +117,7 @@ def test_yaw_rate_feedforward_is_the_filtered_derivative_of_the_command():
     ctrl.reset(psi_d_rad=0.0)
     rate, dt = 0.1, 0.01
     for k in range(1, int(T / dt) + 1):  # a ramp of 0.1 rad/s for one time constant
-        _, diag = ctrl.step(dt, rate * k * dt, rate * k * dt, 0.0)
+        _, diag = ctrl.step(dt, rate * k * dt, 0.0, rate * k * dt)
     assert diag["yaw_rate_cmd_rad_s"] == pytest.approx(rate * (1 - math.exp(-1.0)), rel=1e-6)
 
 
@@ -127,7 +127,7 @@ def test_speed_controller_reaches_the_set_speed_on_the_surge_model():
     ctrl = SpeedController(SpeedControlParams(bandwidth_rad_s=1.0, integral_time_s=3.0), m11, d11, -3.0, 8.0)
     u, dt = 0.0, 0.01
     for _ in range(int(60 / dt)):
-        tau, _ = ctrl.step(dt, 1.5, u)
+        tau, _ = ctrl.step(dt, u, 1.5)
         u += dt * (tau - d11 * u) / m11
     assert u == pytest.approx(1.5, abs=1e-3)
     # feed-forward alone holds the speed: at u = u_d with no integral the demand is d11 u_d = 3.654 N
@@ -138,8 +138,8 @@ def test_speed_controller_reaches_the_set_speed_on_the_surge_model():
 
 def test_speed_controller_respects_asymmetric_thrust_limits():
     ctrl = SpeedController(SpeedControlParams(), 1.956, 2.436, -3.0, 8.0)
-    assert ctrl.step(0.02, 10.0, 0.0)[0] == 8.0
-    assert ctrl.step(0.02, -10.0, 0.0)[0] == -3.0
+    assert ctrl.step(0.02, 0.0, 10.0)[0] == 8.0
+    assert ctrl.step(0.02, 0.0, -10.0)[0] == -3.0
 
 
 def test_allocation_round_trip_and_normalisation():

@@ -3,6 +3,6 @@
 Argument order, the one every controller family follows (and the estimators of
 :mod:`uvpilot.fdd`): a ``step`` that takes a time step takes it first, then what is
 measured, then what is asked for, ``step(dt_s, measurement, reference, ...)``, as in
-``TrackingController.step(dt_s, nav, ref)`` and ``QuadInnerController.step(dt_s, state,
-reference)``; the heading and speed laws still take the reference before the measurement.
+``TrackingController.step(dt_s, nav, ref)``, ``HeadingLaw.step(dt_s, psi_rad, r_rad_s,
+psi_d_rad)`` and ``QuadInnerController.step(dt_s, state, reference)``.
 """

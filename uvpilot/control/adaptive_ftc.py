@@ -211,7 +211,7 @@ class NormalTrackingLaw:
         self._z = 0.0
         self._last = 0.0
 
-    def step(self, dt_s: float, psi_d_rad: float, psi_rad: float, r_rad_s: float) -> tuple[float, dict[str, float]]:
+    def step(self, dt_s: float, psi_rad: float, r_rad_s: float, psi_d_rad: float) -> tuple[float, dict[str, float]]:
         """Yaw moment for this period, N m, and diagnostics."""
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
@@ -273,7 +273,7 @@ class AdaptiveFtcController:
             self._phi, self._gam = self.model.discretize(dt_s)
             self._dt_cached = dt_s
 
-    def step(self, dt_s: float, psi_d_rad: float, psi_rad: float, r_rad_s: float) -> tuple[float, dict[str, float]]:
+    def step(self, dt_s: float, psi_rad: float, r_rad_s: float, psi_d_rad: float) -> tuple[float, dict[str, float]]:
         """Yaw moment for this period, N m, and diagnostics (f_hat, u_bc, u_ad, e, flags)."""
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")

@@ -77,7 +77,8 @@ class HeadingController:
         self._r_d = 0.0
         self._integral = 0.0
 
-    def step(self, dt_s: float, psi_d_rad: float, psi_rad: float, r_rad_s: float) -> tuple[float, dict[str, float]]:
+    def step(self, dt_s: float, psi_rad: float, r_rad_s: float, psi_d_rad: float) -> tuple[float, dict[str, float]]:
+        """tau_r (N m) and diagnostics for the measured heading and yaw rate and the commanded heading."""
         if not dt_s > 0:
             raise ValueError(f"dt_s must be > 0, got {dt_s!r}")
         g = self.gains

@@ -28,7 +28,8 @@ class SpeedController:
     def reset(self) -> None:
         self._integral = 0.0
 
-    def step(self, dt_s: float, u_d_mps: float, u_mps: float) -> tuple[float, dict[str, float]]:
+    def step(self, dt_s: float, u_mps: float, u_d_mps: float) -> tuple[float, dict[str, float]]:
+        """tau_u (N) and diagnostics for the measured surge speed ``u_mps`` and the commanded ``u_d_mps``."""
         if not dt_s > 0:
             raise ValueError(f"dt_s must be > 0, got {dt_s!r}")
         p = self.params

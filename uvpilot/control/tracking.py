@@ -49,7 +49,7 @@ class TrackingController(Protocol):
 class HeadingLaw(Protocol):
     def reset(self) -> None: ...
 
-    def step(self, dt_s: float, psi_d_rad: float, psi_rad: float, r_rad_s: float) -> tuple[float, Mapping]: ...
+    def step(self, dt_s: float, psi_rad: float, r_rad_s: float, psi_d_rad: float) -> tuple[float, Mapping]: ...
 
 
 class _HeadingWithSpeed:
@@ -65,8 +65,8 @@ class _HeadingWithSpeed:
         self.speed.reset()
 
     def step(self, dt_s: float, nav: NavState, ref: TrackingReference) -> tuple[float, float, dict[str, float]]:
-        tau_r, hdiag = self.heading.step(dt_s, ref.heading_cmd_rad, nav.yaw_rad, nav.yaw_rate_rad_s)
-        tau_u, sdiag = self.speed.step(dt_s, ref.speed_cmd_mps, nav.surge_mps)
+        tau_r, hdiag = self.heading.step(dt_s, nav.yaw_rad, nav.yaw_rate_rad_s, ref.heading_cmd_rad)
+        tau_u, sdiag = self.speed.step(dt_s, nav.surge_mps, ref.speed_cmd_mps)
         return tau_u, tau_r, {**{k: float(v) for k, v in hdiag.items()}, **sdiag}
 
 
@@ -168,7 +168,7 @@ class SfTracking:
         u_c = self.law.step(dt_s, meas)
         self.rudder.step(u_c, self._t_s, dt_s)
         self._t_s += dt_s
-        tau_u, sdiag = self.speed.step(dt_s, ref.speed_cmd_mps, nav.surge_mps)
+        tau_u, sdiag = self.speed.step(dt_s, nav.surge_mps, ref.speed_cmd_mps)
         d = self.law.diagnostics()
         w_hat = [float(x) for x in d["w_hat"]]  # type: ignore[union-attr]
         diag = {

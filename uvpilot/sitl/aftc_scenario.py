@@ -184,8 +184,8 @@ def run_scenario(
         if go.finished:
             completed = True
             break
-        tau_r, hdiag = law.step(dt, go.heading_cmd_rad, nav.yaw_rad, nav.yaw_rate_rad_s)
-        tau_u, _ = speed.step(dt, go.speed_cmd_mps, nav.surge_mps)
+        tau_r, hdiag = law.step(dt, nav.yaw_rad, nav.yaw_rate_rad_s, go.heading_cmd_rad)
+        tau_u, _ = speed.step(dt, nav.surge_mps, go.speed_cmd_mps)
         cmd = allocate(vessel, tau_u, tau_r).wire_rounded()
         truth = usv.truth()
         row = cols
