@@ -10,6 +10,7 @@ values the ArduPilot Rover page lists (2535, 1511, 3559).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
@@ -385,6 +386,6 @@ def test_config_errors_name_file_line_and_field(extra, rate, lockstep, field, wo
 
 @pytest.mark.parametrize("kind", ["ardupilot-rover", "ardupilot-copter", "px4"])
 def test_example_configs_load(kind):
-    from uvpilot.config import REPO_ROOT, load_config
-    c = load_config(REPO_ROOT / "config" / "examples" / f"{kind}.yaml")
+    from uvpilot.config import load_config
+    c = load_config(Path(__file__).resolve().parents[1] / "config" / "examples" / f"{kind}.yaml")
     assert c.adapter.kind == kind and c.rate_hz == 20.0 and not c.lockstep

@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
+from uvpilot import shipped
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -62,7 +64,7 @@ def test_sim_json_has_the_documented_fields_and_exit_0_when_completed(tmp_path):
 def test_sim_exits_1_when_the_mission_is_not_completed_in_time(tmp_path):
     short = tmp_path / "short.yaml"
     text = (ROOT / "missions/thesis/alos-scenario1.yaml").read_text().replace("duration_s: 400", "duration_s: 30")
-    short.write_text(text.replace("vessel: thesis-3.1", f"vessel: {ROOT / 'config/vessels/thesis-3.1.yaml'}"))
+    short.write_text(text.replace("vessel: thesis-3.1", f"vessel: {shipped.vessel_file('thesis-3.1')}"))
     r = uvpilot("sim", str(short), "--json", "--guidance", "los")
     assert r.returncode == 1, r.stderr
     s = json.loads(r.stdout)

@@ -6,11 +6,13 @@ import dataclasses
 import math
 import os
 import shutil
+from pathlib import Path
 
 import pytest
 
+from uvpilot import shipped
 from uvpilot.config import (
-    REPO_ROOT, LinkConfig, ServiceConfig, available_vessels, check_link_url,
+    LinkConfig, ServiceConfig, available_vessels, check_link_url,
     load_config, load_vessel, parse_config,
 )
 from uvpilot.control.params import ControlParams, HeadingControlParams, SpeedControlParams
@@ -19,7 +21,8 @@ from uvpilot.guidance.params import AlosParams, GuidanceParams, IlosParams, Look
 from uvpilot.mission import parse_mission
 from uvpilot.models.vessel import ActuatorParams
 
-SITL = REPO_ROOT / "config" / "usv-sitl.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+SITL = ROOT / "config" / "usv-sitl.yaml"
 
 BASE = """\
 vehicle: usv
@@ -153,13 +156,29 @@ def test_config_errors(text, line, field, message):
 
 def test_unreadable_config():
     with pytest.raises(ConfigError, match="cannot read the file"):
-        load_config(REPO_ROOT / "config" / "nope.yaml")
+        load_config(ROOT / "config" / "nope.yaml")
 
 
 # ---------------------------------------------------------------- vessels
 
 def test_available_vessels():
     assert {"thesis-3.1", "thesis-3.2"} <= set(available_vessels())
+
+
+def test_names_resolve_to_the_packages_own_files():
+    import uvpilot
+    from uvpilot.config import resolve_vessel
+    from uvpilot.models.quadrotor import load_airframe
+
+    pkg = Path(uvpilot.__file__).resolve().parent
+    assert resolve_vessel("thesis-3.1") == pkg / "vehicles" / "usv" / "vessels" / "thesis-3.1.yaml"
+    assert shipped.lpv_table_file("thesis-table-4.3") == pkg / "vehicles" / "usv" / "lpv" / "thesis-table-4.3.yaml"
+    assert shipped.airframe_file("thesis-4.1") == pkg / "vehicles" / "quadrotor" / "airframes" / "thesis-4.1.yaml"
+    assert load_airframe("thesis-4.1").name and load_vessel("thesis-4.3").name
+    # the checkout's top-level config/ and missions/ are the same files
+    root = Path(__file__).resolve().parents[1]
+    assert (root / "config" / "usv-sitl.yaml").resolve() == pkg / "shipped" / "config" / "usv-sitl.yaml"
+    assert (root / "missions" / "thesis").resolve() == pkg / "shipped" / "missions" / "thesis"
 
 
 def test_thesis_3_1_vessel_differential_thrust():
@@ -200,7 +219,7 @@ def test_thesis_4_3_vessel_at_nominal_mass():
 
 def vessel_error(tmp_path, old: str, new: str, name: str = "thesis-3.1") -> ConfigError:
     f = tmp_path / "v.yaml"
-    text = (REPO_ROOT / "config" / "vessels" / f"{name}.yaml").read_text()
+    text = shipped.vessel_file(name).read_text()
     assert old in text
     f.write_text(text.replace(old, new))
     with pytest.raises(ConfigError) as ei:
@@ -240,7 +259,7 @@ def test_unknown_vessel_names_the_referring_file():
 
 
 def test_vessel_path_relative_to_the_referring_file(tmp_path):
-    shutil.copy(REPO_ROOT / "config" / "vessels" / "thesis-3.2.yaml", tmp_path / "b.yaml")
+    shutil.copy(shipped.vessel_file("thesis-3.2"), tmp_path / "b.yaml")
     assert load_vessel("b.yaml", source=str(tmp_path / "cfg.yaml")) == load_vessel("thesis-3.2")
 
 

@@ -11,11 +11,12 @@ numbers asserted are compared with the runner's, which has none of those.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from uvpilot.config import REPO_ROOT, load_vessel
+from uvpilot.config import load_vessel
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.control.tracking import LpvFtcTracking
 from uvpilot.mission import PayloadChange, SimSpec, SimStart, load_mission
@@ -27,7 +28,7 @@ from uvpilot.sitl import lpv_scenario
 from uvpilot.sitl.inprocess import run_mission
 from uvpilot.sitl.usv import SimulatedUsv
 
-THESIS = REPO_ROOT / "missions" / "thesis"
+THESIS = Path(__file__).resolve().parents[1] / "missions" / "thesis"
 #: mission -> (control law, the runner's scenario, the runner's controller)
 MISSIONS = {
     "lpv-scenario1": ("lpv-ftc", "mass", "proposed"),
@@ -36,7 +37,7 @@ MISSIONS = {
     "lpv-scenario2-lqr": ("lpv-lqr", "rudder_fault", "fixed_kst1"),
 }
 PSI_REF = math.radians(45.0)
-#: the rudder reaches 30 deg at 60 deg/s in 0.5 s behind a 0.1 s lag (config/vessels/thesis-4.3.yaml)
+#: the rudder reaches 30 deg at 60 deg/s in 0.5 s behind a 0.1 s lag (vessel thesis-4.3)
 TURN_DELAY_S = math.radians(30.0) / math.radians(60.0) + 0.1
 
 

@@ -1,6 +1,6 @@
 """The 4.4 LPV fault-tolerant controller as control law ``lpv-ftc`` of the GNC pipeline (issue 3).
 
-The whole-mission runs here fly the Table 4.3 vessel (config/vessels/thesis-4.3.yaml) in
+The whole-mission runs here fly the Table 4.3 vessel (vessel thesis-4.3) in
 our 3-DOF model (3), chosen explicitly with ``sim.dynamics = VesselDynamics()`` (the
 vessel file itself selects ``dynamics: lpv-178``; tests/test_lpv_missions.py flies that). There the Coriolis/added-mass yaw moment (m11 - m22) u v, with
 Table 4.3's small sway damping d22 = 0.8897 kg/s, adds a yaw damping of
@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from uvpilot.config import REPO_ROOT, VesselDynamics, load_vessel
+from uvpilot.config import VesselDynamics, load_vessel
 from uvpilot.control.lpv_ftc import LpvFtcController, LpvFtcParams
 from uvpilot.control.params import CONTROL_LAWS, ControlParams
 from uvpilot.control.synthesis_cache import DEFAULT_CACHE_DIR
@@ -31,6 +32,7 @@ from uvpilot.models.signals import NavState
 from uvpilot.sitl.inprocess import run_mission
 
 V43 = load_vessel("thesis-4.3")
+ROOT = Path(__file__).resolve().parents[1]
 LPV = ControlParams(law="lpv-ftc")
 
 
@@ -131,7 +133,7 @@ def test_second_construction_reads_the_design_from_the_cache(tmp_path, monkeypat
 
 def mission_43(faults: tuple[FaultSpec, ...] = ()):
     """4.4.4's rudder scenario as a mission on model (3): from 0.5 m/s heading 0, a straight path at 45 deg."""
-    m = load_mission(REPO_ROOT / "missions" / "thesis" / "alos-scenario1.yaml")
+    m = load_mission(ROOT / "missions" / "thesis" / "alos-scenario1.yaml")
     return dataclasses.replace(
         m, vessel="thesis-4.3", speed_mps=0.5,
         waypoints=(Waypoint(0.0, 0.0), Waypoint(21.2, 21.2), Waypoint(42.4, 42.4)),  # two 30 m legs

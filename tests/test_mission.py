@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from uvpilot import geo
-from uvpilot.config import REPO_ROOT
+from uvpilot import shipped
 from uvpilot.control.params import ControlParams, HeadingControlParams
 from uvpilot.errors import ConfigError, MissionError
 from uvpilot.guidance.params import AlosParams, GuidanceParams, LookaheadParams, SwitchingParams
@@ -20,7 +20,8 @@ from uvpilot.mission import Home, Mission, load_mission, parse_mission, wire_deg
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec
 
-MISSIONS = REPO_ROOT / "missions"
+ROOT = Path(__file__).resolve().parents[1]
+MISSIONS = ROOT / "missions"
 BAD = MISSIONS / "examples" / "bad"
 
 BASE = """\
@@ -292,7 +293,7 @@ def test_local_route_is_the_waypoints():
 
 def test_vessel_by_relative_path_from_the_mission_directory(tmp_path):
     (tmp_path / "boats").mkdir()
-    shutil.copy(REPO_ROOT / "config" / "vessels" / "thesis-3.2.yaml", tmp_path / "boats" / "mine.yaml")
+    shutil.copy(shipped.vessel_file("thesis-3.2"), tmp_path / "boats" / "mine.yaml")
     f = tmp_path / "m.yaml"
     f.write_text(BASE.replace("thesis-3.1", "boats/mine.yaml"))
     m = load_mission(f)
@@ -301,7 +302,7 @@ def test_vessel_by_relative_path_from_the_mission_directory(tmp_path):
 
 def test_broken_vessel_file_is_reported_in_that_file(tmp_path):
     v = tmp_path / "v.yaml"
-    v.write_text((REPO_ROOT / "config" / "vessels" / "thesis-3.1.yaml").read_text().replace("m11: 1.956", "m11: -1"))
+    v.write_text(shipped.vessel_file("thesis-3.1").read_text().replace("m11: 1.956", "m11: -1"))
     f = tmp_path / "m.yaml"
     f.write_text(BASE.replace("thesis-3.1", "v.yaml"))
     with pytest.raises(ConfigError) as ei:
@@ -442,7 +443,7 @@ def test_error_text_format():
 
 
 def test_parse_mission_text_and_relative_vessel_from_base_dir(tmp_path):
-    shutil.copy(REPO_ROOT / "config" / "vessels" / "thesis-3.1.yaml", tmp_path / "v.yaml")
+    shutil.copy(shipped.vessel_file("thesis-3.1"), tmp_path / "v.yaml")
     m = parse_mission(BASE.replace("thesis-3.1", "v.yaml"), "<text>", base_dir=tmp_path)
     assert m.vessel == str((tmp_path / "v.yaml").resolve())
 
@@ -523,7 +524,7 @@ def test_a_sway_disturbance_is_refused_for_the_sway_free_lpv_model():
 
 def _vessel_43(tmp_path: Path, old: str, new: str) -> Path:
     v = tmp_path / "v43.yaml"
-    text = (REPO_ROOT / "config" / "vessels" / "thesis-4.3.yaml").read_text()
+    text = shipped.vessel_file("thesis-4.3").read_text()
     assert old in text
     v.write_text(text.replace(old, new))
     (tmp_path / "m.yaml").write_text(BASE.replace("thesis-3.1", "v43.yaml") + SIM)

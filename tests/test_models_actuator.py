@@ -11,7 +11,7 @@ from uvpilot.models.actuator import Actuator
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.vessel import ActuatorParams
 
-# config/vessels/thesis-3.1.yaml: differential thrust, +-6 N, 30 N/s, 0.1 s lag
+# vessel thesis-3.1 (uvpilot/vehicles/usv/vessels/thesis-3.1.yaml): differential thrust, +-6 N, 30 N/s, 0.1 s lag
 STEERING_31 = ActuatorParams(limit=6.0, rate_limit=30.0, a_per_s=10.0, b_per_s=10.0, unit="N")
 # its propeller: -3 N astern .. 8 N ahead
 PROPULSION_31 = ActuatorParams(

@@ -10,11 +10,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from uvpilot.config import REPO_ROOT, load_vessel
+from uvpilot.config import load_vessel
 from uvpilot.control.params import CONTROL_LAWS, ControlParams, SfControlParams
 from uvpilot.control.sf_controllers import SfControllerParams, design_sf, make_sf_controller
 from uvpilot.control.synthesis_cache import SynthesisCache
@@ -31,7 +32,7 @@ from uvpilot.sitl.inprocess import run_mission
 from uvpilot.sitl.sf_scenario import linear_range_scale
 
 V32 = load_vessel("thesis-3.2")
-SCENARIO1 = REPO_ROOT / "missions" / "thesis" / "sf-scenario1.yaml"
+SCENARIO1 = Path(__file__).resolve().parents[1] / "missions" / "thesis" / "sf-scenario1.yaml"
 SF_LAWS = [f"sf-controller-{i}" for i in range(1, 6)]
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
 from uvpilot.errors import MissionError, UvpilotError
+from uvpilot.shipped import shipped_name
 
 if TYPE_CHECKING:
     from uvpilot.mission import Mission
@@ -204,10 +205,8 @@ def _cmd_mission_convert(args: argparse.Namespace) -> int:
     if in_fmt != "yaml":
         from uvpilot.mission_formats import import_defaults
 
-        from uvpilot.config import REPO_ROOT
-
-        cfg_path = Path(import_defaults(args.config).source).resolve()
-        cfg = cfg_path.relative_to(REPO_ROOT) if cfg_path.is_relative_to(REPO_ROOT) else cfg_path
+        source = import_defaults(args.config).source
+        cfg = shipped_name(source) or Path(source).resolve()
         comment = (f"Converted from {args.input} by uvpilot mission convert. That file holds the route only;\n"
                    f"vessel, path, guidance and control are those of {cfg}.")
     if fmt != "yaml":

@@ -3,7 +3,7 @@
 ``load_config`` reads the daemon's configuration (e.g. ``config/usv-sitl.yaml``)::
 
     vehicle: usv                 # required; only usv today
-    vessel: thesis-3.1           # required: config/vessels/<name>.yaml, or a path to a vessel file
+    vessel: thesis-3.1           # required: a shipped vessel (uvpilot/vehicles/usv/vessels/<name>.yaml), or a path
     system_id: 1                 # 1..255 (default 1): the daemon's id towards ground stations
     component_id: 1              # 1..255 (default 1)
     autopilot: {url: "udpin:127.0.0.1:14550", heartbeat_timeout_s: 3}   # required
@@ -61,7 +61,7 @@ FENCE mission items (:attr:`ServiceConfig.fence_items`); a fence uploaded over M
 replaces them while it is stored, and clearing it brings them back.
 
 A quadrotor's configuration (``vehicle: quadrotor``) names ``airframe:
-thesis-4.1`` (``config/airframes/<name>.yaml``, or a path) instead of a vessel,
+thesis-4.1`` (``uvpilot/vehicles/quadrotor/airframes/<name>.yaml``, or a path) instead of a vessel,
 has no ``path``, and reads a quadrotor's ``guidance`` and ``control`` sections
 (:func:`uvpilot.param_sections.read_quad_guidance`, ``read_quad_control``); its
 ``loop.rate_hz`` should be the SITL's step rate (100 Hz for ``dt_s: 0.01``).
@@ -79,7 +79,8 @@ directory): MAVLink 2 signing with the 32-byte key in that file, which must not
 be accessible by group or others (``uvpilot.mavlink.signing.load_key``). The
 key itself is never written in the YAML or given on the command line.
 
-``load_vessel`` reads ``config/vessels/<name>.yaml``: inertia ``m11 m22 m33``,
+``load_vessel`` reads a shipped vessel (``uvpilot/vehicles/usv/vessels/<name>.yaml``, see
+:mod:`uvpilot.shipped`) or a vessel file: inertia ``m11 m22 m33``,
 damping ``d11 d22 d33``, optional ``length_m``, and
 
 - ``steering: {kind: rudder, moment_per_rad_nm, limit_deg, rate_limit_deg_s, a_per_s, b_per_s}``
@@ -90,8 +91,8 @@ damping ``d11 d22 d33``, optional ``length_m``, and
   above; ``lpv-178`` is the surge-steering LPV model (178)-(184), whose coefficients depend on
   the mass, with
 - ``lpv: {params: thesis-table-4.3, mass_kg: 23.8}`` (``lpv-178`` only): the LPV parameter file
-  (``config/lpv/<name>.yaml`` or a path relative to the vessel file) and the mass at the start
-  of a run (default the file's ``mass_min_kg``). The diagonal coefficients ``m11 m33 d11 d33``
+  (a shipped table, ``uvpilot/vehicles/usv/lpv/<name>.yaml``, or a path relative to the vessel
+  file) and the mass at the start of a run (default the file's ``mass_min_kg``). The diagonal coefficients ``m11 m33 d11 d33``
   and the rudder moment above must be the LPV model's at that mass (to 0.1 %), so the
   controllers that read them see the vessel the SITL flies.
 
@@ -109,6 +110,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot import shipped
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
@@ -126,15 +128,14 @@ from uvpilot.service.failsafe import Action, Cause, FailsafeParams, default_acti
 from uvpilot.yaml_source import Item, Section, load_yaml
 
 __all__ = [
-    "REPO_ROOT", "VESSEL_DIR", "LINK_SCHEMES",
+    "VESSEL_DIR", "LINK_SCHEMES",
     "LinkConfig", "AutopilotConfig", "ServiceConfig", "load_config", "parse_config", "ACTION_NAMES",
     "CAUSE_KEYS", "available_vessels", "resolve_vessel", "load_vessel", "check_link_url", "MODE_ENCODINGS",
     "DYNAMICS_KINDS", "VesselDynamics", "load_vessel_dynamics",
 ]
 
-#: the repository root: the parent of the ``uvpilot`` package
-REPO_ROOT = Path(__file__).resolve().parent.parent
-VESSEL_DIR = REPO_ROOT / "config" / "vessels"
+#: the shipped vessel files (package data, :mod:`uvpilot.shipped`)
+VESSEL_DIR = shipped.VESSELS
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
 #: ``gcs.mode_encoding`` values (see uvpilot.service.modes); the first is the default
 MODE_ENCODINGS = ("ardupilot", "px4")
@@ -174,8 +175,8 @@ _ZONE_KEYS = ("type", "frame", "polygon", "center", "radius_m", "group")
 # ---------------------------------------------------------------- vessels
 
 def available_vessels() -> tuple[str, ...]:
-    """Names of the vessel files in ``config/vessels``."""
-    return tuple(sorted(p.stem for p in VESSEL_DIR.glob("*.yaml")))
+    """Names of the shipped vessel files."""
+    return shipped.vessel_names()
 
 
 def _looks_like_path(name_or_path: str) -> bool:
@@ -183,7 +184,7 @@ def _looks_like_path(name_or_path: str) -> bool:
 
 
 def resolve_vessel(name_or_path: str, base_dir: Path | None = None) -> Path:
-    """The vessel file for a name (``config/vessels/<name>.yaml``) or a path.
+    """The vessel file for a name (a shipped vessel, :func:`uvpilot.shipped.vessel_file`) or a path.
 
     A relative path is taken from ``base_dir`` (the directory of the file
     that names the vessel), else from the working directory.
@@ -200,7 +201,7 @@ def resolve_vessel(name_or_path: str, base_dir: Path | None = None) -> Path:
         if p.is_file():
             return p.resolve()
         raise LookupError(f"vessel file {name_or_path!r} not found (looked for {p})")
-    p = VESSEL_DIR / f"{name_or_path}.yaml"
+    p = shipped.vessel_file(name_or_path)
     if p.is_file():
         return p
     names = ", ".join(available_vessels()) or "(none)"
@@ -300,7 +301,7 @@ def _read_dynamics(root: Section, vessel: VesselParams, base_dir: Path) -> Vesse
         root.fail_key("dynamics", f"dynamics lpv-178 steers with a rudder (model (178)); this vessel steers "
                                   f"with {vessel.steering.kind}")
     name = "thesis-table-4.3" if sec is None else sec.string("params", "thesis-table-4.3")
-    lpv_path = Path(name).expanduser() if _looks_like_path(name) else REPO_ROOT / "config" / "lpv" / f"{name}.yaml"
+    lpv_path = Path(name).expanduser() if _looks_like_path(name) else shipped.lpv_table_file(name)
     if not lpv_path.is_absolute():
         lpv_path = base_dir / lpv_path
     if not lpv_path.is_file():
@@ -338,7 +339,7 @@ def load_vessel_dynamics(name_or_path: str, source: str | None = None) -> Vessel
 
 
 def load_vessel(name_or_path: str, source: str | None = None) -> VesselParams:
-    """Read a vessel file by name (``config/vessels/<name>.yaml``) or path.
+    """Read a vessel file by name (a shipped vessel) or path.
 
     Parameters
     ----------

@@ -8,7 +8,7 @@ dotted field and what was expected, e.g.
 Schema (degrees in YAML become radians in the dataclasses)::
 
     vehicle: usv                  # required; only usv today
-    vessel: thesis-3.1            # required: config/vessels/<name>.yaml, or a path
+    vessel: thesis-3.1            # required: a shipped vessel (uvpilot/vehicles/usv/vessels/), or a path
                                   #   (relative to the mission file) to a vessel file
     frame: local                  # local: waypoints [north_m, east_m] about home (default)
                                   # global: waypoints [lat_deg, lon_deg]
@@ -51,7 +51,7 @@ A quadrotor mission (``vehicle: quadrotor``) names an airframe instead of a vess
 carries altitude::
 
     vehicle: quadrotor
-    airframe: thesis-4.1          # required: config/airframes/<name>.yaml, or a path
+    airframe: thesis-4.1          # required: a shipped airframe (uvpilot/vehicles/quadrotor/airframes/), or a path
     frame: local                  # local: [north_m, east_m, up_m]; global: [lat_deg, lon_deg, up_m]
     speed_mps: 0.8                # required, > 0: leg speed
     takeoff: {altitude_m: 2}      # optional: climb vertically where the vehicle is, then the route
@@ -778,7 +778,7 @@ def _parse_quad_mission(root: Section, source: str, base_dir: Path | None) -> Mi
     for key in ("vessel", "path"):
         if root.has(key):
             root.fail_key(key, f"a quadrotor mission has no {key}; it names an airframe "
-                               f"(config/airframes/<name>.yaml)")
+                               f"(a shipped airframe name or a path to an airframe file)")
     name = root.string("airframe")
     path = Path(name)
     if path.suffix in (".yaml", ".yml") and not path.is_absolute() and base_dir is not None:
@@ -884,8 +884,8 @@ def load_mission(path: str | Path, *, config: str | Path | None = None) -> Missi
     The format comes from the file (:func:`uvpilot.mission_formats.detect_format`:
     ``.plan`` suffix, a ``QGC WPL`` first line or ``.waypoints`` suffix, else
     YAML). A .plan or WPL mission flies with the vessel, default speed,
-    guidance and control of the service configuration ``config`` (default
-    ``config/usv-sitl.yaml``), as the daemon flies the same items uploaded by a
+    guidance and control of the service configuration ``config`` (default the
+    shipped ``config/usv-sitl.yaml``), as the daemon flies the same items uploaded by a
     ground station; ``config`` is not read for YAML.
 
     Raises

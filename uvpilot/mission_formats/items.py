@@ -44,7 +44,8 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot import geo
-from uvpilot.config import REPO_ROOT, ServiceConfig, load_config
+from uvpilot import shipped
+from uvpilot.config import ServiceConfig, load_config
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import MissionError
 from uvpilot.guidance.params import GuidanceParams
@@ -61,7 +62,7 @@ __all__ = [
 ]
 
 #: the service configuration whose vessel, speed, guidance and control an imported mission flies with
-DEFAULT_CONFIG = REPO_ROOT / "config" / "usv-sitl.yaml"
+DEFAULT_CONFIG = shipped.resource_path(shipped.CONFIGS / "usv-sitl.yaml")
 
 CMD_WAYPOINT = mavlink2.MAV_CMD_NAV_WAYPOINT
 CMD_CHANGE_SPEED = mavlink2.MAV_CMD_DO_CHANGE_SPEED

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uvpilot import shipped
 from uvpilot.errors import MissionError
 from uvpilot.models.integrators import rk4_step
 from uvpilot.yaml_source import Section, load_yaml
@@ -41,7 +42,6 @@ __all__ = [
 N_STATES = 3
 N_INPUTS = 2
 N_OUTPUTS = 2
-_ROOT = Path(__file__).resolve().parents[2]
 
 
 @dataclass(frozen=True)
@@ -106,7 +106,7 @@ class AugmentedSystem:
 
 
 def load_lpv_params(name_or_path: str = "thesis-table-4.3") -> LpvUsvParams:
-    """Read an LPV vessel file by name (``config/lpv/<name>.yaml``) or path.
+    """Read an LPV vessel file by name (shipped: ``uvpilot/vehicles/usv/lpv/<name>.yaml``) or path.
 
     Raises
     ------
@@ -115,7 +115,7 @@ def load_lpv_params(name_or_path: str = "thesis-table-4.3") -> LpvUsvParams:
     """
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
-        path = _ROOT / "config" / "lpv" / f"{name_or_path}.yaml"
+        path = shipped.lpv_table_file(name_or_path)
     if not path.is_file():
         raise MissionError(f"no LPV vessel file {str(path)!r}", file=str(name_or_path))
     src = str(path)

@@ -36,6 +36,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uvpilot import shipped
 from uvpilot.errors import ConfigError
 from uvpilot.models.actuator import Actuator
 from uvpilot.models.faults import FaultSpec
@@ -64,8 +65,8 @@ WRENCH_NAMES = ("u_z_n", "u_theta_nm", "u_phi_nm", "u_psi_nm")
 #: State indices of the tracked outputs x, y, z, psi (the rows of C in our (93)).
 TRACKED_OUTPUTS = (0, 1, 2, 5)
 
-#: ``config/airframes`` of the repository.
-AIRFRAME_DIR = Path(__file__).resolve().parents[2] / "config" / "airframes"
+#: the shipped airframes (package data, :mod:`uvpilot.shipped`)
+AIRFRAME_DIR = shipped.AIRFRAMES
 
 _N = 12
 
@@ -82,7 +83,7 @@ def _vector(value: ArrayLike, size: int, name: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class QuadrotorParams:
-    """Airframe, motor and limit parameters of (4)-(10) (Table 4.1 and config/airframes).
+    """Airframe, motor and limit parameters of (4)-(10) (Table 4.1 and the shipped airframes).
 
     Parameters
     ----------
@@ -177,7 +178,8 @@ _AIRFRAME_KEYS = ("name", "mass_kg", "gravity_mps2", "ix_kgm2", "iy_kgm2", "iz_k
 
 
 def load_airframe(name_or_path: str) -> QuadrotorParams:
-    """Read ``config/airframes/<name>.yaml`` (or a path) into :class:`QuadrotorParams`.
+    """Read a shipped airframe (``uvpilot/vehicles/quadrotor/airframes/<name>.yaml``) or a path into
+    :class:`QuadrotorParams`.
 
     Raises
     ------
@@ -186,9 +188,9 @@ def load_airframe(name_or_path: str) -> QuadrotorParams:
     """
     p = Path(name_or_path)
     if not (p.suffix in (".yaml", ".yml") or "/" in name_or_path):
-        p = AIRFRAME_DIR / f"{name_or_path}.yaml"
+        p = shipped.airframe_file(name_or_path)
     if not p.is_file():
-        names = ", ".join(sorted(q.stem for q in AIRFRAME_DIR.glob("*.yaml"))) or "(none)"
+        names = ", ".join(shipped.airframe_names()) or "(none)"
         raise ConfigError(f"airframe {name_or_path!r} not found (looked for {p}); available: {names}")
     source = str(p)
     root = Section.root(load_yaml(p.read_text(encoding="utf-8"), source, error=ConfigError),

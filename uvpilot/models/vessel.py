@@ -1,6 +1,6 @@
 """Parameters of a 3-DOF surface vessel and its actuators (Fossen notation).
 
-The numbers come from a vessel YAML in ``config/vessels/`` (loaded by
+The numbers come from a vessel YAML in ``uvpilot/vehicles/usv/vessels/`` (loaded by
 ``uvpilot.config.load_vessel``); this module only holds and checks them.
 """
 

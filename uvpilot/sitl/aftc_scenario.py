@@ -22,10 +22,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
+from uvpilot import shipped
 from uvpilot.config import load_vessel
 from uvpilot.control.adaptive_ftc import (
     AftcDesign,
@@ -58,7 +58,7 @@ __all__ = [
     "report_rows",
 ]
 
-MISSION_PATH = Path(__file__).resolve().parents[2] / "missions" / "thesis" / "alos-scenario1.yaml"
+MISSION_PATH = shipped.resource_path(shipped.MISSIONS / "thesis" / "alos-scenario1.yaml")
 
 
 @dataclass(frozen=True)
@@ -144,7 +144,7 @@ def run_scenario(
     controller:
         ``normal`` (157) or ``adaptive`` (177).
     mission:
-        Defaults to ``missions/thesis/alos-scenario1.yaml``.
+        Defaults to the shipped ``missions/thesis/alos-scenario1.yaml``.
     duration_s:
         Stop earlier than the mission's ``sim.duration_s``.
     """

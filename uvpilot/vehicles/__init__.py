@@ -1,0 +1,1 @@
+"""Vehicle kinds, one package each (usv, quadrotor)."""

@@ -1,0 +1,1 @@
+"""The quadrotor kind; its shipped airframes are in airframes/."""
