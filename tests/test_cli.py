@@ -15,9 +15,9 @@ from uvpilot import shipped
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def uvpilot(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
+def uvpilot(*args: str, timeout: float = 120.0, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "uvpilot.cli", *args], capture_output=True, text=True,
-                          cwd=ROOT, timeout=timeout)
+                          cwd=cwd, timeout=timeout)
 
 
 @pytest.mark.parametrize("path", sorted(str(p.relative_to(ROOT)) for p in (ROOT / "missions").rglob("*.yaml")
@@ -43,6 +43,41 @@ def test_validate_rejects_broken_files_with_file_line_and_field(name):
 def test_validate_of_a_missing_file_is_a_clear_error():
     r = uvpilot("mission", "validate", "missions/none.yaml")
     assert r.returncode == 2 and "missions/none.yaml" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("name", ["thesis/alos-scenario1", "thesis/alos-scenario1.yaml", "lake-survey"])
+def test_a_shipped_mission_is_found_by_name_from_any_directory(tmp_path, name):
+    r = uvpilot("mission", "validate", name, cwd=tmp_path)  # no missions/ here
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith(f"{shipped.MISSIONS / (name if name.endswith('.yaml') else name + '.yaml')}: ok")
+
+
+def test_a_foreign_mission_and_its_config_are_found_by_name(tmp_path):
+    r = uvpilot("mission", "validate", "examples/lake-survey.plan", "--config", "usv-sitl", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert ": ok: usv thesis-3.1" in r.stdout
+
+
+def test_a_file_that_exists_wins_over_the_shipped_name(tmp_path):
+    mine = tmp_path / "thesis" / "alos-scenario1.yaml"
+    mine.parent.mkdir()
+    mine.write_text((ROOT / "missions/thesis/alos-scenario1.yaml").read_text() + "surprise: 1\n")
+    r = uvpilot("mission", "validate", "thesis/alos-scenario1.yaml", cwd=tmp_path)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines()[-1].startswith("uvpilot: thesis/alos-scenario1.yaml:")
+
+
+def test_an_unknown_name_is_reported_as_the_missing_file(tmp_path):
+    r = uvpilot("mission", "validate", "thesis/no-such-scenario", cwd=tmp_path)
+    assert r.returncode == 2 and "uvpilot: thesis/no-such-scenario: cannot read the file" in r.stderr
+    r = uvpilot("run", "--config", "no-such-config", cwd=tmp_path)
+    assert r.returncode == 2 and "uvpilot: no-such-config: cannot read the file" in r.stderr
+
+
+def test_names_never_leave_the_shipped_directories():
+    assert shipped.mission_file("../config/usv-sitl.yaml") is None
+    assert shipped.config_file("/etc/passwd") is None
+    assert shipped.config_file("usv-sitl") == shipped.config_file("usv-sitl.yaml") is not None
 
 
 def test_sim_json_has_the_documented_fields_and_exit_0_when_completed(tmp_path):

@@ -1,4 +1,9 @@
-"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload|convert, demo, thesis-report, plot."""
+"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload|convert, demo, thesis-report, plot.
+
+Wherever a command takes a mission or a service configuration, a file that exists is read;
+otherwise a shipped one of that name is (``uvpilot sim thesis/alos-scenario1``,
+``uvpilot run --config usv-sitl``; see :mod:`uvpilot.shipped`).
+"""
 
 from __future__ import annotations
 
@@ -13,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
 from uvpilot.errors import MissionError, UvpilotError
-from uvpilot.shipped import shipped_name
+from uvpilot.shipped import config_arg, mission_arg, shipped_name
 
 if TYPE_CHECKING:
     from uvpilot.mission import Mission
@@ -24,8 +29,9 @@ EXIT_OK = 0
 EXIT_MISSION_INCOMPLETE = 1
 EXIT_USAGE = 2
 
-_CONFIG_HELP = ("service config whose vessel, default speed, guidance and control a .plan or WPL mission flies "
-                "with (default config/usv-sitl.yaml); not read for YAML missions")
+_CONFIG_HELP = ("service config (a file, or a shipped config's name) whose vessel, default speed, guidance and "
+                "control a .plan or WPL mission flies with (default usv-sitl); not read for YAML missions")
+_MISSION_HELP = "a mission file, or a shipped mission's name (e.g. thesis/alos-scenario1)"
 
 
 def _sim_world(mission: "Mission") -> "Mission":
@@ -267,19 +273,20 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("sim", help="run a mission in-process, in lockstep, as fast as possible")
-    s.add_argument("mission")
+    s.add_argument("mission", type=mission_arg, help=_MISSION_HELP)
     s.add_argument("--guidance", choices=("los", "ilos", "alos"), help="override the mission's guidance law")
     s.add_argument("--seed", type=int, help="override the sim seed")
     s.add_argument("--json", action="store_true", help="print one JSON object with the run's figures")
     s.add_argument("--plot", metavar="FILE.png")
     s.add_argument("--log", metavar="DIR", help="write the GNC CSV and a .tlog here")
-    s.add_argument("--config", metavar="CONFIG", help=_CONFIG_HELP)
+    s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_sim)
 
     s = sub.add_parser("sitl", help="the simulated autopilot, a MAVLink 2 peer")
     s.add_argument("--vehicle", default="usv", choices=("usv", "quadrotor"))
     s.add_argument("--airframe", metavar="NAME", help="quadrotor airframe (default: the mission's)")
-    s.add_argument("--mission-sim", required=True, metavar="MISSION", help="mission whose sim: section is the world")
+    s.add_argument("--mission-sim", required=True, metavar="MISSION", type=mission_arg,
+                   help="mission (a file or a shipped name) whose sim: section is the world")
     s.add_argument("--connect", required=True, metavar="URL", help="pymavlink URL, e.g. udpout:127.0.0.1:14550")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--speedup", type=float, default=1.0, help="real-time factor (default 1)")
@@ -291,7 +298,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_sitl)
 
     s = sub.add_parser("run", help="the companion-computer daemon")
-    s.add_argument("--config", required=True)
+    s.add_argument("--config", required=True, type=config_arg,
+                   help="service config: a file, or a shipped config's name (e.g. usv-sitl)")
     s.add_argument("--autopilot", metavar="URL", help="override the config's autopilot URL")
     s.add_argument("--gcs", metavar="URL", help="override the config's ground-station URL")
     s.add_argument("--log-dir", metavar="DIR", help="override the config's log directory")
@@ -300,27 +308,29 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("mission", help="validate, upload or convert a mission file").add_subparsers(dest="mission_cmd",
                                                                                           required=True)
     s = m.add_parser("validate", help="exit 0 for a valid file, else print FILE:LINE: what is wrong")
-    s.add_argument("file")
-    s.add_argument("--config", metavar="CONFIG", help=_CONFIG_HELP)
+    s.add_argument("file", type=mission_arg, help=_MISSION_HELP)
+    s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_mission_validate)
     s = m.add_parser("upload", help="upload a mission over MAVLink (mission protocol) and optionally start it")
-    s.add_argument("file")
+    s.add_argument("file", type=mission_arg, help=_MISSION_HELP)
     s.add_argument("--connect", required=True, metavar="URL", help="the daemon's ground-station URL, e.g. udpout:127.0.0.1:14560")
     s.add_argument("--target-system", type=int, default=1)
     s.add_argument("--start", action="store_true", help="arm and start the mission after the upload")
     s.add_argument("--timeout", type=float, default=10.0)
-    s.add_argument("--config", metavar="CONFIG", help=_CONFIG_HELP)
+    s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_mission_upload)
     s = m.add_parser("convert", help="convert a mission between uvpilot YAML, QGroundControl .plan and QGC WPL 110")
-    s.add_argument("input", metavar="IN", help="a mission: .yaml, .plan, or a QGC WPL 110 file")
+    s.add_argument("input", metavar="IN", type=mission_arg,
+                   help="a mission: .yaml, .plan, or a QGC WPL 110 file (or a shipped mission's name)")
     s.add_argument("output", metavar="OUT", help="the file to write (.yaml, .plan or .waypoints)")
     s.add_argument("--to", choices=("yaml", "plan", "wpl"), help="output format (default: from OUT's suffix)")
-    s.add_argument("--config", metavar="CONFIG", help=_CONFIG_HELP)
+    s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_mission_convert)
 
     s = sub.add_parser("demo", help="SITL + daemon + upload of the lake survey on loopback")
-    s.add_argument("--mission", default="missions/lake-survey.yaml")
-    s.add_argument("--config", default="config/usv-sitl.yaml")
+    s.add_argument("--mission", default="lake-survey", type=mission_arg,
+                   help=_MISSION_HELP + " (default lake-survey)")
+    s.add_argument("--config", default="usv-sitl", type=config_arg, help="service config (default usv-sitl)")
     s.add_argument("--out", default="demo-output")
     s.add_argument("--timeout", type=float, default=300.0, help="wall-clock limit, s")
     s.set_defaults(func=_cmd_demo)
@@ -335,7 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("plot", help="plot a GNC CSV log")
     s.add_argument("csv")
     s.add_argument("--out", required=True, metavar="FILE.png")
-    s.add_argument("--mission", help="draw this mission's path too")
+    s.add_argument("--mission", type=mission_arg, help="draw this mission's path too (a file or a shipped name)")
     s.set_defaults(func=_cmd_plot)
     return p
 
