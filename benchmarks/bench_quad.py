@@ -56,7 +56,7 @@ def _synthesis(quad: QuadrotorParams, cold: bool) -> tuple[dict[str, Any], list[
     out: dict[str, Any] = {}
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        cache = SynthesisCache(tmp if cold else None)  # warm: the working directory's cache
+        cache = SynthesisCache(tmp if cold else None)  # warm: the user's cache ($XDG_CACHE_HOME/uvpilot)
         for name, job in jobs.items():
             result, first_s = _timed(lambda: job(cache))
             _, cached_s = _timed(lambda: job(cache))
@@ -90,7 +90,7 @@ def _loop(quad: QuadrotorParams, sim: QuadrotorSim, ctl: Any, ref: Callable[[flo
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--no-cold", action="store_true", help="skip the cold LMI solves (use ./.uvpilot-cache)")
+    ap.add_argument("--no-cold", action="store_true", help="skip the cold LMI solves (use the user's cache)")
     args = ap.parse_args()
     quad = load_airframe("thesis-4.1")
     designs, synth_rows = _synthesis(quad, cold=not args.no_cold)

@@ -200,10 +200,37 @@ def wait_vehicle_ready(gcs_port: int, timeout_s: float = 30.0) -> bool:
 
 
 _WARMER = pytest.StashKey[subprocess.Popen]()
+_USER_XDG_CACHE = pytest.StashKey["str | None"]()
+
+
+def _xdg_cache_home(config: pytest.Config) -> Path:
+    """The session's XDG_CACHE_HOME, in pytest's cache directory (so the designs outlive a run)."""
+    return config.cache.mkdir("uvpilot-xdg-cache")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Point every default synthesis cache of the session at pytest's cache directory.
+
+    uvpilot caches LMI designs under ``$XDG_CACHE_HOME/uvpilot/synthesis``. Set here, the
+    variable reaches this process and every ``uvpilot`` child the tests start (they inherit
+    the environment), so no test writes the user's ~/.cache or the working directory.
+    Tests that count cache entries point XDG_CACHE_HOME at their own temporary directory.
+    """
+    config.stash[_USER_XDG_CACHE] = os.environ.get("XDG_CACHE_HOME")
+    os.environ["XDG_CACHE_HOME"] = str(_xdg_cache_home(config))
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    old = config.stash.get(_USER_XDG_CACHE, None)
+    if old is None:
+        os.environ.pop("XDG_CACHE_HOME", None)
+    else:
+        os.environ["XDG_CACHE_HOME"] = old
 
 
 def _quad_cache_dir(config: pytest.Config) -> Path:
-    d = config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache" / "synthesis"
+    """The session's default synthesis cache: where ``uvpilot`` run by a test looks, too."""
+    d = _xdg_cache_home(config) / "uvpilot" / "synthesis"
     d.mkdir(parents=True, exist_ok=True)
     return d
 
@@ -213,7 +240,7 @@ def pytest_collection_finish(session: pytest.Session) -> None:
     if not any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
         return
     d = _quad_cache_dir(session.config)
-    log = open(d.parents[1] / "warm.log", "w")  # noqa: SIM115 (the child keeps its own descriptor)
+    log = open(_xdg_cache_home(session.config) / "warm.log", "w")  # noqa: SIM115 (the child keeps its own descriptor)
     session.config.stash[_WARMER] = subprocess.Popen(
         [sys.executable, str(Path(__file__).with_name("warm_quad_cache.py")), str(d)],
         stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
@@ -230,30 +257,30 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 
 @pytest.fixture(scope="session")
 def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
-    """The one LMI cache of every quadrotor test (kept in pytest's cache directory).
+    """The one LMI cache of every quadrotor test: the session's default cache (see pytest_configure).
 
     A cold 4.2 or 4.4.5 design takes about a minute; sharing one directory solves each
-    design once per run of the suite (and not again on the next run), and keeps the
-    entries out of ./.uvpilot-cache, which tests/test_gnc.py counts. The layout is the
-    CLI's (``<cwd>/.uvpilot-cache/synthesis``) so that tests running ``uvpilot`` from
-    ``uvpilot-quad-cwd`` find the same entries. The designs are solved by a child process
-    started after collection (tests/warm_quad_cache.py); this waits for it, so no test
-    writes the cache while the child does.
+    design once per run of the suite (and not again on the next run). It is the default
+    cache, ``$XDG_CACHE_HOME/uvpilot/synthesis``, so tests running ``uvpilot`` or a daemon
+    (which inherit XDG_CACHE_HOME) find the same entries from any working directory.
+    The designs are solved by a child process started after collection
+    (tests/warm_quad_cache.py); this waits for it, so no test writes the cache while
+    the child does.
     """
     d = _quad_cache_dir(request.config)
     proc = request.config.stash.get(_WARMER, None)
     if proc is not None and proc.wait() != 0:
         import warnings
 
-        warnings.warn(f"warming the quadrotor designs failed (exit {proc.returncode}); see {d.parents[1] / 'warm.log'}")
+        warnings.warn(f"warming the quadrotor designs failed (exit {proc.returncode}); "
+                      f"see {_xdg_cache_home(request.config) / 'warm.log'}")
     return d
 
 
 @pytest.fixture(scope="module")
-def module_tmp_cwd(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
-    """Run a module in its own temporary working directory (where ./.uvpilot-cache lands)."""
-    d = tmp_path_factory.mktemp("cwd")
-    old = os.getcwd()
-    os.chdir(d)
-    yield d
-    os.chdir(old)
+def module_cache_home(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """A module's own XDG_CACHE_HOME, so its designs are solved once, cold, for that module."""
+    d = tmp_path_factory.mktemp("xdg-cache")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("XDG_CACHE_HOME", str(d))
+        yield d

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.parametrize("n, window", [(1, (20.0, 100.0)), (2, (20.0, 180.0))])
 def test_adaptive_ftc_holds_heading_and_track_under_the_yaw_moment_fault(n, window, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)  # private gain cache
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))  # private gain cache
     m = load_mission(ROOT / f"missions/thesis/aftc-scenario{n}.yaml")
     assert m.control.law == "adaptive-ftc" and m.sim is not None and m.sim.disturbances
     out = {}

@@ -129,10 +129,10 @@ class Relay:
 class QuadStack:
     """SITL + daemon in real time, the autopilot link through a :class:`Relay`, in ``tmp``."""
 
-    def __init__(self, tmp: Path, cache: Path, failsafe_yaml: str, north: float, east: float, up: float,
+    def __init__(self, tmp: Path, cache_home: Path, failsafe_yaml: str, north: float, east: float, up: float,
                  battery_endurance_s: float = 7200.0) -> None:
         self.tmp = tmp
-        (tmp / ".uvpilot-cache").symlink_to(cache)  # the daemon's LMI cache, shared between runs
+        self.cache_home = cache_home  # the daemon's XDG_CACHE_HOME: its LMI cache, shared between runs
         ap_port, self.gcs_port = free_udp_ports(2)
         self.relay = Relay(ap_port)
         self.mission = tmp / "quad.yaml"
@@ -147,7 +147,7 @@ class QuadStack:
                                 str(tmp / "sitl"), "--battery-endurance-s", str(battery_endurance_s))
 
     def _popen(self, log: str, *args: str) -> subprocess.Popen:  # type: ignore[type-arg]
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        env = dict(os.environ, PYTHONUNBUFFERED="1", XDG_CACHE_HOME=str(self.cache_home))
         return subprocess.Popen([sys.executable, "-m", "uvpilot.cli", *args], stdout=(self.tmp / log).open("w"),
                                 stderr=subprocess.STDOUT, cwd=self.tmp, env=env)
 
@@ -164,10 +164,9 @@ class QuadStack:
 
 
 @pytest.fixture()
-def cache(request) -> Path:
-    shared = request.config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache"
-    shared.mkdir(exist_ok=True)
-    return shared
+def cache(quad_synthesis_dir) -> Path:
+    """The XDG_CACHE_HOME whose uvpilot/synthesis holds the suite's shared quadrotor designs."""
+    return quad_synthesis_dir.parents[1]
 
 
 async def _fly(stack: QuadStack) -> Gcs:

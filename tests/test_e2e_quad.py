@@ -42,12 +42,10 @@ sim:
 
 
 @pytest.fixture()
-def workdir(request, tmp_path):
-    # the daemon caches its LMI design under ./.uvpilot-cache: share pytest's cache between runs,
-    # keep everything else (state, logs) in this test's directory
-    shared = request.config.cache.mkdir("uvpilot-quad-cwd") / ".uvpilot-cache"
-    shared.mkdir(exist_ok=True)
-    (tmp_path / ".uvpilot-cache").symlink_to(shared)
+def workdir(tmp_path, quad_synthesis_dir, monkeypatch):
+    # the daemon caches its LMI design in $XDG_CACHE_HOME/uvpilot/synthesis (the children inherit
+    # the variable): the suite's shared designs; everything else (state, logs) stays in this test's directory
+    monkeypatch.setenv("XDG_CACHE_HOME", str(quad_synthesis_dir.parents[1]))
     return tmp_path
 
 
@@ -57,7 +55,7 @@ def _popen(cwd: Path, log: str, *args: str) -> subprocess.Popen:  # type: ignore
                             stderr=subprocess.STDOUT, cwd=cwd, env=env)
 
 
-async def test_quadrotor_mission_through_sitl_and_daemon(workdir):
+async def test_quadrotor_mission_through_sitl_and_daemon(workdir, quad_synthesis_dir):
     mpath = workdir / "quad.yaml"
     mpath.write_text(MISSION)
     mission = load_mission(mpath)
@@ -94,7 +92,7 @@ async def test_quadrotor_mission_through_sitl_and_daemon(workdir):
     assert codes == [0, 0]
     # lockstep: the MAVLink run is the in-process run (same floats on the wire, same steps)
     over = Trace.read_csv(workdir / "sitl" / "sitl-truth.csv")
-    local = run_mission(mission, cache_dir=workdir / ".uvpilot-cache" / "synthesis").trace
+    local = run_mission(mission, cache_dir=quad_synthesis_dir).trace
     t_over, t_local = over.column("t_s"), local.column("t_s")
     common, i_over, i_local = np.intersect1d(t_over, t_local, return_indices=True)
     assert len(common) > 1000

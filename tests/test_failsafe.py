@@ -464,7 +464,7 @@ def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synt
     from uvpilot.quad_gnc import QuadGncOutput
     from uvpilot.service.daemon import Daemon
 
-    monkeypatch.chdir(quad_synthesis_dir.parents[1])  # the daemon caches under ./.uvpilot-cache: the shared one
+    monkeypatch.setenv("XDG_CACHE_HOME", str(quad_synthesis_dir.parents[1]))  # the daemon's default cache: shared
     quad = load_airframe("thesis-4.1")
 
     def daemon(law):  # type: ignore[no-untyped-def]

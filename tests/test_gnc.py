@@ -68,13 +68,23 @@ def test_stop_abandons_the_route(gnc):
     assert gnc.route is None and gnc.step(nav(), 0.02).command == ActuatorCommand.neutral()
 
 
+@pytest.fixture
+def fresh_cwd_and_cache(tmp_path, monkeypatch) -> tuple[Path, Path]:
+    """An empty working directory and an empty user cache ($XDG_CACHE_HOME) of this test's own."""
+    cwd, xdg = tmp_path / "cwd", tmp_path / "xdg"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(xdg))
+    return cwd, xdg / "uvpilot" / "synthesis"
+
+
 @pytest.mark.slow
-def test_adaptive_ftc_is_selectable_by_name_flies_the_thesis_mission_and_caches_its_gains(tmp_path, monkeypatch):
+def test_adaptive_ftc_is_selectable_by_name_flies_the_thesis_mission_and_caches_its_gains(fresh_cwd_and_cache):
     from uvpilot.control.synthesis_cache import SynthesisCache
     from uvpilot.mission import load_mission
     from uvpilot.sitl.inprocess import run_mission
 
-    monkeypatch.chdir(tmp_path)  # the gain cache lives under the working directory
+    cwd, cache_dir = fresh_cwd_and_cache
     m = load_mission(Path(__file__).resolve().parents[1] / "missions/thesis/alos-scenario1.yaml")
     m = dataclasses.replace(m, control=dataclasses.replace(m.control, law="adaptive-ftc"))
     run = run_mission(m)
@@ -82,10 +92,33 @@ def test_adaptive_ftc_is_selectable_by_name_flies_the_thesis_mission_and_caches_
     steer = run.trace.column("steering_cmd")
     assert np.nanmax(np.abs(steer)) <= 1.0  # never commands beyond the steering limit
     cache = SynthesisCache()
+    assert cache.directory == cache_dir  # the gain cache is the user's, in $XDG_CACHE_HOME
     entries = list(cache.directory.glob("*.json"))
     assert len(entries) == 2  # K (Theorem 5) and F, P ((165)), solved once at configuration time
     GncPipeline(GncParams(vessel=load_vessel("thesis-3.1"), control=m.control))
     assert sorted(cache.directory.glob("*.json")) == sorted(entries)  # the second start solved nothing new
+    assert list(cwd.iterdir()) == []
+
+
+def test_a_cached_design_writes_nothing_into_a_fresh_working_directory(fresh_cwd_and_cache, tmp_path, monkeypatch):
+    from uvpilot.control.params import ControlParams
+
+    cwd, cache_dir = fresh_cwd_and_cache
+    params = GncParams(vessel=load_vessel("thesis-3.1"), control=ControlParams(law="adaptive-ftc"),
+                       guidance=GuidanceParams(law="los", path="straight"))
+    GncPipeline(params)  # cold: solves into the user's cache
+    entries = sorted(cache_dir.iterdir())
+    assert len(entries) == 4  # two designs, an .npz and a .json each
+    again = tmp_path / "again"  # a second start from another fresh directory: loads, solves nothing
+    again.mkdir()
+    monkeypatch.chdir(again)
+    gnc = GncPipeline(params)
+    gnc.start(Route.simple(np.array([[0.0, 100.0]]), 1.5), nav())
+    for k in range(50):
+        out = gnc.step(nav(0.02 * k), 0.02)
+    assert out.command.steering > 0  # it flies (starboard, towards the path in the east)
+    assert sorted(cache_dir.iterdir()) == entries
+    assert list(cwd.iterdir()) == [] and list(again.iterdir()) == []
 
 
 def test_unknown_control_law_is_refused_with_the_known_names():

@@ -41,8 +41,8 @@ PSI_REF = math.radians(45.0)
 TURN_DELAY_S = math.radians(30.0) / math.radians(60.0) + 0.1
 
 
-# the LPV design is solved once per module and cached in a temporary working directory
-pytestmark = pytest.mark.usefixtures("module_tmp_cwd")
+# the LPV design is solved once per module and cached in a temporary user cache
+pytestmark = pytest.mark.usefixtures("module_cache_home")
 
 
 @pytest.fixture(scope="module")

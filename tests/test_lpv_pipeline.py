@@ -21,7 +21,6 @@ import pytest
 from uvpilot.config import VesselDynamics, load_vessel
 from uvpilot.control.lpv_ftc import LpvFtcController, LpvFtcParams
 from uvpilot.control.params import CONTROL_LAWS, ControlParams
-from uvpilot.control.synthesis_cache import DEFAULT_CACHE_DIR
 from uvpilot.control.tracking import CONTROLLERS, LpvFtcTracking, TrackingReference, make_controller
 from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
 from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
@@ -36,8 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 LPV = ControlParams(law="lpv-ftc")
 
 
-# the LPV design is solved once per module and cached in a temporary working directory
-pytestmark = pytest.mark.usefixtures("module_tmp_cwd")
+# the LPV design is solved once per module and cached in a temporary user cache
+pytestmark = pytest.mark.usefixtures("module_cache_home")
 
 
 @pytest.fixture(scope="module")
@@ -118,14 +117,15 @@ def test_nan_measurement_holds_the_last_command(ctrl):
 
 
 def test_second_construction_reads_the_design_from_the_cache(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    cache_dir = tmp_path / "uvpilot" / "synthesis"
     first = LpvFtcTracking(V43, LPV)
-    files = sorted((tmp_path / DEFAULT_CACHE_DIR).iterdir())
-    assert first.cache_dir == tmp_path / DEFAULT_CACHE_DIR and len(files) >= 1
+    files = sorted(cache_dir.iterdir())
+    assert first.cache_dir == cache_dir and len(files) >= 1
     assert not first.design.gains.cached
     second = LpvFtcTracking(V43, LPV)
     assert second.design.gains.cached
-    assert sorted((tmp_path / DEFAULT_CACHE_DIR).iterdir()) == files
+    assert sorted(cache_dir.iterdir()) == files
     np.testing.assert_array_equal(second.design.gains.K, first.design.gains.K)
 
 

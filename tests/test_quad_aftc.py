@@ -48,8 +48,8 @@ INFEASIBLE = ["all-60", "rear-left-50"]
 
 @pytest.fixture(scope="module")
 def design(quad_synthesis_dir):
-    # a cold solve takes about a minute on a loaded machine; pytest's cache directory keeps it
-    # between runs and away from ./.uvpilot-cache
+    # a cold solve takes about a minute on a loaded machine; the suite's shared cache (in pytest's
+    # cache directory) keeps it between runs
     cache = SynthesisCache(quad_synthesis_dir)
     return design_quad_aftc(P, QuadAftcParams(), cache=cache)
 

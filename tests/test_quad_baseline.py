@@ -17,8 +17,8 @@ DT = 0.01
 
 @pytest.fixture(scope="module")
 def gain(quad_synthesis_dir):
-    # a cold solve takes seconds; pytest's own cache directory keeps it between runs (and
-    # away from ./.uvpilot-cache, whose entries other tests count)
+    # a cold solve takes seconds; the suite's shared cache (in pytest's cache directory) keeps it
+    # between runs
     cache = SynthesisCache(quad_synthesis_dir)
     return cache.tracking(baseline_problem(P))
 

@@ -25,7 +25,7 @@ DT = 0.01
 
 @pytest.fixture(scope="module")
 def gain(quad_synthesis_dir):
-    # pytest's cache directory, away from ./.uvpilot-cache (tests/test_gnc.py counts its entries)
+    # the suite's shared cache, in pytest's cache directory
     return SynthesisCache(quad_synthesis_dir).tracking(baseline_problem(P))
 
 

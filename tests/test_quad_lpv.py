@@ -27,7 +27,7 @@ CORNERS = [(1.4, 0.7), (1.6, 0.7), (1.4, 1.0), (1.6, 1.0)]
 
 @pytest.fixture(scope="module")
 def gain(quad_synthesis_dir):
-    # a cold solve takes one to two minutes; pytest's cache directory keeps it (and stays out of ./.uvpilot-cache)
+    # a cold solve takes one to two minutes; the suite's shared cache (in pytest's cache directory) keeps it
     return SynthesisCache(quad_synthesis_dir).polytopic(lpv_problem(P))
 
 

@@ -47,11 +47,10 @@ sim:
 
 
 @pytest.fixture()
-def in_cache_dir(request, monkeypatch):
-    # the CLI caches LMI results under ./.uvpilot-cache: run it where pytest keeps its cache
-    d = request.config.cache.mkdir("uvpilot-quad-cwd")
-    monkeypatch.chdir(d)
-    return d
+def in_cache_dir(quad_synthesis_dir, monkeypatch):
+    # the CLI caches LMI results in $XDG_CACHE_HOME/uvpilot/synthesis: the suite's shared designs
+    monkeypatch.setenv("XDG_CACHE_HOME", str(quad_synthesis_dir.parents[1]))
+    return quad_synthesis_dir
 
 
 def run_cli(tmp_path, text, *extra):

@@ -3,7 +3,7 @@
 Each mission mirrors one runner case (uvpilot/sitl/quad_fuzzy_scenario.py, quad_aftc_scenario.py,
 quad_lpv_scenario.py) as a waypoint mission flown through the pipeline (carrot reference, the
 inner controller chosen by ``control.law``, SimulatedQuadrotor). The designs come from one
-session-wide synthesis cache in pytest's cache directory (never ./.uvpilot-cache).
+session-wide synthesis cache in pytest's cache directory (the session's XDG_CACHE_HOME).
 """
 
 from __future__ import annotations
@@ -222,7 +222,7 @@ def test_42_adaptive_missions_recover_like_the_runner(name, case, onset_s, desig
 
 
 def test_42_crash_is_a_failed_sim_exit_1(designs, cache_dir, monkeypatch, capsys):
-    monkeypatch.chdir(cache_dir.parents[1])  # the CLI caches under ./.uvpilot-cache: the shared one
+    monkeypatch.setenv("XDG_CACHE_HOME", str(cache_dir.parents[1]))  # the CLI's default cache: the shared one
     code = main(["sim", str(THESIS / "quad-4.2-scenario2-normal.yaml"), "--json"])
     s = json.loads(capsys.readouterr().out)
     assert code == 1 and s["crashed"] and not s["completed"]

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 from pathlib import Path
 
 import numpy as np
@@ -36,14 +35,8 @@ SCENARIO1 = Path(__file__).resolve().parents[1] / "missions" / "thesis" / "sf-sc
 SF_LAWS = [f"sf-controller-{i}" for i in range(1, 6)]
 
 
-@pytest.fixture(scope="module", autouse=True)
-def cache_cwd(tmp_path_factory):
-    """Every construction in this module caches its design in one temporary directory."""
-    d = tmp_path_factory.mktemp("sfcache")
-    old = os.getcwd()
-    os.chdir(d)
-    yield d
-    os.chdir(old)
+# every construction in this module caches its design in one temporary user cache
+pytestmark = pytest.mark.usefixtures("module_cache_home")
 
 
 @pytest.fixture(scope="module")
@@ -161,11 +154,11 @@ def test_pipeline_controller_commands_what_the_scenario_runner_controller_comman
 
 
 def test_second_construction_reads_the_design_from_the_cache(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     first = make_controller(V32, ControlParams(law="sf-controller-1"))
     assert isinstance(first, SfTracking)
     assert (first.cache.solves, first.cache.hits) == (1, 0)
-    assert first.cache.directory == tmp_path / ".uvpilot-cache" / "synthesis"
+    assert first.cache.directory == tmp_path / "uvpilot" / "synthesis"
     assert len(list(first.cache.directory.glob("*.npz"))) == 1
     second = make_controller(V32, ControlParams(law="sf-controller-2"))
     assert isinstance(second, SfTracking)

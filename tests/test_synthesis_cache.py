@@ -17,7 +17,7 @@ from uvpilot.control.synthesis import (
     augment_actuator,
     augment_integral,
 )
-from uvpilot.control.synthesis_cache import DEFAULT_CACHE_DIR, SynthesisCache, cache_key
+from uvpilot.control.synthesis_cache import SynthesisCache, cache_key, default_cache_dir
 
 A_DI = np.array([[0.0, 1.0], [0.0, 0.0]])
 B_DI = np.array([[0.0], [1.0]])
@@ -129,10 +129,26 @@ def test_corrupt_entry_is_ignored_and_replaced(tmp_path: Path, damage: str) -> N
 
 def test_writes_leave_no_temporary_files_and_default_directory(tmp_path: Path,
                                                               monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.chdir(tmp_path)
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     cache = SynthesisCache()
-    assert cache.directory == tmp_path / DEFAULT_CACHE_DIR
+    assert cache.directory == tmp_path / "xdg" / "uvpilot" / "synthesis"
     cache.tracking(TrackingProblem(A_DI, B_DI, None, np.eye(2), np.eye(1)))
-    files = sorted(p.name for p in (tmp_path / ".uvpilot-cache" / "synthesis").iterdir())
+    files = sorted(p.name for p in cache.directory.iterdir())
     assert len(files) == 2 and files[0].endswith(".json") and files[1].endswith(".npz")
     assert not any(name.endswith(".tmp") for name in files)
+    assert list(cwd.iterdir()) == []  # never the working directory
+
+
+def test_default_directory_follows_xdg_cache_home_else_home(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert default_cache_dir() == tmp_path / "xdg" / "uvpilot" / "synthesis"  # read at each call
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert default_cache_dir() == tmp_path / "home" / ".cache" / "uvpilot" / "synthesis"
+    for ignored in ("", "relative/cache"):  # the XDG spec: empty or relative means unset
+        monkeypatch.setenv("XDG_CACHE_HOME", ignored)
+        assert default_cache_dir() == tmp_path / "home" / ".cache" / "uvpilot" / "synthesis"
+    assert SynthesisCache(tmp_path / "mine").directory == tmp_path / "mine"  # an explicit directory wins

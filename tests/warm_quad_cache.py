@@ -5,6 +5,8 @@ tests/conftest.py runs this in a child process at the start of a session that wi
 + (143), Theorem 9) overlap the tests that come before the first quadrotor test instead of
 stalling it. The fixture waits for the child; if it failed, the tests solve for themselves.
 
+CACHE_DIR is the session's default cache, $XDG_CACHE_HOME/uvpilot/synthesis (see tests/conftest.py).
+
 Usage: python tests/warm_quad_cache.py CACHE_DIR
 """
 

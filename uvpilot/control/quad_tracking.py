@@ -106,7 +106,7 @@ DEFAULT_QUAD_LAW = "quad-baseline"
 
 def make_quad_controller(law: str, quad: QuadrotorParams, cache_dir: str | Path | None = None,
                          schedule: tuple[float, float] | None = None) -> QuadInnerController:
-    """The inner controller ``law`` for ``quad``; LMI results cached in ``cache_dir`` (default ./.uvpilot-cache).
+    """The inner controller ``law`` for ``quad``; LMI results cached in ``cache_dir`` (default the user's cache).
 
     ``schedule`` is delta = (mass_kg, effectiveness) for a scheduled law (None: the
     airframe's mass and 1.0); a fixed law (``quad-lqr``) ignores it.

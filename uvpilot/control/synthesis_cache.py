@@ -8,9 +8,13 @@ Both files are written to a temporary name and renamed into place, json last, so
 a reader sees a whole entry or none. An entry that cannot be read or does not
 match its checksum is ignored, solved again and replaced.
 
+Entries live in the user's cache directory, :func:`default_cache_dir`
+(``$XDG_CACHE_HOME/uvpilot/synthesis``, else ``~/.cache/uvpilot/synthesis``), unless a
+directory is given; never in the working directory.
+
 Example::
 
-    cache = SynthesisCache()                    # ./.uvpilot-cache/synthesis
+    cache = SynthesisCache()                    # ~/.cache/uvpilot/synthesis
     gain = cache.tracking(problem)              # solves, then stores
     gain = SynthesisCache().tracking(problem)   # loads; cache.solves stays 0
 """
@@ -31,10 +35,7 @@ import numpy as np
 
 from uvpilot.control import synthesis as syn
 
-__all__ = ["DEFAULT_CACHE_DIR", "SynthesisCache", "cache_key"]
-
-#: Relative to the current working directory when a cache is created.
-DEFAULT_CACHE_DIR = Path(".uvpilot-cache") / "synthesis"
+__all__ = ["default_cache_dir", "SynthesisCache", "cache_key"]
 
 _RESULT_TYPES: dict[str, Any] = {
     "TrackingGain": syn.TrackingGain,
@@ -43,6 +44,18 @@ _RESULT_TYPES: dict[str, Any] = {
 }
 
 R = TypeVar("R")
+
+
+def default_cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/uvpilot/synthesis``, else ``~/.cache/uvpilot/synthesis``.
+
+    Read from the environment at each call, so a process (or a test) that sets
+    ``XDG_CACHE_HOME`` gets its own directory. A relative ``XDG_CACHE_HOME`` is
+    ignored, as the XDG Base Directory specification says.
+    """
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
+    return base / "uvpilot" / "synthesis"
 
 
 def _feed(h: "hashlib._Hash", value: Any) -> None:
@@ -111,7 +124,7 @@ class SynthesisCache:
     Parameters
     ----------
     directory:
-        Where entries live; None: ``./.uvpilot-cache/synthesis`` (resolved now).
+        Where entries live; None: :func:`default_cache_dir` (resolved now).
         Created on the first write.
 
     Attributes
@@ -121,7 +134,7 @@ class SynthesisCache:
     """
 
     def __init__(self, directory: str | os.PathLike[str] | None = None) -> None:
-        self.directory = Path(directory) if directory is not None else Path.cwd() / DEFAULT_CACHE_DIR
+        self.directory = Path(directory) if directory is not None else default_cache_dir()
         self.solves = 0
         self.hits = 0
 

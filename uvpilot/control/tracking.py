@@ -82,8 +82,8 @@ class AdaptiveFtcTracking(_HeadingWithSpeed):
     """Thesis 4.3: the adaptive fault-tolerant heading law (157)-(177) with the surge PI.
 
     Gains come from LMI synthesis at construction (configuration) time, cached on disk
-    in ``.uvpilot-cache/synthesis`` keyed by the model and weights, so a second start
-    does not solve again.
+    in the user's cache directory (:func:`uvpilot.control.synthesis_cache.default_cache_dir`)
+    keyed by the model and weights, so a second start does not solve again.
     """
 
     def __init__(self, vessel: VesselParams, control: ControlParams) -> None:
@@ -115,7 +115,7 @@ class SfTracking:
 
     The design (Theorem 2's gain, the LQ gain, the observer gains) is made at
     construction for ``control.sf.design_speed_mps`` with the vessel's rudder limit and
-    rate limit, and cached on disk in ``.uvpilot-cache/synthesis`` (``cache``).
+    rate limit, and cached on disk in the user's cache directory (``cache``).
 
     Parameters
     ----------
@@ -195,8 +195,8 @@ class LpvFtcTracking:
 
     The vertex gains of (188)-(189) are designed at construction by
     :func:`uvpilot.sitl.lpv_scenario.design` for Table 4.3's model
-    (``config/lpv/thesis-table-4.3.yaml``), cached on disk in
-    ``.uvpilot-cache/synthesis`` of the working directory. Commands are clipped to the
+    (the shipped LPV table ``thesis-table-4.3``), cached on disk in the user's cache
+    directory. Commands are clipped to the
     smaller of Table 4.3's limits and the vessel's own.
 
     Parameters

@@ -82,7 +82,8 @@ def run_mission(
     ``guidance`` replaces the mission's guidance parameters, ``law`` only its law.
     A quadrotor mission goes to :func:`run_quad_mission` (``guidance``, ``law`` and
     ``substeps`` are USV settings and must be left out); ``cache_dir`` is where its
-    inner controller's LMI result is cached (default ./.uvpilot-cache).
+    inner controller's LMI result is cached (default the user's cache directory,
+    :func:`uvpilot.control.synthesis_cache.default_cache_dir`).
     """
     if mission.sim is None:
         raise ValueError(f"{mission.source}: the mission has no sim: section to simulate")

@@ -37,7 +37,7 @@ import numpy as np
 
 from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvParams, design_lpv
 from uvpilot.control.synthesis import PolytopicGain
-from uvpilot.control.synthesis_cache import DEFAULT_CACHE_DIR
+from uvpilot.control.synthesis_cache import default_cache_dir
 from uvpilot.models.quadrotor import (BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise,
                                       load_airframe)
 
@@ -144,10 +144,11 @@ def metrics(r: QuadLpvRun, scn: QuadLpvScenario = SCENARIO) -> dict[str, float]:
 def report_rows(gain: PolytopicGain | None = None, cache_dir: str | Path | None = None) -> list[dict[str, Any]]:
     """Thesis-versus-ours rows for the claims of 4.4.5.
 
-    ``gain`` None: designed (and cached under ``cache_dir``, default ``./.uvpilot-cache/synthesis``).
+    ``gain`` None: designed (and cached under ``cache_dir``, default the user's cache,
+    :func:`uvpilot.control.synthesis_cache.default_cache_dir`).
     """
     if gain is None:
-        gain = design(cache_dir=Path.cwd() / DEFAULT_CACHE_DIR if cache_dir is None else cache_dir)
+        gain = design(cache_dir=default_cache_dir() if cache_dir is None else cache_dir)
     scn = SCENARIO
     res = {c: metrics(run(c, gain, scn), scn) for c in CONTROLLERS}
     name = "take-off, 0.2 kg payload, 11.7 V (80 %)"

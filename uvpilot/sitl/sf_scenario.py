@@ -273,7 +273,7 @@ def report_rows(params: SfControllerParams | None = None,
     ``thesis`` is None where the thesis states no number. Every scenario is run twice:
     at the thesis's amplitude (scenario name as in the thesis) and scaled into the
     linear range by :func:`linear_range_scale` (name suffixed with the factor).
-    The LMI design is cached on disk (``cache``, default ``.uvpilot-cache/synthesis``).
+    The LMI design is cached on disk (``cache``, default the user's cache directory).
     """
     vessel = load_vessel("thesis-3.2")
     rows: list[dict[str, object]] = []
