@@ -1,4 +1,4 @@
-# A quadrotor (the UQH of thesis 4.1, config/airframes/thesis-4.1.yaml) flies a 10 m square
+# A quadrotor (the UQH of thesis 4.1, airframe thesis-4.1) flies a 10 m square
 # at 2 m: take-off to 2 m where it stands, the four corners, a 3 s hover at the second
 # corner, then it lands where it took off. Fly it with `uvpilot sim missions/quad-example.yaml`.
 vehicle: quadrotor

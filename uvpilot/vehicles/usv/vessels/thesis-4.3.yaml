@@ -7,7 +7,7 @@
 #   N_theta = 0.0284 N m per degree of rudder = 0.0284 * 180/pi = 1.62720 N m/rad
 # (B_r = N_theta / m33 = 0.01028 per degree, the thesis's B_a1.)
 # The SITL flies this vessel on the thesis's surge-steering model (178)-(184)
-# (dynamics: lpv-178) with the mass-dependent coefficients of config/lpv/thesis-table-4.3.yaml,
+# (dynamics: lpv-178) with the mass-dependent coefficients of ../lpv/thesis-table-4.3.yaml,
 # starting at 23.8 kg; a mission's sim.payload changes the mass. The diagonal entries
 # above are that model's at 23.8 kg (the loader checks them to 0.1 %) and are what the
 # controllers read; m22 and d22 only matter with dynamics: 3dof, where model (3) with
@@ -22,7 +22,7 @@
 name: thesis-4.3
 dynamics: lpv-178
 lpv:
-  params: thesis-table-4.3     # config/lpv/thesis-table-4.3.yaml
+  params: thesis-table-4.3     # the shipped ../lpv/thesis-table-4.3.yaml
   mass_kg: 23.8                # m_0 of 4.4.4
 m11: 25.8
 m22: 13.8
