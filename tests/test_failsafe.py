@@ -6,6 +6,8 @@ import dataclasses
 import math
 
 import numpy as np
+from pathlib import Path
+
 import pytest
 
 from uvpilot.guidance.geofence import CircleZone, Geofence, PolygonZone
@@ -324,12 +326,12 @@ def test_the_sitl_battery_drains_linearly_with_armed_time_only():
 
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from uvpilot.config import REPO_ROOT, load_vessel
+    from uvpilot.config import load_vessel
     from uvpilot.mission import load_mission
     from uvpilot.sitl.mavlink_peer import SitlPeer
     from uvpilot.sitl.usv import SimulatedUsv
 
-    m = load_mission(REPO_ROOT / "missions" / "thesis" / "alos-scenario1.yaml")
+    m = load_mission(Path(__file__).resolve().parents[1] / "missions" / "thesis" / "alos-scenario1.yaml")
     vehicle = SimulatedUsv(load_vessel(m.vessel), m.sim)
     sent: list = []
     mav = SimpleNamespace(srcSystem=1, srcComponent=1, send=sent.append)  # the peer's outgoing side only
@@ -467,7 +469,7 @@ def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synt
     from uvpilot.quad_gnc import QuadGncOutput
     from uvpilot.service.daemon import Daemon
 
-    monkeypatch.chdir(quad_synthesis_dir.parents[1])  # the daemon caches under ./.uvpilot-cache: the shared one
+    monkeypatch.setenv("XDG_CACHE_HOME", str(quad_synthesis_dir.parents[1]))  # the daemon's default cache: shared
     quad = load_airframe("thesis-4.1")
 
     def daemon(law):  # type: ignore[no-untyped-def]

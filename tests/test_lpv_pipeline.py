@@ -1,6 +1,6 @@
 """The 4.4 LPV fault-tolerant controller as control law ``lpv-ftc`` of the GNC pipeline (issue 3).
 
-The whole-mission runs here fly the Table 4.3 vessel (config/vessels/thesis-4.3.yaml) in
+The whole-mission runs here fly the Table 4.3 vessel (vessel thesis-4.3) in
 our 3-DOF model (3), chosen explicitly with ``sim.dynamics = VesselDynamics()`` (the
 vessel file itself selects ``dynamics: lpv-178``; tests/test_lpv_missions.py flies that). There the Coriolis/added-mass yaw moment (m11 - m22) u v, with
 Table 4.3's small sway damping d22 = 0.8897 kg/s, adds a yaw damping of
@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from uvpilot.config import REPO_ROOT, VesselDynamics, load_vessel
+from uvpilot.config import VesselDynamics, load_vessel
 from uvpilot.control.lpv_ftc import LpvFtcController, LpvFtcParams
 from uvpilot.control.params import CONTROL_LAWS, ControlParams
-from uvpilot.control.synthesis_cache import DEFAULT_CACHE_DIR
 from uvpilot.control.tracking import CONTROLLERS, LpvFtcTracking, TrackingReference, make_controller
 from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
 from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
@@ -31,11 +31,12 @@ from uvpilot.models.signals import NavState
 from uvpilot.sitl.inprocess import run_mission
 
 V43 = load_vessel("thesis-4.3")
+ROOT = Path(__file__).resolve().parents[1]
 LPV = ControlParams(law="lpv-ftc")
 
 
-# the LPV design is solved once per module and cached in a temporary working directory
-pytestmark = pytest.mark.usefixtures("module_tmp_cwd")
+# the LPV design is solved once per module and cached in a temporary user cache
+pytestmark = pytest.mark.usefixtures("module_cache_home")
 
 
 @pytest.fixture(scope="module")
@@ -116,14 +117,15 @@ def test_nan_measurement_holds_the_last_command(ctrl):
 
 
 def test_second_construction_reads_the_design_from_the_cache(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    cache_dir = tmp_path / "uvpilot" / "synthesis"
     first = LpvFtcTracking(V43, LPV)
-    files = sorted((tmp_path / DEFAULT_CACHE_DIR).iterdir())
-    assert first.cache_dir == tmp_path / DEFAULT_CACHE_DIR and len(files) >= 1
+    files = sorted(cache_dir.iterdir())
+    assert first.cache_dir == cache_dir and len(files) >= 1
     assert not first.design.gains.cached
     second = LpvFtcTracking(V43, LPV)
     assert second.design.gains.cached
-    assert sorted((tmp_path / DEFAULT_CACHE_DIR).iterdir()) == files
+    assert sorted(cache_dir.iterdir()) == files
     np.testing.assert_array_equal(second.design.gains.K, first.design.gains.K)
 
 
@@ -131,7 +133,7 @@ def test_second_construction_reads_the_design_from_the_cache(tmp_path, monkeypat
 
 def mission_43(faults: tuple[FaultSpec, ...] = ()):
     """4.4.4's rudder scenario as a mission on model (3): from 0.5 m/s heading 0, a straight path at 45 deg."""
-    m = load_mission(REPO_ROOT / "missions" / "thesis" / "alos-scenario1.yaml")
+    m = load_mission(ROOT / "missions" / "thesis" / "alos-scenario1.yaml")
     return dataclasses.replace(
         m, vessel="thesis-4.3", speed_mps=0.5,
         waypoints=(Waypoint(0.0, 0.0), Waypoint(21.2, 21.2), Waypoint(42.4, 42.4)),  # two 30 m legs

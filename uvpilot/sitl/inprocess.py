@@ -73,7 +73,8 @@ def run_mission(
 
     ``guidance`` replaces the mission's guidance parameters, ``law`` only its guidance
     law (a vehicle kind without LOS guidance refuses either); ``cache_dir`` is where an
-    inner controller's LMI result is cached (default: the user's cache directory). A
+    inner controller's LMI result is cached (default: the user's cache directory,
+    :func:`uvpilot.control.synthesis_cache.default_cache_dir`). A
     crash ends the run: the summary says ``crashed at t = ...`` and the mission is not
     completed.
     """
