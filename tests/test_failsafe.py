@@ -341,10 +341,10 @@ def test_the_sitl_battery_drains_linearly_with_armed_time_only():
     steps_2_s = round(2.0 / vehicle.dt_s)
     peer.armed = True
     for _ in range(steps_2_s):  # 2 s of 10 s armed -> 80 %
-        peer._advance(peer.demand)
+        peer.advance(peer.demand)
     peer.armed = False
     for _ in range(steps_2_s):  # disarmed: no drain
-        peer._advance(peer.demand)
+        peer.advance(peer.demand)
     assert peer.battery_remaining_pct() == 80
     peer._send_stream(mavlink2.MAVLINK_MSG_ID_SYS_STATUS, vehicle.nav())
     assert sent[-1].get_type() == "SYS_STATUS" and sent[-1].battery_remaining == 80

@@ -209,7 +209,7 @@ def test_sitl_peer_serves_a_quadrotor_motor_faults_and_reports_the_crash():
     peer.handle(_command(inject, unit, mavlink2.FAILURE_TYPE_OFF, 0))  # instance 0: all four
     assert sorted(m for m, _ in v.faults) == ["front", "left", "rear", "right"]
     for _ in range(100):  # outage from 1 m: free fall, sqrt(2 / 9.81) = 0.45 s
-        peer._advance(peer.demand)
+        peer.advance(peer.demand)
         if v.crashed():
             break
     texts = [m.text for m in conn.mav.sent if m.get_type() == "STATUSTEXT"]
@@ -218,7 +218,7 @@ def test_sitl_peer_serves_a_quadrotor_motor_faults_and_reports_the_crash():
     assert conn.mav.sent[-1].get_type() == "HEARTBEAT"
     assert conn.mav.sent[-1].system_status == mavlink2.MAV_STATE_EMERGENCY
     t, up = v.t_s, v.truth().up_m
-    peer._advance(peer.demand)
+    peer.advance(peer.demand)
     assert v.t_s == pytest.approx(t + 0.01) and v.truth().up_m == up < 0  # a wreck: only the clock runs
     assert len([m for m in conn.mav.sent if m.get_type() == "STATUSTEXT"]) == 1  # reported once
 

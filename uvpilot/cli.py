@@ -52,10 +52,50 @@ def _sim_world(mission: "Mission") -> "Mission":
     return replace(mission, sim=sim)
 
 
+def _cmd_sim_fleet(args: argparse.Namespace) -> int:
+    """``uvpilot sim`` of a fleet file: every vehicle in one world."""
+    from uvpilot.fleet import load_fleet
+    from uvpilot.sitl.world import run_fleet
+
+    if args.guidance:
+        raise MissionError("--guidance applies to one vehicle's mission; a fleet's missions name their own",
+                           field="--guidance")
+    fleet = load_fleet(args.mission)
+    run = run_fleet(fleet, seed=args.seed)
+    if args.log:
+        for name, r in run.runs.items():
+            r.trace.write_csv(Path(args.log) / f"{Path(args.mission).stem}-{name}-gnc.csv")
+    if args.plot:
+        from uvpilot.plotting import plot_fleet_run
+
+        plot_fleet_run(run, fleet, args.plot)
+    if args.json:
+        print(json.dumps(run.as_dict()))
+    else:
+        for m in fleet.members:
+            print(m.mission.kind.describe_run(f"{fleet.source}: {m.name}", run.runs[m.name].summary))
+        for label, sep in (("vehicles", run.vehicles), ("obstacles", run.obstacle)):
+            if sep is not None:
+                print(f"{fleet.source}: closest {label}: {sep.between[0]} and {sep.between[1]}, "
+                      f"{sep.distance_m:.2f} m at t = {sep.t_s:.2f} s")
+        for why in run.failures:
+            print(f"{fleet.source}: FAILED: {why}")
+    return EXIT_OK if run.completed else EXIT_MISSION_INCOMPLETE
+
+
+def _is_fleet_file(path: str) -> bool:
+    from uvpilot.fleet import is_fleet_text
+
+    p = Path(path)
+    return p.suffix in (".yaml", ".yml") and p.is_file() and is_fleet_text(p.read_text(encoding="utf-8"))
+
+
 def _cmd_sim(args: argparse.Namespace) -> int:
     from uvpilot.mission import load_mission
     from uvpilot.sitl.inprocess import run_mission
 
+    if _is_fleet_file(args.mission):
+        return _cmd_sim_fleet(args)
     mission = _sim_world(load_mission(args.mission, config=args.config))
     kind = mission.kind
     run = run_mission(mission, seed=args.seed, law=args.guidance)
@@ -76,51 +116,86 @@ def _cmd_sim(args: argparse.Namespace) -> int:
     return EXIT_OK if s.completed else EXIT_MISSION_INCOMPLETE
 
 
-def _cmd_sitl(args: argparse.Namespace) -> int:
-    os.environ.setdefault("MAVLINK20", "1")  # this process speaks MAVLink 2 only
-    from pymavlink import mavutil
-
+def _sitl_vehicles(args: argparse.Namespace) -> tuple[list[tuple[str, int, "Mission", Any]], Any]:
+    """(name, system id, mission, plant) of each simulated vehicle, and the world's obstacles."""
+    from uvpilot.fleet import load_fleet
     from uvpilot.mission import load_mission
-    from uvpilot.sitl.mavlink_peer import SitlPeer
-    from uvpilot.sitl.trace import Trace
     from uvpilot.vehicles.registry import vehicle_kind
 
-    kind = vehicle_kind(args.vehicle)  # argparse has checked the name
+    if args.world is not None:
+        for flag, given in (("--mission-sim", args.mission_sim), ("--airframe", args.airframe),
+                            ("--system-id", args.system_id), ("--vehicle", args.vehicle)):
+            if given is not None:
+                raise MissionError(f"{flag} is for one vehicle; a --world file names each vehicle's own",
+                                   field=flag)
+        fleet = load_fleet(args.world)
+        out = []
+        for m in fleet.members:
+            kind = m.mission.kind
+            out.append((m.name, m.system_id, m.mission,
+                        kind.plant(kind.load_params(kind.params_name(m.mission)), m.mission.sim)))
+        return out, fleet.obstacles
+    if args.mission_sim is None:
+        raise MissionError("expected --mission-sim MISSION (one vehicle) or --world FLEET", field="--mission-sim")
+    kind = vehicle_kind(args.vehicle or KIND_NAMES[0])  # argparse has checked the name
     mission = load_mission(args.mission_sim)
     if mission.sim is None:
         raise MissionError("the mission has no sim: section to build the world from", file=mission.source,
                            field="sim")
     if mission.kind is not kind:
-        raise MissionError(f"--vehicle {args.vehicle} but the mission is for a {mission.vehicle}",
+        raise MissionError(f"--vehicle {kind.name} but the mission is for a {mission.vehicle}",
                            file=mission.source, field="vehicle")
     if args.airframe and not mission.airframe:
         raise MissionError(f"--airframe applies to a vehicle with an airframe, not a {kind.name}", field="--airframe")
-    vehicle = kind.plant(kind.load_params(args.airframe or kind.params_name(mission)), mission.sim)
-    record = Trace(columns=kind.trace_columns()) if args.log else None
+    plant = kind.plant(kind.load_params(args.airframe or kind.params_name(mission)), mission.sim)
+    return [(kind.name, args.system_id or 1, mission, plant)], ()
+
+
+def _cmd_sitl(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MAVLINK20", "1")  # this process speaks MAVLink 2 only
+    from pymavlink import mavutil
+
+    from uvpilot.sitl.mavlink_peer import SitlPeer
+    from uvpilot.sitl.trace import Trace
+    from uvpilot.sitl.world_peer import WorldPeer
+
+    vehicles, obstacles = _sitl_vehicles(args)
+    if len(args.connect) != len(vehicles):
+        raise MissionError(f"expected one --connect per vehicle ({len(vehicles)}: "
+                           f"{', '.join(v[0] for v in vehicles)}), got {len(args.connect)}", field="--connect")
     mavutil.set_dialect("common")
-    conn = mavutil.mavlink_connection(args.connect, source_system=args.system_id, source_component=1,
-                                      dialect="common")
-    peer = SitlPeer(conn, vehicle, mission.home, lockstep=args.lockstep, speedup=args.speedup, record=record,
-                    battery_endurance_s=args.battery_endurance_s)
-    stopping = {"flag": False}
-
-    def _stop(_sig: int, _frm: object) -> None:
-        stopping["flag"] = True
-
-    signal.signal(signal.SIGTERM, _stop)
-    signal.signal(signal.SIGINT, _stop)
-    logging.getLogger("uvpilot.sitl").info("SITL %s on %s (%s)", args.vehicle, args.connect,
-                                           "lockstep" if args.lockstep else f"x{args.speedup:g}")
+    peers: list[SitlPeer] = []
     try:
-        peer.run(lambda: stopping["flag"])
+        for (name, sysid, mission, plant), url in zip(vehicles, args.connect):
+            conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=1, dialect="common")
+            record = Trace(columns=mission.kind.trace_columns()) if args.log else None
+            peers.append(SitlPeer(conn, plant, mission.home, lockstep=args.lockstep, record=record,
+                                  battery_endurance_s=args.battery_endurance_s))
+        world = WorldPeer(peers, [v[0] for v in vehicles], obstacles, lockstep=args.lockstep, speedup=args.speedup)
+        stopping = {"flag": False}
+
+        def _stop(_sig: int, _frm: object) -> None:
+            stopping["flag"] = True
+
+        signal.signal(signal.SIGTERM, _stop)
+        signal.signal(signal.SIGINT, _stop)
+        clock = "lockstep" if args.lockstep else f"x{args.speedup:g}"
+        for (name, sysid, _, _), url in zip(vehicles, args.connect):
+            logging.getLogger("uvpilot.sitl").info("SITL %s (system %d) on %s (%s)", name, sysid, url, clock)
+        world.run(lambda: stopping["flag"])
     finally:
-        if record is not None:
-            record.write_csv(Path(args.log) / "sitl-truth.csv")
-        conn.close()
-    st = peer.stats
-    print(json.dumps({"steps": st.steps, "rx_packets": st.rx_packets, "rx_bad": st.rx_bad,
-                      "demands": st.demands, "stale_demands": st.stale_demands,
-                      "sim_time_s": vehicle.t_s}), file=sys.stderr)
+        for (name, _, _, _), peer in zip(vehicles, peers):
+            if peer.record is not None:
+                single = len(vehicles) == 1 and args.world is None
+                peer.record.write_csv(Path(args.log) / ("sitl-truth.csv" if single else f"sitl-truth-{name}.csv"))
+            peer.conn.close()
+    if args.world is None:
+        st = peers[0].stats
+        print(json.dumps({"steps": st.steps, "rx_packets": st.rx_packets, "rx_bad": st.rx_bad,
+                          "demands": st.demands, "stale_demands": st.stale_demands,
+                          "sim_time_s": world.t_s}), file=sys.stderr)
+    else:
+        print(json.dumps(world.stats_dict()), file=sys.stderr)
     return EXIT_OK
 
 
@@ -142,6 +217,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_mission_validate(args: argparse.Namespace) -> int:
     from uvpilot.mission import load_mission
 
+    if _is_fleet_file(args.file):
+        from uvpilot.fleet import describe_fleet, load_fleet
+
+        print(describe_fleet(load_fleet(args.file)))
+        return EXIT_OK
     m = load_mission(args.file, config=args.config)
     print(m.kind.describe_mission(args.file, m))
     return EXIT_OK
@@ -242,15 +322,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_sim)
 
     s = sub.add_parser("sitl", help="the simulated autopilot, a MAVLink 2 peer")
-    s.add_argument("--vehicle", default=KIND_NAMES[0], choices=KIND_NAMES)
+    s.add_argument("--vehicle", choices=KIND_NAMES, help=f"the vehicle's kind (default {KIND_NAMES[0]})")
     s.add_argument("--airframe", metavar="NAME", help="quadrotor airframe (default: the mission's)")
-    s.add_argument("--mission-sim", required=True, metavar="MISSION", type=mission_arg,
-                   help="mission (a file or a shipped name) whose sim: section is the world")
-    s.add_argument("--connect", required=True, metavar="URL", help="pymavlink URL, e.g. udpout:127.0.0.1:14550")
+    s.add_argument("--mission-sim", metavar="MISSION", type=mission_arg,
+                   help="mission (a file or a shipped name) whose sim: section is the world of one vehicle")
+    s.add_argument("--world", metavar="FLEET", type=mission_arg,
+                   help="fleet file (or a shipped name): every vehicle of it, each on its own --connect link")
+    s.add_argument("--connect", required=True, action="append", metavar="URL",
+                   help="pymavlink URL, e.g. udpout:127.0.0.1:14550; once per vehicle, in the fleet's order")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--speedup", type=float, default=1.0, help="real-time factor (default 1)")
     g.add_argument("--lockstep", action="store_true", help="advance only when the demand for a frame arrives")
-    s.add_argument("--system-id", type=int, default=1)
+    s.add_argument("--system-id", type=int, help="the vehicle's MAVLink system id (default 1)")
     s.add_argument("--battery-endurance-s", type=_positive_float, default=7200.0, metavar="S",
                    help="armed time that drains the reported battery from 100 %% to 0 %% (default 7200)")
     s.add_argument("--log", metavar="DIR", help="write the true trajectory (sitl-truth.csv) here on exit")

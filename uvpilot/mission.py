@@ -841,10 +841,27 @@ def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None)
     """
     if base_dir is None and Path(source).is_file():
         base_dir = Path(source).parent
-    root = Section.root(load_yaml(text, source), source=source, error=MissionError,
-                        allowed=tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS)))
+    value = load_yaml(text, source)
+    return mission_from_item(Item(value, getattr(value, "line", 1), "", source, MissionError),
+                             None if base_dir is None else Path(base_dir))
+
+
+#: the keys a mission mapping may hold, whatever its vehicle
+MISSION_KEYS = tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS))
+
+
+def mission_from_item(item: Item, base_dir: Path | None) -> Mission:
+    """The mission in one YAML mapping: a whole file, or a fleet member's inline ``mission:``.
+
+    Errors name the mapping's own dotted path (``vehicles[1].mission.speed_mps``).
+    """
+    if not isinstance(item.value, YamlMap):
+        if not item.path:
+            item.fail(f"expected a mapping of keys at the top level, got {describe(item.value)}")
+        item.fail(f"expected a mission (a mapping with vehicle, waypoints, ...), got {describe(item.value)}")
+    root = item.section(MISSION_KEYS)
     kind = read_vehicle(root)
-    return _MISSION_READERS[kind.name](root, source, None if base_dir is None else Path(base_dir), kind)
+    return _MISSION_READERS[kind.name](root, item.source, base_dir, kind)
 
 
 def _parse_usv_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:

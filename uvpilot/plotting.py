@@ -155,3 +155,38 @@ def plot_quad_run(trace: Trace, out_png: str | Path, *, points_neu: np.ndarray |
 def plot_mission_run(trace: Trace, mission: Mission, out_png: str | Path) -> Path:
     """Plot a run of ``mission`` with its planned path drawn under the track (as its vehicle kind draws it)."""
     return mission.kind.plot_run(trace, mission, out_png)
+
+
+def plot_fleet_run(run: Any, fleet: Any, out_png: str | Path) -> Path:
+    """Every vehicle's track with its waypoints, the obstacles' paths, and the closest approaches marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 8))
+    for m in fleet.members:
+        tr = run.runs[m.name].trace
+        line, = ax.plot(tr.column("east_m"), tr.column("north_m"), lw=1.2, label=f"{m.name} (system {m.system_id})")
+        wps = m.mission.waypoints_ne()
+        ax.plot(wps[:, 1], wps[:, 0], "o", ms=3, color=line.get_color())
+    t_end = run.sim_time_s
+    for o in fleet.obstacles:
+        (n0, e0), (n1, e1) = o.position_ne_m(0.0), o.position_ne_m(t_end)
+        ax.add_patch(plt.Circle((e1, n1), o.radius_m, color="0.4", alpha=0.5))
+        if (n0, e0) != (n1, e1):
+            ax.plot([e0, e1], [n0, n1], ":", color="0.4", lw=1)
+        ax.annotate(o.name, (e1, n1), fontsize=8, ha="center", va="bottom")
+    notes = []
+    if run.vehicles is not None:
+        s = run.vehicles
+        notes.append(f"closest vehicles: {s.between[0]}-{s.between[1]} {s.distance_m:.1f} m at {s.t_s:.0f} s")
+    if run.obstacle is not None:
+        s = run.obstacle
+        notes.append(f"closest obstacle: {s.between[0]}-{s.between[1]} {s.distance_m:.1f} m at {s.t_s:.0f} s")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("; ".join(notes), fontsize=9)
+    return _save_figure(fig, out_png, f"{Path(fleet.source).name}: {fleet.name}")

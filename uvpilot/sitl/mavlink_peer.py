@@ -20,12 +20,11 @@ failures it can be given and what it gets without a demand.
   (disarmed or stale) one on the ground stays there and one in the air has its motors
   at pwm_min.
 
-Two clocks:
-- real time (``speedup``): the world advances every dt/speedup wall seconds with the
-  latest demand held; a demand older than 1 s wall is dropped to neutral.
-- lockstep: the world advances one period only when a demand stamped with the
-  present frame's time (time_usec == time_boot_ms * 1000) arrives while armed; until
-  then the present frame is re-sent every 0.2 s. Nothing advances while disarmed.
+The clocks (lockstep, or real time with a speedup) are the world's loop
+(:mod:`uvpilot.sitl.world_peer`), which steps one vehicle or many. In lockstep a demand
+counts for the present frame only when stamped with its time (time_usec ==
+time_boot_ms * 1000) while armed; in real time the latest demand is held and one older
+than 1 s wall is dropped to the idle command.
 
 The battery is a linear drain: SYS_STATUS battery_remaining falls from 100 % to 0 % over
 ``battery_endurance_s`` of simulated armed time (a constant load; nothing else of the
@@ -51,8 +50,6 @@ from uvpilot.sitl.trace import Trace
 
 __all__ = ["SitlPeer", "SitlStats"]
 
-_RESEND_S = 0.2
-_STALE_DEMAND_S = 1.0
 
 
 @dataclass
@@ -75,13 +72,10 @@ class SitlPeer:
         home: Home,
         *,
         lockstep: bool,
-        speedup: float = 1.0,
         record: Trace | None = None,
         clock: Callable[[], float] = time.monotonic,
         battery_endurance_s: float = 7200.0,
     ) -> None:
-        if not speedup > 0:
-            raise ValueError("speedup must be > 0")
         if not battery_endurance_s > 0:
             raise ValueError("battery_endurance_s must be > 0")
         self.conn = conn
@@ -89,15 +83,14 @@ class SitlPeer:
         self.vehicle = vehicle
         self.home = home
         self.lockstep = lockstep
-        self.speedup = speedup
         self.record = record
         self.clock = clock
         self.armed = False
         self.battery_endurance_s = battery_endurance_s
         self.armed_s = 0.0  # simulated time spent armed: what drains the battery
         self._crash_reported = False
-        self.demand: Any = self._neutral()
-        self._demand_wall = -math.inf
+        self.demand: Any = self.idle()
+        self.demand_wall_s = -math.inf
         self.stats = SitlStats()
         self.sysid = conn.mav.srcSystem
         self.compid = conn.mav.srcComponent
@@ -109,7 +102,7 @@ class SitlPeer:
         }
         self._last_sent_sim: dict[int, float] = {}
 
-    def _neutral(self) -> Any:
+    def idle(self) -> Any:
         """No demand: what the vehicle's actuators get without one (a boat's neutral; a quadrotor's None)."""
         return self.vehicle.idle_command()
 
@@ -196,7 +189,7 @@ class SitlPeer:
                 self.demand = c
                 return self.armed
             self.demand = c
-            self._demand_wall = self.clock()
+            self.demand_wall_s = self.clock()
             return False
         if mtype == "COMMAND_LONG" and self._for_us(msg):
             self._command(msg)
@@ -214,7 +207,7 @@ class SitlPeer:
                 return
             self.armed = params[0] == 1.0
             if not self.armed:
-                self.demand = self._neutral()
+                self.demand = self.idle()
             self._ack(cmd, ok, *src)
             self.send_heartbeat()
         elif cmd == mavlink2.MAV_CMD_INJECT_FAILURE:
@@ -249,7 +242,14 @@ class SitlPeer:
             self._ack(cmd, mavlink2.MAV_RESULT_UNSUPPORTED, *src)
 
     # -------------------------------------------------------------------- loop
-    def _advance(self, cmd: Any) -> None:
+    def start(self) -> None:
+        """Before the loop: the first truth row (with the idle command) and the first frame."""
+        if self.record is not None and len(self.record) == 0:
+            self._record_row(self.idle())
+        self.send_frame()
+
+    def advance(self, cmd: Any) -> None:
+        """One period of the vehicle under ``cmd`` (the world's loop calls this; see world_peer)."""
         if self.armed:
             self.armed_s += self.vehicle.dt_s
         self.vehicle.step(cmd)
@@ -266,52 +266,10 @@ class SitlPeer:
         assert self.record is not None
         self.record.append(self.vehicle.record_row(cmd))
 
-    def _recv(self, timeout_s: float) -> Any | None:
+    def recv(self, timeout_s: float) -> Any | None:
         try:
             return self.conn.recv_match(blocking=True, timeout=max(0.0, timeout_s))
         except (OSError, ValueError, IndexError, KeyError, TypeError, struct_error):
             # pymavlink may raise on a malformed packet; count it and carry on
             self.stats.rx_bad += 1
             return None
-
-    def run(self, should_stop: Callable[[], bool]) -> None:
-        if self.record is not None and len(self.record) == 0:
-            self._record_row(self._neutral())
-        next_hb = self.clock()
-        next_origin = self.clock()
-        last_frame = -math.inf
-        next_step = self.clock()
-        step_wall = self.vehicle.dt_s / self.speedup
-        self.send_frame()
-        last_frame = self.clock()
-        while not should_stop():
-            now = self.clock()
-            if now >= next_hb:
-                self.send_heartbeat()
-                next_hb = now + 1.0
-            if now >= next_origin:
-                self.send_origin()
-                next_origin = now + 5.0
-            if self.lockstep:
-                if now - last_frame >= _RESEND_S:
-                    self.send_frame()
-                    last_frame = now
-                msg = self._recv(min(_RESEND_S, next_hb - now))
-                if msg is not None and self.handle(msg):
-                    self._advance(self.demand)
-                    self.send_frame()
-                    last_frame = self.clock()
-            else:
-                msg = self._recv(max(0.0, min(next_step, next_hb) - now))
-                if msg is not None:
-                    self.handle(msg)
-                now = self.clock()
-                if now >= next_step:
-                    fresh = now - self._demand_wall <= _STALE_DEMAND_S
-                    cmd = self.demand if (self.armed and fresh) else self._neutral()
-                    self._advance(cmd)
-                    self.send_frame()
-                    next_step += step_wall
-                    if next_step < now - 1.0:  # fell far behind (suspended): do not sprint to catch up
-                        next_step = now + step_wall
-

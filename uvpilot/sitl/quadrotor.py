@@ -216,6 +216,11 @@ class SimulatedQuadrotor:
         """What the sensors report (noise when configured), in NED at MAVLink float32 precision."""
         return to_nav_state(self.model.measure(), self.t_s).wire_rounded()
 
+    def position_ned_m(self) -> tuple[float, float, float]:
+        """The true position in NED (the model's earth frame is NWU: east = -y, down = -z), for separations."""
+        s = self.model.state
+        return (float(s[0]), -float(s[1]), -float(s[2]))
+
     def truth(self) -> QuadTruth:
         s = self.model.state
         nav = to_nav_state(s, self.t_s)

@@ -275,6 +275,10 @@ class SimulatedUsv:
             roll_rate_rad_s=0.0, pitch_rate_rad_s=0.0, yaw_rate_rad_s=r,
         ).wire_rounded()
 
+    def position_ned_m(self) -> tuple[float, float, float]:
+        """The true position (on the surface: down 0), for separations in a world of vehicles."""
+        return (float(self.state[0]), float(self.state[1]), 0.0)
+
     def truth(self) -> UsvTruth:
         n, e, psi, u, v, r = (float(x) for x in self.state)
         vc = self.current.velocity_ne()

@@ -1,0 +1,276 @@
+"""A world of many vehicles: fleet files, separations, and missions/fleet-three-boats.yaml flown
+in one process and over MAVLink (one SITL world, three daemons), which must agree to the bit."""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.errors import MissionError
+from uvpilot.fleet import Obstacle, is_fleet_text, load_fleet, parse_fleet
+from uvpilot.mavlink.gcs_client import command_long, upload_mission
+from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.transport import open_endpoint
+from uvpilot.service.ground_station import MissionProgress, announce_and_wait, watch_mission
+from uvpilot.sitl.inprocess import run_mission
+from uvpilot.sitl.trace import Trace
+from uvpilot.sitl.world import SeparationMonitor, World, run_fleet
+
+from conftest import ROOT, config_text
+from uvpilot.service.demo import free_udp_ports, stop_process
+
+FLEET = ROOT / "missions" / "fleet-three-boats.yaml"
+
+
+def _mission(start: str = "{north_m: 0, east_m: 0, heading_deg: 0}", dt: str = "", home: str = "") -> str:
+    return f"""
+      vehicle: usv
+      vessel: thesis-3.1
+      speed_mps: 1.5
+      {home}
+      waypoints: [[20, 0], [40, 0]]
+      sim: {{start: {start}, duration_s: 60{dt}}}"""
+
+
+def _fleet(*members: str, extra: str = "") -> str:
+    body = "".join(f"""
+  - name: {name}
+    system_id: {sid}
+    mission:{m}""" for name, sid, m in members)
+    return f"vehicles:{body}\n{extra}"
+
+
+# ------------------------------------------------------------------ the file
+
+def test_a_fleet_file_is_told_from_a_mission_file():
+    assert is_fleet_text(FLEET.read_text())
+    assert not is_fleet_text((ROOT / "missions" / "lake-survey.yaml").read_text())
+    assert not is_fleet_text("vehicles: [\n")  # not YAML at all
+
+
+def test_the_shipped_fleet_reads_as_three_boats_on_one_home():
+    f = load_fleet(FLEET)
+    assert [(m.name, m.system_id, m.mission.vehicle) for m in f.members] == [
+        ("alpha", 1, "usv"), ("bravo", 2, "usv"), ("charlie", 3, "usv")]
+    assert len({m.mission.home for m in f.members}) == 1 and f.dt_s == 0.02 and f.duration_s == 500.0
+    assert f.collision_distance_m == 3.0 and [o.name for o in f.obstacles] == ["buoy", "work boat"]
+
+
+@pytest.mark.parametrize("text, where, what", [
+    (_fleet(("a", 1, _mission()), ("a", 2, _mission())), ":11: vehicles[1].name", "'a' is taken"),
+    (_fleet(("a", 1, _mission()), ("b", 1, _mission())), ":12: vehicles[1].system_id", "1 is a's"),
+    (_fleet(("a", 1, _mission()), ("b", 2, _mission(home="home: {lat_deg: 31.3, lon_deg: 121.4}"))),
+     ":13: vehicles[1].mission", "expected the same home as a"),
+    (_fleet(("a", 1, _mission()), ("b", 2, _mission(dt=", dt_s: 0.05"))), ":13: vehicles[1].mission",
+     "expected sim.dt_s 0.02 s"),
+    (_fleet(("a", 1, _mission().replace("speed_mps: 1.5", "speed_mps: -1"))), ":7: vehicles[0].mission.speed_mps",
+     "expected a number > 0"),
+    (_fleet(("a", 0, _mission())), ":3: vehicles[0].system_id", "expected an integer >= 1"),
+    ("vehicles: []\n", ":1: vehicles", "expected at least one vehicle"),
+    (_fleet(("a", 1, _mission()), extra="obstacles: [{name: r, north_m: 1, east_m: 2, radius_m: 0}]"),
+     ":11: obstacles[0].radius_m", "expected a number > 0"),
+    (_fleet(("a", 1, _mission()), extra="obstacles: [{name: a, north_m: 1, east_m: 2, radius_m: 1}]"),
+     ":11: obstacles[0].name", "'a' is taken"),
+    (_fleet(("a", 1, _mission()), extra="colision_distance_m: 2"), ":11: colision_distance_m",
+     "did you mean 'collision_distance_m'"),
+])
+def test_fleet_errors_name_the_file_line_and_field(text, where, what):
+    with pytest.raises(MissionError) as ei:
+        parse_fleet(text, "f.yaml", base_dir=ROOT)
+    assert str(ei.value).startswith(f"f.yaml{where}: "), str(ei.value)
+    assert what in str(ei.value), str(ei.value)
+
+
+def test_a_member_without_a_sim_world_is_refused():
+    text = _fleet(("a", 1, _mission().replace("      sim: {start: {north_m: 0, east_m: 0, heading_deg: 0}, "
+                                              "duration_s: 60}", "")))
+    with pytest.raises(MissionError, match="vehicles\\[0\\].mission: a fleet member's mission needs a sim"):
+        parse_fleet(text, "f.yaml", base_dir=ROOT)
+
+
+def test_a_member_mission_may_be_a_file_beside_the_fleet(tmp_path):
+    (tmp_path / "lane.yaml").write_text(_mission().replace("\n      ", "\n"))
+    (tmp_path / "f.yaml").write_text("vehicles:\n  - {name: a, system_id: 4, mission: lane.yaml}\n"
+                                     "  - {name: b, system_id: 5, mission: nothere.yaml}\n")
+    with pytest.raises(MissionError, match=r"f.yaml:3: vehicles\[1\].mission: expected a mission file"):
+        load_fleet(tmp_path / "f.yaml")
+    (tmp_path / "f.yaml").write_text("vehicles:\n  - {name: a, system_id: 4, mission: lane.yaml}\n")
+    f = load_fleet(tmp_path / "f.yaml")
+    assert f.members[0].mission.source == str(tmp_path / "lane.yaml")
+
+
+# ------------------------------------------------------------------ separations, by hand
+
+def test_obstacles_move_at_their_velocity():
+    o = Obstacle("ferry", 2070.0, 368.0, 10.0, north_mps=-20.0, east_mps=-5.0)  # (274)'s obstacle, as an example
+    assert o.position_ne_m(0.0) == (2070.0, 368.0)
+    assert o.position_ne_m(10.0) == (1870.0, 318.0)
+
+
+def test_the_separation_monitor_keeps_the_closest_pair_and_clearance():
+    mon = SeparationMonitor(["a", "b", "c"], [Obstacle("rock", 0.0, 10.0, 2.0)])
+    # a-b 5 m apart (3-4-5), c far away; rock centre 10 m east of a: clearance 10 - 2 = 8 m for a
+    mon.update(0.0, np.array([[0.0, 0.0, 0.0], [3.0, 4.0, 0.0], [100.0, 0.0, 0.0]]))
+    assert mon.vehicles is not None and mon.vehicles.between == ("a", "b") and mon.vehicles.distance_m == 5.0
+    assert mon.obstacle is not None and mon.obstacle.between == ("b", "rock")
+    assert mon.obstacle.distance_m == pytest.approx(math.hypot(3.0, 6.0) - 2.0)
+    # later, b and c closer (1 m, one above the other), and a inside the rock: both minima move
+    mon.update(2.5, np.array([[0.0, 9.0, 0.0], [50.0, 0.0, 0.0], [50.0, 0.0, -1.0]]))
+    assert (mon.vehicles.between, mon.vehicles.distance_m, mon.vehicles.t_s) == (("b", "c"), 1.0, 2.5)
+    assert (mon.obstacle.between, mon.obstacle.distance_m, mon.obstacle.t_s) == (("a", "rock"), -1.0, 2.5)
+    # a wider spacing afterwards changes neither
+    mon.update(5.0, np.array([[0.0, 0.0, 0.0], [500.0, 0.0, 0.0], [-500.0, 0.0, 0.0]]))
+    assert mon.vehicles.t_s == 2.5 and mon.obstacle.t_s == 2.5
+
+
+def test_a_world_steps_only_vehicles_of_one_period():
+    m = load_fleet(FLEET).members[0].mission
+    k = m.kind
+    fast = k.plant(k.load_params(m.vessel), m.sim)
+    slow = k.plant(k.load_params(m.vessel), dataclasses.replace(m.sim, dt_s=0.05))
+    with pytest.raises(ValueError, match="one period"):
+        World(["a", "b"], [fast, slow])
+
+
+# ------------------------------------------------------------------ the shipped fleet in one process
+
+@pytest.fixture(scope="module")
+def fleet_run():
+    fleet = load_fleet(FLEET)
+    return fleet, run_fleet(fleet)
+
+
+@pytest.mark.slow
+def test_every_boat_completes_and_none_comes_closer_than_the_collision_distance(fleet_run):
+    fleet, run = fleet_run
+    assert run.completed and run.failures == []
+    for m in fleet.members:
+        s = run.runs[m.name].summary
+        assert s.completed and s.waypoints_reached == s.waypoints_total == len(m.mission.route())
+    # measured: alpha and bravo pass 7.5 m apart at 161 s, alpha passes the buoy with 3.6 m to spare
+    assert run.vehicles is not None and run.vehicles.between == ("alpha", "bravo")
+    assert 3.0 < run.vehicles.distance_m < 15.0
+    assert run.obstacle is not None and 0.0 < run.obstacle.distance_m < 10.0
+    d = run.as_dict()
+    assert set(d["vehicles"]) == {"alpha", "bravo", "charlie"} and d["min_separation"]["between"] == ["alpha", "bravo"]
+
+
+@pytest.mark.slow
+def test_each_boat_flies_in_the_fleet_as_it_flies_alone(fleet_run):
+    # nothing couples the boats (they only watch each other's separation): each trajectory is its solo run's
+    fleet, run = fleet_run
+    for m in fleet.members:
+        alone = run_mission(m.mission).trace
+        together = run.runs[m.name].trace
+        n = len(alone)
+        assert n > 1000 and len(together) >= n
+        for col in ("t_s", "north_m", "east_m", "psi_rad", "u_mps", "r_rad_s"):
+            assert np.array_equal(alone.column(col), together.column(col)[:n]), (m.name, col)
+
+
+@pytest.mark.slow
+def test_a_crossing_too_close_fails_the_run_and_says_who_and_when():
+    text = FLEET.read_text().replace("start: {north_m: 80, east_m: 130, heading_deg: 270",
+                                     "start: {north_m: 80, east_m: 90, heading_deg: 270")
+    run = run_fleet(parse_fleet(text, str(FLEET)))
+    assert not run.completed and all(r.summary.completed for r in run.runs.values())
+    assert run.vehicles is not None and run.vehicles.distance_m < 3.0
+    assert len(run.failures) == 1 and run.failures[0].startswith("alpha and bravo came within ")
+
+
+@pytest.mark.slow
+def test_uvpilot_sim_of_a_fleet_prints_each_boat_and_the_separations(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "uvpilot.cli", "sim", str(FLEET), "--json"], capture_output=True,
+                         text=True, timeout=300, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    import json
+
+    d = json.loads(out.stdout)
+    assert d["completed"] and set(d["vehicles"]) == {"alpha", "bravo", "charlie"}
+    assert d["min_separation"]["between"] == ["alpha", "bravo"] and d["min_separation"]["distance_m"] > 3.0
+    assert d["min_obstacle_clearance"]["distance_m"] > 0.0 and list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ over MAVLink: one world, three daemons
+
+def _daemon_config(member, ap_port: int, gcs_port: int, log_dir: Path) -> str:
+    assert member.mission.guidance.path == "straight"
+    return f"system_id: {member.system_id}\n" + config_text(ap_port=ap_port, gcs_port=gcs_port, log_dir=log_dir,
+                                                            lockstep=True, path="straight")
+
+
+async def _command(ep, sysid: int, cmd: int, p1: float = 0.0) -> int:  # type: ignore[no-untyped-def]
+    for _ in range(20):
+        r = await command_long(ep, sysid, 1, cmd, (p1, 0, 0, 0, 0, 0, 0), timeout_s=0.5, retries=3)
+        if r != mavlink2.MAV_RESULT_TEMPORARILY_REJECTED:
+            return r
+        await asyncio.sleep(0.5)
+    return r
+
+
+@pytest.mark.slow
+@pytest.mark.asyncio
+async def test_the_fleet_over_mavlink_is_the_in_process_fleet_to_the_bit(fleet_run, tmp_path):
+    fleet, local = fleet_run
+    ports = free_udp_ports(2 * len(fleet.members))
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    procs: list[subprocess.Popen] = []  # type: ignore[type-arg]
+
+    def popen(args: list[str], log: str) -> subprocess.Popen:  # type: ignore[type-arg]
+        fh = (tmp_path / log).open("w")
+        p = subprocess.Popen([sys.executable, "-m", "uvpilot.cli", *args], stdout=fh, stderr=subprocess.STDOUT,
+                             cwd=tmp_path, env=env)
+        procs.append(p)
+        return p
+
+    def logs() -> str:
+        return "\n".join(f"--- {p.name}\n{p.read_text()[-2000:]}" for p in sorted(tmp_path.glob("*.log")))
+
+    eps = []
+    try:
+        for i, m in enumerate(fleet.members):
+            cfg = tmp_path / f"{m.name}.yaml"
+            cfg.write_text(_daemon_config(m, ports[2 * i], ports[2 * i + 1], tmp_path / f"daemon-{m.name}"))
+            popen(["run", "--config", str(cfg)], f"daemon-{m.name}.log")
+        connects = [a for i in range(len(fleet.members)) for a in ("--connect", f"udpout:127.0.0.1:{ports[2 * i]}")]
+        popen(["sitl", "--world", str(FLEET), *connects, "--lockstep", "--log", str(tmp_path / "sitl")], "sitl.log")
+        for i, m in enumerate(fleet.members):
+            ep = await open_endpoint(f"udpout:127.0.0.1:{ports[2 * i + 1]}", source_system=255,
+                                     source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
+            eps.append(ep)
+            assert await announce_and_wait(ep, m.system_id, timeout_s=30.0) is not None, logs()
+            items = mission_to_items(m.mission)
+            assert await upload_mission(ep, items, m.system_id, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+        # arm every boat first: an armed boat that holds answers no frame, so the world waits at t = 0
+        # until every boat has started, and all three start from the same frame as in-process
+        for ep, m in zip(eps, fleet.members):
+            assert await _command(ep, m.system_id, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == \
+                mavlink2.MAV_RESULT_ACCEPTED, logs()
+        for ep, m in zip(eps, fleet.members):
+            assert await _command(ep, m.system_id, mavlink2.MAV_CMD_MISSION_START) == mavlink2.MAV_RESULT_ACCEPTED, \
+                logs()
+        progress = await asyncio.gather(*(
+            watch_mission(ep, MissionProgress(len(mission_to_items(m.mission))), wall_timeout_s=240.0)
+            for ep, m in zip(eps, fleet.members)))
+        assert all(p.completed for p in progress), logs()
+    finally:
+        for ep in eps:
+            ep.close()
+        codes = [stop_process(p) for p in reversed(procs)]
+    assert codes == [0] * len(procs), logs()
+    for m in fleet.members:
+        over = Trace.read_csv(tmp_path / "sitl" / f"sitl-truth-{m.name}.csv")
+        mine = local.runs[m.name].trace
+        n = min(len(over), len(mine))
+        assert n > 10_000, (m.name, len(over), len(mine))
+        for col in ("t_s", "north_m", "east_m", "psi_rad", "u_mps", "v_mps", "r_rad_s"):
+            assert np.array_equal(over.column(col)[:n], mine.column(col)[:n]), (m.name, col)

@@ -1,0 +1,181 @@
+"""Fleet YAML -> a validated, frozen :class:`Fleet`: several vehicles, each with its own mission, in one world.
+
+A fleet file lists vehicles; each has a name, a MAVLink system id and a mission, given
+inline (the same keys as a mission file) or as a path to a mission file (relative to the
+fleet file). The world may hold obstacles, static or moving at a constant velocity::
+
+    name: three boats on crossing lanes        # optional
+    collision_distance_m: 3.0                  # optional: a separation below it fails the run
+    vehicles:
+      - name: alpha
+        system_id: 1
+        mission: fleet/alpha.yaml              # a mission file
+      - name: bravo
+        system_id: 2
+        mission:                               # or inline
+          vehicle: usv
+          vessel: thesis-3.1
+          ...
+    obstacles:
+      - {name: buoy, north_m: 60, east_m: 40, radius_m: 2}
+      - {name: ferry, north_m: 150, east_m: -50, radius_m: 8, velocity: {north_mps: 0, east_mps: 0.5}}
+
+Every vehicle lives in one local frame, so all missions must share one ``home``, and
+the world steps them together, so all their ``sim.dt_s`` must be equal. The world runs
+until every vehicle has completed its mission or the longest ``sim.duration_s`` has
+passed. Errors name the file, the line and the field (``fleet.yaml:14:
+vehicles[1].mission.speed_mps: ...``); nothing half-loaded runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from uvpilot.errors import MissionError
+from uvpilot.mission import Mission, load_mission, mission_from_item, read_mission_text
+from uvpilot.yaml_source import Item, Section, YamlMap, load_yaml
+
+__all__ = ["Obstacle", "FleetMember", "Fleet", "is_fleet_text", "parse_fleet", "load_fleet", "describe_fleet"]
+
+_TOP_KEYS = ("name", "vehicles", "obstacles", "collision_distance_m")
+_MEMBER_KEYS = ("name", "system_id", "mission")
+_OBSTACLE_KEYS = ("name", "north_m", "east_m", "radius_m", "velocity")
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A disc in the local frame (about the fleet's home), moving at a constant velocity from t = 0."""
+
+    name: str
+    north_m: float
+    east_m: float
+    radius_m: float
+    north_mps: float = 0.0
+    east_mps: float = 0.0
+
+    def position_ne_m(self, t_s: float) -> tuple[float, float]:
+        return (self.north_m + self.north_mps * t_s, self.east_m + self.east_mps * t_s)
+
+
+@dataclass(frozen=True)
+class FleetMember:
+    name: str
+    system_id: int
+    mission: Mission
+
+
+@dataclass(frozen=True)
+class Fleet:
+    """A loaded fleet; see the module docstring for the YAML."""
+
+    source: str
+    name: str
+    members: tuple[FleetMember, ...]
+    obstacles: tuple[Obstacle, ...]
+    collision_distance_m: float | None
+
+    @property
+    def duration_s(self) -> float:
+        """The world's end: the longest of the members' ``sim.duration_s``."""
+        return max(m.mission.sim.duration_s for m in self.members if m.mission.sim is not None)
+
+    @property
+    def dt_s(self) -> float:
+        sim = self.members[0].mission.sim
+        assert sim is not None
+        return sim.dt_s
+
+
+def is_fleet_text(text: str) -> bool:
+    """Whether YAML text is a fleet file (a top-level ``vehicles:`` list) rather than one mission."""
+    try:
+        value = load_yaml(text, "<probe>")
+    except MissionError:
+        return False
+    return isinstance(value, YamlMap) and "vehicles" in value and "vehicle" not in value
+
+
+def _read_obstacle(it: Item) -> Obstacle:
+    sec = it.section(_OBSTACLE_KEYS)
+    radius = sec.number("radius_m", gt=0)
+    vel = sec.section("velocity", ("north_mps", "east_mps"))
+    vn = 0.0 if vel is None else vel.number("north_mps", 0.0)
+    ve = 0.0 if vel is None else vel.number("east_mps", 0.0)
+    return Obstacle(name=sec.string("name"), north_m=sec.number("north_m"), east_m=sec.number("east_m"),
+                    radius_m=radius, north_mps=vn, east_mps=ve)
+
+
+def _read_member(it: Item, base_dir: Path) -> tuple[FleetMember, Section]:
+    sec = it.section(_MEMBER_KEYS)
+    name = sec.string("name")
+    sid = sec.integer("system_id", ge=1, le=255)
+    m_item = sec.item("mission")
+    if isinstance(m_item.value, str):
+        path = Path(m_item.value).expanduser()
+        path = path if path.is_absolute() else base_dir / path
+        if not path.is_file():
+            m_item.fail(f"expected a mission file or an inline mission; no file {path}")
+        mission = load_mission(path)
+    else:
+        mission = mission_from_item(m_item, base_dir)
+    if mission.sim is None:
+        m_item.fail("a fleet member's mission needs a sim: section (its start, environment and faults)")
+    return FleetMember(name=name, system_id=sid, mission=mission), sec
+
+
+def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -> Fleet:
+    """Parse a fleet from YAML text; MissionError (file, line, field) on anything wrong."""
+    if base_dir is None:
+        base_dir = Path(source).parent if Path(source).is_file() else Path.cwd()
+    value = load_yaml(text, source)
+    root = Section.root(value, source=source, error=MissionError, allowed=_TOP_KEYS)
+    items = list(root.item("vehicles").items())
+    if not items:
+        root.fail_key("vehicles", "expected at least one vehicle")
+    members: list[FleetMember] = []
+    for it in items:
+        m, sec = _read_member(it, Path(base_dir))
+        for other in members:
+            if other.name == m.name:
+                sec.fail_key("name", f"expected a name no other vehicle has; {m.name!r} is taken")
+            if other.system_id == m.system_id:
+                sec.fail_key("system_id", f"expected a system id no other vehicle has; {m.system_id} is "
+                                          f"{other.name}'s")
+        if members:
+            first = members[0].mission
+            if m.mission.home != first.home:
+                sec.fail_key("mission", f"expected the same home as {members[0].name} (one local frame for the "
+                                        f"world): {first.home}, got {m.mission.home}")
+            assert first.sim is not None and m.mission.sim is not None
+            if m.mission.sim.dt_s != first.sim.dt_s:
+                sec.fail_key("mission", f"expected sim.dt_s {first.sim.dt_s:g} s as {members[0].name}'s (the world "
+                                        f"steps every vehicle together), got {m.mission.sim.dt_s:g}")
+        members.append(m)
+    obstacles: list[Obstacle] = []
+    obs = root.optional("obstacles")
+    if obs is not None:
+        for it in obs.items():
+            o = _read_obstacle(it)
+            if any(p.name == o.name for p in obstacles) or any(m.name == o.name for m in members):
+                it.section(_OBSTACLE_KEYS).fail_key("name", f"expected a name nothing else has; {o.name!r} is taken")
+            obstacles.append(o)
+    collision = None
+    if root.has("collision_distance_m"):
+        collision = root.number("collision_distance_m", gt=0)
+    name = root.string("name", Path(source).stem)
+    return Fleet(source=source, name=name, members=tuple(members), obstacles=tuple(obstacles),
+                 collision_distance_m=collision)
+
+
+def load_fleet(path: str | Path) -> Fleet:
+    """Read and validate a fleet file."""
+    return parse_fleet(read_mission_text(path), str(path))
+
+
+def describe_fleet(fleet: Fleet) -> str:
+    """The line ``uvpilot mission validate`` prints for a valid fleet."""
+    kinds = ", ".join(f"{m.name} ({m.mission.vehicle}, system {m.system_id})" for m in fleet.members)
+    return (f"{fleet.source}: ok: fleet {fleet.name!r}, {len(fleet.members)} vehicles: {kinds}; "
+            f"{len(fleet.obstacles)} obstacles, sim {fleet.duration_s:g} s")
+
