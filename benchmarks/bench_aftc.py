@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.adaptive_ftc import AdaptiveFtcController, AdaptiveFtcParams, NormalTrackingLaw
 from uvpilot.control.nomoto import NomotoModel
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams

@@ -200,7 +200,7 @@ async def fly(tmp: Path, traffic: str, *, rate_hz: float = 0.0, traffic_s: float
     from uvpilot.mavlink.gcs_client import download_mission, upload_mission
     from uvpilot.mavlink.mission_items import mission_to_items
     from uvpilot.mavlink.transport import open_endpoint
-    from uvpilot.mission import load_mission
+    from uvpilot.loading.missions import load_mission
     from uvpilot.service.ground_station import MissionProgress, announce_and_wait, start_mission, watch_mission
     from uvpilot.service.run_stats import read_run_summary
 

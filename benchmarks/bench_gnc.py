@@ -17,9 +17,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from uvpilot.config import load_vessel  # noqa: E402
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.gnc import GncParams, GncPipeline  # noqa: E402
-from uvpilot.mission import load_mission  # noqa: E402
+from uvpilot.loading.missions import load_mission
 from uvpilot.sitl.inprocess import run_mission  # noqa: E402
 from uvpilot.sitl.usv import SimulatedUsv  # noqa: E402
 

@@ -30,8 +30,10 @@ from uvpilot.control.quad_fuzzy import QuadFuzzy
 from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvParams, lpv_problem
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.fdd.ekf_membership import MembershipEkf
-from uvpilot.models.quadrotor import (BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise,
-                                      hover_state, load_airframe)
+from uvpilot.models.quadrotor import (
+    BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise, hover_state,
+)
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.sitl import quad_lpv_scenario
 from uvpilot.sitl.quad_fuzzy_scenario import SCENARIOS as FUZZY_SCENARIOS
 

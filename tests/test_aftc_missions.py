@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvpilot.mission import load_mission
+from uvpilot.loading.missions import load_mission
 from uvpilot.sitl.inprocess import run_mission
 
 pytestmark = pytest.mark.slow

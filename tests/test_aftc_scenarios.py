@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.nomoto import NomotoModel
 from uvpilot.sitl.aftc_scenario import (
     SCENARIOS, design_gains, fault_deviation, run_scenario, scenario_metrics,

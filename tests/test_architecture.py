@@ -70,3 +70,124 @@ def test_no_vehicle_kind_is_compared_outside_the_vehicles_package():
     found = [f"{p.relative_to(PACKAGE.parent)}:{line}: {what}"
              for p in _modules() for line, what in kind_comparisons(p.read_text(encoding="utf-8"), str(p))]
     assert found == [], "ask the kind's object instead:\n" + "\n".join(found)
+
+
+# ------------------------------------------------------------------ the import graph
+
+#: algorithm code: pure, below everything that does I/O, clocks or scenarios
+ALGORITHM_LAYERS = ("models", "guidance", "control", "fdd", "formation")
+#: what algorithm code must never import
+ABOVE_ALGORITHMS = ("service", "mavlink", "sitl", "experiments", "loading", "supervisor", "shipped", "cli")
+
+
+def _module_of(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(tree: ast.AST, module: str, is_package: bool, known: set[str]) -> set[str]:
+    """The uvpilot modules ``tree`` imports, at any depth (in functions too), but not under TYPE_CHECKING."""
+    found: set[str] = set()
+
+    def resolve(name: str) -> str | None:
+        while name and name not in known:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    def visit(node: ast.AST) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test):
+                for c in child.orelse:
+                    visit(c)
+                continue
+            if isinstance(child, ast.Import):
+                found.update(m for a in child.names if (m := resolve(a.name)) is not None)
+            elif isinstance(child, ast.ImportFrom):
+                base = child.module or ""
+                if child.level:
+                    pkg = module if is_package else module.rpartition(".")[0]
+                    for _ in range(child.level - 1):
+                        pkg = pkg.rpartition(".")[0]
+                    base = f"{pkg}.{base}" if base else pkg
+                for a in child.names:
+                    m = resolve(f"{base}.{a.name}") if f"{base}.{a.name}" in known else resolve(base)
+                    if m is not None:
+                        found.add(m)
+            visit(child)
+
+    visit(tree)
+    found.discard(module)
+    return found
+
+
+def import_graph() -> dict[str, set[str]]:
+    files = {_module_of(p): p for p in PACKAGE.rglob("*.py")}
+    known = set(files)
+    return {m: _imports(ast.parse(p.read_text(encoding="utf-8")), m, p.name == "__init__.py", known)
+            for m, p in files.items()}
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm, iterative)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    on_stack: set[str] = set()
+    stack: list[str] = []
+    out: list[list[str]] = []
+    counter = 0
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            v, children = work[-1]
+            for w in children:
+                if w not in graph:
+                    continue
+                if w not in index:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                    break
+                if w in on_stack:
+                    low[v] = min(low[v], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    comp = []
+                    while True:
+                        w = stack.pop()
+                        on_stack.discard(w)
+                        comp.append(w)
+                        if w == v:
+                            break
+                    if len(comp) > 1:
+                        out.append(sorted(comp))
+    return out
+
+
+def test_the_cycle_finder_finds_a_cycle_through_a_function_level_import():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert cycles(graph) == [["a", "b", "c"]]
+    src = "def f():\n    from uvpilot.x import y\nif TYPE_CHECKING:\n    import uvpilot.z\n"
+    assert _imports(ast.parse(src), "uvpilot.w", False, {"uvpilot.x", "uvpilot.z", "uvpilot.w"}) == {"uvpilot.x"}
+
+
+def test_the_package_has_no_import_cycle():
+    found = cycles(import_graph())
+    assert found == [], "import cycles (imports inside functions count):\n" + "\n".join(" <-> ".join(c) for c in found)
+
+
+def test_algorithm_code_imports_nothing_that_does_io_or_runs_scenarios():
+    bad = [f"{m} -> {d}" for m, deps in sorted(import_graph().items())
+           if m.split(".")[1:2] and m.split(".")[1] in ALGORITHM_LAYERS
+           for d in sorted(deps) if d.split(".")[1:2] and d.split(".")[1] in ABOVE_ALGORITHMS]
+    assert bad == [], "algorithm layers must not import these:\n" + "\n".join(bad)

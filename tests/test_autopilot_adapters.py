@@ -15,14 +15,16 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.config import AutopilotConfig, parse_config
+from uvpilot.config import AutopilotConfig
+from uvpilot.loading.configs import parse_config
 from uvpilot.errors import ConfigError
 from uvpilot.gnc import GncOutput
 from uvpilot.guidance.follower import GuidanceOutput
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.ardupilot_copter import ArduCopter
 from uvpilot.mavlink.ardupilot_rover import ArduPilotRover, RcMapping
-from uvpilot.mavlink.autopilot import Autopilot, EventKind, RateThrustSetpoint, build_autopilot
+from uvpilot.mavlink.autopilot import Autopilot, EventKind, RateThrustSetpoint
+from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.px4 import Px4, px4_custom_mode
 from uvpilot.models.signals import ActuatorCommand, NavState
 
@@ -386,6 +388,6 @@ def test_config_errors_name_file_line_and_field(extra, rate, lockstep, field, wo
 
 @pytest.mark.parametrize("kind", ["ardupilot-rover", "ardupilot-copter", "px4"])
 def test_example_configs_load(kind):
-    from uvpilot.config import load_config
+    from uvpilot.loading.configs import load_config
     c = load_config(Path(__file__).resolve().parents[1] / "config" / "examples" / f"{kind}.yaml")
     assert c.adapter.kind == kind and c.rate_hz == 20.0 and not c.lockstep

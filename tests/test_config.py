@@ -11,14 +11,13 @@ from pathlib import Path
 import pytest
 
 from uvpilot import shipped
-from uvpilot.config import (
-    LinkConfig, ServiceConfig, available_vessels, check_link_url,
-    load_config, load_vessel, parse_config,
-)
+from uvpilot.config import LinkConfig, ServiceConfig, check_link_url
+from uvpilot.loading.catalogue import available_vessels, load_vessel
+from uvpilot.loading.configs import load_config, parse_config
 from uvpilot.control.params import ControlParams, HeadingControlParams, SpeedControlParams
 from uvpilot.errors import ConfigError, MissionError
 from uvpilot.guidance.params import AlosParams, GuidanceParams, IlosParams, LookaheadParams
-from uvpilot.mission import parse_mission
+from uvpilot.loading.missions import parse_mission
 from uvpilot.models.vessel import ActuatorParams
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -167,8 +166,8 @@ def test_available_vessels():
 
 def test_names_resolve_to_the_packages_own_files():
     import uvpilot
-    from uvpilot.config import resolve_vessel
-    from uvpilot.models.quadrotor import load_airframe
+    from uvpilot.loading.catalogue import resolve_vessel
+    from uvpilot.loading.catalogue import load_airframe
 
     pkg = Path(uvpilot.__file__).resolve().parent
     assert resolve_vessel("thesis-3.1") == pkg / "vehicles" / "usv" / "vessels" / "thesis-3.1.yaml"

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.allocation import allocate, commanded_positions
 from uvpilot.control.angles import wrap_pi
 from uvpilot.control.heading import HeadingController, heading_gains

@@ -8,9 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.errors import MissionError
-from uvpilot.mission import SimSpec, SimStart, parse_mission
+from uvpilot.mission import SimSpec, SimStart
+from uvpilot.loading.missions import parse_mission
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.disturbance import DisturbanceSpec, total_force
 from uvpilot.models.signals import ActuatorCommand

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.disturbance_qp import DisturbanceQp, DisturbanceQpParams
 from uvpilot.control.sf_model import augment_sf_model, build_sf_model
 from uvpilot.errors import SynthesisError

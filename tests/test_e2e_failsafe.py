@@ -20,7 +20,7 @@ from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.mission_protocol import MissionClient
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
-from uvpilot.mission import load_mission
+from uvpilot.loading.missions import load_mission
 from uvpilot.service.ground_station import announce_and_wait, start_mission
 from uvpilot.vehicles.modes import Mode
 

@@ -22,7 +22,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items, waypoint_seqs
 from uvpilot.mavlink.transport import open_endpoint
-from uvpilot.mission import load_mission
+from uvpilot.loading.missions import load_mission
 from uvpilot.service.ground_station import MissionProgress, announce_and_wait, start_mission, watch_mission
 from uvpilot.sitl.inprocess import run_mission
 from uvpilot.sitl.trace import Trace

@@ -20,7 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from conftest import Stack
 from uvpilot.mavlink.mission_items import mission_to_items
-from uvpilot.mission import load_mission
+from uvpilot.loading.missions import load_mission
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(60)]
 ROOT = Path(__file__).resolve().parents[1]
@@ -187,7 +187,8 @@ def test_signed_peer_commands_and_unsigned_forged_and_replayed_packets_are_ignor
     ((1, mavlink2.MAV_COMP_ID_MISSIONPLANNER), False),  # a ground station on the autopilot's link
 ])
 def test_autopilot_acks_for_someone_else_are_ignored(target: tuple[int, int], ours: bool) -> None:
-    from uvpilot.config import load_config, load_vessel
+    from uvpilot.loading.catalogue import load_vessel
+    from uvpilot.loading.configs import load_config
     from uvpilot.service.daemon import Daemon
 
     cfg = load_config(ROOT / "config/usv-sitl.yaml")

@@ -12,7 +12,8 @@ import pytest
 
 from uvpilot.guidance.geofence import CircleZone, Geofence, PolygonZone
 from uvpilot.service.failsafe import (Action, Cause, FailsafeDecision, FailsafeInputs, FailsafeMonitor,
-                                      FailsafeParams, actuator_fault_unrecoverable)
+                                      FailsafeParams)
+from uvpilot.fdd.steering_authority import steering_authority_lost
 
 
 def healthy(t: float, **kw) -> FailsafeInputs:
@@ -317,8 +318,7 @@ def test_inclusion_groups_any_group_suffices_and_all_zones_of_a_group_count():
     ({"f_hat_nm": math.nan}, False),
 ])
 def test_unrecoverable_actuator_fault_from_the_controller_estimates(diag, failed):
-    p = FailsafeParams(actuator_min_effectiveness=0.1, actuator_max_fault_fraction=0.9)
-    assert actuator_fault_unrecoverable(diag, 1000.0, p) is failed
+    assert steering_authority_lost(diag, 1000.0, min_effectiveness=0.1, max_fault_fraction=0.9) is failed
 
 
 def test_the_sitl_battery_drains_linearly_with_armed_time_only():
@@ -326,8 +326,8 @@ def test_the_sitl_battery_drains_linearly_with_armed_time_only():
 
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from uvpilot.config import load_vessel
-    from uvpilot.mission import load_mission
+    from uvpilot.loading.catalogue import load_vessel
+    from uvpilot.loading.missions import load_mission
     from uvpilot.sitl.mavlink_peer import SitlPeer
     from uvpilot.sitl.usv import SimulatedUsv
 
@@ -363,7 +363,8 @@ gcs: {{url: "udpin:127.0.0.1:14560"}}
 
 
 def _daemon(actions: str = ""):  # type: ignore[no-untyped-def]
-    from uvpilot.config import load_vessel, parse_config
+    from uvpilot.loading.catalogue import load_vessel
+    from uvpilot.loading.configs import parse_config
     from uvpilot.models.signals import NavState
     from uvpilot.service.daemon import Daemon
 
@@ -464,8 +465,8 @@ def test_daemon_fence_clearance_uses_the_uploaded_fence_over_the_configured_one_
 
 
 def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synthesis_dir, monkeypatch):
-    from uvpilot.config import parse_config
-    from uvpilot.models.quadrotor import load_airframe
+    from uvpilot.loading.configs import parse_config
+    from uvpilot.loading.catalogue import load_airframe
     from uvpilot.quad_gnc import QuadGncOutput
     from uvpilot.service.daemon import Daemon
 

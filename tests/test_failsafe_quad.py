@@ -9,10 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from uvpilot.config import parse_config
+from uvpilot.loading.configs import parse_config
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.quad_reference import QuadReferenceParams
-from uvpilot.models.quadrotor import QuadrotorSim, hover_state, load_airframe, to_nav_state
+from uvpilot.models.quadrotor import QuadrotorSim, hover_state, to_nav_state
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.service.failsafe import Action, Cause, FailsafeInputs, FailsafeMonitor, FailsafeParams
 from uvpilot.vehicles.registry import vehicle_kind
 from uvpilot.service.quad_landing import (BlindDescent, BlindDescentParams, land_here_route, nav_on_ground,
@@ -364,7 +365,7 @@ def test_daemon_idles_when_navigation_comes_back_on_the_ground():
 
 
 def test_a_boat_never_flies_blind():
-    from uvpilot.config import load_vessel
+    from uvpilot.loading.catalogue import load_vessel
     from uvpilot.service.daemon import Daemon
 
     d = Daemon(parse_config(BOAT_CONFIG, "b.yaml"), load_vessel("thesis-3.1"))
@@ -390,7 +391,7 @@ def test_daemon_a_ground_station_can_command_land_on_a_quadrotor_only():
     on_ground = _quad_daemon("")
     on_ground.ap.armed = False
     assert on_ground._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_DENIED  # nothing to land
-    from uvpilot.config import load_vessel
+    from uvpilot.loading.catalogue import load_vessel
     from uvpilot.service.daemon import Daemon
 
     boat = Daemon(parse_config("""\

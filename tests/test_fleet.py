@@ -16,7 +16,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import MissionError
-from uvpilot.fleet import Obstacle, is_fleet_text, load_fleet, parse_fleet
+from uvpilot.loading.fleet import Obstacle, is_fleet_text, load_fleet, parse_fleet
 from uvpilot.mavlink.gcs_client import command_long, upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.transport import open_endpoint

@@ -20,7 +20,7 @@ from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.mission_items import accept_item, items_to_route, mission_to_items, waypoint_seqs
 from uvpilot.mavlink.mission_protocol import MissionProtocolParams, MissionServer
 from uvpilot.mavlink.transport import open_endpoint
-from uvpilot.mission import parse_mission
+from uvpilot.loading.missions import parse_mission
 
 pytestmark = [pytest.mark.asyncio, pytest.mark.timeout(20)]
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.gnc import GncParams, GncPipeline
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
@@ -81,7 +81,7 @@ def fresh_cwd_and_cache(tmp_path, monkeypatch) -> tuple[Path, Path]:
 @pytest.mark.slow
 def test_adaptive_ftc_is_selectable_by_name_flies_the_thesis_mission_and_caches_its_gains(fresh_cwd_and_cache):
     from uvpilot.control.synthesis_cache import SynthesisCache
-    from uvpilot.mission import load_mission
+    from uvpilot.loading.missions import load_mission
     from uvpilot.sitl.inprocess import run_mission
 
     cwd, cache_dir = fresh_cwd_and_cache

@@ -337,7 +337,7 @@ def test_station_keeping_against_a_current_is_a_hysteresis_cycle() -> None:
 
 
 def test_loiter_and_return_to_launch_in_the_simulator() -> None:
-    from uvpilot.mission import parse_mission
+    from uvpilot.loading.missions import parse_mission
     from uvpilot.sitl.inprocess import run_mission
     text = """
 vehicle: usv

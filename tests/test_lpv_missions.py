@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.control.tracking import LpvFtcTracking
-from uvpilot.mission import PayloadChange, SimSpec, SimStart, load_mission
+from uvpilot.mission import PayloadChange, SimSpec, SimStart
+from uvpilot.loading.missions import load_mission
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.lpv_usv import LpvUsvModel

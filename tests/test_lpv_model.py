@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from uvpilot.errors import MissionError
-from uvpilot.models.lpv_usv import LpvUsvModel, load_lpv_params
+from uvpilot.models.lpv_usv import LpvUsvModel
+from uvpilot.loading.catalogue import load_lpv_params
 
 
 @pytest.fixture(scope="module")

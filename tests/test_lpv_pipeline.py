@@ -18,13 +18,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvpilot.config import VesselDynamics, load_vessel
+from uvpilot.models.vessel import VesselDynamics
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.lpv_ftc import LpvFtcController, LpvFtcParams
 from uvpilot.control.params import CONTROL_LAWS, ControlParams
 from uvpilot.control.tracking import CONTROLLERS, LpvFtcTracking, TrackingReference, make_controller
 from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
 from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
-from uvpilot.mission import SimStart, Waypoint, load_mission
+from uvpilot.mission import SimStart, Waypoint
+from uvpilot.loading.missions import load_mission
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import NavState

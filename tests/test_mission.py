@@ -16,7 +16,9 @@ from uvpilot.control.params import ControlParams, HeadingControlParams
 from uvpilot.errors import ConfigError, MissionError
 from uvpilot.guidance.params import AlosParams, GuidanceParams, LookaheadParams, SwitchingParams
 from uvpilot.guidance.route import Route
-from uvpilot.mission import Home, Mission, load_mission, parse_mission, wire_deg, wire_local_m
+from uvpilot.mission import Home, Mission, wire_deg, wire_local_m
+from uvpilot.loading.fleet import is_fleet_text
+from uvpilot.loading.missions import load_mission, parse_mission
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec
 
@@ -48,7 +50,13 @@ def error_of(text: str) -> MissionError:
 # ---------------------------------------------------------------- shipped files
 
 def good_missions() -> list[Path]:
-    return sorted(p for p in MISSIONS.rglob("*.yaml") if BAD not in p.parents)
+    """The shipped single-vehicle missions (fleet files list vehicles: tests/test_fleet.py reads those)."""
+    return sorted(p for p in MISSIONS.rglob("*.yaml") if BAD not in p.parents and not is_fleet_text(p.read_text()))
+
+
+def test_a_fleet_file_read_as_one_mission_says_what_it_is():
+    with pytest.raises(MissionError, match=r"fleet-three-boats.yaml:\d+: vehicles: this is a fleet file"):
+        load_mission(MISSIONS / "fleet-three-boats.yaml")
 
 
 def test_there_are_shipped_missions():

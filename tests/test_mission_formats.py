@@ -12,10 +12,12 @@ import pytest
 from pymavlink import mavutil, mavwp
 
 from uvpilot.cli import main
-from uvpilot.config import load_config
+from uvpilot.loading.configs import load_config
 from uvpilot.errors import MissionError
 from uvpilot.mavlink.mission_items import mission_to_items
-from uvpilot.mission import Home, Mission, Waypoint, load_mission, parse_mission
+from uvpilot.mission import Home, Mission, Waypoint
+from uvpilot.loading.fleet import is_fleet_text
+from uvpilot.loading.missions import load_mission, parse_mission
 from uvpilot.mission_formats import detect_format, dump_mission, import_defaults, parse_foreign, write_mission
 from uvpilot.mission_formats.calm_world import calm_sim, route_length_m
 from uvpilot.mission_formats.items import export_items
@@ -29,7 +31,9 @@ PLAN = DATA / "small-survey.plan"
 WPL = DATA / "small-survey.waypoints"
 F32_1_2 = float(np.float32(1.2))  # 1.2 m/s as a float32 MAVLink param holds it: 1.2000000476837158
 
-SHIPPED_YAML = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "missions").rglob("*.yaml") if "bad" not in p.parts)
+#: the shipped single-vehicle missions (a fleet file is several missions; tests/test_fleet.py reads those)
+SHIPPED_YAML = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "missions").rglob("*.yaml")
+                      if "bad" not in p.parts and not is_fleet_text(p.read_text()))
 
 
 def stripped(m: Mission) -> Mission:

@@ -10,7 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink.mission_item import ItemEncodingError, MissionItem
 from uvpilot.mavlink.mission_items import UploadCheck, accept_item, items_to_route, mission_to_items, waypoint_seqs
-from uvpilot.mission import parse_mission
+from uvpilot.loading.missions import parse_mission
 from uvpilot.models.signals import to_f32
 
 ACC = mavlink2.MAV_MISSION_ACCEPTED

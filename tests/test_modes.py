@@ -13,7 +13,7 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.config import parse_config
+from uvpilot.loading.configs import parse_config
 from uvpilot.errors import ConfigError
 from uvpilot.vehicles.modes import MODE_ENCODINGS, Mode, decode_set_mode, encode_custom_mode
 from uvpilot.vehicles.registry import vehicle_kind

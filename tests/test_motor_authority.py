@@ -16,7 +16,8 @@ from uvpilot.control.quad_aftc import QuadAdaptiveController, QuadAftcParams, de
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.fdd.motor_authority import MIN_EVIDENCE_PWM, estimated_effectiveness, hover_authority_lost
 from uvpilot.guidance.quad_reference import QuadRoute
-from uvpilot.models.quadrotor import BatteryDrain, QuadrotorSim, load_airframe, max_level_thrust_n, to_nav_state
+from uvpilot.models.quadrotor import BatteryDrain, QuadrotorSim, max_level_thrust_n, to_nav_state
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
 
 P = load_airframe("thesis-4.1")

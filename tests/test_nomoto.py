@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.nomoto import NomotoModel
 
 M33, D33 = 0.403, 0.0564  # Table 3.1

@@ -26,7 +26,8 @@ from uvpilot.control.quad_aftc import (
 )
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.control.quad_baseline import QuadBaselineParams, baseline_problem
-from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorSim, hover_linearization, load_airframe, mixer_matrix
+from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorSim, hover_linearization, mixer_matrix
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.sitl.quad_aftc_scenario import (
     CONTROLLERS,
     DT_S,

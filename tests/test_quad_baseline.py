@@ -8,7 +8,8 @@ import pytest
 from uvpilot.control.quad_baseline import QuadBaseline, QuadBaselineParams, baseline_problem
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.faults import FaultSpec
-from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorSim, hover_state, load_airframe
+from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorSim, hover_state
+from uvpilot.loading.catalogue import load_airframe
 
 P = load_airframe("thesis-4.1")
 HOVER_PWM = 1.4 * 9.81 / (4 * 120.0)

@@ -15,7 +15,8 @@ from uvpilot.control.quad_fuzzy import (
     QuadFuzzy, QuadFuzzyParams, critical_gain_factor, gain_factor_limits, plant_zoh, sampled_loop,
 )
 from uvpilot.control.synthesis_cache import SynthesisCache
-from uvpilot.models.quadrotor import QuadrotorSim, actuator_augmented_model, hover_state, load_airframe, mixer_matrix
+from uvpilot.models.quadrotor import QuadrotorSim, actuator_augmented_model, hover_state, mixer_matrix
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.sitl import quad_fuzzy_scenario as qs
 from uvpilot.thesis_report import SECTIONS
 

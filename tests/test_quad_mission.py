@@ -13,7 +13,8 @@ from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.mission_items import (
     UploadCheck, accept_quad_item, items_to_quad_route, mission_to_items, waypoint_seqs,
 )
-from uvpilot.mission import QuadSimSpec, parse_mission
+from uvpilot.mission import QuadSimSpec
+from uvpilot.loading.missions import parse_mission
 
 BASE = """\
 vehicle: quadrotor
@@ -61,7 +62,7 @@ def test_quadrotor_mission_values():
 
 
 def test_simulated_payload_is_applied_as_mass_steps():
-    from uvpilot.models.quadrotor import load_airframe
+    from uvpilot.loading.catalogue import load_airframe
     from uvpilot.sitl.quadrotor import SimulatedQuadrotor
 
     m = parse_mission(BASE, "q.yaml")
@@ -187,7 +188,7 @@ def test_upload_check_uses_the_quadrotor_rules():
 
 
 def test_quadrotor_service_config():
-    from uvpilot.config import load_config
+    from uvpilot.loading.configs import load_config
 
     cfg = load_config("config/quad-sitl.yaml")
     assert cfg.vehicle == "quadrotor" and cfg.airframe == "thesis-4.1" and cfg.quad_law == "quad-baseline"
@@ -203,7 +204,7 @@ def test_quadrotor_service_config():
     ("control: {law: quad-baseline}", "control: {law: alos}", 9, "control.law", "quad-baseline"),
 ])
 def test_quadrotor_service_config_errors(old, new, line, field, text):
-    from uvpilot.config import parse_config
+    from uvpilot.loading.configs import parse_config
     from uvpilot.errors import ConfigError
 
     base = ("vehicle: quadrotor\nairframe: thesis-4.1\n"
@@ -218,7 +219,7 @@ def test_quadrotor_service_config_errors(old, new, line, field, text):
 
 def test_quadrotor_service_config_takes_the_4_4_5_schedule_and_the_shared_sections():
     """control.lpv reaches the daemon's pipeline; failsafe and mode encoding are read as for a boat."""
-    from uvpilot.config import parse_config
+    from uvpilot.loading.configs import parse_config
     from uvpilot.service.failsafe import Action, Cause
 
     text = ("vehicle: quadrotor\nairframe: thesis-4.1\n"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from uvpilot.control.quad_pwm import check_step_args, limit_pwm, start_pwm
-from uvpilot.models.quadrotor import load_airframe
+from uvpilot.loading.catalogue import load_airframe
 
 
 @pytest.fixture(scope="module")

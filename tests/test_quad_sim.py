@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from uvpilot.cli import main
-from uvpilot.mission import parse_mission
+from uvpilot.loading.missions import parse_mission
 from uvpilot.models.faults import FaultSpec
-from uvpilot.models.quadrotor import load_airframe
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.models.signals import MotorCommand
 from uvpilot.sitl.quadrotor import SimulatedQuadrotor
 

@@ -21,8 +21,8 @@ from uvpilot.control.quad_baseline import baseline_problem
 from uvpilot.control.quad_tracking import QUAD_CONTROLLERS, make_quad_controller
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.errors import MissionError
-from uvpilot.mission import load_mission, parse_mission
-from uvpilot.models.quadrotor import load_airframe
+from uvpilot.loading.missions import load_mission, parse_mission
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
 from uvpilot.sitl import quad_aftc_scenario as aftc_runner
 from uvpilot.sitl import quad_fuzzy_scenario as fuzzy_runner

@@ -12,28 +12,13 @@ import pytest
 from uvpilot.control.synthesis import augment_actuator, augment_integral
 from uvpilot.errors import ConfigError
 from uvpilot.models.faults import FaultSpec
+from uvpilot.shipped import AIRFRAMES
 from uvpilot.models.quadrotor import (
-    AIRFRAME_DIR,
-    MOTOR_NAMES,
-    BatteryDrain,
-    ForceDisturbance,
-    MotorBank,
-    PayloadChange,
-    QuadrotorSim,
-    SensorNoise,
-    actuator_augmented_model,
-    derivatives,
-    disturbance_matrix,
-    from_nav_state,
-    hover_linearization,
-    hover_state,
-    load_airframe,
-    mixer_matrix,
-    output_matrix,
-    thrust_from_wrench,
-    to_nav_state,
-    wrench_from_thrust,
+    MOTOR_NAMES, BatteryDrain, ForceDisturbance, MotorBank, PayloadChange, QuadrotorSim, SensorNoise,
+    actuator_augmented_model, derivatives, disturbance_matrix, from_nav_state, hover_linearization, hover_state,
+    mixer_matrix, output_matrix, thrust_from_wrench, to_nav_state, wrench_from_thrust,
 )
+from uvpilot.loading.catalogue import load_airframe
 
 P = load_airframe("thesis-4.1")
 G = 9.81
@@ -68,7 +53,7 @@ def test_airframe_has_table_4_1_numbers():
 
 
 def test_airframe_errors_name_file_line_and_field(tmp_path):
-    text = (AIRFRAME_DIR / "thesis-4.1.yaml").read_text(encoding="utf-8")
+    text = (AIRFRAMES / "thesis-4.1.yaml").read_text(encoding="utf-8")
     mass_line = 1 + text.splitlines().index(next(ln for ln in text.splitlines() if ln.startswith("mass_kg:")))
     bad = tmp_path / "bad.yaml"
     bad.write_text(text.replace("mass_kg: 1.4 ", "mass_kg: -1.4"), encoding="utf-8")

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.config import load_config, load_vessel
+from uvpilot.loading.catalogue import load_vessel
+from uvpilot.loading.configs import load_config
 from uvpilot.mavlink.transport import EndpointStats
 from uvpilot.service.run_stats import (
     SCHEMA_VERSION,

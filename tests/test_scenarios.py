@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from uvpilot.guidance.params import LookaheadParams
-from uvpilot.mission import Mission, load_mission
+from uvpilot.mission import Mission
+from uvpilot.loading.missions import load_mission
 from uvpilot.sitl.inprocess import SimRun, run_mission
 
 pytestmark = pytest.mark.slow

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.sf_model import augment_sf_model, build_sf_model, design_sf_gain
 from uvpilot.errors import SynthesisError
 from uvpilot.models.usv import UsvModel

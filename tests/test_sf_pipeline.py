@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.params import CONTROL_LAWS, ControlParams, SfControlParams
 from uvpilot.control.sf_controllers import SfControllerParams, design_sf, make_sf_controller
 from uvpilot.control.synthesis_cache import SynthesisCache
@@ -23,7 +23,7 @@ from uvpilot.errors import MissionError
 from uvpilot.guidance.follower import PathFollower
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
-from uvpilot.mission import load_mission, parse_mission
+from uvpilot.loading.missions import load_mission, parse_mission
 from uvpilot.models.actuator import Actuator
 from uvpilot.models.signals import NavState
 from uvpilot.models.usv import UsvModel

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.sf_controllers import SF_CONTROLLERS, design_sf, make_sf_controller
 from uvpilot.sitl.sf_scenario import (
     SF_SCENARIOS,

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from uvpilot.config import load_vessel, load_vessel_dynamics
+from uvpilot.loading.catalogue import load_vessel, load_vessel_dynamics
 from uvpilot.mission import PayloadChange, SimSpec, SimStart
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec

@@ -18,7 +18,7 @@ from pathlib import Path
 from uvpilot.control.quad_aftc import design_quad_aftc
 from uvpilot.control.quad_baseline import baseline_problem
 from uvpilot.control.synthesis_cache import SynthesisCache
-from uvpilot.models.quadrotor import load_airframe
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.sitl import quad_lpv_scenario
 
 

@@ -54,7 +54,7 @@ def _sim_world(mission: "Mission") -> "Mission":
 
 def _cmd_sim_fleet(args: argparse.Namespace) -> int:
     """``uvpilot sim`` of a fleet file: every vehicle in one world."""
-    from uvpilot.fleet import load_fleet
+    from uvpilot.loading.fleet import load_fleet
     from uvpilot.sitl.world import run_fleet
 
     if args.guidance:
@@ -84,14 +84,14 @@ def _cmd_sim_fleet(args: argparse.Namespace) -> int:
 
 
 def _is_fleet_file(path: str) -> bool:
-    from uvpilot.fleet import is_fleet_text
+    from uvpilot.loading.fleet import is_fleet_text
 
     p = Path(path)
     return p.suffix in (".yaml", ".yml") and p.is_file() and is_fleet_text(p.read_text(encoding="utf-8"))
 
 
 def _cmd_sim(args: argparse.Namespace) -> int:
-    from uvpilot.mission import load_mission
+    from uvpilot.loading.missions import load_mission
     from uvpilot.sitl.inprocess import run_mission
 
     if _is_fleet_file(args.mission):
@@ -118,8 +118,8 @@ def _cmd_sim(args: argparse.Namespace) -> int:
 
 def _sitl_vehicles(args: argparse.Namespace) -> tuple[list[tuple[str, int, "Mission", Any]], Any]:
     """(name, system id, mission, plant) of each simulated vehicle, and the world's obstacles."""
-    from uvpilot.fleet import load_fleet
-    from uvpilot.mission import load_mission
+    from uvpilot.loading.fleet import load_fleet
+    from uvpilot.loading.missions import load_mission
     from uvpilot.vehicles.registry import vehicle_kind
 
     if args.world is not None:
@@ -200,7 +200,7 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from uvpilot.config import load_config
+    from uvpilot.loading.configs import load_config
     from uvpilot.service.daemon import Daemon, install_signal_handlers
 
     cfg = load_config(args.config).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs,
@@ -215,10 +215,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_mission_validate(args: argparse.Namespace) -> int:
-    from uvpilot.mission import load_mission
+    from uvpilot.loading.missions import load_mission
 
     if _is_fleet_file(args.file):
-        from uvpilot.fleet import describe_fleet, load_fleet
+        from uvpilot.loading.fleet import describe_fleet, load_fleet
 
         print(describe_fleet(load_fleet(args.file)))
         return EXIT_OK
@@ -228,7 +228,7 @@ def _cmd_mission_validate(args: argparse.Namespace) -> int:
 
 
 def _cmd_mission_upload(args: argparse.Namespace) -> int:
-    from uvpilot.mission import load_mission
+    from uvpilot.loading.missions import load_mission
     from uvpilot.service.ground_station import upload_and_start
 
     mission = load_mission(args.file, config=args.config)
@@ -237,7 +237,7 @@ def _cmd_mission_upload(args: argparse.Namespace) -> int:
 
 
 def _cmd_mission_convert(args: argparse.Namespace) -> int:
-    from uvpilot.mission import load_mission
+    from uvpilot.loading.missions import load_mission
     from uvpilot.mission_formats import detect_format, format_of_suffix, write_mission
 
     mission = load_mission(args.input, config=args.config)
@@ -284,7 +284,7 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
     trace = Trace.read_csv(args.csv)
     if args.mission:
-        from uvpilot.mission import load_mission
+        from uvpilot.loading.missions import load_mission
 
         from uvpilot.plotting import plot_mission_run
 

@@ -37,7 +37,7 @@
       clear_after_s: 2           # a cause clears after this long without its condition
       battery_low_fraction: 0.2  # battery_low below this, cleared at or above the next
       battery_clear_fraction: 0.25
-      actuator_min_effectiveness: 0.1   # see uvpilot.service.failsafe.actuator_fault_unrecoverable
+      actuator_min_effectiveness: 0.1   # see uvpilot.fdd.steering_authority
       actuator_max_fault_fraction: 0.9
       actions: {gcs_lost: continue, autopilot_lost: stop-thrust, nav_stale: stop-thrust,
                 geofence: hold, battery_low: return, actuator_fault: hold}   # a boat's defaults
@@ -101,8 +101,6 @@ Every problem raises :class:`uvpilot.errors.ConfigError` with file, line and fie
 
 from __future__ import annotations
 
-import math
-import os
 import re
 from dataclasses import dataclass, replace
 from typing import Any
@@ -110,7 +108,6 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot import shipped
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
@@ -118,44 +115,24 @@ from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, SETPOINT_KINDS
 from uvpilot.mavlink.fence_items import check_fence, circle_item, polygon_items
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.signing import SigningKeyError, load_key
-from uvpilot.models.lpv_usv import LpvUsvParams, load_lpv_params
-from uvpilot.models.vessel import ActuatorParams, PropulsionParams, SteeringParams, VesselParams
 from uvpilot.guidance.quad_reference import QuadReferenceParams
-from uvpilot.models.quadrotor import load_airframe
+from uvpilot.loading.catalogue import load_airframe, looks_like_path, parse_vessel, resolve_vessel
 from uvpilot.param_sections import (read_control, read_guidance, read_quad_control, read_quad_guidance,
-                                    read_quad_schedule, read_vehicle)
+                                    read_quad_schedule)
 from uvpilot.service.failsafe import Action, Cause, FailsafeParams
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.vehicles.modes import MODE_ENCODINGS
-from uvpilot.vehicles.registry import vehicle_kind
-from uvpilot.yaml_source import Item, Section, load_yaml
+from uvpilot.yaml_source import Item, Section
 
 __all__ = [
-    "VESSEL_DIR", "LINK_SCHEMES",
-    "LinkConfig", "AutopilotConfig", "ServiceConfig", "load_config", "parse_config", "ACTION_NAMES",
-    "CAUSE_KEYS", "available_vessels", "resolve_vessel", "load_vessel", "check_link_url", "MODE_ENCODINGS",
-    "DYNAMICS_KINDS", "VesselDynamics", "load_vessel_dynamics",
+    "LINK_SCHEMES", "LinkConfig", "AutopilotConfig", "ServiceConfig", "CONFIG_KEYS", "read_usv_config",
+    "read_quad_config", "ACTION_NAMES", "CAUSE_KEYS", "check_link_url", "MODE_ENCODINGS",
 ]
 
-#: the shipped vessel files (package data, :mod:`uvpilot.shipped`)
-VESSEL_DIR = shipped.VESSELS
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
 
-_TOP_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
-             "speed_mps", "path", "guidance", "control", "log", "state", "failsafe", "airframe")
-_VESSEL_KEYS = ("name", "length_m", "m11", "m22", "m33", "d11", "d22", "d33", "steering", "propulsion",
-                "dynamics", "lpv")
-#: vessel models the SITL can integrate: model (1)+(3), or the LPV model (178)-(184)
-DYNAMICS_KINDS = ("3dof", "lpv-178")
-_LPV_KEYS = ("params", "mass_kg")
-#: relative mismatch allowed between a vessel's coefficients and its LPV model's at the start mass
-_LPV_MATCH_REL = 1e-3
-_LAG_KEYS = ("a_per_s", "b_per_s")
-_STEERING_KEYS = {
-    "rudder": ("kind", "moment_per_rad_nm", "limit_deg", "rate_limit_deg_s") + _LAG_KEYS,
-    "differential_thrust": ("kind", "arm_m", "limit_n", "rate_limit_n_s") + _LAG_KEYS,
-}
-_PROPULSION_KEYS = ("max_n", "min_n", "rate_limit_n_s") + _LAG_KEYS
+CONFIG_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
+               "speed_mps", "path", "guidance", "control", "log", "state", "failsafe", "airframe")
 _SERIAL_RE = re.compile(r"^(?:/[^\s,]+|COM[0-9]+)$", re.IGNORECASE)
 
 #: YAML name of each failsafe action
@@ -171,191 +148,6 @@ _FAILSAFE_NUMBERS: dict[str, dict[str, float]] = {
 }
 _FAILSAFE_KEYS = tuple(_FAILSAFE_NUMBERS) + ("actions", "fence")
 _ZONE_KEYS = ("type", "frame", "polygon", "center", "radius_m", "group")
-
-
-# ---------------------------------------------------------------- vessels
-
-def available_vessels() -> tuple[str, ...]:
-    """Names of the shipped vessel files."""
-    return shipped.vessel_names()
-
-
-def _looks_like_path(name_or_path: str) -> bool:
-    return "/" in name_or_path or os.sep in name_or_path or name_or_path.endswith((".yaml", ".yml"))
-
-
-def resolve_vessel(name_or_path: str, base_dir: Path | None = None) -> Path:
-    """The vessel file for a name (a shipped vessel, :func:`uvpilot.shipped.vessel_file`) or a path.
-
-    A relative path is taken from ``base_dir`` (the directory of the file
-    that names the vessel), else from the working directory.
-
-    Raises
-    ------
-    LookupError
-        No such file; the message lists the available vessel names.
-    """
-    if _looks_like_path(name_or_path):
-        p = Path(name_or_path).expanduser()
-        if not p.is_absolute() and base_dir is not None:
-            p = base_dir / p
-        if p.is_file():
-            return p.resolve()
-        raise LookupError(f"vessel file {name_or_path!r} not found (looked for {p})")
-    p = shipped.vessel_file(name_or_path)
-    if p.is_file():
-        return p
-    names = ", ".join(available_vessels()) or "(none)"
-    raise LookupError(f"unknown vessel {name_or_path!r}; available vessels: {names} "
-                      f"(in {VESSEL_DIR}), or give a path to a vessel file")
-
-
-def _read_actuator(sec: Section, kind: str) -> tuple[ActuatorParams, float]:
-    """The actuator of a steering or propulsion section and its moment per unit (steering)."""
-    a = sec.number("a_per_s", gt=0)
-    b = sec.number("b_per_s", gt=0)
-    if kind == "rudder":
-        moment = sec.number("moment_per_rad_nm", gt=0)
-        limit = math.radians(sec.number("limit_deg", gt=0, le=90))
-        rate = math.radians(sec.number("rate_limit_deg_s", gt=0))
-        return sec.build(ActuatorParams, limit=limit, rate_limit=rate, a_per_s=a, b_per_s=b, unit="rad"), moment
-    if kind == "differential_thrust":
-        moment = sec.number("arm_m", gt=0)
-        limit = sec.number("limit_n", gt=0)
-        rate = sec.number("rate_limit_n_s", gt=0)
-        return sec.build(ActuatorParams, limit=limit, rate_limit=rate, a_per_s=a, b_per_s=b, unit="N"), moment
-    max_n = sec.number("max_n", gt=0)
-    min_n = sec.number("min_n", le=0)
-    rate = sec.number("rate_limit_n_s", gt=0)
-    act = sec.build(ActuatorParams, limit=max(max_n, -min_n), rate_limit=rate, a_per_s=a, b_per_s=b,
-                    unit="N", lower=min_n, upper=max_n)
-    return act, 1.0
-
-
-def _parse_vessel(text: str, source: str) -> VesselParams:
-    root = Section.root(load_yaml(text, source, error=ConfigError), source=source,
-                        error=ConfigError, allowed=_VESSEL_KEYS)
-    st_item = root.item("steering")
-    kind_sec = st_item.section(tuple(dict.fromkeys(k for keys in _STEERING_KEYS.values() for k in keys)))
-    kind = kind_sec.choice("kind", tuple(_STEERING_KEYS))
-    st = st_item.section(_STEERING_KEYS[kind])
-    st_act, moment = _read_actuator(st, kind)
-    steering = st.build(SteeringParams, kind=kind, moment_per_unit=moment, actuator=st_act)
-    pr = root.item("propulsion").section(_PROPULSION_KEYS)
-    pr_act, _ = _read_actuator(pr, "propulsion")
-    mass = {k: root.number(k, gt=0) for k in ("m11", "m22", "m33", "d11", "d22", "d33")}
-    return root.build(
-        VesselParams,
-        name=root.string("name"),
-        steering=steering,
-        propulsion=PropulsionParams(pr_act),
-        length_m=root.number("length_m", None, gt=0),
-        **mass,
-    )
-
-
-@dataclass(frozen=True)
-class VesselDynamics:
-    """Which model the SITL integrates for a vessel (the vessel file's ``dynamics`` and ``lpv``).
-
-    Attributes
-    ----------
-    kind:
-        ``"3dof"``: kinematics (1) and kinetics (3) with the vessel's diagonal coefficients;
-        ``"lpv-178"``: the surge-steering model (178)-(184) with ``lpv``'s mass-dependent
-        coefficients (Table 4.3), kinematics (1) for the position.
-    lpv:
-        The LPV coefficients (``lpv-178`` only).
-    mass_kg:
-        Mass at the start of a run (``lpv-178`` only); a mission's ``sim.payload`` changes it.
-    """
-
-    kind: str = "3dof"
-    lpv: LpvUsvParams | None = None
-    mass_kg: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.kind not in DYNAMICS_KINDS:
-            raise ValueError(f"dynamics must be one of {DYNAMICS_KINDS}, got {self.kind!r}")
-        if self.kind == "lpv-178":
-            if self.lpv is None or self.mass_kg is None:
-                raise ValueError("lpv-178 dynamics need LPV parameters and a mass")
-            if not (math.isfinite(self.mass_kg) and self.mass_kg > 0):
-                raise ValueError(f"mass_kg must be a finite number > 0, got {self.mass_kg!r}")
-        elif self.lpv is not None or self.mass_kg is not None:
-            raise ValueError("only lpv-178 dynamics take LPV parameters and a mass")
-
-    @property
-    def mass_dependent(self) -> bool:
-        """True when the model's coefficients depend on the mass (a payload can change them)."""
-        return self.kind == "lpv-178"
-
-
-def _read_dynamics(root: Section, vessel: VesselParams, base_dir: Path) -> VesselDynamics:
-    kind = root.choice("dynamics", DYNAMICS_KINDS, "3dof")
-    sec = root.section("lpv", _LPV_KEYS)
-    if kind == "3dof":
-        if sec is not None:
-            root.fail_key("lpv", "lpv: only applies to dynamics: lpv-178 (this vessel is dynamics: 3dof)")
-        return VesselDynamics()
-    if vessel.steering.kind != "rudder":
-        root.fail_key("dynamics", f"dynamics lpv-178 steers with a rudder (model (178)); this vessel steers "
-                                  f"with {vessel.steering.kind}")
-    name = "thesis-table-4.3" if sec is None else sec.string("params", "thesis-table-4.3")
-    lpv_path = Path(name).expanduser() if _looks_like_path(name) else shipped.lpv_table_file(name)
-    if not lpv_path.is_absolute():
-        lpv_path = base_dir / lpv_path
-    if not lpv_path.is_file():
-        where = (sec.fail_key, "params") if sec is not None else (root.fail_key, "dynamics")
-        where[0](where[1], f"no LPV parameter file {name!r} (looked for {lpv_path})")
-    lpv = load_lpv_params(str(lpv_path))
-    mass = lpv.mass_min_kg if sec is None else sec.number("mass_kg", lpv.mass_min_kg, gt=0)
-    m11 = mass + lpv.m11_offset_kg
-    expected = {"m11": m11, "m33": lpv.m33_kg, "d11": lpv.d11, "d33": lpv.d33_0 + lpv.d33_per_kg * mass}
-    for key, want in expected.items():
-        got = getattr(vessel, key)
-        if abs(got - want) > _LPV_MATCH_REL * abs(want):
-            root.fail_key(key, f"dynamics lpv-178 at mass_kg = {mass:g}: expected the LPV model's {key} = "
-                               f"{want:.6g}, got {got:g}")
-    want = lpv.rudder_moment_per_rad_nm
-    if abs(vessel.steering.moment_per_unit - want) > _LPV_MATCH_REL * want:
-        root.fail_key("steering", f"dynamics lpv-178: expected the LPV model's rudder moment "
-                                  f"moment_per_rad_nm = {want:.6g}, got {vessel.steering.moment_per_unit:g}")
-    return root.build(VesselDynamics, kind=kind, lpv=lpv, mass_kg=mass)
-
-
-def load_vessel_dynamics(name_or_path: str, source: str | None = None) -> VesselDynamics:
-    """The SITL model of a vessel file (its ``dynamics`` and ``lpv`` keys), as :func:`load_vessel` finds it."""
-    base = Path(source).parent if source else None
-    try:
-        path = resolve_vessel(name_or_path, base)
-    except LookupError as exc:
-        raise ConfigError(str(exc), file=source, field="vessel") from None
-    src = str(path)
-    text = path.read_text(encoding="utf-8")
-    vessel = _parse_vessel(text, src)
-    root = Section.root(load_yaml(text, src, error=ConfigError), source=src, error=ConfigError,
-                        allowed=_VESSEL_KEYS)
-    return _read_dynamics(root, vessel, path.parent)
-
-
-def load_vessel(name_or_path: str, source: str | None = None) -> VesselParams:
-    """Read a vessel file by name (a shipped vessel) or path.
-
-    Parameters
-    ----------
-    name_or_path:
-        A vessel name or a path to a vessel YAML.
-    source:
-        The file that names the vessel, if any: relative paths are taken from
-        its directory, and a missing vessel is reported against it.
-    """
-    base = Path(source).parent if source else None
-    try:
-        path = resolve_vessel(name_or_path, base)
-    except LookupError as exc:
-        raise ConfigError(str(exc), file=source, field="vessel") from None
-    return _parse_vessel(path.read_text(encoding="utf-8"), str(path))
 
 
 # ---------------------------------------------------------------- service config
@@ -408,7 +200,7 @@ class ServiceConfig:
     """The daemon's configuration (see the module docstring for the YAML)."""
 
     source: str
-    vehicle: str
+    kind: VehicleKind
     vessel: str
     system_id: int
     component_id: int
@@ -431,9 +223,9 @@ class ServiceConfig:
     quad_schedule: tuple[float, float] | None = None  # control.lpv: (mass_kg, effectiveness) for quad-lpv
 
     @property
-    def kind(self) -> VehicleKind:
-        """The vehicle kind this configuration is for (``vehicle:``)."""
-        return vehicle_kind(self.vehicle)
+    def vehicle(self) -> str:
+        """The ``vehicle:`` name (the kind's)."""
+        return self.kind.name
 
     def with_overrides(
         self,
@@ -622,16 +414,7 @@ def _read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[s
     )
 
 
-def parse_config(text: str, source: str) -> ServiceConfig:
-    """Parse a service configuration from text (``source`` names it in errors)."""
-    root = Section.root(load_yaml(text, source, error=ConfigError), source=source,
-                        error=ConfigError, allowed=_TOP_KEYS)
-    kind = read_vehicle(root)
-    base = Path(source).parent if Path(source).is_file() else None
-    return _CONFIG_READERS[kind.name](root, source, base, kind)
-
-
-def _parse_usv_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:
+def read_usv_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:
     """A boat's configuration (vessel, path, the LOS guidance and its tracking controller)."""
     if root.has("airframe"):
         root.fail_key("airframe", "airframe belongs to vehicle: quadrotor; a usv names a vessel")
@@ -640,17 +423,17 @@ def _parse_usv_config(root: Section, source: str, base: Path | None, kind: Vehic
         vessel_path = resolve_vessel(vessel_name, base)
     except LookupError as exc:
         root.fail_key("vessel", str(exc))
-    _parse_vessel(vessel_path.read_text(encoding="utf-8"), str(vessel_path))
-    vessel = vessel_name if not _looks_like_path(vessel_name) else str(vessel_path)
+    parse_vessel(vessel_path.read_text(encoding="utf-8"), str(vessel_path))
+    vessel = vessel_name if not looks_like_path(vessel_name) else str(vessel_path)
     common = _read_service(root, base, kind)
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
-    return ServiceConfig(source=source, vehicle=kind.name, vessel=vessel, guidance=read_guidance(root, path_kind),
+    return ServiceConfig(source=source, kind=kind, vessel=vessel, guidance=read_guidance(root, path_kind),
                          control=read_control(root), default_speed_mps=speed, **common)
 
 
-def _parse_quad_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:
-    """The quadrotor variant of :func:`parse_config` (airframe, the quadrotor's guidance and control)."""
+def read_quad_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:
+    """A quadrotor's configuration (airframe, the quadrotor's guidance and control)."""
     for key in ("vessel", "path"):
         if root.has(key):
             root.fail_key(key, f"a quadrotor configuration has no {key}; it names an airframe")
@@ -666,26 +449,10 @@ def _parse_quad_config(root: Section, source: str, base: Path | None, kind: Vehi
         raise
     common = _read_service(root, base, kind)
     return ServiceConfig(
-        source=source, vehicle=kind.name, vessel="",
+        source=source, kind=kind, vessel="",
         guidance=GuidanceParams(), control=ControlParams(),
         default_speed_mps=root.number("speed_mps", gt=0),
         airframe=name, reference=read_quad_guidance(root),
         quad_law=read_quad_control(root, allow_schedule=True), quad_schedule=read_quad_schedule(root),
         **common,
     )
-
-
-#: each kind's configuration reader (the part of the schema that is the kind's own), by kind name
-_CONFIG_READERS = {"usv": _parse_usv_config, "quadrotor": _parse_quad_config}
-
-
-def load_config(path: str | Path) -> ServiceConfig:
-    """Read a service configuration file; raises ConfigError on any problem."""
-    source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot read the file: {exc.strerror or exc}", file=source) from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"the file is not UTF-8 text ({exc.reason})", file=source) from None
-    return parse_config(text, source)

@@ -102,33 +102,32 @@ from typing import Any
 import numpy as np
 
 from uvpilot import geo
-from uvpilot.config import VesselDynamics, load_vessel, load_vessel_dynamics, resolve_vessel
+from uvpilot.models.vessel import VesselDynamics
+from uvpilot.loading.catalogue import load_vessel, load_vessel_dynamics, resolve_vessel
 from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
-from uvpilot.errors import ConfigError, MissionError
+from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.disturbance import DISTURBANCE_AXES, DISTURBANCE_KINDS, DisturbanceSpec
 from uvpilot.models.faults import ACTUATOR_NAMES, FAULT_KINDS, FaultSpec
 from uvpilot.guidance.quad_reference import QuadReferenceParams, QuadRoute
-from uvpilot.models.quadrotor import MOTOR_NAMES, BatteryDrain, ForceDisturbance, load_airframe
+from uvpilot.models.quadrotor import MOTOR_NAMES, BatteryDrain, ForceDisturbance
+from uvpilot.loading.catalogue import load_airframe
 from uvpilot.models.signals import to_f32
 from uvpilot.vehicles.kind import VehicleKind
-from uvpilot.vehicles.registry import vehicle_kind
 from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveParams
 from uvpilot.param_sections import (
     CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance, read_quad_schedule,
-    read_vehicle,
 )
-from uvpilot.yaml_source import MISSING, Item, Section, YamlMap, YamlSeq, describe, load_yaml
+from uvpilot.yaml_source import MISSING, Item, Section, YamlMap, YamlSeq, describe
 
 __all__ = [
-    "read_mission_text",
-    "FRAMES", "MAX_WAYPOINT_DISTANCE_M",
+    "FRAMES", "MAX_WAYPOINT_DISTANCE_M", "MISSION_KEYS",
     "Home", "Waypoint", "SimStart", "PayloadChange", "SimSpec", "Mission",
     "QuadSimStart", "MotorFault", "NoiseSpec", "QuadSimSpec", "QUAD_DISTURBANCE_AXES",
-    "wire_deg", "wire_local_m", "load_mission", "parse_mission",
+    "wire_deg", "wire_local_m", "read_usv_mission", "read_quad_mission",
 ]
 
 FRAMES = ("local", "global")
@@ -317,7 +316,7 @@ class Mission:
     """
 
     source: str
-    vehicle: str
+    kind: VehicleKind
     vessel: str
     frame: str
     home: Home
@@ -335,9 +334,9 @@ class Mission:
     quad_schedule: tuple[float, float] | None = None  # control.lpv (mass_kg, effectiveness) of quad-lpv
 
     @property
-    def kind(self) -> VehicleKind:
-        """The vehicle kind this mission is for (``vehicle:``)."""
-        return vehicle_kind(self.vehicle)
+    def vehicle(self) -> str:
+        """The ``vehicle:`` name (the kind's)."""
+        return self.kind.name
 
     def quad_route(self) -> QuadRoute:
         """A quadrotor's route: the take-off (when given), the waypoints with altitude, the return to launch.
@@ -777,7 +776,7 @@ def _read_quad_sim(root: Section) -> QuadSimSpec | None:
                        noise=_read_noise(sim))
 
 
-def _parse_quad_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
+def read_quad_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
     for key in ("vessel", "path"):
         if root.has(key):
             root.fail_key(key, f"a quadrotor mission has no {key}; it names an airframe "
@@ -813,7 +812,7 @@ def _parse_quad_mission(root: Section, source: str, base_dir: Path | None, kind:
         root.fail_key("land", "a mission ends with either return_to_launch or land (MAVLink allows no item "
                               "after NAV_RETURN_TO_LAUNCH)")
     sim = _read_quad_sim(root)
-    return Mission(source=source, vehicle=kind.name, vessel=airframe, frame=frame, home=home, speed_mps=speed,
+    return Mission(source=source, kind=kind, vessel=airframe, frame=frame, home=home, speed_mps=speed,
                    guidance=GuidanceParams(), control=ControlParams(), waypoints=waypoints, sim=sim,
                    return_to_launch=rtl, airframe=airframe, takeoff_alt_m=takeoff, reference=reference,
                    quad_law=law, land=land, quad_schedule=schedule)
@@ -821,50 +820,11 @@ def _parse_quad_mission(root: Section, source: str, base_dir: Path | None, kind:
 
 # ---------------------------------------------------------------- entry points
 
-def parse_mission(text: str, source: str, *, base_dir: str | Path | None = None) -> Mission:
-    """Parse a mission from YAML text.
-
-    Parameters
-    ----------
-    text:
-        The YAML.
-    source:
-        Name used in error messages and kept in ``Mission.source``.
-    base_dir:
-        Directory that a relative vessel path is taken from; default: the
-        directory of ``source`` when that is a file, else the working directory.
-
-    Raises
-    ------
-    MissionError
-        Anything wrong, with file, line and field.
-    """
-    if base_dir is None and Path(source).is_file():
-        base_dir = Path(source).parent
-    value = load_yaml(text, source)
-    return mission_from_item(Item(value, getattr(value, "line", 1), "", source, MissionError),
-                             None if base_dir is None else Path(base_dir))
-
-
 #: the keys a mission mapping may hold, whatever its vehicle
 MISSION_KEYS = tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS))
 
 
-def mission_from_item(item: Item, base_dir: Path | None) -> Mission:
-    """The mission in one YAML mapping: a whole file, or a fleet member's inline ``mission:``.
-
-    Errors name the mapping's own dotted path (``vehicles[1].mission.speed_mps``).
-    """
-    if not isinstance(item.value, YamlMap):
-        if not item.path:
-            item.fail(f"expected a mapping of keys at the top level, got {describe(item.value)}")
-        item.fail(f"expected a mission (a mapping with vehicle, waypoints, ...), got {describe(item.value)}")
-    root = item.section(MISSION_KEYS)
-    kind = read_vehicle(root)
-    return _MISSION_READERS[kind.name](root, item.source, base_dir, kind)
-
-
-def _parse_usv_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
+def read_usv_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
     """A boat's mission (vessel, path, LOS guidance, its tracking controller, a sea world)."""
     for key in ("airframe", "takeoff", "land"):
         if root.has(key):
@@ -886,45 +846,6 @@ def _parse_usv_mission(root: Section, source: str, base_dir: Path | None, kind: 
     waypoints = _read_waypoints(root, frame, home)
     rtl = root.boolean("return_to_launch", False)
     sim = _read_sim(root, dynamics)
-    return Mission(source=source, vehicle=kind.name, vessel=vessel, frame=frame, home=home,
+    return Mission(source=source, kind=kind, vessel=vessel, frame=frame, home=home,
                    speed_mps=speed, guidance=guidance, control=control,
                    waypoints=waypoints, sim=sim, return_to_launch=rtl)
-
-
-#: each kind's mission reader (the part of the schema that is the kind's own), by kind name
-_MISSION_READERS = {"usv": _parse_usv_mission, "quadrotor": _parse_quad_mission}
-
-
-def read_mission_text(path: str | Path) -> str:
-    """The text of a mission file; MissionError (naming the file) when it cannot be read as UTF-8."""
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MissionError(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from None
-    except UnicodeDecodeError as exc:
-        raise MissionError(f"the file is not UTF-8 text ({exc.reason})", file=str(path)) from None
-
-
-def load_mission(path: str | Path, *, config: str | Path | None = None) -> Mission:
-    """Read and validate a mission file: YAML, a QGroundControl ``.plan`` or a ``QGC WPL 110`` file.
-
-    The format comes from the file (:func:`uvpilot.mission_formats.detect_format`:
-    ``.plan`` suffix, a ``QGC WPL`` first line or ``.waypoints`` suffix, else
-    YAML). A .plan or WPL mission flies with the vessel, default speed,
-    guidance and control of the service configuration ``config`` (default the
-    shipped ``config/usv-sitl.yaml``), as the daemon flies the same items uploaded by a
-    ground station; ``config`` is not read for YAML.
-
-    Raises
-    ------
-    MissionError
-        Anything wrong, with file, line (or JSON path) and field.
-    """
-    source = str(path)
-    text = read_mission_text(path)
-    from uvpilot.mission_formats import detect_format, import_defaults, parse_foreign  # imports this module
-
-    fmt = detect_format(source, text)
-    if fmt == "yaml":
-        return parse_mission(text, source)
-    return parse_foreign(text, source, fmt, defaults=import_defaults(config))

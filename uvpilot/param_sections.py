@@ -53,12 +53,10 @@ from uvpilot.guidance.params import (
 from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, SCHEDULED_QUAD_LAWS
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.yaml_source import Item, Section, YamlMap, describe, is_number
-from uvpilot.vehicles.kind import VehicleKind
-from uvpilot.vehicles.registry import KIND_NAMES, vehicle_kind
 
 __all__ = [
     "GUIDANCE_KEYS", "CONTROL_KEYS",
-    "read_vehicle", "read_guidance", "read_control", "read_lookahead", "read_switching",
+    "read_guidance", "read_control", "read_lookahead", "read_switching",
     "QUAD_GUIDANCE_KEYS", "QUAD_CONTROL_KEYS", "QUAD_SCHEDULE_KEYS", "read_quad_guidance", "read_quad_control",
     "read_quad_schedule",
 ]
@@ -70,11 +68,6 @@ CONTROL_KEYS = ("law", "heading", "speed", "sf")
 _CONSTANT_LOOKAHEAD_KEYS = ("delta_m",)
 _VARYING_LOOKAHEAD_KEYS = ("min_m", "max_m", "k_e1", "k_e2")
 _SWITCHING_KINDS = ("along_track", "circle")
-
-
-def read_vehicle(sec: Section) -> VehicleKind:
-    """The required ``vehicle`` key: the name of a registered vehicle kind (usv, quadrotor)."""
-    return vehicle_kind(sec.choice("vehicle", KIND_NAMES))
 
 
 def read_lookahead(it: Item) -> LookaheadParams:

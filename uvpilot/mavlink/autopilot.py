@@ -48,7 +48,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Autopilot", "AutopilotEvent", "EventKind", "MavlinkAutopilot", "RateThrustSetpoint",
-    "AUTOPILOT_KINDS", "SETPOINT_KINDS", "DEFAULT_SETPOINT", "build_autopilot",
+    "AUTOPILOT_KINDS", "SETPOINT_KINDS", "DEFAULT_SETPOINT",
     "POS_IGNORE", "VEL_IGNORE", "ACC_IGNORE", "yaw_rate_reference", "los_point",
     "LocalNedAutopilot", "MASK_VEL_YAW_3D", "MASK_POS_YAW", "MASK_VEL_3D", "MASK_RATES_THRUST",
 ]
@@ -491,23 +491,3 @@ class LocalNedAutopilot(MavlinkAutopilot):
 
 
 Autopilot.register(ActuatorAutopilot)  # it cannot subclass: this module imports it
-
-
-def build_autopilot(cfg: "AutopilotConfig", rate_hz: float) -> Autopilot:
-    """The adapter ``cfg.kind`` names, set up from the configuration."""
-    if cfg.kind == "sitl":
-        return ActuatorAutopilot()
-    # imported here: the adapters import this module
-    if cfg.kind == "ardupilot-rover":
-        from uvpilot.mavlink.ardupilot_rover import ArduPilotRover, RcMapping
-        return ArduPilotRover(cfg.setpoint, wp_speed_mps=cfg.wp_speed_mps,
-                              rc=RcMapping(cfg.rc_steering_channel, cfg.rc_throttle_channel,
-                                           cfg.pwm_min, cfg.pwm_trim, cfg.pwm_max),
-                              telemetry_rate_hz=min(50.0, rate_hz))
-    if cfg.kind == "ardupilot-copter":
-        from uvpilot.mavlink.ardupilot_copter import ArduCopter
-        return ArduCopter(cfg.setpoint, telemetry_rate_hz=min(50.0, rate_hz))
-    if cfg.kind == "px4":
-        from uvpilot.mavlink.px4 import Px4
-        return Px4(cfg.setpoint, telemetry_rate_hz=min(50.0, rate_hz))
-    raise ValueError(f"unknown autopilot kind {cfg.kind!r}")

@@ -45,11 +45,13 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot import geo
 from uvpilot import shipped
-from uvpilot.config import ServiceConfig, load_config
+from uvpilot.config import ServiceConfig
+from uvpilot.loading.configs import load_config
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import MissionError
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.mission import MAX_WAYPOINT_DISTANCE_M, Home, Mission, Waypoint, wire_deg, wire_local_m
 from uvpilot.models.signals import to_f32
 
@@ -94,7 +96,7 @@ class ImportDefaults:
     """
 
     source: str
-    vehicle: str
+    kind: VehicleKind
     vessel: str
     speed_mps: float
     guidance: GuidanceParams
@@ -105,7 +107,7 @@ def import_defaults(config: ServiceConfig | str | Path | None = None) -> ImportD
     """The defaults of ``config`` (a loaded config, a path, or None: :data:`DEFAULT_CONFIG`)."""
     cfg = load_config(str(DEFAULT_CONFIG if config is None else config)) \
         if not isinstance(config, ServiceConfig) else config
-    return ImportDefaults(source=cfg.source, vehicle=cfg.vehicle, vessel=cfg.vessel,
+    return ImportDefaults(source=cfg.source, kind=cfg.kind, vessel=cfg.vessel,
                           speed_mps=to_f32(cfg.default_speed_mps), guidance=cfg.guidance, control=cfg.control)
 
 
@@ -339,7 +341,7 @@ def build_mission(items: Sequence[FileItem], home: Home | None, *, source: str, 
                                                                     wp.line, wp.loiter_s)
         for wp, leg_speed in legs
     )
-    return Mission(source=source, vehicle=defaults.vehicle, vessel=defaults.vessel, frame=frame, home=home,
+    return Mission(source=source, kind=defaults.kind, vessel=defaults.vessel, frame=frame, home=home,
                    speed_mps=speed, guidance=defaults.guidance, control=defaults.control, waypoints=waypoints,
                    sim=None, return_to_launch=bool(rtl))
 

@@ -55,7 +55,8 @@ from typing import Any, NoReturn
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import MissionError
-from uvpilot.mission import Mission, read_mission_text
+from uvpilot.mission import Mission
+from uvpilot.loading.files import read_mission_text
 from uvpilot.mission_formats.items import (
     CMD_LOITER_TIME, CMD_WAYPOINT, FileItem, ImportDefaults, build_mission, export_items, has_global_positions,
     import_defaults, read_home,

@@ -1,4 +1,4 @@
-"""uvpilot Mission -> mission YAML that :func:`uvpilot.mission.parse_mission` reads back equal.
+"""uvpilot Mission -> mission YAML that :func:`uvpilot.loading.missions.parse_mission` reads back equal.
 
 Every field of the Mission is written explicitly (guidance and control in
 full, not only what differs from the defaults), so the file says exactly what

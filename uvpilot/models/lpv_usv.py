@@ -19,21 +19,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uvpilot import shipped
-from uvpilot.errors import MissionError
 from uvpilot.models.integrators import rk4_step
-from uvpilot.yaml_source import Section, load_yaml
 
 __all__ = [
     "LpvUsvParams",
     "LpvUsvModel",
     "AugmentedSystem",
-    "load_lpv_params",
     "N_STATES",
     "N_INPUTS",
     "N_OUTPUTS",
@@ -103,41 +98,6 @@ class AugmentedSystem:
     B: np.ndarray
     G: np.ndarray
     C: np.ndarray
-
-
-def load_lpv_params(name_or_path: str = "thesis-table-4.3") -> LpvUsvParams:
-    """Read an LPV vessel file by name (shipped: ``uvpilot/vehicles/usv/lpv/<name>.yaml``) or path.
-
-    Raises
-    ------
-    MissionError
-        Naming the file, line and field of a missing, unknown or out-of-range key.
-    """
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        path = shipped.lpv_table_file(name_or_path)
-    if not path.is_file():
-        raise MissionError(f"no LPV vessel file {str(path)!r}", file=str(name_or_path))
-    src = str(path)
-    keys = ("name", "m11_offset_kg", "m33_kg", "d11", "d33_0", "d33_per_kg", "rudder_moment_per_deg_nm",
-            "mass_min_kg", "mass_max_kg", "effectiveness_min", "thrust_limit_n", "rudder_limit_deg")
-    sec = Section.root(load_yaml(path.read_text(encoding="utf-8"), src), source=src, error=MissionError,
-                       allowed=keys)
-    sec.string("name")
-    return sec.build(
-        LpvUsvParams,
-        m11_offset_kg=sec.number("m11_offset_kg", ge=0),
-        m33_kg=sec.number("m33_kg", gt=0),
-        d11=sec.number("d11", gt=0),
-        d33_0=sec.number("d33_0", ge=0),
-        d33_per_kg=sec.number("d33_per_kg", ge=0),
-        rudder_moment_per_rad_nm=math.degrees(sec.number("rudder_moment_per_deg_nm", gt=0)),
-        mass_min_kg=sec.number("mass_min_kg", gt=0),
-        mass_max_kg=sec.number("mass_max_kg", gt=0),
-        effectiveness_min=sec.number("effectiveness_min", gt=0, lt=1),
-        thrust_limit_n=sec.number("thrust_limit_n", gt=0),
-        rudder_limit_rad=math.radians(sec.number("rudder_limit_deg", gt=0, lt=90)),
-    )
 
 
 class LpvUsvModel:

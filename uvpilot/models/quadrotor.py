@@ -30,24 +30,20 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uvpilot import shipped
-from uvpilot.errors import ConfigError
 from uvpilot.models.actuator import Actuator
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.integrators import rk4_step
 from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import ActuatorParams
-from uvpilot.yaml_source import Section, load_yaml
 
 __all__ = [
-    "STATE_NAMES", "MOTOR_NAMES", "WRENCH_NAMES", "TRACKED_OUTPUTS", "AIRFRAME_DIR",
-    "QuadrotorParams", "load_airframe",
+    "STATE_NAMES", "MOTOR_NAMES", "WRENCH_NAMES", "TRACKED_OUTPUTS",
+    "QuadrotorParams",
     "mixer_matrix", "max_level_thrust_n", "wrench_from_thrust", "thrust_from_wrench",
     "derivatives", "hover_state", "hover_linearization", "output_matrix", "disturbance_matrix",
     "actuator_augmented_model",
@@ -65,8 +61,6 @@ WRENCH_NAMES = ("u_z_n", "u_theta_nm", "u_phi_nm", "u_psi_nm")
 #: State indices of the tracked outputs x, y, z, psi (the rows of C in our (93)).
 TRACKED_OUTPUTS = (0, 1, 2, 5)
 
-#: the shipped airframes (package data, :mod:`uvpilot.shipped`)
-AIRFRAME_DIR = shipped.AIRFRAMES
 
 _N = 12
 
@@ -169,54 +163,6 @@ class QuadrotorParams:
                               a_per_s=self.motor_bandwidth_rad_s,
                               b_per_s=self.motor_gain_n * self.motor_bandwidth_rad_s,
                               unit="N", lower=0.0, upper=self.thrust_limit_n)
-
-
-_AIRFRAME_KEYS = ("name", "mass_kg", "gravity_mps2", "ix_kgm2", "iy_kgm2", "iz_kgm2", "arm_m",
-                  "thrust_to_moment_m", "motor_gain_n", "motor_bandwidth_rad_s", "drag_translational_ns_m",
-                  "drag_rotational_nms_rad", "pwm_min", "pwm_max", "pwm_rate_limit_per_s",
-                  "thrust_limit_n", "thrust_rate_limit_n_s")
-
-
-def load_airframe(name_or_path: str) -> QuadrotorParams:
-    """Read a shipped airframe (``uvpilot/vehicles/quadrotor/airframes/<name>.yaml``) or a path into
-    :class:`QuadrotorParams`.
-
-    Raises
-    ------
-    ConfigError
-        Missing file, unknown or missing key, or a value out of range (file, line, field).
-    """
-    p = Path(name_or_path)
-    if not (p.suffix in (".yaml", ".yml") or "/" in name_or_path):
-        p = shipped.airframe_file(name_or_path)
-    if not p.is_file():
-        names = ", ".join(shipped.airframe_names()) or "(none)"
-        raise ConfigError(f"airframe {name_or_path!r} not found (looked for {p}); available: {names}")
-    source = str(p)
-    root = Section.root(load_yaml(p.read_text(encoding="utf-8"), source, error=ConfigError),
-                        source=source, error=ConfigError, allowed=_AIRFRAME_KEYS)
-
-    def triple(key: str) -> tuple[float, float, float]:
-        items = list(root.item(key).items())
-        if len(items) != 3:
-            root.fail_key(key, f"expected a list of 3 numbers, got {len(items)}")
-        return tuple(it.number(ge=0) for it in items)  # type: ignore[return-value]
-
-    pos = {k: root.number(k, gt=0) for k in ("mass_kg", "gravity_mps2", "ix_kgm2", "iy_kgm2", "iz_kgm2", "arm_m",
-                                             "thrust_to_moment_m", "motor_gain_n", "motor_bandwidth_rad_s",
-                                             "thrust_limit_n", "thrust_rate_limit_n_s", "pwm_max")}
-    return root.build(
-        QuadrotorParams,
-        name=root.string("name"),
-        drag_translational_ns_m=triple("drag_translational_ns_m"),
-        drag_rotational_nms_rad=triple("drag_rotational_nms_rad"),
-        pwm_min=root.number("pwm_min", 0.0, ge=0),
-        pwm_rate_limit_per_s=root.number("pwm_rate_limit_per_s", math.inf, gt=0, allow_inf=True),
-        **pos,
-    )
-
-
-# --------------------------------------------------------------------------- mixer (5)
 
 
 def mixer_matrix(params: QuadrotorParams) -> np.ndarray:

@@ -9,7 +9,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["ActuatorParams", "SteeringParams", "PropulsionParams", "VesselParams"]
+from uvpilot.models.lpv_usv import LpvUsvParams
+
+__all__ = ["ActuatorParams", "SteeringParams", "PropulsionParams", "VesselParams", "DYNAMICS_KINDS", "VesselDynamics"]
 
 
 @dataclass(frozen=True)
@@ -101,3 +103,44 @@ class VesselParams:
     def max_yaw_moment_nm(self) -> float:
         lo, hi = self.steering.actuator.bounds
         return self.steering.moment_per_unit * min(-lo, hi)
+
+
+#: vessel models the SITL can integrate: model (1)+(3), or the LPV model (178)-(184) (``dynamics:``)
+DYNAMICS_KINDS = ("3dof", "lpv-178")
+
+
+@dataclass(frozen=True)
+class VesselDynamics:
+    """Which model the SITL integrates for a vessel (the vessel file's ``dynamics`` and ``lpv``).
+
+    Attributes
+    ----------
+    kind:
+        ``"3dof"``: kinematics (1) and kinetics (3) with the vessel's diagonal coefficients;
+        ``"lpv-178"``: the surge-steering model (178)-(184) with ``lpv``'s mass-dependent
+        coefficients (Table 4.3), kinematics (1) for the position.
+    lpv:
+        The LPV coefficients (``lpv-178`` only).
+    mass_kg:
+        Mass at the start of a run (``lpv-178`` only); a mission's ``sim.payload`` changes it.
+    """
+
+    kind: str = "3dof"
+    lpv: LpvUsvParams | None = None
+    mass_kg: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in DYNAMICS_KINDS:
+            raise ValueError(f"dynamics must be one of {DYNAMICS_KINDS}, got {self.kind!r}")
+        if self.kind == "lpv-178":
+            if self.lpv is None or self.mass_kg is None:
+                raise ValueError("lpv-178 dynamics need LPV parameters and a mass")
+            if not (math.isfinite(self.mass_kg) and self.mass_kg > 0):
+                raise ValueError(f"mass_kg must be a finite number > 0, got {self.mass_kg!r}")
+        elif self.lpv is not None or self.mass_kg is not None:
+            raise ValueError("only lpv-178 dynamics take LPV parameters and a mass")
+
+    @property
+    def mass_dependent(self) -> bool:
+        """True when the model's coefficients depend on the mass (a payload can change them)."""
+        return self.kind == "lpv-178"

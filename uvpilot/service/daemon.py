@@ -45,7 +45,8 @@ from uvpilot import __version__
 from uvpilot.geo import geodetic_from_ned, ned_from_geodetic
 from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
-from uvpilot.mavlink.autopilot import AutopilotEvent, build_autopilot
+from uvpilot.mavlink.autopilot import AutopilotEvent
+from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.fence_items import fence_from_items
 from uvpilot.mavlink.mission_items import UploadCheck
 from uvpilot.mavlink.mission_protocol import MissionServer

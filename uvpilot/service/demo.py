@@ -24,7 +24,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.transport import open_endpoint
-from uvpilot.mission import Mission, load_mission
+from uvpilot.mission import Mission
+from uvpilot.loading.missions import load_mission
 from uvpilot.service.ground_station import (GCS_SYSTEM_ID, MissionProgress, announce_and_wait, start_mission,
                                             watch_mission)
 from uvpilot.sitl.summary import summarise

@@ -31,10 +31,10 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from uvpilot.vehicles.failsafe_actions import Action, Cause
-from uvpilot.vehicles.usv.kind import USV
+from uvpilot.vehicles.usv.failsafe_defaults import USV_FAILSAFE_DEFAULTS
 
 __all__ = ["Cause", "Action", "RESUMES_ON_CLEAR", "FailsafeParams", "FailsafeInputs",
-           "FailsafeDecision", "FailsafeMonitor", "actuator_fault_unrecoverable"]
+           "FailsafeDecision", "FailsafeMonitor"]
 
 
 #: causes whose clearing resumes a mission that a STOP_THRUST paused: they are gaps in the
@@ -48,7 +48,7 @@ class FailsafeParams:
     """Timeouts as ArduPilot's defaults where it has one (FS_GCS_TIMEOUT 5 s).
 
     ``actuator_min_effectiveness`` and ``actuator_max_fault_fraction`` define an
-    unrecoverable actuator fault (see :func:`actuator_fault_unrecoverable`).
+    unrecoverable actuator fault (see :func:`uvpilot.fdd.steering_authority.steering_authority_lost`).
     ``can_land`` (the vehicle kind's) only guards ``actions``: LAND is refused for a
     vehicle that cannot land. The default ``actions`` are a boat's; another kind's come
     from its ``failsafe_defaults`` (the configuration loader passes them).
@@ -64,7 +64,7 @@ class FailsafeParams:
     clear_after_s: float = 2.0
     actuator_min_effectiveness: float = 0.1
     actuator_max_fault_fraction: float = 0.9
-    actions: Mapping[Cause, Action] = field(default_factory=lambda: USV.failsafe_defaults)
+    actions: Mapping[Cause, Action] = field(default_factory=lambda: USV_FAILSAFE_DEFAULTS)
     can_land: bool = False
 
     def __post_init__(self) -> None:
@@ -85,34 +85,6 @@ class FailsafeParams:
         landing = sorted(c.name.lower() for c, a in self.actions.items() if a == Action.LAND)
         if not self.can_land and landing:
             raise ValueError(f"this vehicle cannot land: action land for {', '.join(landing)}")
-
-
-def actuator_fault_unrecoverable(diag: Mapping[str, float], yaw_authority_nm: float, params: FailsafeParams) -> bool:
-    """True when the active controller's own fault estimate says it cannot compensate.
-
-    Two estimates exist in the pipeline: the LPV fault observer's actuator
-    effectiveness (``lpv_eff_thrust``, ``lpv_eff_rudder``: 1 healthy, 0 outage) and the
-    adaptive FTC's additive yaw-moment fault ``f_hat_nm``. A channel whose effectiveness
-    is below ``actuator_min_effectiveness`` is an outage in all but name; a fault moment
-    above ``actuator_max_fault_fraction`` of the steering's moment authority
-    (``yaw_authority_nm``) leaves too little to steer with. Controllers with neither
-    estimate never report one. A NaN estimate is not evidence of a fault.
-
-    Parameters
-    ----------
-    diag:
-        The last GNC step's diagnostics (``GncOutput.diag``).
-    yaw_authority_nm:
-        Largest yaw moment the steering can give (moment per unit times limit), N m.
-    params:
-        The thresholds.
-    """
-    for key in ("lpv_eff_thrust", "lpv_eff_rudder"):
-        eff = diag.get(key)
-        if eff is not None and eff < params.actuator_min_effectiveness:
-            return True
-    f_hat = diag.get("f_hat_nm")
-    return f_hat is not None and abs(f_hat) > params.actuator_max_fault_fraction * yaw_authority_nm
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from uvpilot import shipped
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.adaptive_ftc import (
     AftcDesign,
     design_gains,
@@ -41,7 +41,8 @@ from uvpilot.control.nomoto import NomotoModel
 from uvpilot.control.speed import SpeedController
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams
 from uvpilot.guidance.follower import PathFollower
-from uvpilot.mission import Mission, load_mission
+from uvpilot.mission import Mission
+from uvpilot.loading.missions import load_mission
 from uvpilot.sitl.usv import SimulatedUsv
 
 __all__ = [

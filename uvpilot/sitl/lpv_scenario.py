@@ -28,7 +28,8 @@ from uvpilot.control.lpv_ftc import (BoundingBox, LpvFtcController, LpvFtcParams
                                      synthesize_vertex_gains)
 from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
 from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
-from uvpilot.models.lpv_usv import LpvUsvModel, LpvUsvParams, load_lpv_params
+from uvpilot.models.lpv_usv import LpvUsvModel, LpvUsvParams
+from uvpilot.loading.catalogue import load_lpv_params
 
 __all__ = ["LpvScenario", "LpvRun", "LpvDesign", "SCENARIOS", "CONTROLLERS", "design", "run", "open_loop",
            "report_rows"]

@@ -49,14 +49,9 @@ from uvpilot.control.quad_aftc import (
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.quadrotor import (
-    MOTOR_NAMES,
-    ForceDisturbance,
-    QuadrotorParams,
-    QuadrotorSim,
-    SensorNoise,
-    load_airframe,
-    max_level_thrust_n,
+    MOTOR_NAMES, ForceDisturbance, QuadrotorParams, QuadrotorSim, SensorNoise, max_level_thrust_n,
 )
+from uvpilot.loading.catalogue import load_airframe
 
 __all__ = [
     "AIRFRAME",

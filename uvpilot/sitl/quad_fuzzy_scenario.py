@@ -37,7 +37,8 @@ from uvpilot.control.quad_fuzzy import QuadFuzzy, QuadFuzzyParams
 from uvpilot.control.synthesis import TrackingGain
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.faults import FaultSpec
-from uvpilot.models.quadrotor import QuadrotorParams, QuadrotorSim, SensorNoise, hover_state, load_airframe
+from uvpilot.models.quadrotor import QuadrotorParams, QuadrotorSim, SensorNoise, hover_state
+from uvpilot.loading.catalogue import load_airframe
 
 __all__ = ["QuadFuzzyScenario", "QuadFuzzyRun", "SCENARIOS", "CONTROLLERS", "AXES", "design", "run",
            "scenario_metrics", "membership_admissible", "report_rows"]

@@ -38,8 +38,8 @@ import numpy as np
 from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvParams, design_lpv
 from uvpilot.control.synthesis import PolytopicGain
 from uvpilot.control.synthesis_cache import default_cache_dir
-from uvpilot.models.quadrotor import (BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise,
-                                      load_airframe)
+from uvpilot.models.quadrotor import BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise
+from uvpilot.loading.catalogue import load_airframe
 
 __all__ = ["CONTROLLERS", "QuadLpvScenario", "QuadLpvRun", "SCENARIO", "design", "run", "metrics", "report_rows"]
 

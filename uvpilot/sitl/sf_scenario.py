@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from uvpilot.config import load_vessel
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.sf_model import linear_range_disturbance_mps2
 from uvpilot.control.sf_controllers import SF_CONTROLLERS, SfControllerParams, SfDesign, design_sf, make_sf_controller
 from uvpilot.control.synthesis_cache import SynthesisCache

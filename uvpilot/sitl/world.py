@@ -4,7 +4,7 @@
 :class:`SeparationMonitor` of the closest approaches: between any two vehicles (3-D
 distance between their reference points) and between any vehicle and any obstacle
 (horizontal distance to the obstacle's centre less its radius). :func:`run_fleet` flies
-a :class:`uvpilot.fleet.Fleet` in one process, in lockstep, as ``uvpilot sim`` does for
+a :class:`uvpilot.loading.fleet.Fleet` in one process, in lockstep, as ``uvpilot sim`` does for
 one vehicle; ``uvpilot sitl --world`` serves the same world over MAVLink, one link per
 vehicle (:mod:`uvpilot.sitl.world_peer`).
 
@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from uvpilot.fleet import Fleet, Obstacle
+from uvpilot.loading.fleet import Fleet, Obstacle
 from uvpilot.sitl.inprocess import SimRun
 from uvpilot.sitl.trace import Trace
 

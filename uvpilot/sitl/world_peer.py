@@ -24,7 +24,7 @@ import select
 import time
 from collections.abc import Callable, Sequence
 
-from uvpilot.fleet import Obstacle
+from uvpilot.loading.fleet import Obstacle
 from uvpilot.sitl.mavlink_peer import SitlPeer
 from uvpilot.sitl.world import SeparationMonitor
 

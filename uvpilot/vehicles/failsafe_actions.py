@@ -18,7 +18,7 @@ class Cause(str, Enum):
     NAV_STALE = "navigation data stale"
     GEOFENCE = "geofence breach"
     BATTERY_LOW = "battery low"
-    ACTUATOR_FAULT = "actuator failure"  # unrecoverable: see actuator_fault_unrecoverable
+    ACTUATOR_FAULT = "actuator failure"  # beyond compensation: VehicleKind.actuator_failed
 
 
 class Action(IntEnum):

@@ -92,6 +92,14 @@ class VehicleKind(Protocol):
         """What the vehicle does for the selected ``action`` where it is (in the air or on the ground)."""
         ...
 
+    def read_mission(self, root: Any, source: str, base_dir: Path | None) -> Any:
+        """The kind's part of a mission file: ``root`` is the mission's YAML section (keys checked)."""
+        ...
+
+    def read_config(self, root: Any, source: str, base: Path | None) -> Any:
+        """The kind's part of a service configuration (its parameters, guidance and control)."""
+        ...
+
     def load_params(self, name_or_path: str) -> Any:
         """The vehicle's physical parameters (vessel file, airframe file) by catalogue name or path."""
         ...

@@ -52,8 +52,18 @@ class QuadrotorKind:
             return Action.LAND
         return action
 
+    def read_mission(self, root: Any, source: str, base_dir: Path | None) -> Any:
+        from uvpilot.mission import read_quad_mission
+
+        return read_quad_mission(root, source, base_dir, self)
+
+    def read_config(self, root: Any, source: str, base: Path | None) -> Any:
+        from uvpilot.config import read_quad_config
+
+        return read_quad_config(root, source, base, self)
+
     def load_params(self, name_or_path: str) -> Any:
-        from uvpilot.models.quadrotor import load_airframe
+        from uvpilot.loading.catalogue import load_airframe
 
         return load_airframe(name_or_path)
 

@@ -9,15 +9,14 @@ stop) and hold at a fence.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.vehicles.failsafe_actions import Action, Cause
+from uvpilot.vehicles.failsafe_actions import Action
+from uvpilot.vehicles.usv.failsafe_defaults import USV_FAILSAFE_DEFAULTS
 from uvpilot.vehicles.modes import ROVER_MODES
 
 __all__ = ["UsvKind", "USV"]
@@ -27,14 +26,7 @@ class UsvKind:
     name = "usv"
     mav_type = mavlink2.MAV_TYPE_SURFACE_BOAT
     modes = ROVER_MODES
-    failsafe_defaults = MappingProxyType({
-        Cause.GCS_LOST: Action.CONTINUE,
-        Cause.AUTOPILOT_LOST: Action.STOP_THRUST,
-        Cause.NAV_STALE: Action.STOP_THRUST,
-        Cause.GEOFENCE: Action.HOLD,
-        Cause.BATTERY_LOW: Action.RETURN,
-        Cause.ACTUATOR_FAULT: Action.HOLD,
-    })
+    failsafe_defaults = USV_FAILSAFE_DEFAULTS
     can_land = False
     hovers_in_hold = False
     has_altitude = False
@@ -46,8 +38,18 @@ class UsvKind:
     def failsafe_action(self, action: Action, on_ground: bool) -> Action:
         return action  # a boat's actions are safe wherever it is
 
+    def read_mission(self, root: Any, source: str, base_dir: Path | None) -> Any:
+        from uvpilot.mission import read_usv_mission
+
+        return read_usv_mission(root, source, base_dir, self)
+
+    def read_config(self, root: Any, source: str, base: Path | None) -> Any:
+        from uvpilot.config import read_usv_config
+
+        return read_usv_config(root, source, base, self)
+
     def load_params(self, name_or_path: str) -> Any:
-        from uvpilot.config import load_vessel
+        from uvpilot.loading.catalogue import load_vessel
 
         return load_vessel(name_or_path)
 
@@ -91,10 +93,11 @@ class UsvKind:
         return params.propulsion.actuator.bounds[1] / params.d11
 
     def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:
-        from uvpilot.service.failsafe import actuator_fault_unrecoverable
+        from uvpilot.fdd.steering_authority import steering_authority_lost
 
         st = params.steering
-        return actuator_fault_unrecoverable(out.diag, st.moment_per_unit * st.actuator.limit, failsafe)
+        return steering_authority_lost(out.diag, st.moment_per_unit * st.actuator.limit,
+                                       failsafe.actuator_min_effectiveness, failsafe.actuator_max_fault_fraction)
 
     def trace_columns(self) -> tuple[tuple[str, str], ...]:
         from uvpilot.sitl.trace import TRACE_COLUMNS

@@ -33,7 +33,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uvpilot.errors import MissionError
-from uvpilot.mission import Mission, load_mission, mission_from_item, read_mission_text
+from uvpilot.loading.files import read_mission_text
+from uvpilot.loading.missions import load_mission, mission_from_item
+from uvpilot.mission import Mission
 from uvpilot.yaml_source import Item, Section, YamlMap, load_yaml
 
 __all__ = ["Obstacle", "FleetMember", "Fleet", "is_fleet_text", "parse_fleet", "load_fleet", "describe_fleet"]
