@@ -597,3 +597,14 @@ def test_loiter_s_is_checked(bad: str, message: str) -> None:
 def test_return_to_launch_must_be_a_boolean() -> None:
     with pytest.raises(MissionError, match="return_to_launch: expected true or false"):
         parse_mission(LOITER_RTL_YAML.replace("return_to_launch: true", "return_to_launch: 1"), "m.yaml")
+
+
+def test_an_lpv_law_needs_a_vessel_with_an_lpv_model():
+    text = ("vehicle: usv\nvessel: thesis-3.1\nspeed_mps: 1.0\ncontrol:\n  law: lpv-ftc\n"
+            "waypoints: [[10, 0]]\n")
+    with pytest.raises(MissionError) as ei:
+        parse_mission(text, "m.yaml")
+    assert str(ei.value).startswith("m.yaml:5: control.law: control law lpv-ftc is designed on the vessel's LPV "
+                                    "model (178); vessel thesis-3.1 has none"), str(ei.value)
+    ok = parse_mission(text.replace("thesis-3.1", "thesis-4.3"), "m.yaml")
+    assert ok.control.law == "lpv-ftc"

@@ -108,7 +108,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.control.params import ControlParams
+from uvpilot.control.params import LPV_CONTROL_LAWS, ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
 from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, SETPOINT_KINDS
@@ -116,8 +116,8 @@ from uvpilot.mavlink.fence_items import check_fence, circle_item, polygon_items
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.signing import SigningKeyError, load_key
 from uvpilot.guidance.quad_reference import QuadReferenceParams
-from uvpilot.loading.catalogue import load_airframe, looks_like_path, parse_vessel, resolve_vessel
-from uvpilot.param_sections import (read_control, read_guidance, read_quad_control, read_quad_guidance,
+from uvpilot.loading.catalogue import load_airframe, load_vessel, looks_like_path, resolve_vessel
+from uvpilot.param_sections import (CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance,
                                     read_quad_schedule)
 from uvpilot.service.failsafe import Action, Cause, FailsafeParams
 from uvpilot.vehicles.kind import VehicleKind
@@ -423,13 +423,19 @@ def read_usv_config(root: Section, source: str, base: Path | None, kind: Vehicle
         vessel_path = resolve_vessel(vessel_name, base)
     except LookupError as exc:
         root.fail_key("vessel", str(exc))
-    parse_vessel(vessel_path.read_text(encoding="utf-8"), str(vessel_path))
+    vessel_params = load_vessel(str(vessel_path))
     vessel = vessel_name if not looks_like_path(vessel_name) else str(vessel_path)
     common = _read_service(root, base, kind)
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
+    control = read_control(root)
+    if control.law in LPV_CONTROL_LAWS and vessel_params.lpv is None:
+        ctrl = root.section("control", CONTROL_KEYS)
+        assert ctrl is not None  # a non-default law was read from it
+        ctrl.fail_key("law", f"control law {control.law} is designed on the vessel's LPV model (178); vessel "
+                             f"{vessel} has none (its file needs dynamics: lpv-178 and an lpv: table)")
     return ServiceConfig(source=source, kind=kind, vessel=vessel, guidance=read_guidance(root, path_kind),
-                         control=read_control(root), default_speed_mps=speed, **common)
+                         control=control, default_speed_mps=speed, **common)
 
 
 def read_quad_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:

@@ -104,7 +104,7 @@ import numpy as np
 from uvpilot import geo
 from uvpilot.models.vessel import VesselDynamics
 from uvpilot.loading.catalogue import load_vessel, load_vessel_dynamics, resolve_vessel
-from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
+from uvpilot.control.params import LPV_CONTROL_LAWS, SF_CONTROL_LAWS, ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
 from uvpilot.guidance.route import Route
@@ -836,6 +836,11 @@ def read_usv_mission(root: Section, source: str, base_dir: Path | None, kind: Ve
     path_kind = root.choice("path", PATH_KINDS, "hermite")
     guidance = read_guidance(root, path_kind)
     control = read_control(root)
+    if control.law in LPV_CONTROL_LAWS and dynamics.lpv is None:
+        ctrl = root.section("control", CONTROL_KEYS)
+        assert ctrl is not None  # a non-default law was read from it
+        ctrl.fail_key("law", f"control law {control.law} is designed on the vessel's LPV model (178); vessel "
+                             f"{vessel} has none (its file needs dynamics: lpv-178 and an lpv: table)")
     if control.law in SF_CONTROL_LAWS:
         steering = vessel_params.steering.kind
         if steering != "rudder":

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 __all__ = ["HeadingControlParams", "SpeedControlParams", "SfControlParams", "ControlParams", "CONTROL_LAWS",
-           "SF_CONTROL_LAWS"]
+           "LPV_CONTROL_LAWS", "SF_CONTROL_LAWS"]
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,9 @@ class SfControlParams:
 #: the five controllers of Table 3.3; they steer with a rudder
 SF_CONTROL_LAWS = tuple(f"sf-controller-{i}" for i in range(1, 6))
 #: tracking controllers known by name (uvpilot.control.tracking registers their factories)
-CONTROL_LAWS = ("los-heading", "adaptive-ftc", "lpv-ftc", "lpv-lqr") + SF_CONTROL_LAWS
+#: the 4.4 laws, designed on the vessel's LPV model (178)
+LPV_CONTROL_LAWS = ("lpv-ftc", "lpv-lqr")
+CONTROL_LAWS = ("los-heading", "adaptive-ftc") + LPV_CONTROL_LAWS + SF_CONTROL_LAWS
 
 
 @dataclass(frozen=True)

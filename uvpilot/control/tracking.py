@@ -188,16 +188,16 @@ class LpvFtcTracking:
     the surge speed over ground, psi the heading made continuous across +-180 deg (the
     scenario runner integrates psi, so its psi never jumps; the controller forms the
     wrapped error psi - psi_r itself), r the yaw rate, u_r the commanded speed and
-    psi_r the LOS heading. As in ``uvpilot.sitl.lpv_scenario.run``, the scheduling
+    psi_r the LOS heading. As in the 4.4 scenario runner, the scheduling
     vector ``delta = [1/m11, m_hat, l_r_hat]`` comes from the mass estimator (217)-(220)
     and the LPV fault observer (197)-(206), both fed with the command sent to the
     actuators; the law returns ``[tau_u, theta]`` and ``tau_r = moment_per_unit theta``.
 
     The vertex gains of (188)-(189) are designed at construction by
-    :func:`uvpilot.sitl.lpv_scenario.design` for Table 4.3's model
-    (the shipped LPV table ``thesis-table-4.3``), cached on disk in the user's cache
-    directory. Commands are clipped to the
-    smaller of Table 4.3's limits and the vessel's own.
+    :func:`uvpilot.control.lpv_design.design` for the vessel's own LPV model
+    (``vessel.lpv``: its file's ``lpv:`` table, Table 4.3 for thesis-4.3), cached on disk
+    in the user's cache directory. Commands are clipped to the smaller of the LPV
+    model's limits and the vessel's own.
 
     Parameters
     ----------
@@ -207,7 +207,7 @@ class LpvFtcTracking:
     Raises
     ------
     ValueError
-        The vessel does not steer with a rudder.
+        The vessel does not steer with a rudder, or has no LPV model.
     """
 
     #: the law's name in messages
@@ -220,14 +220,17 @@ class LpvFtcTracking:
         from uvpilot.control.synthesis_cache import SynthesisCache
         from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
         from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
-        from uvpilot.sitl.lpv_scenario import design
+        from uvpilot.control.lpv_design import design
 
         if vessel.steering.kind != "rudder":
             raise ValueError(f"the LPV controller {self.law_name} steers with a rudder (model (178)); "
                              f"vessel {vessel.name!r} steers with {vessel.steering.kind}")
+        if vessel.lpv is None:
+            raise ValueError(f"the LPV controller {self.law_name} is designed on the vessel's LPV model (178); "
+                             f"vessel {vessel.name!r} has none (dynamics: lpv-178 with an lpv: table in its file)")
         self._np = np
         self.cache_dir = SynthesisCache().directory
-        self.design = design(cache_dir=self.cache_dir)
+        self.design = design(vessel.lpv, cache_dir=self.cache_dir)
         model, p = self.design.model, self.design.model.params
         s_lo, s_hi = vessel.steering.actuator.bounds
         t_lo, t_hi = vessel.propulsion.actuator.bounds

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import replace
 from pathlib import Path
 
 from uvpilot import shipped
@@ -158,8 +159,7 @@ def _read_dynamics(root: Section, vessel: VesselParams, base_dir: Path) -> Vesse
     return root.build(VesselDynamics, kind=kind, lpv=lpv, mass_kg=mass)
 
 
-def load_vessel_dynamics(name_or_path: str, source: str | None = None) -> VesselDynamics:
-    """The SITL model of a vessel file (its ``dynamics`` and ``lpv`` keys), as :func:`load_vessel` finds it."""
+def _read_vessel_file(name_or_path: str, source: str | None) -> tuple[VesselParams, VesselDynamics]:
     base = Path(source).parent if source else None
     try:
         path = resolve_vessel(name_or_path, base)
@@ -170,11 +170,17 @@ def load_vessel_dynamics(name_or_path: str, source: str | None = None) -> Vessel
     vessel = parse_vessel(text, src)
     root = Section.root(load_yaml(text, src, error=ConfigError), source=src, error=ConfigError,
                         allowed=_VESSEL_KEYS)
-    return _read_dynamics(root, vessel, path.parent)
+    dynamics = _read_dynamics(root, vessel, path.parent)
+    return replace(vessel, lpv=dynamics.lpv), dynamics
+
+
+def load_vessel_dynamics(name_or_path: str, source: str | None = None) -> VesselDynamics:
+    """The SITL model of a vessel file (its ``dynamics`` and ``lpv`` keys), as :func:`load_vessel` finds it."""
+    return _read_vessel_file(name_or_path, source)[1]
 
 
 def load_vessel(name_or_path: str, source: str | None = None) -> VesselParams:
-    """Read a vessel file by name (a shipped vessel) or path.
+    """Read a vessel file by name (a shipped vessel) or path, with its LPV model when it has one.
 
     Parameters
     ----------
@@ -184,12 +190,7 @@ def load_vessel(name_or_path: str, source: str | None = None) -> VesselParams:
         The file that names the vessel, if any: relative paths are taken from
         its directory, and a missing vessel is reported against it.
     """
-    base = Path(source).parent if source else None
-    try:
-        path = resolve_vessel(name_or_path, base)
-    except LookupError as exc:
-        raise ConfigError(str(exc), file=source, field="vessel") from None
-    return parse_vessel(path.read_text(encoding="utf-8"), str(path))
+    return _read_vessel_file(name_or_path, source)[0]
 
 
 # ---------------------------------------------------------------- airframes and LPV tables

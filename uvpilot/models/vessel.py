@@ -79,7 +79,9 @@ class PropulsionParams:
 class VesselParams:
     """Inertia (with added mass) and linear damping of model (3), plus actuators.
 
-    m11, m22, m33 in kg, kg, kg m^2; d11, d22, d33 in kg/s, kg/s, kg m^2/s.
+    m11, m22, m33 in kg, kg, kg m^2; d11, d22, d33 in kg/s, kg/s, kg m^2/s. ``lpv`` is the
+    vessel's mass-dependent surge-steering model (178)-(184) when its file has one
+    (``dynamics: lpv-178``); the 4.4 controllers are designed on it.
     """
 
     name: str
@@ -92,6 +94,7 @@ class VesselParams:
     steering: SteeringParams
     propulsion: PropulsionParams
     length_m: float | None = None
+    lpv: LpvUsvParams | None = None
 
     def __post_init__(self) -> None:
         for name in ("m11", "m22", "m33", "d11", "d22", "d33"):

@@ -24,11 +24,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uvpilot.control.lpv_ftc import (BoundingBox, LpvFtcController, LpvFtcParams, VertexDesign, VertexGains,
-                                     synthesize_vertex_gains)
+from uvpilot.control.lpv_ftc import LpvFtcController, LpvFtcParams, VertexGains
 from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
 from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
 from uvpilot.models.lpv_usv import LpvUsvModel, LpvUsvParams
+from uvpilot.control.lpv_design import LpvDesign
+from uvpilot.control.lpv_design import design as lpv_design
 from uvpilot.loading.catalogue import load_lpv_params
 
 __all__ = ["LpvScenario", "LpvRun", "LpvDesign", "SCENARIOS", "CONTROLLERS", "design", "run", "open_loop",
@@ -59,16 +60,6 @@ SCENARIOS = {
 }
 
 
-@dataclass(frozen=True)
-class LpvDesign:
-    """Everything computed at configuration time for one vessel."""
-
-    model: LpvUsvModel
-    box: BoundingBox
-    gains: VertexGains
-    kst1_index: int
-
-
 @dataclass
 class LpvRun:
     """Time histories of one run (one row per step)."""
@@ -84,22 +75,8 @@ class LpvRun:
 
 
 def design(params: LpvUsvParams | None = None, cache_dir: str | Path | None = None) -> LpvDesign:
-    """Vertex gains of (188)-(189) over the box of (226) for the vessel of Table 4.3.
-
-    Bryson weights: integrals 0.5 (m/s s, rad s), surge 0.1 m/s, heading 0.2 rad,
-    yaw rate 0.3 rad/s, thrust 2 N, rudder 30 deg; ``w = y_r`` enters through ``G_a``.
-    """
-    params = params or load_lpv_params()
-    model = LpvUsvModel(params)
-    box = BoundingBox(*model.scheduling_box())
-    mats = [model.augmented(*model.matrices(v)) for v in box.vertices()]
-    Q = np.diag([1 / 0.5 ** 2, 1 / 0.5 ** 2, 1 / 0.1 ** 2, 1 / 0.2 ** 2, 1 / 0.3 ** 2])
-    R = np.diag([1 / params.thrust_limit_n ** 2, 1 / params.rudder_limit_rad ** 2])
-    gains = synthesize_vertex_gains(np.array([s.A for s in mats]), np.array([s.B for s in mats]),
-                                    np.array([s.G for s in mats]), VertexDesign(Q, R), cache_dir=cache_dir)
-    nominal = model.scheduling(params.mass_min_kg, 1.0)
-    kst1 = int(np.argmax(box.weights(nominal)))
-    return LpvDesign(model, box, gains, kst1)
+    """The 4.4 design (:func:`uvpilot.control.lpv_design.design`) for Table 4.3's vessel, or ``params``'."""
+    return lpv_design(params or load_lpv_params(), cache_dir)
 
 
 def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | None = None) -> LpvRun:
