@@ -34,10 +34,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sparse
 
 from uvpilot.errors import SynthesisError
+from uvpilot.models.discretisation import zoh
 
 __all__ = ["DisturbanceQpParams", "DisturbanceQp", "QpResult"]
 
@@ -149,14 +149,10 @@ class DisturbanceQp:
         self._ng = A @ self._x_eq + G  # (80) residual per unit disturbance, at x_eq
         # open-loop prediction over h with command and disturbance held (zero-order hold)
         h = params.horizon_s
-        big = np.zeros((n + 1 + q, n + 1 + q))
-        big[:n, :n] = A * h
-        big[:n, n:n + 1] = B * h
-        big[:n, n + 1:] = G * h
-        ex = scipy.linalg.expm(big)
-        self._s_phi = S @ ex[:n, :n]
-        self._s_gu = float(S @ ex[:n, n])
-        self._s_gw = S @ ex[:n, n + 1:]
+        phi, gam = zoh(A, np.hstack([B, G]), h)
+        self._s_phi = S @ phi
+        self._s_gu = float(S @ gam[:, 0])
+        self._s_gw = S @ gam[:, 1:]
         self._solver = None
         if params.constrained:
             self._setup_osqp()

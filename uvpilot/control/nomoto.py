@@ -30,8 +30,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
+from uvpilot.models.discretisation import zoh
 from uvpilot.models.vessel import VesselParams
 
 __all__ = ["NomotoModel", "AugmentedNomoto"]
@@ -109,11 +109,7 @@ class NomotoModel:
         """Exact zero-order-hold (Phi, Gamma) of (155) over ``dt_s``: x+ = Phi x + Gamma tau_r."""
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
-        m = np.zeros((3, 3))
-        m[:2, :2] = self.a
-        m[:2, 2:] = self.b
-        em = scipy.linalg.expm(m * dt_s)
-        return em[:2, :2], em[:2, 2:]
+        return zoh(self.a, self.b, dt_s)
 
     def augmented(self) -> AugmentedNomoto:
         """(156) with S_x = [1, 0], and E_0 = B_a for an additive yaw-moment fault (159)."""

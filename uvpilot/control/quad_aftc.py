@@ -94,6 +94,7 @@ from uvpilot.control.synthesis import (
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.errors import SynthesisError
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimator, AdaptiveFaultEstimatorParams
+from uvpilot.models.discretisation import zoh
 from uvpilot.models.quadrotor import (
     TRACKED_OUTPUTS,
     QuadrotorParams,
@@ -457,12 +458,7 @@ class QuadAdaptiveController(_QuadAftcBase):
             return
         d = self._design
         inputs = np.hstack([d.B, d.E, d.G_ref])
-        n, m = N_STATES, inputs.shape[1]
-        M = np.zeros((n + m, n + m))
-        M[:n, :n] = d.A
-        M[:n, n:] = inputs
-        ex = scipy.linalg.expm(M * dt_s)
-        self._phi, self._gam = ex[:n, :n], ex[:n, n:]
+        self._phi, self._gam = zoh(d.A, inputs, dt_s)
         self._dt_cached = dt_s
 
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:

@@ -64,13 +64,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.linalg import expm
 
 from uvpilot.control.fuzzy_gain import CHANNELS, FuzzyGainParams, FuzzyGainScheduler, default_membership
 from uvpilot.control.quad_baseline import QuadBaseline
 from uvpilot.control.quad_pwm import check_step_args, start_pwm
 from uvpilot.control.synthesis import TrackingGain
 from uvpilot.fdd.ekf_membership import MembershipEkf, MembershipEkfParams
+from uvpilot.models.discretisation import zoh
 from uvpilot.models.quadrotor import (
     TRACKED_OUTPUTS,
     QuadrotorParams,
@@ -102,12 +102,7 @@ def plant_zoh(quad: QuadrotorParams, dt_s: float) -> tuple[np.ndarray, np.ndarra
     Ab, Bb, _, _ = actuator_augmented_model(quad)
     A = Ab[_N_INT:, _N_INT:]
     B = Bb[_N_INT:]
-    n, m = A.shape[0], B.shape[1]
-    M = np.zeros((n + m, n + m))
-    M[:n, :n] = A
-    M[:n, n:] = B
-    E = expm(M * dt_s)
-    return E[:n, :n], E[:n, n:]
+    return zoh(A, B, dt_s)
 
 
 def sampled_loop(quad: QuadrotorParams, K: ArrayLike, dt_s: float,

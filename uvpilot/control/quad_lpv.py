@@ -54,7 +54,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from uvpilot.control.quad_baseline import QuadBaselineParams
@@ -62,6 +61,7 @@ from uvpilot.control.quad_pwm import check_step_args, limit_pwm, start_pwm
 from uvpilot.control.synthesis import (PolytopicGain, PolytopicProblem, augment_integral, bounding_box_vertices,
                                        bounding_box_weights, schedule_gain, synthesize_polytopic)
 from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.models.discretisation import zoh
 from uvpilot.models.quadrotor import (TRACKED_OUTPUTS, QuadrotorParams, disturbance_matrix, hover_linearization,
                                       mixer_matrix, output_matrix)
 
@@ -306,12 +306,8 @@ class LuenbergerObserver:
 
     def _maps(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         if self._dt != dt_s:
-            n = self._F.shape[0]
-            M = np.zeros((2 * n, 2 * n))
-            M[:n, :n] = self._F
-            M[:n, n:] = np.eye(n)
-            E = scipy.linalg.expm(M * dt_s)
-            self._phi, self._gamma, self._dt = E[:n, :n], E[:n, n:], dt_s
+            self._phi, self._gamma = zoh(self._F, np.eye(self._F.shape[0]), dt_s)
+            self._dt = dt_s
         return self._phi, self._gamma
 
     def step(self, dt_s: float, y: ArrayLike, B: ArrayLike, du: ArrayLike) -> np.ndarray:

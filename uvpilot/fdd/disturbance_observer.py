@@ -37,6 +37,7 @@ import numpy as np
 import scipy.linalg
 
 from uvpilot.errors import SynthesisError
+from uvpilot.models.discretisation import zoh
 
 __all__ = ["DisturbanceObserverParams", "DisturbanceObserver", "project_rate"]
 
@@ -199,13 +200,9 @@ class DisturbanceObserver:
 
     def _discretization(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         if self._dt_cache is None or self._dt_cache[0] != dt_s:
-            n = self._A.shape[0]
-            # expm of [[A_L, I], [0, 0]] gives Phi and the ZOH input integral together
-            big = np.zeros((2 * n, 2 * n))
-            big[:n, :n] = self._AL * dt_s
-            big[:n, n:] = np.eye(n) * dt_s
-            ex = scipy.linalg.expm(big)
-            self._dt_cache = (dt_s, ex[:n, :n], ex[:n, n:])
+            # B = I: Phi and the ZOH input integral int_0^dt e^{A_L s} ds
+            phi, gam = zoh(self._AL, np.eye(self._A.shape[0]), dt_s)
+            self._dt_cache = (dt_s, phi, gam)
         return self._dt_cache[1], self._dt_cache[2]
 
     def _riccati_rate(self, L0: np.ndarray) -> np.ndarray:

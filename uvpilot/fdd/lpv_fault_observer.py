@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike
 
 from uvpilot.control.synthesis import schedule_gain
 from uvpilot.errors import SynthesisError
+from uvpilot.models.discretisation import first_order_zoh
 
 __all__ = ["LpvFaultObserverParams", "observer_vertex_gains", "LpvFaultObserver"]
 
@@ -179,8 +180,7 @@ class LpvFaultObserver:
         c = math.exp(-p.forgetting_per_s * dt_s)
         self.M = c * self.M + (1 - c) * (self._Phi_f.T @ self._Phi_f)
         self.N = c * self.N + (1 - c) * (self._Phi_f.T @ y_f)
-        a = math.exp(-p.filter_rate_per_s * dt_s)
-        b = (1.0 - a) / p.filter_rate_per_s
+        a, b = first_order_zoh(p.filter_rate_per_s, dt_s)
         self._xi = a * self._xi + b * x
         self._Ax_f = a * self._Ax_f + b * (A @ x)
         self._Phi_f = a * self._Phi_f + b * Phi

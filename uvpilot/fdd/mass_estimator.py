@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uvpilot.models.discretisation import first_order_zoh
 from uvpilot.models.lpv_usv import LpvUsvParams
 
 __all__ = ["MassEstimatorParams", "MassEstimator"]
@@ -121,8 +122,7 @@ class MassEstimator:
         dP = self.params.forgetting_per_s * self._P - self._P ** 2 * float(phi @ phi) / n2
         self._P = float(np.clip(self._P + dt_s * dP, 1e-9, self.params.covariance_max))
         # exact zero-order-hold update of the first-order filters 1/(s + lambda)
-        a = math.exp(-lam * dt_s)
-        b = (1.0 - a) / lam
+        a, b = first_order_zoh(lam, dt_s)
         self._xi = a * self._xi + b * sig
         self._h = a * self._h + b * np.array([x[0], x[2], u[0], rudder_effectiveness * u[1]])
         return self.mass_kg, {"residual": eps, "covariance": self._P, "regressor": phi, "fallback": False}

@@ -6,7 +6,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
+
+from uvpilot.models.discretisation import zoh_noise
 
 __all__ = ["WaveParams", "WaveDisturbance"]
 
@@ -99,16 +100,8 @@ class WaveDisturbance:
         """(Ad, Qd) of the exact sampled process for a step of ``dt_s`` (van Loan)."""
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
-        a = self._a
         bqb = np.array([[0.0, 0.0], [0.0, self._params.noise_std ** 2]])
-        van_loan = np.zeros((4, 4))
-        van_loan[:2, :2] = -a
-        van_loan[:2, 2:] = bqb
-        van_loan[2:, 2:] = a.T
-        g = expm(van_loan * dt_s)
-        ad = g[2:, 2:].T
-        qd = ad @ g[:2, 2:]
-        return ad, 0.5 * (qd + qd.T)
+        return zoh_noise(self._a, bqb, dt_s)
 
     def reset(self, rng: np.random.Generator) -> None:
         """Draw the initial state from the stationary distribution with ``rng``."""
