@@ -14,7 +14,7 @@ from uvpilot.config import load_vessel
 from uvpilot.control.adaptive_ftc import AdaptiveFtcController, AdaptiveFtcParams, NormalTrackingLaw
 from uvpilot.control.nomoto import NomotoModel
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams
-from uvpilot.sitl.aftc_scenario import AftcDesign, design_gains
+from uvpilot.experiments.aftc_scenario import AftcDesign, design_gains
 
 
 def per_step_us(law, n: int = 20000, dt_s: float = 0.02) -> tuple[float, float]:  # type: ignore[no-untyped-def]

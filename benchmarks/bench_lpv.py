@@ -15,7 +15,7 @@ import numpy as np
 from uvpilot.control.lpv_ftc import LpvFtcController, LpvFtcParams
 from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
 from uvpilot.fdd.mass_estimator import MassEstimator
-from uvpilot.sitl.lpv_scenario import design
+from uvpilot.experiments.lpv_scenario import design
 
 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
 

@@ -32,8 +32,8 @@ from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.fdd.ekf_membership import MembershipEkf
 from uvpilot.models.quadrotor import (BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise,
                                       hover_state, load_airframe)
-from uvpilot.sitl import quad_lpv_scenario
-from uvpilot.sitl.quad_fuzzy_scenario import SCENARIOS as FUZZY_SCENARIOS
+from uvpilot.experiments import quad_lpv_scenario
+from uvpilot.experiments.quad_fuzzy_scenario import SCENARIOS as FUZZY_SCENARIOS
 
 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
 DT_S = 0.01

@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 from uvpilot.config import load_vessel  # noqa: E402
 from uvpilot.control.sf_controllers import SF_CONTROLLERS, design_sf, make_sf_controller  # noqa: E402
 from uvpilot.control.synthesis_cache import SynthesisCache  # noqa: E402
-from uvpilot.sitl.sf_scenario import linear_range_scale, run_sf_scenario, scaled_scenarios  # noqa: E402
+from uvpilot.experiments.sf_scenario import linear_range_scale, run_sf_scenario, scaled_scenarios  # noqa: E402
 
 
 def _stats(samples_ns: np.ndarray) -> tuple[float, float]:

@@ -11,7 +11,7 @@ from uvpilot.control.adaptive_ftc import (
 from uvpilot.control.nomoto import NomotoModel
 from uvpilot.errors import SynthesisError
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams
-from uvpilot.sitl.aftc_scenario import AftcDesign, design_gains
+from uvpilot.experiments.aftc_scenario import AftcDesign, design_gains
 
 MODEL = NomotoModel.from_inertia_damping(0.403, 0.0564)
 U_MAX = 0.42

@@ -3,7 +3,7 @@
 The comparison here is with uvpilot's default heading cascade, which has no integral
 action by default (integral_time_s = inf), so a constant yaw-moment fault leaves it with a
 standing heading error; the thesis's own normal law (157) has integral action, and that
-comparison is made by uvpilot/sitl/aftc_scenario.py (thesis-report --section 4.3).
+comparison is made by uvpilot/experiments/aftc_scenario.py (thesis-report --section 4.3).
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ import pytest
 
 from uvpilot.config import load_vessel
 from uvpilot.control.nomoto import NomotoModel
-from uvpilot.sitl.aftc_scenario import (
+from uvpilot.experiments.aftc_scenario import (
     SCENARIOS, design_gains, fault_deviation, run_scenario, scenario_metrics,
 )
 

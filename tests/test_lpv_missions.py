@@ -2,7 +2,7 @@
 
 The vessel thesis-4.3 has ``dynamics: lpv-178``: the SITL integrates the surge-steering
 model (178)-(184) with Table 4.3's mass-dependent coefficients, the same model the
-scenario runner (uvpilot/sitl/lpv_scenario.py) flies, but with the pipeline around it:
+scenario runner (uvpilot/experiments/lpv_scenario.py) flies, but with the pipeline around it:
 LOS guidance on a straight route at 45 deg, the vessel's actuator lags and rate limits
 (rudder 0.1 s and 60 deg/s, thrust 0.2 s and 10 N/s) and float32 navigation. The
 numbers asserted are compared with the runner's, which has none of those.
@@ -24,7 +24,7 @@ from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.lpv_usv import LpvUsvModel
 from uvpilot.models.signals import ActuatorCommand
-from uvpilot.sitl import lpv_scenario
+from uvpilot.experiments import lpv_scenario
 from uvpilot.sitl.inprocess import run_mission
 from uvpilot.sitl.usv import SimulatedUsv
 

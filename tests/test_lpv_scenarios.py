@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-from uvpilot.sitl.lpv_scenario import CONTROLLERS, SCENARIOS, design, report_rows, run
+from uvpilot.experiments.lpv_scenario import CONTROLLERS, SCENARIOS, design, report_rows, run
 
 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
 pytestmark = pytest.mark.slow

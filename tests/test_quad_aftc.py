@@ -27,7 +27,7 @@ from uvpilot.control.quad_aftc import (
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.control.quad_baseline import QuadBaselineParams, baseline_problem
 from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorSim, hover_linearization, load_airframe, mixer_matrix
-from uvpilot.sitl.quad_aftc_scenario import (
+from uvpilot.experiments.quad_aftc_scenario import (
     CONTROLLERS,
     DT_S,
     SCENARIOS,
@@ -36,7 +36,7 @@ from uvpilot.sitl.quad_aftc_scenario import (
     run_scenario,
     scenario_metrics,
 )
-from uvpilot.thesis_report import SECTIONS
+from uvpilot.experiments.thesis_report import SECTIONS
 
 P = load_airframe("thesis-4.1")
 HOVER_PWM = 1.4 * 9.81 / (4 * 120.0)
@@ -223,7 +223,7 @@ def test_reset_and_arguments_are_checked(design):
 
 
 def test_registered_in_the_thesis_report():
-    assert SECTIONS["4.2"] == "uvpilot.sitl.quad_aftc_scenario"
+    assert SECTIONS["4.2"] == "uvpilot.experiments.quad_aftc_scenario"
 
 
 def test_scenario_1_faults_leave_less_thrust_than_the_weight():

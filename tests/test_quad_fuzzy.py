@@ -16,8 +16,8 @@ from uvpilot.control.quad_fuzzy import (
 )
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.quadrotor import QuadrotorSim, actuator_augmented_model, hover_state, load_airframe, mixer_matrix
-from uvpilot.sitl import quad_fuzzy_scenario as qs
-from uvpilot.thesis_report import SECTIONS
+from uvpilot.experiments import quad_fuzzy_scenario as qs
+from uvpilot.experiments.thesis_report import SECTIONS
 
 P = load_airframe("thesis-4.1")
 DT = 0.01
@@ -157,7 +157,7 @@ def test_bad_params_are_rejected(kwargs):
 
 
 def test_thesis_report_registers_section_4_1():
-    assert SECTIONS["4.1"] == "uvpilot.sitl.quad_fuzzy_scenario"
+    assert SECTIONS["4.1"] == "uvpilot.experiments.quad_fuzzy_scenario"
 
 
 # --------------------------------------------------------------------------- whole scenarios

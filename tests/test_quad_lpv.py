@@ -17,8 +17,8 @@ from uvpilot.control.quad_lpv import (MEASURED_STATES, NOMINAL_VERTEX, LowPassFi
                                       observer_gain, observer_model, vertex_model)
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.quadrotor import hover_linearization, load_airframe
-from uvpilot.sitl import quad_lpv_scenario as scn_mod
-from uvpilot.sitl.quad_lpv_scenario import CONTROLLERS, SCENARIO, metrics, report_rows, run
+from uvpilot.experiments import quad_lpv_scenario as scn_mod
+from uvpilot.experiments.quad_lpv_scenario import CONTROLLERS, SCENARIO, metrics, report_rows, run
 
 P = load_airframe("thesis-4.1")
 PARAMS = QuadLpvParams()

@@ -1,6 +1,6 @@
 """The quadrotor thesis missions (missions/thesis/quad-*.yaml) against the scenario runners.
 
-Each mission mirrors one runner case (uvpilot/sitl/quad_fuzzy_scenario.py, quad_aftc_scenario.py,
+Each mission mirrors one runner case (uvpilot/experiments/quad_fuzzy_scenario.py, quad_aftc_scenario.py,
 quad_lpv_scenario.py) as a waypoint mission flown through the pipeline (carrot reference, the
 inner controller chosen by ``control.law``, SimulatedQuadrotor). The designs come from one
 session-wide synthesis cache in pytest's cache directory (the session's XDG_CACHE_HOME).
@@ -24,9 +24,9 @@ from uvpilot.errors import MissionError
 from uvpilot.mission import load_mission, parse_mission
 from uvpilot.models.quadrotor import load_airframe
 from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
-from uvpilot.sitl import quad_aftc_scenario as aftc_runner
-from uvpilot.sitl import quad_fuzzy_scenario as fuzzy_runner
-from uvpilot.sitl import quad_lpv_scenario as lpv_runner
+from uvpilot.experiments import quad_aftc_scenario as aftc_runner
+from uvpilot.experiments import quad_fuzzy_scenario as fuzzy_runner
+from uvpilot.experiments import quad_lpv_scenario as lpv_runner
 from uvpilot.sitl.inprocess import run_mission
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -254,7 +254,7 @@ def test_445_height_residual_ordering_as_the_runner(designs, cache_dir):
 
 def test_thesis_report_offers_every_section_of_the_report():
     from uvpilot.cli import build_parser
-    from uvpilot.thesis_report import SECTIONS
+    from uvpilot.experiments.thesis_report import SECTIONS
 
     assert {"4.1", "4.2", "4.4.5"} <= set(SECTIONS)
     for sec in SECTIONS:

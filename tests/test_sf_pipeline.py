@@ -28,7 +28,7 @@ from uvpilot.models.actuator import Actuator
 from uvpilot.models.signals import NavState
 from uvpilot.models.usv import UsvModel
 from uvpilot.sitl.inprocess import run_mission
-from uvpilot.sitl.sf_scenario import linear_range_scale
+from uvpilot.experiments.sf_scenario import linear_range_scale
 
 V32 = load_vessel("thesis-3.2")
 SCENARIO1 = Path(__file__).resolve().parents[1] / "missions" / "thesis" / "sf-scenario1.yaml"

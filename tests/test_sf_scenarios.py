@@ -12,7 +12,7 @@ import pytest
 
 from uvpilot.config import load_vessel
 from uvpilot.control.sf_controllers import SF_CONTROLLERS, design_sf, make_sf_controller
-from uvpilot.sitl.sf_scenario import (
+from uvpilot.experiments.sf_scenario import (
     SF_SCENARIOS,
     linear_range_scale,
     run_sf_scenario,

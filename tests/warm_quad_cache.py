@@ -19,7 +19,7 @@ from uvpilot.control.quad_aftc import design_quad_aftc
 from uvpilot.control.quad_baseline import baseline_problem
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.quadrotor import load_airframe
-from uvpilot.sitl import quad_lpv_scenario
+from uvpilot.experiments import quad_lpv_scenario
 
 
 def main(argv: list[str]) -> int:

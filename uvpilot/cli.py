@@ -191,7 +191,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_thesis_report(args: argparse.Namespace) -> int:
-    from uvpilot.thesis_report import SECTIONS, collect_rows, print_rows
+    from uvpilot.experiments.thesis_report import SECTIONS, collect_rows, print_rows
 
     sections = [args.section] if args.section else list(SECTIONS)
     print_rows(collect_rows(sections), sys.stdout, as_json=args.json)
@@ -295,7 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_demo)
 
     s = sub.add_parser("thesis-report", help="run the thesis scenarios; print the thesis's numbers beside ours")
-    from uvpilot.thesis_report import SECTIONS  # light: the scenario modules load only when a section runs
+    from uvpilot.experiments.thesis_report import SECTIONS  # light: the scenario modules load only when a section runs
 
     s.add_argument("--section", choices=tuple(SECTIONS))
     s.add_argument("--json", action="store_true", help="one JSON object per row")

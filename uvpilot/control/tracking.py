@@ -188,13 +188,13 @@ class LpvFtcTracking:
     the surge speed over ground, psi the heading made continuous across +-180 deg (the
     scenario runner integrates psi, so its psi never jumps; the controller forms the
     wrapped error psi - psi_r itself), r the yaw rate, u_r the commanded speed and
-    psi_r the LOS heading. As in ``uvpilot.sitl.lpv_scenario.run``, the scheduling
+    psi_r the LOS heading. As in ``uvpilot.experiments.lpv_scenario.run``, the scheduling
     vector ``delta = [1/m11, m_hat, l_r_hat]`` comes from the mass estimator (217)-(220)
     and the LPV fault observer (197)-(206), both fed with the command sent to the
     actuators; the law returns ``[tau_u, theta]`` and ``tau_r = moment_per_unit theta``.
 
     The vertex gains of (188)-(189) are designed at construction by
-    :func:`uvpilot.sitl.lpv_scenario.design` for Table 4.3's model
+    :func:`uvpilot.experiments.lpv_scenario.design` for Table 4.3's model
     (the shipped LPV table ``thesis-table-4.3``), cached on disk in the user's cache
     directory. Commands are clipped to the
     smaller of Table 4.3's limits and the vessel's own.
@@ -220,7 +220,7 @@ class LpvFtcTracking:
         from uvpilot.control.synthesis_cache import SynthesisCache
         from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
         from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
-        from uvpilot.sitl.lpv_scenario import design
+        from uvpilot.experiments.lpv_scenario import design
 
         if vessel.steering.kind != "rudder":
             raise ValueError(f"the LPV controller {self.law_name} steers with a rudder (model (178)); "

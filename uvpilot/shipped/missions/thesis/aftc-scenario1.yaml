@@ -5,7 +5,7 @@
 # written as a yaw disturbance: the acceleration times m33 = 0.403 kg m^2 is the moment.
 # Fly it with the thesis's controller (control law adaptive-ftc, as here) and compare
 # with the normal law by overriding control.law to los-heading; `uvpilot thesis-report
-# --section 4.3` runs both (uvpilot/sitl/aftc_scenario.py).
+# --section 4.3` runs both (uvpilot/experiments/aftc_scenario.py).
 vehicle: usv
 vessel: thesis-3.1
 frame: local

@@ -7,7 +7,7 @@
 # time; at a steady speed the mass is not observable, (178) with u' = 0 has no m).
 # Flown with the LPV fault-tolerant controller (control law lpv-ftc); lpv-scenario1-lqr.yaml
 # flies the same with the fixed gain K_st1. The scenario runner
-# (uvpilot/sitl/lpv_scenario.py, `uvpilot thesis-report --section 4.4`) runs the same
+# (uvpilot/experiments/lpv_scenario.py, `uvpilot thesis-report --section 4.4`) runs the same
 # scenario on (178) without guidance or actuator lags.
 vehicle: usv
 vessel: thesis-4.3

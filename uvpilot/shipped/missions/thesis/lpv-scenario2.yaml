@@ -5,7 +5,7 @@
 # The rudder loses 50 % of its effectiveness at 4 s (a loe fault, (11)).
 # Flown with the LPV fault-tolerant controller (control law lpv-ftc); lpv-scenario2-lqr.yaml
 # flies the same with the fixed gain K_st1. The scenario runner
-# (uvpilot/sitl/lpv_scenario.py, `uvpilot thesis-report --section 4.4`) runs the same
+# (uvpilot/experiments/lpv_scenario.py, `uvpilot thesis-report --section 4.4`) runs the same
 # scenario on (178) without guidance or actuator lags.
 vehicle: usv
 vessel: thesis-4.3

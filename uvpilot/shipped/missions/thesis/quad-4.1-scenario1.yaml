@@ -1,6 +1,6 @@
 # Thesis 4.1.3 scenario 1: 25 % loss of effectiveness in all four motors at 12 s, flown
 # with the proposed learning-based FTTC (quad-fuzzy, 4.1.2.3).
-# Twin: quad-4.1-scenario1-baseline.yaml. Runner: uvpilot/sitl/quad_fuzzy_scenario.py
+# Twin: quad-4.1-scenario1-baseline.yaml. Runner: uvpilot/experiments/quad_fuzzy_scenario.py
 # (uvpilot thesis-report --section 4.1).
 # The Table 4.1 quadrotor hovers at (north 0, east 0, up 1) and steps at t = 0 to the
 # runner's reference x = y = 1 m, z = 2 m of the thesis earth frame (north-west-up), i.e.

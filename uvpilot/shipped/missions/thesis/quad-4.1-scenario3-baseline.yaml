@@ -1,6 +1,6 @@
 # Thesis 4.1.3 scenario 3: scenario 1 with Gaussian sensor noise of variance 1e-4 (every
 # 0.01 s), flown with the Theorem 5 baseline (quad-baseline), the comparison law.
-# Twin: quad-4.1-scenario3.yaml. Runner: uvpilot/sitl/quad_fuzzy_scenario.py (uvpilot
+# Twin: quad-4.1-scenario3.yaml. Runner: uvpilot/experiments/quad_fuzzy_scenario.py (uvpilot
 # thesis-report --section 4.1).
 # The Table 4.1 quadrotor hovers at (north 0, east 0, up 1) and steps at t = 0 to the
 # runner's reference x = y = 1 m, z = 2 m of the thesis earth frame (north-west-up), i.e.

@@ -1,6 +1,6 @@
 # Thesis 4.2.3 scenario 1a: 60 % loss of effectiveness in all motors at 30 s, flown with
 # the adaptive FTTC (quad-aftc, (139)-(152)).
-# Twin: quad-4.2-scenario1a-normal.yaml. Runner: uvpilot/sitl/quad_aftc_scenario.py, case
+# Twin: quad-4.2-scenario1a-normal.yaml. Runner: uvpilot/experiments/quad_aftc_scenario.py, case
 # all-60
 # (uvpilot thesis-report --section 4.2). The Table 4.1 quadrotor rises from the origin to
 # the runner's set-point (0, 0, 1 m, psi 0) and holds it; PWM in [0, 0.05], 0.05 / s.

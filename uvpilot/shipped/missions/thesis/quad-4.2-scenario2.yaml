@@ -1,7 +1,7 @@
 # Thesis 4.2.3 scenario 2: 30 % loss in the rear motor at 20 s, 1 N north and 1 N down
 # from 40 s to 50 s, sensor noise 1e-4, flown with the adaptive FTTC (quad-aftc,
 # (139)-(152)).
-# Twin: quad-4.2-scenario2-normal.yaml. Runner: uvpilot/sitl/quad_aftc_scenario.py, case
+# Twin: quad-4.2-scenario2-normal.yaml. Runner: uvpilot/experiments/quad_aftc_scenario.py, case
 # rear-30-gust
 # (uvpilot thesis-report --section 4.2). The Table 4.1 quadrotor rises from the origin to
 # the runner's set-point (0, 0, 1 m, psi 0) and holds it; PWM in [0, 0.05], 0.05 / s.

@@ -1,7 +1,7 @@
 # Thesis 4.2.3 scenario 3, flown in simulation: 25 % loss of effectiveness in all motors at
 # 30 s (the thesis's experiment: "25 % of overall power of all motors", battery drainage),
 # flown with the normal controller (quad-normal, (121)), the comparison law.
-# Twin: quad-4.2-scenario3.yaml. Runner: uvpilot/sitl/quad_aftc_scenario.py, case all-25
+# Twin: quad-4.2-scenario3.yaml. Runner: uvpilot/experiments/quad_aftc_scenario.py, case all-25
 # (uvpilot thesis-report --section 4.2). The Table 4.1 quadrotor rises from the origin to
 # the runner's set-point (0, 0, 1 m, psi 0) and holds it; PWM in [0, 0.05], 0.05 / s.
 # Differences from the runner: the 1 m set-point is the carrot of the mission's waypoint

@@ -1,7 +1,7 @@
 # Thesis 4.4.5: take-off with a 0.2 kg payload on a battery at 11.7 V (effectiveness 80 %
 # instead of 100 % at 12.5 V), both from the start; flown with the fixed gain K_lqr
 # (quad-lqr: the vertex 1.4 kg, 100 %), the comparison law.
-# Twin: quad-4.4.5.yaml. Runner: uvpilot/sitl/quad_lpv_scenario.py (uvpilot thesis-report
+# Twin: quad-4.4.5.yaml. Runner: uvpilot/experiments/quad_lpv_scenario.py (uvpilot thesis-report
 # --section 4.4.5).
 # The take-off climbs at 0.2 m/s to 1 m, the runner's reference min(1, 0.2 t), then hovers
 # at (0, 0, 1); noise 1e-4 on every measured state (the controller reads the pose only).

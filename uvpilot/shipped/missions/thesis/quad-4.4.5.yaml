@@ -1,7 +1,7 @@
 # Thesis 4.4.5: take-off with a 0.2 kg payload on a battery at 11.7 V (effectiveness 80 %
 # instead of 100 % at 12.5 V), both from the start; flown with the LPV controller
 # (quad-lpv: (185), (194), bounding box (227), observer and filter (228)).
-# Twin: quad-4.4.5-lqr.yaml. Runner: uvpilot/sitl/quad_lpv_scenario.py (uvpilot
+# Twin: quad-4.4.5-lqr.yaml. Runner: uvpilot/experiments/quad_lpv_scenario.py (uvpilot
 # thesis-report --section 4.4.5).
 # The take-off climbs at 0.2 m/s to 1 m, the runner's reference min(1, 0.2 t), then hovers
 # at (0, 0, 1); noise 1e-4 on every measured state (the controller reads the pose only).

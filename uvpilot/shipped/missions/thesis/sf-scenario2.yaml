@@ -6,7 +6,7 @@
 # (t the simulation time).
 #
 # At this amplitude (its peak) the vessel cannot hold the path on the physical model
-# (docs/thesis-deviations.md item 35, uvpilot/sitl/sf_scenario.py): a sway acceleration
+# (docs/thesis-deviations.md item 35, uvpilot/experiments/sf_scenario.py): a sway acceleration
 # a drifts the hull at m22 a / d22 = 0.80 m/s against the 0.1 m/s surge (a crab angle of
 # 83 deg), and its Munk moment (m11 - m22) u v = 0.64 N m is 2.3 times the
 # rudder's largest moment (0.274 N m at 35 deg), so the vessel spins and no controller

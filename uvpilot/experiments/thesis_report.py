@@ -18,12 +18,12 @@ __all__ = ["SECTIONS", "collect_rows", "print_rows"]
 
 #: section -> module with report_rows()
 SECTIONS: Mapping[str, str] = MappingProxyType({
-    "3.2": "uvpilot.sitl.sf_scenario",
-    "4.1": "uvpilot.sitl.quad_fuzzy_scenario",
-    "4.2": "uvpilot.sitl.quad_aftc_scenario",
-    "4.3": "uvpilot.sitl.aftc_scenario",
-    "4.4": "uvpilot.sitl.lpv_scenario",
-    "4.4.5": "uvpilot.sitl.quad_lpv_scenario",
+    "3.2": "uvpilot.experiments.sf_scenario",
+    "4.1": "uvpilot.experiments.quad_fuzzy_scenario",
+    "4.2": "uvpilot.experiments.quad_aftc_scenario",
+    "4.3": "uvpilot.experiments.aftc_scenario",
+    "4.4": "uvpilot.experiments.lpv_scenario",
+    "4.4.5": "uvpilot.experiments.quad_lpv_scenario",
 })
 COLUMNS = ("section", "scenario", "metric", "controller", "thesis", "ours")
 
