@@ -38,6 +38,7 @@ import numpy as np
 from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvParams, design_lpv
 from uvpilot.control.synthesis import PolytopicGain
 from uvpilot.control.synthesis_cache import default_cache_dir
+from uvpilot.experiments.harness import ScenarioResult, fly, result_as
 from uvpilot.models.quadrotor import (BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise,
                                       load_airframe)
 
@@ -73,18 +74,26 @@ class QuadLpvScenario:
 SCENARIO = QuadLpvScenario()
 
 
-@dataclass
-class QuadLpvRun:
-    """Time histories of one run (one row per step, the state after the step)."""
+@dataclass(frozen=True)
+class QuadLpvRun(ScenarioResult):
+    """One run on the harness (one row per step, the state after the step; the input is the PWM)."""
 
-    controller: str
-    t_s: np.ndarray
-    state: np.ndarray
-    reference: np.ndarray
-    pwm: np.ndarray
-    saturated: np.ndarray
-    estimate: np.ndarray
+    controller: str = ""
     info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def pwm(self) -> np.ndarray:
+        return self.input
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """Any motor at a limit, per step."""
+        return self.signals["saturated"]
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """The Luenberger observer's state estimate, per step."""
+        return self.estimates["estimate"]
 
 
 def design(quad: QuadrotorParams | None = None, params: QuadLpvParams = QuadLpvParams(),
@@ -95,7 +104,7 @@ def design(quad: QuadrotorParams | None = None, params: QuadLpvParams = QuadLpvP
 
 def run(controller: str, gain: PolytopicGain, scn: QuadLpvScenario = SCENARIO,
         quad: QuadrotorParams | None = None, params: QuadLpvParams = QuadLpvParams()) -> QuadLpvRun:
-    """Fly the scenario with one of :data:`CONTROLLERS` on the nonlinear model."""
+    """Fly the scenario with one of :data:`CONTROLLERS` on the nonlinear model (the vehicle's plant, QuadrotorSim)."""
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
     quad = quad or load_airframe("thesis-4.1")
@@ -108,20 +117,15 @@ def run(controller: str, gain: PolytopicGain, scn: QuadLpvScenario = SCENARIO,
     else:
         ctl = QuadLpvController(quad, gain, params if controller == "lpv" else replace(params, scheduled_trim=False))
     ctl.reset(pwm=quad.hover_pwm)  # the motors start at the nominal trim, as the sim's
-    n = int(round(scn.duration_s / scn.dt_s))
-    t = (np.arange(n) + 1) * scn.dt_s
-    states, refs, pwms = np.empty((n, 12)), np.empty((n, 4)), np.empty((n, 4))
-    est, sat = np.empty((n, 12)), np.zeros(n, dtype=bool)
-    for k in range(n):
-        t0 = k * scn.dt_s
+
+    def schedule(t0: float) -> None:
         # delta is taken as known (4.4.5 gives no estimator): the mass the sim carries and the battery's effectiveness
         ctl.schedule(sim.mass_kg(t0), sim.motors.effectiveness(t0))
-        ref = scn.reference(t0)
-        pwm, diag = ctl.step(scn.dt_s, sim.measure(), ref)
-        states[k] = sim.step(pwm, scn.dt_s)
-        refs[k], pwms[k], est[k] = ref, pwm, diag["estimate"]
-        sat[k] = bool(np.any(diag["saturated"]))
-    return QuadLpvRun(controller, t, states, refs, pwms, sat, est)
+
+    res = fly(sim, ctl, scn.reference, dt_s=scn.dt_s, n_steps=int(round(scn.duration_s / scn.dt_s)),
+              before_step=schedule, estimates=lambda d: {"estimate": d["estimate"]},
+              signals=lambda d, _: {"saturated": bool(np.any(d["saturated"]))})
+    return result_as(QuadLpvRun, res, controller=controller)
 
 
 def metrics(r: QuadLpvRun, scn: QuadLpvScenario = SCENARIO) -> dict[str, float]:
