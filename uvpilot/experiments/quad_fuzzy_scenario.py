@@ -25,9 +25,9 @@ Thesis section 4.1.3.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from uvpilot.control.quad_baseline import QuadBaseline, baseline_problem
 from uvpilot.control.quad_fuzzy import QuadFuzzy, QuadFuzzyParams
 from uvpilot.control.synthesis import TrackingGain
 from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.experiments.harness import ScenarioResult, crashed_or_diverged, fly, result_as
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.quadrotor import QuadrotorParams, QuadrotorSim, SensorNoise, hover_state, load_airframe
 
@@ -77,20 +78,32 @@ SCENARIOS: dict[str, QuadFuzzyScenario] = {
 }
 
 
-@dataclass
-class QuadFuzzyRun:
-    """Time histories of one run (one row per step; ``membership`` at each EKF update)."""
+@dataclass(frozen=True)
+class QuadFuzzyRun(ScenarioResult):
+    """One run on the harness (one row per step, the state after it; ``membership`` at each EKF update)."""
 
-    scenario: QuadFuzzyScenario
-    controller: str
-    t_s: np.ndarray
-    state: np.ndarray
-    pwm: np.ndarray
-    gain_factor: np.ndarray
-    ekf_updated: np.ndarray
-    membership: np.ndarray
-    crashed: bool
+    scenario: QuadFuzzyScenario | None = None
+    controller: str = ""
+    membership: np.ndarray = field(default_factory=lambda: np.empty((0, 3, 42)))
     info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def pwm(self) -> np.ndarray:
+        return self.input
+
+    @property
+    def gain_factor(self) -> np.ndarray:
+        """kappa of each channel, per step (ones for the baseline)."""
+        return self.estimates["gain_factor"]
+
+    @property
+    def ekf_updated(self) -> np.ndarray:
+        """Which channels' membership the EKF updated, per step."""
+        return self.estimates["ekf_updated"]
+
+    @property
+    def crashed(self) -> bool:
+        return self.stopped
 
 
 def design(quad: QuadrotorParams | None = None, cache_dir: str | Path | None = None) -> TrackingGain:
@@ -101,7 +114,10 @@ def design(quad: QuadrotorParams | None = None, cache_dir: str | Path | None = N
 
 def run(scn: QuadFuzzyScenario, controller: str, gain: TrackingGain, quad: QuadrotorParams | None = None,
         params: QuadFuzzyParams | None = None) -> QuadFuzzyRun:
-    """Fly ``scn`` with ``controller`` (one of :data:`CONTROLLERS`)."""
+    """Fly ``scn`` with ``controller`` (one of :data:`CONTROLLERS`) on the vehicle's plant, QuadrotorSim.
+
+    A crash (below ground and descending) or a non-finite state ends the run (``crashed``).
+    """
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
     quad = quad or load_airframe("thesis-4.1")
@@ -111,34 +127,30 @@ def run(scn: QuadFuzzyScenario, controller: str, gain: TrackingGain, quad: Quadr
     sim.reset(start)
     ctl = QuadBaseline(quad, gain) if controller == "baseline" else QuadFuzzy(quad, gain, params)
     ctl.reset(start)
-    n = int(round(scn.duration_s / scn.dt_s))
     ref = np.asarray(scn.reference, dtype=float)
-    t = np.empty(n)
-    states = np.empty((n, 12))
-    pwms = np.empty((n, 4))
-    kappa = np.ones((n, 3))
-    updated = np.zeros((n, 3), dtype=bool)
-    members: list[np.ndarray] = []
-    crashed = False
-    for k in range(n):
-        pwm, diag = ctl.step(scn.dt_s, sim.measure(), ref)
-        states[k] = sim.step(pwm, scn.dt_s)
-        t[k] = sim.t_s
-        pwms[k] = pwm
-        if controller == "proposed":
-            kappa[k] = diag["gain_factor"]
-            updated[k] = diag["ekf_updated"]
-            if updated[k].any():
-                members.append(ctl.membership)
-        if sim.crashed() or not np.all(np.isfinite(states[k])):
-            crashed = True
-            n = k + 1
-            break
+    if isinstance(ctl, QuadFuzzy):
+        fuzzy = ctl
+
+        def estimates(d: Mapping[str, Any]) -> dict[str, np.ndarray]:
+            return {"gain_factor": np.asarray(d["gain_factor"], dtype=float),
+                    "ekf_updated": np.asarray(d["ekf_updated"], dtype=bool), "membership": fuzzy.membership}
+    else:
+        def estimates(d: Mapping[str, Any]) -> dict[str, np.ndarray]:
+            return {"gain_factor": np.ones(3), "ekf_updated": np.zeros(3, dtype=bool)}
+
+    res = fly(sim, ctl, lambda _: ref, dt_s=scn.dt_s, n_steps=int(round(scn.duration_s / scn.dt_s)),
+              clock="plant", estimates=estimates, stop=crashed_or_diverged)
     info: dict[str, Any] = {}
+    members = np.empty((0, 3, 42))
     if isinstance(ctl, QuadFuzzy):
         info["gain_max_factor"] = ctl.gain_max_factor
-    return QuadFuzzyRun(scn, controller, t[:n], states[:n], pwms[:n], kappa[:n], updated[:n],
-                        np.array(members) if members else np.empty((0, 3, 42)), crashed, info)
+        est = dict(res.estimates)
+        at_update = est["ekf_updated"].any(axis=1)
+        if at_update.any():
+            members = est["membership"][at_update]
+        del est["membership"]  # kept only at the updates, as ``membership``
+        res = replace(res, estimates=est)
+    return result_as(QuadFuzzyRun, res, scenario=scn, controller=controller, membership=members, info=info)
 
 
 def _settling_s(t: np.ndarray, err: np.ndarray, band: float, t0: float) -> float:
