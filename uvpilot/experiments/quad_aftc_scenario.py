@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -47,6 +48,7 @@ from uvpilot.control.quad_aftc import (
     design_quad_aftc,
 )
 from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.experiments.harness import ScenarioResult, crashed_or_diverged, fly, result_as
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.quadrotor import (
     MOTOR_NAMES,
@@ -145,20 +147,44 @@ CONTROLLERS = ("normal", "adaptive")
 
 
 @dataclass(frozen=True)
-class QuadAftcRun:
-    """Time histories of one run, one entry per control step (cut at a crash)."""
+class QuadAftcRun(ScenarioResult):
+    """One run on the harness, one entry per control step (cut at a crash); ``state`` is the
+    true state after each step, ``input`` the PWM applied."""
 
-    scenario: QuadAftcScenario
-    controller: str
-    crashed: bool
-    crash_time_s: float
-    t_s: np.ndarray
-    state: np.ndarray        # (n, 12) true state after each step
-    pwm: np.ndarray          # (n, 4) applied
-    f_hat: np.ndarray        # (n, 4) estimate (PWM units), zeros for the normal controller
-    fault_pwm: np.ndarray    # (n, 4) injected: (healthy - delivered thrust) / K_m
-    saturated: np.ndarray    # (n,) any motor at its amplitude limit
-    rate_saturated: np.ndarray
+    scenario: QuadAftcScenario | None = None
+    controller: str = ""
+
+    @property
+    def crashed(self) -> bool:
+        return self.stopped
+
+    @property
+    def crash_time_s(self) -> float:
+        return self.stop_time_s
+
+    @property
+    def pwm(self) -> np.ndarray:
+        return self.input
+
+    @property
+    def f_hat(self) -> np.ndarray:
+        """(n, 4) fault estimate (PWM units), zeros for the normal controller."""
+        return self.estimates["f_hat"]
+
+    @property
+    def fault_pwm(self) -> np.ndarray:
+        """(n, 4) injected: (healthy - delivered thrust) / K_m."""
+        return self.signals["fault_pwm"]
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """(n,) any motor at its amplitude limit."""
+        return self.signals["saturated"]
+
+    @property
+    def rate_saturated(self) -> np.ndarray:
+        """(n,) any motor at its rate limit."""
+        return self.signals["rate_saturated"]
 
 
 def make_controller(controller: str, design: QuadAftcDesign) -> QuadNormalController | QuadAdaptiveController:
@@ -188,35 +214,17 @@ def run_scenario(scenario: str | QuadAftcScenario, controller: str, design: Quad
     ctl = make_controller(controller, design)
     ctl.reset()
     ref = np.array(REFERENCE)
-    n = int(round((sc.duration_s if duration_s is None else duration_s) / DT_S))
-    t = np.empty(n)
-    states = np.empty((n, 12))
-    pwms = np.empty((n, 4))
-    f_hat = np.empty((n, 4))
-    fault = np.empty((n, 4))
-    sat = np.zeros(n, dtype=bool)
-    rate_sat = np.zeros(n, dtype=bool)
-    crashed = False
-    crash_t = math.inf
-    k = 0
-    for k in range(n):
-        pwm, diag = ctl.step(DT_S, sim.measure(), ref)
-        states[k] = sim.step(pwm, DT_S)
-        md = sim.motors.diagnostics()
-        t[k] = sim.t_s
-        pwms[k] = pwm
-        f_hat[k] = diag["f_hat"]
-        fault[k] = (np.asarray(md["healthy_thrust_n"]) - np.asarray(md["thrust_n"])) / quad.motor_gain_n
-        sat[k] = bool(np.any(diag["saturated"]))
-        rate_sat[k] = bool(np.any(diag["rate_saturated"]))
-        if sim.crashed() or not np.all(np.isfinite(states[k])):
-            crashed, crash_t = True, float(sim.t_s)
-            break
-    else:
-        k = n - 1
-    cut = slice(0, k + 1)
-    return QuadAftcRun(sc, controller, crashed, crash_t, t[cut], states[cut], pwms[cut], f_hat[cut],
-                       fault[cut], sat[cut], rate_sat[cut])
+
+    def signals(d: Mapping[str, Any], plant: QuadrotorSim) -> dict[str, Any]:
+        md = plant.motors.diagnostics()
+        return {"fault_pwm": (np.asarray(md["healthy_thrust_n"]) - np.asarray(md["thrust_n"])) / quad.motor_gain_n,
+                "saturated": bool(np.any(d["saturated"])), "rate_saturated": bool(np.any(d["rate_saturated"]))}
+
+    res = fly(sim, ctl, lambda _: ref, dt_s=DT_S,
+              n_steps=int(round((sc.duration_s if duration_s is None else duration_s) / DT_S)), clock="plant",
+              estimates=lambda d: {"f_hat": np.asarray(d["f_hat"], dtype=float)}, signals=signals,
+              stop=crashed_or_diverged)
+    return result_as(QuadAftcRun, res, scenario=sc, controller=controller)
 
 
 def scenario_metrics(run: QuadAftcRun) -> dict[str, float]:
