@@ -10,8 +10,12 @@ its LQR):
 - ``rudder_fault``: 23.8 kg, starting at 0.5 m/s and heading 0, tracking 45 deg;
   the rudder loses 50 % of its effectiveness at 4 s.
 
-The plant is (178) with hard actuator saturation (+-2 N, +-30 deg); the raw command
-of each controller is recorded so that a demand beyond the limits is visible.
+The plant is the thesis's design model (178) with hard actuator saturation (+-2 N,
++-30 deg), deliberately, not the vehicle's pipeline and SITL plant: on the 3-DOF model
+the Table 4.3 vessel turns far slower than (178) predicts and the estimators misread it
+(docs/thesis-deviations.md items 41 and 47). The raw command of each controller is
+recorded so that a demand beyond the limits is visible. The closed loop runs on
+:func:`uvpilot.experiments.harness.fly`, sampled before each step at ``k dt``.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from numpy.typing import ArrayLike
 
 from uvpilot.control.lpv_ftc import (BoundingBox, LpvFtcController, LpvFtcParams, VertexDesign, VertexGains,
                                      synthesize_vertex_gains)
+from uvpilot.experiments.harness import ScenarioResult, fly, result_as
 from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
 from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
 from uvpilot.models.lpv_usv import LpvUsvModel, LpvUsvParams, load_lpv_params
@@ -68,18 +73,94 @@ class LpvDesign:
     kst1_index: int
 
 
-@dataclass
-class LpvRun:
-    """Time histories of one run (one row per step)."""
+@dataclass(frozen=True)
+class LpvRun(ScenarioResult):
+    """One run on the harness (one row per step: the state the controller was measured on, the
+    command the actuators were sent, the estimates after the step)."""
 
-    t_s: np.ndarray
-    x: np.ndarray
-    raw_cmd: np.ndarray
-    cmd: np.ndarray
-    mass_hat_kg: np.ndarray
-    eff_hat: np.ndarray
-    fallback: np.ndarray
     info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def x(self) -> np.ndarray:
+        """(n, 3) ``[u_u, psi, r]``."""
+        return self.state
+
+    @property
+    def cmd(self) -> np.ndarray:
+        """(n, 2) ``[tau_u N, theta rad]`` sent."""
+        return self.input
+
+    @property
+    def raw_cmd(self) -> np.ndarray:
+        """(n, 2) the controller's demand before saturation."""
+        return self.signals["raw_cmd"]
+
+    @property
+    def fallback(self) -> np.ndarray:
+        return self.signals["fallback"]
+
+    @property
+    def mass_hat_kg(self) -> np.ndarray:
+        return self.estimates["mass_hat_kg"]
+
+    @property
+    def eff_hat(self) -> np.ndarray:
+        """(n, 2) estimated effectiveness of thrust and rudder."""
+        return self.estimates["eff_hat"]
+
+
+class _DesignModelPlant:
+    """Model (178) with the scenario's true mass and rudder loss, as a harness plant.
+
+    ``measure`` is NaN at the one step of ``nan_at_s`` (bad-input check).
+    """
+
+    def __init__(self, model: LpvUsvModel, scn: LpvScenario, nan_at_s: float | None) -> None:
+        self._model, self._scn, self._nan_at_s = model, scn, nan_at_s
+        self._x = np.array([scn.initial_speed_mps, 0.0, 0.0])
+        self._k = 0
+
+    @property
+    def t_s(self) -> float:
+        return self._k * self._scn.dt_s
+
+    @property
+    def state(self) -> np.ndarray:
+        return self._x.copy()
+
+    def measure(self) -> np.ndarray:
+        meas = self._x.copy()
+        if self._nan_at_s is not None and abs(self.t_s - self._nan_at_s) < self._scn.dt_s / 2:
+            meas[:] = np.nan
+        return meas
+
+    def step(self, u: ArrayLike, dt_s: float) -> np.ndarray:
+        scn = self._scn
+        eff = np.array([1.0, 1.0 - scn.rudder_loss if self.t_s >= scn.rudder_loss_start_s else 1.0])
+        self._x = self._model.step(self._x, u, dt_s, scn.true_mass_kg, eff)
+        self._k += 1
+        return self._x.copy()
+
+
+class _EstimatingController:
+    """The LPV controller scheduled on the mass estimator (217)-(220) and the fault observer (197)-(206)."""
+
+    def __init__(self, ctl: LpvFtcController, des: LpvDesign) -> None:
+        model, p = des.model, des.model.params
+        self._ctl, self._model = ctl, model
+        self._mass_est = MassEstimator(p, MassEstimatorParams())
+        vA = np.array([model.matrices(v)[0] for v in des.box.vertices()])
+        self._fdo = LpvFaultObserver(LpvFaultObserverParams(), model.matrices, vA, des.box.weights)
+        self._m_hat, self._l_hat = p.mass_min_kg, np.ones(2)
+
+    def step(self, dt_s: float, meas: np.ndarray, y_ref: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+        model = self._model
+        delta = model.scheduling(self._m_hat, float(self._l_hat[1]))
+        cmd, diag = self._ctl.step(dt_s, meas, y_ref, delta)
+        # the estimators see the command the actuators were sent
+        self._m_hat, _ = self._mass_est.step(dt_s, meas, cmd, float(self._l_hat[1]))
+        self._l_hat, _ = self._fdo.step(dt_s, meas, cmd, model.scheduling(self._m_hat, 1.0))
+        return cmd, {**diag, "mass_hat_kg": self._m_hat, "eff_hat": self._l_hat}
 
 
 def design(params: LpvUsvParams | None = None, cache_dir: str | Path | None = None) -> LpvDesign:
@@ -102,7 +183,7 @@ def design(params: LpvUsvParams | None = None, cache_dir: str | Path | None = No
 
 
 def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | None = None) -> LpvRun:
-    """Fly ``scn`` with ``controller`` (one of :data:`CONTROLLERS`).
+    """Fly ``scn`` with ``controller`` (one of :data:`CONTROLLERS`) on the design model (178).
 
     ``nan_at_s`` replaces the measurement of that one step by NaN (bad-input check).
     """
@@ -116,29 +197,12 @@ def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | Non
         fixed = VertexGains(K=des.gains.K[des.kst1_index:des.kst1_index + 1], X=des.gains.X,
                             gamma=des.gains.gamma, solver=des.gains.solver)
         ctl = LpvFtcController(ctl_params, fixed, None)
-    mass_est = MassEstimator(p, MassEstimatorParams())
-    vA = np.array([model.matrices(v)[0] for v in des.box.vertices()])
-    fdo = LpvFaultObserver(LpvFaultObserverParams(), model.matrices, vA, des.box.weights)
-    n = int(round(scn.duration_s / scn.dt_s))
-    t = np.arange(n) * scn.dt_s
-    xs, raws, cmds = np.zeros((n, 3)), np.zeros((n, 2)), np.zeros((n, 2))
-    mh, eh, fb = np.zeros(n), np.zeros((n, 2)), np.zeros(n, bool)
-    x = np.array([scn.initial_speed_mps, 0.0, 0.0])
     y_ref = np.array([scn.speed_ref_mps, math.radians(scn.heading_ref_deg)])
-    m_hat, l_hat = p.mass_min_kg, np.ones(2)
-    for k in range(n):
-        meas = x.copy()
-        if nan_at_s is not None and abs(t[k] - nan_at_s) < scn.dt_s / 2:
-            meas[:] = np.nan
-        delta = model.scheduling(m_hat, float(l_hat[1]))
-        cmd, diag = ctl.step(scn.dt_s, meas, y_ref, delta)
-        # the estimators see the command the actuators were sent
-        m_hat, _ = mass_est.step(scn.dt_s, meas, cmd, float(l_hat[1]))
-        l_hat, _ = fdo.step(scn.dt_s, meas, cmd, model.scheduling(m_hat, 1.0))
-        eff = np.array([1.0, 1.0 - scn.rudder_loss if t[k] >= scn.rudder_loss_start_s else 1.0])
-        xs[k], raws[k], cmds[k], mh[k], eh[k], fb[k] = x, diag["raw"], cmd, m_hat, l_hat, diag["fallback"]
-        x = model.step(x, cmd, scn.dt_s, scn.true_mass_kg, eff)
-    return LpvRun(t, xs, raws, cmds, mh, eh, fb)
+    res = fly(_DesignModelPlant(model, scn, nan_at_s), _EstimatingController(ctl, des), lambda _: y_ref,
+              dt_s=scn.dt_s, n_steps=int(round(scn.duration_s / scn.dt_s)), sample="before",
+              estimates=lambda d: {"mass_hat_kg": d["mass_hat_kg"], "eff_hat": d["eff_hat"]},
+              signals=lambda d, _: {"raw_cmd": d["raw"], "fallback": bool(d["fallback"])})
+    return result_as(LpvRun, res)
 
 
 def open_loop(model: LpvUsvModel, x0: ArrayLike, inputs: ArrayLike, dt_s: float, mass_kg: ArrayLike,
@@ -186,6 +250,10 @@ def _time_within(t: np.ndarray, v: np.ndarray, target: float, tol: float) -> flo
     return float(t[bad[-1] + 1])
 
 
+_MASS = "mass 23.8 -> 63.8 kg (design model (178))"
+_RUDDER = "50 % rudder loss at 4 s (design model (178))"
+
+
 def report_rows(des: LpvDesign | None = None) -> list[dict[str, Any]]:
     """Thesis-versus-ours rows for the claims of 4.4.4."""
     des = des or design()
@@ -193,31 +261,31 @@ def report_rows(des: LpvDesign | None = None) -> list[dict[str, Any]]:
     scn = SCENARIOS["mass"]
     runs = {c: run(scn, c, des) for c in CONTROLLERS}
     pr = runs["proposed"]
-    rows.append(dict(section="4.4", scenario="mass 23.8 -> 63.8 kg", metric="time to mass estimate within 5 % (s)",
+    rows.append(dict(section="4.4", scenario=_MASS, metric="time to mass estimate within 5 % (s)",
                      controller="proposed", thesis=3.5,
                      ours=round(_time_within(pr.t_s, pr.mass_hat_kg, scn.true_mass_kg, 0.05), 2)))
     for c, r in runs.items():
-        rows.append(dict(section="4.4", scenario="mass 23.8 -> 63.8 kg", metric="RMS surge-speed error (m/s)",
+        rows.append(dict(section="4.4", scenario=_MASS, metric="RMS surge-speed error (m/s)",
                          controller=c, thesis="proposed remarkably smaller",
                          ours=round(float(np.sqrt(np.mean((r.x[:, 0] - scn.speed_ref_mps) ** 2))), 4)))
     scn = SCENARIOS["rudder_fault"]
     runs = {c: run(scn, c, des) for c in CONTROLLERS}
     thesis_rudder = {"proposed": "within +-30 (no saturation)", "fixed_kst1": "beyond +-30 between 5 s and 6 s"}
     for c, r in runs.items():
-        rows.append(dict(section="4.4", scenario="50 % rudder loss at 4 s", metric="max |rudder command| (deg)",
+        rows.append(dict(section="4.4", scenario=_RUDDER, metric="max |rudder command| (deg)",
                          controller=c, thesis=thesis_rudder[c],
                          ours=round(math.degrees(float(np.max(np.abs(r.raw_cmd[:, 1])))), 2)))
     for c, r in runs.items():
-        rows.append(dict(section="4.4", scenario="50 % rudder loss at 4 s", metric="max |yaw rate| (deg/s)",
+        rows.append(dict(section="4.4", scenario=_RUDDER, metric="max |yaw rate| (deg/s)",
                          controller=c, thesis="proposed smaller than LQR",
                          ours=round(math.degrees(float(np.max(np.abs(r.x[:, 2])))), 2)))
     for c, r in runs.items():
         err = np.degrees(np.abs(r.x[:, 1] - math.radians(scn.heading_ref_deg)))
-        rows.append(dict(section="4.4", scenario="50 % rudder loss at 4 s", metric="RMS heading error (deg)",
+        rows.append(dict(section="4.4", scenario=_RUDDER, metric="RMS heading error (deg)",
                          controller=c, thesis="proposed significantly smaller",
                          ours=round(float(np.sqrt(np.mean(err ** 2))), 3)))
     pr = runs["proposed"]
     late = pr.t_s >= scn.rudder_loss_start_s + 3.0
-    rows.append(dict(section="4.4", scenario="50 % rudder loss at 4 s", metric="rudder effectiveness estimate at end",
+    rows.append(dict(section="4.4", scenario=_RUDDER, metric="rudder effectiveness estimate at end",
                      controller="proposed", thesis="well estimated (0.5)", ours=round(float(pr.eff_hat[late][-1, 1]), 3)))
     return rows
