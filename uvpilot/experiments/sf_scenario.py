@@ -33,6 +33,7 @@ from uvpilot.config import load_vessel
 from uvpilot.control.sf_model import linear_range_disturbance_mps2
 from uvpilot.control.sf_controllers import SF_CONTROLLERS, SfControllerParams, SfDesign, design_sf, make_sf_controller
 from uvpilot.control.synthesis_cache import SynthesisCache
+from uvpilot.experiments.harness import ScenarioResult, fly, result_as
 from uvpilot.models.actuator import Actuator
 from uvpilot.models.usv import UsvModel
 from uvpilot.models.vessel import VesselParams
@@ -123,22 +124,57 @@ def scaled_scenarios(factor: float) -> dict[str, SfScenario]:
     return {k: replace(s, amplitude_mps2=s.amplitude_mps2 * factor) for k, s in SF_SCENARIOS.items()}
 
 
-@dataclass
-class SfTrace:
-    """Sampled signals of one run, one entry per control step."""
+@dataclass(frozen=True)
+class SfTrace(ScenarioResult):
+    """One run on the harness, one entry per control step, sampled at the step's start
+    (``k dt``): ``state`` is ``[north, east, psi, u, v, r]``, ``input`` the rudder command."""
 
-    t_s: np.ndarray
-    e_m: np.ndarray
-    psi_e_rad: np.ndarray
-    r_rad_s: np.ndarray
-    v_mps: np.ndarray
-    rudder_rad: np.ndarray
-    command_rad: np.ndarray
-    command_rate_rad_s: np.ndarray
-    u_ad_rad: np.ndarray
-    w_hat: np.ndarray
-    disturbance_mps2: np.ndarray
-    fallback: np.ndarray
+    @property
+    def e_m(self) -> np.ndarray:
+        """Cross-track error east - path_east_m."""
+        return self.signals["e_m"]
+
+    @property
+    def psi_e_rad(self) -> np.ndarray:
+        return self.signals["psi_e_rad"]
+
+    @property
+    def r_rad_s(self) -> np.ndarray:
+        return self.signals["r_rad_s"]
+
+    @property
+    def v_mps(self) -> np.ndarray:
+        return self.signals["v_mps"]
+
+    @property
+    def rudder_rad(self) -> np.ndarray:
+        """The rudder's actual position theta."""
+        return self.signals["rudder_rad"]
+
+    @property
+    def command_rad(self) -> np.ndarray:
+        return self.input
+
+    @property
+    def command_rate_rad_s(self) -> np.ndarray:
+        """b u_c - a theta of (43)."""
+        return self.signals["command_rate_rad_s"]
+
+    @property
+    def u_ad_rad(self) -> np.ndarray:
+        return self.signals["u_ad_rad"]
+
+    @property
+    def w_hat(self) -> np.ndarray:
+        return self.estimates["w_hat"]
+
+    @property
+    def disturbance_mps2(self) -> np.ndarray:
+        return self.signals["disturbance_mps2"]
+
+    @property
+    def fallback(self) -> np.ndarray:
+        return self.signals["fallback"]
 
 
 @dataclass(frozen=True)
@@ -169,7 +205,7 @@ def run_sf_scenario(
     params: SfControllerParams | None = None,
     measurement_nan_steps: Sequence[int] = (),
 ) -> SfTrace:
-    """Simulate ``controller_name`` on ``scenario``.
+    """Simulate ``controller_name`` on ``scenario`` (on :func:`uvpilot.experiments.harness.fly`).
 
     Parameters
     ----------
@@ -188,44 +224,82 @@ def run_sf_scenario(
         raise KeyError(f"unknown controller {controller_name!r}; known: {', '.join(SF_CONTROLLERS)}")
     vp = vessel or load_vessel("thesis-3.2")
     des = design or design_sf(vp, scenario.surge_mps, params)
-    ctrl = make_sf_controller(controller_name, des)
-    usv = UsvModel(vp)
-    act = Actuator(vp.steering.actuator, name="rudder")
+    plant = _SfPlant(vp, scenario, measurement_nan_steps)
     a, b = vp.steering.actuator.a_per_s, vp.steering.actuator.b_per_s
-    dt = scenario.dt_s
-    steps = int(round(scenario.duration_s / dt))
-    state = np.array([scenario.start_north_m, scenario.start_east_m, math.radians(scenario.start_heading_deg),
-                      scenario.surge_mps, 0.0, 0.0])
-    nan_steps = set(int(i) for i in measurement_nan_steps)
-    out = {k: np.zeros(steps) for k in ("t", "e", "psi", "r", "v", "rud", "cmd", "rate", "uad", "dist")}
-    w_hat = np.zeros((steps, 2))
-    fallback = np.zeros(steps, dtype=bool)
-    k_surge = 2.0  # 1/s, bandwidth of the surge loop that holds u
-    for i in range(steps):
-        t = i * dt
-        e = state[1] - scenario.path_east_m
-        psi_e = _wrap(state[2])  # the path heads north, alpha = 0
-        u, v, r = state[3], state[4], state[5]
-        theta = act.output
-        meas = [e, psi_e, r, v, theta]
-        if i in nan_steps:
-            meas = [e, math.nan, r, v, theta]
-        cmd = ctrl.step(dt, meas)
-        diag = ctrl.diagnostics()
-        acc = scenario.acceleration_mps2(t)
-        out["t"][i], out["e"][i], out["psi"][i], out["r"][i], out["v"][i] = t, e, psi_e, r, v
-        out["rud"][i], out["cmd"][i], out["rate"][i] = theta, cmd, b * cmd - a * theta  # (43)
-        out["uad"][i], out["dist"][i] = float(diag["u_ad"]), acc  # type: ignore[arg-type]
-        w_hat[i] = np.asarray(diag["w_hat"], dtype=float)
-        fallback[i] = bool(diag["fallback"])
+
+    def signals(d: Mapping[str, object], pl: _SfPlant) -> dict[str, object]:
+        theta = pl.sampled["rudder_rad"]
+        return {**pl.sampled, "command_rate_rad_s": b * d["command"] - a * theta,  # (43)
+                "u_ad_rad": float(d["u_ad"]), "fallback": bool(d["fallback"])}  # type: ignore[arg-type]
+
+    res = fly(plant, _SfLoop(make_sf_controller(controller_name, des)), lambda _: scenario.path_east_m,
+              dt_s=scenario.dt_s, n_steps=int(round(scenario.duration_s / scenario.dt_s)), sample="before",
+              estimates=lambda d: {"w_hat": np.asarray(d["w_hat"], dtype=float)}, signals=signals)
+    return result_as(SfTrace, res)
+
+
+class _SfPlant:
+    """The nonlinear USV with its rudder actuator, the surge loop and the sway disturbance, as a harness plant.
+
+    ``measure`` forms the controller's measurement ``[e, psi_e, r, v, theta]`` of the path
+    east = path_east_m heading north (alpha = 0), NaN in psi_e at the steps in ``nan_steps``,
+    and keeps the true values of that instant in ``sampled``.
+    """
+
+    _K_SURGE = 2.0  # 1/s, bandwidth of the surge loop that holds u
+
+    def __init__(self, vp: VesselParams, scenario: SfScenario, nan_steps: Sequence[int]) -> None:
+        self._vp, self._scn = vp, scenario
+        self._usv = UsvModel(vp)
+        self._act = Actuator(vp.steering.actuator, name="rudder")
+        self._x = np.array([scenario.start_north_m, scenario.start_east_m, math.radians(scenario.start_heading_deg),
+                            scenario.surge_mps, 0.0, 0.0])
+        self._nan_steps = set(int(i) for i in nan_steps)
+        self._k = 0
+        self.sampled: dict[str, float] = {}
+
+    @property
+    def t_s(self) -> float:
+        return self._k * self._scn.dt_s
+
+    @property
+    def state(self) -> np.ndarray:
+        return self._x.copy()
+
+    def measure(self) -> list[float]:
+        x = self._x
+        e = x[1] - self._scn.path_east_m
+        psi_e = _wrap(x[2])  # the path heads north, alpha = 0
+        v, r = x[4], x[5]
+        theta = self._act.output
+        self.sampled = {"e_m": e, "psi_e_rad": psi_e, "r_rad_s": r, "v_mps": v, "rudder_rad": theta,
+                        "disturbance_mps2": self._scn.acceleration_mps2(self.t_s)}
+        if self._k in self._nan_steps:
+            return [e, math.nan, r, v, theta]
+        return [e, psi_e, r, v, theta]
+
+    def step(self, cmd: float, dt_s: float) -> np.ndarray:
+        vp, scn, t = self._vp, self._scn, self.t_s
+        u, v, r = self._x[3], self._x[4], self._x[5]
         # the plant's actuator is limited whatever the command; a wild command is clipped there
-        rudder = act.step(max(-1e3, min(1e3, cmd)), t, dt)
-        tau_u = vp.d11 * scenario.surge_mps - vp.m22 * v * r + vp.m11 * k_surge * (scenario.surge_mps - u)
-        tau = [tau_u, vp.m22 * acc, vp.steering.moment_per_unit * rudder]
-        state = usv.step(state, tau, None, dt)
-    return SfTrace(t_s=out["t"], e_m=out["e"], psi_e_rad=out["psi"], r_rad_s=out["r"], v_mps=out["v"],
-                   rudder_rad=out["rud"], command_rad=out["cmd"], command_rate_rad_s=out["rate"],
-                   u_ad_rad=out["uad"], w_hat=w_hat, disturbance_mps2=out["dist"], fallback=fallback)
+        rudder = self._act.step(max(-1e3, min(1e3, cmd)), t, dt_s)
+        tau_u = vp.d11 * scn.surge_mps - vp.m22 * v * r + vp.m11 * self._K_SURGE * (scn.surge_mps - u)
+        tau = [tau_u, vp.m22 * scn.acceleration_mps2(t), vp.steering.moment_per_unit * rudder]
+        self._x = self._usv.step(self._x, tau, None, dt_s)
+        self._k += 1
+        return self._x.copy()
+
+
+class _SfLoop:
+    """A 3.2 controller behind the harness's ``step(dt, measurement, reference)``; the reference (the
+    path's east) is already in the measurement's cross-track error."""
+
+    def __init__(self, ctrl: object) -> None:
+        self._ctrl = ctrl
+
+    def step(self, dt_s: float, meas: list[float], _path_east_m: float) -> tuple[float, dict[str, object]]:
+        cmd = self._ctrl.step(dt_s, meas)  # type: ignore[attr-defined]
+        return cmd, {**self._ctrl.diagnostics(), "command": cmd}  # type: ignore[attr-defined]
 
 
 def sf_metrics(trace: SfTrace, scenario: SfScenario) -> SfMetrics:
