@@ -39,9 +39,12 @@ from uvpilot.control.allocation import allocate
 from uvpilot.control.angles import wrap_pi
 from uvpilot.control.nomoto import NomotoModel
 from uvpilot.control.speed import SpeedController
+from uvpilot.experiments.harness import ScenarioResult, fly, result_as
 from uvpilot.fdd.adaptive_fault_estimator import AdaptiveFaultEstimatorParams
 from uvpilot.guidance.follower import PathFollower
 from uvpilot.mission import Mission, load_mission
+from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.vessel import VesselParams
 from uvpilot.sitl.usv import SimulatedUsv
 
 __all__ = [
@@ -93,28 +96,117 @@ def fault_moment_usv(*args, fault: YawMomentFault | None = None, **kwargs) -> Si
 
 
 @dataclass(frozen=True)
-class AftcRun:
-    """Time histories of one run (arrays of equal length, one entry per control period)."""
+class AftcRun(ScenarioResult):
+    """One run on the harness, one entry per control period, sampled at its start (the SITL
+    vessel's clock as its telemetry reports it). ``state`` is the true ``[n, e, psi, u, v, r]``,
+    ``input`` the ``[steering, throttle]`` sent; the run stops when the mission completes."""
 
-    scenario: str
-    controller: str
-    completed: bool
-    t_s: np.ndarray
-    north_m: np.ndarray
-    east_m: np.ndarray
-    psi_rad: np.ndarray
-    psi_d_rad: np.ndarray
-    r_rad_s: np.ndarray
-    xtrack_m: np.ndarray
-    lookahead_m: np.ndarray
-    tau_cmd_nm: np.ndarray
-    tau_applied_nm: np.ndarray
-    fault_nm: np.ndarray
-    f_hat_nm: np.ndarray
+    scenario: str = ""
+    controller: str = ""
+
+    @property
+    def completed(self) -> bool:
+        return self.stopped
+
+    @property
+    def north_m(self) -> np.ndarray:
+        return self.state[:, 0]
+
+    @property
+    def east_m(self) -> np.ndarray:
+        return self.state[:, 1]
+
+    @property
+    def psi_rad(self) -> np.ndarray:
+        return self.state[:, 2]
+
+    @property
+    def r_rad_s(self) -> np.ndarray:
+        return self.state[:, 5]
+
+    @property
+    def psi_d_rad(self) -> np.ndarray:
+        return self.signals["psi_d_rad"]
+
+    @property
+    def xtrack_m(self) -> np.ndarray:
+        return self.signals["xtrack_m"]
+
+    @property
+    def lookahead_m(self) -> np.ndarray:
+        return self.signals["lookahead_m"]
+
+    @property
+    def tau_cmd_nm(self) -> np.ndarray:
+        return self.signals["tau_cmd_nm"]
+
+    @property
+    def tau_applied_nm(self) -> np.ndarray:
+        """The steering's moment: moment_per_unit times the rudder's output."""
+        return self.signals["tau_applied_nm"]
+
+    @property
+    def fault_nm(self) -> np.ndarray:
+        return self.signals["fault_nm"]
+
+    @property
+    def f_hat_nm(self) -> np.ndarray:
+        """The adaptive law's fault estimate (NaN for the normal law)."""
+        return self.estimates["f_hat_nm"]
 
     @property
     def heading_error_rad(self) -> np.ndarray:
         return np.array([wrap_pi(float(a - b)) for a, b in zip(self.psi_d_rad, self.psi_rad)])
+
+
+class _SitlVessel:
+    """The SITL vessel as a harness plant: telemetry in, ``[steering, throttle]`` out.
+
+    ``sampled`` keeps, at each measurement, the steering's actual moment and the injected fault.
+    """
+
+    def __init__(self, usv: SimulatedUsv, fault: YawMomentFault | None) -> None:
+        self._usv, self._fault = usv, fault
+        self._k_per = usv.vessel.steering.moment_per_unit
+        self.sampled: dict[str, float] = {}
+
+    @property
+    def t_s(self) -> float:
+        return self._usv.nav().t_s  # the telemetry's clock (whole milliseconds)
+
+    @property
+    def state(self) -> np.ndarray:
+        return self._usv.state.copy()
+
+    def measure(self) -> NavState:
+        nav = self._usv.nav()
+        self.sampled = {"tau_applied_nm": self._k_per * self._usv.truth().rudder,
+                        "fault_nm": self._fault(nav.t_s) if self._fault is not None else 0.0}
+        return nav
+
+    def step(self, u: np.ndarray, dt_s: float) -> np.ndarray:
+        self._usv.step(ActuatorCommand(float(u[0]), float(u[1])))
+        return self._usv.state.copy()
+
+
+class _GuidedHeadingLoop:
+    """The mission's guidance and speed controller around the heading law under test, allocated to
+    the actuators; it holds its own reference, the mission's route, and finishes with it."""
+
+    def __init__(self, vessel: VesselParams, follower: PathFollower, law: object, speed: SpeedController) -> None:
+        self._vessel, self._follower, self._law, self._speed = vessel, follower, law, speed
+
+    def step(self, dt_s: float, nav: NavState, _: None) -> tuple[np.ndarray | None, dict[str, float]]:
+        go = self._follower.step(nav.t_s, dt_s, np.array([nav.north_m, nav.east_m]),
+                                 np.array([nav.vn_mps, nav.ve_mps]), nav.yaw_rad)
+        if go.finished:
+            return None, {}
+        tau_r, hdiag = self._law.step(dt_s, nav.yaw_rad, nav.yaw_rate_rad_s, go.heading_cmd_rad)  # type: ignore[attr-defined]
+        tau_u, _ = self._speed.step(dt_s, nav.surge_mps, go.speed_cmd_mps)
+        cmd = allocate(self._vessel, tau_u, tau_r).wire_rounded()
+        return np.array([cmd.steering, cmd.throttle]), {
+            "psi_d_rad": go.heading_cmd_rad, "xtrack_m": go.xtrack_m, "lookahead_m": go.lookahead_m,
+            "tau_cmd_nm": tau_r, "f_hat_nm": hdiag.get("f_hat_nm", math.nan)}
 
 
 def _heading_law(controller: str, model: NomotoModel, gains: AftcGains, u_max: float, design: AftcDesign):  # type: ignore[no-untyped-def]
@@ -166,44 +258,14 @@ def run_scenario(
     p_lo, p_hi = vessel.propulsion.actuator.bounds
     speed = SpeedController(m.control.speed, vessel.m11, vessel.d11, p_lo, p_hi)
     follower = PathFollower(m.guidance)
-    route = m.route()
-    nav = usv.nav()
-    follower.reset(route, np.array([nav.north_m, nav.east_m]))
-
-    n = int(math.floor(sim.duration_s / usv.dt_s + 1e-9))
-    cols = {k: np.full(n, math.nan) for k in (
-        "t_s", "north_m", "east_m", "psi_rad", "psi_d_rad", "r_rad_s", "xtrack_m", "lookahead_m",
-        "tau_cmd_nm", "tau_applied_nm", "fault_nm", "f_hat_nm")}
-    k_per = vessel.steering.moment_per_unit
-    completed = False
-    i = 0
-    for i in range(n):
-        dt = usv.dt_s
-        go = follower.step(nav.t_s, dt, np.array([nav.north_m, nav.east_m]),
-                           np.array([nav.vn_mps, nav.ve_mps]), nav.yaw_rad)
-        if go.finished:
-            completed = True
-            break
-        tau_r, hdiag = law.step(dt, nav.yaw_rad, nav.yaw_rate_rad_s, go.heading_cmd_rad)
-        tau_u, _ = speed.step(dt, nav.surge_mps, go.speed_cmd_mps)
-        cmd = allocate(vessel, tau_u, tau_r).wire_rounded()
-        truth = usv.truth()
-        row = cols
-        row["t_s"][i] = nav.t_s
-        row["north_m"][i], row["east_m"][i] = truth.north_m, truth.east_m
-        row["psi_rad"][i], row["r_rad_s"][i] = truth.psi_rad, truth.r_rad_s
-        row["psi_d_rad"][i] = go.heading_cmd_rad
-        row["xtrack_m"][i], row["lookahead_m"][i] = go.xtrack_m, go.lookahead_m
-        row["tau_cmd_nm"][i] = tau_r
-        row["tau_applied_nm"][i] = k_per * truth.rudder
-        row["fault_nm"][i] = fault(nav.t_s) if fault is not None else 0.0
-        row["f_hat_nm"][i] = hdiag.get("f_hat_nm", math.nan)
-        usv.step(cmd)
-        nav = usv.nav()
-    else:
-        i = n
-    cut = {k: v[:i] for k, v in cols.items()}
-    return AftcRun(scenario=scenario, controller=controller, completed=completed, **cut)
+    follower.reset(m.route(), np.array([usv.nav().north_m, usv.nav().east_m]))
+    plant = _SitlVessel(usv, fault)
+    res = fly(plant, _GuidedHeadingLoop(vessel, follower, law, speed), None, dt_s=usv.dt_s,
+              n_steps=int(math.floor(sim.duration_s / usv.dt_s + 1e-9)), sample="before", clock="plant",
+              estimates=lambda d: {"f_hat_nm": d["f_hat_nm"]},
+              signals=lambda d, pl: {**pl.sampled, "psi_d_rad": d["psi_d_rad"], "xtrack_m": d["xtrack_m"],
+                                     "lookahead_m": d["lookahead_m"], "tau_cmd_nm": d["tau_cmd_nm"]})
+    return result_as(AftcRun, res, scenario=scenario, controller=controller)
 
 
 def _window(run: AftcRun, t0: float, t1: float) -> np.ndarray:

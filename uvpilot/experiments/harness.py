@@ -7,6 +7,7 @@ injected, duration) and its metrics; :func:`fly` runs the closed loop
         before_step(t_k)                       (scheduling, injected events)
         y_k = plant.measure()
         u_k, diag_k = controller.step(dt, y_k, reference(t_k))
+        u_k is None: the controller has finished (a mission's end), stop, step k unrecorded
         x_{k+1} = plant.step(u_k, dt)
         record one sample; stop early if stop(plant, x_{k+1})
 
@@ -51,7 +52,10 @@ class Plant(Protocol):
 
 
 class Controller(Protocol):
-    """``step(dt_s, measurement, reference) -> (input, diagnostics)``, the argument order of every law."""
+    """``step(dt_s, measurement, reference) -> (input, diagnostics)``, the argument order of every law.
+
+    An input of None says the controller has finished (its mission is complete).
+    """
 
     def step(self, dt_s: float, measurement: Any, reference: Any) -> tuple[Any, Mapping[str, Any]]: ...
 
@@ -69,16 +73,18 @@ class ScenarioResult:
     input:
         (n, n_u) input the controller applied.
     reference:
-        (n, ...) reference the controller was given.
+        (n, ...) reference the controller was given; (n, 0) when the controller holds its
+        own (a route).
     estimates:
         Named (n, ...) arrays of what the controller's estimators reported.
     signals:
         Named (n, ...) arrays of anything else the runner records (references, flags,
         injected faults).
     stopped:
-        True if ``stop`` ended the run before its duration.
+        True if ``stop`` or the controller's finishing ended the run before its duration.
     stop_time_s:
-        The time stamp of the last sample when stopped, else ``inf``.
+        When stopped, the time stamp of the sample at which it stopped (recorded for
+        ``stop``, not for a finish), else ``inf``.
     """
 
     t_s: np.ndarray
@@ -122,7 +128,7 @@ def crashed_or_diverged(plant: Any, state: np.ndarray) -> bool:
 def fly(
     plant: Plant,
     controller: Controller,
-    reference: Callable[[float], Any],
+    reference: Callable[[float], Any] | None,
     *,
     dt_s: float,
     n_steps: int,
@@ -140,7 +146,8 @@ def fly(
     plant, controller:
         Reset by the caller, in their initial condition.
     reference:
-        ``t_k -> reference`` handed to the controller at the start of step k.
+        ``t_k -> reference`` handed to the controller at the start of step k; None when the
+        controller holds its own (it is handed None).
     dt_s, n_steps:
         Control period (s, > 0) and the number of steps.
     sample, clock:
@@ -170,19 +177,26 @@ def fly(
         if sample == "before":
             x_sample = plant.state
             t_sample = t0 if clock == "steps" else plant.t_s
-        r = reference(t0)
+        r = None if reference is None else reference(t0)
         u, diag = controller.step(dt_s, plant.measure(), r)
+        if u is None:
+            n, stopped = k, True
+            stop_t = float(t_sample) if sample == "before" else (t0 if clock == "steps" else plant.t_s)
+            break
         x = plant.step(u, dt_s)
         if sample == "after":
             x_sample = x
             t_sample = (k + 1) * dt_s if clock == "steps" else plant.t_s
-        core.put(k, {"t_s": t_sample, "state": x_sample, "input": u, "reference": r})
+        core.put(k, {"t_s": t_sample, "state": x_sample, "input": u,
+                     "reference": np.empty(0) if reference is None else r})
         est.put(k, estimates(diag))
         sig.put(k, signals(diag, plant))
         if stop is not None and stop(plant, x):
             n, stopped, stop_t = k + 1, True, float(t_sample)
             break
     c = core.cut(n)
+    if not c:  # finished before the first step: empty histories
+        c = {name: np.empty(0) for name in ("t_s", "state", "input", "reference")}
     return ScenarioResult(t_s=c["t_s"], state=c["state"], input=c["input"], reference=c["reference"],
                           estimates=est.cut(n), signals=sig.cut(n), stopped=stopped, stop_time_s=stop_t)
 
