@@ -83,8 +83,9 @@ class ScenarioResult:
     stopped:
         True if ``stop`` or the controller's finishing ended the run before its duration.
     stop_time_s:
-        When stopped, the time stamp of the sample at which it stopped (recorded for
-        ``stop``, not for a finish), else ``inf``.
+        When ``stop`` ended the run, the time stamp of its last (the stopping) sample; when
+        the controller finished, the start of the step it declined, on the same clock;
+        else ``inf``.
     """
 
     t_s: np.ndarray
@@ -181,7 +182,7 @@ def fly(
         u, diag = controller.step(dt_s, plant.measure(), r)
         if u is None:
             n, stopped = k, True
-            stop_t = float(t_sample) if sample == "before" else (t0 if clock == "steps" else plant.t_s)
+            stop_t = float(t0 if clock == "steps" else plant.t_s)  # the start of the step it declined
             break
         x = plant.step(u, dt_s)
         if sample == "after":
