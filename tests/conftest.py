@@ -6,7 +6,9 @@ import importlib.util
 import os
 import signal
 import subprocess
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 from types import ModuleType
 from typing import Iterator
@@ -201,6 +203,8 @@ def wait_vehicle_ready(gcs_port: int, timeout_s: float = 30.0) -> bool:
 
 _WARMER = pytest.StashKey[subprocess.Popen]()
 _USER_XDG_CACHE = pytest.StashKey["str | None"]()
+_USER_XDG_STATE = pytest.StashKey["str | None"]()
+_STATE_HOME = pytest.StashKey[Path]()
 
 
 def _xdg_cache_home(config: pytest.Config) -> Path:
@@ -218,14 +222,23 @@ def pytest_configure(config: pytest.Config) -> None:
     """
     config.stash[_USER_XDG_CACHE] = os.environ.get("XDG_CACHE_HOME")
     os.environ["XDG_CACHE_HOME"] = str(_xdg_cache_home(config))
+    # a relative log or state directory of a config goes under $XDG_STATE_HOME/uvpilot: a fresh one
+    # per session, so no test reads a mission another run stored, and none writes the user's ~/.local
+    config.stash[_USER_XDG_STATE] = os.environ.get("XDG_STATE_HOME")
+    config.stash[_STATE_HOME] = Path(tempfile.mkdtemp(prefix="uvpilot-xdg-state-"))
+    os.environ["XDG_STATE_HOME"] = str(config.stash[_STATE_HOME])
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
-    old = config.stash.get(_USER_XDG_CACHE, None)
-    if old is None:
-        os.environ.pop("XDG_CACHE_HOME", None)
-    else:
-        os.environ["XDG_CACHE_HOME"] = old
+    for var, key in (("XDG_CACHE_HOME", _USER_XDG_CACHE), ("XDG_STATE_HOME", _USER_XDG_STATE)):
+        old = config.stash.get(key, None)
+        if old is None:
+            os.environ.pop(var, None)
+        else:
+            os.environ[var] = old
+    home = config.stash.get(_STATE_HOME, None)
+    if home is not None:
+        shutil.rmtree(home, ignore_errors=True)
 
 
 def _quad_cache_dir(config: pytest.Config) -> Path:

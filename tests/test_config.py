@@ -57,7 +57,18 @@ def test_usv_sitl_config():
     )
     assert c.control == ControlParams(HeadingControlParams(1.0, 0.9, math.inf, 0.5, math.radians(45.0)),
                                      SpeedControlParams(1.0, 3.0))
-    assert (c.log_dir, c.state_dir) == ("logs", "state")
+    # relative directories are the user's state directory's (never the working directory's)
+    home = Path(os.environ["XDG_STATE_HOME"]) / "uvpilot"
+    assert (c.log_dir, c.state_dir) == (str(home / "usv-sitl" / "logs"), str(home / "usv-sitl" / "state"))
+
+
+def test_state_and_log_directories_outside_the_working_directory(monkeypatch, tmp_path):
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "xdg"))
+    c = parse(BASE + "log: {dir: runs}\nstate: {dir: /var/lib/uvpilot/state}\n")
+    assert (c.log_dir, c.state_dir) == (str(tmp_path / "xdg" / "uvpilot" / "runs"), "/var/lib/uvpilot/state")
+    monkeypatch.setenv("XDG_STATE_HOME", "relative/ignored")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert parse(BASE + "log: {dir: runs}\n").log_dir == str(tmp_path / "home" / ".local" / "state" / "uvpilot" / "runs")
 
 
 def test_defaults():

@@ -70,9 +70,11 @@ Link URLs are pymavlink connection strings: ``udpin:``, ``udpout:``, ``udp:``,
 ``tcp:`` or ``tcpin:`` followed by ``host:port``, or a serial device path
 (``/dev/ttyUSB0``, ``COM3``) with an optional ``,baud``. The host must be
 written out; the examples bind 127.0.0.1, and any other address (``0.0.0.0``,
-a radio's interface) is used only when the configuration names it. Relative log
-and state directories are kept as written (the daemon resolves them from its
-working directory, like the command-line overrides).
+a radio's interface) is used only when the configuration names it. A relative log
+or state directory is taken under the user's state directory,
+``$XDG_STATE_HOME/uvpilot`` (else ``~/.local/state/uvpilot``), never the working
+directory (:mod:`uvpilot.loading.dirs`); ``--log-dir`` on the command line is taken
+from the working directory, as a command-line path is.
 
 A link may add ``signing_key_file: PATH`` (relative to the configuration file's
 directory): MAVLink 2 signing with the 32-byte key in that file, which must not
@@ -116,6 +118,7 @@ from uvpilot.mavlink.fence_items import check_fence, circle_item, polygon_items
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.signing import SigningKeyError, load_key
 from uvpilot.guidance.quad_reference import QuadReferenceParams
+from uvpilot.loading.dirs import resolve_state_dir
 from uvpilot.loading.catalogue import load_airframe, load_vessel, looks_like_path, resolve_vessel
 from uvpilot.param_sections import (CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance,
                                     read_quad_schedule)
@@ -305,10 +308,11 @@ def _read_autopilot(root: Section) -> AutopilotConfig:
 
 
 def _read_dir(root: Section, key: str) -> str | None:
+    """``log.dir`` or ``state.dir``: absolute, or under the user's state directory (uvpilot.loading.dirs)."""
     sec = root.section(key, ("dir",))
     if sec is None or sec.optional("dir") is None:
         return None
-    return sec.string("dir")
+    return resolve_state_dir(sec.string("dir"))
 
 
 def _read_point(it: Item, global_frame: bool) -> tuple[float, float]:

@@ -12,5 +12,5 @@ loop: {rate_hz: 100, lockstep: true}   # the SITL's step: sim.dt_s 0.01
 speed_mps: 0.8               # leg speed when a mission has no DO_CHANGE_SPEED
 guidance: {lookahead_m: 2, acceptance_radius_m: 0.5, vertical_speed_mps: 0.5, max_speed_mps: 3}
 control: {law: quad-baseline}
-log: {dir: logs}
-state: {dir: state}
+log: {dir: quad-sitl/logs}       # under $XDG_STATE_HOME/uvpilot (~/.local/state/uvpilot)
+state: {dir: quad-sitl/state}   # one vehicle's own: never shared with another config

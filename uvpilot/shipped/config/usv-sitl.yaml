@@ -21,8 +21,8 @@ guidance:
 control:
   heading: {omega_n_rad_s: 1.0, zeta: 0.9, integral_time_s: .inf, yaw_rate_filter_s: 0.5, max_yaw_rate_deg_s: 45}
   speed: {bandwidth_rad_s: 1.0, integral_time_s: 3}
-log: {dir: logs}
-state: {dir: state}
+log: {dir: usv-sitl/logs}       # under $XDG_STATE_HOME/uvpilot (~/.local/state/uvpilot)
+state: {dir: usv-sitl/state}   # one vehicle's own: never shared with another config
 # failsafes (docs/mavlink.md "Failsafes"); these are the defaults written out
 failsafe:
   gcs_timeout_s: 5             # ArduCopter's FS_GCS_TIMEOUT default
