@@ -18,10 +18,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from uvpilot.loading.catalogue import load_vessel
-from uvpilot.gnc import GncParams, GncPipeline  # noqa: E402
+from uvpilot.vehicles.usv.pipeline import GncParams, GncPipeline  # noqa: E402
 from uvpilot.loading.missions import load_mission
 from uvpilot.sitl.inprocess import run_mission  # noqa: E402
-from uvpilot.sitl.usv import SimulatedUsv  # noqa: E402
+from uvpilot.vehicles.usv.plant import SimulatedUsv  # noqa: E402
 
 
 def gnc_step_times_us(mission_path: Path, steps: int) -> np.ndarray:

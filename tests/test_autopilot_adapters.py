@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.config import AutopilotConfig
 from uvpilot.loading.configs import parse_config
 from uvpilot.errors import ConfigError
-from uvpilot.gnc import GncOutput
+from uvpilot.vehicles.usv.pipeline import GncOutput
 from uvpilot.guidance.follower import GuidanceOutput
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.ardupilot_copter import ArduCopter

@@ -15,7 +15,7 @@ from uvpilot.loading.missions import parse_mission
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.disturbance import DisturbanceSpec, total_force
 from uvpilot.models.signals import ActuatorCommand
-from uvpilot.sitl.usv import SimulatedUsv
+from uvpilot.vehicles.usv.plant import SimulatedUsv
 
 V32 = load_vessel("thesis-3.2")  # m11 25.8, m22 33.8, m33 2.76, d22 17, d33 0.5
 

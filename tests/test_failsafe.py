@@ -329,7 +329,7 @@ def test_the_sitl_battery_drains_linearly_with_armed_time_only():
     from uvpilot.loading.catalogue import load_vessel
     from uvpilot.loading.missions import load_mission
     from uvpilot.sitl.mavlink_peer import SitlPeer
-    from uvpilot.sitl.usv import SimulatedUsv
+    from uvpilot.vehicles.usv.plant import SimulatedUsv
 
     m = load_mission(Path(__file__).resolve().parents[1] / "missions" / "thesis" / "alos-scenario1.yaml")
     vehicle = SimulatedUsv(load_vessel(m.vessel), m.sim)
@@ -467,7 +467,7 @@ def test_daemon_fence_clearance_uses_the_uploaded_fence_over_the_configured_one_
 def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synthesis_dir, monkeypatch):
     from uvpilot.loading.configs import parse_config
     from uvpilot.loading.catalogue import load_airframe
-    from uvpilot.quad_gnc import QuadGncOutput
+    from uvpilot.vehicles.quadrotor.pipeline import QuadGncOutput
     from uvpilot.service.daemon import Daemon
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(quad_synthesis_dir.parents[1]))  # the daemon's default cache: shared

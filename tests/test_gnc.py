@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from uvpilot.loading.catalogue import load_vessel
-from uvpilot.gnc import GncParams, GncPipeline
+from uvpilot.vehicles.usv.pipeline import GncParams, GncPipeline
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.models.signals import ActuatorCommand, NavState

@@ -27,7 +27,7 @@ from uvpilot.models.lpv_usv import LpvUsvModel
 from uvpilot.models.signals import ActuatorCommand
 from uvpilot.experiments import lpv_scenario
 from uvpilot.sitl.inprocess import run_mission
-from uvpilot.sitl.usv import SimulatedUsv
+from uvpilot.vehicles.usv.plant import SimulatedUsv
 
 THESIS = Path(__file__).resolve().parents[1] / "missions" / "thesis"
 #: mission -> (control law, the runner's scenario, the runner's controller)

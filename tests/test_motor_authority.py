@@ -18,7 +18,7 @@ from uvpilot.fdd.motor_authority import MIN_EVIDENCE_PWM, estimated_effectivenes
 from uvpilot.guidance.quad_reference import QuadRoute
 from uvpilot.models.quadrotor import BatteryDrain, QuadrotorSim, max_level_thrust_n, to_nav_state
 from uvpilot.loading.catalogue import load_airframe
-from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
+from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
 
 P = load_airframe("thesis-4.1")
 FAULTY_HOVER = P.hover_pwm / 0.75

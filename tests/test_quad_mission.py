@@ -63,7 +63,7 @@ def test_quadrotor_mission_values():
 
 def test_simulated_payload_is_applied_as_mass_steps():
     from uvpilot.loading.catalogue import load_airframe
-    from uvpilot.sitl.quadrotor import SimulatedQuadrotor
+    from uvpilot.vehicles.quadrotor.plant import SimulatedQuadrotor
 
     m = parse_mission(BASE, "q.yaml")
     v = SimulatedQuadrotor(load_airframe("thesis-4.1"), m.sim)

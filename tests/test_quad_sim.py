@@ -14,7 +14,7 @@ from uvpilot.loading.missions import parse_mission
 from uvpilot.models.faults import FaultSpec
 from uvpilot.loading.catalogue import load_airframe
 from uvpilot.models.signals import MotorCommand
-from uvpilot.sitl.quadrotor import SimulatedQuadrotor
+from uvpilot.vehicles.quadrotor.plant import SimulatedQuadrotor
 
 P = load_airframe("thesis-4.1")
 
@@ -238,7 +238,7 @@ def _fly(gnc, v, seconds):
 
 def test_pipeline_stop_hovers_where_it_was_left_and_a_2d_route_keeps_the_altitude(quad_cache):
     from uvpilot.guidance.route import Route
-    from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
+    from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
 
     m = parse_mission(SHORT, "m.yaml")
     v = SimulatedQuadrotor(P, m.sim)
@@ -345,7 +345,7 @@ def test_a_landing_touches_down_softly_and_idles_the_motors(quad_cache):
     assert 0.0 < -vu[touch - 1] < 0.5
     assert up[-1] == 0.0 and tr.column("north_m")[-1] == pytest.approx(2.0, abs=0.5)
     # after the landing is confirmed (1 s on the pad) the pipeline idles the motors
-    from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
+    from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
 
     v = SimulatedQuadrotor(P, m.sim)
     gnc = QuadGncPipeline(QuadGncParams(P, "quad-baseline", m.reference, quad_cache))

@@ -23,7 +23,7 @@ from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.errors import MissionError
 from uvpilot.loading.missions import load_mission, parse_mission
 from uvpilot.loading.catalogue import load_airframe
-from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
+from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
 from uvpilot.experiments import quad_aftc_scenario as aftc_runner
 from uvpilot.experiments import quad_fuzzy_scenario as fuzzy_runner
 from uvpilot.experiments import quad_lpv_scenario as lpv_runner

@@ -15,7 +15,7 @@ from uvpilot.models.faults import FaultSpec
 from uvpilot.models.lpv_usv import LpvUsvModel
 from uvpilot.models.signals import ActuatorCommand, to_f32
 from uvpilot.models.waves import WaveParams
-from uvpilot.sitl.usv import SimulatedUsv
+from uvpilot.vehicles.usv.plant import SimulatedUsv
 
 VESSEL = load_vessel("thesis-3.1")
 

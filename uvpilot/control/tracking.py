@@ -1,7 +1,7 @@
 """Tracking controllers for a USV, chosen by name (``control: {law: ...}`` in YAML).
 
 Every controller takes the navigation state and the guidance's reference for this step
-and returns the surge force and yaw moment it wants; ``uvpilot.gnc`` allocates them to
+and returns the surge force and yaw moment it wants; ``uvpilot.vehicles.usv.pipeline`` allocates them to
 the actuators. New controllers (the fault-tolerant laws of chapter 4, the Serret-Frenet
 controllers of 3.2) register here, so the vehicle swaps laws without other changes.
 """

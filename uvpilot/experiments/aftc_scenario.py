@@ -46,7 +46,7 @@ from uvpilot.mission import Mission
 from uvpilot.loading.missions import load_mission
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
-from uvpilot.sitl.usv import SimulatedUsv
+from uvpilot.vehicles.usv.plant import SimulatedUsv
 
 __all__ = [
     "YawMomentFault",

@@ -59,7 +59,7 @@ from uvpilot.mavlink.autopilot import ACC_IGNORE, POS_IGNORE, MavlinkAutopilot, 
 from uvpilot.models.signals import ActuatorCommand, NavState
 
 if TYPE_CHECKING:
-    from uvpilot.gnc import GncOutput
+    from uvpilot.vehicles.usv.pipeline import GncOutput
 
 __all__ = ["ArduPilotRover", "RcMapping", "ROVER_MODES", "ROVER_MANUAL", "ROVER_HOLD", "ROVER_GUIDED",
            "MASK_VEL_YAW", "MASK_VEL_YAW_RATE", "MASK_VELOCITY", "MASK_ATT_YAW_RATE_THROTTLE"]

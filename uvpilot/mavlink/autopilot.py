@@ -44,7 +44,7 @@ from uvpilot.models.signals import NavState
 
 if TYPE_CHECKING:
     from uvpilot.config import AutopilotConfig
-    from uvpilot.gnc import GncOutput
+    from uvpilot.vehicles.usv.pipeline import GncOutput
 
 __all__ = [
     "Autopilot", "AutopilotEvent", "EventKind", "MavlinkAutopilot", "RateThrustSetpoint",

@@ -37,7 +37,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import LinkConfig, ServiceConfig
 from uvpilot.errors import ConfigError
-from uvpilot.gnc import GncOutput, GncPipeline
+from uvpilot.vehicles.usv.pipeline import GncOutput, GncPipeline
 from uvpilot.guidance.geofence import Geofence
 from uvpilot.guidance.quad_reference import QuadRoute
 from uvpilot.guidance.route import Route
@@ -56,7 +56,7 @@ from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.signals import ActuatorCommand, MotorCommand, NavState
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
-from uvpilot.quad_gnc import QuadGncPipeline
+from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.service.failsafe import (RESUMES_ON_CLEAR, Action, Cause, FailsafeDecision, FailsafeInputs,

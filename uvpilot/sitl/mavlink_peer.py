@@ -9,10 +9,10 @@ group 0. What differs by vehicle the plant says itself: its MAV_TYPE (with
 MAV_AUTOPILOT_GENERIC), how it reads the demand's controls, its servo outputs, the
 failures it can be given and what it gets without a demand.
 
-- A boat (:class:`uvpilot.sitl.usv.SimulatedUsv`, MAV_TYPE_SURFACE_BOAT): controls[2]
+- A boat (:class:`uvpilot.vehicles.usv.plant.SimulatedUsv`, MAV_TYPE_SURFACE_BOAT): controls[2]
   steering, controls[3] throttle; SERVO_OUTPUT_RAW 1 steering, 3 throttle; neutral
   actuators without a demand.
-- A quadrotor (:class:`uvpilot.sitl.quadrotor.SimulatedQuadrotor`, MAV_TYPE_QUADROTOR):
+- A quadrotor (:class:`uvpilot.vehicles.quadrotor.plant.SimulatedQuadrotor`, MAV_TYPE_QUADROTOR):
   controls[0..3] the front, rear, left, right motor, each its PWM normalised to [0, 1]
   over [pwm_min, pwm_max]; SERVO_OUTPUT_RAW 1-4 those four (1000 + 1000 x normalised
   PWM, us); MAV_CMD_INJECT_FAILURE per motor; a crash reported once by STATUSTEXT

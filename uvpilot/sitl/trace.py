@@ -76,7 +76,7 @@ QUAD_TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
 
 
 def quad_decision_columns(out: Any) -> dict[str, float]:
-    """A quadrotor GNC's side of a row (a :class:`uvpilot.quad_gnc.QuadGncOutput`)."""
+    """A quadrotor GNC's side of a row (a :class:`uvpilot.vehicles.quadrotor.pipeline.QuadGncOutput`)."""
     c = out.command
     row = {"cmd_front": c.front, "cmd_rear": c.rear, "cmd_left": c.left, "cmd_right": c.right}
     ref = out.reference_neu

@@ -1,8 +1,8 @@
 """The quadrotor (the UQH of thesis 4.1): a :class:`VehicleKind`.
 
-Its parameters are an airframe file, its pipeline :class:`uvpilot.quad_gnc.QuadGncPipeline`
+Its parameters are an airframe file, its pipeline :class:`uvpilot.vehicles.quadrotor.pipeline.QuadGncPipeline`
 (a carrot reference and an inner controller by name), its plant
-:class:`uvpilot.sitl.quadrotor.SimulatedQuadrotor`, its modes ArduCopter's. A quadrotor
+:class:`uvpilot.vehicles.quadrotor.plant.SimulatedQuadrotor`, its modes ArduCopter's. A quadrotor
 never cuts its thrust in the air: it lands where it is when it cannot be flown safely
 (links, navigation, motors), hovers at a fence and in HOLD, and flies home to land on a
 low battery, as ArduCopter does.
@@ -71,14 +71,14 @@ class QuadrotorKind:
         return settings.airframe
 
     def pipeline(self, params: Any, settings: Any, cache_dir: str | Path | None = None) -> Any:
-        from uvpilot.quad_gnc import QuadGncParams, QuadGncPipeline
+        from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
 
         assert settings.reference is not None
         return QuadGncPipeline(QuadGncParams(params, settings.quad_law, settings.reference, cache_dir,
                                              settings.quad_schedule))
 
     def plant(self, params: Any, sim: Any) -> Any:
-        from uvpilot.sitl.quadrotor import SimulatedQuadrotor
+        from uvpilot.vehicles.quadrotor.plant import SimulatedQuadrotor
 
         return SimulatedQuadrotor(params, sim)
 

@@ -1,8 +1,8 @@
 """The unmanned surface vehicle (USV): thesis chapter 3 and 4.3-4.4, as a :class:`VehicleKind`.
 
-Its parameters are a vessel file, its pipeline :class:`uvpilot.gnc.GncPipeline` (LOS
+Its parameters are a vessel file, its pipeline :class:`uvpilot.vehicles.usv.pipeline.GncPipeline` (LOS
 guidance, a tracking controller by name, allocation), its plant
-:class:`uvpilot.sitl.usv.SimulatedUsv`, its modes ArduPilot Rover's. A boat cannot land:
+:class:`uvpilot.vehicles.usv.plant.SimulatedUsv`, its modes ArduPilot Rover's. A boat cannot land:
 its failsafes cut the thrust when the autopilot or the navigation is lost (it drifts to a
 stop) and hold at a fence.
 """
@@ -57,12 +57,12 @@ class UsvKind:
         return settings.vessel
 
     def pipeline(self, params: Any, settings: Any, cache_dir: str | Path | None = None) -> Any:
-        from uvpilot.gnc import GncParams, GncPipeline
+        from uvpilot.vehicles.usv.pipeline import GncParams, GncPipeline
 
         return GncPipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control))
 
     def plant(self, params: Any, sim: Any) -> Any:
-        from uvpilot.sitl.usv import SimulatedUsv
+        from uvpilot.vehicles.usv.plant import SimulatedUsv
 
         return SimulatedUsv(params, sim)
 

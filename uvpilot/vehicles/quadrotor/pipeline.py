@@ -1,6 +1,6 @@
 """One GNC step for a quadrotor: navigation -> carrot reference (outer loop) -> inner controller.
 
-``QuadGncPipeline`` has :class:`uvpilot.gnc.GncPipeline`'s API (``start``, ``step``,
+``QuadGncPipeline`` has :class:`uvpilot.vehicles.usv.pipeline.GncPipeline`'s API (``start``, ``step``,
 ``stop``, ``resume_controllers``, ``set_speed``, ``active``, ``route``) so the
 daemon and ``uvpilot sim`` drive either vehicle the same way. Differences that
 follow from the vehicle: a quadrotor cannot stop its thrust in the air, so
