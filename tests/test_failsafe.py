@@ -482,7 +482,8 @@ def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synt
         diag = {"nav_valid": 1.0}
         if f_hat is not None:
             diag.update({f"f_hat_{m}": v for m, v in zip(("front", "rear", "left", "right"), f_hat)})
-        return QuadGncOutput(None, None, np.zeros(3), np.asarray(pwm, dtype=float), 0.0, True, diag)  # type: ignore[arg-type]
+        return QuadGncOutput(None, None, True, diag, reference_neu=np.zeros(3), pwm=np.asarray(pwm, dtype=float),
+                             vertical_error_m=0.0)  # type: ignore[arg-type]
 
     d = daemon("quad-aftc")
     assert not d._actuator_failed()  # no step yet

@@ -10,6 +10,7 @@ routes and how to show a run. docs/architecture.md says how a kind is added.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -17,7 +18,20 @@ from uvpilot.models.signals import NavState
 from uvpilot.vehicles.failsafe_actions import Action, Cause
 from uvpilot.vehicles.modes import ModeTable
 
-__all__ = ["Pipeline", "Plant", "VehicleKind"]
+__all__ = ["PipelineOutput", "Pipeline", "Plant", "VehicleKind"]
+
+@dataclass(frozen=True)
+class PipelineOutput:
+    """What one pipeline step decided, for every kind: the command to send, the guidance's
+    progress (None while no route is flown), whether the navigation was usable, and the
+    diagnostics (estimates, saturation flags) that logs, failsafes and tests read. Each kind's
+    output adds its own fields (a boat's forces, a quadrotor's PWMs and carrot)."""
+
+    command: Any
+    guidance: Any
+    nav_valid: bool
+    diag: dict[str, float]
+
 
 class Pipeline(Protocol):
     """One GNC pipeline: navigation in, an actuator command out, every mode of every kind alike.
@@ -35,7 +49,7 @@ class Pipeline(Protocol):
 
     def start(self, route: Any, nav: NavState) -> None: ...
 
-    def step(self, nav: NavState, dt_s: float) -> Any: ...
+    def step(self, nav: NavState, dt_s: float) -> PipelineOutput: ...
 
     def stop(self) -> None: ...
 

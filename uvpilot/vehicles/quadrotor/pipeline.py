@@ -24,11 +24,11 @@ import numpy as np
 
 from uvpilot.control.angles import wrap_pi
 from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, make_quad_controller
-from uvpilot.guidance.follower import GuidanceOutput
 from uvpilot.guidance.quad_reference import QuadReference, QuadReferenceParams, QuadRoute
 from uvpilot.guidance.route import Route
 from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams, from_nav_state
 from uvpilot.models.signals import MotorCommand, NavState
+from uvpilot.vehicles.kind import PipelineOutput
 
 __all__ = ["QuadGncParams", "QuadGncOutput", "QuadGncPipeline"]
 
@@ -51,8 +51,9 @@ class QuadGncParams:
 
 
 @dataclass(frozen=True)
-class QuadGncOutput:
-    """What one step decided; ``guidance`` is None before the first start.
+class QuadGncOutput(PipelineOutput):
+    """What one step decided (:class:`PipelineOutput`: ``command`` a :class:`MotorCommand`, ``guidance``
+    None before the first start), with the carrot, the PWMs and the vertical error.
 
     ``reference_neu`` is the carrot (north, east, up), ``pwm`` the inner
     controller's PWM (front, rear, left, right) and ``command`` the same as sent
@@ -60,13 +61,9 @@ class QuadGncOutput:
     moment, kept so logs and the daemon read either output).
     """
 
-    command: MotorCommand
-    guidance: GuidanceOutput | None
     reference_neu: np.ndarray
     pwm: np.ndarray
     vertical_error_m: float
-    nav_valid: bool
-    diag: dict[str, float]
     tau_u_n: float = math.nan
     tau_r_nm: float = math.nan
 
@@ -143,12 +140,12 @@ class QuadGncPipeline:
     def step(self, nav: NavState, dt_s: float) -> QuadGncOutput:
         q = self.params.airframe
         if not nav.is_finite():
-            return QuadGncOutput(self._last, None, np.full(3, math.nan), self._last_pwm.copy(), math.nan, False,
-                                 {"nav_valid": 0.0})
+            return QuadGncOutput(self._last, None, False, {"nav_valid": 0.0}, reference_neu=np.full(3, math.nan),
+                                 pwm=self._last_pwm.copy(), vertical_error_m=math.nan)
         if not self._started:
             self._last = MotorCommand.idle()
-            return QuadGncOutput(self._last, None, np.full(3, math.nan), np.full(4, q.pwm_min), math.nan, True,
-                                 {"nav_valid": 1.0})
+            return QuadGncOutput(self._last, None, True, {"nav_valid": 1.0}, reference_neu=np.full(3, math.nan),
+                                 pwm=np.full(4, q.pwm_min), vertical_error_m=math.nan)
         pos = _neu(nav)
         state = from_nav_state(nav)
         if self._hold_pending:
@@ -162,8 +159,9 @@ class QuadGncPipeline:
             # landed: motors idle; a later start restarts the inner controller at the state it finds
             self._engaged, self._reengage = False, True
             self._last, self._last_pwm = MotorCommand.idle(), np.full(4, q.pwm_min)
-            return QuadGncOutput(self._last, qg.guidance, qg.reference_neu, self._last_pwm.copy(),
-                                 qg.vertical_error_m, True, {"nav_valid": 1.0, "landed": 1.0})
+            return QuadGncOutput(self._last, qg.guidance, True, {"nav_valid": 1.0, "landed": 1.0},
+                                 reference_neu=qg.reference_neu, pwm=self._last_pwm.copy(),
+                                 vertical_error_m=qg.vertical_error_m)
         psi_ref = float(state[5]) + wrap_pi(-qg.yaw_rad - float(state[5]))  # the same turn, unwrapped
         ref = np.array([qg.reference_neu[0], -qg.reference_neu[1], qg.reference_neu[2], psi_ref])
         pwm, cdiag = self.controller.step(dt_s, state, ref)
@@ -176,5 +174,5 @@ class QuadGncPipeline:
                 "lead_m": qg.guidance.lookahead_m}
         if "f_hat" in cdiag:  # the 4.2 laws' per-motor fault estimate, PWM units (zeros for quad-normal)
             diag.update({f"f_hat_{m}": float(v) for m, v in zip(MOTOR_NAMES, np.asarray(cdiag["f_hat"]))})
-        return QuadGncOutput(cmd, qg.guidance, qg.reference_neu, self._last_pwm.copy(), qg.vertical_error_m, True,
-                             diag)
+        return QuadGncOutput(cmd, qg.guidance, True, diag, reference_neu=qg.reference_neu, pwm=self._last_pwm.copy(),
+                             vertical_error_m=qg.vertical_error_m)

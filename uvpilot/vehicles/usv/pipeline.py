@@ -15,11 +15,12 @@ import numpy as np
 from uvpilot.control.allocation import allocate
 from uvpilot.control.params import ControlParams
 from uvpilot.control.tracking import TrackingReference, make_controller
-from uvpilot.guidance.follower import GuidanceOutput, PathFollower, StationParams
+from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
+from uvpilot.vehicles.kind import PipelineOutput
 
 __all__ = ["GncParams", "GncOutput", "GncPipeline"]
 
@@ -33,15 +34,15 @@ class GncParams:
 
 
 @dataclass(frozen=True)
-class GncOutput:
-    """What one step decided. ``guidance`` is None while no route is being flown."""
+class GncOutput(PipelineOutput):
+    """What one step decided (:class:`PipelineOutput`), with the surge force and yaw moment demanded.
 
-    command: ActuatorCommand
-    guidance: GuidanceOutput | None
+    ``command`` is an :class:`ActuatorCommand`, ``guidance`` a :class:`GuidanceOutput` or
+    None while no route is being flown.
+    """
+
     tau_u_n: float
     tau_r_nm: float
-    nav_valid: bool
-    diag: dict[str, float]
 
 
 class GncPipeline:
@@ -109,10 +110,10 @@ class GncPipeline:
 
     def step(self, nav: NavState, dt_s: float) -> GncOutput:
         if not nav.is_finite():
-            return GncOutput(self._last, None, math.nan, math.nan, False, {"nav_valid": 0.0})
+            return GncOutput(self._last, None, False, {"nav_valid": 0.0}, tau_u_n=math.nan, tau_r_nm=math.nan)
         if self._route is None or self._finished:
             self._last = ActuatorCommand.neutral()
-            return GncOutput(self._last, None, 0.0, 0.0, True, {"nav_valid": 1.0})
+            return GncOutput(self._last, None, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
 
         pos = np.array([nav.north_m, nav.east_m])
         vel = np.array([nav.vn_mps, nav.ve_mps])
@@ -120,11 +121,11 @@ class GncPipeline:
         if g.keeping_station and g.thrust_off:
             self.controller.reset()  # no integrator state carried across a coast
             self._last = ActuatorCommand.neutral()
-            return GncOutput(self._last, g, 0.0, 0.0, True, {"nav_valid": 1.0})
+            return GncOutput(self._last, g, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
         if g.finished and not g.keeping_station:
             self._finished = True
             self._last = ActuatorCommand.neutral()
-            return GncOutput(self._last, g, 0.0, 0.0, True, {"nav_valid": 1.0})
+            return GncOutput(self._last, g, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
 
         speed_cmd = g.speed_cmd_mps
         if not g.keeping_station:
@@ -136,7 +137,7 @@ class GncPipeline:
         cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
         self._last = cmd
         diag = {"nav_valid": 1.0, **cdiag}
-        return GncOutput(cmd, g, tau_u, tau_r, True, diag)
+        return GncOutput(cmd, g, True, diag, tau_u_n=tau_u, tau_r_nm=tau_r)
 
     def _update_override(self, programmed_mps: float) -> None:
         """Drop a speed override once the route's programmed speed changes under it."""
