@@ -67,12 +67,14 @@ from uvpilot.service.run_stats import build_run_summary, link_counters, write_ru
 from uvpilot.service.streams import StreamSchedule
 from uvpilot.vehicles.modes import Mode, decode_set_mode, encode_custom_mode
 
-__all__ = ["Daemon", "DaemonStats"]
+__all__ = ["Daemon", "DaemonStats", "companion_heartbeat"]
 
 log = logging.getLogger("uvpilot.daemon")
 
 _NAV_STALE_S = 0.5
 _AP_ACK_WAIT_S = 0.4
+#: the companion's own HEARTBEAT on the autopilot link, as often as the autopilot sends its own
+_AP_HEARTBEAT_PERIOD_S = 1.0
 #: a STATUSTEXT about rejected unsigned/forged/replayed packets at most this often per link
 _SIGNING_REPORT_PERIOD_S = 5.0
 #: the link ids we sign with: autopilot 0, ground stations 1
@@ -93,6 +95,12 @@ class DaemonStats:
     autopilot_losses: int = 0
     gcs_messages: int = 0
     gcs_refused: int = 0
+
+
+def companion_heartbeat() -> Any:
+    """The companion computer's HEARTBEAT on the autopilot link: an onboard controller, no autopilot of its own."""
+    return mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID,
+                                              0, 0, mavlink2.MAV_STATE_ACTIVE, 3)
 
 
 class Daemon:
@@ -135,6 +143,7 @@ class Daemon:
         self._fs_stop = False  # a STOP_THRUST failsafe is in force: neutral demand in any mode
         self._fs_stop_causes: set[Cause] = set()
         self._last_gcs_heartbeat_s = -math.inf
+        self._next_ap_heartbeat_s = -math.inf
         self._last_nav_rx_s = -math.inf
         self._battery_fraction = 1.0  # until the autopilot reports one: not monitored
         self._fence: Geofence | None = None
@@ -387,6 +396,16 @@ class Daemon:
             if nav is not None:
                 self._gnc_step(nav, self._period_s)
 
+    def _with_heartbeat(self, msgs: list[Any], now: float) -> list[Any]:
+        """One companion HEARTBEAT a second on the autopilot link, from the start (a listening autopilot
+        learns where we are); an adapter that composes its own (a firmware's) is left to send it."""
+        if any(m.get_type() == "HEARTBEAT" for m in msgs):
+            self._next_ap_heartbeat_s = now + _AP_HEARTBEAT_PERIOD_S
+        elif now >= self._next_ap_heartbeat_s:
+            self._next_ap_heartbeat_s = now + _AP_HEARTBEAT_PERIOD_S
+            msgs = [companion_heartbeat(), *msgs]
+        return msgs
+
     def _send_neutral(self) -> None:
         if self.ap_ep is not None and self.ap.identity is not None:
             self._send_ap(self.ap.neutral(time.monotonic()))
@@ -465,7 +484,7 @@ class Daemon:
             now = time.monotonic()
             if self._ap_seen:  # before the first autopilot HEARTBEAT the daemon is booting: nothing to guard
                 self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now)))
-            self._send_ap(self.ap.periodic(now))
+            self._send_ap(self._with_heartbeat(self.ap.periodic(now), now))
             for ev in self.ap.pop_events():
                 self._on_autopilot_event(ev)
             self._poll_missions(now)
@@ -949,8 +968,13 @@ class Daemon:
             return mavlink2.MAV_RESULT_ACCEPTED
         return mavlink2.MAV_RESULT_UNSUPPORTED
 
+    def _arm_refused(self, arm: bool, why: str) -> None:
+        """Say why an arm (or disarm) request failed, as ArduPilot's "PreArm: ..." does."""
+        self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: {'arm' if arm else 'disarm'} refused: {why}"[:50])
+
     async def _arm(self, arm: bool) -> int:
         if self.ap_lost or self.ap.identity is None or self.ap_ep is None:
+            self._arm_refused(arm, "autopilot not connected")
             return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
         if not arm:
             self.mode = Mode.HOLD
@@ -964,10 +988,13 @@ class Daemon:
         try:
             await asyncio.wait_for(ev.wait(), _AP_ACK_WAIT_S)
         except asyncio.TimeoutError:
+            self._arm_refused(arm, "no answer from autopilot")
             return mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
         finally:
             self._ack_events.pop(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, None)
         result = self.ap.acks.get(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, mavlink2.MAV_RESULT_FAILED)
+        if result != mavlink2.MAV_RESULT_ACCEPTED:
+            self._arm_refused(arm, f"autopilot refused (result {result})")
         if result == mavlink2.MAV_RESULT_ACCEPTED:
             self.ap.armed = arm  # the autopilot's next HEARTBEAT will confirm it
             if arm and self.ap.nav is not None:
