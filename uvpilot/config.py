@@ -37,7 +37,7 @@
       clear_after_s: 2           # a cause clears after this long without its condition
       battery_low_fraction: 0.2  # battery_low below this, cleared at or above the next
       battery_clear_fraction: 0.25
-      actuator_min_effectiveness: 0.1   # see uvpilot.service.failsafe.actuator_fault_unrecoverable
+      actuator_min_effectiveness: 0.1   # see uvpilot.supervisor.failsafe.actuator_fault_unrecoverable
       actuator_max_fault_fraction: 0.9
       actions: {gcs_lost: continue, autopilot_lost: stop-thrust, nav_stale: stop-thrust,
                 geofence: hold, battery_low: return, actuator_fault: hold}   # a boat's defaults
@@ -52,8 +52,8 @@
 
 Actions are ``continue``, ``return``, ``hold``, ``land`` (a quadrotor only: refused for a
 boat) and ``stop-thrust`` (a quadrotor applies it on the ground only; in the air it
-lands, see :func:`uvpilot.service.failsafe.quadrotor_action`). An action not written
-takes the vehicle's default (:func:`uvpilot.service.failsafe.default_actions`). A zone's points are
+lands, see :func:`uvpilot.supervisor.failsafe.quadrotor_action`). An action not written
+takes the vehicle's default (:func:`uvpilot.supervisor.failsafe.default_actions`). A zone's points are
 ``[lat_deg, lon_deg]`` in ``frame: global`` and ``[north_m, east_m]`` (about the
 autopilot's origin) in ``frame: local``; an inclusion zone may name an inclusion
 ``group`` (an integer >= 0, as MAVLink's FENCE param2). The configured zones become
@@ -124,7 +124,7 @@ from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.quadrotor import load_airframe
 from uvpilot.param_sections import (read_control, read_guidance, read_quad_control, read_quad_guidance,
                                     read_quad_schedule, read_vehicle)
-from uvpilot.service.failsafe import Action, Cause, FailsafeParams
+from uvpilot.supervisor.failsafe import Action, Cause, FailsafeParams
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.vehicles.modes import MODE_ENCODINGS
 from uvpilot.vehicles.registry import vehicle_kind

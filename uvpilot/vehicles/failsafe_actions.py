@@ -2,7 +2,7 @@
 
 They sit below the vehicle kinds because every kind states its default action for each
 cause (:attr:`uvpilot.vehicles.kind.VehicleKind.failsafe_defaults`); the state machine that
-selects among them is :mod:`uvpilot.service.failsafe`.
+selects among them is :mod:`uvpilot.supervisor.failsafe`.
 """
 
 from __future__ import annotations

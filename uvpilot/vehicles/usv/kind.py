@@ -91,7 +91,7 @@ class UsvKind:
         return params.propulsion.actuator.bounds[1] / params.d11
 
     def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:
-        from uvpilot.service.failsafe import actuator_fault_unrecoverable
+        from uvpilot.supervisor.failsafe import actuator_fault_unrecoverable
 
         st = params.steering
         return actuator_fault_unrecoverable(out.diag, st.moment_per_unit * st.actuator.limit, failsafe)

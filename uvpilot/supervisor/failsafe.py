@@ -1,0 +1,196 @@
+"""The failsafe state machine: causes in, one action out. Pure: time and inputs are arguments.
+
+Each cause has a detection condition and a configured action. A cause becomes active
+as soon as its condition holds (link and navigation timeouts are the detection
+delay), and clears only after its condition has been false for ``clear_after_s``
+(hysteresis in time; battery and geofence also have hysteresis in value). While
+several causes are active the most severe action wins:
+CONTINUE < RETURN < HOLD < LAND < STOP_THRUST. Every change yields a STATUSTEXT-ready
+event (at most 50 characters, the STATUSTEXT text field).
+
+The actions differ by vehicle: each kind states its defaults
+(``VehicleKind.failsafe_defaults``) and what an action means where the vehicle is
+(``VehicleKind.failsafe_action``). A boat's defaults cut the thrust when the autopilot
+link or the navigation is lost (it drifts to a stop). A quadrotor cannot: there LAND
+(descend where it is, idle the motors on the ground) is the default for those causes, and
+a configured STOP_THRUST is applied only on the ground; in the air it becomes LAND, as
+ArduCopter cuts the motors in flight only on an explicit emergency stop. LAND means
+nothing to a boat: :class:`FailsafeParams` refuses it unless ``can_land``, so a boat's
+monitor never selects it.
+
+The default action for a lost ground station is CONTINUE (a warning only), as ArduPilot
+Rover's FS_GCS_ENABLE defaults to 0: one-shot ground-station tools (``uvpilot mission
+upload --start``) send no heartbeats after they leave, and a vehicle must not turn home
+because of that unless it was configured to.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Mapping
+
+from uvpilot.vehicles.failsafe_actions import Action, Cause
+from uvpilot.vehicles.usv.kind import USV
+
+__all__ = ["Cause", "Action", "RESUMES_ON_CLEAR", "FailsafeParams", "FailsafeInputs",
+           "FailsafeDecision", "FailsafeMonitor", "actuator_fault_unrecoverable"]
+
+
+#: causes whose clearing resumes a mission that a STOP_THRUST paused: they are gaps in the
+#: autopilot's data path, after which the vehicle is where it was; any other cause that
+#: stopped the thrust leaves the vehicle in HOLD when it clears (the ground station restarts)
+RESUMES_ON_CLEAR = frozenset({Cause.AUTOPILOT_LOST, Cause.NAV_STALE})
+
+
+@dataclass(frozen=True)
+class FailsafeParams:
+    """Timeouts as ArduPilot's defaults where it has one (FS_GCS_TIMEOUT 5 s).
+
+    ``actuator_min_effectiveness`` and ``actuator_max_fault_fraction`` define an
+    unrecoverable actuator fault (see :func:`actuator_fault_unrecoverable`).
+    ``can_land`` (the vehicle kind's) only guards ``actions``: LAND is refused for a
+    vehicle that cannot land. The default ``actions`` are a boat's; another kind's come
+    from its ``failsafe_defaults`` (the configuration loader passes them).
+    """
+
+    gcs_timeout_s: float = 5.0
+    autopilot_timeout_s: float = 3.0
+    nav_stale_s: float = 0.5
+    battery_low_fraction: float = 0.2
+    battery_clear_fraction: float = 0.25
+    fence_margin_m: float = 2.0
+    fence_clear_m: float = 1.0  # the clearance must exceed margin + this to clear
+    clear_after_s: float = 2.0
+    actuator_min_effectiveness: float = 0.1
+    actuator_max_fault_fraction: float = 0.9
+    actions: Mapping[Cause, Action] = field(default_factory=lambda: USV.failsafe_defaults)
+    can_land: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("gcs_timeout_s", "autopilot_timeout_s", "nav_stale_s", "clear_after_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0")
+        if not 0 <= self.battery_low_fraction < self.battery_clear_fraction <= 1:
+            raise ValueError("battery thresholds need 0 <= low < clear <= 1")
+        if self.fence_margin_m < 0 or self.fence_clear_m < 0:
+            raise ValueError("fence margin and clear distance must be >= 0")
+        if not 0 <= self.actuator_min_effectiveness < 1:
+            raise ValueError("actuator_min_effectiveness must be in [0, 1)")
+        if not 0 < self.actuator_max_fault_fraction:
+            raise ValueError("actuator_max_fault_fraction must be > 0")
+        missing = set(Cause) - set(self.actions)
+        if missing:
+            raise ValueError(f"no action configured for {sorted(c.name for c in missing)}")
+        landing = sorted(c.name.lower() for c, a in self.actions.items() if a == Action.LAND)
+        if not self.can_land and landing:
+            raise ValueError(f"this vehicle cannot land: action land for {', '.join(landing)}")
+
+
+def actuator_fault_unrecoverable(diag: Mapping[str, float], yaw_authority_nm: float, params: FailsafeParams) -> bool:
+    """True when the active controller's own fault estimate says it cannot compensate.
+
+    Two estimates exist in the pipeline: the LPV fault observer's actuator
+    effectiveness (``lpv_eff_thrust``, ``lpv_eff_rudder``: 1 healthy, 0 outage) and the
+    adaptive FTC's additive yaw-moment fault ``f_hat_nm``. A channel whose effectiveness
+    is below ``actuator_min_effectiveness`` is an outage in all but name; a fault moment
+    above ``actuator_max_fault_fraction`` of the steering's moment authority
+    (``yaw_authority_nm``) leaves too little to steer with. Controllers with neither
+    estimate never report one. A NaN estimate is not evidence of a fault.
+
+    Parameters
+    ----------
+    diag:
+        The last GNC step's diagnostics (``GncOutput.diag``).
+    yaw_authority_nm:
+        Largest yaw moment the steering can give (moment per unit times limit), N m.
+    params:
+        The thresholds.
+    """
+    for key in ("lpv_eff_thrust", "lpv_eff_rudder"):
+        eff = diag.get(key)
+        if eff is not None and eff < params.actuator_min_effectiveness:
+            return True
+    f_hat = diag.get("f_hat_nm")
+    return f_hat is not None and abs(f_hat) > params.actuator_max_fault_fraction * yaw_authority_nm
+
+
+@dataclass(frozen=True)
+class FailsafeInputs:
+    """What the monitor sees at ``t_s``. A last-heard time of -inf means never heard.
+
+    ``gcs_required``: the GCS-loss failsafe applies only once a ground station has been
+    heard (a vehicle flying a mission with no ground station at all is not "lost").
+    """
+
+    t_s: float
+    last_gcs_heartbeat_s: float = -math.inf
+    last_autopilot_heartbeat_s: float = -math.inf
+    last_nav_s: float = -math.inf
+    battery_fraction: float = 1.0
+    fence_clearance_m: float = math.inf
+    actuator_fault_unrecoverable: bool = False
+    gcs_required: bool = True
+
+
+@dataclass(frozen=True)
+class FailsafeDecision:
+    action: Action
+    active: frozenset[Cause]
+    events: tuple[tuple[str, Cause, bool], ...]  # (text, cause, True when raised / False when cleared)
+
+
+class FailsafeMonitor:
+    def __init__(self, params: FailsafeParams | None = None) -> None:
+        self.params = params or FailsafeParams()
+        self.reset()
+
+    def reset(self) -> None:
+        self._active: set[Cause] = set()
+        self._ok_since: dict[Cause, float] = {}
+
+    @property
+    def active(self) -> frozenset[Cause]:
+        return frozenset(self._active)
+
+    def _conditions(self, x: FailsafeInputs) -> dict[Cause, tuple[bool, bool]]:
+        """cause -> (bad now, good enough to start clearing)."""
+        p, t = self.params, x.t_s
+        gcs_bad = x.gcs_required and math.isfinite(x.last_gcs_heartbeat_s) and t - x.last_gcs_heartbeat_s > p.gcs_timeout_s
+        ap_bad = t - x.last_autopilot_heartbeat_s > p.autopilot_timeout_s
+        nav_bad = not math.isfinite(x.last_nav_s) or t - x.last_nav_s > p.nav_stale_s
+        bat = x.battery_fraction
+        bat_bad = math.isnan(bat) or bat < p.battery_low_fraction
+        bat_good = not math.isnan(bat) and bat >= p.battery_clear_fraction
+        fence = x.fence_clearance_m
+        fence_bad = math.isnan(fence) or fence < p.fence_margin_m
+        fence_good = not math.isnan(fence) and fence >= p.fence_margin_m + p.fence_clear_m
+        return {
+            Cause.GCS_LOST: (gcs_bad, not gcs_bad),
+            Cause.AUTOPILOT_LOST: (ap_bad, not ap_bad),
+            Cause.NAV_STALE: (nav_bad, not nav_bad),
+            Cause.BATTERY_LOW: (bat_bad, bat_good),
+            Cause.GEOFENCE: (fence_bad, fence_good),
+            Cause.ACTUATOR_FAULT: (x.actuator_fault_unrecoverable, not x.actuator_fault_unrecoverable),
+        }
+
+    def step(self, x: FailsafeInputs) -> FailsafeDecision:
+        events: list[tuple[str, Cause, bool]] = []
+        for cause, (bad, good) in self._conditions(x).items():
+            if bad:
+                self._ok_since.pop(cause, None)
+                if cause not in self._active:
+                    self._active.add(cause)
+                    act = self.params.actions[cause]
+                    events.append((f"failsafe: {cause.value}: {act.name.lower().replace('_', ' ')}", cause, True))
+            elif cause in self._active:
+                if not good:
+                    self._ok_since.pop(cause, None)  # inside the hysteresis band: keep it
+                    continue
+                since = self._ok_since.setdefault(cause, x.t_s)
+                if x.t_s - since >= self.params.clear_after_s:
+                    self._active.discard(cause)
+                    self._ok_since.pop(cause, None)
+                    events.append((f"failsafe cleared: {cause.value}", cause, False))
+        action = max((self.params.actions[c] for c in self._active), default=Action.CONTINUE)
+        return FailsafeDecision(action=action, active=frozenset(self._active), events=tuple(events))
