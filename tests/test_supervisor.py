@@ -18,7 +18,8 @@ from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.models.quadrotor import hover_state, load_airframe, to_nav_state
 from uvpilot.supervisor.events import (AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        ControlTick, FailsafeDecided, FromAutopilot, FromGcs, MissionLoaded,
-                                       MonitorTick, SendAutopilot, SendGcs, ShuttingDown, StatusText)
+                                       MonitorTick, PersistMission, SendAutopilot, SendGcs, ShuttingDown,
+                                       StatusText)
 from uvpilot.supervisor.failsafe import Action, Cause, FailsafeDecision
 from uvpilot.supervisor.supervisor import AP_ACK_WAIT_S, Supervisor
 from uvpilot.vehicles.modes import Mode
@@ -302,6 +303,25 @@ def test_a_restored_mission_waits_paused_for_a_start(boat):
     assert texts(actions) == ["uvpilot: restored mission, 2 items, current 1"]
     assert boat.sup.mission_state == mavlink2.MISSION_STATE_PAUSED and boat.sup.mode == Mode.HOLD
     assert texts(boat.do(MissionLoaded(error=True))) == ["uvpilot: stored mission unreadable, none loaded"]
+
+
+def test_lockstep_answers_each_frame_and_the_start_answers_the_frame_waited_on():
+    boat = Bench(BOAT + "loop: {rate_hz: 50, lockstep: true}\n", load_vessel("thesis-3.1"))
+    boat.up(at=(0.0, 0.0))
+    boat.sup.missions.seed(waypoints((30.0, 0.0)))
+    start = boat.do(command(mavlink2.MAV_CMD_MISSION_START))
+    [demand] = to_ap(start, "SET_ACTUATOR_CONTROL_TARGET")
+    assert demand.time_usec == boat.boot_ms * 1000  # the frame the SITL is waiting on
+    [demand] = to_ap(boat.frame(0.1, 0.0), "SET_ACTUATOR_CONTROL_TARGET")  # a new frame: its answer at once
+    assert demand.time_usec == boat.boot_ms * 1000 and demand.controls[3] > 0.0
+
+
+def test_a_mission_cleared_in_flight_holds_and_is_stored(boat):
+    sup = _boat_in_auto(boat).sup
+    actions = boat.do(gcs(mavlink2.MAVLink_mission_clear_all_message(1, 1, 0)))
+    assert "uvpilot: mission changed, holding" in texts(actions)
+    assert sup.mode == Mode.HOLD and not sup.gnc.active and PersistMission() in actions
+    assert to_gcs(actions, "MISSION_CURRENT")[-1].mission_state == mavlink2.MISSION_STATE_NO_MISSION
 
 
 # ------------------------------------------------------------------ failsafe reactions, a boat
