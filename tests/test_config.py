@@ -333,7 +333,7 @@ def test_signing_key_file_errors_name_file_line_and_field(tmp_path, key_file, da
 # ---------------------------------------------------------------- failsafe section
 
 def test_failsafe_defaults_follow_the_link_timeouts():
-    from uvpilot.service.failsafe import FailsafeParams
+    from uvpilot.supervisor.failsafe import FailsafeParams
 
     c = parse(BASE)
     assert c.failsafe == FailsafeParams(autopilot_timeout_s=3.0, gcs_timeout_s=5.0) and c.fence_items == ()
@@ -345,7 +345,7 @@ def test_failsafe_defaults_follow_the_link_timeouts():
 def test_failsafe_section_maps_to_failsafe_params_and_fence_items():
     from pymavlink.dialects.v20 import common as mavlink2
 
-    from uvpilot.service.failsafe import Action, Cause
+    from uvpilot.supervisor.failsafe import Action, Cause
 
     c = parse(BASE + """\
 failsafe:
@@ -411,7 +411,7 @@ def test_failsafe_config_errors(text, line, field, message):
 
 
 def test_example_config_failsafe_section():
-    from uvpilot.service.failsafe import Action, Cause
+    from uvpilot.supervisor.failsafe import Action, Cause
 
     c = load_config(SITL)
     assert c.failsafe.gcs_timeout_s == 5.0 and c.failsafe.actions[Cause.GCS_LOST] == Action.CONTINUE

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from uvpilot.guidance.geofence import CircleZone, Geofence, PolygonZone
-from uvpilot.service.failsafe import (Action, Cause, FailsafeDecision, FailsafeInputs, FailsafeMonitor,
+from uvpilot.supervisor.failsafe import (Action, Cause, FailsafeDecision, FailsafeInputs, FailsafeMonitor,
                                       FailsafeParams)
 from uvpilot.fdd.steering_authority import steering_authority_lost
 

@@ -14,9 +14,9 @@ from uvpilot.errors import ConfigError
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.quadrotor import QuadrotorSim, hover_state, to_nav_state
 from uvpilot.loading.catalogue import load_airframe
-from uvpilot.service.failsafe import Action, Cause, FailsafeInputs, FailsafeMonitor, FailsafeParams
+from uvpilot.supervisor.failsafe import Action, Cause, FailsafeInputs, FailsafeMonitor, FailsafeParams
 from uvpilot.vehicles.registry import vehicle_kind
-from uvpilot.service.quad_landing import (BlindDescent, BlindDescentParams, land_here_route, nav_on_ground,
+from uvpilot.supervisor.quad_landing import (BlindDescent, BlindDescentParams, land_here_route, nav_on_ground,
                                           return_and_land_route)
 
 Q = load_airframe("thesis-4.1")
@@ -291,7 +291,7 @@ def _quad_daemon(actions: str = "", up_m: float = 5.0):  # type: ignore[no-untyp
 
 
 def _decide(action: Action, *causes: Cause):  # type: ignore[no-untyped-def]
-    from uvpilot.service.failsafe import FailsafeDecision
+    from uvpilot.supervisor.failsafe import FailsafeDecision
 
     return FailsafeDecision(action, frozenset(causes), ())
 

@@ -220,7 +220,7 @@ def test_quadrotor_service_config_errors(old, new, line, field, text):
 def test_quadrotor_service_config_takes_the_4_4_5_schedule_and_the_shared_sections():
     """control.lpv reaches the daemon's pipeline; failsafe and mode encoding are read as for a boat."""
     from uvpilot.loading.configs import parse_config
-    from uvpilot.service.failsafe import Action, Cause
+    from uvpilot.supervisor.failsafe import Action, Cause
 
     text = ("vehicle: quadrotor\nairframe: thesis-4.1\n"
             'autopilot: {url: "udpin:127.0.0.1:14550"}\ngcs: {url: "udpin:127.0.0.1:14560", mode_encoding: px4}\n'

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.service.streams import StreamSchedule
+from uvpilot.supervisor.streams import StreamSchedule
 
 ATT = mavlink2.MAVLINK_MSG_ID_ATTITUDE
 

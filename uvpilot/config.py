@@ -52,8 +52,8 @@
 
 Actions are ``continue``, ``return``, ``hold``, ``land`` (a quadrotor only: refused for a
 boat) and ``stop-thrust`` (a quadrotor applies it on the ground only; in the air it
-lands, see :func:`uvpilot.service.failsafe.quadrotor_action`). An action not written
-takes the vehicle's default (:func:`uvpilot.service.failsafe.default_actions`). A zone's points are
+lands, see :func:`uvpilot.supervisor.failsafe.quadrotor_action`). An action not written
+takes the vehicle's default (:func:`uvpilot.supervisor.failsafe.default_actions`). A zone's points are
 ``[lat_deg, lon_deg]`` in ``frame: global`` and ``[north_m, east_m]`` (about the
 autopilot's origin) in ``frame: local``; an inclusion zone may name an inclusion
 ``group`` (an integer >= 0, as MAVLink's FENCE param2). The configured zones become
@@ -122,7 +122,7 @@ from uvpilot.loading.dirs import resolve_state_dir
 from uvpilot.loading.catalogue import load_airframe, load_vessel, looks_like_path, resolve_vessel
 from uvpilot.param_sections import (CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance,
                                     read_quad_schedule)
-from uvpilot.service.failsafe import Action, Cause, FailsafeParams
+from uvpilot.supervisor.failsafe import Action, Cause, FailsafeParams
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.vehicles.modes import MODE_ENCODINGS
 from uvpilot.yaml_source import Item, Section
