@@ -110,7 +110,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.control.params import LPV_CONTROL_LAWS, ControlParams
+from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
 from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, SETPOINT_KINDS
@@ -120,8 +120,8 @@ from uvpilot.mavlink.signing import SigningKeyError, load_key
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.loading.dirs import resolve_state_dir
 from uvpilot.loading.catalogue import load_airframe, load_vessel, looks_like_path, resolve_vessel
-from uvpilot.param_sections import (CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance,
-                                    read_quad_schedule)
+from uvpilot.param_sections import (read_guidance, read_quad_control, read_quad_guidance,
+                                    read_quad_schedule, read_vessel_control)
 from uvpilot.supervisor.failsafe import Action, Cause, FailsafeParams
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.vehicles.modes import MODE_ENCODINGS
@@ -432,12 +432,7 @@ def read_usv_config(root: Section, source: str, base: Path | None, kind: Vehicle
     common = _read_service(root, base, kind)
     speed = root.number("speed_mps", gt=0)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
-    control = read_control(root)
-    if control.law in LPV_CONTROL_LAWS and vessel_params.lpv is None:
-        ctrl = root.section("control", CONTROL_KEYS)
-        assert ctrl is not None  # a non-default law was read from it
-        ctrl.fail_key("law", f"control law {control.law} is designed on the vessel's LPV model (178); vessel "
-                             f"{vessel} has none (its file needs dynamics: lpv-178 and an lpv: table)")
+    control = read_vessel_control(root, vessel, vessel_params)
     return ServiceConfig(source=source, kind=kind, vessel=vessel, guidance=read_guidance(root, path_kind),
                          control=control, default_speed_mps=speed, **common)
 

@@ -104,7 +104,7 @@ import numpy as np
 from uvpilot import geo
 from uvpilot.models.vessel import VesselDynamics
 from uvpilot.loading.catalogue import load_vessel, load_vessel_dynamics, resolve_vessel
-from uvpilot.control.params import LPV_CONTROL_LAWS, SF_CONTROL_LAWS, ControlParams
+from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
 from uvpilot.guidance.route import Route
@@ -119,7 +119,7 @@ from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveParams
 from uvpilot.param_sections import (
-    CONTROL_KEYS, read_control, read_guidance, read_quad_control, read_quad_guidance, read_quad_schedule,
+    read_guidance, read_quad_control, read_quad_guidance, read_quad_schedule, read_vessel_control,
 )
 from uvpilot.yaml_source import MISSING, Item, Section, YamlMap, YamlSeq, describe
 
@@ -835,19 +835,7 @@ def read_usv_mission(root: Section, source: str, base_dir: Path | None, kind: Ve
     speed = root.number("speed_mps", gt=0, wire=_wire_f32)
     path_kind = root.choice("path", PATH_KINDS, "hermite")
     guidance = read_guidance(root, path_kind)
-    control = read_control(root)
-    if control.law in LPV_CONTROL_LAWS and dynamics.lpv is None:
-        ctrl = root.section("control", CONTROL_KEYS)
-        assert ctrl is not None  # a non-default law was read from it
-        ctrl.fail_key("law", f"control law {control.law} is designed on the vessel's LPV model (178); vessel "
-                             f"{vessel} has none (its file needs dynamics: lpv-178 and an lpv: table)")
-    if control.law in SF_CONTROL_LAWS:
-        steering = vessel_params.steering.kind
-        if steering != "rudder":
-            ctrl = root.section("control", CONTROL_KEYS)
-            assert ctrl is not None  # a non-default law was read from it
-            ctrl.fail_key("law", f"control law {control.law} steers with a rudder (Serret-Frenet model (40)-(43)); "
-                                 f"vessel {vessel} steers with {steering}")
+    control = read_vessel_control(root, vessel, vessel_params)
     waypoints = _read_waypoints(root, frame, home)
     rtl = root.boolean("return_to_launch", False)
     sim = _read_sim(root, dynamics)

@@ -45,18 +45,20 @@ from __future__ import annotations
 import math
 
 from uvpilot.control.params import (
-    CONTROL_LAWS, ControlParams, HeadingControlParams, SfControlParams, SpeedControlParams,
+    CONTROL_LAWS, LPV_CONTROL_LAWS, SF_CONTROL_LAWS, ControlParams, HeadingControlParams, SfControlParams,
+    SpeedControlParams,
 )
 from uvpilot.guidance.params import (
     LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
 )
 from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, SCHEDULED_QUAD_LAWS
 from uvpilot.guidance.quad_reference import QuadReferenceParams
+from uvpilot.models.vessel import VesselParams
 from uvpilot.yaml_source import Item, Section, YamlMap, describe, is_number
 
 __all__ = [
     "GUIDANCE_KEYS", "CONTROL_KEYS",
-    "read_guidance", "read_control", "read_lookahead", "read_switching",
+    "read_vessel_control", "read_guidance", "read_control", "read_lookahead", "read_switching",
     "QUAD_GUIDANCE_KEYS", "QUAD_CONTROL_KEYS", "QUAD_SCHEDULE_KEYS", "read_quad_guidance", "read_quad_control",
     "read_quad_schedule",
 ]
@@ -196,6 +198,27 @@ QUAD_GUIDANCE_KEYS = ("lookahead_m", "acceptance_radius_m", "vertical_speed_mps"
 QUAD_CONTROL_KEYS = ("law", "lpv")
 QUAD_SCHEDULE_KEYS = ("mass_kg", "effectiveness")
 
+
+
+def read_vessel_control(root: Section, vessel: str, params: VesselParams) -> ControlParams:
+    """``control`` of a boat's mission or configuration, checked against the vessel it will steer.
+
+    The Serret-Frenet laws steer with a rudder (model (40)-(43)); the 4.4 laws are designed
+    on the vessel's LPV model (178). A law the vessel cannot fly is an error at ``control.law``.
+    """
+    control = read_control(root)
+    why = None
+    if control.law in SF_CONTROL_LAWS and params.steering.kind != "rudder":
+        why = (f"control law {control.law} steers with a rudder (Serret-Frenet model (40)-(43)); "
+               f"vessel {vessel} steers with {params.steering.kind}")
+    elif control.law in LPV_CONTROL_LAWS and params.lpv is None:
+        why = (f"control law {control.law} is designed on the vessel's LPV model (178); vessel {vessel} has none "
+               f"(its file needs dynamics: lpv-178 and an lpv: table)")
+    if why is not None:
+        ctrl = root.section("control", CONTROL_KEYS)
+        assert ctrl is not None  # a non-default law was read from it
+        ctrl.fail_key("law", why)
+    return control
 
 def read_quad_guidance(parent: Section, key: str = "guidance") -> QuadReferenceParams:
     """A quadrotor's ``parent[key]`` as QuadReferenceParams (defaults when absent or null)."""
