@@ -18,10 +18,8 @@ shipped file only when no file of that name exists: a path that exists always wi
 
 from __future__ import annotations
 
-import atexit
 import os
-from contextlib import ExitStack
-from importlib.resources import as_file, files
+from importlib.resources import files
 from importlib.resources.abc import Traversable
 from pathlib import Path
 
@@ -42,12 +40,6 @@ MISSIONS: Traversable = _PACKAGE / "shipped" / "missions"
 MISSION_SUFFIXES = (".yaml", ".yml", ".plan", ".waypoints")
 _CONFIG_SUFFIXES = (".yaml", ".yml")
 
-# as_file() of a file on disk is that file; from a zipped install it is a temporary copy that
-# must outlive the caller (a mission keeps its source path), so the copies live until exit
-_EXTRACTED = ExitStack()
-atexit.register(_EXTRACTED.close)
-
-
 def _child(directory: Traversable, relative: str) -> Traversable:
     ref = directory
     for part in relative.split("/"):
@@ -56,10 +48,15 @@ def _child(directory: Traversable, relative: str) -> Traversable:
 
 
 def resource_path(ref: Traversable) -> Path:
-    """A filesystem path of the shipped file ``ref``, or the path it would have when it is absent."""
-    if not ref.is_file():
-        return Path(str(ref))
-    return _EXTRACTED.enter_context(as_file(ref))
+    """A filesystem path of the shipped file ``ref``, or the path it would have when it is absent.
+
+    Missions keep their source path (errors and logs name it), so the package must be
+    installed as files, as pip installs a wheel; a zipped package is refused with a clear
+    error rather than read through temporary copies.
+    """
+    if not isinstance(ref, Path):
+        raise RuntimeError(f"uvpilot's shipped files must be on disk (install the wheel with pip); got {ref!r}")
+    return ref
 
 
 def _stems(directory: Traversable) -> tuple[str, ...]:
