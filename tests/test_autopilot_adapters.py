@@ -52,7 +52,7 @@ def gnc_out(heading=math.radians(30), speed=1.5, lookahead=4.0, diag=None,  # ty
     g = GuidanceOutput(heading_cmd_rad=heading, xtrack_m=0.0, path_angle_rad=heading, lookahead_m=lookahead,
                        sideslip_est_rad=0.0, target_index=1, reached=(), finished=False, speed_cmd_mps=speed,
                        wp_dist_m=10.0, along_track_remaining_m=10.0, curvature_per_m=0.0, diag={})
-    return GncOutput(command, g, 0.0, 0.0, True, diag or {"nav_valid": 1.0})
+    return GncOutput(command, g, True, diag or {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
 
 
 def controlled(ap, mode, autopilot=mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA, hold=4):  # type: ignore[no-untyped-def]
