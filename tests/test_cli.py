@@ -127,3 +127,34 @@ def test_sitl_battery_endurance_must_be_a_finite_positive_number(capsys):
         with pytest.raises(SystemExit):
             build_parser().parse_args(base + ["--battery-endurance-s", bad])
         assert "--battery-endurance-s" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["sim", "m.yaml", "--seed", "-1"], "argument --seed: expected a whole number from 0 to"),
+    (["sim", "m.yaml", "--seed", "1.5"], "argument --seed: expected a whole number, got '1.5'"),
+    (["sitl", "--mission-sim", "m.yaml", "--connect", "u", "--speedup", "0"], "argument --speedup: expected a finite"),
+    (["sitl", "--mission-sim", "m.yaml", "--connect", "u", "--speedup", "-3"], "argument --speedup: expected a finite"),
+    (["sitl", "--mission-sim", "m.yaml", "--connect", "u", "--speedup", "nan"], "argument --speedup: expected a finite"),
+    (["sitl", "--mission-sim", "m.yaml", "--connect", "u", "--system-id", "0"], "argument --system-id: expected a whole"),
+    (["mission", "upload", "m.yaml", "--connect", "u", "--target-system", "300"],
+     "argument --target-system: expected a whole number from 1 to 255, got 300"),
+    (["mission", "upload", "m.yaml", "--connect", "u", "--timeout", "-1"], "argument --timeout: expected a finite"),
+    (["demo", "--timeout", "inf"], "argument --timeout: expected a finite number > 0, got 'inf'"),
+])
+def test_out_of_range_options_are_usage_errors_not_tracebacks(argv, message, capsys):
+    from uvpilot.cli import build_parser
+
+    with pytest.raises(SystemExit) as ei:
+        build_parser().parse_args(argv)
+    assert ei.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err, err
+
+
+def test_version(capsys):
+    from uvpilot import __version__
+    from uvpilot.cli import build_parser
+
+    with pytest.raises(SystemExit) as ei:
+        build_parser().parse_args(["--version"])
+    assert ei.value.code == 0 and capsys.readouterr().out.strip() == f"uvpilot {__version__}"

@@ -15,6 +15,7 @@ import os
 import signal
 import sys
 from pathlib import Path
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Sequence
 
 from uvpilot.errors import MissionError, UvpilotError
@@ -306,15 +307,36 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def _int_in(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: a whole number in [lo, hi]."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"expected a whole number from {lo} to {hi}, got {v}")
+        return v
+    return parse
+
+
+#: a MAVLink system id; a simulation seed (numpy's generators take any non-negative 64-bit integer)
+_system_id = _int_in(1, 255)
+_seed = _int_in(0, 2 ** 63 - 1)
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from uvpilot import __version__
+
     p = argparse.ArgumentParser(prog="uvpilot", description=__doc__)
+    p.add_argument("--version", action="version", version=f"uvpilot {__version__}")
     p.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("sim", help="run a mission in-process, in lockstep, as fast as possible")
     s.add_argument("mission", type=mission_arg, help=_MISSION_HELP)
     s.add_argument("--guidance", choices=("los", "ilos", "alos"), help="override the mission's guidance law")
-    s.add_argument("--seed", type=int, help="override the sim seed")
+    s.add_argument("--seed", type=_seed, help="override the sim seed (a whole number >= 0)")
     s.add_argument("--json", action="store_true", help="print one JSON object with the run's figures")
     s.add_argument("--plot", metavar="FILE.png")
     s.add_argument("--log", metavar="DIR", help="write the GNC CSV and a .tlog here")
@@ -331,9 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--connect", required=True, action="append", metavar="URL",
                    help="pymavlink URL, e.g. udpout:127.0.0.1:14550; once per vehicle, in the fleet's order")
     g = s.add_mutually_exclusive_group()
-    g.add_argument("--speedup", type=float, default=1.0, help="real-time factor (default 1)")
+    g.add_argument("--speedup", type=_positive_float, default=1.0, help="real-time factor, > 0 (default 1)")
     g.add_argument("--lockstep", action="store_true", help="advance only when the demand for a frame arrives")
-    s.add_argument("--system-id", type=int, help="the vehicle's MAVLink system id (default 1)")
+    s.add_argument("--system-id", type=_system_id, help="the vehicle's MAVLink system id, 1-255 (default 1)")
     s.add_argument("--battery-endurance-s", type=_positive_float, default=7200.0, metavar="S",
                    help="armed time that drains the reported battery from 100 %% to 0 %% (default 7200)")
     s.add_argument("--log", metavar="DIR", help="write the true trajectory (sitl-truth.csv) here on exit")
@@ -356,9 +378,9 @@ def build_parser() -> argparse.ArgumentParser:
     s = m.add_parser("upload", help="upload a mission over MAVLink (mission protocol) and optionally start it")
     s.add_argument("file", type=mission_arg, help=_MISSION_HELP)
     s.add_argument("--connect", required=True, metavar="URL", help="the daemon's ground-station URL, e.g. udpout:127.0.0.1:14560")
-    s.add_argument("--target-system", type=int, default=1)
+    s.add_argument("--target-system", type=_system_id, default=1, help="the vehicle's system id, 1-255 (default 1)")
     s.add_argument("--start", action="store_true", help="arm and start the mission after the upload")
-    s.add_argument("--timeout", type=float, default=10.0)
+    s.add_argument("--timeout", type=_positive_float, default=10.0, help="seconds per protocol step (default 10)")
     s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_mission_upload)
     s = m.add_parser("convert", help="convert a mission between uvpilot YAML, QGroundControl .plan and QGC WPL 110")
@@ -374,7 +396,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help=_MISSION_HELP + " (default lake-survey)")
     s.add_argument("--config", default="usv-sitl", type=config_arg, help="service config (default usv-sitl)")
     s.add_argument("--out", default="demo-output")
-    s.add_argument("--timeout", type=float, default=300.0, help="wall-clock limit, s")
+    s.add_argument("--timeout", type=_positive_float, default=300.0, help="wall-clock limit, s")
     s.set_defaults(func=_cmd_demo)
 
     s = sub.add_parser("thesis-report", help="run the thesis scenarios; print the thesis's numbers beside ours")
