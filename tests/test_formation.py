@@ -93,7 +93,7 @@ def test_the_inverse_is_exact_and_nonsingular_at_zero_heading_error(e_deg: float
 
 def _params(**kw: float) -> FormationPiParams:
     base = dict(forward_offset_m=-100.0, lateral_offset_m=-100.0, leader_speed_mps=10.0, spacing_m=100.0,
-                d_min_m=50.0, min_speed_mps=0.0, max_speed_mps=40.0, max_turn_rate_rad_s=2.0)
+                d_min_m=50.0, heading_bandwidth_rad_s=10.0, min_speed_mps=0.0, max_speed_mps=40.0, max_turn_rate_rad_s=2.0)
     base.update(kw)
     return FormationPiParams.from_spacing(**base)  # type: ignore[arg-type]
 
@@ -102,6 +102,12 @@ def test_the_gain_rule_gives_a_critically_damped_pair_at_the_spacing_frequency()
     p = _params()
     w = 10.0 / 100.0
     assert (p.k_1p, p.k_1i, p.k_2p, p.k_2i, p.control_point_m) == pytest.approx((2 * w, w * w, 2 * w, w * w, 10.0))
+
+
+def test_the_control_point_is_far_enough_for_the_inner_loop_to_follow_its_zero_dynamics() -> None:
+    """D = max(d_min / 5, 3 v / omega_h): a 1 rad/s heading loop at 10 m/s needs D = 30 m (rate v / D = 1/3)."""
+    assert _params(heading_bandwidth_rad_s=1.0).control_point_m == pytest.approx(30.0)
+    assert _params(heading_bandwidth_rad_s=10.0).control_point_m == pytest.approx(10.0)   # d_min / 5 governs
 
 
 def test_a_forward_error_on_a_straight_leader_slows_the_follower_by_k_p_times_it() -> None:

@@ -44,7 +44,7 @@ def test_a_chain_has_cut_vertices_and_the_gain_rule_refuses_it() -> None:
     chain = CommGraph("abc", [("a", "b"), ("b", "c")])
     assert chain.cut_vertices() == ("b",)
     with pytest.raises(ValueError, match="cut vertices: b"):
-        ConsensusParams.from_graph(chain, speed_mps=10, spacing_m=60, d_min_m=50, min_speed_mps=0,
+        ConsensusParams.from_graph(chain, speed_mps=10, spacing_m=60, d_min_m=50, heading_bandwidth_rad_s=10, min_speed_mps=0,
                                    max_speed_mps=30, max_turn_rate_rad_s=2)
     with pytest.raises(ValueError, match="not a member"):
         CommGraph("ab", [("a", "z")])
@@ -85,7 +85,7 @@ def _disagreement(states: dict[str, UnicycleState], ref: FormationReference, D: 
 
 @pytest.mark.parametrize("lost", list("abcde"))
 def test_the_v_forms_at_the_consensus_rate_and_holds_when_any_member_is_lost(lost: str) -> None:
-    params = ConsensusParams.from_graph(RING5, speed_mps=10.0, spacing_m=60.0, d_min_m=50.0, min_speed_mps=0.0,
+    params = ConsensusParams.from_graph(RING5, speed_mps=10.0, spacing_m=60.0, d_min_m=50.0, heading_bandwidth_rad_s=10.0, min_speed_mps=0.0,
                                         max_speed_mps=30.0, max_turn_rate_rad_s=2.0)
     law = ConsensusFormation(params)
     w0 = math.radians(0.5)

@@ -74,14 +74,27 @@ def _cmd_sim_fleet(args: argparse.Namespace) -> int:
         print(json.dumps(run.as_dict()))
     else:
         for m in fleet.members:
-            print(m.mission.kind.describe_run(f"{fleet.source}: {m.name}", run.runs[m.name].summary))
+            if m.name not in run.formation:  # a follower's line is its formation line below
+                print(m.mission.kind.describe_run(f"{fleet.source}: {m.name}", run.runs[m.name].summary))
         for label, sep in (("vehicles", run.vehicles), ("obstacles", run.obstacle)):
             if sep is not None:
                 print(f"{fleet.source}: closest {label}: {sep.between[0]} and {sep.between[1]}, "
                       f"{sep.distance_m:.2f} m at t = {sep.t_s:.2f} s")
+        for name, rec in run.formation.items():
+            print(f"{fleet.source}: {name} in formation: " + _describe_formation(rec.summary(run.formation_settle_s)))
         for why in run.failures:
             print(f"{fleet.source}: FAILED: {why}")
     return EXIT_OK if run.completed else EXIT_MISSION_INCOMPLETE
+
+
+def _describe_formation(s: dict) -> str:
+    """One line of a follower's formation summary: its status and its largest errors once formed."""
+    parts = [s["status"] + (f" at {s['lost_at_s']:.1f} s" if s["lost_at_s"] is not None else "")]
+    for label in ("forward_error", "lateral_error", "disagreement"):
+        if f"max_{label}_m" in s:
+            parts.append(f"{label.replace('_', ' ')} max {s[f'max_{label}_m']:.2f} m, "
+                         f"RMS {s[f'rms_{label}_m']:.2f} m")
+    return "; ".join(parts) + f" (after {s['settle_s']:.0f} s)"
 
 
 def _is_fleet_file(path: str) -> bool:

@@ -168,6 +168,8 @@ def plot_fleet_run(run: Any, fleet: Any, out_png: str | Path) -> Path:
     for m in fleet.members:
         tr = run.runs[m.name].trace
         line, = ax.plot(tr.column("east_m"), tr.column("north_m"), lw=1.2, label=f"{m.name} (system {m.system_id})")
+        if fleet.formation is not None and fleet.formation.place(m.name) is not None:
+            continue  # a formation member flies its place, not its waypoints
         wps = m.mission.waypoints_ne()
         ax.plot(wps[:, 1], wps[:, 0], "o", ms=3, color=line.get_color())
     t_end = run.sim_time_s

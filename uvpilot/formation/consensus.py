@@ -19,7 +19,8 @@ the control point's inverse in the earth frame, ``[v, w] = [[cos psi, sin psi],
 
 Gain rule (written before any run): the slowest consensus mode, over the graph and every
 graph with one member lost, decays at omega = v_0 / spacing (as the leader-follower rule):
-``k = omega / lambda_2_min``.
+``k = omega / lambda_2_min``; D as the leader-follower rule,
+:func:`.leader_follower.control_point_rule`.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from uvpilot.formation.graph import CommGraph
-from uvpilot.formation.leader_follower import FormationCommand
+from uvpilot.formation.leader_follower import FormationCommand, control_point_rule
 from uvpilot.formation.leader_frame import UnicycleState
 
 __all__ = ["ConsensusParams", "FormationReference", "ConsensusFormation"]
@@ -55,13 +56,16 @@ class ConsensusParams:
 
     @classmethod
     def from_graph(cls, graph: CommGraph, *, speed_mps: float, spacing_m: float, d_min_m: float,
-                   min_speed_mps: float, max_speed_mps: float, max_turn_rate_rad_s: float) -> "ConsensusParams":
-        """The rule of the module docstring: k = (v_0 / spacing) / lambda_2_min, D = d_min / 5."""
+                   heading_bandwidth_rad_s: float, min_speed_mps: float, max_speed_mps: float,
+                   max_turn_rate_rad_s: float, natural_frequency_rad_s: float | None = None) -> "ConsensusParams":
+        """The rule of the module docstring: k = (v_0 / spacing) / lambda_2_min, D by the control-point rule."""
         lam = graph.worst_single_loss_connectivity()
         if lam <= 0:
             raise ValueError("the communication graph is split by the loss of one member; "
                              f"cut vertices: {', '.join(graph.cut_vertices()) or '(the graph is disconnected)'}")
-        return cls((speed_mps / spacing_m) / lam, d_min_m / 5.0, min_speed_mps, max_speed_mps, max_turn_rate_rad_s)
+        w = natural_frequency_rad_s or speed_mps / spacing_m
+        return cls(w / lam, control_point_rule(speed_mps, d_min_m, heading_bandwidth_rad_s), min_speed_mps,
+                   max_speed_mps, max_turn_rate_rad_s)
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,14 @@ Gains. The thesis gives no k_1P, k_1I, k_2P, k_2I or D. :meth:`FormationPiParams
 is the rule used for the shipped formations, written down before any formation run:
 the error poles form a critically damped pair (zeta = 1) at omega_n = v_L / s, where s is
 the formation's spacing (the largest desired offset), so an error decays in about the
-time the leader takes to fly one spacing; k_P = 2 omega_n, k_I = omega_n^2. D is
-d_min / 5, small beside the closest separation the collision avoidance allows.
+time the leader takes to fly one spacing; k_P = 2 omega_n, k_I = omega_n^2. D is the
+larger of d_min / 5 (small beside the closest separation the collision avoidance allows)
+and 3 v_L / omega_h, omega_h the bandwidth of the vehicle's own heading loop: steering a
+point D ahead leaves the heading as internal dynamics of rate v / D (its zero dynamics,
+e_psi' = -(v_L / D) sin e_psi on a straight leader), and the inner loop can only keep up
+with them if they are a few times slower than it. (The first shakedown of the rule with
+D = d_min / 5 alone, 1 m for boats at 1.5 m/s, asked a 1 rad/s heading loop for 1.5 rad/s
+internal dynamics and the followers weaved; see docs/thesis-deviations.md.)
 
 The desired offset is the vehicle's, as a mission gives it; the law aims the control
 point at ``offset + (D, 0)``, where it lies when the follower flies the leader's heading.
@@ -33,7 +39,7 @@ from dataclasses import dataclass
 
 from uvpilot.formation.leader_frame import UnicycleState, control_point_offset, input_matrix_inverse
 
-__all__ = ["FormationPiParams", "FormationCommand", "FormationPiLaw"]
+__all__ = ["FormationPiParams", "FormationCommand", "FormationPiLaw", "control_point_rule"]
 
 
 def _positive(name: str, value: float) -> None:
@@ -78,15 +84,25 @@ class FormationPiParams:
 
     @classmethod
     def from_spacing(cls, forward_offset_m: float, lateral_offset_m: float, *, leader_speed_mps: float,
-                     spacing_m: float, d_min_m: float, min_speed_mps: float, max_speed_mps: float,
-                     max_turn_rate_rad_s: float) -> "FormationPiParams":
-        """The rule of the module docstring: omega_n = v_L / spacing, zeta = 1, D = d_min / 5."""
+                     spacing_m: float, d_min_m: float, heading_bandwidth_rad_s: float, min_speed_mps: float,
+                     max_speed_mps: float, max_turn_rate_rad_s: float,
+                     natural_frequency_rad_s: float | None = None) -> "FormationPiParams":
+        """The rule of the module docstring: omega_n = v_L / spacing (unless given), zeta = 1,
+        D = max(d_min / 5, 3 v_L / omega_h)."""
         _positive("leader_speed_mps", leader_speed_mps)
         _positive("spacing_m", spacing_m)
-        _positive("d_min_m", d_min_m)
-        w = leader_speed_mps / spacing_m
-        return cls(forward_offset_m, lateral_offset_m, 2.0 * w, w * w, 2.0 * w, w * w, d_min_m / 5.0,
+        w = natural_frequency_rad_s or leader_speed_mps / spacing_m
+        D = control_point_rule(leader_speed_mps, d_min_m, heading_bandwidth_rad_s)
+        return cls(forward_offset_m, lateral_offset_m, 2.0 * w, w * w, 2.0 * w, w * w, D,
                    min_speed_mps, max_speed_mps, max_turn_rate_rad_s)
+
+
+def control_point_rule(speed_mps: float, d_min_m: float, heading_bandwidth_rad_s: float) -> float:
+    """D = max(d_min / 5, 3 v / omega_h): the control point's distance (module docstring)."""
+    _positive("speed_mps", speed_mps)
+    _positive("d_min_m", d_min_m)
+    _positive("heading_bandwidth_rad_s", heading_bandwidth_rad_s)
+    return max(d_min_m / 5.0, 3.0 * speed_mps / heading_bandwidth_rad_s)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,9 @@ fleet file). The world may hold obstacles, static or moving at a constant veloci
     obstacles:
       - {name: buoy, north_m: 60, east_m: 40, radius_m: 2}
       - {name: ferry, north_m: 150, east_m: -50, radius_m: 8, velocity: {north_mps: 0, east_mps: 0.5}}
+    formation: {...}                           # optional: see uvpilot.loading.formation
+    losses:                                    # optional: a vehicle's radio falls silent (both ways)
+      - {vehicle: charlie, at_s: 120}
 
 Every vehicle lives in one local frame, so all missions must share one ``home``, and
 the world steps them together, so all their ``sim.dt_s`` must be equal. The world runs
@@ -33,14 +36,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from uvpilot.errors import MissionError
+from uvpilot.formation.spec import FormationSpec
+from uvpilot.loading.formation import read_formation
 from uvpilot.loading.files import read_mission_text
 from uvpilot.loading.missions import load_mission, mission_from_item
 from uvpilot.mission import Mission
 from uvpilot.yaml_source import Item, Section, YamlMap, load_yaml
 
-__all__ = ["Obstacle", "FleetMember", "Fleet", "is_fleet_text", "parse_fleet", "load_fleet", "describe_fleet"]
+__all__ = ["Obstacle", "FleetMember", "LinkLoss", "Fleet", "is_fleet_text", "parse_fleet", "load_fleet", "describe_fleet"]
 
-_TOP_KEYS = ("name", "vehicles", "obstacles", "collision_distance_m")
+_TOP_KEYS = ("name", "vehicles", "obstacles", "collision_distance_m", "formation", "losses")
 _MEMBER_KEYS = ("name", "system_id", "mission")
 _OBSTACLE_KEYS = ("name", "north_m", "east_m", "radius_m", "velocity")
 
@@ -68,6 +73,14 @@ class FleetMember:
 
 
 @dataclass(frozen=True)
+class LinkLoss:
+    """From ``at_s`` on, ``vehicle`` neither hears nor is heard by the others (a lost member)."""
+
+    vehicle: str
+    at_s: float
+
+
+@dataclass(frozen=True)
 class Fleet:
     """A loaded fleet; see the module docstring for the YAML."""
 
@@ -76,6 +89,8 @@ class Fleet:
     members: tuple[FleetMember, ...]
     obstacles: tuple[Obstacle, ...]
     collision_distance_m: float | None
+    formation: FormationSpec | None = None
+    losses: tuple[LinkLoss, ...] = ()
 
     @property
     def duration_s(self) -> float:
@@ -166,8 +181,21 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -
     if root.has("collision_distance_m"):
         collision = root.number("collision_distance_m", gt=0)
     name = root.string("name", Path(source).stem)
+    formation = read_formation(root, {m.name: m.mission.kind for m in members})
+    losses: list[LinkLoss] = []
+    lost_items = root.optional("losses")
+    if lost_items is not None:
+        names = [m.name for m in members]
+        for it in lost_items.items():
+            sec = it.section(("vehicle", "at_s"))
+            who = sec.string("vehicle")
+            if who not in names:
+                sec.fail_key("vehicle", f"expected a vehicle of the fleet ({', '.join(names)}), got {who!r}")
+            if any(x.vehicle == who for x in losses):
+                sec.fail_key("vehicle", f"expected one loss per vehicle; {who!r} is already lost")
+            losses.append(LinkLoss(who, sec.number("at_s", ge=0)))
     return Fleet(source=source, name=name, members=tuple(members), obstacles=tuple(obstacles),
-                 collision_distance_m=collision)
+                 collision_distance_m=collision, formation=formation, losses=tuple(losses))
 
 
 def load_fleet(path: str | Path) -> Fleet:

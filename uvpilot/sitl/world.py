@@ -25,7 +25,11 @@ from typing import Any
 
 import numpy as np
 
+from uvpilot.formation.impedance import Obstacle as AvoidObstacle
+from uvpilot.formation.member import FormationMember
+from uvpilot.guidance.route import Route
 from uvpilot.loading.fleet import Fleet, Obstacle
+from uvpilot.sitl.formation_links import FormationLinks, FormationRecord
 from uvpilot.sitl.inprocess import SimRun
 from uvpilot.sitl.trace import Trace
 
@@ -119,6 +123,8 @@ class FleetRun:
     sim_time_s: float
     wall_time_s: float
     failures: list[str] = field(default_factory=list)
+    formation: dict[str, FormationRecord] = field(default_factory=dict)
+    formation_settle_s: float = 0.0
 
     @property
     def completed(self) -> bool:
@@ -134,7 +140,42 @@ class FleetRun:
             "min_separation": None if self.vehicles is None else self.vehicles.as_dict(),
             "min_obstacle_clearance": None if self.obstacle is None else self.obstacle.as_dict(),
             "collision_distance_m": self.collision_distance_m,
+            "formation": {name: rec.summary(self.formation_settle_s) for name, rec in self.formation.items()},
         }
+
+
+def _formation(fleet: Fleet, kinds: list[Any], params: list[Any]) -> FormationLinks | None:
+    """The followers' outer loops and the links between every vehicle, or None for a fleet without a formation."""
+    spec = fleet.formation
+    if spec is None:
+        return None
+    names = [m.name for m in fleet.members]
+    members = {}
+    for i, m in enumerate(fleet.members):
+        if spec.place(m.name) is None:
+            continue  # the leader, or a vehicle outside the formation: it flies its own mission
+        if spec.kind == "consensus":
+            assert spec.reference is not None
+            speed = spec.reference[0]
+        else:
+            leader = spec.leader_of(m.name)
+            speed = fleet.members[names.index(leader)].mission.speed_mps
+        members[i] = FormationMember(spec, m.name, kinds[i].follow_limits(params[i], m.mission), speed)
+    home = fleet.members[0].mission.home
+    return FormationLinks(spec, names, [m.system_id for m in fleet.members], members, home.lat_deg, home.lon_deg,
+                          {x.vehicle: x.at_s for x in fleet.losses})
+
+
+def _lost_action(fleet: Fleet, i: int, pipe: Any, nav: Any) -> None:
+    """A follower that lost its formation: loiter (the pipeline's hold) or return to its launch point."""
+    spec = fleet.formation
+    assert spec is not None
+    mission = fleet.members[i].mission
+    if spec.lost_action == "return":
+        pipe.start(Route(np.array([mission.launch_ne()], dtype=float), (mission.speed_mps,), (None,), (0,), (), True),
+                   nav)
+    else:
+        pipe.stop()
 
 
 def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -> FleetRun:
@@ -143,38 +184,67 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
     ``seed`` replaces every member's sim seed. A separation below the fleet's
     ``collision_distance_m`` (between vehicles, or a vehicle's clearance from an obstacle
     below 0) fails the run, which still flies to its end so that the report is whole.
+
+    With a formation, each follower flies its formation law's references instead of its own
+    route (:mod:`uvpilot.sitl.formation_links`): a leader-follower follower has completed when
+    its leader has and it was never lost; a consensus member when the world's time is up and
+    it was never lost.
     """
-    kinds, plants, pipes, routes, traces = [], [], [], [], []
+    kinds, plants, pipes, routes, params = [], [], [], [], []
     for m in fleet.members:
         mission = m.mission
         kind = mission.kind
         assert mission.sim is not None
         sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
-        params = kind.load_params(kind.params_name(mission))
-        plant = kind.plant(params, sim)
+        p = kind.load_params(kind.params_name(mission))
+        plant = kind.plant(p, sim)
         kinds.append(kind)
+        params.append(p)
         plants.append(plant)
-        pipes.append(kind.pipeline(params, mission, cache_dir))
+        pipes.append(kind.pipeline(p, mission, cache_dir))
         routes.append(kind.mission_route(mission))
+    links = _formation(fleet, kinds, params)
+    followers = set() if links is None else set(links.members)
     world = World([m.name for m in fleet.members], plants, fleet.obstacles)
     n_steps = int(math.floor(fleet.duration_s * 1000.0 / plants[0].dt_ms + 1e-9))
     traces = [Trace(n_steps + 1, k.trace_columns()) for k in kinds]
     reached: list[list[tuple[int, float]]] = [[] for _ in plants]
     done_at: list[float | None] = [None] * len(plants)
     crashed = [False] * len(plants)
+    lost = [False] * len(plants)
     wall0 = time.perf_counter()
     navs = [p.nav() for p in plants]
-    for pipe, route, nav in zip(pipes, routes, navs):
-        pipe.start(route, nav)
+    for i, (pipe, route, nav) in enumerate(zip(pipes, routes, navs)):
+        if i in followers:
+            pipe.start_follow(nav)
+        else:
+            pipe.start(route, nav)
     for _ in range(n_steps):
+        t_s = world.t_s
+        if links is not None:
+            links.exchange(t_s, navs)
+            avoid = [AvoidObstacle(*o.position_ne_m(t_s), o.radius_m) for o in fleet.obstacles]
         commands = []
         for i, (kind, plant, pipe) in enumerate(zip(kinds, plants, pipes)):
             if crashed[i] or not pipe.active:
                 commands.append(plant.idle_command())
                 continue
-            out = pipe.step(navs[i], plant.dt_s)
+            if i in followers and not lost[i]:
+                assert links is not None
+                ref = links.step(i, t_s, plant.dt_s, navs[i], avoid)
+                if ref.command is None:
+                    lost[i] = True
+                    _lost_action(fleet, i, pipe, navs[i])
+                    if not pipe.active:
+                        commands.append(plant.idle_command())
+                        continue
+                    out = pipe.step(navs[i], plant.dt_s)
+                else:
+                    out = pipe.follow(navs[i], plant.dt_s, ref.command.speed_mps, ref.command.turn_rate_rad_s)
+            else:
+                out = pipe.step(navs[i], plant.dt_s)
             g = out.guidance
-            if g is not None:
+            if g is not None and i not in followers:
                 reached[i].extend((k, navs[i].t_s) for k in g.reached)
                 if g.finished and done_at[i] is None:
                     done_at[i] = navs[i].t_s
@@ -186,13 +256,23 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
                 crashed[i] = True
                 traces[i].append(plant.truth().columns())
         navs = [p.nav() for p in plants]
+        if links is not None and fleet.formation is not None and fleet.formation.kind == "leader_follower":
+            for i in followers:
+                lead = fleet.formation.leader_of(fleet.members[i].name)
+                j = [m.name for m in fleet.members].index(lead)
+                if done_at[j] is not None and done_at[i] is None and not lost[i]:
+                    done_at[i] = done_at[j]
         if all(d is not None or c for d, c in zip(done_at, crashed)):
             break
     wall = time.perf_counter() - wall0
     runs: dict[str, SimRun] = {}
     for i, m in enumerate(fleet.members):
-        summary = kinds[i].summarise(traces[i], plants[i], completed=done_at[i] is not None,
-                                     reached=len(reached[i]), total=len(routes[i]), wall_time_s=wall)
+        completed = done_at[i] is not None
+        if i in followers and fleet.formation is not None and fleet.formation.kind == "consensus":
+            completed = not lost[i] and not crashed[i]
+        total = 0 if i in followers else len(routes[i])
+        summary = kinds[i].summarise(traces[i], plants[i], completed=completed and not lost[i],
+                                     reached=len(reached[i]), total=total, wall_time_s=wall)
         runs[m.name] = SimRun(summary=summary, trace=traces[i], reached_at_s=reached[i])
     sep = world.separations
     failures = []
@@ -204,5 +284,11 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
     if sep.obstacle is not None and sep.obstacle.distance_m < 0.0:
         a, b = sep.obstacle.between
         failures.append(f"{a} hit {b} at t = {sep.obstacle.t_s:.2f} s")
+    settle = 0.0
+    if fleet.formation is not None and links is not None:
+        # errors are reported after the formation has had five time constants of its gain rule to form
+        if links.members:
+            settle = 5.0 / min(fm.natural_frequency_rad_s for fm in links.members.values())
     return FleetRun(runs=runs, vehicles=sep.vehicles, obstacle=sep.obstacle, collision_distance_m=limit,
-                    sim_time_s=world.t_s, wall_time_s=wall, failures=failures)
+                    sim_time_s=world.t_s, wall_time_s=wall, failures=failures,
+                    formation={} if links is None else links.records, formation_settle_s=settle)

@@ -18,7 +18,7 @@ from uvpilot.models.signals import NavState
 from uvpilot.vehicles.failsafe_actions import Action, Cause
 from uvpilot.vehicles.modes import ModeTable
 
-__all__ = ["PipelineOutput", "Pipeline", "Plant", "VehicleKind"]
+__all__ = ["PipelineOutput", "Pipeline", "FollowingPipeline", "Plant", "VehicleKind"]
 
 @dataclass(frozen=True)
 class PipelineOutput:
@@ -56,6 +56,14 @@ class Pipeline(Protocol):
     def set_speed(self, speed_mps: float) -> None: ...
 
 
+class FollowingPipeline(Pipeline, Protocol):
+    """The pipeline of a kind that ``can_follow``: it also flies a formation's speed and turn-rate references."""
+
+    def start_follow(self, nav: NavState) -> None: ...
+
+    def follow(self, nav: NavState, dt_s: float, speed_mps: float, turn_rate_rad_s: float) -> PipelineOutput: ...
+
+
 class Plant(Protocol):
     """A simulated vehicle: truth, the navigation an autopilot reports, one period per step."""
 
@@ -91,6 +99,9 @@ class VehicleKind(Protocol):
         Whether its waypoints carry an altitude (MAVLink items in altitude frames).
     default_rate_hz:
         The GNC loop rate a configuration gets when it names none.
+    can_follow:
+        Whether it can fly a formation: its pipeline then has ``start_follow(nav)`` and
+        ``follow(nav, dt_s, speed_mps, turn_rate_rad_s)`` and the kind ``follow_limits``.
     """
 
     name: str
@@ -101,6 +112,7 @@ class VehicleKind(Protocol):
     hovers_in_hold: bool
     has_altitude: bool
     default_rate_hz: float
+    can_follow: bool
 
     def failsafe_action(self, action: Action, on_ground: bool) -> Action:
         """What the vehicle does for the selected ``action`` where it is (in the air or on the ground)."""
@@ -149,6 +161,11 @@ class VehicleKind(Protocol):
 
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """The fastest speed a guided target may ask for."""
+        ...
+
+    def follow_limits(self, params: Any, settings: Any) -> Any:
+        """A formation's limits for this vehicle (:class:`uvpilot.formation.member.VehicleLimits`);
+        only for a kind that ``can_follow``."""
         ...
 
     def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:

@@ -42,6 +42,7 @@ class QuadrotorKind:
     hovers_in_hold = True
     has_altitude = True
     default_rate_hz = 100.0
+    can_follow = False  # its carrot outer loop takes positions, not speed and turn-rate references
 
     def __repr__(self) -> str:
         return "QuadrotorKind()"
@@ -105,6 +106,9 @@ class QuadrotorKind:
         from uvpilot.mavlink.mission_items import accept_quad_item
 
         return accept_quad_item
+
+    def follow_limits(self, params: Any, settings: Any) -> Any:
+        raise ValueError("a quadrotor cannot fly a formation (can_follow is False)")
 
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         assert settings.reference is not None

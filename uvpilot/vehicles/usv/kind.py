@@ -31,6 +31,7 @@ class UsvKind:
     hovers_in_hold = False
     has_altitude = False
     default_rate_hz = 50.0
+    can_follow = True
 
     def __repr__(self) -> str:
         return "UsvKind()"
@@ -91,6 +92,14 @@ class UsvKind:
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
         return params.propulsion.actuator.bounds[1] / params.d11
+
+    def follow_limits(self, params: Any, settings: Any) -> Any:
+        """A formation may ask for any speed up to the top speed and the heading loop's largest yaw rate;
+        the heading loop's bandwidth is its designed natural frequency."""
+        from uvpilot.formation.member import VehicleLimits
+
+        h = settings.control.heading
+        return VehicleLimits(0.0, self.max_speed_mps(params, settings), h.max_yaw_rate_rad_s, h.omega_n_rad_s)
 
     def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:
         from uvpilot.fdd.steering_authority import steering_authority_lost

@@ -18,6 +18,7 @@ from uvpilot.control.tracking import TrackingReference, make_controller
 from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
+from uvpilot.guidance.turn_rate_heading import TurnRateHeading
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.vehicles.kind import PipelineOutput
@@ -69,10 +70,16 @@ class GncPipeline:
         self._speed_override_mps: float | None = None
         self._override_base_mps: float | None = None  # the programmed speed when the override was set
         self._programmed_mps: float | None = None
+        self._follow: TurnRateHeading | None = None
 
     @property
     def active(self) -> bool:
-        return self._route is not None and not self._finished
+        return self._follow is not None or (self._route is not None and not self._finished)
+
+    @property
+    def following(self) -> bool:
+        """Whether the pipeline flies speed and turn-rate references (a formation) rather than a route."""
+        return self._follow is not None
 
     @property
     def route(self) -> Route | None:
@@ -81,6 +88,7 @@ class GncPipeline:
     def start(self, route: Route, nav: NavState) -> None:
         """Fly ``route``; the first leg starts where the vehicle is now."""
         self._route = route
+        self._follow = None
         self._finished = False
         self._speed_override_mps = self._override_base_mps = self._programmed_mps = None
         self.follower.reset(route, np.array([nav.north_m, nav.east_m]))
@@ -101,8 +109,33 @@ class GncPipeline:
     def stop(self) -> None:
         """Leave the route (hold): neutral actuators from the next step."""
         self._route = None
+        self._follow = None
         self._finished = False
         self._last = ActuatorCommand.neutral()
+
+    def start_follow(self, nav: NavState) -> None:
+        """Fly speed and turn-rate references from now (:meth:`follow`), from the present heading."""
+        self._route = None
+        self._finished = False
+        self._follow = TurnRateHeading()
+        self._follow.reset(nav.yaw_rad)
+        self.controller.reset()
+
+    def follow(self, nav: NavState, dt_s: float, speed_mps: float, turn_rate_rad_s: float) -> GncOutput:
+        """One step on a formation's references: the heading loop tracks the integrated turn rate."""
+        if self._follow is None:
+            raise RuntimeError("follow() needs start_follow() first")
+        if not nav.is_finite():
+            return GncOutput(self._last, None, False, {"nav_valid": 0.0}, tau_u_n=math.nan, tau_r_nm=math.nan)
+        psi_d = self._follow.step(dt_s, nav.yaw_rad, turn_rate_rad_s)
+        speed = max(speed_mps, self.params.guidance.min_speed_mps)
+        ref = TrackingReference(psi_d, speed_mps, 0.0, psi_d, turn_rate_rad_s / speed)
+        tau_u, tau_r, cdiag = self.controller.step(dt_s, nav, ref)
+        cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
+        self._last = cmd
+        diag = {"nav_valid": 1.0, "heading_ref_rad": psi_d, "speed_ref_mps": speed_mps,
+                "turn_rate_ref_rad_s": turn_rate_rad_s, **cdiag}
+        return GncOutput(cmd, None, True, diag, tau_u_n=tau_u, tau_r_nm=tau_r)
 
     def resume_controllers(self) -> None:
         """After a gap in the loop (link loss), restart filters so no stale derivative kicks."""
