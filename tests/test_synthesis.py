@@ -70,7 +70,7 @@ def test_augment_rejects_bad_shapes_and_nan() -> None:
 
 
 def test_lq_bound_matches_riccati_without_disturbance() -> None:
-    gain = synthesize_tracking(TrackingProblem(A_DI, B_DI, None, np.eye(2), np.eye(1)))
+    gain = synthesize_tracking(TrackingProblem(A_DI, B_DI, None, np.eye(2), np.eye(1), method="lmi"))
     P_are = sla.solve_continuous_are(A_DI, B_DI, np.eye(2), np.eye(1))
     np.testing.assert_allclose(P_are, P_DI, rtol=1e-12)
     np.testing.assert_allclose(gain.P, P_are, rtol=1e-4)

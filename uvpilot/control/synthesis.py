@@ -89,6 +89,7 @@ __all__ = [
     "TrackingProblem",
     "TrackingGain",
     "synthesize_tracking",
+    "riccati_tracking",
     "ErrorFeedbackGain",
     "error_feedback_gain",
     "PolytopicProblem",
@@ -100,7 +101,7 @@ __all__ = [
 ]
 
 #: Bumped whenever a change here can change a result; part of every cache key.
-SYNTHESIS_VERSION = "2"
+SYNTHESIS_VERSION = "3"
 
 #: A free gamma (gamma=None) is searched in (0, GAMMA_MAX]; beyond it the H-infinity part is void.
 GAMMA_MAX = 1e4
@@ -345,6 +346,10 @@ class TrackingProblem:
         without, the identity (Remark 1/6's min trace(Z)).
     solver:
         "CLARABEL" or "SCS"; None: Clarabel, then SCS if Clarabel fails.
+    method:
+        "auto": the Riccati route (:func:`riccati_tracking`) where the problem has a Riccati
+        form (no bounds, no initial states, every state fed back), else the LMIs; "lmi": the LMIs always (the
+        check of the Riccati route); "riccati": the Riccati route or an error.
     """
 
     A: np.ndarray
@@ -360,6 +365,7 @@ class TrackingProblem:
     cost_weight: np.ndarray | None = None
     gamma_weight: float = 1.0
     solver: str | None = None
+    method: str = "auto"
 
     def __post_init__(self) -> None:
         A = _matrix("A", self.A)
@@ -402,6 +408,15 @@ class TrackingProblem:
             object.__setattr__(self, "feedback_states", fs)
         if self.solver not in (None, "CLARABEL", "SCS"):
             raise ValueError(f"solver must be 'CLARABEL', 'SCS' or None, got {self.solver!r}")
+        if self.method not in ("auto", "lmi", "riccati"):
+            raise ValueError(f"method must be 'auto', 'lmi' or 'riccati', got {self.method!r}")
+
+    @property
+    def has_riccati_form(self) -> bool:
+        """No bounds, no initial states to hold and every state fed back: Theorem 5 / the LQ problem,
+        whose optimum is an ARE's solution (initial states add x0^T P x0 <= r_max^2, which may bind)."""
+        full = self.feedback_states is None or len(self.feedback_states) == self.n_states
+        return not self.bounds and self.initial_states is None and full
 
     @property
     def n_states(self) -> int:
@@ -418,7 +433,7 @@ class TrackingProblem:
             "A": self.A, "B": self.B, "G": self.G, "Q": self.Q, "R": self.R,
             "gamma": self.gamma, "r_max": self.r_max, "gamma_weight": self.gamma_weight,
             "initial_states": self.initial_states, "feedback_states": self.feedback_states, "cost_weight": self.cost_weight,
-            "solver": self.solver,
+            "solver": self.solver, "method": self.method,
             "bounds": [{"name": b.name, "kind": b.kind, "F": b.F, "H": b.H, "limit": b.limit} for b in self.bounds],
         }
 
@@ -691,10 +706,19 @@ def synthesize_tracking(problem: TrackingProblem) -> TrackingGain:
         constraint set responsible, e.g. "rate limit 0.1 (actuator 0 rate) cannot be
         met for r_max = 5"), or a solution that fails the checks.
     """
-    import cvxpy as cp
-
     what = "tracking synthesis"
     _check_stabilisable(problem.A, problem.B, what)
+    if problem.method == "riccati" and not problem.has_riccati_form:
+        raise SynthesisError(f"{what}: method 'riccati' needs a problem without bounds or initial states "
+                             "that feeds back every state")
+    if problem.method != "lmi" and problem.has_riccati_form:
+        gain = riccati_tracking(problem)
+        if gain is not None or problem.method == "riccati":
+            if gain is None:
+                raise SynthesisError(f"{what}: the Riccati route found no positive definite stabilising solution")
+            return gain
+    import cvxpy as cp
+
     # solve in diagonally scaled coordinates (exact congruence), check in the original ones
     t, sc = _diagonal_scaling([problem.A], [problem.B], problem.Q, problem.R)
     p = _scaled_problem(problem, t, sc)
@@ -715,6 +739,100 @@ def synthesize_tracking(problem: TrackingProblem) -> TrackingGain:
     X = scaled.X * np.outer(t, t)
     Z = scaled.Z / np.outer(t, t)
     return _checked_gain(problem, K, P, X, Z, scaled.gamma, scaled.solver, what)
+
+
+def _hinf_are(p: TrackingProblem, gamma: float | None) -> np.ndarray | None:
+    """The stabilising solution P > 0 of the H-infinity ARE at ``gamma`` (None: the LQ ARE), or None.
+
+    ``A^T P + P A - P (B R^-1 B^T - gamma^-2 G G^T) P + Q = 0`` (the state-feedback H-infinity Riccati equation: Zhou, Doyle and
+    Glover, *Robust and Optimal Control*, 1996, chapter 16; Boyd et al. 1994, section 7.5.1), solved as the extended-pencil ARE with inputs [B, G] and the indefinite weight
+    diag(R, -gamma^2 I). It is the least P that satisfies (59) at this gamma (any other P of
+    the Riccati inequality is larger), so it is the optimum the LMI (98)-(99) approaches.
+    """
+    import scipy.linalg as sla
+
+    A, B, Q, R = p.A, p.B, p.Q, p.R
+    if gamma is None or p.G is None:
+        Bx, Rx = B, R
+    else:
+        r = p.G.shape[1]
+        Bx = np.hstack([B, p.G])
+        Rx = np.block([[R, np.zeros((R.shape[0], r))], [np.zeros((r, R.shape[0])), -gamma ** 2 * np.eye(r)]])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            P = sla.solve_continuous_are(A, Bx, Q, Rx)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if not np.all(np.isfinite(P)):
+        return None
+    P = 0.5 * (P + P.T)
+    if np.linalg.eigvalsh(P).min() <= 0:
+        return None
+    S = B @ np.linalg.solve(R, B.T)
+    if gamma is not None and p.G is not None:
+        S = S - (p.G @ p.G.T) / gamma ** 2
+    if np.linalg.eigvals(A - S @ P).real.max() >= 0:
+        return None  # not the stabilising solution
+    return P
+
+
+def _gamma_infimum(p: TrackingProblem) -> float:
+    """A gamma within 0.1 % above the least at which the H-infinity ARE has its stabilising P > 0
+    (bisection in log gamma)."""
+    lo, hi = 1e-8, GAMMA_MAX
+    if _hinf_are(p, hi) is None:
+        raise SynthesisError(f"tracking synthesis: no H-infinity bound below {GAMMA_MAX:g} (the LQ problem "
+                             "has no positive definite stabilising Riccati solution)")
+    if _hinf_are(p, lo) is not None:
+        return lo
+    for _ in range(200):
+        mid = math.sqrt(lo * hi)
+        if _hinf_are(p, mid) is None:
+            lo = mid
+        else:
+            hi = mid
+        if hi / lo < 1 + 1e-3:
+            break
+    return hi  # feasible, within 0.1 % of the infimum: the cost's minimum lies well above it
+
+
+def riccati_tracking(problem: TrackingProblem) -> TrackingGain | None:
+    """Theorem 5 by its Riccati form: the same gain as the LMIs (98)-(99), without a conic solver.
+
+    For a fixed gamma the least cost bound of (98)-(99) is the stabilising solution of the
+    H-infinity ARE (:func:`_hinf_are`), with ``K = -R^-1 B^T P`` and Z = P. With a free gamma
+    the LMI minimises ``trace(W0 Z) + gamma_weight gamma^2``; here that is a 1-D minimisation
+    over log gamma between the H-infinity infimum and GAMMA_MAX by Brent's bounded method (the
+    cost grows without bound at both ends: P at the infimum, gamma^2 at the top). None when the ARE has no positive definite stabilising solution
+    (a Q that leaves a mode unweighted): the caller then solves the LMIs.
+    """
+    p = problem
+    W0 = np.eye(p.n_states) if p.cost_weight is None else p.cost_weight
+    if p.G is None or p.gamma is not None:
+        P = _hinf_are(p, None if p.G is None else float(p.gamma))  # type: ignore[arg-type]
+        gamma = None if p.G is None else float(p.gamma)  # type: ignore[arg-type]
+        if P is None:
+            return None
+    else:
+        from scipy.optimize import minimize_scalar
+
+        g_inf = _gamma_infimum(p)
+        lo, hi = math.log(g_inf), math.log(GAMMA_MAX)
+
+        def cost(log_g: float) -> float:
+            Pg = _hinf_are(p, math.exp(log_g))
+            return math.inf if Pg is None else float(np.trace(W0 @ Pg)) + p.gamma_weight * math.exp(2 * log_g)
+
+        res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-9})
+        log_g = float(res.x)
+        gamma = math.exp(log_g)
+        P = _hinf_are(p, gamma)
+        if P is None:
+            return None
+    K = -np.linalg.solve(p.R, p.B.T @ P)
+    X = np.linalg.inv(P)
+    return _checked_gain(p, K, P, 0.5 * (X + X.T), P, gamma, "RICCATI", "tracking synthesis (Riccati)")
 
 
 def _diagonal_scaling(As: Sequence[np.ndarray], Bs: Sequence[np.ndarray], Q: np.ndarray,
@@ -1190,6 +1308,13 @@ class PolytopicProblem:
                 raise ValueError(f"bound {b.name!r}: F must have {n} and H {m} entries")
         if self.solver not in (None, "CLARABEL", "SCS"):
             raise ValueError(f"solver must be 'CLARABEL', 'SCS' or None, got {self.solver!r}")
+
+    @property
+    def has_riccati_form(self) -> bool:
+        """No bounds, no initial states to hold and every state fed back: Theorem 5 / the LQ problem,
+        whose optimum is an ARE's solution (initial states add x0^T P x0 <= r_max^2, which may bind)."""
+        full = self.feedback_states is None or len(self.feedback_states) == self.n_states
+        return not self.bounds and self.initial_states is None and full
         if self.initial_states is not None:
             object.__setattr__(self, "initial_states", _matrix("initial_states", self.initial_states, cols=n))
         if self.cost_weight is not None:
