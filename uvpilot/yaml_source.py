@@ -33,7 +33,7 @@ import yaml
 
 from uvpilot.errors import MissionError
 
-__all__ = ["YamlMap", "YamlSeq", "load_yaml", "Section", "Item", "describe", "is_number", "MISSING"]
+__all__ = ["YamlMap", "YamlSeq", "load_yaml", "Section", "Item", "describe", "is_number", "MISSING", "bounds_text"]
 
 
 class _Missing:
@@ -223,6 +223,10 @@ def _bounds_text(gt: float | None, ge: float | None, lt: float | None, le: float
     if le is not None:
         parts.append(f"<= {le:g}")
     return " and ".join(parts)
+
+
+#: the bounds as error messages write them (``> 0 and <= 1``), for field descriptions too
+bounds_text = _bounds_text
 
 
 def _in_bounds(v: float, gt: float | None, ge: float | None, lt: float | None, le: float | None) -> bool:
