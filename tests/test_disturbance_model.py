@@ -10,7 +10,7 @@ import pytest
 
 from uvpilot.loading.catalogue import load_vessel
 from uvpilot.errors import MissionError
-from uvpilot.mission import SimSpec, SimStart
+from uvpilot.vehicles.usv.schema import SimSpec, SimStart
 from uvpilot.loading.missions import parse_mission
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.disturbance import DisturbanceSpec, total_force

@@ -19,7 +19,8 @@ import pytest
 from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.control.tracking import LpvFtcTracking
-from uvpilot.mission import PayloadChange, SimSpec, SimStart
+from uvpilot.mission import PayloadChange
+from uvpilot.vehicles.usv.schema import SimSpec, SimStart
 from uvpilot.loading.missions import load_mission
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec

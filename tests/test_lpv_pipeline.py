@@ -25,7 +25,8 @@ from uvpilot.control.params import CONTROL_LAWS, ControlParams
 from uvpilot.control.tracking import CONTROLLERS, LpvFtcTracking, TrackingReference, make_controller
 from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver, LpvFaultObserverParams
 from uvpilot.fdd.mass_estimator import MassEstimator, MassEstimatorParams
-from uvpilot.mission import SimStart, Waypoint
+from uvpilot.mission import Waypoint
+from uvpilot.vehicles.usv.schema import SimStart
 from uvpilot.loading.missions import load_mission
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec

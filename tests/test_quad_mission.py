@@ -13,7 +13,7 @@ from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.mission_items import (
     UploadCheck, accept_quad_item, items_to_quad_route, mission_to_items, waypoint_seqs,
 )
-from uvpilot.mission import QuadSimSpec
+from uvpilot.vehicles.quadrotor.schema import QuadSimSpec
 from uvpilot.loading.missions import parse_mission
 
 BASE = """\

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from uvpilot.loading.catalogue import load_vessel, load_vessel_dynamics
-from uvpilot.mission import PayloadChange, SimSpec, SimStart
+from uvpilot.mission import PayloadChange
+from uvpilot.vehicles.usv.schema import SimSpec, SimStart
 from uvpilot.models.current import CurrentParams
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.lpv_usv import LpvUsvModel

@@ -112,24 +112,23 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError
-from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
+from uvpilot.guidance.params import GuidanceParams
 from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, SETPOINT_KINDS
 from uvpilot.mavlink.fence_items import check_fence, circle_item, polygon_items
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.signing import SigningKeyError, load_key
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.loading.dirs import resolve_state_dir
-from uvpilot.loading.catalogue import load_airframe, load_vessel, looks_like_path, resolve_vessel
-from uvpilot.param_sections import (read_guidance, read_quad_control, read_quad_guidance,
-                                    read_quad_schedule, read_vessel_control)
 from uvpilot.supervisor.failsafe import Action, Cause, FailsafeParams
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.vehicles.modes import MODE_ENCODINGS
+from uvpilot.schema_fields import Field, Record
 from uvpilot.yaml_source import Item, Section
 
 __all__ = [
-    "LINK_SCHEMES", "LinkConfig", "AutopilotConfig", "ServiceConfig", "CONFIG_KEYS", "read_usv_config",
-    "read_quad_config", "ACTION_NAMES", "CAUSE_KEYS", "check_link_url", "MODE_ENCODINGS",
+    "LINK_SCHEMES", "LinkConfig", "AutopilotConfig", "ServiceConfig", "CONFIG_KEYS", "read_service",
+    "ACTION_NAMES", "CAUSE_KEYS", "check_link_url", "MODE_ENCODINGS",
+    "LINK", "AUTOPILOT", "RC", "LOOP", "FAILSAFE", "FENCE", "RECORDS",
 ]
 
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
@@ -143,13 +142,21 @@ ACTION_NAMES = {"continue": Action.CONTINUE, "return": Action.RETURN, "hold": Ac
                 "land": Action.LAND, "stop-thrust": Action.STOP_THRUST}
 #: YAML key of each failsafe cause under ``failsafe.actions``
 CAUSE_KEYS = {c.name.lower(): c for c in Cause}
-_FAILSAFE_NUMBERS: dict[str, dict[str, float]] = {
-    "gcs_timeout_s": {"gt": 0}, "autopilot_timeout_s": {"gt": 0}, "nav_stale_s": {"gt": 0},
-    "clear_after_s": {"gt": 0}, "battery_low_fraction": {"ge": 0, "le": 1},
-    "battery_clear_fraction": {"ge": 0, "le": 1}, "actuator_min_effectiveness": {"ge": 0, "lt": 1},
-    "actuator_max_fault_fraction": {"gt": 0},
-}
-_FAILSAFE_KEYS = tuple(_FAILSAFE_NUMBERS) + ("actions", "fence")
+FAILSAFE = Record("failsafe", FailsafeParams, (
+    Field("gcs_timeout_s", unit="s", gt=0, doc="no ground-station HEARTBEAT for this long: gcs_lost"),
+    Field("autopilot_timeout_s", unit="s", gt=0, doc="no autopilot HEARTBEAT for this long: autopilot_lost"),
+    Field("nav_stale_s", unit="s", gt=0, doc="no navigation frame for this long: nav_stale"),
+    Field("clear_after_s", unit="s", gt=0, doc="a cause clears after this long without its condition"),
+    Field("battery_low_fraction", ge=0, le=1, doc="battery_low below this fraction"),
+    Field("battery_clear_fraction", ge=0, le=1, doc="battery_low cleared at or above this fraction"),
+    Field("actuator_min_effectiveness", ge=0, lt=1, doc="steering authority below this: actuator_fault"),
+    Field("actuator_max_fault_fraction", gt=0, doc="estimated fault above this fraction: actuator_fault"),
+), doc="failsafe thresholds (the actions and the fence are sections of their own)")
+FENCE = Record("failsafe.fence", FailsafeParams, (
+    Field("margin_m", attr="fence_margin_m", unit="m", ge=0, doc="breach when closer than this to leaving"),
+    Field("clear_m", attr="fence_clear_m", unit="m", ge=0, doc="cleared only beyond margin_m + clear_m"),
+), doc="the fence's margins (its zones are read by _read_zones)")
+_FAILSAFE_KEYS = FAILSAFE.keys + ("actions", "fence")
 _ZONE_KEYS = ("type", "frame", "polygon", "center", "radius_m", "group")
 
 
@@ -253,58 +260,72 @@ class ServiceConfig:
         return cfg
 
 
+LINK = Record("link", LinkConfig, (
+    Field("url", type="string", required=True, doc="pymavlink connection string (check_link_url)"),
+    Field("heartbeat_timeout_s", unit="s", gt=0, doc="no HEARTBEAT for this long: the link is lost"),
+    Field("signing_key_file", type="string", optional=True, doc="MAVLink 2 signing key (absent: unsigned)"),
+), doc="a MAVLink link")
+AUTOPILOT = Record("autopilot", AutopilotConfig, (
+    Field("kind", type="choice", choices=AUTOPILOT_KINDS, doc="the adapter (uvpilot.mavlink.autopilot)"),
+    Field("setpoint", type="string", doc="what the adapter commands (SETPOINT_KINDS of its kind)"),
+    Field("wp_speed_mps", unit="m/s", gt=0, doc="Rover's WP_SPEED (ardupilot-rover only)"),
+), doc="the autopilot adapter")
+RC = Record("autopilot.rc", AutopilotConfig, (
+    Field("steering_channel", attr="rc_steering_channel", type="integer", ge=1, le=8, doc="RC steering channel"),
+    Field("throttle_channel", attr="rc_throttle_channel", type="integer", ge=1, le=8, doc="RC throttle channel"),
+    Field("pwm_min", type="integer", unit="us", ge=800, le=2200, doc="lowest PWM"),
+    Field("pwm_trim", type="integer", unit="us", ge=800, le=2200, doc="centre PWM"),
+    Field("pwm_max", type="integer", unit="us", ge=800, le=2200, doc="highest PWM"),
+), doc="RC override channels (ardupilot-rover only)")
+LOOP = Record("loop", None, (
+    Field("rate_hz", unit="Hz", ge=1, le=1000, doc="control-loop rate (default: the kind's)"),
+    Field("lockstep", type="boolean", default=False, doc="step with the SITL (autopilot.kind sitl only)"),
+), doc="the control loop")
+_AUTOPILOT_KEYS = LINK.keys + AUTOPILOT.keys + ("rc",)
+
+#: the records declared here
+RECORDS = (LINK, AUTOPILOT, RC, LOOP, FAILSAFE, FENCE)
+
+
 def _read_link(root: Section, key: str, base: Path, extra: tuple[str, ...] = ()) -> LinkConfig:
-    sec = root.section(key, ("url", "heartbeat_timeout_s", "signing_key_file") + extra, required=True)
+    sec = root.section(key, LINK.keys + extra, required=True)
     assert sec is not None
-    url = sec.string("url")
+    url = LINK.field("url").read(sec)
     why = check_link_url(url)
     if why is not None:
         sec.fail_key("url", why)
     key_file = None
     if sec.optional("signing_key_file") is not None:
-        p = Path(sec.string("signing_key_file")).expanduser()
+        p = Path(LINK.field("signing_key_file").read(sec)).expanduser()
         p = p if p.is_absolute() else base / p
         try:
             load_key(p)  # checked now so that a bad file is reported at its line; the daemon reads it again
         except SigningKeyError as exc:
             sec.fail_key("signing_key_file", str(exc))
         key_file = str(p.resolve())
-    return LinkConfig(url=url, heartbeat_timeout_s=sec.number("heartbeat_timeout_s", 3.0, gt=0),
-                      signing_key_file=key_file)
-
-
-_AUTOPILOT_KEYS = ("url", "heartbeat_timeout_s", "signing_key_file", "kind", "setpoint", "wp_speed_mps", "rc")
-_RC_KEYS = ("steering_channel", "throttle_channel", "pwm_min", "pwm_trim", "pwm_max")
+    return LinkConfig(url=url, signing_key_file=key_file, **LINK.read_values(sec, omit=("url", "signing_key_file")))
 
 
 def _read_autopilot(root: Section) -> AutopilotConfig:
     sec = root.section("autopilot", _AUTOPILOT_KEYS, required=True)
     assert sec is not None
-    kind = sec.choice("kind", AUTOPILOT_KINDS, "sitl")
+    kind = AUTOPILOT.field("kind").read(sec, AutopilotConfig.kind)
     allowed = SETPOINT_KINDS[kind]
     if sec.has("setpoint") and sec.value["setpoint"] not in allowed:
         sec.fail_key("setpoint", f"kind {kind} takes setpoint {' | '.join(allowed)}; "
                                  f"got {sec.value['setpoint']!r}")
-    setpoint = sec.string("setpoint", allowed[0])
     for key in ("wp_speed_mps", "rc"):
         if sec.has(key) and kind != "ardupilot-rover":
             sec.fail_key(key, f"{key} applies to kind ardupilot-rover only, not {kind}")
-    wp_speed = sec.number("wp_speed_mps", 2.0, gt=0)
-    rc = sec.section("rc", _RC_KEYS)
-    ch = {"steering_channel": 1, "throttle_channel": 3, "pwm_min": 1100, "pwm_trim": 1500, "pwm_max": 1900}
+    values = AUTOPILOT.read_values(sec, defaults={"kind": kind, "setpoint": allowed[0]})
+    rc = RC.section(sec, "rc")
+    channels = RC.values_of(AutopilotConfig()) if rc is None else RC.read_values(rc)
     if rc is not None:
-        for key in ("steering_channel", "throttle_channel"):
-            ch[key] = rc.integer(key, ch[key], ge=1, le=8)
-        for key in ("pwm_min", "pwm_trim", "pwm_max"):
-            ch[key] = rc.integer(key, ch[key], ge=800, le=2200)
-        if ch["steering_channel"] == ch["throttle_channel"]:
+        if channels["rc_steering_channel"] == channels["rc_throttle_channel"]:
             rc.fail_key("throttle_channel", "steering and throttle need different RC channels")
-        if not ch["pwm_min"] < ch["pwm_trim"] < ch["pwm_max"]:
+        if not channels["pwm_min"] < channels["pwm_trim"] < channels["pwm_max"]:
             rc.fail("expected pwm_min < pwm_trim < pwm_max")
-    return AutopilotConfig(kind=kind, setpoint=setpoint,
-                           wp_speed_mps=wp_speed, rc_steering_channel=ch["steering_channel"],
-                           rc_throttle_channel=ch["throttle_channel"], pwm_min=ch["pwm_min"],
-                           pwm_trim=ch["pwm_trim"], pwm_max=ch["pwm_max"])
+    return AutopilotConfig(**values, **channels)
 
 
 def _read_dir(root: Section, key: str) -> str | None:
@@ -366,9 +387,8 @@ def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig,
     sec = root.section("failsafe", _FAILSAFE_KEYS)
     if sec is None:
         return defaults, ()
-    kw: dict[str, object] = {}
-    for key, bounds in _FAILSAFE_NUMBERS.items():
-        kw[key] = sec.number(key, getattr(defaults, key), **bounds)
+    kw: dict[str, object] = FAILSAFE.read_values(sec, defaults={f.key: getattr(defaults, f.attr)
+                                                                for f in FAILSAFE.fields})
     actions = dict(defaults.actions)
     act = sec.section("actions", tuple(CAUSE_KEYS))
     if act is not None:
@@ -379,16 +399,15 @@ def _read_failsafe(root: Section, autopilot: LinkConfig, gcs: LinkConfig,
                     act.fail_key(key, f"land is not an action of a {kind.name}: it cannot land "
                                       f"(use hold or stop-thrust)")
                 actions[cause] = ACTION_NAMES[act.choice(key, names)]
-    fence = sec.section("fence", ("margin_m", "clear_m", "zones"))
+    fence = sec.section("fence", FENCE.keys + ("zones",))
     items: tuple[MissionItem, ...] = ()
     if fence is not None:
-        kw["fence_margin_m"] = fence.number("margin_m", defaults.fence_margin_m, ge=0)
-        kw["fence_clear_m"] = fence.number("clear_m", defaults.fence_clear_m, ge=0)
+        kw.update(FENCE.read_values(fence))
         items = _read_zones(fence)
     return sec.build(FailsafeParams, actions=actions, can_land=kind.can_land, **kw), items
 
 
-def _read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[str, Any]:
+def read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[str, Any]:
     """The sections every vehicle's configuration shares: ids, links, loop, logs, failsafes."""
     here = base if base is not None else Path.cwd()
     autopilot = _read_link(root, "autopilot", here,
@@ -399,10 +418,11 @@ def _read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[s
                            required=True)
     assert gcs_sec is not None
     mode_encoding = gcs_sec.choice("mode_encoding", MODE_ENCODINGS, MODE_ENCODINGS[0])
-    loop = root.section("loop", ("rate_hz", "lockstep"))
-    default_rate_hz = kind.default_rate_hz
-    rate_hz = default_rate_hz if loop is None else loop.number("rate_hz", default_rate_hz, ge=1, le=1000)
-    lockstep = False if loop is None else loop.boolean("lockstep", False)
+    loop = LOOP.section(root, "loop")
+    timing = {"rate_hz": kind.default_rate_hz, "lockstep": False}
+    if loop is not None:
+        timing = LOOP.read_values(loop, defaults={"rate_hz": kind.default_rate_hz})
+    rate_hz, lockstep = timing["rate_hz"], timing["lockstep"]
     if loop is not None and lockstep and adapter.kind != "sitl":
         loop.fail_key("lockstep", f"lockstep needs autopilot.kind sitl; {adapter.kind} runs on its own clock")
     if adapter.kind == "px4" and rate_hz <= 2.0:
@@ -415,49 +435,4 @@ def _read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[s
         autopilot=autopilot, gcs=gcs, rate_hz=rate_hz, lockstep=lockstep,
         log_dir=_read_dir(root, "log"), state_dir=_read_dir(root, "state"),
         failsafe=failsafe, fence_items=fence_items, mode_encoding=mode_encoding, adapter=adapter,
-    )
-
-
-def read_usv_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:
-    """A boat's configuration (vessel, path, the LOS guidance and its tracking controller)."""
-    if root.has("airframe"):
-        root.fail_key("airframe", "airframe belongs to vehicle: quadrotor; a usv names a vessel")
-    vessel_name = root.string("vessel")
-    try:
-        vessel_path = resolve_vessel(vessel_name, base)
-    except LookupError as exc:
-        root.fail_key("vessel", str(exc))
-    vessel_params = load_vessel(str(vessel_path))
-    vessel = vessel_name if not looks_like_path(vessel_name) else str(vessel_path)
-    common = _read_service(root, base, kind)
-    speed = root.number("speed_mps", gt=0)
-    path_kind = root.choice("path", PATH_KINDS, "hermite")
-    control = read_vessel_control(root, vessel, vessel_params)
-    return ServiceConfig(source=source, kind=kind, vessel=vessel, guidance=read_guidance(root, path_kind),
-                         control=control, default_speed_mps=speed, **common)
-
-
-def read_quad_config(root: Section, source: str, base: Path | None, kind: VehicleKind) -> ServiceConfig:
-    """A quadrotor's configuration (airframe, the quadrotor's guidance and control)."""
-    for key in ("vessel", "path"):
-        if root.has(key):
-            root.fail_key(key, f"a quadrotor configuration has no {key}; it names an airframe")
-    name = root.string("airframe")
-    p = Path(name)
-    if p.suffix in (".yaml", ".yml") and not p.is_absolute() and base is not None:
-        name = str((base / p).resolve())
-    try:
-        load_airframe(name)
-    except ConfigError as exc:
-        if "not found" in str(exc):
-            root.fail_key("airframe", str(exc))
-        raise
-    common = _read_service(root, base, kind)
-    return ServiceConfig(
-        source=source, kind=kind, vessel="",
-        guidance=GuidanceParams(), control=ControlParams(),
-        default_speed_mps=root.number("speed_mps", gt=0),
-        airframe=name, reference=read_quad_guidance(root),
-        quad_law=read_quad_control(root, allow_schedule=True), quad_schedule=read_quad_schedule(root),
-        **common,
     )

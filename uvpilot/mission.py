@@ -90,44 +90,40 @@ bit-identical. At load time:
   ``float(np.float32(v))`` (float fields of the mission items).
 
 Range checks are applied to the rounded values as well.
+
+Where the schema lives. This module holds what every kind shares: the
+:class:`Mission`, :class:`Home`, :class:`Waypoint` and :class:`PayloadChange`, the wire
+rounding, and the readers of home, waypoints, payload, fault values and time windows.
+Each kind reads its own part (its vessel or airframe, its sim world) in
+``uvpilot/vehicles/<kind>/schema.py``, which its kind object calls. Every leaf mapping
+is declared once as a :class:`uvpilot.schema_fields.Record`: its reader, its writer
+(:mod:`uvpilot.mission_formats.yaml_writer`) and its description come from that.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from pathlib import Path
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from uvpilot import geo
-from uvpilot.models.vessel import VesselDynamics
-from uvpilot.loading.catalogue import load_vessel, load_vessel_dynamics, resolve_vessel
 from uvpilot.control.params import ControlParams
-from uvpilot.errors import ConfigError
-from uvpilot.guidance.params import PATH_KINDS, GuidanceParams
-from uvpilot.guidance.route import Route
-from uvpilot.models.current import CurrentParams
-from uvpilot.models.disturbance import DISTURBANCE_AXES, DISTURBANCE_KINDS, DisturbanceSpec
-from uvpilot.models.faults import ACTUATOR_NAMES, FAULT_KINDS, FaultSpec
+from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.quad_reference import QuadReferenceParams, QuadRoute
-from uvpilot.models.quadrotor import MOTOR_NAMES, BatteryDrain, ForceDisturbance
-from uvpilot.loading.catalogue import load_airframe
+from uvpilot.guidance.route import Route
 from uvpilot.models.signals import to_f32
+from uvpilot.schema_fields import Field, Record
 from uvpilot.vehicles.kind import VehicleKind
-from uvpilot.models.vessel import VesselParams
-from uvpilot.models.waves import WaveParams
-from uvpilot.param_sections import (
-    read_guidance, read_quad_control, read_quad_guidance, read_quad_schedule, read_vessel_control,
-)
-from uvpilot.yaml_source import MISSING, Item, Section, YamlMap, YamlSeq, describe
+from uvpilot.yaml_source import Item, Section, YamlMap, YamlSeq, describe
 
 __all__ = [
     "FRAMES", "MAX_WAYPOINT_DISTANCE_M", "MISSION_KEYS",
-    "Home", "Waypoint", "SimStart", "PayloadChange", "SimSpec", "Mission",
-    "QuadSimStart", "MotorFault", "NoiseSpec", "QuadSimSpec", "QUAD_DISTURBANCE_AXES",
-    "wire_deg", "wire_local_m", "read_usv_mission", "read_quad_mission",
+    "Home", "Waypoint", "PayloadChange", "Mission",
+    "wire_deg", "wire_local_m", "wire_f32",
+    "HOME", "WAYPOINT_COORDINATES", "WAYPOINT_OPTIONS", "WAYPOINT", "waypoint_record", "PAYLOAD", "START_S", "END_S", "FAULT_VALUE", "RECORDS",
+    "read_home", "read_waypoint_list", "read_waypoint", "read_payload", "read_window", "read_fault_value",
 ]
 
 FRAMES = ("local", "global")
@@ -138,23 +134,11 @@ _TOP_KEYS = ("vehicle", "vessel", "frame", "home", "speed_mps", "path",
              "guidance", "control", "waypoints", "return_to_launch", "sim")
 _QUAD_TOP_KEYS = ("vehicle", "airframe", "frame", "home", "speed_mps", "takeoff",
                   "guidance", "control", "waypoints", "return_to_launch", "land", "sim")
-_QUAD_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "faults", "battery", "payload", "disturbances", "noise")
-_QUAD_FAULT_KEYS = ("motor", "kind", "value", "start_s", "end_s")
-#: axes of a quadrotor force disturbance (NED north, east; up)
-QUAD_DISTURBANCE_AXES = ("north", "east", "up")
-_WAYPOINT_NAMES = {"local": ("north_m", "east_m"), "global": ("lat_deg", "lon_deg")}
-_WAYPOINT_OPTIONS = ("acceptance_radius_m", "speed_mps", "loiter_s")
-_SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults", "disturbances", "payload")
-_PAYLOAD_KEYS = ("t_s", "mass_kg")
-_CURRENT_CONSTANT_KEYS = ("kind", "speed_mps", "direction_deg")
-_CURRENT_GM_KEYS = ("mu0_per_s", "sigma", "min_mps", "max_mps")
-_WAVE_KEYS = ("gain", "omega0_rad_s", "zeta", "noise_std", "surge_n", "sway_n", "yaw_nm")
-_FAULT_KEYS = ("actuator", "kind", "value", "start_s", "end_s")
-_DISTURBANCE_KEYS = ("axis", "kind", "accel_mps2", "accel_rad_s2", "amplitude_mps2", "amplitude_rad_s2",
-                     "omega_rad_s", "start_s", "end_s")
+#: the keys a mission mapping may hold, whatever its vehicle
+MISSION_KEYS = tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS))
 
 
-def _wire_f32(v: float) -> float:
+def wire_f32(v: float) -> float:
     """A float32 MAVLink field; an overflow becomes inf quietly, for the range check to refuse."""
     with np.errstate(over="ignore"):
         return to_f32(v)
@@ -203,16 +187,6 @@ class Waypoint:
 
 
 @dataclass(frozen=True)
-class SimStart:
-    """Initial vessel state of a simulation: position in NED about home, heading, surge speed."""
-
-    north_m: float
-    east_m: float
-    heading_rad: float
-    speed_mps: float = 0.0
-
-
-@dataclass(frozen=True)
 class PayloadChange:
     """From ``t_s`` on, the vessel's total mass is ``mass_kg`` (a payload loaded or dropped)."""
 
@@ -226,85 +200,57 @@ class PayloadChange:
             raise ValueError(f"mass_kg must be a finite number > 0, got {self.mass_kg!r}")
 
 
-@dataclass(frozen=True)
-class SimSpec:
-    """The simulated world: start state, environment, faults, duration, seed, step and disturbances.
+# ---------------------------------------------------------------- declarations
 
-    ``dynamics`` is the vessel's model (from its file), ``payload`` the mass changes in
-    time order (``dynamics.mass_dependent`` only).
+HOME = Record("home", Home, (
+    Field("lat_deg", unit="deg", ge=-90, le=90, wire=wire_deg, doc="WGS84 latitude of the local NED origin"),
+    Field("lon_deg", unit="deg", ge=-180, le=180, wire=wire_deg, doc="WGS84 longitude of the origin"),
+    Field("alt_m", unit="m", wire=wire_f32, doc="altitude of the origin (float32)"),
+), doc="the mission origin")
+
+#: a waypoint's two coordinates, by frame (``a``, ``b`` of :class:`Waypoint`)
+WAYPOINT_COORDINATES = {
+    "local": (Field("north_m", attr="a", unit="m", wire=wire_local_m, doc="north of home (1e-4 m)"),
+              Field("east_m", attr="b", unit="m", wire=wire_local_m, doc="east of home (1e-4 m)")),
+    "global": (Field("lat_deg", attr="a", unit="deg", ge=-90, le=90, wire=wire_deg, doc="latitude (1e-7 deg)"),
+               Field("lon_deg", attr="b", unit="deg", ge=-180, le=180, wire=wire_deg, doc="longitude (1e-7 deg)")),
+}
+#: what a waypoint written as a mapping may add to its coordinates
+WAYPOINT_OPTIONS = (
+    Field("acceptance_radius_m", unit="m", gt=0, wire=wire_f32, optional=True,
+          doc="switching distance at this waypoint (absent: the guidance's)"),
+    Field("speed_mps", unit="m/s", gt=0, wire=wire_f32, optional=True,
+          doc="speed on the leg that ends here (absent: the mission's)"),
+    Field("loiter_s", unit="s", ge=0, wire=wire_f32, doc="station keeping here once within the radius"),
+)
+
+
+def waypoint_record(frame: str, altitude: Field | None = None) -> Record:
+    """A waypoint mapping of ``frame`` (with ``altitude``, a third coordinate, for a vehicle that flies).
+
+    The writer leaves out the options at their defaults; with none left, the waypoint is
+    written as the list of its coordinates.
     """
-
-    start: SimStart
-    current: CurrentParams
-    waves: WaveParams | None
-    duration_s: float
-    seed: int
-    faults: tuple[FaultSpec, ...]
-    dt_s: float = 0.02
-    disturbances: tuple[DisturbanceSpec, ...] = ()
-    dynamics: VesselDynamics = VesselDynamics()
-    payload: tuple[PayloadChange, ...] = ()
-
-    def __post_init__(self) -> None:
-        if self.payload and not self.dynamics.mass_dependent:
-            raise ValueError(f"a payload change needs a vessel whose dynamics depend on the mass (lpv-178); "
-                             f"this vessel's dynamics are {self.dynamics.kind}")
-        times = [c.t_s for c in self.payload]
-        if any(b <= a for a, b in zip(times, times[1:])):
-            raise ValueError(f"payload changes must be in strictly increasing t_s, got {times}")
+    coords = WAYPOINT_COORDINATES[frame] + (() if altitude is None else (altitude,))
+    return Record(f"waypoints[] ({frame})", Waypoint, coords + WAYPOINT_OPTIONS, sparse=True)
 
 
-@dataclass(frozen=True)
-class QuadSimStart:
-    """Where a simulated quadrotor starts, hovering: NED north/east, altitude up, heading."""
+#: a USV's waypoint mapping, by frame
+WAYPOINT = {frame: waypoint_record(frame) for frame in FRAMES}
 
-    north_m: float = 0.0
-    east_m: float = 0.0
-    up_m: float = 0.0
-    heading_rad: float = 0.0
+PAYLOAD = Record("sim.payload[]", PayloadChange, (
+    Field("t_s", unit="s", ge=0, doc="from this time on (before sim.duration_s, strictly increasing)"),
+    Field("mass_kg", unit="kg", gt=0, doc="the total mass"),
+), doc="a total-mass change")
 
+#: the window [start_s, end_s) of a fault or disturbance (start before sim.duration_s, end after start)
+START_S = Field("start_s", unit="s", ge=0, doc="start of the window (before sim.duration_s)")
+END_S = Field("end_s", unit="s", ge=0, allow_inf=True, doc="end of the window (after start_s; .inf: never)")
+#: a fault's value: its bounds depend on the fault's kind (read_fault_value)
+FAULT_VALUE = Field("value", optional=True, doc="loe: lost fraction in [0, 1]; bias: offset; stuck: position")
 
-@dataclass(frozen=True)
-class MotorFault:
-    """A fault (11) of one motor; ``spec.actuator`` is ``thrust``."""
-
-    motor: str
-    spec: FaultSpec
-
-    def __post_init__(self) -> None:
-        if self.motor not in MOTOR_NAMES:
-            raise ValueError(f"motor must be one of {', '.join(MOTOR_NAMES)}, got {self.motor!r}")
-
-
-@dataclass(frozen=True)
-class NoiseSpec:
-    """Gaussian sensor noise on every measured state (:class:`uvpilot.models.quadrotor.SensorNoise`).
-
-    ``seed`` None: the sim's seed.
-    """
-
-    variance: float = 1e-4
-    sample_s: float = 0.01
-    seed: int | None = None
-
-
-@dataclass(frozen=True)
-class QuadSimSpec:
-    """A quadrotor's simulated world.
-
-    ``payload`` holds total-mass changes (as the boat's); ``disturbances`` are
-    forces in the model's earth frame (z up, y west: :mod:`uvpilot.models.quadrotor`).
-    """
-
-    start: QuadSimStart
-    duration_s: float
-    seed: int = 0
-    dt_s: float = 0.01
-    faults: tuple[MotorFault, ...] = ()
-    battery: BatteryDrain | None = None
-    payload: tuple[PayloadChange, ...] = ()
-    disturbances: tuple[ForceDisturbance, ...] = ()
-    noise: NoiseSpec | None = None
+#: the records declared here (the kinds add theirs in uvpilot/vehicles/<kind>/schema.py)
+RECORDS = (HOME, *WAYPOINT.values(), PAYLOAD)
 
 
 @dataclass(frozen=True)
@@ -324,7 +270,7 @@ class Mission:
     guidance: GuidanceParams
     control: ControlParams
     waypoints: tuple[Waypoint, ...]
-    sim: "SimSpec | QuadSimSpec | None"
+    sim: Any  # the kind's simulated world (uvpilot/vehicles/<kind>/schema.py), or None
     return_to_launch: bool = False
     airframe: str = ""
     takeoff_alt_m: float | None = None
@@ -414,431 +360,114 @@ class Mission:
         return Route(wps, speeds, radii, tuple(range(n)), loiters if any(loiters) else (), self.return_to_launch)
 
 
-# ---------------------------------------------------------------- sections
 
-def _read_home(root: Section, frame: str) -> Home:
-    sec = root.section("home", ("lat_deg", "lon_deg", "alt_m"))
+# ---------------------------------------------------------------- shared readers
+
+def read_home(root: Section, frame: str) -> Home:
+    """``home`` (required for frame global; absent: 0, 0, 0)."""
+    sec = HOME.section(root, "home")
     if sec is None:
         if frame == "global":
             root.fail_key("frame", "frame: global needs home: {lat_deg: ..., lon_deg: ...}, "
                                    "the origin of the local NED frame")
         return Home(0.0, 0.0, 0.0)
-    lat = sec.number("lat_deg", ge=-90, le=90, wire=wire_deg)
-    lon = sec.number("lon_deg", ge=-180, le=180, wire=wire_deg)
-    if frame == "global" and abs(lat) == 90.0:
+    home = HOME.read(sec)
+    if frame == "global" and abs(home.lat_deg) == 90.0:
         sec.fail_key("lat_deg", "a home at a pole has no north/east tangent plane; expected |lat_deg| < 90")
-    alt = sec.number("alt_m", 0.0, wire=_wire_f32)
-    return Home(lat, lon, alt)
+    return home
 
 
-def _coordinate(it: Item, name: str) -> float:
-    if name == "lat_deg":
-        return it.number(ge=-90, le=90, wire=wire_deg)
-    if name == "lon_deg":
-        return it.number(ge=-180, le=180, wire=wire_deg)
-    return it.number(wire=wire_local_m)
+def read_waypoint(it: Item, frame: str, home: Home, *, altitude: Field | None = None,
+                  what: str = "a USV waypoint") -> Waypoint:
+    """One waypoint: ``[a, b]`` (``[a, b, up]`` with ``altitude``) or a mapping of the frame's keys and options.
 
-
-def _read_waypoint(it: Item, frame: str, home: Home) -> Waypoint:
-    names = _WAYPOINT_NAMES[frame]
-    radius = speed = None
-    loiter = 0.0
+    A key of the other frame is refused at its line; the waypoint must lie within
+    :data:`MAX_WAYPOINT_DISTANCE_M` of home.
+    """
+    coords = WAYPOINT_COORDINATES[frame]
+    fields = coords + (() if altitude is None else (altitude,))
+    names = tuple(f.key for f in fields)
+    values: dict[str, Any] = {}
     if isinstance(it.value, YamlSeq):
-        if len(it.value) != 2:
-            it.fail(f"a USV waypoint takes 2 numbers [{', '.join(names)}], got {len(it.value)}")
-        a, b = (_coordinate(Item(v, ln, f"{it.path}.{n}", it.source, it.error), n)
-                for v, ln, n in zip(it.value, it.value.item_lines, names))
+        if len(it.value) != len(fields):
+            it.fail(f"{what} takes {len(fields)} numbers [{', '.join(names)}], got {len(it.value)}")
+        for f, v, ln in zip(fields, it.value, it.value.item_lines):
+            values[f.attr] = f.read_item(Item(v, ln, f"{it.path}.{f.key}", it.source, it.error))
     elif isinstance(it.value, YamlMap):
         other = "global" if frame == "local" else "local"
-        for key in _WAYPOINT_NAMES[other]:
-            if key in it.value:
-                line = it.value.key_lines[key]
-                raise it.error(f"{key} belongs to frame: {other}; this mission's frame is {frame}, "
+        for f in WAYPOINT_COORDINATES[other]:
+            if f.key in it.value:
+                raise it.error(f"{f.key} belongs to frame: {other}; this mission's frame is {frame}, "
                                f"so waypoints take {', '.join(names)}",
-                               file=it.source, line=line, field=f"{it.path}.{key}")
-        sec = it.section(names + _WAYPOINT_OPTIONS)
-        a, b = (_coordinate(sec.item(n), n) for n in names)
-        radius = sec.number("acceptance_radius_m", None, gt=0, wire=_wire_f32)
-        speed = sec.number("speed_mps", None, gt=0, wire=_wire_f32)
-        loiter = sec.number("loiter_s", 0.0, ge=0, wire=_wire_f32)
+                               file=it.source, line=it.value.key_lines[f.key], field=f"{it.path}.{f.key}")
+        record = waypoint_record(frame, altitude)
+        values = record.read_values(it.section(record.keys))
     else:
+        extra = "" if altitude is None else f", {altitude.key}: ..."
         it.fail(f"expected a waypoint [{', '.join(names)}] or a mapping "
-                f"{{{names[0]}: ..., {names[1]}: ...}}, got {describe(it.value)}")
-    if frame == "global":
-        n_m, e_m = geo.ned_from_geodetic(a, b, home.lat_deg, home.lon_deg)
-    else:
-        n_m, e_m = a, b
+                f"{{{names[0]}: ..., {names[1]}: ...{extra}}}, got {describe(it.value)}")
+    a, b = values["a"], values["b"]
+    n_m, e_m = geo.ned_from_geodetic(a, b, home.lat_deg, home.lon_deg) if frame == "global" else (a, b)
     dist_m = math.hypot(n_m, e_m)
     if dist_m > MAX_WAYPOINT_DISTANCE_M:
         it.fail(f"waypoint is {dist_m / 1000.0:.3f} km from home; expected within "
                 f"{MAX_WAYPOINT_DISTANCE_M / 1000.0:g} km")
-    return Waypoint(a, b, radius, speed, it.line, loiter)
+    return Waypoint(line=it.line, **values)
 
 
-def _read_waypoints(root: Section, frame: str, home: Home) -> tuple[Waypoint, ...]:
+def read_waypoint_list(root: Section, frame: str, home: Home, **kw: Any) -> tuple[Waypoint, ...]:
+    """``waypoints``: a non-empty list of :func:`read_waypoint` items."""
     it = root.item("waypoints")
     if not isinstance(it.value, YamlSeq):
         it.fail(f"expected a list of waypoints, got {describe(it.value)}")
     if len(it.value) == 0:
         it.fail("expected at least one waypoint, got an empty list")
-    return tuple(_read_waypoint(w, frame, home) for w in it.items())
+    return tuple(read_waypoint(w, frame, home, **kw) for w in it.items())
 
 
-def _read_current(sim: Section) -> CurrentParams:
-    d = CurrentParams()
-    it = sim.optional("current")
-    if it is None:
-        return d
-    if not isinstance(it.value, YamlMap):
-        it.fail(f"expected a mapping, got {describe(it.value)}")
-    sec = it.section(_CURRENT_CONSTANT_KEYS + _CURRENT_GM_KEYS)
-    kind = sec.choice("kind", ("constant", "gauss_markov"), d.kind)
-    if kind == "constant":
-        for key in _CURRENT_GM_KEYS:
-            if sec.has(key):
-                sec.fail_key(key, f"{key} only applies to kind: gauss_markov (this current is constant)")
-    kw = dict(
-        kind=kind,
-        speed_mps=sec.number("speed_mps", d.speed_mps, ge=0),
-        direction_rad=math.radians(sec.number("direction_deg", 0.0)),
-    )
-    if kind == "gauss_markov":
-        kw.update(
-            mu0_per_s=sec.number("mu0_per_s", d.mu0_per_s, ge=0),
-            sigma=sec.number("sigma", d.sigma, ge=0),
-            min_mps=sec.number("min_mps", d.min_mps, ge=0),
-            max_mps=sec.number("max_mps", d.max_mps, ge=0, allow_inf=True),
-        )
-    return sec.build(CurrentParams, **kw)
-
-
-def _read_waves(sim: Section) -> WaveParams | None:
-    sec = sim.section("waves", _WAVE_KEYS)
-    if sec is None:
-        return None
-    d = WaveParams()
-    return sec.build(
-        WaveParams,
-        gain=sec.number("gain", d.gain),
-        omega0_rad_s=sec.number("omega0_rad_s", d.omega0_rad_s, gt=0),
-        zeta=sec.number("zeta", d.zeta, gt=0),
-        noise_std=sec.number("noise_std", d.noise_std, ge=0),
-        surge_n=sec.number("surge_n", d.surge_n),
-        sway_n=sec.number("sway_n", d.sway_n),
-        yaw_nm=sec.number("yaw_nm", d.yaw_nm),
-    )
-
-
-def _read_fault(it: Item, duration_s: float) -> FaultSpec:
-    sec = it.section(_FAULT_KEYS)
-    actuator = sec.choice("actuator", ACTUATOR_NAMES)
-    kind = sec.choice("kind", FAULT_KINDS)
-    start_s = sec.number("start_s", ge=0)
+def read_window(sec: Section, duration_s: float, start_default: float | None = None) -> tuple[float, float]:
+    """``start_s`` (required unless ``start_default``) before the run's end, and ``end_s`` after it."""
+    start_s = START_S.read(sec, start_default if start_default is not None else START_S.default)
     if start_s >= duration_s:
         sec.fail_key("start_s", f"expected a start before the end of the run (sim.duration_s = "
                                 f"{duration_s:g}), got {start_s:g}")
-    end_s = sec.number("end_s", math.inf, ge=0, allow_inf=True)
+    end_s = END_S.read(sec, math.inf)
     if not end_s > start_s:
         sec.fail_key("end_s", f"expected end_s > start_s = {start_s:g}, got {end_s:g}")
-    value: float | None = None
+    return start_s, end_s
+
+
+def read_fault_value(sec: Section, kind: str, *, stuck_ge: float | None, outage: str) -> float | None:
+    """A fault's ``value``: loe a fraction in [0, 1], bias any number, stuck optional, outage none."""
     if kind == "loe":
-        value = sec.number("value", ge=0, le=1)
-    elif kind == "bias":
-        value = sec.number("value")
-    elif kind == "stuck":
-        value = sec.number("value", None)
-    elif sec.has("value"):
-        sec.fail_key("value", "an outage fault takes no value (the actuator output is 0)")
-    return sec.build(FaultSpec, actuator=actuator, kind=kind, start_s=start_s, end_s=end_s, value=value)
+        return replace(FAULT_VALUE, ge=0, le=1, required=True).read(sec)
+    if kind == "bias":
+        return replace(FAULT_VALUE, required=True).read(sec)
+    if kind == "stuck":
+        return replace(FAULT_VALUE, ge=stuck_ge).read(sec, None)
+    if sec.has("value"):
+        sec.fail_key("value", f"an outage fault takes no value ({outage})")
+    return None
 
 
-def _read_disturbance(it: Item, duration_s: float) -> DisturbanceSpec:
-    if not isinstance(it.value, YamlMap):
-        it.fail(f"expected a disturbance mapping {{axis, kind, ...}}, got {describe(it.value)}")
-    sec = it.section(_DISTURBANCE_KEYS)
-    axis = sec.choice("axis", DISTURBANCE_AXES)
-    kind = sec.choice("kind", DISTURBANCE_KINDS)
-    unit = "rad_s2" if axis == "yaw" else "mps2"
-    name = ("accel_" if kind == "constant" else "amplitude_") + unit
-    for key in _DISTURBANCE_KEYS[2:6]:
-        if key != name and sec.has(key):
-            sec.fail_key(key, f"a {kind} {axis} disturbance takes {name}, not {key}")
-    if kind == "constant" and sec.has("omega_rad_s"):
-        sec.fail_key("omega_rad_s", "omega_rad_s only applies to kind: sine (this disturbance is constant)")
-    amplitude = sec.number(name)
-    omega = sec.number("omega_rad_s", gt=0) if kind == "sine" else 0.0
-    start_s = sec.number("start_s", 0.0, ge=0)
-    if start_s >= duration_s:
-        sec.fail_key("start_s", f"expected a start before the end of the run (sim.duration_s = "
-                                f"{duration_s:g}), got {start_s:g}")
-    end_s = sec.number("end_s", math.inf, ge=0, allow_inf=True)
-    if not end_s > start_s:
-        sec.fail_key("end_s", f"expected end_s > start_s = {start_s:g}, got {end_s:g}")
-    return sec.build(DisturbanceSpec, axis=axis, kind=kind, amplitude=amplitude, start_s=start_s, end_s=end_s,
-                     omega_rad_s=omega)
-
-
-def _read_payload(sim: Section, duration_s: float, dynamics: VesselDynamics,
-                  quadrotor: bool = False) -> tuple[PayloadChange, ...]:
+def read_payload(sim: Section, duration_s: float) -> tuple[PayloadChange, ...]:
+    """``sim.payload``: total-mass changes, each before the run's end, in strictly increasing time."""
     it = sim.optional("payload")
     if it is None:
         return ()
-    if not quadrotor and not dynamics.mass_dependent:
-        sim.fail_key("payload", f"a payload change needs a vessel whose dynamics depend on the mass "
-                                f"(dynamics: lpv-178); this mission's vessel has dynamics: {dynamics.kind}")
     if not isinstance(it.value, YamlSeq):
         it.fail(f"expected a list of {{t_s, mass_kg}} changes, got {describe(it.value)}")
     out: list[PayloadChange] = []
     for ch in it.items():
         if not isinstance(ch.value, YamlMap):
             ch.fail(f"expected a payload change {{t_s: ..., mass_kg: ...}}, got {describe(ch.value)}")
-        sec = ch.section(_PAYLOAD_KEYS)
-        t_s = sec.number("t_s", ge=0)
+        sec = ch.section(PAYLOAD.keys)
+        t_s = PAYLOAD.field("t_s").read(sec)
         if t_s >= duration_s:
             sec.fail_key("t_s", f"expected a time before the end of the run (sim.duration_s = {duration_s:g}), "
                                 f"got {t_s:g}")
         if out and t_s <= out[-1].t_s:
             sec.fail_key("t_s", f"expected payload changes in increasing time, after t_s = {out[-1].t_s:g}; "
                                 f"got {t_s:g}")
-        mass = sec.number("mass_kg", gt=0)
-        out.append(sec.build(PayloadChange, t_s=t_s, mass_kg=mass))
+        out.append(PAYLOAD.read(sec))
     return tuple(out)
-
-
-def _read_sim(root: Section, dynamics: VesselDynamics = VesselDynamics()) -> SimSpec | None:
-    sim = root.section("sim", _SIM_KEYS)
-    if sim is None:
-        return None
-    st = sim.section("start", ("north_m", "east_m", "heading_deg", "speed_mps"))
-    start = SimStart(0.0, 0.0, 0.0, 0.0) if st is None else SimStart(
-        north_m=st.number("north_m", 0.0),
-        east_m=st.number("east_m", 0.0),
-        heading_rad=math.radians(st.number("heading_deg", 0.0)),
-        speed_mps=st.number("speed_mps", 0.0, ge=0),
-    )
-    current = _read_current(sim)
-    waves = _read_waves(sim)
-    duration_s = sim.number("duration_s", gt=0)
-    seed = sim.integer("seed", 0, ge=0)
-    dt_s = sim.number("dt_s", 0.02, gt=0, le=0.1)
-    faults_it = sim.optional("faults")
-    faults = () if faults_it is None else tuple(_read_fault(f, duration_s) for f in faults_it.items())
-    dist_it = sim.optional("disturbances")
-    disturbances = () if dist_it is None else tuple(_read_disturbance(d, duration_s) for d in dist_it.items())
-    if dynamics.kind == "lpv-178" and dist_it is not None:
-        for d_it, d in zip(dist_it.items(), disturbances):
-            if d.axis == "sway":
-                sec = d_it.section(_DISTURBANCE_KEYS)
-                sec.fail_key("axis", "the vessel's dynamics lpv-178 (model (178)) have no sway; "
-                                     "expected axis surge or yaw")
-    payload = _read_payload(sim, duration_s, dynamics)
-    return SimSpec(start=start, current=current, waves=waves, duration_s=duration_s,
-                   seed=seed, faults=faults, dt_s=dt_s, disturbances=disturbances,
-                   dynamics=dynamics, payload=payload)
-
-
-def _read_vessel(root: Section, base_dir: Path | None) -> tuple[str, VesselParams, VesselDynamics]:
-    name = root.string("vessel")
-    try:
-        path = resolve_vessel(name, base_dir)
-    except LookupError as exc:
-        root.fail_key("vessel", str(exc))
-    # the vessel file must load too: nothing half-valid runs (its errors name that file)
-    params = load_vessel(str(path))
-    return (str(path) if path.stem != name else name), params, load_vessel_dynamics(str(path))
-
-
-# ---------------------------------------------------------------- quadrotor
-
-def _read_quad_waypoint(it: Item, frame: str, home: Home) -> Waypoint:
-    names = _WAYPOINT_NAMES[frame] + ("up_m",)
-    radius = speed = None
-    loiter = 0.0
-    if isinstance(it.value, YamlSeq):
-        if len(it.value) != 3:
-            it.fail(f"a quadrotor waypoint takes 3 numbers [{', '.join(names)}], got {len(it.value)}")
-        items = [Item(v, ln, f"{it.path}.{n}", it.source, it.error)
-                 for v, ln, n in zip(it.value, it.value.item_lines, names)]
-        a, b = (_coordinate(i, n) for i, n in zip(items[:2], names))
-        up = items[2].number(ge=0, wire=_wire_f32)
-    elif isinstance(it.value, YamlMap):
-        other = "global" if frame == "local" else "local"
-        for key in _WAYPOINT_NAMES[other]:
-            if key in it.value:
-                raise it.error(f"{key} belongs to frame: {other}; this mission's frame is {frame}, "
-                               f"so waypoints take {', '.join(names)}",
-                               file=it.source, line=it.value.key_lines[key], field=f"{it.path}.{key}")
-        sec = it.section(names + _WAYPOINT_OPTIONS)
-        a, b = (_coordinate(sec.item(n), n) for n in names[:2])
-        up = sec.number("up_m", ge=0, wire=_wire_f32)
-        radius = sec.number("acceptance_radius_m", None, gt=0, wire=_wire_f32)
-        speed = sec.number("speed_mps", None, gt=0, wire=_wire_f32)
-        loiter = sec.number("loiter_s", 0.0, ge=0, wire=_wire_f32)
-    else:
-        it.fail(f"expected a waypoint [{', '.join(names)}] or a mapping "
-                f"{{{names[0]}: ..., {names[1]}: ..., up_m: ...}}, got {describe(it.value)}")
-    n_m, e_m = geo.ned_from_geodetic(a, b, home.lat_deg, home.lon_deg) if frame == "global" else (a, b)
-    dist_m = math.hypot(n_m, e_m)
-    if dist_m > MAX_WAYPOINT_DISTANCE_M:
-        it.fail(f"waypoint is {dist_m / 1000.0:.3f} km from home; expected within "
-                f"{MAX_WAYPOINT_DISTANCE_M / 1000.0:g} km")
-    return Waypoint(a, b, radius, speed, it.line, loiter, up)
-
-
-def _read_window(sec: Section, duration_s: float, start_default: Any = MISSING) -> tuple[float, float]:
-    start_s = sec.number("start_s", start_default, ge=0) if start_default is not MISSING else sec.number(
-        "start_s", ge=0)
-    if start_s >= duration_s:
-        sec.fail_key("start_s", f"expected a start before the end of the run (sim.duration_s = "
-                                f"{duration_s:g}), got {start_s:g}")
-    end_s = sec.number("end_s", math.inf, ge=0, allow_inf=True)
-    if not end_s > start_s:
-        sec.fail_key("end_s", f"expected end_s > start_s = {start_s:g}, got {end_s:g}")
-    return start_s, end_s
-
-
-def _read_motor_fault(it: Item, duration_s: float) -> MotorFault:
-    if not isinstance(it.value, YamlMap):
-        it.fail(f"expected a motor fault {{motor, kind, ...}}, got {describe(it.value)}")
-    sec = it.section(_QUAD_FAULT_KEYS)
-    motor = sec.choice("motor", MOTOR_NAMES)
-    kind = sec.choice("kind", FAULT_KINDS)
-    start_s, end_s = _read_window(sec, duration_s)
-    value: float | None = None
-    if kind == "loe":
-        value = sec.number("value", ge=0, le=1)
-    elif kind == "bias":
-        value = sec.number("value")
-    elif kind == "stuck":
-        value = sec.number("value", None, ge=0)
-    elif sec.has("value"):
-        sec.fail_key("value", "an outage fault takes no value (the motor's thrust is 0)")
-    spec = sec.build(FaultSpec, actuator="thrust", kind=kind, start_s=start_s, end_s=end_s, value=value)
-    return MotorFault(motor, spec)
-
-
-def _read_quad_disturbance(it: Item, duration_s: float) -> ForceDisturbance:
-    if not isinstance(it.value, YamlMap):
-        it.fail(f"expected a force disturbance {{axis, force_n, start_s, end_s}}, got {describe(it.value)}")
-    sec = it.section(("axis", "force_n", "start_s", "end_s"))
-    axis = sec.choice("axis", QUAD_DISTURBANCE_AXES)
-    force = sec.number("force_n")
-    start_s, end_s = _read_window(sec, duration_s, 0.0)
-    if not math.isfinite(end_s):
-        end_s = math.inf
-    # the model's earth frame is north-west-up: east is -y
-    vec = {"north": (force, 0.0, 0.0), "east": (0.0, -force, 0.0), "up": (0.0, 0.0, force)}[axis]
-    return sec.build(ForceDisturbance, start_s=start_s, end_s=end_s, force_n=vec)
-
-
-def _read_battery(sim: Section, duration_s: float) -> BatteryDrain | None:
-    sec = sim.section("battery", ("start_v", "end_v", "start_s", "end_s"))
-    if sec is None:
-        return None
-    d = BatteryDrain()
-    start_s = sec.number("start_s", 0.0, ge=0)
-    end_s = sec.number("end_s", start_s, ge=0)
-    if end_s < start_s:
-        sec.fail_key("end_s", f"expected end_s >= start_s = {start_s:g}, got {end_s:g}")
-    return sec.build(BatteryDrain, start_s=start_s, end_s=end_s,
-                     start_v=sec.number("start_v", d.start_v, gt=0), end_v=sec.number("end_v", d.end_v, gt=0))
-
-
-def _read_noise(sim: Section) -> NoiseSpec | None:
-    sec = sim.section("noise", ("variance", "sample_s", "seed"))
-    if sec is None:
-        return None
-    d = NoiseSpec()
-    return sec.build(NoiseSpec, variance=sec.number("variance", d.variance, ge=0),
-                     sample_s=sec.number("sample_s", d.sample_s, gt=0), seed=sec.integer("seed", None, ge=0))
-
-
-def _read_quad_sim(root: Section) -> QuadSimSpec | None:
-    sim = root.section("sim", _QUAD_SIM_KEYS)
-    if sim is None:
-        return None
-    st = sim.section("start", ("north_m", "east_m", "up_m", "heading_deg"))
-    start = QuadSimStart() if st is None else QuadSimStart(
-        north_m=st.number("north_m", 0.0), east_m=st.number("east_m", 0.0), up_m=st.number("up_m", 0.0, ge=0),
-        heading_rad=math.radians(st.number("heading_deg", 0.0)))
-    duration_s = sim.number("duration_s", gt=0)
-    seed = sim.integer("seed", 0, ge=0)
-    dt_s = sim.number("dt_s", 0.01, gt=0, le=0.05)
-    if abs(dt_s * 1000.0 - round(dt_s * 1000.0)) > 1e-9:
-        sim.fail_key("dt_s", f"expected a whole number of milliseconds, got {dt_s:g}")
-    faults_it = sim.optional("faults")
-    faults = () if faults_it is None else tuple(_read_motor_fault(f, duration_s) for f in faults_it.items())
-    dist_it = sim.optional("disturbances")
-    dist = () if dist_it is None else tuple(_read_quad_disturbance(d, duration_s) for d in dist_it.items())
-    payload = _read_payload(sim, duration_s, VesselDynamics(), quadrotor=True)
-    return QuadSimSpec(start=start, duration_s=duration_s, seed=seed, dt_s=dt_s, faults=faults,
-                       battery=_read_battery(sim, duration_s), payload=payload, disturbances=dist,
-                       noise=_read_noise(sim))
-
-
-def read_quad_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
-    for key in ("vessel", "path"):
-        if root.has(key):
-            root.fail_key(key, f"a quadrotor mission has no {key}; it names an airframe "
-                               f"(a shipped airframe name or a path to an airframe file)")
-    name = root.string("airframe")
-    path = Path(name)
-    if path.suffix in (".yaml", ".yml") and not path.is_absolute() and base_dir is not None:
-        path = base_dir / path
-    try:
-        load_airframe(str(path) if path.suffix in (".yaml", ".yml") else name)  # it must load: nothing half-valid
-    except ConfigError as exc:
-        if "not found" in str(exc):
-            root.fail_key("airframe", str(exc))
-        raise
-    airframe = str(path.resolve()) if path.suffix in (".yaml", ".yml") else name
-    frame = root.choice("frame", FRAMES, "local")
-    home = _read_home(root, frame)
-    speed = root.number("speed_mps", gt=0, wire=_wire_f32)
-    reference = read_quad_guidance(root)
-    law = read_quad_control(root, allow_schedule=True)
-    schedule = read_quad_schedule(root)
-    to = root.section("takeoff", ("altitude_m",))
-    takeoff = None if to is None else to.number("altitude_m", gt=0, wire=_wire_f32)
-    it = root.item("waypoints")
-    if not isinstance(it.value, YamlSeq):
-        it.fail(f"expected a list of waypoints, got {describe(it.value)}")
-    if len(it.value) == 0:
-        it.fail("expected at least one waypoint, got an empty list")
-    waypoints = tuple(_read_quad_waypoint(w, frame, home) for w in it.items())
-    rtl = root.boolean("return_to_launch", False)
-    land = root.boolean("land", False)
-    if land and rtl:
-        root.fail_key("land", "a mission ends with either return_to_launch or land (MAVLink allows no item "
-                              "after NAV_RETURN_TO_LAUNCH)")
-    sim = _read_quad_sim(root)
-    return Mission(source=source, kind=kind, vessel=airframe, frame=frame, home=home, speed_mps=speed,
-                   guidance=GuidanceParams(), control=ControlParams(), waypoints=waypoints, sim=sim,
-                   return_to_launch=rtl, airframe=airframe, takeoff_alt_m=takeoff, reference=reference,
-                   quad_law=law, land=land, quad_schedule=schedule)
-
-
-# ---------------------------------------------------------------- entry points
-
-#: the keys a mission mapping may hold, whatever its vehicle
-MISSION_KEYS = tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS))
-
-
-def read_usv_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
-    """A boat's mission (vessel, path, LOS guidance, its tracking controller, a sea world)."""
-    for key in ("airframe", "takeoff", "land"):
-        if root.has(key):
-            root.fail_key(key, f"{key} belongs to a quadrotor mission (vehicle: quadrotor); this one is a usv")
-    vessel, vessel_params, dynamics = _read_vessel(root, base_dir)
-    frame = root.choice("frame", FRAMES, "local")
-    home = _read_home(root, frame)
-    speed = root.number("speed_mps", gt=0, wire=_wire_f32)
-    path_kind = root.choice("path", PATH_KINDS, "hermite")
-    guidance = read_guidance(root, path_kind)
-    control = read_vessel_control(root, vessel, vessel_params)
-    waypoints = _read_waypoints(root, frame, home)
-    rtl = root.boolean("return_to_launch", False)
-    sim = _read_sim(root, dynamics)
-    return Mission(source=source, kind=kind, vessel=vessel, frame=frame, home=home,
-                   speed_mps=speed, guidance=guidance, control=control,
-                   waypoints=waypoints, sim=sim, return_to_launch=rtl)

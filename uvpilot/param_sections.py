@@ -42,8 +42,6 @@ speed, how far below the ground a landing aims and when it counts as done).
 
 from __future__ import annotations
 
-import math
-
 from uvpilot.control.params import (
     CONTROL_LAWS, LPV_CONTROL_LAWS, SF_CONTROL_LAWS, ControlParams, HeadingControlParams, SfControlParams,
     SpeedControlParams,
@@ -54,87 +52,138 @@ from uvpilot.guidance.params import (
 from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, SCHEDULED_QUAD_LAWS
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.vessel import VesselParams
+from uvpilot.schema_fields import DEGREES, Field, Record, degrees_of
 from uvpilot.yaml_source import Item, Section, YamlMap, describe, is_number
 
 __all__ = [
     "GUIDANCE_KEYS", "CONTROL_KEYS",
     "read_vessel_control", "read_guidance", "read_control", "read_lookahead", "read_switching",
     "QUAD_GUIDANCE_KEYS", "QUAD_CONTROL_KEYS", "QUAD_SCHEDULE_KEYS", "read_quad_guidance", "read_quad_control",
-    "read_quad_schedule",
+    "read_quad_schedule", "read_alos", "write_lookahead",
+    "GUIDANCE_LAW", "MIN_SPEED", "LOOKAHEAD_CONSTANT", "LOOKAHEAD_VARYING", "SWITCHING", "ALOS", "ILOS",
+    "CONTROL_LAW", "HEADING", "SPEED", "SF", "QUAD_GUIDANCE", "QUAD_SCHEDULE", "RECORDS",
 ]
-
-#: vehicles a file may name
 
 GUIDANCE_KEYS = ("law", "lookahead", "switching", "alos", "ilos", "min_speed_mps")
 CONTROL_KEYS = ("law", "heading", "speed", "sf")
-_CONSTANT_LOOKAHEAD_KEYS = ("delta_m",)
-_VARYING_LOOKAHEAD_KEYS = ("min_m", "max_m", "k_e1", "k_e2")
 _SWITCHING_KINDS = ("along_track", "circle")
+
+# ---------------------------------------------------------------- declarations
+
+GUIDANCE_LAW = Field("law", type="choice", choices=LAW_NAMES, doc="the LOS law")
+MIN_SPEED = Field("min_speed_mps", unit="m/s", gt=0, doc="floor of U in the LOS equations")
+LOOKAHEAD_CONSTANT = Record("guidance.lookahead", LookaheadParams, (
+    Field("delta_m", unit="m", gt=0, required=True, doc="constant lookahead Delta"),
+), doc="a constant lookahead")
+LOOKAHEAD_VARYING = Record("guidance.lookahead", LookaheadParams, (
+    Field("min_m", unit="m", gt=0, doc="(35) Delta_min"),
+    Field("max_m", unit="m", gt=0, doc="(35) Delta_max (>= min_m)"),
+    Field("k_e1", unit="1/m^2", ge=0, doc="(35) weight of the cross-track error"),
+    Field("k_e2", unit="s^2/m^2", ge=0, doc="(35) weight of its rate"),
+), doc="the time-varying lookahead (35)")
+SWITCHING = Record("guidance.switching", SwitchingParams, (
+    Field("kind", type="choice", choices=_SWITCHING_KINDS, doc="when a waypoint counts as reached"),
+    Field("switch_distance_m", unit="m", gt=0, doc="along-track distance before the waypoint"),
+    Field("acceptance_radius_m", unit="m", gt=0, doc="circle of acceptance"),
+), doc="waypoint switching")
+ALOS = Record("guidance.alos", AlosParams, (
+    Field("k_o", gt=0, doc="adaptation gain of the crab-angle estimate"),
+    Field("kappa", gt=0, doc="projection smoothness"),
+    Field("beta_max_deg", attr="beta_max_rad", unit="deg", gt=-90, lt=90, convert=DEGREES,
+          doc="upper bound of the crab-angle estimate (> beta_min_deg)"),
+    Field("beta_min_deg", attr="beta_min_rad", unit="deg", gt=-90, lt=90, convert=DEGREES,
+          doc="lower bound of the crab-angle estimate"),
+), doc="adaptive LOS")
+ILOS = Record("guidance.ilos", IlosParams, (Field("sigma", gt=0, doc="integral gain of integral LOS"),),
+              doc="integral LOS")
+
+CONTROL_LAW = Field("law", type="choice", choices=CONTROL_LAWS, doc="the tracking controller")
+HEADING = Record("control.heading", HeadingControlParams, (
+    Field("omega_n_rad_s", unit="rad/s", gt=0, doc="closed-loop natural frequency"),
+    Field("zeta", gt=0, doc="closed-loop damping"),
+    Field("integral_time_s", unit="s", gt=0, allow_inf=True, doc="Ti (.inf: no integral action)"),
+    Field("yaw_rate_filter_s", unit="s", gt=0, doc="time constant of the yaw-rate feed-forward filter"),
+    Field("max_yaw_rate_deg_s", attr="max_yaw_rate_rad_s", unit="deg/s", gt=0, convert=DEGREES,
+          doc="limit of the yaw-rate feed-forward"),
+), doc="the PID heading autopilot")
+SPEED = Record("control.speed", SpeedControlParams, (
+    Field("bandwidth_rad_s", unit="rad/s", gt=0, doc="closed-loop speed bandwidth"),
+    Field("integral_time_s", unit="s", gt=0, allow_inf=True, doc="Ti (.inf: no integral action)"),
+), doc="the surge-speed PI")
+SF = Record("control.sf", SfControlParams, (
+    Field("design_speed_mps", unit="m/s", gt=0, doc="surge speed the Serret-Frenet laws are designed at"),
+), doc="the Serret-Frenet controllers")
+
+QUAD_GUIDANCE = Record("guidance", QuadReferenceParams, (
+    Field("lookahead_m", unit="m", gt=0, doc="most lead of the carrot"),
+    Field("acceptance_radius_m", unit="m", gt=0, doc="default acceptance radius"),
+    Field("vertical_speed_mps", unit="m/s", gt=0, doc="take-off and landing speed"),
+    Field("max_speed_mps", unit="m/s", gt=0, doc="highest commanded speed"),
+    Field("land_target_m", unit="m", gt=0, doc="how far below the ground a landing aims"),
+    Field("landed_altitude_m", unit="m", gt=0, doc="below this a landing may count as done"),
+    Field("landed_s", unit="s", gt=0, doc="for this long"),
+), doc="a quadrotor's outer loop (the carrot reference)")
+QUAD_SCHEDULE = Record("control.lpv", None, (
+    Field("mass_kg", unit="kg", gt=0, required=True, doc="total mass of the scheduling delta"),
+    Field("effectiveness", gt=0, le=1, required=True, doc="thrust effectiveness of the scheduling delta"),
+), doc="the scheduling parameters of quad-lpv (4.4.5)")
+
+QUAD_GUIDANCE_KEYS = QUAD_GUIDANCE.keys
+QUAD_CONTROL_KEYS = ("law", "lpv")
+QUAD_SCHEDULE_KEYS = QUAD_SCHEDULE.keys
+
+#: the records declared here
+RECORDS = (LOOKAHEAD_CONSTANT, LOOKAHEAD_VARYING, SWITCHING, ALOS, ILOS, HEADING, SPEED, SF, QUAD_GUIDANCE,
+           QUAD_SCHEDULE)
 
 
 def read_lookahead(it: Item) -> LookaheadParams:
     """A number (constant Delta in m) or a mapping: {delta_m} or the time-varying (35) keys."""
-    d = LookaheadParams()
     if is_number(it.value):
-        delta = it.number(gt=0)
-        return LookaheadParams(time_varying=False, delta_m=delta)
+        return LookaheadParams(time_varying=False, delta_m=LOOKAHEAD_CONSTANT.field("delta_m").read_item(it))
     if not isinstance(it.value, YamlMap):
         it.fail(f"expected a number (constant lookahead in m) or a mapping, got {describe(it.value)}")
-    sec = it.section(_CONSTANT_LOOKAHEAD_KEYS + _VARYING_LOOKAHEAD_KEYS)
-    constant = [k for k in _CONSTANT_LOOKAHEAD_KEYS if sec.has(k)]
-    varying = [k for k in _VARYING_LOOKAHEAD_KEYS if sec.has(k)]
+    sec = it.section(LOOKAHEAD_CONSTANT.keys + LOOKAHEAD_VARYING.keys)
+    constant = [k for k in LOOKAHEAD_CONSTANT.keys if sec.has(k)]
+    varying = [k for k in LOOKAHEAD_VARYING.keys if sec.has(k)]
     if constant and varying:
         sec.fail_key(varying[0], "give either delta_m (constant lookahead) or min_m/max_m/k_e1/k_e2 "
                                  "(time-varying (35)), not both")
     if constant:
-        return LookaheadParams(time_varying=False, delta_m=sec.number("delta_m", gt=0))
+        return LOOKAHEAD_CONSTANT.read(sec, time_varying=False)
     if not varying:
         sec.fail("expected delta_m (constant lookahead) or min_m, max_m, k_e1, k_e2 (time-varying (35))")
-    min_m = sec.number("min_m", d.min_m, gt=0)
-    max_m = sec.number("max_m", d.max_m, gt=0)
-    if not min_m <= max_m:
+    values = LOOKAHEAD_VARYING.read_values(sec)
+    if not values["min_m"] <= values["max_m"]:
         sec.fail_key("max_m" if sec.has("max_m") else "min_m",
-                     f"expected min_m <= max_m, got min_m = {min_m:g} and max_m = {max_m:g}")
-    return sec.build(
-        LookaheadParams, time_varying=True, delta_m=d.delta_m, min_m=min_m, max_m=max_m,
-        k_e1=sec.number("k_e1", d.k_e1, ge=0), k_e2=sec.number("k_e2", d.k_e2, ge=0),
-    )
+                     f"expected min_m <= max_m, got min_m = {values['min_m']:g} and max_m = {values['max_m']:g}")
+    return sec.build(LookaheadParams, time_varying=True, **values)
+
+
+def write_lookahead(la: LookaheadParams) -> str:
+    """The flow mapping :func:`read_lookahead` reads back equal."""
+    return LOOKAHEAD_VARYING.flow(la) if la.time_varying else LOOKAHEAD_CONSTANT.flow(la)
 
 
 def read_switching(it: Item) -> SwitchingParams:
     """A kind name, or {kind, switch_distance_m, acceptance_radius_m}."""
-    d = SwitchingParams()
     if isinstance(it.value, str):
         if it.value not in _SWITCHING_KINDS:
             it.fail(f"expected one of {', '.join(_SWITCHING_KINDS)}; got {describe(it.value)}")
         return SwitchingParams(kind=it.value)
     if not isinstance(it.value, YamlMap):
         it.fail(f"expected one of {', '.join(_SWITCHING_KINDS)} or a mapping, got {describe(it.value)}")
-    sec = it.section(("kind", "switch_distance_m", "acceptance_radius_m"))
-    return sec.build(
-        SwitchingParams,
-        kind=sec.choice("kind", _SWITCHING_KINDS, d.kind),
-        switch_distance_m=sec.number("switch_distance_m", d.switch_distance_m, gt=0),
-        acceptance_radius_m=sec.number("acceptance_radius_m", d.acceptance_radius_m, gt=0),
-    )
+    return SWITCHING.read(it.section(SWITCHING.keys))
 
 
-def _read_alos(sec: Section | None) -> AlosParams:
-    d = AlosParams()
-    if sec is None:
-        return d
-    beta_min_deg = sec.number("beta_min_deg", math.degrees(d.beta_min_rad), gt=-90, lt=90)
-    beta_max_deg = sec.number("beta_max_deg", math.degrees(d.beta_max_rad), gt=-90, lt=90)
-    if not beta_min_deg < beta_max_deg:
+def read_alos(sec: Section) -> AlosParams:
+    """``alos``: its fields, and beta_min_deg < beta_max_deg."""
+    values = ALOS.read_values(sec)
+    if not values["beta_min_rad"] < values["beta_max_rad"]:
         sec.fail_key("beta_max_deg" if sec.has("beta_max_deg") else "beta_min_deg",
-                     f"expected beta_min_deg < beta_max_deg, got {beta_min_deg:g} and {beta_max_deg:g}")
-    return sec.build(
-        AlosParams,
-        k_o=sec.number("k_o", d.k_o, gt=0),
-        kappa=sec.number("kappa", d.kappa, gt=0),
-        beta_min_rad=math.radians(beta_min_deg),
-        beta_max_rad=math.radians(beta_max_deg),
-    )
+                     f"expected beta_min_deg < beta_max_deg, got {degrees_of(values['beta_min_rad']):g} and "
+                     f"{degrees_of(values['beta_max_rad']):g}")
+    return sec.build(AlosParams, **values)
 
 
 def read_guidance(parent: Section, path_kind: str, key: str = "guidance") -> GuidanceParams:
@@ -145,16 +194,17 @@ def read_guidance(parent: Section, path_kind: str, key: str = "guidance") -> Gui
         return parent.build(GuidanceParams, path=path_kind)
     la = sec.optional("lookahead")
     sw = sec.optional("switching")
-    ilos = sec.section("ilos", ("sigma",))
+    ilos = ILOS.section(sec, "ilos")
+    alos = ALOS.section(sec, "alos")
     return sec.build(
         GuidanceParams,
-        law=sec.choice("law", LAW_NAMES, d.law),
+        law=GUIDANCE_LAW.read(sec, d.law),
         path=path_kind,
         lookahead=d.lookahead if la is None else read_lookahead(la),
         switching=d.switching if sw is None else read_switching(sw),
-        alos=_read_alos(sec.section("alos", ("k_o", "kappa", "beta_max_deg", "beta_min_deg"))),
-        ilos=d.ilos if ilos is None else ilos.build(IlosParams, sigma=ilos.number("sigma", d.ilos.sigma, gt=0)),
-        min_speed_mps=sec.number("min_speed_mps", d.min_speed_mps, gt=0),
+        alos=d.alos if alos is None else read_alos(alos),
+        ilos=d.ilos if ilos is None else ILOS.read(ilos),
+        min_speed_mps=MIN_SPEED.read(sec, d.min_speed_mps),
     )
 
 
@@ -163,41 +213,9 @@ def read_control(parent: Section, key: str = "control") -> ControlParams:
     sec = parent.section(key, CONTROL_KEYS)
     if sec is None:
         return ControlParams()
-    dh, ds = HeadingControlParams(), SpeedControlParams()
-    heading, speed = dh, ds
-    h = sec.section("heading", ("omega_n_rad_s", "zeta", "integral_time_s", "yaw_rate_filter_s",
-                                "max_yaw_rate_deg_s"))
-    if h is not None:
-        heading = h.build(
-            HeadingControlParams,
-            omega_n_rad_s=h.number("omega_n_rad_s", dh.omega_n_rad_s, gt=0),
-            zeta=h.number("zeta", dh.zeta, gt=0),
-            integral_time_s=h.number("integral_time_s", dh.integral_time_s, gt=0, allow_inf=True),
-            yaw_rate_filter_s=h.number("yaw_rate_filter_s", dh.yaw_rate_filter_s, gt=0),
-            max_yaw_rate_rad_s=math.radians(h.number("max_yaw_rate_deg_s", math.degrees(dh.max_yaw_rate_rad_s),
-                                                     gt=0)),
-        )
-    s = sec.section("speed", ("bandwidth_rad_s", "integral_time_s"))
-    if s is not None:
-        speed = s.build(
-            SpeedControlParams,
-            bandwidth_rad_s=s.number("bandwidth_rad_s", ds.bandwidth_rad_s, gt=0),
-            integral_time_s=s.number("integral_time_s", ds.integral_time_s, gt=0, allow_inf=True),
-        )
-    dsf = SfControlParams()
-    sf = dsf
-    f = sec.section("sf", ("design_speed_mps",))
-    if f is not None:
-        sf = f.build(SfControlParams, design_speed_mps=f.number("design_speed_mps", dsf.design_speed_mps, gt=0))
-    law = sec.choice("law", CONTROL_LAWS, ControlParams().law)
-    return sec.build(ControlParams, heading=heading, speed=speed, law=law, sf=sf)
-
-
-QUAD_GUIDANCE_KEYS = ("lookahead_m", "acceptance_radius_m", "vertical_speed_mps", "max_speed_mps",
-                      "land_target_m", "landed_altitude_m", "landed_s")
-QUAD_CONTROL_KEYS = ("law", "lpv")
-QUAD_SCHEDULE_KEYS = ("mass_kg", "effectiveness")
-
+    return sec.build(ControlParams, heading=HEADING.read_or_default(sec, "heading"),
+                     speed=SPEED.read_or_default(sec, "speed"), law=CONTROL_LAW.read(sec, ControlParams().law),
+                     sf=SF.read_or_default(sec, "sf"))
 
 
 def read_vessel_control(root: Section, vessel: str, params: VesselParams) -> ControlParams:
@@ -222,11 +240,7 @@ def read_vessel_control(root: Section, vessel: str, params: VesselParams) -> Con
 
 def read_quad_guidance(parent: Section, key: str = "guidance") -> QuadReferenceParams:
     """A quadrotor's ``parent[key]`` as QuadReferenceParams (defaults when absent or null)."""
-    d = QuadReferenceParams()
-    sec = parent.section(key, QUAD_GUIDANCE_KEYS)
-    if sec is None:
-        return d
-    return sec.build(QuadReferenceParams, **{k: sec.number(k, getattr(d, k), gt=0) for k in QUAD_GUIDANCE_KEYS})
+    return QUAD_GUIDANCE.read_or_default(parent, key)
 
 
 def read_quad_control(parent: Section, key: str = "control", *, allow_schedule: bool = False) -> str:
@@ -256,4 +270,5 @@ def read_quad_schedule(parent: Section, key: str = "control") -> tuple[float, fl
     if law not in SCHEDULED_QUAD_LAWS:
         sec.fail_key("lpv", f"lpv holds the scheduling parameters of {', '.join(SCHEDULED_QUAD_LAWS)}; "
                             f"law {law} is not scheduled")
-    return (lpv.number("mass_kg", gt=0), lpv.number("effectiveness", gt=0, le=1))
+    values = QUAD_SCHEDULE.read_values(lpv)
+    return (values["mass_kg"], values["effectiveness"])

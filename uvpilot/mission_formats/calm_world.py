@@ -13,7 +13,8 @@ import math
 
 import numpy as np
 
-from uvpilot.mission import Mission, SimSpec, SimStart
+from uvpilot.mission import Mission
+from uvpilot.vehicles.usv.schema import SimSpec, SimStart
 from uvpilot.models.current import CurrentParams
 
 __all__ = ["CALM_TIME_FACTOR", "CALM_MARGIN_S", "route_length_m", "calm_sim"]

@@ -53,12 +53,12 @@ class QuadrotorKind:
         return action
 
     def read_mission(self, root: Any, source: str, base_dir: Path | None) -> Any:
-        from uvpilot.mission import read_quad_mission
+        from uvpilot.vehicles.quadrotor.schema import read_quad_mission
 
         return read_quad_mission(root, source, base_dir, self)
 
     def read_config(self, root: Any, source: str, base: Path | None) -> Any:
-        from uvpilot.config import read_quad_config
+        from uvpilot.vehicles.quadrotor.schema import read_quad_config
 
         return read_quad_config(root, source, base, self)
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.mission import QuadSimSpec
+from uvpilot.vehicles.quadrotor.schema import QuadSimSpec
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.quadrotor import (
     MOTOR_NAMES, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise, hover_state, to_nav_state,

@@ -39,12 +39,12 @@ class UsvKind:
         return action  # a boat's actions are safe wherever it is
 
     def read_mission(self, root: Any, source: str, base_dir: Path | None) -> Any:
-        from uvpilot.mission import read_usv_mission
+        from uvpilot.vehicles.usv.schema import read_usv_mission
 
         return read_usv_mission(root, source, base_dir, self)
 
     def read_config(self, root: Any, source: str, base: Path | None) -> Any:
-        from uvpilot.config import read_usv_config
+        from uvpilot.vehicles.usv.schema import read_usv_config
 
         return read_usv_config(root, source, base, self)
 

@@ -27,7 +27,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.control.allocation import commanded_positions
 from uvpilot.control.angles import wrap_pi
-from uvpilot.mission import SimSpec
+from uvpilot.vehicles.usv.schema import SimSpec
 from uvpilot.models.actuator import Actuator
 from uvpilot.models.current import Current
 from uvpilot.models.disturbance import total_force
