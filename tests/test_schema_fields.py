@@ -9,6 +9,8 @@ notice each key's removal. Errors are checked for FILE:LINE and the dotted field
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import math
 from dataclasses import replace
 from typing import Any
@@ -25,9 +27,14 @@ from uvpilot.models.quadrotor import ForceDisturbance
 from uvpilot.schema_fields import DEGREES, Field, Record, degrees_of, format_degrees
 from uvpilot.vehicles.quadrotor import schema as quad
 from uvpilot.vehicles.usv import schema as usv
+from uvpilot.vehicles.registry import KIND_NAMES
 from uvpilot.yaml_source import MISSING, Item, Section, load_yaml
 
-RECORDS = mission.RECORDS + param_sections.RECORDS + usv.RECORDS + quad.RECORDS + config.RECORDS
+#: each kind's own records, from ``uvpilot/vehicles/<kind>/schema.py`` (a kind added to the registry joins here)
+KIND_SCHEMAS = {name: importlib.import_module(f"uvpilot.vehicles.{name}.schema") for name in KIND_NAMES
+                if importlib.util.find_spec(f"uvpilot.vehicles.{name}.schema") is not None}
+RECORDS = (mission.RECORDS + param_sections.RECORDS + config.RECORDS
+           + tuple(r for m in KIND_SCHEMAS.values() for r in m.RECORDS))
 #: all but the records in which several keys fill one attribute (the key names the case, as the
 #: disturbance's accel_mps2 / amplitude_rad_s2): only their own reader reads those, tested below
 GENERIC = [r for r in RECORDS if len({f.attr for f in r.fields}) == len(r.fields)]
@@ -98,6 +105,10 @@ def expected_of(record: Record, values: dict[str, Any]) -> Any:
 
 def _block(pairs: list[tuple[str, str]]) -> str:
     return "".join(f"{k}: {v}\n" for k, v in pairs)
+
+
+def test_the_kinds_schemas_are_found_in_their_folders():
+    assert KIND_SCHEMAS["usv"] is usv and KIND_SCHEMAS["quadrotor"] is quad
 
 
 def test_every_record_has_a_class_or_is_read_as_values():
