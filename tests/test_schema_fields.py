@@ -39,8 +39,8 @@ RECORDS = (mission.RECORDS + param_sections.RECORDS + config.RECORDS
 #: disturbance's accel_mps2 / amplitude_rad_s2): only their own reader reads those, tested below
 GENERIC = [r for r in RECORDS if len({f.attr for f in r.fields}) == len(r.fields)]
 
-#: numbers exact in float32, in degE7 and in 1e-4 m, so every wire rounding keeps them
-_NUMBERS = (2.5, 0.375, 0.75, 1.625, 7.0, 12.25, -0.5, 45.5)
+#: numbers exact in float32, in degE7 and in 1e-4 m, so every wire rounding keeps them (0.04 s: a step)
+_NUMBERS = (2.5, 0.375, 0.75, 1.625, 7.0, 12.25, -0.5, 45.5, 0.04)
 _INTEGERS = (3, 2, 5, 7, 1000, 1200, 1800)
 #: samples a record's own checks need (min <= speed <= max, beta_min < beta_max ...), in YAML units
 _SAMPLE_OVERRIDES: dict[str, dict[str, Any]] = {
@@ -112,7 +112,7 @@ def test_the_kinds_schemas_are_found_in_their_folders():
 
 
 def test_every_record_has_a_class_or_is_read_as_values():
-    assert {r.name for r in RECORDS if r.cls is None} == {"takeoff", "sim.faults[]", "sim.disturbances[]",
+    assert {r.name for r in RECORDS if r.cls is None} == {"sim", "takeoff", "sim.faults[]", "sim.disturbances[]",
                                                           "control.lpv", "loop"}
     # the records of the kinds and of the shared schema, at least one per leaf section the brief names
     names = {r.name for r in RECORDS}

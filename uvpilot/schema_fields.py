@@ -315,6 +315,10 @@ class Record:
         """The flow mapping ``{key: value, ...}`` that this record's reader reads back equal."""
         return flow(self.pairs(values, omit=omit))
 
+    def lines(self, values: Mapping[str, Any] | Any, *, indent: str = "") -> list[str]:
+        """The fields as block-mapping lines ``key: value`` (for keys that sit beside sub-sections)."""
+        return [f"{indent}{k}: {v}" for k, v in self.pairs(values)]
+
     # ---------------------------------------------------------------- documentation
 
     def describe(self) -> tuple[FieldDescription, ...]:

@@ -81,7 +81,7 @@ def _sim(s: usv.SimSpec) -> list[str]:
         f"  start: {usv.SIM_START.flow(s.start)}",
         f"  current: {usv.CURRENT.flow(s.current, omit=() if gauss_markov else usv.CURRENT_GAUSS_MARKOV_KEYS)}",
         *([] if s.waves is None else [f"  waves: {usv.WAVES.flow(s.waves)}"]),
-        f"  duration_s: {format_number(s.duration_s)}", f"  seed: {int(s.seed)}", f"  dt_s: {format_number(s.dt_s)}",
+        *usv.SIM.lines(s, indent="  "),
         *_items("faults", [usv.FAULT.flow(f) for f in s.faults]),
         *_items("disturbances", [_disturbance(d) for d in s.disturbances]),
         *_items("payload", [PAYLOAD.flow(p) for p in s.payload]),
@@ -120,7 +120,7 @@ def _quad_sim(s: quad.QuadSimSpec) -> list[str]:
     return [
         "sim:",
         f"  start: {quad.SIM_START.flow(s.start)}",
-        f"  duration_s: {format_number(s.duration_s)}", f"  seed: {int(s.seed)}", f"  dt_s: {format_number(s.dt_s)}",
+        *quad.SIM.lines(s, indent="  "),
         *_items("faults", [_motor_fault(f) for f in s.faults]),
         *([] if s.battery is None else [f"  battery: {quad.BATTERY.flow(s.battery)}"]),
         *_items("payload", [PAYLOAD.flow(p) for p in s.payload]),

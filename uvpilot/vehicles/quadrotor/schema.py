@@ -13,7 +13,6 @@ and :func:`read_quad_config`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -35,7 +34,7 @@ from uvpilot.yaml_source import Item, Section, YamlMap, describe
 
 __all__ = [
     "QuadSimStart", "MotorFault", "NoiseSpec", "QuadSimSpec", "QUAD_DISTURBANCE_AXES", "QUAD_SIM_KEYS",
-    "SIM_START", "TAKEOFF", "UP_M", "WAYPOINT", "MOTOR_FAULT", "BATTERY", "FORCE", "NOISE", "RECORDS",
+    "SIM", "SIM_START", "TAKEOFF", "UP_M", "WAYPOINT", "MOTOR_FAULT", "BATTERY", "FORCE", "NOISE", "RECORDS",
     "force_vector", "force_of", "read_quad_mission", "read_quad_config",
 ]
 
@@ -100,6 +99,12 @@ class QuadSimSpec:
 
 # ---------------------------------------------------------------- declarations
 
+SIM = Record("sim", None, (
+    Field("duration_s", unit="s", gt=0, required=True, doc="length of the run"),
+    Field("seed", type="integer", ge=0, default=0, doc="seed of every random process"),
+    Field("dt_s", unit="s", gt=0, le=0.05, default=0.01, doc="control and physics period (whole milliseconds)"),
+), doc="the run's own keys (beside start, faults, ...)")
+
 SIM_START = Record("sim.start", QuadSimStart, (
     Field("north_m", unit="m", doc="north of home"),
     Field("east_m", unit="m", doc="east of home"),
@@ -145,7 +150,7 @@ NOISE = Record("sim.noise", NoiseSpec, (
     Field("seed", type="integer", ge=0, optional=True, doc="its random seed (absent: the sim's)"),
 ), doc="Gaussian sensor noise")
 
-RECORDS = (SIM_START, TAKEOFF, *WAYPOINT.values(), MOTOR_FAULT, BATTERY, FORCE, NOISE)
+RECORDS = (SIM, SIM_START, TAKEOFF, *WAYPOINT.values(), MOTOR_FAULT, BATTERY, FORCE, NOISE)
 
 
 def force_vector(axis: str, force_n: float) -> tuple[float, float, float]:
@@ -202,9 +207,8 @@ def _read_quad_sim(root: Section) -> QuadSimSpec | None:
     if sim is None:
         return None
     start = SIM_START.read_or_default(sim, "start")
-    duration_s = sim.number("duration_s", gt=0)
-    seed = sim.integer("seed", 0, ge=0)
-    dt_s = sim.number("dt_s", 0.01, gt=0, le=0.05)
+    run = SIM.read_values(sim)
+    duration_s, dt_s = run["duration_s"], run["dt_s"]
     if abs(dt_s * 1000.0 - round(dt_s * 1000.0)) > 1e-9:
         sim.fail_key("dt_s", f"expected a whole number of milliseconds, got {dt_s:g}")
     faults_it = sim.optional("faults")
@@ -213,8 +217,8 @@ def _read_quad_sim(root: Section) -> QuadSimSpec | None:
     dist = () if dist_it is None else tuple(_read_force(d, duration_s) for d in dist_it.items())
     payload = read_payload(sim, duration_s)
     noise = None if (n := NOISE.section(sim, "noise")) is None else NOISE.read(n)
-    return QuadSimSpec(start=start, duration_s=duration_s, seed=seed, dt_s=dt_s, faults=faults,
-                       battery=_read_battery(sim), payload=payload, disturbances=dist, noise=noise)
+    return QuadSimSpec(start=start, faults=faults, battery=_read_battery(sim), payload=payload, disturbances=dist,
+                       noise=noise, **run)
 
 
 def _load_airframe(root: Section, name: str) -> None:

@@ -14,7 +14,6 @@ small function beside it. :class:`uvpilot.vehicles.usv.kind.UsvKind` calls
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -36,7 +35,7 @@ from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
 
 __all__ = [
-    "SimStart", "SimSpec", "SIM_START", "CURRENT", "CURRENT_GAUSS_MARKOV_KEYS", "WAVES", "FAULT", "DISTURBANCE",
+    "SimStart", "SimSpec", "SIM", "SIM_START", "CURRENT", "CURRENT_GAUSS_MARKOV_KEYS", "WAVES", "FAULT", "DISTURBANCE",
     "SIM_KEYS", "RECORDS", "disturbance_key", "read_usv_mission", "read_usv_config",
 ]
 
@@ -82,6 +81,12 @@ class SimSpec:
 
 
 # ---------------------------------------------------------------- declarations
+
+SIM = Record("sim", None, (
+    Field("duration_s", unit="s", gt=0, required=True, doc="length of the run"),
+    Field("seed", type="integer", ge=0, default=0, doc="seed of every random process"),
+    Field("dt_s", unit="s", gt=0, le=0.1, default=0.02, doc="control and physics period"),
+), doc="the run's own keys (beside start, current, ...)")
 
 SIM_START = Record("sim.start", SimStart, (
     Field("north_m", unit="m", default=0.0, doc="north of home"),
@@ -134,7 +139,7 @@ DISTURBANCE = Record("sim.disturbances[]", DisturbanceSpec, (
     END_S,
 ), doc="a body-axis acceleration on [start_s, end_s)")
 
-RECORDS = (SIM_START, CURRENT, WAVES, FAULT, DISTURBANCE)
+RECORDS = (SIM, SIM_START, CURRENT, WAVES, FAULT, DISTURBANCE)
 
 
 def disturbance_key(axis: str, kind: str) -> str:
@@ -190,9 +195,8 @@ def _read_sim(root: Section, dynamics: VesselDynamics = VesselDynamics()) -> Sim
     start = SIM_START.read_or_default(sim, "start")
     current = _read_current(sim)
     waves = None if (w := WAVES.section(sim, "waves")) is None else WAVES.read(w)
-    duration_s = sim.number("duration_s", gt=0)
-    seed = sim.integer("seed", 0, ge=0)
-    dt_s = sim.number("dt_s", 0.02, gt=0, le=0.1)
+    run = SIM.read_values(sim)
+    duration_s = run["duration_s"]
     faults_it = sim.optional("faults")
     faults = () if faults_it is None else tuple(_read_fault(f, duration_s) for f in faults_it.items())
     dist_it = sim.optional("disturbances")
@@ -207,9 +211,8 @@ def _read_sim(root: Section, dynamics: VesselDynamics = VesselDynamics()) -> Sim
         sim.fail_key("payload", f"a payload change needs a vessel whose dynamics depend on the mass "
                                 f"(dynamics: lpv-178); this mission's vessel has dynamics: {dynamics.kind}")
     payload = read_payload(sim, duration_s)
-    return SimSpec(start=start, current=current, waves=waves, duration_s=duration_s,
-                   seed=seed, faults=faults, dt_s=dt_s, disturbances=disturbances,
-                   dynamics=dynamics, payload=payload)
+    return SimSpec(start=start, current=current, waves=waves, faults=faults, disturbances=disturbances,
+                   dynamics=dynamics, payload=payload, **run)
 
 
 def _read_vessel(root: Section, base_dir: Path | None) -> tuple[str, VesselParams, VesselDynamics]:
