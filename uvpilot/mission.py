@@ -122,7 +122,8 @@ __all__ = [
     "FRAMES", "MAX_WAYPOINT_DISTANCE_M", "MISSION_KEYS",
     "Home", "Waypoint", "PayloadChange", "Mission",
     "wire_deg", "wire_local_m", "wire_f32",
-    "HOME", "WAYPOINT_COORDINATES", "WAYPOINT_OPTIONS", "WAYPOINT", "waypoint_record", "PAYLOAD", "START_S", "END_S", "FAULT_VALUE", "RECORDS",
+    "HOME", "WAYPOINT_COORDINATES", "WAYPOINT_OPTIONS", "WAYPOINT", "waypoint_record", "PAYLOAD",
+    "START_S", "END_S", "FAULT_VALUE", "RECORDS",
     "read_home", "read_waypoint_list", "read_waypoint", "read_payload", "read_window", "read_fault_value",
 ]
 
