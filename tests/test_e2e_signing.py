@@ -189,9 +189,9 @@ def test_signed_peer_commands_and_unsigned_forged_and_replayed_packets_are_ignor
 def test_autopilot_acks_for_someone_else_are_ignored(target: tuple[int, int], ours: bool) -> None:
     from uvpilot.loading.catalogue import load_vessel
     from uvpilot.loading.configs import load_config
-    from uvpilot.service.daemon import Daemon
+    from uvpilot.service.daemon import VehicleContext
 
     cfg = load_config(ROOT / "config/usv-sitl.yaml")
-    daemon = Daemon(cfg, load_vessel(cfg.vessel))
+    vehicle = VehicleContext.build(cfg, load_vessel(cfg.vessel))
     ack = mavlink2.MAVLink_command_ack_message(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, *target)
-    assert daemon._ack_for_us(ack) is ours
+    assert vehicle.supervisor.ack_for_us(ack) is ours

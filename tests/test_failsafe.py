@@ -350,7 +350,10 @@ def test_the_sitl_battery_drains_linearly_with_armed_time_only():
     assert sent[-1].get_type() == "SYS_STATUS" and sent[-1].battery_remaining == 80
 
 
-# ---------------------------------------------------------------- how the daemon applies a decision
+# ---------------------------------------------------------------- how a hosted vehicle applies a decision
+
+#: the supervisor's time in these tests, s (it only matters that it is the same throughout)
+T_S = 100.0
 
 
 def _service_yaml(vehicle: str, rest: str) -> str:
@@ -362,22 +365,23 @@ gcs: {{url: "udpin:127.0.0.1:14560"}}
 """
 
 
-def _daemon(actions: str = ""):  # type: ignore[no-untyped-def]
+def _vehicle(actions: str = ""):  # type: ignore[no-untyped-def]
+    """The supervisor of the vehicle the daemon builds for a boat's config, armed, heard, at (30, 40)."""
     from uvpilot.loading.catalogue import load_vessel
     from uvpilot.loading.configs import parse_config
     from uvpilot.models.signals import NavState
-    from uvpilot.service.daemon import Daemon
+    from uvpilot.service.daemon import VehicleContext
 
     cfg = parse_config(_service_yaml("vehicle: usv\nvessel: thesis-3.1",
                                      f"speed_mps: 1.5\nfailsafe: {{actions: {{{actions}}}}}"), "c.yaml")
-    d = Daemon(cfg, load_vessel("thesis-3.1"))
-    d._ap_seen, d.ap_lost, d.ap.armed = True, False, True
-    d.ap.nav = NavState(10.0, 30.0, 40.0, 0, 1.0, 0, 0, 0, 0, 0.3, 0, 0, 0)
-    d._home_ne = (1.0, 2.0)
-    return d
+    s = VehicleContext.build(cfg, load_vessel("thesis-3.1")).supervisor.at(T_S)
+    s.ap_seen, s.ap_lost, s.ap.armed = True, False, True
+    s.ap.nav = NavState(10.0, 30.0, 40.0, 0, 1.0, 0, 0, 0, 0, 0.3, 0, 0, 0)
+    s.home_ne = (1.0, 2.0)
+    return s
 
 
-def _flying(d):  # type: ignore[no-untyped-def]
+def _flying(s):  # type: ignore[no-untyped-def]
     from pymavlink.dialects.v20 import common as mavlink2
 
     from uvpilot.guidance.route import Route
@@ -385,15 +389,17 @@ def _flying(d):  # type: ignore[no-untyped-def]
 
     from uvpilot.mavlink.mission_item import MissionItem
 
-    d.missions.seed([MissionItem(0, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0,
+    s.missions.seed([MissionItem(0, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0,
                                  math.nan, 1_000_000, 1_000_000, 0.0)])  # (100 m, 100 m)
-    d.gnc.start(Route.simple(np.array([[100.0, 100.0]]), 1.5), d.ap.nav)
-    d.mode, d.mission_state = Mode.AUTO, mavlink2.MISSION_STATE_ACTIVE
-    return d
+    s.gnc.start(Route.simple(np.array([[100.0, 100.0]]), 1.5), s.ap.nav)
+    s.mode, s.mission_state = Mode.AUTO, mavlink2.MISSION_STATE_ACTIVE
+    return s
 
 
-def _decide(action: Action, *causes: Cause) -> FailsafeDecision:
-    return FailsafeDecision(action, frozenset(causes), ())
+def _decide(action: Action, *causes: Cause):  # type: ignore[no-untyped-def]
+    from uvpilot.supervisor.events import FailsafeDecided
+
+    return FailsafeDecided(FailsafeDecision(action, frozenset(causes), ()))
 
 
 def test_daemon_stop_thrust_from_the_link_resumes_the_mission_when_it_clears():
@@ -401,13 +407,13 @@ def test_daemon_stop_thrust_from_the_link_resumes_the_mission_when_it_clears():
 
     from uvpilot.vehicles.modes import Mode
 
-    d = _flying(_daemon())
-    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.AUTOPILOT_LOST, Cause.NAV_STALE))
-    assert d.ap_lost and not d._flying() and d._system_status() == mavlink2.MAV_STATE_CRITICAL
-    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.NAV_STALE))  # link back, nav not yet
-    assert not d.ap_lost and not d._flying()
-    d._apply_failsafe(_decide(Action.CONTINUE))
-    assert d.mode == Mode.AUTO and d._flying()
+    s = _flying(_vehicle())
+    s.handle(_decide(Action.STOP_THRUST, Cause.AUTOPILOT_LOST, Cause.NAV_STALE), T_S)
+    assert s.ap_lost and not s.flying() and s.system_status() == mavlink2.MAV_STATE_CRITICAL
+    s.handle(_decide(Action.STOP_THRUST, Cause.NAV_STALE), T_S)  # link back, nav not yet
+    assert not s.ap_lost and not s.flying()
+    s.handle(_decide(Action.CONTINUE), T_S)
+    assert s.mode == Mode.AUTO and s.flying()
 
 
 def test_daemon_stop_thrust_from_any_other_cause_holds_when_it_clears():
@@ -415,13 +421,13 @@ def test_daemon_stop_thrust_from_any_other_cause_holds_when_it_clears():
 
     from uvpilot.vehicles.modes import Mode
 
-    d = _flying(_daemon("geofence: stop-thrust"))
-    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.GEOFENCE))
-    assert d.mode == Mode.AUTO and not d._flying()
-    assert d._start_mission(None) == mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
-    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.GEOFENCE, Cause.NAV_STALE))
-    d._apply_failsafe(_decide(Action.CONTINUE))
-    assert d.mode == Mode.HOLD and d.mission_state == mavlink2.MISSION_STATE_PAUSED and not d.gnc.active
+    s = _flying(_vehicle("geofence: stop-thrust"))
+    s.handle(_decide(Action.STOP_THRUST, Cause.GEOFENCE), T_S)
+    assert s.mode == Mode.AUTO and not s.flying()
+    assert s.at(T_S).start_mission(None) == mavlink2.MAV_RESULT_TEMPORARILY_REJECTED
+    s.handle(_decide(Action.STOP_THRUST, Cause.GEOFENCE, Cause.NAV_STALE), T_S)
+    s.handle(_decide(Action.CONTINUE), T_S)
+    assert s.mode == Mode.HOLD and s.mission_state == mavlink2.MISSION_STATE_PAUSED and not s.gnc.active
 
 
 def test_daemon_hold_and_return_and_what_heartbeat_says():
@@ -429,20 +435,20 @@ def test_daemon_hold_and_return_and_what_heartbeat_says():
 
     from uvpilot.vehicles.modes import Mode
 
-    d = _flying(_daemon())
-    d._apply_failsafe(_decide(Action.HOLD, Cause.ACTUATOR_FAULT))
-    assert d.mode == Mode.HOLD and d._system_status() == mavlink2.MAV_STATE_EMERGENCY
-    d._apply_failsafe(_decide(Action.CONTINUE))
-    assert d.mode == Mode.HOLD and d._system_status() == mavlink2.MAV_STATE_ACTIVE  # no automatic resume
-    d = _flying(_daemon())
-    d._apply_failsafe(_decide(Action.RETURN, Cause.BATTERY_LOW))
-    assert d.mode == Mode.RTL and d._system_status() == mavlink2.MAV_STATE_CRITICAL
-    assert d.gnc.route is not None and d.gnc.route.waypoints_ne.tolist() == [[1.0, 2.0]]  # one leg, to home
-    d._apply_failsafe(_decide(Action.HOLD, Cause.BATTERY_LOW, Cause.GEOFENCE))  # more severe: hold
-    assert d.mode == Mode.HOLD
-    d.ap.armed = False
-    d._apply_failsafe(_decide(Action.RETURN, Cause.BATTERY_LOW))
-    assert d.mode == Mode.HOLD and d._return_to_launch("test") == mavlink2.MAV_RESULT_DENIED  # disarmed: the state forbids it
+    s = _flying(_vehicle())
+    s.handle(_decide(Action.HOLD, Cause.ACTUATOR_FAULT), T_S)
+    assert s.mode == Mode.HOLD and s.system_status() == mavlink2.MAV_STATE_EMERGENCY
+    s.handle(_decide(Action.CONTINUE), T_S)
+    assert s.mode == Mode.HOLD and s.system_status() == mavlink2.MAV_STATE_ACTIVE  # no automatic resume
+    s = _flying(_vehicle())
+    s.handle(_decide(Action.RETURN, Cause.BATTERY_LOW), T_S)
+    assert s.mode == Mode.RTL and s.system_status() == mavlink2.MAV_STATE_CRITICAL
+    assert s.gnc.route is not None and s.gnc.route.waypoints_ne.tolist() == [[1.0, 2.0]]  # one leg, to home
+    s.handle(_decide(Action.HOLD, Cause.BATTERY_LOW, Cause.GEOFENCE), T_S)  # more severe: hold
+    assert s.mode == Mode.HOLD
+    s.ap.armed = False
+    s.handle(_decide(Action.RETURN, Cause.BATTERY_LOW), T_S)
+    assert s.mode == Mode.HOLD and s.at(T_S).return_to_launch("test") == mavlink2.MAV_RESULT_DENIED  # disarmed
 
 
 def test_daemon_fence_clearance_uses_the_uploaded_fence_over_the_configured_one_and_keeps_it_without_nav():
@@ -451,32 +457,32 @@ def test_daemon_fence_clearance_uses_the_uploaded_fence_over_the_configured_one_
     from uvpilot.mavlink.fence_items import circle_item
 
     local = mavlink2.MAV_FRAME_LOCAL_NED
-    d = _daemon()
-    assert d._fence_clearance_m() == math.inf  # no fence at all
-    d.cfg = dataclasses.replace(d.cfg, fence_items=(circle_item((0.0, 0.0), 60.0, inclusion=True, frame=local, seq=0),))
-    assert d._fence_clearance_m() == pytest.approx(10.0)  # at (30, 40): 60 - 50
-    d.missions.seed_fence([circle_item((30.0, 0.0), 45.0, inclusion=True, frame=local, seq=0)])
-    assert d._fence_clearance_m() == pytest.approx(5.0)  # the uploaded one: 45 - 40
-    d.ap.forget_frames()  # link lost: no position
-    assert d._fence_clearance_m() == pytest.approx(5.0)
-    d.missions.seed_fence([])
-    d.ap.nav = None
-    assert d._fence_clearance_m() == pytest.approx(5.0)  # configured fence back, still no position
+    s = _vehicle()
+    assert s.fence_clearance_m() == math.inf  # no fence at all
+    s.cfg = dataclasses.replace(s.cfg, fence_items=(circle_item((0.0, 0.0), 60.0, inclusion=True, frame=local, seq=0),))
+    assert s.fence_clearance_m() == pytest.approx(10.0)  # at (30, 40): 60 - 50
+    s.missions.seed_fence([circle_item((30.0, 0.0), 45.0, inclusion=True, frame=local, seq=0)])
+    assert s.fence_clearance_m() == pytest.approx(5.0)  # the uploaded one: 45 - 40
+    s.ap.forget_frames()  # link lost: no position
+    assert s.fence_clearance_m() == pytest.approx(5.0)
+    s.missions.seed_fence([])
+    s.ap.nav = None
+    assert s.fence_clearance_m() == pytest.approx(5.0)  # configured fence back, still no position
 
 
 def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synthesis_dir, monkeypatch):
     from uvpilot.loading.configs import parse_config
     from uvpilot.loading.catalogue import load_airframe
     from uvpilot.vehicles.quadrotor.pipeline import QuadGncOutput
-    from uvpilot.service.daemon import Daemon
+    from uvpilot.service.daemon import VehicleContext
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(quad_synthesis_dir.parents[1]))  # the daemon's default cache: shared
     quad = load_airframe("thesis-4.1")
 
-    def daemon(law):  # type: ignore[no-untyped-def]
+    def vehicle(law):  # type: ignore[no-untyped-def]
         cfg = parse_config(_service_yaml("vehicle: quadrotor\nairframe: thesis-4.1",
                                          f"speed_mps: 0.8\ncontrol: {{law: {law}}}"), "q.yaml")
-        return Daemon(cfg, quad)
+        return VehicleContext.build(cfg, quad).supervisor
 
     def output(f_hat, pwm):  # type: ignore[no-untyped-def]
         diag = {"nav_valid": 1.0}
@@ -485,12 +491,12 @@ def test_daemon_quadrotor_actuator_failure_comes_from_the_4_2_estimate(quad_synt
         return QuadGncOutput(None, None, True, diag, reference_neu=np.zeros(3), pwm=np.asarray(pwm, dtype=float),
                              vertical_error_m=0.0)  # type: ignore[arg-type]
 
-    d = daemon("quad-aftc")
-    assert not d._actuator_failed()  # no step yet
-    d._last_out = output([0.0095] * 4, [0.0382] * 4)  # 25 % lost everywhere: 18 N, flyable
-    assert not d._actuator_failed()
-    d._last_out = output([0.03] * 4, [0.05] * 4)  # 60 %: 9.6 N for 13.7 N
-    assert d._actuator_failed()
-    b = daemon("quad-baseline")
-    b._last_out = output(None, [0.05] * 4)  # a law without an estimate never reports one
-    assert not b._actuator_failed()
+    s = vehicle("quad-aftc")
+    assert not s.actuator_failed()  # no step yet
+    s.last_out = output([0.0095] * 4, [0.0382] * 4)  # 25 % lost everywhere: 18 N, flyable
+    assert not s.actuator_failed()
+    s.last_out = output([0.03] * 4, [0.05] * 4)  # 60 %: 9.6 N for 13.7 N
+    assert s.actuator_failed()
+    b = vehicle("quad-baseline")
+    b.last_out = output(None, [0.05] * 4)  # a law without an estimate never reports one
+    assert not b.actuator_failed()

@@ -266,140 +266,153 @@ def test_a_frame_with_nan_starts_the_prediction_level_at_rest():
     assert b.v_mps == 0.0 and b.predicted_attitude_rad == (0.0, 0.0)
 
 
-# ------------------------------------------------------------------ how the daemon applies them (no sockets)
+# ------------------------------------------------------------------ how a hosted vehicle applies them (no sockets)
 
-def _quad_daemon(actions: str = "", up_m: float = 5.0):  # type: ignore[no-untyped-def]
-    """A quadrotor daemon flying a hover route at ``up_m``, 10 m north and 30 m east of home (1, 2)."""
+#: the supervisor's time in these tests, s (it only matters that it is the same throughout)
+T_S = 100.0
+
+
+def _quad(actions: str = "", up_m: float = 5.0):  # type: ignore[no-untyped-def]
+    """The supervisor the daemon builds for a quadrotor, flying a hover route at ``up_m``, 10 m north and 30 m
+    east of home (1, 2)."""
     from uvpilot.guidance.quad_reference import QuadRoute
     from uvpilot.mavlink.actuator_autopilot import AutopilotIdentity
-    from uvpilot.service.daemon import Daemon
+    from uvpilot.service.daemon import VehicleContext
     from uvpilot.vehicles.modes import Mode
     from pymavlink.dialects.v20 import common as mavlink2
 
     cfg = parse_config(QUAD_CONFIG + f"failsafe: {{actions: {{{actions}}}}}\n", "q.yaml")
-    d = Daemon(cfg, load_airframe(cfg.airframe))
-    d._ap_seen, d.ap_lost, d.ap.armed = True, False, True
-    d.ap.identity = AutopilotIdentity(1, 1, mavlink2.MAV_TYPE_QUADROTOR, mavlink2.MAV_AUTOPILOT_GENERIC)
-    d.ap.nav = to_nav_state(hover_state(10.0, -30.0, up_m), 12.0)  # NWU y = -east
-    d._home_ne = (1.0, 2.0)
-    d.gnc.start(QuadRoute.hold(np.array([10.0, 30.0, up_m])), d.ap.nav)
-    d._quad_last_nav = d.ap.nav
-    d.mode = Mode.GUIDED
-    d.sent = []
-    d._send_ap = d.sent.extend  # what would go to the autopilot
-    return d
+    s = VehicleContext.build(cfg, load_airframe(cfg.airframe)).supervisor.at(T_S)
+    s.ap_seen, s.ap_lost, s.ap.armed = True, False, True
+    s.ap.identity = AutopilotIdentity(1, 1, mavlink2.MAV_TYPE_QUADROTOR, mavlink2.MAV_AUTOPILOT_GENERIC)
+    s.ap.nav = to_nav_state(hover_state(10.0, -30.0, up_m), 12.0)  # NWU y = -east
+    s.home_ne = (1.0, 2.0)
+    s.gnc.start(QuadRoute.hold(np.array([10.0, 30.0, up_m])), s.ap.nav)
+    s.last_flown_nav = s.ap.nav
+    s.mode = Mode.GUIDED
+    return s
+
+
+def _to_autopilot(s) -> list:  # type: ignore[no-untyped-def]
+    """What the supervisor has decided to send to the autopilot since it was last asked."""
+    from uvpilot.supervisor.events import SendAutopilot
+
+    return [m for a in s.take_actions() if isinstance(a, SendAutopilot) for m in a.msgs]
 
 
 def _decide(action: Action, *causes: Cause):  # type: ignore[no-untyped-def]
+    from uvpilot.supervisor.events import FailsafeDecided
     from uvpilot.supervisor.failsafe import FailsafeDecision
 
-    return FailsafeDecision(action, frozenset(causes), ())
+    return FailsafeDecided(FailsafeDecision(action, frozenset(causes), ()))
 
 
 def test_daemon_stop_thrust_in_the_air_lands_and_on_the_ground_stops():
     from uvpilot.vehicles.modes import Mode
 
-    d = _quad_daemon("nav_stale: stop-thrust")
-    d._apply_failsafe(_decide(Action.STOP_THRUST, Cause.NAV_STALE))
-    assert d.failsafe_action == Action.LAND and not d._fs_stop and d._flying()
-    assert d.mode == Mode.LAND and d.gnc.route is d._fs_land_route and d.gnc.route.kinds == ("land",)
+    s = _quad("nav_stale: stop-thrust")
+    s.handle(_decide(Action.STOP_THRUST, Cause.NAV_STALE), T_S)
+    assert s.failsafe_action == Action.LAND and not s.fs_stop and s.flying()
+    assert s.mode == Mode.LAND and s.gnc.route is s.fs_land_route and s.gnc.route.kinds == ("land",)
     # the land point is where the vehicle is, 0.1 m below the ground
-    np.testing.assert_allclose(d.gnc.reference.points_neu, [[10.0, 30.0, -0.1]], atol=1e-12)
+    np.testing.assert_allclose(s.gnc.reference.points_neu, [[10.0, 30.0, -0.1]], atol=1e-12)
     # on the ground (disarmed) the same decision stops the thrust
-    g = _quad_daemon("nav_stale: stop-thrust")
+    g = _quad("nav_stale: stop-thrust")
     g.ap.armed = False
-    g._apply_failsafe(_decide(Action.STOP_THRUST, Cause.NAV_STALE))
-    assert g.failsafe_action == Action.STOP_THRUST and g._fs_stop
+    g.handle(_decide(Action.STOP_THRUST, Cause.NAV_STALE), T_S)
+    assert g.failsafe_action == Action.STOP_THRUST and g.fs_stop
 
 
 def test_daemon_keeps_landing_when_the_cause_clears_or_a_milder_one_comes():
-    d = _quad_daemon()
-    d._apply_failsafe(_decide(Action.LAND, Cause.AUTOPILOT_LOST))
-    route = d.gnc.route
-    assert route is d._fs_land_route and d._quad_landing()
+    s = _quad()
+    s.handle(_decide(Action.LAND, Cause.AUTOPILOT_LOST), T_S)
+    route = s.gnc.route
+    assert route is s.fs_land_route and s.landing_in_progress()
     for later in (_decide(Action.CONTINUE), _decide(Action.HOLD, Cause.GEOFENCE),
                   _decide(Action.RETURN, Cause.BATTERY_LOW)):
-        d._apply_failsafe(later)
-        assert d.gnc.route is route, later  # not hovering, not returning: still landing
+        s.handle(later, T_S)
+        assert s.gnc.route is route, later  # not hovering, not returning: still landing
 
 
 def test_daemon_return_for_a_quadrotor_lands_at_home():
     from uvpilot.vehicles.modes import Mode
 
-    d = _quad_daemon()
-    d._apply_failsafe(_decide(Action.RETURN, Cause.BATTERY_LOW))
-    assert d.mode == Mode.RTL and d.gnc.route.kinds == ("waypoint", "land")
+    s = _quad()
+    s.handle(_decide(Action.RETURN, Cause.BATTERY_LOW), T_S)
+    assert s.mode == Mode.RTL and s.gnc.route.kinds == ("waypoint", "land")
     # home (1, 2) at the present 5 m, then down at home
-    np.testing.assert_allclose(d.gnc.reference.points_neu, [[1.0, 2.0, 5.0], [1.0, 2.0, -0.1]], atol=1e-12)
+    np.testing.assert_allclose(s.gnc.reference.points_neu, [[1.0, 2.0, 5.0], [1.0, 2.0, -0.1]], atol=1e-12)
 
 
 def test_daemon_sends_the_blind_descent_while_the_link_is_down():
-    d = _quad_daemon()
-    d.gnc.step(d.ap.nav, 0.01)
-    d._apply_failsafe(_decide(Action.LAND, Cause.AUTOPILOT_LOST))
-    assert d.ap_lost
-    assert d._quad_blind_step(0.01) and d._blind_active
-    (msg,) = d.sent[-1:]
+    s = _quad()
+    s.gnc.step(s.ap.nav, 0.01)
+    s.handle(_decide(Action.LAND, Cause.AUTOPILOT_LOST), T_S)
+    assert s.ap_lost
+    assert s.at(T_S).blind_step(0.01) and s.blind_active
+    (msg,) = _to_autopilot(s)[-1:]
     assert msg.get_type() == "SET_ACTUATOR_CONTROL_TARGET"
     # four equal demands (level at the frame, at rest): 0.0271542 / pwm_max 0.05, the 0.5 m/s^2 start
     np.testing.assert_allclose(msg.controls[0:4], 0.0271542 / 0.05, atol=2e-5)
     # navigation back in the air: the landing goes on closed loop from where the vehicle is now
-    d.ap_lost = False
-    d._last_nav_rx_s = float("inf")  # a frame just arrived
+    s.ap_lost = False
+    s.last_nav_rx_s = float("inf")  # a frame just arrived
     back = to_nav_state(hover_state(10.5, -30.0, 4.0), 15.0)
-    assert not d._quad_nav_gap(back, 0.01) and not d._blind_active
-    assert d.gnc.route is d._fs_land_route
-    np.testing.assert_allclose(d.gnc.reference.points_neu, [[10.5, 30.0, -0.1]], atol=1e-12)
+    assert not s.at(T_S).nav_gap(back, 0.01) and not s.blind_active
+    assert s.gnc.route is s.fs_land_route
+    np.testing.assert_allclose(s.gnc.reference.points_neu, [[10.5, 30.0, -0.1]], atol=1e-12)
 
 
 def test_daemon_idles_when_navigation_comes_back_on_the_ground():
     from uvpilot.vehicles.modes import Mode
 
-    d = _quad_daemon()
-    d.ap_lost = True
-    assert d._quad_blind_step(0.01)
-    d.ap_lost = False
-    d._last_nav_rx_s = float("inf")
-    assert not d._quad_nav_gap(to_nav_state(hover_state(10.0, -30.0, 0.0), 30.0), 0.01)
-    assert d.mode == Mode.HOLD and not d.gnc.active  # motors idle (the pipeline is disengaged)
+    s = _quad()
+    s.ap_lost = True
+    assert s.at(T_S).blind_step(0.01)
+    s.ap_lost = False
+    s.last_nav_rx_s = float("inf")
+    assert not s.at(T_S).nav_gap(to_nav_state(hover_state(10.0, -30.0, 0.0), 30.0), 0.01)
+    assert s.mode == Mode.HOLD and not s.gnc.active  # motors idle (the pipeline is disengaged)
+
+
+def _boat():  # type: ignore[no-untyped-def]
+    from uvpilot.loading.catalogue import load_vessel
+    from uvpilot.service.daemon import VehicleContext
+
+    return VehicleContext.build(parse_config(BOAT_CONFIG, "b.yaml"), load_vessel("thesis-3.1")).supervisor.at(T_S)
 
 
 def test_a_boat_never_flies_blind():
-    from uvpilot.loading.catalogue import load_vessel
-    from uvpilot.service.daemon import Daemon
-
-    d = Daemon(parse_config(BOAT_CONFIG, "b.yaml"), load_vessel("thesis-3.1"))
-    assert d._blind is None and not d._quad_blind_step(0.01) and not d._quad_landing()
+    s = _boat()
+    assert s.blind is None and not s.blind_step(0.01) and not s.landing_in_progress()
 
 
 def test_daemon_a_ground_station_can_command_land_on_a_quadrotor_only():
     from pymavlink.dialects.v20 import common as mavlink2
 
+    from uvpilot.supervisor.supervisor import CommandArgs
     from uvpilot.vehicles.modes import Mode
 
-    d = _quad_daemon("")
-    assert d._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_ACCEPTED  # flying (armed, hovering 5 m up)
-    assert d.mode == Mode.LAND and d.gnc.route.kinds == ("land",)
-    np.testing.assert_allclose(d.gnc.reference.points_neu, [[10.0, 30.0, -0.1]], atol=1e-12)
-    assert d._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_ACCEPTED  # already landing: the same landing
-    assert d._set_mode(Mode.HOLD) == mavlink2.MAV_RESULT_ACCEPTED and d.mode == Mode.HOLD  # a pilot may leave LAND
+    def command(s, p: tuple[float, ...]) -> int | None:  # type: ignore[no-untyped-def]
+        """The MAV_RESULT of NAV_LAND for a vehicle that handles it; None for one that does not."""
+        if mavlink2.MAV_CMD_NAV_LAND not in s.commands:
+            return None
+        return s.at(T_S).run_command(CommandArgs(None, mavlink2.MAV_CMD_NAV_LAND, p))
+
+    s = _quad("")
+    assert s.at(T_S).set_mode(Mode.LAND) == mavlink2.MAV_RESULT_ACCEPTED  # flying (armed, hovering 5 m up)
+    assert s.mode == Mode.LAND and s.gnc.route.kinds == ("land",)
+    np.testing.assert_allclose(s.gnc.reference.points_neu, [[10.0, 30.0, -0.1]], atol=1e-12)
+    assert s.at(T_S).set_mode(Mode.LAND) == mavlink2.MAV_RESULT_ACCEPTED  # already landing: the same landing
+    assert s.at(T_S).set_mode(Mode.HOLD) == mavlink2.MAV_RESULT_ACCEPTED and s.mode == Mode.HOLD  # may leave LAND
     # MAV_CMD_NAV_LAND lands here with latitude/longitude 0 (or NaN); elsewhere is a mission's job
     args = (0.0, 0.0, 0.0, math.nan)
-    assert d._guidance_command(None, mavlink2.MAV_CMD_NAV_LAND, args + (47.1, 8.5, 0.0)) == mavlink2.MAV_RESULT_UNSUPPORTED
-    assert d._guidance_command(None, mavlink2.MAV_CMD_NAV_LAND, args + (0.0, 0.0, 0.0)) == mavlink2.MAV_RESULT_ACCEPTED
-    assert d.mode == Mode.LAND
-    on_ground = _quad_daemon("")
+    assert command(s, args + (47.1, 8.5, 0.0)) == mavlink2.MAV_RESULT_UNSUPPORTED
+    assert command(s, args + (0.0, 0.0, 0.0)) == mavlink2.MAV_RESULT_ACCEPTED
+    assert s.mode == Mode.LAND
+    on_ground = _quad("")
     on_ground.ap.armed = False
-    assert on_ground._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_DENIED  # nothing to land
-    from uvpilot.loading.catalogue import load_vessel
-    from uvpilot.service.daemon import Daemon
-
-    boat = Daemon(parse_config("""\
-vehicle: usv
-vessel: thesis-3.1
-autopilot: {url: "udpin:127.0.0.1:14550"}
-gcs: {url: "udpin:127.0.0.1:14560"}
-speed_mps: 1.5
-""", "b.yaml"), load_vessel("thesis-3.1"))
-    assert boat._set_mode(Mode.LAND) == mavlink2.MAV_RESULT_UNSUPPORTED
-    assert boat._guidance_command(None, mavlink2.MAV_CMD_NAV_LAND, args + (0.0, 0.0, 0.0)) is None
+    assert on_ground.at(T_S).set_mode(Mode.LAND) == mavlink2.MAV_RESULT_DENIED  # nothing to land
+    boat = _boat()
+    assert boat.set_mode(Mode.LAND) == mavlink2.MAV_RESULT_UNSUPPORTED
+    assert command(boat, args + (0.0, 0.0, 0.0)) is None

@@ -95,24 +95,25 @@ def test_bad_rate_and_foreign_files_are_refused(tmp_path: Path) -> None:
 
 
 def test_daemon_writes_its_summary_with_counters_and_mission_state(tmp_path: Path) -> None:
-    from uvpilot.service.daemon import Daemon
+    from uvpilot.service.daemon import Daemon, VehicleContext
 
     cfg = load_config(ROOT / "config/usv-sitl.yaml")
-    daemon = Daemon(cfg, load_vessel(cfg.vessel))
-    assert daemon.stats_path is None
+    vehicle = VehicleContext.build(cfg, load_vessel(cfg.vessel))
+    daemon = Daemon([vehicle])
+    assert vehicle.stats_path is None
     daemon.write_stats()  # no log directory: nothing to write, no error
-    daemon.stats_path = tmp_path / "x-stats.json"
-    daemon.stats.gnc_steps = 7
-    daemon.stats.loop_periods_s.extend([0.02, 0.03])
-    daemon.stats.gcs_refused = 3
+    vehicle.stats_path = tmp_path / "x-stats.json"
+    vehicle.stats.gnc_steps = 7
+    vehicle.stats.loop_periods_s.extend([0.02, 0.03])
+    vehicle.stats.gcs_refused = 3
 
     async def with_endpoint() -> None:
         from uvpilot.mavlink.transport import open_endpoint
 
-        daemon.gcs_ep = await open_endpoint("udpin:127.0.0.1:0", source_system=1, source_component=1, name="gcs")
-        daemon.gcs_ep.stats.rx_bad = 11
+        vehicle.gcs_ep = await open_endpoint("udpin:127.0.0.1:0", source_system=1, source_component=1, name="gcs")
+        vehicle.gcs_ep.stats.rx_bad = 11
         daemon.write_stats()
-        daemon.gcs_ep.close()
+        vehicle.gcs_ep.close()
 
     asyncio.run(with_endpoint())
     s = read_run_summary(tmp_path / "x-stats.json")

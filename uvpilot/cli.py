@@ -18,7 +18,7 @@ from pathlib import Path
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Sequence
 
-from uvpilot.errors import MissionError, UvpilotError
+from uvpilot.errors import ConfigError, MissionError, UvpilotError
 from uvpilot.vehicles.registry import KIND_NAMES
 from uvpilot.shipped import config_arg, mission_arg, shipped_name
 
@@ -201,12 +201,18 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from uvpilot.loading.configs import load_config
-    from uvpilot.service.daemon import Daemon, install_signal_handlers
+    """One daemon for every ``--config`` (one vehicle each); refused before anything starts if they clash."""
+    from uvpilot.loading.configs import check_hostable, load_config
+    from uvpilot.service.daemon import Daemon, VehicleContext, install_signal_handlers
 
-    cfg = load_config(args.config).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs,
-                                                   log_dir=args.log_dir)
-    daemon = Daemon(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg)))
+    if len(args.config) > 1 and (args.autopilot is not None or args.gcs is not None):
+        raise ConfigError("overrides the link of one vehicle: give a single --config, or write each vehicle's "
+                          "link in its own config", file="<command line>",
+                          field="--autopilot" if args.autopilot is not None else "--gcs")
+    configs = [load_config(c).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs, log_dir=args.log_dir)
+               for c in args.config]
+    check_hostable(configs)
+    daemon = Daemon([VehicleContext.build(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg))) for cfg in configs])
 
     async def _main() -> int:
         install_signal_handlers(daemon)
@@ -362,10 +368,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_sitl)
 
     s = sub.add_parser("run", help="the companion-computer daemon")
-    s.add_argument("--config", required=True, type=config_arg,
-                   help="service config: a file, or a shipped config's name (e.g. usv-sitl)")
-    s.add_argument("--autopilot", metavar="URL", help="override the config's autopilot URL")
-    s.add_argument("--gcs", metavar="URL", help="override the config's ground-station URL")
+    s.add_argument("--config", required=True, action="append", type=config_arg,
+                   help="service config: a file, or a shipped config's name (e.g. usv-sitl); once per vehicle "
+                        "the daemon hosts (each its own system id, ports and state directory)")
+    s.add_argument("--autopilot", metavar="URL", help="override the config's autopilot URL (one --config only)")
+    s.add_argument("--gcs", metavar="URL", help="override the config's ground-station URL (one --config only)")
     s.add_argument("--log-dir", metavar="DIR", help="override the config's log directory")
     s.set_defaults(func=_cmd_run)
 

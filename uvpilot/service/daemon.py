@@ -1,21 +1,28 @@
 """``uvpilot run``: the companion-computer daemon.
 
-It owns two MAVLink links per vehicle. Towards the autopilot it is a companion computer
-(component MAV_COMP_ID_ONBOARD_COMPUTER) that reads the navigation solution and
-sends actuator demands. Towards ground stations it *is* the vehicle (component 1).
+It hosts one :class:`VehicleContext` per vehicle, each built from its own service
+configuration: one per daemon on a companion board (the default), several for a
+ground-side coordinator or a test rig, all on one event loop. A vehicle owns two MAVLink
+links. Towards the autopilot it is a companion computer (component
+MAV_COMP_ID_ONBOARD_COMPUTER) that reads the navigation solution and sends actuator
+demands. Towards ground stations it *is* the vehicle (component 1). Each vehicle sends its
+own HEARTBEAT, with its own system id, on both its links; a ground station sees each as its
+own system.
 
-What the vehicle does (modes, arming, mission execution, the MAV_CMD table, failsafe
+What a vehicle does (modes, arming, mission execution, the MAV_CMD table, failsafe
 reactions, landing, what the telemetry says) is decided by its pure
 :class:`~uvpilot.supervisor.supervisor.Supervisor`. The daemon only moves bytes and time:
-it hosts one :class:`VehicleContext` per vehicle (links, adapter, pipeline, supervisor),
-turns what arrives and what the clock says into supervisor events, and carries out the
-actions that come back. It owns the sockets, the tasks, the clock, the logs (tlog, CSV, run
-summary), the signing reports and the mission store's disk I/O.
+it turns what arrives and what the clock says into supervisor events, and carries out the
+actions that come back. It owns the sockets, the tasks and the clocks; each vehicle has its
+own logs (tlog, CSV, run summary), signing reports and mission store. When vehicles share a
+log directory, each file name carries the vehicle's system id.
 
-The GNC loop runs at ``rate_hz`` on the wall clock, or, with ``lockstep``, once per
-navigation frame the autopilot sends (the SITL then advances only when our demand
-for that frame has arrived). The monitor ticks every 0.1 s. Every task is owned, named,
-cancelled on shutdown, and its exceptions are logged.
+A vehicle's GNC loop runs at its ``rate_hz`` on the wall clock, or, with ``lockstep``, once
+per navigation frame its autopilot sends (the SITL then advances only when our demand for
+that frame has arrived). Its monitor ticks every 0.1 s. Every task belongs to one vehicle, is
+named after it, cancelled on shutdown, and its exceptions are logged. A task that fails makes
+its own vehicle safe (neutral demand, autopilot disengaged, its other tasks stopped); the
+other vehicles fly on, and the daemon stops when none is left.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ import logging
 import math
 import signal
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,27 +41,23 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import LinkConfig, ServiceConfig
 from uvpilot.errors import ConfigError
+from uvpilot.loading.configs import check_hostable
 from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.quadrotor import QuadrotorParams
-from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
-                                       ControlTick, Counted, Event, FailsafeDecided, FromAutopilot, FromGcs,
-                                       LogLine, MissionLoaded, MonitorTick, PersistMission, RecordGncRow,
-                                       SendAutopilot, SendGcs, ShuttingDown, StatusText, TelemetryTick)
-from uvpilot.supervisor.failsafe import FailsafeDecision
-from uvpilot.supervisor.supervisor import CommandArgs, Supervisor
-from uvpilot.vehicles.modes import Mode
+                                       ControlTick, Counted, Event, FromAutopilot, FromGcs, LogLine, MissionLoaded,
+                                       MonitorTick, PersistMission, RecordGncRow, SendAutopilot, SendGcs,
+                                       ShuttingDown, StatusText, TelemetryTick)
+from uvpilot.supervisor.supervisor import Supervisor
 
 __all__ = ["Daemon", "DaemonStats", "VehicleContext"]
-
-log = logging.getLogger("uvpilot.daemon")
 
 _MONITOR_PERIOD_S = 0.1
 #: a STATUSTEXT about rejected unsigned/forged/replayed packets at most this often per link
@@ -76,23 +80,41 @@ class DaemonStats:
 
 @dataclass
 class VehicleContext:
-    """One vehicle the daemon hosts: its links, its autopilot adapter, its pipeline and its supervisor."""
+    """One vehicle the daemon hosts: its configuration, links, supervisor, logs, mission store and tasks.
 
-    name: str
+    Build one with :meth:`build`; the daemon opens its links and logs when it runs.
+    """
+
+    cfg: ServiceConfig
     supervisor: Supervisor
+    store: MissionStore | None = None
     stats: DaemonStats = field(default_factory=DaemonStats)
     ap_ep: MavlinkEndpoint | None = None
     gcs_ep: MavlinkEndpoint | None = None
     csv: GncCsvLog | None = None
+    tlogs: list[TlogWriter] = field(default_factory=list)
+    stats_path: Path | None = None  # <log_dir>/<stamp>[-sys<id>]-stats.json, written at shutdown and on SIGUSR1
     ack_events: dict[int, asyncio.Event] = field(default_factory=dict)
+    persist_wanted: asyncio.Event = field(default_factory=asyncio.Event)
+    signing_reported: dict[str, tuple[int, float]] = field(default_factory=dict)  # link -> (rejected, time) told
+    tasks: list[asyncio.Task[Any]] = field(default_factory=list)
+    failed: bool = False  # one of its tasks raised: made safe, no longer served
+
+    @classmethod
+    def build(cls, config: ServiceConfig, params: VesselParams | QuadrotorParams) -> "VehicleContext":
+        """The vehicle of ``config`` with ``params`` (its kind's vessel or airframe): pipeline, adapter, supervisor."""
+        pipeline = config.kind.pipeline(params, config)
+        supervisor = Supervisor(config, params, build_autopilot(config.adapter, config.rate_hz), pipeline)
+        return cls(config, supervisor, MissionStore(config.state_dir) if config.state_dir else None)
 
     @property
-    def autopilot(self) -> Any:
-        return self.supervisor.ap
+    def name(self) -> str:
+        """``sys<id>``: unique in a daemon, since its vehicles' system ids are (loading.configs.check_hostable)."""
+        return f"sys{self.cfg.system_id}"
 
     @property
-    def pipeline(self) -> Any:
-        return self.supervisor.gnc
+    def log(self) -> logging.Logger:
+        return logging.getLogger(f"uvpilot.daemon.{self.name}")
 
     def send_gcs(self, msg: Any) -> None:
         if self.gcs_ep is not None:
@@ -104,149 +126,19 @@ class VehicleContext:
                 self.ap_ep.send(m)
 
 
-def _forwarded(name: str, doc: str) -> property:
-    """A daemon attribute that is the (single) vehicle's supervisor's ``name``; setting it runs what follows."""
-    def get(self: "Daemon") -> Any:
-        return getattr(self.vehicle.supervisor, name)
-
-    def put(self: "Daemon", value: Any) -> None:
-        setattr(self.vehicle.supervisor, name, value)
-        self._execute(self.vehicle, self.vehicle.supervisor.take_actions())
-
-    return property(get, put, doc=doc)
-
-
 class Daemon:
-    """The asyncio service hosting one vehicle (the structure holds a list of :class:`VehicleContext`)."""
+    """The asyncio service hosting ``vehicles`` (configurations one daemon can host together, else ConfigError)."""
 
-    def __init__(self, config: ServiceConfig, vessel: VesselParams | QuadrotorParams) -> None:
-        self._cfg = config
-        self.vessel = vessel
-        self.kind = config.kind
-        pipeline = self.kind.pipeline(vessel, config)
-        supervisor = Supervisor(config, vessel, build_autopilot(config.adapter, config.rate_hz), pipeline)
-        self.vehicles: list[VehicleContext] = [VehicleContext("vehicle", supervisor)]
+    def __init__(self, vehicles: Sequence[VehicleContext]) -> None:
+        if not vehicles:
+            raise ValueError("a daemon hosts at least one vehicle")
+        check_hostable([v.cfg for v in vehicles])
+        self.vehicles = list(vehicles)
         self._stop = asyncio.Event()
-        self._tasks: list[asyncio.Task[Any]] = []
-        self._tlogs: list[TlogWriter] = []
-        self._period_s = 1.0 / config.rate_hz
-        self.store = MissionStore(config.state_dir) if config.state_dir else None
-        self._persist_wanted = asyncio.Event()
-        self._signing_reported: dict[str, tuple[int, float]] = {}  # link -> (rejected count, time) last told
         self._started_s = time.monotonic()
-        self.stats_path: Path | None = None  # <log_dir>/<stamp>-stats.json, written at shutdown and on SIGUSR1
-
-    # ------------------------------------------------------------ the one vehicle, as the tests drive it
-    @property
-    def vehicle(self) -> VehicleContext:
-        """The vehicle of a one-vehicle daemon (the default, and the only configuration there is)."""
-        return self.vehicles[0]
-
-    @property
-    def sup(self) -> Supervisor:
-        return self.vehicle.supervisor
-
-    @property
-    def cfg(self) -> ServiceConfig:
-        return self._cfg
-
-    @cfg.setter
-    def cfg(self, config: ServiceConfig) -> None:
-        self._cfg = config
-        self.sup.cfg = config
-
-    @property
-    def stats(self) -> DaemonStats:
-        return self.vehicle.stats
-
-    @property
-    def ap_ep(self) -> MavlinkEndpoint | None:
-        return self.vehicle.ap_ep
-
-    @ap_ep.setter
-    def ap_ep(self, ep: MavlinkEndpoint | None) -> None:
-        self.vehicle.ap_ep = ep
-
-    @property
-    def gcs_ep(self) -> MavlinkEndpoint | None:
-        return self.vehicle.gcs_ep
-
-    @gcs_ep.setter
-    def gcs_ep(self, ep: MavlinkEndpoint | None) -> None:
-        self.vehicle.gcs_ep = ep
-
-    ap = property(lambda self: self.sup.ap, doc="The vehicle's autopilot adapter.")
-    gnc = property(lambda self: self.sup.gnc, doc="The vehicle's GNC pipeline.")
-    missions = property(lambda self: self.sup.missions, doc="The vehicle's mission server.")
-    streams = property(lambda self: self.sup.streams, doc="The vehicle's telemetry schedule.")
-    failsafe = property(lambda self: self.sup.failsafe, doc="The vehicle's failsafe monitor.")
-    mode = _forwarded("mode", "The vehicle's mode.")
-    mission_state = _forwarded("mission_state", "MISSION_STATE of the mission.")
-    ap_lost = _forwarded("ap_lost", "The autopilot link is lost (or not yet heard).")
-    failsafe_action = _forwarded("failsafe_action", "The failsafe action in force.")
-    _ap_seen = _forwarded("ap_seen", "The autopilot has been heard once.")
-    _home_ne = _forwarded("home_ne", "Home (where armed), local north/east, m.")
-    _fs_stop = _forwarded("fs_stop", "A stop-thrust failsafe is in force.")
-    _fs_land_route = _forwarded("fs_land_route", "The landing route a failsafe started.")
-    _blind = _forwarded("blind", "The blind descent of a vehicle that lands (None otherwise).")
-    _blind_active = _forwarded("blind_active", "The blind descent is being flown.")
-    _quad_last_nav = _forwarded("last_flown_nav", "The last navigation frame flown on.")
-    _last_nav_rx_s = _forwarded("last_nav_rx_s", "When the last navigation frame arrived, s.")
-    _last_out = _forwarded("last_out", "The pipeline's last output.")
 
     def _now(self) -> float:
         return time.monotonic()
-
-    def _apply_failsafe(self, d: FailsafeDecision) -> None:
-        self._deliver(self.vehicle, FailsafeDecided(d))
-
-    def _call(self, fn: Any, *args: Any) -> Any:
-        """Run one supervisor method at the daemon's time and carry out what it decided."""
-        result = fn(*args)
-        self._execute(self.vehicle, self.sup.take_actions())
-        return result
-
-    def _set_mode(self, mode: Mode) -> int:
-        return self._call(self.sup.at(self._now()).set_mode, mode)
-
-    def _start_mission(self, first_seq: int | None) -> int:
-        return self._call(self.sup.at(self._now()).start_mission, first_seq)
-
-    def _return_to_launch(self, reason: str) -> int:
-        return self._call(self.sup.at(self._now()).return_to_launch, reason)
-
-    def _guidance_command(self, msg: Any, c: int, p: tuple[float, ...]) -> int | None:
-        """The MAV_RESULT of one command the vehicle handles; None for one it does not."""
-        if c not in self.sup.commands:
-            return None
-        return self._call(self.sup.at(self._now()).run_command, CommandArgs(msg, c, p))
-
-    def _quad_blind_step(self, dt_s: float) -> bool:
-        return self._call(self.sup.at(self._now()).blind_step, dt_s)
-
-    def _quad_nav_gap(self, nav: NavState, dt_s: float) -> bool:
-        return self._call(self.sup.at(self._now()).nav_gap, nav, dt_s)
-
-    def _quad_landing(self) -> bool:
-        return self.sup.landing_in_progress()
-
-    def _flying(self) -> bool:
-        return self.sup.flying()
-
-    def _system_status(self) -> int:
-        return self.sup.system_status()
-
-    def _fence_clearance_m(self) -> float:
-        return self.sup.fence_clearance_m()
-
-    def _actuator_failed(self) -> bool:
-        return self.sup.actuator_failed()
-
-    def _ack_for_us(self, msg: Any) -> bool:
-        return self.sup.ack_for_us(msg)
-
-    def _send_ap(self, msgs: list[Any]) -> None:
-        self.vehicle.send_autopilot(msgs)
 
     # ------------------------------------------------------------ events in, actions out
     def _deliver(self, ctx: VehicleContext, event: Event) -> AwaitAutopilotAck | None:
@@ -265,8 +157,7 @@ class Daemon:
             if isinstance(a, SendGcs):
                 ctx.send_gcs(a.msg)
             elif isinstance(a, SendAutopilot):
-                # the one vehicle's go through _send_ap, which a test may replace to watch them
-                (self._send_ap if ctx is self.vehicle else ctx.send_autopilot)(list(a.msgs))
+                ctx.send_autopilot(a.msgs)
             elif isinstance(a, StatusText):
                 self._statustext(ctx, a.severity, a.text)
             elif isinstance(a, AnswerGcs):
@@ -283,10 +174,10 @@ class Daemon:
                 if ctx.csv is not None:
                     ctx.csv.write(a.row, self._now())
             elif isinstance(a, PersistMission):
-                if self.store is not None:
-                    self._persist_wanted.set()  # the store writer saves it off the control loop
+                if ctx.store is not None:
+                    ctx.persist_wanted.set()  # the store writer saves it off the control loop
             elif isinstance(a, LogLine):
-                log.log(a.level, "%s", a.text)
+                ctx.log.log(a.level, "%s", a.text)
         return wait
 
     async def _wait_autopilot(self, ctx: VehicleContext, wait: AwaitAutopilotAck | None) -> None:
@@ -303,7 +194,7 @@ class Daemon:
             wait = self._deliver(ctx, event)
 
     def _statustext(self, ctx: VehicleContext, severity: int, text: str) -> None:
-        log.info("%s", text)
+        ctx.log.info("%s", text)
         ctx.send_gcs(mavlink2.MAVLink_statustext_message(severity, text.encode()[:50]))
 
     # ------------------------------------------------------------ lifecycle
@@ -311,54 +202,74 @@ class Daemon:
         self._stop.set()
 
     async def run(self) -> int:
-        cfg = self.cfg
-        ctx = self.vehicle
-        ap_tlog = gcs_tlog = None
-        if cfg.log_dir:
-            d = Path(cfg.log_dir)
-            d.mkdir(parents=True, exist_ok=True)
-            stamp = time.strftime("%Y%m%d-%H%M%S")
-            ap_tlog = TlogWriter(d / f"{stamp}-autopilot.tlog")
-            gcs_tlog = TlogWriter(d / f"{stamp}-gcs.tlog")
-            self._tlogs = [ap_tlog, gcs_tlog]
-            ctx.csv = GncCsvLog(d / f"{stamp}-gnc.csv")
-            self.stats_path = d / f"{stamp}-stats.json"
-        stored = self._load_mission()
-        ctx.ap_ep = await open_endpoint(cfg.autopilot.url, source_system=cfg.system_id,
-                                        source_component=mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
-                                        tlog=ap_tlog, name="autopilot",
-                                        signing=self._signing_policy(cfg.autopilot, "autopilot", _AP_LINK_ID))
-        ctx.gcs_ep = await open_endpoint(cfg.gcs.url, source_system=cfg.system_id,
-                                         source_component=cfg.component_id, tlog=gcs_tlog, name="gcs",
-                                         signing=self._signing_policy(cfg.gcs, "gcs", _GCS_LINK_ID))
-        log.info("uvpilot daemon: autopilot %s, ground stations %s, %s at %.0f Hz",
-                 cfg.autopilot.url, cfg.gcs.url, "lockstep" if cfg.lockstep else "real time", cfg.rate_hz)
-        if stored is not None:
-            self._deliver(ctx, stored)
-        for c in self.vehicles:
-            self._spawn(self._autopilot_rx(c), "autopilot-rx")
-            self._spawn(self._gcs_rx(c), "gcs-rx")
-            self._spawn(self._telemetry(c), "gcs-telemetry")
-        self._spawn(self._monitor(), "link-monitor")
-        if not cfg.lockstep:
-            self._spawn(self._gnc_timer(), "gnc-loop")
-        if self.store is not None:
-            self._spawn(self._store_writer(), "mission-store")
+        """Open every vehicle's logs and links, serve them until stopped; 1 when a vehicle failed, else 0."""
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        try:
+            for ctx in self.vehicles:
+                self._open_logs(ctx, stamp)
+            for ctx in self.vehicles:  # every link before any task: a port taken stops the daemon, not one vehicle
+                await self._open_links(ctx)
+        except BaseException:
+            for ctx in self.vehicles:
+                self._close(ctx)
+            raise
+        for ctx in self.vehicles:
+            self._start(ctx)
         try:
             await self._stop.wait()
         finally:
             await self._shutdown()
-        return 0
+        return 1 if any(ctx.failed for ctx in self.vehicles) else 0
 
-    def _signing_policy(self, link: LinkConfig, name: str, link_id: int) -> SigningPolicy | None:
+    def _open_logs(self, ctx: VehicleContext, stamp: str) -> None:
+        if not ctx.cfg.log_dir:
+            return
+        d = Path(ctx.cfg.log_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        shared = sum(1 for v in self.vehicles if v.cfg.log_dir and Path(v.cfg.log_dir).resolve() == d.resolve()) > 1
+        prefix = f"{stamp}-{ctx.name}" if shared else stamp
+        ctx.tlogs = [TlogWriter(d / f"{prefix}-autopilot.tlog"), TlogWriter(d / f"{prefix}-gcs.tlog")]
+        ctx.csv = GncCsvLog(d / f"{prefix}-gnc.csv")
+        ctx.stats_path = d / f"{prefix}-stats.json"
+
+    async def _open_links(self, ctx: VehicleContext) -> None:
+        cfg = ctx.cfg
+        ap_tlog, gcs_tlog = ctx.tlogs if ctx.tlogs else (None, None)
+        ctx.ap_ep = await open_endpoint(cfg.autopilot.url, source_system=cfg.system_id,
+                                        source_component=mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
+                                        tlog=ap_tlog, name="autopilot",
+                                        signing=self._signing_policy(ctx, cfg.autopilot, "autopilot", _AP_LINK_ID))
+        ctx.gcs_ep = await open_endpoint(cfg.gcs.url, source_system=cfg.system_id,
+                                         source_component=cfg.component_id, tlog=gcs_tlog, name="gcs",
+                                         signing=self._signing_policy(ctx, cfg.gcs, "gcs", _GCS_LINK_ID))
+        ctx.log.info("uvpilot daemon: autopilot %s, ground stations %s, system %d, %s at %.0f Hz",
+                     cfg.autopilot.url, cfg.gcs.url, cfg.system_id, "lockstep" if cfg.lockstep else "real time",
+                     cfg.rate_hz)
+
+    def _start(self, ctx: VehicleContext) -> None:
+        """Seed the stored mission and start the vehicle's tasks."""
+        stored = self._load_mission(ctx)
+        if stored is not None:
+            self._deliver(ctx, stored)
+        self._spawn(ctx, self._autopilot_rx(ctx), "autopilot-rx")
+        self._spawn(ctx, self._gcs_rx(ctx), "gcs-rx")
+        self._spawn(ctx, self._telemetry(ctx), "gcs-telemetry")
+        self._spawn(ctx, self._monitor(ctx), "link-monitor")
+        if not ctx.cfg.lockstep:
+            self._spawn(ctx, self._gnc_timer(ctx), "gnc-loop")
+        if ctx.store is not None:
+            self._spawn(ctx, self._store_writer(ctx), "mission-store")
+
+    def _signing_policy(self, ctx: VehicleContext, link: LinkConfig, name: str,
+                        link_id: int) -> SigningPolicy | None:
         """The link's signing policy from its key file (checked again here: it may have changed)."""
         if link.signing_key_file is None:
             return None
         try:
             key = load_key(link.signing_key_file)
         except SigningKeyError as exc:
-            raise ConfigError(str(exc), file=self.cfg.source, field=f"{name}.signing_key_file") from None
-        log.info("%s link: MAVLink 2 signing on (key file %s, link id %d)", name, link.signing_key_file, link_id)
+            raise ConfigError(str(exc), file=ctx.cfg.source, field=f"{name}.signing_key_file") from None
+        ctx.log.info("%s link: MAVLink 2 signing on (key file %s, link id %d)", name, link.signing_key_file, link_id)
         return SigningPolicy(key, link_id)
 
     def _report_signing(self, ctx: VehicleContext, now: float) -> None:
@@ -367,100 +278,126 @@ class Daemon:
             if ep is None or ep.signing is None:
                 continue
             c = ep.signing.counters
-            told, t_told = self._signing_reported.get(tag, (0, -math.inf))
+            told, t_told = ctx.signing_reported.get(tag, (0, -math.inf))
             if c.rejected != told and now - t_told >= _SIGNING_REPORT_PERIOD_S:
-                self._signing_reported[tag] = (c.rejected, now)
+                ctx.signing_reported[tag] = (c.rejected, now)
                 self._statustext(ctx, mavlink2.MAV_SEVERITY_WARNING,
                                  f"{tag} rejected {c.rejected_unsigned} unsigned {c.rejected_bad_signature} "
                                  f"badsig {c.rejected_replay} replay")
 
     # ------------------------------------------------------------ the mission store (disk)
-    def _load_mission(self) -> MissionLoaded | None:
+    def _load_mission(self, ctx: VehicleContext) -> MissionLoaded | None:
         """What the store holds, for the supervisor to seed; the vehicle stays in HOLD until an explicit start."""
-        if self.store is None:
+        if ctx.store is None:
             return None
         try:
-            stored = self.store.load()
+            stored = ctx.store.load()
         except ValueError as exc:
-            log.error("%s", exc)
+            ctx.log.error("%s", exc)
             return MissionLoaded(error=True)
         if stored is None:
             return None
         return MissionLoaded(tuple(stored.items), stored.current_seq, tuple(stored.fence or ()))
 
-    async def _store_writer(self) -> None:
+    async def _store_writer(self, ctx: VehicleContext) -> None:
         """Writes the latest mission state off the event loop; later requests supersede earlier ones."""
-        missions = self.missions
+        missions = ctx.supervisor.missions
         while True:
-            await self._persist_wanted.wait()
-            self._persist_wanted.clear()
+            await ctx.persist_wanted.wait()
+            ctx.persist_wanted.clear()
             snapshot = (missions.items, missions.current_seq, missions.fence_items)  # on the loop thread
-            error = await asyncio.to_thread(self._save, *snapshot)
+            error = await asyncio.to_thread(self._save, ctx, *snapshot)
             if error:
-                self._statustext(self.vehicle, mavlink2.MAV_SEVERITY_ERROR, "uvpilot: could not store the mission")
+                self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR, "uvpilot: could not store the mission")
 
-    def _save(self, items: tuple[Any, ...], current_seq: int, fence: tuple[Any, ...] = ()) -> str:
-        """Runs on a worker thread: touches only the store; returns an error text or ''."""
-        if self.store is None:
+    def _save(self, ctx: VehicleContext, items: tuple[Any, ...], current_seq: int, fence: tuple[Any, ...] = ()) -> str:
+        """Runs on a worker thread: touches only the vehicle's store; returns an error text or ''."""
+        if ctx.store is None:
             return ""
         try:
-            self.store.save(items, current_seq, fence)
+            ctx.store.save(items, current_seq, fence)
         except OSError as exc:  # a full or read-only disk must not stop the vehicle
-            log.error("could not store the mission: %s", exc)
+            ctx.log.error("could not store the mission: %s", exc)
             return str(exc)
         return ""
 
     # ------------------------------------------------------------ tasks
-    def _spawn(self, coro: Any, name: str) -> None:
-        task = asyncio.create_task(coro, name=name)
-        task.add_done_callback(self._task_done)
-        self._tasks.append(task)
+    def _spawn(self, ctx: VehicleContext, coro: Any, name: str) -> None:
+        task = asyncio.create_task(coro, name=f"{ctx.name}/{name}")
+        task.add_done_callback(lambda t: self._task_done(ctx, t))
+        ctx.tasks.append(task)
 
-    def _task_done(self, task: asyncio.Task[Any]) -> None:
+    def _task_done(self, ctx: VehicleContext, task: asyncio.Task[Any]) -> None:
         if task.cancelled():
             return
         exc = task.exception()
         if exc is not None:
-            log.error("task %s failed: %r", task.get_name(), exc, exc_info=exc)
+            ctx.log.error("task %s failed: %r", task.get_name(), exc, exc_info=exc)
+            self._fail(ctx)
+
+    def _fail(self, ctx: VehicleContext) -> None:
+        """A task of ``ctx`` failed: make that vehicle safe and stop serving it; the others go on."""
+        if ctx.failed:
+            return
+        ctx.failed = True
+        for t in ctx.tasks:
+            t.cancel()
+        self._make_safe(ctx)
+        self._statustext(ctx, mavlink2.MAV_SEVERITY_EMERGENCY, "uvpilot: internal error, vehicle stopped")
+        others = [v.name for v in self.vehicles if not v.failed]
+        if others:
+            ctx.log.error("%s stopped; still serving %s", ctx.name, ", ".join(others))
+        else:
             self.request_stop()
+
+    def _make_safe(self, ctx: VehicleContext) -> None:
+        """Neutral demand, autopilot disengaged, told to the ground stations; logged if even that fails."""
+        try:
+            self._deliver(ctx, ShuttingDown())
+        except Exception:
+            ctx.log.exception("could not stop %s's thrust", ctx.name)
 
     async def _shutdown(self) -> None:
         for ctx in self.vehicles:
-            self._deliver(ctx, ShuttingDown())
+            if not ctx.failed:
+                self._make_safe(ctx)
         await asyncio.sleep(0.05)  # let the last datagrams leave
-        for t in self._tasks:
+        tasks = [t for ctx in self.vehicles for t in ctx.tasks]
+        for t in tasks:
             t.cancel()
-        await asyncio.gather(*self._tasks, return_exceptions=True)
-        if self._persist_wanted.is_set():
-            self._save(self.missions.items, self.missions.current_seq, self.missions.fence_items)  # last change
+        await asyncio.gather(*tasks, return_exceptions=True)
         for ctx in self.vehicles:
+            if ctx.persist_wanted.is_set():  # the last change
+                m = ctx.supervisor.missions
+                self._save(ctx, m.items, m.current_seq, m.fence_items)
             self._close(ctx)
         self.write_stats()
 
     def _close(self, ctx: VehicleContext) -> None:
         for ep in (ctx.ap_ep, ctx.gcs_ep):
-            if ep is not None:
-                log.info("%s link: %s", ep.name, ep.stats)
+            if ep is not None and not ep.closed:
+                ctx.log.info("%s link: %s", ep.name, ep.stats)
                 if ep.signing is not None:
-                    log.info("%s link signing: %s", ep.name, ep.signing.counters.summary())
+                    ctx.log.info("%s link signing: %s", ep.name, ep.signing.counters.summary())
                 ep.close()
         st = ctx.stats
-        log.info("gnc: %d steps, %d deadline misses, %d ground-station commands (%d dropped), %d autopilot losses",
-                 st.gnc_steps, st.deadline_misses, st.gcs_commands, st.gcs_rejected, st.autopilot_losses)
+        ctx.log.info("gnc: %d steps, %d deadline misses, %d ground-station commands (%d dropped), "
+                     "%d autopilot losses", st.gnc_steps, st.deadline_misses, st.gcs_commands, st.gcs_rejected,
+                     st.autopilot_losses)
         if ctx.csv is not None:
             ctx.csv.close()
-        for tl in self._tlogs:
+        for tl in ctx.tlogs:
             tl.close()
 
-    def run_summary(self) -> dict[str, Any]:
-        """Counters, loop timing and mission state now, as :mod:`uvpilot.service.run_stats` lays them out."""
-        st, sup = self.stats, self.sup
+    def run_summary(self, ctx: VehicleContext) -> dict[str, Any]:
+        """The vehicle's counters, loop timing and mission state now, laid out by :mod:`uvpilot.service.run_stats`."""
+        st, sup = ctx.stats, ctx.supervisor
         links = {ep.name: link_counters(ep.stats, ep.mav.total_bytes_sent)
-                 for ep in (self.ap_ep, self.gcs_ep) if ep is not None}
+                 for ep in (ctx.ap_ep, ctx.gcs_ep) if ep is not None}
         state = sup.reported_mission_state()
         state_enum = mavlink2.enums["MISSION_STATE"].get(state)
         return build_run_summary(
-            rate_hz=self.cfg.rate_hz, lockstep=self.cfg.lockstep, uptime_s=time.monotonic() - self._started_s,
+            rate_hz=ctx.cfg.rate_hz, lockstep=ctx.cfg.lockstep, uptime_s=time.monotonic() - self._started_s,
             gnc_steps=st.gnc_steps, deadline_misses=st.deadline_misses, loop_periods_s=st.loop_periods_s,
             gcs_messages=st.gcs_messages, gcs_commands=st.gcs_commands, gcs_rejected=st.gcs_rejected,
             gcs_refused=st.gcs_refused, autopilot_losses=st.autopilot_losses, links=links,
@@ -469,15 +406,16 @@ class Daemon:
                      "current_seq": sup.missions.current_seq})
 
     def write_stats(self) -> None:
-        """Write the run summary to :attr:`stats_path` (nothing without a log directory)."""
-        if self.stats_path is None:
-            return
-        try:
-            write_run_summary(self.stats_path, self.run_summary())
-        except OSError as exc:  # a full disk must not turn a clean shutdown into a crash
-            log.error("could not write %s: %s", self.stats_path, exc)
-            return
-        log.info("run summary: %s", self.stats_path)
+        """Write each vehicle's run summary to its ``stats_path`` (nothing for a vehicle without a log directory)."""
+        for ctx in self.vehicles:
+            if ctx.stats_path is None:
+                continue
+            try:
+                write_run_summary(ctx.stats_path, self.run_summary(ctx))
+            except OSError as exc:  # a full disk must not turn a clean shutdown into a crash
+                ctx.log.error("could not write %s: %s", ctx.stats_path, exc)
+                continue
+            ctx.log.info("run summary: %s", ctx.stats_path)
 
     # ------------------------------------------------------------ the loops: bytes and time in
     async def _autopilot_rx(self, ctx: VehicleContext) -> None:
@@ -492,33 +430,31 @@ class Daemon:
                     ev.set()
             self._deliver(ctx, FromAutopilot(msg))
 
-    async def _gnc_timer(self) -> None:
+    async def _gnc_timer(self, ctx: VehicleContext) -> None:
         loop = asyncio.get_running_loop()
+        period_s = 1.0 / ctx.cfg.rate_hz
         next_t = loop.time()
         last = None
         while True:
-            next_t += self._period_s
+            next_t += period_s
             delay = next_t - loop.time()
             if delay > 0:
                 await asyncio.sleep(delay)
             else:
-                for ctx in self.vehicles:
-                    ctx.stats.deadline_misses += 1
-                if delay < -self._period_s:  # far behind: skip, do not burst
+                ctx.stats.deadline_misses += 1
+                if delay < -period_s:  # far behind: skip, do not burst
                     next_t = loop.time()
             now = loop.time()
-            for ctx in self.vehicles:
-                if last is not None and len(ctx.stats.loop_periods_s) < 1_000_000:
-                    ctx.stats.loop_periods_s.append(now - last)
-                self._deliver(ctx, ControlTick(self._period_s))
+            if last is not None and len(ctx.stats.loop_periods_s) < 1_000_000:
+                ctx.stats.loop_periods_s.append(now - last)
+            self._deliver(ctx, ControlTick(period_s))
             last = now
 
-    async def _monitor(self) -> None:
+    async def _monitor(self, ctx: VehicleContext) -> None:
         while True:
             await asyncio.sleep(_MONITOR_PERIOD_S)
-            for ctx in self.vehicles:
-                self._deliver(ctx, MonitorTick())
-                self._report_signing(ctx, self._now())
+            self._deliver(ctx, MonitorTick())
+            self._report_signing(ctx, self._now())
 
     async def _telemetry(self, ctx: VehicleContext) -> None:
         streams = ctx.supervisor.streams
@@ -541,12 +477,12 @@ class Daemon:
             except (ValueError, TypeError, OverflowError, KeyError, IndexError) as exc:
                 # a well-formed packet with values we cannot use: drop it, never crash
                 ctx.stats.gcs_rejected += 1
-                log.warning("dropped %s from GCS: %s", msg.get_type(), exc)
+                ctx.log.warning("dropped %s from GCS: %s", msg.get_type(), exc)
 
 
 def install_signal_handlers(daemon: Daemon) -> None:
-    """SIGINT/SIGTERM stop the daemon cleanly (neutral demand, logs closed)."""
+    """SIGINT/SIGTERM stop the daemon cleanly (neutral demands, logs closed)."""
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, daemon.request_stop)
-    loop.add_signal_handler(signal.SIGUSR1, daemon.write_stats)  # a snapshot of the run summary, keeps running
+    loop.add_signal_handler(signal.SIGUSR1, daemon.write_stats)  # a snapshot of the run summaries, keeps running
