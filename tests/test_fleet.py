@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import MissionError
@@ -200,7 +201,7 @@ def test_uvpilot_sim_of_a_fleet_prints_each_boat_and_the_separations(tmp_path):
     assert d["min_obstacle_clearance"]["distance_m"] > 0.0 and list(tmp_path.iterdir()) == []
 
 
-# ------------------------------------------------------------------ over MAVLink: one world, three daemons
+# ------------------------------------------------------------------ over MAVLink: one world, three daemons or one
 
 def _daemon_config(member, ap_port: int, gcs_port: int, log_dir: Path) -> str:
     assert member.mission.guidance.path == "straight"
@@ -217,9 +218,20 @@ async def _command(ep, sysid: int, cmd: int, p1: float = 0.0) -> int:  # type: i
     return r
 
 
+def _heartbeat_sources(tlog: Path, mav_type: int) -> list[tuple[int, int]]:
+    """(system, component) of every HEARTBEAT of ``mav_type`` in a .tlog, sent or received."""
+    conn = mavutil.mavlink_connection(str(tlog), dialect="common")
+    out = []
+    while (m := conn.recv_match(type="HEARTBEAT")) is not None:
+        if m.type == mav_type:
+            out.append((m.get_srcSystem(), m.get_srcComponent()))
+    return out
+
+
 @pytest.mark.slow
 @pytest.mark.asyncio
-async def test_the_fleet_over_mavlink_is_the_in_process_fleet_to_the_bit(fleet_run, tmp_path):
+@pytest.mark.parametrize("one_daemon", [False, True], ids=["a daemon each", "one daemon for all"])
+async def test_the_fleet_over_mavlink_is_the_in_process_fleet_to_the_bit(fleet_run, tmp_path, one_daemon):
     fleet, local = fleet_run
     ports = free_udp_ports(2 * len(fleet.members))
     env = dict(os.environ, PYTHONUNBUFFERED="1")
@@ -235,12 +247,21 @@ async def test_the_fleet_over_mavlink_is_the_in_process_fleet_to_the_bit(fleet_r
     def logs() -> str:
         return "\n".join(f"--- {p.name}\n{p.read_text()[-2000:]}" for p in sorted(tmp_path.glob("*.log")))
 
+    def log_dir(m) -> Path:  # type: ignore[no-untyped-def]
+        return tmp_path / ("daemon" if one_daemon else f"daemon-{m.name}")  # one daemon: one shared directory
+
     eps = []
     try:
+        configs = []
         for i, m in enumerate(fleet.members):
             cfg = tmp_path / f"{m.name}.yaml"
-            cfg.write_text(_daemon_config(m, ports[2 * i], ports[2 * i + 1], tmp_path / f"daemon-{m.name}"))
-            popen(["run", "--config", str(cfg)], f"daemon-{m.name}.log")
+            cfg.write_text(_daemon_config(m, ports[2 * i], ports[2 * i + 1], log_dir(m)))
+            configs.append(cfg)
+        if one_daemon:
+            popen(["run", *(a for c in configs for a in ("--config", str(c)))], "daemon.log")
+        else:
+            for m, cfg in zip(fleet.members, configs):
+                popen(["run", "--config", str(cfg)], f"daemon-{m.name}.log")
         connects = [a for i in range(len(fleet.members)) for a in ("--connect", f"udpout:127.0.0.1:{ports[2 * i]}")]
         popen(["sitl", "--world", str(FLEET), *connects, "--lockstep", "--log", str(tmp_path / "sitl")], "sitl.log")
         for i, m in enumerate(fleet.members):
@@ -274,3 +295,52 @@ async def test_the_fleet_over_mavlink_is_the_in_process_fleet_to_the_bit(fleet_r
         assert n > 10_000, (m.name, len(over), len(mine))
         for col in ("t_s", "north_m", "east_m", "psi_rad", "u_mps", "v_mps", "r_rad_s"):
             assert np.array_equal(over.column(col)[:n], mine.column(col)[:n]), (m.name, col)
+        # each vehicle beats with its own system id on each of its links, and only there: its companion
+        # HEARTBEAT (an onboard controller) to its autopilot, its vehicle HEARTBEAT (a boat) to its ground station
+        tag = f"-sys{m.system_id}" if one_daemon else ""
+        (ap_tlog,) = log_dir(m).glob(f"*{tag}-autopilot.tlog")
+        (gcs_tlog,) = log_dir(m).glob(f"*{tag}-gcs.tlog")
+        companion = _heartbeat_sources(ap_tlog, mavlink2.MAV_TYPE_ONBOARD_CONTROLLER)
+        assert len(companion) >= 3 and set(companion) == {(m.system_id, mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER)}
+        boat = _heartbeat_sources(gcs_tlog, mavlink2.MAV_TYPE_SURFACE_BOAT)
+        assert len(boat) >= 3 and set(boat) == {(m.system_id, 1)}
+
+
+def _line_of(text: str, key: str) -> int:
+    return next(i for i, line in enumerate(text.splitlines(), 1) if line.startswith(f"{key}:"))
+
+
+@pytest.mark.parametrize("clash", ["system id", "listening port", "state directory"])
+def test_one_daemon_refuses_two_vehicles_that_would_clash_and_starts_nothing(tmp_path, clash):
+    ap_a, gcs_a, ap_b, gcs_b = free_udp_ports(4)
+    a = "system_id: 1\n" + config_text(ap_port=ap_a, gcs_port=gcs_a, log_dir=tmp_path / "logs", lockstep=True,
+                                       state_dir=tmp_path / "state-a")
+    b = "system_id: 2\n" + config_text(ap_port=ap_b, gcs_port=gcs_b, log_dir=tmp_path / "logs", lockstep=True,
+                                       state_dir=tmp_path / "state-b")
+    if clash == "system id":
+        b, key, field, said = b.replace("system_id: 2", "system_id: 1"), "system_id", "system_id", "system id 1"
+    elif clash == "listening port":  # b's ground stations on a's autopilot port
+        b, key, field, said = b.replace(f":{gcs_b}", f":{ap_a}"), "gcs", "gcs.url", f"udp port {ap_a}"
+    else:
+        b, key, field, said = b.replace("state-b", "state-a"), "state", "state.dir", \
+            f"state directory {tmp_path / 'state-a'}"
+    (tmp_path / "a.yaml").write_text(a)
+    (tmp_path / "b.yaml").write_text(b)
+    out = subprocess.run([sys.executable, "-m", "uvpilot.cli", "run", "--config", str(tmp_path / "a.yaml"),
+                          "--config", str(tmp_path / "b.yaml")], capture_output=True, text=True, timeout=120,
+                         cwd=tmp_path)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.strip().splitlines()[-1] == (
+        f"uvpilot: {tmp_path / 'b.yaml'}:{_line_of(b, key)}: {field}: {said} is also {tmp_path / 'a.yaml'}'s; "
+        "each vehicle of one daemon needs its own")
+    # refused before anything started: no link opened, no log or state written
+    assert "uvpilot daemon:" not in out.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.yaml", "b.yaml"]
+
+
+def test_a_link_override_is_refused_for_more_than_one_vehicle(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "uvpilot.cli", "run", "--config", "usv-sitl", "--config",
+                          "usv-sitl", "--gcs", "udpin:127.0.0.1:14999"], capture_output=True, text=True, timeout=120,
+                         cwd=tmp_path)
+    assert out.returncode == 2 and "uvpilot: <command line>: --gcs: overrides the link of one vehicle" in out.stderr
+    assert list(tmp_path.iterdir()) == []
