@@ -213,9 +213,9 @@ class Daemon:
             for ctx in self.vehicles:
                 self._close(ctx)
             raise
-        for ctx in self.vehicles:
-            self._start(ctx)
         try:
+            for ctx in self.vehicles:
+                self._start(ctx)
             await self._stop.wait()
         finally:
             await self._shutdown()
