@@ -101,3 +101,29 @@ async def test_a_failing_vehicle_is_made_safe_and_the_other_flies_on(tmp_path, c
     # each vehicle kept its own logs in the shared directory
     assert {p.name.split("-", 2)[2] for p in (tmp_path / "logs").iterdir()} == {
         f"sys{i}-{what}" for i in (1, 2) for what in ("autopilot.tlog", "gcs.tlog", "gnc.csv", "stats.json")}
+
+
+def _link_config(sysid: int, autopilot: str, gcs: str):  # type: ignore[no-untyped-def]
+    return parse_config(f'system_id: {sysid}\nvehicle: usv\nvessel: thesis-3.1\nspeed_mps: 1.5\n'
+                        f'autopilot: {{url: "{autopilot}"}}\ngcs: {{url: "{gcs}"}}\n', f"v{sysid}.yaml")
+
+
+@pytest.mark.parametrize("a_link, b_link, clash", [
+    ("udpin:127.0.0.1:14550", "udpin:0.0.0.0:14550", "udp port 14550"),  # all addresses include loopback's
+    ("tcpin:127.0.0.1:5760", "tcpin:127.0.0.1:5760", "tcp port 5760"),
+    ("/dev/ttyUSB0,57600", "/dev/ttyUSB0,921600", "serial device /dev/ttyUSB0"),
+    ("udpin:127.0.0.1:14550", "tcpin:127.0.0.1:14550", None),  # UDP and TCP ports are apart
+    ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14550", None),  # two senders to one ground station
+])
+def test_which_links_two_vehicles_of_one_daemon_may_share(a_link, b_link, clash):
+    from uvpilot.errors import ConfigError
+    from uvpilot.loading.configs import check_hostable
+
+    a = _link_config(1, "udpin:127.0.0.1:15001", a_link)
+    b = _link_config(2, "udpin:127.0.0.1:15002", b_link)
+    if clash is None:
+        check_hostable([a, b])
+        return
+    with pytest.raises(ConfigError) as ei:
+        check_hostable([a, b])
+    assert str(ei.value) == f"v2.yaml: gcs.url: {clash} is also v1.yaml's; each vehicle of one daemon needs its own"
