@@ -34,8 +34,7 @@ from uvpilot.models.quadrotor import (
     BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise, hover_state,
 )
 from uvpilot.loading.catalogue import load_airframe
-from uvpilot.experiments import quad_lpv_scenario
-from uvpilot.experiments.quad_fuzzy_scenario import SCENARIOS as FUZZY_SCENARIOS
+from uvpilot.loading.scenarios import load_scenario
 
 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
 DT_S = 0.01
@@ -101,7 +100,7 @@ def main() -> None:
     lpv_gain = designs["Theorem 9, 4 vertices (4.4.5)"]
     steps: dict[str, list[float]] = {}
 
-    scn = FUZZY_SCENARIOS["all_motors"]
+    scn = load_scenario("4.1-scenario1").params
     start = hover_state(*scn.start_m)
     n41 = int(round(scn.duration_s / scn.dt_s))
     ref41 = np.asarray(scn.reference, dtype=float)
@@ -136,7 +135,7 @@ def main() -> None:
         ctl.reset()
         steps[name], _ = _loop(quad, sim, ctl, lambda t: ref42, 3000)
 
-    lscn = quad_lpv_scenario.SCENARIO
+    lscn = load_scenario("4.4.5-takeoff").params
     for name, kw in (("4.4.5 LPV (194) + filter + observer", {}),
                      ("4.4.5 K_lqr + filter + observer", {"fixed_vertex": NOMINAL_VERTEX})):
         sim = QuadrotorSim(quad, battery=BatteryDrain(start_v=lscn.battery_start_v, end_v=lscn.battery_start_v),

@@ -24,7 +24,8 @@ sys.path.insert(0, str(ROOT))
 from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.sf_controllers import SF_CONTROLLERS, design_sf, make_sf_controller  # noqa: E402
 from uvpilot.control.synthesis_cache import SynthesisCache  # noqa: E402
-from uvpilot.experiments.sf_scenario import linear_range_scale, run_sf_scenario, scaled_scenarios  # noqa: E402
+from uvpilot.experiments.sf_scenario import linear_range_scale, run_sf_scenario, scaled  # noqa: E402
+from uvpilot.loading.scenarios import load_scenario  # noqa: E402
 
 
 def _stats(samples_ns: np.ndarray) -> tuple[float, float]:
@@ -48,7 +49,7 @@ def main() -> None:
     print(f"design (LMI + LQ + gains): cold {cold * 1e3:.0f} ms, cached {warm * 1e3:.1f} ms "
           f"(cache solves on second start: {cache.solves})")
 
-    scen = scaled_scenarios(linear_range_scale(vessel))["scenario-1"]
+    scen = scaled(load_scenario("3.2-scenario1").params, linear_range_scale(vessel))
     # record the measurements of one closed-loop run, then replay them through each controller
     trace = run_sf_scenario(scen, "controller-3", vessel=vessel, design=design)
     n = min(args.steps, trace.t_s.size)

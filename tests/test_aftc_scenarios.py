@@ -7,9 +7,11 @@ import pytest
 
 from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.nomoto import NomotoModel
-from uvpilot.experiments.aftc_scenario import (
-    SCENARIOS, design_gains, fault_deviation, run_scenario, scenario_metrics,
-)
+from uvpilot.experiments.aftc_scenario import design_gains, fault_deviation, run_scenario, scenario_metrics
+from uvpilot.loading.scenarios import load_scenario
+
+#: the faults of 4.3.3.1, from their files
+SCENARIOS = {"step": load_scenario("4.3-scenario1").params, "sine": load_scenario("4.3-scenario2").params}
 
 pytestmark = pytest.mark.slow
 
@@ -19,7 +21,7 @@ def runs():
     v = load_vessel("thesis-3.1")
     g = design_gains(NomotoModel.from_vessel(v), v.max_yaw_moment_nm)
     # the step scenario's window ends at 100 + 20 s; the rest fly the whole mission (~157 s)
-    return {(s, c): run_scenario(s, c, gains=g, duration_s=125.0 if s == "step" else None)
+    return {(s, c): run_scenario(SCENARIOS.get(s), c, name=s, gains=g, duration_s=125.0 if s == "step" else None)
             for s in ("none", "step", "sine") for c in ("normal", "adaptive")}
 
 
@@ -67,6 +69,6 @@ def test_adaptive_gives_smaller_cross_track_deviation_under_sine_fault(runs):
 
 def test_fault_free_runs_agree(runs):
     # Remark 13: without a fault the adaptive law keeps the normal law's performance
-    a = scenario_metrics(runs[("none", "adaptive")])
-    n = scenario_metrics(runs[("none", "normal")])
+    a = scenario_metrics(runs[("none", "adaptive")], SCENARIOS["step"])
+    n = scenario_metrics(runs[("none", "normal")], SCENARIOS["step"])
     assert a["xtrack_max_m"] == pytest.approx(n["xtrack_max_m"], abs=0.05)

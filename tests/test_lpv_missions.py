@@ -26,8 +26,12 @@ from uvpilot.models.faults import FaultSpec
 from uvpilot.models.lpv_usv import LpvUsvModel
 from uvpilot.models.signals import ActuatorCommand
 from uvpilot.experiments import lpv_scenario
+from uvpilot.loading.scenarios import load_scenario
 from uvpilot.sitl.inprocess import run_mission
 from uvpilot.vehicles.usv.plant import SimulatedUsv
+
+#: the scenarios of 4.4.4, from their files
+SCENARIOS = {"mass": load_scenario("4.4-scenario1").params, "rudder_fault": load_scenario("4.4-scenario2").params}
 
 THESIS = Path(__file__).resolve().parents[1] / "missions" / "thesis"
 #: mission -> (control law, the runner's scenario, the runner's controller)
@@ -74,8 +78,7 @@ def flights():
 def runner():
     """The scenario runner's runs of 4.4.4 on (178), both controllers."""
     des = lpv_scenario.design(cache_dir=SynthesisCache().directory)  # the cache lpv-ftc uses
-    return des, {(s, c): lpv_scenario.run(lpv_scenario.SCENARIOS[s], c, des)
-                 for s in lpv_scenario.SCENARIOS for c in lpv_scenario.CONTROLLERS}
+    return des, {(s, c): lpv_scenario.run(SCENARIOS[s], c, des) for s in SCENARIOS for c in lpv_scenario.CONTROLLERS}
 
 
 def _runner_offset_m(r: lpv_scenario.LpvRun, dt_s: float) -> np.ndarray:
@@ -89,7 +92,7 @@ def _runner_offset_m(r: lpv_scenario.LpvRun, dt_s: float) -> np.ndarray:
 def test_missions_are_the_scenarios_of_4_4_4(name):
     law, scenario, _ = MISSIONS[name]
     m = load_mission(THESIS / f"{name}.yaml")
-    scn = lpv_scenario.SCENARIOS[scenario]
+    scn = SCENARIOS[scenario]
     assert m.control.law == law and m.vessel == "thesis-4.3" and m.speed_mps == scn.speed_ref_mps
     assert m.sim is not None and m.sim.dynamics.kind == "lpv-178" and m.sim.dynamics.mass_kg == 23.8
     assert m.sim.start.speed_mps == scn.initial_speed_mps and m.sim.start.heading_rad == 0.0
@@ -186,7 +189,7 @@ def test_cross_track_error_is_bounded_by_the_runners_turn(flights, runner, name)
     _, scenario, controller = MISSIONS[name]
     _, runs = runner
     r = runs[(scenario, controller)]
-    offset = float(np.max(np.abs(_runner_offset_m(r, lpv_scenario.SCENARIOS[scenario].dt_s))))
+    offset = float(np.max(np.abs(_runner_offset_m(r, SCENARIOS[scenario].dt_s))))
     bound = offset + 0.5 * math.sin(PSI_REF) * TURN_DELAY_S
     # the lower bound is the same hard-over turn; its last part, once the demand leaves the 30 deg
     # limit, is shaped by the LMI gain, which differs between solver builds (the runner's offset

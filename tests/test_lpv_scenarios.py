@@ -6,7 +6,12 @@ import warnings
 import numpy as np
 import pytest
 
-from uvpilot.experiments.lpv_scenario import CONTROLLERS, SCENARIOS, design, report_rows, run
+from uvpilot.experiments.lpv_scenario import CONTROLLERS, design, report_rows, run
+from uvpilot.loading.scenarios import load_scenario
+
+#: the scenarios of 4.4.4, from their files
+FILES = {"mass": "4.4-scenario1", "rudder_fault": "4.4-scenario2"}
+SCENARIOS = {k: load_scenario(n).params for k, n in FILES.items()}
 
 warnings.filterwarnings("ignore", message="Solution may be inaccurate")
 pytestmark = pytest.mark.slow
@@ -60,7 +65,16 @@ def test_thesis_claim_smaller_yaw_rate(runs):
 
 
 def test_report_rows_shape(des):
-    rows = report_rows(des)
+    rows = report_rows([load_scenario(n) for n in FILES.values()], des)
     assert all(set(r) == {"section", "scenario", "metric", "controller", "thesis", "ours"} for r in rows)
     mass_row = rows[0]
     assert mass_row["thesis"] == 3.5 and mass_row["ours"] <= 5.0
+    # the files' thesis: keys pick the rows, in the order the runner printed them before the files
+    mass, rudder = "mass 23.8 -> 63.8 kg (design model (178))", "50 % rudder loss at 4 s (design model (178))"
+    assert [(r["scenario"], r["metric"], r["controller"]) for r in rows] == [
+        (mass, "time to mass estimate within 5 % (s)", "proposed"),
+        (mass, "RMS surge-speed error (m/s)", "proposed"), (mass, "RMS surge-speed error (m/s)", "fixed_kst1"),
+        (rudder, "max |rudder command| (deg)", "proposed"), (rudder, "max |rudder command| (deg)", "fixed_kst1"),
+        (rudder, "max |yaw rate| (deg/s)", "proposed"), (rudder, "max |yaw rate| (deg/s)", "fixed_kst1"),
+        (rudder, "RMS heading error (deg)", "proposed"), (rudder, "RMS heading error (deg)", "fixed_kst1"),
+        (rudder, "rudder effectiveness estimate at end", "proposed")]

@@ -31,14 +31,18 @@ from uvpilot.loading.catalogue import load_airframe
 from uvpilot.experiments.quad_aftc_scenario import (
     CONTROLLERS,
     DT_S,
-    SCENARIOS,
     QuadAftcScenario,
     max_thrust_n,
     run_scenario,
     scenario_metrics,
 )
 from uvpilot.experiments.thesis_report import SECTIONS
+from uvpilot.loading.scenarios import load_scenario
 
+#: the cases of 4.2.3 (and ours), from their scenario files
+FILES = {"all-60": "4.2-scenario1a", "rear-left-50": "4.2-scenario1b", "rear-30-gust": "4.2-scenario2",
+         "all-25": "4.2-scenario3", "rear-left-25": "4.2-scenario1b-feasible"}
+SCENARIOS = {k: load_scenario(n).params for k, n in FILES.items()}
 P = load_airframe("thesis-4.1")
 HOVER_PWM = 1.4 * 9.81 / (4 * 120.0)
 BUDGET = 0.05 - HOVER_PWM
@@ -57,7 +61,7 @@ def design(quad_synthesis_dir):
 
 @pytest.fixture(scope="module")
 def runs(design):
-    return {(s, c): run_scenario(s, c, design) for s in SCENARIOS for c in CONTROLLERS}
+    return {(s, c): run_scenario(SCENARIOS[s], c, design) for s in SCENARIOS for c in CONTROLLERS}
 
 
 # --------------------------------------------------------------------------- design
@@ -351,8 +355,8 @@ def test_scenario_2_is_on_the_edge_the_noise_draw_decides(runs, design):
         if seed == 0:
             a_run, n_run = runs[("rear-30-gust", "adaptive")], runs[("rear-30-gust", "normal")]
         else:
-            a_run = run_scenario("rear-30-gust", "adaptive", design, seed=seed)
-            n_run = run_scenario("rear-30-gust", "normal", design, seed=seed)
+            a_run = run_scenario(SCENARIOS["rear-30-gust"], "adaptive", design, seed=seed)
+            n_run = run_scenario(SCENARIOS["rear-30-gust"], "normal", design, seed=seed)
         assert n_run.crashed and 20.0 < n_run.crash_time_s < 22.0
         if seed == 0:
             a = scenario_metrics(a_run)
@@ -380,8 +384,8 @@ def test_scenario_2_as_the_thesis_says_once_the_pwm_may_move_twice_as_fast(desig
     # same design; plant and clip both faster) the normal law still crashes and the adaptive law holds
     # through the fault, the gust and the noise (measured 49 % overshoot, settling 9.8 s; thesis 60 %)
     fast = dataclasses.replace(design, quad=dataclasses.replace(P, pwm_rate_limit_per_s=0.1))
-    n = scenario_metrics(run_scenario("rear-30-gust", "normal", fast))
-    a = scenario_metrics(run_scenario("rear-30-gust", "adaptive", fast))
+    n = scenario_metrics(run_scenario(SCENARIOS["rear-30-gust"], "normal", fast))
+    a = scenario_metrics(run_scenario(SCENARIOS["rear-30-gust"], "adaptive", fast))
     assert n["crashed"] and 20.0 < n["crash_time_s"] < 40.0
     assert not a["crashed"] and a["overshoot_pct"] < 70.0 and a["settling_s"] < 15.0
     assert a["pwm_rate_max_per_s"] <= 0.1 + 1e-12
@@ -404,8 +408,8 @@ def test_custom_scenario_without_fault_holds_the_set_point(design):
     # after 30 s the climb has settled: measured 0.11 % from 30 s on
     assert not run.crashed and m["overshoot_pct"] < 1.0 and m["settling_s"] == 0.0
     assert np.abs(run.fault_pwm).max() == 0.0
-    with pytest.raises(ValueError):
-        run_scenario("no-such", "normal", design)
+    with pytest.raises(TypeError):
+        run_scenario("all-60", "normal", design)  # a case, not a name: the files are read by loading
     with pytest.raises(ValueError):
         run_scenario(sc, "lqr", design)
     assert set(MOTOR_NAMES) >= set(SCENARIOS["rear-left-50"].losses)

@@ -19,6 +19,11 @@ from uvpilot.models.quadrotor import QuadrotorSim, actuator_augmented_model, hov
 from uvpilot.loading.catalogue import load_airframe
 from uvpilot.experiments import quad_fuzzy_scenario as qs
 from uvpilot.experiments.thesis_report import SECTIONS
+from uvpilot.loading.scenarios import load_scenario
+
+#: the scenarios of 4.1.3, from their files
+FILES = {"all_motors": "4.1-scenario1", "two_motors": "4.1-scenario2", "all_motors_noise": "4.1-scenario3"}
+SCENARIOS = {k: load_scenario(n).params for k, n in FILES.items()}
 
 P = load_airframe("thesis-4.1")
 DT = 0.01
@@ -166,11 +171,11 @@ def test_thesis_report_registers_section_4_1():
 
 @pytest.fixture(scope="module")
 def runs(gain):
-    return {(s, c): qs.run(qs.SCENARIOS[s], c, gain) for s in qs.SCENARIOS for c in qs.CONTROLLERS}
+    return {(s, c): qs.run(SCENARIOS[s], c, gain) for s in SCENARIOS for c in qs.CONTROLLERS}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", list(qs.SCENARIOS))
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
 def test_proposed_beats_the_baseline_on_the_post_fault_overshoot(runs, scenario):
     base = qs.scenario_metrics(runs[scenario, "baseline"])
     prop = qs.scenario_metrics(runs[scenario, "proposed"])
@@ -186,7 +191,7 @@ def test_proposed_beats_the_baseline_on_the_post_fault_overshoot(runs, scenario)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", list(qs.SCENARIOS))
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
 def test_pwm_limits_gain_bounds_and_admissible_membership(runs, scenario):
     for c in qs.CONTROLLERS:
         r = runs[scenario, c]
@@ -204,7 +209,7 @@ def test_pwm_limits_gain_bounds_and_admissible_membership(runs, scenario):
 
 @pytest.mark.slow
 def test_report_rows(gain):
-    rows = qs.report_rows(gain)
+    rows = qs.report_rows([load_scenario(n) for n in FILES.values()], gain)
     assert {r["section"] for r in rows} == {"4.1"}
     z1 = {r["controller"]: r for r in rows if r["scenario"].startswith("scenario 1")
           and r["metric"].startswith("max |z")}

@@ -19,7 +19,11 @@ from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.quadrotor import hover_linearization
 from uvpilot.loading.catalogue import load_airframe
 from uvpilot.experiments import quad_lpv_scenario as scn_mod
-from uvpilot.experiments.quad_lpv_scenario import CONTROLLERS, SCENARIO, metrics, report_rows, run
+from uvpilot.experiments.quad_lpv_scenario import CONTROLLERS, metrics, report_rows, run
+from uvpilot.loading.scenarios import load_scenario
+
+#: the 4.4.5 take-off, from its file
+SCENARIO = load_scenario("4.4.5-takeoff").params
 
 P = load_airframe("thesis-4.1")
 PARAMS = QuadLpvParams()
@@ -279,7 +283,7 @@ def test_lpv_raises_the_pwm_and_k_lqr_needs_its_integral(runs):
 
 def test_report_rows(gain, runs, monkeypatch):
     monkeypatch.setattr(scn_mod, "run", lambda c, g, scn=SCENARIO: runs[c])  # the fixture's runs, not three more
-    rows = report_rows(gain)
+    rows = report_rows([load_scenario("4.4.5-takeoff")], gain)
     assert {r["section"] for r in rows} == {"4.4.5"}
     assert {r["controller"] for r in rows} == set(CONTROLLERS)
     by = {(r["metric"], r["controller"]): r for r in rows}

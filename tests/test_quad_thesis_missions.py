@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from uvpilot.cli import main
+from uvpilot.loading.scenarios import load_scenario
 from uvpilot.control.quad_aftc import design_quad_aftc
 from uvpilot.control.quad_baseline import baseline_problem
 from uvpilot.control.quad_tracking import QUAD_CONTROLLERS, make_quad_controller
@@ -51,6 +52,10 @@ EXPECTED = {
     "quad-4.4.5.yaml": ("quad-lpv", {}, 1e-4),
     "quad-4.4.5-lqr.yaml": ("quad-lqr", {}, 1e-4),
 }
+
+#: the 4.2.3 cases the missions mirror, from their scenario files
+AFTC_CASES = {"all-60": load_scenario("4.2-scenario1a").params, "all-25": load_scenario("4.2-scenario3").params,
+              "rear-30-gust": load_scenario("4.2-scenario2").params}
 
 
 @pytest.fixture(scope="session")
@@ -145,7 +150,7 @@ def deviation_z(cols, t0=12.0, t1=30.0, z_ref=2.0):
 
 @pytest.mark.slow
 def test_41_scenario1_mission_matches_the_runner(designs, cache_dir):
-    scn = fuzzy_runner.SCENARIOS["all_motors"]
+    scn = load_scenario("4.1-scenario1").params
     ours = {}
     for law, name, ctl in (("quad-fuzzy", "quad-4.1-scenario1.yaml", "proposed"),
                            ("quad-baseline", "quad-4.1-scenario1-baseline.yaml", "baseline")):
@@ -201,7 +206,7 @@ def test_42_missions_report_the_crash_after_the_fault(name, designs, cache_dir):
         # the runner crashes too; a crash is a fall through the ground faster than 0.5 m/s in the mission
         # and any descent below it in the runner: at the 2-3 m/s of these falls both fire within 2 steps
         ctl = "adaptive" if name == "quad-4.2-scenario1a.yaml" else "normal"
-        runner = aftc_runner.run_scenario("all-60", ctl, designs["aftc"])
+        runner = aftc_runner.run_scenario(AFTC_CASES["all-60"], ctl, designs["aftc"])
         assert runner.crashed and s.crash_t_s == pytest.approx(runner.crash_time_s, abs=0.02)
 
 
@@ -211,7 +216,7 @@ def test_42_missions_report_the_crash_after_the_fault(name, designs, cache_dir):
 def test_42_adaptive_missions_recover_like_the_runner(name, case, onset_s, designs, cache_dir):
     s, cols = fly(name, cache_dir)
     assert s.completed and not s.crashed
-    runner = aftc_runner.scenario_metrics(aftc_runner.run_scenario(case, "adaptive", designs["aftc"]))
+    runner = aftc_runner.scenario_metrics(aftc_runner.run_scenario(AFTC_CASES[case], "adaptive", designs["aftc"]))
     # the largest altitude error after the onset: scenario 3 runner 0.783 m, mission 0.755 m; scenario 2
     # (noise seed 0, one of the two seeds in ten that hold) runner 0.663 m, mission 0.68 m (the mission's
     # climb starts from the ground and its state is float32 on the wire)

@@ -12,13 +12,15 @@ import pytest
 
 from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.sf_controllers import SF_CONTROLLERS, design_sf, make_sf_controller
-from uvpilot.experiments.sf_scenario import (
-    SF_SCENARIOS,
-    linear_range_scale,
-    run_sf_scenario,
-    scaled_scenarios,
-    sf_metrics,
-)
+from uvpilot.experiments.sf_scenario import linear_range_scale, run_sf_scenario, scaled, sf_metrics
+from uvpilot.loading.scenarios import load_scenario
+
+#: the scenarios of 3.2.5.1, from their files
+SF_SCENARIOS = {f"scenario-{n}": load_scenario(f"3.2-scenario{n}").params for n in (1, 2, 3)}
+
+
+def scaled_scenarios(factor):
+    return {k: scaled(s, factor) for k, s in SF_SCENARIOS.items()}
 
 slow = pytest.mark.slow
 

@@ -41,6 +41,8 @@ SHIPPED = (
     "uvpilot/shipped/missions/lake-survey.yaml",
     "uvpilot/shipped/missions/thesis/alos-scenario1.yaml",
     "uvpilot/shipped/missions/thesis/quad-4.4.5.yaml",
+    "uvpilot/shipped/scenarios/4.3-scenario1.yaml",
+    "uvpilot/shipped/scenarios/4.4.5-takeoff.yaml",
     "uvpilot/shipped/missions/examples/lake-survey.plan",
     "uvpilot/shipped/missions/examples/lake-survey.waypoints",
 )

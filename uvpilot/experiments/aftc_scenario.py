@@ -6,8 +6,8 @@ guidance (PathFollower, ALOS, lookahead (35)) and speed controller; its heading 
 controlled either by the normal law (157) or by the adaptive FTC law (177). The rudder
 fault is an additive yaw moment on top of the steering's moment:
 
-* ``step``: 0.2 N m from 20 s to 100 s (4.3.3.1, scenario 1);
-* ``sine``: 0.1 + 0.2 sin(pi t / 5) N m from 20 s to 180 s (scenario 2).
+* 0.2 N m from 20 s to 100 s (4.3.3.1, scenario 1, ``uvpilot/shipped/scenarios/4.3-scenario1.yaml``);
+* 0.1 + 0.2 sin(pi t / 5) N m from 20 s to 180 s (scenario 2, ``4.3-scenario2.yaml``).
 
 The steering authority is |tau_r| <= 0.42 N m (two thrusters, lever 0.07 m, +-6 N of
 difference), so the step fault takes about half of it and the sine fault peaks at
@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -48,9 +49,11 @@ from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.vehicles.usv.plant import SimulatedUsv
 
+if TYPE_CHECKING:  # the loader builds this module's YawMomentFault; importing it here would be a cycle
+    from uvpilot.loading.scenarios import ScenarioFile
+
 __all__ = [
     "YawMomentFault",
-    "SCENARIOS",
     "CONTROLLERS",
     "AftcDesign",
     "design_gains",
@@ -81,11 +84,6 @@ class YawMomentFault:
         return self.offset_nm + self.amplitude_nm * math.sin(self.omega_rad_s * t_s)
 
 
-#: 4.3.3.1: scenario 1 (step) and scenario 2 (time-varying)
-SCENARIOS: dict[str, YawMomentFault] = {
-    "step": YawMomentFault(0.2, 0.0, 0.0, 20.0, 100.0),
-    "sine": YawMomentFault(0.1, 0.2, math.pi / 5.0, 20.0, 180.0),
-}
 CONTROLLERS = ("normal", "adaptive")
 
 
@@ -104,6 +102,7 @@ class AftcRun(ScenarioResult):
 
     scenario: str = ""
     controller: str = ""
+    fault: YawMomentFault | None = None
 
     @property
     def completed(self) -> bool:
@@ -220,20 +219,23 @@ def _heading_law(controller: str, model: NomotoModel, gains: AftcGains, u_max: f
 
 
 def run_scenario(
-    scenario: str,
+    fault: YawMomentFault | None,
     controller: str,
     *,
+    name: str = "",
     mission: Mission | None = None,
     design: AftcDesign = AftcDesign(),
     gains: AftcGains | None = None,
     duration_s: float | None = None,
 ) -> AftcRun:
-    """Fly the ALOS mission of 3.1 under fault ``scenario`` (``step``, ``sine`` or ``none``).
+    """Fly the ALOS mission of 3.1 under ``fault`` (None: the fault-free run).
 
     Parameters
     ----------
-    scenario:
-        A key of SCENARIOS, or ``none`` for the fault-free run.
+    fault:
+        A scenario file's fault (``load_scenario("4.3-scenario1").params``), or None.
+    name:
+        The run's ``scenario`` (default: ``none`` without a fault, else ``fault``).
     controller:
         ``normal`` (157) or ``adaptive`` (177).
     mission:
@@ -241,8 +243,6 @@ def run_scenario(
     duration_s:
         Stop earlier than the mission's ``sim.duration_s``.
     """
-    if scenario != "none" and scenario not in SCENARIOS:
-        raise ValueError(f"scenario must be one of {tuple(SCENARIOS) + ('none',)}, got {scenario!r}")
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
     m = mission if mission is not None else load_mission(MISSION_PATH)
@@ -250,7 +250,6 @@ def run_scenario(
         raise ValueError(f"{m.source}: the mission has no sim: section")
     sim = m.sim if duration_s is None else replace(m.sim, duration_s=duration_s)
     vessel = load_vessel(m.vessel)
-    fault = SCENARIOS.get(scenario)
     usv = fault_moment_usv(vessel, sim, fault=fault)
     model = NomotoModel.from_vessel(vessel)
     u_max = vessel.max_yaw_moment_nm
@@ -266,16 +265,22 @@ def run_scenario(
               estimates=lambda d: {"f_hat_nm": d["f_hat_nm"]},
               signals=lambda d, pl: {**pl.sampled, "psi_d_rad": d["psi_d_rad"], "xtrack_m": d["xtrack_m"],
                                      "lookahead_m": d["lookahead_m"], "tau_cmd_nm": d["tau_cmd_nm"]})
-    return result_as(AftcRun, res, scenario=scenario, controller=controller)
+    return result_as(AftcRun, res, scenario=name or ("none" if fault is None else "fault"), controller=controller,
+                     fault=fault)
 
 
 def _window(run: AftcRun, t0: float, t1: float) -> np.ndarray:
     return (run.t_s >= t0) & (run.t_s < t1)
 
 
-def scenario_metrics(run: AftcRun) -> dict[str, float]:
-    """Figures of merit of one run over the fault window (onset to end + 20 s, or the run's end)."""
-    fault = SCENARIOS.get(run.scenario, SCENARIOS["step"])
+def scenario_metrics(run: AftcRun, window: YawMomentFault | None = None) -> dict[str, float]:
+    """Figures of merit of one run over the fault window (onset to end + 20 s, or the run's end).
+
+    ``window``: the fault whose window to take, by default the run's own (a fault-free run needs one).
+    """
+    fault = window if window is not None else run.fault
+    if fault is None:
+        raise ValueError("a fault-free run has no fault window: pass the fault whose window to measure over")
     w = _window(run, fault.start_s, fault.end_s + 20.0)
     he = run.heading_error_rad[w]
     out = {
@@ -321,7 +326,9 @@ def fault_deviation(run: AftcRun, baseline: AftcRun) -> dict[str, float]:
     Over the fault window (onset to end + 20 s): max |xtrack - xtrack_0| and max
     |psi - psi_0|, sample by sample (both runs share the step and the start).
     """
-    fault = SCENARIOS[run.scenario]
+    fault = run.fault
+    if fault is None:
+        raise ValueError("fault_deviation needs a run with a fault")
     n = min(len(run.t_s), len(baseline.t_s))
     w = _window(run, fault.start_s, fault.end_s + 20.0)[:n]
     dx = np.abs(run.xtrack_m[:n] - baseline.xtrack_m[:n])[w]
@@ -329,25 +336,33 @@ def fault_deviation(run: AftcRun, baseline: AftcRun) -> dict[str, float]:
     return {"xtrack_deviation_max_m": float(np.max(dx)), "heading_deviation_max_deg": math.degrees(float(np.max(dpsi)))}
 
 
-def report_rows(design: AftcDesign = AftcDesign(), gains: AftcGains | None = None) -> list[dict]:
-    """One row per claim of 4.3.3: {section, scenario, metric, controller, thesis, ours}."""
-    if gains is None:
-        vessel = load_vessel(load_mission(MISSION_PATH).vessel)
-        gains = design_gains(NomotoModel.from_vessel(vessel), vessel.max_yaw_moment_nm, design)
-    base = {c: run_scenario("none", c, design=design, gains=gains) for c in CONTROLLERS}
+def report_rows(scenarios: Sequence[ScenarioFile], design: AftcDesign = AftcDesign(),
+                gains: AftcGains | None = None) -> list[dict]:
+    """One row per claim of 4.3.3: {section, scenario, metric, controller, thesis, ours}.
+
+    Each scenario's fault-free twin (same mission, same controller) is flown once per mission.
+    """
     rows: list[dict] = []
-    for scenario, label in (("step", "scenario 1: 0.2 N m step 20-100 s"),
-                            ("sine", "scenario 2: 0.1 + 0.2 sin(pi t/5) N m 20-180 s")):
+    base: dict[tuple[object, str], AftcRun] = {}
+    for f in scenarios:
+        mission = load_mission(f.mission if f.mission is not None else MISSION_PATH)
+        g = gains
+        if g is None:
+            vessel = load_vessel(mission.vessel)
+            g = design_gains(NomotoModel.from_vessel(vessel), vessel.max_yaw_moment_nm, design)
         mets = {}
-        for c in CONTROLLERS:
-            run = run_scenario(scenario, c, design=design, gains=gains)
-            mets[c] = {**scenario_metrics(run), **fault_deviation(run, base[c])}
+        for c in f.controllers:
+            key = (f.mission, c)
+            if key not in base:
+                base[key] = run_scenario(None, c, mission=mission, design=design, gains=g)
+            run = run_scenario(f.params, c, name=f.name, mission=mission, design=design, gains=g)
+            mets[c] = {**scenario_metrics(run), **fault_deviation(run, base[key])}
 
         def row(metric: str, controller: str, thesis: str, ours: float) -> None:
-            rows.append({"section": "4.3", "scenario": label, "metric": metric, "controller": controller,
+            rows.append({"section": "4.3", "scenario": f.row_label, "metric": metric, "controller": controller,
                          "thesis": thesis, "ours": round(ours, 4)})
 
-        for c in CONTROLLERS:
+        for c in f.controllers:
             row("max |cross-track error| in fault window, m", c,
                 "smaller with adaptive (Fig. 4.35/4.38, no number)", mets[c]["xtrack_max_m"])
             row("max cross-track deviation from the fault-free run, m", c,
@@ -359,11 +374,12 @@ def report_rows(design: AftcDesign = AftcDesign(), gains: AftcGains | None = Non
             row("std of lookahead distance in fault window, m", c,
                 "less and smoother with adaptive (Fig. 4.36/4.39)", mets[c]["lookahead_std_m"])
             row("max |commanded yaw moment|, N m (limit 0.42)", c, "not stated", mets[c]["tau_cmd_max_nm"])
-        a = mets["adaptive"]
-        row("fault estimate within 10 % of peak, s after onset", "adaptive",
-            "'well and rapidly estimated' (Fig. 4.37/4.40)", a["f_hat_settle_s"])
-        row("fraction of time from onset + 10 s with the estimate within 10 %", "adaptive",
-            "'well and rapidly estimated' (Fig. 4.37/4.40)", a["f_hat_within_10pct_fraction"])
-        row("RMS fault estimation error from onset + 10 s, N m", "adaptive",
-            "'consistently estimated' (Fig. 4.37/4.40)", a["f_hat_rms_error_nm"])
+        if "adaptive" in mets:
+            a = mets["adaptive"]
+            row("fault estimate within 10 % of peak, s after onset", "adaptive",
+                "'well and rapidly estimated' (Fig. 4.37/4.40)", a["f_hat_settle_s"])
+            row("fraction of time from onset + 10 s with the estimate within 10 %", "adaptive",
+                "'well and rapidly estimated' (Fig. 4.37/4.40)", a["f_hat_within_10pct_fraction"])
+            row("RMS fault estimation error from onset + 10 s, N m", "adaptive",
+                "'consistently estimated' (Fig. 4.37/4.40)", a["f_hat_rms_error_nm"])
     return rows

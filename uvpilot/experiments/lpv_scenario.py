@@ -1,6 +1,6 @@
 """Scenarios of thesis 4.4.4 for the LPV fault-tolerant controller, run in process.
 
-Two scenarios, each flown by the proposed controller (LPV gains scheduled on the
+Two scenarios (``uvpilot/shipped/scenarios/4.4-scenario*.yaml``), each flown by the proposed controller (LPV gains scheduled on the
 estimated mass and rudder effectiveness, smooth switch (225)) and by the fixed gain
 ``K_st1`` (the vertex gain at m = 23.8 kg, healthy rudder, which the thesis calls
 its LQR):
@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -37,7 +37,10 @@ from uvpilot.control.lpv_design import LpvDesign
 from uvpilot.control.lpv_design import design as lpv_design
 from uvpilot.loading.catalogue import load_lpv_params
 
-__all__ = ["LpvScenario", "LpvRun", "LpvDesign", "SCENARIOS", "CONTROLLERS", "design", "run", "open_loop",
+if TYPE_CHECKING:  # the loader builds this module's LpvScenario; importing it here would be a cycle
+    from uvpilot.loading.scenarios import ScenarioFile
+
+__all__ = ["LpvScenario", "LpvRun", "LpvDesign", "METRICS", "CONTROLLERS", "design", "run", "open_loop",
            "report_rows"]
 
 CONTROLLERS = ("proposed", "fixed_kst1")
@@ -56,13 +59,6 @@ class LpvScenario:
     true_mass_kg: float = 23.8
     rudder_loss: float = 0.0
     rudder_loss_start_s: float = math.inf
-
-
-SCENARIOS = {
-    "mass": LpvScenario("mass", duration_s=20.0, true_mass_kg=63.8),
-    "rudder_fault": LpvScenario("rudder_fault", duration_s=20.0, initial_speed_mps=0.5, rudder_loss=0.5,
-                                rudder_loss_start_s=4.0),
-}
 
 
 @dataclass(frozen=True)
@@ -228,42 +224,56 @@ def _time_within(t: np.ndarray, v: np.ndarray, target: float, tol: float) -> flo
     return float(t[bad[-1] + 1])
 
 
-_MASS = "mass 23.8 -> 63.8 kg (design model (178))"
-_RUDDER = "50 % rudder loss at 4 s (design model (178))"
+def _rms_speed_error(r: LpvRun, scn: LpvScenario) -> float:
+    return round(float(np.sqrt(np.mean((r.x[:, 0] - scn.speed_ref_mps) ** 2))), 4)
 
 
-def report_rows(des: LpvDesign | None = None) -> list[dict[str, Any]]:
-    """Thesis-versus-ours rows for the claims of 4.4.4."""
+def _max_rudder_command(r: LpvRun, scn: LpvScenario) -> float:
+    return round(math.degrees(float(np.max(np.abs(r.raw_cmd[:, 1])))), 2)
+
+
+def _max_yaw_rate(r: LpvRun, scn: LpvScenario) -> float:
+    return round(math.degrees(float(np.max(np.abs(r.x[:, 2])))), 2)
+
+
+def _rms_heading_error(r: LpvRun, scn: LpvScenario) -> float:
+    err = np.degrees(np.abs(r.x[:, 1] - math.radians(scn.heading_ref_deg)))
+    return round(float(np.sqrt(np.mean(err ** 2))), 3)
+
+
+def _mass_settle(r: LpvRun, scn: LpvScenario) -> float:
+    return round(_time_within(r.t_s, r.mass_hat_kg, scn.true_mass_kg, 0.05), 2)
+
+
+def _rudder_effectiveness_end(r: LpvRun, scn: LpvScenario) -> float:
+    late = r.t_s >= scn.rudder_loss_start_s + 3.0
+    return round(float(r.eff_hat[late][-1, 1]), 3)
+
+
+#: metric (a key of a 4.4 scenario file's ``thesis:``, which picks the rows) -> (row label, function, controllers
+#: it is reported for: the estimates schedule only the proposed controller)
+METRICS = {
+    "mass_estimate_settle_s": ("time to mass estimate within 5 % (s)", _mass_settle, ("proposed",)),
+    "rms_speed_error_mps": ("RMS surge-speed error (m/s)", _rms_speed_error, CONTROLLERS),
+    "max_rudder_command_deg": ("max |rudder command| (deg)", _max_rudder_command, CONTROLLERS),
+    "max_yaw_rate_deg_s": ("max |yaw rate| (deg/s)", _max_yaw_rate, CONTROLLERS),
+    "rms_heading_error_deg": ("RMS heading error (deg)", _rms_heading_error, CONTROLLERS),
+    "rudder_effectiveness_end": ("rudder effectiveness estimate at end", _rudder_effectiveness_end, ("proposed",)),
+}
+
+
+def report_rows(scenarios: Sequence[ScenarioFile], des: LpvDesign | None = None) -> list[dict[str, Any]]:
+    """Thesis-versus-ours rows for the claims of 4.4.4: per scenario, one row per metric its file's
+    ``thesis:`` names (in that order) and controller."""
     des = des or design()
     rows: list[dict[str, Any]] = []
-    scn = SCENARIOS["mass"]
-    runs = {c: run(scn, c, des) for c in CONTROLLERS}
-    pr = runs["proposed"]
-    rows.append(dict(section="4.4", scenario=_MASS, metric="time to mass estimate within 5 % (s)",
-                     controller="proposed", thesis=3.5,
-                     ours=round(_time_within(pr.t_s, pr.mass_hat_kg, scn.true_mass_kg, 0.05), 2)))
-    for c, r in runs.items():
-        rows.append(dict(section="4.4", scenario=_MASS, metric="RMS surge-speed error (m/s)",
-                         controller=c, thesis="proposed remarkably smaller",
-                         ours=round(float(np.sqrt(np.mean((r.x[:, 0] - scn.speed_ref_mps) ** 2))), 4)))
-    scn = SCENARIOS["rudder_fault"]
-    runs = {c: run(scn, c, des) for c in CONTROLLERS}
-    thesis_rudder = {"proposed": "within +-30 (no saturation)", "fixed_kst1": "beyond +-30 between 5 s and 6 s"}
-    for c, r in runs.items():
-        rows.append(dict(section="4.4", scenario=_RUDDER, metric="max |rudder command| (deg)",
-                         controller=c, thesis=thesis_rudder[c],
-                         ours=round(math.degrees(float(np.max(np.abs(r.raw_cmd[:, 1])))), 2)))
-    for c, r in runs.items():
-        rows.append(dict(section="4.4", scenario=_RUDDER, metric="max |yaw rate| (deg/s)",
-                         controller=c, thesis="proposed smaller than LQR",
-                         ours=round(math.degrees(float(np.max(np.abs(r.x[:, 2])))), 2)))
-    for c, r in runs.items():
-        err = np.degrees(np.abs(r.x[:, 1] - math.radians(scn.heading_ref_deg)))
-        rows.append(dict(section="4.4", scenario=_RUDDER, metric="RMS heading error (deg)",
-                         controller=c, thesis="proposed significantly smaller",
-                         ours=round(float(np.sqrt(np.mean(err ** 2))), 3)))
-    pr = runs["proposed"]
-    late = pr.t_s >= scn.rudder_loss_start_s + 3.0
-    rows.append(dict(section="4.4", scenario=_RUDDER, metric="rudder effectiveness estimate at end",
-                     controller="proposed", thesis="well estimated (0.5)", ours=round(float(pr.eff_hat[late][-1, 1]), 3)))
+    for f in scenarios:
+        scn: LpvScenario = f.params
+        runs = {c: run(scn, c, des) for c in f.controllers}
+        for metric in f.thesis:
+            label, value, applies = METRICS[metric]
+            for c in f.controllers:
+                if c in applies:
+                    rows.append(dict(section="4.4", scenario=f.row_label, metric=label, controller=c,
+                                     thesis=f.claim(metric, c), ours=value(runs[c], scn)))
     return rows

@@ -15,7 +15,8 @@ limits of 4.2.3 ([0, 0.05], 0.05 / s), at dt = 0.01 s:
 * ``rear-left-25``: 25 % loss in the rear and left motors from 30 s: ours, scenario 1b at a
   size the vehicle can carry (the thesis's 50 % cannot be, below).
 
-The thesis's metric is the vertical response (Fig. 4.23, 4.25): overshoot in percent of the
+The cases are the scenario files ``uvpilot/shipped/scenarios/4.2-*.yaml``. The thesis's metric
+is the vertical response (Fig. 4.23, 4.25): overshoot in percent of the
 1 m set-point, ``100 max |z - z_ref| / z_ref`` after the first event, and the settling time,
 seconds from the last event until ``|z - z_ref|`` stays within 5 % of z_ref. A crash
 (:meth:`QuadrotorSim.crashed`: below the ground and descending) ends the run and is
@@ -35,8 +36,8 @@ Thesis section 4.2.3, Figs. 4.23-4.28.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
@@ -55,12 +56,15 @@ from uvpilot.models.quadrotor import (
 )
 from uvpilot.loading.catalogue import load_airframe
 
+if TYPE_CHECKING:  # the loader builds this module's QuadAftcScenario; importing it here would be a cycle
+    from uvpilot.loading.scenarios import ScenarioFile
+
 __all__ = [
     "AIRFRAME",
     "REFERENCE",
     "DT_S",
     "QuadAftcScenario",
-    "SCENARIOS",
+    "THESIS_KEYS",
     "CONTROLLERS",
     "QuadAftcRun",
     "make_controller",
@@ -71,16 +75,18 @@ __all__ = [
 ]
 
 AIRFRAME = "thesis-4.1"
-#: The set-point (x, y, z, psi) every scenario tracks from t = 0.
+#: The set-point (x, y, z, psi) the scenarios of 4.2.3 track from t = 0.
 REFERENCE = (0.0, 0.0, 1.0, 0.0)
 DT_S = 0.01
+#: the claims a 4.2 scenario file's ``thesis:`` states: per controller (the first three) or once
+THESIS_KEYS = ("overshoot_pct", "settling_s", "crashed", "estimate", "thrust")
 #: 5 % of the set-point: the settling band.
 SETTLING_BAND = 0.05
 
 
 @dataclass(frozen=True)
 class QuadAftcScenario:
-    """One 4.2.3 case: per-motor loss of effectiveness, external forces, noise, duration."""
+    """One 4.2.3 case: per-motor loss of effectiveness, external forces, noise, duration, set-point (x, y, z, psi)."""
 
     label: str
     losses: dict[str, float]
@@ -88,7 +94,9 @@ class QuadAftcScenario:
     disturbances: tuple[ForceDisturbance, ...] = ()
     noise_variance: float = 0.0
     duration_s: float = 70.0
-    thesis: dict[str, object] = field(default_factory=dict)
+    noise_seed: int = 0
+    dt_s: float = DT_S
+    reference: tuple[float, float, float, float] = REFERENCE
 
     @property
     def first_event_s(self) -> float:
@@ -103,41 +111,6 @@ class QuadAftcScenario:
                 for name, loss in self.losses.items()}
 
 
-#: 4.2.3.1; ``thesis`` holds the numbers and claims of 4.2.3.2-4.2.3.3 per controller.
-SCENARIOS: dict[str, QuadAftcScenario] = {
-    "all-60": QuadAftcScenario(
-        "scenario 1a: 60 % loss in all motors at 30 s", {m: 0.6 for m in MOTOR_NAMES}, 30.0,
-        thesis={"overshoot_pct": {"normal": 80.0, "adaptive": 20.0},
-                "settling_s": {"normal": 30.0, "adaptive": 10.0},
-                "crashed": {"normal": "no (returns to the set-point)", "adaptive": "no"}}),
-    "rear-left-50": QuadAftcScenario(
-        "scenario 1b: 50 % loss in rear and left motors at 30 s", {"rear": 0.5, "left": 0.5}, 30.0,
-        thesis={"overshoot_pct": {"normal": "larger (Fig. 4.25 is scenario 2; no number)",
-                                  "adaptive": "smaller (no number)"},
-                "settling_s": {"normal": "not stated", "adaptive": "not stated"},
-                "crashed": {"normal": "not stated", "adaptive": "not stated"}}),
-    "rear-30-gust": QuadAftcScenario(
-        "scenario 2: 30 % loss in rear motor at 20 s, 1 N +x and 1 N down 40-50 s, noise 1e-4",
-        {"rear": 0.3}, 20.0,
-        disturbances=(ForceDisturbance(40.0, 50.0, (1.0, 0.0, -1.0)),), noise_variance=1e-4,
-        thesis={"overshoot_pct": {"normal": "crashes", "adaptive": 60.0},
-                "settling_s": {"normal": "crashes", "adaptive": "not stated"},
-                "crashed": {"normal": "yes", "adaptive": "no"}}),
-    "all-25": QuadAftcScenario(
-        "scenario 3 (simulated): 25 % loss in all motors at 30 s", {m: 0.25 for m in MOTOR_NAMES}, 30.0,
-        thesis={"overshoot_pct": {"normal": "83 (0.83 m height loss, experiment, Fig. 4.30)",
-                                  "adaptive": "33 (0.33 m height loss, experiment)"},
-                "settling_s": {"normal": "not stated", "adaptive": "not stated"},
-                "crashed": {"normal": "no", "adaptive": "no"},
-                "estimate": "not shown for the experiment", "thrust": "enough (both return)"}),
-    "rear-left-25": QuadAftcScenario(
-        "ours (scenario 1b at a feasible size): 25 % loss in rear and left motors at 30 s",
-        {"rear": 0.25, "left": 0.25}, 30.0,
-        thesis={"overshoot_pct": {"normal": "not in the thesis", "adaptive": "not in the thesis"},
-                "settling_s": {"normal": "not in the thesis", "adaptive": "not in the thesis"},
-                "crashed": {"normal": "not in the thesis", "adaptive": "not in the thesis"},
-                "estimate": "not in the thesis", "thrust": "not in the thesis"}),
-}
 CONTROLLERS = ("normal", "adaptive")
 
 
@@ -190,33 +163,32 @@ def make_controller(controller: str, design: QuadAftcDesign) -> QuadNormalContro
     raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
 
 
-def run_scenario(scenario: str | QuadAftcScenario, controller: str, design: QuadAftcDesign, *, seed: int = 0,
+def run_scenario(sc: QuadAftcScenario, controller: str, design: QuadAftcDesign, *, seed: int | None = None,
                  duration_s: float | None = None) -> QuadAftcRun:
-    """Fly one 4.2.3 case (a key of SCENARIOS, or a case of one's own) with one controller.
+    """Fly one 4.2.3 case (a scenario file's parameters, ``load_scenario("4.2-scenario1a").params``, or a
+    case of one's own) with one controller.
 
-    A crash ends the run (``crashed`` True); the noise generator is seeded with ``seed``.
+    A crash ends the run (``crashed`` True); the noise generator is seeded with ``seed``, by default
+    the case's ``noise_seed``.
     """
-    if isinstance(scenario, QuadAftcScenario):
-        sc = scenario
-    elif scenario in SCENARIOS:
-        sc = SCENARIOS[scenario]
-    else:
-        raise ValueError(f"scenario must be one of {tuple(SCENARIOS)} or a QuadAftcScenario, got {scenario!r}")
+    if not isinstance(sc, QuadAftcScenario):
+        raise TypeError(f"scenario must be a QuadAftcScenario, got {sc!r}")
     quad = design.quad
-    noise = SensorNoise(sc.noise_variance, DT_S, seed=seed) if sc.noise_variance > 0 else None
+    seed = sc.noise_seed if seed is None else seed
+    noise = SensorNoise(sc.noise_variance, sc.dt_s, seed=seed) if sc.noise_variance > 0 else None
     sim = QuadrotorSim(quad, motor_faults=sc.motor_faults(), disturbances=sc.disturbances, noise=noise)
     sim.reset()
     ctl = make_controller(controller, design)
     ctl.reset()
-    ref = np.array(REFERENCE)
+    ref = np.array(sc.reference)
 
     def signals(d: Mapping[str, Any], plant: QuadrotorSim) -> dict[str, Any]:
         md = plant.motors.diagnostics()
         return {"fault_pwm": (np.asarray(md["healthy_thrust_n"]) - np.asarray(md["thrust_n"])) / quad.motor_gain_n,
                 "saturated": bool(np.any(d["saturated"])), "rate_saturated": bool(np.any(d["rate_saturated"]))}
 
-    res = fly(sim, ctl, lambda _: ref, dt_s=DT_S,
-              n_steps=int(round((sc.duration_s if duration_s is None else duration_s) / DT_S)), clock="plant",
+    res = fly(sim, ctl, lambda _: ref, dt_s=sc.dt_s,
+              n_steps=int(round((sc.duration_s if duration_s is None else duration_s) / sc.dt_s)), clock="plant",
               estimates=lambda d: {"f_hat": np.asarray(d["f_hat"], dtype=float)}, signals=signals,
               stop=crashed_or_diverged)
     return result_as(QuadAftcRun, res, scenario=sc, controller=controller)
@@ -225,7 +197,7 @@ def run_scenario(scenario: str | QuadAftcScenario, controller: str, design: Quad
 def scenario_metrics(run: QuadAftcRun) -> dict[str, float]:
     """Overshoot (%), settling time (s), crash, and the estimate's error (adaptive) of one run."""
     sc = run.scenario
-    z_ref = REFERENCE[2]
+    z_ref = sc.reference[2]
     after = run.t_s >= sc.first_event_s
     dz = np.abs(run.state[:, 2] - z_ref)
     out: dict[str, float] = {
@@ -236,7 +208,7 @@ def scenario_metrics(run: QuadAftcRun) -> dict[str, float]:
         "settling_s": math.inf if run.crashed else _settling(run.t_s, dz, sc.last_event_s, SETTLING_BAND * z_ref),
         "pwm_max": float(run.pwm.max()),
         "pwm_min": float(run.pwm.min()),
-        "pwm_rate_max_per_s": float(np.abs(np.diff(run.pwm, axis=0)).max() / DT_S) if len(run.pwm) > 1 else 0.0,
+        "pwm_rate_max_per_s": float(np.abs(np.diff(run.pwm, axis=0)).max() / sc.dt_s) if len(run.pwm) > 1 else 0.0,
     }
     late = run.t_s >= sc.fault_start_s + 10.0
     if run.controller == "adaptive" and late.any():
@@ -260,31 +232,34 @@ def max_thrust_n(quad: QuadrotorParams, losses: dict[str, float]) -> float:
     return max_level_thrust_n(quad, [1.0 - losses.get(m, 0.0) for m in MOTOR_NAMES])
 
 
-def report_rows(design: QuadAftcDesign | None = None, cache: SynthesisCache | None = None) -> list[dict]:
+def report_rows(scenarios: Sequence[ScenarioFile], design: QuadAftcDesign | None = None,
+                cache: SynthesisCache | None = None) -> list[dict]:
     """One row per claim of 4.2.3: {section, scenario, metric, controller, thesis, ours}."""
     if design is None:
         design = design_quad_aftc(load_airframe(AIRFRAME), QuadAftcParams(), cache=cache or SynthesisCache())
     quad = design.quad
     rows: list[dict] = []
-    for key, sc in SCENARIOS.items():
-        mets = {c: scenario_metrics(run_scenario(key, c, design)) for c in CONTROLLERS}
-        for c in CONTROLLERS:
+    for f in scenarios:
+        sc: QuadAftcScenario = f.params
+        label = f.row_label
+        mets = {c: scenario_metrics(run_scenario(sc, c, design)) for c in f.controllers}
+        for c in f.controllers:
             m = mets[c]
             for metric, name in (("overshoot_pct", "altitude overshoot, % of the 1 m set-point"),
                                  ("settling_s", "settling time to 5 % after the last event, s")):
-                rows.append({"section": "4.2", "scenario": sc.label, "metric": name, "controller": c,
-                             "thesis": sc.thesis[metric][c],
+                rows.append({"section": "4.2", "scenario": label, "metric": name, "controller": c,
+                             "thesis": f.claim(metric, c),
                              "ours": f"crashed at {m['crash_time_s']:.2f} s" if m["crashed"] else round(m[metric], 3)})
-            rows.append({"section": "4.2", "scenario": sc.label, "metric": "crash", "controller": c,
-                         "thesis": sc.thesis["crashed"][c], "ours": "yes" if m["crashed"] else "no"})
-            rows.append({"section": "4.2", "scenario": sc.label, "metric": "max PWM (limit 0.05)",
+            rows.append({"section": "4.2", "scenario": label, "metric": "crash", "controller": c,
+                         "thesis": f.claim("crashed", c), "ours": "yes" if m["crashed"] else "no"})
+            rows.append({"section": "4.2", "scenario": label, "metric": "max PWM (limit 0.05)",
                          "controller": c, "thesis": "within [0, 0.05]", "ours": round(m["pwm_max"], 5)})
             if "f_hat_max_error_pwm" in m:
-                rows.append({"section": "4.2", "scenario": sc.label,
+                rows.append({"section": "4.2", "scenario": label,
                              "metric": "max |f_hat - f| from onset + 10 s, PWM", "controller": c,
-                             "thesis": sc.thesis.get("estimate", "estimated (Fig. 4.23(b))"),
+                             "thesis": f.thesis.get("estimate", "estimated (Fig. 4.23(b))"),
                              "ours": round(m["f_hat_max_error_pwm"], 5)})
-        rows.append({"section": "4.2", "scenario": sc.label, "metric": "most level thrust with the fault, N",
-                     "controller": "-", "thesis": sc.thesis.get("thrust", "enough to return to the set-point"),
+        rows.append({"section": "4.2", "scenario": label, "metric": "most level thrust with the fault, N",
+                     "controller": "-", "thesis": f.thesis.get("thrust", "enough to return to the set-point"),
                      "ours": f"{max_thrust_n(quad, sc.losses):.2f} (weight {quad.weight_n:.2f})"})
     return rows

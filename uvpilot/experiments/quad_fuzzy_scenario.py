@@ -4,7 +4,8 @@ The Table 4.1 quadrotor starts at rest in hover trim at (0, 0, 1) m and tracks, 
 t = 0, the simultaneous vertical, longitudinal and lateral references x = y = 1 m,
 z = 2 m (psi = 0): 4.1.3 flies the three directions at once and gives no numbers, so a
 unit step in each is our choice (airborne at the start, so that sensor noise at the
-start cannot put it below ground). At 12 s, settled by then, a motor fault occurs:
+start cannot put it below ground). At 12 s, settled by then, a motor fault occurs
+(the scenario files ``uvpilot/shipped/scenarios/4.1-scenario*.yaml``):
 
 1. ``all_motors``: 25 % loss of effectiveness in all four motors;
 2. ``two_motors``: 20 % loss in two neighbouring motors (front and left);
@@ -27,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
@@ -41,12 +42,17 @@ from uvpilot.models.faults import FaultSpec
 from uvpilot.models.quadrotor import QuadrotorParams, QuadrotorSim, SensorNoise, hover_state
 from uvpilot.loading.catalogue import load_airframe
 
-__all__ = ["QuadFuzzyScenario", "QuadFuzzyRun", "SCENARIOS", "CONTROLLERS", "AXES", "design", "run",
+if TYPE_CHECKING:  # the loader builds this module's QuadFuzzyScenario; importing it here would be a cycle
+    from uvpilot.loading.scenarios import ScenarioFile
+
+__all__ = ["QuadFuzzyScenario", "QuadFuzzyRun", "THESIS_KEYS", "CONTROLLERS", "AXES", "design", "run",
            "scenario_metrics", "membership_admissible", "report_rows"]
 
 CONTROLLERS = ("baseline", "proposed")
 #: Metric axes and their state indices.
 AXES = {"x": 0, "y": 1, "z": 2}
+#: the claims a 4.1 scenario file's ``thesis:`` states: the largest error per axis after the fault
+THESIS_KEYS = tuple(f"max_{axis}_error_m" for axis in AXES)
 
 
 @dataclass(frozen=True)
@@ -67,16 +73,6 @@ class QuadFuzzyScenario:
 
     def faults(self) -> dict[str, list[FaultSpec]]:
         return {m: [FaultSpec("thrust", "loe", start_s=self.fault_start_s, value=v)] for m, v in self.motor_losses}
-
-
-_ALL = tuple((m, 0.25) for m in ("front", "rear", "left", "right"))
-SCENARIOS: dict[str, QuadFuzzyScenario] = {
-    "all_motors": QuadFuzzyScenario("all_motors", "scenario 1: 25 % loss in all motors at 12 s", _ALL),
-    "two_motors": QuadFuzzyScenario("two_motors", "scenario 2: 20 % loss in front and left motors at 12 s",
-                                    (("front", 0.20), ("left", 0.20))),
-    "all_motors_noise": QuadFuzzyScenario("all_motors_noise", "scenario 3: scenario 1 with sensor noise 1e-4",
-                                          _ALL, noise_variance=1e-4),
-}
 
 
 @dataclass(frozen=True)
@@ -199,37 +195,30 @@ def membership_admissible(theta: np.ndarray) -> bool:
     return True
 
 
-_THESIS = {
-    ("all_motors", "z"): {"baseline": 0.9, "proposed": 0.15},
-    ("two_motors", "z"): {"baseline": "> 0.6", "proposed": "< 0.1"},
-}
-
-
-def report_rows(gain: TrackingGain | None = None, cache_dir: str | Path | None = None) -> list[dict]:
+def report_rows(scenarios: Sequence[ScenarioFile], gain: TrackingGain | None = None,
+                cache_dir: str | Path | None = None) -> list[dict]:
     """One row per claim of 4.1.3: {section, scenario, metric, controller, thesis, ours}."""
     gain = gain or design(cache_dir=cache_dir)
     rows: list[dict] = []
-    for name, scn in SCENARIOS.items():
-        mets = {c: scenario_metrics(run(scn, c, gain)) for c in CONTROLLERS}
-        for c in CONTROLLERS:
+    for f in scenarios:
+        scn: QuadFuzzyScenario = f.params
+        mets = {c: scenario_metrics(run(scn, c, gain)) for c in f.controllers}
+        for c in f.controllers:
             m = mets[c]
             for axis in AXES:
-                thesis = _THESIS.get((name, axis), {}).get(c)
-                if thesis is None:
-                    thesis = ("smaller with the proposed controller (Fig. 4.9-4.10)" if name == "two_motors"
-                              else "almost the same (Fig. 4.4-4.5, 4.15)" if axis != "z"
-                              else "stable, satisfactory tracking (Fig. 4.15)")
-                rows.append({"section": "4.1", "scenario": scn.label, "metric": f"max |{axis} error| after fault, m",
-                             "controller": c, "thesis": thesis, "ours": round(m[f"deviation_{axis}_m"], 4)})
-            rows.append({"section": "4.1", "scenario": scn.label,
+                rows.append({"section": "4.1", "scenario": f.row_label, "metric": f"max |{axis} error| after fault, m",
+                             "controller": c, "thesis": f.claim(f"max_{axis}_error_m", c),
+                             "ours": round(m[f"deviation_{axis}_m"], 4)})
+            rows.append({"section": "4.1", "scenario": f.row_label,
                          "metric": f"settling of z to {scn.settle_band_m} m after fault, s", "controller": c,
                          "thesis": "faster with the proposed controller (Fig. 4.3/4.8)",
                          "ours": round(m["settling_z_s"], 2)})
-            rows.append({"section": "4.1", "scenario": scn.label, "metric": "PWM range (limits [0, 0.05])",
+            rows.append({"section": "4.1", "scenario": f.row_label, "metric": "PWM range (limits [0, 0.05])",
                          "controller": c, "thesis": "within [0, 0.05] (Fig. 4.6/4.11)",
                          "ours": f"[{m['pwm_min']:.4f}, {m['pwm_max']:.4f}]"})
-            rows.append({"section": "4.1", "scenario": scn.label, "metric": "crashed", "controller": c,
+            rows.append({"section": "4.1", "scenario": f.row_label, "metric": "crashed", "controller": c,
                          "thesis": "no", "ours": "yes" if m["crashed"] else "no"})
-        rows.append({"section": "4.1", "scenario": scn.label, "metric": "largest gain factor K_bar / K",
-                     "controller": "proposed", "thesis": None, "ours": round(mets["proposed"]["gain_factor_max"], 3)})
+        if "proposed" in mets:
+            rows.append({"section": "4.1", "scenario": f.row_label, "metric": "largest gain factor K_bar / K",
+                         "controller": "proposed", "thesis": None, "ours": round(mets["proposed"]["gain_factor_max"], 3)})
     return rows

@@ -1,6 +1,6 @@
 """The 4.4.5 experiment in simulation: take-off with a 0.2 kg payload on a drained battery.
 
-Setting (4.4.5): a 0.2 kg payload hangs under the vehicle and the battery sits at
+Setting (4.4.5, ``uvpilot/shipped/scenarios/4.4.5-takeoff.yaml``): a 0.2 kg payload hangs under the vehicle and the battery sits at
 11.7 V instead of 12.5 V (effectiveness 80 % instead of 100 %), both from the
 start. The state is partly measured (the pose, with the sensor noise of 4.1.3:
 variance 1e-4, sampled every 0.01 s), filtered by (228) and observed by a
@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
@@ -42,7 +42,11 @@ from uvpilot.experiments.harness import ScenarioResult, fly, result_as
 from uvpilot.models.quadrotor import BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise
 from uvpilot.loading.catalogue import load_airframe
 
-__all__ = ["CONTROLLERS", "QuadLpvScenario", "QuadLpvRun", "SCENARIO", "design", "run", "metrics", "report_rows"]
+if TYPE_CHECKING:  # the loader builds this module's QuadLpvScenario; importing it here would be a cycle
+    from uvpilot.loading.scenarios import ScenarioFile
+
+__all__ = ["CONTROLLERS", "METRIC_KEYS", "QuadLpvScenario", "QuadLpvRun", "design", "run", "metrics",
+           "report_rows"]
 
 CONTROLLERS = ("lpv", "lpv_gain_only", "k_lqr")
 
@@ -71,7 +75,9 @@ class QuadLpvScenario:
         return self.target_height_m / self.climb_rate_mps
 
 
-SCENARIO = QuadLpvScenario()
+#: the keys of :func:`metrics`; a 4.4.5 scenario file's ``thesis:`` names the ones reported, in order
+METRIC_KEYS = ("max_lateral_deviation_m", "max_horizontal_deviation_m", "height_residual_m",
+               "max_height_error_after_climb_m", "rms_height_error_m", "min_height_m", "max_pwm", "saturated_steps")
 
 
 @dataclass(frozen=True)
@@ -102,7 +108,7 @@ def design(quad: QuadrotorParams | None = None, params: QuadLpvParams = QuadLpvP
     return design_lpv(quad or load_airframe("thesis-4.1"), params, cache_dir)
 
 
-def run(controller: str, gain: PolytopicGain, scn: QuadLpvScenario = SCENARIO,
+def run(controller: str, gain: PolytopicGain, scn: QuadLpvScenario = QuadLpvScenario(),
         quad: QuadrotorParams | None = None, params: QuadLpvParams = QuadLpvParams()) -> QuadLpvRun:
     """Fly the scenario with one of :data:`CONTROLLERS` on the nonlinear model (the vehicle's plant, QuadrotorSim)."""
     if controller not in CONTROLLERS:
@@ -128,7 +134,7 @@ def run(controller: str, gain: PolytopicGain, scn: QuadLpvScenario = SCENARIO,
     return result_as(QuadLpvRun, res, controller=controller)
 
 
-def metrics(r: QuadLpvRun, scn: QuadLpvScenario = SCENARIO) -> dict[str, float]:
+def metrics(r: QuadLpvRun, scn: QuadLpvScenario = QuadLpvScenario()) -> dict[str, float]:
     """Lateral deviation, height residual and the rest (see the module docstring)."""
     err_z = r.reference[:, 2] - r.state[:, 2]
     late = r.t_s > scn.duration_s - scn.residual_window_s
@@ -145,27 +151,22 @@ def metrics(r: QuadLpvRun, scn: QuadLpvScenario = SCENARIO) -> dict[str, float]:
     }
 
 
-def report_rows(gain: PolytopicGain | None = None, cache_dir: str | Path | None = None) -> list[dict[str, Any]]:
-    """Thesis-versus-ours rows for the claims of 4.4.5.
+def report_rows(scenarios: Sequence[ScenarioFile], gain: PolytopicGain | None = None,
+                cache_dir: str | Path | None = None) -> list[dict[str, Any]]:
+    """Thesis-versus-ours rows for the claims of 4.4.5: per scenario, one row per metric its file's
+    ``thesis:`` names (in that order) and controller.
 
     ``gain`` None: designed (and cached under ``cache_dir``, default the user's cache,
     :func:`uvpilot.control.synthesis_cache.default_cache_dir`).
     """
     if gain is None:
         gain = design(cache_dir=default_cache_dir() if cache_dir is None else cache_dir)
-    scn = SCENARIO
-    res = {c: metrics(run(c, gain, scn), scn) for c in CONTROLLERS}
-    name = "take-off, 0.2 kg payload, 11.7 V (80 %)"
-    thesis = {
-        "max_lateral_deviation_m": {"k_lqr": 0.6, "lpv": "smaller than K_lqr"},
-        "height_residual_m": {"k_lqr": 0.1, "lpv": "smaller than K_lqr"},
-        "max_height_error_after_climb_m": {"k_lqr": None, "lpv": "smaller than K_lqr"},
-        "min_height_m": {},
-        "max_pwm": {"k_lqr": "little PWM change", "lpv": "PWM raised to compensate"},
-    }
     rows: list[dict[str, Any]] = []
-    for metric, claims in thesis.items():
-        for c in CONTROLLERS:
-            rows.append(dict(section="4.4.5", scenario=name, metric=metric, controller=c,
-                             thesis=claims.get(c), ours=round(res[c][metric], 4)))
+    for f in scenarios:
+        scn: QuadLpvScenario = f.params
+        res = {c: metrics(run(c, gain, scn), scn) for c in f.controllers}
+        for metric in f.thesis:
+            for c in f.controllers:
+                rows.append(dict(section="4.4.5", scenario=f.row_label, metric=metric, controller=c,
+                                 thesis=f.claim(metric, c), ours=round(res[c][metric], 4)))
     return rows

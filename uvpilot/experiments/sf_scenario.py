@@ -8,8 +8,9 @@ y = 2 m, x from 0 to 20 m); the vessel starts at north 1.6 m, east 1 m, heading
 The lateral disturbance is a sway acceleration a(t): it enters as the sway force
 tau_vE = m22 a(t) (body axes).
 
-The scenarios are frozen dataclasses here rather than mission files: the mission
-schema has no time-windowed sway disturbance and no controller choice.
+The scenarios are :class:`SfScenario` parameter sets read from the scenario files
+``uvpilot/shipped/scenarios/3.2-scenario*.yaml`` (:mod:`uvpilot.loading.scenarios`), not
+mission files: the mission schema has no time-windowed sway disturbance and no controller choice.
 
 Metrics follow Tables 3.4/3.5 and are taken while the disturbance acts (from its
 onset to its end or to the end of the run), because before it the start's 1 m offset
@@ -26,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -38,17 +40,19 @@ from uvpilot.models.actuator import Actuator
 from uvpilot.models.usv import UsvModel
 from uvpilot.models.vessel import VesselParams
 
+if TYPE_CHECKING:  # the loader builds this module's SfScenario; importing it here would be a cycle
+    from uvpilot.loading.scenarios import ScenarioFile
+
 __all__ = [
     "SfScenario",
-    "SF_SCENARIOS",
+    "THESIS_KEYS",
     "linear_range_scale",
-    "scaled_scenarios",
+    "scaled",
     "SfTrace",
     "SfMetrics",
     "run_sf_scenario",
     "sf_metrics",
     "report_rows",
-    "THESIS_TABLES",
 ]
 
 
@@ -59,7 +63,7 @@ class SfScenario:
     Attributes
     ----------
     name:
-        ``scenario-1`` .. ``scenario-3``.
+        The scenario file's name (``3.2-scenario1`` .. ``3.2-scenario3``).
     kind:
         ``step`` (a constant ``amplitude_mps2`` on [start_s, end_s)) or ``sine``
         (``amplitude_mps2 sin(omega t)`` from start_s on).
@@ -94,14 +98,6 @@ class SfScenario:
         return self.amplitude_mps2 * math.sin(self.omega_rad_s * t_s)
 
 
-#: 3.2.5.1: -0.4 m/s^2 over 60-140 s; 0.4 sin(0.1 t) from 60 s; 0.5 m/s^2 over 60-140 s.
-SF_SCENARIOS: Mapping[str, SfScenario] = {
-    "scenario-1": SfScenario("scenario-1", "step", -0.4, 60.0, 140.0),
-    "scenario-2": SfScenario("scenario-2", "sine", 0.4, 60.0, omega_rad_s=0.1),
-    "scenario-3": SfScenario("scenario-3", "step", 0.5, 60.0, 140.0),
-}
-
-
 def linear_range_scale(vessel: VesselParams, surge_mps: float = 0.1, crab_deg: float = 15.0,
                        largest_mps2: float = 0.5) -> float:
     """Factor that brings the largest thesis disturbance into the linear range of (40).
@@ -117,11 +113,11 @@ def linear_range_scale(vessel: VesselParams, surge_mps: float = 0.1, crab_deg: f
     return linear_range_disturbance_mps2(vessel, surge_mps, crab_deg) / largest_mps2
 
 
-def scaled_scenarios(factor: float) -> dict[str, SfScenario]:
-    """The scenarios of 3.2.5.1 with every disturbance amplitude multiplied by ``factor``."""
+def scaled(scenario: SfScenario, factor: float) -> SfScenario:
+    """``scenario`` with its disturbance amplitude multiplied by ``factor``."""
     if not (math.isfinite(factor) and factor > 0):
         raise ValueError(f"factor must be a finite number > 0, got {factor!r}")
-    return {k: replace(s, amplitude_mps2=s.amplitude_mps2 * factor) for k, s in SF_SCENARIOS.items()}
+    return replace(scenario, amplitude_mps2=scenario.amplitude_mps2 * factor)
 
 
 @dataclass(frozen=True)
@@ -210,7 +206,7 @@ def run_sf_scenario(
     Parameters
     ----------
     scenario:
-        One of :data:`SF_SCENARIOS` or a variant.
+        A scenario file's parameters (``load_scenario("3.2-scenario1").params``) or a variant.
     controller_name:
         A key of :data:`uvpilot.control.sf_controllers.SF_CONTROLLERS`.
     vessel, design, params:
@@ -327,40 +323,37 @@ _METRICS = (
     ("maximal rudder rate [deg/s]", "max_rudder_rate_deg_s"),
 )
 
-#: Tables 3.4 (scenario 1) and 3.5 (scenario 2), and the numbers 3.2.5.4 gives for scenario 3
-#: (None: the thesis gives no number, only that the controller loses the path or the limits).
-THESIS_TABLES: Mapping[str, Mapping[str, tuple[float | None, ...]]] = {
-    "scenario-1": {"controller-1": (0.28, 23, 7.8, -30.5, 12), "controller-2": (0.065, 10, 5.2, -30, 15),
-                   "controller-3": (0.03, 7, 4, -29.5, 20)},
-    "scenario-2": {"controller-1": (0.3, 35, 6.5, 24, 4.8), "controller-2": (0.12, 15, 3.5, 22, 6.7),
-                   "controller-3": (0.05, 6, 2.5, 21, 9.9)},
-    "scenario-3": {"controller-3": (0.04, 8, None, None, None), "controller-4": (None,) * 5,
-                   "controller-5": (None,) * 5},
-}
+#: the metrics a 3.2 scenario file's ``thesis:`` states (Tables 3.4/3.5 and 3.2.5.4)
+THESIS_KEYS = tuple(key for _, key in _METRICS)
 
 
-def report_rows(params: SfControllerParams | None = None,
+def report_rows(scenarios: Sequence[ScenarioFile], params: SfControllerParams | None = None,
                 cache: SynthesisCache | None = None) -> list[dict[str, object]]:
     """One row per (scenario, controller, metric) of Tables 3.4/3.5 and of 3.2.5.4.
 
     Each row is ``{section: "3.2", scenario, metric, controller, thesis, ours}``;
     ``thesis`` is None where the thesis states no number. Every scenario is run twice:
-    at the thesis's amplitude (scenario name as in the thesis) and scaled into the
+    at the file's amplitude (scenario name as in the thesis) and scaled into the
     linear range by :func:`linear_range_scale` (name suffixed with the factor).
     The LMI design is cached on disk (``cache``, default the user's cache directory).
     """
     vessel = load_vessel("thesis-3.2")
     rows: list[dict[str, object]] = []
-    des = design_sf(vessel, SF_SCENARIOS["scenario-1"].surge_mps, params,
-                    cache=cache if cache is not None else SynthesisCache())
-    factor = linear_range_scale(vessel, SF_SCENARIOS["scenario-1"].surge_mps)
-    variants = ((SF_SCENARIOS, ""), (scaled_scenarios(factor), f" (amplitude x{factor:.4f})"))
-    for scenarios, suffix in variants:
-        for scen_name, table in THESIS_TABLES.items():
-            scen = scenarios[scen_name]
-            for ctrl_name, thesis in table.items():
-                m = sf_metrics(run_sf_scenario(scen, ctrl_name, vessel=vessel, design=des), scen).as_dict()
-                for (label, key), tv in zip(_METRICS, thesis):
-                    rows.append({"section": "3.2", "scenario": scen_name + suffix, "metric": label,
-                                 "controller": ctrl_name, "thesis": tv, "ours": round(m[key], 4)})
+    cache = cache if cache is not None else SynthesisCache()
+    designs: dict[float, SfDesign] = {}
+    for scale in (False, True):
+        for f in scenarios:
+            scen: SfScenario = f.params
+            if scen.surge_mps not in designs:
+                designs[scen.surge_mps] = design_sf(vessel, scen.surge_mps, params, cache=cache)
+            suffix = ""
+            if scale:
+                factor = linear_range_scale(vessel, scen.surge_mps)
+                scen, suffix = scaled(scen, factor), f" (amplitude x{factor:.4f})"
+            for ctrl_name in f.controllers:
+                m = sf_metrics(run_sf_scenario(scen, ctrl_name, vessel=vessel, design=designs[scen.surge_mps]),
+                               scen).as_dict()
+                for label, key in _METRICS:
+                    rows.append({"section": "3.2", "scenario": f.row_label + suffix, "metric": label,
+                                 "controller": ctrl_name, "thesis": f.claim(key, ctrl_name), "ours": round(m[key], 4)})
     return rows

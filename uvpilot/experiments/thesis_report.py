@@ -1,7 +1,10 @@
 """``uvpilot thesis-report``: run the thesis scenarios and set our numbers beside the thesis's.
 
-Each section's scenario runner provides ``report_rows()``: one row per table entry or
-claim, ``{section, scenario, metric, controller, thesis, ours}``. The thesis column is a
+The scenarios are files (``uvpilot/shipped/scenarios/<section>-<name>.yaml``, read by
+:mod:`uvpilot.loading.scenarios`); each names its runner, whose ``report_rows(scenarios)``
+gives one row per table entry or claim, ``{section, scenario, metric, controller, thesis,
+ours}``. A user's own scenario file (a shipped one with another fault time, say) runs the
+same way (``uvpilot thesis-report --scenario FILE``). The thesis column is a
 number where the thesis prints one, otherwise its claim in words. Nothing is tuned to
 match: where ours differ, the row says so in ``ours`` and the README explains why.
 """
@@ -12,9 +15,12 @@ import importlib
 import json
 import math
 from types import MappingProxyType
-from typing import Any, Iterable, Mapping, TextIO
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence, TextIO
 
-__all__ = ["SECTIONS", "collect_rows", "print_rows"]
+if TYPE_CHECKING:
+    from uvpilot.loading.scenarios import ScenarioFile
+
+__all__ = ["SECTIONS", "SECTION_SCENARIOS", "collect_rows", "scenario_rows", "print_rows"]
 
 #: section -> module with report_rows()
 SECTIONS: Mapping[str, str] = MappingProxyType({
@@ -25,20 +31,45 @@ SECTIONS: Mapping[str, str] = MappingProxyType({
     "4.4": "uvpilot.experiments.lpv_scenario",
     "4.4.5": "uvpilot.experiments.quad_lpv_scenario",
 })
+#: section -> its shipped scenario files, in report order
+SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "3.2": ("3.2-scenario1", "3.2-scenario2", "3.2-scenario3"),
+    "4.1": ("4.1-scenario1", "4.1-scenario2", "4.1-scenario3"),
+    "4.2": ("4.2-scenario1a", "4.2-scenario1b", "4.2-scenario2", "4.2-scenario3", "4.2-scenario1b-feasible"),
+    "4.3": ("4.3-scenario1", "4.3-scenario2"),
+    "4.4": ("4.4-scenario1", "4.4-scenario2"),
+    "4.4.5": ("4.4.5-takeoff",),
+})
 COLUMNS = ("section", "scenario", "metric", "controller", "thesis", "ours")
 
 
 def collect_rows(sections: Iterable[str]) -> list[dict[str, Any]]:
-    rows: list[dict[str, Any]] = []
+    """The rows of the shipped scenarios of ``sections``, section by section."""
+    from uvpilot.loading.scenarios import load_scenario  # the runners load only when a section runs
+
+    names: list[str] = []
     for sec in sections:
         if sec not in SECTIONS:
             raise ValueError(f"unknown section {sec!r}; known: {', '.join(SECTIONS)}")
-        module = importlib.import_module(SECTIONS[sec])
-        for row in module.report_rows():
+        names.extend(SECTION_SCENARIOS[sec])
+    return scenario_rows([load_scenario(n) for n in names])
+
+
+def scenario_rows(scenarios: Sequence[ScenarioFile]) -> list[dict[str, Any]]:
+    """The rows of ``scenarios``: consecutive files of one runner go to it together (it designs once)."""
+    rows: list[dict[str, Any]] = []
+    i = 0
+    while i < len(scenarios):
+        j = i
+        while j < len(scenarios) and scenarios[j].runner == scenarios[i].runner:
+            j += 1
+        module = importlib.import_module(SECTIONS[scenarios[i].section])
+        for row in module.report_rows(scenarios[i:j]):
             missing = [c for c in COLUMNS if c not in row]
             if missing:
-                raise ValueError(f"section {sec} produced a row without {missing}: {row}")
+                raise ValueError(f"section {scenarios[i].section} produced a row without {missing}: {row}")
             rows.append({c: row[c] for c in COLUMNS})
+        i = j
     return rows
 
 

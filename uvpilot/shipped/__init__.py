@@ -8,8 +8,9 @@ way in a checkout and in an installed wheel::
     uvpilot/vehicles/quadrotor/airframes/<name>.yaml  airframe: thesis-4.1
     uvpilot/shipped/config/<name>.yaml                uvpilot run --config usv-sitl
     uvpilot/shipped/missions/<name>.yaml              uvpilot sim thesis/alos-scenario1
+    uvpilot/shipped/scenarios/<name>.yaml             uvpilot thesis-report --scenario 4.2-scenario1a
 
-In a checkout the top-level ``config`` and ``missions`` are symlinks to the last two.
+In a checkout the top-level ``config``, ``missions`` and ``scenarios`` are symlinks to the last three.
 The vessel, airframe and LPV functions return where the file is or would be (so a
 "looked for" message can name it); the loaders decide what is a name and what a path.
 For the command line, :func:`mission_arg` and :func:`config_arg` turn a name into the
@@ -26,6 +27,7 @@ from pathlib import Path
 __all__ = [
     "VESSELS", "LPV_TABLES", "AIRFRAMES", "CONFIGS", "MISSIONS", "MISSION_SUFFIXES",
     "vessel_file", "vessel_names", "lpv_table_file", "airframe_file", "airframe_names",
+    "SCENARIOS", "scenario_file", "scenario_names",
     "mission_file", "config_file", "mission_arg", "config_arg", "shipped_name", "resource_path",
 ]
 
@@ -36,6 +38,7 @@ LPV_TABLES: Traversable = _PACKAGE / "vehicles" / "usv" / "lpv"
 AIRFRAMES: Traversable = _PACKAGE / "vehicles" / "quadrotor" / "airframes"
 CONFIGS: Traversable = _PACKAGE / "shipped" / "config"
 MISSIONS: Traversable = _PACKAGE / "shipped" / "missions"
+SCENARIOS: Traversable = _PACKAGE / "shipped" / "scenarios"
 #: files a mission name may end with; a name without one means ``<name>.yaml``
 MISSION_SUFFIXES = (".yaml", ".yml", ".plan", ".waypoints")
 _CONFIG_SUFFIXES = (".yaml", ".yml")
@@ -105,6 +108,16 @@ def mission_file(name: str) -> Path | None:
 def config_file(name: str) -> Path | None:
     """The shipped service configuration ``name`` (e.g. ``usv-sitl`` or ``examples/px4.yaml``), or None."""
     return _named_file(CONFIGS, name, _CONFIG_SUFFIXES)
+
+
+def scenario_file(name: str) -> Path | None:
+    """The shipped thesis scenario ``name`` (e.g. ``4.2-scenario1a``), or None."""
+    return _named_file(SCENARIOS, name, _CONFIG_SUFFIXES)
+
+
+def scenario_names() -> tuple[str, ...]:
+    """Names of the shipped thesis scenario files."""
+    return _stems(SCENARIOS)
 
 
 def mission_arg(text: str) -> str:
