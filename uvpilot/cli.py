@@ -272,8 +272,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_thesis_report(args: argparse.Namespace) -> int:
-    from uvpilot.experiments.thesis_report import SECTIONS, collect_rows, print_rows
+    from uvpilot.experiments.thesis_report import SECTIONS, collect_rows, print_rows, scenario_rows
 
+    if args.scenario:
+        from uvpilot.loading.scenarios import load_scenario
+
+        scenarios = [load_scenario(s) for s in args.scenario]  # every file is read before any runs
+        print_rows(scenario_rows(scenarios), sys.stdout, as_json=args.json)
+        return EXIT_OK
     sections = [args.section] if args.section else list(SECTIONS)
     print_rows(collect_rows(sections), sys.stdout, as_json=args.json)
     return EXIT_OK
@@ -402,7 +408,10 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("thesis-report", help="run the thesis scenarios; print the thesis's numbers beside ours")
     from uvpilot.experiments.thesis_report import SECTIONS  # light: the scenario modules load only when a section runs
 
-    s.add_argument("--section", choices=tuple(SECTIONS))
+    which = s.add_mutually_exclusive_group()
+    which.add_argument("--section", choices=tuple(SECTIONS))
+    which.add_argument("--scenario", action="append", metavar="FILE",
+                       help="run this scenario file (or shipped scenario, e.g. 4.2-scenario1a) instead; repeatable")
     s.add_argument("--json", action="store_true", help="one JSON object per row")
     s.set_defaults(func=_cmd_thesis_report)
 
