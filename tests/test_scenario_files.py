@@ -5,21 +5,19 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import pytest
 
 from uvpilot import shipped
 from uvpilot.cli import main
 from uvpilot.errors import MissionError
-from uvpilot.experiments.aftc_scenario import YawMomentFault
+from uvpilot.experiments.aftc_scenario import AftcRun, YawMomentFault
 from uvpilot.experiments.harness import ScenarioResult
 from uvpilot.experiments.lpv_scenario import LpvRun, LpvScenario
 from uvpilot.experiments.quad_aftc_scenario import QuadAftcRun, QuadAftcScenario
 from uvpilot.experiments.quad_fuzzy_scenario import QuadFuzzyRun, QuadFuzzyScenario
 from uvpilot.experiments.quad_lpv_scenario import QuadLpvRun, QuadLpvScenario
 from uvpilot.experiments.sf_scenario import SfScenario, SfTrace
-from uvpilot.experiments.aftc_scenario import AftcRun
 from uvpilot.experiments.thesis_report import SECTION_SCENARIOS, SECTIONS
 from uvpilot.loading.scenarios import RUNNERS, load_scenario, parse_scenario
 from uvpilot.models.quadrotor import ForceDisturbance
