@@ -744,34 +744,35 @@ def synthesize_tracking(problem: TrackingProblem) -> TrackingGain:
 def _hinf_are(p: TrackingProblem, gamma: float | None) -> np.ndarray | None:
     """The stabilising solution P > 0 of the H-infinity ARE at ``gamma`` (None: the LQ ARE), or None.
 
-    ``A^T P + P A - P (B R^-1 B^T - gamma^-2 G G^T) P + Q = 0`` (the state-feedback H-infinity Riccati equation: Zhou, Doyle and
-    Glover, *Robust and Optimal Control*, 1996, chapter 16; Boyd et al. 1994, section 7.5.1), solved as the extended-pencil ARE with inputs [B, G] and the indefinite weight
-    diag(R, -gamma^2 I). It is the least P that satisfies (59) at this gamma (any other P of
+    ``A^T P + P A - P (B R^-1 B^T - gamma^-2 G G^T) P + Q = 0`` (the state-feedback H-infinity
+    Riccati equation: Zhou, Doyle and Glover, *Robust and Optimal Control*, 1996, chapter 16; Boyd
+    et al. 1994, section 7.5.1), from the ordered real Schur form of its Hamiltonian (Laub 1979):
+    the stable invariant subspace is span [Z11; Z21] and P = Z21 Z11^-1. It is the least P that satisfies (59) at this gamma (any other P of
     the Riccati inequality is larger), so it is the optimum the LMI (98)-(99) approaches.
     """
     import scipy.linalg as sla
 
     A, B, Q, R = p.A, p.B, p.Q, p.R
-    if gamma is None or p.G is None:
-        Bx, Rx = B, R
-    else:
-        r = p.G.shape[1]
-        Bx = np.hstack([B, p.G])
-        Rx = np.block([[R, np.zeros((R.shape[0], r))], [np.zeros((r, R.shape[0])), -gamma ** 2 * np.eye(r)]])
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            P = sla.solve_continuous_are(A, Bx, Q, Rx)
-    except (np.linalg.LinAlgError, ValueError):
+    n = A.shape[0]
+    S = B @ np.linalg.solve(R, B.T)
+    if gamma is not None and p.G is not None:
+        S = S - (p.G @ p.G.T) / gamma ** 2
+    # the stable invariant subspace of the Hamiltonian [[A, -S], [-Q, -A^T]] is span [I; P]
+    H = np.block([[A, -S], [-Q, -A.T]])
+    if not np.all(np.isfinite(H)):
         return None
+    _, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    if sdim != n:
+        return None  # eigenvalues on the imaginary axis: no stabilising solution at this gamma
+    Z11, Z21 = Z[:n, :n], Z[n:, :n]
+    if np.linalg.cond(Z11) > 1e12:
+        return None
+    P = np.linalg.solve(Z11.T, Z21.T).T
     if not np.all(np.isfinite(P)):
         return None
     P = 0.5 * (P + P.T)
     if np.linalg.eigvalsh(P).min() <= 0:
         return None
-    S = B @ np.linalg.solve(R, B.T)
-    if gamma is not None and p.G is not None:
-        S = S - (p.G @ p.G.T) / gamma ** 2
     if np.linalg.eigvals(A - S @ P).real.max() >= 0:
         return None  # not the stabilising solution
     return P
