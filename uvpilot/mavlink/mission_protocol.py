@@ -29,6 +29,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink.fence_items import check_fence, check_fence_item
 from uvpilot.mavlink.mission_item import ItemEncodingError, MissionItem
+from uvpilot.mavlink.statustext import StatusTextIds, statustext_messages
 
 __all__ = [
     "MissionProtocolParams",
@@ -186,6 +187,7 @@ class MissionServer:
         self._downloads: dict[tuple[tuple[int, int], int], _Download] = {}
         self._last_ack: _LastAck | None = None
         self._events: list[MissionEvent] = []
+        self._statustext_ids = StatusTextIds()  # its texts fit one message (< 50 bytes); ids only if not
         self.accepted_uploads = 0
         if items:
             self.seed(items)
@@ -473,7 +475,7 @@ class MissionServer:
         if self.set_current(seq, now_s):
             return [self.mission_current_msg()]
         text = f"set current: no mission item {seq} ({len(self._items)} items)"
-        return [mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()[:50])]
+        return statustext_messages(mavlink2.MAV_SEVERITY_WARNING, text, self._statustext_ids)
 
     _HANDLERS: dict[str, Callable[["MissionServer", Msg, float, tuple[int, int]], list[Msg]]] = {
         "MISSION_COUNT": _on_count,

@@ -44,6 +44,7 @@ from uvpilot.errors import ConfigError
 from uvpilot.loading.configs import check_hostable
 from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
+from uvpilot.mavlink.statustext import StatusTextIds, statustext_messages
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.quadrotor import QuadrotorParams
@@ -99,6 +100,7 @@ class VehicleContext:
     signing_reported: dict[str, tuple[int, float]] = field(default_factory=dict)  # link -> (rejected, time) told
     tasks: list[asyncio.Task[Any]] = field(default_factory=list)
     failed: bool = False  # one of its tasks raised: made safe, no longer served
+    statustext_ids: StatusTextIds = field(default_factory=StatusTextIds)  # ids of its chunked STATUSTEXTs
 
     @classmethod
     def build(cls, config: ServiceConfig, params: VesselParams | QuadrotorParams) -> "VehicleContext":
@@ -195,7 +197,8 @@ class Daemon:
 
     def _statustext(self, ctx: VehicleContext, severity: int, text: str) -> None:
         ctx.log.info("%s", text)
-        ctx.send_gcs(mavlink2.MAVLink_statustext_message(severity, text.encode()[:50]))
+        for msg in statustext_messages(severity, text, ctx.statustext_ids):
+            ctx.send_gcs(msg)
 
     # ------------------------------------------------------------ lifecycle
     def request_stop(self) -> None:

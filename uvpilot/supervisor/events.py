@@ -134,7 +134,8 @@ class AwaitAutopilotAck:
 
 @dataclass(frozen=True)
 class StatusText:
-    """A STATUSTEXT to the ground stations (at most 50 characters), logged too."""
+    """A STATUSTEXT to the ground stations, logged too; longer than 50 bytes it goes out in chunks
+    (:func:`uvpilot.mavlink.statustext.statustext_messages`)."""
 
     severity: int
     text: str

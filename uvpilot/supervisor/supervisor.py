@@ -246,7 +246,7 @@ class Supervisor:
             self._out.append(SendAutopilot(tuple(msgs)))
 
     def _statustext(self, severity: int, text: str) -> None:
-        self._out.append(StatusText(severity, text[:50]))
+        self._out.append(StatusText(severity, text))  # the daemon splits a long text into chunks
 
     def _persist(self) -> None:
         self._out.append(PersistMission())
