@@ -79,7 +79,7 @@ class Actuator:
 
     @property
     def saturated(self) -> bool:
-        """Position at an amplitude bound, or the last command beyond one."""
+        """Position at an amplitude bound, or the last command at or beyond one."""
         return self._saturated
 
     @property
@@ -152,7 +152,9 @@ class Actuator:
         self._position = u_new
         self._command = float(command)
         self._rate_saturated = limited
-        self._saturated = u_new <= lo or u_new >= hi or not lo <= command <= hi
+        # saturated when the demand is at (or beyond) a limit: the lagged position only approaches the
+        # limit, so a test on the position alone would never be true while the demand sits there
+        self._saturated = u_new <= lo or u_new >= hi or u_o <= lo or u_o >= hi
         self._faults_active = len(self._faults.active(t_s + dt_s))
         self._output = _clip(self._faults.apply(t_s + dt_s, u_new), lo, hi)
         return self._output
