@@ -189,6 +189,10 @@ class _Builder:
         return out
 
 
+#: strings longer than this are quoted only in part in an error (a 100 kB value makes a short error)
+_LONGEST_QUOTED = 80
+
+
 def describe(value: Any) -> str:
     """How a YAML value reads in an error message ("got ...")."""
     if value is None:
@@ -204,6 +208,8 @@ def describe(value: Any) -> str:
     if isinstance(value, int):
         return str(value)
     if isinstance(value, str):
+        if len(value) > _LONGEST_QUOTED:
+            return f"{value[:_LONGEST_QUOTED // 2]!r}... (a string of {len(value)} characters)"
         return repr(value)
     if isinstance(value, dict):
         return "a mapping"
@@ -237,6 +243,14 @@ def _in_bounds(v: float, gt: float | None, ge: float | None, lt: float | None, l
 def is_number(value: Any) -> bool:
     """True for YAML ints and floats, False for booleans (``yes`` is not a number)."""
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _kind_of(value: Any) -> str:
+    if isinstance(value, str):
+        return f"text ({len(value)} characters), not YAML keys"
+    if isinstance(value, list):
+        return "a list"
+    return describe(value)
 
 
 class Item:
@@ -336,7 +350,8 @@ class Section:
         """The top-level mapping of a file."""
         line = getattr(value, "line", 1)
         if not isinstance(value, YamlMap):
-            raise error(f"expected a mapping of keys at the top level, got {describe(value)}", file=source, line=line)
+            # the kind of value only: a file named by mistake (a path to anything) is not quoted
+            raise error(f"expected a mapping of keys at the top level, got {_kind_of(value)}", file=source, line=line)
         return Item(value, line, "", source, error).section(allowed)
 
     def field(self, key: str) -> str:

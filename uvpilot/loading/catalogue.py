@@ -14,6 +14,7 @@ from pathlib import Path
 
 from uvpilot import shipped
 from uvpilot.errors import ConfigError, MissionError
+from uvpilot.loading.files import read_config_text, read_mission_text
 from uvpilot.models.lpv_usv import LpvUsvParams
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import (DYNAMICS_KINDS, ActuatorParams, PropulsionParams, SteeringParams, VesselDynamics,
@@ -166,7 +167,7 @@ def _read_vessel_file(name_or_path: str, source: str | None) -> tuple[VesselPara
     except LookupError as exc:
         raise ConfigError(str(exc), file=source, field="vessel") from None
     src = str(path)
-    text = path.read_text(encoding="utf-8")
+    text = read_config_text(path)
     vessel = parse_vessel(text, src)
     root = Section.root(load_yaml(text, src, error=ConfigError), source=src, error=ConfigError,
                         allowed=_VESSEL_KEYS)
@@ -211,7 +212,7 @@ def load_airframe(name_or_path: str) -> QuadrotorParams:
         names = ", ".join(shipped.airframe_names()) or "(none)"
         raise ConfigError(f"airframe {name_or_path!r} not found (looked for {p}); available: {names}")
     source = str(p)
-    root = Section.root(load_yaml(p.read_text(encoding="utf-8"), source, error=ConfigError),
+    root = Section.root(load_yaml(read_config_text(p), source, error=ConfigError),
                         source=source, error=ConfigError, allowed=_AIRFRAME_KEYS)
 
     def triple(key: str) -> tuple[float, float, float]:
@@ -253,7 +254,7 @@ def load_lpv_params(name_or_path: str = "thesis-table-4.3") -> LpvUsvParams:
     src = str(path)
     keys = ("name", "m11_offset_kg", "m33_kg", "d11", "d33_0", "d33_per_kg", "rudder_moment_per_deg_nm",
             "mass_min_kg", "mass_max_kg", "effectiveness_min", "thrust_limit_n", "rudder_limit_deg")
-    sec = Section.root(load_yaml(path.read_text(encoding="utf-8"), src), source=src, error=MissionError,
+    sec = Section.root(load_yaml(read_mission_text(path), src), source=src, error=MissionError,
                        allowed=keys)
     sec.string("name")
     return sec.build(
