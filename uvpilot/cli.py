@@ -321,6 +321,17 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+#: the figure formats a plot is written in (matplotlib's Agg, PDF and SVG backends)
+_FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _figure_path(text: str) -> str:
+    """An argparse type: a figure file name whose suffix says a format we write (checked before any run)."""
+    if Path(text).suffix.lower() not in _FIGURE_SUFFIXES:
+        raise argparse.ArgumentTypeError(f"expected a file ending in {', '.join(_FIGURE_SUFFIXES)}, got {text!r}")
+    return text
+
+
 def _positive_float(text: str) -> float:
     """An argparse type: a finite number > 0."""
     try:
@@ -363,7 +374,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--guidance", choices=("los", "ilos", "alos"), help="override the mission's guidance law")
     s.add_argument("--seed", type=_seed, help="override the sim seed (a whole number >= 0)")
     s.add_argument("--json", action="store_true", help="print one JSON object with the run's figures")
-    s.add_argument("--plot", metavar="FILE.png")
+    s.add_argument("--plot", metavar="FILE.png", type=_figure_path,
+                   help="draw the run into FILE (.png, .pdf or .svg)")
     s.add_argument("--log", metavar="DIR", help="write the GNC CSV and a .tlog here")
     s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_sim)
@@ -437,7 +449,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("plot", help="plot a GNC CSV log")
     s.add_argument("csv")
-    s.add_argument("--out", required=True, metavar="FILE.png")
+    s.add_argument("--out", required=True, metavar="FILE.png", type=_figure_path,
+                   help="the figure to write (.png, .pdf or .svg)")
     s.add_argument("--mission", type=mission_arg, help="draw this mission's path too (a file or a shipped name)")
     s.set_defaults(func=_cmd_plot)
     return p

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from uvpilot.errors import MissionError
+from uvpilot.loading.files import read_text
 
 __all__ = ["Trace", "TRACE_COLUMNS", "QUAD_TRACE_COLUMNS", "decision_columns", "quad_decision_columns"]
 
@@ -107,6 +111,14 @@ def decision_columns(command: Any, guidance: Any | None, tau_r_nm: float = math.
     return row
 
 
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 class Trace:
     """Columns are numpy arrays grown by doubling (amortised O(1) append, no vstack)."""
 
@@ -148,11 +160,29 @@ class Trace:
 
     @staticmethod
     def read_csv(path: str | Path) -> "Trace":
-        with Path(path).open(newline="") as fh:
-            rows = list(csv.reader(fh))
+        """A trace written by :meth:`write_csv` (a boat's or a quadrotor's columns).
+
+        Raises MissionError naming the file (and the line) for a file that is empty, not
+        UTF-8 text, not a GNC table (no ``t_s``, ``north_m``, ``east_m`` columns) or holds a
+        cell that is not a number.
+        """
+        text = read_text(path)
+        rows = list(csv.reader(io.StringIO(text)))
+        if not rows or not rows[0]:
+            raise MissionError("the file is empty; expected a GNC CSV log (uvpilot sim --log)", file=str(path))
         header, body = rows[0], rows[1:]
+        missing = [c for c in ("t_s", "north_m", "east_m") if c not in header]
+        if missing:
+            raise MissionError(f"not a uvpilot GNC CSV log: no {', '.join(missing)} column; its header is "
+                               f"{len(header)} columns starting {header[:3]}", file=str(path), line=1)
         quad = tuple(n for n, _ in QUAD_TRACE_COLUMNS)
         tr = Trace(len(body) + 1, QUAD_TRACE_COLUMNS if tuple(header) == quad else TRACE_COLUMNS)
-        for row in body:
-            tr.append({h: (float(x) if x != "" else math.nan) for h, x in zip(header, row)})
+        for line, row in enumerate(body, start=2):
+            try:
+                tr.append({h: (float(x) if x != "" else math.nan) for h, x in zip(header, row)})
+            except ValueError:
+                bad = next(x for x in row if x != "" and not _is_float(x))
+                raise MissionError(f"expected numbers, got {bad[:40]!r}", file=str(path), line=line) from None
+        if not len(tr):
+            raise MissionError("the log has a header but no rows", file=str(path))
         return tr
