@@ -4,16 +4,22 @@ PYTHON ?= $(shell command -v python3.11 2>/dev/null || command -v python3)
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
 # Every install, build isolation included, takes the exact versions in constraints.txt.
 export PIP_CONSTRAINT := $(CURDIR)/constraints.txt
 
 .PHONY: demo test bench install clean lock
 
+# The service and its commands (make demo); the test tools on top of them (make test).
 $(STAMP): pyproject.toml constraints.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e .
 	@touch $(STAMP)
+
+$(TEST_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[test]'
+	@touch $(TEST_STAMP)
 
 # constraints.txt anew from the newest versions pyproject.toml allows (then run make test).
 lock:
@@ -31,7 +37,7 @@ demo: $(STAMP)
 	$(VENV)/bin/uvpilot demo
 
 # pytest exits 5 when it collected no test: that is our failure, not a pass.
-test: $(STAMP)
+test: $(TEST_STAMP)
 	@$(PY) -m pytest; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; \
 	exit $$rc
