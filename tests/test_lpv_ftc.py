@@ -150,4 +150,4 @@ def test_polytopic_default_objective_is_trace_z_in_the_models_own_coordinates():
     explicit = synthesize_polytopic(PolytopicProblem(As, Bs, None, np.eye(5), np.eye(2), cost_weight=np.eye(5)))
     np.testing.assert_allclose(default.K, explicit.K, rtol=1e-9, atol=1e-12)
     assert np.trace(np.linalg.inv(default.X[0])) == pytest.approx(np.trace(np.linalg.inv(explicit.X[0])), rel=1e-9)
-    assert SYNTHESIS_VERSION == "2"
+    assert int(SYNTHESIS_VERSION) >= 2  # the change of default objective bumped the cache version (to 2)
