@@ -114,7 +114,7 @@ def test_free_fall_approaches_terminal_velocity(k3):
         assert v_t == pytest.approx(1373.4)
 
 
-def test_crash_is_detected_when_below_ground_and_descending():
+def test_crash_is_detected_at_a_touchdown_faster_than_the_crash_speed():
     sim = QuadrotorSim(P)
     sim.reset(hover_state(0, 0, 1.0), pwm=0.0)
     t = 0.0
@@ -122,6 +122,8 @@ def test_crash_is_detected_when_below_ground_and_descending():
         sim.step(np.zeros(4), 0.001)
         t += 0.001
     assert t == pytest.approx(math.sqrt(2 / 9.81), abs=2e-3)  # z = 1 - g t^2 / 2 = 0 at 0.4515 s
+    # it lies on the ground; the impact speed is g t less the drag's share, g t (1 - K_3 t / (2 m)) = 4.427 m/s
+    assert sim.state[2] == 0.0 and sim.ground.impact_speed_mps == pytest.approx(9.81 * t * (1 - 0.01 * t / 2.8), rel=1e-4)
 
 
 # --------------------------------------------------------------------------- mixer (5)

@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike
 
 from uvpilot.models.actuator import Actuator
 from uvpilot.models.faults import FaultSpec
-from uvpilot.models.integrators import rk4_step
+from uvpilot.models.ground_contact import GroundContact, GroundContactParams
 from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import ActuatorParams
 
@@ -97,6 +97,8 @@ class QuadrotorParams:
         The PWM amplitude range and rate limit (4.1.3, 4.2.3); the rate limit may be inf.
     name:
         The airframe's name.
+    ground:
+        The landing gear on the ground (:class:`GroundContactParams`; not part of (4)).
     """
 
     mass_kg: float
@@ -116,6 +118,7 @@ class QuadrotorParams:
     pwm_max: float = 0.05
     pwm_rate_limit_per_s: float = math.inf
     name: str = "quadrotor"
+    ground: GroundContactParams = GroundContactParams()
 
     def __post_init__(self) -> None:
         for f in ("mass_kg", "gravity_mps2", "ix_kgm2", "iy_kgm2", "iz_kgm2", "arm_m", "thrust_to_moment_m",
@@ -625,8 +628,13 @@ class QuadrotorSim:
 
     Each step advances the motors exactly over [t, t + dt], then integrates (4)
     by RK4 with the mean of the start and end thrusts held (second order in the
-    thrust's variation over the step). A payload change or a force disturbance
-    takes effect at the first step starting at or after its time.
+    thrust's variation over the step), under the ground z = 0
+    (:class:`uvpilot.models.ground_contact.GroundContact`, ``params.ground``): in
+    the air the step is the RK4 step itself; on the ground the contact decides
+    from the free accelerations at the step's start whether it lifts off or is
+    held (normal force, friction, the landed state). A payload change or a force
+    disturbance takes effect at the first step starting at or after its time.
+    A state at z = 0 starts on the ground; a state below it is refused.
 
     Parameters
     ----------
@@ -656,6 +664,7 @@ class QuadrotorSim:
         self._payload = tuple(sorted(payload, key=lambda c: c.t_s))
         self._disturbances = tuple(disturbances)
         self._noise = noise
+        self.ground = GroundContact(params.ground, params.gravity_mps2)
         self.reset()
 
     @property
@@ -687,6 +696,7 @@ class QuadrotorSim:
     def reset(self, state: ArrayLike | None = None, t_s: float = 0.0, pwm: ArrayLike | float | None = None) -> None:
         """Put the vehicle at ``state`` (default hover at the origin) with the motors steady at ``pwm``."""
         self._state = hover_state() if state is None else _vector(state, _N, "state").copy()
+        self.ground.reset(self._state)
         self._t = float(t_s)
         self.motors.reset(pwm, t_s)
         if self._noise is not None:
@@ -703,7 +713,7 @@ class QuadrotorSim:
         mass = self.mass_kg(t0)
         force = self.force_n(t0)
         p = self._params
-        self._state = rk4_step(lambda x: derivatives(p, x, wrench, mass, force), self._state, dt_s)
+        self._state = self.ground.step(lambda x: derivatives(p, x, wrench, mass, force), self._state, mass, dt_s)
         self._t = t0 + dt_s
         return self._state.copy()
 
@@ -718,11 +728,16 @@ class QuadrotorSim:
         return to_nav_state(self.measure(), self._t)
 
     def crashed(self) -> bool:
-        """Below the ground (z < 0) and descending."""
-        return bool(self._state[2] < 0.0 and self._state[8] < 0.0)
+        """A touchdown since the reset came faster than ``params.ground.crash_speed_mps``."""
+        return self.ground.crashed
+
+    def landed(self) -> bool:
+        """On the ground and at rest (see :class:`GroundContact`)."""
+        return self.ground.landed
 
     def diagnostics(self) -> dict[str, object]:
         d = self.motors.diagnostics()
         d.update({"t_s": self._t, "mass_kg": self.mass_kg(self._t), "effectiveness": self.motors.effectiveness(self._t),
-                  "force_n": self.force_n(self._t)})
+                  "force_n": self.force_n(self._t), "in_contact": self.ground.in_contact,
+                  "landed": self.ground.landed, "normal_force_n": self.ground.normal_force_n})
         return d
