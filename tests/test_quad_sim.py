@@ -219,7 +219,7 @@ def test_sitl_peer_serves_a_quadrotor_motor_faults_and_reports_the_crash():
     assert conn.mav.sent[-1].system_status == mavlink2.MAV_STATE_EMERGENCY
     t, up = v.t_s, v.truth().up_m
     peer.advance(peer.demand)
-    assert v.t_s == pytest.approx(t + 0.01) and v.truth().up_m == up < 0  # a wreck: only the clock runs
+    assert v.t_s == pytest.approx(t + 0.01) and v.truth().up_m == up == 0.0  # a wreck on the ground: the clock runs
     assert len([m for m in conn.mav.sent if m.get_type() == "STATUSTEXT"]) == 1  # reported once
 
 

@@ -5,16 +5,12 @@ faults (11), battery, payload, force disturbances, sensor noise) with the missio
 ``sim:`` section, a millisecond clock, and the NED interface the GNC sees: the
 NavState (float32, as on the wire) and the :class:`MotorCommand` it obeys.
 
-The ground: the model (4) has none, so this wrapper adds the simplest contact. A
-step that ends below the ground (altitude < 0) while descending
-(:meth:`QuadrotorSim.crashed`) is a crash when the descent is faster than
-``touchdown_speed_mps`` (default 0.5 m/s, the speed of a 1.3 cm drop); slower, it is
-a touchdown: the vehicle is put on the pad at altitude 0, level and at rest, its
-motors steady at the PWM they were given (the ground carries the weight the thrust
-does not). A step that lifts it is a take-off. A command of None means no demand
-(disarmed, or a stale link): on the pad the vehicle stays put; in the air its motors
-go to pwm_min and it falls. After a crash the vehicle stops: later steps only
-advance the clock.
+The ground is the model's (:class:`uvpilot.models.ground_contact.GroundContact`, the
+airframe's ``ground``): no penetration, Coulomb friction, a landed state held level, and a
+touchdown faster than its ``crash_speed_mps`` (0.5 m/s) is a crash. A command of None
+means no demand (disarmed, or a stale link): the motors go to pwm_min, so on the ground
+the vehicle stays there and in the air it falls. After a crash the vehicle stops: later
+steps only advance the clock.
 """
 
 from __future__ import annotations
@@ -74,10 +70,7 @@ class QuadTruth:
 class SimulatedQuadrotor:
     """Parameters: the airframe and the mission's quadrotor ``sim:`` world."""
 
-    def __init__(self, airframe: QuadrotorParams, sim: QuadSimSpec, touchdown_speed_mps: float = 0.5) -> None:
-        if not (math.isfinite(touchdown_speed_mps) and touchdown_speed_mps >= 0):
-            raise ValueError(f"touchdown_speed_mps must be finite and >= 0, got {touchdown_speed_mps!r}")
-        self.touchdown_speed_mps = float(touchdown_speed_mps)
+    def __init__(self, airframe: QuadrotorParams, sim: QuadSimSpec) -> None:
         dt_ms = sim.dt_s * 1000.0
         if abs(dt_ms - round(dt_ms)) > 1e-9:
             raise ValueError(f"sim dt_s must be a whole number of milliseconds, got {sim.dt_s}")
@@ -145,7 +138,7 @@ class SimulatedQuadrotor:
         self._build(self.model.state, self.model.motors.pwm)
 
     def crashed(self) -> bool:
-        """True from the step that put the vehicle below the ground descending faster than the touchdown speed."""
+        """True from the step whose touchdown came faster than the ground's ``crash_speed_mps``."""
         return self._crash_t_s is not None
 
     @property
@@ -188,9 +181,8 @@ class SimulatedQuadrotor:
                 "cmd_right": c.right}
 
     def on_ground(self) -> bool:
-        """At or below altitude 0, level and at rest (where :meth:`reset` and the ground contact put it)."""
-        s = self.model.state
-        return bool(s[2] <= 1e-9 and s[3] == 0.0 and s[4] == 0.0 and np.all(s[6:12] == 0.0))
+        """Landed: on the ground and at rest (the model's ground contact)."""
+        return self.model.landed()
 
     def step(self, cmd: MotorCommand | None) -> None:
         """Advance one period with ``cmd`` held (None: no demand, see the module docstring)."""
@@ -198,19 +190,11 @@ class SimulatedQuadrotor:
             self.step_index += 1
             return
         p = self.params
-        grounded = self.on_ground()
-        if cmd is not None:
-            self.model.step(cmd.to_pwm(p.pwm_min, p.pwm_max), self.dt_s)
-        elif not grounded:
-            self.model.step(np.full(4, p.pwm_min), self.dt_s)
+        pwm = np.full(4, p.pwm_min) if cmd is None else cmd.to_pwm(p.pwm_min, p.pwm_max)
+        self.model.step(pwm, self.dt_s)
         self.step_index += 1
-        s = self.model.state
-        if self.model.crashed() and -s[8] > self.touchdown_speed_mps:
+        if self.model.crashed():
             self._crash_t_s = self.t_s
-        elif self.model.crashed() or (grounded and cmd is None):
-            rest = hover_state(float(s[0]), float(s[1]), 0.0)
-            rest[5] = s[5]
-            self.model.reset(rest, t_s=self.t_s, pwm=self.model.motors.pwm)
 
     def nav(self) -> NavState:
         """What the sensors report (noise when configured), in NED at MAVLink float32 precision."""
