@@ -235,9 +235,26 @@ def test_lpv_beats_k_lqr_in_height(runs):
     assert m["lpv"]["height_residual_m"] < 0.2 * m["k_lqr"]["height_residual_m"]
     assert m["lpv"]["rms_height_error_m"] < m["k_lqr"]["rms_height_error_m"]
     assert m["lpv"]["max_height_error_after_climb_m"] < m["k_lqr"]["max_height_error_after_climb_m"]
-    assert m["lpv"]["min_height_m"] > m["k_lqr"]["min_height_m"]
     # gains alone help too, the scheduled trim more
     assert m["lpv"]["rms_height_error_m"] < m["lpv_gain_only"]["rms_height_error_m"] < m["k_lqr"]["rms_height_error_m"]
+
+
+def test_take_off_from_the_ground_never_below_it_and_lpv_lifts_off_first(runs):
+    m = {c: metrics(r) for c, r in runs.items()}
+    for c, r in runs.items():
+        assert m[c]["min_height_m"] == 0.0  # starts landed at z = 0 and never goes below the ground
+        assert r.state[0, 2] == 0.0
+    # LPV: its trim is the loaded, drained hover 0.040875 from t = 0, and the PWM climbs to it from the
+    # nominal trim 0.0286125 at the 0.05 / s rate limit, 0.245 s; the thrust follows the ramp 1 / omega_m =
+    # 0.067 s behind (motor lag (7)), so it reaches the weight 1.6 g at 0.312 s and the vehicle lifts off
+    ramp_s = (1.6 * 9.81 / (4 * 0.8 * 120) - 1.4 * 9.81 / 480) / 0.05
+    assert m["lpv"]["liftoff_s"] == pytest.approx(ramp_s + 1 / 15.0, abs=0.015)
+    # K_lqr's nominal trim gives 0.8 x 1.4 g < 1.6 g: it sits on the ground until its integral has wound the
+    # PWM up (the thesis's poor take-off "absent a mass variation counteracting mechanism")
+    assert m["k_lqr"]["liftoff_s"] > 10 * m["lpv"]["liftoff_s"]
+    climb = runs["lpv"].t_s <= SCENARIO.climb_end_s
+    err = {c: np.abs(runs[c].reference[climb, 2] - runs[c].state[climb, 2]).max() for c in ("lpv", "k_lqr")}
+    assert err["lpv"] < err["k_lqr"]
 
 
 def test_k_lqr_height_residual_is_its_observer_bias(runs):

@@ -9,10 +9,12 @@ Luenberger observer. The thesis shows a take-off followed by trajectory tracking
 height reference climbs at 0.2 m/s from 0 to 1 m and then holds, x = y = 0,
 psi = 0, for 30 s.
 
-The sim has no ground: the vehicle starts at rest at the origin with its motors at
-the trim of the unloaded, fully charged airframe (the instant of lift-off of the
-nominal vehicle); a sink below z = 0 at the start is reported as the minimum
-height, not stopped.
+The vehicle starts landed on the ground (z = 0, at rest; the model's ground contact,
+:class:`uvpilot.models.ground_contact.GroundContact`) with its motors at the trim of
+the unloaded, fully charged airframe (the instant of lift-off of the nominal
+vehicle). Loaded and drained, that thrust (0.8 x 1.4 g) is below the weight
+(1.6 g), so the vehicle leaves the ground only when its controller raises the PWM
+above the loaded, drained hover 0.040875.
 
 Controllers (:data:`CONTROLLERS`):
 
@@ -24,7 +26,9 @@ Controllers (:data:`CONTROLLERS`):
 
 Metrics: the largest lateral deviation |y| (thesis: about 0.6 m for K_lqr during
 take-off), the height residual z_ref - z averaged over the last 5 s (thesis: about
-0.1 m for K_lqr), the largest height error after the climb and the minimum height.
+0.1 m for K_lqr), the largest height error after the climb, the minimum height (0: the
+ground) and the lift-off time (the first sample above the ground; the take-off the
+thesis says K_lqr flies poorly for lack of a mass compensation).
 """
 
 from __future__ import annotations
@@ -39,7 +43,9 @@ from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvP
 from uvpilot.control.synthesis import PolytopicGain
 from uvpilot.control.synthesis_cache import default_cache_dir
 from uvpilot.experiments.harness import ScenarioResult, fly, result_as
-from uvpilot.models.quadrotor import BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise
+from uvpilot.models.quadrotor import (
+    BatteryDrain, PayloadChange, QuadrotorParams, QuadrotorSim, SensorNoise, hover_state,
+)
 from uvpilot.loading.catalogue import load_airframe
 
 if TYPE_CHECKING:  # the loader builds this module's QuadLpvScenario; importing it here would be a cycle
@@ -77,7 +83,8 @@ class QuadLpvScenario:
 
 #: the keys of :func:`metrics`; a 4.4.5 scenario file's ``thesis:`` names the ones reported, in order
 METRIC_KEYS = ("max_lateral_deviation_m", "max_horizontal_deviation_m", "height_residual_m",
-               "max_height_error_after_climb_m", "rms_height_error_m", "min_height_m", "max_pwm", "saturated_steps")
+               "max_height_error_after_climb_m", "rms_height_error_m", "min_height_m", "liftoff_s", "max_pwm",
+               "saturated_steps")
 
 
 @dataclass(frozen=True)
@@ -117,7 +124,7 @@ def run(controller: str, gain: PolytopicGain, scn: QuadLpvScenario = QuadLpvScen
     battery = BatteryDrain(start_v=scn.battery_start_v, end_v=scn.battery_start_v)  # at the start, as in 4.4.5
     sim = QuadrotorSim(quad, battery=battery, payload=[PayloadChange(0.0, scn.payload_kg)],
                        noise=SensorNoise(scn.noise_variance, scn.noise_period_s, scn.noise_seed))
-    sim.reset()
+    sim.reset(hover_state(0.0, 0.0, 0.0))  # landed: on the ground, at rest, motors at the nominal trim
     if controller == "k_lqr":
         ctl = QuadLpvController(quad, gain, params, fixed_vertex=NOMINAL_VERTEX)
     else:
@@ -139,6 +146,7 @@ def metrics(r: QuadLpvRun, scn: QuadLpvScenario = QuadLpvScenario()) -> dict[str
     err_z = r.reference[:, 2] - r.state[:, 2]
     late = r.t_s > scn.duration_s - scn.residual_window_s
     after = r.t_s >= scn.climb_end_s
+    airborne = np.nonzero(r.state[:, 2] > 0.0)[0]
     return {
         "max_lateral_deviation_m": float(np.max(np.abs(r.state[:, 1]))),
         "max_horizontal_deviation_m": float(np.max(np.hypot(r.state[:, 0], r.state[:, 1]))),
@@ -146,6 +154,7 @@ def metrics(r: QuadLpvRun, scn: QuadLpvScenario = QuadLpvScenario()) -> dict[str
         "max_height_error_after_climb_m": float(np.max(np.abs(err_z[after]))),
         "rms_height_error_m": float(np.sqrt(np.mean(err_z ** 2))),
         "min_height_m": float(np.min(r.state[:, 2])),
+        "liftoff_s": float(r.t_s[airborne[0]]) if airborne.size else float("inf"),
         "max_pwm": float(np.max(r.pwm)),
         "saturated_steps": float(np.count_nonzero(r.saturated)),
     }

@@ -1,6 +1,7 @@
 # Thesis 4.4.5, in simulation: take-off with a 0.2 kg payload on a drained battery, LPV gains (194) on the
 # bounding box (227) against the vertex gain K_lqr. The thesis gives no trajectory numbers (Figs. 4.50-4.52):
-# we fly the take-off, a climb at climb_rate_mps to target_height_m, then a hold.
+# we fly the take-off, a climb at climb_rate_mps to target_height_m, then a hold, from the ground: the vehicle
+# starts landed at z = 0 with its motors at the unloaded, charged trim (below the loaded, drained weight).
 # Runner: uvpilot/experiments/quad_lpv_scenario.py (uvpilot thesis-report --section 4.4.5).
 runner: quad_lpv_scenario
 model: physical            # QuadrotorSim, the quadrotor kind's plant, Table 4.1 airframe
@@ -21,5 +22,6 @@ thesis:                    # 4.4.5 (null: no claim)
   max_lateral_deviation_m: {k_lqr: 0.6, lpv: "smaller than K_lqr"}        # about 0.6 m during take-off
   height_residual_m: {k_lqr: 0.1, lpv: "smaller than K_lqr"}              # about 0.1 m
   max_height_error_after_climb_m: {k_lqr: null, lpv: "smaller than K_lqr"}
-  min_height_m: {}
+  min_height_m: {}                                                        # 0: the ground holds it
+  liftoff_s: {}                                                           # ours: the first sample above the ground
   max_pwm: {k_lqr: "little PWM change", lpv: "PWM raised to compensate"}
