@@ -247,7 +247,8 @@ def test_crash_is_detected_and_reported_not_raised(runs, scenario):
         m = scenario_metrics(run)
         assert m["crashed"] == float(run.crashed)
         if run.crashed:
-            assert run.state[-1, 2] < 0 and run.state[-1, 8] < 0  # QuadrotorSim.crashed()
+            # QuadrotorSim.crashed(): the last step met the ground, already falling faster than 0.5 m/s a step before
+            assert run.state[-1, 2] == 0.0 and run.state[:, 2].min() == 0.0 and run.state[-2, 8] < -0.5
             assert math.isinf(m["settling_s"])
             assert run.crash_time_s == pytest.approx(run.t_s[-1])
             assert run.crash_time_s > SCENARIOS[scenario].fault_start_s  # only after the fault
