@@ -67,6 +67,25 @@ def test_airframe_errors_name_file_line_and_field(tmp_path):
         load_airframe("no-such-airframe")
 
 
+def test_airframe_ground_section_is_read_and_checked(tmp_path):
+    assert (P.ground.static_friction, P.ground.kinetic_friction, P.ground.crash_speed_mps) == (0.7, 0.5, 0.5)
+    text = (AIRFRAMES / "thesis-4.1.yaml").read_text(encoding="utf-8")
+    lines = text.splitlines()
+    ground_line = 1 + lines.index("ground:")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("  kinetic_friction: 0.5", "  kinetic_friction: 0.9"), encoding="utf-8")
+    with pytest.raises(ConfigError, match="must not exceed static_friction") as exc:
+        load_airframe(str(bad))
+    assert exc.value.field == "ground" and exc.value.line == ground_line
+    bad.write_text(text.replace("  crash_speed_mps: 0.5", "  crash_speed_mps: -1"), encoding="utf-8")
+    with pytest.raises(ConfigError) as exc:
+        load_airframe(str(bad))
+    assert exc.value.field == "ground.crash_speed_mps" and exc.value.line == ground_line + 3
+    bad.write_text(text.replace("  crash_speed_mps: 0.5", "  restitution: 0.5"), encoding="utf-8")
+    with pytest.raises(ConfigError, match="unknown key 'restitution'"):
+        load_airframe(str(bad))
+
+
 def test_airframe_that_cannot_hover_is_refused():
     with pytest.raises(ValueError, match="cannot hover"):
         replace(P, mass_kg=2.5)  # 2.5 g / 480 = 0.0511 > 0.05

@@ -15,6 +15,7 @@ from pathlib import Path
 from uvpilot import shipped
 from uvpilot.errors import ConfigError, MissionError
 from uvpilot.models.lpv_usv import LpvUsvParams
+from uvpilot.models.ground_contact import GroundContactParams
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import (DYNAMICS_KINDS, ActuatorParams, PropulsionParams, SteeringParams, VesselDynamics,
                                    VesselParams)
@@ -40,7 +41,8 @@ _PROPULSION_KEYS = ("max_n", "min_n", "rate_limit_n_s") + _LAG_KEYS
 _AIRFRAME_KEYS = ("name", "mass_kg", "gravity_mps2", "ix_kgm2", "iy_kgm2", "iz_kgm2", "arm_m",
                   "thrust_to_moment_m", "motor_gain_n", "motor_bandwidth_rad_s", "drag_translational_ns_m",
                   "drag_rotational_nms_rad", "pwm_min", "pwm_max", "pwm_rate_limit_per_s",
-                  "thrust_limit_n", "thrust_rate_limit_n_s")
+                  "thrust_limit_n", "thrust_rate_limit_n_s", "ground")
+_GROUND_KEYS = ("static_friction", "kinetic_friction", "crash_speed_mps")
 
 
 
@@ -220,6 +222,9 @@ def load_airframe(name_or_path: str) -> QuadrotorParams:
             root.fail_key(key, f"expected a list of 3 numbers, got {len(items)}")
         return tuple(it.number(ge=0) for it in items)  # type: ignore[return-value]
 
+    gsec = root.section("ground", _GROUND_KEYS)
+    ground = GroundContactParams() if gsec is None else gsec.build(
+        GroundContactParams, **{k: gsec.number(k, getattr(GroundContactParams, k), gt=0) for k in _GROUND_KEYS})
     pos = {k: root.number(k, gt=0) for k in ("mass_kg", "gravity_mps2", "ix_kgm2", "iy_kgm2", "iz_kgm2", "arm_m",
                                              "thrust_to_moment_m", "motor_gain_n", "motor_bandwidth_rad_s",
                                              "thrust_limit_n", "thrust_rate_limit_n_s", "pwm_max")}
@@ -230,6 +235,7 @@ def load_airframe(name_or_path: str) -> QuadrotorParams:
         drag_rotational_nms_rad=triple("drag_rotational_nms_rad"),
         pwm_min=root.number("pwm_min", 0.0, ge=0),
         pwm_rate_limit_per_s=root.number("pwm_rate_limit_per_s", math.inf, gt=0, allow_inf=True),
+        ground=ground,
         **pos,
     )
 

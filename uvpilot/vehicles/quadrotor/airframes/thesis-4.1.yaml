@@ -30,3 +30,11 @@ pwm_rate_limit_per_s: 0.05    # section 4.2.3: PWM rate under 0.05 per second
 # K_m |du_pwm/dt|). Thrust is limited to [0, Phi_d] (propellers do not reverse).
 thrust_limit_n: 6.0
 thrust_rate_limit_n_s: 6.0
+# The landing gear on the ground (not in the thesis: model (4) has no ground). Coulomb
+# friction of rubber feet on wet concrete, mu_s = 0.7 and mu_k = 0.5 (textbook friction
+# tables; dry concrete is 1.0 / 0.7, so these err towards sliding). A touchdown faster
+# than 0.5 m/s (a 1.3 cm drop; the speed the landing legs are flown at) is a crash.
+ground:
+  static_friction: 0.7
+  kinetic_friction: 0.5
+  crash_speed_mps: 0.5
