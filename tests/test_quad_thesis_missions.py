@@ -203,8 +203,8 @@ def test_42_missions_report_the_crash_after_the_fault(name, designs, cache_dir):
     assert fault_s + FREE_FALL_S < s.crash_t_s < fault_s + 4.0  # measured: scenario 2 adaptive 3.4 s after the onset
     assert cols["pwm"].min() >= 0.0 and cols["pwm"].max() <= 0.05
     if name.startswith("quad-4.2-scenario1a"):
-        # the runner crashes too; a crash is a fall through the ground faster than 0.5 m/s in the mission
-        # and any descent below it in the runner: at the 2-3 m/s of these falls both fire within 2 steps
+        # the runner crashes too; in both a crash is meeting the model's ground faster than 0.5 m/s: at the
+        # 2-3 m/s of these falls both fire within 2 steps
         ctl = "adaptive" if name == "quad-4.2-scenario1a.yaml" else "normal"
         runner = aftc_runner.run_scenario(AFTC_CASES["all-60"], ctl, designs["aftc"])
         assert runner.crashed and s.crash_t_s == pytest.approx(runner.crash_time_s, abs=0.02)

@@ -19,8 +19,8 @@ The cases are the scenario files ``uvpilot/shipped/scenarios/4.2-*.yaml``. The t
 is the vertical response (Fig. 4.23, 4.25): overshoot in percent of the
 1 m set-point, ``100 max |z - z_ref| / z_ref`` after the first event, and the settling time,
 seconds from the last event until ``|z - z_ref|`` stays within 5 % of z_ref. A crash
-(:meth:`QuadrotorSim.crashed`: below the ground and descending) ends the run and is
-reported as a failure, not raised. Everything is pure: time is the simulation's.
+(:meth:`QuadrotorSim.crashed`: meeting the ground faster than 0.5 m/s; the model's ground
+holds the vehicle at z >= 0) ends the run and is reported as a failure, not raised. Everything is pure: time is the simulation's.
 
 Physics of the first two cases on our numbers: at PWM 0.05 a motor makes K_m * 0.05 = 6 N, and
 the vehicle weighs m g = 13.73 N. With 60 % loss in every motor the four can give at most

@@ -16,7 +16,8 @@ Each is flown by the Theorem 5 baseline and by the proposed controller with the 
 initial gain, PWM in [0, 0.05] with the airframe's rate limit. Metrics, from the fault
 on: the largest deviation from the reference per axis (the thesis's "overshoot"), the
 time until every later error stays within ``settle_band_m``, and the PWM range and rate.
-A crash (below ground and descending) ends the run and is reported, not raised.
+A crash (meeting the ground faster than 0.5 m/s, :meth:`QuadrotorSim.crashed`) ends the run and is reported,
+not raised.
 
 References
 ----------
@@ -113,7 +114,7 @@ def run(scn: QuadFuzzyScenario, controller: str, gain: TrackingGain, quad: Quadr
         params: QuadFuzzyParams | None = None) -> QuadFuzzyRun:
     """Fly ``scn`` with ``controller`` (one of :data:`CONTROLLERS`) on the vehicle's plant, QuadrotorSim.
 
-    A crash (below ground and descending) or a non-finite state ends the run (``crashed``).
+    A crash (a touchdown faster than 0.5 m/s) or a non-finite state ends the run (``crashed``).
     """
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
