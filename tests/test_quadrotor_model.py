@@ -67,6 +67,25 @@ def test_airframe_errors_name_file_line_and_field(tmp_path):
         load_airframe("no-such-airframe")
 
 
+def test_airframe_ground_section_is_read_and_checked(tmp_path):
+    assert (P.ground.static_friction, P.ground.kinetic_friction, P.ground.crash_speed_mps) == (0.7, 0.5, 0.5)
+    text = (AIRFRAMES / "thesis-4.1.yaml").read_text(encoding="utf-8")
+    lines = text.splitlines()
+    ground_line = 1 + lines.index("ground:")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("  kinetic_friction: 0.5", "  kinetic_friction: 0.9"), encoding="utf-8")
+    with pytest.raises(ConfigError, match="must not exceed static_friction") as exc:
+        load_airframe(str(bad))
+    assert exc.value.field == "ground" and exc.value.line == ground_line
+    bad.write_text(text.replace("  crash_speed_mps: 0.5", "  crash_speed_mps: -1"), encoding="utf-8")
+    with pytest.raises(ConfigError) as exc:
+        load_airframe(str(bad))
+    assert exc.value.field == "ground.crash_speed_mps" and exc.value.line == ground_line + 3
+    bad.write_text(text.replace("  crash_speed_mps: 0.5", "  restitution: 0.5"), encoding="utf-8")
+    with pytest.raises(ConfigError, match="unknown key 'restitution'"):
+        load_airframe(str(bad))
+
+
 def test_airframe_that_cannot_hover_is_refused():
     with pytest.raises(ValueError, match="cannot hover"):
         replace(P, mass_kg=2.5)  # 2.5 g / 480 = 0.0511 > 0.05
@@ -114,7 +133,7 @@ def test_free_fall_approaches_terminal_velocity(k3):
         assert v_t == pytest.approx(1373.4)
 
 
-def test_crash_is_detected_when_below_ground_and_descending():
+def test_crash_is_detected_at_a_touchdown_faster_than_the_crash_speed():
     sim = QuadrotorSim(P)
     sim.reset(hover_state(0, 0, 1.0), pwm=0.0)
     t = 0.0
@@ -122,6 +141,8 @@ def test_crash_is_detected_when_below_ground_and_descending():
         sim.step(np.zeros(4), 0.001)
         t += 0.001
     assert t == pytest.approx(math.sqrt(2 / 9.81), abs=2e-3)  # z = 1 - g t^2 / 2 = 0 at 0.4515 s
+    # it lies on the ground; the impact speed is g t less the drag's share, g t (1 - K_3 t / (2 m)) = 4.427 m/s
+    assert sim.state[2] == 0.0 and sim.ground.impact_speed_mps == pytest.approx(9.81 * t * (1 - 0.01 * t / 2.8), rel=1e-4)
 
 
 # --------------------------------------------------------------------------- mixer (5)
