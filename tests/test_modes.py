@@ -4,7 +4,7 @@ Rover's numbers are ArduPilot's ``mode.h`` (MANUAL 0, ACRO 1, STEERING 3, HOLD 4
 LOITER 5, FOLLOW 6, SIMPLE 7, AUTO 10, RTL 11, SMART_RTL 12, GUIDED 15), the table
 pymavlink's ``mode_mapping_rover`` holds. PX4's custom mode is ``main << 16 | sub << 24``
 with main modes MANUAL 1, ALTCTL 2, POSCTL 3, AUTO 4, ACRO 5, OFFBOARD 6, STABILIZED 7
-and AUTO sub modes READY 1, TAKEOFF 2, LOITER 3, MISSION 4, RTL 5, LAND 6.
+and AUTO sub modes READY 1, TAKEOFF 2, LOITER 3, MISSION 4, RTL 5, LAND 6, FOLLOW_TARGET 8.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ CUSTOM_ARMED = 1 | 128  # with MAV_MODE_FLAG_SAFETY_ARMED, as an armed client ma
     (Mode.AUTO, 10, 0x0404_0000),  # AUTO (4) . MISSION (4)
     (Mode.RTL, 11, 0x0504_0000),  # AUTO (4) . RTL (5)
     (Mode.GUIDED, 15, 0x0006_0000),  # OFFBOARD: main 6
+    (Mode.FOLLOW, 6, 0x0804_0000),  # AUTO (4) . FOLLOW_TARGET (8)
 ])
 def test_encode_in_both_tables(mode, ardupilot, px4):
     assert encode_custom_mode(mode, "ardupilot") == ardupilot
@@ -63,7 +64,7 @@ def test_every_encoded_mode_decodes_back_as_a_packed_set_mode(mode):
     (1, None),  # ACRO
     (3, None),  # STEERING
     (5, None),  # LOITER
-    (6, None),  # FOLLOW, although it is also PX4's main mode OFFBOARD
+    (6, Mode.FOLLOW),  # Rover's FOLLOW, although it is also PX4's main mode OFFBOARD
     (12, None),  # SMART_RTL
     (16, None),  # INITIALISING
 ])

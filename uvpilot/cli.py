@@ -215,15 +215,16 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     """One daemon for every ``--config`` (one vehicle each); refused before anything starts if they clash."""
-    from uvpilot.loading.configs import check_hostable, load_config
+    from uvpilot.loading.configs import check_hostable
+    from uvpilot.loading.formation_member import load_vehicle_config
     from uvpilot.service.daemon import Daemon, VehicleContext, install_signal_handlers
 
     if len(args.config) > 1 and (args.autopilot is not None or args.gcs is not None):
         raise ConfigError("overrides the link of one vehicle: give a single --config, or write each vehicle's "
                           "link in its own config", file="<command line>",
                           field="--autopilot" if args.autopilot is not None else "--gcs")
-    configs = [load_config(c).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs, log_dir=args.log_dir)
-               for c in args.config]
+    configs = [load_vehicle_config(c).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs,
+                                                     log_dir=args.log_dir) for c in args.config]
     check_hostable(configs)
     daemon = Daemon([VehicleContext.build(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg))) for cfg in configs])
 

@@ -26,6 +26,7 @@
     log: {dir: logs}             # optional; absent or null: no logs
     state: {dir: state}          # optional
     failsafe: {...}              # optional, see below
+    formation: {...}             # optional: this vehicle's place in a fleet's formation, see below
 
 ``failsafe`` (every key optional; the defaults are :class:`FailsafeParams`'s)::
 
@@ -59,6 +60,20 @@ autopilot's origin) in ``frame: local``; an inclusion zone may name an inclusion
 ``group`` (an integer >= 0, as MAVLink's FENCE param2). The configured zones become
 FENCE mission items (:attr:`ServiceConfig.fence_items`); a fence uploaded over MAVLink
 replaces them while it is stored, and clearing it brings them back.
+
+``formation`` (optional) makes the vehicle a member of a fleet file's formation
+(:mod:`uvpilot.loading.formation_member` reads it)::
+
+    formation:
+      fleet: ../missions/fleet-usv-formation.yaml   # relative to this file: places, gains, timeout, lost action
+      member: bravo              # this vehicle in the fleet; system_id must be the fleet's for it
+      listen: "udpin:127.0.0.1:14601"               # optional: where the other members send to us
+      peers: ["udpout:127.0.0.1:14600", "udpout:127.0.0.1:14602"]   # where we send our state
+      frame_wait_s: 0.5          # lockstep: how long a step waits for its neighbours' state of the frame
+
+Every navigation frame (and every 0.1 s) the vehicle sends its GLOBAL_POSITION_INT and
+ATTITUDE, with its own system id, on each peer link, and it hears the others' on every
+peer link and ``listen``. A follower flies its place in mode FOLLOW.
 
 A quadrotor's configuration (``vehicle: quadrotor``) names ``airframe:
 thesis-4.1`` (``uvpilot/vehicles/quadrotor/airframes/<name>.yaml``, or a path) instead of a vessel,
@@ -111,6 +126,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.control.params import ControlParams
+from uvpilot.formation.spec import FormationSpec
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, SETPOINT_KINDS
@@ -128,13 +144,13 @@ from uvpilot.yaml_source import Item, Section
 __all__ = [
     "LINK_SCHEMES", "LinkConfig", "AutopilotConfig", "ServiceConfig", "CONFIG_KEYS", "read_service",
     "ACTION_NAMES", "CAUSE_KEYS", "check_link_url", "MODE_ENCODINGS",
-    "LINK", "AUTOPILOT", "RC", "LOOP", "FAILSAFE", "FENCE", "RECORDS",
+    "LINK", "AUTOPILOT", "RC", "LOOP", "FAILSAFE", "FENCE", "FORMATION", "RECORDS", "FormationConfig",
 ]
 
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
 
 CONFIG_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
-               "speed_mps", "path", "guidance", "control", "log", "state", "failsafe", "airframe")
+               "speed_mps", "path", "guidance", "control", "log", "state", "failsafe", "airframe", "formation")
 _SERIAL_RE = re.compile(r"^(?:/[^\s,]+|COM[0-9]+)$", re.IGNORECASE)
 
 #: YAML name of each failsafe action
@@ -206,6 +222,32 @@ class AutopilotConfig:
 
 
 @dataclass(frozen=True)
+class FormationConfig:
+    """This vehicle's part in a fleet's formation: who it is, whom it hears, and its links to them.
+
+    ``system_ids`` maps each member's name to its system id (the fleet's); ``obstacles``
+    are the fleet's (each with ``position_ne_m(t_s)`` and ``radius_m``); ``reference_speed_mps``
+    is what the gain rule of :class:`uvpilot.formation.member.FormationMember` takes (the leader's
+    mission speed, or a consensus formation's reference speed).
+    """
+
+    fleet: str
+    member: str
+    spec: FormationSpec
+    system_ids: tuple[tuple[str, int], ...]
+    reference_speed_mps: float
+    obstacles: tuple[Any, ...] = ()
+    listen: LinkConfig | None = None
+    peers: tuple[LinkConfig, ...] = ()
+    frame_wait_s: float = 0.5
+
+    @property
+    def follows(self) -> bool:
+        """Whether this member has a place to keep (the leader of a leader-follower formation has none)."""
+        return self.spec.place(self.member) is not None
+
+
+@dataclass(frozen=True)
 class ServiceConfig:
     """The daemon's configuration (see the module docstring for the YAML)."""
 
@@ -231,6 +273,7 @@ class ServiceConfig:
     reference: QuadReferenceParams | None = None
     quad_law: str = ""
     quad_schedule: tuple[float, float] | None = None  # control.lpv: (mass_kg, effectiveness) for quad-lpv
+    formation: FormationConfig | None = None
 
     @property
     def vehicle(self) -> str:
@@ -282,9 +325,16 @@ LOOP = Record("loop", None, (
     Field("lockstep", type="boolean", default=False, doc="step with the SITL (autopilot.kind sitl only)"),
 ), doc="the control loop")
 _AUTOPILOT_KEYS = LINK.keys + AUTOPILOT.keys + ("rc",)
+FORMATION = Record("formation", None, (
+    Field("fleet", type="string", required=True, doc="the fleet file (relative to this file) whose formation this is"),
+    Field("member", type="string", required=True, doc="this vehicle's name in the fleet"),
+    Field("listen", type="string", optional=True, doc="a link the other members send their state to"),
+    Field("frame_wait_s", unit="s", gt=0, le=10, default=0.5,
+          doc="lockstep: how long a step waits for its neighbours' state of its frame"),
+), doc="a formation member (the peer links' list, peers, is read beside it)")
 
 #: the records declared here
-RECORDS = (LINK, AUTOPILOT, RC, LOOP, FAILSAFE, FENCE)
+RECORDS = (LINK, AUTOPILOT, RC, LOOP, FAILSAFE, FENCE, FORMATION)
 
 
 def _read_link(root: Section, key: str, base: Path, extra: tuple[str, ...] = ()) -> LinkConfig:

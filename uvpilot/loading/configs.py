@@ -4,6 +4,10 @@ The vehicle kind named by ``vehicle:`` reads its own part (vessel or airframe, g
 control); every kind shares ids, links, loop, logs and failsafes. Any problem raises
 :class:`uvpilot.errors.ConfigError` with file, line and field.
 
+A ``formation:`` section is read by :func:`uvpilot.loading.formation_member.load_vehicle_config`
+(the daemon's loader), which loads the fleet file it names; :func:`load_config` leaves it unread
+(it reads the vehicle alone, as the mission importers want it).
+
 One configuration is one vehicle. A daemon may host several (``uvpilot run --config A
 --config B``); :func:`check_hostable` refuses a set of them that could not run side by side:
 two with one system id (a ground station could not tell them apart), two links listening on
@@ -82,6 +86,12 @@ def check_hostable(configs: Sequence[ServiceConfig]) -> None:
             held = _listening(getattr(cfg, name))
             if held is not None:
                 claim(("link", held), cfg, f"{name}.url", held)
+        if cfg.formation is not None:
+            links = [("formation.listen", cfg.formation.listen)] + [("formation.peers", p) for p in cfg.formation.peers]
+            for where, link in links:
+                held = None if link is None else _listening(link)
+                if held is not None:
+                    claim(("link", held), cfg, where, held)
         if cfg.state_dir is not None:
             d = str(Path(cfg.state_dir).resolve())
             claim(("state", d), cfg, "state.dir", f"state directory {d}")

@@ -23,6 +23,13 @@ that frame has arrived). Its monitor ticks every 0.1 s. Every task belongs to on
 named after it, cancelled on shutdown, and its exceptions are logged. A task that fails makes
 its own vehicle safe (neutral demand, autopilot disengaged, its other tasks stopped); the
 other vehicles fly on, and the daemon stops when none is left.
+
+A formation member also has peer links (``formation.peers`` to send on, ``formation.listen``
+to hear on): what its supervisor sends to its peers goes out on every peer link, and every
+message heard on any of them is handed to its supervisor. In lockstep a FOLLOW step that
+waits for its neighbours' states of its frame (``AwaitNeighbours``) is completed by its
+``neighbour-wait`` task: when the peer messages it needs have come (an event set by the
+peer receivers), or after ``formation.frame_wait_s``.
 """
 
 from __future__ import annotations
@@ -52,9 +59,10 @@ from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
-                                       ControlTick, Counted, Event, FromAutopilot, FromGcs, LogLine, MissionLoaded,
-                                       MonitorTick, PersistMission, RecordGncRow, SendAutopilot, SendGcs,
-                                       ShuttingDown, StatusText, TelemetryTick)
+                                       AwaitNeighbours, ControlTick, Counted, Event, FromAutopilot, FromGcs, FromPeer,
+                                       LogLine, MissionLoaded, MonitorTick, NeighboursWaited, PersistMission,
+                                       RecordGncRow, SendAutopilot, SendGcs, SendPeers, ShuttingDown, StatusText,
+                                       TelemetryTick)
 from uvpilot.supervisor.supervisor import Supervisor
 
 __all__ = ["Daemon", "DaemonStats", "VehicleContext"]
@@ -91,6 +99,10 @@ class VehicleContext:
     stats: DaemonStats = field(default_factory=DaemonStats)
     ap_ep: MavlinkEndpoint | None = None
     gcs_ep: MavlinkEndpoint | None = None
+    peer_eps: list[MavlinkEndpoint] = field(default_factory=list)  # formation.peers: sent on and heard on
+    listen_ep: MavlinkEndpoint | None = None  # formation.listen: heard on
+    peer_heard: asyncio.Event = field(default_factory=asyncio.Event)  # set when a peer message was delivered
+    neighbour_waits: "asyncio.Queue[AwaitNeighbours]" = field(default_factory=asyncio.Queue)
     csv: GncCsvLog | None = None
     tlogs: list[TlogWriter] = field(default_factory=list)
     stats_path: Path | None = None  # <log_dir>/<stamp>[-sys<id>]-stats.json, written at shutdown and on SIGUSR1
@@ -125,6 +137,16 @@ class VehicleContext:
             for m in msgs:
                 self.ap_ep.send(m)
 
+    def send_peers(self, msgs: tuple[Any, ...]) -> None:
+        for ep in self.peer_eps:
+            for m in msgs:
+                ep.send(m)
+
+    @property
+    def heard_eps(self) -> list[MavlinkEndpoint]:
+        """The links a formation member hears its peers on."""
+        return self.peer_eps + ([self.listen_ep] if self.listen_ep is not None else [])
+
 
 class Daemon:
     """The asyncio service hosting ``vehicles`` (configurations one daemon can host together, else ConfigError)."""
@@ -158,6 +180,10 @@ class Daemon:
                 ctx.send_gcs(a.msg)
             elif isinstance(a, SendAutopilot):
                 ctx.send_autopilot(a.msgs)
+            elif isinstance(a, SendPeers):
+                ctx.send_peers(a.msgs)
+            elif isinstance(a, AwaitNeighbours):
+                ctx.neighbour_waits.put_nowait(a)
             elif isinstance(a, StatusText):
                 self._statustext(ctx, a.severity, a.text)
             elif isinstance(a, AnswerGcs):
@@ -242,6 +268,17 @@ class Daemon:
         ctx.gcs_ep = await open_endpoint(cfg.gcs.url, source_system=cfg.system_id,
                                          source_component=cfg.component_id, tlog=gcs_tlog, name="gcs",
                                          signing=self._signing_policy(ctx, cfg.gcs, "gcs", _GCS_LINK_ID))
+        fcfg = cfg.formation
+        if fcfg is not None:
+            if fcfg.listen is not None:
+                ctx.listen_ep = await open_endpoint(fcfg.listen.url, source_system=cfg.system_id,
+                                                    source_component=cfg.component_id, name="peers-in")
+            for i, link in enumerate(fcfg.peers):
+                ctx.peer_eps.append(await open_endpoint(link.url, source_system=cfg.system_id,
+                                                        source_component=cfg.component_id, name=f"peer{i}"))
+            ctx.log.info("formation %s, member %s: peers %s, listening on %s", fcfg.fleet, fcfg.member,
+                         ", ".join(p.url for p in fcfg.peers) or "none",
+                         fcfg.listen.url if fcfg.listen is not None else "the peer links")
         ctx.log.info("uvpilot daemon: autopilot %s, ground stations %s, system %d, %s at %.0f Hz",
                      cfg.autopilot.url, cfg.gcs.url, cfg.system_id, "lockstep" if cfg.lockstep else "real time",
                      cfg.rate_hz)
@@ -259,6 +296,10 @@ class Daemon:
             self._spawn(ctx, self._gnc_timer(ctx), "gnc-loop")
         if ctx.store is not None:
             self._spawn(ctx, self._store_writer(ctx), "mission-store")
+        for ep in ctx.heard_eps:
+            self._spawn(ctx, self._peer_rx(ctx, ep), f"{ep.name}-rx")
+        if ctx.cfg.formation is not None:
+            self._spawn(ctx, self._neighbour_waiter(ctx), "neighbour-wait")
 
     def _signing_policy(self, ctx: VehicleContext, link: LinkConfig, name: str,
                         link_id: int) -> SigningPolicy | None:
@@ -374,7 +415,7 @@ class Daemon:
         self.write_stats()
 
     def _close(self, ctx: VehicleContext) -> None:
-        for ep in (ctx.ap_ep, ctx.gcs_ep):
+        for ep in (ctx.ap_ep, ctx.gcs_ep, *ctx.heard_eps):
             if ep is not None and not ep.closed:
                 ctx.log.info("%s link: %s", ep.name, ep.stats)
                 if ep.signing is not None:
@@ -429,6 +470,31 @@ class Daemon:
                 if ev is not None:
                     ev.set()
             self._deliver(ctx, FromAutopilot(msg))
+
+    async def _peer_rx(self, ctx: VehicleContext, ep: MavlinkEndpoint) -> None:
+        while True:
+            msg = await ep.recv()
+            if msg is None:
+                continue
+            self._deliver(ctx, FromPeer(msg))
+            ctx.peer_heard.set()
+
+    async def _neighbour_waiter(self, ctx: VehicleContext) -> None:
+        """Complete each lockstep FOLLOW step's wait: its neighbours' states came, or its bound passed."""
+        loop = asyncio.get_running_loop()
+        while True:
+            wait = await ctx.neighbour_waits.get()
+            deadline = loop.time() + wait.timeout_s
+            while True:
+                ctx.peer_heard.clear()
+                remaining = deadline - loop.time()
+                if ctx.supervisor.neighbours_ready(wait.frame_ms) or remaining <= 0:
+                    break
+                try:
+                    await asyncio.wait_for(ctx.peer_heard.wait(), remaining)
+                except asyncio.TimeoutError:
+                    break
+            self._deliver(ctx, NeighboursWaited(wait.frame_ms))
 
     async def _gnc_timer(self, ctx: VehicleContext) -> None:
         loop = asyncio.get_running_loop()

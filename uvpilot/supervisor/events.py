@@ -16,9 +16,9 @@ from uvpilot.supervisor.failsafe import FailsafeDecision
 
 __all__ = [
     "FromGcs", "FromAutopilot", "ControlTick", "MonitorTick", "TelemetryTick", "FailsafeDecided",
-    "AutopilotAnswered", "AutopilotSilent", "MissionLoaded", "ShuttingDown", "Event",
-    "SendGcs", "SendAutopilot", "AnswerGcs", "AwaitAutopilotAck", "StatusText", "PersistMission",
-    "RecordGncRow", "LogLine", "Counted", "Action",
+    "AutopilotAnswered", "AutopilotSilent", "MissionLoaded", "ShuttingDown", "FromPeer", "NeighboursWaited",
+    "Event", "SendGcs", "SendAutopilot", "AnswerGcs", "AwaitAutopilotAck", "StatusText", "PersistMission",
+    "RecordGncRow", "LogLine", "Counted", "SendPeers", "AwaitNeighbours", "Action",
 ]
 
 
@@ -90,8 +90,22 @@ class ShuttingDown:
     """The daemon is stopping: make the vehicle safe and say so."""
 
 
+@dataclass(frozen=True)
+class FromPeer:
+    """A decoded message from a formation peer link (another member's GLOBAL_POSITION_INT, ATTITUDE, ...)."""
+
+    msg: Any
+
+
+@dataclass(frozen=True)
+class NeighboursWaited:
+    """The :class:`AwaitNeighbours` of frame ``frame_ms`` is over: the neighbours' states came, or its bound passed."""
+
+    frame_ms: int
+
+
 Event = Union[FromGcs, FromAutopilot, ControlTick, MonitorTick, TelemetryTick, FailsafeDecided,
-              AutopilotAnswered, AutopilotSilent, MissionLoaded, ShuttingDown]
+              AutopilotAnswered, AutopilotSilent, MissionLoaded, ShuttingDown, FromPeer, NeighboursWaited]
 
 
 # ------------------------------------------------------------------ actions
@@ -167,5 +181,25 @@ class Counted:
     name: str
 
 
+@dataclass(frozen=True)
+class SendPeers:
+    """Send ``msgs`` (this vehicle's state) on every formation peer link, in order."""
+
+    msgs: tuple[Any, ...]
+
+
+@dataclass(frozen=True)
+class AwaitNeighbours:
+    """Lockstep FOLLOW: the step of frame ``frame_ms`` waits for the neighbours' states of that frame.
+
+    The daemon delivers :class:`NeighboursWaited` as soon as
+    :meth:`~uvpilot.supervisor.supervisor.Supervisor.neighbours_ready` says they are all in,
+    or after ``timeout_s`` (those still missing are then simply not fresh).
+    """
+
+    frame_ms: int
+    timeout_s: float
+
+
 Action = Union[SendGcs, SendAutopilot, AnswerGcs, AwaitAutopilotAck, StatusText, PersistMission, RecordGncRow,
-               LogLine, Counted]
+               LogLine, Counted, SendPeers, AwaitNeighbours]

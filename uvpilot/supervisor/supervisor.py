@@ -14,6 +14,17 @@ thrust) follows docs/mavlink.md "Failsafes"; a vehicle that can land lands inste
 stopping its thrust in the air, lands at home at the end of a return, and descends blind
 while it has no navigation (:mod:`uvpilot.supervisor.quad_landing`).
 
+A formation member (``formation:`` in its configuration) sends its own state to its peers on
+every navigation frame and monitor tick (:class:`~uvpilot.supervisor.events.SendPeers`) and
+keeps theirs (:class:`~uvpilot.supervisor.events.FromPeer`); in FOLLOW its
+:class:`~uvpilot.supervisor.formation_follow.FormationFollow` gives the pipeline's ``follow``
+its references. In lockstep a frame's FOLLOW step waits for the neighbours' states of that
+frame (:class:`~uvpilot.supervisor.events.AwaitNeighbours`), as the in-process world exchanges
+every state before any vehicle steps. Neighbours silent past the formation's timeout: the
+member holds its last speed and heading (STATUSTEXT warning, MAV_STATE_CRITICAL); silent
+for ``hold_s`` more: it is lost (STATUSTEXT critical) and takes the formation's lost action,
+loiter (HOLD, the kind's hold) or return (RTL).
+
 Arming waits for the autopilot: the arm command goes out with an
 :class:`~uvpilot.supervisor.events.AwaitAutopilotAck`, and the ground station's
 COMMAND_ACK follows the :class:`~uvpilot.supervisor.events.AutopilotAnswered` or
@@ -43,15 +54,19 @@ from uvpilot.mavlink.autopilot import Autopilot, AutopilotEvent
 from uvpilot.mavlink.fence_items import fence_from_items
 from uvpilot.mavlink.mission_items import UploadCheck
 from uvpilot.mavlink.mission_protocol import MissionServer
+from uvpilot.mavlink.peer_state import PeerAssembler, peer_messages
+from uvpilot.formation.member import FOLLOWING, HOLDING, LOST
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.signals import MotorCommand, NavState
 from uvpilot.models.vessel import VesselParams
+from uvpilot.supervisor.formation_follow import FormationFollow
 from uvpilot.supervisor.streams import StreamSchedule
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
-                                       ControlTick, Counted, Event, FailsafeDecided, FromAutopilot, FromGcs,
-                                       LogLine, MissionLoaded, MonitorTick, PersistMission, RecordGncRow, SendAutopilot,
-                                       SendGcs, ShuttingDown, StatusText, TelemetryTick)
+                                       AwaitNeighbours, ControlTick, Counted, Event, FailsafeDecided, FromAutopilot,
+                                       FromGcs, FromPeer, LogLine, MissionLoaded, MonitorTick, NeighboursWaited,
+                                       PersistMission, RecordGncRow, SendAutopilot, SendGcs, SendPeers, ShuttingDown,
+                                       StatusText, TelemetryTick)
 from uvpilot.supervisor.failsafe import (RESUMES_ON_CLEAR, Action as FsAction, Cause, FailsafeDecision,
                                          FailsafeInputs, FailsafeMonitor)
 from uvpilot.supervisor.quad_landing import BlindDescent, land_here_route, nav_on_ground, return_and_land_route
@@ -64,7 +79,7 @@ AP_ACK_WAIT_S = 0.4
 #: the companion's own HEARTBEAT on the autopilot link, as often as the autopilot sends its own
 AP_HEARTBEAT_PERIOD_S = 1.0
 #: modes in which the GNC steers the vehicle
-STEERED = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND})
+STEERED = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND, Mode.FOLLOW})
 #: a DO_REPOSITION target farther than this from the origin is refused (the flat-earth map is local)
 _MAX_REPOSITION_M = 100_000.0
 _ACCEPTED = mavlink2.MAV_RESULT_ACCEPTED
@@ -160,12 +175,22 @@ class Supervisor:
         self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
         self._now_s = 0.0
         self._out: list[Action] = []
+        fcfg = config.formation
+        self.formation: FormationFollow | None = None
+        if fcfg is not None:
+            limits = self.kind.follow_limits(vessel, config) if fcfg.follows and self.kind.can_follow else None
+            self.formation = FormationFollow(fcfg, config.system_id, limits)
+        self._peer_pairs = PeerAssembler()
+        self._follow_pending: NavState | None = None  # lockstep: the frame whose FOLLOW step waits on neighbours
+        self.formation_status = FOLLOWING
+        self.formation_alert = False  # holding, or lost and taking the lost action: MAV_STATE_CRITICAL
         self._on_event: dict[type, Callable[[Any], None]] = {
             FromGcs: self._on_gcs, FromAutopilot: self._on_autopilot, ControlTick: self._on_control_tick,
             MonitorTick: self._on_monitor_tick, TelemetryTick: self._on_telemetry_tick,
             FailsafeDecided: self._on_failsafe_decided,
             AutopilotAnswered: self._on_autopilot_answered, AutopilotSilent: self._on_autopilot_silent,
             MissionLoaded: self._on_mission_loaded, ShuttingDown: self._on_shutting_down,
+            FromPeer: self._on_peer, NeighboursWaited: self._on_neighbours_waited,
         }
         self._commands: dict[int, Callable[[CommandArgs], int | None]] = {
             mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH: self._cmd_return_to_launch,
@@ -294,8 +319,13 @@ class Supervisor:
             self.ap_seen = True
             self.last_nav_rx_s = max(self.last_nav_rx_s, now)  # nav_stale_s of grace for the first frame
             self._send_ap([self.ap.request_origin()])
+        if nav is not None:
+            self._send_own_state(nav)
         if nav is not None and self.cfg.lockstep:
-            self._gnc_step(nav, self.period_s)
+            if self.mode == Mode.FOLLOW:
+                self._follow_frame(nav)
+            else:
+                self._gnc_step(nav, self.period_s)
 
     def _on_control_tick(self, ev: ControlTick) -> None:
         if self.ap_lost:
@@ -311,6 +341,8 @@ class Supervisor:
         if self.ap_seen:  # before the first autopilot HEARTBEAT the vehicle is booting: nothing to guard
             self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now)))
         self._send_ap(self._with_heartbeat(self.ap.periodic(now), now))
+        if self.ap.nav is not None:
+            self._send_own_state(self.ap.nav)  # again: a peer that started late still hears this frame
         for aev in self.ap.pop_events():
             self._on_autopilot_event(aev)
         for m in self.missions.poll(now):
@@ -565,6 +597,11 @@ class Supervisor:
     # ------------------------------------------------------------ modes
     def set_mode(self, mode: Mode) -> int:
         """A mode change asked by a ground station (SET_MODE, DO_SET_MODE, DO_PAUSE_CONTINUE)."""
+        if mode != Mode.FOLLOW:
+            self._follow_pending = None
+            self.formation_alert = False  # a new mode commanded: the formation's alarm is answered
+        if mode == Mode.FOLLOW:
+            return self._enter_follow()
         if mode == Mode.HOLD:
             if self.mode in STEERED:
                 if self.mode == Mode.AUTO:
@@ -622,6 +659,111 @@ class Supervisor:
         if result == _ACCEPTED:
             self._statustext(mavlink2.MAV_SEVERITY_NOTICE, f"uvpilot: returning to launch ({reason})")
         return result
+
+    # ------------------------------------------------------------ formation (FOLLOW)
+    def _origin(self) -> tuple[float, float] | None:
+        lat, lon = self.ap.origin_lat_deg, self.ap.origin_lon_deg
+        return None if lat is None or lon is None else (lat, lon)
+
+    def _send_own_state(self, nav: NavState) -> None:
+        """This vehicle's GLOBAL_POSITION_INT and ATTITUDE to its formation peers (once the origin is known)."""
+        origin = self._origin()
+        if self.formation is None or origin is None:
+            return
+        self._out.append(SendPeers(peer_messages(self.formation.own_messages(nav, *origin))))
+
+    def _on_peer(self, ev: FromPeer) -> None:
+        pm = self._peer_pairs.add(ev.msg)
+        if pm is not None and self.formation is not None:
+            self.formation.note(pm, self._origin(), self._now_s)
+
+    def neighbours_ready(self, frame_ms: int) -> bool:
+        """Whether the neighbours' states a FOLLOW step of frame ``frame_ms`` needs have all come."""
+        return self.formation is None or self.formation.ready(frame_ms)
+
+    def _enter_follow(self) -> int:
+        """FOLLOW: fly this vehicle's place in its formation from where it is."""
+        f = self.formation
+        if f is None or f.member is None:
+            why = "no formation place" if f is None else f"{f.cfg.member} leads"
+            self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: FOLLOW refused: {why}")
+            return _DENIED
+        if self.mode == Mode.FOLLOW:
+            return _ACCEPTED
+        nav = self.ap.nav
+        if self.fs_stop:
+            return _TEMP_REJECTED
+        if nav is None or not self.ap.armed or self.ap_lost:
+            return _DENIED
+        if self._origin() is None:
+            self._send_ap([self.ap.request_origin()])
+            return _TEMP_REJECTED  # the neighbours' positions cannot be placed yet
+        if self.mode == Mode.AUTO:
+            self.mission_state = mavlink2.MISSION_STATE_PAUSED
+        self.gnc.start_follow(nav)
+        f.reset()
+        self.formation_status = FOLLOWING
+        self.mode = Mode.FOLLOW
+        self._send_ap(self.ap.engage(self._now_s))
+        self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: following {', '.join(f.watched)} in formation")
+        if self.cfg.lockstep:
+            self._follow_frame(nav)  # answer the frame the autopilot is waiting on
+        return _ACCEPTED
+
+    def _follow_frame(self, nav: NavState) -> None:
+        """Lockstep: step this frame now if its neighbours' states are in, else wait for them."""
+        assert self.formation is not None and self.cfg.formation is not None
+        frame_ms = int(round(nav.t_s * 1000.0))
+        if self.formation.ready(frame_ms):
+            self._follow_pending = None
+            self._gnc_step(nav, self.period_s)
+            return
+        self._follow_pending = nav
+        self._out.append(AwaitNeighbours(frame_ms, self.cfg.formation.frame_wait_s))
+
+    def _on_neighbours_waited(self, ev: NeighboursWaited) -> None:
+        nav = self._follow_pending
+        if nav is None or int(round(nav.t_s * 1000.0)) != ev.frame_ms:
+            return  # answered already, or the mode changed meanwhile
+        self._follow_pending = None
+        if self.mode == Mode.FOLLOW:
+            self._gnc_step(nav, self.period_s)
+
+    def _follow_step(self, nav: NavState, dt_s: float) -> Any | None:
+        """One FOLLOW step: the member's references flown by the pipeline; None once the formation is lost."""
+        assert self.formation is not None
+        res = self.formation.step(nav, dt_s, lockstep=self.cfg.lockstep, now_s=self._now_s)
+        self._formation_changed(res.status)
+        if res.command is None:
+            self._formation_lost()
+            return None
+        return self.gnc.follow(nav, dt_s, res.command.speed_mps, res.command.turn_rate_rad_s)
+
+    def _formation_changed(self, status: str) -> None:
+        """Say when the member starts holding, follows again, or is lost."""
+        if status == self.formation_status:
+            return
+        assert self.formation is not None
+        who = ", ".join(self.formation.watched)
+        self.formation_status = status
+        if status == HOLDING:
+            self.formation_alert = True
+            self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: formation: {who} silent, holding")
+        elif status == FOLLOWING:
+            self.formation_alert = False
+            self._statustext(mavlink2.MAV_SEVERITY_NOTICE, f"uvpilot: formation: {who} heard, following")
+        elif status == LOST:
+            self.formation_alert = True
+            action = self.formation.cfg.spec.lost_action
+            self._statustext(mavlink2.MAV_SEVERITY_CRITICAL, f"uvpilot: formation lost: {action}")
+
+    def _formation_lost(self) -> None:
+        """The formation's lost action: return (RTL), or loiter (the kind's hold: HOLD, thrust off for a boat)."""
+        assert self.formation is not None
+        if self.formation.cfg.spec.lost_action == "return" and self.return_to_launch("formation lost") == _ACCEPTED:
+            return
+        self.mode = Mode.HOLD
+        self.gnc.stop()
 
     # ------------------------------------------------------------ mission execution
     def start_mission(self, first_seq: int | None) -> int:
@@ -703,7 +845,12 @@ class Supervisor:
             if not self.cfg.lockstep:
                 self._send_neutral()
             return
-        out = self.gnc.step(nav, dt_s)
+        if self.mode == Mode.FOLLOW:
+            out = self._follow_step(nav, dt_s)
+            if out is None:
+                return  # the formation is lost: its lost action was taken
+        else:
+            out = self.gnc.step(nav, dt_s)
         self._out.append(Counted("gnc_steps"))
         self.last_out = out
         if self.kind.can_land:
@@ -983,6 +1130,8 @@ class Supervisor:
             if Cause.ACTUATOR_FAULT in self.fs_active and acting:
                 return mavlink2.MAV_STATE_EMERGENCY  # it has lost control over part of the vehicle
             return mavlink2.MAV_STATE_CRITICAL
+        if self.formation_alert:
+            return mavlink2.MAV_STATE_CRITICAL  # neighbours silent: holding, or lost
         return mavlink2.MAV_STATE_ACTIVE if self.ap.armed else mavlink2.MAV_STATE_STANDBY
 
     def heartbeat(self) -> Any:

@@ -15,6 +15,7 @@ HOLD        4  HOLD            4 AUTO, sub 3 LOITER     -> 0x03040000
 AUTO        10 AUTO            4 AUTO, sub 4 MISSION    -> 0x04040000
 RTL         11 RTL             4 AUTO, sub 5 RTL        -> 0x05040000
 GUIDED      15 GUIDED          6 OFFBOARD, sub 0        -> 0x00060000
+FOLLOW      6  FOLLOW          4 AUTO, sub 8 FOLLOW_TARGET -> 0x08040000
 LAND        (quadrotor only)   4 AUTO, sub 6 LAND       -> 0x06040000
 ==========  =================  ===============================================
 
@@ -26,7 +27,8 @@ a non-zero sub mode (DO_SET_MODE param3) means PX4's main/sub pair; otherwise th
 number is Rover's. MAVProxy sends Rover numbers with param3 = 0, MAVSDK sends PX4's AUTO
 with a non-zero sub mode, so both are read as meant. The price: PX4's main-only modes
 (MANUAL, OFFBOARD) sent as DO_SET_MODE(param2 = main, param3 = 0) read as Rover's ACRO
-and FOLLOW and are refused; as SET_MODE's packed custom_mode they are understood.
+(refused) and FOLLOW (a formation follower's mode, refused by a vehicle that is not one);
+as SET_MODE's packed custom_mode they are understood.
 
 Each vehicle kind brings its :class:`ModeTable` (the modes it has and its ArduPilot numbers);
 for a quadrotor (MAV_TYPE_QUADROTOR) the ``ardupilot`` encoding is ArduCopter's table,
@@ -36,6 +38,10 @@ param3 = 0).
 
 HOLD, AUTO, GUIDED and RTL are flown, and LAND by a quadrotor (descend where it is, motors
 idle on the ground); MANUAL, and LAND asked of a boat, are refused with MAV_RESULT_UNSUPPORTED.
+FOLLOW (Rover's 6, from ArduPilot Rover's mode.h; PX4's nearest is AUTO.FOLLOW_TARGET, main 4
+sub 8) flies the vehicle's place in a formation (:mod:`uvpilot.supervisor.formation_follow`);
+a vehicle whose configuration names no follower's place refuses it. Copter's table has no
+FOLLOW here (a quadrotor cannot fly a formation).
 """
 
 from __future__ import annotations
@@ -63,13 +69,14 @@ class Mode(IntEnum):
 
     MANUAL = 0
     HOLD = 4
+    FOLLOW = 6
     LAND = 9
     AUTO = 10
     RTL = 11
     GUIDED = 15
 
 
-FLOWN_MODES = frozenset({Mode.HOLD, Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND})
+FLOWN_MODES = frozenset({Mode.HOLD, Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND, Mode.FOLLOW})
 
 
 @dataclass(frozen=True)
@@ -108,6 +115,7 @@ _PX4_SUB_LOITER = 3
 _PX4_SUB_MISSION = 4
 _PX4_SUB_RTL = 5
 _PX4_SUB_LAND = 6
+_PX4_SUB_FOLLOW_TARGET = 8
 
 _TO_PX4: dict[Mode, tuple[int, int]] = {
     Mode.MANUAL: (_PX4_MAIN_MANUAL, 0),
@@ -116,6 +124,7 @@ _TO_PX4: dict[Mode, tuple[int, int]] = {
     Mode.RTL: (_PX4_MAIN_AUTO, _PX4_SUB_RTL),
     Mode.GUIDED: (_PX4_MAIN_OFFBOARD, 0),
     Mode.LAND: (_PX4_MAIN_AUTO, _PX4_SUB_LAND),
+    Mode.FOLLOW: (_PX4_MAIN_AUTO, _PX4_SUB_FOLLOW_TARGET),
 }
 _FROM_PX4 = {pair: mode for mode, pair in _TO_PX4.items()}
 
