@@ -113,7 +113,7 @@ def test_the_kinds_schemas_are_found_in_their_folders():
 
 def test_every_record_has_a_class_or_is_read_as_values():
     assert {r.name for r in RECORDS if r.cls is None} == {"sim", "takeoff", "sim.faults[]", "sim.disturbances[]",
-                                                          "control.lpv", "loop"}
+                                                          "control.lpv", "loop", "formation"}
     # the records of the kinds and of the shared schema, at least one per leaf section the brief names
     names = {r.name for r in RECORDS}
     for name in ("home", "sim.start", "sim.current", "sim.waves", "sim.faults[]", "sim.disturbances[]",

@@ -37,7 +37,7 @@ def _link(url: str, fail: object) -> LinkConfig:
 
 def read_formation_member(root: Section, base: Path | None, cfg: ServiceConfig) -> ServiceConfig:
     """``cfg`` with its formation read from ``root`` (unchanged when the section is absent)."""
-    sec = FORMATION.section(root, "formation")
+    sec = root.section("formation", _KEYS)
     if sec is None:
         return cfg
     values = FORMATION.read_values(sec)
