@@ -13,8 +13,10 @@ inside the fleet file is reported at the fleet file's line.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import NoReturn
 
 from uvpilot.config import CONFIG_KEYS, FORMATION, FormationConfig, LinkConfig, ServiceConfig, check_link_url
 from uvpilot.errors import ConfigError
@@ -28,10 +30,11 @@ __all__ = ["read_formation_member", "parse_vehicle_config", "load_vehicle_config
 _KEYS = FORMATION.keys + ("peers",)
 
 
-def _link(url: str, fail: object) -> LinkConfig:
+def _link(url: str, fail: Callable[[str], NoReturn]) -> LinkConfig:
+    """A peer link (unsigned: its heartbeat timeout is unused, a peer's silence is the formation's timeout)."""
     why = check_link_url(url)
     if why is not None:
-        fail(why)  # type: ignore[operator]
+        fail(why)
     return LinkConfig(url=url)
 
 

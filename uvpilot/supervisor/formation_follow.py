@@ -16,8 +16,6 @@ is at that clock's time.
 
 from __future__ import annotations
 
-from typing import Any
-
 from uvpilot.config import FormationConfig
 from uvpilot.formation.consensus import FormationReference
 from uvpilot.formation.impedance import Obstacle
@@ -105,6 +103,3 @@ class FormationFollow:
         if self.cfg.spec.kind == "consensus":
             ref = FormationReference(*self.cfg.spec.reference_at(t_s))
         return self.member.step(t_s, dt_s, own_state(nav), heard, obstacles, ref)
-
-    def diag(self) -> dict[str, Any]:
-        return {"heard": sorted(self.heard), "dropped": self.dropped, "status": self.status}
