@@ -19,20 +19,23 @@ __all__ = ["MAX_FILE_BYTES", "read_mission_text", "read_text", "read_config_text
 MAX_FILE_BYTES = 4 * 1024 * 1024
 
 
-def read_text(path: str | Path, error: type[MissionError] = MissionError) -> str:
-    """The UTF-8 text of ``path``; ``error`` (naming the file) when it cannot be read as such or is too large."""
+def read_text(path: str | Path, error: type[MissionError] = MissionError, *,
+              max_bytes: int | None = MAX_FILE_BYTES) -> str:
+    """The UTF-8 text of ``path``; ``error`` (naming the file) when it cannot be read as such or is
+    larger than ``max_bytes`` (None: a log of any length, which the run that wrote it sized)."""
     p = Path(path)
     try:
         size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
+        if max_bytes is not None and size > max_bytes:
             raise error(f"the file is {size / 1e6:.1f} MB; uvpilot reads files of at most "
-                        f"{MAX_FILE_BYTES / 1e6:.1f} MB", file=str(path))
+                        f"{max_bytes / 1e6:.1f} MB", file=str(path))
         with p.open("rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)   # a file that grows while read is cut here, not read without end
+            # a file that grows while read is cut here, not read without end
+            data = f.read() if max_bytes is None else f.read(max_bytes + 1)
     except OSError as exc:
         raise error(f"cannot read the file: {exc.strerror or exc}", file=str(path)) from None
-    if len(data) > MAX_FILE_BYTES:
-        raise error(f"the file is over {MAX_FILE_BYTES / 1e6:.1f} MB; uvpilot reads files of at most that",
+    if max_bytes is not None and len(data) > max_bytes:
+        raise error(f"the file is over {max_bytes / 1e6:.1f} MB; uvpilot reads files of at most that",
                     file=str(path))
     try:
         return data.decode("utf-8")

@@ -166,7 +166,7 @@ class Trace:
         UTF-8 text, not a GNC table (no ``t_s``, ``north_m``, ``east_m`` columns) or holds a
         cell that is not a number.
         """
-        text = read_text(path)
+        text = read_text(path, max_bytes=None)  # a log is as long as its run
         rows = list(csv.reader(io.StringIO(text)))
         if not rows or not rows[0]:
             raise MissionError("the file is empty; expected a GNC CSV log (uvpilot sim --log)", file=str(path))
