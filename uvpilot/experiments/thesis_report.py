@@ -24,6 +24,7 @@ __all__ = ["SECTIONS", "SECTION_SCENARIOS", "collect_rows", "scenario_rows", "pr
 
 #: section -> module with report_rows()
 SECTIONS: Mapping[str, str] = MappingProxyType({
+    "3.1.4": "uvpilot.experiments.alos_scenario",
     "3.2": "uvpilot.experiments.sf_scenario",
     "4.1": "uvpilot.experiments.quad_fuzzy_scenario",
     "4.2": "uvpilot.experiments.quad_aftc_scenario",
@@ -33,6 +34,7 @@ SECTIONS: Mapping[str, str] = MappingProxyType({
 })
 #: section -> its shipped scenario files, in report order
 SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "3.1.4": ("3.1.4-scenario1", "3.1.4-scenario2", "3.1.4-scenario1-long-legs"),
     "3.2": ("3.2-scenario1", "3.2-scenario2", "3.2-scenario3"),
     "4.1": ("4.1-scenario1", "4.1-scenario2", "4.1-scenario3"),
     "4.2": ("4.2-scenario1a", "4.2-scenario1b", "4.2-scenario2", "4.2-scenario3", "4.2-scenario1b-feasible"),

@@ -29,9 +29,10 @@ from typing import Any
 from uvpilot import shipped
 from uvpilot.control.sf_controllers import SF_CONTROLLERS
 from uvpilot.errors import MissionError
-from uvpilot.experiments import (aftc_scenario, lpv_scenario, quad_aftc_scenario, quad_fuzzy_scenario,
+from uvpilot.experiments import (aftc_scenario, alos_scenario, lpv_scenario, quad_aftc_scenario, quad_fuzzy_scenario,
                                  quad_lpv_scenario, sf_scenario)
 from uvpilot.experiments.aftc_scenario import YawMomentFault
+from uvpilot.experiments.alos_scenario import AlosScenario
 from uvpilot.experiments.lpv_scenario import LpvScenario
 from uvpilot.experiments.quad_aftc_scenario import QuadAftcScenario
 from uvpilot.experiments.quad_fuzzy_scenario import QuadFuzzyScenario
@@ -191,6 +192,16 @@ def _read_aftc(sec: Section, name: str, label: str) -> YawMomentFault:
                    omega_rad_s=2.0 * math.pi / period, start_s=start, end_s=f.number("end_s", gt=start))
 
 
+def _read_alos(sec: Section, name: str, label: str) -> AlosScenario:
+    return sec.build(AlosScenario, route_scale=sec.number("route_scale", 1.0, gt=0.0),
+                     straight_legs=sec.boolean("straight_legs", False),
+                     constant_lookahead_m=sec.number("constant_lookahead_m", 4.0, gt=0.0),
+                     steady_fraction=sec.number("steady_fraction", 0.4, gt=0.0, le=1.0))
+
+
+_ALOS_KEYS = ("route_scale", "straight_legs", "constant_lookahead_m", "steady_fraction")
+
+
 def _read_lpv(sec: Section, name: str, label: str) -> LpvScenario:
     return sec.build(LpvScenario, name=name, duration_s=sec.number("duration_s", gt=0.0),
                      dt_s=sec.number("dt_s", gt=0.0, le=0.1), speed_ref_mps=sec.number("speed_ref_mps", ge=0.0),
@@ -237,6 +248,8 @@ class _Runner:
 
 #: runner (a module of uvpilot/experiments) -> its schema
 RUNNERS: Mapping[str, _Runner] = MappingProxyType({
+    "alos_scenario": _Runner("3.1.4", alos_scenario.CONTROLLERS, {"physical": ""}, _ALOS_KEYS, _read_alos,
+                             alos_scenario.THESIS_KEYS, needs_mission=True),
     "sf_scenario": _Runner("3.2", tuple(SF_CONTROLLERS), {"physical": ""}, _SF_KEYS, _read_sf,
                            sf_scenario.THESIS_KEYS),
     "quad_fuzzy_scenario": _Runner("4.1", quad_fuzzy_scenario.CONTROLLERS, {"physical": ""}, _QUAD_FUZZY_KEYS,
