@@ -297,11 +297,38 @@ def _cmd_thesis_report(args: argparse.Namespace) -> int:
         from uvpilot.loading.scenarios import load_scenario
 
         scenarios = [load_scenario(s) for s in args.scenario]  # every file is read before any runs
-        print_rows(scenario_rows(scenarios), sys.stdout, as_json=args.json)
+        rows = scenario_rows(scenarios)
+    else:
+        rows = collect_rows([args.section] if args.section else list(SECTIONS))
+    if args.markdown is None:
+        print_rows(rows, sys.stdout, as_json=args.json)
         return EXIT_OK
-    sections = [args.section] if args.section else list(SECTIONS)
-    print_rows(collect_rows(sections), sys.stdout, as_json=args.json)
+    _write_report_markdown(rows, args)
     return EXIT_OK
+
+
+def _write_report_markdown(rows: list[dict[str, Any]], args: argparse.Namespace) -> None:
+    """``rows`` as Markdown to stdout (``--markdown -``) or to the file, replaced whole once written."""
+    import io
+
+    from uvpilot.experiments.report_markdown import installed_versions, write_markdown
+
+    which = "".join(f" --scenario {s}" for s in args.scenario or ()) + (f" --section {args.section}" if args.section else "")
+    text = io.StringIO()
+    write_markdown(rows, text, command=f"uvpilot thesis-report{which} --markdown {args.markdown}",
+                   versions=installed_versions())
+    if args.markdown == "-":
+        sys.stdout.write(text.getvalue())
+        return
+    out = Path(args.markdown)
+    tmp = out.with_name(out.name + ".tmp")
+    try:
+        tmp.write_text(text.getvalue(), encoding="utf-8")
+        os.replace(tmp, out)
+    except OSError:
+        tmp.unlink(missing_ok=True)  # nothing half-written is left; main() reports the error
+        raise
+    print(f"{out}: {len(rows)} rows")
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
@@ -444,7 +471,10 @@ def build_parser() -> argparse.ArgumentParser:
     which.add_argument("--section", choices=tuple(SECTIONS))
     which.add_argument("--scenario", action="append", metavar="FILE",
                        help="run this scenario file (or shipped scenario, e.g. 4.2-scenario1a) instead; repeatable")
-    s.add_argument("--json", action="store_true", help="one JSON object per row")
+    fmt = s.add_mutually_exclusive_group()
+    fmt.add_argument("--json", action="store_true", help="one JSON object per row")
+    fmt.add_argument("--markdown", nargs="?", const="-", metavar="FILE",
+                     help="Markdown tables with the library versions, to FILE (docs/thesis-results.md) or stdout")
     s.set_defaults(func=_cmd_thesis_report)
 
     s = sub.add_parser("plot", help="plot a GNC CSV log")

@@ -3,19 +3,22 @@
 The scenarios are files (``uvpilot/shipped/scenarios/<section>-<name>.yaml``, read by
 :mod:`uvpilot.loading.scenarios`); each names its runner, whose ``report_rows(scenarios)``
 gives one row per table entry or claim, ``{section, scenario, metric, controller, thesis,
-ours}``. A user's own scenario file (a shipped one with another fault time, say) runs the
+ours}`` (and ``note``, the reason ours differ, where a row has one). A user's own scenario file (a shipped one with another fault time, say) runs the
 same way (``uvpilot thesis-report --scenario FILE``). The thesis column is a
 number where the thesis prints one, otherwise its claim in words. Nothing is tuned to
 match: where ours differ, the row says so in ``ours`` and the README explains why.
+``uvpilot thesis-report --markdown docs/thesis-results.md`` writes the rows as Markdown
+(:mod:`uvpilot.experiments.report_markdown`), the file the README and docs quote from.
 """
 
 from __future__ import annotations
 
 import importlib
 import json
-import math
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence, TextIO
+
+from uvpilot.experiments.report_markdown import cell_text
 
 if TYPE_CHECKING:
     from uvpilot.loading.scenarios import ScenarioFile
@@ -70,17 +73,9 @@ def scenario_rows(scenarios: Sequence[ScenarioFile]) -> list[dict[str, Any]]:
             missing = [c for c in COLUMNS if c not in row]
             if missing:
                 raise ValueError(f"section {scenarios[i].section} produced a row without {missing}: {row}")
-            rows.append({c: row[c] for c in COLUMNS})
+            rows.append({c: row[c] for c in COLUMNS} | ({"note": row["note"]} if row.get("note") else {}))
         i = j
     return rows
-
-
-def _cell(v: Any) -> str:
-    if v is None:
-        return "-"  # the thesis states no number
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else f"{v:.4g}"
-    return str(v)
 
 
 def print_rows(rows: list[dict[str, Any]], out: TextIO, *, as_json: bool) -> None:
@@ -88,7 +83,7 @@ def print_rows(rows: list[dict[str, Any]], out: TextIO, *, as_json: bool) -> Non
         for r in rows:
             out.write(json.dumps(r, default=str) + "\n")
         return
-    cells = [[_cell(r[c]) for c in COLUMNS] for r in rows]
+    cells = [[cell_text(r[c]) for c in COLUMNS] for r in rows]
     widths = [max(len(c), *(len(row[i]) for row in cells)) if cells else len(c) for i, c in enumerate(COLUMNS)]
     out.write("  ".join(c.ljust(w) for c, w in zip(COLUMNS, widths)).rstrip() + "\n")
     out.write("  ".join("-" * w for w in widths) + "\n")
