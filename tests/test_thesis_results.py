@@ -167,3 +167,10 @@ def test_quoted_figures_are_found_across_wrapped_lines_and_checked_by_rounding()
     dup = rows + [dict(rows[0])]
     assert check_quoted([QuotedFigure("3.2 | scenario-1 | max |z error|, m | a", "0.123", "P.md", 1)], dup) == [
         "P.md:1: 0.123 <- 3.2 | scenario-1 | max |z error|, m | a: 2 report rows have this key"]
+
+
+def test_a_markdown_file_in_a_missing_directory_is_refused_before_any_scenario_runs(tmp_path, capsys):
+    target = tmp_path / "no-such-dir" / "r.md"
+    assert main(["thesis-report", "--section", "3.2", "--markdown", str(target)]) == 2
+    assert "no such directory to write the report into" in capsys.readouterr().err
+    assert not target.parent.exists()

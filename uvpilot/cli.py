@@ -293,6 +293,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def _cmd_thesis_report(args: argparse.Namespace) -> int:
     from uvpilot.experiments.thesis_report import SECTIONS, collect_rows, print_rows, scenario_rows
 
+    if args.markdown not in (None, "-") and not Path(args.markdown).resolve().parent.is_dir():
+        print(f"uvpilot: {args.markdown}: no such directory to write the report into", file=sys.stderr)
+        return EXIT_USAGE  # before the scenarios run, not after
     if args.scenario:
         from uvpilot.loading.scenarios import load_scenario
 
