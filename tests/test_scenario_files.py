@@ -153,7 +153,7 @@ def test_a_scenario_that_names_no_mission_file_is_refused(tmp_path):
 def test_an_unknown_scenario_name_lists_the_shipped_ones(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(MissionError, match=r"^4\.2-scenario9: no such file, and no shipped scenario of that "
-                                           r"name; shipped: 3\.2-scenario1, "):
+                                           r"name; shipped: 3\.1\.4-scenario1, "):
         load_scenario("4.2-scenario9")
 
 

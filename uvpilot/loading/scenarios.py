@@ -248,8 +248,6 @@ class _Runner:
 
 #: runner (a module of uvpilot/experiments) -> its schema
 RUNNERS: Mapping[str, _Runner] = MappingProxyType({
-    "alos_scenario": _Runner("3.1.4", alos_scenario.CONTROLLERS, {"physical": ""}, _ALOS_KEYS, _read_alos,
-                             alos_scenario.THESIS_KEYS, needs_mission=True),
     "sf_scenario": _Runner("3.2", tuple(SF_CONTROLLERS), {"physical": ""}, _SF_KEYS, _read_sf,
                            sf_scenario.THESIS_KEYS),
     "quad_fuzzy_scenario": _Runner("4.1", quad_fuzzy_scenario.CONTROLLERS, {"physical": ""}, _QUAD_FUZZY_KEYS,
@@ -262,6 +260,8 @@ RUNNERS: Mapping[str, _Runner] = MappingProxyType({
                             _read_lpv, tuple(lpv_scenario.METRICS)),
     "quad_lpv_scenario": _Runner("4.4.5", quad_lpv_scenario.CONTROLLERS, {"physical": ""}, _QUAD_LPV_KEYS,
                                  _read_quad_lpv, quad_lpv_scenario.METRIC_KEYS),
+    "alos_scenario": _Runner("3.1.4", alos_scenario.CONTROLLERS, {"physical": ""}, _ALOS_KEYS, _read_alos,
+                             alos_scenario.THESIS_KEYS, needs_mission=True),
 })
 
 
