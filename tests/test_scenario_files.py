@@ -35,7 +35,7 @@ def test_every_shipped_scenario_loads_and_names_its_section(name):
 
 def test_the_report_runs_every_shipped_scenario_once():
     listed = [n for names in SECTION_SCENARIOS.values() for n in names]
-    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 16
+    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 19
     assert tuple(SECTION_SCENARIOS) == tuple(SECTIONS)
 
 
@@ -153,7 +153,7 @@ def test_a_scenario_that_names_no_mission_file_is_refused(tmp_path):
 def test_an_unknown_scenario_name_lists_the_shipped_ones(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(MissionError, match=r"^4\.2-scenario9: no such file, and no shipped scenario of that "
-                                           r"name; shipped: 3\.2-scenario1, "):
+                                           r"name; shipped: 3\.1\.4-scenario1, "):
         load_scenario("4.2-scenario9")
 
 
