@@ -332,6 +332,7 @@ class Mission:
     quad_law: str = ""
     land: bool = False
     quad_schedule: tuple[float, float] | None = None  # control.lpv (mass_kg, effectiveness) of quad-lpv
+    kind_settings: Any = None  # what a kind's own schema adds (a fixed-wing's altitude and inner law)
 
     @property
     def vehicle(self) -> str:
@@ -821,7 +822,7 @@ def read_quad_mission(root: Section, source: str, base_dir: Path | None, kind: V
 # ---------------------------------------------------------------- entry points
 
 #: the keys a mission mapping may hold, whatever its vehicle
-MISSION_KEYS = tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS))
+MISSION_KEYS = tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS + ("altitude_m",)))  # altitude_m: a fixed-wing's
 
 
 def read_usv_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from uvpilot import shipped
 from uvpilot.errors import ConfigError, MissionError
+from uvpilot.models.fixedwing import FixedWingParams
 from uvpilot.models.lpv_usv import LpvUsvParams
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import (DYNAMICS_KINDS, ActuatorParams, PropulsionParams, SteeringParams, VesselDynamics,
@@ -21,7 +22,8 @@ from uvpilot.models.vessel import (DYNAMICS_KINDS, ActuatorParams, PropulsionPar
 from uvpilot.yaml_source import Section, load_yaml
 
 __all__ = ["VESSEL_DIR", "available_vessels", "looks_like_path", "resolve_vessel", "parse_vessel",
-           "load_vessel", "load_vessel_dynamics", "load_airframe", "load_lpv_params"]
+           "load_vessel", "load_vessel_dynamics", "load_airframe", "load_fixedwing_airframe",
+           "load_lpv_params"]
 
 #: the shipped vessel files (package data, :mod:`uvpilot.shipped`)
 VESSEL_DIR = shipped.VESSELS
@@ -231,6 +233,61 @@ def load_airframe(name_or_path: str) -> QuadrotorParams:
         pwm_min=root.number("pwm_min", 0.0, ge=0),
         pwm_rate_limit_per_s=root.number("pwm_rate_limit_per_s", math.inf, gt=0, allow_inf=True),
         **pos,
+    )
+
+
+_FIXEDWING_KEYS = ("name", "trim_speed_mps", "gravity_mps2", "speed_min_mps", "speed_max_mps", "a_long", "b_long",
+                   "a_lat", "b_lat", "limit_deg", "rate_limit_deg_s")
+
+
+def load_fixedwing_airframe(name_or_path: str) -> FixedWingParams:
+    """Read a shipped fixed-wing airframe (``uvpilot/vehicles/fixedwing/airframes/<name>.yaml``) or a path into
+    :class:`FixedWingParams`: the matrices A_f, B_f, A_l, B_l of (232) as lists of rows.
+
+    Raises
+    ------
+    ConfigError
+        Missing file, unknown or missing key, a matrix of the wrong shape, or a value out of range.
+    """
+    p = Path(name_or_path)
+    if not (p.suffix in (".yaml", ".yml") or "/" in name_or_path):
+        p = shipped.fixedwing_airframe_file(name_or_path)
+    if not p.is_file():
+        names = ", ".join(shipped.fixedwing_airframe_names()) or "(none)"
+        raise ConfigError(f"fixed-wing airframe {name_or_path!r} not found (looked for {p}); available: {names}")
+    source = str(p)
+    root = Section.root(load_yaml(p.read_text(encoding="utf-8"), source, error=ConfigError),
+                        source=source, error=ConfigError, allowed=_FIXEDWING_KEYS)
+
+    def matrix(key: str, cols: int) -> list[list[float]]:
+        rows = list(root.item(key).items())
+        if len(rows) != 4:
+            root.fail_key(key, f"expected 4 rows, got {len(rows)}")
+        out = []
+        for row in rows:
+            cells = list(row.items())
+            if len(cells) != cols:
+                row.fail(f"expected a row of {cols} numbers, got {len(cells)}")
+            out.append([c.number() for c in cells])
+        return out
+
+    def rate_limits() -> tuple[float, ...]:
+        sec = root.section("rate_limit_deg_s", ("elevator", "throttle", "aileron", "rudder"), required=True)
+        assert sec is not None
+        return tuple(math.radians(sec.number(k, gt=0)) for k in ("elevator", "throttle", "aileron", "rudder"))
+
+    trim = root.number("trim_speed_mps", gt=0)
+    lo = root.number("speed_min_mps", 0.0, ge=0, lt=trim)
+    hi = root.number("speed_max_mps", math.inf, gt=trim, allow_inf=True)
+    return root.build(
+        FixedWingParams,
+        name=root.string("name"),
+        trim_speed_mps=trim,
+        gravity_mps2=root.number("gravity_mps2", gt=0),
+        a_long=matrix("a_long", 4), b_long=matrix("b_long", 2), a_lat=matrix("a_lat", 4), b_lat=matrix("b_lat", 2),
+        limit_rad=math.radians(root.number("limit_deg", gt=0, lt=90)),
+        rate_limit_rad_s=rate_limits(),
+        speed_min_mps=lo, speed_max_mps=hi,
     )
 
 

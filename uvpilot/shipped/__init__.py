@@ -6,6 +6,7 @@ way in a checkout and in an installed wheel::
     uvpilot/vehicles/usv/vessels/<name>.yaml          vessel: thesis-3.1
     uvpilot/vehicles/usv/lpv/<name>.yaml              lpv: {params: thesis-table-4.3}
     uvpilot/vehicles/quadrotor/airframes/<name>.yaml  airframe: thesis-4.1
+    uvpilot/vehicles/fixedwing/airframes/<name>.yaml  airframe: thesis-5.3 (vehicle: fixedwing)
     uvpilot/shipped/config/<name>.yaml                uvpilot run --config usv-sitl
     uvpilot/shipped/missions/<name>.yaml              uvpilot sim thesis/alos-scenario1
 
@@ -24,7 +25,8 @@ from importlib.resources.abc import Traversable
 from pathlib import Path
 
 __all__ = [
-    "VESSELS", "LPV_TABLES", "AIRFRAMES", "CONFIGS", "MISSIONS", "MISSION_SUFFIXES",
+    "VESSELS", "LPV_TABLES", "AIRFRAMES", "FIXEDWING_AIRFRAMES", "fixedwing_airframe_file",
+    "fixedwing_airframe_names", "CONFIGS", "MISSIONS", "MISSION_SUFFIXES",
     "vessel_file", "vessel_names", "lpv_table_file", "airframe_file", "airframe_names",
     "mission_file", "config_file", "mission_arg", "config_arg", "shipped_name", "resource_path",
 ]
@@ -34,6 +36,7 @@ _PACKAGE = files("uvpilot")
 VESSELS: Traversable = _PACKAGE / "vehicles" / "usv" / "vessels"
 LPV_TABLES: Traversable = _PACKAGE / "vehicles" / "usv" / "lpv"
 AIRFRAMES: Traversable = _PACKAGE / "vehicles" / "quadrotor" / "airframes"
+FIXEDWING_AIRFRAMES: Traversable = _PACKAGE / "vehicles" / "fixedwing" / "airframes"
 CONFIGS: Traversable = _PACKAGE / "shipped" / "config"
 MISSIONS: Traversable = _PACKAGE / "shipped" / "missions"
 #: files a mission name may end with; a name without one means ``<name>.yaml``
@@ -86,6 +89,16 @@ def airframe_file(name: str) -> Path:
 def airframe_names() -> tuple[str, ...]:
     """Names of the shipped airframes."""
     return _stems(AIRFRAMES)
+
+
+def fixedwing_airframe_file(name: str) -> Path:
+    """The shipped fixed-wing airframe of ``name`` (``vehicles/fixedwing/airframes/<name>.yaml``); it may not exist."""
+    return resource_path(FIXEDWING_AIRFRAMES / f"{name}.yaml")
+
+
+def fixedwing_airframe_names() -> tuple[str, ...]:
+    """Names of the shipped fixed-wing airframes."""
+    return _stems(FIXEDWING_AIRFRAMES)
 
 
 def _named_file(directory: Traversable, name: str, suffixes: tuple[str, ...]) -> Path | None:

@@ -8,13 +8,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
+from uvpilot.vehicles.fixedwing.kind import FIXEDWING
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.vehicles.quadrotor.kind import QUADROTOR
 from uvpilot.vehicles.usv.kind import USV
 
 __all__ = ["KINDS", "KIND_NAMES", "vehicle_kind"]
 
-KINDS: Mapping[str, VehicleKind] = MappingProxyType({k.name: k for k in (USV, QUADROTOR)})
+KINDS: Mapping[str, VehicleKind] = MappingProxyType({k.name: k for k in (USV, QUADROTOR, FIXEDWING)})
 #: the ``vehicle:`` values, in the order error messages list them
 KIND_NAMES: tuple[str, ...] = tuple(KINDS)
 

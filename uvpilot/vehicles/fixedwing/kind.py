@@ -1,0 +1,160 @@
+"""The fixed-wing UAV (thesis chapter 5): a :class:`VehicleKind`.
+
+Its parameters are a fixed-wing airframe file (the linear model (232) about its trim), its
+pipeline :class:`uvpilot.vehicles.fixedwing.pipeline.FixedWingGncPipeline` (LOS waypoint
+guidance and an inner law by name), its plant
+:class:`uvpilot.vehicles.fixedwing.plant.SimulatedFixedWing`, its modes ArduPlane's. An
+aircraft never stops its thrust in the air and cannot land here: a lost link, stale
+navigation or a fence has it loiter, a low battery or a lost ground station sends it home
+(where it loiters), as ArduPlane's failsafes do.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.vehicles.failsafe_actions import Action, Cause
+from uvpilot.vehicles.modes import Mode, ModeTable
+
+__all__ = ["FixedWingKind", "FIXEDWING", "PLANE_MODES"]
+
+#: ArduPlane (ArduPlane/mode.h): MANUAL 0, AUTO 10, RTL 11, LOITER 12, GUIDED 15
+PLANE_MODES = ModeTable({Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15})
+
+
+class FixedWingKind:
+    name = "fixedwing"
+    mav_type = mavlink2.MAV_TYPE_FIXED_WING
+    modes = PLANE_MODES
+    failsafe_defaults = MappingProxyType({
+        Cause.GCS_LOST: Action.RETURN,
+        Cause.AUTOPILOT_LOST: Action.HOLD,
+        Cause.NAV_STALE: Action.HOLD,
+        Cause.GEOFENCE: Action.RETURN,
+        Cause.BATTERY_LOW: Action.RETURN,
+        Cause.ACTUATOR_FAULT: Action.RETURN,
+    })
+    can_land = False
+    hovers_in_hold = True  # HOLD is flown (a loiter), never thrust off
+    has_altitude = True
+    default_rate_hz = 50.0
+
+    def __repr__(self) -> str:
+        return "FixedWingKind()"
+
+    def failsafe_action(self, action: Action, on_ground: bool) -> Action:
+        """STOP_THRUST (or LAND) in the air is HOLD, a loiter: an aircraft without thrust glides down."""
+        if action in (Action.STOP_THRUST, Action.LAND) and not on_ground:
+            return Action.HOLD
+        if action == Action.LAND:
+            return Action.STOP_THRUST
+        return action
+
+    def read_mission(self, root: Any, source: str, base_dir: Path | None) -> Any:
+        from uvpilot.vehicles.fixedwing.mission import read_fixedwing_mission
+
+        return read_fixedwing_mission(root, source, base_dir, self)
+
+    def read_config(self, root: Any, source: str, base: Path | None) -> Any:
+        from uvpilot.errors import ConfigError
+
+        raise ConfigError("a fixed-wing service configuration (uvpilot run --config) is not supported yet; "
+                          "fly a fixed-wing mission with uvpilot sim", file=source, field="vehicle")
+
+    def load_params(self, name_or_path: str) -> Any:
+        from uvpilot.loading.catalogue import load_fixedwing_airframe
+
+        return load_fixedwing_airframe(name_or_path)
+
+    def params_name(self, settings: Any) -> str:
+        return settings.airframe
+
+    def pipeline(self, params: Any, settings: Any, cache_dir: str | Path | None = None) -> Any:
+        from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
+
+        dt_s = settings.sim.dt_s if settings.sim is not None else 1.0 / self.default_rate_hz
+        return FixedWingGncPipeline(FixedWingGncParams(params, dt_s, settings.guidance, settings.kind_settings.law))
+
+    def plant(self, params: Any, sim: Any) -> Any:
+        from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
+
+        return SimulatedFixedWing(params, sim)
+
+    def with_guidance(self, mission: Any, guidance: Any | None, law: str | None) -> Any:
+        """``mission`` with its LOS guidance (or only its law: los, ilos, alos) replaced."""
+        from dataclasses import replace
+
+        g = guidance or mission.guidance
+        if law is not None:
+            g = replace(g, law=law)
+        return mission if g is mission.guidance else replace(mission, guidance=g)
+
+    def mission_route(self, mission: Any) -> Any:
+        return mission.route()
+
+    def items_route(self, items: Sequence[Any], origin_lat_deg: float, origin_lon_deg: float,
+                    default_speed_mps: float, *, home_ne: tuple[float, float], first_seq: int) -> Any:
+        from uvpilot.mavlink.mission_items import items_to_route
+
+        return items_to_route(list(items), origin_lat_deg, origin_lon_deg, default_speed_mps, home_ne=home_ne,
+                              first_seq=first_seq)
+
+    def accept_item(self) -> Callable[[Any], int] | None:
+        return None
+
+    def max_speed_mps(self, params: Any, settings: Any) -> float:
+        """The top of the airframe's speed band (where its linear model is used)."""
+        return params.speed_max_mps
+
+    def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:
+        """fw-lqr estimates no faults: no evidence (the adaptive law of 5.2.2 will report it)."""
+        return False
+
+    def trace_columns(self) -> tuple[tuple[str, str], ...]:
+        from uvpilot.vehicles.fixedwing.run_summary import FIXEDWING_TRACE_COLUMNS
+
+        return FIXEDWING_TRACE_COLUMNS
+
+    def trace_row(self, plant: Any, out: Any) -> dict[str, float]:
+        from uvpilot.vehicles.fixedwing.run_summary import decision_columns
+
+        return {**plant.truth().columns(), **decision_columns(out)}
+
+    def crashed(self, plant: Any) -> bool:
+        return bool(plant.crashed())
+
+    def summarise(self, trace: Any, plant: Any, *, completed: bool, reached: int, total: int,
+                  wall_time_s: float) -> Any:
+        from uvpilot.vehicles.fixedwing.run_summary import summarise_fixedwing
+
+        return summarise_fixedwing(trace, completed=completed, reached=reached, total=total, dt_s=plant.dt_s,
+                                   wall_time_s=wall_time_s, altitude_m=plant.sim.altitude_m)
+
+    def describe_run(self, source: str, summary: Any) -> str:
+        s = summary
+        return (f"{source}: {'completed' if s.completed else 'NOT completed'}: "
+                f"{s.waypoints_reached}/{s.waypoints_total} waypoints in {s.sim_time_s:.1f} s simulated "
+                f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
+                f"cross-track RMS {s.xtrack_rms_m:.1f} m, max {s.xtrack_max_m:.1f} m; "
+                f"bank max {s.bank_max_deg:.1f} deg; altitude error max {s.altitude_error_max_m:.2f} m; "
+                f"surfaces saturated {s.surface_saturated_s:.1f} s")
+
+    def describe_mission(self, source: str, mission: Any) -> str:
+        m = mission
+        return (f"{source}: ok: {self.name} {m.airframe}, {len(m.waypoints)} waypoints ({m.frame} frame) at "
+                f"{m.kind_settings.altitude_m:g} m, {m.guidance.law} guidance, {m.kind_settings.law} at "
+                f"{m.speed_mps:g} m/s" + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
+
+    def plot_run(self, trace: Any, mission: Any, out_png: str | Path) -> Path:
+        from uvpilot.vehicles.fixedwing.plot import plot_fixedwing_run
+
+        return plot_fixedwing_run(trace, out_png, waypoints_ne=mission.route().waypoints_ne,
+                                  title=f"{Path(mission.source).name}: {mission.kind_settings.law}")
+
+
+FIXEDWING = FixedWingKind()

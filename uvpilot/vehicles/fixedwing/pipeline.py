@@ -1,0 +1,156 @@
+"""One GNC step for a fixed-wing UAV: navigation -> LOS waypoint guidance -> the inner loop (233) by name.
+
+The guidance is the boats' path follower (:class:`uvpilot.guidance.follower.PathFollower`:
+straight legs, a LOS law, waypoint switching), its heading command taken as the course
+command chi_d; the speed command is the leg's. The inner loop (``fw-lqr`` by default)
+makes y = [v, chi] of (232) follow [v_d, chi_d]. The states it needs are what an autopilot
+reports (:meth:`state_from_nav`): airspeed from the ground velocity (no wind), the course
+from its direction, beta = chi - psi, gamma = asin(-v_d / V), alpha = theta - gamma.
+
+An aircraft cannot stop: where a boat keeps station (a held route end, a GUIDED target)
+and after ``stop()``, it circles the point clockwise at ``loiter_radius_m`` (the course
+command turns it onto the circle: chi_d = bearing from the centre + 90 deg + atan((d - R) / R)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from uvpilot.control.angles import wrap_pi
+from uvpilot.control.fixedwing_lqr import DEFAULT_FIXEDWING_LAW, make_fixedwing_law
+from uvpilot.guidance.follower import PathFollower
+from uvpilot.guidance.params import GuidanceParams
+from uvpilot.guidance.route import Route
+from uvpilot.models.fixedwing import N_STATES, FixedWingParams
+from uvpilot.models.signals import NavState
+from uvpilot.vehicles.fixedwing.command import SurfaceCommand
+from uvpilot.vehicles.fixedwing.mission import DEFAULT_GUIDANCE
+from uvpilot.vehicles.kind import PipelineOutput
+
+__all__ = ["FixedWingGncParams", "FixedWingGncOutput", "FixedWingGncPipeline", "state_from_nav"]
+
+
+@dataclass(frozen=True)
+class FixedWingGncParams:
+    airframe: FixedWingParams
+    dt_s: float
+    guidance: GuidanceParams = DEFAULT_GUIDANCE
+    law: str = DEFAULT_FIXEDWING_LAW
+    loiter_radius_m: float = 4000.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.loiter_radius_m) and self.loiter_radius_m > 0):
+            raise ValueError(f"loiter_radius_m must be a finite number > 0, got {self.loiter_radius_m!r}")
+
+
+@dataclass(frozen=True)
+class FixedWingGncOutput(PipelineOutput):
+    """A step's decision (:class:`PipelineOutput`; ``command`` a :class:`SurfaceCommand`) with the
+    inner loop's reference [v_d m/s, chi_d rad] and its demand in rad."""
+
+    speed_cmd_mps: float
+    course_cmd_rad: float
+    u_rad: np.ndarray
+    tau_u_n: float = math.nan  # a boat's, kept so logs and the daemon read every output
+    tau_r_nm: float = math.nan
+
+
+def state_from_nav(nav: NavState, trim_speed_mps: float) -> np.ndarray:
+    """The nine states of (232) from what an autopilot reports (see the module docstring)."""
+    v = math.sqrt(nav.vn_mps ** 2 + nav.ve_mps ** 2 + nav.vd_mps ** 2)
+    chi = math.atan2(nav.ve_mps, nav.vn_mps)
+    gamma = math.asin(max(-1.0, min(1.0, -nav.vd_mps / v))) if v > 0 else 0.0
+    x = np.zeros(N_STATES)
+    x[:] = (v - trim_speed_mps, nav.pitch_rad - gamma, nav.pitch_rate_rad_s, nav.pitch_rad,
+            wrap_pi(chi - nav.yaw_rad), nav.roll_rate_rad_s, nav.yaw_rate_rad_s, nav.roll_rad, nav.yaw_rad)
+    return x
+
+
+class FixedWingGncPipeline:
+    """LOS waypoint guidance and an inner law by name (see the module docstring)."""
+
+    def __init__(self, params: FixedWingGncParams) -> None:
+        self.params = params
+        self.follower = PathFollower(params.guidance)
+        self.law = make_fixedwing_law(params.law, params.airframe, params.dt_s)
+        self._route: Route | None = None
+        self._finished = False
+        self._loiter_ne: np.ndarray | None = None
+        self._speed_override_mps: float | None = None
+        self._last = SurfaceCommand.neutral()
+
+    @property
+    def active(self) -> bool:
+        return (self._route is not None and not self._finished) or self._loiter_ne is not None
+
+    @property
+    def route(self) -> Route | None:
+        return self._route
+
+    def start(self, route: Route, nav: NavState) -> None:
+        self._route = route
+        self._finished = False
+        self._loiter_ne = None
+        self._speed_override_mps = None
+        self.follower.reset(route, np.array([nav.north_m, nav.east_m]))
+
+    def stop(self) -> None:
+        """Leave the route: circle where the aircraft is from the next step."""
+        self._route = None
+        self._loiter_ne = np.array([math.nan, math.nan])  # centred at the next step's position
+
+    def resume_controllers(self) -> None:
+        """After a gap in the loop: the integrals start again from zero."""
+        self.law.reset()
+
+    def set_speed(self, speed_mps: float | None) -> None:
+        a = self.params.airframe
+        if speed_mps is not None and not (math.isfinite(speed_mps) and a.speed_min_mps <= speed_mps <= a.speed_max_mps):
+            raise ValueError(f"speed_mps must be within the airframe's band [{a.speed_min_mps:g}, "
+                             f"{a.speed_max_mps:g}] m/s or None, got {speed_mps!r}")
+        self._speed_override_mps = speed_mps
+
+    def _loiter_course(self, pos: np.ndarray, centre: np.ndarray) -> float:
+        d_ne = pos - centre
+        d = float(np.hypot(*d_ne))
+        r = self.params.loiter_radius_m
+        return wrap_pi(math.atan2(d_ne[1], d_ne[0]) + 0.5 * math.pi + math.atan((d - r) / r))
+
+    def step(self, nav: NavState, dt_s: float) -> FixedWingGncOutput:
+        a = self.params.airframe
+        if not nav.is_finite():
+            return FixedWingGncOutput(self._last, None, False, {"nav_valid": 0.0}, speed_cmd_mps=math.nan,
+                                      course_cmd_rad=math.nan, u_rad=self._last.to_rad(a.limit_rad))
+        x = state_from_nav(nav, a.trim_speed_mps)
+        pos = np.array([nav.north_m, nav.east_m])
+        g = None
+        speed = a.trim_speed_mps
+        if self._route is not None and not self._finished:
+            g = self.follower.step(nav.t_s, dt_s, pos, np.array([nav.vn_mps, nav.ve_mps]),
+                                   math.atan2(nav.ve_mps, nav.vn_mps))
+            speed = g.speed_cmd_mps
+            if g.finished and not g.keeping_station:
+                self._finished = True
+                self._loiter_ne = pos.copy()
+            elif g.keeping_station:  # about the waypoint being held
+                j = min(max(g.target_index, 0), len(self._route) - 1)
+                self._loiter_ne = np.array(self._route.waypoints_ne[j], dtype=float)
+        if self._loiter_ne is not None and not np.all(np.isfinite(self._loiter_ne)):
+            self._loiter_ne = pos.copy()
+        if self._loiter_ne is not None and (g is None or g.keeping_station or self._finished):
+            course = self._loiter_course(pos, self._loiter_ne)
+        elif g is not None:
+            course = g.heading_cmd_rad
+        else:  # never started: hold the course flown, at trim speed
+            course = math.atan2(nav.ve_mps, nav.vn_mps)
+        if self._speed_override_mps is not None:
+            speed = self._speed_override_mps
+        speed = min(max(speed, a.speed_min_mps), a.speed_max_mps)
+        u, ldiag = self.law.step(dt_s, x, np.array([speed - a.trim_speed_mps, course]))
+        cmd = SurfaceCommand.from_rad(u, a.limit_rad).wire_rounded()
+        self._last = cmd
+        diag = {"nav_valid": 1.0, **ldiag}
+        return FixedWingGncOutput(cmd, g, True, diag, speed_cmd_mps=speed, course_cmd_rad=course, u_rad=u)

@@ -1,0 +1,169 @@
+"""A simulated fixed-wing UAV for ``uvpilot sim`` and the MAVLink SITL: :class:`FixedWingSim` in a mission's world.
+
+It wraps the linear model (232), the surfaces (238)/(234) and the kinematics (229) of
+:mod:`uvpilot.models.fixedwing` with a millisecond clock and the NED interface the GNC sees.
+The navigation it reports is what an ArduPlane reports for that state (float32 as on the
+wire): position and ground velocity (GLOBAL_POSITION_INT / LOCAL_POSITION_NED; no wind, so
+the ground velocity is the air velocity, along the course chi = psi + beta, climbing at
+gamma = theta - alpha), ATTITUDE roll = phi, pitch = theta (the trim's pitch is 0: stability
+axes), yaw = psi and the body rates p, q, r. An aircraft has no idle: no demand (disarmed,
+a stale link) holds every surface at trim.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.control.angles import wrap_pi
+from uvpilot.models.fixedwing import SURFACE_NAMES, FixedWingParams, FixedWingSim, SurfaceFault
+from uvpilot.models.signals import NavState
+from uvpilot.vehicles.fixedwing.command import SurfaceCommand
+from uvpilot.vehicles.fixedwing.mission import FixedWingSimSpec
+
+__all__ = ["FixedWingTruth", "SimulatedFixedWing"]
+
+#: MAV_CMD_INJECT_FAILURE: servo unit instances 1-3, motor unit instance 1
+_SERVO_INSTANCES = ("aileron", "elevator", "rudder")
+_TYPE_KIND = {mavlink2.FAILURE_TYPE_OFF: "outage", mavlink2.FAILURE_TYPE_STUCK: "stuck"}
+
+
+@dataclass(frozen=True)
+class FixedWingTruth:
+    """The simulator's truth, for logs and tests (never fed to the GNC)."""
+
+    t_s: float
+    north_m: float
+    east_m: float
+    up_m: float
+    airspeed_mps: float
+    course_rad: float
+    x: tuple[float, ...]
+    deflection_rad: tuple[float, ...]
+    saturated: bool
+
+    def columns(self) -> dict[str, float]:
+        v, alpha, q, theta, beta, p, r, phi, psi = self.x
+        row = {"t_s": self.t_s, "north_m": self.north_m, "east_m": self.east_m, "up_m": self.up_m,
+               "airspeed_mps": self.airspeed_mps, "course_rad": self.course_rad, "alpha_rad": alpha,
+               "q_rad_s": q, "theta_rad": theta, "beta_rad": beta, "p_rad_s": p, "r_rad_s": r, "phi_rad": phi,
+               "psi_rad": wrap_pi(psi), "surface_saturated": float(self.saturated)}
+        row.update({f"{n}_rad": d for n, d in zip(SURFACE_NAMES, self.deflection_rad)})
+        return row
+
+
+class SimulatedFixedWing:
+    """Parameters: the airframe and the mission's fixed-wing ``sim:`` world."""
+
+    mav_type = mavlink2.MAV_TYPE_FIXED_WING
+
+    def __init__(self, airframe: FixedWingParams, sim: FixedWingSimSpec) -> None:
+        dt_ms = sim.dt_s * 1000.0
+        if abs(dt_ms - round(dt_ms)) > 1e-9:
+            raise ValueError(f"sim dt_s must be a whole number of milliseconds, got {sim.dt_s}")
+        self.params = airframe
+        self.sim = sim
+        self.dt_ms = int(round(dt_ms))
+        self.model = FixedWingSim(airframe, self.dt_s, sim.faults)
+        self.reset()
+
+    @property
+    def dt_s(self) -> float:
+        return self.dt_ms / 1000.0
+
+    @property
+    def t_s(self) -> float:
+        return self.step_index * self.dt_ms / 1000.0
+
+    def reset(self) -> None:
+        """Trimmed and wings level at the sim start, on its heading, at the mission altitude."""
+        st = self.sim.start
+        self.step_index = 0
+        self.model.reset(st.north_m, st.east_m, self.sim.altitude_m, st.heading_rad)
+
+    # ------------------------------------------------------------ as the SITL serves it
+    def idle_command(self) -> SurfaceCommand:
+        """No demand: every surface at trim (an aircraft cannot stop its engine in the air)."""
+        return SurfaceCommand.neutral()
+
+    def command_from_controls(self, controls: Sequence[float]) -> SurfaceCommand:
+        """SET_ACTUATOR_CONTROL_TARGET group 0: aileron 0, elevator 1, rudder 2, throttle 3 (PX4's order)."""
+        return SurfaceCommand.from_controls(tuple(controls))
+
+    def fault_active(self) -> bool:
+        return any(f.active(self.t_s) for f in self.model.surfaces.faults)
+
+    def inject_failure(self, params: tuple[float, ...]) -> None:
+        """MAV_CMD_INJECT_FAILURE: unit 102 (servo) instance 1-3 aileron, elevator, rudder; unit 101 (motor)
+        instance 1 the throttle; type 0 clears, 1 (off) is an outage, 2 a surface stuck where it is.
+
+        Raises LookupError (unsupported) or ValueError (a bad instance).
+        """
+        unit, ftype, instance = (tuple(params) + (math.nan,) * 3)[:3]
+        if not all(math.isfinite(x) for x in (unit, ftype, instance)):
+            raise ValueError("failure unit, type and instance must be finite")
+        if int(unit) == mavlink2.FAILURE_UNIT_SYSTEM_SERVO:
+            names = _SERVO_INSTANCES
+        elif int(unit) == mavlink2.FAILURE_UNIT_SYSTEM_MOTOR:
+            names = ("throttle",)
+        else:
+            raise LookupError(f"failure unit {int(unit)} is not simulated on a fixed-wing (101 motor, 102 servo are)")
+        k = int(instance)
+        if k != instance or not 1 <= k <= len(names):
+            raise ValueError(f"instance {instance:g} does not exist (1..{len(names)}: {', '.join(names)})")
+        surface = names[k - 1]
+        if int(ftype) == mavlink2.FAILURE_TYPE_OK:
+            self.model.surfaces.clear_faults(surface)
+            return
+        kind = _TYPE_KIND.get(int(ftype))
+        if kind is None:
+            raise LookupError(f"failure type {int(ftype)} is not simulated (0, 1, 2 are)")
+        self.model.surfaces.add_fault(SurfaceFault(surface, kind, self.t_s))
+
+    def servo_output_us(self) -> tuple[int, ...]:
+        """SERVO_OUTPUT_RAW servo1..8 as ArduPlane numbers them: 1 aileron, 2 elevator, 3 throttle, 4 rudder;
+        1500 +- 500 us over +-25 deg (throttle: 1000-2000 over its perturbation range); 0: no pulse (outage)."""
+        s = self.model.surfaces
+        powered = s.powered(self.t_s)
+        lim = self.params.limit_rad
+        us = {n: (int(round(1500 + 500 * pos / lim)) if on else 0)
+              for n, pos, on in zip(SURFACE_NAMES, s.position, powered)}
+        return (us["aileron"], us["elevator"], us["throttle"], us["rudder"], 0, 0, 0, 0)
+
+    def record_row(self, cmd: SurfaceCommand | None) -> dict[str, float]:
+        c = cmd if cmd is not None else SurfaceCommand(math.nan, math.nan, math.nan, math.nan)
+        return {**self.truth().columns(), "cmd_elevator": c.elevator, "cmd_throttle": c.throttle,
+                "cmd_aileron": c.aileron, "cmd_rudder": c.rudder}
+
+    def crashed(self) -> bool:
+        """Below the ground: the linear model cannot say more (a constant-altitude mission never is)."""
+        return self.model.up_m < 0.0
+
+    def position_ned_m(self) -> tuple[float, float, float]:
+        m = self.model
+        return (m.north_m, m.east_m, -m.up_m)
+
+    def step(self, cmd: SurfaceCommand | None) -> None:
+        """Advance one period with ``cmd`` held (None: surfaces at trim)."""
+        c = cmd if cmd is not None else self.idle_command()
+        self.model.step(self.t_s, c.to_rad(self.params.limit_rad))
+        self.step_index += 1
+
+    def nav(self) -> NavState:
+        m = self.model
+        x = m.x
+        v, gamma, chi = m.airspeed_mps, m.flight_path_rad, m.course_rad
+        vh = v * math.cos(gamma)
+        return NavState(self.t_s, m.north_m, m.east_m, -m.up_m, vh * math.cos(chi), vh * math.sin(chi),
+                        -v * math.sin(gamma), float(x[7]), float(x[3]), wrap_pi(float(x[8])), float(x[5]),
+                        float(x[2]), float(x[6])).wire_rounded()
+
+    def truth(self) -> FixedWingTruth:
+        m = self.model
+        return FixedWingTruth(self.t_s, m.north_m, m.east_m, m.up_m, m.airspeed_mps, wrap_pi(m.course_rad),
+                              tuple(float(v) for v in m.x), tuple(float(v) for v in m.surfaces.delivered),
+                              bool(m.surfaces.saturated().any()))
