@@ -1,0 +1,127 @@
+"""The fixed-wing inner loop (233) and the kind flying a mission (uvpilot.control.fixedwing_lqr, vehicles/fixedwing)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.control.fixedwing_lqr import FIXEDWING_LAWS, FwLqrServo, make_fixedwing_law
+from uvpilot.errors import MissionError
+from uvpilot.loading.catalogue import load_fixedwing_airframe
+from uvpilot.loading.missions import load_mission, parse_mission
+from uvpilot.models.fixedwing import FixedWingSim
+from uvpilot.shipped import mission_file
+from uvpilot.sitl.inprocess import run_mission
+from uvpilot.vehicles.failsafe_actions import Action, Cause
+from uvpilot.vehicles.modes import Mode, decode_set_mode, encode_custom_mode
+from uvpilot.vehicles.registry import vehicle_kind
+
+DT = 0.02
+LIMIT = math.radians(25.0)
+
+
+@pytest.fixture(scope="module")
+def airframe():
+    return load_fixedwing_airframe("thesis-5.3")
+
+
+def _fly(airframe, reference: np.ndarray, seconds: float) -> tuple[np.ndarray, np.ndarray, FixedWingSim]:
+    sim = FixedWingSim(airframe, DT)
+    law = FwLqrServo(airframe, DT)
+    ys, us = [], []
+    for k in range(int(round(seconds / DT))):
+        u, _ = law.step(DT, sim.x, reference)
+        us.append(sim.step(k * DT, u))
+        ys.append((sim.x[0], sim.course_rad))
+    return np.array(ys), np.array(us), sim
+
+
+def test_the_closed_loop_is_stable(airframe) -> None:
+    law = FwLqrServo(airframe, DT)
+    assert np.max(np.abs(law.closed_loop_eigenvalues())) < 1.0
+    assert law.K.shape == (4, 11)
+
+
+@pytest.mark.parametrize("step_deg", [5.0, 20.0, 90.0])
+def test_a_course_step_settles_within_2_percent_without_steady_error(airframe, step_deg: float) -> None:
+    ys, us, _ = _fly(airframe, np.array([0.0, math.radians(step_deg)]), 90.0)
+    err = np.degrees(ys[:, 1]) - step_deg
+    t = np.arange(len(err)) * DT
+    late = t > 60.0
+    assert np.max(np.abs(err[late])) < 0.02 * step_deg
+    assert abs(err[-1]) < 1e-4 * step_deg  # the integral leaves no steady-state error
+    assert np.max(np.abs(us)) <= LIMIT + 1e-12  # (238)
+    assert np.max(np.abs(ys[:, 0])) < 2.0  # the speed barely moves in a turn (decoupled model)
+
+
+def test_a_speed_step_settles_without_steady_error(airframe) -> None:
+    ys, us, sim = _fly(airframe, np.array([5.0, 0.0]), 200.0)
+    t = np.arange(len(ys)) * DT
+    assert np.max(np.abs(ys[t > 150.0, 0] - 5.0)) < 0.02 * 5.0
+    assert np.max(np.abs(us)) <= LIMIT + 1e-12
+    assert abs(sim.course_rad) < 1e-9
+
+
+def test_laws_are_chosen_by_name(airframe) -> None:
+    assert isinstance(make_fixedwing_law("fw-lqr", airframe, DT), FwLqrServo)
+    with pytest.raises(ValueError, match="unknown fixed-wing law 'pid'; expected one of fw-lqr"):
+        make_fixedwing_law("pid", airframe, DT)
+    assert tuple(FIXEDWING_LAWS) == ("fw-lqr",)
+
+
+def test_the_kind_is_an_arduplane() -> None:
+    kind = vehicle_kind("fixedwing")
+    assert kind.mav_type == mavlink2.MAV_TYPE_FIXED_WING
+    assert {m: encode_custom_mode(m, "ardupilot", kind.modes) for m in kind.modes.modes} == {
+        Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15}
+    assert encode_custom_mode(Mode.HOLD, "px4", kind.modes) == 0x03040000  # AUTO / LOITER
+    flag = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert decode_set_mode(flag, 12, 0, kind.modes) == Mode.HOLD
+    assert decode_set_mode(flag, 9, 0, kind.modes) is None  # no LAND
+    assert not kind.can_land
+    for action in Action:
+        assert kind.failsafe_action(action, on_ground=False) not in (Action.STOP_THRUST, Action.LAND)
+    assert kind.failsafe_defaults[Cause.BATTERY_LOW] == Action.RETURN
+    assert all(a in (Action.HOLD, Action.RETURN, Action.CONTINUE) for a in kind.failsafe_defaults.values())
+
+
+def test_the_square_mission_completes_in_sim() -> None:
+    mission = load_mission(str(mission_file("fixedwing-square")))
+    run = run_mission(mission)
+    s = run.summary
+    assert s.completed and s.waypoints_reached == 4
+    # legs of 20 km at 139 m/s: 80 km less the corners cut inside the 600 m circles, about 575 s
+    assert 540.0 < s.sim_time_s < 600.0
+    assert abs(s.xtrack_max_m) < 3000.0  # never more than the lookahead off a leg
+    assert s.bank_max_deg < 45.0
+    assert s.altitude_error_max_m < 1.0  # trim speed: the flight path stays level
+    u = np.column_stack([run.trace.column(f"{n}_rad") for n in ("elevator", "throttle", "aileron", "rudder")])
+    assert np.max(np.abs(u)) <= LIMIT + 1e-12
+
+
+_MISSION = """vehicle: fixedwing
+airframe: thesis-5.3
+speed_mps: 139
+altitude_m: 300
+waypoints: [[0, 20000]]
+sim:
+  duration_s: 100
+  faults:
+    - {surface: aileron, kind: stuck, value_deg: 20, start_s: 60}
+"""
+
+
+def test_a_mission_reads_its_faults_and_names_bad_fields() -> None:
+    m = parse_mission(_MISSION, "fw.yaml")
+    f = m.sim.faults[0]
+    assert (f.surface, f.kind, f.start_s) == ("aileron", "stuck", 60.0)
+    assert f.value == pytest.approx(math.radians(20.0))
+    with pytest.raises(MissionError, match=r"fw\.yaml:9: sim\.faults\[0\]\.surface: expected one of elevator"):
+        parse_mission(_MISSION.replace("surface: aileron", "surface: flap"), "fw.yaml")
+    with pytest.raises(MissionError, match=r"fw\.yaml:3: speed_mps: expected a number >= 125 and <= 153"):
+        parse_mission(_MISSION.replace("speed_mps: 139", "speed_mps: 10"), "fw.yaml")
+    with pytest.raises(MissionError, match=r"fw\.yaml:1: missing required key 'altitude_m'"):
+        parse_mission(_MISSION.replace("altitude_m: 300\n", ""), "fw.yaml")
