@@ -224,6 +224,7 @@ class ServiceConfig:
     reference: QuadReferenceParams | None = None
     quad_law: str = ""
     quad_schedule: tuple[float, float] | None = None  # control.lpv: (mass_kg, effectiveness) for quad-lpv
+    kind_settings: Any = None  # what a kind's own schema adds (a fixed-wing's inner law)
 
     @property
     def vehicle(self) -> str:

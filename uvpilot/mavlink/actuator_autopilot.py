@@ -9,7 +9,8 @@ Messages it sends:
   throttle (normalised, [-1, 1]), time_usec = the navigation frame's time (so a
   lockstep autopilot knows which frame the demand answers); for a quadrotor's
   :class:`MotorCommand`, controls[0..3] = the front, rear, left, right motor's PWM
-  normalised to [0, 1] over [pwm_min, pwm_max];
+  normalised to [0, 1] over [pwm_min, pwm_max]; any other kind's command gives its own
+  ``controls()`` (a fixed-wing's :class:`SurfaceCommand`: aileron, elevator, rudder, throttle);
 - COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN).
 It satisfies :class:`uvpilot.mavlink.autopilot.Autopilot` (``autopilot.kind: sitl``):
 there is no mode to take, so ``engage``/``disengage``/``periodic`` send nothing,
@@ -130,10 +131,12 @@ class ActuatorAutopilot:
             return 0, 0
         return self.identity.system_id, self.identity.component_id
 
-    def demand(self, cmd: ActuatorCommand | MotorCommand, frame_t_s: float) -> Any:
+    def demand(self, cmd: Any, frame_t_s: float) -> Any:
         ts, tc = self._target()
         if isinstance(cmd, MotorCommand):
             controls = [*cmd.clamped().values(), 0.0, 0.0, 0.0, 0.0]
+        elif not isinstance(cmd, ActuatorCommand):  # a kind's own command says its controls (a fixed-wing's)
+            controls = list(cmd.clamped().controls())
         else:
             c = cmd.clamped()
             controls = [0.0, 0.0, c.steering, c.throttle, 0.0, 0.0, 0.0, 0.0]

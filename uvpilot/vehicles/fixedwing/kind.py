@@ -61,10 +61,9 @@ class FixedWingKind:
         return read_fixedwing_mission(root, source, base_dir, self)
 
     def read_config(self, root: Any, source: str, base: Path | None) -> Any:
-        from uvpilot.errors import ConfigError
+        from uvpilot.vehicles.fixedwing.config import read_fixedwing_config
 
-        raise ConfigError("a fixed-wing service configuration (uvpilot run --config) is not supported yet; "
-                          "fly a fixed-wing mission with uvpilot sim", file=source, field="vehicle")
+        return read_fixedwing_config(root, source, base, self)
 
     def load_params(self, name_or_path: str) -> Any:
         from uvpilot.loading.catalogue import load_fixedwing_airframe
@@ -77,8 +76,7 @@ class FixedWingKind:
     def pipeline(self, params: Any, settings: Any, cache_dir: str | Path | None = None) -> Any:
         from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
 
-        dt_s = settings.sim.dt_s if settings.sim is not None else 1.0 / self.default_rate_hz
-        return FixedWingGncPipeline(FixedWingGncParams(params, dt_s, settings.guidance, settings.kind_settings.law))
+        return FixedWingGncPipeline(FixedWingGncParams(params, settings.guidance, settings.kind_settings.law))
 
     def plant(self, params: Any, sim: Any) -> Any:
         from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing

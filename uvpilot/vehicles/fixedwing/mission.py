@@ -34,7 +34,7 @@ radius of 3.4 km, so a boat's metres would never converge).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -162,7 +162,7 @@ def read_fixedwing_mission(root: Section, source: str, base_dir: Path | None, ki
     guidance = DEFAULT_GUIDANCE if root.optional("guidance") is None else read_guidance(root, "straight")
     ctl = root.section("control", ("law",))
     law = DEFAULT_FIXEDWING_LAW if ctl is None else ctl.choice("law", tuple(FIXEDWING_LAWS), DEFAULT_FIXEDWING_LAW)
-    waypoints = _read_waypoints(root, frame, home)
+    waypoints = tuple(replace(w, up_m=altitude) for w in _read_waypoints(root, frame, home))
     for i, w in enumerate(waypoints):
         if w.speed_mps is not None and not lo <= w.speed_mps <= hi:
             root.item("waypoints").fail(f"waypoint {i}: speed_mps {w.speed_mps:g} is outside the airframe's "

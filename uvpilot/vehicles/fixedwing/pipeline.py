@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from uvpilot.control.angles import wrap_pi
-from uvpilot.control.fixedwing_lqr import DEFAULT_FIXEDWING_LAW, make_fixedwing_law
+from uvpilot.control.fixedwing_lqr import (DEFAULT_FIXEDWING_LAW, FIXEDWING_LAWS, FixedWingLaw,
+                                           make_fixedwing_law)
 from uvpilot.guidance.follower import PathFollower
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
@@ -36,7 +37,6 @@ __all__ = ["FixedWingGncParams", "FixedWingGncOutput", "FixedWingGncPipeline", "
 @dataclass(frozen=True)
 class FixedWingGncParams:
     airframe: FixedWingParams
-    dt_s: float
     guidance: GuidanceParams = DEFAULT_GUIDANCE
     law: str = DEFAULT_FIXEDWING_LAW
     loiter_radius_m: float = 4000.0
@@ -75,7 +75,10 @@ class FixedWingGncPipeline:
     def __init__(self, params: FixedWingGncParams) -> None:
         self.params = params
         self.follower = PathFollower(params.guidance)
-        self.law = make_fixedwing_law(params.law, params.airframe, params.dt_s)
+        if params.law not in FIXEDWING_LAWS:  # an unknown name fails here, not in flight
+            raise ValueError(f"unknown fixed-wing law {params.law!r}; expected one of {', '.join(FIXEDWING_LAWS)}")
+        self.law: FixedWingLaw | None = None  # designed for the period of the first step (and again if it changes)
+        self._law_dt_s = math.nan
         self._route: Route | None = None
         self._finished = False
         self._loiter_ne: np.ndarray | None = None
@@ -104,7 +107,14 @@ class FixedWingGncPipeline:
 
     def resume_controllers(self) -> None:
         """After a gap in the loop: the integrals start again from zero."""
-        self.law.reset()
+        if self.law is not None:
+            self.law.reset()
+
+    def _law_for(self, dt_s: float) -> FixedWingLaw:
+        if self.law is None or dt_s != self._law_dt_s:
+            self.law = make_fixedwing_law(self.params.law, self.params.airframe, dt_s)
+            self._law_dt_s = dt_s
+        return self.law
 
     def set_speed(self, speed_mps: float | None) -> None:
         a = self.params.airframe
@@ -149,7 +159,7 @@ class FixedWingGncPipeline:
         if self._speed_override_mps is not None:
             speed = self._speed_override_mps
         speed = min(max(speed, a.speed_min_mps), a.speed_max_mps)
-        u, ldiag = self.law.step(dt_s, x, np.array([speed - a.trim_speed_mps, course]))
+        u, ldiag = self._law_for(dt_s).step(dt_s, x, np.array([speed - a.trim_speed_mps, course]))
         cmd = SurfaceCommand.from_rad(u, a.limit_rad).wire_rounded()
         self._last = cmd
         diag = {"nav_valid": 1.0, **ldiag}

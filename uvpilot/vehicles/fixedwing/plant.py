@@ -83,6 +83,7 @@ class SimulatedFixedWing:
         """Trimmed and wings level at the sim start, on its heading, at the mission altitude."""
         st = self.sim.start
         self.step_index = 0
+        self._crash_t_s: float | None = None
         self.model.reset(st.north_m, st.east_m, self.sim.altitude_m, st.heading_rad)
 
     # ------------------------------------------------------------ as the SITL serves it
@@ -139,9 +140,13 @@ class SimulatedFixedWing:
         return {**self.truth().columns(), "cmd_elevator": c.elevator, "cmd_throttle": c.throttle,
                 "cmd_aileron": c.aileron, "cmd_rudder": c.rudder}
 
+    @property
+    def crash_t_s(self) -> float | None:
+        return self._crash_t_s
+
     def crashed(self) -> bool:
-        """Below the ground: the linear model cannot say more (a constant-altitude mission never is)."""
-        return self.model.up_m < 0.0
+        """From the step that put it below the ground (a constant-altitude mission never is)."""
+        return self._crash_t_s is not None
 
     def position_ned_m(self) -> tuple[float, float, float]:
         m = self.model
@@ -150,8 +155,13 @@ class SimulatedFixedWing:
     def step(self, cmd: SurfaceCommand | None) -> None:
         """Advance one period with ``cmd`` held (None: surfaces at trim)."""
         c = cmd if cmd is not None else self.idle_command()
+        if self._crash_t_s is not None:
+            self.step_index += 1  # after a crash only the clock runs
+            return
         self.model.step(self.t_s, c.to_rad(self.params.limit_rad))
         self.step_index += 1
+        if self.model.up_m < 0.0:
+            self._crash_t_s = self.t_s
 
     def nav(self) -> NavState:
         m = self.model
