@@ -125,3 +125,15 @@ def test_a_mission_reads_its_faults_and_names_bad_fields() -> None:
         parse_mission(_MISSION.replace("speed_mps: 139", "speed_mps: 10"), "fw.yaml")
     with pytest.raises(MissionError, match=r"fw\.yaml:1: missing required key 'altitude_m'"):
         parse_mission(_MISSION.replace("altitude_m: 300\n", ""), "fw.yaml")
+
+
+def test_the_fixed_lqr_loses_the_aircraft_to_a_stuck_aileron() -> None:
+    # scenario 2's fault (aileron stuck at 20 deg at 60 s) on the baseline: full-ish aileron gives
+    # p' = 328.653 * 0.349 = 115 rad/s^2, so the bank passes 90 deg in about 0.2 s, before the
+    # rudder (120 deg/s) can take over; the run ends as a departure, not as a mission flown on
+    text = open(mission_file("fixedwing-square"), encoding="utf-8").read().replace(
+        "  dt_s: 0.02\n", "  dt_s: 0.02\n  faults: [{surface: aileron, kind: stuck, value_deg: 20, start_s: 60}]\n")
+    s = run_mission(parse_mission(text, "stuck.yaml")).summary
+    assert s.crashed and not s.completed
+    assert 60.0 < s.crash_t_s < 61.0
+    assert s.failure.startswith("departed: bank beyond 90 deg")

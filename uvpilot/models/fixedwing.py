@@ -164,7 +164,8 @@ def planar_step(north_m: float, east_m: float, chi_rad: float, speed_mps: float,
 class SurfaceFault:
     """A fault of (234) on one input from ``start_s`` (until ``end_s``).
 
-    ``stuck``: u = value (rad; None: where the surface was at ``start_s``); ``floating``
+    ``stuck``: u = value (rad; None: where the surface was when the fault began, before that
+    step's motion); ``floating``
     and ``outage``: u = 0 about trim (sigma = 1, u_bar = 0); ``loe``: u = (1 - value) u_healthy.
     """
 
@@ -231,6 +232,7 @@ class Surfaces:
         cmd = np.asarray(command, dtype=float)
         if cmd.shape != (N_INPUTS,) or not np.all(np.isfinite(cmd)):
             raise ValueError(f"command must be {N_INPUTS} finite numbers, got {command!r}")
+        before = self.position
         slew = np.asarray(p.rate_limit_rad_s) * dt_s
         self.position = np.clip(self.position + np.clip(cmd - self.position, -slew, slew), -p.limit_rad, p.limit_rad)
         u = self.position.copy()
@@ -240,7 +242,8 @@ class Surfaces:
             j = SURFACE_NAMES.index(f.surface)
             if f.kind == "stuck":
                 if f not in self._stuck:
-                    self._stuck[f] = u[j] if f.value is None else float(np.clip(f.value, -p.limit_rad, p.limit_rad))
+                    self._stuck[f] = (float(before[j]) if f.value is None
+                                      else float(np.clip(f.value, -p.limit_rad, p.limit_rad)))
                 u[j] = self._stuck[f]
             elif f.kind == "loe":
                 u[j] = (1.0 - f.value) * u[j]  # type: ignore[operator]

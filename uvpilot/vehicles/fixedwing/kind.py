@@ -131,11 +131,13 @@ class FixedWingKind:
         from uvpilot.vehicles.fixedwing.run_summary import summarise_fixedwing
 
         return summarise_fixedwing(trace, completed=completed, reached=reached, total=total, dt_s=plant.dt_s,
-                                   wall_time_s=wall_time_s, altitude_m=plant.sim.altitude_m)
+                                   wall_time_s=wall_time_s, altitude_m=plant.sim.altitude_m,
+                                   crash_t_s=plant.crash_t_s, failure=plant.failure)
 
     def describe_run(self, source: str, summary: Any) -> str:
         s = summary
-        return (f"{source}: {'completed' if s.completed else 'NOT completed'}: "
+        return (f"{source}: {'completed' if s.completed else 'NOT completed'}"
+                + (f" ({s.failure})" if s.failure else "") + ": "
                 f"{s.waypoints_reached}/{s.waypoints_total} waypoints in {s.sim_time_s:.1f} s simulated "
                 f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
                 f"cross-track RMS {s.xtrack_rms_m:.1f} m, max {s.xtrack_max_m:.1f} m; "

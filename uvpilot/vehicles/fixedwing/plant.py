@@ -8,6 +8,11 @@ the ground velocity is the air velocity, along the course chi = psi + beta, clim
 gamma = theta - alpha), ATTITUDE roll = phi, pitch = theta (the trim's pitch is 0: stability
 axes), yaw = psi and the body rates p, q, r. An aircraft has no idle: no demand (disarmed,
 a stale link) holds every surface at trim.
+
+A linear model about a wings-level trim is not the aircraft far from that trim, so the
+run ends as a crash when the state leaves the envelope :data:`ENVELOPE` (bank beyond
+90 deg, sideslip beyond 30 deg, angle of attack beyond 20 deg about trim: a departure
+from controlled flight) or the altitude goes below 0.
 """
 
 from __future__ import annotations
@@ -25,7 +30,11 @@ from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.mission import FixedWingSimSpec
 
-__all__ = ["FixedWingTruth", "SimulatedFixedWing"]
+__all__ = ["FixedWingTruth", "SimulatedFixedWing", "ENVELOPE"]
+
+#: |state| beyond which the linear model no longer describes the aircraft: (index in x, limit, what)
+ENVELOPE = ((7, math.radians(90.0), "bank"), (4, math.radians(30.0), "sideslip"),
+            (1, math.radians(20.0), "angle of attack"))
 
 #: MAV_CMD_INJECT_FAILURE: servo unit instances 1-3, motor unit instance 1
 _SERVO_INSTANCES = ("aileron", "elevator", "rudder")
@@ -84,6 +93,7 @@ class SimulatedFixedWing:
         st = self.sim.start
         self.step_index = 0
         self._crash_t_s: float | None = None
+        self.failure = ""
         self.model.reset(st.north_m, st.east_m, self.sim.altitude_m, st.heading_rad)
 
     # ------------------------------------------------------------ as the SITL serves it
@@ -145,7 +155,7 @@ class SimulatedFixedWing:
         return self._crash_t_s
 
     def crashed(self) -> bool:
-        """From the step that put it below the ground (a constant-altitude mission never is)."""
+        """From the step that left the envelope or put it below the ground (see the module docstring)."""
         return self._crash_t_s is not None
 
     def position_ned_m(self) -> tuple[float, float, float]:
@@ -161,7 +171,11 @@ class SimulatedFixedWing:
         self.model.step(self.t_s, c.to_rad(self.params.limit_rad))
         self.step_index += 1
         if self.model.up_m < 0.0:
-            self._crash_t_s = self.t_s
+            self._crash_t_s, self.failure = self.t_s, "below the ground"
+        for i, limit, what in ENVELOPE:
+            if self._crash_t_s is None and abs(self.model.x[i]) > limit:
+                self._crash_t_s, self.failure = self.t_s, f"departed: {what} beyond {math.degrees(limit):g} deg"
+
 
     def nav(self) -> NavState:
         m = self.model

@@ -49,7 +49,12 @@ def decision_columns(out: Any) -> dict[str, float]:
 
 @dataclass(frozen=True)
 class FixedWingRunSummary:
+    """A fixed-wing run's figures; ``failure`` is "" or why the run ended early (a departure, a crash)."""
+
     completed: bool
+    crashed: bool
+    crash_t_s: float | None
+    failure: str
     waypoints_reached: int
     waypoints_total: int
     sim_time_s: float
@@ -61,19 +66,21 @@ class FixedWingRunSummary:
     surface_saturated_s: float
     real_time_factor: float
 
-    def as_dict(self) -> dict[str, float | int | bool]:
+    def as_dict(self) -> dict[str, float | int | bool | str | None]:
         return asdict(self)
 
 
 def summarise_fixedwing(trace: Any, *, completed: bool, reached: int, total: int, dt_s: float,
-                        wall_time_s: float, altitude_m: float) -> FixedWingRunSummary:
+                        wall_time_s: float, altitude_m: float, crash_t_s: float | None = None,
+                        failure: str = "") -> FixedWingRunSummary:
     x = trace.column("xtrack_m")
     x = x[np.isfinite(x)]
     sim_time = float(trace.column("t_s")[-1]) if len(trace) else 0.0
     up = trace.column("up_m")
     phi = trace.column("phi_rad")
     return FixedWingRunSummary(
-        completed=completed, waypoints_reached=reached, waypoints_total=total, sim_time_s=sim_time,
+        completed=completed, crashed=crash_t_s is not None, crash_t_s=crash_t_s,
+        failure=f"{failure} at t = {crash_t_s:.2f} s" if crash_t_s is not None else "", waypoints_reached=reached, waypoints_total=total, sim_time_s=sim_time,
         wall_time_s=wall_time_s,
         xtrack_rms_m=float(np.sqrt(np.mean(x * x))) if x.size else math.nan,
         xtrack_max_m=float(np.max(np.abs(x))) if x.size else math.nan,
