@@ -34,6 +34,9 @@ the one pymavlink picks for that type: MANUAL 0 (STABILIZE), AUTO 3, GUIDED 4, H
 (LOITER), RTL 6, LAND 9; the same decoding rule applies (Copter's numbers arrive with
 param3 = 0).
 
+For a fixed-wing (MAV_TYPE_FIXED_WING) it is ArduPlane's: MANUAL 0, AUTO 10, RTL 11, HOLD 12
+(LOITER), GUIDED 15.
+
 HOLD, AUTO, GUIDED and RTL are flown, and LAND by a quadrotor (descend where it is, motors
 idle on the ground); MANUAL, and LAND asked of a boat, are refused with MAV_RESULT_UNSUPPORTED.
 """
