@@ -63,7 +63,7 @@ def test_vehicle_defaults():
     assert dict(USV.failsafe_defaults) == dict(FailsafeParams().actions) == {
         Cause.GCS_LOST: Action.CONTINUE, Cause.AUTOPILOT_LOST: Action.STOP_THRUST, Cause.NAV_STALE: Action.STOP_THRUST,
         Cause.GEOFENCE: Action.HOLD, Cause.BATTERY_LOW: Action.RETURN, Cause.ACTUATOR_FAULT: Action.HOLD}
-    with pytest.raises(LookupError, match="unknown vehicle 'boat'; expected one of usv, quadrotor"):
+    with pytest.raises(LookupError, match="unknown vehicle 'boat'; expected one of usv, quadrotor, fixedwing"):
         vehicle_kind("boat")
 
 

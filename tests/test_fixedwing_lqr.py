@@ -137,3 +137,21 @@ def test_the_fixed_lqr_loses_the_aircraft_to_a_stuck_aileron() -> None:
     assert s.crashed and not s.completed
     assert 60.0 < s.crash_t_s < 61.0
     assert s.failure.startswith("departed: bank beyond 90 deg")
+
+
+def test_the_yaml_writer_round_trips_every_field_of_a_fixedwing_mission() -> None:
+    from dataclasses import replace
+
+    from uvpilot.mission_formats.yaml_writer import dump_yaml
+
+    text = _MISSION.replace("waypoints: [[0, 20000]]", "frame: global\nhome: {lat_deg: 45.5, lon_deg: -73.6, alt_m: 20}\n"
+                            "waypoints: [[45.6, -73.6], {lat_deg: 45.6, lon_deg: -73.5, acceptance_radius_m: 700, "
+                            "speed_mps: 130}]\nreturn_to_launch: true\nguidance: {law: ilos, lookahead: 2500}\n"
+                            "control: {law: fw-lqr}")
+    text = text.replace("start_s: 60}", "start_s: 60}\n    - {surface: rudder, kind: loe, value: 0.4, start_s: 10, "
+                        "end_s: 50}\n    - {surface: elevator, kind: floating, start_s: 5}")
+    m = parse_mission(text, "fw.yaml")
+    again = parse_mission(dump_yaml(m), "again.yaml")
+    strip = lambda x: replace(x, source="", waypoints=tuple(replace(w, line=0) for w in x.waypoints))  # noqa: E731
+    assert strip(again) == strip(m)
+    assert len(m.sim.faults) == 3 and m.guidance.law == "ilos" and m.return_to_launch

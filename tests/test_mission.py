@@ -395,7 +395,7 @@ waypoints:
         (BASE.replace("thesis-3.1", "nowhere/boat.yaml"), 2, "vessel", "vessel file 'nowhere/boat.yaml' not found"),
         (BASE.replace("vehicle: usv", "vehicle: quadrotor"), 2, "vessel",
          "a quadrotor mission has no vessel; it names an airframe"),
-        (BASE.replace("vehicle: usv", "vehicle: blimp"), 1, "vehicle", "expected one of usv, quadrotor; got 'blimp'"),
+        (BASE.replace("vehicle: usv", "vehicle: blimp"), 1, "vehicle", "expected one of usv, quadrotor, fixedwing; got 'blimp'"),
         (BASE.replace("frame: local", "frame: ecef"), 3, "frame", "expected one of local, global"),
         (BASE + "path: spline\n", 8, "path", "expected one of straight, hermite; got 'spline'"),
         # faults

@@ -266,6 +266,9 @@ def _dump_quad(mission: Mission) -> list[str]:
 def dump_yaml(mission: Mission, *, comment: str | None = None) -> str:
     """The mission YAML of ``mission``; ``comment`` (may be several lines) goes on top as ``#`` lines."""
     out = [f"# {line}".rstrip() for line in comment.splitlines()] if comment else []
+    own = getattr(mission.kind, "mission_yaml", None)  # a kind whose schema is in its own folder writes it
+    if own is not None:
+        return "\n".join(out + own(mission)) + "\n"
     if mission.kind.has_altitude:
         return "\n".join(out + _dump_quad(mission)) + "\n"
     h = mission.home

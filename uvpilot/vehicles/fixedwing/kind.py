@@ -65,6 +65,12 @@ class FixedWingKind:
 
         return read_fixedwing_config(root, source, base, self)
 
+    def mission_yaml(self, mission: Any) -> list[str]:
+        """The lines of ``mission`` as YAML (:func:`uvpilot.mission_formats.yaml_writer.dump_yaml` asks for them)."""
+        from uvpilot.vehicles.fixedwing.mission_yaml import fixedwing_mission_yaml
+
+        return fixedwing_mission_yaml(mission)
+
     def load_params(self, name_or_path: str) -> Any:
         from uvpilot.loading.catalogue import load_fixedwing_airframe
 
