@@ -155,3 +155,23 @@ def test_the_yaml_writer_round_trips_every_field_of_a_fixedwing_mission() -> Non
     strip = lambda x: replace(x, source="", waypoints=tuple(replace(w, line=0) for w in x.waypoints))  # noqa: E731
     assert strip(again) == strip(m)
     assert len(m.sim.faults) == 3 and m.guidance.law == "ilos" and m.return_to_launch
+
+
+def test_a_guidance_section_keeps_the_aircraft_defaults_it_does_not_name() -> None:
+    m = parse_mission(_MISSION + "guidance: {lookahead: 2500}\n", "fw.yaml")
+    assert (m.guidance.law, m.guidance.lookahead.delta_m, m.guidance.switching.acceptance_radius_m) == (
+        "los", 2500.0, 600.0)
+    with pytest.raises(MissionError, match=r"fw\.yaml:5: waypoints\[1\]\.speed_mps: expected a speed within "
+                                           r"the airframe's band \[125, 153\] m/s, got 10"):
+        parse_mission(_MISSION.replace("waypoints: [[0, 20000]]",
+                                       "waypoints: [[0, 20000], {north_m: 0, east_m: 0, speed_mps: 10}]"), "fw.yaml")
+
+
+def test_a_speed_change_outside_the_band_is_clamped_not_refused(airframe) -> None:
+    from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
+
+    gnc = FixedWingGncPipeline(FixedWingGncParams(airframe))
+    gnc.set_speed(10.0)  # a ground station's DO_CHANGE_SPEED for the thesis's leader
+    assert gnc.speed_override_mps == airframe.speed_min_mps
+    with pytest.raises(ValueError):
+        gnc.set_speed(-1.0)

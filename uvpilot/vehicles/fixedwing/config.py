@@ -19,14 +19,13 @@ from typing import Any
 
 from uvpilot.control.fixedwing_lqr import DEFAULT_FIXEDWING_LAW, FIXEDWING_LAWS
 from uvpilot.control.params import ControlParams
-from uvpilot.vehicles.fixedwing.mission import DEFAULT_GUIDANCE, FixedWingSettings, _read_airframe
+from uvpilot.vehicles.fixedwing.mission import FixedWingSettings, _read_airframe, read_fixedwing_guidance
 
 __all__ = ["read_fixedwing_config"]
 
 
 def read_fixedwing_config(root: Any, source: str, base: Path | None, kind: Any) -> Any:
     from uvpilot.config import ServiceConfig, _read_service
-    from uvpilot.param_sections import read_guidance
 
     for key in ("vessel", "path"):
         if root.has(key):
@@ -34,7 +33,7 @@ def read_fixedwing_config(root: Any, source: str, base: Path | None, kind: Any) 
     airframe, params = _read_airframe(root, base)
     common = _read_service(root, base, kind)
     speed = root.number("speed_mps", ge=params.speed_min_mps, le=params.speed_max_mps)
-    guidance = DEFAULT_GUIDANCE if root.optional("guidance") is None else read_guidance(root, "straight")
+    guidance = read_fixedwing_guidance(root)
     ctl = root.section("control", ("law",))
     law = DEFAULT_FIXEDWING_LAW if ctl is None else ctl.choice("law", tuple(FIXEDWING_LAWS), DEFAULT_FIXEDWING_LAW)
     return ServiceConfig(source=source, kind=kind, vessel="", guidance=guidance, control=ControlParams(),

@@ -26,8 +26,8 @@ Schema (degrees in YAML become radians)::
         # surface elevator | throttle | aileron | rudder; kind stuck (value_deg, or where it is),
         # floating, outage (no value), loe (value: the fraction lost, in [0, 1])
 
-Without a ``guidance`` section the aircraft's defaults are used (proportional LOS, a
-lookahead of 3 km, a circle of acceptance of 600 m: at 139 m/s a 30 deg bank turns on a
+Where ``guidance`` gives no law, lookahead or switching, the aircraft's defaults are used
+(proportional LOS, a lookahead of 3 km, a circle of acceptance of 600 m: at 139 m/s a 30 deg bank turns on a
 radius of 3.4 km, so a boat's metres would never converge).
 """
 
@@ -40,7 +40,7 @@ from typing import Any
 
 from uvpilot.control.fixedwing_lqr import DEFAULT_FIXEDWING_LAW, FIXEDWING_LAWS
 from uvpilot.control.params import ControlParams
-from uvpilot.errors import ConfigError
+from uvpilot.errors import ConfigError, MissionError
 from uvpilot.guidance.params import GuidanceParams, LookaheadParams, SwitchingParams
 from uvpilot.models.fixedwing import SURFACE_FAULT_KINDS, SURFACE_NAMES, SurfaceFault
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
@@ -145,10 +145,23 @@ def _read_airframe(root: Section, base_dir: Path | None) -> tuple[str, Any]:
     return (str(path.resolve()) if is_path else name), params
 
 
+def read_fixedwing_guidance(root: Section) -> GuidanceParams:
+    """``guidance`` as the boats write it, with an aircraft's lookahead and switching where it gives none."""
+    from uvpilot.param_sections import read_guidance
+
+    if root.optional("guidance") is None:
+        return DEFAULT_GUIDANCE
+    g = read_guidance(root, "straight")
+    sec = root.section("guidance", ("law", "lookahead", "switching", "alos", "ilos", "min_speed_mps"))
+    assert sec is not None
+    return replace(g, law=g.law if sec.has("law") else DEFAULT_GUIDANCE.law,
+                   lookahead=g.lookahead if sec.has("lookahead") else DEFAULT_GUIDANCE.lookahead,
+                   switching=g.switching if sec.has("switching") else DEFAULT_GUIDANCE.switching)
+
+
 def read_fixedwing_mission(root: Section, source: str, base_dir: Path | None, kind: Any) -> Any:
     """A fixed-wing mission (see the module docstring) as a :class:`uvpilot.mission.Mission`."""
     from uvpilot.mission import FRAMES, Mission, _read_home, _read_waypoints, _wire_f32
-    from uvpilot.param_sections import read_guidance
 
     for key in ("vessel", "path", "takeoff", "land"):
         if root.has(key):
@@ -159,14 +172,14 @@ def read_fixedwing_mission(root: Section, source: str, base_dir: Path | None, ki
     lo, hi = params.speed_min_mps, params.speed_max_mps
     speed = root.number("speed_mps", ge=lo, le=hi, wire=_wire_f32)
     altitude = root.number("altitude_m", gt=0, wire=_wire_f32)
-    guidance = DEFAULT_GUIDANCE if root.optional("guidance") is None else read_guidance(root, "straight")
+    guidance = read_fixedwing_guidance(root)
     ctl = root.section("control", ("law",))
     law = DEFAULT_FIXEDWING_LAW if ctl is None else ctl.choice("law", tuple(FIXEDWING_LAWS), DEFAULT_FIXEDWING_LAW)
     waypoints = tuple(replace(w, up_m=altitude) for w in _read_waypoints(root, frame, home))
     for i, w in enumerate(waypoints):
         if w.speed_mps is not None and not lo <= w.speed_mps <= hi:
-            root.item("waypoints").fail(f"waypoint {i}: speed_mps {w.speed_mps:g} is outside the airframe's "
-                                        f"speed band [{lo:g}, {hi:g}] m/s")
+            raise MissionError(f"expected a speed within the airframe's band [{lo:g}, {hi:g}] m/s, got "
+                               f"{w.speed_mps:g}", file=source, line=w.line, field=f"waypoints[{i}].speed_mps")
     rtl = root.boolean("return_to_launch", False)
     sim = _read_sim(root, altitude)
     return Mission(source=source, kind=kind, vessel=airframe, frame=frame, home=home, speed_mps=speed,

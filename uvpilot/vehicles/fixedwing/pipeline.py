@@ -117,11 +117,17 @@ class FixedWingGncPipeline:
         return self.law
 
     def set_speed(self, speed_mps: float | None) -> None:
+        """Fly at ``speed_mps`` from now (None: the route's speeds), clamped to the airframe's speed band."""
+        if speed_mps is not None and not (math.isfinite(speed_mps) and speed_mps > 0):
+            raise ValueError(f"speed_mps must be a finite number > 0 m/s or None, got {speed_mps!r}")
         a = self.params.airframe
-        if speed_mps is not None and not (math.isfinite(speed_mps) and a.speed_min_mps <= speed_mps <= a.speed_max_mps):
-            raise ValueError(f"speed_mps must be within the airframe's band [{a.speed_min_mps:g}, "
-                             f"{a.speed_max_mps:g}] m/s or None, got {speed_mps!r}")
-        self._speed_override_mps = speed_mps
+        self._speed_override_mps = None if speed_mps is None else min(max(speed_mps, a.speed_min_mps),
+                                                                       a.speed_max_mps)
+
+    @property
+    def speed_override_mps(self) -> float | None:
+        """The speed set by :meth:`set_speed` (clamped), m/s; None: the route's."""
+        return self._speed_override_mps
 
     def _loiter_course(self, pos: np.ndarray, centre: np.ndarray) -> float:
         d_ne = pos - centre
