@@ -175,3 +175,31 @@ def test_a_speed_change_outside_the_band_is_clamped_not_refused(airframe) -> Non
     assert gnc.speed_override_mps == airframe.speed_min_mps
     with pytest.raises(ValueError):
         gnc.set_speed(-1.0)
+
+
+def test_hold_circles_where_it_was_left(airframe) -> None:
+    from uvpilot.guidance.route import Route
+    from uvpilot.vehicles.fixedwing.mission import FixedWingSimSpec, FixedWingSimStart
+    from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
+    from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
+
+    plant = SimulatedFixedWing(airframe, FixedWingSimSpec(FixedWingSimStart(), 1000.0, 300.0))
+    gnc = FixedWingGncPipeline(FixedWingGncParams(airframe))
+    gnc.start(Route.simple(np.array([[50000.0, 0.0]]), 139.0), plant.nav())
+
+    def fly(seconds: float) -> list[float]:
+        d = []
+        for _ in range(int(round(seconds / DT))):
+            plant.step(gnc.step(plant.nav(), DT).command)
+            d.append(math.dist(plant.position_ned_m()[:2], centre))
+        return d
+
+    centre = (0.0, 0.0)
+    fly(20.0)
+    centre = plant.position_ned_m()[:2]
+    gnc.stop()  # HOLD: an aircraft circles, R = loiter_radius_m = 4 km
+    d = np.array(fly(600.0))
+    assert gnc.active and not plant.crashed()
+    assert np.all(np.abs(d[-15000:] - 4000.0) < 50.0)  # the last 300 s on the circle
+    assert plant.model.airspeed_mps == pytest.approx(139.0, abs=0.5)
+    assert plant.model.up_m == pytest.approx(300.0, abs=1.0)

@@ -4,9 +4,10 @@ Its parameters are a fixed-wing airframe file (the linear model (232) about its 
 pipeline :class:`uvpilot.vehicles.fixedwing.pipeline.FixedWingGncPipeline` (LOS waypoint
 guidance and an inner law by name), its plant
 :class:`uvpilot.vehicles.fixedwing.plant.SimulatedFixedWing`, its modes ArduPlane's. An
-aircraft never stops its thrust in the air and cannot land here: a lost link, stale
-navigation or a fence has it loiter, a low battery or a lost ground station sends it home
-(where it loiters), as ArduPlane's failsafes do.
+aircraft never stops its thrust in the air and cannot land here: a lost autopilot link or
+stale navigation has it loiter, a fence, a low battery or an actuator beyond compensation
+sends it home (where it loiters), and a lost ground station lets the mission fly on
+(ArduPlane's GCS failsafe is off by default).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ class FixedWingKind:
     mav_type = mavlink2.MAV_TYPE_FIXED_WING
     modes = PLANE_MODES
     failsafe_defaults = MappingProxyType({
-        Cause.GCS_LOST: Action.RETURN,
+        Cause.GCS_LOST: Action.CONTINUE,  # ArduPlane's FS_GCS_ENABL is 0 by default: a mission flies on
         Cause.AUTOPILOT_LOST: Action.HOLD,
         Cause.NAV_STALE: Action.HOLD,
         Cause.GEOFENCE: Action.RETURN,

@@ -7,9 +7,11 @@ makes y = [v, chi] of (232) follow [v_d, chi_d]. The states it needs are what an
 reports (:meth:`state_from_nav`): airspeed from the ground velocity (no wind), the course
 from its direction, beta = chi - psi, gamma = asin(-v_d / V), alpha = theta - gamma.
 
-An aircraft cannot stop: where a boat keeps station (a held route end, a GUIDED target)
-and after ``stop()``, it circles the point clockwise at ``loiter_radius_m`` (the course
-command turns it onto the circle: chi_d = bearing from the centre + 90 deg + atan((d - R) / R)).
+An aircraft cannot stop: where a boat keeps station (a held route end, a GUIDED target, a
+waypoint's ``loiter_s``), after the last waypoint and after ``stop()``, it circles the point
+clockwise at ``loiter_radius_m`` and the speed of the leg it came on (the course command
+turns it onto the circle: chi_d = bearing from the centre + 90 deg + atan((d - R) / R)). A
+point held is reached within ``loiter_radius_m`` when its waypoint gives no acceptance radius.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import numpy as np
 from uvpilot.control.angles import wrap_pi
 from uvpilot.control.fixedwing_lqr import (DEFAULT_FIXEDWING_LAW, FIXEDWING_LAWS, FixedWingLaw,
                                            make_fixedwing_law)
-from uvpilot.guidance.follower import PathFollower
+from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.models.fixedwing import N_STATES, FixedWingParams
@@ -74,7 +76,9 @@ class FixedWingGncPipeline:
 
     def __init__(self, params: FixedWingGncParams) -> None:
         self.params = params
-        self.follower = PathFollower(params.guidance)
+        # a point held is reached within the loiter radius (unless the waypoint gives its own)
+        self.follower = PathFollower(params.guidance, StationParams(radius_m=params.loiter_radius_m))
+        self._cruise_mps = params.airframe.trim_speed_mps  # the speed flown where the route gives none
         if params.law not in FIXEDWING_LAWS:  # an unknown name fails here, not in flight
             raise ValueError(f"unknown fixed-wing law {params.law!r}; expected one of {', '.join(FIXEDWING_LAWS)}")
         self.law: FixedWingLaw | None = None  # designed for the period of the first step (and again if it changes)
@@ -143,25 +147,28 @@ class FixedWingGncPipeline:
         x = state_from_nav(nav, a.trim_speed_mps)
         pos = np.array([nav.north_m, nav.east_m])
         g = None
-        speed = a.trim_speed_mps
         if self._route is not None and not self._finished:
             g = self.follower.step(nav.t_s, dt_s, pos, np.array([nav.vn_mps, nav.ve_mps]),
                                    math.atan2(nav.ve_mps, nav.vn_mps))
-            speed = g.speed_cmd_mps
-            if g.finished and not g.keeping_station:
-                self._finished = True
-                self._loiter_ne = pos.copy()
-            elif g.keeping_station:  # about the waypoint being held
+            if g.keeping_station:  # circle the point held (a boat would coast there), at the leg's speed
                 j = min(max(g.target_index, 0), len(self._route) - 1)
                 self._loiter_ne = np.array(self._route.waypoints_ne[j], dtype=float)
+                self._cruise_mps = self._route.speeds_mps[j]
+            else:
+                self._loiter_ne = None
+                self._cruise_mps = g.speed_cmd_mps
+                if g.finished:
+                    self._finished = True
+                    self._loiter_ne = pos.copy()
         if self._loiter_ne is not None and not np.all(np.isfinite(self._loiter_ne)):
-            self._loiter_ne = pos.copy()
-        if self._loiter_ne is not None and (g is None or g.keeping_station or self._finished):
+            self._loiter_ne = pos.copy()  # stop(): about where the aircraft is now
+        if self._loiter_ne is not None:
             course = self._loiter_course(pos, self._loiter_ne)
         elif g is not None:
             course = g.heading_cmd_rad
-        else:  # never started: hold the course flown, at trim speed
+        else:  # never started: hold the course flown
             course = math.atan2(nav.ve_mps, nav.vn_mps)
+        speed = self._cruise_mps
         if self._speed_override_mps is not None:
             speed = self._speed_override_mps
         speed = min(max(speed, a.speed_min_mps), a.speed_max_mps)
