@@ -203,3 +203,9 @@ def test_hold_circles_where_it_was_left(airframe) -> None:
     assert np.all(np.abs(d[-15000:] - 4000.0) < 50.0)  # the last 300 s on the circle
     assert plant.model.airspeed_mps == pytest.approx(139.0, abs=0.5)
     assert plant.model.up_m == pytest.approx(300.0, abs=1.0)
+
+
+def test_altitude_m_is_refused_where_it_means_nothing() -> None:
+    boat = "vehicle: usv\nvessel: thesis-3.1\nspeed_mps: 1.5\naltitude_m: 30\nwaypoints: [[40, 24]]\n"
+    with pytest.raises(MissionError, match=r"b\.yaml:4: altitude_m: altitude_m belongs to a fixed-wing mission"):
+        parse_mission(boat, "b.yaml")

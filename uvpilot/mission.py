@@ -782,6 +782,8 @@ def read_quad_mission(root: Section, source: str, base_dir: Path | None, kind: V
         if root.has(key):
             root.fail_key(key, f"a quadrotor mission has no {key}; it names an airframe "
                                f"(a shipped airframe name or a path to an airframe file)")
+    if root.has("altitude_m"):
+        root.fail_key("altitude_m", "altitude_m belongs to a fixed-wing mission; a quadrotor's waypoints carry up_m")
     name = root.string("airframe")
     path = Path(name)
     if path.suffix in (".yaml", ".yml") and not path.is_absolute() and base_dir is not None:
@@ -830,6 +832,8 @@ def read_usv_mission(root: Section, source: str, base_dir: Path | None, kind: Ve
     for key in ("airframe", "takeoff", "land"):
         if root.has(key):
             root.fail_key(key, f"{key} belongs to a quadrotor mission (vehicle: quadrotor); this one is a usv")
+    if root.has("altitude_m"):
+        root.fail_key("altitude_m", "altitude_m belongs to a fixed-wing mission (vehicle: fixedwing); this one is a usv")
     vessel, vessel_params, dynamics = _read_vessel(root, base_dir)
     frame = root.choice("frame", FRAMES, "local")
     home = _read_home(root, frame)
