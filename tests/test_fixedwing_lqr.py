@@ -209,3 +209,17 @@ def test_altitude_m_is_refused_where_it_means_nothing() -> None:
     boat = "vehicle: usv\nvessel: thesis-3.1\nspeed_mps: 1.5\naltitude_m: 30\nwaypoints: [[40, 24]]\n"
     with pytest.raises(MissionError, match=r"b\.yaml:4: altitude_m: altitude_m belongs to a fixed-wing mission"):
         parse_mission(boat, "b.yaml")
+
+
+def test_a_fixedwing_log_reads_back_with_its_own_columns_and_plots(tmp_path) -> None:
+    from uvpilot.plotting import plot_run
+    from uvpilot.sitl.trace import Trace
+
+    text = open(mission_file("fixedwing-square"), encoding="utf-8").read().replace("duration_s: 800", "duration_s: 30")
+    trace = run_mission(parse_mission(text, "short.yaml")).trace
+    trace.write_csv(tmp_path / "fw.csv")
+    back = Trace.read_csv(tmp_path / "fw.csv")
+    assert back.names == trace.names
+    assert np.array_equal(back.column("course_rad"), trace.column("course_rad"))
+    out = plot_run(back, tmp_path / "fw.png")
+    assert out.stat().st_size > 10_000

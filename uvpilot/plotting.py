@@ -42,6 +42,10 @@ def _save_figure(fig: Any, out_png: str | Path, title: str) -> Path:
 
 def plot_run(trace: Trace, out_png: str | Path, *, path_ne: np.ndarray | None = None,
              waypoints_ne: np.ndarray | None = None, title: str = "") -> Path:
+    if "course_cmd_rad" in trace.names:  # a fixed-wing's table
+        from uvpilot.vehicles.fixedwing.plot import plot_fixedwing_run
+
+        return plot_fixedwing_run(trace, out_png, waypoints_ne=waypoints_ne, title=title)
     if trace.has_altitude:
         return plot_quad_run(trace, out_png, title=title)
     import matplotlib

@@ -152,7 +152,13 @@ class Trace:
             rows = list(csv.reader(fh))
         header, body = rows[0], rows[1:]
         quad = tuple(n for n, _ in QUAD_TRACE_COLUMNS)
-        tr = Trace(len(body) + 1, QUAD_TRACE_COLUMNS if tuple(header) == quad else TRACE_COLUMNS)
+        if tuple(header) == quad:
+            columns = QUAD_TRACE_COLUMNS
+        elif set(header) <= {n for n, _ in TRACE_COLUMNS}:
+            columns = TRACE_COLUMNS
+        else:  # another kind's table (a fixed-wing's): the file's own columns
+            columns = tuple((h, "") for h in header)
+        tr = Trace(len(body) + 1, columns)
         for row in body:
             tr.append({h: (float(x) if x != "" else math.nan) for h, x in zip(header, row)})
         return tr

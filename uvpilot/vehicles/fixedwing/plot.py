@@ -12,7 +12,8 @@ from uvpilot.models.fixedwing import SURFACE_NAMES
 __all__ = ["plot_fixedwing_run"]
 
 
-def plot_fixedwing_run(trace: Any, out_png: str | Path, *, waypoints_ne: np.ndarray, title: str) -> Path:
+def plot_fixedwing_run(trace: Any, out_png: str | Path, *, waypoints_ne: np.ndarray | None = None,
+                       title: str = "") -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -22,7 +23,8 @@ def plot_fixedwing_run(trace: Any, out_png: str | Path, *, waypoints_ne: np.ndar
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
     ax = axes[0][0]
     ax.plot(trace.column("east_m") / 1000.0, trace.column("north_m") / 1000.0, "b", lw=1, label="track")
-    ax.plot(waypoints_ne[:, 1] / 1000.0, waypoints_ne[:, 0] / 1000.0, "ko--", lw=0.8, label="waypoints")
+    if waypoints_ne is not None:
+        ax.plot(waypoints_ne[:, 1] / 1000.0, waypoints_ne[:, 0] / 1000.0, "ko--", lw=0.8, label="waypoints")
     ax.set(xlabel="east, km", ylabel="north, km", aspect="equal", title=title)
     ax.legend()
     ax = axes[0][1]
