@@ -223,3 +223,26 @@ def test_a_fixedwing_log_reads_back_with_its_own_columns_and_plots(tmp_path) -> 
     assert np.array_equal(back.column("course_rad"), trace.column("course_rad"))
     out = plot_run(back, tmp_path / "fw.png")
     assert out.stat().st_size > 10_000
+
+
+def test_after_the_last_waypoint_it_circles_that_waypoint(airframe) -> None:
+    from uvpilot.guidance.route import Route
+    from uvpilot.vehicles.fixedwing.mission import FixedWingSimSpec, FixedWingSimStart
+    from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
+    from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
+
+    plant = SimulatedFixedWing(airframe, FixedWingSimSpec(FixedWingSimStart(), 1000.0, 300.0))
+    gnc = FixedWingGncPipeline(FixedWingGncParams(airframe))
+    wp = (10000.0, 0.0)
+    gnc.start(Route.simple(np.array([wp]), 139.0), plant.nav())
+    finished_at = None
+    d = []
+    for k in range(int(round(700.0 / DT))):
+        out = gnc.step(plant.nav(), DT)
+        if out.guidance is not None and out.guidance.finished:
+            finished_at = k * DT
+        plant.step(out.command)
+        d.append(math.dist(plant.position_ned_m()[:2], wp))
+    # reached inside the 600 m circle after about 10 km / 139 m/s = 68 s, then on the 4 km circle
+    assert finished_at is not None and 60.0 < finished_at < 75.0
+    assert gnc.active and np.all(np.abs(np.array(d[-10000:]) - 4000.0) < 50.0)

@@ -8,8 +8,8 @@ reports (:meth:`state_from_nav`): airspeed from the ground velocity (no wind), t
 from its direction, beta = chi - psi, gamma = asin(-v_d / V), alpha = theta - gamma.
 
 An aircraft cannot stop: where a boat keeps station (a held route end, a GUIDED target, a
-waypoint's ``loiter_s``), after the last waypoint and after ``stop()``, it circles the point
-clockwise at ``loiter_radius_m`` and the speed of the leg it came on (the course command
+waypoint's ``loiter_s``), after the last waypoint (about it) and after ``stop()`` (about where
+it is), it circles the point clockwise at ``loiter_radius_m`` and the speed of the leg it came on (the course command
 turns it onto the circle: chi_d = bearing from the centre + 90 deg + atan((d - R) / R)). A
 point held is reached within ``loiter_radius_m`` when its waypoint gives no acceptance radius.
 """
@@ -157,9 +157,9 @@ class FixedWingGncPipeline:
             else:
                 self._loiter_ne = None
                 self._cruise_mps = g.speed_cmd_mps
-                if g.finished:
+                if g.finished:  # as ArduPlane, circle the last waypoint
                     self._finished = True
-                    self._loiter_ne = pos.copy()
+                    self._loiter_ne = np.array(self._route.waypoints_ne[-1], dtype=float)
         if self._loiter_ne is not None and not np.all(np.isfinite(self._loiter_ne)):
             self._loiter_ne = pos.copy()  # stop(): about where the aircraft is now
         if self._loiter_ne is not None:
