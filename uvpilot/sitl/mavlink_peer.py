@@ -19,6 +19,10 @@ failures it can be given and what it gets without a demand.
   (CRITICAL) with MAV_STATE_EMERGENCY in every later HEARTBEAT. Without a demand
   (disarmed or stale) one on the ground stays there and one in the air has its motors
   at pwm_min.
+- A fixed-wing (:class:`uvpilot.vehicles.fixedwing.plant.SimulatedFixedWing`, MAV_TYPE_FIXED_WING):
+  controls[0..3] aileron, elevator, rudder, throttle in [-1, 1] of +-25 deg; SERVO_OUTPUT_RAW
+  1 aileron, 2 elevator, 3 throttle, 4 rudder (ArduPlane's); surfaces at trim without a
+  demand; a departure from its linear model's envelope is reported as a crash.
 
 The clocks (lockstep, or real time with a speedup) are the world's loop
 (:mod:`uvpilot.sitl.world_peer`), which steps one vehicle or many. In lockstep a demand
