@@ -18,7 +18,7 @@ from pathlib import Path
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Sequence
 
-from uvpilot.errors import MissionError, UvpilotError
+from uvpilot.errors import ConfigError, MissionError, UvpilotError
 from uvpilot.vehicles.registry import KIND_NAMES
 from uvpilot.shipped import config_arg, mission_arg, shipped_name
 
@@ -74,14 +74,27 @@ def _cmd_sim_fleet(args: argparse.Namespace) -> int:
         print(json.dumps(run.as_dict()))
     else:
         for m in fleet.members:
-            print(m.mission.kind.describe_run(f"{fleet.source}: {m.name}", run.runs[m.name].summary))
+            if m.name not in run.formation:  # a follower's line is its formation line below
+                print(m.mission.kind.describe_run(f"{fleet.source}: {m.name}", run.runs[m.name].summary))
         for label, sep in (("vehicles", run.vehicles), ("obstacles", run.obstacle)):
             if sep is not None:
                 print(f"{fleet.source}: closest {label}: {sep.between[0]} and {sep.between[1]}, "
                       f"{sep.distance_m:.2f} m at t = {sep.t_s:.2f} s")
+        for name, rec in run.formation.items():
+            print(f"{fleet.source}: {name} in formation: " + _describe_formation(rec.summary(run.formation_settle_s)))
         for why in run.failures:
             print(f"{fleet.source}: FAILED: {why}")
     return EXIT_OK if run.completed else EXIT_MISSION_INCOMPLETE
+
+
+def _describe_formation(s: dict) -> str:
+    """One line of a follower's formation summary: its status and its largest errors once formed."""
+    parts = [s["status"] + (f" at {s['lost_at_s']:.1f} s" if s["lost_at_s"] is not None else "")]
+    for label in ("forward_error", "lateral_error", "disagreement"):
+        if f"max_{label}_m" in s:
+            parts.append(f"{label.replace('_', ' ')} max {s[f'max_{label}_m']:.2f} m, "
+                         f"RMS {s[f'rms_{label}_m']:.2f} m")
+    return "; ".join(parts) + f" (after {s['settle_s']:.0f} s)"
 
 
 def _is_fleet_file(path: str) -> bool:
@@ -201,12 +214,18 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from uvpilot.loading.configs import load_config
-    from uvpilot.service.daemon import Daemon, install_signal_handlers
+    """One daemon for every ``--config`` (one vehicle each); refused before anything starts if they clash."""
+    from uvpilot.loading.configs import check_hostable, load_config
+    from uvpilot.service.daemon import Daemon, VehicleContext, install_signal_handlers
 
-    cfg = load_config(args.config).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs,
-                                                   log_dir=args.log_dir)
-    daemon = Daemon(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg)))
+    if len(args.config) > 1 and (args.autopilot is not None or args.gcs is not None):
+        raise ConfigError("overrides the link of one vehicle: give a single --config, or write each vehicle's "
+                          "link in its own config", file="<command line>",
+                          field="--autopilot" if args.autopilot is not None else "--gcs")
+    configs = [load_config(c).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs, log_dir=args.log_dir)
+               for c in args.config]
+    check_hostable(configs)
+    daemon = Daemon([VehicleContext.build(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg))) for cfg in configs])
 
     async def _main() -> int:
         install_signal_handlers(daemon)
@@ -272,8 +291,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_thesis_report(args: argparse.Namespace) -> int:
-    from uvpilot.experiments.thesis_report import SECTIONS, collect_rows, print_rows
+    from uvpilot.experiments.thesis_report import SECTIONS, collect_rows, print_rows, scenario_rows
 
+    if args.scenario:
+        from uvpilot.loading.scenarios import load_scenario
+
+        scenarios = [load_scenario(s) for s in args.scenario]  # every file is read before any runs
+        print_rows(scenario_rows(scenarios), sys.stdout, as_json=args.json)
+        return EXIT_OK
     sections = [args.section] if args.section else list(SECTIONS)
     print_rows(collect_rows(sections), sys.stdout, as_json=args.json)
     return EXIT_OK
@@ -294,6 +319,17 @@ def _cmd_plot(args: argparse.Namespace) -> int:
         plot_run(trace, args.out, title=Path(args.csv).name)
     print(args.out)
     return EXIT_OK
+
+
+#: the figure formats a plot is written in (matplotlib's Agg, PDF and SVG backends)
+_FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _figure_path(text: str) -> str:
+    """An argparse type: a figure file name whose suffix says a format we write (checked before any run)."""
+    if Path(text).suffix.lower() not in _FIGURE_SUFFIXES:
+        raise argparse.ArgumentTypeError(f"expected a file ending in {', '.join(_FIGURE_SUFFIXES)}, got {text!r}")
+    return text
 
 
 def _positive_float(text: str) -> float:
@@ -338,7 +374,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--guidance", choices=("los", "ilos", "alos"), help="override the mission's guidance law")
     s.add_argument("--seed", type=_seed, help="override the sim seed (a whole number >= 0)")
     s.add_argument("--json", action="store_true", help="print one JSON object with the run's figures")
-    s.add_argument("--plot", metavar="FILE.png")
+    s.add_argument("--plot", metavar="FILE.png", type=_figure_path,
+                   help="draw the run into FILE (.png, .pdf or .svg)")
     s.add_argument("--log", metavar="DIR", help="write the GNC CSV and a .tlog here")
     s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_sim)
@@ -362,10 +399,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_sitl)
 
     s = sub.add_parser("run", help="the companion-computer daemon")
-    s.add_argument("--config", required=True, type=config_arg,
-                   help="service config: a file, or a shipped config's name (e.g. usv-sitl)")
-    s.add_argument("--autopilot", metavar="URL", help="override the config's autopilot URL")
-    s.add_argument("--gcs", metavar="URL", help="override the config's ground-station URL")
+    s.add_argument("--config", required=True, action="append", type=config_arg,
+                   help="service config: a file, or a shipped config's name (e.g. usv-sitl); once per vehicle "
+                        "the daemon hosts (each its own system id, ports and state directory)")
+    s.add_argument("--autopilot", metavar="URL", help="override the config's autopilot URL (one --config only)")
+    s.add_argument("--gcs", metavar="URL", help="override the config's ground-station URL (one --config only)")
     s.add_argument("--log-dir", metavar="DIR", help="override the config's log directory")
     s.set_defaults(func=_cmd_run)
 
@@ -402,13 +440,17 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("thesis-report", help="run the thesis scenarios; print the thesis's numbers beside ours")
     from uvpilot.experiments.thesis_report import SECTIONS  # light: the scenario modules load only when a section runs
 
-    s.add_argument("--section", choices=tuple(SECTIONS))
+    which = s.add_mutually_exclusive_group()
+    which.add_argument("--section", choices=tuple(SECTIONS))
+    which.add_argument("--scenario", action="append", metavar="FILE",
+                       help="run this scenario file (or shipped scenario, e.g. 4.2-scenario1a) instead; repeatable")
     s.add_argument("--json", action="store_true", help="one JSON object per row")
     s.set_defaults(func=_cmd_thesis_report)
 
     s = sub.add_parser("plot", help="plot a GNC CSV log")
     s.add_argument("csv")
-    s.add_argument("--out", required=True, metavar="FILE.png")
+    s.add_argument("--out", required=True, metavar="FILE.png", type=_figure_path,
+                   help="the figure to write (.png, .pdf or .svg)")
     s.add_argument("--mission", type=mission_arg, help="draw this mission's path too (a file or a shipped name)")
     s.set_defaults(func=_cmd_plot)
     return p

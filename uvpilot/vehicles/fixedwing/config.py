@@ -25,13 +25,13 @@ __all__ = ["read_fixedwing_config"]
 
 
 def read_fixedwing_config(root: Any, source: str, base: Path | None, kind: Any) -> Any:
-    from uvpilot.config import ServiceConfig, _read_service
+    from uvpilot.config import ServiceConfig, read_service
 
     for key in ("vessel", "path"):
         if root.has(key):
             root.fail_key(key, f"a fixed-wing configuration has no {key}; it names an airframe")
     airframe, params = _read_airframe(root, base)
-    common = _read_service(root, base, kind)
+    common = read_service(root, base, kind)
     speed = root.number("speed_mps", ge=params.speed_min_mps, le=params.speed_max_mps)
     guidance = read_fixedwing_guidance(root)
     ctl = root.section("control", ("law",))

@@ -42,14 +42,17 @@ from uvpilot.control.fixedwing_lqr import DEFAULT_FIXEDWING_LAW, FIXEDWING_LAWS
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError, MissionError
 from uvpilot.guidance.params import GuidanceParams, LookaheadParams, SwitchingParams
+from uvpilot.mission import END_S, FRAMES, START_S, Mission, read_home, read_waypoint_list, read_window, wire_f32
 from uvpilot.models.fixedwing import SURFACE_FAULT_KINDS, SURFACE_NAMES, SurfaceFault
+from uvpilot.param_sections import GUIDANCE_KEYS, read_guidance
+from uvpilot.schema_fields import DEGREES, Field, Record
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
 
 __all__ = ["FixedWingSettings", "FixedWingSimStart", "FixedWingSimSpec", "read_fixedwing_mission",
-           "DEFAULT_GUIDANCE"]
+           "read_fixedwing_guidance", "DEFAULT_GUIDANCE", "SIM", "SIM_START", "SURFACE_FAULT", "ALTITUDE",
+           "FIXEDWING_CONTROL", "RECORDS"]
 
 _SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "faults")
-_FAULT_KEYS = ("surface", "kind", "value", "value_deg", "start_s", "end_s")
 #: an aircraft's guidance when the mission gives none (see the module docstring)
 DEFAULT_GUIDANCE = GuidanceParams(law="los", path="straight", lookahead=LookaheadParams(delta_m=3000.0),
                                   switching=SwitchingParams(kind="circle", acceptance_radius_m=600.0))
@@ -82,50 +85,77 @@ class FixedWingSimSpec:
     faults: tuple[SurfaceFault, ...] = ()
 
 
+# ---------------------------------------------------------------- declarations
+
+#: the one altitude of every waypoint (the z of MISSION_ITEM_INT, float32)
+ALTITUDE = Field("altitude_m", unit="m", gt=0, wire=wire_f32, required=True, doc="the altitude of every waypoint")
+
+FIXEDWING_CONTROL = Record("control", None, (
+    Field("law", type="choice", choices=tuple(FIXEDWING_LAWS), default=DEFAULT_FIXEDWING_LAW,
+          doc="the inner loop (uvpilot.control.fixedwing_lqr)"),
+), doc="the inner loop tracking [v, course]")
+
+SIM = Record("sim", None, (
+    Field("duration_s", unit="s", gt=0, required=True, doc="length of the run"),
+    Field("seed", type="integer", ge=0, default=0, doc="seed of every random process"),
+    Field("dt_s", unit="s", gt=0, le=0.05, default=0.02, doc="control and physics period (whole milliseconds)"),
+), doc="the run's own keys (beside start and faults)")
+
+SIM_START = Record("sim.start", FixedWingSimStart, (
+    Field("north_m", unit="m", doc="north of home"),
+    Field("east_m", unit="m", doc="east of home"),
+    Field("heading_deg", attr="heading_rad", unit="deg", convert=DEGREES, doc="heading (and course) from north"),
+), doc="where the aircraft starts: trimmed, wings level, at altitude_m")
+
+SURFACE_FAULT = Record("sim.faults[]", None, (
+    Field("surface", type="choice", choices=SURFACE_NAMES, doc="the faulty input of (232)"),
+    Field("kind", type="choice", choices=SURFACE_FAULT_KINDS, doc="fault of (234)"),
+    Field("value", ge=0, le=1, optional=True, doc="loe: the fraction of effectiveness lost"),
+    Field("value_deg", attr="value_rad", unit="deg", ge=-90, le=90, optional=True, convert=DEGREES,
+          doc="stuck: the deflection about trim (absent: where the surface is)"),
+    START_S,
+    END_S,
+), doc="a surface fault (234) on [start_s, end_s)")
+
+RECORDS = (FIXEDWING_CONTROL, SIM, SIM_START, SURFACE_FAULT)
+
+
+# ---------------------------------------------------------------- readers
+
 def _read_fault(it: Item, duration_s: float) -> SurfaceFault:
     if not isinstance(it.value, YamlMap):
         it.fail(f"expected a surface fault {{surface, kind, ...}}, got {describe(it.value)}")
-    sec = it.section(_FAULT_KEYS)
-    surface = sec.choice("surface", SURFACE_NAMES)
-    kind = sec.choice("kind", SURFACE_FAULT_KINDS)
-    start_s = sec.number("start_s", ge=0)
-    if start_s >= duration_s:
-        sec.fail_key("start_s", f"expected a start before the end of the run (sim.duration_s = {duration_s:g}), "
-                                f"got {start_s:g}")
-    end_s = sec.number("end_s", math.inf, gt=start_s, allow_inf=True)
+    sec = it.section(SURFACE_FAULT.keys)
+    values = SURFACE_FAULT.read_values(sec, omit=("value", "value_deg", "start_s", "end_s"))
+    kind = values["kind"]
+    start_s, end_s = read_window(sec, duration_s)
     value: float | None = None
     if kind == "loe":
         if sec.has("value_deg"):
             sec.fail_key("value_deg", "a loe fault takes value (the fraction lost), not value_deg")
-        value = sec.number("value", ge=0, le=1)
+        value = replace(SURFACE_FAULT.field("value"), required=True, optional=False).read(sec)
     elif kind == "stuck":
         if sec.has("value"):
             sec.fail_key("value", "a stuck fault takes value_deg (the deflection it is stuck at)")
-        deg = sec.number("value_deg", None, ge=-90, le=90)
-        value = None if deg is None else math.radians(deg)
+        value = SURFACE_FAULT.field("value_deg").read(sec, None)
     else:
         for key in ("value", "value_deg"):
             if sec.has(key):
                 sec.fail_key(key, f"a {kind} fault takes no value (the surface gives no deflection about trim)")
-    return sec.build(SurfaceFault, surface=surface, kind=kind, start_s=start_s, end_s=end_s, value=value)
+    return sec.build(SurfaceFault, surface=values["surface"], kind=kind, start_s=start_s, end_s=end_s, value=value)
 
 
 def _read_sim(root: Section, altitude_m: float) -> FixedWingSimSpec | None:
     sim = root.section("sim", _SIM_KEYS)
     if sim is None:
         return None
-    st = sim.section("start", ("north_m", "east_m", "heading_deg"))
-    start = FixedWingSimStart() if st is None else FixedWingSimStart(
-        north_m=st.number("north_m", 0.0), east_m=st.number("east_m", 0.0),
-        heading_rad=math.radians(st.number("heading_deg", 0.0)))
-    duration_s = sim.number("duration_s", gt=0)
-    dt_s = sim.number("dt_s", 0.02, gt=0, le=0.05)
-    if abs(dt_s * 1000.0 - round(dt_s * 1000.0)) > 1e-9:
-        sim.fail_key("dt_s", f"expected a whole number of milliseconds, got {dt_s:g}")
+    start = SIM_START.read_or_default(sim, "start")
+    run = SIM.read_values(sim)
+    if abs(run["dt_s"] * 1000.0 - round(run["dt_s"] * 1000.0)) > 1e-9:
+        sim.fail_key("dt_s", f"expected a whole number of milliseconds, got {run['dt_s']:g}")
     faults_it = sim.optional("faults")
-    faults = () if faults_it is None else tuple(_read_fault(f, duration_s) for f in faults_it.items())
-    return FixedWingSimSpec(start=start, duration_s=duration_s, altitude_m=altitude_m,
-                            seed=sim.integer("seed", 0, ge=0), dt_s=dt_s, faults=faults)
+    faults = () if faults_it is None else tuple(_read_fault(f, run["duration_s"]) for f in faults_it.items())
+    return FixedWingSimSpec(start=start, altitude_m=altitude_m, faults=faults, **run)
 
 
 def _read_airframe(root: Section, base_dir: Path | None) -> tuple[str, Any]:
@@ -147,12 +177,10 @@ def _read_airframe(root: Section, base_dir: Path | None) -> tuple[str, Any]:
 
 def read_fixedwing_guidance(root: Section) -> GuidanceParams:
     """``guidance`` as the boats write it, with an aircraft's lookahead and switching where it gives none."""
-    from uvpilot.param_sections import read_guidance
-
     if root.optional("guidance") is None:
         return DEFAULT_GUIDANCE
     g = read_guidance(root, "straight")
-    sec = root.section("guidance", ("law", "lookahead", "switching", "alos", "ilos", "min_speed_mps"))
+    sec = root.section("guidance", GUIDANCE_KEYS)
     assert sec is not None
     return replace(g, law=g.law if sec.has("law") else DEFAULT_GUIDANCE.law,
                    lookahead=g.lookahead if sec.has("lookahead") else DEFAULT_GUIDANCE.lookahead,
@@ -161,21 +189,20 @@ def read_fixedwing_guidance(root: Section) -> GuidanceParams:
 
 def read_fixedwing_mission(root: Section, source: str, base_dir: Path | None, kind: Any) -> Any:
     """A fixed-wing mission (see the module docstring) as a :class:`uvpilot.mission.Mission`."""
-    from uvpilot.mission import FRAMES, Mission, _read_home, _read_waypoints, _wire_f32
-
     for key in ("vessel", "path", "takeoff", "land"):
         if root.has(key):
             root.fail_key(key, f"a fixed-wing mission has no {key}")
     airframe, params = _read_airframe(root, base_dir)
     frame = root.choice("frame", FRAMES, "local")
-    home = _read_home(root, frame)
+    home = read_home(root, frame)
     lo, hi = params.speed_min_mps, params.speed_max_mps
-    speed = root.number("speed_mps", ge=lo, le=hi, wire=_wire_f32)
-    altitude = root.number("altitude_m", gt=0, wire=_wire_f32)
+    speed = root.number("speed_mps", ge=lo, le=hi, wire=wire_f32)
+    altitude = ALTITUDE.read(root)
     guidance = read_fixedwing_guidance(root)
-    ctl = root.section("control", ("law",))
-    law = DEFAULT_FIXEDWING_LAW if ctl is None else ctl.choice("law", tuple(FIXEDWING_LAWS), DEFAULT_FIXEDWING_LAW)
-    waypoints = tuple(replace(w, up_m=altitude) for w in _read_waypoints(root, frame, home))
+    ctl = FIXEDWING_CONTROL.section(root, "control")
+    law = DEFAULT_FIXEDWING_LAW if ctl is None else FIXEDWING_CONTROL.read_values(ctl)["law"]
+    waypoints = tuple(replace(w, up_m=altitude) for w in read_waypoint_list(root, frame, home,
+                                                                                what="a fixed-wing waypoint"))
     for i, w in enumerate(waypoints):
         if w.speed_mps is not None and not lo <= w.speed_mps <= hi:
             raise MissionError(f"expected a speed within the airframe's band [{lo:g}, {hi:g}] m/s, got "

@@ -31,6 +31,7 @@ class UsvKind:
     hovers_in_hold = False
     has_altitude = False
     default_rate_hz = 50.0
+    can_follow = True
 
     def __repr__(self) -> str:
         return "UsvKind()"
@@ -39,12 +40,12 @@ class UsvKind:
         return action  # a boat's actions are safe wherever it is
 
     def read_mission(self, root: Any, source: str, base_dir: Path | None) -> Any:
-        from uvpilot.mission import read_usv_mission
+        from uvpilot.vehicles.usv.schema import read_usv_mission
 
         return read_usv_mission(root, source, base_dir, self)
 
     def read_config(self, root: Any, source: str, base: Path | None) -> Any:
-        from uvpilot.config import read_usv_config
+        from uvpilot.vehicles.usv.schema import read_usv_config
 
         return read_usv_config(root, source, base, self)
 
@@ -91,6 +92,14 @@ class UsvKind:
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
         return params.propulsion.actuator.bounds[1] / params.d11
+
+    def follow_limits(self, params: Any, settings: Any) -> Any:
+        """A formation may ask for any speed up to the top speed and the heading loop's largest yaw rate;
+        the heading loop's bandwidth is its designed natural frequency."""
+        from uvpilot.formation.member import VehicleLimits
+
+        h = settings.control.heading
+        return VehicleLimits(0.0, self.max_speed_mps(params, settings), h.max_yaw_rate_rad_s, h.omega_n_rad_s)
 
     def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:
         from uvpilot.fdd.steering_authority import steering_authority_lost
