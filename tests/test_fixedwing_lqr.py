@@ -144,7 +144,8 @@ def test_the_yaml_writer_round_trips_every_field_of_a_fixedwing_mission() -> Non
 
     from uvpilot.mission_formats.yaml_writer import dump_yaml
 
-    text = _MISSION.replace("waypoints: [[0, 20000]]", "frame: global\nhome: {lat_deg: 45.5, lon_deg: -73.6, alt_m: 20}\n"
+    text = _MISSION.replace("waypoints: [[0, 20000]]",
+                            "frame: global\nhome: {lat_deg: 45.5, lon_deg: -73.6, alt_m: 20}\n"
                             "waypoints: [[45.6, -73.6], {lat_deg: 45.6, lon_deg: -73.5, acceptance_radius_m: 700, "
                             "speed_mps: 130}]\nreturn_to_launch: true\nguidance: {law: ilos, lookahead: 2500}\n"
                             "control: {law: fw-lqr}")

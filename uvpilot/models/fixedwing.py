@@ -98,7 +98,7 @@ class FixedWingParams:
     a_lat: np.ndarray
     b_lat: np.ndarray
     limit_rad: float = math.radians(25.0)
-    rate_limit_rad_s: tuple[float, float, float, float] = tuple(math.radians(r) for r in (60.0, 60.0, 80.0, 120.0))  # type: ignore[assignment]
+    rate_limit_rad_s: tuple[float, ...] = tuple(math.radians(r) for r in (60.0, 60.0, 80.0, 120.0))
     speed_min_mps: float = 0.0
     speed_max_mps: float = math.inf
 

@@ -33,7 +33,6 @@ radius of 3.4 km, so a boat's metres would never converge).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any

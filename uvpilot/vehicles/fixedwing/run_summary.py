@@ -80,7 +80,8 @@ def summarise_fixedwing(trace: Any, *, completed: bool, reached: int, total: int
     phi = trace.column("phi_rad")
     return FixedWingRunSummary(
         completed=completed, crashed=crash_t_s is not None, crash_t_s=crash_t_s,
-        failure=f"{failure} at t = {crash_t_s:.2f} s" if crash_t_s is not None else "", waypoints_reached=reached, waypoints_total=total, sim_time_s=sim_time,
+        failure=f"{failure} at t = {crash_t_s:.2f} s" if crash_t_s is not None else "",
+        waypoints_reached=reached, waypoints_total=total, sim_time_s=sim_time,
         wall_time_s=wall_time_s,
         xtrack_rms_m=float(np.sqrt(np.mean(x * x))) if x.size else math.nan,
         xtrack_max_m=float(np.max(np.abs(x))) if x.size else math.nan,
