@@ -257,7 +257,7 @@ def load_fixedwing_airframe(name_or_path: str) -> FixedWingParams:
         names = ", ".join(shipped.fixedwing_airframe_names()) or "(none)"
         raise ConfigError(f"fixed-wing airframe {name_or_path!r} not found (looked for {p}); available: {names}")
     source = str(p)
-    root = Section.root(load_yaml(p.read_text(encoding="utf-8"), source, error=ConfigError),
+    root = Section.root(load_yaml(read_config_text(p), source, error=ConfigError),
                         source=source, error=ConfigError, allowed=_FIXEDWING_KEYS)
 
     def matrix(key: str, cols: int) -> list[list[float]]:
