@@ -180,7 +180,7 @@ def test_a_speed_change_outside_the_band_is_clamped_not_refused(airframe) -> Non
 
 def test_hold_circles_where_it_was_left(airframe) -> None:
     from uvpilot.guidance.route import Route
-    from uvpilot.vehicles.fixedwing.mission import FixedWingSimSpec, FixedWingSimStart
+    from uvpilot.vehicles.fixedwing.schema import FixedWingSimSpec, FixedWingSimStart
     from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
     from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
 
@@ -228,7 +228,7 @@ def test_a_fixedwing_log_reads_back_with_its_own_columns_and_plots(tmp_path) -> 
 
 def test_after_the_last_waypoint_it_circles_that_waypoint(airframe) -> None:
     from uvpilot.guidance.route import Route
-    from uvpilot.vehicles.fixedwing.mission import FixedWingSimSpec, FixedWingSimStart
+    from uvpilot.vehicles.fixedwing.schema import FixedWingSimSpec, FixedWingSimStart
     from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
     from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
 

@@ -9,7 +9,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.loading.catalogue import load_fixedwing_airframe
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
-from uvpilot.vehicles.fixedwing.mission import FixedWingSimSpec, FixedWingSimStart
+from uvpilot.vehicles.fixedwing.schema import FixedWingSimSpec, FixedWingSimStart
 from uvpilot.vehicles.fixedwing.pipeline import state_from_nav
 from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
 

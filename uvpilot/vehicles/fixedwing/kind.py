@@ -57,12 +57,12 @@ class FixedWingKind:
         return action
 
     def read_mission(self, root: Any, source: str, base_dir: Path | None) -> Any:
-        from uvpilot.vehicles.fixedwing.mission import read_fixedwing_mission
+        from uvpilot.vehicles.fixedwing.schema import read_fixedwing_mission
 
         return read_fixedwing_mission(root, source, base_dir, self)
 
     def read_config(self, root: Any, source: str, base: Path | None) -> Any:
-        from uvpilot.vehicles.fixedwing.config import read_fixedwing_config
+        from uvpilot.vehicles.fixedwing.schema import read_fixedwing_config
 
         return read_fixedwing_config(root, source, base, self)
 

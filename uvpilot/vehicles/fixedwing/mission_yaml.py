@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from uvpilot.models.fixedwing import SurfaceFault
-from uvpilot.vehicles.fixedwing.mission import ALTITUDE, FIXEDWING_CONTROL, SIM, SIM_START, SURFACE_FAULT
+from uvpilot.vehicles.fixedwing.schema import ALTITUDE, LAW, SIM, SIM_START, SURFACE_FAULT
 
 __all__ = ["fixedwing_mission_yaml"]
 
@@ -33,7 +33,7 @@ def fixedwing_mission_yaml(mission: Any) -> list[str]:
         f"altitude_m: {ALTITUDE.write(mission.kind_settings.altitude_m)}",
         *(["return_to_launch: true"] if mission.return_to_launch else []),
         *_guidance(mission.guidance),
-        f"control: {FIXEDWING_CONTROL.flow({'law': mission.kind_settings.law})}",
+        f"control: {{law: {LAW.write(mission.kind_settings.law)}}}",
         f"waypoints:                    # {', '.join(keys)}",
         *(_waypoint(wp, WAYPOINT[mission.frame], 2) for wp in mission.waypoints),
     ]

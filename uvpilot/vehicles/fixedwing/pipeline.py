@@ -30,7 +30,7 @@ from uvpilot.guidance.route import Route
 from uvpilot.models.fixedwing import N_STATES, FixedWingParams
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
-from uvpilot.vehicles.fixedwing.mission import DEFAULT_GUIDANCE
+from uvpilot.vehicles.fixedwing.schema import DEFAULT_GUIDANCE
 from uvpilot.vehicles.kind import PipelineOutput
 
 __all__ = ["FixedWingGncParams", "FixedWingGncOutput", "FixedWingGncPipeline", "state_from_nav"]

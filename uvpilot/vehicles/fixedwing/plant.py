@@ -27,7 +27,7 @@ from uvpilot.control.angles import wrap_pi
 from uvpilot.models.fixedwing import SURFACE_NAMES, FixedWingParams, FixedWingSim, SurfaceFault
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
-from uvpilot.vehicles.fixedwing.mission import FixedWingSimSpec
+from uvpilot.vehicles.fixedwing.schema import FixedWingSimSpec
 
 __all__ = ["FixedWingTruth", "SimulatedFixedWing", "ENVELOPE"]
 

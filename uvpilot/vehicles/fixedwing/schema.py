@@ -1,6 +1,9 @@
-"""A fixed-wing mission's YAML (``vehicle: fixedwing``) -> :class:`uvpilot.mission.Mission`.
+"""The fixed-wing's own part of the mission and service-config schema (``vehicle: fixedwing``).
 
-Schema (degrees in YAML become radians)::
+A mission becomes a :class:`uvpilot.mission.Mission` (its own part in ``kind_settings`` and
+``sim``), a configuration a :class:`uvpilot.config.ServiceConfig`. Each leaf mapping of its own
+is a :class:`uvpilot.schema_fields.Record` listed in :data:`RECORDS`. A mission (degrees in YAML
+become radians)::
 
     vehicle: fixedwing
     airframe: thesis-5.3          # required: a shipped fixed-wing airframe
@@ -27,8 +30,13 @@ Schema (degrees in YAML become radians)::
         # floating, outage (no value), loe (value: the fraction lost, in [0, 1])
 
 Where ``guidance`` gives no law, lookahead or switching, the aircraft's defaults are used
-(proportional LOS, a lookahead of 3 km, a circle of acceptance of 600 m: at 139 m/s a 30 deg bank turns on a
-radius of 3.4 km, so a boat's metres would never converge).
+(proportional LOS, a lookahead of 3 km, a circle of acceptance of 600 m: at 139 m/s a 30 deg
+bank turns on a radius of 3.4 km, so a boat's metres would never converge).
+
+A configuration names ``airframe``, ``speed_mps`` (the airspeed of a mission without
+DO_CHANGE_SPEED, within the airframe's band), ``guidance`` and ``control`` as a mission does,
+beside the shared sections (ids, links, loop, logs, state, failsafe); the loop rate defaults
+to the kind's 50 Hz, and in lockstep must be the SITL's step (1 / sim.dt_s).
 """
 
 from __future__ import annotations
@@ -38,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from uvpilot.control.fixedwing_lqr import DEFAULT_FIXEDWING_LAW, FIXEDWING_LAWS
+from uvpilot.config import ServiceConfig, read_service
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import ConfigError, MissionError
 from uvpilot.guidance.params import GuidanceParams, LookaheadParams, SwitchingParams
@@ -48,8 +57,8 @@ from uvpilot.schema_fields import DEGREES, Field, Record
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
 
 __all__ = ["FixedWingSettings", "FixedWingSimStart", "FixedWingSimSpec", "read_fixedwing_mission",
-           "read_fixedwing_guidance", "DEFAULT_GUIDANCE", "SIM", "SIM_START", "SURFACE_FAULT", "ALTITUDE",
-           "FIXEDWING_CONTROL", "RECORDS"]
+           "read_fixedwing_config", "read_fixedwing_guidance", "DEFAULT_GUIDANCE", "SIM", "SIM_START",
+           "SURFACE_FAULT", "ALTITUDE", "LAW", "RECORDS"]
 
 _SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "faults")
 #: an aircraft's guidance when the mission gives none (see the module docstring)
@@ -89,10 +98,9 @@ class FixedWingSimSpec:
 #: the one altitude of every waypoint (the z of MISSION_ITEM_INT, float32)
 ALTITUDE = Field("altitude_m", unit="m", gt=0, wire=wire_f32, required=True, doc="the altitude of every waypoint")
 
-FIXEDWING_CONTROL = Record("control", None, (
-    Field("law", type="choice", choices=tuple(FIXEDWING_LAWS), default=DEFAULT_FIXEDWING_LAW,
-          doc="the inner loop (uvpilot.control.fixedwing_lqr)"),
-), doc="the inner loop tracking [v, course]")
+#: ``control.law``: the inner loop (one law today; the adaptive FTC of 5.2.2 joins FIXEDWING_LAWS)
+LAW = Field("law", type="choice", choices=tuple(FIXEDWING_LAWS), default=DEFAULT_FIXEDWING_LAW,
+            doc="the inner loop (uvpilot.control.fixedwing_lqr)")
 
 SIM = Record("sim", None, (
     Field("duration_s", unit="s", gt=0, required=True, doc="length of the run"),
@@ -116,7 +124,7 @@ SURFACE_FAULT = Record("sim.faults[]", None, (
     END_S,
 ), doc="a surface fault (234) on [start_s, end_s)")
 
-RECORDS = (FIXEDWING_CONTROL, SIM, SIM_START, SURFACE_FAULT)
+RECORDS = (SIM, SIM_START, SURFACE_FAULT)
 
 
 # ---------------------------------------------------------------- readers
@@ -155,6 +163,12 @@ def _read_sim(root: Section, altitude_m: float) -> FixedWingSimSpec | None:
     faults_it = sim.optional("faults")
     faults = () if faults_it is None else tuple(_read_fault(f, run["duration_s"]) for f in faults_it.items())
     return FixedWingSimSpec(start=start, altitude_m=altitude_m, faults=faults, **run)
+
+
+def _read_law(root: Section) -> str:
+    """``control.law``, the inner loop (default ``fw-lqr``)."""
+    ctl = root.section("control", (LAW.key,))
+    return DEFAULT_FIXEDWING_LAW if ctl is None else LAW.read(ctl, DEFAULT_FIXEDWING_LAW)
 
 
 def _read_airframe(root: Section, base_dir: Path | None) -> tuple[str, Any]:
@@ -198,8 +212,7 @@ def read_fixedwing_mission(root: Section, source: str, base_dir: Path | None, ki
     speed = root.number("speed_mps", ge=lo, le=hi, wire=wire_f32)
     altitude = ALTITUDE.read(root)
     guidance = read_fixedwing_guidance(root)
-    ctl = FIXEDWING_CONTROL.section(root, "control")
-    law = DEFAULT_FIXEDWING_LAW if ctl is None else FIXEDWING_CONTROL.read_values(ctl)["law"]
+    law = _read_law(root)
     waypoints = tuple(replace(w, up_m=altitude) for w in read_waypoint_list(root, frame, home,
                                                                                 what="a fixed-wing waypoint"))
     for i, w in enumerate(waypoints):
@@ -211,3 +224,18 @@ def read_fixedwing_mission(root: Section, source: str, base_dir: Path | None, ki
     return Mission(source=source, kind=kind, vessel=airframe, frame=frame, home=home, speed_mps=speed,
                    guidance=guidance, control=ControlParams(), waypoints=waypoints, sim=sim,
                    return_to_launch=rtl, airframe=airframe, kind_settings=FixedWingSettings(altitude, law))
+
+
+def read_fixedwing_config(root: Section, source: str, base: Path | None, kind: Any) -> ServiceConfig:
+    """A fixed-wing's service configuration (see the module docstring): airframe, speed, guidance, inner law."""
+    for key in ("vessel", "path"):
+        if root.has(key):
+            root.fail_key(key, f"a fixed-wing configuration has no {key}; it names an airframe")
+    airframe, params = _read_airframe(root, base)
+    common = read_service(root, base, kind)
+    speed = root.number("speed_mps", ge=params.speed_min_mps, le=params.speed_max_mps)
+    guidance = read_fixedwing_guidance(root)
+    law = _read_law(root)
+    return ServiceConfig(source=source, kind=kind, vessel="", guidance=guidance, control=ControlParams(),
+                         default_speed_mps=speed, airframe=airframe,
+                         kind_settings=FixedWingSettings(altitude_m=0.0, law=law), **common)
