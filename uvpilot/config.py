@@ -274,6 +274,7 @@ class ServiceConfig:
     quad_law: str = ""
     quad_schedule: tuple[float, float] | None = None  # control.lpv: (mass_kg, effectiveness) for quad-lpv
     formation: FormationConfig | None = None
+    kind_settings: Any = None  # what a kind's own schema adds (a fixed-wing's inner law)
 
     @property
     def vehicle(self) -> str:

@@ -136,7 +136,7 @@ _TOP_KEYS = ("vehicle", "vessel", "frame", "home", "speed_mps", "path",
 _QUAD_TOP_KEYS = ("vehicle", "airframe", "frame", "home", "speed_mps", "takeoff",
                   "guidance", "control", "waypoints", "return_to_launch", "land", "sim")
 #: the keys a mission mapping may hold, whatever its vehicle
-MISSION_KEYS = tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS))
+MISSION_KEYS = tuple(dict.fromkeys(_TOP_KEYS + _QUAD_TOP_KEYS + ("altitude_m",)))  # altitude_m: a fixed-wing's
 
 
 def wire_f32(v: float) -> float:
@@ -279,6 +279,7 @@ class Mission:
     quad_law: str = ""
     land: bool = False
     quad_schedule: tuple[float, float] | None = None  # control.lpv (mass_kg, effectiveness) of quad-lpv
+    kind_settings: Any = None  # what a kind's own schema adds (a fixed-wing's altitude and inner law)
 
     @property
     def vehicle(self) -> str:

@@ -160,7 +160,7 @@ class Trace:
 
     @staticmethod
     def read_csv(path: str | Path) -> "Trace":
-        """A trace written by :meth:`write_csv` (a boat's or a quadrotor's columns).
+        """A trace written by :meth:`write_csv`: a boat's or a quadrotor's columns, another kind's as the file has them.
 
         Raises MissionError naming the file (and the line) for a file that is empty, not
         UTF-8 text, not a GNC table (no ``t_s``, ``north_m``, ``east_m`` columns) or holds a
@@ -176,7 +176,13 @@ class Trace:
             raise MissionError(f"not a uvpilot GNC CSV log: no {', '.join(missing)} column; its header is "
                                f"{len(header)} columns starting {header[:3]}", file=str(path), line=1)
         quad = tuple(n for n, _ in QUAD_TRACE_COLUMNS)
-        tr = Trace(len(body) + 1, QUAD_TRACE_COLUMNS if tuple(header) == quad else TRACE_COLUMNS)
+        if tuple(header) == quad:
+            columns = QUAD_TRACE_COLUMNS
+        elif set(header) <= {n for n, _ in TRACE_COLUMNS}:
+            columns = TRACE_COLUMNS
+        else:  # another kind's table (a fixed-wing's): the file's own columns
+            columns = tuple((h, "") for h in header)
+        tr = Trace(len(body) + 1, columns)
         for line, row in enumerate(body, start=2):
             try:
                 tr.append({h: (float(x) if x != "" else math.nan) for h, x in zip(header, row)})

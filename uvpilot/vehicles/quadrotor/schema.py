@@ -237,6 +237,8 @@ def read_quad_mission(root: Section, source: str, base_dir: Path | None, kind: V
         if root.has(key):
             root.fail_key(key, f"a quadrotor mission has no {key}; it names an airframe "
                                f"(a shipped airframe name or a path to an airframe file)")
+    if root.has("altitude_m"):
+        root.fail_key("altitude_m", "altitude_m belongs to a fixed-wing mission; a quadrotor's waypoints carry up_m")
     name = root.string("airframe")
     path = Path(name)
     is_path = path.suffix in (".yaml", ".yml")

@@ -231,6 +231,8 @@ def read_usv_mission(root: Section, source: str, base_dir: Path | None, kind: Ve
     for key in ("airframe", "takeoff", "land"):
         if root.has(key):
             root.fail_key(key, f"{key} belongs to a quadrotor mission (vehicle: quadrotor); this one is a usv")
+    if root.has("altitude_m"):
+        root.fail_key("altitude_m", "altitude_m belongs to a fixed-wing mission (vehicle: fixedwing); this one is a usv")
     vessel, vessel_params, dynamics = _read_vessel(root, base_dir)
     frame = root.choice("frame", FRAMES, "local")
     home = read_home(root, frame)
