@@ -44,6 +44,7 @@ class FixedWingKind:
     hovers_in_hold = True  # HOLD is flown (a loiter), never thrust off
     has_altitude = True
     default_rate_hz = 50.0
+    can_follow = False  # the formation of 5.3 needs its pipeline to follow course-rate references: next step
 
     def __repr__(self) -> str:
         return "FixedWingKind()"
@@ -111,6 +112,9 @@ class FixedWingKind:
 
     def accept_item(self) -> Callable[[Any], int] | None:
         return None
+
+    def follow_limits(self, params: Any, settings: Any) -> Any:
+        raise ValueError("the fixed-wing kind cannot fly a formation yet (can_follow is False)")
 
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """The top of the airframe's speed band (where its linear model is used)."""
