@@ -247,3 +247,39 @@ def test_after_the_last_waypoint_it_circles_that_waypoint(airframe) -> None:
     # reached inside the 600 m circle after about 10 km / 139 m/s = 68 s, then on the 4 km circle
     assert finished_at is not None and 60.0 < finished_at < 75.0
     assert gnc.active and np.all(np.abs(np.array(d[-10000:]) - 4000.0) < 50.0)
+
+
+def test_it_follows_a_formations_turn_rate_as_a_course_rate(airframe) -> None:
+    """At trim speed a turn-rate reference of 0.5 deg/s (the thesis's omega_L) becomes the course rate,
+    and the course runs no further ahead of the reference than the inner loop's 10 deg error clip."""
+    from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
+    from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
+    from uvpilot.vehicles.fixedwing.schema import FixedWingSimSpec, FixedWingSimStart
+
+    plant = SimulatedFixedWing(airframe, FixedWingSimSpec(FixedWingSimStart(), 1000.0, 300.0))
+    gnc = FixedWingGncPipeline(FixedWingGncParams(airframe))
+    gnc.start_follow(plant.nav())
+    assert gnc.active and gnc.following
+    w = math.radians(0.5)
+    courses = []
+    for _ in range(int(round(120.0 / DT))):
+        out = gnc.follow(plant.nav(), DT, 139.0, w)
+        plant.step(out.command)
+        n = plant.nav()
+        courses.append(math.atan2(n.ve_mps, n.vn_mps))
+    rate = (courses[-1] - courses[-1 - int(round(20.0 / DT))]) / 20.0   # over the last 20 s
+    assert rate == pytest.approx(w, rel=0.02)
+    assert abs(out.course_cmd_rad - courses[-1]) <= math.radians(10.0) + 1e-9
+    assert not plant.crashed() and plant.model.up_m == pytest.approx(300.0, abs=5.0)  # at trim speed
+    gnc.stop()
+    assert not gnc.following
+
+
+def test_its_formation_limits_are_its_speed_band_and_a_30_deg_bank_turn(airframe) -> None:
+    from uvpilot.vehicles.registry import vehicle_kind
+
+    lim = vehicle_kind("fixedwing").follow_limits(airframe, None)
+    assert (lim.min_speed_mps, lim.max_speed_mps) == (airframe.speed_min_mps, airframe.speed_max_mps)
+    assert lim.max_turn_rate_rad_s == pytest.approx(9.81 * math.tan(math.radians(30)) / 139.0, rel=1e-3)
+    assert 0.05 < lim.heading_bandwidth_rad_s < 1.0     # fw-lqr's slowest closed-loop pole, 0.24 rad/s
+    assert vehicle_kind("fixedwing").can_follow is False  # no altitude loop yet (kind.py says why)

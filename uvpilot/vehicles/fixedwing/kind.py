@@ -44,7 +44,10 @@ class FixedWingKind:
     hovers_in_hold = True  # HOLD is flown (a loiter), never thrust off
     has_altitude = True
     default_rate_hz = 50.0
-    can_follow = False  # the formation of 5.3 needs its pipeline to follow course-rate references: next step
+    # It flies formation references (pipeline.follow), but it has no altitude loop yet: a follower's speed
+    # changes move it off trim and it sinks or climbs (a follower 11 m/s over trim lost its 300 m in 32 s in
+    # a trial of 5.3's geometry). A formation needs the altitude loop first.
+    can_follow = False
 
     def __repr__(self) -> str:
         return "FixedWingKind()"
@@ -114,7 +117,22 @@ class FixedWingKind:
         return None
 
     def follow_limits(self, params: Any, settings: Any) -> Any:
-        raise ValueError("the fixed-wing kind cannot fly a formation yet (can_follow is False)")
+        """The speed band of the linear model; the turn rate of a coordinated turn at the bank the inner
+        loop's weights allow (30 deg), g tan(phi) / V; and as the heading loop's bandwidth the slowest
+        closed-loop pole of fw-lqr (the course and speed loops are no faster than it)."""
+        import math
+
+        import numpy as np
+
+        from uvpilot.control.fixedwing_lqr import FwLqrParams, FwLqrServo
+        from uvpilot.formation.member import VehicleLimits
+
+        bank_rad = FwLqrParams().state_max[7]
+        dt_s = 1.0 / self.default_rate_hz
+        z = FwLqrServo(params, dt_s).closed_loop_eigenvalues().astype(complex)
+        slowest = float(np.min(np.abs(np.log(z) / dt_s)))
+        return VehicleLimits(params.speed_min_mps, params.speed_max_mps,
+                             params.gravity_mps2 * math.tan(bank_rad) / params.trim_speed_mps, slowest)
 
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """The top of the airframe's speed band (where its linear model is used)."""

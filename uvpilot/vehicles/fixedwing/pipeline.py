@@ -22,11 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from uvpilot.control.angles import wrap_pi
-from uvpilot.control.fixedwing_lqr import (DEFAULT_FIXEDWING_LAW, FIXEDWING_LAWS, FixedWingLaw,
+from uvpilot.control.fixedwing_lqr import (DEFAULT_FIXEDWING_LAW, FIXEDWING_LAWS, FixedWingLaw, FwLqrParams,
                                            make_fixedwing_law)
 from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
+from uvpilot.guidance.turn_rate_heading import TurnRateHeading
 from uvpilot.models.fixedwing import N_STATES, FixedWingParams
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
@@ -88,10 +89,39 @@ class FixedWingGncPipeline:
         self._loiter_ne: np.ndarray | None = None
         self._speed_override_mps: float | None = None
         self._last = SurfaceCommand.neutral()
+        self._follow: TurnRateHeading | None = None
 
     @property
     def active(self) -> bool:
-        return (self._route is not None and not self._finished) or self._loiter_ne is not None
+        return (self._follow is not None or (self._route is not None and not self._finished)
+                or self._loiter_ne is not None)
+
+    @property
+    def following(self) -> bool:
+        """Whether the pipeline flies a formation's speed and turn-rate references rather than a route."""
+        return self._follow is not None
+
+    def start_follow(self, nav: NavState) -> None:
+        """Fly speed and turn-rate references from now (:meth:`follow`), from the present course."""
+        self._route = None
+        self._finished = False
+        self._loiter_ne = None
+        # the course reference runs at most as far ahead of the course as the inner loop's error clip
+        self._follow = TurnRateHeading(leash_rad=FwLqrParams().course_error_limit_rad)
+        self._follow.reset(math.atan2(nav.ve_mps, nav.vn_mps))
+
+    def follow(self, nav: NavState, dt_s: float, speed_mps: float, turn_rate_rad_s: float) -> FixedWingGncOutput:
+        """One step on a formation's references: the course loop tracks the integrated turn rate (a course
+        rate: (229)'s psi is the direction of flight), the speed loop the speed, within the speed band."""
+        if self._follow is None:
+            raise RuntimeError("follow() needs start_follow() first")
+        a = self.params.airframe
+        if not nav.is_finite():
+            return FixedWingGncOutput(self._last, None, False, {"nav_valid": 0.0}, speed_cmd_mps=math.nan,
+                                      course_cmd_rad=math.nan, u_rad=self._last.to_rad(a.limit_rad))
+        course = self._follow.step(dt_s, math.atan2(nav.ve_mps, nav.vn_mps), turn_rate_rad_s)
+        speed = min(max(speed_mps, a.speed_min_mps), a.speed_max_mps)
+        return self._fly(nav, dt_s, speed, course, None)
 
     @property
     def route(self) -> Route | None:
@@ -99,6 +129,7 @@ class FixedWingGncPipeline:
 
     def start(self, route: Route, nav: NavState) -> None:
         self._route = route
+        self._follow = None
         self._finished = False
         self._loiter_ne = None
         self._speed_override_mps = None
@@ -107,6 +138,7 @@ class FixedWingGncPipeline:
     def stop(self) -> None:
         """Leave the route: circle where the aircraft is from the next step."""
         self._route = None
+        self._follow = None
         self._loiter_ne = np.array([math.nan, math.nan])  # centred at the next step's position
 
     def resume_controllers(self) -> None:
@@ -144,7 +176,6 @@ class FixedWingGncPipeline:
         if not nav.is_finite():
             return FixedWingGncOutput(self._last, None, False, {"nav_valid": 0.0}, speed_cmd_mps=math.nan,
                                       course_cmd_rad=math.nan, u_rad=self._last.to_rad(a.limit_rad))
-        x = state_from_nav(nav, a.trim_speed_mps)
         pos = np.array([nav.north_m, nav.east_m])
         g = None
         if self._route is not None and not self._finished:
@@ -172,8 +203,14 @@ class FixedWingGncPipeline:
         if self._speed_override_mps is not None:
             speed = self._speed_override_mps
         speed = min(max(speed, a.speed_min_mps), a.speed_max_mps)
-        u, ldiag = self._law_for(dt_s).step(dt_s, x, np.array([speed - a.trim_speed_mps, course]))
+        return self._fly(nav, dt_s, speed, course, g)
+
+    def _fly(self, nav: NavState, dt_s: float, speed_mps: float, course_rad: float, g: object) -> FixedWingGncOutput:
+        """The inner loop on [v_d, chi_d] for the next ``dt_s``."""
+        a = self.params.airframe
+        x = state_from_nav(nav, a.trim_speed_mps)
+        u, ldiag = self._law_for(dt_s).step(dt_s, x, np.array([speed_mps - a.trim_speed_mps, course_rad]))
         cmd = SurfaceCommand.from_rad(u, a.limit_rad).wire_rounded()
         self._last = cmd
         diag = {"nav_valid": 1.0, **ldiag}
-        return FixedWingGncOutput(cmd, g, True, diag, speed_cmd_mps=speed, course_cmd_rad=course, u_rad=u)
+        return FixedWingGncOutput(cmd, g, True, diag, speed_cmd_mps=speed_mps, course_cmd_rad=course_rad, u_rad=u)
