@@ -35,6 +35,7 @@ import numpy as np
 import scipy.linalg
 
 from uvpilot.control.angles import wrap_pi
+from uvpilot.control.fixedwing_mrac import FwMracServo
 from uvpilot.models.discretisation import zoh
 from uvpilot.models.fixedwing import N_INPUTS, N_STATES, FixedWingParams
 
@@ -143,9 +144,19 @@ class FwLqrServo:
         return np.clip(u, -u_max, u_max), diag
 
 
-#: the inner laws by name (the adaptive FTC of 5.2.2 joins them here)
+def _adaptive(airframe: FixedWingParams, dt_s: float, mu_modification: bool) -> FwMracServo:
+    """The direct adaptive FTC of 5.2.2 about fw-lqr's gain (Remark 15)."""
+    lqr = FwLqrServo(airframe, dt_s)
+    p = lqr.params
+    return FwMracServo(airframe, dt_s, lqr.K, lqr.Q, np.array((*p.integral_max, *p.state_max)),
+                       p.course_error_limit_rad, mu_modification)
+
+
+#: the inner laws by name: the fixed LQR servo and the direct adaptive FTC with and without mu-modification
 FIXEDWING_LAWS: Mapping[str, Callable[[FixedWingParams, float], FixedWingLaw]] = MappingProxyType({
     "fw-lqr": lambda airframe, dt_s: FwLqrServo(airframe, dt_s),
+    "fw-mrac": lambda airframe, dt_s: _adaptive(airframe, dt_s, True),
+    "fw-mrac-classic": lambda airframe, dt_s: _adaptive(airframe, dt_s, False),
 })
 DEFAULT_FIXEDWING_LAW = "fw-lqr"
 

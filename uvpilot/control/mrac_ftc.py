@@ -88,6 +88,23 @@ class MracDesign:
             raise ValueError("the Lyapunov equation (255) has no positive definite solution: A_m is not Hurwitz")
         return cls(A_a, B_a, G_a, np.asarray(C, dtype=float).reshape(G_a.shape[1], -1), K_s0, A_m, P, Q)
 
+    @classmethod
+    def with_gain(cls, A: ArrayLike, B: ArrayLike, C: ArrayLike, K_s0: ArrayLike,
+                  Q_lyap: ArrayLike | None = None) -> "MracDesign":
+        """(233) from (A, B, C) with a given baseline gain K_s0 (``u = K_s0 x_a``), P from (255)."""
+        A_a, B_a, G_a, _ = augment_integral(A, B, None, C)
+        K_s0 = np.array(K_s0, dtype=float)
+        if K_s0.shape != B_a.T.shape:
+            raise ValueError(f"K_s0 must be {B_a.shape[1]} x {A_a.shape[0]}, got shape {K_s0.shape}")
+        A_m = A_a + B_a @ K_s0
+        n_a = A_a.shape[0]
+        Q = np.eye(n_a) if Q_lyap is None else np.asarray(Q_lyap, dtype=float)
+        if np.linalg.eigvals(A_m).real.max() >= 0:
+            raise ValueError("A_a + B_a K_s0 is not Hurwitz: the Lyapunov equation (255) has no solution P > 0")
+        P = scipy.linalg.solve_continuous_lyapunov(A_m.T, -Q)
+        P = 0.5 * (P + P.T)
+        return cls(A_a, B_a, G_a, np.asarray(C, dtype=float).reshape(G_a.shape[1], -1), K_s0, A_m, P, Q)
+
     @property
     def n_inputs(self) -> int:
         return self.B_a.shape[1]
@@ -201,8 +218,23 @@ class DirectAdaptiveFtc:
         norm = float(np.linalg.norm(d))
         return value if norm <= bound else self._initial[name] + d * (bound / norm)
 
-    def step(self, dt_s: float, x: ArrayLike, r: ArrayLike) -> tuple[np.ndarray, dict[str, float]]:
-        """The command held over the next ``dt_s``; then integrals, estimates and reference model advance."""
+    def shift_reference(self, delta: ArrayLike) -> None:
+        """Move the reference model by ``delta`` (augmented coordinates) when the plant's coordinates move.
+
+        A law that measures a state from a moving origin (the fixed-wing's heading from the course
+        command) calls this with the jump of that origin, so that a change of coordinates is not
+        taken for a tracking error e.
+        """
+        if self._x_m is not None:
+            self._x_m = self._x_m + np.asarray(delta, dtype=float).reshape(self._x_m.shape)
+
+    def step(self, dt_s: float, x: ArrayLike, r: ArrayLike,
+             hold_integrals: bool = False) -> tuple[np.ndarray, dict[str, float]]:
+        """The command held over the next ``dt_s``; then integrals, estimates and reference model advance.
+
+        ``hold_integrals``: the integrals of (233) do not advance over this step (conditional
+        integration by the caller, e.g. while its tracking error is clipped).
+        """
         if not (math.isfinite(dt_s) and dt_s > 0):
             raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
         d, p = self.design, self.params
@@ -231,7 +263,8 @@ class DirectAdaptiveFtc:
             self._Ad, self._Bd = zoh(d.A_m, np.eye(d.A_m.shape[0]), dt_s)
             self._dt_s = dt_s
         self._x_m = self._Ad @ self._x_m + self._Bd @ (d.G_a @ r + drive)
-        self._z = self._z + dt_s * (r - d.C @ x)                                  # (233)'s integrals
+        if not hold_integrals:
+            self._z = self._z + dt_s * (r - d.C @ x)                              # (233)'s integrals
         diag = {"e_norm": float(np.linalg.norm(e)), "deficiency_norm": float(np.linalg.norm(du)),
                 "saturated": float(np.any(np.abs(u_ac) > self._u_max))}
         diag.update({f"du_{i}": float(v) for i, v in enumerate(du)})

@@ -98,7 +98,7 @@ class FixedWingSimSpec:
 #: the one altitude of every waypoint (the z of MISSION_ITEM_INT, float32)
 ALTITUDE = Field("altitude_m", unit="m", gt=0, wire=wire_f32, required=True, doc="the altitude of every waypoint")
 
-#: ``control.law``: the inner loop (one law today; the adaptive FTC of 5.2.2 joins FIXEDWING_LAWS)
+#: ``control.law``: the inner loop (fw-lqr, or the adaptive FTC of 5.2.2: fw-mrac, fw-mrac-classic)
 LAW = Field("law", type="choice", choices=tuple(FIXEDWING_LAWS), default=DEFAULT_FIXEDWING_LAW,
             doc="the inner loop (uvpilot.control.fixedwing_lqr)")
 

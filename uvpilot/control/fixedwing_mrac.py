@@ -1,0 +1,148 @@
+"""The fixed-wing inner loop as the direct adaptive FTC of section 5.2.2 (``fw-mrac``, ``fw-mrac-classic``).
+
+:class:`FwMracServo` flies the law of :mod:`uvpilot.control.mrac_ftc` ((233), (246)-(255),
+Theorem 12) on the fixed-wing model (232): the baseline gain K_s0 is the ``fw-lqr`` gain
+(Remark 15) with its sign turned to this law's ``u = K x_a`` (fw-lqr writes ``u = -K x_a``),
+the state is the one fw-lqr sees (the heading measured from the course command, the course
+error clipped, the integrals held while it is clipped), so with no fault and no saturation
+the first command is fw-lqr's. ``mu_modification=False`` is the classic direct adaptive FTC
+the thesis compares against (no virtual bound, no modified reference model).
+
+Design rule (written down before any fault case was flown; docs/thesis-deviations.md,
+"Fixed-wing inner loop"): the thesis gives no numbers, so
+
+* P solves (255) with Q = the fw-lqr Bryson weight of the augmented state (so e^T P e is in
+  the same normalised units as the LQR's cost);
+* every adaptation rate is set so that the adaptive loop's time constant is
+  ``T_ad = 2 tau_slow``, twice the slowest time constant of the reference model A_m (the
+  estimates move on a time scale where the reference model has settled). For a gain error
+  dK acting on a regressor w of size |w|, e ~ -A_m^-1 B_a dK w and dK' ~ gamma M dK |w|^2 with
+  M = sym(-B_a^T P A_m^-1 B_a); so ``gamma = 1 / (T_ad lambda_max(M) |w_max|^2)`` with
+  |w_max| the Bryson excursion of the regressor: the augmented state for Gamma_s = gamma_s I,
+  the reference [speed excursion, course-error clip] for gamma_1, 1 for gamma_2 and the
+  input limit vector for gamma_3;
+* dv = 0.1 u_max on every input (v_max = 22.5 deg for the +-25 deg surfaces);
+* mu = u_max / dv = 10: by (248) the command reaches the real limit u_max only when u_ad asks
+  for twice the limit (Lavretsky and Hovakimyan 2007: a larger mu keeps the command nearer
+  the virtual bound; this one keeps a demand up to 2 u_max inside the actual limit);
+* projection (Remark 16): each estimate stays within ``|K_s0|_F`` (Frobenius) of its start.
+
+References
+----------
+Thesis 5.1.2, 5.2.2, Remark 15, Theorem 12. E. Lavretsky, N. Hovakimyan, "Stable adaptation in
+the presence of input constraints", Systems & Control Letters 56 (2007).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from uvpilot.control.angles import wrap_pi
+from uvpilot.control.mrac_ftc import DirectAdaptiveFtc, MracDesign, MracParams
+from uvpilot.models.fixedwing import N_INPUTS, FixedWingParams
+
+__all__ = ["FwMracRule", "FwMracServo", "design_rule"]
+
+_I_BETA, _I_PSI = 4, 8
+_N_INTEGRALS = 2
+
+
+@dataclass(frozen=True)
+class FwMracRule:
+    """The stated rule's three numbers (module docstring)."""
+
+    adaptation_time_multiple: float = 2.0   # T_ad / tau_slow
+    margin_fraction: float = 0.1            # dv / u_max
+    bound_multiple: float = 1.0             # projection bound / |K_s0|_F
+
+    def __post_init__(self) -> None:
+        for name in ("adaptation_time_multiple", "margin_fraction", "bound_multiple"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if self.margin_fraction >= 1.0:
+            raise ValueError(f"margin_fraction must be < 1, got {self.margin_fraction!r}")
+
+
+def design_rule(design: MracDesign, u_max_rad: float, excursions: np.ndarray, reference_max: np.ndarray,
+                mu_modification: bool, rule: FwMracRule = FwMracRule()) -> MracParams:
+    """The adaptation rates, dv, mu and projection bound of the module docstring's rule."""
+    slowest = float(-np.linalg.eigvals(design.A_m).real.max())
+    t_ad = rule.adaptation_time_multiple / slowest
+    M = -design.B_a.T @ design.P @ np.linalg.solve(design.A_m, design.B_a)
+    lam = float(np.linalg.eigvalsh(0.5 * (M + M.T)).max())
+    u_max = (u_max_rad,) * N_INPUTS
+
+    def rate(w_max_sq: float) -> float:
+        return 1.0 / (t_ad * lam * w_max_sq)
+
+    dv = rule.margin_fraction * u_max_rad
+    return MracParams(u_max=u_max, delta_v=(dv,) * N_INPUTS,
+                      gamma_s=rate(float(np.sum(np.square(excursions)))),
+                      gamma_1=rate(float(np.sum(np.square(reference_max)))),
+                      gamma_2=rate(1.0), gamma_3=rate(N_INPUTS * u_max_rad ** 2),
+                      mu=u_max_rad / dv, mu_modification=mu_modification,
+                      gain_bound=rule.bound_multiple * float(np.linalg.norm(design.K_s0)))
+
+
+class FwMracServo:
+    """(246)-(255) on (232) about fw-lqr's gain: the nine states and [dv_d, chi_d] -> surfaces (rad).
+
+    Parameters
+    ----------
+    airframe:
+        The aircraft.
+    dt_s:
+        The period it was designed for (that of fw-lqr's gain).
+    K_lqr, Q_lqr:
+        fw-lqr's gain (``u = -K_lqr x_a``) and its Bryson weight of the augmented state.
+    excursions, course_error_limit_rad:
+        fw-lqr's allowed excursions of the augmented state [z_v, z_chi, x] and its course-error clip.
+    mu_modification:
+        True for ``fw-mrac``, False for the classic law ``fw-mrac-classic``.
+    """
+
+    def __init__(self, airframe: FixedWingParams, dt_s: float, K_lqr: np.ndarray, Q_lqr: np.ndarray,
+                 excursions: np.ndarray, course_error_limit_rad: float, mu_modification: bool,
+                 rule: FwMracRule = FwMracRule()) -> None:
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
+        self.airframe = airframe
+        self.dt_s = float(dt_s)
+        self.course_error_limit_rad = course_error_limit_rad
+        A, B = airframe.state_matrices()
+        self.design = MracDesign.with_gain(A, B, airframe.output_matrix(), -np.asarray(K_lqr), Q_lqr)
+        excursions = np.asarray(excursions, dtype=float)
+        self.params = design_rule(self.design, airframe.limit_rad, excursions,
+                                  np.array([excursions[_N_INTEGRALS], course_error_limit_rad]), mu_modification, rule)
+        self.law = DirectAdaptiveFtc(self.design, self.params)
+        self.reset()
+
+    def reset(self) -> None:
+        self.law.reset()
+        self._offset_rad: float | None = None
+
+    def step(self, dt_s: float, x: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
+        """One period: ``x`` the nine states (v as V - V_trim, psi absolute), ``reference`` [v_d - V_trim, chi_d]."""
+        if abs(dt_s - self.dt_s) > 1e-9:
+            raise ValueError(f"this law was designed for dt_s = {self.dt_s:g}, got {dt_s!r}")
+        lim = self.course_error_limit_rad
+        e_chi_raw = wrap_pi(float(reference[1]) - float(x[_I_PSI] + x[_I_BETA]))
+        e_chi = min(max(e_chi_raw, -lim), lim)
+        xt = np.asarray(x, dtype=float).copy()
+        xt[_I_PSI] = -e_chi - xt[_I_BETA]  # psi measured from the (clipped) course command, as fw-lqr
+        offset = float(x[_I_PSI]) - float(xt[_I_PSI])
+        if self._offset_rad is not None and offset != self._offset_rad:
+            shift = np.zeros(_N_INTEGRALS + len(xt))  # the origin of psi moved: so does the reference model's
+            shift[_N_INTEGRALS + _I_PSI] = -wrap_pi(offset - self._offset_rad)
+            self.law.shift_reference(shift)
+        self._offset_rad = offset
+        clipped = abs(e_chi_raw) > lim
+        u, diag = self.law.step(dt_s, xt, np.array([float(reference[0]), 0.0]), hold_integrals=clipped)
+        z = self.law.augmented_state(xt)[:_N_INTEGRALS]
+        out = {"z_v_m": float(z[0]), "z_chi_rad_s": float(z[1]), "course_error_rad": e_chi_raw,
+               "course_clipped": float(clipped), **diag}
+        return u, out
