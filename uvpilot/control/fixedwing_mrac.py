@@ -22,9 +22,16 @@ Design rule (written down before any fault case was flown; docs/thesis-deviation
   the reference [speed excursion, course-error clip] for gamma_1, 1 for gamma_2 and the
   input limit vector for gamma_3;
 * dv = 0.1 u_max on every input (v_max = 22.5 deg for the +-25 deg surfaces);
-* mu = u_max / dv = 10: by (248) the command reaches the real limit u_max only when u_ad asks
-  for twice the limit (Lavretsky and Hovakimyan 2007: a larger mu keeps the command nearer
-  the virtual bound; this one keeps a demand up to 2 u_max inside the actual limit);
+* mu from the loop's need for gain: beyond v_max, (248) passes only the fraction
+  g = 1 / (1 + mu) of a growing demand, so an input held there is a loop gain reduced to g.
+  g_c is the smallest such gain on any one input for which A_a + B_a D K_s0 (D = I with g on
+  that input) stays Hurwitz (the worst input: 0.459, the aileron, for thesis-5.3 at fw-lqr's
+  weights); g is midway between g_c and 1 (no modification), mu = 1 / g - 1 (0.37).
+  Lavretsky and Hovakimyan (2007): a larger mu keeps the command nearer the virtual bound;
+  a first rule, mu = u_max / dv = 10 (the real limit reached only at a demand of twice it),
+  lost the aircraft on a 20 deg course step with no fault (g = 1/11: the roll loop of
+  A_a + B_a D K_s0 has a pole at +5.4 /s), which is why the rule was changed, before any
+  fault case was flown;
 * projection (Remark 16): each estimate stays within ``|K_s0|_F`` (Frobenius) of its start.
 
 References
@@ -44,7 +51,7 @@ from uvpilot.control.angles import wrap_pi
 from uvpilot.control.mrac_ftc import DirectAdaptiveFtc, MracDesign, MracParams
 from uvpilot.models.fixedwing import N_INPUTS, FixedWingParams
 
-__all__ = ["FwMracRule", "FwMracServo", "design_rule"]
+__all__ = ["FwMracRule", "FwMracServo", "critical_gain", "design_rule"]
 
 _I_BETA, _I_PSI = 4, 8
 _N_INTEGRALS = 2
@@ -67,6 +74,27 @@ class FwMracRule:
             raise ValueError(f"margin_fraction must be < 1, got {self.margin_fraction!r}")
 
 
+def critical_gain(design: MracDesign) -> float:
+    """The smallest loop gain g on any one input for which A_a + B_a D K_s0 stays Hurwitz (worst input)."""
+    m = design.n_inputs
+
+    def stable(j: int, g: float) -> bool:
+        D = np.eye(m)
+        D[j, j] = g
+        return bool(np.linalg.eigvals(design.A_a + design.B_a @ D @ design.K_s0).real.max() < 0)
+
+    worst = 0.0
+    for j in range(m):
+        if stable(j, 0.0):
+            continue
+        lo, hi = 0.0, 1.0
+        for _ in range(40):  # bisection to 1e-12
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if stable(j, mid) else (mid, hi)
+        worst = max(worst, hi)
+    return worst
+
+
 def design_rule(design: MracDesign, u_max_rad: float, excursions: np.ndarray, reference_max: np.ndarray,
                 mu_modification: bool, rule: FwMracRule = FwMracRule()) -> MracParams:
     """The adaptation rates, dv, mu and projection bound of the module docstring's rule."""
@@ -80,11 +108,12 @@ def design_rule(design: MracDesign, u_max_rad: float, excursions: np.ndarray, re
         return 1.0 / (t_ad * lam * w_max_sq)
 
     dv = rule.margin_fraction * u_max_rad
+    g = 0.5 * (1.0 + critical_gain(design))
     return MracParams(u_max=u_max, delta_v=(dv,) * N_INPUTS,
                       gamma_s=rate(float(np.sum(np.square(excursions)))),
                       gamma_1=rate(float(np.sum(np.square(reference_max)))),
                       gamma_2=rate(1.0), gamma_3=rate(N_INPUTS * u_max_rad ** 2),
-                      mu=u_max_rad / dv, mu_modification=mu_modification,
+                      mu=1.0 / g - 1.0, mu_modification=mu_modification,
                       gain_bound=rule.bound_multiple * float(np.linalg.norm(design.K_s0)))
 
 
