@@ -67,9 +67,9 @@ def test_a_speed_step_settles_without_steady_error(airframe) -> None:
 
 def test_laws_are_chosen_by_name(airframe) -> None:
     assert isinstance(make_fixedwing_law("fw-lqr", airframe, DT), FwLqrServo)
-    with pytest.raises(ValueError, match="unknown fixed-wing law 'pid'; expected one of fw-lqr"):
+    with pytest.raises(ValueError, match="unknown fixed-wing law 'pid'; expected one of fw-lqr, fw-mrac, fw-mrac-classic"):
         make_fixedwing_law("pid", airframe, DT)
-    assert tuple(FIXEDWING_LAWS) == ("fw-lqr",)
+    assert tuple(FIXEDWING_LAWS) == ("fw-lqr", "fw-mrac", "fw-mrac-classic")
 
 
 def test_the_kind_is_an_arduplane() -> None:
