@@ -137,3 +137,20 @@ def test_the_rudder_case_departs_with_every_law_before_adaptation_can_act(airfra
         assert r.peak_deg["rudder"] == pytest.approx(10.0, abs=1e-6)
         assert r.at_limit_s["aileron"] == 0.0       # the rate limit, not the amplitude limit, binds
     assert len({r.end_t_s for r in results.values()}) == 1
+
+
+def test_the_scenario_file_reports_the_case_per_law() -> None:
+    from uvpilot.experiments.fixedwing_rudder_scenario import StuckSurfaceCase, report_rows
+    from uvpilot.errors import MissionError
+    from uvpilot.loading.scenarios import load_scenario, parse_scenario
+
+    f = load_scenario("5.3-single-uav")
+    assert (f.section, f.controllers) == ("5.3", LAWS)
+    assert f.params == StuckSurfaceCase(stuck_deg=-10.0, start_s=10.0)
+    rows = report_rows([f])
+    assert {r["controller"] for r in rows} == set(LAWS)
+    controlled = [r for r in rows if r["metric"] == "stays controlled"]
+    assert [r["ours"] for r in controlled] == ["no"] * 3 and all("departed" in r["note"] for r in controlled)
+    text = open(f.source, encoding="utf-8").read().replace("stuck_deg: -10.0", "stuck_deg: -40.0")
+    with pytest.raises(MissionError, match=r"s\.yaml:\d+: params\.stuck_deg: expected a number >= -25"):
+        parse_scenario(text, "s.yaml", base_dir=f.source.rsplit("/", 1)[0])

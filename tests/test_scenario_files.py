@@ -35,7 +35,7 @@ def test_every_shipped_scenario_loads_and_names_its_section(name):
 
 def test_the_report_runs_every_shipped_scenario_once():
     listed = [n for names in SECTION_SCENARIOS.values() for n in names]
-    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 19
+    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 20
     assert tuple(SECTION_SCENARIOS) == tuple(SECTIONS)
 
 

@@ -8,12 +8,16 @@ is reduced to the figures the thesis's Fig. 5.13 is read for: whether the aircra
 controlled, the peak deflection of each surface, the time each spends at its +-25 deg
 limit (238) and beyond the virtual bound v_max of (246), and the course and speed errors.
 ``stuck_deg`` changes the stuck value (the same mission otherwise), for a sensitivity run.
+The scenario file ``5.3-single-uav`` (:mod:`uvpilot.loading.scenarios`) reports the case
+through :func:`report_rows` (``uvpilot thesis-report --section 5.3``).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -22,10 +26,23 @@ from uvpilot.loading.missions import load_mission
 from uvpilot.shipped import mission_file
 from uvpilot.sitl.inprocess import run_mission
 
-__all__ = ["MISSION", "LAWS", "RudderCaseResult", "fly_rudder_case"]
+if TYPE_CHECKING:
+    from uvpilot.loading.scenarios import ScenarioFile
+
+__all__ = ["MISSION", "LAWS", "CONTROLLERS", "StuckSurfaceCase", "RudderCaseResult", "fly_rudder_case",
+           "report_rows"]
 
 MISSION = "thesis/fixedwing-rudder-stuck"
 LAWS = ("fw-mrac", "fw-mrac-classic", "fw-lqr")
+CONTROLLERS = LAWS
+
+
+@dataclass(frozen=True)
+class StuckSurfaceCase:
+    """A scenario file's params: the rudder stuck at ``stuck_deg`` from ``start_s`` (replacing the mission's)."""
+
+    stuck_deg: float = -10.0
+    start_s: float = 10.0
 _SURFACES = ("elevator", "aileron", "rudder")
 
 
@@ -47,12 +64,13 @@ class RudderCaseResult:
     speed_error_rms_mps: float
 
 
-def fly_rudder_case(law: str, stuck_deg: float = -10.0, v_max_deg: float = 22.5,
-                    limit_deg: float = 25.0) -> RudderCaseResult:
+def fly_rudder_case(law: str, stuck_deg: float = -10.0, v_max_deg: float = 22.5, limit_deg: float = 25.0,
+                    mission_path: str | Path | None = None, start_s: float | None = None) -> RudderCaseResult:
     """Fly the case with ``law`` (the rudder stuck at ``stuck_deg``); see the module docstring."""
-    mission = load_mission(str(mission_file(MISSION)))
+    mission = load_mission(str(mission_path if mission_path is not None else mission_file(MISSION)))
     sim = mission.sim
-    fault = replace(sim.faults[0], value=math.radians(stuck_deg))
+    fault = replace(sim.faults[0], value=math.radians(stuck_deg),
+                    start_s=sim.faults[0].start_s if start_s is None else start_s)
     mission = replace(mission, sim=replace(sim, faults=(fault,)),
                       kind_settings=replace(mission.kind_settings, law=law))
     run = run_mission(mission)
@@ -78,3 +96,38 @@ def fly_rudder_case(law: str, stuck_deg: float = -10.0, v_max_deg: float = 22.5,
                             course_error_rms_deg=float(np.sqrt(np.mean(e_chi ** 2))) if e_chi.size else math.nan,
                             speed_error_max_mps=float(e_v.max()) if e_v.size else math.nan,
                             speed_error_rms_mps=float(np.sqrt(np.mean(e_v ** 2))) if e_v.size else math.nan)
+
+
+_THESIS = {
+    "controlled": {"fw-mrac": "yes (Fig. 5.13)", "fw-mrac-classic": "not stated (its aileron past the limit)",
+                   "fw-lqr": "not flown in this case"},
+    "aileron": {"fw-mrac": "within +-25 deg (Fig. 5.13)", "fw-mrac-classic": "violates +-25 deg (Fig. 5.13)",
+                "fw-lqr": "not flown in this case"},
+}
+
+
+def report_rows(scenarios: Sequence[ScenarioFile]) -> list[dict]:
+    """One row per figure of the case and law: {section, scenario, metric, controller, thesis, ours}."""
+    rows: list[dict] = []
+    for f in scenarios:
+        case: StuckSurfaceCase = f.params
+        for law in f.controllers:
+            r = fly_rudder_case(law, case.stuck_deg, mission_path=f.mission, start_s=case.start_s)
+            note = "" if r.controlled else f"{r.failure}: every law departs (docs/thesis-deviations.md)"
+
+            def row(metric: str, thesis: str, ours: object, note: str = "") -> None:
+                rows.append({"section": "5.3", "scenario": f.row_label, "metric": metric, "controller": law,
+                             "thesis": thesis, "ours": round(ours, 4) if isinstance(ours, float) else ours,
+                             **({"note": note} if note else {})})
+
+            row("stays controlled", _THESIS["controlled"][law], "yes" if r.controlled else "no", note)
+            row("run ends, s after the fault", "not stated", r.end_t_s - case.start_s)
+            row("peak |aileron|, deg", _THESIS["aileron"][law], r.peak_deg["aileron"])
+            row("time with the aileron at +-25 deg, s", _THESIS["aileron"][law], r.at_limit_s["aileron"])
+            row("time with the aileron demand beyond v_max = 22.5 deg, s", "not stated",
+                r.demand_beyond_v_max_s["aileron"])
+            row("peak |rudder|, deg", "stuck at -10 deg", r.peak_deg["rudder"])
+            row("peak |elevator|, deg", "not stated", r.peak_deg["elevator"])
+            row("max course error after the fault, deg", "not stated", r.course_error_max_deg)
+            row("max speed error after the fault, m/s", "not stated", r.speed_error_max_mps)
+    return rows

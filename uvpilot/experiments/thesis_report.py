@@ -34,6 +34,7 @@ SECTIONS: Mapping[str, str] = MappingProxyType({
     "4.3": "uvpilot.experiments.aftc_scenario",
     "4.4": "uvpilot.experiments.lpv_scenario",
     "4.4.5": "uvpilot.experiments.quad_lpv_scenario",
+    "5.3": "uvpilot.experiments.fixedwing_rudder_scenario",
 })
 #: section -> its shipped scenario files, in report order
 SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
@@ -44,6 +45,7 @@ SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "4.3": ("4.3-scenario1", "4.3-scenario2"),
     "4.4": ("4.4-scenario1", "4.4-scenario2"),
     "4.4.5": ("4.4.5-takeoff",),
+    "5.3": ("5.3-single-uav",),
 })
 COLUMNS = ("section", "scenario", "metric", "controller", "thesis", "ours")
 

@@ -29,10 +29,11 @@ from typing import Any
 from uvpilot import shipped
 from uvpilot.control.sf_controllers import SF_CONTROLLERS
 from uvpilot.errors import MissionError
-from uvpilot.experiments import (aftc_scenario, alos_scenario, lpv_scenario, quad_aftc_scenario, quad_fuzzy_scenario,
-                                 quad_lpv_scenario, sf_scenario)
+from uvpilot.experiments import (aftc_scenario, alos_scenario, fixedwing_rudder_scenario, lpv_scenario,
+                                 quad_aftc_scenario, quad_fuzzy_scenario, quad_lpv_scenario, sf_scenario)
 from uvpilot.experiments.aftc_scenario import YawMomentFault
 from uvpilot.experiments.alos_scenario import AlosScenario
+from uvpilot.experiments.fixedwing_rudder_scenario import StuckSurfaceCase
 from uvpilot.experiments.lpv_scenario import LpvScenario
 from uvpilot.experiments.quad_aftc_scenario import QuadAftcScenario
 from uvpilot.experiments.quad_fuzzy_scenario import QuadFuzzyScenario
@@ -202,6 +203,11 @@ def _read_alos(sec: Section, name: str, label: str) -> AlosScenario:
 _ALOS_KEYS = ("route_scale", "straight_legs", "constant_lookahead_m", "steady_fraction")
 
 
+def _read_stuck_surface(sec: Section, name: str, label: str) -> StuckSurfaceCase:
+    return sec.build(StuckSurfaceCase, stuck_deg=sec.number("stuck_deg", ge=-25.0, le=25.0),
+                     start_s=sec.number("start_s", ge=0.0))
+
+
 def _read_lpv(sec: Section, name: str, label: str) -> LpvScenario:
     return sec.build(LpvScenario, name=name, duration_s=sec.number("duration_s", gt=0.0),
                      dt_s=sec.number("dt_s", gt=0.0, le=0.1), speed_ref_mps=sec.number("speed_ref_mps", ge=0.0),
@@ -262,6 +268,8 @@ RUNNERS: Mapping[str, _Runner] = MappingProxyType({
                                  _read_quad_lpv, quad_lpv_scenario.METRIC_KEYS),
     "alos_scenario": _Runner("3.1.4", alos_scenario.CONTROLLERS, {"physical": ""}, _ALOS_KEYS, _read_alos,
                              alos_scenario.THESIS_KEYS, needs_mission=True),
+    "fixedwing_rudder_scenario": _Runner("5.3", fixedwing_rudder_scenario.CONTROLLERS, {"physical": ""},
+                                         ("stuck_deg", "start_s"), _read_stuck_surface, needs_mission=True),
 })
 
 
