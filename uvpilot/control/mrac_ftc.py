@@ -188,7 +188,7 @@ class DirectAdaptiveFtc:
     def reset(self) -> None:
         """Integrals and reference model to rest, estimates to their healthy ideal values."""
         d = self.design
-        n_a, m = d.B_a.shape
+        m = d.B_a.shape[1]
         self._z = np.zeros(self._q)
         self._x_m: np.ndarray | None = None
         self.K_s = d.K_s0.copy()
