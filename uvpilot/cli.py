@@ -18,6 +18,7 @@ from pathlib import Path
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Sequence
 
+from uvpilot.wording import counted
 from uvpilot.errors import ConfigError, MissionError, UvpilotError
 from uvpilot.vehicles.registry import KIND_NAMES
 from uvpilot.shipped import config_arg, mission_arg, shipped_name
@@ -280,7 +281,7 @@ def _cmd_mission_convert(args: argparse.Namespace) -> int:
         print(f"uvpilot: note: {args.output} holds the route only (home, speeds, waypoints, acceptance radii); "
               f"{', '.join(lost)} are not written", file=sys.stderr)
     write_mission(mission, args.output, fmt, comment=comment)
-    print(f"{args.input} -> {args.output} ({fmt}): {len(mission.waypoints)} waypoints ({mission.frame} frame)")
+    print(f"{args.input} -> {args.output} ({fmt}): {counted(len(mission.waypoints), 'waypoint')} ({mission.frame} frame)")
     return EXIT_OK
 
 
@@ -438,8 +439,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--log-dir", metavar="DIR", help="override the config's log directory")
     s.set_defaults(func=_cmd_run)
 
-    m = sub.add_parser("mission", help="validate, upload or convert a mission file").add_subparsers(dest="mission_cmd",
-                                                                                          required=True)
+    m = sub.add_parser("mission", help="validate, upload or convert a mission file").add_subparsers(
+        dest="mission_cmd", required=True, metavar="{validate,upload,convert}")
     s = m.add_parser("validate", help="exit 0 for a valid file, else print FILE:LINE: what is wrong")
     s.add_argument("file", type=mission_arg, help=_MISSION_HELP)
     s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)

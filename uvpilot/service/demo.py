@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.wording import counted
 from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.transport import open_endpoint
@@ -85,7 +86,7 @@ async def _fly(mission: Mission, gcs_port: int, wall_timeout_s: float) -> Missio
             raise RuntimeError(f"mission upload refused: MAV_MISSION_RESULT {result}")
         n_wp = sum(1 for it in items if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT)
         wp_seqs = [it.seq for it in items if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT]
-        print(f"demo: uploaded {len(items)} mission items ({n_wp} waypoints) over MAVLink")
+        print(f"demo: uploaded {counted(len(items), 'mission item')} ({counted(n_wp, 'waypoint')}) over MAVLink")
         if not await start_mission(ep, 1):
             raise RuntimeError("the vehicle refused to arm or start")
         print("demo: armed, mission started")
@@ -158,7 +159,7 @@ def _report(mission: Mission, out: Path, progress: MissionProgress, wall_s: floa
         s = summarise(tr, completed=progress.completed, reached=len(progress.reached), total=n_wp, dt_s=dt,
                       wall_time_s=wall_s)
         if math.isfinite(s.xtrack_rms_m):
-            print(f"demo: {n_wp} waypoints; cross-track RMS {s.xtrack_rms_m:.3f} m, max {s.xtrack_max_m:.3f} m; "
+            print(f"demo: {counted(n_wp, 'waypoint')}; cross-track RMS {s.xtrack_rms_m:.3f} m, max {s.xtrack_max_m:.3f} m; "
                   f"steering demand at its limit {s.rudder_saturated_s:.1f} s; "
                   f"final sideslip estimate {math.degrees(s.sideslip_est_final_rad):.2f} deg")
         png = out / "lake-survey.png"

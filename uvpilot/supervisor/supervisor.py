@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.wording import counted
 from uvpilot import __version__
 from uvpilot.config import ServiceConfig
 from uvpilot.geo import geodetic_from_ned, ned_from_geodetic
@@ -787,7 +788,7 @@ class Supervisor:
         self.mode = Mode.AUTO
         self.mission_state = mavlink2.MISSION_STATE_ACTIVE
         self._send_ap(self.ap.engage(self._now_s))
-        self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: mission started, {len(route)} waypoints")
+        self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: mission started, {counted(len(route), 'waypoint')}")
         self._send_mission_current()
         if self.cfg.lockstep:
             self._gnc_step(nav, self.period_s)  # answer the frame the autopilot is waiting on

@@ -19,6 +19,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.wording import counted
 from uvpilot.vehicles.failsafe_actions import Action, Cause
 from uvpilot.vehicles.modes import Mode, ModeTable
 
@@ -175,7 +176,7 @@ class FixedWingKind:
 
     def describe_mission(self, source: str, mission: Any) -> str:
         m = mission
-        return (f"{source}: ok: {self.name} {m.airframe}, {len(m.waypoints)} waypoints ({m.frame} frame) at "
+        return (f"{source}: ok: {self.name} {m.airframe}, {counted(len(m.waypoints), 'waypoint')} ({m.frame} frame) at "
                 f"{m.kind_settings.altitude_m:g} m, {m.guidance.law} guidance, {m.kind_settings.law} at "
                 f"{m.speed_mps:g} m/s" + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
 

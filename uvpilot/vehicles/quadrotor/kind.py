@@ -17,6 +17,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.wording import counted
 from uvpilot.vehicles.failsafe_actions import Action, Cause
 from uvpilot.vehicles.modes import Mode, ModeTable
 
@@ -156,7 +157,7 @@ class QuadrotorKind:
 
     def describe_mission(self, source: str, mission: Any) -> str:
         m = mission
-        return (f"{source}: ok: {self.name} {m.airframe}, {len(m.waypoints)} waypoints ({m.frame} frame)"
+        return (f"{source}: ok: {self.name} {m.airframe}, {counted(len(m.waypoints), 'waypoint')} ({m.frame} frame)"
                 + (f", take-off to {m.takeoff_alt_m:g} m" if m.takeoff_alt_m is not None else "")
                 + f", {m.quad_law} at {m.speed_mps:g} m/s" + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
 

@@ -15,6 +15,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.wording import counted
 from uvpilot.vehicles.failsafe_actions import Action
 from uvpilot.vehicles.usv.failsafe_defaults import USV_FAILSAFE_DEFAULTS
 from uvpilot.vehicles.modes import ROVER_MODES
@@ -139,7 +140,7 @@ class UsvKind:
 
     def describe_mission(self, source: str, mission: Any) -> str:
         m = mission
-        return (f"{source}: ok: {self.name} {m.vessel}, {len(m.waypoints)} waypoints ({m.frame} frame), "
+        return (f"{source}: ok: {self.name} {m.vessel}, {counted(len(m.waypoints), 'waypoint')} ({m.frame} frame), "
                 f"{m.guidance.law} on a {m.guidance.path} path at {m.speed_mps:g} m/s"
                 + (f", sim {m.sim.duration_s:g} s" if m.sim else ""))
 
