@@ -117,12 +117,10 @@ def test_signed_peer_commands_and_unsigned_forged_and_replayed_packets_are_ignor
         assert hb is not None and hb.get_signed(), stack.logs()
         assert good.mav.signing.goodsig_count > 0 and good.mav.signing.badsig_count == 0
 
-        # arm: the daemon forwards it to the SITL, once its autopilot link is up. The SITL speaks
-        # first at 1 Hz and its first HEARTBEAT may precede the daemon's socket, so wait for the
-        # telemetry the daemon relays only from a connected autopilot before asking (an arm asked
-        # earlier is refused at once, "autopilot not connected", and instant retries never wait)
-        relayed = _collect(good, 20.0, lambda m: m.get_type() == "ATTITUDE")   # the autopilot's navigation
-        assert relayed and relayed[-1].get_type() == "ATTITUDE", stack.logs()
+        # arm: the daemon forwards it to the SITL once it knows the autopilot. The SITL's HEARTBEAT
+        # comes at 1 Hz and its first may precede the daemon's socket; an arm asked before the next
+        # one is refused at once ("autopilot not connected"), so each retry waits for the daemon's
+        # next HEARTBEAT (about 1 s) rather than following the refusal within milliseconds
         result = None
         for _ in range(20):
             _command(good, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1.0)
@@ -131,6 +129,7 @@ def test_signed_peer_commands_and_unsigned_forged_and_replayed_packets_are_ignor
             result = acks[-1].result if acks else None
             if result == mavlink2.MAV_RESULT_ACCEPTED:
                 break
+            _collect(good, 2.0, lambda m: m.get_type() == "HEARTBEAT")
         assert result == mavlink2.MAV_RESULT_ACCEPTED, stack.logs()
 
         items = mission_to_items(load_mission(stack.mission))
