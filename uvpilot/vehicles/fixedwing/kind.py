@@ -12,13 +12,13 @@ sends it home (where it loiters), and a lost ground station lets the mission fly
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.vehicles.los_route_kind import LosRouteKind
 from uvpilot.wording import counted
 from uvpilot.vehicles.failsafe_actions import Action, Cause
 from uvpilot.vehicles.modes import Mode, ModeTable
@@ -29,7 +29,7 @@ __all__ = ["FixedWingKind", "FIXEDWING", "PLANE_MODES"]
 PLANE_MODES = ModeTable({Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15})
 
 
-class FixedWingKind:
+class FixedWingKind(LosRouteKind):
     name = "fixedwing"
     mav_type = mavlink2.MAV_TYPE_FIXED_WING
     modes = PLANE_MODES
@@ -94,28 +94,6 @@ class FixedWingKind:
         from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
 
         return SimulatedFixedWing(params, sim)
-
-    def with_guidance(self, mission: Any, guidance: Any | None, law: str | None) -> Any:
-        """``mission`` with its LOS guidance (or only its law: los, ilos, alos) replaced."""
-        from dataclasses import replace
-
-        g = guidance or mission.guidance
-        if law is not None:
-            g = replace(g, law=law)
-        return mission if g is mission.guidance else replace(mission, guidance=g)
-
-    def mission_route(self, mission: Any) -> Any:
-        return mission.route()
-
-    def items_route(self, items: Sequence[Any], origin_lat_deg: float, origin_lon_deg: float,
-                    default_speed_mps: float, *, home_ne: tuple[float, float], first_seq: int) -> Any:
-        from uvpilot.mavlink.mission_items import items_to_route
-
-        return items_to_route(list(items), origin_lat_deg, origin_lon_deg, default_speed_mps, home_ne=home_ne,
-                              first_seq=first_seq)
-
-    def accept_item(self) -> Callable[[Any], int] | None:
-        return None
 
     def follow_limits(self, params: Any, settings: Any) -> Any:
         """The speed band of the linear model; the turn rate of a coordinated turn at the bank the inner

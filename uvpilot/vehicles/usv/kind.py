@@ -9,12 +9,12 @@ stop) and hold at a fence.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from uvpilot.vehicles.los_route_kind import LosRouteKind
 from uvpilot.wording import counted
 from uvpilot.vehicles.failsafe_actions import Action
 from uvpilot.vehicles.usv.failsafe_defaults import USV_FAILSAFE_DEFAULTS
@@ -23,7 +23,7 @@ from uvpilot.vehicles.modes import ROVER_MODES
 __all__ = ["UsvKind", "USV"]
 
 
-class UsvKind:
+class UsvKind(LosRouteKind):
     name = "usv"
     mav_type = mavlink2.MAV_TYPE_SURFACE_BOAT
     modes = ROVER_MODES
@@ -67,28 +67,6 @@ class UsvKind:
         from uvpilot.vehicles.usv.plant import SimulatedUsv
 
         return SimulatedUsv(params, sim)
-
-    def with_guidance(self, mission: Any, guidance: Any | None, law: str | None) -> Any:
-        """``mission`` with its guidance parameters (or only the LOS law: los, ilos, alos) replaced."""
-        from dataclasses import replace
-
-        g = guidance or mission.guidance
-        if law is not None:
-            g = replace(g, law=law)
-        return mission if g is mission.guidance else replace(mission, guidance=g)
-
-    def mission_route(self, mission: Any) -> Any:
-        return mission.route()
-
-    def items_route(self, items: Sequence[Any], origin_lat_deg: float, origin_lon_deg: float,
-                    default_speed_mps: float, *, home_ne: tuple[float, float], first_seq: int) -> Any:
-        from uvpilot.mavlink.mission_items import items_to_route
-
-        return items_to_route(list(items), origin_lat_deg, origin_lon_deg, default_speed_mps, home_ne=home_ne,
-                              first_seq=first_seq)
-
-    def accept_item(self) -> Callable[[Any], int] | None:
-        return None
 
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
