@@ -151,19 +151,74 @@ def test_rover_neutral_is_a_zero_velocity_target_only_while_we_want_control():
     assert (m.type_mask, m.vx, m.vy) == (3559, 0.0, 0.0)
 
 
-def test_rover_engage_sends_guided_and_retries_then_gives_up():
-    ap = ArduPilotRover("velocity_yaw")
-    ap.handle(heartbeat(custom_mode=4), 0.0)
+def _mode_cmds_at(ap, t):  # type: ignore[no-untyped-def]
+    return [m for m in ap.periodic(t) if m.get_type() == "COMMAND_LONG" and m.command == 176]
+
+
+def _set_mode_ack(result):  # type: ignore[no-untyped-def]
+    return wire(mavlink2.MAVLink_command_ack_message(mavlink2.MAV_CMD_DO_SET_MODE, result, 0, 0, 1, 191))
+
+
+def test_rover_guided_refused_is_asked_again_each_second_until_the_mode_timeout():
+    # ArduPilot answers FAILED while its position estimate is not good (Rover/mode.cpp Mode::enter)
+    ap = ArduPilotRover("velocity_yaw", mode_timeout_s=10.0)
+    ap.handle(heartbeat(custom_mode=0), 0.0)
     [cmd] = ap.engage(0.0)
     assert (cmd.command, cmd.param1, cmd.param2) == (mavlink2.MAV_CMD_DO_SET_MODE, 1.0, 15.0)
-    modes = lambda ms: [m for m in ms if m.get_type() == "COMMAND_LONG" and m.command == 176]  # noqa: E731
-    assert modes(ap.periodic(1.0)) == []          # inside the 1.5 s retry period
-    assert len(modes(ap.periodic(1.5))) == 1      # second try
-    assert len(modes(ap.periodic(3.0))) == 1      # third try
-    assert modes(ap.periodic(4.5)) == []
+    asked = [0.0]
+    ap.handle(_set_mode_ack(mavlink2.MAV_RESULT_FAILED), 0.0)
+    for k in range(1, 101):  # 0.1 s monitor ticks to 10 s; each request refused at once
+        t = k / 10
+        if _mode_cmds_at(ap, t):
+            asked.append(t)
+            ap.handle(_set_mode_ack(mavlink2.MAV_RESULT_FAILED), t)
+        assert ap.engaging == (t < 10.0)
+    # one request a second after each refusal: 0, 1, ..., 9 s; at 10 s the 10 s timeout ends it
+    assert asked == [float(i) for i in range(10)]
     [ev] = ap.pop_events()
-    assert ev.kind == EventKind.ENGAGE_FAILED and ev.text == "no GUIDED"
-    assert not ap.wants_control
+    assert ev.kind == EventKind.ENGAGE_FAILED
+    assert ev.text == "no GUIDED: the autopilot answered FAILED to 10 requests in 10 s"
+    assert "stayed in MANUAL" in ev.detail and not ap.wants_control
+
+
+def test_rover_guided_taken_once_the_firmware_stops_refusing():
+    ap = ArduPilotRover("velocity_yaw")  # default mode_timeout_s 30
+    ap.handle(heartbeat(custom_mode=0), 0.0)
+    ap.engage(0.0)
+    ap.handle(_set_mode_ack(mavlink2.MAV_RESULT_FAILED), 0.0)
+    for k in range(1, 171):  # refused for 17 s, the HEARTBEAT saying MANUAL each second
+        if k % 10 == 0:
+            ap.handle(heartbeat(custom_mode=0), k / 10)
+        if _mode_cmds_at(ap, k / 10):
+            ap.handle(_set_mode_ack(mavlink2.MAV_RESULT_FAILED), k / 10)
+    assert ap.engaging and not ap.in_control
+    assert len(_mode_cmds_at(ap, 18.0)) == 1  # the request after the readiness
+    ap.handle(_set_mode_ack(mavlink2.MAV_RESULT_ACCEPTED), 18.0)
+    ap.handle(heartbeat(custom_mode=15), 18.5)
+    assert ap.in_control and not ap.engaging and ap.pop_events() == []
+
+
+def test_rover_mode_request_unanswered_is_repeated_every_1_5_s_then_given_up():
+    ap = ArduPilotRover("velocity_yaw", mode_timeout_s=6.0)
+    ap.handle(heartbeat(custom_mode=4), 0.0)
+    assert len(ap.engage(0.0)) == 1
+    assert _mode_cmds_at(ap, 1.0) == []  # inside the 1.5 s retry period
+    assert [len(_mode_cmds_at(ap, t)) for t in (1.5, 3.0, 4.5)] == [1, 1, 1]
+    assert _mode_cmds_at(ap, 6.0) == []
+    [ev] = ap.pop_events()
+    assert ev.text == "no GUIDED: no answer to 4 requests in 6 s"
+
+
+@pytest.mark.parametrize("result, name", [(mavlink2.MAV_RESULT_DENIED, "DENIED"),
+                                          (mavlink2.MAV_RESULT_UNSUPPORTED, "UNSUPPORTED")])
+def test_rover_mode_refused_for_good_is_given_up_at_once(result, name):
+    ap = ArduPilotRover("velocity_yaw")
+    ap.handle(heartbeat(custom_mode=4), 0.0)
+    ap.engage(0.0)
+    ap.handle(_set_mode_ack(result), 0.1)
+    [ev] = ap.pop_events()
+    assert ev.text == f"no GUIDED: the autopilot answered {name}" and not ap.engaging
+    assert _mode_cmds_at(ap, 5.0) == []
 
 
 def test_control_taken_by_another_client_is_reported_once_and_not_retaken():
@@ -183,7 +238,7 @@ def test_disarm_leaves_the_mode_but_ends_control():
     assert not ap.in_control and ap.pop_events() == []
 
 
-def test_reboot_by_boot_time_going_back_and_by_heartbeat_gap():
+def test_reboot_by_boot_time_going_back():
     ap = controlled(ArduPilotRover("velocity_yaw"), 15)
     ap.handle(wire(mavlink2.MAVLink_attitude_message(50_000, 0, 0, 0.1, 0, 0, 0)), 0.2)
     ap.handle(wire(mavlink2.MAVLink_attitude_message(49_500, 0, 0, 0.1, 0, 0, 0)), 0.3)  # reordered: not a reboot
@@ -191,11 +246,44 @@ def test_reboot_by_boot_time_going_back_and_by_heartbeat_gap():
     ap.handle(wire(mavlink2.MAVLink_system_time_message(0, 300)), 0.4)
     [ev] = ap.pop_events()
     assert ev.kind == EventKind.REBOOTED and ev.text == "autopilot rebooted" and not ap.in_control
-    ap2 = controlled(ArduPilotRover("velocity_yaw"), 15)
-    ap2.handle(heartbeat(custom_mode=15), 1.0)
-    ap2.handle(heartbeat(custom_mode=15), 3.6)  # 2.6 s without a HEARTBEAT >= reboot_gap_s 2.5
+
+
+def _after_a_gap():  # type: ignore[no-untyped-def]
+    """In control at boot time 50 s, then 3 s without a HEARTBEAT (>= reboot_gap_s 2.5)."""
+    ap = controlled(ArduPilotRover("velocity_yaw"), 15)
+    ap.handle(wire(mavlink2.MAVLink_system_time_message(0, 50_000)), 0.5)
+    return ap
+
+
+def test_a_heartbeat_gap_with_the_boot_time_going_on_is_a_dropout_not_a_reboot():
+    ap = _after_a_gap()
+    ap.handle(heartbeat(custom_mode=15), 3.5)
+    ap.handle(wire(mavlink2.MAVLink_system_time_message(0, 53_000)), 3.5)
+    assert ap.pop_events() == [] and ap.in_control
+
+
+def test_a_heartbeat_gap_then_the_boot_time_going_back_is_a_reboot():
+    ap = _after_a_gap()
+    ap.handle(heartbeat(custom_mode=4, armed=False), 3.5)  # a rebooted Rover: HOLD, disarmed
+    assert ap.pop_events() == []  # not judged on the HEARTBEAT alone
+    ap.handle(wire(mavlink2.MAVLink_system_time_message(0, 400)), 3.5)
+    [ev] = ap.pop_events()
+    assert ev.kind == EventKind.REBOOTED and "50.0 s to 0.4 s" in ev.detail
+
+
+def test_a_mode_changed_over_a_dropout_is_taken_once_the_boot_time_goes_on_or_after_2_s():
+    ap = _after_a_gap()
+    ap.handle(heartbeat(custom_mode=4), 3.5)
+    ap.handle(wire(mavlink2.MAVLink_system_time_message(0, 53_000)), 3.6)
+    [ev] = ap.pop_events()
+    assert ev.kind == EventKind.CONTROL_TAKEN and ev.text == "mode taken: HOLD"
+    ap2 = _after_a_gap()
+    ap2.handle(heartbeat(custom_mode=4), 3.5)
+    ap2.periodic(5.4)
+    assert ap2.pop_events() == []
+    ap2.periodic(5.5)  # 2 s and no boot time: the HEARTBEAT is judged on its own
     [ev2] = ap2.pop_events()
-    assert ev2.kind == EventKind.REBOOTED and "2.6 s" in ev2.detail
+    assert ev2.kind == EventKind.CONTROL_TAKEN
 
 
 def test_nav_frame_from_position_and_the_latest_attitude():

@@ -14,6 +14,8 @@
     #   ardupilot-copter, px4: velocity_yaw | position
     # ardupilot-rover only: wp_speed_mps (Rover's WP_SPEED, for attitude_yaw_rate, default 2),
     #   rc: {steering_channel: 1, throttle_channel: 3, pwm_min: 1100, pwm_trim: 1500, pwm_max: 1900}
+    # not sitl: mode_timeout_s (1..600, default 30): how long the GUIDED / OFFBOARD / MANUAL request
+    #   is repeated while the firmware answers FAILED or TEMPORARILY_REJECTED (or stays silent)
     gcs: {url: "udpin:127.0.0.1:14560", heartbeat_timeout_s: 5}         # required
                                  # gcs.mode_encoding: ardupilot | px4 (default ardupilot): the
                                  # numbering of the HEARTBEAT's custom_mode (uvpilot.vehicles.modes);
@@ -129,7 +131,7 @@ from uvpilot.control.params import ControlParams
 from uvpilot.formation.spec import FormationSpec
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import GuidanceParams
-from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, SETPOINT_KINDS
+from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, MODE_TIMEOUT_S, SETPOINT_KINDS
 from uvpilot.mavlink.fence_items import check_fence, circle_item, polygon_items
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.signing import SigningKeyError, load_key
@@ -214,6 +216,7 @@ class AutopilotConfig:
     kind: str = "sitl"
     setpoint: str = "actuator"
     wp_speed_mps: float = 2.0
+    mode_timeout_s: float = MODE_TIMEOUT_S
     rc_steering_channel: int = 1
     rc_throttle_channel: int = 3
     pwm_min: int = 1100
@@ -313,6 +316,8 @@ AUTOPILOT = Record("autopilot", AutopilotConfig, (
     Field("kind", type="choice", choices=AUTOPILOT_KINDS, doc="the adapter (uvpilot.mavlink.autopilot)"),
     Field("setpoint", type="string", doc="what the adapter commands (SETPOINT_KINDS of its kind)"),
     Field("wp_speed_mps", unit="m/s", gt=0, doc="Rover's WP_SPEED (ardupilot-rover only)"),
+    Field("mode_timeout_s", unit="s", ge=1, le=600,
+          doc="how long a mode request is repeated while the firmware refuses it (not kind sitl)"),
 ), doc="the autopilot adapter")
 RC = Record("autopilot.rc", AutopilotConfig, (
     Field("steering_channel", attr="rc_steering_channel", type="integer", ge=1, le=8, doc="RC steering channel"),
@@ -368,6 +373,8 @@ def _read_autopilot(root: Section) -> AutopilotConfig:
     for key in ("wp_speed_mps", "rc"):
         if sec.has(key) and kind != "ardupilot-rover":
             sec.fail_key(key, f"{key} applies to kind ardupilot-rover only, not {kind}")
+    if sec.has("mode_timeout_s") and kind == "sitl":
+        sec.fail_key("mode_timeout_s", "mode_timeout_s applies to a firmware with modes, not kind sitl")
     values = AUTOPILOT.read_values(sec, defaults={"kind": kind, "setpoint": allowed[0]})
     rc = RC.section(sec, "rc")
     channels = RC.values_of(AutopilotConfig()) if rc is None else RC.read_values(rc)

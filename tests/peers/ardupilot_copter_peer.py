@@ -33,9 +33,9 @@ class CopterPeer(FirmwarePeer):
     other_mode = LOITER
     holonomic = True
 
-    def __init__(self, args: Any) -> None:
+    def __init__(self, args: Any, **link: Any) -> None:
         self.start_down_m = -args.altitude
-        super().__init__(args)
+        super().__init__(args, **link)
         self.timed_target_t: float | None = None
         self.attitude_targets = 0
         self.rates_seen: list[list[float]] = []

@@ -1,11 +1,20 @@
 """A scripted ArduPilot Rover / boat: the GUIDED and MANUAL rules uvpilot's Rover adapter relies on.
 
-Rules checked (ArduPilot dev docs, "Rover Commands in Guided Mode"; RC_OVERRIDE_TIME):
+Rules checked (ArduPilot dev docs, "Rover Commands in Guided Mode"; RC_OVERRIDE_TIME;
+the source: Rover/mode.cpp, Rover/GCS_MAVLink_Rover.cpp, Rover/mode_guided.cpp):
+- While armed, a mode that needs a position estimate (GUIDED, AUTO, RTL) is refused,
+  DO_SET_MODE answered MAV_RESULT_FAILED with the STATUSTEXT "Flight mode change failed",
+  until ``--position-ok-after`` seconds after arming (the moment ArduPilot's EKF starts
+  using GPS; 0: at once). Disarmed, every mode is taken (Mode::enter skips its checks).
 - SET_POSITION_TARGET_LOCAL_NED only in GUIDED (else ignored and counted); frame 1, 7, 8
   or 9; x and y both used or both ignored, vx and vy likewise; acceleration unsupported;
-  at least one of position, velocity, yaw, yaw rate.
+  at least one of position, velocity, yaw, yaw rate. The speed is |(vx, vy)| limited to
+  WP_SPEED; with velocity alone the heading is the velocity's direction; with velocity and
+  a yaw or yaw rate, vx < 0 means reverse (the speed is negative: the boat points along
+  the yaw and goes astern), in LOCAL_NED too (counted as ``reverse_targets``).
 - SET_ATTITUDE_TARGET only in GUIDED; the throttle must be used (bit 64 clear); yaw rate
   used when bit 4 is clear, else the quaternion's yaw; speed = thrust * WP_SPEED.
+- PARAM_REQUEST_READ of WP_SPEED (``--wp-speed``) is answered with PARAM_VALUE.
 - GUIDED: no new target for 3 s -> the vehicle stops (violation "guided_timeout").
 - RC_CHANNELS_OVERRIDE only from SYSID_MYGCS; 0 releases a channel, UINT16_MAX leaves
   it; in MANUAL, channel 1 steers and channel 3 drives; an override older than
@@ -25,6 +34,7 @@ from firmware import FirmwarePeer, Target, mav, parse_args  # noqa: E402
 
 MANUAL, HOLD, AUTO, GUIDED = 0, 4, 10, 15
 GUIDED_TIMEOUT_S = 3.0
+NEEDS_POSITION = frozenset({AUTO, 11, GUIDED})  # AUTO, RTL, GUIDED
 
 
 class RoverPeer(FirmwarePeer):
@@ -35,16 +45,29 @@ class RoverPeer(FirmwarePeer):
     controlled_modes = frozenset({GUIDED, MANUAL})
     other_mode = HOLD
 
-    def __init__(self, args: Any) -> None:
-        super().__init__(args)
+    def __init__(self, args: Any, **link: Any) -> None:
+        super().__init__(args, **link)
         self.last_target_t: float | None = None
         self.rc: dict[int, int] = {}
         self.rc_t: float | None = None
         self.timeouts = 0
         self.pwm_seen: dict[int, list[int]] = {}
+        self.reverse_targets = 0
+        self.mode_refusals = 0
+        self.speed_targets: list[float] = []
+        self.params["WP_SPEED"] = args.wp_speed
 
     def on_mode_change(self) -> None:
         self.last_target_t = None
+
+    def mode_request(self, m: Any) -> tuple[int, int | None]:
+        custom = int(m.param2)
+        position_ok = self.armed_t is None or self.now() - self.armed_t >= self.args.position_ok_after
+        if custom in NEEDS_POSITION and self.armed and not position_ok:
+            self.mode_refusals += 1
+            self.send(mav.MAVLink_statustext_message(mav.MAV_SEVERITY_WARNING, b"Flight mode change failed"))
+            return mav.MAV_RESULT_FAILED, None
+        return super().mode_request(m)
 
     def on_setpoint(self, m: Any, t: float) -> None:
         mtype = m.get_type()
@@ -86,11 +109,13 @@ class RoverPeer(FirmwarePeer):
                 tgt.position_ne = (self.vehicle.n + m.x, self.vehicle.e + m.y)
         else:
             if use_vel:
-                if body:
-                    tgt.speed_mps = m.vx
-                else:
-                    tgt.velocity_ne = (m.vx, m.vy)
-                    tgt.speed_mps = math.hypot(m.vx, m.vy)
+                speed = min(math.hypot(m.vx, m.vy), self.args.wp_speed)
+                tgt.speed_mps = speed
+                self.speed_targets.append(speed)
+                if not body:
+                    norm = math.hypot(m.vx, m.vy)
+                    k = abs(speed) / norm if norm > 0 else 0.0
+                    tgt.velocity_ne = (k * m.vx, k * m.vy)
             if use_yaw:
                 tgt.heading_rad = m.yaw + (psi if body else 0.0)
                 tgt.velocity_ne = None
@@ -105,6 +130,7 @@ class RoverPeer(FirmwarePeer):
             self.violation("throttle_ignored", f"type_mask {m.type_mask}: Rover needs the thrust field")
             return
         speed = max(-1.0, min(1.0, m.thrust)) * self.args.wp_speed
+        self.speed_targets.append(speed)
         if m.type_mask & 4:
             w, x, y, z = m.q
             heading = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
@@ -149,13 +175,21 @@ class RoverPeer(FirmwarePeer):
 
     def report_extra(self) -> dict[str, Any]:
         pwm = {str(ch): {"min": min(v), "max": max(v)} for ch, v in self.pwm_seen.items()}
-        return {"ignored_not_guided": self.ignored, "guided_timeouts": self.timeouts, "rc_pwm": pwm}
+        return {"ignored_not_guided": self.ignored, "guided_timeouts": self.timeouts, "rc_pwm": pwm,
+                "reverse_targets": self.reverse_targets, "mode_refusals": self.mode_refusals}
 
 
 def _extra(p: Any) -> None:
     p.add_argument("--wp-speed", type=float, default=2.0, help="WP_SPEED, m/s")
     p.add_argument("--mygcs", type=int, default=1, help="SYSID_MYGCS")
     p.add_argument("--rc-override-time", type=float, default=3.0, help="RC_OVERRIDE_TIME, s")
+    p.add_argument("--position-ok-after", type=float, default=0.0,
+                   help="s after arming until GUIDED / AUTO / RTL are taken (the EKF's 'using GPS')")
+
+
+def rover_args(argv: list[str]) -> Any:
+    """The options of a stepped run (no port, no report file)."""
+    return parse_args(__doc__ or "", _extra, ["--port", "0", "--report", "-", *argv])
 
 
 if __name__ == "__main__":

@@ -10,11 +10,19 @@ type, per setpoint type the type masks, frames and min / max / median interval,
 the mode timeline, the mode commands with their results, and every violation of
 a firmware rule it checks.
 
-Triggers: ``--reboot-after S`` / ``--take-control-after S`` fire S seconds after
-the vehicle first enters the firmware's controlled mode (GUIDED, MANUAL or
-OFFBOARD): a reboot is ``--reboot-silence`` seconds without any message, then
+Triggers: ``--reboot-after S`` / ``--take-control-after S`` / ``--dropout-after S``
+fire S seconds after the vehicle first enters the firmware's controlled mode (GUIDED,
+MANUAL or OFFBOARD): a reboot is ``--reboot-silence`` seconds without any message, then
 boot time restarts at 0, disarmed, in the initial mode, stream rates reset; a
-take-over switches to ``other_mode`` as another ground station would.
+take-over switches to ``other_mode`` as another ground station would; a dropout is
+``--dropout-s`` seconds in which the radio carries nothing either way while the
+firmware runs on (its boot time goes on, its last target is flown until its own
+timeout).
+
+A peer is a process (``run()``: real time, a UDP link), or, for runs in simulated
+time, an object a test steps: ``FirmwarePeer(args, link=..., clock=...)`` with a
+link whose ``mav`` packs what the peer sends, ``handle(msg)`` for each message in,
+and ``step()`` after each advance of ``clock``.
 """
 
 from __future__ import annotations
@@ -35,6 +43,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mav  # noqa: E402
 
+_UNIX_AT_BOOT_S = 1.7e9  # SYSTEM_TIME's Unix time: a fixed start, so stepped runs repeat
 ORIGIN_LAT_DEG = 47.0
 ORIGIN_LON_DEG = 8.0
 SETPOINT_TYPES = ("SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET", "RC_CHANNELS_OVERRIDE",
@@ -126,11 +135,12 @@ class FirmwarePeer:
     holonomic = False
     start_down_m = 0.0
 
-    def __init__(self, args: argparse.Namespace) -> None:
+    def __init__(self, args: argparse.Namespace, link: Any = None, clock: Any = time.monotonic) -> None:
         self.args = args
-        self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{args.port}", source_system=1,
-                                               source_component=1, dialect="common")
-        self.t0 = time.monotonic()
+        self.clock = clock
+        self.conn = link if link is not None else mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{args.port}", source_system=1, source_component=1, dialect="common")
+        self.t0 = clock()
         self.boot0 = self.t0
         self.mode = self.initial_mode
         self.armed = False
@@ -153,20 +163,32 @@ class FirmwarePeer:
         self.reboots = 0
         self.take_overs = 0
         self.silent_until = -1.0
+        self.deaf_until = -1.0  # a dropout: nothing in either direction, the firmware running on
+        self.dropouts = 0
+        self.armed_t: float | None = None
+        self.params: dict[str, float] = {}  # what PARAM_REQUEST_READ is answered from
+        self.param_reads: list[str] = []
         self.stop = False
         self.fired: set[str] = set()
-        signal.signal(signal.SIGTERM, self._on_term)
-        signal.signal(signal.SIGINT, self._on_term)
+        self._last_step_t = 0.0
+        if link is None:
+            signal.signal(signal.SIGTERM, self._on_term)
+            signal.signal(signal.SIGINT, self._on_term)
 
     # ------------------------------------------------------------ helpers
     def _on_term(self, *_: Any) -> None:
         self.stop = True
 
     def now(self) -> float:
-        return time.monotonic() - self.t0
+        return self.clock() - self.t0
 
     def boot_ms(self) -> int:
-        return int((time.monotonic() - self.boot0) * 1000)
+        return int(round((self.clock() - self.boot0) * 1000))
+
+    def offline(self) -> bool:
+        """Nothing goes out or comes in (rebooting, or a radio dropout)."""
+        t = self.now()
+        return t < self.silent_until or t < self.deaf_until
 
     def mode_name(self, m: int) -> str:
         return self.mode_names.get(m, str(m))
@@ -187,7 +209,7 @@ class FirmwarePeer:
         self.on_mode_change()
 
     def send(self, msg: Any) -> None:
-        if self.now() < self.silent_until:
+        if self.offline():
             return
         self.conn.mav.send(msg)
 
@@ -246,11 +268,27 @@ class FirmwarePeer:
             self.on_setpoint(m, t)
         elif mtype == "COMMAND_LONG":
             self.command(m)
+        elif mtype == "PARAM_REQUEST_READ":
+            self.param_read(m)
+
+    def param_read(self, m: Any) -> None:
+        """PARAM_VALUE for a parameter this firmware has (by name, or by index when param_index >= 0)."""
+        names = sorted(self.params)
+        name = m.param_id if isinstance(m.param_id, str) else m.param_id.decode(errors="replace")
+        name = name.rstrip("\x00")
+        if m.param_index >= 0:
+            name = names[m.param_index] if m.param_index < len(names) else ""
+        self.param_reads.append(name)
+        if name not in self.params:
+            return  # an unknown name is not answered (ArduPilot's GCS_Param)
+        self.send(mav.MAVLink_param_value_message(name.encode(), self.params[name], mav.MAV_PARAM_TYPE_REAL32,
+                                                  len(names), names.index(name)))
 
     def command(self, m: Any) -> None:
         c = m.command
         if c == mav.MAV_CMD_COMPONENT_ARM_DISARM:
             self.armed = m.param1 == 1.0
+            self.armed_t = self.now() if self.armed else None
             self.ack(c, mav.MAV_RESULT_ACCEPTED, m)
         elif c == mav.MAV_CMD_DO_SET_MODE:
             result, new = self.mode_request(m)
@@ -289,7 +327,7 @@ class FirmwarePeer:
             self.send(mav.MAVLink_global_position_int_message(
                 ms, int(lat * 1e7), int(lon * 1e7), 0, int(-v.d * 1000), int(v.vn * 100), int(v.ve * 100), 0,
                 int(math.degrees(v.psi) % 360 * 100)))
-            self.send(mav.MAVLink_system_time_message(int(time.time() * 1e6), ms))
+            self.send(mav.MAVLink_system_time_message(int((_UNIX_AT_BOOT_S + self.now()) * 1e6), ms))
 
     def triggers(self, t: float) -> None:
         if self.entered_control_t is None:
@@ -304,38 +342,54 @@ class FirmwarePeer:
             self.modes.append({"t": round(t, 3), "mode": "REBOOT", "by": "trigger"})
         if "reboot" in self.fired and "booted" not in self.fired and t >= self.silent_until:
             self.fired.add("booted")
-            self.boot0 = time.monotonic()
+            self.boot0 = self.clock()
             self.armed = False
             self.interval_s = 0.1
             self.mode = -1
             self.set_mode(self.initial_mode, "reboot")
+        if self.args.dropout_after is not None and "dropout" not in self.fired and since >= self.args.dropout_after:
+            self.fired.add("dropout")
+            self.dropouts += 1
+            self.deaf_until = t + self.args.dropout_s
+            self.modes.append({"t": round(t, 3), "mode": "DROPOUT", "by": "trigger"})
         if (self.args.take_control_after is not None and "take" not in self.fired
                 and since >= self.args.take_control_after):
             self.fired.add("take")
             self.take_overs += 1
             self.set_mode(self.other_mode, "other client")
 
+    def receive(self, m: Any) -> None:
+        """One message from the link (lost while offline)."""
+        if not self.offline():
+            self.handle(m)
+
+    def step(self) -> None:
+        """Triggers, the firmware's timeouts, the vehicle and the telemetry up to ``clock()`` now."""
+        t = self.now()
+        self.triggers(t)
+        if t >= self.silent_until:
+            self.supervise(t)
+        moving = self.armed and self.mode in self.controlled_modes and t >= self.silent_until
+        self.vehicle.step(t - self._last_step_t, self.target if moving else None)
+        self._last_step_t = t
+        self.telemetry(t)
+
     def run(self) -> None:
-        last = self.now()
+        self._last_step_t = self.now()
         while not self.stop:
             while True:
                 m = self.conn.recv_match(blocking=False)
                 if m is None:
                     break
-                if self.now() >= self.silent_until:
-                    self.handle(m)
-            t = self.now()
-            self.triggers(t)
-            if t >= self.silent_until:
-                self.supervise(t)
-            moving = self.armed and self.mode in self.controlled_modes and t >= self.silent_until
-            self.vehicle.step(t - last, self.target if moving else None)
-            last = t
-            self.telemetry(t)
+                self.receive(m)
+            self.step()
             time.sleep(0.005)
         self.write_report()
 
     def write_report(self) -> None:
+        Path(self.args.report).write_text(json.dumps(self.report(), indent=1))
+
+    def report(self) -> dict[str, Any]:
         sp = {}
         for k in SETPOINT_TYPES:
             iv = self.intervals.get(k, [])
@@ -353,17 +407,21 @@ class FirmwarePeer:
                   "take_overs": self.take_overs, "final_mode": self.mode_name(self.mode), "armed": self.armed,
                   "position_ne": [v.n, v.e], "down_m": v.d,
                   "last_rx_t": {k: round(x, 3) for k, x in self.last_rx.items()},
+                  "dropouts": self.dropouts, "param_reads": self.param_reads,
                   **self.report_extra()}
-        Path(self.args.report).write_text(json.dumps(report, indent=1))
+        return report
 
 
-def parse_args(description: str, extra: Any = None) -> argparse.Namespace:
+def parse_args(description: str, extra: Any = None, argv: list[str] | None = None) -> argparse.Namespace:
+    """The peer's options (``argv`` None: the command line; a stepped run passes its own, port and report 0)."""
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--port", type=int, required=True, help="the daemon's udpin port on 127.0.0.1")
     p.add_argument("--report", required=True, help="JSON report written on SIGTERM")
     p.add_argument("--reboot-after", type=float, default=None)
     p.add_argument("--reboot-silence", type=float, default=3.0)
     p.add_argument("--take-control-after", type=float, default=None)
+    p.add_argument("--dropout-after", type=float, default=None, help="radio dropout S s after taking control")
+    p.add_argument("--dropout-s", type=float, default=3.0, help="how long the dropout lasts, s")
     if extra is not None:
         extra(p)
-    return p.parse_args()
+    return p.parse_args(argv)

@@ -43,8 +43,8 @@ class Px4Peer(FirmwarePeer):
     controlled_modes = frozenset({OFFBOARD})
     other_mode = POSCTL
 
-    def __init__(self, args: Any) -> None:
-        super().__init__(args)
+    def __init__(self, args: Any, **link: Any) -> None:
+        super().__init__(args, **link)
         self.stream_start: float | None = None
         self.stream_last: float | None = None
         self.pending: Target | None = None

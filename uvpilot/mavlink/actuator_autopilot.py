@@ -14,7 +14,7 @@ Messages it sends:
 - COMMAND_LONG MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN).
 It satisfies :class:`uvpilot.mavlink.autopilot.Autopilot` (``autopilot.kind: sitl``):
 there is no mode to take, so ``engage``/``disengage``/``periodic`` send nothing,
-``in_control`` is ``armed`` and it reports no events (link loss is the daemon's).
+``in_control`` is ``armed``, it is never ``engaging`` and it reports no events (link loss is the daemon's).
 Messages it reads: HEARTBEAT, LOCAL_POSITION_NED + ATTITUDE (one NavState per
 matching time_boot_ms), GPS_GLOBAL_ORIGIN, COMMAND_ACK.
 """
@@ -163,6 +163,14 @@ class ActuatorAutopilot:
     @property
     def in_control(self) -> bool:
         return self.armed
+
+    @property
+    def engaging(self) -> bool:
+        return False  # no mode to wait for
+
+    @property
+    def wanted_mode_name(self) -> str:
+        return "none"
 
     def pop_events(self) -> list[Any]:
         return []

@@ -29,7 +29,8 @@ Messages it sends:
 - Neutral while we want control: a zero-velocity target (vx = vy = vz = 0), type_mask
   3527 = 1 | 2 | 4 | 64 | 128 | 256 | YAW_IGNORE 1024 | 2048 (Copter brakes and holds).
 - COMMAND_LONG MAV_CMD_DO_SET_MODE (176), param1 = 1 (custom mode), param2 = 4 (GUIDED)
-  on engage (repeated after 1.5 s, 3 tries), 5 (LOITER) on disengage;
+  on engage (repeated 1.5 s after a request no HEARTBEAT confirmed, 1 s after a FAILED
+  answer, until ``autopilot.mode_timeout_s``), 5 (LOITER) on disengage;
   MAV_CMD_SET_MESSAGE_INTERVAL for LOCAL_POSITION_NED and ATTITUDE once per boot;
   MAV_CMD_COMPONENT_ARM_DISARM; MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN); HEARTBEAT at 1 Hz.
 

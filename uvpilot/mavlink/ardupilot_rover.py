@@ -34,8 +34,10 @@ Messages it sends (target = the autopilot's system and component):
   3559 = Use Velocity; 1511 in BODY_NED for the yaw-rate kind), attitude kind thrust 0
   and yaw rate 0, RC override steering and throttle at trim. Nothing while we do not.
 - COMMAND_LONG MAV_CMD_DO_SET_MODE (176), param1 = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-  (1), param2 = 15 (GUIDED) or 0 (MANUAL) on engage, repeated after 1.5 s up to 3
-  times until the HEARTBEAT shows it; param2 = 4 (HOLD) on disengage.
+  (1), param2 = 15 (GUIDED) or 0 (MANUAL) on engage, repeated until the HEARTBEAT shows
+  it: 1.5 s after a request nothing confirmed, 1 s after a MAV_RESULT_FAILED answer (Rover
+  refuses GUIDED while armed without a good position estimate, Rover/mode.cpp
+  ``Mode::enter``), for at most ``autopilot.mode_timeout_s``; param2 = 4 (HOLD) on disengage.
 - COMMAND_LONG MAV_CMD_SET_MESSAGE_INTERVAL (511) for LOCAL_POSITION_NED (32) and
   ATTITUDE (30) at the telemetry rate, once per boot; MAV_CMD_COMPONENT_ARM_DISARM;
   MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN); HEARTBEAT (ONBOARD_CONTROLLER) at 1 Hz.
@@ -55,7 +57,7 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.mavlink.autopilot import ACC_IGNORE, POS_IGNORE, MavlinkAutopilot, yaw_rate_reference
+from uvpilot.mavlink.autopilot import ACC_IGNORE, MODE_TIMEOUT_S, POS_IGNORE, MavlinkAutopilot, yaw_rate_reference
 from uvpilot.models.signals import ActuatorCommand, NavState
 
 if TYPE_CHECKING:
@@ -116,12 +118,14 @@ class ArduPilotRover(MavlinkAutopilot):
     mode_names = ROVER_MODES
 
     def __init__(self, setpoint: str = "velocity_yaw", *, wp_speed_mps: float = 2.0,
-                 rc: RcMapping = RcMapping(), telemetry_rate_hz: float = 25.0, reboot_gap_s: float = 2.5) -> None:
+                 rc: RcMapping = RcMapping(), telemetry_rate_hz: float = 25.0, reboot_gap_s: float = 2.5,
+                 mode_timeout_s: float = MODE_TIMEOUT_S) -> None:
         if setpoint not in ("velocity_yaw", "velocity_yaw_rate", "attitude_yaw_rate", "rc_override"):
             raise ValueError(f"unknown Rover setpoint {setpoint!r}")
         if not wp_speed_mps > 0:
             raise ValueError("wp_speed_mps must be > 0")
-        super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s)
+        super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s,
+                         mode_timeout_s=mode_timeout_s)
         self.wp_speed_mps = wp_speed_mps
         self.rc = rc
 

@@ -15,15 +15,26 @@ The daemon's side of the contract:
   requests, the delayed or repeated mode command);
 - ``in_control``: the autopilot is armed and in the mode we put it in; the GNC
   demands reach the actuators only then;
-- ``pop_events()``: :class:`AutopilotEvent` for "rebooted" (a HEARTBEAT gap
-  longer than ``reboot_gap_s``, or ``time_boot_ms`` going backwards) and
-  "control taken" (the mode changed while we held it, without our asking). Both
-  drop the wish for control: the daemon holds and reports, and does not engage
-  again until the next mission start.
+- ``engaging``: control was asked for and the firmware does not hold the mode yet
+  (a ground station's command that engaged is answered IN_PROGRESS meanwhile);
+- ``pop_events()``: :class:`AutopilotEvent` for "rebooted" (``time_boot_ms``
+  going backwards), "control taken" (the mode changed while we held it, without
+  our asking) and "engage failed" (the firmware refused the mode until
+  ``mode_timeout_s``, or refused it for good). Each drops the wish for control:
+  the daemon holds and reports, and does not engage again until the next mission
+  start. A HEARTBEAT gap alone is not a reboot: a radio dropout of a few seconds
+  looks the same, so after a gap of ``reboot_gap_s`` the next boot time decides.
+
+The mode handshake follows what ArduPilot does (Rover/mode.cpp ``Mode::enter``: while
+armed, a mode that needs a position estimate is refused until the EKF has one, and
+the DO_SET_MODE is answered MAV_RESULT_FAILED with a "Flight mode change failed"
+STATUSTEXT): the request is sent at engage, repeated 1.5 s later when no HEARTBEAT
+shows the mode, 1 s after each FAILED or TEMPORARILY_REJECTED answer, until
+``mode_timeout_s`` has passed since engage; DENIED or UNSUPPORTED ends it at once.
 
 :class:`MavlinkAutopilot` implements the shared part: identity, armed state,
 custom mode, the navigation frame (LOCAL_POSITION_NED + the latest ATTITUDE),
-GPS_GLOBAL_ORIGIN, COMMAND_ACK, the mode handshake with retries, and the events.
+GPS_GLOBAL_ORIGIN, COMMAND_ACK, the mode handshake with its retries, and the events.
 Subclasses give the firmware's mode numbers and setpoint messages.
 """
 
@@ -51,6 +62,7 @@ __all__ = [
     "AUTOPILOT_KINDS", "SETPOINT_KINDS", "DEFAULT_SETPOINT",
     "POS_IGNORE", "VEL_IGNORE", "ACC_IGNORE", "yaw_rate_reference", "los_point",
     "LocalNedAutopilot", "MASK_VEL_YAW_3D", "MASK_POS_YAW", "MASK_VEL_3D", "MASK_RATES_THRUST",
+    "MODE_TIMEOUT_S", "result_name",
 ]
 
 #: ``autopilot.kind`` values and the ``autopilot.setpoint`` values each accepts (the first is the default)
@@ -79,7 +91,12 @@ MASK_RATES_THRUST = mavlink2.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE  # 128
 
 _HEARTBEAT_PERIOD_S = 1.0
 _MODE_RETRY_S = 1.5   # resend the mode command when no HEARTBEAT shows it by then
-_MODE_TRIES = 3
+_MODE_REFUSED_RETRY_S = 1.0  # and this long after a FAILED / TEMPORARILY_REJECTED answer
+#: how long a mode request is repeated by default (``autopilot.mode_timeout_s``)
+MODE_TIMEOUT_S = 30.0
+_BOOT_CONFIRM_S = 2.0  # after a HEARTBEAT gap, judge the mode without a boot time after this long
+_RESULT_NAMES = {v: k[len("MAV_RESULT_"):] for k, v in vars(mavlink2).items()
+                 if k.startswith("MAV_RESULT_") and isinstance(v, int) and k != "MAV_RESULT_ENUM_END"}
 _ATT_MAX_AGE_MS = 200  # an ATTITUDE older than this does not complete a frame
 _BOOT_BACKWARDS_MS = 1000  # time_boot_ms falling this much is a reboot, not reordering
 
@@ -87,6 +104,11 @@ _BOOT_BACKWARDS_MS = 1000  # time_boot_ms falling this much is a reboot, not reo
 #: fallback heading-error gain and limit when the controller publishes no yaw-rate reference
 YAW_RATE_GAIN_PER_S = 0.5
 YAW_RATE_MAX_RAD_S = 0.5
+
+
+def result_name(result: int) -> str:
+    """A MAV_RESULT as its name without the prefix (FAILED, TEMPORARILY_REJECTED ...)."""
+    return _RESULT_NAMES.get(result, str(result))
 
 
 def yaw_rate_reference(out: "GncOutput", nav: NavState) -> float:
@@ -121,7 +143,7 @@ class AutopilotEvent:
     """Something the daemon must answer with HOLD and a STATUSTEXT."""
 
     kind: EventKind
-    text: str  # short: it goes into a 50-character STATUSTEXT
+    text: str  # says what happened; the daemon splits a long STATUSTEXT into chunks
     detail: str = ""
 
 
@@ -190,6 +212,16 @@ class Autopilot(ABC):
     def in_control(self) -> bool:
         """Armed and in the mode we put it in."""
 
+    @property
+    @abstractmethod
+    def engaging(self) -> bool:
+        """Control was asked for and the firmware does not hold the mode yet (the request is being repeated)."""
+
+    @property
+    @abstractmethod
+    def wanted_mode_name(self) -> str:
+        """The name of the firmware mode ``engage`` asks for (for messages)."""
+
     @abstractmethod
     def pop_events(self) -> list[AutopilotEvent]:
         """Events since the last call (reboot, control taken, engage failed)."""
@@ -205,17 +237,24 @@ class MavlinkAutopilot(Autopilot):
     telemetry_rate_hz:
         Rate asked for LOCAL_POSITION_NED and ATTITUDE with MAV_CMD_SET_MESSAGE_INTERVAL.
     reboot_gap_s:
-        A HEARTBEAT gap at least this long while we want control counts as a reboot.
+        After a HEARTBEAT gap at least this long, the next boot time says whether the
+        autopilot rebooted (it went back) or the link dropped out (it went on).
+    mode_timeout_s:
+        How long a mode request is repeated while the firmware refuses it or stays silent.
     """
 
     #: MAV_AUTOPILOT value in the autopilot's HEARTBEAT
     autopilot_type: int = mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
     mode_names: dict[int, str] = {}
 
-    def __init__(self, setpoint: str, *, telemetry_rate_hz: float = 25.0, reboot_gap_s: float = 2.5) -> None:
+    def __init__(self, setpoint: str, *, telemetry_rate_hz: float = 25.0, reboot_gap_s: float = 2.5,
+                 mode_timeout_s: float = MODE_TIMEOUT_S) -> None:
+        if not mode_timeout_s > 0:
+            raise ValueError("mode_timeout_s must be > 0")
         self.setpoint = setpoint
         self.telemetry_rate_hz = telemetry_rate_hz
         self.reboot_gap_s = reboot_gap_s
+        self.mode_timeout_s = mode_timeout_s
         self.identity: AutopilotIdentity | None = None
         self.armed = False
         self.custom_mode: int | None = None
@@ -231,6 +270,11 @@ class MavlinkAutopilot(Autopilot):
         self._held = False          # a HEARTBEAT confirmed our mode since we asked
         self._mode_due_s: float | None = None
         self._mode_tries = 0
+        self._engaged_s = 0.0                 # when the present engage began
+        self._mode_answer: int | None = None  # the firmware's last answer to our mode request
+        self._mode_answers = 0
+        self._boot_unconfirmed_s: float | None = None  # a HEARTBEAT after a gap came then; no boot time yet
+        self._mode_before_gap: int | None = None
         self._next_hb_s = -math.inf
         self._streams_asked = False
 
@@ -271,6 +315,8 @@ class MavlinkAutopilot(Autopilot):
             self.origin_lon_deg = msg.longitude / 1e7
         elif mtype == "COMMAND_ACK":
             self.acks[msg.command] = msg.result
+            if msg.command == mavlink2.MAV_CMD_DO_SET_MODE:
+                self._mode_acked(int(msg.result), now_s)
         elif mtype == "ATTITUDE":
             if self._boot_time(msg.time_boot_ms):
                 self._att = msg
@@ -287,12 +333,20 @@ class MavlinkAutopilot(Autopilot):
         ident = AutopilotIdentity(msg.get_srcSystem(), msg.get_srcComponent(), msg.type, msg.autopilot)
         if self.identity is not None and ident.system_id != self.identity.system_id:
             return
-        if self.identity is not None and now_s - self.last_heartbeat_s >= self.reboot_gap_s and self._want:
-            self._rebooted(f"no HEARTBEAT for {now_s - self.last_heartbeat_s:.1f} s")
+        if self.identity is not None and now_s - self.last_heartbeat_s >= self.reboot_gap_s \
+                and self._boot_unconfirmed_s is None:
+            # silent for a while: a dropout or a reboot; the next time_boot_ms tells which
+            self._boot_unconfirmed_s = now_s
+            self._mode_before_gap = self.custom_mode
         self.identity = ident
         self.last_heartbeat_s = now_s
         self.armed = bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
         previous, self.custom_mode = self.custom_mode, int(msg.custom_mode)
+        if self._boot_unconfirmed_s is None:
+            self._judge_mode(previous)
+
+    def _judge_mode(self, previous: int | None) -> None:
+        """Our mode confirmed, or taken from us (the HEARTBEAT's mode left it without our asking)."""
         if not self._want:
             return
         if self.custom_mode == self.control_mode:
@@ -307,13 +361,17 @@ class MavlinkAutopilot(Autopilot):
                 f"the autopilot left {self.mode_name(self.control_mode)} for {name} without our asking"))
 
     def _boot_time(self, t_ms: int) -> bool:
-        """Track time_boot_ms; False for a message from before a reboot we already saw."""
+        """Track time_boot_ms; a fall of more than a second is a reboot. Always True (the message is used)."""
         last = self._last_boot_ms
         if last is not None and t_ms + _BOOT_BACKWARDS_MS < last:
             self._last_boot_ms = t_ms
+            self._boot_unconfirmed_s = None
             self._rebooted(f"boot time went back from {last / 1000:.1f} s to {t_ms / 1000:.1f} s")
             return True
         self._last_boot_ms = t_ms if last is None else max(last, t_ms)
+        if self._boot_unconfirmed_s is not None:
+            self._boot_unconfirmed_s = None  # the boot time went on: the link dropped out, no reboot
+            self._judge_mode(self._mode_before_gap)
         return True
 
     def _rebooted(self, why: str) -> None:
@@ -352,6 +410,14 @@ class MavlinkAutopilot(Autopilot):
     def wants_control(self) -> bool:
         return self._want
 
+    @property
+    def engaging(self) -> bool:
+        return self._want and not self._held
+
+    @property
+    def wanted_mode_name(self) -> str:
+        return self.mode_name(self.control_mode)
+
     # ------------------------------------------------------------ outgoing
     def _target(self) -> tuple[int, int]:
         if self.identity is None:
@@ -375,7 +441,9 @@ class MavlinkAutopilot(Autopilot):
     def engage(self, now_s: float) -> list[Any]:
         self._want = True
         self._held = self.custom_mode == self.control_mode
-        self._mode_tries = 0
+        self._mode_tries = self._mode_answers = 0
+        self._mode_answer = None
+        self._engaged_s = now_s
         self._mode_due_s = None if self._held else now_s
         return self._mode_step(now_s)
 
@@ -387,18 +455,40 @@ class MavlinkAutopilot(Autopilot):
             return []
         return [self.set_mode_command(self.release_mode)]
 
+    def _mode_acked(self, result: int, now_s: float) -> None:
+        """The firmware's answer to our mode request: a refusal for now brings the next request closer."""
+        if not self._want or self._held or self._mode_due_s is None:
+            return  # an answer to the hand-back, or to a request already confirmed
+        self._mode_answer = result
+        self._mode_answers += 1
+        if result in (mavlink2.MAV_RESULT_DENIED, mavlink2.MAV_RESULT_UNSUPPORTED):
+            self._give_up(now_s, f"the autopilot answered {result_name(result)}")
+        elif result in (mavlink2.MAV_RESULT_FAILED, mavlink2.MAV_RESULT_TEMPORARILY_REJECTED):
+            self._mode_due_s = min(self._mode_due_s, now_s + _MODE_REFUSED_RETRY_S)
+
+    def _give_up(self, now_s: float, why: str) -> None:
+        self._want = False
+        self._mode_due_s = None
+        want = self.mode_name(self.control_mode)
+        self._events.append(AutopilotEvent(
+            EventKind.ENGAGE_FAILED, f"no {want}: {why}",
+            f"autopilot stayed in {self.mode_name(self.custom_mode)}: {why} (asked for {want})"))
+
     def _mode_step(self, now_s: float) -> list[Any]:
-        if self._mode_due_s is None or now_s < self._mode_due_s or not self._mode_ready(now_s):
+        if self._mode_due_s is None:
             return []
-        if self.identity is None:
+        if now_s - self._engaged_s >= self.mode_timeout_s:
+            n, within = self._mode_tries, f"{self.mode_timeout_s:g} s"
+            asked = f"{n} request{'s' if n != 1 else ''} in {within}"
+            if self._mode_answer is None:
+                why = f"no answer to {asked}" if n else f"no request could be sent in {within}"
+            elif self._mode_answer == mavlink2.MAV_RESULT_ACCEPTED:
+                why = f"accepted but still {self.mode_name(self.custom_mode)} after {asked}"
+            else:
+                why = f"the autopilot answered {result_name(self._mode_answer)} to {asked}"
+            self._give_up(now_s, why)
             return []
-        if self._mode_tries >= _MODE_TRIES:
-            self._want = False
-            self._mode_due_s = None
-            want = self.mode_name(self.control_mode)
-            self._events.append(AutopilotEvent(
-                EventKind.ENGAGE_FAILED, f"no {want}",
-                f"autopilot stayed in {self.mode_name(self.custom_mode)} after {_MODE_TRIES} requests for {want}"))
+        if now_s < self._mode_due_s or not self._mode_ready(now_s) or self.identity is None:
             return []
         self._mode_tries += 1
         self._mode_due_s = now_s + _MODE_RETRY_S
@@ -415,6 +505,9 @@ class MavlinkAutopilot(Autopilot):
             self._streams_asked = True
             out += [self.message_interval(mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, self.telemetry_rate_hz),
                     self.message_interval(mavlink2.MAVLINK_MSG_ID_ATTITUDE, self.telemetry_rate_hz)]
+        if self._boot_unconfirmed_s is not None and now_s - self._boot_unconfirmed_s >= _BOOT_CONFIRM_S:
+            self._boot_unconfirmed_s = None  # no boot time came: judge the HEARTBEAT's mode on its own
+            self._judge_mode(self._mode_before_gap)
         out += self._mode_step(now_s)
         return out
 
@@ -449,10 +542,11 @@ class LocalNedAutopilot(MavlinkAutopilot):
     min_thrust = 0.0
 
     def __init__(self, setpoint: str = "velocity_yaw", *, telemetry_rate_hz: float = 25.0,
-                 reboot_gap_s: float = 2.5) -> None:
+                 reboot_gap_s: float = 2.5, mode_timeout_s: float = MODE_TIMEOUT_S) -> None:
         if setpoint not in ("velocity_yaw", "position"):
             raise ValueError(f"unknown {self.firmware_name} setpoint {setpoint!r}")
-        super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s)
+        super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s,
+                         mode_timeout_s=mode_timeout_s)
         self._hold_down_m: float | None = None
 
     def _on_stream(self, now_s: float) -> None:

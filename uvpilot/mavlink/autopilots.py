@@ -25,13 +25,14 @@ def build_autopilot(cfg: "AutopilotConfig", rate_hz: float) -> Autopilot:
     telemetry_rate_hz = min(50.0, rate_hz)
     if cfg.kind == "sitl":
         return ActuatorAutopilot()
+    timeout_s = cfg.mode_timeout_s
     if cfg.kind == "ardupilot-rover":
         return ArduPilotRover(cfg.setpoint, wp_speed_mps=cfg.wp_speed_mps,
                               rc=RcMapping(cfg.rc_steering_channel, cfg.rc_throttle_channel,
                                            cfg.pwm_min, cfg.pwm_trim, cfg.pwm_max),
-                              telemetry_rate_hz=telemetry_rate_hz)
+                              telemetry_rate_hz=telemetry_rate_hz, mode_timeout_s=timeout_s)
     if cfg.kind == "ardupilot-copter":
-        return ArduCopter(cfg.setpoint, telemetry_rate_hz=telemetry_rate_hz)
+        return ArduCopter(cfg.setpoint, telemetry_rate_hz=telemetry_rate_hz, mode_timeout_s=timeout_s)
     if cfg.kind == "px4":
-        return Px4(cfg.setpoint, telemetry_rate_hz=telemetry_rate_hz)
+        return Px4(cfg.setpoint, telemetry_rate_hz=telemetry_rate_hz, mode_timeout_s=timeout_s)
     raise ValueError(f"unknown autopilot kind {cfg.kind!r}")

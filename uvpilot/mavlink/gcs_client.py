@@ -128,7 +128,8 @@ async def command_long(ep: MavlinkEndpoint, target_system: int, target_component
     the resends (0, 1, 2 ...), each after ``timeout_s`` without an answer. An
     ack matches by command id and by coming from ``target_system``. After
     MAV_RESULT_IN_PROGRESS the command is not resent; each progress ack
-    extends the wait by ``timeout_s`` until the final result.
+    extends the wait, by ``timeout_s`` times the attempts (as MAVSDK does),
+    until the final result.
 
     Raises
     ------
@@ -160,7 +161,7 @@ async def command_long(ep: MavlinkEndpoint, target_system: int, target_component
                 continue  # an ack meant for another ground station
             if msg.result == mavlink2.MAV_RESULT_IN_PROGRESS:
                 in_progress = True
-                deadline = loop.time() + timeout_s
+                deadline = loop.time() + timeout_s * (min(retries, 255) + 1)
                 continue
             return int(msg.result)
         if in_progress:

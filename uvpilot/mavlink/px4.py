@@ -25,8 +25,9 @@ Messages it sends:
 - Neutral while we want control: zero velocity, type_mask 3527 (= 2503 | YAW_IGNORE 1024).
 - The stream (setpoints or neutral, one per GNC period, rate_hz > 2 Hz) starts on
   engage; COMMAND_LONG MAV_CMD_DO_SET_MODE param1 = 1, param2 = 6 (OFFBOARD), param3 = 0
-  is sent only after the stream has run for 1.2 s, repeated after 1.5 s (3 tries)
-  until the HEARTBEAT shows custom_mode 6 << 16 = 393216. On disengage: param2 = 4
+  is sent only after the stream has run for 1.2 s, repeated (1.5 s without an answer, 1 s
+  after a TEMPORARILY_REJECTED) until the HEARTBEAT shows custom_mode 6 << 16 = 393216 or
+  ``autopilot.mode_timeout_s`` has passed. On disengage: param2 = 4
   (AUTO), param3 = 3 (LOITER) = custom_mode 50593792.
 - MAV_CMD_SET_MESSAGE_INTERVAL for LOCAL_POSITION_NED and ATTITUDE once per boot,
   MAV_CMD_COMPONENT_ARM_DISARM, MAV_CMD_REQUEST_MESSAGE(GPS_GLOBAL_ORIGIN), HEARTBEAT 1 Hz.
@@ -42,7 +43,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.mavlink.autopilot import LocalNedAutopilot
+from uvpilot.mavlink.autopilot import MODE_TIMEOUT_S, LocalNedAutopilot
 
 __all__ = ["Px4", "px4_custom_mode", "PX4_OFFBOARD", "PX4_AUTO_LOITER", "PX4_MODES", "PRESTREAM_S"]
 
@@ -74,8 +75,9 @@ class Px4(LocalNedAutopilot):
     min_thrust = -1.0
 
     def __init__(self, setpoint: str = "velocity_yaw", *, telemetry_rate_hz: float = 25.0,
-                 reboot_gap_s: float = 2.5) -> None:
-        super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s)
+                 reboot_gap_s: float = 2.5, mode_timeout_s: float = MODE_TIMEOUT_S) -> None:
+        super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s,
+                         mode_timeout_s=mode_timeout_s)
         self._stream_start_s: float | None = None
         self._stream_last_s = -math.inf
 

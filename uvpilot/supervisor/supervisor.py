@@ -25,6 +25,13 @@ member holds its last speed and heading (STATUSTEXT warning, MAV_STATE_CRITICAL)
 for ``hold_s`` more: it is lost (STATUSTEXT critical) and takes the formation's lost action,
 loiter (HOLD, the kind's hold) or return (RTL).
 
+A ground-station command that hands the vehicle to the GNC (MISSION_START, a mode, a return,
+a reposition) while the firmware does not hold uvpilot's mode yet (ArduPilot refuses GUIDED
+until its position estimate is good) is answered MAV_RESULT_IN_PROGRESS (progress 255,
+unknown), again once a second, and then with the outcome: ACCEPTED when the autopilot holds
+the mode, FAILED when the adapter gave up (its STATUSTEXT says what the firmware answered) or
+another command or a failsafe changed the mode meanwhile.
+
 Arming waits for the autopilot: the arm command goes out with an
 :class:`~uvpilot.supervisor.events.AwaitAutopilotAck`, and the ground station's
 COMMAND_ACK follows the :class:`~uvpilot.supervisor.events.AutopilotAnswered` or
@@ -77,6 +84,10 @@ __all__ = ["Supervisor", "CommandArgs", "companion_heartbeat", "STEERED", "AP_AC
 
 #: how long an arm or disarm waits for the autopilot's COMMAND_ACK
 AP_ACK_WAIT_S = 0.4
+#: a command waiting on the autopilot's mode is told IN_PROGRESS this often (MAVSDK waits 1.5 s for the next)
+PROGRESS_PERIOD_S = 1.0
+#: when no waiting message has been said yet, or again this long after the last one
+_WAITING_PERIOD_S = 10.0
 #: the companion's own HEARTBEAT on the autopilot link, as often as the autopilot sends its own
 AP_HEARTBEAT_PERIOD_S = 1.0
 #: modes in which the GNC steers the vehicle
@@ -94,6 +105,18 @@ def companion_heartbeat() -> Any:
     """The companion computer's HEARTBEAT on the autopilot link: an onboard controller, no autopilot of its own."""
     return mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_ONBOARD_CONTROLLER, mavlink2.MAV_AUTOPILOT_INVALID,
                                               0, 0, mavlink2.MAV_STATE_ACTIVE, 3)
+
+
+@dataclass
+class _PendingCommand:
+    """A ground station's command answered IN_PROGRESS until the autopilot holds the mode it started."""
+
+    command: int
+    params: tuple[float, ...]
+    system: int
+    component: int
+    mode: Mode
+    next_progress_s: float
 
 
 @dataclass(frozen=True)
@@ -174,6 +197,8 @@ class Supervisor:
         self._next_ap_heartbeat_s = -math.inf
         self._pending_arm: tuple[bool, Any] | None = None  # (arm, the GCS command) waiting on the autopilot
         self._requested: list[int] = []  # messages a REQUEST_MESSAGE asked for, sent after its ACK
+        self._pending: _PendingCommand | None = None  # answered IN_PROGRESS, the outcome still to tell
+        self._waiting_said_s: float | None = None  # when "waiting for autopilot HEARTBEAT" was last said
         self._now_s = 0.0
         self._out: list[Action] = []
         fcfg = config.formation
@@ -306,6 +331,7 @@ class Supervisor:
                          f"uvpilot: restored mission, {len(ev.items)} items, current {ev.current_seq}")
 
     def _on_shutting_down(self, ev: ShuttingDown) -> None:
+        self._finish_pending(mavlink2.MAV_RESULT_FAILED)
         self._send_neutral()
         self._send_ap(self.ap.disengage(self._now_s))
         self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: shutting down, thrust stopped")
@@ -322,6 +348,8 @@ class Supervisor:
             self._send_ap([self.ap.request_origin()])
         if nav is not None:
             self._send_own_state(nav)
+        if self._pending is not None and msg.get_type() == "HEARTBEAT":
+            self._resolve_pending()  # the HEARTBEAT that shows our mode answers the command at once
         if nav is not None and self.cfg.lockstep:
             if self.mode == Mode.FOLLOW:
                 self._follow_frame(nav)
@@ -346,8 +374,19 @@ class Supervisor:
             self._send_own_state(self.ap.nav)  # again: a peer that started late still hears this frame
         for aev in self.ap.pop_events():
             self._on_autopilot_event(aev)
+        self._resolve_pending()
+        self._say_waiting(now)
         for m in self.missions.poll(now):
             self._send_gcs(m)
+
+    def _say_waiting(self, now: float) -> None:
+        """Before the first autopilot HEARTBEAT, say what the daemon waits for (at once, then every 10 s)."""
+        if self.ap_seen:
+            return
+        if self._waiting_said_s is None or now - self._waiting_said_s >= _WAITING_PERIOD_S:
+            self._waiting_said_s = now
+            self._statustext(mavlink2.MAV_SEVERITY_NOTICE,
+                             f"uvpilot: waiting for autopilot HEARTBEAT on {self.cfg.autopilot.url}")
 
     def _with_heartbeat(self, msgs: list[Any], now: float) -> list[Any]:
         """One companion HEARTBEAT a second on the autopilot link from the start, so a listening autopilot
@@ -385,8 +424,14 @@ class Supervisor:
             self._on_mission_message(msg)
         elif self.command_for_us(msg):
             self._requested = []
-            result = self.run_command(CommandArgs.of(msg))
-            if result is not None:  # None: the answer waits on the autopilot
+            args = CommandArgs.of(msg)
+            if self._repeats_pending(msg, args):
+                self._send_progress()  # a resend of the command in progress: it goes on, told again
+                return
+            result = self.run_command(args)
+            if result == _ACCEPTED and self.mode in STEERED and self.ap.engaging:
+                self._begin_pending(msg, args)
+            elif result is not None:  # None: the answer waits on the autopilot
                 self._answer(msg, result)
         elif mtype == "SET_MODE" and msg.target_system == self.cfg.system_id:
             mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode), 0, self.kind.modes)
@@ -404,6 +449,45 @@ class Supervisor:
             self._on_fence_changed()
         if (self.missions.revision, self.missions.current_seq, self.missions.fence_revision) != before:
             self._persist()
+
+    # ------------------------------------------------------------ commands waiting on the autopilot's mode
+    def _repeats_pending(self, msg: Any, args: CommandArgs) -> bool:
+        p = self._pending
+        return (p is not None and p.command == args.command and p.params == args.p
+                and (p.system, p.component) == (msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def _begin_pending(self, msg: Any, args: CommandArgs) -> None:
+        """Answer IN_PROGRESS: the autopilot is still being asked for its mode."""
+        self._finish_pending(mavlink2.MAV_RESULT_FAILED)  # an earlier one is superseded
+        self._pending = _PendingCommand(args.command, args.p, msg.get_srcSystem(), msg.get_srcComponent(),
+                                        self.mode, self._now_s)
+        self._statustext(mavlink2.MAV_SEVERITY_INFO,
+                         f"uvpilot: waiting for the autopilot to enter {self.ap.wanted_mode_name}")
+        self._send_progress()
+
+    def _send_progress(self) -> None:
+        p = self._pending
+        assert p is not None
+        p.next_progress_s = self._now_s + PROGRESS_PERIOD_S
+        self._send_gcs(mavlink2.MAVLink_command_ack_message(p.command, mavlink2.MAV_RESULT_IN_PROGRESS, 255, 0,
+                                                            p.system, p.component))
+
+    def _resolve_pending(self) -> None:
+        """The outcome once known (ACCEPTED: the mode is held; FAILED: given up or superseded), else progress."""
+        p = self._pending
+        if p is None:
+            return
+        if self.mode != p.mode or not (self.ap.in_control or self.ap.engaging):
+            self._finish_pending(mavlink2.MAV_RESULT_FAILED)
+        elif self.ap.in_control:
+            self._finish_pending(_ACCEPTED)
+        elif self._now_s >= p.next_progress_s:
+            self._send_progress()
+
+    def _finish_pending(self, result: int) -> None:
+        p, self._pending = self._pending, None
+        if p is not None:
+            self._out.append(AnswerGcs(p.command, result, p.system, p.component))
 
     def _answer(self, msg: Any, result: int) -> None:
         """The COMMAND_ACK, then what a REQUEST_MESSAGE asked for (refused when we cannot send it)."""
