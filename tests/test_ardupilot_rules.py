@@ -119,6 +119,19 @@ def test_guided_refused_past_the_mode_timeout_gives_up_saying_what_the_firmware_
     assert len(mode_commands) == 19 and mode_commands[-1]["t"] == pytest.approx(21.8)  # none after giving up
 
 
+# ---------------------------------------------------------------- the reverse rule
+def test_a_square_with_south_and_west_legs_is_driven_forward_and_completes(vessel):
+    run = flight(vessel, [])
+    peer = run.peer.report()
+    assert run.seen.completed_t is not None and run.seen.reached == [1, 2, 3, 4]
+    # velocity only (type_mask 3559): the heading is the velocity's, so Rover never reverses
+    st = peer["setpoints"]["SET_POSITION_TARGET_LOCAL_NED"]
+    assert set(st["masks"]) == {"3559"}
+    assert peer["reverse_targets"] == 0 and min(run.peer.speed_targets) >= 0.0
+    n, e = peer["position_ne"]
+    assert abs(n) < 3.0 and abs(e) < 3.0  # back at the start, within the switching circle
+
+
 def test_before_the_autopilot_is_heard_the_daemon_says_what_it_waits_for(vessel):
     run = SteppedRun(config(), vessel, RoverPeer, rover_args([]))
     run.peer.deaf_until = 25.0  # a silent autopilot link for 25 s

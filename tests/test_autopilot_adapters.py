@@ -80,14 +80,23 @@ def test_masks_equal_the_hand_sums_and_the_documented_values():
 
 # ---------------------------------------------------------------- Rover
 
-def test_rover_velocity_yaw_setpoint():
+def test_rover_velocity_yaw_setpoint_carries_the_course_in_the_velocity_alone():
     ap = controlled(ArduPilotRover("velocity_yaw"), 15)
     [m] = ap.setpoints(gnc_out(), nav(), 1.0)
     assert m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"
-    assert (m.target_system, m.target_component, m.coordinate_frame, m.type_mask) == (1, 1, 1, 2535)
+    assert (m.target_system, m.target_component, m.coordinate_frame, m.type_mask) == (1, 1, 1, 3559)
     assert m.time_boot_ms == 12345
-    # 1.5 m/s towards 30 deg: (1.5 cos 30, 1.5 sin 30) = (1.29904, 0.75)
-    assert (m.vx, m.vy, m.yaw) == pytest.approx((1.299038, 0.75, 0.523599), abs=1e-6)
+    # 1.5 m/s towards 30 deg: (1.5 cos 30, 1.5 sin 30) = (1.29904, 0.75); the yaw is ignored (bit 1024)
+    assert (m.vx, m.vy) == pytest.approx((1.299038, 0.75), abs=1e-6)
+
+
+@pytest.mark.parametrize("heading_deg", [135.0, 180.0, -100.0])
+def test_rover_courses_more_than_90_deg_from_north_are_not_sent_with_a_yaw(heading_deg):
+    # Rover reverses on velocity + yaw with vx < 0 (GCS_MAVLink_Rover.cpp): 1.5 cos(135) = -1.06 would do it
+    ap = controlled(ArduPilotRover("velocity_yaw"), 15)
+    [m] = ap.setpoints(gnc_out(heading=math.radians(heading_deg)), nav(), 1.0)
+    assert m.vx < 0 and m.type_mask & 1024 and m.type_mask & 2048
+    assert math.degrees(math.atan2(m.vy, m.vx)) == pytest.approx(heading_deg, abs=1e-4)
 
 
 def test_rover_velocity_yaw_rate_uses_the_cascade_reference_in_body_frame():

@@ -110,6 +110,9 @@ class RoverPeer(FirmwarePeer):
         else:
             if use_vel:
                 speed = min(math.hypot(m.vx, m.vy), self.args.wp_speed)
+                if (use_yaw or use_rate) and m.vx < 0:
+                    speed = -speed  # Rover drives astern on a yaw with vx < 0, whatever the frame
+                    self.reverse_targets += 1
                 tgt.speed_mps = speed
                 self.speed_targets.append(speed)
                 if not body:

@@ -10,11 +10,16 @@ the Rover page's note that a velocity command not re-sent stops the vehicle afte
 Messages it sends (target = the autopilot's system and component):
 
 - ``setpoint: velocity_yaw`` (default), in GUIDED (15): SET_POSITION_TARGET_LOCAL_NED,
-  coordinate_frame MAV_FRAME_LOCAL_NED (1), type_mask 2535 = X_IGNORE 1 | Y_IGNORE 2
+  coordinate_frame MAV_FRAME_LOCAL_NED (1), type_mask 3559 = X_IGNORE 1 | Y_IGNORE 2
   | Z_IGNORE 4 | VZ_IGNORE 32 | AX_IGNORE 64 | AY_IGNORE 128 | AZ_IGNORE 256 |
-  YAW_RATE_IGNORE 2048 (the page's "Use Vel+Yaw"), vx = U_d cos(psi_d),
-  vy = U_d sin(psi_d), yaw = psi_d, from the guidance's speed_cmd_mps and
-  heading_cmd_rad; one per GNC step (rate_hz).
+  YAW_IGNORE 1024 | YAW_RATE_IGNORE 2048 (the page's "Use Velocity"), vx = U_d cos(psi_d),
+  vy = U_d sin(psi_d), from the guidance's speed_cmd_mps and heading_cmd_rad; one per GNC
+  step (rate_hz). The course psi_d reaches the firmware as the velocity's direction, not
+  as the yaw field: Rover (GCS_MAVLink_Rover.cpp, handle_set_position_target_local_ned)
+  drives astern whenever the velocity comes with a yaw or a yaw rate and vx < 0, in
+  LOCAL_NED too, so "Use Vel+Yaw" (2535) would reverse on every course more than 90 deg
+  from north. With the velocity alone Rover steers to atan2(vy, vx) at |(vx, vy)| (at most
+  WP_SPEED), forwards.
 - ``setpoint: velocity_yaw_rate``: the same message in MAV_FRAME_BODY_NED (8), type_mask
   1511 = 1 | 2 | 4 | 32 | 64 | 128 | 256 | YAW_IGNORE 1024 ("Use Vel+Yaw Rate"),
   vx = U_d forward, vy = 0, yaw_rate = the heading cascade's r_ref.
@@ -152,9 +157,8 @@ class ArduPilotRover(MavlinkAutopilot):
             return self.neutral(now_s)
         speed = max(0.0, g.speed_cmd_mps)
         if self.setpoint == "velocity_yaw":
-            psi = g.heading_cmd_rad
-            return [self._local_ned(nav, MASK_VEL_YAW, vx=speed * math.cos(psi), vy=speed * math.sin(psi),
-                                    yaw=psi)]
+            psi = g.heading_cmd_rad  # carried by the velocity's direction: a yaw with vx < 0 is reverse to Rover
+            return [self._local_ned(nav, MASK_VELOCITY, vx=speed * math.cos(psi), vy=speed * math.sin(psi))]
         r = yaw_rate_reference(out, nav)
         if self.setpoint == "velocity_yaw_rate":
             return [self._local_ned(nav, MASK_VEL_YAW_RATE, frame=mavlink2.MAV_FRAME_BODY_NED, vx=speed,
