@@ -132,6 +132,21 @@ def test_a_square_with_south_and_west_legs_is_driven_forward_and_completes(vesse
     assert abs(n) < 3.0 and abs(e) < 3.0  # back at the start, within the switching circle
 
 
+# ---------------------------------------------------------------- WP_SPEED read from the firmware
+def test_attitude_thrust_is_scaled_by_the_firmware_wp_speed_not_the_config(vessel):
+    # the config says wp_speed_mps 2 (the fallback); the firmware's WP_SPEED is 5
+    run = flight(vessel, ["--wp-speed", "5"], mission=SHORT, setpoint="attitude_yaw_rate",
+                 extra=", wp_speed_mps: 2")
+    peer = run.peer.report()
+    assert run.seen.completed_t is not None
+    assert peer["param_reads"] == ["WP_SPEED"]
+    assert run.seen.text_matching("uvpilot: WP_SPEED 5 m/s read from the autopilot")
+    # thrust = 1.5 / 5 = 0.3, which the firmware turns back into 0.3 * 5 = 1.5 m/s (not 0.75 * 5 = 3.75)
+    asked = sorted(s for s in run.peer.speed_targets if s > 0)
+    assert asked[len(asked) // 2] == pytest.approx(1.5, abs=1e-6)
+    assert max(asked) <= 1.5 + 1e-6
+
+
 def test_before_the_autopilot_is_heard_the_daemon_says_what_it_waits_for(vessel):
     run = SteppedRun(config(), vessel, RoverPeer, rover_args([]))
     run.peer.deaf_until = 25.0  # a silent autopilot link for 25 s

@@ -126,6 +126,37 @@ def test_rover_attitude_yaw_rate_thrust_is_a_fraction_of_wp_speed(wp_speed, thru
     assert m.thrust == pytest.approx(thrust)
 
 
+def _param_reads(ap, t):  # type: ignore[no-untyped-def]
+    return [m for m in ap.periodic(t) if m.get_type() == "PARAM_REQUEST_READ"]
+
+
+def test_rover_attitude_thrust_uses_the_firmware_wp_speed_once_read():
+    ap = controlled(ArduPilotRover("attitude_yaw_rate", wp_speed_mps=2.0), 15)
+    [r] = _param_reads(ap, 0.2)
+    assert (r.target_system, r.target_component, r.param_id, r.param_index) == (1, 1, "WP_SPEED", -1)
+    ap.handle(wire(mavlink2.MAVLink_param_value_message(b"WP_SPEED", 5.0, mavlink2.MAV_PARAM_TYPE_REAL32, 1, 0)),
+              0.3)
+    assert [e.text for e in ap.pop_events()] == ["WP_SPEED 5 m/s read from the autopilot"]
+    assert _param_reads(ap, 5.0) == []
+    [m] = ap.setpoints(gnc_out(), nav(), 5.0)
+    assert m.thrust == pytest.approx(1.5 / 5.0)  # not 1.5 / 2 from the config
+
+
+def test_rover_wp_speed_unanswered_three_times_falls_back_to_the_config():
+    ap = controlled(ArduPilotRover("attitude_yaw_rate", wp_speed_mps=2.0), 15)
+    assert [len(_param_reads(ap, t)) for t in (0.2, 0.5, 1.2, 2.2, 3.2, 9.0)] == [1, 0, 1, 1, 0, 0]
+    [ev] = ap.pop_events()
+    assert ev.kind == EventKind.NOTICE
+    assert ev.text == "WP_SPEED not read from the autopilot, using wp_speed_mps 2 m/s of the config"
+    [m] = ap.setpoints(gnc_out(), nav(), 9.0)
+    assert m.thrust == pytest.approx(0.75)
+
+
+def test_rover_velocity_setpoints_do_not_ask_for_wp_speed():
+    ap = controlled(ArduPilotRover("velocity_yaw"), 15)
+    assert _param_reads(ap, 0.2) == []
+
+
 @pytest.mark.parametrize("rc, x, pwm", [
     (RcMapping(), 0.0, 1500), (RcMapping(), 1.0, 1900), (RcMapping(), -1.0, 1100),
     (RcMapping(), 0.5, 1700), (RcMapping(), -0.25, 1400), (RcMapping(), 3.0, 1900),

@@ -28,7 +28,11 @@ Messages it sends (target = the autopilot's system and component):
   and yaw rate used; the page lists 163, which also sets bit 6 = 32, reserved in the
   old definition and THRUST_BODY_SET now, and Rover does not read it), body_yaw_rate =
   r_ref, thrust = U_d / WP_SPEED clamped to [-1, 1] (Rover reads thrust as a fraction
-  of WP_SPEED), q = (1, 0, 0, 0).
+  of its WP_SPEED: GCS_MAVLink_Rover.cpp handle_set_attitude_target), q = (1, 0, 0, 0).
+  WP_SPEED is the firmware's own: PARAM_REQUEST_READ (param_id "WP_SPEED", param_index
+  -1) once the autopilot is heard, repeated each second up to 3 times; its PARAM_VALUE
+  is used from then on. Without an answer, ``autopilot.wp_speed_mps`` of the config is
+  the stated fallback (a STATUSTEXT says which was used).
 - ``setpoint: rc_override``, in MANUAL (0), for actuator-level fault-tolerant control:
   RC_CHANNELS_OVERRIDE, the steering channel (default 1) and throttle channel (default
   3) = trim + x (max - trim) for x >= 0, trim + x (trim - min) for x < 0, x the
@@ -51,7 +55,7 @@ Messages it sends (target = the autopilot's system and component):
 
 Messages it reads: HEARTBEAT (autopilot MAV_AUTOPILOT_ARDUPILOTMEGA 3, base_mode armed
 flag, custom_mode), LOCAL_POSITION_NED with the latest ATTITUDE, GPS_GLOBAL_ORIGIN,
-COMMAND_ACK, SYSTEM_TIME (time_boot_ms, for reboot detection).
+COMMAND_ACK, SYSTEM_TIME (time_boot_ms, for reboot detection), PARAM_VALUE (WP_SPEED).
 """
 
 from __future__ import annotations
@@ -62,7 +66,8 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from uvpilot.mavlink.autopilot import ACC_IGNORE, MODE_TIMEOUT_S, POS_IGNORE, MavlinkAutopilot, yaw_rate_reference
+from uvpilot.mavlink.autopilot import (ACC_IGNORE, MODE_TIMEOUT_S, POS_IGNORE, AutopilotEvent, EventKind,
+                                       MavlinkAutopilot, yaw_rate_reference)
 from uvpilot.models.signals import ActuatorCommand, NavState
 
 if TYPE_CHECKING:
@@ -88,6 +93,8 @@ MASK_ATT_YAW_RATE_THROTTLE = (mavlink2.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_I
                               | mavlink2.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE)  # 131
 
 _UNUSED_1_8 = 65535  # UINT16_MAX: leave the channel alone
+_PARAM_RETRY_S = 1.0  # PARAM_REQUEST_READ of WP_SPEED: again after this long without PARAM_VALUE
+_PARAM_TRIES = 3
 _UNUSED_9_18 = 0
 
 
@@ -131,8 +138,49 @@ class ArduPilotRover(MavlinkAutopilot):
             raise ValueError("wp_speed_mps must be > 0")
         super().__init__(setpoint, telemetry_rate_hz=telemetry_rate_hz, reboot_gap_s=reboot_gap_s,
                          mode_timeout_s=mode_timeout_s)
-        self.wp_speed_mps = wp_speed_mps
+        self.config_wp_speed_mps = wp_speed_mps
+        self.firmware_wp_speed_mps: float | None = None  # WP_SPEED as the firmware answered it
         self.rc = rc
+        self._param_tries = 0
+        self._param_due_s = -math.inf
+
+    @property
+    def wp_speed_mps(self) -> float:
+        """The speed SET_ATTITUDE_TARGET's thrust 1 means: the firmware's WP_SPEED, else the config's."""
+        if self.firmware_wp_speed_mps is not None:
+            return self.firmware_wp_speed_mps
+        return self.config_wp_speed_mps
+
+    def handle(self, msg: Any, now_s: float) -> NavState | None:
+        nav = super().handle(msg, now_s)
+        if (msg.get_type() == "PARAM_VALUE" and self.identity is not None
+                and msg.get_srcSystem() == self.identity.system_id and self._wp_speed_wanted()):
+            name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode(errors="replace")
+            value = float(msg.param_value)
+            if name.rstrip("\x00") == "WP_SPEED" and math.isfinite(value) and value > 0:
+                self.firmware_wp_speed_mps = value
+                self._events.append(AutopilotEvent(EventKind.NOTICE, f"WP_SPEED {value:g} m/s read from the autopilot"))
+        return nav
+
+    def _wp_speed_wanted(self) -> bool:
+        return self.setpoint == "attitude_yaw_rate" and self.firmware_wp_speed_mps is None
+
+    def periodic(self, now_s: float) -> list[Any]:
+        out = super().periodic(now_s)
+        if self.identity is None or not self._wp_speed_wanted() or self._param_tries > _PARAM_TRIES:
+            return out
+        if now_s >= self._param_due_s:
+            if self._param_tries == _PARAM_TRIES:
+                self._param_tries += 1  # given up: the config's value stands
+                self._events.append(AutopilotEvent(
+                    EventKind.NOTICE, f"WP_SPEED not read from the autopilot, using wp_speed_mps "
+                                      f"{self.config_wp_speed_mps:g} m/s of the config"))
+                return out
+            self._param_tries += 1
+            self._param_due_s = now_s + _PARAM_RETRY_S
+            ts, tc = self._target()
+            out.append(mavlink2.MAVLink_param_request_read_message(ts, tc, b"WP_SPEED", -1))
+        return out
 
     @property
     def control_mode(self) -> int:

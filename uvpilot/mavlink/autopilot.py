@@ -136,11 +136,12 @@ class EventKind(enum.Enum):
     REBOOTED = "rebooted"
     CONTROL_TAKEN = "control taken"
     ENGAGE_FAILED = "engage failed"
+    NOTICE = "notice"  # something learnt from the firmware, told and logged; nothing to hold for
 
 
 @dataclass(frozen=True)
 class AutopilotEvent:
-    """Something the daemon must answer with HOLD and a STATUSTEXT."""
+    """Something the daemon must answer with HOLD and a STATUSTEXT (a NOTICE: a STATUSTEXT only)."""
 
     kind: EventKind
     text: str  # says what happened; the daemon splits a long STATUSTEXT into chunks

@@ -58,7 +58,7 @@ from uvpilot.guidance.quad_reference import QuadRoute
 from uvpilot.guidance.route import Route
 from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
-from uvpilot.mavlink.autopilot import Autopilot, AutopilotEvent
+from uvpilot.mavlink.autopilot import Autopilot, AutopilotEvent, EventKind
 from uvpilot.mavlink.fence_items import fence_from_items
 from uvpilot.mavlink.mission_items import UploadCheck
 from uvpilot.mavlink.mission_protocol import MissionServer
@@ -404,6 +404,9 @@ class Supervisor:
 
     def _on_autopilot_event(self, ev: AutopilotEvent) -> None:
         """Rebooted, control taken or engage failed: hold, report, and do not take control back."""
+        if ev.kind == EventKind.NOTICE:
+            self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: {ev.text}")
+            return
         self._out.append(LogLine(logging.WARNING, f"autopilot: {ev.detail}"))
         if self.mode in STEERED:
             if self.mode == Mode.AUTO:
