@@ -147,6 +147,29 @@ def test_attitude_thrust_is_scaled_by_the_firmware_wp_speed_not_the_config(vesse
     assert max(asked) <= 1.5 + 1e-6
 
 
+# ---------------------------------------------------------------- a dropout is not a reboot
+def test_a_3_s_radio_dropout_keeps_the_mission_running(vessel):
+    run = flight(vessel, ["--dropout-after", "4", "--dropout-s", "3"])
+    peer, seen = run.peer.report(), run.seen
+    assert peer["dropouts"] == 1
+    assert seen.completed_t is not None and seen.reached == [1, 2, 3, 4]
+    assert not seen.text_matching("rebooted") and not seen.text_matching("mode taken")
+    # the link-loss failsafe stopped the thrust for the gap and resumed when it cleared (a data-path gap)
+    assert seen.text_matching("uvpilot: autopilot link regained")
+    assert len(peer["mode_commands"]) == 1  # GUIDED asked for once: the firmware stayed in it throughout
+
+
+def test_a_reboot_is_told_by_the_boot_time_and_holds(vessel):
+    run = flight(vessel, ["--reboot-after", "4", "--reboot-silence", "3"], t_end_s=20.0)
+    seen = run.seen
+    assert seen.completed_t is None
+    [(t_rebooted, _)] = [(t, x) for t, x in seen.texts if x == "uvpilot: autopilot rebooted, holding"]
+    # GUIDED taken at the 2 s request; silent from 4 s later for 3 s: back at 9 s, the boot time restarted at 0
+    # in its first telemetry, the event told on the next 0.1 s monitor tick
+    assert 9.0 <= t_rebooted <= 9.0 + 0.1 + 0.02
+    assert [c["param2"] for c in run.peer.report()["mode_commands"]] == [15.0]  # not taken again
+
+
 def test_before_the_autopilot_is_heard_the_daemon_says_what_it_waits_for(vessel):
     run = SteppedRun(config(), vessel, RoverPeer, rover_args([]))
     run.peer.deaf_until = 25.0  # a silent autopilot link for 25 s
