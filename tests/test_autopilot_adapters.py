@@ -519,3 +519,14 @@ def test_example_configs_load(kind):
     from uvpilot.loading.configs import load_config
     c = load_config(Path(__file__).resolve().parents[1] / "config" / "examples" / f"{kind}.yaml")
     assert c.adapter.kind == kind and c.rate_hz == 20.0 and not c.lockstep
+
+
+def test_the_shipped_ardupilot_rover_config_loads_by_name():
+    from uvpilot import shipped
+    from uvpilot.loading.configs import load_config
+    path = shipped.config_file("ardupilot-rover")
+    assert path is not None
+    c = load_config(path)
+    assert (c.adapter.kind, c.adapter.setpoint, c.adapter.mode_timeout_s) == ("ardupilot-rover", "velocity_yaw", 30.0)
+    assert c.autopilot.url == "udpin:127.0.0.1:14550" and c.rate_hz == 20.0 and not c.lockstep
+    assert c.state_dir is not None and c.state_dir.endswith("ardupilot-rover/state")

@@ -100,6 +100,27 @@ def signed_stack(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):  # type: igno
         stack.stop()
 
 
+def test_mission_upload_signs_with_the_key_file(signed_stack: Stack, capsys: pytest.CaptureFixture[str]) -> None:
+    from uvpilot.cli import main
+    key_file = signed_stack.tmp / "gcs.key"
+    mission = ROOT / "missions/lake-survey.yaml"
+    n = len(mission_to_items(load_mission(mission)))
+    assert main(["mission", "upload", str(mission), "--connect", signed_stack.gcs_url, "--timeout", "10",
+                 "--signing-key-file", str(key_file)]) == 0
+    assert f"uploaded {n} items to system 1" in capsys.readouterr().out
+
+
+def test_mission_upload_refuses_a_key_file_others_can_read(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from uvpilot.cli import main
+    key_file = tmp_path / "gcs.key"
+    key_file.write_bytes(KEY)
+    os.chmod(key_file, 0o644)
+    assert main(["mission", "upload", str(ROOT / "missions/lake-survey.yaml"), "--connect", "udpout:127.0.0.1:9",
+                 "--signing-key-file", str(key_file)]) == 2  # said before any connection is tried
+    err = capsys.readouterr().err
+    assert err.startswith("uvpilot: --signing-key-file: ") and str(key_file) in err
+
+
 def test_signed_peer_commands_and_unsigned_forged_and_replayed_packets_are_ignored(signed_stack: Stack) -> None:
     stack = signed_stack
     good = _peer(stack.gcs_port, 255, KEY)

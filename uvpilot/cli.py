@@ -251,11 +251,19 @@ def _cmd_mission_validate(args: argparse.Namespace) -> int:
 
 def _cmd_mission_upload(args: argparse.Namespace) -> int:
     from uvpilot.loading.missions import load_mission
+    from uvpilot.mavlink.signing import SigningKeyError, load_key
     from uvpilot.service.ground_station import upload_and_start
 
     mission = load_mission(args.file, config=args.config)
+    key = None
+    if args.signing_key_file is not None:
+        try:
+            key = load_key(args.signing_key_file)  # before connecting: a bad file is said at once
+        except SigningKeyError as exc:
+            print(f"uvpilot: --signing-key-file: {exc}", file=sys.stderr)
+            return EXIT_USAGE
     return asyncio.run(upload_and_start(mission, args.connect, target_system=args.target_system,
-                                        start=args.start, timeout_s=args.timeout))
+                                        start=args.start, timeout_s=args.timeout, signing_key=key))
 
 
 def _cmd_mission_convert(args: argparse.Namespace) -> int:
@@ -452,6 +460,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--start", action="store_true", help="arm and start the mission after the upload")
     s.add_argument("--timeout", type=_positive_float, default=10.0, help="seconds per protocol step (default 10)")
     s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
+    s.add_argument("--signing-key-file", metavar="FILE",
+                   help="sign with this 32-byte MAVLink 2 key (chmod 600): the daemon's gcs.signing_key_file")
     s.set_defaults(func=_cmd_mission_upload)
     s = m.add_parser("convert", help="convert a mission between uvpilot YAML, QGroundControl .plan and QGC WPL 110")
     s.add_argument("input", metavar="IN", type=mission_arg,

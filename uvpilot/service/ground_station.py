@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink.gcs_client import command_long, upload_mission, wait_heartbeat
 from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.signing import SigningPolicy
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.mission import Mission
 
@@ -103,10 +104,17 @@ async def watch_mission(ep: MavlinkEndpoint, progress: MissionProgress, *, wall_
 
 
 async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1, start: bool = False,
-                           timeout_s: float = 10.0, out: TextIO = sys.stdout) -> int:
-    """``uvpilot mission upload``: 0 when the upload (and the start, if asked) was accepted."""
+                           timeout_s: float = 10.0, out: TextIO | None = None,
+                           signing_key: bytes | None = None) -> int:
+    """``uvpilot mission upload``: 0 when the upload (and the start, if asked) was accepted.
+
+    It reports on ``out`` (None: the standard output at the time of the call). With
+    ``signing_key`` every packet is signed (MAVLink 2, link id 0) and only signed ones are taken.
+    """
+    out = out if out is not None else sys.stdout
+    signing = SigningPolicy(signing_key, 0) if signing_key is not None else None
     ep = await open_endpoint(url, source_system=GCS_SYSTEM_ID, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER,
-                             name="gcs-client")
+                             name="gcs-client", signing=signing)
     try:
         hb = await announce_and_wait(ep, target_system, timeout_s)
         if hb is None:

@@ -1,6 +1,7 @@
 # uvpilot driving an ArduPilot Rover or boat in GUIDED over a serial companion link.
-# Firmware: SERIALn_PROTOCOL 2 (MAVLink 2) at 921600 baud, SYSID_MYGCS = system_id below
-# (for rc_override), WP_SPEED = wp_speed_mps (for attitude_yaw_rate). See README "Driving ArduPilot Rover".
+# Firmware: SERIALn_PROTOCOL 2 (MAVLink 2) at 921600 baud, SYSID_MYGCS (MAV_GCS_SYSID on master) =
+# system_id below (for rc_override); WP_SPEED is read from the firmware (wp_speed_mps is the fallback).
+# See README "Driving ArduPilot Rover"; config/ardupilot-rover.yaml is the same boat on Rover's SITL.
 vehicle: usv
 vessel: thesis-3.1
 system_id: 1
