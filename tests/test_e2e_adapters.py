@@ -158,6 +158,33 @@ async def test_rover_guided_mission_completes(stacks, tmp_path, setpoint, mtype,
     assert abs(report["position_ne"][0] - 6.0) < 3.0 and abs(report["position_ne"][1] - 5.0) < 3.0
 
 
+def _gcs_acks(tmp: Path, command: int) -> list[int]:
+    """The COMMAND_ACK results for ``command`` the daemon sent its ground stations, from its gcs tlog."""
+    from pymavlink import mavutil
+    [tlog] = sorted((tmp / "daemon").glob("*-gcs.tlog"))
+    conn = mavutil.mavlink_connection(str(tlog), dialect="common")
+    results = []
+    while (m := conn.recv_match(type="COMMAND_ACK")) is not None:
+        if m.command == command and m.get_srcSystem() == 1:
+            results.append(int(m.result))
+    return results
+
+
+async def test_rover_guided_refused_until_the_ekf_is_ready_then_the_mission_completes(stacks, tmp_path):
+    # the peer answers GUIDED FAILED for 3 s after arming (its position estimate), far inside mode_timeout_s 30
+    s, progress, report = await _flight(stacks, tmp_path, 60.0, "ardupilot-rover", "velocity_yaw",
+                                        "ardupilot_rover_peer.py", ("--position-ok-after", "3"))
+    assert progress.completed, s.logs()
+    assert report["violations"] == [], report["violations"]
+    results = [c["result"] for c in report["mode_commands"]]
+    assert results[0] == mavlink2.MAV_RESULT_FAILED and report["mode_refusals"] >= 2  # one a second for 3 s
+    assert results[report["mode_refusals"]] == mavlink2.MAV_RESULT_ACCEPTED
+    # MISSION_START: IN_PROGRESS while the firmware refused (once a second), then ACCEPTED, over the wire
+    acks = _gcs_acks(tmp_path, mavlink2.MAV_CMD_MISSION_START)
+    assert acks[-1] == mavlink2.MAV_RESULT_ACCEPTED and len(acks) >= 3
+    assert set(acks[:-1]) == {mavlink2.MAV_RESULT_IN_PROGRESS}
+
+
 async def test_rover_manual_rc_override_streams_within_rc_override_time(stacks, tmp_path):
     s, progress, report = await _flight(stacks, tmp_path, 40.0, "ardupilot-rover", "rc_override",
                                         "ardupilot_rover_peer.py")
@@ -211,7 +238,7 @@ async def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(stacks, tmp_p
     assert [c["param2"] for c in report["mode_commands"]] == [15.0]
     assert report["final_mode"] == "HOLD"
     assert report["violations"] == [], report["violations"]
-    # the daemon sees the first HEARTBEAT after the 3 s silence (a gap >= 2.5 s) and stops at once
+    # the first telemetry after the 3 s silence carries a boot time near 0: the daemon stops at once
     booted = next(m["t"] for m in report["modes"] if m["by"] == "reboot")
     assert report["last_rx_t"]["SET_POSITION_TARGET_LOCAL_NED"] < booted + 0.5
 
