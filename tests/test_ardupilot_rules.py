@@ -119,6 +119,33 @@ def test_guided_refused_past_the_mode_timeout_gives_up_saying_what_the_firmware_
     assert len(mode_commands) == 19 and mode_commands[-1]["t"] == pytest.approx(21.8)  # none after giving up
 
 
+def _stepped(vessel, peer_argv: list[str]) -> SteppedRun:  # type: ignore[no-untyped-def]
+    run = SteppedRun(config(), vessel, RoverPeer, rover_args(peer_argv))
+    run.load_mission(NORTH)
+    run.command_at(ARM_T_S, ARM, 1.0)
+    run.command_at(START_T_S, START)
+    return run
+
+
+def test_a_resent_mission_start_is_told_in_progress_and_not_started_again(vessel):
+    run = _stepped(vessel, ["--position-ok-after", "5"])
+    run.command_at(START_T_S + 0.5, START)  # a ground station that did not hear the first answer
+    run.run_until(60.0)
+    assert run.seen.completed_t is not None
+    assert len(run.seen.text_matching("mission started")) == 1
+    starts = run.seen.results(START)
+    assert starts[:2] == [IN_PROGRESS, IN_PROGRESS] and starts.count(ACCEPTED) == 1 and starts[-1] == ACCEPTED
+
+
+def test_a_hold_while_waiting_for_guided_ends_the_mission_start_failed(vessel):
+    run = _stepped(vessel, ["--position-ok-after", "20"])
+    run.command_at(5.0, mavlink2.MAV_CMD_DO_PAUSE_CONTINUE, 0.0)  # pause: HOLD
+    run.run_until(8.0, until_complete=False)
+    assert run.sup.mode.name == "HOLD"
+    assert run.seen.results(START)[-1] == FAILED
+    assert run.seen.results(mavlink2.MAV_CMD_DO_PAUSE_CONTINUE) == [ACCEPTED]
+
+
 # ---------------------------------------------------------------- the reverse rule
 def test_a_square_with_south_and_west_legs_is_driven_forward_and_completes(vessel):
     run = flight(vessel, [])

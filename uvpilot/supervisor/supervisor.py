@@ -456,7 +456,9 @@ class Supervisor:
     # ------------------------------------------------------------ commands waiting on the autopilot's mode
     def _repeats_pending(self, msg: Any, args: CommandArgs) -> bool:
         p = self._pending
-        return (p is not None and p.command == args.command and p.params == args.p
+        same = p is not None and len(p.params) == len(args.p) and all(
+            a == b or (math.isnan(a) and math.isnan(b)) for a, b in zip(p.params, args.p))  # NaN: "unused"
+        return (p is not None and same and p.command == args.command
                 and (p.system, p.component) == (msg.get_srcSystem(), msg.get_srcComponent()))
 
     def _begin_pending(self, msg: Any, args: CommandArgs) -> None:
