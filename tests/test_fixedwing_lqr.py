@@ -20,7 +20,12 @@ from uvpilot.vehicles.modes import Mode, decode_set_mode, encode_custom_mode
 from uvpilot.vehicles.registry import vehicle_kind
 
 DT = 0.02
-LIMIT = math.radians(25.0)
+LIMIT = math.radians(25.0)        # (238), the surfaces
+THROTTLE_LIMIT = 9.463             # the airframe file's throttle range (its comment derives it)
+
+
+def _within_limits(u: np.ndarray) -> bool:
+    return bool(np.all(np.abs(u) <= np.array([LIMIT, THROTTLE_LIMIT, LIMIT, LIMIT]) + 1e-12))
 
 
 @pytest.fixture(scope="module")
@@ -28,41 +33,82 @@ def airframe():
     return load_fixedwing_airframe("thesis-5.3")
 
 
-def _fly(airframe, reference: np.ndarray, seconds: float) -> tuple[np.ndarray, np.ndarray, FixedWingSim]:
+def _fly(airframe, reference: np.ndarray, seconds: float, altitude_m: float = 300.0
+         ) -> tuple[np.ndarray, np.ndarray, FixedWingSim]:
+    """fw-lqr on the model from a trimmed start at ``altitude_m``; rows of y = [v, chi, h]."""
     sim = FixedWingSim(airframe, DT)
+    sim.reset(0.0, 0.0, altitude_m, 0.0)
     law = FwLqrServo(airframe, DT)
     ys, us = [], []
     for k in range(int(round(seconds / DT))):
-        u, _ = law.step(DT, sim.x, reference)
+        u, _ = law.step(DT, np.append(sim.x, sim.up_m), reference)
         us.append(sim.step(k * DT, u))
-        ys.append((sim.x[0], sim.course_rad))
+        ys.append((sim.x[0], sim.course_rad, sim.up_m))
     return np.array(ys), np.array(us), sim
 
 
 def test_the_closed_loop_is_stable(airframe) -> None:
     law = FwLqrServo(airframe, DT)
     assert np.max(np.abs(law.closed_loop_eigenvalues())) < 1.0
-    assert law.K.shape == (4, 11)
+    assert law.K.shape == (4, 13)  # [z_v, z_chi, z_h | nine states | h]
+
+
+def test_the_throttle_range_is_the_trim_thrust_either_side(airframe) -> None:
+    # level trim: thrust = drag, X_u = -2 D_0 / (m V) for a drag ~ V^2, so D_0 / m = -X_u V / 2 = 2.32 m/s^2;
+    # trim at half the full thrust and idle at none: the throttle spans +-D_0 / m / X_dt about trim
+    d0 = -airframe.a_long[0, 0] * airframe.trim_speed_mps / 2.0
+    assert d0 == pytest.approx(2.3213, abs=1e-4)
+    assert airframe.throttle_limit == pytest.approx(d0 / airframe.b_long[0, 1], rel=1e-4)
+    assert airframe.input_limits == pytest.approx([LIMIT, THROTTLE_LIMIT, LIMIT, LIMIT])
+
+
+def test_the_altitude_row_is_the_linearised_climb_rate(airframe) -> None:
+    # h' = V sin(theta - alpha) ~ V_trim (theta - alpha): 139 m/s and a 1 deg flight path climb 2.43 m/s
+    A, B, C = airframe.tracking_matrices()
+    x = np.zeros(10)
+    x[3], x[1] = math.radians(3.0), math.radians(2.0)
+    assert (A @ x)[9] == pytest.approx(139.0 * math.radians(1.0), rel=1e-12)
+    assert np.all(B[9] == 0.0)
+    assert C @ np.array([1.0, 0, 0, 0, 0.1, 0, 0, 0, 0.2, 300.0]) == pytest.approx([1.0, 0.3, 300.0])
 
 
 @pytest.mark.parametrize("step_deg", [5.0, 20.0, 90.0])
 def test_a_course_step_settles_within_2_percent_without_steady_error(airframe, step_deg: float) -> None:
-    ys, us, _ = _fly(airframe, np.array([0.0, math.radians(step_deg)]), 90.0)
+    ys, us, _ = _fly(airframe, np.array([0.0, math.radians(step_deg), 300.0]), 90.0)
     err = np.degrees(ys[:, 1]) - step_deg
     t = np.arange(len(err)) * DT
     late = t > 60.0
     assert np.max(np.abs(err[late])) < 0.02 * step_deg
     assert abs(err[-1]) < 1e-4 * step_deg  # the integral leaves no steady-state error
-    assert np.max(np.abs(us)) <= LIMIT + 1e-12  # (238)
+    assert _within_limits(us)  # (238)
     assert np.max(np.abs(ys[:, 0])) < 2.0  # the speed barely moves in a turn (decoupled model)
+    assert np.max(np.abs(ys[:, 2] - 300.0)) < 1e-6  # nor the altitude: the lateral motion leaves it alone
 
 
-def test_a_speed_step_settles_without_steady_error(airframe) -> None:
-    ys, us, sim = _fly(airframe, np.array([5.0, 0.0]), 200.0)
+@pytest.mark.parametrize("step_mps", [-11.0, 5.0, 11.0])
+def test_a_speed_step_settles_without_steady_error_and_at_its_altitude(airframe, step_mps: float) -> None:
+    # without the altitude loop a follower asked for 11 m/s over trim flew it as a dive (300 m lost in 32 s)
+    ys, us, sim = _fly(airframe, np.array([step_mps, 0.0, 300.0]), 200.0)
     t = np.arange(len(ys)) * DT
-    assert np.max(np.abs(ys[t > 150.0, 0] - 5.0)) < 0.02 * 5.0
-    assert np.max(np.abs(us)) <= LIMIT + 1e-12
+    assert np.max(np.abs(ys[t > 150.0, 0] - step_mps)) < 0.02 * abs(step_mps)
+    assert _within_limits(us)
     assert abs(sim.course_rad) < 1e-9
+    assert np.max(np.abs(ys[:, 2] - 300.0)) < 10.0      # within the allowed excursion of Bryson's rule
+    assert abs(ys[-1, 2] - 300.0) < 0.05                # and back on it: the altitude integral
+    assert abs(sim.flight_path_rad) < 1e-4              # level at the new speed
+
+
+def test_a_climb_is_flown_at_the_clipped_error_s_rate_and_settles(airframe) -> None:
+    # a 200 m climb: the error is clipped to 10 m, so the aircraft climbs at the rate a 10 m error asks
+    # for, steadily, rather than pitching up as the linear law would for 200 m, then settles on it
+    ys, us, sim = _fly(airframe, np.array([0.0, 0.0, 500.0]), 200.0)
+    t = np.arange(len(ys)) * DT
+    rate = np.gradient(ys[:, 2], DT)
+    climbing = (ys[:, 2] > 320.0) & (ys[:, 2] < 480.0)
+    assert np.ptp(rate[climbing]) < 0.05 * np.max(rate[climbing])   # a steady climb
+    assert abs(ys[-1, 2] - 500.0) < 0.05 and np.max(ys[:, 2]) < 510.0
+    assert np.max(np.abs(ys[:, 0])) < 2.0 and _within_limits(us)
+    assert t[np.argmax(ys[:, 2] > 490.0)] < 150.0
 
 
 def test_laws_are_chosen_by_name(airframe) -> None:
@@ -99,7 +145,7 @@ def test_the_square_mission_completes_in_sim() -> None:
     assert s.bank_max_deg < 45.0
     assert s.altitude_error_max_m < 1.0  # trim speed: the flight path stays level
     u = np.column_stack([run.trace.column(f"{n}_rad") for n in ("elevator", "throttle", "aileron", "rudder")])
-    assert np.max(np.abs(u)) <= LIMIT + 1e-12
+    assert _within_limits(u)
 
 
 _MISSION = """vehicle: fixedwing

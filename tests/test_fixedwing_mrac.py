@@ -31,8 +31,11 @@ def test_the_adaptive_laws_are_registered_beside_the_lqr(airframe) -> None:
     assert isinstance(classic, FwMracServo) and not classic.params.mu_modification
     # Remark 15 with the sign turned: fw-lqr's u = -K x_a is this law's u = K_s0 x_a
     assert mu.design.K_s0 == pytest.approx(-FwLqrServo(airframe, DT).K, abs=1e-12)
-    # the stated rule: dv = 0.1 u_max, v_max = 22.5 deg; mu = 1 / g - 1 with g midway between g_c and 1
-    assert np.degrees(np.array(mu.params.u_max) - np.array(mu.params.delta_v)) == pytest.approx([22.5] * 4)
+    # the stated rule: dv = 0.1 u_max, v_max = 22.5 deg for the surfaces and 0.9 of the throttle's range;
+    # mu = 1 / g - 1 with g midway between g_c and 1
+    v_max = np.array(mu.params.u_max) - np.array(mu.params.delta_v)
+    assert v_max == pytest.approx(0.9 * airframe.input_limits, rel=1e-12)
+    assert np.degrees(v_max[[0, 2, 3]]) == pytest.approx([22.5] * 3)
     g = 1.0 / (1.0 + mu.params.mu)
     assert g == pytest.approx(0.5 * (1.0 + critical_gain(mu.design)), rel=1e-9)
 
@@ -50,24 +53,24 @@ def test_the_critical_gain_is_where_the_loop_loses_stability(airframe) -> None:
 @pytest.mark.parametrize("law", ["fw-mrac", "fw-mrac-classic"])
 def test_with_no_fault_and_no_saturation_the_first_command_is_the_lqr_s(airframe, law: str) -> None:
     """The estimates start at K_s0 and the integrals at zero, so u_ad = -K_lqr [0; x~] within v_max."""
-    x = np.array([1.5, 0.01, 0.02, -0.01, 0.005, 0.03, -0.02, 0.05, 0.3])
-    ref = np.array([2.0, 0.32])
+    x = np.array([1.5, 0.01, 0.02, -0.01, 0.005, 0.03, -0.02, 0.05, 0.3, 298.0])
+    ref = np.array([2.0, 0.32, 300.0])
     u_lqr, _ = FwLqrServo(airframe, DT).step(DT, x, ref)
     u_mrac, diag = make_fixedwing_law(law, airframe, DT).step(DT, x, ref)
-    assert np.max(np.abs(u_lqr)) < math.radians(22.5) and diag["saturated"] == 0.0
+    assert np.all(np.abs(u_lqr) < 0.9 * airframe.input_limits) and diag["saturated"] == 0.0  # within v_max
     assert u_mrac == pytest.approx(u_lqr, abs=1e-12)
 
 
 def _lyapunov_ratio(design, params, dt: float, t_s: float) -> tuple[float, float, float]:
     """The continuous fixed-wing plant, no fault, K_s started 2 % off K_s0: (V(0) - V(T)) / int e^T Q e."""
-    A = design.A_a[2:, 2:]
-    B = design.B_a[2:, :]
+    A = design.A_a[3:, 3:]
+    B = design.B_a[3:, :]
     Ad, Bd = zoh(A, B, dt)
     law = DirectAdaptiveFtc(design, params)
     law.K_s = law.K_s + 0.02 * design.K_s0
-    ideal = {"K_s": design.K_s0, "K_ad1": np.zeros((4, 2)), "K_ad2": np.zeros(4), "K_m": np.eye(4)}
-    x = np.zeros(9)
-    x[0], x[7] = 1.0, math.radians(5.0)
+    ideal = {"K_s": design.K_s0, "K_ad1": np.zeros((4, 3)), "K_ad2": np.zeros(4), "K_m": np.eye(4)}
+    x = np.zeros(10)
+    x[0], x[7], x[9] = 1.0, math.radians(5.0), -2.0
     V0 = None
     integral = 0.0
     for _ in range(int(round(t_s / dt))):
@@ -77,7 +80,7 @@ def _lyapunov_ratio(design, params, dt: float, t_s: float) -> tuple[float, float
         V = lyapunov_value(design, params, e, law.gains(), ideal, np.ones(4))
         V0 = V if V0 is None else V0
         integral += float(e @ design.Q @ e) * dt
-        u, diag = law.step(dt, x, np.zeros(2))
+        u, diag = law.step(dt, x, np.zeros(3))
         assert diag["saturated"] == 0.0
         x = Ad @ x + Bd @ u
     e = law.augmented_state(x) - law.reference_state

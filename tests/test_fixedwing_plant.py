@@ -33,8 +33,10 @@ def test_it_reports_what_an_arduplane_reports(plant) -> None:
     assert nav.roll_rad == pytest.approx(x[7], rel=1e-6) and nav.pitch_rad == pytest.approx(x[3], rel=1e-6)
     assert (nav.roll_rate_rad_s, nav.pitch_rate_rad_s, nav.yaw_rate_rad_s) == pytest.approx(
         (x[5], x[2], x[6]), rel=1e-6)
-    # the pipeline reads the nine states back from it (float32 on the wire: ~1e-7 relative)
-    assert state_from_nav(nav, 139.0) == pytest.approx(x, rel=1e-4, abs=1e-5)
+    # the pipeline reads the nine states and the altitude back from it (float32 on the wire: ~1e-7 relative)
+    x10 = state_from_nav(nav, 139.0)
+    assert x10[:9] == pytest.approx(x, rel=1e-4, abs=1e-5)
+    assert x10[9] == pytest.approx(plant.model.up_m, rel=1e-6)
 
 
 def test_actuator_controls_and_servo_outputs(plant) -> None:
@@ -44,9 +46,10 @@ def test_actuator_controls_and_servo_outputs(plant) -> None:
     assert plant.servo_output_us()[:4] == (1500, 1500, 1500, 1500)
     surfaces = plant.model.surfaces  # moved alone: this much aileron would roll the aircraft over
     for k in range(50):  # 1 s: every surface reaches its demand at 60-120 deg/s
-        surfaces.step(plant.dt_s, k * plant.dt_s, cmd.to_rad(surfaces.params.limit_rad))
-    # ArduPlane's servos: 1 aileron, 2 elevator, 3 throttle, 4 rudder; 500 us per 25 deg
-    assert plant.servo_output_us()[:4] == (2000, 1750, 1375, 1000)
+        surfaces.step(plant.dt_s, k * plant.dt_s, cmd.to_rad(surfaces.params.input_limits))
+    # ArduPlane's servos: 1 aileron, 2 elevator, 3 throttle, 4 rudder; 500 us per 25 deg; the throttle
+    # (asked for -0.25 of its 9.463 range) has moved 1.047 units in the second: 1500 - 500 * 1.047 / 9.463
+    assert plant.servo_output_us()[:4] == (2000, 1750, 1445, 1000)
 
 
 def test_inject_failure_sticks_cuts_and_clears_a_surface(plant) -> None:

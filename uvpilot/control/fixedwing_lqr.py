@@ -1,4 +1,11 @@
-"""Inner loops of the fixed-wing UAV: laws that make y = [v, chi] of (232) follow [v_d, chi_d], by name.
+"""Inner loops of the fixed-wing UAV: laws that make y = [v, chi, h] follow [v_d, chi_d, h_d], by name.
+
+The thesis's output (232) is y = [v, chi] and section 5.1.1 assumes the altitude constant;
+nothing holds it there unless a loop does (with y = [v, chi] only, a follower asked for 11 m/s
+over trim flew it as a dive and sank 300 m in 32 s). So the laws track the altitude too, on
+the model of :meth:`uvpilot.models.fixedwing.FixedWingParams.tracking_matrices` (the ten
+states of (232) and h, h' = V_trim (theta - alpha)); see docs/thesis-deviations.md,
+"Fixed-wing altitude loop".
 
 ``fw-lqr`` is the integral-augmented LQR servo of (233): the state is augmented with the
 integral of the tracking error eps = r - y and the fixed gain K_s (Remark 15) comes from
@@ -8,13 +15,17 @@ adaptive law of section 5.2.2. Laws are made by name through :func:`make_fixedwi
 
 Weights (Bryson's rule, written down before the result was looked at): each state, integral
 and input gets the weight 1 / (allowed excursion)^2, the excursions being those of
-:class:`FwLqrParams`; the inputs' allowed excursion is their +-25 deg limit (238).
+:class:`FwLqrParams`; the inputs' allowed excursion is their limit (238) (``input_limits``). The
+altitude's were added by the same rule before the altitude loop was first flown: 10 m of
+altitude error (what a cruising autopilot holds in manoeuvres) and 50 m s of its integral (the
+speed's ratio of integral to state excursion, 10 m / 2 m/s = 5 s).
 
-Two practical details the thesis's linear design leaves out: the course error fed to the
-law is clipped to ``course_error_limit_rad`` (a large turn is flown at the bank the clipped
-error asks for, not at one the linear model would allow but no aircraft flies), and the
-integrator stops while the error is clipped or an input is at its limit (conditional
-integration, so a long turn or a saturated surface does not wind it up).
+Two practical details the thesis's linear design leaves out: the course and altitude errors
+fed to the law are clipped to ``course_error_limit_rad`` and ``altitude_error_limit_m`` (a
+large turn or climb is flown at the bank or flight-path angle the clipped error asks for, not
+at one the linear model would allow but no aircraft flies), and the integrators stop while an
+error is clipped or an input is at its limit (conditional integration, so a long turn, a long
+climb or a saturated surface does not wind them up).
 
 References
 ----------
@@ -34,60 +45,65 @@ from typing import Protocol
 import numpy as np
 import scipy.linalg
 
-from uvpilot.control.angles import wrap_pi
 from uvpilot.control.fixedwing_mrac import FwMracServo
+from uvpilot.control.fixedwing_tracking import TrackingClip
 from uvpilot.models.discretisation import zoh
-from uvpilot.models.fixedwing import N_INPUTS, N_STATES, FixedWingParams
+from uvpilot.models.fixedwing import N_INPUTS, N_OUTPUTS, N_TRACKED_STATES, FixedWingParams
 
 __all__ = ["FwLqrParams", "FwLqrServo", "FixedWingLaw", "FIXEDWING_LAWS", "DEFAULT_FIXEDWING_LAW",
            "make_fixedwing_law", "augmented_model"]
 
-_I_BETA, _I_PSI = 4, 8
 
 
 @dataclass(frozen=True)
 class FwLqrParams:
-    """Allowed excursions for Bryson's rule and the course-error clip.
+    """Allowed excursions for Bryson's rule and the course- and altitude-error clips.
 
-    ``state_max`` is per state [v m/s, alpha, q, theta, beta, p, r, phi, psi - chi_d] (rad, rad/s),
-    ``integral_max`` per output integral [m, rad s]; the inputs' is the airframe's limit.
+    ``state_max`` is per state [v m/s, alpha, q, theta, beta, p, r, phi, psi - chi_d, h - h_d m]
+    (rad, rad/s), ``integral_max`` per output integral [m, rad s, m s]; the inputs' is the
+    airframe's limit.
     """
 
     state_max: tuple[float, ...] = (2.0, math.radians(3.0), math.radians(10.0), math.radians(5.0),
                                     math.radians(2.0), math.radians(30.0), math.radians(10.0),
-                                    math.radians(30.0), math.radians(10.0))
-    integral_max: tuple[float, float] = (10.0, 0.2)
+                                    math.radians(30.0), math.radians(10.0), 10.0)
+    integral_max: tuple[float, ...] = (10.0, 0.2, 50.0)
     course_error_limit_rad: float = math.radians(10.0)
+    altitude_error_limit_m: float = 10.0
 
     def __post_init__(self) -> None:
-        if len(self.state_max) != N_STATES or len(self.integral_max) != 2:
-            raise ValueError(f"state_max needs {N_STATES} and integral_max 2 excursions")
+        if len(self.state_max) != N_TRACKED_STATES or len(self.integral_max) != N_OUTPUTS:
+            raise ValueError(f"state_max needs {N_TRACKED_STATES} and integral_max {N_OUTPUTS} excursions")
         if not all(math.isfinite(m) and m > 0 for m in (*self.state_max, *self.integral_max)):
             raise ValueError("every allowed excursion must be a finite number > 0")
-        if not (0 < self.course_error_limit_rad <= math.pi):
-            raise ValueError("course_error_limit_rad must be in (0, pi]")
+        TrackingClip(self.course_error_limit_rad, self.altitude_error_limit_m)  # raises for a bad limit
+
+    @property
+    def clip(self) -> TrackingClip:
+        return TrackingClip(self.course_error_limit_rad, self.altitude_error_limit_m)
 
 
 def augmented_model(airframe: FixedWingParams, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(233) sampled as the law runs it: the plant by zero-order hold, the integral by z+ = z + dt (r - C x).
 
-    State [z_v, z_chi, x]; returns (Phi, Gamma) of x_a+ = Phi x_a + Gamma u (r = 0).
+    State [z_v, z_chi, z_h, x, h] on the tracking model (module docstring); returns (Phi, Gamma)
+    of x_a+ = Phi x_a + Gamma u (r = 0).
     """
-    A, B = airframe.state_matrices()
+    A, B, C = airframe.tracking_matrices()
     Ad, Bd = zoh(A, B, dt_s)
-    C = airframe.output_matrix()
-    n = N_STATES + 2
+    m = N_OUTPUTS
+    n = N_TRACKED_STATES + m
     Phi = np.zeros((n, n))
-    Phi[:2, :2] = np.eye(2)
-    Phi[:2, 2:] = -dt_s * C
-    Phi[2:, 2:] = Ad
+    Phi[:m, :m] = np.eye(m)
+    Phi[:m, m:] = -dt_s * C
+    Phi[m:, m:] = Ad
     Gamma = np.zeros((n, N_INPUTS))
-    Gamma[2:, :] = Bd
+    Gamma[m:, :] = Bd
     return Phi, Gamma
 
 
 class FixedWingLaw(Protocol):
-    """An inner loop: ``step(dt_s, x, reference)`` with the nine states of (232) and [dv_d, chi_d]."""
+    """An inner loop: ``step(dt_s, x, reference)`` with the ten tracked states and [dv_d, chi_d, h_d]."""
 
     def reset(self) -> None: ...
 
@@ -95,12 +111,13 @@ class FixedWingLaw(Protocol):
 
 
 class FwLqrServo:
-    """u = -K_s [z; x~] with z the integral of [v_d - v, chi_d - chi] and x~ the state with psi - chi_d.
+    """u = -K_s [z; x~] with z the integral of [v_d - v, chi_d - chi, h_d - h] and x~ the state with
+    psi - chi_d and h - h_d.
 
-    The model is the same at every heading, so the heading enters as psi - chi_d (the course
-    error, clipped) and any course is flown with one gain. ``step`` returns the input demand
-    (rad, clipped to the limit) and diagnostics: the integrals, the course error and whether
-    an input is saturated.
+    The model is the same at every heading and altitude, so they enter as psi - chi_d and
+    h - h_d (the errors clipped) and any course and altitude are flown with one gain. ``step``
+    returns the input demand (rad, clipped to the limit) and diagnostics: the integrals, the
+    course and altitude errors and whether an input is saturated.
     """
 
     def __init__(self, airframe: FixedWingParams, dt_s: float, params: FwLqrParams | None = None) -> None:
@@ -112,7 +129,7 @@ class FwLqrServo:
         self.Phi, self.Gamma = augmented_model(airframe, self.dt_s)
         p = self.params
         self.Q = np.diag(1.0 / np.square(np.array((*p.integral_max, *p.state_max))))
-        self.R = np.eye(N_INPUTS) / airframe.limit_rad ** 2
+        self.R = np.diag(1.0 / np.square(airframe.input_limits))
         P = scipy.linalg.solve_discrete_are(self.Phi, self.Gamma, self.Q, self.R)
         self.K = np.linalg.solve(self.R + self.Gamma.T @ P @ self.Gamma, self.Gamma.T @ P @ self.Phi)
         self.reset()
@@ -121,26 +138,23 @@ class FwLqrServo:
         return np.linalg.eigvals(self.Phi - self.Gamma @ self.K)
 
     def reset(self) -> None:
-        self.z = np.zeros(2)
+        self.z = np.zeros(N_OUTPUTS)
 
     def step(self, dt_s: float, x: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
-        """One period: ``x`` the nine states (v as V - V_trim, psi absolute), ``reference`` [v_d - V_trim, chi_d]."""
+        """One period: ``x`` the ten states (v as V - V_trim, psi absolute, h in m up), ``reference``
+        [v_d - V_trim, chi_d, h_d]."""
         if abs(dt_s - self.dt_s) > 1e-9:
             raise ValueError(f"this law was designed for dt_s = {self.dt_s:g}, got {dt_s!r}")
-        lim = self.params.course_error_limit_rad
-        e_chi_raw = wrap_pi(float(reference[1]) - float(x[_I_PSI] + x[_I_BETA]))
-        e_chi = min(max(e_chi_raw, -lim), lim)
-        xt = np.asarray(x, dtype=float).copy()
-        xt[_I_PSI] = -e_chi - xt[_I_BETA]  # psi - chi_d with the clipped error
-        e = np.array([float(reference[0]) - float(xt[0]), e_chi])
-        u = -self.K @ np.concatenate((self.z, xt))
-        u_max = self.airframe.limit_rad
+        c = self.params.clip.apply(x, reference)
+        u = -self.K @ np.concatenate((self.z, c.x))
+        u_max = self.airframe.input_limits
         saturated = bool(np.any(np.abs(u) > u_max))
-        clipped = abs(e_chi_raw) > lim
-        if not (saturated or clipped):
-            self.z = self.z + dt_s * e
-        diag = {"z_v_m": float(self.z[0]), "z_chi_rad_s": float(self.z[1]), "course_error_rad": e_chi_raw,
-                "saturated": float(saturated), "course_clipped": float(clipped)}
+        if not (saturated or c.clipped):
+            self.z = self.z + dt_s * c.error
+        diag = {"z_v_m": float(self.z[0]), "z_chi_rad_s": float(self.z[1]), "z_h_m_s": float(self.z[2]),
+                "course_error_rad": c.course_error_rad, "altitude_error_m": c.altitude_error_m,
+                "saturated": float(saturated), "course_clipped": float(c.course_clipped),
+                "altitude_clipped": float(c.altitude_clipped)}
         return np.clip(u, -u_max, u_max), diag
 
 
@@ -148,8 +162,7 @@ def _adaptive(airframe: FixedWingParams, dt_s: float, mu_modification: bool) -> 
     """The direct adaptive FTC of 5.2.2 about fw-lqr's gain (Remark 15)."""
     lqr = FwLqrServo(airframe, dt_s)
     p = lqr.params
-    return FwMracServo(airframe, dt_s, lqr.K, lqr.Q, np.array((*p.integral_max, *p.state_max)),
-                       p.course_error_limit_rad, mu_modification)
+    return FwMracServo(airframe, dt_s, lqr.K, lqr.Q, np.array((*p.integral_max, *p.state_max)), p.clip, mu_modification)
 
 
 #: the inner laws by name: the fixed LQR servo and the direct adaptive FTC with and without mu-modification

@@ -244,7 +244,7 @@ def load_airframe(name_or_path: str) -> QuadrotorParams:
 
 
 _FIXEDWING_KEYS = ("name", "trim_speed_mps", "gravity_mps2", "speed_min_mps", "speed_max_mps", "a_long", "b_long",
-                   "a_lat", "b_lat", "limit_deg", "rate_limit_deg_s")
+                   "a_lat", "b_lat", "limit_deg", "throttle_limit", "rate_limit_deg_s")
 
 
 def load_fixedwing_airframe(name_or_path: str) -> FixedWingParams:
@@ -293,6 +293,7 @@ def load_fixedwing_airframe(name_or_path: str) -> FixedWingParams:
         gravity_mps2=root.number("gravity_mps2", gt=0),
         a_long=matrix("a_long", 4), b_long=matrix("b_long", 2), a_lat=matrix("a_lat", 4), b_lat=matrix("b_lat", 2),
         limit_rad=math.radians(root.number("limit_deg", gt=0, lt=90)),
+        throttle_limit=root.number("throttle_limit", None, gt=0),
         rate_limit_rad_s=rate_limits(),
         speed_min_mps=lo, speed_max_mps=hi,
     )

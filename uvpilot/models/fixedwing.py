@@ -43,7 +43,8 @@ import numpy as np
 
 from uvpilot.models.discretisation import zoh
 
-__all__ = ["SURFACE_NAMES", "SURFACE_FAULT_KINDS", "STATE_NAMES", "N_STATES", "N_INPUTS", "FixedWingParams",
+__all__ = ["SURFACE_NAMES", "SURFACE_FAULT_KINDS", "STATE_NAMES", "N_STATES", "N_INPUTS", "TRACKED_STATE_NAMES",
+           "N_TRACKED_STATES", "N_OUTPUTS", "FixedWingParams",
            "SurfaceFault", "Surfaces", "FixedWingSim", "planar_step", "course_rad"]
 
 #: the inputs u of (232), in order
@@ -54,6 +55,12 @@ STATE_NAMES = ("v", "alpha", "q", "theta", "beta", "p", "r", "phi", "psi")
 N_STATES = len(STATE_NAMES)
 N_INPUTS = len(SURFACE_NAMES)
 _I_V, _I_ALPHA, _I_Q, _I_THETA, _I_BETA, _I_P, _I_R, _I_PHI, _I_PSI = range(N_STATES)
+#: the states the inner laws track: (232)'s nine and the altitude h (m, up) of the kinematics
+TRACKED_STATE_NAMES = (*STATE_NAMES, "h")
+N_TRACKED_STATES = len(TRACKED_STATE_NAMES)
+#: the outputs the inner laws make follow a reference: [v, chi, h]
+N_OUTPUTS = 3
+_I_H = N_STATES
 
 
 def _matrix(name: str, value: object, shape: tuple[int, int]) -> np.ndarray:
@@ -83,7 +90,11 @@ class FixedWingParams:
     a_lat, b_lat:
         A_l (4 x 4, states beta, p, r, phi) and B_l (4 x 2, aileron, rudder).
     limit_rad:
-        Amplitude limit u_max of (238) of every input, rad.
+        Amplitude limit u_max of (238) of every control surface (elevator, aileron, rudder), rad.
+    throttle_limit:
+        The throttle's range about trim, +-, in the unit of B_f's throttle column (None: the
+        surfaces' ``limit_rad``, the thesis's reading of (238); see docs/thesis-deviations.md,
+        "The throttle's range").
     rate_limit_rad_s:
         Slew limit of each input (elevator, throttle, aileron, rudder), rad/s.
     speed_min_mps, speed_max_mps:
@@ -98,6 +109,7 @@ class FixedWingParams:
     a_lat: np.ndarray
     b_lat: np.ndarray
     limit_rad: float = math.radians(25.0)
+    throttle_limit: float | None = None
     rate_limit_rad_s: tuple[float, ...] = tuple(math.radians(r) for r in (60.0, 60.0, 80.0, 120.0))
     speed_min_mps: float = 0.0
     speed_max_mps: float = math.inf
@@ -111,13 +123,20 @@ class FixedWingParams:
         if len(rates) != N_INPUTS or not all(math.isfinite(r) and r > 0 for r in rates):
             raise ValueError(f"rate_limit_rad_s must be {N_INPUTS} finite numbers > 0, got {self.rate_limit_rad_s!r}")
         object.__setattr__(self, "rate_limit_rad_s", rates)
-        for key in ("trim_speed_mps", "gravity_mps2", "limit_rad"):
+        if self.throttle_limit is None:
+            object.__setattr__(self, "throttle_limit", self.limit_rad)
+        for key in ("trim_speed_mps", "gravity_mps2", "limit_rad", "throttle_limit"):
             v = getattr(self, key)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{key} must be a finite number > 0, got {v!r}")
         if not (0 <= self.speed_min_mps < self.trim_speed_mps < self.speed_max_mps):
             raise ValueError(f"expected speed_min_mps < trim_speed_mps < speed_max_mps, got {self.speed_min_mps!r}, "
                              f"{self.trim_speed_mps!r}, {self.speed_max_mps!r}")
+
+    @property
+    def input_limits(self) -> np.ndarray:
+        """u_max of (238) per input [elevator, throttle, aileron, rudder]."""
+        return np.array([self.limit_rad, self.throttle_limit, self.limit_rad, self.limit_rad])
 
     def state_matrices(self) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) of (232) over the nine states: blockdiag(A_f, A_l) and the heading row psi' = r."""
@@ -138,6 +157,26 @@ class FixedWingParams:
         C[1, _I_PSI] = 1.0
         C[1, _I_BETA] = 1.0
         return C
+
+    def tracking_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, C) of the model the inner laws track: (232) with the altitude as a tenth state.
+
+        Section 5.1.1 assumes the altitude constant; an aircraft holds it only if a loop does (a
+        speed change is otherwise flown as a climb or a dive). The altitude row is the
+        linearised kinematics h' = V sin(theta - alpha) ~ V_trim (theta - alpha), and the
+        outputs are y = [v, chi, h] (docs/thesis-deviations.md, "Fixed-wing altitude loop").
+        """
+        A9, B9 = self.state_matrices()
+        A = np.zeros((N_TRACKED_STATES, N_TRACKED_STATES))
+        A[:N_STATES, :N_STATES] = A9
+        A[_I_H, _I_THETA] = self.trim_speed_mps
+        A[_I_H, _I_ALPHA] = -self.trim_speed_mps
+        B = np.zeros((N_TRACKED_STATES, N_INPUTS))
+        B[:N_STATES] = B9
+        C = np.zeros((N_OUTPUTS, N_TRACKED_STATES))
+        C[:2, :N_STATES] = self.output_matrix()
+        C[2, _I_H] = 1.0
+        return A, B, C
 
 
 def course_rad(x: np.ndarray) -> float:
@@ -197,7 +236,7 @@ class Surfaces:
     """The four inputs: rate limit, amplitude limit (238), then the faults (234) in list order.
 
     ``step(dt_s, t_s, command)`` moves each healthy actuator towards its command at most
-    ``rate_limit_rad_s * dt_s`` and clips it to ``+-limit_rad``; the deflection delivered is
+    ``rate_limit_rad_s * dt_s`` and clips it to its limit (``input_limits``); the deflection delivered is
     that position with the active faults applied (a stuck value is clipped to the limit too).
     """
 
@@ -234,7 +273,8 @@ class Surfaces:
             raise ValueError(f"command must be {N_INPUTS} finite numbers, got {command!r}")
         before = self.position
         slew = np.asarray(p.rate_limit_rad_s) * dt_s
-        self.position = np.clip(self.position + np.clip(cmd - self.position, -slew, slew), -p.limit_rad, p.limit_rad)
+        lim = p.input_limits
+        self.position = np.clip(self.position + np.clip(cmd - self.position, -slew, slew), -lim, lim)
         u = self.position.copy()
         for f in self._faults:
             if not f.active(t_s):
@@ -243,7 +283,7 @@ class Surfaces:
             if f.kind == "stuck":
                 if f not in self._stuck:
                     self._stuck[f] = (float(before[j]) if f.value is None
-                                      else float(np.clip(f.value, -p.limit_rad, p.limit_rad)))
+                                      else float(np.clip(f.value, -lim[j], lim[j])))
                 u[j] = self._stuck[f]
             elif f.kind == "loe":
                 u[j] = (1.0 - f.value) * u[j]  # type: ignore[operator]
@@ -253,7 +293,7 @@ class Surfaces:
         return u
 
     def saturated(self) -> np.ndarray:
-        return np.abs(self.position) >= self.params.limit_rad - 1e-12
+        return np.abs(self.position) >= self.params.input_limits - 1e-12
 
 
 @dataclass

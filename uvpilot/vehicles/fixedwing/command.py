@@ -1,4 +1,4 @@
-"""What a fixed-wing pipeline sends: the four surface demands, normalised to their +-25 deg limit."""
+"""What a fixed-wing pipeline sends: the four input demands, each normalised to its limit (238)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ __all__ = ["SurfaceCommand"]
 
 @dataclass(frozen=True, slots=True)
 class SurfaceCommand:
-    """Elevator, throttle, aileron and rudder demands in [-1, 1] (1 = the limit u_max of (238)).
+    """Elevator, throttle, aileron and rudder demands in [-1, 1] (1 = each input's limit u_max of (238)).
 
     On the wire they are SET_ACTUATOR_CONTROL_TARGET group 0 controls 1, 3, 0 and 2 (PX4's
     roll, pitch, yaw, throttle order: aileron 0, elevator 1, rudder 2, throttle 3).
@@ -26,8 +26,9 @@ class SurfaceCommand:
     rudder: float
 
     @staticmethod
-    def from_rad(u_rad: np.ndarray, limit_rad: float) -> "SurfaceCommand":
-        e, t, a, r = (float(v) / limit_rad for v in u_rad)
+    def from_rad(u_rad: np.ndarray, limits: np.ndarray) -> "SurfaceCommand":
+        """From the demands in rad (the throttle in its own unit) and the four limits they are normalised by."""
+        e, t, a, r = (float(v) / float(lim) for v, lim in zip(u_rad, limits))
         return SurfaceCommand(e, t, a, r).clamped()
 
     @staticmethod
@@ -35,8 +36,8 @@ class SurfaceCommand:
         """Every surface at trim."""
         return SurfaceCommand(0.0, 0.0, 0.0, 0.0)
 
-    def to_rad(self, limit_rad: float) -> np.ndarray:
-        return np.array([self.elevator, self.throttle, self.aileron, self.rudder]) * limit_rad
+    def to_rad(self, limits: np.ndarray) -> np.ndarray:
+        return np.array([self.elevator, self.throttle, self.aileron, self.rudder]) * np.asarray(limits, dtype=float)
 
     def clamped(self) -> "SurfaceCommand":
         def c(v: float) -> float:

@@ -3,9 +3,15 @@
 The guidance is the boats' path follower (:class:`uvpilot.guidance.follower.PathFollower`:
 straight legs, a LOS law, waypoint switching), its heading command taken as the course
 command chi_d; the speed command is the leg's. The inner loop (``fw-lqr`` by default)
-makes y = [v, chi] of (232) follow [v_d, chi_d]. The states it needs are what an autopilot
-reports (:meth:`state_from_nav`): airspeed from the ground velocity (no wind), the course
-from its direction, beta = chi - psi, gamma = asin(-v_d / V), alpha = theta - gamma.
+makes y = [v, chi, h] follow [v_d, chi_d, h_d] (:mod:`uvpilot.control.fixedwing_lqr`). The
+states it needs are what an autopilot reports (:meth:`state_from_nav`): airspeed from the
+ground velocity (no wind), the course from its direction, beta = chi - psi,
+gamma = asin(-v_d / V), alpha = theta - gamma, h = -down.
+
+The altitude is one for the whole flight (section 5.1.1 flies the formation in a plane): the
+pipeline holds the altitude the aircraft has at its first step (the mission's: the aircraft
+starts trimmed at ``altitude_m``; with a real autopilot, where uvpilot took over, as
+ArduPlane's GUIDED holds its altitude), through routes, loiters and formation flight alike.
 
 An aircraft cannot stop: where a boat keeps station (a held route end, a GUIDED target, a
 waypoint's ``loiter_s``), after the last waypoint (about it) and after ``stop()`` (about where
@@ -28,7 +34,7 @@ from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.turn_rate_heading import TurnRateHeading
-from uvpilot.models.fixedwing import N_STATES, FixedWingParams
+from uvpilot.models.fixedwing import N_TRACKED_STATES, FixedWingParams
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.schema import DEFAULT_GUIDANCE
@@ -52,23 +58,25 @@ class FixedWingGncParams:
 @dataclass(frozen=True)
 class FixedWingGncOutput(PipelineOutput):
     """A step's decision (:class:`PipelineOutput`; ``command`` a :class:`SurfaceCommand`) with the
-    inner loop's reference [v_d m/s, chi_d rad] and its demand in rad."""
+    inner loop's reference [v_d m/s, chi_d rad, h_d m] and its demand in rad."""
 
     speed_cmd_mps: float
     course_cmd_rad: float
     u_rad: np.ndarray
+    altitude_cmd_m: float = math.nan
     tau_u_n: float = math.nan  # a boat's, kept so logs and the daemon read every output
     tau_r_nm: float = math.nan
 
 
 def state_from_nav(nav: NavState, trim_speed_mps: float) -> np.ndarray:
-    """The nine states of (232) from what an autopilot reports (see the module docstring)."""
+    """The ten tracked states (the nine of (232) and h) from what an autopilot reports (module docstring)."""
     v = math.sqrt(nav.vn_mps ** 2 + nav.ve_mps ** 2 + nav.vd_mps ** 2)
     chi = math.atan2(nav.ve_mps, nav.vn_mps)
     gamma = math.asin(max(-1.0, min(1.0, -nav.vd_mps / v))) if v > 0 else 0.0
-    x = np.zeros(N_STATES)
+    x = np.zeros(N_TRACKED_STATES)
     x[:] = (v - trim_speed_mps, nav.pitch_rad - gamma, nav.pitch_rate_rad_s, nav.pitch_rad,
-            wrap_pi(chi - nav.yaw_rad), nav.roll_rate_rad_s, nav.yaw_rate_rad_s, nav.roll_rad, nav.yaw_rad)
+            wrap_pi(chi - nav.yaw_rad), nav.roll_rate_rad_s, nav.yaw_rate_rad_s, nav.roll_rad, nav.yaw_rad,
+            -nav.down_m)
     return x
 
 
@@ -90,6 +98,7 @@ class FixedWingGncPipeline:
         self._speed_override_mps: float | None = None
         self._last = SurfaceCommand.neutral()
         self._follow: TurnRateHeading | None = None
+        self._altitude_m: float | None = None  # held from the first step (module docstring)
 
     @property
     def active(self) -> bool:
@@ -118,7 +127,7 @@ class FixedWingGncPipeline:
         a = self.params.airframe
         if not nav.is_finite():
             return FixedWingGncOutput(self._last, None, False, {"nav_valid": 0.0}, speed_cmd_mps=math.nan,
-                                      course_cmd_rad=math.nan, u_rad=self._last.to_rad(a.limit_rad))
+                                      course_cmd_rad=math.nan, u_rad=self._last.to_rad(a.input_limits))
         course = self._follow.step(dt_s, math.atan2(nav.ve_mps, nav.vn_mps), turn_rate_rad_s)
         speed = min(max(speed_mps, a.speed_min_mps), a.speed_max_mps)
         return self._fly(nav, dt_s, speed, course, None)
@@ -175,7 +184,7 @@ class FixedWingGncPipeline:
         a = self.params.airframe
         if not nav.is_finite():
             return FixedWingGncOutput(self._last, None, False, {"nav_valid": 0.0}, speed_cmd_mps=math.nan,
-                                      course_cmd_rad=math.nan, u_rad=self._last.to_rad(a.limit_rad))
+                                      course_cmd_rad=math.nan, u_rad=self._last.to_rad(a.input_limits))
         pos = np.array([nav.north_m, nav.east_m])
         g = None
         if self._route is not None and not self._finished:
@@ -209,8 +218,12 @@ class FixedWingGncPipeline:
         """The inner loop on [v_d, chi_d] for the next ``dt_s``."""
         a = self.params.airframe
         x = state_from_nav(nav, a.trim_speed_mps)
-        u, ldiag = self._law_for(dt_s).step(dt_s, x, np.array([speed_mps - a.trim_speed_mps, course_rad]))
-        cmd = SurfaceCommand.from_rad(u, a.limit_rad).wire_rounded()
+        if self._altitude_m is None:
+            self._altitude_m = float(x[-1])
+        reference = np.array([speed_mps - a.trim_speed_mps, course_rad, self._altitude_m])
+        u, ldiag = self._law_for(dt_s).step(dt_s, x, reference)
+        cmd = SurfaceCommand.from_rad(u, a.input_limits).wire_rounded()
         self._last = cmd
         diag = {"nav_valid": 1.0, **ldiag}
-        return FixedWingGncOutput(cmd, g, True, diag, speed_cmd_mps=speed_mps, course_cmd_rad=course_rad, u_rad=u)
+        return FixedWingGncOutput(cmd, g, True, diag, speed_cmd_mps=speed_mps, course_cmd_rad=course_rad, u_rad=u,
+                                  altitude_cmd_m=self._altitude_m)

@@ -139,9 +139,8 @@ class SimulatedFixedWing:
         1500 +- 500 us over +-25 deg (throttle: 1000-2000 over its perturbation range); 0: no pulse (outage)."""
         s = self.model.surfaces
         powered = s.powered(self.t_s)
-        lim = self.params.limit_rad
         us = {n: (int(round(1500 + 500 * pos / lim)) if on else 0)
-              for n, pos, on in zip(SURFACE_NAMES, s.position, powered)}
+              for n, pos, lim, on in zip(SURFACE_NAMES, s.position, self.params.input_limits, powered)}
         return (us["aileron"], us["elevator"], us["throttle"], us["rudder"], 0, 0, 0, 0)
 
     def record_row(self, cmd: SurfaceCommand | None) -> dict[str, float]:
@@ -167,7 +166,7 @@ class SimulatedFixedWing:
         if self._crash_t_s is not None:
             self.step_index += 1  # after a crash only the clock runs
             return
-        self.model.step(self.t_s, c.to_rad(self.params.limit_rad))
+        self.model.step(self.t_s, c.to_rad(self.params.input_limits))
         self.step_index += 1
         if self.model.up_m < 0.0:
             self._crash_t_s, self.failure = self.t_s, "below the ground"

@@ -28,7 +28,7 @@ FIXEDWING_TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
     ("phi_rad", "bank angle, rad"),
     ("psi_rad", "heading, rad"),
     *((f"{n}_rad", f"delivered {n} deflection about trim, rad") for n in SURFACE_NAMES),
-    ("surface_saturated", "1 when a surface is at its +-25 deg limit"),
+    ("surface_saturated", "1 when an input is at its limit (surfaces +-25 deg, the throttle its range)"),
     ("speed_cmd_mps", "airspeed command, m/s"),
     ("course_cmd_rad", "course command chi_d, rad"),
     ("xtrack_m", "cross-track error (15), m"),

@@ -44,8 +44,17 @@ b_lat:
   - [ 0.0,      0.0]
 # 5.3.1: "the deflections of actuators are all constrained in [-25 deg, 25 deg]" (238).
 limit_deg: 25.0
+# Not the thesis's. A throttle is not a deflection: +-25 "deg" of it would give
+# +-0.2453 * 0.436 = +-0.107 m/s^2 of thrust, +-4.6 % of the trim thrust, and the aircraft
+# could not hold its altitude more than 3.6 m/s off trim. The range follows from the
+# model instead: in level trim the thrust equals the drag, and a drag ~ V^2 gives
+# X_u = -2 D_0 / (m V), so D_0 / m = 0.0334 * 139 / 2 = 2.32 m/s^2; with the trim at half of
+# the full thrust and idle at none (a stated assumption), the throttle spans +-D_0 / m
+# about trim: 2.32 / 0.2453 = 9.46 units of B_f's throttle column (docs/thesis-deviations.md).
+throttle_limit: 9.463
 # Not in the thesis. The surface rates of the F-16 model in Stevens and Lewis, Aircraft
 # Control and Simulation (from Nguyen et al., NASA TP-1538, 1979), whose elevator has the
 # same +-25 deg limit: elevator 60, aileron 80, rudder 120 deg/s. The throttle (a
-# "deflection" in Table 5.1) gets the elevator's 60.
+# "deflection" in Table 5.1) gets the elevator's 60, read as 1.047 units/s: from trim to full
+# thrust in 9 s, a turbine's spool-up time.
 rate_limit_deg_s: {elevator: 60.0, throttle: 60.0, aileron: 80.0, rudder: 120.0}
