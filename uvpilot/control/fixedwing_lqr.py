@@ -20,12 +20,13 @@ altitude's were added by the same rule before the altitude loop was first flown:
 altitude error (what a cruising autopilot holds in manoeuvres) and 50 m s of its integral (the
 speed's ratio of integral to state excursion, 10 m / 2 m/s = 5 s).
 
-Two practical details the thesis's linear design leaves out: the course and altitude errors
-fed to the law are clipped to ``course_error_limit_rad`` and ``altitude_error_limit_m`` (a
-large turn or climb is flown at the bank or flight-path angle the clipped error asks for, not
-at one the linear model would allow but no aircraft flies), and the integrators stop while an
-error is clipped or an input is at its limit (conditional integration, so a long turn, a long
-climb or a saturated surface does not wind them up).
+Two practical details the thesis's linear design leaves out: the errors fed to the law are
+clipped (:mod:`uvpilot.control.fixedwing_tracking`: the course to ``course_error_limit_rad``,
+the altitude to ``altitude_error_limit_m``, the speed to its allowed excursion; a large turn,
+climb or speed change is flown at the rate the clipped error asks for, not at one the linear
+model would allow but no aircraft flies), and the integrators stop while the course or
+altitude error is clipped or an input is at its limit (conditional integration, so a long
+turn, a long climb or a saturated surface does not wind them up).
 
 References
 ----------
@@ -80,7 +81,7 @@ class FwLqrParams:
 
     @property
     def clip(self) -> TrackingClip:
-        return TrackingClip(self.course_error_limit_rad, self.altitude_error_limit_m)
+        return TrackingClip(self.course_error_limit_rad, self.altitude_error_limit_m, self.state_max[0])
 
 
 def augmented_model(airframe: FixedWingParams, dt_s: float) -> tuple[np.ndarray, np.ndarray]:

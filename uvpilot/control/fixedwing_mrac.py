@@ -170,7 +170,7 @@ class FwMracServo:
             shift[_N_INTEGRALS + _I_H] = -(offset[1] - self._offset[1])
             self.law.shift_reference(shift)
         self._offset = offset
-        u, diag = self.law.step(dt_s, xt, np.array([float(reference[0]), 0.0, 0.0]), hold_integrals=c.clipped)
+        u, diag = self.law.step(dt_s, xt, np.array([c.speed_reference, 0.0, 0.0]), hold_integrals=c.clipped)
         z = self.law.augmented_state(xt)[:_N_INTEGRALS]
         out = {"z_v_m": float(z[0]), "z_chi_rad_s": float(z[1]), "z_h_m_s": float(z[2]),
                "course_error_rad": c.course_error_rad, "altitude_error_m": c.altitude_error_m,

@@ -2,9 +2,13 @@
 
 The tracking model (:meth:`uvpilot.models.fixedwing.FixedWingParams.tracking_matrices`) is the
 same at every heading and altitude, so one gain flies any course at any altitude if psi enters
-as psi - chi_d and h as h - h_d. The errors are clipped first: a large turn or climb is flown at
-the bank or flight-path angle the clipped error asks for, not at one the linear model would
-allow but no aircraft flies (the laws also stop integrating while an error is clipped).
+as psi - chi_d and h as h - h_d. The errors are clipped first, each to the excursion Bryson's
+rule allowed it (:class:`uvpilot.control.fixedwing_lqr.FwLqrParams`): a large turn or climb is
+flown at the bank or flight-path angle the clipped error asks for, not at one the linear model
+would allow but no aircraft flies (the laws stop integrating while the course or altitude
+error is clipped), and a large speed change at the rate a clipped speed error builds the
+speed integral (the speed enters the laws only through its integral and the reference, so that
+integral keeps running: it is what carries the aircraft to the new speed).
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ class ClippedState:
     """What :meth:`TrackingClip.apply` gives: the state for the gain, the tracking errors and the raw errors."""
 
     x: np.ndarray                 # the ten states with psi - chi_d and h - h_d (clipped)
-    error: np.ndarray             # [v_d - v, chi_d - chi (clipped), h_d - h (clipped)]: what the integrals add up
+    error: np.ndarray             # [v_d - v, chi_d - chi, h_d - h], each clipped: what the integrals add up
+    speed_reference: float        # v + the clipped speed error: the speed reference the law is given (m/s about trim)
     course_error_rad: float       # chi_d - chi before clipping, wrapped to (-pi, pi]
     altitude_error_m: float       # h_d - h before clipping
     course_clipped: bool
@@ -39,12 +44,15 @@ class ClippedState:
 
 @dataclass(frozen=True)
 class TrackingClip:
-    """The limits of the course error (rad) and of the altitude error (m) a law is fed."""
+    """The limits of the course error (rad), the altitude error (m) and the speed error (m/s) a law is fed."""
 
     course_error_limit_rad: float
     altitude_error_limit_m: float
+    speed_error_limit_mps: float = math.inf
 
     def __post_init__(self) -> None:
+        if not self.speed_error_limit_mps > 0:
+            raise ValueError(f"speed_error_limit_mps must be > 0, got {self.speed_error_limit_mps!r}")
         if not (0 < self.course_error_limit_rad <= math.pi):
             raise ValueError(f"course_error_limit_rad must be in (0, pi], got {self.course_error_limit_rad!r}")
         if not (math.isfinite(self.altitude_error_limit_m) and self.altitude_error_limit_m > 0):
@@ -57,8 +65,11 @@ class TrackingClip:
         lim_chi, lim_h = self.course_error_limit_rad, self.altitude_error_limit_m
         e_chi = min(max(e_chi_raw, -lim_chi), lim_chi)
         e_h = min(max(e_h_raw, -lim_h), lim_h)
+        lim_v = self.speed_error_limit_mps
+        e_v = min(max(float(reference[0]) - float(x[_I_V]), -lim_v), lim_v)
         xt = np.asarray(x, dtype=float).copy()
         xt[_I_PSI] = -e_chi - xt[_I_BETA]
         xt[_I_H] = -e_h
-        error = np.array([float(reference[0]) - float(xt[_I_V]), e_chi, e_h])
-        return ClippedState(xt, error, e_chi_raw, e_h_raw, abs(e_chi_raw) > lim_chi, abs(e_h_raw) > lim_h)
+        error = np.array([e_v, e_chi, e_h])
+        return ClippedState(xt, error, float(x[_I_V]) + e_v, e_chi_raw, e_h_raw, abs(e_chi_raw) > lim_chi,
+                            abs(e_h_raw) > lim_h)
