@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike
 from uvpilot.models.actuator import Actuator
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.ground_contact import GroundContact, GroundContactParams
+from uvpilot.models.sensor_noise import SampledGaussianNoise
 from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import ActuatorParams
 
@@ -480,46 +481,12 @@ class ForceDisturbance:
         return self.start_s <= t_s < self.end_s
 
 
-class SensorNoise:
-    """Zero-mean Gaussian noise on every state, redrawn every ``sample_period_s`` (4.1.3: 0.0001, 0.01 s).
-
-    Between sample instants the last draw is held (zero-order hold), as a sensor
-    sampled at that period would. Seeded: the same seed gives the same sequence.
-    """
+class SensorNoise(SampledGaussianNoise):
+    """:class:`uvpilot.models.sensor_noise.SampledGaussianNoise` on the twelve states (4.1.3: 0.0001, 0.01 s)."""
 
     def __init__(self, variance: float = 1e-4, sample_period_s: float = 0.01, seed: int = 0,
                  size: int = _N) -> None:
-        if not (math.isfinite(variance) and variance >= 0):
-            raise ValueError(f"noise variance must be finite and >= 0, got {variance!r}")
-        if not (math.isfinite(sample_period_s) and sample_period_s > 0):
-            raise ValueError(f"sample_period_s must be finite and > 0, got {sample_period_s!r}")
-        self._std = math.sqrt(variance)
-        self._period = float(sample_period_s)
-        self._seed = int(seed)
-        self._size = int(size)
-        self.reset()
-
-    @property
-    def variance(self) -> float:
-        return self._std ** 2
-
-    def reset(self) -> None:
-        """Restart the generator from the seed."""
-        self._rng = np.random.default_rng(self._seed)
-        self._index = -1
-        self._sample = np.zeros(self._size)
-
-    def sample(self, t_s: float) -> np.ndarray:
-        """The noise at ``t_s`` (non-decreasing times): a new draw per sample period."""
-        k = int(math.floor(t_s / self._period + 1e-9))  # 1e-9: t = k * period lands in period k
-        if k != self._index:
-            self._sample = self._std * self._rng.standard_normal(self._size)
-            self._index = k
-        return self._sample.copy()
-
-    def measure(self, value: ArrayLike, t_s: float) -> np.ndarray:
-        """``value`` plus the noise at ``t_s``."""
-        return _vector(value, self._size, "value") + self.sample(t_s)
+        super().__init__(variance, sample_period_s, seed, size)
 
 
 class MotorBank:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from uvpilot.models.fixedwing import SurfaceFault
-from uvpilot.vehicles.fixedwing.schema import ALTITUDE, LAW, SIM, SIM_START, SURFACE_FAULT
+from uvpilot.vehicles.fixedwing.schema import ALTITUDE, LAW, NOISE, SIM, SIM_START, SURFACE_FAULT
 
 __all__ = ["fixedwing_mission_yaml"]
 
@@ -42,4 +42,6 @@ def fixedwing_mission_yaml(mission: Any) -> list[str]:
         out += ["sim:", f"  start: {SIM_START.flow(s.start)}", *SIM.lines(s, indent="  ")]
         if s.faults:
             out += ["  faults:", *(f"    - {_fault(f)}" for f in s.faults)]
+        if s.noise is not None:
+            out.append(f"  noise: {NOISE.flow(s.noise)}")
     return out

@@ -3,7 +3,7 @@
 It wraps the linear model (232), the surfaces (238)/(234) and the kinematics (229) of
 :mod:`uvpilot.models.fixedwing` with a millisecond clock and the NED interface the GNC sees.
 The navigation it reports is what an ArduPlane reports for that state (float32 as on the
-wire): position and ground velocity (GLOBAL_POSITION_INT / LOCAL_POSITION_NED; no wind, so
+wire), with the mission's sensor noise on the airspeed and the bank if it gives one: position and ground velocity (GLOBAL_POSITION_INT / LOCAL_POSITION_NED; no wind, so
 the ground velocity is the air velocity, along the course chi = psi + beta, climbing at
 gamma = theta - alpha), ATTITUDE roll = phi, pitch = theta (the trim's pitch is 0: stability
 axes), yaw = psi and the body rates p, q, r. An aircraft has no idle: no demand (disarmed,
@@ -25,6 +25,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.control.angles import wrap_pi
 from uvpilot.models.fixedwing import SURFACE_NAMES, FixedWingParams, FixedWingSim, SurfaceFault
+from uvpilot.models.sensor_noise import SampledGaussianNoise
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.schema import FixedWingSimSpec
@@ -77,6 +78,9 @@ class SimulatedFixedWing:
         self.sim = sim
         self.dt_ms = int(round(dt_ms))
         self.model = FixedWingSim(airframe, self.dt_s, sim.faults)
+        n = sim.noise
+        self._noise = None if n is None else SampledGaussianNoise(1.0, n.sample_s, sim.seed if n.seed is None
+                                                                   else n.seed, size=2)
         self.reset()
 
     @property
@@ -94,6 +98,8 @@ class SimulatedFixedWing:
         self._crash_t_s: float | None = None
         self.failure = ""
         self.model.reset(st.north_m, st.east_m, self.sim.altitude_m, st.heading_rad)
+        if self._noise is not None:
+            self._noise.reset()
 
     # ------------------------------------------------------------ as the SITL serves it
     def idle_command(self) -> SurfaceCommand:
@@ -179,9 +185,14 @@ class SimulatedFixedWing:
         m = self.model
         x = m.x
         v, gamma, chi = m.airspeed_mps, m.flight_path_rad, m.course_rad
+        phi = float(x[7])
+        if self._noise is not None:  # unit draws scaled by each channel's standard deviation
+            n = self._noise.sample(self.t_s)
+            v += self.sim.noise.speed_std_mps * float(n[0])  # type: ignore[union-attr]
+            phi += self.sim.noise.bank_std_rad * float(n[1])  # type: ignore[union-attr]
         vh = v * math.cos(gamma)
         return NavState(self.t_s, m.north_m, m.east_m, -m.up_m, vh * math.cos(chi), vh * math.sin(chi),
-                        -v * math.sin(gamma), float(x[7]), float(x[3]), wrap_pi(float(x[8])), float(x[5]),
+                        -v * math.sin(gamma), phi, float(x[3]), wrap_pi(float(x[8])), float(x[5]),
                         float(x[2]), float(x[6])).wire_rounded()
 
     def truth(self) -> FixedWingTruth:

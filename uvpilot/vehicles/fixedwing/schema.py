@@ -28,6 +28,8 @@ become radians)::
         - {surface: aileron, kind: stuck, value_deg: 20, start_s: 60}
         # surface elevator | throttle | aileron | rudder; kind stuck (value_deg, or where it is),
         # floating, outage (no value), loe (value: the fraction lost, in [0, 1])
+      noise: {speed_std_mps: 0.05, bank_std_deg: 0.05, sample_s: 0.01}   # optional: Gaussian noise on
+        # the measured airspeed and bank (5.3.1's scenario 3), redrawn every sample_s; seed: the sim's
 
 Where ``guidance`` gives no law, lookahead or switching, the aircraft's defaults are used
 (proportional LOS, a lookahead of 3 km, a circle of acceptance of 600 m: at 139 m/s a 30 deg
@@ -56,11 +58,11 @@ from uvpilot.param_sections import GUIDANCE_KEYS, read_guidance
 from uvpilot.schema_fields import DEGREES, Field, Record
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
 
-__all__ = ["FixedWingSettings", "FixedWingSimStart", "FixedWingSimSpec", "read_fixedwing_mission",
+__all__ = ["FixedWingSettings", "FixedWingSimStart", "FixedWingNoise", "FixedWingSimSpec", "read_fixedwing_mission",
            "read_fixedwing_config", "read_fixedwing_guidance", "DEFAULT_GUIDANCE", "SIM", "SIM_START",
-           "SURFACE_FAULT", "ALTITUDE", "LAW", "RECORDS"]
+           "SURFACE_FAULT", "NOISE", "ALTITUDE", "LAW", "RECORDS"]
 
-_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "faults")
+_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "faults", "noise")
 #: an aircraft's guidance when the mission gives none (see the module docstring)
 DEFAULT_GUIDANCE = GuidanceParams(law="los", path="straight", lookahead=LookaheadParams(delta_m=3000.0),
                                   switching=SwitchingParams(kind="circle", acceptance_radius_m=600.0))
@@ -82,8 +84,21 @@ class FixedWingSimStart:
 
 
 @dataclass(frozen=True)
+class FixedWingNoise:
+    """Gaussian noise on the measured airspeed (m/s) and bank (rad), redrawn every ``sample_s``.
+
+    ``seed`` None: the sim's seed.
+    """
+
+    speed_std_mps: float = 0.0
+    bank_std_rad: float = 0.0
+    sample_s: float = 0.01
+    seed: int | None = None
+
+
+@dataclass(frozen=True)
 class FixedWingSimSpec:
-    """The simulated world of a fixed-wing mission: start, duration, seed, step and surface faults."""
+    """The simulated world of a fixed-wing mission: start, duration, seed, step, surface faults and noise."""
 
     start: FixedWingSimStart
     duration_s: float
@@ -91,6 +106,7 @@ class FixedWingSimSpec:
     seed: int = 0
     dt_s: float = 0.02
     faults: tuple[SurfaceFault, ...] = ()
+    noise: FixedWingNoise | None = None
 
 
 # ---------------------------------------------------------------- declarations
@@ -124,7 +140,15 @@ SURFACE_FAULT = Record("sim.faults[]", None, (
     END_S,
 ), doc="a surface fault (234) on [start_s, end_s)")
 
-RECORDS = (SIM, SIM_START, SURFACE_FAULT)
+NOISE = Record("sim.noise", FixedWingNoise, (
+    Field("speed_std_mps", unit="m/s", ge=0, doc="standard deviation of the airspeed's noise"),
+    Field("bank_std_deg", attr="bank_std_rad", unit="deg", ge=0, le=90, convert=DEGREES,
+          doc="standard deviation of the bank angle's noise"),
+    Field("sample_s", unit="s", gt=0, doc="noise sample period"),
+    Field("seed", type="integer", ge=0, optional=True, doc="its random seed (absent: the sim's)"),
+), doc="Gaussian noise on the measured airspeed and bank")
+
+RECORDS = (SIM, SIM_START, SURFACE_FAULT, NOISE)
 
 
 # ---------------------------------------------------------------- readers
@@ -162,7 +186,8 @@ def _read_sim(root: Section, altitude_m: float) -> FixedWingSimSpec | None:
         sim.fail_key("dt_s", f"expected a whole number of milliseconds, got {run['dt_s']:g}")
     faults_it = sim.optional("faults")
     faults = () if faults_it is None else tuple(_read_fault(f, run["duration_s"]) for f in faults_it.items())
-    return FixedWingSimSpec(start=start, altitude_m=altitude_m, faults=faults, **run)
+    noise = None if (n := NOISE.section(sim, "noise")) is None else NOISE.read(n)
+    return FixedWingSimSpec(start=start, altitude_m=altitude_m, faults=faults, noise=noise, **run)
 
 
 def _read_law(root: Section) -> str:
