@@ -327,5 +327,5 @@ def test_its_formation_limits_are_its_speed_band_and_a_30_deg_bank_turn(airframe
     lim = vehicle_kind("fixedwing").follow_limits(airframe, None)
     assert (lim.min_speed_mps, lim.max_speed_mps) == (airframe.speed_min_mps, airframe.speed_max_mps)
     assert lim.max_turn_rate_rad_s == pytest.approx(9.81 * math.tan(math.radians(30)) / 139.0, rel=1e-3)
-    assert 0.05 < lim.heading_bandwidth_rad_s < 1.0     # fw-lqr's slowest closed-loop pole, 0.24 rad/s
-    assert vehicle_kind("fixedwing").can_follow is False  # no altitude loop yet (kind.py says why)
+    assert 0.05 < lim.heading_bandwidth_rad_s < 1.0     # fw-lqr's slowest closed-loop pole, 0.20 rad/s
+    assert vehicle_kind("fixedwing").can_follow           # it holds its altitude while it follows

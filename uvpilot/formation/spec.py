@@ -47,6 +47,9 @@ class FormationSpec:
     lost_action: str = "loiter"
     graph: tuple[tuple[str, str], ...] = ()
     natural_frequency_rad_s: float | None = None
+    # leader_follower: the leader flies this (speed_mps, turn_rate_rad_s) from its start instead of its
+    # mission's route (5.3.1's v_L*, omega_L*); None: it flies its mission
+    leader_motion: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in FORMATION_KINDS:
@@ -57,6 +60,12 @@ class FormationSpec:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if self.leader_motion is not None:
+            if self.kind != "leader_follower":
+                raise ValueError("leader_motion is for a leader-follower formation")
+            v, w = self.leader_motion
+            if not (math.isfinite(v) and v > 0 and math.isfinite(w)):
+                raise ValueError(f"leader_motion needs a speed > 0 and a finite turn rate, got {self.leader_motion!r}")
 
     def reference_at(self, t_s: float) -> tuple[float, float, float]:
         """Consensus: the formation frame's (speed, heading, turn rate) at ``t_s`` (its heading turns at the rate)."""

@@ -4,7 +4,8 @@ Leader-follower (thesis chapter 5)::
 
     formation:
       kind: leader_follower
-      leader: alpha                  # a vehicle of the fleet; it flies its own mission
+      leader: alpha                  # a vehicle of the fleet; it flies its own mission, or
+      leader_motion: {speed_mps: 139, turn_rate_deg_s: 0.5}   # optional: this speed and turn rate instead
       members:                       # each follower's place in its leader's frame, m (right positive)
         - {name: bravo, forward_m: -15, right_m: -12}
         - {name: charlie, forward_m: -15, right_m: 12, leader: bravo}   # a chain: charlie follows bravo
@@ -26,7 +27,8 @@ Consensus (leaderless)::
 
 Errors (FILE:LINE:field): an unknown member or leader, a follower that is its own leader,
 a cycle in a leader chain, places closer than the avoidance's d_min to the leader or to
-each other, a vehicle kind that cannot fly a formation, a graph that one lost member splits.
+each other, a vehicle kind that cannot fly a formation (or, with ``leader_motion``, a leader
+that cannot fly speed and turn-rate references), a graph that one lost member splits.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ from uvpilot.yaml_source import Section
 __all__ = ["read_formation"]
 
 _KEYS = ("kind", "leader", "members", "avoidance", "neighbour_timeout_s", "hold_s", "lost_action",
-         "natural_frequency_rad_s", "reference", "graph")
+         "natural_frequency_rad_s", "reference", "graph", "leader_motion")
 _PLACE_KEYS = ("name", "forward_m", "right_m", "leader")
 _AVOIDANCE_KEYS = ("alpha", "d_max_m", "d_min_m", "f_max", "k_i", "k_d", "k_e")
 
@@ -74,13 +76,21 @@ def read_formation(root: Section, members: Mapping[str, object]) -> FormationSpe
     avoidance = _read_avoidance(sec)
     d_min = avoidance.d_min_m
     leader = ""
+    motion: tuple[float, float] | None = None
     if kind == "leader_follower":
         leader = _member_name(sec, "leader", members)
         for key in ("reference", "graph"):
             if sec.has(key):
                 sec.fail_key(key, f"{key} is for kind: consensus; a leader-follower formation follows its leader")
+        if sec.has("leader_motion"):
+            if not getattr(members[leader], "can_follow", False):
+                sec.fail_key("leader_motion", f"the leader {leader!r} is a {getattr(members[leader], 'name', '?')}, "
+                                              "which cannot fly speed and turn-rate references")
+            mot = sec.section("leader_motion", ("speed_mps", "turn_rate_deg_s"))
+            assert mot is not None
+            motion = (mot.number("speed_mps", gt=0), math.radians(mot.number("turn_rate_deg_s", 0.0)))
     else:
-        for key in ("leader",):
+        for key in ("leader", "leader_motion"):
             if sec.has(key):
                 sec.fail_key(key, "a consensus formation has no leader; give reference: {speed_mps, heading_deg}")
     places: list[MemberPlace] = []
@@ -108,6 +118,7 @@ def read_formation(root: Section, members: Mapping[str, object]) -> FormationSpe
         sec.fail_key("members", "expected at least one member")
     spec_kw: dict[str, object] = {}
     if kind == "leader_follower":
+        spec_kw["leader_motion"] = motion
         _check_chains(places, leader, lines)
         _check_leader_follower_spacing(places, leader, d_min, lines)
     else:

@@ -157,6 +157,8 @@ def _formation(fleet: Fleet, kinds: list[Any], params: list[Any]) -> FormationLi
         if spec.kind == "consensus":
             assert spec.reference is not None
             speed = spec.reference[0]
+        elif spec.leader_motion is not None:
+            speed = spec.leader_motion[0]
         else:
             leader = spec.leader_of(m.name)
             speed = fleet.members[names.index(leader)].mission.speed_mps
@@ -188,7 +190,9 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
     With a formation, each follower flies its formation law's references instead of its own
     route (:mod:`uvpilot.sitl.formation_links`): a leader-follower follower has completed when
     its leader has and it was never lost; a consensus member when the world's time is up and
-    it was never lost.
+    it was never lost. A leader given ``leader_motion`` flies that speed and turn rate instead
+    of its route and, like its followers, has completed when the world's time is up (it, never
+    crashed; they, never lost).
     """
     kinds, plants, pipes, routes, params = [], [], [], [], []
     for m in fleet.members:
@@ -205,6 +209,13 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
         routes.append(kind.mission_route(mission))
     links = _formation(fleet, kinds, params)
     followers = set() if links is None else set(links.members)
+    spec = fleet.formation
+    names = [m.name for m in fleet.members]
+    moving_leader = (names.index(spec.leader) if spec is not None and spec.leader_motion is not None else None)
+    # who has completed when the world's time is up (not at a route's end): see the docstring
+    timed = set()
+    if spec is not None and (spec.kind == "consensus" or moving_leader is not None):
+        timed = followers | ({moving_leader} if moving_leader is not None else set())
     world = World([m.name for m in fleet.members], plants, fleet.obstacles)
     n_steps = int(math.floor(fleet.duration_s * 1000.0 / plants[0].dt_ms + 1e-9))
     traces = [Trace(n_steps + 1, k.trace_columns()) for k in kinds]
@@ -215,7 +226,7 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
     wall0 = time.perf_counter()
     navs = [p.nav() for p in plants]
     for i, (pipe, route, nav) in enumerate(zip(pipes, routes, navs)):
-        if i in followers:
+        if i in followers or i == moving_leader:
             pipe.start_follow(nav)
         else:
             pipe.start(route, nav)
@@ -241,6 +252,9 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
                     out = pipe.step(navs[i], plant.dt_s)
                 else:
                     out = pipe.follow(navs[i], plant.dt_s, ref.command.speed_mps, ref.command.turn_rate_rad_s)
+            elif i == moving_leader:
+                assert spec is not None and spec.leader_motion is not None
+                out = pipe.follow(navs[i], plant.dt_s, *spec.leader_motion)
             else:
                 out = pipe.step(navs[i], plant.dt_s)
             g = out.guidance
@@ -256,10 +270,9 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
                 crashed[i] = True
                 traces[i].append(plant.truth().columns())
         navs = [p.nav() for p in plants]
-        if links is not None and fleet.formation is not None and fleet.formation.kind == "leader_follower":
+        if links is not None and spec is not None and spec.kind == "leader_follower":
             for i in followers:
-                lead = fleet.formation.leader_of(fleet.members[i].name)
-                j = [m.name for m in fleet.members].index(lead)
+                j = names.index(spec.leader_of(fleet.members[i].name))
                 if done_at[j] is not None and done_at[i] is None and not lost[i]:
                     done_at[i] = done_at[j]
         if all(d is not None or c for d, c in zip(done_at, crashed)):
@@ -268,9 +281,9 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
     runs: dict[str, SimRun] = {}
     for i, m in enumerate(fleet.members):
         completed = done_at[i] is not None
-        if i in followers and fleet.formation is not None and fleet.formation.kind == "consensus":
+        if i in timed:
             completed = not lost[i] and not crashed[i]
-        total = 0 if i in followers else len(routes[i])
+        total = 0 if i in followers or i == moving_leader else len(routes[i])
         summary = kinds[i].summarise(traces[i], plants[i], completed=completed and not lost[i],
                                      reached=len(reached[i]), total=total, wall_time_s=wall)
         runs[m.name] = SimRun(summary=summary, trace=traces[i], reached_at_s=reached[i])

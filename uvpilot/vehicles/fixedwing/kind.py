@@ -45,10 +45,8 @@ class FixedWingKind(LosRouteKind):
     hovers_in_hold = True  # HOLD is flown (a loiter), never thrust off
     has_altitude = True
     default_rate_hz = 50.0
-    # It flies formation references (pipeline.follow), but it has no altitude loop yet: a follower's speed
-    # changes move it off trim and it sinks or climbs (a follower 11 m/s over trim lost its 300 m in 32 s in
-    # a trial of 5.3's geometry). A formation needs the altitude loop first.
-    can_follow = False
+    # It flies formation references (pipeline.follow) at the altitude it holds (the inner laws track h)
+    can_follow = True
 
     def __repr__(self) -> str:
         return "FixedWingKind()"
