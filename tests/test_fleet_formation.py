@@ -76,6 +76,17 @@ def _line_of(text: str, needle: str) -> int:
     - {name: c, forward_m: 0, right_m: -10}
   graph: [[a, b], [b, c]]
 """, "graph:", "formation.graph", "losing b would split the graph"),
+    (_LF + "  leader_motion: {speed_mps: 0, turn_rate_deg_s: 0.5}\n", "leader_motion:",
+     "formation.leader_motion.speed_mps", "expected a number > 0"),
+    (_LF + "  leader_motion: {speed_mps: 1.5, turn_deg_s: 0.5}\n", "leader_motion:",
+     "formation.leader_motion.turn_deg_s", "unknown key 'turn_deg_s'"),
+    ("""  kind: consensus
+  reference: {speed_mps: 1.5}
+  leader_motion: {speed_mps: 1.5}
+  avoidance: {d_max_m: 10, d_min_m: 5}
+  members:
+    - {name: a, forward_m: 10, right_m: 0}
+""", "leader_motion:", "formation.leader_motion", "a consensus formation has no leader"),
 ])
 def test_formation_errors_name_the_file_line_and_field(formation: str, needle: str, field: str, what: str) -> None:
     text = _fleet(formation)
@@ -89,6 +100,16 @@ def test_formation_errors_name_the_file_line_and_field(formation: str, needle: s
 def test_a_quadrotor_cannot_be_placed_in_a_formation() -> None:
     text = _fleet(_LF, third="quadrotor")
     with pytest.raises(MissionError, match=r"formation.members\[1\].name: 'c' is a quadrotor, which cannot fly"):
+        parse_fleet(text, "f.yaml", base_dir=ROOT)
+
+
+def test_a_leader_given_a_motion_must_be_able_to_fly_references() -> None:
+    lf = (_LF.replace("leader: a", "leader: c").replace("{name: c, forward_m: -15, right_m: 12}",
+                                                       "{name: a, forward_m: 15, right_m: 12}")
+          + "  leader_motion: {speed_mps: 1.5, turn_rate_deg_s: 1}\n")
+    text = _fleet(lf, third="quadrotor")
+    with pytest.raises(MissionError, match=rf"f.yaml:{_line_of(text, 'leader_motion:')}: formation.leader_motion: "
+                                           r"the leader 'c' is a quadrotor, which cannot fly speed and turn-rate"):
         parse_fleet(text, "f.yaml", base_dir=ROOT)
 
 

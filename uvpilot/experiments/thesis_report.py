@@ -25,18 +25,8 @@ if TYPE_CHECKING:
 
 __all__ = ["SECTIONS", "SECTION_SCENARIOS", "collect_rows", "scenario_rows", "print_rows"]
 
-#: section -> module with report_rows()
-SECTIONS: Mapping[str, str] = MappingProxyType({
-    "3.1.4": "uvpilot.experiments.alos_scenario",
-    "3.2": "uvpilot.experiments.sf_scenario",
-    "4.1": "uvpilot.experiments.quad_fuzzy_scenario",
-    "4.2": "uvpilot.experiments.quad_aftc_scenario",
-    "4.3": "uvpilot.experiments.aftc_scenario",
-    "4.4": "uvpilot.experiments.lpv_scenario",
-    "4.4.5": "uvpilot.experiments.quad_lpv_scenario",
-    "5.3": "uvpilot.experiments.fixedwing_rudder_scenario",
-})
-#: section -> its shipped scenario files, in report order
+#: section -> its shipped scenario files, in report order (each file names its runner, a module of
+#: uvpilot/experiments with report_rows())
 SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "3.1.4": ("3.1.4-scenario1", "3.1.4-scenario2", "3.1.4-scenario1-long-legs"),
     "3.2": ("3.2-scenario1", "3.2-scenario2", "3.2-scenario3"),
@@ -45,8 +35,10 @@ SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "4.3": ("4.3-scenario1", "4.3-scenario2"),
     "4.4": ("4.4-scenario1", "4.4-scenario2"),
     "4.4.5": ("4.4.5-takeoff",),
-    "5.3": ("5.3-single-uav",),
+    "5.3": ("5.3-formation-s1", "5.3-formation-s2", "5.3-formation-s3", "5.3-single-uav"),
 })
+#: the sections, in report order
+SECTIONS: tuple[str, ...] = tuple(SECTION_SCENARIOS)
 COLUMNS = ("section", "scenario", "metric", "controller", "thesis", "ours")
 
 
@@ -70,7 +62,7 @@ def scenario_rows(scenarios: Sequence[ScenarioFile]) -> list[dict[str, Any]]:
         j = i
         while j < len(scenarios) and scenarios[j].runner == scenarios[i].runner:
             j += 1
-        module = importlib.import_module(SECTIONS[scenarios[i].section])
+        module = importlib.import_module(f"uvpilot.experiments.{scenarios[i].runner}")
         for row in module.report_rows(scenarios[i:j]):
             missing = [c for c in COLUMNS if c not in row]
             if missing:

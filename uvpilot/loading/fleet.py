@@ -41,6 +41,7 @@ from uvpilot.loading.formation import read_formation
 from uvpilot.loading.files import read_mission_text
 from uvpilot.loading.missions import load_mission, mission_from_item
 from uvpilot.mission import Mission
+from uvpilot.wording import counted
 from uvpilot.yaml_source import Item, Section, YamlMap, load_yaml
 
 __all__ = ["Obstacle", "FleetMember", "LinkLoss", "Fleet", "is_fleet_text", "parse_fleet", "load_fleet", "describe_fleet"]
@@ -207,5 +208,5 @@ def describe_fleet(fleet: Fleet) -> str:
     """The line ``uvpilot mission validate`` prints for a valid fleet."""
     kinds = ", ".join(f"{m.name} ({m.mission.vehicle}, system {m.system_id})" for m in fleet.members)
     return (f"{fleet.source}: ok: fleet {fleet.name!r}, {len(fleet.members)} vehicles: {kinds}; "
-            f"{len(fleet.obstacles)} obstacles, sim {fleet.duration_s:g} s")
+            f"{counted(len(fleet.obstacles), 'obstacle')}, sim {fleet.duration_s:g} s")
 

@@ -29,11 +29,13 @@ from typing import Any
 from uvpilot import shipped
 from uvpilot.control.sf_controllers import SF_CONTROLLERS
 from uvpilot.errors import MissionError
-from uvpilot.experiments import (aftc_scenario, alos_scenario, fixedwing_rudder_scenario, lpv_scenario,
-                                 quad_aftc_scenario, quad_fuzzy_scenario, quad_lpv_scenario, sf_scenario)
+from uvpilot.experiments import (aftc_scenario, alos_scenario, fixedwing_rudder_scenario, formation_scenario,
+                                 lpv_scenario, quad_aftc_scenario, quad_fuzzy_scenario, quad_lpv_scenario,
+                                 sf_scenario)
 from uvpilot.experiments.aftc_scenario import YawMomentFault
 from uvpilot.experiments.alos_scenario import AlosScenario
 from uvpilot.experiments.fixedwing_rudder_scenario import StuckSurfaceCase
+from uvpilot.experiments.formation_scenario import FormationCase
 from uvpilot.experiments.lpv_scenario import LpvScenario
 from uvpilot.experiments.quad_aftc_scenario import QuadAftcScenario
 from uvpilot.experiments.quad_fuzzy_scenario import QuadFuzzyScenario
@@ -208,6 +210,12 @@ def _read_stuck_surface(sec: Section, name: str, label: str) -> StuckSurfaceCase
                      start_s=sec.number("start_s", ge=0.0))
 
 
+def _read_formation(sec: Section, name: str, label: str) -> FormationCase:
+    event = sec.number("event_s", ge=0.0) if sec.has("event_s") else None
+    return sec.build(FormationCase, scale=sec.number("scale", gt=0.0), focus=sec.string("focus"),
+                     window_s=sec.number("window_s", 30.0, gt=0.0), event_s=event)
+
+
 def _read_lpv(sec: Section, name: str, label: str) -> LpvScenario:
     return sec.build(LpvScenario, name=name, duration_s=sec.number("duration_s", gt=0.0),
                      dt_s=sec.number("dt_s", gt=0.0, le=0.1), speed_ref_mps=sec.number("speed_ref_mps", ge=0.0),
@@ -270,6 +278,9 @@ RUNNERS: Mapping[str, _Runner] = MappingProxyType({
                              alos_scenario.THESIS_KEYS, needs_mission=True),
     "fixedwing_rudder_scenario": _Runner("5.3", fixedwing_rudder_scenario.CONTROLLERS, {"physical": ""},
                                          ("stuck_deg", "start_s"), _read_stuck_surface, needs_mission=True),
+    "formation_scenario": _Runner("5.3", formation_scenario.CONTROLLERS, {"physical": ""},
+                                  ("scale", "focus", "window_s", "event_s"), _read_formation, formation_scenario.THESIS_KEYS,
+                                  needs_mission=True),
 })
 
 
