@@ -162,18 +162,24 @@ def plot_mission_run(trace: Trace, mission: Mission, out_png: str | Path) -> Pat
 
 
 def plot_fleet_run(run: Any, fleet: Any, out_png: str | Path) -> Path:
-    """Every vehicle's track with its waypoints, the obstacles' paths, and the closest approaches marked."""
+    """Left: every vehicle's track with its waypoints, the obstacles' paths, and the closest approaches
+    marked where they happened. Right: the separations over time (every pair of vehicles, or the
+    smallest for more than six, and each vehicle's clearance from the nearest obstacle); cf. Figs. 5.5-5.6."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(9, 8))
+    fig, (ax, ax_d) = plt.subplots(1, 2, figsize=(15, 7), gridspec_kw={"width_ratios": [1.15, 1]})
+    colours = {}
     for m in fleet.members:
         tr = run.runs[m.name].trace
         line, = ax.plot(tr.column("east_m"), tr.column("north_m"), lw=1.2, label=f"{m.name} (system {m.system_id})")
+        colours[m.name] = line.get_color()
         if fleet.formation is not None and fleet.formation.place(m.name) is not None:
             continue  # a formation member flies its place, not its waypoints
+        if fleet.formation is not None and fleet.formation.leader_motion is not None and m.name == fleet.formation.leader:
+            continue  # a leader given a motion flies it, not its waypoints
         wps = m.mission.waypoints_ne()
         ax.plot(wps[:, 1], wps[:, 0], "o", ms=3, color=line.get_color())
     t_end = run.sim_time_s
@@ -190,9 +196,53 @@ def plot_fleet_run(run: Any, fleet: Any, out_png: str | Path) -> Path:
     if run.obstacle is not None:
         s = run.obstacle
         notes.append(f"closest obstacle: {s.between[0]}-{s.between[1]} {s.distance_m:.1f} m at {s.t_s:.0f} s")
+        who, what = s.between
+        o = next(x for x in fleet.obstacles if x.name == what)
+        tr = run.runs[who].trace
+        k = int(np.argmin(np.abs(tr.column("t_s") - s.t_s)))
+        n_o, e_o = o.position_ne_m(s.t_s)
+        ax.plot([tr.column("east_m")[k], e_o], [tr.column("north_m")[k], n_o], "-", color="k", lw=0.8)
+        ax.plot([e_o], [n_o], "x", color="k", ms=7)
+        ax.annotate(f"{what} at {s.t_s:.0f} s", (e_o, n_o), fontsize=8, ha="left", va="top")
+    # the view is the vehicles' (an obstacle's path may run far beyond it)
+    e_all = np.concatenate([run.runs[m.name].trace.column("east_m") for m in fleet.members])
+    n_all = np.concatenate([run.runs[m.name].trace.column("north_m") for m in fleet.members])
+    pad = 0.1 * max(np.ptp(e_all), np.ptp(n_all), 1.0)
+    ax.set_xlim(e_all.min() - pad, e_all.max() + pad)
+    ax.set_ylim(n_all.min() - pad, n_all.max() + pad)
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best", fontsize=8)
     ax.set_title("; ".join(notes), fontsize=9)
+    _plot_separations(ax_d, run, fleet, colours)
     return _save_figure(fig, out_png, f"{Path(fleet.source).name}: {fleet.name}")
+
+
+def _plot_separations(ax: Any, run: Any, fleet: Any, colours: dict[str, str]) -> None:
+    """Separations over time: vehicle pairs (the smallest only for more than six vehicles), obstacle clearances."""
+    names = [m.name for m in fleet.members]
+    t = run.runs[names[0]].trace.column("t_s")
+    n = min(len(run.runs[x].trace.column("t_s")) for x in names)  # a crashed vehicle's trace may end early
+    t = t[:n]
+    ne = {x: np.column_stack([run.runs[x].trace.column("north_m")[:n], run.runs[x].trace.column("east_m")[:n]])
+          for x in names}
+    pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
+    if pairs and len(names) <= 6:  # pairs in colours of their own (the vehicles' mark their obstacle clearances)
+        palette = ("tab:purple", "tab:brown", "tab:pink", "tab:gray", "tab:olive", "tab:cyan", "k", "0.6")
+        for k, (a, b) in enumerate(pairs):
+            ax.plot(t, np.hypot(*(ne[a] - ne[b]).T), lw=1.1, color=palette[k % len(palette)], label=f"{a}-{b}")
+    elif pairs:
+        d = np.min([np.hypot(*(ne[a] - ne[b]).T) for a, b in pairs], axis=0)
+        ax.plot(t, d, lw=1.1, label="closest pair of vehicles")
+    for x in names if fleet.obstacles else ():
+        c = np.min([np.hypot(ne[x][:, 0] - (o.north_m + o.north_mps * t), ne[x][:, 1] - (o.east_m + o.east_mps * t))
+                    - o.radius_m for o in fleet.obstacles], axis=0)
+        ax.plot(t, c, "--", lw=1.0, color=colours.get(x), label=f"{x} to the nearest obstacle")
+    if fleet.collision_distance_m is not None:
+        ax.axhline(fleet.collision_distance_m, color="r", lw=0.8, ls=":", label="collision distance")
+    ax.set_yscale("log")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("separation [m]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="best", fontsize=8)

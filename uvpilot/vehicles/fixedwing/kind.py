@@ -142,11 +142,14 @@ class FixedWingKind(LosRouteKind):
 
     def describe_run(self, source: str, summary: Any) -> str:
         s = summary
+        # a formation's leader given a motion flies no route: no waypoints and no cross-track error to tell
+        route = (f"{s.waypoints_reached}/{s.waypoints_total} waypoints in " if s.waypoints_total else "no route, ")
+        xtrack = (f"cross-track RMS {s.xtrack_rms_m:.1f} m, max {s.xtrack_max_m:.1f} m; "
+                  if s.waypoints_total else "")
         return (f"{source}: {'completed' if s.completed else 'NOT completed'}"
                 + (f" ({s.failure})" if s.failure else "") + ": "
-                f"{s.waypoints_reached}/{s.waypoints_total} waypoints in {s.sim_time_s:.1f} s simulated "
-                f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
-                f"cross-track RMS {s.xtrack_rms_m:.1f} m, max {s.xtrack_max_m:.1f} m; "
+                f"{route}{s.sim_time_s:.1f} s simulated "
+                f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); {xtrack}"
                 f"bank max {s.bank_max_deg:.1f} deg; altitude error max {s.altitude_error_max_m:.2f} m; "
                 f"surfaces saturated {s.surface_saturated_s:.1f} s")
 
