@@ -29,13 +29,13 @@ ALL4 = ("front", "rear", "left", "right")
 def test_every_shipped_scenario_loads_and_names_its_section(name):
     f = load_scenario(name)
     assert f.name == name and name.startswith(f.section + "-")
-    assert SECTIONS[f.section] == f"uvpilot.experiments.{f.runner}"
+    assert f.section in SECTIONS and RUNNERS[f.runner].section == f.section
     assert f.model in RUNNERS[f.runner].models and set(f.controllers) <= set(RUNNERS[f.runner].controllers)
 
 
 def test_the_report_runs_every_shipped_scenario_once():
     listed = [n for names in SECTION_SCENARIOS.values() for n in names]
-    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 20
+    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 23
     assert tuple(SECTION_SCENARIOS) == tuple(SECTIONS)
 
 
