@@ -45,10 +45,8 @@ class FixedWingKind(LosRouteKind):
     hovers_in_hold = True  # HOLD is flown (a loiter), never thrust off
     has_altitude = True
     default_rate_hz = 50.0
-    # It flies formation references (pipeline.follow), but it has no altitude loop yet: a follower's speed
-    # changes move it off trim and it sinks or climbs (a follower 11 m/s over trim lost its 300 m in 32 s in
-    # a trial of 5.3's geometry). A formation needs the altitude loop first.
-    can_follow = False
+    # It flies formation references (pipeline.follow) at the altitude it holds (the inner laws track h)
+    can_follow = True
 
     def __repr__(self) -> str:
         return "FixedWingKind()"
@@ -144,11 +142,14 @@ class FixedWingKind(LosRouteKind):
 
     def describe_run(self, source: str, summary: Any) -> str:
         s = summary
+        # a formation's leader given a motion flies no route: no waypoints and no cross-track error to tell
+        route = (f"{s.waypoints_reached}/{s.waypoints_total} waypoints in " if s.waypoints_total else "no route, ")
+        xtrack = (f"cross-track RMS {s.xtrack_rms_m:.1f} m, max {s.xtrack_max_m:.1f} m; "
+                  if s.waypoints_total else "")
         return (f"{source}: {'completed' if s.completed else 'NOT completed'}"
                 + (f" ({s.failure})" if s.failure else "") + ": "
-                f"{s.waypoints_reached}/{s.waypoints_total} waypoints in {s.sim_time_s:.1f} s simulated "
-                f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); "
-                f"cross-track RMS {s.xtrack_rms_m:.1f} m, max {s.xtrack_max_m:.1f} m; "
+                f"{route}{s.sim_time_s:.1f} s simulated "
+                f"({s.wall_time_s:.2f} s wall, x{s.real_time_factor:.0f} real time); {xtrack}"
                 f"bank max {s.bank_max_deg:.1f} deg; altitude error max {s.altitude_error_max_m:.2f} m; "
                 f"surfaces saturated {s.surface_saturated_s:.1f} s")
 
