@@ -160,7 +160,7 @@ def test_41_scenario1_mission_matches_the_runner(designs, cache_dir):
         ours[ctl] = deviation_z(cols)
         # The mission differs from the runner only by the float32 NavState (<= 2.4e-7 m on 2 m) and a
         # step 0.02 s later that has settled by the fault at 12 s: the post-fault altitude peak agrees
-        # to 5 mm (under 1.5 % of either controller's peak, 0.37 and 0.63 m).
+        # to 5 mm (under 1.5 % of either controller's peak, 0.41 and 0.63 m).
         assert ours[ctl] == pytest.approx(runner["deviation_z_m"], abs=5e-3)
         # the horizontal axes see the fault only through the float32 rounding: the runner's < 1 mm
         for axis, ref in (("north_m", 1.0), ("east_m", -1.0)):
@@ -173,7 +173,7 @@ def test_41_scenario1_mission_matches_the_runner(designs, cache_dir):
 @pytest.mark.slow
 @pytest.mark.parametrize("n", [2, 3])
 def test_41_scenarios_2_and_3_keep_the_runners_ordering(n, designs, cache_dir):
-    # runner: scenario 2 0.199 (proposed) vs 0.233 m (baseline), scenario 3 0.365 vs 0.636 m
+    # runner: scenario 2 0.217 (proposed) vs 0.233 m (baseline), scenario 3 0.362 vs 0.636 m
     dz = {}
     for ctl, name in (("proposed", f"quad-4.1-scenario{n}.yaml"), ("baseline", f"quad-4.1-scenario{n}-baseline.yaml")):
         s, cols = fly(name, cache_dir)

@@ -39,14 +39,21 @@ half-plane for any factor (root loci of relative degree two), so the bound comes
 the sampled loop: ``kappa_crit,c`` is the smallest factor of channel c at which the loop
 sampled at the control period (zero-order hold, motor lag, forward-Euler integral, as
 :class:`QuadBaseline` and :class:`~uvpilot.models.quadrotor.QuadrotorSim` run it) loses
-stability, and ``kappa_max = min_c kappa_crit,c / gain_margin`` with a 6 dB margin (2)
-by default, one factor for the three channels as the thesis uses one fuzzy system for
-all three (4.1.3). A loss of effectiveness only lowers the loop gain, so the margin
-holds in the faulty loop too. For the Table 4.1 airframe at 0.01 s, kappa_crit is 54 for
-the vertical and 8.8 for the horizontal channels, so kappa_max = 4.38. The linear
-analysis does not see the PWM rate limit: with each channel at its own kappa_crit / 2
-(27 on the vertical) the sensor noise of 4.1.3 keeps the lift PWM on its rate limit
-and the loop diverges, which the common factor avoids.
+stability, and ``kappa_max,c = kappa_crit,c / gain_margin`` with a 6 dB margin (2) by
+default, channel by channel: (113) bounds each gain entry by its own ``K^max``, and the
+channels of (6) are decoupled. A loss of effectiveness only lowers the loop gain, so the
+margin holds in the faulty loop too. For the Table 4.1 airframe at 0.01 s, kappa_crit is
+54 for the vertical and 8.8 for the horizontal channels, so kappa_max = (27, 4.38, 4.38).
+The linear analysis does not see the PWM rate limit.
+
+Bumpless scheduling. Scaling a row of K by kappa scales everything the row holds, the
+integrated fault compensation too, so a change of kappa would move the compensation
+already integrated (and a fall of kappa back to 1 would take it away). Before u is formed,
+whenever kappa changes from ``k0`` to ``k1`` the integral state is reset so that the row's
+output ``v = K_e int(eps) + K_s x`` at the measured state becomes ``v k0 / k1``
+(:func:`bumpless_integral`): u is continuous across the change, and from then on u moves
+by ``kappa (v_k - v_{k-1})``, the velocity form of (95) (Astrom and Hagglund's bumpless
+parameter change). With kappa constant the law is (95) with the scaled gain.
 
 EKF rate. One EKF step over 42 parameters costs more than the fuzzy inference, so it
 runs every ``ekf_period_steps`` control steps (5: 20 Hz at 0.01 s), on the errors and
@@ -81,7 +88,7 @@ from uvpilot.models.quadrotor import (
 
 __all__ = [
     "CHANNEL_ROWS", "CHANNEL_OUTPUTS", "CHANNEL_VELOCITIES",
-    "plant_zoh", "sampled_loop", "critical_gain_factor", "gain_factor_limits",
+    "plant_zoh", "sampled_loop", "critical_gain_factor", "gain_factor_limits", "bumpless_integral",
     "QuadFuzzyParams", "QuadFuzzy",
 ]
 
@@ -163,14 +170,29 @@ def critical_gain_factor(quad: QuadrotorParams, K: ArrayLike, dt_s: float, chann
 def gain_factor_limits(quad: QuadrotorParams, K: ArrayLike, dt_s: float, gain_margin: float = 2.0
                        ) -> tuple[float, float, float]:
     """K_max / K_min of the three channels by the rule of the module text:
-    ``min_c kappa_crit,c / gain_margin`` (at least 1), the same for every channel."""
+    ``kappa_crit,c / gain_margin`` (at least 1) for each channel c on its own."""
     if not (math.isfinite(gain_margin) and gain_margin > 1.0):
         raise ValueError(f"gain_margin must be a finite number > 1, got {gain_margin!r}")
-    crit = min(critical_gain_factor(quad, K, dt_s, c) for c in range(3))
-    if not math.isfinite(crit):
-        raise ValueError("no finite critical gain factor found")
-    k = max(1.0, crit / gain_margin)
-    return (k, k, k)
+    crit = [critical_gain_factor(quad, K, dt_s, c) for c in range(3)]
+    if not all(math.isfinite(k) for k in crit):
+        raise ValueError(f"no finite critical gain factor found for every channel: {crit}")
+    k0, k1, k2 = (max(1.0, k / gain_margin) for k in crit)
+    return (k0, k1, k2)
+
+
+def bumpless_integral(K: ArrayLike, integral: ArrayLike, state: ArrayLike, ratio: ArrayLike) -> np.ndarray:
+    """The integral state that scales each row's output by ``ratio`` at ``state`` (bumpless transfer).
+
+    With ``K = [K_e K_s]`` (4, 16), row i's output is ``v_i = (K_e int + K_s x)_i``; the result
+    ``int'`` gives ``v'_i = ratio_i v_i`` at the same x, ``int' = K_e^-1 (diag(ratio) v - K_s x)``.
+    For a gain factor going from ``k0`` to ``k1`` on row i, ``ratio_i = k0 / k1`` keeps
+    ``k v_i``, the row's wrench, unchanged.
+    """
+    K = np.asarray(K, dtype=float)
+    K_e, K_s = K[:, :_N_INT], K[:, _N_INT:]
+    Ksx = K_s @ np.asarray(state, dtype=float)
+    v = K_e @ np.asarray(integral, dtype=float) + Ksx
+    return np.linalg.solve(K_e, np.asarray(ratio, dtype=float) * v - Ksx)
 
 
 @dataclass(frozen=True)
@@ -309,6 +331,10 @@ class QuadFuzzy(QuadBaseline):
         err = (r - self._C @ x)[out_idx]
         d_err = -x[vel_idx]
         kappa, fz = self._scheduler.step(err, d_err)  # (103)-(109), (113)
+        if not np.array_equal(kappa, self._kappa):  # bumpless: u continuous (module text)
+            ratio = np.ones(_N_INT)
+            ratio[list(CHANNEL_ROWS)] = self._kappa / kappa
+            self._integral = bumpless_integral(self._K_nominal, self._integral, x, ratio)
         self._kappa = kappa
         K = self._K_nominal.copy()
         K[list(CHANNEL_ROWS)] *= kappa[:, None]
