@@ -26,7 +26,7 @@ from uvpilot.control.quad_aftc import (
 )
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.control.quad_baseline import QuadBaselineParams, baseline_problem
-from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorSim, hover_linearization, mixer_matrix
+from uvpilot.models.quadrotor import MOTOR_NAMES, MotorBank, QuadrotorSim, hover_linearization, mixer_matrix
 from uvpilot.loading.catalogue import load_airframe
 from uvpilot.experiments.quad_aftc_scenario import (
     CONTROLLERS,
@@ -34,13 +34,15 @@ from uvpilot.experiments.quad_aftc_scenario import (
     QuadAftcScenario,
     max_thrust_n,
     run_scenario,
+    scenario_airframe,
     scenario_metrics,
+    survives,
 )
 from uvpilot.experiments.thesis_report import SECTIONS
 from uvpilot.loading.scenarios import load_scenario
 
 #: the cases of 4.2.3 (and ours), from their scenario files
-FILES = {"all-60": "4.2-scenario1a", "rear-left-50": "4.2-scenario1b", "rear-30-gust": "4.2-scenario2",
+FILES = {"all-60": "4.2-scenario1a", "rear-left-50": "4.2-scenario1b", "rear-30-gust": "4.2-scenario2-c-1m",
          "all-25": "4.2-scenario3", "rear-left-25": "4.2-scenario1b-feasible"}
 SCENARIOS = {k: load_scenario(n).params for k, n in FILES.items()}
 P = load_airframe("thesis-4.1")
@@ -347,23 +349,65 @@ def test_adaptive_beats_normal_in_the_thesis_cases(runs, scenario):
     assert a["overshoot_pct"] < n["overshoot_pct"] or n["crashed"]
 
 
+@pytest.fixture(scope="module")
+def measured_yaw(quad_synthesis_dir):
+    """Scenario 2 with the measured yaw coefficient C = k_M / k_F = 0.0245 m, and its own design."""
+    sc = load_scenario("4.2-scenario2").params
+    quad = scenario_airframe(sc, P)
+    assert quad.thrust_to_moment_m == 0.0245 and P.thrust_to_moment_m == 1.0
+    return sc, design_quad_aftc(quad, QuadAftcParams(), cache=SynthesisCache(quad_synthesis_dir))
+
+
 @pytest.mark.slow
-def test_scenario_2_is_on_the_edge_the_noise_draw_decides(runs, design):
-    # measured over noise seeds 0-9: the normal law crashes in all ten at 21.1 s; the adaptive law holds
-    # in two (seed 0: 66 % overshoot, settling 9.8 s; seed 7: 64 %; thesis: holds, 60 %) and crashes in
-    # eight, 1.1 s to 2.3 s after the normal law, before the gust. Seeds 0-4 here.
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_scenario_2_with_the_measured_yaw_coefficient_as_the_thesis_says(measured_yaw, seed):
+    # 4.2.3.3: the normal law crashes, the adaptive law holds (60 % overshoot). With C = 0.0245 m the single
+    # motor's loss yaws the vehicle 1 / 0.0245 = 41 times more slowly than with C read as 1 m. The report
+    # flies seeds 0-19 (all 20 adaptive runs hold, 39-58 %); three seeds here for time. The normal law
+    # crashes 1.2 s after the fault, before the gust the thesis blames (docs/thesis-deviations.md 110).
+    sc, design = measured_yaw
+    n = scenario_metrics(run_scenario(sc, "normal", design, seed=seed))
+    a = scenario_metrics(run_scenario(sc, "adaptive", design, seed=seed))
+    assert n["crashed"] and 20.0 < n["crash_time_s"] < 22.0
+    assert survives(a) and a["overshoot_pct"] < 70.0 and a["settling_s"] < 15.0
+    assert a["pwm_max"] <= 0.05 and a["pwm_rate_max_per_s"] <= 0.05 + 1e-12
+
+
+def test_a_case_with_its_own_yaw_coefficient_needs_its_own_design(design):
+    sc = load_scenario("4.2-scenario2").params
+    with pytest.raises(ValueError, match="design is for C = 1.0 m"):
+        run_scenario(sc, "normal", design)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="with Table 4.1's C = 1 read as 1 m the adaptive law holds scenario 2 only "
+                   "for some noise seeds (3 of 20 in the report): the yaw of the lost thrust, 1 rad in 0.3 s")
+def test_scenario_2_with_c_read_as_1_m_holds_for_seeds_0_to_4(runs, design):
     for seed in range(5):
-        if seed == 0:
-            a_run, n_run = runs[("rear-30-gust", "adaptive")], runs[("rear-30-gust", "normal")]
-        else:
-            a_run = run_scenario(SCENARIOS["rear-30-gust"], "adaptive", design, seed=seed)
-            n_run = run_scenario(SCENARIOS["rear-30-gust"], "normal", design, seed=seed)
-        assert n_run.crashed and 20.0 < n_run.crash_time_s < 22.0
-        if seed == 0:
-            a = scenario_metrics(a_run)
-            assert not a_run.crashed and a["overshoot_pct"] < 70.0 and a["settling_s"] < 15.0
-        else:
-            assert a_run.crashed and n_run.crash_time_s + 0.9 < a_run.crash_time_s < 40.0
+        run = runs[("rear-30-gust", "adaptive")] if seed == 0 else run_scenario(
+            SCENARIOS["rear-30-gust"], "adaptive", design, seed=seed)
+        assert survives(scenario_metrics(run))
+
+
+def test_survival_is_no_crash_and_a_finite_settling_time():
+    assert survives({"crashed": 0.0, "settling_s": 9.8})
+    assert not survives({"crashed": 1.0, "settling_s": math.inf})
+    assert not survives({"crashed": 0.0, "settling_s": math.inf})  # still outside 5 % at the end
+
+
+def test_a_loss_on_the_deviation_from_trim_by_hand():
+    # 60 % loss, trim reading: F = F_hover + 0.4 (F_healthy - F_hover); F_hover = 1.4 * 9.81 / 4 = 3.4335 N
+    sc = QuadAftcScenario("trim", {"front": 0.6}, 1.0, fault_on_trim_deviation=True)
+    with pytest.raises(ValueError, match="hover thrust"):
+        sc.motor_faults()
+    bank = MotorBank(P, sc.motor_faults(P.hover_thrust_n))
+    bank.reset(0.04)  # steady at K_m 0.04 = 4.8 N on every motor
+    f = bank.step(np.full(4, 0.04), 1.0, DT_S)  # the fault is active at the end of the step
+    np.testing.assert_allclose(f, [3.4335 + 0.4 * (4.8 - 3.4335), 4.8, 4.8, 4.8], rtol=1e-12)
+    # the most level thrust: each motor at full PWM gives 3.4335 + 0.4 (6 - 3.4335) = 4.4601 N
+    all60 = {m: 0.6 for m in MOTOR_NAMES}
+    assert max_thrust_n(P, all60, on_trim_deviation=True) == pytest.approx(4 * 4.4601, abs=1e-9)
+    assert max_thrust_n(P, all60) == pytest.approx(4 * 0.4 * 6.0)  # on the delivered thrust: 9.6 N
 
 
 @pytest.mark.slow
@@ -414,3 +458,13 @@ def test_custom_scenario_without_fault_holds_the_set_point(design):
     with pytest.raises(ValueError):
         run_scenario(sc, "lqr", design)
     assert set(MOTOR_NAMES) >= set(SCENARIOS["rear-left-50"].losses)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_scenario_1a_on_the_deviation_from_trim_barely_shows_at_a_settled_hover(design, controller):
+    # the reading of docs/thesis-deviations.md 109: F = F_hover + 0.4 (F - F_hover) equals F at the hover
+    # thrust, so a loss that starts when the climb has settled only lowers the loop gain: no altitude loss
+    # to speak of (measured 0.25 % normal, 0.19 % adaptive), far from the thesis's 80 % and 20 %
+    m = scenario_metrics(run_scenario(load_scenario("4.2-scenario1a-trim").params, controller, design))
+    assert not m["crashed"] and m["overshoot_pct"] < 1.0 and m["settling_s"] == 0.0

@@ -55,7 +55,7 @@ EXPECTED = {
 
 #: the 4.2.3 cases the missions mirror, from their scenario files
 AFTC_CASES = {"all-60": load_scenario("4.2-scenario1a").params, "all-25": load_scenario("4.2-scenario3").params,
-              "rear-30-gust": load_scenario("4.2-scenario2").params}
+              "rear-30-gust": load_scenario("4.2-scenario2-c-1m").params}  # the mission's airframe: C = 1 m
 
 
 @pytest.fixture(scope="session")

@@ -35,7 +35,7 @@ def test_every_shipped_scenario_loads_and_names_its_section(name):
 
 def test_the_report_runs_every_shipped_scenario_once():
     listed = [n for names in SECTION_SCENARIOS.values() for n in names]
-    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 20
+    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 23
     assert tuple(SECTION_SCENARIOS) == tuple(SECTIONS)
 
 
@@ -66,9 +66,19 @@ FORMER = {
     "4.2-scenario1a": QuadAftcScenario("scenario 1a: 60 % loss in all motors at 30 s", {m: 0.6 for m in ALL4}, 30.0),
     "4.2-scenario1b": QuadAftcScenario("scenario 1b: 50 % loss in rear and left motors at 30 s",
                                        {"rear": 0.5, "left": 0.5}, 30.0),
+    # issue 13 (docs/thesis-deviations.md 107-108): scenario 2 flies the measured C and a 20-seed sweep;
+    # the numbers the runner held are the C = 1 m file's, which adds only the sweep
     "4.2-scenario2": QuadAftcScenario(
-        "scenario 2: 30 % loss in rear motor at 20 s, 1 N +x and 1 N down 40-50 s, noise 1e-4", {"rear": 0.3}, 20.0,
-        disturbances=(ForceDisturbance(40.0, 50.0, (1.0, 0.0, -1.0)),), noise_variance=1e-4),
+        "scenario 2: 30 % loss in rear motor at 20 s, 1 N +x and 1 N down 40-50 s, noise 1e-4, C = 0.0245 m",
+        {"rear": 0.3}, 20.0, disturbances=(ForceDisturbance(40.0, 50.0, (1.0, 0.0, -1.0)),), noise_variance=1e-4,
+        thrust_to_moment_m=0.0245, survival_seeds=20),
+    "4.2-scenario2-c-1m": QuadAftcScenario(
+        "scenario 2 with C read as 1 m: 30 % loss in rear motor at 20 s, 1 N +x and 1 N down 40-50 s, noise 1e-4",
+        {"rear": 0.3}, 20.0, disturbances=(ForceDisturbance(40.0, 50.0, (1.0, 0.0, -1.0)),), noise_variance=1e-4,
+        survival_seeds=20),
+    "4.2-scenario1a-trim": QuadAftcScenario(
+        "scenario 1a, loss on the deviation from trim (a reading): 60 % loss in all motors at 30 s",
+        {m: 0.6 for m in ALL4}, 30.0, fault_on_trim_deviation=True),
     "4.2-scenario3": QuadAftcScenario("scenario 3 (simulated): 25 % loss in all motors at 30 s",
                                       {m: 0.25 for m in ALL4}, 30.0),
     "4.2-scenario1b-feasible": QuadAftcScenario(

@@ -15,6 +15,20 @@ limits of 4.2.3 ([0, 0.05], 0.05 / s), at dt = 0.01 s:
 * ``rear-left-25``: 25 % loss in the rear and left motors from 30 s: ours, scenario 1b at a
   size the vehicle can carry (the thesis's 50 % cannot be, below).
 
+Two readings a file can ask for (docs/thesis-deviations.md 107-109):
+
+* ``thrust_to_moment_m``: the yaw drag-torque coefficient C of (5) for this case, in place of
+  the airframe's (Table 4.1's unitless "1", read as 1 m); scenario 2 flies the measured
+  ``k_M / k_F = 0.0245 m`` of a real quadrotor. The design is solved for the same airframe.
+* ``fault_on_trim_deviation``: a motor's loss scales only its thrust's deviation from the
+  hover thrust, ``F_hover + (1 - l) (F - F_hover)`` (a loss ``l`` followed by a bias
+  ``+l F_hover``, the model's own faults in order): the reading under which scenario 1's
+  60 % / 50 % losses leave the vehicle able to hover.
+
+``survival_seeds`` n > 0 flies each law with noise seeds 0..n-1 as well; a run *survives*
+if it does not crash and its altitude settles within 5 % of the set-point after the last
+event (:func:`survives`), and the report gives the count of survivors per law.
+
 The cases are the scenario files ``uvpilot/shipped/scenarios/4.2-*.yaml``. The thesis's metric
 is the vertical response (Fig. 4.23, 4.25): overshoot in percent of the
 1 m set-point, ``100 max |z - z_ref| / z_ref`` after the first event, and the settling time,
@@ -36,7 +50,7 @@ Thesis section 4.2.3, Figs. 4.23-4.28.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
@@ -68,8 +82,11 @@ __all__ = [
     "CONTROLLERS",
     "QuadAftcRun",
     "make_controller",
+    "scenario_airframe",
     "run_scenario",
     "scenario_metrics",
+    "survives",
+    "survival",
     "max_thrust_n",
     "report_rows",
 ]
@@ -79,7 +96,7 @@ AIRFRAME = "thesis-4.1"
 REFERENCE = (0.0, 0.0, 1.0, 0.0)
 DT_S = 0.01
 #: the claims a 4.2 scenario file's ``thesis:`` states: per controller (the first three) or once
-THESIS_KEYS = ("overshoot_pct", "settling_s", "crashed", "estimate", "thrust")
+THESIS_KEYS = ("overshoot_pct", "settling_s", "crashed", "survival", "estimate", "thrust")
 #: 5 % of the set-point: the settling band.
 SETTLING_BAND = 0.05
 
@@ -97,6 +114,9 @@ class QuadAftcScenario:
     noise_seed: int = 0
     dt_s: float = DT_S
     reference: tuple[float, float, float, float] = REFERENCE
+    thrust_to_moment_m: float | None = None
+    fault_on_trim_deviation: bool = False
+    survival_seeds: int = 0
 
     @property
     def first_event_s(self) -> float:
@@ -106,9 +126,18 @@ class QuadAftcScenario:
     def last_event_s(self) -> float:
         return max([self.fault_start_s] + [d.end_s for d in self.disturbances])
 
-    def motor_faults(self) -> dict[str, list[FaultSpec]]:
-        return {name: [FaultSpec("thrust", "loe", start_s=self.fault_start_s, value=loss)]
-                for name, loss in self.losses.items()}
+    def motor_faults(self, hover_thrust_n: float | None = None) -> dict[str, list[FaultSpec]]:
+        """Per motor, the loss of effectiveness (and, on the trim deviation, the bias that restores
+        ``l F_hover``: ``hover_thrust_n`` is then needed)."""
+        if self.fault_on_trim_deviation and hover_thrust_n is None:
+            raise ValueError("a fault on the deviation from trim needs the hover thrust")
+        out: dict[str, list[FaultSpec]] = {}
+        for name, loss in self.losses.items():
+            specs = [FaultSpec("thrust", "loe", start_s=self.fault_start_s, value=loss)]
+            if self.fault_on_trim_deviation:
+                specs.append(FaultSpec("thrust", "bias", start_s=self.fault_start_s, value=loss * hover_thrust_n))
+            out[name] = specs
+        return out
 
 
 CONTROLLERS = ("normal", "adaptive")
@@ -163,6 +192,13 @@ def make_controller(controller: str, design: QuadAftcDesign) -> QuadNormalContro
     raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
 
 
+def scenario_airframe(sc: QuadAftcScenario, quad: QuadrotorParams) -> QuadrotorParams:
+    """``quad`` with the case's yaw drag-torque coefficient, when the case sets one."""
+    if sc.thrust_to_moment_m is None:
+        return quad
+    return replace(quad, thrust_to_moment_m=sc.thrust_to_moment_m)
+
+
 def run_scenario(sc: QuadAftcScenario, controller: str, design: QuadAftcDesign, *, seed: int | None = None,
                  duration_s: float | None = None) -> QuadAftcRun:
     """Fly one 4.2.3 case (a scenario file's parameters, ``load_scenario("4.2-scenario1a").params``, or a
@@ -174,9 +210,13 @@ def run_scenario(sc: QuadAftcScenario, controller: str, design: QuadAftcDesign, 
     if not isinstance(sc, QuadAftcScenario):
         raise TypeError(f"scenario must be a QuadAftcScenario, got {sc!r}")
     quad = design.quad
+    if sc.thrust_to_moment_m is not None and quad.thrust_to_moment_m != sc.thrust_to_moment_m:
+        raise ValueError(f"the case flies C = {sc.thrust_to_moment_m} m but the design is for "
+                         f"C = {quad.thrust_to_moment_m} m: design for scenario_airframe(case, quad)")
     seed = sc.noise_seed if seed is None else seed
     noise = SensorNoise(sc.noise_variance, sc.dt_s, seed=seed) if sc.noise_variance > 0 else None
-    sim = QuadrotorSim(quad, motor_faults=sc.motor_faults(), disturbances=sc.disturbances, noise=noise)
+    sim = QuadrotorSim(quad, motor_faults=sc.motor_faults(quad.hover_thrust_n), disturbances=sc.disturbances,
+                       noise=noise)
     sim.reset()
     ctl = make_controller(controller, design)
     ctl.reset()
@@ -216,6 +256,18 @@ def scenario_metrics(run: QuadAftcRun) -> dict[str, float]:
     return out
 
 
+def survives(metrics: Mapping[str, float]) -> bool:
+    """The survival rule of docs/thesis-deviations.md 108: no crash, and a finite settling time
+    (the altitude within 5 % of the set-point from some time after the last event to the end)."""
+    return not metrics["crashed"] and math.isfinite(metrics["settling_s"])
+
+
+def survival(sc: QuadAftcScenario, controller: str, design: QuadAftcDesign, seeds: Sequence[int]
+             ) -> list[dict[str, float]]:
+    """:func:`scenario_metrics` of one law flown with each noise seed in ``seeds``."""
+    return [scenario_metrics(run_scenario(sc, controller, design, seed=s)) for s in seeds]
+
+
 def _settling(t: np.ndarray, dz: np.ndarray, t0: float, band: float) -> float:
     """Seconds from t0 until dz stays within band to the end of the run (inf if it never does)."""
     outside = np.nonzero((dz > band) & (t >= t0))[0]
@@ -227,22 +279,61 @@ def _settling(t: np.ndarray, dz: np.ndarray, t0: float, band: float) -> float:
     return float(t[last + 1] - t0)
 
 
-def max_thrust_n(quad: QuadrotorParams, losses: dict[str, float]) -> float:
-    """The most level thrust under ``losses`` ({motor: fraction lost}): :func:`max_level_thrust_n`."""
-    return max_level_thrust_n(quad, [1.0 - losses.get(m, 0.0) for m in MOTOR_NAMES])
+def max_thrust_n(quad: QuadrotorParams, losses: dict[str, float], on_trim_deviation: bool = False) -> float:
+    """The most level thrust under ``losses`` ({motor: fraction lost}): :func:`max_level_thrust_n`.
+
+    With ``on_trim_deviation`` a motor at full PWM gives ``F_hover + (1 - l) (Phi - F_hover)``
+    (``Phi = K_m pwm_max``), i.e. an effectiveness ``1 - l (1 - F_hover / Phi)``.
+    """
+    lost = np.array([losses.get(m, 0.0) for m in MOTOR_NAMES])
+    if on_trim_deviation:
+        lost = lost * (1.0 - quad.hover_thrust_n / (quad.motor_gain_n * quad.pwm_max))
+    return max_level_thrust_n(quad, 1.0 - lost)
+
+
+def _survival_rows(f: ScenarioFile, sc: QuadAftcScenario, design: QuadAftcDesign) -> list[dict]:
+    n = sc.survival_seeds
+    seeds = range(n)
+    rows: list[dict] = []
+    for c in f.controllers:
+        mets = survival(sc, c, design, seeds)
+        alive = [m for m in mets if survives(m)]
+        crashes = [m["crash_time_s"] for m in mets if m["crashed"]]
+        rows.append({"section": "4.2", "scenario": f.row_label,
+                     "metric": f"survives (no crash, settles within 5 %), noise seeds 0-{n - 1}", "controller": c,
+                     "thesis": f.claim("survival", c), "ours": f"{len(alive)} of {n}"})
+        over = sorted(m["overshoot_pct"] for m in alive)
+        rows.append({"section": "4.2", "scenario": f.row_label,
+                     "metric": f"altitude overshoot of the survivors, % (median, range), seeds 0-{n - 1}",
+                     "controller": c, "thesis": f.claim("overshoot_pct", c),
+                     "ours": (f"{float(np.median(over)):.1f} ({over[0]:.1f}-{over[-1]:.1f})" if over else "none survive")})
+        if crashes:
+            rows.append({"section": "4.2", "scenario": f.row_label,
+                         "metric": f"crash times of the others, s (range), seeds 0-{n - 1}", "controller": c,
+                         "thesis": f.claim("crashed", c), "ours": f"{min(crashes):.2f}-{max(crashes):.2f}"})
+    return rows
 
 
 def report_rows(scenarios: Sequence[ScenarioFile], design: QuadAftcDesign | None = None,
                 cache: SynthesisCache | None = None) -> list[dict]:
-    """One row per claim of 4.2.3: {section, scenario, metric, controller, thesis, ours}."""
+    """One row per claim of 4.2.3: {section, scenario, metric, controller, thesis, ours}.
+
+    ``design`` is for the airframe (a case with its own ``thrust_to_moment_m`` gets a design of
+    its own, through ``cache``).
+    """
+    cache = cache or SynthesisCache()
     if design is None:
-        design = design_quad_aftc(load_airframe(AIRFRAME), QuadAftcParams(), cache=cache or SynthesisCache())
-    quad = design.quad
+        design = design_quad_aftc(load_airframe(AIRFRAME), QuadAftcParams(), cache=cache)
+    designs = {design.quad.thrust_to_moment_m: design}
     rows: list[dict] = []
     for f in scenarios:
         sc: QuadAftcScenario = f.params
+        quad = scenario_airframe(sc, design.quad)
+        if quad.thrust_to_moment_m not in designs:
+            designs[quad.thrust_to_moment_m] = design_quad_aftc(quad, design.params, cache=cache)
+        d = designs[quad.thrust_to_moment_m]
         label = f.row_label
-        mets = {c: scenario_metrics(run_scenario(sc, c, design)) for c in f.controllers}
+        mets = {c: scenario_metrics(run_scenario(sc, c, d)) for c in f.controllers}
         for c in f.controllers:
             m = mets[c]
             for metric, name in (("overshoot_pct", "altitude overshoot, % of the 1 m set-point"),
@@ -259,7 +350,10 @@ def report_rows(scenarios: Sequence[ScenarioFile], design: QuadAftcDesign | None
                              "metric": "max |f_hat - f| from onset + 10 s, PWM", "controller": c,
                              "thesis": f.thesis.get("estimate", "estimated (Fig. 4.23(b))"),
                              "ours": round(m["f_hat_max_error_pwm"], 5)})
+        if sc.survival_seeds > 0:
+            rows.extend(_survival_rows(f, sc, d))
         rows.append({"section": "4.2", "scenario": label, "metric": "most level thrust with the fault, N",
                      "controller": "-", "thesis": f.thesis.get("thrust", "enough to return to the set-point"),
-                     "ours": f"{max_thrust_n(quad, sc.losses):.2f} (weight {quad.weight_n:.2f})"})
+                     "ours": f"{max_thrust_n(quad, sc.losses, sc.fault_on_trim_deviation):.2f} "
+                             f"(weight {quad.weight_n:.2f})"})
     return rows

@@ -175,11 +175,15 @@ def _read_quad_aftc(sec: Section, name: str, label: str) -> QuadAftcScenario:
                      disturbances=() if forces is None else tuple(_read_force(i) for i in forces.items()),
                      noise_variance=sec.number("noise_variance", 0.0, ge=0.0),
                      noise_seed=sec.integer("noise_seed", 0, ge=0), duration_s=sec.number("duration_s", gt=0.0),
-                     dt_s=sec.number("dt_s", gt=0.0, le=0.1), reference=_pose(sec, "reference", True))
+                     dt_s=sec.number("dt_s", gt=0.0, le=0.1), reference=_pose(sec, "reference", True),
+                     thrust_to_moment_m=(sec.number("thrust_to_moment_m", gt=0.0)
+                                         if sec.has("thrust_to_moment_m") else None),
+                     fault_on_trim_deviation=sec.boolean("fault_on_trim_deviation", False),
+                     survival_seeds=sec.integer("survival_seeds", 0, ge=0))
 
 
 _QUAD_AFTC_KEYS = ("losses", "fault_start_s", "forces", "noise_variance", "noise_seed", "duration_s", "dt_s",
-                   "reference")
+                   "reference", "thrust_to_moment_m", "fault_on_trim_deviation", "survival_seeds")
 
 
 def _read_aftc(sec: Section, name: str, label: str) -> YawMomentFault:

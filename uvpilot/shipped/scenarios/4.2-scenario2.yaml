@@ -3,7 +3,7 @@
 # Runner: uvpilot/experiments/quad_aftc_scenario.py (uvpilot thesis-report --section 4.2).
 runner: quad_aftc_scenario
 model: physical            # QuadrotorSim, the quadrotor kind's plant, Table 4.1 airframe, PWM [0, 0.05], 0.05 /s (4.2.3)
-label: "scenario 2: 30 % loss in rear motor at 20 s, 1 N +x and 1 N down 40-50 s, noise 1e-4"
+label: "scenario 2: 30 % loss in rear motor at 20 s, 1 N +x and 1 N down 40-50 s, noise 1e-4, C = 0.0245 m"
 controllers: [normal, adaptive]   # 4.2.3: the normal control method and the proposed FTTC
 params:
   losses: {rear: 0.3}      # 4.2.3.1 (2): 30 % loss solely in the rear motor
@@ -15,7 +15,13 @@ params:
   duration_s: 70.0         # ours: the thesis states no duration
   dt_s: 0.01               # ours: the control period
   reference: {x_m: 0.0, y_m: 0.0, z_m: 1.0, yaw_deg: 0.0}   # ours: a 1 m climb, then a hold
+  # Table 4.1's C = 1 has no unit; a propeller's drag torque over its thrust, k_M / k_F, measured on the
+  # AscTec Hummingbird: 1.5e-9 N m/rpm^2 / 6.11e-8 N/rpm^2 = 0.0245 m (Michael, Mellinger, Lindsey, Kumar,
+  # IEEE RAM 17(3), 2010; docs/thesis-deviations.md 107). The design is solved for it too.
+  thrust_to_moment_m: 0.0245
+  survival_seeds: 20       # ours: also fly noise seeds 0-19 and count the survivors (deviations 108)
 thesis:                    # 4.2.3.3
   overshoot_pct: {normal: "crashes", adaptive: 60.0}
   settling_s: {normal: "crashes", adaptive: "not stated"}
   crashed: {normal: "yes", adaptive: "no"}
+  survival: {normal: "crashes", adaptive: "holds"}
