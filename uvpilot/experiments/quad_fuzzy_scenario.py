@@ -213,7 +213,8 @@ def report_rows(scenarios: Sequence[ScenarioFile], gain: TrackingGain | None = N
             rows.append({"section": "4.1", "scenario": f.row_label,
                          "metric": f"settling of z to {scn.settle_band_m} m after fault, s", "controller": c,
                          "thesis": "faster with the proposed controller (Fig. 4.3/4.8)",
-                         "ours": round(m["settling_z_s"], 2)})
+                         "ours": (round(m["settling_z_s"], 2) if math.isfinite(m["settling_z_s"])
+                                  else f"not within {scn.settle_band_m} m at the end ({scn.duration_s:g} s)")})
             rows.append({"section": "4.1", "scenario": f.row_label, "metric": "PWM range (limits [0, 0.05])",
                          "controller": c, "thesis": "within [0, 0.05] (Fig. 4.6/4.11)",
                          "ours": f"[{m['pwm_min']:.4f}, {m['pwm_max']:.4f}]"})
