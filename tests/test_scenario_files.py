@@ -138,6 +138,9 @@ def _line_of(text: str, fragment: str) -> int:
     ("overshoot_pct: {normal: 80.0, adaptive: 20.0}", "overshoot_pct: [80.0, 20.0]",
      "thesis.overshoot_pct", "expected a number, words or null (the thesis's claim), got a list"),
     ("duration_s: 70.0", "duration_s: -70.0", "params.duration_s", "expected a number > 0, got -70"),
+    ("duration_s: 70.0", "duration_s: 70.0\n  thrust_to_moment_m: 0", "params.thrust_to_moment_m", "expected a number > 0, got 0"),
+    ("duration_s: 70.0", "duration_s: 70.0\n  fault_on_trim_deviation: maybe", "params.fault_on_trim_deviation", "maybe"),
+    ("duration_s: 70.0", "duration_s: 70.0\n  survival_seeds: -3", "params.survival_seeds", "-3"),
 ])
 def test_a_bad_file_is_refused_at_its_file_line_and_field(tmp_path, old, new, field, message):
     text = shipped.scenario_file(BASE).read_text(encoding="utf-8")
@@ -147,7 +150,7 @@ def test_a_bad_file_is_refused_at_its_file_line_and_field(tmp_path, old, new, fi
     path.write_text(bad, encoding="utf-8")
     with pytest.raises(MissionError) as err:
         load_scenario(str(path))
-    assert str(err.value).startswith(f"{path}:{_line_of(bad, new)}: {field}: "), str(err.value)
+    assert str(err.value).startswith(f"{path}:{_line_of(bad, new.splitlines()[-1])}: {field}: "), str(err.value)
     assert message in str(err.value)
 
 
