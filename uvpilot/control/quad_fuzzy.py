@@ -62,6 +62,8 @@ target of that step; the fuzzy inference and the gain regulation run every step.
 References
 ----------
 Thesis section 4.1.2.3, (95), (112)-(113); 4.1.3.
+K. J. Astrom and T. Hagglund, PID Controllers: Theory, Design, and Tuning, 2nd ed., ISA 1995
+(bumpless parameter changes: the integral state absorbs a gain change so that u does not jump).
 """
 
 from __future__ import annotations
