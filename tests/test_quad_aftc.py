@@ -351,7 +351,10 @@ def test_adaptive_beats_normal_in_the_thesis_cases(runs, scenario):
 
 @pytest.fixture(scope="module")
 def measured_yaw(quad_synthesis_dir):
-    """Scenario 2 with the measured yaw coefficient C = k_M / k_F = 0.0245 m, and its own design."""
+    """Scenario 2 with the measured yaw coefficient C = k_M / k_F = 0.0245 m, and its own design.
+
+    Not in tests/warm_quad_cache.py: only these slow tests need it, and the warming child delays
+    every quadrotor test until it is done; a cold solve here takes about a minute, once per cache."""
     sc = load_scenario("4.2-scenario2").params
     quad = scenario_airframe(sc, P)
     assert quad.thrust_to_moment_m == 0.0245 and P.thrust_to_moment_m == 1.0

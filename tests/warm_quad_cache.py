@@ -20,8 +20,6 @@ from uvpilot.control.quad_baseline import baseline_problem
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.loading.catalogue import load_airframe
 from uvpilot.experiments import quad_lpv_scenario
-from uvpilot.experiments.quad_aftc_scenario import scenario_airframe
-from uvpilot.loading.scenarios import load_scenario
 
 
 def main(argv: list[str]) -> int:
@@ -33,7 +31,6 @@ def main(argv: list[str]) -> int:
     cache = SynthesisCache(cache_dir)
     cache.tracking(baseline_problem(quad))  # quad-baseline, 4.1, and Gamma of 4.2
     design_quad_aftc(quad, cache=cache)  # 4.2 (tests/test_failsafe.py needs it early)
-    design_quad_aftc(scenario_airframe(load_scenario("4.2-scenario2").params, quad), cache=cache)  # C = 0.0245 m
     quad_lpv_scenario.design(quad, cache_dir=cache_dir)  # 4.4.5
     return 0
 
