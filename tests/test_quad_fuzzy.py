@@ -294,3 +294,15 @@ def test_report_rows(gain):
     assert z1["baseline"]["thesis"] == 0.9 and z1["proposed"]["thesis"] == 0.15
     assert z1["proposed"]["ours"] < z1["baseline"]["ours"]
     assert len(rows) == 3 * (2 * 6 + 1)
+
+
+def test_the_report_notes_a_claim_the_proposed_law_does_not_show():
+    f = load_scenario("4.1-scenario1")  # thesis: 0.15 m for the proposed law, faster settling
+    base = {"deviation_x_m": 0.0, "deviation_y_m": 0.0, "deviation_z_m": 0.63, "settling_z_s": 5.0}
+    assert qs._notes({"baseline": base, "proposed": dict(base, deviation_z_m=0.16, settling_z_s=4.0)}, f) == {}
+    notes = qs._notes({"baseline": base, "proposed": dict(base, deviation_z_m=0.41, settling_z_s=math.nan)}, f)
+    assert set(notes) == {"z", "settling"}  # 0.41 is outside 0.15 +- 30 %; NaN: it never settles
+    two = load_scenario("4.1-scenario2")  # thesis: x and y smaller with the proposed law
+    b2 = dict(base, deviation_x_m=0.278, deviation_y_m=0.278)
+    assert set(qs._notes({"baseline": b2, "proposed": dict(b2, deviation_x_m=0.280, deviation_y_m=0.270, settling_z_s=4.0)},
+                              two)) == {"x"}

@@ -314,6 +314,15 @@ def _survival_rows(f: ScenarioFile, sc: QuadAftcScenario, design: QuadAftcDesign
     return rows
 
 
+def _overshoot_note(sc: QuadAftcScenario, m: Mapping[str, float]) -> str:
+    """Why a run's overshoot row reads as it does, where the case itself explains it (deviations 111)."""
+    if sc.fault_on_trim_deviation and not m["crashed"] and m["overshoot_pct"] < 5.0:
+        return "the loss scales only the deviation from trim, which is about 0 at a settled hover (deviations 111)"
+    if m["crashed"] and sc.disturbances and m["crash_time_s"] < min(d.start_s for d in sc.disturbances):
+        return "crashes from the fault alone, before the disturbance"
+    return ""
+
+
 def report_rows(scenarios: Sequence[ScenarioFile], design: QuadAftcDesign | None = None,
                 cache: SynthesisCache | None = None) -> list[dict]:
     """One row per claim of 4.2.3: {section, scenario, metric, controller, thesis, ours}.
@@ -336,11 +345,13 @@ def report_rows(scenarios: Sequence[ScenarioFile], design: QuadAftcDesign | None
         mets = {c: scenario_metrics(run_scenario(sc, c, d)) for c in f.controllers}
         for c in f.controllers:
             m = mets[c]
+            note = _overshoot_note(sc, m)
             for metric, name in (("overshoot_pct", "altitude overshoot, % of the 1 m set-point"),
                                  ("settling_s", "settling time to 5 % after the last event, s")):
                 rows.append({"section": "4.2", "scenario": label, "metric": name, "controller": c,
                              "thesis": f.claim(metric, c),
-                             "ours": f"crashed at {m['crash_time_s']:.2f} s" if m["crashed"] else round(m[metric], 3)})
+                             "ours": f"crashed at {m['crash_time_s']:.2f} s" if m["crashed"] else round(m[metric], 3),
+                             "note": note if metric == "overshoot_pct" else ""})
             rows.append({"section": "4.2", "scenario": label, "metric": "crash", "controller": c,
                          "thesis": f.claim("crashed", c), "ours": "yes" if m["crashed"] else "no"})
             rows.append({"section": "4.2", "scenario": label, "metric": "max PWM (limit 0.05)",

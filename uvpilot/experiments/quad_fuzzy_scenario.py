@@ -196,25 +196,49 @@ def membership_admissible(theta: np.ndarray) -> bool:
     return True
 
 
+def _notes(mets: Mapping[str, Mapping[str, float]], f: ScenarioFile) -> dict[str, str]:
+    """Why a proposed-law row does not show the thesis's claim, where the comparison says so
+    (metric key -> note); the reasons are docs/thesis-deviations.md 110."""
+    if not {"baseline", "proposed"} <= set(mets):
+        return {}
+    b, p = mets["baseline"], mets["proposed"]
+    out: dict[str, str] = {}
+    thesis_z = f.claim("max_z_error_m", "proposed")
+    if isinstance(thesis_z, (int, float)) and p["deviation_z_m"] < b["deviation_z_m"] \
+            and not 0.7 * thesis_z <= p["deviation_z_m"] <= 1.3 * thesis_z:
+        out["z"] = "smaller than the baseline's, as claimed; not the size (docs/thesis-deviations.md 110)"
+    for axis in ("x", "y"):
+        if "smaller" in str(f.claim(f"max_{axis}_error_m", "proposed")) and \
+                not p[f"deviation_{axis}_m"] < b[f"deviation_{axis}_m"]:
+            out[axis] = "not smaller than the baseline's (docs/thesis-deviations.md 110)"
+    if not p["settling_z_s"] < b["settling_z_s"]:  # NaN (never settles) compares False
+        out["settling"] = "not faster than the baseline (docs/thesis-deviations.md 110)"
+    return out
+
+
 def report_rows(scenarios: Sequence[ScenarioFile], gain: TrackingGain | None = None,
                 cache_dir: str | Path | None = None) -> list[dict]:
-    """One row per claim of 4.1.3: {section, scenario, metric, controller, thesis, ours}."""
+    """One row per claim of 4.1.3: {section, scenario, metric, controller, thesis, ours} (and a note
+    on the proposed law's rows where it does not do what the thesis says)."""
     gain = gain or design(cache_dir=cache_dir)
     rows: list[dict] = []
     for f in scenarios:
         scn: QuadFuzzyScenario = f.params
         mets = {c: scenario_metrics(run(scn, c, gain)) for c in f.controllers}
+        notes = _notes(mets, f)
         for c in f.controllers:
             m = mets[c]
             for axis in AXES:
                 rows.append({"section": "4.1", "scenario": f.row_label, "metric": f"max |{axis} error| after fault, m",
                              "controller": c, "thesis": f.claim(f"max_{axis}_error_m", c),
-                             "ours": round(m[f"deviation_{axis}_m"], 4)})
+                             "ours": round(m[f"deviation_{axis}_m"], 4),
+                             "note": notes.get(axis, "") if c == "proposed" else ""})
             rows.append({"section": "4.1", "scenario": f.row_label,
                          "metric": f"settling of z to {scn.settle_band_m} m after fault, s", "controller": c,
                          "thesis": "faster with the proposed controller (Fig. 4.3/4.8)",
                          "ours": (round(m["settling_z_s"], 2) if math.isfinite(m["settling_z_s"])
-                                  else f"not within {scn.settle_band_m} m at the end ({scn.duration_s:g} s)")})
+                                  else f"not within {scn.settle_band_m} m at the end ({scn.duration_s:g} s)"),
+                         "note": notes.get("settling", "") if c == "proposed" else ""})
             rows.append({"section": "4.1", "scenario": f.row_label, "metric": "PWM range (limits [0, 0.05])",
                          "controller": c, "thesis": "within [0, 0.05] (Fig. 4.6/4.11)",
                          "ours": f"[{m['pwm_min']:.4f}, {m['pwm_max']:.4f}]"})
