@@ -118,6 +118,8 @@ def _line(text: str, needle: str) -> int:
                                                 "system 3"),
     ("bravo", 2, "  frame_wait_s: 0\n", "frame_wait_s", "formation.frame_wait_s", "expected a number > 0"),
     ("bravo", 2, "  listenn: x\n", "listenn", "formation.listenn", "did you mean 'listen'"),
+    ("bravo", 2, "  signing_key_file: /nonexistent/formation.key\n", "signing_key_file",
+     "formation.signing_key_file", "signing key file /nonexistent/formation.key does not exist"),
 ])
 def test_formation_errors_name_the_file_line_and_field(member: str, sid: int, extra: str, needle: str,
                                                        field: str, what: str) -> None:
@@ -127,6 +129,20 @@ def test_formation_errors_name_the_file_line_and_field(member: str, sid: int, ex
     msg = str(ei.value)
     assert msg.startswith(f"m.yaml:{_line(text, needle)}: {field}: "), msg
     assert what in msg, msg
+
+
+def test_the_formation_key_signs_every_peer_link_and_the_listening_one(tmp_path: Path) -> None:
+    key = tmp_path / "formation.key"
+    key.write_bytes(bytes(32))
+    key.chmod(0o600)
+    (tmp_path / "bravo.yaml").write_text(_member_yaml("bravo", 2, extra="  signing_key_file: formation.key\n"))
+    f = load_vehicle_config(tmp_path / "bravo.yaml").formation  # the key file is found beside the configuration
+    assert f is not None and f.listen is not None
+    assert [link.signing_key_file for link in (f.listen, *f.peers)] == [str(key.resolve())] * 2
+    assert parse_vehicle_config(_member_yaml("bravo", 2), "m.yaml").formation.listen.signing_key_file is None
+    key.chmod(0o644)
+    with pytest.raises(ConfigError, match=r"bravo.yaml:\d+: formation.signing_key_file: permissions 0644"):
+        load_vehicle_config(tmp_path / "bravo.yaml")
 
 
 def test_a_bad_peer_url_and_a_missing_fleet_are_refused_at_their_lines(tmp_path: Path) -> None:

@@ -337,10 +337,25 @@ FORMATION = Record("formation", None, (
     Field("listen", type="string", optional=True, doc="a link the other members send their state to"),
     Field("frame_wait_s", unit="s", gt=0, le=10, default=0.5,
           doc="lockstep: how long a step waits for its neighbours' state of its frame"),
+    Field("signing_key_file", type="string", optional=True,
+          doc="MAVLink 2 signing of every peer link with the formation's shared key (absent: unsigned)"),
 ), doc="a formation member (the peer links' list, peers, is read beside it)")
 
 #: the records declared here
 RECORDS = (LINK, AUTOPILOT, RC, LOOP, FAILSAFE, FENCE, FORMATION)
+
+
+def read_key_file(sec: Section, base: Path) -> str | None:
+    """``sec``'s ``signing_key_file`` (relative to ``base``) as an absolute path, checked; None when absent."""
+    if sec.optional("signing_key_file") is None:
+        return None
+    p = Path(LINK.field("signing_key_file").read(sec)).expanduser()
+    p = p if p.is_absolute() else base / p
+    try:
+        load_key(p)  # checked now so that a bad file is reported at its line; the daemon reads it again
+    except SigningKeyError as exc:
+        sec.fail_key("signing_key_file", str(exc))
+    return str(p.resolve())
 
 
 def _read_link(root: Section, key: str, base: Path, extra: tuple[str, ...] = ()) -> LinkConfig:
@@ -350,15 +365,7 @@ def _read_link(root: Section, key: str, base: Path, extra: tuple[str, ...] = ())
     why = check_link_url(url)
     if why is not None:
         sec.fail_key("url", why)
-    key_file = None
-    if sec.optional("signing_key_file") is not None:
-        p = Path(LINK.field("signing_key_file").read(sec)).expanduser()
-        p = p if p.is_absolute() else base / p
-        try:
-            load_key(p)  # checked now so that a bad file is reported at its line; the daemon reads it again
-        except SigningKeyError as exc:
-            sec.fail_key("signing_key_file", str(exc))
-        key_file = str(p.resolve())
+    key_file = read_key_file(sec, base)
     return LinkConfig(url=url, signing_key_file=key_file, **LINK.read_values(sec, omit=("url", "signing_key_file")))
 
 

@@ -5,7 +5,8 @@ it; the fleet's ``formation:`` gives the member's place, whom it follows (by sys
 the gains, the avoidance, the neighbour timeout, the hold time and the lost action, and the
 fleet's obstacles are the ones it keeps clear of. The peer links are this file's own: where
 the vehicle sends its state (``peers``) and where it hears the others (``listen``, and
-every peer link). Errors name the configuration's file, line and field: a member not in the
+every peer link), signed with the formation's shared key when ``signing_key_file`` names one
+(relative to the configuration). Errors name the configuration's file, line and field: a member not in the
 fleet, or outside its formation, a ``system_id`` that is not the fleet's for the member, a
 kind other than the fleet's for it, a follower of a kind that cannot follow. A problem
 inside the fleet file is reported at the fleet file's line.
@@ -18,7 +19,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import NoReturn
 
-from uvpilot.config import CONFIG_KEYS, FORMATION, FormationConfig, LinkConfig, ServiceConfig, check_link_url
+from uvpilot.config import (CONFIG_KEYS, FORMATION, FormationConfig, LinkConfig, ServiceConfig, check_link_url,
+                            read_key_file)
 from uvpilot.errors import ConfigError
 from uvpilot.loading.configs import parse_config
 from uvpilot.loading.files import read_text
@@ -30,12 +32,13 @@ __all__ = ["read_formation_member", "parse_vehicle_config", "load_vehicle_config
 _KEYS = FORMATION.keys + ("peers",)
 
 
-def _link(url: str, fail: Callable[[str], NoReturn]) -> LinkConfig:
-    """A peer link (unsigned: its heartbeat timeout is unused, a peer's silence is the formation's timeout)."""
+def _link(url: str, fail: Callable[[str], NoReturn], key_file: str | None) -> LinkConfig:
+    """A peer link, signed with the formation's key when it has one (its heartbeat timeout is unused: a
+    peer's silence is the formation's timeout)."""
     why = check_link_url(url)
     if why is not None:
         fail(why)
-    return LinkConfig(url=url)
+    return LinkConfig(url=url, signing_key_file=key_file)
 
 
 def read_formation_member(root: Section, base: Path | None, cfg: ServiceConfig) -> ServiceConfig:
@@ -43,8 +46,9 @@ def read_formation_member(root: Section, base: Path | None, cfg: ServiceConfig) 
     sec = root.section("formation", _KEYS)
     if sec is None:
         return cfg
-    values = FORMATION.read_values(sec)
+    values = FORMATION.read_values(sec, omit=("signing_key_file",))
     here = base if base is not None else Path.cwd()
+    key_file = read_key_file(sec, here)
     path = Path(values["fleet"]).expanduser()
     path = path if path.is_absolute() else here / path
     if not path.is_file():
@@ -73,12 +77,14 @@ def read_formation_member(root: Section, base: Path | None, cfg: ServiceConfig) 
     if spec.kind == "consensus":
         assert spec.reference is not None
         speed = spec.reference[0]
+    elif spec.leader_motion is not None:
+        speed = spec.leader_motion[0]  # the formation moves at its leader's given speed
     else:
         lead = spec.leader_of(name) or spec.leader
         speed = fleet.members[names.index(lead)].mission.speed_mps
     listen = None
     if values["listen"] is not None:
-        listen = _link(values["listen"], lambda why: sec.fail_key("listen", why))
+        listen = _link(values["listen"], lambda why: sec.fail_key("listen", why), key_file)
     peers: list[LinkConfig] = []
     item = sec.optional("peers")
     if item is not None:
@@ -86,7 +92,7 @@ def read_formation_member(root: Section, base: Path | None, cfg: ServiceConfig) 
             url = it.value
             if not isinstance(url, str):
                 it.fail(f"expected a link URL, got {url!r}")
-            peers.append(_link(url, it.fail))
+            peers.append(_link(url, it.fail, key_file))
     if not peers and listen is None:
         sec.fail("expected peers (links to send this vehicle's state on) or listen (a link to hear the others)")
     formation = FormationConfig(fleet=str(path), member=name, spec=spec,

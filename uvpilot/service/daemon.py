@@ -72,7 +72,7 @@ _MONITOR_PERIOD_S = 0.1
 #: a STATUSTEXT about rejected unsigned/forged/replayed packets at most this often per link
 _SIGNING_REPORT_PERIOD_S = 5.0
 #: the link ids we sign with: autopilot 0, ground stations 1
-_AP_LINK_ID, _GCS_LINK_ID = 0, 1
+_AP_LINK_ID, _GCS_LINK_ID, _LISTEN_LINK_ID, _PEER_LINK_ID0 = 0, 1, 2, 3  # peer i signs as link 3 + i
 
 
 @dataclass
@@ -274,11 +274,13 @@ class Daemon:
         fcfg = cfg.formation
         if fcfg is not None:
             if fcfg.listen is not None:
-                ctx.listen_ep = await open_endpoint(fcfg.listen.url, source_system=cfg.system_id,
-                                                    source_component=cfg.component_id, name="peers-in")
+                ctx.listen_ep = await open_endpoint(
+                    fcfg.listen.url, source_system=cfg.system_id, source_component=cfg.component_id,
+                    name="peers-in", signing=self._signing_policy(ctx, fcfg.listen, "formation", _LISTEN_LINK_ID))
             for i, link in enumerate(fcfg.peers):
-                ctx.peer_eps.append(await open_endpoint(link.url, source_system=cfg.system_id,
-                                                        source_component=cfg.component_id, name=f"peer{i}"))
+                ctx.peer_eps.append(await open_endpoint(
+                    link.url, source_system=cfg.system_id, source_component=cfg.component_id, name=f"peer{i}",
+                    signing=self._signing_policy(ctx, link, "formation", _PEER_LINK_ID0 + i)))
             ctx.log.info("formation %s, member %s: peers %s, listening on %s", fcfg.fleet, fcfg.member,
                          ", ".join(p.url for p in fcfg.peers) or "none",
                          fcfg.listen.url if fcfg.listen is not None else "the peer links")
@@ -318,7 +320,8 @@ class Daemon:
 
     def _report_signing(self, ctx: VehicleContext, now: float) -> None:
         """A STATUSTEXT when a link rejected packets since the last one, rate-limited per link."""
-        for ep, tag in ((ctx.ap_ep, "ap"), (ctx.gcs_ep, "gcs")):
+        links = [(ctx.ap_ep, "ap"), (ctx.gcs_ep, "gcs"), *((ep, ep.name) for ep in ctx.heard_eps)]
+        for ep, tag in links:
             if ep is None or ep.signing is None:
                 continue
             c = ep.signing.counters
