@@ -14,7 +14,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.geo import geodetic_from_ned
 from uvpilot.models.signals import NavState
 
-__all__ = ["attitude", "local_position_ned", "global_position_int", "nav_controller_output", "time_boot_ms"]
+__all__ = ["attitude", "local_position_ned", "global_position_int", "nav_controller_output", "time_boot_ms",
+           "sys_status"]
 
 
 def time_boot_ms(t_s: float) -> int:
@@ -57,3 +58,9 @@ def nav_controller_output(heading_cmd_rad: float, wp_dist_m: float, speed_error_
     return mavlink2.MAVLink_nav_controller_output_message(
         0.0, 0.0, bearing, bearing, int(min(65535, max(0, round(wp_dist_m)))), 0.0, float(speed_error_mps),
         float(xtrack_m))
+
+
+def sys_status(present: int, enabled: int, health: int) -> Any:
+    """SYS_STATUS with the sensor bitmasks; no battery of our own (-1: not measured), no load figure."""
+    return mavlink2.MAVLink_sys_status_message(present, enabled, health, 0, 0, -1, -1, 0, 0, 0, 0, 0, 0)
+

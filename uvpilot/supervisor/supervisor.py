@@ -61,6 +61,7 @@ from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.signals import MotorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.supervisor.formation_follow import FormationFollow
+from uvpilot.supervisor.health import HealthFacts, sensor_bits
 from uvpilot.supervisor.streams import StreamSchedule
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
@@ -549,8 +550,9 @@ class Supervisor:
     # ------------------------------------------------------------ arming
     def _arm(self, arm: bool, request: Any) -> int | None:
         """Send the arm (disarm) command and wait on the autopilot's answer (None), or refuse now."""
-        if self.ap_lost or self.ap.identity is None:
-            self._arm_refused(arm, "autopilot not connected")
+        why = self.arm_refusal()
+        if why is not None:
+            self._arm_refused(arm, why)
             return _TEMP_REJECTED
         if not arm:
             self.mode = Mode.HOLD
@@ -561,6 +563,12 @@ class Supervisor:
         self._send_ap([self.ap.arm_command(arm)])
         self._pending_arm = (arm, request)
         self._out.append(AwaitAutopilotAck(_ARM, AP_ACK_WAIT_S))
+        return None
+
+    def arm_refusal(self) -> str | None:
+        """Why an arm (or disarm) request would be refused now; None when it would go to the autopilot."""
+        if self.ap_lost or self.ap.identity is None:
+            return "autopilot not connected"
         return None
 
     def _arm_refused(self, arm: bool, why: str) -> None:
@@ -1210,7 +1218,19 @@ class Supervisor:
             int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)), 0, float(n), float(e), 0.0,
             [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0)
 
+    def health_facts(self) -> HealthFacts:
+        """What SYS_STATUS's sensor bits say now (:mod:`uvpilot.supervisor.health`)."""
+        link = not self.ap_lost and self.ap.identity is not None
+        fresh = (link and self.ap.nav is not None
+                 and self._now_s - self.last_nav_rx_s <= self.cfg.failsafe.nav_stale_s)
+        return HealthFacts(
+            nav_fresh=fresh, origin_known=self.ap.origin_lat_deg is not None and self.ap.origin_lon_deg is not None,
+            has_altitude=self.kind.has_altitude, armed=self.ap.armed, steering=self.flying(),
+            gnc_nav_valid=self.last_out is None or bool(self.last_out.nav_valid), autopilot_link=link,
+            actuator_ok=not self.actuator_failed(),
+            fence_loaded=bool(self.missions.fence_items or self.cfg.fence_items),
+            fence_breached=Cause.GEOFENCE in self.fs_active, armable=self.arm_refusal() is None,
+            logging=self.record_rows)
+
     def _sys_status(self) -> Any:
-        sensors = mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-        health = 0 if self.ap_lost else sensors
-        return mavlink2.MAVLink_sys_status_message(sensors, sensors, health, 0, 0, -1, -1, 0, 0, 0, 0, 0, 0)
+        return telemetry.sys_status(*sensor_bits(self.health_facts()))

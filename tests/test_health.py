@@ -1,0 +1,109 @@
+"""SYS_STATUS's sensor bits from the supervisor's state (no socket, no clock).
+
+The bits are those docs/mavlink.md "Health" lists; each test puts the supervisor in one
+state (autopilot unheard, navigation flowing, stale, a fence kept or breached, armed) and
+reads the SYS_STATUS it would send.
+"""
+
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from test_supervisor import BOAT, QUAD, Bench
+from uvpilot.loading.catalogue import load_airframe, load_vessel
+from uvpilot.supervisor.events import MonitorTick
+from uvpilot.supervisor.health import HealthFacts, sensor_bits
+
+S = mavlink2
+GPS, GYRO, ACCEL, AHRS = (S.MAV_SYS_STATUS_SENSOR_GPS, S.MAV_SYS_STATUS_SENSOR_3D_GYRO,
+                          S.MAV_SYS_STATUS_SENSOR_3D_ACCEL, S.MAV_SYS_STATUS_AHRS)
+MOTORS, XY, Z = (S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS, S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL,
+                 S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL)
+FENCE, PREARM, LOGGING, RC = (S.MAV_SYS_STATUS_GEOFENCE, S.MAV_SYS_STATUS_PREARM_CHECK, S.MAV_SYS_STATUS_LOGGING,
+                              S.MAV_SYS_STATUS_SENSOR_RC_RECEIVER)
+NAV = GPS | GYRO | ACCEL | AHRS
+#: an inclusion circle of 50 m about the local origin: (10, 20) is 22.4 m from its centre, 27.6 m inside
+FENCED = BOAT + "failsafe:\n  fence:\n    zones:\n      - {type: inclusion, frame: local, center: [0, 0], radius_m: 50}\n"
+
+
+def status(bench: Bench):  # type: ignore[no-untyped-def]
+    msg = bench.sup.at(bench.t)._sys_status()
+    return msg.onboard_control_sensors_present, msg.onboard_control_sensors_enabled, \
+        msg.onboard_control_sensors_health
+
+
+def boat_bench(yaml: str = BOAT) -> Bench:
+    return Bench(yaml, load_vessel("thesis-3.1"))
+
+
+def test_before_the_autopilot_is_heard_nothing_is_healthy_but_the_fence_and_no_arm_is_possible():
+    b = boat_bench()
+    present, enabled, health = status(b)
+    assert present == NAV | MOTORS | XY | PREARM  # a boat: no altitude control, no RC receiver, no fence
+    assert enabled == NAV | PREARM  # disarmed: outputs off; not steering
+    assert health == FENCE | XY  # no navigation, no arm; unbreached fence bit as ArduPilot reports it
+    assert not present & (RC | Z | FENCE | LOGGING)
+
+
+def test_with_navigation_and_origin_the_sensors_and_the_prearm_check_are_healthy():
+    b = boat_bench()
+    b.up(armed=False)
+    present, enabled, health = status(b)
+    assert health == NAV | MOTORS | XY | FENCE | PREARM
+    assert not enabled & MOTORS  # disarmed
+    b.t += 0.4  # within nav_stale_s (0.5 s) of the last frame
+    assert status(b)[2] & NAV == NAV
+    b.t += 0.2  # 0.6 s since it: stale
+    assert status(b)[2] & NAV == 0
+
+
+def test_gps_is_unhealthy_until_the_origin_places_the_local_frame():
+    b = boat_bench()
+    b.heartbeats(False)
+    b.frame(10.0, 20.0)
+    b.do(MonitorTick())  # the failsafe monitor's first step: the autopilot link is up
+    health = status(b)[2]
+    assert health & (GYRO | ACCEL | AHRS) == GYRO | ACCEL | AHRS and not health & GPS
+    b.autopilot(mavlink2.MAVLink_gps_global_origin_message(473_977_000, 85_456_000, 0))
+    assert status(b)[2] & GPS
+
+
+def test_armed_the_motor_outputs_are_enabled():
+    b = boat_bench()
+    b.up(armed=True)
+    present, enabled, health = status(b)
+    assert enabled & MOTORS and health & MOTORS
+
+
+def test_a_fence_in_force_is_present_enabled_and_healthy_until_breached():
+    b = boat_bench(FENCED)
+    b.up(armed=False)
+    present, enabled, health = status(b)
+    assert present & FENCE and enabled & FENCE and health & FENCE
+    for _ in range(3):  # 60 m from the centre: 10 m outside, well past the 2 m margin
+        b.t += 0.1
+        b.frame(60.0, 0.0)
+        b.do(MonitorTick())
+    present, enabled, health = status(b)
+    assert present & FENCE and enabled & FENCE and not health & FENCE
+
+
+def test_a_quadrotor_controls_its_altitude_too():
+    b = Bench(QUAD, load_airframe("thesis-4.1"))
+    b.up(armed=False, down_m=-5.0)
+    present, _, health = status(b)
+    assert present & Z and health & Z
+
+
+def test_the_sensor_bits_follow_each_fact_alone():
+    base = HealthFacts(nav_fresh=True, origin_known=True, has_altitude=False, armed=True, steering=True,
+                       gnc_nav_valid=True, autopilot_link=True, actuator_ok=True, fence_loaded=True,
+                       fence_breached=False, armable=True, logging=True)
+    _, _, all_ok = sensor_bits(base)
+    assert all_ok == NAV | MOTORS | XY | FENCE | PREARM | LOGGING
+    lost = {"nav_fresh": NAV, "origin_known": GPS, "gnc_nav_valid": XY, "autopilot_link": MOTORS,
+            "actuator_ok": MOTORS, "armable": PREARM}
+    for name, bits in lost.items():
+        assert sensor_bits(base.__class__(**{**base.__dict__, name: False}))[2] == all_ok & ~bits, name
+    assert sensor_bits(base.__class__(**{**base.__dict__, "fence_breached": True}))[2] == all_ok & ~FENCE
+
