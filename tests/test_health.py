@@ -1,4 +1,4 @@
-"""SYS_STATUS's sensor bits from the supervisor's state (no socket, no clock).
+"""SYS_STATUS's sensor bits and HOME_POSITION from the supervisor's state (no socket, no clock).
 
 The bits are those docs/mavlink.md "Health" lists; each test puts the supervisor in one
 state (autopilot unheard, navigation flowing, stale, a fence kept or breached, armed) and
@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from test_supervisor import BOAT, QUAD, Bench
+from test_supervisor import ARM, BOAT, OK, QUAD, Bench, command, to_gcs
 from uvpilot.loading.catalogue import load_airframe, load_vessel
-from uvpilot.supervisor.events import MonitorTick
+from uvpilot.supervisor.events import AnswerGcs, AutopilotAnswered, MonitorTick
 from uvpilot.supervisor.health import HealthFacts, sensor_bits
 
 S = mavlink2
@@ -107,3 +107,36 @@ def test_the_sensor_bits_follow_each_fact_alone():
         assert sensor_bits(base.__class__(**{**base.__dict__, name: False}))[2] == all_ok & ~bits, name
     assert sensor_bits(base.__class__(**{**base.__dict__, "fence_breached": True}))[2] == all_ok & ~FENCE
 
+
+# ------------------------------------------------------------------ HOME_POSITION
+def test_home_is_the_first_fix_told_once_the_origin_is_known_then_reset_at_arming():
+    b = boat_bench()
+    b.heartbeats(False)
+    first = b.frame(3.0, 4.0, -1.0)
+    assert to_gcs(first, "HOME_POSITION") == []  # no origin yet: cannot be given in WGS84
+    assert b.sup.home_set and b.sup.home_ne == (3.0, 4.0)
+    told = b.autopilot(mavlink2.MAVLink_gps_global_origin_message(473_977_000, 85_456_000, 0))
+    [home] = to_gcs(told, "HOME_POSITION")
+    assert (home.x, home.y, home.z) == (3.0, 4.0, -1.0) and home.altitude == 1000  # 1 m above the origin
+    # 3 m north of the origin at 47.3977 deg N: WGS84's meridian radius there is 6 370 064 m,
+    # 3 / 6370064 rad = 2.6984e-5 deg = 269.8 degE7, rounded to 270
+    assert home.latitude == 473_977_000 + 270
+    assert to_gcs(b.frame(5.0, 6.0), "HOME_POSITION") == [] and b.sup.home_ne == (3.0, 4.0)  # kept
+    b.do(MonitorTick())
+    b.do(command(ARM, 1.0))
+    b.autopilot(mavlink2.MAVLink_command_ack_message(ARM, OK, 0, 0, 1, mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER))
+    [armed_home] = to_gcs(b.do(AutopilotAnswered(ARM)), "HOME_POSITION")
+    assert (armed_home.x, armed_home.y, armed_home.z) == (5.0, 6.0, 0.0)
+
+
+def test_get_home_position_and_request_message_242_answer_with_home():
+    b = boat_bench()
+    b.up(armed=False, at=(3.0, 4.0))
+    for cmd, params in ((mavlink2.MAV_CMD_GET_HOME_POSITION, ()),
+                        (mavlink2.MAV_CMD_REQUEST_MESSAGE, (float(mavlink2.MAVLINK_MSG_ID_HOME_POSITION),))):
+        actions = b.do(command(cmd, *params))
+        acks = [a for a in actions if isinstance(a, AnswerGcs)]
+        assert acks == [AnswerGcs(cmd, OK, 255, 190)]
+        [home] = to_gcs(actions, "HOME_POSITION")
+        assert actions.index(acks[0]) < [i for i, a in enumerate(actions) if getattr(a, "msg", None) is home][0]
+        assert (home.x, home.y) == (3.0, 4.0)

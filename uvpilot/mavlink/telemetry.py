@@ -15,7 +15,7 @@ from uvpilot.geo import geodetic_from_ned
 from uvpilot.models.signals import NavState
 
 __all__ = ["attitude", "local_position_ned", "global_position_int", "nav_controller_output", "time_boot_ms",
-           "sys_status"]
+           "sys_status", "home_position"]
 
 
 def time_boot_ms(t_s: float) -> int:
@@ -64,3 +64,11 @@ def sys_status(present: int, enabled: int, health: int) -> Any:
     """SYS_STATUS with the sensor bitmasks; no battery of our own (-1: not measured), no load figure."""
     return mavlink2.MAVLink_sys_status_message(present, enabled, health, 0, 0, -1, -1, 0, 0, 0, 0, 0, 0)
 
+
+def home_position(lat_deg: float, lon_deg: float, north_m: float, east_m: float, down_m: float,
+                  origin_alt_m: float = 0.0) -> Any:
+    """HOME_POSITION: WGS84 degE7 and mm above mean sea level, and the local NED position of home, m."""
+    alt_mm = int(round((origin_alt_m - down_m) * 1000))
+    return mavlink2.MAVLink_home_position_message(
+        int(round(lat_deg * 1e7)), int(round(lon_deg * 1e7)), alt_mm, float(north_m), float(east_m), float(down_m),
+        [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0)

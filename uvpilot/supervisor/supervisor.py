@@ -154,6 +154,9 @@ class Supervisor:
         self.route: Route | QuadRoute | None = None  # the mission route being flown in AUTO
         self.last_out: Any | None = None
         self.home_ne = (0.0, 0.0)
+        self.home_down_m = 0.0
+        self.home_set = False  # from the first valid position fix, re-set at arming
+        self._home_told = False  # HOME_POSITION sent once home and the origin are both known
         self.guided_speed_mps = config.default_speed_mps
         self.failsafe_action = FsAction.CONTINUE
         self.fs_active: frozenset[Cause] = frozenset()
@@ -206,6 +209,7 @@ class Supervisor:
             mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL: self._cmd_message_interval,
             mavlink2.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
             mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_request_message,
+            mavlink2.MAV_CMD_GET_HOME_POSITION: self._cmd_request_message,
         }
         if self.kind.can_land:  # elsewhere NAV_LAND is UNSUPPORTED, as any command not in the table
             self._commands[mavlink2.MAV_CMD_NAV_LAND] = self._cmd_land
@@ -323,6 +327,10 @@ class Supervisor:
             self._send_ap([self.ap.request_origin()])
         if nav is not None:
             self._send_own_state(nav)
+            if not self.home_set and nav.is_finite():
+                self._set_home(nav)  # the first valid position fix, as ArduPilot and PX4 do
+        if not self._home_told and self.home_set:
+            self._tell_home()
         if nav is not None and self.cfg.lockstep:
             if self.mode == Mode.FOLLOW:
                 self._follow_frame(nav)
@@ -540,8 +548,12 @@ class Supervisor:
         return self.streams.set_interval(int(a.p[0]), a.p[1]) if math.isfinite(a.p[0]) else _DENIED
 
     def _cmd_request_message(self, a: CommandArgs) -> int:
-        asks_version = a.command != mavlink2.MAV_CMD_REQUEST_MESSAGE
-        wanted = mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION if asks_version else a.p[0]
+        if a.command == mavlink2.MAV_CMD_GET_HOME_POSITION:
+            wanted: float = mavlink2.MAVLINK_MSG_ID_HOME_POSITION
+        elif a.command == mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            wanted = mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+        else:
+            wanted = a.p[0]
         if not math.isfinite(wanted):
             return _DENIED
         self._requested.append(int(wanted))  # sent after the ACK, as the protocol asks
@@ -587,10 +599,7 @@ class Supervisor:
         if result == _ACCEPTED:
             self.ap.armed = arm  # the autopilot's next HEARTBEAT will confirm it
             if arm and self.ap.nav is not None:
-                self.home_ne = (self.ap.nav.north_m, self.ap.nav.east_m)
-                home = self.home_position()
-                if home is not None:
-                    self._send_gcs(home)
+                self._set_home(self.ap.nav)  # home is where armed
             self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: armed" if arm else "uvpilot: disarmed")
         else:
             self._refused_by_autopilot(arm, result)
@@ -1208,15 +1217,27 @@ class Supervisor:
         return mavlink2.MAVLink_autopilot_version_message(caps, sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
                                                           self.cfg.system_id)
 
+    def _set_home(self, nav: NavState) -> None:
+        """Home here: from the first valid fix, and again at arming; told to the ground stations."""
+        self.home_ne = (nav.north_m, nav.east_m)
+        self.home_down_m = nav.down_m
+        self.home_set = True
+        self._tell_home()
+
+    def _tell_home(self) -> None:
+        home = self.home_position()
+        self._home_told = home is not None
+        if home is not None:
+            self._send_gcs(home)
+
     def home_position(self) -> Any | None:
-        """Home is where the vehicle was armed (the origin before that)."""
-        if self.ap.origin_lat_deg is None or self.ap.origin_lon_deg is None:
+        """Home is the first valid position fix, then where the vehicle was armed; None until both it and
+        the origin are known."""
+        if not self.home_set or self.ap.origin_lat_deg is None or self.ap.origin_lon_deg is None:
             return None
         n, e = self.home_ne
         lat, lon = geodetic_from_ned(n, e, self.ap.origin_lat_deg, self.ap.origin_lon_deg)
-        return mavlink2.MAVLink_home_position_message(
-            int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)), 0, float(n), float(e), 0.0,
-            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0)
+        return telemetry.home_position(float(lat), float(lon), n, e, self.home_down_m)
 
     def health_facts(self) -> HealthFacts:
         """What SYS_STATUS's sensor bits say now (:mod:`uvpilot.supervisor.health`)."""
