@@ -38,7 +38,8 @@ class Pipeline(Protocol):
 
     ``start(route, nav)`` begins a route from the vehicle's position, ``step(nav, dt_s)``
     returns the output for the next period (its ``command``, ``guidance`` progress,
-    ``nav_valid`` and ``diag``), ``stop()`` ends the route; ``active`` says whether one is flown.
+    ``nav_valid`` and ``diag``), ``stop()`` ends the route; ``active`` says whether one is flown;
+    ``fault_estimates()`` is what its law estimates, for fault telemetry.
     """
 
     @property
@@ -54,6 +55,12 @@ class Pipeline(Protocol):
     def stop(self) -> None: ...
 
     def set_speed(self, speed_mps: float) -> None: ...
+
+    def fault_estimates(self) -> dict[str, float]:
+        """The active law's fault and disturbance estimates and the detection and isolation decisions on
+        them after the last step, by telemetry name (at most 10 characters, the same names at every call,
+        NaN before the first step; docs/mavlink.md "Fault telemetry"); empty where the law estimates nothing."""
+        ...
 
 
 class FollowingPipeline(Pipeline, Protocol):

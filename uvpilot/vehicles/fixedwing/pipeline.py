@@ -32,9 +32,10 @@ from uvpilot.models.fixedwing import N_STATES, FixedWingParams
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.schema import DEFAULT_GUIDANCE
+from uvpilot.vehicles.fault_report import Estimate, FaultReport
 from uvpilot.vehicles.kind import PipelineOutput
 
-__all__ = ["FixedWingGncParams", "FixedWingGncOutput", "FixedWingGncPipeline", "state_from_nav"]
+__all__ = ["FixedWingGncParams", "FixedWingGncOutput", "FixedWingGncPipeline", "state_from_nav", "fault_report"]
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,16 @@ def state_from_nav(nav: NavState, trim_speed_mps: float) -> np.ndarray:
     return x
 
 
+def fault_report(params: FixedWingGncParams) -> FaultReport:
+    """The direct adaptive laws' input deficiency du = u - u_ad of (249), rad, per surface in the law's
+    input order (elevator, throttle, aileron, rudder): the share of the adaptive demand the surfaces'
+    limits (238) did not give, which drives the failure compensation; fw-lqr estimates nothing. No
+    detection is made on it (it is not a fault estimate: docs/mavlink.md "Fault telemetry")."""
+    if not params.law.startswith("fw-mrac"):
+        return FaultReport()
+    return FaultReport([Estimate(f"du_{i}", f"FW_DU_{s}") for i, s in enumerate(("ELE", "THR", "AIL", "RUD"))])
+
+
 class FixedWingGncPipeline:
     """LOS waypoint guidance and an inner law by name (see the module docstring)."""
 
@@ -90,6 +101,7 @@ class FixedWingGncPipeline:
         self._speed_override_mps: float | None = None
         self._last = SurfaceCommand.neutral()
         self._follow: TurnRateHeading | None = None
+        self.faults = fault_report(params)
 
     @property
     def active(self) -> bool:
@@ -145,6 +157,11 @@ class FixedWingGncPipeline:
         """After a gap in the loop: the integrals start again from zero."""
         if self.law is not None:
             self.law.reset()
+        self.faults.reset()
+
+    def fault_estimates(self) -> dict[str, float]:
+        """The law's estimates after the last step, by telemetry name (:func:`fault_report`)."""
+        return self.faults.values()
 
     def _law_for(self, dt_s: float) -> FixedWingLaw:
         if self.law is None or dt_s != self._law_dt_s:
@@ -212,5 +229,6 @@ class FixedWingGncPipeline:
         u, ldiag = self._law_for(dt_s).step(dt_s, x, np.array([speed_mps - a.trim_speed_mps, course_rad]))
         cmd = SurfaceCommand.from_rad(u, a.limit_rad).wire_rounded()
         self._last = cmd
+        self.faults.step(dt_s, ldiag)
         diag = {"nav_valid": 1.0, **ldiag}
         return FixedWingGncOutput(cmd, g, True, diag, speed_cmd_mps=speed_mps, course_cmd_rad=course_rad, u_rad=u)

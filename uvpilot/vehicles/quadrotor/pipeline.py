@@ -24,13 +24,15 @@ import numpy as np
 
 from uvpilot.control.angles import wrap_pi
 from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, make_quad_controller
+from uvpilot.fdd.fault_decision import FaultChannel
 from uvpilot.guidance.quad_reference import QuadReference, QuadReferenceParams, QuadRoute
 from uvpilot.guidance.route import Route
 from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams, from_nav_state
 from uvpilot.models.signals import MotorCommand, NavState
+from uvpilot.vehicles.fault_report import Estimate, FaultReport
 from uvpilot.vehicles.kind import PipelineOutput
 
-__all__ = ["QuadGncParams", "QuadGncOutput", "QuadGncPipeline"]
+__all__ = ["QuadGncParams", "QuadGncOutput", "QuadGncPipeline", "fault_report"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,18 @@ class QuadGncOutput(PipelineOutput):
     tau_r_nm: float = math.nan
 
 
+def fault_report(params: QuadGncParams) -> FaultReport:
+    """quad-aftc's per-motor fault estimate of (144), PWM units, each motor a channel whose full scale
+    is the PWM range (docs/mavlink.md "Fault telemetry"); the other laws estimate no fault (quad-normal,
+    the 4.2 comparison law, carries zeros in the same place and is not reported)."""
+    if params.law != "quad-aftc":
+        return FaultReport()
+    q = params.airframe
+    span = q.pwm_max - q.pwm_min
+    return FaultReport([Estimate(f"f_hat_{m}", f"FTC_{m.upper()}", FaultChannel(m.upper(), 0.0, span))
+                        for m in MOTOR_NAMES])
+
+
 def _neu(nav: NavState) -> np.ndarray:
     return np.array([nav.north_m, nav.east_m, -nav.down_m])
 
@@ -79,6 +93,7 @@ class QuadGncPipeline:
         self.params = params
         self.reference = QuadReference(params.reference)
         self.controller = make_quad_controller(params.law, params.airframe, params.cache_dir, params.schedule)
+        self.faults = fault_report(params)
         self._route: QuadRoute | None = None
         self._engaged = False  # the inner controller has been reset at the vehicle's state
         self._reengage = False
@@ -137,6 +152,10 @@ class QuadGncPipeline:
     def speed_cmd_mps(self) -> float | None:
         return self.reference.speed_override_mps
 
+    def fault_estimates(self) -> dict[str, float]:
+        """The law's estimates and decisions after the last step, by telemetry name (:func:`fault_report`)."""
+        return self.faults.values()
+
     def step(self, nav: NavState, dt_s: float) -> QuadGncOutput:
         q = self.params.airframe
         if not nav.is_finite():
@@ -153,6 +172,7 @@ class QuadGncPipeline:
             self._hold_pending = False
         if self._reengage:
             self.controller.reset(state, self._last_pwm if self._engaged else None)
+            self.faults.reset()  # its estimator starts again too
             self._engaged, self._reengage = True, False
         qg = self.reference.step(dt_s, pos)
         if qg.guidance.finished and self._route is not None and self._route.lands:
@@ -174,5 +194,6 @@ class QuadGncPipeline:
                 "lead_m": qg.guidance.lookahead_m}
         if "f_hat" in cdiag:  # the 4.2 laws' per-motor fault estimate, PWM units (zeros for quad-normal)
             diag.update({f"f_hat_{m}": float(v) for m, v in zip(MOTOR_NAMES, np.asarray(cdiag["f_hat"]))})
+        self.faults.step(dt_s, diag)
         return QuadGncOutput(cmd, qg.guidance, True, diag, reference_neu=qg.reference_neu, pwm=self._last_pwm.copy(),
                              vertical_error_m=qg.vertical_error_m)

@@ -13,17 +13,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uvpilot.control.allocation import allocate
-from uvpilot.control.params import ControlParams
+from uvpilot.control.params import LPV_CONTROL_LAWS, SF_CONTROL_LAWS, ControlParams
 from uvpilot.control.tracking import TrackingReference, make_controller
 from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.turn_rate_heading import TurnRateHeading
 from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.fdd.fault_decision import FaultChannel
 from uvpilot.models.vessel import VesselParams
+from uvpilot.vehicles.fault_report import Estimate, FaultReport
 from uvpilot.vehicles.kind import PipelineOutput
 
-__all__ = ["GncParams", "GncOutput", "GncPipeline"]
+__all__ = ["GncParams", "GncOutput", "GncPipeline", "fault_report"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +48,24 @@ class GncOutput(PipelineOutput):
     tau_r_nm: float
 
 
+def fault_report(params: GncParams) -> FaultReport:
+    """What the boat's law estimates (docs/mavlink.md "Fault telemetry"): the adaptive FTC's additive
+    yaw-moment fault (4.3), the LPV observer's effectiveness of thrust and rudder and the mass estimate
+    (4.4, both 4.4 laws run the estimators), the Serret-Frenet observer's yaw and sway disturbance
+    of (41), N m and N (3.2); the LOS heading law estimates nothing."""
+    law, st = params.control.law, params.vessel.steering
+    if law == "adaptive-ftc":
+        yaw_authority_nm = st.moment_per_unit * st.actuator.limit  # what steering_authority_lost compares with
+        return FaultReport([Estimate("f_hat_nm", "FTC_F_YAW", FaultChannel("RUD", 0.0, yaw_authority_nm))])
+    if law in LPV_CONTROL_LAWS:
+        return FaultReport([Estimate("lpv_eff_thrust", "FTC_E_THR", FaultChannel("THR", 1.0, 1.0)),
+                            Estimate("lpv_eff_rudder", "FTC_E_RUD", FaultChannel("RUD", 1.0, 1.0)),
+                            Estimate("lpv_mass_hat_kg", "FTC_MASS")])
+    if law in SF_CONTROL_LAWS:
+        return FaultReport([Estimate("sf_w_hat_yaw", "DST_YAW"), Estimate("sf_w_hat_sway", "DST_SWAY")])
+    return FaultReport()
+
+
 class GncPipeline:
     """Guidance (LOS family) + a tracking controller chosen by name + allocation.
 
@@ -64,6 +84,7 @@ class GncPipeline:
         self.params = params
         self.follower = PathFollower(params.guidance, params.station)
         self.controller = make_controller(params.vessel, params.control)
+        self.faults = fault_report(params)
         self._route: Route | None = None
         self._last = ActuatorCommand.neutral()
         self._finished = False
@@ -93,6 +114,7 @@ class GncPipeline:
         self._speed_override_mps = self._override_base_mps = self._programmed_mps = None
         self.follower.reset(route, np.array([nav.north_m, nav.east_m]))
         self.controller.reset()
+        self.faults.reset()
 
     def set_speed(self, speed_mps: float | None) -> None:
         """Fly the route's legs at ``speed_mps`` from now (None: the programmed speeds again)."""
@@ -120,6 +142,7 @@ class GncPipeline:
         self._follow = TurnRateHeading()
         self._follow.reset(nav.yaw_rad)
         self.controller.reset()
+        self.faults.reset()
 
     def follow(self, nav: NavState, dt_s: float, speed_mps: float, turn_rate_rad_s: float) -> GncOutput:
         """One step on a formation's references: the heading loop tracks the integrated turn rate."""
@@ -133,6 +156,7 @@ class GncPipeline:
         tau_u, tau_r, cdiag = self.controller.step(dt_s, nav, ref)
         cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
         self._last = cmd
+        self.faults.step(dt_s, cdiag)
         diag = {"nav_valid": 1.0, "heading_ref_rad": psi_d, "speed_ref_mps": speed_mps,
                 "turn_rate_ref_rad_s": turn_rate_rad_s, **cdiag}
         return GncOutput(cmd, None, True, diag, tau_u_n=tau_u, tau_r_nm=tau_r)
@@ -169,8 +193,13 @@ class GncPipeline:
         tau_u, tau_r, cdiag = self.controller.step(dt_s, nav, ref)
         cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
         self._last = cmd
+        self.faults.step(dt_s, cdiag)
         diag = {"nav_valid": 1.0, **cdiag}
         return GncOutput(cmd, g, True, diag, tau_u_n=tau_u, tau_r_nm=tau_r)
+
+    def fault_estimates(self) -> dict[str, float]:
+        """The law's estimates and decisions after the last step, by telemetry name (:func:`fault_report`)."""
+        return self.faults.values()
 
     def _update_override(self, programmed_mps: float) -> None:
         """Drop a speed override once the route's programmed speed changes under it."""
