@@ -14,7 +14,10 @@ channel, on the deviation normalised by the channel's full scale,
   (the gap between the two fractions is the hysteresis that keeps a noisy estimate near
   the threshold from chattering);
 - isolation: among the detected channels, the one with the largest d_i (the first of
-  equals); none while no channel is detected.
+  equals); none while no channel is detected. It moves from a channel still detected to
+  another only when the other's d exceeds it by more than ``clear_fraction``, so equal
+  faults on several channels (the 4.2 scenarios lose 60 % on all four motors) do not make
+  the isolation hop between them with the estimates' noise.
 
 A NaN estimate (the law had no valid input this step) is no evidence either way: the
 channel keeps its decision and its timers restart. Pure: time comes in as ``dt_s``.
@@ -110,5 +113,9 @@ class FaultDecider:
                 self._held_s[i] = 0.0
         candidates = [i for i, on in enumerate(self._detected) if on]
         isolated = max(candidates, key=lambda i: (self._deviation[i], -i)) if candidates else None
+        kept = self.decisions.isolated
+        if isolated is not None and kept in candidates and \
+                self._deviation[isolated] - self._deviation[kept] <= p.clear_fraction:
+            isolated = kept
         self.decisions = FaultDecisions(tuple(self._detected), isolated)
         return self.decisions
