@@ -23,7 +23,8 @@ FENCE, PREARM, LOGGING, RC = (S.MAV_SYS_STATUS_GEOFENCE, S.MAV_SYS_STATUS_PREARM
                               S.MAV_SYS_STATUS_SENSOR_RC_RECEIVER)
 NAV = GPS | GYRO | ACCEL | AHRS
 #: an inclusion circle of 50 m about the local origin: (10, 20) is 22.4 m from its centre, 27.6 m inside
-FENCED = BOAT + "failsafe:\n  fence:\n    zones:\n      - {type: inclusion, frame: local, center: [0, 0], radius_m: 50}\n"
+FENCED = BOAT + ("failsafe:\n  fence:\n    zones:\n"
+                 "      - {type: inclusion, frame: local, center: [0, 0], radius_m: 50}\n")
 
 
 def status(bench: Bench):  # type: ignore[no-untyped-def]

@@ -27,6 +27,7 @@
     state: {dir: state}          # optional
     failsafe: {...}              # optional, see below
     formation: {...}             # optional: this vehicle's place in a fleet's formation, see below
+    telemetry: {fault_rate_hz: 2}  # optional: NAMED_VALUE_FLOATs of the fault estimates per second, 0..50 (0: none)
 
 ``failsafe`` (every key optional; the defaults are :class:`FailsafeParams`'s)::
 
@@ -136,6 +137,7 @@ from uvpilot.mavlink.signing import SigningKeyError, load_key
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.loading.dirs import resolve_state_dir
 from uvpilot.supervisor.failsafe import Action, Cause, FailsafeParams
+from uvpilot.supervisor.fault_telemetry import FaultTelemetryParams
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.vehicles.modes import MODE_ENCODINGS
 from uvpilot.schema_fields import Field, Record
@@ -144,13 +146,14 @@ from uvpilot.yaml_source import Item, Section
 __all__ = [
     "LINK_SCHEMES", "LinkConfig", "AutopilotConfig", "ServiceConfig", "CONFIG_KEYS", "read_service",
     "ACTION_NAMES", "CAUSE_KEYS", "check_link_url", "MODE_ENCODINGS",
-    "LINK", "AUTOPILOT", "RC", "LOOP", "FAILSAFE", "FENCE", "FORMATION", "RECORDS", "FormationConfig",
+    "LINK", "AUTOPILOT", "RC", "LOOP", "FAILSAFE", "FENCE", "FORMATION", "TELEMETRY", "RECORDS", "FormationConfig",
 ]
 
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
 
 CONFIG_KEYS = ("vehicle", "vessel", "system_id", "component_id", "autopilot", "gcs", "loop",
-               "speed_mps", "path", "guidance", "control", "log", "state", "failsafe", "airframe", "formation")
+               "speed_mps", "path", "guidance", "control", "log", "state", "failsafe", "airframe", "formation",
+               "telemetry")
 _SERIAL_RE = re.compile(r"^(?:/[^\s,]+|COM[0-9]+)$", re.IGNORECASE)
 
 #: YAML name of each failsafe action
@@ -275,6 +278,7 @@ class ServiceConfig:
     quad_schedule: tuple[float, float] | None = None  # control.lpv: (mass_kg, effectiveness) for quad-lpv
     formation: FormationConfig | None = None
     kind_settings: Any = None  # what a kind's own schema adds (a fixed-wing's inner law)
+    telemetry: FaultTelemetryParams = FaultTelemetryParams()
 
     @property
     def vehicle(self) -> str:
@@ -333,9 +337,13 @@ FORMATION = Record("formation", None, (
     Field("frame_wait_s", unit="s", gt=0, le=10, default=0.5,
           doc="lockstep: how long a step waits for its neighbours' state of its frame"),
 ), doc="a formation member (the peer links' list, peers, is read beside it)")
+TELEMETRY = Record("telemetry", FaultTelemetryParams, (
+    Field("fault_rate_hz", unit="Hz", ge=0, le=50,
+          doc="NAMED_VALUE_FLOATs of the fault estimates per second (0: none)"),
+), doc="what the vehicle tells its ground stations beyond the standard streams")
 
 #: the records declared here
-RECORDS = (LINK, AUTOPILOT, RC, LOOP, FAILSAFE, FENCE, FORMATION)
+RECORDS = (LINK, AUTOPILOT, RC, LOOP, FAILSAFE, FENCE, FORMATION, TELEMETRY)
 
 
 def _read_link(root: Section, key: str, base: Path, extra: tuple[str, ...] = ()) -> LinkConfig:
@@ -480,10 +488,12 @@ def read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[st
         where = loop if loop is not None else root
         where.fail_key("rate_hz", "PX4 leaves OFFBOARD unless setpoints stream above 2 Hz; use rate_hz > 2")
     failsafe, fence_items = _read_failsafe(root, autopilot, gcs, kind)
+    telemetry = TELEMETRY.section(root, "telemetry")
     return dict(
         system_id=root.integer("system_id", 1, ge=1, le=255),
         component_id=root.integer("component_id", 1, ge=1, le=255),
         autopilot=autopilot, gcs=gcs, rate_hz=rate_hz, lockstep=lockstep,
         log_dir=_read_dir(root, "log"), state_dir=_read_dir(root, "state"),
         failsafe=failsafe, fence_items=fence_items, mode_encoding=mode_encoding, adapter=adapter,
+        telemetry=FaultTelemetryParams() if telemetry is None else TELEMETRY.read(telemetry),
     )

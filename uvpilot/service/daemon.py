@@ -258,7 +258,7 @@ class Daemon:
         shared = sum(1 for v in self.vehicles if v.cfg.log_dir and Path(v.cfg.log_dir).resolve() == d.resolve()) > 1
         prefix = f"{stamp}-{ctx.name}" if shared else stamp
         ctx.tlogs = [TlogWriter(d / f"{prefix}-autopilot.tlog"), TlogWriter(d / f"{prefix}-gcs.tlog")]
-        ctx.csv = GncCsvLog(d / f"{prefix}-gnc.csv")
+        ctx.csv = GncCsvLog(d / f"{prefix}-gnc.csv", tuple(ctx.supervisor.gnc.fault_estimates()))
         ctx.stats_path = d / f"{prefix}-stats.json"
 
     async def _open_links(self, ctx: VehicleContext) -> None:

@@ -1,7 +1,9 @@
 """The daemon's GNC signal table: CSV rows appended as the loop runs, flushed every second.
 
-Same columns as ``uvpilot.sitl.trace.TRACE_COLUMNS``; in the daemon the position and
-heading columns hold the navigation solution (the daemon has no ground truth).
+Same columns as ``uvpilot.sitl.trace.TRACE_COLUMNS``, then the pipeline's fault-telemetry names
+(its ``fault_estimates()``: estimates and decisions, docs/mavlink.md "Fault telemetry"); in the
+daemon the position and heading columns hold the navigation solution (the daemon has no ground
+truth).
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
-from typing import IO
+from typing import IO, Sequence
 
 from uvpilot.sitl.trace import TRACE_COLUMNS
 
@@ -17,12 +19,13 @@ __all__ = ["GncCsvLog"]
 
 
 class GncCsvLog:
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, extra_columns: Sequence[str] = ()) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fh: IO[str] | None = self.path.open("w", newline="")
         self._w = csv.writer(self._fh)
-        self.names = tuple(n for n, _ in TRACE_COLUMNS)
+        self.names = tuple(n for n, _ in TRACE_COLUMNS) + tuple(c for c in extra_columns
+                                                                if c not in dict(TRACE_COLUMNS))
         self._w.writerow(self.names)
         self._last_flush_s = -math.inf
 

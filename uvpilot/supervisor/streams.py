@@ -12,7 +12,7 @@ from typing import Iterable, Mapping
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-__all__ = ["StreamSchedule", "DEFAULT_INTERVALS_S"]
+__all__ = ["StreamSchedule", "DEFAULT_INTERVALS_S", "vehicle_intervals_s"]
 
 DEFAULT_INTERVALS_S: Mapping[int, float] = {
     mavlink2.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
@@ -24,6 +24,13 @@ DEFAULT_INTERVALS_S: Mapping[int, float] = {
     mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 0.2,
     mavlink2.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: 0.2,
 }
+
+
+
+def vehicle_intervals_s(fault_rate_hz: float) -> dict[int, float]:
+    """The defaults with the fault estimates' NAMED_VALUE_FLOATs at ``fault_rate_hz`` (0: stopped until asked)."""
+    return {**DEFAULT_INTERVALS_S,
+            mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 1.0 / fault_rate_hz if fault_rate_hz > 0 else -1.0}
 
 
 class StreamSchedule:

@@ -61,8 +61,9 @@ from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.signals import MotorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.supervisor.formation_follow import FormationFollow
+from uvpilot.supervisor.fault_telemetry import FaultTelemetry
 from uvpilot.supervisor.health import HealthFacts, sensor_bits
-from uvpilot.supervisor.streams import StreamSchedule
+from uvpilot.supervisor.streams import StreamSchedule, vehicle_intervals_s
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        AwaitNeighbours, ControlTick, Counted, Event, FailsafeDecided, FromAutopilot,
@@ -143,7 +144,8 @@ class Supervisor:
         self.upload_check = UploadCheck(self.kind.accept_item())
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
                                       accept_item=self.upload_check)
-        self.streams = StreamSchedule()
+        self.streams = StreamSchedule(vehicle_intervals_s(config.telemetry.fault_rate_hz))
+        self.fault_telemetry = FaultTelemetry()
         self.failsafe = FailsafeMonitor(config.failsafe)
         self.period_s = 1.0 / config.rate_hz
         self.record_rows = bool(config.log_dir)
@@ -871,13 +873,16 @@ class Supervisor:
             out = self.gnc.step(nav, dt_s)
         self._out.append(Counted("gnc_steps"))
         self.last_out = out
+        estimates = self.gnc.fault_estimates()
+        for severity, text in self.fault_telemetry.note(estimates, nav.t_s):
+            self._statustext(severity, text)
         if self.kind.can_land:
             self._after_landing_step(out, nav)
         if out.guidance is not None and self.route is not None and self.mode == Mode.AUTO:
             self._mission_progress(out.guidance)
         self._send_ap(self.ap.setpoints(out, nav, self._now_s))
         if self.record_rows:
-            self._out.append(RecordGncRow(self._log_row(nav, out)))
+            self._out.append(RecordGncRow({**self._log_row(nav, out), **estimates}))
 
     @staticmethod
     def _log_row(nav: NavState, out: Any) -> dict[str, float]:
@@ -1165,6 +1170,11 @@ class Supervisor:
 
     def _send_stream(self, msg_id: int) -> bool:
         """Send one message of a stream (or on request); False when there is nothing to send yet."""
+        if msg_id == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:  # one message per fault estimate
+            named = self.fault_telemetry.messages()
+            for m in named:
+                self._send_gcs(m)
+            return bool(named)
         msg = self._stream_message(msg_id)
         if msg is None:
             return False
