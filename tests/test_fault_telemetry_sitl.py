@@ -56,10 +56,13 @@ def _in_process_estimates() -> tuple[float, list[dict[str, float]]]:
     return plant.dt_s, estimates
 
 
-async def _fly_and_listen(stack: Stack) -> tuple[list[tuple[int, str, float]], list[str]]:
+async def _fly_and_listen(stack: Stack) -> tuple[list[tuple[int, str, float]], list[str], list[tuple]]:
+    """What the ground station heard: the NAMED_VALUE_FLOATs, the STATUSTEXTs, and both those and the
+    SYS_STATUS health masks in the order they came."""
     ep = await open_endpoint(stack.gcs_url, source_system=255, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
     named: list[tuple[int, str, float]] = []
     texts: list[str] = []
+    order: list[tuple] = []
     try:
         assert await announce_and_wait(ep, 1, timeout_s=30.0) is not None, stack.logs()
         items = mission_to_items(load_mission(MISSION))
@@ -73,6 +76,9 @@ async def _fly_and_listen(stack: Stack) -> tuple[list[tuple[int, str, float]], l
             if msg.get_type() == "NAMED_VALUE_FLOAT":
                 name = msg.name if isinstance(msg.name, str) else msg.name.decode("ascii")
                 named.append((msg.time_boot_ms, name.rstrip("\x00"), msg.value))
+                order.append(("named", *named[-1]))
+            elif msg.get_type() == "SYS_STATUS":
+                order.append(("health", msg.onboard_control_sensors_health))
             elif msg.get_type() == "STATUSTEXT":
                 texts.append(msg.text if isinstance(msg.text, str) else msg.text.decode("utf-8", "replace"))
             elif msg.get_type() == "HEARTBEAT":
@@ -80,7 +86,7 @@ async def _fly_and_listen(stack: Stack) -> tuple[list[tuple[int, str, float]], l
                                                            0, 0, 0, 3))
     finally:
         ep.close()
-    return named, texts
+    return named, texts, order
 
 
 async def test_the_fault_mission_tells_its_estimates_and_the_detection_as_the_in_process_run(tmp_path: Path):
@@ -89,7 +95,7 @@ async def test_the_fault_mission_tells_its_estimates_and_the_detection_as_the_in
         fh.write("control: {law: adaptive-ftc}\ntelemetry: {fault_rate_hz: 10}\n")
     try:
         stack.start()
-        named, texts = await _fly_and_listen(stack)
+        named, texts, order = await _fly_and_listen(stack)
     finally:
         codes = stack.stop()
     assert codes == (0, 0), stack.logs()
@@ -114,6 +120,19 @@ async def test_the_fault_mission_tells_its_estimates_and_the_detection_as_the_in
     cleared = [t for t in texts if t.startswith("uvpilot: fault cleared: RUD")]
     assert len(detected) == len(isolated) == len(cleared) == 1, texts
     assert detected[0] == f"uvpilot: fault detected: RUD (FTC_F_YAW {local[k_det]['FTC_F_YAW']:.3g})"
+
+    # SYS_STATUS between two DET_RUD samples that agree: MOTOR_OUTPUTS unhealthy while detected, else healthy
+    motors = mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    det_at = [i for i, e in enumerate(order) if e[0] == "named" and e[2] == "DET_RUD"]
+    checked = {0.0: 0, 1.0: 0}
+    for a, b in zip(det_at, det_at[1:]):
+        if order[a][3] != order[b][3]:
+            continue  # the decision changed somewhere between: either is right
+        for e in order[a:b]:
+            if e[0] == "health":
+                assert bool(e[1] & motors) == (order[a][3] == 0.0), (order[a], e)
+                checked[order[a][3]] += 1
+    assert checked[0.0] > 0 and checked[1.0] > 0, checked
 
     # the GNC CSV of the daemon: the same estimates, row by row, in full precision
     [gnc_csv] = (tmp_path / "daemon").glob("*-gnc.csv")

@@ -141,3 +141,13 @@ def test_get_home_position_and_request_message_242_answer_with_home():
         [home] = to_gcs(actions, "HOME_POSITION")
         assert actions.index(acks[0]) < [i for i, a in enumerate(actions) if getattr(a, "msg", None) is home][0]
         assert (home.x, home.y) == (3.0, 4.0)
+
+
+def test_a_fault_detected_by_the_law_makes_the_motor_outputs_unhealthy():
+    b = boat_bench()
+    b.up(armed=True)
+    assert status(b)[2] & MOTORS
+    b.sup.fault_telemetry.note({"FTC_F_YAW": 0.16, "DET_RUD": 1.0, "ISO_RUD": 1.0}, 21.1)  # as after a GNC step
+    assert not status(b)[2] & MOTORS
+    b.sup.fault_telemetry.note({"FTC_F_YAW": 0.01, "DET_RUD": 0.0, "ISO_RUD": 0.0}, 102.1)
+    assert status(b)[2] & MOTORS

@@ -4,7 +4,9 @@ Pure. The supervisor hands :meth:`FaultTelemetry.note` what the pipeline's
 ``fault_estimates()`` returned after each GNC step, with the navigation frame's time; it
 returns the STATUSTEXTs of the decisions that changed (a channel's ``DET_`` flag rising:
 "fault detected", WARNING; its ``ISO_`` flag rising: "fault isolated", ERROR; a ``DET_`` flag
-falling: "fault cleared", NOTICE). :meth:`FaultTelemetry.messages` gives the latest values
+falling: "fault cleared", NOTICE); :meth:`FaultTelemetry.detected` clears SYS_STATUS's
+MOTOR_OUTPUTS health bit (:mod:`uvpilot.supervisor.health`) while any channel is detected.
+:meth:`FaultTelemetry.messages` gives the latest values
 as NAMED_VALUE_FLOAT messages stamped with that frame's time, which the supervisor sends
 at ``telemetry.fault_rate_hz`` (the NAMED_VALUE_FLOAT stream of
 :mod:`uvpilot.supervisor.streams`, so MAV_CMD_SET_MESSAGE_INTERVAL(251) changes it too).
@@ -63,6 +65,10 @@ class FaultTelemetry:
             elif was and not on and name.startswith(DETECTED):
                 out.append((mavlink2.MAV_SEVERITY_NOTICE, f"uvpilot: fault cleared: {channel} ({estimates})"))
         return out
+
+    def detected(self) -> bool:
+        """Whether the latest decisions hold a fault detected on any channel."""
+        return any(v == 1.0 for n, v in self._values.items() if n.startswith(DETECTED))
 
     def messages(self) -> list[Any]:
         """NAMED_VALUE_FLOAT of every latest value, stamped with its step's time (none before a step)."""

@@ -10,7 +10,8 @@ is listed in docs/mavlink.md "Health"; in short:
   kind, and healthy while its frames are fresh (GPS also needs the global origin that
   places the local frame on the earth).
 - MOTOR_OUTPUTS: present, enabled while armed, healthy while the autopilot link is up and
-  the active law's own fault estimates do not say an actuator is beyond compensation.
+  the active law's fault estimates show no fault: none detected (fault telemetry's
+  ``DET_`` decisions) and none beyond compensation (the actuator_fault failsafe's test).
 - XY_POSITION_CONTROL (and Z_ALTITUDE_CONTROL for a kind with an altitude): the GNC flies
   the vehicle; enabled while it steers, healthy while its last output was computed on valid
   navigation.
@@ -66,7 +67,7 @@ class HealthFacts:
     autopilot_link:
         The autopilot is heard (no AUTOPILOT_LOST failsafe).
     actuator_ok:
-        The active law's fault estimates do not say an actuator is beyond compensation.
+        The active law's fault estimates show no fault: none detected, none beyond compensation.
     fence_loaded:
         A fence is in force (uploaded or configured).
     fence_breached:

@@ -1258,7 +1258,7 @@ class Supervisor:
             nav_fresh=fresh, origin_known=self.ap.origin_lat_deg is not None and self.ap.origin_lon_deg is not None,
             has_altitude=self.kind.has_altitude, armed=self.ap.armed, steering=self.flying(),
             gnc_nav_valid=self.last_out is None or bool(self.last_out.nav_valid), autopilot_link=link,
-            actuator_ok=not self.actuator_failed(),
+            actuator_ok=not (self.fault_telemetry.detected() or self.actuator_failed()),
             fence_loaded=bool(self.missions.fence_items or self.cfg.fence_items),
             fence_breached=Cause.GEOFENCE in self.fs_active, armable=self.arm_refusal() is None,
             logging=self.record_rows)
