@@ -14,7 +14,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.geo import geodetic_from_ned
 from uvpilot.models.signals import NavState
 
-__all__ = ["attitude", "local_position_ned", "global_position_int", "nav_controller_output", "time_boot_ms"]
+__all__ = ["attitude", "local_position_ned", "global_position_int", "nav_controller_output", "time_boot_ms",
+           "sys_status", "home_position"]
 
 
 def time_boot_ms(t_s: float) -> int:
@@ -57,3 +58,17 @@ def nav_controller_output(heading_cmd_rad: float, wp_dist_m: float, speed_error_
     return mavlink2.MAVLink_nav_controller_output_message(
         0.0, 0.0, bearing, bearing, int(min(65535, max(0, round(wp_dist_m)))), 0.0, float(speed_error_mps),
         float(xtrack_m))
+
+
+def sys_status(present: int, enabled: int, health: int) -> Any:
+    """SYS_STATUS with the sensor bitmasks; no battery of our own (-1: not measured), no load figure."""
+    return mavlink2.MAVLink_sys_status_message(present, enabled, health, 0, 0, -1, -1, 0, 0, 0, 0, 0, 0)
+
+
+def home_position(lat_deg: float, lon_deg: float, north_m: float, east_m: float, down_m: float,
+                  origin_alt_m: float = 0.0) -> Any:
+    """HOME_POSITION: WGS84 degE7 and mm above mean sea level, and the local NED position of home, m."""
+    alt_mm = int(round((origin_alt_m - down_m) * 1000))
+    return mavlink2.MAVLink_home_position_message(
+        int(round(lat_deg * 1e7)), int(round(lon_deg * 1e7)), alt_mm, float(north_m), float(east_m), float(down_m),
+        [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0)

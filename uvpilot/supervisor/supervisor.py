@@ -68,7 +68,9 @@ from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.signals import MotorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.supervisor.formation_follow import FormationFollow
-from uvpilot.supervisor.streams import StreamSchedule
+from uvpilot.supervisor.fault_telemetry import FaultTelemetry
+from uvpilot.supervisor.health import HealthFacts, sensor_bits
+from uvpilot.supervisor.streams import StreamSchedule, vehicle_intervals_s
 from uvpilot.sitl.trace import decision_columns
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        AwaitNeighbours, ControlTick, Counted, Event, FailsafeDecided, FromAutopilot,
@@ -165,7 +167,8 @@ class Supervisor:
         self.upload_check = UploadCheck(self.kind.accept_item())
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
                                       accept_item=self.upload_check)
-        self.streams = StreamSchedule()
+        self.streams = StreamSchedule(vehicle_intervals_s(config.telemetry.fault_rate_hz))
+        self.fault_telemetry = FaultTelemetry()
         self.failsafe = FailsafeMonitor(config.failsafe)
         self.period_s = 1.0 / config.rate_hz
         self.record_rows = bool(config.log_dir)
@@ -176,6 +179,9 @@ class Supervisor:
         self.route: Route | QuadRoute | None = None  # the mission route being flown in AUTO
         self.last_out: Any | None = None
         self.home_ne = (0.0, 0.0)
+        self.home_down_m = 0.0
+        self.home_set = False  # from the first valid position fix, re-set at arming
+        self._home_told = False  # HOME_POSITION sent once home and the origin are both known
         self.guided_speed_mps = config.default_speed_mps
         self.failsafe_action = FsAction.CONTINUE
         self.fs_active: frozenset[Cause] = frozenset()
@@ -230,6 +236,7 @@ class Supervisor:
             mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL: self._cmd_message_interval,
             mavlink2.MAV_CMD_REQUEST_MESSAGE: self._cmd_request_message,
             mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: self._cmd_request_message,
+            mavlink2.MAV_CMD_GET_HOME_POSITION: self._cmd_request_message,
         }
         if self.kind.can_land:  # elsewhere NAV_LAND is UNSUPPORTED, as any command not in the table
             self._commands[mavlink2.MAV_CMD_NAV_LAND] = self._cmd_land
@@ -348,6 +355,10 @@ class Supervisor:
             self._send_ap([self.ap.request_origin()])
         if nav is not None:
             self._send_own_state(nav)
+            if not self.home_set and nav.is_finite():
+                self._set_home(nav)  # the first valid position fix, as ArduPilot and PX4 do
+        if not self._home_told and self.home_set:
+            self._tell_home()
         if self._pending is not None and msg.get_type() == "HEARTBEAT":
             self._resolve_pending()  # the HEARTBEAT that shows our mode answers the command at once
         if nav is not None and self.cfg.lockstep:
@@ -628,8 +639,12 @@ class Supervisor:
         return self.streams.set_interval(int(a.p[0]), a.p[1]) if math.isfinite(a.p[0]) else _DENIED
 
     def _cmd_request_message(self, a: CommandArgs) -> int:
-        asks_version = a.command != mavlink2.MAV_CMD_REQUEST_MESSAGE
-        wanted = mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION if asks_version else a.p[0]
+        if a.command == mavlink2.MAV_CMD_GET_HOME_POSITION:
+            wanted: float = mavlink2.MAVLINK_MSG_ID_HOME_POSITION
+        elif a.command == mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            wanted = mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+        else:
+            wanted = a.p[0]
         if not math.isfinite(wanted):
             return _DENIED
         self._requested.append(int(wanted))  # sent after the ACK, as the protocol asks
@@ -638,8 +653,9 @@ class Supervisor:
     # ------------------------------------------------------------ arming
     def _arm(self, arm: bool, request: Any) -> int | None:
         """Send the arm (disarm) command and wait on the autopilot's answer (None), or refuse now."""
-        if self.ap_lost or self.ap.identity is None:
-            self._arm_refused(arm, "autopilot not connected")
+        why = self.arm_refusal()
+        if why is not None:
+            self._arm_refused(arm, why)
             return _TEMP_REJECTED
         if not arm:
             self.mode = Mode.HOLD
@@ -650,6 +666,12 @@ class Supervisor:
         self._send_ap([self.ap.arm_command(arm)])
         self._pending_arm = (arm, request)
         self._out.append(AwaitAutopilotAck(_ARM, AP_ACK_WAIT_S))
+        return None
+
+    def arm_refusal(self) -> str | None:
+        """Why an arm (or disarm) request would be refused now; None when it would go to the autopilot."""
+        if self.ap_lost or self.ap.identity is None:
+            return "autopilot not connected"
         return None
 
     def _arm_refused(self, arm: bool, why: str) -> None:
@@ -668,10 +690,7 @@ class Supervisor:
         if result == _ACCEPTED:
             self.ap.armed = arm  # the autopilot's next HEARTBEAT will confirm it
             if arm and self.ap.nav is not None:
-                self.home_ne = (self.ap.nav.north_m, self.ap.nav.east_m)
-                home = self.home_position()
-                if home is not None:
-                    self._send_gcs(home)
+                self._set_home(self.ap.nav)  # home is where armed
             self._statustext(mavlink2.MAV_SEVERITY_INFO, "uvpilot: armed" if arm else "uvpilot: disarmed")
         else:
             self._refused_by_autopilot(arm, result)
@@ -943,13 +962,16 @@ class Supervisor:
             out = self.gnc.step(nav, dt_s)
         self._out.append(Counted("gnc_steps"))
         self.last_out = out
+        estimates = self.gnc.fault_estimates()
+        for severity, text in self.fault_telemetry.note(estimates, nav.t_s):
+            self._statustext(severity, text)
         if self.kind.can_land:
             self._after_landing_step(out, nav)
         if out.guidance is not None and self.route is not None and self.mode == Mode.AUTO:
             self._mission_progress(out.guidance)
         self._send_ap(self.ap.setpoints(out, nav, self._now_s))
         if self.record_rows:
-            self._out.append(RecordGncRow(self._log_row(nav, out)))
+            self._out.append(RecordGncRow({**self._log_row(nav, out), **estimates}))
 
     @staticmethod
     def _log_row(nav: NavState, out: Any) -> dict[str, float]:
@@ -1237,6 +1259,11 @@ class Supervisor:
 
     def _send_stream(self, msg_id: int) -> bool:
         """Send one message of a stream (or on request); False when there is nothing to send yet."""
+        if msg_id == mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:  # one message per fault estimate
+            named = self.fault_telemetry.messages()
+            for m in named:
+                self._send_gcs(m)
+            return bool(named)
         msg = self._stream_message(msg_id)
         if msg is None:
             return False
@@ -1289,17 +1316,41 @@ class Supervisor:
         return mavlink2.MAVLink_autopilot_version_message(caps, sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
                                                           self.cfg.system_id)
 
+    def _set_home(self, nav: NavState) -> None:
+        """Home here: from the first valid fix, and again at arming; told to the ground stations."""
+        self.home_ne = (nav.north_m, nav.east_m)
+        self.home_down_m = nav.down_m
+        self.home_set = True
+        self._tell_home()
+
+    def _tell_home(self) -> None:
+        home = self.home_position()
+        self._home_told = home is not None
+        if home is not None:
+            self._send_gcs(home)
+
     def home_position(self) -> Any | None:
-        """Home is where the vehicle was armed (the origin before that)."""
-        if self.ap.origin_lat_deg is None or self.ap.origin_lon_deg is None:
+        """Home is the first valid position fix, then where the vehicle was armed; None until both it and
+        the origin are known."""
+        if not self.home_set or self.ap.origin_lat_deg is None or self.ap.origin_lon_deg is None:
             return None
         n, e = self.home_ne
         lat, lon = geodetic_from_ned(n, e, self.ap.origin_lat_deg, self.ap.origin_lon_deg)
-        return mavlink2.MAVLink_home_position_message(
-            int(round(float(lat) * 1e7)), int(round(float(lon) * 1e7)), 0, float(n), float(e), 0.0,
-            [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0)
+        return telemetry.home_position(float(lat), float(lon), n, e, self.home_down_m)
+
+    def health_facts(self) -> HealthFacts:
+        """What SYS_STATUS's sensor bits say now (:mod:`uvpilot.supervisor.health`)."""
+        link = not self.ap_lost and self.ap.identity is not None
+        fresh = (link and self.ap.nav is not None
+                 and self._now_s - self.last_nav_rx_s <= self.cfg.failsafe.nav_stale_s)
+        return HealthFacts(
+            nav_fresh=fresh, origin_known=self.ap.origin_lat_deg is not None and self.ap.origin_lon_deg is not None,
+            has_altitude=self.kind.has_altitude, armed=self.ap.armed, steering=self.flying(),
+            gnc_nav_valid=self.last_out is None or bool(self.last_out.nav_valid), autopilot_link=link,
+            actuator_ok=not (self.fault_telemetry.detected() or self.actuator_failed()),
+            fence_loaded=bool(self.missions.fence_items or self.cfg.fence_items),
+            fence_breached=Cause.GEOFENCE in self.fs_active, armable=self.arm_refusal() is None,
+            logging=self.record_rows)
 
     def _sys_status(self) -> Any:
-        sensors = mavlink2.MAV_SYS_STATUS_SENSOR_GPS | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-        health = 0 if self.ap_lost else sensors
-        return mavlink2.MAVLink_sys_status_message(sensors, sensors, health, 0, 0, -1, -1, 0, 0, 0, 0, 0, 0)
+        return telemetry.sys_status(*sensor_bits(self.health_facts()))
