@@ -122,7 +122,8 @@ def test_the_kind_is_an_arduplane() -> None:
     kind = vehicle_kind("fixedwing")
     assert kind.mav_type == mavlink2.MAV_TYPE_FIXED_WING
     assert {m: encode_custom_mode(m, "ardupilot", kind.modes) for m in kind.modes.modes} == {
-        Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15}
+        Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15,
+        Mode.FOLLOW: 15}  # ArduPlane has no FOLLOW: shown as GUIDED (uvpilot.vehicles.modes)
     assert encode_custom_mode(Mode.HOLD, "px4", kind.modes) == 0x03040000  # AUTO / LOITER
     flag = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
     assert decode_set_mode(flag, 12, 0, kind.modes) == Mode.HOLD

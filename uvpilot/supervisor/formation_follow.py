@@ -43,6 +43,12 @@ class FormationFollow:
         self.dropped = 0  # peer states from a system outside the fleet, or before the origin was known
 
     @property
+    def motion(self) -> tuple[float, float] | None:
+        """The leader's given (speed m/s, turn rate rad/s) when this member leads a formation that gives one."""
+        spec = self.cfg.spec
+        return spec.leader_motion if self.member is None and self.cfg.member == spec.leader else None
+
+    @property
     def watched(self) -> tuple[str, ...]:
         """The members whose states this one's law needs (its leader, or its graph neighbours)."""
         return () if self.member is None else self.member.watched

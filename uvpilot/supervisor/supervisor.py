@@ -791,9 +791,10 @@ class Supervisor:
         return self.formation is None or self.formation.ready(frame_ms)
 
     def _enter_follow(self) -> int:
-        """FOLLOW: fly this vehicle's place in its formation from where it is."""
+        """FOLLOW: fly this vehicle's place in its formation from where it is (the leader of a formation
+        that gives its motion: fly that speed and turn rate)."""
         f = self.formation
-        if f is None or f.member is None:
+        if f is None or (f.member is None and f.motion is None):
             why = "no formation place" if f is None else f"{f.cfg.member} leads"
             self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: FOLLOW refused: {why}")
             return _DENIED
@@ -814,7 +815,12 @@ class Supervisor:
         self.formation_status = FOLLOWING
         self.mode = Mode.FOLLOW
         self._send_ap(self.ap.engage(self._now_s))
-        self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: following {', '.join(f.watched)} in formation")
+        if f.motion is not None:
+            v, w = f.motion
+            self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: leading the formation at {v:g} m/s, "
+                                                         f"turning {math.degrees(w):g} deg/s")
+        else:
+            self._statustext(mavlink2.MAV_SEVERITY_INFO, f"uvpilot: following {', '.join(f.watched)} in formation")
         if self.cfg.lockstep:
             self._follow_frame(nav)  # answer the frame the autopilot is waiting on
         return _ACCEPTED
@@ -823,7 +829,7 @@ class Supervisor:
         """Lockstep: step this frame now if its neighbours' states are in, else wait for them."""
         assert self.formation is not None and self.cfg.formation is not None
         frame_ms = int(round(nav.t_s * 1000.0))
-        if self.formation.ready(frame_ms):
+        if self.formation.motion is not None or self.formation.ready(frame_ms):  # a leader waits for no one
             self._follow_pending = None
             self._gnc_step(nav, self.period_s)
             return
@@ -841,6 +847,8 @@ class Supervisor:
     def _follow_step(self, nav: NavState, dt_s: float) -> Any | None:
         """One FOLLOW step: the member's references flown by the pipeline; None once the formation is lost."""
         assert self.formation is not None
+        if self.formation.motion is not None:  # the formation's leader, on its given speed and turn rate
+            return self.gnc.follow(nav, dt_s, *self.formation.motion)
         res = self.formation.step(nav, dt_s, lockstep=self.cfg.lockstep, now_s=self._now_s)
         self._formation_changed(res.status)
         if res.command is None:

@@ -37,7 +37,11 @@ the one pymavlink picks for that type: MANUAL 0 (STABILIZE), AUTO 3, GUIDED 4, H
 param3 = 0).
 
 For a fixed-wing (MAV_TYPE_FIXED_WING) it is ArduPlane's: MANUAL 0, AUTO 10, RTL 11, HOLD 12
-(LOITER), GUIDED 15.
+(LOITER), GUIDED 15. ArduPlane has no FOLLOW mode (Plane/mode.h), and no number of its table is
+free to give one without clashing with a future release, so a fixed-wing's FOLLOW is requested
+in PX4's form only (AUTO.FOLLOW_TARGET: DO_SET_MODE p2 = 4, p3 = 8, or SET_MODE's packed value)
+and reported in the ``ardupilot`` encoding as 15, GUIDED, the mode the firmware is in while the
+companion steers it (:attr:`ModeTable.px4_only`).
 
 HOLD, AUTO, GUIDED and RTL are flown, and LAND by a quadrotor (descend where it is, motors
 idle on the ground); MANUAL, and LAND asked of a boat, are refused with MAV_RESULT_UNSUPPORTED.
@@ -50,7 +54,7 @@ FOLLOW here (a quadrotor cannot fly a formation).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum
 from types import MappingProxyType
 
@@ -86,21 +90,32 @@ FLOWN_MODES = frozenset({Mode.HOLD, Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND,
 class ModeTable:
     """The modes a vehicle kind has and their ArduPilot ``custom_mode`` numbers (its firmware's table).
 
-    ``ardupilot`` maps every mode of the kind to its number; a mode not in it is not the
+    ``ardupilot`` maps every mode of the kind that its firmware has to its number;
+    ``px4_only`` maps a mode the firmware lacks to the number the ``ardupilot`` encoding
+    reports it as (a mode of ``ardupilot``'s, whose number keeps meaning that mode in a
+    request): such a mode is requested in PX4's form only. A mode in neither is not the
     kind's (a request for it is refused, a report of it is a programming error).
     """
 
     ardupilot: Mapping[Mode, int]
+    px4_only: Mapping[Mode, int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         numbers = list(self.ardupilot.values())
         if len(set(numbers)) != len(numbers):
             raise ValueError("two modes share an ArduPilot number")
+        if set(self.px4_only) & set(self.ardupilot) or not set(self.px4_only.values()) <= set(numbers):
+            raise ValueError("a PX4-only mode must be outside the ArduPilot table and reported as one of its numbers")
         object.__setattr__(self, "ardupilot", MappingProxyType(dict(self.ardupilot)))
+        object.__setattr__(self, "px4_only", MappingProxyType(dict(self.px4_only)))
 
     @property
     def modes(self) -> frozenset[Mode]:
-        return frozenset(self.ardupilot)
+        return frozenset(self.ardupilot) | frozenset(self.px4_only)
+
+    def reported_ardupilot(self, mode: Mode) -> int:
+        """The number the ``ardupilot`` encoding shows ``mode`` as."""
+        return self.ardupilot[mode] if mode in self.ardupilot else self.px4_only[mode]
 
     def from_ardupilot(self, number: int) -> Mode | None:
         return next((m for m, n in self.ardupilot.items() if n == number), None)
@@ -154,7 +169,7 @@ def encode_custom_mode(mode: Mode, encoding: str, table: ModeTable = ROVER_MODES
     if Mode(mode) not in table.modes:
         raise ValueError(f"this vehicle has no mode {Mode(mode).name}")
     if encoding == "ardupilot":
-        return table.ardupilot[Mode(mode)]
+        return table.reported_ardupilot(Mode(mode))
     if encoding == "px4":
         main, sub = _TO_PX4[Mode(mode)]
         return (main << _PX4_MAIN_SHIFT) | (sub << _PX4_SUB_SHIFT)

@@ -25,8 +25,10 @@ from uvpilot.vehicles.modes import Mode, ModeTable
 
 __all__ = ["FixedWingKind", "FIXEDWING", "PLANE_MODES"]
 
-#: ArduPlane (ArduPlane/mode.h): MANUAL 0, AUTO 10, RTL 11, LOITER 12, GUIDED 15
-PLANE_MODES = ModeTable({Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15})
+#: ArduPlane (ArduPlane/mode.h): MANUAL 0, AUTO 10, RTL 11, LOITER 12, GUIDED 15; it has no FOLLOW, which is
+#: asked for in PX4's form (AUTO.FOLLOW_TARGET) and shown as GUIDED (uvpilot.vehicles.modes)
+PLANE_MODES = ModeTable({Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15},
+                        px4_only={Mode.FOLLOW: 15})
 
 
 class FixedWingKind(LosRouteKind):
