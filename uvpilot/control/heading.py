@@ -71,6 +71,11 @@ class HeadingController:
         self.max_moment_nm = max_moment_nm
         self.reset()
 
+    def retune(self, params: HeadingControlParams) -> None:
+        """New design numbers between two steps; the filter and integral states are kept."""
+        self.params = params
+        self.gains = heading_gains(params, self.gains.m33, self.gains.d33)
+
     def reset(self, psi_d_rad: float | None = None) -> None:
         """Forget the filter and integral; the next step does not differentiate a jump."""
         self._psi_d_prev = psi_d_rad

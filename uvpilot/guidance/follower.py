@@ -170,6 +170,13 @@ class PathFollower:
         self._finished = False
         self._pending: tuple[int, ...] = ()
 
+    def retune(self, params: GuidanceParams) -> None:
+        """New numbers for the same law, lookahead kind and switching kind, between two steps; every
+        state (the law's estimates and integral, the leg being flown) is kept."""
+        self.params = params
+        self.law.params = getattr(params, params.law)  # type: ignore[attr-defined]
+        self.lookahead.params = params.lookahead  # type: ignore[attr-defined]
+
     @property
     def path(self) -> Path | None:
         """The path being followed (None before ``reset`` or for a route with no leg)."""

@@ -113,6 +113,7 @@ class VehicleKind(Protocol):
     has_altitude: bool
     default_rate_hz: float
     can_follow: bool
+    param_groups: tuple[str, ...]  # the groups of uvpilot.param_table.GROUPS its running vehicle has
 
     def failsafe_action(self, action: Action, on_ground: bool) -> Action:
         """What the vehicle does for the selected ``action`` where it is (in the air or on the ground)."""
@@ -161,6 +162,10 @@ class VehicleKind(Protocol):
 
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """The fastest speed a guided target may ask for."""
+        ...
+
+    def retune(self, pipeline: Pipeline, settings: Any) -> None:
+        """Hand the running ``pipeline`` the numbers of ``settings`` (its laws keep their states)."""
         ...
 
     def follow_limits(self, params: Any, settings: Any) -> Any:

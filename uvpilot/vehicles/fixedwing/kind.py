@@ -47,9 +47,14 @@ class FixedWingKind(LosRouteKind):
     default_rate_hz = 50.0
     # It flies formation references (pipeline.follow) at the altitude it holds (the inner laws track h)
     can_follow = True
+    param_groups = ("los-guidance",)  # uvpilot.param_table.GROUPS; its inner law's weights are an LQR design
 
     def __repr__(self) -> str:
         return "FixedWingKind()"
+
+    def retune(self, pipeline: Any, settings: Any) -> None:
+        """The running path follower takes ``settings.guidance``' numbers (uvpilot.param_table)."""
+        pipeline.follower.retune(settings.guidance)
 
     def failsafe_action(self, action: Action, on_ground: bool) -> Action:
         """STOP_THRUST (or LAND) in the air is HOLD, a loiter: an aircraft without thrust glides down."""

@@ -44,6 +44,11 @@ class QuadrotorKind:
     has_altitude = True
     default_rate_hz = 100.0
     can_follow = False  # its carrot outer loop takes positions, not speed and turn-rate references
+    param_groups = ("quad-guidance",)  # uvpilot.param_table.GROUPS
+
+    def retune(self, pipeline: Any, settings: Any) -> None:
+        """The running carrot reference takes ``settings.reference`` (read at every step; uvpilot.param_table)."""
+        pipeline.reference.params = settings.reference
 
     def __repr__(self) -> str:
         return "QuadrotorKind()"

@@ -33,9 +33,14 @@ class UsvKind(LosRouteKind):
     has_altitude = False
     default_rate_hz = 50.0
     can_follow = True
+    param_groups = ("los-guidance", "boat-control")  # uvpilot.param_table.GROUPS
 
     def __repr__(self) -> str:
         return "UsvKind()"
+
+    def retune(self, pipeline: Any, settings: Any) -> None:
+        """The running pipeline takes ``settings``' guidance and loop numbers (uvpilot.param_table)."""
+        pipeline.retune(settings.guidance, settings.control)
 
     def failsafe_action(self, action: Action, on_ground: bool) -> Action:
         return action  # a boat's actions are safe wherever it is

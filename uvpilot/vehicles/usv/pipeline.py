@@ -8,12 +8,14 @@ measurements come in as arguments, commands and diagnostics go out.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from uvpilot.control.allocation import allocate
+from uvpilot.control.heading import HeadingController
 from uvpilot.control.params import ControlParams
+from uvpilot.control.speed import SpeedController
 from uvpilot.control.tracking import TrackingReference, make_controller
 from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
@@ -93,6 +95,21 @@ class GncPipeline:
         self._speed_override_mps = self._override_base_mps = self._programmed_mps = None
         self.follower.reset(route, np.array([nav.north_m, nav.east_m]))
         self.controller.reset()
+
+    def retune(self, guidance: GuidanceParams, control: ControlParams) -> None:
+        """New guidance and loop numbers between two steps, every state kept (estimates, integrals, filters).
+
+        The laws are those built at start (which law is fixed while running); only their numbers
+        change: the heading cascade's and the surge PI's, where the controller has them.
+        """
+        self.params = replace(self.params, guidance=guidance, control=control)
+        self.follower.retune(guidance)
+        heading = getattr(self.controller, "heading", None)
+        if isinstance(heading, HeadingController):
+            heading.retune(control.heading)
+        speed = getattr(self.controller, "speed", None)
+        if isinstance(speed, SpeedController):
+            speed.params = control.speed
 
     def set_speed(self, speed_mps: float | None) -> None:
         """Fly the route's legs at ``speed_mps`` from now (None: the programmed speeds again)."""
