@@ -104,7 +104,7 @@ PARAM_NAMES: Mapping[tuple[str, str], str] = {
     ("failsafe", "battery_low_fraction"): "FS_BATT_LOW",
     ("failsafe", "battery_clear_fraction"): "FS_BATT_CLEAR",
     ("failsafe", "actuator_min_effectiveness"): "FS_ACT_MIN_EFF",
-    ("failsafe", "actuator_max_fault_fraction"): "FS_ACT_MAX_FLT",
+    ("failsafe", "actuator_max_fault_fraction"): "FS_ACT_MAX_FAULT",
     ("failsafe.fence", "margin_m"): "FENCE_MARGIN",
     ("failsafe.fence", "clear_m"): "FENCE_CLEAR",
 }

@@ -58,12 +58,14 @@ from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.service.mission_store import MissionStore
+from uvpilot.service.param_service import VehicleParameters
 from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        AwaitNeighbours, ControlTick, Counted, Event, FromAutopilot, FromGcs, FromPeer,
                                        LogLine, MissionLoaded, MonitorTick, NeighboursWaited, PersistMission,
                                        RecordGncRow, SendAutopilot, SendGcs, SendPeers, ShuttingDown, StatusText,
                                        TelemetryTick)
+from uvpilot.supervisor.param_ramp import RampedPipeline
 from uvpilot.supervisor.supervisor import Supervisor
 
 __all__ = ["Daemon", "DaemonStats", "VehicleContext"]
@@ -73,6 +75,8 @@ _MONITOR_PERIOD_S = 0.1
 _SIGNING_REPORT_PERIOD_S = 5.0
 #: the link ids we sign with: autopilot 0, ground stations 1
 _AP_LINK_ID, _GCS_LINK_ID = 0, 1
+#: one PARAM_VALUE of a streamed list this often (200 a second: a 45-parameter list in under 0.25 s)
+_PARAM_STREAM_PERIOD_S = 0.005
 
 
 @dataclass
@@ -113,13 +117,20 @@ class VehicleContext:
     tasks: list[asyncio.Task[Any]] = field(default_factory=list)
     failed: bool = False  # one of its tasks raised: made safe, no longer served
     statustext_ids: StatusTextIds = field(default_factory=StatusTextIds)  # ids of its chunked STATUSTEXTs
+    params: VehicleParameters | None = None  # its MAVLink parameters (uvpilot.service.param_service)
+    param_stream_wanted: asyncio.Event = field(default_factory=asyncio.Event)
 
     @classmethod
     def build(cls, config: ServiceConfig, params: VesselParams | QuadrotorParams) -> "VehicleContext":
         """The vehicle of ``config`` with ``params`` (its kind's vessel or airframe): pipeline, adapter, supervisor."""
-        pipeline = config.kind.pipeline(params, config)
+        vparams, config = VehicleParameters.restore(config, config.kind.max_speed_mps(params, config))
+        pipeline = RampedPipeline(config.kind.pipeline(params, config), config.kind, config, vparams.table)
         supervisor = Supervisor(config, params, build_autopilot(config.adapter, config.rate_hz), pipeline)
-        return cls(config, supervisor, MissionStore(config.state_dir) if config.state_dir else None)
+        vparams.attach(supervisor, pipeline)
+        ctx = cls(config, supervisor, MissionStore(config.state_dir) if config.state_dir else None, params=vparams)
+        for level, text in vparams.report:
+            ctx.log.log(level, "%s", text)
+        return ctx
 
     @property
     def name(self) -> str:
@@ -299,6 +310,8 @@ class Daemon:
             self._spawn(ctx, self._gnc_timer(ctx), "gnc-loop")
         if ctx.store is not None:
             self._spawn(ctx, self._store_writer(ctx), "mission-store")
+        if ctx.params is not None:
+            self._spawn(ctx, self._param_stream(ctx), "param-stream")
         for ep in ctx.heard_eps:
             self._spawn(ctx, self._peer_rx(ctx, ep), f"{ep.name}-rx")
         if ctx.cfg.formation is not None:
@@ -541,12 +554,27 @@ class Daemon:
             if ctx.supervisor.command_for_us(msg):
                 ctx.stats.gcs_commands += 1
             try:
+                if ctx.params is not None and ctx.params.server.for_us(msg):
+                    self._execute(ctx, ctx.params.handle(msg))
+                    if ctx.params.server.streaming:
+                        ctx.param_stream_wanted.set()
+                    continue
                 # an arm waits here for the autopilot's answer: the next message is handled after it
                 await self._wait_autopilot(ctx, self._deliver(ctx, FromGcs(msg)))
             except (ValueError, TypeError, OverflowError, KeyError, IndexError) as exc:
                 # a well-formed packet with values we cannot use: drop it, never crash
                 ctx.stats.gcs_rejected += 1
                 ctx.log.warning("dropped %s from GCS: %s", msg.get_type(), exc)
+
+    async def _param_stream(self, ctx: VehicleContext) -> None:
+        """Send a PARAM_REQUEST_LIST's values one at a time, paced (a later request restarts the list)."""
+        assert ctx.params is not None
+        while True:
+            await ctx.param_stream_wanted.wait()
+            ctx.param_stream_wanted.clear()
+            while (msg := ctx.params.server.next_streamed()) is not None:
+                ctx.send_gcs(msg)
+                await asyncio.sleep(_PARAM_STREAM_PERIOD_S)
 
 
 def install_signal_handlers(daemon: Daemon) -> None:

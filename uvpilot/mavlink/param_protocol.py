@@ -1,0 +1,158 @@
+"""MAVLink's parameter microservice, server side: messages in, messages out, no socket.
+
+The ground station's side of the protocol (https://mavlink.io/en/services/parameter.html):
+
+- PARAM_REQUEST_LIST: every parameter is streamed as PARAM_VALUE with ``param_count`` and its
+  ``param_index``; :meth:`ParamServer.next_streamed` gives them one at a time so the daemon paces
+  them (a ground station on UDP then loses none). A new request restarts the stream; a ground
+  station that missed some asks again by index, as MAVProxy and MAVSDK do.
+- PARAM_REQUEST_READ: by ``param_index`` (>= 0), or by ``param_id`` when the index is -1.
+- PARAM_SET: answered by the PARAM_VALUE of the value now in force. A set that is refused (unknown
+  name, wrong ``param_type``, NaN or infinity, out of range, a rule between fields, a parameter
+  fixed while running) changes nothing: it is answered with the unchanged value in PARAM_VALUE, as
+  ArduPilot does, a STATUSTEXT with the reason and a PARAM_ERROR (common.xml has it in the installed
+  pymavlink: ``MAV_PARAM_ERROR_DOES_NOT_EXIST`` / ``VALUE_OUT_OF_RANGE`` / ``READ_ONLY``, and
+  ``PERMISSION_DENIED`` for a wrong type). An unknown name has no value to answer with: PARAM_ERROR
+  and the STATUSTEXT only.
+
+``param_id`` is char[16], NUL-padded, with no terminator when the name has 16 characters;
+pymavlink gives it as text with undecodable bytes replaced, so a name of bad bytes is an unknown
+name, never an exception. Values are as ArduPilot sends them (C cast: an INT32 parameter's value is
+the float of the integer; the HEARTBEAT, MAV_AUTOPILOT_GENERIC, promises no bytewise encoding).
+
+What an accepted set means for the vehicle (its configuration, pipeline, store) is the caller's:
+:meth:`ParamServer.handle` returns the new :class:`uvpilot.config.ServiceConfig`, and the caller
+calls :meth:`ParamServer.accept` once it is in force.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.config import ServiceConfig
+from uvpilot.param_table import ParamRefused, ParamTable
+
+__all__ = ["ParamServer", "ParamReply", "PARAM_MESSAGES", "param_name"]
+
+#: the message types the server handles
+PARAM_MESSAGES = frozenset({"PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"})
+_PERMISSION_DENIED = mavlink2.MAV_PARAM_ERROR_PERMISSION_DENIED
+_TYPE_NAMES = {mavlink2.MAV_PARAM_TYPE_REAL32: "REAL32", mavlink2.MAV_PARAM_TYPE_INT32: "INT32"}
+
+
+@dataclass
+class ParamReply:
+    """What one message asks of the vehicle: messages to send, refusal texts, a new configuration."""
+
+    messages: list[Any] = field(default_factory=list)
+    refusals: list[str] = field(default_factory=list)
+    changed: ServiceConfig | None = None
+    name: str = ""  # the parameter an accepted set changed
+
+
+class ParamServer:
+    """The parameters of one vehicle (``table``, values from ``cfg``) for its ground stations."""
+
+    def __init__(self, table: ParamTable, cfg: ServiceConfig, system_id: int, component_id: int) -> None:
+        self.table = table
+        self.cfg = cfg
+        self.system_id = system_id
+        self.component_id = component_id
+        self._stream: deque[int] = deque()
+
+    # ------------------------------------------------------------ messages in
+    def for_us(self, msg: Any) -> bool:
+        """A parameter message addressed to this vehicle (or broadcast)."""
+        if msg.get_type() not in PARAM_MESSAGES:
+            return False
+        return (getattr(msg, "target_system", 0) in (0, self.system_id)
+                and getattr(msg, "target_component", 0) in (0, self.component_id))
+
+    def handle(self, msg: Any) -> ParamReply:
+        """The reply to one parameter message (:meth:`for_us` first)."""
+        mtype = msg.get_type()
+        if mtype == "PARAM_REQUEST_LIST":
+            self._stream = deque(range(len(self.table)))
+            return ParamReply()
+        if mtype == "PARAM_REQUEST_READ":
+            return self._read(msg)
+        return self._set(msg)
+
+    def _read(self, msg: Any) -> ParamReply:
+        index = int(msg.param_index)
+        if index >= 0:
+            if index >= len(self.table):
+                return self._error(msg.param_id, index, mavlink2.MAV_PARAM_ERROR_DOES_NOT_EXIST,
+                                   f"no parameter index {index} (0..{len(self.table) - 1})")
+            return ParamReply([self.value_message(index)])
+        name = param_name(msg.param_id)
+        i = self.table.index(name)
+        if i is None:
+            return self._error(name, -1, mavlink2.MAV_PARAM_ERROR_DOES_NOT_EXIST, f"no parameter {name}")
+        return ParamReply([self.value_message(i)])
+
+    def _set(self, msg: Any) -> ParamReply:
+        name = param_name(msg.param_id)
+        i = self.table.index(name)
+        if i is None:
+            return self._error(name, -1, mavlink2.MAV_PARAM_ERROR_DOES_NOT_EXIST, f"no parameter {name}")
+        spec = self.table.specs[i]
+        value = float(msg.param_value)
+        if int(msg.param_type) != spec.mav_type:
+            got = _TYPE_NAMES.get(int(msg.param_type), f"type {int(msg.param_type)}")
+            return self._refused(i, _PERMISSION_DENIED,
+                                 f"{name} is {_TYPE_NAMES[spec.mav_type]}, not {got}: unchanged")
+        try:
+            new = self.table.with_value(self.cfg, name, value)
+        except ParamRefused as exc:
+            return self._refused(i, exc.error, f"{exc}: unchanged")
+        return ParamReply(changed=new, name=name)
+
+    def accept(self, cfg: ServiceConfig, name: str) -> list[Any]:
+        """``cfg`` is in force: the PARAM_VALUE that says the value of ``name`` now."""
+        self.cfg = cfg
+        i = self.table.index(name)
+        assert i is not None
+        return [self.value_message(i)]
+
+    def _refused(self, index: int, error: int, text: str) -> ParamReply:
+        name = self.table.specs[index].name
+        err = self._error(name, index, error, text)
+        return ParamReply([self.value_message(index), *err.messages], err.refusals)
+
+    def _error(self, name: str, index: int, error: int, text: str) -> ParamReply:
+        msg = mavlink2.MAVLink_param_error_message(0, 0, _wire_name(name), index, error)
+        return ParamReply([msg], [f"param: {text}"])
+
+    # ------------------------------------------------------------ messages out
+    @property
+    def streaming(self) -> bool:
+        """Whether a PARAM_REQUEST_LIST's stream has values still to send."""
+        return bool(self._stream)
+
+    def next_streamed(self) -> Any | None:
+        """The next PARAM_VALUE of the list being streamed, or None when it is done."""
+        if not self._stream:
+            return None
+        return self.value_message(self._stream.popleft())
+
+    def value_message(self, index: int) -> Any:
+        spec = self.table.specs[index]
+        value = spec.value_of(self.cfg)
+        return mavlink2.MAVLink_param_value_message(_wire_name(spec.name), value, spec.mav_type,
+                                                    len(self.table), index)
+
+
+def param_name(param_id: Any) -> str:
+    """The name in a received ``param_id``: up to the first NUL, at most 16 characters."""
+    if isinstance(param_id, (bytes, bytearray)):
+        param_id = bytes(param_id).decode("utf-8", errors="replace")
+    return str(param_id).split("\x00", 1)[0][:16]
+
+
+def _wire_name(name: str) -> bytes:
+    return name.encode("utf-8", errors="replace")[:16]
