@@ -11,7 +11,7 @@ reproducible.
 
 Why a ramp: the LOS command (25)/(34) psi_d = gamma + atan(-eps / Delta - beta_hat) depends on the
 lookahead Delta at once; set from 4 m to 8 m with eps = 2 m off the path it would step by
-atan(2/4) - atan(2/8) = 0.22 rad in one period. Over ``ramp_s`` = 2 s at 50 Hz each period moves
+atan(2/4) - atan(2/8) = 0.2187 rad in one period. Over ``ramp_s`` = 2 s at 50 Hz each period moves
 Delta by 0.04 m and psi_d by at most |d psi_d / d Delta| 0.04 m = eps / (Delta^2 + eps^2) 0.04 m
 <= 0.04 / (2 Delta_min) rad (0.005 rad at Delta_min = 4 m). An integral time is ramped in 1/Ti
 (the integral gain), so Ti = .inf (none) to 5 s passes through gains between 0 and 1/5, never a
