@@ -131,8 +131,20 @@ def test_read_by_name_and_by_index_and_a_set_answers_the_value_in_force(boat) ->
     assert m is not None and m.param_value == 3.5
     gcs.read("ALOS_KAPPA")
     assert gcs.value_of("ALOS_KAPPA").param_value == 3.5
+    # an enum, as INT32 and as the float ArduPilot's ground stations send for every type
+    gcs.set("FS_NAV_ACTION", 1.0, INT32)
+    m = gcs.value_of("FS_NAV_ACTION")
+    assert m is not None and m.param_value == 1.0 and m.param_type == INT32
+    gcs.set("FS_GCS_ACTION", 2.0, REAL32)
+    m = gcs.value_of("FS_GCS_ACTION")
+    assert m is not None and m.param_value == 2.0 and m.param_type == INT32
     stored = json.loads((stack.tmp / "state" / "params.json").read_text())
-    assert stored["params"] == {"ALOS_KAPPA": 3.5}
+    assert stored["params"] == {"ALOS_KAPPA": 3.5, "FS_NAV_ACTION": 1.0, "FS_GCS_ACTION": 2.0}
+    # set back to the configuration file's value: it leaves the store
+    gcs.set("ALOS_KAPPA", 2.1, REAL32)
+    assert gcs.value_of("ALOS_KAPPA").param_value == pytest.approx(2.1)
+    stored = json.loads((stack.tmp / "state" / "params.json").read_text())
+    assert stored["params"] == {"FS_NAV_ACTION": 1.0, "FS_GCS_ACTION": 2.0}
 
 
 @pytest.mark.parametrize("name, value, ptype, error, reason", [
@@ -142,6 +154,9 @@ def test_read_by_name_and_by_index_and_a_set_answers_the_value_in_force(boat) ->
     ("ALOS_K_O", 50.0, INT32, mavlink2.MAV_PARAM_ERROR_PERMISSION_DENIED, "is REAL32, not INT32"),
     ("LA_MIN_M", 7.0, REAL32, mavlink2.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE, "min_m <= max_m"),
     ("GUID_LAW", 0.0, INT32, mavlink2.MAV_PARAM_ERROR_READ_ONLY, "cannot change while running"),
+    ("FS_NAV_ACTION", 1.5, REAL32, mavlink2.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE, "expected 0 continue, 1 return"),
+    ("FS_NAV_ACTION", 1.0, mavlink2.MAV_PARAM_TYPE_UINT8, mavlink2.MAV_PARAM_ERROR_PERMISSION_DENIED,
+     "is INT32, not type 1"),
     ("FS_GCS_ACTION", 3.0, INT32, mavlink2.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE, "4 stop-thrust"),  # a boat: no land
 ])
 def test_a_refused_set_changes_nothing_and_says_why(boat, name: str, value: float, ptype: int, error: int,

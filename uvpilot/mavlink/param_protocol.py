@@ -7,8 +7,11 @@ The ground station's side of the protocol (https://mavlink.io/en/services/parame
   them (a ground station on UDP then loses none). A new request restarts the stream; a ground
   station that missed some asks again by index, as MAVProxy and MAVSDK do.
 - PARAM_REQUEST_READ: by ``param_index`` (>= 0), or by ``param_id`` when the index is -1.
-- PARAM_SET: answered by the PARAM_VALUE of the value now in force. A set that is refused (unknown
-  name, wrong ``param_type``, NaN or infinity, out of range, a rule between fields, a parameter
+- PARAM_SET: answered by the PARAM_VALUE of the value now in force. ``param_type`` is the
+  parameter's own or REAL32: a float carries any value, as ArduPilot takes it (pymavlink's
+  ``param_set_send`` and MAVProxy's ``param load`` send REAL32 for every parameter), and an INT32
+  parameter then needs a whole number. A set that is refused (unknown name, another type (INT32
+  for a REAL32 parameter, UINT8, ...), a fraction for an INT32, NaN or infinity, out of range, a rule between fields, a parameter
   fixed while running) changes nothing: it is answered with the unchanged value in PARAM_VALUE, as
   ArduPilot does, a STATUSTEXT with the reason and a PARAM_ERROR (common.xml has it in the installed
   pymavlink: ``MAV_PARAM_ERROR_DOES_NOT_EXIST`` / ``VALUE_OUT_OF_RANGE`` / ``READ_ONLY``, and
@@ -102,7 +105,7 @@ class ParamServer:
             return self._error(name, -1, mavlink2.MAV_PARAM_ERROR_DOES_NOT_EXIST, f"no parameter {name}")
         spec = self.table.specs[i]
         value = float(msg.param_value)
-        if int(msg.param_type) != spec.mav_type:
+        if int(msg.param_type) not in (spec.mav_type, mavlink2.MAV_PARAM_TYPE_REAL32):
             got = _TYPE_NAMES.get(int(msg.param_type), f"type {int(msg.param_type)}")
             return self._refused(i, _PERMISSION_DENIED,
                                  f"{name} is {_TYPE_NAMES[spec.mav_type]}, not {got}: unchanged")
