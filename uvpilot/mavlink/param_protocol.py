@@ -20,8 +20,12 @@ The ground station's side of the protocol (https://mavlink.io/en/services/parame
 
 ``param_id`` is char[16], NUL-padded, with no terminator when the name has 16 characters;
 pymavlink gives it as text with undecodable bytes replaced, so a name of bad bytes is an unknown
-name, never an exception. Values are as ArduPilot sends them (C cast: an INT32 parameter's value is
-the float of the integer; the HEARTBEAT, MAV_AUTOPILOT_GENERIC, promises no bytewise encoding).
+name, never an exception.
+
+An INT32 value travels in the float ``param_value`` as the firmware the vehicle presents itself as
+(``gcs.mode_encoding``) does: ArduPilot's C cast (the float of the integer, what MAVProxy reads) or
+PX4's bytewise encoding (the integer's four bytes, what MAVSDK reads from any autopilot that is not
+ArduPilot, MAV_AUTOPILOT_GENERIC included). A REAL32 value is the same either way.
 
 What an accepted set means for the vehicle (its configuration, pipeline, store) is the caller's:
 :meth:`ParamServer.handle` returns the new :class:`uvpilot.config.ServiceConfig`, and the caller
@@ -30,6 +34,7 @@ calls :meth:`ParamServer.accept` once it is in force.
 
 from __future__ import annotations
 
+import struct
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
@@ -60,8 +65,10 @@ class ParamReply:
 class ParamServer:
     """The parameters of one vehicle (``table``, values from ``cfg``) for its ground stations."""
 
-    def __init__(self, table: ParamTable, cfg: ServiceConfig, system_id: int, component_id: int) -> None:
+    def __init__(self, table: ParamTable, cfg: ServiceConfig, system_id: int, component_id: int,
+                 bytewise: bool = False) -> None:
         self.table = table
+        self.bytewise = bytewise
         self.cfg = cfg
         self.system_id = system_id
         self.component_id = component_id
@@ -105,6 +112,8 @@ class ParamServer:
             return self._error(name, -1, mavlink2.MAV_PARAM_ERROR_DOES_NOT_EXIST, f"no parameter {name}")
         spec = self.table.specs[i]
         value = float(msg.param_value)
+        if self.bytewise and int(msg.param_type) == mavlink2.MAV_PARAM_TYPE_INT32:
+            value = float(struct.unpack("<i", struct.pack("<f", value))[0])
         if int(msg.param_type) not in (spec.mav_type, mavlink2.MAV_PARAM_TYPE_REAL32):
             got = _TYPE_NAMES.get(int(msg.param_type), f"type {int(msg.param_type)}")
             return self._refused(i, _PERMISSION_DENIED,
@@ -146,6 +155,8 @@ class ParamServer:
     def value_message(self, index: int) -> Any:
         spec = self.table.specs[index]
         value = spec.value_of(self.cfg)
+        if self.bytewise and spec.mav_type == mavlink2.MAV_PARAM_TYPE_INT32:
+            value = struct.unpack("<f", struct.pack("<i", int(value)))[0]
         return mavlink2.MAVLink_param_value_message(_wire_name(spec.name), value, spec.mav_type,
                                                     len(self.table), index)
 

@@ -73,7 +73,8 @@ class VehicleParameters:
         if store is not None and restored:
             report.append((logging.INFO, f"restored {len(restored)} parameter{'s' if len(restored) != 1 else ''} "
                                          f"from {store.path}: {', '.join(restored)}"))
-        server = ParamServer(table, cfg, config.system_id, config.component_id)
+        server = ParamServer(table, cfg, config.system_id, config.component_id,
+                             bytewise=config.mode_encoding == "px4")  # as the firmware it presents itself as
         return cls(table, server, store, table.values(config), report), cfg
 
     def attach(self, supervisor: Any, pipeline: RampedPipeline) -> None:
