@@ -1,4 +1,5 @@
-"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload|convert, demo, thesis-report, plot.
+"""The ``uvpilot`` command: sim, sitl, run, mission validate|upload|convert, params dump|load, demo,
+thesis-report, plot.
 
 Wherever a command takes a mission or a service configuration, a file that exists is read;
 otherwise a shipped one of that name is (``uvpilot sim thesis/alos-scenario1``,
@@ -266,6 +267,20 @@ def _cmd_mission_upload(args: argparse.Namespace) -> int:
                                         start=args.start, timeout_s=args.timeout, signing_key=key))
 
 
+def _cmd_params_dump(args: argparse.Namespace) -> int:
+    from uvpilot.service.param_transfer import dump_params
+
+    return asyncio.run(dump_params(args.connect, args.file, args.format, target_system=args.target_system,
+                                   timeout_s=args.timeout))
+
+
+def _cmd_params_load(args: argparse.Namespace) -> int:
+    from uvpilot.service.param_transfer import load_params
+
+    return asyncio.run(load_params(args.connect, args.file, target_system=args.target_system,
+                                   timeout_s=args.timeout))
+
+
 def _cmd_mission_convert(args: argparse.Namespace) -> int:
     from uvpilot.loading.missions import load_mission
     from uvpilot.mission_formats import detect_format, format_of_suffix, write_mission
@@ -471,6 +486,19 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_mission_convert)
 
+    m = sub.add_parser("params", help="a running vehicle's MAVLink parameters to or from a file").add_subparsers(
+        dest="params_cmd", required=True, metavar="{dump,load}")
+    s = m.add_parser("dump", help="download every parameter into FILE (MAVProxy's NAME VALUE, or QGC's table)")
+    s.add_argument("file", metavar="FILE", help="the file to write (a .params file is written in QGC's format)")
+    s.add_argument("--format", choices=("mavproxy", "qgc"), help="file format (default: qgc for .params, "
+                                                                 "else mavproxy)")
+    _params_link_args(s)
+    s.set_defaults(func=_cmd_params_dump)
+    s = m.add_parser("load", help="set the values of FILE that differ from the vehicle's (format detected)")
+    s.add_argument("file", metavar="FILE", help="a MAVProxy (NAME VALUE) or QGC (tab-separated) parameter file")
+    _params_link_args(s)
+    s.set_defaults(func=_cmd_params_load)
+
     s = sub.add_parser("demo", help="SITL + daemon + upload of the lake survey on loopback")
     s.add_argument("--mission", default="lake-survey", type=mission_arg,
                    help=_MISSION_HELP + " (default lake-survey)")
@@ -499,6 +527,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--mission", type=mission_arg, help="draw this mission's path too (a file or a shipped name)")
     s.set_defaults(func=_cmd_plot)
     return p
+
+
+def _params_link_args(s: argparse.ArgumentParser) -> None:
+    s.add_argument("--connect", required=True, metavar="URL",
+                   help="the vehicle's ground-station URL, e.g. udpout:127.0.0.1:14550")
+    s.add_argument("--target-system", type=_system_id, default=1, help="the vehicle's system id, 1-255 (default 1)")
+    s.add_argument("--timeout", type=_positive_float, default=10.0, help="seconds to wait for the vehicle (default 10)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
