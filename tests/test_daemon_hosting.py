@@ -51,8 +51,9 @@ async def test_a_failing_vehicle_is_made_safe_and_the_other_flies_on(tmp_path, c
     handle = a.supervisor.handle
 
     def faulty(event, now_s):  # type: ignore[no-untyped-def]
-        """Vehicle 1's supervisor, with a bug that a PARAM_REQUEST_LIST from its ground station sets off."""
-        if isinstance(event, FromGcs) and event.msg.get_type() == "PARAM_REQUEST_LIST":
+        """Vehicle 1's supervisor, with a bug that a LOG_REQUEST_LIST from its ground station sets off
+        (a message the supervisor is handed and has no use for; PARAM_* are the parameter server's)."""
+        if isinstance(event, FromGcs) and event.msg.get_type() == "LOG_REQUEST_LIST":
             raise RuntimeError("injected fault")
         return handle(event, now_s)
 
@@ -77,7 +78,7 @@ async def test_a_failing_vehicle_is_made_safe_and_the_other_flies_on(tmp_path, c
         assert await announce_and_wait(gcs_a, 1, timeout_s=30.0) is not None
         assert await announce_and_wait(gcs_b, 2, timeout_s=30.0) is not None
 
-        gcs_a.send(mavlink2.MAVLink_param_request_list_message(1, 1))
+        gcs_a.send(mavlink2.MAVLink_log_request_list_message(1, 1, 0, 0xFFFF))
         # vehicle 1: its thrust stopped (a neutral demand to its autopilot), then the ground station told
         demand = await _first(autopilot_a, "SET_ACTUATOR_CONTROL_TARGET")
         assert list(demand.controls) == [0.0] * 8
