@@ -187,3 +187,22 @@ def test_the_server_streams_the_list_and_refuses_without_changing() -> None:
     assert r.changed is not None and r.changed.guidance.alos.k_o == 50.0 and s.cfg is cfg  # until accepted
     assert s.accept(r.changed, "ALOS_K_O")[0].param_value == 50.0
     assert not s.for_us(mavlink2.MAVLink_param_request_list_message(2, 1))  # another system's
+
+
+def test_the_fixedwing_and_the_quadrotor_take_their_numbers_while_running() -> None:
+    """Each kind's ``retune``: the aircraft's path follower, the quadrotor's carrot reference."""
+    from uvpilot.loading.configs import load_config
+    from uvpilot.shipped import config_arg
+
+    for name in ("fixedwing-sitl", "quad-sitl"):
+        cfg = load_config(config_arg(name))
+        t = ParamTable.for_vehicle(cfg.kind.param_groups, cfg.kind.can_land)
+        pipeline = cfg.kind.pipeline(cfg.kind.load_params(cfg.kind.params_name(cfg)), cfg)
+        ramp = RampedPipeline(pipeline, cfg.kind, cfg, t)
+        if t.index("LA_DELTA_M") is not None:
+            ramp.retune(t.with_value(cfg, "LA_DELTA_M", 2500.0))
+            assert pipeline.follower.params.lookahead.delta_m == 2500.0
+            assert pipeline.follower.lookahead.params.delta_m == 2500.0
+        else:
+            ramp.retune(t.with_value(cfg, "Q_MAX_SPD", 2.0))
+            assert pipeline.reference.params.max_speed_mps == 2.0
