@@ -102,6 +102,10 @@ class VehicleKind(Protocol):
     can_follow:
         Whether it can fly a formation: its pipeline then has ``start_follow(nav)`` and
         ``follow(nav, dt_s, speed_mps, turn_rate_rad_s)`` and the kind ``follow_limits``.
+    param_groups:
+        The groups of :data:`uvpilot.param_table.GROUPS` its running vehicle's MAVLink
+        parameters come from (beside WP_SPEED and the failsafes every kind has); ``retune``
+        hands their new values to its pipeline.
     """
 
     name: str
