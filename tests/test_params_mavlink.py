@@ -201,3 +201,14 @@ def test_unknown_names_bad_bytes_and_a_full_16_character_name(boat) -> None:
     # still serving after all that
     gcs.read("FS_GCS_TIMEOUT")
     assert gcs.value_of("FS_GCS_TIMEOUT").param_value == 7.0
+
+
+def test_autopilot_version_announces_the_parameter_encoding(boat) -> None:
+    stack, gcs = boat  # gcs.mode_encoding ardupilot (the default): INT32 values C-cast
+    gcs.conn.mav.command_long_send(1, 1, mavlink2.MAV_CMD_REQUEST_MESSAGE, 0,
+                                   mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+    av = gcs.recv(["AUTOPILOT_VERSION"], 5.0)
+    assert av is not None, stack.logs()
+    assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+    assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+    assert not av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE

@@ -44,12 +44,24 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.config import ServiceConfig
 from uvpilot.param_table import ParamRefused, ParamTable
 
-__all__ = ["ParamServer", "ParamReply", "PARAM_MESSAGES", "param_name"]
+__all__ = ["ParamServer", "ParamReply", "PARAM_MESSAGES", "param_name", "bytewise_encoding", "param_capabilities"]
 
 #: the message types the server handles
 PARAM_MESSAGES = frozenset({"PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"})
 _PERMISSION_DENIED = mavlink2.MAV_PARAM_ERROR_PERMISSION_DENIED
 _TYPE_NAMES = {mavlink2.MAV_PARAM_TYPE_REAL32: "REAL32", mavlink2.MAV_PARAM_TYPE_INT32: "INT32"}
+
+
+def bytewise_encoding(mode_encoding: str) -> bool:
+    """Whether INT32 values travel bytewise: as PX4 sends them, for a vehicle presented as PX4."""
+    return mode_encoding == "px4"
+
+
+def param_capabilities(mode_encoding: str) -> int:
+    """AUTOPILOT_VERSION's capability bits for this server: float values, and the INT32 encoding."""
+    encoding = (mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE if bytewise_encoding(mode_encoding)
+                else mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
+    return mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT | encoding
 
 
 @dataclass

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from uvpilot.config import ServiceConfig
-from uvpilot.mavlink.param_protocol import ParamServer, param_name
+from uvpilot.mavlink.param_protocol import ParamServer, bytewise_encoding, param_name
 from uvpilot.param_table import ParamRefused, ParamTable
 from uvpilot.service.param_store import ParamStore
 from uvpilot.supervisor.events import Action, LogLine, SendGcs, StatusText
@@ -74,7 +74,7 @@ class VehicleParameters:
             report.append((logging.INFO, f"restored {len(restored)} parameter{'s' if len(restored) != 1 else ''} "
                                          f"from {store.path}: {', '.join(restored)}"))
         server = ParamServer(table, cfg, config.system_id, config.component_id,
-                             bytewise=config.mode_encoding == "px4")  # as the firmware it presents itself as
+                             bytewise=bytewise_encoding(config.mode_encoding))
         return cls(table, server, store, table.values(config), report), cfg
 
     def attach(self, supervisor: Any, pipeline: RampedPipeline) -> None:

@@ -62,6 +62,7 @@ from uvpilot.mavlink.autopilot import Autopilot, AutopilotEvent, EventKind
 from uvpilot.mavlink.fence_items import fence_from_items
 from uvpilot.mavlink.mission_items import UploadCheck
 from uvpilot.mavlink.mission_protocol import MissionServer
+from uvpilot.mavlink.param_protocol import param_capabilities
 from uvpilot.mavlink.peer_state import PeerAssembler, peer_messages
 from uvpilot.formation.member import FOLLOWING, HOLDING, LOST
 from uvpilot.models.quadrotor import QuadrotorParams
@@ -1283,7 +1284,7 @@ class Supervisor:
     def _autopilot_version(self) -> Any:
         """Only the capabilities uvpilot really has."""
         caps = (mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-                | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE)
+                | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | param_capabilities(self.cfg.mode_encoding))
         major, minor, patch = (int(x) for x in __version__.split(".")[:3])
         sw = (major << 24) | (minor << 16) | (patch << 8) | mavlink2.FIRMWARE_VERSION_TYPE_DEV
         return mavlink2.MAVLink_autopilot_version_message(caps, sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
