@@ -109,6 +109,10 @@ class VehicleKind(Protocol):
     can_follow:
         Whether it can fly a formation: its pipeline then has ``start_follow(nav)`` and
         ``follow(nav, dt_s, speed_mps, turn_rate_rad_s)`` and the kind ``follow_limits``.
+    param_groups:
+        The groups of :data:`uvpilot.param_table.GROUPS` its running vehicle's MAVLink
+        parameters come from (beside WP_SPEED and the failsafes every kind has); ``retune``
+        hands their new values to its pipeline.
     """
 
     name: str
@@ -120,6 +124,7 @@ class VehicleKind(Protocol):
     has_altitude: bool
     default_rate_hz: float
     can_follow: bool
+    param_groups: tuple[str, ...]  # the groups of uvpilot.param_table.GROUPS its running vehicle has
 
     def failsafe_action(self, action: Action, on_ground: bool) -> Action:
         """What the vehicle does for the selected ``action`` where it is (in the air or on the ground)."""
@@ -168,6 +173,10 @@ class VehicleKind(Protocol):
 
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """The fastest speed a guided target may ask for."""
+        ...
+
+    def retune(self, pipeline: Pipeline, settings: Any) -> None:
+        """Hand the running ``pipeline`` the numbers of ``settings`` (its laws keep their states)."""
         ...
 
     def follow_limits(self, params: Any, settings: Any) -> Any:
