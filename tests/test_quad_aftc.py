@@ -230,7 +230,11 @@ def test_reset_and_arguments_are_checked(design):
 
 
 def test_registered_in_the_thesis_report():
-    assert SECTIONS["4.2"] == "uvpilot.experiments.quad_aftc_scenario"
+    from uvpilot.experiments.thesis_report import SECTION_SCENARIOS
+    from uvpilot.loading.scenarios import load_scenario
+
+    assert "4.2" in SECTIONS
+    assert {load_scenario(n).runner for n in SECTION_SCENARIOS["4.2"]} == {"quad_aftc_scenario"}
 
 
 def test_scenario_1_faults_leave_less_thrust_than_the_weight():

@@ -216,7 +216,11 @@ def test_bad_params_are_rejected(kwargs):
 
 
 def test_thesis_report_registers_section_4_1():
-    assert SECTIONS["4.1"] == "uvpilot.experiments.quad_fuzzy_scenario"
+    from uvpilot.experiments.thesis_report import SECTION_SCENARIOS
+    from uvpilot.loading.scenarios import load_scenario
+
+    assert "4.1" in SECTIONS
+    assert {load_scenario(n).runner for n in SECTION_SCENARIOS["4.1"]} == {"quad_fuzzy_scenario"}
 
 
 # --------------------------------------------------------------------------- whole scenarios
