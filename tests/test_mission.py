@@ -576,12 +576,13 @@ def test_loiter_s_and_return_to_launch_make_the_route() -> None:
     # the launch point is the sim start: (-5, 2), held at the end
     assert r.waypoints_ne.tolist() == [[30, 0], [30, 30], [-5, 2]]
     assert r.loiter_s == (12.5, 0.0, 0.0) and r.hold_at_end and r.mission_seq == (0, 1, 2)
-    items = mission_to_items(m)
-    assert [it.command for it in items] == [mavlink2.MAV_CMD_DO_CHANGE_SPEED, mavlink2.MAV_CMD_NAV_LOITER_TIME,
-                                            mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH]
-    assert items[1].param1 == 12.5 and items[1].param3 == 3.0
+    items = mission_to_items(m)  # ArduPilot's convention: item 0 the home
+    assert [it.command for it in items] == [mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_DO_CHANGE_SPEED,
+                                            mavlink2.MAV_CMD_NAV_LOITER_TIME, mavlink2.MAV_CMD_NAV_WAYPOINT,
+                                            mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH]
+    assert items[2].param1 == 12.5 and items[2].param3 == 3.0
     back = items_to_route(items, 0.0, 0.0, 9.9, home_ne=m.launch_ne())
-    assert back == dataclasses.replace(r, mission_seq=waypoint_seqs(m))
+    assert back == dataclasses.replace(r, mission_seq=waypoint_seqs(m)) and back.mission_seq == (2, 3, 4)
 
 
 @pytest.mark.parametrize("bad, message", [

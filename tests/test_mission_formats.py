@@ -478,8 +478,11 @@ BAD_WPLS = {
     "speed-type": (_wpl(3, 4, "2"), "x.waypoints:3: P1: expected speed type 0 (through the water) or 1 (over "
                                     "ground), got 2"),
     "current-2": (_wpl(4, 1, "2"), "x.waypoints:4: CURRENT: expected 0 or 1, got 2"),
-    "home-command": (_wpl(2, 3, "22"), "x.waypoints:2: COMMAND: item 0 is home (ArduPilot's convention); expected "
-                                       "command 16 (MAV_CMD_NAV_WAYPOINT) or 0, got 22"),
+    "home-command": (_wpl(2, 3, "22"), "x.waypoints:2: COMMAND: item 0 is home (ArduPilot's convention: "
+                                       "gcs.mode_encoding ardupilot in config/usv-sitl.yaml); expected command 16 "
+                                       "(MAV_CMD_NAV_WAYPOINT) or 0, got 22 (MAV_CMD_NAV_TAKEOFF); a file saved from "
+                                       "a vehicle with PX4's convention has no home row: read it with a --config "
+                                       "whose gcs.mode_encoding is px4"),
     "home-at-pole": (_wpl(2, 8, "90"), "x.waypoints:2: X/LAT: a home at a pole has no north/east tangent plane; "
                                        "expected |lat| < 90"),
     "header-only": ("QGC WPL 110\n", "x.waypoints: expected item 0 (home) and at least one waypoint after the "
@@ -589,3 +592,70 @@ def test_loiter_items_and_a_final_return_to_launch_are_read(tmp_path):
         back = parse_foreign(dump_mission(m, fmt), f"x.{fmt}", fmt)
         assert back.return_to_launch and [wp.loiter_s for wp in back.waypoints] == [0.0, 12.0, 0.0, 3.0]
         assert route_part(back) == route_part(m)
+
+
+# ---------------------------------------------------------------- the mission conventions (item 0 home or not)
+
+def _px4() -> "object":
+    """The default import defaults with PX4's convention (gcs.mode_encoding: px4): no home item."""
+    return replace(import_defaults(), home_item=False)
+
+
+def test_a_wpl_row_is_the_item_of_its_seq_in_both_conventions():
+    m = load_mission(WPL)
+    ardupilot = dump_wpl(m).splitlines()
+    px4 = dump_wpl(m, home_item=False).splitlines()
+    # ArduPilot's: row 0 the home, then the items mission_to_items sends from seq 1; PX4's: those items from seq 0
+    assert ardupilot[1].split("\t")[:4] == ["0", "1", "0", "16"] and ardupilot[1].split("\t")[8:10] == \
+        ["31.3000000", "121.4000000"]
+    assert [r.split("\t")[3] for r in ardupilot[2:]] == [r.split("\t")[3] for r in px4[1:]]
+    assert [r.split("\t")[0] for r in px4[1:]] == [str(k) for k in range(len(px4) - 1)]
+    assert px4[1].split("\t")[1] == "1"  # item 0 current, as mission_to_items marks it
+    items = mission_to_items(m, home_item=False)
+    assert [int(r.split("\t")[3]) for r in px4[1:]] == [it.command for it in items]
+
+
+def test_a_px4_wpl_flies_row_0_and_takes_its_home_from_the_first_waypoint():
+    m = load_mission(WPL)
+    text = dump_wpl(m, home_item=False)
+    back = parse_wpl(text, "px4.waypoints", defaults=_px4())
+    assert stripped(back).waypoints == stripped(m).waypoints and back.speed_mps == m.speed_mps
+    # no home row: the NED origin is the first waypoint, at altitude 0
+    assert back.home == Home(31.3001804, 121.400105, 0.0)
+    # the same text read as ArduPilot's convention refuses its row 0, a DO_CHANGE_SPEED, naming the way out
+    with pytest.raises(MissionError, match=r"px4.waypoints:2: COMMAND: item 0 is home .*got 178 "
+                                           r"\(MAV_CMD_DO_CHANGE_SPEED\).*gcs.mode_encoding is px4"):
+        parse_wpl(text, "px4.waypoints")
+    # and a file with a home row read as PX4's: the home row is a waypoint (AMSL altitude 4.5: refused as one)
+    with pytest.raises(MissionError, match=r"x.waypoints:2: Z: altitude 4.5 m"):
+        parse_wpl(dump_wpl(m), "x.waypoints", defaults=_px4())
+
+
+def test_validate_counts_what_the_daemon_flies_in_both_conventions(tmp_path, capsys):
+    m = load_mission(WPL)
+    base = (ROOT / "config" / "usv-sitl.yaml").read_text()
+    px4_cfg = tmp_path / "px4.yaml"
+    px4_cfg.write_text(base.replace("gcs: {", "gcs: {mode_encoding: px4, ", 1))
+    assert load_config(str(px4_cfg)).mode_encoding == "px4"
+    for name, home_item, config in (("ap.waypoints", True, []), ("px4.waypoints", False, ["--config", str(px4_cfg)])):
+        path = tmp_path / name
+        path.write_text(dump_wpl(m, home_item=home_item))
+        assert main(["mission", "validate", str(path), *config]) == 0
+        assert "4 waypoints" in capsys.readouterr().out  # the home row is not one
+        # mission convert writes the configuration's convention
+        out = tmp_path / f"conv-{name}"
+        assert main(["mission", "convert", str(path), str(out), *config]) == 0
+        assert out.read_text() == path.read_text()
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("n", [473977447, 473977419, -1214005678, -473977453, 0, 313001804])
+def test_a_written_coordinate_reads_back_rounded_and_truncated(n):
+    # MAVProxy's wp load converts with int(lat * 1e7), QGC and uvpilot round: both must give n
+    from uvpilot.mission_formats.wpl import _deg_text
+
+    text = _deg_text(n / 1e7)
+    v = float(text) * 1e7
+    assert int(v) == n == round(v)
+    # 473977447: '%.7f' truncates to ...446, so the quarter-unit form is written; the others keep 7 decimals
+    assert len(text.split(".")[1]) == (9 if n in (473977447, -473977453) else 7)

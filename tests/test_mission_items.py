@@ -9,7 +9,9 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink.mission_item import ItemEncodingError, MissionItem
-from uvpilot.mavlink.mission_items import UploadCheck, accept_item, items_to_route, mission_to_items, waypoint_seqs
+from uvpilot.mavlink.mission_items import (UploadCheck, accept_home_item, accept_item, check_sequence, flight_order,
+                                           home_item_of, home_position_item, items_to_route, mission_to_items,
+                                           waypoint_seqs)
 from uvpilot.loading.missions import parse_mission
 from uvpilot.models.signals import to_f32
 
@@ -113,7 +115,7 @@ def test_from_float_item_with_unencodable_position(x: float, y: float, result: i
 # ----------------------------------------------------------------- Mission -> items
 def test_local_mission_layout() -> None:
     m = parse_mission(LOCAL_YAML, "<local>")
-    items = mission_to_items(m)
+    items = mission_to_items(m, home_item=False)
     rows = [(it.seq, it.command, it.frame, it.current, it.param1, it.param2, it.x, it.y) for it in items]
     L, M = mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_MISSION
     assert rows == [
@@ -130,20 +132,23 @@ def test_local_mission_layout() -> None:
     ]
     assert all(it.param3 == -1.0 for it in items if it.command == SPEED)  # throttle unchanged
     assert all(accept_item(it) == ACC for it in items)
-    assert waypoint_seqs(m) == (1, 3, 5, 7, 9)
+    assert waypoint_seqs(m, home_item=False) == (1, 3, 5, 7, 9)
 
 
+@pytest.mark.parametrize("home_item", [True, False], ids=["ardupilot", "px4"])
 @pytest.mark.parametrize("text", [LOCAL_YAML, GLOBAL_YAML], ids=["local", "global"])
-def test_items_to_route_inverts_mission_to_items_exactly(text: str) -> None:
+def test_items_to_route_inverts_mission_to_items_exactly(text: str, home_item: bool) -> None:
     m = parse_mission(text, "<m>")
-    route = items_to_route(mission_to_items(m), m.home.lat_deg, m.home.lon_deg, default_speed_mps=9.0)
-    # Mission.route() numbers waypoints 0..N-1; the MAVLink items put speed changes in between
-    assert route == dataclasses.replace(m.route(), mission_seq=waypoint_seqs(m))
+    items = mission_to_items(m, home_item=home_item)
+    route = items_to_route(items, m.home.lat_deg, m.home.lon_deg, default_speed_mps=9.0, home_item=home_item)
+    # Mission.route() numbers waypoints 0..N-1; the MAVLink items put speed changes (and the home) in between
+    assert route == dataclasses.replace(m.route(), mission_seq=waypoint_seqs(m, home_item=home_item))
+    assert (items[0].command == mavlink2.MAV_CMD_NAV_WAYPOINT) == home_item  # ArduPilot's home, never flown
 
 
 def test_global_items_use_degE7_and_the_flat_earth_map() -> None:
     m = parse_mission(GLOBAL_YAML, "<g>")
-    items = mission_to_items(m)
+    items = mission_to_items(m, home_item=False)
     wps = [it for it in items if it.command == WP]
     assert [(it.frame, it.x, it.y) for it in wps] == [
         (mavlink2.MAV_FRAME_GLOBAL_INT, 313004000, 1214003000),
@@ -152,7 +157,7 @@ def test_global_items_use_degE7_and_the_flat_earth_map() -> None:
     ]
     # at the equator 1e-3 deg of latitude is R_M(0) = a (1 - e^2) = 6335439.327 m times 1.7453293e-5 rad = 110.574276 m
     one = [item(0, x=10000, y=0)]
-    route = items_to_route(one, 0.0, 0.0, 1.0)
+    route = items_to_route(one, 0.0, 0.0, 1.0, home_item=False)
     assert route.waypoints_ne[0, 0] == pytest.approx(110.574276, abs=1e-6)
     assert route.waypoints_ne[0, 1] == 0.0
 
@@ -165,7 +170,7 @@ def test_items_to_route_speeds_and_defaults() -> None:
         item(3, mavlink2.MAV_FRAME_MISSION, SPEED, param1=1.0, param2=-1.0, param3=50.0, x=0, y=0),
         item(4, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, x=0, y=0),             # -1: speed unchanged
     ]
-    route = items_to_route(items, 0.0, 0.0, default_speed_mps=0.75)
+    route = items_to_route(items, 0.0, 0.0, default_speed_mps=0.75, home_item=False)
     assert route.speeds_mps == (0.75, 2.0, 2.0)
     assert route.acceptance_radii_m == (None, 4.0, None)
     assert route.mission_seq == (0, 2, 4)
@@ -180,13 +185,13 @@ def test_items_to_route_speeds_and_defaults() -> None:
 def test_items_to_route_names_the_bad_item(bad: MissionItem, match: str) -> None:
     items = [item(0), item(1), bad]
     with pytest.raises(ValueError, match=match):
-        items_to_route(items, 31.3, 121.4, 1.0)
+        items_to_route(items, 31.3, 121.4, 1.0, home_item=False)
 
 
 def test_items_to_route_needs_a_waypoint() -> None:
     with pytest.raises(ValueError, match="no NAV_WAYPOINT"):
         items_to_route([item(0, mavlink2.MAV_FRAME_MISSION, SPEED, param1=1.0, param2=2.0, param3=-1.0)],
-                       0.0, 0.0, 1.0)
+                       0.0, 0.0, 1.0, home_item=False)
 
 
 # ----------------------------------------------------------------- accept_item
@@ -261,35 +266,35 @@ def test_do_jump_expansion_by_hand() -> None:
     # 0 speed 1.0, 1 wp A, 2 wp B, 3 jump->1 x2, 4 wp C: A B A B A B C (body flown 2 + 1 times)
     items = [item(0, M, SPEED, param1=1.0, param2=1.0, param3=-1.0, x=0, y=0),
              wp(1, 10, 0), wp(2, 10, 10), jump(3, 1, 2), wp(4, 0, 10)]
-    route = items_to_route(items, 0.0, 0.0, 1.5)
+    route = items_to_route(items, 0.0, 0.0, 1.5, home_item=False)
     assert route.mission_seq == (1, 2, 1, 2, 1, 2, 4)
     assert route.waypoints_ne.tolist() == [[10, 0], [10, 10]] * 3 + [[0, 10]]
     assert route.speeds_mps == (1.0,) * 7
     # starting at item 2 (DO_SET_MISSION_CURRENT 2): B, then the jump still runs twice
-    assert items_to_route(items, 0.0, 0.0, 1.5, first_seq=2).mission_seq == (2, 1, 2, 1, 2, 4)
+    assert items_to_route(items, 0.0, 0.0, 1.5, first_seq=2, home_item=False).mission_seq == (2, 1, 2, 1, 2, 4)
 
 
 def test_nested_jumps_keep_their_counters_as_ardupilot_does() -> None:
     # 0 A, 1 B, 2 jump->1 x1, 3 jump->0 x1: A B B | A B (inner exhausted) = A B B A B
     items = [wp(0, 10, 0), wp(1, 20, 0), jump(2, 1, 1), jump(3, 0, 1)]
-    assert items_to_route(items, 0.0, 0.0, 1.5).mission_seq == (0, 1, 1, 0, 1)
+    assert items_to_route(items, 0.0, 0.0, 1.5, home_item=False).mission_seq == (0, 1, 1, 0, 1)
 
 
 def test_loiter_and_rtl_items_to_route() -> None:
     items = [wp(0, 10, 0, param1=3.0), item(1, L, LOITER, param1=20.0, param3=-4.0, param4=0.0, x=200000, y=0),
              item(2, M, RTL, x=0, y=0)]
-    route = items_to_route(items, 0.0, 0.0, 1.5, home_ne=(1.0, -2.0))
+    route = items_to_route(items, 0.0, 0.0, 1.5, home_ne=(1.0, -2.0), home_item=False)
     assert route.mission_seq == (0, 1, 2) and route.hold_at_end
     assert route.loiter_s == (3.0, 20.0, 0.0)
     assert route.acceptance_radii_m == (None, 4.0, None)
     assert route.waypoints_ne[-1].tolist() == [1.0, -2.0]
     with pytest.raises(ValueError, match="item 2: NAV_RETURN_TO_LAUNCH needs a home"):
-        items_to_route(items, 0.0, 0.0, 1.5)
+        items_to_route(items, 0.0, 0.0, 1.5, home_item=False)
 
 
 def _check(items: list[MissionItem]) -> int:
     """The daemon's check, item by item as the mission server calls it, with the count announced."""
-    check = UploadCheck()
+    check = UploadCheck(home_item=False)
     count = mavlink2.MAVLink_mission_count_message(1, 1, len(items), 0)
     count._header.srcSystem, count._header.srcComponent = 255, 190
     check.note(count, 255, 190)
@@ -319,7 +324,7 @@ def test_whole_mission_rules_at_upload(items: list[MissionItem], expected: int) 
 
 def test_a_bad_upload_over_the_protocol_keeps_the_previous_mission() -> None:
     from uvpilot.mavlink.mission_protocol import MissionClient, MissionServer
-    check = UploadCheck()
+    check = UploadCheck(home_item=False)
     server = MissionServer(1, 1, check)
     old = [wp(0, 10, 0), wp(1, 20, 0)]
     server.seed(old)
@@ -347,3 +352,61 @@ def test_a_bad_upload_over_the_protocol_keeps_the_previous_mission() -> None:
         run(down, down.start_download(0.0))
         # the download marks the current item (0); otherwise the old mission, unchanged
         assert down.result == ACC and list(down.items) == [dataclasses.replace(old[0], current=1), old[1]]
+
+
+# ------------------------------------------------------------------ ArduPilot's home item 0
+def _wp(seq: int, north_m: float) -> MissionItem:
+    return MissionItem(seq, mavlink2.MAV_FRAME_LOCAL_NED, WP, 0, 1, 0.0, 0.0, 0.0, math.nan, int(north_m * 1e4), 0, 0.0)
+
+
+def _jump(seq: int, target: int, repeat: int) -> MissionItem:
+    return MissionItem(seq, mavlink2.MAV_FRAME_MISSION, mavlink2.MAV_CMD_DO_JUMP, 0, 1, float(target), float(repeat),
+                       0.0, 0.0, 0, 0, 0.0)
+
+
+def test_the_mode_encoding_chooses_the_convention() -> None:
+    assert home_item_of("ardupilot") and not home_item_of("px4")
+
+
+def test_mission_to_items_puts_the_home_first_in_ardupilots_convention() -> None:
+    m = parse_mission(GLOBAL_YAML, "<g>")
+    with_home, plain = mission_to_items(m), mission_to_items(m, home_item=False)
+    home = with_home[0]
+    # 31.3 deg * 1e7, 121.4 deg * 1e7; current, as ArduPilot marks its home row
+    assert (home.seq, home.command, home.frame, home.current, home.x, home.y, home.z) == \
+        (0, WP, mavlink2.MAV_FRAME_GLOBAL_INT, 1, 313_000_000, 1_214_000_000, float(m.home.alt_m))
+    # the rest is the plain layout one seq on, no longer current
+    assert len(with_home) == len(plain) + 1 and with_home[1].current == 0
+    assert all((a.command, a.x, a.y, a.param2, a.seq) == (b.command, b.x, b.y, b.param2, b.seq + 1)
+               for a, b in zip(with_home[1:], plain))
+    assert waypoint_seqs(m) == tuple(q + 1 for q in waypoint_seqs(m, home_item=False))
+
+
+def test_the_home_item_is_never_flown_and_a_jump_to_it_lands_on_item_1() -> None:
+    items = [home_position_item(31.3, 121.4, 5.0), _wp(1, 10.0), _wp(2, 20.0), _jump(3, 0, 1)]
+    assert flight_order(items) == [1, 2, 1, 2]  # the body flown twice, the home never
+    assert flight_order(items, home_item=False) == [0, 1, 2, 0, 1, 2]
+    route = items_to_route(items, 31.3, 121.4, 1.5)
+    assert route.mission_seq == (1, 2, 1, 2) and route.waypoints_ne[:, 0].tolist() == [10.0, 20.0, 10.0, 20.0]
+    # a jump to the home with nothing flown between: a jump to itself
+    assert check_sequence([items[0], _jump(1, 0, 2)]) == mavlink2.MAV_MISSION_INVALID_SEQUENCE
+    with pytest.raises(ValueError, match="no NAV_WAYPOINT"):
+        items_to_route(items[:1], 31.3, 121.4, 1.5)  # home only: nothing to fly
+
+
+@pytest.mark.parametrize("item, result", [
+    (home_position_item(31.3, 121.4, 5.0), ACC),
+    (home_position_item(0.0, 0.0, 0.0), ACC),  # MAVProxy's home row before it knows a home
+    (MissionItem(0, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, WP, 1, 1, 0.0, 0.0, 0.0, 0.0, 1, 2, 0.0), ACC),
+    (MissionItem(0, mavlink2.MAV_FRAME_MISSION, SPEED, 0, 1, 1.0, 1.5, -1.0, 0.0, 0, 0, 0.0),
+     mavlink2.MAV_MISSION_UNSUPPORTED),  # a PX4-convention first item: refused, not silently dropped
+    (MissionItem(0, mavlink2.MAV_FRAME_LOCAL_NED, WP, 0, 1, 0.0, 0.0, 0.0, 0.0, 10, 0, 0.0),
+     mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
+    (MissionItem(0, mavlink2.MAV_FRAME_GLOBAL_INT, WP, 0, 1, 0.0, 0.0, 0.0, 0.0, 900_000_001, 0, 0.0),
+     mavlink2.MAV_MISSION_INVALID_PARAM5_X),
+    (MissionItem(0, mavlink2.MAV_FRAME_GLOBAL_INT, WP, 0, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, math.inf),
+     mavlink2.MAV_MISSION_INVALID_PARAM7),
+])
+def test_accept_home_item(item: MissionItem, result: int) -> None:
+    assert accept_home_item(item) == result
+    assert UploadCheck()(item) == result  # the daemon's check judges item 0 as a home

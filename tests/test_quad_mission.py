@@ -103,14 +103,14 @@ def test_usv_mission_refuses_quadrotor_keys():
 
 
 def _check_round_trip(m):
-    items = mission_to_items(m)
+    items = mission_to_items(m, home_item=False)
     assert all(accept_quad_item(it) == mavlink2.MAV_MISSION_ACCEPTED for it in items)
-    back = items_to_quad_route(items, m.home.lat_deg, m.home.lon_deg, 1.0)
+    back = items_to_quad_route(items, m.home.lat_deg, m.home.lon_deg, 1.0, home_item=False)
     mine = m.quad_route()
     np.testing.assert_array_equal(back.points_neu, mine.points_neu)
     assert back.kinds == mine.kinds and back.speeds_mps == mine.speeds_mps
     assert back.acceptance_radii_m == mine.acceptance_radii_m and back.hover_s == mine.hover_s
-    assert back.mission_seq == waypoint_seqs(m)
+    assert back.mission_seq == waypoint_seqs(m, home_item=False)
     return items
 
 
@@ -146,9 +146,31 @@ def test_items_round_trip_with_altitude_global_and_rtl():
     assert wp[0].x == 313001000 and wp[0].z == 2.0  # relative altitude: z = up
 
 
-def _check_round_trip_rtl(m):
+def test_a_quadrotor_mission_with_the_home_item_flies_the_same_route():
+    # ArduPilot's item 0 (home, MAV_FRAME_GLOBAL_INT, altitude above sea level) is judged as a home, not by the
+    # quadrotor's rules (which refuse that frame), and never flown
+    text = BASE.replace("speed_mps: 0.8\n", "speed_mps: 0.8\nframe: global\nhome: {lat_deg: 31.3, lon_deg: 121.4, "
+                        "alt_m: 12}\nreturn_to_launch: true\n")
+    text = text.replace("[10, 0, 2]", "[31.3001, 121.4, 2]").replace(
+        "{north_m: 10, east_m: 10,", "{lat_deg: 31.3001, lon_deg: 121.4001,").replace(
+        "[0, 10, 1.1]", "[31.3, 121.4001, 1.1]")
+    m = parse_mission(text, "q.yaml")
     items = mission_to_items(m)
+    assert (items[0].command, items[0].frame, items[0].x, items[0].y, items[0].z) == \
+        (mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_FRAME_GLOBAL_INT, 313000000, 1214000000, 12.0)
+    assert accept_quad_item(items[0]) == mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+    check = UploadCheck(accept_quad_item)
+    assert all(check(it) == mavlink2.MAV_MISSION_ACCEPTED for it in items)
     back = items_to_quad_route(items, m.home.lat_deg, m.home.lon_deg, 1.0, home_ne=m.launch_ne())
+    plain = items_to_quad_route(mission_to_items(m, home_item=False), m.home.lat_deg, m.home.lon_deg, 1.0,
+                                home_ne=m.launch_ne(), home_item=False)
+    np.testing.assert_array_equal(back.points_neu, plain.points_neu)
+    assert back.mission_seq == tuple(q + 1 for q in plain.mission_seq) == waypoint_seqs(m)
+
+
+def _check_round_trip_rtl(m):
+    items = mission_to_items(m, home_item=False)
+    back = items_to_quad_route(items, m.home.lat_deg, m.home.lon_deg, 1.0, home_ne=m.launch_ne(), home_item=False)
     mine = m.quad_route()
     np.testing.assert_array_equal(back.points_neu, mine.points_neu)
     assert back.kinds[-1] == "rtl" and back.hold_at_end and mine.hold_at_end
@@ -183,8 +205,8 @@ def test_accept_quad_item(item, result):
 
 def test_upload_check_uses_the_quadrotor_rules():
     takeoff = _item(22, mavlink2.MAV_FRAME_LOCAL_NED, -2.0)
-    assert UploadCheck()(takeoff) == mavlink2.MAV_MISSION_UNSUPPORTED  # the boat cannot take off
-    assert UploadCheck(accept_quad_item)(takeoff) == mavlink2.MAV_MISSION_ACCEPTED
+    assert UploadCheck(home_item=False)(takeoff) == mavlink2.MAV_MISSION_UNSUPPORTED  # the boat cannot take off
+    assert UploadCheck(accept_quad_item, home_item=False)(takeoff) == mavlink2.MAV_MISSION_ACCEPTED
 
 
 def test_quadrotor_service_config():

@@ -16,6 +16,7 @@ from uvpilot.loading.catalogue import load_vessel
 from uvpilot.loading.configs import parse_config
 from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.mission_item import MissionItem
+from uvpilot.mavlink.mission_items import home_position_item
 from uvpilot.models.quadrotor import hover_state, to_nav_state
 from uvpilot.loading.catalogue import load_airframe
 from uvpilot.supervisor.events import (AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
@@ -104,9 +105,14 @@ def to_ap(actions, mtype: str) -> list:  # type: ignore[no-untyped-def]
     return [m for a in actions if isinstance(a, SendAutopilot) for m in a.msgs if m.get_type() == mtype]
 
 
-def waypoints(*points_ne: tuple[float, float]) -> list[MissionItem]:
-    return [MissionItem(i, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0,
-                        math.nan, int(n * 1e4), int(e * 1e4), 0.0) for i, (n, e) in enumerate(points_ne)]
+def waypoints(*points_ne: tuple[float, float], home: bool = True) -> list[MissionItem]:
+    """Item 0 the home (the default gcs.mode_encoding, ardupilot, keeps ArduPilot's home item), then the waypoints.
+
+    ``home`` False: PX4's convention, the waypoints from item 0.
+    """
+    return [home_position_item(0.0, 0.0, 0.0)] * home + [
+        MissionItem(i, mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_CMD_NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0,
+                    math.nan, int(n * 1e4), int(e * 1e4), 0.0) for i, (n, e) in enumerate(points_ne, start=home)]
 
 
 @pytest.fixture
@@ -278,18 +284,45 @@ def test_mission_start_reached_current_and_complete(boat):
     start = boat.do(command(mavlink2.MAV_CMD_MISSION_START))
     assert start[-1].result == OK and boat.sup.mode == Mode.AUTO
     assert texts(start) == ["uvpilot: mission started, 2 waypoints"]
-    assert [(m.seq, m.mission_state) for m in to_gcs(start, "MISSION_CURRENT")] == \
-        [(0, mavlink2.MISSION_STATE_ACTIVE)]
+    # item 0 is home (ArduPilot's convention): the mission starts at item 1, and the home is not in the total
+    assert [(m.seq, m.total, m.mission_state) for m in to_gcs(start, "MISSION_CURRENT")] == \
+        [(1, 2, mavlink2.MISSION_STATE_ACTIVE)]
     seen: list = []
     for north in np.arange(0.0, 62.0, 0.5):  # the boat where the line goes, heading north
         boat.t += 0.1
         boat.frame(float(north), 0.0)
         seen += boat.do(ControlTick(0.1))
-    assert [m.seq for m in to_gcs(seen, "MISSION_ITEM_REACHED")] == [0, 1]
-    assert [m.seq for m in to_gcs(seen, "MISSION_CURRENT")] == [1, 1]  # the next item, then the last reached
+    assert [m.seq for m in to_gcs(seen, "MISSION_ITEM_REACHED")] == [1, 2]
+    assert [m.seq for m in to_gcs(seen, "MISSION_CURRENT")] == [2, 2]  # the next item, then the last reached
     assert to_gcs(seen, "MISSION_CURRENT")[-1].mission_state == mavlink2.MISSION_STATE_COMPLETE
     assert texts(seen) == ["uvpilot: mission complete"]
     assert boat.sup.mode == Mode.HOLD and boat.sup.missions.current_seq == 0  # a new start flies it again
+
+
+def test_with_px4_encoding_item_0_is_the_first_waypoint_and_flown():
+    boat = Bench(BOAT.replace('14560"}', '14560", mode_encoding: px4}'), load_vessel("thesis-3.1"))
+    boat.up(at=(0.0, 0.0))
+    boat.sup.missions.seed(waypoints((30.0, 0.0), (60.0, 0.0), home=False))  # PX4's convention: no home item
+    assert boat.sup.missions.items[0].seq == 0 and boat.sup.missions.items[0].x == 30 * 10_000
+    start = boat.do(command(mavlink2.MAV_CMD_MISSION_START))
+    assert texts(start) == ["uvpilot: mission started, 2 waypoints"]
+    assert [(m.seq, m.total) for m in to_gcs(start, "MISSION_CURRENT")] == [(0, 2)]
+    seen: list = []
+    for north in np.arange(0.0, 62.0, 0.5):
+        boat.t += 0.1
+        boat.frame(float(north), 0.0)
+        seen += boat.do(ControlTick(0.1))
+    assert [m.seq for m in to_gcs(seen, "MISSION_ITEM_REACHED")] == [0, 1]
+
+
+def test_with_ardupilot_encoding_an_upload_whose_item_0_is_not_a_home_position_is_refused(boat):
+    # a PX4-convention mission (item 0 its first real item) would otherwise lose that item unflown
+    px4_style = waypoints((30.0, 0.0), (60.0, 0.0), home=False)
+    assert boat.sup.upload_check(px4_style[0]) == mavlink2.MAV_MISSION_UNSUPPORTED_FRAME  # a local waypoint
+    speed = MissionItem(0, mavlink2.MAV_FRAME_MISSION, mavlink2.MAV_CMD_DO_CHANGE_SPEED, 0, 1, 1.0, 1.5, -1.0, 0.0,
+                        0, 0, 0.0)
+    assert boat.sup.upload_check(speed) == mavlink2.MAV_MISSION_UNSUPPORTED
+    assert boat.sup.upload_check(home_position_item(31.3, 121.4, 12.0)) == mavlink2.MAV_MISSION_ACCEPTED
 
 
 def test_set_mission_current_outside_auto_only_points(boat):
@@ -297,12 +330,12 @@ def test_set_mission_current_outside_auto_only_points(boat):
     boat.sup.missions.seed(waypoints((30.0, 0.0), (60.0, 0.0)))
     actions = boat.do(command(mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT, 1))
     assert actions[-1].result == OK and boat.sup.mode == Mode.HOLD and boat.sup.missions.current_seq == 1
-    assert boat.command(mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT, 2) == FAILED
+    assert boat.command(mavlink2.MAV_CMD_DO_SET_MISSION_CURRENT, 3) == FAILED  # home and 2 waypoints: 0..2
 
 
 def test_a_restored_mission_waits_paused_for_a_start(boat):
     actions = boat.do(MissionLoaded(tuple(waypoints((30.0, 0.0), (60.0, 0.0))), 1))
-    assert texts(actions) == ["uvpilot: restored mission, 2 items, current 1"]
+    assert texts(actions) == ["uvpilot: restored mission, 3 items, current 1"]
     assert boat.sup.mission_state == mavlink2.MISSION_STATE_PAUSED and boat.sup.mode == Mode.HOLD
     assert texts(boat.do(MissionLoaded(error=True))) == ["uvpilot: stored mission unreadable, none loaded"]
 

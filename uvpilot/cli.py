@@ -253,9 +253,12 @@ def _cmd_mission_upload(args: argparse.Namespace) -> int:
     from uvpilot.loading.missions import load_mission
     from uvpilot.service.ground_station import upload_and_start
 
+    from uvpilot.mission_formats import import_defaults
+
     mission = load_mission(args.file, config=args.config)
+    home_item = import_defaults(args.config).home_item  # the vehicle's mission convention (its gcs.mode_encoding)
     return asyncio.run(upload_and_start(mission, args.connect, target_system=args.target_system,
-                                        start=args.start, timeout_s=args.timeout))
+                                        start=args.start, timeout_s=args.timeout, home_item=home_item))
 
 
 def _cmd_mission_convert(args: argparse.Namespace) -> int:
@@ -267,11 +270,11 @@ def _cmd_mission_convert(args: argparse.Namespace) -> int:
     if fmt is None:
         raise MissionError("cannot tell the output format from the suffix; expected .yaml, .plan or .waypoints, "
                            "or --to yaml|plan|wpl", file=args.output, field="--to")
+    from uvpilot.mission_formats import import_defaults
+
     in_fmt = detect_format(args.input, Path(args.input).read_text(encoding="utf-8"))
     comment = None
     if in_fmt != "yaml":
-        from uvpilot.mission_formats import import_defaults
-
         source = import_defaults(args.config).source
         cfg = shipped_name(source) or Path(source).resolve()
         comment = (f"Converted from {args.input} by uvpilot mission convert. That file holds the route only;\n"
@@ -280,7 +283,7 @@ def _cmd_mission_convert(args: argparse.Namespace) -> int:
         lost = ["vessel", f"path ({mission.guidance.path})", "guidance", "control"] + (["sim"] if mission.sim else [])
         print(f"uvpilot: note: {args.output} holds the route only (home, speeds, waypoints, acceptance radii); "
               f"{', '.join(lost)} are not written", file=sys.stderr)
-    write_mission(mission, args.output, fmt, comment=comment)
+    write_mission(mission, args.output, fmt, comment=comment, home_item=import_defaults(args.config).home_item)
     print(f"{args.input} -> {args.output} ({fmt}): {counted(len(mission.waypoints), 'waypoint')} ({mission.frame} frame)")
     return EXIT_OK
 

@@ -1,8 +1,28 @@
 """uvpilot Mission <-> MAVLink mission items, and the check applied to uploaded items.
 
+Item 0 has two meanings in the wild, and a vehicle follows one of them
+(``home_item`` below; the daemon takes it from ``gcs.mode_encoding``,
+:func:`home_item_of`):
+
+- ArduPilot's (``mode_encoding: ardupilot``, ``home_item=True``, the default):
+  item 0 is the home position, a MAV_CMD_NAV_WAYPOINT in a global frame
+  (x, y the home latitude and longitude, z its altitude). It is stored and
+  downloaded back exactly as it was uploaded, and never flown: the mission
+  starts at item 1, and a DO_JUMP to item 0 continues at item 1. ArduPilot
+  itself answers a download of item 0 with its current home; uvpilot keeps the
+  uploaded one, so a ground station's upload and download (MAVProxy's ``wp
+  load`` then ``wp save``) give the same file, and the vehicle's own home is
+  told in HOME_POSITION (a return to launch flies to where the vehicle was
+  armed, in both conventions). Mission Planner, QGroundControl (talking to
+  ArduPilot) and MAVProxy's WPL files send their home row as item 0 this way.
+- PX4's (``mode_encoding: px4``, ``home_item=False``): there is no home item;
+  item 0 is the first mission item and is flown (MAVSDK and QGroundControl
+  talking to PX4 upload this way).
+
 Layout written by :func:`mission_to_items` (and read back by :func:`items_to_route`):
 
-- item 0: MAV_CMD_DO_CHANGE_SPEED, param1 = 1 (ground speed), param2 = the
+- with ``home_item``: item 0 the home (:func:`home_position_item`), then the items below from seq 1;
+- MAV_CMD_DO_CHANGE_SPEED, param1 = 1 (ground speed), param2 = the
   mission speed (m/s), param3 = -1 (throttle unchanged);
 - one MAV_CMD_NAV_WAYPOINT per waypoint, param2 = acceptance radius (m, 0 =
   guidance default), in MAV_FRAME_GLOBAL_INT (x, y = round(deg * 1e7)) or
@@ -67,6 +87,10 @@ from uvpilot.guidance.route import Route
 from uvpilot.mavlink.mission_item import MissionItem
 
 __all__ = [
+    "HOME_SEQ",
+    "home_item_of",
+    "home_position_item",
+    "accept_home_item",
     "WAYPOINT_FRAMES",
     "SPEED_TYPE_AIR",
     "SPEED_TYPE_GROUND",
@@ -108,6 +132,10 @@ _POSITIONED = frozenset({_WP, _LOITER})
 #: frames a quadrotor's positioned items may use (altitude relative to home)
 QUAD_FRAMES = frozenset({mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink2.MAV_FRAME_LOCAL_NED})
 _NAV = frozenset({_WP, _LOITER, _RTL})
+#: the seq of the home item in ArduPilot's convention
+HOME_SEQ = 0
+#: ``gcs.mode_encoding`` values whose missions carry a home item 0 (ArduPilot's convention)
+_HOME_ITEM_ENCODINGS = frozenset({"ardupilot"})
 #: longest route a mission may expand to (DO_JUMP repeats included), waypoints
 MAX_ROUTE_WAYPOINTS = 10_000
 #: items visited while expanding, a bound on nested-jump blow-up
@@ -120,6 +148,45 @@ class MissionSequenceError(ValueError):
     def __init__(self, message: str, result: int) -> None:
         super().__init__(message)
         self.result = result
+
+
+def home_item_of(mode_encoding: str) -> bool:
+    """Whether a vehicle announcing ``mode_encoding`` ('ardupilot' | 'px4') keeps its home as mission item 0."""
+    return mode_encoding in _HOME_ITEM_ENCODINGS
+
+
+def home_position_item(lat_deg: float, lon_deg: float, alt_m: float) -> MissionItem:
+    """ArduPilot's item 0: NAV_WAYPOINT at the home position, MAV_FRAME_GLOBAL_INT, current.
+
+    The frame is what MAV_FRAME_GLOBAL (Mission Planner's and MAVProxy's home row,
+    altitude above mean sea level) becomes in the integer encoding.
+    """
+    return MissionItem(seq=HOME_SEQ, frame=mavlink2.MAV_FRAME_GLOBAL_INT, command=_WP, current=1, autocontinue=1,
+                       param1=0.0, param2=0.0, param3=0.0, param4=0.0, x=int(round(lat_deg * 1e7)),
+                       y=int(round(lon_deg * 1e7)), z=float(alt_m))
+
+
+def accept_home_item(item: MissionItem) -> int:
+    """The check of item 0 in ArduPilot's convention; a MAV_MISSION_RESULT.
+
+    A NAV_WAYPOINT (MAVProxy turns Mission Planner's command 0 into 16 before
+    sending) in a global frame with |lat| <= 90 deg, |lon| <= 180 deg and a finite
+    altitude; its parameters are not used. Anything else is refused
+    (UNSUPPORTED, UNSUPPORTED_FRAME, INVALID_PARAM5_X/6_Y/7) rather than stored
+    unflown: a mission written for PX4's convention, whose item 0 is its first
+    real item, would otherwise lose that item without a word.
+    """
+    if item.mission_type != mavlink2.MAV_MISSION_TYPE_MISSION or item.command != _WP:
+        return mavlink2.MAV_MISSION_UNSUPPORTED
+    if item.frame not in _GLOBAL:
+        return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+    if abs(item.x) > 900_000_000:
+        return mavlink2.MAV_MISSION_INVALID_PARAM5_X
+    if abs(item.y) > 1_800_000_000:
+        return mavlink2.MAV_MISSION_INVALID_PARAM6_Y
+    if not math.isfinite(item.z):
+        return mavlink2.MAV_MISSION_INVALID_PARAM7
+    return mavlink2.MAV_MISSION_ACCEPTED
 
 
 def _speed_item(seq: int, speed_mps: float) -> MissionItem:
@@ -150,12 +217,13 @@ def _layout(mission: Any) -> list[tuple[str, Any]]:
     return out
 
 
-def mission_to_items(mission: Any) -> list[MissionItem]:
+def mission_to_items(mission: Any, *, home_item: bool = True) -> list[MissionItem]:
     """The MAVLink mission items of a uvpilot Mission (layout in the module docstring).
 
     Item 0 is marked current. ``mission`` needs ``frame`` ('local' | 'global'),
-    ``speed_mps`` and ``waypoints`` (each with ``a``, ``b``,
+    ``speed_mps``, ``home`` and ``waypoints`` (each with ``a``, ``b``,
     ``acceptance_radius_m``, ``speed_mps``); see :class:`uvpilot.mission.Mission`.
+    With ``home_item`` (ArduPilot's convention) item 0 is the mission's home.
 
     Raises
     ------
@@ -176,6 +244,9 @@ def mission_to_items(mission: Any) -> list[MissionItem]:
         return 0.0 if up is None else sign * float(up)
 
     items: list[MissionItem] = []
+    if home_item:
+        h = mission.home
+        items.append(home_position_item(h.lat_deg, h.lon_deg, h.alt_m))
     for kind, payload in _layout(mission):
         seq = len(items)
         if kind == "speed":
@@ -214,19 +285,22 @@ def mission_to_items(mission: Any) -> list[MissionItem]:
     return items
 
 
-def waypoint_seqs(mission: Any) -> tuple[int, ...]:
+def waypoint_seqs(mission: Any, *, home_item: bool = True) -> tuple[int, ...]:
     """The item seq of each route waypoint in :func:`mission_to_items` (a Route's ``mission_seq``).
 
     The return-to-launch item, when there is one, is the last route waypoint (home).
     """
-    return tuple(seq for seq, (kind, _) in enumerate(_layout(mission)) if kind != "speed")
+    first = 1 if home_item else 0
+    return tuple(seq for seq, (kind, _) in enumerate(_layout(mission), start=first) if kind != "speed")
 
 
-def flight_order(items: Sequence[MissionItem], first_seq: int = 0) -> list[int]:
+def flight_order(items: Sequence[MissionItem], first_seq: int = 0, *, home_item: bool = True) -> list[int]:
     """The item indices in the order they are executed from ``first_seq``, DO_JUMPs taken.
 
     DO_JUMP items themselves are left out; the walk stops after a
     NAV_RETURN_TO_LAUNCH. Each DO_JUMP is taken param2 times in the whole walk.
+    With ``home_item`` item 0 is never executed: a walk from it, or a jump to it,
+    goes on at item 1.
 
     Raises
     ------
@@ -243,6 +317,9 @@ def flight_order(items: Sequence[MissionItem], first_seq: int = 0) -> list[int]:
     n_nav = visits = 0
     i = first_seq
     while i < n:
+        if home_item and i == HOME_SEQ:
+            i += 1
+            continue
         visits += 1
         if visits > _MAX_VISITS:
             raise MissionSequenceError("the DO_JUMP loops expand beyond 200000 item visits",
@@ -273,7 +350,7 @@ def flight_order(items: Sequence[MissionItem], first_seq: int = 0) -> list[int]:
 
 def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_lon_deg: float,
                    default_speed_mps: float, *, home_ne: tuple[float, float] | None = None,
-                   first_seq: int = 0) -> Route:
+                   first_seq: int = 0, home_item: bool = True) -> Route:
     """The Route a list of mission items describes (inverse of :func:`mission_to_items`).
 
     Global waypoints are placed in NED about the origin with
@@ -286,7 +363,8 @@ def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_l
     param2 > 0 is its acceptance radius and param1 its loiter time; a
     NAV_LOITER_TIME's param1 is its loiter time and |param3| > 0 its radius.
     A NAV_RETURN_TO_LAUNCH adds a last waypoint at ``home_ne`` (its seq) and
-    sets ``hold_at_end``.
+    sets ``hold_at_end``. With ``home_item`` item 0 is the home position
+    (:func:`accept_home_item` checks it), not flown.
 
     Raises
     ------
@@ -295,7 +373,7 @@ def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_l
         :func:`flight_order` cannot follow (a :class:`MissionSequenceError`), a
         return to launch without ``home_ne``, or no waypoint at all.
     """
-    speed = _checked_start_speed(items, accept_item, default_speed_mps, first_seq)
+    speed = _checked_start_speed(items, accept_item, default_speed_mps, first_seq, home_item)
     kinds: list[bool] = []  # True: global waypoint
     a: list[float] = []
     b: list[float] = []
@@ -304,7 +382,7 @@ def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_l
     loiters: list[float] = []
     seqs: list[int] = []
     rtl_seq: int | None = None
-    for item, speed in _flown(items, first_seq, speed):
+    for item, speed in _flown(items, first_seq, speed, home_item):
         if item.command == _RTL:
             rtl_seq = item.seq
             break
@@ -341,10 +419,13 @@ def items_to_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_l
 
 
 def _checked_start_speed(items: Sequence[MissionItem], accept: Callable[[MissionItem], int],
-                         default_speed_mps: float, first_seq: int) -> float:
-    """Check every item with ``accept`` (ValueError naming the first refused); the speed in force at ``first_seq``."""
+                         default_speed_mps: float, first_seq: int, home_item: bool) -> float:
+    """Check every item with ``accept`` (ValueError naming the first refused); the speed in force at ``first_seq``.
+
+    With ``home_item`` item 0 is checked by :func:`accept_home_item` instead.
+    """
     for item in items:
-        result = accept(item)
+        result = accept_home_item(item) if home_item and item.seq == HOME_SEQ else accept(item)
         if result != mavlink2.MAV_MISSION_ACCEPTED:
             name = mavlink2.enums["MAV_MISSION_RESULT"][result].name
             raise ValueError(f"mission item {item.seq} (command {item.command}, frame {item.frame}): {name}")
@@ -355,10 +436,10 @@ def _checked_start_speed(items: Sequence[MissionItem], accept: Callable[[Mission
     return speed
 
 
-def _flown(items: Sequence[MissionItem], first_seq: int,
-           speed_mps: float) -> Iterator[tuple[MissionItem, float]]:
+def _flown(items: Sequence[MissionItem], first_seq: int, speed_mps: float,
+           home_item: bool) -> Iterator[tuple[MissionItem, float]]:
     """The items in :func:`flight_order` but DO_CHANGE_SPEED, each with the speed in force there."""
-    for i in flight_order(items, first_seq):
+    for i in flight_order(items, first_seq, home_item=home_item):
         item = items[i]
         if item.command == _SPEED:
             if item.param2 != _NO_CHANGE:
@@ -455,12 +536,13 @@ def accept_item(item: MissionItem) -> int:
     return _position_result(item)
 
 
-def check_sequence(items: Sequence[MissionItem], count: int | None = None) -> int:
+def check_sequence(items: Sequence[MissionItem], count: int | None = None, *, home_item: bool = True) -> int:
     """Whole-mission rules for the last of ``items`` (items 0..k, each accepted alone).
 
     INVALID_SEQUENCE when an item follows a NAV_RETURN_TO_LAUNCH, or the last
     item is a DO_JUMP to itself, to an item >= ``count`` (when the count is
-    known), or backwards over no position item. When ``items`` is the whole
+    known), or backwards over no position item (the home item of ``home_item``
+    is not one: a jump to it lands on item 1). When ``items`` is the whole
     mission (k = count - 1), its flight order must exist within the size limits
     (:func:`flight_order`; NO_SPACE beyond them).
     """
@@ -469,6 +551,8 @@ def check_sequence(items: Sequence[MissionItem], count: int | None = None) -> in
         return mavlink2.MAV_MISSION_INVALID_SEQUENCE
     if last.command == _JUMP:
         target = int(last.param1)
+        if home_item and target == HOME_SEQ:
+            target = HOME_SEQ + 1
         if target == last.seq:
             return mavlink2.MAV_MISSION_INVALID_SEQUENCE
         if target < last.seq and not any(it.command in _NAV for it in items[target:last.seq]):
@@ -477,7 +561,7 @@ def check_sequence(items: Sequence[MissionItem], count: int | None = None) -> in
             return mavlink2.MAV_MISSION_INVALID_SEQUENCE
     if count is not None and len(items) == count:
         try:
-            flight_order(items)
+            flight_order(items, home_item=home_item)
         except MissionSequenceError as exc:
             return exc.result
     return mavlink2.MAV_MISSION_ACCEPTED
@@ -489,11 +573,13 @@ class UploadCheck:
     Feed every MISSION_COUNT and MISSION_ITEM(_INT) the mission server is given
     to :meth:`note` first, so the check knows the announced count of the peer
     whose items it is judging; call the instance as the server's
-    ``accept_item``. Pure: no I/O, no clock.
+    ``accept_item``. With ``home_item`` (ArduPilot's convention) item 0 is
+    judged by :func:`accept_home_item`. Pure: no I/O, no clock.
     """
 
-    def __init__(self, accept: Any = None) -> None:
+    def __init__(self, accept: Any = None, *, home_item: bool = True) -> None:
         self._accept = accept_item if accept is None else accept  # accept_quad_item for a quadrotor
+        self.home_item = home_item
         self._counts: dict[tuple[int, int], int] = {}
         self._peer: tuple[int, int] | None = None
         self._items: list[MissionItem] = []
@@ -509,14 +595,14 @@ class UploadCheck:
             self._peer = (src_system, src_component)
 
     def __call__(self, item: MissionItem) -> int:
-        result = self._accept(item)
+        result = accept_home_item(item) if self.home_item and item.seq == HOME_SEQ else self._accept(item)
         if result != mavlink2.MAV_MISSION_ACCEPTED:
             return result
         del self._items[item.seq:]  # seq 0 starts a new upload
         if len(self._items) != item.seq:
             return mavlink2.MAV_MISSION_INVALID_SEQUENCE
         count = self._counts.get(self._peer) if self._peer is not None else None
-        result = check_sequence([*self._items, item], count)
+        result = check_sequence([*self._items, item], count, home_item=self.home_item)
         if result == mavlink2.MAV_MISSION_ACCEPTED:
             self._items.append(item)
         return result
@@ -570,12 +656,12 @@ def accept_quad_item(item: MissionItem) -> int:
 
 def items_to_quad_route(items: Sequence[MissionItem], origin_lat_deg: float, origin_lon_deg: float,
                         default_speed_mps: float, *, home_ne: tuple[float, float] | None = None,
-                        first_seq: int = 0) -> QuadRoute:
+                        first_seq: int = 0, home_item: bool = True) -> QuadRoute:
     """The QuadRoute of a quadrotor's items (inverse of :func:`mission_to_items` for a quadrotor mission).
 
     As :func:`items_to_route`, with the altitude of each item, NAV_TAKEOFF as a
     vertical climb where the vehicle is, and NAV_RETURN_TO_LAUNCH as a leg to
-    ``home_ne`` at the altitude of the point before it.
+    ``home_ne`` at the altitude of the point before it; ``home_item`` as there.
 
     Raises
     ------
@@ -583,7 +669,7 @@ def items_to_quad_route(items: Sequence[MissionItem], origin_lat_deg: float, ori
         Naming the item seq, for an item :func:`accept_quad_item` refuses, a jump
         that cannot be followed, a return to launch without ``home_ne``, or no point at all.
     """
-    speed = _checked_start_speed(items, accept_quad_item, default_speed_mps, first_seq)
+    speed = _checked_start_speed(items, accept_quad_item, default_speed_mps, first_seq, home_item)
     pts: list[list[float]] = []
     kinds: list[str] = []
     speeds: list[float] = []
@@ -592,7 +678,7 @@ def items_to_quad_route(items: Sequence[MissionItem], origin_lat_deg: float, ori
     seqs: list[int] = []
     is_global: list[bool] = []
     rtl = False
-    for item, speed in _flown(items, first_seq, speed):
+    for item, speed in _flown(items, first_seq, speed, home_item):
         if item.command == _JUMP:
             continue
         if item.command == _RTL:

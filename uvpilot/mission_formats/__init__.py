@@ -15,7 +15,12 @@ A .plan or WPL file holds no vessel, path kind, guidance, control or sim
 world; a mission read from one takes the vessel, default speed, guidance
 (with its path kind) and control of a service configuration
 (:data:`.items.DEFAULT_CONFIG` unless another is given): the values the daemon
-flies the same items with when a ground station uploads them.
+flies the same items with when a ground station uploads them. The
+configuration's mission convention (``gcs.mode_encoding``: ardupilot keeps home
+as item 0, px4 has no home item) says whether a WPL file's row 0 is home, when
+read (:attr:`ImportDefaults.home_item`) and when written (``home_item``).
+A .plan holds its home apart from its items (``plannedHomePosition``), so it
+reads and writes the same in both conventions.
 """
 
 from __future__ import annotations
@@ -62,20 +67,25 @@ def parse_foreign(text: str, source: str, fmt: str, *, defaults: ImportDefaults 
     raise ValueError(f"fmt must be 'plan' or 'wpl', got {fmt!r}")
 
 
-def dump_mission(mission: Mission, fmt: str, *, comment: str | None = None) -> str:
-    """``mission`` as text in ``fmt`` ('yaml' | 'plan' | 'wpl'); ``comment`` heads a YAML file."""
+def dump_mission(mission: Mission, fmt: str, *, comment: str | None = None, home_item: bool = True) -> str:
+    """``mission`` as text in ``fmt`` ('yaml' | 'plan' | 'wpl'); ``comment`` heads a YAML file.
+
+    ``home_item``: a WPL file's row 0 is home (ArduPilot's convention), else it has no home row.
+    """
     if fmt == "yaml":
         return dump_yaml(mission, comment=comment)
     if fmt == "plan":
         return dump_plan(mission)
     if fmt == "wpl":
-        return dump_wpl(mission)
+        return dump_wpl(mission, home_item=home_item)
     raise ValueError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
 
 
 def write_mission(mission: Mission, path: str | Path, fmt: str | None = None, *,
-                  comment: str | None = None) -> str:
+                  comment: str | None = None, home_item: bool = True) -> str:
     """Write ``mission`` to ``path`` in ``fmt`` (default: from the suffix); returns the format written.
+
+    ``home_item`` as :func:`dump_mission`.
 
     Raises
     ------
@@ -86,5 +96,5 @@ def write_mission(mission: Mission, path: str | Path, fmt: str | None = None, *,
     if fmt is None:
         raise ValueError(f"cannot tell the format from the suffix of {str(path)!r}; expected one of "
                          f"{', '.join(SUFFIX_FORMATS)} or an explicit format ({', '.join(FORMATS)})")
-    Path(path).write_text(dump_mission(mission, fmt, comment=comment), encoding="utf-8")
+    Path(path).write_text(dump_mission(mission, fmt, comment=comment, home_item=home_item), encoding="utf-8")
     return fmt

@@ -50,7 +50,7 @@ from uvpilot.loading.configs import load_config
 from uvpilot.control.params import ControlParams
 from uvpilot.errors import MissionError
 from uvpilot.guidance.params import GuidanceParams
-from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.mission_items import home_item_of, mission_to_items
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.mission import MAX_WAYPOINT_DISTANCE_M, Home, Mission, Waypoint, wire_deg, wire_local_m
 from uvpilot.models.signals import to_f32
@@ -92,7 +92,10 @@ class ImportDefaults:
     """What a .plan or WPL file does not say, taken from a service configuration.
 
     These are the values the daemon flies an uploaded mission with, so a file
-    loaded here flies as it would when a ground station uploads it.
+    loaded here flies as it would when a ground station uploads it. ``home_item``
+    is the configuration's mission convention (``gcs.mode_encoding: ardupilot``:
+    item 0 is home; ``px4``: no home item, see :mod:`uvpilot.mavlink.mission_items`),
+    which decides what row 0 of a WPL file is.
     """
 
     source: str
@@ -101,6 +104,7 @@ class ImportDefaults:
     speed_mps: float
     guidance: GuidanceParams
     control: ControlParams
+    home_item: bool = True
 
 
 def import_defaults(config: ServiceConfig | str | Path | None = None) -> ImportDefaults:
@@ -108,7 +112,8 @@ def import_defaults(config: ServiceConfig | str | Path | None = None) -> ImportD
     cfg = load_config(str(DEFAULT_CONFIG if config is None else config)) \
         if not isinstance(config, ServiceConfig) else config
     return ImportDefaults(source=cfg.source, kind=cfg.kind, vessel=cfg.vessel,
-                          speed_mps=to_f32(cfg.default_speed_mps), guidance=cfg.guidance, control=cfg.control)
+                          speed_mps=to_f32(cfg.default_speed_mps), guidance=cfg.guidance, control=cfg.control,
+                          home_item=home_item_of(cfg.mode_encoding))
 
 
 def command_name(command: int) -> str:
@@ -382,7 +387,7 @@ def export_items(mission: Mission) -> list[ExportItem]:
                            "back; `uvpilot mission upload` sends it over MAVLink as it is", file=mission.source,
                            field="vehicle")
     out: list[ExportItem] = []
-    for it in mission_to_items(mission):
+    for it in mission_to_items(mission, home_item=False):
         if it.command in (CMD_CHANGE_SPEED, CMD_RTL):
             out.append(ExportItem(it.command, mavlink2.MAV_FRAME_MISSION, it.param1, it.param2, it.param3,
                                   it.param4, 0.0, 0.0, 0.0, bool(it.autocontinue)))

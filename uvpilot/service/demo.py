@@ -23,9 +23,10 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.wording import counted
 from uvpilot.mavlink.gcs_client import upload_mission
-from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.mission_items import mission_to_items, waypoint_seqs
 from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.mission import Mission
+from uvpilot.mission_formats import import_defaults
 from uvpilot.loading.missions import load_mission
 from uvpilot.service.ground_station import (GCS_SYSTEM_ID, MissionProgress, announce_and_wait, start_mission,
                                             watch_mission)
@@ -65,7 +66,7 @@ def _uvpilot(*args: str) -> list[str]:
     return [sys.executable, "-m", "uvpilot.cli", *args]
 
 
-async def _fly(mission: Mission, gcs_port: int, wall_timeout_s: float) -> MissionProgress:
+async def _fly(mission: Mission, gcs_port: int, wall_timeout_s: float, home_item: bool) -> MissionProgress:
     ep = await open_endpoint(f"udpout:127.0.0.1:{gcs_port}", source_system=GCS_SYSTEM_ID,
                              source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER, name="demo-gcs")
     hb_task: asyncio.Task[None] | None = None
@@ -80,12 +81,12 @@ async def _fly(mission: Mission, gcs_port: int, wall_timeout_s: float) -> Missio
                 await asyncio.sleep(1.0)
 
         hb_task = asyncio.create_task(heartbeats(), name="demo-gcs-heartbeat")
-        items = mission_to_items(mission)
+        items = mission_to_items(mission, home_item=home_item)
         result = await upload_mission(ep, items, 1, 1, timeout_s=10.0)
         if result != mavlink2.MAV_MISSION_ACCEPTED:
             raise RuntimeError(f"mission upload refused: MAV_MISSION_RESULT {result}")
-        n_wp = sum(1 for it in items if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT)
-        wp_seqs = [it.seq for it in items if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT]
+        wp_seqs = waypoint_seqs(mission, home_item=home_item)
+        n_wp = len(wp_seqs)
         print(f"demo: uploaded {counted(len(items), 'mission item')} ({counted(n_wp, 'waypoint')}) over MAVLink")
         if not await start_mission(ep, 1):
             raise RuntimeError("the vehicle refused to arm or start")
@@ -136,7 +137,7 @@ def run_demo(*, mission_path: str, config_path: str, out_dir: str, wall_timeout_
                                 stdout=sitl_log, stderr=subprocess.STDOUT)
         stack.callback(stop_process, sitl)
         try:
-            progress = asyncio.run(_fly(mission, gcs_port, wall_timeout_s))
+            progress = asyncio.run(_fly(mission, gcs_port, wall_timeout_s, import_defaults(config_path).home_item))
         except (RuntimeError, OSError) as exc:
             print(f"demo: failed: {exc} (see {out}/daemon.stderr and sitl.stderr)")
             return 1

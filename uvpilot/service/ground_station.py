@@ -103,8 +103,12 @@ async def watch_mission(ep: MavlinkEndpoint, progress: MissionProgress, *, wall_
 
 
 async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1, start: bool = False,
-                           timeout_s: float = 10.0, out: TextIO = sys.stdout) -> int:
-    """``uvpilot mission upload``: 0 when the upload (and the start, if asked) was accepted."""
+                           timeout_s: float = 10.0, out: TextIO = sys.stdout, home_item: bool = True) -> int:
+    """``uvpilot mission upload``: 0 when the upload (and the start, if asked) was accepted.
+
+    ``home_item``: the vehicle keeps its home as item 0 (ArduPilot's convention), so the
+    mission's home is sent first; False: PX4's, no home item.
+    """
     ep = await open_endpoint(url, source_system=GCS_SYSTEM_ID, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER,
                              name="gcs-client")
     try:
@@ -112,7 +116,7 @@ async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1
         if hb is None:
             print(f"no HEARTBEAT from system {target_system} on {url} within {timeout_s:g} s", file=out)
             return 1
-        items = mission_to_items(mission)
+        items = mission_to_items(mission, home_item=home_item)
         result = await upload_mission(ep, items, target_system, 1, timeout_s=timeout_s)
         if result != mavlink2.MAV_MISSION_ACCEPTED:
             print(f"upload refused: {_MISSION_RESULT_NAMES.get(result, result)}", file=out)

@@ -53,7 +53,7 @@ from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.autopilot import Autopilot, AutopilotEvent
 from uvpilot.mavlink.fence_items import fence_from_items
-from uvpilot.mavlink.mission_items import UploadCheck
+from uvpilot.mavlink.mission_items import HOME_SEQ, UploadCheck, home_item_of
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.peer_state import PeerAssembler, peer_messages
 from uvpilot.formation.member import FOLLOWING, HOLDING, LOST
@@ -139,7 +139,8 @@ class Supervisor:
         self.kind = config.kind
         self.ap = autopilot
         self.gnc = pipeline
-        self.upload_check = UploadCheck(self.kind.accept_item())
+        self.home_item = home_item_of(config.mode_encoding)  # item 0 is home (ArduPilot's convention)
+        self.upload_check = UploadCheck(self.kind.accept_item(), home_item=self.home_item)
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
                                       accept_item=self.upload_check)
         self.streams = StreamSchedule()
@@ -796,7 +797,8 @@ class Supervisor:
 
     def _route_from(self, first_seq: int | None) -> Route | QuadRoute | None:
         items = self.missions.items
-        needs_origin = any(it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items
+        flown = items[HOME_SEQ + 1:] if self.home_item else items
+        needs_origin = any(it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in flown
                            if it.command in (mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_LOITER_TIME))
         if needs_origin and self.ap.origin_lat_deg is None:
             self._send_ap([self.ap.request_origin()])
@@ -806,7 +808,7 @@ class Supervisor:
         start = first_seq if first_seq is not None else self.missions.current_seq
         # flown in execution order from ``start`` (DO_JUMPs expanded); RTL goes to where armed
         return self.kind.items_route(items, lat, lon, self.cfg.default_speed_mps, home_ne=self.home_ne,
-                                     first_seq=start)
+                                     first_seq=start, home_item=self.home_item)
 
     def _mission_progress(self, g: Any) -> None:
         """MISSION_ITEM_REACHED for each item reached; the next current item, or the mission complete."""
@@ -1189,7 +1191,9 @@ class Supervisor:
         state, seq = self.reported_mission_state(), self.missions.current_seq
         if state == mavlink2.MISSION_STATE_COMPLETE and self.route is not None:
             seq = self.route.mission_seq[-1]  # done: report the last item reached, as PX4 does and MAVSDK expects
-        return mavlink2.MAVLink_mission_current_message(seq, len(self.missions.items), state, 0)
+        # the home item is not counted (MISSION_CURRENT.total), so the last item's seq is the total
+        total = len(self.missions.items) - (1 if self.home_item and self.missions.items else 0)
+        return mavlink2.MAVLink_mission_current_message(seq, total, state, 0)
 
     def _autopilot_version(self) -> Any:
         """Only the capabilities uvpilot really has."""

@@ -151,8 +151,9 @@ class VehicleKind(Protocol):
         ...
 
     def items_route(self, items: Sequence[Any], origin_lat_deg: float, origin_lon_deg: float,
-                    default_speed_mps: float, *, home_ne: tuple[float, float], first_seq: int) -> Any:
-        """The route of uploaded MAVLink mission items, flown from ``first_seq``."""
+                    default_speed_mps: float, *, home_ne: tuple[float, float], first_seq: int,
+                    home_item: bool) -> Any:
+        """The route of uploaded MAVLink mission items, flown from ``first_seq`` (item 0 home if ``home_item``)."""
         ...
 
     def accept_item(self) -> Callable[[Any], int] | None:

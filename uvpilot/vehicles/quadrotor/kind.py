@@ -97,11 +97,12 @@ class QuadrotorKind:
         return mission.quad_route()
 
     def items_route(self, items: Sequence[Any], origin_lat_deg: float, origin_lon_deg: float,
-                    default_speed_mps: float, *, home_ne: tuple[float, float], first_seq: int) -> Any:
+                    default_speed_mps: float, *, home_ne: tuple[float, float], first_seq: int,
+                    home_item: bool) -> Any:
         from uvpilot.mavlink.mission_items import items_to_quad_route
 
         return items_to_quad_route(list(items), origin_lat_deg, origin_lon_deg, default_speed_mps,
-                                   home_ne=home_ne, first_seq=first_seq)
+                                   home_ne=home_ne, first_seq=first_seq, home_item=home_item)
 
     def accept_item(self) -> Callable[[Any], int] | None:
         from uvpilot.mavlink.mission_items import accept_quad_item
