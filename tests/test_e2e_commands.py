@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.geo import geodetic_from_ned
 from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_item import MissionItem
+from uvpilot.mavlink.mission_items import home_position_item
 from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.service.ground_station import announce_and_wait
 from uvpilot.vehicles.modes import Mode
@@ -117,8 +118,9 @@ def _wp(seq: int, n_m: float, e_m: float) -> MissionItem:
 
 
 def _jump_mission() -> list[MissionItem]:
-    """0 speed 1.5 m/s, 1 (15, 0), 2 (15, 15), 3 DO_JUMP to 1 twice, 4 (0, 15)."""
-    return [MissionItem(0, M, mavlink2.MAV_CMD_DO_CHANGE_SPEED, 1, 1, 1.0, 1.5, -1.0, 0.0, 0, 0, 0.0),
+    """0 home (ArduPilot's item 0: the daemon's default gcs.mode_encoding), 1 (15, 0), 2 (15, 15),
+    3 DO_JUMP to 1 twice, 4 (0, 15); flown at the configuration's 1.5 m/s."""
+    return [home_position_item(HOME_LAT, HOME_LON, 0.0),
             _wp(1, 15.0, 0.0), _wp(2, 15.0, 15.0),
             MissionItem(3, M, mavlink2.MAV_CMD_DO_JUMP, 0, 1, 1.0, 2.0, 0.0, 0.0, 0, 0, 0.0),
             _wp(4, 0.0, 15.0)]

@@ -8,6 +8,7 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import random
+import re
 import socket
 import subprocess
 import sys
@@ -86,12 +87,13 @@ async def test_cli_upload_of_a_global_frame_survey_completes_and_matches_in_proc
             "--start", stdout=asyncio.subprocess.PIPE, stderr=asyncio.subprocess.STDOUT, cwd=ROOT)
         out, _ = await asyncio.wait_for(upload.communicate(), timeout=60)
         assert upload.returncode == 0, out.decode()
-        assert "uploaded 11 items" in out.decode() and "mission started" in out.decode()
-        progress = await watch_mission(ep, MissionProgress(11), wall_timeout_s=120.0)
+        # ArduPilot's home item 0 (the default gcs.mode_encoding), a speed, 10 waypoints
+        assert "uploaded 12 items" in out.decode() and "mission started" in out.decode()
+        progress = await watch_mission(ep, MissionProgress(12), wall_timeout_s=120.0)
     finally:
         ep.close()
     assert progress.completed, stack.logs()
-    assert progress.reached == list(range(1, 11))
+    assert progress.reached == list(range(2, 12))  # home 0, speed 1, the 10 waypoints 2..11
     assert stack.stop() == (0, 0)
     assert _compare_with_in_process(mpath, tmp_path / "sitl/sitl-truth.csv") == 0.0
 
@@ -194,7 +196,7 @@ async def test_sigkill_mid_mission_restart_reports_the_same_mission_and_resumes_
         assert len(marked) == 1 and marked[0] in allowed, (marked, before.reached)
         current_at_kill = marked[0]
         mc = await _wait_msg(ep, "MISSION_CURRENT", 3.0)
-        assert mc is not None and mc.seq == current_at_kill and mc.total == len(items)
+        assert mc is not None and mc.seq == current_at_kill and mc.total == len(items) - 1  # home not counted
         assert mc.mission_state == mavlink2.MISSION_STATE_PAUSED
         hb = await _wait_msg(ep, "HEARTBEAT", 3.0)
         assert hb is not None and hb.custom_mode == Mode.HOLD
@@ -205,6 +207,9 @@ async def test_sigkill_mid_mission_restart_reports_the_same_mission_and_resumes_
         ep.close()
     assert after.completed, stack.logs()
     assert after.reached == list(range(current_at_kill, len(items)))
+    # the restart said what it restored, and whose it was
+    assert re.search(r"restored 12-item mission saved 20\d\d-\d\d-\d\dT\d\d:\d\d:\d\dZ for usv sysid 1 from "
+                     r".*mission-usv-sys1.json", (tmp_path / "daemon-2.log").read_text()), stack.logs()
 
 
 async def test_ground_station_requests_autopilot_version_home_and_message_intervals(make_stack):

@@ -6,6 +6,11 @@ the XDG Base Directory specification places logs and state, never under the work
 directory (a shipped configuration's own folder may not even be writable). An absolute
 directory is used as it is; a directory given on the command line (``--log-dir``) is the
 user's own, taken from the working directory.
+
+What a daemon keeps there belongs to one vehicle and is named after it
+(:func:`vehicle_state_name`, ``usv-sys1``: its kind and system id), so configurations that
+name one directory (two daemons started one after the other, or a copied configuration) never
+read each other's state: a boat's stored mission is never restored into a quadrotor.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["state_home", "resolve_state_dir"]
+__all__ = ["state_home", "resolve_state_dir", "vehicle_state_name"]
 
 
 def state_home() -> Path:
@@ -27,3 +32,8 @@ def resolve_state_dir(directory: str) -> str:
     """``directory`` when absolute (``~`` expanded), else under :func:`state_home`."""
     p = Path(directory).expanduser()
     return str(p if p.is_absolute() else state_home() / p)
+
+
+def vehicle_state_name(kind_name: str, system_id: int) -> str:
+    """``<kind>-sys<id>``: the stem of a vehicle's own files in a state directory (``usv-sys1``)."""
+    return f"{kind_name}-sys{int(system_id)}"

@@ -103,6 +103,7 @@ __all__ = [
     "accept_item",
     "check_sequence",
     "UploadCheck",
+    "items_misfit",
     "QUAD_FRAMES",
     "accept_quad_item",
     "items_to_quad_route",
@@ -606,6 +607,28 @@ class UploadCheck:
         if result == mavlink2.MAV_MISSION_ACCEPTED:
             self._items.append(item)
         return result
+
+
+def items_misfit(items: Sequence[MissionItem], accept: Callable[[MissionItem], int] | None = None, *,
+                 home_item: bool = True) -> str | None:
+    """Why a vehicle could not fly ``items`` (a whole mission, e.g. one read back from disk), or None.
+
+    The upload's rules, all at once: each item by ``accept`` (the kind's check, default
+    :func:`accept_item`; item 0 by :func:`accept_home_item` with ``home_item``), then
+    :func:`check_sequence` on every prefix.
+    """
+    check = accept_item if accept is None else accept
+    n = len(items)
+    for k, item in enumerate(items):
+        if item.seq != k:
+            return f"item {k} has seq {item.seq}"
+        result = accept_home_item(item) if home_item and k == HOME_SEQ else check(item)
+        if result == mavlink2.MAV_MISSION_ACCEPTED:
+            result = check_sequence(items[:k + 1], n, home_item=home_item)
+        if result != mavlink2.MAV_MISSION_ACCEPTED:
+            name = mavlink2.enums["MAV_MISSION_RESULT"][result].name
+            return f"item {k} (command {item.command}, frame {item.frame}): {name}"
+    return None
 
 
 def _up_of(item: MissionItem) -> float:

@@ -119,7 +119,7 @@ class VehicleContext:
         """The vehicle of ``config`` with ``params`` (its kind's vessel or airframe): pipeline, adapter, supervisor."""
         pipeline = config.kind.pipeline(params, config)
         supervisor = Supervisor(config, params, build_autopilot(config.adapter, config.rate_hz), pipeline)
-        return cls(config, supervisor, MissionStore(config.state_dir) if config.state_dir else None)
+        return cls(config, supervisor, MissionStore.for_config(config) if config.state_dir else None)
 
     @property
     def name(self) -> str:
@@ -336,12 +336,15 @@ class Daemon:
             return None
         try:
             stored = ctx.store.load()
-        except ValueError as exc:
+        except ValueError as exc:  # unreadable, or not this vehicle's: set aside by the store, never flown
             ctx.log.error("%s", exc)
-            return MissionLoaded(error=True)
+            return MissionLoaded(error=True, report=f"stored mission not restored, set aside as "
+                                                    f"{getattr(exc, 'moved_to', ctx.store.path).name}")
         if stored is None:
             return None
-        return MissionLoaded(tuple(stored.items), stored.current_seq, tuple(stored.fence or ()))
+        ctx.log.info("restored %s from %s", stored.describe(), ctx.store.path)
+        return MissionLoaded(tuple(stored.items), stored.current_seq, tuple(stored.fence or ()),
+                             report=stored.describe())
 
     async def _store_writer(self, ctx: VehicleContext) -> None:
         """Writes the latest mission state off the event loop; later requests supersede earlier ones."""

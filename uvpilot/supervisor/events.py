@@ -77,12 +77,17 @@ class AutopilotSilent:
 
 @dataclass(frozen=True)
 class MissionLoaded:
-    """The mission store's content at start-up (``error``: it could not be read)."""
+    """The mission store's content at start-up (``error``: it was not restored).
+
+    ``report`` says what was restored (``12-item mission saved ... for usv sysid 1``) or, with
+    ``error``, what became of the file.
+    """
 
     items: tuple[Any, ...] = ()
     current_seq: int = 0
     fence: tuple[Any, ...] = ()
     error: bool = False
+    report: str = ""
 
 
 @dataclass(frozen=True)

@@ -291,7 +291,8 @@ class Supervisor:
     def _on_mission_loaded(self, ev: MissionLoaded) -> None:
         """Seed the mission server from the store; the vehicle stays in HOLD until an explicit start."""
         if ev.error:
-            self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: stored mission unreadable, none loaded")
+            self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: {ev.report or 'stored mission unreadable'}, "
+                                                            "none loaded")
             return
         if ev.fence:
             try:
@@ -303,8 +304,8 @@ class Supervisor:
         self.missions.seed(list(ev.items), ev.current_seq)
         self.mission_state = mavlink2.MISSION_STATE_PAUSED if ev.current_seq > 0 else \
             mavlink2.MISSION_STATE_NOT_STARTED
-        self._statustext(mavlink2.MAV_SEVERITY_NOTICE,
-                         f"uvpilot: restored mission, {len(ev.items)} items, current {ev.current_seq}")
+        what = ev.report or f"mission, {len(ev.items)} items"
+        self._statustext(mavlink2.MAV_SEVERITY_NOTICE, f"uvpilot: restored {what}, current {ev.current_seq}")
 
     def _on_shutting_down(self, ev: ShuttingDown) -> None:
         self._send_neutral()
