@@ -75,7 +75,8 @@ async def test_quadrotor_mission_through_sitl_and_daemon(workdir, quad_synthesis
             assert hb is not None, "no HEARTBEAT from the daemon"
             assert hb.type == mavlink2.MAV_TYPE_QUADROTOR
             items = mission_to_items(mission)
-            assert items[1].command == mavlink2.MAV_CMD_NAV_TAKEOFF and items[1].z == -1.0
+            # item 0 the home (the default gcs.mode_encoding, ardupilot), 1 the speed, 2 the take-off
+            assert items[2].command == mavlink2.MAV_CMD_NAV_TAKEOFF and items[2].z == -1.0
             assert await upload_mission(ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
             assert await start_mission(ep, 1)  # arm, then MAV_CMD_MISSION_START
             progress = await watch_mission(ep, MissionProgress(len(items)), wall_timeout_s=150.0)
@@ -84,8 +85,8 @@ async def test_quadrotor_mission_through_sitl_and_daemon(workdir, quad_synthesis
         logs = "\n".join(p.read_text()[-3000:] for p in sorted(workdir.glob("*.log")))
         assert progress.completed, logs
         # MISSION_ITEM_REACHED for the take-off, both waypoints and the landing, in order
-        assert progress.reached == list(waypoint_seqs(mission)) == [1, 2, 3, 4], logs
-        assert items[4].command == mavlink2.MAV_CMD_NAV_LAND
+        assert progress.reached == list(waypoint_seqs(mission)) == [2, 3, 4, 5], logs
+        assert items[5].command == mavlink2.MAV_CMD_NAV_LAND
         assert any("mission complete" in t for t in progress.statustext)
     finally:
         codes = [stop_process(p) for p in procs]

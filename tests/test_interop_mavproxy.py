@@ -125,9 +125,10 @@ def test_mavproxy_loads_a_waypoint_file_arms_and_flies_it_in_auto(make_stack, tm
         assert mp.expect(r"(?:^|> )ARMED$", 5.0), mp.output()
         mp.send("mode AUTO")
         assert mp.expect(r"DO_SET_MODE: ACCEPTED", 5.0), mp.output()
-        started = mp.expect(r"uvpilot: mission started, (\d+) waypoints", 10.0)
-        assert started is not None and int(started.group(1)) == 4, mp.output()  # the home is not flown
         assert mp.expect(r"uvpilot: mission complete", 60.0), mp.output() + stack.logs()
+        # the daemon's STATUSTEXT at the start (before or after the mode's ACK): the home is not flown
+        started = [int(m.group(1)) for line in mp.lines if (m := re.search(r"mission started, (\d+) waypoints", line))]
+        assert started == [4], mp.output()
         # the daemon's own account, on a second ground-station link
         watch = mavutil.mavlink_connection(f"udpout:127.0.0.1:{stack.gcs_port}", source_system=254,
                                            dialect="common")

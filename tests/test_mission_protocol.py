@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from collections import Counter
 
@@ -330,6 +332,16 @@ def test_set_current() -> None:
     got, _ = download(server)
     assert [it.current for it in got.items] == [0, 0, 1, 0]  # the current flag follows set_current
     assert server.set_current(0) and not server.set_current(-1)
+
+
+def test_with_a_home_item_the_server_keeps_it_as_uploaded_and_leaves_it_out_of_the_total() -> None:
+    items = mission(4)  # read as item 0 the home and items 1..3 the mission
+    server = MissionServer(*VEHICLE, accept_all, items=items, home_item=True)
+    (cur,) = server.handle(mavlink2.MAVLink_mission_set_current_message(1, 1, 3), 0.0, *GCS)
+    assert (cur.seq, cur.total) == (3, 3)  # the last item's seq is the total
+    got, _ = download(server)
+    assert [dataclasses.replace(it, current=0) for it in got.items] == \
+        [dataclasses.replace(it, current=0) for it in items]  # item 0 too, exactly
 
 
 def test_seed_validates_numbering() -> None:

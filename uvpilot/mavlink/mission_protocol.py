@@ -151,6 +151,11 @@ class MissionServer:
         Answer the deprecated MISSION_REQUEST with the deprecated float
         MISSION_ITEM (what pre-2020 autopilots did). By default it is answered
         with MISSION_ITEM_INT, as the current protocol page asks.
+    home_item:
+        Item 0 is ArduPilot's home (:mod:`uvpilot.mavlink.mission_items`): it is
+        stored and downloaded like any item (the server never rewrites it), and
+        left out of MISSION_CURRENT's ``total``, as the message's definition asks
+        of an autopilot that keeps its home in the mission.
 
     Notes
     -----
@@ -172,12 +177,14 @@ class MissionServer:
         *,
         items: Sequence[MissionItem] = (),
         float_item_replies: bool = False,
+        home_item: bool = False,
     ) -> None:
         self.system_id = system_id
         self.component_id = component_id
         self.params = params
         self._accept_item = accept_item
         self._float_item_replies = float_item_replies
+        self._home_item = home_item
         self._items: tuple[MissionItem, ...] = ()
         self._current_seq = 0
         self._revision = 0
@@ -278,8 +285,8 @@ class MissionServer:
         if mission_state is None:
             mission_state = (mavlink2.MISSION_STATE_NOT_STARTED if self._items
                              else mavlink2.MISSION_STATE_NO_MISSION)
-        return mavlink2.MAVLink_mission_current_message(
-            self._current_seq, len(self._items), mission_state, 0)
+        total = len(self._items) - (1 if self._home_item and self._items else 0)
+        return mavlink2.MAVLink_mission_current_message(self._current_seq, total, mission_state, 0)
 
     # --------------------------------------------------------------- protocol
     def handle(self, msg: Msg, now_s: float, src_system: int, src_component: int) -> list[Msg]:

@@ -142,7 +142,7 @@ class Supervisor:
         self.home_item = home_item_of(config.mode_encoding)  # item 0 is home (ArduPilot's convention)
         self.upload_check = UploadCheck(self.kind.accept_item(), home_item=self.home_item)
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
-                                      accept_item=self.upload_check)
+                                      accept_item=self.upload_check, home_item=self.home_item)
         self.streams = StreamSchedule()
         self.failsafe = FailsafeMonitor(config.failsafe)
         self.period_s = 1.0 / config.rate_hz
