@@ -67,6 +67,9 @@ def test_a_mission_saved_for_another_vehicle_is_set_aside_and_reported_not_resto
                                                  r"mission-quadrotor-sys1.json.misfit") as info:
         quad.load()
     assert info.value.moved_to == tmp_path / "mission-quadrotor-sys1.json.misfit"
+    assert info.value.summary == ("stored 3-item mission saved 2026-12-24T01:02:03Z for usv sysid 1 not restored "
+                                  "into quadrotor sysid 1: it was saved for usv sysid 1; set aside as "
+                                  "mission-quadrotor-sys1.json.misfit")  # the STATUSTEXT's words
     assert info.value.moved_to.exists() and not quad.path.exists()  # renamed, not deleted
     assert quad.load() is None  # and not met again
 
@@ -143,3 +146,28 @@ def test_a_kill_during_save_leaves_the_previous_mission(tmp_path, monkeypatch):
     monkeypatch.undo()
     back = s.load()
     assert back is not None and back.items == items()
+
+
+def test_the_shipped_boat_and_quadrotor_configs_in_one_state_dir_keep_their_missions_apart(tmp_path):
+    from uvpilot import shipped
+    from uvpilot.loading.configs import parse_config
+    from uvpilot.loading.missions import load_mission
+    from uvpilot.mavlink.mission_items import mission_to_items
+
+    configs = []
+    for name in ("usv-sitl", "quad-sitl"):
+        path = shipped.resource_path(shipped.CONFIGS / f"{name}.yaml")
+        text = path.read_text()
+        text = text.replace(f"state: {{dir: {name}/state}}", f'state: {{dir: "{tmp_path}"}}')  # one directory
+        configs.append(parse_config(text, str(path)))
+    boat_cfg, quad_cfg = configs
+    assert boat_cfg.state_dir == quad_cfg.state_dir == str(tmp_path)
+    boat, quad = (MissionStore.for_config(c) for c in configs)
+    survey = mission_to_items(load_mission(shipped.resource_path(shipped.MISSIONS / "lake-survey.yaml")))
+    assert len(survey) == 12  # home, speed, 10 waypoints: the boat's 12-item mission
+    boat.save(tuple(survey), 3)
+    assert quad.load() is None  # the quadrotor finds no mission of its own
+    restored = boat.load()
+    assert restored is not None and restored.items == tuple(survey) and restored.current_seq == 3
+    assert restored.describe().startswith("12-item mission saved ") and restored.describe().endswith(
+        " for usv sysid 1")

@@ -344,8 +344,9 @@ def test_a_restore_says_what_was_restored_and_a_set_aside_mission_says_where_it_
     report = "3-item mission saved 2026-12-24T01:02:03Z for usv sysid 1"
     actions = boat.do(MissionLoaded(tuple(waypoints((30.0, 0.0), (60.0, 0.0))), 2, report=report))
     assert texts(actions) == [f"uvpilot: restored {report}, current 2"]
-    aside = "stored mission not restored, set aside as mission-usv-sys1.json.misfit"
-    assert texts(boat.do(MissionLoaded(error=True, report=aside))) == [f"uvpilot: {aside}, none loaded"]
+    aside = ("stored 3-item mission saved 2026-12-24T01:02:03Z for usv sysid 1 not restored into quadrotor sysid 1: "
+             "it was saved for usv sysid 1; set aside as mission-quadrotor-sys1.json.misfit")
+    assert texts(boat.do(MissionLoaded(error=True, report=aside))) == [f"uvpilot: {aside}; none loaded"]
 
 
 def test_lockstep_answers_each_frame_and_the_start_answers_the_frame_waited_on():

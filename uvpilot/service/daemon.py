@@ -338,8 +338,7 @@ class Daemon:
             stored = ctx.store.load()
         except ValueError as exc:  # unreadable, or not this vehicle's: set aside by the store, never flown
             ctx.log.error("%s", exc)
-            return MissionLoaded(error=True, report=f"stored mission not restored, set aside as "
-                                                    f"{getattr(exc, 'moved_to', ctx.store.path).name}")
+            return MissionLoaded(error=True, report=getattr(exc, "summary", str(exc)))
         if stored is None:
             return None
         ctx.log.info("restored %s from %s", stored.describe(), ctx.store.path)

@@ -79,11 +79,15 @@ class StoredMission:
 
 
 class StoredMissionError(ValueError):
-    """A stored mission that was not restored; it has been moved to ``moved_to``. The text says why."""
+    """A stored mission that was not restored; it has been moved to ``moved_to``.
 
-    def __init__(self, message: str, moved_to: Path) -> None:
-        super().__init__(message)
+    The text says why, with the file's path; ``summary`` says it without the directory (a STATUSTEXT's).
+    """
+
+    def __init__(self, path: Path, what: str, moved_to: Path) -> None:
+        super().__init__(f"{path}: {what}; moved to {moved_to.name}")
         self.moved_to = moved_to
+        self.summary = f"{what}; set aside as {moved_to.name}"
 
 
 def _encode_float(v: float) -> float | str:
@@ -187,12 +191,11 @@ class MissionStore:
             stored = self._read(path)
         except (ValueError, KeyError, TypeError, json.JSONDecodeError) as exc:
             bad = self._set_aside(path, ".bad")
-            raise StoredMissionError(f"{path}: unreadable stored mission ({exc}); moved to {bad.name}", bad) from exc
+            raise StoredMissionError(path, f"unreadable stored mission ({exc})", bad) from exc
         why = self._misfit(stored)
         if why is not None:
             aside = self._set_aside(path, ".misfit")
-            raise StoredMissionError(f"{path}: stored {stored.describe()} not restored into {self.owner}: {why}; "
-                                     f"moved to {aside.name}", aside)
+            raise StoredMissionError(path, f"stored {stored.describe()} not restored into {self.owner}: {why}", aside)
         return stored
 
     def clear(self) -> None:

@@ -291,8 +291,8 @@ class Supervisor:
     def _on_mission_loaded(self, ev: MissionLoaded) -> None:
         """Seed the mission server from the store; the vehicle stays in HOLD until an explicit start."""
         if ev.error:
-            self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: {ev.report or 'stored mission unreadable'}, "
-                                                            "none loaded")
+            self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: {ev.report or 'stored mission unreadable'}"
+                                                            f"{'; none loaded' if ev.report else ', none loaded'}")
             return
         if ev.fence:
             try:
