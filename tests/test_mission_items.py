@@ -397,7 +397,9 @@ def test_the_home_item_is_never_flown_and_a_jump_to_it_lands_on_item_1() -> None
 @pytest.mark.parametrize("item, result", [
     (home_position_item(31.3, 121.4, 5.0), ACC),
     (home_position_item(0.0, 0.0, 0.0), ACC),  # MAVProxy's home row before it knows a home
-    (MissionItem(0, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, WP, 1, 1, 0.0, 0.0, 0.0, 0.0, 1, 2, 0.0), ACC),
+    # MAVSDK's first waypoint (PX4's convention): a home is above sea level, so refused, not taken for one
+    (MissionItem(0, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, WP, 1, 1, 0.0, 0.0, 0.0, 0.0, 1, 2, 0.0),
+     mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
     (MissionItem(0, mavlink2.MAV_FRAME_MISSION, SPEED, 0, 1, 1.0, 1.5, -1.0, 0.0, 0, 0, 0.0),
      mavlink2.MAV_MISSION_UNSUPPORTED),  # a PX4-convention first item: refused, not silently dropped
     (MissionItem(0, mavlink2.MAV_FRAME_LOCAL_NED, WP, 0, 1, 0.0, 0.0, 0.0, 0.0, 10, 0, 0.0),

@@ -33,7 +33,8 @@ EXIT_MISSION_INCOMPLETE = 1
 EXIT_USAGE = 2
 
 _CONFIG_HELP = ("service config (a file, or a shipped config's name) whose vessel, default speed, guidance and "
-                "control a .plan or WPL mission flies with (default usv-sitl); not read for YAML missions")
+                "control a .plan or WPL mission flies with (default usv-sitl), and whose gcs.mode_encoding says "
+                "whether mission item 0 is home (ardupilot) or the first item (px4)")
 _MISSION_HELP = "a mission file, or a shipped mission's name (e.g. thesis/alos-scenario1)"
 
 

@@ -171,15 +171,17 @@ def accept_home_item(item: MissionItem) -> int:
     """The check of item 0 in ArduPilot's convention; a MAV_MISSION_RESULT.
 
     A NAV_WAYPOINT (MAVProxy turns Mission Planner's command 0 into 16 before
-    sending) in a global frame with |lat| <= 90 deg, |lon| <= 180 deg and a finite
-    altitude; its parameters are not used. Anything else is refused
-    (UNSUPPORTED, UNSUPPORTED_FRAME, INVALID_PARAM5_X/6_Y/7) rather than stored
-    unflown: a mission written for PX4's convention, whose item 0 is its first
-    real item, would otherwise lose that item without a word.
+    sending) in MAV_FRAME_GLOBAL (stored as GLOBAL_INT: a home's altitude is above
+    sea level, as ArduPilot, Mission Planner and QGC send it) with |lat| <= 90 deg,
+    |lon| <= 180 deg and a finite altitude; its parameters are not used. Anything
+    else is refused (UNSUPPORTED, UNSUPPORTED_FRAME, INVALID_PARAM5_X/6_Y/7) rather
+    than stored unflown: a mission written for PX4's convention, whose item 0 is its
+    first real item (a DO_CHANGE_SPEED, or MAVSDK's waypoint in the relative-altitude
+    frame), would otherwise lose that item without a word.
     """
     if item.mission_type != mavlink2.MAV_MISSION_TYPE_MISSION or item.command != _WP:
         return mavlink2.MAV_MISSION_UNSUPPORTED
-    if item.frame not in _GLOBAL:
+    if item.frame != mavlink2.MAV_FRAME_GLOBAL_INT:
         return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
     if abs(item.x) > 900_000_000:
         return mavlink2.MAV_MISSION_INVALID_PARAM5_X

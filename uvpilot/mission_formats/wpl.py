@@ -16,7 +16,8 @@ The format (mavlink.io, "File Formats", mission plain-text file): a header line
     Mission Planner, QGC and MAVProxy write it for ArduPilot: its X/LAT, Y/LON, Z are the
     home latitude, longitude and altitude (AMSL, m), its command
     MAV_CMD_NAV_WAYPOINT (16) or 0 (Mission Planner's; pymavlink reads it as 16),
-    its frame a global one. It is not flown; rows 1.. are the mission.
+    its frame MAV_FRAME_GLOBAL (0) or its _INT form (5), the altitude being above
+    sea level. It is not flown; rows 1.. are the mission.
   - PX4's (``px4``): there is no home row; rows 0.. are the mission. The
     Mission's home (its NED origin) is then the first waypoint's position at
     altitude 0, or 0, 0, 0 for a local mission.
@@ -64,7 +65,7 @@ from uvpilot.mission import Mission
 from uvpilot.loading.files import read_mission_text
 from uvpilot.mavlink.mission_items import home_position_item
 from uvpilot.mission_formats.items import (
-    CMD_LOITER_TIME, CMD_WAYPOINT, GLOBAL_WAYPOINT_FRAMES, FileItem, ImportDefaults, build_mission, command_name,
+    CMD_LOITER_TIME, CMD_WAYPOINT, FileItem, ImportDefaults, build_mission, command_name,
     export_items, has_global_positions, import_defaults, read_home,
 )
 from uvpilot.models.signals import to_f32
@@ -78,6 +79,8 @@ _INT_COLUMNS = (0, 1, 2, 3, 11)
 _FIELDS = {"command": "COMMAND", "frame": "COORD_FRAME", "p1": "P1", "p2": "P2", "p3": "P3", "p4": "P4",
            "x": "X/LAT", "y": "Y/LON", "z": "Z", "autocontinue": "AUTOCONTINUE"}
 _MP_HOME_COMMAND = 0  # Mission Planner writes home with command 0
+#: the frames of a home row: MAV_FRAME_GLOBAL (Mission Planner, QGC, MAVProxy) and the _INT form a download gives
+_HOME_FRAMES = (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT)
 
 
 def is_wpl_text(text: str) -> bool:
@@ -172,9 +175,10 @@ def _check_home_row(source: str, lineno: int, command: int, frame: int, defaults
                            f"({command_name(command)}); a file saved from a vehicle with PX4's convention has "
                            f"no home row: read it with a --config whose gcs.mode_encoding is px4",
                            file=source, line=lineno, field="COMMAND")
-    if frame not in GLOBAL_WAYPOINT_FRAMES:
-        raise MissionError(f"{convention}, a global position; expected frame 0, 3, 5 or 6, got {frame}",
-                           file=source, line=lineno, field="COORD_FRAME")
+    if frame not in _HOME_FRAMES:
+        raise MissionError(f"{convention}, a position with its altitude above sea level; expected frame 0 "
+                           f"(MAV_FRAME_GLOBAL) or 5 (its _INT form), got {frame}", file=source, line=lineno,
+                           field="COORD_FRAME")
 
 
 def load_wpl(path: str | Path, *, defaults: ImportDefaults | None = None) -> Mission:
