@@ -79,7 +79,7 @@ async def test_fixedwing_mission_through_sitl_and_daemon(tmp_path, monkeypatch):
             assert hb.type == mavlink2.MAV_TYPE_FIXED_WING
             assert hb.custom_mode == 12  # ArduPlane's LOITER: uvpilot's HOLD before a mission
             items = mission_to_items(mission)
-            wps = [it for it in items if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT]
+            wps = [it for it in items[1:] if it.command == mavlink2.MAV_CMD_NAV_WAYPOINT]  # item 0: the home
             assert len(wps) == 3 and all(it.z == -300.0 for it in wps)  # LOCAL_NED: 300 m up
             assert await upload_mission(ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
             assert await start_mission(ep, 1)  # arm, then MAV_CMD_MISSION_START

@@ -23,7 +23,7 @@ from conftest import INTEROP_HOME_DEG, wait_vehicle_ready, write_global_mission
 pytest.importorskip("mavsdk.asyncio")
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.action import ActionAsync  # noqa: E402
-from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync, MissionRawResult  # noqa: E402
+from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync, MissionRawError, MissionRawResult  # noqa: E402,E501
 from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync  # noqa: E402
 
 pytestmark = [pytest.mark.slow, pytest.mark.asyncio, pytest.mark.timeout(90)]
@@ -66,7 +66,7 @@ async def _fly(stack, waypoints_deg: list[tuple[float, float]],  # type: ignore[
     assert await asyncio.to_thread(wait_vehicle_ready, stack.gcs_port), stack.logs()
     modes: list[FlightMode] = []
     progress: list[tuple[int, int]] = []
-    total = len(waypoints_deg)
+    total = len(waypoints_deg) + home  # MAVSDK counts the items it uploaded, the home item too
 
     async def record_modes(tel: TelemetryAsync) -> None:
         async for m in tel.subscribe_flight_mode():
@@ -91,7 +91,8 @@ async def _fly(stack, waypoints_deg: list[tuple[float, float]],  # type: ignore[
             lat0, lon0 = INTEROP_HOME_DEG
             assert abs(pos.latitude_deg - lat0) < 1e-6 and abs(pos.longitude_deg - lon0) < 1e-6  # 0.11 m
             if home:  # ArduPilot's convention: without the home item 0 the upload is refused, nothing dropped
-                assert await mr.upload_mission(_items(waypoints_deg)) != MissionRawResult.SUCCESS
+                with pytest.raises(MissionRawError, match="UNSUPPORTED"):
+                    await mr.upload_mission(_items(waypoints_deg))
             assert await mr.upload_mission(_items(waypoints_deg, home)) == MissionRawResult.SUCCESS
             await action.arm()  # raises ActionError unless the daemon's COMMAND_ACK is ACCEPTED
             await mr.start_mission()  # DO_SET_MODE(AUTO.MISSION); raises MissionRawError unless accepted
@@ -133,5 +134,5 @@ async def test_with_the_default_encoding_mavsdk_still_flies_but_cannot_name_the_
     stack = make_stack(mission, lockstep=True, path="straight")
     modes, progress, finished = await _fly(stack, waypoints_deg, FlightMode.UNKNOWN, home=True)
     assert modes == [FlightMode.UNKNOWN], modes
-    assert progress[-1] == (2, 2) and finished, progress
+    assert progress[-1] == (3, 3) and finished, progress  # home and two waypoints, all done
     assert stack.stop() == (0, 0), stack.logs()
