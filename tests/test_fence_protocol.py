@@ -12,7 +12,7 @@ from uvpilot import geo
 from uvpilot.mavlink.fence_items import check_fence, circle_item, fence_from_items, polygon_items
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.mission_protocol import MissionClient, MissionServer
-from uvpilot.service.mission_store import MissionStore
+from uvpilot.service.mission_store import MissionStore, StoreOwner
 
 VEHICLE = (1, 1)
 GCS = (255, 190)
@@ -233,7 +233,7 @@ def test_fence_items_become_zones_with_the_local_geometry():
 
 
 def test_the_fence_survives_the_mission_store_and_seeds_a_server(tmp_path):
-    store = MissionStore(tmp_path)
+    store = MissionStore(tmp_path, StoreOwner("usv", 1, home_item=False))  # flight_plan() has no home item
     store.save(tuple(flight_plan()), 1, tuple(fence()))
     got = store.load()
     assert got is not None and got.fence == tuple(fence()) and got.items == tuple(flight_plan())
