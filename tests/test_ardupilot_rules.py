@@ -87,7 +87,7 @@ def test_guided_refused_17_s_after_arming_is_asked_for_until_taken_and_the_missi
     run = flight(vessel, ["--position-ok-after", "17"], mission=NORTH)
     peer, seen = run.peer.report(), run.seen
     assert seen.completed_t is not None, seen.texts
-    assert seen.reached == [1, 2]  # item 0 is home
+    assert seen.reached == [2, 3]  # item 0 is home, item 1 the speed
     # the firmware refused each request until 17 s after the arm at 1 s; the adapter asked again a second
     # after each refusal (on the next 0.1 s monitor tick), so GUIDED came within 1.1 s of 18 s
     guided = [m for m in peer["modes"] if m["mode"] == "GUIDED"]
@@ -150,7 +150,7 @@ def test_a_hold_while_waiting_for_guided_ends_the_mission_start_failed(vessel):
 def test_a_square_with_south_and_west_legs_is_driven_forward_and_completes(vessel):
     run = flight(vessel, [])
     peer = run.peer.report()
-    assert run.seen.completed_t is not None and run.seen.reached == [1, 2, 3, 4]
+    assert run.seen.completed_t is not None and run.seen.reached == [2, 3, 4, 5]  # after home and speed
     # velocity only (type_mask 3559): the heading is the velocity's, so Rover never reverses
     st = peer["setpoints"]["SET_POSITION_TARGET_LOCAL_NED"]
     assert set(st["masks"]) == {"3559"}
@@ -179,7 +179,7 @@ def test_a_3_s_radio_dropout_keeps_the_mission_running(vessel):
     run = flight(vessel, ["--dropout-after", "4", "--dropout-s", "3"])
     peer, seen = run.peer.report(), run.seen
     assert peer["dropouts"] == 1
-    assert seen.completed_t is not None and seen.reached == [1, 2, 3, 4]
+    assert seen.completed_t is not None and seen.reached == [2, 3, 4, 5]  # after home and speed
     assert not seen.text_matching("rebooted") and not seen.text_matching("mode taken")
     # the link-loss failsafe stopped the thrust for the gap and resumed when it cleared (a data-path gap)
     assert seen.text_matching("uvpilot: autopilot link regained")

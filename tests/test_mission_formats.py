@@ -295,6 +295,15 @@ def test_plan_layout_is_qgc_shaped():
 
 # ---------------------------------------------------------------- pymavlink's MAVWPLoader (MAVProxy wp load/save)
 
+@pytest.fixture
+def mavwp_as_imported(monkeypatch):  # type: ignore[no-untyped-def]
+    """MAVWPLoader.load asks ``mavutil.mavlink20()`` (the MAVLINK20 variable) at call time, while mavutil's
+    message classes were chosen when it was imported; a test module that sets MAVLINK20 later (the firmware
+    peers do) would make it build MISSION_ITEMs with one argument too many. Read files as imported."""
+    monkeypatch.delenv("MAVLINK20", raising=False)
+
+
+@pytest.mark.usefixtures("mavwp_as_imported")
 def test_pymavlink_reads_our_wpl_item_for_item(tmp_path):
     m = load_mission(ROOT / "missions/lake-survey.yaml")
     path = tmp_path / "ours.waypoints"
