@@ -34,7 +34,8 @@ EXIT_MISSION_INCOMPLETE = 1
 EXIT_USAGE = 2
 
 _CONFIG_HELP = ("service config (a file, or a shipped config's name) whose vessel, default speed, guidance and "
-                "control a .plan or WPL mission flies with (default usv-sitl); not read for YAML missions")
+                "control a .plan or WPL mission flies with (default usv-sitl), and whose gcs.mode_encoding says "
+                "whether mission item 0 is home (ardupilot) or the first item (px4)")
 _MISSION_HELP = "a mission file, or a shipped mission's name (e.g. thesis/alos-scenario1)"
 
 
@@ -253,9 +254,11 @@ def _cmd_mission_validate(args: argparse.Namespace) -> int:
 def _cmd_mission_upload(args: argparse.Namespace) -> int:
     from uvpilot.loading.missions import load_mission
     from uvpilot.mavlink.signing import SigningKeyError, load_key
+    from uvpilot.mission_formats import import_defaults
     from uvpilot.service.ground_station import upload_and_start
 
     mission = load_mission(args.file, config=args.config)
+    home_item = import_defaults(args.config).home_item  # the vehicle's mission convention (its gcs.mode_encoding)
     key = None
     if args.signing_key_file is not None:
         try:
@@ -264,7 +267,8 @@ def _cmd_mission_upload(args: argparse.Namespace) -> int:
             print(f"uvpilot: --signing-key-file: {exc}", file=sys.stderr)
             return EXIT_USAGE
     return asyncio.run(upload_and_start(mission, args.connect, target_system=args.target_system,
-                                        start=args.start, timeout_s=args.timeout, signing_key=key))
+                                        start=args.start, timeout_s=args.timeout, signing_key=key,
+                                        home_item=home_item))
 
 
 def _cmd_params_dump(args: argparse.Namespace) -> int:
@@ -290,11 +294,11 @@ def _cmd_mission_convert(args: argparse.Namespace) -> int:
     if fmt is None:
         raise MissionError("cannot tell the output format from the suffix; expected .yaml, .plan or .waypoints, "
                            "or --to yaml|plan|wpl", file=args.output, field="--to")
+    from uvpilot.mission_formats import import_defaults
+
     in_fmt = detect_format(args.input, Path(args.input).read_text(encoding="utf-8"))
     comment = None
     if in_fmt != "yaml":
-        from uvpilot.mission_formats import import_defaults
-
         source = import_defaults(args.config).source
         cfg = shipped_name(source) or Path(source).resolve()
         comment = (f"Converted from {args.input} by uvpilot mission convert. That file holds the route only;\n"
@@ -303,7 +307,7 @@ def _cmd_mission_convert(args: argparse.Namespace) -> int:
         lost = ["vessel", f"path ({mission.guidance.path})", "guidance", "control"] + (["sim"] if mission.sim else [])
         print(f"uvpilot: note: {args.output} holds the route only (home, speeds, waypoints, acceptance radii); "
               f"{', '.join(lost)} are not written", file=sys.stderr)
-    write_mission(mission, args.output, fmt, comment=comment)
+    write_mission(mission, args.output, fmt, comment=comment, home_item=import_defaults(args.config).home_item)
     print(f"{args.input} -> {args.output} ({fmt}): {counted(len(mission.waypoints), 'waypoint')} ({mission.frame} frame)")
     return EXIT_OK
 
