@@ -35,7 +35,7 @@ def test_every_shipped_scenario_loads_and_names_its_section(name):
 
 def test_the_report_runs_every_shipped_scenario_once():
     listed = [n for names in SECTION_SCENARIOS.values() for n in names]
-    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 26
+    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 29
     assert tuple(SECTION_SCENARIOS) == tuple(SECTIONS)
 
 
@@ -44,7 +44,10 @@ def test_the_row_label_says_when_the_design_model_flies():
     assert load_scenario("4.4-scenario1").row_label == "mass 23.8 -> 63.8 kg (design model (178))"
     assert load_scenario("4.4-scenario2").model == "design"
     assert load_scenario("4.2-scenario1a").row_label == "scenario 1a: 60 % loss in all motors at 30 s"
-    assert {load_scenario(n).model for n in shipped.scenario_names() if not n.startswith("4.4-")} == {"physical"}
+    # 3.2 also flies the thesis's design model (40)-(41), beside the physical model (issue 13)
+    assert load_scenario("3.2-scenario1-design").row_label == "scenario-1 (design model (40)-(41))"
+    assert {load_scenario(n).model for n in shipped.scenario_names()
+            if not n.startswith("4.4-") and not n.endswith("-design")} == {"physical"}
 
 
 # the parameter sets the runners held as Python constants before the files (each ``name`` now the file's):

@@ -12,10 +12,10 @@ Prose quotes a figure of it as ``<!-- report: KEY -->NUMBER``
   than the suite's remaining budget. Regenerated here, about 35 s together: the files of
   4.2 without a noise-seed sweep (and one of the two trim-deviation readings), 4.4 and 4.4.5,
   4.1's scenarios 1-2 and 4.3's scenario 2 (one per runner variant),
-  3.2's scenario 1 (8 s, both amplitudes), 3.1.4's scenario 2 (3 s) and 5.3's (under 1 s). Not regenerated,
+  3.2's scenario 1 (8 s, both amplitudes) and its design-model twin (3 s), 3.1.4's scenario 2 (3 s) and 5.3's (under 1 s). Not regenerated,
   for time: 4.1-scenario3 and 4.3-scenario1 (the same runners as their siblings), 4.2's scenario 2
   and its C = 1 m twin (about 20 s each with their 20-seed sweeps; tests/test_quad_aftc.py flies
-  three of the seeds), 4.2-scenario1b-trim, 3.2's scenarios 2-3 and 3.1.4's scenario 1 and long
+  three of the seeds), 4.2-scenario1b-trim, 3.2's scenarios 2-3 (both models) and 3.1.4's scenario 1 and long
   legs (about 25 s). Regenerate the whole
   file with the command above after any change to what the scenarios fly;
 - the writer and the quote checker on hand-made rows.
@@ -39,7 +39,7 @@ RESULTS = ROOT / "docs" / "thesis-results.md"
 #: the prose that quotes the report (the results file itself is not prose)
 PROSE = [ROOT / "README.md", *sorted(p for p in (ROOT / "docs").glob("*.md") if p != RESULTS)]
 #: regenerated in the suite (see the module docstring for why these)
-FRESH = ("3.1.4-scenario2", "3.2-scenario1", "4.1-scenario1", "4.1-scenario2",
+FRESH = ("3.1.4-scenario2", "3.2-scenario1", "3.2-scenario1-design", "4.1-scenario1", "4.1-scenario2",
          "4.2-scenario1a", "4.2-scenario1b", "4.2-scenario3", "4.2-scenario1b-feasible", "4.2-scenario1a-trim",
          "4.3-scenario2", "4.4-scenario1", "4.4-scenario2", "4.4.5-takeoff", "5.3-single-uav")
 _NUM = re.compile(r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")

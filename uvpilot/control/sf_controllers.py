@@ -148,8 +148,11 @@ SF_CONTROLLERS: Mapping[str, SfControllerSpec] = {
 
 
 def design_sf(vessel: VesselParams, surge_mps: float, params: SfControllerParams | None = None,
-              cache: SynthesisCache | None = None) -> SfDesign:
+              cache: SynthesisCache | None = None, *, sway_drift: bool = True) -> SfDesign:
     """Build (41), (49), both normal gains and the estimator gains for ``vessel`` at ``surge_mps``.
+
+    ``sway_drift=False`` designs on (40) as printed (``e' = u0 psi_e``, the thesis's design
+    model, :func:`uvpilot.control.sf_model.build_sf_model`) instead of ours.
 
     The constrained gain solves Theorem 2 with :func:`uvpilot.control.synthesis.synthesize_tracking`
     on the model scaled by the Bryson scales (x_s = x / scale, u_s = u / rudder scale;
@@ -172,7 +175,7 @@ def design_sf(vessel: VesselParams, surge_mps: float, params: SfControllerParams
     """
     p = params or SfControllerParams()
     act = vessel.steering.actuator
-    model = augment_sf_model(build_sf_model(vessel, surge_mps), act.a_per_s, act.b_per_s)
+    model = augment_sf_model(build_sf_model(vessel, surge_mps, sway_drift=sway_drift), act.a_per_s, act.b_per_s)
     d = math.radians
     scales = np.array([p.int_scale_m_s, p.e_scale_m, d(p.psi_scale_deg), d(p.r_scale_deg_s), p.v_scale_mps,
                        d(p.rudder_scale_deg)])

@@ -29,6 +29,10 @@ Deviations from the thesis:
   match (40); we follow (40).
 - b1 = -d22/m22 in (40) is not the gain of a force; a sway force enters as 1/m22.
 - (49) writes +W1 in the actuator row; (43) gives u_r = b u_o - a u, hence -W1.
+
+``build_sf_model(..., sway_drift=False)`` gives (40) as printed in that first respect,
+``e' = u0 psi_e``: the thesis's own design model, on which the report also flies the five
+controllers (:func:`discretise_sf_model` samples it exactly).
 """
 
 from __future__ import annotations
@@ -52,6 +56,8 @@ __all__ = [
     "SfGainDesign",
     "design_sf_gain",
     "linear_range_disturbance_mps2",
+    "ZohSfModel",
+    "discretise_sf_model",
 ]
 
 #: Order of the state of (41).
@@ -70,6 +76,9 @@ class SfModel:
         4x4, 4x1, 4x2 and 4x4 (every state is measured, Assumption 4).
     surge_mps:
         Surge speed u0 of the linearisation.
+    sway_drift:
+        Whether e' holds the sway velocity (ours, ``e' = u0 psi_e + v``) or not ((40) as
+        printed, ``e' = u0 psi_e``).
     """
 
     A: np.ndarray
@@ -77,6 +86,7 @@ class SfModel:
     G: np.ndarray
     C: np.ndarray
     surge_mps: float
+    sway_drift: bool = True
 
 
 @dataclass(frozen=True)
@@ -112,7 +122,7 @@ class AugmentedSfModel:
     base: SfModel
 
 
-def build_sf_model(vessel: VesselParams, surge_mps: float) -> SfModel:
+def build_sf_model(vessel: VesselParams, surge_mps: float, *, sway_drift: bool = True) -> SfModel:
     """Model (40)-(41) of ``vessel`` linearised at surge speed ``surge_mps``.
 
     Parameters
@@ -121,6 +131,9 @@ def build_sf_model(vessel: VesselParams, surge_mps: float) -> SfModel:
         Inertia, damping and a rudder steering actuator (``steering.kind == "rudder"``).
     surge_mps:
         Constant surge speed u0 > 0 (Assumption 3).
+    sway_drift:
+        True (ours): ``e' = u0 psi_e + v``. False: ``e' = u0 psi_e`` as (40) prints it, the
+        thesis's design model; every other entry is the same.
 
     Raises
     ------
@@ -141,7 +154,7 @@ def build_sf_model(vessel: VesselParams, surge_mps: float) -> SfModel:
     a22 = -vessel.d33 / m33
     b2 = vessel.steering.moment_per_unit / m33
     A = np.array([
-        [0.0, u0, 0.0, 1.0],
+        [0.0, u0, 0.0, 1.0 if sway_drift else 0.0],
         [0.0, 0.0, 1.0, 0.0],
         [0.0, 0.0, a22, a21],
         [0.0, 0.0, a12, a11],
@@ -152,7 +165,39 @@ def build_sf_model(vessel: VesselParams, surge_mps: float) -> SfModel:
     if np.linalg.matrix_rank(ctrb, tol=1e-12 * max(1.0, np.abs(ctrb).max())) < 4:
         raise SynthesisError(f"the Serret-Frenet model of {vessel.name!r} at {u0} m/s is not "
                              "controllable from the rudder")
-    return SfModel(A=A, B=B, G=G, C=np.eye(4), surge_mps=u0)
+    return SfModel(A=A, B=B, G=G, C=np.eye(4), surge_mps=u0, sway_drift=bool(sway_drift))
+
+
+@dataclass(frozen=True)
+class ZohSfModel:
+    """(41) sampled with its inputs held over a step: ``x+ = Phi x + Gamma_u theta + Gamma_w w``.
+
+    Exact for a rudder angle theta and a disturbance w constant over the step.
+    """
+
+    Phi: np.ndarray
+    Gamma_u: np.ndarray
+    Gamma_w: np.ndarray
+    dt_s: float
+
+    def step(self, x: np.ndarray, theta_rad: float, w: np.ndarray) -> np.ndarray:
+        """The state ``dt_s`` after ``x`` under the held ``theta_rad`` and ``w = [tau_rE, tau_vE]``."""
+        return self.Phi @ x + self.Gamma_u[:, 0] * theta_rad + self.Gamma_w @ w
+
+
+def discretise_sf_model(model: SfModel, dt_s: float) -> ZohSfModel:
+    """Zero-order-hold sampling of (41) at ``dt_s``: the matrix exponential of ``[[A, B G], [0, 0]] dt``."""
+    import scipy.linalg
+
+    if not (math.isfinite(dt_s) and dt_s > 0):
+        raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
+    n, m, q = model.A.shape[0], model.B.shape[1], model.G.shape[1]
+    M = np.zeros((n + m + q, n + m + q))
+    M[:n, :n] = model.A
+    M[:n, n:n + m] = model.B
+    M[:n, n + m:] = model.G
+    E = scipy.linalg.expm(M * dt_s)
+    return ZohSfModel(Phi=E[:n, :n], Gamma_u=E[:n, n:n + m], Gamma_w=E[:n, n + m:], dt_s=float(dt_s))
 
 
 def linear_range_disturbance_mps2(vessel: VesselParams, surge_mps: float, crab_deg: float = 15.0) -> float:

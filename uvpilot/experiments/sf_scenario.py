@@ -8,6 +8,12 @@ y = 2 m, x from 0 to 20 m); the vessel starts at north 1.6 m, east 1 m, heading
 The lateral disturbance is a sway acceleration a(t): it enters as the sway force
 tau_vE = m22 a(t) (body axes).
 
+A scenario file with ``model: design`` flies the thesis's own design model instead: (40)-(41)
+as printed in its cross-track row, ``e' = u0 psi_e`` (the sway drift dropped), linear, at the
+constant surge speed u0, with the same rudder actuator and the same sway disturbance (the
+force m22 a(t)); the five controllers are then designed on that model too, as in the thesis.
+This is the only plant on which Tables 3.4/3.5 can be checked at the thesis's amplitudes.
+
 The scenarios are :class:`SfScenario` parameter sets read from the scenario files
 ``uvpilot/shipped/scenarios/3.2-scenario*.yaml`` (:mod:`uvpilot.loading.scenarios`), not
 mission files: the mission schema has no time-windowed sway disturbance and no controller choice.
@@ -32,7 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from uvpilot.loading.catalogue import load_vessel
-from uvpilot.control.sf_model import linear_range_disturbance_mps2
+from uvpilot.control.sf_model import build_sf_model, discretise_sf_model, linear_range_disturbance_mps2
 from uvpilot.control.sf_controllers import SF_CONTROLLERS, SfControllerParams, SfDesign, design_sf, make_sf_controller
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.experiments.harness import ScenarioResult, fly, result_as
@@ -46,6 +52,8 @@ if TYPE_CHECKING:  # the loader builds this module's SfScenario; importing it he
 __all__ = [
     "SfScenario",
     "THESIS_KEYS",
+    "PLANT_MODELS",
+    "holding_rudder_deg",
     "linear_range_scale",
     "scaled",
     "SfTrace",
@@ -96,6 +104,24 @@ class SfScenario:
         if self.kind == "step":
             return self.amplitude_mps2
         return self.amplitude_mps2 * math.sin(self.omega_rad_s * t_s)
+
+
+#: the plants a scenario flies: the nonlinear USV, or the thesis's design model (40)-(41)
+PLANT_MODELS = ("physical", "design")
+
+
+def holding_rudder_deg(vessel: VesselParams, surge_mps: float, acceleration_mps2: float) -> float:
+    """Rudder angle that holds the path against a steady sway acceleration on (40) (deg).
+
+    With r = 0 the sway row of (40) gives the drift v = m22 a / d22, and the yaw row then
+    needs b2 theta = -a21 v: the rudder must carry the Munk moment (m11 - m22) u0 v.
+    The cross-track row plays no part, so this holds with or without the drift in e'.
+    For Table 3.2 at 0.1 m/s and a = -0.4 m/s^2 it is -81.2 deg, beyond the 35 deg rudder.
+    """
+    model = build_sf_model(vessel, surge_mps)
+    a21, b2 = model.A[2, 3], model.B[2, 0]
+    drift_mps = vessel.m22 * acceleration_mps2 / vessel.d22
+    return math.degrees(-a21 * drift_mps / b2)
 
 
 def linear_range_scale(vessel: VesselParams, surge_mps: float = 0.1, crab_deg: float = 15.0,
@@ -200,6 +226,7 @@ def run_sf_scenario(
     design: SfDesign | None = None,
     params: SfControllerParams | None = None,
     measurement_nan_steps: Sequence[int] = (),
+    model: str = "physical",
 ) -> SfTrace:
     """Simulate ``controller_name`` on ``scenario`` (on :func:`uvpilot.experiments.harness.fly`).
 
@@ -211,19 +238,29 @@ def run_sf_scenario(
         A key of :data:`uvpilot.control.sf_controllers.SF_CONTROLLERS`.
     vessel, design, params:
         The vessel (``thesis-3.2`` by default) and the controller design (built from
-        ``params`` when not given; pass one design to several runs to design once).
+        ``params`` when not given, on the model flown; pass one design to several runs to
+        design once).
     measurement_nan_steps:
         Step indices at which the controller receives a NaN measurement (tests the
         fallback).
+    model:
+        ``physical`` (the nonlinear USV) or ``design`` (the thesis's design model (40)-(41),
+        :class:`_SfDesignPlant`).
     """
     if controller_name not in SF_CONTROLLERS:
         raise KeyError(f"unknown controller {controller_name!r}; known: {', '.join(SF_CONTROLLERS)}")
+    if model not in PLANT_MODELS:
+        raise ValueError(f"model must be one of {', '.join(PLANT_MODELS)}, got {model!r}")
     vp = vessel or load_vessel("thesis-3.2")
-    des = design or design_sf(vp, scenario.surge_mps, params)
-    plant = _SfPlant(vp, scenario, measurement_nan_steps)
+    des = design or design_sf(vp, scenario.surge_mps, params, sway_drift=model == "physical")
+    plant: _SfPlant | _SfDesignPlant
+    if model == "design":
+        plant = _SfDesignPlant(vp, scenario, measurement_nan_steps)
+    else:
+        plant = _SfPlant(vp, scenario, measurement_nan_steps)
     a, b = vp.steering.actuator.a_per_s, vp.steering.actuator.b_per_s
 
-    def signals(d: Mapping[str, object], pl: _SfPlant) -> dict[str, object]:
+    def signals(d: Mapping[str, object], pl: _SfPlant | _SfDesignPlant) -> dict[str, object]:
         theta = pl.sampled["rudder_rad"]
         return {**pl.sampled, "command_rate_rad_s": b * d["command"] - a * theta,  # (43)
                 "u_ad_rad": float(d["u_ad"]), "fallback": bool(d["fallback"])}  # type: ignore[arg-type]
@@ -286,6 +323,60 @@ class _SfPlant:
         return self._x.copy()
 
 
+class _SfDesignPlant:
+    """The thesis's design model (40)-(41) with the rudder actuator and the sway disturbance, as a harness plant.
+
+    (40) as printed in its cross-track row, ``e' = u0 psi_e``, linear, at the scenario's surge
+    speed u0 (Assumption 3). The state ``[e, psi_e, r, v]`` advances exactly over each step
+    (:func:`uvpilot.control.sf_model.discretise_sf_model`) with the rudder angle the actuator
+    reaches at the step's end and the disturbance at its start held over it, the order of
+    :class:`_SfPlant`; the actuator (42)-(44) is the physical plant's, limits included (item 6
+    of docs/thesis-deviations.md). psi_e is the linear state and is never wrapped. ``state``
+    is given in the physical plant's layout ``[north, east, psi, u, v, r]``, north being the
+    distance run along the path, start_north + u0 t.
+    """
+
+    def __init__(self, vp: VesselParams, scenario: SfScenario, nan_steps: Sequence[int]) -> None:
+        self._vp, self._scn = vp, scenario
+        self._zoh = discretise_sf_model(build_sf_model(vp, scenario.surge_mps, sway_drift=False), scenario.dt_s)
+        self._act = Actuator(vp.steering.actuator, name="rudder")
+        self._x = np.array([scenario.start_east_m - scenario.path_east_m, math.radians(scenario.start_heading_deg),
+                            0.0, 0.0])
+        self._nan_steps = set(int(i) for i in nan_steps)
+        self._k = 0
+        self.sampled: dict[str, float] = {}
+
+    @property
+    def t_s(self) -> float:
+        return self._k * self._scn.dt_s
+
+    @property
+    def state(self) -> np.ndarray:
+        e, psi_e, r, v = self._x
+        scn = self._scn
+        return np.array([scn.start_north_m + scn.surge_mps * self.t_s, scn.path_east_m + e, psi_e, scn.surge_mps,
+                         v, r])
+
+    def measure(self) -> list[float]:
+        e, psi_e, r, v = (float(x) for x in self._x)
+        theta = self._act.output
+        self.sampled = {"e_m": e, "psi_e_rad": psi_e, "r_rad_s": r, "v_mps": v, "rudder_rad": theta,
+                        "disturbance_mps2": self._scn.acceleration_mps2(self.t_s)}
+        if self._k in self._nan_steps:
+            return [e, math.nan, r, v, theta]
+        return [e, psi_e, r, v, theta]
+
+    def step(self, cmd: float, dt_s: float) -> np.ndarray:
+        if not math.isclose(dt_s, self._zoh.dt_s, rel_tol=1e-12):
+            raise ValueError(f"the design model was sampled at {self._zoh.dt_s} s, stepped with {dt_s} s")
+        t = self.t_s
+        rudder = self._act.step(max(-1e3, min(1e3, cmd)), t, dt_s)
+        w = np.array([0.0, self._vp.m22 * self._scn.acceleration_mps2(t)])  # [tau_rE, tau_vE]
+        self._x = self._zoh.step(self._x, rudder, w)
+        self._k += 1
+        return self.state
+
+
 class _SfLoop:
     """A 3.2 controller behind the harness's ``step(dt, measurement, reference)``; the reference (the
     path's east) is already in the measurement's cross-track error."""
@@ -327,33 +418,56 @@ _METRICS = (
 THESIS_KEYS = tuple(key for _, key in _METRICS)
 
 
+def _design_note(vessel: VesselParams, scen: SfScenario, thesis: object, ours: float) -> str:
+    """Why a design-model row differs from the thesis's number (more than 30 %), or "" where it does not."""
+    if not isinstance(thesis, (int, float)) or abs(ours - thesis) <= 0.3 * abs(thesis):
+        return ""
+    hold = holding_rudder_deg(vessel, scen.surge_mps, abs(scen.amplitude_mps2))
+    amp = abs(scen.amplitude_mps2)
+    at = f"a steady {amp:g} m/s^2" if scen.kind == "step" else f"the peak of {amp:g} sin({scen.omega_rad_s:g} t) m/s^2"
+    return (f"on (40) too the drift's Munk moment needs {hold:.0f} deg of rudder to hold the line at {at} "
+            "(35 deg available): the rudder saturates and the vessel turns away (psi_e is the linear state, unwrapped)")
+
+
 def report_rows(scenarios: Sequence[ScenarioFile], params: SfControllerParams | None = None,
                 cache: SynthesisCache | None = None) -> list[dict[str, object]]:
     """One row per (scenario, controller, metric) of Tables 3.4/3.5 and of 3.2.5.4.
 
-    Each row is ``{section: "3.2", scenario, metric, controller, thesis, ours}``;
-    ``thesis`` is None where the thesis states no number. Every scenario is run twice:
-    at the file's amplitude (scenario name as in the thesis) and scaled into the
-    linear range by :func:`linear_range_scale` (name suffixed with the factor).
-    The LMI design is cached on disk (``cache``, default the user's cache directory).
+    Each row is ``{section: "3.2", scenario, metric, controller, thesis, ours}`` (and
+    ``note``, why ours differ, on the design-model rows); ``thesis`` is None where the
+    thesis states no number. A ``model: physical`` scenario is run twice: at the file's
+    amplitude (scenario name as in the thesis) and scaled into the linear range by
+    :func:`linear_range_scale` (name suffixed with the factor); a ``model: design`` one
+    once, at the file's amplitude, on (40)-(41) with the controllers designed on it (its
+    row label names the model). Physical rows come first, then the scaled ones, then
+    the design model's. The LMI designs are cached on disk (``cache``, default the
+    user's cache directory).
     """
     vessel = load_vessel("thesis-3.2")
     rows: list[dict[str, object]] = []
     cache = cache if cache is not None else SynthesisCache()
-    designs: dict[float, SfDesign] = {}
-    for scale in (False, True):
-        for f in scenarios:
-            scen: SfScenario = f.params
-            if scen.surge_mps not in designs:
-                designs[scen.surge_mps] = design_sf(vessel, scen.surge_mps, params, cache=cache)
-            suffix = ""
-            if scale:
-                factor = linear_range_scale(vessel, scen.surge_mps)
-                scen, suffix = scaled(scen, factor), f" (amplitude x{factor:.4f})"
-            for ctrl_name in f.controllers:
-                m = sf_metrics(run_sf_scenario(scen, ctrl_name, vessel=vessel, design=designs[scen.surge_mps]),
-                               scen).as_dict()
-                for label, key in _METRICS:
-                    rows.append({"section": "3.2", "scenario": f.row_label + suffix, "metric": label,
-                                 "controller": ctrl_name, "thesis": f.claim(key, ctrl_name), "ours": round(m[key], 4)})
+    designs: dict[tuple[float, str], SfDesign] = {}
+    runs = ([(f, False) for f in scenarios if f.model == "physical"] + [(f, True) for f in scenarios if f.model == "physical"]
+            + [(f, False) for f in scenarios if f.model == "design"])
+    for f, scale in runs:
+        scen: SfScenario = f.params
+        key_d = (scen.surge_mps, f.model)
+        if key_d not in designs:
+            designs[key_d] = design_sf(vessel, scen.surge_mps, params, cache=cache, sway_drift=f.model == "physical")
+        suffix = ""
+        if scale:
+            factor = linear_range_scale(vessel, scen.surge_mps)
+            scen, suffix = scaled(scen, factor), f" (amplitude x{factor:.4f})"
+        for ctrl_name in f.controllers:
+            m = sf_metrics(run_sf_scenario(scen, ctrl_name, vessel=vessel, design=designs[key_d], model=f.model),
+                           scen).as_dict()
+            for label, key in _METRICS:
+                row: dict[str, object] = {"section": "3.2", "scenario": f.row_label + suffix, "metric": label,
+                                          "controller": ctrl_name, "thesis": f.claim(key, ctrl_name),
+                                          "ours": round(m[key], 4)}
+                if f.model == "design":
+                    note = _design_note(vessel, scen, row["thesis"], m[key])
+                    if note:
+                        row["note"] = note
+                rows.append(row)
     return rows

@@ -29,7 +29,8 @@ __all__ = ["SECTIONS", "SECTION_SCENARIOS", "collect_rows", "scenario_rows", "pr
 #: uvpilot/experiments with report_rows())
 SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "3.1.4": ("3.1.4-scenario1", "3.1.4-scenario2", "3.1.4-scenario1-long-legs"),
-    "3.2": ("3.2-scenario1", "3.2-scenario2", "3.2-scenario3"),
+    "3.2": ("3.2-scenario1", "3.2-scenario2", "3.2-scenario3", "3.2-scenario1-design", "3.2-scenario2-design",
+            "3.2-scenario3-design"),
     "4.1": ("4.1-scenario1", "4.1-scenario2", "4.1-scenario3"),
     "4.2": ("4.2-scenario1a", "4.2-scenario1b", "4.2-scenario2", "4.2-scenario3", "4.2-scenario1b-feasible",
             "4.2-scenario2-c-1m", "4.2-scenario1a-trim", "4.2-scenario1b-trim"),

@@ -266,8 +266,8 @@ class _Runner:
 
 #: runner (a module of uvpilot/experiments) -> its schema
 RUNNERS: Mapping[str, _Runner] = MappingProxyType({
-    "sf_scenario": _Runner("3.2", tuple(SF_CONTROLLERS), {"physical": ""}, _SF_KEYS, _read_sf,
-                           sf_scenario.THESIS_KEYS),
+    "sf_scenario": _Runner("3.2", tuple(SF_CONTROLLERS), {"physical": "", "design": "design model (40)-(41)"},
+                           _SF_KEYS, _read_sf, sf_scenario.THESIS_KEYS),
     "quad_fuzzy_scenario": _Runner("4.1", quad_fuzzy_scenario.CONTROLLERS, {"physical": ""}, _QUAD_FUZZY_KEYS,
                                    _read_quad_fuzzy, quad_fuzzy_scenario.THESIS_KEYS),
     "quad_aftc_scenario": _Runner("4.2", quad_aftc_scenario.CONTROLLERS, {"physical": ""}, _QUAD_AFTC_KEYS,
