@@ -129,6 +129,17 @@ def test_theorem_2_gain_ignores_the_rudder_and_meets_its_bounds(setup):
     assert np.abs(design.K_unconstrained[0, :5]).sum() > np.abs(design.K_constrained[0, :5]).sum()
 
 
+@pytest.mark.parametrize("sway_drift", [True, False])
+def test_the_loop_flown_is_the_loop_theorem_2_certified(setup, sway_drift):
+    # the LMIs are solved on a scaled model; unscaled, K_constrained must close the same loop
+    # (the same eigenvalues) on the unscaled model, or the bounds (55)-(57) hold for another
+    # loop (docs/thesis-deviations.md 122: it was flown at 1 / 4.19 of the certified gain)
+    vessel, design, _ = setup
+    d = design if sway_drift else design_sf(vessel, 0.1, sway_drift=False)
+    flown = np.sort_complex(np.linalg.eigvals(d.model.A + d.model.B @ d.K_constrained))
+    assert flown == pytest.approx(np.sort_complex(d.lmi.eigenvalues), rel=1e-6, abs=1e-9)
+
+
 def test_constrained_commands_stay_in_the_box_and_rate_window(setup):
     _, design, _ = setup
     ctrl = make_sf_controller("controller-3", design)

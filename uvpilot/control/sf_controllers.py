@@ -196,7 +196,8 @@ def design_sf(vessel: VesselParams, surge_mps: float, params: SfControllerParams
                     np.array([model.actuator_b_per_s * u_scale]), d(p.rudder_rate_limit_deg_s), "rate"),  # (56)
         LinearBound("yaw rate", e6[ir] * scales[ir], np.zeros(1), d(p.yaw_rate_limit_deg_s), "state"),  # (57)
     )
-    problem = TrackingProblem(Dm @ model.A @ Dinv, Dm @ model.B / u_scale, Dm @ model.G @ w_scale,
+    # u = u_scale u_s, so the scaled input matrix is D^-1 B u_scale (docs/thesis-deviations.md 122)
+    problem = TrackingProblem(Dm @ model.A @ Dinv, Dm @ model.B * u_scale, Dm @ model.G @ w_scale,
                               np.eye(6), np.eye(1), gamma=None, bounds=bounds, r_max=1.0,
                               feedback_states=model.feedback_states)
     lmi = cache.tracking(problem) if cache is not None else synthesize_tracking(problem)
