@@ -447,7 +447,8 @@ def report_rows(scenarios: Sequence[ScenarioFile], params: SfControllerParams | 
     rows: list[dict[str, object]] = []
     cache = cache if cache is not None else SynthesisCache()
     designs: dict[tuple[float, str], SfDesign] = {}
-    runs = ([(f, False) for f in scenarios if f.model == "physical"] + [(f, True) for f in scenarios if f.model == "physical"]
+    physical = [f for f in scenarios if f.model == "physical"]
+    runs = ([(f, False) for f in physical] + [(f, True) for f in physical]
             + [(f, False) for f in scenarios if f.model == "design"])
     for f, scale in runs:
         scen: SfScenario = f.params
