@@ -418,15 +418,21 @@ _METRICS = (
 THESIS_KEYS = tuple(key for _, key in _METRICS)
 
 
-def _design_note(vessel: VesselParams, scen: SfScenario, thesis: object, ours: float) -> str:
-    """Why a design-model row differs from the thesis's number (more than 30 %), or "" where it does not."""
+def _design_note(vessel: VesselParams, scen: SfScenario, thesis: object, ours: float, rudder_max_deg: float) -> str:
+    """Why a design-model row differs from the thesis's number by more than 30 %: the holding rudder of
+    (40) is beyond the actuator and the run's rudder reached its stop; "" where the row is within 30 %
+    or that is not what happened."""
     if not isinstance(thesis, (int, float)) or abs(ours - thesis) <= 0.3 * abs(thesis):
         return ""
-    hold = holding_rudder_deg(vessel, scen.surge_mps, abs(scen.amplitude_mps2))
+    limit_deg = math.degrees(vessel.steering.actuator.limit)
     amp = abs(scen.amplitude_mps2)
+    hold = abs(holding_rudder_deg(vessel, scen.surge_mps, amp))
+    if hold <= limit_deg or rudder_max_deg < limit_deg * (1.0 - 1e-9):
+        return ""
     at = f"a steady {amp:g} m/s^2" if scen.kind == "step" else f"the peak of {amp:g} sin({scen.omega_rad_s:g} t) m/s^2"
     return (f"on (40) too the drift's Munk moment needs {hold:.0f} deg of rudder to hold the line at {at} "
-            "(35 deg available): the rudder saturates and the vessel turns away (psi_e is the linear state, unwrapped)")
+            f"({limit_deg:g} deg available): the rudder saturates and the vessel turns away (psi_e is the linear "
+            "state, unwrapped)")
 
 
 def report_rows(scenarios: Sequence[ScenarioFile], params: SfControllerParams | None = None,
@@ -467,7 +473,7 @@ def report_rows(scenarios: Sequence[ScenarioFile], params: SfControllerParams | 
                                           "controller": ctrl_name, "thesis": f.claim(key, ctrl_name),
                                           "ours": round(m[key], 4)}
                 if f.model == "design":
-                    note = _design_note(vessel, scen, row["thesis"], m[key])
+                    note = _design_note(vessel, scen, row["thesis"], m[key], m["max_rudder_position_deg"])
                     if note:
                         row["note"] = note
                 rows.append(row)
