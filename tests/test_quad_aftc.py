@@ -371,7 +371,7 @@ def test_scenario_2_with_the_measured_yaw_coefficient_as_the_thesis_says(measure
     # 4.2.3.3: the normal law crashes, the adaptive law holds (60 % overshoot). With C = 0.0245 m the single
     # motor's loss yaws the vehicle 1 / 0.0245 = 41 times more slowly than with C read as 1 m. The report
     # flies seeds 0-19 (all 20 adaptive runs hold, 39-58 %); three seeds here for time. The normal law
-    # crashes 1.2 s after the fault, before the gust the thesis blames (docs/thesis-deviations.md 110).
+    # crashes 1.2 s after the fault, before the gust the thesis blames (docs/thesis-deviations.md 118).
     sc, design = measured_yaw
     n = scenario_metrics(run_scenario(sc, "normal", design, seed=seed))
     a = scenario_metrics(run_scenario(sc, "adaptive", design, seed=seed))
@@ -470,7 +470,7 @@ def test_custom_scenario_without_fault_holds_the_set_point(design):
 @pytest.mark.slow
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_scenario_1a_on_the_deviation_from_trim_barely_shows_at_a_settled_hover(design, controller):
-    # the reading of docs/thesis-deviations.md 109: F = F_hover + 0.4 (F - F_hover) equals F at the hover
+    # the reading of docs/thesis-deviations.md 116: F = F_hover + 0.4 (F - F_hover) equals F at the hover
     # thrust, so a loss that starts when the climb has settled only lowers the loop gain: no altitude loss
     # to speak of (measured 0.25 % normal, 0.19 % adaptive), far from the thesis's 80 % and 20 %
     m = scenario_metrics(run_scenario(load_scenario("4.2-scenario1a-trim").params, controller, design))

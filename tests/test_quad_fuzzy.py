@@ -235,7 +235,7 @@ def runs(gain):
 @pytest.mark.parametrize("scenario", list(SCENARIOS))
 def test_proposed_overshoots_less_than_the_baseline_after_the_fault(runs, scenario):
     # 4.1.3: the proposed law loses less altitude (thesis 0.15 vs 0.9 m, < 0.1 vs > 0.6 m); the
-    # direction holds on ours, the sizes do not (docs/thesis-deviations.md 105-106)
+    # direction holds on ours, the sizes do not (docs/thesis-deviations.md 112-113)
     base = qs.scenario_metrics(runs[scenario, "baseline"])
     prop = qs.scenario_metrics(runs[scenario, "proposed"])
     assert not base["crashed"] and not prop["crashed"]
@@ -246,7 +246,7 @@ def test_proposed_overshoots_less_than_the_baseline_after_the_fault(runs, scenar
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="4.1.3.3: x and y deviations smaller with the proposed law; ours are "
-                   "equal to within 2 mm (0.280 vs 0.278 m, docs/thesis-deviations.md 110)")
+                   "equal to within 2 mm (0.280 vs 0.278 m, docs/thesis-deviations.md 117)")
 def test_proposed_drifts_less_in_x_and_y_with_two_motors_lost(runs):
     base = qs.scenario_metrics(runs["two_motors", "baseline"])
     prop = qs.scenario_metrics(runs["two_motors", "proposed"])
@@ -257,7 +257,7 @@ def test_proposed_drifts_less_in_x_and_y_with_two_motors_lost(runs):
 @pytest.mark.parametrize("scenario", list(SCENARIOS))
 @pytest.mark.xfail(strict=True, reason="4.1.3: the proposed law returns to the altitude faster; ours settles "
                    "to 5 cm later than the baseline in every scenario, and not at all by 30 s with noise "
-                   "(docs/thesis-deviations.md 110)")
+                   "(docs/thesis-deviations.md 117)")
 def test_proposed_settles_faster_than_the_baseline(runs, scenario):
     base = qs.scenario_metrics(runs[scenario, "baseline"])
     prop = qs.scenario_metrics(runs[scenario, "proposed"])

@@ -69,7 +69,7 @@ FORMER = {
     "4.2-scenario1a": QuadAftcScenario("scenario 1a: 60 % loss in all motors at 30 s", {m: 0.6 for m in ALL4}, 30.0),
     "4.2-scenario1b": QuadAftcScenario("scenario 1b: 50 % loss in rear and left motors at 30 s",
                                        {"rear": 0.5, "left": 0.5}, 30.0),
-    # issue 13 (docs/thesis-deviations.md 107-108): scenario 2 flies the measured C and a 20-seed sweep;
+    # issue 13 (docs/thesis-deviations.md 114-115): scenario 2 flies the measured C and a 20-seed sweep;
     # the numbers the runner held are the C = 1 m file's, which adds only the sweep
     "4.2-scenario2": QuadAftcScenario(
         "scenario 2: 30 % loss in rear motor at 20 s, 1 N +x and 1 N down 40-50 s, noise 1e-4, C = 0.0245 m",

@@ -15,7 +15,7 @@ limits of 4.2.3 ([0, 0.05], 0.05 / s), at dt = 0.01 s:
 * ``rear-left-25``: 25 % loss in the rear and left motors from 30 s: ours, scenario 1b at a
   size the vehicle can carry (the thesis's 50 % cannot be, below).
 
-Two readings a file can ask for (docs/thesis-deviations.md 107-109):
+Two readings a file can ask for (docs/thesis-deviations.md 114-116):
 
 * ``thrust_to_moment_m``: the yaw drag-torque coefficient C of (5) for this case, in place of
   the airframe's (Table 4.1's unitless "1", read as 1 m); scenario 2 flies the measured
@@ -257,7 +257,7 @@ def scenario_metrics(run: QuadAftcRun) -> dict[str, float]:
 
 
 def survives(metrics: Mapping[str, float]) -> bool:
-    """The survival rule of docs/thesis-deviations.md 108: no crash, and a finite settling time
+    """The survival rule of docs/thesis-deviations.md 115: no crash, and a finite settling time
     (the altitude within 5 % of the set-point from some time after the last event to the end)."""
     return not metrics["crashed"] and math.isfinite(metrics["settling_s"])
 
@@ -315,9 +315,9 @@ def _survival_rows(f: ScenarioFile, sc: QuadAftcScenario, design: QuadAftcDesign
 
 
 def _overshoot_note(sc: QuadAftcScenario, m: Mapping[str, float]) -> str:
-    """Why a run's overshoot row reads as it does, where the case itself explains it (deviations 111)."""
+    """Why a run's overshoot row reads as it does, where the case itself explains it (deviations 118)."""
     if sc.fault_on_trim_deviation and not m["crashed"] and m["overshoot_pct"] < 5.0:
-        return "the loss scales only the deviation from trim, which is about 0 at a settled hover (deviations 111)"
+        return "the loss scales only the deviation from trim, which is about 0 at a settled hover (deviations 118)"
     if m["crashed"] and sc.disturbances and m["crash_time_s"] < min(d.start_s for d in sc.disturbances):
         return "crashes from the fault alone, before the disturbance"
     return ""

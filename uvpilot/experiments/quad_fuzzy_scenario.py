@@ -198,7 +198,7 @@ def membership_admissible(theta: np.ndarray) -> bool:
 
 def _notes(mets: Mapping[str, Mapping[str, float]], f: ScenarioFile) -> dict[str, str]:
     """Why a proposed-law row does not show the thesis's claim, where the comparison says so
-    (metric key -> note); the reasons are docs/thesis-deviations.md 110."""
+    (metric key -> note); the reasons are docs/thesis-deviations.md 117."""
     if not {"baseline", "proposed"} <= set(mets):
         return {}
     b, p = mets["baseline"], mets["proposed"]
@@ -206,13 +206,13 @@ def _notes(mets: Mapping[str, Mapping[str, float]], f: ScenarioFile) -> dict[str
     thesis_z = f.claim("max_z_error_m", "proposed")
     if isinstance(thesis_z, (int, float)) and p["deviation_z_m"] < b["deviation_z_m"] \
             and not 0.7 * thesis_z <= p["deviation_z_m"] <= 1.3 * thesis_z:
-        out["z"] = "smaller than the baseline's, as claimed; not the size (docs/thesis-deviations.md 110)"
+        out["z"] = "smaller than the baseline's, as claimed; not the size (docs/thesis-deviations.md 117)"
     for axis in ("x", "y"):
         if "smaller" in str(f.claim(f"max_{axis}_error_m", "proposed")) and \
                 not p[f"deviation_{axis}_m"] < b[f"deviation_{axis}_m"]:
-            out[axis] = "not smaller than the baseline's (docs/thesis-deviations.md 110)"
+            out[axis] = "not smaller than the baseline's (docs/thesis-deviations.md 117)"
     if not p["settling_z_s"] < b["settling_z_s"]:  # NaN (never settles) compares False
-        out["settling"] = "not faster than the baseline (docs/thesis-deviations.md 110)"
+        out["settling"] = "not faster than the baseline (docs/thesis-deviations.md 117)"
     return out
 
 

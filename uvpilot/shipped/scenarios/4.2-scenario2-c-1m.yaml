@@ -1,5 +1,5 @@
 # Thesis 4.2.3.1, scenario 2, with Table 4.1's C = 1 read as 1 m (the airframe's value; as shipped before
-# issue 13, kept to show what the reading changes, docs/thesis-deviations.md 107): the adaptive FTTC of 4.2 against the normal controller on the Table 4.1 quadrotor,
+# issue 13, kept to show what the reading changes, docs/thesis-deviations.md 114): the adaptive FTTC of 4.2 against the normal controller on the Table 4.1 quadrotor,
 # which rises from rest at the origin in hover trim to the set-point and holds it.
 # Runner: uvpilot/experiments/quad_aftc_scenario.py (uvpilot thesis-report --section 4.2).
 runner: quad_aftc_scenario
@@ -16,7 +16,7 @@ params:
   duration_s: 70.0         # ours: the thesis states no duration
   dt_s: 0.01               # ours: the control period
   reference: {x_m: 0.0, y_m: 0.0, z_m: 1.0, yaw_deg: 0.0}   # ours: a 1 m climb, then a hold
-  survival_seeds: 20       # ours: also fly noise seeds 0-19 and count the survivors (deviations 108)
+  survival_seeds: 20       # ours: also fly noise seeds 0-19 and count the survivors (deviations 115)
 thesis:                    # 4.2.3.3
   overshoot_pct: {normal: "crashes", adaptive: 60.0}
   settling_s: {normal: "crashes", adaptive: "not stated"}

@@ -17,9 +17,9 @@ params:
   reference: {x_m: 0.0, y_m: 0.0, z_m: 1.0, yaw_deg: 0.0}   # ours: a 1 m climb, then a hold
   # Table 4.1's C = 1 has no unit; a propeller's drag torque over its thrust, k_M / k_F, measured on the
   # AscTec Hummingbird: 1.5e-9 N m/rpm^2 / 6.11e-8 N/rpm^2 = 0.0245 m (Michael, Mellinger, Lindsey, Kumar,
-  # IEEE RAM 17(3), 2010; docs/thesis-deviations.md 107). The design is solved for it too.
+  # IEEE RAM 17(3), 2010; docs/thesis-deviations.md 114). The design is solved for it too.
   thrust_to_moment_m: 0.0245
-  survival_seeds: 20       # ours: also fly noise seeds 0-19 and count the survivors (deviations 108)
+  survival_seeds: 20       # ours: also fly noise seeds 0-19 and count the survivors (deviations 115)
 thesis:                    # 4.2.3.3
   overshoot_pct: {normal: "crashes", adaptive: 60.0}
   settling_s: {normal: "crashes", adaptive: "not stated"}
