@@ -34,6 +34,7 @@ from typing import Any
 from uvpilot.loading.dirs import vehicle_state_name
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.mission_items import home_item_of, items_misfit
+from uvpilot.service.atomic_json import write_json_atomically
 
 __all__ = ["StoreOwner", "StoredMission", "StoredMissionError", "MissionStore", "STORE_VERSION", "LEGACY_NAME"]
 
@@ -159,17 +160,7 @@ class MissionStore:
             "items": [_encode_item(it) for it in items],
             "fence": [_encode_item(it) for it in fence],
         }
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with tmp.open("w") as fh:
-            json.dump(doc, fh, separators=(",", ":"))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path)
-        dir_fd = os.open(self.directory, os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
+        write_json_atomically(self.path, doc, separators=(",", ":"))
 
     def load(self) -> StoredMission | None:
         """This vehicle's stored mission, or None when there is none.

@@ -17,6 +17,8 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 
+from uvpilot.service.atomic_json import write_json_atomically
+
 __all__ = ["ParamStore", "PARAM_STORE_VERSION"]
 
 PARAM_STORE_VERSION = 1
@@ -30,17 +32,7 @@ class ParamStore:
     def save(self, values: Mapping[str, float]) -> None:
         self.directory.mkdir(parents=True, exist_ok=True)
         doc = {"version": PARAM_STORE_VERSION, "params": {k: float(v) for k, v in values.items()}}
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with tmp.open("w") as fh:
-            json.dump(doc, fh, indent=1, sort_keys=True)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path)
-        dir_fd = os.open(self.directory, os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
+        write_json_atomically(self.path, doc, indent=1, sort_keys=True)
 
     def load(self) -> dict[str, float]:
         """The stored values ({} when there is no file). Raises ValueError for a bad file
