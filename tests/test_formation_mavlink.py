@@ -10,6 +10,7 @@ requires the trajectories of the in-process run (uvpilot.sitl.world.run_fleet) t
 from __future__ import annotations
 
 import asyncio
+import math
 import os
 import subprocess
 import sys
@@ -285,6 +286,44 @@ def test_a_leader_heard_again_while_holding_is_followed_again() -> None:
     assert said == [(7.125, "uvpilot: formation: alpha silent, holding"),
                     (8.0, "uvpilot: formation: alpha heard, following")]
     assert m.sup.mode == Mode.FOLLOW and m.sup.system_status() == mavlink2.MAV_STATE_ACTIVE
+
+
+CONSENSUS = ROOT / "missions" / "fleet-usv-consensus.yaml"
+
+
+def _neighbour(m: Member, sysid: int, t_s: float, north0_m: float, east0_m: float) -> None:
+    """A consensus neighbour's state of world time ``t_s``: 1.5 m/s along the formation's 030 deg from its start."""
+    vn, ve = 1.5 * math.cos(math.radians(30.0)), 1.5 * math.sin(math.radians(30.0))
+    nav = _nav(t_s, north0_m + vn * t_s, east0_m + ve * t_s, vn, ve, math.radians(30.0), 0.0)
+    for msg in peer_messages(messages_from_nav(sysid, nav, *ORIGIN)):
+        m.bench.do(FromPeer(wire(msg, sysid, 1)))
+
+
+def test_a_consensus_member_flies_on_one_neighbour_and_holds_only_when_both_are_silent() -> None:
+    # bravo hears alpha and delta on the ring (fleet-usv-consensus.yaml); losing delta at 5 s leaves alpha, so it
+    # keeps following; alpha silent after 10 s too: stale once older than 2 s (first at 12.125 s), it holds its
+    # heading for hold_s = 10 s and is then lost (22.125 s) and loiters
+    m = Member(_member_yaml("bravo", 2, fleet=str(CONSENSUS)))
+    assert m.sup.formation is not None and set(m.sup.formation.watched) == {"alpha", "delta"}
+    _neighbour(m.at(0.0), 1, 0.0, 0.0, 0.0)
+    _neighbour(m, 4, 0.0, -45.0, -5.0)
+    assert m.follow() == OK and m.sup.mode == Mode.FOLLOW
+    said = []
+    for k in range(1, 25 * 8 + 1):
+        t = k / 8
+        m.at(t).own_frame(t)
+        if t <= 10.0:
+            _neighbour(m, 1, t, 0.0, 0.0)
+        if t <= 5.0:
+            _neighbour(m, 4, t, -45.0, -5.0)
+        said += [(t, x) for x in texts(m.bench.do(ControlTick(0.125)))]
+        if t == 9.0:  # delta stale, alpha heard: following on alpha alone
+            assert m.sup.formation_status == "following" and m.sup.system_status() == mavlink2.MAV_STATE_ACTIVE
+            assert m.sup.last_out.diag["speed_ref_mps"] > 0.0
+    assert [t for t, _ in said] == [12.125, 22.125], said
+    assert said[0][1].startswith("uvpilot: formation: ") and said[0][1].endswith("silent, holding")
+    assert said[1][1] == "uvpilot: formation lost: loiter"
+    assert m.sup.mode == Mode.HOLD and m.sup.system_status() == mavlink2.MAV_STATE_CRITICAL
 
 
 def test_a_lost_member_whose_formation_says_return_returns_to_launch(tmp_path: Path) -> None:
