@@ -30,6 +30,11 @@ message heard on any of them is handed to its supervisor. In lockstep a FOLLOW s
 waits for its neighbours' states of its frame (``AwaitNeighbours``) is completed by its
 ``neighbour-wait`` task: when the peer messages it needs have come (an event set by the
 peer receivers), or after ``formation.frame_wait_s``.
+
+Started by systemd (``Type=notify``, deploy/uvpilot.service), the daemon says READY=1 once every
+vehicle's links are open, keeps a STATUS line, kicks the watchdog from its GNC loops' passes and
+says STOPPING=1 on the way out (:mod:`uvpilot.service.sd_notify`); without ``$NOTIFY_SOCKET``
+none of this happens.
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
+import os
 import signal
 import time
 from collections.abc import Sequence
@@ -59,6 +65,7 @@ from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
+from uvpilot.service.sd_notify import DaemonNotifications
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        AwaitNeighbours, ControlTick, Counted, Event, FromAutopilot, FromGcs, FromPeer,
                                        LogLine, MissionLoaded, MonitorTick, NeighboursWaited, PersistMission,
@@ -153,13 +160,16 @@ class VehicleContext:
 class Daemon:
     """The asyncio service hosting ``vehicles`` (configurations one daemon can host together, else ConfigError)."""
 
-    def __init__(self, vehicles: Sequence[VehicleContext]) -> None:
+    def __init__(self, vehicles: Sequence[VehicleContext], notify: DaemonNotifications | None = None) -> None:
         if not vehicles:
             raise ValueError("a daemon hosts at least one vehicle")
         check_hostable([v.cfg for v in vehicles])
         self.vehicles = list(vehicles)
         self._stop = asyncio.Event()
         self._started_s = time.monotonic()
+        # systemd's notification socket and watchdog (uvpilot.service.sd_notify); inert without $NOTIFY_SOCKET
+        self.notify = notify if notify is not None else DaemonNotifications.from_environ(
+            os.environ, os.getpid(), [v.name for v in self.vehicles])
 
     def _now(self) -> float:
         return time.monotonic()
@@ -245,9 +255,12 @@ class Daemon:
         try:
             for ctx in self.vehicles:
                 self._start(ctx)
+            self.notify.ready(self._now(), self.service_status())
             await self._stop.wait()
         finally:
+            self.notify.stopping(self._now())
             await self._shutdown()
+            self.notify.close()
         return 1 if any(ctx.failed for ctx in self.vehicles) else 0
 
     def _open_logs(self, ctx: VehicleContext, stamp: str) -> None:
@@ -387,6 +400,7 @@ class Daemon:
         if ctx.failed:
             return
         ctx.failed = True
+        self.notify.failed(ctx.name)
         for t in ctx.tasks:
             t.cancel()
         self._make_safe(ctx)
@@ -452,6 +466,19 @@ class Daemon:
                      "mode": sup.mode.name, "items": len(sup.missions.items),
                      "current_seq": sup.missions.current_seq})
 
+    def service_status(self) -> str:
+        """One line for ``systemctl status``: each vehicle's mode, autopilot link and mission."""
+        parts = []
+        for ctx in self.vehicles:
+            sup = ctx.supervisor
+            if ctx.failed:
+                parts.append(f"{ctx.name}: stopped after an internal error")
+                continue
+            link = f"waiting for the autopilot on {ctx.cfg.autopilot.url}" if not sup.ap_seen else \
+                "autopilot lost" if sup.ap_lost else "autopilot up"
+            parts.append(f"{ctx.name}: {sup.mode.name}, {link}, mission {len(sup.missions.items)} items")
+        return "; ".join(parts)
+
     def write_stats(self) -> None:
         """Write each vehicle's run summary to its ``stats_path`` (nothing for a vehicle without a log directory)."""
         for ctx in self.vehicles:
@@ -476,6 +503,8 @@ class Daemon:
                 if ev is not None:
                     ev.set()
             self._deliver(ctx, FromAutopilot(msg))
+            if ctx.cfg.lockstep:
+                self.notify.loop_ran(ctx.name, self._now())  # in lockstep the GNC loop runs on these messages
 
     async def _peer_rx(self, ctx: VehicleContext, ep: MavlinkEndpoint) -> None:
         while True:
@@ -520,6 +549,7 @@ class Daemon:
             if last is not None and len(ctx.stats.loop_periods_s) < 1_000_000:
                 ctx.stats.loop_periods_s.append(now - last)
             self._deliver(ctx, ControlTick(period_s))
+            self.notify.loop_ran(ctx.name, self._now())
             last = now
 
     async def _monitor(self, ctx: VehicleContext) -> None:
@@ -527,6 +557,7 @@ class Daemon:
             await asyncio.sleep(_MONITOR_PERIOD_S)
             self._deliver(ctx, MonitorTick())
             self._report_signing(ctx, self._now())
+            self.notify.tick(self._now(), [self.service_status()])
 
     async def _telemetry(self, ctx: VehicleContext) -> None:
         streams = ctx.supervisor.streams
