@@ -227,6 +227,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     configs = [load_vehicle_config(c).with_overrides(autopilot_url=args.autopilot, gcs_url=args.gcs,
                                                      log_dir=args.log_dir) for c in args.config]
     check_hostable(configs)
+    if args.check_config:
+        from uvpilot.service.config_check import check_vehicle
+
+        for line in [check_vehicle(cfg) for cfg in configs]:  # every vehicle checked before any line
+            print(line)
+        return EXIT_OK
     daemon = Daemon([VehicleContext.build(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg))) for cfg in configs])
 
     async def _main() -> int:
@@ -445,6 +451,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--autopilot", metavar="URL", help="override the config's autopilot URL (one --config only)")
     s.add_argument("--gcs", metavar="URL", help="override the config's ground-station URL (one --config only)")
     s.add_argument("--log-dir", metavar="DIR", help="override the config's log directory")
+    s.add_argument("--check-config", action="store_true",
+                   help="load and check everything a start would (configs, vessels or airframes, key files, "
+                        "fleets, stored missions, cached designs), print one line per vehicle and exit: 0 when "
+                        "all is well, 2 with FILE:LINE: what is wrong; opens no socket, writes nothing")
     s.set_defaults(func=_cmd_run)
 
     m = sub.add_parser("mission", help="validate, upload or convert a mission file").add_subparsers(

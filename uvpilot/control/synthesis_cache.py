@@ -12,6 +12,10 @@ Entries live in the user's cache directory, :func:`default_cache_dir`
 (``$XDG_CACHE_HOME/uvpilot/synthesis``, else ``~/.cache/uvpilot/synthesis``), unless a
 directory is given; never in the working directory.
 
+With ``UVPILOT_SYNTHESIS_CACHED_ONLY=1`` in the environment (``uvpilot run --check-config``
+sets it) a request that is not cached raises :class:`DesignNotCached` instead of solving, so
+a check says which design a start would solve, and writes nothing.
+
 Example::
 
     cache = SynthesisCache()                    # ~/.cache/uvpilot/synthesis
@@ -35,7 +39,10 @@ import numpy as np
 
 from uvpilot.control import synthesis as syn
 
-__all__ = ["default_cache_dir", "SynthesisCache", "cache_key"]
+__all__ = ["default_cache_dir", "SynthesisCache", "cache_key", "DesignNotCached", "CACHED_ONLY_ENV"]
+
+#: set to 1: a design that is not cached raises DesignNotCached instead of being solved
+CACHED_ONLY_ENV = "UVPILOT_SYNTHESIS_CACHED_ONLY"
 
 _RESULT_TYPES: dict[str, Any] = {
     "TrackingGain": syn.TrackingGain,
@@ -95,6 +102,14 @@ def cache_key(payload: dict[str, Any]) -> str:
     h = hashlib.sha256()
     _feed(h, {"version": syn.SYNTHESIS_VERSION, "payload": payload})
     return h.hexdigest()
+
+
+class DesignNotCached(LookupError):
+    """A design that is not in the cache, met with :data:`CACHED_ONLY_ENV` set: it would be solved."""
+
+    def __init__(self, kind: str, key: str, directory: Path) -> None:
+        super().__init__(f"{kind} design {key[:12]} is not cached in {directory}")
+        self.kind, self.key, self.directory = kind, key, directory
 
 
 def _json_safe(value: Any) -> Any:
@@ -213,6 +228,8 @@ class SynthesisCache:
         if found is not None:
             self.hits += 1
             return found  # type: ignore[no-any-return]
+        if os.environ.get(CACHED_ONLY_ENV) == "1":
+            raise DesignNotCached(str(payload.get("kind", "LMI")), key, self.directory)
         result = solve()
         self.solves += 1
         self.store(key, result)
