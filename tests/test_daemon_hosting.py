@@ -100,7 +100,11 @@ async def test_a_failing_vehicle_is_made_safe_and_the_other_flies_on(tmp_path, c
     assert "sys1 stopped; still serving sys2" in caplog.text
     # each vehicle kept its own logs in the shared directory
     assert {p.name.split("-", 2)[2] for p in (tmp_path / "logs").iterdir()} == {
-        f"sys{i}-{what}" for i in (1, 2) for what in ("autopilot.tlog", "gcs.tlog", "gnc.csv", "stats.json")}
+        f"sys{i}-{what}" for i in (1, 2) for what in ("autopilot.tlog", "gcs.tlog", "gnc.csv", "stats.json",
+                                                      "daemon.log")}
+    # and its own text log: the failure is in the failed vehicle's, not in the other's
+    logs = {i: next((tmp_path / "logs").glob(f"*-sys{i}-daemon.log")).read_text() for i in (1, 2)}
+    assert "task sys1/gcs-rx failed" in logs[1] and "task sys1/gcs-rx failed" not in logs[2]
 
 
 def _link_config(sysid: int, autopilot: str, gcs: str):  # type: ignore[no-untyped-def]

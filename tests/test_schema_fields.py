@@ -51,6 +51,7 @@ _SAMPLE_OVERRIDES: dict[str, dict[str, Any]] = {
     "autopilot.rc": {"pwm_min": 1000, "pwm_trim": 1200, "pwm_max": 1800},
     "failsafe": {"battery_low_fraction": 0.375, "battery_clear_fraction": 0.75},
     "sim.faults[]": {"kind": "loe", "value": 0.375, "start_s": 0.75, "end_s": 7.0},
+    "log": {"max_bytes": 1048576},  # above its 64 KiB floor
 }
 
 

@@ -26,6 +26,9 @@
     guidance: {...}              # as in a mission (uvpilot.param_sections)
     control: {...}
     log: {dir: logs}             # optional; absent or null: no logs
+                                 # log.max_bytes (default 100000000, 65536..2**40): a log file (tlog, CSV,
+                                 # text log) that would grow past this is rotated; log.keep (default 5,
+                                 # 1..1000): rotated parts kept per file (NAME.1.tlog newest .. NAME.5.tlog)
     state: {dir: state}          # optional
     failsafe: {...}              # optional, see below
     formation: {...}             # optional: this vehicle's place in a fleet's formation, see below
@@ -148,7 +151,8 @@ from uvpilot.yaml_source import Item, Section
 __all__ = [
     "LINK_SCHEMES", "LinkConfig", "AutopilotConfig", "ServiceConfig", "CONFIG_KEYS", "read_service",
     "ACTION_NAMES", "CAUSE_KEYS", "check_link_url", "MODE_ENCODINGS",
-    "LINK", "AUTOPILOT", "RC", "LOOP", "FAILSAFE", "FENCE", "FORMATION", "TELEMETRY", "RECORDS", "FormationConfig",
+    "LINK", "AUTOPILOT", "RC", "LOOP", "FAILSAFE", "FENCE", "FORMATION", "TELEMETRY", "LOG", "RECORDS", "FormationConfig",
+    "LogRotation",
 ]
 
 LINK_SCHEMES = ("udpin", "udpout", "udp", "tcp", "tcpin")
@@ -254,6 +258,18 @@ class FormationConfig:
 
 
 @dataclass(frozen=True)
+class LogRotation:
+    """Size-based rotation of each log file the daemon writes (uvpilot.service.log_rotation)."""
+
+    max_bytes: int = 100_000_000
+    keep: int = 5
+
+    def __post_init__(self) -> None:
+        if self.max_bytes < 1 or self.keep < 1:
+            raise ValueError(f"expected max_bytes >= 1 and keep >= 1, got {self.max_bytes} and {self.keep}")
+
+
+@dataclass(frozen=True)
 class ServiceConfig:
     """The daemon's configuration (see the module docstring for the YAML)."""
 
@@ -282,6 +298,7 @@ class ServiceConfig:
     formation: FormationConfig | None = None
     kind_settings: Any = None  # what a kind's own schema adds (a fixed-wing's inner law)
     telemetry: FaultTelemetryParams = FaultTelemetryParams()
+    log_rotation: LogRotation = LogRotation()  # log.max_bytes, log.keep
 
     @property
     def vehicle(self) -> str:
@@ -348,9 +365,14 @@ TELEMETRY = Record("telemetry", FaultTelemetryParams, (
     Field("fault_rate_hz", unit="Hz", ge=0, le=50,
           doc="NAMED_VALUE_FLOATs of the fault estimates per second (0: none)"),
 ), doc="what the vehicle tells its ground stations beyond the standard streams")
+LOG = Record("log", LogRotation, (
+    Field("max_bytes", type="integer", unit="B", ge=65536, le=2**40,
+          doc="a log file that would grow past this is rotated (its parts NAME.1.tlog, NAME.2.tlog, ...)"),
+    Field("keep", type="integer", ge=1, le=1000, doc="rotated parts kept per log file; older ones are deleted"),
+), doc="the daemon's log files (tlogs, GNC CSV, text log); the directory, dir, is read beside it")
 
 #: the records declared here
-RECORDS = (LINK, AUTOPILOT, RC, LOOP, FAILSAFE, FENCE, FORMATION, TELEMETRY)
+RECORDS = (LINK, AUTOPILOT, RC, LOOP, FAILSAFE, FENCE, FORMATION, TELEMETRY, LOG)
 
 
 def read_key_file(sec: Section, base: Path) -> str | None:
@@ -401,9 +423,9 @@ def _read_autopilot(root: Section) -> AutopilotConfig:
     return AutopilotConfig(**values, **channels)
 
 
-def _read_dir(root: Section, key: str) -> str | None:
+def _read_dir(root: Section, key: str, beside: tuple[str, ...] = ()) -> str | None:
     """``log.dir`` or ``state.dir``: absolute, or under the user's state directory (uvpilot.loading.dirs)."""
-    sec = root.section(key, ("dir",))
+    sec = root.section(key, ("dir",) + beside)
     if sec is None or sec.optional("dir") is None:
         return None
     return resolve_state_dir(sec.string("dir"))
@@ -503,11 +525,13 @@ def read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[st
         where.fail_key("rate_hz", "PX4 leaves OFFBOARD unless setpoints stream above 2 Hz; use rate_hz > 2")
     failsafe, fence_items = _read_failsafe(root, autopilot, gcs, kind)
     telemetry = TELEMETRY.section(root, "telemetry")
+    log = root.section("log", ("dir",) + LOG.keys)
     return dict(
         system_id=root.integer("system_id", 1, ge=1, le=255),
         component_id=root.integer("component_id", 1, ge=1, le=255),
         autopilot=autopilot, gcs=gcs, rate_hz=rate_hz, lockstep=lockstep,
-        log_dir=_read_dir(root, "log"), state_dir=_read_dir(root, "state"),
+        log_dir=_read_dir(root, "log", LOG.keys), state_dir=_read_dir(root, "state"),
+        log_rotation=LogRotation() if log is None else LOG.read(log),
         failsafe=failsafe, fence_items=fence_items, mode_encoding=mode_encoding, adapter=adapter,
         telemetry=FaultTelemetryParams() if telemetry is None else TELEMETRY.read(telemetry),
     )

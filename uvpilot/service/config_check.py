@@ -89,7 +89,9 @@ def check_vehicle(cfg: ServiceConfig) -> str:
         parts.append("signed: " + ", ".join(signed))
     if cfg.formation is not None:
         parts.append(f"formation {cfg.formation.fleet} as {cfg.formation.member}")
-    parts.append(f"logs {cfg.log_dir}" if cfg.log_dir else "no logs")
+    rot = cfg.log_rotation
+    parts.append(f"logs {cfg.log_dir} (each file rotated past {rot.max_bytes} bytes, {rot.keep} parts kept)"
+                 if cfg.log_dir else "no logs")
     parts.append(stored_mission_status(cfg))
     parts.append(designs_status(cfg, params))
     return f"{cfg.source}: ok: " + "; ".join(parts)

@@ -63,6 +63,7 @@ from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
 from uvpilot.service.gnc_log import GncCsvLog
+from uvpilot.service.log_rotation import RotatingTlogWriter, rotating_text_handler
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.run_stats import build_run_summary, link_counters, write_run_summary
 from uvpilot.service.sd_notify import DaemonNotifications
@@ -170,6 +171,7 @@ class Daemon:
         # systemd's notification socket and watchdog (uvpilot.service.sd_notify); inert without $NOTIFY_SOCKET
         self.notify = notify if notify is not None else DaemonNotifications.from_environ(
             os.environ, os.getpid(), [v.name for v in self.vehicles])
+        self._text_logs: dict[str, logging.Handler] = {}  # <log_dir>/<prefix>-daemon.log per vehicle, rotated
 
     def _now(self) -> float:
         return time.monotonic()
@@ -270,8 +272,12 @@ class Daemon:
         d.mkdir(parents=True, exist_ok=True)
         shared = sum(1 for v in self.vehicles if v.cfg.log_dir and Path(v.cfg.log_dir).resolve() == d.resolve()) > 1
         prefix = f"{stamp}-{ctx.name}" if shared else stamp
-        ctx.tlogs = [TlogWriter(d / f"{prefix}-autopilot.tlog"), TlogWriter(d / f"{prefix}-gcs.tlog")]
-        ctx.csv = GncCsvLog(d / f"{prefix}-gnc.csv", tuple(ctx.supervisor.gnc.fault_estimates()))
+        rot = ctx.cfg.log_rotation  # log.max_bytes, log.keep: every file below rotates by size
+        ctx.tlogs = [RotatingTlogWriter(d / f"{prefix}-autopilot.tlog", rot),
+                     RotatingTlogWriter(d / f"{prefix}-gcs.tlog", rot)]
+        ctx.csv = GncCsvLog(d / f"{prefix}-gnc.csv", tuple(ctx.supervisor.gnc.fault_estimates()), rotation=rot)
+        self._text_logs[ctx.name] = handler = rotating_text_handler(d / f"{prefix}-daemon.log", rot)
+        ctx.log.addHandler(handler)
         ctx.stats_path = d / f"{prefix}-stats.json"
 
     async def _open_links(self, ctx: VehicleContext) -> None:
@@ -449,6 +455,10 @@ class Daemon:
             ctx.csv.close()
         for tl in ctx.tlogs:
             tl.close()
+        handler = self._text_logs.pop(ctx.name, None)
+        if handler is not None:
+            ctx.log.removeHandler(handler)
+            handler.close()
 
     def run_summary(self, ctx: VehicleContext) -> dict[str, Any]:
         """The vehicle's counters, loop timing and mission state now, laid out by :mod:`uvpilot.service.run_stats`."""

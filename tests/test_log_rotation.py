@@ -1,0 +1,123 @@
+"""Size-based rotation of the daemon's tlogs, GNC CSV and text log (log.max_bytes, log.keep)."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.config import LogRotation
+from uvpilot.errors import ConfigError
+from uvpilot.loading.formation_member import load_vehicle_config
+from uvpilot.service.gnc_log import GncCsvLog
+from uvpilot.service.log_rotation import RotatingTlogWriter, part_path, rotating_text_handler, shift_parts
+from uvpilot.sitl.trace import TRACE_COLUMNS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _heartbeat() -> bytes:
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    msg = mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC, 0, 0, 0, 3)
+    return bytes(msg.pack(mav))
+
+
+def test_parts_are_named_before_the_suffix_and_the_oldest_beyond_keep_goes(tmp_path: Path) -> None:
+    live = tmp_path / "run-gcs.tlog"
+    assert part_path(live, 2) == tmp_path / "run-gcs.2.tlog"
+    for k in range(5):  # five rotations of a file holding its generation number
+        live.write_text(str(k))
+        shift_parts(live, keep=3)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run-gcs.1.tlog", "run-gcs.2.tlog", "run-gcs.3.tlog"]
+    assert [part_path(live, i).read_text() for i in (1, 2, 3)] == ["4", "3", "2"]
+
+
+def test_a_tlog_rotates_between_whole_records_and_every_part_reads(tmp_path: Path) -> None:
+    packet = _heartbeat()
+    assert len(packet) == 21  # MAVLink 2: 10 header + 9 payload + 2 checksum bytes
+    record = 8 + len(packet)  # each tlog record: 8-byte time stamp, then the packet
+    rot = LogRotation(max_bytes=1000, keep=2)
+    per_part = rot.max_bytes // record  # 34 records (986 bytes); a 35th would make 1015 > 1000
+    assert per_part == 34
+    live = tmp_path / "x-autopilot.tlog"
+    w = RotatingTlogWriter(live, rot)
+    for k in range(150):
+        w.write(packet, t_usec=1_000_000 + k)
+    w.close()
+    # 150 = 4 * 34 + 14: four rotations; keep 2 holds the last two full parts and the live file
+    assert w.rotations == 4
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x-autopilot.1.tlog", "x-autopilot.2.tlog",
+                                                          "x-autopilot.tlog"]
+    sizes = [part_path(live, 2).stat().st_size, part_path(live, 1).stat().st_size, live.stat().st_size]
+    assert sizes == [per_part * record, per_part * record, 14 * record]
+    stamps: list[int] = []
+    for f in (part_path(live, 2), part_path(live, 1), live):
+        log = mavutil.mavlink_connection(str(f), dialect="common")
+        while (m := log.recv_match(type="HEARTBEAT")) is not None:
+            stamps.append(round(m._timestamp * 1e6))
+        log.close()
+    assert stamps == [1_000_000 + k for k in range(150 - 14 - 2 * per_part, 150)]  # records 82..149, in order
+
+
+def test_a_csv_rotates_between_rows_and_each_part_has_the_header(tmp_path: Path) -> None:
+    names = [n for n, _ in TRACE_COLUMNS]
+    header_bytes = len(",".join(names)) + 2  # csv ends each line with CR LF
+    row_bytes = len("100.0") + len("2.5") + (len(names) - 1) + 2  # t_s 100.0..399.0, north_m 2.5, the rest empty
+    rot = LogRotation(max_bytes=header_bytes + 50 * row_bytes + row_bytes // 2, keep=3)  # 50 rows fit, not 51
+    live = tmp_path / "x-gnc.csv"
+    log = GncCsvLog(live, rotation=rot)
+    for k in range(100, 400):
+        log.write({"t_s": float(k), "north_m": 2.5}, now_s=float(k))
+    log.close()
+    assert log.rotations == 5  # 300 rows: six parts of 50
+    parts = [part_path(live, i) for i in (3, 2, 1)] + [live]
+    assert all(p.exists() for p in parts) and not part_path(live, 4).exists()  # keep 3: two parts deleted
+    assert [p.stat().st_size for p in parts] == [header_bytes + 50 * row_bytes] * 4
+    rows: list[float] = []
+    for p in parts:
+        lines = p.read_text().splitlines()
+        assert lines[0] == ",".join(names)  # every part reads on its own
+        rows += [float(ln.split(",")[0]) for ln in lines[1:]]
+    assert rows == [float(k) for k in range(200, 400)]  # in order, none lost between the parts kept
+
+
+def test_the_text_log_rotates_into_the_same_part_names(tmp_path: Path) -> None:
+    logger = logging.getLogger("uvpilot.test.rotation")
+    logger.setLevel(logging.INFO)
+    logger.propagate = False
+    handler = rotating_text_handler(tmp_path / "x-daemon.log", LogRotation(max_bytes=2000, keep=2))
+    logger.addHandler(handler)
+    try:
+        for k in range(200):
+            logger.info("line %03d of the daemon's text log", k)
+    finally:
+        logger.removeHandler(handler)
+        handler.close()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x-daemon.1.log", "x-daemon.2.log", "x-daemon.log"]
+    assert all((tmp_path / n).stat().st_size <= 2000 for n in ("x-daemon.1.log", "x-daemon.2.log", "x-daemon.log"))
+    assert (tmp_path / "x-daemon.log").read_text().rstrip().endswith("line 199 of the daemon's text log")
+
+
+def _service(tmp_path: Path, log: str) -> Path:
+    text = (ROOT / "config/usv-sitl.yaml").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith("log:")]
+    path = tmp_path / "svc.yaml"
+    path.write_text("\n".join(lines) + f"\n{log}\n")
+    return path
+
+
+def test_the_log_section_reads_size_and_count_with_defaults(tmp_path: Path) -> None:
+    cfg = load_vehicle_config(_service(tmp_path, f'log: {{dir: "{tmp_path}/logs", max_bytes: 1048576, keep: 3}}'))
+    assert cfg.log_rotation == LogRotation(max_bytes=1048576, keep=3) and cfg.log_dir == f"{tmp_path}/logs"
+    cfg = load_vehicle_config(_service(tmp_path, f'log: {{dir: "{tmp_path}/logs"}}'))
+    assert cfg.log_rotation == LogRotation(max_bytes=100_000_000, keep=5)
+
+
+def test_a_log_size_below_its_floor_names_the_line_and_field(tmp_path: Path) -> None:
+    path = _service(tmp_path, f'log: {{dir: "{tmp_path}/logs", max_bytes: 1000}}')
+    line = len(path.read_text().splitlines())
+    with pytest.raises(ConfigError, match=rf"{path}:{line}: log.max_bytes: expected an integer >= 65536"):
+        load_vehicle_config(path)
