@@ -72,9 +72,9 @@ class WatchdogKicks:
     So while the loops run, kicks come every ``timeout_s / 2`` plus at most the longest gap
     between passes (a loop period; in lockstep the SITL's 0.2 s re-send of an unanswered frame)
     and systemd, which waits ``timeout_s``, never fires; when one loop stops, its passes stop,
-    the kicks stop, and systemd restarts the service after at most
-    ``timeout_s``. A vehicle that failed (made safe, no longer served) no longer holds the kicks
-    back; the others keep the service alive.
+    the kicks stop, and systemd restarts the service at most ``timeout_s`` after the stall
+    began. A vehicle that failed (made safe, no longer served) no longer holds the kicks back;
+    the others keep the service alive.
     """
 
     def __init__(self, timeout_s: float, vehicles: Sequence[str]) -> None:
@@ -121,7 +121,7 @@ class WatchdogKicks:
 class ServiceNotifier:
     """Sends notifications to ``$NOTIFY_SOCKET``; does nothing when there is no socket.
 
-    Sending never blocks and never raises: a manager that went away, or a full socket buffer,
+    Delivery never blocks and never raises: a manager that went away, or a full socket buffer,
     costs one logged warning (and the notification), never the control loop.
     """
 
