@@ -25,8 +25,10 @@ from uvpilot.vehicles.modes import Mode, ModeTable
 
 __all__ = ["FixedWingKind", "FIXEDWING", "PLANE_MODES"]
 
-#: ArduPlane (ArduPlane/mode.h): MANUAL 0, AUTO 10, RTL 11, LOITER 12, GUIDED 15
-PLANE_MODES = ModeTable({Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15})
+#: ArduPlane (ArduPlane/mode.h): MANUAL 0, AUTO 10, RTL 11, LOITER 12, GUIDED 15; it has no FOLLOW, which is
+#: asked for in PX4's form (AUTO.FOLLOW_TARGET) and shown as GUIDED (uvpilot.vehicles.modes)
+PLANE_MODES = ModeTable({Mode.MANUAL: 0, Mode.AUTO: 10, Mode.RTL: 11, Mode.HOLD: 12, Mode.GUIDED: 15},
+                        px4_only={Mode.FOLLOW: 15})
 
 
 class FixedWingKind(LosRouteKind):
@@ -47,9 +49,14 @@ class FixedWingKind(LosRouteKind):
     default_rate_hz = 50.0
     # It flies formation references (pipeline.follow) at the altitude it holds (the inner laws track h)
     can_follow = True
+    param_groups = ("los-guidance",)  # uvpilot.param_table.GROUPS; its inner law's weights are an LQR design
 
     def __repr__(self) -> str:
         return "FixedWingKind()"
+
+    def retune(self, pipeline: Any, settings: Any) -> None:
+        """The running path follower takes ``settings.guidance``' numbers (uvpilot.param_table)."""
+        pipeline.follower.retune(settings.guidance)
 
     def failsafe_action(self, action: Action, on_ground: bool) -> Action:
         """STOP_THRUST (or LAND) in the air is HOLD, a loiter: an aircraft without thrust glides down."""
