@@ -13,6 +13,7 @@ from uvpilot.loading.missions import load_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.service.demo import free_udp_ports
 from uvpilot.service.mission_store import MissionStore
+from uvpilot.service.param_store import ParamStore
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -112,3 +113,14 @@ def test_a_cached_design_is_reported_as_nothing_to_solve(quad_synthesis_dir: Pat
     assert main(["run", "--config", "quad-sitl", "--check-config"]) == 0
     line = capsys.readouterr().out
     assert f"designs: nothing to solve (every design the law needs is cached in {quad_synthesis_dir}" in line
+
+
+def test_stored_parameters_are_restored_as_a_start_would_and_left_in_place(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cfg, _ = _config(tmp_path)
+    ParamStore(tmp_path / "state").save({"ALOS_K_O": 50.0})  # a ground station's PARAM_SET, kept
+    before = _snapshot(tmp_path)
+    assert main(["run", "--config", str(cfg), "--check-config"]) == 0
+    line = capsys.readouterr().out
+    assert f"restored 1 parameter from {tmp_path / 'state' / 'params.json'}: ALOS_K_O=50" in line
+    assert _snapshot(tmp_path) == before
