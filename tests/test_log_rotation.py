@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
+from conftest import Stack
 from uvpilot.config import LogRotation
 from uvpilot.errors import ConfigError
 from uvpilot.loading.formation_member import load_vehicle_config
@@ -17,6 +19,22 @@ from uvpilot.service.log_rotation import RotatingTlogWriter, part_path, rotating
 from uvpilot.sitl.trace import TRACE_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def make_stack_config(tmp_path: Path) -> Iterator[Callable[[Path, Callable[[str], str]], Stack]]:
+    """A lockstep daemon + SITL whose service config is edited by ``edit`` before they start."""
+    stacks: list[Stack] = []
+
+    def make(mission: Path, edit: Callable[[str], str]) -> Stack:
+        s = Stack(tmp_path, mission, lockstep=True, path="hermite")  # the guidance alos-scenario1 flies
+        s.config.write_text(edit(s.config.read_text()))
+        stacks.append(s)
+        return s.start()
+
+    yield make
+    for s in stacks:
+        s.stop()
 
 
 def _heartbeat() -> bytes:
@@ -121,3 +139,56 @@ def test_a_log_size_below_its_floor_names_the_line_and_field(tmp_path: Path) -> 
     line = len(path.read_text().splitlines())
     with pytest.raises(ConfigError, match=rf"{path}:{line}: log.max_bytes: expected an integer >= 65536"):
         load_vehicle_config(path)
+
+
+@pytest.mark.slow
+@pytest.mark.asyncio
+async def test_a_daemon_flying_a_mission_rotates_its_logs_in_whole_parts(make_stack_config, tmp_path: Path) -> None:
+    """A lockstep mission over MAVLink with 64 KiB log files: every part whole, nothing lost, the run unchanged."""
+    from uvpilot.loading.missions import load_mission
+    from uvpilot.mavlink.gcs_client import upload_mission
+    from uvpilot.mavlink.mission_items import mission_to_items
+    from uvpilot.mavlink.transport import open_endpoint
+    from uvpilot.service.ground_station import MissionProgress, announce_and_wait, start_mission, watch_mission
+
+    mpath = ROOT / "missions/thesis/alos-scenario1.yaml"
+    stack = make_stack_config(mpath, lambda text: text.replace('log: {dir: "', "log: {max_bytes: 65536, keep: 1000, dir: \""))
+    ep = await open_endpoint(stack.gcs_url, source_system=255, source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
+    try:
+        assert await announce_and_wait(ep, 1, timeout_s=20.0) is not None, stack.logs()
+        items = mission_to_items(load_mission(mpath))
+        assert await upload_mission(ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+        assert await start_mission(ep, 1)
+        progress = await watch_mission(ep, MissionProgress(len(items)), wall_timeout_s=120.0)
+    finally:
+        ep.close()
+    assert progress.completed, stack.logs()
+    assert stack.stop() == (0, 0), stack.logs()
+    logs = tmp_path / "daemon"
+    live = next(logs.glob("*-autopilot.tlog"))
+    parts = sorted(logs.glob(live.name.replace(".tlog", ".*.tlog")), key=lambda p: -int(p.suffixes[-2][1:]))
+    assert len(parts) >= 3, sorted(p.name for p in logs.iterdir())  # the run's frames fill several 64 KiB parts
+    stamps: list[float] = []
+    for f in [*parts, live]:
+        assert f.stat().st_size <= 65536
+        log = mavutil.mavlink_connection(str(f), dialect="common")
+        n = 0
+        while (m := log.recv_match()) is not None:
+            assert m.get_type() != "BAD_DATA", f  # every part starts and ends on a record
+            stamps.append(m._timestamp)
+            n += 1
+        log.close()
+        assert n > 0
+    assert stamps == sorted(stamps)  # in order across the parts: none lost, none twice
+    csv_live = next(logs.glob("*-gnc.csv"))
+    csv_parts = sorted(logs.glob(csv_live.name.replace(".csv", ".*.csv")), key=lambda p: -int(p.suffixes[-2][1:]))
+    times = []
+    for f in [*csv_parts, csv_live]:
+        lines = f.read_text().splitlines()
+        assert lines[0].startswith("t_s,")
+        times += [float(ln.split(",")[0]) for ln in lines[1:]]
+    assert csv_parts and times == sorted(times) and len(set(times)) == len(times)
+    # rotating costs the loop nothing it could feel: the lockstep run is still the in-process run, to the bit
+    from test_e2e_mavlink import _compare_with_in_process
+
+    assert _compare_with_in_process(mpath, tmp_path / "sitl/sitl-truth.csv") == 0.0
