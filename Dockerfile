@@ -28,10 +28,12 @@ WORKDIR /var/lib/uvpilot
 USER uvpilot
 EXPOSE 14550/udp 14560/udp
 
-# Healthy while every vehicle's event loop answers SIGUSR1 with its run summary and its autopilot link
-# delivers packets (uvpilot.service.healthcheck reads the --config of PID 1's command line). The first
-# checks may come before the autopilot (or SITL) is up: start-period.
-HEALTHCHECK --interval=30s --timeout=15s --start-period=60s --retries=3 \
+# The daemon notifies as under systemd (uvpilot.service.sd_notify), with nobody listening between checks.
+# Healthy when a watchdog kick comes within WATCHDOG_USEC: every vehicle's GNC loop has made a pass since
+# the kick before (uvpilot.service.healthcheck binds the socket while it waits). start-period: the first
+# kick needs the links open and, in lockstep, the SITL talking.
+ENV NOTIFY_SOCKET=/tmp/uvpilot-notify.sock WATCHDOG_USEC=10000000
+HEALTHCHECK --interval=30s --timeout=20s --start-period=60s --retries=3 \
     CMD ["python", "-m", "uvpilot.service.healthcheck"]
 
 ENTRYPOINT ["uvpilot", "run"]

@@ -13,7 +13,6 @@ import pytest
 
 from conftest import Stack
 from uvpilot.cli import main
-from uvpilot.service.healthcheck import check, daemon_arguments
 from uvpilot.service.healthcheck import main as healthcheck_main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -82,38 +81,40 @@ def test_the_image_runs_as_its_user_with_every_written_directory_its_own() -> No
     writes = {f"{env['XDG_STATE_HOME']}/uvpilot", f"{env['XDG_CACHE_HOME']}/uvpilot", env["HOME"]}
     assert writes <= set(owned.group(1).split()), (writes, owned.group(1))
     assert re.search(r"^HEALTHCHECK .*\n\s+CMD \[\"python\", \"-m\", \"uvpilot.service.healthcheck\"\]", final, re.M)
+    # the check hears the daemon's kicks: it notifies, with a watchdog, at a path the check can bind
+    assert env["NOTIFY_SOCKET"].startswith("/tmp/") and int(env["WATCHDOG_USEC"]) > 0
 
 
-def test_the_daemons_arguments_are_read_from_its_command_line() -> None:
-    cmd = ["/usr/local/bin/python", "/usr/local/bin/uvpilot", "run", "--config", "usv-sitl",
-           "--config=/etc/uvpilot/b.yaml", "--log-dir", "/data/logs"]
-    assert daemon_arguments(cmd) == (["usv-sitl", "/etc/uvpilot/b.yaml"], "/data/logs")
-    assert daemon_arguments(["uvpilot", "run", "--config", "quad-sitl"]) == (["quad-sitl"], None)
+def test_no_kick_is_unhealthy_and_says_why(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    sock = tmp_path / "notify.sock"
+    assert healthcheck_main(["--socket", str(sock), "--timeout-s", "0.3"]) == 1
+    assert capsys.readouterr().out.startswith("unhealthy: no watchdog kick in 0.3 s")
+    assert not sock.exists()  # the check's socket leaves with it
+    assert healthcheck_main([], environ={}) == 1
+    assert "give the daemon's NOTIFY_SOCKET" in capsys.readouterr().out
 
 
 @pytest.mark.slow
-def test_the_health_check_sees_a_fed_loop_and_then_a_silent_autopilot(tmp_path: Path,
-                                                                      capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_health_check_hears_a_running_loop_and_not_a_stalled_one(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    sock = tmp_path / "notify.sock"
+    env = {"NOTIFY_SOCKET": str(sock), "WATCHDOG_USEC": "2000000"}  # as the image sets them, shorter
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.delenv("WATCHDOG_PID", raising=False)
     stack = Stack(tmp_path, ROOT / "missions/lake-survey.yaml", lockstep=True)
     try:
         stack.start()
-        assert stack.daemon is not None
-        problems = ["not yet"]
+        rc = 1
         deadline = time.monotonic() + 60.0  # a bound for a daemon that never comes up; each check ends by itself
-        while problems and time.monotonic() < deadline:  # until the SITL's first messages arrive
-            problems = check(stack.daemon.pid, [str(stack.config)], None, interval_s=1.0)
-            if problems:
-                time.sleep(0.2)  # still starting: look again
-        assert problems == [], stack.logs()
-        # as the image runs it: the configs read from the daemon's own command line
-        assert healthcheck_main(["--pid", str(stack.daemon.pid)]) == 0
-        assert capsys.readouterr().out == f"healthy: {stack.config}\n"
-        stack.suspend_sitl()
-        problems = check(stack.daemon.pid, [str(stack.config)], None, interval_s=1.0)
-        # a packet already queued may arrive in the first round, but none between the two summaries
-        if problems == []:
-            problems = check(stack.daemon.pid, [str(stack.config)], None, interval_s=1.0)
-        assert problems == [f"{stack.config}: sys1: nothing from the autopilot "
-                            f"(udpin:127.0.0.1:{stack.ap_port}) in 1 s"], stack.logs()
+        while rc != 0 and time.monotonic() < deadline:  # until the daemon runs and the SITL talks
+            rc = healthcheck_main([], environ=env)
+        out = capsys.readouterr().out
+        assert rc == 0 and out.splitlines()[-1].startswith("healthy: GNC loops running (sys1:"), out + stack.logs()
+        stack.suspend_sitl()  # in lockstep the loop runs on the SITL's messages: a stalled loop
+        # a kick from passes made just before the stop may still come once; after it, none
+        rcs = [healthcheck_main([], environ=env) for _ in range(2)]
+        assert rcs[-1] == 1, capsys.readouterr().out + stack.logs()
+        assert "unhealthy: no watchdog kick in 2 s" in capsys.readouterr().out
     finally:
         stack.stop()

@@ -163,7 +163,8 @@ class ServiceNotifier:
             self._sock.sendto("\n".join(assignments).encode() + b"\n", self._target)
         except OSError as exc:
             if not self._warned:
-                _log.warning("could not notify the service manager at %s: %s", self.address, exc)
+                _log.warning("no service manager took a notification at %s: %s (told once; in the "
+                             "image a health check listens there only while it runs)", self.address, exc)
                 self._warned = True
             return False
         return True
