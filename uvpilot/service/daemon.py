@@ -135,7 +135,7 @@ class VehicleContext:
         pipeline = RampedPipeline(config.kind.pipeline(params, config), config.kind, config, vparams.table)
         supervisor = Supervisor(config, params, build_autopilot(config.adapter, config.rate_hz), pipeline)
         vparams.attach(supervisor, pipeline)
-        ctx = cls(config, supervisor, MissionStore(config.state_dir) if config.state_dir else None, params=vparams)
+        ctx = cls(config, supervisor, MissionStore.for_config(config) if config.state_dir else None, params=vparams)
         for level, text in vparams.report:
             ctx.log.log(level, "%s", text)
         return ctx
@@ -371,12 +371,14 @@ class Daemon:
             return None
         try:
             stored = ctx.store.load()
-        except ValueError as exc:
+        except ValueError as exc:  # unreadable, or not this vehicle's: set aside by the store, never flown
             ctx.log.error("%s", exc)
-            return MissionLoaded(error=True)
+            return MissionLoaded(error=True, report=getattr(exc, "summary", str(exc)))
         if stored is None:
             return None
-        return MissionLoaded(tuple(stored.items), stored.current_seq, tuple(stored.fence or ()))
+        ctx.log.info("restored %s from %s", stored.describe(), ctx.store.path)
+        return MissionLoaded(tuple(stored.items), stored.current_seq, tuple(stored.fence or ()),
+                             report=stored.describe())
 
     async def _store_writer(self, ctx: VehicleContext) -> None:
         """Writes the latest mission state off the event loop; later requests supersede earlier ones."""

@@ -105,11 +105,13 @@ async def watch_mission(ep: MavlinkEndpoint, progress: MissionProgress, *, wall_
 
 async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1, start: bool = False,
                            timeout_s: float = 10.0, out: TextIO | None = None,
-                           signing_key: bytes | None = None) -> int:
+                           signing_key: bytes | None = None, home_item: bool = True) -> int:
     """``uvpilot mission upload``: 0 when the upload (and the start, if asked) was accepted.
 
     It reports on ``out`` (None: the standard output at the time of the call). With
     ``signing_key`` every packet is signed (MAVLink 2, link id 0) and only signed ones are taken.
+    ``home_item``: the vehicle keeps its home as item 0 (ArduPilot's convention), so the
+    mission's home is sent first; False: PX4's, no home item.
     """
     out = out if out is not None else sys.stdout
     signing = SigningPolicy(signing_key, 0) if signing_key is not None else None
@@ -120,7 +122,7 @@ async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1
         if hb is None:
             print(f"no HEARTBEAT from system {target_system} on {url} within {timeout_s:g} s", file=out)
             return 1
-        items = mission_to_items(mission)
+        items = mission_to_items(mission, home_item=home_item)
         result = await upload_mission(ep, items, target_system, 1, timeout_s=timeout_s)
         if result != mavlink2.MAV_MISSION_ACCEPTED:
             print(f"upload refused: {_MISSION_RESULT_NAMES.get(result, result)}", file=out)

@@ -60,7 +60,7 @@ from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.autopilot import Autopilot, AutopilotEvent, EventKind
 from uvpilot.mavlink.fence_items import fence_from_items
-from uvpilot.mavlink.mission_items import UploadCheck
+from uvpilot.mavlink.mission_items import HOME_SEQ, UploadCheck, home_item_of
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.param_protocol import param_capabilities
 from uvpilot.mavlink.peer_state import PeerAssembler, peer_messages
@@ -165,9 +165,10 @@ class Supervisor:
         self.kind = config.kind
         self.ap = autopilot
         self.gnc = pipeline
-        self.upload_check = UploadCheck(self.kind.accept_item())
+        self.home_item = home_item_of(config.mode_encoding)  # item 0 is home (ArduPilot's convention)
+        self.upload_check = UploadCheck(self.kind.accept_item(), home_item=self.home_item)
         self.missions = MissionServer(system_id=config.system_id, component_id=config.component_id,
-                                      accept_item=self.upload_check)
+                                      accept_item=self.upload_check, home_item=self.home_item)
         self.streams = StreamSchedule(vehicle_intervals_s(config.telemetry.fault_rate_hz))
         self.fault_telemetry = FaultTelemetry()
         self.failsafe = FailsafeMonitor(config.failsafe)
@@ -323,7 +324,8 @@ class Supervisor:
     def _on_mission_loaded(self, ev: MissionLoaded) -> None:
         """Seed the mission server from the store; the vehicle stays in HOLD until an explicit start."""
         if ev.error:
-            self._statustext(mavlink2.MAV_SEVERITY_NOTICE, "uvpilot: stored mission unreadable, none loaded")
+            self._statustext(mavlink2.MAV_SEVERITY_WARNING, f"uvpilot: {ev.report or 'stored mission unreadable'}"
+                                                            f"{'; none loaded' if ev.report else ', none loaded'}")
             return
         if ev.fence:
             try:
@@ -335,8 +337,8 @@ class Supervisor:
         self.missions.seed(list(ev.items), ev.current_seq)
         self.mission_state = mavlink2.MISSION_STATE_PAUSED if ev.current_seq > 0 else \
             mavlink2.MISSION_STATE_NOT_STARTED
-        self._statustext(mavlink2.MAV_SEVERITY_NOTICE,
-                         f"uvpilot: restored mission, {len(ev.items)} items, current {ev.current_seq}")
+        what = ev.report or f"mission, {len(ev.items)} items"
+        self._statustext(mavlink2.MAV_SEVERITY_NOTICE, f"uvpilot: restored {what}, current {ev.current_seq}")
 
     def _on_shutting_down(self, ev: ShuttingDown) -> None:
         self._finish_pending(mavlink2.MAV_RESULT_FAILED)
@@ -913,7 +915,8 @@ class Supervisor:
 
     def _route_from(self, first_seq: int | None) -> Route | QuadRoute | None:
         items = self.missions.items
-        needs_origin = any(it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in items
+        flown = items[HOME_SEQ + 1:] if self.home_item else items
+        needs_origin = any(it.frame != mavlink2.MAV_FRAME_LOCAL_NED for it in flown
                            if it.command in (mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_LOITER_TIME))
         if needs_origin and self.ap.origin_lat_deg is None:
             self._send_ap([self.ap.request_origin()])
@@ -923,7 +926,7 @@ class Supervisor:
         start = first_seq if first_seq is not None else self.missions.current_seq
         # flown in execution order from ``start`` (DO_JUMPs expanded); RTL goes to where armed
         return self.kind.items_route(items, lat, lon, self.cfg.default_speed_mps, home_ne=self.home_ne,
-                                     first_seq=start)
+                                     first_seq=start, home_item=self.home_item)
 
     def _mission_progress(self, g: Any) -> None:
         """MISSION_ITEM_REACHED for each item reached; the next current item, or the mission complete."""
@@ -1314,7 +1317,9 @@ class Supervisor:
         state, seq = self.reported_mission_state(), self.missions.current_seq
         if state == mavlink2.MISSION_STATE_COMPLETE and self.route is not None:
             seq = self.route.mission_seq[-1]  # done: report the last item reached, as PX4 does and MAVSDK expects
-        return mavlink2.MAVLink_mission_current_message(seq, len(self.missions.items), state, 0)
+        # the home item is not counted (MISSION_CURRENT.total), so the last item's seq is the total
+        total = len(self.missions.items) - (1 if self.home_item and self.missions.items else 0)
+        return mavlink2.MAVLink_mission_current_message(seq, total, state, 0)
 
     def _autopilot_version(self) -> Any:
         """Only the capabilities uvpilot really has."""
