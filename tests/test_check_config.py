@@ -9,6 +9,7 @@ import pytest
 
 from conftest import config_text
 from uvpilot.cli import main
+from uvpilot.loading.formation_member import load_vehicle_config
 from uvpilot.loading.missions import load_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.service.demo import free_udp_ports
@@ -32,8 +33,8 @@ def _config(tmp_path: Path, name: str = "service.yaml", state: str = "state", sy
 
 def test_reports_the_stored_mission_and_writes_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     cfg, ap_port = _config(tmp_path)
-    items = mission_to_items(load_mission(ROOT / "missions/lake-survey.yaml"))
-    MissionStore(tmp_path / "state").save(tuple(items), 3)
+    items = mission_to_items(load_mission(ROOT / "missions/lake-survey.yaml"))  # item 0 home: ArduPilot's way
+    MissionStore.for_config(load_vehicle_config(cfg)).save(tuple(items), 3)
     before = _snapshot(tmp_path)
     # the autopilot's port is taken: a check that bound it would fail
     taken = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -47,7 +48,7 @@ def test_reports_the_stored_mission_and_writes_nothing(tmp_path: Path, capsys: p
     line = out[0]
     assert line.startswith(f"{cfg}: ok: sys1 usv (thesis-3.1)")
     assert f"autopilot sitl on udpin:127.0.0.1:{ap_port}" in line and "real time at 50 Hz" in line
-    assert f"restores {len(items)} items (current 3), in HOLD" in line
+    assert f"restores the {len(items)}-item mission saved " in line and " for usv sysid 1 (current 3), in HOLD" in line
     assert "designs: nothing to solve" in line  # ALOS with the heading loop: no LMI design
     assert _snapshot(tmp_path) == before  # no log directory, no moved store, nothing new
     assert not (tmp_path / "logs").exists()
@@ -56,14 +57,14 @@ def test_reports_the_stored_mission_and_writes_nothing(tmp_path: Path, capsys: p
 def test_a_stored_mission_the_daemon_would_set_aside_is_reported_and_left_in_place(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     cfg, _ = _config(tmp_path)
-    store = MissionStore(tmp_path / "state")
+    store = MissionStore.for_config(load_vehicle_config(cfg))
     store.directory.mkdir(parents=True)
-    store.path.write_text('{"version": 1, "items": [')  # cut short, as by a disk fault
+    store.path.write_text('{"version": 2, "items": [')  # cut short, as by a disk fault
     assert main(["run", "--config", str(cfg), "--check-config"]) == 0
     line = capsys.readouterr().out
     assert f"state {tmp_path / 'state'}: stored mission would be set aside: {store.path}: unreadable" in line
-    assert store.path.read_text() == '{"version": 1, "items": ['
-    assert sorted(p.name for p in store.directory.iterdir()) == ["mission.json"]
+    assert store.path.read_text() == '{"version": 2, "items": ['
+    assert sorted(p.name for p in store.directory.iterdir()) == [store.path.name]
 
 
 def test_one_line_per_vehicle_and_clashes_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -83,13 +83,14 @@ def stored_mission_status(cfg: ServiceConfig, copy: Path | None) -> str:
     if copy is None:
         return f"state {state}: empty (created at start)"
     try:
-        stored = MissionStore(copy).load()
-    except ValueError as exc:
+        stored = MissionStore.for_config(replace(cfg, state_dir=str(copy))).load()
+    except ValueError as exc:  # unreadable, or not this vehicle's: the daemon would set it aside
         return f"state {state}: stored mission would be set aside: {_real(str(exc), copy, cfg)}"
     if stored is None:
         return f"state {state}: no stored mission"
     fence = f", fence {len(stored.fence)} items" if stored.fence else ""
-    return f"state {state}: restores {len(stored.items)} items (current {stored.current_seq}){fence}, in HOLD"
+    return (f"state {state}: restores the {stored.describe()} (current {stored.current_seq}){fence}, "
+            f"in HOLD")
 
 
 def stored_params_status(cfg: ServiceConfig, copy: Path | None, params: object) -> tuple[ServiceConfig, str]:
