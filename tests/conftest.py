@@ -123,6 +123,67 @@ class Stack:
         return "\n".join(f"--- {p.name}\n{p.read_text()[-3000:]}" for p in sorted(self.tmp.glob("*.log")))
 
 
+class FleetWorld:
+    """A fleet over MAVLink: one daemon per member, ``uvpilot sitl --world FLEET --lockstep``, and a
+    ground-station endpoint per member (``eps``, in the fleet's order); every process is stopped on exit
+    (their exit codes in ``codes``). ``config_for(member, ports, log_dir)`` is a member's configuration;
+    ``ports`` maps each member's name to its (autopilot, ground station, peer listen) UDP ports."""
+
+    def __init__(self, tmp: Path, fleet_path: Path, fleet, config_for) -> None:  # type: ignore[no-untyped-def]
+        self.tmp, self.fleet_path, self.fleet, self.config_for = tmp, fleet_path, fleet, config_for
+        flat = free_udp_ports(3 * len(fleet.members))
+        self.ports = {m.name: tuple(flat[3 * i:3 * i + 3]) for i, m in enumerate(fleet.members)}
+        self.procs: list[subprocess.Popen] = []  # type: ignore[type-arg]
+        self.eps: list = []  # type: ignore[type-arg]
+        self.codes: list[int | None] = []
+
+    def config_path(self, name: str) -> Path:
+        return self.tmp / f"{name}.yaml"
+
+    def _popen(self, args: list[str], log: str) -> None:
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self.procs.append(subprocess.Popen([sys.executable, "-m", "uvpilot.cli", *args],
+                                           stdout=(self.tmp / log).open("w"), stderr=subprocess.STDOUT,
+                                           cwd=self.tmp, env=env))
+
+    def logs(self) -> str:
+        return "\n".join(f"--- {p.name}\n{p.read_text()[-3000:]}" for p in sorted(self.tmp.glob("*.log")))
+
+    async def __aenter__(self) -> "FleetWorld":
+        from pymavlink.dialects.v20 import common as mavlink2
+
+        from uvpilot.mavlink.transport import open_endpoint
+        from uvpilot.service.ground_station import announce_and_wait
+
+        try:
+            for m in self.fleet.members:
+                self.config_path(m.name).write_text(self.config_for(m, self.ports, self.tmp / f"daemon-{m.name}"))
+                self._popen(["run", "--config", str(self.config_path(m.name))], f"daemon-{m.name}.log")
+            connects = [a for m in self.fleet.members for a in ("--connect", f"udpout:127.0.0.1:{self.ports[m.name][0]}")]
+            self._popen(["sitl", "--world", str(self.fleet_path), *connects, "--lockstep",
+                         "--log", str(self.tmp / "sitl")], "sitl.log")
+            for m in self.fleet.members:
+                ep = await open_endpoint(f"udpout:127.0.0.1:{self.ports[m.name][1]}", source_system=255,
+                                         source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
+                self.eps.append(ep)
+                assert await announce_and_wait(ep, m.system_id, timeout_s=30.0) is not None, self.logs()
+        except BaseException:
+            await self.__aexit__(None, None, None)
+            raise
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        for ep in self.eps:
+            ep.close()
+        self.codes = [stop_process(p) for p in reversed(self.procs)]
+
+    def truth(self, name: str):  # type: ignore[no-untyped-def]
+        """The SITL's truth log of member ``name``."""
+        from uvpilot.sitl.trace import Trace
+
+        return Trace.read_csv(self.tmp / "sitl" / f"sitl-truth-{name}.csv")
+
+
 @pytest.fixture
 def make_stack(tmp_path: Path) -> Iterator:
     stacks: list[Stack] = []

@@ -10,9 +10,6 @@ DO_SET_MODE p2 = 4, p3 = 8) and shown as ArduPlane's GUIDED (15) in the HEARTBEA
 from __future__ import annotations
 
 import asyncio
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,16 +17,13 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.loading.fleet import load_fleet
-from uvpilot.loading.formation_member import load_vehicle_config
 from uvpilot.mavlink.gcs_client import command_long
-from uvpilot.mavlink.transport import open_endpoint
-from uvpilot.service.demo import free_udp_ports, stop_process
-from uvpilot.service.ground_station import announce_and_wait
 from uvpilot.shipped import mission_file
-from uvpilot.sitl.trace import Trace
 from uvpilot.sitl.world import run_fleet
 from uvpilot.vehicles.modes import Mode, decode_set_mode, encode_custom_mode
 from uvpilot.vehicles.registry import vehicle_kind
+
+from conftest import FleetWorld
 
 CUSTOM = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 SET_MODE = mavlink2.MAV_CMD_DO_SET_MODE
@@ -81,34 +75,13 @@ async def test_scenario1_over_mavlink_is_the_in_process_formation_to_the_bit(tmp
     fleet_path.write_text(text.replace("duration_s: 250", f"duration_s: {SECONDS:g}"))
     fleet = load_fleet(fleet_path)
     local = run_fleet(fleet)
-    flat = free_udp_ports(3 * len(fleet.members))
-    ports = {m.name: tuple(flat[3 * i:3 * i + 3]) for i, m in enumerate(fleet.members)}
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    procs: list[subprocess.Popen] = []  # type: ignore[type-arg]
-
-    def popen(args: list[str], log: str) -> None:
-        procs.append(subprocess.Popen([sys.executable, "-m", "uvpilot.cli", *args], stdout=(tmp_path / log).open("w"),
-                                      stderr=subprocess.STDOUT, cwd=tmp_path, env=env))
-
-    def logs() -> str:
-        return "\n".join(f"--- {p.name}\n{p.read_text()[-3000:]}" for p in sorted(tmp_path.glob("*.log")))
-
-    eps = []
     texts: list[str] = []
-    try:
-        for m in fleet.members:
-            cfg = tmp_path / f"{m.name}.yaml"
-            cfg.write_text(_config(m.name, m.system_id, ports, fleet_path, tmp_path / f"daemon-{m.name}"))
-            assert load_vehicle_config(cfg).formation is not None
-            popen(["run", "--config", str(cfg)], f"daemon-{m.name}.log")
-        connects = [a for m in fleet.members for a in ("--connect", f"udpout:127.0.0.1:{ports[m.name][0]}")]
-        popen(["sitl", "--world", str(fleet_path), *connects, "--lockstep", "--log", str(tmp_path / "sitl")],
-              "sitl.log")
-        for m in fleet.members:
-            ep = await open_endpoint(f"udpout:127.0.0.1:{ports[m.name][1]}", source_system=255,
-                                     source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
-            eps.append(ep)
-            assert await announce_and_wait(ep, m.system_id, timeout_s=30.0) is not None, logs()
+
+    def config_for(m, ports, log_dir):  # type: ignore[no-untyped-def]
+        return _config(m.name, m.system_id, ports, fleet_path, log_dir)
+
+    async with FleetWorld(tmp_path, fleet_path, fleet, config_for) as world:
+        eps, logs = world.eps, world.logs
         # every aircraft armed first (an armed aircraft that flies nothing answers no frame: the world waits
         # at t = 0), then each put in FOLLOW at that same frame, the leader first
         for ep, m in zip(eps, fleet.members):
@@ -117,10 +90,9 @@ async def test_scenario1_over_mavlink_is_the_in_process_formation_to_the_bit(tmp
         for ep, m in zip(eps, fleet.members):
             r = await _until_accepted(ep, m.system_id, SET_MODE, (CUSTOM, PX4_AUTO, PX4_FOLLOW_TARGET, 0, 0, 0, 0))
             assert r == OK, logs()
-        lead_ep = eps[0]
         t_s, deadline = 0.0, asyncio.get_running_loop().time() + 600.0
         while t_s < SECONDS + 1.0 and asyncio.get_running_loop().time() < deadline:
-            msg = await lead_ep.recv(timeout_s=0.5)
+            msg = await eps[0].recv(timeout_s=0.5)
             if msg is None:
                 continue
             if msg.get_type() == "GLOBAL_POSITION_INT":
@@ -128,14 +100,10 @@ async def test_scenario1_over_mavlink_is_the_in_process_formation_to_the_bit(tmp
             elif msg.get_type() == "STATUSTEXT":
                 texts.append(msg.text)
         assert t_s >= SECONDS + 1.0, logs()
-    finally:
-        for ep in eps:
-            ep.close()
-        codes = [stop_process(p) for p in reversed(procs)]
-    assert codes == [0] * len(procs), logs()
+    assert world.codes == [0] * len(world.procs), world.logs()
     assert not any("formation" in t for t in texts), texts   # nobody fell silent, held or was lost
     for m in fleet.members:
-        over = Trace.read_csv(tmp_path / "sitl" / f"sitl-truth-{m.name}.csv")
+        over = world.truth(m.name)
         mine = local.runs[m.name].trace
         n = len(mine)
         assert len(over) >= n == int(SECONDS / 0.02), (m.name, len(over), n)   # one row per step

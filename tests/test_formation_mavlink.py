@@ -11,9 +11,6 @@ from __future__ import annotations
 
 import asyncio
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,18 +26,15 @@ from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.gcs_client import command_long, upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.peer_state import PeerAssembler, peer_messages
-from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.models.signals import NavState
-from uvpilot.service.demo import free_udp_ports, stop_process
-from uvpilot.service.ground_station import MissionProgress, announce_and_wait, watch_mission
-from uvpilot.sitl.trace import Trace
+from uvpilot.service.ground_station import MissionProgress, watch_mission
 from uvpilot.sitl.world import run_fleet
 from uvpilot.supervisor.events import (AnswerGcs, AwaitNeighbours, ControlTick, FromGcs, FromPeer, MonitorTick,
                                        NeighboursWaited, SendAutopilot, SendPeers)
 from uvpilot.supervisor.supervisor import Supervisor
 from uvpilot.vehicles.modes import Mode
 
-from conftest import ROOT, config_text
+from conftest import ROOT, FleetWorld, config_text
 from test_supervisor import DENIED, OK, texts, wire
 
 FORMATION = ROOT / "missions" / "fleet-usv-formation.yaml"
@@ -437,62 +431,36 @@ async def _listen(ep, seen: dict) -> None:  # type: ignore[no-untyped-def,type-a
 async def test_the_formation_over_mavlink_is_the_in_process_formation_to_the_bit(tmp_path: Path) -> None:
     fleet = load_fleet(FORMATION)
     local = run_fleet(fleet)
-    flat = free_udp_ports(3 * len(fleet.members))
-    ports = {m.name: tuple(flat[3 * i:3 * i + 3]) for i, m in enumerate(fleet.members)}
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    procs: list[subprocess.Popen] = []  # type: ignore[type-arg]
-
-    def popen(args: list[str], log: str) -> None:
-        fh = (tmp_path / log).open("w")
-        procs.append(subprocess.Popen([sys.executable, "-m", "uvpilot.cli", *args], stdout=fh,
-                                      stderr=subprocess.STDOUT, cwd=tmp_path, env=env))
-
-    def logs() -> str:
-        return "\n".join(f"--- {p.name}\n{p.read_text()[-3000:]}" for p in sorted(tmp_path.glob("*.log")))
-
-    eps = []
     listeners: list[asyncio.Task] = []  # type: ignore[type-arg]
     seen: dict[str, dict] = {m.name: {} for m in fleet.members}  # type: ignore[type-arg]
-    try:
+    async with FleetWorld(tmp_path, FORMATION, fleet, _member_config) as world:
         for m in fleet.members:
-            cfg = tmp_path / f"{m.name}.yaml"
-            cfg.write_text(_member_config(m, ports, tmp_path / f"daemon-{m.name}"))
-            vc = load_vehicle_config(cfg)  # the daemon flies what the in-process run flies
+            vc = load_vehicle_config(world.config_path(m.name))  # the daemon flies what the in-process run flies
             assert vc.control == m.mission.control
             if m.name == "alpha":
                 assert vc.guidance == m.mission.guidance
-            popen(["run", "--config", str(cfg)], f"daemon-{m.name}.log")
-        connects = [a for m in fleet.members for a in ("--connect", f"udpout:127.0.0.1:{ports[m.name][0]}")]
-        popen(["sitl", "--world", str(FORMATION), *connects, "--lockstep", "--log", str(tmp_path / "sitl")],
-              "sitl.log")
-        for m in fleet.members:
-            ep = await open_endpoint(f"udpout:127.0.0.1:{ports[m.name][1]}", source_system=255,
-                                     source_component=mavlink2.MAV_COMP_ID_MISSIONPLANNER)
-            eps.append(ep)
-            assert await announce_and_wait(ep, m.system_id, timeout_s=30.0) is not None, logs()
+        eps, logs = world.eps, world.logs
         alpha_ep, follower_eps = eps[0], eps[1:]
-        items = mission_to_items(fleet.members[0].mission)
-        assert await upload_mission(alpha_ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
-        # every boat armed first: an armed boat that holds answers no frame, so the world waits at t = 0
-        for ep, m in zip(eps, fleet.members):
-            assert await _command(ep, m.system_id, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == OK, logs()
-        assert await _command(alpha_ep, 1, mavlink2.MAV_CMD_MISSION_START) == OK, logs()
-        for ep, m in zip(follower_eps, fleet.members[1:]):
-            assert await _set_mode(ep, m.system_id, FOLLOW) == OK, logs()  # MAVProxy: `sysid N`, `mode FOLLOW`
-            listeners.append(asyncio.create_task(_listen(ep, seen[m.name])))
-        progress = await watch_mission(alpha_ep, MissionProgress(len(items)), wall_timeout_s=600.0)
-        assert progress.completed, logs()
-    finally:
-        for t in listeners:
-            t.cancel()
-        await asyncio.gather(*listeners, return_exceptions=True)
-        for ep in eps:
-            ep.close()
-        codes = [stop_process(p) for p in reversed(procs)]
-    assert codes == [0] * len(procs), logs()
+        try:
+            items = mission_to_items(fleet.members[0].mission)
+            assert await upload_mission(alpha_ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
+            # every boat armed first: an armed boat that holds answers no frame, so the world waits at t = 0
+            for ep, m in zip(eps, fleet.members):
+                assert await _command(ep, m.system_id, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == OK, logs()
+            assert await _command(alpha_ep, 1, mavlink2.MAV_CMD_MISSION_START) == OK, logs()
+            for ep, m in zip(follower_eps, fleet.members[1:]):
+                assert await _set_mode(ep, m.system_id, FOLLOW) == OK, logs()  # MAVProxy: `sysid N`, `mode FOLLOW`
+                listeners.append(asyncio.create_task(_listen(ep, seen[m.name])))
+            progress = await watch_mission(alpha_ep, MissionProgress(len(items)), wall_timeout_s=600.0)
+            assert progress.completed, logs()
+        finally:
+            for t in listeners:
+                t.cancel()
+            await asyncio.gather(*listeners, return_exceptions=True)
+    assert world.codes == [0] * len(world.procs), world.logs()
     # the in-process run ends when alpha's mission does; over MAVLink alpha then holds and the world waits
     for m in fleet.members:
-        over = Trace.read_csv(tmp_path / "sitl" / f"sitl-truth-{m.name}.csv")
+        over = world.truth(m.name)
         mine = local.runs[m.name].trace
         n = min(len(over), len(mine))
         assert n > 15_000 and len(mine) - n <= 1, (m.name, len(over), len(mine))
