@@ -6,6 +6,7 @@ These fly whole missions, so they are marked slow (they still run in CI).
 from __future__ import annotations
 
 import asyncio
+import math
 import dataclasses
 import random
 import re
@@ -231,7 +232,13 @@ async def test_ground_station_requests_autopilot_version_home_and_message_interv
         assert await command_long(ep, 1, 1, req, (mavlink2.MAVLINK_MSG_ID_HOME_POSITION,)) == \
             mavlink2.MAV_RESULT_ACCEPTED
         home = await _wait_msg(ep, "HOME_POSITION", 2.0)
-        assert home is not None and (home.latitude, home.longitude) == (313000000, 1214000000)
+        assert home is not None
+        # home is the first position fix (as ArduPilot and PX4 take it), and in real time the boat drifts in the
+        # mission's 0.25 m/s current from the SITL's start until then: within a metre of the mission's home
+        # (the first fix comes within a couple of seconds)
+        d_north = (home.latitude - 313000000) * 1e-7 * 111_320.0
+        d_east = (home.longitude - 1214000000) * 1e-7 * 111_320.0 * math.cos(math.radians(31.3))
+        assert math.hypot(d_north, d_east) < 1.0, (home.latitude, home.longitude)
         assert await command_long(ep, 1, 1, req, (9999,)) == mavlink2.MAV_RESULT_UNSUPPORTED
 
         async def attitudes(seconds: float) -> int:
