@@ -216,14 +216,7 @@ class Member:
 
 def _fly(m: Member, t_end_s: float, leader_heard) -> list[tuple[float, str]]:  # type: ignore[no-untyped-def]
     """Real time: every 0.125 s (exact in binary) our frame, the leader's state when heard, a control tick."""
-    said = []
-    for k in range(1, int(t_end_s * 8) + 1):
-        t = k / 8
-        m.at(t).own_frame(t)
-        if leader_heard(t):
-            m.leader(t)
-        said += [(t, x) for x in texts(m.bench.do(ControlTick(0.125)))]
-    return said
+    return _fly_from(m, 0.0, t_end_s, leader_heard)
 
 
 def test_a_follower_whose_leader_falls_silent_holds_then_is_lost_and_loiters() -> None:

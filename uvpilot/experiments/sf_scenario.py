@@ -271,7 +271,30 @@ def run_sf_scenario(
     return result_as(SfTrace, res)
 
 
-class _SfPlant:
+class _SfHarnessPlant:
+    """What both 3.2 plants share: the rudder actuator, the step count and clock, and the measurement
+    ``[e, psi_e, r, v, theta]`` with NaN in psi_e at the steps in ``nan_steps`` and the true values of
+    that instant kept in ``sampled``."""
+
+    def __init__(self, vp: VesselParams, scenario: SfScenario, nan_steps: Sequence[int]) -> None:
+        self._vp, self._scn = vp, scenario
+        self._act = Actuator(vp.steering.actuator, name="rudder")
+        self._nan_steps = set(int(i) for i in nan_steps)
+        self._k = 0
+        self.sampled: dict[str, float] = {}
+
+    @property
+    def t_s(self) -> float:
+        return self._k * self._scn.dt_s
+
+    def _measured(self, e: float, psi_e: float, r: float, v: float) -> list[float]:
+        theta = self._act.output
+        self.sampled = {"e_m": e, "psi_e_rad": psi_e, "r_rad_s": r, "v_mps": v, "rudder_rad": theta,
+                        "disturbance_mps2": self._scn.acceleration_mps2(self.t_s)}
+        return [e, math.nan if self._k in self._nan_steps else psi_e, r, v, theta]
+
+
+class _SfPlant(_SfHarnessPlant):
     """The nonlinear USV with its rudder actuator, the surge loop and the sway disturbance, as a harness plant.
 
     ``measure`` forms the controller's measurement ``[e, psi_e, r, v, theta]`` of the path
@@ -282,18 +305,10 @@ class _SfPlant:
     _K_SURGE = 2.0  # 1/s, bandwidth of the surge loop that holds u
 
     def __init__(self, vp: VesselParams, scenario: SfScenario, nan_steps: Sequence[int]) -> None:
-        self._vp, self._scn = vp, scenario
+        super().__init__(vp, scenario, nan_steps)
         self._usv = UsvModel(vp)
-        self._act = Actuator(vp.steering.actuator, name="rudder")
         self._x = np.array([scenario.start_north_m, scenario.start_east_m, math.radians(scenario.start_heading_deg),
                             scenario.surge_mps, 0.0, 0.0])
-        self._nan_steps = set(int(i) for i in nan_steps)
-        self._k = 0
-        self.sampled: dict[str, float] = {}
-
-    @property
-    def t_s(self) -> float:
-        return self._k * self._scn.dt_s
 
     @property
     def state(self) -> np.ndarray:
@@ -301,15 +316,8 @@ class _SfPlant:
 
     def measure(self) -> list[float]:
         x = self._x
-        e = x[1] - self._scn.path_east_m
-        psi_e = _wrap(x[2])  # the path heads north, alpha = 0
-        v, r = x[4], x[5]
-        theta = self._act.output
-        self.sampled = {"e_m": e, "psi_e_rad": psi_e, "r_rad_s": r, "v_mps": v, "rudder_rad": theta,
-                        "disturbance_mps2": self._scn.acceleration_mps2(self.t_s)}
-        if self._k in self._nan_steps:
-            return [e, math.nan, r, v, theta]
-        return [e, psi_e, r, v, theta]
+        # the path heads north, alpha = 0
+        return self._measured(x[1] - self._scn.path_east_m, _wrap(x[2]), x[5], x[4])
 
     def step(self, cmd: float, dt_s: float) -> np.ndarray:
         vp, scn, t = self._vp, self._scn, self.t_s
@@ -323,7 +331,7 @@ class _SfPlant:
         return self._x.copy()
 
 
-class _SfDesignPlant:
+class _SfDesignPlant(_SfHarnessPlant):
     """The thesis's design model (40)-(41) with the rudder actuator and the sway disturbance, as a harness plant.
 
     (40) as printed in its cross-track row, ``e' = u0 psi_e``, linear, at the scenario's surge
@@ -337,18 +345,10 @@ class _SfDesignPlant:
     """
 
     def __init__(self, vp: VesselParams, scenario: SfScenario, nan_steps: Sequence[int]) -> None:
-        self._vp, self._scn = vp, scenario
+        super().__init__(vp, scenario, nan_steps)
         self._zoh = discretise_sf_model(build_sf_model(vp, scenario.surge_mps, sway_drift=False), scenario.dt_s)
-        self._act = Actuator(vp.steering.actuator, name="rudder")
         self._x = np.array([scenario.start_east_m - scenario.path_east_m, math.radians(scenario.start_heading_deg),
                             0.0, 0.0])
-        self._nan_steps = set(int(i) for i in nan_steps)
-        self._k = 0
-        self.sampled: dict[str, float] = {}
-
-    @property
-    def t_s(self) -> float:
-        return self._k * self._scn.dt_s
 
     @property
     def state(self) -> np.ndarray:
@@ -359,12 +359,7 @@ class _SfDesignPlant:
 
     def measure(self) -> list[float]:
         e, psi_e, r, v = (float(x) for x in self._x)
-        theta = self._act.output
-        self.sampled = {"e_m": e, "psi_e_rad": psi_e, "r_rad_s": r, "v_mps": v, "rudder_rad": theta,
-                        "disturbance_mps2": self._scn.acceleration_mps2(self.t_s)}
-        if self._k in self._nan_steps:
-            return [e, math.nan, r, v, theta]
-        return [e, psi_e, r, v, theta]
+        return self._measured(e, psi_e, r, v)
 
     def step(self, cmd: float, dt_s: float) -> np.ndarray:
         if not math.isclose(dt_s, self._zoh.dt_s, rel_tol=1e-12):
