@@ -158,3 +158,31 @@ def test_version(capsys):
     with pytest.raises(SystemExit) as ei:
         build_parser().parse_args(["--version"])
     assert ei.value.code == 0 and capsys.readouterr().out.strip() == f"uvpilot {__version__}"
+
+
+def _parsers(parser):
+    """The parser and every subcommand's parser under it, depth first."""
+    import argparse
+
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                yield from _parsers(child)
+
+
+def test_help_is_plain_text_with_every_option_described():
+    """`--help` of the command and of every subcommand shows no reST markup, and no option lacks its text."""
+    import re
+
+    from uvpilot.cli import build_parser
+
+    parsers = list(_parsers(build_parser()))
+    assert len(parsers) > 10  # the subcommands were walked
+    markup = re.compile(r"``|:(mod|func|class|meth|attr):`")
+    for parser in parsers:
+        text = parser.format_help()
+        assert not markup.search(text), f"{parser.prog}: {markup.search(text).group(0)!r} in\n{text}"
+        for action in parser._actions:
+            if action.option_strings and action.help is None:
+                raise AssertionError(f"{parser.prog}: {'/'.join(action.option_strings)} has no help text")

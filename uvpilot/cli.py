@@ -422,6 +422,17 @@ def _int_in(lo: int, hi: int) -> Callable[[str], int]:
 
 
 #: a MAVLink system id; a simulation seed (numpy's generators take any non-negative 64-bit integer)
+#: What ``uvpilot --help`` says: plain text (the module docstring is for the source's reader, in reST).
+_DESCRIPTION = "uvpilot: the companion-computer autopilot (guidance, fault-tolerant control, formation over MAVLink)."
+_EPILOG = """\
+Wherever a command takes a mission or a service configuration, a file that exists is read;
+otherwise a shipped one of that name is, for example:
+
+  uvpilot sim thesis/alos-scenario1
+  uvpilot run --config usv-sitl
+
+'uvpilot COMMAND --help' describes one command."""
+
 _system_id = _int_in(1, 255)
 _seed = _int_in(0, 2 ** 63 - 1)
 
@@ -429,7 +440,8 @@ _seed = _int_in(0, 2 ** 63 - 1)
 def build_parser() -> argparse.ArgumentParser:
     from uvpilot import __version__
 
-    p = argparse.ArgumentParser(prog="uvpilot", description=__doc__)
+    p = argparse.ArgumentParser(prog="uvpilot", description=_DESCRIPTION, epilog=_EPILOG,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"uvpilot {__version__}")
     p.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     sub = p.add_subparsers(dest="command", required=True)
@@ -517,7 +529,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--mission", default="lake-survey", type=mission_arg,
                    help=_MISSION_HELP + " (default lake-survey)")
     s.add_argument("--config", default="usv-sitl", type=config_arg, help="service config (default usv-sitl)")
-    s.add_argument("--out", default="demo-output")
+    s.add_argument("--out", default="demo-output", metavar="DIR",
+                   help="where the demo's logs, tlogs and plot go (default demo-output)")
     s.add_argument("--timeout", type=_positive_float, default=300.0, help="wall-clock limit, s")
     s.set_defaults(func=_cmd_demo)
 
@@ -525,7 +538,7 @@ def build_parser() -> argparse.ArgumentParser:
     from uvpilot.experiments.thesis_report import SECTIONS  # light: the scenario modules load only when a section runs
 
     which = s.add_mutually_exclusive_group()
-    which.add_argument("--section", choices=tuple(SECTIONS))
+    which.add_argument("--section", choices=tuple(SECTIONS), help="run only this thesis section's scenarios")
     which.add_argument("--scenario", action="append", metavar="FILE",
                        help="run this scenario file (or shipped scenario, e.g. 4.2-scenario1a) instead; repeatable")
     fmt = s.add_mutually_exclusive_group()
