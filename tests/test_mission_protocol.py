@@ -352,3 +352,33 @@ def test_seed_validates_numbering() -> None:
         server.seed(bad)
     server.seed(mission(3), current_seq=1)
     assert server.current_seq == 1 and server.revision == 1
+
+
+def test_a_refused_item_is_named_in_a_statustext_before_the_ack() -> None:
+    """A ground station learns which item was refused and why, not only the MAV_MISSION_RESULT."""
+    from uvpilot.mavlink.statustext import StatusTextReader
+
+    takeoff = MissionItem(1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink2.MAV_CMD_NAV_TAKEOFF, 0, 1,
+                          0.0, 0.0, 0.0, math.nan, 313000000, 1214000000, 10.0)
+
+    def no_takeoff(item: MissionItem) -> int:
+        return mavlink2.MAV_MISSION_UNSUPPORTED if item.command == mavlink2.MAV_CMD_NAV_TAKEOFF else ACCEPTED
+
+    server, client = new_pair(accept_item=no_takeoff)
+    texts: list[str] = []
+    reader = StatusTextReader()
+    wire = Wire()
+    original = client.handle
+
+    def handle(m, t):  # noqa: ANN001, ANN202 - what a ground station shows while the upload runs
+        if m.get_type() == "STATUSTEXT" and (text := reader.feed(m)) is not None:
+            texts.append(text)
+        return original(m, t)
+
+    client.handle = handle  # type: ignore[method-assign]
+    run(server, client, client.start_upload(mission(1) + [takeoff], 0.0), wire)
+    assert client.result == mavlink2.MAV_MISSION_UNSUPPORTED
+    assert texts == ["mission item 1 refused: NAV_TAKEOFF (22) in frame GLOBAL_RELATIVE_ALT_INT (6): "
+                     "MAV_MISSION_UNSUPPORTED"]
+    kinds = [k for _, sender, k in wire.log if sender == VEHICLE]
+    assert kinds[-3:] == ["STATUSTEXT", "STATUSTEXT", "MISSION_ACK"]  # 98 bytes: two chunks, then the ACK

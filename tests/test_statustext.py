@@ -59,3 +59,18 @@ def test_ids_wrap_within_1_to_65535() -> None:
     assert seen[0] == 1 and seen[65534] == 65535 and seen[65535] == 1
     with pytest.raises(ValueError, match="more than 256 chunks"):
         statustext_messages(4, "y" * (50 * 257), ids)
+
+
+def test_the_reader_joins_interleaved_chunked_texts_and_passes_whole_ones_at_once() -> None:
+    from uvpilot.mavlink.statustext import StatusTextReader
+
+    ids = StatusTextIds()
+    first = "mission item 1 refused: NAV_TAKEOFF (22) in frame GLOBAL_RELATIVE_ALT_INT (6): UNSUPPORTED"
+    second = "y" * 100                                      # ends with the empty chunk
+    a = _wire(statustext_messages(mavlink2.MAV_SEVERITY_WARNING, first, ids))
+    b = _wire(statustext_messages(mavlink2.MAV_SEVERITY_WARNING, second, ids))
+    short = _wire(statustext_messages(mavlink2.MAV_SEVERITY_INFO, "armed", ids))
+    reader = StatusTextReader()
+    order = [a[0], b[0], short[0], b[1], a[1], b[2]]        # a: 2 chunks, b: 3 (50 + 50 + 0)
+    got = [reader.feed(m) for m in order]
+    assert got == [None, None, "armed", None, first, second]

@@ -23,6 +23,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.errors import UvpilotError
 from uvpilot.mavlink.mission_item import MissionItem
 from uvpilot.mavlink.mission_protocol import MissionClient, MissionProtocolParams
+from uvpilot.mavlink.statustext import StatusTextReader
 from uvpilot.mavlink.transport import MavlinkEndpoint
 
 __all__ = [
@@ -55,10 +56,11 @@ def _client(ep: MavlinkEndpoint, target_system: int, target_component: int,
 
 
 async def _drive(ep: MavlinkEndpoint, client: MissionClient, start: list[mavlink2.MAVLink_message],
-                 timeout_s: float) -> int:
+                 timeout_s: float, texts: list[str] | None = None) -> int:
     """Run a started MissionClient to completion; returns its result."""
     loop = asyncio.get_running_loop()
     give_up = loop.time() + timeout_s
+    reader = StatusTextReader()
     for m in start:
         ep.send(m)
     while not client.done:
@@ -69,6 +71,10 @@ async def _drive(ep: MavlinkEndpoint, client: MissionClient, start: list[mavlink
         wake = give_up if wake is None else min(wake, give_up)
         msg = await ep.recv(max(0.0, wake - now))
         now = loop.time()
+        if msg is not None and texts is not None and msg.get_type() == "STATUSTEXT" \
+                and msg.get_srcSystem() == client.target_system:
+            if (text := reader.feed(msg)) is not None:
+                texts.append(text)
         if msg is not None:
             for out in client.handle(msg, now):
                 ep.send(out)
@@ -80,15 +86,18 @@ async def _drive(ep: MavlinkEndpoint, client: MissionClient, start: list[mavlink
 
 async def upload_mission(ep: MavlinkEndpoint, items: Sequence[MissionItem], target_system: int,
                          target_component: int, timeout_s: float = _DEFAULT_TIMEOUT_S,
-                         params: MissionProtocolParams = MissionProtocolParams()) -> int:
+                         params: MissionProtocolParams = MissionProtocolParams(),
+                         texts: list[str] | None = None) -> int:
     """Upload ``items``; returns the vehicle's MAV_MISSION_RESULT.
 
     MAV_MISSION_OPERATION_CANCELLED means the vehicle stopped answering (after
     the protocol's retries). Raises TimeoutError if ``timeout_s`` passes first.
+    ``texts``, when given, receives the vehicle's STATUSTEXTs of the upload, whole (a
+    refusal's reason: which item, and why).
     """
     client = _client(ep, target_system, target_component, params)
     start = client.start_upload(items, asyncio.get_running_loop().time())
-    return await _drive(ep, client, start, timeout_s)
+    return await _drive(ep, client, start, timeout_s, texts)
 
 
 async def download_mission(ep: MavlinkEndpoint, target_system: int, target_component: int,

@@ -23,6 +23,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.models.signals import to_f32
 
 __all__ = [
+    "item_description",
     "MissionItem",
     "ItemEncodingError",
     "GLOBAL_FRAMES_INT",
@@ -66,6 +67,18 @@ _INT_TO_FLOAT_FRAME = {v: k for k, v in _FLOAT_TO_INT_FRAME.items()}
 _DEG_E7 = 1e7
 _M_E4 = 1e4
 _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
+
+
+def _enum_name(enum: str, value: int, prefix: str) -> str:
+    entry = mavlink2.enums[enum].get(value)
+    name = entry.name.removeprefix(prefix) if entry is not None else "unknown"
+    return f"{name} ({value})"
+
+
+def item_description(item: "MissionItem") -> str:
+    """``NAV_TAKEOFF (22) in frame GLOBAL_RELATIVE_ALT_INT (6)``: an item's command and frame, for refusals."""
+    return (f"{_enum_name('MAV_CMD', item.command, 'MAV_CMD_')} in frame "
+            f"{_enum_name('MAV_FRAME', item.frame, 'MAV_FRAME_')}")
 
 
 def int_frame_of(frame: int) -> int:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink.fence_items import check_fence, check_fence_item
-from uvpilot.mavlink.mission_item import ItemEncodingError, MissionItem
+from uvpilot.mavlink.mission_item import ItemEncodingError, MissionItem, item_description
 from uvpilot.mavlink.statustext import StatusTextIds, statustext_messages
 
 __all__ = [
@@ -95,6 +95,11 @@ class MissionEvent:
     result: int = _ACCEPTED
     peer: tuple[int, int] = (0, 0)
     mission_type: int = _MISSION
+
+
+def _result_name(result: int) -> str:
+    entry = mavlink2.enums["MAV_MISSION_RESULT"].get(result)
+    return entry.name if entry is not None else str(result)
 
 
 def _addressed_to(msg: Msg, system_id: int, component_id: int) -> bool:
@@ -351,6 +356,11 @@ class MissionServer:
                                          up.mission_type))
         return [self._ack(up.peer, result, up.mission_type)]
 
+    def _refusal(self, item: MissionItem, result: int) -> list[Msg]:
+        """The STATUSTEXT that names a refused item, sent before the MISSION_ACK so a ground station can show why."""
+        text = f"mission item {item.seq} refused: {item_description(item)}: {_result_name(result)}"
+        return statustext_messages(mavlink2.MAV_SEVERITY_WARNING, text, self._statustext_ids)
+
     def _unsupported_type(self, msg: Msg, peer: tuple[int, int], allowed: tuple[int, ...] = _SERVED
                           ) -> list[Msg] | None:
         mission_type = int(getattr(msg, "mission_type", _MISSION))
@@ -407,7 +417,7 @@ class MissionServer:
         fence = up.mission_type == _FENCE
         result = int(check_fence_item(item) if fence else self._accept_item(item))
         if result != _ACCEPTED:
-            return self._abort_upload(result, now_s)
+            return self._refusal(item, result) + self._abort_upload(result, now_s)
         if msg.get_type() == "MISSION_ITEM":
             up.float_requests = True
         up.received.append(item)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-__all__ = ["TEXT_BYTES", "StatusTextIds", "statustext_messages", "reassemble"]
+__all__ = ["TEXT_BYTES", "StatusTextIds", "StatusTextReader", "statustext_messages", "reassemble"]
 
 #: the text field of one STATUSTEXT
 TEXT_BYTES = 50
@@ -58,3 +58,29 @@ def reassemble(messages: list) -> str:
         t = m.text if isinstance(m.text, str) else m.text.decode("utf-8", "replace")
         parts.append(t.split("\x00", 1)[0])
     return "".join(parts)
+
+
+class StatusTextReader:
+    """Whole texts out of received STATUSTEXT messages, chunked ones joined (the receiver's side of the rule above).
+
+    :meth:`feed` returns the text once it is whole: at once for ``id`` 0, at the chunk that holds
+    the NUL (or is shorter than 50 bytes) for a chunked one. Chunks of several ids may interleave.
+    """
+
+    def __init__(self) -> None:
+        self._parts: dict[int, dict[int, str]] = {}
+
+    def feed(self, msg: object) -> str | None:
+        raw = getattr(msg, "text")
+        data = raw.encode("utf-8", "surrogateescape") if isinstance(raw, str) else bytes(raw)
+        whole = b"\x00" in data or len(data) < TEXT_BYTES
+        text = data.split(b"\x00", 1)[0].decode("utf-8", "replace")
+        msg_id = int(getattr(msg, "id", 0))
+        if msg_id == 0:
+            return text
+        parts = self._parts.setdefault(msg_id, {})
+        parts[int(getattr(msg, "chunk_seq", 0))] = text
+        if not whole:
+            return None
+        del self._parts[msg_id]
+        return "".join(parts[k] for k in sorted(parts))

@@ -123,9 +123,12 @@ async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1
             print(f"no HEARTBEAT from system {target_system} on {url} within {timeout_s:g} s", file=out)
             return 1
         items = mission_to_items(mission, home_item=home_item)
-        result = await upload_mission(ep, items, target_system, 1, timeout_s=timeout_s)
+        texts: list[str] = []
+        result = await upload_mission(ep, items, target_system, 1, timeout_s=timeout_s, texts=texts)
         if result != mavlink2.MAV_MISSION_ACCEPTED:
-            print(f"upload refused: {_MISSION_RESULT_NAMES.get(result, result)}", file=out)
+            reasons = [t for t in texts if t.startswith("mission item ")]  # what the vehicle said of the item
+            why = f" ({'; '.join(reasons)})" if reasons else ""
+            print(f"upload refused: {_MISSION_RESULT_NAMES.get(result, result)}{why}", file=out)
             return 1
         print(f"uploaded {len(items)} items to system {target_system}", file=out)
         if start and not await start_mission(ep, target_system, out):
