@@ -35,7 +35,7 @@ def test_a_save_replaces_the_file_whole_and_leaves_no_temporary(tmp_path: Path) 
 
 def test_restore_applies_what_validates_and_reports_what_does_not(tmp_path: Path) -> None:
     ParamStore(tmp_path).save({"ALOS_K_O": 50.0, "LA_MIN_M": 7.0, "NO_SUCH": 1.0, "GUID_LAW": 0.0})
-    params, cfg = VehicleParameters.restore(_cfg(tmp_path), 3.0)
+    params, cfg = VehicleParameters.restore(_cfg(tmp_path), (0.0, 3.0))
     assert cfg.guidance.alos.k_o == 50.0
     assert cfg.guidance.lookahead.min_m == 2.0 and cfg.guidance.law == "alos"  # refused ones: the file's
     assert params.server.cfg is cfg
@@ -51,7 +51,7 @@ def test_restore_applies_what_validates_and_reports_what_does_not(tmp_path: Path
 
 def test_an_unreadable_store_is_set_aside_and_reported(tmp_path: Path) -> None:
     (tmp_path / "params.json").write_text('{"version": 1, "params": {"ALOS_K_O": "fast"}}')
-    params, cfg = VehicleParameters.restore(_cfg(tmp_path), 3.0)
+    params, cfg = VehicleParameters.restore(_cfg(tmp_path), (0.0, 3.0))
     assert cfg.guidance.alos.k_o == 100.0
     assert (tmp_path / "params.json.bad").exists() and not (tmp_path / "params.json").exists()
     assert params.report[0][0] == logging.ERROR and "unreadable stored parameters" in params.report[0][1]

@@ -33,7 +33,7 @@ control: {heading: {integral_time_s: .inf}}
 
 def _boat(text: str = BOAT):  # type: ignore[no-untyped-def]
     cfg = parse_config(text, "boat.yaml")
-    return cfg, ParamTable.for_vehicle(cfg.kind.param_groups, cfg.kind.can_land, 3.0)
+    return cfg, ParamTable.for_vehicle(cfg.kind.param_groups, cfg.kind.can_land, (0.0, 3.0))
 
 
 # ---------------------------------------------------------------- the names
@@ -89,6 +89,26 @@ def test_a_set_builds_a_new_checked_configuration_and_a_refusal_leaves_it() -> N
     with pytest.raises(ParamRefused, match="LMI"):
         t.with_value(cfg, "SF_DESIGN_SPD", 0.2)
     assert t.with_value(cfg, "SF_DESIGN_SPD", 0.1) == cfg  # its present value: accepted, nothing changes
+
+
+
+def test_a_fixed_wing_wp_speed_is_bounded_by_its_airframe_band() -> None:
+    """WP_SPEED of a fixed-wing: the airframe's band [125, 153] m/s (thesis-5.3), where its linear model holds;
+    a boat's is (0, top speed] as before."""
+    from uvpilot.loading.configs import load_config
+    from uvpilot.shipped import config_arg
+
+    cfg = load_config(config_arg("fixedwing-sitl"))
+    band = cfg.kind.speed_band_mps(cfg.kind.load_params(cfg.kind.params_name(cfg)), cfg)
+    assert band == (125.0, 153.0)
+    t = ParamTable.for_vehicle(cfg.kind.param_groups, cfg.kind.can_land, band)
+    assert t.spec("WP_SPEED").range_text() == ">= 125 and <= 153"
+    assert t.with_value(cfg, "WP_SPEED", 125.0).default_speed_mps == 125.0
+    for bad in (124.9, 153.5, 20.0):
+        with pytest.raises(ParamRefused, match=f"expected >= 125 and <= 153, got {bad:g}"):
+            t.with_value(cfg, "WP_SPEED", bad)
+    boat, tb = _boat()
+    assert tb.spec("WP_SPEED").range_text() == "> 0 and <= 3"
 
 
 # ---------------------------------------------------------------- the ramp
@@ -192,6 +212,7 @@ def test_the_server_streams_the_list_and_refuses_without_changing() -> None:
 def test_the_fixedwing_and_the_quadrotor_take_their_numbers_while_running() -> None:
     """Each kind's ``retune``: the aircraft's path follower, the quadrotor's carrot reference."""
     from uvpilot.loading.configs import load_config
+    from uvpilot.shipped import config_arg
     from uvpilot.shipped import config_arg
 
     for name in ("fixedwing-sitl", "quad-sitl"):

@@ -150,6 +150,7 @@ class ParamSpec:
     pipeline: bool = False
     zero_is_inf: bool = False  # an integral time: 0 stands for .inf (no integral action)
     upper: float | None = None  # a bound the vehicle sets (WP_SPEED: its top speed)
+    lower: float | None = None  # another, inclusive (WP_SPEED: a fixed-wing's slowest speed of its band)
 
     @property
     def mav_type(self) -> int:
@@ -172,6 +173,8 @@ class ParamSpec:
         if self.choices:
             return self.enum_text()
         text = self.field.bounds
+        if self.lower is not None:
+            text = f">= {self.lower:g}"  # it is above the field's own bound (WP_SPEED: > 0)
         if self.upper is not None:
             text = (text + " and " if text else "") + f"<= {self.upper:g}"
         if self.zero_is_inf:
@@ -208,7 +211,7 @@ class ParamSpec:
         f = self.field
         ok = ((f.gt is None or value > f.gt) and (f.ge is None or value >= f.ge)
               and (f.lt is None or value < f.lt) and (f.le is None or value <= f.le)
-              and (self.upper is None or value <= self.upper))
+              and (self.upper is None or value <= self.upper) and (self.lower is None or value >= self.lower))
         if not ok:
             raise ParamRefused(f"{self.name}: expected {self.range_text()}, got {value:g}", ERR_OUT_OF_RANGE)
         return value if f.convert is None else f.convert.to_internal(value)
@@ -290,8 +293,8 @@ GROUPS: Mapping[str, Callable[[], list[ParamSpec]]] = {
 class ParamTable:
     """The parameters of one vehicle, in index order (their PARAM_VALUE ``param_index``).
 
-    Built by :meth:`for_vehicle` from the groups its kind flies, ``WP_SPEED`` (bounded by
-    ``max_speed_mps``), the failsafe thresholds, fence margins and actions.
+    Built by :meth:`for_vehicle` from the groups its kind flies, ``WP_SPEED`` (bounded by the
+    vehicle's ``speed_band_mps``), the failsafe thresholds, fence margins and actions.
     """
 
     def __init__(self, specs: Sequence[ParamSpec]) -> None:
@@ -304,11 +307,15 @@ class ParamTable:
             raise ValueError(f"parameter names longer than {NAME_MAX} characters: {', '.join(long)}")
 
     @classmethod
-    def for_vehicle(cls, groups: Sequence[str], can_land: bool, max_speed_mps: float | None = None) -> "ParamTable":
+    def for_vehicle(cls, groups: Sequence[str], can_land: bool,
+                    speed_band_mps: tuple[float, float] | None = None) -> "ParamTable":
+        """``speed_band_mps``: the kind's (slowest, fastest) route speed; a slowest of 0 adds nothing to > 0."""
         specs: list[ParamSpec] = []
         for g in groups:
             specs += GROUPS[g]()
-        specs.append(_spec("", "speed_mps", ("default_speed_mps",), field=WP_SPEED, upper=max_speed_mps))
+        lower, upper = speed_band_mps if speed_band_mps is not None else (0.0, None)
+        specs.append(_spec("", "speed_mps", ("default_speed_mps",), field=WP_SPEED, upper=upper,
+                           lower=lower if lower > 0 else None))
         specs += _failsafe_specs(can_land)
         return cls(specs)
 

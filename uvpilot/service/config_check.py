@@ -98,7 +98,7 @@ def stored_params_status(cfg: ServiceConfig, copy: Path | None, params: object) 
     if copy is None:
         return cfg, "no stored parameters"
     vparams, restored = VehicleParameters.restore(replace(cfg, state_dir=str(copy)),
-                                                  cfg.kind.max_speed_mps(params, cfg))
+                                                  cfg.kind.speed_band_mps(params, cfg))
     told = "; ".join(_real(text, copy, cfg) for _, text in vparams.report) or "no stored parameters"
     return replace(restored, state_dir=cfg.state_dir), told
 

@@ -131,7 +131,7 @@ class VehicleContext:
     @classmethod
     def build(cls, config: ServiceConfig, params: VesselParams | QuadrotorParams) -> "VehicleContext":
         """The vehicle of ``config`` with ``params`` (its kind's vessel or airframe): pipeline, adapter, supervisor."""
-        vparams, config = VehicleParameters.restore(config, config.kind.max_speed_mps(params, config))
+        vparams, config = VehicleParameters.restore(config, config.kind.speed_band_mps(params, config))
         pipeline = RampedPipeline(config.kind.pipeline(params, config), config.kind, config, vparams.table)
         supervisor = Supervisor(config, params, build_autopilot(config.adapter, config.rate_hz), pipeline)
         vparams.attach(supervisor, pipeline)

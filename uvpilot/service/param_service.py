@@ -50,9 +50,11 @@ class VehicleParameters:
     pipeline: RampedPipeline | None = None
 
     @classmethod
-    def restore(cls, config: ServiceConfig, max_speed_mps: float | None) -> tuple["VehicleParameters", ServiceConfig]:
-        """The vehicle's parameters and its configuration with the stored values applied."""
-        table = ParamTable.for_vehicle(config.kind.param_groups, config.kind.can_land, max_speed_mps)
+    def restore(cls, config: ServiceConfig, speed_band_mps: tuple[float, float] | None
+                ) -> tuple["VehicleParameters", ServiceConfig]:
+        """The vehicle's parameters and its configuration with the stored values applied
+        (``speed_band_mps``: the kind's route speeds, which bound WP_SPEED)."""
+        table = ParamTable.for_vehicle(config.kind.param_groups, config.kind.can_land, speed_band_mps)
         store = ParamStore(config.state_dir) if config.state_dir else None
         report: list[tuple[int, str]] = []
         cfg = config

@@ -176,6 +176,11 @@ class VehicleKind(Protocol):
         """The fastest speed a guided target may ask for."""
         ...
 
+    def speed_band_mps(self, params: Any, settings: Any) -> tuple[float, float]:
+        """The speeds a route may be flown at, (slowest, fastest), m/s: what WP_SPEED accepts
+        (a boat's and a quadrotor's slowest is 0, exclusive; a fixed-wing's its stall margin, inclusive)."""
+        ...
+
     def retune(self, pipeline: Pipeline, settings: Any) -> None:
         """Hand the running ``pipeline`` the numbers of ``settings`` (its laws keep their states)."""
         ...

@@ -122,6 +122,10 @@ class FixedWingKind(LosRouteKind):
         """The top of the airframe's speed band (where its linear model is used)."""
         return params.speed_max_mps
 
+    def speed_band_mps(self, params: Any, settings: Any) -> tuple[float, float]:
+        """The airframe's band (where its linear model holds): WP_SPEED below it would stall the model."""
+        return params.speed_min_mps, params.speed_max_mps
+
     def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:
         """fw-lqr estimates no faults: no evidence (the adaptive law of 5.2.2 will report it)."""
         return False

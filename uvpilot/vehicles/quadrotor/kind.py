@@ -121,6 +121,9 @@ class QuadrotorKind:
         assert settings.reference is not None
         return settings.reference.max_speed_mps  # the outer loop's limit
 
+    def speed_band_mps(self, params: Any, settings: Any) -> tuple[float, float]:
+        return 0.0, self.max_speed_mps(params, settings)
+
     def actuator_failed(self, params: Any, out: Any, failsafe: Any) -> bool:
         """Only quad-aftc estimates its motors' losses; other laws report no evidence."""
         from uvpilot.fdd.motor_authority import hover_authority_lost

@@ -77,6 +77,9 @@ class UsvKind(LosRouteKind):
         """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
         return params.propulsion.actuator.bounds[1] / params.d11
 
+    def speed_band_mps(self, params: Any, settings: Any) -> tuple[float, float]:
+        return 0.0, self.max_speed_mps(params, settings)
+
     def follow_limits(self, params: Any, settings: Any) -> Any:
         """A formation may ask for any speed up to the top speed and the heading loop's largest yaw rate;
         the heading loop's bandwidth is its designed natural frequency."""
