@@ -174,6 +174,7 @@ class Supervisor:
         self.failsafe = FailsafeMonitor(config.failsafe)
         self.period_s = 1.0 / config.rate_hz
         self.record_rows = bool(config.log_dir)
+        self._flown_since_armed = False  # in lockstep the world waits for the first flown step (_world_waits)
         self._mode = Mode.HOLD
         self.mission_state = mavlink2.MISSION_STATE_NO_MISSION
         self.ap_lost = True
@@ -951,21 +952,30 @@ class Supervisor:
 
     # ------------------------------------------------------------ the GNC step
     def flying(self) -> bool:
-        """The pipeline's demand goes to the autopilot this period (otherwise neutral, or nothing in lockstep)."""
-        # a vehicle that hovers cannot stop its thrust in the air: in HOLD it hovers where it is (in lockstep
-        # the world waits instead, as it does for a boat that holds)
+        """The pipeline's demand goes to the autopilot this period (otherwise neutral, or nothing while the
+        lockstep world waits for the start: :meth:`world_waits`)."""
+        # a vehicle that hovers cannot stop its thrust in the air: in HOLD it hovers where it is
         steered = self.mode in STEERED or (self.kind.hovers_in_hold and self.mode == Mode.HOLD
-                                           and not self.cfg.lockstep)
+                                           and not self.world_waits())
         return (steered and self.ap.armed and not self.ap_lost and not self.fs_stop and self.gnc.active
                 and self.ap.in_control)
 
+    def world_waits(self) -> bool:
+        """Whether a lockstep world is left waiting for this vehicle's start: until its first flown step since
+        it was armed, so a lockstep run begins where the in-process run does. From then on every frame is
+        answered, in HOLD too (neutral, or a hover), so holding never freezes the world. Real time: never."""
+        return self.cfg.lockstep and not self._flown_since_armed
+
     def _gnc_step(self, nav: NavState, dt_s: float) -> None:
+        if not self.ap.armed:
+            self._flown_since_armed = False
         if self.kind.can_land and self.nav_gap(nav, dt_s):
             return  # no navigation: the blind descent was sent instead
         if not self.flying():
-            if not self.cfg.lockstep:
+            if not self.world_waits():
                 self._send_neutral()
             return
+        self._flown_since_armed = True
         if self.mode == Mode.FOLLOW:
             out = self._follow_step(nav, dt_s)
             if out is None:
