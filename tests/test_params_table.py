@@ -213,7 +213,6 @@ def test_the_fixedwing_and_the_quadrotor_take_their_numbers_while_running() -> N
     """Each kind's ``retune``: the aircraft's path follower, the quadrotor's carrot reference."""
     from uvpilot.loading.configs import load_config
     from uvpilot.shipped import config_arg
-    from uvpilot.shipped import config_arg
 
     for name in ("fixedwing-sitl", "quad-sitl"):
         cfg = load_config(config_arg(name))
