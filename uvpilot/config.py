@@ -124,6 +124,7 @@ Every problem raises :class:`uvpilot.errors.ConfigError` with file, line and fie
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, replace
 from typing import Any
@@ -132,7 +133,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.control.params import ControlParams
-from uvpilot.formation.spec import FormationSpec
+from uvpilot.formation.spec import FormationSpec, MemberPlace
 from uvpilot.errors import ConfigError
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.mavlink.autopilot import AUTOPILOT_KINDS, MODE_TIMEOUT_S, SETPOINT_KINDS
@@ -255,6 +256,33 @@ class FormationConfig:
     def follows(self) -> bool:
         """Whether this member has a place to keep (the leader of a leader-follower formation has none)."""
         return self.spec.place(self.member) is not None
+
+    @property
+    def own_place(self) -> MemberPlace:
+        """This member's place (ValueError for a member without one: a leader-follower formation's leader)."""
+        place = self.spec.place(self.member)
+        if place is None:
+            raise ValueError(f"{self.member} has no place in the formation (it leads)")
+        return place
+
+    def with_own_place(self, place: MemberPlace) -> "FormationConfig":
+        """This configuration with the member at ``place`` (a follower's FORM_FWD_M / FORM_RIGHT_M).
+
+        ValueError when it cannot be: not a leader-follower follower, a non-finite offset, or a place
+        closer to the leader than the avoidance's d_min (the follower would keep station inside the
+        distance at which it is pushed away)."""
+        if self.spec.kind != "leader_follower":
+            raise ValueError("a consensus member's place is every neighbour's too: change it in the fleet file")
+        own = self.own_place
+        if not (math.isfinite(place.forward_m) and math.isfinite(place.right_m)):
+            raise ValueError(f"a place needs finite offsets, got {place.forward_m!r}, {place.right_m!r}")
+        d_min = self.spec.avoidance.d_min_m
+        if math.hypot(place.forward_m, place.right_m) < d_min:
+            raise ValueError(f"the place ({place.forward_m:g}, {place.right_m:g}) m is closer to the leader than "
+                             f"the avoidance's d_min {d_min:g} m")
+        moved = replace(own, forward_m=place.forward_m, right_m=place.right_m)
+        places = tuple(moved if p.name == self.member else p for p in self.spec.places)
+        return replace(self, spec=replace(self.spec, places=places))
 
 
 @dataclass(frozen=True)

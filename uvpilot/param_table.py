@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from uvpilot.config import FAILSAFE, FENCE, ServiceConfig
@@ -57,9 +57,14 @@ TUNABLE_RECORDS: tuple[Record, ...] = (ALOS, ILOS, LOOKAHEAD_CONSTANT, LOOKAHEAD
 _QUAD_LAW = Field("law", type="choice", choices=QUAD_CONTROL_LAWS, doc="the quadrotor's inner controller")
 _FW_LAW_NAME = "fixedwing.control"
 WP_SPEED = Field("speed_mps", unit="m/s", gt=0, doc="speed of a route whose items give none (and of GUIDED)")
+# a follower's place in its leader's frame; bounded as a DO_REPOSITION target is (the flat-earth map is local)
+_FORM_FORWARD = Field("forward_m", unit="m", gt=-100_000.0, lt=100_000.0,
+                      doc="this follower's place ahead of its leader (behind: < 0)")
+_FORM_RIGHT = Field("right_m", unit="m", gt=-100_000.0, lt=100_000.0,
+                    doc="this follower's place to its leader's right (left: < 0)")
 TUNABLE_FIELDS: tuple[tuple[str, Field], ...] = (
     ("guidance", GUIDANCE_LAW), ("guidance", MIN_SPEED), ("control", CONTROL_LAW), ("quad.control", _QUAD_LAW),
-    ("", WP_SPEED),
+    ("", WP_SPEED), ("formation", _FORM_FORWARD), ("formation", _FORM_RIGHT),
 )
 
 #: the MAVLink name of each tunable, by (record name, YAML key); failsafe actions by cause follow
@@ -107,6 +112,8 @@ PARAM_NAMES: Mapping[tuple[str, str], str] = {
     ("failsafe", "actuator_max_fault_fraction"): "FS_ACT_MAX_FAULT",
     ("failsafe.fence", "margin_m"): "FENCE_MARGIN",
     ("failsafe.fence", "clear_m"): "FENCE_CLEAR",
+    ("formation", "forward_m"): "FORM_FWD_M",
+    ("formation", "right_m"): "FORM_RIGHT_M",
 }
 #: the failsafe action of each cause (``failsafe.actions.<cause>``)
 ACTION_OF_CAUSE: Mapping[Cause, str] = {
@@ -223,13 +230,19 @@ _NAME_OF_ACTION = {a: n for n, a in ACTION_BY_NAME.items()}
 
 
 def _with(obj: Any, path: Sequence[str], value: Any) -> Any:
-    """``obj`` with the attribute at ``path`` replaced, every dataclass on the way rebuilt (and so checked)."""
+    """``obj`` with the attribute at ``path`` replaced, every dataclass on the way rebuilt (and so checked).
+
+    An attribute that is not a field but a property with a ``with_<name>`` method beside it (a formation
+    member's ``own_place``) is written through that method, which checks it."""
     head, rest = path[0], path[1:]
     if isinstance(obj, Mapping):
         new = dict(obj)
         new[Cause(head)] = value if not rest else _with(obj[Cause(head)], rest, value)
         return new
-    return replace(obj, **{head: value if not rest else _with(getattr(obj, head), rest, value)})
+    new_value = value if not rest else _with(getattr(obj, head), rest, value)
+    if head not in {f.name for f in fields(obj)}:
+        return getattr(obj, f"with_{head}")(new_value)
+    return replace(obj, **{head: new_value})
 
 
 def _spec(record: Record | str, key: str, path: tuple[str, ...], **kw: Any) -> ParamSpec:
@@ -283,6 +296,13 @@ def _failsafe_specs(can_land: bool) -> list[ParamSpec]:
 
 
 #: the groups a kind's ``param_groups`` may name, each the specs it brings
+def _formation_place_specs() -> list[ParamSpec]:
+    """A leader-follower follower's place: moved along a line over the parameter ramp (FormationMember.move_place)."""
+    path = ("formation", "own_place")
+    return [_spec("formation", "forward_m", path + ("forward_m",), field=_FORM_FORWARD),
+            _spec("formation", "right_m", path + ("right_m",), field=_FORM_RIGHT)]
+
+
 GROUPS: Mapping[str, Callable[[], list[ParamSpec]]] = {
     "los-guidance": _guidance_specs,
     "boat-control": _boat_control_specs,
@@ -308,8 +328,10 @@ class ParamTable:
 
     @classmethod
     def for_vehicle(cls, groups: Sequence[str], can_land: bool,
-                    speed_band_mps: tuple[float, float] | None = None) -> "ParamTable":
-        """``speed_band_mps``: the kind's (slowest, fastest) route speed; a slowest of 0 adds nothing to > 0."""
+                    speed_band_mps: tuple[float, float] | None = None, *,
+                    formation_place: bool = False) -> "ParamTable":
+        """``speed_band_mps``: the kind's (slowest, fastest) route speed; a slowest of 0 adds nothing to > 0.
+        ``formation_place``: the vehicle follows a leader at a place of its own (FORM_FWD_M, FORM_RIGHT_M)."""
         specs: list[ParamSpec] = []
         for g in groups:
             specs += GROUPS[g]()
@@ -317,6 +339,8 @@ class ParamTable:
         specs.append(_spec("", "speed_mps", ("default_speed_mps",), field=WP_SPEED, upper=upper,
                            lower=lower if lower > 0 else None))
         specs += _failsafe_specs(can_land)
+        if formation_place:
+            specs += _formation_place_specs()
         return cls(specs)
 
     def __len__(self) -> int:

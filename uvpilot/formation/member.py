@@ -16,8 +16,9 @@ Every fresh neighbour is also an obstacle of radius 0 for the collision avoidanc
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from uvpilot.formation.consensus import ConsensusFormation, ConsensusParams, FormationReference
 from uvpilot.formation.graph import CommGraph
@@ -26,7 +27,7 @@ from uvpilot.formation.leader_follower import FormationCommand, FormationPiParam
 from uvpilot.formation.leader_frame import UnicycleState
 from uvpilot.formation.neighbour import NeighbourState
 from uvpilot.formation.semi_rigid import SemiRigidFormation
-from uvpilot.formation.spec import FormationSpec
+from uvpilot.formation.spec import FormationSpec, MemberPlace
 
 __all__ = ["FOLLOWING", "HOLDING", "LOST", "VehicleLimits", "MemberOutput", "FormationMember"]
 
@@ -88,7 +89,42 @@ class FormationMember:
             self._avoidance = CollisionAvoidance(spec.avoidance)
             self._semi_rigid = None
         self.limits = limits
+        self._move: tuple[MemberPlace, MemberPlace, float, float] | None = None  # from, to, ramp s, elapsed s
         self.reset()
+
+    def move_place(self, forward_m: float, right_m: float, ramp_s: float) -> None:
+        """A follower's new place in its leader's frame, reached along a straight line over ``ramp_s`` of
+        its steps (so its references do not jump; :meth:`step` moves it). The gains stay those of the
+        place it started with (the gain rule's spacing is the formation's, fixed at start). Only a
+        leader-follower's follower has a place of its own to move: a consensus member's is shared
+        with its neighbours' laws (ValueError)."""
+        if self._semi_rigid is None:
+            raise ValueError("a consensus member's place is every neighbour's too: change it in the fleet file")
+        if not (math.isfinite(forward_m) and math.isfinite(right_m) and math.isfinite(ramp_s) and ramp_s >= 0):
+            raise ValueError(f"a place needs finite offsets and ramp_s >= 0, got {forward_m!r}, {right_m!r}, {ramp_s!r}")
+        target = replace(self.place, forward_m=forward_m, right_m=right_m)
+        self._move = (self.place, target, ramp_s, 0.0)
+        if ramp_s == 0.0:
+            self._advance_move(0.0)
+
+    @property
+    def moving_to(self) -> MemberPlace | None:
+        """The place a :meth:`move_place` is taking the follower to, while it is under way."""
+        return None if self._move is None else self._move[1]
+
+    def _advance_move(self, dt_s: float) -> None:
+        """One step of a place move: the offsets a fraction ``elapsed / ramp`` of the way (the target at the end)."""
+        assert self._move is not None and self._semi_rigid is not None
+        start, target, ramp_s, elapsed = self._move
+        elapsed += dt_s
+        f = 1.0 if ramp_s == 0.0 or elapsed >= ramp_s else elapsed / ramp_s
+        place = target if f == 1.0 else replace(
+            start, forward_m=start.forward_m + f * (target.forward_m - start.forward_m),
+            right_m=start.right_m + f * (target.right_m - start.right_m))
+        self.place = place
+        law = self._semi_rigid.pi
+        law.params = replace(law.params, forward_offset_m=place.forward_m, lateral_offset_m=place.right_m)
+        self._move = None if f == 1.0 else (start, target, ramp_s, elapsed)
 
     def reset(self) -> None:
         """Follow afresh: integrators and filters to rest, not holding, not lost."""
@@ -118,6 +154,8 @@ class FormationMember:
             return MemberOutput(FormationCommand(self._last.speed_mps, 0.0), HOLDING, {"status": 1.0})
         self._stale_since_s = None
         self.status = FOLLOWING
+        if self._move is not None:
+            self._advance_move(dt_s)
         others = list(obstacles) + [Obstacle(s.state.north_m, s.state.east_m) for s in fresh.values()]
         if self._semi_rigid is not None:
             leader = watched[self.watched[0]].state

@@ -26,7 +26,7 @@ from uvpilot.mavlink.param_protocol import ParamServer, bytewise_encoding, param
 from uvpilot.param_table import ParamRefused, ParamTable
 from uvpilot.service.param_store import ParamStore
 from uvpilot.supervisor.events import Action, LogLine, SendGcs, StatusText
-from uvpilot.supervisor.param_ramp import RampedPipeline
+from uvpilot.supervisor.param_ramp import PARAM_RAMP_S, RampedPipeline
 
 __all__ = ["VehicleParameters"]
 
@@ -54,7 +54,10 @@ class VehicleParameters:
                 ) -> tuple["VehicleParameters", ServiceConfig]:
         """The vehicle's parameters and its configuration with the stored values applied
         (``speed_band_mps``: the kind's route speeds, which bound WP_SPEED)."""
-        table = ParamTable.for_vehicle(config.kind.param_groups, config.kind.can_land, speed_band_mps)
+        f = config.formation
+        table = ParamTable.for_vehicle(config.kind.param_groups, config.kind.can_land, speed_band_mps,
+                                       formation_place=f is not None and f.spec.kind == "leader_follower"
+                                       and f.follows)
         store = ParamStore(config.state_dir) if config.state_dir else None
         report: list[tuple[int, str]] = []
         cfg = config
@@ -114,6 +117,8 @@ class VehicleParameters:
         if sup is not None:
             sup.cfg = cfg
             sup.failsafe.params = cfg.failsafe
+            if sup.formation is not None and cfg.formation is not None:
+                sup.formation.retune(cfg.formation, PARAM_RAMP_S)  # a follower's place, moved over the ramp
         if self.pipeline is not None:
             self.pipeline.retune(cfg)
         actions: list[Action] = []

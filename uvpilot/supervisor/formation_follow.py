@@ -62,6 +62,16 @@ class FormationFollow:
         if self.member is not None:
             self.member.reset()
 
+    def retune(self, cfg: FormationConfig, ramp_s: float) -> None:
+        """The configuration's numbers in force (a parameter set): a follower's new place is moved to over
+        ``ramp_s`` of its steps, its law's state kept."""
+        old, self.cfg = self.cfg, cfg
+        if self.member is None or not cfg.follows:
+            return
+        place = cfg.own_place
+        if place != old.own_place:
+            self.member.move_place(place.forward_m, place.right_m, ramp_s)
+
     # ------------------------------------------------------------ what goes out, what comes in
     def own_messages(self, nav: NavState, origin_lat_deg: float, origin_lon_deg: float) -> PositionMessages:
         """This vehicle's state at ``nav`` as its peers receive it."""
