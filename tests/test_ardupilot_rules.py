@@ -83,8 +83,10 @@ def flight(vessel, peer_argv: list[str], mission: str = SQUARE, setpoint: str = 
 
 
 # ---------------------------------------------------------------- GUIDED refused until the EKF uses GPS
+# Without EKF_STATUS_REPORT (--no-ekf-report: a firmware that does not stream it) the adapter's fallback is to
+# ask again after each refusal; with the report it waits for the estimate (the tests after these two).
 def test_guided_refused_17_s_after_arming_is_asked_for_until_taken_and_the_mission_completes(vessel):
-    run = flight(vessel, ["--position-ok-after", "17"], mission=NORTH)
+    run = flight(vessel, ["--position-ok-after", "17", "--no-ekf-report"], mission=NORTH)
     peer, seen = run.peer.report(), run.seen
     assert seen.completed_t is not None, seen.texts
     assert seen.reached == [2, 3]  # item 0 is home, item 1 the speed
@@ -106,7 +108,8 @@ def test_guided_refused_17_s_after_arming_is_asked_for_until_taken_and_the_missi
 
 
 def test_guided_refused_past_the_mode_timeout_gives_up_saying_what_the_firmware_answered(vessel):
-    run = flight(vessel, ["--position-ok-after", "40"], extra=", mode_timeout_s: 20", t_end_s=30.0)
+    run = flight(vessel, ["--position-ok-after", "40", "--no-ekf-report"], extra=", mode_timeout_s: 20",
+                 t_end_s=30.0)
     seen = run.seen
     assert seen.completed_t is None
     [text] = seen.text_matching("no GUIDED")
@@ -117,6 +120,34 @@ def test_guided_refused_past_the_mode_timeout_gives_up_saying_what_the_firmware_
     assert run.sup.mode.name == "HOLD"
     mode_commands = run.peer.report()["mode_commands"]
     assert len(mode_commands) == 19 and mode_commands[-1]["t"] == pytest.approx(21.8)  # none after giving up
+
+
+def test_with_the_ekf_report_guided_is_asked_for_once_the_estimate_is_good_and_the_wait_is_said(vessel):
+    """EKF_STATUS_REPORT in the ardupilotmega dialect: no request is refused, none is sent while the filter is in
+    constant-position mode, and GUIDED is asked for within one report (0.5 s) and a monitor tick of 18 s."""
+    run = flight(vessel, ["--position-ok-after", "17"], mission=NORTH)
+    peer, seen = run.peer.report(), run.seen
+    assert seen.completed_t is not None, seen.texts
+    assert run.sup.ap.ekf_flags is not None and run.sup.ap.ekf_flags & 16  # EKF_POS_HORIZ_ABS, read from the link
+    assert [c["result"] for c in peer["mode_commands"] if c["param2"] == 15] == [ACCEPTED]  # asked once, taken
+    guided = [m for m in peer["modes"] if m["mode"] == "GUIDED"]
+    assert len(guided) == 1 and ARM_T_S + 17.0 <= guided[0]["t"] <= ARM_T_S + 17.0 + 0.5 + 0.1 + 0.05
+    [waiting] = seen.text_matching("waiting for the autopilot's position estimate")
+    assert waiting == ("uvpilot: waiting for the autopilot's position estimate before asking for GUIDED "
+                       "(EKF_STATUS_REPORT 0x00a7: attitude, horizontal velocity, vertical velocity, absolute "
+                       "altitude, constant-position mode)")
+    assert seen.text_matching("the autopilot's position estimate is good: asking for GUIDED")
+    assert peer["violations"] == []
+
+
+def test_an_estimate_that_never_comes_good_gives_up_at_the_mode_timeout_naming_the_flags(vessel):
+    run = flight(vessel, ["--position-ok-after", "40"], extra=", mode_timeout_s: 20", t_end_s=30.0)
+    [text] = run.seen.text_matching("no GUIDED")
+    assert text == ("uvpilot: no GUIDED: its position estimate was not good within 20 s (EKF_STATUS_REPORT "
+                    "0x00a7: attitude, horizontal velocity, vertical velocity, absolute altitude, constant-position "
+                    "mode), holding")
+    assert run.peer.report()["mode_commands"] == []  # nothing was asked that the firmware would refuse
+    assert run.seen.results(START)[-1] == FAILED
 
 
 def _stepped(vessel, peer_argv: list[str]) -> SteppedRun:  # type: ignore[no-untyped-def]

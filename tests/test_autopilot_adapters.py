@@ -356,12 +356,13 @@ def test_periodic_heartbeat_and_stream_requests_once_per_boot():
     hb = [m for m in first if m.get_type() == "HEARTBEAT"]
     iv = [(int(m.param1), m.param2) for m in first if m.get_type() == "COMMAND_LONG" and m.command == 511]
     assert len(hb) == 1 and hb[0].type == mavlink2.MAV_TYPE_ONBOARD_CONTROLLER
-    assert iv == [(32, 40_000.0), (30, 40_000.0)]  # LOCAL_POSITION_NED, ATTITUDE every 1e6 / 25 us
+    # LOCAL_POSITION_NED, ATTITUDE every 1e6 / 25 us; ArduPilot's EKF_STATUS_REPORT (193) at 2 Hz
+    assert iv == [(32, 40_000.0), (30, 40_000.0), (193, 500_000.0)]
     assert ap.periodic(0.5) == []                  # heartbeat once a second, intervals once
     assert [m.get_type() for m in ap.periodic(1.0)] == ["HEARTBEAT"]
     ap.handle(wire(mavlink2.MAVLink_system_time_message(0, 90_000)), 1.1)
     ap.handle(wire(mavlink2.MAVLink_system_time_message(0, 100)), 1.2)  # rebooted: streams forgotten
-    assert [int(m.param1) for m in ap.periodic(1.3) if m.get_type() == "COMMAND_LONG"] == [32, 30]
+    assert [int(m.param1) for m in ap.periodic(1.3) if m.get_type() == "COMMAND_LONG"] == [32, 30, 193]
 
 
 # ---------------------------------------------------------------- Copter

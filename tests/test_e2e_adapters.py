@@ -170,15 +170,31 @@ def _gcs_acks(tmp: Path, command: int) -> list[int]:
     return results
 
 
+def _gcs_texts(tmp: Path) -> list[str]:
+    """The STATUSTEXTs the daemon sent its ground stations, from its gcs tlog."""
+    from pymavlink import mavutil
+    [tlog] = sorted((tmp / "daemon").glob("*-gcs.tlog"))
+    conn = mavutil.mavlink_connection(str(tlog), dialect="common")
+    texts = []
+    while (m := conn.recv_match(type="STATUSTEXT")) is not None:
+        texts.append(m.text if isinstance(m.text, str) else m.text.decode(errors="replace"))
+    return texts
+
+
 async def test_rover_guided_refused_until_the_ekf_is_ready_then_the_mission_completes(stacks, tmp_path):
-    # the peer answers GUIDED FAILED for 3 s after arming (its position estimate), far inside mode_timeout_s 30
+    # the peer refuses GUIDED for 3 s after arming (its position estimate), far inside mode_timeout_s 30, and
+    # says so in EKF_STATUS_REPORT (ardupilotmega, over the real link): the adapter waits on the report
     s, progress, report = await _flight(stacks, tmp_path, 60.0, "ardupilot-rover", "velocity_yaw",
                                         "ardupilot_rover_peer.py", ("--position-ok-after", "3"))
     assert progress.completed, s.logs()
     assert report["violations"] == [], report["violations"]
     results = [c["result"] for c in report["mode_commands"]]
-    assert results[0] == mavlink2.MAV_RESULT_FAILED and report["mode_refusals"] >= 2  # one a second for 3 s
-    assert results[report["mode_refusals"]] == mavlink2.MAV_RESULT_ACCEPTED
+    # at most the one request sent before the first report arrives is refused; after it every request is
+    # accepted (one more may go out when the 1 Hz HEARTBEAT has not shown GUIDED 1.5 s after the first)
+    rest = results[report["mode_refusals"]:]
+    assert report["mode_refusals"] <= 1 and rest and set(rest) == {mavlink2.MAV_RESULT_ACCEPTED}, results
+    texts = "".join(_gcs_texts(tmp_path))  # chunked texts in order, joined as a ground station does
+    assert "waiting for the autopilot's position estimate" in texts, texts
     # MISSION_START: IN_PROGRESS while the firmware refused (once a second), then ACCEPTED, over the wire
     acks = _gcs_acks(tmp_path, mavlink2.MAV_CMD_MISSION_START)
     assert acks[-1] == mavlink2.MAV_RESULT_ACCEPTED and len(acks) >= 3

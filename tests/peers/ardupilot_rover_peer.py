@@ -6,6 +6,10 @@ the source: Rover/mode.cpp, Rover/GCS_MAVLink_Rover.cpp, Rover/mode_guided.cpp):
   DO_SET_MODE answered MAV_RESULT_FAILED with the STATUSTEXT "Flight mode change failed",
   until ``--position-ok-after`` seconds after arming (the moment ArduPilot's EKF starts
   using GPS; 0: at once). Disarmed, every mode is taken (Mode::enter skips its checks).
+- EKF_STATUS_REPORT (ardupilotmega) at 2 Hz tells the same: attitude and velocities estimated,
+  and until the position is good the filter in constant-position mode without a horizontal
+  position; from then on an absolute horizontal position (``--no-ekf-report``: none sent, as
+  a firmware whose stream was not asked for).
 - SET_POSITION_TARGET_LOCAL_NED only in GUIDED (else ignored and counted); frame 1, 7, 8
   or 9; x and y both used or both ignored, vx and vy likewise; acceleration unsupported;
   at least one of position, velocity, yaw, yaw rate. The speed is |(vx, vy)| limited to
@@ -31,6 +35,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from firmware import FirmwarePeer, Target, mav, parse_args  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega  # noqa: E402
 
 MANUAL, HOLD, AUTO, GUIDED = 0, 4, 10, 15
 GUIDED_TIMEOUT_S = 3.0
@@ -48,6 +53,7 @@ class RoverPeer(FirmwarePeer):
     def __init__(self, args: Any, **link: Any) -> None:
         super().__init__(args, **link)
         self.last_target_t: float | None = None
+        self.next_ekf = 0.0
         self.rc: dict[int, int] = {}
         self.rc_t: float | None = None
         self.timeouts = 0
@@ -57,13 +63,26 @@ class RoverPeer(FirmwarePeer):
         self.speed_targets: list[float] = []
         self.params["WP_SPEED"] = args.wp_speed
 
+    def position_ok(self) -> bool:
+        """The EKF's horizontal position is good: ``--position-ok-after`` s after arming (always, disarmed)."""
+        return self.armed_t is None or self.now() - self.armed_t >= self.args.position_ok_after
+
+    def telemetry(self, t: float) -> None:
+        super().telemetry(t)
+        if self.args.no_ekf_report or t < self.next_ekf:
+            return
+        self.next_ekf = t + 0.5
+        a = ardupilotmega
+        flags = a.EKF_ATTITUDE | a.EKF_VELOCITY_HORIZ | a.EKF_VELOCITY_VERT | a.EKF_POS_VERT_ABS
+        flags |= a.EKF_POS_HORIZ_ABS | a.EKF_POS_HORIZ_REL if self.position_ok() else a.EKF_CONST_POS_MODE
+        self.send(a.MAVLink_ekf_status_report_message(flags, 0.1, 0.1, 0.1, 0.05, 0.0, 0.0))
+
     def on_mode_change(self) -> None:
         self.last_target_t = None
 
     def mode_request(self, m: Any) -> tuple[int, int | None]:
         custom = int(m.param2)
-        position_ok = self.armed_t is None or self.now() - self.armed_t >= self.args.position_ok_after
-        if custom in NEEDS_POSITION and self.armed and not position_ok:
+        if custom in NEEDS_POSITION and self.armed and not self.position_ok():
             self.mode_refusals += 1
             self.send(mav.MAVLink_statustext_message(mav.MAV_SEVERITY_WARNING, b"Flight mode change failed"))
             return mav.MAV_RESULT_FAILED, None
@@ -188,6 +207,7 @@ def _extra(p: Any) -> None:
     p.add_argument("--rc-override-time", type=float, default=3.0, help="RC_OVERRIDE_TIME, s")
     p.add_argument("--position-ok-after", type=float, default=0.0,
                    help="s after arming until GUIDED / AUTO / RTL are taken (the EKF's 'using GPS')")
+    p.add_argument("--no-ekf-report", action="store_true", help="send no EKF_STATUS_REPORT")
 
 
 def rover_args(argv: list[str]) -> Any:

@@ -22,6 +22,7 @@ from uvpilot.loading.configs import parse_config
 from uvpilot.loading.missions import parse_mission
 from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.mission_items import mission_to_items
+from uvpilot.mavlink.transport import dialect_module
 from uvpilot.supervisor.events import (AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        ControlTick, FromAutopilot, FromGcs, MissionLoaded, MonitorTick,
                                        SendAutopilot, SendGcs, StatusText)
@@ -69,7 +70,7 @@ class SteppedRun:
         self.k = 0
         self.outbox = _Outbox()
         self.peer = peer_cls(peer_args, link=self.outbox, clock=lambda: self.t)
-        self._from_peer = mavlink2.MAVLink(None)
+        self._from_peer = dialect_module(self.sup.ap.dialect).MAVLink(None)  # as the daemon's autopilot link decodes
         self._companion = mavlink2.MAVLink(None, srcSystem=self.cfg.system_id,
                                            srcComponent=mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER)
         self._gcs = mavlink2.MAVLink(None, srcSystem=255, srcComponent=mavlink2.MAV_COMP_ID_MISSIONPLANNER)

@@ -70,6 +70,8 @@ def request_origin_command(target: tuple[int, int]) -> Any:
 class ActuatorAutopilot:
     """State of the link to one autopilot, fed message by message."""
 
+    dialect = "common"  # the built-in SITL speaks the common dialect
+
     def __init__(self) -> None:
         self.identity: AutopilotIdentity | None = None
         self.armed = False

@@ -62,6 +62,10 @@ class ArduCopter(LocalNedAutopilot):
     autopilot_type = mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
     mode_names = COPTER_MODES
     firmware_name = "Copter"
+    # Copter's GUIDED needs a position too (``Copter::position_ok``: an absolute or relative horizontal
+    # position, not in constant-position mode when armed): the same reading of EKF_STATUS_REPORT
+    dialect = "ardupilotmega"
+    reads_ekf = True
     min_thrust = 0.0
 
     @property

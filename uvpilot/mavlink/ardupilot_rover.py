@@ -128,6 +128,8 @@ class ArduPilotRover(MavlinkAutopilot):
 
     autopilot_type = mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
     mode_names = ROVER_MODES
+    dialect = "ardupilotmega"
+    reads_ekf = True
 
     def __init__(self, setpoint: str = "velocity_yaw", *, wp_speed_mps: float = 2.0,
                  rc: RcMapping = RcMapping(), telemetry_rate_hz: float = 25.0, reboot_gap_s: float = 2.5,
@@ -189,6 +191,10 @@ class ArduPilotRover(MavlinkAutopilot):
     @property
     def release_mode(self) -> int:
         return ROVER_HOLD
+
+    @property
+    def control_needs_position(self) -> bool:
+        return self.control_mode != ROVER_MANUAL  # MANUAL is taken without a position (RC override)
 
     def set_mode_command(self, custom_mode: int) -> Any:
         ts, tc = self._target()

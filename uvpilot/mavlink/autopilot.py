@@ -31,6 +31,11 @@ the DO_SET_MODE is answered MAV_RESULT_FAILED with a "Flight mode change failed"
 STATUSTEXT): the request is sent at engage, repeated 1.5 s later when no HEARTBEAT
 shows the mode, 1 s after each FAILED or TEMPORARILY_REJECTED answer, until
 ``mode_timeout_s`` has passed since engage; DENIED or UNSUPPORTED ends it at once.
+Where the firmware reports its estimator (ArduPilot's EKF_STATUS_REPORT, asked at 2 Hz; the
+link is then decoded in the ``ardupilotmega`` dialect) a request that needs a position is not
+sent while the report says the estimate is not good (:mod:`uvpilot.mavlink.ekf_status`): the
+adapter says what it waits for and asks as soon as the report says it may. Without a report
+the retries above are the fallback.
 
 :class:`MavlinkAutopilot` implements the shared part: identity, armed state,
 custom mode, the navigation frame (LOCAL_POSITION_NED + the latest ATTITUDE),
@@ -49,6 +54,7 @@ from typing import TYPE_CHECKING, Any
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.control.angles import wrap_pi
+from uvpilot.mavlink.ekf_status import EKF_STATUS_REPORT_ID, describe_flags, position_ok
 from uvpilot.mavlink.actuator_autopilot import (ActuatorAutopilot, AutopilotIdentity, arm_disarm_command,
                                                  nav_from_mavlink, request_origin_command)
 from uvpilot.models.signals import NavState
@@ -91,6 +97,7 @@ MASK_RATES_THRUST = mavlink2.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE  # 128
 
 _HEARTBEAT_PERIOD_S = 1.0
 _MODE_RETRY_S = 1.5   # resend the mode command when no HEARTBEAT shows it by then
+_EKF_RATE_HZ = 2.0  # EKF_STATUS_REPORT asked at this rate (a mode request waits at most half a second on it)
 _MODE_REFUSED_RETRY_S = 1.0  # and this long after a FAILED / TEMPORARILY_REJECTED answer
 #: how long a mode request is repeated by default (``autopilot.mode_timeout_s``)
 MODE_TIMEOUT_S = 30.0
@@ -167,6 +174,9 @@ class Autopilot(ABC):
     origin_lon_deg: float | None
     nav: NavState | None
     acks: dict[int, int]
+    #: the MAVLink dialect its link is decoded with (uvpilot.mavlink.transport.DIALECTS): ArduPilot's
+    #: ``ardupilotmega`` for the messages only it sends (EKF_STATUS_REPORT), else ``common``
+    dialect: str = "common"
 
     @abstractmethod
     def handle(self, msg: Any, now_s: float) -> NavState | None:
@@ -278,6 +288,8 @@ class MavlinkAutopilot(Autopilot):
         self._mode_before_gap: int | None = None
         self._next_hb_s = -math.inf
         self._streams_asked = False
+        self.ekf_flags: int | None = None   # EKF_STATUS_REPORT's flags, where the firmware sends it (reads_ekf)
+        self._estimate_awaited = False      # a mode request is held back until the position estimate is good
 
     # ------------------------------------------------------------ firmware specifics
     @property
@@ -303,6 +315,21 @@ class MavlinkAutopilot(Autopilot):
         """True when the mode command may be sent now (PX4 waits for its setpoint stream)."""
         return True
 
+    #: the firmware reports its estimator's state in EKF_STATUS_REPORT (ArduPilot), which the mode
+    #: request then waits on (:func:`uvpilot.mavlink.ekf_status.position_ok`)
+    reads_ekf = False
+
+    @property
+    def control_needs_position(self) -> bool:
+        """Whether the firmware takes :attr:`control_mode` only with a good position estimate."""
+        return True
+
+    def _estimate_short(self) -> bool:
+        """The firmware has said (EKF_STATUS_REPORT) that its position estimate is not good enough for our mode;
+        without a report (older firmware, the stream not sent) nothing is known and the request goes out."""
+        return (self.reads_ekf and self.control_needs_position and self.ekf_flags is not None
+                and not position_ok(self.ekf_flags, self.armed))
+
     # ------------------------------------------------------------ incoming
     def handle(self, msg: Any, now_s: float) -> NavState | None:
         mtype = msg.get_type()
@@ -326,6 +353,8 @@ class MavlinkAutopilot(Autopilot):
                 return self._frame(msg)
         elif mtype == "SYSTEM_TIME":
             self._boot_time(msg.time_boot_ms)
+        elif mtype == "EKF_STATUS_REPORT" and self.reads_ekf:
+            self.ekf_flags = int(msg.flags)
         return None
 
     def _heartbeat(self, msg: Any, now_s: float) -> None:
@@ -377,6 +406,7 @@ class MavlinkAutopilot(Autopilot):
 
     def _rebooted(self, why: str) -> None:
         self.forget_frames()
+        self.ekf_flags = None  # a new boot estimates afresh
         self._streams_asked = False  # a rebooted autopilot forgets our stream rates
         if self._want:
             self._want = self._held = False
@@ -481,7 +511,11 @@ class MavlinkAutopilot(Autopilot):
         if now_s - self._engaged_s >= self.mode_timeout_s:
             n, within = self._mode_tries, f"{self.mode_timeout_s:g} s"
             asked = f"{n} request{'s' if n != 1 else ''} in {within}"
-            if self._mode_answer is None:
+            if self._mode_answer is None and self._estimate_short():
+                assert self.ekf_flags is not None
+                why = (f"its position estimate was not good within {within} "
+                       f"(EKF_STATUS_REPORT {describe_flags(self.ekf_flags)})")
+            elif self._mode_answer is None:
                 why = f"no answer to {asked}" if n else f"no request could be sent in {within}"
             elif self._mode_answer == mavlink2.MAV_RESULT_ACCEPTED:
                 why = f"accepted but still {self.mode_name(self.custom_mode)} after {asked}"
@@ -491,6 +525,20 @@ class MavlinkAutopilot(Autopilot):
             return []
         if now_s < self._mode_due_s or not self._mode_ready(now_s) or self.identity is None:
             return []
+        if self._estimate_short():
+            if not self._estimate_awaited:
+                self._estimate_awaited = True
+                assert self.ekf_flags is not None
+                self._events.append(AutopilotEvent(
+                    EventKind.NOTICE, f"waiting for the autopilot's position estimate before asking for "
+                                      f"{self.mode_name(self.control_mode)} (EKF_STATUS_REPORT "
+                                      f"{describe_flags(self.ekf_flags)})"))
+            return []
+        if self._estimate_awaited:
+            self._estimate_awaited = False
+            self._events.append(AutopilotEvent(
+                EventKind.NOTICE, f"the autopilot's position estimate is good: asking for "
+                                  f"{self.mode_name(self.control_mode)}"))
         self._mode_tries += 1
         self._mode_due_s = now_s + _MODE_RETRY_S
         return [self.set_mode_command(self.control_mode)]
@@ -506,6 +554,8 @@ class MavlinkAutopilot(Autopilot):
             self._streams_asked = True
             out += [self.message_interval(mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED, self.telemetry_rate_hz),
                     self.message_interval(mavlink2.MAVLINK_MSG_ID_ATTITUDE, self.telemetry_rate_hz)]
+            if self.reads_ekf:
+                out.append(self.message_interval(EKF_STATUS_REPORT_ID, _EKF_RATE_HZ))
         if self._boot_unconfirmed_s is not None and now_s - self._boot_unconfirmed_s >= _BOOT_CONFIRM_S:
             self._boot_unconfirmed_s = None  # no boot time came: judge the HEARTBEAT's mode on its own
             self._judge_mode(self._mode_before_gap)

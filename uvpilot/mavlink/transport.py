@@ -65,6 +65,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from types import TracebackType
 
+from pymavlink.dialects.v20 import ardupilotmega
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import LinkError
@@ -72,6 +73,8 @@ from uvpilot.mavlink.signing import SigningPolicy, Verdict
 from uvpilot.mavlink.tlog import TlogWriter
 
 __all__ = [
+    "DIALECTS",
+    "dialect_module",
     "DEFAULT_QUEUE_SIZE",
     "DEFAULT_BAUD",
     "UDP_MAX_PEERS",
@@ -85,6 +88,18 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
+
+#: the dialects a link may be decoded in, by name
+DIALECTS = {"common": mavlink2, "ardupilotmega": ardupilotmega}
+
+
+def dialect_module(name: str):  # type: ignore[no-untyped-def]
+    """The pymavlink module of dialect ``name`` (ValueError for another name)."""
+    try:
+        return DIALECTS[name]
+    except KeyError:
+        raise ValueError(f"unknown MAVLink dialect {name!r}; expected one of {', '.join(DIALECTS)}") from None
+
 
 DEFAULT_QUEUE_SIZE = 10_000
 DEFAULT_BAUD = 115_200
@@ -325,14 +340,16 @@ class MavlinkEndpoint(abc.ABC):
 
     def __init__(self, name: str, source_system: int, source_component: int, *,
                  tlog: TlogWriter | None = None, queue_size: int = DEFAULT_QUEUE_SIZE,
-                 clock_usec: Callable[[], int] | None = None, signing: SigningPolicy | None = None) -> None:
+                 clock_usec: Callable[[], int] | None = None, signing: SigningPolicy | None = None,
+                 dialect: str = "common") -> None:
         if queue_size < 1:
             raise ValueError(f"queue_size must be >= 1, got {queue_size}")
         self.name = name
         self.stats = EndpointStats()
         self._mav = mavlink2.MAVLink(None, source_system, source_component)
         self._mav.robust_parsing = True
-        self._rx_mav = mavlink2.MAVLink(None, source_system, source_component)  # decodes; never holds the key
+        # decodes (never holds the key), in the link's dialect: ArduPilot's messages need ardupilotmega
+        self._rx_mav = dialect_module(dialect).MAVLink(None, source_system, source_component)
         self._rx_mav.robust_parsing = True
         self._signing = signing
         if signing is not None:
@@ -884,6 +901,7 @@ async def open_endpoint(
     reconnect_min_s: float = 0.1,
     reconnect_max_s: float = 5.0,
     signing: SigningPolicy | None = None,
+    dialect: str = "common",
 ) -> MavlinkEndpoint:
     """Open a MAVLink 2 endpoint (URL forms in the module docstring).
 
@@ -910,6 +928,9 @@ async def open_endpoint(
     signing:
         Sign every packet sent and accept only what the policy accepts
         (module docstring); None: an unsigned link.
+    dialect:
+        What received packets are decoded with: ``common`` or ``ardupilotmega``
+        (:data:`DIALECTS`; the latter holds common and ArduPilot's own messages).
 
     Raises
     ------
@@ -922,8 +943,9 @@ async def open_endpoint(
         raise ValueError(f"source ids must be in 0..255, got {source_system}/{source_component}")
     u = parse_url(url)
     name = name or url
+    dialect_module(dialect)  # an unknown dialect is refused before anything is opened
     kw: dict[str, object] = {"tlog": tlog, "queue_size": queue_size, "clock_usec": clock_usec,
-                             "signing": signing}
+                             "signing": signing, "dialect": dialect}
     ep: MavlinkEndpoint
     if u.kind in ("udpin", "udpout"):
         udp = _UdpEndpoint(name, source_system, source_component, server=(u.kind == "udpin"), **kw)

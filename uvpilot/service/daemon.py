@@ -296,7 +296,7 @@ class Daemon:
         ap_tlog, gcs_tlog = ctx.tlogs if ctx.tlogs else (None, None)
         ctx.ap_ep = await open_endpoint(cfg.autopilot.url, source_system=cfg.system_id,
                                         source_component=mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
-                                        tlog=ap_tlog, name="autopilot",
+                                        tlog=ap_tlog, name="autopilot", dialect=ctx.supervisor.ap.dialect,
                                         signing=self._signing_policy(ctx, cfg.autopilot, "autopilot", _AP_LINK_ID))
         ctx.gcs_ep = await open_endpoint(cfg.gcs.url, source_system=cfg.system_id,
                                          source_component=cfg.component_id, tlog=gcs_tlog, name="gcs",
