@@ -1,5 +1,11 @@
-"""A quadrotor's failsafes end to end: ``uvpilot sitl --vehicle quadrotor`` (real time) + ``uvpilot run``
-+ a pymavlink ground station on loopback. Slow: each flies for a while in real time.
+"""A quadrotor's failsafes end to end: ``uvpilot sitl --vehicle quadrotor`` + ``uvpilot run``
++ a pymavlink ground station on loopback. Slow: each flies for a while.
+
+The dead-downlink test runs in real time, because wall-clock timeouts are what it tests (the
+0.5 s navigation and 1.5 s autopilot timeouts, the blind descent's length). The battery test
+runs in lockstep: its cause is the SITL's battery, drained over simulated armed time, and its
+reaction (return, land at home) is flown by the same supervisor and pipeline in either clock;
+its timing is asserted in simulated seconds, read from the frames the relay passes.
 
 The autopilot link passes through :class:`Relay`, which can drop the SITL -> daemon direction
 (heartbeats and navigation) while the daemon's demands still reach the SITL: that is a dead
@@ -51,7 +57,7 @@ vehicle: quadrotor
 airframe: thesis-4.1
 autopilot: {{url: "udpin:127.0.0.1:{ap}", heartbeat_timeout_s: 1.5}}
 gcs: {{url: "udpin:127.0.0.1:{gcs}", heartbeat_timeout_s: 5}}
-loop: {{rate_hz: 100, lockstep: false}}
+loop: {{rate_hz: 100, lockstep: {lockstep}}}
 speed_mps: 1.0
 guidance: {{lookahead_m: 2, acceptance_radius_m: 0.5, vertical_speed_mps: 0.5, max_speed_mps: 3}}
 control: {{law: quad-baseline}}
@@ -121,6 +127,17 @@ class Relay:
         i = int(np.argmin(np.abs(walls - wall_s)))
         return self.clock[i][1] + (wall_s - self.clock[i][0])
 
+    def last_frame_s(self, wall_s: float) -> float:
+        """The simulated time of the last frame the SITL had sent by ``wall_s`` (monotonic): in lockstep
+        the world stands between frames, so this is the simulated time at ``wall_s``."""
+        before = [sim for w, sim in self.clock if w <= wall_s]
+        assert before, "no frame before that moment"
+        return before[-1]
+
+    def wall_of_frame_s(self, sim_s: float) -> float:
+        """When (monotonic) the first frame at or after simulated time ``sim_s`` passed the relay."""
+        return next(w for w, sim in self.clock if sim >= sim_s)
+
     def close(self) -> None:
         self._stop = True
         self._thread.join(2.0)
@@ -129,10 +146,10 @@ class Relay:
 
 
 class QuadStack:
-    """SITL + daemon in real time, the autopilot link through a :class:`Relay`, in ``tmp``."""
+    """SITL + daemon in real time (or in lockstep), the autopilot link through a :class:`Relay`, in ``tmp``."""
 
     def __init__(self, tmp: Path, cache_home: Path, failsafe_yaml: str, north: float, east: float, up: float,
-                 battery_endurance_s: float = 7200.0) -> None:
+                 battery_endurance_s: float = 7200.0, lockstep: bool = False) -> None:
         self.tmp = tmp
         self.cache_home = cache_home  # the daemon's XDG_CACHE_HOME: its LMI cache, shared between runs
         ap_port, self.gcs_port = free_udp_ports(2)
@@ -141,11 +158,12 @@ class QuadStack:
         self.mission.write_text(MISSION.format(north=north, east=east, up=up))
         self.config = tmp / "service.yaml"
         self.config.write_text(CONFIG.format(ap=ap_port, gcs=self.gcs_port, log=tmp / "daemon",
-                                             failsafe=failsafe_yaml))
+                                             failsafe=failsafe_yaml, lockstep="true" if lockstep else "false"))
+        clock = ["--lockstep"] if lockstep else ["--speedup", "1"]
         self.daemon = self._popen("daemon.log", "run", "--config", str(self.config))
         self.sitl = self._popen("sitl.log", "sitl", "--vehicle", "quadrotor", "--airframe", "thesis-4.1",
                                 "--mission-sim", str(self.mission), "--connect",
-                                f"udpout:127.0.0.1:{self.relay.port}", "--speedup", "1", "--log",
+                                f"udpout:127.0.0.1:{self.relay.port}", *clock, "--log",
                                 str(tmp / "sitl"), "--battery-endurance-s", str(battery_endurance_s))
 
     def _popen(self, log: str, *args: str) -> subprocess.Popen:  # type: ignore[type-arg]
@@ -290,17 +308,22 @@ async def test_fence_breach_hovers_then_lost_navigation_descends_blind_and_lands
 async def test_battery_low_returns_home_and_lands(tmp_path, cache):
     # the SITL drains 100 % over 3000 s of armed time here and reports whole percent: 99 % after 15 s
     # (round(100 (1 - t / 3000)) = 99 for t > 15 s); 0.99 < 0.995 is low, so the return starts ~15 s in,
-    # after the 2 m climb (4 s at 0.5 m/s) and the 5 m leg (6.3 s at 0.8 m/s)
+    # after the 2 m climb (4 s at 0.5 m/s) and the 5 m leg (6.3 s at 0.8 m/s). In lockstep the world's
+    # clock starts when the vehicle arms (an unarmed world stands at t = 0), so simulated time is armed time.
     fs = "failsafe: {battery_low_fraction: 0.995, battery_clear_fraction: 1.0}"
-    stack = QuadStack(tmp_path, cache, fs, north=4.0, east=3.0, up=2.0, battery_endurance_s=3000.0)
+    stack = QuadStack(tmp_path, cache, fs, north=4.0, east=3.0, up=2.0, battery_endurance_s=3000.0, lockstep=True)
     gcs = await _fly(stack)
     try:
         await _start(gcs, stack)
-        t_armed = time.monotonic()
         low, t_low = await gcs.wait("STATUSTEXT", 40.0, "failsafe: battery low: return")
         assert low is not None, stack.logs()
-        # 15 s of armed time + up to 1 s until the next 1 Hz SYS_STATUS + the 0.1 s monitor step + slack
-        assert 14.0 < t_low - t_armed < 19.0, t_low - t_armed
+        # the first 1 Hz SYS_STATUS after 15 s is the one at 16 s, sent with that frame: never earlier in
+        # simulated time. The text leaves on the daemon's next 0.1 s monitor step, a wall-clock period in which
+        # lockstep flies on (about x14 here), so its bound is in wall seconds after that frame: the monitor
+        # step plus slack for the scheduler of a shared machine, as the real-time run allowed
+        t_low_s = stack.relay.last_frame_s(t_low)
+        assert t_low_s >= 16.0, t_low_s
+        assert t_low - stack.relay.wall_of_frame_s(16.0) < 1.0, (t_low_s, t_low - stack.relay.wall_of_frame_s(16.0))
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.custom_mode == RTL
         texts = await _texts(gcs, 30.0, "landed, motors idle")
