@@ -190,10 +190,11 @@ def _window(a: dict[str, Any], b: dict[str, Any], t_a: float, t_b: float) -> dic
 
 
 async def fly(tmp: Path, traffic: str, *, rate_hz: float = 0.0, traffic_s: float = 10.0, seed: int = 1,
-              wall_timeout_s: float = 60.0) -> Flight:
-    """Fly the short mission with ``traffic`` (quiet, flood or fuzz) at the ground-station port.
+              wall_timeout_s: float = 60.0, mission_yaml: str = SHORT_MISSION) -> Flight:
+    """Fly ``mission_yaml`` (the short mission) with ``traffic`` (quiet, flood or fuzz) at the ground-station port.
 
-    ``traffic_s`` is the window for quiet and flood; fuzz traffic lasts until the mission completes.
+    ``traffic_s`` is the window for quiet and flood, and the mission has to outlast it (the window counts
+    GNC steps of a flying vehicle); fuzz traffic lasts until the mission completes.
     """
     from pymavlink.dialects.v20 import common as mavlink2
 
@@ -205,7 +206,7 @@ async def fly(tmp: Path, traffic: str, *, rate_hz: float = 0.0, traffic_s: float
     from uvpilot.service.run_stats import read_run_summary
 
     mpath = tmp / "short.yaml"
-    mpath.write_text(SHORT_MISSION)
+    mpath.write_text(mission_yaml)
     items = mission_to_items(load_mission(mpath))
     stack = _load_stack_class()(tmp, mpath, lockstep=False, speedup=1.0).start()
     log_dir = tmp / "daemon"
