@@ -350,11 +350,3 @@ def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
                       f"see {_xdg_cache_home(request.config) / 'warm.log'}")
     return d
 
-
-@pytest.fixture(scope="module")
-def module_cache_home(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """A module's own XDG_CACHE_HOME, so its designs are solved once, cold, for that module."""
-    d = tmp_path_factory.mktemp("xdg-cache")
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("XDG_CACHE_HOME", str(d))
-        yield d

@@ -47,8 +47,7 @@ PSI_REF = math.radians(45.0)
 TURN_DELAY_S = math.radians(30.0) / math.radians(60.0) + 0.1
 
 
-# the LPV design is solved once per module and cached in a temporary user cache
-pytestmark = pytest.mark.usefixtures("module_cache_home")
+# the LPV design comes from the session's cache (tests/conftest.py): solved once per run of the suite
 
 
 @pytest.fixture(scope="module")

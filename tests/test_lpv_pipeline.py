@@ -38,8 +38,8 @@ ROOT = Path(__file__).resolve().parents[1]
 LPV = ControlParams(law="lpv-ftc")
 
 
-# the LPV design is solved once per module and cached in a temporary user cache
-pytestmark = pytest.mark.usefixtures("module_cache_home")
+# designs come from the session's cache (tests/conftest.py): solved once per run of the suite, not once
+# per module; the cold solve and the cache hit are test_second_construction_reads_the_design_from_the_cache's
 
 
 @pytest.fixture(scope="module")

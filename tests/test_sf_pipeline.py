@@ -35,8 +35,8 @@ SCENARIO1 = Path(__file__).resolve().parents[1] / "missions" / "thesis" / "sf-sc
 SF_LAWS = [f"sf-controller-{i}" for i in range(1, 6)]
 
 
-# every construction in this module caches its design in one temporary user cache
-pytestmark = pytest.mark.usefixtures("module_cache_home")
+# designs come from the session's cache (tests/conftest.py): solved once per run of the suite, not once
+# per module; the cold solve and the cache hit are test_second_construction_reads_the_design_from_the_cache's
 
 
 @pytest.fixture(scope="module")
