@@ -309,6 +309,20 @@ def _quad_cache_dir(config: pytest.Config) -> Path:
     return d
 
 
+def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The modules that use ``quad_synthesis_dir`` run after all the others, each whole and in its order.
+
+    On a fresh clone the shared quadrotor designs are solved cold by the child that
+    :func:`pytest_collection_finish` starts (a minute or more of one core), and the first test that
+    needs them waits for it. In file order that is tests/test_check_config.py, tenth of the suite, so
+    the suite stood still until the child was done; run last, those modules find the designs
+    ready and the solves overlap the rest of the suite. Every test still runs, in its module's order.
+    """
+    late = {item.path for item in items if "quad_synthesis_dir" in getattr(item, "fixturenames", ())}
+    if late:
+        items[:] = [i for i in items if i.path not in late] + [i for i in items if i.path in late]
+
+
 def pytest_collection_finish(session: pytest.Session) -> None:
     """Start solving the shared quadrotor designs in a child process if any selected test needs them."""
     if not any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
