@@ -184,6 +184,24 @@ class FleetWorld:
         return Trace.read_csv(self.tmp / "sitl" / f"sitl-truth-{name}.csv")
 
 
+#: the shipped leader-follower formation of three USVs
+SHIPPED_FORMATION = ROOT / "missions" / "fleet-usv-formation.yaml"
+
+
+@pytest.fixture(scope="session")
+def shipped_formation_run():  # type: ignore[no-untyped-def]
+    """(fleet, run): :data:`SHIPPED_FORMATION` loaded and flown in one process (``run_fleet``), once a session.
+
+    The in-process run is deterministic and only read by the tests that use it (its own checks,
+    and the reference the formation over MAVLink must equal to the bit); it takes seconds.
+    """
+    from uvpilot.loading.fleet import load_fleet
+    from uvpilot.sitl.world import run_fleet
+
+    fleet = load_fleet(SHIPPED_FORMATION)
+    return fleet, run_fleet(fleet)
+
+
 @pytest.fixture
 def make_stack(tmp_path: Path) -> Iterator:
     stacks: list[Stack] = []

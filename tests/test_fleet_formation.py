@@ -18,9 +18,8 @@ from uvpilot.formation.neighbour import messages_from_nav, neighbour_from_messag
 from uvpilot.models.signals import NavState
 from uvpilot.sitl.world import run_fleet
 
-from conftest import ROOT
+from conftest import ROOT, SHIPPED_FORMATION as FORMATION
 
-FORMATION = ROOT / "missions" / "fleet-usv-formation.yaml"
 CONSENSUS = ROOT / "missions" / "fleet-usv-consensus.yaml"
 
 
@@ -126,9 +125,8 @@ def test_what_a_follower_hears_is_what_global_position_int_and_attitude_carry() 
 
 
 @pytest.mark.slow
-def test_the_shipped_formation_keeps_its_places_around_the_survey() -> None:
-    fleet = load_fleet(FORMATION)
-    run = run_fleet(fleet)
+def test_the_shipped_formation_keeps_its_places_around_the_survey(shipped_formation_run) -> None:
+    fleet, run = shipped_formation_run
     assert run.completed, run.failures
     d = run.as_dict()
     assert d["min_separation"]["distance_m"] > fleet.collision_distance_m

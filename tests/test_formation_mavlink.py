@@ -20,7 +20,6 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.errors import ConfigError
 from uvpilot.formation.neighbour import messages_from_nav, neighbour_from_messages
 from uvpilot.loading.catalogue import load_vessel
-from uvpilot.loading.fleet import load_fleet
 from uvpilot.loading.formation_member import load_vehicle_config, parse_vehicle_config
 from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.gcs_client import command_long, upload_mission
@@ -28,16 +27,15 @@ from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.peer_state import PeerAssembler, peer_messages
 from uvpilot.models.signals import NavState
 from uvpilot.service.ground_station import MissionProgress, watch_mission
-from uvpilot.sitl.world import run_fleet
 from uvpilot.supervisor.events import (AnswerGcs, AwaitNeighbours, ControlTick, FromGcs, FromPeer, MonitorTick,
                                        NeighboursWaited, SendAutopilot, SendPeers)
 from uvpilot.supervisor.supervisor import Supervisor
 from uvpilot.vehicles.modes import Mode
 
-from conftest import ROOT, FleetWorld, config_text
+from conftest import ROOT, SHIPPED_FORMATION, FleetWorld, config_text
 from test_supervisor import DENIED, OK, texts, wire
 
-FORMATION = ROOT / "missions" / "fleet-usv-formation.yaml"
+FORMATION = SHIPPED_FORMATION
 SET_MODE = mavlink2.MAV_CMD_DO_SET_MODE
 CUSTOM = mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 FOLLOW = 6  # ArduPilot Rover's FOLLOW (mode.h), what MAVProxy's `mode FOLLOW` sends
@@ -421,9 +419,9 @@ async def _listen(ep, seen: dict) -> None:  # type: ignore[no-untyped-def,type-a
 
 @pytest.mark.slow
 @pytest.mark.asyncio
-async def test_the_formation_over_mavlink_is_the_in_process_formation_to_the_bit(tmp_path: Path) -> None:
-    fleet = load_fleet(FORMATION)
-    local = run_fleet(fleet)
+async def test_the_formation_over_mavlink_is_the_in_process_formation_to_the_bit(tmp_path: Path,
+                                                                                shipped_formation_run) -> None:
+    fleet, local = shipped_formation_run
     listeners: list[asyncio.Task] = []  # type: ignore[type-arg]
     seen: dict[str, dict] = {m.name: {} for m in fleet.members}  # type: ignore[type-arg]
     async with FleetWorld(tmp_path, FORMATION, fleet, _member_config) as world:
