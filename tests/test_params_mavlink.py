@@ -15,7 +15,7 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
-from conftest import wait_vehicle_ready, write_global_mission
+from conftest import Stack, wait_vehicle_ready, write_global_mission
 from uvpilot.param_table import ParamTable
 from uvpilot.loading.configs import load_config
 
@@ -91,14 +91,46 @@ def boat(make_stack, tmp_path: Path):  # type: ignore[no-untyped-def]
     gcs.close()
 
 
+@pytest.fixture(scope="module")
+def unchanged_boat(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+    """One daemon, SITL and ground station for the tests that change no parameter (the download, the
+    refused sets, the version): each meets the configuration's values and an empty store, and checks
+    them, so it cannot pass on what an earlier one left. A test that sets a value has a ``boat`` of its own.
+    One ground station, not one a test: the daemon answers at most 8 (UDP_MAX_PEERS) at once."""
+    tmp = tmp_path_factory.mktemp("unchanged-boat")
+    mission, _ = write_global_mission(tmp, WAYPOINTS_NE)
+    stack = Stack(tmp, mission, lockstep=False, speedup=1.0, state_dir=tmp / "state")
+    gcs = None
+    try:
+        stack.start()
+        assert wait_vehicle_ready(stack.gcs_port), stack.logs()
+        gcs = Gcs(stack.gcs_port)
+        yield stack, gcs
+    finally:
+        if gcs is not None:
+            gcs.close()
+        stack.stop()
+
+
+@pytest.fixture
+def unchanged(unchanged_boat):  # type: ignore[no-untyped-def]
+    """The shared stack and ground station, with what came before this test read and dropped; the
+    store is still empty, as no test on this stack may change a value."""
+    stack, gcs = unchanged_boat
+    assert not (stack.tmp / "state" / "params.json").exists()
+    while gcs.conn.recv_match(blocking=False) is not None:
+        pass
+    return stack, gcs
+
+
 def _table(stack) -> tuple[ParamTable, dict[str, float]]:  # type: ignore[no-untyped-def]
     cfg = load_config(str(stack.config))
     table = ParamTable.for_vehicle(cfg.kind.param_groups, cfg.kind.can_land)
     return table, table.values(cfg)
 
 
-def test_a_full_download_gives_every_parameter_once_with_its_index_and_count(boat) -> None:
-    stack, gcs = boat
+def test_a_full_download_gives_every_parameter_once_with_its_index_and_count(unchanged) -> None:
+    stack, gcs = unchanged
     table, values = _table(stack)
     got, took_s = gcs.fetch_all()
     print(f"full download of {len(got)} parameters: {took_s:.3f} s")
@@ -158,9 +190,9 @@ def test_read_by_name_and_by_index_and_a_set_answers_the_value_in_force(boat) ->
      "is INT32, not type 1"),
     ("FS_GCS_ACTION", 3.0, INT32, mavlink2.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE, "4 stop-thrust"),  # a boat: no land
 ])
-def test_a_refused_set_changes_nothing_and_says_why(boat, name: str, value: float, ptype: int, error: int,
+def test_a_refused_set_changes_nothing_and_says_why(unchanged, name: str, value: float, ptype: int, error: int,
                                                      reason: str) -> None:
-    stack, gcs = boat
+    stack, gcs = unchanged
     table, values = _table(stack)
     gcs.set(name, value, ptype)
     m = gcs.value_of(name)
@@ -203,8 +235,8 @@ def test_unknown_names_bad_bytes_and_a_full_16_character_name(boat) -> None:
     assert gcs.value_of("FS_GCS_TIMEOUT").param_value == 7.0
 
 
-def test_autopilot_version_announces_the_parameter_encoding(boat) -> None:
-    stack, gcs = boat  # gcs.mode_encoding ardupilot (the default): INT32 values C-cast
+def test_autopilot_version_announces_the_parameter_encoding(unchanged) -> None:
+    stack, gcs = unchanged  # gcs.mode_encoding ardupilot (the default): INT32 values C-cast
     gcs.conn.mav.command_long_send(1, 1, mavlink2.MAV_CMD_REQUEST_MESSAGE, 0,
                                    mavlink2.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
     av = gcs.recv(["AUTOPILOT_VERSION"], 5.0)
