@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 __all__ = ["zoh", "zoh_noise", "first_order_zoh"]
@@ -77,6 +76,9 @@ def zoh(A: ArrayLike, B: ArrayLike, dt_s: float) -> tuple[np.ndarray, np.ndarray
     M = np.zeros((n + m, n + m))
     M[:n, :n] = a
     M[:n, n:] = b
+    import scipy.linalg  # here, not at the top: uvpilot.config reaches this module, and a command that
+    # only reads files (validate, check-config) need not pay for importing scipy
+
     E = scipy.linalg.expm(M * dt)
     return E[:n, :n], E[:n, n:]
 
@@ -98,6 +100,8 @@ def zoh_noise(A: ArrayLike, Qc: ArrayLike, dt_s: float) -> tuple[np.ndarray, np.
     M[:n, :n] = -a
     M[:n, n:] = q
     M[n:, n:] = a.T
+    import scipy.linalg  # see zoh
+
     g = scipy.linalg.expm(M * dt)
     ad = g[n:, n:].T
     qd = ad @ g[:n, n:]
