@@ -78,7 +78,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike
 
 from uvpilot.control.quad_baseline import QuadBaselineParams, baseline_problem
@@ -298,6 +297,8 @@ def baseline_error_feedback(quad: QuadrotorParams, A: np.ndarray, B: np.ndarray,
     if ev.real.max() >= 0:
         raise SynthesisError(f"A + B Gamma (baseline gain) is not Hurwitz: max Re(eig) = {ev.real.max():.3g}")
     qb, _ = params.baseline.weights()
+    import scipy.linalg  # here: the package's configuration reaches this module, and reading a file needs no scipy
+
     q_e = scipy.linalg.block_diag(qb, np.eye(4) / params.thrust_error_scale_n ** 2)
     P = scipy.linalg.solve_continuous_lyapunov(acl.T, -q_e)
     return ErrorFeedbackGain(F=gamma, P=0.5 * (P + P.T), eigenvalues=ev, decay_rate_per_s=float(-ev.real.max()),
