@@ -319,11 +319,11 @@ async def test_battery_low_returns_home_and_lands(tmp_path, cache):
         assert low is not None, stack.logs()
         # the first 1 Hz SYS_STATUS after 15 s is the one at 16 s, sent with that frame: never earlier in
         # simulated time. The text leaves on the daemon's next 0.1 s monitor step, a wall-clock period in which
-        # lockstep flies on (about x14 here), so its bound is in wall seconds after that frame: the monitor
-        # step plus slack for the scheduler of a shared machine, as the real-time run allowed
+        # lockstep flies on (about x14 on an idle machine), so its bound is in wall seconds after that frame:
+        # the monitor step plus the slack the real-time run allowed for a loaded machine (19 s against 16 s)
         t_low_s = stack.relay.last_frame_s(t_low)
         assert t_low_s >= 16.0, t_low_s
-        assert t_low - stack.relay.wall_of_frame_s(16.0) < 1.0, (t_low_s, t_low - stack.relay.wall_of_frame_s(16.0))
+        assert t_low - stack.relay.wall_of_frame_s(16.0) < 3.0, (t_low_s, t_low - stack.relay.wall_of_frame_s(16.0))
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.custom_mode == RTL
         texts = await _texts(gcs, 30.0, "landed, motors idle")
