@@ -346,9 +346,12 @@ def pytest_collection_finish(session: pytest.Session) -> None:
     if not any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
         return
     d = _quad_cache_dir(session.config)
+    # tests/test_quad_aftc.py's measured-C design, when its tests are in the session (see warm_quad_cache.py)
+    measured_c = ["--measured-c"] if any("measured_yaw" in getattr(item, "fixturenames", ())
+                                         for item in session.items) else []
     log = open(_xdg_cache_home(session.config) / "warm.log", "w")  # noqa: SIM115 (the child keeps its own descriptor)
     session.config.stash[_WARMER] = subprocess.Popen(
-        [sys.executable, str(Path(__file__).with_name("warm_quad_cache.py")), str(d)],
+        [sys.executable, str(Path(__file__).with_name("warm_quad_cache.py")), str(d), *measured_c],
         stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     log.close()  # the child has its own descriptor
 

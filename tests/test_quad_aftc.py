@@ -357,8 +357,9 @@ def test_adaptive_beats_normal_in_the_thesis_cases(runs, scenario):
 def measured_yaw(quad_synthesis_dir):
     """Scenario 2 with the measured yaw coefficient C = k_M / k_F = 0.0245 m, and its own design.
 
-    Not in tests/warm_quad_cache.py: only these slow tests need it, and the warming child delays
-    every quadrotor test until it is done; a cold solve here takes about a minute, once per cache."""
+    Solved last by tests/warm_quad_cache.py when these tests are in the session (a minute of a core,
+    cold): the modules that use ``quad_synthesis_dir`` run after all the others (tests/conftest.py),
+    so in the whole suite the warming child has the rest of the run to solve it in."""
     sc = load_scenario("4.2-scenario2").params
     quad = scenario_airframe(sc, P)
     assert quad.thrust_to_moment_m == 0.0245 and P.thrust_to_moment_m == 1.0
