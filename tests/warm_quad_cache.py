@@ -30,7 +30,7 @@ from uvpilot.loading.scenarios import load_scenario
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) not in (1, 2) or argv[1:] not in ([], ["--measured-c"]):
+    if not argv or argv[1:] not in ([], ["--measured-c"]):
         print(__doc__, file=sys.stderr)
         return 2
     cache_dir = Path(argv[0])
