@@ -184,6 +184,24 @@ class FleetWorld:
         return Trace.read_csv(self.tmp / "sitl" / f"sitl-truth-{name}.csv")
 
 
+#: the shipped leader-follower formation of three USVs
+SHIPPED_FORMATION = ROOT / "missions" / "fleet-usv-formation.yaml"
+
+
+@pytest.fixture(scope="session")
+def shipped_formation_run():  # type: ignore[no-untyped-def]
+    """(fleet, run): :data:`SHIPPED_FORMATION` loaded and flown in one process (``run_fleet``), once a session.
+
+    The in-process run is deterministic and only read by the tests that use it (its own checks,
+    and the reference the formation over MAVLink must equal to the bit); it takes seconds.
+    """
+    from uvpilot.loading.fleet import load_fleet
+    from uvpilot.sitl.world import run_fleet
+
+    fleet = load_fleet(SHIPPED_FORMATION)
+    return fleet, run_fleet(fleet)
+
+
 @pytest.fixture
 def make_stack(tmp_path: Path) -> Iterator:
     stacks: list[Stack] = []
@@ -309,14 +327,31 @@ def _quad_cache_dir(config: pytest.Config) -> Path:
     return d
 
 
+def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The modules that use ``quad_synthesis_dir`` run after all the others, each whole and in its order.
+
+    On a fresh clone the shared quadrotor designs are solved cold by the child that
+    :func:`pytest_collection_finish` starts (a minute or more of one core), and the first test that
+    needs them waits for it. In file order that is tests/test_check_config.py, tenth of the suite, so
+    the suite stood still until the child was done; run last, those modules find the designs
+    ready and the solves overlap the rest of the suite. Every test still runs, in its module's order.
+    """
+    late = {item.path for item in items if "quad_synthesis_dir" in getattr(item, "fixturenames", ())}
+    if late:
+        items[:] = [i for i in items if i.path not in late] + [i for i in items if i.path in late]
+
+
 def pytest_collection_finish(session: pytest.Session) -> None:
     """Start solving the shared quadrotor designs in a child process if any selected test needs them."""
     if not any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
         return
     d = _quad_cache_dir(session.config)
+    # tests/test_quad_aftc.py's measured-C design, when its tests are in the session (see warm_quad_cache.py)
+    measured_c = ["--measured-c"] if any("measured_yaw" in getattr(item, "fixturenames", ())
+                                         for item in session.items) else []
     log = open(_xdg_cache_home(session.config) / "warm.log", "w")  # noqa: SIM115 (the child keeps its own descriptor)
     session.config.stash[_WARMER] = subprocess.Popen(
-        [sys.executable, str(Path(__file__).with_name("warm_quad_cache.py")), str(d)],
+        [sys.executable, str(Path(__file__).with_name("warm_quad_cache.py")), str(d), *measured_c],
         stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     log.close()  # the child has its own descriptor
 
@@ -350,11 +385,3 @@ def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
                       f"see {_xdg_cache_home(request.config) / 'warm.log'}")
     return d
 
-
-@pytest.fixture(scope="module")
-def module_cache_home(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """A module's own XDG_CACHE_HOME, so its designs are solved once, cold, for that module."""
-    d = tmp_path_factory.mktemp("xdg-cache")
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("XDG_CACHE_HOME", str(d))
-        yield d
