@@ -1,0 +1,17 @@
+"""Compiled twins of the USV's per-step numerics (numba ``@njit(cache=True)`` over flat float64 state).
+
+Each kernel mirrors one reference function of :mod:`uvpilot.guidance`, :mod:`uvpilot.control` or
+:mod:`uvpilot.models` operation for operation (the same order of floating-point operations, Python's
+``min``/``max`` and ``math.hypot`` reproduced), so a compiled run and a reference run give the same
+trajectory; ``tests/test_kernels*.py`` keep them equal. The readable Python stays the reference.
+
+The compiled code is cached in the user's cache directory (:func:`uvpilot.kernels.cache.kernel_cache_dir`),
+never in the source tree: importing this package points numba there before any kernel is compiled,
+unless ``NUMBA_CACHE_DIR`` already names a directory.
+"""
+
+from uvpilot.kernels.cache import use_user_cache_dir
+
+use_user_cache_dir()
+
+__all__ = ["use_user_cache_dir"]

@@ -1,0 +1,124 @@
+"""The los-heading law's per-step algebra: the heading cascade (:class:`uvpilot.control.heading.HeadingController`),
+the surge PI (:class:`uvpilot.control.speed.SpeedController`) and the allocation of
+:func:`uvpilot.control.allocation.allocate`, on flat arrays.
+
+Parameters ``p`` (:func:`control_params`, the indices ``C_*``), state ``s`` (``H_*``); diagnostics go
+into ``d`` (``CD_*``) as the reference's mappings hold them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from uvpilot.control.heading import heading_gains
+from uvpilot.control.params import ControlParams
+from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
+from uvpilot.models.vessel import VesselParams
+
+__all__ = ["control_params", "control_state", "control_reset", "heading_step", "speed_step", "allocate"]
+
+(C_K_PSI, C_OMEGA_R, C_KI, C_M33, C_D33, C_R_MAX, C_FILTER_S, C_MAX_MOMENT,
+ C_M11, C_D11, C_BANDWIDTH, C_TI, C_MIN_N, C_MAX_N,
+ C_MOMENT_PER_UNIT, C_S_LO, C_S_HI, C_P_LO, C_P_HI) = range(19)
+N_PARAMS = 19
+
+H_PSI_D_PREV, H_PSI_D_PREV_SET, H_R_D, H_INTEGRAL, S_INTEGRAL = range(5)
+N_STATE = 5
+
+(CD_HEADING_ERROR, CD_YAW_RATE_CMD, CD_YAW_RATE_REF, CD_TAU_R, CD_HEADING_SATURATED,
+ CD_SPEED_ERROR, CD_TAU_U, CD_SPEED_SATURATED) = range(8)
+N_DIAG = 8
+#: the reference's diagnostics keys, in ``CD_*`` order
+DIAG_KEYS = ("heading_error_rad", "yaw_rate_cmd_rad_s", "yaw_rate_ref_rad_s", "tau_r_nm", "heading_saturated",
+             "speed_error_mps", "tau_u_n", "speed_saturated")
+
+
+def control_params(vessel: VesselParams, control: ControlParams) -> np.ndarray:
+    """The numbers of ``LosHeadingController(vessel, control)`` and of the allocation."""
+    h, sp = control.heading, control.speed
+    g = heading_gains(h, vessel.m33, vessel.d33)
+    p_lo, p_hi = vessel.propulsion.actuator.bounds
+    s_lo, s_hi = vessel.steering.actuator.bounds
+    return np.array([g.k_psi_per_s, g.omega_r_rad_s, g.ki, g.m33, g.d33, h.max_yaw_rate_rad_s, h.yaw_rate_filter_s,
+                     vessel.max_yaw_moment_nm, vessel.m11, vessel.d11, sp.bandwidth_rad_s, sp.integral_time_s,
+                     p_lo, p_hi, vessel.steering.moment_per_unit, s_lo, s_hi, p_lo, p_hi], dtype=np.float64)
+
+
+def control_state() -> np.ndarray:
+    return np.zeros(N_STATE)
+
+
+@njit(cache=True)
+def control_reset(s: np.ndarray) -> None:
+    """``HeadingController.reset()`` and ``SpeedController.reset()``."""
+    s[H_PSI_D_PREV] = 0.0
+    s[H_PSI_D_PREV_SET] = 0.0
+    s[H_R_D] = 0.0
+    s[H_INTEGRAL] = 0.0
+    s[S_INTEGRAL] = 0.0
+
+
+@njit(cache=True)
+def heading_step(p: np.ndarray, s: np.ndarray, dt_s: float, psi_rad: float, r_rad_s: float, psi_d_rad: float,
+                 d: np.ndarray) -> float:
+    """``HeadingController.step``: r_ref = sat(K_psi e + r_d), tau_r = d33 r_ref + m33 w_r (r_ref - r) + K_i int e."""
+    r_max = p[C_R_MAX]
+    raw = 0.0 if s[H_PSI_D_PREV_SET] == 0.0 else wrap_pi(psi_d_rad - s[H_PSI_D_PREV]) / dt_s
+    s[H_PSI_D_PREV] = psi_d_rad
+    s[H_PSI_D_PREV_SET] = 1.0
+    raw = py_min(r_max, py_max(-r_max, raw))
+    alpha = 1.0 - math.exp(-dt_s / p[C_FILTER_S])
+    s[H_R_D] += alpha * (raw - s[H_R_D])
+    e = wrap_pi(psi_d_rad - psi_rad)
+    r_ref = py_min(r_max, py_max(-r_max, p[C_K_PSI] * e + s[H_R_D]))
+    unsat = p[C_D33] * r_ref + p[C_M33] * p[C_OMEGA_R] * (r_ref - r_rad_s) + p[C_KI] * s[H_INTEGRAL]
+    m = p[C_MAX_MOMENT]
+    tau = py_min(m, py_max(-m, unsat))
+    saturated = tau != unsat
+    if p[C_KI] > 0.0 and not (saturated and e * unsat > 0.0):
+        s[H_INTEGRAL] += e * dt_s
+    d[CD_HEADING_ERROR] = e
+    d[CD_YAW_RATE_CMD] = s[H_R_D]
+    d[CD_YAW_RATE_REF] = r_ref
+    d[CD_TAU_R] = tau
+    d[CD_HEADING_SATURATED] = 1.0 if saturated else 0.0
+    return tau
+
+
+@njit(cache=True)
+def speed_step(p: np.ndarray, s: np.ndarray, dt_s: float, u_mps: float, u_d_mps: float, d: np.ndarray) -> float:
+    """``SpeedController.step``: tau_u = d11 u_d + m11 w (e + (1/Ti) int e), limited."""
+    e = u_d_mps - u_mps
+    kp = p[C_M11] * p[C_BANDWIDTH]
+    ki = kp / p[C_TI] if math.isfinite(p[C_TI]) else 0.0
+    unsat = p[C_D11] * u_d_mps + kp * e + ki * s[S_INTEGRAL]
+    tau = py_min(p[C_MAX_N], py_max(p[C_MIN_N], unsat))
+    saturated = tau != unsat
+    if ki > 0.0 and not (saturated and e * (unsat - tau) > 0.0):
+        s[S_INTEGRAL] += e * dt_s
+    d[CD_SPEED_ERROR] = e
+    d[CD_TAU_U] = tau
+    d[CD_SPEED_SATURATED] = 1.0 if saturated else 0.0
+    return tau
+
+
+@njit(cache=True)
+def _normalise(value: float, lower: float, upper: float) -> float:
+    return value / upper if value >= 0.0 else -value / lower
+
+
+@njit(cache=True)
+def _clamped(v: float) -> float:
+    """``ActuatorCommand.clamped`` of one demand: NaN -> 0, else within [-1, 1]."""
+    return 0.0 if not math.isfinite(v) else py_min(1.0, py_max(-1.0, v))
+
+
+@njit(cache=True)
+def allocate(p: np.ndarray, tau_u_n: float, tau_r_nm: float) -> tuple[float, float]:
+    """``allocate(vessel, tau_u, tau_r).wire_rounded()``: (steering, throttle), normalised, clamped, float32."""
+    steering = _normalise(tau_r_nm / p[C_MOMENT_PER_UNIT], p[C_S_LO], p[C_S_HI])
+    throttle = _normalise(tau_u_n, p[C_P_LO], p[C_P_HI])
+    return f32(_clamped(steering)), f32(_clamped(throttle))

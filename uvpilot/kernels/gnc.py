@@ -1,0 +1,68 @@
+"""One USV GNC step of :meth:`uvpilot.vehicles.usv.pipeline.GncPipeline.step` with the los-heading law:
+the path follower (:mod:`uvpilot.kernels.follower`), the speed override, the heading cascade and
+surge PI, and the allocation, in one call.
+
+Pipeline state ``s`` (``P_*``: the override of ``set_speed`` and the speed it was set on, NaN for
+None), follower, law and controller states beside it; every output into ``o`` (``O_*``), the
+follower's at the front (:mod:`uvpilot.kernels.follower`'s ``G_*``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from uvpilot.kernels import control as kc
+from uvpilot.kernels import follower as kf
+
+__all__ = ["gnc_step", "N_OUT"]
+
+P_OVERRIDE, P_OVERRIDE_BASE, P_PROGRAMMED = range(3)
+N_STATE = 3
+
+O_TAU_U = kf.N_OUT
+O_TAU_R = O_TAU_U + 1
+O_STEERING = O_TAU_U + 2
+O_THROTTLE = O_TAU_U + 3
+O_CONTROL = O_TAU_U + 4
+N_OUT = O_CONTROL + kc.N_DIAG
+
+
+@njit(cache=True)
+def gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coef: np.ndarray,
+             radius: np.ndarray, target_of_piece: np.ndarray, speed_of_piece: np.ndarray,
+             law: int, law_p: np.ndarray, look_p: np.ndarray, switch_p: np.ndarray, min_speed_mps: float,
+             ctrl_p: np.ndarray, s: np.ndarray, fol_s: np.ndarray, law_s: np.ndarray, ctrl_s: np.ndarray,
+             t_s: float, dt_s: float, north_m: float, east_m: float, vn_mps: float, ve_mps: float,
+             yaw_rad: float, yaw_rate_rad_s: float, o: np.ndarray) -> int:
+    """Guidance, override, control and allocation of one step on a finite navigation state.
+
+    Returns the follower's status; on ``FINISHED`` no control ran (the command is neutral).
+    """
+    status = kf.follow_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, law,
+                            law_p, look_p, switch_p, min_speed_mps, fol_s, law_s, t_s, dt_s, north_m, east_m,
+                            vn_mps, ve_mps, yaw_rad, o)
+    if status == kf.FINISHED:
+        return status
+    programmed = o[kf.G_SPEED_CMD]
+    # GncPipeline._update_override: an override ends when the programmed speed changes under it
+    s[P_PROGRAMMED] = programmed
+    if not math.isnan(s[P_OVERRIDE]):
+        if math.isnan(s[P_OVERRIDE_BASE]):
+            s[P_OVERRIDE_BASE] = programmed
+        elif programmed != s[P_OVERRIDE_BASE]:
+            s[P_OVERRIDE] = math.nan
+            s[P_OVERRIDE_BASE] = math.nan
+    speed_cmd = programmed if math.isnan(s[P_OVERRIDE]) else s[P_OVERRIDE]
+    d = o[O_CONTROL:]
+    tau_r = kc.heading_step(ctrl_p, ctrl_s, dt_s, yaw_rad, yaw_rate_rad_s, o[kf.G_PSI_D], d)
+    surge = math.cos(yaw_rad) * vn_mps + math.sin(yaw_rad) * ve_mps  # NavState.surge_mps
+    tau_u = kc.speed_step(ctrl_p, ctrl_s, dt_s, surge, speed_cmd, d)
+    steering, throttle = kc.allocate(ctrl_p, tau_u, tau_r)
+    o[O_TAU_U] = tau_u
+    o[O_TAU_R] = tau_r
+    o[O_STEERING] = steering
+    o[O_THROTTLE] = throttle
+    return status

@@ -1,0 +1,75 @@
+"""Compile (or load from the cache) every kernel before a loop needs it: :func:`warm_kernels`.
+
+A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
+never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
+a second; a cold one compiles for some seconds, which :func:`kernels_cached` lets a caller announce.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uvpilot.kernels.cache import kernel_cache_dir
+
+__all__ = ["warm_kernels", "kernels_cached"]
+
+
+def kernels_cached() -> bool:
+    """Whether the cache directory already holds compiled kernels (a start will not compile)."""
+    d = kernel_cache_dir()
+    return d.is_dir() and any(d.rglob("*.nbc"))
+
+
+def warm_kernels() -> None:
+    """Run each kernel on a small made-up route and vessel (a fraction of a millisecond once compiled).
+
+    The types match the pipeline's and the plant's calls exactly (C-contiguous float64 arrays,
+    Python ints and floats), so those calls find the compiled code.
+    """
+    from uvpilot.kernels import control as kc
+    from uvpilot.kernels import follower as kf
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import los as klos
+    from uvpilot.kernels import usv_plant as kp
+    from uvpilot.kernels.path import HERMITE, STRAIGHT
+
+    pts = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
+    chords = np.array(np.diff(pts, axis=0), order="C")
+    lengths = np.hypot(chords[:, 0], chords[:, 1])
+    coef = np.zeros((2, 8))
+    coef[:, 0:2], coef[:, 2:4] = pts[:-1], chords
+    radius = np.full(3, math.nan)
+    targets = np.array([0.0, 1.0])
+    speeds = np.array([1.0, 1.0])
+    law_p = np.array([0.2, 100.0, 2.1, -0.3, 0.3])
+    look_p = np.array([1.0, 4.0, 2.0, 6.0, 4.0, 1.0])
+    switch_p = np.array([0.0, 2.0, 3.0])
+    ctrl_p = np.array([1.0, 1.0, 0.1, 1.0, 0.1, 0.8, 0.2, 1.0, 10.0, 5.0, 0.5, 10.0, -5.0, 10.0, 1.0, -0.5, 0.5,
+                       -5.0, 10.0])
+    for kind in (STRAIGHT, HERMITE):
+        for law in (klos.LOS, klos.ILOS, klos.ALOS):
+            pipe_s = np.full(kg.N_STATE, math.nan)
+            fol_s = np.zeros(kf.N_STATE)
+            law_s = klos.law_state()
+            ctrl_s = kc.control_state()
+            klos.law_reset(law_p, law_s)
+            kc.control_reset(ctrl_s)
+            out = np.zeros(kg.N_OUT)
+            for north_m in (1.0, 12.0):
+                kg.gnc_step(kind, pts, chords, lengths, coef, radius, targets, speeds, law, law_p, look_p, switch_p,
+                            0.05, ctrl_p, pipe_s, fol_s, law_s, ctrl_s, 0.02, 0.02, north_m, 0.5, 1.0, 0.1, 0.1, 0.0,
+                            out)
+    vp = np.array([10.0, 20.0, 1.0, 5.0, 10.0, 1.0, 1.0, -0.5, 0.5, -5.0, 10.0])
+    act_p = np.array([-0.5, 0.5, 5.0, 5.0, 1.0])
+    act_s = np.zeros(kp.N_ACTUATOR_STATE)
+    faults = np.zeros((1, kp.N_FAULT_COLUMNS))
+    faults[0, kp.FAULT_KIND], faults[0, kp.FAULT_END], faults[0, kp.FAULT_VALUE] = kp.LOE, math.inf, 0.5
+    x = np.zeros(kp.N_STATE)
+    work = np.zeros((5, kp.N_STATE))
+    current = np.array([0.1, 0.2])
+    nav = np.zeros(7)
+    kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
+                  0, 20, 2, 0.5, 0.5, work)
+    kp.nav_values(x, 0.02, nav)
