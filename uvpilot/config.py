@@ -299,6 +299,7 @@ class ServiceConfig:
     kind_settings: Any = None  # what a kind's own schema adds (a fixed-wing's inner law)
     telemetry: FaultTelemetryParams = FaultTelemetryParams()
     log_rotation: LogRotation = LogRotation()  # log.max_bytes, log.keep
+    engine: str = "compiled"  # loop.engine: compiled kernels where the kind has them, or the reference
 
     @property
     def vehicle(self) -> str:
@@ -350,6 +351,8 @@ RC = Record("autopilot.rc", AutopilotConfig, (
 LOOP = Record("loop", None, (
     Field("rate_hz", unit="Hz", ge=1, le=1000, doc="control-loop rate (default: the kind's)"),
     Field("lockstep", type="boolean", default=False, doc="step with the SITL (autopilot.kind sitl only)"),
+    Field("engine", type="choice", choices=("compiled", "reference"), default="compiled",
+          doc="the GNC step on compiled kernels where the kind has them, or the Python reference"),
 ), doc="the control loop")
 _AUTOPILOT_KEYS = LINK.keys + AUTOPILOT.keys + ("rc",)
 FORMATION = Record("formation", None, (
@@ -514,7 +517,7 @@ def read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[st
     assert gcs_sec is not None
     mode_encoding = gcs_sec.choice("mode_encoding", MODE_ENCODINGS, MODE_ENCODINGS[0])
     loop = LOOP.section(root, "loop")
-    timing = {"rate_hz": kind.default_rate_hz, "lockstep": False}
+    timing = {"rate_hz": kind.default_rate_hz, "lockstep": False, "engine": "compiled"}
     if loop is not None:
         timing = LOOP.read_values(loop, defaults={"rate_hz": kind.default_rate_hz})
     rate_hz, lockstep = timing["rate_hz"], timing["lockstep"]
@@ -529,7 +532,7 @@ def read_service(root: Section, base: Path | None, kind: VehicleKind) -> dict[st
     return dict(
         system_id=root.integer("system_id", 1, ge=1, le=255),
         component_id=root.integer("component_id", 1, ge=1, le=255),
-        autopilot=autopilot, gcs=gcs, rate_hz=rate_hz, lockstep=lockstep,
+        autopilot=autopilot, gcs=gcs, rate_hz=rate_hz, lockstep=lockstep, engine=timing["engine"],
         log_dir=_read_dir(root, "log", LOG.keys), state_dir=_read_dir(root, "state"),
         log_rotation=LogRotation() if log is None else LOG.read(log),
         failsafe=failsafe, fence_items=fence_items, mode_encoding=mode_encoding, adapter=adapter,

@@ -33,7 +33,7 @@ from uvpilot.guidance.path import MIN_PIECE_LENGTH_M, Path, make_path
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.switching import along_track_distance, should_switch
 
-__all__ = ["GuidanceOutput", "PathFollower", "StationParams"]
+__all__ = ["FollowerLayout", "GuidanceOutput", "PathFollower", "StationParams"]
 
 
 @dataclass(frozen=True)
@@ -129,6 +129,23 @@ class GuidanceOutput:
     thrust_off: bool = False
 
 
+@dataclass(frozen=True)
+class FollowerLayout:
+    """A route as the follower lays it out (:meth:`PathFollower.layout`).
+
+    ``points_ne`` are the path points (the start first), ``route_of_point[j]`` the route indices
+    point j stands for, ``radius_of_point[j]`` its acceptance radius (None: the switching's),
+    ``keeps_station`` whether any point has a loiter or a hold, ``pending`` the indices reached
+    on the first step (those on the start point).
+    """
+
+    points_ne: np.ndarray
+    route_of_point: tuple[tuple[int, ...], ...]
+    radius_of_point: tuple[float | None, ...]
+    keeps_station: bool
+    pending: tuple[int, ...]
+
+
 def _as_vec(name: str, v: np.ndarray) -> np.ndarray:
     a = np.asarray(v, dtype=float)
     if a.shape != (2,) or not np.all(np.isfinite(a)):
@@ -221,6 +238,19 @@ class PathFollower:
             self._finished = False
         self.law.reset()
         self.lookahead.reset()
+
+    def layout(self) -> FollowerLayout:
+        """The route begun by :meth:`reset` as a compiled twin reads it (:mod:`uvpilot.kernels.follower`)."""
+        if self._route is None:
+            raise RuntimeError("PathFollower.layout called before reset(route, start_ne)")
+        n = len(self._points)
+        return FollowerLayout(
+            points_ne=self._points.copy(),
+            route_of_point=tuple(self._route_of_point),
+            radius_of_point=tuple(self._radius_for_point(j) for j in range(n)),
+            keeps_station=any(self._station_need(j) > 0 for j in range(n)) or self._station is not None,
+            pending=self._pending,
+        )
 
     def _loiter_of(self, j: int) -> float:
         assert self._route is not None

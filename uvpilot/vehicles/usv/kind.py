@@ -64,14 +64,21 @@ class UsvKind(LosRouteKind):
         return settings.vessel
 
     def pipeline(self, params: Any, settings: Any, cache_dir: str | Path | None = None) -> Any:
-        from uvpilot.vehicles.usv.pipeline import GncParams, GncPipeline
+        """The compiled pipeline where it flies ``settings``' laws, else the reference (the log says why).
 
-        return GncPipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control))
+        The engine is a configuration's ``loop.engine`` or a mission's ``sim.engine`` (default compiled).
+        """
+        from uvpilot.vehicles.usv.compiled_pipeline import make_usv_pipeline
+        from uvpilot.vehicles.usv.pipeline import GncParams
+
+        return make_usv_pipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control),
+                                 _engine_of(settings))
 
     def plant(self, params: Any, sim: Any) -> Any:
-        from uvpilot.vehicles.usv.plant import SimulatedUsv
+        """:class:`CompiledUsv` where it simulates ``sim`` and ``sim.engine`` asks for it, else :class:`SimulatedUsv`."""
+        from uvpilot.vehicles.usv.compiled_plant import make_usv_plant
 
-        return SimulatedUsv(params, sim)
+        return make_usv_plant(params, sim)
 
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
@@ -135,6 +142,15 @@ class UsvKind(LosRouteKind):
         path = sample_path(mission.guidance.path, route.waypoints_ne, start)
         return plot_run(trace, out_png, path_ne=path, waypoints_ne=route.waypoints_ne,
                         title=f"{Path(mission.source).name}: {mission.guidance.law}")
+
+
+def _engine_of(settings: Any) -> str:
+    """``loop.engine`` of a service configuration, ``sim.engine`` of a mission (compiled without a sim)."""
+    engine = getattr(settings, "engine", None)
+    if engine is not None:
+        return str(engine)
+    sim = getattr(settings, "sim", None)
+    return "compiled" if sim is None else str(sim.engine)
 
 
 USV = UsvKind()

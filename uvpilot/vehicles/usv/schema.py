@@ -36,10 +36,12 @@ from uvpilot.yaml_source import Item, Section, YamlMap, describe
 
 __all__ = [
     "SimStart", "SimSpec", "SIM", "SIM_START", "CURRENT", "CURRENT_GAUSS_MARKOV_KEYS", "WAVES", "FAULT", "DISTURBANCE",
-    "SIM_KEYS", "RECORDS", "disturbance_key", "read_usv_mission", "read_usv_config",
+    "SIM_KEYS", "ENGINES", "RECORDS", "disturbance_key", "read_usv_mission", "read_usv_config",
 ]
 
-SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "faults", "disturbances", "payload")
+SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "engine", "faults", "disturbances", "payload")
+#: how a run is computed: compiled kernels (:mod:`uvpilot.kernels`) or the Python reference; the same trajectory
+ENGINES = ("compiled", "reference")
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,8 @@ class SimSpec:
     """The simulated world: start state, environment, faults, duration, seed, step and disturbances.
 
     ``dynamics`` is the vessel's model (from its file), ``payload`` the mass changes in
-    time order (``dynamics.mass_dependent`` only).
+    time order (``dynamics.mass_dependent`` only). ``engine`` (one of :data:`ENGINES`) asks for the
+    compiled plant and pipeline, which fall back to the reference (and say so) where they lack a part.
     """
 
     start: SimStart
@@ -70,8 +73,11 @@ class SimSpec:
     disturbances: tuple[DisturbanceSpec, ...] = ()
     dynamics: VesselDynamics = VesselDynamics()
     payload: tuple[PayloadChange, ...] = ()
+    engine: str = "compiled"
 
     def __post_init__(self) -> None:
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
         if self.payload and not self.dynamics.mass_dependent:
             raise ValueError(f"a payload change needs a vessel whose dynamics depend on the mass (lpv-178); "
                              f"this vessel's dynamics are {self.dynamics.kind}")
@@ -86,6 +92,8 @@ SIM = Record("sim", None, (
     Field("duration_s", unit="s", gt=0, required=True, doc="length of the run"),
     Field("seed", type="integer", ge=0, default=0, doc="seed of every random process"),
     Field("dt_s", unit="s", gt=0, le=0.1, default=0.02, doc="control and physics period"),
+    Field("engine", type="choice", choices=ENGINES, default="compiled",
+          doc="compiled kernels, or the Python reference (the same trajectory)"),
 ), doc="the run's own keys (beside start, current, ...)")
 
 SIM_START = Record("sim.start", SimStart, (

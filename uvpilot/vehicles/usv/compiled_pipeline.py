@@ -1,0 +1,335 @@
+"""The compiled twin of :class:`uvpilot.vehicles.usv.pipeline.GncPipeline` for the los-heading law.
+
+:class:`CompiledGncPipeline` has the reference's public interface and flies the same numbers: each
+step is one call of :func:`uvpilot.kernels.gnc.gnc_step` (path, LOS law, lookahead, switching,
+heading cascade, surge PI, allocation) over flat state packed when a route starts. The reference
+pipeline inside it keeps the parameters (``follower``, ``controller``, ``retune``) and flies what the
+kernels do not: a route with a loiter or a held end, a route with no leg, and formation following
+(``start_follow``); the log says so when a route goes to it. Outputs are
+:class:`CompiledGncOutput`: the guidance record and the diagnostics mapping are built only when read.
+
+:func:`compiled_pipeline_refusal` says why a configuration cannot be compiled (another control law);
+:func:`make_usv_pipeline` then builds the reference and logs the reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import numpy as np
+
+from uvpilot.guidance.follower import GuidanceOutput
+from uvpilot.guidance.params import GuidanceParams
+from uvpilot.guidance.route import Route
+from uvpilot.guidance.switching import along_track_distance
+from uvpilot.control.params import ControlParams
+from uvpilot.kernels import control as kc
+from uvpilot.kernels import follower as kf
+from uvpilot.kernels import gnc as kg
+from uvpilot.kernels import los as klos
+from uvpilot.kernels.lookahead import lookahead_params
+from uvpilot.kernels.path import pack_path
+from uvpilot.kernels.switching import switching_params
+from uvpilot.control.angles import wrap_pi
+from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.vehicles.usv.pipeline import GncOutput, GncParams, GncPipeline
+from uvpilot.vehicles.usv.schema import ENGINES
+
+__all__ = ["ENGINES", "CompiledGncOutput", "CompiledGncPipeline", "compiled_pipeline_refusal", "make_usv_pipeline"]
+
+log = logging.getLogger(__name__)
+
+_LAW_DIAG = {
+    klos.LOS: (("psi_rel_rad", klos.D_PSI_REL),),
+    klos.ILOS: (("psi_rel_rad", klos.D_PSI_REL), ("y_int_s", klos.D_Y_INT),
+                ("integral_offset_m", klos.D_INTEGRAL_OFFSET)),
+    klos.ALOS: (("psi_rel_rad", klos.D_PSI_REL), ("beta_hat_rad", klos.D_BETA_HAT), ("eps_hat_m", klos.D_EPS_HAT),
+                ("eps_tilde_m", klos.D_EPS_TILDE), ("alpha_m", klos.D_ALPHA), ("omega_m", klos.D_OMEGA),
+                ("projection_active", klos.D_PROJECTED)),
+}
+
+
+def compiled_pipeline_refusal(params: GncParams) -> str | None:
+    """Why ``params`` cannot fly on the compiled pipeline, or None when it can."""
+    if params.control.law != "los-heading":
+        return f"control law {params.control.law} has no compiled twin (only los-heading has)"
+    if params.guidance.law not in klos.LAW_CODES:
+        return f"guidance law {params.guidance.law} has no compiled twin"
+    if params.guidance.path not in ("straight", "hermite"):
+        return f"path {params.guidance.path} has no compiled twin"
+    return None
+
+
+def make_usv_pipeline(params: GncParams, engine: str = "compiled") -> GncPipeline | CompiledGncPipeline:
+    """The compiled pipeline when ``engine`` is ``compiled`` and it supports ``params``, else the reference
+    (the log says why when compiled was asked for)."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if engine == "compiled":
+        reason = compiled_pipeline_refusal(params)
+        if reason is None:
+            return CompiledGncPipeline(params)
+        log.warning("GNC pipeline: reference engine: %s", reason)
+    return GncPipeline(params)
+
+
+class CompiledGncOutput:
+    """What one compiled step decided, read as a :class:`GncOutput` is: ``command``, ``guidance``,
+    ``nav_valid``, ``diag``, ``tau_u_n``, ``tau_r_nm``; ``guidance`` and ``diag`` are built when first read."""
+
+    __slots__ = ("command", "nav_valid", "tau_u_n", "tau_r_nm", "_values", "_reached", "_law", "_guidance",
+                 "_diag")
+
+    def __init__(self, command: ActuatorCommand, values: list[float], reached: tuple[int, ...], law: int) -> None:
+        self.command = command
+        self.nav_valid = True
+        self.tau_u_n = values[kg.O_TAU_U]
+        self.tau_r_nm = values[kg.O_TAU_R]
+        self._values = values
+        self._reached = reached
+        self._law = law
+        self._guidance: GuidanceOutput | None = None
+        self._diag: dict[str, float] | None = None
+
+    @property
+    def guidance(self) -> GuidanceOutput:
+        if self._guidance is None:
+            o = self._values
+            law_o = kf.G_LAW
+            diag = {"piece": o[kf.G_PIECE], "rho": o[kf.G_RHO], "eps_dot_mps": o[kf.G_EPS_DOT],
+                    "speed_used_mps": o[kf.G_SPEED_USED], "heading_error_rad": o[kf.G_HEADING_ERROR]}
+            for key, i in _LAW_DIAG[self._law]:
+                diag[key] = o[law_o + i]
+            self._guidance = GuidanceOutput(
+                heading_cmd_rad=o[kf.G_PSI_D], xtrack_m=o[kf.G_EPS], path_angle_rad=o[kf.G_GAMMA],
+                lookahead_m=o[kf.G_DELTA], sideslip_est_rad=o[kf.G_BETA], target_index=int(o[kf.G_TARGET]),
+                reached=self._reached, finished=False, speed_cmd_mps=o[kf.G_SPEED_CMD], wp_dist_m=o[kf.G_WP_DIST],
+                along_track_remaining_m=o[kf.G_REMAINING], curvature_per_m=o[kf.G_CURVATURE], diag=diag)
+        return self._guidance
+
+    @property
+    def diag(self) -> dict[str, float]:
+        if self._diag is None:
+            o = self._values
+            self._diag = {"nav_valid": 1.0, **{k: o[kg.O_CONTROL + i] for i, k in enumerate(kc.DIAG_KEYS)}}
+        return self._diag
+
+
+class _Route:
+    """A route packed for the kernels."""
+
+    __slots__ = ("kind", "pts", "chords", "lengths", "coef", "radius", "target_of_piece", "speed_of_piece",
+                 "route_of_point", "path", "route")
+
+    def __init__(self, route: Route, follower: Any) -> None:
+        layout = follower.layout()
+        path = follower.path
+        packed = pack_path(path)
+        self.kind, self.pts, self.chords, self.lengths, self.coef = (packed.kind, packed.pts, packed.chords,
+                                                                     packed.lengths, packed.coef)
+        self.radius = np.array([math.nan if r is None else r for r in layout.radius_of_point], dtype=np.float64)
+        targets = [layout.route_of_point[k + 1][0] for k in range(path.n_pieces)]
+        self.target_of_piece = np.array(targets, dtype=np.float64)
+        self.speed_of_piece = np.array([route.speeds_mps[t] for t in targets], dtype=np.float64)
+        self.route_of_point = layout.route_of_point
+        self.path = path
+        self.route = route
+
+
+class CompiledGncPipeline:
+    """:class:`GncPipeline`'s interface and numbers with the los-heading law on compiled kernels.
+
+    Refuses (``ValueError``) parameters :func:`compiled_pipeline_refusal` refuses; use
+    :func:`make_usv_pipeline` to fall back instead.
+    """
+
+    engine = "compiled"
+
+    def __init__(self, params: GncParams) -> None:
+        reason = compiled_pipeline_refusal(params)
+        if reason is not None:
+            raise ValueError(f"no compiled GNC pipeline: {reason}")
+        self._reference = GncPipeline(params)
+        self._law = klos.LAW_CODES[params.guidance.law]
+        self._pack_params()
+        self._pipe_s = np.full(kg.N_STATE, math.nan)
+        self._fol_s = np.zeros(kf.N_STATE)
+        self._law_s = klos.law_state()
+        self._ctrl_s = kc.control_state()
+        self._out = np.zeros(kg.N_OUT)
+        self._packed: _Route | None = None
+        self._delegate = False
+        self._finished = False
+        self._pending: tuple[int, ...] = ()
+        self._last = ActuatorCommand.neutral()
+        self.reference_note: str | None = None  # why the present route flies on the reference, if it does
+        from uvpilot.kernels.warm import warm_kernels
+
+        warm_kernels()
+
+    def _pack_params(self) -> None:
+        p = self._reference.params
+        g: GuidanceParams = p.guidance
+        self._law_p = klos.law_params(g)
+        self._look_p = lookahead_params(g.lookahead)
+        self._switch_p = switching_params(g.switching)
+        self._min_speed = float(g.min_speed_mps)
+        self._ctrl_p = kc.control_params(p.vessel, p.control)
+
+    # -- what the reference holds: parameters, laws, fault report
+    @property
+    def params(self) -> GncParams:
+        return self._reference.params
+
+    @property
+    def follower(self) -> Any:
+        return self._reference.follower
+
+    @property
+    def controller(self) -> Any:
+        return self._reference.controller
+
+    @property
+    def faults(self) -> Any:
+        return self._reference.faults
+
+    @property
+    def active(self) -> bool:
+        if self._delegate:
+            return self._reference.active
+        return self._packed is not None and not self._finished
+
+    @property
+    def following(self) -> bool:
+        return self._delegate and self._reference.following
+
+    @property
+    def route(self) -> Route | None:
+        if self._delegate:
+            return self._reference.route
+        return None if self._packed is None else self._packed.route
+
+    def start(self, route: Route, nav: NavState) -> None:
+        """Fly ``route``; the first leg starts where the vehicle is now (on the reference when it keeps station)."""
+        self._reference.start(route, nav)
+        follower = self._reference.follower
+        layout = follower.layout()
+        self._finished = False
+        self._last = ActuatorCommand.neutral()
+        if layout.keeps_station or follower.path is None:
+            why = "it keeps station (a loiter or a held end)" if layout.keeps_station else "it has no leg"
+            self.reference_note = f"route flown on the reference pipeline: {why}"
+            log.info("GNC pipeline: %s", self.reference_note)
+            self._delegate, self._packed = True, None
+            return
+        self.reference_note = None
+        self._delegate = False
+        self._packed = _Route(route, follower)
+        self._pending = layout.pending
+        self._pipe_s[:] = math.nan
+        self._fol_s[:] = 0.0
+        klos.law_reset(self._law_p, self._law_s)
+        kc.control_reset(self._ctrl_s)
+
+    def retune(self, guidance: GuidanceParams, control: ControlParams) -> None:
+        """New guidance and loop numbers between two steps, every state kept (:meth:`GncPipeline.retune`)."""
+        self._reference.retune(guidance, control)
+        self._pack_params()
+
+    def set_speed(self, speed_mps: float | None) -> None:
+        """Fly the route's legs at ``speed_mps`` from now (None: the programmed speeds again)."""
+        self._reference.set_speed(speed_mps)  # checks the value; flies it when the reference has the route
+        s = self._pipe_s
+        s[kg.P_OVERRIDE] = math.nan if speed_mps is None else float(speed_mps)
+        s[kg.P_OVERRIDE_BASE] = s[kg.P_PROGRAMMED]
+
+    @property
+    def speed_cmd_mps(self) -> float | None:
+        if self._delegate:
+            return self._reference.speed_cmd_mps
+        s = self._pipe_s
+        v = s[kg.P_OVERRIDE] if not math.isnan(s[kg.P_OVERRIDE]) else s[kg.P_PROGRAMMED]
+        return None if math.isnan(v) else float(v)
+
+    def stop(self) -> None:
+        """Leave the route (hold): neutral actuators from the next step."""
+        self._reference.stop()
+        self._packed = None
+        self._delegate = False
+        self._finished = False
+        self._last = ActuatorCommand.neutral()
+
+    def start_follow(self, nav: NavState) -> None:
+        """Formation references fly on the reference pipeline (:meth:`GncPipeline.start_follow`)."""
+        self._packed = None
+        self._delegate = True
+        self.reference_note = "formation following flown on the reference pipeline"
+        self._reference.start_follow(nav)
+
+    def follow(self, nav: NavState, dt_s: float, speed_mps: float, turn_rate_rad_s: float) -> GncOutput:
+        if not self._delegate:
+            raise RuntimeError("follow() needs start_follow() first")
+        return self._reference.follow(nav, dt_s, speed_mps, turn_rate_rad_s)
+
+    def resume_controllers(self) -> None:
+        """After a gap in the loop (link loss), restart filters so no stale derivative kicks."""
+        self._reference.resume_controllers()
+        kc.control_reset(self._ctrl_s)
+
+    def fault_estimates(self) -> dict[str, float]:
+        return self._reference.fault_estimates()
+
+    def step(self, nav: NavState, dt_s: float) -> GncOutput | CompiledGncOutput:
+        if self._delegate:
+            return self._reference.step(nav, dt_s)
+        if not nav.is_finite():
+            return GncOutput(self._last, None, False, {"nav_valid": 0.0}, tau_u_n=math.nan, tau_r_nm=math.nan)
+        r = self._packed
+        if r is None or self._finished:
+            self._last = ActuatorCommand.neutral()
+            return GncOutput(self._last, None, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
+        if not (math.isfinite(dt_s) and dt_s > 0.0):
+            raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
+        o = self._out
+        status = kg.gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                             r.speed_of_piece, self._law, self._law_p, self._look_p, self._switch_p, self._min_speed,
+                             self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s, nav.t_s, dt_s,
+                             nav.north_m, nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o)
+        reached = self._pending
+        self._pending = ()
+        before = int(o[kf.G_PIECE_BEFORE])
+        if status == kf.FINISHED:
+            for j in range(before + 1, r.path.n_pieces + 1):
+                reached += r.route_of_point[j]
+            self._finished = True
+            self._last = ActuatorCommand.neutral()
+            g = self._finished_output(np.array([nav.north_m, nav.east_m]), reached)
+            return GncOutput(self._last, g, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
+        after = int(o[kf.G_PIECE])
+        for j in range(before + 1, after + 1):
+            reached += r.route_of_point[j]
+        values = o.tolist()
+        cmd = ActuatorCommand(values[kg.O_STEERING], values[kg.O_THROTTLE])
+        self._last = cmd
+        return CompiledGncOutput(cmd, values, reached, self._law)
+
+    def _finished_output(self, pos: np.ndarray, reached: tuple[int, ...]) -> GuidanceOutput:
+        """``PathFollower._finished_output``: after the last waypoint, the path angle at the end of the last piece."""
+        r = self._packed
+        assert r is not None
+        path, route = r.path, r.route
+        k = path.n_pieces - 1
+        rho = path.project(k, pos, 1.0)
+        gamma_end = wrap_pi(path.gamma(k, 1.0))
+        target = len(route) - 1
+        wp = r.pts[-1]
+        a, b = r.pts[k], r.pts[k + 1]
+        remaining = math.hypot(b[0] - a[0], b[1] - a[1]) - along_track_distance(pos, a, b)
+        return GuidanceOutput(
+            heading_cmd_rad=gamma_end, xtrack_m=path.cross_track(k, pos, rho), path_angle_rad=gamma_end,
+            lookahead_m=self._reference.follower.lookahead.step(0.0, 0.0), sideslip_est_rad=0.0,
+            target_index=target, reached=reached, finished=True, speed_cmd_mps=route.speeds_mps[target],
+            wp_dist_m=math.hypot(pos[0] - wp[0], pos[1] - wp[1]), along_track_remaining_m=remaining,
+            curvature_per_m=path.curvature(k, 1.0), diag={"piece": float(k), "rho": rho})

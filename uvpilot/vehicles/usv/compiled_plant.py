@@ -1,0 +1,215 @@
+"""The compiled twin of :class:`uvpilot.vehicles.usv.plant.SimulatedUsv`: :class:`CompiledUsv`.
+
+The same plant (model ``3dof``: actuators (42)-(44) with faults (11), kinematics (1), kinetics (3),
+a constant current (13), RK4 with substeps) stepped by :func:`uvpilot.kernels.usv_plant.plant_step`,
+with the reference's interface as the SITL and ``uvpilot sim`` use it. What it does not simulate
+(the LPV model, waves, a Gauss-Markov current, disturbances, an external force) is refused:
+:func:`compiled_plant_refusal` says why and :func:`make_usv_plant` then builds the reference and
+logs the reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink2
+
+from uvpilot.kernels import usv_plant as kp
+from uvpilot.models.faults import FaultSpec
+from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.models.vessel import VesselParams
+from uvpilot.sitl.fault_commands import fault_from_inject_failure
+from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvTruth, _pwm
+from uvpilot.vehicles.usv.schema import ENGINES, SimSpec
+
+__all__ = ["CompiledUsv", "compiled_plant_refusal", "make_usv_plant"]
+
+log = logging.getLogger(__name__)
+
+
+def compiled_plant_refusal(sim: SimSpec) -> str | None:
+    """Why ``sim`` cannot be simulated by :class:`CompiledUsv`, or None when it can."""
+    if sim.dynamics.kind != "3dof":
+        return f"dynamics {sim.dynamics.kind} have no compiled twin (only 3dof has)"
+    if sim.waves is not None:
+        return "waves (sim.waves) have no compiled twin"
+    if sim.current.kind != "constant":
+        return f"a {sim.current.kind} current has no compiled twin (only a constant one has)"
+    if sim.disturbances:
+        return "disturbances (sim.disturbances) have no compiled twin"
+    return None
+
+
+def make_usv_plant(vessel: VesselParams, sim: SimSpec) -> SimulatedUsv | CompiledUsv:
+    """:class:`CompiledUsv` when ``sim.engine`` is ``compiled`` and it supports ``sim``, else the reference
+    (the log says why when compiled was asked for)."""
+    engine = sim.engine
+    if engine not in ENGINES:
+        raise ValueError(f"sim engine must be one of {ENGINES}, got {engine!r}")
+    if engine == "compiled":
+        reason = compiled_plant_refusal(sim)
+        if reason is None:
+            return CompiledUsv(vessel, sim)
+        log.warning("USV simulation: reference engine: %s", reason)
+    return SimulatedUsv(vessel, sim)
+
+
+class CompiledUsv:
+    """:class:`SimulatedUsv`'s interface and trajectory on compiled kernels (see the module docstring).
+
+    Raises ValueError for a world :func:`compiled_plant_refusal` refuses.
+    """
+
+    engine = "compiled"
+    mav_type = mavlink2.MAV_TYPE_SURFACE_BOAT
+
+    def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2) -> None:
+        reason = compiled_plant_refusal(sim)
+        if reason is not None:
+            raise ValueError(f"no compiled USV plant: {reason}")
+        if substeps < 1:
+            raise ValueError("substeps must be >= 1")
+        dt_ms = sim.dt_s * 1000.0
+        if abs(dt_ms - round(dt_ms)) > 1e-9:
+            raise ValueError(f"sim dt_s must be a whole number of milliseconds, got {sim.dt_s}")
+        self.vessel = vessel
+        self.sim = sim
+        self.substeps = substeps
+        self.dt_ms = int(round(dt_ms))
+        self.dynamics = sim.dynamics
+        self._vp = kp.vessel_params(vessel)
+        self._rudder_p = kp.actuator_params(vessel.steering.actuator)
+        self._thrust_p = kp.actuator_params(vessel.propulsion.actuator)
+        self._faults: list[FaultSpec] = list(sim.faults)
+        self._work = np.zeros((5, kp.N_STATE))
+        self._nav = np.zeros(7)
+        from uvpilot.kernels.warm import warm_kernels
+
+        warm_kernels()
+        self.reset()
+
+    @property
+    def dt_s(self) -> float:
+        return self.dt_ms / 1000.0
+
+    @property
+    def t_s(self) -> float:
+        return self.step_index * self.dt_ms / 1000.0
+
+    def reset(self) -> None:
+        st = self.sim.start
+        c = self.sim.current
+        # Current.velocity_ne of a constant current
+        self._current_ne = np.array([c.speed_mps * math.cos(c.direction_rad), c.speed_mps * math.sin(c.direction_rad)])
+        self.state = np.array([st.north_m, st.east_m, st.heading_rad, st.speed_mps, 0.0, 0.0])
+        self._rudder_s = self._actuator_at_rest(self._rudder_p)
+        self._thrust_s = self._actuator_at_rest(self._thrust_p)
+        self._rudder_f = kp.fault_table([f for f in self._faults if f.actuator == "rudder"])
+        self._thrust_f = kp.fault_table([f for f in self._faults if f.actuator == "thrust"])
+        self.step_index = 0
+
+    @staticmethod
+    def _actuator_at_rest(p: np.ndarray) -> np.ndarray:
+        """``Actuator.reset(0.0)``: the position clamped to the bounds, saturated when it sits on one."""
+        lo, hi = p[kp.A_LO], p[kp.A_HI]
+        pos = lo if 0.0 < lo else hi if 0.0 > hi else 0.0
+        s = np.zeros(kp.N_ACTUATOR_STATE)
+        s[kp.AS_POSITION] = s[kp.AS_OUTPUT] = s[kp.AS_COMMAND] = pos
+        s[kp.AS_SATURATED] = 1.0 if pos in (lo, hi) else 0.0
+        return s
+
+    def mass_at(self, t_s: float) -> float | None:
+        return None  # model (3) has no mass parameter
+
+    @property
+    def mass_kg(self) -> float | None:
+        return None
+
+    @property
+    def faults(self) -> tuple[FaultSpec, ...]:
+        return tuple(self._faults)
+
+    def inject_fault(self, fault: FaultSpec) -> None:
+        """Add a fault at run time (MAV_CMD_INJECT_FAILURE); faults already active keep what they froze."""
+        self._faults.append(fault)
+        row = kp.fault_table([fault])
+        if fault.actuator == "rudder":
+            self._rudder_f = np.concatenate([self._rudder_f, row])
+        else:
+            self._thrust_f = np.concatenate([self._thrust_f, row])
+
+    def clear_faults(self, actuator: str) -> None:
+        """Repair one actuator: remove its scheduled and injected faults."""
+        self._faults = [f for f in self._faults if f.actuator != actuator]
+        empty = np.zeros((0, kp.N_FAULT_COLUMNS))
+        if actuator == "rudder":
+            self._rudder_f = empty
+        else:
+            self._thrust_f = empty
+
+    def idle_command(self) -> ActuatorCommand:
+        return ActuatorCommand.neutral()
+
+    def command_from_controls(self, controls: Sequence[float]) -> ActuatorCommand:
+        """SET_ACTUATOR_CONTROL_TARGET group 0: yaw (2) steers, throttle (3) drives."""
+        return ActuatorCommand(steering=float(controls[2]), throttle=float(controls[3])).clamped()
+
+    def crashed(self) -> bool:
+        return False
+
+    @property
+    def crash_t_s(self) -> float | None:
+        return None
+
+    def fault_active(self) -> bool:
+        return any(f.active(self.t_s) for f in self._faults)
+
+    def inject_failure(self, params: tuple[float, ...]) -> None:
+        """Apply MAV_CMD_INJECT_FAILURE; LookupError: not simulated, ValueError: a bad instance or value."""
+        target, fault = fault_from_inject_failure(params, self.t_s)
+        if fault is None:
+            self.clear_faults(target)
+        else:
+            self.inject_fault(fault)
+
+    def servo_output_us(self) -> tuple[int, ...]:
+        """SERVO_OUTPUT_RAW servo1..8: steering on 1 and throttle on 3, as Rover's defaults."""
+        s_lo, s_hi = self.vessel.steering.actuator.bounds
+        p_lo, p_hi = self.vessel.propulsion.actuator.bounds
+        return (_pwm(float(self._rudder_s[kp.AS_OUTPUT]), s_lo, s_hi), 0,
+                _pwm(float(self._thrust_s[kp.AS_OUTPUT]), p_lo, p_hi), 0, 0, 0, 0, 0)
+
+    def record_row(self, cmd: ActuatorCommand | None) -> dict[str, float]:
+        from uvpilot.sitl.trace import decision_columns
+
+        return {**self.truth().columns(), **decision_columns(cmd, None)}
+
+    def step(self, cmd: ActuatorCommand) -> None:
+        """Advance one control period with ``cmd`` held (zero-order hold)."""
+        kp.plant_step(self._vp, self.state, self._rudder_p, self._rudder_s, self._rudder_f, self._thrust_p,
+                      self._thrust_s, self._thrust_f, self._current_ne, self.step_index, self.dt_ms, self.substeps,
+                      float(cmd.steering), float(cmd.throttle), self._work)
+        self.step_index += 1
+
+    def nav(self) -> NavState:
+        """What the sensors report, at MAVLink float32 precision."""
+        v = self._nav
+        kp.nav_values(self.state, self.t_s, v)
+        t, n, e, vn, ve, yaw, r = v.tolist()
+        return NavState(t, n, e, 0.0, vn, ve, 0.0, 0.0, 0.0, yaw, 0.0, 0.0, r)
+
+    def position_ned_m(self) -> tuple[float, float, float]:
+        return (float(self.state[0]), float(self.state[1]), 0.0)
+
+    def truth(self) -> UsvTruth:
+        n, e, psi, u, v, r = self.state.tolist()
+        c = self._current_ne
+        return UsvTruth(
+            t_s=self.t_s, north_m=n, east_m=e, psi_rad=psi, u_mps=u, v_mps=v, r_rad_s=r,
+            rudder=float(self._rudder_s[kp.AS_OUTPUT]), rudder_saturated=bool(self._rudder_s[kp.AS_SATURATED]),
+            thrust_n=float(self._thrust_s[kp.AS_OUTPUT]), current_ne=(float(c[0]), float(c[1])),
+            crab_rad=math.atan2(v, u) if abs(u) + abs(v) > 1e-9 else 0.0,
+        )
