@@ -75,7 +75,7 @@ def test_no_vehicle_kind_is_compared_outside_the_vehicles_package():
 # ------------------------------------------------------------------ the import graph
 
 #: algorithm code: pure, below everything that does I/O, clocks or scenarios
-ALGORITHM_LAYERS = ("models", "guidance", "control", "fdd", "formation")
+ALGORITHM_LAYERS = ("models", "guidance", "control", "fdd", "formation", "kernels")
 #: what algorithm code must never import
 ABOVE_ALGORITHMS = ("service", "mavlink", "sitl", "experiments", "loading", "supervisor", "shipped", "cli")
 

@@ -1,0 +1,191 @@
+"""The reference-twin test: every shipped USV mission the compiled engine supports flies the same
+trajectory on both engines (every trace column within 1e-12; in practice to the bit), and every one
+it does not support is listed here with its reason and flown on the reference.
+
+Also the compiled pipeline's fall-backs inside a run (a route that keeps station) and its run-time
+interface (a speed override, a retune) against the reference pipeline, step for step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import uvpilot.shipped
+from uvpilot.errors import MissionError
+from uvpilot.control.params import ControlParams, HeadingControlParams
+from uvpilot.guidance.params import AlosParams
+from uvpilot.guidance.route import Route
+from uvpilot.loading.catalogue import load_vessel
+from uvpilot.loading.missions import load_mission
+from uvpilot.sitl.inprocess import run_mission
+from uvpilot.vehicles.usv.compiled_pipeline import (CompiledGncPipeline, compiled_pipeline_refusal,
+                                                    make_usv_pipeline)
+from uvpilot.vehicles.usv.compiled_plant import CompiledUsv, compiled_plant_refusal
+from uvpilot.vehicles.usv.kind import USV
+from uvpilot.vehicles.usv.pipeline import GncParams, GncPipeline
+from uvpilot.vehicles.usv.plant import SimulatedUsv
+
+MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
+
+#: shipped USV missions the compiled engine does not fly, and why (the plant's reason, the pipeline's)
+NOT_COMPILED = {
+    "thesis/aftc-scenario1.yaml": ("disturbances", "adaptive-ftc"),
+    "thesis/aftc-scenario2.yaml": ("disturbances", "adaptive-ftc"),
+    "thesis/sf-scenario1.yaml": ("disturbances", "sf-controller-3"),
+    "thesis/sf-scenario2.yaml": ("disturbances", "sf-controller-3"),
+    "thesis/sf-scenario3.yaml": ("disturbances", "sf-controller-3"),
+    "thesis/lpv-scenario1.yaml": ("lpv-178", "lpv-ftc"),
+    "thesis/lpv-scenario1-lqr.yaml": ("lpv-178", "lpv-lqr"),
+    "thesis/lpv-scenario2.yaml": ("lpv-178", "lpv-ftc"),
+    "thesis/lpv-scenario2-lqr.yaml": ("lpv-178", "lpv-lqr"),
+}
+
+
+def _usv_missions() -> list[str]:
+    names = []
+    for path in sorted(MISSIONS.glob("*.yaml")) + sorted(MISSIONS.glob("thesis/*.yaml")):
+        try:
+            mission = load_mission(path)
+        except MissionError as exc:
+            # fleets fly in the world (tests/test_fleet.py), on the kinds' default engines
+            assert "fleet file" in str(exc)
+            continue
+        if mission.kind is USV:
+            names.append(path.relative_to(MISSIONS).as_posix())
+    return names
+
+
+USV_MISSIONS = _usv_missions()
+COMPILED = [m for m in USV_MISSIONS if m not in NOT_COMPILED]
+
+
+def _engine(mission, engine: str):
+    return replace(mission, sim=replace(mission.sim, engine=engine))
+
+
+def test_the_lists_cover_every_shipped_usv_mission() -> None:
+    assert set(NOT_COMPILED) <= set(USV_MISSIONS)
+    assert "thesis/alos-scenario1.yaml" in COMPILED and "lake-survey.yaml" in COMPILED
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
+    mission = load_mission(MISSIONS / name)
+    params = USV.load_params(USV.params_name(mission))
+    assert isinstance(USV.plant(params, mission.sim), CompiledUsv)
+    assert isinstance(USV.pipeline(params, mission), CompiledGncPipeline)
+    ref = run_mission(_engine(mission, "reference"))
+    com = run_mission(mission)  # compiled is the default
+    assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 1000
+    for column in ref.trace.names:
+        a, b = ref.trace.column(column), com.trace.column(column)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), column
+        both = ~np.isnan(a)
+        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= 1e-12, column
+    assert ref.reached_at_s == com.reached_at_s
+    assert replace(ref.summary, wall_time_s=0.0, real_time_factor=0.0) == replace(com.summary, wall_time_s=0.0, real_time_factor=0.0)
+    assert com.summary.completed
+
+
+@pytest.mark.parametrize("name", sorted(NOT_COMPILED))
+def test_what_the_compiled_engine_refuses_flies_on_the_reference(name: str, caplog) -> None:
+    plant_why, law = NOT_COMPILED[name]
+    mission = load_mission(MISSIONS / name)
+    params = USV.load_params(USV.params_name(mission))
+    assert plant_why in compiled_plant_refusal(mission.sim)
+    gnc = GncParams(vessel=params, guidance=mission.guidance, control=mission.control)
+    assert law in compiled_pipeline_refusal(gnc)
+    with caplog.at_level("WARNING"):
+        plant = USV.plant(params, mission.sim)
+    assert type(plant) is SimulatedUsv and "reference engine" in caplog.text and plant_why in caplog.text
+    with pytest.raises(ValueError, match="no compiled USV plant"):
+        CompiledUsv(params, mission.sim)
+
+
+def test_the_reference_engine_is_used_when_asked_for() -> None:
+    mission = _engine(load_mission(MISSIONS / "thesis/alos-scenario1.yaml"), "reference")
+    params = USV.load_params(USV.params_name(mission))
+    assert type(USV.plant(params, mission.sim)) is SimulatedUsv
+    assert type(USV.pipeline(params, mission)) is GncPipeline
+
+
+def _fly(pipeline, plant, route, steps: int, events=None) -> list[tuple]:
+    """Step a pipeline and a plant; each row what a log would keep of the step."""
+    rows = []
+    nav = plant.nav()
+    pipeline.start(route, nav)
+    for i in range(steps):
+        if events and i in events:
+            events[i](pipeline)
+        out = pipeline.step(nav, plant.dt_s)
+        g = out.guidance
+        rows.append((out.command.steering, out.command.throttle, out.tau_r_nm, out.tau_u_n, tuple(sorted(out.diag.items())),
+                     None if g is None else (g.heading_cmd_rad, g.xtrack_m, g.reached, g.finished, g.target_index,
+                                             g.keeping_station, g.wp_dist_m, g.along_track_remaining_m,
+                                             tuple(sorted(g.diag.items())))))
+        plant.step(out.command)
+        nav = plant.nav()
+    return rows
+
+
+@pytest.fixture(scope="module")
+def alos_mission():
+    return load_mission(MISSIONS / "thesis/alos-scenario1.yaml")
+
+
+def _pair(mission):
+    vessel = load_vessel(mission.vessel)
+    gnc = GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control)
+    return (GncPipeline(gnc), SimulatedUsv(vessel, mission.sim)), (CompiledGncPipeline(gnc), CompiledUsv(vessel, mission.sim))
+
+
+def test_speed_override_and_retune_step_for_step(alos_mission) -> None:
+    m = alos_mission
+    route = USV.mission_route(m)
+    retuned_g = replace(m.guidance, alos=AlosParams(k_o=50.0, kappa=1.0))
+    retuned_c = replace(m.control, heading=replace(m.control.heading, omega_n_rad_s=0.9))
+    events = {200: lambda p: p.set_speed(1.0), 900: lambda p: p.retune(retuned_g, retuned_c),
+              1500: lambda p: p.set_speed(None), 2000: lambda p: p.resume_controllers()}
+    (ref_p, ref_v), (com_p, com_v) = _pair(m)
+    ref = _fly(ref_p, ref_v, route, 2600, events)
+    com = _fly(com_p, com_v, route, 2600, events)
+    assert ref == com
+    assert com_p.speed_cmd_mps == ref_p.speed_cmd_mps == 1.5
+    assert com_p.follower.law.params.k_o == 50.0  # the parameters live in the reference inside
+
+
+def test_a_route_that_keeps_station_flies_on_the_reference_inside(alos_mission, caplog) -> None:
+    m = alos_mission
+    base = USV.mission_route(m)
+    route = replace(base, loiter_s=(20.0, 0.0, 0.0, 0.0), hold_at_end=True)  # WP1 is reached after ~35 s
+    (ref_p, ref_v), (com_p, com_v) = _pair(m)
+    with caplog.at_level("INFO"):
+        com = _fly(com_p, com_v, route, 3000)
+    assert "reference pipeline" in caplog.text and "keeps station" in com_p.reference_note
+    assert _fly(ref_p, ref_v, route, 3000) == com
+    assert any(row[5] is not None and row[5][5] for row in com)  # it did keep station
+    com_p.start(base, com_v.nav())  # the next plain route is compiled again
+    assert com_p.reference_note is None and com_p.active
+
+
+def test_a_non_finite_navigation_state_holds_the_last_command(alos_mission) -> None:
+    (ref_p, ref_v), (com_p, com_v) = _pair(alos_mission)
+    route = USV.mission_route(alos_mission)
+    for p, v in ((ref_p, ref_v), (com_p, com_v)):
+        _fly(p, v, route, 50)
+    bad = replace(com_v.nav(), north_m=math.nan)
+    a, b = ref_p.step(bad, 0.02), com_p.step(bad, 0.02)
+    assert (a.command, a.nav_valid, a.diag) == (b.command, b.nav_valid, b.diag) and not b.nav_valid
+
+
+def test_compiled_pipeline_refuses_another_law_and_the_factory_falls_back() -> None:
+    vessel = load_vessel("thesis-3.1")
+    gnc = GncParams(vessel=vessel, control=ControlParams(law="adaptive-ftc", heading=HeadingControlParams()))
+    with pytest.raises(ValueError, match="adaptive-ftc"):
+        CompiledGncPipeline(gnc)
+    assert type(make_usv_pipeline(gnc)) is GncPipeline
