@@ -31,7 +31,9 @@ lock:
 	@mv constraints.txt.new constraints.txt && rm -rf .lock-venv build *.egg-info
 	@echo "constraints.txt: $$(grep -vc '^#' constraints.txt) exact versions"
 
+# The compiled USV kernels go into the user cache now, so the first run does not compile them.
 install: $(STAMP)
+	$(PY) -c "from uvpilot.kernels.warm import warm_kernels; warm_kernels()"
 
 demo: $(STAMP)
 	$(VENV)/bin/uvpilot demo

@@ -310,7 +310,13 @@ def _quad_cache_dir(config: pytest.Config) -> Path:
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
-    """Start solving the shared quadrotor designs in a child process if any selected test needs them."""
+    """Compile the USV kernels once if the session's cache has none (before any test starts a child that
+    would compile them again), and start solving the shared quadrotor designs in a child process if any
+    selected test needs them."""
+    from uvpilot.kernels.warm import kernels_cached, warm_kernels
+
+    if not kernels_cached():  # a fresh clone: once, then every process of every run loads them
+        warm_kernels()
     if not any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
         return
     d = _quad_cache_dir(session.config)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import uvpilot
 import uvpilot.shipped
 from uvpilot.errors import MissionError
 from uvpilot.control.params import ControlParams, HeadingControlParams
@@ -189,3 +190,42 @@ def test_compiled_pipeline_refuses_another_law_and_the_factory_falls_back() -> N
     with pytest.raises(ValueError, match="adaptive-ftc"):
         CompiledGncPipeline(gnc)
     assert type(make_usv_pipeline(gnc)) is GncPipeline
+
+
+def test_the_per_step_twin_flies_a_whole_mission_as_the_reference(alos_mission) -> None:
+    # uvpilot sim flies the compiled pair in one kernel call; the daemon and the world step them one at a time
+    (ref_p, ref_v), (com_p, com_v) = _pair(alos_mission)
+    route = USV.mission_route(alos_mission)
+    com = _fly(com_p, com_v, route, 8000)
+    assert not com_p.active and any(row[5] is not None and row[5][3] for row in com)  # finished within 160 s
+    assert _fly(ref_p, ref_v, route, 8000) == com
+
+
+def test_a_compiled_pipeline_flies_a_reference_plant_step_by_step(alos_mission) -> None:
+    from uvpilot.models.waves import WaveParams
+
+    waves = WaveParams(gain=0.5, omega0_rad_s=0.8, zeta=0.1, noise_std=1.0, surge_n=0.2, sway_n=0.3, yaw_nm=0.01)
+    mission = replace(alos_mission, sim=replace(alos_mission.sim, waves=waves, duration_s=60.0))
+    params = USV.load_params(USV.params_name(mission))
+    assert type(USV.plant(params, mission.sim)) is SimulatedUsv
+    assert type(USV.pipeline(params, mission)) is CompiledGncPipeline
+    ref = run_mission(_engine(mission, "reference"))
+    com = run_mission(mission)
+    assert len(ref.trace) == len(com.trace) == 3000
+    for column in ref.trace.names:
+        assert np.array_equal(ref.trace.column(column), com.trace.column(column), equal_nan=True), column
+
+
+def test_the_kernel_cache_is_the_user_cache_directory(monkeypatch, tmp_path) -> None:
+    import numba
+
+    from uvpilot.kernels.cache import kernel_cache_dir
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert kernel_cache_dir() == tmp_path / "uvpilot" / "kernels"
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/dir")  # ignored, as the XDG specification says
+    assert kernel_cache_dir() == Path.home() / ".cache" / "uvpilot" / "kernels"
+    # this session's: under the XDG_CACHE_HOME tests/conftest.py set, never the source tree
+    here = Path(numba.config.CACHE_DIR)
+    assert here.name == "kernels" and here.parent.name == "uvpilot"
+    assert Path(uvpilot.__file__).parent not in here.parents

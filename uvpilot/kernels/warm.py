@@ -8,6 +8,7 @@ a second; a cold one compiles for some seconds, which :func:`kernels_cached` let
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -18,7 +19,9 @@ __all__ = ["warm_kernels", "kernels_cached"]
 
 def kernels_cached() -> bool:
     """Whether the cache directory already holds compiled kernels (a start will not compile)."""
-    d = kernel_cache_dir()
+    import numba
+
+    d = Path(numba.config.CACHE_DIR or kernel_cache_dir())
     return d.is_dir() and any(d.rglob("*.nbc"))
 
 
@@ -73,3 +76,11 @@ def warm_kernels() -> None:
     kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
                   0, 20, 2, 0.5, 0.5, work)
     kp.nav_values(x, 0.02, nav)
+    from uvpilot.kernels import usv_loop
+
+    rows = np.empty((3, len(usv_loop.COLUMNS)))
+    events = np.zeros((3, 3))
+    usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, klos.ALOS, law_p, look_p, switch_p, 0.05,
+                 ctrl_p, np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
+                 np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
+                 current, 0, 20, 2, 2, rows, events, work)

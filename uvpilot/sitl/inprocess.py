@@ -41,6 +41,10 @@ def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: 
     """
     reached: list[tuple[int, float]] = []
     wall0 = time.perf_counter()
+    fly = getattr(gnc, "fly", None)  # a compiled pipeline flies a whole run in one call, to the same rows
+    flown = fly(vehicle, route, trace, n_steps) if fly is not None else None
+    if flown is not None:
+        return flown[0], flown[1], time.perf_counter() - wall0
     nav: NavState = vehicle.nav()
     gnc.start(route, nav)
     completed = False

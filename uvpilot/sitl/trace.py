@@ -140,6 +140,19 @@ class Trace:
             r[j] = row.get(name, math.nan)
         self._n += 1
 
+    def append_rows(self, rows: np.ndarray) -> None:
+        """Append a block of rows whose columns are :attr:`names` in order (a compiled run's rows)."""
+        block = np.asarray(rows, dtype=float)
+        if block.ndim != 2 or block.shape[1] != len(self.names):
+            raise ValueError(f"rows must have shape (n, {len(self.names)}), got {block.shape}")
+        need = self._n + block.shape[0]
+        if need > self._data.shape[0]:
+            grown = np.full((max(need, 2 * self._data.shape[0]), len(self.names)), np.nan)
+            grown[: self._n] = self._data[: self._n]
+            self._data = grown
+        self._data[self._n:need] = block
+        self._n = need
+
     @property
     def has_altitude(self) -> bool:
         return "up_m" in self.names

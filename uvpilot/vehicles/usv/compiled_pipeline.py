@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -73,6 +74,20 @@ def make_usv_pipeline(params: GncParams, engine: str = "compiled") -> GncPipelin
             return CompiledGncPipeline(params)
         log.warning("GNC pipeline: reference engine: %s", reason)
     return GncPipeline(params)
+
+
+def warm_announced() -> None:
+    """Compile or load the kernels now, before any loop runs; a compile (a cold cache) is logged, with its time."""
+    from uvpilot.kernels.cache import kernel_cache_dir
+    from uvpilot.kernels.warm import kernels_cached, warm_kernels
+
+    cold = not kernels_cached()
+    if cold:
+        log.warning("compiling the GNC kernels (once: later starts load them from %s)", kernel_cache_dir())
+    t0 = time.perf_counter()
+    warm_kernels()
+    if cold:
+        log.warning("GNC kernels compiled in %.1f s", time.perf_counter() - t0)
 
 
 class CompiledGncOutput:
@@ -165,9 +180,7 @@ class CompiledGncPipeline:
         self._pending: tuple[int, ...] = ()
         self._last = ActuatorCommand.neutral()
         self.reference_note: str | None = None  # why the present route flies on the reference, if it does
-        from uvpilot.kernels.warm import warm_kernels
-
-        warm_kernels()
+        warm_announced()
 
     def _pack_params(self) -> None:
         p = self._reference.params
@@ -314,6 +327,47 @@ class CompiledGncPipeline:
         cmd = ActuatorCommand(values[kg.O_STEERING], values[kg.O_THROTTLE])
         self._last = cmd
         return CompiledGncOutput(cmd, values, reached, self._law)
+
+    def fly(self, plant: Any, route: Route, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
+        """A whole lockstep run (``uvpilot sim``) in one kernel call, rows into ``trace``.
+
+        The same steps, rows and waypoints reached as :func:`uvpilot.sitl.inprocess._lockstep` gives
+        with this pipeline and ``plant``. None (nothing flown) unless ``plant`` is a
+        :class:`CompiledUsv`, the trace has the USV's columns and the route compiles.
+        Returns (completed, the (waypoint, t_s) reached).
+        """
+        from uvpilot.kernels import usv_loop
+        from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
+
+        if not isinstance(plant, CompiledUsv) or tuple(trace.names) != usv_loop.COLUMNS:
+            return None
+        self.start(route, plant.nav())
+        r = self._packed
+        if self._delegate or r is None:
+            return None
+        rows = np.empty((n_steps + 1, len(usv_loop.COLUMNS)))
+        events = np.full((n_steps + 1, 3), -2.0)
+        last = np.array([self._last.steering, self._last.throttle])
+        n, step_index, completed = usv_loop.fly(
+            r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece, r.speed_of_piece, self._law,
+            self._law_p, self._look_p, self._switch_p, self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s,
+            self._law_s, self._ctrl_s, last, *plant.kernel_state(), n_steps, rows, events, np.zeros((5, 6)))
+        plant.step_index = step_index
+        trace.append_rows(rows[:n])
+        self._last = ActuatorCommand(float(last[0]), float(last[1]))
+        self._finished = completed
+        reached = [(i, float(rows[0, usv_loop.T_S])) for i in self._pending] if n else []
+        self._pending = ()
+        ev = events[:n]
+        changed = np.nonzero((ev[:, usv_loop.E_STATUS] == kf.FINISHED)
+                             | ((ev[:, usv_loop.E_STATUS] >= 0) & (ev[:, usv_loop.E_AFTER] != ev[:, usv_loop.E_BEFORE])))[0]
+        for step in changed:
+            before = int(ev[step, usv_loop.E_BEFORE])
+            last_point = r.path.n_pieces if ev[step, usv_loop.E_STATUS] == kf.FINISHED else int(ev[step, usv_loop.E_AFTER])
+            t_s = float(rows[step, usv_loop.T_S])
+            for j in range(before + 1, last_point + 1):
+                reached.extend((i, t_s) for i in r.route_of_point[j])
+        return completed, reached
 
     def _finished_output(self, pos: np.ndarray, reached: tuple[int, ...]) -> GuidanceOutput:
         """``PathFollower._finished_output``: after the last waypoint, the path angle at the end of the last piece."""

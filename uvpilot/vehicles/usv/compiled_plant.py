@@ -22,6 +22,7 @@ from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.sitl.fault_commands import fault_from_inject_failure
+from uvpilot.vehicles.usv.compiled_pipeline import warm_announced
 from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvTruth, _pwm
 from uvpilot.vehicles.usv.schema import ENGINES, SimSpec
 
@@ -86,9 +87,7 @@ class CompiledUsv:
         self._faults: list[FaultSpec] = list(sim.faults)
         self._work = np.zeros((5, kp.N_STATE))
         self._nav = np.zeros(7)
-        from uvpilot.kernels.warm import warm_kernels
-
-        warm_kernels()
+        warm_announced()
         self.reset()
 
     @property
@@ -193,6 +192,13 @@ class CompiledUsv:
                       self._thrust_s, self._thrust_f, self._current_ne, self.step_index, self.dt_ms, self.substeps,
                       float(cmd.steering), float(cmd.throttle), self._work)
         self.step_index += 1
+
+    def kernel_state(self) -> tuple:
+        """The arrays and numbers :func:`uvpilot.kernels.usv_loop.fly` advances in place, in its order
+        (the vessel, the state, each actuator's parameters, state and faults, the current, the step
+        index, dt in ms, substeps)."""
+        return (self._vp, self.state, self._rudder_p, self._rudder_s, self._rudder_f, self._thrust_p, self._thrust_s,
+                self._thrust_f, self._current_ne, self.step_index, self.dt_ms, self.substeps)
 
     def nav(self) -> NavState:
         """What the sensors report, at MAVLink float32 precision."""

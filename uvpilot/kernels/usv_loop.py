@@ -1,0 +1,96 @@
+"""A whole in-process USV run in one compiled call: ``uvpilot sim``'s lockstep loop
+(:func:`uvpilot.sitl.inprocess._lockstep`) over :func:`uvpilot.kernels.gnc.gnc_step` and
+:func:`uvpilot.kernels.usv_plant.plant_step`, filling the trace rows inside the kernel.
+
+Per step, as the reference loop: the navigation (float32, as on the wire), the GNC step, the trace
+row (the truth, then the decision: :func:`uvpilot.sitl.trace.decision_columns`), then the plant step
+under the command. A finished route ends the run after its row. The rows are in :data:`COLUMNS`
+order (the USV's :data:`uvpilot.sitl.trace.TRACE_COLUMNS`); per step the pieces before and after the
+step and the follower's status are kept, from which the caller rebuilds the waypoints reached.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from uvpilot.kernels import follower as kf
+from uvpilot.kernels import gnc as kg
+from uvpilot.kernels import usv_plant as kp
+
+__all__ = ["COLUMNS", "fly"]
+
+COLUMNS = ("t_s", "north_m", "east_m", "psi_rad", "u_mps", "v_mps", "r_rad_s", "crab_rad", "psi_d_rad", "xtrack_m",
+           "gamma_rad", "lookahead_m", "beta_hat_rad", "target_index", "steering_cmd", "throttle_cmd", "rudder",
+           "rudder_saturated", "thrust_n", "tau_r_nm")
+(T_S, NORTH, EAST, PSI, U, V, R, CRAB, PSI_D, XTRACK, GAMMA, LOOKAHEAD, BETA, TARGET, STEERING, THROTTLE, RUDDER,
+ RUDDER_SAT, THRUST, TAU_R) = range(20)
+#: per-step events: piece before, piece after, status (-1: navigation not finite)
+E_BEFORE, E_AFTER, E_STATUS = range(3)
+
+
+@njit(cache=True)
+def _truth_row(x: np.ndarray, t_s: float, rudder_s: np.ndarray, thrust_s: np.ndarray, row: np.ndarray) -> None:
+    """``UsvTruth.columns()`` of ``SimulatedUsv.truth()``; the decision columns NaN."""
+    row[:] = math.nan
+    u, v = x[3], x[4]
+    row[T_S] = t_s
+    row[NORTH], row[EAST], row[PSI], row[U], row[V], row[R] = x[0], x[1], x[2], u, v, x[5]
+    row[CRAB] = math.atan2(v, u) if abs(u) + abs(v) > 1e-9 else 0.0
+    row[RUDDER] = rudder_s[kp.AS_OUTPUT]
+    row[RUDDER_SAT] = rudder_s[kp.AS_SATURATED]
+    row[THRUST] = thrust_s[kp.AS_OUTPUT]
+
+
+@njit(cache=True)
+def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coef: np.ndarray, radius: np.ndarray,
+        target_of_piece: np.ndarray, speed_of_piece: np.ndarray, law: int, law_p: np.ndarray, look_p: np.ndarray,
+        switch_p: np.ndarray, min_speed_mps: float, ctrl_p: np.ndarray, pipe_s: np.ndarray, fol_s: np.ndarray,
+        law_s: np.ndarray, ctrl_s: np.ndarray, last_cmd: np.ndarray,
+        vp: np.ndarray, x: np.ndarray, rudder_p: np.ndarray, rudder_s: np.ndarray, rudder_f: np.ndarray,
+        thrust_p: np.ndarray, thrust_s: np.ndarray, thrust_f: np.ndarray, current_ne: np.ndarray, step_index: int,
+        dt_ms: int, substeps: int, n_steps: int, rows: np.ndarray, events: np.ndarray,
+        work: np.ndarray) -> tuple[int, int, bool]:
+    """Fly at most ``n_steps``; returns (rows written, plant steps taken, completed).
+
+    Every state array is advanced in place, so the pipeline and the plant stand where the run ended.
+    """
+    o = np.zeros(kg.N_OUT)
+    nav = np.zeros(7)
+    dt_s = dt_ms / 1000.0
+    n_rows = 0
+    for _ in range(n_steps):
+        t_s = step_index * dt_ms / 1000.0
+        kp.nav_values(x, t_s, nav)
+        row = rows[n_rows]
+        _truth_row(x, t_s, rudder_s, thrust_s, row)
+        ev = events[n_rows]
+        n_rows += 1
+        finite = True
+        for i in range(7):
+            if not math.isfinite(nav[i]):
+                finite = False
+        if not finite:  # GncPipeline.step: the last command held, nav_valid False
+            ev[E_STATUS] = -1.0
+            row[STEERING], row[THROTTLE], row[TAU_R] = last_cmd[0], last_cmd[1], math.nan
+        else:
+            status = kg.gnc_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, law,
+                                 law_p, look_p, switch_p, min_speed_mps, ctrl_p, pipe_s, fol_s, law_s, ctrl_s,
+                                 nav[0], dt_s, nav[1], nav[2], nav[3], nav[4], nav[5], nav[6], o)
+            ev[E_BEFORE] = o[kf.G_PIECE_BEFORE]
+            ev[E_AFTER] = o[kf.G_PIECE]
+            ev[E_STATUS] = status
+            if status == kf.FINISHED:
+                row[STEERING], row[THROTTLE], row[TAU_R] = 0.0, 0.0, 0.0
+                last_cmd[0], last_cmd[1] = 0.0, 0.0
+                return n_rows, step_index, True
+            last_cmd[0], last_cmd[1] = o[kg.O_STEERING], o[kg.O_THROTTLE]
+            row[STEERING], row[THROTTLE], row[TAU_R] = last_cmd[0], last_cmd[1], o[kg.O_TAU_R]
+            row[PSI_D], row[XTRACK], row[GAMMA] = o[kf.G_PSI_D], o[kf.G_EPS], o[kf.G_GAMMA]
+            row[LOOKAHEAD], row[BETA], row[TARGET] = o[kf.G_DELTA], o[kf.G_BETA], o[kf.G_TARGET]
+        kp.plant_step(vp, x, rudder_p, rudder_s, rudder_f, thrust_p, thrust_s, thrust_f, current_ne, step_index,
+                      dt_ms, substeps, last_cmd[0], last_cmd[1], work)
+        step_index += 1
+    return n_rows, step_index, False
