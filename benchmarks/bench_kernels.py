@@ -1,9 +1,11 @@
 """Benchmark: the USV's compiled engine beside the Python reference, in the same run (issue 12).
 
-Three figures, each for both engines on missions/thesis/alos-scenario1.yaml (ALOS, Hermite path,
-heading cascade): the GNC step alone (median and p99, goal p99 <= 10 us), the in-process closed
-loop per step (GNC step + vehicle step + navigation; goal <= 5 us and >= 35x the reference), and
-``uvpilot sim``'s real-time factor (goal >= 2000). Printed, never asserted: shared machines are noisy.
+Figures for both engines on missions/thesis/alos-scenario1.yaml (ALOS, Hermite path, heading
+cascade): the GNC step alone (median and p99, goal p99 <= 10 us); the closed loop per step stepped
+from Python (GNC step + vehicle step + navigation, as the daemon and the world step them); the
+in-process closed loop of ``uvpilot sim`` per step (the compiled engine flies it in one kernel call,
+trace rows included; goal <= 5 us and >= 35x the reference) and its real-time factor (goal >= 2000).
+Printed, never asserted: shared machines are noisy.
 
 Run with `.venv/bin/python benchmarks/bench_kernels.py` (the kernels compile on the first run).
 """
@@ -85,7 +87,7 @@ def main() -> int:
     _parts(mission, "compiled")  # compile or load the kernels before any timing
 
     print(f"{Path(args.mission).name}: medians of {args.repeats} repeats")
-    step, loop, rtf = {}, {}, {}
+    step, loop, rtf, sim_us = {}, {}, {}, {}
     for engine in ENGINES:
         meds, p99s = [], []
         for _ in range(args.repeats):
@@ -96,14 +98,18 @@ def main() -> int:
         loop[engine] = statistics.median(closed_loop_us_per_step(mission, engine, 20_000)
                                          for _ in range(args.repeats))
         m = replace(mission, sim=replace(mission.sim, engine=engine))
-        rtf[engine] = statistics.median(run_mission(m).summary.real_time_factor for _ in range(args.repeats))
+        runs = [run_mission(m) for _ in range(args.repeats)]
+        rtf[engine] = statistics.median(r.summary.real_time_factor for r in runs)
+        sim_us[engine] = statistics.median(r.summary.wall_time_s / len(r.trace) * 1e6 for r in runs)
     for engine in ENGINES:
         med, p99 = step[engine]
-        print(f"  {engine:9s} GNC step median {med:7.2f} us, p99 {p99:7.2f} us; closed loop {loop[engine]:7.2f} us/step; "
-              f"uvpilot sim real-time factor x{rtf[engine]:.0f}")
+        print(f"  {engine:9s} GNC step median {med:7.2f} us, p99 {p99:7.2f} us; loop stepped from Python "
+              f"{loop[engine]:7.2f} us/step; uvpilot sim {sim_us[engine]:7.2f} us/step, real-time factor x{rtf[engine]:.0f}")
     print(f"  compiled / reference: GNC step median x{step['reference'][0] / step['compiled'][0]:.1f}, "
-          f"closed loop x{loop['reference'] / loop['compiled']:.1f}, real-time factor x{rtf['compiled'] / rtf['reference']:.1f}")
-    print("  goals: GNC step p99 <= 10 us; closed loop <= 5 us/step and >= 35x; real-time factor >= 2000")
+          f"loop stepped from Python x{loop['reference'] / loop['compiled']:.1f}, "
+          f"uvpilot sim per step x{sim_us['reference'] / sim_us['compiled']:.1f}, "
+          f"real-time factor x{rtf['compiled'] / rtf['reference']:.1f}")
+    print("  goals: GNC step p99 <= 10 us; uvpilot sim loop <= 5 us/step and >= 35x; real-time factor >= 2000")
     return 0
 
 
