@@ -315,7 +315,7 @@ def pytest_collection_finish(session: pytest.Session) -> None:
     selected test needs them."""
     from uvpilot.kernels.warm import kernels_cached, warm_kernels
 
-    if not kernels_cached():  # a fresh clone: once, then every process of every run loads them
+    if not kernels_cached():  # a fresh clone or edited kernels: once, then every process loads them
         warm_kernels()
     if not any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
         return

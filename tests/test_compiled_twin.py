@@ -160,18 +160,42 @@ def test_speed_override_and_retune_step_for_step(alos_mission) -> None:
     assert com_p.follower.law.params.k_o == 50.0  # the parameters live in the reference inside
 
 
-def test_a_route_that_keeps_station_flies_on_the_reference_inside(alos_mission, caplog) -> None:
+def test_station_keeping_is_compiled_step_for_step(alos_mission) -> None:
     m = alos_mission
     base = USV.mission_route(m)
     route = replace(base, loiter_s=(20.0, 0.0, 0.0, 0.0), hold_at_end=True)  # WP1 is reached after ~35 s
     (ref_p, ref_v), (com_p, com_v) = _pair(m)
-    with caplog.at_level("INFO"):
-        com = _fly(com_p, com_v, route, 3000)
-    assert "reference pipeline" in caplog.text and "keeps station" in com_p.reference_note
+    com = _fly(com_p, com_v, route, 3000)
+    assert com_p.reference_note is None  # flown on the kernels
     assert _fly(ref_p, ref_v, route, 3000) == com
-    assert any(row[5] is not None and row[5][5] for row in com)  # it did keep station
-    com_p.start(base, com_v.nav())  # the next plain route is compiled again
-    assert com_p.reference_note is None and com_p.active
+    kept = [row[5] for row in com if row[5] is not None and row[5][5]]
+    assert kept and any(g[3] is False for g in kept)  # it kept station at WP1, then went on
+
+
+def _lockstep_both(mission, route, n_steps: int):
+    from uvpilot.sitl.inprocess import _lockstep
+    from uvpilot.sitl.trace import Trace
+
+    runs = []
+    for (pipeline, plant) in _pair(mission):
+        trace = Trace(n_steps + 1, USV.trace_columns())
+        completed, reached, _ = _lockstep(plant, pipeline, route, trace, n_steps,
+                                          lambda out, v=plant: USV.trace_row(v, out), crashed=lambda: False)
+        runs.append((completed, reached, trace))
+    return runs
+
+
+def test_a_whole_compiled_run_with_loiters_and_a_held_end_is_the_reference_run(alos_mission) -> None:
+    # the start is WP0 itself with a loiter (kept from the first step), a loiter at WP2, a held end
+    route = Route(np.array([[0.0, 0.0], [40.0, 24.0], [30.0, 90.0], [80.0, 100.0], [80.0, 170.0]]),
+                  speeds_mps=(1.5,) * 5, acceptance_radii_m=(None, None, 4.0, None, None), mission_seq=tuple(range(5)),
+                  loiter_s=(5.0, 0.0, 10.0, 0.0, 0.0), hold_at_end=True)
+    (ref_done, ref_reached, ref_trace), (com_done, com_reached, com_trace) = _lockstep_both(alos_mission, route, 20000)
+    assert ref_done and com_done and ref_reached == com_reached and [i for i, _ in com_reached] == [0, 1, 2, 3, 4]
+    assert ref_reached[0][1] == 0.0  # the start's waypoint: reached on the first step
+    assert len(ref_trace) == len(com_trace)
+    for column in ref_trace.names:
+        assert np.array_equal(ref_trace.column(column), com_trace.column(column), equal_nan=True), column
 
 
 def test_a_non_finite_navigation_state_holds_the_last_command(alos_mission) -> None:

@@ -135,14 +135,19 @@ class FollowerLayout:
 
     ``points_ne`` are the path points (the start first), ``route_of_point[j]`` the route indices
     point j stands for, ``radius_of_point[j]`` its acceptance radius (None: the switching's),
-    ``keeps_station`` whether any point has a loiter or a hold, ``pending`` the indices reached
-    on the first step (those on the start point).
+    ``station_need[j]`` how long station is kept there once reached (s; 0: passed, inf: held),
+    ``station_radius[j]`` the dead band's radius there, ``keeps_station`` whether any point has a
+    loiter or a hold, ``start_station`` the time station is kept on the start point from the first
+    step (0: none), ``pending`` the indices reached on the first step (those on the start point).
     """
 
     points_ne: np.ndarray
     route_of_point: tuple[tuple[int, ...], ...]
     radius_of_point: tuple[float | None, ...]
+    station_need: tuple[float, ...]
+    station_radius: tuple[float, ...]
     keeps_station: bool
+    start_station: float
     pending: tuple[int, ...]
 
 
@@ -244,11 +249,15 @@ class PathFollower:
         if self._route is None:
             raise RuntimeError("PathFollower.layout called before reset(route, start_ne)")
         n = len(self._points)
+        need = tuple(self._station_need(j) for j in range(n))
         return FollowerLayout(
             points_ne=self._points.copy(),
             route_of_point=tuple(self._route_of_point),
             radius_of_point=tuple(self._radius_for_point(j) for j in range(n)),
-            keeps_station=any(self._station_need(j) > 0 for j in range(n)) or self._station is not None,
+            station_need=need,
+            station_radius=tuple(self._station_radius(j) for j in range(n)),
+            keeps_station=any(v > 0 for v in need) or self._station is not None,
+            start_station=0.0 if self._station is None else self._station.duration_s,
             pending=self._pending,
         )
 

@@ -32,30 +32,39 @@ N_OUT = O_CONTROL + kc.N_DIAG
 
 @njit(cache=True)
 def gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coef: np.ndarray,
-             radius: np.ndarray, target_of_piece: np.ndarray, speed_of_piece: np.ndarray,
+             radius: np.ndarray, target_of_piece: np.ndarray, speed_of_piece: np.ndarray, need: np.ndarray,
+             sradius: np.ndarray, last_index: np.ndarray, station_speed: np.ndarray, station_p: np.ndarray,
              law: int, law_p: np.ndarray, look_p: np.ndarray, switch_p: np.ndarray, min_speed_mps: float,
              ctrl_p: np.ndarray, s: np.ndarray, fol_s: np.ndarray, law_s: np.ndarray, ctrl_s: np.ndarray,
              t_s: float, dt_s: float, north_m: float, east_m: float, vn_mps: float, ve_mps: float,
-             yaw_rad: float, yaw_rate_rad_s: float, o: np.ndarray) -> int:
+             yaw_rad: float, yaw_rate_rad_s: float, o: np.ndarray, reached: np.ndarray) -> int:
     """Guidance, override, control and allocation of one step on a finite navigation state.
 
-    Returns the follower's status; on ``FINISHED`` no control ran (the command is neutral).
+    Returns the follower's status; on ``FINISHED`` and ``COASTING`` no control ran (the command is
+    neutral; coasting resets the controller, as no integral is carried across a coast).
     """
-    status = kf.follow_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, law,
-                            law_p, look_p, switch_p, min_speed_mps, fol_s, law_s, t_s, dt_s, north_m, east_m,
-                            vn_mps, ve_mps, yaw_rad, o)
+    status = kf.follow_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
+                            sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,
+                            min_speed_mps, fol_s, law_s, t_s, dt_s, north_m, east_m, vn_mps, ve_mps, yaw_rad, o,
+                            reached)
     if status == kf.FINISHED:
         return status
+    if status == kf.COASTING:
+        kc.control_reset(ctrl_s)
+        o[O_TAU_U] = o[O_TAU_R] = o[O_STEERING] = o[O_THROTTLE] = 0.0
+        return status
     programmed = o[kf.G_SPEED_CMD]
-    # GncPipeline._update_override: an override ends when the programmed speed changes under it
-    s[P_PROGRAMMED] = programmed
-    if not math.isnan(s[P_OVERRIDE]):
-        if math.isnan(s[P_OVERRIDE_BASE]):
-            s[P_OVERRIDE_BASE] = programmed
-        elif programmed != s[P_OVERRIDE_BASE]:
-            s[P_OVERRIDE] = math.nan
-            s[P_OVERRIDE_BASE] = math.nan
-    speed_cmd = programmed if math.isnan(s[P_OVERRIDE]) else s[P_OVERRIDE]
+    speed_cmd = programmed
+    if status == kf.FOLLOWING:
+        # GncPipeline._update_override: an override ends when the programmed speed changes under it
+        s[P_PROGRAMMED] = programmed
+        if not math.isnan(s[P_OVERRIDE]):
+            if math.isnan(s[P_OVERRIDE_BASE]):
+                s[P_OVERRIDE_BASE] = programmed
+            elif programmed != s[P_OVERRIDE_BASE]:
+                s[P_OVERRIDE] = math.nan
+                s[P_OVERRIDE_BASE] = math.nan
+        speed_cmd = programmed if math.isnan(s[P_OVERRIDE]) else s[P_OVERRIDE]
     d = o[O_CONTROL:]
     tau_r = kc.heading_step(ctrl_p, ctrl_s, dt_s, yaw_rad, yaw_rate_rad_s, o[kf.G_PSI_D], d)
     surge = math.cos(yaw_rad) * vn_mps + math.sin(yaw_rad) * ve_mps  # NavState.surge_mps

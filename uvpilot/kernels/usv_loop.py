@@ -5,8 +5,8 @@
 Per step, as the reference loop: the navigation (float32, as on the wire), the GNC step, the trace
 row (the truth, then the decision: :func:`uvpilot.sitl.trace.decision_columns`), then the plant step
 under the command. A finished route ends the run after its row. The rows are in :data:`COLUMNS`
-order (the USV's :data:`uvpilot.sitl.trace.TRACE_COLUMNS`); per step the pieces before and after the
-step and the follower's status are kept, from which the caller rebuilds the waypoints reached.
+order (the USV's :data:`uvpilot.sitl.trace.TRACE_COLUMNS`); the path points reached go into
+``reached_log`` as (row, point) pairs, from which the caller rebuilds the waypoints reached.
 """
 
 from __future__ import annotations
@@ -27,8 +27,6 @@ COLUMNS = ("t_s", "north_m", "east_m", "psi_rad", "u_mps", "v_mps", "r_rad_s", "
            "rudder_saturated", "thrust_n", "tau_r_nm")
 (T_S, NORTH, EAST, PSI, U, V, R, CRAB, PSI_D, XTRACK, GAMMA, LOOKAHEAD, BETA, TARGET, STEERING, THROTTLE, RUDDER,
  RUDDER_SAT, THRUST, TAU_R) = range(20)
-#: per-step events: piece before, piece after, status (-1: navigation not finite)
-E_BEFORE, E_AFTER, E_STATUS = range(3)
 
 
 @njit(cache=True)
@@ -46,51 +44,56 @@ def _truth_row(x: np.ndarray, t_s: float, rudder_s: np.ndarray, thrust_s: np.nda
 
 @njit(cache=True)
 def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coef: np.ndarray, radius: np.ndarray,
-        target_of_piece: np.ndarray, speed_of_piece: np.ndarray, law: int, law_p: np.ndarray, look_p: np.ndarray,
-        switch_p: np.ndarray, min_speed_mps: float, ctrl_p: np.ndarray, pipe_s: np.ndarray, fol_s: np.ndarray,
-        law_s: np.ndarray, ctrl_s: np.ndarray, last_cmd: np.ndarray,
+        target_of_piece: np.ndarray, speed_of_piece: np.ndarray, need: np.ndarray, sradius: np.ndarray,
+        last_index: np.ndarray, station_speed: np.ndarray, station_p: np.ndarray, law: int, law_p: np.ndarray,
+        look_p: np.ndarray, switch_p: np.ndarray, min_speed_mps: float, ctrl_p: np.ndarray, pipe_s: np.ndarray,
+        fol_s: np.ndarray, law_s: np.ndarray, ctrl_s: np.ndarray, last_cmd: np.ndarray,
         vp: np.ndarray, x: np.ndarray, rudder_p: np.ndarray, rudder_s: np.ndarray, rudder_f: np.ndarray,
         thrust_p: np.ndarray, thrust_s: np.ndarray, thrust_f: np.ndarray, current_ne: np.ndarray, step_index: int,
-        dt_ms: int, substeps: int, n_steps: int, rows: np.ndarray, events: np.ndarray,
-        work: np.ndarray) -> tuple[int, int, bool]:
-    """Fly at most ``n_steps``; returns (rows written, plant steps taken, completed).
+        dt_ms: int, substeps: int, n_steps: int, rows: np.ndarray, reached_log: np.ndarray,
+        work: np.ndarray) -> tuple[int, int, int, bool]:
+    """Fly at most ``n_steps``; returns (rows written, reached pairs written, plant steps taken, completed).
 
     Every state array is advanced in place, so the pipeline and the plant stand where the run ended.
     """
     o = np.zeros(kg.N_OUT)
     nav = np.zeros(7)
+    reached = np.zeros(pts.shape[0] + 1)
     dt_s = dt_ms / 1000.0
     n_rows = 0
+    n_reached = 0
     for _ in range(n_steps):
         t_s = step_index * dt_ms / 1000.0
         kp.nav_values(x, t_s, nav)
         row = rows[n_rows]
         _truth_row(x, t_s, rudder_s, thrust_s, row)
-        ev = events[n_rows]
         n_rows += 1
         finite = True
         for i in range(7):
             if not math.isfinite(nav[i]):
                 finite = False
         if not finite:  # GncPipeline.step: the last command held, nav_valid False
-            ev[E_STATUS] = -1.0
             row[STEERING], row[THROTTLE], row[TAU_R] = last_cmd[0], last_cmd[1], math.nan
         else:
-            status = kg.gnc_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, law,
-                                 law_p, look_p, switch_p, min_speed_mps, ctrl_p, pipe_s, fol_s, law_s, ctrl_s,
-                                 nav[0], dt_s, nav[1], nav[2], nav[3], nav[4], nav[5], nav[6], o)
-            ev[E_BEFORE] = o[kf.G_PIECE_BEFORE]
-            ev[E_AFTER] = o[kf.G_PIECE]
-            ev[E_STATUS] = status
+            status = kg.gnc_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
+                                 sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,
+                                 min_speed_mps, ctrl_p, pipe_s, fol_s, law_s, ctrl_s, nav[0], dt_s, nav[1], nav[2],
+                                 nav[3], nav[4], nav[5], nav[6], o, reached)
+            for i in range(int(o[kf.G_N_REACHED])):
+                reached_log[n_reached, 0] = n_rows - 1
+                reached_log[n_reached, 1] = reached[i]
+                n_reached += 1
             if status == kf.FINISHED:
                 row[STEERING], row[THROTTLE], row[TAU_R] = 0.0, 0.0, 0.0
                 last_cmd[0], last_cmd[1] = 0.0, 0.0
-                return n_rows, step_index, True
+                return n_rows, n_reached, step_index, True
             last_cmd[0], last_cmd[1] = o[kg.O_STEERING], o[kg.O_THROTTLE]
             row[STEERING], row[THROTTLE], row[TAU_R] = last_cmd[0], last_cmd[1], o[kg.O_TAU_R]
+            if o[kf.G_ST_FINISHED] != 0.0:  # a held end reached: the run is complete (no guidance columns)
+                return n_rows, n_reached, step_index, True
             row[PSI_D], row[XTRACK], row[GAMMA] = o[kf.G_PSI_D], o[kf.G_EPS], o[kf.G_GAMMA]
             row[LOOKAHEAD], row[BETA], row[TARGET] = o[kf.G_DELTA], o[kf.G_BETA], o[kf.G_TARGET]
         kp.plant_step(vp, x, rudder_p, rudder_s, rudder_f, thrust_p, thrust_s, thrust_f, current_ne, step_index,
                       dt_ms, substeps, last_cmd[0], last_cmd[1], work)
         step_index += 1
-    return n_rows, step_index, False
+    return n_rows, n_reached, step_index, False

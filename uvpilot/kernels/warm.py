@@ -18,11 +18,22 @@ __all__ = ["warm_kernels", "kernels_cached"]
 
 
 def kernels_cached() -> bool:
-    """Whether the cache directory already holds compiled kernels (a start will not compile)."""
+    """Whether the cache holds every kernel module's compiled code, newer than its source (a start
+    will load, not compile). numba itself checks each function's source stamp; this is the quick
+    look a caller needs to announce a compile."""
     import numba
 
     d = Path(numba.config.CACHE_DIR or kernel_cache_dir())
-    return d.is_dir() and any(d.rglob("*.nbc"))
+    if not d.is_dir():
+        return False
+    indexes = list(d.rglob("*.nbi"))
+    for source in Path(__file__).parent.glob("*.py"):
+        if source.stem in ("__init__", "cache", "warm"):
+            continue
+        own = [f.stat().st_mtime for f in indexes if f.name.startswith(source.stem + ".")]
+        if not own or max(own) < source.stat().st_mtime:  # stale entries of removed functions linger
+            return False
+    return True
 
 
 def warm_kernels() -> None:
@@ -44,6 +55,12 @@ def warm_kernels() -> None:
     coef = np.zeros((2, 8))
     coef[:, 0:2], coef[:, 2:4] = pts[:-1], chords
     radius = np.full(3, math.nan)
+    need = np.array([0.0, 0.0, math.inf])
+    sradius = np.full(3, 3.0)
+    last_index = np.array([-1.0, 0.0, 1.0])
+    station_speed = np.ones(3)
+    station_p = np.array([0.5, 0.5])
+    reached = np.zeros(4)
     targets = np.array([0.0, 1.0])
     speeds = np.array([1.0, 1.0])
     law_p = np.array([0.2, 100.0, 2.1, -0.3, 0.3])
@@ -61,9 +78,9 @@ def warm_kernels() -> None:
             kc.control_reset(ctrl_s)
             out = np.zeros(kg.N_OUT)
             for north_m in (1.0, 12.0):
-                kg.gnc_step(kind, pts, chords, lengths, coef, radius, targets, speeds, law, law_p, look_p, switch_p,
-                            0.05, ctrl_p, pipe_s, fol_s, law_s, ctrl_s, 0.02, 0.02, north_m, 0.5, 1.0, 0.1, 0.1, 0.0,
-                            out)
+                kg.gnc_step(kind, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                            station_speed, station_p, law, law_p, look_p, switch_p, 0.05, ctrl_p, pipe_s, fol_s,
+                            law_s, ctrl_s, 0.02, 0.02, north_m, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
     vp = np.array([10.0, 20.0, 1.0, 5.0, 10.0, 1.0, 1.0, -0.5, 0.5, -5.0, 10.0])
     act_p = np.array([-0.5, 0.5, 5.0, 5.0, 1.0])
     act_s = np.zeros(kp.N_ACTUATOR_STATE)
@@ -79,8 +96,8 @@ def warm_kernels() -> None:
     from uvpilot.kernels import usv_loop
 
     rows = np.empty((3, len(usv_loop.COLUMNS)))
-    events = np.zeros((3, 3))
-    usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, klos.ALOS, law_p, look_p, switch_p, 0.05,
-                 ctrl_p, np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
+    reached_log = np.zeros((8, 2))
+    usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed,
+                 station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p, np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
                  np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
-                 current, 0, 20, 2, 2, rows, events, work)
+                 current, 0, 20, 2, 2, rows, reached_log, work)

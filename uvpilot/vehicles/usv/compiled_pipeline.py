@@ -4,8 +4,9 @@
 step is one call of :func:`uvpilot.kernels.gnc.gnc_step` (path, LOS law, lookahead, switching,
 heading cascade, surge PI, allocation) over flat state packed when a route starts. The reference
 pipeline inside it keeps the parameters (``follower``, ``controller``, ``retune``) and flies what the
-kernels do not: a route with a loiter or a held end, a route with no leg, and formation following
-(``start_follow``); the log says so when a route goes to it. Outputs are
+kernels do not: a route with no leg (every waypoint on the start) and formation following
+(``start_follow``); the log says so when a route goes to it. Station keeping (loiters, a held end)
+is compiled. Outputs are
 :class:`CompiledGncOutput`: the guidance record and the diagnostics mapping are built only when read.
 
 :func:`compiled_pipeline_refusal` says why a configuration cannot be compiled (another control law);
@@ -16,7 +17,6 @@ from __future__ import annotations
 
 import logging
 import math
-import time
 from typing import Any
 
 import numpy as np
@@ -35,6 +35,7 @@ from uvpilot.kernels.path import pack_path
 from uvpilot.kernels.switching import switching_params
 from uvpilot.control.angles import wrap_pi
 from uvpilot.models.signals import ActuatorCommand, NavState
+from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 from uvpilot.vehicles.usv.pipeline import GncOutput, GncParams, GncPipeline
 from uvpilot.vehicles.usv.schema import ENGINES
 
@@ -76,28 +77,15 @@ def make_usv_pipeline(params: GncParams, engine: str = "compiled") -> GncPipelin
     return GncPipeline(params)
 
 
-def warm_announced() -> None:
-    """Compile or load the kernels now, before any loop runs; a compile (a cold cache) is logged, with its time."""
-    from uvpilot.kernels.cache import kernel_cache_dir
-    from uvpilot.kernels.warm import kernels_cached, warm_kernels
-
-    cold = not kernels_cached()
-    if cold:
-        log.warning("compiling the GNC kernels (once: later starts load them from %s)", kernel_cache_dir())
-    t0 = time.perf_counter()
-    warm_kernels()
-    if cold:
-        log.warning("GNC kernels compiled in %.1f s", time.perf_counter() - t0)
-
-
 class CompiledGncOutput:
     """What one compiled step decided, read as a :class:`GncOutput` is: ``command``, ``guidance``,
     ``nav_valid``, ``diag``, ``tau_u_n``, ``tau_r_nm``; ``guidance`` and ``diag`` are built when first read."""
 
-    __slots__ = ("command", "nav_valid", "tau_u_n", "tau_r_nm", "_values", "_reached", "_law", "_guidance",
-                 "_diag")
+    __slots__ = ("command", "nav_valid", "tau_u_n", "tau_r_nm", "_values", "_reached", "_law", "_status",
+                 "_guidance", "_diag")
 
-    def __init__(self, command: ActuatorCommand, values: list[float], reached: tuple[int, ...], law: int) -> None:
+    def __init__(self, command: ActuatorCommand, values: list[float], reached: tuple[int, ...], law: int,
+                 status: int) -> None:
         self.command = command
         self.nav_valid = True
         self.tau_u_n = values[kg.O_TAU_U]
@@ -105,11 +93,22 @@ class CompiledGncOutput:
         self._values = values
         self._reached = reached
         self._law = law
+        self._status = status
         self._guidance: GuidanceOutput | None = None
         self._diag: dict[str, float] | None = None
 
     @property
     def guidance(self) -> GuidanceOutput:
+        if self._guidance is None and self._status != kf.FOLLOWING:
+            o = self._values  # PathFollower._station_step's output
+            self._guidance = GuidanceOutput(
+                heading_cmd_rad=o[kf.G_PSI_D], xtrack_m=0.0, path_angle_rad=o[kf.G_GAMMA], lookahead_m=0.0,
+                sideslip_est_rad=0.0, target_index=int(o[kf.G_TARGET]), reached=self._reached,
+                finished=o[kf.G_ST_FINISHED] != 0.0, speed_cmd_mps=o[kf.G_SPEED_CMD], wp_dist_m=o[kf.G_WP_DIST],
+                along_track_remaining_m=o[kf.G_REMAINING], curvature_per_m=0.0,
+                diag={"station_point": o[kf.G_ST_POINT], "station_radius_m": o[kf.G_ST_RADIUS],
+                      "loiter_left_s": o[kf.G_ST_LEFT]},
+                keeping_station=True, thrust_off=self._status == kf.COASTING)
         if self._guidance is None:
             o = self._values
             law_o = kf.G_LAW
@@ -128,7 +127,10 @@ class CompiledGncOutput:
     def diag(self) -> dict[str, float]:
         if self._diag is None:
             o = self._values
-            self._diag = {"nav_valid": 1.0, **{k: o[kg.O_CONTROL + i] for i, k in enumerate(kc.DIAG_KEYS)}}
+            if self._status == kf.COASTING:
+                self._diag = {"nav_valid": 1.0}
+            else:
+                self._diag = {"nav_valid": 1.0, **{k: o[kg.O_CONTROL + i] for i, k in enumerate(kc.DIAG_KEYS)}}
         return self._diag
 
 
@@ -136,7 +138,7 @@ class _Route:
     """A route packed for the kernels."""
 
     __slots__ = ("kind", "pts", "chords", "lengths", "coef", "radius", "target_of_piece", "speed_of_piece",
-                 "route_of_point", "path", "route")
+                 "need", "sradius", "last_index", "station_speed", "route_of_point", "path", "route")
 
     def __init__(self, route: Route, follower: Any) -> None:
         layout = follower.layout()
@@ -148,6 +150,12 @@ class _Route:
         targets = [layout.route_of_point[k + 1][0] for k in range(path.n_pieces)]
         self.target_of_piece = np.array(targets, dtype=np.float64)
         self.speed_of_piece = np.array([route.speeds_mps[t] for t in targets], dtype=np.float64)
+        self.need = np.array(layout.station_need, dtype=np.float64)
+        self.sradius = np.array(layout.station_radius, dtype=np.float64)
+        # the station's target is the last route waypoint on its point (-1: the start, which has none)
+        last = [owners[-1] if owners else -1 for owners in layout.route_of_point]
+        self.last_index = np.array(last, dtype=np.float64)
+        self.station_speed = np.array([route.speeds_mps[i] if i >= 0 else 1.0 for i in last], dtype=np.float64)
         self.route_of_point = layout.route_of_point
         self.path = path
         self.route = route
@@ -174,13 +182,14 @@ class CompiledGncPipeline:
         self._law_s = klos.law_state()
         self._ctrl_s = kc.control_state()
         self._out = np.zeros(kg.N_OUT)
+        self._reached = np.zeros(1)
         self._packed: _Route | None = None
         self._delegate = False
         self._finished = False
         self._pending: tuple[int, ...] = ()
         self._last = ActuatorCommand.neutral()
         self.reference_note: str | None = None  # why the present route flies on the reference, if it does
-        warm_announced()
+        warm_announced(log)
 
     def _pack_params(self) -> None:
         p = self._reference.params
@@ -190,6 +199,7 @@ class CompiledGncPipeline:
         self._switch_p = switching_params(g.switching)
         self._min_speed = float(g.min_speed_mps)
         self._ctrl_p = kc.control_params(p.vessel, p.control)
+        self._station_p = np.array([p.station.approach_speed_mps, p.station.inner_fraction], dtype=np.float64)
 
     # -- what the reference holds: parameters, laws, fault report
     @property
@@ -231,18 +241,23 @@ class CompiledGncPipeline:
         layout = follower.layout()
         self._finished = False
         self._last = ActuatorCommand.neutral()
-        if layout.keeps_station or follower.path is None:
-            why = "it keeps station (a loiter or a held end)" if layout.keeps_station else "it has no leg"
-            self.reference_note = f"route flown on the reference pipeline: {why}"
+        if follower.path is None:
+            self.reference_note = "route flown on the reference pipeline: it has no leg (every waypoint on the start)"
             log.info("GNC pipeline: %s", self.reference_note)
             self._delegate, self._packed = True, None
             return
         self.reference_note = None
         self._delegate = False
         self._packed = _Route(route, follower)
+        self._reached = np.zeros(len(layout.points_ne) + 1)
         self._pending = layout.pending
         self._pipe_s[:] = math.nan
         self._fol_s[:] = 0.0
+        self._fol_s[kf.F_ST_ARRIVED] = math.nan
+        if layout.start_station > 0:  # a loiter or hold on the start point: kept from the first step
+            self._fol_s[kf.F_STATION] = 1.0
+            self._fol_s[kf.F_ST_POINT] = 0.0
+            self._fol_s[kf.F_ST_DURATION] = layout.start_station
         klos.law_reset(self._law_p, self._law_s)
         kc.control_reset(self._ctrl_s)
 
@@ -307,26 +322,23 @@ class CompiledGncPipeline:
             raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
         o = self._out
         status = kg.gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
-                             r.speed_of_piece, self._law, self._law_p, self._look_p, self._switch_p, self._min_speed,
-                             self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s, nav.t_s, dt_s,
-                             nav.north_m, nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o)
+                             r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed, self._station_p,
+                             self._law, self._law_p, self._look_p, self._switch_p, self._min_speed, self._ctrl_p,
+                             self._pipe_s, self._fol_s, self._law_s, self._ctrl_s, nav.t_s, dt_s, nav.north_m,
+                             nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o, self._reached)
         reached = self._pending
         self._pending = ()
-        before = int(o[kf.G_PIECE_BEFORE])
+        for j in range(int(o[kf.G_N_REACHED])):
+            reached += r.route_of_point[int(self._reached[j])]
         if status == kf.FINISHED:
-            for j in range(before + 1, r.path.n_pieces + 1):
-                reached += r.route_of_point[j]
             self._finished = True
             self._last = ActuatorCommand.neutral()
             g = self._finished_output(np.array([nav.north_m, nav.east_m]), reached)
             return GncOutput(self._last, g, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
-        after = int(o[kf.G_PIECE])
-        for j in range(before + 1, after + 1):
-            reached += r.route_of_point[j]
         values = o.tolist()
         cmd = ActuatorCommand(values[kg.O_STEERING], values[kg.O_THROTTLE])
         self._last = cmd
-        return CompiledGncOutput(cmd, values, reached, self._law)
+        return CompiledGncOutput(cmd, values, reached, self._law, status)
 
     def fly(self, plant: Any, route: Route, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
         """A whole lockstep run (``uvpilot sim``) in one kernel call, rows into ``trace``.
@@ -337,36 +349,32 @@ class CompiledGncPipeline:
         Returns (completed, the (waypoint, t_s) reached).
         """
         from uvpilot.kernels import usv_loop
-        from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
 
-        if not isinstance(plant, CompiledUsv) or tuple(trace.names) != usv_loop.COLUMNS:
+        kernel_state = getattr(plant, "kernel_state", None)  # a CompiledUsv's (its module imports this one)
+        if kernel_state is None or tuple(trace.names) != usv_loop.COLUMNS:
             return None
         self.start(route, plant.nav())
         r = self._packed
         if self._delegate or r is None:
             return None
         rows = np.empty((n_steps + 1, len(usv_loop.COLUMNS)))
-        events = np.full((n_steps + 1, 3), -2.0)
+        reached_log = np.zeros((2 * len(r.pts) + 2, 2))  # each path point is reached once at most
         last = np.array([self._last.steering, self._last.throttle])
-        n, step_index, completed = usv_loop.fly(
-            r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece, r.speed_of_piece, self._law,
-            self._law_p, self._look_p, self._switch_p, self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s,
-            self._law_s, self._ctrl_s, last, *plant.kernel_state(), n_steps, rows, events, np.zeros((5, 6)))
+        n, n_reached, step_index, completed = usv_loop.fly(
+            r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece, r.speed_of_piece, r.need,
+            r.sradius, r.last_index, r.station_speed, self._station_p, self._law, self._law_p, self._look_p,
+            self._switch_p, self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s, last,
+            *kernel_state(), n_steps, rows, reached_log, np.zeros((5, 6)))
         plant.step_index = step_index
         trace.append_rows(rows[:n])
         self._last = ActuatorCommand(float(last[0]), float(last[1]))
-        self._finished = completed
+        # a held end completes the run but the pipeline keeps station, as the reference's does
+        self._finished = completed and self._fol_s[kf.F_STATION] == 0.0
         reached = [(i, float(rows[0, usv_loop.T_S])) for i in self._pending] if n else []
         self._pending = ()
-        ev = events[:n]
-        changed = np.nonzero((ev[:, usv_loop.E_STATUS] == kf.FINISHED)
-                             | ((ev[:, usv_loop.E_STATUS] >= 0) & (ev[:, usv_loop.E_AFTER] != ev[:, usv_loop.E_BEFORE])))[0]
-        for step in changed:
-            before = int(ev[step, usv_loop.E_BEFORE])
-            last_point = r.path.n_pieces if ev[step, usv_loop.E_STATUS] == kf.FINISHED else int(ev[step, usv_loop.E_AFTER])
-            t_s = float(rows[step, usv_loop.T_S])
-            for j in range(before + 1, last_point + 1):
-                reached.extend((i, t_s) for i in r.route_of_point[j])
+        for row, point in reached_log[:n_reached].tolist():
+            t_s = float(rows[int(row), usv_loop.T_S])
+            reached.extend((i, t_s) for i in r.route_of_point[int(point)])
         return completed, reached
 
     def _finished_output(self, pos: np.ndarray, reached: tuple[int, ...]) -> GuidanceOutput:

@@ -22,7 +22,7 @@ from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.sitl.fault_commands import fault_from_inject_failure
-from uvpilot.vehicles.usv.compiled_pipeline import warm_announced
+from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvTruth, _pwm
 from uvpilot.vehicles.usv.schema import ENGINES, SimSpec
 
@@ -87,7 +87,7 @@ class CompiledUsv:
         self._faults: list[FaultSpec] = list(sim.faults)
         self._work = np.zeros((5, kp.N_STATE))
         self._nav = np.zeros(7)
-        warm_announced()
+        warm_announced(log)
         self.reset()
 
     @property
