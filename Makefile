@@ -48,6 +48,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_gnc.py
 	$(PY) benchmarks/bench_daemon.py
 	$(PY) benchmarks/bench_quad.py
+	$(PY) benchmarks/bench_kernels.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -253,3 +253,13 @@ def test_the_kernel_cache_is_the_user_cache_directory(monkeypatch, tmp_path) -> 
     here = Path(numba.config.CACHE_DIR)
     assert here.name == "kernels" and here.parent.name == "uvpilot"
     assert Path(uvpilot.__file__).parent not in here.parents
+
+
+def test_a_route_with_no_leg_flies_on_the_reference_inside(alos_mission, caplog) -> None:
+    # every waypoint on the start: done at once, holding the heading (PathFollower._no_path_output)
+    route = Route(np.array([[0.0, 0.0]]), speeds_mps=(1.5,), acceptance_radii_m=(None,), mission_seq=(0,))
+    (ref_p, ref_v), (com_p, com_v) = _pair(alos_mission)
+    with caplog.at_level("INFO"):
+        com = _fly(com_p, com_v, route, 5)
+    assert "no leg" in com_p.reference_note and "reference pipeline" in caplog.text
+    assert _fly(ref_p, ref_v, route, 5) == com and com[0][5][3]  # finished on the first step
