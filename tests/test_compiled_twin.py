@@ -89,7 +89,8 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
         both = ~np.isnan(a)
         assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= 1e-12, column
     assert ref.reached_at_s == com.reached_at_s
-    assert replace(ref.summary, wall_time_s=0.0, real_time_factor=0.0) == replace(com.summary, wall_time_s=0.0, real_time_factor=0.0)
+    untimed = {"wall_time_s": 0.0, "real_time_factor": 0.0}
+    assert replace(ref.summary, **untimed) == replace(com.summary, **untimed)
     assert com.summary.completed
 
 
@@ -125,7 +126,8 @@ def _fly(pipeline, plant, route, steps: int, events=None) -> list[tuple]:
             events[i](pipeline)
         out = pipeline.step(nav, plant.dt_s)
         g = out.guidance
-        rows.append((out.command.steering, out.command.throttle, out.tau_r_nm, out.tau_u_n, tuple(sorted(out.diag.items())),
+        rows.append((out.command.steering, out.command.throttle, out.tau_r_nm, out.tau_u_n,
+                     tuple(sorted(out.diag.items())),
                      None if g is None else (g.heading_cmd_rad, g.xtrack_m, g.reached, g.finished, g.target_index,
                                              g.keeping_station, g.wp_dist_m, g.along_track_remaining_m,
                                              tuple(sorted(g.diag.items())))))
@@ -142,7 +144,8 @@ def alos_mission():
 def _pair(mission):
     vessel = load_vessel(mission.vessel)
     gnc = GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control)
-    return (GncPipeline(gnc), SimulatedUsv(vessel, mission.sim)), (CompiledGncPipeline(gnc), CompiledUsv(vessel, mission.sim))
+    return ((GncPipeline(gnc), SimulatedUsv(vessel, mission.sim)),
+            (CompiledGncPipeline(gnc), CompiledUsv(vessel, mission.sim)))
 
 
 def test_speed_override_and_retune_step_for_step(alos_mission) -> None:

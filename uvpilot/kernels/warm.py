@@ -98,6 +98,7 @@ def warm_kernels() -> None:
     rows = np.empty((3, len(usv_loop.COLUMNS)))
     reached_log = np.zeros((8, 2))
     usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed,
-                 station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p, np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
+                 station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p, np.full(kg.N_STATE, math.nan),
+                 np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
                  np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
                  current, 0, 20, 2, 2, rows, reached_log, work)
