@@ -8,6 +8,7 @@ interface (a speed override, a retune) against the reference pipeline, step for 
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -266,3 +267,29 @@ def test_a_route_with_no_leg_flies_on_the_reference_inside(alos_mission, caplog)
         com = _fly(com_p, com_v, route, 5)
     assert "no leg" in com_p.reference_note and "reference pipeline" in caplog.text
     assert _fly(ref_p, ref_v, route, 5) == com and com[0][5][3]  # finished on the first step
+
+
+def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_path, caplog) -> None:
+    import os
+
+    import numba
+
+    import uvpilot.kernels.warm as warm
+    from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    assert not warm.kernels_cached()  # empty
+    sources = [p for p in Path(warm.__file__).parent.glob("*.py") if p.stem not in ("__init__", "cache", "warm")]
+    newest = max(p.stat().st_mtime for p in sources)
+    for p in sources:
+        index = tmp_path / "kernels_x" / f"{p.stem}.f-1.py311.nbi"
+        index.parent.mkdir(exist_ok=True)
+        index.write_bytes(b"")
+        os.utime(index, (newest + 10, newest + 10))
+    assert warm.kernels_cached()
+    os.utime(tmp_path / "kernels_x" / "path.f-1.py311.nbi", (newest - 1e6, newest - 1e6))  # older than its source
+    assert not warm.kernels_cached()
+    monkeypatch.setattr(warm, "warm_kernels", lambda: None)  # the real ones are warm in this process
+    with caplog.at_level("WARNING"):
+        warm_announced(logging.getLogger("test"))
+    assert "compiling the GNC kernels" in caplog.text and "ready in" in caplog.text
