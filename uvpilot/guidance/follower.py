@@ -33,7 +33,7 @@ from uvpilot.guidance.path import MIN_PIECE_LENGTH_M, Path, make_path
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.switching import along_track_distance, should_switch
 
-__all__ = ["GuidanceOutput", "PathFollower", "StationParams"]
+__all__ = ["FollowerLayout", "GuidanceOutput", "PathFollower", "StationParams"]
 
 
 @dataclass(frozen=True)
@@ -129,6 +129,28 @@ class GuidanceOutput:
     thrust_off: bool = False
 
 
+@dataclass(frozen=True)
+class FollowerLayout:
+    """A route as the follower lays it out (:meth:`PathFollower.layout`).
+
+    ``points_ne`` are the path points (the start first), ``route_of_point[j]`` the route indices
+    point j stands for, ``radius_of_point[j]`` its acceptance radius (None: the switching's),
+    ``station_need[j]`` how long station is kept there once reached (s; 0: passed, inf: held),
+    ``station_radius[j]`` the dead band's radius there, ``keeps_station`` whether any point has a
+    loiter or a hold, ``start_station`` the time station is kept on the start point from the first
+    step (0: none), ``pending`` the indices reached on the first step (those on the start point).
+    """
+
+    points_ne: np.ndarray
+    route_of_point: tuple[tuple[int, ...], ...]
+    radius_of_point: tuple[float | None, ...]
+    station_need: tuple[float, ...]
+    station_radius: tuple[float, ...]
+    keeps_station: bool
+    start_station: float
+    pending: tuple[int, ...]
+
+
 def _as_vec(name: str, v: np.ndarray) -> np.ndarray:
     a = np.asarray(v, dtype=float)
     if a.shape != (2,) or not np.all(np.isfinite(a)):
@@ -221,6 +243,23 @@ class PathFollower:
             self._finished = False
         self.law.reset()
         self.lookahead.reset()
+
+    def layout(self) -> FollowerLayout:
+        """The route begun by :meth:`reset` as a compiled twin reads it (:mod:`uvpilot.kernels.follower`)."""
+        if self._route is None:
+            raise RuntimeError("PathFollower.layout called before reset(route, start_ne)")
+        n = len(self._points)
+        need = tuple(self._station_need(j) for j in range(n))
+        return FollowerLayout(
+            points_ne=self._points.copy(),
+            route_of_point=tuple(self._route_of_point),
+            radius_of_point=tuple(self._radius_for_point(j) for j in range(n)),
+            station_need=need,
+            station_radius=tuple(self._station_radius(j) for j in range(n)),
+            keeps_station=any(v > 0 for v in need) or self._station is not None,
+            start_station=0.0 if self._station is None else self._station.duration_s,
+            pending=self._pending,
+        )
 
     def _loiter_of(self, j: int) -> float:
         assert self._route is not None

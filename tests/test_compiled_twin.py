@@ -1,0 +1,295 @@
+"""The reference-twin test: every shipped USV mission the compiled engine supports flies the same
+trajectory on both engines (every trace column within 1e-12; in practice to the bit), and every one
+it does not support is listed here with its reason and flown on the reference.
+
+Also the compiled pipeline's fall-backs inside a run (a route that keeps station) and its run-time
+interface (a speed override, a retune) against the reference pipeline, step for step.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import uvpilot
+import uvpilot.shipped
+from uvpilot.errors import MissionError
+from uvpilot.control.params import ControlParams, HeadingControlParams
+from uvpilot.guidance.params import AlosParams
+from uvpilot.guidance.route import Route
+from uvpilot.loading.catalogue import load_vessel
+from uvpilot.loading.missions import load_mission
+from uvpilot.sitl.inprocess import run_mission
+from uvpilot.vehicles.usv.compiled_pipeline import (CompiledGncPipeline, compiled_pipeline_refusal,
+                                                    make_usv_pipeline)
+from uvpilot.vehicles.usv.compiled_plant import CompiledUsv, compiled_plant_refusal
+from uvpilot.vehicles.usv.kind import USV
+from uvpilot.vehicles.usv.pipeline import GncParams, GncPipeline
+from uvpilot.vehicles.usv.plant import SimulatedUsv
+
+MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
+
+#: shipped USV missions the compiled engine does not fly, and why (the plant's reason, the pipeline's)
+NOT_COMPILED = {
+    "thesis/aftc-scenario1.yaml": ("disturbances", "adaptive-ftc"),
+    "thesis/aftc-scenario2.yaml": ("disturbances", "adaptive-ftc"),
+    "thesis/sf-scenario1.yaml": ("disturbances", "sf-controller-3"),
+    "thesis/sf-scenario2.yaml": ("disturbances", "sf-controller-3"),
+    "thesis/sf-scenario3.yaml": ("disturbances", "sf-controller-3"),
+    "thesis/lpv-scenario1.yaml": ("lpv-178", "lpv-ftc"),
+    "thesis/lpv-scenario1-lqr.yaml": ("lpv-178", "lpv-lqr"),
+    "thesis/lpv-scenario2.yaml": ("lpv-178", "lpv-ftc"),
+    "thesis/lpv-scenario2-lqr.yaml": ("lpv-178", "lpv-lqr"),
+}
+
+
+def _usv_missions() -> list[str]:
+    names = []
+    for path in sorted(MISSIONS.glob("*.yaml")) + sorted(MISSIONS.glob("thesis/*.yaml")):
+        try:
+            mission = load_mission(path)
+        except MissionError as exc:
+            # fleets fly in the world (tests/test_fleet.py), on the kinds' default engines
+            assert "fleet file" in str(exc)
+            continue
+        if mission.kind is USV:
+            names.append(path.relative_to(MISSIONS).as_posix())
+    return names
+
+
+USV_MISSIONS = _usv_missions()
+COMPILED = [m for m in USV_MISSIONS if m not in NOT_COMPILED]
+
+
+def _engine(mission, engine: str):
+    return replace(mission, sim=replace(mission.sim, engine=engine))
+
+
+def test_the_lists_cover_every_shipped_usv_mission() -> None:
+    assert set(NOT_COMPILED) <= set(USV_MISSIONS)
+    assert "thesis/alos-scenario1.yaml" in COMPILED and "lake-survey.yaml" in COMPILED
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
+    mission = load_mission(MISSIONS / name)
+    params = USV.load_params(USV.params_name(mission))
+    assert isinstance(USV.plant(params, mission.sim), CompiledUsv)
+    assert isinstance(USV.pipeline(params, mission), CompiledGncPipeline)
+    ref = run_mission(_engine(mission, "reference"))
+    com = run_mission(mission)  # compiled is the default
+    assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 1000
+    for column in ref.trace.names:
+        a, b = ref.trace.column(column), com.trace.column(column)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), column
+        both = ~np.isnan(a)
+        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= 1e-12, column
+    assert ref.reached_at_s == com.reached_at_s
+    untimed = {"wall_time_s": 0.0, "real_time_factor": 0.0}
+    assert replace(ref.summary, **untimed) == replace(com.summary, **untimed)
+    assert com.summary.completed
+
+
+@pytest.mark.parametrize("name", sorted(NOT_COMPILED))
+def test_what_the_compiled_engine_refuses_flies_on_the_reference(name: str, caplog) -> None:
+    plant_why, law = NOT_COMPILED[name]
+    mission = load_mission(MISSIONS / name)
+    params = USV.load_params(USV.params_name(mission))
+    assert plant_why in compiled_plant_refusal(mission.sim)
+    gnc = GncParams(vessel=params, guidance=mission.guidance, control=mission.control)
+    assert law in compiled_pipeline_refusal(gnc)
+    with caplog.at_level("WARNING"):
+        plant = USV.plant(params, mission.sim)
+    assert type(plant) is SimulatedUsv and "reference engine" in caplog.text and plant_why in caplog.text
+    with pytest.raises(ValueError, match="no compiled USV plant"):
+        CompiledUsv(params, mission.sim)
+
+
+def test_the_reference_engine_is_used_when_asked_for() -> None:
+    mission = _engine(load_mission(MISSIONS / "thesis/alos-scenario1.yaml"), "reference")
+    params = USV.load_params(USV.params_name(mission))
+    assert type(USV.plant(params, mission.sim)) is SimulatedUsv
+    assert type(USV.pipeline(params, mission)) is GncPipeline
+
+
+def _fly(pipeline, plant, route, steps: int, events=None) -> list[tuple]:
+    """Step a pipeline and a plant; each row what a log would keep of the step."""
+    rows = []
+    nav = plant.nav()
+    pipeline.start(route, nav)
+    for i in range(steps):
+        if events and i in events:
+            events[i](pipeline)
+        out = pipeline.step(nav, plant.dt_s)
+        g = out.guidance
+        rows.append((out.command.steering, out.command.throttle, out.tau_r_nm, out.tau_u_n,
+                     tuple(sorted(out.diag.items())),
+                     None if g is None else (g.heading_cmd_rad, g.xtrack_m, g.reached, g.finished, g.target_index,
+                                             g.keeping_station, g.wp_dist_m, g.along_track_remaining_m,
+                                             tuple(sorted(g.diag.items())))))
+        plant.step(out.command)
+        nav = plant.nav()
+    return rows
+
+
+@pytest.fixture(scope="module")
+def alos_mission():
+    return load_mission(MISSIONS / "thesis/alos-scenario1.yaml")
+
+
+def _pair(mission):
+    vessel = load_vessel(mission.vessel)
+    gnc = GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control)
+    return ((GncPipeline(gnc), SimulatedUsv(vessel, mission.sim)),
+            (CompiledGncPipeline(gnc), CompiledUsv(vessel, mission.sim)))
+
+
+def test_speed_override_and_retune_step_for_step(alos_mission) -> None:
+    m = alos_mission
+    route = USV.mission_route(m)
+    retuned_g = replace(m.guidance, alos=AlosParams(k_o=50.0, kappa=1.0))
+    retuned_c = replace(m.control, heading=replace(m.control.heading, omega_n_rad_s=0.9))
+    events = {200: lambda p: p.set_speed(1.0), 900: lambda p: p.retune(retuned_g, retuned_c),
+              1500: lambda p: p.set_speed(None), 2000: lambda p: p.resume_controllers()}
+    (ref_p, ref_v), (com_p, com_v) = _pair(m)
+    ref = _fly(ref_p, ref_v, route, 2600, events)
+    com = _fly(com_p, com_v, route, 2600, events)
+    assert ref == com
+    assert com_p.speed_cmd_mps == ref_p.speed_cmd_mps == 1.5
+    assert com_p.follower.law.params.k_o == 50.0  # the parameters live in the reference inside
+
+
+def test_station_keeping_is_compiled_step_for_step(alos_mission) -> None:
+    m = alos_mission
+    base = USV.mission_route(m)
+    route = replace(base, loiter_s=(20.0, 0.0, 0.0, 0.0), hold_at_end=True)  # WP1 is reached after ~35 s
+    (ref_p, ref_v), (com_p, com_v) = _pair(m)
+    com = _fly(com_p, com_v, route, 3000)
+    assert com_p.reference_note is None  # flown on the kernels
+    assert _fly(ref_p, ref_v, route, 3000) == com
+    kept = [row[5] for row in com if row[5] is not None and row[5][5]]
+    assert kept and any(g[3] is False for g in kept)  # it kept station at WP1, then went on
+
+
+def _lockstep_both(mission, route, n_steps: int):
+    from uvpilot.sitl.inprocess import _lockstep
+    from uvpilot.sitl.trace import Trace
+
+    runs = []
+    for (pipeline, plant) in _pair(mission):
+        trace = Trace(n_steps + 1, USV.trace_columns())
+        completed, reached, _ = _lockstep(plant, pipeline, route, trace, n_steps,
+                                          lambda out, v=plant: USV.trace_row(v, out), crashed=lambda: False)
+        runs.append((completed, reached, trace))
+    return runs
+
+
+def test_a_whole_compiled_run_with_loiters_and_a_held_end_is_the_reference_run(alos_mission) -> None:
+    # the start is WP0 itself with a loiter (kept from the first step), a loiter at WP2, a held end
+    route = Route(np.array([[0.0, 0.0], [40.0, 24.0], [30.0, 90.0], [80.0, 100.0], [80.0, 170.0]]),
+                  speeds_mps=(1.5,) * 5, acceptance_radii_m=(None, None, 4.0, None, None), mission_seq=tuple(range(5)),
+                  loiter_s=(5.0, 0.0, 10.0, 0.0, 0.0), hold_at_end=True)
+    (ref_done, ref_reached, ref_trace), (com_done, com_reached, com_trace) = _lockstep_both(alos_mission, route, 20000)
+    assert ref_done and com_done and ref_reached == com_reached and [i for i, _ in com_reached] == [0, 1, 2, 3, 4]
+    assert ref_reached[0][1] == 0.0  # the start's waypoint: reached on the first step
+    assert len(ref_trace) == len(com_trace)
+    for column in ref_trace.names:
+        assert np.array_equal(ref_trace.column(column), com_trace.column(column), equal_nan=True), column
+
+
+def test_a_non_finite_navigation_state_holds_the_last_command(alos_mission) -> None:
+    (ref_p, ref_v), (com_p, com_v) = _pair(alos_mission)
+    route = USV.mission_route(alos_mission)
+    for p, v in ((ref_p, ref_v), (com_p, com_v)):
+        _fly(p, v, route, 50)
+    bad = replace(com_v.nav(), north_m=math.nan)
+    a, b = ref_p.step(bad, 0.02), com_p.step(bad, 0.02)
+    assert (a.command, a.nav_valid, a.diag) == (b.command, b.nav_valid, b.diag) and not b.nav_valid
+
+
+def test_compiled_pipeline_refuses_another_law_and_the_factory_falls_back() -> None:
+    vessel = load_vessel("thesis-3.1")
+    gnc = GncParams(vessel=vessel, control=ControlParams(law="adaptive-ftc", heading=HeadingControlParams()))
+    with pytest.raises(ValueError, match="adaptive-ftc"):
+        CompiledGncPipeline(gnc)
+    assert type(make_usv_pipeline(gnc)) is GncPipeline
+
+
+def test_the_per_step_twin_flies_a_whole_mission_as_the_reference(alos_mission) -> None:
+    # uvpilot sim flies the compiled pair in one kernel call; the daemon and the world step them one at a time
+    (ref_p, ref_v), (com_p, com_v) = _pair(alos_mission)
+    route = USV.mission_route(alos_mission)
+    com = _fly(com_p, com_v, route, 8000)
+    assert not com_p.active and any(row[5] is not None and row[5][3] for row in com)  # finished within 160 s
+    assert _fly(ref_p, ref_v, route, 8000) == com
+
+
+def test_a_compiled_pipeline_flies_a_reference_plant_step_by_step(alos_mission) -> None:
+    from uvpilot.models.waves import WaveParams
+
+    waves = WaveParams(gain=0.5, omega0_rad_s=0.8, zeta=0.1, noise_std=1.0, surge_n=0.2, sway_n=0.3, yaw_nm=0.01)
+    mission = replace(alos_mission, sim=replace(alos_mission.sim, waves=waves, duration_s=60.0))
+    params = USV.load_params(USV.params_name(mission))
+    assert type(USV.plant(params, mission.sim)) is SimulatedUsv
+    assert type(USV.pipeline(params, mission)) is CompiledGncPipeline
+    ref = run_mission(_engine(mission, "reference"))
+    com = run_mission(mission)
+    assert len(ref.trace) == len(com.trace) == 3000
+    for column in ref.trace.names:
+        assert np.array_equal(ref.trace.column(column), com.trace.column(column), equal_nan=True), column
+
+
+def test_the_kernel_cache_is_the_user_cache_directory(monkeypatch, tmp_path) -> None:
+    import numba
+
+    from uvpilot.kernels.cache import kernel_cache_dir
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert kernel_cache_dir() == tmp_path / "uvpilot" / "kernels"
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/dir")  # ignored, as the XDG specification says
+    assert kernel_cache_dir() == Path.home() / ".cache" / "uvpilot" / "kernels"
+    # this session's: under the XDG_CACHE_HOME tests/conftest.py set, never the source tree
+    here = Path(numba.config.CACHE_DIR)
+    assert here.name == "kernels" and here.parent.name == "uvpilot"
+    assert Path(uvpilot.__file__).parent not in here.parents
+
+
+def test_a_route_with_no_leg_flies_on_the_reference_inside(alos_mission, caplog) -> None:
+    # every waypoint on the start: done at once, holding the heading (PathFollower._no_path_output)
+    route = Route(np.array([[0.0, 0.0]]), speeds_mps=(1.5,), acceptance_radii_m=(None,), mission_seq=(0,))
+    (ref_p, ref_v), (com_p, com_v) = _pair(alos_mission)
+    with caplog.at_level("INFO"):
+        com = _fly(com_p, com_v, route, 5)
+    assert "no leg" in com_p.reference_note and "reference pipeline" in caplog.text
+    assert _fly(ref_p, ref_v, route, 5) == com and com[0][5][3]  # finished on the first step
+
+
+def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_path, caplog) -> None:
+    import os
+
+    import numba
+
+    import uvpilot.kernels.warm as warm
+    from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    assert not warm.kernels_cached()  # empty
+    sources = [p for p in Path(warm.__file__).parent.glob("*.py") if p.stem not in ("__init__", "cache", "warm")]
+    newest = max(p.stat().st_mtime for p in sources)
+    for p in sources:
+        index = tmp_path / "kernels_x" / f"{p.stem}.f-1.py311.nbi"
+        index.parent.mkdir(exist_ok=True)
+        index.write_bytes(b"")
+        os.utime(index, (newest + 10, newest + 10))
+    assert warm.kernels_cached()
+    os.utime(tmp_path / "kernels_x" / "path.f-1.py311.nbi", (newest - 1e6, newest - 1e6))  # older than its source
+    assert not warm.kernels_cached()
+    monkeypatch.setattr(warm, "warm_kernels", lambda: None)  # the real ones are warm in this process
+    with caplog.at_level("WARNING"):
+        warm_announced(logging.getLogger("test"))
+    assert "compiling the GNC kernels" in caplog.text and "ready in" in caplog.text

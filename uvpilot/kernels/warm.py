@@ -1,0 +1,104 @@
+"""Compile (or load from the cache) every kernel before a loop needs it: :func:`warm_kernels`.
+
+A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
+never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
+a second; a cold one compiles for some seconds, which :func:`kernels_cached` lets a caller announce.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from uvpilot.kernels.cache import kernel_cache_dir
+
+__all__ = ["warm_kernels", "kernels_cached"]
+
+
+def kernels_cached() -> bool:
+    """Whether the cache holds every kernel module's compiled code, newer than its source (a start
+    will load, not compile). numba itself checks each function's source stamp; this is the quick
+    look a caller needs to announce a compile."""
+    import numba
+
+    d = Path(numba.config.CACHE_DIR or kernel_cache_dir())
+    if not d.is_dir():
+        return False
+    indexes = list(d.rglob("*.nbi"))
+    for source in Path(__file__).parent.glob("*.py"):
+        if source.stem in ("__init__", "cache", "warm"):
+            continue
+        own = [f.stat().st_mtime for f in indexes if f.name.startswith(source.stem + ".")]
+        if not own or max(own) < source.stat().st_mtime:  # stale entries of removed functions linger
+            return False
+    return True
+
+
+def warm_kernels() -> None:
+    """Run each kernel on a small made-up route and vessel (a fraction of a millisecond once compiled).
+
+    The types match the pipeline's and the plant's calls exactly (C-contiguous float64 arrays,
+    Python ints and floats), so those calls find the compiled code.
+    """
+    from uvpilot.kernels import control as kc
+    from uvpilot.kernels import follower as kf
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import los as klos
+    from uvpilot.kernels import usv_plant as kp
+    from uvpilot.kernels.path import HERMITE, STRAIGHT
+
+    pts = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
+    chords = np.array(np.diff(pts, axis=0), order="C")
+    lengths = np.hypot(chords[:, 0], chords[:, 1])
+    coef = np.zeros((2, 8))
+    coef[:, 0:2], coef[:, 2:4] = pts[:-1], chords
+    radius = np.full(3, math.nan)
+    need = np.array([0.0, 0.0, math.inf])
+    sradius = np.full(3, 3.0)
+    last_index = np.array([-1.0, 0.0, 1.0])
+    station_speed = np.ones(3)
+    station_p = np.array([0.5, 0.5])
+    reached = np.zeros(4)
+    targets = np.array([0.0, 1.0])
+    speeds = np.array([1.0, 1.0])
+    law_p = np.array([0.2, 100.0, 2.1, -0.3, 0.3])
+    look_p = np.array([1.0, 4.0, 2.0, 6.0, 4.0, 1.0])
+    switch_p = np.array([0.0, 2.0, 3.0])
+    ctrl_p = np.array([1.0, 1.0, 0.1, 1.0, 0.1, 0.8, 0.2, 1.0, 10.0, 5.0, 0.5, 10.0, -5.0, 10.0, 1.0, -0.5, 0.5,
+                       -5.0, 10.0])
+    for kind in (STRAIGHT, HERMITE):
+        for law in (klos.LOS, klos.ILOS, klos.ALOS):
+            pipe_s = np.full(kg.N_STATE, math.nan)
+            fol_s = np.zeros(kf.N_STATE)
+            law_s = klos.law_state()
+            ctrl_s = kc.control_state()
+            klos.law_reset(law_p, law_s)
+            kc.control_reset(ctrl_s)
+            out = np.zeros(kg.N_OUT)
+            for north_m in (1.0, 12.0):
+                kg.gnc_step(kind, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                            station_speed, station_p, law, law_p, look_p, switch_p, 0.05, ctrl_p, pipe_s, fol_s,
+                            law_s, ctrl_s, 0.02, 0.02, north_m, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
+    vp = np.array([10.0, 20.0, 1.0, 5.0, 10.0, 1.0, 1.0, -0.5, 0.5, -5.0, 10.0])
+    act_p = np.array([-0.5, 0.5, 5.0, 5.0, 1.0])
+    act_s = np.zeros(kp.N_ACTUATOR_STATE)
+    faults = np.zeros((1, kp.N_FAULT_COLUMNS))
+    faults[0, kp.FAULT_KIND], faults[0, kp.FAULT_END], faults[0, kp.FAULT_VALUE] = kp.LOE, math.inf, 0.5
+    x = np.zeros(kp.N_STATE)
+    work = np.zeros((5, kp.N_STATE))
+    current = np.array([0.1, 0.2])
+    nav = np.zeros(7)
+    kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
+                  0, 20, 2, 0.5, 0.5, work)
+    kp.nav_values(x, 0.02, nav)
+    from uvpilot.kernels import usv_loop
+
+    rows = np.empty((3, len(usv_loop.COLUMNS)))
+    reached_log = np.zeros((8, 2))
+    usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed,
+                 station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p, np.full(kg.N_STATE, math.nan),
+                 np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
+                 np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
+                 current, 0, 20, 2, 2, rows, reached_log, work)
