@@ -540,6 +540,12 @@ class MotorBank:
         """Delivered thrusts (after faults and battery), N."""
         return self._thrust.copy()
 
+    @property
+    def lost_thrust_n(self) -> np.ndarray:
+        """Thrust each motor's faults (11) take from it, N: its healthy lagged thrust less its faulty
+        output (before the battery's effectiveness); 0 for a healthy motor."""
+        return np.array([m.position - m.output for m in self._motors])
+
     def add_fault(self, motor: str, spec: FaultSpec) -> None:
         """Inject a fault into one motor at run time."""
         if motor not in MOTOR_NAMES:

@@ -21,7 +21,7 @@ from uvpilot.sitl.summary import QuadRunSummary, RunSummary
 from uvpilot.sitl.trace import Trace
 from uvpilot.vehicles.kind import Pipeline, Plant
 
-__all__ = ["SimRun", "run_mission"]
+__all__ = ["SimRun", "Observer", "run_mission"]
 
 
 @dataclass
@@ -31,13 +31,19 @@ class SimRun:
     reached_at_s: list[tuple[int, float]]
 
 
+#: called once per step after the pipeline's step, before the vehicle's: (plant, pipeline, output)
+Observer = Callable[[Plant, Pipeline, Any], None]
+
+
 def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: int,
               row: Callable[[Any], dict[str, float]], *, crashed: Callable[[], bool],
+              observe: Observer | None = None,
               ) -> tuple[bool, list[tuple[int, float]], float]:
     """Step ``gnc`` and ``vehicle`` in turn for at most ``n_steps``, a row into ``trace`` per step.
 
     Stops when the guidance finishes or ``crashed()`` turns true (then the truth at the
-    crash is a last row). Returns (completed, the (waypoint, t_s) reached, wall time s).
+    crash is a last row). ``observe`` sees each step's plant, pipeline and output (it reads,
+    never steers). Returns (completed, the (waypoint, t_s) reached, wall time s).
     """
     reached: list[tuple[int, float]] = []
     wall0 = time.perf_counter()
@@ -50,6 +56,8 @@ def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: 
         if g is not None:
             reached.extend((i, nav.t_s) for i in g.reached)
         trace.append(row(out))
+        if observe is not None:
+            observe(vehicle, gnc, out)
         if g is not None and g.finished:
             completed = True
             break
@@ -68,6 +76,7 @@ def run_mission(
     guidance: GuidanceParams | None = None,
     law: str | None = None,
     cache_dir: str | Path | None = None,
+    observe: Observer | None = None,
 ) -> SimRun:
     """Fly ``mission`` in its ``sim:`` world until the last waypoint, a crash or ``duration_s``.
 
@@ -76,7 +85,8 @@ def run_mission(
     inner controller's LMI result is cached (default: the user's cache directory,
     :func:`uvpilot.control.synthesis_cache.default_cache_dir`). A
     crash ends the run: the summary says ``crashed at t = ...`` and the mission is not
-    completed.
+    completed. ``observe(plant, pipeline, output)`` is called after every pipeline step (the
+    campaign metrics read the law's estimates and the actuators' state there).
     """
     if mission.sim is None:
         raise ValueError(f"{mission.source}: the mission has no sim: section to simulate")
@@ -91,7 +101,7 @@ def run_mission(
     trace = Trace(n_steps + 1, kind.trace_columns())
     completed, reached, wall = _lockstep(vehicle, gnc, route, trace, n_steps,
                                          lambda out: kind.trace_row(vehicle, out),
-                                         crashed=lambda: kind.crashed(vehicle))
+                                         crashed=lambda: kind.crashed(vehicle), observe=observe)
     summary = kind.summarise(trace, vehicle, completed=completed, reached=len(reached), total=len(route),
                              wall_time_s=wall)
     return SimRun(summary=summary, trace=trace, reached_at_s=reached)
