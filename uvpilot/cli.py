@@ -1,5 +1,5 @@
 """The ``uvpilot`` command: sim, sitl, run, mission validate|upload|convert, params dump|load, demo,
-thesis-report, plot.
+thesis-report, campaign, plot.
 
 Wherever a command takes a mission or a service configuration, a file that exists is read;
 otherwise a shipped one of that name is (``uvpilot sim thesis/alos-scenario1``,
@@ -369,6 +369,59 @@ def _write_report_markdown(rows: list[dict[str, Any]], args: argparse.Namespace)
     print(f"{out}: {len(rows)} rows")
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    """``uvpilot campaign SPEC``: every case (or the first --cases), resumable in --out, then the tables and plots."""
+    import time
+
+    from uvpilot.campaign.cases import PARAM_COLUMNS, expand
+    from uvpilot.campaign.execute import JOURNAL, MARKER, Journal, default_workers, prepare_directory, run_cases
+    from uvpilot.campaign.metrics import METRIC_COLUMNS
+    from uvpilot.campaign.plots import plot_survival, plot_xtrack
+    from uvpilot.campaign.progress import Progress
+    from uvpilot.campaign.summary import SUMMARY_COLUMNS, format_summary, summarise_laws
+    from uvpilot.campaign.tables import write_rows
+    from uvpilot.loading.campaign import campaign_path, load_campaign, read_journal, read_marker
+
+    spec = load_campaign(campaign_path(args.spec))
+    cases = expand(spec)
+    if args.cases is not None:
+        cases = cases[:args.cases]
+    out = Path(args.out or f"campaign-{spec.name}")
+    prepare_directory(out, spec, read_marker(out / MARKER))
+    done = read_journal(out / JOURNAL)
+    todo = [c for c in cases if c.case_id not in done]
+    workers = args.workers or default_workers()
+    where = f"on the Dask cluster at {args.dask}" if args.dask else f"on {counted(workers, 'local worker')}"
+    print(f"{spec.source}: {counted(len(cases), 'case')} ({len(cases) - len(todo)} done before), "
+          f"{len(todo)} to run {where}; results in {out}", file=sys.stderr)
+    progress = Progress(len(cases), sys.stderr, time.monotonic, skipped=len(cases) - len(todo))
+    journal = Journal(out)
+
+    def finished(row: dict[str, Any]) -> None:
+        journal.append(row)
+        done[row["case_id"]] = row
+        progress.advance()
+
+    try:
+        run_cases(spec.mission, todo, finished, workers=workers, dask_address=args.dask)
+    finally:
+        journal.close()
+        progress.close()
+    rows = [done[c.case_id] for c in cases]
+    columns = (*PARAM_COLUMNS, *METRIC_COLUMNS)
+    results = write_rows(rows, columns, out / "cases", as_csv=args.csv)
+    table = summarise_laws(rows)
+    summary = write_rows(table, SUMMARY_COLUMNS, out / "summary", as_csv=True)
+    title = f"{spec.name}: {counted(len(rows), 'case')}"
+    plot_survival(rows, spec.laws, out / "survival.png", title)
+    plot_xtrack(rows, spec.laws, out / "xtrack.png", title)
+    print(format_summary(table))
+    errors = sum(1 for r in rows if r["error"])
+    print(f"{results}, {summary}, {out / 'survival.png'}, {out / 'xtrack.png'}"
+          + (f"; {counted(errors, 'case')} raised (see the error column)" if errors else ""))
+    return EXIT_OK
+
+
 def _cmd_plot(args: argparse.Namespace) -> int:
     from uvpilot.plotting import plot_run
     from uvpilot.sitl.trace import Trace
@@ -533,6 +586,19 @@ def build_parser() -> argparse.ArgumentParser:
     fmt.add_argument("--markdown", nargs="?", const="-", metavar="FILE",
                      help="Markdown tables with the library versions, to FILE (docs/thesis-results.md) or stdout")
     s.set_defaults(func=_cmd_thesis_report)
+
+    s = sub.add_parser("campaign", help="a Monte-Carlo fault campaign: many cases of one mission, per law")
+    s.add_argument("spec", metavar="SPEC", help="a campaign spec file, or a shipped campaign's name "
+                                               "(e.g. usv-rudder-faults)")
+    s.add_argument("--out", metavar="DIR", help="results directory (default campaign-<spec name>); a rerun with "
+                                                "the same DIR skips the cases it finished")
+    s.add_argument("--cases", type=_int_in(1, 2 ** 31 - 1), metavar="N", help="run only the first N cases")
+    s.add_argument("--csv", action="store_true", help="write the cases as CSV instead of Parquet")
+    where = s.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_int_in(1, 4096), metavar="K",
+                       help="local worker processes (default: every core; 1 runs in this process)")
+    where.add_argument("--dask", metavar="tcp://HOST:PORT", help="run on this dask.distributed scheduler instead")
+    s.set_defaults(func=_cmd_campaign)
 
     s = sub.add_parser("plot", help="plot a GNC CSV log")
     s.add_argument("csv")

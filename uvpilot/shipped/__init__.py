@@ -10,8 +10,9 @@ way in a checkout and in an installed wheel::
     uvpilot/shipped/config/<name>.yaml                uvpilot run --config usv-sitl
     uvpilot/shipped/missions/<name>.yaml              uvpilot sim thesis/alos-scenario1
     uvpilot/shipped/scenarios/<name>.yaml             uvpilot thesis-report --scenario 4.2-scenario1a
+    uvpilot/shipped/campaigns/<name>.yaml             uvpilot campaign usv-rudder-faults
 
-In a checkout the top-level ``config``, ``missions`` and ``scenarios`` are symlinks to the last three.
+In a checkout the top-level ``config``, ``missions``, ``scenarios`` and ``campaigns`` are symlinks to the last four.
 The vessel, airframe and LPV functions return where the file is or would be (so a
 "looked for" message can name it); the loaders decide what is a name and what a path.
 For the command line, :func:`mission_arg` and :func:`config_arg` turn a name into the
@@ -29,7 +30,7 @@ __all__ = [
     "VESSELS", "LPV_TABLES", "AIRFRAMES", "FIXEDWING_AIRFRAMES", "fixedwing_airframe_file",
     "fixedwing_airframe_names", "CONFIGS", "MISSIONS", "MISSION_SUFFIXES",
     "vessel_file", "vessel_names", "lpv_table_file", "airframe_file", "airframe_names",
-    "SCENARIOS", "scenario_file", "scenario_names",
+    "SCENARIOS", "scenario_file", "scenario_names", "CAMPAIGNS", "campaign_file", "campaign_names",
     "mission_file", "config_file", "mission_arg", "config_arg", "shipped_name", "resource_path",
 ]
 
@@ -42,6 +43,7 @@ FIXEDWING_AIRFRAMES: Traversable = _PACKAGE / "vehicles" / "fixedwing" / "airfra
 CONFIGS: Traversable = _PACKAGE / "shipped" / "config"
 MISSIONS: Traversable = _PACKAGE / "shipped" / "missions"
 SCENARIOS: Traversable = _PACKAGE / "shipped" / "scenarios"
+CAMPAIGNS: Traversable = _PACKAGE / "shipped" / "campaigns"
 #: files a mission name may end with; a name without one means ``<name>.yaml``
 MISSION_SUFFIXES = (".yaml", ".yml", ".plan", ".waypoints")
 _CONFIG_SUFFIXES = (".yaml", ".yml")
@@ -131,6 +133,16 @@ def scenario_file(name: str) -> Path | None:
 def scenario_names() -> tuple[str, ...]:
     """Names of the shipped thesis scenario files."""
     return _stems(SCENARIOS)
+
+
+def campaign_file(name: str) -> Path | None:
+    """The shipped campaign spec ``name`` (e.g. ``usv-rudder-faults``), or None."""
+    return _named_file(CAMPAIGNS, name, _CONFIG_SUFFIXES)
+
+
+def campaign_names() -> tuple[str, ...]:
+    """Names of the shipped campaign specs."""
+    return _stems(CAMPAIGNS)
 
 
 def mission_arg(text: str) -> str:
