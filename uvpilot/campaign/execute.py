@@ -101,7 +101,7 @@ def _run_dask(mission: Any, todo: list[Case], on_row: Callable[[dict[str, Any]],
         futures = [client.submit(run_case, shared, case, key=f"uvpilot-case-{case.case_id}-{case.index}",
                                  pure=False) for case in todo]
         try:
-            for fut in dask_completed(futures):
+            for fut in dask_completed(futures, loop=client.loop):
                 on_row(fut.result())
         finally:
             client.cancel(futures)
