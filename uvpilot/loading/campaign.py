@@ -182,7 +182,8 @@ def _read_axis(sec: Section, f: Field, *, required: bool = False) -> Axis | None
         n = gs.integer("count", ge=1)
         if n == 1 and a != b:
             gs.fail_key("count", "count 1 takes one value: expected from == to, or count >= 2")
-        return Grid(tuple(a + (b - a) * i / (n - 1) if n > 1 else a for i in range(n)))
+        # evenly spaced with both ends exact (the last is ``to`` itself, not a + (b - a) rounded)
+        return Grid(tuple(b if i == n - 1 else a + (b - a) * i / (n - 1) for i in range(n)))
     return Grid((f.read_item(it),))
 
 
