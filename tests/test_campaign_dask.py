@@ -109,3 +109,15 @@ def test_the_cases_on_a_dask_cluster_are_the_local_rows(cluster, tmp_path):
     remote.sort(key=lambda r: r["case_index"])
     assert all(r["error"] == "" for r in local)
     assert json.dumps(remote) == json.dumps(local)  # bit for bit, NaN columns included
+
+
+def test_uvpilot_campaign_dask_writes_the_tables_of_a_local_run(cluster, tmp_path):
+    from uvpilot.cli import main
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(SPEC, encoding="utf-8")
+    on_dask, local = tmp_path / "dask", tmp_path / "local"
+    assert main(["campaign", str(spec), "--out", str(on_dask), "--csv", "--dask", cluster]) == 0
+    assert main(["campaign", str(spec), "--out", str(local), "--csv", "--workers", "1"]) == 0
+    for name in ("cases.csv", "summary.csv"):
+        assert (on_dask / name).read_text() == (local / name).read_text()

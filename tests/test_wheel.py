@@ -45,6 +45,9 @@ SHIPPED = (
     "uvpilot/shipped/scenarios/4.4.5-takeoff.yaml",
     "uvpilot/shipped/missions/examples/lake-survey.plan",
     "uvpilot/shipped/missions/examples/lake-survey.waypoints",
+    "uvpilot/shipped/missions/campaigns/usv-rudder.yaml",
+    "uvpilot/shipped/campaigns/usv-rudder-faults.yaml",
+    "uvpilot/shipped/campaigns/quad-motor-loss.yaml",
 )
 #: left out of the copy the wheel is built from: setuptools writes build/ and *.egg-info into the
 #: source tree, and a stale build/lib would put files in the wheel that the checkout no longer has
@@ -154,6 +157,18 @@ def test_thesis_report_4_3_prints_its_rows(installed):
     assert lines[0].split()[:2] == ["section", "scenario"]
     rows = [line for line in lines[2:] if line.startswith("4.3 ")]
     assert len(rows) >= 4 and len(rows) == len(lines) - 2
+    assert list(cwd.iterdir()) == []
+
+
+def test_a_shipped_campaign_runs_by_name_into_its_out_directory_only(installed):
+    cwd = installed.fresh_dir("campaign")
+    out = cwd.parent / "campaign-out"
+    _check(installed.run(installed.bin("uvpilot"), "campaign", "usv-rudder-faults", "--cases", "2", "--workers", "1",
+                         "--csv", "--out", str(out), cwd=cwd))
+    rows = (out / "cases.csv").read_text().splitlines()
+    assert len(rows) == 3 and rows[1].split(",")[2:4] == ["adaptive-ftc", "loe"]
+    assert {p.name for p in out.iterdir()} == {"campaign.json", "journal.jsonl", "cases.csv", "summary.csv",
+                                               "survival.png", "xtrack.png"}
     assert list(cwd.iterdir()) == []
 
 
