@@ -2,7 +2,7 @@
 # hover of thesis 4.2.3 (Table 4.1 quadrotor, 1 m set-point held 70 s, 80 s flown), flown with the adaptive FTTC of
 # 4.2 (quad-aftc, (139)-(152)) against the normal controller (quad-normal, (121)). Each motor
 # and size is drawn at 3 onsets: 4 motors x 5 sizes x 3 samples x 2 laws = 120 cases.
-# Quick look: uvpilot campaign quad-motor-loss --cases 20
+# Quick look at the front motor alone (its first 30 cases): uvpilot campaign quad-motor-loss --cases 30
 mission: thesis/quad-4.2-scenario1a
 duration_s: 80
 laws: [quad-aftc, quad-normal]

@@ -3,7 +3,7 @@
 # a loss of effectiveness of 0-90 % (l_f of (11)) and a rudder stuck at -20..20 deg
 # (stuck at -0.349, -0.175, 0, 0.175, 0.349 rad), each from onsets of 20-200 s, in currents
 # of 0-0.5 m/s towards 30 deg (ours). 4 x 4 + 5 x 4 = 36 faults x 3 currents x 2 laws = 216 cases.
-# Quick look: uvpilot campaign usv-rudder-faults --cases 24
+# Quick look at the loss grid alone (its first 96 cases): uvpilot campaign usv-rudder-faults --cases 96
 mission: campaigns/usv-rudder     # uvpilot/shipped/missions/campaigns/usv-rudder.yaml
 duration_s: 400
 laws: [adaptive-ftc, los-heading]
