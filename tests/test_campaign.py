@@ -80,6 +80,8 @@ QUAD_HEAD = "mission: thesis/quad-4.2-scenario1a\nduration_s: 5\n"
     # an axis the vehicle does not have, a fault target of another kind
     (QUAD_HEAD + "laws: [quad-aftc]\ncurrent: {speed_mps: 0.2}\n",
      "spec.yaml:4: current: vehicle quadrotor has no sea current to vary"),
+    (QUAD_HEAD + "laws: [quad-aftc]\nwaves: [null]\n",
+     "spec.yaml:4: waves: vehicle quadrotor has no waves to vary"),
     (QUAD_HEAD + "laws: [quad-aftc]\nfaults:\n  - {kind: loe, actuator: rudder, value: 0.2, start_s: 1}\n",
      "spec.yaml:5: faults[0].actuator: unknown key 'actuator'; allowed keys: kind, motor"),
     # an onset at or after the run's end
@@ -147,6 +149,42 @@ def test_random_onsets_are_drawn_from_the_specs_seed_once_per_sample_for_every_l
     assert [c.params["fault_start_s"] for c in cases] == [d for d in drawn for _ in range(2)]
     assert [(c.params["fault_target"], c.params["sample"]) for c in cases[::2]] == \
         [("front", 0), ("front", 1), ("rear", 0), ("rear", 1)]
+
+
+# ------------------------------------------------------------------ what a case puts into the mission
+
+def test_a_case_puts_its_fault_law_world_start_and_seed_into_the_mission_and_nothing_else(tmp_path):
+    spec = load_campaign(_write(tmp_path, """\
+mission: campaigns/usv-rudder
+duration_s: 60
+laws: [los-heading]
+seeds: [3, 4]
+base_disturbances: drop
+faults:
+  - {kind: bias, actuator: thrust, value: -1.5, start_s: 10, end_s: 30}
+current: {speed_mps: 0.2, direction_deg: 90}
+waves:
+  - null
+  - {gain: 1.0, omega0_rad_s: 0.8, zeta: 0.1, noise_std: 0.5, surge_n: 0.0, sway_n: 0.3, yaw_nm: 0.05}
+start:
+  - {north_m: 5, east_m: -2, heading_deg: 45, speed_mps: 0.5}
+"""))
+    cases = expand(spec)
+    assert [(c.params["waves"], c.params["seed"]) for c in cases] == [(0, 3), (0, 4), (1, 3), (1, 4)]
+    axes = USV_AXES
+    calm, wavy = axes.apply(spec.mission, cases[0].settings), axes.apply(spec.mission, cases[3].settings)
+    base = spec.mission
+    for m in (calm, wavy):
+        assert m.sim.faults == (FaultSpec("thrust", "bias", 10.0, 30.0, -1.5),)
+        assert m.sim.duration_s == 60.0 and m.sim.disturbances == ()
+        assert (m.sim.current.speed_mps, m.sim.current.direction_rad) == (0.2, math.radians(90))
+        assert m.sim.current.kind == base.sim.current.kind
+        assert (m.sim.start.north_m, m.sim.start.east_m, m.sim.start.heading_rad, m.sim.start.speed_mps) == \
+            (5.0, -2.0, math.radians(45), 0.5)
+        assert m.control.law == "los-heading" and m.waypoints == base.waypoints and m.guidance == base.guidance
+    assert calm.sim.waves is None and calm.sim.seed == 3
+    assert (wavy.sim.waves.noise_std, wavy.sim.waves.yaw_nm, wavy.sim.seed) == (0.5, 0.05, 4)
+    assert base.sim.faults == () and base.sim.duration_s == 400.0  # the base is untouched
 
 
 # ------------------------------------------------------------------ a case is the run it names
