@@ -276,6 +276,18 @@ def test_an_interrupted_campaign_resumes_with_the_rest_and_equals_a_fresh_run(tm
     assert len(_journal(out)) == 4
 
 
+def test_a_journal_line_cut_short_by_a_stop_is_run_again_and_a_broken_one_inside_is_an_error(tmp_path):
+    from uvpilot.loading.campaign import read_journal
+
+    p = tmp_path / "journal.jsonl"
+    p.write_text('{"case_id": "a", "x": 1}\n{"case_id": "b", "x": NaN}\n{"case_id": "c", "x', encoding="utf-8")
+    rows = read_journal(p)
+    assert list(rows) == ["a", "b"] and math.isnan(rows["b"]["x"])
+    p.write_text('{"case_id": "a"}\n{"case_id": \n{"case_id": "c"}\n', encoding="utf-8")
+    with pytest.raises(MissionError, match=r"journal.jsonl:2: a journal row is not JSON"):
+        read_journal(p)
+
+
 def test_the_cases_table_is_parquet_by_default(tmp_path):
     import pyarrow.parquet as pq
 

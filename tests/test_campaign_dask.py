@@ -56,8 +56,9 @@ def _stop(procs: list[subprocess.Popen]) -> None:  # type: ignore[type-arg]
             p.wait()
 
 
-@pytest.fixture
-def cluster(tmp_path):
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("dask")
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     procs: list[subprocess.Popen] = []  # type: ignore[type-arg]
