@@ -114,10 +114,11 @@ def test_the_shipped_campaigns_load():
     assert len(usv) == (4 * 4 + 5 * 4) * 3 * 2
     assert {c.params["law"] for c in usv} == {"adaptive-ftc", "los-heading"}
     stuck = sorted({c.params["fault_value"] for c in usv if c.params["fault_kind"] == "stuck"})
-    assert stuck[0] == pytest.approx(-math.radians(20), abs=1e-15) and stuck[-1] == pytest.approx(math.radians(20))
+    assert stuck == [-math.radians(20), -math.radians(10), 0.0, math.radians(10), math.radians(20)]
     quad = expand(load_campaign(campaign_file("quad-motor-loss")))
     assert len(quad) == 4 * 5 * 3 * 2  # motors x sizes x drawn onsets x laws
-    assert max(c.params["fault_value"] for c in quad) == 0.4
+    # {from: 0, to: 0.4, count: 5} is spaced in decimal: 0.3 as written, not 0.4 * 3 / 4 = 0.30000000000000004
+    assert sorted({c.params["fault_value"] for c in quad}) == [0.0, 0.1, 0.2, 0.3, 0.4]
 
 
 # ------------------------------------------------------------------ the order of the cases
@@ -137,6 +138,14 @@ def test_the_cases_come_in_one_order_laws_innermost(tmp_path):
     assert [c.case_id for c in expand(load_campaign(_write(tmp_path, USV_SPEC, "again.yaml")))] == \
         [c.case_id for c in cases]  # the id is the parameters', not the file's
     assert cases[0].params["current_direction_deg"] == 30.0
+
+
+def test_a_spaced_axis_in_degrees_is_spaced_in_degrees(tmp_path):
+    spec = load_campaign(_write(tmp_path, "mission: campaigns/usv-rudder\nlaws: [los-heading]\n"
+                                          "current: {speed_mps: 0.3, direction_deg: {from: 0, to: 90, count: 3}}\n"))
+    cases = expand(spec)
+    assert [c.settings.current_direction_rad for c in cases] == [0.0, math.radians(45), math.radians(90)]
+    assert [c.params["current_direction_deg"] for c in cases] == [0.0, 45.0, 90.0]
 
 
 def test_random_onsets_are_drawn_from_the_specs_seed_once_per_sample_for_every_law(tmp_path):
@@ -274,6 +283,43 @@ def test_an_interrupted_campaign_resumes_with_the_rest_and_equals_a_fresh_run(tm
     assert main(["campaign", str(other), "--out", str(out), "--workers", "1"]) == 2
     assert "holds the results of another campaign" in capsys.readouterr().err
     assert len(_journal(out)) == 4
+
+
+def test_ctrl_c_keeps_the_finished_cases_and_the_rerun_goes_on_to_a_fresh_runs_table(tmp_path):
+    """A real SIGINT to the command's process group (what a terminal's Ctrl-C sends), once two cases are
+    journalled: no new case starts, the ones in flight are kept, exit 130; the rerun runs only the rest."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    spec = _write(tmp_path, USV_SPEC)  # 16 cases
+    out, fresh = tmp_path / "out", tmp_path / "fresh"
+    journal = out / "journal.jsonl"
+    # SIGINT back to its default in the child (a shell's background job would ignore it)
+    launcher = "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); os.execv(sys.argv[1], sys.argv[1:])"
+    proc = subprocess.Popen([sys.executable, "-c", launcher, sys.executable, "-m", "uvpilot.cli", "campaign",
+                             str(spec), "--out", str(out), "--workers", "2", "--csv"], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 240.0
+        while not (journal.exists() and len(journal.read_text().splitlines()) >= 2):
+            assert proc.poll() is None and time.monotonic() < deadline, "the campaign journalled no two cases"
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    kept = _journal(out)
+    assert 2 <= len(kept) < 16 and f"interrupted with {len(kept)} of 16 cases done" in err
+    assert main(["campaign", str(spec), "--out", str(out), "--csv", "--workers", "2"]) == 0
+    assert len(_journal(out)) == 16 and _journal(out)[:len(kept)] == kept
+    assert main(["campaign", str(spec), "--out", str(fresh), "--csv", "--workers", "2"]) == 0
+    assert (out / "cases.csv").read_text() == (fresh / "cases.csv").read_text()
 
 
 def test_a_journal_line_cut_short_by_a_stop_is_run_again_and_a_broken_one_inside_is_an_error(tmp_path):

@@ -404,9 +404,14 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
     try:
         run_cases(spec.mission, todo, finished, workers=workers, dask_address=args.dask)
+    except KeyboardInterrupt:
+        progress.close()
+        print(f"uvpilot: interrupted with {progress.done} of {counted(len(cases), 'case')} done; the same "
+              f"command with --out {out} goes on from there", file=sys.stderr)
+        raise
     finally:
         journal.close()
-        progress.close()
+    progress.close()
     rows = [done[c.case_id] for c in cases]
     columns = (*PARAM_COLUMNS, *METRIC_COLUMNS)
     results = write_rows(rows, columns, out / "cases", as_csv=args.csv)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -70,7 +71,8 @@ def run_cases(mission: Any, cases: Iterable[Case], on_row: Callable[[dict[str, A
     """Fly every case and hand each row to ``on_row`` as it finishes (in finishing order).
 
     ``dask_address``: on the dask.distributed cluster there (``tcp://HOST:PORT``); else on
-    ``workers`` local processes (1: in this process).
+    ``workers`` local processes (1: in this process). On KeyboardInterrupt no new case starts,
+    the local cases in flight finish and are handed on, and the interrupt goes on up.
     """
     todo = list(cases)
     if not todo:
@@ -81,15 +83,27 @@ def run_cases(mission: Any, cases: Iterable[Case], on_row: Callable[[dict[str, A
         for case in todo:
             on_row(run_case(mission, case))
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts) as pool:
             futures = [pool.submit(run_case, mission, case) for case in todo]
+            seen: set[int] = set()
             try:
                 for fut in as_completed(futures):
+                    seen.add(id(fut))
                     on_row(fut.result())
-            except BaseException:
+            except KeyboardInterrupt:
+                # Ctrl-C: nothing new starts; the cases in flight finish and are kept (a second Ctrl-C
+                # stops at once), so the rerun starts from a clean journal
                 for fut in futures:
-                    fut.cancel()  # an interrupt stops the queue; the journal keeps what finished
+                    fut.cancel()
+                for fut in futures:
+                    if id(fut) not in seen and not fut.cancelled():
+                        on_row(fut.result())
                 raise
+
+
+def _ignore_interrupts() -> None:
+    """A worker leaves Ctrl-C (sent to the terminal's whole process group) to the parent, which stops them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run_dask(mission: Any, todo: list[Case], on_row: Callable[[dict[str, Any]], None], address: str) -> None:

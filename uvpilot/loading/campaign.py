@@ -31,6 +31,7 @@ import hashlib
 import json
 import math
 from dataclasses import replace
+from decimal import Decimal
 from pathlib import Path
 from typing import Any
 
@@ -178,14 +179,26 @@ def _read_axis(sec: Section, f: Field, *, required: bool = False) -> Axis | None
                 rs.fail_key("max", f"expected max >= min = {_yaml(f, lo):g}, got {_yaml(f, hi):g}")
             return Uniform(lo, hi)
         gs = it.section(_GRID_KEYS)
-        a, b = _bound(gs, f, "from"), _bound(gs, f, "to")
+        raw = replace(f, convert=None)  # spaced in the file's units (degrees), converted after
+        a, b = _bound(gs, raw, "from"), _bound(gs, raw, "to")
         n = gs.integer("count", ge=1)
         if n == 1 and a != b:
             gs.fail_key("count", "count 1 takes one value: expected from == to, or count >= 2")
-        # evenly spaced with both ends exact (the last is ``to`` itself, not a + (b - a) rounded)
-        return Grid(tuple(b if i == n - 1 else a + (b - a) * i / (n - 1) for i in range(n)))
+        return Grid(tuple(_internal(f, x) for x in _spaced(a, b, n)))
     return Grid((f.read_item(it),))
 
+
+def _spaced(a: float, b: float, n: int) -> list[float]:
+    """``n`` evenly spaced numbers from ``a`` to ``b``, both ends in, spaced in decimal as written (from 0 to
+    0.4 by 4 steps gives 0.3, not the 0.30000000000000004 of 0.4 * 3 / 4 in binary)."""
+    if n == 1:
+        return [a]
+    da, db = Decimal(repr(a)), Decimal(repr(b))
+    return [float(da + (db - da) * i / (n - 1)) for i in range(n)]
+
+
+def _internal(f: Field, v: float) -> float:
+    return v if f.convert is None else f.convert.to_internal(v)
 
 
 def _bound(sec: Section, f: Field, key: str) -> float:
