@@ -41,7 +41,7 @@ from uvpilot.errors import MissionError
 from uvpilot.loading.files import read_text
 from uvpilot.loading.missions import load_mission
 from uvpilot.models.faults import FAULT_KINDS
-from uvpilot.schema_fields import DEGREES, Field
+from uvpilot.schema_fields import Field
 from uvpilot.vehicles.campaign_axes import campaign_axes
 from uvpilot.vehicles.campaign_case import CampaignAxes
 from uvpilot.yaml_source import Item, Section, YamlMap, YamlSeq, describe, load_yaml
@@ -59,8 +59,6 @@ _RANDOM_KEYS = ("min", "max")
 _DURATION = Field("duration_s", unit="s", gt=0)
 _START_S = Field("start_s", unit="s", ge=0)
 _END_S = Field("end_s", unit="s", gt=0, allow_inf=True)
-_SPEED = Field("speed_mps", unit="m/s", ge=0)
-_DIRECTION = Field("direction_deg", attr="direction_rad", unit="deg", convert=DEGREES)
 
 
 def campaign_path(text: str) -> str:
@@ -97,8 +95,9 @@ def parse_campaign(text: str, source: str) -> CampaignSpec:
         if axes.current is None:
             root.fail_key("current", f"vehicle {mission.kind.name} has no sea current to vary")
         sec = cur.section(("speed_mps", "direction_deg"))
-        speed = _read_axis(sec, _SPEED)
-        direction = _read_axis(sec, _DIRECTION)
+        # the kind's own current fields, their bounds and the degrees they are written in
+        speed = _read_axis(sec, axes.current.field("speed_mps"))
+        direction = _read_axis(sec, axes.current.field("direction_deg"))
     waves = _read_alternatives(root, "waves", axes.waves, mission, nullable=True)
     starts = _read_alternatives(root, "start", axes.start, mission, nullable=False)
     samples, sample_seed = _read_sample(root, faults, speed, direction)
