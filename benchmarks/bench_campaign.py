@@ -12,6 +12,7 @@ prints the cases per second, the simulated steps per second, and the projected t
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -54,6 +55,7 @@ def main() -> int:
     t0 = time.perf_counter()
     run_cases(spec.mission, cases, rows.append, workers=args.workers)
     wall = time.perf_counter() - t0
+    load = os.getloadavg()[0]  # other work on the machine during the run, said beside the figures
     dt_s = spec.mission.sim.dt_s
     steps = sum(int(round(r["sim_time_s"] / dt_s)) + 1 for r in rows if not r["error"])
     errors = sum(1 for r in rows if r["error"])
@@ -62,7 +64,8 @@ def main() -> int:
     projected = GOAL_CASES * GOAL_STEPS_PER_CASE / step_rate
     print(f"campaign: {len(rows)} USV cases ({errors} errors) on {args.workers} workers in {wall:.1f} s: "
           f"{rate:.2f} cases/s, {steps} steps simulated ({steps * dt_s:.0f} s at {1 / dt_s:.0f} Hz), "
-          f"{step_rate:,.0f} steps/s ({1e6 / step_rate * args.workers:.0f} us per step per worker)")
+          f"{step_rate:,.0f} steps/s ({1e6 / step_rate * args.workers:.0f} us per step per worker; "
+          f"load average {load:.1f} on {os.cpu_count()} cores)")
     print(f"campaign: projected for {GOAL_CASES:,} cases of 400 s at 50 Hz: {projected / 60:.1f} min "
           f"(goal <= {GOAL_S / 60:.0f} min on 2 cores: {projected / GOAL_S:.1f}x too slow)"
           if projected > GOAL_S else
