@@ -37,8 +37,10 @@ def run_case(mission: Any, case: Case) -> dict[str, Any]:
         flown = axes.apply(mission, case.settings)
         probe = CaseProbe(axes, flown, case.settings.law, case.settings.fault)
         run = run_mission(flown, observe=probe)
+        if probe.plant is None:  # a loop that skips the observer would leave the metrics silently empty
+            raise RuntimeError("the run gave the campaign's observer no step; its metrics cannot be read")
         s = run.summary
-        crashed = probe.plant is not None and bool(flown.kind.crashed(probe.plant))
+        crashed = bool(flown.kind.crashed(probe.plant))
         row.update(error="", survived=not crashed, completed=bool(s.completed),
                    waypoints_reached=int(s.waypoints_reached), waypoints_total=int(s.waypoints_total),
                    sim_time_s=float(s.sim_time_s), xtrack_rms_m=float(s.xtrack_rms_m),
