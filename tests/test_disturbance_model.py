@@ -152,7 +152,7 @@ def test_yaml_disturbances_parse_to_specs():
 def test_no_disturbances_is_an_empty_tuple():
     m = parse_mission(MISSION.replace("  disturbances:\n", ""), "d.yaml")
     assert m.sim is not None and m.sim.disturbances == ()
-    assert dataclasses.fields(SimSpec)[-1].default == ()
+    assert next(f for f in dataclasses.fields(SimSpec) if f.name == "disturbances").default == ()
 
 
 @pytest.mark.parametrize("item, field, text", [
