@@ -53,6 +53,7 @@ class Gcs:
     pos_ne: tuple[float, float] = (math.nan, math.nan)
     t_s: float = math.nan  # the vehicle's clock (sim time), from LOCAL_POSITION_NED
     speeds: list[tuple[float, float]] = field(default_factory=list)  # (t_s, speed over ground)
+    track: list[tuple[float, float, float]] = field(default_factory=list)  # (t_s, north_m, east_m)
     vel_ne: tuple[float, float] = (math.nan, math.nan)
     mode: int = -1
     reached: list[int] = field(default_factory=list)
@@ -64,6 +65,7 @@ class Gcs:
         if t == "LOCAL_POSITION_NED":
             self.pos_ne, self.vel_ne, self.t_s = (m.x, m.y), (m.vx, m.vy), m.time_boot_ms / 1000.0
             self.speeds.append((self.t_s, math.hypot(m.vx, m.vy)))
+            self.track.append((self.t_s, m.x, m.y))
         elif t == "HEARTBEAT" and m.get_srcSystem() == 1:
             self.mode = int(m.custom_mode)
         elif t == "MISSION_ITEM_REACHED":
@@ -187,14 +189,20 @@ async def test_ground_station_commands_modes_and_do_jump(make_stack, tmp_path: P
         await expect(DENIED, mavlink2.MAV_CMD_DO_CHANGE_SPEED, 1, 5.0, -1)  # > 8 N / 2.436 kg/s = 3.28 m/s
         # DO_CHANGE_SPEED on the way: 0.8 m/s. From 8 s after it (10 surge time constants
         # m11/d11 = 0.8 s; the PI loop has no steady error) the speed over ground, averaged over
-        # 4 s, must be within 0.1 m/s of it: still water, so it is the surge speed plus only
-        # the sway of small heading corrections on a straight leg.
+        # the next 24 s, must be within 0.1 m/s of it: still water, so it is the surge speed plus only
+        # the sway of small heading corrections on the straight leg to the target (117 m away). The
+        # average is the distance between the window's first and last frames over their time apart:
+        # in lockstep the telemetry comes at wall-clock rates, so how many frames fall in a simulated
+        # window depends on how fast the machine runs the world.
         await expect(ACC, mavlink2.MAV_CMD_DO_CHANGE_SPEED, 1, 0.8, -1)
         t_cmd = gcs.t_s
         assert await gcs.until(lambda: gcs.mode == Mode.GUIDED, 3.0)
-        assert await gcs.until(lambda: gcs.t_s > t_cmd + 12.0, 30.0)
-        window = [v for t, v in gcs.speeds if t_cmd + 8.0 <= t <= t_cmd + 12.0]
-        assert len(window) >= 3 and abs(sum(window) / len(window) - 0.8) < 0.1, window
+        assert await gcs.until(lambda: gcs.t_s > t_cmd + 32.0, 60.0)
+        window = [(t, n, e) for t, n, e in gcs.track if t_cmd + 8.0 <= t <= t_cmd + 32.0]
+        (t_a, n_a, e_a), (t_b, n_b, e_b) = window[0], window[-1]
+        assert t_b - t_a >= 12.0, window  # at least half the window between its first and last frames
+        mean_mps = math.hypot(n_b - n_a, e_b - e_a) / (t_b - t_a)
+        assert abs(mean_mps - 0.8) < 0.1, (mean_mps, window)
         assert await gcs.until(lambda: gcs.dist_to(*target) <= STATION_RADIUS_M, 120.0), (gcs.pos_ne, stack.logs())
         await gcs.pump(3.0)
         assert gcs.dist_to(*target) <= STATION_RADIUS_M  # it stays: neutral inside the dead band
@@ -209,7 +217,7 @@ async def test_ground_station_commands_modes_and_do_jump(make_stack, tmp_path: P
         await expect(ACC, mavlink2.MAV_CMD_DO_SET_MODE, 1, Mode.HOLD)
         assert max(latencies) < ACK_LIMIT_S
         print(f"max ACK latency {max(latencies) * 1000:.1f} ms over {len(latencies)} commands; "
-              f"speed after DO_CHANGE_SPEED 0.8: {sum(window) / len(window):.3f} m/s ({len(window)} samples)")
+              f"speed after DO_CHANGE_SPEED 0.8: {mean_mps:.3f} m/s ({len(window)} frames)")
     finally:
         ep.close()
         codes = stack.stop()
