@@ -86,4 +86,8 @@ def test_mavproxy_param_fetch_show_set_save_and_load(make_stack, tmp_path: Path)
         assert again is not None and int(again.group(2)) == 0, mp.output()
     finally:
         mp.stop()
-    assert "param:" not in (tmp_path / "daemon.log").read_text().split("LA_MIN_M", 1)[-1], stack.logs()
+    # nothing but the LA_MIN_M 9 was refused (MAVProxy may send that set again, up to its retries, while the
+    # loads run): the loads refused nothing, fixed parameters included
+    refusals = [ln for ln in (tmp_path / "daemon.log").read_text().splitlines() if "param:" in ln]
+    assert refusals and all("param: LA_MIN_M: lookahead needs 0 < min_m <= max_m" in ln for ln in refusals), \
+        stack.logs()
