@@ -75,7 +75,7 @@ def test_lq_bound_matches_riccati_without_disturbance() -> None:
     np.testing.assert_allclose(P_are, P_DI, rtol=1e-12)
     np.testing.assert_allclose(gain.P, P_are, rtol=1e-4)
     np.testing.assert_allclose(gain.K, [[-1.0, -SQ3]], rtol=1e-4)
-    assert gain.gamma is None and gain.solver == "CLARABEL"
+    assert gain.gamma is None and gain.solver == "CVXOPT"  # the first solver of the order, not a fallback
     assert gain.lmi_residual < 0
 
 

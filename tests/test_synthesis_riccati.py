@@ -42,7 +42,7 @@ def test_the_riccati_gain_is_the_lmis_and_its_cost_no_higher(name: str) -> None:
     p = _problems()[name]
     ric = synthesize_tracking(replace(p, method="riccati"))
     lmi = synthesize_tracking(replace(p, method="lmi"))
-    assert ric.solver == "RICCATI" and lmi.solver in ("CLARABEL", "SCS")
+    assert ric.solver == "RICCATI" and lmi.solver in ("CVXOPT", "CLARABEL", "SCS")
     assert ric.K == pytest.approx(lmi.K, rel=1e-3, abs=1e-3 * np.abs(lmi.K).max())
     assert _cost(p, ric) <= _cost(p, lmi) * (1 + 1e-9)
     assert _cost(p, ric) == pytest.approx(_cost(p, lmi), rel=1e-4)
@@ -73,7 +73,7 @@ def test_bounded_problems_keep_the_lmis() -> None:
     bound = (state_bound(1, 2.0, 2, 1),)
     p = TrackingProblem(A, B, None, np.eye(2), np.eye(1), bounds=bound, initial_states=np.eye(2), r_max=5.0)
     assert not p.has_riccati_form
-    assert synthesize_tracking(p).solver in ("CLARABEL", "SCS")
+    assert synthesize_tracking(p).solver in ("CVXOPT", "CLARABEL", "SCS")
     with pytest.raises(SynthesisError, match="method 'riccati' needs a problem without bounds or initial states"):
         synthesize_tracking(replace(p, method="riccati"))
 

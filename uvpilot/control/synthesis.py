@@ -26,13 +26,17 @@ How to use it (the 3.2 controller, for example)::
     u_c = gain.K @ xb
 
 Cache the result with :class:`uvpilot.control.synthesis_cache.SynthesisCache`
-(``cache.tracking(problem)``): a cold solve takes 0.1-15 s, a cached load milliseconds.
+(``cache.tracking(problem)``): a cold solve takes 0.05-10 s, a cached load milliseconds.
 
-How it is solved: in coordinates scaled by the Riccati solution's diagonal (and, with
-bounds, by a phase-1 solution's), which keeps Clarabel accurate when P spans decades;
-every result is checked in the original coordinates. With bounds a phase-1 problem
-(the least common relaxation sigma of the limits) runs first and, when sigma > 1,
-names the limits that cannot be met and the least value each could have.
+How it is solved: in coordinates scaled by the Riccati solution's diagonal, which keeps the
+solver accurate when P spans decades; every result is checked in the original coordinates.
+The conic solver is CVXOPT, then Clarabel, then SCS, each tried when the one before fails
+(:func:`_solve`; CVXOPT's Newton system is the size of the free variables, Clarabel's the
+size of the cones, so on these dense LMIs CVXOPT is several times faster). With bounds the
+final problem is solved straight away; only when it fails does a phase-1 problem (the least
+common relaxation sigma of the limits) run, to rescale by its P and retry or, when
+sigma > 1, to name the limits that cannot be met and the least value each could have.
+:func:`count_solves` counts the solves (none when a design comes from the cache).
 
 Sign convention: ``u = K x`` (K is negative-feedback already: for a double
 integrator K has negative entries), as in (50), (95), (157).
@@ -68,6 +72,9 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, replace
 from typing import Any, Literal, Mapping, Sequence
 
@@ -98,10 +105,12 @@ __all__ = [
     "bounding_box_vertices",
     "bounding_box_weights",
     "schedule_gain",
+    "SolveCount",
+    "count_solves",
 ]
 
 #: Bumped whenever a change here can change a result; part of every cache key.
-SYNTHESIS_VERSION = "3"
+SYNTHESIS_VERSION = "4"
 
 #: A free gamma (gamma=None) is searched in (0, GAMMA_MAX]; beyond it the H-infinity part is void.
 GAMMA_MAX = 1e4
@@ -112,6 +121,47 @@ _ILL_POSED_HINT = ("check that the limits can be met and that initial_states spa
                    "(an unanchored direction lets the ellipsoid flatten without limit)")
 # Relative tolerance of the post-solve checks (solver accuracy is ~1e-8).
 _CHECK_RTOL = 1e-4
+# Conic solvers tried in this order when a problem names none (those installed).
+_SOLVER_ORDER = ("CVXOPT", "CLARABEL", "SCS")
+
+
+@dataclass
+class SolveCount:
+    """How many solves ran inside one :func:`count_solves` block.
+
+    ``conic``: calls of a conic (LMI) solver, one per convex problem whatever the fallbacks;
+    ``riccati``: designs by the Riccati route (:func:`riccati_tracking`).
+    """
+
+    conic: int = 0
+    riccati: int = 0
+
+    @property
+    def total(self) -> int:
+        return self.conic + self.riccati
+
+
+# the counters of the count_solves blocks entered in this context (none outside one)
+_COUNTERS: ContextVar[tuple[SolveCount, ...]] = ContextVar("uvpilot_synthesis_solve_counters", default=())
+
+
+@contextmanager
+def count_solves() -> Iterator[SolveCount]:
+    """Count the solves of every design made inside the block (in this thread or task; nested blocks
+    each count). A design read from :class:`~uvpilot.control.synthesis_cache.SynthesisCache` counts none.
+
+    Example::
+
+        with count_solves() as n:
+            SynthesisCache().tracking(problem)
+        n.total   # 0 when it was cached
+    """
+    counter = SolveCount()
+    token = _COUNTERS.set(_COUNTERS.get() + (counter,))
+    try:
+        yield counter
+    finally:
+        _COUNTERS.reset(token)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -345,7 +395,7 @@ class TrackingProblem:
         bound averaged over the initial states, well scaled whatever the units);
         without, the identity (Remark 1/6's min trace(Z)).
     solver:
-        "CLARABEL" or "SCS"; None: Clarabel, then SCS if Clarabel fails.
+        "CVXOPT", "CLARABEL" or "SCS"; None: those installed, in that order, the next when one fails.
     method:
         "auto": the Riccati route (:func:`riccati_tracking`) where the problem has a Riccati
         form (no bounds, no initial states, every state fed back), else the LMIs; "lmi": the LMIs always (the
@@ -406,8 +456,8 @@ class TrackingProblem:
             if not fs or fs[0] < 0 or fs[-1] >= n:
                 raise ValueError(f"feedback_states must be indices in [0, {n}), got {self.feedback_states}")
             object.__setattr__(self, "feedback_states", fs)
-        if self.solver not in (None, "CLARABEL", "SCS"):
-            raise ValueError(f"solver must be 'CLARABEL', 'SCS' or None, got {self.solver!r}")
+        if self.solver not in (None, *_SOLVER_ORDER):
+            raise ValueError(f"solver must be one of {', '.join(_SOLVER_ORDER)} or None, got {self.solver!r}")
         if self.method not in ("auto", "lmi", "riccati"):
             raise ValueError(f"method must be 'auto', 'lmi' or 'riccati', got {self.method!r}")
 
@@ -532,19 +582,27 @@ def _check_stabilisable(A: np.ndarray, B: np.ndarray, what: str) -> None:
 
 
 def _solve(problem: Any, solver: str | None) -> str:
-    """Solve with Clarabel, falling back to SCS; return the solver that produced an optimum."""
+    """Solve with CVXOPT (when installed), then Clarabel, then SCS; return the solver that produced an optimum.
+
+    CVXOPT first: on these dense LMIs its Schur-complement Newton system (one matrix the size of
+    the free variables) is 2-4 times cheaper per iteration than Clarabel's KKT system, whose
+    dense blocks are the size of the cones (benchmarks/bench_designs.py). Every call is counted
+    (:func:`count_solves`).
+    """
     import cvxpy as cp
 
-    order = [solver] if solver else ["CLARABEL", "SCS"]
+    order = [solver] if solver else [name for name in _SOLVER_ORDER if name in _installed_solvers()]
     last = "not solved"
+    for counter in _COUNTERS.get():
+        counter.conic += 1
     for name in order:
         try:
             with warnings.catch_warnings():
                 # "may be inaccurate": every solution is checked afterwards, so the warning adds nothing
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate", category=UserWarning)
                 _solve_with(cp, problem, name)
-        except cp.error.SolverError as exc:
-            last = f"{name}: {exc}"
+        except (cp.error.SolverError, ArithmeticError, ValueError) as exc:
+            last = f"{name}: {exc}"  # CVXOPT raises ArithmeticError/ValueError on a singular KKT system
             continue
         if problem.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and problem.value is not None:
             return name
@@ -554,9 +612,17 @@ def _solve(problem: Any, solver: str | None) -> str:
     return "failed: " + last
 
 
+def _installed_solvers() -> tuple[str, ...]:
+    import cvxpy as cp
+
+    return tuple(cp.installed_solvers())
+
+
 def _solve_with(cp: Any, problem: Any, name: str) -> None:
     if name == "SCS":
         problem.solve(solver=cp.SCS, eps=1e-7, max_iters=5000)
+    elif name == "CVXOPT":
+        problem.solve(solver=cp.CVXOPT)  # defaults: abstol 1e-7, reltol 1e-6, feastol 1e-7
     else:
         problem.solve(solver=cp.CLARABEL, chordal_decomposition_enable=False)  # decomposition stalled near optima
 
@@ -606,7 +672,10 @@ def _build_tracking(cp: Any, p: TrackingProblem, bounds: Sequence[LinearBound], 
         g2 = cp.Variable(nonneg=True)
         cons.append(g2 <= GAMMA_MAX ** 2)  # a free gamma is searched in (0, GAMMA_MAX]
     sigma: Any = cp.Variable(nonneg=True) if objective in ("sigma", "radius") else 1.0
-    cons.append(X >> _EPS * np.eye(n))
+    if objective != "trace":
+        # with the trace objective [[Z, I], [I, X]] >= 0 already forces X > 0 (X >= Z^-1) and keeps it
+        # away from singular; the extra cone only slows the solve and makes CVXOPT's KKT system singular
+        cons.append(X >> _EPS * np.eye(n))
     M, size = _xi(cp, p.A, p.B, p.G, _psd_sqrt(p.Q), _psd_sqrt(p.R), X, Y, g2)
     cons.append(_sym(M) << -_EPS * scale * np.eye(size))  # (54)/(98)/(128)
     cons.append(_sym(cp.bmat([[Z, np.eye(n)], [np.eye(n), X]])) >> 0)  # (99): Z >= X^-1
@@ -809,6 +878,8 @@ def riccati_tracking(problem: TrackingProblem) -> TrackingGain | None:
     (a Q that leaves a mode unweighted): the caller then solves the LMIs.
     """
     p = problem
+    for counter in _COUNTERS.get():
+        counter.riccati += 1
     W0 = np.eye(p.n_states) if p.cost_weight is None else p.cost_weight
     if p.G is None or p.gamma is not None:
         P = _hinf_are(p, None if p.G is None else float(p.gamma))  # type: ignore[arg-type]
@@ -878,7 +949,13 @@ def _scaled_problem(p: TrackingProblem, t: np.ndarray, s: np.ndarray) -> Trackin
 def _convex_tracking(cp: Any, p: TrackingProblem, gamma_sq: float | None, what: str) -> TrackingGain:
     if not p.bounds:
         return _convex_solve(cp, p, gamma_sq, what)
-    # Phase 1 (least sigma) first: it names an infeasible limit, and its P rescales the
+    try:
+        # the final problem straight away, in the Riccati-scaled coordinates it is given in: when the
+        # limits can be met this is the only solve (the phase-1 solve below doubled the time)
+        return _convex_solve(cp, p, gamma_sq, what)
+    except SynthesisError:
+        pass  # infeasible, or too badly conditioned here: phase 1 names the limit or rescales
+    # Phase 1 (least sigma): it names an infeasible limit, and its P rescales the
     # states so that the final problem is well conditioned (bounds can make P span decades)
     prob, X, _, _, _, sigma = _build_tracking(cp, p, p.bounds, gamma_sq, "sigma")
     status = _solve(prob, p.solver)
@@ -1307,8 +1384,8 @@ class PolytopicProblem:
         for b in self.bounds:
             if b.F.shape != (n,) or b.H.shape != (m,):
                 raise ValueError(f"bound {b.name!r}: F must have {n} and H {m} entries")
-        if self.solver not in (None, "CLARABEL", "SCS"):
-            raise ValueError(f"solver must be 'CLARABEL', 'SCS' or None, got {self.solver!r}")
+        if self.solver not in (None, *_SOLVER_ORDER):
+            raise ValueError(f"solver must be one of {', '.join(_SOLVER_ORDER)} or None, got {self.solver!r}")
 
     @property
     def has_riccati_form(self) -> bool:
@@ -1412,8 +1489,7 @@ def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minim
         g2 = cp.Variable(nonneg=True)
         cons.append(g2 <= GAMMA_MAX ** 2)
     scale = 1.0 + max(float(np.abs(a).max()) for a in p.A_vertices)
-    for X in ({id(x): x for x in Xs}).values():
-        cons.append(X >> _EPS * np.eye(n))
+    # no X >> 0: [[Z_i, I], [I, X_i]] >= 0 below forces X_i >= Z_i^-1 > 0 (see _build_tracking)
     Gv = p.G_vertices
     for i in range(N):
         for j in range(i, N):
