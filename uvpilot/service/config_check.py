@@ -17,7 +17,6 @@ Each vehicle gets one line (:func:`check_vehicle`); any problem is the loaders' 
 
 from __future__ import annotations
 
-import os
 import shutil
 import tempfile
 from collections.abc import Iterator
@@ -26,35 +25,22 @@ from dataclasses import replace
 from pathlib import Path
 
 from uvpilot.config import ServiceConfig
-from uvpilot.control.synthesis_cache import CACHED_ONLY_ENV, DesignNotCached, default_cache_dir
+from uvpilot.control.synthesis_cache import DesignNotCached, default_cache_dir
+from uvpilot.service.design_worker import cached_only
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.param_service import VehicleParameters
 
 __all__ = ["check_vehicle", "designs_status", "stored_mission_status", "stored_params_status"]
 
 
-@contextmanager
-def _cached_only() -> Iterator[None]:
-    """The synthesis cache answers from disk only while this holds (the command's own process)."""
-    old = os.environ.get(CACHED_ONLY_ENV)
-    os.environ[CACHED_ONLY_ENV] = "1"
-    try:
-        yield
-    finally:
-        if old is None:
-            os.environ.pop(CACHED_ONLY_ENV, None)
-        else:
-            os.environ[CACHED_ONLY_ENV] = old
-
-
 def designs_status(cfg: ServiceConfig, params: object) -> str:
     """Whether a start would solve an LMI design: its pipeline built from the cache alone."""
-    with _cached_only():
+    with cached_only():
         try:
             cfg.kind.pipeline(params, cfg)
         except DesignNotCached as exc:
-            return (f"designs: {exc}; the daemon solves it at start (a minute or more) and caches it, "
-                    f"then any others the law needs")
+            return (f"designs: {exc}; the daemon solves it at start (in a worker process, flying the kind's "
+                    f"fallback law meanwhile where it has one) and caches it, then any others the law needs")
     return f"designs: nothing to solve (every design the law needs is cached in {default_cache_dir()}, or it needs none)"
 
 

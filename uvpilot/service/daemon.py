@@ -62,6 +62,8 @@ from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
+from uvpilot.control.synthesis_cache import DesignNotCached
+from uvpilot.service.design_worker import DesignFailed, DesignWorker, PendingDesign, cached_only
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.service.log_rotation import RotatingTlogWriter, rotating_text_handler
 from uvpilot.service.mission_store import MissionStore
@@ -79,6 +81,8 @@ from uvpilot.supervisor.supervisor import Supervisor
 __all__ = ["Daemon", "DaemonStats", "VehicleContext"]
 
 _MONITOR_PERIOD_S = 0.1
+#: a design that becomes ready in flight fades in over this time (uvpilot.control.law_transfer)
+DESIGN_TRANSFER_S = 2.0
 #: a STATUSTEXT about rejected unsigned/forged/replayed packets at most this often per link
 _SIGNING_REPORT_PERIOD_S = 5.0
 #: the link ids we sign with: autopilot 0, ground stations 1
@@ -127,15 +131,34 @@ class VehicleContext:
     statustext_ids: StatusTextIds = field(default_factory=StatusTextIds)  # ids of its chunked STATUSTEXTs
     params: VehicleParameters | None = None  # its MAVLink parameters (uvpilot.service.param_service)
     param_stream_wanted: asyncio.Event = field(default_factory=asyncio.Event)
+    pending: PendingDesign | None = None  # its design is being solved; it flies the fallback law meanwhile
+    design_worker: DesignWorker | None = None
 
     @classmethod
     def build(cls, config: ServiceConfig, params: VesselParams | QuadrotorParams) -> "VehicleContext":
-        """The vehicle of ``config`` with ``params`` (its kind's vessel or airframe): pipeline, adapter, supervisor."""
+        """The vehicle of ``config`` with ``params`` (its kind's vessel or airframe): pipeline, adapter, supervisor.
+
+        When the law's design is not cached and the kind has a simple law that needs none, the
+        pipeline flies that law and ``pending`` says so; the daemon then solves the design in a
+        worker process (:mod:`uvpilot.service.design_worker`). Otherwise the design is solved here.
+        """
         vparams, config = VehicleParameters.restore(config, config.kind.speed_band_mps(params, config))
-        pipeline = RampedPipeline(config.kind.pipeline(params, config), config.kind, config, vparams.table)
+        pending: PendingDesign | None = None
+        try:
+            with cached_only():
+                gnc = config.kind.pipeline(params, config)
+        except DesignNotCached as exc:
+            waiting = config.kind.pipeline_awaiting_design(params, config)
+            if waiting is None:
+                gnc = config.kind.pipeline(params, config)  # the kind has no fallback: solve before flying
+            else:
+                gnc, fallback = waiting
+                pending = PendingDesign(config, params, str(exc), fallback)
+        pipeline = RampedPipeline(gnc, config.kind, config, vparams.table)
         supervisor = Supervisor(config, params, build_autopilot(config.adapter, config.rate_hz), pipeline)
         vparams.attach(supervisor, pipeline)
-        ctx = cls(config, supervisor, MissionStore.for_config(config) if config.state_dir else None, params=vparams)
+        ctx = cls(config, supervisor, MissionStore.for_config(config) if config.state_dir else None, params=vparams,
+                  pending=pending)
         for level, text in vparams.report:
             ctx.log.log(level, "%s", text)
         return ctx
@@ -337,6 +360,39 @@ class Daemon:
             self._spawn(ctx, self._peer_rx(ctx, ep), f"{ep.name}-rx")
         if ctx.cfg.formation is not None:
             self._spawn(ctx, self._neighbour_waiter(ctx), "neighbour-wait")
+        if ctx.pending is not None:
+            self._spawn(ctx, self._solve_design(ctx), "design-worker")
+
+    async def _solve_design(self, ctx: VehicleContext) -> None:
+        """Solve the pending design in a worker process, then hand the pipeline to the designed law."""
+        pending = ctx.pending
+        assert pending is not None
+        self._statustext(ctx, mavlink2.MAV_SEVERITY_WARNING,
+                         f"uvpilot: design not cached, flying {pending.fallback_law} until it is solved")
+        ctx.log.warning("%s: solving it in a worker process; %s flies meanwhile", pending.reason, pending.fallback_law)
+        worker = ctx.design_worker = DesignWorker(pending)
+        t0 = self._now()
+        try:
+            worker.start()
+            solve_s = await worker.wait()
+        except DesignFailed as exc:
+            ctx.pending = None
+            self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR,
+                             f"uvpilot: design failed, staying on {pending.fallback_law}")
+            ctx.log.error("design failed (%s); %s flies on", exc, pending.fallback_law)
+            return
+        finally:
+            worker.stop()
+            ctx.design_worker = None
+        with cached_only():  # from the cache the worker filled: no solve on the event loop
+            law = ctx.cfg.kind.adopt_design(ctx.supervisor.gnc.pipeline, pending.params, pending.config,
+                                            DESIGN_TRANSFER_S)
+        ctx.pending = None
+        waited_s = self._now() - t0
+        self._statustext(ctx, mavlink2.MAV_SEVERITY_INFO,
+                         f"uvpilot: design ready after {waited_s:.1f} s, {law} takes over")
+        ctx.log.info("design solved in %.1f s (%.1f s after start): %s takes over from %s over %.1f s",
+                     solve_s, waited_s, law, pending.fallback_law, DESIGN_TRANSFER_S)
 
     def _signing_policy(self, ctx: VehicleContext, link: LinkConfig, name: str,
                         link_id: int) -> SigningPolicy | None:

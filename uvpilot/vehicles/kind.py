@@ -150,6 +150,17 @@ class VehicleKind(Protocol):
         """The GNC pipeline for ``params`` flown as ``settings`` (a mission or a configuration) say."""
         ...
 
+    def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Pipeline, str] | None:
+        """For a start whose design is not cached: ``settings``' pipeline flying the kind's simple law
+        (which designs nothing) until :meth:`adopt_design`, and that law's name. None: the kind has no
+        such law for ``settings`` (the start then solves the design before it flies)."""
+        ...
+
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
+        """Hand a pipeline of :meth:`pipeline_awaiting_design` to the designed law (its design now
+        cached), bumplessly over ``transfer_s``; the law's name."""
+        ...
+
     def plant(self, params: Any, sim: Any) -> Plant:
         """The simulated vehicle of a mission's ``sim:`` world."""
         ...

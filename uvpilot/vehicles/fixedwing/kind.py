@@ -95,6 +95,12 @@ class FixedWingKind(LosRouteKind):
 
         return FixedWingGncPipeline(FixedWingGncParams(params, settings.guidance, settings.kind_settings.law))
 
+    def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
+        return None  # the fixed-wing laws solve no LMI: a start solves before it flies
+
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
+        raise NotImplementedError("no pipeline of this kind awaits a design (pipeline_awaiting_design is None)")
+
     def plant(self, params: Any, sim: Any) -> Any:
         from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
 

@@ -84,6 +84,12 @@ class QuadrotorKind:
         return QuadGncPipeline(QuadGncParams(params, settings.quad_law, settings.reference, cache_dir,
                                              settings.quad_schedule))
 
+    def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
+        return None  # the quadrotor laws' fallback (quad-baseline) is itself a design: a start solves before it flies
+
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
+        raise NotImplementedError("no pipeline of this kind awaits a design (pipeline_awaiting_design is None)")
+
     def plant(self, params: Any, sim: Any) -> Any:
         from uvpilot.vehicles.quadrotor.plant import SimulatedQuadrotor
 

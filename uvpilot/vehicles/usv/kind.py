@@ -74,6 +74,27 @@ class UsvKind(LosRouteKind):
         return make_usv_pipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control),
                                  _engine_of(settings))
 
+    def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
+        """``settings``' pipeline flying the LOS heading cascade until :meth:`adopt_design` (its estimates
+        NaN meanwhile), and that law's name; None when the law is the cascade (it designs nothing)."""
+        from uvpilot.control.tracking import LosHeadingController
+        from uvpilot.vehicles.usv.pipeline import GncParams, GncPipeline
+
+        if settings.control.law == "los-heading":
+            return None
+        fallback = LosHeadingController(params, settings.control)
+        gnc = GncPipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control), fallback)
+        return gnc, "los-heading"
+
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
+        """The designed law of ``settings`` (its design now cached) takes over ``pipeline``'s tracking,
+        faded in over ``transfer_s`` (:class:`uvpilot.control.law_transfer.FadeTransfer`); its name."""
+        from uvpilot.control.law_transfer import FadeTransfer
+        from uvpilot.control.tracking import make_controller
+
+        pipeline.controller = FadeTransfer(pipeline.controller, make_controller(params, settings.control), transfer_s)
+        return str(settings.control.law)
+
     def plant(self, params: Any, sim: Any) -> Any:
         """:class:`CompiledUsv` where it simulates ``sim`` and ``sim.engine`` asks for it, else :class:`SimulatedUsv`."""
         from uvpilot.vehicles.usv.compiled_plant import make_usv_plant

@@ -16,7 +16,7 @@ from uvpilot.control.allocation import allocate
 from uvpilot.control.heading import HeadingController
 from uvpilot.control.params import LPV_CONTROL_LAWS, SF_CONTROL_LAWS, ControlParams
 from uvpilot.control.speed import SpeedController
-from uvpilot.control.tracking import TrackingReference, make_controller
+from uvpilot.control.tracking import TrackingController, TrackingReference, make_controller
 from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
@@ -82,10 +82,12 @@ class GncPipeline:
     programmed speed changes (a later DO_CHANGE_SPEED item) or a new start.
     """
 
-    def __init__(self, params: GncParams) -> None:
+    def __init__(self, params: GncParams, controller: TrackingController | None = None) -> None:
         self.params = params
         self.follower = PathFollower(params.guidance, params.station)
-        self.controller = make_controller(params.vessel, params.control)
+        # a controller given here flies in place of params.control.law's until it is swapped in
+        # (a start whose design is not cached yet: uvpilot.service.design_worker)
+        self.controller = controller if controller is not None else make_controller(params.vessel, params.control)
         self.faults = fault_report(params)
         self._route: Route | None = None
         self._last = ActuatorCommand.neutral()

@@ -1,0 +1,132 @@
+"""A start whose design is not cached flies the fallback law, solves in a worker process and hands over.
+
+The design is the USV's adaptive FTC (4.3) on a fresh, empty cache: a real solve (Theorem 5 and
+(165)) in a real spawned process, small enough to finish in about a second.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from pathlib import Path
+
+import pytest
+
+from conftest import config_text
+from uvpilot.control.law_transfer import FadeTransfer
+from uvpilot.control.synthesis import count_solves
+from uvpilot.control.tracking import AdaptiveFtcTracking, LosHeadingController
+from uvpilot.loading.configs import load_config
+from uvpilot.service.daemon import DESIGN_TRANSFER_S, Daemon, VehicleContext
+from uvpilot.service.demo import free_udp_ports
+
+
+class _Constant:
+    """A tracking law that always demands the same (tau_u, tau_r): what the fade is checked against."""
+
+    def __init__(self, tau_u_n: float, tau_r_nm: float) -> None:
+        self.out = (tau_u_n, tau_r_nm)
+        self.steps = self.resets = 0
+
+    def reset(self) -> None:
+        self.resets += 1
+
+    def step(self, dt_s: float, nav: object, ref: object) -> tuple[float, float, dict[str, float]]:
+        self.steps += 1
+        return self.out[0], self.out[1], {"k": 1.0}
+
+
+def test_fade_starts_at_the_old_demand_and_ends_at_the_new() -> None:
+    old, new = _Constant(10.0, 2.0), _Constant(20.0, -2.0)
+    fade = FadeTransfer(old, new, transfer_s=1.0)
+    assert new.resets == 1  # the new law starts from now
+    got = [fade.step(0.25, None, None)[:2] for _ in range(6)]
+    # w = 0, 0.25, 0.5, 0.75 over the first 1 s, then the new law alone
+    assert got == [(10.0, 2.0), (12.5, 1.0), (15.0, 0.0), (17.5, -1.0), (20.0, -2.0), (20.0, -2.0)]
+    assert old.steps == 4 and fade.done
+    assert fade.step(0.25, None, None)[2] == {"k": 1.0, "law_fade": 1.0}
+
+
+def test_reset_mid_fade_drops_the_old_law() -> None:
+    old, new = _Constant(10.0, 2.0), _Constant(20.0, -2.0)
+    fade = FadeTransfer(old, new, transfer_s=1.0)
+    fade.step(0.25, None, None)
+    fade.reset()
+    assert fade.step(0.25, None, None)[:2] == (20.0, -2.0) and old.steps == 1
+
+
+def _adaptive_config(tmp_path: Path) -> Path:
+    ap, gcs = free_udp_ports(2)
+    path = tmp_path / "service.yaml"
+    path.write_text(config_text(ap_port=ap, gcs_port=gcs, log_dir=tmp_path / "logs", lockstep=False)
+                    + "control: {law: adaptive-ftc}\n")
+    return path
+
+
+def test_uncached_design_flies_the_fallback_then_the_designed_law(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+    cache = tmp_path / "xdg-cache"
+    monkeypatch.setenv("XDG_CACHE_HOME", str(cache))
+    cfg = load_config(_adaptive_config(tmp_path))
+    params = cfg.kind.load_params(cfg.kind.params_name(cfg))
+    with count_solves() as at_build:
+        ctx = VehicleContext.build(cfg, params)
+    assert at_build.total == 0  # the start solved nothing itself
+    assert ctx.pending is not None and ctx.pending.fallback_law == "los-heading"
+    assert "is not cached in" in ctx.pending.reason
+    gnc = ctx.supervisor.gnc.pipeline
+    assert isinstance(gnc.controller, LosHeadingController)
+    assert not (cache / "uvpilot" / "synthesis").exists()
+    daemon = Daemon([ctx])
+
+    async def run() -> int:
+        ticks = 0
+        done = asyncio.Event()
+
+        async def loop_ticks() -> None:  # stands for the GNC loop: it must run while the design is solved
+            nonlocal ticks
+            while not done.is_set():
+                ticks += 1
+                await asyncio.sleep(0)
+
+        ticker = asyncio.create_task(loop_ticks())
+        with count_solves() as on_loop:
+            await daemon._solve_design(ctx)
+        done.set()
+        await ticker
+        assert on_loop.total == 0  # every solve ran in the worker process
+        return ticks
+
+    with caplog.at_level(logging.INFO, logger="uvpilot.daemon"):
+        ticks = asyncio.run(run())
+    assert ticks > 1
+    assert ctx.pending is None and ctx.design_worker is None
+    fade = gnc.controller
+    assert isinstance(fade, FadeTransfer) and isinstance(fade.new, AdaptiveFtcTracking)
+    assert fade.transfer_s == DESIGN_TRANSFER_S and fade.weight == 0.0
+    assert len(list((cache / "uvpilot" / "synthesis").glob("*.npz"))) == 2  # Theorem 5 and (165)
+    text = caplog.text
+    assert "design not cached, flying los-heading until it is solved" in text
+    assert "adaptive-ftc takes over" in text
+
+
+def test_a_cancelled_start_ends_its_worker(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg-cache"))
+    cfg = load_config(_adaptive_config(tmp_path))
+    ctx = VehicleContext.build(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg)))
+    daemon = Daemon([ctx])
+
+    async def run() -> None:
+        task = asyncio.create_task(daemon._solve_design(ctx))
+        while ctx.design_worker is None or ctx.design_worker.pid is None:
+            await asyncio.sleep(0)  # until the worker process exists
+        worker = ctx.design_worker
+        proc = worker._proc
+        task.cancel()
+        with pytest.raises(asyncio.CancelledError):
+            await task
+        assert proc is not None and worker._proc is None  # stopped and joined
+
+    asyncio.run(run())
+    assert ctx.design_worker is None and ctx.pending is not None
+    assert isinstance(ctx.supervisor.gnc.pipeline.controller, LosHeadingController)
