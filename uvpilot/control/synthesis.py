@@ -830,7 +830,10 @@ def _hinf_are(p: TrackingProblem, gamma: float | None) -> np.ndarray | None:
     H = np.block([[A, -S], [-Q, -A.T]])
     if not np.all(np.isfinite(H)):
         return None
-    _, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    try:
+        _, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    except np.linalg.LinAlgError:
+        return None  # eigenvalues too close to the imaginary axis to be ordered: none at this gamma
     if sdim != n:
         return None  # eigenvalues on the imaginary axis: no stabilising solution at this gamma
     Z11, Z21 = Z[:n, :n], Z[n:, :n]
@@ -1473,7 +1476,9 @@ def _xi(cp: Any, A, B, G, Qh, Rh, X, Y, g2):  # noqa: ANN001, ANN202
     return cp.bmat(rows), sum(sizes)
 
 
-def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minimise_gamma: bool):  # noqa: ANN202
+def _polytopic_part(cp: Any, p: PolytopicProblem, g2: Any, scale: float):  # noqa: ANN202
+    """The LMIs (188)-(189), bounds, initial states and cost bound of ``p`` for a given gamma^2 ``g2``
+    (a number or a shared variable); ``scale`` sets the strictness margin. Returns (constraints, X_i, Y_i, cost)."""
     N = p.n_vertices
     n, m = p.B_vertices[0].shape
     Qh, Rh = _psd_sqrt(p.Q), _psd_sqrt(p.R)
@@ -1483,12 +1488,7 @@ def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minim
     else:
         Xs = [cp.Variable((n, n), symmetric=True) for _ in range(N)]
     Ys = [cp.Variable((m, n)) for _ in range(N)]
-    g2: Any = gamma_sq
     cons: list[Any] = []
-    if p.G_vertices is not None and minimise_gamma:
-        g2 = cp.Variable(nonneg=True)
-        cons.append(g2 <= GAMMA_MAX ** 2)
-    scale = 1.0 + max(float(np.abs(a).max()) for a in p.A_vertices)
     # no X >> 0: [[Z_i, I], [I, X_i]] >= 0 below forces X_i >= Z_i^-1 > 0 (see _build_tracking)
     Gv = p.G_vertices
     for i in range(N):
@@ -1517,12 +1517,157 @@ def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minim
         cons.append(_sym(cp.bmat([[Z, np.eye(n)], [np.eye(n), X]])) >> 0)
         Zs.append(Z)
     W0 = np.eye(n) if p.cost_weight is None else p.cost_weight
-    cost = sum(cp.trace(W0 @ Z) for Z in Zs)
+    return cons, Xs, Ys, sum(cp.trace(W0 @ Z) for Z in Zs)
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """A polytopic problem that falls apart: with the inputs in the coordinates v = T u, every vertex's
+    data is block diagonal over ``parts`` (state, input and disturbance indices of each)."""
+
+    T: np.ndarray
+    parts: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
+
+
+def _independent_parts(p: PolytopicProblem) -> _Parts | None:
+    """The independent subsystems of ``p``, or None when it has one (or none can be found).
+
+    v = T u with T = m independent rows of B_0 (QR with column pivoting), so that B_i T^-1 is sparse
+    when each input acts on the plant through one row (a mixer, an allocation). Parts are the
+    connected components of the graph whose edges are the nonzero entries of A_i, B_i T^-1, G_i, Q,
+    T^-T R T^-1 and the cost weight, each bound (F, H T^-1) and each initial state.
+
+    Why it is exact: with data block diagonal over the parts, flipping the sign of one part's states,
+    inputs and disturbances maps every feasible (X, Y_i, Z, gamma) to a feasible point of equal cost;
+    the average over all flips is feasible (the LMIs are convex) and block diagonal. So the least cost
+    is reached with X, Y_i and Z block diagonal, and then each LMI is the direct sum of its parts' LMIs.
+    """
+    import scipy.linalg as sla
+
+    n, m = p.B_vertices[0].shape
+    if m == 0 or n < 2:
+        return None
+    _, _, piv = sla.qr(p.B_vertices[0].T, pivoting=True)
+    T = p.B_vertices[0][np.sort(piv[:m]), :]
+    if np.linalg.cond(T) > 1e8:
+        return None
+    Ti = np.linalg.inv(T)
+    r = 0 if p.G_vertices is None else p.G_vertices[0].shape[1]
+    size = n + m + r
+    edges = np.zeros((size, size), dtype=bool)
+
+    def nonzero(M: np.ndarray) -> np.ndarray:
+        return np.abs(M) > 1e-12 * max(float(np.abs(M).max()), 1e-300)
+
+    S, U, W = slice(0, n), slice(n, n + m), slice(n + m, size)
+    for i in range(p.n_vertices):
+        edges[S, S] |= nonzero(p.A_vertices[i])
+        edges[S, U] |= nonzero(p.B_vertices[i] @ Ti)
+        if p.G_vertices is not None:
+            edges[S, W] |= nonzero(p.G_vertices[i])
+    edges[S, S] |= nonzero(p.Q)
+    edges[U, U] |= nonzero(Ti.T @ p.R @ Ti)
+    if p.cost_weight is not None:
+        edges[S, S] |= nonzero(p.cost_weight)
+    rows = [np.concatenate([b.F, b.H @ Ti, np.zeros(r)]) for b in p.bounds]
+    if p.initial_states is not None:
+        rows += [np.concatenate([x0, np.zeros(m + r)]) for x0 in p.initial_states]
+    for row in rows:
+        idx = np.flatnonzero(nonzero(row))
+        edges[np.ix_(idx, idx)] = True
+    edges |= edges.T
+    label = -np.ones(size, dtype=int)
+    count = 0
+    for start in range(size):
+        if label[start] >= 0:
+            continue
+        label[start], stack = count, [start]
+        while stack:
+            k = stack.pop()
+            for j in np.flatnonzero(edges[k]):
+                if label[j] < 0:
+                    label[j] = count
+                    stack.append(j)
+        count += 1
+    if count < 2:
+        return None
+    parts = []
+    for c in range(count):
+        members = np.flatnonzero(label == c)
+        states, inputs, dist = members[members < n], members[(members >= n) & (members < n + m)] - n, \
+            members[members >= n + m] - n - m
+        if states.size == 0:
+            return None  # an input or a disturbance that reaches no state: leave such a problem whole
+        parts.append((states, inputs, dist))
+    return _Parts(T, tuple(parts))
+
+
+def _part_problem(p: PolytopicProblem, parts: _Parts, k: int) -> PolytopicProblem:
+    """Part ``k`` of ``p`` (inputs in v coordinates; the entries below 1e-12 of the largest dropped)."""
+    s, u, w = parts.parts[k]
+    Ti = np.linalg.inv(parts.T)
+
+    def clean(M: np.ndarray) -> np.ndarray:
+        return np.where(np.abs(M) > 1e-12 * max(float(np.abs(M).max()), 1e-300), M, 0.0)
+
+    keep = [b for b in p.bounds if np.any(np.abs(b.F[s]) > 0) or np.any(np.abs((b.H @ Ti)[u]) > 0)]
+    x0 = None
+    if p.initial_states is not None:
+        mine = [x[s] for x in p.initial_states if np.any(x[s] != 0)]
+        x0 = np.array(mine) if mine else None
+    Rv = Ti.T @ p.R @ Ti
+    return replace(
+        p,
+        A_vertices=tuple(A[np.ix_(s, s)] for A in p.A_vertices),
+        B_vertices=tuple(clean(B @ Ti)[np.ix_(s, u)] for B in p.B_vertices),
+        G_vertices=None if p.G_vertices is None or w.size == 0 else tuple(G[np.ix_(s, w)] for G in p.G_vertices),
+        Q=p.Q[np.ix_(s, s)], R=clean(0.5 * (Rv + Rv.T))[np.ix_(u, u)],
+        bounds=tuple(LinearBound(b.name, b.F[s], (b.H @ Ti)[u], b.limit, b.kind) for b in keep),
+        initial_states=x0,
+        cost_weight=None if p.cost_weight is None else p.cost_weight[np.ix_(s, s)],
+    )
+
+
+def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minimise_gamma: bool):  # noqa: ANN202
+    """The convex problem of Theorem 9, split into :func:`_independent_parts` where ``p`` has them.
+
+    Returns (problem, g2, values) with ``values()`` the solution's X_i (N, n, n) and Y_i (N, m, n)
+    in ``p``'s coordinates."""
+    N = p.n_vertices
+    n, m = p.B_vertices[0].shape
+    g2: Any = gamma_sq
+    cons: list[Any] = []
+    if p.G_vertices is not None and minimise_gamma:
+        g2 = cp.Variable(nonneg=True)
+        cons.append(g2 <= GAMMA_MAX ** 2)
+    scale = 1.0 + max(float(np.abs(a).max()) for a in p.A_vertices)
+    split = _independent_parts(p)
+    pieces = [(p, None)] if split is None else [(_part_problem(p, split, k), split.parts[k])
+                                                 for k in range(len(split.parts))]
+    built = []
+    cost: Any = 0.0
+    for sub, _ in pieces:
+        c, Xs, Ys, part_cost = _polytopic_part(cp, sub, g2, scale)
+        cons.extend(c)
+        built.append((Xs, Ys))
+        cost = cost + part_cost
     if p.G_vertices is not None and minimise_gamma:
         objective = cp.Minimize(cost + p.gamma_weight * g2)
     else:
         objective = cp.Minimize(cost)
-    return cp.Problem(objective, cons), Xs, Ys, g2
+
+    def values() -> tuple[np.ndarray, np.ndarray]:
+        X = np.zeros((N, n, n))
+        Yv = np.zeros((N, m, n))
+        for (sub, idx), (Xs, Ys) in zip(pieces, built):
+            s, u = (np.arange(n), np.arange(m)) if idx is None else (idx[0], idx[1])
+            for i in range(N):
+                X[i][np.ix_(s, s)] = 0.5 * (Xs[i].value + Xs[i].value.T)
+                Yv[i][np.ix_(u, s)] = np.asarray(Ys[i].value).reshape(u.size, s.size)
+        Y = Yv if split is None else np.einsum("ab,ibc->iac", np.linalg.inv(split.T), Yv)  # u = T^-1 v
+        return X, Y
+
+    return cp.Problem(objective, cons), g2, values
 
 
 def synthesize_polytopic(problem: PolytopicProblem) -> PolytopicGain:
@@ -1542,7 +1687,7 @@ def synthesize_polytopic(problem: PolytopicProblem) -> PolytopicGain:
     t, sc = _diagonal_scaling(problem.A_vertices, problem.B_vertices, problem.Q, problem.R)
     p = _scaled_polytopic(problem, t, sc)
     gamma_sq = None if p.gamma is None else float(p.gamma) ** 2
-    prob, Xs, Ys, g2 = _build_polytopic(cp, p, gamma_sq, gamma_sq is None)
+    prob, g2, values = _build_polytopic(cp, p, gamma_sq, gamma_sq is None)
     status = _solve(prob, p.solver)
     if status == "infeasible" or status.startswith("failed"):
         gtxt = "" if gamma_sq is None or p.G_vertices is None else f" with gamma = {math.sqrt(gamma_sq):.4g}"
@@ -1553,9 +1698,9 @@ def synthesize_polytopic(problem: PolytopicProblem) -> PolytopicGain:
     if p.G_vertices is not None and gamma_sq is None:
         gamma_sq = float(g2.value)
     N = p.n_vertices
-    Xv = [0.5 * (X.value + X.value.T) * np.outer(t, t) for X in Xs]  # back to the original coordinates
-    K = np.stack([(sc[:, None] * _gain_from(0.5 * (Xs[i].value + Xs[i].value.T), np.array(Ys[i].value), None))
-                  / t[None, :] for i in range(N)])
+    X_s, Y_s = values()
+    Xv = [X_s[i] * np.outer(t, t) for i in range(N)]  # back to the original coordinates
+    K = np.stack([(sc[:, None] * _gain_from(X_s[i], Y_s[i], None)) / t[None, :] for i in range(N)])
     p = problem
     eig = np.array([[np.linalg.eigvals(p.A_vertices[j] + p.B_vertices[j] @ K[i]) for j in range(N)]
                     for i in range(N)])
