@@ -1,7 +1,7 @@
 """A start whose design is not cached flies the fallback law, solves in a worker process and hands over.
 
-The design is the USV's adaptive FTC (4.3) on a fresh, empty cache: a real solve (Theorem 5 and
-(165)) in a real spawned process, small enough to finish in about a second.
+The designs are the USV's adaptive FTC (4.3) and the quadrotor's Theorem 9 (4.4.5) on a fresh,
+empty cache: real solves in a real spawned process, small enough to finish in a second or two.
 """
 
 from __future__ import annotations
@@ -14,11 +14,15 @@ import pytest
 
 from conftest import config_text
 from uvpilot.control.law_transfer import FadeTransfer
+from uvpilot.control.quad_baseline import QuadBaseline
+from uvpilot.control.quad_lpv import QuadLpvController
 from uvpilot.control.synthesis import count_solves
 from uvpilot.control.tracking import AdaptiveFtcTracking, LosHeadingController
 from uvpilot.loading.configs import load_config
 from uvpilot.service.daemon import DESIGN_TRANSFER_S, Daemon, VehicleContext
 from uvpilot.service.demo import free_udp_ports
+
+SHIPPED = Path(__file__).resolve().parents[1] / "uvpilot" / "shipped" / "config"
 
 
 class _Constant:
@@ -130,3 +134,27 @@ def test_a_cancelled_start_ends_its_worker(tmp_path: Path, monkeypatch: pytest.M
     asyncio.run(run())
     assert ctx.design_worker is None and ctx.pending is not None
     assert isinstance(ctx.supervisor.gnc.pipeline.controller, LosHeadingController)
+
+
+def test_a_quadrotor_flies_quad_baseline_until_its_lpv_design_is_ready(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg-cache"))
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "xdg-state"))
+    ap, gcs = free_udp_ports(2)
+    text = (SHIPPED / "quad-sitl.yaml").read_text()
+    text = text.replace("udpin:127.0.0.1:14550", f"udpin:127.0.0.1:{ap}").replace(
+        "udpin:127.0.0.1:14560", f"udpin:127.0.0.1:{gcs}").replace("law: quad-baseline", "law: quad-lpv")
+    path = tmp_path / "quad.yaml"
+    path.write_text(text)
+    cfg = load_config(path)
+    with count_solves() as at_build:
+        ctx = VehicleContext.build(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg)))
+    # the fallback's Theorem 5 design by its Riccati form, no conic solve
+    assert (at_build.riccati, at_build.conic) == (1, 0)
+    assert ctx.pending is not None and ctx.pending.fallback_law == "quad-baseline"
+    gnc = ctx.supervisor.gnc.pipeline
+    assert isinstance(gnc.controller, QuadBaseline)
+    with count_solves() as on_loop:
+        asyncio.run(Daemon([ctx])._solve_design(ctx))
+    assert on_loop.total == 0 and ctx.pending is None
+    assert isinstance(gnc.controller, QuadLpvController)

@@ -85,10 +85,27 @@ class QuadrotorKind:
                                              settings.quad_schedule))
 
     def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
-        return None  # the quadrotor laws' fallback (quad-baseline) is itself a design: a start solves before it flies
+        """``settings``' pipeline flying quad-baseline (Theorem 5 by its Riccati form: tens of milliseconds,
+        solved here if need be) until :meth:`adopt_design`; None for the laws that fly that design themselves."""
+        from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, make_quad_controller
+        from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
+
+        if settings.quad_law in (DEFAULT_QUAD_LAW, "quad-fuzzy"):  # quad-fuzzy's K_min is quad-baseline's design
+            return None
+        assert settings.reference is not None
+        fallback = make_quad_controller(DEFAULT_QUAD_LAW, params)
+        gnc = QuadGncPipeline(QuadGncParams(params, settings.quad_law, settings.reference, None,
+                                            settings.quad_schedule), fallback)
+        return gnc, DEFAULT_QUAD_LAW
 
     def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
-        raise NotImplementedError("no pipeline of this kind awaits a design (pipeline_awaiting_design is None)")
+        """The designed law takes over at the next step, reset at the vehicle's state and last PWM
+        (the inner controllers' own bumpless start; ``transfer_s`` is not needed); its name."""
+        from uvpilot.control.quad_tracking import make_quad_controller
+
+        ctl = make_quad_controller(settings.quad_law, params, None, settings.quad_schedule)
+        pipeline.swap_controller(ctl)
+        return str(settings.quad_law)
 
     def plant(self, params: Any, sim: Any) -> Any:
         from uvpilot.vehicles.quadrotor.plant import SimulatedQuadrotor

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from uvpilot.control.angles import wrap_pi
-from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, make_quad_controller
+from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QuadInnerController, make_quad_controller
 from uvpilot.fdd.fault_decision import FaultChannel
 from uvpilot.guidance.quad_reference import QuadReference, QuadReferenceParams, QuadRoute
 from uvpilot.guidance.route import Route
@@ -89,10 +89,13 @@ def _neu(nav: NavState) -> np.ndarray:
 class QuadGncPipeline:
     """The carrot reference of :mod:`uvpilot.guidance.quad_reference` and an inner controller by name."""
 
-    def __init__(self, params: QuadGncParams) -> None:
+    def __init__(self, params: QuadGncParams, controller: QuadInnerController | None = None) -> None:
         self.params = params
         self.reference = QuadReference(params.reference)
-        self.controller = make_quad_controller(params.law, params.airframe, params.cache_dir, params.schedule)
+        # a controller given here flies in place of params.law's until swap_controller (a start whose
+        # design is not cached yet: uvpilot.service.design_worker)
+        self.controller = controller if controller is not None else make_quad_controller(
+            params.law, params.airframe, params.cache_dir, params.schedule)
         self.faults = fault_report(params)
         self._route: QuadRoute | None = None
         self._engaged = False  # the inner controller has been reset at the vehicle's state
@@ -136,6 +139,13 @@ class QuadGncPipeline:
         self._route = None
         self._started = self._engaged = self._reengage = self._hold_pending = False
         self._last = MotorCommand.idle()
+
+    def swap_controller(self, controller: QuadInnerController) -> None:
+        """Fly ``controller`` from the next step; when flying, it starts at the vehicle's state and the last
+        PWM, as after a gap in the loop (bumpless), and the law's fault estimates start again."""
+        self.controller = controller
+        if self._engaged:
+            self._reengage = True
 
     def resume_controllers(self) -> None:
         """After a gap in the loop, restart the inner controller at the vehicle's state (bumpless)."""
