@@ -11,7 +11,10 @@ solved both ways with no cache: ``method="riccati"`` (the H-infinity ARE and a 1
 over gamma) and ``method="lmi"`` (cvxpy and the conic solver). Printed: the median wall time
 of each, their ratio, and how far the gains and costs differ. Nothing is asserted.
 
-Run with `.venv/bin/python benchmarks/bench_designs.py [--repeats 3] [--against /work/main]`.
+``--choices`` also times the slow designs (Theorem 6 of 4.2, Theorem 9 of 4.4 and 4.4.5) with each
+speed-up left out in turn (Clarabel instead of CVXOPT; Theorem 9 solved whole, not in its parts).
+
+Run with `.venv/bin/python benchmarks/bench_designs.py [--repeats 3] [--against /work/main] [--choices]`.
 """
 
 from __future__ import annotations
@@ -69,10 +72,25 @@ DESIGNS = {
     "quad-lpv / quad-lqr: Theorem 9, 4 vertices (4.4.5)": "quad-lpv",
 }
 
+#: the choices --choices measures on this checkout: what each leaves out of the shipped path
+CHOICES = {
+    "shipped (CVXOPT, parts, no phase 1, no X > 0 cone)": "",
+    "Clarabel instead of CVXOPT": "clarabel",
+    "Theorem 9 not split into parts": "whole",
+    "Clarabel, not split": "clarabel,whole",
+}
+
 _CHILD = """
 import sys, time, json, tempfile
 sys.path.insert(0, sys.argv[1])
 import cvxpy, scipy.linalg  # imports are not the design's time
+choice = sys.argv[3].split(",") if len(sys.argv) > 3 else []
+if choice and choice != [""]:
+    import uvpilot.control.synthesis as syn
+    if "clarabel" in choice:
+        syn._SOLVER_ORDER = ("CLARABEL", "SCS")
+    if "whole" in choice:
+        syn._independent_parts = lambda p: None
 from uvpilot.loading.catalogue import load_airframe, load_vessel
 from uvpilot.control.synthesis_cache import SynthesisCache
 which = sys.argv[2]
@@ -105,11 +123,12 @@ with tempfile.TemporaryDirectory() as d:
 """
 
 
-def _cold_once(root: Path, which: str) -> float:
+def _cold_once(root: Path, which: str, choice: str = "") -> float:
     """One cold design in a fresh process of ``root``'s own virtualenv (this one's when it has none)."""
     py = root / ".venv" / "bin" / "python"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    out = subprocess.run([str(py if py.exists() else sys.executable), "-c", _CHILD, str(root), which],
+    extra = [choice] if choice else []
+    out = subprocess.run([str(py if py.exists() else sys.executable), "-c", _CHILD, str(root), which, *extra],
                          capture_output=True, text=True, check=True, env=env, cwd=tempfile.gettempdir())
     return float(json.loads(out.stdout.strip().splitlines()[-1])["s"])
 
@@ -131,15 +150,30 @@ def _cold_table(repeats: int, against: Path | None) -> None:
             print(f"  {name}: {h:.2f} s here, {t:.2f} s there (x{t / h:.1f} faster here)")
 
 
+def _choices_table(repeats: int) -> None:
+    """The slow designs of before under each choice, interleaved run by run (this checkout only)."""
+    slow = {k: v for k, v in DESIGNS.items() if v in ("lpv", "quad-aftc", "quad-lpv")}
+    print(f"Each choice, cold, median of {repeats} (s): " + "; ".join(slow))
+    for label, choice in CHOICES.items():
+        times = {which: [] for which in slow.values()}
+        for _ in range(repeats):
+            for which in slow.values():
+                times[which].append(_cold_once(ROOT, which, choice))
+        print(f"  {label}: " + ", ".join(f"{statistics.median(t):.2f}" for t in times.values()))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--against", type=Path, default=None,
                     help="another checkout (with its own .venv) to time the same designs in, alternating")
     ap.add_argument("--skip-cold", action="store_true", help="only the Riccati-against-LMI comparison")
+    ap.add_argument("--choices", action="store_true", help="also time the slow designs under each choice")
     args = ap.parse_args()
     if not args.skip_cold:
         _cold_table(args.repeats, args.against)
+    if args.choices:
+        _choices_table(args.repeats)
     problems = {"quadrotor 4.1 baseline (16 states, free gamma)": baseline_problem(load_airframe("thesis-4.1")),
                 "USV 4.3 heading (3 states, free gamma)": _heading_problem()}
     print(f"Theorem 5 designs, cold, median of {args.repeats}")
