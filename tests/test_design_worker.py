@@ -17,6 +17,7 @@ from uvpilot.control.law_transfer import FadeTransfer
 from uvpilot.control.quad_baseline import QuadBaseline
 from uvpilot.control.quad_lpv import QuadLpvController
 from uvpilot.control.synthesis import count_solves
+from uvpilot.control.synthesis_cache import CACHED_ONLY_ENV
 from uvpilot.control.tracking import AdaptiveFtcTracking, LosHeadingController
 from uvpilot.loading.configs import load_config
 from uvpilot.service.daemon import DESIGN_TRANSFER_S, Daemon, VehicleContext
@@ -158,3 +159,19 @@ def test_a_quadrotor_flies_quad_baseline_until_its_lpv_design_is_ready(
         asyncio.run(Daemon([ctx])._solve_design(ctx))
     assert on_loop.total == 0 and ctx.pending is None
     assert isinstance(gnc.controller, QuadLpvController)
+
+
+def test_a_worker_that_may_not_solve_leaves_the_fallback_flying(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture) -> None:
+    """A daemon started in cached-only mode: its worker inherits it, cannot solve, and says so."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg-cache"))
+    monkeypatch.setenv(CACHED_ONLY_ENV, "1")
+    cfg = load_config(_adaptive_config(tmp_path))
+    ctx = VehicleContext.build(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg)))
+    assert ctx.pending is not None
+    with caplog.at_level(logging.INFO, logger="uvpilot.daemon"):
+        asyncio.run(Daemon([ctx])._solve_design(ctx))
+    assert ctx.pending is None and ctx.design_worker is None
+    assert isinstance(ctx.supervisor.gnc.pipeline.controller, LosHeadingController)
+    assert "design failed, staying on los-heading" in caplog.text
+    assert "DesignNotCached: tracking design" in caplog.text

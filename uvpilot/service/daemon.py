@@ -53,7 +53,7 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.config import LinkConfig, ServiceConfig
-from uvpilot.errors import ConfigError
+from uvpilot.errors import ConfigError, SynthesisError
 from uvpilot.loading.configs import check_hostable
 from uvpilot.mavlink.autopilots import build_autopilot
 from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
@@ -384,9 +384,16 @@ class Daemon:
         finally:
             worker.stop()
             ctx.design_worker = None
-        with cached_only():  # from the cache the worker filled: no solve on the event loop
-            law = ctx.cfg.kind.adopt_design(ctx.supervisor.gnc.pipeline, pending.params, pending.config,
-                                            DESIGN_TRANSFER_S)
+        try:
+            with cached_only():  # from the cache the worker filled: no solve on the event loop
+                law = ctx.cfg.kind.adopt_design(ctx.supervisor.gnc.pipeline, pending.params, pending.config,
+                                                DESIGN_TRANSFER_S)
+        except (DesignNotCached, SynthesisError, ValueError) as exc:  # e.g. the cache directory not writable
+            ctx.pending = None
+            self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR,
+                             f"uvpilot: design not usable, staying on {pending.fallback_law}")
+            ctx.log.error("the solved design could not be loaded (%s); %s flies on", exc, pending.fallback_law)
+            return
         ctx.pending = None
         waited_s = self._now() - t0
         self._statustext(ctx, mavlink2.MAV_SEVERITY_INFO,
