@@ -13,51 +13,16 @@ from pathlib import Path
 import pytest
 
 from conftest import config_text
-from uvpilot.control.law_transfer import FadeTransfer
 from uvpilot.control.quad_baseline import QuadBaseline
 from uvpilot.control.quad_lpv import QuadLpvController
 from uvpilot.control.synthesis import count_solves
 from uvpilot.control.synthesis_cache import CACHED_ONLY_ENV
 from uvpilot.control.tracking import AdaptiveFtcTracking, LosHeadingController
 from uvpilot.loading.configs import load_config
-from uvpilot.service.daemon import DESIGN_TRANSFER_S, Daemon, VehicleContext
+from uvpilot.service.daemon import Daemon, VehicleContext
 from uvpilot.service.demo import free_udp_ports
 
 SHIPPED = Path(__file__).resolve().parents[1] / "uvpilot" / "shipped" / "config"
-
-
-class _Constant:
-    """A tracking law that always demands the same (tau_u, tau_r): what the fade is checked against."""
-
-    def __init__(self, tau_u_n: float, tau_r_nm: float) -> None:
-        self.out = (tau_u_n, tau_r_nm)
-        self.steps = self.resets = 0
-
-    def reset(self) -> None:
-        self.resets += 1
-
-    def step(self, dt_s: float, nav: object, ref: object) -> tuple[float, float, dict[str, float]]:
-        self.steps += 1
-        return self.out[0], self.out[1], {"k": 1.0}
-
-
-def test_fade_starts_at_the_old_demand_and_ends_at_the_new() -> None:
-    old, new = _Constant(10.0, 2.0), _Constant(20.0, -2.0)
-    fade = FadeTransfer(old, new, transfer_s=1.0)
-    assert new.resets == 1  # the new law starts from now
-    got = [fade.step(0.25, None, None)[:2] for _ in range(6)]
-    # w = 0, 0.25, 0.5, 0.75 over the first 1 s, then the new law alone
-    assert got == [(10.0, 2.0), (12.5, 1.0), (15.0, 0.0), (17.5, -1.0), (20.0, -2.0), (20.0, -2.0)]
-    assert old.steps == 4 and fade.done
-    assert fade.step(0.25, None, None)[2] == {"k": 1.0, "law_fade": 1.0}
-
-
-def test_reset_mid_fade_drops_the_old_law() -> None:
-    old, new = _Constant(10.0, 2.0), _Constant(20.0, -2.0)
-    fade = FadeTransfer(old, new, transfer_s=1.0)
-    fade.step(0.25, None, None)
-    fade.reset()
-    assert fade.step(0.25, None, None)[:2] == (20.0, -2.0) and old.steps == 1
 
 
 def _adaptive_config(tmp_path: Path) -> Path:
@@ -106,9 +71,7 @@ def test_uncached_design_flies_the_fallback_then_the_designed_law(
         ticks = asyncio.run(run())
     assert ticks > 1
     assert ctx.pending is None and ctx.design_worker is None
-    fade = gnc.controller
-    assert isinstance(fade, FadeTransfer) and isinstance(fade.new, AdaptiveFtcTracking)
-    assert fade.transfer_s == DESIGN_TRANSFER_S and fade.weight == 0.0
+    assert isinstance(gnc.controller, AdaptiveFtcTracking)
     assert len(list((cache / "uvpilot" / "synthesis").glob("*.npz"))) == 2  # Theorem 5 and (165)
     text = caplog.text
     assert "design not cached, flying los-heading until it is solved" in text

@@ -81,8 +81,6 @@ from uvpilot.supervisor.supervisor import Supervisor
 __all__ = ["Daemon", "DaemonStats", "VehicleContext"]
 
 _MONITOR_PERIOD_S = 0.1
-#: a design that becomes ready in flight fades in over this time (uvpilot.control.law_transfer)
-DESIGN_TRANSFER_S = 2.0
 #: a STATUSTEXT about rejected unsigned/forged/replayed packets at most this often per link
 _SIGNING_REPORT_PERIOD_S = 5.0
 #: the link ids we sign with: autopilot 0, ground stations 1
@@ -386,8 +384,7 @@ class Daemon:
             ctx.design_worker = None
         try:
             with cached_only():  # from the cache the worker filled: no solve on the event loop
-                law = ctx.cfg.kind.adopt_design(ctx.supervisor.gnc.pipeline, pending.params, pending.config,
-                                                DESIGN_TRANSFER_S)
+                law = ctx.cfg.kind.adopt_design(ctx.supervisor.gnc.pipeline, pending.params, pending.config)
         except (DesignNotCached, SynthesisError, ValueError) as exc:  # e.g. the cache directory not writable
             ctx.pending = None
             self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR,
@@ -398,8 +395,8 @@ class Daemon:
         waited_s = self._now() - t0
         self._statustext(ctx, mavlink2.MAV_SEVERITY_INFO,
                          f"uvpilot: design ready after {waited_s:.1f} s, {law} takes over")
-        ctx.log.info("design solved in %.1f s (%.1f s after start): %s takes over from %s over %.1f s",
-                     solve_s, waited_s, law, pending.fallback_law, DESIGN_TRANSFER_S)
+        ctx.log.info("design solved in %.1f s (%.1f s after start): %s takes over from %s at the next step",
+                     solve_s, waited_s, law, pending.fallback_law)
 
     def _signing_policy(self, ctx: VehicleContext, link: LinkConfig, name: str,
                         link_id: int) -> SigningPolicy | None:

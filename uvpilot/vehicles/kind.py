@@ -156,9 +156,9 @@ class VehicleKind(Protocol):
         such law for ``settings`` (the start then solves the design before it flies)."""
         ...
 
-    def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any) -> str:
         """Hand a pipeline of :meth:`pipeline_awaiting_design` to the designed law (its design now
-        cached), bumplessly over ``transfer_s``; the law's name."""
+        cached) from the next step, starting it at the present state; the law's name."""
         ...
 
     def plant(self, params: Any, sim: Any) -> Plant:

@@ -98,7 +98,7 @@ class FixedWingKind(LosRouteKind):
     def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
         return None  # the fixed-wing laws solve no LMI: a start solves before it flies
 
-    def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any) -> str:
         raise NotImplementedError("no pipeline of this kind awaits a design (pipeline_awaiting_design is None)")
 
     def plant(self, params: Any, sim: Any) -> Any:

@@ -98,9 +98,9 @@ class QuadrotorKind:
                                             settings.quad_schedule), fallback)
         return gnc, DEFAULT_QUAD_LAW
 
-    def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any) -> str:
         """The designed law takes over at the next step, reset at the vehicle's state and last PWM
-        (the inner controllers' own bumpless start; ``transfer_s`` is not needed); its name."""
+        (the inner controllers' own bumpless start); its name."""
         from uvpilot.control.quad_tracking import make_quad_controller
 
         ctl = make_quad_controller(settings.quad_law, params, None, settings.quad_schedule)

@@ -86,13 +86,19 @@ class UsvKind(LosRouteKind):
         gnc = GncPipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control), fallback)
         return gnc, "los-heading"
 
-    def adopt_design(self, pipeline: Any, params: Any, settings: Any, transfer_s: float) -> str:
-        """The designed law of ``settings`` (its design now cached) takes over ``pipeline``'s tracking,
-        faded in over ``transfer_s`` (:class:`uvpilot.control.law_transfer.FadeTransfer`); its name."""
-        from uvpilot.control.law_transfer import FadeTransfer
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any) -> str:
+        """The designed law of ``settings`` (its design now cached) flies ``pipeline`` from the next step; its name.
+
+        It starts as at a route start, from the present state (the FTC laws' target models at the plant,
+        e(0) = 0, their estimates at zero). It is not faded in: the FTC estimators take the command they
+        computed as the one applied (the 4.3 target model (161)), so a blend with the old law's demand
+        would read to them as an actuator fault; a command step is what every route start has.
+        """
         from uvpilot.control.tracking import make_controller
 
-        pipeline.controller = FadeTransfer(pipeline.controller, make_controller(params, settings.control), transfer_s)
+        law = make_controller(params, settings.control)
+        law.reset()
+        pipeline.controller = law
         return str(settings.control.law)
 
     def plant(self, params: Any, sim: Any) -> Any:
