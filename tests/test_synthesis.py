@@ -376,3 +376,12 @@ def test_polytopic_initial_state_outside_every_admissible_ellipsoid_is_infeasibl
     # unset options leave the cache payload (and so stored keys) as before they existed
     assert "initial_states" not in PolytopicProblem(**base).cache_payload()
     assert "cost_weight" in PolytopicProblem(**base, cost_weight=np.eye(2)).cache_payload()
+
+
+def test_polytopic_problem_checks_its_initial_states_and_cost_weight() -> None:
+    with pytest.raises(ValueError, match="initial_states must have 2 columns"):
+        PolytopicProblem((A_DI,), (B_DI,), None, np.eye(2), np.eye(1), initial_states=np.ones((1, 3)))
+    with pytest.raises(SynthesisError, match="cost_weight must be symmetric positive semidefinite"):
+        PolytopicProblem((A_DI,), (B_DI,), None, np.eye(2), np.eye(1), cost_weight=[[1.0, 2.0], [0.0, 1.0]])
+    p = PolytopicProblem((A_DI,), (B_DI,), None, np.eye(2), np.eye(1), initial_states=[[1.0, 0.0]])
+    assert p.initial_states.shape == (1, 2) and not p.initial_states.flags.writeable

@@ -1389,13 +1389,6 @@ class PolytopicProblem:
                 raise ValueError(f"bound {b.name!r}: F must have {n} and H {m} entries")
         if self.solver not in (None, *_SOLVER_ORDER):
             raise ValueError(f"solver must be one of {', '.join(_SOLVER_ORDER)} or None, got {self.solver!r}")
-
-    @property
-    def has_riccati_form(self) -> bool:
-        """No bounds, no initial states to hold and every state fed back: Theorem 5 / the LQ problem,
-        whose optimum is an ARE's solution (initial states add x0^T P x0 <= r_max^2, which may bind)."""
-        full = self.feedback_states is None or len(self.feedback_states) == self.n_states
-        return not self.bounds and self.initial_states is None and full
         if self.initial_states is not None:
             object.__setattr__(self, "initial_states", _matrix("initial_states", self.initial_states, cols=n))
         if self.cost_weight is not None:
