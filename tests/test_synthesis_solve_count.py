@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,15 @@ USV_DESIGNED_LAWS = {
     "lpv-ftc": "thesis-4.3",
     "lpv-lqr": "thesis-4.3",
 }
+
+
+@pytest.fixture(scope="module")
+def module_cache_home(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """This module's own XDG_CACHE_HOME: its USV designs are solved once, cold, here."""
+    d = tmp_path_factory.mktemp("xdg-cache")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("XDG_CACHE_HOME", str(d))
+        yield d
 
 
 def test_counter_counts_each_route_and_nests() -> None:
