@@ -26,13 +26,17 @@ How to use it (the 3.2 controller, for example)::
     u_c = gain.K @ xb
 
 Cache the result with :class:`uvpilot.control.synthesis_cache.SynthesisCache`
-(``cache.tracking(problem)``): a cold solve takes 0.1-15 s, a cached load milliseconds.
+(``cache.tracking(problem)``): a cold solve takes 0.05-10 s, a cached load milliseconds.
 
-How it is solved: in coordinates scaled by the Riccati solution's diagonal (and, with
-bounds, by a phase-1 solution's), which keeps Clarabel accurate when P spans decades;
-every result is checked in the original coordinates. With bounds a phase-1 problem
-(the least common relaxation sigma of the limits) runs first and, when sigma > 1,
-names the limits that cannot be met and the least value each could have.
+How it is solved: in coordinates scaled by the Riccati solution's diagonal, which keeps the
+solver accurate when P spans decades; every result is checked in the original coordinates.
+The conic solver is CVXOPT, then Clarabel, then SCS, each tried when the one before fails
+(:func:`_solve`; CVXOPT's Newton system is the size of the free variables, Clarabel's the
+size of the cones, so on these dense LMIs CVXOPT is several times faster). With bounds the
+final problem is solved straight away; only when it fails does a phase-1 problem (the least
+common relaxation sigma of the limits) run, to rescale by its P and retry or, when
+sigma > 1, to name the limits that cannot be met and the least value each could have.
+:func:`count_solves` counts the solves (none when a design comes from the cache).
 
 Sign convention: ``u = K x`` (K is negative-feedback already: for a double
 integrator K has negative entries), as in (50), (95), (157).
@@ -68,6 +72,9 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, replace
 from typing import Any, Literal, Mapping, Sequence
 
@@ -98,10 +105,12 @@ __all__ = [
     "bounding_box_vertices",
     "bounding_box_weights",
     "schedule_gain",
+    "SolveCount",
+    "count_solves",
 ]
 
 #: Bumped whenever a change here can change a result; part of every cache key.
-SYNTHESIS_VERSION = "3"
+SYNTHESIS_VERSION = "4"
 
 #: A free gamma (gamma=None) is searched in (0, GAMMA_MAX]; beyond it the H-infinity part is void.
 GAMMA_MAX = 1e4
@@ -112,6 +121,47 @@ _ILL_POSED_HINT = ("check that the limits can be met and that initial_states spa
                    "(an unanchored direction lets the ellipsoid flatten without limit)")
 # Relative tolerance of the post-solve checks (solver accuracy is ~1e-8).
 _CHECK_RTOL = 1e-4
+# Conic solvers tried in this order when a problem names none (those installed).
+_SOLVER_ORDER = ("CVXOPT", "CLARABEL", "SCS")
+
+
+@dataclass
+class SolveCount:
+    """How many solves ran inside one :func:`count_solves` block.
+
+    ``conic``: calls of a conic (LMI) solver, one per convex problem whatever the fallbacks;
+    ``riccati``: designs by the Riccati route (:func:`riccati_tracking`).
+    """
+
+    conic: int = 0
+    riccati: int = 0
+
+    @property
+    def total(self) -> int:
+        return self.conic + self.riccati
+
+
+# the counters of the count_solves blocks entered in this context (none outside one)
+_COUNTERS: ContextVar[tuple[SolveCount, ...]] = ContextVar("uvpilot_synthesis_solve_counters", default=())
+
+
+@contextmanager
+def count_solves() -> Iterator[SolveCount]:
+    """Count the solves of every design made inside the block (in this thread or task; nested blocks
+    each count). A design read from :class:`~uvpilot.control.synthesis_cache.SynthesisCache` counts none.
+
+    Example::
+
+        with count_solves() as n:
+            SynthesisCache().tracking(problem)
+        n.total   # 0 when it was cached
+    """
+    counter = SolveCount()
+    token = _COUNTERS.set(_COUNTERS.get() + (counter,))
+    try:
+        yield counter
+    finally:
+        _COUNTERS.reset(token)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -345,7 +395,7 @@ class TrackingProblem:
         bound averaged over the initial states, well scaled whatever the units);
         without, the identity (Remark 1/6's min trace(Z)).
     solver:
-        "CLARABEL" or "SCS"; None: Clarabel, then SCS if Clarabel fails.
+        "CVXOPT", "CLARABEL" or "SCS"; None: those installed, in that order, the next when one fails.
     method:
         "auto": the Riccati route (:func:`riccati_tracking`) where the problem has a Riccati
         form (no bounds, no initial states, every state fed back), else the LMIs; "lmi": the LMIs always (the
@@ -406,8 +456,8 @@ class TrackingProblem:
             if not fs or fs[0] < 0 or fs[-1] >= n:
                 raise ValueError(f"feedback_states must be indices in [0, {n}), got {self.feedback_states}")
             object.__setattr__(self, "feedback_states", fs)
-        if self.solver not in (None, "CLARABEL", "SCS"):
-            raise ValueError(f"solver must be 'CLARABEL', 'SCS' or None, got {self.solver!r}")
+        if self.solver not in (None, *_SOLVER_ORDER):
+            raise ValueError(f"solver must be one of {', '.join(_SOLVER_ORDER)} or None, got {self.solver!r}")
         if self.method not in ("auto", "lmi", "riccati"):
             raise ValueError(f"method must be 'auto', 'lmi' or 'riccati', got {self.method!r}")
 
@@ -532,19 +582,27 @@ def _check_stabilisable(A: np.ndarray, B: np.ndarray, what: str) -> None:
 
 
 def _solve(problem: Any, solver: str | None) -> str:
-    """Solve with Clarabel, falling back to SCS; return the solver that produced an optimum."""
+    """Solve with CVXOPT (when installed), then Clarabel, then SCS; return the solver that produced an optimum.
+
+    CVXOPT first: on these dense LMIs its Schur-complement Newton system (one matrix the size of
+    the free variables) is 2-4 times cheaper per iteration than Clarabel's KKT system, whose
+    dense blocks are the size of the cones (benchmarks/bench_designs.py). Every call is counted
+    (:func:`count_solves`).
+    """
     import cvxpy as cp
 
-    order = [solver] if solver else ["CLARABEL", "SCS"]
+    order = [solver] if solver else [name for name in _SOLVER_ORDER if name in _installed_solvers()]
     last = "not solved"
+    for counter in _COUNTERS.get():
+        counter.conic += 1
     for name in order:
         try:
             with warnings.catch_warnings():
                 # "may be inaccurate": every solution is checked afterwards, so the warning adds nothing
                 warnings.filterwarnings("ignore", message="Solution may be inaccurate", category=UserWarning)
                 _solve_with(cp, problem, name)
-        except cp.error.SolverError as exc:
-            last = f"{name}: {exc}"
+        except (cp.error.SolverError, ArithmeticError, ValueError) as exc:
+            last = f"{name}: {exc}"  # CVXOPT raises ArithmeticError/ValueError on a singular KKT system
             continue
         if problem.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and problem.value is not None:
             return name
@@ -554,9 +612,17 @@ def _solve(problem: Any, solver: str | None) -> str:
     return "failed: " + last
 
 
+def _installed_solvers() -> tuple[str, ...]:
+    import cvxpy as cp
+
+    return tuple(cp.installed_solvers())
+
+
 def _solve_with(cp: Any, problem: Any, name: str) -> None:
     if name == "SCS":
         problem.solve(solver=cp.SCS, eps=1e-7, max_iters=5000)
+    elif name == "CVXOPT":
+        problem.solve(solver=cp.CVXOPT)  # defaults: abstol 1e-7, reltol 1e-6, feastol 1e-7
     else:
         problem.solve(solver=cp.CLARABEL, chordal_decomposition_enable=False)  # decomposition stalled near optima
 
@@ -606,7 +672,10 @@ def _build_tracking(cp: Any, p: TrackingProblem, bounds: Sequence[LinearBound], 
         g2 = cp.Variable(nonneg=True)
         cons.append(g2 <= GAMMA_MAX ** 2)  # a free gamma is searched in (0, GAMMA_MAX]
     sigma: Any = cp.Variable(nonneg=True) if objective in ("sigma", "radius") else 1.0
-    cons.append(X >> _EPS * np.eye(n))
+    if objective != "trace":
+        # with the trace objective [[Z, I], [I, X]] >= 0 already forces X > 0 (X >= Z^-1) and keeps it
+        # away from singular; the extra cone only slows the solve and makes CVXOPT's KKT system singular
+        cons.append(X >> _EPS * np.eye(n))
     M, size = _xi(cp, p.A, p.B, p.G, _psd_sqrt(p.Q), _psd_sqrt(p.R), X, Y, g2)
     cons.append(_sym(M) << -_EPS * scale * np.eye(size))  # (54)/(98)/(128)
     cons.append(_sym(cp.bmat([[Z, np.eye(n)], [np.eye(n), X]])) >> 0)  # (99): Z >= X^-1
@@ -761,7 +830,10 @@ def _hinf_are(p: TrackingProblem, gamma: float | None) -> np.ndarray | None:
     H = np.block([[A, -S], [-Q, -A.T]])
     if not np.all(np.isfinite(H)):
         return None
-    _, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    try:
+        _, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    except np.linalg.LinAlgError:
+        return None  # eigenvalues too close to the imaginary axis to be ordered: none at this gamma
     if sdim != n:
         return None  # eigenvalues on the imaginary axis: no stabilising solution at this gamma
     Z11, Z21 = Z[:n, :n], Z[n:, :n]
@@ -809,6 +881,8 @@ def riccati_tracking(problem: TrackingProblem) -> TrackingGain | None:
     (a Q that leaves a mode unweighted): the caller then solves the LMIs.
     """
     p = problem
+    for counter in _COUNTERS.get():
+        counter.riccati += 1
     W0 = np.eye(p.n_states) if p.cost_weight is None else p.cost_weight
     if p.G is None or p.gamma is not None:
         P = _hinf_are(p, None if p.G is None else float(p.gamma))  # type: ignore[arg-type]
@@ -878,7 +952,13 @@ def _scaled_problem(p: TrackingProblem, t: np.ndarray, s: np.ndarray) -> Trackin
 def _convex_tracking(cp: Any, p: TrackingProblem, gamma_sq: float | None, what: str) -> TrackingGain:
     if not p.bounds:
         return _convex_solve(cp, p, gamma_sq, what)
-    # Phase 1 (least sigma) first: it names an infeasible limit, and its P rescales the
+    try:
+        # the final problem straight away, in the Riccati-scaled coordinates it is given in: when the
+        # limits can be met this is the only solve (the phase-1 solve below doubled the time)
+        return _convex_solve(cp, p, gamma_sq, what)
+    except SynthesisError:
+        pass  # infeasible, or too badly conditioned here: phase 1 names the limit or rescales
+    # Phase 1 (least sigma): it names an infeasible limit, and its P rescales the
     # states so that the final problem is well conditioned (bounds can make P span decades)
     prob, X, _, _, _, sigma = _build_tracking(cp, p, p.bounds, gamma_sq, "sigma")
     status = _solve(prob, p.solver)
@@ -1307,15 +1387,8 @@ class PolytopicProblem:
         for b in self.bounds:
             if b.F.shape != (n,) or b.H.shape != (m,):
                 raise ValueError(f"bound {b.name!r}: F must have {n} and H {m} entries")
-        if self.solver not in (None, "CLARABEL", "SCS"):
-            raise ValueError(f"solver must be 'CLARABEL', 'SCS' or None, got {self.solver!r}")
-
-    @property
-    def has_riccati_form(self) -> bool:
-        """No bounds, no initial states to hold and every state fed back: Theorem 5 / the LQ problem,
-        whose optimum is an ARE's solution (initial states add x0^T P x0 <= r_max^2, which may bind)."""
-        full = self.feedback_states is None or len(self.feedback_states) == self.n_states
-        return not self.bounds and self.initial_states is None and full
+        if self.solver not in (None, *_SOLVER_ORDER):
+            raise ValueError(f"solver must be one of {', '.join(_SOLVER_ORDER)} or None, got {self.solver!r}")
         if self.initial_states is not None:
             object.__setattr__(self, "initial_states", _matrix("initial_states", self.initial_states, cols=n))
         if self.cost_weight is not None:
@@ -1396,7 +1469,9 @@ def _xi(cp: Any, A, B, G, Qh, Rh, X, Y, g2):  # noqa: ANN001, ANN202
     return cp.bmat(rows), sum(sizes)
 
 
-def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minimise_gamma: bool):  # noqa: ANN202
+def _polytopic_part(cp: Any, p: PolytopicProblem, g2: Any, scale: float):  # noqa: ANN202
+    """The LMIs (188)-(189), bounds, initial states and cost bound of ``p`` for a given gamma^2 ``g2``
+    (a number or a shared variable); ``scale`` sets the strictness margin. Returns (constraints, X_i, Y_i, cost)."""
     N = p.n_vertices
     n, m = p.B_vertices[0].shape
     Qh, Rh = _psd_sqrt(p.Q), _psd_sqrt(p.R)
@@ -1406,14 +1481,8 @@ def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minim
     else:
         Xs = [cp.Variable((n, n), symmetric=True) for _ in range(N)]
     Ys = [cp.Variable((m, n)) for _ in range(N)]
-    g2: Any = gamma_sq
     cons: list[Any] = []
-    if p.G_vertices is not None and minimise_gamma:
-        g2 = cp.Variable(nonneg=True)
-        cons.append(g2 <= GAMMA_MAX ** 2)
-    scale = 1.0 + max(float(np.abs(a).max()) for a in p.A_vertices)
-    for X in ({id(x): x for x in Xs}).values():
-        cons.append(X >> _EPS * np.eye(n))
+    # no X >> 0: [[Z_i, I], [I, X_i]] >= 0 below forces X_i >= Z_i^-1 > 0 (see _build_tracking)
     Gv = p.G_vertices
     for i in range(N):
         for j in range(i, N):
@@ -1441,12 +1510,157 @@ def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minim
         cons.append(_sym(cp.bmat([[Z, np.eye(n)], [np.eye(n), X]])) >> 0)
         Zs.append(Z)
     W0 = np.eye(n) if p.cost_weight is None else p.cost_weight
-    cost = sum(cp.trace(W0 @ Z) for Z in Zs)
+    return cons, Xs, Ys, sum(cp.trace(W0 @ Z) for Z in Zs)
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """A polytopic problem that falls apart: with the inputs in the coordinates v = T u, every vertex's
+    data is block diagonal over ``parts`` (state, input and disturbance indices of each)."""
+
+    T: np.ndarray
+    parts: tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]
+
+
+def _independent_parts(p: PolytopicProblem) -> _Parts | None:
+    """The independent subsystems of ``p``, or None when it has one (or none can be found).
+
+    v = T u with T = m independent rows of B_0 (QR with column pivoting), so that B_i T^-1 is sparse
+    when each input acts on the plant through one row (a mixer, an allocation). Parts are the
+    connected components of the graph whose edges are the nonzero entries of A_i, B_i T^-1, G_i, Q,
+    T^-T R T^-1 and the cost weight, each bound (F, H T^-1) and each initial state.
+
+    Why it is exact: with data block diagonal over the parts, flipping the sign of one part's states,
+    inputs and disturbances maps every feasible (X, Y_i, Z, gamma) to a feasible point of equal cost;
+    the average over all flips is feasible (the LMIs are convex) and block diagonal. So the least cost
+    is reached with X, Y_i and Z block diagonal, and then each LMI is the direct sum of its parts' LMIs.
+    """
+    import scipy.linalg as sla
+
+    n, m = p.B_vertices[0].shape
+    if m == 0 or n < 2:
+        return None
+    _, _, piv = sla.qr(p.B_vertices[0].T, pivoting=True)
+    T = p.B_vertices[0][np.sort(piv[:m]), :]
+    if np.linalg.cond(T) > 1e8:
+        return None
+    Ti = np.linalg.inv(T)
+    r = 0 if p.G_vertices is None else p.G_vertices[0].shape[1]
+    size = n + m + r
+    edges = np.zeros((size, size), dtype=bool)
+
+    def nonzero(M: np.ndarray) -> np.ndarray:
+        return np.abs(M) > 1e-12 * max(float(np.abs(M).max()), 1e-300)
+
+    S, U, W = slice(0, n), slice(n, n + m), slice(n + m, size)
+    for i in range(p.n_vertices):
+        edges[S, S] |= nonzero(p.A_vertices[i])
+        edges[S, U] |= nonzero(p.B_vertices[i] @ Ti)
+        if p.G_vertices is not None:
+            edges[S, W] |= nonzero(p.G_vertices[i])
+    edges[S, S] |= nonzero(p.Q)
+    edges[U, U] |= nonzero(Ti.T @ p.R @ Ti)
+    if p.cost_weight is not None:
+        edges[S, S] |= nonzero(p.cost_weight)
+    rows = [np.concatenate([b.F, b.H @ Ti, np.zeros(r)]) for b in p.bounds]
+    if p.initial_states is not None:
+        rows += [np.concatenate([x0, np.zeros(m + r)]) for x0 in p.initial_states]
+    for row in rows:
+        idx = np.flatnonzero(nonzero(row))
+        edges[np.ix_(idx, idx)] = True
+    edges |= edges.T
+    label = -np.ones(size, dtype=int)
+    count = 0
+    for start in range(size):
+        if label[start] >= 0:
+            continue
+        label[start], stack = count, [start]
+        while stack:
+            k = stack.pop()
+            for j in np.flatnonzero(edges[k]):
+                if label[j] < 0:
+                    label[j] = count
+                    stack.append(j)
+        count += 1
+    if count < 2:
+        return None
+    parts = []
+    for c in range(count):
+        members = np.flatnonzero(label == c)
+        states, inputs, dist = members[members < n], members[(members >= n) & (members < n + m)] - n, \
+            members[members >= n + m] - n - m
+        if states.size == 0:
+            return None  # an input or a disturbance that reaches no state: leave such a problem whole
+        parts.append((states, inputs, dist))
+    return _Parts(T, tuple(parts))
+
+
+def _part_problem(p: PolytopicProblem, parts: _Parts, k: int) -> PolytopicProblem:
+    """Part ``k`` of ``p`` (inputs in v coordinates; the entries below 1e-12 of the largest dropped)."""
+    s, u, w = parts.parts[k]
+    Ti = np.linalg.inv(parts.T)
+
+    def clean(M: np.ndarray) -> np.ndarray:
+        return np.where(np.abs(M) > 1e-12 * max(float(np.abs(M).max()), 1e-300), M, 0.0)
+
+    keep = [b for b in p.bounds if np.any(np.abs(b.F[s]) > 0) or np.any(np.abs((b.H @ Ti)[u]) > 0)]
+    x0 = None
+    if p.initial_states is not None:
+        mine = [x[s] for x in p.initial_states if np.any(x[s] != 0)]
+        x0 = np.array(mine) if mine else None
+    Rv = Ti.T @ p.R @ Ti
+    return replace(
+        p,
+        A_vertices=tuple(A[np.ix_(s, s)] for A in p.A_vertices),
+        B_vertices=tuple(clean(B @ Ti)[np.ix_(s, u)] for B in p.B_vertices),
+        G_vertices=None if p.G_vertices is None or w.size == 0 else tuple(G[np.ix_(s, w)] for G in p.G_vertices),
+        Q=p.Q[np.ix_(s, s)], R=clean(0.5 * (Rv + Rv.T))[np.ix_(u, u)],
+        bounds=tuple(LinearBound(b.name, b.F[s], (b.H @ Ti)[u], b.limit, b.kind) for b in keep),
+        initial_states=x0,
+        cost_weight=None if p.cost_weight is None else p.cost_weight[np.ix_(s, s)],
+    )
+
+
+def _build_polytopic(cp: Any, p: PolytopicProblem, gamma_sq: float | None, minimise_gamma: bool):  # noqa: ANN202
+    """The convex problem of Theorem 9, split into :func:`_independent_parts` where ``p`` has them.
+
+    Returns (problem, g2, values) with ``values()`` the solution's X_i (N, n, n) and Y_i (N, m, n)
+    in ``p``'s coordinates."""
+    N = p.n_vertices
+    n, m = p.B_vertices[0].shape
+    g2: Any = gamma_sq
+    cons: list[Any] = []
+    if p.G_vertices is not None and minimise_gamma:
+        g2 = cp.Variable(nonneg=True)
+        cons.append(g2 <= GAMMA_MAX ** 2)
+    scale = 1.0 + max(float(np.abs(a).max()) for a in p.A_vertices)
+    split = _independent_parts(p)
+    pieces = [(p, None)] if split is None else [(_part_problem(p, split, k), split.parts[k])
+                                                 for k in range(len(split.parts))]
+    built = []
+    cost: Any = 0.0
+    for sub, _ in pieces:
+        c, Xs, Ys, part_cost = _polytopic_part(cp, sub, g2, scale)
+        cons.extend(c)
+        built.append((Xs, Ys))
+        cost = cost + part_cost
     if p.G_vertices is not None and minimise_gamma:
         objective = cp.Minimize(cost + p.gamma_weight * g2)
     else:
         objective = cp.Minimize(cost)
-    return cp.Problem(objective, cons), Xs, Ys, g2
+
+    def values() -> tuple[np.ndarray, np.ndarray]:
+        X = np.zeros((N, n, n))
+        Yv = np.zeros((N, m, n))
+        for (sub, idx), (Xs, Ys) in zip(pieces, built):
+            s, u = (np.arange(n), np.arange(m)) if idx is None else (idx[0], idx[1])
+            for i in range(N):
+                X[i][np.ix_(s, s)] = 0.5 * (Xs[i].value + Xs[i].value.T)
+                Yv[i][np.ix_(u, s)] = np.asarray(Ys[i].value).reshape(u.size, s.size)
+        Y = Yv if split is None else np.einsum("ab,ibc->iac", np.linalg.inv(split.T), Yv)  # u = T^-1 v
+        return X, Y
+
+    return cp.Problem(objective, cons), g2, values
 
 
 def synthesize_polytopic(problem: PolytopicProblem) -> PolytopicGain:
@@ -1466,7 +1680,7 @@ def synthesize_polytopic(problem: PolytopicProblem) -> PolytopicGain:
     t, sc = _diagonal_scaling(problem.A_vertices, problem.B_vertices, problem.Q, problem.R)
     p = _scaled_polytopic(problem, t, sc)
     gamma_sq = None if p.gamma is None else float(p.gamma) ** 2
-    prob, Xs, Ys, g2 = _build_polytopic(cp, p, gamma_sq, gamma_sq is None)
+    prob, g2, values = _build_polytopic(cp, p, gamma_sq, gamma_sq is None)
     status = _solve(prob, p.solver)
     if status == "infeasible" or status.startswith("failed"):
         gtxt = "" if gamma_sq is None or p.G_vertices is None else f" with gamma = {math.sqrt(gamma_sq):.4g}"
@@ -1477,9 +1691,9 @@ def synthesize_polytopic(problem: PolytopicProblem) -> PolytopicGain:
     if p.G_vertices is not None and gamma_sq is None:
         gamma_sq = float(g2.value)
     N = p.n_vertices
-    Xv = [0.5 * (X.value + X.value.T) * np.outer(t, t) for X in Xs]  # back to the original coordinates
-    K = np.stack([(sc[:, None] * _gain_from(0.5 * (Xs[i].value + Xs[i].value.T), np.array(Ys[i].value), None))
-                  / t[None, :] for i in range(N)])
+    X_s, Y_s = values()
+    Xv = [X_s[i] * np.outer(t, t) for i in range(N)]  # back to the original coordinates
+    K = np.stack([(sc[:, None] * _gain_from(X_s[i], Y_s[i], None)) / t[None, :] for i in range(N)])
     p = problem
     eig = np.array([[np.linalg.eigvals(p.A_vertices[j] + p.B_vertices[j] @ K[i]) for j in range(N)]
                     for i in range(N)])

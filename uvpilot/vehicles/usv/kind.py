@@ -74,6 +74,33 @@ class UsvKind(LosRouteKind):
         return make_usv_pipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control),
                                  _engine_of(settings))
 
+    def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
+        """``settings``' pipeline flying the LOS heading cascade until :meth:`adopt_design` (its estimates
+        NaN meanwhile), and that law's name; None when the law is the cascade (it designs nothing)."""
+        from uvpilot.control.tracking import LosHeadingController
+        from uvpilot.vehicles.usv.pipeline import GncParams, GncPipeline
+
+        if settings.control.law == "los-heading":
+            return None
+        fallback = LosHeadingController(params, settings.control)
+        gnc = GncPipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control), fallback)
+        return gnc, "los-heading"
+
+    def adopt_design(self, pipeline: Any, params: Any, settings: Any) -> str:
+        """The designed law of ``settings`` (its design now cached) flies ``pipeline`` from the next step; its name.
+
+        It starts as at a route start, from the present state (the FTC laws' target models at the plant,
+        e(0) = 0, their estimates at zero). It is not faded in: the FTC estimators take the command they
+        computed as the one applied (the 4.3 target model (161)), so a blend with the old law's demand
+        would read to them as an actuator fault; a command step is what every route start has.
+        """
+        from uvpilot.control.tracking import make_controller
+
+        law = make_controller(params, settings.control)
+        law.reset()
+        pipeline.controller = law
+        return str(settings.control.law)
+
     def plant(self, params: Any, sim: Any) -> Any:
         """:class:`CompiledUsv` where it simulates ``sim`` and ``sim.engine`` asks for it, else :class:`SimulatedUsv`."""
         from uvpilot.vehicles.usv.compiled_plant import make_usv_plant
