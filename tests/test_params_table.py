@@ -86,9 +86,9 @@ def test_a_set_builds_a_new_checked_configuration_and_a_refusal_leaves_it() -> N
         t.with_value(cfg, "ALOS_BETA_MAX", -25.0)  # below beta_min -20
     with pytest.raises(ParamRefused, match="<= 3, got 3.5"):
         t.with_value(cfg, "WP_SPEED", 3.5)  # the vehicle's top speed bounds it
-    with pytest.raises(ParamRefused, match="LMI"):
-        t.with_value(cfg, "SF_DESIGN_SPD", 0.2)
-    assert t.with_value(cfg, "SF_DESIGN_SPD", 0.1) == cfg  # its present value: accepted, nothing changes
+    # an LMI design's number is taken while running (the daemon re-designs off the loop: tests/test_param_redesign.py)
+    assert t.with_value(cfg, "SF_DESIGN_SPD", 0.2).control.sf.design_speed_mps == 0.2
+    assert t.spec("SF_DESIGN_SPD").redesign == tuple(f"sf-controller-{i}" for i in range(1, 6))
 
 
 

@@ -36,6 +36,7 @@ from typing import Any
 
 from uvpilot.config import FAILSAFE, FENCE, ServiceConfig
 from uvpilot.control.quad_tracking import QUAD_CONTROL_LAWS
+from uvpilot.control.params import SF_CONTROL_LAWS
 from uvpilot.param_sections import (
     ALOS, CONTROL_LAW, GUIDANCE_LAW, HEADING, ILOS, LOOKAHEAD_CONSTANT, LOOKAHEAD_VARYING, MIN_SPEED,
     QUAD_GUIDANCE, SF, SPEED, SWITCHING,
@@ -121,7 +122,6 @@ ACTION_OF_CAUSE: Mapping[Cause, str] = {
     Cause.GEOFENCE: "FS_FENCE_ACTION", Cause.BATTERY_LOW: "FS_BATT_ACTION", Cause.ACTUATOR_FAULT: "FS_ACT_ACTION",
 }
 
-_LMI = "the Serret-Frenet gains are an LMI/Riccati design made at start; set it in the config and restart"
 _STRUCTURAL = "it chooses which law is built; set it in the config and restart"
 
 
@@ -158,6 +158,9 @@ class ParamSpec:
     zero_is_inf: bool = False  # an integral time: 0 stands for .inf (no integral action)
     upper: float | None = None  # a bound the vehicle sets (WP_SPEED: its top speed)
     lower: float | None = None  # another, inclusive (WP_SPEED: a fixed-wing's slowest speed of its band)
+    # the control laws whose LMI design this number enters: a new value is solved for off the loop while the
+    # present design flies (uvpilot.service.design_worker); () for a number no design takes
+    redesign: tuple[str, ...] = ()
 
     @property
     def mav_type(self) -> int:
@@ -274,7 +277,7 @@ def _boat_control_specs() -> list[ParamSpec]:
     out += [_spec(HEADING, f.key, c + ("heading", f.attr), pipeline=True, zero_is_inf=f.allow_inf)
             for f in HEADING.fields]
     out += [_spec(SPEED, f.key, c + ("speed", f.attr), pipeline=True, zero_is_inf=f.allow_inf) for f in SPEED.fields]
-    out += [_spec(SF, "design_speed_mps", c + ("sf", "design_speed_mps"), fixed=_LMI)]
+    out += [_spec(SF, "design_speed_mps", c + ("sf", "design_speed_mps"), redesign=SF_CONTROL_LAWS)]
     return out
 
 

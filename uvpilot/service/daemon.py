@@ -63,7 +63,8 @@ from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
 from uvpilot.control.synthesis_cache import DesignNotCached
-from uvpilot.service.design_worker import DesignFailed, DesignWorker, PendingDesign, cached_only
+from uvpilot.service.design_worker import (DesignFailed, DesignOutcomeFailed, DesignWorker, PendingDesign,
+                                           cached_only)
 from uvpilot.service.gnc_log import GncCsvLog
 from uvpilot.service.log_rotation import RotatingTlogWriter, rotating_text_handler
 from uvpilot.service.mission_store import MissionStore
@@ -73,8 +74,8 @@ from uvpilot.service.sd_notify import DaemonNotifications
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        AwaitNeighbours, ControlTick, Counted, Event, FromAutopilot, FromGcs, FromPeer,
                                        LogLine, MissionLoaded, MonitorTick, NeighboursWaited, PersistMission,
-                                       RecordGncRow, SendAutopilot, SendGcs, SendPeers, ShuttingDown, StatusText,
-                                       TelemetryTick)
+                                       Redesign, RecordGncRow, SendAutopilot, SendGcs, SendPeers, ShuttingDown,
+                                       StatusText, TelemetryTick)
 from uvpilot.supervisor.param_ramp import RampedPipeline
 from uvpilot.supervisor.supervisor import Supervisor
 
@@ -131,6 +132,7 @@ class VehicleContext:
     param_stream_wanted: asyncio.Event = field(default_factory=asyncio.Event)
     pending: PendingDesign | None = None  # its design is being solved; it flies the fallback law meanwhile
     design_worker: DesignWorker | None = None
+    redesign_task: asyncio.Task[None] | None = None  # a parameter's re-design being solved (the present one flies)
 
     @classmethod
     def build(cls, config: ServiceConfig, params: VesselParams | QuadrotorParams) -> "VehicleContext":
@@ -250,7 +252,16 @@ class Daemon:
                     ctx.persist_wanted.set()  # the store writer saves it off the control loop
             elif isinstance(a, LogLine):
                 ctx.log.log(a.level, "%s", a.text)
+            elif isinstance(a, Redesign):
+                self._start_redesign(ctx, a)
         return wait
+
+    def _start_redesign(self, ctx: VehicleContext, a: Redesign) -> None:
+        """Solve for ``a`` in a worker; a re-design still running for an earlier value is given up (the newest wins)."""
+        if ctx.redesign_task is not None and not ctx.redesign_task.done():
+            ctx.redesign_task.cancel()  # its worker is ended by the task's own clean-up
+        self._spawn(ctx, self._redesign(ctx, a), "redesign")
+        ctx.redesign_task = ctx.tasks[-1]
 
     async def _wait_autopilot(self, ctx: VehicleContext, wait: AwaitAutopilotAck | None) -> None:
         """Wait (at most ``timeout_s``) for the answer an action asked for, and deliver it; repeat."""
@@ -368,17 +379,55 @@ class Daemon:
         self._statustext(ctx, mavlink2.MAV_SEVERITY_WARNING,
                          f"uvpilot: design not cached, flying {pending.fallback_law} until it is solved")
         ctx.log.warning("%s: solving it in a worker process; %s flies meanwhile", pending.reason, pending.fallback_law)
-        worker = ctx.design_worker = DesignWorker(pending)
         t0 = self._now()
+        outcome = await self._solve_and_adopt(ctx, pending)
+        ctx.pending = None
+        if isinstance(outcome, DesignOutcomeFailed):
+            self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR, f"uvpilot: {outcome.short}, staying on "
+                                                                f"{pending.fallback_law}")
+            ctx.log.error("%s; %s flies on", outcome.detail, pending.fallback_law)
+            return
+        law, solve_s = outcome
+        waited_s = self._now() - t0
+        self._statustext(ctx, mavlink2.MAV_SEVERITY_INFO,
+                         f"uvpilot: design ready after {waited_s:.1f} s, {law} takes over")
+        ctx.log.info("design solved in %.1f s (%.1f s after start): %s takes over from %s at the next step",
+                     solve_s, waited_s, law, pending.fallback_law)
+
+    async def _redesign(self, ctx: VehicleContext, a: Redesign) -> None:
+        """A parameter that enters the law's LMI design was set: solve the new design in a worker process while
+        the present one flies on, then hand over; if it cannot be solved, the parameter goes back."""
+        law = str(ctx.cfg.control.law)
+        pending = PendingDesign(a.config, ctx.supervisor.vessel, f"{a.name} = {a.value:g}", law)
+        self._statustext(ctx, mavlink2.MAV_SEVERITY_NOTICE,
+                         f"uvpilot: {a.name} {a.value:g}: re-designing {law}; its present design flies until then")
+        ctx.log.info("%s: re-designing %s in a worker process; the present design flies meanwhile", pending.reason, law)
+        t0 = self._now()
+        outcome = await self._solve_and_adopt(ctx, pending)
+        if isinstance(outcome, DesignOutcomeFailed):
+            self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR,
+                             f"uvpilot: {a.name} {a.value:g}: {outcome.short}; {a.name} back to its value before")
+            ctx.log.error("%s; the present design flies on and %s goes back", outcome.detail, a.name)
+            if ctx.params is not None:
+                self._execute(ctx, ctx.params.revert(a.previous, a.name))
+            return
+        _, solve_s = outcome
+        self._statustext(ctx, mavlink2.MAV_SEVERITY_INFO,
+                         f"uvpilot: {a.name} {a.value:g}: design ready after {self._now() - t0:.1f} s, "
+                         f"{law} flies it")
+        ctx.log.info("re-design for %s solved in %.1f s: %s flies it from the next step", pending.reason,
+                     solve_s, law)
+
+    async def _solve_and_adopt(self, ctx: VehicleContext, pending: PendingDesign
+                               ) -> tuple[str, float] | DesignOutcomeFailed:
+        """``pending``'s design solved in a worker process and flown from the next step: (the law, solve s);
+        or why not (the pipeline then flies on as it was)."""
+        worker = ctx.design_worker = DesignWorker(pending)
         try:
             worker.start()
             solve_s = await worker.wait()
         except DesignFailed as exc:
-            ctx.pending = None
-            self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR,
-                             f"uvpilot: design failed, staying on {pending.fallback_law}")
-            ctx.log.error("design failed (%s); %s flies on", exc, pending.fallback_law)
-            return
+            return DesignOutcomeFailed("design failed", f"design failed ({exc})")
         finally:
             worker.stop()
             ctx.design_worker = None
@@ -386,17 +435,8 @@ class Daemon:
             with cached_only():  # from the cache the worker filled: no solve on the event loop
                 law = ctx.cfg.kind.adopt_design(ctx.supervisor.gnc.pipeline, pending.params, pending.config)
         except (DesignNotCached, SynthesisError, ValueError) as exc:  # e.g. the cache directory not writable
-            ctx.pending = None
-            self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR,
-                             f"uvpilot: design not usable, staying on {pending.fallback_law}")
-            ctx.log.error("the solved design could not be loaded (%s); %s flies on", exc, pending.fallback_law)
-            return
-        ctx.pending = None
-        waited_s = self._now() - t0
-        self._statustext(ctx, mavlink2.MAV_SEVERITY_INFO,
-                         f"uvpilot: design ready after {waited_s:.1f} s, {law} takes over")
-        ctx.log.info("design solved in %.1f s (%.1f s after start): %s takes over from %s at the next step",
-                     solve_s, waited_s, law, pending.fallback_law)
+            return DesignOutcomeFailed("design not usable", f"the solved design could not be loaded ({exc})")
+        return law, solve_s
 
     def _signing_policy(self, ctx: VehicleContext, link: LinkConfig, name: str,
                         link_id: int) -> SigningPolicy | None:

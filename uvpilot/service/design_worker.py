@@ -8,8 +8,11 @@ starts a :class:`DesignWorker`: a separate process (``spawn``: nothing of the da
 loop is inherited) that builds the configured pipeline, which solves every design it needs into
 the same cache directory, and reports back over a pipe. The event loop only waits on the pipe's
 file descriptor. When the worker reports success the daemon builds the designed law from the now
-warm cache (:func:`cached_only`: never a solve on the loop) and hands it over bumplessly
+warm cache (:func:`cached_only`: never a solve on the loop) and hands it over at the next step
 (:meth:`VehicleKind.adopt_design`).
+
+The same worker re-designs a running law when a ground station sets a parameter its design is made
+from (SF_DESIGN_SPD): the present design flies on meanwhile (``Daemon._redesign``).
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from typing import Any
 
 from uvpilot.control.synthesis_cache import CACHED_ONLY_ENV
 
-__all__ = ["cached_only", "PendingDesign", "DesignWorker", "DesignFailed"]
+__all__ = ["cached_only", "PendingDesign", "DesignWorker", "DesignFailed", "DesignOutcomeFailed"]
 
 
 @contextmanager
@@ -56,6 +59,14 @@ class PendingDesign:
 
 class DesignFailed(RuntimeError):
     """The worker could not solve the design (its error text, e.g. a SynthesisError's)."""
+
+
+@dataclass(frozen=True)
+class DesignOutcomeFailed:
+    """Why a design did not take over: ``short`` for a STATUSTEXT, ``detail`` for the log."""
+
+    short: str
+    detail: str
 
 
 def _solve(config: Any, params: Any, conn: Connection) -> None:

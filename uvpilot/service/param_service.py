@@ -25,7 +25,7 @@ from uvpilot.config import ServiceConfig
 from uvpilot.mavlink.param_protocol import ParamServer, bytewise_encoding, param_name
 from uvpilot.param_table import ParamRefused, ParamTable
 from uvpilot.service.param_store import ParamStore
-from uvpilot.supervisor.events import Action, LogLine, SendGcs, StatusText
+from uvpilot.supervisor.events import Action, LogLine, Redesign, SendGcs, StatusText
 from uvpilot.supervisor.param_ramp import PARAM_RAMP_S, RampedPipeline
 
 __all__ = ["VehicleParameters"]
@@ -113,6 +113,21 @@ class VehicleParameters:
         return msg
 
     def _put_in_force(self, cfg: ServiceConfig, name: str) -> list[Action]:
+        previous = self.server.cfg
+        actions = self._apply(cfg, name)
+        spec = self.table.spec(name)
+        law = getattr(getattr(cfg, "control", None), "law", None)
+        if law in spec.redesign and spec.internal_of(cfg) != spec.internal_of(previous):
+            # the law flies its present design until the new one is solved (the daemon's worker)
+            actions.append(Redesign(name, spec.value_of(cfg), cfg, previous))
+        return actions
+
+    def revert(self, cfg: ServiceConfig, name: str) -> list[Action]:
+        """``name`` back to its value in ``cfg`` (a re-design for a new value could not be solved), stored and
+        told to the ground stations; nothing is re-designed (the design of ``cfg`` is the one flying)."""
+        return self._apply(cfg, name)
+
+    def _apply(self, cfg: ServiceConfig, name: str) -> list[Action]:
         sup = self.supervisor
         if sup is not None:
             sup.cfg = cfg

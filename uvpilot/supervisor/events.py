@@ -207,5 +207,16 @@ class AwaitNeighbours:
     timeout_s: float
 
 
+@dataclass(frozen=True)
+class Redesign:
+    """A parameter set that needs a new LMI design: solve ``config``'s off the loop while the present design
+    flies, then hand over (``previous``: the configuration to fall back to if it cannot be solved)."""
+
+    name: str
+    value: float
+    config: Any
+    previous: Any
+
+
 Action = Union[SendGcs, SendAutopilot, AnswerGcs, AwaitAutopilotAck, StatusText, PersistMission, RecordGncRow,
-               LogLine, Counted, SendPeers, AwaitNeighbours]
+               LogLine, Counted, SendPeers, AwaitNeighbours, Redesign]
