@@ -432,8 +432,11 @@ class Daemon:
             worker.stop()
             ctx.design_worker = None
         try:
-            with cached_only():  # from the cache the worker filled: no solve on the event loop
-                law = ctx.cfg.kind.adopt_design(ctx.supervisor.gnc.pipeline, pending.params, pending.config)
+            # from the cache the worker filled: no solve on the event loop; with the numbers in force now (a
+            # ground station may have set some while it solved; one the design is made from means a design
+            # that is not cached, and its own re-design follows)
+            with cached_only():
+                law = ctx.cfg.kind.adopt_design(ctx.supervisor.gnc.pipeline, pending.params, ctx.supervisor.cfg)
         except (DesignNotCached, SynthesisError, ValueError) as exc:  # e.g. the cache directory not writable
             return DesignOutcomeFailed("design not usable", f"the solved design could not be loaded ({exc})")
         return law, solve_s
