@@ -45,15 +45,18 @@ def _free_port() -> int:
 
 
 def _stop(procs: list[subprocess.Popen]) -> None:  # type: ignore[type-arg]
-    for p in procs:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGTERM)
-    for p in procs:
-        try:
-            p.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
+    """The workers first, while their scheduler still answers their goodbye (a worker whose scheduler is gone
+    waits to reconnect before it gives up), then the scheduler; SIGKILL for any that does not end in 20 s."""
+    for group in (procs[1:], procs[:1]):
+        for p in group:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGTERM)
+        for p in group:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
 
 
 @pytest.fixture(scope="module")
