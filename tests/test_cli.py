@@ -111,7 +111,8 @@ def test_thesis_report_json_rows_have_the_documented_columns():
     r = uvpilot("thesis-report", "--section", "4.4", "--json", timeout=300)
     assert r.returncode == 0, r.stderr
     rows = [json.loads(line) for line in r.stdout.splitlines() if line.strip()]
-    assert rows and all(set(row) == {"section", "scenario", "metric", "controller", "thesis", "ours"} for row in rows)
+    assert rows and all(set(row) - {"note"} == {"section", "scenario", "metric", "controller", "thesis", "ours",
+                                                 "verdict", "reason"} for row in rows)
     assert {row["section"] for row in rows} == {"4.4"}
     mass = [row for row in rows if "5 %" in row["metric"] or "mass" in row["metric"].lower()]
     assert mass and any(isinstance(row["ours"], (int, float)) for row in mass)

@@ -156,7 +156,9 @@ def test_thesis_report_4_3_prints_its_rows(installed):
     lines = out.splitlines()
     assert lines[0].split()[:2] == ["section", "scenario"]
     rows = [line for line in lines[2:] if line.startswith("4.3 ")]
-    assert len(rows) >= 4 and len(rows) == len(lines) - 2
+    # the table, then a blank line and the verdicts per section: one line for 4.3
+    assert len(rows) >= 4 and len(rows) == len(lines) - 2 - 3
+    assert lines[-2] == "verdicts per section:" and lines[-1].startswith("  4.3: ")
     assert list(cwd.iterdir()) == []
 
 

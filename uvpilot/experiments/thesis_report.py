@@ -18,7 +18,8 @@ import json
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence, TextIO
 
-from uvpilot.experiments.report_markdown import cell_text
+from uvpilot.experiments.report_cells import cell_text
+from uvpilot.experiments.report_verdict import VERDICTS, section_counts, with_verdicts
 
 if TYPE_CHECKING:
     from uvpilot.loading.scenarios import ScenarioFile
@@ -42,6 +43,8 @@ SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
 #: the sections, in report order
 SECTIONS: tuple[str, ...] = tuple(SECTION_SCENARIOS)
 COLUMNS = ("section", "scenario", "metric", "controller", "thesis", "ours")
+#: what the text report prints of each row: its columns, the verdict and its reason
+PRINTED = (*COLUMNS, "verdict", "reason")
 
 
 def collect_rows(sections: Iterable[str]) -> list[dict[str, Any]]:
@@ -75,13 +78,18 @@ def scenario_rows(scenarios: Sequence[ScenarioFile]) -> list[dict[str, Any]]:
 
 
 def print_rows(rows: list[dict[str, Any]], out: TextIO, *, as_json: bool) -> None:
+    """The rows with their verdicts (:mod:`uvpilot.experiments.report_verdict`), then the counts per section."""
+    rows = with_verdicts(rows)
     if as_json:
         for r in rows:
             out.write(json.dumps(r, default=str) + "\n")
         return
-    cells = [[cell_text(r[c]) for c in COLUMNS] for r in rows]
-    widths = [max(len(c), *(len(row[i]) for row in cells)) if cells else len(c) for i, c in enumerate(COLUMNS)]
-    out.write("  ".join(c.ljust(w) for c, w in zip(COLUMNS, widths)).rstrip() + "\n")
+    cells = [[cell_text(r[c]) for c in PRINTED] for r in rows]
+    widths = [max(len(c), *(len(row[i]) for row in cells)) if cells else len(c) for i, c in enumerate(PRINTED)]
+    out.write("  ".join(c.ljust(w) for c, w in zip(PRINTED, widths)).rstrip() + "\n")
     out.write("  ".join("-" * w for w in widths) + "\n")
     for row in cells:
         out.write("  ".join(v.ljust(w) for v, w in zip(row, widths)).rstrip() + "\n")
+    out.write("\nverdicts per section:\n")
+    for sec, c in section_counts(rows).items():
+        out.write(f"  {sec}: " + ", ".join(f"{c[v]} {v}" for v in VERDICTS) + f" ({sum(c.values())} rows)\n")
