@@ -75,13 +75,21 @@ def test_scenario_3_unconstrained_controllers(setup):
     m4 = metrics("scenario-3", "controller-4")
     m5 = metrics("scenario-3", "controller-5")
     m3 = metrics("scenario-3", "controller-3")
-    # the thesis says 4 and 5 break the limits; on our numbers only 4's demanded rudder
-    # rate does, and 5 stays inside them (reported as a difference)
+    # the thesis: 4 breaks the limits (its demanded rudder rate does here too)
     assert m4.max_rudder_rate_deg_s > 20.0
-    assert m5.max_rudder_rate_deg_s < 20.0 and abs(m5.extreme_rudder_command_deg) < 35.0
-    # the compensation still pays off: 3 and 4 hold the path better than 5
+    # the compensation pays off: 3 and 4 hold the path better than 5
     assert m3.max_cross_track_m < m5.max_cross_track_m
     assert m4.max_cross_track_m < m5.max_cross_track_m
+
+
+@slow
+@pytest.mark.xfail(strict=True, reason="not reproduced: on our plant controller-5 stays inside the rudder (35 deg) "
+                                       "and rudder-rate (20 deg/s) limits in scenario 3, where the thesis says it "
+                                       "breaks them (3.2.5.4; docs/thesis-results.md, section 3.2)")
+def test_thesis_claim_controller_5_breaks_the_limits(setup):
+    _, _, metrics = setup
+    m5 = metrics("scenario-3", "controller-5")
+    assert m5.max_rudder_rate_deg_s > 20.0 or abs(m5.extreme_rudder_command_deg) > 35.0
 
 
 @slow
