@@ -398,9 +398,15 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     journal = Journal(out)
 
     def finished(row: dict[str, Any]) -> None:
-        journal.append(row)
-        done[row["case_id"]] = row
-        progress.advance()
+        # Ctrl-C is held off while a row is journalled and counted, so the count said at an interrupt is the
+        # journal's (an interrupt between the two lines left a journalled case uncounted)
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            journal.append(row)
+            done[row["case_id"]] = row
+            progress.advance()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
     try:
         run_cases(spec.mission, todo, finished, workers=workers, dask_address=args.dask)
