@@ -12,18 +12,15 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
 
 import numpy as np
-from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.kernels import usv_plant as kp
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
-from uvpilot.sitl.fault_commands import fault_from_inject_failure
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
-from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvTruth, _pwm
+from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvPlantFace, UsvTruth
 from uvpilot.vehicles.usv.schema import ENGINES, SimSpec
 
 __all__ = ["CompiledUsv", "compiled_plant_refusal", "make_usv_plant"]
@@ -58,14 +55,13 @@ def make_usv_plant(vessel: VesselParams, sim: SimSpec) -> SimulatedUsv | Compile
     return SimulatedUsv(vessel, sim)
 
 
-class CompiledUsv:
+class CompiledUsv(UsvPlantFace):
     """:class:`SimulatedUsv`'s interface and trajectory on compiled kernels (see the module docstring).
 
     Raises ValueError for a world :func:`compiled_plant_refusal` refuses.
     """
 
     engine = "compiled"
-    mav_type = mavlink2.MAV_TYPE_SURFACE_BOAT
 
     def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2) -> None:
         reason = compiled_plant_refusal(sim)
@@ -89,14 +85,6 @@ class CompiledUsv:
         self._nav = np.zeros(7)
         warm_announced(log)
         self.reset()
-
-    @property
-    def dt_s(self) -> float:
-        return self.dt_ms / 1000.0
-
-    @property
-    def t_s(self) -> float:
-        return self.step_index * self.dt_ms / 1000.0
 
     def reset(self) -> None:
         st = self.sim.start
@@ -127,10 +115,6 @@ class CompiledUsv:
     def mass_kg(self) -> float | None:
         return None
 
-    @property
-    def faults(self) -> tuple[FaultSpec, ...]:
-        return tuple(self._faults)
-
     def inject_fault(self, fault: FaultSpec) -> None:
         """Add a fault at run time (MAV_CMD_INJECT_FAILURE); faults already active keep what they froze."""
         self._faults.append(fault)
@@ -149,42 +133,8 @@ class CompiledUsv:
         else:
             self._thrust_f = empty
 
-    def idle_command(self) -> ActuatorCommand:
-        return ActuatorCommand.neutral()
-
-    def command_from_controls(self, controls: Sequence[float]) -> ActuatorCommand:
-        """SET_ACTUATOR_CONTROL_TARGET group 0: yaw (2) steers, throttle (3) drives."""
-        return ActuatorCommand(steering=float(controls[2]), throttle=float(controls[3])).clamped()
-
-    def crashed(self) -> bool:
-        return False
-
-    @property
-    def crash_t_s(self) -> float | None:
-        return None
-
-    def fault_active(self) -> bool:
-        return any(f.active(self.t_s) for f in self._faults)
-
-    def inject_failure(self, params: tuple[float, ...]) -> None:
-        """Apply MAV_CMD_INJECT_FAILURE; LookupError: not simulated, ValueError: a bad instance or value."""
-        target, fault = fault_from_inject_failure(params, self.t_s)
-        if fault is None:
-            self.clear_faults(target)
-        else:
-            self.inject_fault(fault)
-
-    def servo_output_us(self) -> tuple[int, ...]:
-        """SERVO_OUTPUT_RAW servo1..8: steering on 1 and throttle on 3, as Rover's defaults."""
-        s_lo, s_hi = self.vessel.steering.actuator.bounds
-        p_lo, p_hi = self.vessel.propulsion.actuator.bounds
-        return (_pwm(float(self._rudder_s[kp.AS_OUTPUT]), s_lo, s_hi), 0,
-                _pwm(float(self._thrust_s[kp.AS_OUTPUT]), p_lo, p_hi), 0, 0, 0, 0, 0)
-
-    def record_row(self, cmd: ActuatorCommand | None) -> dict[str, float]:
-        from uvpilot.sitl.trace import decision_columns
-
-        return {**self.truth().columns(), **decision_columns(cmd, None)}
+    def actuator_outputs(self) -> tuple[float, float]:
+        return float(self._rudder_s[kp.AS_OUTPUT]), float(self._thrust_s[kp.AS_OUTPUT])
 
     def step(self, cmd: ActuatorCommand) -> None:
         """Advance one control period with ``cmd`` held (zero-order hold)."""
@@ -206,9 +156,6 @@ class CompiledUsv:
         kp.nav_values(self.state, self.t_s, v)
         t, n, e, vn, ve, yaw, r = v.tolist()
         return NavState(t, n, e, 0.0, vn, ve, 0.0, 0.0, 0.0, yaw, 0.0, 0.0, r)
-
-    def position_ned_m(self) -> tuple[float, float, float]:
-        return (float(self.state[0]), float(self.state[1]), 0.0)
 
     def truth(self) -> UsvTruth:
         n, e, psi, u, v, r = self.state.tolist()

@@ -40,7 +40,7 @@ from uvpilot.models.vessel import VesselParams
 from uvpilot.models.waves import WaveDisturbance
 from uvpilot.sitl.fault_commands import fault_from_inject_failure
 
-__all__ = ["SimulatedUsv", "UsvTruth"]
+__all__ = ["SimulatedUsv", "UsvPlantFace", "UsvTruth"]
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,92 @@ class UsvTruth:
         }
 
 
-class SimulatedUsv:
+class UsvPlantFace:
+    """What the SITL, a world and the trace ask of a simulated USV, the same for the reference plant and its
+    compiled twin (:class:`uvpilot.vehicles.usv.compiled_plant.CompiledUsv`): the clock, the MAVLink face,
+    MAV_CMD_INJECT_FAILURE and the truth row.
+
+    A plant gives ``vessel``, ``state`` (n, e, psi, u, v, r), ``dt_ms``, ``step_index``, ``_faults``,
+    :meth:`inject_fault`, :meth:`clear_faults`, :meth:`truth` and :meth:`actuator_outputs`.
+    """
+
+    mav_type = mavlink2.MAV_TYPE_SURFACE_BOAT
+    vessel: VesselParams
+    state: np.ndarray
+    dt_ms: int
+    step_index: int
+    _faults: list[FaultSpec]
+
+    @property
+    def dt_s(self) -> float:
+        return self.dt_ms / 1000.0
+
+    @property
+    def t_s(self) -> float:
+        return self.step_index * self.dt_ms / 1000.0
+
+    @property
+    def faults(self) -> tuple[FaultSpec, ...]:
+        return tuple(self._faults)
+
+    def inject_fault(self, fault: FaultSpec) -> None:
+        raise NotImplementedError
+
+    def clear_faults(self, actuator: str) -> None:
+        raise NotImplementedError
+
+    def truth(self) -> "UsvTruth":
+        raise NotImplementedError
+
+    def actuator_outputs(self) -> tuple[float, float]:
+        """The rudder's and the thruster's outputs now (their units: the vessel's actuator bounds)."""
+        raise NotImplementedError
+
+    def idle_command(self) -> ActuatorCommand:
+        """What the actuators get without a demand (disarmed, stale): neutral, the boat drifts to a stop."""
+        return ActuatorCommand.neutral()
+
+    def command_from_controls(self, controls: Sequence[float]) -> ActuatorCommand:
+        """SET_ACTUATOR_CONTROL_TARGET group 0: yaw (2) steers, throttle (3) drives."""
+        return ActuatorCommand(steering=float(controls[2]), throttle=float(controls[3])).clamped()
+
+    def crashed(self) -> bool:
+        return False  # a boat has nothing to crash into in this world
+
+    @property
+    def crash_t_s(self) -> float | None:
+        return None
+
+    def fault_active(self) -> bool:
+        return any(f.active(self.t_s) for f in self._faults)
+
+    def inject_failure(self, params: tuple[float, ...]) -> None:
+        """Apply MAV_CMD_INJECT_FAILURE; LookupError: not simulated, ValueError: a bad instance or value."""
+        target, fault = fault_from_inject_failure(params, self.t_s)
+        if fault is None:
+            self.clear_faults(target)
+        else:
+            self.inject_fault(fault)
+
+    def servo_output_us(self) -> tuple[int, ...]:
+        """SERVO_OUTPUT_RAW servo1..8: steering on 1 and throttle on 3, as Rover's defaults."""
+        s_lo, s_hi = self.vessel.steering.actuator.bounds
+        p_lo, p_hi = self.vessel.propulsion.actuator.bounds
+        steering, thrust = self.actuator_outputs()
+        return (_pwm(steering, s_lo, s_hi), 0, _pwm(thrust, p_lo, p_hi), 0, 0, 0, 0, 0)
+
+    def record_row(self, cmd: ActuatorCommand | None) -> dict[str, float]:
+        """A SITL truth row: the truth and the command in force."""
+        from uvpilot.sitl.trace import decision_columns
+
+        return {**self.truth().columns(), **decision_columns(cmd, None)}
+
+    def position_ned_m(self) -> tuple[float, float, float]:
+        """The true position (on the surface: down 0), for separations in a world of vehicles."""
+        return (float(self.state[0]), float(self.state[1]), 0.0)
+
+
+class SimulatedUsv(UsvPlantFace):
     """Parameters: the vessel, the mission's ``sim:`` world, and ``substeps`` physics steps per control period.
 
     ``external_force`` optionally adds a generalised force [tau_u N, tau_v N, tau_r N m] as a
@@ -108,10 +193,6 @@ class SimulatedUsv:
             return lambda t: total_force(specs, t, vessel)
         return lambda t: total_force(specs, t, vessel) + np.asarray(extra(t), dtype=float)
 
-    @property
-    def dt_s(self) -> float:
-        return self.dt_ms / 1000.0
-
     def reset(self) -> None:
         s = self.sim
         seeds = np.random.SeedSequence(s.seed).spawn(2)
@@ -135,10 +216,6 @@ class SimulatedUsv:
         self.rudder = Actuator(self.vessel.steering.actuator, rudder_faults, name="rudder")
         self.thruster = Actuator(self.vessel.propulsion.actuator, thrust_faults, name="thrust")
 
-    @property
-    def t_s(self) -> float:
-        return self.step_index * self.dt_ms / 1000.0
-
     def mass_at(self, t_s: float) -> float | None:
         """The vessel's mass at ``t_s``: the last ``sim.payload`` change at or before it (None for 3dof)."""
         mass = self.dynamics.mass_kg
@@ -152,10 +229,6 @@ class SimulatedUsv:
         """The mass now (lpv-178), None with dynamics 3dof (model (3) has no mass parameter)."""
         return self.mass_at(self.t_s)
 
-    @property
-    def faults(self) -> tuple[FaultSpec, ...]:
-        return tuple(self._faults)
-
     def inject_fault(self, fault: FaultSpec) -> None:
         """Add a fault at run time (MAV_CMD_INJECT_FAILURE); faults already active are kept."""
         self._faults.append(fault)
@@ -166,46 +239,8 @@ class SimulatedUsv:
         self._faults = [f for f in self._faults if f.actuator != actuator]
         (self.rudder if actuator == "rudder" else self.thruster).clear_faults()
 
-    # ------------------------------------------------------------ as the SITL serves it
-    mav_type = mavlink2.MAV_TYPE_SURFACE_BOAT
-
-    def idle_command(self) -> ActuatorCommand:
-        """What the actuators get without a demand (disarmed, stale): neutral, the boat drifts to a stop."""
-        return ActuatorCommand.neutral()
-
-    def command_from_controls(self, controls: Sequence[float]) -> ActuatorCommand:
-        """SET_ACTUATOR_CONTROL_TARGET group 0: yaw (2) steers, throttle (3) drives."""
-        return ActuatorCommand(steering=float(controls[2]), throttle=float(controls[3])).clamped()
-
-    def crashed(self) -> bool:
-        return False  # a boat has nothing to crash into in this world
-
-    @property
-    def crash_t_s(self) -> float | None:
-        return None
-
-    def fault_active(self) -> bool:
-        return any(f.active(self.t_s) for f in self._faults)
-
-    def inject_failure(self, params: tuple[float, ...]) -> None:
-        """Apply MAV_CMD_INJECT_FAILURE; LookupError: not simulated, ValueError: a bad instance or value."""
-        target, fault = fault_from_inject_failure(params, self.t_s)
-        if fault is None:
-            self.clear_faults(target)
-        else:
-            self.inject_fault(fault)
-
-    def servo_output_us(self) -> tuple[int, ...]:
-        """SERVO_OUTPUT_RAW servo1..8: steering on 1 and throttle on 3, as Rover's defaults."""
-        s_lo, s_hi = self.vessel.steering.actuator.bounds
-        p_lo, p_hi = self.vessel.propulsion.actuator.bounds
-        return (_pwm(self.rudder.output, s_lo, s_hi), 0, _pwm(self.thruster.output, p_lo, p_hi), 0, 0, 0, 0, 0)
-
-    def record_row(self, cmd: ActuatorCommand | None) -> dict[str, float]:
-        """A SITL truth row: the truth and the command in force."""
-        from uvpilot.sitl.trace import decision_columns
-
-        return {**self.truth().columns(), **decision_columns(cmd, None)}
+    def actuator_outputs(self) -> tuple[float, float]:
+        return self.rudder.output, self.thruster.output
 
     def step(self, cmd: ActuatorCommand) -> None:
         """Advance one control period with ``cmd`` held (zero-order hold)."""
@@ -274,10 +309,6 @@ class SimulatedUsv:
             roll_rad=0.0, pitch_rad=0.0, yaw_rad=wrap_pi(psi),
             roll_rate_rad_s=0.0, pitch_rate_rad_s=0.0, yaw_rate_rad_s=r,
         ).wire_rounded()
-
-    def position_ned_m(self) -> tuple[float, float, float]:
-        """The true position (on the surface: down 0), for separations in a world of vehicles."""
-        return (float(self.state[0]), float(self.state[1]), 0.0)
 
     def truth(self) -> UsvTruth:
         n, e, psi, u, v, r = (float(x) for x in self.state)
