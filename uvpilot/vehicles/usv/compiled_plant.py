@@ -67,16 +67,7 @@ class CompiledUsv(UsvPlantFace):
         reason = compiled_plant_refusal(sim)
         if reason is not None:
             raise ValueError(f"no compiled USV plant: {reason}")
-        if substeps < 1:
-            raise ValueError("substeps must be >= 1")
-        dt_ms = sim.dt_s * 1000.0
-        if abs(dt_ms - round(dt_ms)) > 1e-9:
-            raise ValueError(f"sim dt_s must be a whole number of milliseconds, got {sim.dt_s}")
-        self.vessel = vessel
-        self.sim = sim
-        self.substeps = substeps
-        self.dt_ms = int(round(dt_ms))
-        self.dynamics = sim.dynamics
+        self._take_world(vessel, sim, substeps)
         self._vp = kp.vessel_params(vessel)
         self._rudder_p = kp.actuator_params(vessel.steering.actuator)
         self._thrust_p = kp.actuator_params(vessel.propulsion.actuator)

@@ -85,6 +85,20 @@ class UsvPlantFace:
     step_index: int
     _faults: list[FaultSpec]
 
+    def _take_world(self, vessel: VesselParams, sim: SimSpec, substeps: int) -> None:
+        """The vessel, the world, and the clock: ``substeps`` physics steps per control period of ``sim.dt_s``
+        (a whole number of milliseconds)."""
+        if substeps < 1:
+            raise ValueError("substeps must be >= 1")
+        dt_ms = sim.dt_s * 1000.0
+        if abs(dt_ms - round(dt_ms)) > 1e-9:
+            raise ValueError(f"sim dt_s must be a whole number of milliseconds, got {sim.dt_s}")
+        self.vessel = vessel
+        self.sim = sim
+        self.substeps = substeps
+        self.dt_ms = int(round(dt_ms))
+        self.dynamics = sim.dynamics
+
     @property
     def dt_s(self) -> float:
         return self.dt_ms / 1000.0
@@ -167,16 +181,7 @@ class SimulatedUsv(UsvPlantFace):
 
     def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2,
                  external_force: Callable[[float], np.ndarray] | None = None) -> None:
-        if substeps < 1:
-            raise ValueError("substeps must be >= 1")
-        dt_ms = sim.dt_s * 1000.0
-        if abs(dt_ms - round(dt_ms)) > 1e-9:
-            raise ValueError(f"sim dt_s must be a whole number of milliseconds, got {sim.dt_s}")
-        self.vessel = vessel
-        self.sim = sim
-        self.substeps = substeps
-        self.dt_ms = int(round(dt_ms))
-        self.dynamics = sim.dynamics
+        self._take_world(vessel, sim, substeps)
         self.model: UsvModel | LpvUsvModel = (LpvUsvModel(sim.dynamics.lpv) if sim.dynamics.kind == "lpv-178"
                                               else UsvModel(vessel))
         self.external_force = self._compose_forces(external_force)
