@@ -99,7 +99,8 @@ class FixedWingKind(LosRouteKind):
         return None  # the fixed-wing laws solve no LMI: a start solves before it flies
 
     def adopt_design(self, pipeline: Any, params: Any, settings: Any) -> str:
-        raise NotImplementedError("no pipeline of this kind awaits a design (pipeline_awaiting_design is None)")
+        # pipeline_awaiting_design is None: nothing of a fixed-wing waits for a design to hand over to
+        raise ValueError("a fixed-wing flies no LMI-designed law: none of its pipelines awaits a design")
 
     def plant(self, params: Any, sim: Any) -> Any:
         from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing

@@ -17,6 +17,7 @@ seed, so the same mission and seed give the same trajectory bit for bit.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Callable
@@ -69,7 +70,7 @@ class UsvTruth:
         }
 
 
-class UsvPlantFace:
+class UsvPlantFace(ABC):
     """What the SITL, a world and the trace ask of a simulated USV, the same for the reference plant and its
     compiled twin (:class:`uvpilot.vehicles.usv.compiled_plant.CompiledUsv`): the clock, the MAVLink face,
     MAV_CMD_INJECT_FAILURE and the truth row.
@@ -111,18 +112,21 @@ class UsvPlantFace:
     def faults(self) -> tuple[FaultSpec, ...]:
         return tuple(self._faults)
 
+    @abstractmethod
     def inject_fault(self, fault: FaultSpec) -> None:
-        raise NotImplementedError
+        """Add a fault at run time (MAV_CMD_INJECT_FAILURE)."""
 
+    @abstractmethod
     def clear_faults(self, actuator: str) -> None:
-        raise NotImplementedError
+        """Repair one actuator: remove its scheduled and injected faults."""
 
+    @abstractmethod
     def truth(self) -> "UsvTruth":
-        raise NotImplementedError
+        """The true state now."""
 
+    @abstractmethod
     def actuator_outputs(self) -> tuple[float, float]:
         """The rudder's and the thruster's outputs now (their units: the vessel's actuator bounds)."""
-        raise NotImplementedError
 
     def idle_command(self) -> ActuatorCommand:
         """What the actuators get without a demand (disarmed, stale): neutral, the boat drifts to a stop."""
