@@ -187,3 +187,14 @@ def test_help_is_plain_text_with_every_option_described():
         for action in parser._actions:
             if action.option_strings and action.help is None:
                 raise AssertionError(f"{parser.prog}: {'/'.join(action.option_strings)} has no help text")
+
+
+def test_a_demo_stopped_by_its_wall_clock_limit_says_so(tmp_path, capsys):
+    """`uvpilot demo --timeout 1`: the lake survey cannot finish in 1 s of wall time; the summary names the
+    limit as the reason it did not complete (it said only "NOT completed")."""
+    from uvpilot.cli import main
+
+    code = main(["demo", "--timeout", "1", "--out", str(tmp_path / "demo")])
+    out = capsys.readouterr().out
+    assert code == 1, out
+    assert "demo: NOT completed (the wall-clock limit of 1 s passed): " in out, out

@@ -150,7 +150,8 @@ def _report(mission: Mission, out: Path, progress: MissionProgress, wall_s: floa
 
     csvs = sorted((out / "daemon").glob("*-gnc.csv"))
     n_wp = len(mission.waypoints)
-    print(f"demo: {'COMPLETED' if progress.completed else 'NOT completed'}: "
+    status = "COMPLETED" if progress.completed else f"NOT completed ({progress.stopped})"
+    print(f"demo: {status}: "
           f"{len(progress.reached)} mission items reached, {progress.sim_time_s:.1f} s simulated in {wall_s:.1f} s "
           f"wall (x{progress.sim_time_s / max(wall_s, 1e-9):.1f} real time)")
     if csvs:

@@ -44,6 +44,7 @@ class MissionProgress:
     xtrack_samples: list[float] = field(default_factory=list)
     sim_time_s: float = 0.0
     statustext: list[str] = field(default_factory=list)
+    stopped: str = ""  # why the watch ended before the mission completed ("" when it completed)
 
 
 async def start_mission(ep: MavlinkEndpoint, target_system: int, out: TextIO = sys.stdout) -> bool:
@@ -100,6 +101,10 @@ async def watch_mission(ep: MavlinkEndpoint, progress: MissionProgress, *, wall_
         if on_update is not None and now >= next_update:
             on_update(progress)
             next_update = now + 1.0
+    if not progress.completed:
+        progress.stopped = (f"{progress.sim_time_s:.1f} s simulated passed the mission's {sim_timeout_s:g} s"
+                            if progress.sim_time_s > sim_timeout_s
+                            else f"the wall-clock limit of {wall_timeout_s:g} s passed")
     return progress
 
 
