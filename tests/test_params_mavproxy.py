@@ -2,8 +2,9 @@
 
 MAVProxy is driven on its stdin as a person types at its prompt (tests/test_interop_mavproxy.py);
 what it did is checked again with a plain pymavlink read. MAVProxy first tries MAVLink FTP for the
-parameter download (``param_ftp``); the daemon has no FTP server, so MAVProxy falls back to
-PARAM_REQUEST_LIST, as it does with a firmware without FTP.
+parameter download (``param_ftp``); the daemon serves no files and NAKs the request at once
+(uvpilot/mavlink/ftp_refusal.py), so MAVProxy falls back to PARAM_REQUEST_LIST, as it does with a
+firmware without FTP, without waiting out its ten FTP retries.
 """
 
 from __future__ import annotations

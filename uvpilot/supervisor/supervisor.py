@@ -60,6 +60,7 @@ from uvpilot.mavlink import telemetry
 from uvpilot.mavlink.actuator_autopilot import ActuatorAutopilot
 from uvpilot.mavlink.autopilot import Autopilot, AutopilotEvent, EventKind
 from uvpilot.mavlink.fence_items import fence_from_items
+from uvpilot.mavlink.ftp_refusal import ftp_reply
 from uvpilot.mavlink.mission_items import HOME_SEQ, UploadCheck, home_item_of
 from uvpilot.mavlink.mission_protocol import MissionServer
 from uvpilot.mavlink.param_protocol import param_capabilities
@@ -440,6 +441,10 @@ class Supervisor:
                 self.last_gcs_heartbeat_s = self._now_s  # what the ground-station-loss failsafe watches
         elif mtype.startswith("MISSION_"):
             self._on_mission_message(msg)
+        elif mtype == "FILE_TRANSFER_PROTOCOL":
+            reply = ftp_reply(msg, self.cfg.system_id, self.cfg.component_id)  # no files: refused at once
+            if reply is not None:
+                self._send_gcs(reply)
         elif self.command_for_us(msg):
             self._requested = []
             args = CommandArgs.of(msg)
