@@ -70,6 +70,8 @@ The standard results implemented (Boyd, El Ghaoui, Feron, Balakrishnan 1994,
 
 from __future__ import annotations
 
+import contextlib
+
 import math
 import warnings
 from collections.abc import Iterator
@@ -952,12 +954,11 @@ def _scaled_problem(p: TrackingProblem, t: np.ndarray, s: np.ndarray) -> Trackin
 def _convex_tracking(cp: Any, p: TrackingProblem, gamma_sq: float | None, what: str) -> TrackingGain:
     if not p.bounds:
         return _convex_solve(cp, p, gamma_sq, what)
-    try:
-        # the final problem straight away, in the Riccati-scaled coordinates it is given in: when the
-        # limits can be met this is the only solve (the phase-1 solve below doubled the time)
+    # the final problem straight away, in the Riccati-scaled coordinates it is given in: when the
+    # limits can be met this is the only solve (the phase-1 solve below doubled the time); infeasible,
+    # or too badly conditioned here, it goes on to phase 1, which names the limit or rescales
+    with contextlib.suppress(SynthesisError):
         return _convex_solve(cp, p, gamma_sq, what)
-    except SynthesisError:
-        pass  # infeasible, or too badly conditioned here: phase 1 names the limit or rescales
     # Phase 1 (least sigma): it names an infeasible limit, and its P rescales the
     # states so that the final problem is well conditioned (bounds can make P span decades)
     prob, X, _, _, _, sigma = _build_tracking(cp, p, p.bounds, gamma_sq, "sigma")
