@@ -44,7 +44,9 @@ def _compare_with_in_process(mission_path: Path, sitl_csv: Path) -> float:
     over = Trace.read_csv(sitl_csv)
     local = run_mission(load_mission(mission_path)).trace
     n = min(len(over), len(local))
-    assert n > 1000 and abs(len(over) - len(local)) <= 1, (len(over), len(local))
+    # the MAVLink world may run on a few frames after the mission ends (the boat holds, answered with
+    # neutral demands, until the test stops the stack); every frame of the in-process run is in it
+    assert n > 1000 and len(local) - len(over) <= 1, (len(over), len(local))
     assert np.array_equal(over.column("t_s")[:n], local.column("t_s")[:n])
     return max(float(np.max(np.abs(over.column(c)[:n] - local.column(c)[:n])))
                for c in ("north_m", "east_m", "psi_rad", "u_mps", "v_mps", "r_rad_s"))
