@@ -293,3 +293,25 @@ def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_pat
     with caplog.at_level("WARNING"):
         warm_announced(logging.getLogger("test"))
     assert "compiling the GNC kernels" in caplog.text and "ready in" in caplog.text
+
+
+def test_the_compiled_actuators_tell_what_the_reference_ones_do() -> None:
+    """``plant.rudder`` / ``plant.thruster`` (position, output, saturated, rate-saturated), which the campaign
+    metrics read, step for step through the lake survey's rudder fault (60-200 s) under a square-wave demand."""
+    from uvpilot.models.signals import ActuatorCommand
+
+    mission = load_mission(MISSIONS / "lake-survey.yaml")
+    params = USV.load_params(USV.params_name(mission))
+    ref, com = SimulatedUsv(params, mission.sim), CompiledUsv(params, mission.sim)
+    seen_rate_limit = seen_fault = False
+    for k in range(4000):  # 80 s: past the fault's onset at 60 s
+        # full steering one way and the other every 2 s: a step the 30 N/s rate limit holds back
+        cmd = ActuatorCommand(steering=1.0 if (k // 100) % 2 else -1.0, throttle=0.6 + 0.4 * math.sin(0.01 * k))
+        ref.step(cmd)
+        com.step(cmd)
+        for a, b in ((ref.rudder, com.rudder), (ref.thruster, com.thruster)):
+            assert (a.position, a.output, a.saturated, a.rate_saturated) == \
+                (b.position, b.output, b.saturated, b.rate_saturated), k
+        seen_rate_limit |= com.rudder.rate_saturated
+        seen_fault |= com.rudder.output != com.rudder.position
+    assert seen_rate_limit and seen_fault  # the comparison met both the rate limit and the fault

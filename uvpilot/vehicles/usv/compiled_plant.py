@@ -23,7 +23,7 @@ from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvPlantFace, UsvTruth
 from uvpilot.vehicles.usv.schema import ENGINES, SimSpec
 
-__all__ = ["CompiledUsv", "compiled_plant_refusal", "make_usv_plant"]
+__all__ = ["ActuatorView", "CompiledUsv", "compiled_plant_refusal", "make_usv_plant"]
 
 log = logging.getLogger(__name__)
 
@@ -53,6 +53,30 @@ def make_usv_plant(vessel: VesselParams, sim: SimSpec) -> SimulatedUsv | Compile
             return CompiledUsv(vessel, sim)
         log.warning("USV simulation: reference engine: %s", reason)
     return SimulatedUsv(vessel, sim)
+
+
+class ActuatorView:
+    """What :class:`uvpilot.models.actuator.Actuator` tells of itself, read from a compiled actuator's state
+    (the campaign metrics and the fault telemetry read a plant's ``rudder`` and ``thruster``)."""
+
+    def __init__(self, state: np.ndarray) -> None:
+        self._s = state  # the plant's own array, advanced in place by the kernels
+
+    @property
+    def position(self) -> float:
+        return float(self._s[kp.AS_POSITION])
+
+    @property
+    def output(self) -> float:
+        return float(self._s[kp.AS_OUTPUT])
+
+    @property
+    def saturated(self) -> bool:
+        return bool(self._s[kp.AS_SATURATED])
+
+    @property
+    def rate_saturated(self) -> bool:
+        return bool(self._s[kp.AS_RATE_SATURATED])
 
 
 class CompiledUsv(UsvPlantFace):
@@ -85,6 +109,7 @@ class CompiledUsv(UsvPlantFace):
         self.state = np.array([st.north_m, st.east_m, st.heading_rad, st.speed_mps, 0.0, 0.0])
         self._rudder_s = self._actuator_at_rest(self._rudder_p)
         self._thrust_s = self._actuator_at_rest(self._thrust_p)
+        self.rudder, self.thruster = ActuatorView(self._rudder_s), ActuatorView(self._thrust_s)
         self._rudder_f = kp.fault_table([f for f in self._faults if f.actuator == "rudder"])
         self._thrust_f = kp.fault_table([f for f in self._faults if f.actuator == "thrust"])
         self.step_index = 0
