@@ -1,4 +1,6 @@
-"""Compile (or load from the cache) every kernel before a loop needs it: :func:`warm_kernels`.
+"""Compile (or load from the cache) the kernels before a loop needs them: :func:`warm_kernels` (all),
+or one process's share: :func:`warm_gnc_kernels` (a daemon's GNC step), :func:`warm_plant_kernels`
+(a SITL's plant) and :func:`warm_loop_kernel` (``uvpilot sim``'s whole run).
 
 A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
 never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
@@ -14,7 +16,7 @@ import numpy as np
 
 from uvpilot.kernels.cache import kernel_cache_dir
 
-__all__ = ["warm_kernels", "kernels_cached"]
+__all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "kernels_cached"]
 
 
 def kernels_cached() -> bool:
@@ -37,18 +39,21 @@ def kernels_cached() -> bool:
 
 
 def warm_kernels() -> None:
-    """Run each kernel on a small made-up route and vessel (a fraction of a millisecond once compiled).
+    """Every kernel (``make install``, a test session): each runs on a small made-up route and vessel
+    (a fraction of a millisecond once compiled).
 
     The types match the pipeline's and the plant's calls exactly (C-contiguous float64 arrays,
     Python ints and floats), so those calls find the compiled code.
     """
-    from uvpilot.kernels import control as kc
-    from uvpilot.kernels import follower as kf
-    from uvpilot.kernels import gnc as kg
-    from uvpilot.kernels import los as klos
-    from uvpilot.kernels import usv_plant as kp
-    from uvpilot.kernels.path import HERMITE, STRAIGHT
+    warm_gnc_kernels()
+    warm_plant_kernels()
+    warm_loop_kernel()
 
+
+def _route() -> tuple:
+    """A made-up two-leg route and the pipeline's parameter arrays, as the pipeline packs them:
+    (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed,
+    station_p, law_p, look_p, switch_p, ctrl_p)."""
     pts = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
     chords = np.array(np.diff(pts, axis=0), order="C")
     lengths = np.hypot(chords[:, 0], chords[:, 1])
@@ -60,7 +65,6 @@ def warm_kernels() -> None:
     last_index = np.array([-1.0, 0.0, 1.0])
     station_speed = np.ones(3)
     station_p = np.array([0.5, 0.5])
-    reached = np.zeros(4)
     targets = np.array([0.0, 1.0])
     speeds = np.array([1.0, 1.0])
     law_p = np.array([0.2, 100.0, 2.1, -0.3, 0.3])
@@ -68,6 +72,34 @@ def warm_kernels() -> None:
     switch_p = np.array([0.0, 2.0, 3.0])
     ctrl_p = np.array([1.0, 1.0, 0.1, 1.0, 0.1, 0.8, 0.2, 1.0, 10.0, 5.0, 0.5, 10.0, -5.0, 10.0, 1.0, -0.5, 0.5,
                        -5.0, 10.0])
+    return (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
+            law_p, look_p, switch_p, ctrl_p)
+
+
+def _vessel() -> tuple:
+    """A made-up vessel and world as the plant packs them: (vp, act_p, act_s, faults, current, work)."""
+    from uvpilot.kernels import usv_plant as kp
+
+    vp = np.array([10.0, 20.0, 1.0, 5.0, 10.0, 1.0, 1.0, -0.5, 0.5, -5.0, 10.0])
+    act_p = np.array([-0.5, 0.5, 5.0, 5.0, 1.0])
+    act_s = np.zeros(kp.N_ACTUATOR_STATE)
+    faults = np.zeros((1, kp.N_FAULT_COLUMNS))
+    faults[0, kp.FAULT_KIND], faults[0, kp.FAULT_END], faults[0, kp.FAULT_VALUE] = kp.LOE, math.inf, 0.5
+    return vp, act_p, act_s, faults, np.array([0.1, 0.2]), np.zeros((5, kp.N_STATE))
+
+
+def warm_gnc_kernels() -> None:
+    """The GNC step (:func:`uvpilot.kernels.gnc.gnc_step`) of each path kind and law, and the resets a
+    route start calls: what a daemon's compiled pipeline steps."""
+    from uvpilot.kernels import control as kc
+    from uvpilot.kernels import follower as kf
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import los as klos
+    from uvpilot.kernels.path import HERMITE, STRAIGHT
+
+    (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
+     law_p, look_p, switch_p, ctrl_p) = _route()
+    reached = np.zeros(4)
     for kind in (STRAIGHT, HERMITE):
         for law in (klos.LOS, klos.ILOS, klos.ALOS):
             pipe_s = np.full(kg.N_STATE, math.nan)
@@ -81,20 +113,33 @@ def warm_kernels() -> None:
                 kg.gnc_step(kind, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
                             station_speed, station_p, law, law_p, look_p, switch_p, 0.05, ctrl_p, pipe_s, fol_s,
                             law_s, ctrl_s, 0.02, 0.02, north_m, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
-    vp = np.array([10.0, 20.0, 1.0, 5.0, 10.0, 1.0, 1.0, -0.5, 0.5, -5.0, 10.0])
-    act_p = np.array([-0.5, 0.5, 5.0, 5.0, 1.0])
-    act_s = np.zeros(kp.N_ACTUATOR_STATE)
-    faults = np.zeros((1, kp.N_FAULT_COLUMNS))
-    faults[0, kp.FAULT_KIND], faults[0, kp.FAULT_END], faults[0, kp.FAULT_VALUE] = kp.LOE, math.inf, 0.5
+
+
+def warm_plant_kernels() -> None:
+    """The plant step and the navigation values (:mod:`uvpilot.kernels.usv_plant`): what a SITL's compiled
+    USV steps."""
+    from uvpilot.kernels import usv_plant as kp
+
+    vp, act_p, act_s, faults, current, work = _vessel()
     x = np.zeros(kp.N_STATE)
-    work = np.zeros((5, kp.N_STATE))
-    current = np.array([0.1, 0.2])
-    nav = np.zeros(7)
     kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
                   0, 20, 2, 0.5, 0.5, work)
-    kp.nav_values(x, 0.02, nav)
-    from uvpilot.kernels import usv_loop
+    kp.nav_values(x, 0.02, np.zeros(7))
 
+
+def warm_loop_kernel() -> None:
+    """The whole-run kernel (:func:`uvpilot.kernels.usv_loop.fly`) that ``uvpilot sim`` calls once."""
+    from uvpilot.kernels import control as kc
+    from uvpilot.kernels import follower as kf
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import los as klos
+    from uvpilot.kernels import usv_loop
+    from uvpilot.kernels import usv_plant as kp
+    from uvpilot.kernels.path import HERMITE
+
+    (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
+     law_p, look_p, switch_p, ctrl_p) = _route()
+    vp, act_p, act_s, faults, current, work = _vessel()
     rows = np.empty((3, len(usv_loop.COLUMNS)))
     reached_log = np.zeros((8, 2))
     usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed,

@@ -189,7 +189,7 @@ class CompiledGncPipeline:
         self._pending: tuple[int, ...] = ()
         self._last = ActuatorCommand.neutral()
         self.reference_note: str | None = None  # why the present route flies on the reference, if it does
-        warm_announced(log)
+        warm_announced(log, "gnc")  # the step kernels only: the whole-run kernel loads where fly() needs it
 
     def _pack_params(self) -> None:
         p = self._reference.params
@@ -357,6 +357,7 @@ class CompiledGncPipeline:
         r = self._packed
         if self._delegate or r is None:
             return None
+        warm_announced(log, "loop")  # loaded (or compiled, said so) before the run, as the step kernels were
         rows = np.empty((n_steps + 1, len(usv_loop.COLUMNS)))
         reached_log = np.zeros((2 * len(r.pts) + 2, 2))  # each path point is reached once at most
         last = np.array([self._last.steering, self._last.throttle])

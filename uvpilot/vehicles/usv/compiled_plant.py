@@ -98,7 +98,7 @@ class CompiledUsv(UsvPlantFace):
         self._faults: list[FaultSpec] = list(sim.faults)
         self._work = np.zeros((5, kp.N_STATE))
         self._nav = np.zeros(7)
-        warm_announced(log)
+        warm_announced(log, "plant")
         self.reset()
 
     def reset(self) -> None:
