@@ -271,8 +271,14 @@ class SitlPeer:
         self.record.append(self.vehicle.record_row(cmd))
 
     def recv(self, timeout_s: float) -> Any | None:
+        """The next message, waiting up to ``timeout_s``; with 0, what has come only (never a wait)."""
         try:
-            return self.conn.recv_match(blocking=True, timeout=max(0.0, timeout_s))
+            if timeout_s <= 0.0:
+                # not recv_match(timeout=0): it returns None unread whenever time.time() moved between its
+                # two reads of the clock, so a waiting datagram was left (and select() saw it ready) until
+                # two reads happened to agree: the world loop span on a core (most under load)
+                return self.conn.recv_match(blocking=False)
+            return self.conn.recv_match(blocking=True, timeout=timeout_s)
         except (OSError, ValueError, IndexError, KeyError, TypeError, struct_error):
             # pymavlink may raise on a malformed packet; count it and carry on
             self.stats.rx_bad += 1
