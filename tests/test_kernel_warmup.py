@@ -1,5 +1,7 @@
-"""What a process loads before its loop: a daemon's compiled pipeline only the GNC step kernels, a SITL's
-compiled plant only the plant kernels, ``uvpilot sim`` the whole-run kernel where it flies (issue 12, 4).
+"""What a process loads before its loop (issue 12, section 4): a daemon's compiled pipeline only the GNC step
+kernels, a SITL's compiled plant only the plant kernels, ``uvpilot sim`` the whole-run kernel where it flies;
+and a process that steps no compiled USV (a quadrotor or fixed-wing daemon or SITL, a ground-station tool)
+does not import numba at all (about 0.2 s of import and 0.5 s of first load that it would never use).
 
 Each case runs in a fresh interpreter (this session warmed every kernel at collection) and reads which
 kernels hold compiled code afterwards: numba's ``Dispatcher.signatures`` lists what a process loaded or
@@ -63,3 +65,39 @@ def test_an_unknown_kernel_part_is_refused_by_name() -> None:
 
     with pytest.raises(ValueError, match="kernel part must be one of .*'gnc'.*got 'gcn'"):
         warm_announced(logging.getLogger("test"), "gcn")
+
+
+_NUMBA_PROBE = textwrap.dedent("""
+    import sys
+    what, path = sys.argv[1], sys.argv[2]
+    if what == "daemon":
+        from uvpilot.loading.formation_member import load_vehicle_config
+        from uvpilot.service.daemon import Daemon, VehicleContext
+        cfg = load_vehicle_config(path)
+        Daemon([VehicleContext.build(cfg, cfg.kind.load_params(cfg.kind.params_name(cfg)))])
+    elif what == "plant":
+        from uvpilot.loading.missions import load_mission
+        import uvpilot.sitl.world_peer  # noqa: F401
+        m = load_mission(path)
+        m.kind.plant(m.kind.load_params(m.kind.params_name(m)), m.sim)
+    else:
+        import uvpilot.cli, uvpilot.service.ground_station, uvpilot.service.param_transfer  # noqa: F401
+        from uvpilot.loading.missions import load_mission
+        load_mission(path)  # what `uvpilot mission validate` and `uvpilot upload` read
+    print("numba" in sys.modules)
+""")
+
+
+@pytest.mark.parametrize(("what", "path", "numba"), [
+    ("daemon", "config/quad-sitl.yaml", False),
+    ("plant", "missions/quad-example.yaml", False),
+    ("daemon", "config/fixedwing-sitl.yaml", False),
+    ("plant", "missions/fixedwing-square.yaml", False),
+    ("tools", "missions/lake-survey.yaml", False),  # a USV mission read by a ground-station tool
+    ("daemon", "config/usv-sitl.yaml", True),  # the compiled USV does import it (so the probe can tell)
+])
+def test_only_a_process_that_steps_a_compiled_usv_imports_numba(what: str, path: str, numba: bool) -> None:
+    r = subprocess.run([sys.executable, "-c", _NUMBA_PROBE, what, str(ROOT / path)], capture_output=True, text=True,
+                       timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split()[-1] == str(numba), r.stdout
