@@ -275,6 +275,7 @@ def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_pat
     import numba
 
     import uvpilot.kernels.warm as warm
+    from uvpilot.vehicles.usv import kernel_warmup
     from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
@@ -290,6 +291,7 @@ def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_pat
     os.utime(tmp_path / "kernels_x" / "path.f-1.py311.nbi", (newest - 1e6, newest - 1e6))  # older than its source
     assert not warm.kernels_cached()
     monkeypatch.setattr(warm, "warm_kernels", lambda: None)  # the real ones are warm in this process
+    monkeypatch.setattr(kernel_warmup, "_loaded", lambda part: False)  # as in a process that loaded none yet
     with caplog.at_level("WARNING"):
         warm_announced(logging.getLogger("test"))
     assert "compiling the GNC kernels" in caplog.text and "ready in" in caplog.text

@@ -101,3 +101,19 @@ def test_only_a_process_that_steps_a_compiled_usv_imports_numba(what: str, path:
                        timeout=120, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split()[-1] == str(numba), r.stdout
+
+
+def test_a_process_that_holds_the_kernels_does_not_read_the_cache_again(monkeypatch) -> None:
+    # a campaign builds a pipeline and a plant per case: the cache look (milliseconds) is paid once per process
+    import uvpilot.kernels.warm as warm
+    from uvpilot.loading.missions import load_mission
+
+    mission = load_mission(ROOT / "missions/thesis/alos-scenario1.yaml")
+    kind = mission.kind
+    params = kind.load_params(kind.params_name(mission))
+    kind.pipeline(params, mission), kind.plant(params, mission.sim)  # loaded now, whatever ran before
+    looks: list[int] = []
+    monkeypatch.setattr(warm, "kernels_cached", lambda: looks.append(1) or True)
+    pipeline, plant = kind.pipeline(params, mission), kind.plant(params, mission.sim)
+    assert looks == []
+    assert type(pipeline).__name__ == "CompiledGncPipeline" and type(plant).__name__ == "CompiledUsv"

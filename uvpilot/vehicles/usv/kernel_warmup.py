@@ -12,15 +12,30 @@ WARM_PARTS = {"gnc": "warm_gnc_kernels", "plant": "warm_plant_kernels", "loop": 
               "all": "warm_kernels"}
 
 
+def _loaded(part: str) -> bool:
+    """Whether this process holds compiled code for each kernel that ``part``'s warm-up calls (numba's
+    dispatchers keep what they loaded): then nothing can compile, and the cache need not be looked at."""
+    from uvpilot.kernels import control, gnc, los, usv_loop, usv_plant
+
+    kernels = {"gnc": (gnc.gnc_step, los.law_reset, control.control_reset),
+               "plant": (usv_plant.plant_step, usv_plant.nav_values), "loop": (usv_loop.fly,)}
+    wanted = [k for name in (("gnc", "plant", "loop") if part == "all" else (part,)) for k in kernels[name]]
+    return all(k.signatures for k in wanted)
+
+
 def warm_announced(log: logging.Logger, part: str = "all") -> None:
     """Load ``part``'s kernels now (:data:`WARM_PARTS`: a daemon's pipeline needs only ``gnc``, a SITL's
-    plant only ``plant``); a compile (a cold cache) is logged on ``log``, with its time."""
+    plant only ``plant``); a compile (a cold cache) is logged on ``log``, with its time.
+
+    Once a process holds them (a second pipeline or plant: a campaign builds one of each per case) the
+    cache is not read again: that look costs milliseconds per call (tens with a large cache directory),
+    the warm-up itself then microseconds."""
     from uvpilot.kernels import warm
     from uvpilot.kernels.cache import kernel_cache_dir
 
     if part not in WARM_PARTS:
         raise ValueError(f"kernel part must be one of {sorted(WARM_PARTS)}, got {part!r}")
-    cold = not warm.kernels_cached()
+    cold = not _loaded(part) and not warm.kernels_cached()
     if cold:
         log.warning("compiling the GNC kernels (once: later starts load them from %s)", kernel_cache_dir())
     t0 = time.perf_counter()
