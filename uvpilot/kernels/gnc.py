@@ -75,3 +75,53 @@ def gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray
     o[O_STEERING] = steering
     o[O_THROTTLE] = throttle
     return status
+
+
+# gnc_step_packed's float segments, in ``f``'s order; ``ints`` holds the route kind, the law and
+# then each segment's start (and the last one's end)
+F_SEGMENTS = ("pts", "chords", "lengths", "coef", "radius", "target_of_piece", "speed_of_piece", "need", "sradius",
+              "last_index", "station_speed", "station_p", "law_p", "look_p", "switch_p", "ctrl_p", "min_speed")
+(F_PTS, F_CHORDS, F_LENGTHS, F_COEF, F_RADIUS, F_TARGET, F_SPEED, F_NEED, F_SRADIUS, F_LAST, F_STATION_SPEED,
+ F_STATION_P, F_LAW_P, F_LOOK_P, F_SWITCH_P, F_CTRL_P, F_MIN_SPEED) = range(len(F_SEGMENTS))
+#: the states' segments in ``s``: the pipeline's, the follower's, the law's, the controller's
+S_SEGMENTS = ("pipe_s", "fol_s", "law_s", "ctrl_s")
+I_KIND, I_LAW, I_F = 0, 1, 2
+
+
+def pack_segments(arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """One float64 array holding ``arrays`` end to end, and the segment starts (then the end)."""
+    flat = [np.ascontiguousarray(a, dtype=np.float64).ravel() for a in arrays]
+    starts = np.zeros(len(flat) + 1, dtype=np.int64)
+    np.cumsum([len(a) for a in flat], out=starts[1:])
+    return (np.concatenate(flat) if flat else np.zeros(0)), starts
+
+
+def views(blob: np.ndarray, starts: np.ndarray) -> list[np.ndarray]:
+    """The segments of :func:`pack_segments`, as 1-D views into ``blob``."""
+    return [blob[starts[i]:starts[i + 1]] for i in range(len(starts) - 1)]
+
+
+@njit(cache=True)
+def _seg(f: np.ndarray, ints: np.ndarray, k: int) -> np.ndarray:
+    return f[ints[I_F + k]:ints[I_F + k + 1]]
+
+
+@njit(cache=True)
+def gnc_step_packed(ints: np.ndarray, f: np.ndarray, s: np.ndarray, s_starts: np.ndarray, t_s: float, dt_s: float,
+                    north_m: float, east_m: float, vn_mps: float, ve_mps: float, yaw_rad: float,
+                    yaw_rate_rad_s: float, o: np.ndarray, reached: np.ndarray) -> int:
+    """:func:`gnc_step` on its arrays packed end to end (``F_SEGMENTS`` into ``f``, ``S_SEGMENTS`` into
+    ``s``): the same arithmetic on views of the same numbers, in five arrays instead of twenty-two, which
+    is what a call from Python pays for (each array argument is checked at the call)."""
+    pts = _seg(f, ints, F_PTS)
+    chords = _seg(f, ints, F_CHORDS)
+    coef = _seg(f, ints, F_COEF)
+    return gnc_step(ints[I_KIND], pts.reshape((pts.size // 2, 2)), chords.reshape((chords.size // 2, 2)),
+                    _seg(f, ints, F_LENGTHS), coef.reshape((coef.size // 8, 8)), _seg(f, ints, F_RADIUS),
+                    _seg(f, ints, F_TARGET), _seg(f, ints, F_SPEED), _seg(f, ints, F_NEED),
+                    _seg(f, ints, F_SRADIUS), _seg(f, ints, F_LAST), _seg(f, ints, F_STATION_SPEED),
+                    _seg(f, ints, F_STATION_P), ints[I_LAW], _seg(f, ints, F_LAW_P), _seg(f, ints, F_LOOK_P),
+                    _seg(f, ints, F_SWITCH_P), f[ints[I_F + F_MIN_SPEED]], _seg(f, ints, F_CTRL_P),
+                    s[s_starts[0]:s_starts[1]], s[s_starts[1]:s_starts[2]], s[s_starts[2]:s_starts[3]],
+                    s[s_starts[3]:s_starts[4]], t_s, dt_s, north_m, east_m, vn_mps, ve_mps, yaw_rad,
+                    yaw_rate_rad_s, o, reached)

@@ -53,7 +53,12 @@ class NavState:
         )
 
     def is_finite(self) -> bool:
-        return all(math.isfinite(getattr(self, f)) for f in ("t_s",) + _NAV_FLOAT_FIELDS)
+        # The sum is finite only when every term is (an inf or a NaN carries through it); a sum that
+        # is not finite may still be an overflow of finite terms, so that case is checked term by term.
+        total = (self.t_s + self.north_m + self.east_m + self.down_m + self.vn_mps + self.ve_mps + self.vd_mps
+                 + self.roll_rad + self.pitch_rad + self.yaw_rad + self.roll_rate_rad_s + self.pitch_rate_rad_s
+                 + self.yaw_rate_rad_s)
+        return math.isfinite(total) or all(math.isfinite(getattr(self, f)) for f in ("t_s",) + _NAV_FLOAT_FIELDS)
 
     @property
     def speed_over_ground_mps(self) -> float:

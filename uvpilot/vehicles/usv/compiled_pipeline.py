@@ -177,10 +177,11 @@ class CompiledGncPipeline:
         self._reference = GncPipeline(params)
         self._law = klos.LAW_CODES[params.guidance.law]
         self._pack_params()
-        self._pipe_s = np.full(kg.N_STATE, math.nan)
-        self._fol_s = np.zeros(kf.N_STATE)
-        self._law_s = klos.law_state()
-        self._ctrl_s = kc.control_state()
+        # the states live end to end in one array (the packed step's), each name a view of its part
+        self._states, self._state_starts = kg.pack_segments(
+            [np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state()])
+        self._pipe_s, self._fol_s, self._law_s, self._ctrl_s = kg.views(self._states, self._state_starts)
+        self._call: tuple[np.ndarray, np.ndarray] | None = None  # the route and parameters packed for a step
         self._out = np.zeros(kg.N_OUT)
         self._reached = np.zeros(1)
         self._packed: _Route | None = None
@@ -200,6 +201,18 @@ class CompiledGncPipeline:
         self._min_speed = float(g.min_speed_mps)
         self._ctrl_p = kc.control_params(p.vessel, p.control)
         self._station_p = np.array([p.station.approach_speed_mps, p.station.inner_fraction], dtype=np.float64)
+        self._call = None
+
+    def _packed_call(self, r: _Route) -> tuple[np.ndarray, np.ndarray]:
+        """(ints, floats) of :func:`uvpilot.kernels.gnc.gnc_step_packed` for route ``r`` and the present
+        parameters (copies: rebuilt when either changes)."""
+        floats, starts = kg.pack_segments([r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                                           r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
+                                           self._station_p, self._law_p, self._look_p, self._switch_p,
+                                           self._ctrl_p, np.array([self._min_speed])])
+        ints = np.concatenate([np.array([r.kind, self._law], dtype=np.int64), starts])
+        self._call = (ints, floats)
+        return self._call
 
     # -- what the reference holds: parameters, laws, fault report
     @property
@@ -249,6 +262,7 @@ class CompiledGncPipeline:
         self.reference_note = None
         self._delegate = False
         self._packed = _Route(route, follower)
+        self._call = None
         self._reached = np.zeros(len(layout.points_ne) + 1)
         self._pending = layout.pending
         self._pipe_s[:] = math.nan
@@ -321,21 +335,22 @@ class CompiledGncPipeline:
         if not (math.isfinite(dt_s) and dt_s > 0.0):
             raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
         o = self._out
-        status = kg.gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
-                             r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed, self._station_p,
-                             self._law, self._law_p, self._look_p, self._switch_p, self._min_speed, self._ctrl_p,
-                             self._pipe_s, self._fol_s, self._law_s, self._ctrl_s, nav.t_s, dt_s, nav.north_m,
-                             nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o, self._reached)
+        ints, floats = self._call or self._packed_call(r)
+        status = kg.gnc_step_packed(ints, floats, self._states, self._state_starts, nav.t_s, dt_s, nav.north_m,
+                                    nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o,
+                                    self._reached)
+        values = o.tolist()
         reached = self._pending
         self._pending = ()
-        for j in range(int(o[kf.G_N_REACHED])):
-            reached += r.route_of_point[int(self._reached[j])]
+        n_reached = int(values[kf.G_N_REACHED])
+        if n_reached:
+            for j in self._reached[:n_reached].tolist():
+                reached += r.route_of_point[int(j)]
         if status == kf.FINISHED:
             self._finished = True
             self._last = ActuatorCommand.neutral()
             g = self._finished_output(np.array([nav.north_m, nav.east_m]), reached)
             return GncOutput(self._last, g, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
-        values = o.tolist()
         cmd = ActuatorCommand(values[kg.O_STEERING], values[kg.O_THROTTLE])
         self._last = cmd
         return CompiledGncOutput(cmd, values, reached, self._law, status)
