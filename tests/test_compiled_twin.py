@@ -315,3 +315,53 @@ def test_the_compiled_actuators_tell_what_the_reference_ones_do() -> None:
         seen_rate_limit |= com.rudder.rate_saturated
         seen_fault |= com.rudder.output != com.rudder.position
     assert seen_rate_limit and seen_fault  # the comparison met both the rate limit and the fault
+
+
+_WARM_THEN_FLY = """
+import json, sys
+from pathlib import Path
+import numba
+from numba.core.registry import CPUDispatcher
+import uvpilot.kernels as pkg
+from uvpilot.kernels.warm import warm_kernels
+import importlib, pkgutil
+
+warm_kernels()
+mods = [importlib.import_module("uvpilot.kernels." + m.name) for m in pkgutil.iter_modules(pkg.__path__)]
+kernels = {f"{m.__name__}.{k}": v for m in mods for k, v in vars(m).items() if isinstance(v, CPUDispatcher)}
+before = {k: len(v.signatures) for k, v in kernels.items()}
+
+from uvpilot.loading.catalogue import load_vessel
+from uvpilot.loading.missions import load_mission
+from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline
+from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
+from uvpilot.vehicles.usv.pipeline import GncParams
+
+for name in sys.argv[1:]:
+    mission = load_mission(Path(name))
+    vessel = load_vessel(mission.vessel)
+    pipe = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control))
+    plant = CompiledUsv(vessel, mission.sim)
+    nav = plant.nav()
+    pipe.start(mission.route(), nav)
+    for _ in range(500):
+        out = pipe.step(nav, plant.dt_s)
+        plant.step(out.command)
+        nav = plant.nav()
+print(json.dumps({k: len(v.signatures) - before[k] for k, v in kernels.items() if len(v.signatures) != before[k]}))
+"""
+
+
+def test_warming_compiles_every_signature_a_loop_stepped_from_python_calls() -> None:
+    """A daemon warms the kernels before its loop (:func:`uvpilot.kernels.warm.warm_kernels`); its first GNC
+    step must then find compiled code. In a fresh process: warm, then step the compiled pipeline and plant
+    from Python on a straight-line and a Hermite mission; no kernel may gain a signature (a compile)."""
+    import json
+    import subprocess
+    import sys
+
+    missions = [str(MISSIONS / "lake-survey.yaml"), str(MISSIONS / "thesis" / "alos-scenario1.yaml")]
+    done = subprocess.run([sys.executable, "-c", _WARM_THEN_FLY, *missions], capture_output=True, text=True,
+                          timeout=600, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == {}

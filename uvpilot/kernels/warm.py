@@ -81,6 +81,13 @@ def warm_kernels() -> None:
                 kg.gnc_step(kind, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
                             station_speed, station_p, law, law_p, look_p, switch_p, 0.05, ctrl_p, pipe_s, fol_s,
                             law_s, ctrl_s, 0.02, 0.02, north_m, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
+            floats, starts = kg.pack_segments([pts, chords, lengths, coef, radius, targets, speeds, need, sradius,
+                                               last_index, station_speed, station_p, law_p, look_p, switch_p, ctrl_p,
+                                               np.array([0.05])])
+            ints = np.concatenate([np.array([kind, law], dtype=np.int64), starts])
+            states, state_starts = kg.pack_segments([pipe_s, fol_s, law_s, ctrl_s])
+            kg.gnc_step_packed(ints, floats, states, state_starts, 0.04, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out,
+                               reached)
     vp = np.array([10.0, 20.0, 1.0, 5.0, 10.0, 1.0, 1.0, -0.5, 0.5, -5.0, 10.0])
     act_p = np.array([-0.5, 0.5, 5.0, 5.0, 1.0])
     act_s = np.zeros(kp.N_ACTUATOR_STATE)
