@@ -35,7 +35,7 @@ def test_every_shipped_scenario_loads_and_names_its_section(name):
 
 def test_the_report_runs_every_shipped_scenario_once():
     listed = [n for names in SECTION_SCENARIOS.values() for n in names]
-    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 29
+    assert sorted(listed) == sorted(shipped.scenario_names()) and len(set(listed)) == len(listed) == 32
     assert tuple(SECTION_SCENARIOS) == tuple(SECTIONS)
 
 
@@ -211,3 +211,23 @@ def test_a_users_copy_with_a_later_fault_runs_through_the_report(tmp_path, capsy
         assert crash_s(late, c) - crash_s(ship, c) == pytest.approx(10.0, abs=0.015)
     thrust = {r["ours"] for r in rows if r["metric"].startswith("most level thrust")}
     assert thrust == {"9.60 (weight 13.73)"}
+
+
+@pytest.mark.parametrize("old, new, field, message", [
+    ("  speed_ref_after_mps: 0.53", "", "params.speed_step_s",
+     "a speed step needs both speed_step_s and speed_ref_after_mps; speed_ref_after_mps is missing"),
+    ("  speed_step_s: 10.0", "", "params.speed_ref_after_mps",
+     "a speed step needs both speed_step_s and speed_ref_after_mps; speed_step_s is missing"),
+    ("mass_change_s: 5.0", "mass_change_s: -5.0", "params.mass_change_s", "expected a number >= 0, got -5"),
+    ("metrics_from_s: 10.0", "metrics_from_s: later", "params.metrics_from_s", "expected a number >= 0"),
+])
+def test_a_bad_lpv_staging_is_refused_at_its_field(tmp_path, old, new, field, message):
+    text = shipped.scenario_file("4.4-scenario1-cruise").read_text(encoding="utf-8")
+    line = next(ln for ln in text.splitlines() if ln.lstrip().startswith(old.strip()))
+    bad = text.replace(line, line.replace(old, new) if new else "", 1)
+    path = tmp_path / "bad.yaml"
+    path.write_text(bad, encoding="utf-8")
+    with pytest.raises(MissionError) as err:
+        load_scenario(str(path))
+    assert f"{path}:" in str(err.value) and f": {field}: " in str(err.value), str(err.value)
+    assert message in str(err.value)

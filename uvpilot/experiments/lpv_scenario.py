@@ -1,14 +1,19 @@
 """Scenarios of thesis 4.4.4 for the LPV fault-tolerant controller, run in process.
 
-Two scenarios (``uvpilot/shipped/scenarios/4.4-scenario*.yaml``), each flown by the proposed controller (LPV gains scheduled on the
-estimated mass and rudder effectiveness, smooth switch (225)) and by the fixed gain
-``K_st1`` (the vertex gain at m = 23.8 kg, healthy rudder, which the thesis calls
-its LQR):
+The scenarios (``uvpilot/shipped/scenarios/4.4-scenario*.yaml``) are each flown by the proposed controller
+(LPV gains scheduled on the estimated mass and rudder effectiveness, smooth switch (225)) and by the fixed
+gain ``K_st1`` (the vertex gain at m = 23.8 kg, healthy rudder, which the thesis calls its LQR):
 
-- ``mass``: the vessel carries 63.8 kg while the controllers are designed around
+- ``4.4-scenario1``: the vessel carries 63.8 kg from the start while the controllers are designed around
   23.8 kg; it starts at rest, heading 0, and tracks 0.5 m/s and 45 deg.
-- ``rudder_fault``: 23.8 kg, starting at 0.5 m/s and heading 0, tracking 45 deg;
-  the rudder loses 50 % of its effectiveness at 4 s.
+- ``4.4-scenario2``: 23.8 kg, starting at 0.5 m/s and heading 0, tracking 45 deg; the rudder loses 50 % of
+  its effectiveness at 4 s.
+- ``4.4-scenario1-cruise`` and ``4.4-scenario2-turn`` (docs/thesis-deviations.md item 123): the mass changes
+  in cruise before a speed step; the fault strikes mid-turn. ``4.4-scenario2-turn-bounded`` flies the
+  latter with the input-bounded vertex design of item 124 (:func:`design_for`).
+
+A scenario's references, true mass and fault are functions of time (:class:`LpvScenario`); the RMS
+metrics are taken from its ``metrics_from_s``.
 
 The plant is the thesis's design model (178) with hard actuator saturation (+-2 N,
 +-30 deg), deliberately, not the vehicle's pipeline and SITL plant: on the 3-DOF model
@@ -40,7 +45,7 @@ from uvpilot.loading.catalogue import load_lpv_params
 if TYPE_CHECKING:  # the loader builds this module's LpvScenario; importing it here would be a cycle
     from uvpilot.loading.scenarios import ScenarioFile
 
-__all__ = ["LpvScenario", "LpvRun", "LpvDesign", "METRICS", "CONTROLLERS", "design", "run", "open_loop",
+__all__ = ["LpvScenario", "LpvRun", "LpvDesign", "METRICS", "CONTROLLERS", "design", "design_for", "run", "open_loop",
            "report_rows"]
 
 CONTROLLERS = ("proposed", "fixed_kst1")
@@ -59,6 +64,31 @@ class LpvScenario:
     true_mass_kg: float = 23.8
     rudder_loss: float = 0.0
     rudder_loss_start_s: float = math.inf
+    initial_heading_deg: float = 0.0
+    heading_step_s: float = 0.0
+    mass_change_s: float = 0.0
+    speed_step_s: float = math.inf
+    speed_ref_after_mps: float = math.nan
+    metrics_from_s: float = 0.0
+    design_weight_scale: float = 1.0
+    design_bound_heading_deg: float = 0.0
+
+    @property
+    def design_key(self) -> tuple[float, float]:
+        """What picks this scenario's design (:func:`design_for`): the weights' scale and the bounded step."""
+        return (self.design_weight_scale, self.design_bound_heading_deg)
+
+    def heading_ref_at_deg(self, t_s: float) -> float:
+        """The heading reference: ``initial_heading_deg`` before ``heading_step_s``, ``heading_ref_deg`` from then."""
+        return self.heading_ref_deg if t_s >= self.heading_step_s else self.initial_heading_deg
+
+    def speed_ref_at_mps(self, t_s: float) -> float:
+        """The surge-speed reference: ``speed_ref_mps``, then ``speed_ref_after_mps`` from ``speed_step_s``."""
+        return self.speed_ref_after_mps if t_s >= self.speed_step_s else self.speed_ref_mps
+
+    def mass_at_kg(self, t_s: float, nominal_kg: float) -> float:
+        """The true mass: the design's nominal ``nominal_kg`` before ``mass_change_s``, ``true_mass_kg`` from then."""
+        return self.true_mass_kg if t_s >= self.mass_change_s else nominal_kg
 
 
 @dataclass(frozen=True)
@@ -105,7 +135,7 @@ class _DesignModelPlant:
 
     def __init__(self, model: LpvUsvModel, scn: LpvScenario, nan_at_s: float | None) -> None:
         self._model, self._scn, self._nan_at_s = model, scn, nan_at_s
-        self._x = np.array([scn.initial_speed_mps, 0.0, 0.0])
+        self._x = np.array([scn.initial_speed_mps, math.radians(scn.initial_heading_deg), 0.0])
         self._k = 0
 
     @property
@@ -125,7 +155,8 @@ class _DesignModelPlant:
     def step(self, u: ArrayLike, dt_s: float) -> np.ndarray:
         scn = self._scn
         eff = np.array([1.0, 1.0 - scn.rudder_loss if self.t_s >= scn.rudder_loss_start_s else 1.0])
-        self._x = self._model.step(self._x, u, dt_s, scn.true_mass_kg, eff)
+        mass_kg = scn.mass_at_kg(self.t_s, self._model.params.mass_min_kg)
+        self._x = self._model.step(self._x, u, dt_s, mass_kg, eff)
         self._k += 1
         return self._x.copy()
 
@@ -156,6 +187,18 @@ def design(params: LpvUsvParams | None = None, cache_dir: str | Path | None = No
     return lpv_design(params or load_lpv_params(), cache_dir)
 
 
+def design_for(scn: LpvScenario, cache_dir: str | Path | None = None) -> LpvDesign:
+    """The design ``scn`` flies: :func:`design`, or with its weights scaled by ``design_weight_scale`` and, for a
+    ``design_bound_heading_deg`` other than 0, the thrust and rudder bounds held from that heading step
+    (docs/thesis-deviations.md item 124)."""
+    if scn.design_key == (1.0, 0.0):
+        return design(cache_dir=cache_dir)
+    bounded = ()
+    if scn.design_bound_heading_deg != 0.0:
+        bounded = (np.array([0.0, 0.0, 0.0, math.radians(scn.design_bound_heading_deg), 0.0]),)
+    return lpv_design(load_lpv_params(), cache_dir, weight_scale=scn.design_weight_scale, bounded_states=bounded)
+
+
 def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | None = None) -> LpvRun:
     """Fly ``scn`` with ``controller`` (one of :data:`CONTROLLERS`) on the design model (178).
 
@@ -171,8 +214,11 @@ def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | Non
         fixed = VertexGains(K=des.gains.K[des.kst1_index:des.kst1_index + 1], X=des.gains.X,
                             gamma=des.gains.gamma, solver=des.gains.solver)
         ctl = LpvFtcController(ctl_params, fixed, None)
-    y_ref = np.array([scn.speed_ref_mps, math.radians(scn.heading_ref_deg)])
-    res = fly(_DesignModelPlant(model, scn, nan_at_s), _EstimatingController(ctl, des), lambda _: y_ref,
+
+    def y_ref(t_s: float) -> np.ndarray:
+        return np.array([scn.speed_ref_at_mps(t_s), math.radians(scn.heading_ref_at_deg(t_s))])
+
+    res = fly(_DesignModelPlant(model, scn, nan_at_s), _EstimatingController(ctl, des), y_ref,
               dt_s=scn.dt_s, n_steps=int(round(scn.duration_s / scn.dt_s)), sample="before",
               estimates=lambda d: {"mass_hat_kg": d["mass_hat_kg"], "eff_hat": d["eff_hat"]},
               signals=lambda d, _: {"raw_cmd": d["raw"], "fallback": bool(d["fallback"])})
@@ -224,8 +270,15 @@ def _time_within(t: np.ndarray, v: np.ndarray, target: float, tol: float) -> flo
     return float(t[bad[-1] + 1])
 
 
+def _window(r: LpvRun, scn: LpvScenario) -> np.ndarray:
+    """The samples the RMS metrics are taken over: from ``metrics_from_s`` to the end."""
+    return r.t_s >= scn.metrics_from_s - 1e-9
+
+
 def _rms_speed_error(r: LpvRun, scn: LpvScenario) -> float:
-    return round(float(np.sqrt(np.mean((r.x[:, 0] - scn.speed_ref_mps) ** 2))), 4)
+    w = _window(r, scn)
+    ref = np.array([scn.speed_ref_at_mps(t) for t in r.t_s[w]])
+    return round(float(np.sqrt(np.mean((r.x[w, 0] - ref) ** 2))), 4)
 
 
 def _max_rudder_command(r: LpvRun, scn: LpvScenario) -> float:
@@ -237,12 +290,19 @@ def _max_yaw_rate(r: LpvRun, scn: LpvScenario) -> float:
 
 
 def _rms_heading_error(r: LpvRun, scn: LpvScenario) -> float:
-    err = np.degrees(np.abs(r.x[:, 1] - math.radians(scn.heading_ref_deg)))
+    w = _window(r, scn)
+    ref = np.radians([scn.heading_ref_at_deg(t) for t in r.t_s[w]])
+    err = np.degrees(np.abs(r.x[w, 1] - ref))
     return round(float(np.sqrt(np.mean(err ** 2))), 3)
 
 
 def _mass_settle(r: LpvRun, scn: LpvScenario) -> float:
-    return round(_time_within(r.t_s, r.mass_hat_kg, scn.true_mass_kg, 0.05), 2)
+    """From the first moment the true mass can be read off the motion: the mass change, or the first
+    speed change after it when the mass changes in steady cruise (at a steady speed (178) does not
+    depend on the mass, docs/thesis-deviations.md item 49)."""
+    seen_from = scn.mass_change_s if math.isinf(scn.speed_step_s) else max(scn.mass_change_s, scn.speed_step_s)
+    after = r.t_s >= seen_from - 1e-9
+    return round(_time_within(r.t_s[after], r.mass_hat_kg[after], scn.true_mass_kg, 0.05) - seen_from, 2)
 
 
 def _rudder_effectiveness_end(r: LpvRun, scn: LpvScenario) -> float:
@@ -265,11 +325,13 @@ METRICS = {
 def report_rows(scenarios: Sequence[ScenarioFile], des: LpvDesign | None = None) -> list[dict[str, Any]]:
     """Thesis-versus-ours rows for the claims of 4.4.4: per scenario, one row per metric its file's
     ``thesis:`` names (in that order) and controller."""
-    des = des or design()
+    designs: dict[tuple[float, float], LpvDesign] = {} if des is None else {(1.0, 0.0): des}
     rows: list[dict[str, Any]] = []
     for f in scenarios:
         scn: LpvScenario = f.params
-        runs = {c: run(scn, c, des) for c in f.controllers}
+        if scn.design_key not in designs:
+            designs[scn.design_key] = design_for(scn)
+        runs = {c: run(scn, c, designs[scn.design_key]) for c in f.controllers}
         for metric in f.thesis:
             label, value, applies = METRICS[metric]
             for c in f.controllers:

@@ -36,7 +36,8 @@ SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "4.2": ("4.2-scenario1a", "4.2-scenario1b", "4.2-scenario2", "4.2-scenario3", "4.2-scenario1b-feasible",
             "4.2-scenario2-c-1m", "4.2-scenario1a-trim", "4.2-scenario1b-trim"),
     "4.3": ("4.3-scenario1", "4.3-scenario2"),
-    "4.4": ("4.4-scenario1", "4.4-scenario2"),
+    "4.4": ("4.4-scenario1", "4.4-scenario2", "4.4-scenario1-cruise", "4.4-scenario2-turn",
+            "4.4-scenario2-turn-bounded"),
     "4.4.5": ("4.4.5-takeoff",),
     "5.3": ("5.3-formation-s1", "5.3-formation-s2", "5.3-formation-s3", "5.3-single-uav"),
 })

@@ -221,17 +221,30 @@ def _read_formation(sec: Section, name: str, label: str) -> FormationCase:
 
 
 def _read_lpv(sec: Section, name: str, label: str) -> LpvScenario:
+    if sec.has("speed_step_s") != sec.has("speed_ref_after_mps"):
+        given, missing = ("speed_step_s", "speed_ref_after_mps")[::1 if sec.has("speed_step_s") else -1]
+        sec.fail_key(given, f"a speed step needs both speed_step_s and speed_ref_after_mps; {missing} is missing")
     return sec.build(LpvScenario, name=name, duration_s=sec.number("duration_s", gt=0.0),
                      dt_s=sec.number("dt_s", gt=0.0, le=0.1), speed_ref_mps=sec.number("speed_ref_mps", ge=0.0),
                      heading_ref_deg=sec.number("heading_ref_deg", ge=-180.0, le=180.0),
                      initial_speed_mps=sec.number("initial_speed_mps", ge=0.0),
                      true_mass_kg=sec.number("true_mass_kg", gt=0.0),
                      rudder_loss=sec.number("rudder_loss", 0.0, ge=0.0, lt=1.0),
-                     rudder_loss_start_s=sec.number("rudder_loss_start_s", math.inf, ge=0.0, allow_inf=True))
+                     rudder_loss_start_s=sec.number("rudder_loss_start_s", math.inf, ge=0.0, allow_inf=True),
+                     initial_heading_deg=sec.number("initial_heading_deg", 0.0, ge=-180.0, le=180.0),
+                     heading_step_s=sec.number("heading_step_s", 0.0, ge=0.0),
+                     mass_change_s=sec.number("mass_change_s", 0.0, ge=0.0),
+                     speed_step_s=sec.number("speed_step_s", math.inf, ge=0.0, allow_inf=True),
+                     speed_ref_after_mps=sec.number("speed_ref_after_mps", math.nan, ge=0.0),
+                     metrics_from_s=sec.number("metrics_from_s", 0.0, ge=0.0),
+                     design_weight_scale=sec.number("design_weight_scale", 1.0, gt=0.0),
+                     design_bound_heading_deg=sec.number("design_bound_heading_deg", 0.0, ge=0.0, le=180.0))
 
 
 _LPV_KEYS = ("duration_s", "dt_s", "speed_ref_mps", "heading_ref_deg", "initial_speed_mps", "true_mass_kg",
-             "rudder_loss", "rudder_loss_start_s")
+             "rudder_loss", "rudder_loss_start_s", "initial_heading_deg", "heading_step_s", "mass_change_s",
+             "speed_step_s", "speed_ref_after_mps", "metrics_from_s", "design_weight_scale",
+             "design_bound_heading_deg")
 
 
 def _read_quad_lpv(sec: Section, name: str, label: str) -> QuadLpvScenario:
