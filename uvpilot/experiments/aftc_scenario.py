@@ -55,6 +55,7 @@ if TYPE_CHECKING:  # the loader builds this module's YawMomentFault; importing i
 __all__ = [
     "YawMomentFault",
     "CONTROLLERS",
+    "CLAIM_KEYS",
     "AftcDesign",
     "design_gains",
     "fault_moment_usv",
@@ -85,6 +86,10 @@ class YawMomentFault:
 
 
 CONTROLLERS = ("normal", "adaptive")
+#: the metrics of the report rows, which a scenario file's ``claims:`` may name (the thesis's words are here)
+CLAIM_KEYS = ("xtrack_max_m", "xtrack_deviation_max_m", "heading_deviation_max_deg", "heading_error_rms_deg",
+              "lookahead_std_m", "tau_cmd_max_nm", "f_hat_settle_s", "f_hat_within_10pct_fraction",
+              "f_hat_rms_error_nm")
 
 
 def fault_moment_usv(*args, fault: YawMomentFault | None = None, **kwargs) -> SimulatedUsv:  # type: ignore[no-untyped-def]
@@ -358,28 +363,28 @@ def report_rows(scenarios: Sequence[ScenarioFile], design: AftcDesign = AftcDesi
             run = run_scenario(f.params, c, name=f.name, mission=mission, design=design, gains=g)
             mets[c] = {**scenario_metrics(run), **fault_deviation(run, base[key])}
 
-        def row(metric: str, controller: str, thesis: str, ours: float) -> None:
+        def row(metric: str, key: str, controller: str, thesis: str) -> None:
             rows.append({"section": "4.3", "scenario": f.row_label, "metric": metric, "controller": controller,
-                         "thesis": thesis, "ours": round(ours, 4)})
+                         "thesis": thesis, "ours": round(mets[controller][key], 4),
+                         "claim": f.checkable(key, controller)})
 
         for c in f.controllers:
-            row("max |cross-track error| in fault window, m", c,
-                "smaller with adaptive (Fig. 4.35/4.38, no number)", mets[c]["xtrack_max_m"])
-            row("max cross-track deviation from the fault-free run, m", c,
-                "smaller with adaptive (Fig. 4.35/4.38, no number)", mets[c]["xtrack_deviation_max_m"])
-            row("max heading deviation from the fault-free run, deg", c,
-                "smaller with adaptive (Fig. 4.36/4.39, no number)", mets[c]["heading_deviation_max_deg"])
-            row("RMS heading error in fault window, deg", c,
-                "smaller with adaptive (Fig. 4.36/4.39, no number)", mets[c]["heading_error_rms_deg"])
-            row("std of lookahead distance in fault window, m", c,
-                "less and smoother with adaptive (Fig. 4.36/4.39)", mets[c]["lookahead_std_m"])
-            row("max |commanded yaw moment|, N m (limit 0.42)", c, "not stated", mets[c]["tau_cmd_max_nm"])
+            row("max |cross-track error| in fault window, m", "xtrack_max_m", c,
+                "smaller with adaptive (Fig. 4.35/4.38, no number)")
+            row("max cross-track deviation from the fault-free run, m", "xtrack_deviation_max_m", c,
+                "smaller with adaptive (Fig. 4.35/4.38, no number)")
+            row("max heading deviation from the fault-free run, deg", "heading_deviation_max_deg", c,
+                "smaller with adaptive (Fig. 4.36/4.39, no number)")
+            row("RMS heading error in fault window, deg", "heading_error_rms_deg", c,
+                "smaller with adaptive (Fig. 4.36/4.39, no number)")
+            row("std of lookahead distance in fault window, m", "lookahead_std_m", c,
+                "less and smoother with adaptive (Fig. 4.36/4.39)")
+            row("max |commanded yaw moment|, N m (limit 0.42)", "tau_cmd_max_nm", c, "not stated")
         if "adaptive" in mets:
-            a = mets["adaptive"]
-            row("fault estimate within 10 % of peak, s after onset", "adaptive",
-                "'well and rapidly estimated' (Fig. 4.37/4.40)", a["f_hat_settle_s"])
-            row("fraction of time from onset + 10 s with the estimate within 10 %", "adaptive",
-                "'well and rapidly estimated' (Fig. 4.37/4.40)", a["f_hat_within_10pct_fraction"])
-            row("RMS fault estimation error from onset + 10 s, N m", "adaptive",
-                "'consistently estimated' (Fig. 4.37/4.40)", a["f_hat_rms_error_nm"])
+            row("fault estimate within 10 % of peak, s after onset", "f_hat_settle_s", "adaptive",
+                "'well and rapidly estimated' (Fig. 4.37/4.40)")
+            row("fraction of time from onset + 10 s with the estimate within 10 %", "f_hat_within_10pct_fraction",
+                "adaptive", "'well and rapidly estimated' (Fig. 4.37/4.40)")
+            row("RMS fault estimation error from onset + 10 s, N m", "f_hat_rms_error_nm", "adaptive",
+                "'consistently estimated' (Fig. 4.37/4.40)")
     return rows

@@ -154,5 +154,5 @@ def report_rows(scenarios: Sequence[ScenarioFile]) -> list[dict[str, object]]:
                 ours: object = (f"{int(mets[key])} of {run.summary.waypoints_total}" if key == "waypoints_reached"
                                 else round(mets[key], 4))
                 rows.append({"section": "3.1.4", "scenario": f.row_label, "metric": label, "controller": c,
-                             "thesis": f.claim(key, c), "ours": ours})
+                             "thesis": f.claim(key, c), "ours": ours, "claim": f.checkable(key, c)})
     return rows

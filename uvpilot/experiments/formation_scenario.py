@@ -182,7 +182,7 @@ def report_rows(scenarios: Sequence[ScenarioFile]) -> list[dict[str, Any]]:
                 rows.append({"section": "5.3", "scenario": f.row_label, "metric": metric, "controller": law,
                              "thesis": claim(key, law),
                              "ours": round(ours, 3) if isinstance(ours, float) else ours,
-                             **({"note": note} if note else {})})
+                             "claim": f.checkable(key, law), **({"note": note} if note else {})})
 
             row("every UAV stays controlled", "controlled", "yes" if r.controlled else "no",
                 "" if r.controlled else f"{r.failure} (docs/thesis-deviations.md, items 98 and 103)")

@@ -275,5 +275,6 @@ def report_rows(scenarios: Sequence[ScenarioFile], des: LpvDesign | None = None)
             for c in f.controllers:
                 if c in applies:
                     rows.append(dict(section="4.4", scenario=f.row_label, metric=label, controller=c,
-                                     thesis=f.claim(metric, c), ours=value(runs[c], scn)))
+                                     thesis=f.claim(metric, c), ours=value(runs[c], scn),
+                                     claim=f.checkable(metric, c)))
     return rows

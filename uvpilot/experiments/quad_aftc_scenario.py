@@ -79,6 +79,7 @@ __all__ = [
     "DT_S",
     "QuadAftcScenario",
     "THESIS_KEYS",
+    "CLAIM_KEYS",
     "CONTROLLERS",
     "QuadAftcRun",
     "make_controller",
@@ -141,6 +142,8 @@ class QuadAftcScenario:
 
 
 CONTROLLERS = ("normal", "adaptive")
+#: report rows whose thesis words the runner holds, which a scenario file's ``claims:`` may name too
+CLAIM_KEYS = ("pwm_max",)
 
 
 @dataclass(frozen=True)
@@ -301,7 +304,8 @@ def _survival_rows(f: ScenarioFile, sc: QuadAftcScenario, design: QuadAftcDesign
         crashes = [m["crash_time_s"] for m in mets if m["crashed"]]
         rows.append({"section": "4.2", "scenario": f.row_label,
                      "metric": f"survives (no crash, settles within 5 %), noise seeds 0-{n - 1}", "controller": c,
-                     "thesis": f.claim("survival", c), "ours": f"{len(alive)} of {n}"})
+                     "thesis": f.claim("survival", c), "ours": f"{len(alive)} of {n}",
+                     "claim": f.checkable("survival", c)})
         over = sorted(m["overshoot_pct"] for m in alive)
         rows.append({"section": "4.2", "scenario": f.row_label,
                      "metric": f"altitude overshoot of the survivors, % (median, range), seeds 0-{n - 1}",
@@ -351,11 +355,13 @@ def report_rows(scenarios: Sequence[ScenarioFile], design: QuadAftcDesign | None
                 rows.append({"section": "4.2", "scenario": label, "metric": name, "controller": c,
                              "thesis": f.claim(metric, c),
                              "ours": f"crashed at {m['crash_time_s']:.2f} s" if m["crashed"] else round(m[metric], 3),
-                             "note": note if metric == "overshoot_pct" else ""})
+                             "note": note if metric == "overshoot_pct" else "", "claim": f.checkable(metric, c)})
             rows.append({"section": "4.2", "scenario": label, "metric": "crash", "controller": c,
-                         "thesis": f.claim("crashed", c), "ours": "yes" if m["crashed"] else "no"})
+                         "thesis": f.claim("crashed", c), "ours": "yes" if m["crashed"] else "no",
+                         "claim": f.checkable("crashed", c)})
             rows.append({"section": "4.2", "scenario": label, "metric": "max PWM (limit 0.05)",
-                         "controller": c, "thesis": "within [0, 0.05]", "ours": round(m["pwm_max"], 5)})
+                         "controller": c, "thesis": "within [0, 0.05]", "ours": round(m["pwm_max"], 5),
+                         "claim": f.checkable("pwm_max", c)})
             if "f_hat_max_error_pwm" in m:
                 rows.append({"section": "4.2", "scenario": label,
                              "metric": "max |f_hat - f| from onset + 10 s, PWM", "controller": c,

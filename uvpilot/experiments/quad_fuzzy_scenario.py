@@ -46,10 +46,12 @@ from uvpilot.loading.catalogue import load_airframe
 if TYPE_CHECKING:  # the loader builds this module's QuadFuzzyScenario; importing it here would be a cycle
     from uvpilot.loading.scenarios import ScenarioFile
 
-__all__ = ["QuadFuzzyScenario", "QuadFuzzyRun", "THESIS_KEYS", "CONTROLLERS", "AXES", "design", "run",
+__all__ = ["QuadFuzzyScenario", "QuadFuzzyRun", "THESIS_KEYS", "CLAIM_KEYS", "CONTROLLERS", "AXES", "design", "run",
            "scenario_metrics", "membership_admissible", "report_rows"]
 
 CONTROLLERS = ("baseline", "proposed")
+#: report rows whose thesis words the runner holds, which a scenario file's ``claims:`` may name too
+CLAIM_KEYS = ("settling_z_s", "pwm_range", "crashed")
 #: Metric axes and their state indices.
 AXES = {"x": 0, "y": 1, "z": 2}
 #: the claims a 4.1 scenario file's ``thesis:`` states: the largest error per axis after the fault
@@ -232,18 +234,20 @@ def report_rows(scenarios: Sequence[ScenarioFile], gain: TrackingGain | None = N
                 rows.append({"section": "4.1", "scenario": f.row_label, "metric": f"max |{axis} error| after fault, m",
                              "controller": c, "thesis": f.claim(f"max_{axis}_error_m", c),
                              "ours": round(m[f"deviation_{axis}_m"], 4),
-                             "note": notes.get(axis, "") if c == "proposed" else ""})
+                             "note": notes.get(axis, "") if c == "proposed" else "",
+                             "claim": f.checkable(f"max_{axis}_error_m", c)})
             rows.append({"section": "4.1", "scenario": f.row_label,
                          "metric": f"settling of z to {scn.settle_band_m} m after fault, s", "controller": c,
                          "thesis": "faster with the proposed controller (Fig. 4.3/4.8)",
                          "ours": (round(m["settling_z_s"], 2) if math.isfinite(m["settling_z_s"])
                                   else f"not within {scn.settle_band_m} m at the end ({scn.duration_s:g} s)"),
-                         "note": notes.get("settling", "") if c == "proposed" else ""})
+                         "note": notes.get("settling", "") if c == "proposed" else "",
+                         "claim": f.checkable("settling_z_s", c)})
             rows.append({"section": "4.1", "scenario": f.row_label, "metric": "PWM range (limits [0, 0.05])",
                          "controller": c, "thesis": "within [0, 0.05] (Fig. 4.6/4.11)",
-                         "ours": f"[{m['pwm_min']:.4f}, {m['pwm_max']:.4f}]"})
+                         "ours": f"[{m['pwm_min']:.4f}, {m['pwm_max']:.4f}]", "claim": f.checkable("pwm_range", c)})
             rows.append({"section": "4.1", "scenario": f.row_label, "metric": "crashed", "controller": c,
-                         "thesis": "no", "ours": "yes" if m["crashed"] else "no"})
+                         "thesis": "no", "ours": "yes" if m["crashed"] else "no", "claim": f.checkable("crashed", c)})
         if "proposed" in mets:
             rows.append({"section": "4.1", "scenario": f.row_label, "metric": "largest gain factor K_bar / K",
                          "controller": "proposed", "thesis": None, "ours": round(mets["proposed"]["gain_factor_max"], 3)})

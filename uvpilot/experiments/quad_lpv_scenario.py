@@ -177,5 +177,6 @@ def report_rows(scenarios: Sequence[ScenarioFile], gain: PolytopicGain | None = 
         for metric in f.thesis:
             for c in f.controllers:
                 rows.append(dict(section="4.4.5", scenario=f.row_label, metric=metric, controller=c,
-                                 thesis=f.claim(metric, c), ours=round(res[c][metric], 4)))
+                                 thesis=f.claim(metric, c), ours=round(res[c][metric], 4),
+                                 claim=f.checkable(metric, c)))
     return rows

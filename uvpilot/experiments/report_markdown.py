@@ -94,7 +94,10 @@ def write_markdown(rows: Sequence[Mapping[str, Any]], out: TextIO, *, command: s
     out.write("\nEach row's verdict follows one rule, written down before any row was judged\n"
               "(`uvpilot/experiments/report_verdict.py`): reproduced (within 30 % of the thesis's number),\n"
               "same direction (ordered against the other controllers as the thesis's are), not reproduced,\n"
-              "or not comparable (the thesis gives no number, or words); the last two give their reason.\n\n")
+              "or not comparable (the thesis gives no number, or words); the last two give their reason.\n"
+              "A claim in words that the scenario file restates in a checkable form (`claims:`, e.g.\n"
+              "lower than the baseline, within [0, 0.05]) is same direction where ours bear it out and not\n"
+              "reproduced where they refute it; the note says what was checked.\n\n")
     out.write("| section | " + " | ".join(VERDICTS) + " | rows |\n|" + " --- |" * (len(VERDICTS) + 2) + "\n")
     for sec, c in section_counts(rows).items():
         out.write(f"| {_escape(sec)} | " + " | ".join(str(c[v]) for v in VERDICTS) + f" | {sum(c.values())} |\n")

@@ -15,8 +15,24 @@ Markdown and a fresh report give the same verdicts:
 
 The last two carry a one-line reason: the row's own note where it has one (why ours differ),
 otherwise what the rule found. The rule does not read words: a claim the thesis makes only in
-words ("eliminated by ALOS against LOS") is ``not comparable`` here even where our numbers bear it
-out or refute it; such a claim is tested, where it is, by the scenario tests.
+words ("eliminated by ALOS against LOS") is ``not comparable`` unless the row also carries it in a
+structured form (a :class:`uvpilot.experiments.report_claims.Claim`, the scenario file's
+``claims:``), added after the rule above and judged thus:
+
+- the thesis's words stay in the thesis cell; the row's ``claim`` is checked against the printed
+  cells (:func:`uvpilot.experiments.report_claims.check`): ours, and for a comparison the cell of
+  the named controller in the same section, scenario and metric;
+- a claim that holds is ``same direction``, whatever its form (an ordering, a bound, an outcome
+  such as ``crash: no``): the issue's ``reproduced`` is a number within 30 % of the thesis's, and
+  words carry no number to be within 30 % of; its reason says what held;
+- a claim that is refuted is ``not reproduced``, as is one our own cell cannot answer (a crash where
+  the thesis claims a size: ``crashed at 30.69 s`` is not below anything);
+- a comparison whose other controller's cell is not a number (it crashed) or has no row is
+  ``not comparable``, saying so;
+- a row whose thesis value is a number is judged by the number, never by a claim (the loader
+  refuses a claim there).
+
+Where a row has its own note, the note is the reason printed, as for every row.
 """
 
 from __future__ import annotations
@@ -27,6 +43,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from uvpilot.experiments.report_cells import cell_text
+from uvpilot.experiments.report_claims import Claim, check
 
 __all__ = ["VERDICTS", "REPRODUCED", "SAME_DIRECTION", "NOT_REPRODUCED", "NOT_COMPARABLE", "TOLERANCE",
            "judge", "with_verdicts", "section_counts"]
@@ -49,10 +66,25 @@ def _sign(x: float) -> int:
     return (x > 0) - (x < 0)
 
 
+def _judge_claim(claim: Claim, row: Mapping[str, Any], others: Sequence[Mapping[str, Any]],
+                 note: str) -> tuple[str, str]:
+    """(verdict, reason) of a row whose thesis value is words with a structured ``claim``."""
+    theirs = next((cell_text(o["ours"]) for o in others if str(o["controller"]) == claim.against), None)
+    found = check(claim, cell_text(row["ours"]), theirs)
+    if found.holds:
+        return SAME_DIRECTION, note or f"holds: {found.why}"
+    if found.holds is None and not found.ours_unreadable:
+        return NOT_COMPARABLE, note or f"the claim ({claim}) cannot be checked: {found.why}"
+    return NOT_REPRODUCED, note or (f"refuted: {found.why}" if found.holds is False else found.why)
+
+
 def judge(row: Mapping[str, Any], others: Sequence[Mapping[str, Any]]) -> tuple[str, str]:
     """(verdict, reason) of ``row``; ``others``: the other rows of its section, scenario and metric."""
     thesis, ours = _number(row["thesis"]), _number(row["ours"])
     note = str(row.get("note") or "")
+    claim = row.get("claim")
+    if thesis is None and isinstance(claim, Claim):
+        return _judge_claim(claim, row, others, note)
     if thesis is None:
         text = cell_text(row["thesis"])
         why = "the thesis gives no number" if text == "-" else "the thesis's claim is in words"

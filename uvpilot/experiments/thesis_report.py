@@ -3,7 +3,8 @@
 The scenarios are files (``uvpilot/shipped/scenarios/<section>-<name>.yaml``, read by
 :mod:`uvpilot.loading.scenarios`); each names its runner, whose ``report_rows(scenarios)``
 gives one row per table entry or claim, ``{section, scenario, metric, controller, thesis,
-ours}`` (and ``note``, the reason ours differ, where a row has one). A user's own scenario file (a shipped one with another fault time, say) runs the
+ours}`` (and ``note``, the reason ours differ, where a row has one; ``claim``, the thesis's words in
+a checkable form, where the file gives one: :mod:`uvpilot.experiments.report_claims`). A user's own scenario file (a shipped one with another fault time, say) runs the
 same way (``uvpilot thesis-report --scenario FILE``). The thesis column is a
 number where the thesis prints one, otherwise its claim in words. Nothing is tuned to
 match: where ours differ, the row says so in ``ours`` and the README explains why.
@@ -72,7 +73,8 @@ def scenario_rows(scenarios: Sequence[ScenarioFile]) -> list[dict[str, Any]]:
             missing = [c for c in COLUMNS if c not in row]
             if missing:
                 raise ValueError(f"section {scenarios[i].section} produced a row without {missing}: {row}")
-            rows.append({c: row[c] for c in COLUMNS} | ({"note": row["note"]} if row.get("note") else {}))
+            rows.append({c: row[c] for c in COLUMNS} | ({"note": row["note"]} if row.get("note") else {})
+                        | ({"claim": row["claim"]} if row.get("claim") is not None else {}))
         i = j
     return rows
 

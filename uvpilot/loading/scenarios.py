@@ -8,7 +8,15 @@ A scenario file is YAML (the shipped ones are ``uvpilot/shipped/scenarios/<secti
     controllers: [normal, adaptive]
     params: {...}                  # the runner's scenario dataclass, field by field (units in the names)
     thesis: {metric: claim}        # what the thesis states, per metric: one claim, or one per controller
+    claims: {metric: {controller: {lower_than: baseline}}}   # a claim in words, checkable (below)
     mission: thesis/alos-scenario1 # only for runners that fly a mission (a shipped name or a path)
+
+``claims:`` restates a claim the thesis makes in words in one of the forms of
+:mod:`uvpilot.experiments.report_claims` (``lower_than``/``higher_than``/``same_as`` a controller,
+``below``/``above`` a number, ``within: [lo, hi]``, ``equals: "words"``), per metric either for
+every controller (a bound or an outcome) or per controller; the row keeps showing the thesis's
+words. A claim is refused where the file's thesis value for that row is a number (the number is
+judged) and a comparison must name another controller of the file.
 
 A load returns a complete :class:`ScenarioFile` or raises :class:`uvpilot.errors.MissionError`
 naming the file, the 1-based line, the dotted field and what was expected; unknown keys are
@@ -37,6 +45,7 @@ from uvpilot.experiments.alos_scenario import AlosScenario
 from uvpilot.experiments.fixedwing_rudder_scenario import StuckSurfaceCase
 from uvpilot.experiments.formation_scenario import FormationCase
 from uvpilot.experiments.lpv_scenario import LpvScenario
+from uvpilot.experiments.report_claims import CLAIM_KINDS, COMPARISONS, Claim
 from uvpilot.experiments.quad_aftc_scenario import QuadAftcScenario
 from uvpilot.experiments.quad_fuzzy_scenario import QuadFuzzyScenario
 from uvpilot.experiments.quad_lpv_scenario import QuadLpvScenario
@@ -50,7 +59,7 @@ __all__ = ["MODELS", "RUNNERS", "ScenarioFile", "load_scenario", "parse_scenario
 
 #: ``model:`` physical = the vehicle kind's own plant; design = the thesis's design model of the section
 MODELS = ("physical", "design")
-_ROOT_KEYS = ("runner", "model", "label", "controllers", "params", "thesis", "mission")
+_ROOT_KEYS = ("runner", "model", "label", "controllers", "params", "thesis", "claims", "mission")
 
 
 @dataclass(frozen=True)
@@ -75,6 +84,8 @@ class ScenarioFile:
         The runner's scenario dataclass.
     thesis:
         metric -> the thesis's claim: a number, words or None, or a mapping controller -> claim.
+    claims:
+        metric -> controller -> the thesis's claim in a checkable form (``claims:`` of the file).
     mission:
         The mission file the runner starts from (runners that fly one), else None.
     model_note:
@@ -90,6 +101,7 @@ class ScenarioFile:
     controllers: tuple[str, ...]
     params: Any
     thesis: Mapping[str, Any] = field(default_factory=dict)
+    claims: Mapping[str, Mapping[str, Claim]] = field(default_factory=dict)
     mission: Path | None = None
     model_note: str = ""
 
@@ -102,6 +114,10 @@ class ScenarioFile:
         """The thesis's claim on ``metric`` for ``controller`` (None: the file states none)."""
         c = self.thesis.get(metric)
         return c.get(controller) if isinstance(c, Mapping) else c
+
+    def checkable(self, metric: str, controller: str) -> Claim | None:
+        """The file's checkable form of the thesis's claim on ``metric`` for ``controller`` (None: none given)."""
+        return self.claims.get(metric, {}).get(controller)
 
 
 # ---------------------------------------------------------------- readers of each runner's params
@@ -262,6 +278,8 @@ class _Runner:
     read: Callable[[Section, str, str], Any]
     thesis_keys: tuple[str, ...] = ()
     needs_mission: bool = False
+    #: metrics a ``claims:`` entry may name beyond ``thesis_keys`` (rows whose words the runner holds)
+    claim_keys: tuple[str, ...] = ()
 
 
 #: runner (a module of uvpilot/experiments) -> its schema
@@ -269,11 +287,13 @@ RUNNERS: Mapping[str, _Runner] = MappingProxyType({
     "sf_scenario": _Runner("3.2", tuple(SF_CONTROLLERS), {"physical": "", "design": "design model (40)-(41)"},
                            _SF_KEYS, _read_sf, sf_scenario.THESIS_KEYS),
     "quad_fuzzy_scenario": _Runner("4.1", quad_fuzzy_scenario.CONTROLLERS, {"physical": ""}, _QUAD_FUZZY_KEYS,
-                                   _read_quad_fuzzy, quad_fuzzy_scenario.THESIS_KEYS),
+                                   _read_quad_fuzzy, quad_fuzzy_scenario.THESIS_KEYS,
+                                   claim_keys=quad_fuzzy_scenario.CLAIM_KEYS),
     "quad_aftc_scenario": _Runner("4.2", quad_aftc_scenario.CONTROLLERS, {"physical": ""}, _QUAD_AFTC_KEYS,
-                                  _read_quad_aftc, quad_aftc_scenario.THESIS_KEYS),
+                                  _read_quad_aftc, quad_aftc_scenario.THESIS_KEYS,
+                                  claim_keys=quad_aftc_scenario.CLAIM_KEYS),
     "aftc_scenario": _Runner("4.3", aftc_scenario.CONTROLLERS, {"physical": ""}, ("fault",), _read_aftc,
-                             needs_mission=True),
+                             needs_mission=True, claim_keys=aftc_scenario.CLAIM_KEYS),
     "lpv_scenario": _Runner("4.4", lpv_scenario.CONTROLLERS, {"design": "design model (178)"}, _LPV_KEYS,
                             _read_lpv, tuple(lpv_scenario.METRICS)),
     "quad_lpv_scenario": _Runner("4.4.5", quad_lpv_scenario.CONTROLLERS, {"physical": ""}, _QUAD_LPV_KEYS,
@@ -327,6 +347,63 @@ def _thesis(root: Section, keys: tuple[str, ...], controllers: tuple[str, ...]) 
     return out
 
 
+def _one_claim(item: Item) -> Claim:
+    """``{KIND: OPERAND}``, one of the closed set of claim forms."""
+    sec = item.section(CLAIM_KINDS)
+    if len(sec.value) != 1:
+        item.fail(f"expected one claim, a mapping of one of {', '.join(CLAIM_KINDS)}; got {len(sec.value)} keys")
+    kind = next(iter(sec.value))
+    op = sec.item(kind)
+    if kind in COMPARISONS or kind == "equals":
+        if not isinstance(op.value, str) or not op.value.strip():
+            op.fail(f"expected {'a controller' if kind in COMPARISONS else 'words in quotes'}, got {describe(op.value)}")
+        return Claim(kind, op.value)
+    if kind == "within":
+        lo, hi = (v.number() for v in _pair(op))
+        if lo > hi:
+            op.fail(f"expected [lo, hi] with lo <= hi, got [{lo:g}, {hi:g}]")
+        return Claim(kind, (lo, hi))
+    return Claim(kind, op.number())
+
+
+def _pair(item: Item) -> list[Item]:
+    vals = list(item.items())
+    if len(vals) != 2:
+        item.fail(f"expected [lo, hi], two numbers; got {len(vals)}")
+    return vals
+
+
+def _claims(root: Section, keys: tuple[str, ...], controllers: tuple[str, ...],
+            thesis: Mapping[str, Any]) -> dict[str, dict[str, Claim]]:
+    """``claims:``: metric -> one claim for every controller (a bound or an outcome), or controller -> claim."""
+    sec = root.section("claims", keys)
+    if sec is None:
+        return {}
+    out: dict[str, dict[str, Claim]] = {}
+    for metric in sec.value:
+        it = sec.item(metric)
+        if isinstance(it.value, YamlMap) and len(it.value) == 1 and next(iter(it.value)) in CLAIM_KINDS:
+            claim = _one_claim(it)
+            if claim.kind in COMPARISONS:
+                it.fail(f"{claim.kind} names a controller: give the claim per controller "
+                        f"({metric}: {{CONTROLLER: {{{claim.kind}: ...}}}})")
+            per = {c: (claim, it) for c in controllers}
+        else:
+            psec = it.section(controllers)
+            per = {c: (_one_claim(psec.item(c)), psec.item(c)) for c in psec.value}
+        for c, (claim, where) in per.items():
+            stated = thesis.get(metric)
+            stated = stated.get(c) if isinstance(stated, Mapping) else stated
+            if is_number(stated):
+                where.fail(f"the thesis gives a number here ({describe(stated)}), which is judged as a number; "
+                           "a claim is for words")
+            if claim.against is not None and (claim.against not in controllers or claim.against == c):
+                where.fail(f"{claim.kind} must name another controller of this file "
+                           f"({', '.join(x for x in controllers if x != c)}); got {claim.against!r}")
+        out[metric] = {c: claim for c, (claim, _) in per.items()}
+    return out
+
+
 def _mission(root: Section, base_dir: Path | None) -> Path:
     name = root.string("mission")
     p = Path(name).expanduser()
@@ -360,10 +437,11 @@ def parse_scenario(text: str, source: str, *, base_dir: str | Path | None = None
         if root.has("mission"):
             root.fail_key("mission", f"runner {runner_name} flies no mission file")
         mission = None
+    thesis = _thesis(root, spec.thesis_keys, controllers)
+    claims = _claims(root, (*spec.thesis_keys, *spec.claim_keys), controllers, thesis)
     return ScenarioFile(name=stem, source=source, runner=runner_name, section=spec.section, model=model,
-                        label=label, controllers=controllers, params=value,
-                        thesis=_thesis(root, spec.thesis_keys, controllers), mission=mission,
-                        model_note=spec.models[model])
+                        label=label, controllers=controllers, params=value, thesis=thesis, claims=claims,
+                        mission=mission, model_note=spec.models[model])
 
 
 def shipped_scenario_names() -> tuple[str, ...]:

@@ -15,3 +15,5 @@ params:
 thesis:
   steady_xtrack_rms_m: "cross-track error eliminated by ALOS (Fig. 3.6, no number)"
   steady_sideslip_error_deg: "sideslip well estimated (Fig. 3.8, no number)"
+claims:                    # 3.1.4.2 (Fig. 3.6), read on the steady part of each leg
+  steady_xtrack_rms_m: {los: {higher_than: alos}, alos: {lower_than: los}}

@@ -11,3 +11,6 @@ thesis:                    # 3.1.4 shows figures only (3.5-3.8); its claims in w
   xtrack_rms_m: "eliminated by ALOS against LOS (Fig. 3.6, no number)"
   xtrack_max_m: "eliminated by ALOS against LOS (Fig. 3.6, no number)"
   steady_sideslip_error_deg: "sideslip well estimated (Fig. 3.8, no number)"
+claims:                    # 3.1.4.2: "the cross-track error is significantly eliminated by the proposed guidance law"
+  xtrack_rms_m: {los: {higher_than: alos}, alos: {lower_than: los}}
+  xtrack_max_m: {los: {higher_than: alos}, alos: {lower_than: los}}

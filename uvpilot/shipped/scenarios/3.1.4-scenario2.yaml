@@ -10,3 +10,7 @@ params:
 thesis:                    # 3.1.4.3 shows figures only (3.9-3.11); its claims in words
   xtrack_rms_m: "smaller with the time-varying lookahead (Fig. 3.10, no number)"
   xtrack_max_m: "smaller with the time-varying lookahead, most at the corners (Fig. 3.10, no number)"
+claims:                    # 3.1.4.3: "the time-varying lookahead distance method induces smaller cross-track error
+                           # than the constant lookahead distance approach does, especially in each turning corner"
+  xtrack_rms_m: {alos: {lower_than: alos-constant-lookahead}, alos-constant-lookahead: {higher_than: alos}}
+  xtrack_max_m: {alos: {lower_than: alos-constant-lookahead}, alos-constant-lookahead: {higher_than: alos}}

@@ -16,3 +16,8 @@ thesis:
   max_x_error_m: "almost the same (Fig. 4.4-4.5, 4.15)"
   max_y_error_m: "almost the same (Fig. 4.4-4.5, 4.15)"
   max_z_error_m: {baseline: 0.9, proposed: 0.15}   # 4.1.3.2: the altitude loss of each controller
+claims:                    # 4.1.3.2: "almost the same good performances in longitudinal direction are achieved by
+                           # both"; lateral "the similar results"; "both ... back to the desired height"
+  max_x_error_m: {baseline: {same_as: proposed}, proposed: {same_as: baseline}}
+  max_y_error_m: {baseline: {same_as: proposed}, proposed: {same_as: baseline}}
+  crashed: {equals: "no"}

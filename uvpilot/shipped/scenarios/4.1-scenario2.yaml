@@ -16,3 +16,9 @@ thesis:
   max_x_error_m: "smaller with the proposed controller (Fig. 4.9-4.10)"
   max_y_error_m: "smaller with the proposed controller (Fig. 4.9-4.10)"
   max_z_error_m: {baseline: "> 0.6", proposed: "< 0.1"}   # 4.1.3.3: the altitude loss of each controller
+claims:                    # 4.1.3.3: "over 0.6 m of overshoot" (tracking controller), "less than 0.1 m of
+                           # overshoot" (proposed); "significantly improved ... in both longitudinal and lateral directions"
+  max_x_error_m: {baseline: {higher_than: proposed}, proposed: {lower_than: baseline}}
+  max_y_error_m: {baseline: {higher_than: proposed}, proposed: {lower_than: baseline}}
+  max_z_error_m: {baseline: {above: 0.6}, proposed: {below: 0.1}}
+  crashed: {equals: "no"}

@@ -18,3 +18,5 @@ thesis:
   max_x_error_m: "almost the same (Fig. 4.4-4.5, 4.15)"
   max_y_error_m: "almost the same (Fig. 4.4-4.5, 4.15)"
   max_z_error_m: "stable, satisfactory tracking (Fig. 4.15)"
+claims:                    # 4.1.3.4: the proposed controller "can still robustly stabilize the system"
+  crashed: {proposed: {equals: "no"}}

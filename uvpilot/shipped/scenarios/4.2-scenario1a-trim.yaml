@@ -19,3 +19,5 @@ thesis:                    # 4.2.3.2
   overshoot_pct: {normal: 80.0, adaptive: 20.0}
   settling_s: {normal: 30.0, adaptive: 10.0}
   crashed: {normal: "no (returns to the set-point)", adaptive: "no"}
+claims:                    # 4.2.3.2: "the UQH can be steered to return to the intended altitude by both controllers"
+  crashed: {equals: "no"}

@@ -25,3 +25,7 @@ thesis:                    # 4.2.3.3
   settling_s: {normal: "crashes", adaptive: "not stated"}
   crashed: {normal: "yes", adaptive: "no"}
   survival: {normal: "crashes", adaptive: "holds"}
+claims:                    # 4.2.3.3: the normal controller "cannot prevent this serious consequence" (the crash),
+                           # the proposed "can eventually maintain the quadrotor's stability"
+  crashed: {normal: {equals: "yes"}, adaptive: {equals: "no"}}
+  survival: {normal: {lower_than: adaptive}, adaptive: {higher_than: normal}}

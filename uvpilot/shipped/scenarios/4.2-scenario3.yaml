@@ -17,3 +17,7 @@ thesis:                    # 4.2.3.4, Fig. 4.30 (the experiment)
   crashed: {normal: "no", adaptive: "no"}
   estimate: "not shown for the experiment"
   thrust: "enough (both return)"
+claims:                    # 4.2.3.4 (the experiment): "0.33 m and 0.83 m of height losses ... under the proposed and
+                           # normal controllers"; both return
+  overshoot_pct: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  crashed: {equals: "no"}

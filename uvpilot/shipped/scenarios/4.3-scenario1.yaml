@@ -12,3 +12,11 @@ params:
     amplitude_nm: 0.0
     start_s: 20.0          # 4.3.3.1 (1): begins at the 20th second
     end_s: 100.0           # 4.3.3.1 (1): disappears at the 100th second
+claims:                    # 4.3.3.2: "the USV can smoothly follow the path under ... the proposed adaptive FTC
+                           # controller, while the transient oscillation is induced ... by the normal controller" (Fig. 4.35);
+                           # "a better heading angle tracking performance and less and smoother lookahead variation" (Fig. 4.36)
+  xtrack_max_m: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  xtrack_deviation_max_m: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  heading_deviation_max_deg: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  heading_error_rms_deg: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  lookahead_std_m: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}

@@ -13,3 +13,11 @@ params:
     period_s: 10.0         # sin(pi t / 5): 2 pi / period_s = pi / 5
     start_s: 20.0          # 4.3.3.1 (2): lasting from the 20th
     end_s: 180.0           #   to the 180th second
+claims:                    # 4.3.3.3: the fault "makes the USV oscillates along the path" with the normal controller,
+                           # the proposed follows it "in a gentle and steady manner" (Fig. 4.38), tracks the heading "without
+                           # causing obvious oscillation" (Fig. 4.39) and "induces less and smoother lookahead distance variation"
+  xtrack_max_m: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  xtrack_deviation_max_m: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  heading_deviation_max_deg: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  heading_error_rms_deg: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}
+  lookahead_std_m: {normal: {higher_than: adaptive}, adaptive: {lower_than: normal}}

@@ -16,3 +16,5 @@ params:
 thesis:                    # 4.4.4
   mass_estimate_settle_s: {proposed: 3.5}
   rms_speed_error_mps: "proposed remarkably smaller"
+claims:                    # 4.4.4.1: "the proposed controller remarkably outperforms LQR controller when mass changes"
+  rms_speed_error_mps: {proposed: {lower_than: fixed_kst1}, fixed_kst1: {higher_than: proposed}}

@@ -20,3 +20,9 @@ thesis:                    # 4.4.4
   max_yaw_rate_deg_s: "proposed smaller than LQR"
   rms_heading_error_deg: "proposed significantly smaller"
   rudder_effectiveness_end: {proposed: "well estimated (0.5)"}
+claims:                    # 4.4.4.3: "rudder is operated without saturation by the proposed controller, while the
+                           # compared controller violates the constraint of rudder deflection"; "smaller heading (yaw) rate";
+                           # "the proposed controller significantly outperforms the fixed-gain controller" (Fig. 4.45, yaw)
+  max_rudder_command_deg: {proposed: {below: 30}, fixed_kst1: {above: 30}}
+  max_yaw_rate_deg_s: {proposed: {lower_than: fixed_kst1}, fixed_kst1: {higher_than: proposed}}
+  rms_heading_error_deg: {proposed: {lower_than: fixed_kst1}, fixed_kst1: {higher_than: proposed}}

@@ -25,3 +25,7 @@ thesis:                    # 4.4.5 (null: no claim)
   min_height_m: {}                                                        # 0: the ground holds it
   liftoff_s: {}                                                           # ours: the first sample above the ground
   max_pwm: {k_lqr: "little PWM change", lpv: "PWM raised to compensate"}
+claims:                    # 4.4.5: the compared controller's "significant deviation (around 0.6 m along the Y
+                           # direction)" and "residual of 0.1 m" are put down to its lack of compensation, which lpv has
+  max_lateral_deviation_m: {lpv: {lower_than: k_lqr}}
+  height_residual_m: {lpv: {lower_than: k_lqr}}

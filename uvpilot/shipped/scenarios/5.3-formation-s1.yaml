@@ -20,3 +20,5 @@ thesis:
   final_error_m: "the formation is kept (Fig. 5.6)"
   uav_separation_m: "no collision (Fig. 5.5)"
   peak_surface_deg: "within +-25 deg (Fig. 5.8)"
+claims:
+  controlled: {equals: "yes"}

@@ -16,3 +16,5 @@ thesis:
   final_error_m: {fw-mrac: "a rigid formation is finally maintained (5.3.3)"}
   uav_separation_m: {fw-mrac: "Follower-2 keeps a safe distance from Follower-1 (Fig. 5.10)"}
   peak_surface_deg: {fw-mrac: "within +-25 deg (Fig. 5.12)"}
+claims:
+  controlled: {fw-mrac: {equals: "yes"}}

@@ -15,3 +15,5 @@ params:
   event_s: 60.0            # 5.3.1: the fault at the 60th second
 thesis:
   controlled: {fw-mrac: "yes (5.3.1: the proposed law against LQR)", fw-lqr: "not stated (the comparison's loser)"}
+claims:
+  controlled: {fw-mrac: {equals: "yes"}}
