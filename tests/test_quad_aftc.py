@@ -366,19 +366,34 @@ def measured_yaw(quad_synthesis_dir):
     return sc, design_quad_aftc(quad, QuadAftcParams(), cache=SynthesisCache(quad_synthesis_dir))
 
 
+#: noise seeds the scenario-2 claims are checked over. The claim is about a law, not a seed: the normal law
+#: crashes, the adaptive one holds. Over n seeds, a law that holds on at most half of all seeds (no better
+#: than a coin) still holds on all n with probability <= 2^-n, and one that holds on at least half crashes
+#: on all n with probability <= 2^-n; with n = 6 that is 1.6 %, so neither count below passes by luck.
+#: The report flies 20 (its survival rows, seeds 0-19).
+CLAIM_SEEDS = range(6)
+
+
+def _survivors(sc, design, controller):  # type: ignore[no-untyped-def]
+    """The metrics of ``controller`` over CLAIM_SEEDS and how many of them survive."""
+    mets = [scenario_metrics(run_scenario(sc, controller, design, seed=s)) for s in CLAIM_SEEDS]
+    return mets, sum(survives(m) for m in mets)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_scenario_2_with_the_measured_yaw_coefficient_as_the_thesis_says(measured_yaw, seed):
+def test_scenario_2_with_the_measured_yaw_coefficient_as_the_thesis_says_over_the_seeds(measured_yaw):
     # 4.2.3.3: the normal law crashes, the adaptive law holds (60 % overshoot). With C = 0.0245 m the single
-    # motor's loss yaws the vehicle 1 / 0.0245 = 41 times more slowly than with C read as 1 m. The report
-    # flies seeds 0-19 (all 20 adaptive runs hold, 39-58 %); three seeds here for time. The normal law
-    # crashes 1.2 s after the fault, before the gust the thesis blames (docs/thesis-deviations.md 118).
+    # motor's loss yaws the vehicle 1 / 0.0245 = 41 times more slowly than with C read as 1 m. The report's
+    # 20 seeds: 20 of 20 adaptive runs hold (39-58 %), 0 of 20 normal ones. The normal law crashes 1.2 s after
+    # the fault, before the gust the thesis blames (docs/thesis-deviations.md 118).
     sc, design = measured_yaw
-    n = scenario_metrics(run_scenario(sc, "normal", design, seed=seed))
-    a = scenario_metrics(run_scenario(sc, "adaptive", design, seed=seed))
-    assert n["crashed"] and 20.0 < n["crash_time_s"] < 22.0
-    assert survives(a) and a["overshoot_pct"] < 70.0 and a["settling_s"] < 15.0
-    assert a["pwm_max"] <= 0.05 and a["pwm_rate_max_per_s"] <= 0.05 + 1e-12
+    normal, n_alive = _survivors(sc, design, "normal")
+    adaptive, a_alive = _survivors(sc, design, "adaptive")
+    assert (n_alive, a_alive) == (0, len(CLAIM_SEEDS))
+    # free fall from 1 m takes 0.45 s: no crash sooner after the 20 s fault; all before the 40 s gust
+    assert all(20.45 < m["crash_time_s"] < 40.0 for m in normal)
+    assert all(m["overshoot_pct"] < 70.0 and m["settling_s"] < 15.0 for m in adaptive)
+    assert all(m["pwm_max"] <= 0.05 and m["pwm_rate_max_per_s"] <= 0.05 + 1e-12 for m in adaptive)
 
 
 def test_a_case_with_its_own_yaw_coefficient_needs_its_own_design(design):
@@ -388,13 +403,15 @@ def test_a_case_with_its_own_yaw_coefficient_needs_its_own_design(design):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="with Table 4.1's C = 1 read as 1 m the adaptive law holds scenario 2 only "
-                   "for some noise seeds (3 of 20 in the report): the yaw of the lost thrust, 1 rad in 0.3 s")
-def test_scenario_2_with_c_read_as_1_m_holds_for_seeds_0_to_4(runs, design):
-    for seed in range(5):
-        run = runs[("rear-30-gust", "adaptive")] if seed == 0 else run_scenario(
-            SCENARIOS["rear-30-gust"], "adaptive", design, seed=seed)
-        assert survives(scenario_metrics(run))
+@pytest.mark.xfail(strict=True, reason="with Table 4.1's C = 1 read as 1 m the adaptive law holds scenario 2 on "
+                   "3 of the report's 20 noise seeds: the yaw of the lost thrust, 1 rad in 0.3 s, takes it down")
+def test_scenario_2_with_c_read_as_1_m_as_the_thesis_says_over_the_seeds(design):
+    # the same claim and the same seed count as with the measured C; what fails is the adaptive count (at most
+    # 3 of 20 hold, so 6 of 6 cannot), not a seed chosen for crashing
+    sc = SCENARIOS["rear-30-gust"]
+    _, n_alive = _survivors(sc, design, "normal")
+    _, a_alive = _survivors(sc, design, "adaptive")
+    assert (n_alive, a_alive) == (0, len(CLAIM_SEEDS))
 
 
 def test_survival_is_no_crash_and_a_finite_settling_time():

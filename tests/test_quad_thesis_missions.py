@@ -211,18 +211,37 @@ def test_42_missions_report_the_crash_after_the_fault(name, designs, cache_dir):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, case, onset_s", [("quad-4.2-scenario3.yaml", "all-25", 30.0),
-                                                 ("quad-4.2-scenario2.yaml", "rear-30-gust", 20.0)])
-def test_42_adaptive_missions_recover_like_the_runner(name, case, onset_s, designs, cache_dir):
-    s, cols = fly(name, cache_dir)
+def test_42_adaptive_mission_recovers_like_the_runner(designs, cache_dir):
+    # scenario 3 (25 % in all motors at 30 s, no noise): nothing here depends on a seed
+    s, cols = fly("quad-4.2-scenario3.yaml", cache_dir)
     assert s.completed and not s.crashed
-    runner = aftc_runner.scenario_metrics(aftc_runner.run_scenario(AFTC_CASES[case], "adaptive", designs["aftc"]))
-    # the largest altitude error after the onset: scenario 3 runner 0.783 m, mission 0.755 m; scenario 2
-    # (noise seed 0, one of the two seeds in ten that hold) runner 0.663 m, mission 0.68 m (the mission's
-    # climb starts from the ground and its state is float32 on the wire)
-    after = cols["t_s"] >= onset_s
+    runner = aftc_runner.scenario_metrics(aftc_runner.run_scenario(AFTC_CASES["all-25"], "adaptive", designs["aftc"]))
+    # the largest altitude error after the onset: runner 0.783 m, mission 0.755 m (the mission's climb starts
+    # from the ground and its state is float32 on the wire)
+    after = cols["t_s"] >= 30.0
     dip = float(np.abs(cols["up_m"][after] - 1.0).max())
     assert dip == pytest.approx(runner["overshoot_pct"] / 100.0, abs=0.06)
+    assert cols["pwm"].min() >= 0.0 and cols["pwm"].max() <= 0.05
+
+
+@pytest.mark.slow
+def test_42_scenario_2_mission_has_the_runners_outcome_with_its_noise_seed(designs, cache_dir):
+    # scenario 2 on the mission's airframe (C = 1 m) is on the edge: the runner's adaptive law holds on 3 of
+    # 20 noise seeds (the report's row; the claim over seeds is tests/test_quad_aftc.py's strict xfail). What
+    # the mission must show is the runner's outcome on the same seed, whichever it is: both hold with the same
+    # dip (measured: seed 0, runner 0.663 m, mission 0.68 m), or both crash at the same time (the mission's
+    # ground meets the fall a few centimetres later than the runner's z = 0)
+    s, cols = fly("quad-4.2-scenario2.yaml", cache_dir)
+    seed = load_mission(THESIS / "quad-4.2-scenario2.yaml").sim.noise.seed  # the runner seeds its noise alike
+    runner = aftc_runner.scenario_metrics(aftc_runner.run_scenario(AFTC_CASES["rear-30-gust"], "adaptive",
+                                                                   designs["aftc"], seed=seed))
+    assert s.crashed == bool(runner["crashed"])
+    if s.crashed:
+        assert s.crash_t_s == pytest.approx(runner["crash_time_s"], abs=0.1)
+    else:
+        assert s.completed
+        dip = float(np.abs(cols["up_m"][cols["t_s"] >= 20.0] - 1.0).max())
+        assert dip == pytest.approx(runner["overshoot_pct"] / 100.0, abs=0.06)
     assert cols["pwm"].min() >= 0.0 and cols["pwm"].max() <= 0.05
 
 

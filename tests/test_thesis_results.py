@@ -14,8 +14,8 @@ Prose quotes a figure of it as ``<!-- report: KEY -->NUMBER``
   4.1's scenarios 1-2 and 4.3's scenario 2 (one per runner variant),
   3.2's scenario 1 (8 s, both amplitudes) and its design-model twin (3 s), 3.1.4's scenario 2 (3 s) and 5.3's (under 1 s). Not regenerated,
   for time: 4.1-scenario3 and 4.3-scenario1 (the same runners as their siblings), 4.2's scenario 2
-  and its C = 1 m twin (about 20 s each with their 20-seed sweeps; tests/test_quad_aftc.py flies
-  three of the seeds), 4.2-scenario1b-trim, 3.2's scenarios 2-3 (both models) and 3.1.4's scenario 1 and long
+  and its C = 1 m twin (about 20 s each with their 20-seed sweeps; tests/test_quad_aftc.py flies six
+  of the seeds), 4.2-scenario1b-trim, 3.2's scenarios 2-3 (both models) and 3.1.4's scenario 1 and long
   legs (about 25 s). Regenerate the whole
   file with the command above after any change to what the scenarios fly;
 - the writer and the quote checker on hand-made rows.
