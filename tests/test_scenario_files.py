@@ -157,6 +157,44 @@ def test_a_bad_file_is_refused_at_its_file_line_and_field(tmp_path, old, new, fi
     assert message in str(err.value)
 
 
+@pytest.mark.parametrize("new, field, message", [
+    ('crashed: {equals: no}', "claims.crashed.equals", "expected words in quotes, got false"),
+    ('crashed: {faster: "no"}', "claims.crashed.faster", "unknown key 'faster'"),
+    ('crashed: {lower_than: normal}', "claims.crashed", "lower_than names a controller: give the claim per controller"),
+    ('crashed: {adaptive: {lower_than: adaptive}}', "claims.crashed.adaptive",
+     "lower_than must name another controller of this file (normal); got 'adaptive'"),
+    ('crashed: {adaptive: {lower_than: lqr}}', "claims.crashed.adaptive", "got 'lqr'"),
+    ('overshoot_pct: {adaptive: {below: 30}}', "claims.overshoot_pct.adaptive",
+     "the thesis gives a number here (20), which is judged as a number"),
+    ('crashed: {adaptive: {within: [0.05, 0]}}', "claims.crashed.adaptive.within", "lo <= hi"),
+    ('crashed: {adaptive: {within: [0, 0.05, 1]}}', "claims.crashed.adaptive.within", "two numbers; got 3"),
+    ('crashed: {adaptive: {below: 1, above: 0}}', "claims.crashed.adaptive", "expected one claim"),
+    ('speed: {equals: "no"}', "claims.speed", "unknown key 'speed'"),
+])
+def test_a_bad_claim_is_refused_at_its_file_line_and_field(tmp_path, new, field, message):
+    text = shipped.scenario_file(BASE).read_text(encoding="utf-8")
+    old = 'crashed: {equals: "no"}'
+    assert text.count(old) == 1 and text.index("claims:") < text.index(old)
+    bad = text.replace(old, new)
+    path = tmp_path / "bad.yaml"
+    path.write_text(bad, encoding="utf-8")
+    with pytest.raises(MissionError) as err:
+        load_scenario(str(path))
+    assert str(err.value).startswith(f"{path}:{_line_of(bad, new)}: {field}: "), str(err.value)
+    assert message in str(err.value)
+
+
+def test_a_claim_for_every_controller_reaches_every_row_and_a_per_controller_one_only_its_own():
+    f = load_scenario("4.2-scenario2")
+    assert str(f.checkable("crashed", "normal")) == "equals 'yes'" and str(f.checkable("crashed", "adaptive")) == \
+        "equals 'no'"
+    assert f.checkable("survival", "adaptive").against == "normal"
+    assert f.checkable("settling_s", "adaptive") is None  # no claim: the row stays judged by the old rule
+    every = load_scenario("4.2-scenario1a")
+    assert {c: str(every.checkable("crashed", c)) for c in every.controllers} == {
+        "normal": "equals 'no'", "adaptive": "equals 'no'"}
+
+
 def test_a_scenario_that_names_no_mission_file_is_refused(tmp_path):
     text = shipped.scenario_file("4.3-scenario1").read_text(encoding="utf-8").replace(
         "mission: thesis/alos-scenario1", "mission: thesis/no-such-mission")
