@@ -102,7 +102,7 @@ def test_a_claimed_size_against_a_crash_is_not_reproduced_and_a_crashed_rival_is
     (Claim("equals", "no"), "no", "same direction"),      # an outcome that holds is never "reproduced"
     (Claim("equals", "no"), "yes", "not reproduced"),
 ])
-def test_a_bound_or_an_outcome_is_checked_on_the_printed_cell(claim, ours, verdict) -> None:  # type: ignore[no-untyped-def]
+def test_a_bound_or_an_outcome_is_checked_on_the_printed_cell(claim: Claim, ours: object, verdict: str) -> None:
     assert _verdicts(_row("a", "words", ours, claim=claim))[0][0] == verdict
 
 

@@ -83,7 +83,8 @@ class Claim:
             return f"within [{op[0]:g}, {op[1]:g}]"
         if self.kind == "equals":
             return f"equals {op!r}"
-        return f"{self.kind.replace('_', ' ')} {op:g}" if isinstance(op, float) else f"{self.kind.replace('_', ' ')} {op}"
+        name = self.kind.replace("_", " ")
+        return f"{name} {op:g}" if isinstance(op, float) else f"{name} {op}"
 
 
 @dataclass(frozen=True)

@@ -3,10 +3,11 @@
 The scenarios are files (``uvpilot/shipped/scenarios/<section>-<name>.yaml``, read by
 :mod:`uvpilot.loading.scenarios`); each names its runner, whose ``report_rows(scenarios)``
 gives one row per table entry or claim, ``{section, scenario, metric, controller, thesis,
-ours}`` (and ``note``, the reason ours differ, where a row has one; ``claim``, the thesis's words in
-a checkable form, where the file gives one: :mod:`uvpilot.experiments.report_claims`). A user's own scenario file (a shipped one with another fault time, say) runs the
-same way (``uvpilot thesis-report --scenario FILE``). The thesis column is a
-number where the thesis prints one, otherwise its claim in words. Nothing is tuned to
+ours}`` (and ``note``, the reason ours differ, where a row has one; ``claim``, the thesis's words
+in a checkable form, where the file gives one: :mod:`uvpilot.experiments.report_claims`). A user's
+own scenario file (a shipped one with another fault time, say) runs the same way
+(``uvpilot thesis-report --scenario FILE``). The thesis column is a number where the thesis
+prints one, otherwise its claim in words. Nothing is tuned to
 match: where ours differ, the row says so in ``ours`` and the README explains why.
 ``uvpilot thesis-report --markdown docs/thesis-results.md`` writes the rows as Markdown
 (:mod:`uvpilot.experiments.report_markdown`), the file the README and docs quote from.

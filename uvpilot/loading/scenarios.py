@@ -356,7 +356,8 @@ def _one_claim(item: Item) -> Claim:
     op = sec.item(kind)
     if kind in COMPARISONS or kind == "equals":
         if not isinstance(op.value, str) or not op.value.strip():
-            op.fail(f"expected {'a controller' if kind in COMPARISONS else 'words in quotes'}, got {describe(op.value)}")
+            what = "a controller" if kind in COMPARISONS else "words in quotes"
+            op.fail(f"expected {what}, got {describe(op.value)}")
         return Claim(kind, op.value)
     if kind == "within":
         lo, hi = (v.number() for v in _pair(op))
