@@ -111,9 +111,12 @@ def test_thesis_report_json_rows_have_the_documented_columns():
     r = uvpilot("thesis-report", "--section", "4.4", "--json", timeout=300)
     assert r.returncode == 0, r.stderr
     rows = [json.loads(line) for line in r.stdout.splitlines() if line.strip()]
-    assert rows and all(set(row) - {"note"} == {"section", "scenario", "metric", "controller", "thesis", "ours",
-                                                 "verdict", "reason"} for row in rows)
+    assert rows and all(set(row) - {"note", "claim"} == {"section", "scenario", "metric", "controller", "thesis",
+                                                          "ours", "verdict", "reason"} for row in rows)
     assert {row["section"] for row in rows} == {"4.4"}
+    # a claim the scenario file restates (4.4-scenario1: "proposed remarkably smaller") is printed in words
+    assert {row.get("claim") for row in rows if row["metric"] == "RMS surge-speed error (m/s)"} == {
+        "lower than fixed_kst1", "higher than proposed"}
     mass = [row for row in rows if "5 %" in row["metric"] or "mass" in row["metric"].lower()]
     assert mass and any(isinstance(row["ours"], (int, float)) for row in mass)
 

@@ -66,9 +66,12 @@ def test_thesis_claim_smaller_yaw_rate(runs):
 
 def test_report_rows_shape(des):
     rows = report_rows([load_scenario(n) for n in FILES.values()], des)
-    assert all(set(r) == {"section", "scenario", "metric", "controller", "thesis", "ours"} for r in rows)
+    assert all(set(r) == {"section", "scenario", "metric", "controller", "thesis", "ours", "claim"} for r in rows)
     mass_row = rows[0]
-    assert mass_row["thesis"] == 3.5 and mass_row["ours"] <= 5.0
+    assert mass_row["thesis"] == 3.5 and mass_row["ours"] <= 5.0 and mass_row["claim"] is None
+    # the files' claims: reach the rows whose thesis is words (the words stay in the thesis cell)
+    assert rows[1]["thesis"] == "proposed remarkably smaller" and str(rows[1]["claim"]) == "lower than fixed_kst1"
+    assert [str(r["claim"]) for r in rows[3:5]] == ["below 30", "above 30"]
     # the files' thesis: keys pick the rows, in the order the runner printed them before the files
     mass, rudder = "mass 23.8 -> 63.8 kg (design model (178))", "50 % rudder loss at 4 s (design model (178))"
     assert [(r["scenario"], r["metric"], r["controller"]) for r in rows] == [
