@@ -96,8 +96,9 @@ def write_markdown(rows: Sequence[Mapping[str, Any]], out: TextIO, *, command: s
               "same direction (ordered against the other controllers as the thesis's are), not reproduced,\n"
               "or not comparable (the thesis gives no number, or words); the last two give their reason.\n"
               "A claim in words that the scenario file restates in a checkable form (`claims:`, e.g.\n"
-              "lower than the baseline, within [0, 0.05]) is same direction where ours bear it out and not\n"
-              "reproduced where they refute it; the note says what was checked.\n\n")
+              "lower than the baseline, below 0.1) is same direction where ours bear it out and not\n"
+              "reproduced where they refute it; the note says what was checked (a rule added, and written\n"
+              "down in docs/thesis-deviations.md 123, before the run that first judged those rows).\n\n")
     out.write("| section | " + " | ".join(VERDICTS) + " | rows |\n|" + " --- |" * (len(VERDICTS) + 2) + "\n")
     for sec, c in section_counts(rows).items():
         out.write(f"| {_escape(sec)} | " + " | ".join(str(c[v]) for v in VERDICTS) + f" | {sum(c.values())} |\n")

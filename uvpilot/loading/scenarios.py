@@ -45,10 +45,10 @@ from uvpilot.experiments.alos_scenario import AlosScenario
 from uvpilot.experiments.fixedwing_rudder_scenario import StuckSurfaceCase
 from uvpilot.experiments.formation_scenario import FormationCase
 from uvpilot.experiments.lpv_scenario import LpvScenario
-from uvpilot.experiments.report_claims import CLAIM_KINDS, COMPARISONS, Claim
 from uvpilot.experiments.quad_aftc_scenario import QuadAftcScenario
 from uvpilot.experiments.quad_fuzzy_scenario import QuadFuzzyScenario
 from uvpilot.experiments.quad_lpv_scenario import QuadLpvScenario
+from uvpilot.experiments.report_claims import CLAIM_KINDS, COMPARISONS, Claim
 from uvpilot.experiments.sf_scenario import SfScenario
 from uvpilot.loading.files import read_text
 from uvpilot.models.quadrotor import MOTOR_NAMES, ForceDisturbance
