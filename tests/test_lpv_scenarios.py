@@ -75,7 +75,7 @@ def test_thesis_claim_smaller_yaw_rate(runs):
 
 
 def test_turn_scenario_fault_strikes_mid_turn(runs):
-    """docs/thesis-deviations.md item 123: the heading step at 1.78 s puts the 4 s fault at the fault-free
+    """docs/thesis-deviations.md item 126: the heading step at 1.78 s puts the 4 s fault at the fault-free
     K_st1 turn's midpoint (22.5 deg of 45); before the fault the faulty run is the fault-free one."""
     r = runs["turn", "fixed_kst1"]
     k = int(round(4.0 / 0.01))
@@ -119,7 +119,7 @@ def test_cruise_mass_change_is_seen_only_after_the_speed_step(runs):
     assert np.all(np.abs(r.mass_hat_kg[r.t_s >= 15.0] - 63.8) <= 0.05 * 63.8)
 
 
-@pytest.mark.xfail(strict=True, reason="not reproduced (item 123): after the speed step in cruise with 63.8 kg the "
+@pytest.mark.xfail(strict=True, reason="not reproduced (item 126): after the speed step in cruise with 63.8 kg the "
                                        "scheduled gain's RMS surge error is not smaller than K_st1's")
 def test_thesis_claim_cruise_speed_error_smaller(runs):
     w = runs["cruise", "proposed"].t_s >= 10.0
@@ -127,7 +127,7 @@ def test_thesis_claim_cruise_speed_error_smaller(runs):
     assert p < 0.9 * f
 
 
-@pytest.mark.xfail(strict=True, reason="not reproduced (item 123): with the fault mid-turn both controllers' RMS "
+@pytest.mark.xfail(strict=True, reason="not reproduced (item 126): with the fault mid-turn both controllers' RMS "
                                        "heading errors after the fault agree within 1 %")
 def test_thesis_claim_mid_turn_heading_error_smaller(runs):
     w = runs["turn", "proposed"].t_s >= 4.0
@@ -147,7 +147,7 @@ def test_bounded_design_is_the_first_feasible_weight_scale():
 
 
 def test_bounded_design_keeps_every_rudder_demand_within_its_limit(runs, bounded_des):
-    """The LMI bound of item 124 certifies |u| within the limits along every trajectory from inside its ellipsoid,
+    """The LMI bound of item 127 certifies |u| within the limits along every trajectory from inside its ellipsoid,
     at every vertex (the half-effective rudder is one): no raw demand beyond 30 deg or 2 N in the whole run,
     where the unbounded design asks 416 deg at the same step."""
     for c in CONTROLLERS:
@@ -158,7 +158,7 @@ def test_bounded_design_keeps_every_rudder_demand_within_its_limit(runs, bounded
     assert np.all((np.abs(bounded_des.gains.K[:, 1, 3]) > 0.5) & (np.abs(bounded_des.gains.K[:, 1, 3]) < 0.7))
 
 
-@pytest.mark.xfail(strict=True, reason="not reproduced (item 124): with the input-bounded design neither controller "
+@pytest.mark.xfail(strict=True, reason="not reproduced (item 127): with the input-bounded design neither controller "
                                        "saturates, but the scheduled one's RMS heading error after the fault is larger")
 def test_thesis_claim_bounded_mid_turn_heading_error_smaller(runs):
     w = runs["turn_bounded", "proposed"].t_s >= 4.0
@@ -169,9 +169,12 @@ def test_thesis_claim_bounded_mid_turn_heading_error_smaller(runs):
 
 def test_report_rows_shape(des):
     rows = report_rows([load_scenario(FILES[n]) for n in ("mass", "rudder_fault")], des)
-    assert all(set(r) == {"section", "scenario", "metric", "controller", "thesis", "ours"} for r in rows)
+    assert all(set(r) == {"section", "scenario", "metric", "controller", "thesis", "ours", "claim"} for r in rows)
     mass_row = rows[0]
-    assert mass_row["thesis"] == 3.5 and mass_row["ours"] <= 5.0
+    assert mass_row["thesis"] == 3.5 and mass_row["ours"] <= 5.0 and mass_row["claim"] is None
+    # the files' claims: reach the rows whose thesis is words (the words stay in the thesis cell)
+    assert rows[1]["thesis"] == "proposed remarkably smaller" and str(rows[1]["claim"]) == "lower than fixed_kst1"
+    assert [str(r["claim"]) for r in rows[3:5]] == ["below 30", "above 30"]
     # the files' thesis: keys pick the rows, in the order the runner printed them before the files
     mass, rudder = "mass 23.8 -> 63.8 kg (design model (178))", "50 % rudder loss at 4 s (design model (178))"
     assert [(r["scenario"], r["metric"], r["controller"]) for r in rows] == [

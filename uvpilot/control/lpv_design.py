@@ -43,7 +43,7 @@ def design(params: LpvUsvParams, cache_dir: str | Path | None = None, *, weight_
     none gives Theorem 9 as printed. Because the LQ block of (189) makes V an upper bound of the LQ cost,
     V(x0) <= 1 also bounds the cost from x0 by 1, so the weights must be scaled down
     (``weight_scale`` times Q and R, which leaves their ratio, the LQ trade-off, as it is) before such a
-    bound can hold (docs/thesis-deviations.md item 124).
+    bound can hold (docs/thesis-deviations.md item 127).
     """
     if not (math.isfinite(weight_scale) and weight_scale > 0.0):
         raise ValueError(f"weight_scale must be a finite number > 0, got {weight_scale!r}")

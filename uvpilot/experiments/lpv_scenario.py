@@ -8,9 +8,9 @@ gain ``K_st1`` (the vertex gain at m = 23.8 kg, healthy rudder, which the thesis
   23.8 kg; it starts at rest, heading 0, and tracks 0.5 m/s and 45 deg.
 - ``4.4-scenario2``: 23.8 kg, starting at 0.5 m/s and heading 0, tracking 45 deg; the rudder loses 50 % of
   its effectiveness at 4 s.
-- ``4.4-scenario1-cruise`` and ``4.4-scenario2-turn`` (docs/thesis-deviations.md item 123): the mass changes
+- ``4.4-scenario1-cruise`` and ``4.4-scenario2-turn`` (docs/thesis-deviations.md item 126): the mass changes
   in cruise before a speed step; the fault strikes mid-turn. ``4.4-scenario2-turn-bounded`` flies the
-  latter with the input-bounded vertex design of item 124 (:func:`design_for`).
+  latter with the input-bounded vertex design of item 127 (:func:`design_for`).
 
 A scenario's references, true mass and fault are functions of time (:class:`LpvScenario`); the RMS
 metrics are taken from its ``metrics_from_s``.
@@ -190,7 +190,7 @@ def design(params: LpvUsvParams | None = None, cache_dir: str | Path | None = No
 def design_for(scn: LpvScenario, cache_dir: str | Path | None = None) -> LpvDesign:
     """The design ``scn`` flies: :func:`design`, or with its weights scaled by ``design_weight_scale`` and, for a
     ``design_bound_heading_deg`` other than 0, the thrust and rudder bounds held from that heading step
-    (docs/thesis-deviations.md item 124)."""
+    (docs/thesis-deviations.md item 127)."""
     if scn.design_key == (1.0, 0.0):
         return design(cache_dir=cache_dir)
     bounded = ()
@@ -337,5 +337,6 @@ def report_rows(scenarios: Sequence[ScenarioFile], des: LpvDesign | None = None)
             for c in f.controllers:
                 if c in applies:
                     rows.append(dict(section="4.4", scenario=f.row_label, metric=label, controller=c,
-                                     thesis=f.claim(metric, c), ours=value(runs[c], scn)))
+                                     thesis=f.claim(metric, c), ours=value(runs[c], scn),
+                                     claim=f.checkable(metric, c)))
     return rows
