@@ -44,9 +44,22 @@ def test_mass_estimate_within_5_percent_within_5_s(runs):
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 @pytest.mark.parametrize("controller", CONTROLLERS)
-def test_commands_never_beyond_limits(runs, name, controller):
+def test_the_command_sent_is_the_demand_clipped_to_the_limits(runs, name, controller):
+    """The actuators get the raw demand clipped to +-2 N and +-30 deg, step by step (the saturation itself).
+    The sent command is within the limits by construction, so checking only that would test nothing; whether
+    the *demand* stays within them is the thesis's claim, which the report rows and the strict xfails judge."""
     r = runs[name, controller]
-    assert np.all(np.abs(r.cmd[:, 0]) <= 2.0) and np.all(np.abs(r.cmd[:, 1]) <= math.radians(30) + 1e-12)
+    lim = np.array([2.0, math.radians(30.0)])
+    flown = ~r.fallback
+    np.testing.assert_array_equal(r.cmd[flown], np.clip(r.raw_cmd[flown], -lim, lim))
+
+
+def test_the_clip_is_exercised_where_the_demand_leaves_the_limits(runs):
+    """Every staging with the unbounded design asks more than 30 deg of rudder at its heading step, so the
+    equality above covers the clipped case as well as the pass-through one."""
+    for name in ("rudder_fault", "turn"):
+        raw = runs[name, "fixed_kst1"].raw_cmd[:, 1]
+        assert np.max(np.abs(raw)) > math.radians(30.0) and np.min(np.abs(raw)) < math.radians(30.0)
 
 
 def test_rudder_fault_estimated_and_heading_held(runs):
