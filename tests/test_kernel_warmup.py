@@ -35,7 +35,9 @@ _PROBE = textwrap.dedent("""
         from uvpilot.sitl.inprocess import run_mission
         run_mission(mission)
     from uvpilot.kernels import gnc, los, usv_loop, usv_plant
-    print(json.dumps({"gnc_step": len(gnc.gnc_step.signatures), "law_reset": len(los.law_reset.signatures),
+    print(json.dumps({"gnc_step": len(gnc.gnc_step.signatures),
+                      "gnc_step_packed": len(gnc.gnc_step_packed.signatures),
+                      "law_reset": len(los.law_reset.signatures),
                       "plant_step": len(usv_plant.plant_step.signatures),
                       "nav_values": len(usv_plant.nav_values.signatures), "fly": len(usv_loop.fly.signatures)}))
 """)
@@ -49,9 +51,11 @@ def _loaded(role: str, mission: str) -> dict[str, int]:
 
 
 @pytest.mark.parametrize(("role", "wanted"), [
-    ("pipeline", {"gnc_step", "law_reset"}),  # a daemon steps the GNC kernels, never the plant or a whole run
+    # a daemon steps the GNC kernels, never the plant or a whole run
+    ("pipeline", {"gnc_step", "gnc_step_packed", "law_reset"}),
     ("plant", {"plant_step", "nav_values"}),  # a SITL steps the plant
-    ("sim", {"gnc_step", "law_reset", "plant_step", "nav_values", "fly"}),  # uvpilot sim: the whole-run kernel
+    # uvpilot sim: the whole-run kernel too (and the step kernels: its pipeline and plant are built first)
+    ("sim", {"gnc_step", "gnc_step_packed", "law_reset", "plant_step", "nav_values", "fly"}),
 ])
 def test_a_process_loads_the_kernels_it_steps_and_no_others(role: str, wanted: set[str]) -> None:
     loaded = _loaded(role, "missions/thesis/alos-scenario1.yaml")

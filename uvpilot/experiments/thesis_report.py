@@ -3,9 +3,11 @@
 The scenarios are files (``uvpilot/shipped/scenarios/<section>-<name>.yaml``, read by
 :mod:`uvpilot.loading.scenarios`); each names its runner, whose ``report_rows(scenarios)``
 gives one row per table entry or claim, ``{section, scenario, metric, controller, thesis,
-ours}`` (and ``note``, the reason ours differ, where a row has one). A user's own scenario file (a shipped one with another fault time, say) runs the
-same way (``uvpilot thesis-report --scenario FILE``). The thesis column is a
-number where the thesis prints one, otherwise its claim in words. Nothing is tuned to
+ours}`` (and ``note``, the reason ours differ, where a row has one; ``claim``, the thesis's words
+in a checkable form, where the file gives one: :mod:`uvpilot.experiments.report_claims`). A user's
+own scenario file (a shipped one with another fault time, say) runs the same way
+(``uvpilot thesis-report --scenario FILE``). The thesis column is a number where the thesis
+prints one, otherwise its claim in words. Nothing is tuned to
 match: where ours differ, the row says so in ``ours`` and the README explains why.
 ``uvpilot thesis-report --markdown docs/thesis-results.md`` writes the rows as Markdown
 (:mod:`uvpilot.experiments.report_markdown`), the file the README and docs quote from.
@@ -36,7 +38,8 @@ SECTION_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "4.2": ("4.2-scenario1a", "4.2-scenario1b", "4.2-scenario2", "4.2-scenario3", "4.2-scenario1b-feasible",
             "4.2-scenario2-c-1m", "4.2-scenario1a-trim", "4.2-scenario1b-trim"),
     "4.3": ("4.3-scenario1", "4.3-scenario2"),
-    "4.4": ("4.4-scenario1", "4.4-scenario2"),
+    "4.4": ("4.4-scenario1", "4.4-scenario2", "4.4-scenario1-cruise", "4.4-scenario2-turn",
+            "4.4-scenario2-turn-bounded"),
     "4.4.5": ("4.4.5-takeoff",),
     "5.3": ("5.3-formation-s1", "5.3-formation-s2", "5.3-formation-s3", "5.3-single-uav"),
 })
@@ -72,7 +75,8 @@ def scenario_rows(scenarios: Sequence[ScenarioFile]) -> list[dict[str, Any]]:
             missing = [c for c in COLUMNS if c not in row]
             if missing:
                 raise ValueError(f"section {scenarios[i].section} produced a row without {missing}: {row}")
-            rows.append({c: row[c] for c in COLUMNS} | ({"note": row["note"]} if row.get("note") else {}))
+            rows.append({c: row[c] for c in COLUMNS} | ({"note": row["note"]} if row.get("note") else {})
+                        | ({"claim": row["claim"]} if row.get("claim") is not None else {}))
         i = j
     return rows
 

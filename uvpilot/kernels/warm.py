@@ -89,8 +89,9 @@ def _vessel() -> tuple:
 
 
 def warm_gnc_kernels() -> None:
-    """The GNC step (:func:`uvpilot.kernels.gnc.gnc_step`) of each path kind and law, and the resets a
-    route start calls: what a daemon's compiled pipeline steps."""
+    """The GNC step (:func:`uvpilot.kernels.gnc.gnc_step`, and :func:`~uvpilot.kernels.gnc.gnc_step_packed`
+    that the pipeline calls) of each path kind and law, and the resets a route start calls: what a daemon's
+    compiled pipeline steps."""
     from uvpilot.kernels import control as kc
     from uvpilot.kernels import follower as kf
     from uvpilot.kernels import gnc as kg
@@ -113,6 +114,13 @@ def warm_gnc_kernels() -> None:
                 kg.gnc_step(kind, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
                             station_speed, station_p, law, law_p, look_p, switch_p, 0.05, ctrl_p, pipe_s, fol_s,
                             law_s, ctrl_s, 0.02, 0.02, north_m, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
+            floats, starts = kg.pack_segments([pts, chords, lengths, coef, radius, targets, speeds, need, sradius,
+                                               last_index, station_speed, station_p, law_p, look_p, switch_p, ctrl_p,
+                                               np.array([0.05])])
+            ints = np.concatenate([np.array([kind, law], dtype=np.int64), starts])
+            states, state_starts = kg.pack_segments([pipe_s, fol_s, law_s, ctrl_s])
+            kg.gnc_step_packed(ints, floats, states, state_starts, 0.04, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out,
+                               reached)
 
 
 def warm_plant_kernels() -> None:

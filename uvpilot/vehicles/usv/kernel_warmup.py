@@ -17,7 +17,7 @@ def _loaded(part: str) -> bool:
     dispatchers keep what they loaded): then nothing can compile, and the cache need not be looked at."""
     from uvpilot.kernels import control, gnc, los, usv_loop, usv_plant
 
-    kernels = {"gnc": (gnc.gnc_step, los.law_reset, control.control_reset),
+    kernels = {"gnc": (gnc.gnc_step, gnc.gnc_step_packed, los.law_reset, control.control_reset),
                "plant": (usv_plant.plant_step, usv_plant.nav_values), "loop": (usv_loop.fly,)}
     wanted = [k for name in (("gnc", "plant", "loop") if part == "all" else (part,)) for k in kernels[name]]
     return all(k.signatures for k in wanted)

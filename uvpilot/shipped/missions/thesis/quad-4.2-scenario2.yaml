@@ -13,8 +13,10 @@
 # z = 0), so the crash times differ by the last few centimetres of the fall; the run ends
 # after the hover of loiter_s 70 s inside the 0.5 m radius (about 71 s) instead of at 70 s.
 # On our numbers this case is on the edge (docs/thesis-deviations.md item 90): with noise
-# seed 0 the adaptive law holds (largest altitude error about 0.68 m); over seeds 0-9 of the
-# runner it holds in two and crashes in eight. Its normal twin crashes with every seed.
+# seed 0 the adaptive law holds (largest altitude error about 0.68 m), but this airframe reads
+# Table 4.1's C as 1 m, and the runner with that reading (4.2-scenario2-c-1m) holds over only a
+# few of its 20 noise seeds (docs/thesis-results.md, section 4.2; with the measured C = 0.0245 m
+# it holds over all 20). Its normal twin crashes with every seed.
 vehicle: quadrotor
 airframe: thesis-4.1
 frame: local
