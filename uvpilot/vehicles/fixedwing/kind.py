@@ -91,9 +91,15 @@ class FixedWingKind(LosRouteKind):
         return settings.airframe
 
     def pipeline(self, params: Any, settings: Any, cache_dir: str | Path | None = None) -> Any:
-        from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
+        """The compiled pipeline where it flies ``settings``' inner law, else the reference (the log says why).
 
-        return FixedWingGncPipeline(FixedWingGncParams(params, settings.guidance, settings.kind_settings.law))
+        The engine is a configuration's ``loop.engine`` or a mission's ``sim.engine`` (default compiled).
+        """
+        from uvpilot.vehicles.fixedwing.compiled_pipeline import make_fixedwing_pipeline
+        from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams
+
+        return make_fixedwing_pipeline(FixedWingGncParams(params, settings.guidance, settings.kind_settings.law),
+                                       _engine_of(settings))
 
     def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
         return None  # the fixed-wing laws solve no LMI: a start solves before it flies
@@ -103,9 +109,10 @@ class FixedWingKind(LosRouteKind):
         raise ValueError("a fixed-wing flies no LMI-designed law: none of its pipelines awaits a design")
 
     def plant(self, params: Any, sim: Any) -> Any:
-        from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
+        """:class:`CompiledFixedWing` where it simulates ``sim`` and ``sim.engine`` asks for it, else the reference."""
+        from uvpilot.vehicles.fixedwing.compiled_plant import make_fixedwing_plant
 
-        return SimulatedFixedWing(params, sim)
+        return make_fixedwing_plant(params, sim)
 
     def follow_limits(self, params: Any, settings: Any) -> Any:
         """The speed band of the linear model; the turn rate of a coordinated turn at the bank the inner
@@ -182,6 +189,15 @@ class FixedWingKind(LosRouteKind):
 
         return plot_fixedwing_run(trace, out_png, waypoints_ne=mission.route().waypoints_ne,
                                   title=f"{Path(mission.source).name}: {mission.kind_settings.law}")
+
+
+def _engine_of(settings: Any) -> str:
+    """``loop.engine`` of a service configuration, ``sim.engine`` of a mission (compiled without a sim)."""
+    engine = getattr(settings, "engine", None)
+    if engine is not None:
+        return str(engine)
+    sim = getattr(settings, "sim", None)
+    return "compiled" if sim is None else str(sim.engine)
 
 
 FIXEDWING = FixedWingKind()

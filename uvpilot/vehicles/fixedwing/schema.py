@@ -24,6 +24,7 @@ become radians)::
       duration_s: 700             # required, > 0
       seed: 0
       dt_s: 0.02                  # > 0, <= 0.05, a whole number of milliseconds
+      engine: compiled            # compiled (default: kernels where they cover the run) | reference
       faults:                     # (234), each from start_s (until end_s, default .inf)
         - {surface: aileron, kind: stuck, value_deg: 20, start_s: 60}
         # surface elevator | throttle | aileron | rudder; kind stuck (value_deg, or where it is),
@@ -56,13 +57,14 @@ from uvpilot.mission import END_S, FRAMES, START_S, Mission, read_home, read_way
 from uvpilot.models.fixedwing import SURFACE_FAULT_KINDS, SURFACE_NAMES, SurfaceFault
 from uvpilot.param_sections import GUIDANCE_KEYS, read_guidance
 from uvpilot.schema_fields import DEGREES, Field, Record
+from uvpilot.vehicles.usv.schema import ENGINES
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
 
 __all__ = ["FixedWingSettings", "FixedWingSimStart", "FixedWingNoise", "FixedWingSimSpec", "read_fixedwing_mission",
-           "read_fixedwing_config", "read_fixedwing_guidance", "DEFAULT_GUIDANCE", "SIM", "SIM_START",
+           "read_fixedwing_config", "read_fixedwing_guidance", "DEFAULT_GUIDANCE", "ENGINES", "SIM", "SIM_START",
            "SURFACE_FAULT", "NOISE", "ALTITUDE", "LAW", "RECORDS"]
 
-_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "faults", "noise")
+_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "engine", "faults", "noise")
 #: an aircraft's guidance when the mission gives none (see the module docstring)
 DEFAULT_GUIDANCE = GuidanceParams(law="los", path="straight", lookahead=LookaheadParams(delta_m=3000.0),
                                   switching=SwitchingParams(kind="circle", acceptance_radius_m=600.0))
@@ -107,6 +109,11 @@ class FixedWingSimSpec:
     dt_s: float = 0.02
     faults: tuple[SurfaceFault, ...] = ()
     noise: FixedWingNoise | None = None
+    engine: str = "compiled"
+
+    def __post_init__(self) -> None:
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
 
 
 # ---------------------------------------------------------------- declarations
@@ -122,6 +129,8 @@ SIM = Record("sim", None, (
     Field("duration_s", unit="s", gt=0, required=True, doc="length of the run"),
     Field("seed", type="integer", ge=0, default=0, doc="seed of every random process"),
     Field("dt_s", unit="s", gt=0, le=0.05, default=0.02, doc="control and physics period (whole milliseconds)"),
+    Field("engine", type="choice", choices=ENGINES, default="compiled",
+          doc="compiled kernels, or the Python reference (the same trajectory)"),
 ), doc="the run's own keys (beside start and faults)")
 
 SIM_START = Record("sim.start", FixedWingSimStart, (
