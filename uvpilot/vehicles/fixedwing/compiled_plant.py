@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from uvpilot.kernels import fw_plant as kp
-from uvpilot.models.fixedwing import N_INPUTS, FixedWingParams, FixedWingSim, SurfaceFault
+from uvpilot.models.fixedwing import N_INPUTS, SURFACE_NAMES, FixedWingParams, FixedWingSim, SurfaceFault
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.plant import ENVELOPE, SimulatedFixedWing
@@ -81,9 +81,17 @@ class CompiledSurfaces:
         self._faults = [self._faults[i] for i in keep]
         self.table = np.ascontiguousarray(self.table[keep]).reshape(len(keep), kp.N_FAULT_COLUMNS)
 
+    def step(self, dt_s: float, t_s: float, command: np.ndarray) -> np.ndarray:
+        """:meth:`Surfaces.step` on the kernel: the positions advanced, the deflections delivered returned."""
+        cmd = np.ascontiguousarray(command, dtype=np.float64)
+        if cmd.shape != (N_INPUTS,) or not kp.surfaces_step(self.rate_rad_s, self.limits, self.position,
+                                                            self.delivered, self.table, float(dt_s), float(t_s), cmd):
+            raise ValueError(f"command must be {N_INPUTS} finite numbers, got {command!r}")
+        return self.delivered.copy()
+
     def powered(self, t_s: float) -> np.ndarray:
         return np.array([not any(f.active(t_s) and f.kind == "outage" and f.surface == name for f in self._faults)
-                         for name in ("elevator", "throttle", "aileron", "rudder")])
+                         for name in SURFACE_NAMES])
 
     def saturated(self) -> np.ndarray:
         return np.abs(self.position) >= self.params.input_limits - 1e-12

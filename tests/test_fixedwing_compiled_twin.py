@@ -1,0 +1,287 @@
+"""The fixed-wing reference twin: every shipped fixed-wing mission flies the same trajectory on both engines
+(every trace column within 1e-12; in practice to the bit), what the compiled engine does not cover is
+listed with its reason and flies on the reference, and the kernels agree with the Python they repeat.
+
+The compiled plant covers every shipped mission's world; the compiled pipeline covers ``fw-lqr`` only,
+so the adaptive-law missions fly the compiled plant under the reference pipeline (still a twin of the plant).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+import uvpilot.shipped
+from uvpilot.control.fixedwing_lqr import FwLqrServo
+from uvpilot.errors import MissionError
+from uvpilot.guidance.route import Route
+from uvpilot.kernels import fw_lqr as kl
+from uvpilot.kernels import fw_plant as kp
+from uvpilot.loading.catalogue import load_fixedwing_airframe
+from uvpilot.loading.missions import load_mission
+from uvpilot.models.fixedwing import Surfaces, SurfaceFault
+from uvpilot.models.signals import NavState
+from uvpilot.sitl.inprocess import run_mission
+from uvpilot.vehicles.fixedwing.command import SurfaceCommand
+from uvpilot.vehicles.fixedwing.compiled_pipeline import (CompiledFixedWingPipeline, compiled_pipeline_refusal,
+                                                          make_fixedwing_pipeline)
+from uvpilot.vehicles.fixedwing.compiled_plant import CompiledFixedWing, CompiledSurfaces, compiled_plant_refusal
+from uvpilot.vehicles.fixedwing.kind import FIXEDWING
+from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline, state_from_nav
+from uvpilot.vehicles.fixedwing.plant import SimulatedFixedWing
+from uvpilot.vehicles.fixedwing.schema import FixedWingNoise, FixedWingSimSpec, FixedWingSimStart
+
+MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
+
+#: shipped fixed-wing missions whose pipeline the compiled engine does not fly, and why (the plant is compiled)
+REFERENCE_PIPELINE = {
+    "thesis/fixedwing-rudder-stuck.yaml": "fw-mrac",
+    "thesis/fixedwing-rudder-stuck-classic.yaml": "fw-mrac-classic",
+}
+
+
+def _fixedwing_missions() -> list[str]:
+    names = []
+    for path in sorted(MISSIONS.glob("*.yaml")) + sorted(MISSIONS.glob("thesis/*.yaml")):
+        try:
+            mission = load_mission(path)
+        except MissionError as exc:
+            assert "fleet file" in str(exc)  # fleets fly in the world, on the kinds' default engines
+            continue
+        if mission.kind is FIXEDWING:
+            names.append(path.relative_to(MISSIONS).as_posix())
+    return names
+
+
+FIXEDWING_MISSIONS = _fixedwing_missions()
+
+
+def _engine(mission, engine: str):
+    return replace(mission, sim=replace(mission.sim, engine=engine))
+
+
+@pytest.fixture(scope="module")
+def airframe():
+    return load_fixedwing_airframe("thesis-5.3")
+
+
+def test_the_list_covers_every_shipped_fixedwing_mission() -> None:
+    assert set(REFERENCE_PIPELINE) <= set(FIXEDWING_MISSIONS)
+    assert {"fixedwing-square.yaml", "thesis/fixedwing-rudder-stuck-lqr.yaml"} <= set(FIXEDWING_MISSIONS)
+
+
+@pytest.mark.parametrize("name", FIXEDWING_MISSIONS)
+def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
+    mission = load_mission(MISSIONS / name)
+    params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
+    assert isinstance(FIXEDWING.plant(params, mission.sim), CompiledFixedWing)
+    pipeline = FIXEDWING.pipeline(params, mission)
+    assert isinstance(pipeline, CompiledFixedWingPipeline) == (name not in REFERENCE_PIPELINE)
+    ref = run_mission(_engine(mission, "reference"))
+    com = run_mission(mission)  # compiled is the default
+    # the square flies 28,656 steps; the stuck rudder departs the aircraft 0.28 s after its onset at 10 s
+    assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 500
+    for column in ref.trace.names:
+        a, b = ref.trace.column(column), com.trace.column(column)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), column
+        both = ~np.isnan(a)
+        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= 1e-12, column
+    assert ref.reached_at_s == com.reached_at_s
+    untimed = {"wall_time_s": 0.0, "real_time_factor": 0.0}
+    assert replace(ref.summary, **untimed) == replace(com.summary, **untimed)
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCE_PIPELINE))
+def test_what_the_compiled_pipeline_refuses_flies_on_the_reference(name: str, caplog) -> None:
+    law = REFERENCE_PIPELINE[name]
+    mission = load_mission(MISSIONS / name)
+    params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
+    gnc = FixedWingGncParams(params, mission.guidance, mission.kind_settings.law)
+    assert law in compiled_pipeline_refusal(gnc)
+    with caplog.at_level("WARNING"):
+        pipeline = FIXEDWING.pipeline(params, mission)
+    assert type(pipeline) is FixedWingGncPipeline and "reference engine" in caplog.text and law in caplog.text
+    with pytest.raises(ValueError, match="no compiled fixed-wing GNC pipeline"):
+        CompiledFixedWingPipeline(gnc)
+
+
+def test_sensor_noise_is_refused_by_the_compiled_plant(airframe, caplog) -> None:
+    sim = FixedWingSimSpec(FixedWingSimStart(), 10.0, 300.0, noise=FixedWingNoise(0.05, 0.001))
+    assert "noise" in compiled_plant_refusal(sim)
+    with caplog.at_level("WARNING"):
+        plant = FIXEDWING.plant(airframe, sim)
+    assert type(plant) is SimulatedFixedWing and "reference engine" in caplog.text
+    with pytest.raises(ValueError, match="no compiled fixed-wing plant"):
+        CompiledFixedWing(airframe, sim)
+
+
+def test_the_reference_engine_is_used_when_asked_for() -> None:
+    mission = _engine(load_mission(MISSIONS / "fixedwing-square.yaml"), "reference")
+    params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
+    assert type(FIXEDWING.plant(params, mission.sim)) is SimulatedFixedWing
+    assert type(FIXEDWING.pipeline(params, mission)) is FixedWingGncPipeline
+    with pytest.raises(ValueError, match="engine"):
+        make_fixedwing_pipeline(FixedWingGncParams(params), "fast")
+
+
+def test_a_mission_reads_and_checks_sim_engine(tmp_path) -> None:
+    text = (MISSIONS / "fixedwing-square.yaml").read_text().replace("  dt_s: 0.02", "  dt_s: 0.02\n  engine: reference")
+    (tmp_path / "m.yaml").write_text(text)
+    assert load_mission(tmp_path / "m.yaml").sim.engine == "reference"
+    (tmp_path / "bad.yaml").write_text(text.replace("engine: reference", "engine: turbo"))
+    with pytest.raises(MissionError, match="engine"):
+        load_mission(tmp_path / "bad.yaml")
+
+
+# ---------------------------------------------------------------- the kernels against the reference
+
+def test_surfaces_rate_and_amplitude_limits_by_hand(airframe) -> None:
+    """60 deg/s on the elevator over 20 ms moves it 1.2 deg; a stuck value beyond +-25 deg is held at 25 deg."""
+    s = CompiledSurfaces(airframe, [SurfaceFault("rudder", "stuck", 0.0, value=math.radians(40.0))])
+    u = s.step(0.02, 0.0, np.array([1.0, 0.0, 0.0, 0.0]))
+    assert u[0] == pytest.approx(math.radians(1.2), rel=1e-15)
+    assert u[3] == pytest.approx(math.radians(25.0), rel=1e-15)
+
+
+FAULT_CASES = [
+    (),
+    (SurfaceFault("aileron", "stuck", 0.3),),                      # where it is at 0.3 s
+    (SurfaceFault("rudder", "stuck", 0.1, value=math.radians(-10.0)),),
+    (SurfaceFault("elevator", "loe", 0.2, 0.6, value=0.4), SurfaceFault("throttle", "floating", 0.1)),
+    (SurfaceFault("aileron", "outage", 0.25), SurfaceFault("aileron", "loe", 0.0, value=0.5)),
+]
+
+
+@pytest.mark.parametrize("faults", FAULT_CASES)
+def test_the_surfaces_kernel_is_the_reference_bit_for_bit(airframe, faults) -> None:
+    ref, com = Surfaces(airframe, faults), CompiledSurfaces(airframe, faults)
+    rng = np.random.default_rng(3)
+    for k in range(60):
+        cmd = rng.uniform(-0.6, 0.6, 4)
+        a, b = ref.step(0.02, k * 0.02, cmd), com.step(0.02, k * 0.02, cmd)
+        assert np.array_equal(a, b) and np.array_equal(ref.position, com.position), k
+        assert np.array_equal(ref.saturated(), com.saturated()) and np.array_equal(ref.powered(k * 0.02),
+                                                                                     com.powered(k * 0.02))
+    with pytest.raises(ValueError, match="finite"):
+        com.step(0.02, 0.0, np.array([0.0, math.nan, 0.0, 0.0]))
+
+
+def _plants(airframe, faults=()):
+    sim = FixedWingSimSpec(FixedWingSimStart(100.0, -50.0, math.radians(30.0)), 60.0, 300.0, faults=tuple(faults))
+    return SimulatedFixedWing(airframe, sim), CompiledFixedWing(airframe, sim)
+
+
+def test_the_plant_steps_reports_and_injects_failures_as_the_reference(airframe) -> None:
+    ref, com = _plants(airframe, [SurfaceFault("elevator", "loe", 0.5, value=0.3)])
+    servo = mavlink2.FAILURE_UNIT_SYSTEM_SERVO
+    events = {20: (servo, mavlink2.FAILURE_TYPE_STUCK, 1), 40: (servo, mavlink2.FAILURE_TYPE_OK, 1),
+              45: (servo, mavlink2.FAILURE_TYPE_OFF, 3), 60: (mavlink2.FAILURE_UNIT_SYSTEM_MOTOR,
+                                                              mavlink2.FAILURE_TYPE_STUCK, 1)}
+    for k in range(120):
+        if k in events:
+            ref.inject_failure(events[k])
+            com.inject_failure(events[k])
+        cmd = SurfaceCommand(0.05 * math.sin(0.1 * k), 0.1, 0.02 * math.cos(0.07 * k), -0.03)
+        ref.step(cmd)
+        com.step(cmd)
+        assert ref.nav() == com.nav(), k
+        assert ref.truth() == com.truth() and ref.servo_output_us() == com.servo_output_us(), k
+        assert ref.fault_active() == com.fault_active() and ref.position_ned_m() == com.position_ned_m()
+
+
+def test_the_plant_crashes_as_the_reference_does(airframe) -> None:
+    ref, com = _plants(airframe)
+    full_aileron = SurfaceCommand(0.0, 0.0, 1.0, 0.0)
+    for _ in range(1000):
+        ref.step(full_aileron)
+        com.step(full_aileron)
+        if ref.crashed():
+            break
+    assert ref.crashed() and com.crashed() and (ref.crash_t_s, ref.failure) == (com.crash_t_s, com.failure)
+    assert "bank beyond 90 deg" in com.failure
+    t = com.t_s
+    com.step(full_aileron)  # after a crash only the clock runs
+    assert com.t_s == pytest.approx(t + 0.02) and com.truth().x == ref.truth().x
+
+
+def test_the_lqr_kernel_is_the_reference_law_bit_for_bit(airframe) -> None:
+    law = FwLqrServo(airframe, 0.02)
+    c = law.params.clip
+    neg_k = np.ascontiguousarray(-law.K)
+    clip_p = kl.clip_params(c.course_error_limit_rad, c.altitude_error_limit_m, c.speed_error_limit_mps)
+    z = np.zeros(3)
+    xa, u, cmd, diag = np.zeros(13), np.zeros(4), np.zeros(4), np.zeros(kl.N_DIAG)
+    limits = np.ascontiguousarray(airframe.input_limits)
+    rng = np.random.default_rng(5)
+    for k in range(200):  # small and large errors: the clips and the saturation both engaged and not
+        scale = 0.02 if k % 2 else 0.5
+        nav = NavState(k * 0.02, 0.0, 0.0, -300.0 + 30 * scale * rng.normal(), 139.0 + 5 * rng.normal(),
+                       20 * rng.normal(), 3 * scale * rng.normal(), *(scale * rng.normal(size=6))).wire_rounded()
+        ref_cmd = (139.0 + 4 * rng.normal(), rng.uniform(-math.pi, math.pi), 300.0)
+        reference = np.array([ref_cmd[0] - airframe.trim_speed_mps, ref_cmd[1], ref_cmd[2]])
+        u_ref, d_ref = law.step(0.02, state_from_nav(nav, airframe.trim_speed_mps), reference)
+        kl.lqr_step(neg_k, z, clip_p, limits, airframe.trim_speed_mps, 0.02, nav.vn_mps, nav.ve_mps, nav.vd_mps,
+                    nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s, nav.pitch_rate_rad_s,
+                    nav.yaw_rate_rad_s, nav.down_m, reference[0], reference[1], reference[2], xa, u, cmd, diag)
+        assert np.array_equal(u, u_ref) and np.array_equal(z, law.z), k
+        assert dict(zip(kl.DIAG_KEYS, diag.tolist())) == d_ref, k
+        wire = SurfaceCommand.from_rad(u_ref, airframe.input_limits).wire_rounded()
+        assert tuple(cmd.tolist()) == (wire.elevator, wire.throttle, wire.aileron, wire.rudder), k
+
+
+def _fly_both(airframe, script) -> None:
+    """Step the reference and compiled pipelines (each on its own engine's plant) through ``script``:
+    a dict step -> action(pipeline, nav); every step's command, diagnostics and commands equal."""
+    route = Route(np.array([[0.0, 20000.0], [-20000.0, 20000.0]]), (139.0, 139.0), (None, None), (0, 1))
+    runs = []
+    for pipe_cls, plant in zip((FixedWingGncPipeline, CompiledFixedWingPipeline), _plants(airframe)):
+        pipe = pipe_cls(FixedWingGncParams(airframe))
+        nav = plant.nav()
+        pipe.start(route, nav)
+        rows = []
+        for k in range(400):
+            out = script[k](pipe, nav) if k in script else pipe.step(nav, plant.dt_s)
+            rows.append((out.command, out.speed_cmd_mps, out.course_cmd_rad, out.altitude_cmd_m, out.diag,
+                         tuple(np.asarray(out.u_rad).tolist()), pipe.active, pipe.following))
+            plant.step(out.command)
+            nav = plant.nav()
+        runs.append(rows)
+    for k, (a, b) in enumerate(zip(*runs)):
+        assert a == b, k
+
+
+def test_the_pipeline_stops_loiters_and_follows_as_the_reference(airframe) -> None:
+    def speed(pipe, nav):
+        pipe.set_speed(150.0)
+        return pipe.step(nav, 0.02)
+
+    def stop(pipe, nav):
+        pipe.stop()
+        return pipe.step(nav, 0.02)
+
+    def follow(pipe, nav):
+        pipe.start_follow(nav)
+        return pipe.follow(nav, 0.02, 140.0, 0.01)
+
+    def resume(pipe, nav):
+        pipe.resume_controllers()
+        return pipe.step(nav, 0.02)
+
+    script = {50: speed, 120: stop, 200: resume, 260: follow}
+    script.update({k: (lambda pipe, nav: pipe.follow(nav, 0.02, 140.0, 0.01)) for k in range(261, 400)})
+    _fly_both(airframe, script)
+
+
+def test_an_invalid_navigation_holds_the_last_command(airframe) -> None:
+    pipe = CompiledFixedWingPipeline(FixedWingGncParams(airframe))
+    plant = CompiledFixedWing(airframe, FixedWingSimSpec(FixedWingSimStart(), 60.0, 300.0))
+    nav = plant.nav()
+    pipe.start(Route(np.array([[0.0, 20000.0]]), (139.0,), (None,), (0,)), nav)
+    first = pipe.step(nav, 0.02)
+    held = pipe.step(replace(nav, vn_mps=math.nan), 0.02)
+    assert held.nav_valid is False and held.command == first.command
