@@ -285,3 +285,51 @@ def test_an_invalid_navigation_holds_the_last_command(airframe) -> None:
     first = pipe.step(nav, 0.02)
     held = pipe.step(replace(nav, vn_mps=math.nan), 0.02)
     assert held.nav_valid is False and held.command == first.command
+
+
+_WARM_THEN_FLY = """
+import json, sys
+import importlib, pkgutil
+from pathlib import Path
+from numba.core.registry import CPUDispatcher
+from pymavlink.dialects.v20 import common as mavlink2
+import uvpilot.kernels as pkg
+from uvpilot.kernels.warm import warm_kernels
+
+warm_kernels()
+mods = [importlib.import_module("uvpilot.kernels." + m.name) for m in pkgutil.iter_modules(pkg.__path__)]
+kernels = {f"{m.__name__}.{k}": v for m in mods for k, v in vars(m).items() if isinstance(v, CPUDispatcher)}
+before = {k: len(v.signatures) for k, v in kernels.items()}
+
+from uvpilot.loading.missions import load_mission
+from uvpilot.vehicles.fixedwing.kind import FIXEDWING
+
+mission = load_mission(Path(sys.argv[1]))
+params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
+pipe, plant = FIXEDWING.pipeline(params, mission), FIXEDWING.plant(params, mission.sim)
+nav = plant.nav()
+pipe.start(FIXEDWING.mission_route(mission), nav)
+for k in range(300):
+    if k == 100:
+        plant.inject_failure((mavlink2.FAILURE_UNIT_SYSTEM_SERVO, mavlink2.FAILURE_TYPE_STUCK, 3))
+    out = pipe.step(nav, plant.dt_s)
+    plant.step(out.command)
+    nav = plant.nav()
+print(type(pipe).__name__, type(plant).__name__)
+print(json.dumps({k: len(v.signatures) - before[k] for k, v in kernels.items() if len(v.signatures) != before[k]}))
+"""
+
+
+def test_warming_compiles_every_signature_the_fixedwing_loop_calls() -> None:
+    """In a fresh process: warm the kernels, then step the compiled fixed-wing pipeline and plant from Python
+    (a failure injected on the way); no kernel may gain a signature, so a daemon's first step never compiles."""
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", _WARM_THEN_FLY, str(MISSIONS / "fixedwing-square.yaml")],
+                          capture_output=True, text=True, timeout=600, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    lines = done.stdout.strip().splitlines()
+    assert lines[-2] == "CompiledFixedWingPipeline CompiledFixedWing"
+    assert json.loads(lines[-1]) == {}
