@@ -1,9 +1,10 @@
 """The fixed-wing reference twin: every shipped fixed-wing mission flies the same trajectory on both engines
 (every trace column within 1e-12; in practice to the bit), what the compiled engine does not cover is
-listed with its reason and flies on the reference, and the kernels agree with the Python they repeat.
+refused with its reason and flies on the reference, and the kernels agree with the Python they repeat.
 
-The compiled plant covers every shipped mission's world; the compiled pipeline covers ``fw-lqr`` only,
-so the adaptive-law missions fly the compiled plant under the reference pipeline (still a twin of the plant).
+Every shipped fixed-wing mission compiles, plant and pipeline (fw-lqr, fw-mrac, fw-mrac-classic); the
+one part of a fixed-wing world with no twin is sensor noise (``sim.noise``), which only the formation
+fleets of 5.3.1's scenario 3 use.
 """
 
 from __future__ import annotations
@@ -38,11 +39,8 @@ from uvpilot.vehicles.fixedwing.schema import FixedWingNoise, FixedWingSimSpec, 
 
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 
-#: shipped fixed-wing missions whose pipeline the compiled engine does not fly, and why (the plant is compiled)
-REFERENCE_PIPELINE = {
-    "thesis/fixedwing-rudder-stuck.yaml": "fw-mrac",
-    "thesis/fixedwing-rudder-stuck-classic.yaml": "fw-mrac-classic",
-}
+#: shipped fixed-wing missions the compiled engine does not fly, and why: none (every law and world compiles)
+NOT_COMPILED: dict[str, str] = {}
 
 
 def _fixedwing_missions() -> list[str]:
@@ -70,22 +68,18 @@ def airframe():
     return load_fixedwing_airframe("thesis-5.3")
 
 
+COMPILED = [m for m in FIXEDWING_MISSIONS if m not in NOT_COMPILED]
+
+
 def test_the_list_covers_every_shipped_fixedwing_mission() -> None:
-    assert set(REFERENCE_PIPELINE) <= set(FIXEDWING_MISSIONS)
-    assert {"fixedwing-square.yaml", "thesis/fixedwing-rudder-stuck-lqr.yaml"} <= set(FIXEDWING_MISSIONS)
+    assert set(NOT_COMPILED) <= set(FIXEDWING_MISSIONS)
+    assert {"fixedwing-square.yaml", "thesis/fixedwing-rudder-stuck-lqr.yaml", "thesis/fixedwing-rudder-stuck.yaml",
+            "thesis/fixedwing-rudder-stuck-classic.yaml"} <= set(COMPILED)
 
 
-@pytest.mark.parametrize("name", FIXEDWING_MISSIONS)
-def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
-    mission = load_mission(MISSIONS / name)
-    params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
-    assert isinstance(FIXEDWING.plant(params, mission.sim), CompiledFixedWing)
-    pipeline = FIXEDWING.pipeline(params, mission)
-    assert isinstance(pipeline, CompiledFixedWingPipeline) == (name not in REFERENCE_PIPELINE)
-    ref = run_mission(_engine(mission, "reference"))
-    com = run_mission(mission)  # compiled is the default
-    # the square flies 28,656 steps; the stuck rudder departs the aircraft 0.28 s after its onset at 10 s
-    assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 500
+def _same_runs(ref, com, min_rows: int) -> None:
+    """Every trace column within 1e-12 (NaN where the other's is), the same waypoints reached, the same summary."""
+    assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > min_rows
     for column in ref.trace.names:
         a, b = ref.trace.column(column), com.trace.column(column)
         assert np.array_equal(np.isnan(a), np.isnan(b)), column
@@ -96,18 +90,37 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
     assert replace(ref.summary, **untimed) == replace(com.summary, **untimed)
 
 
-@pytest.mark.parametrize("name", sorted(REFERENCE_PIPELINE))
-def test_what_the_compiled_pipeline_refuses_flies_on_the_reference(name: str, caplog) -> None:
-    law = REFERENCE_PIPELINE[name]
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
     mission = load_mission(MISSIONS / name)
     params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
-    gnc = FixedWingGncParams(params, mission.guidance, mission.kind_settings.law)
-    assert law in compiled_pipeline_refusal(gnc)
-    with caplog.at_level("WARNING"):
-        pipeline = FIXEDWING.pipeline(params, mission)
-    assert type(pipeline) is FixedWingGncPipeline and "reference engine" in caplog.text and law in caplog.text
+    assert isinstance(FIXEDWING.plant(params, mission.sim), CompiledFixedWing)
+    assert isinstance(FIXEDWING.pipeline(params, mission), CompiledFixedWingPipeline)
+    # the square flies 28,656 steps; the stuck rudder departs the aircraft 0.28 s after its onset at 10 s
+    _same_runs(run_mission(_engine(mission, "reference")), run_mission(mission), 500)  # compiled is the default
+
+
+@pytest.mark.parametrize("law", ["fw-mrac", "fw-mrac-classic"])
+def test_the_adaptive_laws_fly_a_long_faulty_route_the_same_on_both_engines(law: str) -> None:
+    """The shipped adaptive cases end 0.28 s after their fault; this flies 80 s of adaptation after half the
+    aileron's effectiveness is lost at 60 s, then the square's first turn (waypoint 0 reached at 139.58 s),
+    where the inputs saturate and the aircraft departs (bank beyond 90 deg at 139.96 s) on both engines."""
+    mission = load_mission(MISSIONS / "fixedwing-square.yaml")
+    mission = replace(mission, kind_settings=replace(mission.kind_settings, law=law),
+                      sim=replace(mission.sim, duration_s=200.0,
+                                  faults=(SurfaceFault("aileron", "loe", 60.0, value=0.5),)))
+    ref, com = run_mission(_engine(mission, "reference")), run_mission(mission)
+    _same_runs(ref, com, 6900)
+    assert ref.reached_at_s == [(0, 139.58)] and "bank beyond 90 deg" in com.summary.failure
+
+
+def test_a_law_without_a_twin_is_refused(airframe) -> None:
+    gnc = FixedWingGncParams(airframe, law="fw-lqr")
+    assert compiled_pipeline_refusal(gnc) is None
+    other = replace(gnc, law="fw-other")
+    assert "fw-other has no compiled twin" in compiled_pipeline_refusal(other)
     with pytest.raises(ValueError, match="no compiled fixed-wing GNC pipeline"):
-        CompiledFixedWingPipeline(gnc)
+        CompiledFixedWingPipeline(other)
 
 
 def test_sensor_noise_is_refused_by_the_compiled_plant(airframe, caplog) -> None:
@@ -234,20 +247,20 @@ def test_the_lqr_kernel_is_the_reference_law_bit_for_bit(airframe) -> None:
         assert tuple(cmd.tolist()) == (wire.elevator, wire.throttle, wire.aileron, wire.rudder), k
 
 
-def _fly_both(airframe, script) -> None:
+def _fly_both(airframe, script, law: str) -> None:
     """Step the reference and compiled pipelines (each on its own engine's plant) through ``script``:
     a dict step -> action(pipeline, nav); every step's command, diagnostics and commands equal."""
     route = Route(np.array([[0.0, 20000.0], [-20000.0, 20000.0]]), (139.0, 139.0), (None, None), (0, 1))
     runs = []
     for pipe_cls, plant in zip((FixedWingGncPipeline, CompiledFixedWingPipeline), _plants(airframe)):
-        pipe = pipe_cls(FixedWingGncParams(airframe))
+        pipe = pipe_cls(FixedWingGncParams(airframe, law=law))
         nav = plant.nav()
         pipe.start(route, nav)
         rows = []
         for k in range(400):
             out = script[k](pipe, nav) if k in script else pipe.step(nav, plant.dt_s)
             rows.append((out.command, out.speed_cmd_mps, out.course_cmd_rad, out.altitude_cmd_m, out.diag,
-                         tuple(np.asarray(out.u_rad).tolist()), pipe.active, pipe.following))
+                         tuple(np.asarray(out.u_rad).tolist()), pipe.active, pipe.following, pipe.fault_estimates()))
             plant.step(out.command)
             nav = plant.nav()
         runs.append(rows)
@@ -255,7 +268,10 @@ def _fly_both(airframe, script) -> None:
         assert a == b, k
 
 
-def test_the_pipeline_stops_loiters_and_follows_as_the_reference(airframe) -> None:
+@pytest.mark.parametrize("law", ["fw-lqr", "fw-mrac", "fw-mrac-classic"])
+def test_the_pipeline_stops_loiters_and_follows_as_the_reference(airframe, law: str) -> None:
+    """Step for step: a speed override, a stop (a loiter about where it is), a resume after a gap (the
+    integrals and the adaptive state restart), then formation references; every output equal."""
     def speed(pipe, nav):
         pipe.set_speed(150.0)
         return pipe.step(nav, 0.02)
@@ -274,7 +290,7 @@ def test_the_pipeline_stops_loiters_and_follows_as_the_reference(airframe) -> No
 
     script = {50: speed, 120: stop, 200: resume, 260: follow}
     script.update({k: (lambda pipe, nav: pipe.follow(nav, 0.02, 140.0, 0.01)) for k in range(261, 400)})
-    _fly_both(airframe, script)
+    _fly_both(airframe, script, law)
 
 
 def test_an_invalid_navigation_holds_the_last_command(airframe) -> None:
@@ -304,32 +320,34 @@ before = {k: len(v.signatures) for k, v in kernels.items()}
 from uvpilot.loading.missions import load_mission
 from uvpilot.vehicles.fixedwing.kind import FIXEDWING
 
-mission = load_mission(Path(sys.argv[1]))
-params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
-pipe, plant = FIXEDWING.pipeline(params, mission), FIXEDWING.plant(params, mission.sim)
-nav = plant.nav()
-pipe.start(FIXEDWING.mission_route(mission), nav)
-for k in range(300):
-    if k == 100:
-        plant.inject_failure((mavlink2.FAILURE_UNIT_SYSTEM_SERVO, mavlink2.FAILURE_TYPE_STUCK, 3))
-    out = pipe.step(nav, plant.dt_s)
-    plant.step(out.command)
+for name in sys.argv[1:]:
+    mission = load_mission(Path(name))
+    params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
+    pipe, plant = FIXEDWING.pipeline(params, mission), FIXEDWING.plant(params, mission.sim)
     nav = plant.nav()
-print(type(pipe).__name__, type(plant).__name__)
+    pipe.start(FIXEDWING.mission_route(mission), nav)
+    for k in range(300):
+        if k == 100:
+            plant.inject_failure((mavlink2.FAILURE_UNIT_SYSTEM_SERVO, mavlink2.FAILURE_TYPE_STUCK, 3))
+        out = pipe.step(nav, plant.dt_s)
+        plant.step(out.command)
+        nav = plant.nav()
+    print(type(pipe).__name__, type(plant).__name__)
 print(json.dumps({k: len(v.signatures) - before[k] for k, v in kernels.items() if len(v.signatures) != before[k]}))
 """
 
 
 def test_warming_compiles_every_signature_the_fixedwing_loop_calls() -> None:
     """In a fresh process: warm the kernels, then step the compiled fixed-wing pipeline and plant from Python
-    (a failure injected on the way); no kernel may gain a signature, so a daemon's first step never compiles."""
+    (fw-lqr and fw-mrac, a failure injected on the way); no kernel may gain a signature, so a daemon's first step never compiles."""
     import json
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-c", _WARM_THEN_FLY, str(MISSIONS / "fixedwing-square.yaml")],
-                          capture_output=True, text=True, timeout=600, check=False)
+    missions = [str(MISSIONS / "fixedwing-square.yaml"), str(MISSIONS / "thesis" / "fixedwing-rudder-stuck.yaml")]
+    done = subprocess.run([sys.executable, "-c", _WARM_THEN_FLY, *missions], capture_output=True, text=True,
+                          timeout=600, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
     lines = done.stdout.strip().splitlines()
-    assert lines[-2] == "CompiledFixedWingPipeline CompiledFixedWing"
+    assert lines[-3:-1] == ["CompiledFixedWingPipeline CompiledFixedWing"] * 2
     assert json.loads(lines[-1]) == {}

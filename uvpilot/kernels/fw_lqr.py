@@ -19,7 +19,8 @@ from numba import njit
 from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
 
 __all__ = ["D_Z_V", "D_Z_CHI", "D_Z_H", "D_COURSE_ERROR", "D_ALTITUDE_ERROR", "D_SATURATED", "D_COURSE_CLIPPED",
-           "D_ALTITUDE_CLIPPED", "N_DIAG", "DIAG_KEYS", "clip_params", "state_from_nav", "lqr_step", "warm"]
+           "D_ALTITUDE_CLIPPED", "N_DIAG", "DIAG_KEYS", "clip_params", "state_from_nav", "clip_state", "wire_command", "lqr_step",
+           "warm"]
 
 D_Z_V, D_Z_CHI, D_Z_H, D_COURSE_ERROR, D_ALTITUDE_ERROR, D_SATURATED, D_COURSE_CLIPPED, D_ALTITUDE_CLIPPED = range(8)
 N_DIAG = 8
@@ -55,6 +56,30 @@ def state_from_nav(vn: float, ve: float, vd: float, roll: float, pitch: float, y
 
 
 @njit(cache=True)
+def clip_state(clip_p: np.ndarray, speed_ref: float, course_ref: float, altitude_ref: float,
+               x: np.ndarray) -> tuple[float, float, float, float, float, bool, bool]:
+    """:meth:`uvpilot.control.fixedwing_tracking.TrackingClip.apply` with ``x`` turned into its ``x`` in place:
+    (e_v, e_chi, e_h clipped, e_chi and e_h raw, course clipped, altitude clipped)."""
+    e_chi_raw = wrap_pi(course_ref - (x[_I_PSI] + x[_I_BETA]))
+    e_h_raw = altitude_ref - x[_I_H]
+    lim_chi, lim_h, lim_v = clip_p[0], clip_p[1], clip_p[2]
+    e_chi = py_min(py_max(e_chi_raw, -lim_chi), lim_chi)
+    e_h = py_min(py_max(e_h_raw, -lim_h), lim_h)
+    e_v = py_min(py_max(speed_ref - x[_I_V], -lim_v), lim_v)
+    x[_I_PSI] = -e_chi - x[_I_BETA]
+    x[_I_H] = -e_h
+    return e_v, e_chi, e_h, e_chi_raw, e_h_raw, abs(e_chi_raw) > lim_chi, abs(e_h_raw) > lim_h
+
+
+@njit(cache=True)
+def wire_command(u: np.ndarray, limits: np.ndarray, cmd: np.ndarray) -> None:
+    """``SurfaceCommand.from_rad(u, limits).wire_rounded()``: normalised, clamped (0 if not finite), float32."""
+    for j in range(u.shape[0]):
+        c = u[j] / limits[j]
+        cmd[j] = f32(py_min(1.0, py_max(-1.0, c)) if math.isfinite(c) else 0.0)
+
+
+@njit(cache=True)
 def lqr_step(neg_k: np.ndarray, z: np.ndarray, clip_p: np.ndarray, limits: np.ndarray, trim_speed_mps: float,
              dt_s: float, vn: float, ve: float, vd: float, roll: float, pitch: float, yaw: float, p: float, q: float,
              r: float, down: float, speed_ref: float, course_ref: float, altitude_ref: float, xa: np.ndarray,
@@ -64,17 +89,8 @@ def lqr_step(neg_k: np.ndarray, z: np.ndarray, clip_p: np.ndarray, limits: np.nd
     ``z`` advanced in place, ``xa`` (13) the augmented state used. ``speed_ref`` is v_d - V_trim."""
     x = xa[_N_Z:]
     state_from_nav(vn, ve, vd, roll, pitch, yaw, p, q, r, down, trim_speed_mps, x)
-    # TrackingClip.apply
-    e_chi_raw = wrap_pi(course_ref - (x[_I_PSI] + x[_I_BETA]))
-    e_h_raw = altitude_ref - x[_I_H]
-    lim_chi, lim_h, lim_v = clip_p[0], clip_p[1], clip_p[2]
-    e_chi = py_min(py_max(e_chi_raw, -lim_chi), lim_chi)
-    e_h = py_min(py_max(e_h_raw, -lim_h), lim_h)
-    e_v = py_min(py_max(speed_ref - x[_I_V], -lim_v), lim_v)
-    x[_I_PSI] = -e_chi - x[_I_BETA]
-    x[_I_H] = -e_h
-    course_clipped = abs(e_chi_raw) > lim_chi
-    altitude_clipped = abs(e_h_raw) > lim_h
+    e_v, e_chi, e_h, e_chi_raw, e_h_raw, course_clipped, altitude_clipped = clip_state(
+        clip_p, speed_ref, course_ref, altitude_ref, x)
     # FwLqrServo.step
     for i in range(_N_Z):
         xa[i] = z[i]
@@ -91,15 +107,12 @@ def lqr_step(neg_k: np.ndarray, z: np.ndarray, clip_p: np.ndarray, limits: np.nd
         lim = limits[j]
         d = demand[j]
         u[j] = -lim if d < -lim else lim if d > lim else d  # np.clip
-        # SurfaceCommand.from_rad(...).wire_rounded(): normalised, clamped (0 if not finite), float32
-        c = u[j] / lim
-        cmd[j] = f32(py_min(1.0, py_max(-1.0, c)) if math.isfinite(c) else 0.0)
+    wire_command(u, limits, cmd)
     diag[D_Z_V], diag[D_Z_CHI], diag[D_Z_H] = z[0], z[1], z[2]
     diag[D_COURSE_ERROR], diag[D_ALTITUDE_ERROR] = e_chi_raw, e_h_raw
     diag[D_SATURATED] = 1.0 if saturated else 0.0
     diag[D_COURSE_CLIPPED] = 1.0 if course_clipped else 0.0
     diag[D_ALTITUDE_CLIPPED] = 1.0 if altitude_clipped else 0.0
-
 
 def warm() -> None:
     """Compile (or load) :func:`lqr_step` with the types the compiled pipeline calls it with."""

@@ -1,16 +1,18 @@
-"""The compiled twin of :class:`uvpilot.vehicles.fixedwing.pipeline.FixedWingGncPipeline` for ``fw-lqr``.
+"""The compiled twin of :class:`uvpilot.vehicles.fixedwing.pipeline.FixedWingGncPipeline` for its inner laws.
 
 :class:`CompiledFixedWingPipeline` is the reference pipeline with its inner loop on a kernel: each
-step's states from the navigation, the error clips, the LQR servo (233) and the normalised command
-are one call of :func:`uvpilot.kernels.fw_lqr.lqr_step`, the gain designed in Python by the reference
-law (:class:`uvpilot.control.fixedwing_lqr.FwLqrServo`, whose integrals the kernel advances). The LOS
-waypoint guidance, the loiters and formation following are the reference's own code (the path
-follower in Python). Outputs are :class:`CompiledFixedWingOutput`: the diagnostics mapping and the
-demand array are built only when read.
+step's states from the navigation, the error clips, the law and the normalised command are one call
+of :func:`uvpilot.kernels.fw_lqr.lqr_step` (``fw-lqr``: the LQR servo (233), the reference law
+:class:`uvpilot.control.fixedwing_lqr.FwLqrServo` designing the gain and holding the integrals the
+kernel advances) or :func:`uvpilot.kernels.fw_mrac.mrac_step` (``fw-mrac``, ``fw-mrac-classic``: the
+direct adaptive FTC of 5.2.2, designed by :class:`uvpilot.control.fixedwing_mrac.FwMracServo`, its
+estimates and reference model in this pipeline's arrays). The LOS waypoint guidance, the loiters and
+formation following are the reference's own code (the path follower in Python). Outputs are
+:class:`CompiledFixedWingOutput`: the diagnostics mapping and the demand array are built only when read
+(the adaptive laws' fault report reads them every step).
 
-:func:`compiled_pipeline_refusal` says why a configuration cannot be compiled (the adaptive laws
-``fw-mrac`` and ``fw-mrac-classic`` have no twin yet); :func:`make_fixedwing_pipeline` then builds
-the reference and logs the reason.
+:func:`compiled_pipeline_refusal` says why a configuration cannot be compiled (a law without a twin);
+:func:`make_fixedwing_pipeline` then builds the reference and logs the reason.
 """
 
 from __future__ import annotations
@@ -22,7 +24,10 @@ from typing import Any
 import numpy as np
 
 from uvpilot.control.fixedwing_lqr import FwLqrServo
+from uvpilot.control.fixedwing_mrac import FwMracServo
 from uvpilot.kernels import fw_lqr as kl
+from uvpilot.kernels import fw_mrac as km
+from uvpilot.models.discretisation import zoh
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
@@ -35,13 +40,16 @@ __all__ = ["CompiledFixedWingOutput", "CompiledFixedWingPipeline", "compiled_pip
 log = logging.getLogger(__name__)
 
 #: the inner laws with a compiled twin
-COMPILED_LAWS = ("fw-lqr",)
+COMPILED_LAWS = ("fw-lqr", "fw-mrac", "fw-mrac-classic")
+#: the adaptive laws' diagnostics in the order of :mod:`uvpilot.kernels.fw_mrac`'s D_ indices
+MRAC_DIAG_KEYS = ("z_v_m", "z_chi_rad_s", "z_h_m_s", "course_error_rad", "altitude_error_m", "course_clipped",
+                  "altitude_clipped", "e_norm", "deficiency_norm", "saturated", "du_0", "du_1", "du_2", "du_3")
 
 
 def compiled_pipeline_refusal(params: FixedWingGncParams) -> str | None:
     """Why ``params`` cannot fly on the compiled pipeline, or None when it can."""
     if params.law not in COMPILED_LAWS:
-        return f"inner law {params.law} has no compiled twin (only {', '.join(COMPILED_LAWS)} has)"
+        return f"inner law {params.law} has no compiled twin (only {', '.join(COMPILED_LAWS)} have)"
     return None
 
 
@@ -63,10 +71,10 @@ class CompiledFixedWingOutput:
     are built when first read."""
 
     __slots__ = ("command", "guidance", "nav_valid", "speed_cmd_mps", "course_cmd_rad", "altitude_cmd_m",
-                 "tau_u_n", "tau_r_nm", "_u", "_diag_values", "_diag")
+                 "tau_u_n", "tau_r_nm", "_u", "_diag_keys", "_diag_values", "_diag")
 
     def __init__(self, command: SurfaceCommand, guidance: Any, speed_cmd_mps: float, course_cmd_rad: float,
-                 altitude_cmd_m: float, u: np.ndarray, diag_values: np.ndarray) -> None:
+                 altitude_cmd_m: float, u: np.ndarray, diag_keys: tuple[str, ...], diag_values: np.ndarray) -> None:
         self.command = command
         self.guidance = guidance
         self.nav_valid = True
@@ -76,6 +84,7 @@ class CompiledFixedWingOutput:
         self.tau_u_n = math.nan  # a boat's, kept so logs and the daemon read every output
         self.tau_r_nm = math.nan
         self._u = u
+        self._diag_keys = diag_keys
         self._diag_values = diag_values
         self._diag: dict[str, float] | None = None
 
@@ -86,12 +95,12 @@ class CompiledFixedWingOutput:
     @property
     def diag(self) -> dict[str, float]:
         if self._diag is None:
-            self._diag = {"nav_valid": 1.0, **dict(zip(kl.DIAG_KEYS, self._diag_values.tolist()))}
+            self._diag = {"nav_valid": 1.0, **dict(zip(self._diag_keys, self._diag_values.tolist()))}
         return self._diag
 
 
 class CompiledFixedWingPipeline(FixedWingGncPipeline):
-    """:class:`FixedWingGncPipeline`'s interface and numbers with the ``fw-lqr`` inner loop on a kernel.
+    """:class:`FixedWingGncPipeline`'s interface and numbers with the inner loop on a kernel.
 
     Refuses (``ValueError``) parameters :func:`compiled_pipeline_refusal` refuses; use
     :func:`make_fixedwing_pipeline` to fall back instead.
@@ -107,33 +116,78 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
         a = params.airframe
         self._limits = np.ascontiguousarray(a.input_limits, dtype=np.float64)
         self._trim_mps = float(a.trim_speed_mps)
-        self._gain_of: FwLqrServo | None = None  # the law whose gain and clips are packed
-        self._neg_k = np.zeros((4, 13))
-        self._clip_p = np.zeros(3)
+        self._packed_for: Any = None  # the reference law whose design is packed
+        self._lqr: tuple[np.ndarray, np.ndarray] | None = None  # -K and the clips
+        self._mrac: tuple[np.ndarray, ...] | None = None  # the adaptive law's design (mrac_step's order)
+        self._mrac_state: tuple[np.ndarray, ...] = ()
         self._xa = np.zeros(13)
         warm_announced(log)
 
-    def _packed_law(self, dt_s: float) -> FwLqrServo:
-        law = self._law_for(dt_s)
-        assert isinstance(law, FwLqrServo)
-        if law is not self._gain_of:  # designed anew (the first step, or another period)
-            self._neg_k = np.ascontiguousarray(-law.K, dtype=np.float64)
-            c = law.params.clip
-            self._clip_p = kl.clip_params(c.course_error_limit_rad, c.altitude_error_limit_m, c.speed_error_limit_mps)
-            self._gain_of = law
-        return law
+    def _pack(self, law: Any) -> None:
+        """The design of ``law`` (just made by the reference) as the kernels read it."""
+        c = law.params.clip if isinstance(law, FwLqrServo) else law.clip
+        clip_p = kl.clip_params(c.course_error_limit_rad, c.altitude_error_limit_m, c.speed_error_limit_mps)
+        if isinstance(law, FwLqrServo):
+            self._lqr = (np.ascontiguousarray(-law.K, dtype=np.float64), clip_p)
+        else:
+            assert isinstance(law, FwMracServo)
+            d, p = law.design, law.params
+            u_max = np.array(p.u_max, dtype=np.float64)
+            v_max = u_max - np.array(p.delta_v, dtype=np.float64)
+            ad, bd = zoh(d.A_m, np.eye(d.A_m.shape[0]), law.dt_s)  # DirectAdaptiveFtc's, for the same period
+            scalars = np.array([p.mu, float(p.mu_modification), p.gamma_s, p.gamma_1, p.gamma_2, p.gamma_3,
+                                math.inf if p.gain_bound is None else p.gain_bound])
+            # C-ordered writable copies (one compiled signature); B_a.T the transposed view the reference
+            # multiplies by (the same BLAS call, so the same rounding)
+            b_a, p_m, g_a, c_m, k_s0 = (np.array(a, dtype=np.float64, order="C") for a in (d.B_a, d.P, d.G_a, d.C,
+                                                                                            d.K_s0))
+            self._mrac = (scalars, u_max, v_max, clip_p, b_a, b_a.T, p_m, g_a, c_m, np.array(ad, order="C"),
+                          np.array(bd, order="C"), k_s0)
+            self._reset_mrac()
+        self._packed_for = law
+
+    def _reset_mrac(self) -> None:
+        """``FwMracServo.reset``: the estimates at their healthy values, the integrals and reference model unset."""
+        assert self._mrac is not None
+        k_s0 = self._mrac[-1]
+        m, n_a = k_s0.shape
+        q = self._mrac[7].shape[1]
+        self._mrac_state = (k_s0.copy(), np.zeros((m, q)), np.zeros(m), np.eye(m), np.zeros(q), np.zeros(n_a),
+                            np.zeros(km.N_FLAGS))
+
+    def resume_controllers(self) -> None:
+        """After a gap in the loop: the integrals (and the adaptive law's state) start again."""
+        super().resume_controllers()
+        if self._mrac is not None and self._packed_for is self.law:
+            self._reset_mrac()
 
     def _fly(self, nav: NavState, dt_s: float, speed_mps: float, course_rad: float, g: object) -> Any:
         """The inner loop on [v_d, chi_d, h_d] for the next ``dt_s`` (:meth:`FixedWingGncPipeline._fly`)."""
         if self._altitude_m is None:
             self._altitude_m = -nav.down_m
-        law = self._packed_law(dt_s)
-        u, cmd, diag = np.empty(4), np.empty(4), np.empty(kl.N_DIAG)
-        kl.lqr_step(self._neg_k, law.z, self._clip_p, self._limits, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps,
-                    nav.vd_mps, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s, nav.pitch_rate_rad_s,
-                    nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps, course_rad, self._altitude_m,
-                    self._xa, u, cmd, diag)
+        law = self._law_for(dt_s)
+        if law is not self._packed_for:  # designed anew (the first step, or another period)
+            self._pack(law)
+        u, cmd = np.empty(4), np.empty(4)
+        if isinstance(law, FwLqrServo):
+            assert self._lqr is not None
+            neg_k, clip_p = self._lqr
+            diag, keys = np.empty(kl.N_DIAG), kl.DIAG_KEYS
+            kl.lqr_step(neg_k, law.z, clip_p, self._limits, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps,
+                        nav.vd_mps, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s,
+                        nav.pitch_rate_rad_s, nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps, course_rad,
+                        self._altitude_m, self._xa, u, cmd, diag)
+        else:
+            assert self._mrac is not None
+            diag, keys = np.empty(km.N_DIAG), MRAC_DIAG_KEYS
+            km.mrac_step(*self._mrac, *self._mrac_state, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps, nav.vd_mps,
+                         nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s, nav.pitch_rate_rad_s,
+                         nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps, course_rad, self._altitude_m,
+                         u, cmd, diag)
         e, t, a, r = cmd.tolist()
         command = SurfaceCommand(e, t, a, r)
         self._last = command
-        return CompiledFixedWingOutput(command, g, speed_mps, course_rad, self._altitude_m, u, diag)
+        out = CompiledFixedWingOutput(command, g, speed_mps, course_rad, self._altitude_m, u, keys, diag)
+        if self.faults.estimates:  # the adaptive laws' input deficiency (the reference steps it every step)
+            self.faults.step(dt_s, out.diag)
+        return out
