@@ -1,9 +1,10 @@
 """Benchmark: the fixed-wing closed loop per step, the Python reference beside the compiled engine (issue 12).
 
-For each shipped fixed-wing mission (one per inner law: fw-lqr on the square, fw-mrac and
-fw-mrac-classic on the stuck-rudder case) it times one closed-loop step as the daemon and the
-world step it (GNC step + plant step + navigation), and the GNC and plant steps alone, on the states
-the run visits; both engines in the same run, the median per step and the ratio. ``--profile``
+On missions/fixedwing-square.yaml flown with each inner law (fw-lqr, fw-mrac, fw-mrac-classic; the
+shipped stuck-rudder cases depart the aircraft 0.28 s after their fault, too short to time) it times
+one closed-loop step as the daemon and the world step it (GNC step + plant step + navigation), and
+the GNC and plant steps alone, on the states the run visits; both engines in the same run, the
+median per step and the ratio. ``--profile``
 prints a cProfile of the reference loop. Printed, never asserted: shared machines are noisy.
 
 Run with `.venv/bin/python benchmarks/bench_fixedwing_kernels.py` (the kernels compile on the first run).
@@ -28,13 +29,13 @@ from uvpilot.loading.missions import load_mission  # noqa: E402
 from uvpilot.shipped import __file__ as _shipped  # noqa: E402
 
 MISSIONS = Path(_shipped).parent / "missions"
-CASES = (("fw-lqr", "fixedwing-square.yaml"), ("fw-mrac", "thesis/fixedwing-rudder-stuck.yaml"),
-         ("fw-mrac-classic", "thesis/fixedwing-rudder-stuck-classic.yaml"))
+SQUARE = "fixedwing-square.yaml"
+LAWS = ("fw-lqr", "fw-mrac", "fw-mrac-classic")
 
 
 def _parts(mission, engine: str):
     """The kind's plant and pipeline for ``mission`` on ``engine`` (what ``uvpilot sim`` builds)."""
-    mission = replace(mission, sim=replace(mission.sim, engine=engine)) if hasattr(mission.sim, "engine") else mission
+    mission = replace(mission, sim=replace(mission.sim, engine=engine))
     kind = mission.kind
     params = kind.load_params(kind.params_name(mission))
     return kind.pipeline(params, mission), kind.plant(params, mission.sim), kind.mission_route(mission)
@@ -81,15 +82,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3000, help="steps timed per case and engine")
     ap.add_argument("--profile", action="store_true", help="print a cProfile of each reference loop")
     args = ap.parse_args()
-    engines = ["reference"]
-    sample = load_mission(MISSIONS / CASES[0][1])
-    if hasattr(sample.sim, "engine"):
-        engines.append("compiled")
-        _parts(sample, "compiled")  # compile or load the kernels before anything is timed
+    engines = ["reference", "compiled"]
+    sample = load_mission(MISSIONS / SQUARE)
+    _parts(sample, "compiled")  # compile or load the kernels before anything is timed
     print(f"{'law':16s} {'engine':10s} {'loop us':>9s} {'gnc us':>9s} {'plant+nav us':>13s} {'steps':>6s} "
           f"{'loop ratio':>10s}")
-    for law, name in CASES:
-        mission = load_mission(MISSIONS / name)
+    for law in LAWS:
+        mission = replace(sample, kind_settings=replace(sample.kind_settings, law=law))
         medians = {}
         for engine in engines:
             loop_times_us(mission, engine, 200)  # warm the caches of this case

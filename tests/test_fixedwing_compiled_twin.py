@@ -31,6 +31,7 @@ from uvpilot.sitl.inprocess import run_mission
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.compiled_pipeline import (CompiledFixedWingPipeline, compiled_pipeline_refusal,
                                                           make_fixedwing_pipeline)
+from uvpilot.vehicles.fixedwing.compiled_guidance import CompiledPathFollower
 from uvpilot.vehicles.fixedwing.compiled_plant import CompiledFixedWing, CompiledSurfaces, compiled_plant_refusal
 from uvpilot.vehicles.fixedwing.kind import FIXEDWING
 from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline, state_from_nav
@@ -95,7 +96,8 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
     mission = load_mission(MISSIONS / name)
     params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
     assert isinstance(FIXEDWING.plant(params, mission.sim), CompiledFixedWing)
-    assert isinstance(FIXEDWING.pipeline(params, mission), CompiledFixedWingPipeline)
+    pipeline = FIXEDWING.pipeline(params, mission)
+    assert isinstance(pipeline, CompiledFixedWingPipeline) and isinstance(pipeline.follower, CompiledPathFollower)
     # the square flies 28,656 steps; the stuck rudder departs the aircraft 0.28 s after its onset at 10 s
     _same_runs(run_mission(_engine(mission, "reference")), run_mission(mission), 500)  # compiled is the default
 
@@ -247,25 +249,32 @@ def test_the_lqr_kernel_is_the_reference_law_bit_for_bit(airframe) -> None:
         assert tuple(cmd.tolist()) == (wire.elevator, wire.throttle, wire.aileron, wire.rudder), k
 
 
-def _fly_both(airframe, script, law: str) -> None:
+SQUARE_LEGS = Route(np.array([[0.0, 20000.0], [-20000.0, 20000.0]]), (139.0, 139.0), (None, None), (0, 1))
+
+
+def _fly_both(airframe, script, law: str, route: Route = SQUARE_LEGS, steps: int = 400) -> list:
     """Step the reference and compiled pipelines (each on its own engine's plant) through ``script``:
-    a dict step -> action(pipeline, nav); every step's command, diagnostics and commands equal."""
-    route = Route(np.array([[0.0, 20000.0], [-20000.0, 20000.0]]), (139.0, 139.0), (None, None), (0, 1))
+    a dict step -> action(pipeline, nav); every step's output (command, references, diagnostics, demand,
+    guidance fields, fault estimates) equal. Returns the reference's rows."""
     runs = []
     for pipe_cls, plant in zip((FixedWingGncPipeline, CompiledFixedWingPipeline), _plants(airframe)):
         pipe = pipe_cls(FixedWingGncParams(airframe, law=law))
         nav = plant.nav()
         pipe.start(route, nav)
         rows = []
-        for k in range(400):
+        for k in range(steps):
             out = script[k](pipe, nav) if k in script else pipe.step(nav, plant.dt_s)
+            g = out.guidance
+            full = None if g is None else (g.full() if hasattr(g, "full") else g)
             rows.append((out.command, out.speed_cmd_mps, out.course_cmd_rad, out.altitude_cmd_m, out.diag,
-                         tuple(np.asarray(out.u_rad).tolist()), pipe.active, pipe.following, pipe.fault_estimates()))
+                         tuple(np.asarray(out.u_rad).tolist()), pipe.active, pipe.following, pipe.fault_estimates(),
+                         full))
             plant.step(out.command)
             nav = plant.nav()
         runs.append(rows)
     for k, (a, b) in enumerate(zip(*runs)):
         assert a == b, k
+    return runs[0]
 
 
 @pytest.mark.parametrize("law", ["fw-lqr", "fw-mrac", "fw-mrac-classic"])
@@ -291,6 +300,25 @@ def test_the_pipeline_stops_loiters_and_follows_as_the_reference(airframe, law: 
     script = {50: speed, 120: stop, 200: resume, 260: follow}
     script.update({k: (lambda pipe, nav: pipe.follow(nav, 0.02, 140.0, 0.01)) for k in range(261, 400)})
     _fly_both(airframe, script, law)
+
+
+def test_loiters_a_route_with_no_leg_and_the_route_end_fly_as_the_reference(airframe) -> None:
+    """Station kept for a 5 s loiter at a waypoint inside the 4 km loiter radius from the first step, then
+    the next leg; a last waypoint passed (its 600 m circle entered at step 864: 17.3 s for the 2.5 km to it
+    at 139 m/s), after which the pipeline circles it; a route whose only waypoint is the start (no leg: the
+    reference follower inside the compiled one). Every step equal on both engines."""
+    loiter = Route(np.array([[2000.0, 1000.0], [22000.0, 1000.0]]), (139.0, 139.0), (None, 600.0), (0, 1),
+                   loiter_s=(5.0, 0.0))
+    rows = _fly_both(airframe, {}, "fw-lqr", loiter, 270)
+    assert rows[0][-1].keeping_station and rows[0][-1].reached == (0,)
+    assert rows[249][-1].keeping_station and not rows[250][-1].keeping_station  # 5 s = 250 steps
+    ahead = Route(np.array([[2698.0, 1450.0]]), (139.0,), (600.0,), (0,))  # 2.6 km along the start heading
+    rows = _fly_both(airframe, {}, "fw-lqr", ahead, 1200)
+    assert rows[864][-1].finished and rows[864][-1].reached == (0,) and not rows[863][-1].finished
+    assert all(r[-1] is None and r[6] for r in rows[865:])  # circling the last waypoint (active, no guidance)
+    on_start = Route(np.array([[100.0, -50.0]]), (139.0,), (None,), (0,))
+    rows = _fly_both(airframe, {}, "fw-lqr", on_start, 50)
+    assert rows[0][-1].finished and rows[0][-1].reached == (0,)
 
 
 def test_an_invalid_navigation_holds_the_last_command(airframe) -> None:

@@ -109,8 +109,9 @@ def warm_kernels() -> None:
                  np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
                  np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
                  current, 0, 20, 2, 2, rows, reached_log, work)
-    from uvpilot.kernels import fw_lqr, fw_mrac, fw_plant
+    from uvpilot.kernels import fw_guidance, fw_lqr, fw_mrac, fw_plant
 
+    fw_guidance.warm()
     fw_plant.warm()
     fw_lqr.warm()
     fw_mrac.warm()

@@ -6,8 +6,10 @@ of :func:`uvpilot.kernels.fw_lqr.lqr_step` (``fw-lqr``: the LQR servo (233), the
 :class:`uvpilot.control.fixedwing_lqr.FwLqrServo` designing the gain and holding the integrals the
 kernel advances) or :func:`uvpilot.kernels.fw_mrac.mrac_step` (``fw-mrac``, ``fw-mrac-classic``: the
 direct adaptive FTC of 5.2.2, designed by :class:`uvpilot.control.fixedwing_mrac.FwMracServo`, its
-estimates and reference model in this pipeline's arrays). The LOS waypoint guidance, the loiters and
-formation following are the reference's own code (the path follower in Python). Outputs are
+estimates and reference model in this pipeline's arrays). The LOS waypoint guidance is the compiled
+path follower (:class:`uvpilot.vehicles.fixedwing.compiled_guidance.CompiledPathFollower`); the
+loiter circle's course and formation following's course reference are the reference's own few lines
+of Python around them. Outputs are
 :class:`CompiledFixedWingOutput`: the diagnostics mapping and the demand array are built only when read
 (the adaptive laws' fault report reads them every step).
 
@@ -30,6 +32,7 @@ from uvpilot.kernels import fw_mrac as km
 from uvpilot.models.discretisation import zoh
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
+from uvpilot.vehicles.fixedwing.compiled_guidance import CompiledPathFollower
 from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
 from uvpilot.vehicles.fixedwing.schema import ENGINES
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
@@ -113,6 +116,7 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
         if reason is not None:
             raise ValueError(f"no compiled fixed-wing GNC pipeline: {reason}")
         super().__init__(params)
+        self.follower = CompiledPathFollower(params.guidance, self.follower.station)  # type: ignore[assignment]
         a = params.airframe
         self._limits = np.ascontiguousarray(a.input_limits, dtype=np.float64)
         self._trim_mps = float(a.trim_speed_mps)
