@@ -28,6 +28,7 @@ from uvpilot.loading.missions import load_mission
 from uvpilot.models.fixedwing import Surfaces, SurfaceFault
 from uvpilot.models.signals import NavState
 from uvpilot.sitl.inprocess import run_mission
+from uvpilot.sitl.trace import Trace
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.compiled_pipeline import (CompiledFixedWingPipeline, compiled_pipeline_refusal,
                                                           make_fixedwing_pipeline)
@@ -114,6 +115,20 @@ def test_the_adaptive_laws_fly_a_long_faulty_route_the_same_on_both_engines(law:
     ref, com = run_mission(_engine(mission, "reference")), run_mission(mission)
     _same_runs(ref, com, 6900)
     assert ref.reached_at_s == [(0, 139.58)] and "bank beyond 90 deg" in com.summary.failure
+
+
+def test_a_whole_run_is_flown_by_the_compiled_pipeline_only_on_the_compiled_plant() -> None:
+    """``uvpilot sim`` hands a compiled pipeline the whole run (``fly``: rows without a mapping each); with the
+    reference plant it declines and the step loop flies it. The rows are the step loop's (the twin runs above)."""
+    mission = load_mission(MISSIONS / "fixedwing-square.yaml")
+    params = FIXEDWING.load_params(FIXEDWING.params_name(mission))
+    short = replace(mission.sim, duration_s=2.0)
+    pipeline = FIXEDWING.pipeline(params, mission)
+    trace = Trace(101, FIXEDWING.trace_columns())
+    assert pipeline.fly(SimulatedFixedWing(params, short), mission.route(), trace, 100) is None and len(trace) == 0
+    completed, reached = pipeline.fly(CompiledFixedWing(params, short), mission.route(), trace, 100)
+    assert (completed, reached, len(trace)) == (False, [], 100)
+    assert trace.column("t_s")[-1] == pytest.approx(1.98) and np.all(np.isfinite(trace.column("cmd_aileron")))
 
 
 def test_a_law_without_a_twin_is_refused(airframe) -> None:

@@ -21,7 +21,7 @@ from uvpilot.models.fixedwing import SURFACE_NAMES, SurfaceFault
 
 __all__ = ["F_SURFACE", "F_KIND", "F_START", "F_END", "F_VALUE", "F_FROZEN", "F_FROZEN_VALUE", "N_FAULT_COLUMNS",
            "STUCK", "FLOATING", "OUTAGE", "LOE", "POS_N", "POS_E", "POS_UP", "NO_CRASH", "BELOW_GROUND",
-           "fault_table", "fault_active", "surfaces_step", "model_step", "crash_code", "nav_values", "plant_step", "warm"]
+           "fault_table", "fault_active", "surfaces_step", "model_step", "crash_code", "nav_values", "plant_step", "TRUTH_COLUMNS", "truth_row", "warm"]
 
 F_SURFACE, F_KIND, F_START, F_END, F_VALUE, F_FROZEN, F_FROZEN_VALUE = range(7)
 N_FAULT_COLUMNS = 7
@@ -163,6 +163,33 @@ def plant_step(ad: np.ndarray, bd: np.ndarray, trim_speed_mps: float, rate_rad_s
     return crash_code(x, pos, envelope_index, envelope_limit)
 
 
+#: the columns :func:`truth_row` writes, in order (the first of the fixed-wing trace's)
+TRUTH_COLUMNS = ("t_s", "north_m", "east_m", "up_m", "airspeed_mps", "course_rad", "alpha_rad", "q_rad_s", "theta_rad",
+                 "beta_rad", "p_rad_s", "r_rad_s", "phi_rad", "psi_rad", "elevator_rad", "throttle_rad", "aileron_rad",
+                 "rudder_rad", "surface_saturated")
+
+
+@njit(cache=True)
+def truth_row(x: np.ndarray, pos: np.ndarray, position: np.ndarray, delivered: np.ndarray, limits: np.ndarray,
+              trim_speed_mps: float, t_s: float, row: np.ndarray) -> None:
+    """``FixedWingTruth.columns()`` of the state into ``row`` in :data:`TRUTH_COLUMNS` order."""
+    row[0] = t_s
+    row[1] = pos[POS_N]
+    row[2] = pos[POS_E]
+    row[3] = pos[POS_UP]
+    row[4] = trim_speed_mps + x[_I_V]
+    row[5] = wrap_pi(x[_I_PSI] + x[_I_BETA])
+    for i in range(1, 8):  # alpha, q, theta, beta, p, r, phi
+        row[5 + i] = x[i]
+    row[13] = wrap_pi(x[_I_PSI])
+    saturated = False
+    for j in range(4):
+        row[14 + j] = delivered[j]
+        if abs(position[j]) >= limits[j] - 1e-12:
+            saturated = True
+    row[18] = 1.0 if saturated else 0.0
+
+
 def warm() -> None:
     """Compile (or load) these kernels with the types :class:`CompiledFixedWing` calls them with."""
     ad, bd = np.eye(9), np.zeros((9, 4))
@@ -173,3 +200,4 @@ def warm() -> None:
     plant_step(ad, bd, 100.0, np.ones(4), limits, x, pos, position, delivered, faults, np.array([7.0, 4.0, 1.0]),
                np.full(3, 0.5), 0.02, 0.0, np.full(4, 0.1))
     nav_values(x, pos, 100.0, 0.02, nav)
+    truth_row(x, pos, position, delivered, limits, 100.0, 0.02, np.zeros(len(TRUTH_COLUMNS) + 9))

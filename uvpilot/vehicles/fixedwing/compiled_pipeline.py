@@ -195,3 +195,53 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
         if self.faults.estimates:  # the adaptive laws' input deficiency (the reference steps it every step)
             self.faults.step(dt_s, out.diag)
         return out
+
+    def fly(self, plant: Any, route: Any, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
+        """A whole lockstep run (``uvpilot sim``), rows into ``trace`` without a mapping per row.
+
+        The same steps, rows and waypoints reached as :func:`uvpilot.sitl.inprocess._lockstep` gives with
+        this pipeline and ``plant``. None (nothing flown) unless ``plant`` is a
+        :class:`uvpilot.vehicles.fixedwing.compiled_plant.CompiledFixedWing` and the trace has the
+        fixed-wing's columns. Returns (completed, the (waypoint, t_s) reached).
+        """
+        from uvpilot.kernels.fw_plant import TRUTH_COLUMNS, truth_row
+
+        state = getattr(plant, "truth_state", None)  # a CompiledFixedWing's (its module imports this one's kind)
+        names = tuple(trace.names)
+        if state is None or names != TRUTH_COLUMNS + _DECISION_COLUMNS:
+            return None
+        rows = np.full((n_steps + 1, len(names)), math.nan)
+        nav = plant.nav()
+        self.start(route, nav)
+        reached: list[tuple[int, float]] = []
+        completed = False
+        n = 0
+        first = len(TRUTH_COLUMNS)
+        for _ in range(n_steps):
+            out = self.step(nav, plant.dt_s)
+            g = out.guidance
+            if g is not None and g.reached:
+                reached.extend((i, nav.t_s) for i in g.reached)
+            row = rows[n]
+            truth_row(*state(), plant.t_s, row)
+            c = out.command
+            row[first:] = (out.speed_cmd_mps, out.course_cmd_rad, math.nan if g is None else g.xtrack_m,
+                           math.nan if g is None else float(g.target_index), c.elevator, c.throttle, c.aileron,
+                           c.rudder)
+            n += 1
+            if g is not None and g.finished:
+                completed = True
+                break
+            plant.step(c)
+            if plant.crashed():  # the truth at the crash is a last row
+                truth_row(*state(), plant.t_s, rows[n])
+                n += 1
+                break
+            nav = plant.nav()
+        trace.append_rows(rows[:n])
+        return completed, reached
+
+
+#: the fixed-wing trace's columns after the truth's (uvpilot.vehicles.fixedwing.run_summary)
+_DECISION_COLUMNS = ("speed_cmd_mps", "course_cmd_rad", "xtrack_m", "target_index", "cmd_elevator", "cmd_throttle",
+                     "cmd_aileron", "cmd_rudder")

@@ -185,6 +185,12 @@ class CompiledFixedWing(SimulatedFixedWing):
             _, limit, what = ENVELOPE[code - 1]
             self._crash_t_s, self.failure = self.t_s, f"departed: {what} beyond {math.degrees(limit):g} deg"
 
+    def truth_state(self) -> tuple:
+        """The arrays and numbers :func:`uvpilot.kernels.fw_plant.truth_row` reads before the time, in its order."""
+        m = self.model
+        s = m.surfaces
+        return m.x, m.pos, s.position, s.delivered, self._limits, self._trim_mps
+
     def nav(self) -> NavState:
         """What the autopilot reports (float32 as on the wire); noise is refused, so none is added."""
         m = self.model
