@@ -4,7 +4,9 @@ On missions/fixedwing-square.yaml flown with each inner law (fw-lqr, fw-mrac, fw
 shipped stuck-rudder cases depart the aircraft 0.28 s after their fault, too short to time) it times
 one closed-loop step as the daemon and the world step it (GNC step + plant step + navigation), and
 the GNC and plant steps alone, on the states the run visits; both engines in the same run, the
-median per step and the ratio. ``--profile``
+median per step and the ratio. Then the in-process run of ``uvpilot sim`` (the compiled engine flies
+it through ``CompiledFixedWingPipeline.fly``, trace rows included) per step and its real-time factor,
+for each law on both engines. ``--profile``
 prints a cProfile of the reference loop. Printed, never asserted: shared machines are noisy.
 
 Run with `.venv/bin/python benchmarks/bench_fixedwing_kernels.py` (the kernels compile on the first run).
@@ -26,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from uvpilot.loading.missions import load_mission  # noqa: E402
+from uvpilot.sitl.inprocess import run_mission  # noqa: E402
 from uvpilot.shipped import __file__ as _shipped  # noqa: E402
 
 MISSIONS = Path(_shipped).parent / "missions"
@@ -81,6 +84,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000, help="steps timed per case and engine")
     ap.add_argument("--profile", action="store_true", help="print a cProfile of each reference loop")
+    ap.add_argument("--sim-s", type=float, default=200.0, help="simulated seconds of each uvpilot sim run")
     args = ap.parse_args()
     engines = ["reference", "compiled"]
     sample = load_mission(MISSIONS / SQUARE)
@@ -100,6 +104,17 @@ def main() -> None:
         if args.profile:
             print(f"-- cProfile of the reference loop, {law}, {args.steps} steps")
             profile(mission, args.steps)
+    print(f"\nuvpilot sim (in-process run with its trace), {SQUARE} cut to {args.sim_s:g} s")
+    print(f"{'law':16s} {'engine':10s} {'us/step':>9s} {'x real time':>12s} {'ratio':>7s}")
+    for law in LAWS:
+        mission = replace(sample, kind_settings=replace(sample.kind_settings, law=law),
+                          sim=replace(sample.sim, duration_s=args.sim_s))
+        per_step = {}
+        for engine in engines:
+            run = run_mission(replace(mission, sim=replace(mission.sim, engine=engine)))
+            per_step[engine] = run.summary.wall_time_s / len(run.trace) * 1e6
+            print(f"{law:16s} {engine:10s} {per_step[engine]:9.1f} {run.summary.real_time_factor:12.0f} "
+                  f"{per_step['reference'] / per_step[engine]:6.1f}x")
 
 
 if __name__ == "__main__":
