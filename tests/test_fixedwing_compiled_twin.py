@@ -394,3 +394,15 @@ def test_warming_compiles_every_signature_the_fixedwing_loop_calls() -> None:
     lines = done.stdout.strip().splitlines()
     assert lines[-3:-1] == ["CompiledFixedWingPipeline CompiledFixedWing"] * 2
     assert json.loads(lines[-1]) == {}
+
+
+def test_a_retune_reaches_the_compiled_follower_with_its_state_kept(airframe) -> None:
+    """``FixedWingKind.retune`` mid-route (a new lookahead, as LA_DELTA_M sets it): both engines fly on the
+    same, the compiled follower repacked, the leg and the law's state kept."""
+    def retune(pipe, nav):
+        FIXEDWING.retune(pipe, replace(FixedWingGncParams(airframe), guidance=replace(
+            pipe.params.guidance, lookahead=replace(pipe.params.guidance.lookahead, delta_m=2500.0))))
+        return pipe.step(nav, 0.02)
+
+    rows = _fly_both(airframe, {100: retune}, "fw-lqr", SQUARE_LEGS, 300)
+    assert rows[99][-1].lookahead_m == 3000.0 and rows[100][-1].lookahead_m == 2500.0

@@ -161,6 +161,16 @@ class CompiledPathFollower:
         return self._reference.path
 
     @property
+    def law(self) -> Any:
+        """The reference's LOS law object: its ``params`` are the ones packed (its state is the kernels')."""
+        return self._reference.law
+
+    @property
+    def lookahead(self) -> Any:
+        """The reference's lookahead object: its ``params`` are the ones packed (it is memoryless)."""
+        return self._reference.lookahead
+
+    @property
     def finished(self) -> bool:
         return self._reference.finished if self._route is None else self._finished
 
