@@ -84,7 +84,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000, help="steps timed per case and engine")
     ap.add_argument("--profile", action="store_true", help="print a cProfile of each reference loop")
-    ap.add_argument("--sim-s", type=float, default=200.0, help="simulated seconds of each uvpilot sim run")
+    ap.add_argument("--sim-s", type=float, default=800.0, help="simulated seconds of each uvpilot sim run (the square's 800)")
     args = ap.parse_args()
     engines = ["reference", "compiled"]
     sample = load_mission(MISSIONS / SQUARE)
