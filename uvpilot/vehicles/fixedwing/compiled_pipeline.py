@@ -1,0 +1,247 @@
+"""The compiled twin of :class:`uvpilot.vehicles.fixedwing.pipeline.FixedWingGncPipeline` for its inner laws.
+
+:class:`CompiledFixedWingPipeline` is the reference pipeline with its inner loop on a kernel: each
+step's states from the navigation, the error clips, the law and the normalised command are one call
+of :func:`uvpilot.kernels.fw_lqr.lqr_step` (``fw-lqr``: the LQR servo (233), the reference law
+:class:`uvpilot.control.fixedwing_lqr.FwLqrServo` designing the gain and holding the integrals the
+kernel advances) or :func:`uvpilot.kernels.fw_mrac.mrac_step` (``fw-mrac``, ``fw-mrac-classic``: the
+direct adaptive FTC of 5.2.2, designed by :class:`uvpilot.control.fixedwing_mrac.FwMracServo`, its
+estimates and reference model in this pipeline's arrays). The LOS waypoint guidance is the compiled
+path follower (:class:`uvpilot.vehicles.fixedwing.compiled_guidance.CompiledPathFollower`); the
+loiter circle's course and formation following's course reference are the reference's own few lines
+of Python around them. Outputs are
+:class:`CompiledFixedWingOutput`: the diagnostics mapping and the demand array are built only when read
+(the adaptive laws' fault report reads them every step).
+
+:func:`compiled_pipeline_refusal` says why a configuration cannot be compiled (a law without a twin);
+:func:`make_fixedwing_pipeline` then builds the reference and logs the reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import numpy as np
+
+from uvpilot.control.fixedwing_lqr import FwLqrServo
+from uvpilot.control.fixedwing_mrac import FwMracServo
+from uvpilot.kernels import fw_lqr as kl
+from uvpilot.kernels import fw_mrac as km
+from uvpilot.models.discretisation import zoh
+from uvpilot.models.signals import NavState
+from uvpilot.vehicles.fixedwing.command import SurfaceCommand
+from uvpilot.vehicles.fixedwing.compiled_guidance import CompiledPathFollower
+from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
+from uvpilot.vehicles.fixedwing.schema import ENGINES
+from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+
+__all__ = ["CompiledFixedWingOutput", "CompiledFixedWingPipeline", "compiled_pipeline_refusal",
+           "make_fixedwing_pipeline", "COMPILED_LAWS"]
+
+log = logging.getLogger(__name__)
+
+#: the inner laws with a compiled twin
+COMPILED_LAWS = ("fw-lqr", "fw-mrac", "fw-mrac-classic")
+#: the adaptive laws' diagnostics in the order of :mod:`uvpilot.kernels.fw_mrac`'s D_ indices
+MRAC_DIAG_KEYS = ("z_v_m", "z_chi_rad_s", "z_h_m_s", "course_error_rad", "altitude_error_m", "course_clipped",
+                  "altitude_clipped", "e_norm", "deficiency_norm", "saturated", "du_0", "du_1", "du_2", "du_3")
+
+
+def compiled_pipeline_refusal(params: FixedWingGncParams) -> str | None:
+    """Why ``params`` cannot fly on the compiled pipeline, or None when it can."""
+    if params.law not in COMPILED_LAWS:
+        return f"inner law {params.law} has no compiled twin (only {', '.join(COMPILED_LAWS)} have)"
+    return None
+
+
+def make_fixedwing_pipeline(params: FixedWingGncParams, engine: str = "compiled") -> FixedWingGncPipeline:
+    """The compiled pipeline when ``engine`` is ``compiled`` and it supports ``params``, else the reference
+    (the log says why when compiled was asked for)."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if engine == "compiled":
+        reason = compiled_pipeline_refusal(params)
+        if reason is None:
+            return CompiledFixedWingPipeline(params)
+        log.warning("fixed-wing GNC pipeline: reference engine: %s", reason)
+    return FixedWingGncPipeline(params)
+
+
+class CompiledFixedWingOutput:
+    """One compiled step's decision, read as a :class:`FixedWingGncOutput` is; ``diag`` and ``u_rad``
+    are built when first read."""
+
+    __slots__ = ("command", "guidance", "nav_valid", "speed_cmd_mps", "course_cmd_rad", "altitude_cmd_m",
+                 "tau_u_n", "tau_r_nm", "_u", "_diag_keys", "_diag_values", "_diag")
+
+    def __init__(self, command: SurfaceCommand, guidance: Any, speed_cmd_mps: float, course_cmd_rad: float,
+                 altitude_cmd_m: float, u: np.ndarray, diag_keys: tuple[str, ...], diag_values: np.ndarray) -> None:
+        self.command = command
+        self.guidance = guidance
+        self.nav_valid = True
+        self.speed_cmd_mps = speed_cmd_mps
+        self.course_cmd_rad = course_cmd_rad
+        self.altitude_cmd_m = altitude_cmd_m
+        self.tau_u_n = math.nan  # a boat's, kept so logs and the daemon read every output
+        self.tau_r_nm = math.nan
+        self._u = u
+        self._diag_keys = diag_keys
+        self._diag_values = diag_values
+        self._diag: dict[str, float] | None = None
+
+    @property
+    def u_rad(self) -> np.ndarray:
+        return self._u
+
+    @property
+    def diag(self) -> dict[str, float]:
+        if self._diag is None:
+            self._diag = {"nav_valid": 1.0, **dict(zip(self._diag_keys, self._diag_values.tolist()))}
+        return self._diag
+
+
+class CompiledFixedWingPipeline(FixedWingGncPipeline):
+    """:class:`FixedWingGncPipeline`'s interface and numbers with the inner loop on a kernel.
+
+    Refuses (``ValueError``) parameters :func:`compiled_pipeline_refusal` refuses; use
+    :func:`make_fixedwing_pipeline` to fall back instead.
+    """
+
+    engine = "compiled"
+
+    def __init__(self, params: FixedWingGncParams) -> None:
+        reason = compiled_pipeline_refusal(params)
+        if reason is not None:
+            raise ValueError(f"no compiled fixed-wing GNC pipeline: {reason}")
+        super().__init__(params)
+        self.follower = CompiledPathFollower(params.guidance, self.follower.station)  # type: ignore[assignment]
+        a = params.airframe
+        self._limits = np.ascontiguousarray(a.input_limits, dtype=np.float64)
+        self._trim_mps = float(a.trim_speed_mps)
+        self._packed_for: Any = None  # the reference law whose design is packed
+        self._lqr: tuple[np.ndarray, np.ndarray] | None = None  # -K and the clips
+        self._mrac: tuple[np.ndarray, ...] | None = None  # the adaptive law's design (mrac_step's order)
+        self._mrac_state: tuple[np.ndarray, ...] = ()
+        self._xa = np.zeros(13)
+        warm_announced(log)
+
+    def _pack(self, law: Any) -> None:
+        """The design of ``law`` (just made by the reference) as the kernels read it."""
+        c = law.params.clip if isinstance(law, FwLqrServo) else law.clip
+        clip_p = kl.clip_params(c.course_error_limit_rad, c.altitude_error_limit_m, c.speed_error_limit_mps)
+        if isinstance(law, FwLqrServo):
+            self._lqr = (np.ascontiguousarray(-law.K, dtype=np.float64), clip_p)
+        else:
+            assert isinstance(law, FwMracServo)
+            d, p = law.design, law.params
+            u_max = np.array(p.u_max, dtype=np.float64)
+            v_max = u_max - np.array(p.delta_v, dtype=np.float64)
+            ad, bd = zoh(d.A_m, np.eye(d.A_m.shape[0]), law.dt_s)  # DirectAdaptiveFtc's, for the same period
+            scalars = np.array([p.mu, float(p.mu_modification), p.gamma_s, p.gamma_1, p.gamma_2, p.gamma_3,
+                                math.inf if p.gain_bound is None else p.gain_bound])
+            # C-ordered writable copies (one compiled signature); B_a.T the transposed view the reference
+            # multiplies by (the same BLAS call, so the same rounding)
+            b_a, p_m, g_a, c_m, k_s0 = (np.array(a, dtype=np.float64, order="C") for a in (d.B_a, d.P, d.G_a, d.C,
+                                                                                            d.K_s0))
+            self._mrac = (scalars, u_max, v_max, clip_p, b_a, b_a.T, p_m, g_a, c_m, np.array(ad, order="C"),
+                          np.array(bd, order="C"), k_s0)
+            self._reset_mrac()
+        self._packed_for = law
+
+    def _reset_mrac(self) -> None:
+        """``FwMracServo.reset``: the estimates at their healthy values, the integrals and reference model unset."""
+        assert self._mrac is not None
+        k_s0 = self._mrac[-1]
+        m, n_a = k_s0.shape
+        q = self._mrac[7].shape[1]
+        self._mrac_state = (k_s0.copy(), np.zeros((m, q)), np.zeros(m), np.eye(m), np.zeros(q), np.zeros(n_a),
+                            np.zeros(km.N_FLAGS))
+
+    def resume_controllers(self) -> None:
+        """After a gap in the loop: the integrals (and the adaptive law's state) start again."""
+        super().resume_controllers()
+        if self._mrac is not None and self._packed_for is self.law:
+            self._reset_mrac()
+
+    def _fly(self, nav: NavState, dt_s: float, speed_mps: float, course_rad: float, g: object) -> Any:
+        """The inner loop on [v_d, chi_d, h_d] for the next ``dt_s`` (:meth:`FixedWingGncPipeline._fly`)."""
+        if self._altitude_m is None:
+            self._altitude_m = -nav.down_m
+        law = self._law_for(dt_s)
+        if law is not self._packed_for:  # designed anew (the first step, or another period)
+            self._pack(law)
+        u, cmd = np.empty(4), np.empty(4)
+        if isinstance(law, FwLqrServo):
+            assert self._lqr is not None
+            neg_k, clip_p = self._lqr
+            diag, keys = np.empty(kl.N_DIAG), kl.DIAG_KEYS
+            kl.lqr_step(neg_k, law.z, clip_p, self._limits, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps,
+                        nav.vd_mps, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s,
+                        nav.pitch_rate_rad_s, nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps, course_rad,
+                        self._altitude_m, self._xa, u, cmd, diag)
+        else:
+            assert self._mrac is not None
+            diag, keys = np.empty(km.N_DIAG), MRAC_DIAG_KEYS
+            km.mrac_step(*self._mrac, *self._mrac_state, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps, nav.vd_mps,
+                         nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s, nav.pitch_rate_rad_s,
+                         nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps, course_rad, self._altitude_m,
+                         u, cmd, diag)
+        e, t, a, r = cmd.tolist()
+        command = SurfaceCommand(e, t, a, r)
+        self._last = command
+        out = CompiledFixedWingOutput(command, g, speed_mps, course_rad, self._altitude_m, u, keys, diag)
+        if self.faults.estimates:  # the adaptive laws' input deficiency (the reference steps it every step)
+            self.faults.step(dt_s, out.diag)
+        return out
+
+    def fly(self, plant: Any, route: Any, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
+        """A whole lockstep run (``uvpilot sim``), rows into ``trace`` without a mapping per row.
+
+        The same steps, rows and waypoints reached as :func:`uvpilot.sitl.inprocess._lockstep` gives with
+        this pipeline and ``plant``. None (nothing flown) unless ``plant`` is a
+        :class:`uvpilot.vehicles.fixedwing.compiled_plant.CompiledFixedWing` and the trace has the
+        fixed-wing's columns. Returns (completed, the (waypoint, t_s) reached).
+        """
+        from uvpilot.kernels.fw_plant import TRUTH_COLUMNS, truth_row
+
+        state = getattr(plant, "truth_state", None)  # a CompiledFixedWing's (its module imports this one's kind)
+        names = tuple(trace.names)
+        if state is None or names != TRUTH_COLUMNS + _DECISION_COLUMNS:
+            return None
+        rows = np.full((n_steps + 1, len(names)), math.nan)
+        nav = plant.nav()
+        self.start(route, nav)
+        reached: list[tuple[int, float]] = []
+        completed = False
+        n = 0
+        first = len(TRUTH_COLUMNS)
+        for _ in range(n_steps):
+            out = self.step(nav, plant.dt_s)
+            g = out.guidance
+            if g is not None and g.reached:
+                reached.extend((i, nav.t_s) for i in g.reached)
+            row = rows[n]
+            truth_row(*state(), plant.t_s, row)
+            c = out.command
+            row[first:] = (out.speed_cmd_mps, out.course_cmd_rad, math.nan if g is None else g.xtrack_m,
+                           math.nan if g is None else float(g.target_index), c.elevator, c.throttle, c.aileron,
+                           c.rudder)
+            n += 1
+            if g is not None and g.finished:
+                completed = True
+                break
+            plant.step(c)
+            if plant.crashed():  # the truth at the crash is a last row
+                truth_row(*state(), plant.t_s, rows[n])
+                n += 1
+                break
+            nav = plant.nav()
+        trace.append_rows(rows[:n])
+        return completed, reached
+
+
+#: the fixed-wing trace's columns after the truth's (uvpilot.vehicles.fixedwing.run_summary)
+_DECISION_COLUMNS = ("speed_cmd_mps", "course_cmd_rad", "xtrack_m", "target_index", "cmd_elevator", "cmd_throttle",
+                     "cmd_aileron", "cmd_rudder")
