@@ -351,6 +351,24 @@ class LpvFtcController:
         self._switch.reset()
         self._s = _State()
 
+    def retarget(self, gains: VertexGains, box: BoundingBox | None = None) -> None:
+        """Schedule on new vertex gains (a re-design) from the next step, bumplessly.
+
+        Nothing else changes: the integrators ``z``, the last command and the gain in use ``K(t)`` are
+        kept, and (225) carries ``K(t)`` from where it is to the new ``sum mu_i K_i`` at ``tau``. After
+        one step the gain differs from the one the old gains would give by ``(1 - exp(-tau dt))`` times
+        the difference of the two scheduled targets, and the command (clipping is 1-Lipschitz) by at
+        most that times ``|[z, x - x_r]|``.
+        """
+        if box is not None and box.n_vertices != gains.K.shape[0]:
+            raise ValueError(f"box has {box.n_vertices} vertices but gains {gains.K.shape[0]}")
+        if box is None and gains.K.shape[0] != 1:
+            raise ValueError("a controller without a box needs exactly one gain")
+        if self.gains.K.shape[1:] != gains.K.shape[1:]:
+            raise ValueError(f"new gains are {gains.K.shape[1:]}, the law's {self.gains.K.shape[1:]}")
+        self.gains = gains
+        self.box = box
+
     def step(self, dt_s: float, x: ArrayLike, y_ref: ArrayLike, delta: ArrayLike | None = None
              ) -> tuple[np.ndarray, dict[str, Any]]:
         """One control step.
