@@ -57,13 +57,20 @@ def test_noise_within_the_band_settles_and_beyond_it_does_not() -> None:
 
 
 def test_it_fires_once_per_settled_level() -> None:
-    # 0.42 settles (fires at 50); drifting to 0.48 (0.06 from it, within rearm_change 0.1) is the same
-    # level; 0.25 (0.17 from 0.42) is a new one: it fires again settle_s after it began (sample 200 + 50);
-    # a recovery to 1.0 re-arms it but is above the threshold: nothing more
+    # 0.42 settles (fires at 50); 0.48 settles at 150 but lies 0.06 from 0.42, within rearm_change 0.1: the
+    # same level; 0.25 (0.17 from 0.42) is a new one: it fires settle_s after it began (sample 200 + 50);
+    # a recovery to 1.0 is above the threshold: nothing more
     values = [0.42] * 100 + [0.48] * 100 + [0.25] * 100 + [1.0] * 100
     fired = _fires(values)
     assert [k for k, _ in fired] == [50, 250]
     assert [lv for _, lv in fired] == [pytest.approx(0.42), pytest.approx(0.25)]
+
+
+def test_a_transient_away_and_back_to_the_same_level_fires_nothing_more() -> None:
+    # a turn disturbs the estimate for 1 s (to 0.9, above the threshold, then 0.3, 0.12 below the level);
+    # it settles back at 0.43 (0.01 from 0.42): no second re-design
+    values = [0.42] * 100 + [0.9] * 5 + [0.3] * 5 + [0.43] * 100
+    assert [k for k, _ in _fires(values)] == [50]
 
 
 def test_a_nan_estimate_restarts_the_window() -> None:
@@ -86,10 +93,11 @@ def test_diagnostics_say_how_long_the_window_is_and_whether_it_is_armed() -> Non
     det = EstimateSettle(PARAMS)
     for _ in range(20):
         _, diag = det.step(DT_S, 0.42)
-    assert diag == {"settle_window_s": pytest.approx(1.9), "settle_armed": 1.0, "settle_fired": 0.0}
+    assert diag["settle_window_s"] == pytest.approx(1.9) and diag["settle_fired"] == 0.0
+    assert math.isnan(diag["settle_level"])
     for _ in range(31):
         _, diag = det.step(DT_S, 0.42)
-    assert diag["settle_fired"] == 1.0 and diag["settle_armed"] == 0.0
+    assert diag["settle_fired"] == 1.0 and diag["settle_level"] == pytest.approx(0.42)
 
 
 @pytest.mark.parametrize("kwargs", [{"threshold": 0.0}, {"threshold": 1.2}, {"settle_s": 0.0},

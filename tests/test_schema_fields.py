@@ -52,6 +52,7 @@ _SAMPLE_OVERRIDES: dict[str, dict[str, Any]] = {
     "failsafe": {"battery_low_fraction": 0.375, "battery_clear_fraction": 0.75},
     "sim.faults[]": {"kind": "loe", "value": 0.375, "start_s": 0.75, "end_s": 7.0},
     "log": {"max_bytes": 1048576},  # above its 64 KiB floor
+    "control.resynthesis": {"band": 0.375, "rearm_change": 0.75},  # rearm_change > band
 }
 
 

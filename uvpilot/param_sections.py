@@ -17,6 +17,9 @@ angles in degrees in YAML become radians)::
       speed: {bandwidth_rad_s: 1.0, integral_time_s: 3}
       law: los-heading          # los-heading | adaptive-ftc | sf-controller-1 .. sf-controller-5 | lpv-ftc | lpv-lqr
       sf: {design_speed_mps: 0.1}   # surge speed the Serret-Frenet controllers are designed at
+      resynthesis: {enabled: false, threshold: 0.7, settle_s: 5, band: 0.05, rearm_change: 0.1, delay_s: 0}
+                                # online re-design of lpv-ftc / lpv-lqr for a settled rudder-effectiveness
+                                # estimate (delay_s: in-process runs only, the simulated solve time)
 
 The path kind (``hermite`` | ``straight``) is a top-level key of the file and
 is passed in.
@@ -43,8 +46,8 @@ speed, how far below the ground a landing aims and when it counts as done).
 from __future__ import annotations
 
 from uvpilot.control.params import (
-    CONTROL_LAWS, LPV_CONTROL_LAWS, SF_CONTROL_LAWS, ControlParams, HeadingControlParams, SfControlParams,
-    SpeedControlParams,
+    CONTROL_LAWS, LPV_CONTROL_LAWS, RESYNTHESIS_LAWS, SF_CONTROL_LAWS, ControlParams, HeadingControlParams,
+    ResynthesisParams, SfControlParams, SpeedControlParams,
 )
 from uvpilot.guidance.params import (
     LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
@@ -61,11 +64,11 @@ __all__ = [
     "QUAD_GUIDANCE_KEYS", "QUAD_CONTROL_KEYS", "QUAD_SCHEDULE_KEYS", "read_quad_guidance", "read_quad_control",
     "read_quad_schedule", "read_alos", "write_lookahead",
     "GUIDANCE_LAW", "MIN_SPEED", "LOOKAHEAD_CONSTANT", "LOOKAHEAD_VARYING", "SWITCHING", "ALOS", "ILOS",
-    "CONTROL_LAW", "HEADING", "SPEED", "SF", "QUAD_GUIDANCE", "QUAD_SCHEDULE", "RECORDS",
+    "CONTROL_LAW", "HEADING", "SPEED", "SF", "RESYNTHESIS", "QUAD_GUIDANCE", "QUAD_SCHEDULE", "RECORDS",
 ]
 
 GUIDANCE_KEYS = ("law", "lookahead", "switching", "alos", "ilos", "min_speed_mps")
-CONTROL_KEYS = ("law", "heading", "speed", "sf")
+CONTROL_KEYS = ("law", "heading", "speed", "sf", "resynthesis")
 _SWITCHING_KINDS = ("along_track", "circle")
 
 # ---------------------------------------------------------------- declarations
@@ -113,6 +116,14 @@ SPEED = Record("control.speed", SpeedControlParams, (
 SF = Record("control.sf", SfControlParams, (
     Field("design_speed_mps", unit="m/s", gt=0, doc="surge speed the Serret-Frenet laws are designed at"),
 ), doc="the Serret-Frenet controllers")
+RESYNTHESIS = Record("control.resynthesis", ResynthesisParams, (
+    Field("enabled", type="boolean", doc="re-design the 4.4 law online for a settled rudder-effectiveness estimate"),
+    Field("threshold", gt=0, le=1, doc="the estimated effectiveness must stay below this"),
+    Field("settle_s", unit="s", gt=0, doc="for this long"),
+    Field("band", ge=0, doc="with its spread within this"),
+    Field("rearm_change", gt=0, doc="how far a newly settled level must lie from the last re-designed for (> band)"),
+    Field("delay_s", unit="s", ge=0, doc="in-process runs: simulated time from the solve to the new gain's use"),
+), doc="online re-synthesis from a settled fault estimate")
 
 QUAD_GUIDANCE = Record("guidance", QuadReferenceParams, (
     Field("lookahead_m", unit="m", gt=0, doc="most lead of the carrot"),
@@ -133,8 +144,8 @@ QUAD_CONTROL_KEYS = ("law", "lpv")
 QUAD_SCHEDULE_KEYS = QUAD_SCHEDULE.keys
 
 #: the records declared here
-RECORDS = (LOOKAHEAD_CONSTANT, LOOKAHEAD_VARYING, SWITCHING, ALOS, ILOS, HEADING, SPEED, SF, QUAD_GUIDANCE,
-           QUAD_SCHEDULE)
+RECORDS = (LOOKAHEAD_CONSTANT, LOOKAHEAD_VARYING, SWITCHING, ALOS, ILOS, HEADING, SPEED, SF, RESYNTHESIS,
+           QUAD_GUIDANCE, QUAD_SCHEDULE)
 
 
 def read_lookahead(it: Item) -> LookaheadParams:
@@ -215,7 +226,7 @@ def read_control(parent: Section, key: str = "control") -> ControlParams:
         return ControlParams()
     return sec.build(ControlParams, heading=HEADING.read_or_default(sec, "heading"),
                      speed=SPEED.read_or_default(sec, "speed"), law=CONTROL_LAW.read(sec, ControlParams().law),
-                     sf=SF.read_or_default(sec, "sf"))
+                     sf=SF.read_or_default(sec, "sf"), resynthesis=RESYNTHESIS.read_or_default(sec, "resynthesis"))
 
 
 def read_vessel_control(root: Section, vessel: str, params: VesselParams) -> ControlParams:
@@ -236,6 +247,12 @@ def read_vessel_control(root: Section, vessel: str, params: VesselParams) -> Con
         ctrl = root.section("control", CONTROL_KEYS)
         assert ctrl is not None  # a non-default law was read from it
         ctrl.fail_key("law", why)
+    if control.resynthesis.enabled and control.law not in RESYNTHESIS_LAWS:
+        ctrl = root.section("control", CONTROL_KEYS)
+        rs = None if ctrl is None else ctrl.section("resynthesis", RESYNTHESIS.keys)
+        assert rs is not None  # enabled was read from it
+        rs.fail_key("enabled", f"online re-synthesis re-designs a law whose design takes the estimated rudder "
+                               f"effectiveness ({', '.join(RESYNTHESIS_LAWS)}); control law {control.law} has none")
     return control
 
 def read_quad_guidance(parent: Section, key: str = "guidance") -> QuadReferenceParams:

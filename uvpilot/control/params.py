@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["HeadingControlParams", "SpeedControlParams", "SfControlParams", "ControlParams", "CONTROL_LAWS",
-           "LPV_CONTROL_LAWS", "SF_CONTROL_LAWS"]
+from uvpilot.fdd.estimate_settle import EstimateSettleParams
+
+__all__ = ["HeadingControlParams", "SpeedControlParams", "SfControlParams", "ResynthesisParams", "ControlParams",
+           "CONTROL_LAWS", "LPV_CONTROL_LAWS", "SF_CONTROL_LAWS", "RESYNTHESIS_LAWS"]
 
 
 @dataclass(frozen=True)
@@ -66,23 +68,59 @@ class SfControlParams:
             raise ValueError(f"sf design_speed_mps must be a finite number > 0, got {self.design_speed_mps!r}")
 
 
+@dataclass(frozen=True)
+class ResynthesisParams:
+    """Online re-synthesis (``control: {resynthesis: ...}``; beyond the thesis, issue 12.2).
+
+    When ``enabled``, a law whose design takes the estimated rudder effectiveness (:data:`RESYNTHESIS_LAWS`)
+    re-designs its gains for the faulty input matrix once the estimate has settled: below ``threshold``,
+    its spread within ``band``, for ``settle_s`` (:class:`uvpilot.fdd.estimate_settle.EstimateSettleParams`,
+    whose ``rearm_change`` says how far from the last one a newly settled level must lie to re-design again). The present gain
+    flies while the design is solved. ``delay_s`` is for in-process runs only, where the design is solved
+    at the settled step: the new gain is used ``delay_s`` of simulated time later, standing for a worker's
+    solve time (a daemon uses the gain when its worker has solved it).
+    """
+
+    enabled: bool = False
+    threshold: float = 0.7
+    settle_s: float = 5.0
+    band: float = 0.05
+    rearm_change: float = 0.1
+    delay_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.delay_s) and self.delay_s >= 0):
+            raise ValueError(f"resynthesis delay_s must be a finite number >= 0 s, got {self.delay_s!r}")
+        self.settle_params()  # the detector's checks
+
+    def settle_params(self) -> EstimateSettleParams:
+        """The settled-estimate detector's parameters."""
+        return EstimateSettleParams(threshold=self.threshold, settle_s=self.settle_s, band=self.band,
+                                    rearm_change=self.rearm_change)
+
+
 #: the five controllers of Table 3.3; they steer with a rudder
 SF_CONTROL_LAWS = tuple(f"sf-controller-{i}" for i in range(1, 6))
 #: tracking controllers known by name (uvpilot.control.tracking registers their factories)
 #: the 4.4 laws, designed on the vessel's LPV model (178)
 LPV_CONTROL_LAWS = ("lpv-ftc", "lpv-lqr")
 CONTROL_LAWS = ("los-heading", "adaptive-ftc") + LPV_CONTROL_LAWS + SF_CONTROL_LAWS
+#: the laws whose design takes the estimated rudder effectiveness (uvpilot.control.lpv_design), so they can
+#: re-design online (ResynthesisParams)
+RESYNTHESIS_LAWS = LPV_CONTROL_LAWS
 
 
 @dataclass(frozen=True)
 class ControlParams:
     """``law`` names the tracking controller; ``heading`` and ``speed`` parametrise the default one,
-    ``speed`` also the surge loop of the others, ``sf`` the Serret-Frenet controllers."""
+    ``speed`` also the surge loop of the others, ``sf`` the Serret-Frenet controllers, ``resynthesis``
+    the online re-design of the 4.4 laws."""
 
     heading: HeadingControlParams = field(default_factory=HeadingControlParams)
     speed: SpeedControlParams = field(default_factory=SpeedControlParams)
     law: str = "los-heading"
     sf: SfControlParams = field(default_factory=SfControlParams)
+    resynthesis: ResynthesisParams = field(default_factory=ResynthesisParams)
 
     def __post_init__(self) -> None:
         if self.law not in CONTROL_LAWS:

@@ -212,6 +212,9 @@ class LpvFtcTracking:
 
     #: the law's name in messages
     law_name = "lpv-ftc"
+    #: what its online re-design is made from (ResynthesisParams): the diagnostics key of the estimate and
+    #: its actuator channel's short name
+    resynthesis_estimate = ("lpv_eff_rudder", "RUD")
 
     def __init__(self, vessel: VesselParams, control: ControlParams) -> None:
         import numpy as np
@@ -229,6 +232,7 @@ class LpvFtcTracking:
             raise ValueError(f"the LPV controller {self.law_name} is designed on the vessel's LPV model (178); "
                              f"vessel {vessel.name!r} has none (dynamics: lpv-178 with an lpv: table in its file)")
         self._np = np
+        self._lpv_params = vessel.lpv
         self.cache_dir = SynthesisCache().directory
         self.design = design(vessel.lpv, cache_dir=self.cache_dir)
         model, p = self.design.model, self.design.model.params
@@ -246,6 +250,30 @@ class LpvFtcTracking:
     def gains_and_box(self) -> tuple[VertexGains, BoundingBox | None]:
         """The vertex gains and box the law schedules with: all vertices, scheduled by (194)."""
         return self.design.gains, self.design.box
+
+    def resynthesis_solve(self, rudder_effectiveness: float) -> Callable[[], object]:
+        """The re-design for a rudder of ``rudder_effectiveness`` (:func:`uvpilot.control.lpv_design.design`
+        with it), as a call that solves it into this law's synthesis cache and returns it: picklable, so a
+        worker process can run it."""
+        from functools import partial
+
+        from uvpilot.control.lpv_design import design
+
+        return partial(design, self._lpv_params, self.cache_dir, rudder_effectiveness=float(rudder_effectiveness))
+
+    def adopt_resynthesis(self, new_design: object) -> None:
+        """Fly ``new_design`` (a :class:`~uvpilot.control.lpv_design.LpvDesign`) from the next step.
+
+        The law keeps its integrators and its gain in use; the smooth switch (225) carries the gain to the
+        new design's (:meth:`LpvFtcController.retarget`), so the command does not jump. The estimators
+        keep running on the vessel's model as they were.
+        """
+        from uvpilot.control.lpv_design import LpvDesign
+
+        if not isinstance(new_design, LpvDesign):
+            raise TypeError(f"expected an LpvDesign, got {type(new_design).__name__}")
+        self.design = new_design
+        self.law.retarget(*self.gains_and_box())
 
     def reset(self) -> None:
         # the estimates restart at the design point (nominal mass, healthy actuators) like the runner
@@ -272,7 +300,7 @@ class LpvFtcTracking:
         model = self.design.model
         x = self._np.array(self.state(nav))
         y_ref = self._np.array([ref.speed_cmd_mps, ref.heading_cmd_rad])
-        delta = model.scheduling(self._mass_kg, float(self._eff[1]))
+        delta = self.design.scheduling(self._mass_kg, float(self._eff[1]))
         cmd, d = self.law.step(dt_s, x, y_ref, delta)
         # the estimators see the command the actuators are sent, as in the scenario runner
         self._mass_kg, mdiag = self.mass_estimator.step(dt_s, x, cmd, float(self._eff[1]))

@@ -9,10 +9,11 @@ channel's estimate l_hat sampled every ``dt_s``:
 - a *window* runs while l_hat < ``threshold`` and its spread (largest minus smallest sample since
   the window began) stays within ``band``; a sample at or above the threshold ends it, a sample that
   widens the spread beyond ``band`` starts a new one at that sample;
-- once a window has lasted ``settle_s``, the estimate has *settled*: the detector fires once, with
-  the window's mean as the settled level;
-- it then holds (fires no more) until l_hat moves more than ``rearm_change`` away from that level
-  (a worse fault, or a recovery), after which a new window may fire again: once per settled level.
+- once a window has lasted ``settle_s``, the estimate has *settled* at the window's mean; the
+  detector fires with that level unless it fired before at a level within ``rearm_change`` of it:
+  once per settled level. A transient (a turn that disturbs the estimate for a while) starts new
+  windows, but one that settles back at the level already fired for fires nothing; a worse fault
+  that settles further away does.
 
 A NaN estimate (the law had no valid input this step) is no evidence: the window restarts and the
 fired level is kept. Pure: time comes in as ``dt_s``; no clock.
@@ -42,8 +43,8 @@ class EstimateSettleParams:
     band:
         While its spread stays within this (>= 0): the estimate has stopped moving.
     rearm_change:
-        After firing, how far the estimate must move from the settled level before another level may
-        fire (> band, so the noise inside one settled window never re-arms it).
+        How far a newly settled level must lie from the last one fired for it to fire again (> band, so
+        the noise inside one settled window never makes another level).
     """
 
     threshold: float = 0.7
@@ -70,12 +71,13 @@ class EstimateSettle:
         self.reset()
 
     def reset(self) -> None:
-        """No window, armed, nothing fired."""
+        """No window, nothing fired."""
         self._restart()
         self._fired_level: float | None = None
 
     def _restart(self, sample: float | None = None) -> None:
         """A new window holding ``sample`` (None: no window)."""
+        self._judged = False  # whether this window has settled (and fired or not) already
         if sample is None:
             self._n = 0
             self._elapsed_s = 0.0
@@ -86,7 +88,7 @@ class EstimateSettle:
 
     @property
     def fired_level(self) -> float | None:
-        """The level it last fired at while it holds; None when armed."""
+        """The level it last fired at; None before it has fired."""
         return self._fired_level
 
     @property
@@ -103,9 +105,6 @@ class EstimateSettle:
         if not math.isfinite(estimate):
             self._restart()
         else:
-            if self._fired_level is not None and abs(estimate - self._fired_level) > p.rearm_change:
-                self._fired_level = None  # moved to another level: it may fire again
-                self._restart()
             if estimate >= p.threshold:
                 self._restart()
             elif self._n == 0:
@@ -117,9 +116,11 @@ class EstimateSettle:
                 self._elapsed_s += dt_s
                 self._lo, self._hi = min(self._lo, estimate), max(self._hi, estimate)
                 self._sum += estimate
-            if (self._fired_level is None and self._n > 0
-                    and self._elapsed_s + _TIME_SLACK_S >= p.settle_s):
-                fired = self._sum / self._n
-                self._fired_level = fired
-        return fired, {"settle_window_s": self._elapsed_s, "settle_armed": float(self._fired_level is None),
+            if not self._judged and self._n > 0 and self._elapsed_s + _TIME_SLACK_S >= p.settle_s:
+                self._judged = True
+                level = self._sum / self._n
+                if self._fired_level is None or abs(level - self._fired_level) > p.rearm_change:
+                    fired = self._fired_level = level
+        last = math.nan if self._fired_level is None else self._fired_level
+        return fired, {"settle_window_s": self._elapsed_s, "settle_level": last,
                        "settle_fired": float(fired is not None)}

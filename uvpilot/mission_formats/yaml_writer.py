@@ -25,8 +25,8 @@ from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.mission import HOME, PAYLOAD, WAYPOINT, WAYPOINT_COORDINATES, Mission, Waypoint
 from uvpilot.param_sections import (
-    ALOS, CONTROL_LAW, GUIDANCE_LAW, HEADING, ILOS, MIN_SPEED, QUAD_GUIDANCE, QUAD_SCHEDULE, SF, SPEED, SWITCHING,
-    write_lookahead,
+    ALOS, CONTROL_LAW, GUIDANCE_LAW, HEADING, ILOS, MIN_SPEED, QUAD_GUIDANCE, QUAD_SCHEDULE, RESYNTHESIS, SF, SPEED,
+    SWITCHING, write_lookahead,
 )
 from uvpilot.schema_fields import Record, flow, format_number
 from uvpilot.vehicles.quadrotor import schema as quad
@@ -58,6 +58,7 @@ def _control(c: ControlParams) -> list[str]:
         f"  heading: {HEADING.flow(c.heading)}",
         f"  speed: {SPEED.flow(c.speed)}",
         f"  sf: {SF.flow(c.sf)}",
+        f"  resynthesis: {RESYNTHESIS.flow(c.resynthesis)}",
     ]
 
 

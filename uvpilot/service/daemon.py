@@ -74,10 +74,11 @@ from uvpilot.service.sd_notify import DaemonNotifications
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        AwaitNeighbours, ControlTick, Counted, Event, FromAutopilot, FromGcs, FromPeer,
                                        LogLine, MissionLoaded, MonitorTick, NeighboursWaited, PersistMission,
-                                       Redesign, RecordGncRow, SendAutopilot, SendGcs, SendPeers, ShuttingDown,
-                                       StatusText, TelemetryTick)
+                                       Redesign, RecordGncRow, Resynthesize, SendAutopilot, SendGcs, SendPeers,
+                                       ShuttingDown, StatusText, TelemetryTick)
 from uvpilot.supervisor.param_ramp import RampedPipeline
 from uvpilot.supervisor.supervisor import Supervisor
+from uvpilot.vehicles.resynthesis import ResynthesisRequest
 
 __all__ = ["Daemon", "DaemonStats", "VehicleContext"]
 
@@ -133,6 +134,7 @@ class VehicleContext:
     pending: PendingDesign | None = None  # its design is being solved; it flies the fallback law meanwhile
     design_worker: DesignWorker | None = None
     redesign_task: asyncio.Task[None] | None = None  # a parameter's re-design being solved (the present one flies)
+    resynthesis_task: asyncio.Task[None] | None = None  # a settled fault estimate's re-design being solved
 
     @classmethod
     def build(cls, config: ServiceConfig, params: VesselParams | QuadrotorParams) -> "VehicleContext":
@@ -254,7 +256,16 @@ class Daemon:
                 ctx.log.log(a.level, "%s", a.text)
             elif isinstance(a, Redesign):
                 self._start_redesign(ctx, a)
+            elif isinstance(a, Resynthesize):
+                self._start_resynthesis(ctx, a)
         return wait
+
+    def _start_resynthesis(self, ctx: VehicleContext, a: Resynthesize) -> None:
+        """Solve ``a``'s re-design in a worker; one still running for an earlier level is given up (the newest wins)."""
+        if ctx.resynthesis_task is not None and not ctx.resynthesis_task.done():
+            ctx.resynthesis_task.cancel()  # its worker is ended by the task's own clean-up
+        self._spawn(ctx, self._resynthesize(ctx, a.request), "resynthesis")
+        ctx.resynthesis_task = ctx.tasks[-1]
 
     def _start_redesign(self, ctx: VehicleContext, a: Redesign) -> None:
         """Solve for ``a`` in a worker; a re-design still running for an earlier value is given up (the newest wins)."""
@@ -417,6 +428,38 @@ class Daemon:
                          f"{law} flies it")
         ctx.log.info("re-design for %s solved in %.1f s: %s flies it from the next step", pending.reason,
                      solve_s, law)
+
+    async def _resynthesize(self, ctx: VehicleContext, req: ResynthesisRequest) -> None:
+        """A fault estimate settled: solve the law's re-design for it in a worker process while its present gain
+        flies, then hand the new design to the pipeline at the next step; if it cannot, the present gain flies on."""
+        self._statustext(ctx, mavlink2.MAV_SEVERITY_NOTICE, req.started_text())
+        ctx.log.info("%s at t = %.2f s: re-designing %s in a worker process; its present gain flies meanwhile",
+                     req.reason, req.t_s, req.law)
+        t0 = self._now()
+        worker = DesignWorker(PendingDesign(ctx.supervisor.cfg, ctx.supervisor.vessel, req.reason, req.law,
+                                            job=req.solve))
+        try:
+            worker.start()
+            solve_s = await worker.wait()
+        except DesignFailed as exc:
+            self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR, req.failed_text("re-design failed"))
+            ctx.log.error("re-design for %s failed (%s); the present %s gain flies on", req.reason, exc, req.law)
+            return
+        finally:
+            worker.stop()
+        try:
+            with cached_only():  # from the cache the worker filled: no solve on the event loop
+                design = req.solve()
+            ctx.supervisor.gnc.adopt_resynthesis(req, design)
+        except (DesignNotCached, SynthesisError, ValueError) as exc:
+            self._statustext(ctx, mavlink2.MAV_SEVERITY_ERROR, req.failed_text("re-design not usable"))
+            ctx.log.error("the re-design for %s could not be used (%s); the present %s gain flies on", req.reason,
+                          exc, req.law)
+            return
+        waited_s = self._now() - t0
+        self._statustext(ctx, mavlink2.MAV_SEVERITY_INFO, req.in_use_text(waited_s))
+        ctx.log.info("re-design for %s solved in %.2f s in the worker; the new %s gain flies from the next step, "
+                     "%.2f s after the estimate settled", req.reason, solve_s, req.law, waited_s)
 
     async def _solve_and_adopt(self, ctx: VehicleContext, pending: PendingDesign
                                ) -> tuple[str, float] | DesignOutcomeFailed:

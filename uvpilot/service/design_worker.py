@@ -12,7 +12,9 @@ warm cache (:func:`cached_only`: never a solve on the loop) and hands it over at
 (:meth:`VehicleKind.adopt_design`).
 
 The same worker re-designs a running law when a ground station sets a parameter its design is made
-from (SF_DESIGN_SPD): the present design flies on meanwhile (``Daemon._redesign``).
+from (SF_DESIGN_SPD): the present design flies on meanwhile (``Daemon._redesign``); and when a fault
+estimate has settled (online re-synthesis, :mod:`uvpilot.vehicles.resynthesis`): then the pending
+design's ``job`` is the law's own solve (``Daemon._resynthesize``), run in place of a pipeline build.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import asyncio
 import multiprocessing
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection
@@ -49,12 +51,17 @@ def cached_only() -> Iterator[None]:
 
 @dataclass(frozen=True)
 class PendingDesign:
-    """A vehicle flying ``fallback_law`` because ``reason`` (the design that was not cached)."""
+    """A vehicle flying ``fallback_law`` because ``reason`` (the design that was not cached).
+
+    ``job``: when given, what the worker runs instead of building ``config``'s pipeline (a picklable
+    call that solves a design into the synthesis cache: a law's re-design for a settled fault estimate).
+    """
 
     config: Any  # the ServiceConfig the design is for (with the restored parameters)
     params: Any  # its vessel or airframe
     reason: str
     fallback_law: str
+    job: Callable[[], Any] | None = None
 
 
 class DesignFailed(RuntimeError):
@@ -69,11 +76,14 @@ class DesignOutcomeFailed:
     detail: str
 
 
-def _solve(config: Any, params: Any, conn: Connection) -> None:
-    """The worker's whole job: build the configured pipeline (solving and caching its designs)."""
+def _solve(config: Any, params: Any, conn: Connection, job: Callable[[], Any] | None = None) -> None:
+    """The worker's whole job: build the configured pipeline (solving and caching its designs), or run ``job``."""
     try:
         t0 = time.perf_counter()
-        config.kind.pipeline(params, config)
+        if job is None:
+            config.kind.pipeline(params, config)
+        else:
+            job()
         conn.send(("ok", time.perf_counter() - t0))
     except Exception as exc:  # reported to the daemon, which keeps flying the fallback law
         conn.send(("error", f"{type(exc).__name__}: {exc}"))
@@ -103,7 +113,7 @@ class DesignWorker:
         cfg = self.pending.config
         # the failsafe table is a read-only mapping, which does not pickle; the design does not read it
         cfg = replace(cfg, failsafe=replace(cfg.failsafe, actions=dict(cfg.failsafe.actions)))
-        proc = self._ctx.Process(target=_solve, args=(cfg, self.pending.params, send),
+        proc = self._ctx.Process(target=_solve, args=(cfg, self.pending.params, send, self.pending.job),
                                  name="uvpilot-design", daemon=True)
         try:
             proc.start()

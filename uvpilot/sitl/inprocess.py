@@ -3,14 +3,22 @@
 Each step: the SITL vehicle reports its NavState (float32, as on the wire), the
 GNC pipeline computes the command, the vehicle advances one period under it. This
 is exactly the sequence the MAVLink lockstep runs, so both give the same trajectory.
+
+Online re-synthesis (``control.resynthesis``, :mod:`uvpilot.vehicles.resynthesis`): when the pipeline
+offers a re-design after a step, it is solved there and then, synchronously (the run's time does not
+move meanwhile), and the pipeline gets the new design at the first step at least ``delay_s`` of
+simulated time after the estimate settled (the next step when ``delay_s`` is 0), standing for a
+daemon's worker; each one is a :class:`ResynthesisEvent` of the run. A daemon's worker takes the time
+it takes, so a run that re-designs is not bit-equal to its MAVLink lockstep twin after the switch.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -19,9 +27,24 @@ from uvpilot.mission import Mission
 from uvpilot.models.signals import NavState
 from uvpilot.sitl.summary import QuadRunSummary, RunSummary
 from uvpilot.sitl.trace import Trace
+from uvpilot.errors import SynthesisError
 from uvpilot.vehicles.kind import Pipeline, Plant
+from uvpilot.vehicles.resynthesis import ResynthesisRequest, take_resynthesis
 
-__all__ = ["SimRun", "Observer", "run_mission"]
+__all__ = ["SimRun", "Observer", "ResynthesisEvent", "run_mission"]
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ResynthesisEvent:
+    """One re-design of an in-process run: the request, the solve's wall time, and the simulated time
+    the new gain was first flown at (None: the solve failed, ``error`` says why, or the run ended first)."""
+
+    request: ResynthesisRequest
+    solve_wall_s: float
+    in_use_t_s: float | None
+    error: str | None = None
 
 
 @dataclass
@@ -29,6 +52,56 @@ class SimRun:
     summary: RunSummary | QuadRunSummary
     trace: Trace
     reached_at_s: list[tuple[int, float]]
+    resyntheses: list[ResynthesisEvent] = field(default_factory=list)
+
+
+class _Resynthesis:
+    """The in-process side of online re-synthesis: solve at once, hand over ``delay_s`` later (module docstring)."""
+
+    def __init__(self) -> None:
+        self.events: list[ResynthesisEvent] = []
+        self._due: tuple[float, ResynthesisRequest, Any, float] | None = None  # (t_s, request, design, solve s)
+
+    def before_step(self, gnc: Pipeline, t_s: float) -> None:
+        if self._due is None or t_s < self._due[0]:
+            return
+        _, req, design, wall_s = self._due
+        self._due = None
+        try:
+            gnc.adopt_resynthesis(req, design)  # type: ignore[attr-defined]
+        except ValueError as exc:
+            self._failed(req, wall_s, "design not usable", str(exc))
+            return
+        self.events.append(ResynthesisEvent(req, wall_s, t_s))
+        _log.info("%s", req.in_use_text(t_s - req.t_s))
+
+    def after_step(self, gnc: Pipeline) -> None:
+        req = take_resynthesis(gnc)
+        if req is None:
+            return
+        _log.info("%s", req.started_text())
+        if self._due is not None:  # a newer level supersedes a design not yet in use
+            self.events.append(ResynthesisEvent(self._due[1], self._due[3], None, "superseded"))
+        t0 = time.perf_counter()
+        try:
+            design = req.solve()
+        except (SynthesisError, ValueError) as exc:
+            self._due = None
+            self._failed(req, time.perf_counter() - t0, "design failed", str(exc))
+            return
+        wall_s = time.perf_counter() - t0
+        _log.info("re-design for %s solved in %.2f s (wall); flown from t = %.2f s", req.reason, wall_s,
+                  req.t_s + req.delay_s)
+        self._due = (req.t_s + req.delay_s, req, design, wall_s)
+
+    def at_end(self) -> None:
+        if self._due is not None:
+            self.events.append(ResynthesisEvent(self._due[1], self._due[3], None, "the run ended first"))
+            self._due = None
+
+    def _failed(self, req: ResynthesisRequest, wall_s: float, short: str, detail: str) -> None:
+        self.events.append(ResynthesisEvent(req, wall_s, None, detail))
+        _log.error("%s (%s)", req.failed_text(short), detail)
 
 
 #: called once per step after the pipeline's step, before the vehicle's: (plant, pipeline, output)
@@ -37,13 +110,15 @@ Observer = Callable[[Plant, Pipeline, Any], None]
 
 def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: int,
               row: Callable[[Any], dict[str, float]], *, crashed: Callable[[], bool],
-              observe: Observer | None = None,
+              observe: Observer | None = None, resyntheses: list[ResynthesisEvent] | None = None,
               ) -> tuple[bool, list[tuple[int, float]], float]:
     """Step ``gnc`` and ``vehicle`` in turn for at most ``n_steps``, a row into ``trace`` per step.
 
     Stops when the guidance finishes or ``crashed()`` turns true (then the truth at the
     crash is a last row). ``observe`` sees each step's plant, pipeline and output (it reads,
-    never steers). Returns (completed, the (waypoint, t_s) reached, wall time s).
+    never steers). The pipeline's re-designs are solved and handed over as the module docstring
+    says, each appended to ``resyntheses`` when given. Returns (completed, the (waypoint, t_s)
+    reached, wall time s).
     """
     reached: list[tuple[int, float]] = []
     wall0 = time.perf_counter()
@@ -55,8 +130,11 @@ def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: 
     nav: NavState = vehicle.nav()
     gnc.start(route, nav)
     completed = False
+    redesign = _Resynthesis()
     for _ in range(n_steps):
+        redesign.before_step(gnc, nav.t_s)
         out = gnc.step(nav, vehicle.dt_s)
+        redesign.after_step(gnc)
         g = out.guidance
         if g is not None:
             reached.extend((i, nav.t_s) for i in g.reached)
@@ -71,6 +149,9 @@ def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: 
             trace.append(vehicle.truth().columns())
             break
         nav = vehicle.nav()
+    redesign.at_end()
+    if resyntheses is not None:
+        resyntheses.extend(redesign.events)
     return completed, reached, time.perf_counter() - wall0
 
 
@@ -104,9 +185,11 @@ def run_mission(
     route = kind.mission_route(mission)
     n_steps = int(math.floor(sim.duration_s * 1000.0 / vehicle.dt_ms + 1e-9))
     trace = Trace(n_steps + 1, kind.trace_columns())
+    resyntheses: list[ResynthesisEvent] = []
     completed, reached, wall = _lockstep(vehicle, gnc, route, trace, n_steps,
                                          lambda out: kind.trace_row(vehicle, out),
-                                         crashed=lambda: kind.crashed(vehicle), observe=observe)
+                                         crashed=lambda: kind.crashed(vehicle), observe=observe,
+                                         resyntheses=resyntheses)
     summary = kind.summarise(trace, vehicle, completed=completed, reached=len(reached), total=len(route),
                              wall_time_s=wall)
-    return SimRun(summary=summary, trace=trace, reached_at_s=reached)
+    return SimRun(summary=summary, trace=trace, reached_at_s=reached, resyntheses=resyntheses)

@@ -18,7 +18,7 @@ __all__ = [
     "FromGcs", "FromAutopilot", "ControlTick", "MonitorTick", "TelemetryTick", "FailsafeDecided",
     "AutopilotAnswered", "AutopilotSilent", "MissionLoaded", "ShuttingDown", "FromPeer", "NeighboursWaited",
     "Event", "SendGcs", "SendAutopilot", "AnswerGcs", "AwaitAutopilotAck", "StatusText", "PersistMission",
-    "RecordGncRow", "LogLine", "Counted", "SendPeers", "AwaitNeighbours", "Action",
+    "RecordGncRow", "LogLine", "Counted", "SendPeers", "AwaitNeighbours", "Resynthesize", "Action",
 ]
 
 
@@ -218,5 +218,13 @@ class Redesign:
     previous: Any
 
 
+@dataclass(frozen=True)
+class Resynthesize:
+    """A fault estimate has settled: solve the law's re-design for it off the loop while the present gain
+    flies, then hand it to the pipeline (``request``: a :class:`uvpilot.vehicles.resynthesis.ResynthesisRequest`)."""
+
+    request: Any
+
+
 Action = Union[SendGcs, SendAutopilot, AnswerGcs, AwaitAutopilotAck, StatusText, PersistMission, RecordGncRow,
-               LogLine, Counted, SendPeers, AwaitNeighbours, Redesign]
+               LogLine, Counted, SendPeers, AwaitNeighbours, Redesign, Resynthesize]

@@ -77,12 +77,13 @@ from uvpilot.sitl.trace import decision_columns
 from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        AwaitNeighbours, ControlTick, Counted, Event, FailsafeDecided, FromAutopilot,
                                        FromGcs, FromPeer, LogLine, MissionLoaded, MonitorTick, NeighboursWaited,
-                                       PersistMission, RecordGncRow, SendAutopilot, SendGcs, SendPeers, ShuttingDown,
-                                       StatusText, TelemetryTick)
+                                       PersistMission, RecordGncRow, Resynthesize, SendAutopilot, SendGcs, SendPeers,
+                                       ShuttingDown, StatusText, TelemetryTick)
 from uvpilot.supervisor.failsafe import (RESUMES_ON_CLEAR, Action as FsAction, Cause, FailsafeDecision,
                                          FailsafeInputs, FailsafeMonitor)
 from uvpilot.supervisor.quad_landing import BlindDescent, land_here_route, nav_on_ground, return_and_land_route
 from uvpilot.vehicles.modes import Mode, decode_set_mode, encode_custom_mode
+from uvpilot.vehicles.resynthesis import take_resynthesis
 
 __all__ = ["Supervisor", "CommandArgs", "companion_heartbeat", "STEERED", "AP_ACK_WAIT_S"]
 
@@ -989,6 +990,9 @@ class Supervisor:
             out = self.gnc.step(nav, dt_s)
         self._out.append(Counted("gnc_steps"))
         self.last_out = out
+        redesign = take_resynthesis(self.gnc)
+        if redesign is not None:  # a fault estimate settled: the daemon solves its re-design off the loop
+            self._out.append(Resynthesize(redesign))
         estimates = self.gnc.fault_estimates()
         for severity, text in self.fault_telemetry.note(estimates, nav.t_s):
             self._statustext(severity, text)

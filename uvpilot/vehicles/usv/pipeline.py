@@ -16,7 +16,7 @@ from uvpilot.control.allocation import allocate
 from uvpilot.control.heading import HeadingController
 from uvpilot.control.params import LPV_CONTROL_LAWS, SF_CONTROL_LAWS, ControlParams
 from uvpilot.control.speed import SpeedController
-from uvpilot.control.tracking import TrackingController, TrackingReference, make_controller
+from uvpilot.control.tracking import CONTROLLERS, TrackingController, TrackingReference, make_controller
 from uvpilot.guidance.follower import PathFollower, StationParams
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
@@ -26,6 +26,7 @@ from uvpilot.fdd.fault_decision import FaultChannel
 from uvpilot.models.vessel import VesselParams
 from uvpilot.vehicles.fault_report import Estimate, FaultReport
 from uvpilot.vehicles.kind import PipelineOutput
+from uvpilot.vehicles.resynthesis import ResynthesisRequest, ResynthesisTrigger
 
 __all__ = ["GncParams", "GncOutput", "GncPipeline", "fault_report"]
 
@@ -80,6 +81,12 @@ class GncPipeline:
     A route with ``hold_at_end`` therefore never ends by itself; ``stop()`` ends it.
     ``set_speed`` overrides the route's leg speeds until the route's own
     programmed speed changes (a later DO_CHANGE_SPEED item) or a new start.
+
+    With ``control.resynthesis.enabled`` and a law that re-designs from a fault estimate, each step
+    feeds the law's estimate to a :class:`~uvpilot.vehicles.resynthesis.ResynthesisTrigger`; when it
+    settles, :meth:`take_resynthesis` hands out the request once, and :meth:`adopt_resynthesis`
+    gives the law the solved design. The trigger is not reset by a new start: the fault is the
+    vehicle's, not the route's.
     """
 
     def __init__(self, params: GncParams, controller: TrackingController | None = None) -> None:
@@ -96,6 +103,39 @@ class GncPipeline:
         self._override_base_mps: float | None = None  # the programmed speed when the override was set
         self._programmed_mps: float | None = None
         self._follow: TurnRateHeading | None = None
+        rs = params.control.resynthesis
+        self.resynthesis = (ResynthesisTrigger(rs.settle_params(), params.control.law, *self._resynthesis_estimate(),
+                                               delay_s=rs.delay_s)
+                            if rs.enabled and self._resynthesis_estimate() is not None else None)
+        self._resynthesis_request: ResynthesisRequest | None = None
+
+    def _resynthesis_estimate(self) -> tuple[str, str] | None:
+        """(diagnostics key, channel) the configured law re-designs from; None when it cannot."""
+        return getattr(CONTROLLERS.get(self.params.control.law), "resynthesis_estimate", None)
+
+    def take_resynthesis(self) -> ResynthesisRequest | None:
+        """The re-design request of the last step (once), or None."""
+        req, self._resynthesis_request = self._resynthesis_request, None
+        return req
+
+    def adopt_resynthesis(self, request: ResynthesisRequest, design: object) -> None:
+        """The law flies ``design``, solved for ``request``, from the next step (bumplessly: the law's own switch).
+
+        A pipeline flying another law meanwhile (a start's fallback while its first design is solved) refuses:
+        ValueError, and nothing changes.
+        """
+        adopt = getattr(self.controller, "adopt_resynthesis", None)
+        if adopt is None or getattr(self.controller, "law_name", None) != request.law:
+            raise ValueError(f"the pipeline does not fly {request.law} now: its re-design is not used")
+        adopt(design)
+
+    def _note_resynthesis(self, dt_s: float, t_s: float, cdiag: dict[str, float]) -> None:
+        solve_for = getattr(self.controller, "resynthesis_solve", None)
+        if self.resynthesis is None or solve_for is None:
+            return  # a fallback law flies: its diagnostics hold no estimate to re-design from
+        req = self.resynthesis.step(dt_s, t_s, cdiag, solve_for)
+        if req is not None:
+            self._resynthesis_request = req
 
     @property
     def active(self) -> bool:
@@ -176,6 +216,7 @@ class GncPipeline:
         cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
         self._last = cmd
         self.faults.step(dt_s, cdiag)
+        self._note_resynthesis(dt_s, nav.t_s, cdiag)
         diag = {"nav_valid": 1.0, "heading_ref_rad": psi_d, "speed_ref_mps": speed_mps,
                 "turn_rate_ref_rad_s": turn_rate_rad_s, **cdiag}
         return GncOutput(cmd, None, True, diag, tau_u_n=tau_u, tau_r_nm=tau_r)
@@ -213,6 +254,7 @@ class GncPipeline:
         cmd = allocate(self.params.vessel, tau_u, tau_r).wire_rounded()
         self._last = cmd
         self.faults.step(dt_s, cdiag)
+        self._note_resynthesis(dt_s, nav.t_s, cdiag)
         diag = {"nav_valid": 1.0, **cdiag}
         return GncOutput(cmd, g, True, diag, tau_u_n=tau_u, tau_r_nm=tau_r)
 
