@@ -119,18 +119,40 @@ def test_a_healthy_rudder_is_never_redesigned(tmp_path: Path) -> None:
 
 
 def test_the_switch_step_moves_the_rudder_command_by_the_smooth_switch_alone(tmp_path: Path) -> None:
-    """At the switch step the two runs share the state, so the commands differ by the first step of (225):
-    at most (1 - exp(-2 x 0.01)) = 1.98 % of the largest hard-switch change |dK x_a|, itself bounded by the
-    rudder limit's scale; we check it against 2 % of the 30 deg limit (hand bound: |dK x_a| <= 1 rad here)."""
+    """At the switch step both runs have the same state x_a = [z, u - u_r, psi - psi_r, r] and the same gain
+    K(t) = the old K_st1, so by (225) their rudder commands differ by (1 - exp(-tau dt)) (dK x_a)_rudder alone,
+    dK = new K_st1 - old K_st1, tau = 2 1/s, dt = 0.01 s: 1.98 % of what a hard switch would change it by.
+    (The law's integrals and gains are read from its state after each step.)"""
     path = _mission(tmp_path)
-    with_rs, without = _fly(path, "lpv-lqr", True), _fly(path, "lpv-lqr", False)
-    [event] = with_rs.resyntheses
-    t = with_rs.trace.column("t_s")
-    k = int(np.searchsorted(t, event.in_use_t_s))
-    a, b = with_rs.trace.column("steering_cmd"), without.trace.column("steering_cmd")
-    assert a[k - 1] == b[k - 1]  # the last step on the old gain
-    jump = abs(a[k] - b[k])  # normalised steering: 1 is the 30 deg limit
-    assert 0 < jump <= 0.02
+    seen: dict[bool, list[tuple[np.ndarray, np.ndarray, float, np.ndarray]]] = {True: [], False: []}  # per step
+
+    def watcher(key: bool):  # type: ignore[no-untyped-def]
+        def observe(plant, gnc, out) -> None:  # type: ignore[no-untyped-def]
+            law, d, g = gnc.controller.law, out.diag, out.guidance
+            if "lpv_u_mps" not in d:  # the route's end: no law step
+                return
+            x = np.array([d["lpv_u_mps"] - g.speed_cmd_mps,
+                          math.remainder(d["lpv_psi_rad"] - g.heading_cmd_rad, 2 * math.pi), d["lpv_r_rad_s"]])
+            seen[key].append((law._s.z.copy(), x, d["lpv_theta_rad"], law.gains.K[0].copy()))
+        return observe
+
+    m = load_mission(path)
+    runs = {}
+    for on in (True, False):
+        control = dataclasses.replace(m.control, resynthesis=dataclasses.replace(m.control.resynthesis, enabled=on))
+        runs[on] = run_mission(dataclasses.replace(m, control=control), observe=watcher(on))
+    [event] = runs[True].resyntheses
+    k = int(np.searchsorted(runs[True].trace.column("t_s"), event.in_use_t_s))  # the first step on the new gains
+    z_before = seen[True][k - 1][0]  # the integrals the switch step's command is made from
+    _, x, theta_on, k_new = seen[True][k]
+    _, x_off, theta_off, k_old = seen[False][k]
+    np.testing.assert_array_equal(seen[False][k - 1][0], z_before)
+    np.testing.assert_array_equal(x, x_off)  # the same state at the switch step
+    assert theta_on != theta_off  # the switch acts at once
+    frac = 1.0 - math.exp(-2.0 * 0.01)
+    hard = abs(float((k_new - k_old)[1] @ np.concatenate([z_before, x])))
+    assert abs(theta_on - theta_off) <= frac * hard * (1 + 1e-9) + 1e-12
+    assert hard > 10 * abs(theta_on - theta_off)
 
 
 def test_a_config_that_asks_for_resynthesis_with_a_law_that_cannot_is_refused() -> None:
@@ -177,6 +199,26 @@ control: {{law: lpv-lqr, resynthesis: {RESYNTHESIS}}}
     with pytest.raises(ValueError, match="does not fly lpv-lqr"):
         gnc.adopt_resynthesis(req, req.solve())
     assert gnc.controller is before and fallback == "los-heading"
+
+
+def test_an_in_process_redesign_that_fails_says_why_and_the_present_gain_flies_on(tmp_path: Path) -> None:
+    """The in-process side (uvpilot.sitl.inprocess) given a request whose design refuses its level (l = 0):
+    an event with the design's own error, nothing handed to the pipeline at any later step."""
+    from uvpilot.sitl.inprocess import _Resynthesis
+
+    vessel = load_vessel("thesis-4.3")
+    m = load_mission(_mission(tmp_path))
+    gnc = m.kind.pipeline(vessel, m)
+    law, design_before = gnc.controller, gnc.controller.design
+    req = ResynthesisRequest("lpv-lqr", "RUD", 0.0, SETTLE_S, 10.0, 0.0,
+                             functools.partial(design, vessel.lpv, rudder_effectiveness=0.0))
+    side = _Resynthesis()
+    side.begin(req)
+    side.before_step(gnc, 10.01)
+    side.at_end()
+    [event] = side.events
+    assert event.in_use_t_s is None and "rudder_effectiveness must be in (0, 1]" in str(event.error)
+    assert gnc.controller is law and gnc.controller.design is design_before
 
 
 @pytest.mark.asyncio

@@ -77,15 +77,18 @@ class _Resynthesis:
 
     def after_step(self, gnc: Pipeline) -> None:
         req = take_resynthesis(gnc)
-        if req is None:
-            return
+        if req is not None:
+            self.begin(req)
+
+    def begin(self, req: ResynthesisRequest) -> None:
+        """Solve ``req`` now; the design is handed over at its time (a design that fails: an event saying why)."""
         _log.info("%s", req.started_text())
         if self._due is not None:  # a newer level supersedes a design not yet in use
             self.events.append(ResynthesisEvent(self._due[1], self._due[3], None, "superseded"))
         t0 = time.perf_counter()
         try:
             design = req.solve()
-        except (SynthesisError, ValueError) as exc:
+        except (SynthesisError, ValueError, OSError) as exc:  # OSError: the cache could not be written
             self._due = None
             self._failed(req, time.perf_counter() - t0, "design failed", str(exc))
             return

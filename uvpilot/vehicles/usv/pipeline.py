@@ -103,10 +103,9 @@ class GncPipeline:
         self._override_base_mps: float | None = None  # the programmed speed when the override was set
         self._programmed_mps: float | None = None
         self._follow: TurnRateHeading | None = None
-        rs = params.control.resynthesis
-        self.resynthesis = (ResynthesisTrigger(rs.settle_params(), params.control.law, *self._resynthesis_estimate(),
-                                               delay_s=rs.delay_s)
-                            if rs.enabled and self._resynthesis_estimate() is not None else None)
+        rs, watched = params.control.resynthesis, self._resynthesis_estimate()
+        self.resynthesis = (ResynthesisTrigger(rs.settle_params(), params.control.law, *watched, delay_s=rs.delay_s)
+                            if rs.enabled and watched is not None else None)
         self._resynthesis_request: ResynthesisRequest | None = None
 
     def _resynthesis_estimate(self) -> tuple[str, str] | None:
