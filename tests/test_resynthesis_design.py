@@ -64,38 +64,65 @@ def test_an_effectiveness_outside_0_1_is_refused(eff: float) -> None:
         design(LPV, rudder_effectiveness=eff)
 
 
-def test_a_retargeted_law_keeps_its_state_and_moves_its_gain_by_225(healthy: LpvDesign) -> None:
-    """One step after the switch the gain differs from the old gains' by (1 - exp(-tau dt)) times the
-    difference of the two targets (225), so the command differs by at most that times |(dK) x_a|: with
-    tau = 2 1/s and dt = 0.01 s, 1.98 % of what a hard switch to the new gain would change it by."""
-    faulty = design(LPV, rudder_effectiveness=0.5)
+def _kst1(d: LpvDesign):  # type: ignore[no-untyped-def]
+    return type(d.gains)(K=d.gains.K[d.kst1_index:d.kst1_index + 1], X=d.gains.X, gamma=d.gains.gamma,
+                         solver=d.gains.solver)
+
+
+def _err(x: np.ndarray, y_ref: np.ndarray) -> np.ndarray:
+    return np.array([x[0] - y_ref[0], math.remainder(x[1] - y_ref[1], 2 * math.pi), x[2]])
+
+
+def test_a_retarget_rescales_the_integrals_so_the_command_does_not_move() -> None:
+    """Retargeted between two steps at the same state, the new gain with the rescaled integrals gives the old
+    command (K_n,z z' + K_n,x e = K_o,z z + K_o,x e), so the next step's command is the old gain's to rounding,
+    where a hard switch (the integrals kept) would move it by (K_n - K_o) x_a."""
+    healthy, faulty = design(LPV), design(LPV, rudder_effectiveness=0.5)
+    old, new = _kst1(healthy), _kst1(faulty)
     params = LpvFtcParams(input_limits=(1e3, 1e3), d11=LPV.d11)  # no clipping: the linear law alone
-
-    def kst1(d: LpvDesign):  # type: ignore[no-untyped-def]
-        return type(d.gains)(K=d.gains.K[d.kst1_index:d.kst1_index + 1], X=d.gains.X, gamma=d.gains.gamma,
-                             solver=d.gains.solver)
-
-    old, new = kst1(healthy), kst1(faulty)
     a, b = LpvFtcController(params, old), LpvFtcController(params, old)
-    dt_s, y_ref = 0.01, np.array([0.5, math.radians(45.0)])
-    x = np.array([0.45, 0.3, 0.05])
-    for _ in range(200):  # both build the same integrals and gain
+    dt_s, y_ref, x = 0.01, np.array([0.5, math.radians(45.0)]), np.array([0.45, 0.3, 0.05])
+    for _ in range(200):  # both build the same integrals
         a.step(dt_s, x, y_ref)
         b.step(dt_s, x, y_ref)
-    z = a._s.z.copy()  # the integrals the switch step's command uses
-    np.testing.assert_array_equal(b._s.z, z)
+    z = b._s.z.copy()
     b.retarget(new)
-    np.testing.assert_array_equal(b._s.z, z)  # the state is kept
-    ua, da = a.step(dt_s, x, y_ref)
+    e = _err(x, y_ref)
+    k_old, k_new = old.K[0], new.K[0]
+    np.testing.assert_allclose(k_new @ np.concatenate([b._s.z, e]), k_old @ np.concatenate([z, e]), rtol=1e-12,
+                               atol=1e-12)
+    hard = np.abs((k_new - k_old) @ np.concatenate([z, e]))
+    ua, _ = a.step(dt_s, x, y_ref)
     ub, db = b.step(dt_s, x, y_ref)
-    x_a = np.concatenate([z, [x[0] - y_ref[0], math.remainder(x[1] - y_ref[1], 2 * math.pi), x[2]]])
-    frac = 1.0 - math.exp(-params.switch_rate_per_s * dt_s)
-    dk = new.K[0] - old.K[0]
-    np.testing.assert_allclose(db["K"] - da["K"], frac * dk, atol=1e-12)
-    jump = np.abs(ub - ua)
-    hard = np.abs(dk @ x_a)  # both laws sat at the old gain: a hard switch would jump by dK x_a
-    assert np.all(jump <= frac * hard * (1 + 1e-9) + 1e-12)
-    assert jump[1] > 0 and hard[1] > 10 * jump[1]  # the switch acts on the rudder, 2 % of a hard switch
+    np.testing.assert_array_equal(db["K"], k_new)  # the new gain at once
+    assert hard[1] > 1e-3  # a hard switch would move the rudder
+    np.testing.assert_allclose(ub, ua, rtol=0, atol=1e-9 * float(np.abs(ua).max()))
+
+
+def test_after_a_retarget_the_command_moves_by_the_gain_change_times_the_error_step() -> None:
+    """The next step's command differs from the old gain's by (K_n,x - K_o,x) (e_next - e) exactly (no clip)."""
+    healthy, faulty = design(LPV), design(LPV, rudder_effectiveness=0.42)
+    old, new = _kst1(healthy), _kst1(faulty)
+    params = LpvFtcParams(input_limits=(1e3, 1e3), d11=LPV.d11)
+    a, b = LpvFtcController(params, old), LpvFtcController(params, old)
+    dt_s, y_ref = 0.01, np.array([0.5, math.radians(45.0)])
+    x1, x2 = np.array([0.45, 0.3, 0.05]), np.array([0.46, 0.31, 0.04])
+    for ctrl in (a, b):
+        for _ in range(50):
+            ctrl.step(dt_s, x1, y_ref)
+    b.retarget(new)
+    ua, _ = a.step(dt_s, x2, y_ref)
+    ub, _ = b.step(dt_s, x2, y_ref)
+    want = (new.K[0][:, 2:] - old.K[0][:, 2:]) @ (_err(x2, y_ref) - _err(x1, y_ref))
+    np.testing.assert_allclose(ub - ua, want, rtol=1e-9, atol=1e-12)
+
+
+def test_a_scheduled_retarget_needs_the_scheduling_estimate() -> None:
+    faulty = design(LPV, rudder_effectiveness=0.5)
+    law = LpvFtcController(LpvFtcParams(input_limits=(2.0, 0.5), d11=LPV.d11), faulty.gains, faulty.box)
+    with pytest.raises(ValueError, match="delta"):
+        law.retarget(faulty.gains, faulty.box)
+    assert law.gains is faulty.gains
 
 
 @pytest.mark.parametrize("law", ["lpv-ftc", "lpv-lqr"])
@@ -118,7 +145,7 @@ def test_a_retarget_with_mismatched_gains_is_refused(healthy: LpvDesign) -> None
     params = LpvFtcParams(input_limits=(2.0, 0.5), d11=LPV.d11)
     law = LpvFtcController(params, healthy.gains, healthy.box)
     with pytest.raises(ValueError, match="vertices"):
-        law.retarget(healthy.gains, design(LPV).box)
+        law.retarget(healthy.gains, design(LPV).box, np.zeros(3))
     with pytest.raises(ValueError, match="exactly one gain"):
         law.retarget(healthy.gains, None)
     assert law.box is healthy.box  # nothing half-applied

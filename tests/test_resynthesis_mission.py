@@ -118,11 +118,12 @@ def test_a_healthy_rudder_is_never_redesigned(tmp_path: Path) -> None:
     assert _fly(_mission(tmp_path, healthy), "lpv-lqr", True).resyntheses == []
 
 
-def test_the_switch_step_moves_the_rudder_command_by_the_smooth_switch_alone(tmp_path: Path) -> None:
-    """At the switch step both runs have the same state x_a = [z, u - u_r, psi - psi_r, r] and the same gain
-    K(t) = the old K_st1, so by (225) their rudder commands differ by (1 - exp(-tau dt)) (dK x_a)_rudder alone,
-    dK = new K_st1 - old K_st1, tau = 2 1/s, dt = 0.01 s: 1.98 % of what a hard switch would change it by.
-    (The law's integrals and gains are read from its state after each step.)"""
+def test_the_switch_moves_the_rudder_command_by_the_gain_change_times_one_step_of_the_error(tmp_path: Path) -> None:
+    """The new gain takes over with the law's integrals rescaled so that its command at the last state is the
+    old gain's (LpvFtcController.retarget); so at the first step on it the rudder command differs from the
+    run without re-synthesis by (dK_x (e_k - e_k-1))_rudder alone: dK_x the change of the gain on
+    x - x_r = [u - u_r, psi - psi_r, r], e_k - e_k-1 that error's change over one 0.01 s step (a hard switch
+    would move it by (dK x_a)_rudder). The error and gains are read from the law after each step."""
     path = _mission(tmp_path)
     seen: dict[bool, list[tuple[np.ndarray, np.ndarray, float, np.ndarray]]] = {True: [], False: []}  # per step
 
@@ -143,16 +144,15 @@ def test_the_switch_step_moves_the_rudder_command_by_the_smooth_switch_alone(tmp
         runs[on] = run_mission(dataclasses.replace(m, control=control), observe=watcher(on))
     [event] = runs[True].resyntheses
     k = int(np.searchsorted(runs[True].trace.column("t_s"), event.in_use_t_s))  # the first step on the new gains
-    z_before = seen[True][k - 1][0]  # the integrals the switch step's command is made from
-    _, x, theta_on, k_new = seen[True][k]
-    _, x_off, theta_off, k_old = seen[False][k]
-    np.testing.assert_array_equal(seen[False][k - 1][0], z_before)
-    np.testing.assert_array_equal(x, x_off)  # the same state at the switch step
-    assert theta_on != theta_off  # the switch acts at once
-    frac = 1.0 - math.exp(-2.0 * 0.01)
-    hard = abs(float((k_new - k_old)[1] @ np.concatenate([z_before, x])))
-    assert abs(theta_on - theta_off) <= frac * hard * (1 + 1e-9) + 1e-12
-    assert hard > 10 * abs(theta_on - theta_off)
+    z_before, e_before = seen[False][k - 1][0], seen[False][k - 1][1]
+    _, e, theta_on, k_new = seen[True][k]
+    _, e_off, theta_off, k_old = seen[False][k]
+    np.testing.assert_array_equal(e, e_off)  # the same state at the switch step
+    jump = abs(theta_on - theta_off)
+    bound = abs(float((k_new - k_old)[1, 2:] @ (e - e_before)))
+    hard = abs(float((k_new - k_old)[1] @ np.concatenate([z_before, e])))
+    assert jump <= bound * (1 + 1e-9) + 1e-12
+    assert hard > 100 * jump  # what the rescaling saved
 
 
 def test_a_config_that_asks_for_resynthesis_with_a_law_that_cannot_is_refused() -> None:

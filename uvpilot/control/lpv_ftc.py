@@ -317,6 +317,10 @@ class LpvFtcParams:
 class _State:
     z: np.ndarray = field(default_factory=lambda: np.zeros(2))
     last_cmd: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    last_err: np.ndarray | None = None  # [u - u_r, psi - psi_r, r] of the last step computed from finite data
+
+#: above this condition number of the new gain's integral block the integrals are not rescaled at a retarget
+_RESCALE_COND_MAX = 1e8
 
 
 class LpvFtcController:
@@ -351,14 +355,18 @@ class LpvFtcController:
         self._switch.reset()
         self._s = _State()
 
-    def retarget(self, gains: VertexGains, box: BoundingBox | None = None) -> None:
-        """Schedule on new vertex gains (a re-design) from the next step, bumplessly.
+    def retarget(self, gains: VertexGains, box: BoundingBox | None = None, delta: ArrayLike | None = None) -> None:
+        """Fly new vertex gains (a re-design) from the next step, bumplessly.
 
-        Nothing else changes: the integrators ``z``, the last command and the gain in use ``K(t)`` are
-        kept, and (225) carries ``K(t)`` from where it is to the new ``sum mu_i K_i`` at ``tau``. After
-        one step the gain differs from the one the old gains would give by ``(1 - exp(-tau dt))`` times
-        the difference of the two scheduled targets, and the command (clipping is 1-Lipschitz) by at
-        most that times ``|[z, x - x_r]|``.
+        The gain in use becomes the new one at once, ``K_n = sum mu_i(delta) K_i`` (``delta``: the latest
+        scheduling estimate, in the new box's coordinates; ignored for a fixed gain), and the integrals are
+        rescaled so that the command is unchanged at the switch instant (the last step's error ``e``):
+        ``K_n,z z' + K_n,x e = K_o,z z + K_o,x e``, ``K_o`` the gain in use before. At the next step the
+        command then differs from the old gain's by ``(K_n,x - K_o,x) (e_next - e)`` alone, a one-step change
+        of the error, and in steady state (``e = 0``) not at all: the integrals take the value the new gain
+        needs for the same input. Where ``K_n,z`` is singular (condition number above 1e8), the integrals
+        stay and (225) carries the gain from ``K_o`` to the new target instead. Before the law's first
+        step the new gains simply take over.
         """
         if box is not None and box.n_vertices != gains.K.shape[0]:
             raise ValueError(f"box has {box.n_vertices} vertices but gains {gains.K.shape[0]}")
@@ -366,8 +374,19 @@ class LpvFtcController:
             raise ValueError("a controller without a box needs exactly one gain")
         if self.gains.K.shape[1:] != gains.K.shape[1:]:
             raise ValueError(f"new gains are {gains.K.shape[1:]}, the law's {self.gains.K.shape[1:]}")
+        if box is not None and (delta is None or not np.all(np.isfinite(np.asarray(delta, dtype=float)))):
+            raise ValueError("a scheduled retarget needs the present scheduling estimate delta (finite)")
+        k_old, err = self._switch.K, self._s.last_err
         self.gains = gains
         self.box = box
+        if k_old is None or err is None:
+            return
+        k_new = gains.scheduled(np.ones(1) if box is None else box.weights(delta))
+        kz = k_new[:, :2]
+        if np.linalg.cond(kz) > _RESCALE_COND_MAX:
+            return  # (225) moves K(t) from k_old; the integrals are kept
+        self._s.z = np.linalg.solve(kz, k_old[:, :2] @ self._s.z + (k_old[:, 2:] - k_new[:, 2:]) @ err)
+        self._switch.reset(k_new)
 
     def step(self, dt_s: float, x: ArrayLike, y_ref: ArrayLike, delta: ArrayLike | None = None
              ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -420,4 +439,5 @@ class LpvFtcController:
                 zdot[k] = 0.0
         self._s.z = self._s.z + dt_s * zdot
         self._s.last_cmd = cmd
+        self._s.last_err = err
         return cmd.copy(), {"raw": raw, "saturated": sat, "mu": mu, "fallback": False, "K": K}

@@ -21,6 +21,7 @@ from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import VesselParams
 
 if TYPE_CHECKING:
+    from uvpilot.control.lpv_design import LpvDesign
     from uvpilot.control.lpv_ftc import BoundingBox, VertexGains
 
 __all__ = ["TrackingReference", "TrackingController", "LosHeadingController", "AdaptiveFtcTracking",
@@ -249,7 +250,11 @@ class LpvFtcTracking:
 
     def gains_and_box(self) -> tuple[VertexGains, BoundingBox | None]:
         """The vertex gains and box the law schedules with: all vertices, scheduled by (194)."""
-        return self.design.gains, self.design.box
+        return self.gains_and_box_of(self.design)
+
+    def gains_and_box_of(self, d: LpvDesign) -> tuple[VertexGains, BoundingBox | None]:
+        """What the law schedules with from design ``d``."""
+        return d.gains, d.box
 
     def resynthesis_solve(self, rudder_effectiveness: float) -> Callable[[], object]:
         """The re-design for a rudder of ``rudder_effectiveness`` (:func:`uvpilot.control.lpv_design.design`
@@ -264,16 +269,17 @@ class LpvFtcTracking:
     def adopt_resynthesis(self, new_design: object) -> None:
         """Fly ``new_design`` (a :class:`~uvpilot.control.lpv_design.LpvDesign`) from the next step.
 
-        The law keeps its integrators and its gain in use; the smooth switch (225) carries the gain to the
-        new design's (:meth:`LpvFtcController.retarget`), so the command does not jump. The estimators
+        The law takes the new gain scheduled at the present estimates with its integrals rescaled so that
+        the command is unchanged at the switch (:meth:`LpvFtcController.retarget`): no bump. The estimators
         keep running on the vessel's model as they were.
         """
         from uvpilot.control.lpv_design import LpvDesign
 
         if not isinstance(new_design, LpvDesign):
             raise TypeError(f"expected an LpvDesign, got {type(new_design).__name__}")
+        gains, box = self.gains_and_box_of(new_design)
+        self.law.retarget(gains, box, new_design.scheduling(self._mass_kg, float(self._eff[1])))
         self.design = new_design
-        self.law.retarget(*self.gains_and_box())
 
     def reset(self) -> None:
         # the estimates restart at the design point (nominal mass, healthy actuators) like the runner
@@ -329,11 +335,11 @@ class LpvLqrTracking(LpvFtcTracking):
 
     law_name = "lpv-lqr"
 
-    def gains_and_box(self) -> tuple[VertexGains, BoundingBox | None]:
+    def gains_and_box_of(self, d: LpvDesign) -> tuple[VertexGains, BoundingBox | None]:
         """``K_st1`` alone, no box: the law ignores the scheduling vector."""
         from uvpilot.control.lpv_ftc import VertexGains
 
-        g, i = self.design.gains, self.design.kst1_index
+        g, i = d.gains, d.kst1_index
         return VertexGains(K=g.K[i:i + 1], X=g.X, gamma=g.gamma, solver=g.solver), None
 
 
