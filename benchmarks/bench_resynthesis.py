@@ -8,7 +8,7 @@
    reports, the load + adoption time, and their sum (what "new gain in use after N s" says, less
    at most one control period).
 2. Tracking with and without re-synthesis on the 4.4 rudder-fault mission
-   (missions/thesis/lpv-scenario2.yaml, lpv-scenario2-lqr.yaml: 50 % rudder from 4 s, 45 deg route)
+   (missions/thesis/lpv-scenario2.yaml: 50 % rudder from 4 s, 45 deg route)
    and on the same fault over a route with three gentle turns after it (the tests' mission), for
    both 4.4 laws, in-process with ``delay_s`` = the cold worker time measured in part 1. Printed: when
    the estimate settled and the gain switched, and the heading error RMS (psi - psi_d) and
@@ -52,7 +52,8 @@ from uvpilot.sitl.inprocess import SimRun, run_mission  # noqa: E402
 sys.path.insert(0, str(ROOT / "tests"))
 from test_resynthesis_mission import MISSION as TURNS_MISSION  # noqa: E402
 
-LPV_MISSIONS = ("missions/thesis/lpv-scenario2.yaml", "missions/thesis/lpv-scenario2-lqr.yaml")
+#: the 4.4.4 rudder-fault mission (lpv-scenario2-lqr.yaml is the same with law lpv-lqr: both laws fly here)
+LPV_MISSIONS = ("missions/thesis/lpv-scenario2.yaml",)
 AFTC_MISSIONS = ("missions/thesis/aftc-scenario1.yaml", "missions/thesis/aftc-scenario2.yaml")
 CONFIG = """vehicle: usv
 vessel: thesis-4.3
@@ -142,7 +143,7 @@ def part_tracking(delay_s: float) -> None:
     rs = ResynthesisParams(enabled=True, threshold=0.7, settle_s=2.0, band=0.05, delay_s=delay_s)
     print(f"\n2. tracking with and without re-synthesis (in-process, threshold 0.7, settle 2 s, band 0.05, "
           f"delay_s {delay_s:.2f} s = the cold worker time above)")
-    print(f"   {'mission':<34} {'law':<8} {'settled':>8} {'l_hat':>6} {'switch':>7} {'re-syn':>6} "
+    print(f"   {'mission':<36} {'law':<8} {'settled':>8} {'l_hat':>6} {'switch':>7} {'re-syn':>6} "
           f"{'hdg RMS before':>15} {'hdg RMS after':>14} {'xtrack before':>14} {'xtrack after':>13}")
     with tempfile.TemporaryDirectory() as d:
         turns = Path(d) / "rudder-fault-turns.yaml"
@@ -153,17 +154,17 @@ def part_tracking(delay_s: float) -> None:
                 on = _fly(mission, law, rs)
                 off = _fly(mission, law, dataclasses.replace(rs, enabled=False))
                 if not on.resyntheses or on.resyntheses[0].in_use_t_s is None:
-                    print(f"   {name:<34} {law:<8} no re-synthesis ({[e.error for e in on.resyntheses]})")
+                    print(f"   {name:<36} {law:<8} no re-synthesis ({[e.error for e in on.resyntheses]})")
                     continue
                 ev = on.resyntheses[0]
                 t_sw = ev.in_use_t_s
                 assert t_sw is not None
                 for label, run in (("yes", on), ("no", off)):
                     hb, ha, xb, xa = _split_rms(run, t_sw)
-                    print(f"   {name:<34} {law:<8} {ev.request.t_s:8.2f} {ev.request.effectiveness:6.3f} "
+                    print(f"   {name:<36} {law:<8} {ev.request.t_s:8.2f} {ev.request.effectiveness:6.3f} "
                           f"{t_sw:7.2f} {label:>6} {hb:15.3f} {ha:14.3f} {xb:14.4f} {xa:13.4f}")
                 if len(on.resyntheses) > 1:
-                    print(f"   {'':<34} (and {len(on.resyntheses) - 1} more re-designs)")
+                    print(f"   {'':<36} (and {len(on.resyntheses) - 1} more re-designs)")
     print("   heading RMS in deg, cross-track RMS in m; before/after: t < / >= the switch; the 4.4 thesis missions "
           "end at their waypoint (about 18.7 s)")
 
