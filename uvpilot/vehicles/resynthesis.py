@@ -12,7 +12,8 @@ pipeline offers a :class:`ResynthesisRequest`, taken once by whoever runs it
 - the daemon solves it in a worker process (``uvpilot.service.design_worker``) while the present
   gain flies, then hands it over; the STATUSTEXT and the log say when and why (the texts here).
 
-Either way the law takes the new design bumplessly (its own smooth switch, (225) for the 4.4 laws).
+Either way the law takes the new design bumplessly (the 4.4 laws rescale their integrals so that the
+command is unchanged at the switch, :meth:`uvpilot.control.lpv_ftc.LpvFtcController.retarget`).
 Pure: no clock, no files; the solve is the law's callable.
 """
 

@@ -118,7 +118,7 @@ class GncPipeline:
         return req
 
     def adopt_resynthesis(self, request: ResynthesisRequest, design: object) -> None:
-        """The law flies ``design``, solved for ``request``, from the next step (bumplessly: the law's own switch).
+        """The law flies ``design``, solved for ``request``, from the next step (bumplessly: the law's own handover).
 
         A pipeline flying another law meanwhile (a start's fallback while its first design is solved) refuses:
         ValueError, and nothing changes.
