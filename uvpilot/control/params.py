@@ -75,8 +75,8 @@ class ResynthesisParams:
     When ``enabled``, a law whose design takes the estimated rudder effectiveness (:data:`RESYNTHESIS_LAWS`)
     re-designs its gains for the faulty input matrix once the estimate has settled: below ``threshold``,
     its spread within ``band``, for ``settle_s`` (:class:`uvpilot.fdd.estimate_settle.EstimateSettleParams`,
-    whose ``rearm_change`` says how far from the last one a newly settled level must lie to re-design again). The present gain
-    flies while the design is solved. ``delay_s`` is for in-process runs only, where the design is solved
+    whose ``rearm_change`` says how far from the last one a newly settled level must lie to re-design
+    again). The present gain flies while the design is solved. ``delay_s`` is for in-process runs only, where the design is solved
     at the settled step: the new gain is used ``delay_s`` of simulated time later, standing for a worker's
     solve time (a daemon uses the gain when its worker has solved it).
     """
