@@ -52,18 +52,30 @@ class LpvDesign:
         return delta if self.rudder_effectiveness is None else delta[:2]
 
 
-def design(params: LpvUsvParams, cache_dir: str | Path | None = None,
-           rudder_effectiveness: float | None = None) -> LpvDesign:
+def design(params: LpvUsvParams, cache_dir: str | Path | None = None, *, weight_scale: float = 1.0,
+           bounded_states: tuple[np.ndarray, ...] = (), rudder_effectiveness: float | None = None) -> LpvDesign:
     """Vertex gains of (188)-(189) over the box of (226) for the LPV vessel ``params`` (Table 4.3's).
 
     Bryson weights: integrals 0.5 (m/s s, rad s), surge 0.1 m/s, heading 0.2 rad,
     yaw rate 0.3 rad/s, thrust 2 N, rudder 30 deg; ``w = y_r`` enters through ``G_a``.
+
+    ``bounded_states``: augmented states ``[z_u, z_psi, u - u_r, psi - psi_r, r]`` from which the linear
+    feedback must keep within the thrust and rudder limits (the input bound of
+    :func:`uvpilot.control.lpv_ftc.synthesize_vertex_gains`, on an ellipsoid V <= 1 that contains them);
+    none gives Theorem 9 as printed. Because the LQ block of (189) makes V an upper bound of the LQ cost,
+    V(x0) <= 1 also bounds the cost from x0 by 1, so the weights must be scaled down
+    (``weight_scale`` times Q and R, which leaves their ratio, the LQ trade-off, as it is) before such a
+    bound can hold (docs/thesis-deviations.md item 127).
+
     With ``rudder_effectiveness`` (in (0, 1]) the design for that faulty rudder (module docstring):
     the mass box only, ``B diag(1, l)`` at every vertex, the rudder weight ``(l / 30 deg)^2``; K_st1
-    is then its lightest vertex.
+    is then its lightest vertex. (With ``bounded_states`` as well the bound stays on the commanded
+    deflection, so the rudder row is then no longer exactly the healthy one divided by ``l``.)
     """
+    if not (math.isfinite(weight_scale) and weight_scale > 0.0):
+        raise ValueError(f"weight_scale must be a finite number > 0, got {weight_scale!r}")
     model = LpvUsvModel(params)
-    Q = np.diag([1 / 0.5 ** 2, 1 / 0.5 ** 2, 1 / 0.1 ** 2, 1 / 0.2 ** 2, 1 / 0.3 ** 2])
+    Q = weight_scale * np.diag([1 / 0.5 ** 2, 1 / 0.5 ** 2, 1 / 0.1 ** 2, 1 / 0.2 ** 2, 1 / 0.3 ** 2])
     if rudder_effectiveness is None:
         box = BoundingBox(*model.scheduling_box())
         mats = [model.augmented(*model.matrices(v)) for v in box.vertices()]
@@ -76,9 +88,11 @@ def design(params: LpvUsvParams, cache_dir: str | Path | None = None,
         box = BoundingBox(lo[:2], hi[:2])
         mats = [model.augmented(*model.matrices([*v, eff])) for v in box.vertices()]
         rudder_weight = (eff / params.rudder_limit_rad) ** 2  # on the effective deflection l theta
-    R = np.diag([1 / params.thrust_limit_n ** 2, rudder_weight])
+    R = weight_scale * np.diag([1 / params.thrust_limit_n ** 2, rudder_weight])
+    limits = np.array([params.thrust_limit_n, params.rudder_limit_rad]) if bounded_states else None
+    spec = VertexDesign(Q, R, input_limits=limits, initial_states=tuple(bounded_states))
     gains = synthesize_vertex_gains(np.array([s.A for s in mats]), np.array([s.B for s in mats]),
-                                    np.array([s.G for s in mats]), VertexDesign(Q, R), cache_dir=cache_dir)
+                                    np.array([s.G for s in mats]), spec, cache_dir=cache_dir)
     result = LpvDesign(model, box, gains, 0, None if rudder_effectiveness is None else float(rudder_effectiveness))
     kst1 = int(np.argmax(box.weights(result.scheduling(params.mass_min_kg, 1.0))))
     return replace(result, kst1_index=kst1)
