@@ -1,7 +1,7 @@
 """What a process loads before its loop (issue 12, section 4): a daemon's compiled pipeline only the GNC step
 kernels, a SITL's compiled plant only the plant kernels, ``uvpilot sim`` the whole-run kernel where it flies;
-and a process that steps no compiled USV (a quadrotor or fixed-wing daemon or SITL, a ground-station tool)
-does not import numba at all (about 0.2 s of import and 0.5 s of first load that it would never use).
+and a process that steps no compiled kernels (a quadrotor daemon or SITL, a ground-station tool) does not
+import numba at all (about 0.2 s of import and 0.5 s of first load that it would never use).
 
 Each case runs in a fresh interpreter (this session warmed every kernel at collection) and reads which
 kernels hold compiled code afterwards: numba's ``Dispatcher.signatures`` lists what a process loaded or
@@ -95,12 +95,12 @@ _NUMBA_PROBE = textwrap.dedent("""
 @pytest.mark.parametrize(("what", "path", "numba"), [
     ("daemon", "config/quad-sitl.yaml", False),
     ("plant", "missions/quad-example.yaml", False),
-    ("daemon", "config/fixedwing-sitl.yaml", False),
-    ("plant", "missions/fixedwing-square.yaml", False),
+    ("daemon", "config/fixedwing-sitl.yaml", True),  # the compiled fixed-wing twin
+    ("plant", "missions/fixedwing-square.yaml", True),
     ("tools", "missions/lake-survey.yaml", False),  # a USV mission read by a ground-station tool
     ("daemon", "config/usv-sitl.yaml", True),  # the compiled USV does import it (so the probe can tell)
 ])
-def test_only_a_process_that_steps_a_compiled_usv_imports_numba(what: str, path: str, numba: bool) -> None:
+def test_only_a_process_that_steps_compiled_kernels_imports_numba(what: str, path: str, numba: bool) -> None:
     r = subprocess.run([sys.executable, "-c", _NUMBA_PROBE, what, str(ROOT / path)], capture_output=True, text=True,
                        timeout=120, cwd=ROOT)
     assert r.returncode == 0, r.stderr

@@ -1,6 +1,7 @@
 """Compile (or load from the cache) the kernels before a loop needs them: :func:`warm_kernels` (all),
-or one process's share: :func:`warm_gnc_kernels` (a daemon's GNC step), :func:`warm_plant_kernels`
-(a SITL's plant) and :func:`warm_loop_kernel` (``uvpilot sim``'s whole run).
+or one process's share: :func:`warm_gnc_kernels` (a USV daemon's GNC step), :func:`warm_plant_kernels`
+(a USV SITL's plant), :func:`warm_loop_kernel` (``uvpilot sim``'s whole USV run) and
+:func:`warm_fixedwing_kernels` (the fixed-wing twin's).
 
 A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
 never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
@@ -16,7 +17,8 @@ import numpy as np
 
 from uvpilot.kernels.cache import kernel_cache_dir
 
-__all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "kernels_cached"]
+__all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "warm_fixedwing_kernels",
+           "kernels_cached"]
 
 
 def kernels_cached() -> bool:
@@ -48,6 +50,7 @@ def warm_kernels() -> None:
     warm_gnc_kernels()
     warm_plant_kernels()
     warm_loop_kernel()
+    warm_fixedwing_kernels()
 
 
 def _route() -> tuple:
@@ -155,3 +158,13 @@ def warm_loop_kernel() -> None:
                  np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
                  np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
                  current, 0, 20, 2, 2, rows, reached_log, work)
+
+
+def warm_fixedwing_kernels() -> None:
+    """The compiled fixed-wing twin's kernels (guidance, plant, fw-lqr, fw-mrac): each module's own ``warm()``."""
+    from uvpilot.kernels import fw_guidance, fw_lqr, fw_mrac, fw_plant
+
+    fw_guidance.warm()
+    fw_plant.warm()
+    fw_lqr.warm()
+    fw_mrac.warm()

@@ -9,7 +9,7 @@ __all__ = ["WARM_PARTS", "warm_announced"]
 
 #: what each kind of process steps -> the :mod:`uvpilot.kernels.warm` function that loads it
 WARM_PARTS = {"gnc": "warm_gnc_kernels", "plant": "warm_plant_kernels", "loop": "warm_loop_kernel",
-              "all": "warm_kernels"}
+              "fixedwing": "warm_fixedwing_kernels", "all": "warm_kernels"}
 
 
 def _loaded(part: str) -> bool:
@@ -19,8 +19,10 @@ def _loaded(part: str) -> bool:
 
     kernels = {"gnc": (gnc.gnc_step, gnc.gnc_step_packed, los.law_reset, control.control_reset),
                "plant": (usv_plant.plant_step, usv_plant.nav_values), "loop": (usv_loop.fly,)}
-    wanted = [k for name in (("gnc", "plant", "loop") if part == "all" else (part,)) for k in kernels[name]]
-    return all(k.signatures for k in wanted)
+    names = ("gnc", "plant", "loop", "fixedwing") if part == "all" else (part,)
+    if any(name not in kernels for name in names):  # the fixed-wing modules warm themselves: ask the cache
+        return False
+    return all(k.signatures for name in names for k in kernels[name])
 
 
 def warm_announced(log: logging.Logger, part: str = "all") -> None:
