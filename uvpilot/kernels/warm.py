@@ -102,3 +102,21 @@ def warm_kernels() -> None:
                  np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
                  np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
                  current, 0, 20, 2, 2, rows, reached_log, work)
+    from uvpilot.kernels import fleet_separation, fleet_step
+
+    positions = np.zeros((2, 3))
+    fleet_separation.closest_pair(positions)
+    fleet_separation.closest_to_obstacle(positions, 1.0, 1.0, 0.5)
+    # one boat of a world's batch (uvpilot.vehicles.usv.fleet_batch), on the route above
+    i64 = np.int64
+    fleet_step.fleet_tick(
+        np.array([HERMITE], dtype=i64), np.array([0, 3], dtype=i64), np.array([0, 2], dtype=i64), pts, chords, lengths,
+        coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p[None], np.array([klos.ALOS]),
+        law_p[None], look_p[None], switch_p[None], np.array([0.05]), ctrl_p[None],
+        np.full((1, kg.N_STATE), math.nan), np.zeros((1, kf.N_STATE)), klos.law_state()[None],
+        kc.control_state()[None], np.zeros((1, kg.N_OUT)), np.zeros((1, 2)), np.ones(1, dtype=i64), vp[None],
+        np.zeros((1, kp.N_STATE)), act_p[None], act_s[None].copy(), np.array([0, 1], dtype=i64), faults.copy(),
+        act_p[None], act_s[None].copy(), np.array([0, 0], dtype=i64), np.zeros((0, kp.N_FAULT_COLUMNS)), current[None],
+        np.array([2], dtype=i64), 0, 20, np.empty((1, 2, len(usv_loop.COLUMNS))), np.zeros(1, dtype=i64),
+        np.zeros((8, 3)), np.full(1, math.nan), np.zeros(1, dtype=i64), np.zeros((1, fleet_step.N_NAV)),
+        np.zeros((1, 3)), np.zeros(1, dtype=i64), reached, work)
