@@ -127,6 +127,18 @@ class Trace:
         self._data = np.full((max(16, capacity), len(self.names)), np.nan)
         self._n = 0
 
+    @classmethod
+    def over(cls, rows: np.ndarray, n: int, columns: tuple[tuple[str, str], ...] = TRACE_COLUMNS) -> "Trace":
+        """A trace whose first ``n`` rows are ``rows`` (shape (capacity, columns), written by a compiled
+        run), taken as they are: no copy; later appends go on after them."""
+        if rows.ndim != 2 or rows.shape[1] != len(columns) or not 0 <= n <= rows.shape[0]:
+            raise ValueError(f"rows must have shape (>= {n}, {len(columns)}), got {rows.shape}")
+        trace = cls.__new__(cls)
+        trace.names = tuple(name for name, _ in columns)
+        trace._data = rows
+        trace._n = n
+        return trace
+
     def __len__(self) -> int:
         return self._n
 

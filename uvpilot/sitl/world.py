@@ -13,6 +13,14 @@ in lockstep: every vehicle reports its navigation, its pipeline decides (a vehic
 route has ended gets its plant's idle command, as a daemon in HOLD sends neutral), then
 the world advances. A route that ends in a return to launch keeps station there, and
 its pipeline keeps flying, as a daemon does in RTL.
+
+Batched stepping (``run_fleet(..., batch=True)``, the default): the vehicles a kind can step
+together (its ``fleet_batch``: the USV's compiled route-flying boats,
+:mod:`uvpilot.vehicles.usv.fleet_batch`) are advanced by one compiled call per period over
+stacked state (navigation, GNC, trace row, plant), and the separations by compiled kernels
+(:class:`CompiledSeparationMonitor`); the others (other kinds, formation followers, a leader
+given ``leader_motion``, the reference engine) keep the per-vehicle path in the same world, and
+:attr:`FleetRun.per_vehicle` says why for each. Both paths give the same numbers to the bit.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from uvpilot.formation.impedance import Obstacle as AvoidObstacle
+from uvpilot.kernels.fleet_separation import closest_pair, closest_to_obstacle
 from uvpilot.formation.member import FormationMember
 from uvpilot.guidance.route import Route
 from uvpilot.loading.fleet import Fleet, Obstacle
@@ -33,7 +42,7 @@ from uvpilot.sitl.formation_links import FormationLinks, FormationRecord
 from uvpilot.sitl.inprocess import SimRun
 from uvpilot.sitl.trace import Trace
 
-__all__ = ["Separation", "SeparationMonitor", "World", "FleetRun", "run_fleet"]
+__all__ = ["Separation", "SeparationMonitor", "CompiledSeparationMonitor", "World", "FleetRun", "run_fleet"]
 
 
 @dataclass(frozen=True)
@@ -79,10 +88,32 @@ class SeparationMonitor:
                 self.obstacle = Separation(float(c[k]), t_s, (self.names[k], o.name))
 
 
-class World:
-    """The plants of ``names`` and the obstacles, stepped together; every plant has the same period."""
+class CompiledSeparationMonitor(SeparationMonitor):
+    """:class:`SeparationMonitor`'s records found by compiled kernels (:mod:`uvpilot.kernels.fleet_separation`):
+    the same numbers and names, without the (N, N, 3) temporaries of the numpy version."""
 
-    def __init__(self, names: Sequence[str], plants: Sequence[Any], obstacles: Sequence[Obstacle] = ()) -> None:
+    def update(self, t_s: float, positions_ned_m: np.ndarray) -> None:
+        p = np.ascontiguousarray(positions_ned_m, dtype=np.float64)
+        if len(self.names) >= 2:
+            d, i, j = closest_pair(p)
+            if self.vehicles is None or d < self.vehicles.distance_m:
+                self.vehicles = Separation(float(d), t_s, (self.names[i], self.names[j]))
+        for o in self.obstacles:
+            on, oe = o.position_ne_m(t_s)
+            c, k = closest_to_obstacle(p, float(on), float(oe), float(o.radius_m))
+            if self.obstacle is None or c < self.obstacle.distance_m:
+                self.obstacle = Separation(float(c), t_s, (self.names[k], o.name))
+
+
+class World:
+    """The plants of ``names`` and the obstacles, stepped together; every plant has the same period.
+
+    ``compiled_separations`` keeps the closest approaches with :class:`CompiledSeparationMonitor`.
+    A batch (:meth:`add_batch`) advances its plants itself, inside :meth:`step`.
+    """
+
+    def __init__(self, names: Sequence[str], plants: Sequence[Any], obstacles: Sequence[Obstacle] = (), *,
+                 compiled_separations: bool = False) -> None:
         if len(names) != len(plants) or not plants:
             raise ValueError("a world needs one name per plant and at least one plant")
         periods = {p.dt_ms for p in plants}
@@ -92,24 +123,41 @@ class World:
         self.plants = tuple(plants)
         self.obstacles = tuple(obstacles)
         self.dt_s = self.plants[0].dt_s
-        self.separations = SeparationMonitor(self.names, self.obstacles)
-        self.separations.update(self.t_s, self.positions_ned_m())
+        # the world's clock: every plant's t_s is its step index times the one period
+        self.step_index = int(self.plants[0].step_index)
+        self._dt_ms = self.plants[0].dt_ms
+        self.batches: list[Any] = []
+        self._positions = np.array([p.position_ned_m() for p in self.plants], dtype=float)
+        monitor = CompiledSeparationMonitor if compiled_separations else SeparationMonitor
+        self.separations = monitor(self.names, self.obstacles)
+        self.separations.update(self.t_s, self._positions)
 
     @property
     def t_s(self) -> float:
-        return float(self.plants[0].t_s)
+        return self.step_index * self._dt_ms / 1000.0
 
     def positions_ned_m(self) -> np.ndarray:
-        return np.array([p.position_ned_m() for p in self.plants], dtype=float)
+        return self._positions.copy()
 
     def obstacle_positions_ne_m(self) -> list[tuple[float, float]]:
         return [o.position_ne_m(self.t_s) for o in self.obstacles]
 
-    def step(self, commands: Sequence[Any]) -> None:
-        """Advance every plant one period under its command, then note the separations."""
-        for plant, cmd in zip(self.plants, commands, strict=True):
-            plant.step(cmd)
-        self.separations.update(self.t_s, self.positions_ned_m())
+    def add_batch(self, batch: Any) -> None:
+        """Plants that ``batch`` advances (its ``slots``: their places in this world), GNC and all, each period:
+        its ``step(positions_ned_m)`` writes their positions and returns what it reports."""
+        self.batches.append(batch)
+
+    def step(self, commands: Sequence[Any]) -> list[Any]:
+        """Advance every plant one period under its command (None: a batch's plant, which the batch advances),
+        then note the separations. Returns each batch's report of the period."""
+        for i, (plant, cmd) in enumerate(zip(self.plants, commands, strict=True)):
+            if cmd is not None:
+                plant.step(cmd)
+                self._positions[i] = plant.position_ned_m()
+        reports = [batch.step(self._positions) for batch in self.batches]
+        self.step_index += 1
+        self.separations.update(self.t_s, self._positions)
+        return reports
 
 
 @dataclass
@@ -125,6 +173,11 @@ class FleetRun:
     failures: list[str] = field(default_factory=list)
     formation: dict[str, FormationRecord] = field(default_factory=dict)
     formation_settle_s: float = 0.0
+    #: the vehicles stepped in a compiled batch, and why each other one took the per-vehicle path
+    batched: tuple[str, ...] = ()
+    per_vehicle: dict[str, str] = field(default_factory=dict)
+    #: the wall time of each world period, s (the loop's; setup and summaries outside it)
+    tick_wall_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def completed(self) -> bool:
@@ -141,7 +194,16 @@ class FleetRun:
             "min_obstacle_clearance": None if self.obstacle is None else self.obstacle.as_dict(),
             "collision_distance_m": self.collision_distance_m,
             "formation": {name: rec.summary(self.formation_settle_s) for name, rec in self.formation.items()},
+            "stepping": {"batched": len(self.batched), "per_vehicle": dict(self.per_vehicle)},
         }
+
+    def describe_stepping(self) -> str:
+        """How the world stepped its vehicles: how many in a batch, and each other one's reason."""
+        n = len(self.batched) + len(self.per_vehicle)
+        text = f"{len(self.batched)} of {n} vehicles stepped in one compiled batch"
+        if self.per_vehicle:
+            text += "; per vehicle: " + "; ".join(f"{k} ({why})" for k, why in self.per_vehicle.items())
+        return text
 
 
 def _formation(fleet: Fleet, kinds: list[Any], params: list[Any]) -> FormationLinks | None:
@@ -180,7 +242,32 @@ def _lost_action(fleet: Fleet, i: int, pipe: Any, nav: Any) -> None:
         pipe.stop()
 
 
-def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -> FleetRun:
+def _batches(world: World, kinds: list[Any], pipes: list[Any], plants: list[Any], exclude: dict[int, str],
+             capacity: int) -> tuple[list[tuple[Any, list[int]]], dict[int, str]]:
+    """Each kind's batch of the vehicles it can step together (with their world places), and why each other
+    vehicle flies the per-vehicle path."""
+    why = dict(exclude)
+    groups: dict[int, list[int]] = {}
+    for i, kind in enumerate(kinds):
+        if i in why:
+            continue
+        if getattr(kind, "fleet_batch", None) is None:
+            why[i] = "its kind has no batched step"
+            continue
+        groups.setdefault(id(kind), []).append(i)
+    batches = []
+    for members in groups.values():
+        kind = kinds[members[0]]
+        batch, refused = kind.fleet_batch([pipes[i] for i in members], [plants[i] for i in members], members,
+                                          capacity)
+        why.update(refused)
+        if batch is not None:
+            world.add_batch(batch)
+            batches.append((batch, [int(k) for k in batch.slots]))
+    return batches, why
+
+
+def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, batch: bool = True) -> FleetRun:
     """Fly every vehicle of ``fleet`` together until all have completed or the world's time is up.
 
     ``seed`` replaces every member's sim seed. A separation below the fleet's
@@ -193,6 +280,9 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
     it was never lost. A leader given ``leader_motion`` flies that speed and turn rate instead
     of its route and, like its followers, has completed when the world's time is up (it, never
     crashed; they, never lost).
+
+    ``batch`` steps the vehicles a kind can step together in one compiled call per period (see the
+    module docstring); False steps every vehicle alone (the same numbers, for comparison).
     """
     kinds, plants, pipes, routes, params = [], [], [], [], []
     for m in fleet.members:
@@ -216,9 +306,8 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
     timed = set()
     if spec is not None and (spec.kind == "consensus" or moving_leader is not None):
         timed = followers | ({moving_leader} if moving_leader is not None else set())
-    world = World([m.name for m in fleet.members], plants, fleet.obstacles)
+    world = World([m.name for m in fleet.members], plants, fleet.obstacles, compiled_separations=batch)
     n_steps = int(math.floor(fleet.duration_s * 1000.0 / plants[0].dt_ms + 1e-9))
-    traces = [Trace(n_steps + 1, k.trace_columns()) for k in kinds]
     reached: list[list[tuple[int, float]]] = [[] for _ in plants]
     done_at: list[float | None] = [None] * len(plants)
     crashed = [False] * len(plants)
@@ -230,15 +319,33 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
             pipe.start_follow(nav)
         else:
             pipe.start(route, nav)
+    batches: list[tuple[Any, list[int]]] = []
+    why: dict[int, str] = {}
+    if batch:
+        exclude = {i: "a formation follower (its formation law's references)" for i in followers}
+        if moving_leader is not None:
+            exclude[moving_leader] = "a formation leader flying leader_motion"
+        batches, why = _batches(world, kinds, pipes, plants, exclude, n_steps + 1)
+    in_batch = {i for _, slots in batches for i in slots}
+    alone = [i for i in range(len(plants)) if i not in in_batch]
+    traces: list[Any] = [Trace(n_steps + 1, kinds[i].trace_columns()) if i in alone else None
+                         for i in range(len(plants))]
+    tick_wall = np.zeros(n_steps)
+    commands: list[Any] = [None] * len(plants)
+    n_ticks = 0
     for _ in range(n_steps):
+        tick0 = time.perf_counter()
         t_s = world.t_s
         if links is not None:
+            for b_obj, slots in batches:
+                for b, i in enumerate(slots):
+                    navs[i] = b_obj.nav(b)
             links.exchange(t_s, navs)
             avoid = [AvoidObstacle(*o.position_ne_m(t_s), o.radius_m) for o in fleet.obstacles]
-        commands = []
-        for i, (kind, plant, pipe) in enumerate(zip(kinds, plants, pipes)):
+        for i in alone:
+            kind, plant, pipe = kinds[i], plants[i], pipes[i]
             if crashed[i] or not pipe.active:
-                commands.append(plant.idle_command())
+                commands[i] = plant.idle_command()
                 continue
             if i in followers and not lost[i]:
                 assert links is not None
@@ -247,7 +354,7 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
                     lost[i] = True
                     _lost_action(fleet, i, pipe, navs[i])
                     if not pipe.active:
-                        commands.append(plant.idle_command())
+                        commands[i] = plant.idle_command()
                         continue
                     out = pipe.step(navs[i], plant.dt_s)
                 else:
@@ -263,21 +370,34 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
                 if g.finished and done_at[i] is None:
                     done_at[i] = navs[i].t_s
             traces[i].append(kind.trace_row(plant, out))
-            commands.append(out.command)
-        world.step(commands)
-        for i, (kind, plant) in enumerate(zip(kinds, plants)):
-            if not crashed[i] and kind.crashed(plant):
+            commands[i] = out.command
+        reports = world.step(commands)
+        for (_, slots), events in zip(batches, reports):
+            for b, k, t_event in events:
+                reached[slots[b]].append((k, t_event))
+        for i in alone:
+            if not crashed[i] and kinds[i].crashed(plants[i]):
                 crashed[i] = True
-                traces[i].append(plant.truth().columns())
-        navs = [p.nav() for p in plants]
+                traces[i].append(plants[i].truth().columns())
+            navs[i] = plants[i].nav()
+        n_ticks += 1
         if links is not None and spec is not None and spec.kind == "leader_follower":
+            done = _done_at(done_at, batches)
             for i in followers:
                 j = names.index(spec.leader_of(fleet.members[i].name))
-                if done_at[j] is not None and done_at[i] is None and not lost[i]:
-                    done_at[i] = done_at[j]
-        if all(d is not None or c for d, c in zip(done_at, crashed)):
+                if done[j] is not None and done_at[i] is None and not lost[i]:
+                    done_at[i] = done[j]
+        finished = all(done_at[i] is not None or crashed[i] for i in alone)
+        finished = finished and not any(np.isnan(b_obj.done_t).any() for b_obj, _ in batches)
+        tick_wall[n_ticks - 1] = time.perf_counter() - tick0
+        if finished:
             break
     wall = time.perf_counter() - wall0
+    done_at = _done_at(done_at, batches)
+    for b_obj, slots in batches:
+        b_obj.release()
+        for b, i in enumerate(slots):
+            traces[i] = Trace.over(b_obj.trace_rows(b), int(b_obj.n_rows[b]), kinds[i].trace_columns())
     runs: dict[str, SimRun] = {}
     for i, m in enumerate(fleet.members):
         completed = done_at[i] is not None
@@ -302,6 +422,19 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None) -
         # errors are reported after the formation has had five time constants of its gain rule to form
         if links.members:
             settle = 5.0 / min(fm.natural_frequency_rad_s for fm in links.members.values())
+    if not batch:
+        why = {i: "batched stepping off" for i in range(len(plants))}
     return FleetRun(runs=runs, vehicles=sep.vehicles, obstacle=sep.obstacle, collision_distance_m=limit,
                     sim_time_s=world.t_s, wall_time_s=wall, failures=failures,
-                    formation={} if links is None else links.records, formation_settle_s=settle)
+                    formation={} if links is None else links.records, formation_settle_s=settle,
+                    batched=tuple(names[i] for i in sorted(in_batch)),
+                    per_vehicle={names[i]: why[i] for i in sorted(why)}, tick_wall_s=tick_wall[:n_ticks])
+
+
+def _done_at(done_at: list[float | None], batches: list[tuple[Any, list[int]]]) -> list[float | None]:
+    """When each vehicle completed its route (None: not yet), the batches' boats included."""
+    done = list(done_at)
+    for b_obj, slots in batches:
+        for b, t_done in enumerate(b_obj.done_t.tolist()):
+            done[slots[b]] = None if math.isnan(t_done) else t_done
+    return done

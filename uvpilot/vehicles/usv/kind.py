@@ -107,6 +107,25 @@ class UsvKind(LosRouteKind):
 
         return make_usv_plant(params, sim)
 
+    def fleet_batch(self, pipelines: Any, plants: Any, slots: Any, capacity: int) -> tuple[Any, dict[int, str]]:
+        """The boats of a world that one compiled call per period can step together
+        (:class:`uvpilot.vehicles.usv.fleet_batch.UsvFleetBatch`: compiled route-flying pipelines on
+        compiled plants), or None when there is none, and why each other boat cannot join (by its
+        slot). A boat never crashes (:meth:`crashed`), so a batch has nothing of that to report."""
+        from uvpilot.vehicles.usv.fleet_batch import UsvFleetBatch, batch_refusal
+
+        take, refused = [], {}
+        for pipe, plant, slot in zip(pipelines, plants, slots, strict=True):
+            reason = batch_refusal(pipe, plant)
+            if reason is None:
+                take.append((pipe, plant, slot))
+            else:
+                refused[slot] = reason
+        if not take:
+            return None, refused
+        pipes, boats, places = zip(*take)
+        return UsvFleetBatch(pipes, boats, places, capacity), refused
+
     def max_speed_mps(self, params: Any, settings: Any) -> float:
         """Top speed over still water: full surge thrust against the linear damping, tau_u = d11 u."""
         return params.propulsion.actuator.bounds[1] / params.d11
