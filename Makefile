@@ -49,6 +49,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_daemon.py
 	$(PY) benchmarks/bench_quad.py
 	$(PY) benchmarks/bench_kernels.py
+	$(PY) benchmarks/bench_fleet.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

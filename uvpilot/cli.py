@@ -85,6 +85,7 @@ def _cmd_sim_fleet(args: argparse.Namespace) -> int:
                       f"{sep.distance_m:.2f} m at t = {sep.t_s:.2f} s")
         for name, rec in run.formation.items():
             print(f"{fleet.source}: {name} in formation: " + _describe_formation(rec.summary(run.formation_settle_s)))
+        print(f"{fleet.source}: {run.describe_stepping()}")
         for why in run.failures:
             print(f"{fleet.source}: FAILED: {why}")
     return EXIT_OK if run.completed else EXIT_MISSION_INCOMPLETE

@@ -322,7 +322,7 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
     batches: list[tuple[Any, list[int]]] = []
     why: dict[int, str] = {}
     if batch:
-        exclude = {i: "a formation follower (its formation law's references)" for i in followers}
+        exclude = {i: "a formation follower, flying its formation law's references" for i in followers}
         if moving_leader is not None:
             exclude[moving_leader] = "a formation leader flying leader_motion"
         batches, why = _batches(world, kinds, pipes, plants, exclude, n_steps + 1)

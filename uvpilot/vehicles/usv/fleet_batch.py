@@ -31,13 +31,13 @@ __all__ = ["UsvFleetBatch", "batch_refusal"]
 def batch_refusal(pipeline: Any, plant: Any) -> str | None:
     """Why this boat cannot join a batch (it then flies the per-vehicle path), or None when it can."""
     if not isinstance(plant, CompiledUsv):
-        return "its plant is the reference engine (no compiled twin of its sim world)"
+        return "its plant is the reference engine, with no compiled twin of its sim world"
     if not isinstance(pipeline, CompiledGncPipeline):
-        return "its pipeline is the reference engine (a law without a compiled twin)"
+        return "its pipeline is the reference engine, its law without a compiled twin"
     if pipeline.following:
-        return "it follows formation references (the reference pipeline's)"
+        return "it follows formation references, on the reference pipeline"
     if pipeline._packed is None or pipeline._delegate:
-        return "its route is not flown compiled (" + (pipeline.reference_note or "no route started") + ")"
+        return "its route is not flown compiled: " + (pipeline.reference_note or "no route started")
     return None
 
 
