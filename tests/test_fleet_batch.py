@@ -147,6 +147,9 @@ def test_the_run_says_which_vehicles_the_batch_took_and_why_the_others_fly_alone
     assert "reference engine" in why["c"] and "no leg" in why["d"] and "kind has no batched step" in why["e"]
     assert batched.describe_stepping().startswith("2 of 5 vehicles stepped in one compiled batch; per vehicle: c (")
     assert alone.batched == () and set(alone.per_vehicle) == {"a", "b", "c", "d", "e"}
+    # one reason, many vehicles: the names once, cut short
+    assert alone.describe_stepping(names_shown=2) == ("0 of 5 vehicles stepped in one compiled batch; "
+                                                      "per vehicle: a, b and 3 more (batched stepping off)")
     assert batched.as_dict()["stepping"] == {"batched": 2, "per_vehicle": why}
     assert len(batched.tick_wall_s) == round(batched.sim_time_s / 0.02)
 

@@ -197,13 +197,19 @@ class FleetRun:
             "stepping": {"batched": len(self.batched), "per_vehicle": dict(self.per_vehicle)},
         }
 
-    def describe_stepping(self) -> str:
-        """How the world stepped its vehicles: how many in a batch, and each other one's reason."""
+    def describe_stepping(self, names_shown: int = 5) -> str:
+        """How the world stepped its vehicles: how many in a batch, and the others by their reason
+        (at most ``names_shown`` names a reason)."""
         n = len(self.batched) + len(self.per_vehicle)
         text = f"{len(self.batched)} of {n} vehicles stepped in one compiled batch"
-        if self.per_vehicle:
-            text += "; per vehicle: " + "; ".join(f"{k} ({why})" for k, why in self.per_vehicle.items())
-        return text
+        reasons: dict[str, list[str]] = {}
+        for name, why in self.per_vehicle.items():
+            reasons.setdefault(why, []).append(name)
+        parts = []
+        for why, names in reasons.items():
+            more = len(names) - names_shown
+            parts.append(", ".join(names[:names_shown]) + (f" and {more} more" if more > 0 else "") + f" ({why})")
+        return text + ("; per vehicle: " + "; ".join(parts) if parts else "")
 
 
 def _formation(fleet: Fleet, kinds: list[Any], params: list[Any]) -> FormationLinks | None:
