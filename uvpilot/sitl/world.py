@@ -291,12 +291,16 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
     module docstring); False steps every vehicle alone (the same numbers, for comparison).
     """
     kinds, plants, pipes, routes, params = [], [], [], [], []
+    loaded: dict[tuple[int, str], Any] = {}  # each parameter file read once a run (the parameters are frozen)
     for m in fleet.members:
         mission = m.mission
         kind = mission.kind
         assert mission.sim is not None
         sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
-        p = kind.load_params(kind.params_name(mission))
+        key = (id(kind), kind.params_name(mission))
+        if key not in loaded:
+            loaded[key] = kind.load_params(key[1])
+        p = loaded[key]
         plant = kind.plant(p, sim)
         kinds.append(kind)
         params.append(p)
