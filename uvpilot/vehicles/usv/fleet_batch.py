@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 
 from uvpilot.kernels import fleet_step as kfs
-from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import usv_loop as kl
 from uvpilot.kernels import usv_plant as kp
 from uvpilot.models.signals import ActuatorCommand, NavState
