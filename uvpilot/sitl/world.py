@@ -127,6 +127,7 @@ class World:
         self.step_index = int(self.plants[0].step_index)
         self._dt_ms = self.plants[0].dt_ms
         self.batches: list[Any] = []
+        self._alone = list(range(len(self.plants)))  # the plants this world steps itself
         self._positions = np.array([p.position_ned_m() for p in self.plants], dtype=float)
         monitor = CompiledSeparationMonitor if compiled_separations else SeparationMonitor
         self.separations = monitor(self.names, self.obstacles)
@@ -146,14 +147,18 @@ class World:
         """Plants that ``batch`` advances (its ``slots``: their places in this world), GNC and all, each period:
         its ``step(positions_ned_m)`` writes their positions and returns what it reports."""
         self.batches.append(batch)
+        taken = {int(i) for i in batch.slots}
+        self._alone = [i for i in self._alone if i not in taken]
 
     def step(self, commands: Sequence[Any]) -> list[Any]:
-        """Advance every plant one period under its command (None: a batch's plant, which the batch advances),
-        then note the separations. Returns each batch's report of the period."""
-        for i, (plant, cmd) in enumerate(zip(self.plants, commands, strict=True)):
-            if cmd is not None:
-                plant.step(cmd)
-                self._positions[i] = plant.position_ned_m()
+        """Advance every plant one period under its command (a batch's plants: the batch, whatever their
+        command), then note the separations. Returns each batch's report of the period."""
+        if len(commands) != len(self.plants):
+            raise ValueError(f"a world of {len(self.plants)} plants needs as many commands, got {len(commands)}")
+        for i in self._alone:
+            plant = self.plants[i]
+            plant.step(commands[i])
+            self._positions[i] = plant.position_ned_m()
         reports = [batch.step(self._positions) for batch in self.batches]
         self.step_index += 1
         self.separations.update(self.t_s, self._positions)
