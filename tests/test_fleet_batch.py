@@ -279,6 +279,20 @@ def test_the_compiled_separations_equal_the_monitors_on_ties_and_random_fleets(s
     assert ref.vehicles.distance_m < 2.0 and ref.vehicles.t_s > 0.0  # a random frame came closer than the lattice
 
 
+@pytest.mark.parametrize("n, spread_m", [(2, 10.0), (3, 0.0), (300, 5.0), (300, 400.0)])
+def test_the_compiled_closest_pair_equals_numpys_on_large_and_coincident_fleets(n, spread_m):
+    # a 300-boat cloud (many pairs swept), a spread one (few), boats on one point (every distance 0), and
+    # a grid whose rows share a north coordinate (equal north gaps, equal distances)
+    rng = np.random.default_rng(n)
+    names = [f"v{i}" for i in range(n)]
+    grid = np.array([[7.0 * (i // 17), 3.0 * (i % 17), 0.0] for i in range(n)])
+    for p in (rng.normal(scale=spread_m, size=(n, 3)), rng.permutation(grid), grid[::-1].copy()):
+        ref, fast = _both(names, ())
+        ref.update(1.0, p)
+        fast.update(1.0, p)
+        assert fast.vehicles == ref.vehicles
+
+
 def test_a_nan_position_is_recorded_as_numpy_finds_it():
     ref, fast = _both(["a", "b", "c"], [Obstacle("rock", 0.0, 0.0, 1.0)])
     p = np.array([[0.0, 0.0, 0.0], [math.nan, 1.0, 0.0], [3.0, 4.0, 0.0]])
