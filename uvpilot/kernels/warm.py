@@ -1,7 +1,8 @@
 """Compile (or load from the cache) the kernels before a loop needs them: :func:`warm_kernels` (all),
 or one process's share: :func:`warm_gnc_kernels` (a USV daemon's GNC step), :func:`warm_plant_kernels`
-(a USV SITL's plant), :func:`warm_loop_kernel` (``uvpilot sim``'s whole USV run) and
-:func:`warm_fixedwing_kernels` (the fixed-wing twin's).
+(a USV SITL's plant), :func:`warm_loop_kernel` (``uvpilot sim``'s whole USV run),
+:func:`warm_fleet_kernels` (a world's batch and separations) and :func:`warm_fixedwing_kernels` (the
+fixed-wing twin's).
 
 A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
 never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
@@ -17,8 +18,8 @@ import numpy as np
 
 from uvpilot.kernels.cache import kernel_cache_dir
 
-__all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "warm_fixedwing_kernels",
-           "kernels_cached"]
+__all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "warm_fleet_kernels",
+           "warm_fixedwing_kernels", "kernels_cached"]
 
 
 def kernels_cached() -> bool:
@@ -50,6 +51,7 @@ def warm_kernels() -> None:
     warm_gnc_kernels()
     warm_plant_kernels()
     warm_loop_kernel()
+    warm_fleet_kernels()
     warm_fixedwing_kernels()
 
 
@@ -158,6 +160,40 @@ def warm_loop_kernel() -> None:
                  np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
                  np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
                  current, 0, 20, 2, 2, rows, reached_log, work)
+
+
+def warm_fleet_kernels() -> None:
+    """A world's compiled separations and one boat of its batch (:mod:`uvpilot.kernels.fleet_separation`,
+    :func:`uvpilot.kernels.fleet_step.fleet_tick`, as :mod:`uvpilot.vehicles.usv.fleet_batch` calls it)."""
+    from uvpilot.kernels import control as kc
+    from uvpilot.kernels import fleet_separation, fleet_step
+    from uvpilot.kernels import follower as kf
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import los as klos
+    from uvpilot.kernels import usv_loop
+    from uvpilot.kernels import usv_plant as kp
+    from uvpilot.kernels.path import HERMITE
+
+    (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
+     law_p, look_p, switch_p, ctrl_p) = _route()
+    vp, act_p, act_s, faults, current, work = _vessel()
+    reached = np.zeros(4)
+    positions = np.zeros((2, 3))
+    fleet_separation.closest_pair(positions)
+    fleet_separation.closest_to_obstacle(positions, 1.0, 1.0, 0.5)
+    # one boat of a world's batch (uvpilot.vehicles.usv.fleet_batch), on the route above
+    i64 = np.int64
+    fleet_step.fleet_tick(
+        np.array([HERMITE], dtype=i64), np.array([0, 3], dtype=i64), np.array([0, 2], dtype=i64), pts, chords, lengths,
+        coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p[None], np.array([klos.ALOS]),
+        law_p[None], look_p[None], switch_p[None], np.array([0.05]), ctrl_p[None],
+        np.full((1, kg.N_STATE), math.nan), np.zeros((1, kf.N_STATE)), klos.law_state()[None],
+        kc.control_state()[None], np.zeros((1, kg.N_OUT)), np.zeros((1, 2)), np.ones(1, dtype=i64), vp[None],
+        np.zeros((1, kp.N_STATE)), act_p[None], act_s[None].copy(), np.array([0, 1], dtype=i64), faults.copy(),
+        act_p[None], act_s[None].copy(), np.array([0, 0], dtype=i64), np.zeros((0, kp.N_FAULT_COLUMNS)), current[None],
+        np.array([2], dtype=i64), 0, 20, np.empty((1, 2, len(usv_loop.COLUMNS))), np.zeros(1, dtype=i64),
+        np.zeros((8, 3)), np.full(1, math.nan), np.zeros(1, dtype=i64), np.zeros((1, fleet_step.N_NAV)),
+        np.zeros((1, 3)), np.zeros(1, dtype=i64), reached, work)
 
 
 def warm_fixedwing_kernels() -> None:
