@@ -205,13 +205,14 @@ P = FailsafeParams(gcs_timeout_s=5.0, autopilot_timeout_s=3.0, nav_stale_s=0.5, 
 
 
 @pytest.mark.parametrize("cause, delay_s, action", [
-    # detection delay: the timeout for the links (the first 0.1 s step beyond it), none for the rest
+    # detection delay: the timeout for the links (the first 0.1 s step beyond it), the persistence (1 s) for
+    # the actuator estimate, none for the rest
     (Cause.GCS_LOST, 5.0, Action.CONTINUE),
     (Cause.AUTOPILOT_LOST, 3.0, Action.STOP_THRUST),
     (Cause.NAV_STALE, 0.5, Action.STOP_THRUST),
     (Cause.BATTERY_LOW, None, Action.RETURN),
     (Cause.GEOFENCE, None, Action.HOLD),
-    (Cause.ACTUATOR_FAULT, None, Action.HOLD),
+    (Cause.ACTUATOR_FAULT, 1.0, Action.HOLD),
 ])
 def test_each_cause_raises_on_time_selects_its_default_action_and_clears_after_clear_after_s(cause, delay_s, action):
     v = Vehicle(P)
@@ -230,6 +231,30 @@ def test_each_cause_raises_on_time_selects_its_default_action_and_clears_after_c
     d = v.run_until(22.1)  # good since 20.1 s, cleared at 22.1 s
     assert not d.active and d.action == Action.CONTINUE
     assert v.events[-1] == (22.1, f"failsafe cleared: {cause.value}", False)
+
+
+def test_an_actuator_estimate_transient_shorter_than_the_persistence_is_no_fault():
+    """The 4.4 laws' rudder estimate dips below the threshold for up to 0.31 s after a start or a fault's onset;
+    with actuator_persist_s 1 s such dips raise nothing, and a break restarts the count."""
+    v = Vehicle(P)
+    v.run_until(10.0)
+    for _ in range(3):  # 0.9 s bad (first seen 0.1 s after the break), then good again
+        v.actuator_failed = True
+        v.run_until(v.t + 0.9)
+        v.actuator_failed = False
+        v.run_until(v.t + 0.1)
+    assert not v.decision.active and v.events == []
+    v.actuator_failed = True
+    start = v.t
+    assert not v.run_until(round(start + 1.0, 1)).active  # held 0.9 s from the first step that saw it
+    assert v.run_until(round(start + 1.1, 1)).active == {Cause.ACTUATOR_FAULT}
+
+
+def test_the_actuator_persistence_is_a_checked_parameter():
+    assert FailsafeParams().actuator_persist_s == 1.0
+    for bad in (-0.1, math.nan, math.inf):
+        with pytest.raises(ValueError, match="actuator_persist_s"):
+            FailsafeParams(actuator_persist_s=bad)
 
 
 def test_configured_actions_are_selected_for_every_cause():

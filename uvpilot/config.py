@@ -46,6 +46,7 @@
       battery_clear_fraction: 0.25
       actuator_min_effectiveness: 0.1   # see uvpilot.fdd.steering_authority
       actuator_max_fault_fraction: 0.9
+      actuator_persist_s: 1      # the actuator condition must hold this long: an estimator's transient is no fault
       actions: {gcs_lost: continue, autopilot_lost: stop-thrust, nav_stale: stop-thrust,
                 geofence: hold, battery_low: return, actuator_fault: hold}   # a boat's defaults
       # a quadrotor's defaults: {gcs_lost: continue, autopilot_lost: land, nav_stale: land,
@@ -177,6 +178,7 @@ FAILSAFE = Record("failsafe", FailsafeParams, (
     Field("battery_clear_fraction", ge=0, le=1, doc="battery_low cleared at or above this fraction"),
     Field("actuator_min_effectiveness", ge=0, lt=1, doc="steering authority below this: actuator_fault"),
     Field("actuator_max_fault_fraction", gt=0, doc="estimated fault above this fraction: actuator_fault"),
+    Field("actuator_persist_s", unit="s", ge=0, doc="actuator_fault only once its condition has held this long"),
 ), doc="failsafe thresholds (the actions and the fence are sections of their own)")
 FENCE = Record("failsafe.fence", FailsafeParams, (
     Field("margin_m", attr="fence_margin_m", unit="m", ge=0, doc="breach when closer than this to leaving"),

@@ -111,6 +111,7 @@ PARAM_NAMES: Mapping[tuple[str, str], str] = {
     ("failsafe", "battery_clear_fraction"): "FS_BATT_CLEAR",
     ("failsafe", "actuator_min_effectiveness"): "FS_ACT_MIN_EFF",
     ("failsafe", "actuator_max_fault_fraction"): "FS_ACT_MAX_FAULT",
+    ("failsafe", "actuator_persist_s"): "FS_ACT_PERSIST",
     ("failsafe.fence", "margin_m"): "FENCE_MARGIN",
     ("failsafe.fence", "clear_m"): "FENCE_CLEAR",
     ("formation", "forward_m"): "FORM_FWD_M",

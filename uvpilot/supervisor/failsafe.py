@@ -48,7 +48,12 @@ class FailsafeParams:
     """Timeouts as ArduPilot's defaults where it has one (FS_GCS_TIMEOUT 5 s).
 
     ``actuator_min_effectiveness`` and ``actuator_max_fault_fraction`` define an
-    unrecoverable actuator fault (see :func:`uvpilot.fdd.steering_authority.steering_authority_lost`).
+    unrecoverable actuator fault (see :func:`uvpilot.fdd.steering_authority.steering_authority_lost`);
+    ``actuator_persist_s`` is how long that condition must hold without a break before actuator_fault
+    is raised. The condition is read off an estimator, whose start and fault-onset transients are not a
+    fault: the 4.4 laws' rudder estimate dips below 0.1 for up to 0.31 s after a route start and after a
+    50 % loss (lpv-scenario1/2). 1 s follows ArduPilot's EKF failsafe, which acts on a bad estimate
+    after 1 s.
     ``can_land`` (the vehicle kind's) only guards ``actions``: LAND is refused for a
     vehicle that cannot land. The default ``actions`` are a boat's; another kind's come
     from its ``failsafe_defaults`` (the configuration loader passes them).
@@ -64,6 +69,7 @@ class FailsafeParams:
     clear_after_s: float = 2.0
     actuator_min_effectiveness: float = 0.1
     actuator_max_fault_fraction: float = 0.9
+    actuator_persist_s: float = 1.0
     actions: Mapping[Cause, Action] = field(default_factory=lambda: USV_FAILSAFE_DEFAULTS)
     can_land: bool = False
 
@@ -79,6 +85,8 @@ class FailsafeParams:
             raise ValueError("actuator_min_effectiveness must be in [0, 1)")
         if not 0 < self.actuator_max_fault_fraction:
             raise ValueError("actuator_max_fault_fraction must be > 0")
+        if not (math.isfinite(self.actuator_persist_s) and self.actuator_persist_s >= 0):
+            raise ValueError("actuator_persist_s must be a finite number >= 0")
         missing = set(Cause) - set(self.actions)
         if missing:
             raise ValueError(f"no action configured for {sorted(c.name for c in missing)}")
@@ -120,6 +128,7 @@ class FailsafeMonitor:
     def reset(self) -> None:
         self._active: set[Cause] = set()
         self._ok_since: dict[Cause, float] = {}
+        self._actuator_bad_since: float | None = None
 
     @property
     def active(self) -> frozenset[Cause]:
@@ -143,8 +152,17 @@ class FailsafeMonitor:
             Cause.NAV_STALE: (nav_bad, not nav_bad),
             Cause.BATTERY_LOW: (bat_bad, bat_good),
             Cause.GEOFENCE: (fence_bad, fence_good),
-            Cause.ACTUATOR_FAULT: (x.actuator_fault_unrecoverable, not x.actuator_fault_unrecoverable),
+            Cause.ACTUATOR_FAULT: (self._actuator_persisted(x), not x.actuator_fault_unrecoverable),
         }
+
+    def _actuator_persisted(self, x: FailsafeInputs) -> bool:
+        """The unrecoverable-actuator condition, once it has held ``actuator_persist_s`` without a break."""
+        if not x.actuator_fault_unrecoverable:
+            self._actuator_bad_since = None
+            return False
+        if self._actuator_bad_since is None:
+            self._actuator_bad_since = x.t_s
+        return x.t_s - self._actuator_bad_since >= self.params.actuator_persist_s
 
     def step(self, x: FailsafeInputs) -> FailsafeDecision:
         events: list[tuple[str, Cause, bool]] = []
