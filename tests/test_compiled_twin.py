@@ -1,6 +1,8 @@
-"""The reference-twin test: every shipped USV mission the compiled engine supports flies the same
-trajectory on both engines (every trace column within 1e-12; in practice to the bit), and every one
-it does not support is listed here with its reason and flown on the reference.
+"""The reference-twin test: every shipped USV mission flies the same trajectory on both engines (every
+trace column within 1e-12; in practice to the bit), whether the compiled engine has both its parts
+(one kernel call for the whole run) or only one (a compiled plant under a reference pipeline, or a
+compiled pipeline over a reference plant, step by step); the part it does not compile is listed here
+with its reason and flown on the reference.
 
 Also the compiled pipeline's fall-backs inside a run (a route that keeps station) and its run-time
 interface (a speed override, a retune) against the reference pipeline, step for step.
@@ -34,23 +36,25 @@ from uvpilot.vehicles.usv.plant import SimulatedUsv
 
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 
-#: shipped USV missions the compiled engine does not fly, and why (the plant's reason, the pipeline's)
+#: shipped USV missions the compiled engine does not wholly fly, and why (the plant's reason, the
+#: pipeline's; None: that part is compiled)
 NOT_COMPILED = {
-    "thesis/aftc-scenario1.yaml": ("disturbances", "adaptive-ftc"),
-    "thesis/aftc-scenario2.yaml": ("disturbances", "adaptive-ftc"),
+    "thesis/aftc-scenario1.yaml": ("disturbances", None),
+    "thesis/aftc-scenario2.yaml": ("disturbances", None),
     "thesis/sf-scenario1.yaml": ("disturbances", "sf-controller-3"),
     "thesis/sf-scenario2.yaml": ("disturbances", "sf-controller-3"),
     "thesis/sf-scenario3.yaml": ("disturbances", "sf-controller-3"),
-    "thesis/lpv-scenario1.yaml": ("lpv-178", "lpv-ftc"),
-    "thesis/lpv-scenario1-lqr.yaml": ("lpv-178", "lpv-lqr"),
-    "thesis/lpv-scenario2.yaml": ("lpv-178", "lpv-ftc"),
-    "thesis/lpv-scenario2-lqr.yaml": ("lpv-178", "lpv-lqr"),
+    "thesis/lpv-scenario1.yaml": (None, "lpv-ftc"),
+    "thesis/lpv-scenario1-lqr.yaml": (None, "lpv-lqr"),
+    "thesis/lpv-scenario2.yaml": (None, "lpv-ftc"),
+    "thesis/lpv-scenario2-lqr.yaml": (None, "lpv-lqr"),
 }
 
 
 def _usv_missions() -> list[str]:
     names = []
-    for path in sorted(MISSIONS.glob("*.yaml")) + sorted(MISSIONS.glob("thesis/*.yaml")):
+    for path in sorted(MISSIONS.glob("*.yaml")) + sorted(MISSIONS.glob("thesis/*.yaml")) + \
+            sorted(MISSIONS.glob("campaigns/*.yaml")):
         try:
             mission = load_mission(path)
         except MissionError as exc:
@@ -64,6 +68,8 @@ def _usv_missions() -> list[str]:
 
 USV_MISSIONS = _usv_missions()
 COMPILED = [m for m in USV_MISSIONS if m not in NOT_COMPILED]
+#: missions with one compiled part, flown step by step beside its reference twin
+HALF_COMPILED = sorted(m for m, why in NOT_COMPILED.items() if None in why)
 
 
 def _engine(mission, engine: str):
@@ -73,14 +79,16 @@ def _engine(mission, engine: str):
 def test_the_lists_cover_every_shipped_usv_mission() -> None:
     assert set(NOT_COMPILED) <= set(USV_MISSIONS)
     assert "thesis/alos-scenario1.yaml" in COMPILED and "lake-survey.yaml" in COMPILED
+    assert "campaigns/usv-rudder.yaml" in COMPILED  # lpv-178 and adaptive-ftc: the rudder campaign's base
 
 
-@pytest.mark.parametrize("name", COMPILED)
+@pytest.mark.parametrize("name", COMPILED + HALF_COMPILED)
 def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
     mission = load_mission(MISSIONS / name)
     params = USV.load_params(USV.params_name(mission))
-    assert isinstance(USV.plant(params, mission.sim), CompiledUsv)
-    assert isinstance(USV.pipeline(params, mission), CompiledGncPipeline)
+    plant_why, pipeline_why = NOT_COMPILED.get(name, (None, None))
+    assert isinstance(USV.plant(params, mission.sim), CompiledUsv) == (plant_why is None)
+    assert isinstance(USV.pipeline(params, mission), CompiledGncPipeline) == (pipeline_why is None)
     ref = run_mission(_engine(mission, "reference"))
     com = run_mission(mission)  # compiled is the default
     assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 1000
@@ -100,9 +108,20 @@ def test_what_the_compiled_engine_refuses_flies_on_the_reference(name: str, capl
     plant_why, law = NOT_COMPILED[name]
     mission = load_mission(MISSIONS / name)
     params = USV.load_params(USV.params_name(mission))
-    assert plant_why in compiled_plant_refusal(mission.sim)
     gnc = GncParams(vessel=params, guidance=mission.guidance, control=mission.control)
-    assert law in compiled_pipeline_refusal(gnc)
+    if law is None:
+        assert compiled_pipeline_refusal(gnc) is None
+    else:
+        assert law in compiled_pipeline_refusal(gnc)
+        with caplog.at_level("WARNING"):
+            pipeline = make_usv_pipeline(gnc)
+        assert type(pipeline) is GncPipeline and law in caplog.text
+        with pytest.raises(ValueError, match="no compiled GNC pipeline"):
+            CompiledGncPipeline(gnc)
+    if plant_why is None:
+        assert compiled_plant_refusal(mission.sim) is None
+        return
+    assert plant_why in compiled_plant_refusal(mission.sim)
     with caplog.at_level("WARNING"):
         plant = USV.plant(params, mission.sim)
     assert type(plant) is SimulatedUsv and "reference engine" in caplog.text and plant_why in caplog.text
@@ -213,9 +232,9 @@ def test_a_non_finite_navigation_state_holds_the_last_command(alos_mission) -> N
 
 
 def test_compiled_pipeline_refuses_another_law_and_the_factory_falls_back() -> None:
-    vessel = load_vessel("thesis-3.1")
-    gnc = GncParams(vessel=vessel, control=ControlParams(law="adaptive-ftc", heading=HeadingControlParams()))
-    with pytest.raises(ValueError, match="adaptive-ftc"):
+    vessel = load_vessel("thesis-4.3")
+    gnc = GncParams(vessel=vessel, control=ControlParams(law="lpv-ftc", heading=HeadingControlParams()))
+    with pytest.raises(ValueError, match="lpv-ftc"):
         CompiledGncPipeline(gnc)
     assert type(make_usv_pipeline(gnc)) is GncPipeline
 

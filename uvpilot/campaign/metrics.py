@@ -9,12 +9,18 @@ each step's plant, pipeline and output after the pipeline's step and keeps
   the same unit and sense (:meth:`CampaignAxes.true_fault`), for a law that estimates one;
 - the first time any detection flag ``DET_<channel>`` of the pipeline's fault telemetry
   (:class:`uvpilot.vehicles.fault_report.FaultReport`) is 1, for a law that has one.
+
+A compiled pipeline that flies the whole run in one call records those readings as columns
+instead and hands them to :meth:`CaseProbe.take_columns` after the run; the result is the same.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
+
+import numpy as np
 
 from uvpilot.vehicles.campaign_case import CampaignAxes, CaseFault
 
@@ -65,6 +71,31 @@ class CaseProbe:
             flags = pipeline.fault_estimates()
             if any(flags[k] == 1.0 for k in self._det_keys):
                 self.detect_t_s = t_s
+
+    def take_columns(self, plant: Any, pipeline: Any, columns: Mapping[str, np.ndarray]) -> None:
+        """The same reading from a whole run's columns, one value per step, after the run: ``t_s``, the
+        law's diagnostics by key (NaN where a step gave none), ``detected`` (the fault report's any
+        ``DET_`` flag after the step) and what the axes read the actuators from
+        (:meth:`UsvAxes.rate_limited_column`, :meth:`UsvAxes.true_fault_column`)."""
+        self.plant = plant
+        t_s = np.asarray(columns["t_s"])
+        self.steps = len(t_s)
+        limited = self._axes.rate_limited_column(columns)
+        self._rate_traced = limited is not None
+        self.rate_limited_steps = int(np.count_nonzero(limited)) if limited is not None else 0
+        f = self._fault
+        if self._key is not None and f is not None:
+            if self._key not in columns:
+                raise ValueError(f"the run's columns have no {self._key!r}, the law's fault estimate")
+            est = np.asarray(columns[self._key])
+            use = (f.start_s <= t_s) & (t_s < f.end_s) & np.isfinite(est)
+            e = est[use] - self._axes.true_fault_column(plant, f.target, columns)[use]
+            self._err_n = int(e.size)
+            self._err2 = float(np.cumsum(e * e)[-1]) if e.size else 0.0  # summed in step order, as __call__ does
+        self._det_keys = tuple(k for k in pipeline.fault_estimates() if k.startswith("DET_"))
+        if self._det_keys:
+            hits = np.flatnonzero(np.asarray(columns["detected"]) == 1.0)
+            self.detect_t_s = float(t_s[hits[0]]) if hits.size else math.nan
 
     def result(self, dt_s: float) -> dict[str, Any]:
         """The probe's columns: rate_limited_s, fault_estimate_rms, detects (the law has detection flags),

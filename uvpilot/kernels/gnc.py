@@ -1,6 +1,7 @@
-"""One USV GNC step of :meth:`uvpilot.vehicles.usv.pipeline.GncPipeline.step` with the los-heading law:
-the path follower (:mod:`uvpilot.kernels.follower`), the speed override, the heading cascade and
-surge PI, and the allocation, in one call.
+"""One USV GNC step of :meth:`uvpilot.vehicles.usv.pipeline.GncPipeline.step` with the los-heading law
+(:func:`gnc_step`) or the adaptive-ftc law (:func:`aftc_gnc_step`): the path follower
+(:mod:`uvpilot.kernels.follower`), the speed override, the heading law and surge PI, and the
+allocation, in one call.
 
 Pipeline state ``s`` (``P_*``: the override of ``set_speed`` and the speed it was set on, NaN for
 None), follower, law and controller states beside it; every output into ``o`` (``O_*``), the
@@ -14,10 +15,14 @@ import math
 import numpy as np
 from numba import njit
 
+from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import control as kc
 from uvpilot.kernels import follower as kf
 
-__all__ = ["gnc_step", "N_OUT"]
+__all__ = ["gnc_step", "aftc_gnc_step", "N_OUT"]
+
+#: the heading law of a step: the los-heading cascade (:func:`gnc_step`) or adaptive-ftc (:func:`aftc_gnc_step`)
+LOS_HEADING, ADAPTIVE_FTC = 0, 1
 
 P_OVERRIDE, P_OVERRIDE_BASE, P_PROGRAMMED = range(3)
 N_STATE = 3
@@ -28,6 +33,52 @@ O_STEERING = O_TAU_U + 2
 O_THROTTLE = O_TAU_U + 3
 O_CONTROL = O_TAU_U + 4
 N_OUT = O_CONTROL + kc.N_DIAG
+
+
+@njit(cache=True)
+def _guide(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coef: np.ndarray,
+           radius: np.ndarray, target_of_piece: np.ndarray, speed_of_piece: np.ndarray, need: np.ndarray,
+           sradius: np.ndarray, last_index: np.ndarray, station_speed: np.ndarray, station_p: np.ndarray,
+           law: int, law_p: np.ndarray, look_p: np.ndarray, switch_p: np.ndarray, min_speed_mps: float,
+           s: np.ndarray, fol_s: np.ndarray, law_s: np.ndarray, t_s: float, dt_s: float, north_m: float,
+           east_m: float, vn_mps: float, ve_mps: float, yaw_rad: float, o: np.ndarray,
+           reached: np.ndarray) -> tuple[int, float]:
+    """The follower's step and the speed override: (status, the speed to fly); on ``FINISHED`` and
+    ``COASTING`` the command outputs are neutral and no control is to run."""
+    status = kf.follow_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
+                            sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,
+                            min_speed_mps, fol_s, law_s, t_s, dt_s, north_m, east_m, vn_mps, ve_mps, yaw_rad, o,
+                            reached)
+    if status == kf.FINISHED or status == kf.COASTING:
+        if status == kf.COASTING:
+            o[O_TAU_U] = o[O_TAU_R] = o[O_STEERING] = o[O_THROTTLE] = 0.0
+        return status, 0.0
+    programmed = o[kf.G_SPEED_CMD]
+    speed_cmd = programmed
+    if status == kf.FOLLOWING:
+        # GncPipeline._update_override: an override ends when the programmed speed changes under it
+        s[P_PROGRAMMED] = programmed
+        if not math.isnan(s[P_OVERRIDE]):
+            if math.isnan(s[P_OVERRIDE_BASE]):
+                s[P_OVERRIDE_BASE] = programmed
+            elif programmed != s[P_OVERRIDE_BASE]:
+                s[P_OVERRIDE] = math.nan
+                s[P_OVERRIDE_BASE] = math.nan
+        speed_cmd = programmed if math.isnan(s[P_OVERRIDE]) else s[P_OVERRIDE]
+    return status, speed_cmd
+
+
+@njit(cache=True)
+def _drive(ctrl_p: np.ndarray, ctrl_s: np.ndarray, dt_s: float, vn_mps: float, ve_mps: float, yaw_rad: float,
+           speed_cmd: float, tau_r: float, o: np.ndarray) -> None:
+    """The surge PI and the allocation of ``tau_r`` and its ``tau_u``, into ``o``."""
+    surge = math.cos(yaw_rad) * vn_mps + math.sin(yaw_rad) * ve_mps  # NavState.surge_mps
+    tau_u = kc.speed_step(ctrl_p, ctrl_s, dt_s, surge, speed_cmd, o[O_CONTROL:])
+    steering, throttle = kc.allocate(ctrl_p, tau_u, tau_r)
+    o[O_TAU_U] = tau_u
+    o[O_TAU_R] = tau_r
+    o[O_STEERING] = steering
+    o[O_THROTTLE] = throttle
 
 
 @njit(cache=True)
@@ -43,35 +94,43 @@ def gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray
     Returns the follower's status; on ``FINISHED`` and ``COASTING`` no control ran (the command is
     neutral; coasting resets the controller, as no integral is carried across a coast).
     """
-    status = kf.follow_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
-                            sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,
-                            min_speed_mps, fol_s, law_s, t_s, dt_s, north_m, east_m, vn_mps, ve_mps, yaw_rad, o,
-                            reached)
+    status, speed_cmd = _guide(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
+                               sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,
+                               min_speed_mps, s, fol_s, law_s, t_s, dt_s, north_m, east_m, vn_mps, ve_mps, yaw_rad,
+                               o, reached)
     if status == kf.FINISHED:
         return status
     if status == kf.COASTING:
         kc.control_reset(ctrl_s)
-        o[O_TAU_U] = o[O_TAU_R] = o[O_STEERING] = o[O_THROTTLE] = 0.0
         return status
-    programmed = o[kf.G_SPEED_CMD]
-    speed_cmd = programmed
-    if status == kf.FOLLOWING:
-        # GncPipeline._update_override: an override ends when the programmed speed changes under it
-        s[P_PROGRAMMED] = programmed
-        if not math.isnan(s[P_OVERRIDE]):
-            if math.isnan(s[P_OVERRIDE_BASE]):
-                s[P_OVERRIDE_BASE] = programmed
-            elif programmed != s[P_OVERRIDE_BASE]:
-                s[P_OVERRIDE] = math.nan
-                s[P_OVERRIDE_BASE] = math.nan
-        speed_cmd = programmed if math.isnan(s[P_OVERRIDE]) else s[P_OVERRIDE]
-    d = o[O_CONTROL:]
-    tau_r = kc.heading_step(ctrl_p, ctrl_s, dt_s, yaw_rad, yaw_rate_rad_s, o[kf.G_PSI_D], d)
-    surge = math.cos(yaw_rad) * vn_mps + math.sin(yaw_rad) * ve_mps  # NavState.surge_mps
-    tau_u = kc.speed_step(ctrl_p, ctrl_s, dt_s, surge, speed_cmd, d)
-    steering, throttle = kc.allocate(ctrl_p, tau_u, tau_r)
-    o[O_TAU_U] = tau_u
-    o[O_TAU_R] = tau_r
-    o[O_STEERING] = steering
-    o[O_THROTTLE] = throttle
+    tau_r = kc.heading_step(ctrl_p, ctrl_s, dt_s, yaw_rad, yaw_rate_rad_s, o[kf.G_PSI_D], o[O_CONTROL:])
+    _drive(ctrl_p, ctrl_s, dt_s, vn_mps, ve_mps, yaw_rad, speed_cmd, tau_r, o)
+    return status
+
+
+@njit(cache=True)
+def aftc_gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coef: np.ndarray,
+                  radius: np.ndarray, target_of_piece: np.ndarray, speed_of_piece: np.ndarray, need: np.ndarray,
+                  sradius: np.ndarray, last_index: np.ndarray, station_speed: np.ndarray, station_p: np.ndarray,
+                  law: int, law_p: np.ndarray, look_p: np.ndarray, switch_p: np.ndarray, min_speed_mps: float,
+                  ctrl_p: np.ndarray, s: np.ndarray, fol_s: np.ndarray, law_s: np.ndarray, ctrl_s: np.ndarray,
+                  aftc_p: np.ndarray, aftc_s: np.ndarray, aftc_d: np.ndarray, det_p: np.ndarray, det_s: np.ndarray,
+                  t_s: float, dt_s: float, north_m: float, east_m: float, vn_mps: float, ve_mps: float,
+                  yaw_rad: float, yaw_rate_rad_s: float, o: np.ndarray, reached: np.ndarray) -> int:
+    """:func:`gnc_step` with the adaptive-ftc heading law (:func:`uvpilot.kernels.adaptive_ftc.aftc_step`,
+    diagnostics into ``aftc_d``) in place of the heading cascade, and the fault report's detection
+    (:func:`uvpilot.kernels.adaptive_ftc.decider_step` on f_hat) after each step the law ran."""
+    status, speed_cmd = _guide(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
+                               sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,
+                               min_speed_mps, s, fol_s, law_s, t_s, dt_s, north_m, east_m, vn_mps, ve_mps, yaw_rad,
+                               o, reached)
+    if status == kf.FINISHED:
+        return status
+    if status == kf.COASTING:
+        kc.control_reset(ctrl_s)
+        ka.aftc_reset(aftc_p, aftc_s)
+        return status
+    tau_r = ka.aftc_step(aftc_p, aftc_s, dt_s, yaw_rad, yaw_rate_rad_s, o[kf.G_PSI_D], aftc_d)
+    _drive(ctrl_p, ctrl_s, dt_s, vn_mps, ve_mps, yaw_rad, speed_cmd, tau_r, o)
+    ka.decider_step(det_p, det_s, dt_s, aftc_d[ka.D_F_HAT])
     return status

@@ -1,12 +1,16 @@
-"""The simulated USV of :class:`uvpilot.vehicles.usv.plant.SimulatedUsv` with model ``3dof``: the
-actuators (42)-(44) with faults (11) (:class:`uvpilot.models.actuator.Actuator`), kinematics (1) and
-kinetics (3) in the water-relative velocity (:meth:`uvpilot.models.usv.UsvModel.derivatives`), a
-constant current (13) and classical RK4 (:func:`uvpilot.models.integrators.rk4_step`), substeps
-included, in the reference's order of operations.
+"""The simulated USV of :class:`uvpilot.vehicles.usv.plant.SimulatedUsv`: the actuators (42)-(44) with
+faults (11) (:class:`uvpilot.models.actuator.Actuator`), a constant current (13) and classical RK4
+(:func:`uvpilot.models.integrators.rk4_step`), substeps included, in the reference's order of
+operations, with either model: ``3dof`` (:func:`plant_step`: kinematics (1) and kinetics (3) in the
+water-relative velocity, :meth:`uvpilot.models.usv.UsvModel.derivatives`) or ``lpv-178``
+(:func:`lpv_plant_step`: the surge-steering model (178) at the mass of the payload schedule, its
+position by (1) with no sway plus the current, ``SimulatedUsv._lpv_substep``).
 
 Vessel parameters ``vp`` (``V_*``); per actuator a parameter row (``A_*``), a state row (``AS_*``)
 and a fault table (rows of ``FAULT_*`` columns: kind code, start, end, value (NaN: none), the frozen
-stuck value and whether it is set).
+stuck value and whether it is set). The LPV model's coefficients are ``lp`` (``LP_*``), its mass
+schedule ``payload`` (rows of [from t_s, mass kg], the first from -inf) and its state ``z``
+(``[u_w, psi, r, n, e]``: surge through the water, heading not wrapped, yaw rate, position).
 """
 
 from __future__ import annotations
@@ -18,10 +22,11 @@ from numba import njit
 
 from uvpilot.kernels.scalar import clip, f32, py_max, py_min, wrap_pi
 from uvpilot.models.faults import FaultSpec
+from uvpilot.models.lpv_usv import LpvUsvParams
 from uvpilot.models.vessel import ActuatorParams, VesselParams
 
 __all__ = ["vessel_params", "actuator_params", "fault_table", "actuator_step", "derivatives", "rk4_step",
-           "plant_step", "nav_values"]
+           "plant_step", "nav_values", "lpv_params", "payload_table", "mass_at", "lpv_plant_step", "lpv_sync"]
 
 V_M11, V_M22, V_M33, V_D11, V_D22, V_D33, V_MOMENT_PER_UNIT, V_S_LO, V_S_HI, V_P_LO, V_P_HI = range(11)
 A_LO, A_HI, A_A, A_B, A_RATE = range(5)
@@ -33,6 +38,12 @@ LOE, BIAS, STUCK, OUTAGE = 0, 1, 2, 3
 _FAULT_CODES = {"loe": LOE, "bias": BIAS, "stuck": STUCK, "outage": OUTAGE}
 # plant state: n, e, psi, u, v, r
 N_STATE = 6
+#: the model a plant integrates: :func:`plant_step` or :func:`lpv_plant_step`
+DYNAMICS_3DOF, DYNAMICS_LPV = 0, 1
+LP_M11_OFFSET, LP_M33, LP_D11, LP_D33_0, LP_D33_PER_KG, LP_N_THETA = range(6)
+# (178)'s state and the position
+Z_U, Z_PSI, Z_R, Z_N, Z_E = range(5)
+N_LPV_STATE = 5
 
 
 def vessel_params(vessel: VesselParams) -> np.ndarray:
@@ -45,6 +56,21 @@ def vessel_params(vessel: VesselParams) -> np.ndarray:
 def actuator_params(params: ActuatorParams) -> np.ndarray:
     lo, hi = params.bounds
     return np.array([lo, hi, params.a_per_s, params.b_per_s, params.rate_limit], dtype=np.float64)
+
+
+def lpv_params(p: LpvUsvParams) -> np.ndarray:
+    """The coefficients of :class:`uvpilot.models.lpv_usv.LpvUsvModel` the plant integrates (``LP_*``)."""
+    return np.array([p.m11_offset_kg, p.m33_kg, p.d11, p.d33_0, p.d33_per_kg, p.rudder_moment_per_rad_nm],
+                    dtype=np.float64)
+
+
+def payload_table(mass_kg: float, changes: tuple | list) -> np.ndarray:
+    """``SimulatedUsv.mass_at``'s schedule: the start mass from -inf, then each (t_s, mass_kg) change."""
+    t = np.zeros((len(changes) + 1, 2))
+    t[0] = (-math.inf, mass_kg)
+    for i, c in enumerate(changes):
+        t[i + 1] = (c.t_s, c.mass_kg)
+    return t
 
 
 def fault_table(faults: tuple[FaultSpec, ...] | list[FaultSpec]) -> np.ndarray:
@@ -194,3 +220,90 @@ def nav_values(x: np.ndarray, t_s: float, out: np.ndarray) -> None:
     out[4] = f32(s * u + c * v)
     out[5] = f32(wrap_pi(psi))
     out[6] = f32(r)
+
+
+@njit(cache=True)
+def mass_at(payload: np.ndarray, t_s: float) -> float:
+    """``SimulatedUsv.mass_at``: the last change at or before ``t_s`` (1e-9 s early counts)."""
+    mass = payload[0, 1]
+    for i in range(1, payload.shape[0]):
+        if payload[i, 0] <= t_s + 1e-9:
+            mass = payload[i, 1]
+    return mass
+
+
+@njit(cache=True)
+def _lpv_derivatives(a_u: float, a_r: float, bu0: float, bu2: float, z: np.ndarray, vn: float, ve: float,
+                     out: np.ndarray) -> None:
+    """(178) ``A z[:3] + B u`` (A and B have one non-zero per row but A[1, 2] = 1) and (1) with v = 0."""
+    out[0] = a_u * z[0] + bu0
+    out[1] = z[2]
+    out[2] = a_r * z[2] + bu2
+    out[3] = math.cos(z[1]) * z[0] + vn
+    out[4] = math.sin(z[1]) * z[0] + ve
+
+
+@njit(cache=True)
+def _lpv_rk4(a_u: float, a_r: float, bu0: float, bu2: float, z: np.ndarray, vn: float, ve: float, h: float,
+             work: np.ndarray) -> None:
+    """``rk4_step`` of ``_lpv_derivatives`` in place on ``z``; ``work`` is (5, >= 5)."""
+    k1, k2, k3, k4, zt = work[0], work[1], work[2], work[3], work[4]
+    half = 0.5 * h
+    _lpv_derivatives(a_u, a_r, bu0, bu2, z, vn, ve, k1)
+    for i in range(5):
+        zt[i] = z[i] + half * k1[i]
+    _lpv_derivatives(a_u, a_r, bu0, bu2, zt, vn, ve, k2)
+    for i in range(5):
+        zt[i] = z[i] + half * k2[i]
+    _lpv_derivatives(a_u, a_r, bu0, bu2, zt, vn, ve, k3)
+    for i in range(5):
+        zt[i] = z[i] + h * k3[i]
+    _lpv_derivatives(a_u, a_r, bu0, bu2, zt, vn, ve, k4)
+    w = h / 6.0
+    for i in range(5):
+        z[i] = z[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True)
+def lpv_sync(z: np.ndarray, current_ne: np.ndarray, x: np.ndarray) -> None:
+    """``SimulatedUsv._sync_lpv_state``: [n, e, psi, u_w + u_c, v_c, r], the current in body axes (13)."""
+    psi = z[Z_PSI]
+    c, s = math.cos(psi), math.sin(psi)
+    vn, ve = current_ne[0], current_ne[1]
+    x[0] = z[Z_N]
+    x[1] = z[Z_E]
+    x[2] = psi
+    x[3] = z[Z_U] + (c * vn + s * ve)
+    x[4] = -s * vn + c * ve
+    x[5] = z[Z_R]
+
+
+@njit(cache=True)
+def lpv_plant_step(vp: np.ndarray, lp: np.ndarray, payload: np.ndarray, z: np.ndarray, x: np.ndarray,
+                   rudder_p: np.ndarray, rudder_s: np.ndarray, rudder_f: np.ndarray, thrust_p: np.ndarray,
+                   thrust_s: np.ndarray, thrust_f: np.ndarray, current_ne: np.ndarray, step_index: int, dt_ms: int,
+                   substeps: int, steering: float, throttle: float, work: np.ndarray) -> None:
+    """``SimulatedUsv.step`` with dynamics ``lpv-178`` (constant current, no waves or external forces):
+    per substep the actuators, then RK4 of (178) with ``matrices_at(mass, 1.0)`` (the faults (11) are in
+    the actuators' outputs); then the 6-state view ``x``, its heading wrapped."""
+    steering = 0.0 if not math.isfinite(steering) else py_min(1.0, py_max(-1.0, steering))
+    throttle = 0.0 if not math.isfinite(throttle) else py_min(1.0, py_max(-1.0, throttle))
+    steer_cmd = steering * vp[V_S_HI] if steering >= 0.0 else -steering * vp[V_S_LO]
+    thrust_cmd = throttle * vp[V_P_HI] if throttle >= 0.0 else -throttle * vp[V_P_LO]
+    dt_s = dt_ms / 1000.0
+    h = dt_s / substeps
+    t0 = step_index * dt_ms / 1000.0
+    vn, ve = current_ne[0], current_ne[1]
+    m33 = lp[LP_M33]
+    for i in range(substeps):
+        t = t0 + i * h
+        steer = actuator_step(rudder_p, rudder_s, rudder_f, steer_cmd, t, h)
+        thrust = actuator_step(thrust_p, thrust_s, thrust_f, thrust_cmd, t, h)
+        mass = mass_at(payload, t)
+        inv_m11 = 1.0 / (mass + lp[LP_M11_OFFSET])  # LpvUsvModel.scheduling, matrices
+        a_u = -lp[LP_D11] * inv_m11
+        a_r = -(lp[LP_D33_0] + lp[LP_D33_PER_KG] * mass) / m33
+        b_r = 1.0 * lp[LP_N_THETA] / m33
+        _lpv_rk4(a_u, a_r, inv_m11 * thrust, b_r * steer, z, vn, ve, h, work)
+    lpv_sync(z, current_ne, x)
+    x[2] = wrap_pi(x[2])

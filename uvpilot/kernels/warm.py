@@ -93,12 +93,35 @@ def warm_kernels() -> None:
     kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
                   0, 20, 2, 0.5, 0.5, work)
     kp.nav_values(x, 0.02, nav)
+    lp = np.array([2.0, 2.76, 0.7225, 1.9, 0.046, 1.6272])
+    payload = np.array([[-math.inf, 23.8], [1.0, 30.0]])
+    z = np.zeros(kp.N_LPV_STATE)
+    kp.lpv_plant_step(vp, lp, payload, z, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(), current,
+                      0, 20, 2, 0.5, 0.5, work)
+    kp.lpv_sync(z, current, x)
+    kp.mass_at(payload, 0.5)
+    from uvpilot.kernels import adaptive_ftc as ka
     from uvpilot.kernels import usv_loop
 
-    rows = np.empty((3, len(usv_loop.COLUMNS)))
-    reached_log = np.zeros((8, 2))
-    usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed,
-                 station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p, np.full(kg.N_STATE, math.nan),
-                 np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
-                 np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
-                 current, 0, 20, 2, 2, rows, reached_log, work)
+    aftc_p = np.array([1.0, 2.0, 1.0, 1.0, 2.0, 1.0, 1.0, 0.5, 10.0, 1.0, 0.02, 0.0, 0.98, 1e-4, 0.01, 0.1, 0.2, 0.3,
+                       30.0, 0.3, -0.5, 0.5, 0.0, 0.02])
+    aftc_s = ka.aftc_state()
+    ka.aftc_reset(aftc_p, aftc_s)
+    det_p = np.array([0.0, 0.5, 0.25, 0.1, 1.0])
+    det_s = ka.decider_state()
+    ka.decider_reset(det_s)
+    for heading_law, dynamics in ((kg.LOS_HEADING, kp.DYNAMICS_3DOF), (kg.ADAPTIVE_FTC, kp.DYNAMICS_LPV)):
+        rows = np.empty((3, len(usv_loop.COLUMNS)))
+        for probe_rows in (np.empty((3, len(usv_loop.PROBE_COLUMNS))), np.empty((0, len(usv_loop.PROBE_COLUMNS)))):
+            reached_log = np.zeros((8, 2))
+            usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                         station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
+                         np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
+                         heading_law, aftc_p, aftc_s.copy(), det_p, det_s.copy(), np.zeros(2), dynamics, vp, lp, payload,
+                         z.copy(), np.zeros(kp.N_STATE), act_p, act_s.copy(), faults.copy(), act_p.copy(), act_s.copy(),
+                         faults.copy(), current, 0, 20, 2, 2, rows, probe_rows, reached_log, work)
+    out = np.zeros(kg.N_OUT)
+    kg.aftc_gnc_step(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                     station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
+                     np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(), aftc_p,
+                     aftc_s, np.zeros(ka.N_DIAG), det_p, det_s, 0.02, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)

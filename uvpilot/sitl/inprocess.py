@@ -47,9 +47,14 @@ def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: 
     """
     reached: list[tuple[int, float]] = []
     wall0 = time.perf_counter()
-    # a compiled pipeline flies a whole run in one call, to the same rows; an observer needs every step
-    fly = getattr(gnc, "fly", None) if observe is None else None
-    flown = fly(vehicle, route, trace, n_steps) if fly is not None else None
+    # a compiled pipeline flies a whole run in one call, to the same rows; an observer needs every step,
+    # unless it reads columns after the run (take_columns) and the pipeline can record them (fly_observed)
+    if observe is None:
+        fly = getattr(gnc, "fly", None)
+        flown = fly(vehicle, route, trace, n_steps) if fly is not None else None
+    else:
+        fly = getattr(gnc, "fly_observed", None) if hasattr(observe, "take_columns") else None
+        flown = fly(vehicle, route, trace, n_steps, observe) if fly is not None else None
     if flown is not None:
         return flown[0], flown[1], time.perf_counter() - wall0
     nav: NavState = vehicle.nav()

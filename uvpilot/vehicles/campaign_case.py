@@ -62,6 +62,10 @@ class CampaignAxes(Protocol):
         Every control law of the kind.
     current, waves, start:
         The records of the kind's current, waves and start state (None: the kind has none).
+
+    A kind whose compiled pipeline flies a whole observed run in one call (``fly_observed``) also
+    gives ``true_fault_column(plant, target, columns)`` and ``rate_limited_column(columns)``: the two
+    readings below at every step, from the run's columns (:meth:`uvpilot.campaign.metrics.CaseProbe.take_columns`).
     """
 
     fault_target_key: str

@@ -3,8 +3,11 @@ its tracking laws, the sea current, the waves and the start state of its ``sim:`
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
+
+import numpy as np
 
 from uvpilot.control.params import CONTROL_LAWS, LPV_CONTROL_LAWS, SF_CONTROL_LAWS
 from uvpilot.models.current import CurrentParams
@@ -87,6 +90,15 @@ class UsvAxes:
 
     def rate_limited(self, plant: Any) -> bool | None:
         return bool(plant.rudder.rate_saturated)
+
+    def true_fault_column(self, plant: Any, target: str, columns: Mapping[str, np.ndarray]) -> np.ndarray:
+        """:meth:`true_fault` at every step of a run, from its ``rudder_output`` and ``rudder_position`` columns."""
+        k_per = plant.vessel.steering.moment_per_unit
+        return k_per * (np.asarray(columns["rudder_output"]) - np.asarray(columns["rudder_position"]))
+
+    def rate_limited_column(self, columns: Mapping[str, np.ndarray]) -> np.ndarray | None:
+        """:meth:`rate_limited` at every step of a run, from its ``rudder_rate_saturated`` column."""
+        return np.asarray(columns["rudder_rate_saturated"]) != 0.0
 
     def saturated_s(self, summary: Any) -> float:
         return float(summary.rudder_saturated_s)

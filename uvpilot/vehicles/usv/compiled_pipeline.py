@@ -1,8 +1,9 @@
-"""The compiled twin of :class:`uvpilot.vehicles.usv.pipeline.GncPipeline` for the los-heading law.
+"""The compiled twin of :class:`uvpilot.vehicles.usv.pipeline.GncPipeline` for the los-heading and adaptive-ftc laws.
 
 :class:`CompiledGncPipeline` has the reference's public interface and flies the same numbers: each
 step is one call of :func:`uvpilot.kernels.gnc.gnc_step` (path, LOS law, lookahead, switching,
-heading cascade, surge PI, allocation) over flat state packed when a route starts. The reference
+heading cascade or the adaptive-ftc law with its fault detection, surge PI, allocation) over flat
+state packed when a route starts; adaptive-ftc's designs (K, F, P) are the reference controller's. The reference
 pipeline inside it keeps the parameters (``follower``, ``controller``, ``retune``) and flies what the
 kernels do not: a route with no leg (every waypoint on the start) and formation following
 (``start_follow``); the log says so when a route goes to it. Station keeping (loiters, a held end)
@@ -26,6 +27,7 @@ from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.switching import along_track_distance
 from uvpilot.control.params import ControlParams
+from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import control as kc
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import gnc as kg
@@ -53,10 +55,14 @@ _LAW_DIAG = {
 }
 
 
+#: the control laws with a compiled twin, and their heading law's kernel
+_HEADING_LAWS = {"los-heading": kg.LOS_HEADING, "adaptive-ftc": kg.ADAPTIVE_FTC}
+
+
 def compiled_pipeline_refusal(params: GncParams) -> str | None:
     """Why ``params`` cannot fly on the compiled pipeline, or None when it can."""
-    if params.control.law != "los-heading":
-        return f"control law {params.control.law} has no compiled twin (only los-heading has)"
+    if params.control.law not in _HEADING_LAWS:
+        return f"control law {params.control.law} has no compiled twin (los-heading and adaptive-ftc have)"
     if params.guidance.law not in klos.LAW_CODES:
         return f"guidance law {params.guidance.law} has no compiled twin"
     if params.guidance.path not in ("straight", "hermite"):
@@ -82,10 +88,10 @@ class CompiledGncOutput:
     ``nav_valid``, ``diag``, ``tau_u_n``, ``tau_r_nm``; ``guidance`` and ``diag`` are built when first read."""
 
     __slots__ = ("command", "nav_valid", "tau_u_n", "tau_r_nm", "_values", "_reached", "_law", "_status",
-                 "_guidance", "_diag")
+                 "_guidance", "_diag", "_aftc")
 
     def __init__(self, command: ActuatorCommand, values: list[float], reached: tuple[int, ...], law: int,
-                 status: int) -> None:
+                 status: int, aftc: list[float] | None = None) -> None:
         self.command = command
         self.nav_valid = True
         self.tau_u_n = values[kg.O_TAU_U]
@@ -96,6 +102,7 @@ class CompiledGncOutput:
         self._status = status
         self._guidance: GuidanceOutput | None = None
         self._diag: dict[str, float] | None = None
+        self._aftc = aftc  # the adaptive-ftc law's diagnostics (ka.DIAG_KEYS order), None for los-heading
 
     @property
     def guidance(self) -> GuidanceOutput:
@@ -129,6 +136,14 @@ class CompiledGncOutput:
             o = self._values
             if self._status == kf.COASTING:
                 self._diag = {"nav_valid": 1.0}
+            elif self._aftc is not None:
+                a = self._aftc
+                if a[ka.D_INPUT_VALID] == 0.0:  # the law's mapping for an input it could not use
+                    head = {"tau_r_nm": a[ka.D_TAU_R], "f_hat_nm": a[ka.D_F_HAT], "input_valid": 0.0}
+                else:
+                    head = dict(zip(ka.DIAG_KEYS, a))
+                speed = {k: o[kg.O_CONTROL + i] for i, k in enumerate(kc.DIAG_KEYS) if i >= kc.CD_SPEED_ERROR}
+                self._diag = {"nav_valid": 1.0, **head, **speed}
             else:
                 self._diag = {"nav_valid": 1.0, **{k: o[kg.O_CONTROL + i] for i, k in enumerate(kc.DIAG_KEYS)}}
         return self._diag
@@ -176,6 +191,11 @@ class CompiledGncPipeline:
             raise ValueError(f"no compiled GNC pipeline: {reason}")
         self._reference = GncPipeline(params)
         self._law = klos.LAW_CODES[params.guidance.law]
+        self._heading_law = _HEADING_LAWS[params.control.law]
+        self._aftc_p = np.full(ka.N_PARAMS, math.nan)  # packed for a dt at the first step (the reference's cache)
+        self._aftc_s = ka.aftc_state()
+        self._aftc_d = np.zeros(ka.N_DIAG)
+        self._det_p, self._det_s = self._decider()
         self._pack_params()
         self._pipe_s = np.full(kg.N_STATE, math.nan)
         self._fol_s = np.zeros(kf.N_STATE)
@@ -190,6 +210,29 @@ class CompiledGncPipeline:
         self._last = ActuatorCommand.neutral()
         self.reference_note: str | None = None  # why the present route flies on the reference, if it does
         warm_announced(log)
+
+    def _decider(self) -> tuple[np.ndarray, np.ndarray]:
+        """The fault report's decider on its one channel (adaptive-ftc's yaw-moment fault); unused otherwise."""
+        report = self._reference.faults
+        channels = report.decider.channels
+        if self._heading_law != kg.ADAPTIVE_FTC:
+            return np.zeros(ka.N_DECIDER_PARAMS), ka.decider_state()
+        if len(channels) != 1 or len(report.estimates) != 1:
+            raise ValueError(f"the compiled adaptive-ftc pipeline reports one estimate on one channel, "
+                             f"not {len(report.estimates)} on {len(channels)}")
+        return ka.decider_params(channels[0], report.decider.params), ka.decider_state()
+
+    def _aftc_params(self, dt_s: float) -> np.ndarray:
+        """adaptive-ftc's numbers for ``dt_s`` (packed again only when dt changes)."""
+        if self._aftc_p[ka.A_DT] != dt_s:
+            self._aftc_p = ka.aftc_params(self._reference.controller.heading, dt_s)
+        return self._aftc_p
+
+    def _reset_law(self) -> None:
+        kc.control_reset(self._ctrl_s)
+        if self._heading_law == kg.ADAPTIVE_FTC:
+            self._aftc_s[:] = 0.0
+            self._aftc_s[ka.S_F_HAT] = self._reference.controller.heading.estimator.estimate[0]
 
     def _pack_params(self) -> None:
         p = self._reference.params
@@ -259,7 +302,8 @@ class CompiledGncPipeline:
             self._fol_s[kf.F_ST_POINT] = 0.0
             self._fol_s[kf.F_ST_DURATION] = layout.start_station
         klos.law_reset(self._law_p, self._law_s)
-        kc.control_reset(self._ctrl_s)
+        self._reset_law()
+        ka.decider_reset(self._det_s)
 
     def retune(self, guidance: GuidanceParams, control: ControlParams) -> None:
         """New guidance and loop numbers between two steps, every state kept (:meth:`GncPipeline.retune`)."""
@@ -304,10 +348,17 @@ class CompiledGncPipeline:
     def resume_controllers(self) -> None:
         """After a gap in the loop (link loss), restart filters so no stale derivative kicks."""
         self._reference.resume_controllers()
-        kc.control_reset(self._ctrl_s)
+        self._reset_law()
 
     def fault_estimates(self) -> dict[str, float]:
-        return self._reference.fault_estimates()
+        """:meth:`GncPipeline.fault_estimates`: for adaptive-ftc its estimate and the kernel decider's flags."""
+        if self._delegate or self._heading_law != kg.ADAPTIVE_FTC:
+            return self._reference.fault_estimates()
+        report = self._reference.faults
+        channel = report.decider.channels[0].name
+        detected = float(self._det_s[ka.DS_DETECTED])
+        return {report.estimates[0].name: float(self._det_s[ka.DS_ESTIMATE]), f"DET_{channel}": detected,
+                f"ISO_{channel}": detected}
 
     def step(self, nav: NavState, dt_s: float) -> GncOutput | CompiledGncOutput:
         if self._delegate:
@@ -321,11 +372,22 @@ class CompiledGncPipeline:
         if not (math.isfinite(dt_s) and dt_s > 0.0):
             raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
         o = self._out
-        status = kg.gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
-                             r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed, self._station_p,
-                             self._law, self._law_p, self._look_p, self._switch_p, self._min_speed, self._ctrl_p,
-                             self._pipe_s, self._fol_s, self._law_s, self._ctrl_s, nav.t_s, dt_s, nav.north_m,
-                             nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o, self._reached)
+        if self._heading_law == kg.ADAPTIVE_FTC:
+            status = kg.aftc_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                                      r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
+                                      self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
+                                      self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s,
+                                      self._ctrl_s, self._aftc_params(dt_s), self._aftc_s, self._aftc_d, self._det_p,
+                                      self._det_s, nav.t_s, dt_s, nav.north_m, nav.east_m, nav.vn_mps, nav.ve_mps,
+                                      nav.yaw_rad, nav.yaw_rate_rad_s, o, self._reached)
+            aftc = None if status == kf.COASTING else self._aftc_d.tolist()
+        else:
+            status = kg.gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                                 r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed, self._station_p,
+                                 self._law, self._law_p, self._look_p, self._switch_p, self._min_speed, self._ctrl_p,
+                                 self._pipe_s, self._fol_s, self._law_s, self._ctrl_s, nav.t_s, dt_s, nav.north_m,
+                                 nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o, self._reached)
+            aftc = None
         reached = self._pending
         self._pending = ()
         for j in range(int(o[kf.G_N_REACHED])):
@@ -338,7 +400,7 @@ class CompiledGncPipeline:
         values = o.tolist()
         cmd = ActuatorCommand(values[kg.O_STEERING], values[kg.O_THROTTLE])
         self._last = cmd
-        return CompiledGncOutput(cmd, values, reached, self._law, status)
+        return CompiledGncOutput(cmd, values, reached, self._law, status, aftc)
 
     def fly(self, plant: Any, route: Route, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
         """A whole lockstep run (``uvpilot sim``) in one kernel call, rows into ``trace``.
@@ -348,6 +410,17 @@ class CompiledGncPipeline:
         :class:`CompiledUsv`, the trace has the USV's columns and the route compiles.
         Returns (completed, the (waypoint, t_s) reached).
         """
+        return self._fly(plant, route, trace, n_steps, None)
+
+    def fly_observed(self, plant: Any, route: Route, trace: Any, n_steps: int,
+                     probe: Any) -> tuple[bool, list[tuple[int, float]]] | None:
+        """:meth:`fly` for an observer that reads columns: after the run, ``probe.take_columns(plant, self,
+        columns)`` gets what it would have read step by step, one value per trace row
+        (``t_s`` and :data:`uvpilot.kernels.usv_loop.PROBE_COLUMNS` by name)."""
+        return self._fly(plant, route, trace, n_steps, probe)
+
+    def _fly(self, plant: Any, route: Route, trace: Any, n_steps: int,
+             probe: Any) -> tuple[bool, list[tuple[int, float]]] | None:
         from uvpilot.kernels import usv_loop
 
         kernel_state = getattr(plant, "kernel_state", None)  # a CompiledUsv's (its module imports this one)
@@ -358,15 +431,22 @@ class CompiledGncPipeline:
         if self._delegate or r is None:
             return None
         rows = np.empty((n_steps + 1, len(usv_loop.COLUMNS)))
+        probe_rows = np.empty((n_steps + 1 if probe is not None else 0, len(usv_loop.PROBE_COLUMNS)))
         reached_log = np.zeros((2 * len(r.pts) + 2, 2))  # each path point is reached once at most
         last = np.array([self._last.steering, self._last.throttle])
+        aftc_p = self._aftc_params(plant.dt_s) if self._heading_law == kg.ADAPTIVE_FTC else self._aftc_p
         n, n_reached, step_index, completed = usv_loop.fly(
             r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece, r.speed_of_piece, r.need,
             r.sradius, r.last_index, r.station_speed, self._station_p, self._law, self._law_p, self._look_p,
-            self._switch_p, self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s, last,
-            *kernel_state(), n_steps, rows, reached_log, np.zeros((5, 6)))
+            self._switch_p, self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s,
+            self._heading_law, aftc_p, self._aftc_s, self._det_p, self._det_s, last,
+            *kernel_state(), n_steps, rows, probe_rows, reached_log, np.zeros((5, 6)))
         plant.step_index = step_index
         trace.append_rows(rows[:n])
+        if probe is not None:
+            columns = {"t_s": rows[:n, usv_loop.T_S], **{k: probe_rows[:n, i] for i, k in
+                                                          enumerate(usv_loop.PROBE_COLUMNS)}}
+            probe.take_columns(plant, self, columns)
         self._last = ActuatorCommand(float(last[0]), float(last[1]))
         # a held end completes the run but the pipeline keeps station, as the reference's does
         self._finished = completed and self._fol_s[kf.F_STATION] == 0.0

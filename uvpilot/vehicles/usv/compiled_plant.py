@@ -1,9 +1,11 @@
 """The compiled twin of :class:`uvpilot.vehicles.usv.plant.SimulatedUsv`: :class:`CompiledUsv`.
 
-The same plant (model ``3dof``: actuators (42)-(44) with faults (11), kinematics (1), kinetics (3),
-a constant current (13), RK4 with substeps) stepped by :func:`uvpilot.kernels.usv_plant.plant_step`,
-with the reference's interface as the SITL and ``uvpilot sim`` use it. What it does not simulate
-(the LPV model, waves, a Gauss-Markov current, disturbances, an external force) is refused:
+The same plant (actuators (42)-(44) with faults (11), a constant current (13), RK4 with substeps;
+model ``3dof``: kinematics (1), kinetics (3), stepped by :func:`uvpilot.kernels.usv_plant.plant_step`;
+model ``lpv-178``: (178) at the payload schedule's mass, stepped by
+:func:`uvpilot.kernels.usv_plant.lpv_plant_step`) with the reference's interface as the SITL and
+``uvpilot sim`` use it. What it does not simulate (waves, a Gauss-Markov current, disturbances, an
+external force) is refused:
 :func:`compiled_plant_refusal` says why and :func:`make_usv_plant` then builds the reference and
 logs the reason.
 """
@@ -30,8 +32,8 @@ log = logging.getLogger(__name__)
 
 def compiled_plant_refusal(sim: SimSpec) -> str | None:
     """Why ``sim`` cannot be simulated by :class:`CompiledUsv`, or None when it can."""
-    if sim.dynamics.kind != "3dof":
-        return f"dynamics {sim.dynamics.kind} have no compiled twin (only 3dof has)"
+    if sim.dynamics.kind not in ("3dof", "lpv-178"):
+        return f"dynamics {sim.dynamics.kind} have no compiled twin (3dof and lpv-178 have)"
     if sim.waves is not None:
         return "waves (sim.waves) have no compiled twin"
     if sim.current.kind != "constant":
@@ -98,6 +100,14 @@ class CompiledUsv(UsvPlantFace):
         self._faults: list[FaultSpec] = list(sim.faults)
         self._work = np.zeros((5, kp.N_STATE))
         self._nav = np.zeros(7)
+        d = sim.dynamics
+        self._lpv = d.kind == "lpv-178"
+        if self._lpv:
+            assert d.lpv is not None and d.mass_kg is not None
+            self._lp = kp.lpv_params(d.lpv)
+            self._payload = kp.payload_table(d.mass_kg, sim.payload)
+        else:
+            self._lp, self._payload = np.zeros(6), np.zeros((1, 2))
         warm_announced(log)
         self.reset()
 
@@ -107,6 +117,10 @@ class CompiledUsv(UsvPlantFace):
         # Current.velocity_ne of a constant current
         self._current_ne = np.array([c.speed_mps * math.cos(c.direction_rad), c.speed_mps * math.sin(c.direction_rad)])
         self.state = np.array([st.north_m, st.east_m, st.heading_rad, st.speed_mps, 0.0, 0.0])
+        # lpv-178: (178)'s states [u_w, psi, r] and the position [n, e]; start.speed_mps is through the water
+        self._z = np.array([st.speed_mps, st.heading_rad, 0.0, st.north_m, st.east_m])
+        if self._lpv:
+            kp.lpv_sync(self._z, self._current_ne, self.state)
         self._rudder_s = self._actuator_at_rest(self._rudder_p)
         self._thrust_s = self._actuator_at_rest(self._thrust_p)
         self.rudder, self.thruster = ActuatorView(self._rudder_s), ActuatorView(self._thrust_s)
@@ -125,11 +139,12 @@ class CompiledUsv(UsvPlantFace):
         return s
 
     def mass_at(self, t_s: float) -> float | None:
-        return None  # model (3) has no mass parameter
+        """The mass at ``t_s`` from ``sim.payload`` (lpv-178); None with 3dof (model (3) has no mass)."""
+        return kp.mass_at(self._payload, t_s) if self._lpv else None
 
     @property
     def mass_kg(self) -> float | None:
-        return None
+        return self.mass_at(self.t_s)
 
     def inject_fault(self, fault: FaultSpec) -> None:
         """Add a fault at run time (MAV_CMD_INJECT_FAILURE); faults already active keep what they froze."""
@@ -154,17 +169,26 @@ class CompiledUsv(UsvPlantFace):
 
     def step(self, cmd: ActuatorCommand) -> None:
         """Advance one control period with ``cmd`` held (zero-order hold)."""
-        kp.plant_step(self._vp, self.state, self._rudder_p, self._rudder_s, self._rudder_f, self._thrust_p,
-                      self._thrust_s, self._thrust_f, self._current_ne, self.step_index, self.dt_ms, self.substeps,
-                      float(cmd.steering), float(cmd.throttle), self._work)
+        if self._lpv:
+            kp.lpv_plant_step(self._vp, self._lp, self._payload, self._z, self.state, self._rudder_p, self._rudder_s,
+                              self._rudder_f, self._thrust_p, self._thrust_s, self._thrust_f, self._current_ne,
+                              self.step_index, self.dt_ms, self.substeps, float(cmd.steering), float(cmd.throttle),
+                              self._work)
+        else:
+            kp.plant_step(self._vp, self.state, self._rudder_p, self._rudder_s, self._rudder_f, self._thrust_p,
+                          self._thrust_s, self._thrust_f, self._current_ne, self.step_index, self.dt_ms,
+                          self.substeps, float(cmd.steering), float(cmd.throttle), self._work)
         self.step_index += 1
 
     def kernel_state(self) -> tuple:
         """The arrays and numbers :func:`uvpilot.kernels.usv_loop.fly` advances in place, in its order
-        (the vessel, the state, each actuator's parameters, state and faults, the current, the step
-        index, dt in ms, substeps)."""
-        return (self._vp, self.state, self._rudder_p, self._rudder_s, self._rudder_f, self._thrust_p, self._thrust_s,
-                self._thrust_f, self._current_ne, self.step_index, self.dt_ms, self.substeps)
+        (the model's code, the vessel, the LPV coefficients, the payload schedule and (178)'s state (unused
+        with 3dof), the state, each actuator's parameters, state and faults, the current, the step index,
+        dt in ms, substeps)."""
+        dynamics = kp.DYNAMICS_LPV if self._lpv else kp.DYNAMICS_3DOF
+        return (dynamics, self._vp, self._lp, self._payload, self._z, self.state, self._rudder_p, self._rudder_s,
+                self._rudder_f, self._thrust_p, self._thrust_s, self._thrust_f, self._current_ne, self.step_index,
+                self.dt_ms, self.substeps)
 
     def nav(self) -> NavState:
         """What the sensors report, at MAVLink float32 precision."""
