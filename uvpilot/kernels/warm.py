@@ -14,7 +14,18 @@ import numpy as np
 
 from uvpilot.kernels.cache import kernel_cache_dir
 
-__all__ = ["warm_kernels", "kernels_cached"]
+__all__ = ["warm_kernels", "kernels_cached", "kernels_loaded"]
+
+
+def kernels_loaded() -> bool:
+    """Whether this process has already compiled or loaded the loops' entry kernels (numba keeps them per
+    process), so a second warm-up has nothing to do."""
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import usv_loop
+    from uvpilot.kernels import usv_plant as kp
+
+    return all(getattr(k, "signatures", None) for k in (kg.gnc_step, kg.aftc_gnc_step, kp.plant_step, kp.lpv_plant_step, kp.nav_values,
+                                       usv_loop.fly))
 
 
 def kernels_cached() -> bool:

@@ -11,8 +11,10 @@ __all__ = ["warm_announced"]
 def warm_announced(log: logging.Logger) -> None:
     """:func:`uvpilot.kernels.warm.warm_kernels` now; a compile (a cold cache) is logged on ``log``, with its time."""
     from uvpilot.kernels.cache import kernel_cache_dir
-    from uvpilot.kernels.warm import kernels_cached, warm_kernels
+    from uvpilot.kernels.warm import kernels_cached, kernels_loaded, warm_kernels
 
+    if kernels_loaded():  # this process has them already (a campaign worker builds a pipeline per case)
+        return
     cold = not kernels_cached()
     if cold:
         log.warning("compiling the GNC kernels (once: later starts load them from %s)", kernel_cache_dir())
