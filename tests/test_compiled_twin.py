@@ -308,7 +308,9 @@ def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_pat
     assert warm.kernels_cached()
     os.utime(tmp_path / "kernels_x" / "path.f-1.py311.nbi", (newest - 1e6, newest - 1e6))  # older than its source
     assert not warm.kernels_cached()
-    monkeypatch.setattr(warm, "warm_kernels", lambda: None)  # the real ones are warm in this process
+    # the real ones are warm in this process: the start is asked as a fresh process's
+    monkeypatch.setattr(warm, "warm_kernels", lambda: None)
+    monkeypatch.setattr(warm, "kernels_loaded", lambda: False)
     with caplog.at_level("WARNING"):
         warm_announced(logging.getLogger("test"))
     assert "compiling the GNC kernels" in caplog.text and "ready in" in caplog.text
