@@ -385,3 +385,60 @@ def test_the_motor_bank_says_the_thrust_a_loss_takes():
     lost = bank.lost_thrust_n
     assert lost[0] == pytest.approx(0.25 * healthy.thrust_n[0], rel=1e-12)
     assert list(lost[1:]) == [0.0, 0.0, 0.0]
+
+
+ENGINES_SPEC = """\
+mission: campaigns/usv-rudder
+duration_s: 60
+laws: [adaptive-ftc, los-heading]
+faults:
+  - kind: loe
+    actuator: rudder
+    value: [0.9]
+    start_s: [10]
+  - kind: stuck
+    actuator: rudder
+    value: [0.3490658503988659]
+    start_s: [10]
+start:
+  - {north_m: 0}
+  - {north_m: 1.0e39}
+"""
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered in cast:RuntimeWarning")  # the float32 of the far start
+def test_both_engines_give_the_same_rows_and_the_compiled_one_reads_no_step(tmp_path, monkeypatch):
+    """The rudder campaign on the compiled engine (the lpv-178 plant and both laws as kernels, one call per
+    case, the probe's readings as columns) gives the reference engine's rows (1e-9), error rows included:
+    a start 1e39 m north is no finite float32 position, which the follower refuses on both. A rudder stuck
+    at 20 deg is 0.57 N m of yaw moment, 67 % of the 0.85 N m authority: adaptive-ftc detects it, after the
+    onset."""
+    from uvpilot.campaign.metrics import CaseProbe
+
+    spec = load_campaign(_write(tmp_path, ENGINES_SPEC))
+    cases = expand(spec)
+    reference = replace(spec.mission, sim=replace(spec.mission.sim, engine="reference"))
+    ref_rows = [run_case(reference, c) for c in cases]
+
+    def no_step(*args):
+        raise AssertionError("the compiled engine called the per-step observer")
+
+    monkeypatch.setattr(CaseProbe, "__call__", no_step)
+    com_rows = [run_case(spec.mission, c) for c in cases]
+    assert len(ref_rows) == len(com_rows) == 8
+    for a, b in zip(ref_rows, com_rows):
+        assert list(a) == list(b)
+        for key, value in a.items():
+            if isinstance(value, float) and math.isnan(value):
+                assert math.isnan(b[key]), key
+            elif isinstance(value, float):
+                assert b[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+            else:
+                assert b[key] == value, key
+    errors = [r for r in com_rows if r["error"]]
+    assert len(errors) == 4 and all("start_ne must be a finite" in r["error"] for r in errors)
+    stuck_aftc = next(r for r in com_rows if r["fault_kind"] == "stuck" and r["law"] == "adaptive-ftc"
+                      and not r["error"])
+    assert stuck_aftc["detects"] and stuck_aftc["detected"] and not stuck_aftc["false_alarm"]
+    assert 10.0 < stuck_aftc["detect_t_s"] < 15.0 and stuck_aftc["time_to_detect_s"] > 1.0  # held 1 s at least
+    assert all(r["rate_limited_s"] > 0 for r in com_rows if not r["error"])  # the rate limit was met
