@@ -18,7 +18,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from uvpilot.campaign.run_case import run_case
+from uvpilot.campaign.run_case import run_case, vehicle_params
 from uvpilot.campaign.spec import CampaignSpec, Case
 from uvpilot.errors import MissionError
 
@@ -79,12 +79,14 @@ def run_cases(mission: Any, cases: Iterable[Case], on_row: Callable[[dict[str, A
         return
     if dask_address is not None:
         _run_dask(mission, todo, on_row, dask_address)
-    elif workers <= 1:
+        return
+    params = vehicle_params(mission)  # read once here, not once a case in the workers
+    if workers <= 1:
         for case in todo:
-            on_row(run_case(mission, case))
+            on_row(run_case(mission, case, params))
     else:
         with ProcessPoolExecutor(max_workers=workers, initializer=_ignore_interrupts) as pool:
-            futures = [pool.submit(run_case, mission, case) for case in todo]
+            futures = [pool.submit(run_case, mission, case, params) for case in todo]
             seen: set[int] = set()
             try:
                 for fut in as_completed(futures):

@@ -16,7 +16,7 @@ from uvpilot.campaign.spec import Case
 from uvpilot.sitl.inprocess import run_mission
 from uvpilot.vehicles.campaign_axes import campaign_axes
 
-__all__ = ["run_case", "error_metrics"]
+__all__ = ["run_case", "error_metrics", "vehicle_params"]
 
 
 def error_metrics(message: str) -> dict[str, Any]:
@@ -27,8 +27,19 @@ def error_metrics(message: str) -> dict[str, Any]:
     return out
 
 
-def run_case(mission: Any, case: Case) -> dict[str, Any]:
-    """Fly ``case`` on ``mission`` and return its row: the case's parameters, then METRIC_COLUMNS."""
+def vehicle_params(mission: Any) -> Any | None:
+    """The base mission's vehicle parameters, loaded once for all its cases (a case changes no vehicle);
+    None when they cannot be loaded (then each case loads them and reports why as its error row)."""
+    try:
+        return mission.kind.load_params(mission.kind.params_name(mission))
+    except Exception:  # noqa: BLE001 - the cases' own loads say what is wrong, in their rows
+        return None
+
+
+def run_case(mission: Any, case: Case, params: Any | None = None) -> dict[str, Any]:
+    """Fly ``case`` on ``mission`` and return its row: the case's parameters, then METRIC_COLUMNS.
+
+    ``params``: the vehicle's parameters from :func:`vehicle_params`, or None to load them."""
     row = dict(case.params)
     try:
         axes = campaign_axes(mission.kind)
@@ -36,7 +47,7 @@ def run_case(mission: Any, case: Case) -> dict[str, Any]:
             raise ValueError(f"vehicle {mission.kind.name} has no campaign axes")
         flown = axes.apply(mission, case.settings)
         probe = CaseProbe(axes, flown, case.settings.law, case.settings.fault)
-        run = run_mission(flown, observe=probe)
+        run = run_mission(flown, observe=probe, params=params)
         if probe.plant is None:  # a loop that skips the observer would leave the metrics silently empty
             raise RuntimeError("the run gave the campaign's observer no step; its metrics cannot be read")
         s = run.summary

@@ -87,6 +87,7 @@ def run_mission(
     law: str | None = None,
     cache_dir: str | Path | None = None,
     observe: Observer | None = None,
+    params: Any | None = None,
 ) -> SimRun:
     """Fly ``mission`` in its ``sim:`` world until the last waypoint, a crash or ``duration_s``.
 
@@ -96,14 +97,17 @@ def run_mission(
     :func:`uvpilot.control.synthesis_cache.default_cache_dir`). A
     crash ends the run: the summary says ``crashed at t = ...`` and the mission is not
     completed. ``observe(plant, pipeline, output)`` is called after every pipeline step (the
-    campaign metrics read the law's estimates and the actuators' state there).
+    campaign metrics read the law's estimates and the actuators' state there). ``params`` are the
+    vehicle's parameters when the caller has them (``kind.load_params(kind.params_name(mission))``:
+    a campaign worker loads its vessel once, not once a case).
     """
     if mission.sim is None:
         raise ValueError(f"{mission.source}: the mission has no sim: section to simulate")
     kind = mission.kind
     mission = kind.with_guidance(mission, guidance, law)
     sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
-    params = kind.load_params(kind.params_name(mission))
+    if params is None:
+        params = kind.load_params(kind.params_name(mission))
     vehicle = kind.plant(params, sim)
     gnc = kind.pipeline(params, mission, cache_dir)
     route = kind.mission_route(mission)
