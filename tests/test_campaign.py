@@ -294,7 +294,10 @@ def test_ctrl_c_keeps_the_finished_cases_and_the_rerun_goes_on_to_a_fresh_runs_t
     import sys
     import time
 
-    spec = _write(tmp_path, USV_SPEC)  # 16 cases
+    # on the reference engine: a compiled case takes some 20 ms, so all 16 could be done before the signal
+    base = mission_file("campaigns/usv-rudder").read_text(encoding="utf-8")
+    _write(tmp_path, base.rstrip("\n") + "\n  engine: reference\n", "base.yaml")
+    spec = _write(tmp_path, USV_SPEC.replace("campaigns/usv-rudder", "base.yaml"))  # 16 cases
     out, fresh = tmp_path / "out", tmp_path / "fresh"
     journal = out / "journal.jsonl"
     # SIGINT back to its default in the child (a shell's background job would ignore it)
