@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import sys
 import time
 from dataclasses import replace
@@ -64,9 +65,11 @@ def main() -> int:
 def measure(engine: str, mission, cases: list, workers: int) -> None:
     """Fly ``cases`` on ``workers`` processes and print the figures."""
     rows: list[dict] = []
+    cpu0 = _cpu_s()
     t0 = time.perf_counter()
     run_cases(mission, cases, rows.append, workers=workers)
     wall = time.perf_counter() - t0
+    cpu = _cpu_s() - cpu0  # this process and its finished workers: what a loaded machine does not inflate
     load = os.getloadavg()[0]  # other work on the machine during the run, said beside the figures
     dt_s = mission.sim.dt_s
     steps = sum(int(round(r["sim_time_s"] / dt_s)) + 1 for r in rows if not r["error"])
@@ -78,11 +81,19 @@ def measure(engine: str, mission, cases: list, workers: int) -> None:
           f"{rate:.2f} cases/s, {steps} steps simulated ({steps * dt_s:.0f} s at {1 / dt_s:.0f} Hz), "
           f"{step_rate:,.0f} steps/s ({1e6 / step_rate * workers:.1f} us per step per worker; "
           f"load average {load:.1f} on {os.cpu_count()} cores)")
+    print(f"campaign ({engine}): CPU time {cpu:.1f} s, {cpu / steps * 1e6:.1f} us per step; at that rate 10,000 "
+          f"cases on {workers} cores: {GOAL_CASES * GOAL_STEPS_PER_CASE * cpu / steps / workers / 60:.1f} min")
     print(f"campaign ({engine}): projected for {GOAL_CASES:,} cases of 400 s at 50 Hz: {projected / 60:.1f} min "
           f"(goal <= {GOAL_S / 60:.0f} min on 2 cores: {projected / GOAL_S:.1f}x too slow)"
           if projected > GOAL_S else
           f"campaign ({engine}): projected for {GOAL_CASES:,} cases of 400 s at 50 Hz: {projected / 60:.1f} min "
           f"(goal <= {GOAL_S / 60:.0f} min on 2 cores: met)")
+
+
+def _cpu_s() -> float:
+    """User and system CPU seconds of this process and of its children that have ended."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 if __name__ == "__main__":

@@ -336,3 +336,31 @@ def test_the_compiled_actuators_tell_what_the_reference_ones_do() -> None:
         seen_rate_limit |= com.rudder.rate_saturated
         seen_fault |= com.rudder.output != com.rudder.position
     assert seen_rate_limit and seen_fault  # the comparison met both the rate limit and the fault
+
+
+def test_the_adaptive_ftc_pipeline_steps_as_the_reference_with_its_fault_telemetry() -> None:
+    """Thesis 4.3.3 scenario 1 (a 0.2 N m yaw-moment fault from 20 s to 100 s, as a disturbance: the plant
+    is the reference's) step for step: the command, the moments, every diagnostic (f_hat, u_bc, u_ad, e,
+    the flags) and the fault telemetry (FTC_F_YAW, DET_RUD, ISO_RUD) equal the reference pipeline's; the
+    fault is detected while it acts and cleared after it."""
+    mission = load_mission(MISSIONS / "thesis/aftc-scenario1.yaml")
+    vessel = load_vessel(mission.vessel)
+    gnc = GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control)
+    ref_p, com_p = GncPipeline(gnc), CompiledGncPipeline(gnc)
+    ref_v, com_v = SimulatedUsv(vessel, mission.sim), SimulatedUsv(vessel, mission.sim)
+    route = USV.mission_route(mission)
+    assert com_p.fault_estimates().keys() == ref_p.fault_estimates().keys()
+    ref_p.start(route, ref_v.nav())
+    com_p.start(route, com_v.nav())
+    detected_at = []
+    for k in range(7500):  # 150 s
+        a, b = ref_p.step(ref_v.nav(), 0.02), com_p.step(com_v.nav(), 0.02)
+        assert (a.command, a.tau_r_nm, a.tau_u_n) == (b.command, b.tau_r_nm, b.tau_u_n), k
+        assert a.diag == b.diag, k
+        fa, fb = ref_p.fault_estimates(), com_p.fault_estimates()
+        assert fa == fb, k
+        detected_at.append(fb["DET_RUD"] == 1.0)
+        ref_v.step(a.command)
+        com_v.step(b.command)
+    on = [k for k, d in enumerate(detected_at) if d]
+    assert on and 20.0 < on[0] * 0.02 < 25.0 and on[-1] * 0.02 > 100.0 and not detected_at[-1]
