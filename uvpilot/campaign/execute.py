@@ -114,7 +114,8 @@ def _run_dask(mission: Any, todo: list[Case], on_row: Callable[[dict[str, Any]],
 
     with Client(address, set_as_default=False) as client:
         shared = client.scatter(mission, broadcast=True)
-        futures = [client.submit(run_case, shared, case, key=f"uvpilot-case-{case.case_id}-{case.index}",
+        params = vehicle_params(mission)
+        futures = [client.submit(run_case, shared, case, params, key=f"uvpilot-case-{case.case_id}-{case.index}",
                                  pure=False) for case in todo]
         try:
             for fut in dask_completed(futures, loop=client.loop):
