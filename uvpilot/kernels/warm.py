@@ -128,9 +128,9 @@ def warm_kernels() -> None:
             usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
                          station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
                          np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
-                         heading_law, aftc_p, aftc_s.copy(), det_p, det_s.copy(), np.zeros(2), dynamics, vp, lp, payload,
-                         z.copy(), np.zeros(kp.N_STATE), act_p, act_s.copy(), faults.copy(), act_p.copy(), act_s.copy(),
-                         faults.copy(), current, 0, 20, 2, 2, rows, probe_rows, reached_log, work)
+                         heading_law, aftc_p, aftc_s.copy(), det_p, det_s.copy(), np.zeros(2), dynamics, vp, lp,
+                         payload, z.copy(), np.zeros(kp.N_STATE), act_p, act_s.copy(), faults.copy(), act_p.copy(),
+                         act_s.copy(), faults.copy(), current, 0, 20, 2, 2, rows, probe_rows, reached_log, work)
     out = np.zeros(kg.N_OUT)
     kg.aftc_gnc_step(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
                      station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
