@@ -78,11 +78,15 @@ class QuadrotorKind:
         return settings.airframe
 
     def pipeline(self, params: Any, settings: Any, cache_dir: str | Path | None = None) -> Any:
+        """The carrot pipeline with the inner law compiled where it has a twin and the engine
+        (``loop.engine`` of a configuration, ``sim.engine`` of a mission; default compiled) asks for it."""
+        from uvpilot.vehicles.quadrotor.compiled_control import make_inner_controller
         from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
 
         assert settings.reference is not None
-        return QuadGncPipeline(QuadGncParams(params, settings.quad_law, settings.reference, cache_dir,
-                                             settings.quad_schedule))
+        gnc = QuadGncParams(params, settings.quad_law, settings.reference, cache_dir, settings.quad_schedule)
+        ctl = make_inner_controller(gnc.law, params, cache_dir, gnc.schedule, _engine_of(settings))
+        return QuadGncPipeline(gnc, ctl)
 
     def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
         """``settings``' pipeline flying quad-baseline (Theorem 5 by its Riccati form: tens of milliseconds,
@@ -101,16 +105,18 @@ class QuadrotorKind:
     def adopt_design(self, pipeline: Any, params: Any, settings: Any) -> str:
         """The designed law takes over at the next step, reset at the vehicle's state and last PWM
         (the inner controllers' own bumpless start); its name."""
-        from uvpilot.control.quad_tracking import make_quad_controller
+        from uvpilot.vehicles.quadrotor.compiled_control import make_inner_controller
 
-        ctl = make_quad_controller(settings.quad_law, params, None, settings.quad_schedule)
+        ctl = make_inner_controller(settings.quad_law, params, None, settings.quad_schedule, _engine_of(settings))
         pipeline.swap_controller(ctl)
         return str(settings.quad_law)
 
     def plant(self, params: Any, sim: Any) -> Any:
-        from uvpilot.vehicles.quadrotor.plant import SimulatedQuadrotor
+        """:class:`CompiledQuadrotor` where it simulates ``sim`` and ``sim.engine`` asks for it, else
+        :class:`SimulatedQuadrotor` (the log says why)."""
+        from uvpilot.vehicles.quadrotor.compiled_plant import make_quad_plant
 
-        return SimulatedQuadrotor(params, sim)
+        return make_quad_plant(params, sim)
 
     def with_guidance(self, mission: Any, guidance: Any | None, law: str | None) -> Any:
         """A quadrotor flies its carrot reference: no LOS guidance to replace."""
@@ -201,6 +207,15 @@ class QuadrotorKind:
         pts = mission.quad_route().points_neu
         return plot_quad_run(trace, out_png, points_neu=pts[np.all(np.isfinite(pts), axis=1)],
                              title=f"{Path(mission.source).name}: {mission.quad_law}")
+
+
+def _engine_of(settings: Any) -> str:
+    """``loop.engine`` of a service configuration, ``sim.engine`` of a mission (compiled without a sim)."""
+    engine = getattr(settings, "engine", None)
+    if engine is not None:
+        return str(engine)
+    sim = getattr(settings, "sim", None)
+    return "compiled" if sim is None else str(sim.engine)
 
 
 QUADROTOR = QuadrotorKind()

@@ -33,12 +33,15 @@ from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
 
 __all__ = [
-    "QuadSimStart", "MotorFault", "NoiseSpec", "QuadSimSpec", "QUAD_DISTURBANCE_AXES", "QUAD_SIM_KEYS",
+    "QuadSimStart", "MotorFault", "NoiseSpec", "QuadSimSpec", "QUAD_DISTURBANCE_AXES", "QUAD_SIM_KEYS", "QUAD_ENGINES",
     "SIM", "SIM_START", "TAKEOFF", "UP_M", "WAYPOINT", "MOTOR_FAULT", "BATTERY", "FORCE", "NOISE", "RECORDS",
     "force_vector", "force_of", "read_quad_mission", "read_quad_config",
 ]
 
-QUAD_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "faults", "battery", "payload", "disturbances", "noise")
+QUAD_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "engine", "faults", "battery", "payload", "disturbances",
+                 "noise")
+#: ``sim.engine``: compiled kernels where they cover the world and the law, or the Python reference
+QUAD_ENGINES = ("compiled", "reference")
 #: axes of a quadrotor force disturbance (NED north, east; up)
 QUAD_DISTURBANCE_AXES = ("north", "east", "up")
 
@@ -83,6 +86,8 @@ class QuadSimSpec:
 
     ``payload`` holds total-mass changes (as the boat's); ``disturbances`` are
     forces in the model's earth frame (z up, y west: :mod:`uvpilot.models.quadrotor`).
+    ``engine`` (one of :data:`QUAD_ENGINES`) asks for the compiled plant and inner law, which
+    fall back to the reference (and say so) where they lack a part.
     """
 
     start: QuadSimStart
@@ -94,7 +99,11 @@ class QuadSimSpec:
     payload: tuple[PayloadChange, ...] = ()
     disturbances: tuple[ForceDisturbance, ...] = ()
     noise: NoiseSpec | None = None
+    engine: str = "compiled"
 
+    def __post_init__(self) -> None:
+        if self.engine not in QUAD_ENGINES:
+            raise ValueError(f"engine must be one of {QUAD_ENGINES}, got {self.engine!r}")
 
 
 # ---------------------------------------------------------------- declarations
@@ -103,6 +112,8 @@ SIM = Record("sim", None, (
     Field("duration_s", unit="s", gt=0, required=True, doc="length of the run"),
     Field("seed", type="integer", ge=0, default=0, doc="seed of every random process"),
     Field("dt_s", unit="s", gt=0, le=0.05, default=0.01, doc="control and physics period (whole milliseconds)"),
+    Field("engine", type="choice", choices=QUAD_ENGINES, default="compiled",
+          doc="compiled kernels, or the Python reference (the same trajectory)"),
 ), doc="the run's own keys (beside start, faults, ...)")
 
 SIM_START = Record("sim.start", QuadSimStart, (

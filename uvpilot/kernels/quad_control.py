@@ -1,0 +1,108 @@
+"""The quadrotor's inner laws' per-step algebra, compiled: the Theorem 5 tracker (95) of
+:class:`uvpilot.control.quad_baseline.QuadBaseline` and the 4.2 normal controller (121) of
+:class:`uvpilot.control.quad_aftc.QuadNormalController`, with the shared PWM limits of
+:func:`uvpilot.control.quad_pwm.limit_pwm`.
+
+The designs stay in Python: the gains come in as the reference's own arrays (the same memory layout,
+so ``np.dot`` calls the BLAS routine the reference's ``@`` calls and sums in the same order). Limits
+``lp`` (``L_*``); the law's state arrays are the reference object's, advanced in place; ``out`` (12,)
+receives the limited PWM, then the amplitude and the rate flags (1.0 where the limit cut).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from uvpilot.models.quadrotor import QuadrotorParams
+
+__all__ = ["limit_params", "limit_pwm", "baseline_step", "normal_step", "N_OUT"]
+
+L_PWM_MIN, L_PWM_MAX, L_PWM_RATE, L_KM, L_HOVER_PWM, L_ARM, L_MOMENT, L_WM = range(8)
+O_PWM, O_SAT, O_RATE_SAT = 0, 4, 8
+N_OUT = 12
+
+
+def limit_params(q: QuadrotorParams) -> np.ndarray:
+    """``lp`` of airframe ``q``: the PWM limits, K_m, the hover PWM, L, C and omega_m."""
+    return np.array([q.pwm_min, q.pwm_max, q.pwm_rate_limit_per_s, q.motor_gain_n, q.hover_pwm, q.arm_m,
+                     q.thrust_to_moment_m, q.motor_bandwidth_rad_s], dtype=np.float64)
+
+
+@njit(cache=True)
+def limit_pwm(lp: np.ndarray, raw: np.ndarray, prev: np.ndarray, dt_s: float, out: np.ndarray) -> None:
+    """``limit_pwm``: ``raw`` clipped to [pwm_min, pwm_max], then to ``prev`` +- the rate limit times ``dt_s``;
+    ``prev`` becomes the limited PWM."""
+    step_max = lp[L_PWM_RATE] * dt_s
+    for i in range(4):
+        v = raw[i]
+        pwm = lp[L_PWM_MIN] if v < lp[L_PWM_MIN] else lp[L_PWM_MAX] if v > lp[L_PWM_MAX] else v
+        lo, hi = prev[i] - step_max, prev[i] + step_max
+        limited = lo if pwm < lo else hi if pwm > hi else pwm
+        out[O_PWM + i] = limited
+        out[O_SAT + i] = 1.0 if pwm != v else 0.0
+        out[O_RATE_SAT + i] = 1.0 if limited != pwm else 0.0
+        prev[i] = limited
+
+
+@njit(cache=True)
+def baseline_step(lp: np.ndarray, K: np.ndarray, C: np.ndarray, trim: np.ndarray, integral: np.ndarray,
+                  pwm_prev: np.ndarray, x: np.ndarray, r: np.ndarray, dt_s: float, out: np.ndarray,
+                  diag: np.ndarray) -> None:
+    """``QuadBaseline.step``: (95) ``u = u_hover + K [int eps; x]``, the inverse mixer (5) and F = K_m u_pwm,
+    the PWM limits, then ``int eps += eps dt``. ``diag`` (16,) gets the wrench, the raw PWM, eps and the
+    new integral."""
+    err = r - np.dot(C, x)
+    xa = np.empty(16)
+    xa[0:4] = integral
+    xa[4:16] = x
+    wrench = trim + np.dot(K, xa)
+    # thrust_from_wrench, then / K_m
+    two_l = 2.0 * lp[L_ARM]
+    a, b = wrench[0] / 4.0, wrench[1] / two_l
+    c, d = wrench[2] / two_l, wrench[3] / (4.0 * lp[L_MOMENT])
+    km = lp[L_KM]
+    raw = np.empty(4)
+    raw[0] = (a - b + d) / km
+    raw[1] = (a + b + d) / km
+    raw[2] = (a + c - d) / km
+    raw[3] = (a - c - d) / km
+    limit_pwm(lp, raw, pwm_prev, dt_s, out)
+    for i in range(4):
+        integral[i] = integral[i] + err[i] * dt_s
+        diag[i] = wrench[i]
+        diag[4 + i] = raw[i]
+        diag[8 + i] = err[i]
+        diag[12 + i] = integral[i]
+
+
+@njit(cache=True)
+def normal_step(lp: np.ndarray, K: np.ndarray, C: np.ndarray, xi: np.ndarray, dF: np.ndarray,
+                pwm_prev: np.ndarray, x: np.ndarray, r: np.ndarray, dt_s: float, out: np.ndarray,
+                diag: np.ndarray) -> None:
+    """``QuadNormalController.step``: (121) ``u = u_hover + K (s - s_ref)`` on s = [xi, x, dF], the PWM
+    limits, the motor lag (8) over the step on the applied PWM, then ``xi += eps dt``. ``diag`` (12,) gets
+    the raw PWM, eps and the new integral."""
+    err = r - np.dot(C, x)
+    s = np.empty(20)
+    s[0:4] = xi
+    s[4:16] = x
+    s[16:20] = dF
+    # _reference_state(r): the position and yaw references at x, y, z, psi of the 12-state
+    s_ref = np.zeros(20)
+    s_ref[4] = r[0]
+    s_ref[5] = r[1]
+    s_ref[6] = r[2]
+    s_ref[9] = r[3]
+    raw = lp[L_HOVER_PWM] + np.dot(K, s - s_ref)
+    limit_pwm(lp, raw, pwm_prev, dt_s, out)
+    decay = math.exp(-lp[L_WM] * dt_s)
+    for i in range(4):
+        target = lp[L_KM] * (out[O_PWM + i] - lp[L_HOVER_PWM])
+        dF[i] = target + (dF[i] - target) * decay
+        xi[i] = xi[i] + err[i] * dt_s
+        diag[i] = raw[i]
+        diag[4 + i] = err[i]
+        diag[8 + i] = xi[i]
