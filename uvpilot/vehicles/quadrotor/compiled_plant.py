@@ -186,3 +186,35 @@ class CompiledQuadrotor(SimulatedQuadrotor):
             pwm_saturated=sat, mass_kg=kq.mass_kg(self._qp, self._payload_t, t_s),
             effectiveness=kq.effectiveness(self._battery, t_s),
         )
+
+    # ------------------------------------------------------------ a whole run in one kernel call
+    def kernel_state(self) -> tuple:
+        """The arrays and numbers :func:`uvpilot.kernels.quad_loop.fly` advances in place, in its order."""
+        return (self._qp, self._mixer, self._motor_p, self._motor_s, self._fault_table, self._fault_rows,
+                self._battery, self._payload_t, self._forces, self._ps, self.step_index, self.dt_ms)
+
+    def noise_ahead(self, n_draws: int) -> tuple[np.ndarray, float, np.ndarray]:
+        """The noise for a kernel run: (the sample in force, then the next ``n_draws`` draws of the generator
+        (as :meth:`SampledGaussianNoise.sample` would make them), the sample period (0: no noise), [the
+        sample period's index, 0]); :meth:`noise_taken` then moves the generator past the draws used."""
+        nz = self._noise
+        if nz is None:
+            return np.zeros((1, 12)), 0.0, np.array([-1.0, 0.0])
+        rng = nz._rng
+        saved = rng.bit_generator.state
+        block = np.empty((n_draws + 1, 12))
+        block[0] = nz._sample
+        block[1:] = nz._std * rng.standard_normal((n_draws, 12))  # the same stream as one draw at a time
+        rng.bit_generator.state = saved
+        return block, nz._period, np.array([float(nz._index), 0.0])
+
+    def noise_taken(self, block: np.ndarray, index: np.ndarray) -> None:
+        """After a kernel run: the generator past the ``index[1]`` draws used, the sample in force held."""
+        nz = self._noise
+        if nz is None:
+            return
+        used = int(index[1])
+        if used:
+            nz._rng.standard_normal((used, 12))
+        nz._index = int(index[0])
+        nz._sample = block[used].copy()

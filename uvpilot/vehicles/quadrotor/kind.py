@@ -81,11 +81,14 @@ class QuadrotorKind:
         """The carrot pipeline with the inner law compiled where it has a twin and the engine
         (``loop.engine`` of a configuration, ``sim.engine`` of a mission; default compiled) asks for it."""
         from uvpilot.vehicles.quadrotor.compiled_control import make_inner_controller
+        from uvpilot.vehicles.quadrotor.compiled_pipeline import CompiledQuadGncPipeline
         from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
 
         assert settings.reference is not None
         gnc = QuadGncParams(params, settings.quad_law, settings.reference, cache_dir, settings.quad_schedule)
         ctl = make_inner_controller(gnc.law, params, cache_dir, gnc.schedule, _engine_of(settings))
+        if getattr(ctl, "engine", None) == "compiled":
+            return CompiledQuadGncPipeline(gnc, ctl)
         return QuadGncPipeline(gnc, ctl)
 
     def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:

@@ -1,0 +1,95 @@
+"""The quadrotor pipeline on the compiled engine: :class:`CompiledQuadGncPipeline`.
+
+It is :class:`uvpilot.vehicles.quadrotor.pipeline.QuadGncPipeline` (every mode's step: the carrot in
+Python, the inner law compiled by :mod:`uvpilot.vehicles.quadrotor.compiled_control`) plus :meth:`fly`,
+which flies a whole in-process run (``uvpilot sim``, :func:`uvpilot.sitl.inprocess.run_mission`) in one
+call of :func:`uvpilot.kernels.quad_loop.fly` on a :class:`CompiledQuadrotor`, to the same rows,
+points reached and end state as the step-by-step loop, and leaves the pipeline, its carrot and its
+inner law where that loop would have left them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from uvpilot.kernels import quad_loop as kl
+from uvpilot.kernels import quad_reference as kr
+from uvpilot.models.quadrotor import from_nav_state
+from uvpilot.models.signals import MotorCommand
+from uvpilot.vehicles.quadrotor.compiled_control import CompiledQuadBaseline, CompiledQuadNormal
+from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor
+from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
+
+__all__ = ["CompiledQuadGncPipeline"]
+
+
+class CompiledQuadGncPipeline(QuadGncPipeline):
+    """:class:`QuadGncPipeline` with a compiled inner law and a whole run in one kernel call (:meth:`fly`)."""
+
+    engine = "compiled"
+
+    def _law_arrays(self) -> tuple | None:
+        ctl = self.controller  # swap_controller may have put another law in
+        if type(ctl) is CompiledQuadBaseline:
+            return kl.BASELINE, ctl._lp, ctl._K, ctl._C, ctl._trim, ctl._integral, np.zeros(4), ctl._pwm
+        if type(ctl) is CompiledQuadNormal:
+            return kl.NORMAL, ctl._lp, ctl._design.K, ctl._C, np.zeros(4), ctl._xi, ctl._dF, ctl._pwm
+        return None
+
+    def fly(self, plant: Any, route: Any, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
+        """A whole lockstep run in one kernel call, rows into ``trace``; (completed, the (point, t_s) reached).
+
+        None, with nothing done, unless ``plant`` is a :class:`CompiledQuadrotor` that has not crashed, the
+        inner law is compiled and ``trace`` has the quadrotor's columns.
+        """
+        if (not isinstance(plant, CompiledQuadrotor) or plant.crashed() or self._law_arrays() is None
+                or tuple(trace.names) != kl.COLUMNS):
+            return None
+        nav = plant.nav()
+        self.start(route, nav)
+        if nav.is_finite() and self._reengage:  # the first step's bumpless start, as QuadGncPipeline.step does it
+            self.controller.reset(from_nav_state(nav), self._last_pwm if self._engaged else None)
+            self.faults.reset()
+            self._engaged, self._reengage = True, False
+        law = self._law_arrays()
+        assert law is not None
+        ref = self.reference
+        qroute = ref.route
+        assert qroute is not None
+        pts, kinds, speeds, radii, hover = kr.route_arrays(qroute, ref._points, ref.params)
+        cs = kr.carrot_state(ref._target, ref._s, ref._arrived, ref._hover_clock, ref._finished, ref._leg_start,
+                             ref._carrot, ref._yaw)
+        rp = kr.reference_params(ref.params, ref.speed_override_mps)
+        last = np.array([*self._last.values(), *self._last_pwm.tolist(), float(self._engaged)])
+        nav_v = np.array([nav.t_s, nav.north_m, nav.east_m, nav.down_m, nav.vn_mps, nav.ve_mps, nav.vd_mps,
+                          nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s, nav.pitch_rate_rad_s,
+                          nav.yaw_rate_rad_s])
+        noise, period_s, noise_index = plant.noise_ahead(n_steps)
+        rows = np.empty((n_steps + 1, len(kl.COLUMNS)))
+        reached_log = np.zeros((n_steps + 1, 2))
+        n, n_reached, step_index, status = kl.fly(
+            pts, kinds, speeds, radii, hover, qroute.lands, rp, cs, *law, last, *plant.kernel_state(), nav_v, noise,
+            period_s, noise_index, n_steps, rows, reached_log)
+        plant.noise_taken(noise, noise_index)
+        plant.step_index = step_index
+        if status == 2:
+            plant._crash_t_s = plant.t_s
+        # the carrot, the pipeline and the law where the step-by-step loop leaves them
+        ref._target, ref._s = int(cs[kr.C_TARGET]), float(cs[kr.C_S])
+        ref._arrived, ref._finished = bool(cs[kr.C_ARRIVED]), bool(cs[kr.C_FINISHED])
+        ref._hover_clock = float(cs[kr.C_HOVER_CLOCK])
+        ref._leg_start = cs[kr.C_LEG_START:kr.C_LEG_START + 3].copy()
+        ref._carrot = cs[kr.C_CARROT:kr.C_CARROT + 3].copy()
+        self._last = MotorCommand(*last[0:4].tolist())
+        self._last_pwm = last[4:8].copy()
+        if last[8] == 0.0 and self._engaged:  # landed: the inner law restarts at a later start
+            self._engaged, self._reengage = False, True
+        block = rows[:n]
+        tau = 2 * math.pi
+        block[:, kl.PSI] = [math.remainder(v, tau) for v in block[:, kl.PSI].tolist()]
+        trace.append_rows(block)
+        reached = [(int(p), t) for p, t in reached_log[:n_reached].tolist()]
+        return status == 1, reached
