@@ -93,6 +93,7 @@ def warm_kernels() -> None:
     kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
                   0, 20, 2, 0.5, 0.5, work)
     kp.nav_values(x, 0.02, nav)
+    _warm_quad(kp)
     from uvpilot.kernels import usv_loop
 
     rows = np.empty((3, len(usv_loop.COLUMNS)))
@@ -102,3 +103,53 @@ def warm_kernels() -> None:
                  np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
                  np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
                  current, 0, 20, 2, 2, rows, reached_log, work)
+
+
+def _warm_quad(kp: object) -> None:
+    """The quadrotor's kernels on a made-up airframe, route and 0.5 s of flight, for the gains as they come
+    from the designs (C-ordered, and Fortran-ordered as the 4.2 design's K is)."""
+    from uvpilot.kernels import quad_control as qc
+    from uvpilot.kernels import quad_loop as ql
+    from uvpilot.kernels import quad_plant as qp
+    from uvpilot.kernels import quad_reference as qr
+
+    p = np.array([1.4, 9.81, 0.03, 0.03, 0.04, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.0, 0.05, math.inf, 0.7, 0.5,
+                  0.5, 1e-9, 100.0, 0.0343, 15.0, 0.2, 0.02])
+    mixer = np.eye(4)
+    motor_p = np.array([0.0, 5.0, 15.0, 1500.0, 5.0])
+    motor_s = np.zeros((4, kp.N_ACTUATOR_STATE))  # type: ignore[attr-defined]
+    faults = np.zeros((0, kp.N_FAULT_COLUMNS))  # type: ignore[attr-defined]
+    rows4 = np.zeros(5)
+    battery = np.array([qp.B_NONE, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    payload = np.zeros((0, 2))
+    forces = np.zeros((0, 5))
+    work = np.zeros((qp.N_WORK, 12))
+    qp.effectiveness(battery, 0.0)
+    qp.mass_kg(p, payload, 0.0)
+    lp = np.array([0.0, 0.05, math.inf, 100.0, 0.0343, 0.2, 0.02, 15.0])
+    C = np.zeros((4, 12))
+    pts = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]])
+    one = np.ones(2)
+    rp = np.array([2.0, 0.5, 0.03, 1.0, math.nan])
+    go = np.zeros(qr.N_GUIDANCE)
+    qr.carrot_step(pts, one, one, one, np.zeros(2), rp, qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3),
+                                                                         np.zeros(3), 0.0), 0.01, np.zeros(3), go)
+    for order in ("C", "F"):
+        for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20)):
+            K = np.zeros((4, width), order=order)
+            out, diag = np.zeros(qc.N_OUT), np.zeros(16)
+            x, r = np.zeros(12), np.zeros(4)
+            if law == ql.BASELINE:
+                qc.baseline_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+            else:
+                qc.normal_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+            ps = qp.plant_state()
+            ps[qp.P_X + 2] = 1.0
+            qp.plant_step(p, mixer, motor_p, motor_s, faults, rows4, battery, payload, forces, ps, 0.03, 0.03, 0.03,
+                          0.03, 0.01, work)
+            cs = qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3), np.zeros(3), 0.0)
+            rows = np.empty((51, len(ql.COLUMNS)))
+            ql.fly(pts, one, one, one, np.zeros(2), False, rp, cs, law, lp, K, C, np.zeros(4), np.zeros(4),
+                   np.zeros(4), np.zeros(4), np.zeros(9), p, mixer, motor_p, motor_s, faults, rows4, battery, payload,
+                   forces, ps, 0, 10, np.zeros(ql.N_NAV), np.zeros((51, 12)), 0.01, np.array([-1.0, 0.0]), 50, rows,
+                   np.zeros((51, 2)))

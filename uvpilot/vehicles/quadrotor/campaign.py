@@ -60,7 +60,7 @@ class QuadrotorAxes:
 
     def true_fault(self, plant: Any, target: str) -> float:
         """The motor's lost thrust in PWM units, f = f_F / K_m (the unit of quad-aftc's (144))."""
-        lost = plant.model.motors.lost_thrust_n[MOTOR_NAMES.index(target)]
+        lost = plant.lost_thrust_n()[MOTOR_NAMES.index(target)]
         return float(lost) / plant.params.motor_gain_n
 
     def rate_limited(self, plant: Any) -> bool | None:

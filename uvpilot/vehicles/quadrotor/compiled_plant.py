@@ -30,12 +30,11 @@ log = logging.getLogger(__name__)
 
 
 def compiled_plant_refusal(airframe: QuadrotorParams, sim: QuadSimSpec) -> str | None:
-    """Why ``sim`` cannot be simulated by :class:`CompiledQuadrotor`, or None when it can."""
-    mass = airframe.mass_kg
-    for c in sorted(sim.payload, key=lambda c: c.t_s):
-        mass = c.mass_kg
-        if not mass > 0:  # the reference raises at that step; a kernel cannot say so
-            return f"a payload change leaves a mass of {mass:.4g} kg at t = {c.t_s:g} s"
+    """Why ``sim`` cannot be simulated by :class:`CompiledQuadrotor`, or None when it can.
+
+    None for every world a quadrotor mission can describe (motor faults of each kind, a battery, payload
+    changes, force disturbances, sensor noise, the ground); kept so the engine choice reads as the USV's.
+    """
     return None
 
 

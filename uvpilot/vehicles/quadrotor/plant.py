@@ -180,6 +180,10 @@ class SimulatedQuadrotor:
         return {**self.truth().columns(), "cmd_front": c.front, "cmd_rear": c.rear, "cmd_left": c.left,
                 "cmd_right": c.right}
 
+    def lost_thrust_n(self) -> np.ndarray:
+        """Per motor, the thrust its faults (11) take: healthy lagged thrust less the faulty output, N."""
+        return self.model.motors.lost_thrust_n
+
     def on_ground(self) -> bool:
         """Landed: on the ground and at rest (the model's ground contact)."""
         return self.model.landed()

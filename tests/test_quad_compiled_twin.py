@@ -1,0 +1,187 @@
+"""The quadrotor's reference-twin test: every shipped quadrotor mission flies the same trajectory on both
+engines (every trace column within 1e-12; in practice to the bit).
+
+The compiled plant (:class:`CompiledQuadrotor`) simulates every shipped world, so every mission flies it;
+the laws with a compiled step (quad-baseline, quad-normal) fly the whole run in one kernel call
+(:meth:`CompiledQuadGncPipeline.fly`), the others (listed in NOT_COMPILED with the refusal) fly the
+reference law on the compiled plant. The step-by-step path (what the daemon and the MAVLink lockstep run,
+forced here by an observer) is checked against the reference too, and the plant's run-time interface
+(an injected fault, a repair) step for step.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import uvpilot.shipped
+from uvpilot.errors import MissionError
+from uvpilot.loading.missions import load_mission
+from uvpilot.models.faults import FaultSpec
+from uvpilot.models.signals import MotorCommand
+from uvpilot.sitl.inprocess import run_mission
+from uvpilot.vehicles.quadrotor.compiled_control import CompiledQuadBaseline, CompiledQuadNormal, compiled_law_refusal
+from uvpilot.vehicles.quadrotor.compiled_pipeline import CompiledQuadGncPipeline
+from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor, compiled_plant_refusal
+from uvpilot.vehicles.quadrotor.kind import QUADROTOR
+from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
+from uvpilot.vehicles.quadrotor.plant import SimulatedQuadrotor
+from uvpilot.vehicles.quadrotor.schema import MotorFault
+
+MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
+
+#: shipped quadrotor missions whose inner law has no compiled twin (they fly it on the compiled plant)
+NOT_COMPILED = {
+    "thesis/quad-4.1-scenario1.yaml": "quad-fuzzy",
+    "thesis/quad-4.1-scenario2.yaml": "quad-fuzzy",
+    "thesis/quad-4.1-scenario3.yaml": "quad-fuzzy",
+    "thesis/quad-4.2-scenario1a.yaml": "quad-aftc",
+    "thesis/quad-4.2-scenario1b.yaml": "quad-aftc",
+    "thesis/quad-4.2-scenario2.yaml": "quad-aftc",
+    "thesis/quad-4.2-scenario3.yaml": "quad-aftc",
+    "thesis/quad-4.4.5.yaml": "quad-lpv",
+    "thesis/quad-4.4.5-lqr.yaml": "quad-lqr",
+}
+
+
+def _quad_missions() -> list[str]:
+    names = []
+    for path in sorted(MISSIONS.glob("*.yaml")) + sorted(MISSIONS.glob("thesis/*.yaml")):
+        try:
+            mission = load_mission(path)
+        except MissionError as exc:
+            assert "fleet file" in str(exc)  # fleets fly in the world (tests/test_fleet.py)
+            continue
+        if mission.kind is QUADROTOR:
+            names.append(path.relative_to(MISSIONS).as_posix())
+    return names
+
+
+#: the compiled missions that end in a crash: the 4.2 normal law (no adaptive part) hovering 1 m up loses
+#: height at each 4.2 fault's onset and touches down faster than the gear's 0.5 m/s
+CRASHES = ("thesis/quad-4.2-scenario1a-normal.yaml", "thesis/quad-4.2-scenario1b-normal.yaml",
+           "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario3-normal.yaml")
+QUAD_MISSIONS = _quad_missions()
+COMPILED = [m for m in QUAD_MISSIONS if m not in NOT_COMPILED]
+
+
+def _engine(mission, engine: str):
+    return replace(mission, sim=replace(mission.sim, engine=engine))
+
+
+def _same_run(ref, com) -> None:
+    assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 1000
+    for column in ref.trace.names:
+        a, b = ref.trace.column(column), com.trace.column(column)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), column
+        both = ~np.isnan(a)
+        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= 1e-12, column
+    assert ref.reached_at_s == com.reached_at_s
+    untimed = {"wall_time_s": 0.0, "real_time_factor": 0.0}
+    assert replace(ref.summary, **untimed) == replace(com.summary, **untimed)
+
+
+def test_the_lists_cover_every_shipped_quadrotor_mission() -> None:
+    assert set(NOT_COMPILED) <= set(QUAD_MISSIONS)
+    # the default law, a landing, the 4.2 comparison law with noise and a force disturbance are compiled
+    for name in ("quad-example.yaml", "thesis/quad-4.1-scenario3-baseline.yaml", "thesis/quad-4.2-scenario2-normal.yaml"):
+        assert name in COMPILED
+    for name, law in NOT_COMPILED.items():
+        assert law in compiled_law_refusal(load_mission(MISSIONS / name).quad_law)
+
+
+@pytest.mark.parametrize("name", COMPILED)
+def test_compiled_and_reference_fly_the_same_trajectory(name: str, quad_synthesis_dir) -> None:
+    mission = load_mission(MISSIONS / name)
+    params = QUADROTOR.load_params(QUADROTOR.params_name(mission))
+    assert type(QUADROTOR.plant(params, mission.sim)) is CompiledQuadrotor
+    gnc = QUADROTOR.pipeline(params, mission, quad_synthesis_dir)
+    assert type(gnc) is CompiledQuadGncPipeline
+    assert type(gnc.controller) in (CompiledQuadBaseline, CompiledQuadNormal)
+    ref = run_mission(_engine(mission, "reference"), cache_dir=quad_synthesis_dir)
+    com = run_mission(mission, cache_dir=quad_synthesis_dir)  # compiled is the default
+    _same_run(ref, com)
+    # the crash step and its last truth row are compared too
+    assert com.summary.crashed == (name in CRASHES) and com.summary.completed == (name not in CRASHES)
+
+
+@pytest.mark.parametrize("name", ["quad-example.yaml", "thesis/quad-4.2-scenario2-normal.yaml"])
+def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthesis_dir) -> None:
+    """An observer makes run_mission step the pipeline and the plant one period at a time (as the daemon and
+    the SITL do): the compiled inner law and plant against the reference."""
+    mission = load_mission(MISSIONS / name)
+    seen: list[type] = []
+
+    def observe(plant, pipeline, out) -> None:
+        if not seen:
+            seen.extend((type(plant), type(pipeline.controller)))
+
+    ref = run_mission(_engine(mission, "reference"), cache_dir=quad_synthesis_dir)
+    com = run_mission(mission, cache_dir=quad_synthesis_dir, observe=observe)
+    assert seen[0] is CompiledQuadrotor and seen[1] in (CompiledQuadBaseline, CompiledQuadNormal)
+    _same_run(ref, com)
+
+
+@pytest.mark.parametrize("name", sorted(NOT_COMPILED))
+def test_laws_without_a_twin_fly_the_reference_on_the_compiled_plant(name: str, quad_synthesis_dir, caplog) -> None:
+    mission = load_mission(MISSIONS / name)
+    params = QUADROTOR.load_params(QUADROTOR.params_name(mission))
+    assert compiled_plant_refusal(params, mission.sim) is None
+    with caplog.at_level(logging.WARNING):
+        gnc = QUADROTOR.pipeline(params, mission, quad_synthesis_dir)
+    assert type(gnc) is QuadGncPipeline and "reference engine" in caplog.text and NOT_COMPILED[name] in caplog.text
+    ref = run_mission(_engine(mission, "reference"), cache_dir=quad_synthesis_dir)
+    com = run_mission(mission, cache_dir=quad_synthesis_dir)
+    _same_run(ref, com)
+
+
+def test_the_reference_engine_builds_the_reference(quad_synthesis_dir) -> None:
+    mission = _engine(load_mission(MISSIONS / "quad-example.yaml"), "reference")
+    params = QUADROTOR.load_params(QUADROTOR.params_name(mission))
+    assert type(QUADROTOR.plant(params, mission.sim)) is SimulatedQuadrotor
+    gnc = QUADROTOR.pipeline(params, mission, quad_synthesis_dir)
+    assert type(gnc) is QuadGncPipeline and not isinstance(gnc.controller, CompiledQuadBaseline)
+
+
+def test_sim_engine_is_read_and_checked(tmp_path: Path) -> None:
+    text = (MISSIONS / "quad-example.yaml").read_text()
+    assert "dt_s: 0.01" in text
+    good = tmp_path / "ref.yaml"
+    good.write_text(text.replace("dt_s: 0.01", "dt_s: 0.01\n  engine: reference", 1))
+    assert load_mission(good).sim.engine == "reference"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("dt_s: 0.01", "dt_s: 0.01\n  engine: fast", 1))
+    with pytest.raises(MissionError, match="engine") as exc:
+        load_mission(bad)
+    assert "bad.yaml" in str(exc.value) and "compiled" in str(exc.value)
+
+
+def test_injected_faults_and_repairs_match_the_reference() -> None:
+    """MAV_CMD_INJECT_FAILURE at run time (a stuck motor, then a loss on another, then a repair) on both plants
+    under the same commands: the truth equal at every step."""
+    mission = load_mission(MISSIONS / "thesis/quad-4.2-scenario1b-normal.yaml")
+    params = QUADROTOR.load_params(QUADROTOR.params_name(mission))
+    sim = replace(mission.sim, faults=(MotorFault("front", FaultSpec("thrust", "bias", 0.2, 1.0, -0.5)),))
+    plants = (SimulatedQuadrotor(params, sim), CompiledQuadrotor(params, sim))
+    span = params.pwm_max - params.pwm_min
+    hover = (params.hover_pwm - params.pwm_min) / span
+    for k in range(300):
+        cmd = MotorCommand(hover * 1.02, hover * 0.99, hover, hover * (1.0 + 0.01 * math.sin(0.05 * k)))
+        for p in plants:
+            if k == 50:
+                p.inject_fault("rear", FaultSpec("thrust", "stuck", p.t_s))
+            if k == 120:
+                p.inject_fault("left", FaultSpec("thrust", "loe", p.t_s, value=0.3))
+            if k == 200:
+                p.clear_faults("rear")
+            p.step(cmd)
+        a, b = (p.truth().columns() for p in plants)
+        assert a == b, k
+        assert np.array_equal(plants[0].lost_thrust_n(), plants[1].lost_thrust_n())
+        assert plants[0].nav() == plants[1].nav() and plants[0].servo_output_us() == plants[1].servo_output_us()
+    assert plants[1].lost_thrust_n()[2] > 0.0  # the loss on the left motor is in force
