@@ -1,0 +1,91 @@
+"""The quadrotor closed loop per law, reference against compiled engine, in the same run (issue 12, part 1).
+
+For each inner law, one shipped mission flown in process (:func:`uvpilot.sitl.inprocess.run_mission`, the
+steps ``uvpilot sim`` takes) on ``sim.engine: reference`` and on ``compiled``, ``--repeats`` times each; a
+run's cost per step is its lockstep wall time (the run's ``wall_time_s``: the loop, not loading the mission
+or the design) over its rows, and the table gives the median over the repeats. ``compiled`` is what the
+compiled engine does with that law: the whole run in one kernel call for quad-baseline and quad-normal, the
+reference law on the compiled plant for the others (no compiled twin yet). ``step-by-step`` is the compiled
+engine one period at a time (an observer forces it), as the daemon and the MAVLink SITL fly. The first
+call of each engine is not timed (kernels loaded, designs read from the user's cache; a cold design cache
+solves the LMIs first, minutes for the 4.2 and 4.4.5 designs).
+
+Run: PYTHONPATH=$PWD .venv/bin/python benchmarks/bench_quad_kernels.py [--repeats N] [--profile]
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import statistics
+import warnings
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import uvpilot.shipped
+from uvpilot.loading.missions import load_mission
+from uvpilot.sitl.inprocess import run_mission
+from uvpilot.vehicles.quadrotor.compiled_control import compiled_law_refusal
+
+warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
+#: law -> the mission it is timed on
+LAW_MISSIONS = {
+    "quad-baseline": "thesis/quad-4.1-scenario1-baseline.yaml",
+    "quad-normal": "thesis/quad-4.2-scenario3-normal.yaml",
+    "quad-fuzzy": "thesis/quad-4.1-scenario1.yaml",
+    "quad-aftc": "thesis/quad-4.2-scenario3.yaml",
+    "quad-lpv": "thesis/quad-4.4.5.yaml",
+    "quad-lqr": "thesis/quad-4.4.5-lqr.yaml",
+}
+
+
+def _engine(mission: Any, engine: str) -> Any:
+    return replace(mission, sim=replace(mission.sim, engine=engine))
+
+
+def _per_step_us(mission: Any, repeats: int, step_by_step: bool = False) -> tuple[float, int]:
+    """Median over ``repeats`` runs of the lockstep wall time per row, us; and the rows of a run."""
+    observe = (lambda plant, pipeline, out: None) if step_by_step else None
+    run_mission(mission, observe=observe)  # untimed: kernels and designs loaded
+    costs, rows = [], 0
+    for _ in range(repeats):
+        run = run_mission(mission, observe=observe)
+        rows = len(run.trace)
+        costs.append(run.summary.wall_time_s / rows * 1e6)
+    return statistics.median(costs), rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5, help="timed runs per law and engine (default 5)")
+    ap.add_argument("--profile", action="store_true", help="profile one reference run of quad-baseline's mission")
+    args = ap.parse_args()
+    header = ("law", "mission", "rows", "reference us", "compiled us", "ratio", "step-by-step us", "ratio",
+              "compiled engine")
+    table = []
+    for law, name in LAW_MISSIONS.items():
+        mission = load_mission(MISSIONS / name)
+        ref_us, rows = _per_step_us(_engine(mission, "reference"), args.repeats)
+        com_us, _ = _per_step_us(_engine(mission, "compiled"), args.repeats)
+        sbs_us, _ = _per_step_us(_engine(mission, "compiled"), args.repeats, step_by_step=True)
+        what = "whole run, one kernel call" if compiled_law_refusal(law) is None else "reference law, compiled plant"
+        table.append((law, Path(name).name, str(rows), f"{ref_us:.1f}", f"{com_us:.1f}", f"{ref_us / com_us:.1f}x",
+                      f"{sbs_us:.1f}", f"{ref_us / sbs_us:.1f}x", what))
+        print(f"  {law}: reference {ref_us:.1f} us/step, compiled {com_us:.1f}, step-by-step {sbs_us:.1f}", flush=True)
+    widths = [max(len(h), *(len(r[i]) for r in table)) for i, h in enumerate(header)]
+    print("  ".join(h.ljust(w) for h, w in zip(header, widths)))
+    print("  ".join("-" * w for w in widths))
+    for r in table:
+        print("  ".join(v.ljust(w) for v, w in zip(r, widths)))
+    if args.profile:
+        mission = _engine(load_mission(MISSIONS / LAW_MISSIONS["quad-baseline"]), "reference")
+        prof = cProfile.Profile()
+        prof.runcall(run_mission, mission)
+        pstats.Stats(prof).sort_stats("tottime").print_stats(15)
+
+
+if __name__ == "__main__":
+    main()
