@@ -25,7 +25,8 @@ from uvpilot.loading.missions import load_mission
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import MotorCommand
 from uvpilot.sitl.inprocess import run_mission
-from uvpilot.vehicles.quadrotor.compiled_control import CompiledQuadBaseline, CompiledQuadNormal, compiled_law_refusal
+from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadNormal,
+                                                         compiled_law_refusal)
 from uvpilot.vehicles.quadrotor.compiled_pipeline import CompiledQuadGncPipeline
 from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor, compiled_plant_refusal
 from uvpilot.vehicles.quadrotor.kind import QUADROTOR
@@ -40,10 +41,6 @@ NOT_COMPILED = {
     "thesis/quad-4.1-scenario1.yaml": "quad-fuzzy",
     "thesis/quad-4.1-scenario2.yaml": "quad-fuzzy",
     "thesis/quad-4.1-scenario3.yaml": "quad-fuzzy",
-    "thesis/quad-4.2-scenario1a.yaml": "quad-aftc",
-    "thesis/quad-4.2-scenario1b.yaml": "quad-aftc",
-    "thesis/quad-4.2-scenario2.yaml": "quad-aftc",
-    "thesis/quad-4.2-scenario3.yaml": "quad-aftc",
     "thesis/quad-4.4.5.yaml": "quad-lpv",
     "thesis/quad-4.4.5-lqr.yaml": "quad-lqr",
 }
@@ -62,10 +59,14 @@ def _quad_missions() -> list[str]:
     return names
 
 
-#: the compiled missions that end in a crash: the 4.2 normal law (no adaptive part) hovering 1 m up loses
-#: height at each 4.2 fault's onset and touches down faster than the gear's 0.5 m/s
+#: the compiled missions that end in a crash (its step and last truth row are compared too): 60 % lost on every
+#: motor (1a) leaves 4 x 0.4 x 6 N = 9.6 N and 50 % on the rear and left (1b) at most 2 x 3 + 2 x 3 = 12 N of level
+#: thrust (max_level_thrust_n), both below the 13.7 N weight, so either law comes down; the normal law, which does
+#: not compensate, also loses its 1 m of height at the 25-30 % faults of scenarios 2 and 3
 CRASHES = ("thesis/quad-4.2-scenario1a-normal.yaml", "thesis/quad-4.2-scenario1b-normal.yaml",
-           "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario3-normal.yaml")
+           "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario3-normal.yaml",
+           "thesis/quad-4.2-scenario1a.yaml", "thesis/quad-4.2-scenario1b.yaml")
+COMPILED_LAWS = (CompiledQuadBaseline, CompiledQuadNormal, CompiledQuadAdaptive)
 QUAD_MISSIONS = _quad_missions()
 COMPILED = [m for m in QUAD_MISSIONS if m not in NOT_COMPILED]
 
@@ -102,15 +103,15 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str, quad_synthesi
     assert type(QUADROTOR.plant(params, mission.sim)) is CompiledQuadrotor
     gnc = QUADROTOR.pipeline(params, mission, quad_synthesis_dir)
     assert type(gnc) is CompiledQuadGncPipeline
-    assert type(gnc.controller) in (CompiledQuadBaseline, CompiledQuadNormal)
+    assert type(gnc.controller) in COMPILED_LAWS
     ref = run_mission(_engine(mission, "reference"), cache_dir=quad_synthesis_dir)
     com = run_mission(mission, cache_dir=quad_synthesis_dir)  # compiled is the default
     _same_run(ref, com)
-    # the crash step and its last truth row are compared too
     assert com.summary.crashed == (name in CRASHES) and com.summary.completed == (name not in CRASHES)
 
 
-@pytest.mark.parametrize("name", ["quad-example.yaml", "thesis/quad-4.2-scenario2-normal.yaml"])
+@pytest.mark.parametrize("name", ["quad-example.yaml", "thesis/quad-4.2-scenario2-normal.yaml",
+                                  "thesis/quad-4.2-scenario2.yaml"])
 def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthesis_dir) -> None:
     """An observer makes run_mission step the pipeline and the plant one period at a time (as the daemon and
     the SITL do): the compiled inner law and plant against the reference."""
@@ -123,7 +124,7 @@ def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthes
 
     ref = run_mission(_engine(mission, "reference"), cache_dir=quad_synthesis_dir)
     com = run_mission(mission, cache_dir=quad_synthesis_dir, observe=observe)
-    assert seen[0] is CompiledQuadrotor and seen[1] in (CompiledQuadBaseline, CompiledQuadNormal)
+    assert seen[0] is CompiledQuadrotor and seen[1] in COMPILED_LAWS
     _same_run(ref, com)
 
 

@@ -1,6 +1,7 @@
 """The quadrotor's inner laws' per-step algebra, compiled: the Theorem 5 tracker (95) of
-:class:`uvpilot.control.quad_baseline.QuadBaseline` and the 4.2 normal controller (121) of
-:class:`uvpilot.control.quad_aftc.QuadNormalController`, with the shared PWM limits of
+:class:`uvpilot.control.quad_baseline.QuadBaseline`, the 4.2 normal controller (121) of
+:class:`uvpilot.control.quad_aftc.QuadNormalController` and the 4.2 adaptive FTTC (139)-(152) of
+:class:`uvpilot.control.quad_aftc.QuadAdaptiveController`, with the shared PWM limits of
 :func:`uvpilot.control.quad_pwm.limit_pwm`.
 
 The designs stay in Python: the gains come in as the reference's own arrays (the same memory layout,
@@ -18,11 +19,12 @@ from numba import njit
 
 from uvpilot.models.quadrotor import QuadrotorParams
 
-__all__ = ["limit_params", "limit_pwm", "baseline_step", "normal_step", "N_OUT"]
+__all__ = ["limit_params", "limit_pwm", "baseline_step", "normal_step", "aftc_step", "N_OUT", "N_AFTC_DIAG"]
 
 L_PWM_MIN, L_PWM_MAX, L_PWM_RATE, L_KM, L_HOVER_PWM, L_ARM, L_MOMENT, L_WM = range(8)
 O_PWM, O_SAT, O_RATE_SAT = 0, 4, 8
 N_OUT = 12
+N_AFTC_DIAG = 22
 
 
 def limit_params(q: QuadrotorParams) -> np.ndarray:
@@ -106,3 +108,80 @@ def normal_step(lp: np.ndarray, K: np.ndarray, C: np.ndarray, xi: np.ndarray, dF
         diag[i] = raw[i]
         diag[4 + i] = err[i]
         diag[8 + i] = xi[i]
+
+
+@njit(cache=True)
+def aftc_step(lp: np.ndarray, K: np.ndarray, C: np.ndarray, gamma: np.ndarray, bpe: np.ndarray, phi: np.ndarray,
+              gam: np.ndarray, pe: np.ndarray, est_p: np.ndarray, f: np.ndarray, e_prev: np.ndarray,
+              flags: np.ndarray, target: np.ndarray, xi: np.ndarray, dF: np.ndarray, pwm_prev: np.ndarray,
+              x: np.ndarray, r: np.ndarray, dt_s: float, out: np.ndarray, diag: np.ndarray) -> None:
+    """``QuadAdaptiveController.step``: the fault law (144) on e = s_hat - s (the shared estimator's (166) with
+    k_D, fed -e), the compensating input (152), the PWM limits, the target model (141) over the step with the
+    amplitude clip's deficit, the motor lag (8), ``xi += eps dt``.
+
+    ``est_p`` (16,) is the estimator's k_P, k_D, lower and upper per channel; ``flags[0]`` whether e(k-1) is
+    known and ``flags[1]`` whether the target model has started (else it starts at the plant, e = 0); ``phi``,
+    ``gam`` the ZOH of (141) for [du, f_hat, y_ref]. ``diag`` (22,) gets f_hat, u_n, the raw PWM, eps, the
+    integral, |e| and whether the projection acted."""
+    hover, km = lp[L_HOVER_PWM], lp[L_KM]
+    s = np.empty(20)
+    s[0:4] = xi
+    s[4:16] = x
+    s[16:20] = dF
+    if flags[1] == 0.0:
+        target[:] = s
+        flags[1] = 1.0
+    e = target - s
+    # AdaptiveFaultEstimator.step(dt_s, -e)
+    err_in = -e
+    de = np.zeros(20) if flags[0] == 0.0 else err_in - e_prev
+    e_prev[:] = err_in
+    flags[0] = 1.0
+    xi_pe = np.dot(err_in, pe) * dt_s + est_p[4:8] * np.dot(de, pe)
+    raw_f = f + est_p[0:4] * xi_pe
+    projected = False
+    for i in range(4):
+        lo, hi = est_p[8 + i], est_p[12 + i]
+        v = raw_f[i]
+        c = lo if v < lo else hi if v > hi else v
+        if c != v:
+            projected = True
+        f[i] = c
+    s_ref = np.zeros(20)
+    s_ref[4] = r[0]
+    s_ref[5] = r[1]
+    s_ref[6] = r[2]
+    s_ref[9] = r[3]
+    delivered = target.copy()
+    for i in range(4):
+        delivered[16 + i] = delivered[16 + i] - km * f[i]
+    r_target = np.dot(K, delivered - s_ref) - np.dot(bpe, f)  # r(t) of (151)
+    du = r_target - np.dot(gamma, e)  # (152)
+    pwm_raw = hover + du
+    limit_pwm(lp, pwm_raw, pwm_prev, dt_s, out)
+    u_in = np.empty(12)
+    for i in range(4):
+        v = pwm_raw[i]
+        c = lp[L_PWM_MIN] if v < lp[L_PWM_MIN] else lp[L_PWM_MAX] if v > lp[L_PWM_MAX] else v
+        u_in[i] = r_target[i] + (c - v)  # the amplitude clip's deficit
+        u_in[4 + i] = f[i]
+        u_in[8 + i] = r[i]
+    nxt = np.dot(phi, target) + np.dot(gam, u_in)
+    # the integrals advance by Euler as the plant's do
+    nxt[0:4] = target[0:4] + (r - np.dot(C, target[4:16])) * dt_s
+    target[:] = nxt
+    err = r - np.dot(C, x)
+    decay = math.exp(-lp[L_WM] * dt_s)
+    for i in range(4):
+        tgt = km * (out[O_PWM + i] - hover)
+        dF[i] = tgt + (dF[i] - tgt) * decay
+        xi[i] = xi[i] + err[i] * dt_s
+    u_n = hover + np.dot(K, s - s_ref)
+    for i in range(4):
+        diag[i] = f[i]
+        diag[4 + i] = u_n[i]
+        diag[8 + i] = pwm_raw[i]
+        diag[12 + i] = err[i]
+        diag[16 + i] = xi[i]
+    diag[20] = math.sqrt(np.dot(e, e))
+    diag[21] = 1.0 if projected else 0.0

@@ -23,11 +23,12 @@ import numpy as np
 from numba import njit
 
 from uvpilot.kernels import quad_control as kc
+from uvpilot.kernels import quad_fault_decision as kd
 from uvpilot.kernels import quad_plant as kq
 from uvpilot.kernels import quad_reference as kr
 from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
 
-__all__ = ["COLUMNS", "BASELINE", "NORMAL", "fly", "nav_values"]
+__all__ = ["COLUMNS", "BASELINE", "NORMAL", "AFTC", "fly", "nav_values"]
 
 COLUMNS = ("t_s", "north_m", "east_m", "up_m", "vn_mps", "ve_mps", "vu_mps", "roll_rad", "pitch_rad", "psi_rad",
            "north_ref_m", "east_ref_m", "up_ref_m", "psi_d_rad", "xtrack_m", "alt_error_m", "wp_dist_m",
@@ -35,7 +36,7 @@ COLUMNS = ("t_s", "north_m", "east_m", "up_m", "vn_mps", "ve_mps", "vu_mps", "ro
            "pwm_left", "pwm_right", "thrust_front_n", "thrust_rear_n", "thrust_left_n", "thrust_right_n",
            "motor_saturated", "mass_kg", "effectiveness")
 T_S, PSI, NORTH_REF, CMD, PWM, THRUST, MOTOR_SATURATED, MASS, EFFECTIVENESS = 0, 9, 10, 19, 23, 27, 31, 32, 33
-BASELINE, NORMAL = 0, 1
+BASELINE, NORMAL, AFTC = 0, 1, 2
 N_NAV = 13  # t, north, east, down, vn, ve, vd, roll, pitch, yaw, roll rate, pitch rate, yaw rate
 
 
@@ -101,7 +102,8 @@ def _guidance_row(cs: np.ndarray, go: np.ndarray, row: np.ndarray) -> None:
 def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarray, hover: np.ndarray, lands: bool,
         rp: np.ndarray, cs: np.ndarray,
         law: int, lp: np.ndarray, K: np.ndarray, C: np.ndarray, trim: np.ndarray, law_a: np.ndarray,
-        law_b: np.ndarray, law_pwm: np.ndarray, last: np.ndarray,
+        law_b: np.ndarray, law_pwm: np.ndarray, ax: tuple, reports: bool, dp: np.ndarray, ds: np.ndarray,
+        last: np.ndarray,
         qp: np.ndarray, mixer: np.ndarray, motor_p: np.ndarray, motor_s: np.ndarray, faults: np.ndarray,
         fault_rows: np.ndarray, battery: np.ndarray, payload: np.ndarray, forces: np.ndarray, ps: np.ndarray,
         step_index: int, dt_ms: int, nav: np.ndarray,
@@ -109,8 +111,10 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
         n_steps: int, rows: np.ndarray, reached_log: np.ndarray) -> tuple[int, int, int, int]:
     """Fly up to ``n_steps``; rows into ``rows``, (point, nav t) into ``reached_log``.
 
-    ``law_a``/``law_b`` are the law's state (the integrals and, for ``NORMAL``, the motor-lag copy), ``law_pwm``
-    its last PWM, ``last`` the command in force (4 normalised demands, then the pipeline's last PWM (4) and
+    ``law_a``/``law_b`` are the law's state (the integrals and, for ``NORMAL`` and ``AFTC``, the motor-lag copy),
+    ``law_pwm`` its last PWM, ``ax`` the arguments of :func:`uvpilot.kernels.quad_control.aftc_step` from Gamma to
+    the target model (``AFTC``; placeholders otherwise); with ``reports`` the fault decisions ``dp``/``ds``
+    (:mod:`uvpilot.kernels.quad_fault_decision`) take each step's f_hat, as the pipeline's fault report does; ``last`` the command in force (4 normalised demands, then the pipeline's last PWM (4) and
     whether the inner law is engaged); ``noise`` (draws, 12) the sample in force then the draws to come, with ``noise_index`` (the
     sample period's index, the row in force) advanced in place (``noise_period_s`` 0: no noise). Returns (rows,
     points reached, the plant's step index, 1 when completed, 2 when crashed, else 0).
@@ -122,7 +126,7 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
     ref = np.empty(4)
     go = np.empty(kr.N_GUIDANCE)
     out = np.zeros(kc.N_OUT)
-    diag = np.zeros(16)
+    diag = np.zeros(kc.N_AFTC_DIAG)
     work = np.zeros((kq.N_WORK, 12))
     meas = np.empty(12)
     n_rows = 0
@@ -165,8 +169,13 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
             ref[3] = psi + wrap_pi(-go[kr.G_YAW] - psi)
             if law == BASELINE:
                 kc.baseline_step(lp, K, C, trim, law_a, law_pwm, x12, ref, dt_s, out, diag)
-            else:
+            elif law == NORMAL:
                 kc.normal_step(lp, K, C, law_a, law_b, law_pwm, x12, ref, dt_s, out, diag)
+            else:
+                kc.aftc_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[4], ax[5], ax[6], ax[7], ax[8], ax[9], law_a,
+                             law_b, law_pwm, x12, ref, dt_s, out, diag)
+                if reports:
+                    kd.decide(dp, ds, dt_s, diag[0:4])
             for i in range(4):
                 pwm = out[kc.O_PWM + i]
                 last[4 + i] = pwm

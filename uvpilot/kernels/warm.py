@@ -134,15 +134,26 @@ def _warm_quad(kp: object) -> None:
     go = np.zeros(qr.N_GUIDANCE)
     qr.carrot_step(pts, one, one, one, np.zeros(2), rp, qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3),
                                                                          np.zeros(3), 0.0), 0.01, np.zeros(3), go)
+    from uvpilot.kernels import quad_fault_decision as qd
+
+    dp, ds = np.array([0.25, 0.1, 1.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05]), np.zeros(13)
+    ds[12] = -1.0
+    qd.decide(dp, ds, 0.01, np.zeros(4))
     for order in ("C", "F"):
-        for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20)):
+        for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20), (ql.AFTC, 20)):
             K = np.zeros((4, width), order=order)
-            out, diag = np.zeros(qc.N_OUT), np.zeros(16)
+            ax = (np.zeros((4, 20)), np.zeros((4, 4)), np.eye(20), np.zeros((20, 12)), np.zeros((20, 4)),
+                  np.concatenate([np.full(4, 1e-4), np.zeros(4), np.full(4, -0.01), np.full(4, 0.05)]), np.zeros(4),
+                  np.zeros(20), np.zeros(2), np.zeros(20))
+            out, diag = np.zeros(qc.N_OUT), np.zeros(qc.N_AFTC_DIAG)
             x, r = np.zeros(12), np.zeros(4)
             if law == ql.BASELINE:
                 qc.baseline_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
-            else:
+            elif law == ql.NORMAL:
                 qc.normal_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+            else:
+                qc.aftc_step(lp, K, C, *ax, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+                ax[8][:] = 0.0
             ps = qp.plant_state()
             ps[qp.P_X + 2] = 1.0
             qp.plant_step(p, mixer, motor_p, motor_s, faults, rows4, battery, payload, forces, ps, 0.03, 0.03, 0.03,
@@ -150,6 +161,6 @@ def _warm_quad(kp: object) -> None:
             cs = qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3), np.zeros(3), 0.0)
             rows = np.empty((51, len(ql.COLUMNS)))
             ql.fly(pts, one, one, one, np.zeros(2), False, rp, cs, law, lp, K, C, np.zeros(4), np.zeros(4),
-                   np.zeros(4), np.zeros(4), np.zeros(9), p, mixer, motor_p, motor_s, faults, rows4, battery, payload,
-                   forces, ps, 0, 10, np.zeros(ql.N_NAV), np.zeros((51, 12)), 0.01, np.array([-1.0, 0.0]), 50, rows,
-                   np.zeros((51, 2)))
+                   np.zeros(4), np.zeros(4), ax, law == ql.AFTC, dp, ds, np.zeros(9), p, mixer, motor_p, motor_s,
+                   faults, rows4, battery, payload, forces, ps, 0, 10, np.zeros(ql.N_NAV), np.zeros((51, 12)), 0.01,
+                   np.array([-1.0, 0.0]), 50, rows, np.zeros((51, 2)))

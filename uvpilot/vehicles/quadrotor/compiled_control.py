@@ -1,7 +1,8 @@
 """Compiled twins of the quadrotor's inner laws, chosen by the engine: :func:`make_inner_controller`.
 
 :class:`CompiledQuadBaseline` (``quad-baseline``, Theorem 5's tracker (95)) and
-:class:`CompiledQuadNormal` (``quad-normal``, the 4.2 normal controller (121)) are the reference
+:class:`CompiledQuadNormal` (``quad-normal``, the 4.2 normal controller (121)) and
+:class:`CompiledQuadAdaptive` (``quad-aftc``, the 4.2 adaptive FTTC (139)-(152)) are the reference
 classes with their ``step`` on :mod:`uvpilot.kernels.quad_control`: the design, ``reset`` (the
 bumpless start) and every property are the reference's own, and the step advances the reference's
 state arrays in place, to the bit. The other laws have no compiled twin yet;
@@ -17,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uvpilot.control.quad_aftc import QuadNormalController
+from uvpilot.control.quad_aftc import QuadAdaptiveController, QuadNormalController
 from uvpilot.control.quad_baseline import QuadBaseline
 from uvpilot.control.quad_tracking import QuadInnerController, make_quad_controller
 from uvpilot.kernels import quad_control as kc
@@ -25,13 +26,14 @@ from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.vehicles.quadrotor.schema import QUAD_ENGINES
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 
-__all__ = ["COMPILED_QUAD_LAWS", "CompiledQuadBaseline", "CompiledQuadNormal", "compiled_law_refusal",
+__all__ = ["COMPILED_QUAD_LAWS", "CompiledQuadBaseline", "CompiledQuadNormal", "CompiledQuadAdaptive",
+           "compiled_law_refusal",
            "make_inner_controller"]
 
 log = logging.getLogger(__name__)
 
 #: the laws with a compiled step
-COMPILED_QUAD_LAWS = ("quad-baseline", "quad-normal")
+COMPILED_QUAD_LAWS = ("quad-baseline", "quad-normal", "quad-aftc")
 
 
 def compiled_law_refusal(law: str) -> str | None:
@@ -49,6 +51,12 @@ def _vector(value: ArrayLike, size: int) -> np.ndarray:
     return arr
 
 
+def _kernel_gain(K: np.ndarray) -> np.ndarray:
+    """A writable copy of a design's gain in its own memory order (C or Fortran: the BLAS call, hence the sums,
+    stay the reference's), so the kernels see one array type whether the design was solved or read back."""
+    return np.array(K, dtype=np.float64, order="K")
+
+
 def _check_dt(dt_s: float) -> float:
     if not (dt_s > 0 and dt_s < float("inf")):
         raise ValueError(f"dt_s must be a finite number > 0, got {dt_s!r}")
@@ -63,13 +71,14 @@ class CompiledQuadBaseline(QuadBaseline):
     def __init__(self, quad: QuadrotorParams, gain: Any) -> None:
         super().__init__(quad, gain)
         self._lp = kc.limit_params(quad)
+        self._K_kernel = _kernel_gain(self._K)
         self._out = np.zeros(kc.N_OUT)
         self._diag_values = np.zeros(16)
 
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.baseline_step(self._lp, self._K, self._C, self._trim, self._integral, self._pwm, x, r, _check_dt(dt_s),
+        kc.baseline_step(self._lp, self._K_kernel, self._C, self._trim, self._integral, self._pwm, x, r, _check_dt(dt_s),
                          o, d)
         self._diag = {"wrench": d[0:4].copy(), "pwm_unclipped": d[4:8].copy(), "error": d[8:12].copy(),
                       "integral": d[12:16].copy(), "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0}
@@ -84,15 +93,71 @@ class CompiledQuadNormal(QuadNormalController):
     def __init__(self, design: Any) -> None:
         super().__init__(design)
         self._lp = kc.limit_params(design.quad)
+        self._K_kernel = _kernel_gain(design.K)
         self._out = np.zeros(kc.N_OUT)
         self._diag_values = np.zeros(12)
 
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.normal_step(self._lp, self._design.K, self._C, self._xi, self._dF, self._pwm, x, r, _check_dt(dt_s), o, d)
+        kc.normal_step(self._lp, self._K_kernel, self._C, self._xi, self._dF, self._pwm, x, r, _check_dt(dt_s), o, d)
         self._diag = {"pwm_unclipped": d[0:4].copy(), "error": d[4:8].copy(), "integral": d[8:12].copy(),
                       "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0, "f_hat": np.zeros(4)}
+        return o[0:4].copy(), dict(self._diag)
+
+
+class CompiledQuadAdaptive(QuadAdaptiveController):
+    """:class:`QuadAdaptiveController` with its step compiled (:func:`uvpilot.kernels.quad_control.aftc_step`);
+    its estimator's f_hat and e(k-1) are advanced in place."""
+
+    engine = "compiled"
+
+    def __init__(self, design: Any) -> None:
+        super().__init__(design)
+        self._lp = kc.limit_params(design.quad)
+        self._K_kernel, self._gamma_kernel = _kernel_gain(design.K), _kernel_gain(design.Gamma)
+        self._bpe = _kernel_gain(self._bpe)
+        est = self.estimator
+        self._est_p = np.concatenate([est._k_p, est._k_d, est._lo, est._hi])
+        self._out = np.zeros(kc.N_OUT)
+        self._diag_values = np.zeros(kc.N_AFTC_DIAG)
+
+    def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
+        super().reset(state, pwm)
+        self._e_prev = np.zeros(20)
+        self._flags = np.zeros(2)  # e(k-1) known, the target model started
+        self._target_s = np.zeros(20)
+
+    def _discretize(self, dt_s: float) -> None:
+        """The reference's ZOH, held C-contiguous for the kernels (slices of one exponential otherwise)."""
+        if self._dt_cached != dt_s:
+            super()._discretize(dt_s)
+            self._phi, self._gam = np.ascontiguousarray(self._phi), np.ascontiguousarray(self._gam)
+
+    def kernel_arrays(self, dt_s: float) -> tuple:
+        """The arguments of :func:`uvpilot.kernels.quad_control.aftc_step` before the state and reference, in its
+        order (the ZOH for ``dt_s`` made first)."""
+        self._discretize(dt_s)
+        return (self._lp, self._K_kernel, self._C, self._gamma_kernel, self._bpe, self._phi, self._gam, self.estimator._pe, self._est_p,
+                self.estimator._f, self._e_prev, self._flags, self._target_s, self._xi, self._dF, self._pwm)
+
+    def kernel_done(self) -> None:
+        """The reference's views of the state after kernel steps: e(k-1) and the target model, once started."""
+        if self._flags[0]:
+            self.estimator._e_prev = self._e_prev
+        if self._flags[1]:
+            self._target = self._target_s
+
+    def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
+        x, r = _vector(state, 12), _vector(reference, 4)
+        o, d = self._out, self._diag_values
+        kc.aftc_step(*self.kernel_arrays(_check_dt(dt_s)), x, r, float(dt_s), o, d)
+        self.kernel_done()
+        pwm_raw, u_n = d[8:12].copy(), d[4:8].copy()
+        self._diag = {"pwm_unclipped": pwm_raw, "error": d[12:16].copy(), "integral": d[16:20].copy(),
+                      "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0, "f_hat": d[0:4].copy(),
+                      "u_n": u_n, "u_ad": pwm_raw - u_n, "error_norm": float(d[20]),
+                      "projection_active": bool(d[21])}
         return o[0:4].copy(), dict(self._diag)
 
 
@@ -113,5 +178,7 @@ def make_inner_controller(law: str, quad: QuadrotorParams, cache_dir: str | Path
     warm_announced(log)
     if isinstance(ref, QuadBaseline):
         return CompiledQuadBaseline(quad, ref.gain)
+    if isinstance(ref, QuadAdaptiveController):
+        return CompiledQuadAdaptive(ref.design)
     assert isinstance(ref, QuadNormalController)
     return CompiledQuadNormal(ref.design)

@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
+from uvpilot.kernels import quad_fault_decision as kd
 from uvpilot.kernels import quad_loop as kl
 from uvpilot.kernels import quad_reference as kr
 from uvpilot.models.quadrotor import from_nav_state
 from uvpilot.models.signals import MotorCommand
-from uvpilot.vehicles.quadrotor.compiled_control import CompiledQuadBaseline, CompiledQuadNormal
+from uvpilot.vehicles.quadrotor.compiled_control import CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadNormal
 from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor
 from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
 
@@ -31,12 +32,18 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
 
     engine = "compiled"
 
-    def _law_arrays(self) -> tuple | None:
+    def _law_arrays(self, dt_s: float) -> tuple | None:
+        """The inner law's arguments of :func:`uvpilot.kernels.quad_loop.fly` (None: it has no compiled step)."""
         ctl = self.controller  # swap_controller may have put another law in
+        if type(ctl) is CompiledQuadAdaptive:
+            a = ctl.kernel_arrays(dt_s)
+            return (kl.AFTC, a[0], a[1], a[2], np.zeros(4), a[13], a[14], a[15], a[3:13])
+        placeholders = (np.zeros((4, 20)), np.zeros((4, 4)), np.zeros((20, 20)), np.zeros((20, 12)), np.zeros((20, 4)),
+                        np.zeros(16), np.zeros(4), np.zeros(20), np.zeros(2), np.zeros(20))
         if type(ctl) is CompiledQuadBaseline:
-            return kl.BASELINE, ctl._lp, ctl._K, ctl._C, ctl._trim, ctl._integral, np.zeros(4), ctl._pwm
+            return kl.BASELINE, ctl._lp, ctl._K_kernel, ctl._C, ctl._trim, ctl._integral, np.zeros(4), ctl._pwm, placeholders
         if type(ctl) is CompiledQuadNormal:
-            return kl.NORMAL, ctl._lp, ctl._design.K, ctl._C, np.zeros(4), ctl._xi, ctl._dF, ctl._pwm
+            return kl.NORMAL, ctl._lp, ctl._K_kernel, ctl._C, np.zeros(4), ctl._xi, ctl._dF, ctl._pwm, placeholders
         return None
 
     def fly(self, plant: Any, route: Any, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
@@ -45,7 +52,8 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
         None, with nothing done, unless ``plant`` is a :class:`CompiledQuadrotor` that has not crashed, the
         inner law is compiled and ``trace`` has the quadrotor's columns.
         """
-        if (not isinstance(plant, CompiledQuadrotor) or plant.crashed() or self._law_arrays() is None
+        if (not isinstance(plant, CompiledQuadrotor) or plant.crashed()
+                or type(self.controller) not in (CompiledQuadBaseline, CompiledQuadNormal, CompiledQuadAdaptive)
                 or tuple(trace.names) != kl.COLUMNS):
             return None
         nav = plant.nav()
@@ -54,8 +62,11 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
             self.controller.reset(from_nav_state(nav), self._last_pwm if self._engaged else None)
             self.faults.reset()
             self._engaged, self._reengage = True, False
-        law = self._law_arrays()
+        law = self._law_arrays(plant.dt_s)
         assert law is not None
+        decider = self.faults.decider
+        reports = len(decider.channels) == kd.N_CHANNELS
+        dp, ds = kd.decider_arrays(decider) if reports else (np.zeros(11), np.zeros(13))
         ref = self.reference
         qroute = ref.route
         assert qroute is not None
@@ -71,9 +82,16 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
         rows = np.empty((n_steps + 1, len(kl.COLUMNS)))
         reached_log = np.zeros((n_steps + 1, 2))
         n, n_reached, step_index, status = kl.fly(
-            pts, kinds, speeds, radii, hover, qroute.lands, rp, cs, *law, last, *plant.kernel_state(), nav_v, noise,
+            pts, kinds, speeds, radii, hover, qroute.lands, rp, cs, *law, reports, dp, ds, last,
+            *plant.kernel_state(), nav_v, noise,
             period_s, noise_index, n_steps, rows, reached_log)
         plant.noise_taken(noise, noise_index)
+        if type(self.controller) is CompiledQuadAdaptive:
+            self.controller.kernel_done()
+        if reports:
+            kd.decider_update(decider, ds)
+            f_hat = self.controller.estimator.estimate  # the last step's f_hat, as the report took it
+            self.faults._values = {e.name: float(v) for e, v in zip(self.faults.estimates, f_hat)}
         plant.step_index = step_index
         if status == 2:
             plant._crash_t_s = plant.t_s
