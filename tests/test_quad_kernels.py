@@ -202,3 +202,49 @@ def test_nav_values_are_the_wire_rounded_nav_state() -> None:
         assert tuple(out) == (nav.t_s, nav.north_m, nav.east_m, nav.down_m, nav.vn_mps, nav.ve_mps, nav.vd_mps,
                               nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s, nav.pitch_rate_rad_s,
                               nav.yaw_rate_rad_s)
+
+
+def test_fault_decisions_detect_after_the_hold_and_isolate_the_largest() -> None:
+    """Four channels of full scale 0.05 PWM: 0.02 (40 %, above the 25 % detection) on front and 0.03 on left for
+    1 s (100 steps of 0.01 s) detects both, and isolates left (the larger); the reference decides the same."""
+    from uvpilot.fdd.fault_decision import FaultChannel, FaultDecider
+    from uvpilot.kernels import quad_fault_decision as kd
+
+    decider = FaultDecider([FaultChannel(n, 0.0, 0.05) for n in ("FRONT", "REAR", "LEFT", "RIGHT")])
+    reference = FaultDecider(decider.channels)
+    dp, ds = kd.decider_arrays(decider)
+    est = np.array([0.02, 0.0, 0.03, math.nan])
+    for k in range(100):
+        kd.decide(dp, ds, 0.01, est)
+        ref = reference.step(0.01, est.tolist())
+        assert ref.detected == tuple(bool(v) for v in ds[0:4]), k
+        assert (-1 if ref.isolated is None else ref.isolated) == ds[12], k
+        assert ref.detected == ((True, False, True, False) if k == 99 else (False,) * 4), k
+    kd.decider_update(decider, ds)
+    assert decider.decisions.detected == (True, False, True, False) and decider.decisions.isolated == 2
+    assert decider.decisions == reference.decisions
+
+
+def test_the_adaptive_law_at_rest_and_against_the_reference(quad_synthesis_dir) -> None:
+    """At hover on the reference with e = 0 the adaptive law (152) is the hover PWM and f_hat stays 0; off it,
+    the compiled step gives the reference's numbers step after step (the state of a 25 % loss on the rear motor
+    seen as a sagging, pitching vehicle)."""
+    from uvpilot.control.quad_aftc import QuadAdaptiveController, design_quad_aftc
+    from uvpilot.vehicles.quadrotor.compiled_control import CompiledQuadAdaptive
+
+    design = design_quad_aftc(Q, cache=SynthesisCache(quad_synthesis_dir))
+    ref, law = QuadAdaptiveController(design), CompiledQuadAdaptive(design)
+    pwm, d = law.step(0.01, hover_state(), np.zeros(4))
+    assert np.allclose(pwm, Q.hover_pwm, rtol=1e-12) and np.array_equal(d["f_hat"], np.zeros(4))
+    law.reset()
+    x = hover_state(0.0, 0.0, 1.0)
+    for k in range(200):
+        x[2] -= 1e-4 * k
+        x[4] = 0.002 * math.sin(0.1 * k)
+        r = np.array([0.0, 0.0, 1.0, 0.0])
+        a, da = ref.step(0.01, x, r)
+        b, db = law.step(0.01, x, r)
+        assert np.array_equal(a, b), k
+        assert all(np.array_equal(da[key], db[key]) for key in da), k
+    assert np.array_equal(ref.target_model_state, law.target_model_state)
+    assert np.array_equal(ref.fault_estimate, law.fault_estimate) and np.any(law.fault_estimate != 0.0)
