@@ -25,8 +25,8 @@ from uvpilot.loading.missions import load_mission
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import MotorCommand
 from uvpilot.sitl.inprocess import run_mission
-from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadNormal,
-                                                         compiled_law_refusal)
+from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadLpv,
+                                                         CompiledQuadNormal, compiled_law_refusal)
 from uvpilot.vehicles.quadrotor.compiled_pipeline import CompiledQuadGncPipeline
 from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor, compiled_plant_refusal
 from uvpilot.vehicles.quadrotor.kind import QUADROTOR
@@ -41,8 +41,6 @@ NOT_COMPILED = {
     "thesis/quad-4.1-scenario1.yaml": "quad-fuzzy",
     "thesis/quad-4.1-scenario2.yaml": "quad-fuzzy",
     "thesis/quad-4.1-scenario3.yaml": "quad-fuzzy",
-    "thesis/quad-4.4.5.yaml": "quad-lpv",
-    "thesis/quad-4.4.5-lqr.yaml": "quad-lqr",
 }
 
 
@@ -66,7 +64,7 @@ def _quad_missions() -> list[str]:
 CRASHES = ("thesis/quad-4.2-scenario1a-normal.yaml", "thesis/quad-4.2-scenario1b-normal.yaml",
            "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario3-normal.yaml",
            "thesis/quad-4.2-scenario1a.yaml", "thesis/quad-4.2-scenario1b.yaml")
-COMPILED_LAWS = (CompiledQuadBaseline, CompiledQuadNormal, CompiledQuadAdaptive)
+COMPILED_LAWS = (CompiledQuadBaseline, CompiledQuadNormal, CompiledQuadAdaptive, CompiledQuadLpv)
 QUAD_MISSIONS = _quad_missions()
 COMPILED = [m for m in QUAD_MISSIONS if m not in NOT_COMPILED]
 
@@ -111,7 +109,7 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str, quad_synthesi
 
 
 @pytest.mark.parametrize("name", ["quad-example.yaml", "thesis/quad-4.2-scenario2-normal.yaml",
-                                  "thesis/quad-4.2-scenario2.yaml"])
+                                  "thesis/quad-4.2-scenario2.yaml", "thesis/quad-4.4.5.yaml"])
 def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthesis_dir) -> None:
     """An observer makes run_mission step the pipeline and the plant one period at a time (as the daemon and
     the SITL do): the compiled inner law and plant against the reference."""

@@ -1,7 +1,8 @@
 """The quadrotor's inner laws' per-step algebra, compiled: the Theorem 5 tracker (95) of
 :class:`uvpilot.control.quad_baseline.QuadBaseline`, the 4.2 normal controller (121) of
-:class:`uvpilot.control.quad_aftc.QuadNormalController` and the 4.2 adaptive FTTC (139)-(152) of
-:class:`uvpilot.control.quad_aftc.QuadAdaptiveController`, with the shared PWM limits of
+:class:`uvpilot.control.quad_aftc.QuadNormalController`, the 4.2 adaptive FTTC (139)-(152) of
+:class:`uvpilot.control.quad_aftc.QuadAdaptiveController` and the 4.4.5 LPV law (185), (194) on the filter (228)
+and observer of :class:`uvpilot.control.quad_lpv.QuadLpvController` (K_lqr too), with the shared PWM limits of
 :func:`uvpilot.control.quad_pwm.limit_pwm`.
 
 The designs stay in Python: the gains come in as the reference's own arrays (the same memory layout,
@@ -19,12 +20,14 @@ from numba import njit
 
 from uvpilot.models.quadrotor import QuadrotorParams
 
-__all__ = ["limit_params", "limit_pwm", "baseline_step", "normal_step", "aftc_step", "N_OUT", "N_AFTC_DIAG"]
+__all__ = ["limit_params", "limit_pwm", "baseline_step", "normal_step", "aftc_step", "lpv_step", "N_OUT", "N_AFTC_DIAG",
+           "N_LPV_DIAG"]
 
 L_PWM_MIN, L_PWM_MAX, L_PWM_RATE, L_KM, L_HOVER_PWM, L_ARM, L_MOMENT, L_WM = range(8)
 O_PWM, O_SAT, O_RATE_SAT = 0, 4, 8
 N_OUT = 12
 N_AFTC_DIAG = 22
+N_LPV_DIAG = 30
 
 
 def limit_params(q: QuadrotorParams) -> np.ndarray:
@@ -185,3 +188,34 @@ def aftc_step(lp: np.ndarray, K: np.ndarray, C: np.ndarray, gamma: np.ndarray, b
         diag[16 + i] = xi[i]
     diag[20] = math.sqrt(np.dot(e, e))
     diag[21] = 1.0 if projected else 0.0
+
+
+@njit(cache=True)
+def lpv_step(lp: np.ndarray, K: np.ndarray, C: np.ndarray, phi: np.ndarray, gamma: np.ndarray, L: np.ndarray,
+             obs_B: np.ndarray, fp: np.ndarray, obs_x: np.ndarray, filt: np.ndarray, integral: np.ndarray,
+             pwm_prev: np.ndarray, y: np.ndarray, r: np.ndarray, dt_s: float, out: np.ndarray,
+             diag: np.ndarray) -> None:
+    """``QuadLpvController.step``: (185) on the observer's prediction ``u = trim + K(delta) [int eps; x_hat]``,
+    the PWM limits, the pose through the filter (228), the observer's exact ZOH update (``phi``, ``gamma``) with
+    the PWM sent, then ``int eps += eps dt``. ``fp`` is the filter's bandwidth, the observer's trim and the law's;
+    ``diag`` (30,) gets the estimate used, the filtered pose, the raw PWM, eps and the new integral."""
+    x_hat = obs_x[0:12].copy()
+    err = r - np.dot(C, x_hat)
+    xa = np.empty(16)
+    xa[0:4] = integral
+    xa[4:16] = x_hat
+    pwm_raw = fp[2] + np.dot(K, xa)
+    limit_pwm(lp, pwm_raw, pwm_prev, dt_s, out)
+    a = math.exp(-fp[0] * dt_s)  # LowPassFilter.step
+    for i in range(6):
+        filt[i] = a * filt[i] + (1.0 - a) * y[i]
+    du = out[O_PWM:O_PWM + 4] - fp[1]
+    nxt = np.dot(phi, obs_x) + np.dot(gamma, np.dot(obs_B, du) + np.dot(L, filt))
+    obs_x[:] = nxt
+    for i in range(4):
+        integral[i] = integral[i] + err[i] * dt_s
+    diag[0:12] = x_hat
+    diag[12:18] = filt
+    diag[18:22] = pwm_raw
+    diag[22:26] = err
+    diag[26:30] = integral

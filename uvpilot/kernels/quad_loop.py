@@ -28,7 +28,7 @@ from uvpilot.kernels import quad_plant as kq
 from uvpilot.kernels import quad_reference as kr
 from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
 
-__all__ = ["COLUMNS", "BASELINE", "NORMAL", "AFTC", "fly", "nav_values"]
+__all__ = ["COLUMNS", "BASELINE", "NORMAL", "AFTC", "LPV", "fly", "nav_values"]
 
 COLUMNS = ("t_s", "north_m", "east_m", "up_m", "vn_mps", "ve_mps", "vu_mps", "roll_rad", "pitch_rad", "psi_rad",
            "north_ref_m", "east_ref_m", "up_ref_m", "psi_d_rad", "xtrack_m", "alt_error_m", "wp_dist_m",
@@ -36,7 +36,7 @@ COLUMNS = ("t_s", "north_m", "east_m", "up_m", "vn_mps", "ve_mps", "vu_mps", "ro
            "pwm_left", "pwm_right", "thrust_front_n", "thrust_rear_n", "thrust_left_n", "thrust_right_n",
            "motor_saturated", "mass_kg", "effectiveness")
 T_S, PSI, NORTH_REF, CMD, PWM, THRUST, MOTOR_SATURATED, MASS, EFFECTIVENESS = 0, 9, 10, 19, 23, 27, 31, 32, 33
-BASELINE, NORMAL, AFTC = 0, 1, 2
+BASELINE, NORMAL, AFTC, LPV = 0, 1, 2, 3
 N_NAV = 13  # t, north, east, down, vn, ve, vd, roll, pitch, yaw, roll rate, pitch rate, yaw rate
 
 
@@ -113,7 +113,8 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
 
     ``law_a``/``law_b`` are the law's state (the integrals and, for ``NORMAL`` and ``AFTC``, the motor-lag copy),
     ``law_pwm`` its last PWM, ``ax`` the arguments of :func:`uvpilot.kernels.quad_control.aftc_step` from Gamma to
-    the target model (``AFTC``; placeholders otherwise); with ``reports`` the fault decisions ``dp``/``ds``
+    the target model (``AFTC``), or of :func:`uvpilot.kernels.quad_control.lpv_step` from phi to the filter's
+    output with a placeholder after ``obs_B`` and two at the end (``LPV``; placeholders otherwise); with ``reports`` the fault decisions ``dp``/``ds``
     (:mod:`uvpilot.kernels.quad_fault_decision`) take each step's f_hat, as the pipeline's fault report does; ``last`` the command in force (4 normalised demands, then the pipeline's last PWM (4) and
     whether the inner law is engaged); ``noise`` (draws, 12) the sample in force then the draws to come, with ``noise_index`` (the
     sample period's index, the row in force) advanced in place (``noise_period_s`` 0: no noise). Returns (rows,
@@ -126,7 +127,7 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
     ref = np.empty(4)
     go = np.empty(kr.N_GUIDANCE)
     out = np.zeros(kc.N_OUT)
-    diag = np.zeros(kc.N_AFTC_DIAG)
+    diag = np.zeros(kc.N_LPV_DIAG)
     work = np.zeros((kq.N_WORK, 12))
     meas = np.empty(12)
     n_rows = 0
@@ -171,6 +172,9 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
                 kc.baseline_step(lp, K, C, trim, law_a, law_pwm, x12, ref, dt_s, out, diag)
             elif law == NORMAL:
                 kc.normal_step(lp, K, C, law_a, law_b, law_pwm, x12, ref, dt_s, out, diag)
+            elif law == LPV:
+                kc.lpv_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[5], ax[6], ax[7], law_a, law_pwm, x12, ref, dt_s,
+                            out, diag)
             else:
                 kc.aftc_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[4], ax[5], ax[6], ax[7], ax[8], ax[9], law_a,
                              law_b, law_pwm, x12, ref, dt_s, out, diag)

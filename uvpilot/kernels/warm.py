@@ -140,20 +140,25 @@ def _warm_quad(kp: object) -> None:
     ds[12] = -1.0
     qd.decide(dp, ds, 0.01, np.zeros(4))
     for order in ("C", "F"):
-        for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20), (ql.AFTC, 20)):
+        for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20), (ql.AFTC, 20), (ql.LPV, 16)):
             K = np.zeros((4, width), order=order)
             ax = (np.zeros((4, 20)), np.zeros((4, 4)), np.eye(20), np.zeros((20, 12)), np.zeros((20, 4)),
                   np.concatenate([np.full(4, 1e-4), np.zeros(4), np.full(4, -0.01), np.full(4, 0.05)]), np.zeros(4),
                   np.zeros(20), np.zeros(2), np.zeros(20))
-            out, diag = np.zeros(qc.N_OUT), np.zeros(qc.N_AFTC_DIAG)
+            out, diag = np.zeros(qc.N_OUT), np.zeros(qc.N_LPV_DIAG)
             x, r = np.zeros(12), np.zeros(4)
             if law == ql.BASELINE:
                 qc.baseline_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
             elif law == ql.NORMAL:
                 qc.normal_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
-            else:
+            elif law == ql.AFTC:
                 qc.aftc_step(lp, K, C, *ax, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
                 ax[8][:] = 0.0
+            else:
+                ax = (np.eye(18), np.zeros((18, 18)), np.zeros((18, 6)), np.zeros((18, 4)), ax[4],
+                      np.array([30.0, 0.03, 0.03]), np.zeros(18), np.zeros(6), np.zeros(4), np.zeros(20))
+                qc.lpv_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[5], ax[6], ax[7], np.zeros(4), np.zeros(4), x, r,
+                            0.01, out, diag)
             ps = qp.plant_state()
             ps[qp.P_X + 2] = 1.0
             qp.plant_step(p, mixer, motor_p, motor_s, faults, rows4, battery, payload, forces, ps, 0.03, 0.03, 0.03,

@@ -1,39 +1,43 @@
 """Compiled twins of the quadrotor's inner laws, chosen by the engine: :func:`make_inner_controller`.
 
-:class:`CompiledQuadBaseline` (``quad-baseline``, Theorem 5's tracker (95)) and
-:class:`CompiledQuadNormal` (``quad-normal``, the 4.2 normal controller (121)) and
-:class:`CompiledQuadAdaptive` (``quad-aftc``, the 4.2 adaptive FTTC (139)-(152)) are the reference
+:class:`CompiledQuadBaseline` (``quad-baseline``, Theorem 5's tracker (95)), :class:`CompiledQuadNormal`
+(``quad-normal``, the 4.2 normal controller (121)), :class:`CompiledQuadAdaptive` (``quad-aftc``, the 4.2
+adaptive FTTC (139)-(152)) and :class:`CompiledQuadLpv` (``quad-lpv`` and ``quad-lqr``, the 4.4.5 law on
+its filter and observer) are the reference
 classes with their ``step`` on :mod:`uvpilot.kernels.quad_control`: the design, ``reset`` (the
 bumpless start) and every property are the reference's own, and the step advances the reference's
-state arrays in place, to the bit. The other laws have no compiled twin yet;
+state arrays in place, to the bit. ``quad-fuzzy`` has no compiled twin yet;
 :func:`compiled_law_refusal` says so and :func:`make_inner_controller` builds the reference and logs it.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uvpilot.control.quad_aftc import QuadAdaptiveController, QuadNormalController
-from uvpilot.control.quad_baseline import QuadBaseline
-from uvpilot.control.quad_tracking import QuadInnerController, make_quad_controller
+from uvpilot.control.quad_aftc import QuadAdaptiveController, QuadNormalController, design_quad_aftc
+from uvpilot.control.quad_baseline import QuadBaseline, baseline_problem
+from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvParams, lpv_problem
+from uvpilot.control.quad_tracking import QuadInnerController, ScheduledQuadController, make_quad_controller
+from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.kernels import quad_control as kc
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.vehicles.quadrotor.schema import QUAD_ENGINES
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 
-__all__ = ["COMPILED_QUAD_LAWS", "CompiledQuadBaseline", "CompiledQuadNormal", "CompiledQuadAdaptive",
-           "compiled_law_refusal",
-           "make_inner_controller"]
+__all__ = ["COMPILED_QUAD_LAWS", "COMPILED_CONTROLLERS", "CompiledQuadBaseline", "CompiledQuadNormal",
+           "CompiledQuadAdaptive", "CompiledQuadLpv", "compiled_law_refusal", "make_inner_controller"]
 
 log = logging.getLogger(__name__)
 
 #: the laws with a compiled step
-COMPILED_QUAD_LAWS = ("quad-baseline", "quad-normal", "quad-aftc")
+COMPILED_QUAD_LAWS = ("quad-baseline", "quad-normal", "quad-aftc", "quad-lpv", "quad-lqr")
+
 
 
 def compiled_law_refusal(law: str) -> str | None:
@@ -78,8 +82,8 @@ class CompiledQuadBaseline(QuadBaseline):
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.baseline_step(self._lp, self._K_kernel, self._C, self._trim, self._integral, self._pwm, x, r, _check_dt(dt_s),
-                         o, d)
+        kc.baseline_step(self._lp, self._K_kernel, self._C, self._trim, self._integral, self._pwm, x, r,
+                         _check_dt(dt_s), o, d)
         self._diag = {"wrench": d[0:4].copy(), "pwm_unclipped": d[4:8].copy(), "error": d[8:12].copy(),
                       "integral": d[12:16].copy(), "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0}
         return o[0:4].copy(), dict(self._diag)
@@ -138,8 +142,9 @@ class CompiledQuadAdaptive(QuadAdaptiveController):
         """The arguments of :func:`uvpilot.kernels.quad_control.aftc_step` before the state and reference, in its
         order (the ZOH for ``dt_s`` made first)."""
         self._discretize(dt_s)
-        return (self._lp, self._K_kernel, self._C, self._gamma_kernel, self._bpe, self._phi, self._gam, self.estimator._pe, self._est_p,
-                self.estimator._f, self._e_prev, self._flags, self._target_s, self._xi, self._dF, self._pwm)
+        est = self.estimator
+        return (self._lp, self._K_kernel, self._C, self._gamma_kernel, self._bpe, self._phi, self._gam, est._pe,
+                self._est_p, est._f, self._e_prev, self._flags, self._target_s, self._xi, self._dF, self._pwm)
 
     def kernel_done(self) -> None:
         """The reference's views of the state after kernel steps: e(k-1) and the target model, once started."""
@@ -161,6 +166,81 @@ class CompiledQuadAdaptive(QuadAdaptiveController):
         return o[0:4].copy(), dict(self._diag)
 
 
+class CompiledQuadLpv(QuadLpvController):
+    """:class:`QuadLpvController` with its step compiled (:func:`uvpilot.kernels.quad_control.lpv_step`); the
+    observer's estimate and the filter's output are advanced in place."""
+
+    engine = "compiled"
+
+    def __init__(self, quad: QuadrotorParams, gain: Any, params: QuadLpvParams = QuadLpvParams(),
+                 fixed_vertex: tuple[float, float] | None = None) -> None:
+        self._lp = kc.limit_params(quad)
+        self._out, self._diag_values = np.zeros(kc.N_OUT), np.zeros(kc.N_LPV_DIAG)
+        self._maps_dt: float | None = None
+        super().__init__(quad, gain, params, fixed_vertex)
+
+    def _refresh(self) -> None:
+        super()._refresh()
+        self._K_kernel = _kernel_gain(self._gain)
+        self._fp = np.array([self._params.filter_bandwidth_rad_s, self._obs_trim, self._trim])
+        self._maps_dt = None  # the observer's B moved
+
+    def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
+        super().reset(state, pwm)
+        self._observer._x = np.ascontiguousarray(self._observer._x, dtype=np.float64)
+
+    def kernel_arrays(self, dt_s: float) -> tuple:
+        """The arguments of :func:`uvpilot.kernels.quad_control.lpv_step` before the measurement, in its order
+        (the observer's ZOH for ``dt_s`` made first, held C-contiguous)."""
+        obs = self._observer
+        if self._maps_dt != dt_s:
+            phi, gamma = obs._maps(dt_s)
+            self._phi_c, self._gamma_c = np.ascontiguousarray(phi), np.ascontiguousarray(gamma)
+            self._L_c, self._B_c = np.ascontiguousarray(obs._L), np.ascontiguousarray(self._obs_B)
+            self._maps_dt = dt_s
+        return (self._lp, self._K_kernel, self._C, self._phi_c, self._gamma_c, self._L_c, self._B_c, self._fp,
+                obs._x, self._filter._y, self._integral, self._pwm)
+
+    def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
+        y, r = _vector(state, 12), _vector(reference, 4)
+        o, d = self._out, self._diag_values
+        kc.lpv_step(*self.kernel_arrays(_check_dt(dt_s)), y, r, float(dt_s), o, d)
+        self._diag = {"estimate": d[0:12].copy(), "filtered": d[12:18].copy(), "mu": self._mu.copy(),
+                      "trim_pwm": self._trim, "pwm_unclipped": d[18:22].copy(), "error": d[22:26].copy(),
+                      "integral": d[26:30].copy(), "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0}
+        return o[0:4].copy(), dict(self._diag)
+
+
+def _compiled_baseline(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
+    return CompiledQuadBaseline(quad, cache.tracking(baseline_problem(quad)))
+
+
+def _compiled_normal(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
+    return CompiledQuadNormal(design_quad_aftc(quad, cache=cache))
+
+
+def _compiled_aftc(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
+    return CompiledQuadAdaptive(design_quad_aftc(quad, cache=cache))
+
+
+def _compiled_lpv(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
+    return CompiledQuadLpv(quad, cache.polytopic(lpv_problem(quad)))
+
+
+def _compiled_lqr(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
+    return CompiledQuadLpv(quad, cache.polytopic(lpv_problem(quad)), QuadLpvParams(), fixed_vertex=NOMINAL_VERTEX)
+
+
+#: law -> factory of its compiled twin, as :data:`uvpilot.control.quad_tracking.QUAD_CONTROLLERS` builds the reference
+COMPILED_CONTROLLERS: dict[str, Callable[[QuadrotorParams, SynthesisCache], QuadInnerController]] = {
+    "quad-baseline": _compiled_baseline,
+    "quad-normal": _compiled_normal,
+    "quad-aftc": _compiled_aftc,
+    "quad-lpv": _compiled_lpv,
+    "quad-lqr": _compiled_lqr,
+}
+
+
 def make_inner_controller(law: str, quad: QuadrotorParams, cache_dir: str | Path | None = None,
                           schedule: tuple[float, float] | None = None,
                           engine: str = "compiled") -> QuadInnerController:
@@ -168,17 +248,14 @@ def make_inner_controller(law: str, quad: QuadrotorParams, cache_dir: str | Path
     ``engine`` is ``compiled`` and the law has a twin (else the reference, and the log says why)."""
     if engine not in QUAD_ENGINES:
         raise ValueError(f"engine must be one of {QUAD_ENGINES}, got {engine!r}")
-    ref = make_quad_controller(law, quad, cache_dir, schedule)
-    if engine != "compiled":
-        return ref
-    reason = compiled_law_refusal(law)
-    if reason is not None:
-        log.warning("quadrotor inner law: reference engine: %s", reason)
-        return ref
+    reason = compiled_law_refusal(law) if engine == "compiled" else None
+    if engine != "compiled" or reason is not None:
+        if reason is not None:
+            log.warning("quadrotor inner law: reference engine: %s", reason)
+        return make_quad_controller(law, quad, cache_dir, schedule)
     warm_announced(log)
-    if isinstance(ref, QuadBaseline):
-        return CompiledQuadBaseline(quad, ref.gain)
-    if isinstance(ref, QuadAdaptiveController):
-        return CompiledQuadAdaptive(ref.design)
-    assert isinstance(ref, QuadNormalController)
-    return CompiledQuadNormal(ref.design)
+    ctl = COMPILED_CONTROLLERS[law](quad, SynthesisCache(cache_dir))
+    if isinstance(ctl, ScheduledQuadController):  # as make_quad_controller schedules the reference
+        mass_kg, eta = (quad.mass_kg, 1.0) if schedule is None else schedule
+        ctl.schedule(float(mass_kg), float(eta))
+    return ctl

@@ -20,11 +20,15 @@ from uvpilot.kernels import quad_loop as kl
 from uvpilot.kernels import quad_reference as kr
 from uvpilot.models.quadrotor import from_nav_state
 from uvpilot.models.signals import MotorCommand
-from uvpilot.vehicles.quadrotor.compiled_control import CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadNormal
+from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadLpv,
+                                                         CompiledQuadNormal)
 from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor
 from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
 
 __all__ = ["CompiledQuadGncPipeline"]
+
+#: the inner laws :meth:`CompiledQuadGncPipeline.fly` flies in the kernel
+COMPILED = (CompiledQuadBaseline, CompiledQuadNormal, CompiledQuadAdaptive, CompiledQuadLpv)
 
 
 class CompiledQuadGncPipeline(QuadGncPipeline):
@@ -40,6 +44,10 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
             return (kl.AFTC, a[0], a[1], a[2], np.zeros(4), a[13], a[14], a[15], a[3:13])
         placeholders = (np.zeros((4, 20)), np.zeros((4, 4)), np.zeros((20, 20)), np.zeros((20, 12)), np.zeros((20, 4)),
                         np.zeros(16), np.zeros(4), np.zeros(20), np.zeros(2), np.zeros(20))
+        if type(ctl) is CompiledQuadLpv:
+            a = ctl.kernel_arrays(dt_s)
+            ax = (a[3], a[4], a[5], a[6], np.zeros((4, 20)), a[7], a[8], a[9], np.zeros(4), np.zeros(20))
+            return kl.LPV, a[0], a[1], a[2], np.zeros(4), a[10], np.zeros(4), a[11], ax
         if type(ctl) is CompiledQuadBaseline:
             return kl.BASELINE, ctl._lp, ctl._K_kernel, ctl._C, ctl._trim, ctl._integral, np.zeros(4), ctl._pwm, placeholders
         if type(ctl) is CompiledQuadNormal:
@@ -53,7 +61,7 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
         inner law is compiled and ``trace`` has the quadrotor's columns.
         """
         if (not isinstance(plant, CompiledQuadrotor) or plant.crashed()
-                or type(self.controller) not in (CompiledQuadBaseline, CompiledQuadNormal, CompiledQuadAdaptive)
+                or type(self.controller) not in COMPILED
                 or tuple(trace.names) != kl.COLUMNS):
             return None
         nav = plant.nav()
