@@ -2,9 +2,9 @@
 engines (every trace column within 1e-12; in practice to the bit).
 
 The compiled plant (:class:`CompiledQuadrotor`) simulates every shipped world, so every mission flies it;
-the laws with a compiled step (quad-baseline, quad-normal) fly the whole run in one kernel call
-(:meth:`CompiledQuadGncPipeline.fly`), the others (listed in NOT_COMPILED with the refusal) fly the
-reference law on the compiled plant. The step-by-step path (what the daemon and the MAVLink lockstep run,
+the laws with a compiled step (all but quad-fuzzy) fly the whole run in one kernel call
+(:meth:`CompiledQuadGncPipeline.fly`), quad-fuzzy's missions (listed in NOT_COMPILED with the refusal)
+fly the reference law on the compiled plant. The step-by-step path (what the daemon and the MAVLink lockstep run,
 forced here by an observer) is checked against the reference too, and the plant's run-time interface
 (an injected fault, a repair) step for step.
 """
@@ -87,8 +87,10 @@ def _same_run(ref, com) -> None:
 
 def test_the_lists_cover_every_shipped_quadrotor_mission() -> None:
     assert set(NOT_COMPILED) <= set(QUAD_MISSIONS)
-    # the default law, a landing, the 4.2 comparison law with noise and a force disturbance are compiled
-    for name in ("quad-example.yaml", "thesis/quad-4.1-scenario3-baseline.yaml", "thesis/quad-4.2-scenario2-normal.yaml"):
+    # compiled: the default law with a take-off and a landing, noise, the 4.2 laws with a force disturbance,
+    # the 4.4.5 law with a payload and a drained battery
+    for name in ("quad-example.yaml", "thesis/quad-4.1-scenario3-baseline.yaml",
+                 "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario2.yaml", "thesis/quad-4.4.5.yaml"):
         assert name in COMPILED
     for name, law in NOT_COMPILED.items():
         assert law in compiled_law_refusal(load_mission(MISSIONS / name).quad_law)
@@ -184,3 +186,17 @@ def test_injected_faults_and_repairs_match_the_reference() -> None:
         assert np.array_equal(plants[0].lost_thrust_n(), plants[1].lost_thrust_n())
         assert plants[0].nav() == plants[1].nav() and plants[0].servo_output_us() == plants[1].servo_output_us()
     assert plants[1].lost_thrust_n()[2] > 0.0  # the loss on the left motor is in force
+
+
+@pytest.mark.parametrize("engine, pipeline", [("compiled", CompiledQuadGncPipeline), ("reference", QuadGncPipeline)])
+def test_loop_engine_of_a_configuration_chooses_the_pipeline(engine: str, pipeline: type, tmp_path: Path,
+                                                             quad_synthesis_dir) -> None:
+    from uvpilot.loading.configs import load_config
+
+    text = (Path(uvpilot.shipped.__file__).parent / "config" / "quad-sitl.yaml").read_text()
+    assert "loop: {rate_hz: 100, lockstep: true}" in text
+    path = tmp_path / "quad.yaml"
+    path.write_text(text.replace("lockstep: true}", f"lockstep: true, engine: {engine}}}"))
+    config = load_config(path)
+    params = QUADROTOR.load_params(QUADROTOR.params_name(config))
+    assert type(QUADROTOR.pipeline(params, config, quad_synthesis_dir)) is pipeline

@@ -248,3 +248,29 @@ def test_the_adaptive_law_at_rest_and_against_the_reference(quad_synthesis_dir) 
         assert all(np.array_equal(da[key], db[key]) for key in da), k
     assert np.array_equal(ref.target_model_state, law.target_model_state)
     assert np.array_equal(ref.fault_estimate, law.fault_estimate) and np.any(law.fault_estimate != 0.0)
+
+
+def test_the_lpv_law_at_rest_asks_for_its_trim(quad_synthesis_dir) -> None:
+    """4.4.5 with the 0.2 kg payload and 80 % battery: at hover at the origin, observer and filter at rest there
+    and zero integrals, (185) is the scheduled trim m g / (4 eta K_m) = 1.6 x 9.81 / (4 x 0.8 x 120) = 0.040875;
+    off it, the compiled step gives the reference's numbers step after step."""
+    from uvpilot.control.quad_lpv import QuadLpvController, lpv_problem
+    from uvpilot.vehicles.quadrotor.compiled_control import CompiledQuadLpv
+
+    gain = SynthesisCache(quad_synthesis_dir).polytopic(lpv_problem(Q))
+    ref, law = QuadLpvController(Q, gain), CompiledQuadLpv(Q, gain)
+    for c in (ref, law):
+        c.schedule(1.6, 0.8)
+        c.reset(pwm=1.6 * 9.81 / (4 * 0.8 * 120.0))
+    pwm, _ = law.step(0.01, hover_state(), np.zeros(4))
+    assert np.allclose(pwm, 0.040875, rtol=1e-12)
+    law.reset(pwm=0.040875)
+    ref.reset(pwm=0.040875)
+    rng = np.random.default_rng(5)
+    for k in range(100):
+        y = hover_state(*rng.normal(size=3) * 0.01)
+        r = np.array([0.0, 0.0, 1.0, 0.0])
+        a, da = ref.step(0.01, y, r)
+        b, db = law.step(0.01, y, r)
+        assert np.array_equal(a, b) and all(np.array_equal(da[key], db[key]) for key in da), k
+    assert np.array_equal(ref.observer.estimate, law.observer.estimate)

@@ -1,4 +1,5 @@
-"""The fault decisions on the quadrotor's per-motor estimates, compiled: :class:`uvpilot.fdd.fault_decision.FaultDecider`.
+"""The fault decisions on the quadrotor's per-motor estimates, compiled:
+:class:`uvpilot.fdd.fault_decision.FaultDecider` on four channels.
 
 Parameters ``dp`` (``D_*``, then the channels' nominal values and full scales), state ``ds``: per channel
 whether a fault is detected, how long the changing condition has held, the last deviation, then the

@@ -1,7 +1,9 @@
 """A whole in-process quadrotor run in one call: :func:`fly` (``uvpilot sim`` of a quadrotor mission).
 
-Each step is :func:`uvpilot.sitl.inprocess._lockstep`'s with :class:`uvpilot.vehicles.quadrotor.pipeline.QuadGncPipeline`
-flying ``quad-baseline`` or ``quad-normal`` and the plant :class:`uvpilot.vehicles.quadrotor.compiled_plant.CompiledQuadrotor`:
+Each step is :func:`uvpilot.sitl.inprocess._lockstep`'s with
+:class:`uvpilot.vehicles.quadrotor.pipeline.QuadGncPipeline` flying a compiled inner law (quad-baseline,
+quad-normal, quad-aftc with its fault decisions, quad-lpv or quad-lqr) and the plant
+:class:`uvpilot.vehicles.quadrotor.compiled_plant.CompiledQuadrotor`:
 the navigation solution at MAVLink float32 precision (sensor noise added from pre-drawn samples, one per
 sample period as :class:`uvpilot.models.sensor_noise.SampledGaussianNoise` draws them), the carrot
 (:func:`uvpilot.kernels.quad_reference.carrot_step`), the heading reference unwrapped about the vehicle's yaw,
@@ -111,14 +113,16 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
         n_steps: int, rows: np.ndarray, reached_log: np.ndarray) -> tuple[int, int, int, int]:
     """Fly up to ``n_steps``; rows into ``rows``, (point, nav t) into ``reached_log``.
 
-    ``law_a``/``law_b`` are the law's state (the integrals and, for ``NORMAL`` and ``AFTC``, the motor-lag copy),
-    ``law_pwm`` its last PWM, ``ax`` the arguments of :func:`uvpilot.kernels.quad_control.aftc_step` from Gamma to
-    the target model (``AFTC``), or of :func:`uvpilot.kernels.quad_control.lpv_step` from phi to the filter's
-    output with a placeholder after ``obs_B`` and two at the end (``LPV``; placeholders otherwise); with ``reports`` the fault decisions ``dp``/``ds``
-    (:mod:`uvpilot.kernels.quad_fault_decision`) take each step's f_hat, as the pipeline's fault report does; ``last`` the command in force (4 normalised demands, then the pipeline's last PWM (4) and
-    whether the inner law is engaged); ``noise`` (draws, 12) the sample in force then the draws to come, with ``noise_index`` (the
-    sample period's index, the row in force) advanced in place (``noise_period_s`` 0: no noise). Returns (rows,
-    points reached, the plant's step index, 1 when completed, 2 when crashed, else 0).
+    ``law_a``/``law_b`` are the law's state (the integrals and, for ``NORMAL`` and ``AFTC``, the motor-lag
+    copy), ``law_pwm`` its last PWM, ``ax`` the arguments of :func:`uvpilot.kernels.quad_control.aftc_step`
+    from Gamma to the target model (``AFTC``), or of :func:`uvpilot.kernels.quad_control.lpv_step` from phi
+    to the filter's output with a placeholder after ``obs_B`` and two at the end (``LPV``; placeholders
+    otherwise); with ``reports`` the fault decisions ``dp``/``ds`` (:mod:`uvpilot.kernels.quad_fault_decision`)
+    take each step's f_hat, as the pipeline's fault report does; ``last`` the command in force (4 normalised
+    demands, then the pipeline's last PWM (4) and whether the inner law is engaged); ``noise`` (draws, 12) the
+    sample in force then the draws to come, with ``noise_index`` (the sample period's index, the row in force)
+    advanced in place (``noise_period_s`` 0: no noise). Returns (rows, points reached, the plant's step index,
+    1 when completed, 2 when crashed, else 0).
     """
     dt_s = dt_ms / 1000.0
     span = lp[kc.L_PWM_MAX] - lp[kc.L_PWM_MIN]

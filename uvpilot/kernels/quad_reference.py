@@ -52,7 +52,8 @@ def reference_params(params: QuadReferenceParams, speed_override_mps: float | No
 def carrot_state(target: int, s: float, arrived: bool, hover_clock_s: float, finished: bool, leg_start: np.ndarray,
                  carrot: np.ndarray, yaw_rad: float) -> np.ndarray:
     cs = np.zeros(N_CARROT)
-    cs[C_TARGET], cs[C_S], cs[C_ARRIVED], cs[C_HOVER_CLOCK], cs[C_FINISHED] = target, s, arrived, hover_clock_s, finished
+    cs[C_TARGET], cs[C_S], cs[C_ARRIVED] = target, s, arrived
+    cs[C_HOVER_CLOCK], cs[C_FINISHED] = hover_clock_s, finished
     cs[C_LEG_START:C_LEG_START + 3] = leg_start
     cs[C_CARROT:C_CARROT + 3] = carrot
     cs[C_YAW] = yaw_rad

@@ -49,7 +49,8 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
             ax = (a[3], a[4], a[5], a[6], np.zeros((4, 20)), a[7], a[8], a[9], np.zeros(4), np.zeros(20))
             return kl.LPV, a[0], a[1], a[2], np.zeros(4), a[10], np.zeros(4), a[11], ax
         if type(ctl) is CompiledQuadBaseline:
-            return kl.BASELINE, ctl._lp, ctl._K_kernel, ctl._C, ctl._trim, ctl._integral, np.zeros(4), ctl._pwm, placeholders
+            return (kl.BASELINE, ctl._lp, ctl._K_kernel, ctl._C, ctl._trim, ctl._integral, np.zeros(4), ctl._pwm,
+                    placeholders)
         if type(ctl) is CompiledQuadNormal:
             return kl.NORMAL, ctl._lp, ctl._K_kernel, ctl._C, np.zeros(4), ctl._xi, ctl._dF, ctl._pwm, placeholders
         return None

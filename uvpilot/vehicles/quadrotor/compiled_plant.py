@@ -174,7 +174,8 @@ class CompiledQuadrotor(SimulatedQuadrotor):
     def truth(self) -> QuadTruth:
         ps = self._ps
         nav = to_nav_state(ps[kq.P_X:kq.P_X + 12], self.t_s)
-        sat = bool(np.any(ps[kq.P_PWM_SAT:kq.P_PWM_SAT + 4] != 0.0) or np.any(ps[kq.P_RATE_SAT:kq.P_RATE_SAT + 4] != 0.0))
+        sat = bool(np.any(ps[kq.P_PWM_SAT:kq.P_PWM_SAT + 4] != 0.0)
+                   or np.any(ps[kq.P_RATE_SAT:kq.P_RATE_SAT + 4] != 0.0))
         t_s = self.t_s
         return QuadTruth(
             t_s=t_s, north_m=nav.north_m, east_m=nav.east_m, up_m=-nav.down_m, vn_mps=nav.vn_mps,
