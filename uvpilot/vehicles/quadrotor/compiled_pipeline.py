@@ -59,12 +59,15 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
         """A whole lockstep run in one kernel call, rows into ``trace``; (completed, the (point, t_s) reached).
 
         None, with nothing done, unless ``plant`` is a :class:`CompiledQuadrotor` that has not crashed, the
-        inner law is compiled and ``trace`` has the quadrotor's columns.
+        inner law is compiled (and estimates the faults the pipeline reports, if it reports any) and ``trace``
+        has the quadrotor's columns.
         """
         if (not isinstance(plant, CompiledQuadrotor) or plant.crashed()
                 or type(self.controller) not in COMPILED
                 or tuple(trace.names) != kl.COLUMNS):
             return None
+        if self.faults.decider.channels and type(self.controller) is not CompiledQuadAdaptive:
+            return None  # quad-aftc's report over another law (a fallback): the step-by-step loop decides on NaNs
         nav = plant.nav()
         self.start(route, nav)
         if nav.is_finite() and self._reengage:  # the first step's bumpless start, as QuadGncPipeline.step does it
