@@ -6,7 +6,8 @@ full and cut to its first half. The cost per step ("us") is the marginal one: th
 time (the run's ``wall_time_s``: the loop, not loading the mission or the design) less the half run's, over
 the rows between, so one-off work inside the loop (a law's first ZOH discretisation, about 20 ms for the
 4.2 and 4.4.5 laws; drawing the noise ahead) is left out on both engines; "whole run ratio" is the ratio of
-wall time over rows with it in. The table gives medians over the repeats. ``compiled`` is what the
+wall time over rows with it in, "best-of ratio" that of the least whole costs over the repeats (on a shared
+machine the other processes only ever add time). The other columns are medians over the repeats. ``compiled`` is what the
 compiled engine does with that law: the whole run in one kernel call for quad-baseline and quad-normal, the
 reference law on the compiled plant for the others (no compiled twin yet). ``step-by-step`` is the compiled
 engine one period at a time (an observer forces it), as the daemon and the MAVLink SITL fly. The first
@@ -54,10 +55,11 @@ def _half(mission: Any, rows: int) -> Any:
     return replace(mission, sim=replace(mission.sim, duration_s=(rows // 2) * mission.sim.dt_s))
 
 
-def _per_step_us(mission: Any, repeats: int, step_by_step: bool = False) -> tuple[float, float, int]:
-    """Medians over ``repeats`` of a run's cost per step, us: marginal (the full run less its first half, over
-    the rows between: what each further step costs, one-off set-up such as a law's first discretisation left
-    out on both engines) and whole (the lockstep wall time over the rows); and the rows of a run."""
+def _per_step_us(mission: Any, repeats: int, step_by_step: bool = False) -> tuple[float, float, float, int]:
+    """A run's cost per step over ``repeats``, us: the median marginal cost (the full run less its first half,
+    over the rows between: what each further step costs, one-off set-up such as a law's first discretisation
+    left out on both engines), the median and the least whole cost (the lockstep wall time over the rows);
+    and the rows of a run."""
     observe = (lambda plant, pipeline, out: None) if step_by_step else None
     rows = len(run_mission(mission, observe=observe).trace)  # untimed: kernels and designs loaded
     half = _half(mission, rows)
@@ -66,25 +68,26 @@ def _per_step_us(mission: Any, repeats: int, step_by_step: bool = False) -> tupl
         full, part = run_mission(mission, observe=observe), run_mission(half, observe=observe)
         marginal.append((full.summary.wall_time_s - part.summary.wall_time_s) / (len(full.trace) - len(part.trace)))
         whole.append(full.summary.wall_time_s / len(full.trace))
-    return statistics.median(marginal) * 1e6, statistics.median(whole) * 1e6, rows
+    return statistics.median(marginal) * 1e6, statistics.median(whole) * 1e6, min(whole) * 1e6, rows
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=5, help="timed runs per law and engine (default 5)")
+    ap.add_argument("--repeats", type=int, default=7, help="timed runs per law and engine (default 7)")
     ap.add_argument("--profile", action="store_true", help="profile one reference run of quad-baseline's mission")
     args = ap.parse_args()
-    header = ("law", "mission", "rows", "reference us", "compiled us", "ratio", "whole run ratio",
+    header = ("law", "mission", "rows", "reference us", "compiled us", "ratio", "whole run ratio", "best-of ratio",
               "step-by-step us", "ratio", "compiled engine")
     table = []
     for law, name in LAW_MISSIONS.items():
         mission = load_mission(MISSIONS / name)
-        ref_us, ref_whole, rows = _per_step_us(_engine(mission, "reference"), args.repeats)
-        com_us, com_whole, _ = _per_step_us(_engine(mission, "compiled"), args.repeats)
-        sbs_us, _, _ = _per_step_us(_engine(mission, "compiled"), args.repeats, step_by_step=True)
+        ref_us, ref_whole, ref_best, rows = _per_step_us(_engine(mission, "reference"), args.repeats)
+        com_us, com_whole, com_best, _ = _per_step_us(_engine(mission, "compiled"), args.repeats)
+        sbs_us, _, _, _ = _per_step_us(_engine(mission, "compiled"), args.repeats, step_by_step=True)
         what = "whole run, one kernel call" if compiled_law_refusal(law) is None else "reference law, compiled plant"
         table.append((law, Path(name).name, str(rows), f"{ref_us:.1f}", f"{com_us:.1f}", f"{ref_us / com_us:.1f}x",
-                      f"{ref_whole / com_whole:.1f}x", f"{sbs_us:.1f}", f"{ref_us / sbs_us:.1f}x", what))
+                      f"{ref_whole / com_whole:.1f}x", f"{ref_best / com_best:.1f}x", f"{sbs_us:.1f}",
+                      f"{ref_us / sbs_us:.1f}x", what))
         print(f"  {law}: reference {ref_us:.1f} us/step ({ref_whole:.1f} whole), compiled {com_us:.1f} "
               f"({com_whole:.1f}), step-by-step {sbs_us:.1f}", flush=True)
     widths = [max(len(h), *(len(r[i]) for r in table)) for i, h in enumerate(header)]
