@@ -167,3 +167,70 @@ def warm_kernels() -> None:
     fw_plant.warm()
     fw_lqr.warm()
     fw_mrac.warm()
+    _warm_quad(kp)
+
+
+def _warm_quad(kp: object) -> None:
+    """The quadrotor's kernels on a made-up airframe, route and 0.5 s of flight, for the gains as they come
+    from the designs (C-ordered, and Fortran-ordered as the 4.2 design's K is)."""
+    from uvpilot.kernels import quad_control as qc
+    from uvpilot.kernels import quad_loop as ql
+    from uvpilot.kernels import quad_plant as qp
+    from uvpilot.kernels import quad_reference as qr
+
+    p = np.array([1.4, 9.81, 0.03, 0.03, 0.04, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.0, 0.05, math.inf, 0.7, 0.5,
+                  0.5, 1e-9, 100.0, 0.0343, 15.0, 0.2, 0.02])
+    mixer = np.eye(4)
+    motor_p = np.array([0.0, 5.0, 15.0, 1500.0, 5.0])
+    motor_s = np.zeros((4, kp.N_ACTUATOR_STATE))  # type: ignore[attr-defined]
+    faults = np.zeros((0, kp.N_FAULT_COLUMNS))  # type: ignore[attr-defined]
+    rows4 = np.zeros(5)
+    battery = np.array([qp.B_NONE, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    payload = np.zeros((0, 2))
+    forces = np.zeros((0, 5))
+    work = np.zeros((qp.N_WORK, 12))
+    qp.effectiveness(battery, 0.0)
+    qp.mass_kg(p, payload, 0.0)
+    lp = np.array([0.0, 0.05, math.inf, 100.0, 0.0343, 0.2, 0.02, 15.0])
+    C = np.zeros((4, 12))
+    pts = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]])
+    one = np.ones(2)
+    rp = np.array([2.0, 0.5, 0.03, 1.0, math.nan])
+    go = np.zeros(qr.N_GUIDANCE)
+    qr.carrot_step(pts, one, one, one, np.zeros(2), rp, qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3),
+                                                                         np.zeros(3), 0.0), 0.01, np.zeros(3), go)
+    from uvpilot.kernels import quad_fault_decision as qd
+
+    dp, ds = np.array([0.25, 0.1, 1.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05]), np.zeros(13)
+    ds[12] = -1.0
+    qd.decide(dp, ds, 0.01, np.zeros(4))
+    for order in ("C", "F"):
+        for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20), (ql.AFTC, 20), (ql.LPV, 16)):
+            K = np.zeros((4, width), order=order)
+            ax = (np.zeros((4, 20)), np.zeros((4, 4)), np.eye(20), np.zeros((20, 12)), np.zeros((20, 4)),
+                  np.concatenate([np.full(4, 1e-4), np.zeros(4), np.full(4, -0.01), np.full(4, 0.05)]), np.zeros(4),
+                  np.zeros(20), np.zeros(2), np.zeros(20))
+            out, diag = np.zeros(qc.N_OUT), np.zeros(qc.N_LPV_DIAG)
+            x, r = np.zeros(12), np.zeros(4)
+            if law == ql.BASELINE:
+                qc.baseline_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+            elif law == ql.NORMAL:
+                qc.normal_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+            elif law == ql.AFTC:
+                qc.aftc_step(lp, K, C, *ax, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+                ax[8][:] = 0.0
+            else:
+                ax = (np.eye(18), np.zeros((18, 18)), np.zeros((18, 6)), np.zeros((18, 4)), ax[4],
+                      np.array([30.0, 0.03, 0.03]), np.zeros(18), np.zeros(6), np.zeros(4), np.zeros(20))
+                qc.lpv_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[5], ax[6], ax[7], np.zeros(4), np.zeros(4), x, r,
+                            0.01, out, diag)
+            ps = qp.plant_state()
+            ps[qp.P_X + 2] = 1.0
+            qp.plant_step(p, mixer, motor_p, motor_s, faults, rows4, battery, payload, forces, ps, 0.03, 0.03, 0.03,
+                          0.03, 0.01, work)
+            cs = qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3), np.zeros(3), 0.0)
+            rows = np.empty((51, len(ql.COLUMNS)))
+            ql.fly(pts, one, one, one, np.zeros(2), False, rp, cs, law, lp, K, C, np.zeros(4), np.zeros(4),
+                   np.zeros(4), np.zeros(4), ax, law == ql.AFTC, dp, ds, np.zeros(9), p, mixer, motor_p, motor_s,
+                   faults, rows4, battery, payload, forces, ps, 0, 10, np.zeros(ql.N_NAV), np.zeros((51, 12)), 0.01,
+                   np.array([-1.0, 0.0]), 50, rows, np.zeros((51, 2)))
