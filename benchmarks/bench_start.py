@@ -6,7 +6,7 @@ in a fresh interpreter per repetition (``--reps``, medians printed): the imports
 context: configuration, pipeline, designs from their cache; a SITL's plant), and within the build
 numba's part: its import and its first cached-kernel load (numba's own one-time set-up) against
 the kernels themselves. Whether the role imported numba at all is printed beside it: only the
-roles that step compiled kernels (a USV, a fixed wing) should.
+roles that step compiled kernels should (every vehicle kind's, on its default engine).
 
 The kernel cache is the user's (``uvpilot.kernels.cache``); a cold one compiles on the first
 repetition, which is reported and left out of the medians. Printed, never asserted.
@@ -29,8 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 ROLES = {
     "usv daemon": ("daemon", "config/usv-sitl.yaml", True),
     "usv sitl": ("plant", "missions/lake-survey.yaml", True),
-    "quadrotor daemon": ("daemon", "config/quad-sitl.yaml", False),
-    "quadrotor sitl": ("plant", "missions/quad-example.yaml", False),
+    "quadrotor daemon": ("daemon", "config/quad-sitl.yaml", True),
+    "quadrotor sitl": ("plant", "missions/quad-example.yaml", True),
     "fixed-wing daemon": ("daemon", "config/fixedwing-sitl.yaml", True),
     "fixed-wing sitl": ("plant", "missions/fixedwing-square.yaml", True),
     "ground-station tool": ("gcs", "", False),

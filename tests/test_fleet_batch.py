@@ -244,6 +244,25 @@ def test_a_batch_refuses_what_it_cannot_step_and_says_why():
         UsvFleetBatch([fresh_pipe], [plant], [0], capacity=10)
 
 
+def test_a_batch_refuses_the_lpv_plant_and_the_adaptive_ftc_law():
+    """The batch steps every boat with the los-heading GNC step and the 3-DOF plant step; the campaign's
+    compiled LPV plant (178) and adaptive-ftc law must fly the per-vehicle path, which runs their kernels."""
+    from uvpilot.loading.catalogue import load_vessel
+    from uvpilot.loading.missions import load_mission
+    from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline
+    from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
+    from uvpilot.vehicles.usv.pipeline import GncParams
+
+    mission = load_mission(ROOT / "missions" / "campaigns" / "usv-rudder.yaml")
+    vessel = load_vessel(mission.vessel)
+    pipe = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control))
+    plant = CompiledUsv(vessel, mission.sim)
+    pipe.start(mission.route(), plant.nav())
+    assert "LPV model (178)" in batch_refusal(pipe, plant)
+    _, los_plant = _pairs()[0]
+    assert "adaptive-ftc" in batch_refusal(pipe, los_plant)
+
+
 # ------------------------------------------------------------------ separations: compiled = numpy
 
 def _both(names, obstacles):

@@ -1,7 +1,8 @@
 """What a process loads before its loop (issue 12, section 4): a daemon's compiled pipeline only the GNC step
 kernels, a SITL's compiled plant only the plant kernels, ``uvpilot sim`` the whole-run kernel where it flies;
-and a process that steps no compiled kernels (a quadrotor daemon or SITL, a ground-station tool) does not
-import numba at all (about 0.2 s of import and 0.5 s of first load that it would never use).
+and a process that steps no compiled kernels (a ground-station tool) does not import numba at all (about
+0.2 s of import and 0.5 s of first load that it would never use); every vehicle kind's daemon and SITL
+steps compiled kernels now, on its default engine.
 
 Each case runs in a fresh interpreter (this session warmed every kernel at collection) and reads which
 kernels hold compiled code afterwards: numba's ``Dispatcher.signatures`` lists what a process loaded or
@@ -93,12 +94,13 @@ _NUMBA_PROBE = textwrap.dedent("""
 
 
 @pytest.mark.parametrize(("what", "path", "numba"), [
-    ("daemon", "config/quad-sitl.yaml", False),
-    ("plant", "missions/quad-example.yaml", False),
+    ("daemon", "config/quad-sitl.yaml", True),  # the compiled quadrotor twin
+    ("plant", "missions/quad-example.yaml", True),
     ("daemon", "config/fixedwing-sitl.yaml", True),  # the compiled fixed-wing twin
     ("plant", "missions/fixedwing-square.yaml", True),
     ("tools", "missions/lake-survey.yaml", False),  # a USV mission read by a ground-station tool
-    ("daemon", "config/usv-sitl.yaml", True),  # the compiled USV does import it (so the probe can tell)
+    ("tools", "missions/quad-example.yaml", False),
+    ("daemon", "config/usv-sitl.yaml", True),
 ])
 def test_only_a_process_that_steps_compiled_kernels_imports_numba(what: str, path: str, numba: bool) -> None:
     r = subprocess.run([sys.executable, "-c", _NUMBA_PROBE, what, str(ROOT / path)], capture_output=True, text=True,

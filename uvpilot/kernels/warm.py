@@ -1,8 +1,9 @@
 """Compile (or load from the cache) the kernels before a loop needs them: :func:`warm_kernels` (all),
 or one process's share: :func:`warm_gnc_kernels` (a USV daemon's GNC step), :func:`warm_plant_kernels`
 (a USV SITL's plant), :func:`warm_loop_kernel` (``uvpilot sim``'s whole USV run),
-:func:`warm_fleet_kernels` (a world's batch and separations) and :func:`warm_fixedwing_kernels` (the
-fixed-wing twin's).
+:func:`warm_fleet_kernels` (a world's batch and separations), :func:`warm_fixedwing_kernels` (the
+fixed-wing twin's) and :func:`warm_quad_kernels` (the quadrotor's). A new kernel goes into the part of
+the process that steps it (and so into :func:`warm_kernels`).
 
 A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
 never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
@@ -19,7 +20,18 @@ import numpy as np
 from uvpilot.kernels.cache import kernel_cache_dir
 
 __all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "warm_fleet_kernels",
-           "warm_fixedwing_kernels", "kernels_cached"]
+           "warm_fixedwing_kernels", "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
+
+
+def kernels_loaded() -> bool:
+    """Whether this process has already compiled or loaded the loops' entry kernels (numba keeps them per
+    process), so a second warm-up has nothing to do."""
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import usv_loop
+    from uvpilot.kernels import usv_plant as kp
+
+    entries = (kg.gnc_step, kg.aftc_gnc_step, kp.plant_step, kp.lpv_plant_step, kp.nav_values, usv_loop.fly)
+    return all(getattr(k, "signatures", None) for k in entries)
 
 
 def kernels_cached() -> bool:
@@ -53,6 +65,7 @@ def warm_kernels() -> None:
     warm_loop_kernel()
     warm_fleet_kernels()
     warm_fixedwing_kernels()
+    warm_quad_kernels()
 
 
 def _route() -> tuple:
@@ -93,9 +106,34 @@ def _vessel() -> tuple:
     return vp, act_p, act_s, faults, np.array([0.1, 0.2]), np.zeros((5, kp.N_STATE))
 
 
+def _lpv() -> tuple:
+    """A made-up LPV vessel (its parameters, payload table and extra state), as the LPV plant packs them."""
+    from uvpilot.kernels import usv_plant as kp
+
+    lp = np.array([2.0, 2.76, 0.7225, 1.9, 0.046, 1.6272])
+    payload = np.array([[-math.inf, 23.8], [1.0, 30.0]])
+    return lp, payload, np.zeros(kp.N_LPV_STATE)
+
+
+def _aftc() -> tuple:
+    """The adaptive-ftc law's made-up parameters and reset states, and its fault decider's: (aftc_p, aftc_s,
+    det_p, det_s)."""
+    from uvpilot.kernels import adaptive_ftc as ka
+
+    aftc_p = np.array([1.0, 2.0, 1.0, 1.0, 2.0, 1.0, 1.0, 0.5, 10.0, 1.0, 0.02, 0.0, 0.98, 1e-4, 0.01, 0.1, 0.2, 0.3,
+                       30.0, 0.3, -0.5, 0.5, 0.0, 0.02])
+    aftc_s = ka.aftc_state()
+    ka.aftc_reset(aftc_p, aftc_s)
+    det_p = np.array([0.0, 0.5, 0.25, 0.1, 1.0])
+    det_s = ka.decider_state()
+    ka.decider_reset(det_s)
+    return aftc_p, aftc_s, det_p, det_s
+
+
 def warm_gnc_kernels() -> None:
     """The GNC step (:func:`uvpilot.kernels.gnc.gnc_step`, and :func:`~uvpilot.kernels.gnc.gnc_step_packed`
-    that the pipeline calls) of each path kind and law, and the resets a route start calls: what a daemon's
+    that the pipeline calls) of each path kind and law, the adaptive-ftc step
+    (:func:`~uvpilot.kernels.gnc.aftc_gnc_step`), and the resets a route start calls: what a daemon's
     compiled pipeline steps."""
     from uvpilot.kernels import control as kc
     from uvpilot.kernels import follower as kf
@@ -126,11 +164,19 @@ def warm_gnc_kernels() -> None:
             states, state_starts = kg.pack_segments([pipe_s, fol_s, law_s, ctrl_s])
             kg.gnc_step_packed(ints, floats, states, state_starts, 0.04, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out,
                                reached)
+    from uvpilot.kernels import adaptive_ftc as ka
+
+    aftc_p, aftc_s, det_p, det_s = _aftc()
+    out = np.zeros(kg.N_OUT)
+    kg.aftc_gnc_step(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                     station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
+                     np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(), aftc_p,
+                     aftc_s, np.zeros(ka.N_DIAG), det_p, det_s, 0.02, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
 
 
 def warm_plant_kernels() -> None:
-    """The plant step and the navigation values (:mod:`uvpilot.kernels.usv_plant`): what a SITL's compiled
-    USV steps."""
+    """The plant steps (3-DOF and LPV), the navigation values and the LPV helpers
+    (:mod:`uvpilot.kernels.usv_plant`): what a SITL's compiled USV steps."""
     from uvpilot.kernels import usv_plant as kp
 
     vp, act_p, act_s, faults, current, work = _vessel()
@@ -138,10 +184,16 @@ def warm_plant_kernels() -> None:
     kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
                   0, 20, 2, 0.5, 0.5, work)
     kp.nav_values(x, 0.02, np.zeros(7))
+    lp, payload, z = _lpv()
+    kp.lpv_plant_step(vp, lp, payload, z, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(), current,
+                      0, 20, 2, 0.5, 0.5, work)
+    kp.lpv_sync(z, current, x)
+    kp.mass_at(payload, 0.5)
 
 
 def warm_loop_kernel() -> None:
-    """The whole-run kernel (:func:`uvpilot.kernels.usv_loop.fly`) that ``uvpilot sim`` calls once."""
+    """The whole-run kernel (:func:`uvpilot.kernels.usv_loop.fly`) that ``uvpilot sim`` calls once, for each
+    heading law and plant it flies, with and without probe rows."""
     from uvpilot.kernels import control as kc
     from uvpilot.kernels import follower as kf
     from uvpilot.kernels import gnc as kg
@@ -153,13 +205,18 @@ def warm_loop_kernel() -> None:
     (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
      law_p, look_p, switch_p, ctrl_p) = _route()
     vp, act_p, act_s, faults, current, work = _vessel()
-    rows = np.empty((3, len(usv_loop.COLUMNS)))
-    reached_log = np.zeros((8, 2))
-    usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed,
-                 station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p, np.full(kg.N_STATE, math.nan),
-                 np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
-                 np.zeros(2), vp, np.zeros(kp.N_STATE), act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(),
-                 current, 0, 20, 2, 2, rows, reached_log, work)
+    lp, payload, z = _lpv()
+    aftc_p, aftc_s, det_p, det_s = _aftc()
+    for heading_law, dynamics in ((kg.LOS_HEADING, kp.DYNAMICS_3DOF), (kg.ADAPTIVE_FTC, kp.DYNAMICS_LPV)):
+        rows = np.empty((3, len(usv_loop.COLUMNS)))
+        for probe_rows in (np.empty((3, len(usv_loop.PROBE_COLUMNS))), np.empty((0, len(usv_loop.PROBE_COLUMNS)))):
+            reached_log = np.zeros((8, 2))
+            usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                         station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
+                         np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
+                         heading_law, aftc_p, aftc_s.copy(), det_p, det_s.copy(), np.zeros(2), dynamics, vp, lp,
+                         payload, z.copy(), np.zeros(kp.N_STATE), act_p, act_s.copy(), faults.copy(), act_p.copy(),
+                         act_s.copy(), faults.copy(), current, 0, 20, 2, 2, rows, probe_rows, reached_log, work)
 
 
 def warm_fleet_kernels() -> None:
@@ -204,3 +261,76 @@ def warm_fixedwing_kernels() -> None:
     fw_plant.warm()
     fw_lqr.warm()
     fw_mrac.warm()
+
+
+def warm_quad_kernels() -> None:
+    """The compiled quadrotor's kernels (:func:`_warm_quad`)."""
+    from uvpilot.kernels import usv_plant as kp
+
+    _warm_quad(kp)
+
+
+def _warm_quad(kp: object) -> None:
+    """The quadrotor's kernels on a made-up airframe, route and 0.5 s of flight, for the gains as they come
+    from the designs (C-ordered, and Fortran-ordered as the 4.2 design's K is)."""
+    from uvpilot.kernels import quad_control as qc
+    from uvpilot.kernels import quad_loop as ql
+    from uvpilot.kernels import quad_plant as qp
+    from uvpilot.kernels import quad_reference as qr
+
+    p = np.array([1.4, 9.81, 0.03, 0.03, 0.04, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.0, 0.05, math.inf, 0.7, 0.5,
+                  0.5, 1e-9, 100.0, 0.0343, 15.0, 0.2, 0.02])
+    mixer = np.eye(4)
+    motor_p = np.array([0.0, 5.0, 15.0, 1500.0, 5.0])
+    motor_s = np.zeros((4, kp.N_ACTUATOR_STATE))  # type: ignore[attr-defined]
+    faults = np.zeros((0, kp.N_FAULT_COLUMNS))  # type: ignore[attr-defined]
+    rows4 = np.zeros(5)
+    battery = np.array([qp.B_NONE, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    payload = np.zeros((0, 2))
+    forces = np.zeros((0, 5))
+    work = np.zeros((qp.N_WORK, 12))
+    qp.effectiveness(battery, 0.0)
+    qp.mass_kg(p, payload, 0.0)
+    lp = np.array([0.0, 0.05, math.inf, 100.0, 0.0343, 0.2, 0.02, 15.0])
+    C = np.zeros((4, 12))
+    pts = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]])
+    one = np.ones(2)
+    rp = np.array([2.0, 0.5, 0.03, 1.0, math.nan])
+    go = np.zeros(qr.N_GUIDANCE)
+    qr.carrot_step(pts, one, one, one, np.zeros(2), rp, qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3),
+                                                                         np.zeros(3), 0.0), 0.01, np.zeros(3), go)
+    from uvpilot.kernels import quad_fault_decision as qd
+
+    dp, ds = np.array([0.25, 0.1, 1.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05]), np.zeros(13)
+    ds[12] = -1.0
+    qd.decide(dp, ds, 0.01, np.zeros(4))
+    for order in ("C", "F"):
+        for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20), (ql.AFTC, 20), (ql.LPV, 16)):
+            K = np.zeros((4, width), order=order)
+            ax = (np.zeros((4, 20)), np.zeros((4, 4)), np.eye(20), np.zeros((20, 12)), np.zeros((20, 4)),
+                  np.concatenate([np.full(4, 1e-4), np.zeros(4), np.full(4, -0.01), np.full(4, 0.05)]), np.zeros(4),
+                  np.zeros(20), np.zeros(2), np.zeros(20))
+            out, diag = np.zeros(qc.N_OUT), np.zeros(qc.N_LPV_DIAG)
+            x, r = np.zeros(12), np.zeros(4)
+            if law == ql.BASELINE:
+                qc.baseline_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+            elif law == ql.NORMAL:
+                qc.normal_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+            elif law == ql.AFTC:
+                qc.aftc_step(lp, K, C, *ax, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+                ax[8][:] = 0.0
+            else:
+                ax = (np.eye(18), np.zeros((18, 18)), np.zeros((18, 6)), np.zeros((18, 4)), ax[4],
+                      np.array([30.0, 0.03, 0.03]), np.zeros(18), np.zeros(6), np.zeros(4), np.zeros(20))
+                qc.lpv_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[5], ax[6], ax[7], np.zeros(4), np.zeros(4), x, r,
+                            0.01, out, diag)
+            ps = qp.plant_state()
+            ps[qp.P_X + 2] = 1.0
+            qp.plant_step(p, mixer, motor_p, motor_s, faults, rows4, battery, payload, forces, ps, 0.03, 0.03, 0.03,
+                          0.03, 0.01, work)
+            cs = qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3), np.zeros(3), 0.0)
+            rows = np.empty((51, len(ql.COLUMNS)))
+            ql.fly(pts, one, one, one, np.zeros(2), False, rp, cs, law, lp, K, C, np.zeros(4), np.zeros(4),
+                   np.zeros(4), np.zeros(4), ax, law == ql.AFTC, dp, ds, np.zeros(9), p, mixer, motor_p, motor_s,
+                   faults, rows4, battery, payload, forces, ps, 0, 10, np.zeros(ql.N_NAV), np.zeros((51, 12)), 0.01,
+                   np.array([-1.0, 0.0]), 50, rows, np.zeros((51, 2)))

@@ -125,9 +125,14 @@ def _lockstep(vehicle: Plant, gnc: Pipeline, route: Any, trace: Trace, n_steps: 
     """
     reached: list[tuple[int, float]] = []
     wall0 = time.perf_counter()
-    # a compiled pipeline flies a whole run in one call, to the same rows; an observer needs every step
-    fly = getattr(gnc, "fly", None) if observe is None else None
-    flown = fly(vehicle, route, trace, n_steps) if fly is not None else None
+    # a compiled pipeline flies a whole run in one call, to the same rows; an observer needs every step,
+    # unless it reads columns after the run (take_columns) and the pipeline can record them (fly_observed)
+    if observe is None:
+        fly = getattr(gnc, "fly", None)
+        flown = fly(vehicle, route, trace, n_steps) if fly is not None else None
+    else:
+        fly = getattr(gnc, "fly_observed", None) if hasattr(observe, "take_columns") else None
+        flown = fly(vehicle, route, trace, n_steps, observe) if fly is not None else None
     if flown is not None:
         return flown[0], flown[1], time.perf_counter() - wall0
     nav: NavState = vehicle.nav()
@@ -166,6 +171,7 @@ def run_mission(
     law: str | None = None,
     cache_dir: str | Path | None = None,
     observe: Observer | None = None,
+    params: Any | None = None,
 ) -> SimRun:
     """Fly ``mission`` in its ``sim:`` world until the last waypoint, a crash or ``duration_s``.
 
@@ -175,14 +181,17 @@ def run_mission(
     :func:`uvpilot.control.synthesis_cache.default_cache_dir`). A
     crash ends the run: the summary says ``crashed at t = ...`` and the mission is not
     completed. ``observe(plant, pipeline, output)`` is called after every pipeline step (the
-    campaign metrics read the law's estimates and the actuators' state there).
+    campaign metrics read the law's estimates and the actuators' state there). ``params`` are the
+    vehicle's parameters when the caller has them (``kind.load_params(kind.params_name(mission))``:
+    a campaign worker loads its vessel once, not once a case).
     """
     if mission.sim is None:
         raise ValueError(f"{mission.source}: the mission has no sim: section to simulate")
     kind = mission.kind
     mission = kind.with_guidance(mission, guidance, law)
     sim = mission.sim if seed is None else replace(mission.sim, seed=seed)
-    params = kind.load_params(kind.params_name(mission))
+    if params is None:
+        params = kind.load_params(kind.params_name(mission))
     vehicle = kind.plant(params, sim)
     gnc = kind.pipeline(params, mission, cache_dir)
     route = kind.mission_route(mission)

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from uvpilot.kernels import fleet_step as kfs
+from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import usv_loop as kl
 from uvpilot.kernels import usv_plant as kp
 from uvpilot.models.signals import ActuatorCommand, NavState
@@ -33,6 +34,10 @@ def batch_refusal(pipeline: Any, plant: Any) -> str | None:
         return "its plant is the reference engine, with no compiled twin of its sim world"
     if not isinstance(pipeline, CompiledGncPipeline):
         return "its pipeline is the reference engine, its law without a compiled twin"
+    if plant._lpv:
+        return "its plant flies the LPV model (178), which the batch's plant step does not"
+    if pipeline._heading_law != kg.LOS_HEADING:
+        return "its control law is adaptive-ftc, which the batch's GNC step does not fly"
     if pipeline.following:
         return "it follows formation references, on the reference pipeline"
     if pipeline._packed is None or pipeline._delegate:

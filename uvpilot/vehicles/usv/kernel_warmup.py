@@ -9,7 +9,8 @@ __all__ = ["WARM_PARTS", "warm_announced"]
 
 #: what each kind of process steps -> the :mod:`uvpilot.kernels.warm` function that loads it
 WARM_PARTS = {"gnc": "warm_gnc_kernels", "plant": "warm_plant_kernels", "loop": "warm_loop_kernel",
-              "fixedwing": "warm_fixedwing_kernels", "all": "warm_kernels"}
+              "fleet": "warm_fleet_kernels", "fixedwing": "warm_fixedwing_kernels", "quadrotor": "warm_quad_kernels",
+              "all": "warm_kernels"}
 
 
 def _loaded(part: str) -> bool:
@@ -17,10 +18,11 @@ def _loaded(part: str) -> bool:
     dispatchers keep what they loaded): then nothing can compile, and the cache need not be looked at."""
     from uvpilot.kernels import control, gnc, los, usv_loop, usv_plant
 
-    kernels = {"gnc": (gnc.gnc_step, gnc.gnc_step_packed, los.law_reset, control.control_reset),
-               "plant": (usv_plant.plant_step, usv_plant.nav_values), "loop": (usv_loop.fly,)}
-    names = ("gnc", "plant", "loop", "fixedwing") if part == "all" else (part,)
-    if any(name not in kernels for name in names):  # the fixed-wing modules warm themselves: ask the cache
+    kernels = {"gnc": (gnc.gnc_step, gnc.gnc_step_packed, gnc.aftc_gnc_step, los.law_reset, control.control_reset),
+               "plant": (usv_plant.plant_step, usv_plant.lpv_plant_step, usv_plant.nav_values),
+               "loop": (usv_loop.fly,)}
+    names = tuple(n for n in WARM_PARTS if n != "all") if part == "all" else (part,)
+    if any(name not in kernels for name in names):  # the other parts' kernels are not listed here: ask the cache
         return False
     return all(k.signatures for name in names for k in kernels[name])
 
