@@ -123,3 +123,52 @@ def test_a_process_that_holds_the_kernels_does_not_read_the_cache_again(monkeypa
     pipeline, plant = kind.pipeline(params, mission), kind.plant(params, mission.sim)
     assert looks == []
     assert type(pipeline).__name__ == "CompiledGncPipeline" and type(plant).__name__ == "CompiledUsv"
+
+
+_PART_THEN_FLY = textwrap.dedent("""
+    import importlib, json, pkgutil, sys
+    from pathlib import Path
+    from numba.core.registry import CPUDispatcher
+    import uvpilot.kernels as pkg
+    from uvpilot.loading.catalogue import load_vessel
+    from uvpilot.loading.missions import load_mission
+    from uvpilot.models.signals import ActuatorCommand
+    from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline
+    from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
+    from uvpilot.vehicles.usv.pipeline import GncParams
+    from uvpilot.vehicles.usv.plant import SimulatedUsv
+
+    mods = [importlib.import_module("uvpilot.kernels." + m.name) for m in pkgutil.iter_modules(pkg.__path__)]
+    kernels = {f"{m.__name__}.{k}": v for m in mods for k, v in vars(m).items() if isinstance(v, CPUDispatcher)}
+    role, gained = sys.argv[1], {}
+    for name in sys.argv[2:]:
+        mission = load_mission(Path(name))
+        vessel = load_vessel(mission.vessel)
+        if role == "pipeline":  # the daemon's half: its pipeline warms; the plant here is the reference
+            pipe = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control))
+            plant = SimulatedUsv(vessel, mission.sim)
+        else:  # the SITL's half: its plant warms, under a fixed demand
+            pipe, plant = None, CompiledUsv(vessel, mission.sim)
+        before = {k: len(v.signatures) for k, v in kernels.items()}
+        nav = plant.nav()
+        if pipe is not None:
+            pipe.start(mission.route(), nav)
+        for _ in range(500):
+            cmd = pipe.step(nav, plant.dt_s).command if pipe is not None else ActuatorCommand(0.3, 0.8)
+            plant.step(cmd)
+            nav = plant.nav()
+        gained.update({k: len(v.signatures) - before[k] for k, v in kernels.items() if len(v.signatures) != before[k]})
+    print(json.dumps(gained))
+""")
+
+
+@pytest.mark.parametrize("role", ["pipeline", "plant"])
+def test_what_a_part_warms_is_all_its_loop_steps(role: str) -> None:
+    # the narrower warm-up must still leave nothing to compile or load in the loop: in a fresh process, build
+    # only the daemon's (or the SITL's) half, which warms its part, then step it 500 times on a straight-line
+    # and a Hermite mission; no kernel may gain a signature there
+    missions = [str(ROOT / "missions/lake-survey.yaml"), str(ROOT / "missions/thesis/alos-scenario1.yaml")]
+    r = subprocess.run([sys.executable, "-c", _PART_THEN_FLY, role, *missions], capture_output=True, text=True,
+                       timeout=600, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert json.loads(r.stdout.splitlines()[-1]) == {}
