@@ -1,4 +1,9 @@
-"""Compile (or load from the cache) every kernel before a loop needs it: :func:`warm_kernels`.
+"""Compile (or load from the cache) the kernels before a loop needs them: :func:`warm_kernels` (all),
+or one process's share: :func:`warm_gnc_kernels` (a USV daemon's GNC step), :func:`warm_plant_kernels`
+(a USV SITL's plant), :func:`warm_loop_kernel` (``uvpilot sim``'s whole USV run),
+:func:`warm_fleet_kernels` (a world's batch and separations), :func:`warm_fixedwing_kernels` (the
+fixed-wing twin's) and :func:`warm_quad_kernels` (the quadrotor's). A new kernel goes into the part of
+the process that steps it (and so into :func:`warm_kernels`).
 
 A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
 never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
@@ -14,7 +19,8 @@ import numpy as np
 
 from uvpilot.kernels.cache import kernel_cache_dir
 
-__all__ = ["warm_kernels", "kernels_cached", "kernels_loaded"]
+__all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "warm_fleet_kernels",
+           "warm_fixedwing_kernels", "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
 
 
 def kernels_loaded() -> bool:
@@ -48,18 +54,24 @@ def kernels_cached() -> bool:
 
 
 def warm_kernels() -> None:
-    """Run each kernel on a small made-up route and vessel (a fraction of a millisecond once compiled).
+    """Every kernel (``make install``, a test session): each runs on a small made-up route and vessel
+    (a fraction of a millisecond once compiled).
 
     The types match the pipeline's and the plant's calls exactly (C-contiguous float64 arrays,
     Python ints and floats), so those calls find the compiled code.
     """
-    from uvpilot.kernels import control as kc
-    from uvpilot.kernels import follower as kf
-    from uvpilot.kernels import gnc as kg
-    from uvpilot.kernels import los as klos
-    from uvpilot.kernels import usv_plant as kp
-    from uvpilot.kernels.path import HERMITE, STRAIGHT
+    warm_gnc_kernels()
+    warm_plant_kernels()
+    warm_loop_kernel()
+    warm_fleet_kernels()
+    warm_fixedwing_kernels()
+    warm_quad_kernels()
 
+
+def _route() -> tuple:
+    """A made-up two-leg route and the pipeline's parameter arrays, as the pipeline packs them:
+    (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed,
+    station_p, law_p, look_p, switch_p, ctrl_p)."""
     pts = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]])
     chords = np.array(np.diff(pts, axis=0), order="C")
     lengths = np.hypot(chords[:, 0], chords[:, 1])
@@ -71,7 +83,6 @@ def warm_kernels() -> None:
     last_index = np.array([-1.0, 0.0, 1.0])
     station_speed = np.ones(3)
     station_p = np.array([0.5, 0.5])
-    reached = np.zeros(4)
     targets = np.array([0.0, 1.0])
     speeds = np.array([1.0, 1.0])
     law_p = np.array([0.2, 100.0, 2.1, -0.3, 0.3])
@@ -79,6 +90,60 @@ def warm_kernels() -> None:
     switch_p = np.array([0.0, 2.0, 3.0])
     ctrl_p = np.array([1.0, 1.0, 0.1, 1.0, 0.1, 0.8, 0.2, 1.0, 10.0, 5.0, 0.5, 10.0, -5.0, 10.0, 1.0, -0.5, 0.5,
                        -5.0, 10.0])
+    return (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
+            law_p, look_p, switch_p, ctrl_p)
+
+
+def _vessel() -> tuple:
+    """A made-up vessel and world as the plant packs them: (vp, act_p, act_s, faults, current, work)."""
+    from uvpilot.kernels import usv_plant as kp
+
+    vp = np.array([10.0, 20.0, 1.0, 5.0, 10.0, 1.0, 1.0, -0.5, 0.5, -5.0, 10.0])
+    act_p = np.array([-0.5, 0.5, 5.0, 5.0, 1.0])
+    act_s = np.zeros(kp.N_ACTUATOR_STATE)
+    faults = np.zeros((1, kp.N_FAULT_COLUMNS))
+    faults[0, kp.FAULT_KIND], faults[0, kp.FAULT_END], faults[0, kp.FAULT_VALUE] = kp.LOE, math.inf, 0.5
+    return vp, act_p, act_s, faults, np.array([0.1, 0.2]), np.zeros((5, kp.N_STATE))
+
+
+def _lpv() -> tuple:
+    """A made-up LPV vessel (its parameters, payload table and extra state), as the LPV plant packs them."""
+    from uvpilot.kernels import usv_plant as kp
+
+    lp = np.array([2.0, 2.76, 0.7225, 1.9, 0.046, 1.6272])
+    payload = np.array([[-math.inf, 23.8], [1.0, 30.0]])
+    return lp, payload, np.zeros(kp.N_LPV_STATE)
+
+
+def _aftc() -> tuple:
+    """The adaptive-ftc law's made-up parameters and reset states, and its fault decider's: (aftc_p, aftc_s,
+    det_p, det_s)."""
+    from uvpilot.kernels import adaptive_ftc as ka
+
+    aftc_p = np.array([1.0, 2.0, 1.0, 1.0, 2.0, 1.0, 1.0, 0.5, 10.0, 1.0, 0.02, 0.0, 0.98, 1e-4, 0.01, 0.1, 0.2, 0.3,
+                       30.0, 0.3, -0.5, 0.5, 0.0, 0.02])
+    aftc_s = ka.aftc_state()
+    ka.aftc_reset(aftc_p, aftc_s)
+    det_p = np.array([0.0, 0.5, 0.25, 0.1, 1.0])
+    det_s = ka.decider_state()
+    ka.decider_reset(det_s)
+    return aftc_p, aftc_s, det_p, det_s
+
+
+def warm_gnc_kernels() -> None:
+    """The GNC step (:func:`uvpilot.kernels.gnc.gnc_step`, and :func:`~uvpilot.kernels.gnc.gnc_step_packed`
+    that the pipeline calls) of each path kind and law, the adaptive-ftc step
+    (:func:`~uvpilot.kernels.gnc.aftc_gnc_step`), and the resets a route start calls: what a daemon's
+    compiled pipeline steps."""
+    from uvpilot.kernels import control as kc
+    from uvpilot.kernels import follower as kf
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import los as klos
+    from uvpilot.kernels.path import HERMITE, STRAIGHT
+
+    (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
+     law_p, look_p, switch_p, ctrl_p) = _route()
+    reached = np.zeros(4)
     for kind in (STRAIGHT, HERMITE):
         for law in (klos.LOS, klos.ILOS, klos.ALOS):
             pipe_s = np.full(kg.N_STATE, math.nan)
@@ -99,35 +164,49 @@ def warm_kernels() -> None:
             states, state_starts = kg.pack_segments([pipe_s, fol_s, law_s, ctrl_s])
             kg.gnc_step_packed(ints, floats, states, state_starts, 0.04, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out,
                                reached)
-    vp = np.array([10.0, 20.0, 1.0, 5.0, 10.0, 1.0, 1.0, -0.5, 0.5, -5.0, 10.0])
-    act_p = np.array([-0.5, 0.5, 5.0, 5.0, 1.0])
-    act_s = np.zeros(kp.N_ACTUATOR_STATE)
-    faults = np.zeros((1, kp.N_FAULT_COLUMNS))
-    faults[0, kp.FAULT_KIND], faults[0, kp.FAULT_END], faults[0, kp.FAULT_VALUE] = kp.LOE, math.inf, 0.5
+    from uvpilot.kernels import adaptive_ftc as ka
+
+    aftc_p, aftc_s, det_p, det_s = _aftc()
+    out = np.zeros(kg.N_OUT)
+    kg.aftc_gnc_step(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                     station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
+                     np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(), aftc_p,
+                     aftc_s, np.zeros(ka.N_DIAG), det_p, det_s, 0.02, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
+
+
+def warm_plant_kernels() -> None:
+    """The plant steps (3-DOF and LPV), the navigation values and the LPV helpers
+    (:mod:`uvpilot.kernels.usv_plant`): what a SITL's compiled USV steps."""
+    from uvpilot.kernels import usv_plant as kp
+
+    vp, act_p, act_s, faults, current, work = _vessel()
     x = np.zeros(kp.N_STATE)
-    work = np.zeros((5, kp.N_STATE))
-    current = np.array([0.1, 0.2])
-    nav = np.zeros(7)
     kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
                   0, 20, 2, 0.5, 0.5, work)
-    kp.nav_values(x, 0.02, nav)
-    lp = np.array([2.0, 2.76, 0.7225, 1.9, 0.046, 1.6272])
-    payload = np.array([[-math.inf, 23.8], [1.0, 30.0]])
-    z = np.zeros(kp.N_LPV_STATE)
+    kp.nav_values(x, 0.02, np.zeros(7))
+    lp, payload, z = _lpv()
     kp.lpv_plant_step(vp, lp, payload, z, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(), current,
                       0, 20, 2, 0.5, 0.5, work)
     kp.lpv_sync(z, current, x)
     kp.mass_at(payload, 0.5)
-    from uvpilot.kernels import adaptive_ftc as ka
-    from uvpilot.kernels import usv_loop
 
-    aftc_p = np.array([1.0, 2.0, 1.0, 1.0, 2.0, 1.0, 1.0, 0.5, 10.0, 1.0, 0.02, 0.0, 0.98, 1e-4, 0.01, 0.1, 0.2, 0.3,
-                       30.0, 0.3, -0.5, 0.5, 0.0, 0.02])
-    aftc_s = ka.aftc_state()
-    ka.aftc_reset(aftc_p, aftc_s)
-    det_p = np.array([0.0, 0.5, 0.25, 0.1, 1.0])
-    det_s = ka.decider_state()
-    ka.decider_reset(det_s)
+
+def warm_loop_kernel() -> None:
+    """The whole-run kernel (:func:`uvpilot.kernels.usv_loop.fly`) that ``uvpilot sim`` calls once, for each
+    heading law and plant it flies, with and without probe rows."""
+    from uvpilot.kernels import control as kc
+    from uvpilot.kernels import follower as kf
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import los as klos
+    from uvpilot.kernels import usv_loop
+    from uvpilot.kernels import usv_plant as kp
+    from uvpilot.kernels.path import HERMITE
+
+    (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
+     law_p, look_p, switch_p, ctrl_p) = _route()
+    vp, act_p, act_s, faults, current, work = _vessel()
+    lp, payload, z = _lpv()
+    aftc_p, aftc_s, det_p, det_s = _aftc()
     for heading_law, dynamics in ((kg.LOS_HEADING, kp.DYNAMICS_3DOF), (kg.ADAPTIVE_FTC, kp.DYNAMICS_LPV)):
         rows = np.empty((3, len(usv_loop.COLUMNS)))
         for probe_rows in (np.empty((3, len(usv_loop.PROBE_COLUMNS))), np.empty((0, len(usv_loop.PROBE_COLUMNS)))):
@@ -138,13 +217,24 @@ def warm_kernels() -> None:
                          heading_law, aftc_p, aftc_s.copy(), det_p, det_s.copy(), np.zeros(2), dynamics, vp, lp,
                          payload, z.copy(), np.zeros(kp.N_STATE), act_p, act_s.copy(), faults.copy(), act_p.copy(),
                          act_s.copy(), faults.copy(), current, 0, 20, 2, 2, rows, probe_rows, reached_log, work)
-    out = np.zeros(kg.N_OUT)
-    kg.aftc_gnc_step(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
-                     station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
-                     np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(), aftc_p,
-                     aftc_s, np.zeros(ka.N_DIAG), det_p, det_s, 0.02, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
-    from uvpilot.kernels import fleet_separation, fleet_step
 
+
+def warm_fleet_kernels() -> None:
+    """A world's compiled separations and one boat of its batch (:mod:`uvpilot.kernels.fleet_separation`,
+    :func:`uvpilot.kernels.fleet_step.fleet_tick`, as :mod:`uvpilot.vehicles.usv.fleet_batch` calls it)."""
+    from uvpilot.kernels import control as kc
+    from uvpilot.kernels import fleet_separation, fleet_step
+    from uvpilot.kernels import follower as kf
+    from uvpilot.kernels import gnc as kg
+    from uvpilot.kernels import los as klos
+    from uvpilot.kernels import usv_loop
+    from uvpilot.kernels import usv_plant as kp
+    from uvpilot.kernels.path import HERMITE
+
+    (pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index, station_speed, station_p,
+     law_p, look_p, switch_p, ctrl_p) = _route()
+    vp, act_p, act_s, faults, current, work = _vessel()
+    reached = np.zeros(4)
     positions = np.zeros((2, 3))
     fleet_separation.closest_pair(positions)
     fleet_separation.closest_to_obstacle(positions, 1.0, 1.0, 0.5)
@@ -161,12 +251,22 @@ def warm_kernels() -> None:
         np.array([2], dtype=i64), 0, 20, np.empty((1, 2, len(usv_loop.COLUMNS))), np.zeros(1, dtype=i64),
         np.zeros((8, 3)), np.full(1, math.nan), np.zeros(1, dtype=i64), np.zeros((1, fleet_step.N_NAV)),
         np.zeros((1, 3)), np.zeros(1, dtype=i64), reached, work)
+
+
+def warm_fixedwing_kernels() -> None:
+    """The compiled fixed-wing twin's kernels (guidance, plant, fw-lqr, fw-mrac): each module's own ``warm()``."""
     from uvpilot.kernels import fw_guidance, fw_lqr, fw_mrac, fw_plant
 
     fw_guidance.warm()
     fw_plant.warm()
     fw_lqr.warm()
     fw_mrac.warm()
+
+
+def warm_quad_kernels() -> None:
+    """The compiled quadrotor's kernels (:func:`_warm_quad`)."""
+    from uvpilot.kernels import usv_plant as kp
+
     _warm_quad(kp)
 
 

@@ -34,7 +34,6 @@ from typing import Any
 import numpy as np
 
 from uvpilot.formation.impedance import Obstacle as AvoidObstacle
-from uvpilot.kernels.fleet_separation import closest_pair, closest_to_obstacle
 from uvpilot.formation.member import FormationMember
 from uvpilot.guidance.route import Route
 from uvpilot.loading.fleet import Fleet, Obstacle
@@ -93,6 +92,10 @@ class CompiledSeparationMonitor(SeparationMonitor):
     the same numbers and names, without the (N, N, 3) temporaries of the numpy version."""
 
     def update(self, t_s: float, positions_ned_m: np.ndarray) -> None:
+        # here, not at the top: every SITL imports this module (world_peer), and one that steps no compiled
+        # kernel (a quadrotor's) should not pay for numba's import
+        from uvpilot.kernels.fleet_separation import closest_pair, closest_to_obstacle
+
         p = np.ascontiguousarray(positions_ned_m, dtype=np.float64)
         if len(self.names) >= 2:
             d, i, j = closest_pair(p)

@@ -125,7 +125,7 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
         self._mrac: tuple[np.ndarray, ...] | None = None  # the adaptive law's design (mrac_step's order)
         self._mrac_state: tuple[np.ndarray, ...] = ()
         self._xa = np.zeros(13)
-        warm_announced(log)
+        warm_announced(log, "fixedwing")
 
     def _pack(self, law: Any) -> None:
         """The design of ``law`` (just made by the reference) as the kernels read it."""

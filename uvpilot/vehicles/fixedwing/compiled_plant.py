@@ -160,7 +160,7 @@ class CompiledFixedWing(SimulatedFixedWing):
         self._command = np.zeros(N_INPUTS)
         self._nav = np.zeros(13)
         self._trim_mps = float(airframe.trim_speed_mps)
-        warm_announced(log)
+        warm_announced(log, "fixedwing")
         self.reset()
 
     def step(self, cmd: SurfaceCommand | None) -> None:

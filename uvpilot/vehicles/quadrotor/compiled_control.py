@@ -253,7 +253,7 @@ def make_inner_controller(law: str, quad: QuadrotorParams, cache_dir: str | Path
         if reason is not None:
             log.warning("quadrotor inner law: reference engine: %s", reason)
         return make_quad_controller(law, quad, cache_dir, schedule)
-    warm_announced(log)
+    warm_announced(log, "quadrotor")
     ctl = COMPILED_CONTROLLERS[law](quad, SynthesisCache(cache_dir))
     if isinstance(ctl, ScheduledQuadController):  # as make_quad_controller schedules the reference
         mass_kg, eta = (quad.mass_kg, 1.0) if schedule is None else schedule

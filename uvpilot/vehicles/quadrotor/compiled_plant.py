@@ -67,7 +67,7 @@ class CompiledQuadrotor(SimulatedQuadrotor):
         self._motor_p = kp.actuator_params(airframe.motor_actuator())
         self._battery = kq.battery_params(sim.battery)
         self._work = np.zeros((kq.N_WORK, 12))
-        warm_announced(log)
+        warm_announced(log, "quadrotor")
         super().__init__(airframe, sim)
 
     def _build(self, state: np.ndarray | None, pwm: np.ndarray | None) -> None:

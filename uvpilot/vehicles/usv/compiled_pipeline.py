@@ -210,7 +210,7 @@ class CompiledGncPipeline:
         self._pending: tuple[int, ...] = ()
         self._last = ActuatorCommand.neutral()
         self.reference_note: str | None = None  # why the present route flies on the reference, if it does
-        warm_announced(log)
+        warm_announced(log, "gnc")  # the step kernels only: the whole-run kernel loads where fly() needs it
 
     def _decider(self) -> tuple[np.ndarray, np.ndarray]:
         """The fault report's decider on its one channel (adaptive-ftc's yaw-moment fault); unused otherwise."""
@@ -445,6 +445,7 @@ class CompiledGncPipeline:
         r = self._packed
         if self._delegate or r is None:
             return None
+        warm_announced(log, "loop")  # loaded (or compiled, said so) before the run, as the step kernels were
         rows = np.empty((n_steps + 1, len(usv_loop.COLUMNS)))
         probe_rows = np.empty((n_steps + 1 if probe is not None else 0, len(usv_loop.PROBE_COLUMNS)))
         reached_log = np.zeros((2 * len(r.pts) + 2, 2))  # each path point is reached once at most

@@ -108,7 +108,7 @@ class CompiledUsv(UsvPlantFace):
             self._payload = kp.payload_table(d.mass_kg, sim.payload)
         else:
             self._lp, self._payload = np.zeros(6), np.zeros((1, 2))
-        warm_announced(log)
+        warm_announced(log, "plant")
         self.reset()
 
     def reset(self) -> None:

@@ -1,25 +1,49 @@
-"""Compile or load the USV kernels before a loop runs, saying so when the cache is cold."""
+"""Compile or load the USV kernels a process needs before its loop runs, saying so when the cache is cold."""
 
 from __future__ import annotations
 
 import logging
 import time
 
-__all__ = ["warm_announced"]
+__all__ = ["WARM_PARTS", "warm_announced"]
+
+#: what each kind of process steps -> the :mod:`uvpilot.kernels.warm` function that loads it
+WARM_PARTS = {"gnc": "warm_gnc_kernels", "plant": "warm_plant_kernels", "loop": "warm_loop_kernel",
+              "fleet": "warm_fleet_kernels", "fixedwing": "warm_fixedwing_kernels", "quadrotor": "warm_quad_kernels",
+              "all": "warm_kernels"}
 
 
-def warm_announced(log: logging.Logger) -> None:
-    """:func:`uvpilot.kernels.warm.warm_kernels` now; a compile (a cold cache) is logged on ``log``, with its time."""
+def _loaded(part: str) -> bool:
+    """Whether this process holds compiled code for each kernel that ``part``'s warm-up calls (numba's
+    dispatchers keep what they loaded): then nothing can compile, and the cache need not be looked at."""
+    from uvpilot.kernels import control, gnc, los, usv_loop, usv_plant
+
+    kernels = {"gnc": (gnc.gnc_step, gnc.gnc_step_packed, gnc.aftc_gnc_step, los.law_reset, control.control_reset),
+               "plant": (usv_plant.plant_step, usv_plant.lpv_plant_step, usv_plant.nav_values),
+               "loop": (usv_loop.fly,)}
+    names = tuple(n for n in WARM_PARTS if n != "all") if part == "all" else (part,)
+    if any(name not in kernels for name in names):  # the other parts' kernels are not listed here: ask the cache
+        return False
+    return all(k.signatures for name in names for k in kernels[name])
+
+
+def warm_announced(log: logging.Logger, part: str = "all") -> None:
+    """Load ``part``'s kernels now (:data:`WARM_PARTS`: a daemon's pipeline needs only ``gnc``, a SITL's
+    plant only ``plant``); a compile (a cold cache) is logged on ``log``, with its time.
+
+    Once a process holds them (a second pipeline or plant: a campaign builds one of each per case) the
+    cache is not read again: that look costs milliseconds per call (tens with a large cache directory),
+    the warm-up itself then microseconds."""
+    from uvpilot.kernels import warm
     from uvpilot.kernels.cache import kernel_cache_dir
-    from uvpilot.kernels.warm import kernels_cached, kernels_loaded, warm_kernels
 
-    if kernels_loaded():  # this process has them already (a campaign worker builds a pipeline per case)
-        return
-    cold = not kernels_cached()
+    if part not in WARM_PARTS:
+        raise ValueError(f"kernel part must be one of {sorted(WARM_PARTS)}, got {part!r}")
+    cold = not _loaded(part) and not warm.kernels_cached()
     if cold:
         log.warning("compiling the GNC kernels (once: later starts load them from %s)", kernel_cache_dir())
     t0 = time.perf_counter()
-    warm_kernels()
+    getattr(warm, WARM_PARTS[part])()
     took_s = time.perf_counter() - t0
     if cold or took_s > 2.0:  # a cache numba found stale compiles too
         log.warning("GNC kernels ready in %.1f s", took_s)
