@@ -34,8 +34,9 @@ from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.compiled_guidance import CompiledPathFollower
 from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
-from uvpilot.vehicles.fixedwing.schema import ENGINES
+
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+from uvpilot.vehicles.engine import on_engine
 
 __all__ = ["CompiledFixedWingOutput", "CompiledFixedWingPipeline", "compiled_pipeline_refusal",
            "make_fixedwing_pipeline", "COMPILED_LAWS"]
@@ -59,14 +60,8 @@ def compiled_pipeline_refusal(params: FixedWingGncParams) -> str | None:
 def make_fixedwing_pipeline(params: FixedWingGncParams, engine: str = "compiled") -> FixedWingGncPipeline:
     """The compiled pipeline when ``engine`` is ``compiled`` and it supports ``params``, else the reference
     (the log says why when compiled was asked for)."""
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if engine == "compiled":
-        reason = compiled_pipeline_refusal(params)
-        if reason is None:
-            return CompiledFixedWingPipeline(params)
-        log.warning("fixed-wing GNC pipeline: reference engine: %s", reason)
-    return FixedWingGncPipeline(params)
+    return on_engine(engine, lambda: compiled_pipeline_refusal(params), lambda: CompiledFixedWingPipeline(params),
+                     lambda: FixedWingGncPipeline(params), log, "fixed-wing GNC pipeline")
 
 
 class CompiledFixedWingOutput:

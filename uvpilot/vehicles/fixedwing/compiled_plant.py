@@ -21,8 +21,9 @@ from uvpilot.models.fixedwing import N_INPUTS, SURFACE_NAMES, FixedWingParams, F
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.plant import ENVELOPE, SimulatedFixedWing
-from uvpilot.vehicles.fixedwing.schema import ENGINES, FixedWingSimSpec
+from uvpilot.vehicles.fixedwing.schema import FixedWingSimSpec
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+from uvpilot.vehicles.engine import on_engine
 
 __all__ = ["CompiledFixedWing", "CompiledFixedWingModel", "CompiledSurfaces", "compiled_plant_refusal",
            "make_fixedwing_plant"]
@@ -43,14 +44,8 @@ def compiled_plant_refusal(sim: FixedWingSimSpec) -> str | None:
 def make_fixedwing_plant(airframe: FixedWingParams, sim: FixedWingSimSpec) -> SimulatedFixedWing:
     """:class:`CompiledFixedWing` when ``sim.engine`` is ``compiled`` and it supports ``sim``, else the
     reference (the log says why when compiled was asked for)."""
-    if sim.engine not in ENGINES:
-        raise ValueError(f"sim engine must be one of {ENGINES}, got {sim.engine!r}")
-    if sim.engine == "compiled":
-        reason = compiled_plant_refusal(sim)
-        if reason is None:
-            return CompiledFixedWing(airframe, sim)
-        log.warning("fixed-wing simulation: reference engine: %s", reason)
-    return SimulatedFixedWing(airframe, sim)
+    return on_engine(sim.engine, lambda: compiled_plant_refusal(sim), lambda: CompiledFixedWing(airframe, sim),
+                     lambda: SimulatedFixedWing(airframe, sim), log, "fixed-wing simulation", setting="sim engine")
 
 
 class CompiledSurfaces:

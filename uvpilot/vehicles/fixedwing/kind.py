@@ -22,6 +22,7 @@ from uvpilot.vehicles.los_route_kind import LosRouteKind
 from uvpilot.wording import counted
 from uvpilot.vehicles.failsafe_actions import Action, Cause
 from uvpilot.vehicles.modes import Mode, ModeTable
+from uvpilot.vehicles.engine import engine_of
 
 __all__ = ["FixedWingKind", "FIXEDWING", "PLANE_MODES"]
 
@@ -99,7 +100,7 @@ class FixedWingKind(LosRouteKind):
         from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams
 
         return make_fixedwing_pipeline(FixedWingGncParams(params, settings.guidance, settings.kind_settings.law),
-                                       _engine_of(settings))
+                                       engine_of(settings))
 
     def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
         return None  # the fixed-wing laws solve no LMI: a start solves before it flies
@@ -190,14 +191,6 @@ class FixedWingKind(LosRouteKind):
         return plot_fixedwing_run(trace, out_png, waypoints_ne=mission.route().waypoints_ne,
                                   title=f"{Path(mission.source).name}: {mission.kind_settings.law}")
 
-
-def _engine_of(settings: Any) -> str:
-    """``loop.engine`` of a service configuration, ``sim.engine`` of a mission (compiled without a sim)."""
-    engine = getattr(settings, "engine", None)
-    if engine is not None:
-        return str(engine)
-    sim = getattr(settings, "sim", None)
-    return "compiled" if sim is None else str(sim.engine)
 
 
 FIXEDWING = FixedWingKind()

@@ -21,8 +21,9 @@ from uvpilot.models.faults import FaultSpec
 from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams, SensorNoise, to_nav_state
 from uvpilot.models.signals import MotorCommand, NavState
 from uvpilot.vehicles.quadrotor.plant import QuadTruth, SimulatedQuadrotor
-from uvpilot.vehicles.quadrotor.schema import QUAD_ENGINES, QuadSimSpec
+from uvpilot.vehicles.quadrotor.schema import QuadSimSpec
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+from uvpilot.vehicles.engine import on_engine
 
 __all__ = ["CompiledQuadrotor", "compiled_plant_refusal", "make_quad_plant"]
 
@@ -41,14 +42,9 @@ def compiled_plant_refusal(airframe: QuadrotorParams, sim: QuadSimSpec) -> str |
 def make_quad_plant(airframe: QuadrotorParams, sim: QuadSimSpec) -> SimulatedQuadrotor:
     """:class:`CompiledQuadrotor` when ``sim.engine`` is ``compiled`` and it supports ``sim``, else the
     reference (the log says why when compiled was asked for)."""
-    if sim.engine not in QUAD_ENGINES:
-        raise ValueError(f"sim engine must be one of {QUAD_ENGINES}, got {sim.engine!r}")
-    if sim.engine == "compiled":
-        reason = compiled_plant_refusal(airframe, sim)
-        if reason is None:
-            return CompiledQuadrotor(airframe, sim)
-        log.warning("quadrotor simulation: reference engine: %s", reason)
-    return SimulatedQuadrotor(airframe, sim)
+    return on_engine(sim.engine, lambda: compiled_plant_refusal(airframe, sim),
+                     lambda: CompiledQuadrotor(airframe, sim), lambda: SimulatedQuadrotor(airframe, sim), log,
+                     "quadrotor simulation", setting="sim engine")
 
 
 class CompiledQuadrotor(SimulatedQuadrotor):

@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.wording import counted
 from uvpilot.vehicles.failsafe_actions import Action, Cause
 from uvpilot.vehicles.modes import Mode, ModeTable
+from uvpilot.vehicles.engine import engine_of
 
 __all__ = ["QuadrotorKind", "QUADROTOR"]
 
@@ -86,7 +87,7 @@ class QuadrotorKind:
 
         assert settings.reference is not None
         gnc = QuadGncParams(params, settings.quad_law, settings.reference, cache_dir, settings.quad_schedule)
-        ctl = make_inner_controller(gnc.law, params, cache_dir, gnc.schedule, _engine_of(settings))
+        ctl = make_inner_controller(gnc.law, params, cache_dir, gnc.schedule, engine_of(settings))
         if getattr(ctl, "engine", None) == "compiled":
             return CompiledQuadGncPipeline(gnc, ctl)
         return QuadGncPipeline(gnc, ctl)
@@ -110,7 +111,7 @@ class QuadrotorKind:
         (the inner controllers' own bumpless start); its name."""
         from uvpilot.vehicles.quadrotor.compiled_control import make_inner_controller
 
-        ctl = make_inner_controller(settings.quad_law, params, None, settings.quad_schedule, _engine_of(settings))
+        ctl = make_inner_controller(settings.quad_law, params, None, settings.quad_schedule, engine_of(settings))
         pipeline.swap_controller(ctl)
         return str(settings.quad_law)
 
@@ -211,14 +212,6 @@ class QuadrotorKind:
         return plot_quad_run(trace, out_png, points_neu=pts[np.all(np.isfinite(pts), axis=1)],
                              title=f"{Path(mission.source).name}: {mission.quad_law}")
 
-
-def _engine_of(settings: Any) -> str:
-    """``loop.engine`` of a service configuration, ``sim.engine`` of a mission (compiled without a sim)."""
-    engine = getattr(settings, "engine", None)
-    if engine is not None:
-        return str(engine)
-    sim = getattr(settings, "sim", None)
-    return "compiled" if sim is None else str(sim.engine)
 
 
 QUADROTOR = QuadrotorKind()

@@ -31,6 +31,7 @@ from uvpilot.param_sections import read_quad_control, read_quad_guidance, read_q
 from uvpilot.schema_fields import DEGREES, Field, Record
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
+from uvpilot.vehicles.engine import ENGINES
 
 __all__ = [
     "QuadSimStart", "MotorFault", "NoiseSpec", "QuadSimSpec", "QUAD_DISTURBANCE_AXES", "QUAD_SIM_KEYS", "QUAD_ENGINES",
@@ -41,7 +42,7 @@ __all__ = [
 QUAD_SIM_KEYS = ("start", "duration_s", "seed", "dt_s", "engine", "faults", "battery", "payload", "disturbances",
                  "noise")
 #: ``sim.engine``: compiled kernels where they cover the world and the law, or the Python reference
-QUAD_ENGINES = ("compiled", "reference")
+QUAD_ENGINES = ENGINES  # every kind names the same two (uvpilot.vehicles.engine)
 #: axes of a quadrotor force disturbance (NED north, east; up)
 QUAD_DISTURBANCE_AXES = ("north", "east", "up")
 

@@ -40,6 +40,7 @@ from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 from uvpilot.vehicles.usv.pipeline import GncOutput, GncParams, GncPipeline
 from uvpilot.vehicles.usv.schema import ENGINES
+from uvpilot.vehicles.engine import on_engine
 
 __all__ = ["ENGINES", "CompiledGncOutput", "CompiledGncPipeline", "compiled_pipeline_refusal", "make_usv_pipeline"]
 
@@ -73,14 +74,8 @@ def compiled_pipeline_refusal(params: GncParams) -> str | None:
 def make_usv_pipeline(params: GncParams, engine: str = "compiled") -> GncPipeline | CompiledGncPipeline:
     """The compiled pipeline when ``engine`` is ``compiled`` and it supports ``params``, else the reference
     (the log says why when compiled was asked for)."""
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if engine == "compiled":
-        reason = compiled_pipeline_refusal(params)
-        if reason is None:
-            return CompiledGncPipeline(params)
-        log.warning("GNC pipeline: reference engine: %s", reason)
-    return GncPipeline(params)
+    return on_engine(engine, lambda: compiled_pipeline_refusal(params), lambda: CompiledGncPipeline(params),
+                     lambda: GncPipeline(params), log, "GNC pipeline")
 
 
 class CompiledGncOutput:

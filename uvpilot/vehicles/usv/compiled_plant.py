@@ -23,7 +23,8 @@ from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvPlantFace, UsvTruth
-from uvpilot.vehicles.usv.schema import ENGINES, SimSpec
+from uvpilot.vehicles.usv.schema import SimSpec
+from uvpilot.vehicles.engine import on_engine
 
 __all__ = ["ActuatorView", "CompiledUsv", "compiled_plant_refusal", "make_usv_plant"]
 
@@ -46,15 +47,8 @@ def compiled_plant_refusal(sim: SimSpec) -> str | None:
 def make_usv_plant(vessel: VesselParams, sim: SimSpec) -> SimulatedUsv | CompiledUsv:
     """:class:`CompiledUsv` when ``sim.engine`` is ``compiled`` and it supports ``sim``, else the reference
     (the log says why when compiled was asked for)."""
-    engine = sim.engine
-    if engine not in ENGINES:
-        raise ValueError(f"sim engine must be one of {ENGINES}, got {engine!r}")
-    if engine == "compiled":
-        reason = compiled_plant_refusal(sim)
-        if reason is None:
-            return CompiledUsv(vessel, sim)
-        log.warning("USV simulation: reference engine: %s", reason)
-    return SimulatedUsv(vessel, sim)
+    return on_engine(sim.engine, lambda: compiled_plant_refusal(sim), lambda: CompiledUsv(vessel, sim),
+                     lambda: SimulatedUsv(vessel, sim), log, "USV simulation", setting="sim engine")
 
 
 class ActuatorView:

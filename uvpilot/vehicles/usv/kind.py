@@ -19,6 +19,7 @@ from uvpilot.wording import counted
 from uvpilot.vehicles.failsafe_actions import Action
 from uvpilot.vehicles.usv.failsafe_defaults import USV_FAILSAFE_DEFAULTS
 from uvpilot.vehicles.modes import ROVER_MODES
+from uvpilot.vehicles.engine import engine_of
 
 __all__ = ["UsvKind", "USV"]
 
@@ -72,7 +73,7 @@ class UsvKind(LosRouteKind):
         from uvpilot.vehicles.usv.pipeline import GncParams
 
         return make_usv_pipeline(GncParams(vessel=params, guidance=settings.guidance, control=settings.control),
-                                 _engine_of(settings))
+                                 engine_of(settings))
 
     def pipeline_awaiting_design(self, params: Any, settings: Any) -> tuple[Any, str] | None:
         """``settings``' pipeline flying the LOS heading cascade until :meth:`adopt_design` (its estimates
@@ -192,14 +193,6 @@ class UsvKind(LosRouteKind):
         return plot_run(trace, out_png, path_ne=path, waypoints_ne=route.waypoints_ne,
                         title=f"{Path(mission.source).name}: {mission.guidance.law}")
 
-
-def _engine_of(settings: Any) -> str:
-    """``loop.engine`` of a service configuration, ``sim.engine`` of a mission (compiled without a sim)."""
-    engine = getattr(settings, "engine", None)
-    if engine is not None:
-        return str(engine)
-    sim = getattr(settings, "sim", None)
-    return "compiled" if sim is None else str(sim.engine)
 
 
 USV = UsvKind()

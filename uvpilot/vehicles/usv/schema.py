@@ -33,6 +33,7 @@ from uvpilot.param_sections import read_guidance, read_vessel_control
 from uvpilot.schema_fields import DEGREES, Field, Record
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
+from uvpilot.vehicles.engine import ENGINES as VEHICLE_ENGINES
 
 __all__ = [
     "SimStart", "SimSpec", "SIM", "SIM_START", "CURRENT", "CURRENT_GAUSS_MARKOV_KEYS", "WAVES", "FAULT", "DISTURBANCE",
@@ -41,7 +42,7 @@ __all__ = [
 
 SIM_KEYS = ("start", "current", "waves", "duration_s", "seed", "dt_s", "engine", "faults", "disturbances", "payload")
 #: how a run is computed: compiled kernels (:mod:`uvpilot.kernels`) or the Python reference; the same trajectory
-ENGINES = ("compiled", "reference")
+ENGINES = VEHICLE_ENGINES
 
 
 @dataclass(frozen=True)
