@@ -27,7 +27,7 @@ from uvpilot.kernels import follower as kf
 from uvpilot.kernels import fw_guidance as kg
 from uvpilot.kernels import los as klos
 from uvpilot.kernels.lookahead import lookahead_params
-from uvpilot.kernels.path import pack_path
+from uvpilot.kernels.path import PackedRoute
 from uvpilot.kernels.switching import switching_params
 
 __all__ = ["CompiledGuidance", "CompiledPathFollower", "compiled_guidance_refusal"]
@@ -98,39 +98,13 @@ class CompiledGuidance:
         return getattr(self.full(), name)
 
 
-class _PackedRoute:
-    """A route with a leg packed for the kernels (the arrays :func:`guidance_step` reads)."""
-
-    def __init__(self, route: Route, follower: PathFollower) -> None:
-        layout = follower.layout()
-        path = follower.path
-        assert path is not None
-        packed = pack_path(path)
-        self.arrays = (packed.pts, packed.chords, packed.lengths, packed.coef)
-        self.kind = packed.kind
-        radius = np.array([math.nan if r is None else r for r in layout.radius_of_point], dtype=np.float64)
-        targets = [layout.route_of_point[k + 1][0] for k in range(path.n_pieces)]
-        # the station's target is the last route waypoint on its point (-1: the start, which has none)
-        last = [owners[-1] if owners else -1 for owners in layout.route_of_point]
-        self.tables = (radius, np.array(targets, dtype=np.float64),
-                       np.array([route.speeds_mps[t] for t in targets], dtype=np.float64),
-                       np.array(layout.station_need, dtype=np.float64),
-                       np.array(layout.station_radius, dtype=np.float64), np.array(last, dtype=np.float64),
-                       np.array([route.speeds_mps[i] if i >= 0 else 1.0 for i in last], dtype=np.float64))
-        self.route_of_point = layout.route_of_point
-        self.start_station = layout.start_station
-        self.pending = layout.pending
-        self.path = path
-        self.route = route
-
-
 class CompiledPathFollower:
     """:class:`PathFollower`'s interface and numbers on the compiled follower (see the module docstring)."""
 
     def __init__(self, params: GuidanceParams, station: StationParams = StationParams()) -> None:
         self._reference = PathFollower(params, station)
         self._refusal = compiled_guidance_refusal(params)
-        self._route: _PackedRoute | None = None
+        self._route: PackedRoute | None = None
         self._state = np.zeros(kf.N_STATE)
         self._law_s = klos.law_state()
         self._out = np.zeros(kf.N_OUT)
@@ -188,7 +162,7 @@ class CompiledPathFollower:
             log.info("fixed-wing guidance on the reference follower: %s", why)
             self._route = None
             return
-        r = self._route = _PackedRoute(route, self._reference)
+        r = self._route = PackedRoute(route, self._reference)
         self._reached = np.zeros(len(r.route_of_point) + 1)
         self._pending = r.pending
         self._state[:] = 0.0
@@ -214,7 +188,7 @@ class CompiledPathFollower:
         if self._finished:
             return self._finished_output(north_m, east_m, reached)
         station_p, law, law_p, look_p, switch_p, min_speed = self._params
-        status = kg.guidance_step(r.kind, *r.arrays, *r.tables, station_p, law, law_p, look_p, switch_p, min_speed,
+        status = kg.guidance_step(r.kind, *r.path_arrays, *r.tables, station_p, law, law_p, look_p, switch_p, min_speed,
                                   self._state, self._law_s, t_s, dt_s, north_m, east_m, float(vel_ne[0]),
                                   float(vel_ne[1]), self._out, self._reached)
         values = self._out.tolist()
@@ -237,7 +211,7 @@ class CompiledPathFollower:
         rho = path.project(k, pos, 1.0)
         gamma_end = wrap_pi(path.gamma(k, 1.0))
         target = len(route) - 1
-        pts = r.arrays[0]
+        pts = r.pts
         wp = pts[-1]
         a, b = pts[k], pts[k + 1]
         remaining = math.hypot(b[0] - a[0], b[1] - a[1]) - along_track_distance(pos, a, b)

@@ -33,7 +33,7 @@ from uvpilot.kernels import follower as kf
 from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import los as klos
 from uvpilot.kernels.lookahead import lookahead_params
-from uvpilot.kernels.path import pack_path
+from uvpilot.kernels.path import PackedRoute
 from uvpilot.kernels.switching import switching_params
 from uvpilot.control.angles import wrap_pi
 from uvpilot.models.signals import ActuatorCommand, NavState
@@ -144,33 +144,6 @@ class CompiledGncOutput:
         return self._diag
 
 
-class _Route:
-    """A route packed for the kernels."""
-
-    __slots__ = ("kind", "pts", "chords", "lengths", "coef", "radius", "target_of_piece", "speed_of_piece",
-                 "need", "sradius", "last_index", "station_speed", "route_of_point", "path", "route")
-
-    def __init__(self, route: Route, follower: Any) -> None:
-        layout = follower.layout()
-        path = follower.path
-        packed = pack_path(path)
-        self.kind, self.pts, self.chords, self.lengths, self.coef = (packed.kind, packed.pts, packed.chords,
-                                                                     packed.lengths, packed.coef)
-        self.radius = np.array([math.nan if r is None else r for r in layout.radius_of_point], dtype=np.float64)
-        targets = [layout.route_of_point[k + 1][0] for k in range(path.n_pieces)]
-        self.target_of_piece = np.array(targets, dtype=np.float64)
-        self.speed_of_piece = np.array([route.speeds_mps[t] for t in targets], dtype=np.float64)
-        self.need = np.array(layout.station_need, dtype=np.float64)
-        self.sradius = np.array(layout.station_radius, dtype=np.float64)
-        # the station's target is the last route waypoint on its point (-1: the start, which has none)
-        last = [owners[-1] if owners else -1 for owners in layout.route_of_point]
-        self.last_index = np.array(last, dtype=np.float64)
-        self.station_speed = np.array([route.speeds_mps[i] if i >= 0 else 1.0 for i in last], dtype=np.float64)
-        self.route_of_point = layout.route_of_point
-        self.path = path
-        self.route = route
-
-
 class CompiledGncPipeline:
     """:class:`GncPipeline`'s interface and numbers with the los-heading law on compiled kernels.
 
@@ -199,7 +172,7 @@ class CompiledGncPipeline:
         self._call: tuple[np.ndarray, np.ndarray] | None = None  # the route and parameters packed for a step
         self._out = np.zeros(kg.N_OUT)
         self._reached = np.zeros(1)
-        self._packed: _Route | None = None
+        self._packed: PackedRoute | None = None
         self._delegate = False
         self._finished = False
         self._pending: tuple[int, ...] = ()
@@ -241,7 +214,7 @@ class CompiledGncPipeline:
         self._station_p = np.array([p.station.approach_speed_mps, p.station.inner_fraction], dtype=np.float64)
         self._call = None
 
-    def _packed_call(self, r: _Route) -> tuple[np.ndarray, np.ndarray]:
+    def _packed_call(self, r: PackedRoute) -> tuple[np.ndarray, np.ndarray]:
         """(ints, floats) of :func:`uvpilot.kernels.gnc.gnc_step_packed` for route ``r`` and the present
         parameters (copies: rebuilt when either changes)."""
         floats, starts = kg.pack_segments([r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
@@ -299,7 +272,7 @@ class CompiledGncPipeline:
             return
         self.reference_note = None
         self._delegate = False
-        self._packed = _Route(route, follower)
+        self._packed = PackedRoute(route, follower)
         self._call = None
         self._reached = np.zeros(len(layout.points_ne) + 1)
         self._pending = layout.pending
