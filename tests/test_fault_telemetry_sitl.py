@@ -25,7 +25,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from conftest import ROOT, Stack
 from uvpilot.loading.missions import load_mission
-from uvpilot.mavlink.gcs_client import upload_mission
+from uvpilot.mavlink.gcs_client import command_long, upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.service.ground_station import announce_and_wait, start_mission
@@ -65,6 +65,10 @@ async def _fly_and_listen(stack: Stack) -> tuple[list[tuple[int, str, float]], l
     order: list[tuple] = []
     try:
         assert await announce_and_wait(ep, 1, timeout_s=30.0) is not None, stack.logs()
+        # SYS_STATUS at the 50 Hz most (its default 1 Hz is wall-clock time, and in lockstep the 21 s before the
+        # detection can pass in under half a second of it): the health check below needs some in each state
+        assert await command_long(ep, 1, 1, mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL,
+                                  (mavlink2.MAVLINK_MSG_ID_SYS_STATUS, 20_000)) == mavlink2.MAV_RESULT_ACCEPTED
         items = mission_to_items(load_mission(MISSION))
         assert await upload_mission(ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
         assert await start_mission(ep, 1), stack.logs()
