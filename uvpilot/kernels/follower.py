@@ -28,7 +28,7 @@ from uvpilot.kernels.path import cross_track, curvature, gamma, project
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min, wrap_pi
 from uvpilot.kernels.switching import along_track_distance, should_switch
 
-__all__ = ["follow_step", "FOLLOWING", "FINISHED", "STATION", "COASTING"]
+__all__ = ["follow_step", "start_route", "FOLLOWING", "FINISHED", "STATION", "COASTING"]
 
 F_PIECE, F_RHO, F_FINISHED, F_STATION, F_ST_POINT, F_ST_DURATION, F_ST_ARRIVED, F_ST_COASTING = range(8)
 N_STATE = 8
@@ -106,6 +106,17 @@ def _begin_station(s: np.ndarray, j: int, duration: float) -> None:
     s[F_ST_DURATION] = duration
     s[F_ST_ARRIVED] = math.nan
     s[F_ST_COASTING] = 0.0
+
+
+def start_route(s: np.ndarray, start_station_s: float) -> None:
+    """The follower state ``s`` at a route's start (``PathFollower.reset``): no station reached yet, and a
+    loiter or hold of ``start_station_s`` on the start point kept from the first step."""
+    s[:] = 0.0
+    s[F_ST_ARRIVED] = math.nan
+    if start_station_s > 0:
+        s[F_STATION] = 1.0
+        s[F_ST_POINT] = 0.0
+        s[F_ST_DURATION] = start_station_s
 
 
 @njit(cache=True)

@@ -165,12 +165,7 @@ class CompiledPathFollower:
         r = self._route = PackedRoute(route, self._reference)
         self._reached = np.zeros(len(r.route_of_point) + 1)
         self._pending = r.pending
-        self._state[:] = 0.0
-        self._state[kf.F_ST_ARRIVED] = math.nan
-        if r.start_station > 0:  # a loiter or hold on the start point: kept from the first step
-            self._state[kf.F_STATION] = 1.0
-            self._state[kf.F_ST_POINT] = 0.0
-            self._state[kf.F_ST_DURATION] = r.start_station
+        kf.start_route(self._state, r.start_station)
         klos.law_reset(self._params[2], self._law_s)
 
     def step(self, t_s: float, dt_s: float, pos_ne: np.ndarray, vel_ne: np.ndarray,

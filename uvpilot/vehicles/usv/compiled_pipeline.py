@@ -277,12 +277,7 @@ class CompiledGncPipeline:
         self._reached = np.zeros(len(layout.points_ne) + 1)
         self._pending = layout.pending
         self._pipe_s[:] = math.nan
-        self._fol_s[:] = 0.0
-        self._fol_s[kf.F_ST_ARRIVED] = math.nan
-        if layout.start_station > 0:  # a loiter or hold on the start point: kept from the first step
-            self._fol_s[kf.F_STATION] = 1.0
-            self._fol_s[kf.F_ST_POINT] = 0.0
-            self._fol_s[kf.F_ST_DURATION] = layout.start_station
+        kf.start_route(self._fol_s, layout.start_station)
         klos.law_reset(self._law_p, self._law_s)
         self._reset_law()
         ka.decider_reset(self._det_s)
