@@ -2,7 +2,7 @@
 or one process's share: :func:`warm_gnc_kernels` (a USV daemon's GNC step), :func:`warm_plant_kernels`
 (a USV SITL's plant), :func:`warm_loop_kernel` (``uvpilot sim``'s whole USV run),
 :func:`warm_fleet_kernels` (a world's batch and separations), :func:`warm_fixedwing_kernels` (the
-fixed-wing twin's) and :func:`warm_quad_kernels` (the quadrotor's). A new kernel goes into the part of
+fixed-wing twin's step kernels), :func:`warm_fixedwing_loop_kernel` (``uvpilot sim``'s whole fixed-wing run) and :func:`warm_quad_kernels` (the quadrotor's). A new kernel goes into the part of
 the process that steps it (and so into :func:`warm_kernels`).
 
 A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
@@ -20,7 +20,7 @@ import numpy as np
 from uvpilot.kernels.cache import kernel_cache_dir
 
 __all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "warm_fleet_kernels",
-           "warm_fixedwing_kernels", "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
+           "warm_fixedwing_kernels", "warm_fixedwing_loop_kernel", "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
 
 
 def kernels_loaded() -> bool:
@@ -65,6 +65,7 @@ def warm_kernels() -> None:
     warm_loop_kernel()
     warm_fleet_kernels()
     warm_fixedwing_kernels()
+    warm_fixedwing_loop_kernel()
     warm_quad_kernels()
 
 
@@ -261,6 +262,14 @@ def warm_fixedwing_kernels() -> None:
     fw_plant.warm()
     fw_lqr.warm()
     fw_mrac.warm()
+
+
+def warm_fixedwing_loop_kernel() -> None:
+    """The fixed-wing whole-run kernel (:func:`uvpilot.kernels.fw_loop.fly`) that ``uvpilot sim`` calls once,
+    with each inner law (:func:`uvpilot.kernels.fw_loop.warm`): a daemon or a SITL never steps it."""
+    from uvpilot.kernels import fw_loop
+
+    fw_loop.warm()
 
 
 def warm_quad_kernels() -> None:

@@ -168,6 +168,24 @@ class CompiledPathFollower:
         kf.start_route(self._state, r.start_station)
         klos.law_reset(self._params[2], self._law_s)
 
+    def kernel_route(self) -> tuple[PackedRoute, tuple, np.ndarray, np.ndarray] | None:
+        """What a whole-run kernel steps in place of :meth:`step`: (the packed route, the packed parameters
+        (station, law code, law, lookahead, switching, minimum speed), the follower state, the law state),
+        the states advanced in place; None when the route is flown on the reference or is finished."""
+        if self._route is None or self._finished:
+            return None
+        return self._route, self._params, self._state, self._law_s
+
+    def take_pending(self) -> tuple[int, ...]:
+        """The route indices reached before the first step (waypoints on the start), which :meth:`step`
+        reports with its next output; the caller that steps in its place takes them."""
+        pending, self._pending = self._pending, ()
+        return pending
+
+    def kernel_finished(self) -> None:
+        """A whole-run kernel passed the last point: later steps give the finished output, as :meth:`step`'s do."""
+        self._finished = True
+
     def step(self, t_s: float, dt_s: float, pos_ne: np.ndarray, vel_ne: np.ndarray,
              heading_rad: float) -> GuidanceOutput | CompiledGuidance:
         """One step (:meth:`PathFollower.step`); the compiled kernel takes the heading as the velocity's

@@ -192,51 +192,69 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
         return out
 
     def fly(self, plant: Any, route: Any, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
-        """A whole lockstep run (``uvpilot sim``), rows into ``trace`` without a mapping per row.
+        """A whole lockstep run (``uvpilot sim``) in one kernel call (:func:`uvpilot.kernels.fw_loop.fly`),
+        rows into ``trace``.
 
         The same steps, rows and waypoints reached as :func:`uvpilot.sitl.inprocess._lockstep` gives with
-        this pipeline and ``plant``. None (nothing flown) unless ``plant`` is a
-        :class:`uvpilot.vehicles.fixedwing.compiled_plant.CompiledFixedWing` and the trace has the
-        fixed-wing's columns. Returns (completed, the (waypoint, t_s) reached).
+        this pipeline and ``plant``, and both stand where that loop leaves them. None (nothing flown, the
+        step loop flies it) unless ``plant`` is a :class:`uvpilot.vehicles.fixedwing.compiled_plant.CompiledFixedWing`
+        that has not crashed, the trace has the fixed-wing's columns, the route is on the compiled follower
+        (it has a leg) and the law's fault report makes no decisions (a decider needs every step's
+        estimates; the shipped laws' report none). Returns (completed, the (waypoint, t_s) reached).
         """
-        from uvpilot.kernels.fw_plant import TRUTH_COLUMNS, truth_row
+        from uvpilot.kernels import fw_loop
 
-        state = getattr(plant, "truth_state", None)  # a CompiledFixedWing's (its module imports this one's kind)
-        names = tuple(trace.names)
-        if state is None or names != TRUTH_COLUMNS + _DECISION_COLUMNS:
+        kernel_state = getattr(plant, "kernel_state", None)  # a CompiledFixedWing's (its module imports this one's kind)
+        if (kernel_state is None or plant.crashed() or tuple(trace.names) != fw_loop.COLUMNS
+                or any(e.channel is not None for e in self.faults.estimates)):
             return None
-        rows = np.full((n_steps + 1, len(names)), math.nan)
         nav = plant.nav()
         self.start(route, nav)
-        reached: list[tuple[int, float]] = []
-        completed = False
-        n = 0
-        first = len(TRUTH_COLUMNS)
-        for _ in range(n_steps):
-            out = self.step(nav, plant.dt_s)
-            g = out.guidance
-            if g is not None and g.reached:
-                reached.extend((i, nav.t_s) for i in g.reached)
-            row = rows[n]
-            truth_row(*state(), plant.t_s, row)
-            c = out.command
-            row[first:] = (out.speed_cmd_mps, out.course_cmd_rad, math.nan if g is None else g.xtrack_m,
-                           math.nan if g is None else float(g.target_index), c.elevator, c.throttle, c.aileron,
-                           c.rudder)
-            n += 1
-            if g is not None and g.finished:
-                completed = True
-                break
-            plant.step(c)
-            if plant.crashed():  # the truth at the crash is a last row
-                truth_row(*state(), plant.t_s, rows[n])
-                n += 1
-                break
-            nav = plant.nav()
+        packed = self.follower.kernel_route()
+        if packed is None:
+            return None
+        warm_announced(log, "fixedwing-loop")  # loaded (or compiled, said so) before the run, as the step kernels were
+        r, (station_p, glaw, glaw_p, look_p, switch_p, min_speed), fol_s, glaw_s = packed
+        law = self._law_for(plant.dt_s)
+        if law is not self._packed_for:
+            self._pack(law)
+        if isinstance(law, FwLqrServo):
+            assert self._lqr is not None
+            code, (neg_k, clip_p), z = fw_loop.LQR, self._lqr, law.z
+            mrac, mrac_s = fw_loop.mrac_placeholder()
+        else:
+            assert self._mrac is not None
+            code, neg_k, clip_p, z = fw_loop.MRAC, np.zeros((4, 13)), self._mrac[3], np.zeros(3)
+            mrac, mrac_s = self._mrac, self._mrac_state
+        a = self.params.airframe
+        pipe_s = fw_loop.pipeline_state(self._cruise_mps, self._altitude_m, self._loiter_ne, self._finished)
+        last = np.array([self._last.elevator, self._last.throttle, self._last.aileron, self._last.rudder])
+        last_diag = np.zeros(km.N_DIAG)
+        rows = np.empty((n_steps + 1, len(fw_loop.COLUMNS)))
+        reached_log = np.zeros((len(r.pts) + 2, 2))  # each path point is reached once at most
+        n, n_reached, step_index, status, crash = fw_loop.fly(
+            r.kind, *r.path_arrays, *r.tables, station_p, glaw, glaw_p, look_p, switch_p, min_speed, fol_s, glaw_s,
+            np.ascontiguousarray(route.waypoints_ne, dtype=np.float64),
+            np.array(route.speeds_mps, dtype=np.float64), float(self.params.loiter_radius_m),
+            float(a.speed_min_mps), float(a.speed_max_mps), pipe_s, last, last_diag, code, neg_k, z, clip_p,
+            self._limits, mrac, mrac_s, *kernel_state(), n_steps, rows, reached_log)
+        plant.step_index = step_index
+        if status == fw_loop.BAD_COMMAND:  # cannot happen: the wire command is finite by construction
+            raise ValueError(f"the whole-run kernel gave a command that is not finite: {last!r}")
+        plant.record_crash(crash)
         trace.append_rows(rows[:n])
-        return completed, reached
-
-
-#: the fixed-wing trace's columns after the truth's (uvpilot.vehicles.fixedwing.run_summary)
-_DECISION_COLUMNS = ("speed_cmd_mps", "course_cmd_rad", "xtrack_m", "target_index", "cmd_elevator", "cmd_throttle",
-                     "cmd_aileron", "cmd_rudder")
+        # the pipeline where the step loop leaves it
+        self._cruise_mps = float(pipe_s[fw_loop.P_CRUISE])
+        self._altitude_m = None if math.isnan(pipe_s[fw_loop.P_ALTITUDE]) else float(pipe_s[fw_loop.P_ALTITUDE])
+        self._loiter_ne = (np.array([pipe_s[fw_loop.P_LOITER_N], pipe_s[fw_loop.P_LOITER_E]])
+                           if pipe_s[fw_loop.P_LOITER] != 0.0 else None)
+        self._finished = pipe_s[fw_loop.P_FINISHED] != 0.0
+        if self._finished:
+            self.follower.kernel_finished()
+        self._last = SurfaceCommand(*last.tolist())
+        if self.faults.estimates and pipe_s[fw_loop.P_DIAG_SET] != 0.0:  # the last law step's estimates
+            self.faults.step(plant.dt_s, dict(zip(MRAC_DIAG_KEYS, last_diag.tolist())))
+        reached = [(i, nav.t_s) for i in self.follower.take_pending()] if n else []
+        for point, t_s in reached_log[:n_reached].tolist():
+            reached.extend((i, t_s) for i in r.route_of_point[int(point)])
+        return status == fw_loop.COMPLETED, reached

@@ -174,17 +174,24 @@ class CompiledFixedWing(SimulatedFixedWing):
         if code == -2:
             raise ValueError(f"command must be {N_INPUTS} finite numbers, got {u!r}")
         self.step_index += 1
+        self.record_crash(code)
+
+    def record_crash(self, code: int) -> None:
+        """A step's :func:`uvpilot.kernels.fw_plant.crash_code` taken at the present time (nothing for
+        :data:`~uvpilot.kernels.fw_plant.NO_CRASH`): the crash time and the reason, as the reference's step."""
         if code == kp.BELOW_GROUND:
             self._crash_t_s, self.failure = self.t_s, "below the ground"
         elif code > 0:
             _, limit, what = ENVELOPE[code - 1]
             self._crash_t_s, self.failure = self.t_s, f"departed: {what} beyond {math.degrees(limit):g} deg"
 
-    def truth_state(self) -> tuple:
-        """The arrays and numbers :func:`uvpilot.kernels.fw_plant.truth_row` reads before the time, in its order."""
+    def kernel_state(self) -> tuple:
+        """The arguments of :func:`uvpilot.kernels.fw_plant.plant_step` before the time and the command (the
+        states advanced in place), then the step index and the period in ms: what a whole-run kernel steps."""
         m = self.model
         s = m.surfaces
-        return m.x, m.pos, s.position, s.delivered, self._limits, self._trim_mps
+        return (m.Ad, m.Bd, self._trim_mps, s.rate_rad_s, self._limits, m.x, m.pos, s.position, s.delivered, s.table,
+                _ENVELOPE_INDEX, _ENVELOPE_LIMIT, self.step_index, self.dt_ms)
 
     def nav(self) -> NavState:
         """What the autopilot reports (float32 as on the wire); noise is refused, so none is added."""

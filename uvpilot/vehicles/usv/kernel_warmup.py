@@ -9,18 +9,19 @@ __all__ = ["WARM_PARTS", "warm_announced"]
 
 #: what each kind of process steps -> the :mod:`uvpilot.kernels.warm` function that loads it
 WARM_PARTS = {"gnc": "warm_gnc_kernels", "plant": "warm_plant_kernels", "loop": "warm_loop_kernel",
-              "fleet": "warm_fleet_kernels", "fixedwing": "warm_fixedwing_kernels", "quadrotor": "warm_quad_kernels",
+              "fleet": "warm_fleet_kernels", "fixedwing": "warm_fixedwing_kernels",
+              "fixedwing-loop": "warm_fixedwing_loop_kernel", "quadrotor": "warm_quad_kernels",
               "all": "warm_kernels"}
 
 
 def _loaded(part: str) -> bool:
     """Whether this process holds compiled code for each kernel that ``part``'s warm-up calls (numba's
     dispatchers keep what they loaded): then nothing can compile, and the cache need not be looked at."""
-    from uvpilot.kernels import control, gnc, los, usv_loop, usv_plant
+    from uvpilot.kernels import control, fw_loop, gnc, los, usv_loop, usv_plant
 
     kernels = {"gnc": (gnc.gnc_step, gnc.gnc_step_packed, gnc.aftc_gnc_step, los.law_reset, control.control_reset),
                "plant": (usv_plant.plant_step, usv_plant.lpv_plant_step, usv_plant.nav_values),
-               "loop": (usv_loop.fly,)}
+               "loop": (usv_loop.fly,), "fixedwing-loop": (fw_loop.fly,)}
     names = tuple(n for n in WARM_PARTS if n != "all") if part == "all" else (part,)
     if any(name not in kernels for name in names):  # the other parts' kernels are not listed here: ask the cache
         return False
