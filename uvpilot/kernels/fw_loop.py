@@ -69,7 +69,7 @@ def pipeline_state(cruise_mps: float, altitude_m: float | None, loiter_ne: np.nd
 def mrac_placeholder() -> tuple[tuple, tuple]:
     """The adaptive law's design and state tuples with the types the pipeline packs (``fw-lqr`` passes these:
     one compiled signature for both laws)."""
-    b_a = np.zeros((1, 1))
+    b_a = np.zeros((2, 2))  # its transpose only Fortran-ordered, as B_a.T is (a 1 x 1 would be both)
     design = (np.zeros(km.N_PARAMS), np.zeros(1), np.zeros(1), np.zeros(3), b_a, b_a.T, np.zeros((1, 1)),
               np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)))
     state = (np.zeros((1, 1)), np.zeros((1, 1)), np.zeros(1), np.zeros((1, 1)), np.zeros(1), np.zeros(1),

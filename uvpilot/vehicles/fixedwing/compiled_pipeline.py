@@ -234,7 +234,7 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
         reached_log = np.zeros((len(r.pts) + 2, 2))  # each path point is reached once at most
         n, n_reached, step_index, status, crash = fw_loop.fly(
             r.kind, *r.path_arrays, *r.tables, station_p, glaw, glaw_p, look_p, switch_p, min_speed, fol_s, glaw_s,
-            np.ascontiguousarray(route.waypoints_ne, dtype=np.float64),
+            np.array(route.waypoints_ne, dtype=np.float64, order="C"),  # a writable copy: one compiled signature
             np.array(route.speeds_mps, dtype=np.float64), float(self.params.loiter_radius_m),
             float(a.speed_min_mps), float(a.speed_max_mps), pipe_s, last, last_diag, code, neg_k, z, clip_p,
             self._limits, mrac, mrac_s, *kernel_state(), n_steps, rows, reached_log)
