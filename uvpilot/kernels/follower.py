@@ -18,17 +18,18 @@ count in ``o[G_N_REACHED]``).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
 
 from uvpilot.kernels import los as klos
-from uvpilot.kernels.lookahead import lookahead
+from uvpilot.kernels.lookahead import lookahead, lookahead_params
 from uvpilot.kernels.path import cross_track, curvature, gamma, project
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min, wrap_pi
-from uvpilot.kernels.switching import along_track_distance, should_switch
+from uvpilot.kernels.switching import along_track_distance, should_switch, switching_params
 
-__all__ = ["follow_step", "start_route", "FOLLOWING", "FINISHED", "STATION", "COASTING"]
+__all__ = ["follow_step", "follower_params", "start_route", "FOLLOWING", "FINISHED", "STATION", "COASTING"]
 
 F_PIECE, F_RHO, F_FINISHED, F_STATION, F_ST_POINT, F_ST_DURATION, F_ST_ARRIVED, F_ST_COASTING = range(8)
 N_STATE = 8
@@ -106,6 +107,16 @@ def _begin_station(s: np.ndarray, j: int, duration: float) -> None:
     s[F_ST_DURATION] = duration
     s[F_ST_ARRIVED] = math.nan
     s[F_ST_COASTING] = 0.0
+
+
+def follower_params(guidance: Any, station: Any) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray, float]:
+    """A follower's numbers as :func:`follow_step` takes them after the route's tables: (station_p, the law's
+    code, law_p, look_p, switch_p, min_speed_mps), from its :class:`uvpilot.guidance.params.GuidanceParams`
+    (a law with a twin: :data:`uvpilot.kernels.los.LAW_CODES`) and
+    :class:`uvpilot.guidance.follower.StationParams`."""
+    station_p = np.array([station.approach_speed_mps, station.inner_fraction], dtype=np.float64)
+    return (station_p, klos.LAW_CODES[guidance.law], klos.law_params(guidance), lookahead_params(guidance.lookahead),
+            switching_params(guidance.switching), float(guidance.min_speed_mps))
 
 
 def start_route(s: np.ndarray, start_station_s: float) -> None:

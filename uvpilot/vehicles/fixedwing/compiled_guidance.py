@@ -26,9 +26,7 @@ from uvpilot.guidance.switching import along_track_distance
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import fw_guidance as kg
 from uvpilot.kernels import los as klos
-from uvpilot.kernels.lookahead import lookahead_params
 from uvpilot.kernels.path import PackedRoute
-from uvpilot.kernels.switching import switching_params
 
 __all__ = ["CompiledGuidance", "CompiledPathFollower", "compiled_guidance_refusal"]
 
@@ -114,13 +112,9 @@ class CompiledPathFollower:
         self._pack_params()
 
     def _pack_params(self) -> None:
-        p = self._reference.params
-        st = self._reference.station
         if self._refusal is None:
-            self._law = klos.LAW_CODES[p.law]
-            self._params = (np.array([st.approach_speed_mps, st.inner_fraction], dtype=np.float64), self._law,
-                            klos.law_params(p), lookahead_params(p.lookahead), switching_params(p.switching),
-                            float(p.min_speed_mps))
+            self._params = kf.follower_params(self._reference.params, self._reference.station)
+            self._law = self._params[1]
 
     @property
     def params(self) -> GuidanceParams:

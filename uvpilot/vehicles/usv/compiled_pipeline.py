@@ -32,9 +32,7 @@ from uvpilot.kernels import control as kc
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import los as klos
-from uvpilot.kernels.lookahead import lookahead_params
 from uvpilot.kernels.path import PackedRoute
-from uvpilot.kernels.switching import switching_params
 from uvpilot.control.angles import wrap_pi
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
@@ -158,7 +156,6 @@ class CompiledGncPipeline:
         if reason is not None:
             raise ValueError(f"no compiled GNC pipeline: {reason}")
         self._reference = GncPipeline(params)
-        self._law = klos.LAW_CODES[params.guidance.law]
         self._heading_law = _HEADING_LAWS[params.control.law]
         self._aftc_p = np.full(ka.N_PARAMS, math.nan)  # packed for a dt at the first step (the reference's cache)
         self._aftc_s = ka.aftc_state()
@@ -205,13 +202,9 @@ class CompiledGncPipeline:
 
     def _pack_params(self) -> None:
         p = self._reference.params
-        g: GuidanceParams = p.guidance
-        self._law_p = klos.law_params(g)
-        self._look_p = lookahead_params(g.lookahead)
-        self._switch_p = switching_params(g.switching)
-        self._min_speed = float(g.min_speed_mps)
+        (self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
+         self._min_speed) = kf.follower_params(p.guidance, p.station)
         self._ctrl_p = kc.control_params(p.vessel, p.control)
-        self._station_p = np.array([p.station.approach_speed_mps, p.station.inner_fraction], dtype=np.float64)
         self._call = None
 
     def _packed_call(self, r: PackedRoute) -> tuple[np.ndarray, np.ndarray]:
