@@ -126,6 +126,25 @@ def kernel_calls_us(mission, steps: int) -> dict[str, float]:
     return out_us
 
 
+def whole_run_stretch_us(mission, stretches: int, steps: int = 1000) -> float:
+    """The whole-run kernel's least cost per step over ``stretches`` calls of ``steps`` steps each (us), one
+    aircraft flying on (each call starts the route again from where it is): on a shared machine the least
+    stretch is the one no other process cut into."""
+    from uvpilot.sitl.trace import Trace
+
+    gnc, plant, route = _parts(mission, "compiled")
+    kind = mission.kind
+    least = float("inf")
+    for _ in range(stretches):
+        trace = Trace(steps + 1, kind.trace_columns())
+        t0 = time.perf_counter()
+        gnc.fly(plant, route, trace, steps)
+        least = min(least, (time.perf_counter() - t0) / len(trace) * 1e6)
+        if plant.crashed():
+            break
+    return least
+
+
 def sim_per_step_us(mission, engine: str, repeats: int) -> tuple[float, float, float, int]:
     """``run_mission`` on ``engine`` (``compiled-stepped``: the compiled engine one period at a time, forced by
     an observer that reads nothing), in full and cut to its first half, ``repeats`` times each: the marginal
@@ -209,15 +228,16 @@ def main() -> None:
                   f"{per_step['reference'] / us:12.1f}x {least['reference'] / best:7.1f}x {vs_stepped}")
         whole_us[law] = least["compiled"]
     print("\nwhere the compiled step goes (us per step): the loop stepped from Python, each kernel called from "
-          "Python (kernel + argument dispatch), the whole-run kernel's step (least marginal cost: the kernels alone, "
-          "trace row included)")
+          "Python (kernel + argument dispatch), the whole-run kernel's step (least marginal cost of a run, and "
+          "least of 20 stretches of 1000 steps: the kernels alone, trace row included)")
     for law in LAWS:
         mission = replace(sample, kind_settings=replace(sample.kind_settings, law=law))
         calls = kernel_calls_us(mission, args.steps)
         kernels = sum(calls.values())
         print(f"{law:16s} stepped loop {stepped_us[law]:6.1f} = Python wrappers "
               f"{stepped_us[law] - kernels:5.1f} + kernel calls {kernels:5.1f} "
-              f"({', '.join(f'{k} {v:.2f}' for k, v in calls.items())}); whole-run step {whole_us[law]:5.2f}")
+              f"({', '.join(f'{k} {v:.2f}' for k, v in calls.items())}); whole-run step {whole_us[law]:5.2f}, "
+              f"least 1000-step stretch {whole_run_stretch_us(mission, 20):5.2f}")
     print(f"\nuvpilot sim --json {SQUARE} (the command; process wall time includes start-up and loading)")
     t0 = time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "uvpilot.cli", "sim", "--json", str(MISSIONS / SQUARE)],
