@@ -2,8 +2,9 @@
 or one process's share: :func:`warm_gnc_kernels` (a USV daemon's GNC step), :func:`warm_plant_kernels`
 (a USV SITL's plant), :func:`warm_loop_kernel` (``uvpilot sim``'s whole USV run),
 :func:`warm_fleet_kernels` (a world's batch and separations), :func:`warm_fixedwing_kernels` (the
-fixed-wing twin's step kernels), :func:`warm_fixedwing_loop_kernel` (``uvpilot sim``'s whole fixed-wing run) and :func:`warm_quad_kernels` (the quadrotor's). A new kernel goes into the part of
-the process that steps it (and so into :func:`warm_kernels`).
+fixed-wing twin's step kernels), :func:`warm_fixedwing_loop_kernel` (``uvpilot sim``'s whole fixed-wing
+run) and :func:`warm_quad_kernels` (the quadrotor's). A new kernel goes into the part of the process that
+steps it (and so into :func:`warm_kernels`).
 
 A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
 never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
@@ -20,7 +21,8 @@ import numpy as np
 from uvpilot.kernels.cache import kernel_cache_dir
 
 __all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "warm_fleet_kernels",
-           "warm_fixedwing_kernels", "warm_fixedwing_loop_kernel", "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
+           "warm_fixedwing_kernels", "warm_fixedwing_loop_kernel", "warm_quad_kernels", "kernels_cached",
+           "kernels_loaded"]
 
 
 def kernels_loaded() -> bool:

@@ -204,7 +204,7 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
         """
         from uvpilot.kernels import fw_loop
 
-        kernel_state = getattr(plant, "kernel_state", None)  # a CompiledFixedWing's (its module imports this one's kind)
+        kernel_state = getattr(plant, "kernel_state", None)  # a CompiledFixedWing's (its module imports the kind)
         if (kernel_state is None or plant.crashed() or tuple(trace.names) != fw_loop.COLUMNS
                 or any(e.channel is not None for e in self.faults.estimates)):
             return None

@@ -186,7 +186,7 @@ class CompiledFixedWing(SimulatedFixedWing):
             self._crash_t_s, self.failure = self.t_s, f"departed: {what} beyond {math.degrees(limit):g} deg"
 
     def kernel_state(self) -> tuple:
-        """The arguments of :func:`uvpilot.kernels.fw_plant.plant_step` before the time and the command (the
+        """The arguments of :func:`uvpilot.kernels.fw_plant.plant_step` before the period, the time and the command (the
         states advanced in place), then the step index and the period in ms: what a whole-run kernel steps."""
         m = self.model
         s = m.surfaces
