@@ -26,9 +26,7 @@ from uvpilot.guidance.switching import along_track_distance
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import fw_guidance as kg
 from uvpilot.kernels import los as klos
-from uvpilot.kernels.lookahead import lookahead_params
 from uvpilot.kernels.path import PackedRoute
-from uvpilot.kernels.switching import switching_params
 
 __all__ = ["CompiledGuidance", "CompiledPathFollower", "compiled_guidance_refusal"]
 
@@ -114,13 +112,9 @@ class CompiledPathFollower:
         self._pack_params()
 
     def _pack_params(self) -> None:
-        p = self._reference.params
-        st = self._reference.station
         if self._refusal is None:
-            self._law = klos.LAW_CODES[p.law]
-            self._params = (np.array([st.approach_speed_mps, st.inner_fraction], dtype=np.float64), self._law,
-                            klos.law_params(p), lookahead_params(p.lookahead), switching_params(p.switching),
-                            float(p.min_speed_mps))
+            self._params = kf.follower_params(self._reference.params, self._reference.station)
+            self._law = self._params[1]
 
     @property
     def params(self) -> GuidanceParams:
@@ -167,6 +161,24 @@ class CompiledPathFollower:
         self._pending = r.pending
         kf.start_route(self._state, r.start_station)
         klos.law_reset(self._params[2], self._law_s)
+
+    def kernel_route(self) -> tuple[PackedRoute, tuple, np.ndarray, np.ndarray] | None:
+        """What a whole-run kernel steps in place of :meth:`step`: (the packed route, the packed parameters
+        (station, law code, law, lookahead, switching, minimum speed), the follower state, the law state),
+        the states advanced in place; None when the route is flown on the reference or is finished."""
+        if self._route is None or self._finished:
+            return None
+        return self._route, self._params, self._state, self._law_s
+
+    def take_pending(self) -> tuple[int, ...]:
+        """The route indices reached before the first step (waypoints on the start), which :meth:`step`
+        reports with its next output; the caller that steps in its place takes them."""
+        pending, self._pending = self._pending, ()
+        return pending
+
+    def kernel_finished(self) -> None:
+        """A whole-run kernel passed the last point: later steps give the finished output, as :meth:`step`'s do."""
+        self._finished = True
 
     def step(self, t_s: float, dt_s: float, pos_ne: np.ndarray, vel_ne: np.ndarray,
              heading_rad: float) -> GuidanceOutput | CompiledGuidance:
