@@ -4,10 +4,12 @@
 (``quad-normal``, the 4.2 normal controller (121)), :class:`CompiledQuadAdaptive` (``quad-aftc``, the 4.2
 adaptive FTTC (139)-(152)) and :class:`CompiledQuadLpv` (``quad-lpv`` and ``quad-lqr``, the 4.4.5 law on
 its filter and observer) are the reference
-classes with their ``step`` on :mod:`uvpilot.kernels.quad_control`: the design, ``reset`` (the
-bumpless start) and every property are the reference's own, and the step advances the reference's
-state arrays in place, to the bit. ``quad-fuzzy`` has no compiled twin yet;
-:func:`compiled_law_refusal` says so and :func:`make_inner_controller` builds the reference and logs it.
+classes with their ``step`` on :mod:`uvpilot.kernels.quad_control`, and
+:class:`~uvpilot.vehicles.quadrotor.compiled_fuzzy.CompiledQuadFuzzy` (``quad-fuzzy``, the 4.1 learning-based
+FTTC) on :mod:`uvpilot.kernels.quad_fuzzy`: the design, ``reset`` (the bumpless start) and every property are
+the reference's own, and the step advances the reference's state arrays in place, to the bit.
+:func:`compiled_law_refusal` names a law without a twin, for which :func:`make_inner_controller` builds the
+reference and logs it.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from uvpilot.control.quad_tracking import QuadInnerController, ScheduledQuadCont
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.kernels import quad_control as kc
 from uvpilot.models.quadrotor import QuadrotorParams
+from uvpilot.vehicles.quadrotor.compiled_fuzzy import CompiledQuadFuzzy
 from uvpilot.vehicles.quadrotor.schema import QUAD_ENGINES
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 
@@ -36,7 +39,7 @@ __all__ = ["COMPILED_QUAD_LAWS", "COMPILED_CONTROLLERS", "CompiledQuadBaseline",
 log = logging.getLogger(__name__)
 
 #: the laws with a compiled step
-COMPILED_QUAD_LAWS = ("quad-baseline", "quad-normal", "quad-aftc", "quad-lpv", "quad-lqr")
+COMPILED_QUAD_LAWS = ("quad-baseline", "quad-fuzzy", "quad-normal", "quad-aftc", "quad-lpv", "quad-lqr")
 
 
 
@@ -215,6 +218,10 @@ def _compiled_baseline(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInne
     return CompiledQuadBaseline(quad, cache.tracking(baseline_problem(quad)))
 
 
+def _compiled_fuzzy(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
+    return CompiledQuadFuzzy(quad, cache.tracking(baseline_problem(quad)))  # K_min is quad-baseline's design
+
+
 def _compiled_normal(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
     return CompiledQuadNormal(design_quad_aftc(quad, cache=cache))
 
@@ -234,6 +241,7 @@ def _compiled_lqr(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerCont
 #: law -> factory of its compiled twin, as :data:`uvpilot.control.quad_tracking.QUAD_CONTROLLERS` builds the reference
 COMPILED_CONTROLLERS: dict[str, Callable[[QuadrotorParams, SynthesisCache], QuadInnerController]] = {
     "quad-baseline": _compiled_baseline,
+    "quad-fuzzy": _compiled_fuzzy,
     "quad-normal": _compiled_normal,
     "quad-aftc": _compiled_aftc,
     "quad-lpv": _compiled_lpv,
