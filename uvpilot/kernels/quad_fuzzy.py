@@ -29,6 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
+from uvpilot.control.fuzzy_gain import OUTPUT_LABELS, RULE_TABLE
 from uvpilot.kernels import quad_control as kc
 
 __all__ = ["F_ERROR_MAX", "F_D_ERROR_MAX", "F_GAIN_MIN", "F_GAIN_MAX", "F_EKF_PERIOD", "F_R", "F_Q",
@@ -36,7 +37,7 @@ __all__ = ["F_ERROR_MAX", "F_D_ERROR_MAX", "F_GAIN_MIN", "F_GAIN_MAX", "F_EKF_PE
            "F_TARGET_DE_MAX", "N_FP", "S_STEPS", "S_KAPPA", "N_FS", "N_DIAG", "D_WRENCH", "D_PWM_RAW", "D_ERROR",
            "D_INTEGRAL", "D_GAIN_FACTOR", "D_REGULATION", "D_FALLBACK", "D_EKF_UPDATED", "D_EKF_TARGET",
            "D_MODEL_ERROR", "membership", "fuzzy_output", "fuzzy_output_jacobian", "normalise_input",
-           "project_membership", "scheduler_step", "ekf_step", "fuzzy_step"]
+           "project_membership", "scheduler_step", "ekf_step", "fuzzy_step", "placeholders", "rule_consequents"]
 
 # fp: per channel (3 each) the input scale factors and the gain bounds of (113), then scalars
 F_ERROR_MAX, F_D_ERROR_MAX, F_GAIN_MIN, F_GAIN_MAX = 0, 3, 6, 9
@@ -54,6 +55,19 @@ _N_SETS, _N_OUT_SETS, _N_PARAMS, _OUT0 = 5, 4, 42, 30
 _EPS_AREA = 1e-12  # fuzzy_gain._EPS_AREA
 _OUTPUT_IDX = (2, 0, 1)  # quad_fuzzy.CHANNEL_OUTPUTS: z, x, y
 _VELOCITY_IDX = (8, 6, 7)  # quad_fuzzy.CHANNEL_VELOCITIES: vz, vx, vy
+
+
+def rule_consequents() -> np.ndarray:
+    """``cons``: Table 4.2 flat (row ``|de|``, column ``|e|``), the index of each rule's output set, int64 (25,)."""
+    return np.array([OUTPUT_LABELS.index(c) for row in RULE_TABLE for c in row], dtype=np.int64)
+
+
+def placeholders() -> tuple:
+    """Arrays of :func:`fuzzy_step`'s types from ``K`` to ``model`` (its arguments after the PWM), all zeros:
+    what :func:`uvpilot.kernels.quad_loop.fly` takes in their place for another law."""
+    return (np.zeros((4, 16)), np.zeros((4, 16)), np.zeros((4, 4)), np.zeros((4, 12)), np.zeros((16, 16)),
+            np.zeros((16, 4)), np.zeros(N_FP), np.zeros(25, dtype=np.int64), np.zeros(N_FS), np.zeros((3, 42)),
+            np.zeros((3, 42)), np.zeros((3, 42, 42)), np.zeros(4), np.zeros(4), np.zeros(16))
 
 
 @njit(cache=True)

@@ -2,13 +2,13 @@
 
 Each step is :func:`uvpilot.sitl.inprocess._lockstep`'s with
 :class:`uvpilot.vehicles.quadrotor.pipeline.QuadGncPipeline` flying a compiled inner law (quad-baseline,
-quad-normal, quad-aftc with its fault decisions, quad-lpv or quad-lqr) and the plant
+quad-fuzzy, quad-normal, quad-aftc with its fault decisions, quad-lpv or quad-lqr) and the plant
 :class:`uvpilot.vehicles.quadrotor.compiled_plant.CompiledQuadrotor`:
 the navigation solution at MAVLink float32 precision (sensor noise added from pre-drawn samples, one per
 sample period as :class:`uvpilot.models.sensor_noise.SampledGaussianNoise` draws them), the carrot
 (:func:`uvpilot.kernels.quad_reference.carrot_step`), the heading reference unwrapped about the vehicle's yaw,
-the inner law (:mod:`uvpilot.kernels.quad_control`), the motor command on the wire, the trace row
-(:data:`uvpilot.sitl.trace.QUAD_TRACE_COLUMNS`, the yaw column left for the caller to wrap with
+the inner law (:mod:`uvpilot.kernels.quad_control`, :mod:`uvpilot.kernels.quad_fuzzy`), the motor command on
+the wire, the trace row (:data:`uvpilot.sitl.trace.QUAD_TRACE_COLUMNS`, the yaw column left for the caller to wrap with
 ``math.remainder``), then the plant's step (:func:`uvpilot.kernels.quad_plant.plant_step`). The run stops where
 the reference's does: the guidance finished (a landing: motors idle), a crash (a last truth row), or
 ``n_steps``.
@@ -26,11 +26,12 @@ from numba import njit
 
 from uvpilot.kernels import quad_control as kc
 from uvpilot.kernels import quad_fault_decision as kd
+from uvpilot.kernels import quad_fuzzy as kz
 from uvpilot.kernels import quad_plant as kq
 from uvpilot.kernels import quad_reference as kr
 from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
 
-__all__ = ["COLUMNS", "BASELINE", "NORMAL", "AFTC", "LPV", "fly", "nav_values"]
+__all__ = ["COLUMNS", "BASELINE", "NORMAL", "AFTC", "LPV", "FUZZY", "fly", "nav_values"]
 
 COLUMNS = ("t_s", "north_m", "east_m", "up_m", "vn_mps", "ve_mps", "vu_mps", "roll_rad", "pitch_rad", "psi_rad",
            "north_ref_m", "east_ref_m", "up_ref_m", "psi_d_rad", "xtrack_m", "alt_error_m", "wp_dist_m",
@@ -38,7 +39,7 @@ COLUMNS = ("t_s", "north_m", "east_m", "up_m", "vn_mps", "ve_mps", "vu_mps", "ro
            "pwm_left", "pwm_right", "thrust_front_n", "thrust_rear_n", "thrust_left_n", "thrust_right_n",
            "motor_saturated", "mass_kg", "effectiveness")
 T_S, PSI, NORTH_REF, CMD, PWM, THRUST, MOTOR_SATURATED, MASS, EFFECTIVENESS = 0, 9, 10, 19, 23, 27, 31, 32, 33
-BASELINE, NORMAL, AFTC, LPV = 0, 1, 2, 3
+BASELINE, NORMAL, AFTC, LPV, FUZZY = 0, 1, 2, 3, 4
 N_NAV = 13  # t, north, east, down, vn, ve, vd, roll, pitch, yaw, roll rate, pitch rate, yaw rate
 
 
@@ -104,7 +105,7 @@ def _guidance_row(cs: np.ndarray, go: np.ndarray, row: np.ndarray) -> None:
 def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarray, hover: np.ndarray, lands: bool,
         rp: np.ndarray, cs: np.ndarray,
         law: int, lp: np.ndarray, K: np.ndarray, C: np.ndarray, trim: np.ndarray, law_a: np.ndarray,
-        law_b: np.ndarray, law_pwm: np.ndarray, ax: tuple, reports: bool, dp: np.ndarray, ds: np.ndarray,
+        law_b: np.ndarray, law_pwm: np.ndarray, ax: tuple, fz: tuple, reports: bool, dp: np.ndarray, ds: np.ndarray,
         last: np.ndarray,
         qp: np.ndarray, mixer: np.ndarray, motor_p: np.ndarray, motor_s: np.ndarray, faults: np.ndarray,
         fault_rows: np.ndarray, battery: np.ndarray, payload: np.ndarray, forces: np.ndarray, ps: np.ndarray,
@@ -117,9 +118,11 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
     copy), ``law_pwm`` its last PWM, ``ax`` the arguments of :func:`uvpilot.kernels.quad_control.aftc_step`
     from Gamma to the target model (``AFTC``), or of :func:`uvpilot.kernels.quad_control.lpv_step` from phi
     to the filter's output with a placeholder after ``obs_B`` and two at the end (``LPV``; placeholders
-    otherwise); with ``reports`` the fault decisions ``dp``/``ds`` (:mod:`uvpilot.kernels.quad_fault_decision`)
-    take each step's f_hat, as the pipeline's fault report does; ``last`` the command in force (4 normalised
-    demands, then the pipeline's last PWM (4) and whether the inner law is engaged); ``noise`` (draws, 12) the
+    otherwise), ``fz`` those of :func:`uvpilot.kernels.quad_fuzzy.fuzzy_step` from the scaled gain to the
+    reference model (``FUZZY``, with ``K`` the nominal gain; placeholders otherwise); with ``reports`` the fault
+    decisions ``dp``/``ds`` (:mod:`uvpilot.kernels.quad_fault_decision`) take each step's f_hat, as the
+    pipeline's fault report does; ``last`` the command in force (4 normalised demands, then the pipeline's last
+    PWM (4) and whether the inner law is engaged); ``noise`` (draws, 12) the
     sample in force then the draws to come, with ``noise_index`` (the sample period's index, the row in force)
     advanced in place (``noise_period_s`` 0: no noise). Returns (rows, points reached, the plant's step index,
     1 when completed, 2 when crashed, else 0).
@@ -132,6 +135,7 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
     go = np.empty(kr.N_GUIDANCE)
     out = np.zeros(kc.N_OUT)
     diag = np.zeros(kc.N_LPV_DIAG)
+    fuzzy_diag = np.zeros(kz.N_DIAG)
     work = np.zeros((kq.N_WORK, 12))
     meas = np.empty(12)
     n_rows = 0
@@ -176,6 +180,9 @@ def fly(pts: np.ndarray, kinds: np.ndarray, speeds: np.ndarray, radii: np.ndarra
                 kc.baseline_step(lp, K, C, trim, law_a, law_pwm, x12, ref, dt_s, out, diag)
             elif law == NORMAL:
                 kc.normal_step(lp, K, C, law_a, law_b, law_pwm, x12, ref, dt_s, out, diag)
+            elif law == FUZZY:
+                kz.fuzzy_step(lp, K, C, trim, law_a, law_pwm, fz[0], fz[1], fz[2], fz[3], fz[4], fz[5], fz[6], fz[7],
+                              fz[8], fz[9], fz[10], fz[11], fz[12], fz[13], fz[14], x12, ref, dt_s, out, fuzzy_diag)
             elif law == LPV:
                 kc.lpv_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[5], ax[6], ax[7], law_a, law_pwm, x12, ref, dt_s,
                             out, diag)

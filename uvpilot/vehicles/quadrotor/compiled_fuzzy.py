@@ -14,19 +14,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from uvpilot.control.fuzzy_gain import OUTPUT_LABELS, RULE_TABLE
 from uvpilot.control.quad_fuzzy import QuadFuzzy, QuadFuzzyParams, plant_zoh
 from uvpilot.control.quad_pwm import check_step_args
 from uvpilot.kernels import quad_control as kc
 from uvpilot.kernels import quad_fuzzy as kz
 from uvpilot.models.quadrotor import QuadrotorParams
 
-__all__ = ["CompiledQuadFuzzy", "rule_consequents", "fuzzy_params"]
-
-
-def rule_consequents() -> np.ndarray:
-    """Table 4.2 flat (row ``|de|``, column ``|e|``): the index of each rule's output set, int64 (25,)."""
-    return np.array([OUTPUT_LABELS.index(c) for row in RULE_TABLE for c in row], dtype=np.int64)
+__all__ = ["CompiledQuadFuzzy", "fuzzy_params"]
 
 
 def fuzzy_params(law: QuadFuzzy) -> np.ndarray:
@@ -58,7 +52,7 @@ class CompiledQuadFuzzy(QuadFuzzy):
             raise ValueError(f"the compiled quad-fuzzy has three channels, got {self.fuzzy_params.channels}")
         self._lp = kc.limit_params(quad)
         self._fp = fuzzy_params(self)
-        self._cons = rule_consequents()
+        self._cons = kz.rule_consequents()
         K = self._K_nominal  # C-ordered (a copy); the twin's gain keeps the design's order, as its BLAS calls do
         self._K = K.copy()  # scaled in place by the kernel, never the design's own array
         self._K_e, self._K_s = np.ascontiguousarray(K[:, :4]), np.ascontiguousarray(K[:, 4:])
@@ -101,7 +95,8 @@ class CompiledQuadFuzzy(QuadFuzzy):
         self.kernel_done()
         self._diag = {"wrench": d[kz.D_WRENCH:kz.D_WRENCH + 4].copy(),
                       "pwm_unclipped": d[kz.D_PWM_RAW:kz.D_PWM_RAW + 4].copy(),
-                      "error": d[kz.D_ERROR:kz.D_ERROR + 4].copy(), "integral": d[kz.D_INTEGRAL:kz.D_INTEGRAL + 4].copy(),
+                      "error": d[kz.D_ERROR:kz.D_ERROR + 4].copy(),
+                      "integral": d[kz.D_INTEGRAL:kz.D_INTEGRAL + 4].copy(),
                       "saturated": o[kc.O_SAT:kc.O_SAT + 4] != 0.0,
                       "rate_saturated": o[kc.O_RATE_SAT:kc.O_RATE_SAT + 4] != 0.0,
                       "gain_factor": d[kz.D_GAIN_FACTOR:kz.D_GAIN_FACTOR + 3].copy(),

@@ -16,19 +16,21 @@ from typing import Any
 import numpy as np
 
 from uvpilot.kernels import quad_fault_decision as kd
+from uvpilot.kernels import quad_fuzzy as kz
 from uvpilot.kernels import quad_loop as kl
 from uvpilot.kernels import quad_reference as kr
 from uvpilot.models.quadrotor import from_nav_state
 from uvpilot.models.signals import MotorCommand
 from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadLpv,
                                                          CompiledQuadNormal)
+from uvpilot.vehicles.quadrotor.compiled_fuzzy import CompiledQuadFuzzy
 from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor
 from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
 
 __all__ = ["CompiledQuadGncPipeline"]
 
 #: the inner laws :meth:`CompiledQuadGncPipeline.fly` flies in the kernel
-COMPILED = (CompiledQuadBaseline, CompiledQuadNormal, CompiledQuadAdaptive, CompiledQuadLpv)
+COMPILED = (CompiledQuadBaseline, CompiledQuadFuzzy, CompiledQuadNormal, CompiledQuadAdaptive, CompiledQuadLpv)
 
 
 class CompiledQuadGncPipeline(QuadGncPipeline):
@@ -39,20 +41,25 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
     def _law_arrays(self, dt_s: float) -> tuple | None:
         """The inner law's arguments of :func:`uvpilot.kernels.quad_loop.fly` (None: it has no compiled step)."""
         ctl = self.controller  # swap_controller may have put another law in
+        fz = kz.placeholders()
         if type(ctl) is CompiledQuadAdaptive:
             a = ctl.kernel_arrays(dt_s)
-            return (kl.AFTC, a[0], a[1], a[2], np.zeros(4), a[13], a[14], a[15], a[3:13])
+            return (kl.AFTC, a[0], a[1], a[2], np.zeros(4), a[13], a[14], a[15], a[3:13], fz)
         placeholders = (np.zeros((4, 20)), np.zeros((4, 4)), np.zeros((20, 20)), np.zeros((20, 12)), np.zeros((20, 4)),
                         np.zeros(16), np.zeros(4), np.zeros(20), np.zeros(2), np.zeros(20))
+        if type(ctl) is CompiledQuadFuzzy:
+            a = ctl.kernel_arrays(dt_s)
+            return kl.FUZZY, a[0], a[1], a[2], a[3], a[4], np.zeros(4), a[5], placeholders, a[6:21]
         if type(ctl) is CompiledQuadLpv:
             a = ctl.kernel_arrays(dt_s)
             ax = (a[3], a[4], a[5], a[6], np.zeros((4, 20)), a[7], a[8], a[9], np.zeros(4), np.zeros(20))
-            return kl.LPV, a[0], a[1], a[2], np.zeros(4), a[10], np.zeros(4), a[11], ax
+            return kl.LPV, a[0], a[1], a[2], np.zeros(4), a[10], np.zeros(4), a[11], ax, fz
         if type(ctl) is CompiledQuadBaseline:
             return (kl.BASELINE, ctl._lp, ctl._K_kernel, ctl._C, ctl._trim, ctl._integral, np.zeros(4), ctl._pwm,
-                    placeholders)
+                    placeholders, fz)
         if type(ctl) is CompiledQuadNormal:
-            return kl.NORMAL, ctl._lp, ctl._K_kernel, ctl._C, np.zeros(4), ctl._xi, ctl._dF, ctl._pwm, placeholders
+            return (kl.NORMAL, ctl._lp, ctl._K_kernel, ctl._C, np.zeros(4), ctl._xi, ctl._dF, ctl._pwm, placeholders,
+                    fz)
         return None
 
     def fly(self, plant: Any, route: Any, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
@@ -98,7 +105,7 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
             *plant.kernel_state(), nav_v, noise,
             period_s, noise_index, n_steps, rows, reached_log)
         plant.noise_taken(noise, noise_index)
-        if type(self.controller) is CompiledQuadAdaptive:
+        if type(self.controller) in (CompiledQuadAdaptive, CompiledQuadFuzzy):
             self.controller.kernel_done()
         if reports:
             kd.decider_update(decider, ds)
