@@ -2,16 +2,15 @@
 engines (every trace column within 1e-12; in practice to the bit).
 
 The compiled plant (:class:`CompiledQuadrotor`) simulates every shipped world, so every mission flies it;
-the laws with a compiled step (all but quad-fuzzy) fly the whole run in one kernel call
-(:meth:`CompiledQuadGncPipeline.fly`), quad-fuzzy's missions (listed in NOT_COMPILED with the refusal)
-fly the reference law on the compiled plant. The step-by-step path (what the daemon and the MAVLink lockstep run,
+every inner law has a compiled step, so every mission flies the whole run in one kernel call
+(:meth:`CompiledQuadGncPipeline.fly`; quad-fuzzy's own twin tests are tests/test_quad_fuzzy_twin.py). The
+step-by-step path (what the daemon and the MAVLink lockstep run,
 forced here by an observer) is checked against the reference too, and the plant's run-time interface
 (an injected fault, a repair) step for step.
 """
 
 from __future__ import annotations
 
-import logging
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -25,24 +24,19 @@ from uvpilot.loading.missions import load_mission
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import MotorCommand
 from uvpilot.sitl.inprocess import run_mission
-from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadLpv,
-                                                         CompiledQuadNormal, compiled_law_refusal)
+from uvpilot.control.quad_tracking import QUAD_CONTROLLERS
+from uvpilot.vehicles.quadrotor.compiled_control import (COMPILED_CONTROLLERS, CompiledQuadAdaptive,
+                                                         CompiledQuadBaseline, CompiledQuadLpv, CompiledQuadNormal,
+                                                         compiled_law_refusal)
+from uvpilot.vehicles.quadrotor.compiled_fuzzy import CompiledQuadFuzzy
 from uvpilot.vehicles.quadrotor.compiled_pipeline import CompiledQuadGncPipeline
-from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor, compiled_plant_refusal
+from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor
 from uvpilot.vehicles.quadrotor.kind import QUADROTOR
 from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
 from uvpilot.vehicles.quadrotor.plant import SimulatedQuadrotor
 from uvpilot.vehicles.quadrotor.schema import MotorFault
 
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
-
-#: shipped quadrotor missions whose inner law has no compiled twin (they fly it on the compiled plant)
-NOT_COMPILED = {
-    "thesis/quad-4.1-scenario1.yaml": "quad-fuzzy",
-    "thesis/quad-4.1-scenario2.yaml": "quad-fuzzy",
-    "thesis/quad-4.1-scenario3.yaml": "quad-fuzzy",
-}
-
 
 def _quad_missions() -> list[str]:
     names = []
@@ -64,9 +58,9 @@ def _quad_missions() -> list[str]:
 CRASHES = ("thesis/quad-4.2-scenario1a-normal.yaml", "thesis/quad-4.2-scenario1b-normal.yaml",
            "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario3-normal.yaml",
            "thesis/quad-4.2-scenario1a.yaml", "thesis/quad-4.2-scenario1b.yaml")
-COMPILED_LAWS = (CompiledQuadBaseline, CompiledQuadNormal, CompiledQuadAdaptive, CompiledQuadLpv)
+COMPILED_LAWS = (CompiledQuadBaseline, CompiledQuadFuzzy, CompiledQuadNormal, CompiledQuadAdaptive, CompiledQuadLpv)
 QUAD_MISSIONS = _quad_missions()
-COMPILED = [m for m in QUAD_MISSIONS if m not in NOT_COMPILED]
+COMPILED = QUAD_MISSIONS
 
 
 def _engine(mission, engine: str):
@@ -86,14 +80,11 @@ def _same_run(ref, com) -> None:
 
 
 def test_the_lists_cover_every_shipped_quadrotor_mission() -> None:
-    assert set(NOT_COMPILED) <= set(QUAD_MISSIONS)
-    # compiled: the default law with a take-off and a landing, noise, the 4.2 laws with a force disturbance,
-    # the 4.4.5 law with a payload and a drained battery
-    for name in ("quad-example.yaml", "thesis/quad-4.1-scenario3-baseline.yaml",
+    # compiled: the default law with a take-off and a landing, noise, the 4.1 law with noise, the 4.2 laws with a
+    # force disturbance, the 4.4.5 law with a payload and a drained battery
+    for name in ("quad-example.yaml", "thesis/quad-4.1-scenario3-baseline.yaml", "thesis/quad-4.1-scenario3.yaml",
                  "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario2.yaml", "thesis/quad-4.4.5.yaml"):
         assert name in COMPILED
-    for name, law in NOT_COMPILED.items():
-        assert law in compiled_law_refusal(load_mission(MISSIONS / name).quad_law)
 
 
 @pytest.mark.parametrize("name", COMPILED)
@@ -110,8 +101,9 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str, quad_synthesi
     assert com.summary.crashed == (name in CRASHES) and com.summary.completed == (name not in CRASHES)
 
 
-@pytest.mark.parametrize("name", ["quad-example.yaml", "thesis/quad-4.2-scenario2-normal.yaml",
-                                  "thesis/quad-4.2-scenario2.yaml", "thesis/quad-4.4.5.yaml"])
+@pytest.mark.parametrize("name", ["quad-example.yaml", "thesis/quad-4.1-scenario3.yaml",
+                                  "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario2.yaml",
+                                  "thesis/quad-4.4.5.yaml"])
 def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthesis_dir) -> None:
     """An observer makes run_mission step the pipeline and the plant one period at a time (as the daemon and
     the SITL do): the compiled inner law and plant against the reference."""
@@ -128,17 +120,10 @@ def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthes
     _same_run(ref, com)
 
 
-@pytest.mark.parametrize("name", sorted(NOT_COMPILED))
-def test_laws_without_a_twin_fly_the_reference_on_the_compiled_plant(name: str, quad_synthesis_dir, caplog) -> None:
-    mission = load_mission(MISSIONS / name)
-    params = QUADROTOR.load_params(QUADROTOR.params_name(mission))
-    assert compiled_plant_refusal(params, mission.sim) is None
-    with caplog.at_level(logging.WARNING):
-        gnc = QUADROTOR.pipeline(params, mission, quad_synthesis_dir)
-    assert type(gnc) is QuadGncPipeline and "reference engine" in caplog.text and NOT_COMPILED[name] in caplog.text
-    ref = run_mission(_engine(mission, "reference"), cache_dir=quad_synthesis_dir)
-    com = run_mission(mission, cache_dir=quad_synthesis_dir)
-    _same_run(ref, com)
+def test_every_inner_law_has_a_compiled_twin() -> None:
+    assert set(COMPILED_CONTROLLERS) == set(QUAD_CONTROLLERS)
+    assert all(compiled_law_refusal(law) is None for law in QUAD_CONTROLLERS)
+    assert "no compiled twin" in compiled_law_refusal("quad-unknown")
 
 
 def test_the_reference_engine_builds_the_reference(quad_synthesis_dir) -> None:
