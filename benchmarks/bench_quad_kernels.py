@@ -8,13 +8,18 @@ the rows between, so one-off work inside the loop (a law's first ZOH discretisat
 4.2 and 4.4.5 laws; drawing the noise ahead) is left out on both engines; "whole run ratio" is the ratio of
 wall time over rows with it in, "best-of ratio" that of the least whole costs over the repeats (on a shared
 machine the other processes only ever add time). The other columns are medians over the repeats. ``compiled`` is what the
-compiled engine does with that law: the whole run in one kernel call for quad-baseline and quad-normal, the
-reference law on the compiled plant for the others (no compiled twin yet). ``step-by-step`` is the compiled
+compiled engine does with that law: the whole run in one kernel call (every law has a compiled twin; a law
+without one would fly the reference law on the compiled plant, and the last column would say so). For
+quad-fuzzy the law's step is most of the reference's cost: in a profile of a reference run about half of it
+is the fuzzy inference of the three channels (memberships, max-min, centroid), a quarter the EKF over the
+42 membership parameters (every fifth step, ~1 ms each), the rest the reference model with its baseline twin,
+the scaled law and the bumpless reset. ``step-by-step`` is the compiled
 engine one period at a time (an observer forces it), as the daemon and the MAVLink SITL fly. The first
 call of each engine is not timed (kernels loaded, designs read from the user's cache; a cold design cache
 solves the LMIs first, minutes for the 4.2 and 4.4.5 designs).
 
-Run: PYTHONPATH=$PWD .venv/bin/python benchmarks/bench_quad_kernels.py [--repeats N] [--profile]
+Run: PYTHONPATH=$PWD .venv/bin/python benchmarks/bench_quad_kernels.py [--repeats N] [--laws LAW ...]
+[--profile [LAW]]
 """
 
 from __future__ import annotations
@@ -74,12 +79,16 @@ def _per_step_us(mission: Any, repeats: int, step_by_step: bool = False) -> tupl
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7, help="timed runs per law and engine (default 7)")
-    ap.add_argument("--profile", action="store_true", help="profile one reference run of quad-baseline's mission")
+    ap.add_argument("--laws", nargs="+", choices=sorted(LAW_MISSIONS), default=list(LAW_MISSIONS),
+                    help="the laws to time (default all)")
+    ap.add_argument("--profile", nargs="?", const="quad-baseline", choices=sorted(LAW_MISSIONS), default=None,
+                    help="profile one reference run of LAW's mission (default quad-baseline)")
     args = ap.parse_args()
     header = ("law", "mission", "rows", "reference us", "compiled us", "ratio", "whole run ratio", "best-of ratio",
               "step-by-step us", "ratio", "compiled engine")
     table = []
-    for law, name in LAW_MISSIONS.items():
+    for law in args.laws:
+        name = LAW_MISSIONS[law]
         mission = load_mission(MISSIONS / name)
         ref_us, ref_whole, ref_best, rows = _per_step_us(_engine(mission, "reference"), args.repeats)
         com_us, com_whole, com_best, _ = _per_step_us(_engine(mission, "compiled"), args.repeats)
@@ -96,7 +105,7 @@ def main() -> None:
     for r in table:
         print("  ".join(v.ljust(w) for v, w in zip(r, widths)))
     if args.profile:
-        mission = _engine(load_mission(MISSIONS / LAW_MISSIONS["quad-baseline"]), "reference")
+        mission = _engine(load_mission(MISSIONS / LAW_MISSIONS[args.profile]), "reference")
         prof = cProfile.Profile()
         prof.runcall(run_mission, mission)
         pstats.Stats(prof).sort_stats("tottime").print_stats(15)
