@@ -352,10 +352,10 @@ def fuzzy_step(lp: np.ndarray, K_nominal: np.ndarray, C: np.ndarray, trim: np.nd
     ``theta_e``, ``P`` towards the target of the module text of :mod:`uvpilot.control.quad_fuzzy`, whose
     estimate the scheduler then takes. ``out`` as :func:`uvpilot.kernels.quad_control.baseline_step`'s,
     ``diag`` (``D_*``, 34)."""
-    y_x = np.dot(C, x)
+    eps = r - np.dot(C, x)
     err, d_err = np.empty(3), np.empty(3)
     for c in range(3):
-        err[c] = (r - y_x)[_OUTPUT_IDX[c]]
+        err[c] = eps[_OUTPUT_IDX[c]]
         d_err[c] = -x[_VELOCITY_IDX[c]]
     kappa, regulation, fallback = np.empty(3), np.empty(3), np.empty(3)
     scheduler_step(fp, cons, theta_s, err, d_err, kappa, regulation, fallback)
@@ -384,10 +384,10 @@ def fuzzy_step(lp: np.ndarray, K_nominal: np.ndarray, C: np.ndarray, trim: np.nd
     kc.baseline_step(lp, K_twin, C, trim, twin_integral, twin_pwm, x_m, r, dt_s, twin_out, twin_diag)
     du = twin_out[kc.O_PWM:kc.O_PWM + 4] - lp[kc.L_HOVER_PWM]
     model[:] = np.dot(phi, model) + np.dot(gam, du)
-    y_m = np.dot(C, x_m)
+    eps_m = r - np.dot(C, x_m)
     err_m, d_err_m = np.empty(3), np.empty(3)
     for c in range(3):
-        err_m[c] = (r - y_m)[_OUTPUT_IDX[c]]
+        err_m[c] = eps_m[_OUTPUT_IDX[c]]
         d_err_m[c] = -x_m[_VELOCITY_IDX[c]]
 
     fs[S_STEPS] += 1.0
