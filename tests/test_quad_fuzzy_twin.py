@@ -1,8 +1,13 @@
 """quad-fuzzy's compiled twin (:class:`CompiledQuadFuzzy` on :mod:`uvpilot.kernels.quad_fuzzy`) against the reference
 :class:`QuadFuzzy`: the fuzzy inference kernel on hand-computed points, the projection of the EKF on a hand-computed
 case, the law on the three shipped 4.1 scenarios step by step (every diagnostic, the membership, the covariance and the
-reference model the same to the bit), the three 4.1 missions flown in one kernel call (the law's state left where the
+reference model the same), the three 4.1 missions flown in one kernel call (the rows, and the law's state left where the
 reference's run leaves it), and no compile in the loop after the quadrotor's warm-up.
+
+The kernel's products go through numba's BLAS and LAPACK calls (scipy's OpenBLAS) where the reference's go through
+numpy's; with the same OpenBLAS routines they agree to the bit (they do where this was written), so the runs are
+compared to 1e-12 (floats; flags exactly) as the trace twin tests are, which a different BLAS build rounding a sum
+differently still passes, and the parts without a BLAS call (memberships, max-min, the projection) to the bit.
 
 Default membership (:func:`default_membership`): input sets NL, NS, Z, PS, PL centred at -2, -1, 0, 1, 2 with
 half-widths 1; output sets Z, S, M, B at 0, 1/3, 2/3, 1 with half-widths 1/3, so every output set has the area 1/3
@@ -83,11 +88,11 @@ def test_the_inference_kernel_on_hand_computed_points(z_e, z_de, mu_e, mu_de, w,
     ref_w, _ = rule_activation(got_e, got_de)
     assert np.allclose(ref_w, w, atol=1e-15)
     assert np.array_equal(triangle_membership(z_e, THETA0[2:15:3], THETA0[0:15:3], THETA0[1:15:3]), got_e)
-    assert kz.fuzzy_output(THETA0, z_e, z_de, CONS) == fuzzy_output(THETA0, z_e, z_de)
+    assert kz.fuzzy_output(THETA0, z_e, z_de, CONS) == pytest.approx(fuzzy_output(THETA0, z_e, z_de), abs=1e-15)
     jac = np.zeros(42)
     y = kz.fuzzy_output_jacobian(THETA0, z_e, z_de, CONS, 2.0, jac)
     y_ref, jac_ref = fuzzy_output_jacobian(THETA0, z_e, z_de)
-    assert y == y_ref and np.array_equal(jac, jac_ref)
+    assert y == pytest.approx(y_ref, abs=1e-15) and np.allclose(jac, jac_ref, rtol=0.0, atol=1e-14)
 
 
 def test_the_output_gradient_moves_the_output_as_predicted() -> None:
@@ -152,11 +157,21 @@ def test_quad_fuzzy_has_its_twin(quad_synthesis_dir, caplog) -> None:
     assert fp[kz.F_GAIN_MAX:kz.F_GAIN_MAX + 3].tolist() == ctl.gain_max_factor.tolist()
 
 
+def _close(a: np.ndarray, b: np.ndarray) -> bool:
+    """Floats within 1e-12 with NaN where the other has NaN; anything else equal."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype != b.dtype or a.shape != b.shape:
+        return False
+    if a.dtype.kind != "f":
+        return bool(np.array_equal(a, b))
+    nan = np.isnan(a)
+    return bool(np.array_equal(nan, np.isnan(b)) and np.max(np.abs(a[~nan] - b[~nan]), initial=0.0) <= 1e-12)
+
+
 def _same_diag(a: dict, b: dict, k: int) -> None:
     assert a.keys() == b.keys(), k
     for key in a:
-        x, y = np.asarray(a[key]), np.asarray(b[key])
-        assert x.dtype == y.dtype and np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), (k, key)
+        assert _close(a[key], b[key]), (k, key)
 
 
 @pytest.mark.parametrize("name", FUZZY_SCENARIOS)
@@ -175,23 +190,24 @@ def test_the_law_on_each_shipped_scenario_step_by_step(name: str, gain) -> None:
     r = np.asarray(scn.reference, dtype=float)
     updates = changes = 0
     kappa = np.ones(3)
-    for k in range(int(round(scn.duration_s / scn.dt_s))):
+    n_steps = int(round(scn.duration_s / scn.dt_s))
+    for k in range(n_steps):
         y = sim.measure()
         u_ref, d_ref = ref_law.step(scn.dt_s, y, r)
         u_com, d_com = com_law.step(scn.dt_s, y, r)
-        assert np.array_equal(u_ref, u_com), k
+        assert _close(u_ref, u_com), k
         _same_diag(d_ref, d_com, k)
         updates += int(d_ref["ekf_updated"].any())
         changes += int(not np.array_equal(d_ref["gain_factor"], kappa))
         kappa = d_ref["gain_factor"]
         sim.step(u_ref, scn.dt_s)
         assert not sim.crashed()
-    assert updates == 3000 // 5  # every fifth step, every channel's inputs finite
+    assert updates == n_steps // 5  # every fifth step (ekf_period_steps), every channel's inputs finite
     assert changes > 100  # the bumpless reset was exercised
-    assert np.array_equal(ref_law.membership, com_law.membership)
-    assert np.array_equal(ref_law.ekf.covariance, com_law.ekf.covariance)
-    assert np.array_equal(ref_law.integral, com_law.integral)
-    assert np.array_equal(ref_law._model, com_law._model) and ref_law._steps == com_law._steps
+    assert _close(ref_law.membership, com_law.membership)
+    assert _close(ref_law.ekf.covariance, com_law.ekf.covariance)
+    assert _close(ref_law.integral, com_law.integral)
+    assert _close(ref_law._model, com_law._model) and ref_law._steps == com_law._steps
     assert not np.array_equal(ref_law.membership, np.tile(THETA0, (3, 1)))  # the EKF did retune
 
 
@@ -215,12 +231,12 @@ def test_a_whole_mission_in_one_kernel_call_leaves_the_law_as_the_reference(name
     assert completed and ref.summary.completed and [p for p, _ in reached] == [0]
     assert len(trace) == len(ref.trace) > 3000
     for column in trace.names:
-        assert np.array_equal(trace.column(column), ref.trace.column(column), equal_nan=True), column
+        assert _close(trace.column(column), ref.trace.column(column)), column
     a, b = seen[0].controller, com_gnc.controller
     assert type(a) is QuadFuzzy
-    assert np.array_equal(a.membership, b.membership) and np.array_equal(a.ekf.covariance, b.ekf.covariance)
-    assert np.array_equal(a.integral, b.integral) and np.array_equal(a._model, b._model)
-    assert a._steps == b._steps > 3000 and np.array_equal(a._kappa, b._kappa)
+    assert _close(a.membership, b.membership) and _close(a.ekf.covariance, b.ekf.covariance)
+    assert _close(a.integral, b.integral) and _close(a._model, b._model)
+    assert a._steps == b._steps > 3000 and _close(a._kappa, b._kappa)
 
 
 _WARM_THEN_FLY = textwrap.dedent("""
