@@ -1,5 +1,6 @@
 """One USV GNC step of :meth:`uvpilot.vehicles.usv.pipeline.GncPipeline.step` with the los-heading law
-(:func:`gnc_step`) or the adaptive-ftc law (:func:`aftc_gnc_step`): the path follower
+(:func:`gnc_step`), the adaptive-ftc law (:func:`aftc_gnc_step`) or a 4.4 law, lpv-ftc or lpv-lqr
+(:func:`lpv_gnc_step`): the path follower
 (:mod:`uvpilot.kernels.follower`), the speed override, the heading law and surge PI, and the
 allocation, in one call.
 
@@ -18,11 +19,13 @@ from numba import njit
 from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import control as kc
 from uvpilot.kernels import follower as kf
+from uvpilot.kernels import lpv_ftc as kl
 
-__all__ = ["gnc_step", "aftc_gnc_step", "N_OUT"]
+__all__ = ["gnc_step", "aftc_gnc_step", "lpv_gnc_step", "N_OUT"]
 
-#: the heading law of a step: the los-heading cascade (:func:`gnc_step`) or adaptive-ftc (:func:`aftc_gnc_step`)
-LOS_HEADING, ADAPTIVE_FTC = 0, 1
+#: the heading law of a step: the los-heading cascade (:func:`gnc_step`), adaptive-ftc (:func:`aftc_gnc_step`),
+#: or the 4.4 surge-steering law of lpv-ftc and lpv-lqr (:func:`lpv_gnc_step`, which commands the surge force too)
+LOS_HEADING, ADAPTIVE_FTC, LPV_FTC = 0, 1, 2
 
 P_OVERRIDE, P_OVERRIDE_BASE, P_PROGRAMMED = range(3)
 N_STATE = 3
@@ -133,6 +136,41 @@ def aftc_gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.nd
     tau_r = ka.aftc_step(aftc_p, aftc_s, dt_s, yaw_rad, yaw_rate_rad_s, o[kf.G_PSI_D], aftc_d)
     _drive(ctrl_p, ctrl_s, dt_s, vn_mps, ve_mps, yaw_rad, speed_cmd, tau_r, o)
     ka.decider_step(det_p, det_s, dt_s, aftc_d[ka.D_F_HAT])
+    return status
+
+
+@njit(cache=True)
+def lpv_gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coef: np.ndarray,
+                 radius: np.ndarray, target_of_piece: np.ndarray, speed_of_piece: np.ndarray, need: np.ndarray,
+                 sradius: np.ndarray, last_index: np.ndarray, station_speed: np.ndarray, station_p: np.ndarray,
+                 law: int, law_p: np.ndarray, look_p: np.ndarray, switch_p: np.ndarray, min_speed_mps: float,
+                 ctrl_p: np.ndarray, s: np.ndarray, fol_s: np.ndarray, law_s: np.ndarray, lpv_p: np.ndarray,
+                 kv: np.ndarray, box: np.ndarray, ko: np.ndarray, lpv_s: np.ndarray, lpv_d: np.ndarray,
+                 det_p: np.ndarray, det_s: np.ndarray, rep_s: np.ndarray, t_s: float, dt_s: float, north_m: float,
+                 east_m: float, vn_mps: float, ve_mps: float, yaw_rad: float, yaw_rate_rad_s: float, o: np.ndarray,
+                 reached: np.ndarray) -> int:
+    """:func:`gnc_step` with a 4.4 law (:func:`uvpilot.kernels.lpv_ftc.lpv_step`, diagnostics into ``lpv_d``) in
+    place of the heading cascade and the surge PI: it commands the surge force and the rudder; then the
+    allocation, and the fault report's decisions on its two effectiveness estimates
+    (:func:`uvpilot.kernels.lpv_ftc.report_step`) after each step the law ran."""
+    status, speed_cmd = _guide(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
+                               sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,
+                               min_speed_mps, s, fol_s, law_s, t_s, dt_s, north_m, east_m, vn_mps, ve_mps, yaw_rad,
+                               o, reached)
+    if status == kf.FINISHED:
+        return status
+    if status == kf.COASTING:
+        kl.lpv_reset(lpv_p, lpv_s)
+        return status
+    surge = math.cos(yaw_rad) * vn_mps + math.sin(yaw_rad) * ve_mps  # NavState.surge_mps
+    tau_u, tau_r = kl.lpv_step(lpv_p, kv, box, ko, lpv_s, dt_s, surge, yaw_rad, yaw_rate_rad_s, speed_cmd,
+                               o[kf.G_PSI_D], lpv_d)
+    steering, throttle = kc.allocate(ctrl_p, tau_u, tau_r)
+    o[O_TAU_U] = tau_u
+    o[O_TAU_R] = tau_r
+    o[O_STEERING] = steering
+    o[O_THROTTLE] = throttle
+    kl.report_step(det_p, det_s, rep_s, dt_s, lpv_d)
     return status
 
 

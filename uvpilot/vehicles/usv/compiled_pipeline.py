@@ -1,9 +1,15 @@
-"""The compiled twin of :class:`uvpilot.vehicles.usv.pipeline.GncPipeline` for the los-heading and adaptive-ftc laws.
+"""The compiled twin of :class:`uvpilot.vehicles.usv.pipeline.GncPipeline` for the los-heading, adaptive-ftc,
+lpv-ftc and lpv-lqr laws.
 
 :class:`CompiledGncPipeline` has the reference's public interface and flies the same numbers: each
 step is one call of :func:`uvpilot.kernels.gnc.gnc_step` (path, LOS law, lookahead, switching,
-heading cascade or the adaptive-ftc law with its fault detection, surge PI, allocation) over flat
-state packed when a route starts; adaptive-ftc's designs (K, F, P) are the reference controller's. The reference
+heading cascade or the adaptive-ftc law with its fault detection, surge PI, allocation; or
+:func:`~uvpilot.kernels.gnc.lpv_gnc_step` for a 4.4 law with its estimators and fault decisions) over flat
+state packed when a route starts; adaptive-ftc's designs (K, F, P) and the 4.4 laws' (vertex gains, box,
+observer gains) are the reference controller's. A 4.4 law's online re-design
+(``control.resynthesis``) is watched and handed over here as the reference pipeline does it; the
+bumpless retarget itself is the reference law's (:meth:`uvpilot.control.lpv_ftc.LpvFtcController.retarget`),
+run on the kernel's state and read back. The reference
 pipeline inside it keeps the parameters (``follower``, ``controller``, ``retune``) and flies what the
 kernels do not: a route with no leg (every waypoint on the start) and formation following
 (``start_follow``); the log says so when a route goes to it. Station keeping (loiters, a held end)
@@ -32,6 +38,7 @@ from uvpilot.kernels import control as kc
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import los as klos
+from uvpilot.kernels import lpv_ftc as kl
 from uvpilot.kernels.lookahead import lookahead_params
 from uvpilot.kernels.path import PackedRoute
 from uvpilot.kernels.switching import switching_params
@@ -41,6 +48,7 @@ from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 from uvpilot.vehicles.usv.pipeline import GncOutput, GncParams, GncPipeline
 from uvpilot.vehicles.usv.schema import ENGINES
 from uvpilot.vehicles.engine import on_engine
+from uvpilot.vehicles.resynthesis import ResynthesisRequest
 
 __all__ = ["ENGINES", "CompiledGncOutput", "CompiledGncPipeline", "compiled_pipeline_refusal", "make_usv_pipeline"]
 
@@ -57,13 +65,14 @@ _LAW_DIAG = {
 
 
 #: the control laws with a compiled twin, and their heading law's kernel
-_HEADING_LAWS = {"los-heading": kg.LOS_HEADING, "adaptive-ftc": kg.ADAPTIVE_FTC}
+_HEADING_LAWS = {"los-heading": kg.LOS_HEADING, "adaptive-ftc": kg.ADAPTIVE_FTC, "lpv-ftc": kg.LPV_FTC,
+                 "lpv-lqr": kg.LPV_FTC}
 
 
 def compiled_pipeline_refusal(params: GncParams) -> str | None:
     """Why ``params`` cannot fly on the compiled pipeline, or None when it can."""
     if params.control.law not in _HEADING_LAWS:
-        return f"control law {params.control.law} has no compiled twin (los-heading and adaptive-ftc have)"
+        return f"control law {params.control.law} has no compiled twin ({', '.join(_HEADING_LAWS)} have)"
     if params.guidance.law not in klos.LAW_CODES:
         return f"guidance law {params.guidance.law} has no compiled twin"
     if params.guidance.path not in ("straight", "hermite"):
@@ -83,10 +92,10 @@ class CompiledGncOutput:
     ``nav_valid``, ``diag``, ``tau_u_n``, ``tau_r_nm``; ``guidance`` and ``diag`` are built when first read."""
 
     __slots__ = ("command", "nav_valid", "tau_u_n", "tau_r_nm", "_values", "_reached", "_law", "_status",
-                 "_guidance", "_diag", "_aftc")
+                 "_guidance", "_diag", "_aftc", "_lpv")
 
     def __init__(self, command: ActuatorCommand, values: list[float], reached: tuple[int, ...], law: int,
-                 status: int, aftc: list[float] | None = None) -> None:
+                 status: int, aftc: list[float] | None = None, lpv: list[float] | None = None) -> None:
         self.command = command
         self.nav_valid = True
         self.tau_u_n = values[kg.O_TAU_U]
@@ -98,6 +107,7 @@ class CompiledGncOutput:
         self._guidance: GuidanceOutput | None = None
         self._diag: dict[str, float] | None = None
         self._aftc = aftc  # the adaptive-ftc law's diagnostics (ka.DIAG_KEYS order), None for los-heading
+        self._lpv = lpv  # a 4.4 law's (kl.DIAG_KEYS order), None for the others
 
     @property
     def guidance(self) -> GuidanceOutput:
@@ -131,6 +141,8 @@ class CompiledGncOutput:
             o = self._values
             if self._status == kf.COASTING:
                 self._diag = {"nav_valid": 1.0}
+            elif self._lpv is not None:
+                self._diag = {"nav_valid": 1.0, **dict(zip(kl.DIAG_KEYS, self._lpv))}
             elif self._aftc is not None:
                 a = self._aftc
                 if a[ka.D_INPUT_VALID] == 0.0:  # the law's mapping for an input it could not use
@@ -145,7 +157,7 @@ class CompiledGncOutput:
 
 
 class CompiledGncPipeline:
-    """:class:`GncPipeline`'s interface and numbers with the los-heading law on compiled kernels.
+    """:class:`GncPipeline`'s interface and numbers with its law on compiled kernels.
 
     Refuses (``ValueError``) parameters :func:`compiled_pipeline_refusal` refuses; use
     :func:`make_usv_pipeline` to fall back instead.
@@ -164,6 +176,7 @@ class CompiledGncPipeline:
         self._aftc_s = ka.aftc_state()
         self._aftc_d = np.zeros(ka.N_DIAG)
         self._det_p, self._det_s = self._decider()
+        self._lpv_setup()
         self._pack_params()
         # the states live end to end in one array (the packed step's), each name a view of its part
         self._states, self._state_starts = kg.pack_segments(
@@ -191,6 +204,60 @@ class CompiledGncPipeline:
                              f"not {len(report.estimates)} on {len(channels)}")
         return ka.decider_params(channels[0], report.decider.params), ka.decider_state()
 
+    def _lpv_setup(self) -> None:
+        """A 4.4 law's fixed numbers and its observer's gains (the reference controller's design), its present
+        gains and box, the reset states, and the fault report's two deciders (thrust, rudder)."""
+        self._resynthesis_request: ResynthesisRequest | None = None
+        self._rs_index = 0
+        if self._heading_law != kg.LPV_FTC:
+            return
+        tracking = self._reference.controller
+        self._lpv_p = kl.lpv_params(tracking, self._reference.params.vessel)
+        self._lpv_ko = np.ascontiguousarray(tracking.observer.K_o, dtype=np.float64)
+        self._lpv_s = kl.lpv_state()
+        kl.lpv_reset(self._lpv_p, self._lpv_s)
+        self._lpv_d = np.zeros(kl.N_DIAG)
+        self._load_law_gains()
+        report = self._reference.faults
+        channels = report.decider.channels
+        if [c.name for c in channels] != ["THR", "RUD"]:
+            raise ValueError(f"the compiled 4.4 pipeline decides on THR and RUD, not {[c.name for c in channels]}")
+        self._lpv_det_p = np.array([ka.decider_params(c, report.decider.params) for c in channels])
+        self._lpv_det_s, self._lpv_rep_s = kl.report_state()
+        trigger = self._reference.resynthesis
+        if trigger is not None:
+            self._rs_index = kl.DIAG_KEYS.index(trigger.key)
+
+    def _load_law_gains(self) -> None:
+        """The reference law's vertex gains and box (lower corner, then upper; empty for a fixed gain)."""
+        law = self._reference.controller.law
+        self._lpv_kv = np.ascontiguousarray(law.gains.K, dtype=np.float64)
+        self._lpv_box = np.zeros(0) if law.box is None else np.concatenate([law.box.lower, law.box.upper])
+
+    def _sync_reference_law(self) -> None:
+        """The kernel's law, estimator and observer state written into the reference controller's objects, so
+        that what reads them (a retarget, a test) sees what flies."""
+        s, tracking = self._lpv_s, self._reference.controller
+        law, est, obs = tracking.law, tracking.mass_estimator, tracking.observer
+        law._s.z = s[kl.LS_Z:kl.LS_Z + 2].copy()
+        law._s.last_cmd = s[kl.LS_LAST_CMD:kl.LS_LAST_CMD + 2].copy()
+        law._s.last_err = s[kl.LS_ERR:kl.LS_ERR + 3].copy() if s[kl.LS_ERR_SET] else None
+        law._switch.K = s[kl.LS_K:kl.LS_K + 10].reshape(2, 5).copy() if s[kl.LS_K_SET] else None
+        tracking._mass_kg = est.mass_kg = float(s[kl.LS_MASS])
+        tracking._eff = s[kl.LS_EFF:kl.LS_EFF + 2].copy()
+        tracking._psi_rad = float(s[kl.LS_PSI]) if s[kl.LS_PSI_SET] else None
+        tracking._yaw_rad = float(s[kl.LS_YAW])
+        est._P = float(s[kl.LS_ME_P])
+        est._xi = s[kl.LS_ME_XI:kl.LS_ME_XI + 2].copy() if s[kl.LS_ME_XI_SET] else None
+        est._h = s[kl.LS_ME_H:kl.LS_ME_H + 4].copy()
+        obs.effectiveness = s[kl.LS_EFF:kl.LS_EFF + 2].copy()
+        obs._xhat = s[kl.LS_OB_XHAT:kl.LS_OB_XHAT + 3].copy() if s[kl.LS_OB_XHAT_SET] else None
+        obs._xi = s[kl.LS_OB_XI:kl.LS_OB_XI + 3].copy()
+        obs._Phi_f = s[kl.LS_OB_PHIF:kl.LS_OB_PHIF + 6].reshape(3, 2).copy()
+        obs._Ax_f = s[kl.LS_OB_AXF:kl.LS_OB_AXF + 3].copy()
+        obs.M = s[kl.LS_OB_M:kl.LS_OB_M + 4].reshape(2, 2).copy()
+        obs.N = s[kl.LS_OB_N:kl.LS_OB_N + 2].copy()
+
     def _aftc_params(self, dt_s: float) -> np.ndarray:
         """adaptive-ftc's numbers for ``dt_s`` (packed again only when dt changes)."""
         if self._aftc_p[ka.A_DT] != dt_s:
@@ -199,6 +266,8 @@ class CompiledGncPipeline:
 
     def _reset_law(self) -> None:
         kc.control_reset(self._ctrl_s)
+        if self._heading_law == kg.LPV_FTC:
+            kl.lpv_reset(self._lpv_p, self._lpv_s)
         if self._heading_law == kg.ADAPTIVE_FTC:
             self._aftc_s[:] = 0.0
             self._aftc_s[ka.S_F_HAT] = self._reference.controller.heading.estimator.estimate[0]
@@ -236,7 +305,37 @@ class CompiledGncPipeline:
 
     @property
     def controller(self) -> Any:
+        """The reference's controller; for a 4.4 law with the kernel's present state written into it."""
+        if self._heading_law == kg.LPV_FTC and not self._delegate:
+            self._sync_reference_law()
         return self._reference.controller
+
+    @property
+    def resynthesis(self) -> Any:
+        """The re-design trigger (:class:`~uvpilot.vehicles.resynthesis.ResynthesisTrigger`), None when off."""
+        return self._reference.resynthesis
+
+    def take_resynthesis(self) -> ResynthesisRequest | None:
+        """The re-design request of the last step (once), or None (:meth:`GncPipeline.take_resynthesis`)."""
+        if self._delegate:
+            return self._reference.take_resynthesis()
+        req, self._resynthesis_request = self._resynthesis_request, None
+        return req
+
+    def adopt_resynthesis(self, request: ResynthesisRequest, design: object) -> None:
+        """The law flies ``design`` from the next step, bumplessly (:meth:`GncPipeline.adopt_resynthesis`): the
+        reference law's retarget on the kernel's state, its gains, box, integrals and gain in use read back."""
+        if self._heading_law != kg.LPV_FTC or self._delegate:
+            self._reference.adopt_resynthesis(request, design)
+            return
+        self._sync_reference_law()
+        self._reference.adopt_resynthesis(request, design)  # refuses (ValueError) before changing anything
+        law, s = self._reference.controller.law, self._lpv_s
+        self._load_law_gains()
+        s[kl.LS_Z:kl.LS_Z + 2] = law._s.z
+        if law._switch.K is not None:
+            s[kl.LS_K:kl.LS_K + 10] = law._switch.K.ravel()
+            s[kl.LS_K_SET] = 1.0
 
     @property
     def faults(self) -> Any:
@@ -281,6 +380,8 @@ class CompiledGncPipeline:
         klos.law_reset(self._law_p, self._law_s)
         self._reset_law()
         ka.decider_reset(self._det_s)
+        if self._heading_law == kg.LPV_FTC:
+            kl.report_reset(self._lpv_det_s, self._lpv_rep_s)
 
     def retune(self, guidance: GuidanceParams, control: ControlParams) -> None:
         """New guidance and loop numbers between two steps, every state kept (:meth:`GncPipeline.retune`)."""
@@ -329,9 +430,17 @@ class CompiledGncPipeline:
 
     def fault_estimates(self) -> dict[str, float]:
         """:meth:`GncPipeline.fault_estimates`: for adaptive-ftc its estimate and the kernel decider's flags."""
-        if self._delegate or self._heading_law != kg.ADAPTIVE_FTC:
+        if self._delegate or self._heading_law == kg.LOS_HEADING:
             return self._reference.fault_estimates()
         report = self._reference.faults
+        if self._heading_law == kg.LPV_FTC:  # FaultReport.values: the estimates, then each channel's flags
+            ds, rs = self._lpv_det_s, self._lpv_rep_s
+            out = {e.name: float(v) for e, v in zip(report.estimates, (ds[0, ka.DS_ESTIMATE], ds[1, ka.DS_ESTIMATE],
+                                                                      rs[kl.R_MASS]))}
+            for i, c in enumerate(report.decider.channels):
+                out[f"DET_{c.name}"] = float(ds[i, ka.DS_DETECTED])
+                out[f"ISO_{c.name}"] = float(rs[kl.R_ISOLATED] == i)
+            return out
         channel = report.decider.channels[0].name
         detected = float(self._det_s[ka.DS_DETECTED])
         return {report.estimates[0].name: float(self._det_s[ka.DS_ESTIMATE]), f"DET_{channel}": detected,
@@ -358,12 +467,26 @@ class CompiledGncPipeline:
                                       self._det_s, nav.t_s, dt_s, nav.north_m, nav.east_m, nav.vn_mps, nav.ve_mps,
                                       nav.yaw_rad, nav.yaw_rate_rad_s, o, self._reached)
             aftc = None if status == kf.COASTING else self._aftc_d.tolist()
+            lpv = None
+        elif self._heading_law == kg.LPV_FTC:
+            status = kg.lpv_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                                     r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
+                                     self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
+                                     self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s,
+                                     self._lpv_p, self._lpv_kv, self._lpv_box, self._lpv_ko, self._lpv_s, self._lpv_d,
+                                     self._lpv_det_p, self._lpv_det_s, self._lpv_rep_s, nav.t_s, dt_s, nav.north_m,
+                                     nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o,
+                                     self._reached)
+            aftc = None
+            lpv = None if status == kf.COASTING or status == kf.FINISHED else self._lpv_d.tolist()
+            if lpv is not None and self._reference.resynthesis is not None:
+                self._note_resynthesis(dt_s, nav.t_s, lpv[self._rs_index])
         else:
             ints, floats = self._call or self._packed_call(r)
             status = kg.gnc_step_packed(ints, floats, self._states, self._state_starts, nav.t_s, dt_s, nav.north_m,
                                         nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o,
                                         self._reached)
-            aftc = None
+            aftc = lpv = None
         values = o.tolist()
         reached = self._pending
         self._pending = ()
@@ -378,7 +501,14 @@ class CompiledGncPipeline:
             return GncOutput(self._last, g, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
         cmd = ActuatorCommand(values[kg.O_STEERING], values[kg.O_THROTTLE])
         self._last = cmd
-        return CompiledGncOutput(cmd, values, reached, self._law, status, aftc)
+        return CompiledGncOutput(cmd, values, reached, self._law, status, aftc, lpv)
+
+    def _note_resynthesis(self, dt_s: float, t_s: float, estimate: float) -> None:
+        """:meth:`GncPipeline._note_resynthesis` on the law's watched estimate of this step."""
+        trigger = self._reference.resynthesis
+        req = trigger.step(dt_s, t_s, {trigger.key: estimate}, self._reference.controller.resynthesis_solve)
+        if req is not None:
+            self._resynthesis_request = req
 
     def fly(self, plant: Any, route: Route, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
         """A whole lockstep run (``uvpilot sim``) in one kernel call, rows into ``trace``.
@@ -402,8 +532,8 @@ class CompiledGncPipeline:
         from uvpilot.kernels import usv_loop
 
         kernel_state = getattr(plant, "kernel_state", None)  # a CompiledUsv's (its module imports this one)
-        if kernel_state is None or tuple(trace.names) != usv_loop.COLUMNS:
-            return None
+        if kernel_state is None or tuple(trace.names) != usv_loop.COLUMNS or self._heading_law == kg.LPV_FTC:
+            return None  # a 4.4 law flies step by step (lpv_gnc_step): the whole-run kernel does not take it
         self.start(route, plant.nav())
         r = self._packed
         if self._delegate or r is None:
