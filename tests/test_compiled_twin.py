@@ -44,10 +44,6 @@ NOT_COMPILED = {
     "thesis/sf-scenario1.yaml": ("disturbances", "sf-controller-3"),
     "thesis/sf-scenario2.yaml": ("disturbances", "sf-controller-3"),
     "thesis/sf-scenario3.yaml": ("disturbances", "sf-controller-3"),
-    "thesis/lpv-scenario1.yaml": (None, "lpv-ftc"),
-    "thesis/lpv-scenario1-lqr.yaml": (None, "lpv-lqr"),
-    "thesis/lpv-scenario2.yaml": (None, "lpv-ftc"),
-    "thesis/lpv-scenario2-lqr.yaml": (None, "lpv-lqr"),
 }
 
 
@@ -80,6 +76,7 @@ def test_the_lists_cover_every_shipped_usv_mission() -> None:
     assert set(NOT_COMPILED) <= set(USV_MISSIONS)
     assert "thesis/alos-scenario1.yaml" in COMPILED and "lake-survey.yaml" in COMPILED
     assert "campaigns/usv-rudder.yaml" in COMPILED  # lpv-178 and adaptive-ftc: the rudder campaign's base
+    assert {"thesis/lpv-scenario1.yaml", "thesis/lpv-scenario2-lqr.yaml"} <= set(COMPILED)  # the 4.4 laws
 
 
 @pytest.mark.parametrize("name", COMPILED + HALF_COMPILED)
@@ -376,12 +373,14 @@ print(json.dumps({k: len(v.signatures) - before[k] for k, v in kernels.items() i
 def test_warming_compiles_every_signature_a_loop_stepped_from_python_calls() -> None:
     """A daemon warms the kernels before its loop (:func:`uvpilot.kernels.warm.warm_kernels`); its first GNC
     step must then find compiled code. In a fresh process: warm, then step the compiled pipeline and plant
-    from Python on a straight-line and a Hermite mission; no kernel may gain a signature (a compile)."""
+    from Python on a straight-line and a Hermite mission and on the two 4.4 laws (scheduled, fixed gain); no
+    kernel may gain a signature (a compile)."""
     import json
     import subprocess
     import sys
 
-    missions = [str(MISSIONS / "lake-survey.yaml"), str(MISSIONS / "thesis" / "alos-scenario1.yaml")]
+    missions = [str(MISSIONS / "lake-survey.yaml"), str(MISSIONS / "thesis" / "alos-scenario1.yaml"),
+                str(MISSIONS / "thesis" / "lpv-scenario2.yaml"), str(MISSIONS / "thesis" / "lpv-scenario1-lqr.yaml")]
     done = subprocess.run([sys.executable, "-c", _WARM_THEN_FLY, *missions], capture_output=True, text=True,
                           timeout=600, check=False)
     assert done.returncode == 0, done.stderr[-2000:]

@@ -27,7 +27,7 @@ from numba import njit
 from uvpilot.kernels.adaptive_ftc import DP_CLEAR, DS_DETECTED, DS_DEVIATION, decider_reset, decider_step
 from uvpilot.kernels.scalar import py_max, wrap_pi
 
-__all__ = ["lpv_params", "lpv_state", "lpv_reset", "lpv_step", "report_state", "report_reset", "report_step",
+__all__ = ["lpv_params", "lpv_state", "lpv_reset", "lpv_step", "law_step", "report_state", "report_reset", "report_step",
            "DIAG_KEYS", "py_remainder"]
 
 (L_LIM_TAU, L_LIM_THETA, L_D11, L_SWITCH_RATE, L_K_PER, L_ME_LAMBDA, L_ME_FORGET, L_ME_P0, L_ME_PMAX, L_ME_MASS0,
@@ -154,29 +154,27 @@ def _law_step(p: np.ndarray, kv: np.ndarray, box: np.ndarray, s: np.ndarray, dt_
         sat[0] = sat[1] = False
         return True
     n_v = kv.shape[0]
-    mu = np.ones(n_v)
+    mu = np.ones((1, n_v))
     if n_box > 0:
-        _weights(delta, box[:n_box], box[n_box:], mu)
-    # (194) then (225): K = K_target + (K - K_target) exp(-tau dt), the target at once with no K yet
+        _weights(delta, box[:n_box], box[n_box:], mu[0])
+    # (194): numpy's tensordot is this product, so BLAS sums it as it does there
+    target = np.dot(mu, kv.reshape((n_v, 10)))[0]
+    # (225): K = K_target + (K - K_target) exp(-tau dt), the target at once with no K yet
     decay = math.exp(-p[L_SWITCH_RATE] * dt_s)
-    for r in range(2):
-        for c in range(5):
-            target = 0.0
-            for i in range(n_v):
-                target += mu[i] * kv[i, r, c]
-            j = LS_K + 5 * r + c
-            s[j] = target if s[LS_K_SET] == 0.0 else target + (s[j] - target) * decay
+    K = np.empty((2, 5))
+    for j in range(10):
+        k = target[j] if s[LS_K_SET] == 0.0 else target[j] + (s[LS_K + j] - target[j]) * decay
+        s[LS_K + j] = k
+        K[j // 5, j % 5] = k
     s[LS_K_SET] = 1.0
     e_psi = py_remainder(x[1] - y1, 2 * math.pi)
     e0, e2 = x[0] - y0, x[2]
-    xa = (s[LS_Z], s[LS_Z + 1], e0, e_psi, e2)
+    xa = np.array([s[LS_Z], s[LS_Z + 1], e0, e_psi, e2])
+    kx = np.dot(K, xa)
     lim = (p[L_LIM_TAU], p[L_LIM_THETA])
     ff = (p[L_D11] * y0, 0.0)
     for r in range(2):
-        acc = 0.0
-        for c in range(5):
-            acc += s[LS_K + 5 * r + c] * xa[c]
-        raw[r] = ff[r] + acc
+        raw[r] = ff[r] + kx[r]
         cmd[r] = -lim[r] if raw[r] < -lim[r] else lim[r] if raw[r] > lim[r] else raw[r]
         sat[r] = abs(raw[r]) > lim[r]
     # conditional integration: freeze an integrator whose channel it would push further into saturation
@@ -184,7 +182,7 @@ def _law_step(p: np.ndarray, kv: np.ndarray, box: np.ndarray, s: np.ndarray, dt_
     for k in range(2):
         freeze = False
         for c in range(2):
-            push = s[LS_K + 5 * c + k] * zdot[k]
+            push = K[c, k] * zdot[k]  # K[:, :2] diag(zdot): one term of each sum is not zero
             if sat[c] and push != 0.0 and np.sign(raw[c]) == np.sign(push):
                 freeze = True
         if freeze:
@@ -216,13 +214,13 @@ def _mass_step(p: np.ndarray, s: np.ndarray, dt_s: float, x: np.ndarray, u: np.n
     w1 = sig1 - lam * s[LS_ME_XI + 1]
     z0 = h[2] - p[L_D11] * h[0] - p[L_M11_OFF] * w0
     z1 = p[L_N_THETA] * h[3] - p[L_D33_0] * h[1] - p[L_M33] * w1
-    phi0, phi1 = w0, p[L_D33_PER_KG] * h[1]
+    phi = np.array([w0, p[L_D33_PER_KG] * h[1]])
     mass = s[LS_MASS]
-    eps0, eps1 = z0 - mass * phi0, z1 - mass * phi1
-    pp = phi0 * phi0 + phi1 * phi1
+    eps = np.array([z0 - mass * phi[0], z1 - mass * phi[1]])
+    pp = np.dot(phi, phi)
     n2 = 1.0 + pp
     P = s[LS_ME_P]
-    dm = P * (phi0 * eps0 + phi1 * eps1) / n2
+    dm = P * np.dot(phi, eps) / n2
     lo, hi = p[L_MASS_MIN], p[L_MASS_MAX]
     if (mass <= lo and dm < 0) or (mass >= hi and dm > 0):  # (220)
         dm = 0.0
@@ -246,7 +244,8 @@ def _mass_step(p: np.ndarray, s: np.ndarray, dt_s: float, x: np.ndarray, u: np.n
 @njit(cache=True)
 def _observer_step(p: np.ndarray, ko: np.ndarray, s: np.ndarray, dt_s: float, x: np.ndarray, u: np.ndarray,
                    mass_kg: float) -> bool:
-    """``LpvFaultObserver.step`` (197)-(206) at ``delta = [1/m11, m, 1]``; returns the fallback flag."""
+    """``LpvFaultObserver.step`` (197)-(206) at ``delta = [1/m11, m, 1]``; returns the fallback flag. Its matrix
+    products are numpy's, through the same BLAS calls."""
     inv_m11 = 1.0 / (mass_kg + p[L_M11_OFF])
     ok = math.isfinite(dt_s) and dt_s > 0 and math.isfinite(inv_m11) and math.isfinite(mass_kg)
     for i in range(3):
@@ -255,101 +254,63 @@ def _observer_step(p: np.ndarray, ko: np.ndarray, s: np.ndarray, dt_s: float, x:
     if not ok:
         return True
     kf = p[L_OB_KF]
-    xhat = s[LS_OB_XHAT:LS_OB_XHAT + 3]
-    xi = s[LS_OB_XI:LS_OB_XI + 3]
     if s[LS_OB_XHAT_SET] == 0.0:
         for i in range(3):
-            xhat[i] = x[i]
-            xi[i] = x[i] / kf
+            s[LS_OB_XHAT + i] = x[i]
+            s[LS_OB_XI + i] = x[i] / kf
         s[LS_OB_XHAT_SET] = 1.0
-    # LpvUsvModel.matrices(delta): the three entries of A and two of B that are not zero or one
-    a00 = -p[L_D11] * inv_m11
-    a22 = -(p[L_D33_0] + p[L_D33_PER_KG] * mass_kg) / p[L_M33]
-    b21 = 1.0 * p[L_N_THETA] / p[L_M33]
+    xhat = s[LS_OB_XHAT:LS_OB_XHAT + 3].copy()
+    xi = s[LS_OB_XI:LS_OB_XI + 3].copy()
+    # LpvUsvModel.matrices(delta)
     A = np.zeros((3, 3))
-    A[0, 0], A[1, 2], A[2, 2] = a00, 1.0, a22
+    A[0, 0], A[1, 2], A[2, 2] = -p[L_D11] * inv_m11, 1.0, -(p[L_D33_0] + p[L_D33_PER_KG] * mass_kg) / p[L_M33]
     B = np.zeros((3, 2))
-    B[0, 0], B[2, 1] = inv_m11, b21
-    delta = np.array([inv_m11, mass_kg, 1.0])
-    mu = np.empty(ko.shape[0])
-    _weights(delta, p[L_OB_BOX_LO:L_OB_BOX_LO + 3], p[L_OB_BOX_HI:L_OB_BOX_HI + 3], mu)
-    K = np.zeros((3, 3))  # (198)
-    for r in range(3):
-        for c in range(3):
-            acc = 0.0
-            for i in range(ko.shape[0]):
-                acc += mu[i] * ko[i, r, c]
-            K[r, c] = acc
+    B[0, 0], B[2, 1] = inv_m11, 1.0 * p[L_N_THETA] / p[L_M33]
+    mu = np.empty((1, ko.shape[0]))
+    _weights(np.array([inv_m11, mass_kg, 1.0]), p[L_OB_BOX_LO:L_OB_BOX_LO + 3], p[L_OB_BOX_HI:L_OB_BOX_HI + 3], mu[0])
+    K = np.dot(mu, ko.reshape((ko.shape[0], 9))).reshape((3, 3))  # (198)
     Phi = np.empty((3, 2))
     for r in range(3):
         for c in range(2):
             Phi[r, c] = B[r, c] * u[c]
-    e = np.empty(3)
-    y_f = np.empty(3)
-    for i in range(3):
-        e[i] = xhat[i] - x[i]
-        y_f[i] = x[i] - kf * xi[i] - s[LS_OB_AXF + i]
-    M = s[LS_OB_M:LS_OB_M + 4]
-    N = s[LS_OB_N:LS_OB_N + 2]
-    eff = s[LS_EFF:LS_EFF + 2]
-    nt0 = (M[0] * eff[0] + M[1] * eff[1]) - N[0]
-    nt1 = (M[2] * eff[0] + M[3] * eff[1]) - N[1]
-    nrm = py_max(math.sqrt(nt0 * nt0 + nt1 * nt1), p[L_OB_BOUNDARY])
-    w1, w2 = p[L_OB_W1], p[L_OB_W2]
-    s10, s11 = w1 * nt0 / nrm, w1 * nt1 / nrm
-    s20, s21 = w2 * nt0, w2 * nt1
-    R0 = (M[0] * s10 + M[1] * s11) + (M[0] * s20 + M[1] * s21)  # (206)
-    R1 = (M[2] * s10 + M[3] * s11) + (M[2] * s20 + M[3] * s21)
-    T = p[L_OB_T:L_OB_T + 9]
-    R = (R0, R1)
-    gam = (p[L_OB_G0], p[L_OB_G1])
+    e = xhat - x
+    Axf = s[LS_OB_AXF:LS_OB_AXF + 3].copy()
+    y_f = x - kf * xi - Axf
+    M = s[LS_OB_M:LS_OB_M + 4].copy().reshape((2, 2))
+    N = s[LS_OB_N:LS_OB_N + 2].copy()
+    eff = s[LS_EFF:LS_EFF + 2].copy()
+    Nt = np.dot(M, eff) - N
+    nrm = py_max(math.sqrt(np.dot(Nt, Nt)), p[L_OB_BOUNDARY])
+    R = np.dot(M, p[L_OB_W1] * Nt / nrm) + np.dot(M, p[L_OB_W2] * Nt)  # (206)
+    T = p[L_OB_T:L_OB_T + 9].copy().reshape((3, 3))
+    g = np.dot(np.dot(Phi.T, T), e) + R
     lo, hi = p[L_OB_LO], p[L_OB_HI]
-    for c in range(2):  # (205): (Phi' T) e
-        acc = 0.0
-        for j in range(3):
-            pt = 0.0
-            for i in range(3):
-                pt += Phi[i, c] * T[3 * i + j]
-            acc += pt * e[j]
-        dl = -gam[c] * (acc + R[c])
-        v = eff[c] + dt_s * dl
+    for c in range(2):  # (205), projected
+        v = eff[c] + dt_s * (-p[L_OB_G0 + c] * g[c])
         eff[c] = lo if v < lo else hi if v > hi else v
+    s[LS_EFF], s[LS_EFF + 1] = eff[0], eff[1]
     # observer (197), forward Euler at the step
-    xn = np.empty(3)
-    for i in range(3):
-        ax = 0.0
-        for j in range(3):
-            ax += A[i, j] * xhat[j]
-        pl = Phi[i, 0] * eff[0] + Phi[i, 1] * eff[1]
-        ke = 0.0
-        for j in range(3):
-            ke += K[i, j] * e[j]
-        xn[i] = xhat[i] + dt_s * (ax + pl - ke)
-    for i in range(3):
-        xhat[i] = xn[i]
+    xn = xhat + dt_s * (np.dot(A, xhat) + np.dot(Phi, eff) - np.dot(K, e))
     # (202) with y_f and H[Phi] taken at the same instant, then the filters (exact zero-order hold)
     cf = math.exp(-p[L_OB_KFF] * dt_s)
-    phif = s[LS_OB_PHIF:LS_OB_PHIF + 6]
-    for r in range(2):
-        for c in range(2):
-            acc = 0.0
-            for i in range(3):
-                acc += phif[2 * i + r] * phif[2 * i + c]
-            M[2 * r + c] = cf * M[2 * r + c] + (1 - cf) * acc
-        acc = 0.0
-        for i in range(3):
-            acc += phif[2 * i + r] * y_f[i]
-        N[r] = cf * N[r] + (1 - cf) * acc
+    phif = s[LS_OB_PHIF:LS_OB_PHIF + 6].copy().reshape((3, 2))
+    Mn = cf * M + (1 - cf) * np.dot(phif.T, phif)
+    Nn = cf * N + (1 - cf) * np.dot(phif.T, y_f)
     a = math.exp(-kf * dt_s)
     b = (1.0 - a) / kf
+    xin = a * xi + b * x
+    axn = a * Axf + b * np.dot(A, x)
+    phin = a * phif + b * Phi
     for i in range(3):
-        xi[i] = a * xi[i] + b * x[i]
-        ax = 0.0
-        for j in range(3):
-            ax += A[i, j] * x[j]
-        s[LS_OB_AXF + i] = a * s[LS_OB_AXF + i] + b * ax
+        s[LS_OB_XHAT + i] = xn[i]
+        s[LS_OB_XI + i] = xin[i]
+        s[LS_OB_AXF + i] = axn[i]
         for c in range(2):
-            phif[2 * i + c] = a * phif[2 * i + c] + b * Phi[i, c]
+            s[LS_OB_PHIF + 2 * i + c] = phin[i, c]
+    for r in range(2):
+        s[LS_OB_N + r] = Nn[r]
+        for c in range(2):
+            s[LS_OB_M + 2 * r + c] = Mn[r, c]
     return False
 
 
@@ -371,7 +332,17 @@ def lpv_step(p: np.ndarray, kv: np.ndarray, box: np.ndarray, ko: np.ndarray, s: 
         s[LS_PSI_SET] = 1.0
         s[LS_YAW] = yaw_rad
     psi = s[LS_PSI] if s[LS_PSI_SET] != 0.0 and math.isfinite(yaw_rad) else math.nan
-    x = np.array([surge_mps, psi, yaw_rate_rad_s])
+    cmd = law_step(p, kv, box, ko, s, dt_s, np.array([surge_mps, psi, yaw_rate_rad_s]), speed_cmd_mps,
+                   heading_cmd_rad, d)
+    return cmd[0], p[L_K_PER] * cmd[1]
+
+
+@njit(cache=True)
+def law_step(p: np.ndarray, kv: np.ndarray, box: np.ndarray, ko: np.ndarray, s: np.ndarray, dt_s: float,
+             x: np.ndarray, speed_cmd_mps: float, heading_cmd_rad: float, d: np.ndarray) -> np.ndarray:
+    """The law on ``x = [u_u, psi, r]`` of (178) with the estimators after it, on the command sent: the
+    ``[tau N, theta rad]`` command, the diagnostics into ``d`` (the 4.4 scenario runner's composition, and
+    :func:`lpv_step`'s once it has the continuous heading)."""
     mass = s[LS_MASS]
     eff_r = s[LS_EFF + 1]
     delta = np.array([1.0 / (mass + p[L_M11_OFF]), mass, eff_r])  # LpvDesign.scheduling
@@ -387,7 +358,7 @@ def lpv_step(p: np.ndarray, kv: np.ndarray, box: np.ndarray, ko: np.ndarray, s: 
     d[D_SAT_RUDDER] = 1.0 if sat[1] else 0.0
     d[D_MASS], d[D_EFF_THRUST], d[D_EFF_RUDDER] = s[LS_MASS], s[LS_EFF], s[LS_EFF + 1]
     d[D_FALLBACK] = 1.0 if fb_law or fb_mass or fb_obs else 0.0
-    return cmd[0], p[L_K_PER] * cmd[1]
+    return cmd
 
 
 def report_state() -> tuple[np.ndarray, np.ndarray]:

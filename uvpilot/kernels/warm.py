@@ -30,7 +30,7 @@ def kernels_loaded() -> bool:
     from uvpilot.kernels import usv_loop
     from uvpilot.kernels import usv_plant as kp
 
-    entries = (kg.gnc_step, kg.aftc_gnc_step, kp.plant_step, kp.lpv_plant_step, kp.nav_values, usv_loop.fly)
+    entries = (kg.gnc_step, kg.aftc_gnc_step, kg.lpv_gnc_step, kp.plant_step, kp.lpv_plant_step, kp.nav_values, usv_loop.fly)
     return all(getattr(k, "signatures", None) for k in entries)
 
 
@@ -130,11 +130,29 @@ def _aftc() -> tuple:
     return aftc_p, aftc_s, det_p, det_s
 
 
+def _lpv_law() -> tuple:
+    """A 4.4 law's made-up parameters, gains (eight vertices over a box of three, and one fixed), observer gains,
+    reset state and fault report: (lpv_p, ((kv, box), ...), ko, lpv_s, det_p, det_s, rep_s)."""
+    from uvpilot.kernels import lpv_ftc as kl
+
+    lpv_p = np.zeros(kl.N_PARAMS)
+    lpv_p[:kl.L_OB_T] = [2.0, 0.5, 0.7, 2.0, 1.6, 2.0, 1.0, 1e5, 1e7, 23.8, 2.0, 2.76, 1.9, 0.046, 1.6, 23.8, 80.0,
+                         5.0, 1.0, 1e4, 1e4, 0.02, 50.0, 1e-4, 0.05, 1.0]
+    lpv_p[kl.L_OB_T:kl.L_OB_T + 9] = np.eye(3).ravel()
+    lpv_p[kl.L_OB_BOX_LO:] = [0.0122, 23.8, 0.5, 0.0389, 80.0, 1.0]
+    laws = ((np.full((8, 2, 5), -0.1), lpv_p[kl.L_OB_BOX_LO:].copy()), (np.full((1, 2, 5), -0.1), np.zeros(0)))
+    lpv_s = kl.lpv_state()
+    kl.lpv_reset(lpv_p, lpv_s)
+    det_s, rep_s = kl.report_state()
+    det_p = np.array([[1.0, 1.0, 0.25, 0.1, 1.0], [1.0, 1.0, 0.25, 0.1, 1.0]])
+    return lpv_p, laws, np.zeros((8, 3, 3)), lpv_s, det_p, det_s, rep_s
+
+
 def warm_gnc_kernels() -> None:
     """The GNC step (:func:`uvpilot.kernels.gnc.gnc_step`, and :func:`~uvpilot.kernels.gnc.gnc_step_packed`
     that the pipeline calls) of each path kind and law, the adaptive-ftc step
-    (:func:`~uvpilot.kernels.gnc.aftc_gnc_step`), and the resets a route start calls: what a daemon's
-    compiled pipeline steps."""
+    (:func:`~uvpilot.kernels.gnc.aftc_gnc_step`), the 4.4 laws' step (:func:`~uvpilot.kernels.gnc.lpv_gnc_step`,
+    scheduled and fixed gain) and the resets a route start calls: what a daemon's compiled pipeline steps."""
     from uvpilot.kernels import control as kc
     from uvpilot.kernels import follower as kf
     from uvpilot.kernels import gnc as kg
@@ -172,6 +190,16 @@ def warm_gnc_kernels() -> None:
                      station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
                      np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(), aftc_p,
                      aftc_s, np.zeros(ka.N_DIAG), det_p, det_s, 0.02, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
+    from uvpilot.kernels import lpv_ftc as kl
+
+    lpv_p, laws, ko, lpv_s, det_p2, det_s2, rep_s = _lpv_law()
+    for kv, box in laws:
+        kg.lpv_gnc_step(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                        station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
+                        np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), lpv_p, kv, box, ko,
+                        lpv_s.copy(), np.zeros(kl.N_DIAG), det_p2, det_s2.copy(), rep_s.copy(), 0.02, 0.02, 1.0, 0.5,
+                        1.0, 0.1, 0.1, 0.0, out, reached)
+    kl.report_reset(det_s2, rep_s)
 
 
 def warm_plant_kernels() -> None:
