@@ -229,9 +229,9 @@ def test_a_non_finite_navigation_state_holds_the_last_command(alos_mission) -> N
 
 
 def test_compiled_pipeline_refuses_another_law_and_the_factory_falls_back() -> None:
-    vessel = load_vessel("thesis-4.3")
-    gnc = GncParams(vessel=vessel, control=ControlParams(law="lpv-ftc", heading=HeadingControlParams()))
-    with pytest.raises(ValueError, match="lpv-ftc"):
+    vessel = load_vessel("thesis-3.2")
+    gnc = GncParams(vessel=vessel, control=ControlParams(law="sf-controller-3", heading=HeadingControlParams()))
+    with pytest.raises(ValueError, match="sf-controller-3"):
         CompiledGncPipeline(gnc)
     assert type(make_usv_pipeline(gnc)) is GncPipeline
 
