@@ -190,3 +190,27 @@ def test_the_compiled_pipeline_refuses_a_redesign_for_another_law_and_keeps_its_
         gnc.adopt_resynthesis(req, req.solve())
     np.testing.assert_array_equal(gnc._lpv_kv, kv)
     np.testing.assert_array_equal(gnc._lpv_s, state)
+
+
+def test_uvpilot_sim_flies_a_4_4_mission_in_one_kernel_call_unless_it_redesigns(tmp_path: Path) -> None:
+    """The whole-run kernel (``CompiledGncPipeline.fly``, :func:`uvpilot.kernels.usv_loop.fly`) takes the 4.4 laws:
+    the rudder-fault mission is flown to its end in one call (its trace rows are the per-step twin's: the mission
+    tests above and tests/test_compiled_twin.py compare them with the reference's). A run that re-designs goes
+    step by step (the design is solved between two steps), so the call declines it and flies nothing."""
+    from uvpilot.sitl.trace import Trace
+
+    for mission, flies in ((load_mission(MISSIONS / "lpv-scenario2.yaml"), True),
+                           (_resynthesis_mission(tmp_path, "lpv-ftc", "compiled"), False)):
+        vessel = load_vessel(mission.vessel)
+        gnc = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control))
+        plant = CompiledUsv(vessel, mission.sim)
+        n_steps = int(mission.sim.duration_s / mission.sim.dt_s)
+        trace = Trace(n_steps + 1, USV.trace_columns())
+        flown = gnc.fly(plant, USV.mission_route(mission), trace, n_steps)
+        assert (flown is not None) == flies
+        if flies:
+            completed, reached = flown
+            assert completed and [i for i, _ in reached] == [0, 1] and not gnc.active
+            assert len(trace) > 1500 and gnc.fault_estimates()["DET_RUD"] == 1.0  # the 50 % rudder, detected
+        else:
+            assert len(trace) == 0

@@ -8,10 +8,12 @@ under the command. A finished route ends the run after its row. The rows are in 
 order (the USV's :data:`uvpilot.sitl.trace.TRACE_COLUMNS`); the path points reached go into
 ``reached_log`` as (row, point) pairs, from which the caller rebuilds the waypoints reached.
 
-The heading law is the los-heading cascade or adaptive-ftc (``heading_law``, :mod:`uvpilot.kernels.gnc`),
+The heading law is the los-heading cascade, adaptive-ftc or a 4.4 law (lpv-ftc, lpv-lqr: its arrays ``lpv_*``
+of :mod:`uvpilot.kernels.lpv_ftc`) (``heading_law``, :mod:`uvpilot.kernels.gnc`),
 the plant's model ``3dof`` or ``lpv-178`` (``dynamics``, :mod:`uvpilot.kernels.usv_plant`). With
 ``probe_rows`` of one row per trace row, each step also records what a campaign observer
-(:class:`uvpilot.campaign.metrics.CaseProbe`) reads after the pipeline's step: :data:`PROBE_COLUMNS`.
+(:class:`uvpilot.campaign.metrics.CaseProbe`) reads after the pipeline's step: :data:`PROBE_COLUMNS` (the
+los-heading and adaptive-ftc laws: a 4.4 law's estimates are not among them).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from numba import njit
 from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import gnc as kg
+from uvpilot.kernels import lpv_ftc as klpv
 from uvpilot.kernels import usv_plant as kp
 
 __all__ = ["COLUMNS", "PROBE_COLUMNS", "fly"]
@@ -58,7 +61,9 @@ def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coe
         last_index: np.ndarray, station_speed: np.ndarray, station_p: np.ndarray, law: int, law_p: np.ndarray,
         look_p: np.ndarray, switch_p: np.ndarray, min_speed_mps: float, ctrl_p: np.ndarray, pipe_s: np.ndarray,
         fol_s: np.ndarray, law_s: np.ndarray, ctrl_s: np.ndarray, heading_law: int, aftc_p: np.ndarray,
-        aftc_s: np.ndarray, det_p: np.ndarray, det_s: np.ndarray, last_cmd: np.ndarray,
+        aftc_s: np.ndarray, det_p: np.ndarray, det_s: np.ndarray, lpv_p: np.ndarray, lpv_kv: np.ndarray,
+        lpv_box: np.ndarray, lpv_ko: np.ndarray, lpv_s: np.ndarray, lpv_det_p: np.ndarray, lpv_det_s: np.ndarray,
+        lpv_rep_s: np.ndarray, last_cmd: np.ndarray,
         dynamics: int, vp: np.ndarray, lp: np.ndarray, payload: np.ndarray, z: np.ndarray, x: np.ndarray,
         rudder_p: np.ndarray, rudder_s: np.ndarray, rudder_f: np.ndarray, thrust_p: np.ndarray, thrust_s: np.ndarray,
         thrust_f: np.ndarray, current_ne: np.ndarray, step_index: int, dt_ms: int, substeps: int, n_steps: int,
@@ -70,6 +75,7 @@ def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coe
     """
     o = np.zeros(kg.N_OUT)
     aftc_d = np.zeros(ka.N_DIAG)
+    lpv_d = np.zeros(klpv.N_DIAG)
     nav = np.zeros(7)
     reached = np.zeros(pts.shape[0] + 1)
     dt_s = dt_ms / 1000.0
@@ -104,6 +110,12 @@ def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coe
                                           nav[5], nav[6], o, reached)
                 if probing and status != kf.FINISHED and status != kf.COASTING:
                     probe_rows[n_rows - 1, PR_F_HAT] = aftc_d[ka.D_F_HAT]
+            elif heading_law == kg.LPV_FTC:
+                status = kg.lpv_gnc_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece,
+                                         need, sradius, last_index, station_speed, station_p, law, law_p, look_p,
+                                         switch_p, min_speed_mps, ctrl_p, pipe_s, fol_s, law_s, lpv_p, lpv_kv,
+                                         lpv_box, lpv_ko, lpv_s, lpv_d, lpv_det_p, lpv_det_s, lpv_rep_s, nav[0], dt_s,
+                                         nav[1], nav[2], nav[3], nav[4], nav[5], nav[6], o, reached)
             else:
                 status = kg.gnc_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
                                      sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,

@@ -235,14 +235,17 @@ def warm_loop_kernel() -> None:
     vp, act_p, act_s, faults, current, work = _vessel()
     lp, payload, z = _lpv()
     aftc_p, aftc_s, det_p, det_s = _aftc()
-    for heading_law, dynamics in ((kg.LOS_HEADING, kp.DYNAMICS_3DOF), (kg.ADAPTIVE_FTC, kp.DYNAMICS_LPV)):
+    lpv_p, laws, ko, lpv_s, det_p2, det_s2, rep_s = _lpv_law()
+    for heading_law, dynamics in ((kg.LOS_HEADING, kp.DYNAMICS_3DOF), (kg.ADAPTIVE_FTC, kp.DYNAMICS_LPV),
+                                  (kg.LPV_FTC, kp.DYNAMICS_LPV)):
         rows = np.empty((3, len(usv_loop.COLUMNS)))
         for probe_rows in (np.empty((3, len(usv_loop.PROBE_COLUMNS))), np.empty((0, len(usv_loop.PROBE_COLUMNS)))):
             reached_log = np.zeros((8, 2))
             usv_loop.fly(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
                          station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
                          np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
-                         heading_law, aftc_p, aftc_s.copy(), det_p, det_s.copy(), np.zeros(2), dynamics, vp, lp,
+                         heading_law, aftc_p, aftc_s.copy(), det_p, det_s.copy(), lpv_p, laws[0][0], laws[0][1], ko,
+                         lpv_s.copy(), det_p2, det_s2.copy(), rep_s.copy(), np.zeros(2), dynamics, vp, lp,
                          payload, z.copy(), np.zeros(kp.N_STATE), act_p, act_s.copy(), faults.copy(), act_p.copy(),
                          act_s.copy(), faults.copy(), current, 0, 20, 2, 2, rows, probe_rows, reached_log, work)
 

@@ -234,6 +234,16 @@ class CompiledGncPipeline:
         self._lpv_kv = np.ascontiguousarray(law.gains.K, dtype=np.float64)
         self._lpv_box = np.zeros(0) if law.box is None else np.concatenate([law.box.lower, law.box.upper])
 
+    def _lpv_arrays(self) -> tuple[np.ndarray, ...]:
+        """The 4.4 law's arrays in :func:`uvpilot.kernels.gnc.lpv_gnc_step`'s order; unused placeholders of the
+        same types for another law (the whole-run kernel takes every law's)."""
+        if self._heading_law == kg.LPV_FTC:
+            return (self._lpv_p, self._lpv_kv, self._lpv_box, self._lpv_ko, self._lpv_s, self._lpv_det_p,
+                    self._lpv_det_s, self._lpv_rep_s)
+        ds, rs = kl.report_state()
+        return (np.zeros(kl.N_PARAMS), np.zeros((1, 2, 5)), np.zeros(0), np.zeros((1, 3, 3)), kl.lpv_state(),
+                np.zeros((2, ka.N_DECIDER_PARAMS)), ds, rs)
+
     def _sync_reference_law(self) -> None:
         """The kernel's law, estimator and observer state written into the reference controller's objects, so
         that what reads them (a retarget, a test) sees what flies."""
@@ -532,8 +542,10 @@ class CompiledGncPipeline:
         from uvpilot.kernels import usv_loop
 
         kernel_state = getattr(plant, "kernel_state", None)  # a CompiledUsv's (its module imports this one)
-        if kernel_state is None or tuple(trace.names) != usv_loop.COLUMNS or self._heading_law == kg.LPV_FTC:
-            return None  # a 4.4 law flies step by step (lpv_gnc_step): the whole-run kernel does not take it
+        if kernel_state is None or tuple(trace.names) != usv_loop.COLUMNS:
+            return None
+        if self._heading_law == kg.LPV_FTC and (probe is not None or self._reference.resynthesis is not None):
+            return None  # a 4.4 law's estimates are no probe column, and a re-design is solved between two steps
         self.start(route, plant.nav())
         r = self._packed
         if self._delegate or r is None:
@@ -544,11 +556,12 @@ class CompiledGncPipeline:
         reached_log = np.zeros((2 * len(r.pts) + 2, 2))  # each path point is reached once at most
         last = np.array([self._last.steering, self._last.throttle])
         aftc_p = self._aftc_params(plant.dt_s) if self._heading_law == kg.ADAPTIVE_FTC else self._aftc_p
+        lpv = self._lpv_arrays()
         n, n_reached, step_index, completed = usv_loop.fly(
             r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece, r.speed_of_piece, r.need,
             r.sradius, r.last_index, r.station_speed, self._station_p, self._law, self._law_p, self._look_p,
             self._switch_p, self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s,
-            self._heading_law, aftc_p, self._aftc_s, self._det_p, self._det_s, last,
+            self._heading_law, aftc_p, self._aftc_s, self._det_p, self._det_s, *lpv, last,
             *kernel_state(), n_steps, rows, probe_rows, reached_log, np.zeros((5, 6)))
         plant.step_index = step_index
         trace.append_rows(rows[:n])
