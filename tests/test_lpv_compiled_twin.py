@@ -95,6 +95,37 @@ def test_a_4_4_mission_steps_as_the_reference_with_its_diagnostics_and_fault_tel
         assert all(f["DET_RUD"] == 0.0 and f["DET_THR"] == 0.0 for f in telemetry)
 
 
+SCENARIO_FILES = sorted(p.stem for p in (Path(uvpilot.shipped.__file__).parent / "scenarios").glob("4.4-*.yaml"))
+
+
+@pytest.mark.parametrize("name", SCENARIO_FILES)
+def test_a_4_4_scenario_flies_the_same_on_both_engines(name: str) -> None:
+    """Every shipped 4.4.4 scenario (the thesis's design model (178), uvpilot/experiments/lpv_scenario.py) with both
+    of its controllers, the proposed scheduled law and the fixed K_st1, on the reference and on the kernels: the
+    state, the command sent, the raw demand, the mass and effectiveness estimates within 1e-12 at every step,
+    the fallback flags equal. The rudder-fault scenario also with a NaN measurement at 5 s, where both hold the
+    last command and leave the estimates for that step."""
+    from uvpilot.control.synthesis_cache import SynthesisCache
+    from uvpilot.experiments.lpv_scenario import CONTROLLERS, design_for, run
+    from uvpilot.loading.scenarios import load_scenario
+
+    assert len(SCENARIO_FILES) == 5 and "4.4-scenario2" in SCENARIO_FILES
+    scn = load_scenario(name).params
+    des = design_for(scn, SynthesisCache().directory)
+    for controller in CONTROLLERS:
+        for nan_at_s in ((None, 5.0) if name == "4.4-scenario2" else (None,)):
+            ref = run(scn, controller, des, nan_at_s=nan_at_s)
+            com = run(scn, controller, des, nan_at_s=nan_at_s, engine="compiled")
+            assert len(ref.x) == len(com.x) == round(scn.duration_s / scn.dt_s)
+            for what in ("x", "cmd", "raw_cmd", "mass_hat_kg", "eff_hat"):
+                a, b = np.asarray(getattr(ref, what), float), np.asarray(getattr(com, what), float)
+                assert np.array_equal(np.isnan(a), np.isnan(b)), (controller, what)
+                keep = ~np.isnan(a)
+                assert np.max(np.abs(a[keep] - b[keep]), initial=0.0) <= TOL, (controller, nan_at_s, what)
+            np.testing.assert_array_equal(np.asarray(ref.fallback), np.asarray(com.fallback))
+            assert np.count_nonzero(np.asarray(com.fallback)) == (0 if nan_at_s is None else 1)
+
+
 def _resynthesis_mission(tmp_path: Path, law: str, engine: str):  # type: ignore[no-untyped-def]
     path = tmp_path / "rudder-fault.yaml"
     path.write_text(MISSION)

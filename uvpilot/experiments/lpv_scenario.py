@@ -21,6 +21,9 @@ the Table 4.3 vessel turns far slower than (178) predicts and the estimators mis
 (docs/thesis-deviations.md items 41 and 47). The raw command of each controller is
 recorded so that a demand beyond the limits is visible. The closed loop runs on
 :func:`uvpilot.experiments.harness.fly`, sampled before each step at ``k dt``.
+
+``run(..., engine="compiled")`` flies the same controller and estimators on their compiled twin
+(:func:`uvpilot.kernels.lpv_ftc.law_step`); the reference is the default.
 """
 
 from __future__ import annotations
@@ -182,6 +185,31 @@ class _EstimatingController:
         return cmd, {**diag, "mass_hat_kg": self._m_hat, "eff_hat": self._l_hat}
 
 
+class _CompiledEstimatingController:
+    """:class:`_EstimatingController` on the kernels (:func:`uvpilot.kernels.lpv_ftc.law_step`): the same law,
+    estimators and observer gains, packed once; its ``fallback`` is the kernel's (the law's or an estimator's,
+    which a NaN measurement makes all three)."""
+
+    def __init__(self, ctl: LpvFtcController, des: LpvDesign) -> None:
+        from uvpilot.kernels import lpv_ftc as kl
+
+        ref = _EstimatingController(ctl, des)  # the reference's estimators: their tuning and the observer's gains
+        self._kl = kl
+        self._p = kl.lpv_params_of(ctl, ref._mass_est, ref._fdo, des.box, 1.0)
+        self._kv, self._box = kl.law_gains(ctl)
+        self._ko = np.ascontiguousarray(ref._fdo.K_o, dtype=np.float64)
+        self._s = kl.lpv_state()
+        kl.lpv_reset(self._p, self._s)
+        self._d = np.zeros(kl.N_DIAG)
+
+    def step(self, dt_s: float, meas: np.ndarray, y_ref: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+        kl, d = self._kl, self._d
+        cmd = kl.law_step(self._p, self._kv, self._box, self._ko, self._s, dt_s, np.ascontiguousarray(meas, float),
+                          float(y_ref[0]), float(y_ref[1]), d)
+        return cmd, {"raw": d[kl.D_RAW_TAU:kl.D_RAW_THETA + 1].copy(), "fallback": bool(d[kl.D_FALLBACK]),
+                     "mass_hat_kg": float(d[kl.D_MASS]), "eff_hat": d[kl.D_EFF_THRUST:kl.D_EFF_RUDDER + 1].copy()}
+
+
 def design(params: LpvUsvParams | None = None, cache_dir: str | Path | None = None) -> LpvDesign:
     """The 4.4 design (:func:`uvpilot.control.lpv_design.design`) for Table 4.3's vessel, or ``params``'."""
     return lpv_design(params or load_lpv_params(), cache_dir)
@@ -199,13 +227,17 @@ def design_for(scn: LpvScenario, cache_dir: str | Path | None = None) -> LpvDesi
     return lpv_design(load_lpv_params(), cache_dir, weight_scale=scn.design_weight_scale, bounded_states=bounded)
 
 
-def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | None = None) -> LpvRun:
+def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | None = None,
+        engine: str = "reference") -> LpvRun:
     """Fly ``scn`` with ``controller`` (one of :data:`CONTROLLERS`) on the design model (178).
 
-    ``nan_at_s`` replaces the measurement of that one step by NaN (bad-input check).
+    ``nan_at_s`` replaces the measurement of that one step by NaN (bad-input check). ``engine`` ``compiled``
+    flies the controller and its estimators on the kernels (the plant stays the reference model).
     """
     if controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
+    if engine not in ("reference", "compiled"):
+        raise ValueError(f"engine must be reference or compiled, got {engine!r}")
     model, p = des.model, des.model.params
     ctl_params = LpvFtcParams(input_limits=(p.thrust_limit_n, p.rudder_limit_rad), d11=p.d11)
     if controller == "proposed":
@@ -218,7 +250,8 @@ def run(scn: LpvScenario, controller: str, des: LpvDesign, nan_at_s: float | Non
     def y_ref(t_s: float) -> np.ndarray:
         return np.array([scn.speed_ref_at_mps(t_s), math.radians(scn.heading_ref_at_deg(t_s))])
 
-    res = fly(_DesignModelPlant(model, scn, nan_at_s), _EstimatingController(ctl, des), y_ref,
+    composed = (_EstimatingController if engine == "reference" else _CompiledEstimatingController)(ctl, des)
+    res = fly(_DesignModelPlant(model, scn, nan_at_s), composed, y_ref,
               dt_s=scn.dt_s, n_steps=int(round(scn.duration_s / scn.dt_s)), sample="before",
               estimates=lambda d: {"mass_hat_kg": d["mass_hat_kg"], "eff_hat": d["eff_hat"]},
               signals=lambda d, _: {"raw_cmd": d["raw"], "fallback": bool(d["fallback"])})

@@ -27,7 +27,7 @@ from numba import njit
 from uvpilot.kernels.adaptive_ftc import DP_CLEAR, DS_DETECTED, DS_DEVIATION, decider_reset, decider_step
 from uvpilot.kernels.scalar import py_max, wrap_pi
 
-__all__ = ["lpv_params", "lpv_state", "lpv_reset", "lpv_step", "law_step", "report_state", "report_reset", "report_step",
+__all__ = ["lpv_params", "lpv_params_of", "law_gains", "lpv_state", "lpv_reset", "lpv_step", "law_step", "report_state", "report_reset", "report_step",
            "DIAG_KEYS", "py_remainder"]
 
 (L_LIM_TAU, L_LIM_THETA, L_D11, L_SWITCH_RATE, L_K_PER, L_ME_LAMBDA, L_ME_FORGET, L_ME_P0, L_ME_PMAX, L_ME_MASS0,
@@ -68,24 +68,36 @@ N_REPORT = 2
 
 
 def lpv_params(tracking, vessel) -> np.ndarray:
-    """The fixed numbers of an :class:`~uvpilot.control.tracking.LpvFtcTracking` (its law's limits, feedforward and
-    switch rate, the model's coefficients, the mass estimator's and the observer's tuning, T and the observer's box)
-    and the vessel's steering moment per unit."""
-    law, est, obs = tracking.law, tracking.mass_estimator, tracking.observer
-    m, ep, op = est.model, est.params, obs.params
-    lo, hi = tracking.design.box.lower, tracking.design.box.upper  # the observer's weights: the design's box
-    if obs._weights.__self__ is not tracking.design.box or lo.size != 3:  # type: ignore[attr-defined]
+    """The fixed numbers of an :class:`~uvpilot.control.tracking.LpvFtcTracking` (:func:`lpv_params_of` its law,
+    estimators and design box) with the vessel's steering moment per unit."""
+    return lpv_params_of(tracking.law, tracking.mass_estimator, tracking.observer, tracking.design.box,
+                         vessel.steering.moment_per_unit)
+
+
+def lpv_params_of(law, estimator, observer, box, moment_per_unit: float) -> np.ndarray:
+    """The fixed numbers of a 4.4 law (its limits, feedforward and switch rate), its mass estimator (tuning and the
+    model's coefficients) and fault observer (tuning, T, and ``box``: the design's three-parameter box its gains
+    are scheduled on), and the moment per unit of steering (``tau_r`` of the rudder command)."""
+    m, ep, op = estimator.model, estimator.params, observer.params
+    if observer._weights.__self__ is not box or box.lower.size != 3:  # type: ignore[attr-defined]
         raise ValueError("the compiled LPV observer schedules on the design's three-parameter box")
-    p = np.array([law.params.input_limits[0], law.params.input_limits[1], law.params.d11, law.params.switch_rate_per_s,
-                  vessel.steering.moment_per_unit, ep.filter_rate_per_s, ep.forgetting_per_s, ep.covariance0,
-                  ep.covariance_max, est.mass0_kg, m.m11_offset_kg, m.m33_kg, m.d33_0, m.d33_per_kg,
-                  m.rudder_moment_per_rad_nm, m.mass_min_kg, m.mass_max_kg, op.filter_rate_per_s, op.forgetting_per_s,
-                  op.gamma[0], op.gamma[1], op.omega1, op.omega2, op.boundary, op.bounds[0], op.bounds[1],
-                  *np.asarray(obs.T, dtype=float).ravel(), *lo, *hi], dtype=np.float64)
     if m.d11 != law.params.d11:
         raise ValueError("the compiled LPV law takes its feedforward d11 from the model")
+    p = np.array([law.params.input_limits[0], law.params.input_limits[1], law.params.d11, law.params.switch_rate_per_s,
+                  moment_per_unit, ep.filter_rate_per_s, ep.forgetting_per_s, ep.covariance0, ep.covariance_max,
+                  estimator.mass0_kg, m.m11_offset_kg, m.m33_kg, m.d33_0, m.d33_per_kg, m.rudder_moment_per_rad_nm,
+                  m.mass_min_kg, m.mass_max_kg, op.filter_rate_per_s, op.forgetting_per_s, op.gamma[0], op.gamma[1],
+                  op.omega1, op.omega2, op.boundary, op.bounds[0], op.bounds[1],
+                  *np.asarray(observer.T, dtype=float).ravel(), *box.lower, *box.upper], dtype=np.float64)
     assert p.shape == (N_PARAMS,)
     return p
+
+
+def law_gains(law) -> tuple[np.ndarray, np.ndarray]:
+    """An :class:`~uvpilot.control.lpv_ftc.LpvFtcController`'s vertex gains ``(N, 2, 5)`` and box (the lower
+    corner, then the upper; empty for a fixed gain), as :func:`lpv_step` takes them."""
+    kv = np.ascontiguousarray(law.gains.K, dtype=np.float64)
+    return kv, (np.zeros(0) if law.box is None else np.concatenate([law.box.lower, law.box.upper]))
 
 
 def lpv_state() -> np.ndarray:

@@ -230,9 +230,7 @@ class CompiledGncPipeline:
 
     def _load_law_gains(self) -> None:
         """The reference law's vertex gains and box (lower corner, then upper; empty for a fixed gain)."""
-        law = self._reference.controller.law
-        self._lpv_kv = np.ascontiguousarray(law.gains.K, dtype=np.float64)
-        self._lpv_box = np.zeros(0) if law.box is None else np.concatenate([law.box.lower, law.box.upper])
+        self._lpv_kv, self._lpv_box = kl.law_gains(self._reference.controller.law)
 
     def _lpv_arrays(self) -> tuple[np.ndarray, ...]:
         """The 4.4 law's arrays in :func:`uvpilot.kernels.gnc.lpv_gnc_step`'s order; unused placeholders of the
