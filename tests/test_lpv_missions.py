@@ -18,7 +18,6 @@ import pytest
 
 from uvpilot.loading.catalogue import load_vessel
 from uvpilot.control.synthesis_cache import SynthesisCache
-from uvpilot.control.tracking import LpvFtcTracking
 from uvpilot.mission import PayloadChange
 from uvpilot.vehicles.usv.schema import SimSpec, SimStart
 from uvpilot.loading.missions import load_mission
@@ -52,23 +51,18 @@ TURN_DELAY_S = math.radians(30.0) / math.radians(60.0) + 0.1
 
 @pytest.fixture(scope="module")
 def flights():
-    """Every mission flown once; the LPV law's per-step diagnostics recorded beside the trace."""
-    orig = LpvFtcTracking.step  # lpv-lqr's class inherits this step
+    """Every mission flown once (on the default engine, the compiled one); the LPV law's per-step diagnostics
+    recorded beside the trace (each step the law ran: its keys are in the pipeline's output)."""
     out = {}
     for name in MISSIONS:
         rows: list[dict[str, float]] = []
 
-        def step(self, dt_s, nav, ref, _rows=rows):
-            res = orig(self, dt_s, nav, ref)
-            _rows.append({"t_s": nav.t_s, **res[2]})
-            return res
+        def observe(plant, gnc, step_out, _rows=rows):
+            if "lpv_u_mps" in step_out.diag:
+                _rows.append({"t_s": plant.t_s, **step_out.diag})
 
-        LpvFtcTracking.step = step
-        try:
-            mission = load_mission(THESIS / f"{name}.yaml")
-            run = run_mission(mission)
-        finally:
-            LpvFtcTracking.step = orig
+        mission = load_mission(THESIS / f"{name}.yaml")
+        run = run_mission(mission, observe=observe)
         diag = {k: np.array([r[k] for r in rows]) for k in rows[0]}
         out[name] = (mission, run, diag)
     return out

@@ -149,21 +149,15 @@ def mission_43(faults: tuple[FaultSpec, ...] = ()):
 @pytest.fixture(scope="module")
 def runs():
     spy: dict[str, list[dict[str, float]]] = {}
-    orig = LpvFtcTracking.step
     out = {}
     for name, faults in (("healthy", ()), ("loe", (FaultSpec("rudder", "loe", 4.0, value=0.5),))):
         diags: list[dict[str, float]] = []
 
-        def step(self, dt_s, nav, ref, _d=diags):
-            res = orig(self, dt_s, nav, ref)
-            _d.append({"t_s": nav.t_s, **res[2]})
-            return res
+        def observe(plant, gnc, step_out, _d=diags):  # each step the law ran (on the default, compiled engine)
+            if "lpv_u_mps" in step_out.diag:
+                _d.append({"t_s": plant.t_s, **step_out.diag})
 
-        LpvFtcTracking.step = step
-        try:
-            out[name] = run_mission(mission_43(faults))
-        finally:
-            LpvFtcTracking.step = orig
+        out[name] = run_mission(mission_43(faults), observe=observe)
         spy[name] = diags
     return out, spy
 

@@ -12,9 +12,12 @@ re-design (:meth:`LpvFtcController.retarget`) replaces. The state is ``s`` (``LS
 into ``d`` in :data:`DIAG_KEYS` order.
 
 Each kernel repeats its reference's floating-point operations in order. The small matrix products the reference
-leaves to numpy (``K @ x_a``, ``Phi' T e``, ``M l``, ``Phi_f' Phi_f``, ``sum mu_i K_i``) are summed here left to
-right; numpy's BLAS may group them otherwise, so the twin agrees to rounding (tests/test_lpv_compiled_twin.py
-says how closely) rather than always to the bit.
+leaves to numpy (``K @ x_a``, ``Phi' T e``, ``M l``, ``Phi_f' Phi_f``, the tensordot ``sum mu_i K_i``) go through
+numba's ``np.dot``, the same BLAS calls numpy makes (BLAS groups their sums its own way, with fused multiply-adds,
+so a loop summing left to right would differ in the last place): called from Python (the 4.4 scenario runner),
+:func:`law_step` is the reference bit for bit. Inlined into :func:`uvpilot.kernels.gnc.lpv_gnc_step` a few
+results still come out one unit in the last place apart, so the pipeline twin agrees within 1e-12
+(tests/test_lpv_compiled_twin.py), its float32 commands to the bit.
 """
 
 from __future__ import annotations
