@@ -196,7 +196,8 @@ def test_the_same_redesign_flies_the_same_on_both_engines(tmp_path: Path, law: s
         req_r, req_c = ref_p.take_resynthesis(), com_p.take_resynthesis()
         assert (req_r is None) == (req_c is None), k
         if req_r is not None:
-            assert (req_r.t_s, req_r.law) == (req_c.t_s, req_c.law) and abs(req_r.effectiveness - req_c.effectiveness) <= TOL
+            assert (req_r.t_s, req_r.law) == (req_c.t_s, req_c.law)
+            assert abs(req_r.effectiveness - req_c.effectiveness) <= TOL
             due = (req_r.t_s + req_r.delay_s, req_r, req_r.solve())
         if not ref_p.active:
             break

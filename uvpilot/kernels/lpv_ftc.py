@@ -1,6 +1,6 @@
 """The 4.4 laws' per-step algebra on flat arrays: :class:`uvpilot.control.tracking.LpvFtcTracking` (lpv-ftc) and
-:class:`~uvpilot.control.tracking.LpvLqrTracking` (lpv-lqr) with the law :class:`uvpilot.control.lpv_ftc.LpvFtcController`
-(the scheduled gain (194), the smooth switch (225), the integrals (182) with conditional integration, the
+:class:`~uvpilot.control.tracking.LpvLqrTracking` (lpv-lqr) with the law
+:class:`uvpilot.control.lpv_ftc.LpvFtcController` (the scheduled gain (194), the smooth switch (225), the integrals (182) with conditional integration, the
 saturation), the mass estimator :class:`uvpilot.fdd.mass_estimator.MassEstimator` (217)-(220) and the fault
 observer :class:`uvpilot.fdd.lpv_fault_observer.LpvFaultObserver` (197)-(206); and the fault report's decisions
 on the observer's two effectiveness estimates (:class:`uvpilot.fdd.fault_decision.FaultDecider` with isolation).
@@ -30,7 +30,8 @@ from numba import njit
 from uvpilot.kernels.adaptive_ftc import DP_CLEAR, DS_DETECTED, DS_DEVIATION, decider_reset, decider_step
 from uvpilot.kernels.scalar import py_max, wrap_pi
 
-__all__ = ["lpv_params", "lpv_params_of", "law_gains", "lpv_state", "lpv_reset", "lpv_step", "law_step", "report_state", "report_reset", "report_step",
+__all__ = ["lpv_params", "lpv_params_of", "law_gains", "lpv_state", "lpv_reset", "lpv_step", "law_step", "report_state",
+           "report_reset", "report_step",
            "DIAG_KEYS", "py_remainder"]
 
 (L_LIM_TAU, L_LIM_THETA, L_D11, L_SWITCH_RATE, L_K_PER, L_ME_LAMBDA, L_ME_FORGET, L_ME_P0, L_ME_PMAX, L_ME_MASS0,

@@ -30,7 +30,8 @@ def kernels_loaded() -> bool:
     from uvpilot.kernels import usv_loop
     from uvpilot.kernels import usv_plant as kp
 
-    entries = (kg.gnc_step, kg.aftc_gnc_step, kg.lpv_gnc_step, kp.plant_step, kp.lpv_plant_step, kp.nav_values, usv_loop.fly)
+    entries = (kg.gnc_step, kg.aftc_gnc_step, kg.lpv_gnc_step, kp.plant_step, kp.lpv_plant_step, kp.nav_values,
+               usv_loop.fly)
     return all(getattr(k, "signatures", None) for k in entries)
 
 
