@@ -1,7 +1,7 @@
 """The 4.4 laws' per-step algebra on flat arrays: :class:`uvpilot.control.tracking.LpvFtcTracking` (lpv-ftc) and
 :class:`~uvpilot.control.tracking.LpvLqrTracking` (lpv-lqr) with the law
-:class:`uvpilot.control.lpv_ftc.LpvFtcController` (the scheduled gain (194), the smooth switch (225), the integrals (182) with conditional integration, the
-saturation), the mass estimator :class:`uvpilot.fdd.mass_estimator.MassEstimator` (217)-(220) and the fault
+:class:`uvpilot.control.lpv_ftc.LpvFtcController` (the scheduled gain (194), the smooth switch (225), the
+integrals (182) with conditional integration, the saturation), the mass estimator :class:`uvpilot.fdd.mass_estimator.MassEstimator` (217)-(220) and the fault
 observer :class:`uvpilot.fdd.lpv_fault_observer.LpvFaultObserver` (197)-(206); and the fault report's decisions
 on the observer's two effectiveness estimates (:class:`uvpilot.fdd.fault_decision.FaultDecider` with isolation).
 
