@@ -263,16 +263,37 @@ def test_a_compiled_pipeline_flies_a_reference_plant_step_by_step(alos_mission) 
 def test_the_kernel_cache_is_the_user_cache_directory(monkeypatch, tmp_path) -> None:
     import numba
 
-    from uvpilot.kernels.cache import kernel_cache_dir
+    from uvpilot.kernels.cache import kernel_cache_dir, kernel_sources_digest
 
+    digest = kernel_sources_digest()
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
-    assert kernel_cache_dir() == tmp_path / "uvpilot" / "kernels"
+    assert kernel_cache_dir() == tmp_path / "uvpilot" / "kernels" / digest
     monkeypatch.setenv("XDG_CACHE_HOME", "relative/dir")  # ignored, as the XDG specification says
-    assert kernel_cache_dir() == Path.home() / ".cache" / "uvpilot" / "kernels"
+    assert kernel_cache_dir() == Path.home() / ".cache" / "uvpilot" / "kernels" / digest
     # this session's: under the XDG_CACHE_HOME tests/conftest.py set, never the source tree
     here = Path(numba.config.CACHE_DIR)
-    assert here.name == "kernels" and here.parent.name == "uvpilot"
+    assert here.name == digest and here.parent.name == "kernels" and here.parent.parent.name == "uvpilot"
     assert Path(uvpilot.__file__).parent not in here.parents
+
+
+def test_the_kernel_cache_directory_changes_with_any_kernel_source(tmp_path, monkeypatch) -> None:
+    # a caller's cached code has its callees of other modules compiled in: an edit of any kernel module
+    # must move the cache (numba itself would only see the caller's own file unchanged)
+    import shutil
+
+    from uvpilot.kernels import cache
+
+    kernels = Path(cache.__file__).parent
+    installed = cache.kernel_sources_digest()
+    copy = tmp_path / "kernels"
+    shutil.copytree(kernels, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(cache, "__file__", str(copy / "cache.py"))
+    same = cache.kernel_sources_digest()
+    assert same == installed and len(same) == 16  # the same sources anywhere: the same directory
+    (copy / "lpv_ftc.py").write_text((copy / "lpv_ftc.py").read_text() + "\n# an edit\n")
+    assert cache.kernel_sources_digest() != same
+    (copy / "lpv_ftc.py").write_text((kernels / "lpv_ftc.py").read_text())
+    assert cache.kernel_sources_digest() == same
 
 
 def test_a_route_with_no_leg_flies_on_the_reference_inside(alos_mission, caplog) -> None:
