@@ -260,7 +260,18 @@ def test_a_batch_refuses_the_lpv_plant_and_the_adaptive_ftc_law():
     pipe.start(mission.route(), plant.nav())
     assert "LPV model (178)" in batch_refusal(pipe, plant)
     _, los_plant = _pairs()[0]
-    assert "adaptive-ftc" in batch_refusal(pipe, los_plant)
+    assert "adaptive-ftc, which the batch's GNC step (los-heading) does not fly" in batch_refusal(pipe, los_plant)
+
+
+def test_a_batch_names_the_4_4_law_it_refuses():
+    from uvpilot.loading.missions import load_mission
+
+    mission = load_mission(ROOT / "missions" / "thesis" / "lpv-scenario1.yaml")
+    kind = mission.kind
+    pipe = kind.pipeline(kind.load_params(kind.params_name(mission)), mission, None)
+    _, los_plant = _pairs()[0]
+    pipe.start(kind.mission_route(mission), los_plant.nav())
+    assert "lpv-ftc, which the batch's GNC step (los-heading) does not fly" in batch_refusal(pipe, los_plant)
 
 
 # ------------------------------------------------------------------ separations: compiled = numpy

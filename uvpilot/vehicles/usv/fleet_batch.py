@@ -37,7 +37,7 @@ def batch_refusal(pipeline: Any, plant: Any) -> str | None:
     if plant._lpv:
         return "its plant flies the LPV model (178), which the batch's plant step does not"
     if pipeline._heading_law != kg.LOS_HEADING:
-        return "its control law is adaptive-ftc, which the batch's GNC step does not fly"
+        return f"its control law is {pipeline.params.control.law}, which the batch's GNC step (los-heading) does not fly"
     if pipeline.following:
         return "it follows formation references, on the reference pipeline"
     if pipeline._packed is None or pipeline._delegate:
