@@ -22,7 +22,7 @@ from uvpilot.loading.catalogue import load_airframe
 from uvpilot.supervisor.events import (AnswerGcs, AutopilotAnswered, AutopilotSilent, AwaitAutopilotAck,
                                        ControlTick, FailsafeDecided, FromAutopilot, FromGcs, MissionLoaded,
                                        MonitorTick, PersistMission, SendAutopilot, SendGcs, ShuttingDown,
-                                       StatusText)
+                                       StatusText, TelemetryTick)
 from uvpilot.supervisor.failsafe import Action, Cause, FailsafeDecision
 from uvpilot.supervisor.supervisor import AP_ACK_WAIT_S, Supervisor
 from uvpilot.vehicles.modes import Mode
@@ -134,6 +134,39 @@ def test_companion_heartbeat_on_the_autopilot_link_from_the_start_once_a_second(
     assert to_ap(boat.do(MonitorTick()), "HEARTBEAT") == []
     boat.t = 1.0
     assert len(to_ap(boat.do(MonitorTick()), "HEARTBEAT")) == 1
+
+
+def _gcs_beat(sysid: int = 255, compid: int = 190):  # type: ignore[no-untyped-def]
+    return FromGcs(wire(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID,
+                                                           0, 0, mavlink2.MAV_STATE_ACTIVE, 3), sysid, compid))
+
+
+def test_a_ground_station_heard_first_gets_the_vehicle_heartbeat_in_the_same_step(boat):
+    # its first HEARTBEAT is answered with ours among the actions of that one event: no wait for the 1 Hz beat
+    [hb] = to_gcs(boat.do(_gcs_beat()), "HEARTBEAT")
+    assert (hb.type, hb.autopilot) == (mavlink2.MAV_TYPE_SURFACE_BOAT, mavlink2.MAV_AUTOPILOT_GENERIC)
+    assert hb.system_status == mavlink2.MAV_STATE_BOOT  # the same HEARTBEAT the stream sends: no autopilot yet
+    # the same ground station beating on (1 Hz) is not answered beat for beat
+    for t in (1.0, 2.0, 3.0):
+        boat.t = t
+        assert to_gcs(boat.do(_gcs_beat()), "HEARTBEAT") == []
+    # another ground station is answered at once too; the first, silent past gcs_timeout_s (5 s), again
+    assert len(to_gcs(boat.do(_gcs_beat(254, 190)), "HEARTBEAT")) == 1
+    boat.t = 3.0 + 5.0
+    assert to_gcs(boat.do(_gcs_beat()), "HEARTBEAT") == []  # 5 s of silence is not more than the timeout
+    boat.t = 8.0 + 5.01
+    assert len(to_gcs(boat.do(_gcs_beat()), "HEARTBEAT")) == 1
+
+
+def test_the_heartbeat_stream_keeps_its_1_hz_when_a_ground_station_is_answered(boat):
+    beats = []
+    for k in range(41):  # 4 s of 0.1 s telemetry ticks; a ground station announces itself at 0.55 s
+        boat.t = 0.1 * k
+        beats += [boat.t] * len(to_gcs(boat.do(TelemetryTick()), "HEARTBEAT"))
+        if k == 5:
+            boat.t = 0.55
+            beats += [boat.t] * len(to_gcs(boat.do(_gcs_beat()), "HEARTBEAT"))
+    assert beats == pytest.approx([0.0, 0.55, 1.0, 2.0, 3.0, 4.0])
 
 
 def test_the_first_autopilot_heartbeat_asks_for_the_origin_and_ends_boot(boat):

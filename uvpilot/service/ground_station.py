@@ -145,14 +145,22 @@ async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1
         ep.close()
 
 
+#: how often :func:`announce_and_wait` repeats its HEARTBEAT while no answer has come
+ANNOUNCE_PERIOD_S = 0.2
+
+
 async def announce_and_wait(ep: MavlinkEndpoint, target_system: int, timeout_s: float):  # type: ignore[no-untyped-def]
-    """A udpin vehicle only learns our address when we speak: send GCS heartbeats while waiting."""
+    """A udpin vehicle only learns our address when we speak: send GCS heartbeats while waiting.
+
+    A uvpilot vehicle answers a ground station it has not heard before with its HEARTBEAT at once,
+    so each beat (every 0.2 s) is answered within a round trip once the vehicle is up.
+    """
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         ep.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
                                                    mavlink2.MAV_STATE_ACTIVE, 3))
         try:
-            return await wait_heartbeat(ep, timeout_s=min(1.0, max(0.05, deadline - time.monotonic())),
+            return await wait_heartbeat(ep, timeout_s=min(ANNOUNCE_PERIOD_S, max(0.05, deadline - time.monotonic())),
                                         system_id=target_system)
         except TimeoutError:
             continue

@@ -96,6 +96,7 @@ class SitlPeer:
         self.demand: Any = self.idle()
         self.demand_wall_s = -math.inf
         self.stats = SitlStats()
+        self.heard = False  # a valid message has come on the link: its companion knows where we are
         self.sysid = conn.mav.srcSystem
         self.compid = conn.mav.srcComponent
         # stream periods in simulated seconds (MAV_CMD_SET_MESSAGE_INTERVAL changes them)
@@ -181,6 +182,7 @@ class SitlPeer:
             self.stats.rx_bad += 1
             return False
         self.stats.rx_packets += 1
+        self.heard = True
         if mtype == "SET_ACTUATOR_CONTROL_TARGET":
             if not self._for_us(msg) or msg.group_mlx != 0:
                 return False

@@ -13,6 +13,11 @@ HEARTBEAT, telemetry, commands); the world advances every vehicle together.
   vehicle under its latest demand while armed and the demand is fresh (1 s wall), else
   its idle command.
 
+Each vehicle sends its HEARTBEAT every 0.2 s until it has heard its companion on its link
+(:attr:`SitlPeer.heard`), then at the usual 1 Hz: a daemon that binds (udpin) learns the
+SITL's address only from what the SITL sends, so the first beats are the ones that connect
+them, and a daemon that came up just after the SITL's first beat should not wait a second.
+
 The closest approaches between vehicles and to obstacles are kept as
 :class:`uvpilot.sitl.world.SeparationMonitor` does in-process. Synchronous (pymavlink
 and select): asyncio lives in service/ and mavlink/.
@@ -28,10 +33,18 @@ from uvpilot.loading.fleet import Obstacle
 from uvpilot.sitl.mavlink_peer import SitlPeer
 from uvpilot.sitl.world import SeparationMonitor
 
-__all__ = ["WorldPeer"]
+__all__ = ["WorldPeer", "heartbeat_period_s", "ANNOUNCE_PERIOD_S", "HEARTBEAT_PERIOD_S"]
 
 _RESEND_S = 0.2
 _STALE_DEMAND_S = 1.0
+#: a vehicle's HEARTBEAT period until its link has heard from its companion, and after
+ANNOUNCE_PERIOD_S = 0.2
+HEARTBEAT_PERIOD_S = 1.0
+
+
+def heartbeat_period_s(heard: bool) -> float:
+    """The HEARTBEAT period of a vehicle whose link has (``heard``) or has not yet heard its companion."""
+    return HEARTBEAT_PERIOD_S if heard else ANNOUNCE_PERIOD_S
 
 
 class WorldPeer:
@@ -91,16 +104,17 @@ class WorldPeer:
     def run(self, should_stop: Callable[[], bool]) -> None:
         for peer in self.peers:
             peer.start()
-        next_hb = next_origin = self.clock()
+        next_origin = self.clock()
+        next_hb = [next_origin] * len(self.peers)  # each vehicle's next HEARTBEAT
         last_frame = self.clock()
         next_step = self.clock()
         step_wall = self.dt_s / self.speedup
         while not should_stop():
             now = self.clock()
-            if now >= next_hb:
-                for peer in self.peers:
+            for i, peer in enumerate(self.peers):
+                if now >= next_hb[i]:
                     peer.send_heartbeat()
-                next_hb = now + 1.0
+                    next_hb[i] = now + heartbeat_period_s(peer.heard)
             if now >= next_origin:
                 for peer in self.peers:
                     peer.send_origin()
@@ -110,13 +124,13 @@ class WorldPeer:
                     for peer in self.peers:
                         peer.send_frame()
                     last_frame = now
-                self._receive(min(_RESEND_S, next_hb - now))
+                self._receive(min(_RESEND_S, min(next_hb) - now))
                 if self._lockstep_due():
                     self._advance([p.demand if p.armed else p.idle() for p in self.peers])
                     self._ready = [False] * len(self.peers)
                     last_frame = self.clock()
             else:
-                self._receive(max(0.0, min(next_step, next_hb) - now))
+                self._receive(max(0.0, min(next_step, *next_hb) - now))
                 now = self.clock()
                 if now >= next_step:
                     self._advance([p.demand if (p.armed and now - p.demand_wall_s <= _STALE_DEMAND_S) else p.idle()

@@ -95,6 +95,8 @@ PROGRESS_PERIOD_S = 1.0
 _WAITING_PERIOD_S = 10.0
 #: the companion's own HEARTBEAT on the autopilot link, as often as the autopilot sends its own
 AP_HEARTBEAT_PERIOD_S = 1.0
+#: ground stations whose last HEARTBEAT is kept (to answer a new one at once); past it the silent are forgotten
+_MAX_GCS_REMEMBERED = 32
 #: modes in which the GNC steers the vehicle
 STEERED = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND, Mode.FOLLOW})
 #: a DO_REPOSITION target farther than this from the origin is refused (the flat-earth map is local)
@@ -193,6 +195,7 @@ class Supervisor:
         self.fs_stop = False  # a STOP_THRUST failsafe is in force: neutral demand in any mode
         self.fs_stop_causes: set[Cause] = set()
         self.last_gcs_heartbeat_s = -math.inf
+        self._gcs_heard_s: dict[tuple[int, int], float] = {}  # (system, component) of a ground station -> heard
         self.last_nav_rx_s = -math.inf
         self.battery_fraction = 1.0  # until the autopilot reports one: not monitored
         self._fence: Geofence | None = None
@@ -439,7 +442,7 @@ class Supervisor:
         mtype = msg.get_type()
         if mtype == "HEARTBEAT":
             if msg.type == mavlink2.MAV_TYPE_GCS:
-                self.last_gcs_heartbeat_s = self._now_s  # what the ground-station-loss failsafe watches
+                self._note_gcs(msg)
         elif mtype.startswith("MISSION_"):
             self._on_mission_message(msg)
         elif mtype == "FILE_TRANSFER_PROTOCOL":
@@ -461,6 +464,20 @@ class Supervisor:
             mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode), 0, self.kind.modes)
             if mode is not None:
                 self.set_mode(mode)
+
+    def _note_gcs(self, msg: Any) -> None:
+        """A ground station's HEARTBEAT: what the ground-station-loss failsafe watches. One not heard before,
+        or silent past the failsafe's timeout, gets our HEARTBEAT at once: it need not wait for the 1 Hz beat
+        to learn that the vehicle is there (the beat's own period is kept)."""
+        now = self._now_s
+        who = (msg.get_srcSystem(), msg.get_srcComponent())
+        timeout_s = self.cfg.failsafe.gcs_timeout_s
+        if now - self._gcs_heard_s.get(who, -math.inf) > timeout_s:
+            self._send_gcs(self.heartbeat())
+            if len(self._gcs_heard_s) >= _MAX_GCS_REMEMBERED:  # forget the silent ones, not a live one
+                self._gcs_heard_s = {k: t for k, t in self._gcs_heard_s.items() if now - t <= timeout_s}
+        self._gcs_heard_s[who] = now
+        self.last_gcs_heartbeat_s = now
 
     def _on_mission_message(self, msg: Any) -> None:
         self.upload_check.note(msg, msg.get_srcSystem(), msg.get_srcComponent())
