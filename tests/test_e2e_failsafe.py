@@ -1,6 +1,11 @@
 """Failsafes end to end: SITL process + daemon process + a pymavlink ground station on loopback.
 
 Marked slow like the other end-to-end tests (each starts two processes and flies a few seconds).
+
+The ground-station loss runs in real time: a ground station's silence in wall seconds is what it
+tests (the link causes are judged on the wall clock in either loop). The fence breach runs in
+lockstep: the fence is judged on simulated time there, so the breach is placed to the frame, and
+the killed autopilot after it is the wall-clock fallback of a lockstep run.
 """
 
 from __future__ import annotations
@@ -142,6 +147,29 @@ async def test_ground_station_loss_returns_and_clears_after_clear_after_s(tmp_pa
     assert codes[1] == 0, stack.logs()
 
 
+def tlog_messages(daemon_dir: Path, link: str, types: list[str]) -> list:  # type: ignore[type-arg]
+    """The messages of ``types`` in the daemon's ``link`` tlog ("autopilot" or "gcs"), in order, timestamped."""
+    [tlog] = sorted(daemon_dir.glob(f"*-{link}.tlog"))
+    conn = mavutil.mavlink_connection(str(tlog), dialect="common")
+    out = []
+    while (m := conn.recv_match(type=types)) is not None:
+        out.append(m)
+    conn.close()
+    return out
+
+
+def frame_of_text(daemon_dir: Path, text: str):  # type: ignore[no-untyped-def]
+    """The navigation frame (LOCAL_POSITION_NED) the daemon had last received when it sent the first STATUSTEXT
+    holding ``text``, from its two tlogs (one clock). In lockstep that is the frame whose monitor tick raised it:
+    the next frame waits for this one's demand, which the daemon sends after the text."""
+    texts = [m for m in tlog_messages(daemon_dir, "gcs", ["STATUSTEXT"]) if text in m.text]
+    assert texts, f"no STATUSTEXT with {text!r}"
+    frames = [m for m in tlog_messages(daemon_dir, "autopilot", ["LOCAL_POSITION_NED"])
+              if m._timestamp <= texts[0]._timestamp]
+    assert frames, "no frame before the text"
+    return frames[-1]
+
+
 def _throttles(tlog: Path) -> list[tuple[float, float]]:
     conn = mavutil.mavlink_connection(str(tlog), dialect="common")
     out = []
@@ -151,7 +179,12 @@ def _throttles(tlog: Path) -> list[tuple[float, float]]:
 
 
 async def test_uploaded_fence_breach_holds_and_a_killed_autopilot_stops_thrust(tmp_path):
-    stack = _stack(tmp_path, "failsafe: {clear_after_s: 1, fence: {margin_m: 2, clear_m: 1}}\n")
+    # lockstep: the fence is judged on the frames' simulated time (uvpilot/supervisor/monitor_clock.py), so the
+    # breach is placed to the frame; the autopilot link is judged on the wall clock, which is what still sees the
+    # SITL killed once its frames, and with them the simulated time, have stopped
+    stack = Stack(tmp_path, SURVEY, lockstep=True, heartbeat_timeout_s=1.0)
+    stack.config.write_text(stack.config.read_text() + "failsafe: {clear_after_s: 1, fence: {margin_m: 2, clear_m: 1}}\n")
+    stack.start()
     gcs = await _gcs(stack)
     try:
         # an 8 m circle about home: the first lane (north 20 m, east 10 m) leaves it; breach at 6 m from home
@@ -164,15 +197,14 @@ async def test_uploaded_fence_breach_holds_and_a_killed_autopilot_stops_thrust(t
         assert breach is not None, stack.logs()
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.custom_mode == Mode.HOLD and hb.system_status == mavlink2.MAV_STATE_CRITICAL
-        pos, _ = await gcs.wait("LOCAL_POSITION_NED", 1.0)
-        assert pos is not None and 5.0 < math.hypot(pos.x, pos.y) < 9.0, (pos.x, pos.y)  # see below
-        # neutral thrust: surge decays with m11/d11 = 0.80 s; after 3 s (3.7 time constants) what is left is
-        # the 0.25 m/s current plus < 0.1 m/s of coasting
-        await asyncio.sleep(3.0)
-        pos = await gcs.fresh("LOCAL_POSITION_NED", 1.0)
-        assert pos is not None and math.hypot(pos.vx, pos.vy) < 0.5, (pos.vx, pos.vy)
-        reached, _ = await gcs.wait("MISSION_ITEM_REACHED", 1.0)
-        assert reached is None  # not progressing along the mission
+        # the world flies on in HOLD (every frame answered, neutral): let it run 3.5 s of simulated time past the
+        # breach (read on the telemetry the ground station gets) before the autopilot dies
+        pos = await gcs.fresh("LOCAL_POSITION_NED", 2.0)
+        assert pos is not None
+        t_held_ms = pos.time_boot_ms + 3500
+        while pos is not None and pos.time_boot_ms < t_held_ms:
+            pos, _ = await gcs.wait("LOCAL_POSITION_NED", 2.0)
+        assert pos is not None, stack.logs()
         # the autopilot dies: stop thrust, said within its 1 s heartbeat timeout (+ up to 1 s of heartbeat phase)
         assert stack.sitl is not None
         stack.sitl.kill()
@@ -191,6 +223,22 @@ async def test_uploaded_fence_breach_holds_and_a_killed_autopilot_stops_thrust(t
         gcs.close()
         codes = stack.stop()
     assert codes[1] == 0, stack.logs()
-    throttles = _throttles(next((tmp_path / "daemon").glob("*-autopilot.tlog")))
+    daemon = tmp_path / "daemon"
+    # raised on the first 0.1 s tick (simulated) past the margin: 6 m out at that frame, not yet at the tick before,
+    # and less than 0.1 s of the 1.5 m/s leg (plus the 0.25 m/s current) beyond
+    frames = {m.time_boot_ms: m for m in tlog_messages(daemon, "autopilot", ["LOCAL_POSITION_NED"])}
+    t_breach_ms = frame_of_text(daemon, "failsafe: geofence breach: hold").time_boot_ms
+    assert t_breach_ms % 100 == 0
+    at, before = frames[t_breach_ms], frames[t_breach_ms - 100]
+    assert math.hypot(before.x, before.y) <= 6.0 < math.hypot(at.x, at.y) < 6.0 + 0.1 * (1.5 + 0.25) + 0.01, \
+        (before.x, before.y, at.x, at.y)
+    # neutral thrust: surge decays with m11/d11 = 0.80 s; 3 s after the breach (3.7 time constants) what is left
+    # is the 0.25 m/s current plus < 0.1 m/s of coasting
+    later = frames[t_breach_ms + 3000]
+    assert math.hypot(later.vx, later.vy) < 0.5, (later.vx, later.vy)
+    # not progressing along the mission: no item reached after the breach
+    t_text = next(m._timestamp for m in tlog_messages(daemon, "gcs", ["STATUSTEXT"]) if "geofence breach" in m.text)
+    assert [m.seq for m in tlog_messages(daemon, "gcs", ["MISSION_ITEM_REACHED"]) if m._timestamp > t_text] == []
+    throttles = _throttles(next(daemon.glob("*-autopilot.tlog")))
     assert max(th for _, th in throttles) > 0.1  # it was driving before the breach
     assert all(th == 0.0 for t, th in throttles if t >= t_lost)

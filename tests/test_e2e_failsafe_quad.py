@@ -5,7 +5,8 @@ The dead-downlink test runs in real time, because wall-clock timeouts are what i
 0.5 s navigation and 1.5 s autopilot timeouts, the blind descent's length). The battery test
 runs in lockstep: its cause is the SITL's battery, drained over simulated armed time, and its
 reaction (return, land at home) is flown by the same supervisor and pipeline in either clock;
-its timing is asserted in simulated seconds, read from the frames the relay passes.
+in lockstep the battery monitor ticks on simulated time, so its timing is asserted to the frame,
+read from the daemon's tlogs.
 
 The autopilot link passes through :class:`Relay`, which can drop the SITL -> daemon direction
 (heartbeats and navigation) while the daemon's demands still reach the SITL: that is a dead
@@ -33,7 +34,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from test_e2e_failsafe import Gcs, _upload_fence
+from test_e2e_failsafe import Gcs, _upload_fence, frame_of_text, tlog_messages
 from uvpilot.mavlink.fence_items import circle_item
 from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
@@ -126,17 +127,6 @@ class Relay:
         walls = np.array([w for w, _ in self.clock])
         i = int(np.argmin(np.abs(walls - wall_s)))
         return self.clock[i][1] + (wall_s - self.clock[i][0])
-
-    def last_frame_s(self, wall_s: float) -> float:
-        """The simulated time of the last frame the SITL had sent by ``wall_s`` (monotonic): in lockstep
-        the world stands between frames, so this is the simulated time at ``wall_s``."""
-        before = [sim for w, sim in self.clock if w <= wall_s]
-        assert before, "no frame before that moment"
-        return before[-1]
-
-    def wall_of_frame_s(self, sim_s: float) -> float:
-        """When (monotonic) the first frame at or after simulated time ``sim_s`` passed the relay."""
-        return next(w for w, sim in self.clock if sim >= sim_s)
 
     def close(self) -> None:
         self._stop = True
@@ -315,15 +305,8 @@ async def test_battery_low_returns_home_and_lands(tmp_path, cache):
     gcs = await _fly(stack)
     try:
         await _start(gcs, stack)
-        low, t_low = await gcs.wait("STATUSTEXT", 40.0, "failsafe: battery low: return")
+        low, _ = await gcs.wait("STATUSTEXT", 40.0, "failsafe: battery low: return")
         assert low is not None, stack.logs()
-        # the first 1 Hz SYS_STATUS after 15 s is the one at 16 s, sent with that frame: never earlier in
-        # simulated time. The text leaves on the daemon's next 0.1 s monitor step, a wall-clock period in which
-        # lockstep flies on (about x14 on an idle machine), so its bound is in wall seconds after that frame:
-        # the monitor step plus the slack the real-time run allowed for a loaded machine (19 s against 16 s)
-        t_low_s = stack.relay.last_frame_s(t_low)
-        assert t_low_s >= 16.0, t_low_s
-        assert t_low - stack.relay.wall_of_frame_s(16.0) < 3.0, (t_low_s, t_low - stack.relay.wall_of_frame_s(16.0))
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.custom_mode == RTL
         texts = await _texts(gcs, 30.0, "landed, motors idle")
@@ -333,6 +316,14 @@ async def test_battery_low_returns_home_and_lands(tmp_path, cache):
         codes = stack.stop()
     assert codes == [0, 0], stack.logs()
     assert "uvpilot: landed, motors idle" in texts, (texts, stack.logs())
+    # in lockstep the battery is judged on simulated time (uvpilot/supervisor/monitor_clock.py): on the first
+    # frame of each 0.1 s, before its GNC step. The first 1 Hz SYS_STATUS after 15 s is the one at 16 s, sent
+    # after that frame's navigation, so the first tick to read it is the frame at 16.1 s, exactly
+    statuses = tlog_messages(tmp_path / "daemon", "autopilot", ["LOCAL_POSITION_NED", "SYS_STATUS"])
+    first_low = next(i for i, m in enumerate(statuses) if m.get_type() == "SYS_STATUS" and m.battery_remaining < 100)
+    sent_with = [m for m in statuses[:first_low] if m.get_type() == "LOCAL_POSITION_NED"][-1]
+    assert (statuses[first_low].battery_remaining, sent_with.time_boot_ms) == (99, 16000)
+    assert frame_of_text(tmp_path / "daemon", "failsafe: battery low: return").time_boot_ms == 16100
     assert hb is not None and hb.custom_mode == HOLD  # landed: HOLD with idle motors does not take off again
     assert "crashed" not in (tmp_path / "sitl.log").read_text()
     tr = stack.truth()

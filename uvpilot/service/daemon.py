@@ -19,7 +19,9 @@ log directory, each file name carries the vehicle's system id.
 
 A vehicle's GNC loop runs at its ``rate_hz`` on the wall clock, or, with ``lockstep``, once
 per navigation frame its autopilot sends (the SITL then advances only when our demand for
-that frame has arrived). Its monitor ticks every 0.1 s. Every task belongs to one vehicle, is
+that frame has arrived). Its monitor ticks every 0.1 s of the wall clock; in lockstep the
+failsafe causes about the vehicle's state are judged on the frames' simulated time instead, by
+its supervisor (:mod:`uvpilot.supervisor.monitor_clock`). Every task belongs to one vehicle, is
 named after it, cancelled on shutdown, and its exceptions are logged. A task that fails makes
 its own vehicle safe (neutral demand, autopilot disengaged, its other tasks stopped); the
 other vehicles fly on, and the daemon stops when none is left.

@@ -41,6 +41,9 @@ __all__ = ["Cause", "Action", "RESUMES_ON_CLEAR", "FailsafeParams", "FailsafeInp
 #: autopilot's data path, after which the vehicle is where it was; any other cause that
 #: stopped the thrust leaves the vehicle in HOLD when it clears (the ground station restarts)
 RESUMES_ON_CLEAR = frozenset({Cause.AUTOPILOT_LOST, Cause.NAV_STALE})
+#: a duration this close to its bound has reached it: simulated times are whole milliseconds, and their
+#: difference in floating point may fall short by an ulp (3.3 - 1.3 < 2.0)
+_TIME_EPS_S = 1e-9
 
 
 @dataclass(frozen=True)
@@ -134,8 +137,8 @@ class FailsafeMonitor:
     def active(self) -> frozenset[Cause]:
         return frozenset(self._active)
 
-    def _conditions(self, x: FailsafeInputs) -> dict[Cause, tuple[bool, bool]]:
-        """cause -> (bad now, good enough to start clearing)."""
+    def _conditions(self, x: FailsafeInputs, causes: frozenset[Cause]) -> dict[Cause, tuple[bool, bool]]:
+        """cause -> (bad now, good enough to start clearing), for ``causes``."""
         p, t = self.params, x.t_s
         gcs_bad = x.gcs_required and math.isfinite(x.last_gcs_heartbeat_s) and t - x.last_gcs_heartbeat_s > p.gcs_timeout_s
         ap_bad = t - x.last_autopilot_heartbeat_s > p.autopilot_timeout_s
@@ -146,14 +149,16 @@ class FailsafeMonitor:
         fence = x.fence_clearance_m
         fence_bad = math.isnan(fence) or fence < p.fence_margin_m
         fence_good = not math.isnan(fence) and fence >= p.fence_margin_m + p.fence_clear_m
-        return {
+        out = {
             Cause.GCS_LOST: (gcs_bad, not gcs_bad),
             Cause.AUTOPILOT_LOST: (ap_bad, not ap_bad),
             Cause.NAV_STALE: (nav_bad, not nav_bad),
             Cause.BATTERY_LOW: (bat_bad, bat_good),
             Cause.GEOFENCE: (fence_bad, fence_good),
-            Cause.ACTUATOR_FAULT: (self._actuator_persisted(x), not x.actuator_fault_unrecoverable),
         }
+        if Cause.ACTUATOR_FAULT in causes:  # its persistence counts on the clock it is judged with only
+            out[Cause.ACTUATOR_FAULT] = (self._actuator_persisted(x), not x.actuator_fault_unrecoverable)
+        return {c: v for c, v in out.items() if c in causes}
 
     def _actuator_persisted(self, x: FailsafeInputs) -> bool:
         """The unrecoverable-actuator condition, once it has held ``actuator_persist_s`` without a break."""
@@ -162,11 +167,17 @@ class FailsafeMonitor:
             return False
         if self._actuator_bad_since is None:
             self._actuator_bad_since = x.t_s
-        return x.t_s - self._actuator_bad_since >= self.params.actuator_persist_s
+        return x.t_s - self._actuator_bad_since >= self.params.actuator_persist_s - _TIME_EPS_S
 
-    def step(self, x: FailsafeInputs) -> FailsafeDecision:
+    def step(self, x: FailsafeInputs, causes: frozenset[Cause] | None = None) -> FailsafeDecision:
+        """Judge ``causes`` (None: every cause) at ``x.t_s``; the others stand as they were.
+
+        Each cause's hysteresis counts on the clock it is stepped with, so a cause is always stepped on
+        one clock (:mod:`uvpilot.supervisor.monitor_clock`: the link causes on the wall clock, the
+        vehicle causes on the simulated one in lockstep).
+        """
         events: list[tuple[str, Cause, bool]] = []
-        for cause, (bad, good) in self._conditions(x).items():
+        for cause, (bad, good) in self._conditions(x, frozenset(Cause) if causes is None else causes).items():
             if bad:
                 self._ok_since.pop(cause, None)
                 if cause not in self._active:
@@ -178,7 +189,7 @@ class FailsafeMonitor:
                     self._ok_since.pop(cause, None)  # inside the hysteresis band: keep it
                     continue
                 since = self._ok_since.setdefault(cause, x.t_s)
-                if x.t_s - since >= self.params.clear_after_s:
+                if x.t_s - since >= self.params.clear_after_s - _TIME_EPS_S:
                     self._active.discard(cause)
                     self._ok_since.pop(cause, None)
                     events.append((f"failsafe cleared: {cause.value}", cause, False))

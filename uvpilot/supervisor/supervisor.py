@@ -8,8 +8,9 @@ mission, log). No asyncio, no socket, no clock read, no file.
 Its collaborators are passed in: the vehicle kind (asked, never named), the autopilot
 adapter (messages in, messages out), the GNC pipeline of the kind, and the mission server
 it builds. It steps the pipeline on each navigation frame (lockstep) or control tick (real
-time), and the failsafe monitor (:mod:`uvpilot.supervisor.failsafe`) every monitor tick once
-the autopilot has been heard. A failsafe's reaction (continue, return, hold, land, stop
+time), and the failsafe monitor (:mod:`uvpilot.supervisor.failsafe`) once the autopilot has
+been heard: every monitor tick, and in lockstep its vehicle causes (fence, battery, actuator) on
+the frames' simulated time instead (:mod:`uvpilot.supervisor.monitor_clock`). A failsafe's reaction (continue, return, hold, land, stop
 thrust) follows docs/mavlink.md "Failsafes"; a vehicle that can land lands instead of
 stopping its thrust in the air, lands at home at the end of a return, and descends blind
 while it has no navigation (:mod:`uvpilot.supervisor.quad_landing`).
@@ -81,6 +82,7 @@ from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, Aut
                                        ShuttingDown, StatusText, TelemetryTick)
 from uvpilot.supervisor.failsafe import (RESUMES_ON_CLEAR, Action as FsAction, Cause, FailsafeDecision,
                                          FailsafeInputs, FailsafeMonitor)
+from uvpilot.supervisor.monitor_clock import VEHICLE_CAUSES, MonitorClock
 from uvpilot.supervisor.quad_landing import BlindDescent, land_here_route, nav_on_ground, return_and_land_route
 from uvpilot.vehicles.modes import Mode, decode_set_mode, encode_custom_mode
 from uvpilot.vehicles.resynthesis import take_resynthesis
@@ -176,6 +178,7 @@ class Supervisor:
         self.streams = StreamSchedule(vehicle_intervals_s(config.telemetry.fault_rate_hz))
         self.fault_telemetry = FaultTelemetry()
         self.failsafe = FailsafeMonitor(config.failsafe)
+        self.monitor_clock = MonitorClock(simulated=config.lockstep)  # which clock each failsafe cause reads
         self.period_s = 1.0 / config.rate_hz
         self.record_rows = bool(config.log_dir)
         self._flown_since_armed = False  # in lockstep the world waits for the first flown step (_world_waits)
@@ -371,6 +374,8 @@ class Supervisor:
         if self._pending is not None and msg.get_type() == "HEARTBEAT":
             self._resolve_pending()  # the HEARTBEAT that shows our mode answers the command at once
         if nav is not None and self.cfg.lockstep:
+            if self.ap_seen and self.monitor_clock.frame_tick(nav.t_s):  # the vehicle causes, on simulated time
+                self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(nav.t_s), VEHICLE_CAUSES))
             if self.mode == Mode.FOLLOW:
                 self._follow_frame(nav)
             else:
@@ -388,7 +393,7 @@ class Supervisor:
     def _on_monitor_tick(self, ev: MonitorTick) -> None:
         now = self._now_s
         if self.ap_seen:  # before the first autopilot HEARTBEAT the vehicle is booting: nothing to guard
-            self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now)))
+            self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now), self.monitor_clock.wall_causes))
         self._send_ap(self._with_heartbeat(self.ap.periodic(now), now))
         if self.ap.nav is not None:
             self._send_own_state(self.ap.nav)  # again: a peer that started late still hears this frame
