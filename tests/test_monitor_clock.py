@@ -10,6 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from test_failsafe import healthy
 from test_supervisor import BOAT, Bench, texts
 from uvpilot.loading.catalogue import load_vessel
+from uvpilot.mavlink.fence_items import circle_item
 from uvpilot.supervisor.events import MonitorTick
 from uvpilot.supervisor.failsafe import Cause, FailsafeMonitor, FailsafeParams
 from uvpilot.supervisor.monitor_clock import LINK_CAUSES, VEHICLE_CAUSES, MonitorClock
@@ -23,6 +24,7 @@ def test_the_vehicle_causes_tick_on_the_first_frame_of_each_tenth_of_a_simulated
     assert not clock.frame_tick(0.51)  # a re-sent frame (the world waits) is no new tick
     assert clock.frame_tick(0.02)  # the clock went back (the SITL restarted): it starts over
     assert not clock.frame_tick(0.08) and clock.frame_tick(0.1)
+    assert clock.standing_tick(armed=False) and not clock.standing_tick(armed=True)
     assert clock.wall_causes == LINK_CAUSES and LINK_CAUSES | VEHICLE_CAUSES == frozenset(Cause)
     assert not LINK_CAUSES & VEHICLE_CAUSES
 
@@ -30,6 +32,7 @@ def test_the_vehicle_causes_tick_on_the_first_frame_of_each_tenth_of_a_simulated
 def test_in_real_time_no_frame_is_a_tick_and_the_wall_tick_judges_every_cause():
     clock = MonitorClock(simulated=False)
     assert not any(clock.frame_tick(t / 1000.0) for t in range(0, 1000, 20))
+    assert not clock.standing_tick(armed=False)
     assert clock.wall_causes == frozenset(Cause)
 
 
@@ -92,3 +95,20 @@ def test_real_time_battery_failsafe_is_raised_on_the_wall_tick_not_on_a_frame():
     assert _frames_until_text(boat, "failsafe: battery low", 10) is None  # frames alone judge nothing
     boat.t = 0.1
     assert "failsafe: battery low: return" in texts(boat.do(MonitorTick()))
+
+
+def test_lockstep_fence_breach_is_reported_while_disarmed_though_the_world_stands():
+    boat = Bench(LOCKSTEP_BOAT, load_vessel("thesis-3.1"))
+    boat.up(armed=False)  # its first frame at 1.1 s simulated was a tick: no fence, nothing
+    assert boat.sup.fs_active == frozenset()
+    # a ground station uploads an exclusion circle about the boat; disarmed, the world stands at 1.1 s and sends
+    # no new frame: the wall tick judges the fence, at 1.1 s simulated (on frames alone it would wait for arming)
+    boat.sup.missions.seed_fence([circle_item((10.0, 20.0), 10.0, inclusion=False, frame=mavlink2.MAV_FRAME_LOCAL_NED,
+                                              seq=0)])
+    boat.t = 0.1
+    assert "failsafe: geofence breach: hold" in texts(boat.do(MonitorTick()))
+    boat.sup.missions.seed_fence([])  # gone again: good, but simulated time stands, so it does not clear
+    for k in range(2, 40):  # (the wall clock's link causes go on: no frame for 0.5 s is stale navigation)
+        boat.t = 0.1 * k
+        assert not [t for t in texts(boat.do(MonitorTick())) if "geofence" in t]
+    assert Cause.GEOFENCE in boat.sup.fs_active

@@ -12,7 +12,10 @@ Pure: times come in as arguments. The causes fall in two families (docs/mavlink.
   lockstep it is the simulated time of the navigation frames (``time_boot_ms``): they are judged on
   the first frame at or after each 0.1 s of simulated time, before that frame's GNC step, so a
   lockstep run detects, holds and clears them at the same simulated moments whatever the machine's
-  speed (and ``clear_after_s``, ``actuator_persist_s`` count simulated seconds).
+  speed (and ``clear_after_s``, ``actuator_persist_s`` count simulated seconds). While the vehicle is
+  disarmed the world stands still and sends no new frame: the wall tick then judges them too, at
+  the last frame's simulated time (which does not pass, so nothing clears until it arms, but a
+  breach is still reported).
 """
 
 from __future__ import annotations
@@ -64,3 +67,12 @@ class MonitorClock:
             return False
         self._next_ms = (t_ms // self.period_ms + 1) * self.period_ms
         return True
+
+    def standing_tick(self, armed: bool) -> bool:
+        """Whether a wall-clock tick also judges the vehicle causes, at the last frame's simulated time.
+
+        In lockstep while the vehicle is disarmed: the world stands still until a vehicle arms, so no new
+        frame comes to tick on, yet a fence uploaded meanwhile (or a global one whose origin has just come)
+        must still be reported. Simulated time does not pass, so nothing clears before the arming.
+        """
+        return self.simulated and not armed

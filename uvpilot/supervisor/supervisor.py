@@ -394,6 +394,8 @@ class Supervisor:
         now = self._now_s
         if self.ap_seen:  # before the first autopilot HEARTBEAT the vehicle is booting: nothing to guard
             self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now), self.monitor_clock.wall_causes))
+            if self.monitor_clock.standing_tick(self.ap.armed) and self.ap.nav is not None:
+                self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(self.ap.nav.t_s), VEHICLE_CAUSES))
         self._send_ap(self._with_heartbeat(self.ap.periodic(now), now))
         if self.ap.nav is not None:
             self._send_own_state(self.ap.nav)  # again: a peer that started late still hears this frame
