@@ -230,10 +230,12 @@ async def test_ground_station_requests_autopilot_version_home_and_message_interv
         assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2
         assert av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE  # FENCE uploads are stored and flown
         assert not av.capabilities & mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY  # not claimed: not built
-        await asyncio.sleep(1.0)  # let the daemon learn the origin from the SITL
-        assert await command_long(ep, 1, 1, req, (mavlink2.MAVLINK_MSG_ID_HOME_POSITION,)) == \
-            mavlink2.MAV_RESULT_ACCEPTED
-        home = await _wait_msg(ep, "HOME_POSITION", 2.0)
+        home = None
+        for _ in range(25):  # asked again every 0.2 s until the daemon has learnt the origin from the SITL
+            assert await command_long(ep, 1, 1, req, (mavlink2.MAVLINK_MSG_ID_HOME_POSITION,)) == \
+                mavlink2.MAV_RESULT_ACCEPTED
+            if (home := await _wait_msg(ep, "HOME_POSITION", 0.2)) is not None:
+                break
         assert home is not None
         # home is the first position fix (as ArduPilot and PX4 take it), and in real time the boat drifts in the
         # mission's 0.25 m/s current from the SITL's start until then: within a metre of the mission's home

@@ -387,21 +387,22 @@ def _member_config(member, ports: dict[str, tuple[int, int, int]], log_dir: Path
 
 
 async def _set_mode(ep, sysid: int, main: int, sub: int = 0) -> int:  # type: ignore[no-untyped-def]
-    """DO_SET_MODE as MAVProxy sends it; retried while the vehicle says not yet (no origin yet)."""
-    for _ in range(20):
+    """DO_SET_MODE as MAVProxy sends it; retried every 0.1 s (for 10 s) while the vehicle says not yet (no
+    origin yet)."""
+    for _ in range(100):
         r = await command_long(ep, sysid, 1, SET_MODE, (CUSTOM, main, sub, 0, 0, 0, 0), timeout_s=0.5, retries=3)
         if r != mavlink2.MAV_RESULT_TEMPORARILY_REJECTED:
             return r
-        await asyncio.sleep(0.5)
+        await asyncio.sleep(0.1)
     return r
 
 
 async def _command(ep, sysid: int, cmd: int, p1: float = 0.0) -> int:  # type: ignore[no-untyped-def]
-    for _ in range(20):
+    for _ in range(100):  # every 0.1 s for 10 s while the vehicle says not yet
         r = await command_long(ep, sysid, 1, cmd, (p1, 0, 0, 0, 0, 0, 0), timeout_s=0.5, retries=3)
         if r != mavlink2.MAV_RESULT_TEMPORARILY_REJECTED:
             return r
-        await asyncio.sleep(0.5)
+        await asyncio.sleep(0.1)
     return r
 
 

@@ -61,15 +61,16 @@ async def start_mission(ep: MavlinkEndpoint, target_system: int, out: TextIO = s
 
 
 async def _command_retrying(ep: MavlinkEndpoint, target_system: int, cmd: int, params: tuple[float, ...],
-                            attempts: int = 10) -> int:
-    """TEMPORARILY_REJECTED (e.g. no navigation yet) is retried for a few seconds."""
-    result = mavlink2.MAV_RESULT_FAILED
-    for _ in range(attempts):
+                            retry_for_s: float = 5.0, retry_period_s: float = 0.1) -> int:
+    """TEMPORARILY_REJECTED (e.g. no navigation yet) is asked again every ``retry_period_s`` for
+    ``retry_for_s``: the vehicle says "not yet", so the next try is worth making soon."""
+    loop = asyncio.get_running_loop()
+    give_up = loop.time() + retry_for_s
+    while True:
         result = await command_long(ep, target_system, 1, cmd, params, timeout_s=0.5, retries=3)
-        if result != mavlink2.MAV_RESULT_TEMPORARILY_REJECTED:
+        if result != mavlink2.MAV_RESULT_TEMPORARILY_REJECTED or loop.time() >= give_up:
             return result
-        await asyncio.sleep(0.5)
-    return result
+        await asyncio.sleep(retry_period_s)
 
 
 async def watch_mission(ep: MavlinkEndpoint, progress: MissionProgress, *, wall_timeout_s: float,
