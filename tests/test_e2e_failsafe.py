@@ -21,7 +21,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from conftest import Stack
 from uvpilot.mavlink.fence_items import circle_item
-from uvpilot.mavlink.gcs_client import upload_mission
+from uvpilot.mavlink.gcs_client import command_long, upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.mission_protocol import MissionClient
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
@@ -114,6 +114,9 @@ async def test_ground_station_loss_returns_and_clears_after_clear_after_s(tmp_pa
     stack = _stack(tmp_path, "failsafe: {gcs_timeout_s: 1.5, clear_after_s: 1, actions: {gcs_lost: return}}\n")
     gcs = await _gcs(stack)
     try:
+        # MISSION_CURRENT at 10 Hz rather than its default 1 Hz, as a ground station may ask: read at the end
+        assert await command_long(gcs.ep, 1, 1, mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL,
+                                  (mavlink2.MAVLINK_MSG_ID_MISSION_CURRENT, 100_000)) == mavlink2.MAV_RESULT_ACCEPTED
         items = mission_to_items(load_mission(SURVEY))
         assert await upload_mission(gcs.ep, items, 1, 1, timeout_s=10.0) == mavlink2.MAV_MISSION_ACCEPTED
         assert await start_mission(gcs.ep, 1)
