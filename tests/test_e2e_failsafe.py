@@ -186,7 +186,8 @@ async def test_uploaded_fence_breach_holds_and_a_killed_autopilot_stops_thrust(t
     # breach is placed to the frame; the autopilot link is judged on the wall clock, which is what still sees the
     # SITL killed once its frames, and with them the simulated time, have stopped
     stack = Stack(tmp_path, SURVEY, lockstep=True, heartbeat_timeout_s=1.0)
-    stack.config.write_text(stack.config.read_text() + "failsafe: {clear_after_s: 1, fence: {margin_m: 2, clear_m: 1}}\n")
+    fs = "failsafe: {clear_after_s: 1, fence: {margin_m: 2, clear_m: 1}}\n"
+    stack.config.write_text(stack.config.read_text() + fs)
     stack.start()
     gcs = await _gcs(stack)
     try:

@@ -10,10 +10,11 @@ adapter (messages in, messages out), the GNC pipeline of the kind, and the missi
 it builds. It steps the pipeline on each navigation frame (lockstep) or control tick (real
 time), and the failsafe monitor (:mod:`uvpilot.supervisor.failsafe`) once the autopilot has
 been heard: every monitor tick, and in lockstep its vehicle causes (fence, battery, actuator) on
-the frames' simulated time instead (:mod:`uvpilot.supervisor.monitor_clock`). A failsafe's reaction (continue, return, hold, land, stop
-thrust) follows docs/mavlink.md "Failsafes"; a vehicle that can land lands instead of
-stopping its thrust in the air, lands at home at the end of a return, and descends blind
-while it has no navigation (:mod:`uvpilot.supervisor.quad_landing`).
+the frames' simulated time instead (:mod:`uvpilot.supervisor.monitor_clock`). A failsafe's
+reaction (continue, return, hold, land, stop thrust) follows docs/mavlink.md "Failsafes"; a
+vehicle that can land lands instead of stopping its thrust in the air, lands at home at the
+end of a return, and descends blind while it has no navigation
+(:mod:`uvpilot.supervisor.quad_landing`).
 
 A formation member (``formation:`` in its configuration) sends its own state to its peers on
 every navigation frame and monitor tick (:class:`~uvpilot.supervisor.events.SendPeers`) and
