@@ -61,15 +61,16 @@ async def start_mission(ep: MavlinkEndpoint, target_system: int, out: TextIO = s
 
 
 async def _command_retrying(ep: MavlinkEndpoint, target_system: int, cmd: int, params: tuple[float, ...],
-                            attempts: int = 10) -> int:
-    """TEMPORARILY_REJECTED (e.g. no navigation yet) is retried for a few seconds."""
-    result = mavlink2.MAV_RESULT_FAILED
-    for _ in range(attempts):
+                            retry_for_s: float = 5.0, retry_period_s: float = 0.1) -> int:
+    """TEMPORARILY_REJECTED (e.g. no navigation yet) is asked again every ``retry_period_s`` for
+    ``retry_for_s``: the vehicle says "not yet", so the next try is worth making soon."""
+    loop = asyncio.get_running_loop()
+    give_up = loop.time() + retry_for_s
+    while True:
         result = await command_long(ep, target_system, 1, cmd, params, timeout_s=0.5, retries=3)
-        if result != mavlink2.MAV_RESULT_TEMPORARILY_REJECTED:
+        if result != mavlink2.MAV_RESULT_TEMPORARILY_REJECTED or loop.time() >= give_up:
             return result
-        await asyncio.sleep(0.5)
-    return result
+        await asyncio.sleep(retry_period_s)
 
 
 async def watch_mission(ep: MavlinkEndpoint, progress: MissionProgress, *, wall_timeout_s: float,
@@ -145,14 +146,22 @@ async def upload_and_start(mission: Mission, url: str, *, target_system: int = 1
         ep.close()
 
 
+#: how often :func:`announce_and_wait` repeats its HEARTBEAT while no answer has come
+ANNOUNCE_PERIOD_S = 0.2
+
+
 async def announce_and_wait(ep: MavlinkEndpoint, target_system: int, timeout_s: float):  # type: ignore[no-untyped-def]
-    """A udpin vehicle only learns our address when we speak: send GCS heartbeats while waiting."""
+    """A udpin vehicle only learns our address when we speak: send GCS heartbeats while waiting.
+
+    A uvpilot vehicle answers a ground station it has not heard before with its HEARTBEAT at once,
+    so each beat (every 0.2 s) is answered within a round trip once the vehicle is up.
+    """
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         ep.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
                                                    mavlink2.MAV_STATE_ACTIVE, 3))
         try:
-            return await wait_heartbeat(ep, timeout_s=min(1.0, max(0.05, deadline - time.monotonic())),
+            return await wait_heartbeat(ep, timeout_s=min(ANNOUNCE_PERIOD_S, max(0.05, deadline - time.monotonic())),
                                         system_id=target_system)
         except TimeoutError:
             continue

@@ -8,11 +8,13 @@ mission, log). No asyncio, no socket, no clock read, no file.
 Its collaborators are passed in: the vehicle kind (asked, never named), the autopilot
 adapter (messages in, messages out), the GNC pipeline of the kind, and the mission server
 it builds. It steps the pipeline on each navigation frame (lockstep) or control tick (real
-time), and the failsafe monitor (:mod:`uvpilot.supervisor.failsafe`) every monitor tick once
-the autopilot has been heard. A failsafe's reaction (continue, return, hold, land, stop
-thrust) follows docs/mavlink.md "Failsafes"; a vehicle that can land lands instead of
-stopping its thrust in the air, lands at home at the end of a return, and descends blind
-while it has no navigation (:mod:`uvpilot.supervisor.quad_landing`).
+time), and the failsafe monitor (:mod:`uvpilot.supervisor.failsafe`) once the autopilot has
+been heard: every monitor tick, and in lockstep its vehicle causes (fence, battery, actuator) on
+the frames' simulated time instead (:mod:`uvpilot.supervisor.monitor_clock`). A failsafe's
+reaction (continue, return, hold, land, stop thrust) follows docs/mavlink.md "Failsafes"; a
+vehicle that can land lands instead of stopping its thrust in the air, lands at home at the
+end of a return, and descends blind while it has no navigation
+(:mod:`uvpilot.supervisor.quad_landing`).
 
 A formation member (``formation:`` in its configuration) sends its own state to its peers on
 every navigation frame and monitor tick (:class:`~uvpilot.supervisor.events.SendPeers`) and
@@ -81,6 +83,7 @@ from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, Aut
                                        ShuttingDown, StatusText, TelemetryTick)
 from uvpilot.supervisor.failsafe import (RESUMES_ON_CLEAR, Action as FsAction, Cause, FailsafeDecision,
                                          FailsafeInputs, FailsafeMonitor)
+from uvpilot.supervisor.monitor_clock import VEHICLE_CAUSES, MonitorClock
 from uvpilot.supervisor.quad_landing import BlindDescent, land_here_route, nav_on_ground, return_and_land_route
 from uvpilot.vehicles.modes import Mode, decode_set_mode, encode_custom_mode
 from uvpilot.vehicles.resynthesis import take_resynthesis
@@ -95,6 +98,8 @@ PROGRESS_PERIOD_S = 1.0
 _WAITING_PERIOD_S = 10.0
 #: the companion's own HEARTBEAT on the autopilot link, as often as the autopilot sends its own
 AP_HEARTBEAT_PERIOD_S = 1.0
+#: ground stations whose last HEARTBEAT is kept (to answer a new one at once); past it the silent are forgotten
+_MAX_GCS_REMEMBERED = 32
 #: modes in which the GNC steers the vehicle
 STEERED = frozenset({Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND, Mode.FOLLOW})
 #: a DO_REPOSITION target farther than this from the origin is refused (the flat-earth map is local)
@@ -174,6 +179,7 @@ class Supervisor:
         self.streams = StreamSchedule(vehicle_intervals_s(config.telemetry.fault_rate_hz))
         self.fault_telemetry = FaultTelemetry()
         self.failsafe = FailsafeMonitor(config.failsafe)
+        self.monitor_clock = MonitorClock(simulated=config.lockstep)  # which clock each failsafe cause reads
         self.period_s = 1.0 / config.rate_hz
         self.record_rows = bool(config.log_dir)
         self._flown_since_armed = False  # in lockstep the world waits for the first flown step (_world_waits)
@@ -193,6 +199,7 @@ class Supervisor:
         self.fs_stop = False  # a STOP_THRUST failsafe is in force: neutral demand in any mode
         self.fs_stop_causes: set[Cause] = set()
         self.last_gcs_heartbeat_s = -math.inf
+        self._gcs_heard_s: dict[tuple[int, int], float] = {}  # (system, component) of a ground station -> heard
         self.last_nav_rx_s = -math.inf
         self.battery_fraction = 1.0  # until the autopilot reports one: not monitored
         self._fence: Geofence | None = None
@@ -368,6 +375,8 @@ class Supervisor:
         if self._pending is not None and msg.get_type() == "HEARTBEAT":
             self._resolve_pending()  # the HEARTBEAT that shows our mode answers the command at once
         if nav is not None and self.cfg.lockstep:
+            if self.ap_seen and self.monitor_clock.frame_tick(nav.t_s):  # the vehicle causes, on simulated time
+                self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(nav.t_s), VEHICLE_CAUSES))
             if self.mode == Mode.FOLLOW:
                 self._follow_frame(nav)
             else:
@@ -385,7 +394,9 @@ class Supervisor:
     def _on_monitor_tick(self, ev: MonitorTick) -> None:
         now = self._now_s
         if self.ap_seen:  # before the first autopilot HEARTBEAT the vehicle is booting: nothing to guard
-            self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now)))
+            self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(now), self.monitor_clock.wall_causes))
+            if self.monitor_clock.standing_tick(self.ap.armed) and self.ap.nav is not None:
+                self._apply_failsafe(self.failsafe.step(self._failsafe_inputs(self.ap.nav.t_s), VEHICLE_CAUSES))
         self._send_ap(self._with_heartbeat(self.ap.periodic(now), now))
         if self.ap.nav is not None:
             self._send_own_state(self.ap.nav)  # again: a peer that started late still hears this frame
@@ -439,7 +450,7 @@ class Supervisor:
         mtype = msg.get_type()
         if mtype == "HEARTBEAT":
             if msg.type == mavlink2.MAV_TYPE_GCS:
-                self.last_gcs_heartbeat_s = self._now_s  # what the ground-station-loss failsafe watches
+                self._note_gcs(msg)
         elif mtype.startswith("MISSION_"):
             self._on_mission_message(msg)
         elif mtype == "FILE_TRANSFER_PROTOCOL":
@@ -461,6 +472,20 @@ class Supervisor:
             mode = decode_set_mode(int(msg.base_mode), int(msg.custom_mode), 0, self.kind.modes)
             if mode is not None:
                 self.set_mode(mode)
+
+    def _note_gcs(self, msg: Any) -> None:
+        """A ground station's HEARTBEAT: what the ground-station-loss failsafe watches. One not heard before,
+        or silent past the failsafe's timeout, gets our HEARTBEAT at once: it need not wait for the 1 Hz beat
+        to learn that the vehicle is there (the beat's own period is kept)."""
+        now = self._now_s
+        who = (msg.get_srcSystem(), msg.get_srcComponent())
+        timeout_s = self.cfg.failsafe.gcs_timeout_s
+        if now - self._gcs_heard_s.get(who, -math.inf) > timeout_s:
+            self._send_gcs(self.heartbeat())
+            if len(self._gcs_heard_s) >= _MAX_GCS_REMEMBERED:  # forget the silent ones, not a live one
+                self._gcs_heard_s = {k: t for k, t in self._gcs_heard_s.items() if now - t <= timeout_s}
+        self._gcs_heard_s[who] = now
+        self.last_gcs_heartbeat_s = now
 
     def _on_mission_message(self, msg: Any) -> None:
         self.upload_check.note(msg, msg.get_srcSystem(), msg.get_srcComponent())
