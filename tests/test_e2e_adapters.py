@@ -195,10 +195,15 @@ async def test_rover_guided_refused_until_the_ekf_is_ready_then_the_mission_comp
     assert report["mode_refusals"] <= 1 and rest and set(rest) == {mavlink2.MAV_RESULT_ACCEPTED}, results
     texts = "".join(_gcs_texts(tmp_path))  # chunked texts in order, joined as a ground station does
     assert "waiting for the autopilot's position estimate" in texts, texts
-    # MISSION_START: IN_PROGRESS while the firmware refused (once a second), then ACCEPTED, over the wire
+    # MISSION_START, over the wire: TEMPORARILY_REJECTED while no navigation has come from the autopilot yet
+    # (the ground station's retry may come that soon after the arm), IN_PROGRESS while the firmware refused
+    # GUIDED (once a second), then ACCEPTED
     acks = _gcs_acks(tmp_path, mavlink2.MAV_CMD_MISSION_START)
-    assert acks[-1] == mavlink2.MAV_RESULT_ACCEPTED and len(acks) >= 3
-    assert set(acks[:-1]) == {mavlink2.MAV_RESULT_IN_PROGRESS}
+    assert acks[-1] == mavlink2.MAV_RESULT_ACCEPTED
+    waiting = acks[:-1]
+    not_yet = waiting.count(mavlink2.MAV_RESULT_TEMPORARILY_REJECTED)
+    assert waiting[:not_yet] == [mavlink2.MAV_RESULT_TEMPORARILY_REJECTED] * not_yet, acks
+    assert len(waiting) - not_yet >= 2 and set(waiting[not_yet:]) == {mavlink2.MAV_RESULT_IN_PROGRESS}, acks
 
 
 async def test_rover_manual_rc_override_streams_within_rc_override_time(stacks, tmp_path):

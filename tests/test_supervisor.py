@@ -413,6 +413,19 @@ def _boat_in_auto(boat: Bench) -> Bench:
     return boat
 
 
+def test_a_mission_start_before_the_first_navigation_is_not_yet_then_flies(boat):
+    # armed as soon as the autopilot answers, but no position from it yet: "not yet" (a ground station
+    # retries), never DENIED; with the first frame the same request is accepted
+    boat.heartbeats(armed=True)
+    boat.do(MonitorTick())
+    boat.sup.missions.seed(waypoints((100.0, 100.0)))
+    assert boat.sup.ap.armed and not boat.sup.ap_lost and boat.sup.ap.nav is None
+    assert boat.command(mavlink2.MAV_CMD_MISSION_START) == TEMP
+    assert boat.sup.mode != Mode.AUTO
+    boat.frame(1.0, 2.0)
+    assert boat.command(mavlink2.MAV_CMD_MISSION_START) == OK and boat.sup.mode == Mode.AUTO
+
+
 def test_boat_stop_thrust_after_a_data_path_gap_resumes(boat):
     sup = _boat_in_auto(boat).sup
     boat.do(_decide(Action.STOP_THRUST, Cause.AUTOPILOT_LOST, Cause.NAV_STALE))

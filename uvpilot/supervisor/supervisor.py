@@ -921,10 +921,10 @@ class Supervisor:
     def start_mission(self, first_seq: int | None) -> int:
         """Fly the mission from ``first_seq`` (None: its current item) in AUTO."""
         nav = self.ap.nav
-        if not self.missions.items or not self.ap.armed or self.ap_lost or nav is None:
+        if not self.missions.items or not self.ap.armed or self.ap_lost:
             return _DENIED
-        if self.fs_stop:
-            return _TEMP_REJECTED  # no thrust may be given now
+        if nav is None or self.fs_stop:
+            return _TEMP_REJECTED  # no navigation from the autopilot yet, or no thrust may be given now
         try:
             route = self._route_from(first_seq)
         except ValueError as exc:
