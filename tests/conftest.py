@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import importlib.util
+import itertools
 import os
 import signal
+import socket
 import subprocess
 import shutil
 import sys
@@ -15,9 +19,48 @@ from typing import Iterator
 
 import pytest
 
-from uvpilot.service.demo import free_udp_ports, stop_process
+from uvpilot.service.demo import stop_process
 
 ROOT = Path(__file__).resolve().parents[1]
+
+#: the UDP ports a test process hands out: a block of its own per pytest-xdist worker, below the
+#: kernel's ephemeral range (32768-60999 by default), so neither another worker's test nor any
+#: process's unbound socket (which the kernel binds in that range) takes one between the test
+#: choosing it and its daemon binding it
+_PORT_BLOCK = 1500
+_PORT_BASE = 20000
+
+
+def _worker_index() -> int:
+    """0, 1, ... for pytest-xdist's workers gw0, gw1, ...; 0 without xdist."""
+    name = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    return int(name[2:]) if name.startswith("gw") and name[2:].isdigit() else 0
+
+
+_next_port = itertools.count()
+
+
+def free_udp_ports(n: int) -> list[int]:
+    """``n`` different UDP ports free on 127.0.0.1 now, from this worker's block (held together while
+    chosen, so they differ; a port something else holds is skipped)."""
+    block = _worker_index() % ((32768 - _PORT_BASE) // _PORT_BLOCK)
+    socks: list[socket.socket] = []
+    try:
+        for _ in range(_PORT_BLOCK):
+            if len(socks) == n:
+                return [s.getsockname()[1] for s in socks]
+            port = _PORT_BASE + block * _PORT_BLOCK + next(_next_port) % _PORT_BLOCK
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                s.close()
+                continue
+            socks.append(s)
+        raise RuntimeError(f"no {n} free UDP ports in 127.0.0.1:{_PORT_BASE + block * _PORT_BLOCK}+{_PORT_BLOCK}")
+    finally:
+        for s in socks:
+            s.close()
 
 
 def load_bench_daemon() -> ModuleType:
@@ -320,6 +363,18 @@ def pytest_unconfigure(config: pytest.Config) -> None:
         shutil.rmtree(home, ignore_errors=True)
 
 
+@contextlib.contextmanager
+def _session_lock(config: pytest.Config, name: str) -> Iterator[None]:
+    """An exclusive lock shared by every process of the session (pytest-xdist's workers too): a file
+    in pytest's cache directory, held with flock for the body."""
+    with (_xdg_cache_home(config) / f"{name}.lock").open("w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 def _quad_cache_dir(config: pytest.Config) -> Path:
     """The session's default synthesis cache: where ``uvpilot`` run by a test looks, too."""
     d = _xdg_cache_home(config) / "uvpilot" / "synthesis"
@@ -342,20 +397,47 @@ def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
-    """Compile the USV kernels once if the session's cache has none (before any test starts a child that
-    would compile them again), and start solving the shared quadrotor designs in a child process if any
-    selected test needs them."""
-    from uvpilot.kernels.warm import kernels_cached, warm_kernels
+    """Start solving the shared quadrotor designs in a child process if any selected test needs them, and
+    compile the kernels once if the session's cache has none (before any test starts a child that would
+    compile them again)."""
+    if any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
+        _start_quad_warmer(session)  # first: its solves overlap the kernels' compile
+    _warm_kernels(session.config)
 
-    if not kernels_cached():  # a fresh clone or edited kernels: once, then every process loads them
-        warm_kernels()
-    if not any("quad_synthesis_dir" in getattr(item, "fixturenames", ()) for item in session.items):
+
+def _warm_kernels(config: pytest.Config) -> None:
+    """A fresh clone or edited kernels: compile them once, then every process loads them.
+
+    Each part of :data:`uvpilot.vehicles.usv.kernel_warmup.WARM_PARTS` is warmed under its own session
+    lock, the even pytest-xdist workers in the table's order and the odd ones in the reverse: two workers
+    compile different parts at once, and a part the other one compiled is loaded from the cache.
+    """
+    from uvpilot.kernels import warm
+    from uvpilot.vehicles.usv.kernel_warmup import WARM_PARTS
+
+    if warm.kernels_cached():
         return
+    parts = [part for part in WARM_PARTS if part != "all"]
+    if _worker_index() % 2:
+        parts.reverse()
+    for part in parts:
+        with _session_lock(config, f"kernels-{part}"):
+            getattr(warm, WARM_PARTS[part])()
+
+
+def _warm_log(config: pytest.Config) -> Path:
+    """The quadrotor designs' warming child's output: one file per pytest-xdist worker."""
+    return _xdg_cache_home(config) / f"warm-{os.environ.get('PYTEST_XDIST_WORKER', 'main')}.log"
+
+
+def _start_quad_warmer(session: pytest.Session) -> None:
+    """The child that solves the shared quadrotor designs (tests/warm_quad_cache.py); the fixture
+    :func:`quad_synthesis_dir` waits for it."""
     d = _quad_cache_dir(session.config)
     # tests/test_quad_aftc.py's measured-C design, when its tests are in the session (see warm_quad_cache.py)
     measured_c = ["--measured-c"] if any("measured_yaw" in getattr(item, "fixturenames", ())
                                          for item in session.items) else []
-    log = open(_xdg_cache_home(session.config) / "warm.log", "w")  # noqa: SIM115 (the child keeps its own descriptor)
+    log = _warm_log(session.config).open("w")  # noqa: SIM115 (the child keeps its own descriptor)
     session.config.stash[_WARMER] = subprocess.Popen(
         [sys.executable, str(Path(__file__).with_name("warm_quad_cache.py")), str(d), *measured_c],
         stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
@@ -388,6 +470,6 @@ def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
         import warnings
 
         warnings.warn(f"warming the quadrotor designs failed (exit {proc.returncode}); "
-                      f"see {_xdg_cache_home(request.config) / 'warm.log'}")
+                      f"see {_warm_log(request.config)}")
     return d
 

@@ -12,7 +12,7 @@ from uvpilot.cli import main
 from uvpilot.loading.formation_member import load_vehicle_config
 from uvpilot.loading.missions import load_mission
 from uvpilot.mavlink.mission_items import mission_to_items
-from uvpilot.service.demo import free_udp_ports
+from conftest import free_udp_ports
 from uvpilot.service.mission_store import MissionStore
 from uvpilot.service.param_store import ParamStore
 

@@ -14,7 +14,7 @@ from uvpilot.loading.configs import parse_config
 from uvpilot.mavlink.gcs_client import command_long
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
 from uvpilot.service.daemon import Daemon, VehicleContext
-from uvpilot.service.demo import free_udp_ports
+from conftest import free_udp_ports
 from uvpilot.service.ground_station import announce_and_wait
 from uvpilot.supervisor.events import FromGcs
 

@@ -20,7 +20,7 @@ from uvpilot.control.synthesis_cache import CACHED_ONLY_ENV
 from uvpilot.control.tracking import AdaptiveFtcTracking, LosHeadingController
 from uvpilot.loading.configs import load_config
 from uvpilot.service.daemon import Daemon, VehicleContext
-from uvpilot.service.demo import free_udp_ports
+from conftest import free_udp_ports
 
 SHIPPED = Path(__file__).resolve().parents[1] / "uvpilot" / "shipped" / "config"
 

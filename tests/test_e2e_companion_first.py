@@ -17,7 +17,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.mavlink.transport import open_endpoint
-from uvpilot.service.demo import free_udp_ports, stop_process
+from conftest import free_udp_ports
+from uvpilot.service.demo import stop_process
 from uvpilot.service.ground_station import announce_and_wait
 
 pytestmark = [pytest.mark.slow, pytest.mark.asyncio]

@@ -40,7 +40,8 @@ from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.loading.missions import load_mission
-from uvpilot.service.demo import free_udp_ports, stop_process
+from conftest import free_udp_ports
+from uvpilot.service.demo import stop_process
 from uvpilot.service.ground_station import announce_and_wait, start_mission
 from uvpilot.vehicles.modes import Mode, encode_custom_mode
 from uvpilot.vehicles.registry import vehicle_kind

@@ -16,7 +16,8 @@ from uvpilot.mavlink.gcs_client import upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items, waypoint_seqs
 from uvpilot.mavlink.transport import open_endpoint
 from uvpilot.loading.missions import load_mission
-from uvpilot.service.demo import free_udp_ports, stop_process
+from conftest import free_udp_ports
+from uvpilot.service.demo import stop_process
 from uvpilot.service.ground_station import MissionProgress, announce_and_wait, start_mission, watch_mission
 from uvpilot.sitl.inprocess import run_mission
 from uvpilot.sitl.trace import Trace

@@ -21,7 +21,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.geo import ned_from_geodetic
 from uvpilot.mavlink.transport import open_endpoint
-from uvpilot.service.demo import free_udp_ports, stop_process
+from conftest import free_udp_ports
+from uvpilot.service.demo import stop_process
 from uvpilot.service.ground_station import announce_and_wait
 
 pytestmark = [pytest.mark.asyncio]

@@ -27,7 +27,8 @@ from uvpilot.sitl.trace import Trace
 from uvpilot.sitl.world import SeparationMonitor, World, run_fleet
 
 from conftest import ROOT, config_text
-from uvpilot.service.demo import free_udp_ports, stop_process
+from conftest import free_udp_ports
+from uvpilot.service.demo import stop_process
 
 FLEET = ROOT / "missions" / "fleet-three-boats.yaml"
 

@@ -22,7 +22,8 @@ from uvpilot.loading.catalogue import load_vessel
 from uvpilot.loading.configs import parse_config
 from uvpilot.mavlink.statustext import StatusTextReader
 from uvpilot.mavlink.transport import open_endpoint
-from uvpilot.service.demo import free_udp_ports, stop_process
+from conftest import free_udp_ports
+from uvpilot.service.demo import stop_process
 from uvpilot.service.param_service import VehicleParameters
 from uvpilot.supervisor.events import Redesign, SendGcs
 

@@ -25,7 +25,8 @@ from typing import Iterator
 import pytest
 from pymavlink import mavutil
 
-from uvpilot.service.demo import free_udp_ports, stop_process
+from conftest import free_udp_ports
+from uvpilot.service.demo import stop_process
 
 pytestmark = pytest.mark.slow
 

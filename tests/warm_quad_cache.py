@@ -17,6 +17,7 @@ Usage: python tests/warm_quad_cache.py CACHE_DIR [--measured-c]
 
 from __future__ import annotations
 
+import fcntl
 import sys
 from pathlib import Path
 
@@ -34,14 +35,22 @@ def main(argv: list[str]) -> int:
         print(__doc__, file=sys.stderr)
         return 2
     cache_dir = Path(argv[0])
+    # one solver at a time: under pytest-xdist every worker starts this child; the second waits here,
+    # then finds each design cached (0 solves)
+    with (cache_dir.parent / "warm-quad.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        _solve(cache_dir, measured_c=argv[1:] == ["--measured-c"])
+    return 0
+
+
+def _solve(cache_dir: Path, *, measured_c: bool) -> None:
     quad = load_airframe("thesis-4.1")
     cache = SynthesisCache(cache_dir)
     cache.tracking(baseline_problem(quad))  # quad-baseline, 4.1, and Gamma of 4.2
     design_quad_aftc(quad, cache=cache)  # 4.2 (tests/test_failsafe.py needs it early)
     quad_lpv_scenario.design(quad, cache_dir=cache_dir)  # 4.4.5
-    if argv[1:] == ["--measured-c"]:
+    if measured_c:
         design_quad_aftc(scenario_airframe(load_scenario("4.2-scenario2").params, quad), cache=cache)  # C = 0.0245 m
-    return 0
 
 
 if __name__ == "__main__":
