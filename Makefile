@@ -38,9 +38,11 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/uvpilot demo
 
-# pytest exits 5 when it collected no test: that is our failure, not a pass.
+# pytest exits 5 when it collected no test: that is our failure, not a pass. The tests run on one
+# pytest-xdist worker per core (TEST_WORKERS=0 runs them in this process), each test file on one worker.
+TEST_WORKERS ?= auto
 test: $(TEST_STAMP)
-	@$(PY) -m pytest; rc=$$?; \
+	@$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; \
 	exit $$rc
 

@@ -16,7 +16,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from uvpilot.loading.catalogue import load_vessel
 from uvpilot.mission import Home
 from uvpilot.models.current import CurrentParams
-from uvpilot.service.demo import free_udp_ports
+from conftest import free_udp_ports
 from uvpilot.sitl.mavlink_peer import SitlPeer
 from uvpilot.sitl.world_peer import WorldPeer
 from uvpilot.vehicles.usv.plant import SimulatedUsv
