@@ -767,9 +767,10 @@ class Supervisor:
         """GUIDED keeps station where the vehicle is (until a DO_REPOSITION)."""
         if self.mode == Mode.GUIDED:
             return _ACCEPTED
+        refused = self._steer_refusal()
+        if refused is not None:
+            return refused
         nav = self.ap.nav
-        if nav is None or not self.ap.armed or self.ap_lost:
-            return _DENIED
         return self._fly_to((nav.north_m, nav.east_m), self.cfg.default_speed_mps, Mode.GUIDED)
 
     def _max_speed_mps(self) -> float:
@@ -778,11 +779,10 @@ class Supervisor:
 
     def _fly_to(self, target_ne: tuple[float, float], speed_mps: float, mode: Mode) -> int:
         """Fly straight to ``target_ne`` and keep station there, in ``mode`` (GUIDED or RTL)."""
+        refused = self._steer_refusal()
+        if refused is not None:
+            return refused
         nav = self.ap.nav
-        if self.fs_stop:
-            return _TEMP_REJECTED  # a stop-thrust failsafe is in force
-        if nav is None or not self.ap.armed or self.ap_lost:
-            return _DENIED
         if self.mode == Mode.AUTO:
             self.mission_state = mavlink2.MISSION_STATE_PAUSED
         route = Route(np.array([target_ne], dtype=float), (speed_mps,), (None,), (0,), (), True)
@@ -835,11 +835,10 @@ class Supervisor:
             return _DENIED
         if self.mode == Mode.FOLLOW:
             return _ACCEPTED
+        refused = self._steer_refusal()
+        if refused is not None:
+            return refused
         nav = self.ap.nav
-        if self.fs_stop:
-            return _TEMP_REJECTED
-        if nav is None or not self.ap.armed or self.ap_lost:
-            return _DENIED
         if self._origin() is None:
             self._send_ap([self.ap.request_origin()])
             return _TEMP_REJECTED  # the neighbours' positions cannot be placed yet
@@ -918,13 +917,25 @@ class Supervisor:
         self.gnc.stop()
 
     # ------------------------------------------------------------ mission execution
+    def _steer_refusal(self) -> int | None:
+        """Why a steered mode (AUTO, GUIDED, RTL, FOLLOW) cannot start now, as the command's result, or None:
+        DENIED disarmed or without an autopilot; TEMPORARILY_REJECTED, which a ground station retries, before
+        the autopilot's first navigation (an arm is answered as soon as the autopilot accepts it, and a start
+        may follow at once) or while a stop-thrust failsafe is in force."""
+        if not self.ap.armed or self.ap_lost:
+            return _DENIED
+        if self.ap.nav is None or self.fs_stop:
+            return _TEMP_REJECTED
+        return None
+
     def start_mission(self, first_seq: int | None) -> int:
         """Fly the mission from ``first_seq`` (None: its current item) in AUTO."""
-        nav = self.ap.nav
-        if not self.missions.items or not self.ap.armed or self.ap_lost:
+        if not self.missions.items:
             return _DENIED
-        if nav is None or self.fs_stop:
-            return _TEMP_REJECTED  # no navigation from the autopilot yet, or no thrust may be given now
+        refused = self._steer_refusal()
+        if refused is not None:
+            return refused
+        nav = self.ap.nav
         try:
             route = self._route_from(first_seq)
         except ValueError as exc:
@@ -1214,11 +1225,10 @@ class Supervisor:
 
     def _return_and_land(self) -> int:
         """RTL for a vehicle that lands: fly home at the present altitude and land there."""
+        refused = self._steer_refusal()
+        if refused is not None:
+            return refused
         nav = self.ap.nav
-        if self.fs_stop:
-            return _TEMP_REJECTED
-        if nav is None or not self.ap.armed or self.ap_lost:
-            return _DENIED
         if self.mode == Mode.AUTO:
             self.mission_state = mavlink2.MISSION_STATE_PAUSED
         self.gnc.start(return_and_land_route(self.home_ne, -nav.down_m, self.cfg.default_speed_mps), nav)
