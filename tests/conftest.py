@@ -408,21 +408,19 @@ def pytest_collection_finish(session: pytest.Session) -> None:
 def _warm_kernels(config: pytest.Config) -> None:
     """A fresh clone or edited kernels: compile them once, then every process loads them.
 
-    Each part of :data:`uvpilot.vehicles.usv.kernel_warmup.WARM_PARTS` is warmed under its own session
-    lock, the even pytest-xdist workers in the table's order and the odd ones in the reverse: two workers
-    compile different parts at once, and a part the other one compiled is loaded from the cache.
+    Each part of :data:`uvpilot.kernels.warm.PART_NAMES` not yet in the cache is warmed under its own
+    session lock, the even pytest-xdist workers in the table's order and the odd ones in the reverse: two
+    workers compile different parts at once, and skip a part the other one warmed.
     """
     from uvpilot.kernels import warm
-    from uvpilot.vehicles.usv.kernel_warmup import WARM_PARTS
 
-    if warm.kernels_cached():
-        return
-    parts = [part for part in WARM_PARTS if part != "all"]
+    parts = list(warm.PART_NAMES)
     if _worker_index() % 2:
         parts.reverse()
     for part in parts:
         with _session_lock(config, f"kernels-{part}"):
-            getattr(warm, WARM_PARTS[part])()
+            if not warm.part_cached(part):
+                warm.warm_part(part)
 
 
 def _warm_log(config: pytest.Config) -> Path:

@@ -307,31 +307,37 @@ def test_a_route_with_no_leg_flies_on_the_reference_inside(alos_mission, caplog)
 
 
 def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_path, caplog) -> None:
-    import os
-
     import numba
 
     import uvpilot.kernels.warm as warm
+    from uvpilot.kernels import cache
     from uvpilot.vehicles.usv import kernel_warmup
-    from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+    from uvpilot.vehicles.usv.kernel_warmup import WARM_PARTS, warm_announced
 
+    assert set(WARM_PARTS) == {*warm.PART_NAMES, "all"}  # the names a caller checks without numba
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
-    assert not warm.kernels_cached()  # empty
-    sources = [p for p in Path(warm.__file__).parent.glob("*.py") if p.stem not in ("__init__", "cache", "warm")]
-    newest = max(p.stat().st_mtime for p in sources)
-    for p in sources:
-        index = tmp_path / "kernels_x" / f"{p.stem}.f-1.py311.nbi"
-        index.parent.mkdir(exist_ok=True)
-        index.write_bytes(b"")
-        os.utime(index, (newest + 10, newest + 10))
+    warmed: list[str] = []  # the warm-ups themselves are not run here (they would compile into tmp_path)
+    monkeypatch.setattr(warm, "_PARTS", {name: lambda name=name: warmed.append(name) for name in warm.PART_NAMES})
+    assert not warm.kernels_cached() and not warm.part_cached("gnc")  # empty
+    warm.warm_part("fixedwing")
+    assert warmed == ["fixedwing"]
+    assert warm.part_cached("fixedwing") and not warm.part_cached("gnc") and not warm.kernels_cached()
+    for part in warm.PART_NAMES:
+        warm.warm_part(part)
     assert warm.kernels_cached()
-    os.utime(tmp_path / "kernels_x" / "path.f-1.py311.nbi", (newest - 1e6, newest - 1e6))  # older than its source
-    assert not warm.kernels_cached()
-    monkeypatch.setattr(warm, "warm_kernels", lambda: None)  # the real ones are warm in this process
+    monkeypatch.setattr(cache, "kernel_sources_digest", lambda: "0123456789abcdef")  # the sources changed
+    monkeypatch.setattr(warm, "kernel_sources_digest", cache.kernel_sources_digest)
+    assert not warm.part_cached("fixedwing") and not warm.kernels_cached()
+    with pytest.raises(ValueError, match="kernel part must be one of gnc, plant"):
+        warm.warm_part("gcn")
     monkeypatch.setattr(kernel_warmup, "_loaded", lambda part: False)  # as in a process that loaded none yet
     with caplog.at_level("WARNING"):
-        warm_announced(logging.getLogger("test"))
+        warm_announced(logging.getLogger("test"), "fixedwing")
     assert "compiling the GNC kernels" in caplog.text and "ready in" in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING"):
+        warm_announced(logging.getLogger("test"), "fixedwing")  # marked by the call before: no compile said
+    assert "compiling" not in caplog.text
 
 
 def test_the_compiled_actuators_tell_what_the_reference_ones_do() -> None:

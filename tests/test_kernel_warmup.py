@@ -120,6 +120,7 @@ def test_a_process_that_holds_the_kernels_does_not_read_the_cache_again(monkeypa
     kind.pipeline(params, mission), kind.plant(params, mission.sim)  # loaded now, whatever ran before
     looks: list[int] = []
     monkeypatch.setattr(warm, "kernels_cached", lambda: looks.append(1) or True)
+    monkeypatch.setattr(warm, "part_cached", lambda part: looks.append(1) or True)
     pipeline, plant = kind.pipeline(params, mission), kind.plant(params, mission.sim)
     assert looks == []
     assert type(pipeline).__name__ == "CompiledGncPipeline" and type(plant).__name__ == "CompiledUsv"

@@ -8,7 +8,12 @@ steps it (and so into :func:`warm_kernels`).
 
 A kernel is compiled on its first call; a daemon calls this while it starts, so its first GNC step
 never waits on a compile. With a warm cache (:mod:`uvpilot.kernels.cache`) it loads in well under
-a second; a cold one compiles for some seconds, which :func:`kernels_cached` lets a caller announce.
+a second; a cold one compiles for some seconds, which :func:`part_cached` lets a caller announce.
+
+:func:`warm_part` warms one part by name (:data:`PART_NAMES`) and then leaves a mark for it in the cache
+directory, named for the kernels' sources (:func:`uvpilot.kernels.cache.kernel_sources_digest`):
+:func:`part_cached` is whether that mark is there, so a process that steps only the fixed-wing kernels
+is not told the cache is cold because the fleet's were never compiled.
 """
 
 from __future__ import annotations
@@ -18,11 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from uvpilot.kernels.cache import kernel_cache_dir
+from uvpilot.kernels.cache import kernel_cache_dir, kernel_sources_digest
 
-__all__ = ["warm_kernels", "warm_gnc_kernels", "warm_plant_kernels", "warm_loop_kernel", "warm_fleet_kernels",
-           "warm_fixedwing_kernels", "warm_fixedwing_loop_kernel", "warm_quad_kernels", "kernels_cached",
-           "kernels_loaded"]
+__all__ = ["PART_NAMES", "warm_kernels", "warm_part", "part_cached", "warm_gnc_kernels", "warm_plant_kernels",
+           "warm_loop_kernel", "warm_fleet_kernels", "warm_fixedwing_kernels", "warm_fixedwing_loop_kernel",
+           "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
 
 
 def kernels_loaded() -> bool:
@@ -37,39 +42,47 @@ def kernels_loaded() -> bool:
     return all(getattr(k, "signatures", None) for k in entries)
 
 
-def kernels_cached() -> bool:
-    """Whether the cache holds every kernel module's compiled code, newer than its source (a start
-    will load, not compile). numba itself checks each function's source stamp; this is the quick
-    look a caller needs to announce a compile."""
+def _mark(part: str) -> Path:
     import numba
 
-    d = Path(numba.config.CACHE_DIR or kernel_cache_dir())
-    if not d.is_dir():
-        return False
-    indexes = list(d.rglob("*.nbi"))
-    for source in Path(__file__).parent.glob("*.py"):
-        if source.stem in ("__init__", "cache", "warm"):
-            continue
-        own = [f.stat().st_mtime for f in indexes if f.name.startswith(source.stem + ".")]
-        if not own or max(own) < source.stat().st_mtime:  # stale entries of removed functions linger
-            return False
-    return True
+    directory = Path(numba.config.CACHE_DIR or kernel_cache_dir())
+    return directory / f"warmed-{part}-{kernel_sources_digest()}"
+
+
+def part_cached(part: str) -> bool:
+    """Whether ``part``'s kernels (:data:`PART_NAMES`) were warmed into numba's cache directory from these
+    sources (its warm-up will load, not compile): the mark :func:`warm_part` leaves. numba itself still
+    checks each function when it loads it; this is the quick look a caller needs to announce a compile."""
+    return _mark(part).is_file()
+
+
+def kernels_cached() -> bool:
+    """Whether every part's kernels are in the cache (:func:`part_cached`)."""
+    return all(part_cached(part) for part in PART_NAMES)
+
+
+def warm_part(part: str) -> None:
+    """Compile or load ``part``'s kernels (a name of :data:`PART_NAMES`), then mark them warm."""
+    if part not in _PARTS:
+        raise ValueError(f"kernel part must be one of {', '.join(PART_NAMES)}, got {part!r}")
+    _PARTS[part]()
+    mark = _mark(part)
+    try:
+        mark.parent.mkdir(parents=True, exist_ok=True)
+        mark.touch()
+    except OSError:  # a cache directory this user cannot write: numba could not keep the code either
+        pass
 
 
 def warm_kernels() -> None:
-    """Every kernel (``make install``, a test session): each runs on a small made-up route and vessel
-    (a fraction of a millisecond once compiled).
+    """Every part's kernels (``make install``, a test session), each marked warm (:func:`warm_part`).
 
-    The types match the pipeline's and the plant's calls exactly (C-contiguous float64 arrays,
-    Python ints and floats), so those calls find the compiled code.
+    Each kernel runs on a small made-up route and vessel (a fraction of a millisecond once compiled).
+    The types match the pipeline's and the plant's calls exactly (C-contiguous float64 arrays, Python
+    ints and floats), so those calls find the compiled code.
     """
-    warm_gnc_kernels()
-    warm_plant_kernels()
-    warm_loop_kernel()
-    warm_fleet_kernels()
-    warm_fixedwing_kernels()
-    warm_fixedwing_loop_kernel()
-    warm_quad_kernels()
+    for part in PART_NAMES:
+        warm_part(part)
 
 
 def _route() -> tuple:
@@ -398,3 +411,12 @@ def _quad_fuzzy(qz: object, order: str) -> tuple:
     return (np.zeros((4, 16)), np.zeros((4, 16), order=order), np.eye(4), np.zeros((4, 12)), np.eye(16),
             np.zeros((16, 4)), fp, qz.rule_consequents(), np.array([0.0, 1.0, 1.0, 1.0]),  # type: ignore[attr-defined]
             theta, theta.copy(), np.tile(np.eye(42), (3, 1, 1)), np.zeros(4), np.zeros(4), np.zeros(16))
+
+
+#: what each kind of process steps -> its warm-up: a USV daemon's pipeline ``gnc``, a USV SITL's plant
+#: ``plant``, ``uvpilot sim``'s whole USV run ``loop``, a world's batch ``fleet``, the fixed-wing's step
+#: kernels ``fixedwing`` and whole run ``fixedwing-loop``, the quadrotor's ``quadrotor``
+_PARTS = {"gnc": warm_gnc_kernels, "plant": warm_plant_kernels, "loop": warm_loop_kernel,
+          "fleet": warm_fleet_kernels, "fixedwing": warm_fixedwing_kernels,
+          "fixedwing-loop": warm_fixedwing_loop_kernel, "quadrotor": warm_quad_kernels}
+PART_NAMES = tuple(_PARTS)

@@ -7,11 +7,9 @@ import time
 
 __all__ = ["WARM_PARTS", "warm_announced"]
 
-#: what each kind of process steps -> the :mod:`uvpilot.kernels.warm` function that loads it
-WARM_PARTS = {"gnc": "warm_gnc_kernels", "plant": "warm_plant_kernels", "loop": "warm_loop_kernel",
-              "fleet": "warm_fleet_kernels", "fixedwing": "warm_fixedwing_kernels",
-              "fixedwing-loop": "warm_fixedwing_loop_kernel", "quadrotor": "warm_quad_kernels",
-              "all": "warm_kernels"}
+#: what each kind of process steps (:data:`uvpilot.kernels.warm.PART_NAMES`, named here so that a caller
+#: need not import numba to check a name), and ``all``
+WARM_PARTS = ("gnc", "plant", "loop", "fleet", "fixedwing", "fixedwing-loop", "quadrotor", "all")
 
 
 def _loaded(part: str) -> bool:
@@ -40,11 +38,14 @@ def warm_announced(log: logging.Logger, part: str = "all") -> None:
 
     if part not in WARM_PARTS:
         raise ValueError(f"kernel part must be one of {sorted(WARM_PARTS)}, got {part!r}")
-    cold = not _loaded(part) and not warm.kernels_cached()
+    cold = not _loaded(part) and not (warm.kernels_cached() if part == "all" else warm.part_cached(part))
     if cold:
         log.warning("compiling the GNC kernels (once: later starts load them from %s)", kernel_cache_dir())
     t0 = time.perf_counter()
-    getattr(warm, WARM_PARTS[part])()
+    if part == "all":
+        warm.warm_kernels()
+    else:
+        warm.warm_part(part)
     took_s = time.perf_counter() - t0
     if cold or took_s > 2.0:  # a cache numba found stale compiles too
         log.warning("GNC kernels ready in %.1f s", took_s)
