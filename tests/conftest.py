@@ -245,6 +245,33 @@ def shipped_formation_run():  # type: ignore[no-untyped-def]
     return fleet, run_fleet(fleet)
 
 
+@pytest.fixture(autouse=True)
+def _no_process_outlives_its_test() -> Iterator[None]:
+    """Every process a test started and left running (a failure before its own stop, as an assertion
+    between a Popen and its try) is stopped after it: SIGTERM, then SIGKILL after 5 s.
+
+    Processes that were there before the test (a module's or the session's: the dask cluster, the
+    quadrotor designs' warming child) are left alone.
+    """
+    import psutil
+
+    me = psutil.Process()
+    before = {p.pid for p in me.children(recursive=True)}
+    yield
+    left = [p for p in me.children(recursive=True) if p.pid not in before]
+    for p in left:
+        try:
+            p.terminate()
+        except psutil.NoSuchProcess:
+            pass
+    _, alive = psutil.wait_procs(left, timeout=5.0)
+    for p in alive:
+        try:
+            p.kill()
+        except psutil.NoSuchProcess:
+            pass
+
+
 @pytest.fixture
 def make_stack(tmp_path: Path) -> Iterator:
     stacks: list[Stack] = []

@@ -214,8 +214,9 @@ async def _texts(gcs: Gcs, timeout_s: float, until: str) -> dict[str, float]:
 async def test_fence_breach_hovers_then_lost_navigation_descends_blind_and_lands(tmp_path, cache):
     fs = "failsafe: {clear_after_s: 1, fence: {margin_m: 2, clear_m: 1}}"
     stack = QuadStack(tmp_path, cache, fs, north=15.0, east=0.0, up=3.0)
-    gcs = await _fly(stack)
+    gcs = None
     try:
+        gcs = await _fly(stack)
         # a 6 m circle about home; the leg to 15 m north breaches at 6 - 2 = 4 m from home
         fence = [circle_item((0.0, 0.0), 6.0, inclusion=True, frame=mavlink2.MAV_FRAME_LOCAL_NED, seq=0)]
         assert await _upload_fence(gcs.ep, fence) == mavlink2.MAV_MISSION_ACCEPTED
@@ -241,7 +242,8 @@ async def test_fence_breach_hovers_then_lost_navigation_descends_blind_and_lands
         await asyncio.sleep(0.5)  # the idle demands that follow the text reach the SITL before it stops
         sim_of = stack.relay.sim_time_s
     finally:
-        gcs.close()
+        if gcs is not None:
+            gcs.close()
         codes = stack.stop()
     assert codes == [0, 0], stack.logs()
     for text in ("failsafe: navigation data stale: land", "failsafe: autopilot link lost: land",
@@ -304,8 +306,9 @@ async def test_battery_low_returns_home_and_lands(tmp_path, cache):
     # clock starts when the vehicle arms (an unarmed world stands at t = 0), so simulated time is armed time.
     fs = "failsafe: {battery_low_fraction: 0.995, battery_clear_fraction: 1.0}"
     stack = QuadStack(tmp_path, cache, fs, north=4.0, east=3.0, up=2.0, battery_endurance_s=3000.0, lockstep=True)
-    gcs = await _fly(stack)
+    gcs = None
     try:
+        gcs = await _fly(stack)
         await _start(gcs, stack)
         low, _ = await gcs.wait("STATUSTEXT", 40.0, "failsafe: battery low: return")
         assert low is not None, stack.logs()
@@ -314,7 +317,8 @@ async def test_battery_low_returns_home_and_lands(tmp_path, cache):
         texts = await _texts(gcs, 30.0, "landed, motors idle")
         hb = await gcs.fresh("HEARTBEAT", 2.0)  # also lets the idle demands reach the SITL before it stops
     finally:
-        gcs.close()
+        if gcs is not None:
+            gcs.close()
         codes = stack.stop()
     assert codes == [0, 0], stack.logs()
     assert "uvpilot: landed, motors idle" in texts, (texts, stack.logs())
