@@ -251,14 +251,15 @@ def _no_process_outlives_its_test() -> Iterator[None]:
     between a Popen and its try) is stopped after it: SIGTERM, then SIGKILL after 5 s.
 
     Processes that were there before the test (a module's or the session's: the dask cluster, the
-    quadrotor designs' warming child) are left alone.
+    quadrotor designs' warming child) are left alone, and so are multiprocessing's own helpers (its
+    resource tracker and fork server serve the whole process, started by whichever test needed one first).
     """
     import psutil
 
     me = psutil.Process()
     before = {p.pid for p in me.children(recursive=True)}
     yield
-    left = [p for p in me.children(recursive=True) if p.pid not in before]
+    left = [p for p in me.children(recursive=True) if p.pid not in before and not _multiprocessing_helper(p)]
     for p in left:
         try:
             p.terminate()
@@ -270,6 +271,16 @@ def _no_process_outlives_its_test() -> Iterator[None]:
             p.kill()
         except psutil.NoSuchProcess:
             pass
+
+
+def _multiprocessing_helper(p) -> bool:  # type: ignore[no-untyped-def]
+    import psutil
+
+    try:
+        command = " ".join(p.cmdline())
+    except psutil.Error:
+        return False
+    return "multiprocessing.resource_tracker" in command or "multiprocessing.forkserver" in command
 
 
 @pytest.fixture
