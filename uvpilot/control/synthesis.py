@@ -185,7 +185,11 @@ def _matrix(name: str, value: Any, rows: int | None = None, cols: int | None = N
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
-    arr = np.array(arr, dtype=float)
+    """A read-only C-ordered float copy. C order whatever the solve left (``solve(X.T, Y.T).T`` is
+    Fortran-ordered): a design read back from the cache is C-ordered, so a solved one must be too, or the
+    products a law forms with it (BLAS, which sums in memory order) would differ by an ulp between a cold
+    and a cached start, and the compiled kernels would need a second signature for it."""
+    arr = np.array(arr, dtype=float, order="C")
     arr.setflags(write=False)
     return arr
 

@@ -328,7 +328,7 @@ def warm_quad_kernels() -> None:
 
 def _warm_quad(kp: object) -> None:
     """The quadrotor's kernels on a made-up airframe, route and 0.5 s of flight, for the gains as they come
-    from the designs (C-ordered, and Fortran-ordered as the 4.2 design's K is)."""
+    from the designs (C-ordered: :func:`uvpilot.control.synthesis._frozen`)."""
     from uvpilot.kernels import quad_control as qc
     from uvpilot.kernels import quad_fuzzy as qz
     from uvpilot.kernels import quad_loop as ql
@@ -361,54 +361,52 @@ def _warm_quad(kp: object) -> None:
     dp, ds = np.array([0.25, 0.1, 1.0, 0.0, 0.0, 0.0, 0.0, 0.05, 0.05, 0.05, 0.05]), np.zeros(13)
     ds[12] = -1.0
     qd.decide(dp, ds, 0.01, np.zeros(4))
-    for order in ("C", "F"):
-        for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20), (ql.AFTC, 20), (ql.LPV, 16), (ql.FUZZY, 16)):
-            K = np.zeros((4, width), order=order)
-            fz = qz.placeholders()
-            ax = (np.zeros((4, 20)), np.zeros((4, 4)), np.eye(20), np.zeros((20, 12)), np.zeros((20, 4)),
-                  np.concatenate([np.full(4, 1e-4), np.zeros(4), np.full(4, -0.01), np.full(4, 0.05)]), np.zeros(4),
-                  np.zeros(20), np.zeros(2), np.zeros(20))
-            out, diag = np.zeros(qc.N_OUT), np.zeros(qc.N_LPV_DIAG)
-            x, r = np.zeros(12), np.zeros(4)
-            if law == ql.BASELINE:
-                qc.baseline_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
-            elif law == ql.NORMAL:
-                qc.normal_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
-            elif law == ql.AFTC:
-                qc.aftc_step(lp, K, C, *ax, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
-                ax[8][:] = 0.0
-            elif law == ql.FUZZY:  # the nominal gain C-ordered (a copy), the reference model's the design's
-                fz = _quad_fuzzy(qz, order)
-                K = np.zeros((4, width))
-                qz.fuzzy_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), *fz, x, r, 0.01, out,
-                              np.zeros(qz.N_DIAG))
-                fz = _quad_fuzzy(qz, order)
-            else:
-                ax = (np.eye(18), np.zeros((18, 18)), np.zeros((18, 6)), np.zeros((18, 4)), ax[4],
-                      np.array([30.0, 0.03, 0.03]), np.zeros(18), np.zeros(6), np.zeros(4), np.zeros(20))
-                qc.lpv_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[5], ax[6], ax[7], np.zeros(4), np.zeros(4), x, r,
-                            0.01, out, diag)
-            ps = qp.plant_state()
-            ps[qp.P_X + 2] = 1.0
-            qp.plant_step(p, mixer, motor_p, motor_s, faults, rows4, battery, payload, forces, ps, 0.03, 0.03, 0.03,
-                          0.03, 0.01, work)
-            cs = qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3), np.zeros(3), 0.0)
-            rows = np.empty((51, len(ql.COLUMNS)))
-            ql.fly(pts, one, one, one, np.zeros(2), False, rp, cs, law, lp, K, C, np.zeros(4), np.zeros(4),
-                   np.zeros(4), np.zeros(4), ax, fz, law == ql.AFTC, dp, ds, np.zeros(9), p, mixer, motor_p, motor_s,
-                   faults, rows4, battery, payload, forces, ps, 0, 10, np.zeros(ql.N_NAV), np.zeros((51, 12)), 0.01,
-                   np.array([-1.0, 0.0]), 50, rows, np.zeros((51, 2)))
+    for law, width in ((ql.BASELINE, 16), (ql.NORMAL, 20), (ql.AFTC, 20), (ql.LPV, 16), (ql.FUZZY, 16)):
+        K = np.zeros((4, width))
+        fz = qz.placeholders()
+        ax = (np.zeros((4, 20)), np.zeros((4, 4)), np.eye(20), np.zeros((20, 12)), np.zeros((20, 4)),
+              np.concatenate([np.full(4, 1e-4), np.zeros(4), np.full(4, -0.01), np.full(4, 0.05)]), np.zeros(4),
+              np.zeros(20), np.zeros(2), np.zeros(20))
+        out, diag = np.zeros(qc.N_OUT), np.zeros(qc.N_LPV_DIAG)
+        x, r = np.zeros(12), np.zeros(4)
+        if law == ql.BASELINE:
+            qc.baseline_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+        elif law == ql.NORMAL:
+            qc.normal_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+        elif law == ql.AFTC:
+            qc.aftc_step(lp, K, C, *ax, np.zeros(4), np.zeros(4), np.zeros(4), x, r, 0.01, out, diag)
+            ax[8][:] = 0.0
+        elif law == ql.FUZZY:
+            fz = _quad_fuzzy(qz)
+            qz.fuzzy_step(lp, K, C, np.zeros(4), np.zeros(4), np.zeros(4), *fz, x, r, 0.01, out,
+                          np.zeros(qz.N_DIAG))
+            fz = _quad_fuzzy(qz)
+        else:
+            ax = (np.eye(18), np.zeros((18, 18)), np.zeros((18, 6)), np.zeros((18, 4)), ax[4],
+                  np.array([30.0, 0.03, 0.03]), np.zeros(18), np.zeros(6), np.zeros(4), np.zeros(20))
+            qc.lpv_step(lp, K, C, ax[0], ax[1], ax[2], ax[3], ax[5], ax[6], ax[7], np.zeros(4), np.zeros(4), x, r,
+                        0.01, out, diag)
+        ps = qp.plant_state()
+        ps[qp.P_X + 2] = 1.0
+        qp.plant_step(p, mixer, motor_p, motor_s, faults, rows4, battery, payload, forces, ps, 0.03, 0.03, 0.03,
+                      0.03, 0.01, work)
+        cs = qr.carrot_state(0, 0.0, False, 0.0, False, np.zeros(3), np.zeros(3), 0.0)
+        rows = np.empty((51, len(ql.COLUMNS)))
+        ql.fly(pts, one, one, one, np.zeros(2), False, rp, cs, law, lp, K, C, np.zeros(4), np.zeros(4),
+               np.zeros(4), np.zeros(4), ax, fz, law == ql.AFTC, dp, ds, np.zeros(9), p, mixer, motor_p, motor_s,
+               faults, rows4, battery, payload, forces, ps, 0, 10, np.zeros(ql.N_NAV), np.zeros((51, 12)), 0.01,
+               np.array([-1.0, 0.0]), 50, rows, np.zeros((51, 2)))
 
 
-def _quad_fuzzy(qz: object, order: str) -> tuple:
+def _quad_fuzzy(qz: object) -> tuple:
     """quad-fuzzy's arrays after the PWM (:func:`uvpilot.kernels.quad_fuzzy.fuzzy_step`), made up: the default
-    membership, a unit covariance and gain blocks, the reference model's gain in ``order``."""
+    membership, a unit covariance and gain blocks."""
     from uvpilot.control.fuzzy_gain import default_membership
 
     fp = np.array([0.5, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 5.0, 1e-3, 1e-7, 0.1, 5.0, 0.02, 1.0,
                    2.0, 0.5, 1.0])
     theta = np.tile(default_membership(), (3, 1))
-    return (np.zeros((4, 16)), np.zeros((4, 16), order=order), np.eye(4), np.zeros((4, 12)), np.eye(16),
+    return (np.zeros((4, 16)), np.zeros((4, 16)), np.eye(4), np.zeros((4, 12)), np.eye(16),
             np.zeros((16, 4)), fp, qz.rule_consequents(), np.array([0.0, 1.0, 1.0, 1.0]),  # type: ignore[attr-defined]
             theta, theta.copy(), np.tile(np.eye(42), (3, 1, 1)), np.zeros(4), np.zeros(4), np.zeros(16))
 

@@ -59,8 +59,9 @@ def _vector(value: ArrayLike, size: int) -> np.ndarray:
 
 
 def _kernel_gain(K: np.ndarray) -> np.ndarray:
-    """A writable copy of a design's gain in its own memory order (C or Fortran: the BLAS call, hence the sums,
-    stay the reference's), so the kernels see one array type whether the design was solved or read back."""
+    """A writable copy of a design's gain in its own memory order, the reference law's (the BLAS call, hence
+    the sums, stay the reference's): C, as every design's arrays are (:func:`uvpilot.control.synthesis._frozen`),
+    the one order the kernels are warmed for."""
     return np.array(K, dtype=np.float64, order="K")
 
 
