@@ -646,6 +646,22 @@ def _bound_lmi(cp: Any, b: LinearBound, X, Y, r_max: float, sigma: Any = 1.0):  
     return _sym(M) >> 0
 
 
+def _bounds_lmi(cp: Any, bounds: Sequence[LinearBound], X, Y, r_max: float, sigma: Any = 1.0) -> list:  # noqa: ANN001
+    """Every bound of ``bounds`` on the ellipsoid in one LMI (Boyd 7.2.3, the form for several outputs):
+    ``[[W, R], [R^T, X]] >= 0`` and ``W_jj <= sigma``, R's row j ``(r/phi_j)(F_j X + H_j Y)``.
+
+    The same set as one :func:`_bound_lmi` per bound: by the Schur complement the LMI is
+    ``W >= R X^-1 R^T``, so ``(R X^-1 R^T)_jj <= W_jj <= sigma`` is each bound's; conversely
+    ``W = R X^-1 R^T`` meets it whenever each bound holds. One cone of size k + n instead of k of size
+    n + 1: for the 8 bounds of Theorem 6 on 20 states a 28 x 28 block against eight 21 x 21, a sixth of
+    the conic rows, and the solve is that much cheaper (benchmarks/bench_designs.py)."""
+    if len(bounds) <= 1:
+        return [_bound_lmi(cp, b, X, Y, r_max, sigma) for b in bounds]
+    R = cp.vstack([(r_max / b.limit) * (b.F[None, :] @ X + b.H[None, :] @ Y) for b in bounds])
+    W = cp.Variable((len(bounds), len(bounds)), symmetric=True)
+    return [_sym(cp.bmat([[W, R], [R.T, X]])) >> 0, cp.diag(W) <= sigma]
+
+
 def _structured_vars(cp: Any, n: int, m: int, feedback_states: tuple[int, ...] | None):  # noqa: ANN202
     X = cp.Variable((n, n), symmetric=True)
     Y = cp.Variable((m, n))
@@ -685,7 +701,7 @@ def _build_tracking(cp: Any, p: TrackingProblem, bounds: Sequence[LinearBound], 
     M, size = _xi(cp, p.A, p.B, p.G, _psd_sqrt(p.Q), _psd_sqrt(p.R), X, Y, g2)
     cons.append(_sym(M) << -_EPS * scale * np.eye(size))  # (54)/(98)/(128)
     cons.append(_sym(cp.bmat([[Z, np.eye(n)], [np.eye(n), X]])) >> 0)  # (99): Z >= X^-1
-    cons.extend(_bound_lmi(cp, b, X, Y, p.r_max, sigma if objective == "sigma" else 1.0) for b in bounds)
+    cons.extend(_bounds_lmi(cp, bounds, X, Y, p.r_max, sigma if objective == "sigma" else 1.0))
     if p.initial_states is not None:
         r2 = cp.reshape(sigma, (1, 1), order="F") if objective == "radius" else np.array([[p.r_max ** 2]])
         for x0 in p.initial_states:  # x0^T X^-1 x0 <= r^2 by Schur complement
@@ -756,8 +772,8 @@ def synthesize_tracking(problem: TrackingProblem) -> TrackingGain:
     """Design ``u = K x`` by Theorems 2/5/6: LQ bound, H-infinity gamma and ellipsoid bounds.
 
     Minimises trace(W0 Z) with Z >= P = X^-1 (Remark 1/6) subject to the performance
-    LMI (54)/(98)/(128) and one LMI per bound ((55)-(57), (129)-(130) in their
-    standard form). With ``gamma=None`` gamma is minimised first.
+    LMI (54)/(98)/(128) and the bounds ((55)-(57), (129)-(130) in their standard
+    form, all in one LMI: :func:`_bounds_lmi`). With ``gamma=None`` gamma is minimised first.
 
     With ``feedback_states`` (Theorem 2's structure) the convex form needs a
     block-diagonal X (a symmetric X with X12 = 0 has X21 = 0), which cannot work
