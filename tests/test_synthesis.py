@@ -228,6 +228,19 @@ def test_command_bound_without_actuator_state() -> None:
     assert np.linalg.norm(gain.K) < np.linalg.norm([1.0, SQ3])  # tighter than the unconstrained LQR
 
 
+def test_a_bound_that_never_binds_leaves_the_design_as_it_was() -> None:
+    # One bound is its own LMI; two share one (synthesis._bounds_lmi). The shared form is the same set
+    # (Schur complement), so a state bound far above anything the ellipsoid reaches changes nothing.
+    one = (command_bound(0, 0.5, 2, 1),)
+    two = one + (state_bound(0, 1e3, 2, 1, "far"),)
+    a, b = (synthesize_tracking(TrackingProblem(A_DI, B_DI, None, np.eye(2), np.eye(1), bounds=bd))
+            for bd in (one, two))
+    assert b.margins[1].worst_case < 1e-2 * 1e3  # never near its limit (0.87)
+    assert b.margins[0].worst_case == pytest.approx(0.5, rel=1e-5)  # the command bound binds in both
+    assert np.trace(b.Z) == pytest.approx(np.trace(a.Z), rel=1e-6)
+    np.testing.assert_allclose(b.K, a.K, rtol=1e-4)
+
+
 def test_unstabilisable_model_raises() -> None:
     A = np.array([[1.0, 0.0], [0.0, -1.0]])
     B = np.array([[0.0], [1.0]])  # the unstable mode at +1 gets no input
