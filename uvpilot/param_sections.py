@@ -31,6 +31,9 @@ A quadrotor (``vehicle: quadrotor``) has its own two sections::
     control: {law: quad-baseline}   # a name of uvpilot.control.quad_tracking.QUAD_CONTROLLERS:
                                     #   quad-baseline | quad-fuzzy | quad-normal | quad-aftc | quad-lpv | quad-lqr
     control: {law: quad-lpv, lpv: {mass_kg: 1.6, effectiveness: 0.8}}   # a mission's scheduled law
+    control: {law: quad-aftc, resynthesis: {enabled: true, threshold: 0.9, settle_s: 5}}
+                                    # online re-design of quad-aftc for a settled motor-effectiveness
+                                    #   estimate (the same keys as a boat's control.resynthesis)
 
 ``control.lpv`` is delta = (total mass, thrust effectiveness) that ``quad-lpv`` is
 scheduled on, known as 4.4.5 assumes and constant for the flight (absent: the
@@ -52,7 +55,8 @@ from uvpilot.control.params import (
 from uvpilot.guidance.params import (
     LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
 )
-from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, SCHEDULED_QUAD_LAWS
+from uvpilot.control.quad_tracking import (DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, QUAD_RESYNTHESIS_LAWS,
+                                           SCHEDULED_QUAD_LAWS)
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.vessel import VesselParams
 from uvpilot.schema_fields import DEGREES, Field, Record, degrees_of
@@ -117,7 +121,8 @@ SF = Record("control.sf", SfControlParams, (
     Field("design_speed_mps", unit="m/s", gt=0, doc="surge speed the Serret-Frenet laws are designed at"),
 ), doc="the Serret-Frenet controllers")
 RESYNTHESIS = Record("control.resynthesis", ResynthesisParams, (
-    Field("enabled", type="boolean", doc="re-design the 4.4 law online for a settled rudder-effectiveness estimate"),
+    Field("enabled", type="boolean", doc="re-design the law online for a settled actuator-effectiveness estimate "
+                                        "(the 4.4 laws: the rudder's; quad-aftc: the least effective motor's)"),
     Field("threshold", gt=0, le=1, doc="the estimated effectiveness must stay below this"),
     Field("settle_s", unit="s", gt=0, doc="for this long"),
     Field("band", ge=0, doc="with its spread within this"),
@@ -140,7 +145,7 @@ QUAD_SCHEDULE = Record("control.lpv", None, (
 ), doc="the scheduling parameters of quad-lpv (4.4.5)")
 
 QUAD_GUIDANCE_KEYS = QUAD_GUIDANCE.keys
-QUAD_CONTROL_KEYS = ("law", "lpv")
+QUAD_CONTROL_KEYS = ("law", "lpv", "resynthesis")
 QUAD_SCHEDULE_KEYS = QUAD_SCHEDULE.keys
 
 #: the records declared here
@@ -263,9 +268,10 @@ def read_quad_guidance(parent: Section, key: str = "guidance") -> QuadReferenceP
 def read_quad_control(parent: Section, key: str = "control", *, allow_schedule: bool = False) -> str:
     """A quadrotor's ``parent[key]``: the inner controller's name (default quad-baseline).
 
-    ``allow_schedule``: the section may also hold ``lpv`` (read by :func:`read_quad_schedule`).
+    ``allow_schedule``: the section may also hold ``lpv`` (read by :func:`read_quad_schedule`); it may
+    always hold ``resynthesis`` (read by :func:`read_quad_resynthesis`).
     """
-    sec = parent.section(key, QUAD_CONTROL_KEYS if allow_schedule else ("law",))
+    sec = parent.section(key, QUAD_CONTROL_KEYS if allow_schedule else ("law", "resynthesis"))
     if sec is None:
         return DEFAULT_QUAD_LAW
     return sec.choice("law", QUAD_CONTROL_LAWS, DEFAULT_QUAD_LAW)
@@ -289,3 +295,20 @@ def read_quad_schedule(parent: Section, key: str = "control") -> tuple[float, fl
                             f"law {law} is not scheduled")
     values = QUAD_SCHEDULE.read_values(lpv)
     return (values["mass_kg"], values["effectiveness"])
+
+
+def read_quad_resynthesis(parent: Section, key: str = "control") -> ResynthesisParams:
+    """A quadrotor's ``parent[key].resynthesis`` (defaults, off, when absent); enabled only for a law that can
+    re-design from its motor-effectiveness estimate (:data:`QUAD_RESYNTHESIS_LAWS`), an error at ``enabled``
+    otherwise, as a boat's law that cannot re-design is refused."""
+    sec = parent.section(key, QUAD_CONTROL_KEYS)
+    if sec is None:
+        return ResynthesisParams()
+    rs = RESYNTHESIS.read_or_default(sec, "resynthesis")
+    law = sec.choice("law", QUAD_CONTROL_LAWS, DEFAULT_QUAD_LAW)
+    if rs.enabled and law not in QUAD_RESYNTHESIS_LAWS:
+        it = sec.section("resynthesis", RESYNTHESIS.keys)
+        assert it is not None  # enabled was read from it
+        it.fail_key("enabled", f"online re-synthesis re-designs a law whose design takes the estimated motor "
+                               f"effectiveness ({', '.join(QUAD_RESYNTHESIS_LAWS)}); control law {law} has none")
+    return rs

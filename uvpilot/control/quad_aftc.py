@@ -75,7 +75,10 @@ S. P. Karason and A. M. Annaswamy, "Adaptive control in the presence of input co
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from functools import partial
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -112,6 +115,9 @@ __all__ = [
     "design_quad_aftc",
     "fault_matrix",
     "estimation_poles",
+    "check_effectiveness",
+    "motor_effectiveness",
+    "EFFECTIVENESS_MIN_THRUST_FRACTION",
     "QuadNormalController",
     "QuadAdaptiveController",
 ]
@@ -192,22 +198,58 @@ class QuadAftcParams:
             raise ValueError("need finite fault_lower_pwm < fault_upper_pwm")
 
 
-def fault_matrix(quad: QuadrotorParams) -> np.ndarray:
-    """E (20, 4) of (120)/(124) in PWM units: ``-K_m [0; B_F; 0]`` (thrust lost after the motor lag)."""
+def fault_matrix(quad: QuadrotorParams, effectiveness: ArrayLike | None = None) -> np.ndarray:
+    """E (20, 4) of (120)/(124) in PWM units: ``-K_m [0; B_F; 0]`` (thrust lost after the motor lag).
+
+    With ``effectiveness`` lambda in the design model (:func:`aftc_problem`), a fault is what the motors
+    lose *beyond* lambda, in the PWM that would make it through the faulty motor: ``E diag(lambda)``.
+    """
     _, BF = hover_linearization(quad, "thrust")
     E = np.zeros((N_STATES, 4))
     E[_L:_F0, :] = -quad.motor_gain_n * BF
+    if effectiveness is not None:
+        E = E * check_effectiveness(effectiveness)[None, :]
     return E
 
 
-def aftc_problem(quad: QuadrotorParams, params: QuadAftcParams = QuadAftcParams()) -> TrackingProblem:
-    """Theorem 6 on (125): LMI (128) with the PWM amplitude (129) and motor-rate (130) bounds."""
+def check_effectiveness(effectiveness: ArrayLike) -> np.ndarray:
+    """``effectiveness`` (one number per motor, 1 healthy) as a (4,) array; ValueError unless each is in (0, 1]."""
+    lam = np.asarray(effectiveness, dtype=float)
+    if lam.shape != (4,) or not np.all(np.isfinite(lam)) or np.any(lam <= 0) or np.any(lam > 1):
+        raise ValueError(f"effectiveness needs 4 numbers in (0, 1] (one per motor), got {effectiveness!r}")
+    return lam
+
+
+def aftc_problem(quad: QuadrotorParams, params: QuadAftcParams = QuadAftcParams(),
+                 effectiveness: ArrayLike | None = None) -> TrackingProblem:
+    """Theorem 6 on (125): LMI (128) with the PWM amplitude (129) and motor-rate (130) bounds.
+
+    ``effectiveness`` lambda (4,) (None: healthy, the thesis's design) puts a known loss into the
+    design model (online re-synthesis): each motor delivers lambda_i of its thrust, so the motor state
+    is the *delivered* thrust and the input matrix is ``B diag(lambda)``
+    (``dF_i' = -omega_m dF_i + lambda_i K_m omega_m du_i``). The bounds are (129) and (130) for that
+    model: du is measured from the faulty trim ``u_hover / lambda_i`` (the PWM whose delivered thrust
+    is the hover thrust), so (129)'s headroom is ``min(pwm_max - u_hover / lambda_i, u_hover / lambda_i -
+    pwm_min)``; (130) bounds the delivered thrust's rate, ``lambda_i K_m omega_m du_i - omega_m dF_i``.
+    """
     Ab, Bb, Gb, _ = actuator_augmented_model(quad)
     n, m = Bb.shape
-    dmax = min(quad.pwm_max - quad.hover_pwm, quad.hover_pwm - quad.pwm_min)
-    bounds = tuple(command_bound(i, dmax, n, m, f"motor {i} PWM amplitude") for i in range(m))
+    lam = np.ones(m) if effectiveness is None else check_effectiveness(effectiveness)
+    if effectiveness is None:
+        dmax = [min(quad.pwm_max - quad.hover_pwm, quad.hover_pwm - quad.pwm_min)] * m
+    else:
+        trim = quad.hover_pwm / lam
+        dmax = [float(min(quad.pwm_max - t, t - quad.pwm_min)) for t in trim]
+        if min(dmax) <= 0:
+            worst = int(np.argmin(dmax))
+            raise SynthesisError(f"motor {worst} at effectiveness {lam[worst]:.3f} needs PWM {trim[worst]:.4f} to "
+                                 f"hover, outside [{quad.pwm_min:g}, {quad.pwm_max:g}]: no design can hold it")
+        Bb = Bb * lam[None, :]
+    bounds = tuple(command_bound(i, dmax[i], n, m, f"motor {i} PWM amplitude") for i in range(m))
     w1 = quad.motor_bandwidth_rad_s * np.eye(m)
     w2 = quad.motor_gain_n * quad.motor_bandwidth_rad_s * np.eye(m)
+    if effectiveness is not None:
+        w2 = w2 * lam[None, :]
     bounds += actuator_rate_bounds(_F0, w1, w2, [quad.thrust_rate_limit_n_s] * m, n)
     Q = np.diag(1.0 / np.array(params.state_scales) ** 2)
     R = np.eye(m) / params.pwm_scale ** 2
@@ -228,6 +270,9 @@ class QuadAftcDesign:
         The Theorem 6 result: K (4, 20), P, margins of the bounds on the ellipsoid.
     error_feedback:
         Gamma = F (4, 20) with A + B Gamma Hurwitz, and P = X_2^-1 of (144)/(149).
+    effectiveness:
+        None for the thesis's healthy design; lambda (4,) for a re-design on the faulty model
+        ``B diag(lambda)`` (:func:`design_quad_aftc`), whose motor states are the delivered thrust.
     """
 
     quad: QuadrotorParams
@@ -238,6 +283,33 @@ class QuadAftcDesign:
     E: np.ndarray
     gain: TrackingGain
     error_feedback: ErrorFeedbackGain
+    effectiveness: np.ndarray | None = None
+
+    @property
+    def trim_pwm(self) -> float | np.ndarray:
+        """The PWM whose delivered thrust is the hover thrust: u_hover, or ``u_hover / lambda_i`` per motor."""
+        q = self.quad
+        return q.hover_pwm if self.effectiveness is None else q.hover_pwm / self.effectiveness
+
+    @property
+    def adaptation_gain(self) -> np.ndarray:
+        """k_i of (144) for this model: ``k_i / lambda_i^2`` (the healthy k_i without a design loss).
+
+        With ``E' = E diag(lambda)`` the estimate f'_i is the lost thrust over ``K_m lambda_i``; in the
+        thrust coordinates ``g_i = lambda_i f'_i`` the loop (142) + (144) is ``e' = (A + B Gamma) e + E g~``,
+        ``g_i' = -k_i lambda_i^{-2} lambda_i^2 E_i^T P e``: the healthy design's loop, same poles, when k_i is
+        divided by lambda_i^2 (and the projection interval by lambda_i, :attr:`fault_bounds_pwm`).
+        """
+        k = np.array(self.params.adaptation_gain)
+        return k if self.effectiveness is None else k / self.effectiveness ** 2
+
+    @property
+    def fault_bounds_pwm(self) -> tuple[float | np.ndarray, float | np.ndarray]:
+        """[f_lo, f_hi] of (144)'s projection in this model's PWM units (divided by lambda_i, as above)."""
+        p = self.params
+        if self.effectiveness is None:
+            return p.fault_lower_pwm, p.fault_upper_pwm
+        return p.fault_lower_pwm / self.effectiveness, p.fault_upper_pwm / self.effectiveness
 
     @property
     def K(self) -> np.ndarray:
@@ -306,9 +378,16 @@ def baseline_error_feedback(quad: QuadrotorParams, A: np.ndarray, B: np.ndarray,
 
 
 def design_quad_aftc(quad: QuadrotorParams, params: QuadAftcParams = QuadAftcParams(),
-                     cache: SynthesisCache | None = None) -> QuadAftcDesign:
-    """K by Theorem 6, Gamma and P by :func:`baseline_error_feedback`; with ``cache`` the LMIs come from / go to disk."""
-    problem = aftc_problem(quad, params)
+                     cache: SynthesisCache | None = None, effectiveness: ArrayLike | None = None) -> QuadAftcDesign:
+    """K by Theorem 6, Gamma and P by :func:`baseline_error_feedback`; with ``cache`` the LMIs come from / go to disk.
+
+    ``effectiveness`` lambda (4,) (online re-synthesis): K by Theorem 6 on the faulty model of
+    :func:`aftc_problem`, E of :func:`fault_matrix` with lambda, and ``Gamma' = diag(lambda)^-1 Gamma``, so that
+    ``A + B diag(lambda) Gamma' = A + B Gamma``: the error dynamics (142), hence P of (143), are the healthy
+    design's (Gamma has no thrust-state columns, so the thrust states' change of meaning does not reach it).
+    """
+    lam = None if effectiveness is None else check_effectiveness(effectiveness)
+    problem = aftc_problem(quad, params, lam)
     base = baseline_problem(quad, params.baseline)
     if cache is None:
         gain = synthesize_tracking(problem)
@@ -316,11 +395,14 @@ def design_quad_aftc(quad: QuadrotorParams, params: QuadAftcParams = QuadAftcPar
     else:
         gain = cache.tracking(problem)
         base_gain = cache.tracking(base)
-    ef = baseline_error_feedback(quad, problem.A, problem.B, base_gain.K, params)
+    healthy_B = problem.B if lam is None else problem.B / lam[None, :]
+    ef = baseline_error_feedback(quad, problem.A, healthy_B, base_gain.K, params)
+    if lam is not None:
+        ef = replace(ef, F=ef.F / lam[:, None])
     g_ref = np.zeros((N_STATES, _L))
     g_ref[0:_L, :] = np.eye(_L)
     design = QuadAftcDesign(quad=quad, params=params, A=np.array(problem.A), B=np.array(problem.B), G_ref=g_ref,
-                            E=fault_matrix(quad), gain=gain, error_feedback=ef)
+                            E=fault_matrix(quad, lam), gain=gain, error_feedback=ef, effectiveness=lam)
     design.check()
     return design
 
@@ -332,7 +414,7 @@ def estimation_poles(design: QuadAftcDesign) -> np.ndarray:
     24-state matrix [[A + B Gamma, E], [-diag(k) E^T P, 0]].
     """
     Acl = design.A + design.B @ design.Gamma
-    k = np.diag(design.params.adaptation_gain)
+    k = np.diag(design.adaptation_gain)
     top = np.hstack([Acl, design.E])
     bottom = np.hstack([-k @ design.E.T @ design.error_feedback.P, np.zeros((4, 4))])
     return np.linalg.eigvals(np.vstack([top, bottom]))
@@ -411,24 +493,81 @@ class QuadNormalController(_QuadAftcBase):
         return pwm.copy(), dict(self._diag)
 
 
+#: a motor below this fraction of the hover thrust carries too little for its loss ratio to mean anything
+EFFECTIVENESS_MIN_THRUST_FRACTION = 0.25
+#: K's integral block may be inverted for a bumpless switch below this condition number (else it is not)
+_REBASE_COND_MAX = 1e8
+
+
+def motor_effectiveness(quad: QuadrotorParams, f_hat: ArrayLike, thrust_dev_n: ArrayLike,
+                        design_effectiveness: ArrayLike | None = None) -> np.ndarray:
+    """Each motor's estimated effectiveness (1 healthy, 0 an outage) from f_hat of (144); NaN where unknown.
+
+    A motor with effectiveness 1 - l_i delivers ``(1 - l_i) F_i`` of the healthy thrust F_i its PWM makes;
+    the lost part is ``f_F,i = l_i F_i = K_m f_hat_i`` ((120), f in PWM units), so
+    ``1 - l_i = 1 - K_m f_hat_i / F_i``, with ``F_i = K_m u_hover + dF_i`` the healthy thrust of the law's
+    motor state (``thrust_dev_n``: dF, N). Under a design for ``lambda`` (a re-synthesis) the motor
+    delivers ``lambda_i F_i - K_m lambda_i f'_i`` (:func:`fault_matrix`), so the effectiveness is
+    ``lambda_i (1 - K_m f'_i / F_i)``. Where ``F_i`` is below
+    :data:`EFFECTIVENESS_MIN_THRUST_FRACTION` of the hover thrust (on the ground, at idle) the ratio is
+    NaN: no evidence.
+    """
+    km, f_h = quad.motor_gain_n, quad.motor_gain_n * quad.hover_pwm
+    thrust = f_h + np.asarray(thrust_dev_n, dtype=float)
+    lam = np.ones(4) if design_effectiveness is None else np.asarray(design_effectiveness, dtype=float)
+    ok = thrust >= EFFECTIVENESS_MIN_THRUST_FRACTION * f_h
+    safe = np.where(ok, thrust, f_h)
+    return np.where(ok, lam * (1.0 - km * np.asarray(f_hat, dtype=float) / safe), math.nan)
+
+
+def _rigid_body_bpe(design: QuadAftcDesign) -> np.ndarray:
+    """B_a^+ E_a of (152) on the rigid-body model (122) with the design's motor effectiveness (-I)."""
+    _, BF = hover_linearization(design.quad, "thrust")
+    Ba = design.quad.motor_gain_n * BF
+    if design.effectiveness is not None:
+        Ba = Ba * design.effectiveness[None, :]
+    return np.linalg.pinv(Ba) @ (-Ba)
+
+
+def _estimator_for(design: QuadAftcDesign) -> AdaptiveFaultEstimator:
+    """The fault law (144) of ``design`` (k_D = 0)."""
+    p = design.params
+    if design.effectiveness is None:
+        est = AdaptiveFaultEstimatorParams(k_p=p.adaptation_gain, k_d=0.0, lower=p.fault_lower_pwm,
+                                           upper=p.fault_upper_pwm)
+    else:
+        lo, hi = design.fault_bounds_pwm
+        est = AdaptiveFaultEstimatorParams(k_p=tuple(design.adaptation_gain.tolist()), k_d=0.0,
+                                           lower=tuple(np.asarray(lo).tolist()), upper=tuple(np.asarray(hi).tolist()))
+    return AdaptiveFaultEstimator(est, design.error_feedback.P, design.E)
+
+
 class QuadAdaptiveController(_QuadAftcBase):
     """The adaptive FTTC (139)-(152) of 4.2: target model, error feedback Gamma, fault law (144).
 
     Same interface as :class:`uvpilot.control.quad_baseline.QuadBaseline`; ``diag["f_hat"]``
-    is the fault estimate per motor in PWM units (thrust lost / K_m).
+    is the fault estimate per motor in PWM units (thrust lost / K_m), ``diag["effectiveness"]``
+    each motor's effectiveness from it (:func:`motor_effectiveness`) and ``effectiveness_min`` the least.
+
+    Online re-synthesis (beyond the thesis): :meth:`resynthesis_solve` re-designs for estimated
+    effectiveness lambda, :meth:`adopt_resynthesis` flies the result from the next step, bumplessly.
+    ``cache_dir`` is where such a re-design is cached (None: the user's cache directory).
     """
 
-    def __init__(self, design: QuadAftcDesign) -> None:
-        p = design.params
-        est = AdaptiveFaultEstimatorParams(k_p=p.adaptation_gain, k_d=0.0, lower=p.fault_lower_pwm,
-                                           upper=p.fault_upper_pwm)
-        self.estimator = AdaptiveFaultEstimator(est, design.error_feedback.P, design.E)
+    #: the law's name in messages
+    law_name = "quad-aftc"
+    #: what its online re-design watches (ResynthesisParams): the diagnostics key of the least effective
+    #: motor's estimate, and the channel's name before the request names the motor(s)
+    resynthesis_estimate = ("effectiveness_min", "MOTORS")
+
+    def __init__(self, design: QuadAftcDesign, cache_dir: str | Path | None = None) -> None:
+        self.cache_dir = cache_dir
+        self.estimator = _estimator_for(design)
         # (152): B_a^+ E_a of the rigid-body model (122), E_a = -B_a K_m / K_m
-        _, BF = hover_linearization(design.quad, "thrust")
-        Ba = design.quad.motor_gain_n * BF
-        self._bpe = np.linalg.pinv(Ba) @ (-Ba)
+        self._bpe = _rigid_body_bpe(design)
         self._phi = np.eye(N_STATES)
         self._gam = np.zeros((N_STATES, 4 + 4 + _L))
+        self._last_reference: np.ndarray | None = None
         super().__init__(design)
 
     @property
@@ -442,13 +581,28 @@ class QuadAdaptiveController(_QuadAftcBase):
         return None if self._target is None else self._delivered_target(self.estimator.estimate)
 
     def _delivered_target(self, f_hat: np.ndarray) -> np.ndarray:
-        """``s_hat - D f_hat``: the target's thrust states less the estimated loss, what K acts on."""
+        """``s_hat - D f_hat``: the target's thrust states less the estimated loss, what K acts on
+        (``D f = [0; 0; K_m lambda f]`` under a design for lambda)."""
         out = self._target.copy()
-        out[_F0:] -= self._quad.motor_gain_n * f_hat
+        lam = self._design.effectiveness
+        if lam is None:
+            out[_F0:] -= self._quad.motor_gain_n * f_hat
+        else:
+            out[_F0:] -= self._quad.motor_gain_n * lam * f_hat
         return out
 
+    def _plant_state(self, x: np.ndarray) -> np.ndarray:
+        """s of the design model: the motor states are the healthy thrust, or under a design for lambda the
+        thrust it delivers, ``lambda (F_h + dF) - F_h`` (F_h the hover thrust)."""
+        lam = self._design.effectiveness
+        if lam is None:
+            return super()._plant_state(x)
+        f_h = self._quad.motor_gain_n * self._quad.hover_pwm
+        return np.concatenate([self._xi, x, lam * (f_h + self._dF) - f_h])
+
     def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
-        """As :meth:`QuadNormalController.reset`; the target model starts at the plant (e = 0), f_hat = 0."""
+        """As :meth:`QuadNormalController.reset`; the target model starts at the plant (e = 0), f_hat = 0
+        (under a re-design: no loss beyond the design's)."""
         super().reset(state, pwm)
         self._target: np.ndarray | None = None
         self.estimator.reset()
@@ -462,11 +616,16 @@ class QuadAdaptiveController(_QuadAftcBase):
         self._phi, self._gam = zoh(d.A, inputs, dt_s)
         self._dt_cached = dt_s
 
+    def _effectiveness_diag(self, f_hat: np.ndarray) -> dict[str, object]:
+        eff = motor_effectiveness(self._quad, f_hat, self._dF, self._design.effectiveness)
+        return {"effectiveness": eff, "effectiveness_min": float(eff.min())}  # NaN when any is unknown
+
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One control step: PWM (4,) and diagnostics.
 
         Diagnostics: ``f_hat`` (4,), ``u_n`` (K x_a + u_hover), ``u_ad`` (u - u_n), ``error_norm``
-        (|e|), ``projection_active``, and those of :meth:`QuadNormalController.step`.
+        (|e|), ``projection_active``, ``effectiveness`` (4,), ``effectiveness_min`` and those of
+        :meth:`QuadNormalController.step`.
         """
         x, r = check_step_args(dt_s, state, reference)
         self._discretize(dt_s)
@@ -479,7 +638,7 @@ class QuadAdaptiveController(_QuadAftcBase):
         s_ref = _reference_state(r)
         r_target = d.K @ (self._delivered_target(f_hat) - s_ref) - self._bpe @ f_hat  # r(t) of (151)
         du = r_target - d.Gamma @ e  # (152)
-        pwm_raw = q.hover_pwm + du
+        pwm_raw = d.trim_pwm + du
         pwm, sat, rate_sat = limit_pwm(self._quad, pwm_raw, self._pwm, dt_s)
         # (141) over the step, with the amplitude-saturation deficit so that e keeps (142) at the PWM bounds;
         # the rate clip's part is not fed (see the module notes)
@@ -492,8 +651,106 @@ class QuadAdaptiveController(_QuadAftcBase):
         self._pwm = pwm
         self._advance_motors(pwm, dt_s)
         self._xi = self._xi + err * dt_s
-        u_n = q.hover_pwm + d.K @ (s - s_ref)
+        self._last_reference = r
+        u_n = d.trim_pwm + d.K @ (s - s_ref)
         self._diag = {"pwm_unclipped": pwm_raw, "error": err, "integral": self._xi.copy(), "saturated": sat,
                       "rate_saturated": rate_sat, "f_hat": f_hat.copy(), "u_n": u_n, "u_ad": pwm_raw - u_n,
-                      "error_norm": float(np.linalg.norm(e)), "projection_active": bool(ediag["projection_active"])}
+                      "error_norm": float(np.linalg.norm(e)), "projection_active": bool(ediag["projection_active"]),
+                      **self._effectiveness_diag(f_hat)}
         return pwm.copy(), dict(self._diag)
+
+    # ---------------------------------------------------------------- online re-synthesis
+
+    def resynthesis_solve(self, effectiveness: ArrayLike) -> Callable[[], QuadAftcDesign]:
+        """The re-design for motors of ``effectiveness`` lambda (4,): :func:`design_quad_aftc` on
+        ``B diag(lambda)`` with (129), (130) for that model, as a call that solves it into this law's synthesis
+        cache and returns it: picklable, so a worker process can run it. ValueError for a bad lambda."""
+        lam = tuple(check_effectiveness(effectiveness).tolist())
+        return partial(design_quad_aftc, self._quad, self._design.params, SynthesisCache(self.cache_dir),
+                       effectiveness=lam)
+
+    def command_at(self, error: ArrayLike, reference: ArrayLike) -> np.ndarray:
+        """The unclipped PWM (152) the law's present target model and f_hat give for ``error`` (e = s_hat - s,
+        in this design's coordinates) and ``reference`` [x, y, z, psi]: what :meth:`adopt_resynthesis` keeps."""
+        if self._target is None:
+            raise ValueError("the law has not stepped: it has no target model yet")
+        d, f = self._design, self.estimator.estimate
+        s_ref = _reference_state(np.asarray(reference, dtype=float))
+        return d.trim_pwm + d.K @ (self._delivered_target(f) - s_ref) - self._bpe @ f - d.Gamma @ np.asarray(error)
+
+    @property
+    def last_error(self) -> np.ndarray | None:
+        """e = s_hat - s of the last step, in this design's coordinates (None before the first step)."""
+        e_prev = self.estimator._e_prev
+        return None if e_prev is None else -np.asarray(e_prev, dtype=float)
+
+    def adopt_resynthesis(self, new_design: object) -> None:
+        """Fly ``new_design`` (a :class:`QuadAftcDesign` for effectiveness lambda_n) from the next step, bumplessly.
+
+        Nothing changes when it refuses (ValueError: not a re-design of this airframe's 20-state model).
+
+        Re-basing (o: the design flown so far, lambda_o = 1 for the thesis's; n: the new one). The law's
+        state is moved into the new model's coordinates without changing what it means:
+
+        * thrust states (125): a model for lambda holds the delivered thrust ``G = lambda F - F_h`` of the
+          healthy thrust F; the target's healthy thrust is ``F^ = (G^_o + F_h) / lambda_o``, so
+          ``G^_n = lambda_n F^ - F_h``; the error's thrust part scales by ``lambda_n / lambda_o`` (the plant's
+          side follows from the motor state in :meth:`_plant_state`);
+        * f_hat, the loss beyond the model, is re-based so that the target's *delivered* thrust
+          ``s^ - D f^`` that K acts on in (151)-(152) is unchanged:
+          ``G^_n - K_m lambda_n f_n = G^_o - K_m lambda_o f_o``, i.e.
+          ``f_n = (G^_n - G^_o + K_m lambda_o f_o) / (K_m lambda_n)``; from the thesis's design,
+          ``f_n = (f_o - l_n F^ / K_m) / lambda_n``: the residual loss relative to the new model
+          (``l_n = 1 - lambda_n``), and the compensation ``-B_a^+ E_a f = f`` of (152) with the trim
+          ``u_hover / lambda_n`` is the PWM that makes up the whole loss;
+        * (152) with the new K, Gamma and trim then differs from the old command only through the gain
+          change acting on the target; the target's (and the plant's, so that e is unchanged) integral
+          states xi of (122) absorb it: ``K_n,xi dxi = u_o - u_n`` at the last step's error and reference
+          (:meth:`command_at`), so the command is unchanged at the switch instant. At the next step it
+          differs from the old law's by the gain differences acting on one step's change of e, the
+          reference and f_hat alone, and in a settled hover (e = 0, f_hat constant) not at all: then
+          ``u = u_hover / lambda_n + f_n`` makes the thrust the old ``u_hover + f_o`` made.
+
+        Where ``K_n,xi`` is singular (condition number above 1e8) the integrals stay as they are. Before the
+        law's first step the new design simply takes over.
+        """
+        new = new_design
+        if not isinstance(new, QuadAftcDesign):
+            raise ValueError(f"expected a QuadAftcDesign (quad-aftc's re-design), got {type(new).__name__}")
+        if new.K.shape != (4, N_STATES) or new.Gamma.shape != (4, N_STATES) or new.E.shape != (N_STATES, 4):
+            raise ValueError(f"the re-design's K is {new.K.shape}, the law's (4, {N_STATES})")
+        if new.effectiveness is None or new.quad != self._quad:
+            raise ValueError("the design is not a re-design of this airframe for an estimated motor effectiveness")
+        q, old = self._quad, self._design
+        km, f_h = q.motor_gain_n, q.motor_gain_n * q.hover_pwm
+        lam_o = np.ones(4) if old.effectiveness is None else old.effectiveness
+        lam_n = new.effectiveness
+        estimator = _estimator_for(new)
+        bpe = _rigid_body_bpe(new)
+        e_prev = self.estimator._e_prev
+        if self._target is not None and e_prev is not None and self._last_reference is not None:
+            e_o, r = -np.asarray(e_prev, dtype=float), self._last_reference
+            u_o = self.command_at(e_o, r)
+            f_o = self.estimator.estimate
+            target = self._target.copy()
+            g_o = target[_F0:]
+            g_n = lam_n * ((g_o + f_h) / lam_o) - f_h
+            f_n = np.clip((g_n - g_o + km * lam_o * f_o) / (km * lam_n), estimator._lo, estimator._hi)
+            target[_F0:] = g_n
+            e_n = e_o.copy()
+            e_n[_F0:] *= lam_n / lam_o
+            delivered = target.copy()
+            delivered[_F0:] -= km * lam_n * f_n
+            s_ref = _reference_state(r)
+            u_n = new.trim_pwm + new.K @ (delivered - s_ref) - bpe @ f_n - new.Gamma @ e_n
+            k_xi = new.K[:, :_L]
+            shift = np.zeros(_L)
+            if np.linalg.cond(k_xi) <= _REBASE_COND_MAX:
+                shift = np.linalg.solve(k_xi, u_o - u_n)
+            target[:_L] += shift
+            estimator._f = f_n
+            estimator._e_prev = -e_n
+            self._target = target
+            self._xi = self._xi + shift
+        self.estimator, self._bpe, self._design = estimator, bpe, new
+        self._dt_cached = None  # the ZOH of (141) is the new model's

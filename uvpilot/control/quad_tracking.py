@@ -47,7 +47,7 @@ from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.quadrotor import QuadrotorParams
 
 __all__ = ["QuadInnerController", "ScheduledQuadController", "QUAD_CONTROLLERS", "QUAD_CONTROL_LAWS",
-           "SCHEDULED_QUAD_LAWS", "DEFAULT_QUAD_LAW", "make_quad_controller"]
+           "SCHEDULED_QUAD_LAWS", "QUAD_RESYNTHESIS_LAWS", "DEFAULT_QUAD_LAW", "make_quad_controller"]
 
 
 class QuadInnerController(Protocol):
@@ -77,7 +77,7 @@ def _normal(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController
 
 
 def _aftc(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
-    return QuadAdaptiveController(design_quad_aftc(quad, cache=cache))
+    return QuadAdaptiveController(design_quad_aftc(quad, cache=cache), cache.directory)
 
 
 def _lpv(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
@@ -101,6 +101,8 @@ QUAD_CONTROLLERS: dict[str, Callable[[QuadrotorParams, SynthesisCache], QuadInne
 QUAD_CONTROL_LAWS = tuple(QUAD_CONTROLLERS)
 #: the laws that read ``control.lpv`` (the others have no scheduling parameters)
 SCHEDULED_QUAD_LAWS = ("quad-lpv",)
+#: the laws that can re-design online for a settled motor-effectiveness estimate (``control.resynthesis``)
+QUAD_RESYNTHESIS_LAWS = ("quad-aftc",)
 DEFAULT_QUAD_LAW = "quad-baseline"
 
 

@@ -19,7 +19,7 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
-from uvpilot.control.params import ControlParams
+from uvpilot.control.params import ControlParams, ResynthesisParams
 from uvpilot.errors import MissionError
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.quad_reference import QuadReferenceParams
@@ -99,10 +99,12 @@ def _disturbance(d: usv.DisturbanceSpec) -> str:
 
 # ---------------------------------------------------------------- quadrotor
 
-def _quad_control(law: str, schedule: tuple[float, float] | None) -> str:
+def _quad_control(law: str, schedule: tuple[float, float] | None, resynthesis: ResynthesisParams) -> str:
     pairs = [("law", law)]
     if schedule is not None:
         pairs.append(("lpv", QUAD_SCHEDULE.flow(dict(zip(QUAD_SCHEDULE.keys, schedule)))))
+    if resynthesis != ResynthesisParams():
+        pairs.append(("resynthesis", RESYNTHESIS.flow(resynthesis)))
     return "control: " + flow(pairs)
 
 
@@ -143,7 +145,7 @@ def _dump_quad(mission: Mission) -> list[str]:
         *([f"takeoff: {quad.TAKEOFF.flow({'altitude_m': mission.takeoff_alt_m})}"]
           if mission.takeoff_alt_m is not None else []),
         f"guidance: {QUAD_GUIDANCE.flow(reference)}",
-        _quad_control(mission.quad_law, mission.quad_schedule),
+        _quad_control(mission.quad_law, mission.quad_schedule, mission.control.resynthesis),
         f"waypoints:                    # {', '.join(keys)}, up_m",
         *(_waypoint(replace(wp, up_m=wp.up_m if wp.up_m is not None else 0.0), waypoint, 3)
           for wp in mission.waypoints),

@@ -115,12 +115,16 @@ class CompiledQuadNormal(QuadNormalController):
 
 class CompiledQuadAdaptive(QuadAdaptiveController):
     """:class:`QuadAdaptiveController` with its step compiled (:func:`uvpilot.kernels.quad_control.aftc_step`);
-    its estimator's f_hat and e(k-1) are advanced in place."""
+    its estimator's f_hat and e(k-1) are advanced in place.
+
+    The kernel flies the thesis's design (healthy motors in the design model); once an online re-design
+    for a motor loss is adopted (:meth:`adopt_resynthesis`), whose motor states and trim the kernel does
+    not have, the law steps on the reference's step instead, from the state the kernel left."""
 
     engine = "compiled"
 
-    def __init__(self, design: Any) -> None:
-        super().__init__(design)
+    def __init__(self, design: Any, cache_dir: str | Path | None = None) -> None:
+        super().__init__(design, cache_dir)
         self._lp = kc.limit_params(design.quad)
         self._K_kernel, self._gamma_kernel = _kernel_gain(design.K), _kernel_gain(design.Gamma)
         self._bpe = _kernel_gain(self._bpe)
@@ -156,16 +160,25 @@ class CompiledQuadAdaptive(QuadAdaptiveController):
         if self._flags[1]:
             self._target = self._target_s
 
+    @property
+    def kernel_flies(self) -> bool:
+        """Whether the kernel steps this law: the thesis's design (not a re-design for a motor loss)."""
+        return self._design.effectiveness is None
+
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
+        if not self.kernel_flies:
+            return super().step(dt_s, state, reference)
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
         kc.aftc_step(*self.kernel_arrays(_check_dt(dt_s)), x, r, float(dt_s), o, d)
         self.kernel_done()
+        self._last_reference = r.copy()
         pwm_raw, u_n = d[8:12].copy(), d[4:8].copy()
+        f_hat = d[0:4].copy()
         self._diag = {"pwm_unclipped": pwm_raw, "error": d[12:16].copy(), "integral": d[16:20].copy(),
-                      "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0, "f_hat": d[0:4].copy(),
+                      "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0, "f_hat": f_hat,
                       "u_n": u_n, "u_ad": pwm_raw - u_n, "error_norm": float(d[20]),
-                      "projection_active": bool(d[21])}
+                      "projection_active": bool(d[21]), **self._effectiveness_diag(f_hat)}
         return o[0:4].copy(), dict(self._diag)
 
 
@@ -227,7 +240,7 @@ def _compiled_normal(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerC
 
 
 def _compiled_aftc(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
-    return CompiledQuadAdaptive(design_quad_aftc(quad, cache=cache))
+    return CompiledQuadAdaptive(design_quad_aftc(quad, cache=cache), cache.directory)
 
 
 def _compiled_lpv(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:

@@ -67,12 +67,15 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
 
         None, with nothing done, unless ``plant`` is a :class:`CompiledQuadrotor` that has not crashed, the
         inner law is compiled (and estimates the faults the pipeline reports, if it reports any) and ``trace``
-        has the quadrotor's columns.
+        has the quadrotor's columns; and for a run that may re-design online (``control.resynthesis``), whose
+        step loop (on the compiled inner law) hands the new design over between two steps.
         """
         if (not isinstance(plant, CompiledQuadrotor) or plant.crashed()
                 or type(self.controller) not in COMPILED
                 or tuple(trace.names) != kl.COLUMNS):
             return None
+        if self.resynthesis is not None or not getattr(self.controller, "kernel_flies", True):
+            return None  # a re-design is solved and handed over between two steps: the step loop flies it
         if self.faults.decider.channels and type(self.controller) is not CompiledQuadAdaptive:
             return None  # quad-aftc's report over another law (a fallback): the step-by-step loop decides on NaNs
         nav = plant.nav()

@@ -86,7 +86,8 @@ class QuadrotorKind:
         from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams, QuadGncPipeline
 
         assert settings.reference is not None
-        gnc = QuadGncParams(params, settings.quad_law, settings.reference, cache_dir, settings.quad_schedule)
+        gnc = QuadGncParams(params, settings.quad_law, settings.reference, cache_dir, settings.quad_schedule,
+                            settings.control.resynthesis)
         ctl = make_inner_controller(gnc.law, params, cache_dir, gnc.schedule, engine_of(settings))
         if getattr(ctl, "engine", None) == "compiled":
             return CompiledQuadGncPipeline(gnc, ctl)
@@ -103,7 +104,7 @@ class QuadrotorKind:
         assert settings.reference is not None
         fallback = make_quad_controller(DEFAULT_QUAD_LAW, params)
         gnc = QuadGncPipeline(QuadGncParams(params, settings.quad_law, settings.reference, None,
-                                            settings.quad_schedule), fallback)
+                                            settings.quad_schedule, settings.control.resynthesis), fallback)
         return gnc, DEFAULT_QUAD_LAW
 
     def adopt_design(self, pipeline: Any, params: Any, settings: Any) -> str:

@@ -9,6 +9,19 @@ active) unless the route ends with a landing (then the motors go idle once
 landed), and the command is a :class:`MotorCommand` (four PWM demands) rather
 than steering and throttle.
 
+Online re-synthesis (``control.resynthesis`` with ``quad-aftc``; beyond the thesis): each step feeds
+the least effective motor's estimate (``effectiveness_min`` of the law's diagnostics,
+:func:`uvpilot.control.quad_aftc.motor_effectiveness`) to a
+:class:`~uvpilot.vehicles.resynthesis.ResynthesisTrigger`. One trigger on the least effective motor, not
+one per motor: the re-design is for all four motors at once (a loss on all of them, 4.2.3's scenarios 1a
+and 3, settles on the four within a few steps, and four triggers would make four requests, each
+superseding the last), and the worst motor is the one that bounds what the vehicle can do. When it
+settles, the request designs for every motor below the threshold at its estimate (the least effective
+one at the settled level) and the others healthy; its channel names the motor(s) below the threshold
+(``REAR``, ``FRONT+REAR+LEFT+RIGHT``). A second motor that fails later while the worst one stays settled
+is not re-designed for (the trigger fires again only when the least effective level moves by
+``rearm_change``).
+
 Frames: the NavState is NED; the inner controllers work in the thesis earth
 frame (NWU, z up), reached by :func:`uvpilot.models.quadrotor.from_nav_state`;
 the reference ``[x, y, z, psi]`` is ``[north, -east, up, -yaw]``.
@@ -17,13 +30,15 @@ the reference ``[x, y, z, psi]`` is ``[north, -east, up, -yaw]``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from uvpilot.control.angles import wrap_pi
-from uvpilot.control.quad_tracking import DEFAULT_QUAD_LAW, QuadInnerController, make_quad_controller
+from uvpilot.control.params import ResynthesisParams
+from uvpilot.control.quad_tracking import (DEFAULT_QUAD_LAW, QUAD_RESYNTHESIS_LAWS, QuadInnerController,
+                                           make_quad_controller)
 from uvpilot.fdd.fault_decision import FaultChannel
 from uvpilot.guidance.quad_reference import QuadReference, QuadReferenceParams, QuadRoute
 from uvpilot.guidance.route import Route
@@ -31,6 +46,7 @@ from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams, from_nav_stat
 from uvpilot.models.signals import MotorCommand, NavState
 from uvpilot.vehicles.fault_report import Estimate, FaultReport
 from uvpilot.vehicles.kind import PipelineOutput
+from uvpilot.vehicles.resynthesis import ResynthesisRequest, ResynthesisTrigger
 
 __all__ = ["QuadGncParams", "QuadGncOutput", "QuadGncPipeline", "fault_report"]
 
@@ -42,7 +58,8 @@ class QuadGncParams:
     ``schedule`` is delta = (mass_kg, effectiveness) of a scheduled law (``quad-lpv``),
     known as 4.4.5 assumes: ``control.lpv`` of the mission or config; None: the
     airframe's mass and a full battery. The inner controller gets the state built from
-    the NavState, which is the measurement (noisy when the world has noise).
+    the NavState, which is the measurement (noisy when the world has noise). ``resynthesis``:
+    ``control.resynthesis`` (online re-design of quad-aftc, the module docstring).
     """
 
     airframe: QuadrotorParams
@@ -50,6 +67,12 @@ class QuadGncParams:
     reference: QuadReferenceParams = field(default_factory=QuadReferenceParams)
     cache_dir: str | Path | None = None
     schedule: tuple[float, float] | None = None
+    resynthesis: ResynthesisParams = field(default_factory=ResynthesisParams)
+
+    def __post_init__(self) -> None:
+        if self.resynthesis.enabled and self.law not in QUAD_RESYNTHESIS_LAWS:
+            raise ValueError(f"online re-synthesis re-designs {', '.join(QUAD_RESYNTHESIS_LAWS)}; "
+                             f"control law {self.law} has no re-design")
 
 
 @dataclass(frozen=True)
@@ -105,6 +128,48 @@ class QuadGncPipeline:
         q = params.airframe
         self._last = MotorCommand.idle()
         self._last_pwm = np.full(4, q.pwm_min)
+        rs = params.resynthesis
+        key, channel = getattr(self.controller, "resynthesis_estimate", ("effectiveness_min", "MOTORS"))
+        # the trigger is not reset by a new start or a landing: the fault is the vehicle's, not the route's
+        self.resynthesis = (ResynthesisTrigger(rs.settle_params(), params.law, key, channel, delay_s=rs.delay_s)
+                            if rs.enabled else None)
+        self._resynthesis_request: ResynthesisRequest | None = None
+
+    def take_resynthesis(self) -> ResynthesisRequest | None:
+        """The re-design request of the last step (once), or None."""
+        req, self._resynthesis_request = self._resynthesis_request, None
+        return req
+
+    def adopt_resynthesis(self, request: ResynthesisRequest, design: object) -> None:
+        """The law flies ``design``, solved for ``request``, from the next step (bumplessly: the law's own
+        :meth:`~uvpilot.control.quad_aftc.QuadAdaptiveController.adopt_resynthesis`).
+
+        A pipeline flying another law meanwhile (a start's fallback while its first design is solved)
+        refuses: ValueError, and nothing changes.
+        """
+        adopt = getattr(self.controller, "adopt_resynthesis", None)
+        if adopt is None or getattr(self.controller, "law_name", None) != request.law:
+            raise ValueError(f"the pipeline does not fly {request.law} now: its re-design is not used")
+        adopt(design)
+
+    def _note_resynthesis(self, dt_s: float, t_s: float, cdiag: dict[str, object]) -> None:
+        """Feed the trigger this step's least effective motor; keep the request it makes, if any."""
+        solve_for = getattr(self.controller, "resynthesis_solve", None)
+        trigger = self.resynthesis
+        if trigger is None or solve_for is None or "effectiveness" not in cdiag:
+            return  # a fallback law flies: its diagnostics hold no estimate to re-design from
+        eff = np.asarray(cdiag["effectiveness"], dtype=float)
+        threshold = trigger.detector.params.threshold
+
+        def design_for(level: float) -> object:
+            lam = np.where(eff < threshold, eff, 1.0)
+            lam[int(np.argmin(eff))] = level  # the settled level of the least effective motor
+            return solve_for(lam)
+
+        req = trigger.step(dt_s, t_s, {trigger.key: float(cdiag.get(trigger.key, math.nan))}, design_for)
+        if req is not None:
+            below = [m.upper() for m, v in zip(MOTOR_NAMES, eff) if v < threshold]
+            self._resynthesis_request = replace(req, channel="+".join(below) or trigger.channel)
 
     @property
     def active(self) -> bool:
@@ -205,5 +270,6 @@ class QuadGncPipeline:
         if "f_hat" in cdiag:  # the 4.2 laws' per-motor fault estimate, PWM units (zeros for quad-normal)
             diag.update({f"f_hat_{m}": float(v) for m, v in zip(MOTOR_NAMES, np.asarray(cdiag["f_hat"]))})
         self.faults.step(dt_s, diag)
+        self._note_resynthesis(dt_s, nav.t_s, cdiag)
         return QuadGncOutput(cmd, qg.guidance, True, diag, reference_neu=qg.reference_neu, pwm=self._last_pwm.copy(),
                              vertical_error_m=qg.vertical_error_m)

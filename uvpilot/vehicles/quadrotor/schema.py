@@ -27,7 +27,7 @@ from uvpilot.mission import (
 )
 from uvpilot.models.faults import FAULT_KINDS, FaultSpec
 from uvpilot.models.quadrotor import MOTOR_NAMES, BatteryDrain, ForceDisturbance
-from uvpilot.param_sections import read_quad_control, read_quad_guidance, read_quad_schedule
+from uvpilot.param_sections import read_quad_control, read_quad_guidance, read_quad_resynthesis, read_quad_schedule
 from uvpilot.schema_fields import DEGREES, Field, Record
 from uvpilot.vehicles.kind import VehicleKind
 from uvpilot.yaml_source import Item, Section, YamlMap, describe
@@ -264,6 +264,7 @@ def read_quad_mission(root: Section, source: str, base_dir: Path | None, kind: V
     reference = read_quad_guidance(root)
     law = read_quad_control(root, allow_schedule=True)
     schedule = read_quad_schedule(root)
+    control = ControlParams(resynthesis=read_quad_resynthesis(root))  # a boat's law keys stay their defaults
     to = TAKEOFF.section(root, "takeoff")
     takeoff = None if to is None else TAKEOFF.read_values(to)["altitude_m"]
     waypoints = read_waypoint_list(root, frame, home, altitude=UP_M, what="a quadrotor waypoint")
@@ -274,7 +275,7 @@ def read_quad_mission(root: Section, source: str, base_dir: Path | None, kind: V
                               "after NAV_RETURN_TO_LAUNCH)")
     sim = _read_quad_sim(root)
     return Mission(source=source, kind=kind, vessel=airframe, frame=frame, home=home, speed_mps=speed,
-                   guidance=GuidanceParams(), control=ControlParams(), waypoints=waypoints, sim=sim,
+                   guidance=GuidanceParams(), control=control, waypoints=waypoints, sim=sim,
                    return_to_launch=rtl, airframe=airframe, takeoff_alt_m=takeoff, reference=reference,
                    quad_law=law, land=land, quad_schedule=schedule)
 
@@ -292,7 +293,7 @@ def read_quad_config(root: Section, source: str, base: Path | None, kind: Vehicl
     common = read_service(root, base, kind)
     return ServiceConfig(
         source=source, kind=kind, vessel="",
-        guidance=GuidanceParams(), control=ControlParams(),
+        guidance=GuidanceParams(), control=ControlParams(resynthesis=read_quad_resynthesis(root)),
         default_speed_mps=root.number("speed_mps", gt=0),
         airframe=name, reference=read_quad_guidance(root),
         quad_law=read_quad_control(root, allow_schedule=True), quad_schedule=read_quad_schedule(root),
