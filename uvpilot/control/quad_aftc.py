@@ -160,6 +160,14 @@ class QuadAftcParams:
     fault_lower_pwm, fault_upper_pwm:
         [f_lo, f_hi] of the projection in PWM units: a loss is between none and the whole
         command; a small negative part admits the lumped disturbances of Remark 7.
+    handover_time_constant_s:
+        Online re-synthesis only (not in the thesis): the time constant, s, with which the
+        hand-over offset of :meth:`QuadAdaptiveController.adopt_resynthesis` decays. 0.1 s, ten
+        control periods: on 4.2.3's scenario 3 (all motors at 75 %) the offset was 2e-4 PWM, so it
+        moves the PWM by at most 2e-5 a step, a twenty-fifth of the rate limit's 5e-4; longer
+        hand-overs tracked worse there (position RMS over the 10 s after the switch: 0.044 m at
+        0.1 s, 0.081 m at 1 s, 0.104 m at 3 s, 0.039 m for a hard switch), because the offset drives
+        the target model as well as the plant.
     """
 
     state_scales: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 0.5, 0.5, 0.5, 0.2, 0.2, 0.5,
@@ -174,6 +182,7 @@ class QuadAftcParams:
     adaptation_gain: tuple[float, float, float, float] = (1e-4, 1e-4, 1e-4, 1e-4)
     fault_lower_pwm: float = -0.01
     fault_upper_pwm: float = 0.05
+    handover_time_constant_s: float = 0.1
 
     def __post_init__(self) -> None:
         for name in ("state_scales", "ellipsoid_states"):
@@ -193,6 +202,9 @@ class QuadAftcParams:
             raise ValueError(f"gamma must be finite and > 0, or None, got {self.gamma!r}")
         if not (math.isfinite(self.thrust_error_scale_n) and self.thrust_error_scale_n > 0):
             raise ValueError(f"thrust_error_scale_n must be a finite number > 0, got {self.thrust_error_scale_n!r}")
+        if not (math.isfinite(self.handover_time_constant_s) and self.handover_time_constant_s > 0):
+            raise ValueError(f"handover_time_constant_s must be a finite number > 0 s, "
+                             f"got {self.handover_time_constant_s!r}")
         if not (math.isfinite(self.fault_lower_pwm) and math.isfinite(self.fault_upper_pwm)
                 and self.fault_lower_pwm < self.fault_upper_pwm):
             raise ValueError("need finite fault_lower_pwm < fault_upper_pwm")
@@ -495,8 +507,6 @@ class QuadNormalController(_QuadAftcBase):
 
 #: a motor below this fraction of the hover thrust carries too little for its loss ratio to mean anything
 EFFECTIVENESS_MIN_THRUST_FRACTION = 0.25
-#: K's integral block may be inverted for a bumpless switch below this condition number (else it is not)
-_REBASE_COND_MAX = 1e8
 
 
 def motor_effectiveness(quad: QuadrotorParams, f_hat: ArrayLike, thrust_dev_n: ArrayLike,
@@ -568,6 +578,7 @@ class QuadAdaptiveController(_QuadAftcBase):
         self._phi = np.eye(N_STATES)
         self._gam = np.zeros((N_STATES, 4 + 4 + _L))
         self._last_reference: np.ndarray | None = None
+        self._handover_pwm: np.ndarray | None = None  # the decaying offset of adopt_resynthesis
         super().__init__(design)
 
     @property
@@ -605,6 +616,7 @@ class QuadAdaptiveController(_QuadAftcBase):
         (under a re-design: no loss beyond the design's)."""
         super().reset(state, pwm)
         self._target: np.ndarray | None = None
+        self._handover_pwm = None
         self.estimator.reset()
 
     def _discretize(self, dt_s: float) -> None:
@@ -617,8 +629,17 @@ class QuadAdaptiveController(_QuadAftcBase):
         self._dt_cached = dt_s
 
     def _effectiveness_diag(self, f_hat: np.ndarray) -> dict[str, object]:
-        eff = motor_effectiveness(self._quad, f_hat, self._dF, self._design.effectiveness)
-        return {"effectiveness": eff, "effectiveness_min": float(eff.min())}  # NaN when any is unknown
+        """``effectiveness`` (4,) and its least (NaN when any is unknown); under a re-design also
+        ``lost_thrust_pwm``: the whole estimated loss in the thesis's units (healthy minus delivered thrust,
+        over K_m), ``((1 - lambda) F + K_m lambda f') / K_m``, what f_hat is for the thesis's design."""
+        lam = self._design.effectiveness
+        eff = motor_effectiveness(self._quad, f_hat, self._dF, lam)
+        out: dict[str, object] = {"effectiveness": eff, "effectiveness_min": float(eff.min())}
+        if lam is not None:
+            q = self._quad
+            thrust = q.motor_gain_n * q.hover_pwm + self._dF
+            out["lost_thrust_pwm"] = ((1.0 - lam) * thrust + q.motor_gain_n * lam * f_hat) / q.motor_gain_n
+        return out
 
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One control step: PWM (4,) and diagnostics.
@@ -637,6 +658,9 @@ class QuadAdaptiveController(_QuadAftcBase):
         f_hat, ediag = self.estimator.step(dt_s, -e)  # (144): the estimator's error is s - s_hat
         s_ref = _reference_state(r)
         r_target = d.K @ (self._delivered_target(f_hat) - s_ref) - self._bpe @ f_hat  # r(t) of (151)
+        if self._handover_pwm is not None:  # a re-design's hand-over (adopt_resynthesis), target and plant alike
+            r_target = r_target + self._handover_pwm
+            self._handover_pwm = self._handover_pwm * math.exp(-dt_s / d.params.handover_time_constant_s)
         du = r_target - d.Gamma @ e  # (152)
         pwm_raw = d.trim_pwm + du
         pwm, sat, rate_sat = limit_pwm(self._quad, pwm_raw, self._pwm, dt_s)
@@ -676,7 +700,8 @@ class QuadAdaptiveController(_QuadAftcBase):
             raise ValueError("the law has not stepped: it has no target model yet")
         d, f = self._design, self.estimator.estimate
         s_ref = _reference_state(np.asarray(reference, dtype=float))
-        return d.trim_pwm + d.K @ (self._delivered_target(f) - s_ref) - self._bpe @ f - d.Gamma @ np.asarray(error)
+        u = d.trim_pwm + d.K @ (self._delivered_target(f) - s_ref) - self._bpe @ f - d.Gamma @ np.asarray(error)
+        return u if self._handover_pwm is None else u + self._handover_pwm
 
     @property
     def last_error(self) -> np.ndarray | None:
@@ -703,16 +728,21 @@ class QuadAdaptiveController(_QuadAftcBase):
           ``f_n = (f_o - l_n F^ / K_m) / lambda_n``: the residual loss relative to the new model
           (``l_n = 1 - lambda_n``), and the compensation ``-B_a^+ E_a f = f`` of (152) with the trim
           ``u_hover / lambda_n`` is the PWM that makes up the whole loss;
-        * (152) with the new K, Gamma and trim then differs from the old command only through the gain
-          change acting on the target; the target's (and the plant's, so that e is unchanged) integral
-          states xi of (122) absorb it: ``K_n,xi dxi = u_o - u_n`` at the last step's error and reference
-          (:meth:`command_at`), so the command is unchanged at the switch instant. At the next step it
-          differs from the old law's by the gain differences acting on one step's change of e, the
-          reference and f_hat alone, and in a settled hover (e = 0, f_hat constant) not at all: then
-          ``u = u_hover / lambda_n + f_n`` makes the thrust the old ``u_hover + f_o`` made.
+        * (152) with the new K, Gamma and trim then differs from the old command by
+          ``du = u_o - u_n`` (:meth:`command_at` at the last step's error and reference): the new gain's
+          different answer to the transient the target model is in, ``(K_n - K_o)(s^ - D f^ - s_ref)``, and the
+          error feedback's ``(Gamma_n - Gamma_o) e``; in a settled hover (e = 0, the target at the reference,
+          f^ constant) it is 0, since then ``u_hover / lambda_n + f_n`` makes the thrust ``u_hover + f_o`` made.
+          ``du`` is added to the target input r of (151) (so to the target model and the plant alike, and e
+          does not see it) and decays as ``exp(-t / tau)``, tau = ``params.handover_time_constant_s``: the
+          command is unchanged at the switch instant; at the next step it differs from the old law's by the
+          gain differences acting on one step's change of the error, the reference and f^ (and by
+          ``du (1 - exp(-dt / tau))``); no lasting offset remains. (Absorbing du in the integral states xi
+          instead, as the 4.4 laws' retarget does, leaves it in them: K's z integral gain is soft (item 87),
+          so a 2e-4 PWM du took a 0.8 m s shift of xi_z, which the vehicle then flew off as a 0.35 m sag on
+          scenario 3.)
 
-        Where ``K_n,xi`` is singular (condition number above 1e8) the integrals stay as they are. Before the
-        law's first step the new design simply takes over.
+        Before the law's first step the new design simply takes over.
         """
         new = new_design
         if not isinstance(new, QuadAftcDesign):
@@ -741,16 +771,10 @@ class QuadAdaptiveController(_QuadAftcBase):
             e_n[_F0:] *= lam_n / lam_o
             delivered = target.copy()
             delivered[_F0:] -= km * lam_n * f_n
-            s_ref = _reference_state(r)
-            u_n = new.trim_pwm + new.K @ (delivered - s_ref) - bpe @ f_n - new.Gamma @ e_n
-            k_xi = new.K[:, :_L]
-            shift = np.zeros(_L)
-            if np.linalg.cond(k_xi) <= _REBASE_COND_MAX:
-                shift = np.linalg.solve(k_xi, u_o - u_n)
-            target[:_L] += shift
+            u_n = new.trim_pwm + new.K @ (delivered - _reference_state(r)) - bpe @ f_n - new.Gamma @ e_n
             estimator._f = f_n
             estimator._e_prev = -e_n
             self._target = target
-            self._xi = self._xi + shift
+            self._handover_pwm = u_o - u_n
         self.estimator, self._bpe, self._design = estimator, bpe, new
         self._dt_cached = None  # the ZOH of (141) is the new model's

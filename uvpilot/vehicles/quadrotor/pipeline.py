@@ -267,8 +267,10 @@ class QuadGncPipeline:
         rate = np.asarray(cdiag.get("rate_saturated", np.zeros(4)), dtype=bool)
         diag = {"nav_valid": 1.0, "saturated": float(sat.any()), "rate_saturated": float(rate.any()),
                 "lead_m": qg.guidance.lookahead_m}
-        if "f_hat" in cdiag:  # the 4.2 laws' per-motor fault estimate, PWM units (zeros for quad-normal)
-            diag.update({f"f_hat_{m}": float(v) for m, v in zip(MOTOR_NAMES, np.asarray(cdiag["f_hat"]))})
+        if "f_hat" in cdiag:  # the 4.2 laws' per-motor fault estimate, PWM units (zeros for quad-normal);
+            # after an online re-design, the whole loss (the design's and the law's residual estimate)
+            lost = cdiag.get("lost_thrust_pwm", cdiag["f_hat"])
+            diag.update({f"f_hat_{m}": float(v) for m, v in zip(MOTOR_NAMES, np.asarray(lost))})
         self.faults.step(dt_s, diag)
         self._note_resynthesis(dt_s, nav.t_s, cdiag)
         return QuadGncOutput(cmd, qg.guidance, True, diag, reference_neu=qg.reference_neu, pwm=self._last_pwm.copy(),
