@@ -51,11 +51,19 @@ def quad():  # type: ignore[no-untyped-def]
     return load_airframe("thesis-4.1")
 
 
-def _fly(rs: ResynthesisParams | None, engine: str = "compiled", faults: bool = True) -> SimRun:
+def _fly(rs: ResynthesisParams | None, engine: str = "compiled", faults: bool = True,
+         seen: dict[str, np.ndarray] | None = None) -> SimRun:
+    """Scenario 3 in process; ``seen`` gets the last step's law f_hat and the pipeline's reported loss."""
     m = load_mission(SCENARIO_3)
     sim = dataclasses.replace(m.sim, engine=engine, faults=m.sim.faults if faults else ())
     control = m.control if rs is None else dataclasses.replace(m.control, resynthesis=rs)
-    return run_mission(dataclasses.replace(m, sim=sim, control=control))
+
+    def observe(plant, gnc, out) -> None:  # type: ignore[no-untyped-def]
+        if seen is not None and "f_hat_front" in out.diag:
+            seen["law_f_hat"] = gnc.controller.fault_estimate
+            seen["reported"] = np.array([out.diag[f"f_hat_{k}"] for k in ("front", "rear", "left", "right")])
+
+    return run_mission(dataclasses.replace(m, sim=sim, control=control), observe=observe if seen is not None else None)
 
 
 def _position_error_m(run: SimRun) -> tuple[np.ndarray, np.ndarray]:
@@ -145,8 +153,18 @@ def test_the_law_refuses_a_design_that_is_not_its_redesign_and_changes_nothing(q
 
 
 @pytest.mark.parametrize("engine", ["compiled", "reference"])
-def test_a_settled_loss_on_all_motors_is_redesigned_once_and_the_hover_after_it_is_no_worse(engine: str) -> None:
-    on, off = _fly(RS, engine), _fly(None, engine)
+def test_a_settled_loss_on_all_motors_is_redesigned_once_into_the_model(engine: str) -> None:
+    """Once: the least effective estimate stays at its level after the re-design. The loss is then in the
+    design model: the law's own f_hat (the residual beyond lambda) is under a tenth of the loss it estimated
+    before (lambda is within 0.02 of the true 0.75, so the residual is at most 0.02 F / (K_m lambda) =
+    0.001 PWM against 0.25 F / K_m = 0.0095), while the pipeline still reports the whole loss (the
+    thesis's f_hat units: FTC telemetry and the failsafe read it). The hover after the switch is about
+    as good as without: the adaptive law makes up the loss either way; the re-design changes how the
+    gain answers what is left of the transient (measured: 0.0264 m RMS against 0.0278 m from the switch on;
+    with the 2.9 s delay of a cold worker 0.0228 against 0.0224, benchmarks/bench_quad_resynthesis.py)."""
+    seen_on: dict[str, np.ndarray] = {}
+    seen_off: dict[str, np.ndarray] = {}
+    on, off = _fly(RS, engine, seen=seen_on), _fly(None, engine, seen=seen_off)
     assert on.summary.completed and off.summary.completed and off.resyntheses == []
     [event] = on.resyntheses  # once: the least effective estimate stays at its level after the re-design
     req = event.request
@@ -164,7 +182,11 @@ def test_a_settled_loss_on_all_motors_is_redesigned_once_and_the_hover_after_it_
     t, err_on = _position_error_m(on)
     _, err_off = _position_error_m(off)
     after = t >= t_sw
-    assert np.sqrt(np.mean(err_on[after] ** 2)) <= np.sqrt(np.mean(err_off[after] ** 2))
+    assert np.sqrt(np.mean(err_on[after] ** 2)) <= 1.1 * np.sqrt(np.mean(err_off[after] ** 2))
+    whole = seen_off["law_f_hat"]  # the thesis's design estimates the whole loss: 0.25 F / K_m
+    np.testing.assert_allclose(whole, 0.25 * load_airframe("thesis-4.1").hover_pwm / 0.75, rtol=0.05)
+    assert np.abs(seen_on["law_f_hat"]).max() < 0.1 * whole.min()
+    np.testing.assert_allclose(seen_on["reported"], whole, rtol=0.05)
 
 
 def test_a_healthy_flight_never_redesigns_and_flies_as_without() -> None:
