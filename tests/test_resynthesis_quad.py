@@ -161,7 +161,7 @@ def test_a_settled_loss_on_all_motors_is_redesigned_once_into_the_model(engine: 
     thesis's f_hat units: FTC telemetry and the failsafe read it). The hover after the switch is about
     as good as without: the adaptive law makes up the loss either way; the re-design changes how the
     gain answers what is left of the transient (measured: 0.0264 m RMS against 0.0278 m from the switch on;
-    with the 2.9 s delay of a cold worker 0.0228 against 0.0224, benchmarks/bench_quad_resynthesis.py)."""
+    with the 3.2 s delay of a cold worker 0.0222 against 0.0219, benchmarks/bench_quad_resynthesis.py)."""
     seen_on: dict[str, np.ndarray] = {}
     seen_off: dict[str, np.ndarray] = {}
     on, off = _fly(RS, engine, seen=seen_on), _fly(None, engine, seen=seen_off)

@@ -165,7 +165,7 @@ class QuadAftcParams:
         hand-over offset of :meth:`QuadAdaptiveController.adopt_resynthesis` decays. 0.1 s, ten
         control periods: on 4.2.3's scenario 3 (all motors at 75 %) the offset was 2e-4 PWM, so it
         moves the PWM by at most 2e-5 a step, a twenty-fifth of the rate limit's 5e-4; longer
-        hand-overs tracked worse there (position RMS over the 10 s after the switch: 0.044 m at
+        hand-overs tracked worse there (position RMS over the 10 s after a switch at the settled step: 0.044 m at
         0.1 s, 0.081 m at 1 s, 0.104 m at 3 s, 0.039 m for a hard switch), because the offset drives
         the target model as well as the plant.
     """
