@@ -202,7 +202,8 @@ def test_the_switch_keeps_the_command_and_moves_it_by_one_steps_change_of_the_mi
     the unclipped PWM then differs from the old law's by the change over that one step of the mismatch a
     hard switch would make (du at k+1 less du at k), which is small against du itself: the mismatch is the
     gain change acting on the target model's transient, which moves on the scale of seconds, not of one
-    0.01 s step."""
+    0.01 s step (measured: 1.6e-6 PWM against a hard switch's 2.1e-4). A second re-design from the first
+    keeps the command too, and moves f_hat as the re-basing says."""
     m = load_mission(SCENARIO_3)
     m = dataclasses.replace(m, control=dataclasses.replace(m.control, resynthesis=RS))
     kind = m.kind
@@ -235,6 +236,23 @@ def test_the_switch_keeps_the_command_and_moves_it_by_one_steps_change_of_the_mi
     np.testing.assert_allclose(pwm["new"] - pwm["hard"], offset, rtol=0, atol=1e-15)
     assert np.abs(offset).max() > 1e-5  # the switch has something to hide: 2e-4 PWM, 0.5 % of the hover PWM
     assert jump.max() <= 0.1 * hard_jump.max()
+    # a second re-design from the first (lambda_o != 1: the re-basing goes through the healthy thrust)
+    for _ in range(50):
+        out = gnc.step(nav, plant.dt_s)
+        plant.step(out.command)
+        nav = plant.nav()
+    second = req.solve.func(*req.solve.args, effectiveness=(0.7, 0.7, 0.7, 0.7))
+    law = gnc.controller
+    r, u_before = law._last_reference, law.command_at(law.last_error, law._last_reference)
+    f_before, lam_o, q = law.fault_estimate, law.design.effectiveness, law.design.quad
+    healthy_pwm = (law._target[16:] + q.motor_gain_n * q.hover_pwm) / lam_o / q.motor_gain_n  # F^ / K_m
+    gnc.adopt_resynthesis(req, second)
+    np.testing.assert_allclose(law.command_at(law.last_error, r), u_before, rtol=0, atol=1e-15)
+    # the delivered thrust is kept: lambda_n F^ - K_m lambda_n f_n = lambda_o F^ - K_m lambda_o f_o, so f moves by
+    # (lambda_n - lambda_o) (F^ / K_m - f_o) / lambda_n: about -0.058 * (0.038 - 0.0004) / 0.7 = -0.0031 PWM
+    expected = (0.7 - lam_o) * (healthy_pwm - f_before) / 0.7
+    np.testing.assert_allclose(law.fault_estimate - f_before, expected, rtol=1e-9, atol=1e-15)
+    assert np.all((expected > -0.0035) & (expected < -0.0025))
 
 
 def test_control_resynthesis_in_a_quadrotor_mission_and_config() -> None:
