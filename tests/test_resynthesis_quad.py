@@ -189,6 +189,20 @@ def test_a_settled_loss_on_all_motors_is_redesigned_once_into_the_model(engine: 
     np.testing.assert_allclose(seen_on["reported"], whole, rtol=0.05)
 
 
+def test_a_loss_on_one_motor_redesigns_for_that_motor_alone() -> None:
+    """Scenario 2 (the rear motor at 70 % from 20 s, sensor noise, a 1 N gust at 40-50 s): the request names
+    REAR, designs it at its settled level (true 0.7) and the three motors whose estimates stay above the
+    threshold as healthy (1 exactly)."""
+    m = load_mission(ROOT / "missions/thesis/quad-4.2-scenario2.yaml")
+    run = run_mission(dataclasses.replace(m, control=dataclasses.replace(m.control, resynthesis=RS)))
+    assert run.summary.completed
+    [event] = run.resyntheses
+    assert (event.request.channel, event.error) == ("REAR", None)
+    lam = np.array(event.request.solve.keywords["effectiveness"])
+    assert lam[[0, 2, 3]].tolist() == [1.0, 1.0, 1.0] and lam[1] == event.request.effectiveness
+    assert abs(lam[1] - 0.7) <= 0.02
+
+
 def test_a_healthy_flight_never_redesigns_and_flies_as_without() -> None:
     on, off = _fly(RS, faults=False), _fly(None, faults=False)
     assert on.resyntheses == [] and on.summary.completed
