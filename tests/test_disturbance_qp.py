@@ -92,7 +92,11 @@ def test_yaw_rate_constraint_binds(model):
     tight = _qp(am, yaw_limit=D(19.0)).solve(x, D(20.0), w)
     free = _qp(am, constrained=False).solve(x, D(20.0), w)
     assert tight.u_ad < free.u_ad - D(1.0)
-    assert "solved" in tight.status
+    assert tight.status in ("free, yaw rate on bound", "free, yaw rate slack")
+    # the predicted yaw rate with the added input sits on F (or beyond it by the reported slack)
+    c0 = _qp(am, yaw_limit=D(19.0)).predicted_constrained_state(x, D(20.0), w)
+    c1 = _qp(am, yaw_limit=D(19.0)).input_effect
+    assert abs(c0 + c1 * tight.u_ad) == pytest.approx(D(19.0) + tight.slack, abs=1e-12)
 
 
 def test_warm_start_and_repeatability(model):

@@ -1,4 +1,4 @@
-"""Disturbance-compensating input by a small QP, (80)-(82), solved with OSQP.
+"""Disturbance-compensating input by a small QP, (80)-(82), solved exactly.
 
 The added input u_ad of (62) is the solution of
 
@@ -25,6 +25,12 @@ disturbance (the unmatched-disturbance compensation of Yang, Chen, Li 2011). (81
 yaw-rate selector S of (91), so it does not involve u_ad; we apply S to the state
 predicted h ahead instead, and soften it with a slack s so that the QP is always
 feasible (the slack is reported).
+
+The QP has two variables (u_ad and the slack) and is solved in closed form by
+:func:`uvpilot.control.exact_qp.solve_slack_qp` (our choice of solver; the thesis names
+none): the answer is the exact KKT point, not an iterate good to a tolerance, so a
+compiled twin reproduces it. The per-step sums are written out term by term in a fixed
+order for the same reason.
 """
 
 from __future__ import annotations
@@ -34,8 +40,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sparse
 
+from uvpilot.control.exact_qp import solve_slack_qp
 from uvpilot.errors import SynthesisError
 from uvpilot.models.discretisation import zoh
 
@@ -82,7 +88,11 @@ class DisturbanceQpParams:
 
 @dataclass(frozen=True)
 class QpResult:
-    """u_ad, the soft-constraint slack, the solver status and whether the box was empty."""
+    """u_ad, the soft-constraint slack, the active set in words and whether the box was empty.
+
+    ``status`` is ``"unconstrained"`` for Controller-4's least squares, otherwise the active
+    set of :class:`uvpilot.control.exact_qp.SlackQpSolution` (``"free, yaw rate inside"``, ...).
+    """
 
     u_ad: float
     slack: float
@@ -153,38 +163,22 @@ class DisturbanceQp:
         self._s_phi = S @ phi
         self._s_gu = float(S @ gam[:, 0])
         self._s_gw = S @ gam[:, 1:]
-        self._solver = None
-        if params.constrained:
-            self._setup_osqp()
+        # (80) per step: (nb2 + rho) u_ad^2 + lin u_ad with lin = 2 nb^T ng w, written per channel
+        self._quad = float(self._nb @ self._nb) + params.regularization
+        self._lin_w = tuple(float(2.0 * (self._nb @ self._ng[:, j])) for j in range(q))
         self._last = QpResult(0.0, 0.0, "not run", False)
-
-    def _setup_osqp(self) -> None:
-        import osqp
-
-        p = self._params
-        nb2 = float(self._nb @ self._nb)
-        Pm = sparse.csc_matrix(np.array([[2.0 * (nb2 + p.regularization), 0.0], [0.0, 2.0 * p.slack_weight]]))
-        c1 = self._s_gu
-        Am = sparse.csc_matrix(np.array([
-            [1.0, 0.0],    # amplitude and rate box on u_ad
-            [0.0, 1.0],    # s >= 0
-            [c1, -1.0],    # S x+ - s <= F
-            [-c1, -1.0],   # -S x+ - s <= F
-        ]))
-        self._solver = osqp.OSQP()
-        inf = np.inf
-        self._solver.setup(P=Pm, q=np.zeros(2), A=Am, l=np.array([-1.0, 0.0, -inf, -inf]),
-                           u=np.array([1.0, inf, 0.0, 0.0]), verbose=False, warm_starting=True,
-                           polishing=True, eps_abs=1e-8, eps_rel=1e-8, max_iter=4000)
 
     @property
     def params(self) -> DisturbanceQpParams:
         return self._params
 
+    @property
+    def input_effect(self) -> float:
+        """c1 of the exact solve: S Gamma_u, the change of the predicted constrained state per unit u_ad."""
+        return self._s_gu
+
     def reset(self) -> None:
-        """Forget the warm start and the last result."""
-        if self._solver is not None:
-            self._setup_osqp()
+        """Forget the last result (the solve itself keeps no state)."""
         self._last = QpResult(0.0, 0.0, "not run", False)
 
     def equilibrium(self, w_estimate: np.ndarray) -> np.ndarray:
@@ -210,32 +204,32 @@ class DisturbanceQp:
         wv = np.asarray(w_estimate, dtype=float).reshape(-1)
         if not (np.all(np.isfinite(xv)) and np.all(np.isfinite(wv)) and math.isfinite(u_normal)):
             raise ValueError("disturbance QP got a non-finite state, command or estimate")
-        nb2 = float(self._nb @ self._nb)
-        lin = 2.0 * float(self._nb @ (self._ng @ wv))
+        lin = 0.0
+        for j, g in enumerate(self._lin_w):
+            lin += g * float(wv[j])
         p = self._params
         if not p.constrained:
-            u = -lin / (2.0 * (nb2 + p.regularization))
+            u = -lin / (2.0 * self._quad)
             self._last = QpResult(u, 0.0, "unconstrained", False)
             return self._last
         lo, hi = self.box(u_normal, float(xv[self._iu]))
         empty = lo > hi
         if empty:  # the rate window and the amplitude box do not meet: stay as close as allowed
             lo = hi = 0.5 * (lo + hi)
-        c0 = float(self._s_phi @ xv + self._s_gu * u_normal + self._s_gw @ wv)
-        F = p.state_limit
-        self._solver.update(q=np.array([lin, p.slack_weight]),
-                            l=np.array([lo, 0.0, -np.inf, -np.inf]),
-                            u=np.array([hi, np.inf, F - c0, F + c0]))
-        res = self._solver.solve(raise_error=False)
-        status = str(res.info.status)
-        if res.x is None or not np.all(np.isfinite(res.x)) or "solved" not in status:
-            # keep the command inside the box even if OSQP failed
-            u = min(max(0.0, lo), hi)
-            self._last = QpResult(u, 0.0, status, empty)
-            return self._last
-        u = min(max(float(res.x[0]), lo), hi)
-        self._last = QpResult(u, max(float(res.x[1]), 0.0), status, empty)
+        c0 = self.predicted_constrained_state(xv, u_normal, wv)
+        sol = solve_slack_qp(self._quad, lin, p.slack_weight, p.slack_weight, c0, self._s_gu, p.state_limit, lo, hi)
+        self._last = QpResult(sol.u, sol.slack, sol.status, empty)
         return self._last
+
+    def predicted_constrained_state(self, x: np.ndarray, u_normal: float, w_estimate: np.ndarray) -> float:
+        """S x(t+h) with u_ad = 0: S Phi x + S Gamma_u u + S Gamma_w w, summed term by term in index order."""
+        c0 = 0.0
+        for i in range(self._s_phi.shape[0]):
+            c0 += float(self._s_phi[i]) * float(x[i])
+        c0 += self._s_gu * u_normal
+        for j in range(self._s_gw.shape[0]):
+            c0 += float(self._s_gw[j]) * float(w_estimate[j])
+        return c0
 
     def diagnostics(self) -> Mapping[str, object]:
         r = self._last

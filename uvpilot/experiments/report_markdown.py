@@ -31,8 +31,9 @@ from uvpilot.experiments.report_verdict import VERDICTS, section_counts, with_ve
 __all__ = ["VERSIONED", "MD_COLUMNS", "QuotedFigure", "installed_versions", "row_key",
            "write_markdown", "read_markdown", "quoted_figures", "check_quoted"]
 
-#: the distributions whose versions decide the numbers: array maths, the LMI and QP solvers, the YAML reader
-VERSIONED = ("numpy", "scipy", "cvxpy", "cvxopt", "clarabel", "scs", "osqp", "PyYAML")
+#: the distributions whose versions decide the numbers: array maths, the LMI solvers, the YAML reader (the QP
+#: (80)-(82) is solved in closed form, uvpilot.control.exact_qp)
+VERSIONED = ("numpy", "scipy", "cvxpy", "cvxopt", "clarabel", "scs", "PyYAML")
 #: the columns of each section's table (the section is the table's heading); ``note``: the row's own note,
 #: else the verdict's reason (uvpilot.experiments.report_verdict)
 MD_COLUMNS = ("scenario", "metric", "controller", "thesis", "ours", "verdict", "note")
