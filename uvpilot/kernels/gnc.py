@@ -1,6 +1,6 @@
 """One USV GNC step of :meth:`uvpilot.vehicles.usv.pipeline.GncPipeline.step` with the los-heading law
-(:func:`gnc_step`), the adaptive-ftc law (:func:`aftc_gnc_step`) or a 4.4 law, lpv-ftc or lpv-lqr
-(:func:`lpv_gnc_step`): the path follower
+(:func:`gnc_step`), the adaptive-ftc law (:func:`aftc_gnc_step`), a 4.4 law, lpv-ftc or lpv-lqr
+(:func:`lpv_gnc_step`), or a 3.2 law, sf-controller-1..5 (:func:`sf_gnc_step`): the path follower
 (:mod:`uvpilot.kernels.follower`), the speed override, the heading law and surge PI, and the
 allocation, in one call.
 
@@ -20,12 +20,14 @@ from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import control as kc
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import lpv_ftc as kl
+from uvpilot.kernels import sf_control as ksf
 
-__all__ = ["gnc_step", "aftc_gnc_step", "lpv_gnc_step", "N_OUT"]
+__all__ = ["gnc_step", "aftc_gnc_step", "lpv_gnc_step", "sf_gnc_step", "N_OUT"]
 
 #: the heading law of a step: the los-heading cascade (:func:`gnc_step`), adaptive-ftc (:func:`aftc_gnc_step`),
-#: or the 4.4 surge-steering law of lpv-ftc and lpv-lqr (:func:`lpv_gnc_step`, which commands the surge force too)
-LOS_HEADING, ADAPTIVE_FTC, LPV_FTC = 0, 1, 2
+#: the 4.4 surge-steering law of lpv-ftc and lpv-lqr (:func:`lpv_gnc_step`, which commands the surge force too),
+#: or a 3.2 Serret-Frenet rudder law (:func:`sf_gnc_step`)
+LOS_HEADING, ADAPTIVE_FTC, LPV_FTC, SF_CONTROL = 0, 1, 2, 3
 
 P_OVERRIDE, P_OVERRIDE_BASE, P_PROGRAMMED = range(3)
 N_STATE = 3
@@ -171,6 +173,37 @@ def lpv_gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.nda
     o[O_STEERING] = steering
     o[O_THROTTLE] = throttle
     kl.report_step(det_p, det_s, rep_s, dt_s, lpv_d)
+    return status
+
+
+@njit(cache=True)
+def sf_gnc_step(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coef: np.ndarray,
+                radius: np.ndarray, target_of_piece: np.ndarray, speed_of_piece: np.ndarray, need: np.ndarray,
+                sradius: np.ndarray, last_index: np.ndarray, station_speed: np.ndarray, station_p: np.ndarray,
+                law: int, law_p: np.ndarray, look_p: np.ndarray, switch_p: np.ndarray, min_speed_mps: float,
+                ctrl_p: np.ndarray, s: np.ndarray, fol_s: np.ndarray, law_s: np.ndarray, ctrl_s: np.ndarray,
+                sf_p: np.ndarray, sf_s: np.ndarray, sf_d: np.ndarray, t_s: float, dt_s: float, north_m: float,
+                east_m: float, vn_mps: float, ve_mps: float, yaw_rad: float, yaw_rate_rad_s: float, o: np.ndarray,
+                reached: np.ndarray) -> int:
+    """:func:`gnc_step` with a 3.2 law (:func:`uvpilot.kernels.sf_control.sf_step`, diagnostics into ``sf_d``) in
+    place of the heading cascade: it steers from the cross-track error and the path angle (0 and the station's
+    bearing while keeping station, as the reference's guidance output gives them); the surge PI as ever.
+    A diverged correction gain (``sf_d[D_DIVERGED]``) returns before the surge PI and the allocation."""
+    status, speed_cmd = _guide(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
+                               sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,
+                               min_speed_mps, s, fol_s, law_s, t_s, dt_s, north_m, east_m, vn_mps, ve_mps, yaw_rad,
+                               o, reached)
+    if status == kf.FINISHED:
+        return status
+    if status == kf.COASTING:
+        kc.control_reset(ctrl_s)
+        ksf.sf_reset(sf_p, sf_s)
+        return status
+    xtrack = o[kf.G_EPS] if status == kf.FOLLOWING else 0.0
+    tau_r = ksf.sf_step(sf_p, sf_s, dt_s, xtrack, o[kf.G_GAMMA], yaw_rad, yaw_rate_rad_s, vn_mps, ve_mps, sf_d)
+    if sf_d[ksf.D_DIVERGED] != 0.0:
+        return status
+    _drive(ctrl_p, ctrl_s, dt_s, vn_mps, ve_mps, yaw_rad, speed_cmd, tau_r, o)
     return status
 
 

@@ -1,10 +1,11 @@
 """The compiled twin of :class:`uvpilot.vehicles.usv.pipeline.GncPipeline` for the los-heading, adaptive-ftc,
-lpv-ftc and lpv-lqr laws.
+lpv-ftc, lpv-lqr and sf-controller-1..5 laws.
 
 :class:`CompiledGncPipeline` has the reference's public interface and flies the same numbers: each
 step is one call of :func:`uvpilot.kernels.gnc.gnc_step` (path, LOS law, lookahead, switching,
 heading cascade or the adaptive-ftc law with its fault detection, surge PI, allocation; or
-:func:`~uvpilot.kernels.gnc.lpv_gnc_step` for a 4.4 law with its estimators and fault decisions) over flat
+:func:`~uvpilot.kernels.gnc.lpv_gnc_step` for a 4.4 law with its estimators and fault decisions, or
+:func:`~uvpilot.kernels.gnc.sf_gnc_step` for a 3.2 law with its observer and QP) over flat
 state packed when a route starts; adaptive-ftc's designs (K, F, P) and the 4.4 laws' (vertex gains, box,
 observer gains) are the reference controller's. A 4.4 law's online re-design
 (``control.resynthesis``) is watched and handed over here as the reference pipeline does it; the
@@ -32,15 +33,17 @@ from uvpilot.guidance.follower import GuidanceOutput
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.switching import along_track_distance
-from uvpilot.control.params import ControlParams
+from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
 from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import control as kc
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import los as klos
 from uvpilot.kernels import lpv_ftc as kl
+from uvpilot.kernels import sf_control as ksf
 from uvpilot.kernels.path import PackedRoute
 from uvpilot.control.angles import wrap_pi
+from uvpilot.errors import SynthesisError
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 from uvpilot.vehicles.usv.pipeline import GncOutput, GncParams, GncPipeline
@@ -64,7 +67,7 @@ _LAW_DIAG = {
 
 #: the control laws with a compiled twin, and their heading law's kernel
 _HEADING_LAWS = {"los-heading": kg.LOS_HEADING, "adaptive-ftc": kg.ADAPTIVE_FTC, "lpv-ftc": kg.LPV_FTC,
-                 "lpv-lqr": kg.LPV_FTC}
+                 "lpv-lqr": kg.LPV_FTC, **{law: kg.SF_CONTROL for law in SF_CONTROL_LAWS}}
 
 
 def compiled_pipeline_refusal(params: GncParams) -> str | None:
@@ -90,10 +93,11 @@ class CompiledGncOutput:
     ``nav_valid``, ``diag``, ``tau_u_n``, ``tau_r_nm``; ``guidance`` and ``diag`` are built when first read."""
 
     __slots__ = ("command", "nav_valid", "tau_u_n", "tau_r_nm", "_values", "_reached", "_law", "_status",
-                 "_guidance", "_diag", "_aftc", "_lpv")
+                 "_guidance", "_diag", "_aftc", "_lpv", "_sf")
 
     def __init__(self, command: ActuatorCommand, values: list[float], reached: tuple[int, ...], law: int,
-                 status: int, aftc: list[float] | None = None, lpv: list[float] | None = None) -> None:
+                 status: int, aftc: list[float] | None = None, lpv: list[float] | None = None,
+                 sf: list[float] | None = None) -> None:
         self.command = command
         self.nav_valid = True
         self.tau_u_n = values[kg.O_TAU_U]
@@ -106,6 +110,7 @@ class CompiledGncOutput:
         self._diag: dict[str, float] | None = None
         self._aftc = aftc  # the adaptive-ftc law's diagnostics (ka.DIAG_KEYS order), None for los-heading
         self._lpv = lpv  # a 4.4 law's (kl.DIAG_KEYS order), None for the others
+        self._sf = sf  # a 3.2 law's (ksf.DIAG_KEYS order), None for the others
 
     @property
     def guidance(self) -> GuidanceOutput:
@@ -141,6 +146,9 @@ class CompiledGncOutput:
                 self._diag = {"nav_valid": 1.0}
             elif self._lpv is not None:
                 self._diag = {"nav_valid": 1.0, **dict(zip(kl.DIAG_KEYS, self._lpv))}
+            elif self._sf is not None:
+                speed = {k: o[kg.O_CONTROL + i] for i, k in enumerate(kc.DIAG_KEYS) if i >= kc.CD_SPEED_ERROR}
+                self._diag = {"nav_valid": 1.0, **dict(zip(ksf.DIAG_KEYS, self._sf)), **speed}
             elif self._aftc is not None:
                 a = self._aftc
                 if a[ka.D_INPUT_VALID] == 0.0:  # the law's mapping for an input it could not use
@@ -174,6 +182,7 @@ class CompiledGncPipeline:
         self._aftc_d = np.zeros(ka.N_DIAG)
         self._det_p, self._det_s = self._decider()
         self._lpv_setup()
+        self._sf_setup()
         self._pack_params()
         # the states live end to end in one array (the packed step's), each name a view of its part
         self._states, self._state_starts = kg.pack_segments(
@@ -224,6 +233,26 @@ class CompiledGncPipeline:
         trigger = self._reference.resynthesis
         if trigger is not None:
             self._rs_index = kl.DIAG_KEYS.index(trigger.key)
+
+    def _sf_setup(self) -> None:
+        """A 3.2 law's state (its numbers are packed per step length, :meth:`_sf_params`) and the disturbance
+        estimates its fault report gives (NaN until a step ran)."""
+        self._sf_p = np.full(ksf.N_PARAMS, math.nan)
+        self._sf_s = ksf.sf_state()
+        self._sf_d = np.zeros(ksf.N_DIAG)
+        self._sf_estimates = (math.nan, math.nan)
+        if self._heading_law == kg.SF_CONTROL:
+            names = [e.key for e in self._reference.faults.estimates]
+            if names != ["sf_w_hat_yaw", "sf_w_hat_sway"]:
+                raise ValueError(f"the compiled 3.2 pipeline reports sf_w_hat_yaw and sf_w_hat_sway, not {names}")
+            self._sf_p = ksf.sf_params(self._reference.controller, None)
+            ksf.sf_reset(self._sf_p, self._sf_s)
+
+    def _sf_params(self, dt_s: float) -> np.ndarray:
+        """A 3.2 law's numbers for ``dt_s`` (the observer's transition over it; packed again only when dt changes)."""
+        if self._sf_p[ksf.SP_DT] != dt_s:
+            self._sf_p = ksf.sf_params(self._reference.controller, dt_s)
+        return self._sf_p
 
     def _load_law_gains(self) -> None:
         """The reference law's vertex gains and box (lower corner, then upper; empty for a fixed gain)."""
@@ -276,6 +305,8 @@ class CompiledGncPipeline:
         if self._heading_law == kg.ADAPTIVE_FTC:
             self._aftc_s[:] = 0.0
             self._aftc_s[ka.S_F_HAT] = self._reference.controller.heading.estimator.estimate[0]
+        if self._heading_law == kg.SF_CONTROL:
+            ksf.sf_reset(self._sf_p, self._sf_s)
 
     def _pack_params(self) -> None:
         p = self._reference.params
@@ -380,6 +411,7 @@ class CompiledGncPipeline:
         kf.start_route(self._fol_s, layout.start_station)
         klos.law_reset(self._law_p, self._law_s)
         self._reset_law()
+        self._sf_estimates = (math.nan, math.nan)  # FaultReport.reset
         ka.decider_reset(self._det_s)
         if self._heading_law == kg.LPV_FTC:
             kl.report_reset(self._lpv_det_s, self._lpv_rep_s)
@@ -434,6 +466,8 @@ class CompiledGncPipeline:
         if self._delegate or self._heading_law == kg.LOS_HEADING:
             return self._reference.fault_estimates()
         report = self._reference.faults
+        if self._heading_law == kg.SF_CONTROL:  # estimates only, no channel to decide on
+            return {e.name: v for e, v in zip(report.estimates, self._sf_estimates)}
         if self._heading_law == kg.LPV_FTC:  # FaultReport.values: the estimates, then each channel's flags
             ds, rs = self._lpv_det_s, self._lpv_rep_s
             out = {e.name: float(v) for e, v in zip(report.estimates, (ds[0, ka.DS_ESTIMATE], ds[1, ka.DS_ESTIMATE],
@@ -459,6 +493,7 @@ class CompiledGncPipeline:
         if not (math.isfinite(dt_s) and dt_s > 0.0):
             raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
         o = self._out
+        sf: list[float] | None = None
         if self._heading_law == kg.ADAPTIVE_FTC:
             status = kg.aftc_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
                                       r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
@@ -482,6 +517,21 @@ class CompiledGncPipeline:
             lpv = None if status == kf.COASTING or status == kf.FINISHED else self._lpv_d.tolist()
             if lpv is not None and self._reference.resynthesis is not None:
                 self._note_resynthesis(dt_s, nav.t_s, lpv[self._rs_index])
+        elif self._heading_law == kg.SF_CONTROL:
+            status = kg.sf_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                                    r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
+                                    self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
+                                    self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s,
+                                    self._sf_params(dt_s), self._sf_s, self._sf_d, nav.t_s, dt_s, nav.north_m,
+                                    nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o,
+                                    self._reached)
+            aftc = lpv = None
+            if status != kf.COASTING and status != kf.FINISHED:
+                if self._sf_d[ksf.D_DIVERGED] != 0.0:
+                    raise SynthesisError("the correction gain L0 of (75) diverged; lower the adaptation gain or "
+                                         "raise the observer rate")
+                sf = self._sf_d[:len(ksf.DIAG_KEYS)].tolist()
+                self._sf_estimates = (sf[ksf.D_W_YAW], sf[ksf.D_W_SWAY])
         else:
             ints, floats = self._call or self._packed_call(r)
             status = kg.gnc_step_packed(ints, floats, self._states, self._state_starts, nav.t_s, dt_s, nav.north_m,
@@ -502,7 +552,7 @@ class CompiledGncPipeline:
             return GncOutput(self._last, g, True, {"nav_valid": 1.0}, tau_u_n=0.0, tau_r_nm=0.0)
         cmd = ActuatorCommand(values[kg.O_STEERING], values[kg.O_THROTTLE])
         self._last = cmd
-        return CompiledGncOutput(cmd, values, reached, self._law, status, aftc, lpv)
+        return CompiledGncOutput(cmd, values, reached, self._law, status, aftc, lpv, sf)
 
     def _note_resynthesis(self, dt_s: float, t_s: float, estimate: float) -> None:
         """:meth:`GncPipeline._note_resynthesis` on the law's watched estimate of this step."""
@@ -536,7 +586,9 @@ class CompiledGncPipeline:
         if kernel_state is None or tuple(trace.names) != usv_loop.COLUMNS:
             return None
         if self._heading_law == kg.LPV_FTC and (probe is not None or self._reference.resynthesis is not None):
-            return None  # a 4.4 law's estimates are no probe column, and a re-design is solved between two steps
+            return None
+        if self._heading_law == kg.SF_CONTROL:
+            return None  # the whole-run kernel has no 3.2 law: the run steps the compiled pipeline instead  # a 4.4 law's estimates are no probe column, and a re-design is solved between two steps
         self.start(route, plant.nav())
         r = self._packed
         if self._delegate or r is None:
