@@ -41,9 +41,9 @@ MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 NOT_COMPILED = {
     "thesis/aftc-scenario1.yaml": ("disturbances", None),
     "thesis/aftc-scenario2.yaml": ("disturbances", None),
-    "thesis/sf-scenario1.yaml": ("disturbances", "sf-controller-3"),
-    "thesis/sf-scenario2.yaml": ("disturbances", "sf-controller-3"),
-    "thesis/sf-scenario3.yaml": ("disturbances", "sf-controller-3"),
+    "thesis/sf-scenario1.yaml": ("disturbances", None),
+    "thesis/sf-scenario2.yaml": ("disturbances", None),
+    "thesis/sf-scenario3.yaml": ("disturbances", None),
 }
 
 

@@ -8,8 +8,10 @@ under the command. A finished route ends the run after its row. The rows are in 
 order (the USV's :data:`uvpilot.sitl.trace.TRACE_COLUMNS`); the path points reached go into
 ``reached_log`` as (row, point) pairs, from which the caller rebuilds the waypoints reached.
 
-The heading law is the los-heading cascade, adaptive-ftc or a 4.4 law (lpv-ftc, lpv-lqr: its arrays ``lpv_*``
-of :mod:`uvpilot.kernels.lpv_ftc`) (``heading_law``, :mod:`uvpilot.kernels.gnc`),
+The heading law is the los-heading cascade, adaptive-ftc, a 4.4 law (lpv-ftc, lpv-lqr: its arrays ``lpv_*``
+of :mod:`uvpilot.kernels.lpv_ftc`) or a 3.2 law (sf-controller-1..5: ``sf_*`` of :mod:`uvpilot.kernels.sf_control`;
+a diverged correction gain ends the run after its row, with ``sf_d[D_DIVERGED]`` set) (``heading_law``,
+:mod:`uvpilot.kernels.gnc`),
 the plant's model ``3dof`` or ``lpv-178`` (``dynamics``, :mod:`uvpilot.kernels.usv_plant`). With
 ``probe_rows`` of one row per trace row, each step also records what a campaign observer
 (:class:`uvpilot.campaign.metrics.CaseProbe`) reads after the pipeline's step: :data:`PROBE_COLUMNS` (the
@@ -27,6 +29,7 @@ from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import lpv_ftc as klpv
+from uvpilot.kernels import sf_control as ksf
 from uvpilot.kernels import usv_plant as kp
 
 __all__ = ["COLUMNS", "PROBE_COLUMNS", "fly"]
@@ -63,7 +66,7 @@ def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coe
         fol_s: np.ndarray, law_s: np.ndarray, ctrl_s: np.ndarray, heading_law: int, aftc_p: np.ndarray,
         aftc_s: np.ndarray, det_p: np.ndarray, det_s: np.ndarray, lpv_p: np.ndarray, lpv_kv: np.ndarray,
         lpv_box: np.ndarray, lpv_ko: np.ndarray, lpv_s: np.ndarray, lpv_det_p: np.ndarray, lpv_det_s: np.ndarray,
-        lpv_rep_s: np.ndarray, last_cmd: np.ndarray,
+        lpv_rep_s: np.ndarray, sf_p: np.ndarray, sf_s: np.ndarray, sf_d: np.ndarray, last_cmd: np.ndarray,
         dynamics: int, vp: np.ndarray, lp: np.ndarray, payload: np.ndarray, z: np.ndarray, x: np.ndarray,
         rudder_p: np.ndarray, rudder_s: np.ndarray, rudder_f: np.ndarray, thrust_p: np.ndarray, thrust_s: np.ndarray,
         thrust_f: np.ndarray, current_ne: np.ndarray, step_index: int, dt_ms: int, substeps: int, n_steps: int,
@@ -116,6 +119,13 @@ def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coe
                                          switch_p, min_speed_mps, ctrl_p, pipe_s, fol_s, law_s, lpv_p, lpv_kv,
                                          lpv_box, lpv_ko, lpv_s, lpv_d, lpv_det_p, lpv_det_s, lpv_rep_s, nav[0], dt_s,
                                          nav[1], nav[2], nav[3], nav[4], nav[5], nav[6], o, reached)
+            elif heading_law == kg.SF_CONTROL:
+                status = kg.sf_gnc_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece,
+                                        need, sradius, last_index, station_speed, station_p, law, law_p, look_p,
+                                        switch_p, min_speed_mps, ctrl_p, pipe_s, fol_s, law_s, ctrl_s, sf_p, sf_s,
+                                        sf_d, nav[0], dt_s, nav[1], nav[2], nav[3], nav[4], nav[5], nav[6], o, reached)
+                if sf_d[ksf.D_DIVERGED] != 0.0 and status != kf.FINISHED and status != kf.COASTING:
+                    return n_rows, n_reached, step_index, False
             else:
                 status = kg.gnc_step(kind, pts, chords, lengths, coef, radius, target_of_piece, speed_of_piece, need,
                                      sradius, last_index, station_speed, station_p, law, law_p, look_p, switch_p,

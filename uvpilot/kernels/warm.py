@@ -37,7 +37,7 @@ def kernels_loaded() -> bool:
     from uvpilot.kernels import usv_loop
     from uvpilot.kernels import usv_plant as kp
 
-    entries = (kg.gnc_step, kg.aftc_gnc_step, kg.lpv_gnc_step, kp.plant_step, kp.lpv_plant_step, kp.nav_values,
+    entries = (kg.gnc_step, kg.aftc_gnc_step, kg.lpv_gnc_step, kg.sf_gnc_step, kp.plant_step, kp.lpv_plant_step, kp.nav_values,
                usv_loop.fly)
     return all(getattr(k, "signatures", None) for k in entries)
 
@@ -165,11 +165,35 @@ def _lpv_law() -> tuple:
     return lpv_p, laws, np.zeros((8, 3, 3)), lpv_s, det_p, det_s, rep_s
 
 
+def _sf_law() -> tuple:
+    """A 3.2 law's made-up parameters (constrained, with the time-varying observer and the QP) and reset state:
+    (sf_p, sf_s)."""
+    from uvpilot.kernels import sf_control as ksf
+
+    p = np.zeros(ksf.N_PARAMS)
+    p[:ksf.SM_K] = [0.02, 0.6, 0.35, 0.12, 1.0, 1.0, 1.0, 1.0, 1.0, 1.6, 1.0, 1.0, 0.35, -0.6, 0.6, 1.0, 0.1, 0.2,
+                    1e4, 0.35, 0.05, 0.6, 0.35, 1.0, 1.0, 5.0]
+    p[ksf.SM_K:ksf.SM_K + 6] = [0.1, -1.0, -2.0, -1.0, -0.5, 0.0]
+    for off, m in ((ksf.SM_PHI, np.eye(6)), (ksf.SM_GAM, 0.02 * np.eye(6)), (ksf.SM_L, -np.eye(6)),
+                   (ksf.SM_AL, -2.0 * np.eye(6))):
+        p[off:off + 36] = m.ravel()
+    p[ksf.SM_B + 5] = 1.0
+    p[ksf.SM_G + 6], p[ksf.SM_G + 9] = 1.0, 1.0
+    p[ksf.SM_H + 3], p[ksf.SM_H + 10] = 0.25, 0.25
+    p[ksf.SM_GAMMA], p[ksf.SM_GAMMA + 3] = 1.0, 1.0
+    p[ksf.SM_LO:ksf.SM_LO + 2], p[ksf.SM_HI:ksf.SM_HI + 2] = -0.5, 0.5
+    p[ksf.SM_S_PHI + 3] = 1.0
+    s = ksf.sf_state()
+    ksf.sf_reset(p, s)
+    return p, s
+
+
 def warm_gnc_kernels() -> None:
     """The GNC step (:func:`uvpilot.kernels.gnc.gnc_step`, and :func:`~uvpilot.kernels.gnc.gnc_step_packed`
     that the pipeline calls) of each path kind and law, the adaptive-ftc step
     (:func:`~uvpilot.kernels.gnc.aftc_gnc_step`), the 4.4 laws' step (:func:`~uvpilot.kernels.gnc.lpv_gnc_step`,
-    scheduled and fixed gain) and the resets a route start calls: what a daemon's compiled pipeline steps."""
+    scheduled and fixed gain), the 3.2 laws' step (:func:`~uvpilot.kernels.gnc.sf_gnc_step`) and the resets a route
+    start calls: what a daemon's compiled pipeline steps."""
     from uvpilot.kernels import control as kc
     from uvpilot.kernels import follower as kf
     from uvpilot.kernels import gnc as kg
@@ -217,6 +241,14 @@ def warm_gnc_kernels() -> None:
                         lpv_s.copy(), np.zeros(kl.N_DIAG), det_p2, det_s2.copy(), rep_s.copy(), 0.02, 0.02, 1.0, 0.5,
                         1.0, 0.1, 0.1, 0.0, out, reached)
     kl.report_reset(det_s2, rep_s)
+    from uvpilot.kernels import sf_control as ksf
+
+    sf_p, sf_s = _sf_law()
+    for _ in range(2):  # the second step runs the observer's propagation and (75)
+        kg.sf_gnc_step(HERMITE, pts, chords, lengths, coef, radius, targets, speeds, need, sradius, last_index,
+                       station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
+                       np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(), sf_p,
+                       sf_s, np.zeros(ksf.N_DIAG), 0.02, 0.02, 1.0, 0.5, 1.0, 0.1, 0.1, 0.0, out, reached)
 
 
 def warm_plant_kernels() -> None:
@@ -238,12 +270,13 @@ def warm_plant_kernels() -> None:
 
 def warm_loop_kernel() -> None:
     """The whole-run kernel (:func:`uvpilot.kernels.usv_loop.fly`) that ``uvpilot sim`` calls once, for each
-    heading law and plant it flies, with and without probe rows."""
+    heading law and plant it flies (the 3.2 laws on the 3-DOF plant), with and without probe rows."""
     from uvpilot.kernels import control as kc
     from uvpilot.kernels import follower as kf
     from uvpilot.kernels import gnc as kg
     from uvpilot.kernels import los as klos
     from uvpilot.kernels import usv_loop
+    from uvpilot.kernels import sf_control as ksf
     from uvpilot.kernels import usv_plant as kp
     from uvpilot.kernels.path import HERMITE
 
@@ -253,8 +286,9 @@ def warm_loop_kernel() -> None:
     lp, payload, z = _lpv()
     aftc_p, aftc_s, det_p, det_s = _aftc()
     lpv_p, laws, ko, lpv_s, det_p2, det_s2, rep_s = _lpv_law()
+    sf_p, sf_s = _sf_law()
     for heading_law, dynamics in ((kg.LOS_HEADING, kp.DYNAMICS_3DOF), (kg.ADAPTIVE_FTC, kp.DYNAMICS_LPV),
-                                  (kg.LPV_FTC, kp.DYNAMICS_LPV)):
+                                  (kg.LPV_FTC, kp.DYNAMICS_LPV), (kg.SF_CONTROL, kp.DYNAMICS_3DOF)):
         rows = np.empty((3, len(usv_loop.COLUMNS)))
         for probe_rows in (np.empty((3, len(usv_loop.PROBE_COLUMNS))), np.empty((0, len(usv_loop.PROBE_COLUMNS)))):
             reached_log = np.zeros((8, 2))
@@ -262,7 +296,8 @@ def warm_loop_kernel() -> None:
                          station_speed, station_p, klos.ALOS, law_p, look_p, switch_p, 0.05, ctrl_p,
                          np.full(kg.N_STATE, math.nan), np.zeros(kf.N_STATE), klos.law_state(), kc.control_state(),
                          heading_law, aftc_p, aftc_s.copy(), det_p, det_s.copy(), lpv_p, laws[0][0], laws[0][1], ko,
-                         lpv_s.copy(), det_p2, det_s2.copy(), rep_s.copy(), np.zeros(2), dynamics, vp, lp,
+                         lpv_s.copy(), det_p2, det_s2.copy(), rep_s.copy(), sf_p, sf_s.copy(), np.zeros(ksf.N_DIAG),
+                         np.zeros(2), dynamics, vp, lp,
                          payload, z.copy(), np.zeros(kp.N_STATE), act_p, act_s.copy(), faults.copy(), act_p.copy(),
                          act_s.copy(), faults.copy(), current, 0, 20, 2, 2, rows, probe_rows, reached_log, work)
 

@@ -586,9 +586,9 @@ class CompiledGncPipeline:
         if kernel_state is None or tuple(trace.names) != usv_loop.COLUMNS:
             return None
         if self._heading_law == kg.LPV_FTC and (probe is not None or self._reference.resynthesis is not None):
-            return None
-        if self._heading_law == kg.SF_CONTROL:
-            return None  # the whole-run kernel has no 3.2 law: the run steps the compiled pipeline instead  # a 4.4 law's estimates are no probe column, and a re-design is solved between two steps
+            return None  # a 4.4 law's estimates are no probe column, and a re-design is solved between two steps
+        if self._heading_law == kg.SF_CONTROL and probe is not None:
+            return None  # nor are a 3.2 law's
         self.start(route, plant.nav())
         r = self._packed
         if self._delegate or r is None:
@@ -600,14 +600,22 @@ class CompiledGncPipeline:
         last = np.array([self._last.steering, self._last.throttle])
         aftc_p = self._aftc_params(plant.dt_s) if self._heading_law == kg.ADAPTIVE_FTC else self._aftc_p
         lpv = self._lpv_arrays()
+        sf_p = self._sf_params(plant.dt_s) if self._heading_law == kg.SF_CONTROL else self._sf_p
+        self._sf_d[:] = math.nan  # a law step writes every entry: NaN left in D_U_C is no step of a 3.2 law
         n, n_reached, step_index, completed = usv_loop.fly(
             r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece, r.speed_of_piece, r.need,
             r.sradius, r.last_index, r.station_speed, self._station_p, self._law, self._law_p, self._look_p,
             self._switch_p, self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s,
-            self._heading_law, aftc_p, self._aftc_s, self._det_p, self._det_s, *lpv, last,
+            self._heading_law, aftc_p, self._aftc_s, self._det_p, self._det_s, *lpv, sf_p, self._sf_s, self._sf_d, last,
             *kernel_state(), n_steps, rows, probe_rows, reached_log, np.zeros((5, 6)))
         plant.step_index = step_index
         trace.append_rows(rows[:n])
+        if self._heading_law == kg.SF_CONTROL:
+            if self._sf_d[ksf.D_DIVERGED] == 1.0:  # the run ended on that step
+                raise SynthesisError("the correction gain L0 of (75) diverged; lower the adaptation gain or raise "
+                                     "the observer rate")
+            if not math.isnan(self._sf_d[ksf.D_U_C]):
+                self._sf_estimates = (float(self._sf_d[ksf.D_W_YAW]), float(self._sf_d[ksf.D_W_SWAY]))
         if probe is not None:
             columns = {"t_s": rows[:n, usv_loop.T_S], **{k: probe_rows[:n, i] for i, k in
                                                           enumerate(usv_loop.PROBE_COLUMNS)}}

@@ -17,7 +17,8 @@ def _loaded(part: str) -> bool:
     dispatchers keep what they loaded): then nothing can compile, and the cache need not be looked at."""
     from uvpilot.kernels import control, fw_loop, gnc, los, usv_loop, usv_plant
 
-    kernels = {"gnc": (gnc.gnc_step, gnc.gnc_step_packed, gnc.aftc_gnc_step, los.law_reset, control.control_reset),
+    kernels = {"gnc": (gnc.gnc_step, gnc.gnc_step_packed, gnc.aftc_gnc_step, gnc.sf_gnc_step, los.law_reset,
+                       control.control_reset),
                "plant": (usv_plant.plant_step, usv_plant.lpv_plant_step, usv_plant.nav_values),
                "loop": (usv_loop.fly,), "fixedwing-loop": (fw_loop.fly,)}
     names = tuple(n for n in WARM_PARTS if n != "all") if part == "all" else (part,)
