@@ -62,6 +62,10 @@ def _usv_missions() -> list[str]:
     return names
 
 
+#: shipped missions that by design do not complete: at the thesis's amplitude the 3.2 vessel cannot hold the
+#: line on the physical model (docs/thesis-deviations.md item 35, missions/thesis/sf-scenario1.yaml)
+UNFINISHED = {"thesis/sf-scenario1.yaml", "thesis/sf-scenario2.yaml", "thesis/sf-scenario3.yaml"}
+
 USV_MISSIONS = _usv_missions()
 COMPILED = [m for m in USV_MISSIONS if m not in NOT_COMPILED]
 #: missions with one compiled part, flown step by step beside its reference twin
@@ -97,7 +101,7 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
     assert ref.reached_at_s == com.reached_at_s
     untimed = {"wall_time_s": 0.0, "real_time_factor": 0.0}
     assert replace(ref.summary, **untimed) == replace(com.summary, **untimed)
-    assert com.summary.completed
+    assert com.summary.completed == (name not in UNFINISHED)
 
 
 @pytest.mark.parametrize("name", sorted(NOT_COMPILED))
@@ -228,12 +232,16 @@ def test_a_non_finite_navigation_state_holds_the_last_command(alos_mission) -> N
     assert (a.command, a.nav_valid, a.diag) == (b.command, b.nav_valid, b.diag) and not b.nav_valid
 
 
-def test_compiled_pipeline_refuses_another_law_and_the_factory_falls_back() -> None:
+def test_every_usv_control_law_has_a_compiled_twin() -> None:
+    from uvpilot.control.tracking import CONTROLLERS
+
     vessel = load_vessel("thesis-3.2")
+    for law in CONTROLLERS:
+        gnc = GncParams(vessel=vessel, control=ControlParams(law=law, heading=HeadingControlParams()))
+        assert compiled_pipeline_refusal(gnc) is None, law
     gnc = GncParams(vessel=vessel, control=ControlParams(law="sf-controller-3", heading=HeadingControlParams()))
-    with pytest.raises(ValueError, match="sf-controller-3"):
-        CompiledGncPipeline(gnc)
-    assert type(make_usv_pipeline(gnc)) is GncPipeline
+    assert type(make_usv_pipeline(gnc)) is CompiledGncPipeline
+    assert type(make_usv_pipeline(gnc, "reference")) is GncPipeline
 
 
 def test_the_per_step_twin_flies_a_whole_mission_as_the_reference(alos_mission) -> None:
