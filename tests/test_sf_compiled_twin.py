@@ -220,3 +220,23 @@ def test_without_a_disturbance_the_whole_run_kernel_flies_a_3_2_law_as_the_refer
         assert w == {"DST_YAW": 0.0, "DST_SWAY": 0.0}  # no estimator: the law reports zeros
     else:
         assert all(math.isfinite(v) for v in w.values())
+
+
+def test_the_kernels_qp_is_the_closed_form_to_the_bit() -> None:
+    """:func:`uvpilot.kernels.sf_control.slack_qp` against :func:`uvpilot.control.exact_qp.solve_slack_qp` on random
+    instances of every active set (a box of width 0 among them, and c1 = 0): the same u, slack and codes."""
+    from uvpilot.control.exact_qp import solve_slack_qp
+
+    rng = np.random.default_rng(12)
+    seen = set()
+    for _ in range(2000):
+        a = 10.0 ** rng.uniform(-2.0, 1.0)
+        args = (a, rng.uniform(-2.0, 2.0) * a, 10.0 ** rng.uniform(0.0, 4.0), 10.0 ** rng.uniform(-2.0, 4.0),
+                rng.uniform(-0.6, 0.6), 0.0 if rng.random() < 0.05 else rng.uniform(-1.0, 1.0),
+                rng.uniform(0.05, 0.4))
+        lo = rng.uniform(-1.5, 0.5)
+        hi = lo if rng.random() < 0.05 else lo + rng.uniform(0.0, 2.0)
+        ref = solve_slack_qp(*args, lo, hi)
+        assert ksf.slack_qp(*args, lo, hi) == (ref.u, ref.slack, ref.box_code, ref.yaw_code)
+        seen.add((ref.box_code, ref.yaw_code))
+    assert {b for b, _ in seen} == {0, 1, 2, 3} and {y for _, y in seen} == {0, 1, 2}
