@@ -5,8 +5,10 @@ For a shipped Serret-Frenet mission (thesis 3.2.5, by default scenario 1) with e
 the GNC step alone (median and p99: the measurement, the rudder estimate, the integral, the normal input and its
 holds, the disturbance observer, the equilibrium and the exact QP, the path follower, the surge PI and the
 allocation) and ``uvpilot sim``'s in-process loop per step with its real-time factor. The missions' sway
-disturbance has no compiled plant, so both engines fly the reference plant (SimulatedUsv): the loop's gain is the
-GNC step's alone. Each figure is the median over the repeats. Printed, never asserted: shared machines are noisy.
+disturbance has no compiled plant, so both engines fly the reference plant (SimulatedUsv) there: the loop's gain
+is the GNC step's alone. The same mission without its disturbance ("calm") shows ``uvpilot sim`` on the whole-run
+kernel (compiled plant and pipeline in one call) beside the reference. Each figure is the median over the repeats.
+Printed, never asserted: shared machines are noisy.
 
 Run with `.venv/bin/python benchmarks/bench_sf_kernels.py` (the kernels compile on the first run).
 """
@@ -14,6 +16,7 @@ Run with `.venv/bin/python benchmarks/bench_sf_kernels.py` (the kernels compile 
 from __future__ import annotations
 
 import argparse
+import logging
 import statistics
 import sys
 import time
@@ -56,6 +59,14 @@ def gnc_step_times_us(mission, engine: str, steps: int) -> np.ndarray:
     return out
 
 
+def sim_us_per_step(mission, engine: str, repeats: int) -> tuple[float, float]:
+    """``uvpilot sim`` on ``engine``: (us per step, real-time factor), medians over the repeats."""
+    m = replace(mission, sim=replace(mission.sim, engine=engine))
+    runs = [run_mission(m) for _ in range(repeats)]
+    return (statistics.median(r.summary.wall_time_s / len(r.trace) * 1e6 for r in runs),
+            statistics.median(r.summary.real_time_factor for r in runs))
+
+
 def bench(mission, repeats: int, steps: int) -> dict[str, tuple[float, float, float, float]]:
     """Per engine: (GNC step median us, p99 us, uvpilot sim us/step, real-time factor)."""
     out = {}
@@ -65,15 +76,13 @@ def bench(mission, repeats: int, steps: int) -> dict[str, tuple[float, float, fl
             t = gnc_step_times_us(mission, engine, steps)
             meds.append(float(np.median(t)))
             p99s.append(float(np.percentile(t, 99)))
-        m = replace(mission, sim=replace(mission.sim, engine=engine))
-        runs = [run_mission(m) for _ in range(repeats)]
-        sim_us = statistics.median(r.summary.wall_time_s / len(r.trace) * 1e6 for r in runs)
-        rtf = statistics.median(r.summary.real_time_factor for r in runs)
+        sim_us, rtf = sim_us_per_step(mission, engine, repeats)
         out[engine] = (statistics.median(meds), statistics.median(p99s), sim_us, rtf)
     return out
 
 
 def main() -> int:
+    logging.getLogger("uvpilot").setLevel(logging.ERROR)  # the reference plant's fall-back warning, every run
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--steps", type=int, default=10_000, help="GNC steps timed per repeat (at most the mission's)")
@@ -93,6 +102,10 @@ def main() -> int:
         ref, com = res["reference"], res["compiled"]
         print(f"  compiled / reference: GNC step median x{ref[0] / com[0]:.1f}, uvpilot sim per step "
               f"x{ref[2] / com[2]:.1f}")
+        calm = replace(mission, sim=replace(mission.sim, disturbances=()))
+        (ref_us, ref_rtf), (com_us, com_rtf) = (sim_us_per_step(calm, e, args.repeats) for e in PIPELINES)
+        print(f"  calm: uvpilot sim reference {ref_us:7.2f} us/step (x{ref_rtf:.0f} real time), compiled whole run "
+              f"{com_us:7.2f} us/step (x{com_rtf:.0f}): x{ref_us / com_us:.1f}")
     return 0
 
 
