@@ -337,7 +337,8 @@ class CompiledGncPipeline:
 
     @property
     def controller(self) -> Any:
-        """The reference's controller; for a 4.4 law with the kernel's present state written into it."""
+        """The reference's controller; for a 4.4 law with the kernel's present state written into it (a 3.2 law's
+        state lives in the kernel only: its reference controller stays as it was built)."""
         if self._heading_law == kg.LPV_FTC and not self._delegate:
             self._sync_reference_law()
         return self._reference.controller
