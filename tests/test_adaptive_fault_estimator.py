@@ -48,6 +48,27 @@ def test_converges_on_scalar_error_system():
     assert f_hat == pytest.approx(f_true, abs=1e-3)
 
 
+def test_a_restarted_estimator_steps_on_as_the_one_it_continues():
+    # a re-based re-design carries f_hat and e(k-1) over: the next step keeps the derivative term
+    est = make()
+    est.step(0.1, np.array([0.2, 0.1]))
+    other = make()
+    assert other.last_error is None
+    other.restart(est.estimate, est.last_error)
+    np.testing.assert_array_equal(other.last_error, [0.2, 0.1])
+    f_a, _ = est.step(0.1, np.array([0.4, 0.1]))
+    f_b, _ = other.step(0.1, np.array([0.4, 0.1]))
+    assert f_b[0] == f_a[0] == pytest.approx(0.04 + 0.06 + 0.1)  # the two steps of test_one_step_is_166_integrated
+
+
+def test_restart_projects_the_estimate_and_refuses_a_bad_error():
+    est = make(lo=-0.2, hi=0.2)
+    est.restart([0.7], [0.0, 0.0])
+    assert est.estimate[0] == 0.2 and est.project([-3.0])[0] == -0.2
+    with pytest.raises(ValueError, match="2 finite numbers"):
+        est.restart([0.1], [math.nan, 0.0])
+
+
 def test_reset_clips_initial_estimate():
     est = make(lo=-0.2, hi=0.2)
     est.reset(5.0)

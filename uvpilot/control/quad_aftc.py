@@ -706,8 +706,8 @@ class QuadAdaptiveController(_QuadAftcBase):
     @property
     def last_error(self) -> np.ndarray | None:
         """e = s_hat - s of the last step, in this design's coordinates (None before the first step)."""
-        e_prev = self.estimator._e_prev
-        return None if e_prev is None else -np.asarray(e_prev, dtype=float)
+        e_prev = self.estimator.last_error
+        return None if e_prev is None else -e_prev
 
     def adopt_resynthesis(self, new_design: object) -> None:
         """Fly ``new_design`` (a :class:`QuadAftcDesign` for effectiveness lambda_n) from the next step, bumplessly.
@@ -757,23 +757,22 @@ class QuadAdaptiveController(_QuadAftcBase):
         lam_n = new.effectiveness
         estimator = _estimator_for(new)
         bpe = _rigid_body_bpe(new)
-        e_prev = self.estimator._e_prev
+        e_prev = self.estimator.last_error
         if self._target is not None and e_prev is not None and self._last_reference is not None:
-            e_o, r = -np.asarray(e_prev, dtype=float), self._last_reference
+            e_o, r = -e_prev, self._last_reference
             u_o = self.command_at(e_o, r)
             f_o = self.estimator.estimate
             target = self._target.copy()
             g_o = target[_F0:]
             g_n = lam_n * ((g_o + f_h) / lam_o) - f_h
-            f_n = np.clip((g_n - g_o + km * lam_o * f_o) / (km * lam_n), estimator._lo, estimator._hi)
+            f_n = estimator.project((g_n - g_o + km * lam_o * f_o) / (km * lam_n))
             target[_F0:] = g_n
             e_n = e_o.copy()
             e_n[_F0:] *= lam_n / lam_o
             delivered = target.copy()
             delivered[_F0:] -= km * lam_n * f_n
             u_n = new.trim_pwm + new.K @ (delivered - _reference_state(r)) - bpe @ f_n - new.Gamma @ e_n
-            estimator._f = f_n
-            estimator._e_prev = -e_n
+            estimator.restart(f_n, -e_n)
             self._target = target
             self._handover_pwm = u_o - u_n
         self.estimator, self._bpe, self._design = estimator, bpe, new

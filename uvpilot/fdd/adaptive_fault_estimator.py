@@ -30,11 +30,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["AdaptiveFaultEstimatorParams", "AdaptiveFaultEstimator"]
 
 
-def _per_channel(name: str, value: float | Sequence[float], n: int) -> np.ndarray:
+def _per_channel(name: str, value: float | Sequence[float] | ArrayLike, n: int) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(value, dtype=float))
     if arr.size == 1:
         arr = np.full(n, float(arr[0]))
@@ -126,6 +127,24 @@ class AdaptiveFaultEstimator:
     def estimate(self) -> np.ndarray:
         """f_hat, a copy."""
         return self._f.copy()
+
+    @property
+    def last_error(self) -> np.ndarray | None:
+        """e(k-1), the error of the last step (None after a reset), a copy."""
+        return None if self._e_prev is None else self._e_prev.copy()
+
+    def project(self, f: ArrayLike) -> np.ndarray:
+        """``f`` (one value per fault) clipped to the projection interval [f_lo_i, f_hi_i] of (166)."""
+        return np.clip(_per_channel("f", f, self.n_fault), self._lo, self._hi)
+
+    def restart(self, estimate: ArrayLike, last_error: ArrayLike) -> None:
+        """Go on from f_hat = ``estimate`` (projected) and e(k-1) = ``last_error``, as if it had stepped there:
+        an estimator carried over to another model (a re-based re-design) keeps its derivative term."""
+        e = np.asarray(last_error, dtype=float).reshape(-1)
+        if e.shape != (self.n_error,) or not np.all(np.isfinite(e)):
+            raise ValueError(f"last_error must be {self.n_error} finite numbers, got {last_error!r}")
+        self._f = self.project(estimate)
+        self._e_prev = e.copy()
 
     def reset(self, f0: float | Sequence[float] | None = None) -> None:
         """Start from f_hat = f0 (0 by default, clipped to the interval); forget e(k-1)."""
