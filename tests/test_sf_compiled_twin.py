@@ -3,8 +3,8 @@
 
 Every shipped Serret-Frenet mission with each of the five laws of Table 3.3, on both engines: the whole run's
 trace (every column within 1e-12; the plant is the reference's on both, as the missions' sway disturbance has no
-compiled plant), and the same missions step for step: the command to the bit, every diagnostic and the
-disturbance telemetry within 1e-12. The kernel's observer products go through the same BLAS calls as numpy's and
+compiled plant) and, step for step in the same two runs (their observer), the command to the bit, every
+diagnostic and the disturbance telemetry within 1e-12. The kernel's observer products go through the same BLAS calls as numpy's and
 its QP is the closed form line by line, so in practice every number is bit-equal; 1e-12 is above the last place
 of any of them (rad, m, N m) and far below any physical meaning. Then the fallbacks: a NaN navigation state in
 the middle of a run (both hold the last command and leave the law alone), and a NaN measurement reaching the
@@ -59,20 +59,6 @@ def test_the_list_is_every_shipped_sf_mission() -> None:
     assert _shipped_sf_missions() == SF_MISSIONS
 
 
-@pytest.mark.parametrize("law", SF_CONTROL_LAWS)
-@pytest.mark.parametrize("name", SF_MISSIONS)
-def test_a_3_2_mission_flies_the_same_trace_on_both_engines(name: str, law: str) -> None:
-    ref = run_mission(_mission(name, law, "reference"))
-    com = run_mission(_mission(name, law, "compiled"))
-    assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 5000
-    for column in ref.trace.names:
-        a, b = ref.trace.column(column), com.trace.column(column)
-        assert np.array_equal(np.isnan(a), np.isnan(b)), column
-        both = ~np.isnan(a)
-        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= TOL, column
-    assert ref.reached_at_s == com.reached_at_s
-
-
 def _pipelines(name: str, law: str):  # type: ignore[no-untyped-def]
     mission = _mission(name, law)
     vessel = load_vessel(mission.vessel)
@@ -86,39 +72,57 @@ def _pipelines(name: str, law: str):  # type: ignore[no-untyped-def]
     return mission, ref_p, com_p, ref_v, com_v
 
 
-def _same_step(k: int, a, b, ref_p, com_p) -> None:  # type: ignore[no-untyped-def]
+def _same_outputs(k: int, a, b, fa: dict, fb: dict) -> None:  # type: ignore[no-untyped-def,type-arg]
     assert a.command == b.command, k
     assert a.nav_valid == b.nav_valid, k
     assert _close(a.tau_u_n, b.tau_u_n) and _close(a.tau_r_nm, b.tau_r_nm), k
     assert a.diag.keys() == b.diag.keys(), k
     assert all(_close(a.diag[key], b.diag[key]) for key in a.diag), (k, a.diag, b.diag)
-    fa, fb = ref_p.fault_estimates(), com_p.fault_estimates()
     assert fa.keys() == fb.keys() == {"DST_YAW", "DST_SWAY"} and all(_close(fa[key], fb[key]) for key in fa), k
+
+
+def _same_step(k: int, a, b, ref_p, com_p) -> None:  # type: ignore[no-untyped-def]
+    _same_outputs(k, a, b, ref_p.fault_estimates(), com_p.fault_estimates())
 
 
 @pytest.mark.parametrize("law", SF_CONTROL_LAWS)
 @pytest.mark.parametrize("name", SF_MISSIONS)
-def test_a_3_2_mission_steps_as_the_reference_with_its_diagnostics(name: str, law: str) -> None:
-    mission, ref_p, com_p, ref_v, com_v = _pipelines(name, law)
-    assert all(math.isnan(v) for v in com_p.fault_estimates().values())  # nothing estimated before a step
-    n = int(round(mission.sim.duration_s / mission.sim.dt_s))
+def test_a_3_2_mission_flies_as_the_reference_step_by_step_with_its_diagnostics(name: str, law: str) -> None:
+    """One run on each engine: each step's command to the bit, every diagnostic and the disturbance telemetry
+    within 1e-12 (seen by the run's observer), then the whole trace and the waypoint times."""
+    def recorder(steps: list) -> object:  # type: ignore[type-arg]
+        def observe(plant, pipeline, out) -> None:  # type: ignore[no-untyped-def]
+            steps.append((out, pipeline.fault_estimates()))
+        return observe
+
+    ref_steps: list = []  # type: ignore[type-arg]
+    com_steps: list = []  # type: ignore[type-arg]
+    ref = run_mission(_mission(name, law, "reference"), observe=recorder(ref_steps))
+    com = run_mission(_mission(name, law, "compiled"), observe=recorder(com_steps))
+    assert len(ref_steps) == len(com_steps) > 5000
     u_ad = saturated = 0
-    for k in range(n):
-        a, b = ref_p.step(ref_v.nav(), ref_v.dt_s), com_p.step(com_v.nav(), com_v.dt_s)
-        _same_step(k, a, b, ref_p, com_p)
+    for k, ((a, fa), (b, fb)) in enumerate(zip(ref_steps, com_steps)):
+        _same_outputs(k, a, b, fa, fb)
         if "sf_u_ad_rad" in b.diag:
             u_ad += b.diag["sf_u_ad_rad"] != 0.0
             saturated += b.diag["sf_saturated"] != 0.0
-        if not ref_p.active:
-            break
-        ref_v.step(a.command)
-        com_v.step(b.command)
-    assert k == n - 1 or not com_p.active
     # the compensating input is in use exactly for the laws with an estimator (2, 3, 4), the holds only bite
     # for the constrained ones (1, 2, 3; 4 and 5 have none)
     assert (u_ad > 0) == (law in ("sf-controller-2", "sf-controller-3", "sf-controller-4"))
     if law in ("sf-controller-4", "sf-controller-5"):
         assert saturated == 0
+    assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 5000
+    for column in ref.trace.names:
+        a, b = ref.trace.column(column), com.trace.column(column)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), column
+        both = ~np.isnan(a)
+        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= TOL, column
+    assert ref.reached_at_s == com.reached_at_s
+
+
+def test_nothing_is_estimated_before_the_first_step() -> None:
+    _, _, com_p, _, _ = _pipelines("thesis/sf-scenario1.yaml", "sf-controller-3")
+    assert all(math.isnan(v) for v in com_p.fault_estimates().values())
 
 
 def test_a_nan_navigation_state_holds_the_command_on_both_engines() -> None:
