@@ -4,10 +4,9 @@ same run (issue 12, section 1).
 For a shipped Serret-Frenet mission (thesis 3.2.5, by default scenario 1) with each of the five laws of Table 3.3:
 the GNC step alone (median and p99: the measurement, the rudder estimate, the integral, the normal input and its
 holds, the disturbance observer, the equilibrium and the exact QP, the path follower, the surge PI and the
-allocation) and ``uvpilot sim``'s in-process loop per step with its real-time factor. The missions' sway
-disturbance has no compiled plant, so both engines fly the reference plant (SimulatedUsv) there: the loop's gain
-is the GNC step's alone. The same mission without its disturbance ("calm") shows ``uvpilot sim`` on the whole-run
-kernel (compiled plant and pipeline in one call) beside the reference. Each figure is the median over the repeats.
+allocation) and ``uvpilot sim``'s in-process loop per step with its real-time factor: the compiled engine flies
+the mission, its sway disturbance included, in one call of the whole-run kernel (compiled plant and pipeline).
+The same mission without its disturbance ("calm") is timed too. Each figure is the median over the repeats.
 Printed, never asserted: shared machines are noisy.
 
 Run with `.venv/bin/python benchmarks/bench_sf_kernels.py` (the kernels compile on the first run).

@@ -37,14 +37,12 @@ from uvpilot.vehicles.usv.plant import SimulatedUsv
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 
 #: shipped USV missions the compiled engine does not wholly fly, and why (the plant's reason, the
-#: pipeline's; None: that part is compiled)
-NOT_COMPILED = {
-    "thesis/aftc-scenario1.yaml": ("disturbances", None),
-    "thesis/aftc-scenario2.yaml": ("disturbances", None),
-    "thesis/sf-scenario1.yaml": ("disturbances", None),
-    "thesis/sf-scenario2.yaml": ("disturbances", None),
-    "thesis/sf-scenario3.yaml": ("disturbances", None),
-}
+#: pipeline's; None: that part is compiled): none since the 3dof plant takes the disturbances (the 4.3 and 3.2
+#: missions' yaw moments and sway forces, constant and sine, now flown by the whole-run kernel)
+NOT_COMPILED: dict[str, tuple[str | None, str | None]] = {}
+#: made-up variants of shipped missions the compiled engine refuses: (mission, what is changed, the plant's reason)
+REFUSED = [("thesis/lpv-scenario1.yaml", "a yaw disturbance on the LPV model", "disturbances (sim.disturbances) on "
+            "dynamics lpv-178")]
 
 
 def _usv_missions() -> list[str]:
@@ -77,7 +75,8 @@ def _engine(mission, engine: str):
 
 
 def test_the_lists_cover_every_shipped_usv_mission() -> None:
-    assert set(NOT_COMPILED) <= set(USV_MISSIONS)
+    assert set(NOT_COMPILED) <= set(USV_MISSIONS) and {name for name, _, _ in REFUSED} <= set(USV_MISSIONS)
+    assert {"thesis/aftc-scenario2.yaml", "thesis/sf-scenario2.yaml"} <= set(COMPILED)  # disturbances: sines
     assert "thesis/alos-scenario1.yaml" in COMPILED and "lake-survey.yaml" in COMPILED
     assert "campaigns/usv-rudder.yaml" in COMPILED  # lpv-178 and adaptive-ftc: the rudder campaign's base
     assert {"thesis/lpv-scenario1.yaml", "thesis/lpv-scenario2-lqr.yaml"} <= set(COMPILED)  # the 4.4 laws
@@ -104,25 +103,17 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str) -> None:
     assert com.summary.completed == (name not in UNFINISHED)
 
 
-@pytest.mark.parametrize("name", sorted(NOT_COMPILED))
-def test_what_the_compiled_engine_refuses_flies_on_the_reference(name: str, caplog) -> None:
-    plant_why, law = NOT_COMPILED[name]
+@pytest.mark.parametrize("name, change, plant_why", REFUSED)
+def test_what_the_compiled_engine_refuses_flies_on_the_reference(name: str, change: str, plant_why: str,
+                                                                 caplog) -> None:
+    from uvpilot.models.disturbance import DisturbanceSpec
+
     mission = load_mission(MISSIONS / name)
+    mission = replace(mission, sim=replace(mission.sim, disturbances=(DisturbanceSpec("yaw", "constant", 0.1),)))
     params = USV.load_params(USV.params_name(mission))
     gnc = GncParams(vessel=params, guidance=mission.guidance, control=mission.control)
-    if law is None:
-        assert compiled_pipeline_refusal(gnc) is None
-    else:
-        assert law in compiled_pipeline_refusal(gnc)
-        with caplog.at_level("WARNING"):
-            pipeline = make_usv_pipeline(gnc)
-        assert type(pipeline) is GncPipeline and law in caplog.text
-        with pytest.raises(ValueError, match="no compiled GNC pipeline"):
-            CompiledGncPipeline(gnc)
-    if plant_why is None:
-        assert compiled_plant_refusal(mission.sim) is None
-        return
-    assert plant_why in compiled_plant_refusal(mission.sim)
+    assert compiled_pipeline_refusal(gnc) is None
+    assert plant_why in compiled_plant_refusal(mission.sim), change
     with caplog.at_level("WARNING"):
         plant = USV.plant(params, mission.sim)
     assert type(plant) is SimulatedUsv and "reference engine" in caplog.text and plant_why in caplog.text

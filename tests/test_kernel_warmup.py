@@ -169,8 +169,7 @@ def test_what_a_part_warms_is_all_its_loop_steps(role: str) -> None:
     # only the daemon's (or the SITL's) half, which warms its part, then step it 500 times on a straight-line
     # and a Hermite mission (and the daemon's on a Serret-Frenet law's); no kernel may gain a signature there
     missions = [str(ROOT / "missions/lake-survey.yaml"), str(ROOT / "missions/thesis/alos-scenario1.yaml")]
-    if role == "pipeline":  # a 3.2 law too (its sway disturbance has no compiled plant)
-        missions.append(str(ROOT / "missions/thesis/sf-scenario1.yaml"))
+    missions.append(str(ROOT / "missions/thesis/sf-scenario1.yaml"))  # a 3.2 law, and a sway disturbance
     r = subprocess.run([sys.executable, "-c", _PART_THEN_FLY, role, *missions], capture_output=True, text=True,
                        timeout=600, cwd=ROOT)
     assert r.returncode == 0, r.stderr[-2000:]

@@ -2,11 +2,11 @@
 (:class:`uvpilot.control.tracking.SfTracking` in :class:`uvpilot.vehicles.usv.pipeline.GncPipeline`).
 
 Every shipped Serret-Frenet mission with each of the five laws of Table 3.3, on both engines: the whole run's
-trace (every column within 1e-12; the plant is the reference's on both, as the missions' sway disturbance has no
-compiled plant) and, step for step in the same two runs (their observer), the command to the bit, every
-diagnostic and the disturbance telemetry within 1e-12. The kernel's observer products go through the same BLAS calls as numpy's and
-its QP is the closed form line by line, so in practice every number is bit-equal; 1e-12 is above the last place
-of any of them (rad, m, N m) and far below any physical meaning. Then the fallbacks: a NaN navigation state in
+trace (every column within 1e-12; each engine's own plant, with the missions' sway disturbance) and, step for
+step in the same two runs (their observer), the command to the bit, every diagnostic and the disturbance
+telemetry within 1e-12; and each mission in one call of the whole-run kernel. The kernel's observer products
+go through the same BLAS calls as numpy's and its QP is the closed form line by line, so in practice every number
+is bit-equal; 1e-12 is above the last place of any of them (rad, m, N m) and far below any physical meaning. Then the fallbacks: a NaN navigation state in
 the middle of a run (both hold the last command and leave the law alone), and a NaN measurement reaching the
 law itself (the law's own fallback: the last command held, the integral, observer and QP untouched).
 """
@@ -187,18 +187,17 @@ def test_a_nan_measurement_makes_the_law_hold_its_command_as_the_reference() -> 
 
 
 @pytest.mark.parametrize("law", SF_CONTROL_LAWS)
-def test_without_a_disturbance_the_whole_run_kernel_flies_a_3_2_law_as_the_reference(law: str) -> None:
-    """sf-scenario1 with its sway disturbance taken out: the compiled plant takes the run, so ``uvpilot sim``'s
-    compiled engine flies it in one call of the whole-run kernel (uvpilot/kernels/usv_loop.py); every trace
-    column agrees with the reference's within 1e-12, and the disturbance telemetry after the run with the last
-    step's estimate."""
+def test_the_whole_run_kernel_flies_a_3_2_law_as_the_reference(law: str) -> None:
+    """sf-scenario1 with its sway disturbance: the compiled plant takes the run, so ``uvpilot sim``'s compiled
+    engine flies it in one call of the whole-run kernel (uvpilot/kernels/usv_loop.py); every trace column agrees
+    with the reference's within 1e-12, and the disturbance telemetry after the run with the last step's
+    estimate."""
     from uvpilot.vehicles.usv.compiled_plant import CompiledUsv, compiled_plant_refusal
 
-    base = _mission("thesis/sf-scenario1.yaml", law)
-    calm = dataclasses.replace(base, sim=dataclasses.replace(base.sim, disturbances=()))
-    assert compiled_plant_refusal(calm.sim) is None
-    ref = run_mission(dataclasses.replace(calm, sim=dataclasses.replace(calm.sim, engine="reference")))
-    com = run_mission(dataclasses.replace(calm, sim=dataclasses.replace(calm.sim, engine="compiled")))
+    mission = _mission("thesis/sf-scenario1.yaml", law)  # its disturbance included
+    assert mission.sim.disturbances and compiled_plant_refusal(mission.sim) is None
+    ref = run_mission(dataclasses.replace(mission, sim=dataclasses.replace(mission.sim, engine="reference")))
+    com = run_mission(dataclasses.replace(mission, sim=dataclasses.replace(mission.sim, engine="compiled")))
     assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 5000
     for column in ref.trace.names:
         a, b = ref.trace.column(column), com.trace.column(column)
@@ -207,12 +206,12 @@ def test_without_a_disturbance_the_whole_run_kernel_flies_a_3_2_law_as_the_refer
         assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= TOL, column
     assert ref.reached_at_s == com.reached_at_s
     # the whole run in one call: the pipeline's fly() takes a compiled plant and these columns
-    vessel = load_vessel(calm.vessel)
-    pipeline = CompiledGncPipeline(GncParams(vessel=vessel, guidance=calm.guidance, control=calm.control))
-    plant = CompiledUsv(vessel, calm.sim)
+    vessel = load_vessel(mission.vessel)
+    pipeline = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control))
+    plant = CompiledUsv(vessel, mission.sim)
 
     trace = Trace(len(ref.trace) + 1, USV.trace_columns())
-    flown = pipeline.fly(plant, USV.mission_route(calm), trace, len(ref.trace))
+    flown = pipeline.fly(plant, USV.mission_route(mission), trace, len(ref.trace))
     assert flown is not None and len(trace) == len(ref.trace)
     for column in ref.trace.names:
         a, b = ref.trace.column(column), trace.column(column)

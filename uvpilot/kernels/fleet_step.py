@@ -68,6 +68,7 @@ def fleet_tick(kind: np.ndarray, point_off: np.ndarray, piece_off: np.ndarray, p
     ``reached`` (longer than any route's points) and ``work`` ((5, 6)) are scratch.
     """
     nav = np.zeros(N_NAV)
+    no_forces = np.zeros((0, kp.N_DISTURBANCE_COLUMNS))  # a batch's boats have no disturbances (batch_refusal)
     dt_s = dt_ms / 1000.0
     t_s = step_index * dt_ms / 1000.0
     n_reached = 0
@@ -115,8 +116,8 @@ def fleet_tick(kind: np.ndarray, point_off: np.ndarray, piece_off: np.ndarray, p
                 if finished and math.isnan(done_t[b]):
                     done_t[b] = nav[0]
         kp.plant_step(vp[b], xb, rudder_p[b], rs, rudder_f[rudder_off[b]:rudder_off[b + 1]], thrust_p[b], ts,
-                      thrust_f[thrust_off[b]:thrust_off[b + 1]], current_ne[b], step_index, dt_ms, substeps[b],
-                      steering, throttle, work)
+                      thrust_f[thrust_off[b]:thrust_off[b + 1]], current_ne[b], no_forces, step_index, dt_ms,
+                      substeps[b], steering, throttle, work)
         kp.nav_values(xb, (step_index + 1) * dt_ms / 1000.0, nav_next[b])
         k = slots[b]
         positions_ned_m[k, 0], positions_ned_m[k, 1], positions_ned_m[k, 2] = xb[0], xb[1], 0.0

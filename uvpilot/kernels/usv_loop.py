@@ -69,8 +69,8 @@ def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coe
         lpv_rep_s: np.ndarray, sf_p: np.ndarray, sf_s: np.ndarray, sf_d: np.ndarray, last_cmd: np.ndarray,
         dynamics: int, vp: np.ndarray, lp: np.ndarray, payload: np.ndarray, z: np.ndarray, x: np.ndarray,
         rudder_p: np.ndarray, rudder_s: np.ndarray, rudder_f: np.ndarray, thrust_p: np.ndarray, thrust_s: np.ndarray,
-        thrust_f: np.ndarray, current_ne: np.ndarray, step_index: int, dt_ms: int, substeps: int, n_steps: int,
-        rows: np.ndarray, probe_rows: np.ndarray, reached_log: np.ndarray,
+        thrust_f: np.ndarray, current_ne: np.ndarray, forces: np.ndarray, step_index: int, dt_ms: int, substeps: int,
+        n_steps: int, rows: np.ndarray, probe_rows: np.ndarray, reached_log: np.ndarray,
         work: np.ndarray) -> tuple[int, int, int, bool]:
     """Fly at most ``n_steps``; returns (rows written, reached pairs written, plant steps taken, completed).
 
@@ -152,7 +152,7 @@ def fly(kind: int, pts: np.ndarray, chords: np.ndarray, lengths: np.ndarray, coe
             kp.lpv_plant_step(vp, lp, payload, z, x, rudder_p, rudder_s, rudder_f, thrust_p, thrust_s, thrust_f,
                               current_ne, step_index, dt_ms, substeps, last_cmd[0], last_cmd[1], work)
         else:
-            kp.plant_step(vp, x, rudder_p, rudder_s, rudder_f, thrust_p, thrust_s, thrust_f, current_ne, step_index,
-                          dt_ms, substeps, last_cmd[0], last_cmd[1], work)
+            kp.plant_step(vp, x, rudder_p, rudder_s, rudder_f, thrust_p, thrust_s, thrust_f, current_ne, forces,
+                          step_index, dt_ms, substeps, last_cmd[0], last_cmd[1], work)
         step_index += 1
     return n_rows, n_reached, step_index, False

@@ -11,22 +11,28 @@ and a fault table (rows of ``FAULT_*`` columns: kind code, start, end, value (Na
 stuck value and whether it is set). The LPV model's coefficients are ``lp`` (``LP_*``), its mass
 schedule ``payload`` (rows of [from t_s, mass kg], the first from -inf) and its state ``z``
 (``[u_w, psi, r, n, e]``: surge through the water, heading not wrapped, yaw rate, position).
+The 3dof model also takes the mission's time-windowed disturbances (:mod:`uvpilot.models.disturbance`)
+as a table ``forces`` (rows of ``D_*`` columns: axis index, amplitude, omega (0: constant), start, end and
+the axis's mass).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
 
 from uvpilot.kernels.scalar import clip, f32, py_max, py_min, wrap_pi
+from uvpilot.models.disturbance import DISTURBANCE_AXES, DisturbanceSpec
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.lpv_usv import LpvUsvParams
 from uvpilot.models.vessel import ActuatorParams, VesselParams
 
-__all__ = ["vessel_params", "actuator_params", "fault_table", "actuator_step", "derivatives", "rk4_step",
-           "plant_step", "nav_values", "lpv_params", "payload_table", "mass_at", "lpv_plant_step", "lpv_sync"]
+__all__ = ["vessel_params", "actuator_params", "fault_table", "disturbance_table", "actuator_step", "derivatives",
+           "rk4_step", "plant_step", "nav_values", "lpv_params", "payload_table", "mass_at", "lpv_plant_step",
+           "lpv_sync"]
 
 V_M11, V_M22, V_M33, V_D11, V_D22, V_D33, V_MOMENT_PER_UNIT, V_S_LO, V_S_HI, V_P_LO, V_P_HI = range(11)
 A_LO, A_HI, A_A, A_B, A_RATE = range(5)
@@ -36,6 +42,8 @@ FAULT_KIND, FAULT_START, FAULT_END, FAULT_VALUE, FAULT_STUCK, FAULT_STUCK_SET = 
 N_FAULT_COLUMNS = 6
 LOE, BIAS, STUCK, OUTAGE = 0, 1, 2, 3
 _FAULT_CODES = {"loe": LOE, "bias": BIAS, "stuck": STUCK, "outage": OUTAGE}
+D_AXIS, D_AMPLITUDE, D_OMEGA, D_START, D_END, D_MASS = range(6)
+N_DISTURBANCE_COLUMNS = 6
 # plant state: n, e, psi, u, v, r
 N_STATE = 6
 #: the model a plant integrates: :func:`plant_step` or :func:`lpv_plant_step`
@@ -71,6 +79,36 @@ def payload_table(mass_kg: float, changes: tuple | list) -> np.ndarray:
     for i, c in enumerate(changes):
         t[i + 1] = (c.t_s, c.mass_kg)
     return t
+
+
+def disturbance_table(specs: Sequence[DisturbanceSpec], vessel: VesselParams) -> np.ndarray:
+    """``sim.disturbances`` as rows of ``D_*`` columns, in their order (:func:`plant_step`'s ``forces``)."""
+    rows = np.zeros((len(specs), N_DISTURBANCE_COLUMNS))
+    for k, d in enumerate(specs):
+        i = DISTURBANCE_AXES.index(d.axis)
+        rows[k] = (i, d.amplitude, d.omega_rad_s if d.kind == "sine" else 0.0, d.start_s, d.end_s,
+                   (vessel.m11, vessel.m22, vessel.m33)[i])
+    return rows
+
+
+@njit(cache=True)
+def _disturbance(forces: np.ndarray, t_s: float, axis: int) -> float:
+    """Component ``axis`` of :func:`uvpilot.models.disturbance.total_force` at ``t_s``, summed as it sums: from
+    0.0, each row's force vector (``mass * a(t)`` on its axis, 0.0 on the others) in the table's order."""
+    total = 0.0
+    for k in range(forces.shape[0]):
+        row = forces[k]
+        if int(row[D_AXIS]) != axis:
+            total = total + 0.0
+            continue
+        if not row[D_START] <= t_s < row[D_END]:
+            a = 0.0
+        elif row[D_OMEGA] == 0.0:
+            a = row[D_AMPLITUDE]
+        else:
+            a = row[D_AMPLITUDE] * math.sin(row[D_OMEGA] * t_s)
+        total = total + row[D_MASS] * a
+    return total
 
 
 def fault_table(faults: tuple[FaultSpec, ...] | list[FaultSpec]) -> np.ndarray:
@@ -186,9 +224,10 @@ def rk4_step(vp: np.ndarray, x: np.ndarray, tau_u: float, tau_v: float, tau_r: f
 @njit(cache=True)
 def plant_step(vp: np.ndarray, x: np.ndarray, rudder_p: np.ndarray, rudder_s: np.ndarray, rudder_f: np.ndarray,
                thrust_p: np.ndarray, thrust_s: np.ndarray, thrust_f: np.ndarray, current_ne: np.ndarray,
-               step_index: int, dt_ms: int, substeps: int, steering: float, throttle: float,
+               forces: np.ndarray, step_index: int, dt_ms: int, substeps: int, steering: float, throttle: float,
                work: np.ndarray) -> None:
-    """``SimulatedUsv.step`` (3dof, constant current, no waves or external forces) for one period."""
+    """``SimulatedUsv.step`` (3dof, constant current, no waves) for one period, with the disturbances
+    ``forces`` (:func:`disturbance_table`; no rows: none) at each substep's start."""
     # commanded_positions of the clamped command
     steering = 0.0 if not math.isfinite(steering) else py_min(1.0, py_max(-1.0, steering))
     throttle = 0.0 if not math.isfinite(throttle) else py_min(1.0, py_max(-1.0, throttle))
@@ -203,8 +242,13 @@ def plant_step(vp: np.ndarray, x: np.ndarray, rudder_p: np.ndarray, rudder_s: np
         t = t0 + i * h
         steer = actuator_step(rudder_p, rudder_s, rudder_f, steer_cmd, t, h)
         thrust = actuator_step(thrust_p, thrust_s, thrust_f, thrust_cmd, t, h)
-        # np.array([thrust, 0.0, k_per * steer]) + zeros(3): the zero waves are added too
-        rk4_step(vp, x, thrust + 0.0, 0.0 + 0.0, k_per * steer + 0.0, vn, ve, h, work)
+        # np.array([thrust, 0.0, k_per * steer]) + zeros(3): the zero waves are added too, then the disturbances
+        tau_u, tau_v, tau_r = thrust + 0.0, 0.0 + 0.0, k_per * steer + 0.0
+        if forces.shape[0] > 0:
+            tau_u = tau_u + _disturbance(forces, t, 0)
+            tau_v = tau_v + _disturbance(forces, t, 1)
+            tau_r = tau_r + _disturbance(forces, t, 2)
+        rk4_step(vp, x, tau_u, tau_v, tau_r, vn, ve, h, work)
     x[2] = wrap_pi(x[2])
 
 

@@ -258,8 +258,9 @@ def warm_plant_kernels() -> None:
 
     vp, act_p, act_s, faults, current, work = _vessel()
     x = np.zeros(kp.N_STATE)
+    forces = np.array([[1.0, -0.4, 0.0, 0.0, math.inf, 20.0], [2.0, 0.1, 0.5, 0.0, 1.0, 5.0]])  # sway, yaw sine
     kp.plant_step(vp, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), np.zeros((0, kp.N_FAULT_COLUMNS)), current,
-                  0, 20, 2, 0.5, 0.5, work)
+                  forces, 0, 20, 2, 0.5, 0.5, work)
     kp.nav_values(x, 0.02, np.zeros(7))
     lp, payload, z = _lpv()
     kp.lpv_plant_step(vp, lp, payload, z, x, act_p, act_s, faults, act_p.copy(), act_s.copy(), faults.copy(), current,
@@ -299,7 +300,8 @@ def warm_loop_kernel() -> None:
                          lpv_s.copy(), det_p2, det_s2.copy(), rep_s.copy(), sf_p, sf_s.copy(), np.zeros(ksf.N_DIAG),
                          np.zeros(2), dynamics, vp, lp,
                          payload, z.copy(), np.zeros(kp.N_STATE), act_p, act_s.copy(), faults.copy(), act_p.copy(),
-                         act_s.copy(), faults.copy(), current, 0, 20, 2, 2, rows, probe_rows, reached_log, work)
+                         act_s.copy(), faults.copy(), current, np.zeros((0, kp.N_DISTURBANCE_COLUMNS)), 0, 20, 2, 2,
+                         rows, probe_rows, reached_log, work)
 
 
 def warm_fleet_kernels() -> None:

@@ -1,11 +1,12 @@
 """The compiled twin of :class:`uvpilot.vehicles.usv.plant.SimulatedUsv`: :class:`CompiledUsv`.
 
 The same plant (actuators (42)-(44) with faults (11), a constant current (13), RK4 with substeps;
-model ``3dof``: kinematics (1), kinetics (3), stepped by :func:`uvpilot.kernels.usv_plant.plant_step`;
+model ``3dof``: kinematics (1), kinetics (3) and the mission's disturbances, stepped by
+:func:`uvpilot.kernels.usv_plant.plant_step`;
 model ``lpv-178``: (178) at the payload schedule's mass, stepped by
 :func:`uvpilot.kernels.usv_plant.lpv_plant_step`) with the reference's interface as the SITL and
-``uvpilot sim`` use it. What it does not simulate (waves, a Gauss-Markov current, disturbances, an
-external force) is refused:
+``uvpilot sim`` use it. What it does not simulate (waves, a Gauss-Markov current, disturbances on the
+``lpv-178`` model, an external force) is refused:
 :func:`compiled_plant_refusal` says why and :func:`make_usv_plant` then builds the reference and
 logs the reason.
 """
@@ -39,8 +40,9 @@ def compiled_plant_refusal(sim: SimSpec) -> str | None:
         return "waves (sim.waves) have no compiled twin"
     if sim.current.kind != "constant":
         return f"a {sim.current.kind} current has no compiled twin (only a constant one has)"
-    if sim.disturbances:
-        return "disturbances (sim.disturbances) have no compiled twin"
+    if sim.disturbances and sim.dynamics.kind != "3dof":
+        return (f"disturbances (sim.disturbances) on dynamics {sim.dynamics.kind} have no compiled twin "
+                "(on 3dof they have)")
     return None
 
 
@@ -110,6 +112,7 @@ class CompiledUsv(UsvPlantFace):
         c = self.sim.current
         # Current.velocity_ne of a constant current
         self._current_ne = np.array([c.speed_mps * math.cos(c.direction_rad), c.speed_mps * math.sin(c.direction_rad)])
+        self._forces = kp.disturbance_table(self.sim.disturbances, self.vessel)
         self.state = np.array([st.north_m, st.east_m, st.heading_rad, st.speed_mps, 0.0, 0.0])
         # lpv-178: (178)'s states [u_w, psi, r] and the position [n, e]; start.speed_mps is through the water
         self._z = np.array([st.speed_mps, st.heading_rad, 0.0, st.north_m, st.east_m])
@@ -170,19 +173,19 @@ class CompiledUsv(UsvPlantFace):
                               self._work)
         else:
             kp.plant_step(self._vp, self.state, self._rudder_p, self._rudder_s, self._rudder_f, self._thrust_p,
-                          self._thrust_s, self._thrust_f, self._current_ne, self.step_index, self.dt_ms,
+                          self._thrust_s, self._thrust_f, self._current_ne, self._forces, self.step_index, self.dt_ms,
                           self.substeps, float(cmd.steering), float(cmd.throttle), self._work)
         self.step_index += 1
 
     def kernel_state(self) -> tuple:
         """The arrays and numbers :func:`uvpilot.kernels.usv_loop.fly` advances in place, in its order
         (the model's code, the vessel, the LPV coefficients, the payload schedule and (178)'s state (unused
-        with 3dof), the state, each actuator's parameters, state and faults, the current, the step index,
-        dt in ms, substeps)."""
+        with 3dof), the state, each actuator's parameters, state and faults, the current, the disturbance
+        table, the step index, dt in ms, substeps)."""
         dynamics = kp.DYNAMICS_LPV if self._lpv else kp.DYNAMICS_3DOF
         return (dynamics, self._vp, self._lp, self._payload, self._z, self.state, self._rudder_p, self._rudder_s,
-                self._rudder_f, self._thrust_p, self._thrust_s, self._thrust_f, self._current_ne, self.step_index,
-                self.dt_ms, self.substeps)
+                self._rudder_f, self._thrust_p, self._thrust_s, self._thrust_f, self._current_ne, self._forces,
+                self.step_index, self.dt_ms, self.substeps)
 
     def nav(self) -> NavState:
         """What the sensors report, at MAVLink float32 precision."""

@@ -36,6 +36,8 @@ def batch_refusal(pipeline: Any, plant: Any) -> str | None:
         return "its pipeline is the reference engine, its law without a compiled twin"
     if plant._lpv:
         return "its plant flies the LPV model (178), which the batch's plant step does not"
+    if plant._forces.shape[0]:
+        return "its sim world has disturbances (sim.disturbances), which the batch's plant step does not take"
     if pipeline._heading_law != kg.LOS_HEADING:
         return f"its control law is {pipeline.params.control.law}, which the batch's GNC step (los-heading) does not fly"
     if pipeline.following:
