@@ -51,6 +51,15 @@ def _mission(name: str, law: str, engine: str | None = None):  # type: ignore[no
     return m if engine is None else dataclasses.replace(m, sim=dataclasses.replace(m.sim, engine=engine))
 
 
+def _same_trace(ref: Trace, com: Trace) -> None:
+    """Every column of ``com`` within TOL of ``ref``'s, NaN where it is NaN."""
+    for column in ref.names:
+        a, b = ref.column(column), com.column(column)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), column
+        both = ~np.isnan(a)
+        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= TOL, column
+
+
 def _close(a: float, b: float) -> bool:
     return (math.isnan(a) and math.isnan(b)) or abs(a - b) <= TOL
 
@@ -112,11 +121,7 @@ def test_a_3_2_mission_flies_as_the_reference_step_by_step_with_its_diagnostics(
     if law in ("sf-controller-4", "sf-controller-5"):
         assert saturated == 0
     assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 5000
-    for column in ref.trace.names:
-        a, b = ref.trace.column(column), com.trace.column(column)
-        assert np.array_equal(np.isnan(a), np.isnan(b)), column
-        both = ~np.isnan(a)
-        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= TOL, column
+    _same_trace(ref.trace, com.trace)
     assert ref.reached_at_s == com.reached_at_s
 
 
@@ -199,11 +204,7 @@ def test_the_whole_run_kernel_flies_a_3_2_law_as_the_reference(law: str) -> None
     ref = run_mission(dataclasses.replace(mission, sim=dataclasses.replace(mission.sim, engine="reference")))
     com = run_mission(dataclasses.replace(mission, sim=dataclasses.replace(mission.sim, engine="compiled")))
     assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 5000
-    for column in ref.trace.names:
-        a, b = ref.trace.column(column), com.trace.column(column)
-        assert np.array_equal(np.isnan(a), np.isnan(b)), column
-        both = ~np.isnan(a)
-        assert np.max(np.abs(a[both] - b[both]), initial=0.0) <= TOL, column
+    _same_trace(ref.trace, com.trace)
     assert ref.reached_at_s == com.reached_at_s
     # the whole run in one call: the pipeline's fly() takes a compiled plant and these columns
     vessel = load_vessel(mission.vessel)
@@ -213,10 +214,7 @@ def test_the_whole_run_kernel_flies_a_3_2_law_as_the_reference(law: str) -> None
     trace = Trace(len(ref.trace) + 1, USV.trace_columns())
     flown = pipeline.fly(plant, USV.mission_route(mission), trace, len(ref.trace))
     assert flown is not None and len(trace) == len(ref.trace)
-    for column in ref.trace.names:
-        a, b = ref.trace.column(column), trace.column(column)
-        both = ~np.isnan(a)
-        assert np.array_equal(np.isnan(a), np.isnan(b)) and np.max(np.abs(a[both] - b[both]), initial=0.0) <= TOL
+    _same_trace(ref.trace, trace)
     w = pipeline.fault_estimates()
     assert w.keys() == {"DST_YAW", "DST_SWAY"}
     if law in ("sf-controller-1", "sf-controller-5"):
