@@ -81,7 +81,7 @@ def bench(mission, repeats: int, steps: int) -> dict[str, tuple[float, float, fl
 
 
 def main() -> int:
-    logging.getLogger("uvpilot").setLevel(logging.ERROR)  # the reference plant's fall-back warning, every run
+    logging.getLogger("uvpilot").setLevel(logging.ERROR)  # the kernels' compile notices, every run
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--steps", type=int, default=10_000, help="GNC steps timed per repeat (at most the mission's)")
@@ -89,7 +89,7 @@ def main() -> int:
     ap.add_argument("mission", nargs="?", default=str(ROOT / "missions/thesis/sf-scenario1.yaml"))
     args = ap.parse_args()
     base = load_mission(Path(args.mission))
-    print(f"{Path(args.mission).name}: medians of {args.repeats} repeats; both engines on the reference plant")
+    print(f"{Path(args.mission).name}: medians of {args.repeats} repeats; each engine on its own plant")
     for law in args.laws:
         mission = replace(base, control=replace(base.control, law=law))
         gnc_step_times_us(mission, "compiled", 3)  # compile or load the kernels (and the cached design) first
