@@ -556,8 +556,8 @@ class QuadAdaptiveController(_QuadAftcBase):
     """The adaptive FTTC (139)-(152) of 4.2: target model, error feedback Gamma, fault law (144).
 
     Same interface as :class:`uvpilot.control.quad_baseline.QuadBaseline`; ``diag["f_hat"]``
-    is the fault estimate per motor in PWM units (thrust lost / K_m), ``diag["effectiveness"]``
-    each motor's effectiveness from it (:func:`motor_effectiveness`) and ``effectiveness_min`` the least.
+    is the fault estimate per motor in PWM units (thrust lost / K_m); :meth:`motor_effectiveness` each
+    motor's effectiveness from it, when asked (an online re-design watches it; no step computes it).
 
     Online re-synthesis (beyond the thesis): :meth:`resynthesis_solve` re-designs for estimated
     effectiveness lambda, :meth:`adopt_resynthesis` flies the result from the next step, bumplessly.
@@ -566,8 +566,8 @@ class QuadAdaptiveController(_QuadAftcBase):
 
     #: the law's name in messages
     law_name = "quad-aftc"
-    #: what its online re-design watches (ResynthesisParams): the diagnostics key of the least effective
-    #: motor's estimate, and the channel's name before the request names the motor(s)
+    #: what its online re-design watches (ResynthesisParams): the name of the least effective motor's
+    #: estimate (of :meth:`motor_effectiveness`), and the channel's name before the request names the motor(s)
     resynthesis_estimate = ("effectiveness_min", "MOTORS")
 
     def __init__(self, design: QuadAftcDesign, cache_dir: str | Path | None = None) -> None:
@@ -628,24 +628,27 @@ class QuadAdaptiveController(_QuadAftcBase):
         self._phi, self._gam = zoh(d.A, inputs, dt_s)
         self._dt_cached = dt_s
 
-    def _effectiveness_diag(self, f_hat: np.ndarray) -> dict[str, object]:
-        """``effectiveness`` (4,) and its least (NaN when any is unknown); under a re-design also
-        ``lost_thrust_pwm``: the whole estimated loss in the thesis's units (healthy minus delivered thrust,
-        over K_m), ``((1 - lambda) F + K_m lambda f') / K_m``, what f_hat is for the thesis's design."""
+    def motor_effectiveness(self) -> np.ndarray:
+        """Each motor's effectiveness after the last step (:func:`motor_effectiveness` of f_hat and the motor
+        state; NaN where unknown): asked for by an online re-design's trigger, not computed every step."""
+        return motor_effectiveness(self._quad, self.estimator.estimate, self._dF, self._design.effectiveness)
+
+    def _lost_thrust_diag(self, f_hat: np.ndarray) -> dict[str, object]:
+        """Under a re-design, ``lost_thrust_pwm``: the whole estimated loss in the thesis's units (healthy minus
+        delivered thrust, over K_m), ``((1 - lambda) F + K_m lambda f') / K_m``, what f_hat is for the thesis's
+        design; nothing for the thesis's design itself."""
         lam = self._design.effectiveness
-        eff = motor_effectiveness(self._quad, f_hat, self._dF, lam)
-        out: dict[str, object] = {"effectiveness": eff, "effectiveness_min": float(eff.min())}
-        if lam is not None:
-            q = self._quad
-            thrust = q.motor_gain_n * q.hover_pwm + self._dF
-            out["lost_thrust_pwm"] = ((1.0 - lam) * thrust + q.motor_gain_n * lam * f_hat) / q.motor_gain_n
-        return out
+        if lam is None:
+            return {}
+        q = self._quad
+        thrust = q.motor_gain_n * q.hover_pwm + self._dF
+        return {"lost_thrust_pwm": ((1.0 - lam) * thrust + q.motor_gain_n * lam * f_hat) / q.motor_gain_n}
 
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         """One control step: PWM (4,) and diagnostics.
 
         Diagnostics: ``f_hat`` (4,), ``u_n`` (K x_a + u_hover), ``u_ad`` (u - u_n), ``error_norm``
-        (|e|), ``projection_active``, ``effectiveness`` (4,), ``effectiveness_min`` and those of
+        (|e|), ``projection_active``, ``lost_thrust_pwm`` after a re-design and those of
         :meth:`QuadNormalController.step`.
         """
         x, r = check_step_args(dt_s, state, reference)
@@ -680,7 +683,7 @@ class QuadAdaptiveController(_QuadAftcBase):
         self._diag = {"pwm_unclipped": pwm_raw, "error": err, "integral": self._xi.copy(), "saturated": sat,
                       "rate_saturated": rate_sat, "f_hat": f_hat.copy(), "u_n": u_n, "u_ad": pwm_raw - u_n,
                       "error_norm": float(np.linalg.norm(e)), "projection_active": bool(ediag["projection_active"]),
-                      **self._effectiveness_diag(f_hat)}
+                      **self._lost_thrust_diag(f_hat)}
         return pwm.copy(), dict(self._diag)
 
     # ---------------------------------------------------------------- online re-synthesis

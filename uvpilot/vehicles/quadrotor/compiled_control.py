@@ -179,7 +179,7 @@ class CompiledQuadAdaptive(QuadAdaptiveController):
         self._diag = {"pwm_unclipped": pwm_raw, "error": d[12:16].copy(), "integral": d[16:20].copy(),
                       "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0, "f_hat": f_hat,
                       "u_n": u_n, "u_ad": pwm_raw - u_n, "error_norm": float(d[20]),
-                      "projection_active": bool(d[21]), **self._effectiveness_diag(f_hat)}
+                      "projection_active": bool(d[21])}
         return o[0:4].copy(), dict(self._diag)
 
 

@@ -10,8 +10,8 @@ landed), and the command is a :class:`MotorCommand` (four PWM demands) rather
 than steering and throttle.
 
 Online re-synthesis (``control.resynthesis`` with ``quad-aftc``; beyond the thesis): each step feeds
-the least effective motor's estimate (``effectiveness_min`` of the law's diagnostics,
-:func:`uvpilot.control.quad_aftc.motor_effectiveness`) to a
+the least effective motor's estimate (the least of the law's
+:meth:`~uvpilot.control.quad_aftc.QuadAdaptiveController.motor_effectiveness`) to a
 :class:`~uvpilot.vehicles.resynthesis.ResynthesisTrigger`. One trigger on the least effective motor, not
 one per motor: the re-design is for all four motors at once (a loss on all of them, 4.2.3's scenarios 1a
 and 3, settles on the four within a few steps, and four triggers would make four requests, each
@@ -152,13 +152,16 @@ class QuadGncPipeline:
             raise ValueError(f"the pipeline does not fly {request.law} now: its re-design is not used")
         adopt(design)
 
-    def _note_resynthesis(self, dt_s: float, t_s: float, cdiag: dict[str, object]) -> None:
+    def _note_resynthesis(self, dt_s: float, t_s: float) -> None:
         """Feed the trigger this step's least effective motor; keep the request it makes, if any."""
-        solve_for = getattr(self.controller, "resynthesis_solve", None)
         trigger = self.resynthesis
-        if trigger is None or solve_for is None or "effectiveness" not in cdiag:
-            return  # a fallback law flies: its diagnostics hold no estimate to re-design from
-        eff = np.asarray(cdiag["effectiveness"], dtype=float)
+        if trigger is None:
+            return
+        solve_for = getattr(self.controller, "resynthesis_solve", None)
+        effectiveness = getattr(self.controller, "motor_effectiveness", None)
+        if solve_for is None or effectiveness is None:
+            return  # a fallback law flies: it has no estimate to re-design from
+        eff = effectiveness()
         threshold = trigger.detector.params.threshold
 
         def design_for(level: float) -> object:
@@ -166,7 +169,7 @@ class QuadGncPipeline:
             lam[int(np.argmin(eff))] = level  # the settled level of the least effective motor
             return solve_for(lam)
 
-        req = trigger.step(dt_s, t_s, {trigger.key: float(cdiag.get(trigger.key, math.nan))}, design_for)
+        req = trigger.step(dt_s, t_s, {trigger.key: float(eff.min())}, design_for)
         if req is not None:
             below = [m.upper() for m, v in zip(MOTOR_NAMES, eff) if v < threshold]
             self._resynthesis_request = replace(req, channel="+".join(below) or trigger.channel)
@@ -272,6 +275,6 @@ class QuadGncPipeline:
             lost = cdiag.get("lost_thrust_pwm", cdiag["f_hat"])
             diag.update({f"f_hat_{m}": float(v) for m, v in zip(MOTOR_NAMES, np.asarray(lost))})
         self.faults.step(dt_s, diag)
-        self._note_resynthesis(dt_s, nav.t_s, cdiag)
+        self._note_resynthesis(dt_s, nav.t_s)
         return QuadGncOutput(cmd, qg.guidance, True, diag, reference_neu=qg.reference_neu, pwm=self._last_pwm.copy(),
                              vertical_error_m=qg.vertical_error_m)
