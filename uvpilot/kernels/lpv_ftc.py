@@ -212,13 +212,19 @@ def _law_step(p: np.ndarray, kv: np.ndarray, box: np.ndarray, s: np.ndarray, dt_
 
 
 @njit(cache=True)
-def _mass_step(p: np.ndarray, s: np.ndarray, dt_s: float, x: np.ndarray, u: np.ndarray, eff_r: float) -> bool:
-    """``MassEstimator.step`` (217)-(220); returns the fallback flag (a NaN input leaves the estimate)."""
-    ok = math.isfinite(eff_r) and math.isfinite(dt_s) and dt_s > 0
+def _step_inputs_finite(dt_s: float, x: np.ndarray, u: np.ndarray) -> bool:
+    """Whether an estimator's step has a finite dt > 0, a finite state ``x[0:3]`` and input ``u[0:2]`` (the
+    reference estimators' input check: a step without them is a fallback)."""
+    ok = math.isfinite(dt_s) and dt_s > 0
     for i in range(3):
         ok = ok and math.isfinite(x[i])
-    ok = ok and math.isfinite(u[0]) and math.isfinite(u[1])
-    if not ok:
+    return ok and math.isfinite(u[0]) and math.isfinite(u[1])
+
+
+@njit(cache=True)
+def _mass_step(p: np.ndarray, s: np.ndarray, dt_s: float, x: np.ndarray, u: np.ndarray, eff_r: float) -> bool:
+    """``MassEstimator.step`` (217)-(220); returns the fallback flag (a NaN input leaves the estimate)."""
+    if not (math.isfinite(eff_r) and _step_inputs_finite(dt_s, x, u)):
         return True
     lam = p[L_ME_LAMBDA]
     sig0, sig1 = x[0], x[2]
@@ -263,11 +269,7 @@ def _observer_step(p: np.ndarray, ko: np.ndarray, s: np.ndarray, dt_s: float, x:
     """``LpvFaultObserver.step`` (197)-(206) at ``delta = [1/m11, m, 1]``; returns the fallback flag. Its matrix
     products are numpy's, through the same BLAS calls."""
     inv_m11 = 1.0 / (mass_kg + p[L_M11_OFF])
-    ok = math.isfinite(dt_s) and dt_s > 0 and math.isfinite(inv_m11) and math.isfinite(mass_kg)
-    for i in range(3):
-        ok = ok and math.isfinite(x[i])
-    ok = ok and math.isfinite(u[0]) and math.isfinite(u[1])
-    if not ok:
+    if not (math.isfinite(inv_m11) and math.isfinite(mass_kg) and _step_inputs_finite(dt_s, x, u)):
         return True
     kf = p[L_OB_KF]
     if s[LS_OB_XHAT_SET] == 0.0:
