@@ -9,6 +9,7 @@ a breach. The stack and MAVProxy are real processes on loopback, always stopped.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -22,6 +23,11 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(90),
 #: the boat starts at the local origin (0, 0)
 KEPT = "{type: inclusion, frame: local, center: [0, 0], radius_m: 100}"  # 100 m inside: kept
 BREACHED = "{type: exclusion, frame: local, center: [0, 0], radius_m: 10}"  # 10 m inside an exclusion: breach
+
+
+def _module_says(text: str) -> str:
+    """A pattern for a line the fence module says: the whole line, after the mode prompt if any."""
+    return rf"(?:^|> ){re.escape(text)}$"
 
 
 def _fenced_stack(tmp_path: Path, zone: str) -> Stack:
@@ -40,12 +46,12 @@ def test_with_a_fence_about_the_boat_mavproxy_sees_it_present_enabled_and_no_bre
         assert wait_vehicle_ready(stack.gcs_port), stack.logs()
         mp = _MavProxy(f"udpout:127.0.0.1:{stack.gcs_port}", tmp_path)
         assert mp.expect(r"online system 1", 20.0), mp.output() + stack.logs()
-        assert mp.expect(r"fence present", 10.0), mp.output()
-        assert mp.expect(r"fence enabled", 5.0), mp.output()
+        assert mp.expect(_module_says("fence present"), 10.0), mp.output()
+        assert mp.expect(_module_says("fence enabled"), 5.0), mp.output()
         # a later HEARTBEAT's answer: the SYS_STATUS handler that printed the two lines above has returned
         mp.send("arm throttle")
         assert mp.expect(r"(?:^|> )ARMED$", 10.0), mp.output()
-        assert not any("fence breach" in line for line in mp.lines), mp.output()
+        assert not any(re.search(_module_says("fence breach"), line) for line in mp.lines), mp.output()
     finally:
         if mp is not None:
             mp.stop()
@@ -60,8 +66,10 @@ def test_with_the_boat_inside_an_exclusion_zone_mavproxy_reports_the_breach(tmp_
         stack.start()  # never "ready": the geofence failsafe makes it MAV_STATE_CRITICAL
         mp = _MavProxy(f"udpout:127.0.0.1:{stack.gcs_port}", tmp_path)
         assert mp.expect(r"online system 1", 20.0), mp.output() + stack.logs()
-        assert mp.expect(r"fence breach", 10.0), mp.output()
-        assert any("fence present" in line for line in mp.lines), mp.output()
+        # the fence module's own line, not the daemon's STATUSTEXT "failsafe: geofence breach: hold",
+        # which can arrive first; the module says "fence present" before it in the same handler
+        assert mp.expect(_module_says("fence breach"), 10.0), mp.output()
+        assert any(re.search(_module_says("fence present"), line) for line in mp.lines), mp.output()
     finally:
         if mp is not None:
             mp.stop()
