@@ -35,9 +35,15 @@ SURVEY = ROOT / "missions/lake-survey.yaml"
 FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
 
 
+#: the daemon's autopilot heartbeat timeout: two of the SITL's 1 s heartbeat periods. One period (1 s) raised
+#: "autopilot lost" whenever a beat left a few ms late on a loaded machine (CRITICAL in a HEARTBEAT that should
+#: have said ACTIVE)
+AP_TIMEOUT_S = 2.0
+
+
 def _stack(tmp_path: Path, failsafe_yaml: str) -> Stack:
     """A real-time stack whose service config ends with ``failsafe_yaml``."""
-    stack = Stack(tmp_path, SURVEY, lockstep=False, speedup=1.0, heartbeat_timeout_s=1.0)
+    stack = Stack(tmp_path, SURVEY, lockstep=False, speedup=1.0, heartbeat_timeout_s=AP_TIMEOUT_S)
     stack.config.write_text(stack.config.read_text() + failsafe_yaml)
     return stack.start()
 
@@ -109,9 +115,9 @@ async def _upload_fence(ep: MavlinkEndpoint, items: list, timeout_s: float = 10.
 
 
 async def test_ground_station_loss_returns_and_clears_after_clear_after_s(tmp_path):
-    # 1.5 s, not 1 s: this GCS beats at 1 Hz, and a 1 s timeout raised (and cleared) the cause whenever one
+    # 2 s, not 1 s: this GCS beats at 1 Hz, and a 1 s timeout raised (and cleared) the cause whenever one
     # period came a few ms late, which queued a stale "cleared" ahead of the one this test waits for
-    stack = _stack(tmp_path, "failsafe: {gcs_timeout_s: 1.5, clear_after_s: 1, actions: {gcs_lost: return}}\n")
+    stack = _stack(tmp_path, "failsafe: {gcs_timeout_s: 2, clear_after_s: 1, actions: {gcs_lost: return}}\n")
     gcs = await _gcs(stack)
     try:
         # MISSION_CURRENT at 10 Hz rather than its default 1 Hz, as a ground station may ask: read at the end
@@ -126,11 +132,11 @@ async def test_ground_station_loss_returns_and_clears_after_clear_after_s(tmp_pa
         gcs.beating = False
         await asyncio.sleep(0.05)  # a beat already on its way has left
         silent_since = gcs.last_beat_s
-        raised, t_raised = await gcs.wait("STATUSTEXT", 4.0, "failsafe: ground station lost: return")
+        raised, t_raised = await gcs.wait("STATUSTEXT", 5.0, "failsafe: ground station lost: return")
         assert raised is not None, stack.logs()
         assert raised.severity == mavlink2.MAV_SEVERITY_CRITICAL
-        # more than the 1.5 s timeout of silence; then within one 0.1 s monitor step, plus scheduling slack
-        assert 1.5 <= t_raised - silent_since < 3.0, t_raised - silent_since  # not the 5 s default
+        # more than the 2 s timeout of silence; then within one 0.1 s monitor step, plus scheduling slack
+        assert 2.0 <= t_raised - silent_since < 3.5, t_raised - silent_since  # not the 5 s default
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.custom_mode == Mode.RTL and hb.system_status == mavlink2.MAV_STATE_CRITICAL
         await asyncio.sleep(1.0)
@@ -185,7 +191,7 @@ async def test_uploaded_fence_breach_holds_and_a_killed_autopilot_stops_thrust(t
     # lockstep: the fence is judged on the frames' simulated time (uvpilot/supervisor/monitor_clock.py), so the
     # breach is placed to the frame; the autopilot link is judged on the wall clock, which is what still sees the
     # SITL killed once its frames, and with them the simulated time, have stopped
-    stack = Stack(tmp_path, SURVEY, lockstep=True, heartbeat_timeout_s=1.0)
+    stack = Stack(tmp_path, SURVEY, lockstep=True, heartbeat_timeout_s=AP_TIMEOUT_S)
     fs = "failsafe: {clear_after_s: 1, fence: {margin_m: 2, clear_m: 1}}\n"
     stack.config.write_text(stack.config.read_text() + fs)
     stack.start()
@@ -209,15 +215,15 @@ async def test_uploaded_fence_breach_holds_and_a_killed_autopilot_stops_thrust(t
         while pos is not None and pos.time_boot_ms < t_held_ms:
             pos, _ = await gcs.wait("LOCAL_POSITION_NED", 2.0)
         assert pos is not None, stack.logs()
-        # the autopilot dies: stop thrust, said within its 1 s heartbeat timeout (+ up to 1 s of heartbeat phase)
+        # the autopilot dies: stop thrust, said within its heartbeat timeout (+ up to 1 s of heartbeat phase)
         assert stack.sitl is not None
         stack.sitl.kill()
         stack.sitl.wait(5)
         t_killed = time.time()
-        lost, _ = await gcs.wait("STATUSTEXT", 4.0, "autopilot link lost: stop thrust")
+        lost, _ = await gcs.wait("STATUSTEXT", AP_TIMEOUT_S + 4.0, "autopilot link lost: stop thrust")
         assert lost is not None, stack.logs()
         t_lost = time.time()
-        assert t_lost - t_killed < 1.0 + 1.0 + 0.5
+        assert t_lost - t_killed < AP_TIMEOUT_S + 1.0 + 0.5
         hb, _ = await gcs.wait("HEARTBEAT", 2.0)
         assert hb is not None and hb.system_status == mavlink2.MAV_STATE_CRITICAL
         # no position now: the breach stands on the last known one, it is not "cleared" on no evidence

@@ -103,7 +103,8 @@ async def test_cli_upload_of_a_global_frame_survey_completes_and_matches_in_proc
 
 async def test_autopilot_link_loss_stops_thrust_says_so_and_resumes(make_stack, tmp_path):
     mpath = ROOT / "missions/lake-survey.yaml"
-    stack = make_stack(mpath, lockstep=False, speedup=1.0, heartbeat_timeout_s=1.0)
+    # two of the SITL's 1 s heartbeat periods: one period is lost now and then to scheduling on a loaded machine
+    stack = make_stack(mpath, lockstep=False, speedup=1.0, heartbeat_timeout_s=2.0)
     ep = await _gcs(stack.gcs_url)
     garbage = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
@@ -117,10 +118,10 @@ async def test_autopilot_link_loss_stops_thrust_says_so_and_resumes(make_stack, 
         await asyncio.sleep(2.0)
         stack.suspend_sitl()
         t_suspend = time.time()
-        lost = await _wait_statustext(ep, "autopilot link lost", 4.0)
+        lost = await _wait_statustext(ep, "autopilot link lost", 6.0)
         t_lost = time.time()
         assert lost, stack.logs()
-        assert t_lost - t_suspend < 1.0 + 1.5  # timeout 1 s, monitor period 0.1 s, heartbeat period 1 s
+        assert t_lost - t_suspend < 2.0 + 1.5  # timeout 2 s, monitor period 0.1 s, heartbeat period 1 s
         hb = await _wait_msg(ep, "HEARTBEAT", 2.0)
         assert hb is not None and hb.system_status == mavlink2.MAV_STATE_CRITICAL
         await asyncio.sleep(1.5)
