@@ -1,19 +1,22 @@
 """``uvpilot run`` with each real-autopilot adapter against its scripted firmware peer on loopback.
 
-Each test starts the daemon and a peer from tests/peers as processes, uploads a
+Each flight starts the daemon and a peer from tests/peers as processes, uploads a
 short mission from a ground-station client, arms and starts it, then stops both
 and reads the peer's JSON report: what it received, at what intervals, with
-which type masks, and which firmware rules were broken. Marked slow: each run
-flies for 10-30 s of wall time.
+which type masks, and which firmware rules were broken. The module flies its
+flights once, a few at a time (the ``flown`` fixture); each test reads its own.
+Marked slow: each flight takes 5-12 s of wall time.
 """
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +31,7 @@ from conftest import free_udp_ports
 from uvpilot.service.demo import stop_process
 from uvpilot.service.ground_station import MissionProgress, announce_and_wait, start_mission, watch_mission
 
-pytestmark = [pytest.mark.slow, pytest.mark.asyncio]
+pytestmark = [pytest.mark.slow]
 ROOT = Path(__file__).resolve().parents[1]
 PEERS = ROOT / "tests" / "peers"
 RATE_HZ = 20.0
@@ -96,15 +99,59 @@ log: {{dir: "{tmp / 'daemon'}"}}
         return "\n".join(f"--- {p.name}\n{p.read_text()[-3000:]}" for p in sorted(self.tmp.glob("*.log")))
 
 
-@pytest.fixture
-def stacks():  # type: ignore[no-untyped-def]
-    made: list[PeerStack] = []
-    yield made
-    for s in made:
-        s.kill()
+@dataclass(frozen=True)
+class FlightSpec:
+    """One flight: the adapter (``kind``, ``setpoint``), its firmware peer, and how long it may take."""
+
+    kind: str
+    setpoint: str
+    peer: str
+    wall_timeout_s: float
+    peer_args: tuple[str, ...] = ()
 
 
-async def _fly(stack: PeerStack, tmp: Path, wall_timeout_s: float, watch: bool = True) -> MissionProgress:
+ROVER, COPTER, PX4 = "ardupilot_rover_peer.py", "ardupilot_copter_peer.py", "px4_peer.py"
+#: every flight of this module, by the key its test is parametrized with
+FLIGHTS: dict[str, FlightSpec] = {
+    "rover-velocity_yaw": FlightSpec("ardupilot-rover", "velocity_yaw", ROVER, 60.0),
+    "rover-velocity_yaw_rate": FlightSpec("ardupilot-rover", "velocity_yaw_rate", ROVER, 60.0),
+    "rover-attitude_yaw_rate": FlightSpec("ardupilot-rover", "attitude_yaw_rate", ROVER, 60.0),
+    "rover-ekf-late": FlightSpec("ardupilot-rover", "velocity_yaw", ROVER, 60.0, ("--position-ok-after", "3")),
+    "rover-rc_override": FlightSpec("ardupilot-rover", "rc_override", ROVER, 40.0),
+    "copter-velocity_yaw": FlightSpec("ardupilot-copter", "velocity_yaw", COPTER, 60.0),
+    "copter-position": FlightSpec("ardupilot-copter", "position", COPTER, 60.0),
+    "px4-velocity_yaw": FlightSpec("px4", "velocity_yaw", PX4, 60.0),
+    "px4-position": FlightSpec("px4", "position", PX4, 60.0),
+    "rover-reboot": FlightSpec("ardupilot-rover", "velocity_yaw", ROVER, 8.0,
+                               ("--reboot-after", "2", "--reboot-silence", "3")),
+    "px4-taken": FlightSpec("px4", "velocity_yaw", PX4, 5.0, ("--take-control-after", "2")),
+    "rover-taken": FlightSpec("ardupilot-rover", "velocity_yaw", ROVER, 5.0, ("--take-control-after", "2")),
+}
+#: flights in the air at once. They fly in real time, which is what they test (the peers judge the setpoint
+#: intervals), and each is a daemon and a peer using about a sixth of a core: one after another, the module
+#: spent 110 s of wall on 18 CPU-s. Four at once keep them a small load beside the other xdist worker.
+CONCURRENT_FLIGHTS = 4
+
+
+@dataclass
+class Flown:
+    """What one flight left: its directory, its stack (for the logs), progress and the peer's report."""
+
+    tmp: Path
+    stack: PeerStack | None = None
+    progress: MissionProgress | None = None
+    report: dict[str, Any] | None = None
+    error: BaseException | None = None
+
+    def result(self) -> tuple[PeerStack, MissionProgress, dict[str, Any]]:
+        """The flight's stack, progress and report; its failure, raised in the test that reads it."""
+        if self.error is not None:
+            raise self.error
+        assert self.stack is not None and self.progress is not None and self.report is not None
+        return self.stack, self.progress, self.report
+
+
+async def _fly(stack: PeerStack, tmp: Path, wall_timeout_s: float) -> MissionProgress:
     mpath = tmp / "mission.yaml"
     mpath.write_text(MISSION)
     items = mission_to_items(load_mission(mpath))
@@ -119,13 +166,34 @@ async def _fly(stack: PeerStack, tmp: Path, wall_timeout_s: float, watch: bool =
         ep.close()
 
 
-async def _flight(stacks: list[PeerStack], tmp: Path, wall_timeout_s: float, kind: str, setpoint: str, peer: str,
-                  peer_args: tuple[str, ...] = ()) -> tuple[PeerStack, MissionProgress, dict[str, Any]]:
-    """Start the daemon and ``peer``, fly the mission for at most ``wall_timeout_s``, stop both."""
-    s = PeerStack(tmp, kind, setpoint, peer, peer_args)
-    stacks.append(s)
-    progress = await _fly(s, tmp, wall_timeout_s)
-    return s, progress, s.stop()
+async def _flight(key: str, spec: FlightSpec, tmp: Path, gate: asyncio.Semaphore) -> tuple[str, Flown]:
+    """Start the daemon and the peer, fly the mission for at most ``spec.wall_timeout_s``, stop both."""
+    flown = Flown(tmp)
+    async with gate:
+        try:
+            flown.stack = PeerStack(tmp, spec.kind, spec.setpoint, spec.peer, spec.peer_args)
+            flown.progress = await _fly(flown.stack, tmp, spec.wall_timeout_s)
+            flown.report = await asyncio.to_thread(flown.stack.stop)  # its waits must not stall the others
+        except Exception as e:  # kept for the one test that reads this flight
+            flown.error = e
+        finally:
+            if flown.stack is not None:
+                flown.stack.kill()
+    return key, flown
+
+
+@pytest.fixture(scope="module")
+def flown(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Flown]:
+    """Every flight the selected tests of this module read, flown concurrently once; each process stopped."""
+    keys = sorted({item.callspec.params["key"] for item in request.session.items
+                   if item.module is request.module and hasattr(item, "callspec")})
+
+    async def fly_all() -> dict[str, Flown]:
+        gate = asyncio.Semaphore(CONCURRENT_FLIGHTS)
+        return dict(await asyncio.gather(*(_flight(k, FLIGHTS[k], tmp_path_factory.mktemp(k), gate)
+                                           for k in keys)))
+
+    return asyncio.run(fly_all())
 
 
 def _setpoint_stats(report: dict[str, Any], mtype: str) -> dict[str, Any]:
@@ -139,14 +207,13 @@ def _assert_rate(stats: dict[str, Any]) -> None:
     assert abs(med - 1.0 / RATE_HZ) <= 0.2 / RATE_HZ, stats["interval_s"]
 
 
-@pytest.mark.parametrize("setpoint, mtype, masks", [
-    ("velocity_yaw", "SET_POSITION_TARGET_LOCAL_NED", {2535, 3559}),
-    ("velocity_yaw_rate", "SET_POSITION_TARGET_LOCAL_NED", {1511}),
-    ("attitude_yaw_rate", "SET_ATTITUDE_TARGET", {131}),
+@pytest.mark.parametrize("key, mtype, masks", [
+    ("rover-velocity_yaw", "SET_POSITION_TARGET_LOCAL_NED", {2535, 3559}),
+    ("rover-velocity_yaw_rate", "SET_POSITION_TARGET_LOCAL_NED", {1511}),
+    ("rover-attitude_yaw_rate", "SET_ATTITUDE_TARGET", {131}),
 ])
-async def test_rover_guided_mission_completes(stacks, tmp_path, setpoint, mtype, masks):
-    s, progress, report = await _flight(stacks, tmp_path, 60.0, "ardupilot-rover", setpoint,
-                                        "ardupilot_rover_peer.py")
+def test_rover_guided_mission_completes(flown, key, mtype, masks):
+    s, progress, report = flown[key].result()
     assert progress.completed, s.logs()
     assert report["violations"] == [], report["violations"]
     st = _setpoint_stats(report, mtype)
@@ -182,11 +249,12 @@ def _gcs_texts(tmp: Path) -> list[str]:
     return texts
 
 
-async def test_rover_guided_refused_until_the_ekf_is_ready_then_the_mission_completes(stacks, tmp_path):
+@pytest.mark.parametrize("key", ["rover-ekf-late"])
+def test_rover_guided_refused_until_the_ekf_is_ready_then_the_mission_completes(flown, key):
     # the peer refuses GUIDED for 3 s after arming (its position estimate), far inside mode_timeout_s 30, and
     # says so in EKF_STATUS_REPORT (ardupilotmega, over the real link): the adapter waits on the report
-    s, progress, report = await _flight(stacks, tmp_path, 60.0, "ardupilot-rover", "velocity_yaw",
-                                        "ardupilot_rover_peer.py", ("--position-ok-after", "3"))
+    s, progress, report = flown[key].result()
+    tmp_path = flown[key].tmp
     assert progress.completed, s.logs()
     assert report["violations"] == [], report["violations"]
     results = [c["result"] for c in report["mode_commands"]]
@@ -207,9 +275,9 @@ async def test_rover_guided_refused_until_the_ekf_is_ready_then_the_mission_comp
     assert len(waiting) - not_yet >= 2 and set(waiting[not_yet:]) == {mavlink2.MAV_RESULT_IN_PROGRESS}, acks
 
 
-async def test_rover_manual_rc_override_streams_within_rc_override_time(stacks, tmp_path):
-    s, progress, report = await _flight(stacks, tmp_path, 40.0, "ardupilot-rover", "rc_override",
-                                        "ardupilot_rover_peer.py")
+@pytest.mark.parametrize("key", ["rover-rc_override"])
+def test_rover_manual_rc_override_streams_within_rc_override_time(flown, key):
+    s, progress, report = flown[key].result()
     assert progress.completed, s.logs()  # uvpilot's own controllers steer the peer's actuators to the end
     assert report["violations"] == [], report["violations"]
     st = _setpoint_stats(report, "RC_CHANNELS_OVERRIDE")
@@ -223,10 +291,9 @@ async def test_rover_manual_rc_override_streams_within_rc_override_time(stacks, 
     assert report["rc_pwm"]["3"]["max"] > 1500  # driven forward
 
 
-@pytest.mark.parametrize("setpoint, masks", [("velocity_yaw", {2503, 3527}), ("position", {2552, 3527})])
-async def test_copter_guided_targets_are_accepted_and_followed(stacks, tmp_path, setpoint, masks):
-    s, progress, report = await _flight(stacks, tmp_path, 60.0, "ardupilot-copter", setpoint,
-                                        "ardupilot_copter_peer.py")
+@pytest.mark.parametrize("key, masks", [("copter-velocity_yaw", {2503, 3527}), ("copter-position", {2552, 3527})])
+def test_copter_guided_targets_are_accepted_and_followed(flown, key, masks):
+    s, progress, report = flown[key].result()
     assert progress.completed, s.logs()
     assert report["violations"] == [], report["violations"]
     st = _setpoint_stats(report, "SET_POSITION_TARGET_LOCAL_NED")
@@ -237,9 +304,9 @@ async def test_copter_guided_targets_are_accepted_and_followed(stacks, tmp_path,
     assert abs(report["down_m"] + 10.0) < 0.5  # the altitude found at engage is held
 
 
-@pytest.mark.parametrize("setpoint", ["velocity_yaw", "position"])
-async def test_px4_streams_before_offboard_and_completes(stacks, tmp_path, setpoint):
-    s, progress, report = await _flight(stacks, tmp_path, 60.0, "px4", setpoint, "px4_peer.py")
+@pytest.mark.parametrize("key", ["px4-velocity_yaw", "px4-position"])
+def test_px4_streams_before_offboard_and_completes(flown, key):
+    s, progress, report = flown[key].result()
     assert progress.completed, s.logs()
     assert report["violations"] == [], report["violations"]
     assert report["offboard_refusals"] == 0
@@ -250,9 +317,9 @@ async def test_px4_streams_before_offboard_and_completes(stacks, tmp_path, setpo
     _assert_rate(_setpoint_stats(report, "SET_POSITION_TARGET_LOCAL_NED"))
 
 
-async def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(stacks, tmp_path):
-    s, progress, report = await _flight(stacks, tmp_path, 8.0, "ardupilot-rover", "velocity_yaw",
-                                        "ardupilot_rover_peer.py", ("--reboot-after", "2", "--reboot-silence", "3"))
+@pytest.mark.parametrize("key", ["rover-reboot"])
+def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(flown, key):
+    s, progress, report = flown[key].result()
     assert not progress.completed
     assert any("autopilot rebooted, holding" in t for t in progress.statustext), progress.statustext
     assert report["reboots"] == 1
@@ -265,13 +332,9 @@ async def test_rover_reboot_makes_the_daemon_hold_and_not_reengage(stacks, tmp_p
     assert report["last_rx_t"]["SET_POSITION_TARGET_LOCAL_NED"] < booted + 0.5
 
 
-@pytest.mark.parametrize("kind, peer, taken_to", [
-    ("px4", "px4_peer.py", "POSCTL"),
-    ("ardupilot-rover", "ardupilot_rover_peer.py", "HOLD"),
-])
-async def test_mode_taken_by_another_client_stops_the_setpoints(stacks, tmp_path, kind, peer, taken_to):
-    s, progress, report = await _flight(stacks, tmp_path, 5.0, kind, "velocity_yaw", peer,
-                                        ("--take-control-after", "2"))
+@pytest.mark.parametrize("key, taken_to", [("px4-taken", "POSCTL"), ("rover-taken", "HOLD")])
+def test_mode_taken_by_another_client_stops_the_setpoints(flown, key, taken_to):
+    s, progress, report = flown[key].result()
     assert not progress.completed
     assert any(f"mode taken: {taken_to}, holding" in t for t in progress.statustext), progress.statustext
     taken = next(m["t"] for m in report["modes"] if m["by"] == "other client")
