@@ -169,7 +169,21 @@ def _sitl_vehicles(args: argparse.Namespace) -> tuple[list[tuple[str, int, "Miss
     return [(kind.name, args.system_id or 1, mission, plant)], ()
 
 
+def _exit_cleanly_on_sigterm() -> None:
+    """Until a service's loop installs its own stop handler, SIGTERM ends the process cleanly.
+
+    A service stopped while it starts (loading its vehicle, its kernels, its designs) has nothing yet
+    to make safe, and its supervisor asked for exactly that stop: exit 0 with the ``finally`` blocks
+    run, not death by the signal (-15), which is what a stop during start-up used to give.
+    """
+    def _exit(_sig: int, _frm: object) -> None:
+        raise SystemExit(EXIT_OK)
+
+    signal.signal(signal.SIGTERM, _exit)
+
+
 def _cmd_sitl(args: argparse.Namespace) -> int:
+    _exit_cleanly_on_sigterm()
     os.environ.setdefault("MAVLINK20", "1")  # this process speaks MAVLink 2 only
     from pymavlink import mavutil
 
@@ -219,6 +233,7 @@ def _cmd_sitl(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     """One daemon for every ``--config`` (one vehicle each); refused before anything starts if they clash."""
+    _exit_cleanly_on_sigterm()
     from uvpilot.loading.configs import check_hostable
     from uvpilot.loading.formation_member import load_vehicle_config
     from uvpilot.service.daemon import Daemon, VehicleContext, install_signal_handlers
