@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from uvpilot.fdd.estimate_settle import EstimateSettle, EstimateSettleParams
+from uvpilot.fdd.estimate_settle import EstimateSettle, EstimateSettleParams, SettledEffectiveness
 
 DT_S = 0.1
 PARAMS = EstimateSettleParams(threshold=0.7, settle_s=5.0, band=0.05, rearm_change=0.1)
@@ -111,3 +111,62 @@ def test_bad_parameters_are_refused(kwargs: dict[str, float]) -> None:
 def test_a_bad_time_step_is_refused() -> None:
     with pytest.raises(ValueError, match="dt_s"):
         EstimateSettle(PARAMS).step(0.0, 0.42)
+
+
+# ---------------------------------------------------------------- several channels of one design
+
+def _asks(rows: list[list[float]], params: EstimateSettleParams = PARAMS) -> list[tuple[int, tuple, tuple]]:
+    """(sample index, effectiveness to design for, channels changed) of every request over ``rows``."""
+    watch = SettledEffectiveness(params, len(rows[0]))
+    out = []
+    for k, row in enumerate(rows):
+        got = watch.step(DT_S, row)
+        if got is not None:
+            out.append((k, *got))
+    return out
+
+
+def test_one_channel_settling_asks_for_it_alone_and_the_others_stay_healthy() -> None:
+    # channel 1 at 0.5 from sample 0: it settles at sample 50, as alone (the test above)
+    [(k, lam, changed)] = _asks([[1.0, 0.5, 0.98, 1.0]] * 300)
+    assert (k, lam, changed) == (50, (1.0, pytest.approx(0.5, abs=1e-12), 1.0, 1.0), (1,))
+
+
+def test_losses_that_settle_together_are_one_request_at_the_present_estimates() -> None:
+    # channel 0 settles at sample 50; channels 2 and 3 are still moving down then (0.60 and 0.63 at sample 50,
+    # their windows restarted by the ramp): designed at those present values, within rearm_change (0.1) of
+    # where they then settle (0.55), so their own settling asks for nothing more
+    rows = [[0.5, 1.0, max(0.55, 0.85 - 0.005 * k), max(0.55, 0.88 - 0.005 * k)] for k in range(300)]
+    [(k, lam, changed)] = _asks(rows)
+    assert k == 50 and changed == (0, 2, 3)
+    assert lam == (pytest.approx(0.5, abs=1e-12), 1.0, pytest.approx(0.6, abs=1e-12), pytest.approx(0.63, abs=1e-12))
+
+
+def test_a_second_channel_failing_later_asks_again_and_keeps_the_first_at_its_level() -> None:
+    # channel 3 settles at 0.5 (sample 50); channel 0 fails at sample 100 and settles at 0.4 (sample 150)
+    rows = [[1.0 if k < 100 else 0.4, 1.0, 1.0, 0.5] for k in range(300)]
+    first, second = _asks(rows)
+    assert first == (50, (1.0, 1.0, 1.0, pytest.approx(0.5, abs=1e-12)), (3,))
+    assert second == (150, (pytest.approx(0.4, abs=1e-12), 1.0, 1.0, pytest.approx(0.5, abs=1e-12)), (0,))
+
+
+def test_a_channel_that_settles_again_near_its_designed_level_asks_nothing_and_a_worse_one_does() -> None:
+    # channel 0 settles at 0.5; a transient (0.3 for 1 s), back at 0.55 (within 0.1 of 0.5): nothing;
+    # then down to 0.35, more than 0.1 from the designed 0.5: asked again, at 0.35
+    rows = [[0.5], ] * 100 + [[0.3]] * 10 + [[0.55]] * 100 + [[0.35]] * 100
+    asks = _asks(rows)
+    assert [(k, changed) for k, _, changed in asks] == [(50, (0,)), (110 + 100 + 50, (0,))]
+    assert asks[1][1] == (pytest.approx(0.35, abs=1e-12),)
+
+
+def test_reset_is_the_healthy_design_again_and_a_wrong_row_is_refused() -> None:
+    watch = SettledEffectiveness(PARAMS, 2)
+    for _ in range(51):
+        got = watch.step(DT_S, [0.5, 1.0])
+    assert got is not None and watch.designed == (pytest.approx(0.5), 1.0)
+    watch.reset()
+    assert watch.designed == (1.0, 1.0)
+    with pytest.raises(ValueError, match="expected 2 estimates, got 3"):
+        watch.step(DT_S, [1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="n_channels"):
+        SettledEffectiveness(PARAMS, 0)

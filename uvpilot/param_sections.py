@@ -122,7 +122,7 @@ SF = Record("control.sf", SfControlParams, (
 ), doc="the Serret-Frenet controllers")
 RESYNTHESIS = Record("control.resynthesis", ResynthesisParams, (
     Field("enabled", type="boolean", doc="re-design the law online for a settled actuator-effectiveness estimate "
-                                        "(the 4.4 laws: the rudder's; quad-aftc: the least effective motor's)"),
+                                        "(the 4.4 laws: the rudder's; quad-aftc: each motor's)"),
     Field("threshold", gt=0, le=1, doc="the estimated effectiveness must stay below this"),
     Field("settle_s", unit="s", gt=0, doc="for this long"),
     Field("band", ge=0, doc="with its spread within this"),

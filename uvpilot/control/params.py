@@ -73,7 +73,7 @@ class ResynthesisParams:
     """Online re-synthesis (``control: {resynthesis: ...}``; beyond the thesis, issue 12.2).
 
     When ``enabled``, a law whose design takes the estimated rudder effectiveness (:data:`RESYNTHESIS_LAWS`;
-    a quadrotor's quad-aftc: its least effective motor's, ``QUAD_RESYNTHESIS_LAWS``)
+    a quadrotor's quad-aftc: each motor's, ``QUAD_RESYNTHESIS_LAWS``)
     re-designs its gains for the faulty input matrix once the estimate has settled: below ``threshold``,
     its spread within ``band``, for ``settle_s`` (:class:`uvpilot.fdd.estimate_settle.EstimateSettleParams`,
     whose ``rearm_change`` says how far from the last one a newly settled level must lie to re-design

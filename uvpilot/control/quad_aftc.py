@@ -566,9 +566,6 @@ class QuadAdaptiveController(_QuadAftcBase):
 
     #: the law's name in messages
     law_name = "quad-aftc"
-    #: what its online re-design watches (ResynthesisParams): the name of the least effective motor's
-    #: estimate (of :meth:`motor_effectiveness`), and the channel's name before the request names the motor(s)
-    resynthesis_estimate = ("effectiveness_min", "MOTORS")
 
     def __init__(self, design: QuadAftcDesign, cache_dir: str | Path | None = None) -> None:
         self.cache_dir = cache_dir

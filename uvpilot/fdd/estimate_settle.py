@@ -17,6 +17,15 @@ channel's estimate l_hat sampled every ``dt_s``:
 
 A NaN estimate (the law had no valid input this step) is no evidence: the window restarts and the
 fired level is kept. Pure: time comes in as ``dt_s``; no clock.
+
+:class:`SettledEffectiveness` watches several channels of one design (a quadrotor's four motors) with
+one :class:`EstimateSettle` each and keeps the effectiveness the design was last asked for. A channel
+that settles more than ``rearm_change`` away from that asks for a new design: the channels kept at
+their designed levels, this one at its settled level, and every other channel below the threshold at
+its present estimate (a loss on several channels at once settles on them within a few steps: one
+design for all of them, not one per channel, each superseding the last). A channel that then settles
+at about the level it was designed at asks for nothing; one that fails later, while the others stay
+settled, asks again.
 """
 
 from __future__ import annotations
@@ -24,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["EstimateSettleParams", "EstimateSettle"]
+__all__ = ["EstimateSettleParams", "EstimateSettle", "SettledEffectiveness"]
 
 #: slack on the window's length against settle_s: a sum of dt_s steps that should reach it exactly
 _TIME_SLACK_S = 1e-9
@@ -124,3 +133,58 @@ class EstimateSettle:
         last = math.nan if self._fired_level is None else self._fired_level
         return fired, {"settle_window_s": self._elapsed_s, "settle_level": last,
                        "settle_fired": float(fired is not None)}
+
+
+class SettledEffectiveness:
+    """The effectiveness per channel to re-design for, when a channel's estimate settles away from the
+    design's (module docstring).
+
+    Parameters
+    ----------
+    params:
+        When one channel's estimate counts as settled (each channel has its own :class:`EstimateSettle`).
+    n_channels:
+        How many channels the design has (> 0).
+    """
+
+    def __init__(self, params: EstimateSettleParams, n_channels: int) -> None:
+        if n_channels <= 0:
+            raise ValueError(f"n_channels must be > 0, got {n_channels!r}")
+        self.params = params
+        self.channels = [EstimateSettle(params) for _ in range(n_channels)]
+        self.reset()
+
+    def reset(self) -> None:
+        """Nothing settled; the design is the healthy one (every channel at 1)."""
+        for c in self.channels:
+            c.reset()
+        self._designed = [1.0] * len(self.channels)
+
+    @property
+    def designed(self) -> tuple[float, ...]:
+        """The effectiveness per channel the design was last asked for (1 healthy)."""
+        return tuple(self._designed)
+
+    def step(self, dt_s: float,
+             estimates: list[float] | tuple[float, ...]) -> tuple[tuple[float, ...], tuple[int, ...]] | None:
+        """Take this step's estimate of every channel; when one settles away from the design: the
+        effectiveness to design for and the channels it changes (in order), else None."""
+        if len(estimates) != len(self.channels):
+            raise ValueError(f"expected {len(self.channels)} estimates, got {len(estimates)}")
+        p = self.params
+        settled = [c.step(dt_s, float(e))[0] for c, e in zip(self.channels, estimates)]
+        wanted = list(self._designed)
+        changed = []
+        for i, level in enumerate(settled):
+            if level is not None and abs(level - wanted[i]) > p.rearm_change:
+                wanted[i] = level
+                changed.append(i)
+        if not changed:
+            return None
+        for j, e in enumerate(estimates):  # below the threshold and still settling: at the present estimate
+            e = float(e)
+            if j not in changed and math.isfinite(e) and e < p.threshold and abs(e - wanted[j]) > p.rearm_change:
+                wanted[j] = e
+                changed.append(j)
+        self._designed = wanted
+        return tuple(wanted), tuple(sorted(changed))

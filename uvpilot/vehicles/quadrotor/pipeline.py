@@ -10,17 +10,16 @@ landed), and the command is a :class:`MotorCommand` (four PWM demands) rather
 than steering and throttle.
 
 Online re-synthesis (``control.resynthesis`` with ``quad-aftc``; beyond the thesis): each step feeds
-the least effective motor's estimate (the least of the law's
+every motor's effectiveness estimate (the law's
 :meth:`~uvpilot.control.quad_aftc.QuadAdaptiveController.motor_effectiveness`) to a
-:class:`~uvpilot.vehicles.resynthesis.ResynthesisTrigger`. One trigger on the least effective motor, not
-one per motor: the re-design is for all four motors at once (a loss on all of them, 4.2.3's scenarios 1a
-and 3, settles on the four within a few steps, and four triggers would make four requests, each
-superseding the last), and the worst motor is the one that bounds what the vehicle can do. When it
-settles, the request designs for every motor below the threshold at its estimate (the least effective
-one at the settled level) and the others healthy; its channel names the motor(s) below the threshold
-(``REAR``, ``FRONT+REAR+LEFT+RIGHT``). A second motor that fails later while the worst one stays settled
-is not re-designed for (the trigger fires again only when the least effective level moves by
-``rearm_change``).
+:class:`~uvpilot.fdd.estimate_settle.SettledEffectiveness`, which keeps the effectiveness the law's
+design was last asked for. When a motor's estimate settles more than ``rearm_change`` away from it, the
+request designs for that motor at its settled level, every other motor below the threshold at its
+present estimate, and the rest as they were designed (healthy at first). A loss on all four motors
+(4.2.3's scenarios 1a and 3) settles on them within a few steps: one request for the four, not four
+requests each superseding the last. A second motor that fails later, while the first stays settled at
+its designed level, asks again, with the first kept at its level. The request's channel names the
+motors it changes (``REAR``, ``FRONT+REAR+LEFT+RIGHT``) and its effectiveness is the least of theirs.
 
 Frames: the NavState is NED; the inner controllers work in the thesis earth
 frame (NWU, z up), reached by :func:`uvpilot.models.quadrotor.from_nav_state`;
@@ -39,6 +38,7 @@ from uvpilot.control.angles import wrap_pi
 from uvpilot.control.params import ResynthesisParams
 from uvpilot.control.quad_tracking import (DEFAULT_QUAD_LAW, QUAD_RESYNTHESIS_LAWS, QuadInnerController,
                                            make_quad_controller)
+from uvpilot.fdd.estimate_settle import SettledEffectiveness
 from uvpilot.fdd.fault_decision import FaultChannel
 from uvpilot.guidance.quad_reference import QuadReference, QuadReferenceParams, QuadRoute
 from uvpilot.guidance.route import Route
@@ -46,7 +46,7 @@ from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams, from_nav_stat
 from uvpilot.models.signals import MotorCommand, NavState
 from uvpilot.vehicles.fault_report import Estimate, FaultReport
 from uvpilot.vehicles.kind import PipelineOutput
-from uvpilot.vehicles.resynthesis import ResynthesisRequest, ResynthesisTrigger
+from uvpilot.vehicles.resynthesis import ResynthesisRequest
 
 __all__ = ["QuadGncParams", "QuadGncOutput", "QuadGncPipeline", "fault_report"]
 
@@ -129,10 +129,8 @@ class QuadGncPipeline:
         self._last = MotorCommand.idle()
         self._last_pwm = np.full(4, q.pwm_min)
         rs = params.resynthesis
-        key, channel = getattr(self.controller, "resynthesis_estimate", ("effectiveness_min", "MOTORS"))
-        # the trigger is not reset by a new start or a landing: the fault is the vehicle's, not the route's
-        self.resynthesis = (ResynthesisTrigger(rs.settle_params(), params.law, key, channel, delay_s=rs.delay_s)
-                            if rs.enabled else None)
+        # not reset by a new start or a landing: the fault is the vehicle's, not the route's
+        self.resynthesis = SettledEffectiveness(rs.settle_params(), len(MOTOR_NAMES)) if rs.enabled else None
         self._resynthesis_request: ResynthesisRequest | None = None
 
     def take_resynthesis(self) -> ResynthesisRequest | None:
@@ -153,26 +151,22 @@ class QuadGncPipeline:
         adopt(design)
 
     def _note_resynthesis(self, dt_s: float, t_s: float) -> None:
-        """Feed the trigger this step's least effective motor; keep the request it makes, if any."""
-        trigger = self.resynthesis
-        if trigger is None:
+        """Feed every motor's effectiveness to the settle watch; keep the request it makes, if any."""
+        settle = self.resynthesis
+        if settle is None:
             return
         solve_for = getattr(self.controller, "resynthesis_solve", None)
         effectiveness = getattr(self.controller, "motor_effectiveness", None)
         if solve_for is None or effectiveness is None:
             return  # a fallback law flies: it has no estimate to re-design from
-        eff = effectiveness()
-        threshold = trigger.detector.params.threshold
-
-        def design_for(level: float) -> object:
-            lam = np.where(eff < threshold, eff, 1.0)
-            lam[int(np.argmin(eff))] = level  # the settled level of the least effective motor
-            return solve_for(lam)
-
-        req = trigger.step(dt_s, t_s, {trigger.key: float(eff.min())}, design_for)
-        if req is not None:
-            below = [m.upper() for m, v in zip(MOTOR_NAMES, eff) if v < threshold]
-            self._resynthesis_request = replace(req, channel="+".join(below) or trigger.channel)
+        wanted = settle.step(dt_s, effectiveness().tolist())
+        if wanted is None:
+            return
+        lam, changed = wanted
+        rs = self.params.resynthesis
+        self._resynthesis_request = ResynthesisRequest(
+            self.params.law, "+".join(MOTOR_NAMES[i].upper() for i in changed), min(lam[i] for i in changed),
+            rs.settle_s, t_s, rs.delay_s, solve_for(np.array(lam)))
 
     @property
     def active(self) -> bool:
