@@ -29,7 +29,7 @@ the reference ``[x, y, z, psi]`` is ``[north, -east, up, -yaw]``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
