@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import threading
 
+import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -18,7 +19,7 @@ from uvpilot.mission import Home
 from uvpilot.models.current import CurrentParams
 from conftest import free_udp_ports
 from uvpilot.sitl.mavlink_peer import SitlPeer
-from uvpilot.sitl.world_peer import WorldPeer
+from uvpilot.sitl.world_peer import WorldPeer, next_beat_s
 from uvpilot.vehicles.usv.plant import SimulatedUsv
 from uvpilot.vehicles.usv.schema import SimSpec, SimStart
 
@@ -64,3 +65,16 @@ def test_sitl_announces_itself_at_the_frame_rate_until_its_companion_speaks_then
         world.join(5.0)
         link.close()
         companion.close()
+
+
+def test_heartbeats_keep_a_fixed_schedule_when_each_is_sent_late() -> None:
+    # due every 1 s from t = 0, each sent 30 ms late (a busy host): the schedule stays on whole seconds, so
+    # 100 beats span 99 s, not 99 x 1.03 s; 2.5 periods behind (suspended): next one period from now, no burst
+    due, sent = 0.0, []
+    for _ in range(100):
+        now = due + 0.03
+        sent.append(now)
+        due = next_beat_s(due, now, 1.0)
+    assert sent[-1] - sent[0] == pytest.approx(99.0, abs=1e-9)
+    assert next_beat_s(10.0, 12.5, 1.0) == 13.5
+    assert next_beat_s(10.0, 11.0, 1.0) == 12.0  # exactly a period late: the next one is a period on

@@ -33,13 +33,23 @@ from uvpilot.loading.fleet import Obstacle
 from uvpilot.sitl.mavlink_peer import SitlPeer
 from uvpilot.sitl.world import SeparationMonitor
 
-__all__ = ["WorldPeer", "heartbeat_period_s", "ANNOUNCE_PERIOD_S", "HEARTBEAT_PERIOD_S"]
+__all__ = ["WorldPeer", "heartbeat_period_s", "next_beat_s", "ANNOUNCE_PERIOD_S", "HEARTBEAT_PERIOD_S"]
 
 _RESEND_S = 0.2
 _STALE_DEMAND_S = 1.0
 #: a vehicle's HEARTBEAT period until its link has heard from its companion, and after
 ANNOUNCE_PERIOD_S = 0.2
 HEARTBEAT_PERIOD_S = 1.0
+
+
+def next_beat_s(due_s: float, now_s: float, period_s: float) -> float:
+    """When the HEARTBEAT after the one due at ``due_s`` and sent at ``now_s`` is due: on a fixed schedule, as
+    a flight controller's scheduler beats, so a beat sent late does not push the next one later (scheduling
+    from ``now_s`` made every period a little longer than ``period_s`` on a busy host, and a companion whose
+    timeout is a few periods lost the link sooner); more than a period behind (a suspended process), the
+    schedule starts again from now rather than sending the missed beats in a burst."""
+    due = due_s + period_s
+    return due if due > now_s else now_s + period_s
 
 
 def heartbeat_period_s(heard: bool) -> float:
@@ -114,7 +124,7 @@ class WorldPeer:
             for i, peer in enumerate(self.peers):
                 if now >= next_hb[i]:
                     peer.send_heartbeat()
-                    next_hb[i] = now + heartbeat_period_s(peer.heard)
+                    next_hb[i] = next_beat_s(next_hb[i], now, heartbeat_period_s(peer.heard))
             if now >= next_origin:
                 for peer in self.peers:
                     peer.send_origin()
