@@ -206,9 +206,7 @@ def test_a_demo_stopped_by_its_wall_clock_limit_says_so(tmp_path, capsys):
 def test_a_sigterm_while_a_service_starts_is_a_clean_exit_0() -> None:
     # what `uvpilot run` and `uvpilot sitl` install first: a stop asked for while they load their vehicle,
     # kernels or designs unwinds (finally blocks run) and exits 0, not -15; their loops then install their own
-    import os
     import signal
-    import time
 
     from uvpilot.cli import _exit_cleanly_on_sigterm
 
@@ -218,8 +216,7 @@ def test_a_sigterm_while_a_service_starts_is_a_clean_exit_0() -> None:
         _exit_cleanly_on_sigterm()
         with pytest.raises(SystemExit) as stopped:
             try:
-                os.kill(os.getpid(), signal.SIGTERM)
-                time.sleep(5.0)  # the handler runs by the time os.kill returns, or interrupts this sleep (PEP 475)
+                signal.raise_signal(signal.SIGTERM)  # to this thread; its handler runs before this returns
                 raise AssertionError("SIGTERM did not stop the start-up")
             finally:
                 unwound.append(True)
