@@ -362,8 +362,7 @@ def wait_vehicle_ready(gcs_port: int, timeout_s: float = 30.0) -> bool:
 
 
 _WARMER = pytest.StashKey[subprocess.Popen]()
-_USER_XDG_CACHE = pytest.StashKey["str | None"]()
-_USER_XDG_STATE = pytest.StashKey["str | None"]()
+_USER_ENV = pytest.StashKey["dict[str, str | None]"]()
 _STATE_HOME = pytest.StashKey[Path]()
 
 
@@ -372,26 +371,46 @@ def _xdg_cache_home(config: pytest.Config) -> Path:
     return config.cache.mkdir("uvpilot-xdg-cache")
 
 
+def _set_env(config: pytest.Config, var: str, value: str | None) -> None:
+    """Set (None: remove) ``var`` for the session and every process it starts; pytest_unconfigure puts the
+    user's value back."""
+    config.stash.setdefault(_USER_ENV, {}).setdefault(var, os.environ.get(var))
+    if value is None:
+        os.environ.pop(var, None)
+    else:
+        os.environ[var] = value
+
+
 def pytest_configure(config: pytest.Config) -> None:
-    """Point every default synthesis cache of the session at pytest's cache directory.
+    """Point every default synthesis cache of the session at pytest's cache directory, and cache bytecode.
 
     uvpilot caches LMI designs under ``$XDG_CACHE_HOME/uvpilot/synthesis``. Set here, the
     variable reaches this process and every ``uvpilot`` child the tests start (they inherit
-    the environment), so no test writes the user's ~/.cache or the working directory.
-    Tests that count cache entries point XDG_CACHE_HOME at their own temporary directory.
+    the environment; pytest-xdist starts its workers after this hook), so no test writes the
+    user's ~/.cache or the working directory. Tests that count cache entries point
+    XDG_CACHE_HOME at their own temporary directory.
+
+    Bytecode: the suite starts hundreds of ``uvpilot`` processes (daemons, SITLs, the CLI).
+    Where the environment says PYTHONDONTWRITEBYTECODE, as some CI images do, each of them
+    compiled every uvpilot module from source again (about 0.3-0.7 s of a core per start) and
+    every worker rewrote every test module's asserts; so the session caches bytecode under
+    PYTHONPYCACHEPREFIX (the user's if set, else in pytest's cache directory: the checkout gets
+    no __pycache__ from a test run).
     """
-    config.stash[_USER_XDG_CACHE] = os.environ.get("XDG_CACHE_HOME")
-    os.environ["XDG_CACHE_HOME"] = str(_xdg_cache_home(config))
+    _set_env(config, "XDG_CACHE_HOME", str(_xdg_cache_home(config)))
     # a relative log or state directory of a config goes under $XDG_STATE_HOME/uvpilot: a fresh one
     # per session, so no test reads a mission another run stored, and none writes the user's ~/.local
-    config.stash[_USER_XDG_STATE] = os.environ.get("XDG_STATE_HOME")
     config.stash[_STATE_HOME] = Path(tempfile.mkdtemp(prefix="uvpilot-xdg-state-"))
-    os.environ["XDG_STATE_HOME"] = str(config.stash[_STATE_HOME])
+    _set_env(config, "XDG_STATE_HOME", str(config.stash[_STATE_HOME]))
+    prefix = os.environ.get("PYTHONPYCACHEPREFIX") or str(config.cache.mkdir("pycache"))  # the user's, if set
+    _set_env(config, "PYTHONDONTWRITEBYTECODE", None)
+    _set_env(config, "PYTHONPYCACHEPREFIX", prefix)
+    sys.dont_write_bytecode = False
+    sys.pycache_prefix = prefix
 
 
 def pytest_unconfigure(config: pytest.Config) -> None:
-    for var, key in (("XDG_CACHE_HOME", _USER_XDG_CACHE), ("XDG_STATE_HOME", _USER_XDG_STATE)):
-        old = config.stash.get(key, None)
+    for var, old in config.stash.get(_USER_ENV, {}).items():
         if old is None:
             os.environ.pop(var, None)
         else:
