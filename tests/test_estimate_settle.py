@@ -59,11 +59,41 @@ def test_noise_within_the_band_settles_and_beyond_it_does_not() -> None:
 def test_it_fires_once_per_settled_level() -> None:
     # 0.42 settles (fires at 50); 0.48 settles at 150 but lies 0.06 from 0.42, within rearm_change 0.1: the
     # same level; 0.25 (0.17 from 0.42) is a new one: it fires settle_s after it began (sample 200 + 50);
-    # a recovery to 1.0 is above the threshold: nothing more
+    # then a recovery to 1.0 (sample 300) settles settle_s later: healthy again, 1
     values = [0.42] * 100 + [0.48] * 100 + [0.25] * 100 + [1.0] * 100
     fired = _fires(values)
-    assert [k for k, _ in fired] == [50, 250]
-    assert [lv for _, lv in fired] == [pytest.approx(0.42), pytest.approx(0.25)]
+    assert [k for k, _ in fired] == [50, 250, 350]
+    assert [lv for _, lv in fired] == [pytest.approx(0.42), pytest.approx(0.25), 1.0]
+
+
+def test_a_recovery_fires_healthy_once_and_the_same_fault_coming_back_fires_again() -> None:
+    # 0.5 settles at 50; 0.97 from sample 100 (above the threshold, 0.47 above 0.5) settles at 150: 1 (the
+    # healthy design, not the mean 0.97); the fault comes back at 200 and fires again at 250
+    values = [0.5] * 100 + [0.97] * 100 + [0.5] * 100 + [0.97] * 30
+    assert _fires(values) == [(50, pytest.approx(0.5, abs=1e-12)), (150, 1.0), (250, pytest.approx(0.5, abs=1e-12))]
+
+
+def test_an_estimate_that_wanders_just_above_the_threshold_is_no_recovery() -> None:
+    # a fault at 0.65 (just below 0.7); its estimate then sits at 0.72 for 20 s: above the threshold, but
+    # within rearm_change (0.1) of 0.65. At 0.9 (a new window: 0.18 from 0.72) it is 0.25 above: a recovery,
+    # settle_s after sample 300
+    values = [0.65] * 100 + [0.72] * 200 + [0.9] * 100
+    assert _fires(values) == [(50, pytest.approx(0.65, abs=1e-12)), (350, 1.0)]
+
+
+def test_a_recovery_must_stop_moving_too() -> None:
+    noisy = [0.95 + (0.03 if k % 2 else -0.03) for k in range(200)]  # spread 0.06 > band 0.05: never still
+    assert [k for k, _ in _fires([0.5] * 100 + noisy)] == [50]
+
+
+def test_after_a_recovery_the_diagnostics_have_no_faulty_level() -> None:
+    det = EstimateSettle(PARAMS)
+    for v in [0.5] * 60 + [1.0] * 51:
+        fired, diag = det.step(DT_S, v)
+    assert fired == 1.0 and diag["settle_fired"] == 1.0 and math.isnan(diag["settle_level"])
+    assert det.fired_level is None
+    _, diag = det.step(DT_S, 1.0)
+    assert diag["settle_window_s"] == 0.0  # healthy and designed so: no window runs
 
 
 def test_a_transient_away_and_back_to_the_same_level_fires_nothing_more() -> None:
@@ -157,6 +187,24 @@ def test_a_channel_that_settles_again_near_its_designed_level_asks_nothing_and_a
     asks = _asks(rows)
     assert [(k, changed) for k, _, changed in asks] == [(50, (0,)), (110 + 100 + 50, (0,))]
     assert asks[1][1] == (pytest.approx(0.35, abs=1e-12),)
+
+
+def test_a_channel_that_recovers_asks_for_itself_at_1_and_the_others_keep_their_levels() -> None:
+    # channel 1 at 0.5 and channel 3 at 0.6 from sample 0: one request at 50; channel 1 recovers at sample 100
+    # (to 0.98): a request at 150 for it alone, at 1; channel 3 stays designed at 0.6
+    rows = [[1.0, 0.5 if k < 100 else 0.98, 1.0, 0.6] for k in range(300)]
+    first, second = _asks(rows)
+    assert first == (50, (1.0, pytest.approx(0.5, abs=1e-12), 1.0, pytest.approx(0.6, abs=1e-12)), (1, 3))
+    assert second == (150, (1.0, 1.0, 1.0, pytest.approx(0.6, abs=1e-12)), (1,))
+
+
+def test_a_channel_taken_along_at_its_present_estimate_recovers_too() -> None:
+    # channel 2 is still moving down when channel 0 settles (sample 50): designed at its present 0.6 without
+    # having settled itself; it comes back to 1.0 at sample 200: asked for at 1, settle_s later
+    rows = [[0.5, 1.0, max(0.55, 0.85 - 0.005 * k) if k < 200 else 1.0, 1.0] for k in range(400)]
+    first, second = _asks(rows)
+    assert first[0] == 50 and first[2] == (0, 2) and first[1][2] == pytest.approx(0.6, abs=1e-12)
+    assert second == (250, (pytest.approx(0.5, abs=1e-12), 1.0, 1.0, 1.0), (2,))
 
 
 def test_reset_is_the_healthy_design_again_and_a_wrong_row_is_refused() -> None:

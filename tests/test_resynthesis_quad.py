@@ -250,6 +250,47 @@ def test_a_second_motor_failing_later_is_redesigned_for_with_the_first_kept_at_i
     assert np.sqrt(np.mean(err_on[after] ** 2)) <= 1.1 * np.sqrt(np.mean(err_off[after] ** 2))
 
 
+def _rear_loss_that_ends(rs: ResynthesisParams | None, seen: dict[str, np.ndarray]) -> SimRun:
+    """Scenario 2's hover without its gust and noise, the rear motor at 80 % over 10-30 s and healthy again
+    after; ``seen`` gets the last step's law f_hat."""
+    m = load_mission(ROOT / "missions/thesis/quad-4.2-scenario2.yaml")
+    [rear] = m.sim.faults
+    rear = dataclasses.replace(rear, spec=dataclasses.replace(rear.spec, start_s=10.0, end_s=30.0, value=0.2))
+    sim = dataclasses.replace(m.sim, faults=(rear,), disturbances=(), noise=None)
+    control = m.control if rs is None else dataclasses.replace(m.control, resynthesis=rs)
+    [hover] = m.waypoints
+    waypoints = (dataclasses.replace(hover, loiter_s=50.0),)
+
+    def observe(plant, gnc, out) -> None:  # type: ignore[no-untyped-def]
+        seen["law_f_hat"] = gnc.controller.fault_estimate
+
+    return run_mission(dataclasses.replace(m, sim=sim, control=control, waypoints=waypoints), observe=observe)
+
+
+def test_a_motor_that_recovers_is_redesigned_back_to_healthy() -> None:
+    """The rear motor at 80 % over 10-30 s: one request when its loss settles (REAR at 0.8), and one when it
+    has been healthy again for settle_s (REAR at 1: the healthy design, every motor at 1). The law's own
+    f_hat then goes back to about nothing, and the hover after the second switch is at least as good as
+    without re-design (the rule of the tests above)."""
+    seen_on: dict[str, np.ndarray] = {}
+    seen_off: dict[str, np.ndarray] = {}
+    on, off = _rear_loss_that_ends(RS, seen_on), _rear_loss_that_ends(None, seen_off)
+    assert on.summary.completed and off.summary.completed
+    loss, back = on.resyntheses
+    assert [(e.request.channel, e.error) for e in (loss, back)] == [("REAR", None), ("REAR", None)]
+    lam1 = np.array(loss.request.solve.keywords["effectiveness"])
+    lam2 = np.array(back.request.solve.keywords["effectiveness"])
+    assert lam1[[0, 2, 3]].tolist() == [1.0, 1.0, 1.0] and abs(lam1[1] - 0.8) <= 0.02
+    assert lam2.tolist() == [1.0, 1.0, 1.0, 1.0] and back.request.effectiveness == 1.0
+    assert loss.request.t_s >= 10.0 + RS.settle_s and back.request.t_s >= 30.0 + RS.settle_s
+    assert back.in_use_t_s is not None
+    assert np.abs(seen_on["law_f_hat"]).max() < 0.1 * 0.2 * load_airframe("thesis-4.1").hover_pwm / 0.8
+    t, err_on = _position_error_m(on)
+    _, err_off = _position_error_m(off)
+    after = t >= back.in_use_t_s
+    assert np.sqrt(np.mean(err_on[after] ** 2)) <= 1.1 * np.sqrt(np.mean(err_off[after] ** 2))
+
+
 def test_a_healthy_flight_never_redesigns_and_flies_as_without() -> None:
     on, off = _fly(RS, faults=False), _fly(None, faults=False)
     assert on.resyntheses == [] and on.summary.completed

@@ -13,19 +13,26 @@ channel's estimate l_hat sampled every ``dt_s``:
   detector fires with that level unless it fired before at a level within ``rearm_change`` of it:
   once per settled level. A transient (a turn that disturbs the estimate for a while) starts new
   windows, but one that settles back at the level already fired for fires nothing; a worse fault
-  that settles further away does.
+  that settles further away does;
+- a *recovery*: once it has fired, a window also runs while l_hat is at or above the threshold (the
+  same spread rule). When one lasts ``settle_s`` with its mean more than ``rearm_change`` above the
+  level fired for, the actuator is healthy again: the detector fires 1 (the healthy design) and
+  forgets the faulty level, so the same fault coming back fires again. ``rearm_change`` is the
+  hysteresis: a fault just below the threshold whose estimate wanders just above it fires nothing.
 
 A NaN estimate (the law had no valid input this step) is no evidence: the window restarts and the
 fired level is kept. Pure: time comes in as ``dt_s``; no clock.
 
 :class:`SettledEffectiveness` watches several channels of one design (a quadrotor's four motors) with
-one :class:`EstimateSettle` each and keeps the effectiveness the design was last asked for. A channel
-that settles more than ``rearm_change`` away from that asks for a new design: the channels kept at
-their designed levels, this one at its settled level, and every other channel below the threshold at
-its present estimate (a loss on several channels at once settles on them within a few steps: one
-design for all of them, not one per channel, each superseding the last). A channel that then settles
-at about the level it was designed at asks for nothing; one that fails later, while the others stay
-settled, asks again.
+one :class:`EstimateSettle` each and keeps the effectiveness the design was last asked for (each channel's
+detector judges its next firing against its designed level, :meth:`EstimateSettle.design_for`). A
+channel that settles more than ``rearm_change`` away from that, or recovers, asks for a new design: the
+channels kept at their designed levels, this one at its settled level (1 when it recovered), and every
+other channel below the threshold at its present estimate (a loss on several channels at once settles
+on them within a few steps: one design for all of them, not one per channel, each superseding the
+last). A channel that then settles at about the level it was designed at asks for nothing; one that
+fails later, while the others stay settled, asks again; one that recovers asks for itself at 1 (the
+others as they were designed).
 """
 
 from __future__ import annotations
@@ -33,7 +40,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["EstimateSettleParams", "EstimateSettle", "SettledEffectiveness"]
+__all__ = ["HEALTHY", "EstimateSettleParams", "EstimateSettle", "SettledEffectiveness"]
+
+#: the effectiveness of a healthy actuator: what a recovery fires, and the design before any fault
+HEALTHY = 1.0
 
 #: slack on the window's length against settle_s: a sum of dt_s steps that should reach it exactly
 _TIME_SLACK_S = 1e-9
@@ -87,6 +97,7 @@ class EstimateSettle:
     def _restart(self, sample: float | None = None) -> None:
         """A new window holding ``sample`` (None: no window)."""
         self._judged = False  # whether this window has settled (and fired or not) already
+        self._healthy = sample is not None and sample >= self.params.threshold  # the window's side
         if sample is None:
             self._n = 0
             self._elapsed_s = 0.0
@@ -97,8 +108,14 @@ class EstimateSettle:
 
     @property
     def fired_level(self) -> float | None:
-        """The level it last fired at; None before it has fired."""
+        """The faulty level it last fired at (or was designed for, :meth:`design_for`); None before it has
+        fired and after a recovery."""
         return self._fired_level
+
+    def design_for(self, level: float) -> None:
+        """The design now flies ``level`` for this channel (a request that took it along at its present
+        estimate): later firings are judged against it; a level at or above the threshold is healthy."""
+        self._fired_level = None if level >= self.params.threshold else float(level)
 
     @property
     def window_s(self) -> float:
@@ -114,10 +131,11 @@ class EstimateSettle:
         if not math.isfinite(estimate):
             self._restart()
         else:
-            if estimate >= p.threshold:
-                self._restart()
-            elif self._n == 0:
-                self._restart(estimate)
+            healthy = estimate >= p.threshold
+            if healthy and self._fired_level is None:
+                self._restart()  # healthy and designed so: nothing to watch
+            elif self._n == 0 or healthy != self._healthy:
+                self._restart(estimate)  # the first sample, or it crossed the threshold
             elif max(self._hi, estimate) - min(self._lo, estimate) > p.band:
                 self._restart(estimate)  # still moving: the window begins again here
             else:
@@ -128,7 +146,10 @@ class EstimateSettle:
             if not self._judged and self._n > 0 and self._elapsed_s + _TIME_SLACK_S >= p.settle_s:
                 self._judged = True
                 level = self._sum / self._n
-                if self._fired_level is None or abs(level - self._fired_level) > p.rearm_change:
+                if self._healthy:
+                    if self._fired_level is not None and level - self._fired_level > p.rearm_change:
+                        fired, self._fired_level = HEALTHY, None  # recovered
+                elif self._fired_level is None or abs(level - self._fired_level) > p.rearm_change:
                     fired = self._fired_level = level
         last = math.nan if self._fired_level is None else self._fired_level
         return fired, {"settle_window_s": self._elapsed_s, "settle_level": last,
@@ -158,7 +179,7 @@ class SettledEffectiveness:
         """Nothing settled; the design is the healthy one (every channel at 1)."""
         for c in self.channels:
             c.reset()
-        self._designed = [1.0] * len(self.channels)
+        self._designed = [HEALTHY] * len(self.channels)
 
     @property
     def designed(self) -> tuple[float, ...]:
@@ -176,7 +197,10 @@ class SettledEffectiveness:
         wanted = list(self._designed)
         changed = []
         for i, level in enumerate(settled):
-            if level is not None and abs(level - wanted[i]) > p.rearm_change:
+            if level is None:
+                continue
+            # a recovery always counts (its detector judged it against this channel's designed level)
+            if (wanted[i] != HEALTHY) if level == HEALTHY else abs(level - wanted[i]) > p.rearm_change:
                 wanted[i] = level
                 changed.append(i)
         if not changed:
@@ -186,5 +210,7 @@ class SettledEffectiveness:
             if j not in changed and math.isfinite(e) and e < p.threshold and abs(e - wanted[j]) > p.rearm_change:
                 wanted[j] = e
                 changed.append(j)
+        for j in changed:
+            self.channels[j].design_for(wanted[j])
         self._designed = wanted
         return tuple(wanted), tuple(sorted(changed))

@@ -3,9 +3,9 @@
 A pipeline whose law can re-design its gains for an estimated faulty input matrix (the 4.4 laws,
 :meth:`uvpilot.control.tracking.LpvFtcTracking.resynthesis_solve`) holds a :class:`ResynthesisTrigger`
 when its configuration enables it (``control.resynthesis``). After each step the trigger reads the
-law's estimate; when :class:`uvpilot.fdd.estimate_settle.EstimateSettle` says it has settled, the
-pipeline offers a :class:`ResynthesisRequest`, taken once by whoever runs it
-(:func:`take_resynthesis`):
+law's estimate; when :class:`uvpilot.fdd.estimate_settle.EstimateSettle` says it has settled (at a
+faulty level, or back at 1 when the actuator has recovered), the pipeline offers a
+:class:`ResynthesisRequest`, taken once by whoever runs it (:func:`take_resynthesis`):
 
 - the in-process run (``uvpilot.sitl.inprocess``) solves it at that step and hands the new design
   to the pipeline ``delay_s`` of simulated time later;

@@ -18,8 +18,10 @@ request designs for that motor at its settled level, every other motor below the
 present estimate, and the rest as they were designed (healthy at first). A loss on all four motors
 (4.2.3's scenarios 1a and 3) settles on them within a few steps: one request for the four, not four
 requests each superseding the last. A second motor that fails later, while the first stays settled at
-its designed level, asks again, with the first kept at its level. The request's channel names the
-motors it changes (``REAR``, ``FRONT+REAR+LEFT+RIGHT``) and its effectiveness is the least of theirs.
+its designed level, asks again, with the first kept at its level. A motor that recovers (its estimate
+settled at or above the threshold, more than ``rearm_change`` above its designed level) asks for itself
+at 1, the others kept. The request's channel names the motors it changes (``REAR``,
+``FRONT+REAR+LEFT+RIGHT``) and its effectiveness is the least of theirs.
 
 Frames: the NavState is NED; the inner controllers work in the thesis earth
 frame (NWU, z up), reached by :func:`uvpilot.models.quadrotor.from_nav_state`;
