@@ -94,9 +94,21 @@ def _same_step(k: int, a, b, ref_p, com_p) -> None:  # type: ignore[no-untyped-d
     _same_outputs(k, a, b, ref_p.fault_estimates(), com_p.fault_estimates())
 
 
+#: the mission the whole-run kernel test flies with each law
+WHOLE_RUN_MISSION = "thesis/sf-scenario1.yaml"
+
+
+@pytest.fixture(scope="module")
+def reference_runs() -> dict:  # type: ignore[type-arg]
+    """The reference engine's runs of WHOLE_RUN_MISSION by law, flown by the step-by-step test and read
+    again by the whole-run one (the observer only reads, so the run is the one an unobserved run flies)."""
+    return {}
+
+
 @pytest.mark.parametrize("law", SF_CONTROL_LAWS)
 @pytest.mark.parametrize("name", SF_MISSIONS)
-def test_a_3_2_mission_flies_as_the_reference_step_by_step_with_its_diagnostics(name: str, law: str) -> None:
+def test_a_3_2_mission_flies_as_the_reference_step_by_step_with_its_diagnostics(name: str, law: str,
+                                                                                 reference_runs) -> None:
     """One run on each engine: each step's command to the bit, every diagnostic and the disturbance telemetry
     within 1e-12 (seen by the run's observer), then the whole trace and the waypoint times."""
     def recorder(steps: list) -> object:  # type: ignore[type-arg]
@@ -108,6 +120,8 @@ def test_a_3_2_mission_flies_as_the_reference_step_by_step_with_its_diagnostics(
     com_steps: list = []  # type: ignore[type-arg]
     ref = run_mission(_mission(name, law, "reference"), observe=recorder(ref_steps))
     com = run_mission(_mission(name, law, "compiled"), observe=recorder(com_steps))
+    if name == WHOLE_RUN_MISSION:
+        reference_runs[law] = ref
     assert len(ref_steps) == len(com_steps) > 5000
     u_ad = saturated = 0
     for k, ((a, fa), (b, fb)) in enumerate(zip(ref_steps, com_steps)):
@@ -192,16 +206,16 @@ def test_a_nan_measurement_makes_the_law_hold_its_command_as_the_reference() -> 
 
 
 @pytest.mark.parametrize("law", SF_CONTROL_LAWS)
-def test_the_whole_run_kernel_flies_a_3_2_law_as_the_reference(law: str) -> None:
+def test_the_whole_run_kernel_flies_a_3_2_law_as_the_reference(law: str, reference_runs) -> None:
     """sf-scenario1 with its sway disturbance: the compiled plant takes the run, so ``uvpilot sim``'s compiled
     engine flies it in one call of the whole-run kernel (uvpilot/kernels/usv_loop.py); every trace column agrees
     with the reference's within 1e-12, and the disturbance telemetry after the run with the last step's
     estimate."""
     from uvpilot.vehicles.usv.compiled_plant import CompiledUsv, compiled_plant_refusal
 
-    mission = _mission("thesis/sf-scenario1.yaml", law)  # its disturbance included
+    mission = _mission(WHOLE_RUN_MISSION, law)  # its disturbance included
     assert mission.sim.disturbances and compiled_plant_refusal(mission.sim) is None
-    ref = run_mission(dataclasses.replace(mission, sim=dataclasses.replace(mission.sim, engine="reference")))
+    ref = reference_runs.get(law) or run_mission(_mission(WHOLE_RUN_MISSION, law, "reference"))
     com = run_mission(dataclasses.replace(mission, sim=dataclasses.replace(mission.sim, engine="compiled")))
     assert ref.trace.names == com.trace.names and len(ref.trace) == len(com.trace) > 5000
     _same_trace(ref.trace, com.trace)
