@@ -443,10 +443,11 @@ def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config
     """The modules that use ``quad_synthesis_dir`` run after all the others, each whole and in its order.
 
     On a fresh clone the shared quadrotor designs are solved cold by the child that
-    :func:`pytest_collection_finish` starts (a minute or more of one core), and the first test that
-    needs them waits for it. In file order that is tests/test_check_config.py, tenth of the suite, so
-    the suite stood still until the child was done; run last, those modules find the designs
-    ready and the solves overlap the rest of the suite. Every test still runs, in its module's order.
+    :func:`pytest_collection_finish` starts (about 7 s of one core now; a minute or more before the
+    designs' fast paths), and the first test that needs them waits for it. In file order that is
+    tests/test_check_config.py, tenth of the suite, so the suite stood still until the child was done;
+    run last, those modules find the designs ready and the solves overlap the rest of the suite. Every
+    test still runs, in its module's order.
     """
     late = {item.path for item in items if "quad_synthesis_dir" in getattr(item, "fixturenames", ())}
     if late:
@@ -511,7 +512,7 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 def quad_synthesis_dir(request: pytest.FixtureRequest) -> Path:
     """The one LMI cache of every quadrotor test: the session's default cache (see pytest_configure).
 
-    A cold 4.2 or 4.4.5 design takes about a minute; sharing one directory solves each
+    A cold 4.2 or 4.4.5 design takes a few seconds; sharing one directory solves each
     design once per run of the suite (and not again on the next run). It is the default
     cache, ``$XDG_CACHE_HOME/uvpilot/synthesis``, so tests running ``uvpilot`` or a daemon
     (which inherit XDG_CACHE_HOME) find the same entries from any working directory.

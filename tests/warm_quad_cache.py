@@ -1,13 +1,13 @@
 """Solve the quadrotor LMI designs the tests share into one cache directory.
 
 tests/conftest.py runs this in a child process at the start of a session that will use
-``quad_synthesis_dir``, so the cold solves (about a minute of one core: Theorem 5, Theorem 6
-+ (143), Theorem 9) overlap the tests that come before the first quadrotor test instead of
+``quad_synthesis_dir``, so the cold solves (Theorem 5, Theorem 6 + (143), Theorem 9: 7 s of one
+core with the child's start, measured 2026-12-24; a minute before the designs' fast paths) overlap the tests that come before the first quadrotor test instead of
 stalling it: every module that does not use ``quad_synthesis_dir``, as tests/conftest.py runs
 those first. The fixture waits for the child; if it failed, the tests solve for themselves.
 
 With ``--measured-c`` (the session has tests/test_quad_aftc.py's measured-C tests) it then solves
-Theorem 6 for scenario 2's measured C = 0.0245 m too, another minute of a core: last, because
+Theorem 6 for scenario 2's measured C = 0.0245 m too (a few seconds more): last, because
 only those tests need it and a session of a few quadrotor files should not wait for it.
 
 CACHE_DIR is the session's default cache, $XDG_CACHE_HOME/uvpilot/synthesis (see tests/conftest.py).
