@@ -15,6 +15,8 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from typing import Any
 from pathlib import Path
 
 import numpy as np
@@ -203,22 +205,52 @@ def test_a_loss_on_one_motor_redesigns_for_that_motor_alone() -> None:
     assert abs(lam[1] - 0.7) <= 0.02
 
 
-def _two_motor_losses(rs: ResynthesisParams | None, seen: dict[str, np.ndarray]) -> SimRun:
-    """Scenario 2's hover without its gust and noise, the rear motor at 80 % from 10 s and the left one at
-    80 % from 30 s; ``seen`` gets the last step's law f_hat."""
+def _hover_with_faults(rs: ResynthesisParams | None, seen: dict[str, np.ndarray],
+                       faults: Callable[[Any], tuple[Any, ...]]) -> SimRun:
+    """Scenario 2's hover without its gust and noise, 50 s of it (13 s past a second switch near 37 s), with
+    the motor faults ``faults(rear)`` makes of the scenario's rear-motor fault; ``seen`` gets the last step's
+    law f_hat."""
     m = load_mission(ROOT / "missions/thesis/quad-4.2-scenario2.yaml")
     [rear] = m.sim.faults
-    left = dataclasses.replace(rear, motor="left", spec=dataclasses.replace(rear.spec, start_s=30.0, value=0.2))
-    rear = dataclasses.replace(rear, spec=dataclasses.replace(rear.spec, start_s=10.0, value=0.2))
-    sim = dataclasses.replace(m.sim, faults=(rear, left), disturbances=(), noise=None)
+    sim = dataclasses.replace(m.sim, faults=tuple(faults(rear)), disturbances=(), noise=None)
     control = m.control if rs is None else dataclasses.replace(m.control, resynthesis=rs)
-    [hover] = m.waypoints  # 50 s of hover, not 70: 13 s past the second switch (about 37.7 s)
+    [hover] = m.waypoints
     waypoints = (dataclasses.replace(hover, loiter_s=50.0),)
 
     def observe(plant, gnc, out) -> None:  # type: ignore[no-untyped-def]
         seen["law_f_hat"] = gnc.controller.fault_estimate
 
     return run_mission(dataclasses.replace(m, sim=sim, control=control, waypoints=waypoints), observe=observe)
+
+
+def _fault_at(fault, **spec):  # type: ignore[no-untyped-def]
+    """``fault`` with its spec's fields replaced (``motor=`` replaces the motor)."""
+    motor = spec.pop("motor", fault.motor)
+    return dataclasses.replace(fault, motor=motor, spec=dataclasses.replace(fault.spec, **spec))
+
+
+def _with_and_without(fly: Callable[[ResynthesisParams | None, dict[str, np.ndarray]], SimRun],
+                      ) -> tuple[SimRun, SimRun, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """``fly`` with re-synthesis (RS) and without: both runs (each completed) and what each saw."""
+    seen_on: dict[str, np.ndarray] = {}
+    seen_off: dict[str, np.ndarray] = {}
+    on, off = fly(RS, seen_on), fly(None, seen_off)
+    assert on.summary.completed and off.summary.completed
+    return on, off, seen_on, seen_off
+
+
+def _hovers_no_worse_after(on: SimRun, off: SimRun, t0_s: float) -> None:
+    """From ``t0_s`` on, the RMS position error with re-synthesis is at most 1.1 times that without."""
+    t, err_on = _position_error_m(on)
+    _, err_off = _position_error_m(off)
+    after = t >= t0_s
+    assert np.sqrt(np.mean(err_on[after] ** 2)) <= 1.1 * np.sqrt(np.mean(err_off[after] ** 2))
+
+
+def _two_motor_losses(rs: ResynthesisParams | None, seen: dict[str, np.ndarray]) -> SimRun:
+    """The rear motor at 80 % from 10 s and the left one at 80 % from 30 s."""
+    return _hover_with_faults(rs, seen, lambda rear: (_fault_at(rear, start_s=10.0, value=0.2),
+                                                      _fault_at(rear, motor="left", start_s=30.0, value=0.2)))
 
 
 def test_a_second_motor_failing_later_is_redesigned_for_with_the_first_kept_at_its_level() -> None:
@@ -228,10 +260,7 @@ def test_a_second_motor_failing_later_is_redesigned_for_with_the_first_kept_at_i
     f_hat is under a tenth of what the thesis's design estimates for each (0.2 F / K_m). The hover after
     the second switch is at least as good as without re-design (measured: 0.0042 m RMS against 0.0084 m
     over 40-70 s of the 70 s hover)."""
-    seen_on: dict[str, np.ndarray] = {}
-    seen_off: dict[str, np.ndarray] = {}
-    on, off = _two_motor_losses(RS, seen_on), _two_motor_losses(None, seen_off)
-    assert on.summary.completed and off.summary.completed
+    on, off, seen_on, seen_off = _with_and_without(_two_motor_losses)
     first, second = on.resyntheses
     assert [(e.request.channel, e.error) for e in (first, second)] == [("REAR", None), ("LEFT", None)]
     lam1 = np.array(first.request.solve.keywords["effectiveness"])
@@ -244,38 +273,22 @@ def test_a_second_motor_failing_later_is_redesigned_for_with_the_first_kept_at_i
     whole = seen_off["law_f_hat"]  # the thesis's design: the whole loss of the rear and left motors
     np.testing.assert_allclose(whole[[1, 2]], 0.2 * load_airframe("thesis-4.1").hover_pwm / 0.8, rtol=0.05)
     assert np.abs(seen_on["law_f_hat"]).max() < 0.1 * whole[[1, 2]].min()
-    t, err_on = _position_error_m(on)
-    _, err_off = _position_error_m(off)
-    after = t >= second.in_use_t_s
-    assert np.sqrt(np.mean(err_on[after] ** 2)) <= 1.1 * np.sqrt(np.mean(err_off[after] ** 2))
+    _hovers_no_worse_after(on, off, second.in_use_t_s)
 
 
 def _rear_loss_that_ends(rs: ResynthesisParams | None, seen: dict[str, np.ndarray]) -> SimRun:
-    """Scenario 2's hover without its gust and noise, the rear motor at 80 % over 10-30 s and healthy again
-    after; ``seen`` gets the last step's law f_hat."""
-    m = load_mission(ROOT / "missions/thesis/quad-4.2-scenario2.yaml")
-    [rear] = m.sim.faults
-    rear = dataclasses.replace(rear, spec=dataclasses.replace(rear.spec, start_s=10.0, end_s=30.0, value=0.2))
-    sim = dataclasses.replace(m.sim, faults=(rear,), disturbances=(), noise=None)
-    control = m.control if rs is None else dataclasses.replace(m.control, resynthesis=rs)
-    [hover] = m.waypoints
-    waypoints = (dataclasses.replace(hover, loiter_s=50.0),)
-
-    def observe(plant, gnc, out) -> None:  # type: ignore[no-untyped-def]
-        seen["law_f_hat"] = gnc.controller.fault_estimate
-
-    return run_mission(dataclasses.replace(m, sim=sim, control=control, waypoints=waypoints), observe=observe)
+    """The rear motor at 80 % over 10-30 s and healthy again after."""
+    return _hover_with_faults(rs, seen, lambda rear: (_fault_at(rear, start_s=10.0, end_s=30.0, value=0.2),))
 
 
 def test_a_motor_that_recovers_is_redesigned_back_to_healthy() -> None:
     """The rear motor at 80 % over 10-30 s: one request when its loss settles (REAR at 0.8), and one when it
     has been healthy again for settle_s (REAR at 1: the healthy design, every motor at 1). The law's own
     f_hat then goes back to about nothing, and the hover after the second switch is at least as good as
-    without re-design (the rule of the tests above)."""
-    seen_on: dict[str, np.ndarray] = {}
-    seen_off: dict[str, np.ndarray] = {}
-    on, off = _rear_loss_that_ends(RS, seen_on), _rear_loss_that_ends(None, seen_off)
-    assert on.summary.completed and off.summary.completed
+    without re-design (the rule of the tests above). Measured: 0.0166 m RMS over 35-60 s against 0.0226 m
+    without re-design and 0.0172 m with the motor left designed at 0.8, whose law then carries the opposite
+    residual in f_hat (6.9e-3 PWM against 1.3e-6): the gain is the model's consistency, not the tracking."""
+    on, off, seen_on, _ = _with_and_without(_rear_loss_that_ends)
     loss, back = on.resyntheses
     assert [(e.request.channel, e.error) for e in (loss, back)] == [("REAR", None), ("REAR", None)]
     lam1 = np.array(loss.request.solve.keywords["effectiveness"])
@@ -285,10 +298,7 @@ def test_a_motor_that_recovers_is_redesigned_back_to_healthy() -> None:
     assert loss.request.t_s >= 10.0 + RS.settle_s and back.request.t_s >= 30.0 + RS.settle_s
     assert back.in_use_t_s is not None
     assert np.abs(seen_on["law_f_hat"]).max() < 0.1 * 0.2 * load_airframe("thesis-4.1").hover_pwm / 0.8
-    t, err_on = _position_error_m(on)
-    _, err_off = _position_error_m(off)
-    after = t >= back.in_use_t_s
-    assert np.sqrt(np.mean(err_on[after] ** 2)) <= 1.1 * np.sqrt(np.mean(err_off[after] ** 2))
+    _hovers_no_worse_after(on, off, back.in_use_t_s)
 
 
 def test_a_healthy_flight_never_redesigns_and_flies_as_without() -> None:
