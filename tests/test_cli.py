@@ -20,24 +20,32 @@ def uvpilot(*args: str, timeout: float = 120.0, cwd: Path = ROOT) -> subprocess.
                           cwd=cwd, timeout=timeout)
 
 
-@pytest.mark.parametrize("path", sorted(str(p.relative_to(ROOT)) for p in (ROOT / "missions").rglob("*.yaml")
-                                        if "bad" not in p.parts))
-def test_validate_accepts_every_shipped_mission(path):
-    r = uvpilot("mission", "validate", path)
+#: every shipped mission, by its path in the checkout (the bad examples are tested below)
+SHIPPED_MISSIONS = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "missions").rglob("*.yaml") if "bad" not in p.parts)
+BAD = ["unknown-key", "nan-current", "negative-speed", "no-waypoints"]
+
+
+def test_validate_accepts_every_shipped_mission():
+    r = uvpilot("mission", "validate", *SHIPPED_MISSIONS)  # one process for all: a line each, in order
     assert r.returncode == 0, r.stderr
-    assert r.stdout.startswith(f"{path}: ok")
+    lines = r.stdout.splitlines()
+    assert len(lines) == len(SHIPPED_MISSIONS) > 30
+    for path, line in zip(SHIPPED_MISSIONS, lines):
+        assert line.startswith(f"{path}: ok"), (path, line)
 
 
-@pytest.mark.parametrize("name", ["unknown-key", "nan-current", "negative-speed", "no-waypoints"])
-def test_validate_rejects_broken_files_with_file_line_and_field(name):
-    path = f"missions/examples/bad/{name}.yaml"
-    r = uvpilot("mission", "validate", path)
+def test_validate_rejects_broken_files_with_file_line_and_field_and_checks_every_file():
+    bad = [f"missions/examples/bad/{name}.yaml" for name in BAD]
+    good = "missions/thesis/alos-scenario1.yaml"
+    r = uvpilot("mission", "validate", *bad[:2], good, *bad[2:])
     assert r.returncode == 2
-    # "uvpilot: FILE:LINE: field: what is wrong"
-    head = r.stderr.strip().splitlines()[-1]
-    assert head.startswith(f"uvpilot: {path}:")
-    line = head.split(":")[2]
-    assert line.strip().isdigit()
+    assert r.stdout.startswith(f"{good}: ok") and len(r.stdout.splitlines()) == 1  # checked after two bad ones
+    # "uvpilot: FILE:LINE: field: what is wrong", one line per bad file in the order given
+    heads = [line for line in r.stderr.strip().splitlines() if line.startswith("uvpilot: ")]
+    assert len(heads) == len(bad), r.stderr
+    for path, head in zip(bad, heads):
+        assert head.startswith(f"uvpilot: {path}:"), (path, head)
+        assert head.split(":")[2].strip().isdigit(), head
 
 
 def test_validate_of_a_missing_file_is_a_clear_error():

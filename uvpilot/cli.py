@@ -261,16 +261,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_mission_validate(args: argparse.Namespace) -> int:
+    """Every file checked, in the order given: one line each, ``FILE: ok: ...`` on stdout or
+    ``uvpilot: FILE:LINE: field: what is wrong`` on stderr; exit 2 when any is wrong."""
+    wrong = False
+    for file in args.file:
+        try:
+            print(_validated(file, args.config))
+        except MissionError as exc:  # includes ConfigError; a later file is still checked
+            print(f"uvpilot: {exc}", file=sys.stderr)
+            wrong = True
+    return EXIT_USAGE if wrong else EXIT_OK
+
+
+def _validated(file: str, config: str | None) -> str:
+    """The one-line description of a valid mission or fleet file (raises MissionError otherwise)."""
     from uvpilot.loading.missions import load_mission
 
-    if _is_fleet_file(args.file):
+    if _is_fleet_file(file):
         from uvpilot.loading.fleet import describe_fleet, load_fleet
 
-        print(describe_fleet(load_fleet(args.file)))
-        return EXIT_OK
-    m = load_mission(args.file, config=args.config)
-    print(m.kind.describe_mission(args.file, m))
-    return EXIT_OK
+        return describe_fleet(load_fleet(file))
+    mission = load_mission(file, config=config)
+    return mission.kind.describe_mission(file, mission)
 
 
 def _cmd_mission_upload(args: argparse.Namespace) -> int:
@@ -570,8 +582,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     m = sub.add_parser("mission", help="validate, upload or convert a mission file").add_subparsers(
         dest="mission_cmd", required=True, metavar="{validate,upload,convert}")
-    s = m.add_parser("validate", help="exit 0 for a valid file, else print FILE:LINE: what is wrong")
-    s.add_argument("file", type=mission_arg, help=_MISSION_HELP)
+    s = m.add_parser("validate", help="check each file: exit 0 when all are valid, else print FILE:LINE: what is "
+                                      "wrong for each that is not and exit 2")
+    s.add_argument("file", nargs="+", type=mission_arg, help=_MISSION_HELP + "; several may be given")
     s.add_argument("--config", metavar="CONFIG", type=config_arg, help=_CONFIG_HELP)
     s.set_defaults(func=_cmd_mission_validate)
     s = m.add_parser("upload", help="upload a mission over MAVLink (mission protocol) and optionally start it")
