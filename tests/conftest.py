@@ -388,7 +388,7 @@ def pytest_configure(config: pytest.Config) -> None:
     variable reaches this process and every ``uvpilot`` child the tests start (they inherit
     the environment; pytest-xdist starts its workers after this hook), so no test writes the
     user's ~/.cache or the working directory. Tests that count cache entries point
-    XDG_CACHE_HOME at their own temporary directory.
+    XDG_CACHE_HOME at their own temporary directory; NUMBA_CACHE_DIR keeps the kernels the session's.
 
     Bytecode: the suite starts hundreds of ``uvpilot`` processes (daemons, SITLs, the CLI).
     Where the environment says PYTHONDONTWRITEBYTECODE, as some CI images do, each of them
@@ -398,6 +398,10 @@ def pytest_configure(config: pytest.Config) -> None:
     no __pycache__ from a test run).
     """
     _set_env(config, "XDG_CACHE_HOME", str(_xdg_cache_home(config)))
+    # the compiled kernels' base (uvpilot.kernels.cache.kernel_cache_dir): the session's cache (the user's
+    # NUMBA_CACHE_DIR if set), so a child a test gives its own XDG_CACHE_HOME, to count or start without
+    # its designs, still loads the kernels the session compiled rather than compiling them for a minute
+    _set_env(config, "NUMBA_CACHE_DIR", os.environ.get("NUMBA_CACHE_DIR") or str(_xdg_cache_home(config)))
     # a relative log or state directory of a config goes under $XDG_STATE_HOME/uvpilot: a fresh one
     # per session, so no test reads a mission another run stored, and none writes the user's ~/.local
     config.stash[_STATE_HOME] = Path(tempfile.mkdtemp(prefix="uvpilot-xdg-state-"))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -260,19 +261,38 @@ def test_a_compiled_pipeline_flies_a_reference_plant_step_by_step(alos_mission) 
 
 
 def test_the_kernel_cache_is_the_user_cache_directory(monkeypatch, tmp_path) -> None:
-    import numba
-
     from uvpilot.kernels.cache import kernel_cache_dir, kernel_sources_digest
+    from uvpilot.kernels.cache_locator import KernelCacheLocator
 
     digest = kernel_sources_digest()
+    # this session's: under the cache tests/conftest.py set (which its children inherit), never the source tree
+    here = Path(KernelCacheLocator.directory)
+    assert here == kernel_cache_dir() and here.is_relative_to(Path(os.environ["XDG_CACHE_HOME"]))
+    assert Path(uvpilot.__file__).parent not in here.parents
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert kernel_cache_dir() == tmp_path / "uvpilot" / "kernels" / digest
     monkeypatch.setenv("XDG_CACHE_HOME", "relative/dir")  # ignored, as the XDG specification says
     assert kernel_cache_dir() == Path.home() / ".cache" / "uvpilot" / "kernels" / digest
-    # this session's: under the XDG_CACHE_HOME tests/conftest.py set, never the source tree
-    here = Path(numba.config.CACHE_DIR)
-    assert here.name == digest and here.parent.name == "kernels" and here.parent.parent.name == "uvpilot"
-    assert Path(uvpilot.__file__).parent not in here.parents
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))  # numba's own variable wins
+    assert kernel_cache_dir() == tmp_path / "numba" / "uvpilot" / "kernels" / digest
+
+
+def test_a_kernel_is_filed_in_the_kernel_cache_directory_wherever_its_source_lives(tmp_path) -> None:
+    # numba's own locator would file it under a hash of the source directory's path: a wheel or another
+    # clone of the same sources would compile everything again
+    from uvpilot.kernels import scalar
+    from uvpilot.kernels.cache_locator import KernelCacheLocator
+
+    here = KernelCacheLocator.from_function(scalar.clip.py_func, scalar.__file__)
+    assert here is not None and here.get_cache_path() == KernelCacheLocator.directory
+    copy = tmp_path / "uvpilot" / "kernels" / "scalar.py"
+    copy.parent.mkdir(parents=True)
+    copy.write_bytes(Path(scalar.__file__).read_bytes())
+    # a copy elsewhere is not one of this installation's kernels: numba's own locators take it
+    assert KernelCacheLocator.from_function(scalar.clip.py_func, str(copy)) is None
+    assert type(scalar.clip._cache._impl.locator) is KernelCacheLocator  # the one numba chose at decoration
+    assert here.get_source_stamp() == scalar.clip._cache._impl.locator.get_source_stamp()
 
 
 def test_the_kernel_cache_directory_changes_with_any_kernel_source(tmp_path, monkeypatch) -> None:
@@ -306,15 +326,14 @@ def test_a_route_with_no_leg_flies_on_the_reference_inside(alos_mission, caplog)
 
 
 def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_path, caplog) -> None:
-    import numba
-
     import uvpilot.kernels.warm as warm
     from uvpilot.kernels import cache
+    from uvpilot.kernels.cache_locator import KernelCacheLocator
     from uvpilot.vehicles.usv import kernel_warmup
     from uvpilot.vehicles.usv.kernel_warmup import WARM_PARTS, warm_announced
 
     assert set(WARM_PARTS) == {*warm.PART_NAMES, "all"}  # the names a caller checks without numba
-    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(KernelCacheLocator, "directory", str(tmp_path))
     warmed: list[str] = []  # the warm-ups themselves are not run here (they would compile into tmp_path)
     monkeypatch.setattr(warm, "_PARTS", {name: lambda name=name: warmed.append(name) for name in warm.PART_NAMES})
     assert not warm.kernels_cached() and not warm.part_cached("gnc")  # empty

@@ -6,6 +6,12 @@ sys.path but its own .pth files are not run, so the editable install's hook
 (``__editable__.uvpilot-*.pth``, which installs the finder that maps ``uvpilot`` to the
 checkout) never runs there, and nothing is downloaded. Every command runs from a fresh empty
 directory with ``XDG_CACHE_HOME`` in a temporary directory.
+
+That cache starts with this session's compiled kernels (warmed at collection) and nothing else:
+the wheel carries the same kernel sources, and the kernels' cache does not depend on where they
+are installed (:mod:`uvpilot.kernels.cache_locator`), so the installed package loads them rather
+than compiling for a minute. A cold cache is tested in tests/test_compiled_twin.py and
+tests/test_kernel_warmup.py.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ import pytest
 from pymavlink import mavutil
 
 from conftest import free_udp_ports
+from uvpilot.kernels.cache import kernel_cache_dir, kernel_sources_digest
 from uvpilot.service.demo import stop_process
 
 pytestmark = pytest.mark.slow
@@ -107,8 +114,10 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Installed]:
     # the project venv's site-packages as plain sys.path entries: its dependencies, not its .pth hooks
     ours = dict.fromkeys(sysconfig.get_paths()[k] for k in ("purelib", "platlib"))
     (site / "uvpilot-test-dependencies.pth").write_text("".join(f"{p}\n" for p in ours))
-    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON") and k != "VIRTUAL_ENV"}
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("PYTHON", "NUMBA_CACHE_DIR")) and k != "VIRTUAL_ENV"}
     env.update(XDG_CACHE_HOME=str(tmp / "xdg-cache"), PYTHONUNBUFFERED="1")
+    shutil.copytree(kernel_cache_dir(), tmp / "xdg-cache" / "uvpilot" / "kernels" / kernel_sources_digest())
     yield Installed(wheel=wheel, venv=venv, env=env, tmp=tmp)
 
 
@@ -133,6 +142,23 @@ def test_the_venv_imports_the_installed_package_not_the_checkout(installed):
     assert set(SHIPPED) <= set(lines[1:])
     package = where.parent
     assert all((package.parent / name).is_file() for name in SHIPPED)
+
+
+def test_the_installed_kernels_load_from_the_cache_the_checkout_compiled(installed):
+    # the same kernel sources: the same cache directory, and numba finds every kernel's code there
+    cwd = installed.fresh_dir("kernels")
+    probe = ("from uvpilot.kernels.cache import kernel_cache_dir\n"
+             "from uvpilot.kernels import warm\n"
+             "print(kernel_cache_dir()); print(warm.kernels_cached())\n"
+             "warm.warm_part('plant')\n"
+             "from uvpilot.kernels import usv_plant\n"
+             "stats = usv_plant.plant_step.stats\n"
+             "print(sum(stats.cache_hits.values()), sum(stats.cache_misses.values()))\n")
+    lines = _check(installed.run(installed.bin("python"), "-c", probe, cwd=cwd)).splitlines()
+    assert lines[0] == str(installed.tmp / "xdg-cache" / "uvpilot" / "kernels" / kernel_sources_digest())
+    assert lines[1] == "True"
+    assert lines[2] == "1 0", lines  # loaded, not compiled
+    assert list(cwd.iterdir()) == []
 
 
 def test_sim_of_a_shipped_mission_by_name_writes_nothing_in_the_working_directory(installed):

@@ -1,16 +1,19 @@
-"""Where numba keeps the compiled kernels: ``$XDG_CACHE_HOME/uvpilot/kernels/DIGEST`` (else under ``~/.cache``).
+"""Where numba keeps the compiled kernels: ``$XDG_CACHE_HOME/uvpilot/kernels/DIGEST`` (:func:`kernel_cache_dir`).
 
 Beside the LMI designs (:func:`uvpilot.control.synthesis_cache.default_cache_dir`), never in the
-source tree or the working directory. numba reads its cache directory when a kernel is decorated,
+source tree or the working directory. numba picks a function's cache location when it is decorated,
 so :func:`use_user_cache_dir` runs when :mod:`uvpilot.kernels` is first imported, before any kernel
 module is.
 
 DIGEST (:func:`kernel_sources_digest`) names the kernels' sources. numba checks a cached function
-against its own file's time stamp only, but a kernel that calls a kernel of another module has that
+against its own source file only, but a kernel that calls a kernel of another module has that
 callee compiled into it: after the callee's module changes (an edit, an upgrade of uvpilot) the
 caller's cached code would still run the old callee. A directory per version of the sources
 makes any change start from an empty cache, which :func:`uvpilot.kernels.warm.kernels_cached` sees.
 Directories of earlier versions are left for the user (a few megabytes each).
+
+Inside that directory the cache does not depend on where uvpilot is installed: see
+:mod:`uvpilot.kernels.cache_locator`.
 """
 
 from __future__ import annotations
@@ -31,23 +34,24 @@ def kernel_sources_digest() -> str:
 
 
 def kernel_cache_dir() -> Path:
-    """``$XDG_CACHE_HOME/uvpilot/kernels/DIGEST``, else ``~/.cache/uvpilot/kernels/DIGEST`` (a relative
-    XDG_CACHE_HOME is ignored); DIGEST is :func:`kernel_sources_digest`."""
-    xdg = os.environ.get("XDG_CACHE_HOME", "")
-    base = Path(xdg) if xdg and Path(xdg).is_absolute() else Path.home() / ".cache"
-    return base / "uvpilot" / "kernels" / kernel_sources_digest()
+    """``BASE/uvpilot/kernels/DIGEST``: BASE is ``$NUMBA_CACHE_DIR`` when set (numba's own choice of a
+    cache directory), else ``$XDG_CACHE_HOME``, else ``~/.cache`` (a relative directory in either
+    variable is ignored); DIGEST is :func:`kernel_sources_digest`."""
+    for var in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME"):
+        given = os.environ.get(var, "")
+        if given and Path(given).is_absolute():
+            return Path(given) / "uvpilot" / "kernels" / kernel_sources_digest()
+    return Path.home() / ".cache" / "uvpilot" / "kernels" / kernel_sources_digest()
 
 
 def use_user_cache_dir() -> Path:
-    """Point numba's cache at :func:`kernel_cache_dir` unless ``NUMBA_CACHE_DIR`` already names one.
+    """Have numba file the kernels' compiled code in :func:`kernel_cache_dir`
+    (:func:`uvpilot.kernels.cache_locator.install_kernel_locator`) and return that directory.
 
-    Returns the directory numba will use. Safe to call again (the choice made first stands for
-    kernels already decorated).
+    numba's own cache directory (``numba.config.CACHE_DIR``, for other code's functions) is left as
+    it is. The first call's directory stands for the life of the process: a kernel's locator is
+    chosen when it is decorated.
     """
-    given = os.environ.get("NUMBA_CACHE_DIR", "")
-    directory = Path(given) if given else kernel_cache_dir()
-    os.environ["NUMBA_CACHE_DIR"] = str(directory)
-    import numba  # after the variable is set: numba reads it at import
+    from uvpilot.kernels.cache_locator import install_kernel_locator
 
-    numba.config.CACHE_DIR = str(directory)  # numba was imported earlier by someone else
-    return directory
+    return install_kernel_locator(kernel_cache_dir())

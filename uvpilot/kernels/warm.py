@@ -43,9 +43,9 @@ def kernels_loaded() -> bool:
 
 
 def _mark(part: str) -> Path:
-    import numba
+    from uvpilot.kernels.cache_locator import KernelCacheLocator
 
-    directory = Path(numba.config.CACHE_DIR or kernel_cache_dir())
+    directory = Path(KernelCacheLocator.directory or kernel_cache_dir())
     return directory / f"warmed-{part}-{kernel_sources_digest()}"
 
 
