@@ -87,15 +87,28 @@ def test_the_lists_cover_every_shipped_quadrotor_mission() -> None:
         assert name in COMPILED
 
 
+@pytest.fixture(scope="module")
+def reference_run(quad_synthesis_dir):  # type: ignore[no-untyped-def]
+    """The reference engine's run of a shipped mission, flown once for the module: the whole-run and the
+    step-by-step tests compare their compiled runs with the same one (they only read it)."""
+    runs: dict = {}  # type: ignore[type-arg]
+
+    def run(name: str):  # type: ignore[no-untyped-def]
+        if name not in runs:
+            runs[name] = run_mission(_engine(load_mission(MISSIONS / name), "reference"), cache_dir=quad_synthesis_dir)
+        return runs[name]
+    return run
+
+
 @pytest.mark.parametrize("name", COMPILED)
-def test_compiled_and_reference_fly_the_same_trajectory(name: str, quad_synthesis_dir) -> None:
+def test_compiled_and_reference_fly_the_same_trajectory(name: str, quad_synthesis_dir, reference_run) -> None:
     mission = load_mission(MISSIONS / name)
     params = QUADROTOR.load_params(QUADROTOR.params_name(mission))
     assert type(QUADROTOR.plant(params, mission.sim)) is CompiledQuadrotor
     gnc = QUADROTOR.pipeline(params, mission, quad_synthesis_dir)
     assert type(gnc) is CompiledQuadGncPipeline
     assert type(gnc.controller) in COMPILED_LAWS
-    ref = run_mission(_engine(mission, "reference"), cache_dir=quad_synthesis_dir)
+    ref = reference_run(name)
     com = run_mission(mission, cache_dir=quad_synthesis_dir)  # compiled is the default
     _same_run(ref, com)
     assert com.summary.crashed == (name in CRASHES) and com.summary.completed == (name not in CRASHES)
@@ -104,7 +117,7 @@ def test_compiled_and_reference_fly_the_same_trajectory(name: str, quad_synthesi
 @pytest.mark.parametrize("name", ["quad-example.yaml", "thesis/quad-4.1-scenario3.yaml",
                                   "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.2-scenario2.yaml",
                                   "thesis/quad-4.4.5.yaml"])
-def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthesis_dir) -> None:
+def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthesis_dir, reference_run) -> None:
     """An observer makes run_mission step the pipeline and the plant one period at a time (as the daemon and
     the SITL do): the compiled inner law and plant against the reference."""
     mission = load_mission(MISSIONS / name)
@@ -114,7 +127,7 @@ def test_the_step_by_step_path_flies_the_same_trajectory(name: str, quad_synthes
         if not seen:
             seen.extend((type(plant), type(pipeline.controller)))
 
-    ref = run_mission(_engine(mission, "reference"), cache_dir=quad_synthesis_dir)
+    ref = reference_run(name)
     com = run_mission(mission, cache_dir=quad_synthesis_dir, observe=observe)
     assert seen[0] is CompiledQuadrotor and seen[1] in COMPILED_LAWS
     _same_run(ref, com)
