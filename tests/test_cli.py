@@ -116,7 +116,8 @@ def test_sim_exits_1_when_the_mission_is_not_completed_in_time(tmp_path):
 
 @pytest.mark.slow
 def test_thesis_report_json_rows_have_the_documented_columns():
-    r = uvpilot("thesis-report", "--section", "4.4", "--json", timeout=300)
+    # one shipped scenario by name (of section 4.4's five; tests/test_thesis_results.py runs them all)
+    r = uvpilot("thesis-report", "--scenario", "4.4-scenario1", "--json", timeout=300)
     assert r.returncode == 0, r.stderr
     rows = [json.loads(line) for line in r.stdout.splitlines() if line.strip()]
     assert rows and all(set(row) - {"note", "claim"} == {"section", "scenario", "metric", "controller", "thesis",
