@@ -139,6 +139,27 @@ def test_vectorised_broadcast_and_scalar_types():
     assert n_s == north[0, 1]
 
 
+def test_one_point_gives_the_arrays_numbers_to_the_bit():
+    # a point given as floats takes math's path (a daemon converts one per message); it must be the arrays'
+    # path bit for bit, signed zeros, wrapped longitudes and non-finite values included
+    rng = np.random.default_rng(20261224)
+    special = [0.0, -0.0, 180.0, -180.0, 179.9999999, -179.9999999, 540.0, -359.0, math.nan, math.inf, -math.inf]
+    for k in range(3000):
+        o_lat, o_lon = rng.uniform(-89.9, 89.9), rng.uniform(-400.0, 400.0)
+        pick = k % 3
+        lat = (rng.uniform(-90, 90), o_lat + rng.uniform(-0.1, 0.1), special[k % len(special)])[pick]
+        lon = (rng.uniform(-720, 720), o_lon + rng.uniform(-0.1, 0.1), special[(k // 3) % len(special)])[pick]
+        north, east = rng.uniform(-5e3, 5e3), (rng.uniform(-5e3, 5e3), special[k % len(special)])[k % 2]
+        with np.errstate(invalid="ignore"):
+            ones = geo.ned_from_geodetic(lat, lon, o_lat, o_lon) + geo.geodetic_from_ned(north, east, o_lat, o_lon)
+            arrays = geo.ned_from_geodetic(np.array([lat]), np.array([lon]), o_lat, o_lon) + \
+                geo.geodetic_from_ned(np.array([north]), np.array([east]), o_lat, o_lon)
+        for one, array in zip(ones, arrays):
+            assert type(one) is float
+            assert np.array_equal(np.array([one]), array, equal_nan=True) and \
+                math.copysign(1.0, one) == math.copysign(1.0, array[0]), (lat, lon, north, east, o_lat, o_lon)
+
+
 def test_antimeridian_is_a_short_step():
     # 2e-4 deg of longitude at the equator is 22.26 m (R_N = a)
     north, east = geo.ned_from_geodetic(0.0, -179.9999, 0.0, 179.9999)
