@@ -10,8 +10,8 @@ directory with ``XDG_CACHE_HOME`` in a temporary directory.
 That cache starts with this session's compiled kernels (warmed at collection) and nothing else:
 the wheel carries the same kernel sources, and the kernels' cache does not depend on where they
 are installed (:mod:`uvpilot.kernels.cache_locator`), so the installed package loads them rather
-than compiling for a minute. A cold cache is tested in tests/test_compiled_twin.py and
-tests/test_kernel_warmup.py.
+than compiling for a minute. That a cold cache is seen and said is tested in tests/test_compiled_twin.py;
+a fresh clone's session compiles every kernel itself, at collection (tests/conftest.py).
 """
 
 from __future__ import annotations
