@@ -122,7 +122,7 @@ def geodetic_from_ned(
 # One point (a navigation message's, a neighbour's: every step of a daemon): the same operations in the same
 # order on Python floats, bit for bit the arrays' (math.radians and numpy's radians multiply by the same
 # double pi/180, degrees by 180/pi, and Python's float % is numpy's floored mod), without numpy's
-# per-call cost on 0-d arrays (about 8 % of a formation follower's CPU).
+# per-call cost on 0-d arrays (measured: about 5 % of a formation follower's CPU).
 def _ned_of_one(lat_deg: float, lon_deg: float, origin_lat_deg: float, origin_lon_deg: float, r_m: float,
                 r_n: float) -> tuple[float, float]:
     dlon_deg = (lon_deg - origin_lon_deg + 180.0) % 360.0 - 180.0

@@ -10,7 +10,7 @@ against its own source file only, but a kernel that calls a kernel of another mo
 callee compiled into it: after the callee's module changes (an edit, an upgrade of uvpilot) the
 caller's cached code would still run the old callee. A directory per version of the sources
 makes any change start from an empty cache, which :func:`uvpilot.kernels.warm.kernels_cached` sees.
-Directories of earlier versions are left for the user (a few megabytes each).
+Directories of earlier versions are left for the user (about 20 MB each with every part warmed).
 
 Inside that directory the cache does not depend on where uvpilot is installed: see
 :mod:`uvpilot.kernels.cache_locator`.

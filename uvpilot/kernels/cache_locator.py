@@ -1,8 +1,9 @@
 """Where numba files each kernel's compiled code: in the kernel cache directory itself, wherever uvpilot lives.
 
 numba's own locators file a function's code beside its source (``__pycache__``) or, with a
-``NUMBA_CACHE_DIR``, under a hash of the source directory's absolute path, so the same sources installed somewhere else (a wheel, another clone, a
-moved venv) would find nothing and compile everything again. The kernel cache directory is already
+``NUMBA_CACHE_DIR``, under a hash of the source directory's absolute path, so the same sources
+installed somewhere else (a wheel, another clone, a moved venv) would find nothing and compile
+everything again. The kernel cache directory is already
 one per version of the kernels' sources (:func:`uvpilot.kernels.cache.kernel_sources_digest`), and
 numba checks each cached function against a hash of its source file's bytes, so code compiled
 from identical sources is valid wherever they live.
@@ -29,8 +30,8 @@ _KERNELS_DIR = Path(__file__).resolve().parent
 class KernelCacheLocator(caching.UserProvidedCacheLocator):
     """numba's cache locator for uvpilot's kernels: their files go straight into :attr:`directory`
     (:func:`uvpilot.kernels.cache.kernel_cache_dir`), not into a subdirectory named for a hash of the
-    source directory's absolute path as numba's ``UserProvidedCacheLocator`` files them, and whatever
-    ``numba.config.CACHE_DIR`` says.
+    source directory's absolute path as numba's ``UserProvidedCacheLocator`` files them, and wherever
+    ``numba.config.CACHE_DIR`` points.
 
     The kernel modules' names are unique, and numba names each function's files for its module,
     qualified name and first line, so one flat directory holds them all. Their freshness is numba's
