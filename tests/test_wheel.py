@@ -115,7 +115,7 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Installed]:
     ours = dict.fromkeys(sysconfig.get_paths()[k] for k in ("purelib", "platlib"))
     (site / "uvpilot-test-dependencies.pth").write_text("".join(f"{p}\n" for p in ours))
     env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("PYTHON", "NUMBA_CACHE_DIR")) and k != "VIRTUAL_ENV"}
+           if not k.startswith("PYTHON") and k not in ("VIRTUAL_ENV", "NUMBA_CACHE_DIR")}
     env.update(XDG_CACHE_HOME=str(tmp / "xdg-cache"), PYTHONUNBUFFERED="1")
     shutil.copytree(kernel_cache_dir(), tmp / "xdg-cache" / "uvpilot" / "kernels" / kernel_sources_digest())
     yield Installed(wheel=wheel, venv=venv, env=env, tmp=tmp)
