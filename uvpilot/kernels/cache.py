@@ -10,7 +10,10 @@ against its own source file only, but a kernel that calls a kernel of another mo
 callee compiled into it: after the callee's module changes (an edit, an upgrade of uvpilot) the
 caller's cached code would still run the old callee. A directory per version of the sources
 makes any change start from an empty cache, which :func:`uvpilot.kernels.warm.kernels_cached` sees.
-Directories of earlier versions are left for the user (about 20 MB each with every part warmed).
+A directory of another version (about 20 MB with every part warmed) is removed when no process has
+used it for :data:`IDLE_DAYS` days (:func:`remove_idle_kernel_dirs`, run when a part is first warmed
+into a new directory): an upgraded uvpilot leaves its old code behind, and two installations used
+side by side keep theirs.
 
 Inside that directory the cache does not depend on where uvpilot is installed: see
 :mod:`uvpilot.kernels.cache_locator`.
@@ -20,9 +23,19 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
+import shutil
 from pathlib import Path
 
-__all__ = ["kernel_cache_dir", "kernel_sources_digest", "use_user_cache_dir"]
+__all__ = ["IDLE_DAYS", "kernel_cache_dir", "kernel_sources_digest", "remove_idle_kernel_dirs",
+           "use_user_cache_dir"]
+
+#: a kernel cache directory of another version unused for this long is removed
+IDLE_DAYS = 30.0
+_DIGEST_NAME = re.compile(r"[0-9a-f]{16}")
+#: what numba and the warm-up write in a kernel cache directory: indexes, code (and their temporary
+#: files while written) and the parts' marks
+_CACHE_FILE = re.compile(r".+\.nb[ic](\..*)?|warmed-.+")
 
 
 def kernel_sources_digest() -> str:
@@ -55,3 +68,32 @@ def use_user_cache_dir() -> Path:
     from uvpilot.kernels.cache_locator import install_kernel_locator
 
     return install_kernel_locator(kernel_cache_dir())
+
+
+def remove_idle_kernel_dirs(directory: Path, now_s: float, idle_days: float = IDLE_DAYS) -> list[Path]:
+    """Remove the kernel cache directories beside ``directory`` (other versions' DIGESTs) that no
+    process has used for ``idle_days``, and return them.
+
+    Used means the newest time stamp of the directory and its files: numba writes its code there and
+    every warm-up touches its part's mark (:func:`uvpilot.kernels.warm.warm_part`). Only a directory
+    named like a DIGEST that holds nothing but numba's cache files and the marks is a kernel cache; any
+    other is left alone, as is one that cannot be read or removed.
+    """
+    removed: list[Path] = []
+    try:
+        siblings = [d for d in directory.parent.iterdir()
+                    if d.name != directory.name and _DIGEST_NAME.fullmatch(d.name) and d.is_dir()]
+    except OSError:
+        return removed
+    for d in sorted(siblings):
+        try:
+            files = list(d.iterdir())
+            if not all(f.is_file() and _CACHE_FILE.fullmatch(f.name) for f in files):
+                continue
+            last_used_s = max([d.stat().st_mtime] + [f.stat().st_mtime for f in files])
+            if now_s - last_used_s > idle_days * 86400.0:
+                shutil.rmtree(d)
+                removed.append(d)
+        except OSError:
+            continue
+    return removed

@@ -18,16 +18,20 @@ is not told the cache is cold because the fleet's were never compiled.
 
 from __future__ import annotations
 
+import logging
 import math
+import time
 from pathlib import Path
 
 import numpy as np
 
-from uvpilot.kernels.cache import kernel_cache_dir, kernel_sources_digest
+from uvpilot.kernels.cache import IDLE_DAYS, kernel_cache_dir, kernel_sources_digest, remove_idle_kernel_dirs
 
 __all__ = ["PART_NAMES", "warm_kernels", "warm_part", "part_cached", "warm_gnc_kernels", "warm_plant_kernels",
            "warm_loop_kernel", "warm_fleet_kernels", "warm_fixedwing_kernels", "warm_fixedwing_loop_kernel",
            "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
+
+_log = logging.getLogger(__name__)
 
 
 def kernels_loaded() -> bool:
@@ -62,16 +66,24 @@ def kernels_cached() -> bool:
 
 
 def warm_part(part: str) -> None:
-    """Compile or load ``part``'s kernels (a name of :data:`PART_NAMES`), then mark them warm."""
+    """Compile or load ``part``'s kernels (a name of :data:`PART_NAMES`), then mark them warm (a mark
+    already there is touched: its time is the part's last use). The first part warmed into a new
+    directory also removes other versions' directories no process has used for a while
+    (:func:`uvpilot.kernels.cache.remove_idle_kernel_dirs`)."""
     if part not in _PARTS:
         raise ValueError(f"kernel part must be one of {', '.join(PART_NAMES)}, got {part!r}")
-    _PARTS[part]()
     mark = _mark(part)
+    new_directory = not mark.parent.is_dir() or not any(mark.parent.glob("warmed-*"))
+    _PARTS[part]()
     try:
         mark.parent.mkdir(parents=True, exist_ok=True)
         mark.touch()
     except OSError:  # a cache directory this user cannot write: numba could not keep the code either
-        pass
+        return
+    if new_directory:
+        for gone in remove_idle_kernel_dirs(mark.parent, time.time()):
+            _log.info("removed %s: the compiled kernels of another uvpilot version, unused for %g days",
+                      gone, IDLE_DAYS)
 
 
 def warm_kernels() -> None:
