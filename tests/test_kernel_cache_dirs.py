@@ -47,6 +47,19 @@ def test_only_other_versions_idle_for_the_limit_and_holding_only_cache_files_are
     assert (tmp_path / "5555555555555555").is_file()
 
 
+def test_a_directory_of_the_layout_before_the_kernel_locator_is_ours_too(tmp_path) -> None:
+    # numba's own locator filed the code one level down, in kernels_<sha1 of the source directory>
+    ours = _cache_dir(tmp_path, "0123456789abcdef", 0.0)
+    old = _cache_dir(tmp_path, "1111111111111111", IDLE_DAYS + 1.0, ("warmed-gnc-" + "1" * 16,))
+    inner = _cache_dir(old, "kernels_" + "ab" * 20, IDLE_DAYS + 1.0)
+    os.utime(old, (inner.stat().st_mtime, inner.stat().st_mtime))
+    odd = _cache_dir(tmp_path, "2222222222222222", IDLE_DAYS + 1.0, ())
+    _cache_dir(odd, "kernels_not_a_hash", IDLE_DAYS + 1.0)
+    os.utime(odd, (inner.stat().st_mtime, inner.stat().st_mtime))
+    assert remove_idle_kernel_dirs(ours, NOW_S) == [old]
+    assert odd.is_dir()
+
+
 def test_a_directory_in_use_is_kept_by_its_newest_file(tmp_path) -> None:
     ours = _cache_dir(tmp_path, "0123456789abcdef", 0.0)
     used = _cache_dir(tmp_path, "1111111111111111", IDLE_DAYS + 10.0)

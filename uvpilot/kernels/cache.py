@@ -36,6 +36,8 @@ _DIGEST_NAME = re.compile(r"[0-9a-f]{16}")
 #: what numba and the warm-up write in a kernel cache directory: indexes, code (and their temporary
 #: files while written) and the parts' marks
 _CACHE_FILE = re.compile(r".+\.nb[ic](\..*)?|warmed-.+")
+#: where numba's own locator filed them before uvpilot's (a hash of the source directory's path)
+_OLD_LAYOUT_DIR = re.compile(r"kernels_[0-9a-f]{40}")
 
 
 def kernel_sources_digest() -> str:
@@ -76,8 +78,9 @@ def remove_idle_kernel_dirs(directory: Path, now_s: float, idle_days: float = ID
 
     Used means the newest time stamp of the directory and its files: numba writes its code there and
     every warm-up touches its part's mark (:func:`uvpilot.kernels.warm.warm_part`). Only a directory
-    named like a DIGEST that holds nothing but numba's cache files and the marks is a kernel cache; any
-    other is left alone, as is one that cannot be read or removed.
+    named like a DIGEST that holds nothing but numba's cache files and the marks is a kernel cache
+    (the code of a version before :mod:`uvpilot.kernels.cache_locator` sits one level down, in
+    ``kernels_<sha1>``); any other is left alone, as is one that cannot be read or removed.
     """
     removed: list[Path] = []
     try:
@@ -87,13 +90,29 @@ def remove_idle_kernel_dirs(directory: Path, now_s: float, idle_days: float = ID
         return removed
     for d in sorted(siblings):
         try:
-            files = list(d.iterdir())
-            if not all(f.is_file() and _CACHE_FILE.fullmatch(f.name) for f in files):
+            entries = _cache_entries(d)
+            if entries is None:
                 continue
-            last_used_s = max([d.stat().st_mtime] + [f.stat().st_mtime for f in files])
+            last_used_s = max(p.stat().st_mtime for p in entries)
             if now_s - last_used_s > idle_days * 86400.0:
                 shutil.rmtree(d)
                 removed.append(d)
         except OSError:
             continue
     return removed
+
+
+def _cache_entries(d: Path) -> list[Path] | None:
+    """``d`` and everything in it when it holds only a kernel cache's files (else None)."""
+    entries = [d]
+    for p in d.iterdir():
+        if p.is_dir() and _OLD_LAYOUT_DIR.fullmatch(p.name):
+            inner = _cache_entries(p)
+            if inner is None:
+                return None
+            entries += inner
+        elif p.is_file() and _CACHE_FILE.fullmatch(p.name):
+            entries.append(p)
+        else:
+            return None
+    return entries
