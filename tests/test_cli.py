@@ -212,6 +212,27 @@ def test_a_demo_stopped_by_its_wall_clock_limit_says_so(tmp_path, capsys):
     assert "demo: NOT completed (the wall-clock limit of 1 s passed): " in out, out
 
 
+def test_a_demo_on_a_cold_kernel_cache_compiles_its_processes_parts_first_and_says_so(monkeypatch):
+    # a fresh machine: the daemon would compile its GNC kernels as it starts, for a minute, and answer no
+    # HEARTBEAT to the demo meanwhile; the demo warms what its daemon and SITL step before starting them
+    import uvpilot.kernels.warm as warm
+    from uvpilot.service.demo import DEMO_KERNEL_PARTS, warm_demo_kernels
+
+    assert DEMO_KERNEL_PARTS == ("gnc", "plant")  # a USV daemon's pipeline and its SITL's plant
+    cached = {"plant"}
+    warmed: list[str] = []
+    monkeypatch.setattr(warm, "part_cached", lambda part: part in cached)
+    monkeypatch.setattr(warm, "warm_part", lambda part: (warmed.append(part), cached.add(part)))
+    said: list[str] = []
+    warm_demo_kernels(said.append)
+    assert warmed == ["gnc"] and len(said) == 2, said
+    assert said[0] == "demo: compiling the gnc kernels, once (a minute or two; later runs load them)"
+    assert said[1].startswith("demo: kernels ready in ")
+    said.clear()
+    warm_demo_kernels(said.append)  # warm now: nothing to do or say
+    assert said == [] and warmed == ["gnc"]
+
+
 def test_a_sigterm_while_a_service_starts_is_a_clean_exit_0() -> None:
     # what `uvpilot run` and `uvpilot sitl` install first: a stop asked for while they load their vehicle,
     # kernels or designs unwinds (finally blocks run) and exits 0, not -15; their loops then install their own

@@ -5,6 +5,9 @@ the daemon as separate processes on 127.0.0.1, uploads ``missions/lake-survey.ya
 through the mission protocol as a ground station would, arms and starts it, prints
 progress (waypoint k of n, cross-track error), then prints a summary, writes a plot,
 and stops every process it started. Exit 0 only if the mission completed.
+
+On a fresh machine the kernel cache is cold: the demo compiles what its two processes step first,
+and says so (:func:`warm_demo_kernels`), so the daemon answers its first HEARTBEAT at once.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import sys
 import time
 from contextlib import ExitStack
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
@@ -33,7 +37,10 @@ from uvpilot.service.ground_station import (GCS_SYSTEM_ID, MissionProgress, anno
 from uvpilot.sitl.summary import summarise
 from uvpilot.sitl.trace import Trace
 
-__all__ = ["run_demo", "free_udp_ports", "stop_process"]
+__all__ = ["DEMO_KERNEL_PARTS", "run_demo", "free_udp_ports", "stop_process", "warm_demo_kernels"]
+
+#: what the demo's two processes step: the daemon its GNC kernels, the SITL its plant's
+DEMO_KERNEL_PARTS = ("gnc", "plant")
 
 
 def free_udp_ports(n: int) -> list[int]:
@@ -60,6 +67,25 @@ def stop_process(p: subprocess.Popen, timeout_s: float = 5.0) -> int | None:  # 
             p.kill()
             p.wait(timeout_s)
     return p.returncode
+
+
+def warm_demo_kernels(say: Callable[[str], None] = print) -> None:
+    """Compile the daemon's and the SITL's kernels here when the cache is cold (a fresh machine), saying so.
+
+    Otherwise the daemon compiles its own as it starts, for a minute or more on a small machine, and
+    answers no HEARTBEAT meanwhile; with the cache warm, both processes load their kernels in well
+    under a second (:mod:`uvpilot.kernels.warm`).
+    """
+    from uvpilot.kernels import warm
+
+    cold = [part for part in DEMO_KERNEL_PARTS if not warm.part_cached(part)]
+    if not cold:
+        return
+    say(f"demo: compiling the {' and '.join(cold)} kernels, once (a minute or two; later runs load them)")
+    t0 = time.monotonic()
+    for part in cold:
+        warm.warm_part(part)
+    say(f"demo: kernels ready in {time.monotonic() - t0:.0f} s")
 
 
 def _uvpilot(*args: str) -> list[str]:
@@ -121,6 +147,7 @@ def run_demo(*, mission_path: str, config_path: str, out_dir: str, wall_timeout_
         print(f"demo: current {cur.speed_mps:g} m/s towards {math.degrees(cur.direction_rad):g} deg; faults: "
               + ", ".join(f"{f.actuator} {f.kind} {f.value if f.value is not None else ''} "
                           f"{f.start_s:g}-{f.end_s:g} s" for f in mission.sim.faults))
+    warm_demo_kernels()
     t0 = time.monotonic()
     with ExitStack() as stack:
         daemon_log = stack.enter_context((out / "daemon.stderr").open("w"))
