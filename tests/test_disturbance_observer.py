@@ -39,6 +39,21 @@ def test_gains_and_lyapunov_solution():
     assert obs.L0[0, 0] == pytest.approx(2.0)
 
 
+def test_the_matrices_and_transition_are_the_observers_as_copies():
+    """What a compiled twin reads (ObserverMatrices, transition) on the scalar plant, by hand: A_L = -2, P = 1/4,
+    H = G^T P = 1/4, Phi = e^{-2 dt}, Gamma = (1 - e^{-2 dt}) / 2; changing a copy leaves the observer as it was."""
+    obs = DisturbanceObserver(A, B, G, _params(lam=2.0, gain=3.0, lo=-4.0, hi=6.0))
+    m = obs.matrices
+    assert (m.B[0, 0], m.G[0, 0], m.L[0, 0], m.A_L[0, 0]) == (1.0, 1.0, -1.0, -2.0)
+    assert m.H[0, 0] == pytest.approx(0.25) and m.gamma[0, 0] == 3.0 and m.L0_init[0, 0] == pytest.approx(2.0)
+    assert (m.lower.tolist(), m.upper.tolist()) == ([-4.0], [6.0])
+    phi, gam = obs.transition(0.1)
+    assert phi[0, 0] == pytest.approx(math.exp(-0.2), rel=1e-12)
+    assert gam[0, 0] == pytest.approx((1.0 - math.exp(-0.2)) / 2.0, rel=1e-12)
+    m.A_L[0, 0] = phi[0, 0] = 99.0
+    assert obs.matrices.A_L[0, 0] == -2.0 and obs.transition(0.1)[0][0, 0] == pytest.approx(math.exp(-0.2))
+
+
 def test_constant_disturbance_is_estimated():
     # e' = -2 e + (wh - w), wh' = -k P e = -e (k = 4, P = 1/4): poles of s^2 + 2 s + 1, a double -1
     obs = DisturbanceObserver(A, B, G, _params(tv=False, gain=4.0))

@@ -46,6 +46,26 @@ def test_equilibrium_by_hand(model):
     assert r.u_ad == pytest.approx(x[5], rel=1e-6)
 
 
+def test_the_coefficients_are_the_per_step_sums_numbers(model):
+    """QpCoefficients against the model: x_eq per unit disturbance is the equilibrium of each channel, the
+    quadratic coefficient is |B|^2 + rho (B = (0, .., 1) for the rudder command), each linear one 2 B^T (A x_eq +
+    G) e_j; the arrays are copies."""
+    _, am = model
+    qp = _qp(am, constrained=False)
+    c = qp.coefficients
+    assert (c.actuator_a_per_s, c.actuator_b_per_s, c.rudder_index) == (1.0, 1.0, 5)
+    for j in range(2):
+        e = np.zeros(2)
+        e[j] = 1.0
+        np.testing.assert_array_equal(c.x_eq[:, j], qp.equilibrium(e))
+        ng = am.A @ c.x_eq[:, j] + am.G[:, j]
+        assert c.lin_w[j] == pytest.approx(2.0 * float(am.B.reshape(-1) @ ng), rel=1e-12, abs=1e-15)
+    nb = am.B.reshape(-1)
+    assert c.quad == pytest.approx(float(nb @ nb) + qp.params.regularization, rel=1e-12)
+    c.x_eq[:] = 7.0
+    assert not np.any(qp.coefficients.x_eq == 7.0)
+
+
 def test_yaw_moment_disturbance_is_matched(model):
     v, am = model
     qp = _qp(am, constrained=False)

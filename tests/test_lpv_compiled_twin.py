@@ -50,6 +50,26 @@ def test_the_kernels_remainder_is_pythons() -> None:
         assert py_remainder(float(x), 2 * math.pi) == math.remainder(float(x), 2 * math.pi), x
 
 
+def test_the_kernels_numbers_refuse_an_observer_scheduled_on_another_box() -> None:
+    """The kernel schedules the fault observer's gains on the design's box: an observer built with the weights of
+    another box (the same corners, another object, so no guarantee they stay the same) is refused, not packed."""
+    from uvpilot.control.lpv_ftc import BoundingBox
+    from uvpilot.fdd.lpv_fault_observer import LpvFaultObserver
+    from uvpilot.kernels.lpv_ftc import lpv_params, lpv_params_of
+
+    mission = load_mission(MISSIONS / LPV_MISSIONS[0])
+    vessel = load_vessel(mission.vessel)
+    tracking = GncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control)).controller
+    box = tracking.design.box
+    assert np.isfinite(lpv_params(tracking, vessel)).all()  # on its own box: packed
+    own = tracking.observer
+    other = LpvFaultObserver(own.params, tracking.design.model.matrices,
+                             np.array([tracking.design.model.matrices(v)[0] for v in box.vertices()]),
+                             BoundingBox(box.lower, box.upper).weights)
+    with pytest.raises(ValueError, match="three-parameter box"):
+        lpv_params_of(tracking.law, tracking.mass_estimator, other, box, vessel.steering.moment_per_unit)
+
+
 @pytest.mark.parametrize("name", LPV_MISSIONS)
 def test_a_4_4_mission_steps_as_the_reference_with_its_diagnostics_and_fault_telemetry(name: str) -> None:
     mission = load_mission(MISSIONS / name)

@@ -45,7 +45,7 @@ from uvpilot.control.exact_qp import solve_slack_qp
 from uvpilot.errors import SynthesisError
 from uvpilot.models.discretisation import zoh
 
-__all__ = ["DisturbanceQpParams", "DisturbanceQp", "QpResult"]
+__all__ = ["DisturbanceQpParams", "DisturbanceQp", "QpCoefficients", "QpResult"]
 
 
 @dataclass(frozen=True)
@@ -98,6 +98,36 @@ class QpResult:
     slack: float
     status: str
     box_empty: bool
+
+
+@dataclass(frozen=True)
+class QpCoefficients:
+    """The fixed numbers of a :class:`DisturbanceQp`'s per-step sums.
+
+    Attributes
+    ----------
+    quad:
+        The coefficient of u_ad^2 in (80): nb^T nb + rho.
+    lin_w:
+        Per disturbance channel j, the coefficient of wc_j u_ad in (80): 2 nb^T ng_j.
+    actuator_a_per_s, actuator_b_per_s:
+        a and b of the rudder model (43).
+    rudder_index:
+        Where the rudder angle theta sits in the augmented state.
+    x_eq:
+        n x q: the equilibrium per unit disturbance, x_eq = X_w w.
+    s_phi, s_gw:
+        S Phi and S Gamma_w of the prediction h ahead in (81).
+    """
+
+    quad: float
+    lin_w: tuple[float, ...]
+    actuator_a_per_s: float
+    actuator_b_per_s: float
+    rudder_index: int
+    x_eq: np.ndarray
+    s_phi: np.ndarray
+    s_gw: np.ndarray
 
 
 class DisturbanceQp:
@@ -171,6 +201,13 @@ class DisturbanceQp:
     @property
     def params(self) -> DisturbanceQpParams:
         return self._params
+
+    @property
+    def coefficients(self) -> QpCoefficients:
+        """The per-step sums' fixed numbers (copies): what a compiled twin of :meth:`solve` needs."""
+        return QpCoefficients(quad=self._quad, lin_w=self._lin_w, actuator_a_per_s=self._a,
+                              actuator_b_per_s=self._b, rudder_index=self._iu, x_eq=self._x_eq.copy(),
+                              s_phi=self._s_phi.copy(), s_gw=self._s_gw.copy())
 
     @property
     def input_effect(self) -> float:

@@ -54,6 +54,7 @@ __all__ = [
     "SfDesign",
     "SfControllerSpec",
     "SfController",
+    "SfLimits",
     "SF_CONTROLLERS",
     "design_sf",
     "make_sf_controller",
@@ -216,6 +217,18 @@ def _clip(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
 
+@dataclass(frozen=True)
+class SfLimits:
+    """The limits of one Table 3.3 controller, in radians: the rudder's T of (82) and phi_r of (45), the safety
+    margin Delta T of 3.2.2.2 kept for the added input, and a, b of the rudder model (43)."""
+
+    rudder_rad: float
+    rudder_rate_rad_s: float
+    safety_margin_rad: float
+    actuator_a_per_s: float
+    actuator_b_per_s: float
+
+
 class SfController:
     """One Table 3.3 controller: ``reset()`` then ``step(dt_s, measurement)`` each sample.
 
@@ -264,6 +277,22 @@ class SfController:
     @property
     def spec(self) -> SfControllerSpec:
         return self._spec
+
+    @property
+    def limits(self) -> SfLimits:
+        """The rudder limits and model the law holds its command to."""
+        return SfLimits(rudder_rad=self._T, rudder_rate_rad_s=self._rate, safety_margin_rad=self._margin,
+                        actuator_a_per_s=self._a, actuator_b_per_s=self._b)
+
+    @property
+    def gain(self) -> np.ndarray:
+        """K of (50) (the constrained or the unconstrained design's, as the spec says), a copy."""
+        return self._K.copy()
+
+    @property
+    def observer(self) -> DisturbanceObserver | None:
+        """The disturbance observer (63)-(79), or None for controllers without an estimator."""
+        return self._observer
 
     @property
     def compensator(self) -> DisturbanceQp | None:

@@ -147,7 +147,7 @@ class SfTracking:
         self.design = design_sf(vessel, control.sf.design_speed_mps, params, cache=self.cache)
         self.law = make_sf_controller(table_name, self.design)
         self.rudder = Actuator(act, name="rudder")
-        self._k_per = vessel.steering.moment_per_unit
+        self.steering_moment_per_unit = vessel.steering.moment_per_unit  # yaw moment per unit of steering, N m
         lo, hi = vessel.propulsion.actuator.bounds
         self.speed = SpeedController(control.speed, vessel.m11, vessel.d11, lo, hi)
         self._t_s = 0.0
@@ -178,7 +178,7 @@ class SfTracking:
             "sf_w_hat_yaw": w_hat[0], "sf_w_hat_sway": w_hat[1],
             "sf_fallback": float(bool(d["fallback"])), "sf_saturated": float(bool(d["saturated"])),
         }
-        return tau_u, self._k_per * u_c, {**diag, **sdiag}
+        return tau_u, self.steering_moment_per_unit * u_c, {**diag, **sdiag}
 
 
 class LpvFtcTracking:
@@ -245,7 +245,7 @@ class LpvFtcTracking:
         self.mass_estimator = MassEstimator(p, MassEstimatorParams())
         vertex_A = np.array([model.matrices(v)[0] for v in self.design.box.vertices()])
         self.observer = LpvFaultObserver(LpvFaultObserverParams(), model.matrices, vertex_A, self.design.box.weights)
-        self._k_per = vessel.steering.moment_per_unit
+        self.steering_moment_per_unit = vessel.steering.moment_per_unit  # yaw moment per unit of steering, N m
         self.reset()
 
     def gains_and_box(self) -> tuple[VertexGains, BoundingBox | None]:
@@ -322,7 +322,7 @@ class LpvFtcTracking:
             "lpv_eff_rudder": float(self._eff[1]),
             "lpv_fallback": float(bool(d["fallback"]) or bool(mdiag["fallback"]) or bool(odiag["fallback"])),
         }
-        return tau_u, self._k_per * theta, diag
+        return tau_u, self.steering_moment_per_unit * theta, diag
 
 
 class LpvLqrTracking(LpvFtcTracking):

@@ -39,7 +39,7 @@ import scipy.linalg
 from uvpilot.errors import SynthesisError
 from uvpilot.models.discretisation import zoh
 
-__all__ = ["DisturbanceObserverParams", "DisturbanceObserver", "project_rate"]
+__all__ = ["DisturbanceObserverParams", "DisturbanceObserver", "ObserverMatrices", "project_rate"]
 
 
 @dataclass(frozen=True)
@@ -98,6 +98,35 @@ def _matrix(value: object, name: str, shape: tuple[int | None, int | None]) -> n
     if not np.all(np.isfinite(arr)):
         raise SynthesisError(f"{name} has non-finite entries")
     return arr
+
+
+@dataclass(frozen=True)
+class ObserverMatrices:
+    """The fixed matrices of a :class:`DisturbanceObserver` (copies): what a compiled twin of its step needs.
+
+    Attributes
+    ----------
+    B, G:
+        Input and disturbance matrices of (63).
+    L, A_L:
+        The observer gain of (63) and A + L.
+    H, gamma:
+        H = G^T P of (66) and the diagonal adaptation gain of (67).
+    lower, upper:
+        The projection box of (67).
+    L0_init:
+        The correction gain (75) starts from: -G^+ A_L.
+    """
+
+    B: np.ndarray
+    G: np.ndarray
+    L: np.ndarray
+    A_L: np.ndarray
+    H: np.ndarray
+    gamma: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    L0_init: np.ndarray
 
 
 class DisturbanceObserver:
@@ -176,6 +205,19 @@ class DisturbanceObserver:
     def L0(self) -> np.ndarray:
         """Current correction gain of (75)."""
         return self._L0.copy()
+
+    @property
+    def matrices(self) -> ObserverMatrices:
+        """The fixed matrices of (63)-(79), copied."""
+        return ObserverMatrices(B=self._B.copy(), G=self._G.copy(), L=self._L.copy(), A_L=self._AL.copy(),
+                                H=self._H.copy(), gamma=self._gamma.copy(), lower=self._lo.copy(),
+                                upper=self._hi.copy(), L0_init=self._L0_init.copy())
+
+    def transition(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(Phi, Gamma) of (63) over ``dt_s``, copies of the ones :meth:`step` propagates with: e^{A_L dt} and
+        its zero-order-hold input integral (B = I)."""
+        phi, gam = self._discretization(float(dt_s))
+        return phi.copy(), gam.copy()
 
     @property
     def estimate(self) -> np.ndarray:

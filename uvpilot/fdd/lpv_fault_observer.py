@@ -134,6 +134,12 @@ class LpvFaultObserver:
         self.K_o, self.T = observer_vertex_gains(vertex_A, decay_per_s)
         self.reset()
 
+    @property
+    def weights(self) -> Callable[[np.ndarray], np.ndarray]:
+        """``delta -> mu`` of (194) the gains are scheduled with (a bound method compares equal to the same
+        object's)."""
+        return self._weights
+
     def reset(self) -> None:
         self.effectiveness = np.ones(2)
         self._xhat: np.ndarray | None = None

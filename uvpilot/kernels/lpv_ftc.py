@@ -83,7 +83,7 @@ def lpv_params_of(law, estimator, observer, box, moment_per_unit: float) -> np.n
     model's coefficients) and fault observer (tuning, T, and ``box``: the design's three-parameter box its gains
     are scheduled on), and the moment per unit of steering (``tau_r`` of the rudder command)."""
     m, ep, op = estimator.model, estimator.params, observer.params
-    if observer._weights.__self__ is not box or box.lower.size != 3:  # type: ignore[attr-defined]
+    if observer.weights != box.weights or box.lower.size != 3:
         raise ValueError("the compiled LPV observer schedules on the design's three-parameter box")
     if m.d11 != law.params.d11:
         raise ValueError("the compiled LPV law takes its feedforward d11 from the model")

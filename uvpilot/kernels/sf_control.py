@@ -83,39 +83,43 @@ def sf_params(tracking, dt_s: float | None) -> np.ndarray:
     coefficients and the rudder estimate's actuator. ``dt_s`` None: all but the transition (``SP_DT`` NaN), enough
     for :func:`sf_reset`."""
     law = tracking.law
-    obs, qp = law._observer, law.compensator
+    obs, qp = law.observer, law.compensator
+    lim = law.limits
     act = tracking.rudder.params
     lo_r, hi_r = act.bounds
     p = np.zeros(N_PARAMS)
     p[SP_DT] = math.nan if dt_s is None else dt_s
-    p[SP_T], p[SP_RATE], p[SP_MARGIN], p[SP_A], p[SP_B] = law._T, law._rate, law._margin, law._a, law._b
+    p[SP_T], p[SP_RATE], p[SP_MARGIN] = lim.rudder_rad, lim.rudder_rate_rad_s, lim.safety_margin_rad
+    p[SP_A], p[SP_B] = lim.actuator_a_per_s, lim.actuator_b_per_s
     p[SP_CONSTRAINED] = 1.0 if law.spec.constrained else 0.0
     p[SP_ESTIMATOR] = 0.0 if obs is None else 1.0
-    p[SP_K_PER] = tracking._k_per
+    p[SP_K_PER] = tracking.steering_moment_per_unit
     p[SP_RUD_A], p[SP_RUD_B], p[SP_RUD_RATE], p[SP_RUD_LO], p[SP_RUD_HI] = (act.a_per_s, act.b_per_s,
                                                                            act.rate_limit, lo_r, hi_r)
-    k = np.asarray(law._K, dtype=float)
+    k = law.gain
     if k.shape != (N_X,):
         raise ValueError(f"the compiled Serret-Frenet law feeds back {N_X} states, not {k.shape}")
     p[SM_K:SM_K + N_X] = k
     if obs is not None:
-        if obs._B.shape != (N_X, 1) or obs._G.shape != (N_X, N_W):
+        om = obs.matrices
+        if om.B.shape != (N_X, 1) or om.G.shape != (N_X, N_W):
             raise ValueError("the compiled disturbance observer has one input and two disturbance channels")
-        phi, gam = (np.zeros((N_X, N_X)), np.zeros((N_X, N_X))) if dt_s is None else obs._discretization(float(dt_s))
+        phi, gam = (np.zeros((N_X, N_X)), np.zeros((N_X, N_X))) if dt_s is None else obs.transition(dt_s)
         p[SP_TIME_VARYING] = 1.0 if obs.params.time_varying else 0.0
-        for off, m in ((SM_PHI, phi), (SM_GAM, gam), (SM_B, obs._B), (SM_G, obs._G), (SM_L, obs._L),
-                       (SM_AL, obs._AL), (SM_H, obs._H), (SM_GAMMA, obs._gamma), (SM_LO, obs._lo), (SM_HI, obs._hi),
-                       (SM_L0_INIT, obs._L0_init)):
+        for off, m in ((SM_PHI, phi), (SM_GAM, gam), (SM_B, om.B), (SM_G, om.G), (SM_L, om.L), (SM_AL, om.A_L),
+                       (SM_H, om.H), (SM_GAMMA, om.gamma), (SM_LO, om.lower), (SM_HI, om.upper),
+                       (SM_L0_INIT, om.L0_init)):
             flat = np.asarray(m, dtype=float).ravel()
             p[off:off + flat.size] = flat
-        qpp = qp.params
-        p[SP_QUAD], p[SP_LIN0], p[SP_LIN1] = qp._quad, qp._lin_w[0], qp._lin_w[1]
+        qpp, qc = qp.params, qp.coefficients
+        p[SP_QUAD], p[SP_LIN0], p[SP_LIN1] = qc.quad, qc.lin_w[0], qc.lin_w[1]
         p[SP_SLACK_W], p[SP_YAW_LIMIT], p[SP_S_GU] = qpp.slack_weight, qpp.state_limit, qp.input_effect
-        p[SP_QP_T], p[SP_QP_RATE], p[SP_QP_A], p[SP_QP_B] = qpp.rudder_limit_rad, qpp.rate_limit_rad_s, qp._a, qp._b
-        p[SP_RUDDER_INDEX] = qp._iu
-        p[SM_X_EQ:SM_X_EQ + N_X * N_W] = np.asarray(qp._x_eq, dtype=float).ravel()
-        p[SM_S_PHI:SM_S_PHI + N_X] = qp._s_phi
-        p[SM_S_GW:SM_S_GW + N_W] = qp._s_gw
+        p[SP_QP_T], p[SP_QP_RATE] = qpp.rudder_limit_rad, qpp.rate_limit_rad_s
+        p[SP_QP_A], p[SP_QP_B] = qc.actuator_a_per_s, qc.actuator_b_per_s
+        p[SP_RUDDER_INDEX] = qc.rudder_index
+        p[SM_X_EQ:SM_X_EQ + N_X * N_W] = qc.x_eq.ravel()
+        p[SM_S_PHI:SM_S_PHI + N_X] = qc.s_phi
+        p[SM_S_GW:SM_S_GW + N_W] = qc.s_gw
         if not qpp.constrained == law.spec.constrained:
             raise ValueError("the QP's and the law's constraint handling differ")
     return p
