@@ -209,10 +209,11 @@ def test_the_same_redesign_flies_the_same_on_both_engines(tmp_path: Path, law: s
         a, b = ref_p.step(nav_r, ref_v.dt_s), com_p.step(nav_c, com_v.dt_s)
         assert a.command == b.command, k
         assert all(_close(a.diag[key], b.diag[key]) for key in a.diag) and a.diag.keys() == b.diag.keys(), k
-        law_r, law_c = ref_p.controller.law, com_p.controller.law
-        if law_r._switch.K is not None:
-            np.testing.assert_allclose(law_c._switch.K, law_r._switch.K, rtol=0, atol=TOL, err_msg=str(k))
-        np.testing.assert_allclose(law_c._s.z, law_r._s.z, rtol=0, atol=TOL, err_msg=str(k))
+        law_r, law_c = ref_p.controller.law.state(), com_p.controller.law.state()
+        assert (law_r.gain is None) == (law_c.gain is None), k
+        if law_r.gain is not None:
+            np.testing.assert_allclose(law_c.gain, law_r.gain, rtol=0, atol=TOL, err_msg=str(k))
+        np.testing.assert_allclose(law_c.z, law_r.z, rtol=0, atol=TOL, err_msg=str(k))
         req_r, req_c = ref_p.take_resynthesis(), com_p.take_resynthesis()
         assert (req_r is None) == (req_c is None), k
         if req_r is not None:

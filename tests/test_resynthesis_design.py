@@ -85,11 +85,11 @@ def test_a_retarget_rescales_the_integrals_so_the_command_does_not_move() -> Non
     for _ in range(200):  # both build the same integrals
         a.step(dt_s, x, y_ref)
         b.step(dt_s, x, y_ref)
-    z = b._s.z.copy()
+    z = b.state().z
     b.retarget(new)
     e = _err(x, y_ref)
     k_old, k_new = old.K[0], new.K[0]
-    np.testing.assert_allclose(k_new @ np.concatenate([b._s.z, e]), k_old @ np.concatenate([z, e]), rtol=1e-12,
+    np.testing.assert_allclose(k_new @ np.concatenate([b.state().z, e]), k_old @ np.concatenate([z, e]), rtol=1e-12,
                                atol=1e-12)
     hard = np.abs((k_new - k_old) @ np.concatenate([z, e]))
     ua, _ = a.step(dt_s, x, y_ref)

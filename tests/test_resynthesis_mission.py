@@ -134,7 +134,7 @@ def test_the_switch_moves_the_rudder_command_by_the_gain_change_times_one_step_o
                 return
             x = np.array([d["lpv_u_mps"] - g.speed_cmd_mps,
                           math.remainder(d["lpv_psi_rad"] - g.heading_cmd_rad, 2 * math.pi), d["lpv_r_rad_s"]])
-            seen[key].append((law._s.z.copy(), x, d["lpv_theta_rad"], law.gains.K[0].copy()))
+            seen[key].append((law.state().z, x, d["lpv_theta_rad"], law.gains.K[0].copy()))
         return observe
 
     m = load_mission(path)

@@ -41,6 +41,7 @@ __all__ = [
     "GainSwitch",
     "LpvFtcParams",
     "LpvFtcController",
+    "LpvLawState",
 ]
 
 
@@ -319,6 +320,18 @@ class _State:
     last_cmd: np.ndarray = field(default_factory=lambda: np.zeros(2))
     last_err: np.ndarray | None = None  # [u - u_r, psi - psi_r, r] of the last step computed from finite data
 
+@dataclass(frozen=True)
+class LpvLawState:
+    """What an :class:`LpvFtcController` carries from step to step: the integrals z, the last command, the last
+    error ``[u - u_r, psi - psi_r, r]`` (None before a step on finite data) and the gain K(t) of (225) in use (None
+    before the first step)."""
+
+    z: np.ndarray
+    last_cmd: np.ndarray
+    last_err: np.ndarray | None
+    gain: np.ndarray | None
+
+
 #: above this condition number of the new gain's integral block the integrals are not rescaled at a retarget
 _RESCALE_COND_MAX = 1e8
 
@@ -354,6 +367,19 @@ class LpvFtcController:
     def reset(self) -> None:
         self._switch.reset()
         self._s = _State()
+
+    def state(self) -> LpvLawState:
+        """The state carried to the next step (copies)."""
+        err, k = self._s.last_err, self._switch.K
+        return LpvLawState(z=self._s.z.copy(), last_cmd=self._s.last_cmd.copy(),
+                           last_err=None if err is None else err.copy(), gain=None if k is None else k.copy())
+
+    def restore(self, state: LpvLawState) -> None:
+        """Carry on from ``state`` (a compiled twin's, or one :meth:`state` returned), copied."""
+        err = state.last_err
+        self._s = _State(np.array(state.z, dtype=float), np.array(state.last_cmd, dtype=float),
+                         None if err is None else np.array(err, dtype=float))
+        self._switch.reset(state.gain)
 
     def retarget(self, gains: VertexGains, box: BoundingBox | None = None, delta: ArrayLike | None = None) -> None:
         """Fly new vertex gains (a re-design) from the next step, bumplessly.

@@ -21,11 +21,13 @@ from uvpilot.models.signals import NavState
 from uvpilot.models.vessel import VesselParams
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from uvpilot.control.lpv_design import LpvDesign
     from uvpilot.control.lpv_ftc import BoundingBox, VertexGains
 
 __all__ = ["TrackingReference", "TrackingController", "LosHeadingController", "AdaptiveFtcTracking",
-           "SfTracking", "LpvFtcTracking", "LpvLqrTracking", "CONTROLLERS", "make_controller"]
+           "SfTracking", "LpvFtcTracking", "LpvTrackingMemory", "LpvLqrTracking", "CONTROLLERS", "make_controller"]
 
 
 @dataclass(frozen=True)
@@ -181,6 +183,18 @@ class SfTracking:
         return tau_u, self.steering_moment_per_unit * u_c, {**diag, **sdiag}
 
 
+@dataclass(frozen=True)
+class LpvTrackingMemory:
+    """What an :class:`LpvFtcTracking` step carries besides its law's and estimators' states: the mass and the
+    effectiveness estimates the next step schedules on, and the continuous heading (None before the first
+    step) with the last measured yaw it is unwrapped from."""
+
+    mass_kg: float
+    effectiveness: np.ndarray
+    psi_rad: float | None
+    yaw_rad: float
+
+
 class LpvFtcTracking:
     """Thesis 4.4: the LPV fault-tolerant surge-steering law (185), (194), (225) with its estimators.
 
@@ -290,6 +304,18 @@ class LpvFtcTracking:
         self._eff = self._np.ones(2)
         self._psi_rad: float | None = None
         self._yaw_rad = 0.0
+
+    def memory(self) -> LpvTrackingMemory:
+        """What the step carries besides its law and estimators' states (copies)."""
+        return LpvTrackingMemory(mass_kg=self._mass_kg, effectiveness=self._eff.copy(), psi_rad=self._psi_rad,
+                                 yaw_rad=self._yaw_rad)
+
+    def restore_memory(self, memory: LpvTrackingMemory) -> None:
+        """Carry on from ``memory`` (a compiled twin's, or one :meth:`memory` returned)."""
+        self._mass_kg = float(memory.mass_kg)
+        self._eff = self._np.array(memory.effectiveness, dtype=float)
+        self._psi_rad = None if memory.psi_rad is None else float(memory.psi_rad)
+        self._yaw_rad = float(memory.yaw_rad)
 
     def state(self, nav: NavState) -> list[float]:
         """``[u_u, psi, r]`` of (178) for this step (psi continuous from the previous step)."""

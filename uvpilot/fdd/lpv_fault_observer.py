@@ -35,7 +35,7 @@ from uvpilot.control.synthesis import schedule_gain
 from uvpilot.errors import SynthesisError
 from uvpilot.models.discretisation import first_order_zoh
 
-__all__ = ["LpvFaultObserverParams", "observer_vertex_gains", "LpvFaultObserver"]
+__all__ = ["LpvFaultObserverParams", "observer_vertex_gains", "LpvFaultObserver", "LpvFaultObserverState"]
 
 
 def observer_vertex_gains(A: ArrayLike, decay_per_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -109,6 +109,21 @@ class LpvFaultObserverParams:
             raise ValueError("bounds must satisfy 0 <= low < high")
 
 
+@dataclass(frozen=True)
+class LpvFaultObserverState:
+    """What an :class:`LpvFaultObserver` carries from step to step: the effectiveness estimate, the state
+    estimate (None before the first step), the filters of (202) (xi, Phi_f, A x_f) and the least-squares sums
+    M, N of (204)."""
+
+    effectiveness: np.ndarray
+    x_hat: np.ndarray | None
+    xi: np.ndarray
+    phi_f: np.ndarray
+    ax_f: np.ndarray
+    M: np.ndarray
+    N: np.ndarray
+
+
 class LpvFaultObserver:
     """Estimate of the actuator effectiveness from (197)-(206).
 
@@ -148,6 +163,22 @@ class LpvFaultObserver:
         self._Ax_f = np.zeros(3)
         self.M = np.zeros((2, 2))
         self.N = np.zeros(2)
+
+    def state(self) -> LpvFaultObserverState:
+        """The state carried to the next step (copies)."""
+        return LpvFaultObserverState(effectiveness=self.effectiveness.copy(),
+                                     x_hat=None if self._xhat is None else self._xhat.copy(), xi=self._xi.copy(),
+                                     phi_f=self._Phi_f.copy(), ax_f=self._Ax_f.copy(), M=self.M.copy(), N=self.N.copy())
+
+    def restore(self, state: LpvFaultObserverState) -> None:
+        """Carry on from ``state`` (a compiled twin's, or one :meth:`state` returned), copied."""
+        self.effectiveness = np.array(state.effectiveness, dtype=float)
+        self._xhat = None if state.x_hat is None else np.array(state.x_hat, dtype=float)
+        self._xi = np.array(state.xi, dtype=float)
+        self._Phi_f = np.array(state.phi_f, dtype=float)
+        self._Ax_f = np.array(state.ax_f, dtype=float)
+        self.M = np.array(state.M, dtype=float)
+        self.N = np.array(state.N, dtype=float)
 
     def step(self, dt_s: float, x: ArrayLike, u_applied: ArrayLike, delta: ArrayLike
              ) -> tuple[np.ndarray, dict[str, Any]]:

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 from uvpilot.models.discretisation import first_order_zoh
 from uvpilot.models.lpv_usv import LpvUsvParams
 
-__all__ = ["MassEstimatorParams", "MassEstimator"]
+__all__ = ["MassEstimatorParams", "MassEstimator", "MassEstimatorState"]
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,18 @@ class MassEstimatorParams:
             raise ValueError("covariance_max must be >= covariance0")
 
 
+@dataclass(frozen=True)
+class MassEstimatorState:
+    """What a :class:`MassEstimator` carries from step to step: the estimate, its covariance, the derivative
+    filters' states ``[xi_u, xi_r]`` (None before the first step) and the regressor filters
+    ``H[u], H[r], H[tau], H[l_r theta]``."""
+
+    mass_kg: float
+    covariance: float
+    derivative_filters: np.ndarray | None
+    regressor_filters: np.ndarray
+
+
 class MassEstimator:
     """Mass estimate with projection (220) from surge and yaw measurements.
 
@@ -88,6 +100,20 @@ class MassEstimator:
         self._xi: np.ndarray | None = None  # [xi_u, xi_r] for the derivative filters
         self._h = np.zeros(4)  # H[u], H[r], H[tau], H[l_r theta]
         self._w = np.zeros(2)
+
+    def state(self) -> MassEstimatorState:
+        """The state carried to the next step (copies)."""
+        return MassEstimatorState(mass_kg=self.mass_kg, covariance=self._P,
+                                  derivative_filters=None if self._xi is None else self._xi.copy(),
+                                  regressor_filters=self._h.copy())
+
+    def restore(self, state: MassEstimatorState) -> None:
+        """Carry on from ``state`` (a compiled twin's, or one :meth:`state` returned), copied."""
+        xi = state.derivative_filters
+        self.mass_kg = float(state.mass_kg)
+        self._P = float(state.covariance)
+        self._xi = None if xi is None else np.array(xi, dtype=float)
+        self._h = np.array(state.regressor_filters, dtype=float)
 
     def step(self, dt_s: float, x: ArrayLike, u_applied: ArrayLike, rudder_effectiveness: float = 1.0
              ) -> tuple[float, dict[str, Any]]:

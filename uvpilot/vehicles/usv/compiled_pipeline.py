@@ -271,26 +271,29 @@ class CompiledGncPipeline:
     def _sync_reference_law(self) -> None:
         """The kernel's law, estimator and observer state written into the reference controller's objects, so
         that what reads them (a retarget, a test) sees what flies."""
+        from uvpilot.control.lpv_ftc import LpvLawState  # the 4.4 laws' modules: imported by a 4.4 pipeline only
+        from uvpilot.control.tracking import LpvTrackingMemory
+        from uvpilot.fdd.lpv_fault_observer import LpvFaultObserverState
+        from uvpilot.fdd.mass_estimator import MassEstimatorState
+
         s, tracking = self._lpv_s, self._reference.controller
-        law, est, obs = tracking.law, tracking.mass_estimator, tracking.observer
-        law._s.z = s[kl.LS_Z:kl.LS_Z + 2].copy()
-        law._s.last_cmd = s[kl.LS_LAST_CMD:kl.LS_LAST_CMD + 2].copy()
-        law._s.last_err = s[kl.LS_ERR:kl.LS_ERR + 3].copy() if s[kl.LS_ERR_SET] else None
-        law._switch.K = s[kl.LS_K:kl.LS_K + 10].reshape(2, 5).copy() if s[kl.LS_K_SET] else None
-        tracking._mass_kg = est.mass_kg = float(s[kl.LS_MASS])
-        tracking._eff = s[kl.LS_EFF:kl.LS_EFF + 2].copy()
-        tracking._psi_rad = float(s[kl.LS_PSI]) if s[kl.LS_PSI_SET] else None
-        tracking._yaw_rad = float(s[kl.LS_YAW])
-        est._P = float(s[kl.LS_ME_P])
-        est._xi = s[kl.LS_ME_XI:kl.LS_ME_XI + 2].copy() if s[kl.LS_ME_XI_SET] else None
-        est._h = s[kl.LS_ME_H:kl.LS_ME_H + 4].copy()
-        obs.effectiveness = s[kl.LS_EFF:kl.LS_EFF + 2].copy()
-        obs._xhat = s[kl.LS_OB_XHAT:kl.LS_OB_XHAT + 3].copy() if s[kl.LS_OB_XHAT_SET] else None
-        obs._xi = s[kl.LS_OB_XI:kl.LS_OB_XI + 3].copy()
-        obs._Phi_f = s[kl.LS_OB_PHIF:kl.LS_OB_PHIF + 6].reshape(3, 2).copy()
-        obs._Ax_f = s[kl.LS_OB_AXF:kl.LS_OB_AXF + 3].copy()
-        obs.M = s[kl.LS_OB_M:kl.LS_OB_M + 4].reshape(2, 2).copy()
-        obs.N = s[kl.LS_OB_N:kl.LS_OB_N + 2].copy()
+        eff = s[kl.LS_EFF:kl.LS_EFF + 2].copy()
+        tracking.law.restore(LpvLawState(
+            z=s[kl.LS_Z:kl.LS_Z + 2].copy(), last_cmd=s[kl.LS_LAST_CMD:kl.LS_LAST_CMD + 2].copy(),
+            last_err=s[kl.LS_ERR:kl.LS_ERR + 3].copy() if s[kl.LS_ERR_SET] else None,
+            gain=s[kl.LS_K:kl.LS_K + 10].reshape(2, 5).copy() if s[kl.LS_K_SET] else None))
+        tracking.restore_memory(LpvTrackingMemory(
+            mass_kg=float(s[kl.LS_MASS]), effectiveness=eff,
+            psi_rad=float(s[kl.LS_PSI]) if s[kl.LS_PSI_SET] else None, yaw_rad=float(s[kl.LS_YAW])))
+        tracking.mass_estimator.restore(MassEstimatorState(
+            mass_kg=float(s[kl.LS_MASS]), covariance=float(s[kl.LS_ME_P]),
+            derivative_filters=s[kl.LS_ME_XI:kl.LS_ME_XI + 2].copy() if s[kl.LS_ME_XI_SET] else None,
+            regressor_filters=s[kl.LS_ME_H:kl.LS_ME_H + 4].copy()))
+        tracking.observer.restore(LpvFaultObserverState(
+            effectiveness=eff, x_hat=s[kl.LS_OB_XHAT:kl.LS_OB_XHAT + 3].copy() if s[kl.LS_OB_XHAT_SET] else None,
+            xi=s[kl.LS_OB_XI:kl.LS_OB_XI + 3].copy(), phi_f=s[kl.LS_OB_PHIF:kl.LS_OB_PHIF + 6].reshape(3, 2).copy(),
+            ax_f=s[kl.LS_OB_AXF:kl.LS_OB_AXF + 3].copy(), M=s[kl.LS_OB_M:kl.LS_OB_M + 4].reshape(2, 2).copy(),
+            N=s[kl.LS_OB_N:kl.LS_OB_N + 2].copy()))
 
     def _aftc_params(self, dt_s: float) -> np.ndarray:
         """adaptive-ftc's numbers for ``dt_s`` (packed again only when dt changes)."""
@@ -363,11 +366,11 @@ class CompiledGncPipeline:
             return
         self._sync_reference_law()
         self._reference.adopt_resynthesis(request, design)  # refuses (ValueError) before changing anything
-        law, s = self._reference.controller.law, self._lpv_s
+        st, s = self._reference.controller.law.state(), self._lpv_s
         self._load_law_gains()
-        s[kl.LS_Z:kl.LS_Z + 2] = law._s.z
-        if law._switch.K is not None:
-            s[kl.LS_K:kl.LS_K + 10] = law._switch.K.ravel()
+        s[kl.LS_Z:kl.LS_Z + 2] = st.z
+        if st.gain is not None:
+            s[kl.LS_K:kl.LS_K + 10] = st.gain.ravel()
             s[kl.LS_K_SET] = 1.0
 
     @property
