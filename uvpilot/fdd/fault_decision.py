@@ -29,7 +29,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-__all__ = ["FaultChannel", "FaultDecisionParams", "FaultDecisions", "FaultDecider"]
+__all__ = ["FaultChannel", "FaultDecisionParams", "FaultDecisions", "FaultDecider", "DeciderState"]
 
 
 @dataclass(frozen=True)
@@ -79,6 +79,17 @@ class FaultDecisions:
     isolated: int | None
 
 
+@dataclass(frozen=True)
+class DeciderState:
+    """What a :class:`FaultDecider` carries from step to step: per channel the decision, how long the condition
+    that would change it has held (s) and the last normalised deviation, and the channel isolated (None: none)."""
+
+    detected: tuple[bool, ...]
+    held_s: tuple[float, ...]
+    deviation: tuple[float, ...]
+    isolated: int | None
+
+
 class FaultDecider:
     """Detection per channel with hysteresis and a hold time, isolation of the largest detected deviation."""
 
@@ -93,6 +104,22 @@ class FaultDecider:
         self._held_s = [0.0] * n  # how long the condition that would change the decision has held
         self._deviation = [0.0] * n
         self.decisions = FaultDecisions((False,) * n, None)
+
+    def state(self) -> DeciderState:
+        return DeciderState(tuple(self._detected), tuple(self._held_s), tuple(self._deviation),
+                            self.decisions.isolated)
+
+    def restore(self, state: DeciderState) -> None:
+        """Carry on from ``state`` (a compiled twin's, or one :meth:`state` returned)."""
+        n = len(self.channels)
+        if not len(state.detected) == len(state.held_s) == len(state.deviation) == n:
+            raise ValueError(f"a decider state of {len(state.detected)} channels for a decider of {n}")
+        if state.isolated is not None and not 0 <= state.isolated < n:
+            raise ValueError(f"no channel {state.isolated} to isolate")
+        self._detected = [bool(v) for v in state.detected]
+        self._held_s = [float(v) for v in state.held_s]
+        self._deviation = [float(v) for v in state.deviation]
+        self.decisions = FaultDecisions(tuple(self._detected), state.isolated)
 
     def step(self, dt_s: float, estimates: Sequence[float]) -> FaultDecisions:
         """The decisions after one period of ``dt_s`` s with these estimates (one per channel, in order)."""

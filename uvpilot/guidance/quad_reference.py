@@ -44,7 +44,7 @@ import numpy as np
 from uvpilot.guidance.follower import GuidanceOutput
 from uvpilot.guidance.route import Route
 
-__all__ = ["POINT_KINDS", "QuadReferenceParams", "QuadRoute", "QuadGuidance", "QuadReference"]
+__all__ = ["POINT_KINDS", "QuadReferenceParams", "QuadRoute", "QuadGuidance", "QuadReference", "CarrotState"]
 
 #: what a route point is: a take-off (climb where the vehicle is), a waypoint, a return to launch
 POINT_KINDS = ("takeoff", "waypoint", "rtl", "land")
@@ -191,6 +191,23 @@ class QuadGuidance:
     guidance: GuidanceOutput
 
 
+@dataclass(frozen=True)
+class CarrotState:
+    """What a :class:`QuadReference` carries from step to step along its route: the index of the point flown
+    to, the carrot's distance ``s`` along the leg from ``leg_start_neu``, whether the point was reached
+    (``arrived``) and for how long it has been held (``hover_clock_s``), whether the route is finished, the
+    carrot and the heading held."""
+
+    target: int
+    s_m: float
+    arrived: bool
+    hover_clock_s: float
+    finished: bool
+    leg_start_neu: np.ndarray
+    carrot_neu: np.ndarray
+    yaw_rad: float
+
+
 class QuadReference:
     """The carrot of the module docstring; ``reset(route, position, yaw)`` then ``step`` per period."""
 
@@ -221,6 +238,23 @@ class QuadReference:
     @property
     def carrot_neu(self) -> np.ndarray:
         return self._carrot.copy()
+
+    def state(self) -> CarrotState:
+        """Where the carrot is along the route (copies); only after :meth:`reset`."""
+        return CarrotState(target=self._target, s_m=self._s, arrived=self._arrived, hover_clock_s=self._hover_clock,
+                           finished=self._finished, leg_start_neu=self._leg_start.copy(),
+                           carrot_neu=self._carrot.copy(), yaw_rad=self._yaw)
+
+    def restore(self, state: CarrotState) -> None:
+        """Carry on along the route being flown from ``state`` (a compiled twin's, or one :meth:`state` returned)."""
+        if self._route is None or not 0 <= state.target < len(self._route):
+            raise ValueError(f"no route point {state.target} to restore the carrot to")
+        self._target, self._s = int(state.target), float(state.s_m)
+        self._arrived, self._finished = bool(state.arrived), bool(state.finished)
+        self._hover_clock = float(state.hover_clock_s)
+        self._leg_start = np.array(state.leg_start_neu, dtype=float)
+        self._carrot = np.array(state.carrot_neu, dtype=float)
+        self._yaw = float(state.yaw_rad)
 
     def reset(self, route: QuadRoute, position_neu: np.ndarray, yaw_rad: float = 0.0) -> None:
         """Fly ``route`` from ``position_neu``; hold heading ``yaw_rad``."""

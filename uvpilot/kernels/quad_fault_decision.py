@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from uvpilot.fdd.fault_decision import FaultDecider, FaultDecisions
+from uvpilot.fdd.fault_decision import DeciderState, FaultDecider
 
 __all__ = ["decider_arrays", "decider_update", "decide"]
 
@@ -29,20 +29,18 @@ def decider_arrays(decider: FaultDecider) -> tuple[np.ndarray, np.ndarray]:
     p = decider.params
     dp = np.array([p.detect_fraction, p.clear_fraction, p.hold_s, *(c.nominal for c in decider.channels),
                    *(c.full_scale for c in decider.channels)])
-    iso = decider.decisions.isolated
-    ds = np.array([*(1.0 if d else 0.0 for d in decider._detected), *decider._held_s, *decider._deviation,
-                   -1.0 if iso is None else float(iso)])
+    st = decider.state()
+    ds = np.array([*(1.0 if d else 0.0 for d in st.detected), *st.held_s, *st.deviation,
+                   -1.0 if st.isolated is None else float(st.isolated)])
     return dp, ds
 
 
 def decider_update(decider: FaultDecider, ds: np.ndarray) -> None:
     """Put the kernel's state ``ds`` back into ``decider``."""
     n = N_CHANNELS
-    decider._detected = [bool(v) for v in ds[0:n]]
-    decider._held_s = [float(v) for v in ds[n:2 * n]]
-    decider._deviation = [float(v) for v in ds[2 * n:3 * n]]
     iso = int(ds[3 * n])
-    decider.decisions = FaultDecisions(tuple(decider._detected), None if iso < 0 else iso)
+    decider.restore(DeciderState(tuple(bool(v) for v in ds[0:n]), tuple(float(v) for v in ds[n:2 * n]),
+                                 tuple(float(v) for v in ds[2 * n:3 * n]), None if iso < 0 else iso))
 
 
 @njit(cache=True)

@@ -40,6 +40,33 @@ class SampledGaussianNoise:
     def variance(self) -> float:
         return self._std ** 2
 
+    @property
+    def sample_period_s(self) -> float:
+        return self._period
+
+    @property
+    def period_index(self) -> int:
+        """The sample period whose draw is in force (-1: none drawn since the reset)."""
+        return self._index
+
+    def upcoming(self, n_draws: int) -> np.ndarray:
+        """The draw in force, then the next ``n_draws`` draws :meth:`sample` would make, one per row; the generator
+        is left where it was (a compiled twin takes the rows it needs, then :meth:`skip` moves past them)."""
+        saved = self._rng.bit_generator.state
+        rows = np.empty((n_draws + 1, self._size))
+        rows[0] = self._sample
+        rows[1:] = self._std * self._rng.standard_normal((n_draws, self._size))  # one draw at a time's stream
+        self._rng.bit_generator.state = saved
+        return rows
+
+    def skip(self, n_draws: int, period_index: int, held: ArrayLike) -> None:
+        """Move the generator past ``n_draws`` draws (of those :meth:`upcoming` gave), with ``held``, the draw of
+        sample period ``period_index``, in force."""
+        if n_draws:
+            self._rng.standard_normal((int(n_draws), self._size))
+        self._index = int(period_index)
+        self._sample = _vector(held, self._size, "held").copy()
+
     def reset(self) -> None:
         """Restart the generator from the seed."""
         self._rng = np.random.default_rng(self._seed)

@@ -67,6 +67,13 @@ class FaultReport:
         if self._faults:
             self.decider.step(dt_s, [self._values[e.name] for e in self._faults])
 
+    def hold_estimates(self, estimates: Sequence[float]) -> None:
+        """Take the last step's estimates (one per entry of ``estimates``, in order) without deciding on them: a
+        compiled twin's run has already decided, and its decider's state is restored apart."""
+        if len(estimates) != len(self.estimates):
+            raise ValueError(f"expected {len(self.estimates)} estimates, got {len(estimates)}")
+        self._values = {e.name: float(v) for e, v in zip(self.estimates, estimates)}
+
     def values(self) -> dict[str, float]:
         """Every estimate by name, then each channel's DET_ and ISO_ flags (empty for a law without estimates)."""
         out = dict(self._values)

@@ -19,6 +19,7 @@ from uvpilot.kernels import quad_fault_decision as kd
 from uvpilot.kernels import quad_fuzzy as kz
 from uvpilot.kernels import quad_loop as kl
 from uvpilot.kernels import quad_reference as kr
+from uvpilot.guidance.quad_reference import CarrotState
 from uvpilot.models.quadrotor import from_nav_state
 from uvpilot.models.signals import MotorCommand
 from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, CompiledQuadBaseline, CompiledQuadLpv,
@@ -92,9 +93,10 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
         ref = self.reference
         qroute = ref.route
         assert qroute is not None
-        pts, kinds, speeds, radii, hover = kr.route_arrays(qroute, ref._points, ref.params)
-        cs = kr.carrot_state(ref._target, ref._s, ref._arrived, ref._hover_clock, ref._finished, ref._leg_start,
-                             ref._carrot, ref._yaw)
+        pts, kinds, speeds, radii, hover = kr.route_arrays(qroute, ref.points_neu, ref.params)
+        c = ref.state()
+        cs = kr.carrot_state(c.target, c.s_m, c.arrived, c.hover_clock_s, c.finished, c.leg_start_neu, c.carrot_neu,
+                             c.yaw_rad)
         rp = kr.reference_params(ref.params, ref.speed_override_mps)
         last = np.array([*self._last.values(), *self._last_pwm.tolist(), float(self._engaged)])
         nav_v = np.array([nav.t_s, nav.north_m, nav.east_m, nav.down_m, nav.vn_mps, nav.ve_mps, nav.vd_mps,
@@ -113,16 +115,15 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
         if reports:
             kd.decider_update(decider, ds)
             f_hat = self.controller.estimator.estimate  # the last step's f_hat, as the report took it
-            self.faults._values = {e.name: float(v) for e, v in zip(self.faults.estimates, f_hat)}
+            self.faults.hold_estimates(f_hat.tolist())
         plant.step_index = step_index
         if status == 2:
-            plant._crash_t_s = plant.t_s
+            plant.crashed_now()
         # the carrot, the pipeline and the law where the step-by-step loop leaves them
-        ref._target, ref._s = int(cs[kr.C_TARGET]), float(cs[kr.C_S])
-        ref._arrived, ref._finished = bool(cs[kr.C_ARRIVED]), bool(cs[kr.C_FINISHED])
-        ref._hover_clock = float(cs[kr.C_HOVER_CLOCK])
-        ref._leg_start = cs[kr.C_LEG_START:kr.C_LEG_START + 3].copy()
-        ref._carrot = cs[kr.C_CARROT:kr.C_CARROT + 3].copy()
+        ref.restore(CarrotState(target=int(cs[kr.C_TARGET]), s_m=float(cs[kr.C_S]), arrived=bool(cs[kr.C_ARRIVED]),
+                                hover_clock_s=float(cs[kr.C_HOVER_CLOCK]), finished=bool(cs[kr.C_FINISHED]),
+                                leg_start_neu=cs[kr.C_LEG_START:kr.C_LEG_START + 3],
+                                carrot_neu=cs[kr.C_CARROT:kr.C_CARROT + 3], yaw_rad=float(cs[kr.C_YAW])))
         self._last = MotorCommand(*last[0:4].tolist())
         self._last_pwm = last[4:8].copy()
         if last[8] == 0.0 and self._engaged:  # landed: the inner law restarts at a later start

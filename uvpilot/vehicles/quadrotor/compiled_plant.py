@@ -137,6 +137,11 @@ class CompiledQuadrotor(SimulatedQuadrotor):
         s = self._motor_s
         return s[:, kp.AS_POSITION] - s[:, kp.AS_OUTPUT]
 
+    def crashed_now(self) -> None:
+        """The whole-run kernel (:mod:`uvpilot.kernels.quad_loop`) ended on a crash at the present step: recorded
+        as :meth:`step` records one."""
+        self._crash_t_s = self.t_s
+
     def step(self, cmd: MotorCommand | None) -> None:
         if self._crash_t_s is not None:
             self.step_index += 1
@@ -196,13 +201,7 @@ class CompiledQuadrotor(SimulatedQuadrotor):
         nz = self._noise
         if nz is None:
             return np.zeros((1, 12)), 0.0, np.array([-1.0, 0.0])
-        rng = nz._rng
-        saved = rng.bit_generator.state
-        block = np.empty((n_draws + 1, 12))
-        block[0] = nz._sample
-        block[1:] = nz._std * rng.standard_normal((n_draws, 12))  # the same stream as one draw at a time
-        rng.bit_generator.state = saved
-        return block, nz._period, np.array([float(nz._index), 0.0])
+        return nz.upcoming(n_draws), nz.sample_period_s, np.array([float(nz.period_index), 0.0])
 
     def noise_taken(self, block: np.ndarray, index: np.ndarray) -> None:
         """After a kernel run: the generator past the ``index[1]`` draws used, the sample in force held."""
@@ -210,7 +209,4 @@ class CompiledQuadrotor(SimulatedQuadrotor):
         if nz is None:
             return
         used = int(index[1])
-        if used:
-            nz._rng.standard_normal((used, 12))
-        nz._index = int(index[0])
-        nz._sample = block[used].copy()
+        nz.skip(used, int(index[0]), block[used])
