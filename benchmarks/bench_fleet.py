@@ -8,8 +8,10 @@ every boat, the separations by a compiled kernel), in the same run. The goal (is
 1,000 USVs stepped in real time, <= 20 ms per 20 ms period. Printed, never asserted: the median
 and p99 of the period's wall time, and whether the largest N meets 20 ms.
 
-Run with `.venv/bin/python benchmarks/bench_fleet.py [--sizes 10 100 1000] [--sim-s 5] [--profile]`.
+Run with `.venv/bin/python benchmarks/bench_fleet.py [--sizes 10 100 1000] [--sim-s 5] [--profile] [--memory]`.
 ``--profile`` prints where the per-vehicle path spends a period at the largest N (cProfile).
+``--memory`` flies the largest N batched twice more under tracemalloc, keeping every trace row and one a
+second (``trace_every_s: 1``), and prints each run's peak of traced memory (numpy's arrays included).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import math
 import pstats
 import sys
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +38,8 @@ from uvpilot.sitl.world import run_fleet  # noqa: E402
 PERIOD_MS = 20.0  # 50 Hz
 
 
-def grid_fleet(n: int, sim_s: float, spacing_m: float = 80.0, side_m: float = 40.0) -> Fleet:
+def grid_fleet(n: int, sim_s: float, spacing_m: float = 80.0, side_m: float = 40.0,
+               trace_every_s: float | None = None) -> Fleet:
     """N boats on a square grid, each flying a square of ``side_m`` from its own corner.
 
     Built as a :class:`Fleet` rather than a fleet file: a file's system ids are MAVLink's (1..255), and
@@ -55,7 +59,22 @@ sim: {{start: {{north_m: {north}, east_m: {east}, heading_deg: 0, speed_mps: 1.5
 """
         members.append(FleetMember(f"v{i:04d}", i + 1, parse_mission(text, f"<boat {i}>", base_dir=ROOT)))
     return Fleet(source=f"<grid of {n}>", name=f"grid of {n}", members=tuple(members), obstacles=(),
-                 collision_distance_m=None)
+                 collision_distance_m=None, trace_every_s=trace_every_s)
+
+
+def _rows(trace) -> np.ndarray:
+    return np.column_stack([trace.column(name) for name in trace.names])
+
+
+def _peak_mb(fleet: Fleet) -> tuple[float, object]:
+    """The peak of traced memory while ``fleet`` is flown batched (its setup included), and the run."""
+    tracemalloc.start()
+    try:
+        run = run_fleet(fleet, batch=True)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return peak / 1e6, run
 
 
 def _figures(ticks_s: np.ndarray) -> tuple[float, float]:
@@ -68,6 +87,8 @@ def main() -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[10, 100, 1000])
     ap.add_argument("--sim-s", type=float, default=5.0, help="simulated seconds per run (50 Hz periods)")
     ap.add_argument("--profile", action="store_true", help="profile the per-vehicle path at the largest N")
+    ap.add_argument("--memory", action="store_true",
+                    help="peak memory at the largest N, every trace row kept and one a second")
     args = ap.parse_args()
     print(f"fleet benchmark: N USVs each flying its own square, {args.sim_s:g} s simulated at 50 Hz; "
           f"wall time per world period (goal: <= {PERIOD_MS:g} ms)")
@@ -89,8 +110,7 @@ def main() -> int:
             print(f"    {label:11s}: median {med:8.3f} ms, p99 {p99:8.3f} ms per period "
                   f"({med / n * 1e3:6.2f} us per boat; x{base / med:5.1f}); run with setup {total_s:6.1f} s")
         print(f"    {lines[1][4].describe_stepping()}")
-        same = all(np.array_equal(lines[0][4].runs[k].trace._data[:len(lines[0][4].runs[k].trace)],
-                                  lines[1][4].runs[k].trace._data[:len(lines[1][4].runs[k].trace)], equal_nan=True)
+        same = all(np.array_equal(_rows(lines[0][4].runs[k].trace), _rows(lines[1][4].runs[k].trace), equal_nan=True)
                    for k in lines[0][4].runs)
         print(f"    traces bit-equal between the paths: {same}; closest pair "
               f"{lines[1][4].vehicles.distance_m if lines[1][4].vehicles else float('nan'):.3f} m both: "
@@ -101,6 +121,14 @@ def main() -> int:
         meets = "meets" if p99 <= PERIOD_MS else ("meets at the median, not at p99," if med <= PERIOD_MS else
                                                   "does NOT meet")
         print(f"  N = {n}: the batched world {meets} the {PERIOD_MS:g} ms period (median {med:.2f} ms, p99 {p99:.2f} ms)")
+    if args.memory:
+        n = args.sizes[-1]
+        full_mb, full = _peak_mb(grid_fleet(n, args.sim_s))
+        thin_mb, thin = _peak_mb(grid_fleet(n, args.sim_s, trace_every_s=1.0))
+        rows = sum(len(r.trace) for r in full.runs.values())
+        kept = sum(len(r.trace) for r in thin.runs.values())
+        print(f"  N = {n}, {args.sim_s:g} s, batched, peak traced memory: every row {full_mb:.1f} MB ({rows} rows), "
+              f"a row a second {thin_mb:.1f} MB ({kept} rows kept; x{full_mb / thin_mb:.2f})")
     if args.profile:
         n = args.sizes[-1]
         fleet = grid_fleet(n, min(args.sim_s, 2.0))

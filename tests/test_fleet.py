@@ -17,7 +17,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import MissionError
-from uvpilot.loading.fleet import Obstacle, is_fleet_text, load_fleet, parse_fleet
+from uvpilot.loading.fleet import Obstacle, describe_fleet, is_fleet_text, load_fleet, parse_fleet
 from uvpilot.mavlink.gcs_client import command_long, upload_mission
 from uvpilot.mavlink.mission_items import mission_to_items
 from uvpilot.mavlink.transport import open_endpoint
@@ -84,12 +84,25 @@ def test_the_shipped_fleet_reads_as_three_boats_on_one_home():
      ":11: obstacles[0].name", "'a' is taken"),
     (_fleet(("a", 1, _mission()), extra="colision_distance_m: 2"), ":11: colision_distance_m",
      "did you mean 'collision_distance_m'"),
+    (_fleet(("a", 1, _mission()), extra="trace_every_s: 0.03"), ":11: trace_every_s",
+     "expected a whole number of the vehicles' sim.dt_s (0.02 s), got 0.03"),
+    (_fleet(("a", 1, _mission()), extra="trace_every_s: 0.01"), ":11: trace_every_s",
+     "expected a whole number of the vehicles' sim.dt_s (0.02 s), got 0.01"),
+    (_fleet(("a", 1, _mission()), extra="trace_every_s: 0"), ":11: trace_every_s", "expected a number > 0"),
 ])
 def test_fleet_errors_name_the_file_line_and_field(text, where, what):
     with pytest.raises(MissionError) as ei:
         parse_fleet(text, "f.yaml", base_dir=ROOT)
     assert str(ei.value).startswith(f"f.yaml{where}: "), str(ei.value)
     assert what in str(ei.value), str(ei.value)
+
+
+def test_a_thinned_fleet_says_how_often_it_keeps_a_trace_row():
+    f = parse_fleet(_fleet(("a", 1, _mission()), extra="trace_every_s: 1.5"), "f.yaml", base_dir=ROOT)
+    assert f.trace_every_s == 1.5 and f.trace_every_steps == 75
+    assert describe_fleet(f).endswith(", sim 60 s, a trace row every 1.5 s")
+    every_step = parse_fleet(_fleet(("a", 1, _mission())), "f.yaml", base_dir=ROOT)
+    assert every_step.trace_every_steps == 1 and describe_fleet(every_step).endswith(", sim 60 s")
 
 
 def test_a_member_without_a_sim_world_is_refused():

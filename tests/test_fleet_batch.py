@@ -330,3 +330,28 @@ def test_a_nan_position_is_recorded_as_numpy_finds_it():
     fast.update(0.0, p)
     assert fast.vehicles.between == ref.vehicles.between == ("a", "b") and math.isnan(fast.vehicles.distance_m)
     assert fast.obstacle.between == ref.obstacle.between == ("b", "rock") and math.isnan(fast.obstacle.distance_m)
+
+
+@pytest.mark.slow
+def test_a_fleet_thinned_to_a_row_each_half_second_keeps_every_25th_row_and_the_same_summaries(mixed_runs):
+    # trace_every_s 0.5 = 25 steps of 0.02 s: a period that does not divide the batch's blocks of rows
+    fleet, alone, _ = mixed_runs
+    thin_fleet = parse_fleet("trace_every_s: 0.5\n" + MIXED, "mixed.yaml", base_dir=ROOT)
+    assert thin_fleet.trace_every_steps == 25 and fleet.trace_every_steps == 1
+    for batch in (False, True):
+        thin = run_fleet(thin_fleet, batch=batch)
+        assert thin.batched == (("a", "b") if batch else ())
+        for name, r in alone.runs.items():
+            t = thin.runs[name]
+            assert t.trace.names == r.trace.names and t.trace.rows_seen == len(r.trace), name
+            assert np.array_equal(_rows(t.trace), _rows(r.trace)[::25], equal_nan=True), (name, batch)
+            assert t.reached_at_s == r.reached_at_s, name
+            got, want = t.summary.as_dict(), r.summary.as_dict()
+            for k in set(got) - {"wall_time_s", "real_time_factor"}:
+                # the cross-track RMS's sum of squares is added block by block: to its rounding, the rest to the bit
+                if "rms" in k:
+                    assert got[k] == pytest.approx(want[k], rel=1e-12, nan_ok=True), (name, k)
+                else:
+                    assert got[k] == want[k] or (got[k] != got[k] and want[k] != want[k]), (name, k)  # NaN: both
+        assert thin.vehicles == alone.vehicles and thin.obstacle == alone.obstacle
+        assert thin.sim_time_s == alone.sim_time_s and thin.failures == alone.failures

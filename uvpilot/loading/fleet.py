@@ -6,6 +6,7 @@ fleet file). The world may hold obstacles, static or moving at a constant veloci
 
     name: three boats on crossing lanes        # optional
     collision_distance_m: 3.0                  # optional: a separation below it fails the run
+    trace_every_s: 1.0                         # optional: keep one trace row a second (default: every step)
     vehicles:
       - name: alpha
         system_id: 1
@@ -26,7 +27,9 @@ fleet file). The world may hold obstacles, static or moving at a constant veloci
 Every vehicle lives in one local frame, so all missions must share one ``home``, and
 the world steps them together, so all their ``sim.dt_s`` must be equal. The world runs
 until every vehicle has completed its mission or the longest ``sim.duration_s`` has
-passed. Errors name the file, the line and the field (``fleet.yaml:14:
+passed. ``trace_every_s`` (a whole number of periods) thins every vehicle's trace to one row per
+that many seconds, for a long run of a large fleet: the summaries still cover every step
+(:class:`uvpilot.sitl.trace.ThinnedTrace`). Errors name the file, the line and the field (``fleet.yaml:14:
 vehicles[1].mission.speed_mps: ...``); nothing half-loaded runs.
 """
 
@@ -46,7 +49,7 @@ from uvpilot.yaml_source import Item, Section, YamlMap, load_yaml
 
 __all__ = ["Obstacle", "FleetMember", "LinkLoss", "Fleet", "is_fleet_text", "parse_fleet", "load_fleet", "describe_fleet"]
 
-_TOP_KEYS = ("name", "vehicles", "obstacles", "collision_distance_m", "formation", "losses")
+_TOP_KEYS = ("name", "vehicles", "obstacles", "collision_distance_m", "trace_every_s", "formation", "losses")
 _MEMBER_KEYS = ("name", "system_id", "mission")
 _OBSTACLE_KEYS = ("name", "north_m", "east_m", "radius_m", "velocity")
 
@@ -92,6 +95,17 @@ class Fleet:
     collision_distance_m: float | None
     formation: FormationSpec | None = None
     losses: tuple[LinkLoss, ...] = ()
+    #: one trace row kept per this many seconds (a whole number of the members' sim.dt_s); None: every step
+    trace_every_s: float | None = None
+
+    @property
+    def trace_every_steps(self) -> int:
+        """How many steps apart the kept trace rows are (1: every step)."""
+        if self.trace_every_s is None:
+            return 1
+        sim = self.members[0].mission.sim
+        assert sim is not None
+        return int(round(self.trace_every_s / sim.dt_s))
 
     @property
     def duration_s(self) -> float:
@@ -181,6 +195,15 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -
     collision = None
     if root.has("collision_distance_m"):
         collision = root.number("collision_distance_m", gt=0)
+    trace_every = None
+    if root.has("trace_every_s"):
+        trace_every = root.number("trace_every_s", gt=0)
+        dt_s = members[0].mission.sim.dt_s if members and members[0].mission.sim is not None else None
+        if dt_s is not None:
+            k = round(trace_every / dt_s)
+            if k < 1 or abs(k * dt_s - trace_every) > 1e-9 * max(1.0, trace_every):
+                root.fail_key("trace_every_s", f"expected a whole number of the vehicles' sim.dt_s ({dt_s:g} s), "
+                                               f"got {trace_every:g}")
     name = root.string("name", Path(source).stem)
     formation = read_formation(root, {m.name: m.mission.kind for m in members})
     losses: list[LinkLoss] = []
@@ -196,7 +219,7 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -
                 sec.fail_key("vehicle", f"expected one loss per vehicle; {who!r} is already lost")
             losses.append(LinkLoss(who, sec.number("at_s", ge=0)))
     return Fleet(source=source, name=name, members=tuple(members), obstacles=tuple(obstacles),
-                 collision_distance_m=collision, formation=formation, losses=tuple(losses))
+                 collision_distance_m=collision, formation=formation, losses=tuple(losses), trace_every_s=trace_every)
 
 
 def load_fleet(path: str | Path) -> Fleet:
@@ -208,5 +231,6 @@ def describe_fleet(fleet: Fleet) -> str:
     """The line ``uvpilot mission validate`` prints for a valid fleet."""
     kinds = ", ".join(f"{m.name} ({m.mission.vehicle}, system {m.system_id})" for m in fleet.members)
     return (f"{fleet.source}: ok: fleet {fleet.name!r}, {len(fleet.members)} vehicles: {kinds}; "
-            f"{counted(len(fleet.obstacles), 'obstacle')}, sim {fleet.duration_s:g} s")
+            f"{counted(len(fleet.obstacles), 'obstacle')}, sim {fleet.duration_s:g} s"
+            + (f", a trace row every {fleet.trace_every_s:g} s" if fleet.trace_every_s is not None else ""))
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-import numpy as np
-
 from uvpilot.sitl.trace import Trace
 
 __all__ = ["RunSummary", "summarise", "QuadRunSummary", "summarise_quad"]
@@ -30,23 +28,22 @@ class RunSummary:
 
 
 def summarise(trace: Trace, *, completed: bool, reached: int, total: int, dt_s: float, wall_time_s: float) -> RunSummary:
-    """Cross-track statistics over the steps the route was being flown (xtrack defined)."""
-    x = trace.column("xtrack_m")
-    x = x[np.isfinite(x)]
-    sat = trace.column("rudder_saturated")
-    beta = trace.column("beta_hat_rad")
-    beta = beta[np.isfinite(beta)]
-    sim_time = float(trace.column("t_s")[-1]) if len(trace) else 0.0
+    """Cross-track statistics over the steps the route was being flown (xtrack defined), over every row the
+    run recorded (a :class:`~uvpilot.sitl.trace.ThinnedTrace`'s too)."""
+    x = trace.reduction("xtrack_m")
+    beta = trace.reduction("beta_hat_rad")
+    t = trace.reduction("t_s")
+    sim_time = float(t.last) if t.rows else 0.0
     return RunSummary(
         completed=completed,
         waypoints_reached=reached,
         waypoints_total=total,
         sim_time_s=sim_time,
         wall_time_s=wall_time_s,
-        xtrack_rms_m=float(np.sqrt(np.mean(x * x))) if x.size else math.nan,
-        xtrack_max_m=float(np.max(np.abs(x))) if x.size else math.nan,
-        rudder_saturated_s=float(np.nansum(sat) * dt_s),
-        sideslip_est_final_rad=float(beta[-1]) if beta.size else 0.0,
+        xtrack_rms_m=x.finite_rms,
+        xtrack_max_m=x.finite_abs_max,
+        rudder_saturated_s=float(trace.reduction("rudder_saturated").nansum * dt_s),
+        sideslip_est_final_rad=float(beta.last_finite) if beta.finite else 0.0,
         real_time_factor=sim_time / wall_time_s if wall_time_s > 0 else math.inf,
     )
 
@@ -74,25 +71,19 @@ class QuadRunSummary:
         return asdict(self)
 
 
-def _rms_max(x: np.ndarray) -> tuple[float, float]:
-    x = x[np.isfinite(x)]
-    if not x.size:
-        return math.nan, math.nan
-    return float(np.sqrt(np.mean(x * x))), float(np.max(np.abs(x)))
-
-
 def summarise_quad(trace: Trace, *, completed: bool, reached: int, total: int, dt_s: float, wall_time_s: float,
                    crash_t_s: float | None = None) -> QuadRunSummary:
     """Horizontal cross-track and altitude-error statistics over the steps a route was flown."""
-    sim_time = float(trace.column("t_s")[-1]) if len(trace) else 0.0
-    x_rms, x_max = _rms_max(trace.column("xtrack_m"))
-    a_rms, a_max = _rms_max(trace.column("alt_error_m"))
+    t = trace.reduction("t_s")
+    sim_time = float(t.last) if t.rows else 0.0
+    x, a = trace.reduction("xtrack_m"), trace.reduction("alt_error_m")
+    x_rms, x_max, a_rms, a_max = x.finite_rms, x.finite_abs_max, a.finite_rms, a.finite_abs_max
     crashed = crash_t_s is not None
     return QuadRunSummary(
         completed=completed and not crashed, crashed=crashed, crash_t_s=crash_t_s,
         failure=f"crashed at t = {crash_t_s:.2f} s" if crashed else "",
         waypoints_reached=reached, waypoints_total=total, sim_time_s=sim_time, wall_time_s=wall_time_s,
         xtrack_rms_m=x_rms, xtrack_max_m=x_max, alt_error_rms_m=a_rms, alt_error_max_m=a_max,
-        motor_saturated_s=float(np.nansum(trace.column("motor_saturated")) * dt_s),
+        motor_saturated_s=float(trace.reduction("motor_saturated").nansum * dt_s),
         real_time_factor=sim_time / wall_time_s if wall_time_s > 0 else math.inf,
     )

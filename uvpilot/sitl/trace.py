@@ -1,10 +1,16 @@
-"""A preallocated table of GNC and truth signals, one row per control step, written as CSV."""
+"""A preallocated table of GNC and truth signals, one row per control step, written as CSV.
+
+:class:`Trace` keeps every row; :class:`ThinnedTrace` keeps one row in ``every`` (a long fleet run's, whose
+full table would not fit in memory) and, like a :class:`Trace`, the reductions of every row that a run's
+summary reads (:class:`ColumnReduction`).
+"""
 
 from __future__ import annotations
 
 import csv
 import io
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +19,7 @@ import numpy as np
 from uvpilot.errors import MissionError
 from uvpilot.loading.files import read_text
 
-__all__ = ["Trace", "TRACE_COLUMNS", "QUAD_TRACE_COLUMNS", "decision_columns", "quad_decision_columns"]
+__all__ = ["Trace", "ThinnedTrace", "ColumnReduction", "BlockReductions", "TRACE_COLUMNS", "QUAD_TRACE_COLUMNS", "decision_columns", "quad_decision_columns"]
 
 #: (name, meaning) - the CSV header is the names
 TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -119,6 +125,105 @@ def _is_float(text: str) -> bool:
     return True
 
 
+@dataclass(frozen=True)
+class ColumnReduction:
+    """One column's reductions over every row a run recorded: what a run's summary reads.
+
+    ``rows`` and ``finite`` count the rows and the finite values; ``finite_sq_sum`` and ``finite_abs_max`` are
+    over the finite values (NaN: none); ``abs_max``, ``max`` and ``min`` over every row, NaN when any row is
+    (numpy's ``max``); ``nansum`` the sum of the non-NaN values; ``last`` the last row's value and
+    ``last_finite`` the last finite one (NaN: none).
+    """
+
+    rows: int
+    finite: int
+    finite_sq_sum: float
+    finite_abs_max: float
+    abs_max: float
+    max: float
+    min: float
+    nansum: float
+    last: float
+    last_finite: float
+
+    @property
+    def finite_rms(self) -> float:
+        """The RMS of the finite values (NaN: none)."""
+        return math.sqrt(self.finite_sq_sum / self.finite) if self.finite else math.nan
+
+    @classmethod
+    def of(cls, values: np.ndarray) -> "ColumnReduction":
+        """The reductions of ``values``, each as numpy computes it on the whole column (the RMS's sum of squares
+        is ``np.sum(x * x)``, so ``finite_rms`` is ``sqrt(mean(x * x))`` to the bit)."""
+        col = np.asarray(values, dtype=float)
+        x = col[np.isfinite(col)]
+        if not col.size:
+            return cls(0, 0, 0.0, math.nan, math.nan, math.nan, math.nan, 0.0, math.nan, math.nan)
+        return cls(rows=int(col.size), finite=int(x.size), finite_sq_sum=float(np.sum(x * x)),
+                   finite_abs_max=float(np.max(np.abs(x))) if x.size else math.nan,
+                   abs_max=float(np.max(np.abs(col))), max=float(np.max(col)), min=float(np.min(col)),
+                   nansum=float(np.nansum(col)), last=float(col[-1]),
+                   last_finite=float(x[-1]) if x.size else math.nan)
+
+
+class BlockReductions:
+    """The reductions of every column of a block of rows (shape (n, columns)), as arrays over the columns:
+    what :class:`ColumnReduction` holds for one column, computed for all at once, and joined block after block
+    (:meth:`then`) as the rows of a long run arrive."""
+
+    def __init__(self, rows: int, finite: np.ndarray, finite_sq_sum: np.ndarray, finite_abs_max: np.ndarray,
+                 abs_max: np.ndarray, max_: np.ndarray, min_: np.ndarray, nansum: np.ndarray, last: np.ndarray,
+                 last_finite: np.ndarray) -> None:
+        self.rows = rows
+        self.finite, self.finite_sq_sum, self.finite_abs_max = finite, finite_sq_sum, finite_abs_max
+        self.abs_max, self.max, self.min, self.nansum = abs_max, max_, min_, nansum
+        self.last, self.last_finite = last, last_finite
+
+    @classmethod
+    def empty(cls, n_columns: int) -> "BlockReductions":
+        nan = np.full(n_columns, np.nan)
+        zero = np.zeros(n_columns)
+        return cls(0, np.zeros(n_columns, dtype=np.int64), zero, nan, nan, nan, nan, zero, nan, nan)
+
+    @classmethod
+    def of(cls, block: np.ndarray) -> "BlockReductions":
+        """The reductions of each column of ``block`` (at least one row)."""
+        x = np.asarray(block, dtype=float)
+        n = x.shape[0]
+        fin = np.isfinite(x)
+        counts = fin.sum(axis=0)
+        has = counts > 0
+        ax = np.abs(x)
+        last_at = n - 1 - np.argmax(fin[::-1], axis=0)  # each column's last finite row (0 where none)
+        return cls(rows=n, finite=counts, finite_sq_sum=np.where(fin, x * x, 0.0).sum(axis=0),
+                   finite_abs_max=np.where(has, np.where(fin, ax, -np.inf).max(axis=0), np.nan),
+                   abs_max=ax.max(axis=0), max_=x.max(axis=0), min_=x.min(axis=0), nansum=np.nansum(x, axis=0),
+                   last=x[-1].copy(), last_finite=np.where(has, x[last_at, np.arange(x.shape[1])], np.nan))
+
+    def then(self, later: "BlockReductions") -> "BlockReductions":
+        """The reductions of these rows followed by ``later``'s (sums add: an RMS over blocks agrees with the
+        whole column's to the rounding of its sum; the maxima propagate NaN as numpy's do)."""
+        if not later.rows:
+            return self
+        if not self.rows:
+            return later
+        return BlockReductions(
+            rows=self.rows + later.rows, finite=self.finite + later.finite,
+            finite_sq_sum=self.finite_sq_sum + later.finite_sq_sum,
+            finite_abs_max=np.fmax(self.finite_abs_max, later.finite_abs_max),
+            abs_max=np.maximum(self.abs_max, later.abs_max), max_=np.maximum(self.max, later.max),
+            min_=np.minimum(self.min, later.min), nansum=self.nansum + later.nansum, last=later.last,
+            last_finite=np.where(later.finite > 0, later.last_finite, self.last_finite))
+
+    def column(self, j: int) -> ColumnReduction:
+        """Column ``j``'s reductions."""
+        return ColumnReduction(
+            rows=self.rows, finite=int(self.finite[j]), finite_sq_sum=float(self.finite_sq_sum[j]),
+            finite_abs_max=float(self.finite_abs_max[j]), abs_max=float(self.abs_max[j]), max=float(self.max[j]),
+            min=float(self.min[j]), nansum=float(self.nansum[j]), last=float(self.last[j]),
+            last_finite=float(self.last_finite[j]))
+
+
 class Trace:
     """Columns are numpy arrays grown by doubling (amortised O(1) append, no vstack)."""
 
@@ -164,6 +269,10 @@ class Trace:
             self._data = grown
         self._data[self._n:need] = block
         self._n = need
+
+    def reduction(self, name: str) -> ColumnReduction:
+        """Column ``name``'s reductions over every row (what a run's summary reads)."""
+        return ColumnReduction.of(self.column(name))
 
     @property
     def has_altitude(self) -> bool:
@@ -217,3 +326,73 @@ class Trace:
         if not len(tr):
             raise MissionError("the log has a header but no rows", file=str(path))
         return tr
+
+
+class ThinnedTrace(Trace):
+    """A trace that keeps one row in ``every`` (rows 0, every, 2 every, ... of the run) and the reductions of
+    every row (:meth:`reduction`), so a long run's summary is the same as with every row kept (its RMS to the
+    rounding of the sum) in ``1 / every`` of the memory.
+
+    Rows come one at a time (:meth:`append`) or in blocks (:meth:`append_rows`) and are reduced ``block_rows``
+    at a time (the block is made at the first single row); :meth:`column` and the CSV are the kept rows, room
+    for ``capacity`` of them made at once (more grow it by doubling).
+    """
+
+    def __init__(self, every: int, columns: tuple[tuple[str, str], ...] = TRACE_COLUMNS,
+                 block_rows: int = 1024, capacity: int = 16) -> None:
+        if every < 1 or block_rows < 1:
+            raise ValueError(f"every and block_rows must be >= 1, got {every!r}, {block_rows!r}")
+        super().__init__(capacity, columns)
+        self.every = int(every)
+        self.rows_seen = 0
+        self._block_rows = int(block_rows)
+        self._block: np.ndarray | None = None
+        self._in_block = 0
+        self._reductions = BlockReductions.empty(len(self.names))
+
+    def append(self, row: dict[str, float]) -> None:
+        if self._block is None:
+            self._block = np.full((self._block_rows, len(self.names)), np.nan)
+        r = self._block[self._in_block]
+        for j, name in enumerate(self.names):
+            r[j] = row.get(name, math.nan)
+        self._in_block += 1
+        if self._in_block == self._block.shape[0]:
+            self._flush()
+
+    def append_rows(self, rows: np.ndarray) -> None:
+        block = np.asarray(rows, dtype=float)
+        if block.ndim != 2 or block.shape[1] != len(self.names):
+            raise ValueError(f"rows must have shape (n, {len(self.names)}), got {block.shape}")
+        self._flush()
+        self._take(block)
+
+    def _flush(self) -> None:
+        if self._in_block:
+            assert self._block is not None
+            self._take(self._block[:self._in_block])
+            self._in_block = 0
+
+    def _take(self, block: np.ndarray) -> None:
+        if not block.shape[0]:
+            return
+        first = (-self.rows_seen) % self.every  # the block's first row that is a multiple of every in the run
+        Trace.append_rows(self, block[first::self.every])
+        self._reductions = self._reductions.then(BlockReductions.of(block))
+        self.rows_seen += block.shape[0]
+
+    def __len__(self) -> int:
+        self._flush()
+        return self._n
+
+    def column(self, name: str) -> np.ndarray:
+        self._flush()
+        return super().column(name)
+
+    def reduction(self, name: str) -> ColumnReduction:
+        self._flush()
+        return self._reductions.column(self.names.index(name))
+
+    def write_csv(self, path: str | Path) -> None:
+        self._flush()
+        super().write_csv(path)

@@ -21,6 +21,11 @@ stacked state (navigation, GNC, trace row, plant), and the separations by compil
 (:class:`CompiledSeparationMonitor`); the others (other kinds, formation followers, a leader
 given ``leader_motion``, the reference engine) keep the per-vehicle path in the same world, and
 :attr:`FleetRun.per_vehicle` says why for each. Both paths give the same numbers to the bit.
+
+A fleet with ``trace_every_s`` keeps one trace row per that many seconds of each vehicle
+(:class:`uvpilot.sitl.trace.ThinnedTrace`; a batch's boats write theirs in blocks of
+:data:`TRACE_BLOCK_ROWS`, moved into their traces as they fill), and its summaries still cover every
+step: a thousand boats over ten minutes keep 20 columns x 600 rows each instead of 30,000.
 """
 
 from __future__ import annotations
@@ -39,7 +44,7 @@ from uvpilot.guidance.route import Route
 from uvpilot.loading.fleet import Fleet, Obstacle
 from uvpilot.sitl.formation_links import FormationLinks, FormationRecord
 from uvpilot.sitl.inprocess import SimRun
-from uvpilot.sitl.trace import Trace
+from uvpilot.sitl.trace import ThinnedTrace, Trace
 
 __all__ = ["Separation", "SeparationMonitor", "CompiledSeparationMonitor", "World", "FleetRun", "run_fleet"]
 
@@ -326,6 +331,7 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
         timed = followers | ({moving_leader} if moving_leader is not None else set())
     world = World([m.name for m in fleet.members], plants, fleet.obstacles, compiled_separations=batch)
     n_steps = int(math.floor(fleet.duration_s * 1000.0 / plants[0].dt_ms + 1e-9))
+    every = fleet.trace_every_steps
     reached: list[list[tuple[int, float]]] = [[] for _ in plants]
     done_at: list[float | None] = [None] * len(plants)
     crashed = [False] * len(plants)
@@ -343,10 +349,12 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
         exclude = {i: "a formation follower, flying its formation law's references" for i in followers}
         if moving_leader is not None:
             exclude[moving_leader] = "a formation leader flying leader_motion"
-        batches, why = _batches(world, kinds, pipes, plants, exclude, n_steps + 1)
+        # thinned traces: each boat's rows go in blocks of TRACE_BLOCK_ROWS into its ThinnedTrace (a flush per block)
+        batches, why = _batches(world, kinds, pipes, plants, exclude,
+                                n_steps + 1 if every == 1 else min(n_steps + 1, TRACE_BLOCK_ROWS))
     in_batch = {i for _, slots in batches for i in slots}
     alone = [i for i in range(len(plants)) if i not in in_batch]
-    traces: list[Any] = [Trace(n_steps + 1, kinds[i].trace_columns()) if i in alone else None
+    traces: list[Any] = [_new_trace(every, n_steps, kinds[i].trace_columns()) if every > 1 or i in alone else None
                          for i in range(len(plants))]
     tick_wall = np.zeros(n_steps)
     commands: list[Any] = [None] * len(plants)
@@ -399,6 +407,8 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
                 traces[i].append(plants[i].truth().columns())
             navs[i] = plants[i].nav()
         n_ticks += 1
+        if every > 1 and n_ticks % TRACE_BLOCK_ROWS == 0:
+            _take_batch_rows(batches, traces)  # each boat wrote at most one row a tick: the blocks are at most full
         if links is not None and spec is not None and spec.kind == "leader_follower":
             done = _done_at(done_at, batches)
             for i in followers:
@@ -412,10 +422,13 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
             break
     wall = time.perf_counter() - wall0
     done_at = _done_at(done_at, batches)
+    if every > 1:
+        _take_batch_rows(batches, traces)
     for b_obj, slots in batches:
         b_obj.release()
-        for b, i in enumerate(slots):
-            traces[i] = Trace.over(b_obj.trace_rows(b), int(b_obj.n_rows[b]), kinds[i].trace_columns())
+        if every == 1:
+            for b, i in enumerate(slots):
+                traces[i] = Trace.over(b_obj.trace_rows(b), int(b_obj.n_rows[b]), kinds[i].trace_columns())
     runs: dict[str, SimRun] = {}
     for i, m in enumerate(fleet.members):
         completed = done_at[i] is not None
@@ -447,6 +460,26 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
                     formation={} if links is None else links.records, formation_settle_s=settle,
                     batched=tuple(names[i] for i in sorted(in_batch)),
                     per_vehicle={names[i]: why[i] for i in sorted(why)}, tick_wall_s=tick_wall[:n_ticks])
+
+
+#: rows a batched boat writes between two moves into its ThinnedTrace (a fleet with trace_every_s)
+TRACE_BLOCK_ROWS = 512
+
+
+def _new_trace(every: int, n_steps: int, columns: tuple[tuple[str, str], ...]) -> Trace:
+    """A vehicle's trace: every row, or one row in ``every`` (a ThinnedTrace); room for the whole run's (and a
+    crash's row), and a vehicle stepped alone reduces its rows TRACE_BLOCK_ROWS at a time."""
+    if every == 1:
+        return Trace(n_steps + 1, columns)
+    return ThinnedTrace(every, columns, block_rows=min(n_steps + 2, TRACE_BLOCK_ROWS), capacity=n_steps // every + 2)
+
+
+def _take_batch_rows(batches: list[tuple[Any, list[int]]], traces: list[Any]) -> None:
+    """Move the rows each batched boat wrote since the last call into its ThinnedTrace, and empty its block."""
+    for b_obj, slots in batches:
+        for b, i in enumerate(slots):
+            traces[i].append_rows(b_obj.trace_rows(b)[:int(b_obj.n_rows[b])])
+        b_obj.n_rows[:] = 0
 
 
 def _done_at(done_at: list[float | None], batches: list[tuple[Any, list[int]]]) -> list[float | None]:

@@ -73,20 +73,19 @@ class FixedWingRunSummary:
 def summarise_fixedwing(trace: Any, *, completed: bool, reached: int, total: int, dt_s: float,
                         wall_time_s: float, altitude_m: float, crash_t_s: float | None = None,
                         failure: str = "") -> FixedWingRunSummary:
-    x = trace.column("xtrack_m")
-    x = x[np.isfinite(x)]
-    sim_time = float(trace.column("t_s")[-1]) if len(trace) else 0.0
-    up = trace.column("up_m")
-    phi = trace.column("phi_rad")
+    x, t, up, phi = (trace.reduction(c) for c in ("xtrack_m", "t_s", "up_m", "phi_rad"))
+    sim_time = float(t.last) if t.rows else 0.0
+    # max |up - altitude| is at the highest or the lowest row (the difference is monotone in up), NaN with a NaN
+    alt_error = math.nan if math.isnan(up.max) else max(abs(up.max - altitude_m), abs(up.min - altitude_m))
     return FixedWingRunSummary(
         completed=completed, crashed=crash_t_s is not None, crash_t_s=crash_t_s,
         failure=f"{failure} at t = {crash_t_s:.2f} s" if crash_t_s is not None else "",
         waypoints_reached=reached, waypoints_total=total, sim_time_s=sim_time,
         wall_time_s=wall_time_s,
-        xtrack_rms_m=float(np.sqrt(np.mean(x * x))) if x.size else math.nan,
-        xtrack_max_m=float(np.max(np.abs(x))) if x.size else math.nan,
-        altitude_error_max_m=float(np.max(np.abs(up - altitude_m))) if len(trace) else math.nan,
-        bank_max_deg=float(np.degrees(np.max(np.abs(phi)))) if len(trace) else math.nan,
-        surface_saturated_s=float(np.nansum(trace.column("surface_saturated")) * dt_s),
+        xtrack_rms_m=x.finite_rms,
+        xtrack_max_m=x.finite_abs_max,
+        altitude_error_max_m=alt_error if up.rows else math.nan,
+        bank_max_deg=float(np.degrees(phi.abs_max)) if phi.rows else math.nan,
+        surface_saturated_s=float(trace.reduction("surface_saturated").nansum * dt_s),
         real_time_factor=sim_time / wall_time_s if wall_time_s > 0 else math.inf,
     )
