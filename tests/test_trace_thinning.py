@@ -100,11 +100,16 @@ def test_a_thinned_trace_writes_its_kept_rows_as_csv(tmp_path):
     assert np.array_equal(np.column_stack([back.column(n) for n in names]), rows[[0, 4, 8]])
 
 
-def _rows_of(columns, n: int, seed: int, fill) -> np.ndarray:
+def _kind_rows(columns, n: int, seed: int, dt_s: float, flag: str, **shaped) -> np.ndarray:
+    """Rows of a kind's trace: random values with NaN and inf, the time column every ``dt_s``, the saturation
+    column ``flag`` 0 or 1, and each column named in ``shaped`` made by its function of (rng, n)."""
     rng = np.random.default_rng(seed)
-    rows = np.column_stack([_column(rng, n) for _ in columns])
-    for j, (name, _) in enumerate(columns):
-        fill(name, rows[:, j], rng)
+    names = [name for name, _ in columns]
+    rows = np.column_stack([_column(rng, n) for _ in names])
+    rows[:, names.index("t_s")] = np.arange(n) * dt_s
+    rows[:, names.index(flag)] = rng.random(n) < 0.3
+    for name, make in shaped.items():
+        rows[:, names.index(name)] = make(rng, n)
     return rows
 
 
@@ -126,36 +131,20 @@ def _same_summary(a, b) -> None:
 
 
 def test_each_kinds_summary_of_a_thinned_trace_is_the_summary_of_every_row():
-    def usv(name, col, rng):
-        if name == "t_s":
-            col[:] = np.arange(col.size) * 0.02
-        elif name == "rudder_saturated":
-            col[:] = rng.random(col.size) < 0.3
-    full, thin = _traces(TRACE_COLUMNS, _rows_of(TRACE_COLUMNS, 2345, 1, usv), 25)
+    from uvpilot.vehicles.fixedwing.kind import FixedWingKind
+
     kw = dict(completed=True, reached=3, total=4, dt_s=0.02, wall_time_s=1.0)
+    full, thin = _traces(TRACE_COLUMNS, _kind_rows(TRACE_COLUMNS, 2345, 1, 0.02, "rudder_saturated"), 25)
     _same_summary(summarise(full, **kw), summarise(thin, **kw))
     assert summarise(full, **kw).rudder_saturated_s > 0.0
-
-    def quad(name, col, rng):
-        if name == "t_s":
-            col[:] = np.arange(col.size) * 0.01
-        elif name == "motor_saturated":
-            col[:] = rng.random(col.size) < 0.3
-    full, thin = _traces(QUAD_TRACE_COLUMNS, _rows_of(QUAD_TRACE_COLUMNS, 2345, 2, quad), 10)
+    full, thin = _traces(QUAD_TRACE_COLUMNS, _kind_rows(QUAD_TRACE_COLUMNS, 2345, 2, 0.01, "motor_saturated"), 10)
     _same_summary(summarise_quad(full, **kw), summarise_quad(thin, **kw))
-
-    from uvpilot.vehicles.fixedwing.kind import FixedWingKind
     fw_columns = FixedWingKind().trace_columns()
-
-    def fw(name, col, rng):
-        if name == "t_s":
-            col[:] = np.arange(col.size) * 0.02
-        elif name == "up_m":
-            col[:] = 300.0 + rng.normal(0.0, 5.0, col.size)  # finite: the altitude error is over every row
-        elif name in ("phi_rad", "surface_saturated"):
-            col[:] = rng.random(col.size) < 0.3 if name == "surface_saturated" else rng.normal(0, 0.3, col.size)
-    full, thin = _traces(fw_columns, _rows_of(fw_columns, 2345, 3, fw), 50)
+    # up_m finite (the altitude error is over every row), phi_rad a bank angle
+    fw_rows = _kind_rows(fw_columns, 2345, 3, 0.02, "surface_saturated",
+                         up_m=lambda rng, n: 300.0 + rng.normal(0.0, 5.0, n),
+                         phi_rad=lambda rng, n: rng.normal(0.0, 0.3, n))
+    full, thin = _traces(fw_columns, fw_rows, 50)
     fkw = dict(kw, altitude_m=300.0)
     _same_summary(summarise_fixedwing(full, **fkw), summarise_fixedwing(thin, **fkw))
-    assert summarise_fixedwing(thin, **fkw).altitude_error_max_m == float(
-        np.max(np.abs(full.column("up_m") - 300.0)))
+    assert summarise_fixedwing(thin, **fkw).altitude_error_max_m == float(np.max(np.abs(full.column("up_m") - 300.0)))

@@ -19,7 +19,8 @@ import numpy as np
 from uvpilot.errors import MissionError
 from uvpilot.loading.files import read_text
 
-__all__ = ["Trace", "ThinnedTrace", "ColumnReduction", "BlockReductions", "TRACE_COLUMNS", "QUAD_TRACE_COLUMNS", "decision_columns", "quad_decision_columns"]
+__all__ = ["Trace", "ThinnedTrace", "ColumnReduction", "BlockReductions", "TRACE_COLUMNS", "QUAD_TRACE_COLUMNS",
+           "decision_columns", "quad_decision_columns"]
 
 #: (name, meaning) - the CSV header is the names
 TRACE_COLUMNS: tuple[tuple[str, str], ...] = (
