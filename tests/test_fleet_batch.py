@@ -14,6 +14,7 @@ import pytest
 from uvpilot.loading.fleet import Obstacle, load_fleet, parse_fleet
 from uvpilot.loading.missions import parse_mission
 from uvpilot.sitl.trace import Trace
+from uvpilot.sitl import world
 from uvpilot.sitl.world import CompiledSeparationMonitor, SeparationMonitor, run_fleet
 from uvpilot.vehicles.usv.fleet_batch import UsvFleetBatch, batch_refusal
 
@@ -333,8 +334,14 @@ def test_a_nan_position_is_recorded_as_numpy_finds_it():
 
 
 @pytest.mark.slow
-def test_a_fleet_thinned_to_a_row_each_half_second_keeps_every_25th_row_and_the_same_summaries(mixed_runs):
-    # trace_every_s 0.5 = 25 steps of 0.02 s: a period that does not divide the batch's blocks of rows
+@pytest.mark.parametrize("block_rows", [None, 1])
+def test_a_fleet_thinned_to_a_row_each_half_second_keeps_every_25th_row_and_the_same_summaries(mixed_runs, block_rows,
+                                                                                              monkeypatch):
+    # trace_every_s 0.5 = 25 steps of 0.02 s: a period that does not divide the batch's blocks of 512 rows; with
+    # blocks of one row each batched boat's row moves into its trace every tick, a boat's place past the block's
+    # size included (a block that overflowed would write into the next boat's)
+    if block_rows is not None:
+        monkeypatch.setattr(world, "TRACE_BLOCK_ROWS", block_rows)
     fleet, alone, _ = mixed_runs
     thin_fleet = parse_fleet("trace_every_s: 0.5\n" + MIXED, "mixed.yaml", base_dir=ROOT)
     assert thin_fleet.trace_every_steps == 25 and fleet.trace_every_steps == 1

@@ -24,7 +24,7 @@ given ``leader_motion``, the reference engine) keep the per-vehicle path in the 
 
 A fleet with ``trace_every_s`` keeps one trace row per that many seconds of each vehicle
 (:class:`uvpilot.sitl.trace.ThinnedTrace`; a batch's boats write theirs in blocks of
-:data:`TRACE_BLOCK_ROWS`, moved into their traces as they fill), and its summaries still cover every
+:data:`TRACE_BLOCK_ROWS`, a few boats' moved into their traces each tick), and its summaries still cover every
 step: a thousand boats over ten minutes keep 20 columns x 600 rows each instead of 30,000.
 """
 
@@ -349,7 +349,7 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
         exclude = {i: "a formation follower, flying its formation law's references" for i in followers}
         if moving_leader is not None:
             exclude[moving_leader] = "a formation leader flying leader_motion"
-        # thinned traces: each boat's rows go in blocks of TRACE_BLOCK_ROWS into its ThinnedTrace (a flush per block)
+        # thinned traces: each boat writes blocks of TRACE_BLOCK_ROWS rows, moved into its ThinnedTrace as they fill
         batches, why = _batches(world, kinds, pipes, plants, exclude,
                                 n_steps + 1 if every == 1 else min(n_steps + 1, TRACE_BLOCK_ROWS))
     in_batch = {i for _, slots in batches for i in slots}
@@ -407,8 +407,8 @@ def run_fleet(fleet: Fleet, *, seed: int | None = None, cache_dir: Any = None, b
                 traces[i].append(plants[i].truth().columns())
             navs[i] = plants[i].nav()
         n_ticks += 1
-        if every > 1 and n_ticks % TRACE_BLOCK_ROWS == 0:
-            _take_batch_rows(batches, traces)  # each boat wrote at most one row a tick: the blocks are at most full
+        if every > 1:
+            _take_batch_rows(batches, traces, n_ticks % TRACE_BLOCK_ROWS)
         if links is not None and spec is not None and spec.kind == "leader_follower":
             done = _done_at(done_at, batches)
             for i in followers:
@@ -474,12 +474,17 @@ def _new_trace(every: int, n_steps: int, columns: tuple[tuple[str, str], ...]) -
     return ThinnedTrace(every, columns, block_rows=min(n_steps + 2, TRACE_BLOCK_ROWS), capacity=n_steps // every + 2)
 
 
-def _take_batch_rows(batches: list[tuple[Any, list[int]]], traces: list[Any]) -> None:
-    """Move the rows each batched boat wrote since the last call into its ThinnedTrace, and empty its block."""
+def _take_batch_rows(batches: list[tuple[Any, list[int]]], traces: list[Any], phase: int | None = None) -> None:
+    """Move the rows batched boats wrote since their last move into their ThinnedTraces, and empty their blocks:
+    every boat's (``phase`` None), or those of the boats whose place in their batch is ``phase`` modulo
+    :data:`TRACE_BLOCK_ROWS`. Called with each tick's count modulo it, a boat's rows move every
+    TRACE_BLOCK_ROWS ticks (it writes at most one a tick: its block never overflows), a few boats a tick
+    instead of the whole fleet's in one long tick."""
     for b_obj, slots in batches:
-        for b, i in enumerate(slots):
-            traces[i].append_rows(b_obj.trace_rows(b)[:int(b_obj.n_rows[b])])
-        b_obj.n_rows[:] = 0
+        places = range(len(slots)) if phase is None else range(phase, len(slots), TRACE_BLOCK_ROWS)
+        for b in places:
+            traces[slots[b]].append_rows(b_obj.trace_rows(b)[:int(b_obj.n_rows[b])])
+            b_obj.n_rows[b] = 0
 
 
 def _done_at(done_at: list[float | None], batches: list[tuple[Any, list[int]]]) -> list[float | None]:
