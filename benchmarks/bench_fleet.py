@@ -40,11 +40,8 @@ PERIOD_MS = 20.0  # 50 Hz
 
 def grid_fleet(n: int, sim_s: float, spacing_m: float = 80.0, side_m: float = 40.0,
                trace_every_s: float | None = None) -> Fleet:
-    """N boats on a square grid, each flying a square of ``side_m`` from its own corner.
-
-    Built as a :class:`Fleet` rather than a fleet file: a file's system ids are MAVLink's (1..255), and
-    one in-process world of 1,000 boats puts none of them on a link.
-    """
+    """N boats on a square grid, each flying a square of ``side_m`` from its own corner, none with a system id
+    (one in-process world puts none of them on a link), as a fleet file of them without ``system_id`` reads."""
     cols = math.ceil(math.sqrt(n))
     members = []
     for i in range(n):
@@ -57,7 +54,7 @@ speed_mps: 1.5
 waypoints: {square}
 sim: {{start: {{north_m: {north}, east_m: {east}, heading_deg: 0, speed_mps: 1.5}}, duration_s: {sim_s}}}
 """
-        members.append(FleetMember(f"v{i:04d}", i + 1, parse_mission(text, f"<boat {i}>", base_dir=ROOT)))
+        members.append(FleetMember(f"v{i:04d}", None, parse_mission(text, f"<boat {i}>", base_dir=ROOT)))
     return Fleet(source=f"<grid of {n}>", name=f"grid of {n}", members=tuple(members), obstacles=(),
                  collision_distance_m=None, trace_every_s=trace_every_s)
 

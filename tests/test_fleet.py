@@ -105,6 +105,43 @@ def test_a_thinned_fleet_says_how_often_it_keeps_a_trace_row():
     assert every_step.trace_every_steps == 1 and describe_fleet(every_step).endswith(", sim 60 s")
 
 
+def _boats_without_ids(n: int) -> str:
+    """``n`` boats on a 50 m grid, none with a system id, each heading 30 m north for 4 s."""
+    boats = "".join(f"""
+  - name: v{i:03d}
+    mission: {{vehicle: usv, vessel: thesis-3.1, home: {{lat_deg: 31.3, lon_deg: 121.4}}, speed_mps: 1.5,
+              waypoints: [[{50 * (i // 16) + 30}, {50 * (i % 16)}]],
+              sim: {{start: {{north_m: {50 * (i // 16)}, east_m: {50 * (i % 16)}, heading_deg: 0, speed_mps: 1.5}},
+                    duration_s: 4}}}}""" for i in range(n))
+    return f"vehicles:{boats}\n"
+
+
+def test_a_fleet_in_one_process_may_leave_out_system_ids_and_hold_more_than_255_vehicles(tmp_path):
+    fleet = parse_fleet(_boats_without_ids(256), "f.yaml", base_dir=ROOT)
+    assert len(fleet.members) == 256 and {m.system_id for m in fleet.members} == {None}
+    assert "vehicles: v000 (usv), v001 (usv)," in describe_fleet(fleet)
+    run = run_fleet(fleet)
+    assert len(run.batched) == 256 and run.vehicles is not None and run.vehicles.distance_m == pytest.approx(50, abs=1)
+    assert all(r.trace.column("north_m")[-1] > r.trace.column("north_m")[0] + 4.0 for r in run.runs.values())
+    # served over MAVLink, each vehicle needs its system id: refused at the first without, before anything starts
+    path = tmp_path / "boats.yaml"
+    path.write_text(_boats_without_ids(2))
+    out = subprocess.run([sys.executable, "-m", "uvpilot.cli", "sitl", "--world", str(path), "--lockstep",
+                          "--connect", "udpout:127.0.0.1:9"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2, out.stderr
+    assert f"{path}:2: vehicles[0]: missing required key 'system_id': a vehicle served over MAVLink needs its " \
+           "own, 1..255" in out.stderr, out.stderr
+
+
+def test_a_fleet_with_a_formation_needs_every_vehicles_system_id():
+    text = (ROOT / "missions" / "fleet-usv-formation.yaml").read_text()
+    line = next(i for i, ln in enumerate(text.splitlines(), 1) if ln.strip() == "system_id: 2")
+    with pytest.raises(MissionError) as ei:
+        parse_fleet(text.replace("    system_id: 2\n", ""), "f.yaml", base_dir=ROOT / "missions")
+    assert str(ei.value).startswith(f"f.yaml:{line - 1}: vehicles[1]: missing required key 'system_id': a fleet "
+                                    "with a formation needs each vehicle's"), str(ei.value)
+
+
 def test_a_member_without_a_sim_world_is_refused():
     text = _fleet(("a", 1, _mission().replace("      sim: {start: {north_m: 0, east_m: 0, heading_deg: 0}, "
                                               "duration_s: 60}", "")))

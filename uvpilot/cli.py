@@ -146,10 +146,11 @@ def _sitl_vehicles(args: argparse.Namespace) -> tuple[list[tuple[str, int, "Miss
             if given is not None:
                 raise MissionError(f"{flag} is for one vehicle; a --world file names each vehicle's own",
                                    field=flag)
-        fleet = load_fleet(args.world)
+        fleet = load_fleet(args.world, need_system_ids=True)
         out = []
         for m in fleet.members:
             kind = m.mission.kind
+            assert m.system_id is not None  # need_system_ids
             out.append((m.name, m.system_id, m.mission,
                         kind.plant(kind.load_params(kind.params_name(m.mission)), m.mission.sim)))
         return out, fleet.obstacles

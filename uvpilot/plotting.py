@@ -174,7 +174,8 @@ def plot_fleet_run(run: Any, fleet: Any, out_png: str | Path) -> Path:
     colours = {}
     for m in fleet.members:
         tr = run.runs[m.name].trace
-        line, = ax.plot(tr.column("east_m"), tr.column("north_m"), lw=1.2, label=f"{m.name} (system {m.system_id})")
+        label = m.name if m.system_id is None else f"{m.name} (system {m.system_id})"
+        line, = ax.plot(tr.column("east_m"), tr.column("north_m"), lw=1.2, label=label)
         colours[m.name] = line.get_color()
         if fleet.formation is not None and fleet.formation.place(m.name) is not None:
             continue  # a formation member flies its place, not its waypoints

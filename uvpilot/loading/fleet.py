@@ -2,7 +2,10 @@
 
 A fleet file lists vehicles; each has a name, a MAVLink system id and a mission, given
 inline (the same keys as a mission file) or as a path to a mission file (relative to the
-fleet file). The world may hold obstacles, static or moving at a constant velocity::
+fleet file). The system id (1..255) may be left out where no vehicle is on a link: a world
+flown in one process (``uvpilot sim``) without a formation, which may then hold more than
+255 vehicles; a fleet served over MAVLink (``uvpilot sitl --world``), or with a formation,
+needs every vehicle's. The world may hold obstacles, static or moving at a constant velocity::
 
     name: three boats on crossing lanes        # optional
     collision_distance_m: 3.0                  # optional: a separation below it fails the run
@@ -72,7 +75,8 @@ class Obstacle:
 @dataclass(frozen=True)
 class FleetMember:
     name: str
-    system_id: int
+    #: its MAVLink system id; None: none given (a vehicle of an in-process world only)
+    system_id: int | None
     mission: Mission
 
 
@@ -141,7 +145,7 @@ def _read_obstacle(it: Item) -> Obstacle:
 def _read_member(it: Item, base_dir: Path) -> tuple[FleetMember, Section]:
     sec = it.section(_MEMBER_KEYS)
     name = sec.string("name")
-    sid = sec.integer("system_id", ge=1, le=255)
+    sid = sec.integer("system_id", ge=1, le=255) if sec.has("system_id") else None
     m_item = sec.item("mission")
     if isinstance(m_item.value, str):
         path = Path(m_item.value).expanduser()
@@ -156,8 +160,12 @@ def _read_member(it: Item, base_dir: Path) -> tuple[FleetMember, Section]:
     return FleetMember(name=name, system_id=sid, mission=mission), sec
 
 
-def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -> Fleet:
-    """Parse a fleet from YAML text; MissionError (file, line, field) on anything wrong."""
+def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None,
+                need_system_ids: bool = False) -> Fleet:
+    """Parse a fleet from YAML text; MissionError (file, line, field) on anything wrong.
+
+    ``need_system_ids``: the fleet is to be served over MAVLink, so every vehicle must have its system id.
+    """
     if base_dir is None:
         base_dir = Path(source).parent if Path(source).is_file() else Path.cwd()
     value = load_yaml(text, source)
@@ -166,12 +174,13 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -
     if not items:
         root.fail_key("vehicles", "expected at least one vehicle")
     members: list[FleetMember] = []
+    sections: list[Section] = []
     for it in items:
         m, sec = _read_member(it, Path(base_dir))
         for other in members:
             if other.name == m.name:
                 sec.fail_key("name", f"expected a name no other vehicle has; {m.name!r} is taken")
-            if other.system_id == m.system_id:
+            if m.system_id is not None and other.system_id == m.system_id:
                 sec.fail_key("system_id", f"expected a system id no other vehicle has; {m.system_id} is "
                                           f"{other.name}'s")
         if members:
@@ -184,6 +193,7 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -
                 sec.fail_key("mission", f"expected sim.dt_s {first.sim.dt_s:g} s as {members[0].name}'s (the world "
                                         f"steps every vehicle together), got {m.mission.sim.dt_s:g}")
         members.append(m)
+        sections.append(sec)
     obstacles: list[Obstacle] = []
     obs = root.optional("obstacles")
     if obs is not None:
@@ -206,6 +216,12 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -
                                                f"got {trace_every:g}")
     name = root.string("name", Path(source).stem)
     formation = read_formation(root, {m.name: m.mission.kind for m in members})
+    if formation is not None or need_system_ids:
+        why = ("a fleet with a formation needs each vehicle's (its neighbours hear it by it)" if formation is not None
+               else "a vehicle served over MAVLink needs its own, 1..255")
+        for m, sec in zip(members, sections):
+            if m.system_id is None:
+                sec.fail(f"missing required key 'system_id': {why}")
     losses: list[LinkLoss] = []
     lost_items = root.optional("losses")
     if lost_items is not None:
@@ -222,14 +238,15 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None) -
                  collision_distance_m=collision, formation=formation, losses=tuple(losses), trace_every_s=trace_every)
 
 
-def load_fleet(path: str | Path) -> Fleet:
-    """Read and validate a fleet file."""
-    return parse_fleet(read_mission_text(path), str(path))
+def load_fleet(path: str | Path, *, need_system_ids: bool = False) -> Fleet:
+    """Read and validate a fleet file (``need_system_ids``: see :func:`parse_fleet`)."""
+    return parse_fleet(read_mission_text(path), str(path), need_system_ids=need_system_ids)
 
 
 def describe_fleet(fleet: Fleet) -> str:
     """The line ``uvpilot mission validate`` prints for a valid fleet."""
-    kinds = ", ".join(f"{m.name} ({m.mission.vehicle}, system {m.system_id})" for m in fleet.members)
+    kinds = ", ".join(f"{m.name} ({m.mission.vehicle}" + (f", system {m.system_id})" if m.system_id else ")")
+                      for m in fleet.members)
     return (f"{fleet.source}: ok: fleet {fleet.name!r}, {len(fleet.members)} vehicles: {kinds}; "
             f"{counted(len(fleet.obstacles), 'obstacle')}, sim {fleet.duration_s:g} s"
             + (f", a trace row every {fleet.trace_every_s:g} s" if fleet.trace_every_s is not None else ""))
