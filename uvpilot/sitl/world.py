@@ -24,8 +24,9 @@ given ``leader_motion``, the reference engine) keep the per-vehicle path in the 
 
 A fleet with ``trace_every_s`` keeps one trace row per that many seconds of each vehicle
 (:class:`uvpilot.sitl.trace.ThinnedTrace`; a batch's boats write theirs in blocks of
-:data:`TRACE_BLOCK_ROWS`, a few boats' moved into their traces each tick), and its summaries still cover every
-step: a thousand boats over ten minutes keep 20 columns x 600 rows each instead of 30,000.
+:data:`TRACE_BLOCK_ROWS`, a few boats' blocks moved into their traces each tick), and its summaries
+still cover every step: a thousand boats over ten minutes with ``trace_every_s: 1`` keep 600 rows of
+20 columns each instead of 30,000.
 """
 
 from __future__ import annotations
