@@ -24,8 +24,8 @@ from uvpilot.models.vessel import (DYNAMICS_KINDS, ActuatorParams, PropulsionPar
 from uvpilot.yaml_source import Section, load_yaml
 
 __all__ = ["VESSEL_DIR", "available_vessels", "looks_like_path", "resolve_vessel", "parse_vessel",
-           "load_vessel", "load_vessel_dynamics", "load_airframe", "load_fixedwing_airframe",
-           "load_lpv_params"]
+           "load_vessel", "load_vessel_dynamics", "load_vessel_and_dynamics", "load_airframe",
+           "load_fixedwing_airframe", "load_lpv_params"]
 
 #: the shipped vessel files (package data, :mod:`uvpilot.shipped`)
 VESSEL_DIR = shipped.VESSELS
@@ -110,8 +110,16 @@ def _read_actuator(sec: Section, kind: str) -> tuple[ActuatorParams, float]:
 
 
 def parse_vessel(text: str, source: str) -> VesselParams:
-    root = Section.root(load_yaml(text, source, error=ConfigError), source=source,
-                        error=ConfigError, allowed=_VESSEL_KEYS)
+    return _vessel_of(_vessel_root(text, source))
+
+
+def _vessel_root(text: str, source: str) -> Section:
+    return Section.root(load_yaml(text, source, error=ConfigError), source=source, error=ConfigError,
+                        allowed=_VESSEL_KEYS)
+
+
+def _vessel_of(root: Section) -> VesselParams:
+    """A vessel file's parameters (its top-level mapping ``root``)."""
     st_item = root.item("steering")
     kind_sec = st_item.section(tuple(dict.fromkeys(k for keys in _STEERING_KEYS.values() for k in keys)))
     kind = kind_sec.choice("kind", tuple(_STEERING_KEYS))
@@ -170,11 +178,8 @@ def _read_vessel_file(name_or_path: str, source: str | None) -> tuple[VesselPara
         path = resolve_vessel(name_or_path, base)
     except LookupError as exc:
         raise ConfigError(str(exc), file=source, field="vessel") from None
-    src = str(path)
-    text = read_config_text(path)
-    vessel = parse_vessel(text, src)
-    root = Section.root(load_yaml(text, src, error=ConfigError), source=src, error=ConfigError,
-                        allowed=_VESSEL_KEYS)
+    root = _vessel_root(read_config_text(path), str(path))
+    vessel = _vessel_of(root)
     dynamics = _read_dynamics(root, vessel, path.parent)
     return replace(vessel, lpv=dynamics.lpv), dynamics
 
@@ -182,6 +187,11 @@ def _read_vessel_file(name_or_path: str, source: str | None) -> tuple[VesselPara
 def load_vessel_dynamics(name_or_path: str, source: str | None = None) -> VesselDynamics:
     """The SITL model of a vessel file (its ``dynamics`` and ``lpv`` keys), as :func:`load_vessel` finds it."""
     return _read_vessel_file(name_or_path, source)[1]
+
+
+def load_vessel_and_dynamics(name_or_path: str, source: str | None = None) -> tuple[VesselParams, VesselDynamics]:
+    """:func:`load_vessel` and :func:`load_vessel_dynamics` of one vessel file, read once."""
+    return _read_vessel_file(name_or_path, source)
 
 
 def load_vessel(name_or_path: str, source: str | None = None) -> VesselParams:

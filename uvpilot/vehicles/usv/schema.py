@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from uvpilot.config import ServiceConfig, read_service
-from uvpilot.loading.catalogue import load_vessel, load_vessel_dynamics, looks_like_path, resolve_vessel
+from uvpilot.loading.catalogue import load_vessel, load_vessel_and_dynamics, looks_like_path, resolve_vessel
 from uvpilot.guidance.params import PATH_KINDS
 from uvpilot.mission import (
     END_S, FAULT_VALUE, FRAMES, START_S, Mission, PayloadChange, read_fault_value, read_home, read_payload,
@@ -231,8 +231,8 @@ def _read_vessel(root: Section, base_dir: Path | None) -> tuple[str, VesselParam
     except LookupError as exc:
         root.fail_key("vessel", str(exc))
     # the vessel file must load too: nothing half-valid runs (its errors name that file)
-    params = load_vessel(str(path))
-    return (str(path) if path.stem != name else name), params, load_vessel_dynamics(str(path))
+    params, dynamics = load_vessel_and_dynamics(str(path))
+    return (str(path) if path.stem != name else name), params, dynamics
 
 
 def read_usv_mission(root: Section, source: str, base_dir: Path | None, kind: VehicleKind) -> Mission:
