@@ -9,7 +9,10 @@ import pytest
 
 from uvpilot.errors import ConfigError, MissionError
 from uvpilot.models.signals import to_f32
-from uvpilot.yaml_source import Section, YamlMap, YamlSeq, describe, load_yaml
+from uvpilot.yaml_source import DEFAULT_PARSER, PARSERS, Section, YamlMap, YamlSeq, describe, load_yaml
+
+#: every parser load_yaml may use: each must give the same values and report errors at the same lines
+BOTH = pytest.mark.parametrize("parser", sorted(PARSERS))
 
 DOC = """\
 # a comment
@@ -27,8 +30,15 @@ flow: {p: 1, q: 2}
 """
 
 
-def test_lines_of_keys_and_items():
-    doc = load_yaml(DOC, "d.yaml")
+def test_libyaml_parses_where_pyyaml_has_it():
+    import yaml
+
+    assert DEFAULT_PARSER == ("libyaml" if hasattr(yaml, "CSafeLoader") else "python") and "python" in PARSERS
+
+
+@BOTH
+def test_lines_of_keys_and_items(parser):
+    doc = load_yaml(DOC, "d.yaml", parser=parser)
     assert isinstance(doc, YamlMap)
     assert doc.key_lines == {"top": 2, "block": 3, "flow": 12}
     block = doc["block"]
@@ -41,9 +51,10 @@ def test_lines_of_keys_and_items():
                    "flow": {"p": 1, "q": 2}}
 
 
-def test_duplicate_key_reports_the_second_line():
+@BOTH
+def test_duplicate_key_reports_the_second_line(parser):
     with pytest.raises(MissionError) as ei:
-        load_yaml("a: 1\nb:\n  c: 1\n  d: 2\n  c: 3\n", "dup.yaml")
+        load_yaml("a: 1\nb:\n  c: 1\n  d: 2\n  c: 3\n", "dup.yaml", parser=parser)
     e = ei.value
     assert (e.file, e.line) == ("dup.yaml", 5)
     assert "duplicate key 'c' (first at line 3)" in e.message
@@ -60,17 +71,25 @@ def test_duplicate_key_reports_the_second_line():
         ("a: 1\nb: !custom 3\n", 2),              # unknown tag
     ],
 )
-def test_syntax_errors_carry_their_line(text, line):
+@BOTH
+def test_syntax_errors_carry_their_line(text, line, parser):
     with pytest.raises(MissionError) as ei:
-        load_yaml(text, "s.yaml")
+        load_yaml(text, "s.yaml", parser=parser)
     assert ei.value.line == line
     assert ei.value.message.startswith("YAML syntax error")
 
 
-def test_control_character_is_reported_with_its_line():
+@BOTH
+@pytest.mark.parametrize("text, line, code", [
+    ("a: 1\nb: x\x07y\n", 2, "#x0007"),
+    # after lines of two-byte characters: libyaml counts bytes, the line is still the character's
+    ("a: " + "\u00e9" * 30 + "\n# " + "\u00e9" * 40 + "\nb: 1\nc: \x07\n", 4, "#x0007"),
+    ("a: 1\nb: x\udc80\n", 2, "#xdc80"),  # a lone surrogate (text not read from UTF-8)
+])
+def test_an_unacceptable_character_is_reported_with_its_line(text, line, code, parser):
     with pytest.raises(MissionError) as ei:
-        load_yaml("a: 1\nb: x\x07y\n", "c.yaml")
-    assert ei.value.line == 2 and "#x0007" in ei.value.message
+        load_yaml(text, "c.yaml", parser=parser)
+    assert ei.value.line == line and code in ei.value.message and ei.value.message.startswith("YAML syntax error")
 
 
 def test_error_class_is_the_callers():
@@ -78,10 +97,11 @@ def test_error_class_is_the_callers():
         load_yaml("a: 1\na: 2\n", "c.yaml", error=ConfigError)
 
 
+@BOTH
 @pytest.mark.parametrize("text", ["", "# only a comment\n"])
-def test_empty_file(text):
+def test_empty_file(text, parser):
     with pytest.raises(MissionError, match="empty"):
-        load_yaml(text, "e.yaml")
+        load_yaml(text, "e.yaml", parser=parser)
 
 
 @pytest.mark.parametrize(
@@ -91,13 +111,15 @@ def test_empty_file(text):
         ("7", 7), ("0.5", 0.5), (".inf", math.inf), ("'1e3'", "1e3"), ("yes", True), ("~", None),
     ],
 )
-def test_scalars(text, value):
-    got = load_yaml(f"v: {text}\n", "s.yaml")["v"]
+@BOTH
+def test_scalars(text, value, parser):
+    got = load_yaml(f"v: {text}\n", "s.yaml", parser=parser)["v"]
     assert got == value and type(got) is type(value)
 
 
-def test_nan_is_read_as_nan():
-    assert math.isnan(load_yaml("v: .nan\n", "s.yaml")["v"])
+@BOTH
+def test_nan_is_read_as_nan(parser):
+    assert math.isnan(load_yaml("v: .nan\n", "s.yaml", parser=parser)["v"])
 
 
 @pytest.mark.parametrize(
@@ -110,18 +132,20 @@ def test_nan_is_read_as_nan():
         ("a: &x [1, *x]\n", 1, "recursive YAML alias"),
     ],
 )
-def test_refused_constructs(text, line, what):
+@BOTH
+def test_refused_constructs(text, line, what, parser):
     with pytest.raises(MissionError) as ei:
-        load_yaml(text, "r.yaml")
+        load_yaml(text, "r.yaml", parser=parser)
     assert ei.value.line == line and what in ei.value.message
 
 
-def test_aliases_are_built_once():
+@BOTH
+def test_aliases_are_built_once(parser):
     # nine levels of 10 aliases would be 1e9 items if expanded; built once it is instant
     lines = ["l0: &l0 [x, x, x, x, x, x, x, x, x, x]"]
     for i in range(1, 10):
         lines.append(f"l{i}: &l{i} [" + ", ".join([f"*l{i - 1}"] * 10) + "]")
-    doc = load_yaml("\n".join(lines) + "\n", "b.yaml")
+    doc = load_yaml("\n".join(lines) + "\n", "b.yaml", parser=parser)
     assert doc["l9"][0] is doc["l8"] and len(doc["l9"]) == 10
 
 

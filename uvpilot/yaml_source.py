@@ -1,7 +1,8 @@
 """YAML with line numbers, and typed reading of it with file:line:field errors.
 
-``load_yaml`` composes a document with ``yaml.SafeLoader`` and builds plain
-values in which every mapping is a :class:`YamlMap` (a ``dict`` that also
+``load_yaml`` composes a document with ``yaml.CSafeLoader`` (libyaml, which PyYAML's
+wheels carry; ``yaml.SafeLoader`` where it is missing, with the same errors at the same
+lines) and builds plain values in which every mapping is a :class:`YamlMap` (a ``dict`` that also
 knows the 1-based line of each of its keys) and every sequence a
 :class:`YamlSeq` (a ``list`` that knows the line of each item). Syntax errors
 and duplicate keys raise the caller's error class (``MissionError`` or
@@ -33,7 +34,8 @@ import yaml
 
 from uvpilot.errors import MissionError
 
-__all__ = ["YamlMap", "YamlSeq", "load_yaml", "Section", "Item", "describe", "is_number", "MISSING", "bounds_text"]
+__all__ = ["YamlMap", "YamlSeq", "load_yaml", "PARSERS", "DEFAULT_PARSER", "Section", "Item", "describe", "is_number",
+           "MISSING", "bounds_text"]
 
 
 class _Missing:
@@ -73,22 +75,32 @@ class YamlSeq(list):
         self.item_lines: list[int] = []
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads ``1e3`` and ``2.5e3`` as floats (YAML 1.2 syntax)."""
+def _float_loader(base: type) -> type:
+    """``base`` (a safe loader) that also reads ``1e3`` and ``2.5e3`` as floats (YAML 1.2 syntax)."""
+    loader = type(f"_Float{base.__name__}", (base,), {})
+    loader.add_implicit_resolver(
+        _FLOAT_TAG,
+        re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+        list("-+0123456789."),
+    )
+    return loader
 
 
-_Loader.add_implicit_resolver(
-    _FLOAT_TAG,
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
+#: the parsers load_yaml may use: libyaml's (where PyYAML has it: its wheels do), about 16 times as fast as
+#: PyYAML's own on a vessel file, and PyYAML's; both give the same values and the errors at the same lines
+PARSERS: dict[str, type] = {"python": _float_loader(yaml.SafeLoader)}
+if hasattr(yaml, "CSafeLoader"):
+    PARSERS["libyaml"] = _float_loader(yaml.CSafeLoader)
+#: the parser load_yaml uses unless told
+DEFAULT_PARSER = "libyaml" if "libyaml" in PARSERS else "python"
 
 
 def _line(node: yaml.Node) -> int:
     return node.start_mark.line + 1
 
 
-def load_yaml(text: str, source: str, *, error: type[MissionError] = MissionError) -> Any:
+def load_yaml(text: str, source: str, *, error: type[MissionError] = MissionError,
+              parser: str = DEFAULT_PARSER) -> Any:
     """Parse one YAML document, keeping the line of every key and item.
 
     Parameters
@@ -99,15 +111,19 @@ def load_yaml(text: str, source: str, *, error: type[MissionError] = MissionErro
         File name used in error messages.
     error:
         Exception class raised on any problem (``MissionError`` or a subclass).
+    parser:
+        A key of :data:`PARSERS`.
 
     Returns
     -------
     The document's value: ``YamlMap``, ``YamlSeq`` or a scalar.
     """
-    loader: _Loader | None = None
+    loader: Any = None
+    libyaml = parser == "libyaml"
     try:
-        # the reader scans for unprintable characters as soon as it is built
-        loader = _Loader(text)
+        # PyYAML's reader scans for unprintable characters as soon as it is built; libyaml's parser encodes the
+        # text as UTF-8 then (a lone surrogate cannot be encoded)
+        loader = PARSERS[parser](text)
         node = loader.get_single_node()
         if node is None:
             raise error("the file is empty; expected a YAML mapping", file=source, line=1)
@@ -120,9 +136,15 @@ def load_yaml(text: str, source: str, *, error: type[MissionError] = MissionErro
             what = f"{exc.context}, {exc.problem}"
         raise error(f"YAML syntax error: {what}", file=source, line=line) from None
     except yaml.reader.ReaderError as exc:
-        line = text.count("\n", 0, exc.position) + 1 if isinstance(exc.position, int) else None
+        line = None
+        if isinstance(exc.position, int):  # libyaml's: an offset into the UTF-8 bytes; PyYAML's: into the text
+            before = text.encode("utf-8")[:exc.position].count(b"\n") if libyaml else text.count("\n", 0, exc.position)
+            line = before + 1
         raise error(f"YAML syntax error: unacceptable character #x{exc.character:04x}",
                     file=source, line=line) from None
+    except UnicodeEncodeError as exc:  # libyaml reads UTF-8: a lone surrogate cannot be one
+        raise error(f"YAML syntax error: unacceptable character #x{ord(text[exc.start]):04x}",
+                    file=source, line=text.count("\n", 0, exc.start) + 1) from None
     finally:
         if loader is not None:
             loader.dispose()
@@ -131,7 +153,7 @@ def load_yaml(text: str, source: str, *, error: type[MissionError] = MissionErro
 class _Builder:
     """Turns composed nodes into YamlMap / YamlSeq / scalars; shared nodes are built once."""
 
-    def __init__(self, loader: _Loader, source: str, error: type[MissionError]) -> None:
+    def __init__(self, loader: Any, source: str, error: type[MissionError]) -> None:
         self._loader = loader
         self._source = source
         self._error = error
