@@ -1,8 +1,7 @@
 """YAML with line numbers, and typed reading of it with file:line:field errors.
 
 ``load_yaml`` composes a document with ``yaml.CSafeLoader`` (libyaml, which PyYAML's
-wheels carry; ``yaml.SafeLoader`` where it is missing, with the same errors at the same
-lines) and builds plain values in which every mapping is a :class:`YamlMap` (a ``dict`` that also
+wheels carry; ``yaml.SafeLoader`` where it is missing) and builds plain values in which every mapping is a :class:`YamlMap` (a ``dict`` that also
 knows the 1-based line of each of its keys) and every sequence a
 :class:`YamlSeq` (a ``list`` that knows the line of each item). Syntax errors
 and duplicate keys raise the caller's error class (``MissionError`` or
@@ -87,7 +86,11 @@ def _float_loader(base: type) -> type:
 
 
 #: the parsers load_yaml may use: libyaml's (where PyYAML has it: its wheels do), about 16 times as fast as
-#: PyYAML's own on a vessel file, and PyYAML's; both give the same values and the errors at the same lines
+#: PyYAML's own on a vessel file, and PyYAML's. They read the shipped and tested files alike; on odd text they
+#: may not: of 20,000 mission files with 1-4 random characters changed, 2.2 % were accepted by one and refused
+#: by the other (nearly all libyaml accepting a tab inside a line or a ``?`` in a flow sequence, which YAML
+#: allows), 0.8 % were refused at another line (each error names one) and 0.01 % read otherwise (an empty
+#: scalar as '' instead of null, which the readers then refuse or default).
 PARSERS: dict[str, type] = {"python": _float_loader(yaml.SafeLoader)}
 if hasattr(yaml, "CSafeLoader"):
     PARSERS["libyaml"] = _float_loader(yaml.CSafeLoader)
