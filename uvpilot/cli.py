@@ -404,6 +404,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
     from uvpilot.campaign.cases import PARAM_COLUMNS, expand
     from uvpilot.campaign.execute import JOURNAL, MARKER, Journal, default_workers, prepare_directory, run_cases
+    from uvpilot.campaign.held_interrupt import held_interrupt
     from uvpilot.campaign.metrics import METRIC_COLUMNS
     from uvpilot.campaign.plots import plot_survival, plot_xtrack
     from uvpilot.campaign.progress import Progress
@@ -429,13 +430,10 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     def finished(row: dict[str, Any]) -> None:
         # Ctrl-C is held off while a row is journalled and counted, so the count said at an interrupt is the
         # journal's (an interrupt between the two lines left a journalled case uncounted)
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
+        with held_interrupt():
             journal.append(row)
             done[row["case_id"]] = row
             progress.advance()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
     try:
         run_cases(spec.mission, todo, finished, workers=workers, dask_address=args.dask)
