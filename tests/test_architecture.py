@@ -191,3 +191,36 @@ def test_algorithm_code_imports_nothing_that_does_io_or_runs_scenarios():
            if m.split(".")[1:2] and m.split(".")[1] in ALGORITHM_LAYERS
            for d in sorted(deps) if d.split(".")[1:2] and d.split(".")[1] in ABOVE_ALGORITHMS]
     assert bad == [], "algorithm layers must not import these:\n" + "\n".join(bad)
+
+
+def wait_for_calls(source: str, filename: str = "<string>") -> list[int]:
+    """Lines of ``source`` that call ``asyncio.wait_for`` (as ``asyncio.wait_for`` or an imported ``wait_for``)."""
+    found = []
+    for node in ast.walk(ast.parse(source, filename)):
+        if isinstance(node, ast.Call):
+            f = node.func
+            if (isinstance(f, ast.Attribute) and f.attr == "wait_for"
+                    and isinstance(f.value, ast.Name) and f.value.id == "asyncio") or \
+                    (isinstance(f, ast.Name) and f.id == "wait_for"):
+                found.append(node.lineno)
+    return found
+
+
+@pytest.mark.parametrize("code, expected", [
+    ("await asyncio.wait_for(ev.wait(), 1.0)", [1]),
+    ("from asyncio import wait_for\nx = wait_for(f, 2)", [2]),
+    ("async with asyncio.timeout(1.0):\n    await ev.wait()", []),
+    ("cond.wait_for(pred)", []),  # threading.Condition's, another thing
+])
+def test_the_wait_for_check_finds_each_call(code, expected):
+    body = "".join(f"    {line}\n" for line in code.splitlines())
+    assert wait_for_calls(f"async def f():\n{body}") == [n + 1 for n in expected]
+
+
+def test_the_service_never_uses_asyncio_wait_for():
+    # CPython 3.11's wait_for returns the inner result when a cancel comes as the inner wait ends, so a
+    # task told to stop runs on (a receive loop in a test that hung; a daemon task at shutdown). The
+    # package waits with ``async with asyncio.timeout(...)`` instead, which keeps the cancel.
+    bad = [f"{p.relative_to(PACKAGE.parent)}:{n}" for p in sorted(PACKAGE.rglob("*.py"))
+           for n in wait_for_calls(p.read_text(), str(p))]
+    assert bad == [], "asyncio.wait_for loses cancellations in Python 3.11; use asyncio.timeout:\n" + "\n".join(bad)

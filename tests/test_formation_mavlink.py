@@ -443,7 +443,8 @@ async def test_the_formation_over_mavlink_is_the_in_process_formation_to_the_bit
             for ep, m in zip(follower_eps, fleet.members[1:]):
                 assert await _set_mode(ep, m.system_id, FOLLOW) == OK, logs()  # MAVProxy: `sysid N`, `mode FOLLOW`
                 listeners.append(asyncio.create_task(_listen(ep, seen[m.name])))
-            progress = await watch_mission(alpha_ep, MissionProgress(len(items)), wall_timeout_s=600.0)
+            progress = await watch_mission(alpha_ep, MissionProgress(len(items)),
+                                           wall_timeout_s=240.0)  # its own failure, with logs, before pytest's 300 s
             assert progress.completed, logs()
         finally:
             for t in listeners:

@@ -272,6 +272,33 @@ async def test_recv_timeout_iterator_and_close() -> None:
 
 
 @pytest.mark.asyncio
+@pytest.mark.parametrize("turns", range(8))
+async def test_a_receive_cancelled_as_its_packet_arrives_ends_cancelled_and_takes_nothing(turns: int) -> None:
+    # CPython 3.11's asyncio.wait_for returns the inner result when the cancel comes in the loop turns
+    # between the inner wait's end and wait_for's own: the cancel is lost, and a receive loop that was
+    # told to stop (a test's listener, a daemon's task at shutdown) runs on. Each parameter cancels
+    # one loop turn later after the packet is in the socket, so one of them falls in that window.
+    server, client = await _udp_pair()
+    try:
+        client.send(heartbeat(1))
+        assert (await server.recv(2.0)).custom_mode == 1  # the vehicle side knows its peer
+        task = asyncio.create_task(client.recv(10.0))
+        await asyncio.sleep(0)  # the task waits for a packet
+        server.send(heartbeat(7))  # on loopback it is in the client's socket when sendto returns
+        for _ in range(turns):
+            await asyncio.sleep(0)
+        if task.cancel():  # not finished yet: it must end cancelled and leave the packet queued
+            with pytest.raises(asyncio.CancelledError):
+                await task
+            assert (await client.recv(2.0)).custom_mode == 7
+        else:
+            assert task.result().custom_mode == 7
+    finally:
+        await server.aclose()
+        await client.aclose()
+
+
+@pytest.mark.asyncio
 async def test_every_packet_goes_to_tlog(tmp_path) -> None:
     with TlogWriter(tmp_path / "link.tlog") as tlog:
         server = await open_endpoint("udpin:127.0.0.1:0", source_system=1, source_component=1, tlog=tlog,

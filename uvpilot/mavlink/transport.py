@@ -420,7 +420,9 @@ class MavlinkEndpoint(abc.ABC):
             if remaining <= 0:
                 return None
             try:
-                await asyncio.wait_for(self._rx_event.wait(), remaining)
+                # not asyncio.wait_for: in CPython 3.11 it swallows a cancel that comes as the wait ends
+                async with asyncio.timeout(remaining):
+                    await self._rx_event.wait()
             except TimeoutError:
                 if not self._rx:
                     return None
@@ -660,7 +662,8 @@ class _TcpClientEndpoint(MavlinkEndpoint):
     async def _open(self, host: str, port: int, connect_timeout_s: float) -> None:
         self._host, self._port = host, port
         try:
-            reader, writer = await asyncio.wait_for(asyncio.open_connection(host, port), connect_timeout_s)
+            async with asyncio.timeout(connect_timeout_s):
+                reader, writer = await asyncio.open_connection(host, port)
         except (OSError, TimeoutError) as exc:
             raise LinkError(f"cannot connect to tcp:{host}:{port}: {exc!r}") from exc
         self._writer = writer

@@ -281,9 +281,10 @@ class Daemon:
         while wait is not None:
             ev = ctx.ack_events[wait.command]
             try:
-                await asyncio.wait_for(ev.wait(), wait.timeout_s)
+                async with asyncio.timeout(wait.timeout_s):  # asyncio.wait_for can swallow a cancel (3.11)
+                    await ev.wait()
                 event: Event = AutopilotAnswered(wait.command)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 event = AutopilotSilent(wait.command)
             finally:
                 ctx.ack_events.pop(wait.command, None)
@@ -699,8 +700,9 @@ class Daemon:
                 if ctx.supervisor.neighbours_ready(wait.frame_ms) or remaining <= 0:
                     break
                 try:
-                    await asyncio.wait_for(ctx.peer_heard.wait(), remaining)
-                except asyncio.TimeoutError:
+                    async with asyncio.timeout(remaining):  # asyncio.wait_for can swallow a cancel (3.11)
+                        await ctx.peer_heard.wait()
+                except TimeoutError:
                     break
             self._deliver(ctx, NeighboursWaited(wait.frame_ms))
 
