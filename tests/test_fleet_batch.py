@@ -235,6 +235,25 @@ def test_boats_released_by_a_batch_stand_and_fly_on_as_boats_stepped_alone():
     assert qb._rudder_f[0, 5] == 1.0 and qb._rudder_f[0, 4] == qa._rudder_f[0, 4]
 
 
+def test_a_boat_whose_row_block_is_full_stops_the_batch_before_it_writes_past_the_block():
+    batched = _pairs()
+    batch = UsvFleetBatch([p for p, _ in batched], [q for _, q in batched], [0, 1], capacity=3)
+    positions = np.zeros((2, 3))
+    for _ in range(3):
+        batch.step(positions)
+    assert batch.n_rows.tolist() == [3, 3]
+    before = batch.rows.copy()
+    with pytest.raises(RuntimeError, match="boat 0 of the batch has filled its 3 trace rows"):
+        batch.step(positions)
+    assert batch.step_index == 3 and np.array_equal(batch.rows, before, equal_nan=True)  # nothing stepped
+    batch.n_rows[0] = 0  # boat 0's rows taken; boat 1's block is still full
+    with pytest.raises(RuntimeError, match="boat 1 of the batch"):
+        batch.step(positions)
+    batch.n_rows[1] = 0
+    batch.step(positions)
+    assert batch.n_rows.tolist() == [1, 1] and batch.step_index == 4
+
+
 def test_a_batch_refuses_what_it_cannot_step_and_says_why():
     pipe, plant = _pairs()[0]
     assert batch_refusal(pipe, plant) is None

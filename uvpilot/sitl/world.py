@@ -479,8 +479,9 @@ def _take_batch_rows(batches: list[tuple[Any, list[int]]], traces: list[Any], ph
     """Move the rows batched boats wrote since their last move into their ThinnedTraces, and empty their blocks:
     every boat's (``phase`` None), or those of the boats whose place in their batch is ``phase`` modulo
     :data:`TRACE_BLOCK_ROWS`. Called with each tick's count modulo it, a boat's rows move every
-    TRACE_BLOCK_ROWS ticks (it writes at most one a tick: its block never overflows), a few boats a tick
-    instead of the whole fleet's in one long tick."""
+    TRACE_BLOCK_ROWS ticks (it writes at most one a tick: its block never overflows, and
+    UsvFleetBatch.step refuses to step a boat whose block is full), a few boats a tick instead of the
+    whole fleet's in one long tick."""
     for b_obj, slots in batches:
         places = range(len(slots)) if phase is None else range(phase, len(slots), TRACE_BLOCK_ROWS)
         for b in places:

@@ -156,6 +156,10 @@ class UsvFleetBatch:
         Returns the route waypoints reached in the period, as (boat, waypoint index, navigation time),
         each boat's in the order its pipeline reports them.
         """
+        full = np.flatnonzero((self.n_rows >= self.rows.shape[1]) & (self.active != 0))
+        if full.size:  # the kernel does not check bounds: it would write past the block
+            raise RuntimeError(f"boat {int(full[0])} of the batch has filled its {self.rows.shape[1]} trace rows: "
+                               "its rows must be taken (and n_rows set to 0) before it steps again")
         told = {b: float(self.nav_next[b, 0]) for b in self.pending}  # this period's navigation time
         n = kfs.fleet_tick(
             self._kind, self._point_off, self._piece_off, self._pts, self._chords, self._lengths, self._coef,
