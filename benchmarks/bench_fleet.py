@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import math
 import pstats
 import sys
 import time
@@ -31,8 +30,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from uvpilot.loading.fleet import Fleet, FleetMember  # noqa: E402
-from uvpilot.loading.missions import parse_mission  # noqa: E402
+from uvpilot.loading.fleet import Fleet, parse_fleet  # noqa: E402
 from uvpilot.sitl.world import run_fleet  # noqa: E402
 
 PERIOD_MS = 20.0  # 50 Hz
@@ -41,22 +39,24 @@ PERIOD_MS = 20.0  # 50 Hz
 def grid_fleet(n: int, sim_s: float, spacing_m: float = 80.0, side_m: float = 40.0,
                trace_every_s: float | None = None) -> Fleet:
     """N boats on a square grid, each flying a square of ``side_m`` from its own corner, none with a system id
-    (one in-process world puts none of them on a link), as a fleet file of them without ``system_id`` reads."""
-    cols = math.ceil(math.sqrt(n))
-    members = []
-    for i in range(n):
-        north, east = spacing_m * (i // cols), spacing_m * (i % cols)
-        square = [[north + side_m, east], [north + side_m, east + side_m], [north, east + side_m], [north, east]]
-        text = f"""vehicle: usv
-vessel: thesis-3.1
-home: {{lat_deg: 31.3, lon_deg: 121.4}}
-speed_mps: 1.5
-waypoints: {square}
-sim: {{start: {{north_m: {north}, east_m: {east}, heading_deg: 0, speed_mps: 1.5}}, duration_s: {sim_s}}}
+    (one in-process world puts none of them on a link): a fleet file's ``grid:`` entry."""
+    thinning = "" if trace_every_s is None else f"trace_every_s: {trace_every_s}\n"
+    square = [[side_m, 0.0], [side_m, side_m], [0.0, side_m], [0.0, 0.0]]
+    text = f"""name: grid of {n}
+{thinning}vehicles:
+  - grid:
+      name: v
+      count: {n}
+      spacing_m: {spacing_m}
+      mission:
+        vehicle: usv
+        vessel: thesis-3.1
+        home: {{lat_deg: 31.3, lon_deg: 121.4}}
+        speed_mps: 1.5
+        waypoints: {square}
+        sim: {{start: {{north_m: 0, east_m: 0, heading_deg: 0, speed_mps: 1.5}}, duration_s: {sim_s}}}
 """
-        members.append(FleetMember(f"v{i:04d}", None, parse_mission(text, f"<boat {i}>", base_dir=ROOT)))
-    return Fleet(source=f"<grid of {n}>", name=f"grid of {n}", members=tuple(members), obstacles=(),
-                 collision_distance_m=None, trace_every_s=trace_every_s)
+    return parse_fleet(text, f"<grid of {n}>", base_dir=ROOT)
 
 
 def _rows(trace) -> np.ndarray:

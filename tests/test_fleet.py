@@ -119,7 +119,7 @@ def _boats_without_ids(n: int) -> str:
 def test_a_fleet_in_one_process_may_leave_out_system_ids_and_hold_more_than_255_vehicles(tmp_path):
     fleet = parse_fleet(_boats_without_ids(256), "f.yaml", base_dir=ROOT)
     assert len(fleet.members) == 256 and {m.system_id for m in fleet.members} == {None}
-    assert "vehicles: v000 (usv), v001 (usv)," in describe_fleet(fleet)
+    assert "256 vehicles: v000 (usv), v001 (usv), v002 (usv) and 253 more;" in describe_fleet(fleet)
     run = run_fleet(fleet)
     assert len(run.batched) == 256 and run.vehicles is not None and run.vehicles.distance_m == pytest.approx(50, abs=1)
     assert all(r.trace.column("north_m")[-1] > r.trace.column("north_m")[0] + 4.0 for r in run.runs.values())

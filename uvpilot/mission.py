@@ -326,6 +326,33 @@ class Mission:
         return QuadRoute(np.array(pts), tuple(kinds), tuple(speeds), tuple(radii), tuple(range(len(pts))),
                          tuple(hover) if any(hover) else (), self.return_to_launch)
 
+    def moved(self, north_m: float, east_m: float, *, seed: int | None = None) -> "Mission":
+        """This mission ``north_m`` north and ``east_m`` east of where it is, about the same home.
+
+        Its waypoints (at the wire's 1e-4 m, as a file's are read) and its sim start move by the
+        offset, so a return to launch goes to the moved start; ``seed`` (when given) replaces the
+        sim's seed. What a mission file with the moved numbers reads to.
+
+        Raises
+        ------
+        ValueError
+            The mission is not in frame local, or a moved waypoint would lie beyond
+            :data:`MAX_WAYPOINT_DISTANCE_M` of home.
+        """
+        if self.frame != "local":
+            raise ValueError(f"only a mission in frame local can be moved (its waypoints are north/east of home); "
+                             f"this one is in frame {self.frame}")
+        wps = tuple(replace(w, a=wire_local_m(w.a + north_m), b=wire_local_m(w.b + east_m)) for w in self.waypoints)
+        far = next((w for w in wps if math.hypot(w.a, w.b) > MAX_WAYPOINT_DISTANCE_M), None)
+        if far is not None:
+            raise ValueError(f"moved by ({north_m:g}, {east_m:g}) m, the waypoint ({far.a:g}, {far.b:g}) m lies "
+                             f"beyond {MAX_WAYPOINT_DISTANCE_M / 1000.0:g} km of home")
+        sim = self.sim
+        if sim is not None:
+            start = replace(sim.start, north_m=sim.start.north_m + north_m, east_m=sim.start.east_m + east_m)
+            sim = replace(sim, start=start) if seed is None else replace(sim, start=start, seed=seed)
+        return replace(self, waypoints=wps, sim=sim)
+
     def launch_ne(self) -> tuple[float, float]:
         """Where a return to launch goes in-process: the sim start (where it is armed), else home."""
         if self.sim is None:

@@ -20,6 +20,7 @@ needs every vehicle's. The world may hold obstacles, static or moving at a const
           vehicle: usv
           vessel: thesis-3.1
           ...
+      - grid: {name: boat, count: 100, spacing_m: 80, mission: fleet/square.yaml}   # or many (fleet_grid)
     obstacles:
       - {name: buoy, north_m: 60, east_m: 40, radius_m: 2}
       - {name: ferry, north_m: 150, east_m: -50, radius_m: 8, velocity: {north_mps: 0, east_mps: 0.5}}
@@ -43,6 +44,7 @@ from pathlib import Path
 
 from uvpilot.errors import MissionError
 from uvpilot.formation.spec import FormationSpec
+from uvpilot.loading.fleet_grid import GRID_KEYS, grid_places, read_grid
 from uvpilot.loading.formation import read_formation
 from uvpilot.loading.files import read_mission_text
 from uvpilot.loading.missions import load_mission, mission_from_item
@@ -142,11 +144,8 @@ def _read_obstacle(it: Item) -> Obstacle:
                     radius_m=radius, north_mps=vn, east_mps=ve)
 
 
-def _read_member(it: Item, base_dir: Path) -> tuple[FleetMember, Section]:
-    sec = it.section(_MEMBER_KEYS)
-    name = sec.string("name")
-    sid = sec.integer("system_id", ge=1, le=255) if sec.has("system_id") else None
-    m_item = sec.item("mission")
+def _read_mission(m_item: Item, base_dir: Path) -> Mission:
+    """A member's (or a grid's) ``mission:``: a file relative to the fleet file, or inline; it must have a sim."""
     if isinstance(m_item.value, str):
         path = Path(m_item.value).expanduser()
         path = path if path.is_absolute() else base_dir / path
@@ -157,7 +156,40 @@ def _read_member(it: Item, base_dir: Path) -> tuple[FleetMember, Section]:
         mission = mission_from_item(m_item, base_dir)
     if mission.sim is None:
         m_item.fail("a fleet member's mission needs a sim: section (its start, environment and faults)")
-    return FleetMember(name=name, system_id=sid, mission=mission), sec
+    return mission
+
+
+@dataclass(frozen=True)
+class _Entry:
+    """Where a vehicle was written, for errors about it: its entry's mapping and the key of its system id."""
+
+    sec: Section
+    id_key: str
+
+
+def _read_members(it: Item, base_dir: Path) -> list[tuple[FleetMember, _Entry]]:
+    """One entry of ``vehicles:``: a vehicle, or a grid of them (:mod:`uvpilot.loading.fleet_grid`)."""
+    if isinstance(it.value, YamlMap) and "grid" in it.value:
+        sec = it.section(("grid",)).section("grid", GRID_KEYS, required=True)
+        assert sec is not None
+        spec = read_grid(sec)
+        m_item = sec.item("mission")
+        mission = _read_mission(m_item, base_dir)
+        assert mission.sim is not None
+        out = []
+        for place in grid_places(spec):
+            try:
+                moved = mission.moved(place.north_m, place.east_m, seed=mission.sim.seed + place.index)
+            except ValueError as exc:
+                m_item.fail(f"{place.name}: {exc}")
+            out.append((FleetMember(name=place.name, system_id=place.system_id, mission=moved),
+                        _Entry(sec, "system_ids_from")))
+        return out
+    sec = it.section(_MEMBER_KEYS)
+    name = sec.string("name")
+    sid = sec.integer("system_id", ge=1, le=255) if sec.has("system_id") else None
+    mission = _read_mission(sec.item("mission"), base_dir)
+    return [(FleetMember(name=name, system_id=sid, mission=mission), _Entry(sec, "system_id"))]
 
 
 def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None,
@@ -174,15 +206,19 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None,
     if not items:
         root.fail_key("vehicles", "expected at least one vehicle")
     members: list[FleetMember] = []
-    sections: list[Section] = []
-    for it in items:
-        m, sec = _read_member(it, Path(base_dir))
-        for other in members:
-            if other.name == m.name:
-                sec.fail_key("name", f"expected a name no other vehicle has; {m.name!r} is taken")
-            if m.system_id is not None and other.system_id == m.system_id:
-                sec.fail_key("system_id", f"expected a system id no other vehicle has; {m.system_id} is "
-                                          f"{other.name}'s")
+    entries: list[_Entry] = []
+    names: dict[str, FleetMember] = {}
+    ids: dict[int, FleetMember] = {}
+    for m, entry in (pair for it in items for pair in _read_members(it, Path(base_dir))):
+        sec = entry.sec
+        if m.name in names:
+            sec.fail_key("name", f"expected a name no other vehicle has; {m.name!r} is taken")
+        if m.system_id is not None and m.system_id in ids:
+            sec.fail_key(entry.id_key, f"expected a system id no other vehicle has; {m.system_id} is "
+                                       f"{ids[m.system_id].name}'s")
+        names[m.name] = m
+        if m.system_id is not None:
+            ids[m.system_id] = m
         if members:
             first = members[0].mission
             if m.mission.home != first.home:
@@ -193,7 +229,7 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None,
                 sec.fail_key("mission", f"expected sim.dt_s {first.sim.dt_s:g} s as {members[0].name}'s (the world "
                                         f"steps every vehicle together), got {m.mission.sim.dt_s:g}")
         members.append(m)
-        sections.append(sec)
+        entries.append(entry)
     obstacles: list[Obstacle] = []
     obs = root.optional("obstacles")
     if obs is not None:
@@ -219,9 +255,9 @@ def parse_fleet(text: str, source: str, *, base_dir: str | Path | None = None,
     if formation is not None or need_system_ids:
         why = ("a fleet with a formation needs each vehicle's (its neighbours hear it by it)" if formation is not None
                else "a vehicle served over MAVLink needs its own, 1..255")
-        for m, sec in zip(members, sections):
+        for m, entry in zip(members, entries):
             if m.system_id is None:
-                sec.fail(f"missing required key 'system_id': {why}")
+                entry.sec.fail(f"missing required key {entry.id_key!r}: {why}")
     losses: list[LinkLoss] = []
     lost_items = root.optional("losses")
     if lost_items is not None:
@@ -243,10 +279,17 @@ def load_fleet(path: str | Path, *, need_system_ids: bool = False) -> Fleet:
     return parse_fleet(read_mission_text(path), str(path), need_system_ids=need_system_ids)
 
 
+#: a fleet of more vehicles than this is described by its first three and a count of the others
+_NAMED_IN_DESCRIPTION = 8
+
+
 def describe_fleet(fleet: Fleet) -> str:
     """The line ``uvpilot mission validate`` prints for a valid fleet."""
+    shown = fleet.members if len(fleet.members) <= _NAMED_IN_DESCRIPTION else fleet.members[:3]
     kinds = ", ".join(f"{m.name} ({m.mission.vehicle}" + (f", system {m.system_id})" if m.system_id else ")")
-                      for m in fleet.members)
+                      for m in shown)
+    if len(shown) < len(fleet.members):
+        kinds += f" and {len(fleet.members) - len(shown)} more"
     return (f"{fleet.source}: ok: fleet {fleet.name!r}, {len(fleet.members)} vehicles: {kinds}; "
             f"{counted(len(fleet.obstacles), 'obstacle')}, sim {fleet.duration_s:g} s"
             + (f", a trace row every {fleet.trace_every_s:g} s" if fleet.trace_every_s is not None else ""))
