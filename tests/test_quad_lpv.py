@@ -168,6 +168,45 @@ def test_observer_is_the_exact_zoh_map_and_its_error_decays():
     assert norms[50] < 0.1 * np.linalg.norm(e0)
 
 
+def test_the_observer_transition_is_phi_and_gamma_of_its_error_matrix():
+    # Phi = exp(F dt), Gamma = int_0^dt exp(F s) ds: the upper blocks of exp([[F, I], [0, 0]] dt)
+    obs = _observer()
+    dt = 0.02
+    n = obs.error_matrix.shape[0]
+    block = np.zeros((2 * n, 2 * n))
+    block[:n, :n], block[:n, n:] = obs.error_matrix, np.eye(n)
+    want = scipy.linalg.expm(block * dt)
+    phi, gamma = obs.transition(dt)
+    np.testing.assert_allclose(phi, want[:n, :n], atol=1e-12)
+    np.testing.assert_allclose(gamma, want[:n, n:], atol=1e-12)
+    phi[0, 0] = 99.0  # a copy: the observer's own maps are untouched
+    assert obs.transition(dt)[0][0, 0] != 99.0
+    A, _ = hover_linearization(P, "pwm", include_drag=True)
+    np.testing.assert_array_equal(obs.gain, observer_gain(A, PARAMS.filter_bandwidth_rad_s,
+                                                          PARAMS.observer_bandwidth_rad_s, PARAMS.observer_damping))
+
+
+def test_live_arrays_are_the_state_itself_and_a_step_replaces_them():
+    # what a compiled twin advances in place: writing the live array moves the estimate (and the output); the
+    # reference's own step makes new arrays, so the twin takes them again each step
+    obs = _observer()
+    obs.reset(np.arange(18.0))
+    live = obs.live_estimate()
+    assert live.flags.c_contiguous and live.dtype == np.float64
+    live[0] = -7.0
+    assert obs.estimate[0] == -7.0
+    obs.step(0.01, np.zeros(6), np.zeros((18, 4)), np.zeros(4))
+    assert obs.live_estimate() is not live
+    f = LowPassFilter(30.0, 6)
+    f.reset(np.ones(6))
+    out = f.live_output()
+    assert out.flags.c_contiguous and out.dtype == np.float64
+    out[2] = 5.0
+    assert f.output[2] == 5.0
+    f.step(0.01, np.zeros(6))
+    assert f.live_output() is not out
+
+
 def test_observer_tracks_a_constant_velocity_without_bias():
     # x = v t with exact filtered pose: a ramp through 30/(s+30) is what the model predicts, so no bias remains
     obs = _observer()

@@ -211,6 +211,11 @@ class LowPassFilter:
     def output(self) -> np.ndarray:
         return self._y.copy()
 
+    def live_output(self) -> np.ndarray:
+        """The output array itself, not a copy (C-contiguous float64): a compiled twin's step advances it in
+        place. :meth:`step` and :meth:`reset` replace it, so take it again after either."""
+        return self._y
+
     def reset(self, value: ArrayLike | None = None) -> None:
         """Start at ``value`` (default zero), i.e. in steady state for that input."""
         self._y = np.zeros(self._size) if value is None else np.broadcast_to(
@@ -300,6 +305,21 @@ class LuenbergerObserver:
     @property
     def estimate(self) -> np.ndarray:
         return self._x.copy()
+
+    @property
+    def gain(self) -> np.ndarray:
+        """L, the innovation gain (a copy)."""
+        return self._L.copy()
+
+    def live_estimate(self) -> np.ndarray:
+        """x^ itself, not a copy (C-contiguous float64): a compiled twin's step advances it in place.
+        :meth:`step` and :meth:`reset` replace it, so take it again after either."""
+        return self._x
+
+    def transition(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(Phi, Gamma) of the zero-order hold over ``dt_s`` (copies of the maps :meth:`step` uses)."""
+        phi, gamma = self._maps(float(dt_s))
+        return phi.copy(), gamma.copy()
 
     def reset(self, state: ArrayLike | None = None) -> None:
         self._x = np.zeros(self._A.shape[0]) if state is None else np.asarray(state, dtype=float).copy()

@@ -202,21 +202,18 @@ class CompiledQuadLpv(QuadLpvController):
         self._fp = np.array([self._params.filter_bandwidth_rad_s, self._obs_trim, self._trim])
         self._maps_dt = None  # the observer's B moved
 
-    def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
-        super().reset(state, pwm)
-        self._observer._x = np.ascontiguousarray(self._observer._x, dtype=np.float64)
-
     def kernel_arrays(self, dt_s: float) -> tuple:
         """The arguments of :func:`uvpilot.kernels.quad_control.lpv_step` before the measurement, in its order
-        (the observer's ZOH for ``dt_s`` made first, held C-contiguous)."""
+        (the observer's ZOH for ``dt_s`` made first, held C-contiguous); the kernel advances the observer's
+        estimate and the filter's output in place (their ``live_*`` arrays)."""
         obs = self._observer
         if self._maps_dt != dt_s:
-            phi, gamma = obs._maps(dt_s)
+            phi, gamma = obs.transition(dt_s)
             self._phi_c, self._gamma_c = np.ascontiguousarray(phi), np.ascontiguousarray(gamma)
-            self._L_c, self._B_c = np.ascontiguousarray(obs._L), np.ascontiguousarray(self._obs_B)
+            self._L_c, self._B_c = np.ascontiguousarray(obs.gain), np.ascontiguousarray(self._obs_B)
             self._maps_dt = dt_s
         return (self._lp, self._K_kernel, self._C, self._phi_c, self._gamma_c, self._L_c, self._B_c, self._fp,
-                obs._x, self._filter._y, self._integral, self._pwm)
+                obs.live_estimate(), self._filter.live_output(), self._integral, self._pwm)
 
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         y, r = _vector(state, 12), _vector(reference, 4)
