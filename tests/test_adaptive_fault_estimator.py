@@ -25,6 +25,25 @@ def test_one_step_is_166_integrated():
     assert f2[0] == pytest.approx(0.04 + 0.06 + 0.1)
 
 
+def test_a_compiled_twins_view_is_p_e_the_gains_and_the_live_estimate():
+    # what uvpilot's compiled quad-aftc reads: P E (column 0 = [0.5, 1.0]), the channel gains and bounds as
+    # given, f_hat itself (written in place, seen by estimate) and e(k-1) handed over as the array itself
+    est = make(k_p=2.0, k_d=0.5, lo=-0.4, hi=0.7)
+    np.testing.assert_array_equal(est.error_weights, [[0.5], [1.0]])
+    assert [a.tolist() for a in est.channel_params()] == [[2.0], [0.5], [-0.4], [0.7]]
+    live = est.live_estimate()
+    live[0] = 0.25
+    assert est.estimate[0] == 0.25
+    e_prev = np.array([0.1, -0.2])
+    est.continue_from(e_prev)
+    assert est.last_error.tolist() == [0.1, -0.2]
+    # the next step's derivative term uses it: de = [0.1, 0.2], so
+    # k_P (e P E dt + k_D de P E) = 2 (0.2 * 0.5 * 0.1 + 0.5 (0.1 * 0.5 + 0.2 * 1.0)) = 2 (0.01 + 0.125) = 0.27
+    f, _ = est.step(0.1, np.array([0.2, 0.0]))
+    assert f[0] == pytest.approx(0.25 + 0.27)
+    assert est.live_estimate() is not live  # a step replaces f_hat: a twin takes it again
+
+
 def test_projection_stops_at_bound_and_releases_inward():
     est = make(k_p=100.0, k_d=0.0, lo=-0.3, hi=0.3)
     f, d = est.step(0.1, np.array([1.0, 1.0]))  # raw increment 15 -> clipped

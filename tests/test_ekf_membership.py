@@ -168,6 +168,16 @@ def test_constraints_hold_and_covariance_stays_spd_under_hostile_targets():
     assert projected > 30
 
 
+def test_live_state_is_the_membership_and_covariance_themselves():
+    ekf = MembershipEkf()
+    theta, P = ekf.live_state()
+    theta[0, 0] += 0.01
+    P[0, 0, 0] = 7.0
+    assert ekf.membership[0, 0] == theta[0, 0] and ekf.covariance[0, 0, 0] == 7.0
+    ekf.reset()
+    assert ekf.live_state()[0] is not theta
+
+
 def test_non_finite_input_leaves_the_channel_unchanged():
     ekf = MembershipEkf()
     theta0, P0 = ekf.membership, ekf.covariance

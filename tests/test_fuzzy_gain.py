@@ -251,3 +251,12 @@ def test_bad_params_are_rejected(kwargs):
 def test_set_membership_checks_shape():
     with pytest.raises(ValueError, match="shape"):
         FuzzyGainScheduler().set_membership(default_membership())
+
+
+def test_live_membership_is_theta_itself_and_set_membership_replaces_it():
+    s = FuzzyGainScheduler()
+    live = s.live_membership()
+    live[0, 0] -= 0.01
+    assert s.membership[0, 0] == live[0, 0]
+    s.set_membership(s.membership)
+    assert s.live_membership() is not live

@@ -88,6 +88,16 @@ def test_holds_hover_at_the_hover_pwm(gain):
     assert not sat and not rate_sat
 
 
+def test_live_state_is_the_integrals_and_pwm_themselves_and_a_step_replaces_them(gain):
+    ctl = QuadBaseline(P, gain)
+    ctl.reset(hover_state(0, 0, 0.0))
+    integral, pwm = ctl.live_state()
+    integral[2] = 0.5
+    assert ctl.integral[2] == 0.5
+    ctl.step(0.01, hover_state(0, 0, 0.0), [0.0, 0.0, 0.0, 0.0])
+    assert ctl.live_state()[0] is not integral and ctl.live_state()[1] is not pwm
+
+
 def test_tracks_a_1_m_altitude_step_without_steady_state_error(gain):
     states, pwms, sat, rate_sat = fly(gain, [0.0, 0.0, 1.0, 0.0], 20.0)
     assert states[-1, 2] == pytest.approx(1.0, abs=1e-3)

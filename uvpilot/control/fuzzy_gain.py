@@ -334,6 +334,11 @@ class FuzzyGainScheduler:
         """Copy of the current parameters (112), shape (channels, 42)."""
         return self._theta.copy()
 
+    def live_membership(self) -> np.ndarray:
+        """theta itself, not a copy: a compiled twin's step advances it in place. :meth:`reset` and
+        :meth:`set_membership` replace it, so take it again after either."""
+        return self._theta
+
     def set_membership(self, theta: ArrayLike) -> None:
         """Replace the parameters of all channels, shape (channels, 42) (e.g. from the EKF)."""
         th = np.asarray(theta, dtype=float)

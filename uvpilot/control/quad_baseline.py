@@ -151,6 +151,11 @@ class QuadBaseline:
         """int eps dt of x, y, z (m s) and psi (rad s)."""
         return self._integral.copy()
 
+    def live_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(the integrals, the last PWM) themselves, not copies: a compiled twin's step advances them in place.
+        :meth:`step` and :meth:`reset` replace them, so take them again after either."""
+        return self._integral, self._pwm
+
     def reset(self, state: ArrayLike | None = None, pwm: ArrayLike | float | None = None) -> None:
         """Start the integrals so that the law (95) asks for the hover trim at ``state``.
 

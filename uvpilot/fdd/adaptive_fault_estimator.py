@@ -133,6 +133,26 @@ class AdaptiveFaultEstimator:
         """e(k-1), the error of the last step (None after a reset), a copy."""
         return None if self._e_prev is None else self._e_prev.copy()
 
+    @property
+    def error_weights(self) -> np.ndarray:
+        """P E_a (n_e x n_f): column i weighs the error into fault i's update (166); a copy."""
+        return self._pe.copy()
+
+    def channel_params(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(k_P, k_D, f_lo, f_hi) of (166), one value per fault channel each; copies."""
+        return self._k_p.copy(), self._k_d.copy(), self._lo.copy(), self._hi.copy()
+
+    def live_estimate(self) -> np.ndarray:
+        """f_hat itself, not a copy: a compiled twin's step advances it in place. :meth:`step`, :meth:`reset`
+        and :meth:`restart` replace it, so take it again after any of them."""
+        return self._f
+
+    def continue_from(self, last_error: np.ndarray) -> None:
+        """Take the array ``last_error`` itself as e(k-1), unchecked: a compiled twin that advanced f_hat in
+        place (:meth:`live_estimate`) hands its own e(k-1) over so, each step, at no cost. Anyone else calls
+        :meth:`restart`."""
+        self._e_prev = last_error
+
     def project(self, f: ArrayLike) -> np.ndarray:
         """``f`` (one value per fault) clipped to the projection interval [f_lo_i, f_hi_i] of (166)."""
         return np.clip(_per_channel("f", f, self.n_fault), self._lo, self._hi)

@@ -202,6 +202,11 @@ class MembershipEkf:
         """Copy of the current estimate, shape (channels, 42)."""
         return self._theta.copy()
 
+    def live_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(theta, P) themselves, not copies: a compiled twin's step advances them in place, as :meth:`step`
+        does row by row; :meth:`reset` replaces them."""
+        return self._theta, self._P
+
     @property
     def covariance(self) -> np.ndarray:
         """Copy of the current covariance, shape (channels, 42, 42)."""

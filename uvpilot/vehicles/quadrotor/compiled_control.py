@@ -83,11 +83,15 @@ class CompiledQuadBaseline(QuadBaseline):
         self._out = np.zeros(kc.N_OUT)
         self._diag_values = np.zeros(16)
 
+    def kernel_arrays(self) -> tuple:
+        """The arguments of :func:`uvpilot.kernels.quad_control.baseline_step` before the state and reference, in
+        its order; the kernel advances the integrals and the PWM in place."""
+        return (self._lp, self._K_kernel, self._C, self._trim, *self.live_state())
+
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.baseline_step(self._lp, self._K_kernel, self._C, self._trim, self._integral, self._pwm, x, r,
-                         _check_dt(dt_s), o, d)
+        kc.baseline_step(*self.kernel_arrays(), x, r, _check_dt(dt_s), o, d)
         self._diag = {"wrench": d[0:4].copy(), "pwm_unclipped": d[4:8].copy(), "error": d[8:12].copy(),
                       "integral": d[12:16].copy(), "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0}
         return o[0:4].copy(), dict(self._diag)
@@ -105,10 +109,15 @@ class CompiledQuadNormal(QuadNormalController):
         self._out = np.zeros(kc.N_OUT)
         self._diag_values = np.zeros(12)
 
+    def kernel_arrays(self) -> tuple:
+        """The arguments of :func:`uvpilot.kernels.quad_control.normal_step` before the state and reference, in its
+        order; the kernel advances the integrals, the motors' thrust and the PWM in place."""
+        return self._lp, self._K_kernel, self._C, self._xi, self._dF, self._pwm
+
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.normal_step(self._lp, self._K_kernel, self._C, self._xi, self._dF, self._pwm, x, r, _check_dt(dt_s), o, d)
+        kc.normal_step(*self.kernel_arrays(), x, r, _check_dt(dt_s), o, d)
         self._diag = {"pwm_unclipped": d[0:4].copy(), "error": d[4:8].copy(), "integral": d[8:12].copy(),
                       "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0, "f_hat": np.zeros(4)}
         return o[0:4].copy(), dict(self._diag)
@@ -129,8 +138,9 @@ class CompiledQuadAdaptive(QuadAdaptiveController):
         self._lp = kc.limit_params(design.quad)
         self._K_kernel, self._gamma_kernel = _kernel_gain(design.K), _kernel_gain(design.Gamma)
         self._bpe = _kernel_gain(self._bpe)
-        est = self.estimator
-        self._est_p = np.concatenate([est._k_p, est._k_d, est._lo, est._hi])
+        # the thesis design's estimator: the kernel flies only that one (kernel_flies), as its gains above
+        self._est_p = np.concatenate(self.estimator.channel_params())
+        self._pe = np.ascontiguousarray(self.estimator.error_weights)
         self._out = np.zeros(kc.N_OUT)
         self._diag_values = np.zeros(kc.N_AFTC_DIAG)
 
@@ -150,14 +160,14 @@ class CompiledQuadAdaptive(QuadAdaptiveController):
         """The arguments of :func:`uvpilot.kernels.quad_control.aftc_step` before the state and reference, in its
         order (the ZOH for ``dt_s`` made first)."""
         self._discretize(dt_s)
-        est = self.estimator
-        return (self._lp, self._K_kernel, self._C, self._gamma_kernel, self._bpe, self._phi, self._gam, est._pe,
-                self._est_p, est._f, self._e_prev, self._flags, self._target_s, self._xi, self._dF, self._pwm)
+        return (self._lp, self._K_kernel, self._C, self._gamma_kernel, self._bpe, self._phi, self._gam, self._pe,
+                self._est_p, self.estimator.live_estimate(), self._e_prev, self._flags, self._target_s, self._xi,
+                self._dF, self._pwm)
 
     def kernel_done(self) -> None:
         """The reference's views of the state after kernel steps: e(k-1) and the target model, once started."""
         if self._flags[0]:
-            self.estimator._e_prev = self._e_prev
+            self.estimator.continue_from(self._e_prev)
         if self._flags[1]:
             self._target = self._target_s
 

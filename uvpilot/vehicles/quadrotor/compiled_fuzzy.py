@@ -76,10 +76,11 @@ class CompiledQuadFuzzy(QuadFuzzy):
         """The arguments of :func:`uvpilot.kernels.quad_fuzzy.fuzzy_step` before the state and reference, in its
         order (the model's ZOH for ``dt_s`` made first)."""
         self._zoh(dt_s)
-        twin, ekf = self._twin, self._ekf
+        ekf_theta, ekf_p = self._ekf.live_state()
+        twin_integral, twin_pwm = self._twin.live_state()
         return (self._lp, self._K_nominal, self._C, self._trim, self._integral, self._pwm, self._K, self._K_twin,
                 self._K_e, self._K_s, self._phi_c, self._gam_c, self._fp, self._cons, self._fs,
-                self._scheduler._theta, ekf._theta, ekf._P, twin._integral, twin._pwm, self._model)
+                self._scheduler.live_membership(), ekf_theta, ekf_p, twin_integral, twin_pwm, self._model)
 
     def kernel_done(self) -> None:
         """The reference's step count and gain factors after kernel steps."""

@@ -56,11 +56,11 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
             ax = (a[3], a[4], a[5], a[6], np.zeros((4, 20)), a[7], a[8], a[9], np.zeros(4), np.zeros(20))
             return kl.LPV, a[0], a[1], a[2], np.zeros(4), a[10], np.zeros(4), a[11], ax, fz
         if type(ctl) is CompiledQuadBaseline:
-            return (kl.BASELINE, ctl._lp, ctl._K_kernel, ctl._C, ctl._trim, ctl._integral, np.zeros(4), ctl._pwm,
-                    placeholders, fz)
+            lp, K, C, trim, integral, pwm = ctl.kernel_arrays()
+            return kl.BASELINE, lp, K, C, trim, integral, np.zeros(4), pwm, placeholders, fz
         if type(ctl) is CompiledQuadNormal:
-            return (kl.NORMAL, ctl._lp, ctl._K_kernel, ctl._C, np.zeros(4), ctl._xi, ctl._dF, ctl._pwm, placeholders,
-                    fz)
+            lp, K, C, xi, dF, pwm = ctl.kernel_arrays()
+            return kl.NORMAL, lp, K, C, np.zeros(4), xi, dF, pwm, placeholders, fz
         return None
 
     def fly(self, plant: Any, route: Any, trace: Any, n_steps: int) -> tuple[bool, list[tuple[int, float]]] | None:
