@@ -65,6 +65,11 @@ def test_normal_law_is_k_times_x_a():
     assert tau == pytest.approx(0.061)
 
 
+def test_a_yaw_moment_fault_enters_the_command_with_gain_1(gains):
+    # (176): E_0 = B_a for a fault on the yaw moment, so B_a^+ E_0 = 1 (what the compiled law is packed with)
+    assert controller(gains).fault_input_gain == pytest.approx(1.0, abs=1e-12)
+
+
 def test_without_fault_the_adaptive_law_equals_the_normal_law(gains):
     # Remark 13: on the model itself e stays 0, so u_ad = 0 and u = u_bc
     t, psi, tau, f_hat, u_ad = simulate(controller(gains), math.radians(3), lambda t: 0.0, 20.0)

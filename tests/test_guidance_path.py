@@ -77,6 +77,26 @@ def test_straight_path_lengths_and_angles_by_hand() -> None:
     assert path.curvature(1, 0.4) == 0.0
 
 
+def test_straight_path_chords_and_lengths_are_the_pieces() -> None:
+    path = StraightPath(THESIS_POINTS)
+    np.testing.assert_array_equal(path.chords_ne, np.diff(THESIS_POINTS, axis=0))
+    assert path.lengths_m[3] == 70.0 and path.lengths_m[0] == pytest.approx(math.sqrt(2176.0), rel=1e-15)
+    path.chords_ne[0, 0] = 99.0  # copies
+    assert path.chords_ne[0, 0] == 40.0
+
+
+def test_hermite_coefficients_give_the_piece_polynomials() -> None:
+    path = HermitePath(THESIS_POINTS)
+    c = path.coefficients
+    assert c.shape == (path.n_pieces, 8)
+    for k in range(path.n_pieces):
+        for rho in (0.0, 0.3, 1.0):
+            want = path.point(k, rho)
+            got = [c[k, 0] + c[k, 2] * rho + c[k, 4] * rho ** 2 + c[k, 6] * rho ** 3,
+                   c[k, 1] + c[k, 3] * rho + c[k, 5] * rho ** 2 + c[k, 7] * rho ** 3]
+            np.testing.assert_allclose(got, want, atol=1e-9)
+
+
 # --- Hermite spline ------------------------------------------------------------------------
 
 def test_hermite_passes_through_every_point() -> None:

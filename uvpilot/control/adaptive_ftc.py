@@ -268,6 +268,11 @@ class AdaptiveFtcController:
     def fault_estimate_nm(self) -> float:
         return float(self.estimator.estimate[0])
 
+    @property
+    def fault_input_gain(self) -> float:
+        """B_a^+ E_0 of (176): how f_hat enters the command (1 for a yaw-moment fault)."""
+        return self._bpe
+
     def _discretize(self, dt_s: float) -> None:
         if self._dt_cached != dt_s:
             self._phi, self._gam = self.model.discretize(dt_s)

@@ -177,6 +177,16 @@ class StraightPath(_PiecewisePath):
         self._chords = np.diff(self._pts, axis=0)
         self._lengths = np.hypot(self._chords[:, 0], self._chords[:, 1])
 
+    @property
+    def chords_ne(self) -> np.ndarray:
+        """The (N - 1, 2) pieces p_{k+1} - p_k, m; a copy."""
+        return self._chords.copy()
+
+    @property
+    def lengths_m(self) -> np.ndarray:
+        """The (N - 1,) piece lengths, m; a copy."""
+        return self._lengths.copy()
+
     def piece_length(self, k: int) -> float:
         return float(self._lengths[self._check_piece(k)])
 
@@ -250,6 +260,12 @@ class HermitePath(_PiecewisePath):
     def tangents_ne(self) -> np.ndarray:
         """The (N, 2) node tangents m_i, m per unit rho."""
         return self._tangents.copy()
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """The (N - 1, 8) cubic coefficients of each piece, p(rho) = c0 + c1 rho + c2 rho^2 + c3 rho^3, as
+        (c0_n, c0_e, c1_n, c1_e, c2_n, c2_e, c3_n, c3_e); a new array."""
+        return np.array(self._coef, dtype=np.float64).reshape(self.n_pieces, 8)
 
     def _arc_length(self, k: int) -> float:
         # speed |p'| is smooth on [0, 1]; 16-point Gauss-Legendre is far below 1e-9 m here

@@ -57,11 +57,12 @@ def aftc_params(controller, dt_s: float) -> np.ndarray:
                          f"not {est.n_fault} from {est.n_error}")
     phi, gam = controller.model.discretize(dt_s)
     k, f = controller.gains.k_row, controller.gains.f_row
-    pe = est._pe[:, 0]
-    f0 = float(np.clip(0.0, est._lo[0], est._hi[0]))  # AdaptiveFaultEstimator.reset(): 0 clipped to the interval
-    p = np.array([k[0], k[1], k[2], f[0], f[1], f[2], controller._bpe, controller.params.max_moment_nm,
+    pe = est.error_weights[:, 0]
+    k_p, k_d, lo, hi = est.channel_params()
+    f0 = float(np.clip(0.0, lo[0], hi[0]))  # AdaptiveFaultEstimator.reset(): 0 clipped to the interval
+    p = np.array([k[0], k[1], k[2], f[0], f[1], f[2], controller.fault_input_gain, controller.params.max_moment_nm,
                   controller.params.integral_limit_rad_s, phi[0, 0], phi[0, 1], phi[1, 0], phi[1, 1], gam[0, 0],
-                  gam[1, 0], pe[0], pe[1], pe[2], est._k_p[0], est._k_d[0], est._lo[0], est._hi[0], f0, dt_s],
+                  gam[1, 0], pe[0], pe[1], pe[2], k_p[0], k_d[0], lo[0], hi[0], f0, dt_s],
                  dtype=np.float64)
     assert p.shape == (N_PARAMS,)
     return p

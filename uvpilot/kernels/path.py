@@ -50,11 +50,10 @@ def pack_path(path: Path) -> PackedPath:
     pts = np.array(path.points_ne, dtype=np.float64, order="C")
     n = pts.shape[0] - 1
     if isinstance(path, HermitePath):
-        coef = np.array(path._coef, dtype=np.float64).reshape(n, 8)
-        return PackedPath(HERMITE, pts, np.zeros((n, 2)), np.zeros(n), coef)
+        return PackedPath(HERMITE, pts, np.zeros((n, 2)), np.zeros(n), path.coefficients)
     if isinstance(path, StraightPath):
-        return PackedPath(STRAIGHT, pts, np.array(path._chords, dtype=np.float64, order="C"),
-                          np.array(path._lengths, dtype=np.float64, order="C"), np.zeros((n, 8)))
+        return PackedPath(STRAIGHT, pts, np.array(path.chords_ne, dtype=np.float64, order="C"),
+                          np.array(path.lengths_m, dtype=np.float64, order="C"), np.zeros((n, 8)))
     raise TypeError(f"no compiled twin for a {type(path).__name__}")
 
 
