@@ -1,11 +1,11 @@
 """YAML with line numbers, and typed reading of it with file:line:field errors.
 
 ``load_yaml`` composes a document with ``yaml.CSafeLoader`` (libyaml, which PyYAML's
-wheels carry; ``yaml.SafeLoader`` where it is missing) and builds plain values in which every mapping is a :class:`YamlMap` (a ``dict`` that also
-knows the 1-based line of each of its keys) and every sequence a
-:class:`YamlSeq` (a ``list`` that knows the line of each item). Syntax errors
-and duplicate keys raise the caller's error class (``MissionError`` or
-``ConfigError``) with the line.
+wheels carry; ``yaml.SafeLoader`` where it is missing) and builds plain values in
+which every mapping is a :class:`YamlMap` (a ``dict`` that also knows the 1-based
+line of each of its keys) and every sequence a :class:`YamlSeq` (a ``list`` that
+knows the line of each item). Syntax errors and duplicate keys raise the caller's
+error class (``MissionError`` or ``ConfigError``) with the line.
 
 Two departures from plain ``yaml.safe_load``, both on purpose:
 
