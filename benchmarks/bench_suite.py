@@ -64,7 +64,8 @@ def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> 
     wall0, cpu0, kids0 = time.perf_counter(), time.process_time(), _children_cpu_s()
     yield
     _record({"test": item.nodeid, "wall_s": time.perf_counter() - wall0, "cpu_s": time.process_time() - cpu0,
-             "children_s": _children_cpu_s() - kids0})
+             "children_s": _children_cpu_s() - kids0, "worker": os.environ.get("PYTEST_XDIST_WORKER", "main"),
+             "end_epoch_s": time.time()})
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,9 @@ class TestCost:
     wall_s: float
     cpu_s: float
     children_s: float
+    worker: str = "main"
+    #: when the test ended, seconds since the epoch (the workers' clocks are the machine's)
+    end_epoch_s: float = 0.0
 
     @property
     def file(self) -> str:
@@ -88,7 +92,7 @@ def read_rows(directory: Path) -> list[TestCost]:
     for path in sorted(directory.glob("*.jsonl")):
         for line in path.read_text(encoding="utf-8").splitlines():
             r = json.loads(line)
-            rows.append(TestCost(r["test"], r["wall_s"], r["cpu_s"], r["children_s"]))
+            rows.append(TestCost(r["test"], r["wall_s"], r["cpu_s"], r["children_s"], r["worker"], r["end_epoch_s"]))
     return rows
 
 
@@ -105,7 +109,19 @@ def _by_file(rows: list[TestCost]) -> list[tuple[str, int, float, float, float]]
     return sorted(table, key=lambda t: -(t[3] + t[4]))
 
 
-def report(rows: list[TestCost], wall_s: float, total_cpu_s: float, workers: int, top: int) -> str:
+def worker_spans(rows: list[TestCost], end_epoch_s: float) -> list[tuple[str, float, float, str]]:
+    """(worker, the sum of its tests' wall s, how long before the run ended its last test ended, that test's
+    file) per worker: a worker idle at the end is wall time the split of the files lost."""
+    spans = []
+    for worker in sorted({r.worker for r in rows}):
+        mine = [r for r in rows if r.worker == worker]
+        last = max(mine, key=lambda r: r.end_epoch_s)
+        spans.append((worker, sum(r.wall_s for r in mine), end_epoch_s - last.end_epoch_s, last.file))
+    return spans
+
+
+def report(rows: list[TestCost], wall_s: float, total_cpu_s: float, workers: int, top: int,
+           end_epoch_s: float | None = None) -> str:
     cpu_in = sum(r.cpu_s for r in rows)
     kids_in = sum(r.children_s for r in rows)
     outside = total_cpu_s - cpu_in - kids_in
@@ -116,6 +132,13 @@ def report(rows: list[TestCost], wall_s: float, total_cpu_s: float, workers: int
         f"started {kids_in:.1f} ({kids_in / total_cpu_s:.0%}), outside any test {outside:.1f} ({outside / total_cpu_s:.0%})",
         f"  {GOAL_S:.0f} s on {workers} cores holds {GOAL_S * workers:.0f} CPU-s: this run's CPU is "
         f"x{total_cpu_s / (GOAL_S * workers):.2f} of it",
+    ]
+    if end_epoch_s is not None:
+        lines.append("  each worker: the sum of its tests' wall time; idle at the end (its last test ended before the "
+                     "run's end), and that test's file")
+        lines += [f"    {w}: {busy:.1f} s in tests, idle {idle:.1f} s at the end after {f}"
+                  for w, busy, idle, f in worker_spans(rows, end_epoch_s)]
+    lines += [
         "",
         f"the {top} costliest files (CPU-s: worker + started processes; wall: the sum of their tests')",
         f"{'CPU-s':>7s} {'worker':>7s} {'started':>7s} {'wall':>7s} {'tests':>5s}  file",
@@ -146,13 +169,13 @@ def main() -> int:
         kids0, wall0 = _children_cpu_s(), time.perf_counter()
         rc = subprocess.run([sys.executable, "-m", "pytest", "-n", str(args.workers), "--dist", "loadfile", "-q",
                              "-p", Path(__file__).stem, *args.pytest_args], cwd=ROOT, env=env).returncode
-        wall_s, total_s = time.perf_counter() - wall0, _children_cpu_s() - kids0
+        wall_s, total_s, end_epoch_s = time.perf_counter() - wall0, _children_cpu_s() - kids0, time.time()
         rows = read_rows(Path(out))
     print(f"\nload average before the run {load:.1f}; pytest exited {rc}\n")
     if not rows:
         print("no test ran")
         return rc or 1
-    print(report(rows, wall_s, total_s, max(args.workers, 1), args.top))
+    print(report(rows, wall_s, total_s, max(args.workers, 1), args.top, end_epoch_s))
     return rc
 
 
