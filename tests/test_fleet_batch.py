@@ -11,8 +11,10 @@ import math
 import numpy as np
 import pytest
 
+from uvpilot.loading.catalogue import load_vessel
 from uvpilot.loading.fleet import Obstacle, load_fleet, parse_fleet
-from uvpilot.loading.missions import parse_mission
+from uvpilot.loading.missions import load_mission, parse_mission
+from uvpilot.models.signals import ActuatorCommand
 from uvpilot.sitl.trace import Trace
 from uvpilot.sitl import world
 from uvpilot.sitl.world import CompiledSeparationMonitor, SeparationMonitor, run_fleet
@@ -197,9 +199,9 @@ def _pairs():
 
 
 def _state(pipe, plant) -> list:
-    return [plant.state.copy(), plant._rudder_s.copy(), plant._thrust_s.copy(), plant._rudder_f.copy(),
-            plant.step_index, pipe._pipe_s.copy(), pipe._fol_s.copy(), pipe._law_s.copy(), pipe._ctrl_s.copy(),
-            (pipe._last.steering, pipe._last.throttle), pipe.active]
+    k, s = plant.kernel_state(), pipe.batch_state()
+    return [k[5].copy(), k[7].copy(), k[10].copy(), k[8].copy(), plant.step_index, s.pipe_s.copy(), s.fol_s.copy(),
+            s.law_s.copy(), s.ctrl_s.copy(), (s.last.steering, s.last.throttle), pipe.active]
 
 
 def _same(x, y) -> bool:
@@ -232,7 +234,8 @@ def test_boats_released_by_a_batch_stand_and_fly_on_as_boats_stepped_alone():
         for x, y in zip(_state(pb, qb), _state(pa, qa)):
             assert _same(x, y), (x, y)
     # the stuck rudder froze in the batch; the released plant holds that value
-    assert qb._rudder_f[0, 5] == 1.0 and qb._rudder_f[0, 4] == qa._rudder_f[0, 4]
+    rudder_faults_b, rudder_faults_a = qb.kernel_state()[8], qa.kernel_state()[8]
+    assert rudder_faults_b[0, 5] == 1.0 and rudder_faults_b[0, 4] == rudder_faults_a[0, 4]
 
 
 def test_a_boat_whose_row_block_is_full_stops_the_batch_before_it_writes_past_the_block():
@@ -264,11 +267,44 @@ def test_a_batch_refuses_what_it_cannot_step_and_says_why():
         UsvFleetBatch([fresh_pipe], [plant], [0], capacity=10)
 
 
+def test_what_a_batch_takes_is_the_pipelines_and_plants_own_state_and_resume_hands_back_the_rest():
+    """batch_state and kernel_state give the live arrays (a step moves them), so a batch's write-back is what
+    the next step flies from; resume_from_batch sets the held command and keeps a finished route finished."""
+    pipe, plant = _pairs()[0]
+    st = pipe.batch_state()
+    plant_state = plant.kernel_state()[5]
+    before = (st.pipe_s.copy(), st.fol_s.copy(), st.law_s.copy(), st.ctrl_s.copy(), st.out.copy(), plant_state.copy())
+    for _ in range(250):  # 5 s: the sideslip estimate has moved too
+        plant.step(pipe.step(plant.nav(), plant.dt_s).command)
+    for live, old in zip((st.pipe_s, st.fol_s, st.law_s, st.ctrl_s, st.out, plant_state), before):
+        assert not _same(live, old)  # each moved with the steps: the arrays themselves, not copies
+    assert plant.state is plant_state and st.route.route_of_point == pipe.batch_state().route.route_of_point
+    held = ActuatorCommand(0.25, 0.5)
+    pipe.resume_from_batch(held, False, ())
+    nan_nav = dataclasses.replace(plant.nav(), yaw_rad=math.nan)
+    assert pipe.step(nan_nav, plant.dt_s).command == held  # a non-finite state holds the last command
+    assert pipe.active
+    pipe.resume_from_batch(held, True, ())
+    pipe.resume_from_batch(held, False, ())
+    assert not pipe.active  # the batch ended the route: a later resume does not restart it
+    with pytest.raises(ValueError, match="no route started"):
+        type(pipe)(pipe.params).batch_state()
+
+
+def test_a_plant_with_disturbances_cannot_join_a_batch():
+    from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
+
+    mission = load_mission(ROOT / "missions" / "thesis" / "sf-scenario1.yaml")  # a sway force from 60 s
+    assert mission.sim.disturbances
+    plant = CompiledUsv(load_vessel(mission.vessel), mission.sim)
+    assert "disturbances (sim.disturbances)" in plant.batch_refusal()
+    _, calm = _pairs()[0]
+    assert calm.batch_refusal() is None
+
+
 def test_a_batch_refuses_the_lpv_plant_and_the_adaptive_ftc_law():
     """The batch steps every boat with the los-heading GNC step and the 3-DOF plant step; the campaign's
     compiled LPV plant (178) and adaptive-ftc law must fly the per-vehicle path, which runs their kernels."""
-    from uvpilot.loading.catalogue import load_vessel
-    from uvpilot.loading.missions import load_mission
     from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline
     from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
     from uvpilot.vehicles.usv.pipeline import GncParams
@@ -284,8 +320,6 @@ def test_a_batch_refuses_the_lpv_plant_and_the_adaptive_ftc_law():
 
 
 def test_a_batch_names_the_4_4_law_it_refuses():
-    from uvpilot.loading.missions import load_mission
-
     mission = load_mission(ROOT / "missions" / "thesis" / "lpv-scenario1.yaml")
     kind = mission.kind
     pipe = kind.pipeline(kind.load_params(kind.params_name(mission)), mission, None)

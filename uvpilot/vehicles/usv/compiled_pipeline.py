@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -51,7 +52,7 @@ from uvpilot.vehicles.usv.schema import ENGINES
 from uvpilot.vehicles.engine import on_engine
 from uvpilot.vehicles.resynthesis import ResynthesisRequest
 
-__all__ = ["ENGINES", "CompiledGncOutput", "CompiledGncPipeline", "compiled_pipeline_refusal", "make_usv_pipeline"]
+__all__ = ["ENGINES", "CompiledGncOutput", "CompiledGncPipeline", "PipelineBatchState", "compiled_pipeline_refusal", "make_usv_pipeline"]
 
 log = logging.getLogger(__name__)
 
@@ -160,6 +161,32 @@ class CompiledGncOutput:
             else:
                 self._diag = {"nav_valid": 1.0, **{k: o[kg.O_CONTROL + i] for i, k in enumerate(kc.DIAG_KEYS)}}
         return self._diag
+
+
+@dataclass(frozen=True)
+class PipelineBatchState:
+    """What a world's batch (:mod:`uvpilot.vehicles.usv.fleet_batch`) flying a :class:`CompiledGncPipeline`'s
+    route with the los-heading law takes: :meth:`CompiledGncPipeline.batch_state`. The route and the parameters
+    are read; ``pipe_s``, ``fol_s``, ``law_s``, ``ctrl_s`` and ``out`` are the pipeline's own state arrays
+    (not copies), which the batch stacks and writes back before the pipeline steps alone again."""
+
+    route: PackedRoute
+    station_p: np.ndarray
+    law: int
+    law_p: np.ndarray
+    look_p: np.ndarray
+    switch_p: np.ndarray
+    min_speed_mps: float
+    ctrl_p: np.ndarray
+    pipe_s: np.ndarray
+    fol_s: np.ndarray
+    law_s: np.ndarray
+    ctrl_s: np.ndarray
+    out: np.ndarray
+    #: the command the last step gave (held on a non-finite navigation state)
+    last: ActuatorCommand
+    #: the route's waypoints the first step reports (those on the start), until that step
+    pending: tuple[int, ...]
 
 
 class CompiledGncPipeline:
@@ -419,6 +446,37 @@ class CompiledGncPipeline:
         ka.decider_reset(self._det_s)
         if self._heading_law == kg.LPV_FTC:
             kl.report_reset(self._lpv_det_s, self._lpv_rep_s)
+
+    def batch_refusal(self) -> str | None:
+        """Why this pipeline cannot fly in a world's batch (:mod:`uvpilot.vehicles.usv.fleet_batch`, whose GNC
+        step is the los-heading law's on a compiled route), or None when it can."""
+        if self._heading_law != kg.LOS_HEADING:
+            return f"its control law is {self.params.control.law}, which the batch's GNC step (los-heading) does not fly"
+        if self.following:
+            return "it follows formation references, on the reference pipeline"
+        if self._packed is None or self._delegate:
+            return "its route is not flown compiled: " + (self.reference_note or "no route started")
+        return None
+
+    def batch_state(self) -> PipelineBatchState:
+        """The route, parameters and live state arrays of the route now flown (see :class:`PipelineBatchState`);
+        hand back what the batch leaves outside those arrays with :meth:`resume_from_batch`.
+
+        Raises ValueError when :meth:`batch_refusal` gives a reason."""
+        reason = self.batch_refusal()
+        if reason is not None:
+            raise ValueError(reason)
+        assert self._packed is not None
+        return PipelineBatchState(self._packed, self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
+                                self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s,
+                                self._out, self._last, self._pending)
+
+    def resume_from_batch(self, last: ActuatorCommand, finished: bool, pending: tuple[int, ...]) -> None:
+        """After a batch wrote :meth:`batch_state`'s arrays back: the last command it gave, whether the route
+        ended (a finished route stays finished), and the start's waypoints still to report."""
+        self._last = last
+        self._finished = self._finished or finished
+        self._pending = pending
 
     def retune(self, guidance: GuidanceParams, control: ControlParams) -> None:
         """New guidance and loop numbers between two steps, every state kept (:meth:`GncPipeline.retune`)."""

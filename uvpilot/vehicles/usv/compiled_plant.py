@@ -177,6 +177,16 @@ class CompiledUsv(UsvPlantFace):
                           self.substeps, float(cmd.steering), float(cmd.throttle), self._work)
         self.step_index += 1
 
+    def batch_refusal(self) -> str | None:
+        """Why this plant cannot step in a world's batch (:mod:`uvpilot.vehicles.usv.fleet_batch`, whose plant
+        step is model (3)'s with no disturbance), or None when it can. The batch takes :meth:`kernel_state`'s
+        arrays and writes them back in place."""
+        if self._lpv:
+            return "its plant flies the LPV model (178), which the batch's plant step does not"
+        if self._forces.shape[0]:
+            return "its sim world has disturbances (sim.disturbances), which the batch's plant step does not take"
+        return None
+
     def kernel_state(self) -> tuple:
         """The arrays and numbers :func:`uvpilot.kernels.usv_loop.fly` advances in place, in its order
         (the model's code, the vessel, the LPV coefficients, the payload schedule and (178)'s state (unused

@@ -3,22 +3,23 @@
 A boat joins when its pipeline is a :class:`CompiledGncPipeline` flying a compiled route (started,
 not delegated to the reference) and its plant a :class:`CompiledUsv`; :func:`batch_refusal` says
 why another cannot (it keeps the world's per-vehicle path). Joining copies the boat's pipeline and
-plant state into stacked arrays; :func:`uvpilot.kernels.fleet_step.fleet_tick` then advances every
-member a period (navigation, GNC, trace row, plant) and :meth:`UsvFleetBatch.release` copies the
-state back, so the pipeline and the plant objects stand where the batch left them. Between the
-two, only the batch's arrays are current.
+plant state (:meth:`CompiledGncPipeline.batch_state`, :meth:`CompiledUsv.kernel_state`) into stacked
+arrays; :func:`uvpilot.kernels.fleet_step.fleet_tick` then advances every member a period (navigation,
+GNC, trace row, plant) and :meth:`UsvFleetBatch.release` writes the state back into those objects' own
+arrays (and :meth:`CompiledGncPipeline.resume_from_batch`), so the pipeline and the plant stand where
+the batch left them. Between the two, only the batch's arrays are current.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from uvpilot.kernels import fleet_step as kfs
-from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import usv_loop as kl
 from uvpilot.kernels import usv_plant as kp
 from uvpilot.models.signals import ActuatorCommand, NavState
@@ -34,17 +35,29 @@ def batch_refusal(pipeline: Any, plant: Any) -> str | None:
         return "its plant is the reference engine, with no compiled twin of its sim world"
     if not isinstance(pipeline, CompiledGncPipeline):
         return "its pipeline is the reference engine, its law without a compiled twin"
-    if plant._lpv:
-        return "its plant flies the LPV model (178), which the batch's plant step does not"
-    if plant._forces.shape[0]:
-        return "its sim world has disturbances (sim.disturbances), which the batch's plant step does not take"
-    if pipeline._heading_law != kg.LOS_HEADING:
-        return f"its control law is {pipeline.params.control.law}, which the batch's GNC step (los-heading) does not fly"
-    if pipeline.following:
-        return "it follows formation references, on the reference pipeline"
-    if pipeline._packed is None or pipeline._delegate:
-        return "its route is not flown compiled: " + (pipeline.reference_note or "no route started")
-    return None
+    return plant.batch_refusal() or pipeline.batch_refusal()
+
+
+@dataclass(frozen=True)
+class _PlantArrays:
+    """:meth:`CompiledUsv.kernel_state` by name: the arrays a batch stacks (the plant's own, not copies)."""
+
+    vessel_p: np.ndarray
+    state: np.ndarray
+    rudder_p: np.ndarray
+    rudder_s: np.ndarray
+    rudder_f: np.ndarray
+    thrust_p: np.ndarray
+    thrust_s: np.ndarray
+    thrust_f: np.ndarray
+    current_ne: np.ndarray
+    substeps: int
+
+    @classmethod
+    def of(cls, plant: CompiledUsv) -> "_PlantArrays":
+        (_, vp, _, _, _, state, rudder_p, rudder_s, rudder_f, thrust_p, thrust_s, thrust_f, current_ne, _, _, _,
+         substeps) = plant.kernel_state()
+        return cls(vp, state, rudder_p, rudder_s, rudder_f, thrust_p, thrust_s, thrust_f, current_ne, substeps)
 
 
 def _ragged(parts: Sequence[np.ndarray], width: int | None) -> tuple[np.ndarray, np.ndarray]:
@@ -76,6 +89,8 @@ class UsvFleetBatch:
             raise ValueError("every boat of a batch is on one clock (the same step index and period)")
         self.pipelines = tuple(pipelines)
         self.plants = tuple(plants)
+        self._pipe_in = [p.batch_state() for p in pipelines]
+        self._plant_in = [_PlantArrays.of(p) for p in plants]
         self.slots = np.array(slots, dtype=np.int64)
         self.step_index = int(plants[0].step_index)
         self.dt_ms = int(plants[0].dt_ms)
@@ -95,14 +110,14 @@ class UsvFleetBatch:
         self._reached = np.zeros(max(int(np.max(np.diff(self._point_off))), 1) + 1)
         self._work = np.zeros((5, kp.N_STATE))
         # the waypoints a pipeline reports at its first step (those on its start), until that step
-        self.pending: dict[int, tuple[int, ...]] = {b: p._pending for b, p in enumerate(pipelines) if p._pending}
-        self.route_of_point = [p._packed.route_of_point for p in pipelines]
+        self.pending: dict[int, tuple[int, ...]] = {b: p.pending for b, p in enumerate(self._pipe_in) if p.pending}
+        self.route_of_point = [p.route.route_of_point for p in self._pipe_in]
 
     def __len__(self) -> int:
         return len(self.plants)
 
     def _pack_routes(self) -> None:
-        routes = [p._packed for p in self.pipelines]
+        routes = [p.route for p in self._pipe_in]
         self._kind = np.array([r.kind for r in routes], dtype=np.int64)
         self._pts, self._point_off = _ragged([r.pts for r in routes], 2)
         self._chords, self._piece_off = _ragged([r.chords for r in routes], 2)
@@ -117,33 +132,33 @@ class UsvFleetBatch:
         self._station_speed = _ragged([r.station_speed for r in routes], None)[0]
 
     def _pack_pipelines(self) -> None:
-        ps = self.pipelines
-        self._station_p = np.array([p._station_p for p in ps])
-        self._law = np.array([p._law for p in ps], dtype=np.int64)
-        self._law_p = np.array([p._law_p for p in ps])
-        self._look_p = np.array([p._look_p for p in ps])
-        self._switch_p = np.array([p._switch_p for p in ps])
-        self._min_speed = np.array([p._min_speed for p in ps])
-        self._ctrl_p = np.array([p._ctrl_p for p in ps])
-        self._pipe_s = np.array([p._pipe_s for p in ps])
-        self._fol_s = np.array([p._fol_s for p in ps])
-        self._law_s = np.array([p._law_s for p in ps])
-        self._ctrl_s = np.array([p._ctrl_s for p in ps])
-        self._out = np.array([p._out for p in ps])
-        self._last_cmd = np.array([(p._last.steering, p._last.throttle) for p in ps], dtype=np.float64)
-        self.active = np.array([1 if p.active else 0 for p in ps], dtype=np.int64)
+        ps = self._pipe_in
+        self._station_p = np.array([p.station_p for p in ps])
+        self._law = np.array([p.law for p in ps], dtype=np.int64)
+        self._law_p = np.array([p.law_p for p in ps])
+        self._look_p = np.array([p.look_p for p in ps])
+        self._switch_p = np.array([p.switch_p for p in ps])
+        self._min_speed = np.array([p.min_speed_mps for p in ps])
+        self._ctrl_p = np.array([p.ctrl_p for p in ps])
+        self._pipe_s = np.array([p.pipe_s for p in ps])
+        self._fol_s = np.array([p.fol_s for p in ps])
+        self._law_s = np.array([p.law_s for p in ps])
+        self._ctrl_s = np.array([p.ctrl_s for p in ps])
+        self._out = np.array([p.out for p in ps])
+        self._last_cmd = np.array([(p.last.steering, p.last.throttle) for p in ps], dtype=np.float64)
+        self.active = np.array([1 if p.active else 0 for p in self.pipelines], dtype=np.int64)
 
     def _pack_plants(self) -> None:
-        ps = self.plants
-        self._vp = np.array([p._vp for p in ps])
+        ps = self._plant_in
+        self._vp = np.array([p.vessel_p for p in ps])
         self._x = np.array([p.state for p in ps])
-        self._rudder_p = np.array([p._rudder_p for p in ps])
-        self._rudder_s = np.array([p._rudder_s for p in ps])
-        self._rudder_f, self._rudder_off = _ragged([p._rudder_f for p in ps], kp.N_FAULT_COLUMNS)
-        self._thrust_p = np.array([p._thrust_p for p in ps])
-        self._thrust_s = np.array([p._thrust_s for p in ps])
-        self._thrust_f, self._thrust_off = _ragged([p._thrust_f for p in ps], kp.N_FAULT_COLUMNS)
-        self._current = np.array([p._current_ne for p in ps])
+        self._rudder_p = np.array([p.rudder_p for p in ps])
+        self._rudder_s = np.array([p.rudder_s for p in ps])
+        self._rudder_f, self._rudder_off = _ragged([p.rudder_f for p in ps], kp.N_FAULT_COLUMNS)
+        self._thrust_p = np.array([p.thrust_p for p in ps])
+        self._thrust_s = np.array([p.thrust_s for p in ps])
+        self._thrust_f, self._thrust_off = _ragged([p.thrust_f for p in ps], kp.N_FAULT_COLUMNS)
+        self._current = np.array([p.current_ne for p in ps])
         self._substeps = np.array([p.substeps for p in ps], dtype=np.int64)
 
     @property
@@ -190,19 +205,19 @@ class UsvFleetBatch:
         return self.rows[b]
 
     def release(self) -> None:
-        """Copy every boat's state back into its pipeline and plant objects (they fly on alone from here)."""
-        for b, (pipe, plant) in enumerate(zip(self.pipelines, self.plants, strict=True)):
-            plant.state[:] = self._x[b]
-            plant._rudder_s[:] = self._rudder_s[b]
-            plant._thrust_s[:] = self._thrust_s[b]
-            plant._rudder_f = self._rudder_f[self._rudder_off[b]:self._rudder_off[b + 1]].copy()
-            plant._thrust_f = self._thrust_f[self._thrust_off[b]:self._thrust_off[b + 1]].copy()
+        """Copy every boat's state back into its pipeline's and plant's own arrays (they fly on alone from here)."""
+        for b, (pipe, plant, pipe_in, plant_in) in enumerate(zip(self.pipelines, self.plants, self._pipe_in,
+                                                                  self._plant_in, strict=True)):
+            plant_in.state[:] = self._x[b]
+            plant_in.rudder_s[:] = self._rudder_s[b]
+            plant_in.thrust_s[:] = self._thrust_s[b]
+            plant_in.rudder_f[:] = self._rudder_f[self._rudder_off[b]:self._rudder_off[b + 1]]
+            plant_in.thrust_f[:] = self._thrust_f[self._thrust_off[b]:self._thrust_off[b + 1]]
             plant.step_index = self.step_index
-            pipe._pipe_s[:] = self._pipe_s[b]
-            pipe._fol_s[:] = self._fol_s[b]
-            pipe._law_s[:] = self._law_s[b]
-            pipe._ctrl_s[:] = self._ctrl_s[b]
-            pipe._out[:] = self._out[b]
-            pipe._last = ActuatorCommand(float(self._last_cmd[b, 0]), float(self._last_cmd[b, 1]))
-            pipe._finished = pipe._finished or self.active[b] == 0
-            pipe._pending = self.pending.get(b, ())
+            pipe_in.pipe_s[:] = self._pipe_s[b]
+            pipe_in.fol_s[:] = self._fol_s[b]
+            pipe_in.law_s[:] = self._law_s[b]
+            pipe_in.ctrl_s[:] = self._ctrl_s[b]
+            pipe_in.out[:] = self._out[b]
+            pipe.resume_from_batch(ActuatorCommand(float(self._last_cmd[b, 0]), float(self._last_cmd[b, 1])),
+                                   bool(self.active[b] == 0), self.pending.get(b, ()))
