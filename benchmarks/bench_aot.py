@@ -15,15 +15,29 @@ keep, on the USV plant's two kernels (:func:`uvpilot.kernels.usv_plant.plant_ste
    warm kernel cache. Printed: the CPU and wall time to the first step, the time per step, whether
    numba was imported, and whether both gave the same final state to the bit.
 
+Then the USV's whole compiled engine (unless ``--plant-only``): the entry kernels of the ``gnc``,
+``plant`` and ``loop`` parts (:data:`USV_ENTRIES`, eleven of them, the whole-run kernel
+:func:`uvpilot.kernels.usv_loop.fly` included), each side in a fresh interpreter on an empty kernel
+cache:
+
+3. numba's JIT compile of the three parts (:func:`uvpilot.kernels.warm.warm_part`), CPU time;
+4. the ``numba.pycc`` build of the same eleven kernels, exported with the signatures step 3 gave
+   them, CPU time (the C compiler's included);
+5. every shipped thesis USV mission flown by ``uvpilot sim``'s compiled engine twice, the second
+   time with the extension's whole-run kernel in place of the JIT's (a benchmark-only swap of
+   ``uvpilot.kernels.usv_loop.fly``): whether each trace is the same to the bit.
+
 Nothing here changes how uvpilot runs; it only measures the lever. Printed, never asserted.
 
-Run with `.venv/bin/python benchmarks/bench_aot.py` (``--reps 5 --steps 20000``).
+Run with `.venv/bin/python benchmarks/bench_aot.py` (``--reps 5 --steps 20000``; ``--plant-only``
+skips steps 3-5, which take a few minutes).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import statistics
 import subprocess
@@ -130,10 +144,112 @@ def _child(engine: str, ext_dir: Path, steps: int) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+#: (kernel module under uvpilot.kernels, entry kernel): the gnc, plant and loop parts' entry points
+USV_ENTRIES = (("gnc", "gnc_step_packed"), ("gnc", "gnc_step"), ("gnc", "aftc_gnc_step"), ("gnc", "lpv_gnc_step"),
+               ("gnc", "sf_gnc_step"), ("usv_plant", "plant_step"), ("usv_plant", "lpv_plant_step"),
+               ("usv_plant", "nav_values"), ("usv_plant", "lpv_sync"), ("usv_plant", "mass_at"), ("usv_loop", "fly"))
+
+# Run in a child on an empty kernel cache: argv = "jit" (compile the parts, pickle each entry's signature to
+# argv[2]) or "aot" (build the extension from that pickle into argv[3]). Prints its CPU seconds.
+_WHOLE_CHILD = r"""
+import importlib, pickle, resource, sys, warnings
+def cpu():
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+how, sigs_path, out_dir, entries = sys.argv[1], sys.argv[2], sys.argv[3], eval(sys.argv[4])
+mods = {m: importlib.import_module("uvpilot.kernels." + m) for m, _ in entries}
+if how == "jit":
+    from uvpilot.kernels import warm
+    c = cpu()
+    for part in ("gnc", "plant", "loop"):
+        warm.warm_part(part)
+    spent = cpu() - c
+    sigs = []
+    for m, name in entries:
+        d = getattr(mods[m], name)
+        sig = d.signatures[0]
+        sigs.append((m, name, d.overloads[sig].signature.return_type, sig))
+    with open(sigs_path, "wb") as fh:
+        pickle.dump(sigs, fh)
+else:
+    warnings.simplefilter("ignore")
+    from numba.pycc import CC
+    with open(sigs_path, "rb") as fh:
+        sigs = pickle.load(fh)
+    cc = CC("uvpilot_aot_usv")
+    cc.output_dir = out_dir
+    for m, name, ret, sig in sigs:
+        cc.export(name, ret(*sig))(getattr(mods[m], name).py_func)
+    c = cpu()
+    cc.compile()
+    spent = cpu() - c
+print(spent)
+"""
+
+
+class _Extension:
+    """The extension's whole-run kernel where ``usv_loop.fly`` stood (the warm-up reads ``signatures``)."""
+
+    def __init__(self, fn) -> None:  # type: ignore[no-untyped-def]
+        self.fn = fn
+        self.signatures = ["ahead of time"]
+
+    def __call__(self, *args):  # type: ignore[no-untyped-def]
+        return self.fn(*args)
+
+
+def _whole_usv(work: Path) -> None:
+    import importlib.util
+
+    import numpy as np
+
+    from uvpilot.kernels import usv_loop
+    from uvpilot.loading.missions import load_mission
+    from uvpilot.sitl.inprocess import run_mission
+
+    entries = repr(USV_ENTRIES)
+    spent = {}
+    for how in ("jit", "aot"):
+        with tempfile.TemporaryDirectory(prefix="uvpilot-bench-aot-cache-") as cache:
+            env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+            env.update(NUMBA_CACHE_DIR=cache, XDG_CACHE_HOME=cache)
+            out = subprocess.run([sys.executable, "-c", _WHOLE_CHILD, how, str(work / "sigs.pkl"), str(work), entries],
+                                 capture_output=True, text=True, check=True, cwd=ROOT, env=env)
+            spent[how] = float(out.stdout.strip().splitlines()[-1])
+    print(f"USV compiled engine, {len(USV_ENTRIES)} entry kernels (gnc, plant and loop parts), each on an empty "
+          f"kernel cache: numba JIT compile {spent['jit']:.1f} CPU-s, numba.pycc build {spent['aot']:.1f} CPU-s "
+          f"(x{spent['jit'] / spent['aot']:.2f})")
+    so = next(work.glob("uvpilot_aot_usv*.so"))
+    spec = importlib.util.spec_from_file_location("uvpilot_aot_usv", so)
+    assert spec is not None and spec.loader is not None
+    ext = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ext)
+    jit_fly, rows = usv_loop.fly, []
+    for path in sorted((ROOT / "missions" / "thesis").glob("*.yaml")):
+        text = path.read_text(encoding="utf-8")
+        if "vehicle: usv" not in text or "vehicles:" in text:
+            continue  # another kind, or a fleet
+        mission = load_mission(path)
+        a = run_mission(mission)
+        usv_loop.fly = _Extension(ext.fly)
+        try:
+            b = run_mission(mission)
+        finally:
+            usv_loop.fly = jit_fly
+        same = a.trace.names == b.trace.names and len(a.trace) == len(b.trace) and all(
+            np.array_equal(a.trace.column(n), b.trace.column(n), equal_nan=True) for n in a.trace.names)
+        rows.append((path.name, len(a.trace), same))
+    print(f"  the extension's whole-run kernel against the JIT's, every shipped thesis USV mission: "
+          f"{sum(s for *_, s in rows)} of {len(rows)} traces the same to the bit")
+    for name, n, same in rows:
+        print(f"    {name}: {n} rows, {'the same to the bit' if same else 'DIFFERENT'}")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=5, help="fresh interpreters per engine (default 5)")
     ap.add_argument("--steps", type=int, default=20000, help="plant periods each child flies (default 20000)")
+    ap.add_argument("--plant-only", action="store_true", help="only the plant's two kernels (skip the whole engine)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="uvpilot-bench-aot-") as d:
         ext_dir = Path(d)
@@ -157,6 +273,9 @@ def main() -> int:
     print(f"  ahead of time saves {j['first_cpu_s'] - a['first_cpu_s']:.3f} CPU-s a process to its first step "
           f"(x{j['first_cpu_s'] / a['first_cpu_s']:.1f}); per period x{j['per_step_us'] / a['per_step_us']:.2f}; "
           f"every run's final state equal to the bit: {same}")
+    if not args.plant_only:
+        with tempfile.TemporaryDirectory(prefix="uvpilot-bench-aot-") as d:
+            _whole_usv(Path(d))
     return 0
 
 
