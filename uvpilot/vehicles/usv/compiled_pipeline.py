@@ -52,7 +52,8 @@ from uvpilot.vehicles.usv.schema import ENGINES
 from uvpilot.vehicles.engine import on_engine
 from uvpilot.vehicles.resynthesis import ResynthesisRequest
 
-__all__ = ["ENGINES", "CompiledGncOutput", "CompiledGncPipeline", "PipelineBatchState", "compiled_pipeline_refusal", "make_usv_pipeline"]
+__all__ = ["ENGINES", "CompiledGncOutput", "CompiledGncPipeline", "PipelineBatchState", "compiled_pipeline_refusal",
+           "make_usv_pipeline"]
 
 log = logging.getLogger(__name__)
 
@@ -451,7 +452,8 @@ class CompiledGncPipeline:
         """Why this pipeline cannot fly in a world's batch (:mod:`uvpilot.vehicles.usv.fleet_batch`, whose GNC
         step is the los-heading law's on a compiled route), or None when it can."""
         if self._heading_law != kg.LOS_HEADING:
-            return f"its control law is {self.params.control.law}, which the batch's GNC step (los-heading) does not fly"
+            return (f"its control law is {self.params.control.law}, which the batch's GNC step (los-heading) "
+                    "does not fly")
         if self.following:
             return "it follows formation references, on the reference pipeline"
         if self._packed is None or self._delegate:
@@ -467,9 +469,9 @@ class CompiledGncPipeline:
         if reason is not None:
             raise ValueError(reason)
         assert self._packed is not None
-        return PipelineBatchState(self._packed, self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
-                                self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s,
-                                self._out, self._last, self._pending)
+        return PipelineBatchState(self._packed, self._station_p, self._law, self._law_p, self._look_p,
+                                  self._switch_p, self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s,
+                                  self._ctrl_s, self._out, self._last, self._pending)
 
     def resume_from_batch(self, last: ActuatorCommand, finished: bool, pending: tuple[int, ...]) -> None:
         """After a batch wrote :meth:`batch_state`'s arrays back: the last command it gave, whether the route
