@@ -52,8 +52,9 @@ def pack_path(path: Path) -> PackedPath:
     if isinstance(path, HermitePath):
         return PackedPath(HERMITE, pts, np.zeros((n, 2)), np.zeros(n), path.coefficients)
     if isinstance(path, StraightPath):
-        return PackedPath(STRAIGHT, pts, np.array(path.chords_ne, dtype=np.float64, order="C"),
-                          np.array(path.lengths_m, dtype=np.float64, order="C"), np.zeros((n, 8)))
+        # the properties hand out fresh float64 arrays: these only make sure of the layout, copying nothing more
+        return PackedPath(STRAIGHT, pts, np.ascontiguousarray(path.chords_ne, dtype=np.float64),
+                          np.ascontiguousarray(path.lengths_m, dtype=np.float64), np.zeros((n, 8)))
     raise TypeError(f"no compiled twin for a {type(path).__name__}")
 
 
