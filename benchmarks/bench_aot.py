@@ -53,14 +53,14 @@ sys.path.insert(0, str(ROOT))
 MISSION = ROOT / "missions" / "thesis" / "alos-scenario1.yaml"
 MODULE = "uvpilot_aot_plant"
 
-# Run in the child: argv = engine ("aot" or "jit"), the extension's directory, the mission, steps.
+# Run in the child: argv = engine ("aot" or "jit"), the extension's directory (with the scenario's arrays), steps.
 _CHILD = r"""
 import json, resource, sys, time
 def cpu():
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime
 t0, c0 = time.perf_counter(), cpu()
-engine, ext_dir, mission_path, steps = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+engine, ext_dir, steps = sys.argv[1], sys.argv[2], int(sys.argv[3])
 import numpy as np
 if engine == "aot":
     sys.path.insert(0, ext_dir)
@@ -139,7 +139,7 @@ def _build(ext_dir: Path) -> tuple[float, float]:
 
 
 def _child(engine: str, ext_dir: Path, steps: int) -> dict:
-    out = subprocess.run([sys.executable, "-c", _CHILD, engine, str(ext_dir), str(MISSION), str(steps)],
+    out = subprocess.run([sys.executable, "-c", _CHILD, engine, str(ext_dir), str(steps)],
                          capture_output=True, text=True, check=True, cwd=ROOT)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
