@@ -6,12 +6,11 @@ Each kernel mirrors one reference function of :mod:`uvpilot.guidance`, :mod:`uvp
 trajectory; ``tests/test_kernels*.py`` keep them equal. The readable Python stays the reference.
 
 The compiled code is cached in the user's cache directory (:func:`uvpilot.kernels.cache.kernel_cache_dir`),
-never in the source tree: importing this package points numba there before any kernel is compiled,
-unless ``NUMBA_CACHE_DIR`` already names a directory.
+never in the source tree: each kernel module takes ``njit`` from :mod:`uvpilot.kernels.jit`, which
+points numba there before any kernel is decorated. The package itself imports no numba, so a plant
+stepping kernels built ahead of time (:mod:`uvpilot.kernels.aot`) starts without it.
 """
 
 from uvpilot.kernels.cache import use_user_cache_dir
-
-use_user_cache_dir()
 
 __all__ = ["use_user_cache_dir"]

@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_max, py_min, wrap_pi
 
 __all__ = ["aftc_params", "aftc_state", "aftc_reset", "aftc_step", "decider_params", "decider_state",

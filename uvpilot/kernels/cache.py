@@ -2,8 +2,8 @@
 
 Beside the LMI designs (:func:`uvpilot.control.synthesis_cache.default_cache_dir`), never in the
 source tree or the working directory. numba picks a function's cache location when it is decorated,
-so :func:`use_user_cache_dir` runs when :mod:`uvpilot.kernels` is first imported, before any kernel
-module is.
+so :func:`use_user_cache_dir` runs when :mod:`uvpilot.kernels.jit` is first imported, which every kernel
+module imports its ``njit`` from.
 
 DIGEST (:func:`kernel_sources_digest`) names the kernels' sources. numba checks a cached function
 against its own source file only, but a kernel that calls a kernel of another module has that

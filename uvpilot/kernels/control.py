@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.control.heading import heading_gains
 from uvpilot.control.params import ControlParams
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
 from uvpilot.models.vessel import VesselParams
 

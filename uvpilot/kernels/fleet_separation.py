@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from uvpilot.kernels.jit import njit
 
 __all__ = ["closest_pair", "closest_to_obstacle"]
 

@@ -21,12 +21,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import usv_loop as kl
 from uvpilot.kernels import usv_plant as kp
+from uvpilot.kernels.jit import njit
 
 __all__ = ["fleet_tick", "N_NAV"]
 

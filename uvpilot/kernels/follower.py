@@ -21,9 +21,9 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels import los as klos
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.lookahead import lookahead, lookahead_params
 from uvpilot.kernels.path import cross_track, curvature, gamma, project
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min, wrap_pi

@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import los as klos
+from uvpilot.kernels.jit import njit
 
 __all__ = ["guidance_step", "warm"]
 

@@ -23,13 +23,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import fw_lqr as kl
 from uvpilot.kernels import fw_mrac as km
 from uvpilot.kernels import fw_plant as kp
 from uvpilot.kernels.fw_guidance import guidance_step
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.path import cross_track, project
 from uvpilot.kernels.scalar import py_max, py_min, wrap_pi
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
 
 __all__ = ["D_Z_V", "D_Z_CHI", "D_Z_H", "D_COURSE_ERROR", "D_ALTITUDE_ERROR", "D_SATURATED", "D_COURSE_CLIPPED",

@@ -18,9 +18,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels.fw_lqr import clip_state, state_from_nav, wire_command
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import wrap_pi
 
 __all__ = ["S_XM_SET", "S_OFFSET_SET", "S_OFFSET_PSI", "S_OFFSET_H", "N_FLAGS", "P_MU", "P_MU_MOD", "P_GAMMA_S",

@@ -14,8 +14,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numba import njit
 
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import clip, f32, wrap_pi
 from uvpilot.models.fixedwing import SURFACE_NAMES, SurfaceFault
 

@@ -14,13 +14,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import control as kc
 from uvpilot.kernels import follower as kf
 from uvpilot.kernels import lpv_ftc as kl
 from uvpilot.kernels import sf_control as ksf
+from uvpilot.kernels.jit import njit
 
 __all__ = ["gnc_step", "aftc_gnc_step", "lpv_gnc_step", "sf_gnc_step", "N_OUT"]
 

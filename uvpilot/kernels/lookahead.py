@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.guidance.params import LookaheadParams
+from uvpilot.kernels.jit import njit
 
 __all__ = ["lookahead_params", "lookahead"]
 

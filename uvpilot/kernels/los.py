@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.guidance.params import GuidanceParams
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min, wrap_pi
 
 __all__ = ["LOS", "ILOS", "ALOS", "LAW_CODES", "law_params", "law_state", "law_reset", "law_shift_path", "law_step"]

@@ -25,9 +25,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels.adaptive_ftc import DP_CLEAR, DS_DETECTED, DS_DEVIATION, decider_reset, decider_step
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_max, wrap_pi
 
 __all__ = ["lpv_params", "lpv_params_of", "law_gains", "lpv_state", "lpv_reset", "lpv_step", "law_step", "report_state",

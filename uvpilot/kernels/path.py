@@ -17,9 +17,9 @@ import math
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from uvpilot.guidance.path import HermitePath, Path, StraightPath
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min
 
 __all__ = ["STRAIGHT", "HERMITE", "PackedPath", "PackedRoute", "pack_path", "point", "derivative", "second_derivative",

@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from uvpilot.kernels.jit import njit
 from uvpilot.models.quadrotor import QuadrotorParams
 
 __all__ = ["limit_params", "limit_pwm", "baseline_step", "normal_step", "aftc_step", "lpv_step", "N_OUT", "N_AFTC_DIAG",

@@ -12,9 +12,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.fdd.fault_decision import DeciderState, FaultDecider
+from uvpilot.kernels.jit import njit
 
 __all__ = ["decider_arrays", "decider_update", "decide"]
 

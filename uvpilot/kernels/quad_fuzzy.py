@@ -27,10 +27,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.control.fuzzy_gain import OUTPUT_LABELS, RULE_TABLE
 from uvpilot.kernels import quad_control as kc
+from uvpilot.kernels.jit import njit
 
 __all__ = ["F_ERROR_MAX", "F_D_ERROR_MAX", "F_GAIN_MIN", "F_GAIN_MAX", "F_EKF_PERIOD", "F_R", "F_Q",
            "F_IN_HW_MIN", "F_IN_HW_MAX", "F_OUT_HW_MIN", "F_OUT_HW_MAX", "F_TWO", "F_TARGET_E_MAX",

@@ -22,13 +22,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels import quad_control as kc
 from uvpilot.kernels import quad_fault_decision as kd
 from uvpilot.kernels import quad_fuzzy as kz
 from uvpilot.kernels import quad_plant as kq
 from uvpilot.kernels import quad_reference as kr
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
 
 __all__ = ["COLUMNS", "BASELINE", "NORMAL", "AFTC", "LPV", "FUZZY", "fly", "nav_values"]

@@ -21,8 +21,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min
 from uvpilot.kernels.usv_plant import AS_OUTPUT, AS_POSITION, actuator_step
 from uvpilot.models.quadrotor import BatteryDrain, QuadrotorParams, mixer_matrix

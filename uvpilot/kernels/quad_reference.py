@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.guidance.quad_reference import POINT_KINDS, QuadReferenceParams, QuadRoute
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min
 
 __all__ = ["route_arrays", "reference_params", "carrot_state", "carrot_step", "N_CARROT", "N_GUIDANCE"]

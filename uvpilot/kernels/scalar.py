@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from uvpilot.kernels.jit import njit
 
 __all__ = ["py_min", "py_max", "py_hypot", "wrap_pi", "clip", "f32"]
 

@@ -20,8 +20,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_max, py_min, wrap_pi
 
 __all__ = ["sf_params", "sf_state", "sf_reset", "sf_step", "DIAG_KEYS", "N_PARAMS", "N_STATE", "N_DIAG"]

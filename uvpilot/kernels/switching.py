@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.guidance.params import SwitchingParams
+from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min
 
 __all__ = ["ALONG_TRACK", "CIRCLE", "switching_params", "along_track_distance", "should_switch"]

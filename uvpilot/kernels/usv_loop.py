@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from uvpilot.kernels import adaptive_ftc as ka
 from uvpilot.kernels import follower as kf
@@ -31,6 +30,7 @@ from uvpilot.kernels import gnc as kg
 from uvpilot.kernels import lpv_ftc as klpv
 from uvpilot.kernels import sf_control as ksf
 from uvpilot.kernels import usv_plant as kp
+from uvpilot.kernels.jit import njit
 
 __all__ = ["COLUMNS", "PROBE_COLUMNS", "fly"]
 
