@@ -6,7 +6,8 @@ in a fresh interpreter per repetition (``--reps``, medians printed): the imports
 context: configuration, pipeline, designs from their cache; a SITL's plant), and within the build
 numba's part: its import and its first cached-kernel load (numba's own one-time set-up) against
 the kernels themselves. Whether the role imported numba at all is printed beside it: only the
-roles that step compiled kernels should (every vehicle kind's, on its default engine).
+roles that step numba's compiled kernels should (every vehicle kind's, on its default engine, but a USV
+SITL once its plant's kernels are built ahead of time: :mod:`uvpilot.kernels.aot`).
 
 The kernel cache is the user's (``uvpilot.kernels.cache``); a cold one compiles on the first
 repetition, which is reported and left out of the medians. Printed, never asserted.
@@ -59,7 +60,7 @@ loads = []
 numba_import_s = 0.0
 if compiled:
     s = time.perf_counter()
-    import uvpilot.kernels  # numba, pointed at the user's cache
+    import uvpilot.kernels.jit  # numba, pointed at the user's cache
     numba_import_s = time.perf_counter() - s
     from numba.core.dispatcher import Dispatcher
     inner = Dispatcher._compile_for_args
@@ -101,7 +102,11 @@ def main() -> None:
         print("the kernel cache is cold: the first USV repetition compiles (left out of the medians)")
     print(f"{'role':20s} {'numba':>5s} {'import':>8s} {'build':>8s} {'numba imp':>9s} {'1st load':>8s} "
           f"{'kernels':>8s} {'total':>8s}  (seconds, medians of {args.reps})")
+    from uvpilot.kernels import aot
+
     for role, (what, path, compiled) in ROLES.items():
+        if role == "usv sitl" and aot.extension_path("usv-plant") is not None:
+            compiled = False  # its plant steps the kernels built ahead of time: numba is not imported
         runs = [_one(what, path, compiled) for _ in range(args.reps + 1)][1:]  # the first warms the OS file cache
         med = {k: statistics.median(float(r[k]) for r in runs) for k in
                ("import_s", "build_s", "numba_import_s", "first_load_s", "other_loads_s")}

@@ -399,12 +399,13 @@ from uvpilot.loading.missions import load_mission
 from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline
 from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
 from uvpilot.vehicles.usv.pipeline import GncParams
+from uvpilot.kernels import usv_plant
 
 for name in sys.argv[1:]:
     mission = load_mission(Path(name))
     vessel = load_vessel(mission.vessel)
     pipe = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control))
-    plant = CompiledUsv(vessel, mission.sim)
+    plant = CompiledUsv(vessel, mission.sim, kernels=usv_plant)  # numba's, not those built ahead of time
     nav = plant.nav()
     pipe.start(mission.route(), nav)
     for _ in range(500):

@@ -60,6 +60,28 @@ def test_a_directory_of_the_layout_before_the_kernel_locator_is_ours_too(tmp_pat
     assert odd.is_dir()
 
 
+def test_the_kernels_built_ahead_of_time_are_ours_and_their_use_keeps_the_directory(tmp_path) -> None:
+    # uvpilot.kernels.aot: the extension, its signatures (touched by every process that loads it), a failed
+    # build's reason and the build lock, in aot/
+    ours = _cache_dir(tmp_path, "0123456789abcdef", 0.0)
+    built = ("uvpilot_aot_usv_plant.cpython-311-x86_64-linux-gnu.so", "usv-plant.cpython-311-x86_64-linux-gnu.json",
+             ".usv-plant.lock")
+    idle = _cache_dir(tmp_path, "1111111111111111", IDLE_DAYS + 1.0)
+    _cache_dir(idle, "aot", IDLE_DAYS + 1.0, built)
+    failed = _cache_dir(tmp_path, "2222222222222222", IDLE_DAYS + 1.0)
+    _cache_dir(failed, "aot", IDLE_DAYS + 1.0, ("usv-plant.cpython-311-x86_64-linux-gnu.failed", ".usv-plant.lock"))
+    loaded = _cache_dir(tmp_path, "3333333333333333", IDLE_DAYS + 1.0)
+    _cache_dir(loaded, "aot", IDLE_DAYS + 1.0, built)
+    yesterday = NOW_S - DAY_S  # a SITL loaded it then
+    os.utime(loaded / "aot" / "usv-plant.cpython-311-x86_64-linux-gnu.json", (yesterday, yesterday))
+    building = _cache_dir(tmp_path, "4444444444444444", IDLE_DAYS + 1.0)
+    _cache_dir(building, "aot", IDLE_DAYS + 1.0, ("tmpa1b2c3d4",))  # not one of the built files: left alone
+    for d in (idle, failed, loaded, building):
+        os.utime(d, (NOW_S - (IDLE_DAYS + 1.0) * DAY_S,) * 2)
+    assert remove_idle_kernel_dirs(ours, NOW_S) == [idle, failed]
+    assert loaded.is_dir() and building.is_dir()
+
+
 def test_a_directory_in_use_is_kept_by_its_newest_file(tmp_path) -> None:
     ours = _cache_dir(tmp_path, "0123456789abcdef", 0.0)
     used = _cache_dir(tmp_path, "1111111111111111", IDLE_DAYS + 10.0)

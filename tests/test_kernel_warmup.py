@@ -1,5 +1,6 @@
 """What a process loads before its loop (issue 12, section 4): a daemon's compiled pipeline only the GNC step
-kernels, a SITL's compiled plant only the plant kernels, ``uvpilot sim`` the whole-run kernel where it flies;
+kernels, a USV SITL's compiled plant none of numba's (it steps the plant's kernels built ahead of time,
+:mod:`uvpilot.kernels.aot`, without importing numba), ``uvpilot sim`` the whole-run kernel where it flies;
 and a process that steps no compiled kernels (a ground-station tool) does not import numba at all (about
 0.2 s of import and 0.5 s of first load that it would never use); every vehicle kind's daemon and SITL
 steps compiled kernels now, on its default engine.
@@ -54,9 +55,11 @@ def _loaded(role: str, mission: str) -> dict[str, int]:
 @pytest.mark.parametrize(("role", "wanted"), [
     # a daemon steps the GNC kernels, never the plant or a whole run
     ("pipeline", {"gnc_step", "gnc_step_packed", "law_reset"}),
-    ("plant", {"plant_step", "nav_values"}),  # a SITL steps the plant
-    # uvpilot sim: the whole-run kernel too (and the step kernels: its pipeline and plant are built first)
-    ("sim", {"gnc_step", "gnc_step_packed", "law_reset", "plant_step", "nav_values", "fly"}),
+    # a SITL steps the plant, on its kernels built ahead of time (the session built them): numba's none
+    ("plant", set()),
+    # uvpilot sim: the whole-run kernel too (and the pipeline's step kernels: it is built first; the plant
+    # built before the run steps the built kernels)
+    ("sim", {"gnc_step", "gnc_step_packed", "law_reset", "fly"}),
 ])
 def test_a_process_loads_the_kernels_it_steps_and_no_others(role: str, wanted: set[str]) -> None:
     loaded = _loaded(role, "missions/thesis/alos-scenario1.yaml")
@@ -101,6 +104,7 @@ _NUMBA_PROBE = textwrap.dedent("""
     ("tools", "missions/lake-survey.yaml", False),  # a USV mission read by a ground-station tool
     ("tools", "missions/quad-example.yaml", False),
     ("daemon", "config/usv-sitl.yaml", True),
+    ("plant", "missions/lake-survey.yaml", False),  # the USV plant's kernels built ahead of time (uvpilot.kernels.aot)
 ])
 def test_only_a_process_that_steps_compiled_kernels_imports_numba(what: str, path: str, numba: bool) -> None:
     r = subprocess.run([sys.executable, "-c", _NUMBA_PROBE, what, str(ROOT / path)], capture_output=True, text=True,
@@ -127,7 +131,7 @@ def test_a_process_that_holds_the_kernels_does_not_read_the_cache_again(monkeypa
 
 
 _PART_THEN_FLY = textwrap.dedent("""
-    import importlib, json, pkgutil, sys
+    import importlib, json, logging, pkgutil, sys
     from pathlib import Path
     from numba.core.registry import CPUDispatcher
     import uvpilot.kernels as pkg
@@ -135,7 +139,9 @@ _PART_THEN_FLY = textwrap.dedent("""
     from uvpilot.loading.missions import load_mission
     from uvpilot.models.signals import ActuatorCommand
     from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline
+    from uvpilot.kernels import usv_plant
     from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
+    from uvpilot.vehicles.usv.kernel_warmup import warm_announced
     from uvpilot.vehicles.usv.pipeline import GncParams
     from uvpilot.vehicles.usv.plant import SimulatedUsv
 
@@ -148,8 +154,9 @@ _PART_THEN_FLY = textwrap.dedent("""
         if role == "pipeline":  # the daemon's half: its pipeline warms; the plant here is the reference
             pipe = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control))
             plant = SimulatedUsv(vessel, mission.sim)
-        else:  # the SITL's half: its plant warms, under a fixed demand
-            pipe, plant = None, CompiledUsv(vessel, mission.sim)
+        else:  # the SITL's half where its kernels are not built ahead of time: the warm-up, then numba's
+            warm_announced(logging.getLogger(), "plant")
+            pipe, plant = None, CompiledUsv(vessel, mission.sim, kernels=usv_plant)  # under a fixed demand
         before = {k: len(v.signatures) for k, v in kernels.items()}
         nav = plant.nav()
         if pipe is not None:
@@ -167,7 +174,8 @@ _PART_THEN_FLY = textwrap.dedent("""
 def test_what_a_part_warms_is_all_its_loop_steps(role: str) -> None:
     # the narrower warm-up must still leave nothing to compile or load in the loop: in a fresh process, build
     # only the daemon's (or the SITL's) half, which warms its part, then step it 500 times on a straight-line
-    # and a Hermite mission (and the daemon's on a Serret-Frenet law's); no kernel may gain a signature there
+    # and a Hermite mission (and the daemon's on a Serret-Frenet law's); no kernel may gain a signature there.
+    # The plant's: the very signatures its kernels are built ahead of time with (tests/test_aot_kernels.py)
     missions = [str(ROOT / "missions/lake-survey.yaml"), str(ROOT / "missions/thesis/alos-scenario1.yaml")]
     missions.append(str(ROOT / "missions/thesis/sf-scenario1.yaml"))  # a 3.2 law, and a sway disturbance
     r = subprocess.run([sys.executable, "-c", _PART_THEN_FLY, role, *missions], capture_output=True, text=True,

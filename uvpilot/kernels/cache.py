@@ -38,6 +38,10 @@ _DIGEST_NAME = re.compile(r"[0-9a-f]{16}")
 _CACHE_FILE = re.compile(r".+\.nb[ic](\..*)?|warmed-.+")
 #: where numba's own locator filed them before uvpilot's (a hash of the source directory's path)
 _OLD_LAYOUT_DIR = re.compile(r"kernels_[0-9a-f]{40}")
+#: the kernels built ahead of time (:mod:`uvpilot.kernels.aot`): the directory and what it holds (the
+#: extensions, their signatures or a failed build's reason, the build locks)
+_AOT_DIR = "aot"
+_AOT_FILE = re.compile(r"uvpilot_aot_\w+\..+\.so|[a-z0-9-]+\..+\.(json|failed)|\.[a-z0-9-]+\.lock")
 
 
 def kernel_sources_digest() -> str:
@@ -78,9 +82,10 @@ def remove_idle_kernel_dirs(directory: Path, now_s: float, idle_days: float = ID
 
     Used means the newest time stamp of the directory and its files: numba writes its code there and
     every warm-up touches its part's mark (:func:`uvpilot.kernels.warm.warm_part`). Only a directory
-    named like a DIGEST that holds nothing but numba's cache files and the marks is a kernel cache
-    (the code of a version before :mod:`uvpilot.kernels.cache_locator` sits one level down, in
-    ``kernels_<sha1>``); any other is left alone, as is one that cannot be read or removed.
+    named like a DIGEST that holds nothing but numba's cache files, the marks and the kernels built ahead
+    of time (``aot/``, :mod:`uvpilot.kernels.aot`) is a kernel cache (the code of a version before
+    :mod:`uvpilot.kernels.cache_locator` sits one level down, in ``kernels_<sha1>``); any other is left
+    alone, as is one that cannot be read or removed.
     """
     removed: list[Path] = []
     try:
@@ -111,6 +116,11 @@ def _cache_entries(d: Path) -> list[Path] | None:
             if inner is None:
                 return None
             entries += inner
+        elif p.is_dir() and p.name == _AOT_DIR:
+            built = list(p.iterdir())
+            if not all(f.is_file() and _AOT_FILE.fullmatch(f.name) for f in built):
+                return None
+            entries += [p, *built]
         elif p.is_file() and _CACHE_FILE.fullmatch(p.name):
             entries.append(p)
         else:

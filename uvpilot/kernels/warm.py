@@ -27,9 +27,9 @@ import numpy as np
 
 from uvpilot.kernels.cache import IDLE_DAYS, kernel_cache_dir, kernel_sources_digest, remove_idle_kernel_dirs
 
-__all__ = ["PART_NAMES", "warm_kernels", "warm_part", "part_cached", "warm_gnc_kernels", "warm_plant_kernels",
-           "warm_loop_kernel", "warm_fleet_kernels", "warm_fixedwing_kernels", "warm_fixedwing_loop_kernel",
-           "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
+__all__ = ["AHEAD_OF_TIME", "PART_NAMES", "warm_kernels", "warm_part", "part_cached", "warm_gnc_kernels",
+           "warm_plant_kernels", "warm_loop_kernel", "warm_fleet_kernels", "warm_fixedwing_kernels",
+           "warm_fixedwing_loop_kernel", "warm_quad_kernels", "kernels_cached", "kernels_loaded"]
 
 _log = logging.getLogger(__name__)
 
@@ -55,8 +55,15 @@ def _mark(part: str) -> Path:
 
 def part_cached(part: str) -> bool:
     """Whether ``part``'s kernels (:data:`PART_NAMES`) were warmed into numba's cache directory from these
-    sources (its warm-up will load, not compile): the mark :func:`warm_part` leaves. numba itself still
-    checks each function when it loads it; this is the quick look a caller needs to announce a compile."""
+    sources (its warm-up will load, not compile): the mark :func:`warm_part` leaves, and for a part of
+    :data:`AHEAD_OF_TIME` its extension built (or its build failed: :func:`uvpilot.kernels.aot.settled`).
+    numba itself still checks each function when it loads it; this is the quick look a caller needs to
+    announce a compile."""
+    if part in AHEAD_OF_TIME:
+        from uvpilot.kernels import aot
+
+        if not aot.settled(AHEAD_OF_TIME[part]):
+            return False
     return _mark(part).is_file()
 
 
@@ -66,15 +73,20 @@ def kernels_cached() -> bool:
 
 
 def warm_part(part: str) -> None:
-    """Compile or load ``part``'s kernels (a name of :data:`PART_NAMES`), then mark them warm (a mark
-    already there is touched: its time is the part's last use). The first part warmed into a new
-    directory also removes other versions' directories no process has used for a while
+    """Compile or load ``part``'s kernels (a name of :data:`PART_NAMES`), build them ahead of time when
+    :data:`AHEAD_OF_TIME` names the part (:func:`uvpilot.kernels.aot.build`; nothing when built), then
+    mark them warm (a mark already there is touched: its time is the part's last use). The first part
+    warmed into a new directory also removes other versions' directories no process has used for a while
     (:func:`uvpilot.kernels.cache.remove_idle_kernel_dirs`)."""
     if part not in _PARTS:
         raise ValueError(f"kernel part must be one of {', '.join(PART_NAMES)}, got {part!r}")
     mark = _mark(part)
     new_directory = not mark.parent.is_dir() or not any(mark.parent.glob("warmed-*"))
     _PARTS[part]()
+    if part in AHEAD_OF_TIME:  # from the signatures just warmed, once per version of the sources
+        from uvpilot.kernels import aot
+
+        aot.build(AHEAD_OF_TIME[part])
     try:
         mark.parent.mkdir(parents=True, exist_ok=True)
         mark.touch()
@@ -463,6 +475,9 @@ def _quad_fuzzy(qz: object) -> tuple:
 #: what each kind of process steps -> its warm-up: a USV daemon's pipeline ``gnc``, a USV SITL's plant
 #: ``plant``, ``uvpilot sim``'s whole USV run ``loop``, a world's batch ``fleet``, the fixed-wing's step
 #: kernels ``fixedwing`` and whole run ``fixedwing-loop``, the quadrotor's ``quadrotor``
+#: the parts whose entry kernels are also built ahead of time when warmed: part -> :data:`uvpilot.kernels.aot.PARTS`
+AHEAD_OF_TIME = {"plant": "usv-plant"}
+
 _PARTS = {"gnc": warm_gnc_kernels, "plant": warm_plant_kernels, "loop": warm_loop_kernel,
           "fleet": warm_fleet_kernels, "fixedwing": warm_fixedwing_kernels,
           "fixedwing-loop": warm_fixedwing_loop_kernel, "quadrotor": warm_quad_kernels}

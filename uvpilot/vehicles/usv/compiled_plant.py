@@ -9,16 +9,23 @@ model ``lpv-178``: (178) at the payload schedule's mass, stepped by
 ``lpv-178`` model, an external force) is refused:
 :func:`compiled_plant_refusal` says why and :func:`make_usv_plant` then builds the reference and
 logs the reason.
+
+The kernels it steps are those built ahead of time when they are (:func:`plant_kernels`: a SITL then
+starts without numba), else numba's; both give the same trajectory to the bit. Every array it hands
+them is its own, C-contiguous float64 from :mod:`uvpilot.kernels.usv_plant_layout`, as the built
+kernels' signatures require.
 """
 
 from __future__ import annotations
 
 import logging
 import math
+from types import ModuleType
 
 import numpy as np
 
-from uvpilot.kernels import usv_plant as kp
+from uvpilot.kernels import aot
+from uvpilot.kernels import usv_plant_layout as kp
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
@@ -27,7 +34,7 @@ from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvPlantFace, UsvTruth
 from uvpilot.vehicles.usv.schema import SimSpec
 from uvpilot.vehicles.engine import on_engine
 
-__all__ = ["ActuatorView", "CompiledUsv", "compiled_plant_refusal", "make_usv_plant"]
+__all__ = ["ActuatorView", "CompiledUsv", "compiled_plant_refusal", "make_usv_plant", "plant_kernels"]
 
 log = logging.getLogger(__name__)
 
@@ -44,6 +51,19 @@ def compiled_plant_refusal(sim: SimSpec) -> str | None:
         return (f"disturbances (sim.disturbances) on dynamics {sim.dynamics.kind} have no compiled twin "
                 "(on 3dof they have)")
     return None
+
+
+def plant_kernels() -> ModuleType:
+    """What :class:`CompiledUsv` steps: the plant's kernels built ahead of time (:mod:`uvpilot.kernels.aot`,
+    part ``usv-plant``) when they are, else :mod:`uvpilot.kernels.usv_plant`'s, compiled or loaded now
+    (a cold cache is logged; that warm-up also builds them for the processes after this one)."""
+    built = aot.load("usv-plant")
+    if built is not None:
+        return built
+    warm_announced(log, "plant")
+    from uvpilot.kernels import usv_plant
+
+    return usv_plant
 
 
 def make_usv_plant(vessel: VesselParams, sim: SimSpec) -> SimulatedUsv | CompiledUsv:
@@ -85,7 +105,9 @@ class CompiledUsv(UsvPlantFace):
 
     engine = "compiled"
 
-    def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2) -> None:
+    def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2,
+                 kernels: ModuleType | None = None) -> None:
+        """``kernels``: what it steps (None: :func:`plant_kernels`; :mod:`uvpilot.kernels.usv_plant` is numba's)."""
         reason = compiled_plant_refusal(sim)
         if reason is not None:
             raise ValueError(f"no compiled USV plant: {reason}")
@@ -104,7 +126,7 @@ class CompiledUsv(UsvPlantFace):
             self._payload = kp.payload_table(d.mass_kg, sim.payload)
         else:
             self._lp, self._payload = np.zeros(6), np.zeros((1, 2))
-        warm_announced(log, "plant")
+        self._k = plant_kernels() if kernels is None else kernels
         self.reset()
 
     def reset(self) -> None:
@@ -117,7 +139,7 @@ class CompiledUsv(UsvPlantFace):
         # lpv-178: (178)'s states [u_w, psi, r] and the position [n, e]; start.speed_mps is through the water
         self._z = np.array([st.speed_mps, st.heading_rad, 0.0, st.north_m, st.east_m])
         if self._lpv:
-            kp.lpv_sync(self._z, self._current_ne, self.state)
+            self._k.lpv_sync(self._z, self._current_ne, self.state)
         self._rudder_s = self._actuator_at_rest(self._rudder_p)
         self._thrust_s = self._actuator_at_rest(self._thrust_p)
         self.rudder, self.thruster = ActuatorView(self._rudder_s), ActuatorView(self._thrust_s)
@@ -137,7 +159,7 @@ class CompiledUsv(UsvPlantFace):
 
     def mass_at(self, t_s: float) -> float | None:
         """The mass at ``t_s`` from ``sim.payload`` (lpv-178); None with 3dof (model (3) has no mass)."""
-        return kp.mass_at(self._payload, t_s) if self._lpv else None
+        return self._k.mass_at(self._payload, t_s) if self._lpv else None
 
     @property
     def mass_kg(self) -> float | None:
@@ -167,14 +189,14 @@ class CompiledUsv(UsvPlantFace):
     def step(self, cmd: ActuatorCommand) -> None:
         """Advance one control period with ``cmd`` held (zero-order hold)."""
         if self._lpv:
-            kp.lpv_plant_step(self._vp, self._lp, self._payload, self._z, self.state, self._rudder_p, self._rudder_s,
-                              self._rudder_f, self._thrust_p, self._thrust_s, self._thrust_f, self._current_ne,
-                              self.step_index, self.dt_ms, self.substeps, float(cmd.steering), float(cmd.throttle),
-                              self._work)
+            self._k.lpv_plant_step(self._vp, self._lp, self._payload, self._z, self.state, self._rudder_p,
+                                   self._rudder_s, self._rudder_f, self._thrust_p, self._thrust_s, self._thrust_f,
+                                   self._current_ne, self.step_index, self.dt_ms, self.substeps,
+                                   float(cmd.steering), float(cmd.throttle), self._work)
         else:
-            kp.plant_step(self._vp, self.state, self._rudder_p, self._rudder_s, self._rudder_f, self._thrust_p,
-                          self._thrust_s, self._thrust_f, self._current_ne, self._forces, self.step_index, self.dt_ms,
-                          self.substeps, float(cmd.steering), float(cmd.throttle), self._work)
+            self._k.plant_step(self._vp, self.state, self._rudder_p, self._rudder_s, self._rudder_f, self._thrust_p,
+                               self._thrust_s, self._thrust_f, self._current_ne, self._forces, self.step_index,
+                               self.dt_ms, self.substeps, float(cmd.steering), float(cmd.throttle), self._work)
         self.step_index += 1
 
     def batch_refusal(self) -> str | None:
@@ -200,7 +222,7 @@ class CompiledUsv(UsvPlantFace):
     def nav(self) -> NavState:
         """What the sensors report, at MAVLink float32 precision."""
         v = self._nav
-        kp.nav_values(self.state, self.t_s, v)
+        self._k.nav_values(self.state, self.t_s, v)
         t, n, e, vn, ve, yaw, r = v.tolist()
         return NavState(t, n, e, 0.0, vn, ve, 0.0, 0.0, 0.0, yaw, 0.0, 0.0, r)
 

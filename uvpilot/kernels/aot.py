@@ -1,0 +1,184 @@
+"""Kernels compiled ahead of time (``numba.pycc``) into an extension module beside numba's cache.
+
+A process that steps a part's kernels from Python pays numba's own set-up before its first step:
+numba's import and its first cached-kernel load, 0.5-0.8 CPU-s (``benchmarks/bench_aot.py``), more than
+the SITL's whole plant build otherwise takes. An extension built from the same kernels imports in
+milliseconds and without numba.
+
+:data:`PARTS` names what is exported: a kernel module and the entry kernels of one caller that owns
+every array it passes (:class:`uvpilot.vehicles.usv.compiled_plant.CompiledUsv`). Each is exported
+with the one signature numba's JIT gave it in this process's warm-up (:mod:`uvpilot.kernels.warm`), so
+with the caller's own types: an export does not check its arguments' types (a wrong dtype or layout
+would be read as the signature's), which is why only such callers step them, and why
+``tests/test_aot_kernels.py`` requires the callers' calls to have exactly those types and the
+extension's runs to be the JIT's to the bit.
+
+:func:`build` writes ``DIR/aot/uvpilot_aot_<part><suffix>`` and ``<part><tag>.json`` (the signatures) into
+:func:`uvpilot.kernels.cache.kernel_cache_dir` (one per version of the kernels' sources), built aside and
+moved in whole, one process at a time; :func:`load` imports it, or returns None when it was not built.
+Where it cannot be built (no C compiler, a numba without ``pycc``) the JIT flies on, the log says why,
+and ``<part><tag>.failed`` (the reason) keeps later processes of this version from trying again
+(:func:`settled`).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import importlib.machinery
+import importlib.util
+import json
+import logging
+import os
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+from types import ModuleType
+
+from uvpilot.kernels.cache import kernel_cache_dir
+
+__all__ = ["PARTS", "build", "extension_path", "load", "settled", "signatures"]
+
+log = logging.getLogger(__name__)
+
+#: part -> (the kernel module, the kernels exported from it)
+PARTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "usv-plant": ("uvpilot.kernels.usv_plant", ("plant_step", "lpv_plant_step", "nav_values", "lpv_sync", "mass_at")),
+}
+
+
+#: this interpreter's extension suffix (``.cpython-311-x86_64-linux-gnu.so``): what it was built for is in
+#: every file's name, so two Pythons sharing a cache directory each build and load their own
+_SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
+_TAG = _SUFFIX.rsplit(".", 1)[0]
+
+
+def _module_name(part: str) -> str:
+    return "uvpilot_aot_" + part.replace("-", "_")
+
+
+def _directory() -> Path:
+    return kernel_cache_dir() / "aot"
+
+
+def _sidecar(part: str, what: str) -> Path:
+    """``<part><tag>.json`` (the signatures) or ``.failed`` (why the build failed)."""
+    return _directory() / f"{part}{_TAG}.{what}"
+
+
+def _check(part: str) -> None:
+    if part not in PARTS:
+        raise ValueError(f"kernel part built ahead of time must be one of {', '.join(PARTS)}, got {part!r}")
+
+
+def extension_path(part: str) -> Path | None:
+    """Where ``part``'s extension is, or None when it was not built (for these kernels' sources)."""
+    _check(part)
+    path = _directory() / (_module_name(part) + _SUFFIX)
+    return path if path.is_file() and _sidecar(part, "json").is_file() else None
+
+
+def settled(part: str) -> bool:
+    """Whether ``part`` was built, or its build failed for this version of the sources: nothing to try."""
+    return extension_path(part) is not None or _sidecar(part, "failed").is_file()
+
+
+def signatures(part: str) -> dict[str, str] | None:
+    """Each exported kernel's signature as numba writes it (``<part>.json``), or None when not built."""
+    if extension_path(part) is None:
+        return None
+    return dict(json.loads(_sidecar(part, "json").read_text(encoding="utf-8")))
+
+
+def load(part: str) -> ModuleType | None:
+    """``part``'s extension, imported (numba is not), or None when it was not built or does not load."""
+    name = _module_name(part)
+    if name in sys.modules:
+        return sys.modules[name]
+    path = extension_path(part)
+    if path is None:
+        return None
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        return None
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except ImportError as exc:  # built for another interpreter or machine: the JIT flies
+        log.warning("kernels built ahead of time in %s do not load (%s); compiling them instead", path, exc)
+        return None
+    sys.modules[name] = module
+    try:  # its time is the cache's last use (uvpilot.kernels.cache.remove_idle_kernel_dirs)
+        os.utime(_sidecar(part, "json"))
+    except OSError:
+        pass
+    return module
+
+
+def build(part: str) -> Path | None:
+    """Build ``part``'s extension from its kernels' signatures in this process, unless it is built.
+
+    Each exported kernel must hold exactly one signature (its part's warm-up ran here, see the module
+    docstring); returns the extension's path, or None (logged) when it cannot be built or another process
+    is building it now.
+    """
+    _check(part)
+    if settled(part):
+        return extension_path(part)
+    module_name, names = PARTS[part]
+    kernels = importlib.import_module(module_name)
+    exports = {}
+    for name in names:
+        dispatcher = getattr(kernels, name)
+        if len(dispatcher.signatures) != 1:
+            log.warning("kernel part %s not built ahead of time: %s.%s holds %d signatures, not 1", part,
+                        module_name, name, len(dispatcher.signatures))
+            return None
+        sig = dispatcher.signatures[0]
+        exports[name] = dispatcher.overloads[sig].signature
+    target = _directory()
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        with open(target / f".{part}.lock", "w") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return None  # another process builds it; this one flies on the JIT
+            if settled(part):
+                return extension_path(part)
+            try:
+                return _compile(part, kernels, exports, target)
+            except Exception as exc:  # noqa: BLE001 - no C compiler, no pycc: the JIT flies on, as it did
+                _sidecar(part, "failed").write_text(f"{type(exc).__name__}: {exc}\n", encoding="utf-8")
+                raise
+    except Exception as exc:  # noqa: BLE001 - the above, or a cache directory that cannot be written
+        log.warning("kernel part %s not built ahead of time (numba's JIT steps it): %s", part, exc)
+        return None
+
+
+def _compile(part: str, kernels: ModuleType, exports: dict, target: Path) -> Path:
+    from numba.core.errors import NumbaPendingDeprecationWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NumbaPendingDeprecationWarning)
+        from numba.pycc import CC
+    cc = CC(_module_name(part))
+    for name, signature in exports.items():
+        cc.export(name, signature)(getattr(kernels, name).py_func)
+    compiler_log = logging.getLogger("compilers.C.base")  # pycc logs each compiler command line at INFO
+    level = compiler_log.level
+    with tempfile.TemporaryDirectory(dir=target) as tmp:
+        cc.output_dir = tmp
+        compiler_log.setLevel(logging.WARNING)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                cc.compile()
+        finally:
+            compiler_log.setLevel(level)
+        final = target / (_module_name(part) + _SUFFIX)
+        (Path(tmp) / final.name).replace(final)
+        sidecar = Path(tmp) / "signatures.json"
+        sidecar.write_text(json.dumps({name: str(sig) for name, sig in exports.items()}, indent=1), encoding="utf-8")
+        sidecar.replace(_sidecar(part, "json"))  # last: extension_path needs both
+    return final
