@@ -40,11 +40,11 @@ def test_the_plant_part_is_built_with_the_signatures_its_warm_up_gives_the_jit()
     assert set(built) == set(aot.PARTS["usv-plant"][1])
     probe = textwrap.dedent("""
         import json
-        from uvpilot.kernels import usv_plant, warm
+        from uvpilot.kernels import aot, usv_plant, warm
         warm.warm_plant_kernels()
         print(json.dumps({n: [str(usv_plant.__dict__[n].overloads[s].signature)
                               for s in usv_plant.__dict__[n].signatures]
-                          for n in ("plant_step", "lpv_plant_step", "nav_values", "lpv_sync", "mass_at")}))
+                          for n in aot.PARTS["usv-plant"][1]}))
     """)
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stderr[-2000:]

@@ -35,7 +35,7 @@ import warnings
 from pathlib import Path
 from types import ModuleType
 
-from uvpilot.kernels.cache import kernel_cache_dir
+from uvpilot.kernels.cache import AOT_DIR, kernel_cache_dir
 
 __all__ = ["PARTS", "build", "extension_path", "load", "settled", "signatures"]
 
@@ -58,7 +58,7 @@ def _module_name(part: str) -> str:
 
 
 def _directory() -> Path:
-    return kernel_cache_dir() / "aot"
+    return kernel_cache_dir() / AOT_DIR
 
 
 def _sidecar(part: str, what: str) -> Path:

@@ -27,7 +27,7 @@ import re
 import shutil
 from pathlib import Path
 
-__all__ = ["IDLE_DAYS", "kernel_cache_dir", "kernel_sources_digest", "remove_idle_kernel_dirs",
+__all__ = ["AOT_DIR", "IDLE_DAYS", "kernel_cache_dir", "kernel_sources_digest", "remove_idle_kernel_dirs",
            "use_user_cache_dir"]
 
 #: a kernel cache directory of another version unused for this long is removed
@@ -40,7 +40,7 @@ _CACHE_FILE = re.compile(r".+\.nb[ic](\..*)?|warmed-.+")
 _OLD_LAYOUT_DIR = re.compile(r"kernels_[0-9a-f]{40}")
 #: the kernels built ahead of time (:mod:`uvpilot.kernels.aot`): the directory and what it holds (the
 #: extensions, their signatures or a failed build's reason, the build locks)
-_AOT_DIR = "aot"
+AOT_DIR = "aot"
 _AOT_FILE = re.compile(r"uvpilot_aot_\w+\..+\.so|[a-z0-9-]+\..+\.(json|failed)|\.[a-z0-9-]+\.lock")
 
 
@@ -116,7 +116,7 @@ def _cache_entries(d: Path) -> list[Path] | None:
             if inner is None:
                 return None
             entries += inner
-        elif p.is_dir() and p.name == _AOT_DIR:
+        elif p.is_dir() and p.name == AOT_DIR:
             built = list(p.iterdir())
             if not all(f.is_file() and _AOT_FILE.fullmatch(f.name) for f in built):
                 return None

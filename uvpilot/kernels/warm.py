@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uvpilot.kernels import aot
 from uvpilot.kernels.cache import IDLE_DAYS, kernel_cache_dir, kernel_sources_digest, remove_idle_kernel_dirs
 
 __all__ = ["AHEAD_OF_TIME", "PART_NAMES", "warm_kernels", "warm_part", "part_cached", "warm_gnc_kernels",
@@ -60,8 +61,6 @@ def part_cached(part: str) -> bool:
     numba itself still checks each function when it loads it; this is the quick look a caller needs to
     announce a compile."""
     if part in AHEAD_OF_TIME:
-        from uvpilot.kernels import aot
-
         if not aot.settled(AHEAD_OF_TIME[part]):
             return False
     return _mark(part).is_file()
@@ -84,8 +83,6 @@ def warm_part(part: str) -> None:
     new_directory = not mark.parent.is_dir() or not any(mark.parent.glob("warmed-*"))
     _PARTS[part]()
     if part in AHEAD_OF_TIME:  # from the signatures just warmed, once per version of the sources
-        from uvpilot.kernels import aot
-
         aot.build(AHEAD_OF_TIME[part])
     try:
         mark.parent.mkdir(parents=True, exist_ok=True)
