@@ -13,6 +13,7 @@ import subprocess
 import shutil
 import sys
 import tempfile
+import threading
 from pathlib import Path
 from types import ModuleType
 from typing import Iterator
@@ -256,10 +257,18 @@ def _no_process_outlives_its_test() -> Iterator[None]:
     """
     import psutil
 
-    me = psutil.Process()
-    before = {p.pid for p in me.children(recursive=True)}
+    before = set(_descendant_pids())
     yield
-    left = [p for p in me.children(recursive=True) if p.pid not in before and not _multiprocessing_helper(p)]
+    left = []
+    for pid in _descendant_pids():
+        if pid in before:
+            continue
+        try:
+            p = psutil.Process(pid)
+        except psutil.NoSuchProcess:
+            continue
+        if not _multiprocessing_helper(p):
+            left.append(p)
     for p in left:
         try:
             p.terminate()
@@ -271,6 +280,36 @@ def _no_process_outlives_its_test() -> Iterator[None]:
             p.kill()
         except psutil.NoSuchProcess:
             pass
+
+
+def _descendant_pids() -> list[int]:
+    """The pids of this process's living descendants.
+
+    Read from the kernel's list of each thread's children (``/proc/PID/task/TID/children``): only
+    the descendants' own files, where psutil's ``children(recursive=True)`` reads every process of
+    the machine, which twice for each of the suite's tests cost some 11 CPU-s a run. psutil's walk
+    where the kernel keeps no such lists.
+    """
+    if not Path(f"/proc/{os.getpid()}/task/{threading.get_native_id()}/children").exists():
+        import psutil
+
+        return [p.pid for p in psutil.Process().children(recursive=True)]
+    found: list[int] = []
+    todo = [os.getpid()]
+    while todo:
+        pid = todo.pop()
+        try:
+            tasks = os.listdir(f"/proc/{pid}/task")
+        except OSError:  # it ended while we walked
+            continue
+        for tid in tasks:
+            try:
+                kids = [int(k) for k in Path(f"/proc/{pid}/task/{tid}/children").read_text().split()]
+            except OSError:
+                continue
+            found.extend(kids)
+            todo.extend(kids)
+    return found
 
 
 def _multiprocessing_helper(p) -> bool:  # type: ignore[no-untyped-def]
