@@ -619,9 +619,11 @@ def _solve(problem: Any, solver: str | None) -> str:
 
 
 def _installed_solvers() -> tuple[str, ...]:
-    import cvxpy as cp
+    """The solvers cvxpy found when it was imported (its own list, made once; ``cp.installed_solvers()``
+    asks every solver's package again, 1.3 ms on each of the calls, one a solve)."""
+    from cvxpy.reductions.solvers.defines import INSTALLED_SOLVERS
 
-    return tuple(cp.installed_solvers())
+    return tuple(INSTALLED_SOLVERS)
 
 
 def _solve_with(cp: Any, problem: Any, name: str) -> None:
