@@ -6,18 +6,12 @@ import math
 
 import numpy as np
 
-from uvpilot.guidance.params import LookaheadParams
 from uvpilot.kernels.jit import njit
+# the layout (lookahead_layout.py), read as lookahead's by these kernels and by their callers
+from uvpilot.kernels.lookahead_layout import (  # noqa: F401
+    lookahead_params, L_DELTA, L_K_E1, L_K_E2, L_MAX, L_MIN, L_TIME_VARYING)
 
 __all__ = ["lookahead_params", "lookahead"]
-
-# parameters: time_varying (0/1), delta_m, min_m, max_m, k_e1, k_e2
-L_TIME_VARYING, L_DELTA, L_MIN, L_MAX, L_K_E1, L_K_E2 = range(6)
-
-
-def lookahead_params(params: LookaheadParams) -> np.ndarray:
-    return np.array([1.0 if params.time_varying else 0.0, params.delta_m, params.min_m, params.max_m,
-                     params.k_e1, params.k_e2], dtype=np.float64)
 
 
 @njit(cache=True)

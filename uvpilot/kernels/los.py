@@ -12,34 +12,15 @@ import math
 
 import numpy as np
 
-from uvpilot.guidance.params import GuidanceParams
 from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min, wrap_pi
+# the layout (los_layout.py), read as los's by these kernels and by their callers
+from uvpilot.kernels.los_layout import (  # noqa: F401
+    law_params, law_state, ALOS, D_ALPHA, D_BETA_HAT, D_EPS_HAT, D_EPS_TILDE, D_INTEGRAL_OFFSET, D_OMEGA,
+    D_PROJECTED, D_PSI_REL, D_Y_INT, ILOS, LAW_CODES, LOS, N_DIAG, N_PARAMS, N_STATE, P_BETA_MAX, P_BETA_MIN,
+    P_KAPPA, P_K_O, P_SIGMA, S_BETA_HAT, S_EPS_HAT, S_EPS_HAT_SET, S_Y_INT)
 
 __all__ = ["LOS", "ILOS", "ALOS", "LAW_CODES", "law_params", "law_state", "law_reset", "law_shift_path", "law_step"]
-
-LOS, ILOS, ALOS = 0, 1, 2
-LAW_CODES = {"los": LOS, "ilos": ILOS, "alos": ALOS}
-
-# law parameters
-P_SIGMA, P_K_O, P_KAPPA, P_BETA_MIN, P_BETA_MAX = range(5)
-N_PARAMS = 5
-# law state
-S_Y_INT, S_EPS_HAT, S_EPS_HAT_SET, S_BETA_HAT = range(4)
-N_STATE = 4
-# diagnostics
-D_PSI_REL, D_Y_INT, D_INTEGRAL_OFFSET, D_BETA_HAT, D_EPS_HAT, D_EPS_TILDE, D_ALPHA, D_OMEGA, D_PROJECTED = range(9)
-N_DIAG = 9
-
-
-def law_params(params: GuidanceParams) -> np.ndarray:
-    """The numbers every law reads (the ones of the laws not flown are there too, unused)."""
-    a = params.alos
-    return np.array([params.ilos.sigma, a.k_o, a.kappa, a.beta_min_rad, a.beta_max_rad], dtype=np.float64)
-
-
-def law_state() -> np.ndarray:
-    return np.zeros(N_STATE)
 
 
 @njit(cache=True)

@@ -6,22 +6,13 @@ import math
 
 import numpy as np
 
-from uvpilot.guidance.params import SwitchingParams
 from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_hypot, py_max, py_min
+# the layout (switching_layout.py), read as switching's by these kernels and by their callers
+from uvpilot.kernels.switching_layout import (  # noqa: F401
+    switching_params, ALONG_TRACK, CIRCLE, W_ACCEPTANCE_RADIUS, W_KIND, W_SWITCH_DISTANCE, _CODES, _TINY_M)
 
 __all__ = ["ALONG_TRACK", "CIRCLE", "switching_params", "along_track_distance", "should_switch"]
-
-ALONG_TRACK, CIRCLE = 0, 1
-_CODES = {"along_track": ALONG_TRACK, "circle": CIRCLE}
-# parameters: kind, switch_distance_m, acceptance_radius_m
-W_KIND, W_SWITCH_DISTANCE, W_ACCEPTANCE_RADIUS = range(3)
-
-_TINY_M = 1e-9
-
-
-def switching_params(params: SwitchingParams) -> np.ndarray:
-    return np.array([_CODES[params.kind], params.switch_distance_m, params.acceptance_radius_m], dtype=np.float64)
 
 
 @njit(cache=True)
