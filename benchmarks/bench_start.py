@@ -6,8 +6,10 @@ in a fresh interpreter per repetition (``--reps``, medians printed): the imports
 context: configuration, pipeline, designs from their cache; a SITL's plant), and within the build
 numba's part: its import and its first cached-kernel load (numba's own one-time set-up) against
 the kernels themselves. Whether the role imported numba at all is printed beside it: only the
-roles that step numba's compiled kernels should (every vehicle kind's, on its default engine, but a USV
-SITL once its plant's kernels are built ahead of time: :mod:`uvpilot.kernels.aot`).
+roles that step numba's compiled kernels should (every vehicle kind's, on its default engine, but the USV
+daemon's and SITL's once their kernels are built ahead of time: :mod:`uvpilot.kernels.aot`). Those two are also
+timed on numba's kernels (``numba's``: the child loads no extension), as where they cannot be built and as
+before they were, in the same run.
 
 The kernel cache is the user's (``uvpilot.kernels.cache``); a cold one compiles on the first
 repetition, which is reported and left out of the medians. Printed, never asserted.
@@ -26,15 +28,18 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: role -> (what is built, the shipped file it is built from, whether it steps compiled kernels)
+#: role -> (what is built, the shipped file it is built from, whether it steps compiled kernels, the part of
+#: them built ahead of time (uvpilot.kernels.aot.PARTS) or None, whether the child loads that part or numba's)
 ROLES = {
-    "usv daemon": ("daemon", "config/usv-sitl.yaml", True),
-    "usv sitl": ("plant", "missions/lake-survey.yaml", True),
-    "quadrotor daemon": ("daemon", "config/quad-sitl.yaml", True),
-    "quadrotor sitl": ("plant", "missions/quad-example.yaml", True),
-    "fixed-wing daemon": ("daemon", "config/fixedwing-sitl.yaml", True),
-    "fixed-wing sitl": ("plant", "missions/fixedwing-square.yaml", True),
-    "ground-station tool": ("gcs", "", False),
+    "usv daemon": ("daemon", "config/usv-sitl.yaml", True, "usv-gnc", True),
+    "usv daemon, numba's": ("daemon", "config/usv-sitl.yaml", True, "usv-gnc", False),
+    "usv sitl": ("plant", "missions/lake-survey.yaml", True, "usv-plant", True),
+    "usv sitl, numba's": ("plant", "missions/lake-survey.yaml", True, "usv-plant", False),
+    "quadrotor daemon": ("daemon", "config/quad-sitl.yaml", True, None, False),
+    "quadrotor sitl": ("plant", "missions/quad-example.yaml", True, None, False),
+    "fixed-wing daemon": ("daemon", "config/fixedwing-sitl.yaml", True, None, False),
+    "fixed-wing sitl": ("plant", "missions/fixedwing-square.yaml", True, None, False),
+    "ground-station tool": ("gcs", "", False, None, False),
 }
 
 # Run in the child: each phase timed with perf_counter. A compiled role imports numba first (its build would,
@@ -43,8 +48,11 @@ ROLES = {
 _CHILD = r"""
 import json, sys, time
 t0 = time.perf_counter()
-what, path, compiled = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
+what, path, compiled, jit = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.argv[4] == "1"
 import uvpilot.cli  # noqa: F401
+if jit:  # numba's kernels even where they are built ahead of time
+    import uvpilot.kernels.aot
+    uvpilot.kernels.aot.load = lambda part: None
 if what == "daemon":
     from uvpilot.loading.formation_member import load_vehicle_config
     from uvpilot.service.daemon import Daemon, VehicleContext
@@ -84,9 +92,9 @@ print(json.dumps({"import_s": t_import - t0, "build_s": t_build - t_import, "num
 """
 
 
-def _one(what: str, path: str, compiled: bool) -> dict[str, float | bool]:
-    r = subprocess.run([sys.executable, "-c", _CHILD, what, str(ROOT / path) if path else "", "1" if compiled else "0"],
-                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+def _one(what: str, path: str, compiled: bool, jit: bool) -> dict[str, float | bool]:
+    r = subprocess.run([sys.executable, "-c", _CHILD, what, str(ROOT / path) if path else "", "1" if compiled else "0",
+                        "1" if jit else "0"], capture_output=True, text=True, cwd=ROOT, timeout=600)
     if r.returncode != 0:
         raise RuntimeError(r.stderr[-2000:])
     return json.loads(r.stdout.splitlines()[-1])
@@ -104,10 +112,14 @@ def main() -> None:
           f"{'kernels':>8s} {'total':>8s}  (seconds, medians of {args.reps})")
     from uvpilot.kernels import aot
 
-    for role, (what, path, compiled) in ROLES.items():
-        if role == "usv sitl" and aot.extension_path("usv-plant") is not None:
-            compiled = False  # its plant steps the kernels built ahead of time: numba is not imported
-        runs = [_one(what, path, compiled) for _ in range(args.reps + 1)][1:]  # the first warms the OS file cache
+    for role, (what, path, compiled, part, built) in ROLES.items():
+        if part is not None and built:
+            if aot.extension_path(part) is None:
+                print(f"{role:20s} not built ahead of time here")
+                continue
+            compiled = False  # it steps the kernels built ahead of time: numba is not imported
+        jit = part is not None and not built
+        runs = [_one(what, path, compiled, jit) for _ in range(args.reps + 1)][1:]  # the first warms the file cache
         med = {k: statistics.median(float(r[k]) for r in runs) for k in
                ("import_s", "build_s", "numba_import_s", "first_load_s", "other_loads_s")}
         print(f"{role:20s} {'yes' if runs[0]['numba'] else 'no':>5s} {med['import_s']:8.3f} {med['build_s']:8.3f} "

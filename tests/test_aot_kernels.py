@@ -37,14 +37,14 @@ MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 def test_the_plant_part_is_built_with_the_signatures_its_warm_up_gives_the_jit() -> None:
     built = aot.signatures("usv-plant")
     assert built is not None, "the session's warm-up did not build the plant's kernels ahead of time"
-    assert set(built) == set(aot.PARTS["usv-plant"][1])
+    assert set(built) == set(aot.exported_names("usv-plant"))
     probe = textwrap.dedent("""
         import json
-        from uvpilot.kernels import aot, usv_plant, warm
+        from uvpilot.kernels import aot, warm
         warm.warm_plant_kernels()
-        print(json.dumps({n: [str(usv_plant.__dict__[n].overloads[s].signature)
-                              for s in usv_plant.__dict__[n].signatures]
-                          for n in aot.PARTS["usv-plant"][1]}))
+        k = aot.jit_kernels("usv-plant")
+        print(json.dumps({n: [str(getattr(k, n).overloads[s].signature) for s in getattr(k, n).signatures]
+                          for n in aot.exported_names("usv-plant")}))
     """)
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stderr[-2000:]

@@ -1,5 +1,5 @@
-"""What a process loads before its loop (issue 12, section 4): a daemon's compiled pipeline only the GNC step
-kernels, a USV SITL's compiled plant none of numba's (it steps the plant's kernels built ahead of time,
+"""What a process loads before its loop (issue 12, section 4): a USV daemon's compiled pipeline and a USV SITL's
+compiled plant none of numba's (they step the GNC and the plant kernels built ahead of time,
 :mod:`uvpilot.kernels.aot`, without importing numba), ``uvpilot sim`` the whole-run kernel where it flies;
 and a process that steps no compiled kernels (a ground-station tool) does not import numba at all (about
 0.2 s of import and 0.5 s of first load that it would never use); every vehicle kind's daemon and SITL
@@ -53,13 +53,12 @@ def _loaded(role: str, mission: str) -> dict[str, int]:
 
 
 @pytest.mark.parametrize(("role", "wanted"), [
-    # a daemon steps the GNC kernels, never the plant or a whole run
-    ("pipeline", {"gnc_step", "gnc_step_packed", "law_reset"}),
+    # a daemon steps the GNC kernels, on their build ahead of time (the session built them): numba's none
+    ("pipeline", set()),
     # a SITL steps the plant, on its kernels built ahead of time (the session built them): numba's none
     ("plant", set()),
-    # uvpilot sim: the whole-run kernel too (and the pipeline's step kernels: it is built first; the plant
-    # built before the run steps the built kernels)
-    ("sim", {"gnc_step", "gnc_step_packed", "law_reset", "fly"}),
+    # uvpilot sim: the whole-run kernel (the pipeline and the plant built before the run step the built kernels)
+    ("sim", {"fly"}),
 ])
 def test_a_process_loads_the_kernels_it_steps_and_no_others(role: str, wanted: set[str]) -> None:
     loaded = _loaded(role, "missions/thesis/alos-scenario1.yaml")
@@ -103,7 +102,7 @@ _NUMBA_PROBE = textwrap.dedent("""
     ("plant", "missions/fixedwing-square.yaml", True),
     ("tools", "missions/lake-survey.yaml", False),  # a USV mission read by a ground-station tool
     ("tools", "missions/quad-example.yaml", False),
-    ("daemon", "config/usv-sitl.yaml", True),
+    ("daemon", "config/usv-sitl.yaml", False),  # the GNC kernels built ahead of time (uvpilot.kernels.aot)
     ("plant", "missions/lake-survey.yaml", False),  # the USV plant's kernels built ahead of time (uvpilot.kernels.aot)
 ])
 def test_only_a_process_that_steps_compiled_kernels_imports_numba(what: str, path: str, numba: bool) -> None:
@@ -139,7 +138,7 @@ _PART_THEN_FLY = textwrap.dedent("""
     from uvpilot.loading.missions import load_mission
     from uvpilot.models.signals import ActuatorCommand
     from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline
-    from uvpilot.kernels import usv_plant
+    from uvpilot.kernels import aot, usv_plant
     from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
     from uvpilot.vehicles.usv.kernel_warmup import warm_announced
     from uvpilot.vehicles.usv.pipeline import GncParams
@@ -151,8 +150,11 @@ _PART_THEN_FLY = textwrap.dedent("""
     for name in sys.argv[2:]:
         mission = load_mission(Path(name))
         vessel = load_vessel(mission.vessel)
-        if role == "pipeline":  # the daemon's half: its pipeline warms; the plant here is the reference
-            pipe = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control))
+        if role == "pipeline":  # the daemon's half where its kernels are not built ahead of time: the warm-up,
+            # then numba's; the plant here is the reference
+            warm_announced(logging.getLogger(), "gnc")
+            pipe = CompiledGncPipeline(GncParams(vessel=vessel, guidance=mission.guidance, control=mission.control),
+                                       kernels=aot.jit_kernels("usv-gnc"))
             plant = SimulatedUsv(vessel, mission.sim)
         else:  # the SITL's half where its kernels are not built ahead of time: the warm-up, then numba's
             warm_announced(logging.getLogger(), "plant")
@@ -174,10 +176,14 @@ _PART_THEN_FLY = textwrap.dedent("""
 def test_what_a_part_warms_is_all_its_loop_steps(role: str) -> None:
     # the narrower warm-up must still leave nothing to compile or load in the loop: in a fresh process, build
     # only the daemon's (or the SITL's) half, which warms its part, then step it 500 times on a straight-line
-    # and a Hermite mission (and the daemon's on a Serret-Frenet law's); no kernel may gain a signature there.
-    # The plant's: the very signatures its kernels are built ahead of time with (tests/test_aot_kernels.py)
+    # and a Hermite mission and on one of each other law (the 3.2, adaptive-ftc, 4.4 on the LPV model); no
+    # kernel may gain a signature there.
+    # Each half's: the very signatures its kernels are built ahead of time with (tests/test_aot_kernels.py,
+    # tests/test_aot_gnc_kernels.py)
     missions = [str(ROOT / "missions/lake-survey.yaml"), str(ROOT / "missions/thesis/alos-scenario1.yaml")]
     missions.append(str(ROOT / "missions/thesis/sf-scenario1.yaml"))  # a 3.2 law, and a sway disturbance
+    missions.append(str(ROOT / "missions/thesis/aftc-scenario1.yaml"))  # adaptive-ftc
+    missions.append(str(ROOT / "missions/thesis/lpv-scenario1.yaml"))  # a 4.4 law on the LPV model
     r = subprocess.run([sys.executable, "-c", _PART_THEN_FLY, role, *missions], capture_output=True, text=True,
                        timeout=600, cwd=ROOT)
     assert r.returncode == 0, r.stderr[-2000:]

@@ -5,8 +5,9 @@ numba's import and its first cached-kernel load, 0.5-0.8 CPU-s (``benchmarks/ben
 the SITL's whole plant build otherwise takes. An extension built from the same kernels imports in
 milliseconds and without numba.
 
-:data:`PARTS` names what is exported: a kernel module and the entry kernels of one caller that owns
-every array it passes (:class:`uvpilot.vehicles.usv.compiled_plant.CompiledUsv`). Each is exported
+:data:`PARTS` names what is exported: the entry kernels (by module) of one caller that owns every array
+it passes (:class:`uvpilot.vehicles.usv.compiled_plant.CompiledUsv`, the daemon's
+:class:`uvpilot.vehicles.usv.compiled_pipeline.CompiledGncPipeline`). Each is exported
 with the one signature numba's JIT gave it in this process's warm-up (:mod:`uvpilot.kernels.warm`), so
 with the caller's own types: an export does not check its arguments' types (a wrong dtype or layout
 would be read as the signature's), which is why only such callers step them, and why
@@ -15,7 +16,8 @@ extension's runs to be the JIT's to the bit.
 
 :func:`build` writes ``DIR/aot/uvpilot_aot_<part><suffix>`` and ``<part><tag>.json`` (the signatures) into
 :func:`uvpilot.kernels.cache.kernel_cache_dir` (one per version of the kernels' sources), built aside and
-moved in whole, one process at a time; :func:`load` imports it, or returns None when it was not built.
+moved in whole, one process at a time; :func:`load` imports it, or returns None when it was not built;
+:func:`jit_kernels` gives the same names as numba's dispatchers, for the caller to step instead.
 Where it cannot be built (no C compiler, a numba without ``pycc``) the JIT flies on, the log says why,
 and ``<part><tag>.failed`` (the reason) keeps later processes of this version from trying again
 (:func:`settled`).
@@ -33,17 +35,24 @@ import sys
 import tempfile
 import warnings
 from pathlib import Path
-from types import ModuleType
+from types import ModuleType, SimpleNamespace
 
 from uvpilot.kernels.cache import AOT_DIR, kernel_cache_dir
 
-__all__ = ["PARTS", "build", "extension_path", "load", "settled", "signatures"]
+__all__ = ["PARTS", "build", "exported_names", "extension_path", "jit_kernels", "load", "settled", "signatures"]
 
 log = logging.getLogger(__name__)
 
-#: part -> (the kernel module, the kernels exported from it)
-PARTS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "usv-plant": ("uvpilot.kernels.usv_plant", ("plant_step", "lpv_plant_step", "nav_values", "lpv_sync", "mass_at")),
+#: part -> ((a kernel module, the kernels exported from it), ...); a name is exported once per part
+PARTS: dict[str, tuple[tuple[str, tuple[str, ...]], ...]] = {
+    "usv-plant": (("uvpilot.kernels.usv_plant", ("plant_step", "lpv_plant_step", "nav_values", "lpv_sync",
+                                                 "mass_at")),),
+    "usv-gnc": (("uvpilot.kernels.gnc", ("gnc_step_packed", "aftc_gnc_step", "lpv_gnc_step", "sf_gnc_step")),
+                ("uvpilot.kernels.los", ("law_reset",)),
+                ("uvpilot.kernels.control", ("control_reset",)),
+                ("uvpilot.kernels.adaptive_ftc", ("decider_reset",)),
+                ("uvpilot.kernels.lpv_ftc", ("lpv_reset", "report_reset")),
+                ("uvpilot.kernels.sf_control", ("sf_reset",))),
 }
 
 
@@ -90,6 +99,20 @@ def signatures(part: str) -> dict[str, str] | None:
     return dict(json.loads(_sidecar(part, "json").read_text(encoding="utf-8")))
 
 
+def exported_names(part: str) -> tuple[str, ...]:
+    """Every kernel ``part`` exports, in :data:`PARTS`' order."""
+    _check(part)
+    return tuple(name for _, names in PARTS[part] for name in names)
+
+
+def jit_kernels(part: str) -> SimpleNamespace:
+    """``part``'s exported kernels as numba's dispatchers (importing their modules, so numba), under the
+    names the extension gives them: what a caller steps where the extension is not built."""
+    _check(part)
+    return SimpleNamespace(**{name: getattr(importlib.import_module(module), name)
+                              for module, names in PARTS[part] for name in names})
+
+
 def load(part: str) -> ModuleType | None:
     """``part``'s extension, imported (numba is not), or None when it was not built or does not load."""
     name = _module_name(part)
@@ -125,14 +148,13 @@ def build(part: str) -> Path | None:
     _check(part)
     if settled(part):
         return extension_path(part)
-    module_name, names = PARTS[part]
-    kernels = importlib.import_module(module_name)
+    kernels = jit_kernels(part)
     exports = {}
-    for name in names:
+    for name in exported_names(part):
         dispatcher = getattr(kernels, name)
         if len(dispatcher.signatures) != 1:
-            log.warning("kernel part %s not built ahead of time: %s.%s holds %d signatures, not 1", part,
-                        module_name, name, len(dispatcher.signatures))
+            log.warning("kernel part %s not built ahead of time: %s holds %d signatures, not 1", part, name,
+                        len(dispatcher.signatures))
             return None
         sig = dispatcher.signatures[0]
         exports[name] = dispatcher.overloads[sig].signature
@@ -156,7 +178,22 @@ def build(part: str) -> Path | None:
         return None
 
 
-def _compile(part: str, kernels: ModuleType, exports: dict, target: Path) -> Path:
+def _warnings_and_above(record: logging.LogRecord) -> bool:
+    return record.levelno >= logging.WARNING
+
+
+def _compile(part: str, kernels: SimpleNamespace, exports: dict, target: Path) -> Path:
+    # pycc logs each compiler command line at INFO (its toolchain check too), and sets that logger's level
+    # itself: a filter on it holds
+    compiler_log = logging.getLogger("compilers.C.base")
+    compiler_log.addFilter(_warnings_and_above)
+    try:
+        return _compile_quietly(part, kernels, exports, target)
+    finally:
+        compiler_log.removeFilter(_warnings_and_above)
+
+
+def _compile_quietly(part: str, kernels: SimpleNamespace, exports: dict, target: Path) -> Path:
     from numba.core.errors import NumbaPendingDeprecationWarning
 
     with warnings.catch_warnings():
@@ -165,17 +202,11 @@ def _compile(part: str, kernels: ModuleType, exports: dict, target: Path) -> Pat
     cc = CC(_module_name(part))
     for name, signature in exports.items():
         cc.export(name, signature)(getattr(kernels, name).py_func)
-    compiler_log = logging.getLogger("compilers.C.base")  # pycc logs each compiler command line at INFO
-    level = compiler_log.level
     with tempfile.TemporaryDirectory(dir=target) as tmp:
         cc.output_dir = tmp
-        compiler_log.setLevel(logging.WARNING)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                cc.compile()
-        finally:
-            compiler_log.setLevel(level)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            cc.compile()
         final = target / (_module_name(part) + _SUFFIX)
         (Path(tmp) / final.name).replace(final)
         sidecar = Path(tmp) / "signatures.json"

@@ -31,7 +31,7 @@ from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import py_max, wrap_pi
 # the layout (lpv_ftc_layout.py), read as lpv_ftc's by these kernels and by their callers
 from uvpilot.kernels.lpv_ftc_layout import (  # noqa: F401
-    law_gains, lpv_params, lpv_params_of, lpv_state, DIAG_KEYS, D_EFF_RUDDER, D_EFF_THRUST,
+    law_gains, lpv_params, lpv_params_of, lpv_state, report_arrays, DIAG_KEYS, D_EFF_RUDDER, D_EFF_THRUST,
     D_FALLBACK, D_MASS, D_PSI, D_R, D_RAW_TAU, D_RAW_THETA, D_SAT_RUDDER, D_SAT_THRUST, D_TAU, D_THETA, D_U, LS_EFF,
     LS_ERR, LS_ERR_SET, LS_K, LS_K_SET, LS_LAST_CMD, LS_MASS, LS_ME_H, LS_ME_P, LS_ME_XI, LS_ME_XI_SET, LS_OB_AXF,
     LS_OB_M, LS_OB_N, LS_OB_PHIF, LS_OB_XHAT, LS_OB_XHAT_SET, LS_OB_XI, LS_PSI, LS_PSI_SET, LS_YAW, LS_Z, L_D11,
@@ -318,7 +318,7 @@ def law_step(p: np.ndarray, kv: np.ndarray, box: np.ndarray, ko: np.ndarray, s: 
 
 def report_state() -> tuple[np.ndarray, np.ndarray]:
     """The two deciders' states (thrust, rudder; ``DS_*`` columns) and the report's (``R_*``), reset."""
-    ds, rs = np.zeros((2, 4)), np.zeros(N_REPORT)
+    ds, rs = report_arrays()
     report_reset(ds, rs)
     return ds, rs
 

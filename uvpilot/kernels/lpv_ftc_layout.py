@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["lpv_params", "lpv_params_of", "law_gains", "lpv_state", "DIAG_KEYS"]
+__all__ = ["lpv_params", "lpv_params_of", "law_gains", "lpv_state", "report_arrays", "DIAG_KEYS"]
 
 (L_LIM_TAU, L_LIM_THETA, L_D11, L_SWITCH_RATE, L_K_PER, L_ME_LAMBDA, L_ME_FORGET, L_ME_P0, L_ME_PMAX, L_ME_MASS0,
  L_M11_OFF, L_M33, L_D33_0, L_D33_PER_KG, L_N_THETA, L_MASS_MIN, L_MASS_MAX, L_OB_KF, L_OB_KFF, L_OB_G0, L_OB_G1,
@@ -84,3 +84,9 @@ def law_gains(law) -> tuple[np.ndarray, np.ndarray]:
 
 def lpv_state() -> np.ndarray:
     return np.zeros(N_STATE)
+
+
+def report_arrays() -> tuple[np.ndarray, np.ndarray]:
+    """The two deciders' states (thrust, rudder; ``DS_*`` columns) and the report's (``R_*``), not yet reset
+    (:func:`uvpilot.kernels.lpv_ftc.report_reset`)."""
+    return np.zeros((2, 4)), np.zeros(N_REPORT)

@@ -19,6 +19,11 @@ is compiled. Outputs are
 
 :func:`compiled_pipeline_refusal` says why a configuration cannot be compiled (another control law);
 :func:`make_usv_pipeline` then builds the reference and logs the reason.
+
+The step and reset kernels it calls are :func:`pipeline_kernels`: built ahead of time (:mod:`uvpilot.kernels.aot`,
+part ``usv-gnc``) where they are, so that a daemon imports no numba, else numba's. It reads and fills their
+arrays through the kernels' layout modules (``uvpilot.kernels.*_layout``), which need no numba, and owns every
+array it passes them (C-contiguous float64, the exports' types: tests/test_aot_gnc_kernels.py).
 """
 
 from __future__ import annotations
@@ -35,14 +40,15 @@ from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.switching import along_track_distance
 from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
-from uvpilot.kernels import adaptive_ftc as ka
-from uvpilot.kernels import control as kc
-from uvpilot.kernels import follower as kf
-from uvpilot.kernels import gnc as kg
-from uvpilot.kernels import los as klos
-from uvpilot.kernels import lpv_ftc as kl
-from uvpilot.kernels import sf_control as ksf
-from uvpilot.kernels.path import PackedRoute
+from uvpilot.kernels import adaptive_ftc_layout as ka
+from uvpilot.kernels import aot
+from uvpilot.kernels import control_layout as kc
+from uvpilot.kernels import follower_layout as kf
+from uvpilot.kernels import gnc_layout as kg
+from uvpilot.kernels import los_layout as klos
+from uvpilot.kernels import lpv_ftc_layout as kl
+from uvpilot.kernels import sf_control_layout as ksf
+from uvpilot.kernels.path_layout import PackedRoute
 from uvpilot.control.angles import wrap_pi
 from uvpilot.errors import SynthesisError
 from uvpilot.models.signals import ActuatorCommand, NavState
@@ -81,6 +87,18 @@ def compiled_pipeline_refusal(params: GncParams) -> str | None:
     if params.guidance.path not in ("straight", "hermite"):
         return f"path {params.guidance.path} has no compiled twin"
     return None
+
+
+def pipeline_kernels() -> Any:
+    """What :class:`CompiledGncPipeline` steps: the GNC entry kernels built ahead of time
+    (:mod:`uvpilot.kernels.aot`, part ``usv-gnc``) when they are, else numba's under the same names
+    (:func:`uvpilot.kernels.aot.jit_kernels`), compiled or loaded now (a cold cache is logged; that warm-up
+    also builds them for the processes after this one)."""
+    built = aot.load("usv-gnc")
+    if built is not None:
+        return built
+    warm_announced(log, "gnc")
+    return aot.jit_kernels("usv-gnc")
 
 
 def make_usv_pipeline(params: GncParams, engine: str = "compiled") -> GncPipeline | CompiledGncPipeline:
@@ -199,10 +217,13 @@ class CompiledGncPipeline:
 
     engine = "compiled"
 
-    def __init__(self, params: GncParams) -> None:
+    def __init__(self, params: GncParams, kernels: Any = None) -> None:
         reason = compiled_pipeline_refusal(params)
         if reason is not None:
             raise ValueError(f"no compiled GNC pipeline: {reason}")
+        # the step kernels only (the whole-run kernel loads where fly() needs it): those built ahead of time, or
+        # numba's (loaded now, or compiled with a log line)
+        self._k = pipeline_kernels() if kernels is None else kernels
         self._reference = GncPipeline(params)
         self._heading_law = _HEADING_LAWS[params.control.law]
         self._aftc_p = np.full(ka.N_PARAMS, math.nan)  # packed for a dt at the first step (the reference's cache)
@@ -225,7 +246,6 @@ class CompiledGncPipeline:
         self._pending: tuple[int, ...] = ()
         self._last = ActuatorCommand.neutral()
         self.reference_note: str | None = None  # why the present route flies on the reference, if it does
-        warm_announced(log, "gnc")  # the step kernels only: the whole-run kernel loads where fly() needs it
 
     def _decider(self) -> tuple[np.ndarray, np.ndarray]:
         """The fault report's decider on its one channel (adaptive-ftc's yaw-moment fault); unused otherwise."""
@@ -249,7 +269,7 @@ class CompiledGncPipeline:
         self._lpv_p = kl.lpv_params(tracking, self._reference.params.vessel)
         self._lpv_ko = np.ascontiguousarray(tracking.observer.K_o, dtype=np.float64)
         self._lpv_s = kl.lpv_state()
-        kl.lpv_reset(self._lpv_p, self._lpv_s)
+        self._k.lpv_reset(self._lpv_p, self._lpv_s)
         self._lpv_d = np.zeros(kl.N_DIAG)
         self._load_law_gains()
         report = self._reference.faults
@@ -257,7 +277,8 @@ class CompiledGncPipeline:
         if [c.name for c in channels] != ["THR", "RUD"]:
             raise ValueError(f"the compiled 4.4 pipeline decides on THR and RUD, not {[c.name for c in channels]}")
         self._lpv_det_p = np.array([ka.decider_params(c, report.decider.params) for c in channels])
-        self._lpv_det_s, self._lpv_rep_s = kl.report_state()
+        self._lpv_det_s, self._lpv_rep_s = kl.report_arrays()
+        self._k.report_reset(self._lpv_det_s, self._lpv_rep_s)
         trigger = self._reference.resynthesis
         if trigger is not None:
             self._rs_index = kl.DIAG_KEYS.index(trigger.key)
@@ -274,7 +295,7 @@ class CompiledGncPipeline:
             if names != ["sf_w_hat_yaw", "sf_w_hat_sway"]:
                 raise ValueError(f"the compiled 3.2 pipeline reports sf_w_hat_yaw and sf_w_hat_sway, not {names}")
             self._sf_p = ksf.sf_params(self._reference.controller, None)
-            ksf.sf_reset(self._sf_p, self._sf_s)
+            self._k.sf_reset(self._sf_p, self._sf_s)
 
     def _sf_params(self, dt_s: float) -> np.ndarray:
         """A 3.2 law's numbers for ``dt_s`` (the observer's transition over it; packed again only when dt changes)."""
@@ -292,7 +313,8 @@ class CompiledGncPipeline:
         if self._heading_law == kg.LPV_FTC:
             return (self._lpv_p, self._lpv_kv, self._lpv_box, self._lpv_ko, self._lpv_s, self._lpv_det_p,
                     self._lpv_det_s, self._lpv_rep_s)
-        ds, rs = kl.report_state()
+        ds, rs = kl.report_arrays()
+        self._k.report_reset(ds, rs)
         return (np.zeros(kl.N_PARAMS), np.zeros((1, 2, 5)), np.zeros(0), np.zeros((1, 3, 3)), kl.lpv_state(),
                 np.zeros((2, ka.N_DECIDER_PARAMS)), ds, rs)
 
@@ -330,14 +352,14 @@ class CompiledGncPipeline:
         return self._aftc_p
 
     def _reset_law(self) -> None:
-        kc.control_reset(self._ctrl_s)
+        self._k.control_reset(self._ctrl_s)
         if self._heading_law == kg.LPV_FTC:
-            kl.lpv_reset(self._lpv_p, self._lpv_s)
+            self._k.lpv_reset(self._lpv_p, self._lpv_s)
         if self._heading_law == kg.ADAPTIVE_FTC:
             self._aftc_s[:] = 0.0
             self._aftc_s[ka.S_F_HAT] = self._reference.controller.heading.estimator.estimate[0]
         if self._heading_law == kg.SF_CONTROL:
-            ksf.sf_reset(self._sf_p, self._sf_s)
+            self._k.sf_reset(self._sf_p, self._sf_s)
 
     def _pack_params(self) -> None:
         p = self._reference.params
@@ -441,12 +463,12 @@ class CompiledGncPipeline:
         self._pending = layout.pending
         self._pipe_s[:] = math.nan
         kf.start_route(self._fol_s, layout.start_station)
-        klos.law_reset(self._law_p, self._law_s)
+        self._k.law_reset(self._law_p, self._law_s)
         self._reset_law()
         self._sf_estimates = (math.nan, math.nan)  # FaultReport.reset
-        ka.decider_reset(self._det_s)
+        self._k.decider_reset(self._det_s)
         if self._heading_law == kg.LPV_FTC:
-            kl.report_reset(self._lpv_det_s, self._lpv_rep_s)
+            self._k.report_reset(self._lpv_det_s, self._lpv_rep_s)
 
     def batch_refusal(self) -> str | None:
         """Why this pipeline cannot fly in a world's batch (:mod:`uvpilot.vehicles.usv.fleet_batch`, whose GNC
@@ -559,36 +581,36 @@ class CompiledGncPipeline:
         o = self._out
         sf: list[float] | None = None
         if self._heading_law == kg.ADAPTIVE_FTC:
-            status = kg.aftc_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
-                                      r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
-                                      self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
-                                      self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s,
-                                      self._ctrl_s, self._aftc_params(dt_s), self._aftc_s, self._aftc_d, self._det_p,
-                                      self._det_s, nav.t_s, dt_s, nav.north_m, nav.east_m, nav.vn_mps, nav.ve_mps,
-                                      nav.yaw_rad, nav.yaw_rate_rad_s, o, self._reached)
+            status = self._k.aftc_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                                           r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
+                                           self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
+                                           self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s,
+                                           self._ctrl_s, self._aftc_params(dt_s), self._aftc_s, self._aftc_d,
+                                           self._det_p, self._det_s, nav.t_s, dt_s, nav.north_m, nav.east_m,
+                                           nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o, self._reached)
             aftc = None if status == kf.COASTING else self._aftc_d.tolist()
             lpv = None
         elif self._heading_law == kg.LPV_FTC:
-            status = kg.lpv_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
-                                     r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
-                                     self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
-                                     self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s,
-                                     self._lpv_p, self._lpv_kv, self._lpv_box, self._lpv_ko, self._lpv_s, self._lpv_d,
-                                     self._lpv_det_p, self._lpv_det_s, self._lpv_rep_s, nav.t_s, dt_s, nav.north_m,
-                                     nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o,
-                                     self._reached)
+            status = self._k.lpv_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                                          r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
+                                          self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
+                                          self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s,
+                                          self._lpv_p, self._lpv_kv, self._lpv_box, self._lpv_ko, self._lpv_s,
+                                          self._lpv_d, self._lpv_det_p, self._lpv_det_s, self._lpv_rep_s, nav.t_s,
+                                          dt_s, nav.north_m, nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad,
+                                          nav.yaw_rate_rad_s, o, self._reached)
             aftc = None
             lpv = None if status == kf.COASTING or status == kf.FINISHED else self._lpv_d.tolist()
             if lpv is not None and self._reference.resynthesis is not None:
                 self._note_resynthesis(dt_s, nav.t_s, lpv[self._rs_index])
         elif self._heading_law == kg.SF_CONTROL:
-            status = kg.sf_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
-                                    r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
-                                    self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
-                                    self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s, self._ctrl_s,
-                                    self._sf_params(dt_s), self._sf_s, self._sf_d, nav.t_s, dt_s, nav.north_m,
-                                    nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o,
-                                    self._reached)
+            status = self._k.sf_gnc_step(r.kind, r.pts, r.chords, r.lengths, r.coef, r.radius, r.target_of_piece,
+                                         r.speed_of_piece, r.need, r.sradius, r.last_index, r.station_speed,
+                                         self._station_p, self._law, self._law_p, self._look_p, self._switch_p,
+                                         self._min_speed, self._ctrl_p, self._pipe_s, self._fol_s, self._law_s,
+                                         self._ctrl_s, self._sf_params(dt_s), self._sf_s, self._sf_d, nav.t_s, dt_s,
+                                         nav.north_m, nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad,
+                                         nav.yaw_rate_rad_s, o, self._reached)
             aftc = lpv = None
             if status != kf.COASTING and status != kf.FINISHED:
                 if self._sf_d[ksf.D_DIVERGED] != 0.0:
@@ -598,9 +620,9 @@ class CompiledGncPipeline:
                 self._sf_estimates = (sf[ksf.D_W_YAW], sf[ksf.D_W_SWAY])
         else:
             ints, floats = self._call or self._packed_call(r)
-            status = kg.gnc_step_packed(ints, floats, self._states, self._state_starts, nav.t_s, dt_s, nav.north_m,
-                                        nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o,
-                                        self._reached)
+            status = self._k.gnc_step_packed(ints, floats, self._states, self._state_starts, nav.t_s, dt_s, nav.north_m,
+                                             nav.east_m, nav.vn_mps, nav.ve_mps, nav.yaw_rad, nav.yaw_rate_rad_s, o,
+                                             self._reached)
             aftc = lpv = None
         values = o.tolist()
         reached = self._pending
