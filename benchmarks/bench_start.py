@@ -9,7 +9,7 @@ the kernels themselves. Whether the role imported numba at all is printed beside
 roles that step numba's compiled kernels should (every vehicle kind's, on its default engine, but the USV
 daemon's and SITL's once their kernels are built ahead of time: :mod:`uvpilot.kernels.aot`). Those two are also
 timed on numba's kernels (``numba's``: the child loads no extension), as where they cannot be built and as
-before they were, in the same run.
+before they were, in the same run. The last column is the process's peak resident memory by then (Linux's VmHWM).
 
 The kernel cache is the user's (``uvpilot.kernels.cache``); a cold one compiles on the first
 repetition, which is reported and left out of the medians. Printed, never asserted.
@@ -86,7 +86,10 @@ elif what == "plant":
     m = load_mission(path)
     m.kind.plant(m.kind.load_params(m.kind.params_name(m)), m.sim)
 t_build = time.perf_counter()
+# VmHWM: this process image's own peak (getrusage's maxrss keeps the parent's from before the exec)
+hwm_kb = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM:"))
 print(json.dumps({"import_s": t_import - t0, "build_s": t_build - t_import, "numba": "numba" in sys.modules,
+                  "peak_mb": hwm_kb / 1024.0,
                   "numba_import_s": numba_import_s, "first_load_s": loads[0] if loads else 0.0,
                   "other_loads_s": sum(loads[1:]), "n_kernels": len(loads)}))
 """
@@ -109,7 +112,7 @@ def main() -> None:
     if not kernels_cached():
         print("the kernel cache is cold: the first USV repetition compiles (left out of the medians)")
     print(f"{'role':20s} {'numba':>5s} {'import':>8s} {'build':>8s} {'numba imp':>9s} {'1st load':>8s} "
-          f"{'kernels':>8s} {'total':>8s}  (seconds, medians of {args.reps})")
+          f"{'kernels':>8s} {'total':>8s} {'peak MB':>8s}  (seconds and peak resident memory, medians of {args.reps})")
     from uvpilot.kernels import aot
 
     for role, (what, path, compiled, part, built) in ROLES.items():
@@ -121,10 +124,10 @@ def main() -> None:
         jit = part is not None and not built
         runs = [_one(what, path, compiled, jit) for _ in range(args.reps + 1)][1:]  # the first warms the file cache
         med = {k: statistics.median(float(r[k]) for r in runs) for k in
-               ("import_s", "build_s", "numba_import_s", "first_load_s", "other_loads_s")}
+               ("import_s", "build_s", "numba_import_s", "first_load_s", "other_loads_s", "peak_mb")}
         print(f"{role:20s} {'yes' if runs[0]['numba'] else 'no':>5s} {med['import_s']:8.3f} {med['build_s']:8.3f} "
               f"{med['numba_import_s']:9.3f} {med['first_load_s']:8.3f} {med['other_loads_s']:8.3f} "
-              f"{med['import_s'] + med['build_s']:8.3f}")
+              f"{med['import_s'] + med['build_s']:8.3f} {med['peak_mb']:8.0f}")
 
 
 if __name__ == "__main__":
