@@ -2,22 +2,19 @@
 daemon's :class:`~uvpilot.vehicles.usv.compiled_pipeline.CompiledGncPipeline` steps, so that a USV daemon
 imports no numba.
 
-As for the plant's (tests/test_aot_kernels.py): an exported kernel does not check its arguments' types, so
-the part is built with exactly the signatures its warm-up gives numba's JIT (and tests/test_kernel_warmup.py
-requires the pipeline's own calls on the JIT to add none); the pipeline steps the built kernels when they are
-there; and every law the compiled pipeline flies (los-heading with LOS, ILOS and ALOS on straight and Hermite
-paths and station keeping, adaptive-ftc, lpv-ftc, lpv-lqr, sf-controller-1..5) gives, step by step on the
-shipped missions, the same command, outputs, states and fault estimates as numba's kernels, to the bit.
+As for the plant's: an exported kernel does not check its arguments' types, so the part is built with
+exactly the signatures its warm-up gives numba's JIT (tests/test_aot_kernels.py checks both parts, and
+tests/test_kernel_warmup.py requires the pipeline's own calls on the JIT to add none); the pipeline steps the
+built kernels when they are there; and every law the compiled pipeline flies (los-heading with LOS, ILOS and
+ALOS on straight and Hermite paths and station keeping, adaptive-ftc, lpv-ftc, lpv-lqr, sf-controller-1..5)
+gives, step by step on the shipped missions, the same command, outputs, states and fault estimates as numba's
+kernels, to the bit.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
-import subprocess
-import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -31,25 +28,7 @@ from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline, pipeline
 from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
 from uvpilot.vehicles.usv.pipeline import GncParams
 
-ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
-
-
-def test_the_gnc_part_is_built_with_the_signatures_its_warm_up_gives_the_jit() -> None:
-    built = aot.signatures("usv-gnc")
-    assert built is not None, "the session's warm-up did not build the GNC kernels ahead of time"
-    assert set(built) == set(aot.exported_names("usv-gnc"))
-    probe = textwrap.dedent("""
-        import json
-        from uvpilot.kernels import aot, warm
-        warm.warm_gnc_kernels()
-        k = aot.jit_kernels("usv-gnc")
-        print(json.dumps({n: [str(getattr(k, n).overloads[s].signature) for s in getattr(k, n).signatures]
-                          for n in aot.exported_names("usv-gnc")}))
-    """)
-    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, cwd=ROOT)
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert json.loads(r.stdout.splitlines()[-1]) == {name: [sig] for name, sig in built.items()}
 
 
 def _gnc(mission) -> GncParams:  # type: ignore[no-untyped-def]

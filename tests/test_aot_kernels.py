@@ -1,7 +1,8 @@
 """The USV plant's kernels built ahead of time (:mod:`uvpilot.kernels.aot`, part ``usv-plant``).
 
 A built kernel does not check its arguments' types, so what makes it safe is tested here: it is built
-with exactly the signatures the plant's warm-up gives numba's JIT (and ``tests/test_kernel_warmup.py``
+with exactly the signatures the plant's warm-up gives numba's JIT (so is the GNC step's part, whose other
+tests are tests/test_aot_gnc_kernels.py; and ``tests/test_kernel_warmup.py``
 requires the compiled plant's own calls to have those: a loop stepped after the warm-up compiles
 nothing); the plant steps the built kernels when they are there; and they fly every kind of world the
 compiled plant takes (both models, a current, disturbances constant and sine, each kind of fault,
@@ -34,17 +35,19 @@ ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 
 
-def test_the_plant_part_is_built_with_the_signatures_its_warm_up_gives_the_jit() -> None:
-    built = aot.signatures("usv-plant")
-    assert built is not None, "the session's warm-up did not build the plant's kernels ahead of time"
-    assert set(built) == set(aot.exported_names("usv-plant"))
-    probe = textwrap.dedent("""
+@pytest.mark.parametrize(("part", "warm_up"), [("usv-plant", "warm_plant_kernels"), ("usv-gnc", "warm_gnc_kernels")])
+def test_each_part_is_built_with_the_signatures_its_warm_up_gives_the_jit(part: str, warm_up: str) -> None:
+    # the plant's here, the GNC step's in tests/test_aot_gnc_kernels.py
+    built = aot.signatures(part)
+    assert built is not None, f"the session's warm-up did not build {part} ahead of time"
+    assert set(built) == set(aot.exported_names(part))
+    probe = textwrap.dedent(f"""
         import json
         from uvpilot.kernels import aot, warm
-        warm.warm_plant_kernels()
-        k = aot.jit_kernels("usv-plant")
-        print(json.dumps({n: [str(getattr(k, n).overloads[s].signature) for s in getattr(k, n).signatures]
-                          for n in aot.exported_names("usv-plant")}))
+        warm.{warm_up}()
+        k = aot.jit_kernels("{part}")
+        print(json.dumps({{n: [str(getattr(k, n).overloads[s].signature) for s in getattr(k, n).signatures]
+                           for n in aot.exported_names("{part}")}}))
     """)
     r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert r.returncode == 0, r.stderr[-2000:]
