@@ -63,7 +63,7 @@ __all__ = [
 
 def _row(name: str, value: np.ndarray, n: int) -> np.ndarray:
     arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+    if arr.shape != (n,) or not np.isfinite(arr).all():
         raise ValueError(f"{name} must be {n} finite numbers, got {value!r}")
     return arr
 
@@ -98,7 +98,7 @@ class AftcGains:
     def from_arrays(cls, k: np.ndarray, f: np.ndarray, p: np.ndarray) -> "AftcGains":
         kk, ff = _row("K", k, 3), _row("F", f, 3)
         pp = np.array(p, dtype=float)
-        if pp.shape != (3, 3) or not np.all(np.isfinite(pp)):
+        if pp.shape != (3, 3) or not np.isfinite(pp).all():
             raise ValueError(f"P must be a finite 3x3 matrix, got shape {pp.shape}")
         return cls(k=tuple(kk), f=tuple(ff), p=tuple(tuple(r) for r in pp))  # type: ignore[arg-type]
 

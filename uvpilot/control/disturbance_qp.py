@@ -168,7 +168,7 @@ class DisturbanceQp:
             raise ValueError(f"shapes: A {A.shape}, B {B.shape}, G {G.shape}, S {S.shape} "
                              "do not fit one input and n states")
         for name, M in (("A", A), ("B", B), ("G", G), ("S", S)):
-            if not np.all(np.isfinite(M)):
+            if not np.isfinite(M).all():
                 raise SynthesisError(f"disturbance QP: {name} has non-finite entries")
         pins = tuple(int(i) for i in pinned)
         if any(not 0 <= i < n for i in pins):
@@ -239,7 +239,7 @@ class DisturbanceQp:
         """
         xv = np.asarray(x, dtype=float).reshape(-1)
         wv = np.asarray(w_estimate, dtype=float).reshape(-1)
-        if not (np.all(np.isfinite(xv)) and np.all(np.isfinite(wv)) and math.isfinite(u_normal)):
+        if not (np.isfinite(xv).all() and np.isfinite(wv).all() and math.isfinite(u_normal)):
             raise ValueError("disturbance QP got a non-finite state, command or estimate")
         lin = 0.0
         for j, g in enumerate(self._lin_w):

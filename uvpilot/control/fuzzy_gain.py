@@ -140,7 +140,7 @@ def check_membership(theta: ArrayLike, name: str = "membership") -> np.ndarray:
     if th.size != N_MEMBERSHIP_PARAMS:
         raise ValueError(f"{name} must have {N_MEMBERSHIP_PARAMS} entries (112), got {th.size}")
     th = th.reshape(N_MEMBERSHIP_PARAMS).copy()
-    if not np.all(np.isfinite(th)):
+    if not np.isfinite(th).all():
         raise ValueError(f"{name} must be finite")
     for part in split_membership(th):
         if np.any(part[:, :2] <= 0.0):

@@ -174,7 +174,7 @@ def synthesize_vertex_gains(A: ArrayLike, B: ArrayLike, G: ArrayLike, design: Ve
         raise ValueError(f"B must be (N, {n}, m), got {B.shape}")
     if G.ndim != 3 or G.shape[:2] != (N, n):
         raise ValueError(f"G must be (N, {n}, q), got {G.shape}")
-    if not all(np.all(np.isfinite(M)) for M in (A, B, G)):
+    if not all(np.isfinite(M).all() for M in (A, B, G)):
         raise SynthesisError("vertex matrices contain NaN or inf")
     m = B.shape[2]
     Q = np.asarray(design.Q, dtype=float)
@@ -441,10 +441,10 @@ class LpvFtcController:
         x = np.asarray(x, dtype=float).reshape(3)
         y_ref = np.asarray(y_ref, dtype=float).reshape(2)
         lim = np.asarray(self.params.input_limits)
-        bad = not (np.all(np.isfinite(x)) and np.all(np.isfinite(y_ref)))
+        bad = not (np.isfinite(x).all() and np.isfinite(y_ref).all())
         if self.box is not None:
             d = None if delta is None else np.asarray(delta, dtype=float)
-            bad = bad or d is None or not np.all(np.isfinite(d))
+            bad = bad or d is None or not np.isfinite(d).all()
         if bad:
             # hold the last command that was computed from finite data
             return self._s.last_cmd.copy(), {"raw": self._s.last_cmd.copy(), "saturated": np.zeros(2, bool),

@@ -227,7 +227,7 @@ def fault_matrix(quad: QuadrotorParams, effectiveness: ArrayLike | None = None) 
 def check_effectiveness(effectiveness: ArrayLike) -> np.ndarray:
     """``effectiveness`` (one number per motor, 1 healthy) as a (4,) array; ValueError unless each is in (0, 1]."""
     lam = np.asarray(effectiveness, dtype=float)
-    if lam.shape != (4,) or not np.all(np.isfinite(lam)) or np.any(lam <= 0) or np.any(lam > 1):
+    if lam.shape != (4,) or not np.isfinite(lam).all() or np.any(lam <= 0) or np.any(lam > 1):
         raise ValueError(f"effectiveness needs 4 numbers in (0, 1] (one per motor), got {effectiveness!r}")
     return lam
 

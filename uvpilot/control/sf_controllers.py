@@ -324,7 +324,7 @@ class SfController:
         meas = np.asarray(measurement, dtype=float).reshape(-1)
         if meas.shape != (5,):
             raise ValueError(f"measurement must be [e, psi_e, r, v, theta], got {meas.size} values")
-        if not np.all(np.isfinite(meas)):
+        if not np.isfinite(meas).all():
             self._diag = dict(self._diag, fallback=True)
             return self._u_prev
         x = np.concatenate([[self._z], meas])

@@ -320,7 +320,7 @@ def design_sf_gain(
         Non-finite weights, a non-positive limit, or no scaling of R meets the limits.
     """
     Qm = np.array(Q, dtype=float)
-    if Qm.shape != (6, 6) or not np.all(np.isfinite(Qm)):
+    if Qm.shape != (6, 6) or not np.isfinite(Qm).all():
         raise SynthesisError(f"Q must be a finite 6 x 6 matrix, got shape {Qm.shape}")
     if not (math.isfinite(r_weight) and r_weight > 0):
         raise SynthesisError(f"r_weight must be finite and > 0, got {r_weight!r}")

@@ -178,7 +178,7 @@ def _matrix(name: str, value: Any, rows: int | None = None, cols: int | None = N
         raise ValueError(f"{name} must have {rows} rows, got shape {arr.shape}")
     if cols is not None and arr.shape[1] != cols:
         raise ValueError(f"{name} must have {cols} columns, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise SynthesisError(f"{name} has non-finite entries (NaN or inf)")
     arr.setflags(write=False)
     return arr
@@ -286,7 +286,7 @@ class LinearBound:
         object.__setattr__(self, "H", _frozen(np.ravel(np.asarray(self.H, dtype=float))))
         if not (math.isfinite(self.limit) and self.limit > 0):
             raise SynthesisError(f"bound {self.name!r}: limit must be finite and > 0, got {self.limit}")
-        if not (np.all(np.isfinite(self.F)) and np.all(np.isfinite(self.H))):
+        if not (np.isfinite(self.F).all() and np.isfinite(self.H).all()):
             raise SynthesisError(f"bound {self.name!r} has non-finite coefficients")
 
     def row(self, K: np.ndarray) -> np.ndarray:
@@ -852,7 +852,7 @@ def _hinf_are(p: TrackingProblem, gamma: float | None) -> np.ndarray | None:
         S = S - (p.G @ p.G.T) / gamma ** 2
     # the stable invariant subspace of the Hamiltonian [[A, -S], [-Q, -A^T]] is span [I; P]
     H = np.block([[A, -S], [-Q, -A.T]])
-    if not np.all(np.isfinite(H)):
+    if not np.isfinite(H).all():
         return None
     try:
         _, Z, sdim = sla.schur(H, output="real", sort="lhp")
@@ -864,7 +864,7 @@ def _hinf_are(p: TrackingProblem, gamma: float | None) -> np.ndarray | None:
     if np.linalg.cond(Z11) > 1e12:
         return None
     P = np.linalg.solve(Z11.T, Z21.T).T
-    if not np.all(np.isfinite(P)):
+    if not np.isfinite(P).all():
         return None
     P = 0.5 * (P + P.T)
     if np.linalg.eigvalsh(P).min() <= 0:
@@ -950,7 +950,7 @@ def _diagonal_scaling(As: Sequence[np.ndarray], Bs: Sequence[np.ndarray], Q: np.
             P0 = sla.solve_continuous_are(A, B, Qr, R)
         except (np.linalg.LinAlgError, ValueError):
             return np.ones(n), s  # no Riccati solution to scale by: solve unscaled
-        if not np.all(np.isfinite(P0)):
+        if not np.isfinite(P0).all():
             return np.ones(n), s
         d = np.maximum(d, np.abs(np.diag(P0)))
     if np.any(d <= 0):
@@ -989,7 +989,7 @@ def _convex_tracking(cp: Any, p: TrackingProblem, gamma_sq: float | None, what: 
         raise _explain_failure(cp, p, gamma_sq, what, status)
     P1 = np.linalg.inv(0.5 * (X.value + X.value.T))
     d = np.diag(P1)
-    if not (np.all(np.isfinite(d)) and np.all(d > 0)):
+    if not (np.isfinite(d).all() and np.all(d > 0)):
         return _convex_solve(cp, p, gamma_sq, what)
     t = 1.0 / np.sqrt(d)
     inner = _convex_solve(cp, _scaled_problem(p, t, np.ones(p.n_inputs)), gamma_sq, what)
@@ -1146,7 +1146,7 @@ def _structured_tracking(cp: Any, p: TrackingProblem, gamma_sq: float | None, wh
             "back, estimate them, or relax the limits)")
     # rescale by the seed's P (bounds can make it span decades) and continue there
     d = np.diag(step[0])
-    ts = 1.0 / np.sqrt(d) if np.all(np.isfinite(d)) and np.all(d > 0) else np.ones(p.n_states)
+    ts = 1.0 / np.sqrt(d) if np.isfinite(d).all() and np.all(d > 0) else np.ones(p.n_states)
     original, p = p, _scaled_problem(p, ts, np.ones(p.n_inputs))
     K = K * ts[None, :]
     step = _p_step(cp, p, K, gamma_sq, False)
@@ -1217,7 +1217,7 @@ def _margins(bounds: Sequence[LinearBound], K: np.ndarray, X: np.ndarray, r_max:
 
 def _checked_gain(p: TrackingProblem, K, P, X, Z, gamma, solver, what) -> TrackingGain:  # noqa: ANN001
     eig = np.linalg.eigvals(p.A + p.B @ K)
-    if not np.all(np.isfinite(K)) or eig.real.max() >= 0:
+    if not np.isfinite(K).all() or eig.real.max() >= 0:
         raise SynthesisError(f"{what}: the solution does not stabilise the closed loop "
                              f"(max Re(eig) = {eig.real.max():.3g}); solver {solver}")
     resid = _riccati_residual(p.A, p.B, p.G, p.Q, p.R, K, P, gamma)
@@ -1784,7 +1784,7 @@ def bounding_box_weights(theta: Sequence[float], lower: Sequence[float], upper: 
     th = np.asarray(theta, dtype=float).ravel()
     if th.shape != lo.shape:
         raise ValueError(f"theta must have {lo.size} entries, got {th.size}")
-    if not np.all(np.isfinite(th)):
+    if not np.isfinite(th).all():
         raise ValueError("theta has non-finite entries")
     s = np.clip((th - lo) / (hi - lo), 0.0, 1.0)
     k = lo.size
@@ -1798,7 +1798,7 @@ def _box(lower: Sequence[float], upper: Sequence[float]) -> tuple[np.ndarray, np
     hi = np.asarray(upper, dtype=float).ravel()
     if lo.shape != hi.shape or lo.size == 0:
         raise ValueError(f"lower and upper must be non-empty and of equal length, got {lo.size} and {hi.size}")
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi > lo)):
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all() and np.all(hi > lo)):
         raise ValueError("bounds must be finite with upper > lower")
     return lo, hi
 

@@ -123,7 +123,7 @@ def _no_values(*_: Any) -> Mapping[str, ArrayLike]:
 
 def crashed_or_diverged(plant: Any, state: np.ndarray) -> bool:
     """The quadrotor runners' stop rule: the plant reports a crash, or its state is not finite."""
-    return bool(plant.crashed() or not np.all(np.isfinite(state)))
+    return bool(plant.crashed() or not np.isfinite(state).all())
 
 
 def fly(

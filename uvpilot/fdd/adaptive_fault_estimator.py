@@ -67,7 +67,7 @@ class AdaptiveFaultEstimatorParams:
     def __post_init__(self) -> None:
         for name in ("k_p", "k_d", "lower", "upper"):
             v = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
-            if not np.all(np.isfinite(v)):
+            if not np.isfinite(v).all():
                 raise ValueError(f"adaptive fault estimator {name} must be finite, got {getattr(self, name)!r}")
         if np.any(np.atleast_1d(self.k_p) <= 0):
             raise ValueError(f"k_p must be > 0, got {self.k_p!r}")
@@ -104,7 +104,7 @@ class AdaptiveFaultEstimator:
                 e = e.T  # a single fault column given as a row
             else:
                 raise ValueError(f"e_matrix must have {p.shape[0]} rows (one per error state), got shape {e.shape}")
-        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(e))):
+        if not (np.isfinite(p).all() and np.isfinite(e).all()):
             raise ValueError("p_matrix and e_matrix must be finite")
         if not np.allclose(p, p.T, rtol=1e-9, atol=1e-12 * max(1.0, float(np.abs(p).max()))):
             raise ValueError("p_matrix must be symmetric")
@@ -161,7 +161,7 @@ class AdaptiveFaultEstimator:
         """Go on from f_hat = ``estimate`` (projected) and e(k-1) = ``last_error``, as if it had stepped there:
         an estimator carried over to another model (a re-based re-design) keeps its derivative term."""
         e = np.asarray(last_error, dtype=float).reshape(-1)
-        if e.shape != (self.n_error,) or not np.all(np.isfinite(e)):
+        if e.shape != (self.n_error,) or not np.isfinite(e).all():
             raise ValueError(f"last_error must be {self.n_error} finite numbers, got {last_error!r}")
         self._f = self.project(estimate)
         self._e_prev = e.copy()
@@ -182,7 +182,7 @@ class AdaptiveFaultEstimator:
         e = np.asarray(error, dtype=float).reshape(-1)
         if e.shape != (self.n_error,):
             raise ValueError(f"error must have {self.n_error} entries, got shape {np.shape(error)}")
-        if not np.all(np.isfinite(e)):
+        if not np.isfinite(e).all():
             raise ValueError(f"error must be finite, got {e}")
         de = np.zeros_like(e) if self._e_prev is None else e - self._e_prev
         self._e_prev = e.copy()

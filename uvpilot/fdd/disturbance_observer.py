@@ -95,7 +95,7 @@ def _matrix(value: object, name: str, shape: tuple[int | None, int | None]) -> n
     for got, want in zip(arr.shape, shape):
         if want is not None and got != want:
             raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise SynthesisError(f"{name} has non-finite entries")
     return arr
 
@@ -288,7 +288,7 @@ class DisturbanceObserver:
         rv = np.atleast_1d(np.asarray(reference, dtype=float)).reshape(-1)
         if xv.shape != self._xh.shape:
             raise ValueError(f"x must have {self._xh.size} entries, got {xv.size}")
-        if not (np.all(np.isfinite(xv)) and np.all(np.isfinite(uv)) and np.all(np.isfinite(rv))):
+        if not (np.isfinite(xv).all() and np.isfinite(uv).all() and np.isfinite(rv).all()):
             raise ValueError("disturbance observer got a non-finite measurement or input")
         if self._x_prev is None:
             self._xh = xv.copy()
@@ -303,7 +303,7 @@ class DisturbanceObserver:
                 k3 = self._riccati_rate(L0 + 0.5 * dt_s * k2)
                 k4 = self._riccati_rate(L0 + dt_s * k3)
                 L0 = L0 + dt_s / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)  # (75)
-                if not np.all(np.isfinite(L0)):
+                if not np.isfinite(L0).all():
                     raise SynthesisError("the correction gain L0 of (75) diverged; lower the adaptation "
                                          "gain or raise the observer rate")
                 self._L0 = L0

@@ -261,7 +261,7 @@ class MembershipEkf:
             P[diag_idx] += q
             self._P[i] = P
             proj = project_membership(theta, self.params)
-            if not np.all(np.isfinite(proj)):
+            if not np.isfinite(proj).all():
                 continue  # the projection bounds every half-width away from 0, so only NaN can fail
             projected[i] = not np.array_equal(proj, theta)
             self._theta[i] = proj

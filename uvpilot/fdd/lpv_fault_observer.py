@@ -49,7 +49,7 @@ def observer_vertex_gains(A: ArrayLike, decay_per_s: float) -> tuple[np.ndarray,
     import cvxpy as cp
 
     A = np.asarray(A, dtype=float)
-    if A.ndim != 3 or A.shape[1] != A.shape[2] or not np.all(np.isfinite(A)):
+    if A.ndim != 3 or A.shape[1] != A.shape[2] or not np.isfinite(A).all():
         raise ValueError("A must be a finite (N, n, n) stack")
     N, n, _ = A.shape
     T = cp.Variable((n, n), symmetric=True)
@@ -190,7 +190,7 @@ class LpvFaultObserver:
         x = np.asarray(x, dtype=float).reshape(3)
         u = np.asarray(u_applied, dtype=float).reshape(2)
         d = np.asarray(delta, dtype=float)
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u)) and np.all(np.isfinite(d))
+        if not (np.isfinite(x).all() and np.isfinite(u).all() and np.isfinite(d).all()
                 and math.isfinite(dt_s) and dt_s > 0):
             return self.effectiveness.copy(), {"residual": np.full(3, np.nan), "M": self.M.copy(), "fallback": True}
         p = self.params

@@ -125,7 +125,7 @@ class MassEstimator:
         """
         x = np.asarray(x, dtype=float).reshape(3)
         u = np.asarray(u_applied, dtype=float).reshape(2)
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u)) and math.isfinite(rudder_effectiveness)
+        if not (np.isfinite(x).all() and np.isfinite(u).all() and math.isfinite(rudder_effectiveness)
                 and math.isfinite(dt_s) and dt_s > 0):
             return self.mass_kg, {"residual": np.full(2, np.nan), "covariance": self._P,
                                   "regressor": np.full(2, np.nan), "fallback": True}

@@ -153,7 +153,7 @@ class FollowerLayout:
 
 def _as_vec(name: str, v: np.ndarray) -> np.ndarray:
     a = np.asarray(v, dtype=float)
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
+    if a.shape != (2,) or not np.isfinite(a).all():
         raise ValueError(f"{name} must be a finite (2,) north/east vector, got {v!r}")
     return a
 

@@ -50,7 +50,7 @@ class PolygonZone:
 
     def __post_init__(self) -> None:
         v = np.array(self.vertices_ne, dtype=float, ndmin=2)
-        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3 or not np.all(np.isfinite(v)):
+        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3 or not np.isfinite(v).all():
             raise ValueError(f"a fence polygon needs >= 3 finite (north, east) vertices, got shape {v.shape}")
         v.setflags(write=False)
         object.__setattr__(self, "vertices_ne", v)

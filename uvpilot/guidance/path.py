@@ -87,7 +87,7 @@ def _as_points(points_ne: np.ndarray) -> np.ndarray:
     pts = np.array(points_ne, dtype=float, ndmin=2)
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
         raise ValueError(f"points_ne must have shape (N, 2) with N >= 2, got {pts.shape}")
-    if not np.all(np.isfinite(pts)):
+    if not np.isfinite(pts).all():
         raise ValueError("points_ne must be finite")
     gaps = np.hypot(*np.diff(pts, axis=0).T)
     if np.any(gaps < MIN_PIECE_LENGTH_M):

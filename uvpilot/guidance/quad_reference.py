@@ -259,7 +259,7 @@ class QuadReference:
     def reset(self, route: QuadRoute, position_neu: np.ndarray, yaw_rad: float = 0.0) -> None:
         """Fly ``route`` from ``position_neu``; hold heading ``yaw_rad``."""
         x = np.asarray(position_neu, dtype=float)
-        if x.shape != (3,) or not np.all(np.isfinite(x)):
+        if x.shape != (3,) or not np.isfinite(x).all():
             raise ValueError(f"position_neu must be a finite (3,) vector, got {position_neu!r}")
         self._route = route
         self._points = route.resolve(x, -self.params.land_target_m)

@@ -43,7 +43,7 @@ class Route:
         wp = np.array(self.waypoints_ne, dtype=float, ndmin=2)
         if wp.ndim != 2 or wp.shape[1] != 2 or wp.shape[0] < 1:
             raise ValueError(f"waypoints_ne must have shape (N, 2) with N >= 1, got {wp.shape}")
-        if not np.all(np.isfinite(wp)):
+        if not np.isfinite(wp).all():
             raise ValueError("waypoints_ne must be finite")
         n = wp.shape[0]
         if len(self.speeds_mps) != n or len(self.acceptance_radii_m) != n or len(self.mission_seq) != n:

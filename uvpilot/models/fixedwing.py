@@ -67,7 +67,7 @@ def _matrix(name: str, value: object, shape: tuple[int, int]) -> np.ndarray:
     a = np.array(value, dtype=float, ndmin=2)
     if a.shape != shape:
         raise ValueError(f"{name} must be {shape[0]} x {shape[1]}, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise ValueError(f"{name} must be finite")
     a.setflags(write=False)
     return a
@@ -269,7 +269,7 @@ class Surfaces:
     def step(self, dt_s: float, t_s: float, command: np.ndarray) -> np.ndarray:
         p = self.params
         cmd = np.asarray(command, dtype=float)
-        if cmd.shape != (N_INPUTS,) or not np.all(np.isfinite(cmd)):
+        if cmd.shape != (N_INPUTS,) or not np.isfinite(cmd).all():
             raise ValueError(f"command must be {N_INPUTS} finite numbers, got {command!r}")
         before = self.position
         slew = np.asarray(p.rate_limit_rad_s) * dt_s

@@ -573,7 +573,7 @@ class MotorBank:
         """Apply ``pwm`` (4,) over [t_s, t_s + dt_s]; return the thrusts at the end."""
         p = self._params
         cmd = _vector(pwm, 4, "pwm")
-        if not np.all(np.isfinite(cmd)):
+        if not np.isfinite(cmd).all():
             raise ValueError(f"pwm must be finite, got {cmd!r}")
         clipped = np.clip(cmd, p.pwm_min, p.pwm_max)
         self._pwm_saturated = clipped != cmd

@@ -84,7 +84,7 @@ class LoopPeriodStats:
         a = np.asarray(periods_s, dtype=float)
         if a.size == 0:
             return cls(0, math.nan, math.nan, math.nan, math.nan, math.nan)
-        if not np.all(np.isfinite(a)) or np.any(a < 0):
+        if not np.isfinite(a).all() or np.any(a < 0):
             raise ValueError("loop periods must be finite and >= 0 s")
         p50, p95, p99 = np.percentile(a, [50.0, 95.0, 99.0])
         return cls(int(a.size), float(a.mean()), float(p50), float(p95), float(p99), float(a.max()))
@@ -98,7 +98,7 @@ def period_histogram(periods_s: Sequence[float], bin_s: float = HISTOGRAM_BIN_S)
     if not bin_s > 0:
         raise ValueError(f"bin_s must be > 0, got {bin_s}")
     a = np.asarray(periods_s, dtype=float)
-    if a.size and (not np.all(np.isfinite(a)) or np.any(a < 0)):
+    if a.size and (not np.isfinite(a).all() or np.any(a < 0)):
         raise ValueError("loop periods must be finite and >= 0 s")
     # a millionth of a bin of slack: 0.045 / 1e-4 is 449.999... in binary, and belongs in bin 450
     bins, counts = np.unique(np.floor(a / bin_s + 1e-6).astype(np.int64), return_counts=True)

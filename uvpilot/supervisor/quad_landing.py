@@ -129,7 +129,7 @@ class BlindDescent:
             if math.isfinite(mean) and abs(mean - q.hover_pwm) <= self.params.trim_band * q.hover_pwm:
                 trim = mean
         self.trim_pwm = trim
-        pwm0 = trim if pwm_at_nav is None or not np.all(np.isfinite(pwm_at_nav)) else np.asarray(pwm_at_nav)
+        pwm0 = trim if pwm_at_nav is None or not np.isfinite(pwm_at_nav).all() else np.asarray(pwm_at_nav)
         state = from_nav_state(nav) if nav is not None and nav.is_finite() else hover_state()
         self.predictor.reset(state, 0.0, pwm0)
         for u in sent_since:

@@ -217,7 +217,7 @@ class FixedWingGncPipeline:
                 if g.finished:  # as ArduPlane, circle the last waypoint
                     self._finished = True
                     self._loiter_ne = np.array(self._route.waypoints_ne[-1], dtype=float)
-        if self._loiter_ne is not None and not np.all(np.isfinite(self._loiter_ne)):
+        if self._loiter_ne is not None and not np.isfinite(self._loiter_ne).all():
             self._loiter_ne = pos.copy()  # stop(): about where the aircraft is now
         if self._loiter_ne is not None:
             course = self._loiter_course(pos, self._loiter_ne)
