@@ -7,8 +7,10 @@ trajectory; ``tests/test_kernels*.py`` keep them equal. The readable Python stay
 
 The compiled code is cached in the user's cache directory (:func:`uvpilot.kernels.cache.kernel_cache_dir`),
 never in the source tree: each kernel module takes ``njit`` from :mod:`uvpilot.kernels.jit`, which
-points numba there before any kernel is decorated. The package itself imports no numba, so a plant
-stepping kernels built ahead of time (:mod:`uvpilot.kernels.aot`) starts without it.
+points numba there before any kernel is decorated. The package itself imports no numba, and neither
+do the kernels' layout modules (``*_layout.py``: the arrays' columns and the builders that fill them),
+so a USV plant or daemon pipeline stepping kernels built ahead of time (:mod:`uvpilot.kernels.aot`)
+starts without it.
 """
 
 from uvpilot.kernels.cache import use_user_cache_dir
