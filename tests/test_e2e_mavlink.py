@@ -205,7 +205,14 @@ async def test_sigkill_mid_mission_restart_reports_the_same_mission_and_resumes_
         hb = await _wait_msg(ep, "HEARTBEAT", 3.0)
         assert hb is not None and hb.custom_mode == Mode.HOLD
         assert await _wait_msg(ep, "MISSION_ITEM_REACHED", 1.5) is None  # not moving on its own
-        assert await start_mission(ep, 1)  # the explicit start
+        # the explicit start, from a second ground station: start_mission reads its endpoint until the
+        # COMMAND_ACK and drops what comes before it, and the daemon may report the waypoint it resumes on
+        # (the one just reached at the kill) before it acknowledges; ep keeps every report for the watch
+        commander = await _gcs(stack.gcs_url)
+        try:
+            assert await start_mission(commander, 1)
+        finally:
+            commander.close()
         after = await watch_mission(ep, MissionProgress(len(items)), wall_timeout_s=120.0)
     finally:
         ep.close()
