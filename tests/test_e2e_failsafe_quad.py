@@ -283,10 +283,11 @@ async def test_fence_breach_hovers_then_lost_navigation_descends_blind_and_lands
     tilt = np.hypot(tr.column("roll_rad")[late], tr.column("pitch_rad")[late])
     assert tilt.max() < 0.06, tilt.max()
     # nothing brakes the horizontal speed: what it had at the cut (< 0.2 m/s, checked above) plus g x tilt x
-    # time. Typically 0.011 rad x 9.81 m/s^2 x 5 s = 0.5 m/s (0.65 m/s in all); the bound follows from the
-    # tilt bound above over the longest window: 0.2 + 9.81 x 0.03 x 5.4 = 1.8 m/s, well under the 5 m/s
-    # unlevelled (1.25 m/s was seen once on a loaded machine, where the prediction's timing is worse)
-    assert np.hypot(tr.column("vn_mps")[blind], tr.column("ve_mps")[blind]).max() < 0.2 + 9.81 * 0.03 * 5.4
+    # time. Typically 0.011 rad x 9.81 m/s^2 x 5 s = 0.5 m/s (0.65 m/s in all), 1.25 and 1.84 m/s seen on loaded
+    # machines, where the prediction's timing is worse. The bound follows from the tilt bound just asserted over
+    # the longest window, 0.2 + 9.81 x 0.06 x 5.4 = 3.4 m/s, and still parts a levelled descent from the
+    # unlevelled one's 5 m/s after 4.5 s (an earlier bound took 0.03 rad for the tilt, under the 0.06 it allows)
+    assert np.hypot(tr.column("vn_mps")[blind], tr.column("ve_mps")[blind]).max() < 0.2 + 9.81 * 0.06 * 5.4
     # still in the air when navigation came back: 3 m - 0.4 m/s x (5.4 - 0.4) s = 1.0 m at the latest
     assert up[blind].min() > 0.8
     # never faster down than the 0.5 m/s touchdown speed: the blind sink and the pipeline's 0.5 m/s land leg
