@@ -15,6 +15,10 @@ import math
 
 import numpy as np
 
+# the layout (fw_lqr_layout.py), read as fw_lqr's by these kernels and by their callers
+from uvpilot.kernels.fw_lqr_layout import (  # noqa: F401
+    clip_params, D_ALTITUDE_CLIPPED, D_ALTITUDE_ERROR, D_COURSE_CLIPPED, D_COURSE_ERROR, D_SATURATED, D_Z_CHI, D_Z_H,
+    D_Z_V, DIAG_KEYS, N_DIAG)
 from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import f32, py_max, py_min, wrap_pi
 
@@ -22,18 +26,8 @@ __all__ = ["D_Z_V", "D_Z_CHI", "D_Z_H", "D_COURSE_ERROR", "D_ALTITUDE_ERROR", "D
            "D_ALTITUDE_CLIPPED", "N_DIAG", "DIAG_KEYS", "clip_params", "state_from_nav", "clip_state", "wire_command", "lqr_step",
            "warm"]
 
-D_Z_V, D_Z_CHI, D_Z_H, D_COURSE_ERROR, D_ALTITUDE_ERROR, D_SATURATED, D_COURSE_CLIPPED, D_ALTITUDE_CLIPPED = range(8)
-N_DIAG = 8
-#: the reference law's diagnostics, in the order of the D_ indices
-DIAG_KEYS = ("z_v_m", "z_chi_rad_s", "z_h_m_s", "course_error_rad", "altitude_error_m", "saturated", "course_clipped",
-             "altitude_clipped")
 _I_V, _I_ALPHA, _I_Q, _I_THETA, _I_BETA, _I_P, _I_R, _I_PHI, _I_PSI, _I_H = range(10)
 _N_Z = 3
-
-
-def clip_params(course_error_limit_rad: float, altitude_error_limit_m: float, speed_error_limit_mps: float) -> np.ndarray:
-    """A :class:`uvpilot.control.fixedwing_tracking.TrackingClip`'s three limits as the kernel reads them."""
-    return np.array([course_error_limit_rad, altitude_error_limit_m, speed_error_limit_mps], dtype=np.float64)
 
 
 @njit(cache=True)
@@ -113,6 +107,7 @@ def lqr_step(neg_k: np.ndarray, z: np.ndarray, clip_p: np.ndarray, limits: np.nd
     diag[D_SATURATED] = 1.0 if saturated else 0.0
     diag[D_COURSE_CLIPPED] = 1.0 if course_clipped else 0.0
     diag[D_ALTITUDE_CLIPPED] = 1.0 if altitude_clipped else 0.0
+
 
 def warm() -> None:
     """Compile (or load) :func:`lqr_step` with the types the compiled pipeline calls it with."""

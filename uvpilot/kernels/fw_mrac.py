@@ -20,6 +20,11 @@ import math
 import numpy as np
 
 from uvpilot.kernels.fw_lqr import clip_state, state_from_nav, wire_command
+# the layout (fw_mrac_layout.py), read as fw_mrac's by these kernels and by their callers
+from uvpilot.kernels.fw_mrac_layout import (  # noqa: F401
+    D_ALTITUDE_CLIPPED, D_ALTITUDE_ERROR, D_COURSE_CLIPPED, D_COURSE_ERROR, D_DEFICIENCY_NORM, D_DU, D_E_NORM,
+    D_SATURATED, D_Z_CHI, D_Z_H, D_Z_V, N_DIAG, N_FLAGS, N_PARAMS, P_BOUND, P_GAMMA_1, P_GAMMA_2, P_GAMMA_3,
+    P_GAMMA_S, P_MU, P_MU_MOD, S_OFFSET_H, S_OFFSET_PSI, S_OFFSET_SET, S_XM_SET)
 from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import wrap_pi
 
@@ -27,15 +32,6 @@ __all__ = ["S_XM_SET", "S_OFFSET_SET", "S_OFFSET_PSI", "S_OFFSET_H", "N_FLAGS", 
            "P_GAMMA_1", "P_GAMMA_2", "P_GAMMA_3", "P_BOUND", "N_PARAMS", "D_E_NORM", "D_DEFICIENCY_NORM",
            "D_SATURATED", "D_DU", "N_DIAG", "mrac_step", "warm"]
 
-S_XM_SET, S_OFFSET_SET, S_OFFSET_PSI, S_OFFSET_H = range(4)
-N_FLAGS = 4
-P_MU, P_MU_MOD, P_GAMMA_S, P_GAMMA_1, P_GAMMA_2, P_GAMMA_3, P_BOUND = range(7)
-N_PARAMS = 7
-# diagnostics: the clip's (as fw_lqr's, without its saturation flag), then the law's
-(D_Z_V, D_Z_CHI, D_Z_H, D_COURSE_ERROR, D_ALTITUDE_ERROR, D_COURSE_CLIPPED, D_ALTITUDE_CLIPPED, D_E_NORM,
- D_DEFICIENCY_NORM, D_SATURATED) = range(10)
-D_DU = 10
-N_DIAG = D_DU + 4
 _I_PSI, _I_H = 8, 9
 _N_Z = 3
 

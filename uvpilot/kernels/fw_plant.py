@@ -11,35 +11,21 @@ altitude, each operation in the reference's order. A fault is a row of a table
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 
+# the layout (fw_plant_layout.py), read as fw_plant's by these kernels and by their callers
+from uvpilot.kernels.fw_plant_layout import (  # noqa: F401
+    fault_table, BELOW_GROUND, F_END, F_FROZEN, F_FROZEN_VALUE, F_KIND, F_START, F_SURFACE, F_VALUE, FLOATING, LOE,
+    N_FAULT_COLUMNS, NO_CRASH, OUTAGE, POS_E, POS_N, POS_UP, STUCK, TRUTH_COLUMNS)
 from uvpilot.kernels.jit import njit
 from uvpilot.kernels.scalar import clip, f32, wrap_pi
-from uvpilot.models.fixedwing import SURFACE_NAMES, SurfaceFault
 
 __all__ = ["F_SURFACE", "F_KIND", "F_START", "F_END", "F_VALUE", "F_FROZEN", "F_FROZEN_VALUE", "N_FAULT_COLUMNS",
            "STUCK", "FLOATING", "OUTAGE", "LOE", "POS_N", "POS_E", "POS_UP", "NO_CRASH", "BELOW_GROUND",
            "fault_table", "fault_active", "surfaces_step", "model_step", "crash_code", "nav_values", "plant_step", "TRUTH_COLUMNS", "truth_row", "warm"]
 
-F_SURFACE, F_KIND, F_START, F_END, F_VALUE, F_FROZEN, F_FROZEN_VALUE = range(7)
-N_FAULT_COLUMNS = 7
-STUCK, FLOATING, OUTAGE, LOE = 0, 1, 2, 3
-_KIND_CODES = {"stuck": STUCK, "floating": FLOATING, "outage": OUTAGE, "loe": LOE}
-#: the position array: north, east (m) and up (m, the altitude)
-POS_N, POS_E, POS_UP = range(3)
-#: :func:`crash_code`: no crash, below the ground; an envelope limit k gives 1 + k
-NO_CRASH, BELOW_GROUND = -1, 0
 _I_V, _I_ALPHA, _I_Q, _I_THETA, _I_BETA, _I_P, _I_R, _I_PHI, _I_PSI = range(9)
-
-
-def fault_table(faults: Sequence[SurfaceFault]) -> np.ndarray:
-    """One row per fault in list order: surface index, kind code, start, end, value (NaN: none),
-    whether a stuck fault has frozen its value and that value."""
-    rows = [[float(SURFACE_NAMES.index(f.surface)), float(_KIND_CODES[f.kind]), f.start_s, f.end_s,
-             math.nan if f.value is None else float(f.value), 0.0, 0.0] for f in faults]
-    return np.array(rows, dtype=np.float64).reshape(len(rows), N_FAULT_COLUMNS)
 
 
 @njit(cache=True)
@@ -161,12 +147,6 @@ def plant_step(ad: np.ndarray, bd: np.ndarray, trim_speed_mps: float, rate_rad_s
         return -2
     model_step(ad, bd, trim_speed_mps, x, pos, delivered, dt_s)
     return crash_code(x, pos, envelope_index, envelope_limit)
-
-
-#: the columns :func:`truth_row` writes, in order (the first of the fixed-wing trace's)
-TRUTH_COLUMNS = ("t_s", "north_m", "east_m", "up_m", "airspeed_mps", "course_rad", "alpha_rad", "q_rad_s", "theta_rad",
-                 "beta_rad", "p_rad_s", "r_rad_s", "phi_rad", "psi_rad", "elevator_rad", "throttle_rad", "aileron_rad",
-                 "rudder_rad", "surface_saturated")
 
 
 @njit(cache=True)
