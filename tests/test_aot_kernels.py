@@ -128,7 +128,7 @@ _NO_COMPILER = textwrap.dedent("""
     m = load_mission(sys.argv[2])
     plant = CompiledUsv(m.kind.load_params(m.kind.params_name(m)), m.sim)
     print(json.dumps({"first": first, "again": again, "settled": aot.settled("usv-plant"),
-                      "jit": plant._k is usv_plant, "cached": warm.part_cached("plant")}))
+                      "jit": plant._k.plant_step is usv_plant.plant_step, "cached": warm.part_cached("plant")}))
 """)
 
 

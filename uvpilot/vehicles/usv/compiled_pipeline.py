@@ -41,7 +41,6 @@ from uvpilot.guidance.route import Route
 from uvpilot.guidance.switching import along_track_distance
 from uvpilot.control.params import SF_CONTROL_LAWS, ControlParams
 from uvpilot.kernels import adaptive_ftc_layout as ka
-from uvpilot.kernels import aot
 from uvpilot.kernels import control_layout as kc
 from uvpilot.kernels import follower_layout as kf
 from uvpilot.kernels import gnc_layout as kg
@@ -52,7 +51,7 @@ from uvpilot.kernels.path_layout import PackedRoute
 from uvpilot.control.angles import wrap_pi
 from uvpilot.errors import SynthesisError
 from uvpilot.models.signals import ActuatorCommand, NavState
-from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+from uvpilot.vehicles.usv.kernel_warmup import built_or_jit_kernels, warm_announced
 from uvpilot.vehicles.usv.pipeline import GncOutput, GncParams, GncPipeline
 from uvpilot.vehicles.usv.schema import ENGINES
 from uvpilot.vehicles.engine import on_engine
@@ -94,11 +93,7 @@ def pipeline_kernels() -> Any:
     (:mod:`uvpilot.kernels.aot`, part ``usv-gnc``) when they are, else numba's under the same names
     (:func:`uvpilot.kernels.aot.jit_kernels`), compiled or loaded now (a cold cache is logged; that warm-up
     also builds them for the processes after this one)."""
-    built = aot.load("usv-gnc")
-    if built is not None:
-        return built
-    warm_announced(log, "gnc")
-    return aot.jit_kernels("usv-gnc")
+    return built_or_jit_kernels("usv-gnc", "gnc", log)
 
 
 def make_usv_pipeline(params: GncParams, engine: str = "compiled") -> GncPipeline | CompiledGncPipeline:

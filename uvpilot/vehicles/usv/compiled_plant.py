@@ -20,16 +20,15 @@ from __future__ import annotations
 
 import logging
 import math
-from types import ModuleType
+from typing import Any
 
 import numpy as np
 
-from uvpilot.kernels import aot
 from uvpilot.kernels import usv_plant_layout as kp
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
-from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+from uvpilot.vehicles.usv.kernel_warmup import built_or_jit_kernels
 from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvPlantFace, UsvTruth
 from uvpilot.vehicles.usv.schema import SimSpec
 from uvpilot.vehicles.engine import on_engine
@@ -53,17 +52,11 @@ def compiled_plant_refusal(sim: SimSpec) -> str | None:
     return None
 
 
-def plant_kernels() -> ModuleType:
+def plant_kernels() -> Any:
     """What :class:`CompiledUsv` steps: the plant's kernels built ahead of time (:mod:`uvpilot.kernels.aot`,
-    part ``usv-plant``) when they are, else :mod:`uvpilot.kernels.usv_plant`'s, compiled or loaded now
-    (a cold cache is logged; that warm-up also builds them for the processes after this one)."""
-    built = aot.load("usv-plant")
-    if built is not None:
-        return built
-    warm_announced(log, "plant")
-    from uvpilot.kernels import usv_plant
-
-    return usv_plant
+    part ``usv-plant``) when they are, else numba's under the same names, compiled or loaded now
+    (:func:`uvpilot.vehicles.usv.kernel_warmup.built_or_jit_kernels`)."""
+    return built_or_jit_kernels("usv-plant", "plant", log)
 
 
 def make_usv_plant(vessel: VesselParams, sim: SimSpec) -> SimulatedUsv | CompiledUsv:
@@ -106,8 +99,9 @@ class CompiledUsv(UsvPlantFace):
     engine = "compiled"
 
     def __init__(self, vessel: VesselParams, sim: SimSpec, substeps: int = 2,
-                 kernels: ModuleType | None = None) -> None:
-        """``kernels``: what it steps (None: :func:`plant_kernels`; :mod:`uvpilot.kernels.usv_plant` is numba's)."""
+                 kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`plant_kernels`; :mod:`uvpilot.kernels.usv_plant` and
+        ``aot.jit_kernels("usv-plant")`` are numba's)."""
         reason = compiled_plant_refusal(sim)
         if reason is not None:
             raise ValueError(f"no compiled USV plant: {reason}")

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import Any
 
-__all__ = ["WARM_PARTS", "warm_announced"]
+__all__ = ["WARM_PARTS", "built_or_jit_kernels", "warm_announced"]
 
 #: what each kind of process steps (:data:`uvpilot.kernels.warm.PART_NAMES`, named here so that a caller
 #: need not import numba to check a name), and ``all``
@@ -50,3 +51,17 @@ def warm_announced(log: logging.Logger, part: str = "all") -> None:
     took_s = time.perf_counter() - t0
     if cold or took_s > 2.0:  # a cache numba found stale compiles too
         log.warning("GNC kernels ready in %.1f s", took_s)
+
+
+def built_or_jit_kernels(built_part: str, warm_part: str, log: logging.Logger) -> Any:
+    """What a caller of ``built_part``'s kernels steps (:data:`uvpilot.kernels.aot.PARTS`): the extension
+    built ahead of time when it is, else numba's dispatchers under the same names
+    (:func:`uvpilot.kernels.aot.jit_kernels`), compiled or loaded now by ``warm_part``'s warm-up (a cold cache
+    is logged on ``log``; that warm-up also builds the extension for the processes after this one)."""
+    from uvpilot.kernels import aot
+
+    built = aot.load(built_part)
+    if built is not None:
+        return built
+    warm_announced(log, warm_part)
+    return aot.jit_kernels(built_part)
