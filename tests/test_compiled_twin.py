@@ -261,6 +261,8 @@ def test_a_compiled_pipeline_flies_a_reference_plant_step_by_step(alos_mission) 
 
 
 def test_the_kernel_cache_is_the_user_cache_directory(monkeypatch, tmp_path) -> None:
+    import uvpilot.kernels.jit  # noqa: F401 - what puts the locator in place (a process that steps only kernels
+    # built ahead of time never imports it, and this test may be its worker's first to touch the kernels)
     from uvpilot.kernels.cache import kernel_cache_dir, kernel_sources_digest
     from uvpilot.kernels.cache_locator import KernelCacheLocator
 

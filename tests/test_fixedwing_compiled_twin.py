@@ -351,11 +351,15 @@ import json, sys
 import importlib, pkgutil
 from pathlib import Path
 from numba.core.registry import CPUDispatcher
+import numpy as np
 from pymavlink.dialects.v20 import common as mavlink2
 import uvpilot.kernels as pkg
+from uvpilot.kernels import aot
+from uvpilot.models.fixedwing import SurfaceFault
 from uvpilot.kernels.warm import warm_kernels
 
 warm_kernels()
+aot.load = lambda part: None  # numba's kernels, where the extension is not built: their signatures are its exports
 mods = [importlib.import_module("uvpilot.kernels." + m.name) for m in pkgutil.iter_modules(pkg.__path__)]
 kernels = {f"{m.__name__}.{k}": v for m in mods for k, v in vars(m).items() if isinstance(v, CPUDispatcher)}
 before = {k: len(v.signatures) for k, v in kernels.items()}
@@ -376,13 +380,19 @@ for name in sys.argv[1:]:
         plant.step(out.command)
         nav = plant.nav()
     print(type(pipe).__name__, type(plant).__name__)
+    surfaces = type(plant.model.surfaces)(params, [SurfaceFault("rudder", "stuck", 0.0, value=0.1)])
+    surfaces.step(0.02, 0.0, np.zeros(4))  # as the surfaces' own step is called (its twin tests)
+    surfaces.clear_faults("rudder")
+    surfaces.step(0.02, 0.02, np.zeros(4))
 print(json.dumps({k: len(v.signatures) - before[k] for k, v in kernels.items() if len(v.signatures) != before[k]}))
 """
 
 
 def test_warming_compiles_every_signature_the_fixedwing_loop_calls() -> None:
     """In a fresh process: warm the kernels, then step the compiled fixed-wing pipeline and plant from Python
-    (fw-lqr and fw-mrac, a failure injected on the way); no kernel may gain a signature, so a daemon's first step never compiles."""
+    on numba's kernels (fw-lqr and fw-mrac, a failure injected on the way); no kernel may gain a signature, so
+    a daemon's first step never compiles, and the kernels built ahead of time (exported with the warm-up's
+    signatures, tests/test_aot_kernels.py) are called with their own types."""
     import json
     import subprocess
     import sys

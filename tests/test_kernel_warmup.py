@@ -1,6 +1,7 @@
 """What a process loads before its loop (issue 12, section 4): a USV daemon's compiled pipeline and a USV SITL's
 compiled plant none of numba's (they step the GNC and the plant kernels built ahead of time,
-:mod:`uvpilot.kernels.aot`, without importing numba), ``uvpilot sim`` the whole-run kernel where it flies;
+:mod:`uvpilot.kernels.aot`, without importing numba; so do a fixed-wing daemon and SITL), ``uvpilot sim`` the
+whole-run kernel where it flies;
 and a process that steps no compiled kernels (a ground-station tool) does not import numba at all (about
 0.2 s of import and 0.5 s of first load that it would never use); every vehicle kind's daemon and SITL
 steps compiled kernels now, on its default engine.
@@ -98,8 +99,8 @@ _NUMBA_PROBE = textwrap.dedent("""
 @pytest.mark.parametrize(("what", "path", "numba"), [
     ("daemon", "config/quad-sitl.yaml", True),  # the compiled quadrotor twin
     ("plant", "missions/quad-example.yaml", True),
-    ("daemon", "config/fixedwing-sitl.yaml", True),  # the compiled fixed-wing twin
-    ("plant", "missions/fixedwing-square.yaml", True),
+    ("daemon", "config/fixedwing-sitl.yaml", False),  # the fixed-wing's kernels built ahead of time
+    ("plant", "missions/fixedwing-square.yaml", False),
     ("tools", "missions/lake-survey.yaml", False),  # a USV mission read by a ground-station tool
     ("tools", "missions/quad-example.yaml", False),
     ("daemon", "config/usv-sitl.yaml", False),  # the GNC kernels built ahead of time (uvpilot.kernels.aot)

@@ -9,7 +9,7 @@ The compiled code is cached in the user's cache directory (:func:`uvpilot.kernel
 never in the source tree: each kernel module takes ``njit`` from :mod:`uvpilot.kernels.jit`, which
 points numba there before any kernel is decorated. The package itself imports no numba, and neither
 do the kernels' layout modules (``*_layout.py``: the arrays' columns and the builders that fill them),
-so a USV plant or daemon pipeline stepping kernels built ahead of time (:mod:`uvpilot.kernels.aot`)
+so a USV or fixed-wing plant or daemon pipeline stepping kernels built ahead of time (:mod:`uvpilot.kernels.aot`)
 starts without it.
 """
 

@@ -180,4 +180,5 @@ def warm() -> None:
     plant_step(ad, bd, 100.0, np.ones(4), limits, x, pos, position, delivered, faults, np.array([7.0, 4.0, 1.0]),
                np.full(3, 0.5), 0.02, 0.0, np.full(4, 0.1))
     nav_values(x, pos, 100.0, 0.02, nav)
+    surfaces_step(np.ones(4), limits, position, delivered, faults, 0.02, 0.0, np.full(4, 0.1))  # CompiledSurfaces.step
     truth_row(x, pos, position, delivered, limits, 100.0, 0.02, np.zeros(len(TRUTH_COLUMNS) + 9))

@@ -23,10 +23,10 @@ from uvpilot.guidance.follower import GuidanceOutput, PathFollower, StationParam
 from uvpilot.guidance.params import GuidanceParams
 from uvpilot.guidance.route import Route
 from uvpilot.guidance.switching import along_track_distance
-from uvpilot.kernels import follower as kf
-from uvpilot.kernels import fw_guidance as kg
-from uvpilot.kernels import los as klos
-from uvpilot.kernels.path import PackedRoute
+from uvpilot.kernels import follower_layout as kf
+from uvpilot.kernels import los_layout as klos
+from uvpilot.kernels.path_layout import PackedRoute
+from uvpilot.vehicles.fixedwing.compiled_kernels import fixedwing_kernels
 
 __all__ = ["CompiledGuidance", "CompiledPathFollower", "compiled_guidance_refusal"]
 
@@ -99,7 +99,9 @@ class CompiledGuidance:
 class CompiledPathFollower:
     """:class:`PathFollower`'s interface and numbers on the compiled follower (see the module docstring)."""
 
-    def __init__(self, params: GuidanceParams, station: StationParams = StationParams()) -> None:
+    def __init__(self, params: GuidanceParams, station: StationParams = StationParams(), kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.fixedwing.compiled_kernels.fixedwing_kernels`)."""
+        self._k = fixedwing_kernels() if kernels is None else kernels
         self._reference = PathFollower(params, station)
         self._refusal = compiled_guidance_refusal(params)
         self._route: PackedRoute | None = None
@@ -160,7 +162,7 @@ class CompiledPathFollower:
         self._reached = np.zeros(len(r.route_of_point) + 1)
         self._pending = r.pending
         kf.start_route(self._state, r.start_station)
-        klos.law_reset(self._params[2], self._law_s)
+        self._k.law_reset(self._params[2], self._law_s)
 
     def kernel_route(self) -> tuple[PackedRoute, tuple, np.ndarray, np.ndarray] | None:
         """What a whole-run kernel steps in place of :meth:`step`: (the packed route, the packed parameters
@@ -195,9 +197,9 @@ class CompiledPathFollower:
         if self._finished:
             return self._finished_output(north_m, east_m, reached)
         station_p, law, law_p, look_p, switch_p, min_speed = self._params
-        status = kg.guidance_step(r.kind, *r.path_arrays, *r.tables, station_p, law, law_p, look_p, switch_p, min_speed,
-                                  self._state, self._law_s, t_s, dt_s, north_m, east_m, float(vel_ne[0]),
-                                  float(vel_ne[1]), self._out, self._reached)
+        status = self._k.guidance_step(r.kind, *r.path_arrays, *r.tables, station_p, law, law_p, look_p, switch_p,
+                                       min_speed, self._state, self._law_s, t_s, dt_s, north_m, east_m,
+                                       float(vel_ne[0]), float(vel_ne[1]), self._out, self._reached)
         values = self._out.tolist()
         n_reached = int(values[kf.G_N_REACHED])
         if n_reached:

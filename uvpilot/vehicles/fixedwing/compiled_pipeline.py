@@ -27,12 +27,13 @@ import numpy as np
 
 from uvpilot.control.fixedwing_lqr import FwLqrServo
 from uvpilot.control.fixedwing_mrac import FwMracServo
-from uvpilot.kernels import fw_lqr as kl
-from uvpilot.kernels import fw_mrac as km
+from uvpilot.kernels import fw_lqr_layout as kl
+from uvpilot.kernels import fw_mrac_layout as km
 from uvpilot.models.discretisation import zoh
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.compiled_guidance import CompiledPathFollower
+from uvpilot.vehicles.fixedwing.compiled_kernels import fixedwing_kernels
 from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
 
 from uvpilot.vehicles.usv.kernel_warmup import warm_announced
@@ -106,12 +107,16 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
 
     engine = "compiled"
 
-    def __init__(self, params: FixedWingGncParams) -> None:
+    def __init__(self, params: FixedWingGncParams, kernels: Any = None) -> None:
+        """``kernels``: what it and its follower step (None: :func:`~uvpilot.vehicles.fixedwing.compiled_kernels.fixedwing_kernels`;
+        ``aot.jit_kernels("fixedwing")`` is numba's)."""
         reason = compiled_pipeline_refusal(params)
         if reason is not None:
             raise ValueError(f"no compiled fixed-wing GNC pipeline: {reason}")
         super().__init__(params)
-        self.follower = CompiledPathFollower(params.guidance, self.follower.station)  # type: ignore[assignment]
+        self._k = fixedwing_kernels() if kernels is None else kernels
+        self.follower = CompiledPathFollower(params.guidance, self.follower.station,  # type: ignore[assignment]
+                                             kernels=self._k)
         a = params.airframe
         self._limits = np.ascontiguousarray(a.input_limits, dtype=np.float64)
         self._trim_mps = float(a.trim_speed_mps)
@@ -120,7 +125,6 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
         self._mrac: tuple[np.ndarray, ...] | None = None  # the adaptive law's design (mrac_step's order)
         self._mrac_state: tuple[np.ndarray, ...] = ()
         self._xa = np.zeros(13)
-        warm_announced(log, "fixedwing")
 
     def _pack(self, law: Any) -> None:
         """The design of ``law`` (just made by the reference) as the kernels read it."""
@@ -172,17 +176,17 @@ class CompiledFixedWingPipeline(FixedWingGncPipeline):
             assert self._lqr is not None
             neg_k, clip_p = self._lqr
             diag, keys = np.empty(kl.N_DIAG), kl.DIAG_KEYS
-            kl.lqr_step(neg_k, law.z, clip_p, self._limits, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps,
-                        nav.vd_mps, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s,
-                        nav.pitch_rate_rad_s, nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps, course_rad,
-                        self._altitude_m, self._xa, u, cmd, diag)
+            self._k.lqr_step(neg_k, law.z, clip_p, self._limits, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps,
+                             nav.vd_mps, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s,
+                             nav.pitch_rate_rad_s, nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps,
+                             course_rad, self._altitude_m, self._xa, u, cmd, diag)
         else:
             assert self._mrac is not None
             diag, keys = np.empty(km.N_DIAG), MRAC_DIAG_KEYS
-            km.mrac_step(*self._mrac, *self._mrac_state, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps, nav.vd_mps,
-                         nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s, nav.pitch_rate_rad_s,
-                         nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps, course_rad, self._altitude_m,
-                         u, cmd, diag)
+            self._k.mrac_step(*self._mrac, *self._mrac_state, self._trim_mps, dt_s, nav.vn_mps, nav.ve_mps,
+                              nav.vd_mps, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, nav.roll_rate_rad_s,
+                              nav.pitch_rate_rad_s, nav.yaw_rate_rad_s, nav.down_m, speed_mps - self._trim_mps,
+                              course_rad, self._altitude_m, u, cmd, diag)
         e, t, a, r = cmd.tolist()
         command = SurfaceCommand(e, t, a, r)
         self._last = command

@@ -13,16 +13,17 @@ from __future__ import annotations
 
 import logging
 import math
+from typing import Any
 
 import numpy as np
 
-from uvpilot.kernels import fw_plant as kp
+from uvpilot.kernels import fw_plant_layout as kp
 from uvpilot.models.fixedwing import N_INPUTS, SURFACE_NAMES, FixedWingParams, FixedWingSim, SurfaceFault
 from uvpilot.models.signals import NavState
 from uvpilot.vehicles.fixedwing.command import SurfaceCommand
 from uvpilot.vehicles.fixedwing.plant import ENVELOPE, SimulatedFixedWing
 from uvpilot.vehicles.fixedwing.schema import FixedWingSimSpec
-from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+from uvpilot.vehicles.fixedwing.compiled_kernels import fixedwing_kernels
 from uvpilot.vehicles.engine import on_engine
 
 __all__ = ["CompiledFixedWing", "CompiledFixedWingModel", "CompiledSurfaces", "compiled_plant_refusal",
@@ -51,7 +52,10 @@ def make_fixedwing_plant(airframe: FixedWingParams, sim: FixedWingSimSpec) -> Si
 class CompiledSurfaces:
     """:class:`uvpilot.models.fixedwing.Surfaces` read from the compiled state: positions, deliveries, faults."""
 
-    def __init__(self, params: FixedWingParams, faults: tuple[SurfaceFault, ...] | list[SurfaceFault]) -> None:
+    def __init__(self, params: FixedWingParams, faults: tuple[SurfaceFault, ...] | list[SurfaceFault],
+                 kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.fixedwing.compiled_kernels.fixedwing_kernels`)."""
+        self._k = fixedwing_kernels() if kernels is None else kernels
         self.params = params
         self._faults: list[SurfaceFault] = list(faults)
         self.rate_rad_s = np.array(params.rate_limit_rad_s, dtype=np.float64)
@@ -79,8 +83,9 @@ class CompiledSurfaces:
     def step(self, dt_s: float, t_s: float, command: np.ndarray) -> np.ndarray:
         """:meth:`Surfaces.step` on the kernel: the positions advanced, the deflections delivered returned."""
         cmd = np.ascontiguousarray(command, dtype=np.float64)
-        if cmd.shape != (N_INPUTS,) or not kp.surfaces_step(self.rate_rad_s, self.limits, self.position,
-                                                            self.delivered, self.table, float(dt_s), float(t_s), cmd):
+        if cmd.shape != (N_INPUTS,) or not self._k.surfaces_step(self.rate_rad_s, self.limits, self.position,
+                                                                  self.delivered, self.table, float(dt_s),
+                                                                  float(t_s), cmd):
             raise ValueError(f"command must be {N_INPUTS} finite numbers, got {command!r}")
         return self.delivered.copy()
 
@@ -95,12 +100,12 @@ class CompiledSurfaces:
 class CompiledFixedWingModel:
     """:class:`FixedWingSim`'s state and reads over flat arrays: ``x`` (nine states), ``pos`` (north, east, up)."""
 
-    def __init__(self, reference: FixedWingSim) -> None:
+    def __init__(self, reference: FixedWingSim, kernels: Any = None) -> None:
         self.params = reference.params
         self.dt_s = reference.dt_s
         self.Ad = np.ascontiguousarray(reference.Ad, dtype=np.float64)
         self.Bd = np.ascontiguousarray(reference.Bd, dtype=np.float64)
-        self.surfaces = CompiledSurfaces(self.params, list(reference.faults))
+        self.surfaces = CompiledSurfaces(self.params, list(reference.faults), kernels)
         self.x = np.zeros(9)
         self.pos = np.zeros(3)
 
@@ -145,17 +150,19 @@ class CompiledFixedWing(SimulatedFixedWing):
 
     engine = "compiled"
 
-    def __init__(self, airframe: FixedWingParams, sim: FixedWingSimSpec) -> None:
+    def __init__(self, airframe: FixedWingParams, sim: FixedWingSimSpec, kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.fixedwing.compiled_kernels.fixedwing_kernels`;
+        ``aot.jit_kernels("fixedwing")`` is numba's)."""
         reason = compiled_plant_refusal(sim)
         if reason is not None:
             raise ValueError(f"no compiled fixed-wing plant: {reason}")
         super().__init__(airframe, sim)  # checks the step and designs the reference's zero-order hold
-        self.model: CompiledFixedWingModel = CompiledFixedWingModel(self.model)  # type: ignore[assignment]
+        self._k = fixedwing_kernels() if kernels is None else kernels
+        self.model: CompiledFixedWingModel = CompiledFixedWingModel(self.model, self._k)  # type: ignore[assignment]
         self._limits = self.model.surfaces.limits
         self._command = np.zeros(N_INPUTS)
         self._nav = np.zeros(13)
         self._trim_mps = float(airframe.trim_speed_mps)
-        warm_announced(log, "fixedwing")
         self.reset()
 
     def step(self, cmd: SurfaceCommand | None) -> None:
@@ -169,8 +176,8 @@ class CompiledFixedWing(SimulatedFixedWing):
         u[0], u[1], u[2], u[3] = c.elevator * lim[0], c.throttle * lim[1], c.aileron * lim[2], c.rudder * lim[3]
         m = self.model
         s = m.surfaces
-        code = kp.plant_step(m.Ad, m.Bd, self._trim_mps, s.rate_rad_s, lim, m.x, m.pos, s.position, s.delivered,
-                             s.table, _ENVELOPE_INDEX, _ENVELOPE_LIMIT, m.dt_s, self.t_s, u)
+        code = self._k.plant_step(m.Ad, m.Bd, self._trim_mps, s.rate_rad_s, lim, m.x, m.pos, s.position,
+                                  s.delivered, s.table, _ENVELOPE_INDEX, _ENVELOPE_LIMIT, m.dt_s, self.t_s, u)
         if code == -2:
             raise ValueError(f"command must be {N_INPUTS} finite numbers, got {u!r}")
         self.step_index += 1
@@ -196,5 +203,5 @@ class CompiledFixedWing(SimulatedFixedWing):
     def nav(self) -> NavState:
         """What the autopilot reports (float32 as on the wire); noise is refused, so none is added."""
         m = self.model
-        kp.nav_values(m.x, m.pos, self._trim_mps, self.t_s, self._nav)
+        self._k.nav_values(m.x, m.pos, self._trim_mps, self.t_s, self._nav)
         return NavState(*self._nav.tolist())
