@@ -18,22 +18,14 @@ import math
 import numpy as np
 
 from uvpilot.kernels.jit import njit
-from uvpilot.models.quadrotor import QuadrotorParams
+# the layout (quad_control_layout.py), read as quad_control's by these kernels and by their callers
+from uvpilot.kernels.quad_control_layout import (  # noqa: F401
+    limit_params, L_ARM, L_HOVER_PWM, L_KM, L_MOMENT, L_PWM_MAX, L_PWM_MIN, L_PWM_RATE, L_WM, N_AFTC_DIAG, N_LPV_DIAG,
+    N_OUT, O_PWM, O_RATE_SAT, O_SAT)
 
 __all__ = ["limit_params", "limit_pwm", "baseline_step", "normal_step", "aftc_step", "lpv_step", "N_OUT", "N_AFTC_DIAG",
            "N_LPV_DIAG"]
 
-L_PWM_MIN, L_PWM_MAX, L_PWM_RATE, L_KM, L_HOVER_PWM, L_ARM, L_MOMENT, L_WM = range(8)
-O_PWM, O_SAT, O_RATE_SAT = 0, 4, 8
-N_OUT = 12
-N_AFTC_DIAG = 22
-N_LPV_DIAG = 30
-
-
-def limit_params(q: QuadrotorParams) -> np.ndarray:
-    """``lp`` of airframe ``q``: the PWM limits, K_m, the hover PWM, L, C and omega_m."""
-    return np.array([q.pwm_min, q.pwm_max, q.pwm_rate_limit_per_s, q.motor_gain_n, q.hover_pwm, q.arm_m,
-                     q.thrust_to_moment_m, q.motor_bandwidth_rad_s], dtype=np.float64)
 
 
 @njit(cache=True)

@@ -28,9 +28,14 @@ import math
 
 import numpy as np
 
-from uvpilot.control.fuzzy_gain import OUTPUT_LABELS, RULE_TABLE
 from uvpilot.kernels import quad_control as kc
 from uvpilot.kernels.jit import njit
+# the layout (quad_fuzzy_layout.py), read as quad_fuzzy's by these kernels and by their callers
+from uvpilot.kernels.quad_fuzzy_layout import (  # noqa: F401
+    placeholders, rule_consequents, D_EKF_TARGET, D_EKF_UPDATED, D_ERROR, D_FALLBACK, D_GAIN_FACTOR, D_INTEGRAL,
+    D_MODEL_ERROR, D_PWM_RAW, D_REGULATION, D_WRENCH, F_D_ERROR_MAX, F_EKF_PERIOD, F_ERROR_MAX, F_GAIN_MAX,
+    F_GAIN_MIN, F_IN_HW_MAX, F_IN_HW_MIN, F_OUT_HW_MAX, F_OUT_HW_MIN, F_Q, F_R, F_TARGET_DE_MAX, F_TARGET_E_MAX,
+    F_TWO, N_DIAG, N_FP, N_FS, S_KAPPA, S_STEPS)
 
 __all__ = ["F_ERROR_MAX", "F_D_ERROR_MAX", "F_GAIN_MIN", "F_GAIN_MAX", "F_EKF_PERIOD", "F_R", "F_Q",
            "F_IN_HW_MIN", "F_IN_HW_MAX", "F_OUT_HW_MIN", "F_OUT_HW_MAX", "F_TWO", "F_TARGET_E_MAX",
@@ -39,35 +44,11 @@ __all__ = ["F_ERROR_MAX", "F_D_ERROR_MAX", "F_GAIN_MIN", "F_GAIN_MAX", "F_EKF_PE
            "D_MODEL_ERROR", "membership", "fuzzy_output", "fuzzy_output_jacobian", "normalise_input",
            "project_membership", "scheduler_step", "ekf_step", "fuzzy_step", "placeholders", "rule_consequents"]
 
-# fp: per channel (3 each) the input scale factors and the gain bounds of (113), then scalars
-F_ERROR_MAX, F_D_ERROR_MAX, F_GAIN_MIN, F_GAIN_MAX = 0, 3, 6, 9
-(F_EKF_PERIOD, F_R, F_Q, F_IN_HW_MIN, F_IN_HW_MAX, F_OUT_HW_MIN, F_OUT_HW_MAX, F_TWO, F_TARGET_E_MAX,
- F_TARGET_DE_MAX) = range(12, 22)
-N_FP = 22
-S_STEPS, S_KAPPA = 0, 1
-N_FS = 4
-# diag: the baseline law's (wrench, raw PWM, eps, integral), then per channel
-D_WRENCH, D_PWM_RAW, D_ERROR, D_INTEGRAL = 0, 4, 8, 12
-D_GAIN_FACTOR, D_REGULATION, D_FALLBACK, D_EKF_UPDATED, D_EKF_TARGET, D_MODEL_ERROR = 16, 19, 22, 25, 28, 31
-N_DIAG = 34
 
 _N_SETS, _N_OUT_SETS, _N_PARAMS, _OUT0 = 5, 4, 42, 30
 _EPS_AREA = 1e-12  # fuzzy_gain._EPS_AREA
 _OUTPUT_IDX = (2, 0, 1)  # quad_fuzzy.CHANNEL_OUTPUTS: z, x, y
 _VELOCITY_IDX = (8, 6, 7)  # quad_fuzzy.CHANNEL_VELOCITIES: vz, vx, vy
-
-
-def rule_consequents() -> np.ndarray:
-    """``cons``: Table 4.2 flat (row ``|de|``, column ``|e|``), the index of each rule's output set, int64 (25,)."""
-    return np.array([OUTPUT_LABELS.index(c) for row in RULE_TABLE for c in row], dtype=np.int64)
-
-
-def placeholders() -> tuple:
-    """Arrays of :func:`fuzzy_step`'s types from ``K`` to ``model`` (its arguments after the PWM), all zeros:
-    what :func:`uvpilot.kernels.quad_loop.fly` takes in their place for another law."""
-    return (np.zeros((4, 16)), np.zeros((4, 16)), np.zeros((4, 4)), np.zeros((4, 12)), np.zeros((16, 16)),
-            np.zeros((16, 4)), np.zeros(N_FP), np.zeros(25, dtype=np.int64), np.zeros(N_FS), np.zeros((3, 42)),
-            np.zeros((3, 42)), np.zeros((3, 42, 42)), np.zeros(4), np.zeros(4), np.zeros(16))
 
 
 @njit(cache=True)
