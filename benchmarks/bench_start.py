@@ -6,10 +6,10 @@ in a fresh interpreter per repetition (``--reps``, medians printed): the imports
 context: configuration, pipeline, designs from their cache; a SITL's plant), and within the build
 numba's part: its import and its first cached-kernel load (numba's own one-time set-up) against
 the kernels themselves. Whether the role imported numba at all is printed beside it: only the
-roles that step numba's compiled kernels should (every vehicle kind's, on its default engine, but the USV's
-and the fixed-wing's daemons and SITLs once their kernels are built ahead of time: :mod:`uvpilot.kernels.aot`).
-Those four are also timed on numba's kernels (``numba's``: the child loads no extension), as where they
-cannot be built and as before they were, in the same run. The last column is the process's peak resident memory by then (Linux's VmHWM).
+roles that step numba's compiled kernels should, and no daemon or SITL does on its default engine once its
+kernels are built ahead of time (:mod:`uvpilot.kernels.aot`). Each daemon and SITL is also timed on numba's
+kernels (``numba's``: the child loads no extension), as where they cannot be built and as before they were,
+in the same run. The last column is the process's peak resident memory by then (Linux's VmHWM).
 
 The kernel cache is the user's (``uvpilot.kernels.cache``); a cold one compiles on the first
 repetition, which is reported and left out of the medians. Printed, never asserted.
@@ -35,8 +35,10 @@ ROLES = {
     "usv daemon, numba's": ("daemon", "config/usv-sitl.yaml", True, "usv-gnc", False),
     "usv sitl": ("plant", "missions/lake-survey.yaml", True, "usv-plant", True),
     "usv sitl, numba's": ("plant", "missions/lake-survey.yaml", True, "usv-plant", False),
-    "quadrotor daemon": ("daemon", "config/quad-sitl.yaml", True, None, False),
-    "quadrotor sitl": ("plant", "missions/quad-example.yaml", True, None, False),
+    "quadrotor daemon": ("daemon", "config/quad-sitl.yaml", True, "quadrotor", True),
+    "quad daemon, numba's": ("daemon", "config/quad-sitl.yaml", True, "quadrotor", False),
+    "quadrotor sitl": ("plant", "missions/quad-example.yaml", True, "quadrotor", True),
+    "quad sitl, numba's": ("plant", "missions/quad-example.yaml", True, "quadrotor", False),
     "fixed-wing daemon": ("daemon", "config/fixedwing-sitl.yaml", True, "fixedwing", True),
     "fw daemon, numba's": ("daemon", "config/fixedwing-sitl.yaml", True, "fixedwing", False),
     "fixed-wing sitl": ("plant", "missions/fixedwing-square.yaml", True, "fixedwing", True),

@@ -1,9 +1,9 @@
 """The USV plant's kernels built ahead of time (:mod:`uvpilot.kernels.aot`, part ``usv-plant``).
 
 A built kernel does not check its arguments' types, so what makes it safe is tested here: it is built
-with exactly the signatures the plant's warm-up gives numba's JIT (so are the GNC step's part and the
-fixed-wing's, whose other tests are tests/test_aot_gnc_kernels.py and tests/test_aot_fixedwing_kernels.py;
-and ``tests/test_kernel_warmup.py`` requires the compiled plant's own calls to have those: a loop stepped after the warm-up compiles
+with exactly the signatures the plant's warm-up gives numba's JIT (so are the GNC step's part, the
+fixed-wing's and the quadrotor's, whose other tests are tests/test_aot_gnc_kernels.py,
+tests/test_aot_fixedwing_kernels.py and tests/test_aot_quad_kernels.py; and ``tests/test_kernel_warmup.py`` requires the compiled plant's own calls to have those: a loop stepped after the warm-up compiles
 nothing); the plant steps the built kernels when they are there; and they fly every kind of world the
 compiled plant takes (both models, a current, disturbances constant and sine, each kind of fault,
 scheduled and injected, a payload change) to the same state as numba's kernels, to the bit, at every
@@ -36,10 +36,10 @@ MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 
 
 @pytest.mark.parametrize(("part", "warm_up"), [("usv-plant", "warm_plant_kernels"), ("usv-gnc", "warm_gnc_kernels"),
-                                              ("fixedwing", "warm_fixedwing_kernels")])
+                                              ("fixedwing", "warm_fixedwing_kernels"), ("quadrotor", "warm_quad_kernels")])
 def test_each_part_is_built_with_the_signatures_its_warm_up_gives_the_jit(part: str, warm_up: str) -> None:
-    # the plant's here, the GNC step's in tests/test_aot_gnc_kernels.py, the fixed-wing's in
-    # tests/test_aot_fixedwing_kernels.py
+    # the plant's here, the GNC step's in tests/test_aot_gnc_kernels.py, the fixed-wing's and the quadrotor's in
+    # tests/test_aot_fixedwing_kernels.py and tests/test_aot_quad_kernels.py
     built = aot.signatures(part)
     assert built is not None, f"the session's warm-up did not build {part} ahead of time"
     assert set(built) == set(aot.exported_names(part))

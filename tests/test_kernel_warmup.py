@@ -1,6 +1,6 @@
 """What a process loads before its loop (issue 12, section 4): a USV daemon's compiled pipeline and a USV SITL's
 compiled plant none of numba's (they step the GNC and the plant kernels built ahead of time,
-:mod:`uvpilot.kernels.aot`, without importing numba; so do a fixed-wing daemon and SITL), ``uvpilot sim`` the
+:mod:`uvpilot.kernels.aot`, without importing numba; so do a fixed-wing's and a quadrotor's), ``uvpilot sim`` the
 whole-run kernel where it flies;
 and a process that steps no compiled kernels (a ground-station tool) does not import numba at all (about
 0.2 s of import and 0.5 s of first load that it would never use); every vehicle kind's daemon and SITL
@@ -88,6 +88,10 @@ _NUMBA_PROBE = textwrap.dedent("""
         import uvpilot.sitl.world_peer  # noqa: F401
         m = load_mission(path)
         m.kind.plant(m.kind.load_params(m.kind.params_name(m)), m.sim)
+    elif what == "sim":  # uvpilot sim: the whole run in one call of numba's whole-run kernel
+        from uvpilot.loading.missions import load_mission
+        from uvpilot.sitl.inprocess import run_mission
+        run_mission(load_mission(path))
     else:
         import uvpilot.cli, uvpilot.service.ground_station, uvpilot.service.param_transfer  # noqa: F401
         from uvpilot.loading.missions import load_mission
@@ -97,14 +101,16 @@ _NUMBA_PROBE = textwrap.dedent("""
 
 
 @pytest.mark.parametrize(("what", "path", "numba"), [
-    ("daemon", "config/quad-sitl.yaml", True),  # the compiled quadrotor twin
-    ("plant", "missions/quad-example.yaml", True),
+    ("daemon", "config/quad-sitl.yaml", False),  # the quadrotor's kernels built ahead of time
+    ("plant", "missions/quad-example.yaml", False),
     ("daemon", "config/fixedwing-sitl.yaml", False),  # the fixed-wing's kernels built ahead of time
     ("plant", "missions/fixedwing-square.yaml", False),
     ("tools", "missions/lake-survey.yaml", False),  # a USV mission read by a ground-station tool
     ("tools", "missions/quad-example.yaml", False),
     ("daemon", "config/usv-sitl.yaml", False),  # the GNC kernels built ahead of time (uvpilot.kernels.aot)
     ("plant", "missions/lake-survey.yaml", False),  # the USV plant's kernels built ahead of time (uvpilot.kernels.aot)
+    ("sim", "missions/thesis/alos-scenario1.yaml", True),  # the whole-run kernels are numba's
+    ("sim", "missions/thesis/fixedwing-rudder-stuck.yaml", True),
 ])
 def test_only_a_process_that_steps_compiled_kernels_imports_numba(what: str, path: str, numba: bool) -> None:
     r = subprocess.run([sys.executable, "-c", _NUMBA_PROBE, what, str(ROOT / path)], capture_output=True, text=True,

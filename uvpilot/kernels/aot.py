@@ -8,7 +8,8 @@ milliseconds and without numba.
 :data:`PARTS` names what is exported: the entry kernels (by module) of one caller that owns every array
 it passes (:class:`uvpilot.vehicles.usv.compiled_plant.CompiledUsv`, the daemon's
 :class:`uvpilot.vehicles.usv.compiled_pipeline.CompiledGncPipeline`, and the fixed-wing's follower, pipeline
-and plant in one part, :mod:`uvpilot.vehicles.fixedwing.compiled_kernels`). Each is exported
+and plant in one part, :mod:`uvpilot.vehicles.fixedwing.compiled_kernels`, and the quadrotor's inner laws and
+plant in another, :mod:`uvpilot.vehicles.quadrotor.compiled_kernels`). Each is exported
 with the one signature numba's JIT gave it in this process's warm-up (:mod:`uvpilot.kernels.warm`), so
 with the caller's own types: an export does not check its arguments' types (a wrong dtype or layout
 would be read as the signature's), which is why only such callers step them, and why
@@ -59,6 +60,9 @@ PARTS: dict[str, tuple[tuple[str, tuple[str, ...]], ...]] = {
                   ("uvpilot.kernels.fw_lqr", ("lqr_step",)),
                   ("uvpilot.kernels.fw_mrac", ("mrac_step",)),
                   ("uvpilot.kernels.fw_plant", ("plant_step", "nav_values", "surfaces_step"))),
+    "quadrotor": (("uvpilot.kernels.quad_control", ("baseline_step", "normal_step", "aftc_step", "lpv_step")),
+                  ("uvpilot.kernels.quad_fuzzy", ("fuzzy_step",)),
+                  ("uvpilot.kernels.quad_plant", ("plant_step", "effectiveness", "mass_kg"))),
 }
 
 

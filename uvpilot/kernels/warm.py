@@ -473,7 +473,7 @@ def _quad_fuzzy(qz: object) -> tuple:
 #: ``plant``, ``uvpilot sim``'s whole USV run ``loop``, a world's batch ``fleet``, the fixed-wing's step
 #: kernels ``fixedwing`` and whole run ``fixedwing-loop``, the quadrotor's ``quadrotor``
 #: the parts whose entry kernels are also built ahead of time when warmed: part -> :data:`uvpilot.kernels.aot.PARTS`
-AHEAD_OF_TIME = {"gnc": "usv-gnc", "plant": "usv-plant", "fixedwing": "fixedwing"}
+AHEAD_OF_TIME = {"gnc": "usv-gnc", "plant": "usv-plant", "fixedwing": "fixedwing", "quadrotor": "quadrotor"}
 
 _PARTS = {"gnc": warm_gnc_kernels, "plant": warm_plant_kernels, "loop": warm_loop_kernel,
           "fleet": warm_fleet_kernels, "fixedwing": warm_fixedwing_kernels,

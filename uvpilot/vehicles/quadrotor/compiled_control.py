@@ -27,11 +27,11 @@ from uvpilot.control.quad_baseline import QuadBaseline, baseline_problem
 from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvParams, lpv_problem
 from uvpilot.control.quad_tracking import QuadInnerController, ScheduledQuadController, make_quad_controller
 from uvpilot.control.synthesis_cache import SynthesisCache
-from uvpilot.kernels import quad_control as kc
+from uvpilot.kernels import quad_control_layout as kc
 from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.vehicles.quadrotor.compiled_fuzzy import CompiledQuadFuzzy
+from uvpilot.vehicles.quadrotor.compiled_kernels import quad_kernels
 from uvpilot.vehicles.quadrotor.schema import QUAD_ENGINES
-from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 
 __all__ = ["COMPILED_QUAD_LAWS", "COMPILED_CONTROLLERS", "CompiledQuadBaseline", "CompiledQuadNormal",
            "CompiledQuadAdaptive", "CompiledQuadLpv", "compiled_law_refusal", "make_inner_controller"]
@@ -76,8 +76,10 @@ class CompiledQuadBaseline(QuadBaseline):
 
     engine = "compiled"
 
-    def __init__(self, quad: QuadrotorParams, gain: Any) -> None:
+    def __init__(self, quad: QuadrotorParams, gain: Any, kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.quadrotor.compiled_kernels.quad_kernels`)."""
         super().__init__(quad, gain)
+        self._k = quad_kernels() if kernels is None else kernels
         self._lp = kc.limit_params(quad)
         self._K_kernel = _kernel_gain(self._K)
         self._out = np.zeros(kc.N_OUT)
@@ -91,7 +93,7 @@ class CompiledQuadBaseline(QuadBaseline):
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.baseline_step(*self.kernel_arrays(), x, r, _check_dt(dt_s), o, d)
+        self._k.baseline_step(*self.kernel_arrays(), x, r, _check_dt(dt_s), o, d)
         self._diag = {"wrench": d[0:4].copy(), "pwm_unclipped": d[4:8].copy(), "error": d[8:12].copy(),
                       "integral": d[12:16].copy(), "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0}
         return o[0:4].copy(), dict(self._diag)
@@ -102,8 +104,10 @@ class CompiledQuadNormal(QuadNormalController):
 
     engine = "compiled"
 
-    def __init__(self, design: Any) -> None:
+    def __init__(self, design: Any, kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.quadrotor.compiled_kernels.quad_kernels`)."""
         super().__init__(design)
+        self._k = quad_kernels() if kernels is None else kernels
         self._lp = kc.limit_params(design.quad)
         self._K_kernel = _kernel_gain(design.K)
         self._out = np.zeros(kc.N_OUT)
@@ -117,7 +121,7 @@ class CompiledQuadNormal(QuadNormalController):
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.normal_step(*self.kernel_arrays(), x, r, _check_dt(dt_s), o, d)
+        self._k.normal_step(*self.kernel_arrays(), x, r, _check_dt(dt_s), o, d)
         self._diag = {"pwm_unclipped": d[0:4].copy(), "error": d[4:8].copy(), "integral": d[8:12].copy(),
                       "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0, "f_hat": np.zeros(4)}
         return o[0:4].copy(), dict(self._diag)
@@ -133,8 +137,10 @@ class CompiledQuadAdaptive(QuadAdaptiveController):
 
     engine = "compiled"
 
-    def __init__(self, design: Any, cache_dir: str | Path | None = None) -> None:
+    def __init__(self, design: Any, cache_dir: str | Path | None = None, kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.quadrotor.compiled_kernels.quad_kernels`)."""
         super().__init__(design, cache_dir)
+        self._k = quad_kernels() if kernels is None else kernels
         self._lp = kc.limit_params(design.quad)
         self._K_kernel, self._gamma_kernel = _kernel_gain(design.K), _kernel_gain(design.Gamma)
         self._bpe = _kernel_gain(self._bpe)
@@ -181,7 +187,7 @@ class CompiledQuadAdaptive(QuadAdaptiveController):
             return super().step(dt_s, state, reference)
         x, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.aftc_step(*self.kernel_arrays(_check_dt(dt_s)), x, r, float(dt_s), o, d)
+        self._k.aftc_step(*self.kernel_arrays(_check_dt(dt_s)), x, r, float(dt_s), o, d)
         self.kernel_done()
         self._last_reference = r.copy()
         pwm_raw, u_n = d[8:12].copy(), d[4:8].copy()
@@ -200,7 +206,9 @@ class CompiledQuadLpv(QuadLpvController):
     engine = "compiled"
 
     def __init__(self, quad: QuadrotorParams, gain: Any, params: QuadLpvParams = QuadLpvParams(),
-                 fixed_vertex: tuple[float, float] | None = None) -> None:
+                 fixed_vertex: tuple[float, float] | None = None, kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.quadrotor.compiled_kernels.quad_kernels`)."""
+        self._k = quad_kernels() if kernels is None else kernels
         self._lp = kc.limit_params(quad)
         self._out, self._diag_values = np.zeros(kc.N_OUT), np.zeros(kc.N_LPV_DIAG)
         self._maps_dt: float | None = None
@@ -228,39 +236,43 @@ class CompiledQuadLpv(QuadLpvController):
     def step(self, dt_s: float, state: ArrayLike, reference: ArrayLike) -> tuple[np.ndarray, dict[str, object]]:
         y, r = _vector(state, 12), _vector(reference, 4)
         o, d = self._out, self._diag_values
-        kc.lpv_step(*self.kernel_arrays(_check_dt(dt_s)), y, r, float(dt_s), o, d)
+        self._k.lpv_step(*self.kernel_arrays(_check_dt(dt_s)), y, r, float(dt_s), o, d)
         self._diag = {"estimate": d[0:12].copy(), "filtered": d[12:18].copy(), "mu": self._mu.copy(),
                       "trim_pwm": self._trim, "pwm_unclipped": d[18:22].copy(), "error": d[22:26].copy(),
                       "integral": d[26:30].copy(), "saturated": o[4:8] != 0.0, "rate_saturated": o[8:12] != 0.0}
         return o[0:4].copy(), dict(self._diag)
 
 
-def _compiled_baseline(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
-    return CompiledQuadBaseline(quad, cache.tracking(baseline_problem(quad)))
+def _compiled_baseline(quad: QuadrotorParams, cache: SynthesisCache, kernels: Any) -> QuadInnerController:
+    return CompiledQuadBaseline(quad, cache.tracking(baseline_problem(quad)), kernels=kernels)
 
 
-def _compiled_fuzzy(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
-    return CompiledQuadFuzzy(quad, cache.tracking(baseline_problem(quad)))  # K_min is quad-baseline's design
+def _compiled_fuzzy(quad: QuadrotorParams, cache: SynthesisCache, kernels: Any) -> QuadInnerController:
+    # K_min is quad-baseline's design
+    return CompiledQuadFuzzy(quad, cache.tracking(baseline_problem(quad)), kernels=kernels)
 
 
-def _compiled_normal(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
-    return CompiledQuadNormal(design_quad_aftc(quad, cache=cache))
+def _compiled_normal(quad: QuadrotorParams, cache: SynthesisCache, kernels: Any) -> QuadInnerController:
+    return CompiledQuadNormal(design_quad_aftc(quad, cache=cache), kernels=kernels)
 
 
-def _compiled_aftc(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
-    return CompiledQuadAdaptive(design_quad_aftc(quad, cache=cache), cache.directory)
+def _compiled_aftc(quad: QuadrotorParams, cache: SynthesisCache, kernels: Any) -> QuadInnerController:
+    return CompiledQuadAdaptive(design_quad_aftc(quad, cache=cache), cache.directory, kernels=kernels)
 
 
-def _compiled_lpv(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
-    return CompiledQuadLpv(quad, cache.polytopic(lpv_problem(quad)))
+def _compiled_lpv(quad: QuadrotorParams, cache: SynthesisCache, kernels: Any) -> QuadInnerController:
+    return CompiledQuadLpv(quad, cache.polytopic(lpv_problem(quad)), kernels=kernels)
 
 
-def _compiled_lqr(quad: QuadrotorParams, cache: SynthesisCache) -> QuadInnerController:
-    return CompiledQuadLpv(quad, cache.polytopic(lpv_problem(quad)), QuadLpvParams(), fixed_vertex=NOMINAL_VERTEX)
+def _compiled_lqr(quad: QuadrotorParams, cache: SynthesisCache, kernels: Any) -> QuadInnerController:
+    return CompiledQuadLpv(quad, cache.polytopic(lpv_problem(quad)), QuadLpvParams(), fixed_vertex=NOMINAL_VERTEX,
+                           kernels=kernels)
 
 
-#: law -> factory of its compiled twin, as :data:`uvpilot.control.quad_tracking.QUAD_CONTROLLERS` builds the reference
-COMPILED_CONTROLLERS: dict[str, Callable[[QuadrotorParams, SynthesisCache], QuadInnerController]] = {
+#: law -> factory of its compiled twin (airframe, designs, the kernels it steps: None for
+#: :func:`~uvpilot.vehicles.quadrotor.compiled_kernels.quad_kernels`), as
+#: :data:`uvpilot.control.quad_tracking.QUAD_CONTROLLERS` builds the reference
+COMPILED_CONTROLLERS: dict[str, Callable[[QuadrotorParams, SynthesisCache, Any], QuadInnerController]] = {
     "quad-baseline": _compiled_baseline,
     "quad-fuzzy": _compiled_fuzzy,
     "quad-normal": _compiled_normal,
@@ -272,9 +284,10 @@ COMPILED_CONTROLLERS: dict[str, Callable[[QuadrotorParams, SynthesisCache], Quad
 
 def make_inner_controller(law: str, quad: QuadrotorParams, cache_dir: str | Path | None = None,
                           schedule: tuple[float, float] | None = None,
-                          engine: str = "compiled") -> QuadInnerController:
+                          engine: str = "compiled", kernels: Any = None) -> QuadInnerController:
     """The inner law ``law`` (:func:`uvpilot.control.quad_tracking.make_quad_controller`), compiled when
-    ``engine`` is ``compiled`` and the law has a twin (else the reference, and the log says why)."""
+    ``engine`` is ``compiled`` and the law has a twin (else the reference, and the log says why), stepping
+    ``kernels`` (None: :func:`~uvpilot.vehicles.quadrotor.compiled_kernels.quad_kernels`)."""
     if engine not in QUAD_ENGINES:
         raise ValueError(f"engine must be one of {QUAD_ENGINES}, got {engine!r}")
     reason = compiled_law_refusal(law) if engine == "compiled" else None
@@ -282,8 +295,7 @@ def make_inner_controller(law: str, quad: QuadrotorParams, cache_dir: str | Path
         if reason is not None:
             log.warning("quadrotor inner law: reference engine: %s", reason)
         return make_quad_controller(law, quad, cache_dir, schedule)
-    warm_announced(log, "quadrotor")
-    ctl = COMPILED_CONTROLLERS[law](quad, SynthesisCache(cache_dir))
+    ctl = COMPILED_CONTROLLERS[law](quad, SynthesisCache(cache_dir), quad_kernels() if kernels is None else kernels)
     if isinstance(ctl, ScheduledQuadController):  # as make_quad_controller schedules the reference
         mass_kg, eta = (quad.mass_kg, 1.0) if schedule is None else schedule
         ctl.schedule(float(mass_kg), float(eta))

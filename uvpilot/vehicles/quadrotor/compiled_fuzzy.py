@@ -16,9 +16,10 @@ from numpy.typing import ArrayLike
 
 from uvpilot.control.quad_fuzzy import QuadFuzzy, QuadFuzzyParams, plant_zoh
 from uvpilot.control.quad_pwm import check_step_args
-from uvpilot.kernels import quad_control as kc
-from uvpilot.kernels import quad_fuzzy as kz
+from uvpilot.kernels import quad_control_layout as kc
+from uvpilot.kernels import quad_fuzzy_layout as kz
 from uvpilot.models.quadrotor import QuadrotorParams
+from uvpilot.vehicles.quadrotor.compiled_kernels import quad_kernels
 
 __all__ = ["CompiledQuadFuzzy", "fuzzy_params"]
 
@@ -46,8 +47,11 @@ class CompiledQuadFuzzy(QuadFuzzy):
 
     engine = "compiled"
 
-    def __init__(self, quad: QuadrotorParams, gain: Any, params: QuadFuzzyParams | None = None) -> None:
+    def __init__(self, quad: QuadrotorParams, gain: Any, params: QuadFuzzyParams | None = None,
+                 kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.quadrotor.compiled_kernels.quad_kernels`)."""
         super().__init__(quad, gain, params)
+        self._k = quad_kernels() if kernels is None else kernels
         if len(self.fuzzy_params.channels) != 3:
             raise ValueError(f"the compiled quad-fuzzy has three channels, got {self.fuzzy_params.channels}")
         self._lp = kc.limit_params(quad)
@@ -92,7 +96,7 @@ class CompiledQuadFuzzy(QuadFuzzy):
         x, r = check_step_args(dt_s, state, reference)
         x, r = np.ascontiguousarray(x), np.ascontiguousarray(r)
         o, d = self._out, self._diag_values
-        kz.fuzzy_step(*self.kernel_arrays(dt_s), x, r, float(dt_s), o, d)
+        self._k.fuzzy_step(*self.kernel_arrays(dt_s), x, r, float(dt_s), o, d)
         self.kernel_done()
         self._diag = {"wrench": d[kz.D_WRENCH:kz.D_WRENCH + 4].copy(),
                       "pwm_unclipped": d[kz.D_PWM_RAW:kz.D_PWM_RAW + 4].copy(),

@@ -10,15 +10,13 @@ inner law where that loop would have left them.
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
 import numpy as np
 
-from uvpilot.kernels import quad_fault_decision as kd
-from uvpilot.kernels import quad_fuzzy as kz
-from uvpilot.kernels import quad_loop as kl
-from uvpilot.kernels import quad_reference as kr
+from uvpilot.kernels import quad_fuzzy_layout as kz
 from uvpilot.guidance.quad_reference import CarrotState
 from uvpilot.models.quadrotor import from_nav_state
 from uvpilot.models.signals import MotorCommand
@@ -27,8 +25,11 @@ from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, C
 from uvpilot.vehicles.quadrotor.compiled_fuzzy import CompiledQuadFuzzy
 from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor
 from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
+from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 
 __all__ = ["CompiledQuadGncPipeline"]
+
+log = logging.getLogger(__name__)
 
 #: the inner laws :meth:`CompiledQuadGncPipeline.fly` flies in the kernel
 COMPILED = (CompiledQuadBaseline, CompiledQuadFuzzy, CompiledQuadNormal, CompiledQuadAdaptive, CompiledQuadLpv)
@@ -41,6 +42,8 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
 
     def _law_arrays(self, dt_s: float) -> tuple | None:
         """The inner law's arguments of :func:`uvpilot.kernels.quad_loop.fly` (None: it has no compiled step)."""
+        from uvpilot.kernels import quad_loop as kl  # numba's: only a whole run steps it, never a daemon
+
         ctl = self.controller  # swap_controller may have put another law in
         fz = kz.placeholders()
         if type(ctl) is CompiledQuadAdaptive:
@@ -71,6 +74,12 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
         has the quadrotor's columns; and for a run that may re-design online (``control.resynthesis``), whose
         step loop (on the compiled inner law) hands the new design over between two steps.
         """
+        # numba's kernels: only a whole run steps them (a daemon steps the inner law, on its kernels built
+        # ahead of time); the quadrotor part's warm-up holds the whole-run kernel
+        from uvpilot.kernels import quad_fault_decision as kd
+        from uvpilot.kernels import quad_loop as kl
+        from uvpilot.kernels import quad_reference as kr
+
         if (not isinstance(plant, CompiledQuadrotor) or plant.crashed()
                 or type(self.controller) not in COMPILED
                 or tuple(trace.names) != kl.COLUMNS):
@@ -85,6 +94,7 @@ class CompiledQuadGncPipeline(QuadGncPipeline):
             self.controller.reset(from_nav_state(nav), self._last_pwm if self._engaged else None)
             self.faults.reset()
             self._engaged, self._reengage = True, False
+        warm_announced(log, "quadrotor")  # loaded (or compiled, said so) before the run
         law = self._law_arrays(plant.dt_s)
         assert law is not None
         decider = self.faults.decider

@@ -12,17 +12,18 @@ from __future__ import annotations
 
 import logging
 import math
+from typing import Any
 
 import numpy as np
 
-from uvpilot.kernels import quad_plant as kq
-from uvpilot.kernels import usv_plant as kp
+from uvpilot.kernels import quad_plant_layout as kq
+from uvpilot.kernels import usv_plant_layout as kp
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.quadrotor import MOTOR_NAMES, QuadrotorParams, SensorNoise, to_nav_state
 from uvpilot.models.signals import MotorCommand, NavState
+from uvpilot.vehicles.quadrotor.compiled_kernels import quad_kernels
 from uvpilot.vehicles.quadrotor.plant import QuadTruth, SimulatedQuadrotor
 from uvpilot.vehicles.quadrotor.schema import QuadSimSpec
-from uvpilot.vehicles.usv.kernel_warmup import warm_announced
 from uvpilot.vehicles.engine import on_engine
 
 __all__ = ["CompiledQuadrotor", "compiled_plant_refusal", "make_quad_plant"]
@@ -55,15 +56,17 @@ class CompiledQuadrotor(SimulatedQuadrotor):
 
     engine = "compiled"
 
-    def __init__(self, airframe: QuadrotorParams, sim: QuadSimSpec) -> None:
+    def __init__(self, airframe: QuadrotorParams, sim: QuadSimSpec, kernels: Any = None) -> None:
+        """``kernels``: what it steps (None: :func:`~uvpilot.vehicles.quadrotor.compiled_kernels.quad_kernels`;
+        ``aot.jit_kernels("quadrotor")`` is numba's)."""
         reason = compiled_plant_refusal(airframe, sim)
         if reason is not None:
             raise ValueError(f"no compiled quadrotor plant: {reason}")
+        self._k = quad_kernels() if kernels is None else kernels
         self._qp, self._mixer = kq.airframe_params(airframe)
         self._motor_p = kp.actuator_params(airframe.motor_actuator())
         self._battery = kq.battery_params(sim.battery)
         self._work = np.zeros((kq.N_WORK, 12))
-        warm_announced(log, "quadrotor")
         super().__init__(airframe, sim)
 
     def _build(self, state: np.ndarray | None, pwm: np.ndarray | None) -> None:
@@ -95,7 +98,7 @@ class CompiledQuadrotor(SimulatedQuadrotor):
         ps[kq.P_PWM:kq.P_PWM + 4] = u
         lo, hi = self._motor_p[kp.A_LO], self._motor_p[kp.A_HI]
         self._motor_s = np.zeros((4, kp.N_ACTUATOR_STATE))
-        eff = kq.effectiveness(self._battery, t_s)
+        eff = self._k.effectiveness(self._battery, t_s)
         for i in range(4):
             f = p.motor_gain_n * float(u[i])
             pos = lo if f < lo else hi if f > hi else f
@@ -151,8 +154,9 @@ class CompiledQuadrotor(SimulatedQuadrotor):
             u0 = u1 = u2 = u3 = p.pwm_min
         else:
             u0, u1, u2, u3 = cmd.to_pwm(p.pwm_min, p.pwm_max).tolist()
-        kq.plant_step(self._qp, self._mixer, self._motor_p, self._motor_s, self._fault_table, self._fault_rows,
-                      self._battery, self._payload_t, self._forces, self._ps, u0, u1, u2, u3, self.dt_s, self._work)
+        self._k.plant_step(self._qp, self._mixer, self._motor_p, self._motor_s, self._fault_table, self._fault_rows,
+                           self._battery, self._payload_t, self._forces, self._ps, u0, u1, u2, u3, self.dt_s,
+                           self._work)
         self.step_index += 1
         if self._ps[kq.P_CRASHED] != 0.0:
             self._crash_t_s = self.t_s
@@ -184,8 +188,8 @@ class CompiledQuadrotor(SimulatedQuadrotor):
             yaw_rad=math.remainder(nav.yaw_rad, 2 * math.pi),
             pwm=tuple(ps[kq.P_PWM:kq.P_PWM + 4].tolist()),  # type: ignore[arg-type]
             thrust_n=tuple(ps[kq.P_THRUST:kq.P_THRUST + 4].tolist()),  # type: ignore[arg-type]
-            pwm_saturated=sat, mass_kg=kq.mass_kg(self._qp, self._payload_t, t_s),
-            effectiveness=kq.effectiveness(self._battery, t_s),
+            pwm_saturated=sat, mass_kg=self._k.mass_kg(self._qp, self._payload_t, t_s),
+            effectiveness=self._k.effectiveness(self._battery, t_s),
         )
 
     # ------------------------------------------------------------ a whole run in one kernel call
