@@ -14,6 +14,7 @@ part; a failed build fails these tests, as a machine that cannot build them is n
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import subprocess
@@ -29,6 +30,7 @@ from uvpilot.kernels import aot
 from uvpilot.kernels import usv_plant
 from uvpilot.loading.missions import load_mission
 from uvpilot.models.faults import FaultSpec
+from uvpilot.models.signals import ActuatorCommand
 from uvpilot.vehicles.usv.compiled_plant import CompiledUsv, plant_kernels
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,8 +61,17 @@ def test_each_part_is_built_with_the_signatures_its_warm_up_gives_the_jit(part: 
 def test_a_compiled_plant_steps_the_built_kernels_when_they_are_there() -> None:
     m = load_mission(MISSIONS / "lake-survey.yaml")
     built = aot.load("usv-plant")
-    assert built is not None and plant_kernels() is built
-    assert CompiledUsv(m.kind.load_params(m.kind.params_name(m)), m.sim)._k is built
+    assert built is not None and plant_kernels().source is built
+    plant = CompiledUsv(m.kind.load_params(m.kind.params_name(m)), m.sim)
+    assert plant._k.source is built
+    # a copy (copy.deepcopy: a fork of a run) steps the same kernels, where a module cannot be copied, and flies on
+    # as the plant it was copied from
+    twin = copy.deepcopy(plant)
+    assert twin._k is plant._k
+    for _ in range(50):
+        plant.step(ActuatorCommand(0.1, 0.5))
+        twin.step(ActuatorCommand(0.1, 0.5))
+    assert twin.nav() == plant.nav()
 
 
 def _every_fault(mission):  # type: ignore[no-untyped-def]

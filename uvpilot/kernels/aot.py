@@ -38,10 +38,12 @@ import tempfile
 import warnings
 from pathlib import Path
 from types import ModuleType, SimpleNamespace
+from typing import Any
 
 from uvpilot.kernels.cache import AOT_DIR, kernel_cache_dir
 
-__all__ = ["PARTS", "build", "exported_names", "extension_path", "jit_kernels", "load", "settled", "signatures"]
+__all__ = ["PARTS", "PartKernels", "build", "exported_names", "extension_path", "jit_kernels", "load", "settled",
+           "signatures"]
 
 log = logging.getLogger(__name__)
 
@@ -121,6 +123,27 @@ def jit_kernels(part: str) -> SimpleNamespace:
     _check(part)
     return SimpleNamespace(**{name: getattr(importlib.import_module(module), name)
                               for module, names in PARTS[part] for name in names})
+
+
+class PartKernels:
+    """One part's exported kernels under their names, taken from ``source`` (its extension, or
+    :func:`jit_kernels`' dispatchers): what a pipeline or a plant holds and steps.
+
+    Shared, never copied: a copy of a pipeline or plant (``copy.deepcopy``) steps the same kernels, as a
+    module and numba's dispatchers cannot be copied. Each kernel is an attribute of its own, so a step's
+    call costs what the source's would."""
+
+    def __init__(self, part: str, source: Any) -> None:
+        self.part = part
+        self.source = source
+        for name in exported_names(part):
+            setattr(self, name, getattr(source, name))
+
+    def __copy__(self) -> PartKernels:
+        return self
+
+    def __deepcopy__(self, memo: dict) -> PartKernels:
+        return self
 
 
 def load(part: str) -> ModuleType | None:

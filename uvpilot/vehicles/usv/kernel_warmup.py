@@ -54,14 +54,15 @@ def warm_announced(log: logging.Logger, part: str = "all") -> None:
 
 
 def built_or_jit_kernels(built_part: str, warm_part: str, log: logging.Logger) -> Any:
-    """What a caller of ``built_part``'s kernels steps (:data:`uvpilot.kernels.aot.PARTS`): the extension
-    built ahead of time when it is, else numba's dispatchers under the same names
-    (:func:`uvpilot.kernels.aot.jit_kernels`), compiled or loaded now by ``warm_part``'s warm-up (a cold cache
-    is logged on ``log``; that warm-up also builds the extension for the processes after this one)."""
+    """What a caller of ``built_part``'s kernels steps (:data:`uvpilot.kernels.aot.PARTS`), as a
+    :class:`uvpilot.kernels.aot.PartKernels`: the extension built ahead of time when it is, else numba's
+    dispatchers under the same names (:func:`uvpilot.kernels.aot.jit_kernels`), compiled or loaded now by
+    ``warm_part``'s warm-up (a cold cache is logged on ``log``; that warm-up also builds the extension for the
+    processes after this one)."""
     from uvpilot.kernels import aot
 
     built = aot.load(built_part)
     if built is not None:
-        return built
+        return aot.PartKernels(built_part, built)
     warm_announced(log, warm_part)
-    return aot.jit_kernels(built_part)
+    return aot.PartKernels(built_part, aot.jit_kernels(built_part))
