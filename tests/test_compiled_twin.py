@@ -335,28 +335,29 @@ def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_pat
     from uvpilot.vehicles.usv.kernel_warmup import WARM_PARTS, warm_announced
 
     assert set(WARM_PARTS) == {*warm.PART_NAMES, "all"}  # the names a caller checks without numba
+    assert "fleet" not in warm.AHEAD_OF_TIME  # a part warmed only: its mark alone says it is cached
     monkeypatch.setattr(KernelCacheLocator, "directory", str(tmp_path))
     warmed: list[str] = []  # the warm-ups themselves are not run here (they would compile into tmp_path)
     monkeypatch.setattr(warm, "_PARTS", {name: lambda name=name: warmed.append(name) for name in warm.PART_NAMES})
     assert not warm.kernels_cached() and not warm.part_cached("gnc")  # empty
-    warm.warm_part("fixedwing")
-    assert warmed == ["fixedwing"]
-    assert warm.part_cached("fixedwing") and not warm.part_cached("gnc") and not warm.kernels_cached()
+    warm.warm_part("fleet")
+    assert warmed == ["fleet"]
+    assert warm.part_cached("fleet") and not warm.part_cached("gnc") and not warm.kernels_cached()
     for part in warm.PART_NAMES:
         warm.warm_part(part)
     assert warm.kernels_cached()
     monkeypatch.setattr(cache, "kernel_sources_digest", lambda: "0123456789abcdef")  # the sources changed
     monkeypatch.setattr(warm, "kernel_sources_digest", cache.kernel_sources_digest)
-    assert not warm.part_cached("fixedwing") and not warm.kernels_cached()
+    assert not warm.part_cached("fleet") and not warm.kernels_cached()
     with pytest.raises(ValueError, match="kernel part must be one of gnc, plant"):
         warm.warm_part("gcn")
     monkeypatch.setattr(kernel_warmup, "_loaded", lambda part: False)  # as in a process that loaded none yet
     with caplog.at_level("WARNING"):
-        warm_announced(logging.getLogger("test"), "fixedwing")
+        warm_announced(logging.getLogger("test"), "fleet")
     assert "compiling the GNC kernels" in caplog.text and "ready in" in caplog.text
     caplog.clear()
     with caplog.at_level("WARNING"):
-        warm_announced(logging.getLogger("test"), "fixedwing")  # marked by the call before: no compile said
+        warm_announced(logging.getLogger("test"), "fleet")  # marked by the call before: no compile said
     assert "compiling" not in caplog.text
 
 
