@@ -15,11 +15,9 @@ follower and the plant hold, the diagnostics, the fault estimates, the waypoints
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -31,6 +29,8 @@ from uvpilot.vehicles.fixedwing.compiled_pipeline import CompiledFixedWingPipeli
 from uvpilot.vehicles.fixedwing.compiled_plant import CompiledFixedWing
 from uvpilot.vehicles.fixedwing.kind import FIXEDWING
 from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams
+
+from aot_twins import array_bytes, same_bits
 
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 SERVO, MOTOR = mavlink2.FAILURE_UNIT_SYSTEM_SERVO, mavlink2.FAILURE_UNIT_SYSTEM_MOTOR
@@ -44,11 +44,11 @@ def _params(mission: Any) -> FixedWingGncParams:
 def test_the_pipeline_its_follower_and_the_plant_step_the_built_kernels_when_they_are_there() -> None:
     m = load_mission(MISSIONS / "fixedwing-square.yaml")
     built = aot.load("fixedwing")
-    assert built is not None and fixedwing_kernels() is built
+    assert built is not None and fixedwing_kernels().source is built
     pipe = CompiledFixedWingPipeline(_params(m))
     plant = CompiledFixedWing(_params(m).airframe, m.sim)
-    assert pipe._k is built and pipe.follower._k is built
-    assert plant._k is built and plant.model.surfaces._k is built
+    assert pipe._k.source is built and pipe.follower._k is pipe._k
+    assert plant._k.source is built and plant.model.surfaces._k is plant._k
 
 
 def _law(law: str):  # type: ignore[no-untyped-def]
@@ -80,22 +80,6 @@ FLIGHTS = [
 ]
 
 
-def _arrays(*owners: Any) -> dict[str, bytes]:
-    """The bytes of every array (and array in a tuple) each owner holds: every bit, NaNs' too."""
-    out = {}
-    for i, owner in enumerate(owners):
-        for key, v in vars(owner).items():
-            values = v if isinstance(v, tuple) else (v,)
-            for j, a in enumerate(values):
-                if isinstance(a, np.ndarray):
-                    out[f"{i}.{key}.{j}"] = a.tobytes()
-    return out
-
-
-def _same(a: dict[str, float], b: dict[str, float]) -> bool:
-    return a.keys() == b.keys() and all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a)
-
-
 @pytest.mark.parametrize(("name", "what", "change", "injected", "steps"), FLIGHTS,
                          ids=[f"{f[0]}: {f[1]}" for f in FLIGHTS])
 def test_the_built_kernels_fly_as_numbas_to_the_bit(name: str, what: str, change: Any, injected: dict,
@@ -120,14 +104,14 @@ def test_the_built_kernels_fly_as_numbas_to_the_bit(name: str, what: str, change
                 plant.inject_failure(injected[k])
         outs = [pipe.step(nav, plant.dt_s) for pipe, nav, plant in zip(pipes, navs, plants)]
         assert outs[0].command == outs[1].command, k
-        assert _same(outs[0].diag, outs[1].diag) and _same(*(p.fault_estimates() for p in pipes)), k
+        assert same_bits(outs[0].diag, outs[1].diag) and same_bits(*(p.fault_estimates() for p in pipes)), k
         for out, plant in zip(outs, plants):
             plant.step(out.command)
         for i, out in enumerate(outs):
             reached[i] += list(getattr(out.guidance, "reached", ()))
         navs = [p.nav() for p in plants]
         assert navs[0] == navs[1] and plants[0].truth() == plants[1].truth(), k
-        assert _arrays(pipes[0], pipes[0].follower, plants[0].model, plants[0].model.surfaces) == \
-            _arrays(pipes[1], pipes[1].follower, plants[1].model, plants[1].model.surfaces), k
+        assert array_bytes(pipes[0], pipes[0].follower, plants[0].model, plants[0].model.surfaces) == \
+            array_bytes(pipes[1], pipes[1].follower, plants[1].model, plants[1].model.surfaces), k
     assert reached[0] == reached[1]
     assert plants[0].crashed() == plants[1].crashed() and plants[0].failure == plants[1].failure

@@ -14,10 +14,8 @@ kernels, to the bit.
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import uvpilot.shipped
@@ -27,6 +25,8 @@ from uvpilot.loading.missions import load_mission
 from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline, pipeline_kernels
 from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
 from uvpilot.vehicles.usv.pipeline import GncParams
+
+from aot_twins import array_bytes, same_bits
 
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
 
@@ -38,8 +38,8 @@ def _gnc(mission) -> GncParams:  # type: ignore[no-untyped-def]
 
 def test_a_compiled_pipeline_steps_the_built_kernels_when_they_are_there() -> None:
     built = aot.load("usv-gnc")
-    assert built is not None and pipeline_kernels() is built
-    assert CompiledGncPipeline(_gnc(load_mission(MISSIONS / "lake-survey.yaml")))._k is built
+    assert built is not None and pipeline_kernels().source is built
+    assert CompiledGncPipeline(_gnc(load_mission(MISSIONS / "lake-survey.yaml")))._k.source is built
 
 
 def _law(law: str):  # type: ignore[no-untyped-def]
@@ -72,10 +72,6 @@ FLIGHTS = [
 ]
 
 
-def _same(a: dict[str, float], b: dict[str, float]) -> bool:
-    return a.keys() == b.keys() and all(a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])) for k in a)
-
-
 @pytest.mark.parametrize(("name", "what", "change"), FLIGHTS, ids=[f"{n}: {w}" for n, w, _ in FLIGHTS])
 def test_the_built_kernels_step_as_numbas_to_the_bit(name: str, what: str, change) -> None:
     m = load_mission(MISSIONS / name)
@@ -90,13 +86,11 @@ def test_the_built_kernels_step_as_numbas_to_the_bit(name: str, what: str, chang
     nav = plant.nav()
     route = m.kind.mission_route(m)
     a.start(route, nav), b.start(route, nav)
-    arrays = [key for key, v in vars(a).items() if isinstance(v, np.ndarray)]  # the outputs and every state
     for k in range(int(m.sim.duration_s * 1000.0 / plant.dt_ms)):
         oa, ob = a.step(nav, plant.dt_s), b.step(nav, plant.dt_s)
         assert oa.command == ob.command, k
-        va, vb = vars(a), vars(b)  # the bytes: every bit, NaNs' too (a law may replace an array: read anew)
-        assert all(va[key].tobytes() == vb[key].tobytes() for key in arrays), (k, arrays)
-        assert _same(oa.diag, ob.diag) and _same(a.fault_estimates(), b.fault_estimates()), k
+        assert array_bytes(a) == array_bytes(b), k  # the outputs and every state, every bit
+        assert same_bits(oa.diag, ob.diag) and same_bits(a.fault_estimates(), b.fault_estimates()), k
         ga, gb = oa.guidance, ob.guidance  # None where the step held the last command
         assert (ga is None) == (gb is None) and (ga is None or ga.reached == gb.reached), k
         plant.step(oa.command)

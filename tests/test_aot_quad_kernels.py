@@ -14,14 +14,12 @@ array the inner law and the plant hold, the diagnostics, the fault estimates and
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -34,6 +32,8 @@ from uvpilot.vehicles.quadrotor.compiled_pipeline import CompiledQuadGncPipeline
 from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor
 from uvpilot.vehicles.quadrotor.kind import QUADROTOR
 from uvpilot.vehicles.quadrotor.pipeline import QuadGncParams
+
+from aot_twins import array_bytes, same_bits
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = Path(uvpilot.shipped.__file__).parent / "missions"
@@ -51,13 +51,13 @@ def _pipeline(mission: Any, cache_dir: Path, kernels: Any) -> tuple[CompiledQuad
 
 def test_the_laws_and_the_plant_step_the_built_kernels_when_they_are_there(quad_synthesis_dir: Path) -> None:
     built = aot.load("quadrotor")
-    assert built is not None and quad_kernels() is built
+    assert built is not None and quad_kernels().source is built
     for name in ("quad-example.yaml", "thesis/quad-4.1-scenario1.yaml", "thesis/quad-4.2-scenario2.yaml",
                  "thesis/quad-4.2-scenario2-normal.yaml", "thesis/quad-4.4.5.yaml"):
         m = load_mission(MISSIONS / name)
         pipe, airframe = _pipeline(m, quad_synthesis_dir, None)
-        assert pipe.controller.engine == "compiled" and pipe.controller._k is built, name
-        assert CompiledQuadrotor(airframe, m.sim)._k is built
+        assert pipe.controller.engine == "compiled" and pipe.controller._k.source is built, name
+        assert CompiledQuadrotor(airframe, m.sim)._k.source is built
 
 
 #: failures a ground station injects (MAV_CMD_INJECT_FAILURE's unit, type, instance) at a step: a motor stuck
@@ -77,27 +77,6 @@ FLIGHTS = [
     ("thesis/quad-4.4.5.yaml", "quad-lpv, a payload", {}, None),
     ("thesis/quad-4.4.5-lqr.yaml", "quad-lqr, a payload", {}, None),
 ]
-
-
-def _arrays(*owners: Any) -> dict[str, bytes]:
-    """The bytes of every array (and array in a tuple) each owner holds: every bit, NaNs' too."""
-    out = {}
-    for i, owner in enumerate(owners):
-        for key, v in vars(owner).items():
-            values = v if isinstance(v, tuple) else (v,)
-            for j, a in enumerate(values):
-                if isinstance(a, np.ndarray):
-                    out[f"{i}.{key}.{j}"] = a.tobytes()
-    return out
-
-
-def _same(a: Any, b: Any) -> bool:
-    """Two diagnostics or estimates mappings, equal to the bit (NaN equal to NaN, arrays element by element)."""
-    if isinstance(a, dict):
-        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        return np.asarray(a).tobytes() == np.asarray(b).tobytes()
-    return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
 
 
 @pytest.mark.parametrize(("name", "what", "injected", "steps"), FLIGHTS, ids=[f"{f[0]}: {f[1]}" for f in FLIGHTS])
@@ -124,12 +103,12 @@ def test_the_built_kernels_fly_as_numbas_to_the_bit(quad_synthesis_dir: Path, na
                 plant.inject_failure(injected[k])
         outs = [pipe.step(nav, dt_s) for pipe, nav in zip(pipes, navs)]
         assert outs[0].command == outs[1].command, k
-        assert _same(outs[0].diag, outs[1].diag) and _same(*(p.fault_estimates() for p in pipes)), k
+        assert same_bits(outs[0].diag, outs[1].diag) and same_bits(*(p.fault_estimates() for p in pipes)), k
         for out, plant in zip(outs, plants):
             plant.step(out.command)
         navs = [p.nav() for p in plants]
         assert navs[0] == navs[1] and plants[0].truth() == plants[1].truth(), k
-        assert _arrays(pipes[0].controller, plants[0]) == _arrays(pipes[1].controller, plants[1]), k
+        assert array_bytes(pipes[0].controller, plants[0]) == array_bytes(pipes[1].controller, plants[1]), k
         if plants[0].crashed():
             break
     assert plants[0].crashed() == plants[1].crashed()
