@@ -469,12 +469,13 @@ def _quad_fuzzy(qz: object) -> tuple:
             theta, theta.copy(), np.tile(np.eye(42), (3, 1, 1)), np.zeros(4), np.zeros(4), np.zeros(16))
 
 
+#: the parts whose entry kernels are also built ahead of time when warmed (every daemon's and SITL's):
+#: part -> :data:`uvpilot.kernels.aot.PARTS`
+AHEAD_OF_TIME = {"gnc": "usv-gnc", "plant": "usv-plant", "fixedwing": "fixedwing", "quadrotor": "quadrotor"}
+
 #: what each kind of process steps -> its warm-up: a USV daemon's pipeline ``gnc``, a USV SITL's plant
 #: ``plant``, ``uvpilot sim``'s whole USV run ``loop``, a world's batch ``fleet``, the fixed-wing's step
 #: kernels ``fixedwing`` and whole run ``fixedwing-loop``, the quadrotor's ``quadrotor``
-#: the parts whose entry kernels are also built ahead of time when warmed: part -> :data:`uvpilot.kernels.aot.PARTS`
-AHEAD_OF_TIME = {"gnc": "usv-gnc", "plant": "usv-plant", "fixedwing": "fixedwing", "quadrotor": "quadrotor"}
-
 _PARTS = {"gnc": warm_gnc_kernels, "plant": warm_plant_kernels, "loop": warm_loop_kernel,
           "fleet": warm_fleet_kernels, "fixedwing": warm_fixedwing_kernels,
           "fixedwing-loop": warm_fixedwing_loop_kernel, "quadrotor": warm_quad_kernels}
