@@ -55,8 +55,8 @@ from uvpilot.control.params import (
 from uvpilot.guidance.params import (
     LAW_NAMES, AlosParams, GuidanceParams, IlosParams, LookaheadParams, SwitchingParams,
 )
-from uvpilot.control.quad_tracking import (DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, QUAD_RESYNTHESIS_LAWS,
-                                           SCHEDULED_QUAD_LAWS)
+from uvpilot.control.quad_laws import (DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, QUAD_RESYNTHESIS_LAWS,
+                                       SCHEDULED_QUAD_LAWS)
 from uvpilot.guidance.quad_reference import QuadReferenceParams
 from uvpilot.models.vessel import VesselParams
 from uvpilot.schema_fields import DEGREES, Field, Record, degrees_of

@@ -35,7 +35,7 @@ from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from uvpilot.config import FAILSAFE, FENCE, ServiceConfig
-from uvpilot.control.quad_tracking import QUAD_CONTROL_LAWS
+from uvpilot.control.quad_laws import QUAD_CONTROL_LAWS
 from uvpilot.control.params import SF_CONTROL_LAWS
 from uvpilot.param_sections import (
     ALOS, CONTROL_LAW, GUIDANCE_LAW, HEADING, ILOS, LOOKAHEAD_CONSTANT, LOOKAHEAD_VARYING, MIN_SPEED,

@@ -42,6 +42,8 @@ from numpy.typing import ArrayLike
 from uvpilot.control.quad_aftc import QuadAdaptiveController, QuadNormalController, design_quad_aftc
 from uvpilot.control.quad_baseline import QuadBaseline, baseline_problem
 from uvpilot.control.quad_fuzzy import QuadFuzzy
+from uvpilot.control.quad_laws import (DEFAULT_QUAD_LAW, QUAD_CONTROL_LAWS, QUAD_RESYNTHESIS_LAWS,
+                                       SCHEDULED_QUAD_LAWS)
 from uvpilot.control.quad_lpv import NOMINAL_VERTEX, QuadLpvController, QuadLpvParams, lpv_problem
 from uvpilot.control.synthesis_cache import SynthesisCache
 from uvpilot.models.quadrotor import QuadrotorParams
@@ -97,13 +99,9 @@ QUAD_CONTROLLERS: dict[str, Callable[[QuadrotorParams, SynthesisCache], QuadInne
     "quad-lpv": _lpv,
     "quad-lqr": _lqr,
 }
-#: the names a quadrotor's ``control.law`` may take
-QUAD_CONTROL_LAWS = tuple(QUAD_CONTROLLERS)
-#: the laws that read ``control.lpv`` (the others have no scheduling parameters)
-SCHEDULED_QUAD_LAWS = ("quad-lpv",)
-#: the laws that can re-design online for a settled motor-effectiveness estimate (``control.resynthesis``)
-QUAD_RESYNTHESIS_LAWS = ("quad-aftc",)
-DEFAULT_QUAD_LAW = "quad-baseline"
+if tuple(QUAD_CONTROLLERS) != QUAD_CONTROL_LAWS:  # the names configurations are checked against
+    raise ImportError(f"quad_laws.QUAD_CONTROL_LAWS {QUAD_CONTROL_LAWS} must name QUAD_CONTROLLERS "
+                      f"{tuple(QUAD_CONTROLLERS)}, in order")
 
 
 def make_quad_controller(law: str, quad: QuadrotorParams, cache_dir: str | Path | None = None,

@@ -38,11 +38,10 @@ from typing import Any, Callable, TypeVar
 import numpy as np
 
 from uvpilot.control import synthesis as syn
+from uvpilot.control.cached_only import CACHED_ONLY_ENV, DesignNotCached
 
 __all__ = ["default_cache_dir", "SynthesisCache", "cache_key", "DesignNotCached", "CACHED_ONLY_ENV"]
 
-#: set to 1: a design that is not cached raises DesignNotCached instead of being solved
-CACHED_ONLY_ENV = "UVPILOT_SYNTHESIS_CACHED_ONLY"
 
 _RESULT_TYPES: dict[str, Any] = {
     "TrackingGain": syn.TrackingGain,
@@ -102,14 +101,6 @@ def cache_key(payload: dict[str, Any]) -> str:
     h = hashlib.sha256()
     _feed(h, {"version": syn.SYNTHESIS_VERSION, "payload": payload})
     return h.hexdigest()
-
-
-class DesignNotCached(LookupError):
-    """A design that is not in the cache, met with :data:`CACHED_ONLY_ENV` set: it would be solved."""
-
-    def __init__(self, kind: str, key: str, directory: Path) -> None:
-        super().__init__(f"{kind} design {key[:12]} is not cached in {directory}")
-        self.kind, self.key, self.directory = kind, key, directory
 
 
 def _json_safe(value: Any) -> Any:

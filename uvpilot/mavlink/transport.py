@@ -57,6 +57,7 @@ import abc
 import asyncio
 import collections
 import errno
+import importlib
 import logging
 import os
 import struct
@@ -65,7 +66,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from types import TracebackType
 
-from pymavlink.dialects.v20 import ardupilotmega
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import LinkError
@@ -89,16 +89,18 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-#: the dialects a link may be decoded in, by name
-DIALECTS = {"common": mavlink2, "ardupilotmega": ardupilotmega}
+#: the dialects a link may be decoded in, by name: their pymavlink modules (imported when a link needs one:
+#: ardupilotmega's takes longer to import than the rest of a daemon's links, and only ArduPilot links use it)
+DIALECTS = {"common": "pymavlink.dialects.v20.common", "ardupilotmega": "pymavlink.dialects.v20.ardupilotmega"}
 
 
 def dialect_module(name: str):  # type: ignore[no-untyped-def]
     """The pymavlink module of dialect ``name`` (ValueError for another name)."""
     try:
-        return DIALECTS[name]
+        module = DIALECTS[name]
     except KeyError:
         raise ValueError(f"unknown MAVLink dialect {name!r}; expected one of {', '.join(DIALECTS)}") from None
+    return importlib.import_module(module)
 
 
 DEFAULT_QUEUE_SIZE = 10_000

@@ -50,7 +50,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -62,9 +62,8 @@ from uvpilot.mavlink.signing import SigningKeyError, SigningPolicy, load_key
 from uvpilot.mavlink.statustext import StatusTextIds, statustext_messages
 from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import MavlinkEndpoint, open_endpoint
-from uvpilot.models.quadrotor import QuadrotorParams
 from uvpilot.models.vessel import VesselParams
-from uvpilot.control.synthesis_cache import DesignNotCached
+from uvpilot.control.cached_only import DesignNotCached
 from uvpilot.service.design_worker import (DesignFailed, DesignOutcomeFailed, DesignWorker, PendingDesign,
                                            cached_only)
 from uvpilot.service.gnc_log import GncCsvLog
@@ -81,6 +80,9 @@ from uvpilot.supervisor.events import (Action, AnswerGcs, AutopilotAnswered, Aut
 from uvpilot.supervisor.param_ramp import RampedPipeline
 from uvpilot.supervisor.supervisor import Supervisor
 from uvpilot.vehicles.resynthesis import ResynthesisRequest
+
+if TYPE_CHECKING:  # a quadrotor daemon's build imports it; a boat's never needs it
+    from uvpilot.models.quadrotor import QuadrotorParams
 
 __all__ = ["Daemon", "DaemonStats", "VehicleContext"]
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection
 from typing import Any
 
-from uvpilot.control.synthesis_cache import CACHED_ONLY_ENV
+from uvpilot.control.cached_only import CACHED_ONLY_ENV
 
 __all__ = ["cached_only", "PendingDesign", "DesignWorker", "DesignFailed", "DesignOutcomeFailed"]
 

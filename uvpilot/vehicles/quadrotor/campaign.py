@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from uvpilot.control.quad_tracking import QUAD_CONTROL_LAWS
+from uvpilot.control.quad_laws import QUAD_CONTROL_LAWS
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.quadrotor import MOTOR_NAMES
 from uvpilot.vehicles.campaign_case import CaseSettings
