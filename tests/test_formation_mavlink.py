@@ -18,6 +18,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from uvpilot.errors import ConfigError
+from uvpilot.formation import impedance
 from uvpilot.formation.neighbour import messages_from_nav, neighbour_from_messages
 from uvpilot.loading.catalogue import load_vessel
 from uvpilot.loading.formation_member import load_vehicle_config, parse_vehicle_config
@@ -261,6 +262,21 @@ def _fly_from(m: Member, t0_s: float, t_end_s: float, leader_heard) -> list[tupl
             m.leader(t)
         said += [(t, x) for x in texts(m.bench.do(ControlTick(0.125)))]
     return said
+
+
+def test_a_members_filters_are_sampled_when_its_daemon_starts_not_in_its_first_follow_step(monkeypatch) -> None:
+    # the impedance filters' zero-order hold (scipy's expm, and scipy's import) took 0.3 s in a daemon's first
+    # FOLLOW step: long enough to trip the 0.5 s navigation-stale failsafe in lockstep (a CI failure)
+    m = Member(_member_yaml("bravo", 2))
+    monkeypatch.setattr(impedance, "zoh", lambda *a: pytest.fail("a filter sampled in the loop"))
+    m.at(0.0).leader(0.0)
+    assert m.follow() == OK
+    dt = m.sup.period_s  # the daemon's control tick is its loop period
+    for k in range(1, 11):
+        m.at(k * dt).own_frame(k * dt)
+        m.leader(k * dt)
+        assert texts(m.bench.do(ControlTick(dt))) == []
+    assert m.sup.mode == Mode.FOLLOW and "speed_ref_mps" in m.sup.last_out.diag  # follow steps were flown
 
 
 def test_a_leader_heard_again_while_holding_is_followed_again() -> None:

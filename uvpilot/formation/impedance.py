@@ -136,14 +136,19 @@ class ImpedanceFilter:
         """The present output (the static gain's is that of the last input)."""
         return float(self._x[0]) if self._x.size else self._static
 
+    def prepare(self, dt_s: float) -> None:
+        """Sample the filter for steps of ``dt_s`` now (a loop calls this before its first step, which then
+        neither imports scipy nor computes a matrix exponential)."""
+        if self._x.size and dt_s != self._dt_s:
+            self._Ad, self._Bd = zoh(self._A, self._B, dt_s)
+            self._dt_s = dt_s
+
     def step(self, dt_s: float, u: float) -> float:
         """Hold ``u`` over ``dt_s``; return the output at the end of the step."""
         if not self._x.size:
             self._static = u / self.params.k_e
             return self._static
-        if dt_s != self._dt_s:
-            self._Ad, self._Bd = zoh(self._A, self._B, dt_s)
-            self._dt_s = dt_s
+        self.prepare(dt_s)
         self._x = self._Ad @ self._x + self._Bd[:, 0] * u
         return float(self._x[0])
 
@@ -163,6 +168,11 @@ class CollisionAvoidance:
         """Every filter to rest."""
         for f in (self._psi_l, self._psi_r, self._speed, self._turn):
             f.reset()
+
+    def prepare(self, dt_s: float) -> None:
+        """Every filter sampled for steps of ``dt_s`` (:meth:`ImpedanceFilter.prepare`)."""
+        for f in (self._psi_l, self._psi_r, self._speed, self._turn):
+            f.prepare(dt_s)
 
     def step(self, dt_s: float, own: UnicycleState, obstacles: Sequence[Obstacle]
              ) -> tuple[float, float, dict[str, float]]:

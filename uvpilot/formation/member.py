@@ -126,6 +126,14 @@ class FormationMember:
         law.params = replace(law.params, forward_offset_m=place.forward_m, lateral_offset_m=place.right_m)
         self._move = None if f == 1.0 else (start, target, ramp_s, elapsed)
 
+    def prepare(self, dt_s: float) -> None:
+        """Ready for steps of ``dt_s``: the impedance filters sampled, so a loop's first step costs what the
+        others do."""
+        if self._semi_rigid is not None:
+            self._semi_rigid.prepare(dt_s)
+        else:
+            self._avoidance.prepare(dt_s)
+
     def reset(self) -> None:
         """Follow afresh: integrators and filters to rest, not holding, not lost."""
         if self._semi_rigid is not None:

@@ -32,6 +32,10 @@ class SemiRigidFormation:
         self.pi.reset()
         self.avoidance.reset()
 
+    def prepare(self, dt_s: float) -> None:
+        """Ready for steps of ``dt_s`` (the avoidance's filters sampled)."""
+        self.avoidance.prepare(dt_s)
+
     def step(self, dt_s: float, own: UnicycleState, leader: UnicycleState, obstacles: Sequence[Obstacle]
              ) -> tuple[FormationCommand, dict[str, float]]:
         """The command for the next ``dt_s``; obstacles include the formation's other members."""

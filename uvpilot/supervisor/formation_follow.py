@@ -28,9 +28,10 @@ __all__ = ["FormationFollow"]
 
 
 class FormationFollow:
-    """Member ``cfg.member`` of ``cfg.spec`` as system ``system_id``; ``limits`` are its kind's follow limits."""
+    """Member ``cfg.member`` of ``cfg.spec`` as system ``system_id``; ``limits`` are its kind's follow limits,
+    ``period_s`` the loop's step."""
 
-    def __init__(self, cfg: FormationConfig, system_id: int, limits: VehicleLimits | None) -> None:
+    def __init__(self, cfg: FormationConfig, system_id: int, limits: VehicleLimits | None, period_s: float) -> None:
         self.cfg = cfg
         self.system_id = system_id
         self.names = {sid: name for name, sid in cfg.system_ids}
@@ -38,6 +39,7 @@ class FormationFollow:
         if cfg.follows:
             assert limits is not None
             self.member = FormationMember(cfg.spec, cfg.member, limits, cfg.reference_speed_mps)
+            self.member.prepare(period_s)  # here, at the daemon's start: not in its loop's first FOLLOW step
         self.heard: dict[str, NeighbourState] = {}
         self.heard_rx_s: dict[str, float] = {}
         self.dropped = 0  # peer states from a system outside the fleet, or before the origin was known

@@ -223,7 +223,7 @@ class Supervisor:
         self.formation: FormationFollow | None = None
         if fcfg is not None:
             limits = self.kind.follow_limits(vessel, config) if fcfg.follows and self.kind.can_follow else None
-            self.formation = FormationFollow(fcfg, config.system_id, limits)
+            self.formation = FormationFollow(fcfg, config.system_id, limits, self.period_s)
         self._peer_pairs = PeerAssembler()
         self._follow_pending: NavState | None = None  # lockstep: the frame whose FOLLOW step waits on neighbours
         self.formation_status = FOLLOWING
