@@ -32,7 +32,9 @@ How it is solved: in coordinates scaled by the Riccati solution's diagonal, whic
 solver accurate when P spans decades; every result is checked in the original coordinates.
 The conic solver is CVXOPT, then Clarabel, then SCS, each tried when the one before fails
 (:func:`_solve`; CVXOPT's Newton system is the size of the free variables, Clarabel's the
-size of the cones, so on these dense LMIs CVXOPT is several times faster). With bounds the
+size of the cones, so on these dense LMIs CVXOPT is several times faster; its Newton system is
+built from G's nonzeros, :mod:`uvpilot.control.sdp_kkt`, where the problem has no equality
+constraints). With bounds the
 final problem is solved straight away; only when it fails does a phase-1 problem (the least
 common relaxation sigma of the limits) run, to rescale by its P and retry or, when
 sigma > 1, to name the limits that cannot be met and the least value each could have.
@@ -630,9 +632,18 @@ def _solve_with(cp: Any, problem: Any, name: str) -> None:
     if name == "SCS":
         problem.solve(solver=cp.SCS, eps=1e-7, max_iters=5000)
     elif name == "CVXOPT":
-        problem.solve(solver=cp.CVXOPT)  # defaults: abstol 1e-7, reltol 1e-6, feastol 1e-7
+        # defaults: abstol 1e-7, reltol 1e-6, feastol 1e-7; the Newton system from G's nonzeros (sdp_kkt) where
+        # the problem has no equality constraints (cvxpy removes redundant ones only for its own solver)
+        from uvpilot.control.sdp_kkt import sparse_lmi_kktsolver  # with cvxpy (scipy.sparse), at the first solve
+
+        opts = {} if _has_equalities(cp, problem) else {"kktsolver": sparse_lmi_kktsolver}
+        problem.solve(solver=cp.CVXOPT, **opts)
     else:
         problem.solve(solver=cp.CLARABEL, chordal_decomposition_enable=False)  # decomposition stalled near optima
+
+
+def _has_equalities(cp: Any, problem: Any) -> bool:
+    return any(isinstance(c, (cp.constraints.Equality, cp.constraints.Zero)) for c in problem.constraints)
 
 
 def _sym(M: Any) -> Any:
