@@ -13,6 +13,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 from uvpilot.control.quad_laws import QUAD_CONTROL_LAWS
 from uvpilot.control.quad_tracking import QUAD_CONTROLLERS
 
@@ -44,6 +46,29 @@ def test_a_boats_daemon_imports_no_lmi_design_quadrotor_law_or_ardupilot_dialect
 def test_a_quadrotor_daemon_imports_its_laws() -> None:
     assert _imported("config/quad-sitl.yaml", *_HEAVY) == ["uvpilot.control.synthesis",
                                                             "uvpilot.control.quad_tracking"]
+
+
+_PLANT_PROBE = textwrap.dedent("""
+    import sys
+    from uvpilot.loading.missions import load_mission
+    import uvpilot.sitl.world_peer  # noqa: F401
+    m = load_mission(sys.argv[1])
+    plant = m.kind.plant(m.kind.load_params(m.kind.params_name(m)), m.sim)
+    before = set(sys.modules)
+    plant.step(plant.idle_command())
+    print(" ".join(sorted(set(sys.modules) - before)) or "-")
+""")
+
+
+@pytest.mark.parametrize("mission", ["missions/quad-example.yaml", "missions/fixedwing-square.yaml",
+                                     "missions/lake-survey.yaml"])
+def test_a_sitls_first_step_imports_nothing(mission: str) -> None:
+    # the quadrotor's kernels built ahead of time imported scipy's LAPACK wrappers on their first call (0.2 s,
+    # in the SITL's and the daemon's loops): uvpilot.kernels.aot.load imports them with the extension
+    r = subprocess.run([sys.executable, "-c", _PLANT_PROBE, str(ROOT / mission)], capture_output=True, text=True,
+                       timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["-"], r.stdout
 
 
 def test_the_law_names_configurations_are_checked_against_are_the_quadrotors_laws() -> None:

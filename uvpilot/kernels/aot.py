@@ -146,6 +146,12 @@ class PartKernels:
         return self
 
 
+#: the parts whose kernels call LAPACK (np.linalg: quad_fuzzy's, fw_mrac's): numba's code imports scipy's
+#: LAPACK wrappers on an extension's first call, 0.2-0.3 s; :func:`load` imports them, so a daemon's or a
+#: SITL's first step (in its loop, armed) does not (tests/test_daemon_imports.py)
+LAPACK_PARTS = frozenset({"quadrotor", "fixedwing"})
+
+
 def load(part: str) -> ModuleType | None:
     """``part``'s extension, imported (numba is not), or None when it was not built or does not load."""
     name = _module_name(part)
@@ -164,6 +170,8 @@ def load(part: str) -> ModuleType | None:
         log.warning("kernels built ahead of time in %s do not load (%s); compiling them instead", path, exc)
         return None
     sys.modules[name] = module
+    if part in LAPACK_PARTS:
+        import scipy.linalg.cython_lapack  # noqa: F401  (see LAPACK_PARTS)
     try:  # its time is the cache's last use (uvpilot.kernels.cache.remove_idle_kernel_dirs)
         os.utime(_sidecar(part, "json"))
     except OSError:
