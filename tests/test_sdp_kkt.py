@@ -122,9 +122,9 @@ def test_a_design_solved_with_it_is_the_design_solved_without(monkeypatch: pytes
 
 def test_theorem_6_of_4_2_converges_on_cvxopt_with_it_to_cvxopts_own_design(monkeypatch: pytest.MonkeyPatch,
                                                                              tmp_path) -> None:
-    # the bounded Theorem 6 design (51, 40 and 28-row LMIs, 537 variables, above the size threshold): a
-    # Newton matrix built without being made exactly symmetric stalled near the optimum (100 iterations,
-    # then Clarabel)
+    # the bounded Theorem 6 design (51, 40 and 28-row LMIs, 537 variables, above the size threshold): with
+    # the right-hand sides scaled twice (W^-1 W^-T bz) instead of by the scaled columns, CVXOPT stalled near
+    # the optimum (100 iterations, then Clarabel)
     assert 537 ** 2 * 4995 > sdp_kkt.DENSE_BELOW
     from uvpilot.control.quad_aftc import design_quad_aftc
     from uvpilot.control.synthesis_cache import SynthesisCache

@@ -9,27 +9,28 @@ its 23 iterations. The same Schur complement, in the trace inner product (Boyd a
 Vandenberghe, Convex Optimization, 11.8.3; Vandenberghe, "The CVXOPT linear and quadratic cone
 program solvers", 2010, section 9),
 
-    H_ij = sum over the 's' blocks of tr(F_i S F_j S),  S = rti rti^T,
-         + sum over the 'l' rows of G_ri (1 / d_r)^2 G_rj,
+    H = Gs^T Gs,  Gs = W^-T G: for an 's' block, column j is rti^T F_j rti (packed),
+                  for the 'l' rows, G's rows over d,
 
-where F_i is variable i's symmetric matrix in a block (the lower triangle of its column of G,
-the storage conelp reads) and ``rti`` the block's ``W['rti']`` (the inverse transpose of its
-Nesterov-Todd scaling's factor), needs only G's nonzeros: S F_j S for every j is a sparse
-product and one dense one, and H_ij sums v_e (S F_j S)[a_e, b_e] over F_i's entries (a_e, b_e, v_e)
-(:func:`schur_complement`). H is then made exactly symmetric (the Gram form kkt_chol multiplies
-is so by construction; without it CVXOPT stalled near the optimum of Theorem 6) and the system
-is solved as ``kkt_chol`` solves it (Cholesky of H; the right-hand sides scaled with cvxopt's
-own ``scale`` and multiplied with its ``sgemv``), so the iterates are the default solver's up to
-rounding. Theorem 6 of 4.2 in one interpreter: 0.53 s against 1.71 s, the gains 1.7e-11 apart; cold
-in a fresh process 0.91 s against 1.72 s (``benchmarks/bench_designs.py``).
+where F_j is variable j's symmetric matrix in a block (the lower triangle of its column of G, the
+storage conelp reads) and ``rti`` the block's ``W['rti']``, needs only G's nonzeros to scale: F_j rti
+for every j is one sparse product, rti^T (F_j rti) one dense product (:func:`schur_complement`). H is
+then made exactly symmetric and factored, and each solve multiplies by the scaled columns as
+kkt_chol multiplies its dense copy (cvxopt's own ``scale`` for the right-hand side): scaling the
+right-hand side twice instead (W^-1 W^-T) squares the scaling's condition number, about 1e8 near an
+optimum, and CVXOPT then stalled short of Theorem 6's (and fell back to Clarabel for the faulty
+re-design of 4.2). The iterates are the default solver's up to rounding. Theorem 6 of 4.2 in one
+interpreter: 1.02 s against 1.86 s, the gains 2.9e-12 apart; cold in a fresh process 1.19 s against
+2.23 s (``benchmarks/bench_designs.py``, a shared machine at load 1.2-1.4).
 
 It covers problems with 'l' and 's' cones and no equality constraints (the LMIs of
 :mod:`uvpilot.control.synthesis`), and only those large enough to gain: kkt_chol's Gram product
 costs about n^2 N / 2 flops an iteration, the sparse one a few numpy calls per block besides its
-products, so below :data:`DENSE_BELOW` (n^2 N) the dense solver is the faster. Measured cold: the
-4.4 design (3654 x 59, 74 blocks of 6 to 8, n^2 N = 1.3e7) took 1.22 s on the sparse solver against
-0.94 s on kkt_chol, Theorem 9 of 4.4.5 (5104 x 149, n^2 N = 1.1e8) 0.65 s against 1.05 s. For any
-other problem it returns ``kkt_chol``'s solver.
+products, so below :data:`DENSE_BELOW` (n^2 N) the dense solver is the faster. The rule was set
+after a first form of this solver made the small designs slower, cold: 4.4's (3654 x 59, 74 blocks of
+6 to 8, n^2 N = 1.3e7) 1.22 s against 0.94 s, 3.2's 1.19 against 0.81 s; Theorem 9 of 4.4.5 (5104 x 149,
+n^2 N = 1.1e8) is above it: 0.97 s against 1.34 s now. For any other problem it returns ``kkt_chol``'s
+solver.
 """
 
 from __future__ import annotations
@@ -60,59 +61,47 @@ class _Block:
         var = np.concatenate([cols, cols[off]])
         v = np.concatenate([vals, vals[off]])
         nnz = len(v)
-        # M[e, i] = v_e for entry e of variable i (H's block part is M^T Z)
-        self.mt = sp.csr_array((v, (var, np.arange(nnz))), shape=(n, nnz))
-        # C^T[a_e n + i_e, e] = v_e: (C^T S[b_e, :])[x n + j, b] = (F_j S)[x, b]
+        # C^T[a_e n + i_e, e] = v_e: (C^T R[b_e, :])[x n + j, b] = (F_j R)[x, b]
         self.ct = sp.csr_array((v, (self.a * n + var, np.arange(nnz))), shape=(k * n, nnz))
+        # the packed storage of a symmetric k x k matrix: its lower triangle, the off-diagonal times sqrt(2)
+        self.lower_a, self.lower_b = np.tril_indices(k)
+        self.lower_w = np.where(self.lower_a == self.lower_b, 1.0, np.sqrt(2.0))
+        self.lower_flat = self.lower_a + k * self.lower_b  # their places in column-major storage
 
 
-def schur_complement(l_rows: Any, blocks: list[_Block], d_inv: np.ndarray, s_mats: list[np.ndarray],
-                     n: int) -> np.ndarray:
-    """H = G^T W^-1 W^-T G: the 'l' rows' part with ``d_inv`` (1/d), and each block's with its S = rti rti^T.
+def schur_complement(l_rows: Any, blocks: list[_Block], d_inv: np.ndarray, rtis: list[np.ndarray],
+                     n: int) -> tuple[np.ndarray, Any, list[np.ndarray]]:
+    """H = G^T W^-1 W^-T G as a Gram matrix: the 'l' rows scaled by ``d_inv`` (1/d), and each block's
+    ``rti^T F_j rti`` (W^-T F_j, ``rti`` its W['rti']) in packed storage, multiplied by itself.
 
-    For a block, with F_j's entries e = (a_e, b_e, v_e): T = F_j S for every j at once (a sparse product),
-    Y = S T = S F_j S (one dense product over all j), Z[e, j] = Y_j[a_e, b_e], and H_ij = sum over F_i's
-    entries of v_e Z[e, j] = tr(F_i S F_j S).
+    For a block, with F_j's entries e = (a_e, b_e, v_e): T = F_j rti for every j at once (a sparse
+    product), Y = rti^T T = rti^T F_j rti (one dense product over all j), its lower triangle packed with
+    the off-diagonal entries times sqrt(2) (so that the dot product of two packed matrices is the trace of
+    their product), and H += P P^T. Returned with the scaled 'l' rows and each block's P: W^-T G, which
+    the solve multiplies as kkt_chol multiplies its dense copy (scaling a right-hand side twice instead,
+    W^-1 W^-T, squares the scaling's condition number: CVXOPT then stalled near Theorem 6's optimum).
     """
     h = np.zeros((n, n))
-    if l_rows is not None:
-        gl = l_rows.multiply(d_inv[:, None]).tocsc()
-        h += (gl.T @ gl).toarray()
-    for blk, s in zip(blocks, s_mats):
-        if not len(blk.a):
-            continue
+    gl = None
+    packs = []
+    for blk, rti in zip(blocks, rtis):
         k = blk.k
-        t = np.asarray(blk.ct @ s[blk.b, :])  # [x n + j, b] = (F_j S)[x, b]
-        y = (s @ t.reshape(k, n * k)).reshape(k, n, k)  # [a, j, b] = (S F_j S)[a, b]
-        h += blk.mt @ y[blk.a, :, blk.b]
-    return h
-
-
-def _read_entries(dims: dict[str, Any]) -> np.ndarray:
-    """The indices conelp reads of a vector in its cone's storage: the 'l' entries and each block's lower
-    triangle ('L' storage, column-major)."""
-    keep = [np.ones(dims["l"], bool)]
-    for k in dims["s"]:
-        idx = np.arange(k * k)
-        keep.append(idx % k >= idx // k)
-    return np.flatnonzero(np.concatenate(keep))
-
-
-def _symmetric(x: Any, dims: dict[str, Any]) -> None:
-    """Each 's' block of ``x`` (unpacked 'L' storage) made the symmetric matrix its lower triangle is."""
-    from cvxopt import misc
-
-    offset = dims["l"] + sum(dims["q"])
-    for k in dims["s"]:
-        misc.symm(x, k, offset)
-        offset += k * k
+        t = np.asarray(blk.ct @ rti[blk.b, :])  # [x n + j, b] = (F_j rti)[x, b]
+        y = (rti.T @ t.reshape(k, n * k)).reshape(k, n, k)  # [a, j, b] = (rti^T F_j rti)[a, b]
+        packed = y[blk.lower_a, :, blk.lower_b] * blk.lower_w[:, None]  # (k (k + 1) / 2, n)
+        h += packed.T @ packed  # (BLAS syrk, half the flops, measured twice as slow here)
+        packs.append(packed)
+    if l_rows is not None:
+        gl = l_rows.multiply(d_inv[:, None]).tocsr()
+        h += (gl.T @ gl).toarray()
+    return h, gl, packs
 
 
 def sparse_lmi_kktsolver(c: Any, G: Any, h: Any, dims: dict[str, Any], A: Any, b: Any) -> Callable[..., Any]:
     """A ``kktsolver`` for ``cvxopt.solvers.conelp`` (cvxpy passes it as ``kktsolver=``; its arguments are
     conelp's data): the sparse Schur complement above, or ``kkt_chol``'s for a problem with equality
     constraints or second-order cones, or one under :data:`DENSE_BELOW`."""
-    from cvxopt import blas, lapack, matrix, misc
+    from cvxopt import lapack, matrix, misc
 
     n = G.size[1]
     if A.size[0] > 0 or dims["q"] or n * n * G.size[0] < DENSE_BELOW:
@@ -128,38 +117,38 @@ def sparse_lmi_kktsolver(c: Any, G: Any, h: Any, dims: dict[str, Any], A: Any, b
         blocks.append(_Block(k, sub.row.astype(np.int64), sub.col.astype(np.int64), sub.data, n))
         start += k * k
     K = matrix(0.0, (n, n))
-    read = _read_entries(dims)
+    offsets = list(n_l + np.cumsum([0] + [k * k for k in dims["s"]])[:-1])
 
     def factor(W: dict[str, Any], H: Any = None, Df: Any = None) -> Callable[..., None]:
         d_inv = np.array(W["di"]).ravel() if n_l else np.zeros(0)
-        s_mats = []
-        for rti in W["rti"]:
-            r_inv_t = np.array(rti)
-            s_mats.append(r_inv_t @ r_inv_t.T)
-        hmat = schur_complement(l_rows, blocks, d_inv, s_mats, n)
-        hmat = 0.5 * (hmat + hmat.T)  # exactly symmetric, as a Gram matrix is (rounding made it not quite)
+        hmat, gl, packs = schur_complement(l_rows, blocks, d_inv, [np.array(rti) for rti in W["rti"]], n)
+        hmat = 0.5 * (hmat + hmat.T)  # exactly symmetric (a product P^T P is so only to rounding)
         if H is not None:
             hmat += np.array(H)
         K[:, :] = matrix(np.asfortranarray(hmat))
         lapack.potrf(K)
 
         def solve(x: Any, y: Any, z: Any) -> None:
-            # x := K^-1 (bx + G^T W^-1 W^-T bz)
+            # as kkt_chol: bzp = W^-T bz packed; x := K^-1 (bx + Gs^T bzp); z := unpack(Gs x - bzp), Gs = W^-T G
             t = matrix(z)
-            _symmetric(t, dims)
-            misc.scale(t, W, trans="T", inverse="I")  # W^-T bz
-            u = matrix(t)
-            misc.scale(u, W, trans="N", inverse="I")  # W^-1 W^-T bz
-            misc.sgemv(G, u, x, dims, trans="T", beta=1.0)
+            misc.scale(t, W, trans="T", inverse="I")
+            tv = np.asarray(memoryview(t))[:, 0]
+            xv = np.array(x).ravel()
+            bzp = []
+            if gl is not None:
+                xv += gl.T @ tv[:n_l]
+            for blk, packed, off in zip(blocks, packs, offsets):
+                v = tv[off + blk.lower_flat] * blk.lower_w
+                xv += packed.T @ v
+                bzp.append(v)
+            x[:] = matrix(xv)
             lapack.potrs(K, x)
-            # z := W^-T (G x - bz)
-            gx = matrix(0.0, z.size)
-            misc.sgemv(G, x, gx, dims)
-            blas.axpy(z, gx, alpha=-1.0)
-            _symmetric(gx, dims)
-            misc.scale(gx, W, trans="T", inverse="I")
-            # as kkt_chol's unpack: the 'l' entries and each block's lower triangle, the rest of z left as it was
-            np.asarray(memoryview(z))[read, 0] = np.asarray(memoryview(gx))[read, 0]
+            xv = np.array(x).ravel()
+            zv = np.asarray(memoryview(z))[:, 0]
+            if gl is not None:
+                zv[:n_l] = gl @ xv - tv[:n_l]
+            for blk, packed, off, v in zip(blocks, packs, offsets, bzp):
+                zv[off + blk.lower_flat] = (packed @ xv - v) / blk.lower_w
 
         return solve
 
