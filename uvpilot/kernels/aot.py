@@ -146,9 +146,13 @@ class PartKernels:
         return self
 
 
-#: the parts whose kernels call LAPACK (np.linalg: quad_fuzzy's, fw_mrac's): numba's code imports scipy's
-#: LAPACK wrappers on an extension's first call, 0.2-0.3 s; :func:`load` imports them, so a daemon's or a
-#: SITL's first step (in its loop, armed) does not (tests/test_daemon_imports.py)
+#: the parts whose every caller's first step reaches BLAS or LAPACK (np.dot of arrays, np.linalg.solve: the
+#: quadrotor's laws, fw_mrac): numba's code imports scipy's wrappers (scipy.linalg.cython_blas and
+#: cython_lapack) on the first call of a function that uses them, 0.2-0.3 s; :func:`load` imports them, so
+#: a daemon's or a SITL's first step (in its loop, armed) does not (tests/test_daemon_imports.py). The USV's
+#: gnc part is not here: its ALOS steps use neither, and a daemon flying its 4.4 laws imports scipy at start
+#: with the reference law (uvpilot.control.lpv_ftc); its 3.2 laws' first step (sf_control's np.dot) is not
+#: checked yet
 LAPACK_PARTS = frozenset({"quadrotor", "fixedwing"})
 
 
