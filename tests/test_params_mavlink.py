@@ -195,11 +195,11 @@ def test_a_refused_set_changes_nothing_and_says_why(unchanged, name: str, value:
     stack, gcs = unchanged
     table, values = _table(stack)
     gcs.set(name, value, ptype)
+    err = gcs.recv(["PARAM_ERROR", "PARAM_VALUE"], 3.0)  # the error first, so a set ends on it
+    assert err is not None and err.get_type() == "PARAM_ERROR", (err, stack.logs())
+    assert err.param_id == name and err.error == error and err.param_index == table.index(name)
     m = gcs.value_of(name)
     assert m is not None and m.param_value == pytest.approx(values[name]), stack.logs()  # unchanged
-    err = gcs.recv(["PARAM_ERROR"], 3.0)
-    assert err is not None and err.param_id == name and err.error == error
-    assert err.param_index == table.index(name)
     text = gcs.statustext("param:")
     assert text is not None and reason in text and text.endswith("unchanged"), text
     assert not (stack.tmp / "state" / "params.json").exists()

@@ -201,8 +201,8 @@ def test_the_server_streams_the_list_and_refuses_without_changing() -> None:
     assert [m.param_index for m in got] == list(range(len(t)))
     assert {m.param_count for m in got} == {len(t)}
     r = s.handle(_set("ALOS_K_O", 0.0, mavlink2.MAV_PARAM_TYPE_REAL32))
-    assert r.changed is None and [m.get_type() for m in r.messages] == ["PARAM_VALUE", "PARAM_ERROR"]
-    assert r.messages[0].param_value == 100.0 and "expected > 0, got 0" in r.refusals[0]
+    assert r.changed is None and [m.get_type() for m in r.messages] == ["PARAM_ERROR", "PARAM_VALUE"]
+    assert r.messages[1].param_value == 100.0 and "expected > 0, got 0" in r.refusals[0]
     r = s.handle(_set("ALOS_K_O", 50.0, mavlink2.MAV_PARAM_TYPE_REAL32))
     assert r.changed is not None and r.changed.guidance.alos.k_o == 50.0 and s.cfg is cfg  # until accepted
     assert s.accept(r.changed, "ALOS_K_O")[0].param_value == 50.0

@@ -144,9 +144,16 @@ class ParamServer:
         return [self.value_message(i)]
 
     def _refused(self, index: int, error: int, text: str) -> ParamReply:
+        """PARAM_ERROR, then the unchanged value's PARAM_VALUE.
+
+        The error goes first so that a client which knows PARAM_ERROR ends its set on it, before it sees
+        the old value: MAVSDK takes a PARAM_VALUE that differs from what it set for a stale answer and
+        sends the set again, and the second refusal's PARAM_ERROR then answers its next request. A
+        client that knows only PARAM_VALUE (MAVProxy, ArduPilot's way) still learns the value in force.
+        """
         name = self.table.specs[index].name
         err = self._error(name, index, error, text)
-        return ParamReply([self.value_message(index), *err.messages], err.refusals)
+        return ParamReply([*err.messages, self.value_message(index)], err.refusals)
 
     def _error(self, name: str, index: int, error: int, text: str) -> ParamReply:
         msg = mavlink2.MAVLink_param_error_message(0, 0, _wire_name(name), index, error)
