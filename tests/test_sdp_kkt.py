@@ -56,8 +56,28 @@ def always_sparse(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_the_newton_system_solves_as_cvxopts_own(seed: int, always_sparse: None) -> None:
     rng = np.random.default_rng(seed)
     dims = {"l": 3, "q": [], "s": [5, 3]}
+    _solves_as_cvxopts_own(rng, _problem(rng, 12, dims, 0.3), dims)
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_blocks_that_hold_some_of_the_variables_solve_as_cvxopts_own(seed: int, always_sparse: None) -> None:
+    """As an LMI design's blocks do (Theorem 6 of 4.2: 291, 420 and 326 of 537): the first block holds
+    variables 0-7, the second 5-11 and the 'l' rows all, so each block's products run over its own."""
+    rng = np.random.default_rng(seed)
+    dims = {"l": 3, "q": [], "s": [5, 3]}
     n = 12
-    G = _problem(rng, n, dims, 0.3)
+    g = np.array(matrix(_problem(rng, n, dims, 0.6)))
+    g[3:28, 8:] = 0.0
+    g[28:, :5] = 0.0
+    i, j = np.nonzero(g)
+    G = spmatrix(g[i, j].tolist(), i.tolist(), j.tolist(), g.shape)
+    blocks = sdp_kkt._blocks(G, dims)
+    assert [b.vars.tolist() for b in blocks] == [list(range(8)), list(range(5, 12))]
+    _solves_as_cvxopts_own(rng, G, dims)
+
+
+def _solves_as_cvxopts_own(rng: np.random.Generator, G: spmatrix, dims: dict) -> None:
+    n = G.size[1]
     A = spmatrix([], [], [], (0, n))
     W = _scaling(rng, dims)
     reference = misc.kkt_chol(G, dims, A)(W)

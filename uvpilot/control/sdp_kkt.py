@@ -21,7 +21,8 @@ right-hand side twice instead (W^-1 W^-T) squares the scaling's condition number
 optimum, and CVXOPT then stalled short of Theorem 6's (and fell back to Clarabel for the faulty
 re-design of 4.2). The iterates are the default solver's up to rounding. Theorem 6 of 4.2 in one
 interpreter: 1.02 s against 1.86 s, the gains 2.9e-12 apart; cold in a fresh process 1.19 s against
-2.23 s (``benchmarks/bench_designs.py``, a shared machine at load 1.2-1.4).
+2.23 s (``benchmarks/bench_designs.py``, a shared machine at load 1.2-1.4). Each block's products
+then ran over every variable; over only the block's own, 1.10 s against 1.34 s cold in one run.
 
 It covers problems with 'l' and 's' cones and no equality constraints (the LMIs of
 :mod:`uvpilot.control.synthesis`), and only those large enough to gain: kkt_chol's Gram product
@@ -50,7 +51,7 @@ class _Block:
     """One 's' block's nonzeros as directed entries (a, b, value, variable) of the symmetric F_i, with the
     sparse matrices the Schur complement contracts them with (:func:`schur_complement`)."""
 
-    def __init__(self, k: int, rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, n: int) -> None:
+    def __init__(self, k: int, rows: np.ndarray, cols: np.ndarray, vals: np.ndarray) -> None:
         a, b = rows % k, rows // k  # column-major storage: row a, column b
         lower = a >= b  # conelp reads the lower triangle ('L' storage)
         a, b, cols, vals = a[lower], b[lower], cols[lower], vals[lower]
@@ -61,8 +62,13 @@ class _Block:
         var = np.concatenate([cols, cols[off]])
         v = np.concatenate([vals, vals[off]])
         nnz = len(v)
-        # C^T[a_e n + i_e, e] = v_e: (C^T R[b_e, :])[x n + j, b] = (F_j R)[x, b]
-        self.ct = sp.csr_array((v, (self.a * n + var, np.arange(nnz))), shape=(k * n, nnz))
+        # the variables that appear in this block (F_j = 0 for the others: their scaled columns are zero)
+        self.vars = np.unique(var)
+        local = np.searchsorted(self.vars, var)
+        nb = len(self.vars)
+        # C^T[a_e nb + i_e, e] = v_e, i_e the place of e's variable in vars:
+        # (C^T R[b_e, :])[x nb + i, b] = (F_j R)[x, b], j = vars[i]
+        self.ct = sp.csr_array((v, (self.a * nb + local, np.arange(nnz))), shape=(k * nb, nnz))
         # the packed storage of a symmetric k x k matrix: its lower triangle, the off-diagonal times sqrt(2)
         self.lower_a, self.lower_b = np.tril_indices(k)
         self.lower_w = np.where(self.lower_a == self.lower_b, 1.0, np.sqrt(2.0))
@@ -74,10 +80,13 @@ def schur_complement(l_rows: Any, blocks: list[_Block], d_inv: np.ndarray, rtis:
     """H = G^T W^-1 W^-T G as a Gram matrix: the 'l' rows scaled by ``d_inv`` (1/d), and each block's
     ``rti^T F_j rti`` (W^-T F_j, ``rti`` its W['rti']) in packed storage, multiplied by itself.
 
-    For a block, with F_j's entries e = (a_e, b_e, v_e): T = F_j rti for every j at once (a sparse
-    product), Y = rti^T T = rti^T F_j rti (one dense product over all j), its lower triangle packed with
+    For a block, with F_j's entries e = (a_e, b_e, v_e) and j over the variables that appear in it
+    (``vars``; the others' scaled columns are zero): T = F_j rti for every such j at once (a sparse
+    product), Y = rti^T T = rti^T F_j rti (one dense product over them), its lower triangle packed with
     the off-diagonal entries times sqrt(2) (so that the dot product of two packed matrices is the trace of
-    their product), and H += P P^T. Returned with the scaled 'l' rows and each block's P: W^-T G, which
+    their product), and H[vars, vars] += P^T P. In Theorem 6 of 4.2 the three blocks hold 291, 420 and
+    326 of its 537 variables: the Gram products' flops are 0.41 of all columns'. Returned with the scaled
+    'l' rows and each block's P: W^-T G over ``vars``, which
     the solve multiplies as kkt_chol multiplies its dense copy (scaling a right-hand side twice instead,
     W^-1 W^-T, squares the scaling's condition number: CVXOPT then stalled near Theorem 6's optimum).
     """
@@ -86,15 +95,33 @@ def schur_complement(l_rows: Any, blocks: list[_Block], d_inv: np.ndarray, rtis:
     packs = []
     for blk, rti in zip(blocks, rtis):
         k = blk.k
-        t = np.asarray(blk.ct @ rti[blk.b, :])  # [x n + j, b] = (F_j rti)[x, b]
-        y = (rti.T @ t.reshape(k, n * k)).reshape(k, n, k)  # [a, j, b] = (rti^T F_j rti)[a, b]
-        packed = y[blk.lower_a, :, blk.lower_b] * blk.lower_w[:, None]  # (k (k + 1) / 2, n)
-        h += packed.T @ packed  # (BLAS syrk, half the flops, measured twice as slow here)
+        nb = len(blk.vars)
+        t = np.asarray(blk.ct @ rti[blk.b, :])  # [x nb + i, b] = (F_j rti)[x, b], j = vars[i]
+        y = (rti.T @ t.reshape(k, nb * k)).reshape(k, nb, k)  # [a, i, b] = (rti^T F_j rti)[a, b]
+        packed = y[blk.lower_a, :, blk.lower_b] * blk.lower_w[:, None]  # (k (k + 1) / 2, nb)
+        h[np.ix_(blk.vars, blk.vars)] += packed.T @ packed  # (BLAS syrk, half the flops, measured twice as slow)
         packs.append(packed)
     if l_rows is not None:
         gl = l_rows.multiply(d_inv[:, None]).tocsr()
         h += (gl.T @ gl).toarray()
     return h, gl, packs
+
+
+def _csr(G: Any) -> sp.csr_array:
+    coo = sp.coo_array((np.array(G.V).ravel(), (np.array(G.I).ravel(), np.array(G.J).ravel())), shape=G.size)
+    return coo.tocsr()
+
+
+def _blocks(G: Any, dims: dict[str, Any]) -> list[_Block]:
+    """The 's' blocks of conelp's ``G`` (a cvxopt spmatrix), in order, each with its nonzeros."""
+    csr = _csr(G)
+    blocks = []
+    start = dims["l"]
+    for k in dims["s"]:
+        sub = csr[start:start + k * k].tocoo()
+        blocks.append(_Block(k, sub.row.astype(np.int64), sub.col.astype(np.int64), sub.data))
+        start += k * k
+    return blocks
 
 
 def sparse_lmi_kktsolver(c: Any, G: Any, h: Any, dims: dict[str, Any], A: Any, b: Any) -> Callable[..., Any]:
@@ -106,16 +133,10 @@ def sparse_lmi_kktsolver(c: Any, G: Any, h: Any, dims: dict[str, Any], A: Any, b
     n = G.size[1]
     if A.size[0] > 0 or dims["q"] or n * n * G.size[0] < DENSE_BELOW:
         return misc.kkt_chol(G, dims, A)
-    coo = sp.coo_array((np.array(G.V).ravel(), (np.array(G.I).ravel(), np.array(G.J).ravel())), shape=G.size)
-    csr = coo.tocsr()
+    csr = _csr(G)
     n_l = dims["l"]
     l_rows = csr[:n_l] if n_l else None
-    blocks = []
-    start = n_l
-    for k in dims["s"]:
-        sub = csr[start:start + k * k].tocoo()
-        blocks.append(_Block(k, sub.row.astype(np.int64), sub.col.astype(np.int64), sub.data, n))
-        start += k * k
+    blocks = _blocks(G, dims)
     K = matrix(0.0, (n, n))
     offsets = list(n_l + np.cumsum([0] + [k * k for k in dims["s"]])[:-1])
 
@@ -139,7 +160,7 @@ def sparse_lmi_kktsolver(c: Any, G: Any, h: Any, dims: dict[str, Any], A: Any, b
                 xv += gl.T @ tv[:n_l]
             for blk, packed, off in zip(blocks, packs, offsets):
                 v = tv[off + blk.lower_flat] * blk.lower_w
-                xv += packed.T @ v
+                xv[blk.vars] += packed.T @ v
                 bzp.append(v)
             x[:] = matrix(xv)
             lapack.potrs(K, x)
@@ -148,7 +169,7 @@ def sparse_lmi_kktsolver(c: Any, G: Any, h: Any, dims: dict[str, Any], A: Any, b
             if gl is not None:
                 zv[:n_l] = gl @ xv - tv[:n_l]
             for blk, packed, off, v in zip(blocks, packs, offsets, bzp):
-                zv[off + blk.lower_flat] = (packed @ xv - v) / blk.lower_w
+                zv[off + blk.lower_flat] = (packed @ xv[blk.vars] - v) / blk.lower_w
 
         return solve
 
