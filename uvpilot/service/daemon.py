@@ -184,13 +184,12 @@ class VehicleContext:
 
     def send_autopilot(self, msgs: tuple[Any, ...] | list[Any]) -> None:
         if self.ap_ep is not None:
-            for m in msgs:
-                self.ap_ep.send(m)
+            self.ap_ep.send_all(msgs)
 
     def send_peers(self, msgs: tuple[Any, ...]) -> None:
+        """A step's messages to each formation peer's link, together (one datagram: the peer wakes once)."""
         for ep in self.peer_eps:
-            for m in msgs:
-                ep.send(m)
+            ep.send_all(msgs)
 
     @property
     def heard_eps(self) -> list[MavlinkEndpoint]:
