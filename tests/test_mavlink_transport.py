@@ -17,7 +17,6 @@ from uvpilot.mavlink.tlog import TlogWriter
 from uvpilot.mavlink.transport import (
     EndpointStats,
     EndpointUrl,
-    MAX_DATAGRAM_BYTES,
     FrameParser,
     open_endpoint,
     parse_url,
@@ -319,36 +318,6 @@ async def test_every_packet_goes_to_tlog(tmp_path) -> None:
     rx = packed(heartbeat(3), sysid=2, compid=1, seq=0)
     tx = packed(heartbeat(4), sysid=1, compid=1, seq=0)
     assert data == stamp + rx + stamp + tx
-
-
-@pytest.mark.asyncio
-async def test_send_all_writes_one_datagram_of_numbered_packets_split_at_the_size_limit(tmp_path) -> None:
-    sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sink.bind(("127.0.0.1", 0))
-    sink.settimeout(2.0)
-    with TlogWriter(tmp_path / "link.tlog") as tlog:
-        ep = await open_endpoint(f"udpout:127.0.0.1:{sink.getsockname()[1]}", source_system=3, source_component=1,
-                                 tlog=tlog, clock_usec=lambda: 1_700_000_000_000_000)
-        try:
-            ep.send_all([heartbeat(1), heartbeat(2)])
-            assert sink.recv(65536) == packed(heartbeat(1), 3, 1, 0) + packed(heartbeat(2), 3, 1, 1)
-            assert MAX_DATAGRAM_BYTES // HB_LEN == 70
-            ep.send_all([heartbeat(100 + i) for i in range(80)])  # 1680 bytes: 70 packets, then 10
-            first, second = sink.recv(65536), sink.recv(65536)
-            assert (len(first), len(second)) == (70 * HB_LEN, 10 * HB_LEN)
-            p, stats = parser()
-            got = p.feed_datagram(first) + p.feed_datagram(second)
-            assert [m.custom_mode for m in got] == list(range(100, 180))
-            assert [m.get_seq() for m in got] == list(range(2, 82)) and stats.rx_bad == 0
-            assert ep.stats == EndpointStats(tx_packets=82)
-            sink.setblocking(False)
-            with pytest.raises(BlockingIOError):  # nothing else was written
-                sink.recv(65536)
-        finally:
-            await ep.aclose()
-            sink.close()
-    data = (tmp_path / "link.tlog").read_bytes()
-    assert len(data) == 82 * (8 + HB_LEN)  # each packet logged as a packet, with its time
 
 
 # ----------------------------------------------------------------- TCP

@@ -62,7 +62,7 @@ import logging
 import os
 import struct
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import TracebackType
 
@@ -77,7 +77,6 @@ __all__ = [
     "dialect_module",
     "DEFAULT_QUEUE_SIZE",
     "DEFAULT_BAUD",
-    "MAX_DATAGRAM_BYTES",
     "UDP_MAX_PEERS",
     "UDP_PEER_TIMEOUT_S",
     "EndpointUrl",
@@ -106,9 +105,6 @@ def dialect_module(name: str):  # type: ignore[no-untyped-def]
 
 DEFAULT_QUEUE_SIZE = 10_000
 DEFAULT_BAUD = 115_200
-#: :meth:`MavlinkEndpoint.send_all`: the most bytes of packets written together (a UDP datagram within an
-#: Ethernet frame of 1500 bytes, less the IP and UDP headers, is never fragmented)
-MAX_DATAGRAM_BYTES = 1472
 #: udpin: peers a reply is sent to, at most
 UDP_MAX_PEERS = 8
 #: udpin: a peer silent this long may be replaced by a new one when the table is full
@@ -458,28 +454,6 @@ class MavlinkEndpoint(abc.ABC):
         if self._closed or not self.connected:
             self.stats.tx_dropped += 1
             return
-        self._emit([self._pack(msg)])
-
-    def send_all(self, msgs: Sequence[mavlink2.MAVLink_message]) -> None:
-        """Pack each of ``msgs`` as :meth:`send` does, in order, and transmit them together: on UDP one
-        datagram for as many as fit in :data:`MAX_DATAGRAM_BYTES` (a MAVLink parser reads a datagram's
-        packets in turn), so the peer wakes once for them, not once a packet. Raises as :meth:`send`."""
-        if self._closed or not self.connected:
-            self.stats.tx_dropped += len(msgs)
-            return
-        packets: list[bytes | bytearray] = []
-        size = 0
-        for msg in msgs:
-            data = self._pack(msg)
-            if packets and size + len(data) > MAX_DATAGRAM_BYTES:
-                self._emit(packets)
-                packets, size = [], 0
-            packets.append(data)
-            size += len(data)
-        if packets:
-            self._emit(packets)
-
-    def _pack(self, msg: mavlink2.MAVLink_message) -> bytes | bytearray:
         if self._signing is not None:
             # pymavlink signs with this timestamp; ours never goes backwards
             self._mav.signing.timestamp = self._signing.next_timestamp(self._clock_usec() / 1e6)
@@ -490,25 +464,22 @@ class MavlinkEndpoint(abc.ABC):
         self._mav.seq = (self._mav.seq + 1) % 256
         self._mav.total_packets_sent += 1
         self._mav.total_bytes_sent += len(data)
-        return data
+        self._emit(data)
 
     def send_raw(self, data: bytes) -> None:
         """Transmit already-packed packet bytes as they are (e.g. when forwarding)."""
         if self._closed or not self.connected:
             self.stats.tx_dropped += 1
             return
-        self._emit([bytes(data)])
+        self._emit(bytes(data))
 
-    def _emit(self, packets: list[bytes | bytearray]) -> None:
-        """Transmit ``packets`` in one write; each is counted (and logged) as a packet."""
-        if self._transmit(packets[0] if len(packets) == 1 else b"".join(packets)):
-            self.stats.tx_packets += len(packets)
+    def _emit(self, data: bytes) -> None:
+        if self._transmit(data):
+            self.stats.tx_packets += 1
             if self._tlog is not None and not self._tlog.closed:
-                now_us = self._clock_usec()
-                for data in packets:
-                    self._tlog.write(data, now_us)
+                self._tlog.write(data, self._clock_usec())
         else:
-            self.stats.tx_dropped += len(packets)
+            self.stats.tx_dropped += 1
 
     def close(self) -> None:
         """Close sockets/devices and cancel internal tasks; idempotent, does not block."""

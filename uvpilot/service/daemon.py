@@ -184,12 +184,13 @@ class VehicleContext:
 
     def send_autopilot(self, msgs: tuple[Any, ...] | list[Any]) -> None:
         if self.ap_ep is not None:
-            self.ap_ep.send_all(msgs)
+            for m in msgs:
+                self.ap_ep.send(m)
 
     def send_peers(self, msgs: tuple[Any, ...]) -> None:
-        """A step's messages to each formation peer's link, together (one datagram: the peer wakes once)."""
         for ep in self.peer_eps:
-            ep.send_all(msgs)
+            for m in msgs:
+                ep.send(m)
 
     @property
     def heard_eps(self) -> list[MavlinkEndpoint]:

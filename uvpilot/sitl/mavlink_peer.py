@@ -56,19 +56,6 @@ __all__ = ["SitlPeer", "SitlStats"]
 
 
 
-class _Packets:
-    """What pymavlink's ``mav.send`` writes (each message packed, signed, numbered), kept to be written at once."""
-
-    def __init__(self) -> None:
-        self.parts: list[bytes] = []
-
-    def write(self, buf: bytes | bytearray) -> None:
-        self.parts.append(bytes(buf))
-
-    def joined(self) -> bytes:
-        return b"".join(self.parts)
-
-
 @dataclass
 class SitlStats:
     steps: int = 0
@@ -147,28 +134,17 @@ class SitlPeer:
             lat, lon, alt_mm, 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, t_us))
 
     def send_frame(self) -> None:
-        """The navigation frame of the present step, plus the slower streams that are due, in one write.
-
-        One datagram on UDP (as PX4 fills one with what it has to send): a MAVLink parser reads the
-        packets of a datagram in turn, and the companion wakes once a step for them, not once a packet.
-        """
+        """The navigation frame of the present step, plus the slower streams that are due."""
         nav = self.vehicle.nav()
-        link = self.mav.file
-        frame = _Packets()
-        self.mav.file = frame
-        try:
-            self._send(telemetry.local_position_ned(nav))
-            self._send(telemetry.attitude(nav))
-            for msg_id, period in self.intervals_s.items():
-                if period <= 0:
-                    continue
-                last = self._last_sent_sim.get(msg_id)
-                if last is None or nav.t_s - last >= period - 1e-9 or nav.t_s < last:
-                    self._last_sent_sim[msg_id] = nav.t_s
-                    self._send_stream(msg_id, nav)
-        finally:
-            self.mav.file = link
-        link.write(frame.joined())
+        self._send(telemetry.local_position_ned(nav))
+        self._send(telemetry.attitude(nav))
+        for msg_id, period in self.intervals_s.items():
+            if period <= 0:
+                continue
+            last = self._last_sent_sim.get(msg_id)
+            if last is None or nav.t_s - last >= period - 1e-9 or nav.t_s < last:
+                self._last_sent_sim[msg_id] = nav.t_s
+                self._send_stream(msg_id, nav)
 
     def _send_stream(self, msg_id: int, nav: NavState) -> None:
         v = self.vehicle
