@@ -393,6 +393,39 @@ def test_lockstep_answers_each_frame_and_the_start_answers_the_frame_waited_on()
     assert demand.time_usec == boat.boot_ms * 1000 and demand.controls[3] > 0.0
 
 
+@pytest.mark.parametrize("lockstep", [True, False])
+def test_in_lockstep_a_long_step_of_its_own_is_not_a_silent_autopilot(lockstep: bool):
+    # nav_stale_s 0.5 s: in lockstep the next frame comes only once the world has this step's demand, so the
+    # wait for it starts when the daemon has handled the frame (here 0.6 s after it came); in real time frames
+    # come on the autopilot's clock, and the wait counts from the frame's arrival
+    boat = Bench(BOAT + f"loop: {{rate_hz: 50, lockstep: {str(lockstep).lower()}}}\n", load_vessel("thesis-3.1"))
+    boat.up(at=(0.0, 0.0))
+    assert boat.sup.fs_active == frozenset()
+    boat.frame(0.0, 0.0)
+    boat.sup.handled(0.6)
+    boat.t = 0.65
+    boat.do(MonitorTick())
+    assert (Cause.NAV_STALE in boat.sup.fs_active) == (not lockstep)
+    boat.heartbeats()  # the link itself is up: only the frames stop
+    boat.t = 1.15  # 0.55 s after the step ended, no frame: stale either way
+    boat.do(MonitorTick())
+    assert Cause.NAV_STALE in boat.sup.fs_active
+
+
+def test_in_lockstep_only_a_frame_restarts_the_wait_for_the_next():
+    # a HEARTBEAT handled late says nothing about the frames: the wait still counts from the last frame's step
+    boat = Bench(BOAT + "loop: {rate_hz: 50, lockstep: true}\n", load_vessel("thesis-3.1"))
+    boat.up(at=(0.0, 0.0))
+    boat.frame(0.0, 0.0)
+    boat.sup.handled(0.1)
+    boat.t = 0.55
+    boat.heartbeats()
+    boat.sup.handled(0.55)
+    boat.t = 0.65
+    boat.do(MonitorTick())
+    assert Cause.NAV_STALE in boat.sup.fs_active
+
+
 def test_a_mission_cleared_in_flight_holds_and_is_stored(boat):
     sup = _boat_in_auto(boat).sup
     actions = boat.do(gcs(mavlink2.MAVLink_mission_clear_all_message(1, 1, 0)))

@@ -679,6 +679,7 @@ class Daemon:
                 if ev is not None:
                     ev.set()
             self._deliver(ctx, FromAutopilot(msg))
+            ctx.supervisor.handled(self._now())  # in lockstep the wait for the next frame starts now
             if ctx.cfg.lockstep:
                 self.notify.loop_ran(ctx.name, self._now())  # in lockstep the GNC loop runs on these messages
 

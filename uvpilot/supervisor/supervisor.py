@@ -201,6 +201,7 @@ class Supervisor:
         self.last_gcs_heartbeat_s = -math.inf
         self._gcs_heard_s: dict[tuple[int, int], float] = {}  # (system, component) of a ground station -> heard
         self.last_nav_rx_s = -math.inf
+        self._frame_in_event = False  # the event being handled carried a navigation frame (handled())
         self.battery_fraction = 1.0  # until the autopilot reports one: not monitored
         self._fence: Geofence | None = None
         self._fence_key: tuple[Any, ...] | None = None
@@ -262,8 +263,21 @@ class Supervisor:
         """
         self._now_s = now_s
         self._out = []
+        self._frame_in_event = False
         self._on_event[type(event)](event)
         return self.take_actions()
+
+    def handled(self, now_s: float) -> None:
+        """The daemon has carried out the last event's actions by ``now_s`` (its monotonic clock).
+
+        In lockstep, after a navigation frame, the wait for the next one (``nav_stale_s``) starts here:
+        the world sends it only once it has this step's demand, so a step of ours that took long (an
+        import, a starved core) is not the autopilot falling silent. In real time frames come on the
+        autopilot's own clock, and the wait counts from the last one's arrival.
+        """
+        if self.cfg.lockstep and self._frame_in_event:
+            self.last_nav_rx_s = max(self.last_nav_rx_s, now_s)
+        self._frame_in_event = False
 
     def take_actions(self) -> list[Action]:
         """The actions decided since the last call (and clear them)."""
@@ -1060,6 +1074,7 @@ class Supervisor:
         mtype = msg.get_type()
         if mtype in ("LOCAL_POSITION_NED", "ATTITUDE") and self.ap.nav is not None:
             self.last_nav_rx_s = now  # a re-sent lockstep frame counts: the solution is current
+            self._frame_in_event = True
         elif mtype in ("SYS_STATUS", "BATTERY_STATUS") and msg.battery_remaining >= 0:  # -1: not reported
             self.battery_fraction = min(1.0, msg.battery_remaining / 100.0)
 
