@@ -331,8 +331,8 @@ def test_a_cold_or_stale_kernel_cache_is_seen_and_announced(monkeypatch, tmp_pat
     import uvpilot.kernels.warm as warm
     from uvpilot.kernels import cache
     from uvpilot.kernels.cache_locator import KernelCacheLocator
-    from uvpilot.vehicles.usv import kernel_warmup
-    from uvpilot.vehicles.usv.kernel_warmup import WARM_PARTS, warm_announced
+    from uvpilot.vehicles import kernel_warmup
+    from uvpilot.vehicles.kernel_warmup import WARM_PARTS, warm_announced
 
     assert set(WARM_PARTS) == {*warm.PART_NAMES, "all"}  # the names a caller checks without numba
     assert "fleet" not in warm.AHEAD_OF_TIME  # a part warmed only: its mark alone says it is cached

@@ -69,7 +69,7 @@ def test_a_process_loads_the_kernels_it_steps_and_no_others(role: str, wanted: s
 def test_an_unknown_kernel_part_is_refused_by_name() -> None:
     import logging
 
-    from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+    from uvpilot.vehicles.kernel_warmup import warm_announced
 
     with pytest.raises(ValueError, match="kernel part must be one of .*'gnc'.*got 'gcn'"):
         warm_announced(logging.getLogger("test"), "gcn")
@@ -147,7 +147,7 @@ _PART_THEN_FLY = textwrap.dedent("""
     from uvpilot.vehicles.usv.compiled_pipeline import CompiledGncPipeline
     from uvpilot.kernels import aot, usv_plant
     from uvpilot.vehicles.usv.compiled_plant import CompiledUsv
-    from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+    from uvpilot.vehicles.kernel_warmup import warm_announced
     from uvpilot.vehicles.usv.pipeline import GncParams
     from uvpilot.vehicles.usv.plant import SimulatedUsv
 

@@ -36,7 +36,7 @@ from uvpilot.vehicles.fixedwing.compiled_guidance import CompiledPathFollower
 from uvpilot.vehicles.fixedwing.compiled_kernels import fixedwing_kernels
 from uvpilot.vehicles.fixedwing.pipeline import FixedWingGncParams, FixedWingGncPipeline
 
-from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+from uvpilot.vehicles.kernel_warmup import warm_announced
 from uvpilot.vehicles.engine import on_engine
 
 __all__ = ["CompiledFixedWingOutput", "CompiledFixedWingPipeline", "compiled_pipeline_refusal",

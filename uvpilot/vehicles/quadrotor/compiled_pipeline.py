@@ -25,7 +25,7 @@ from uvpilot.vehicles.quadrotor.compiled_control import (CompiledQuadAdaptive, C
 from uvpilot.vehicles.quadrotor.compiled_fuzzy import CompiledQuadFuzzy
 from uvpilot.vehicles.quadrotor.compiled_plant import CompiledQuadrotor
 from uvpilot.vehicles.quadrotor.pipeline import QuadGncPipeline
-from uvpilot.vehicles.usv.kernel_warmup import warm_announced
+from uvpilot.vehicles.kernel_warmup import warm_announced
 
 __all__ = ["CompiledQuadGncPipeline"]
 

@@ -51,7 +51,7 @@ from uvpilot.kernels.path_layout import PackedRoute
 from uvpilot.control.angles import wrap_pi
 from uvpilot.errors import SynthesisError
 from uvpilot.models.signals import ActuatorCommand, NavState
-from uvpilot.vehicles.usv.kernel_warmup import built_or_jit_kernels, warm_announced
+from uvpilot.vehicles.kernel_warmup import built_or_jit_kernels, warm_announced
 from uvpilot.vehicles.usv.pipeline import GncOutput, GncParams, GncPipeline
 from uvpilot.vehicles.usv.schema import ENGINES
 from uvpilot.vehicles.engine import on_engine

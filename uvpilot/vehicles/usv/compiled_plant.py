@@ -28,7 +28,7 @@ from uvpilot.kernels import usv_plant_layout as kp
 from uvpilot.models.faults import FaultSpec
 from uvpilot.models.signals import ActuatorCommand, NavState
 from uvpilot.models.vessel import VesselParams
-from uvpilot.vehicles.usv.kernel_warmup import built_or_jit_kernels
+from uvpilot.vehicles.kernel_warmup import built_or_jit_kernels
 from uvpilot.vehicles.usv.plant import SimulatedUsv, UsvPlantFace, UsvTruth
 from uvpilot.vehicles.usv.schema import SimSpec
 from uvpilot.vehicles.engine import on_engine
@@ -55,7 +55,7 @@ def compiled_plant_refusal(sim: SimSpec) -> str | None:
 def plant_kernels() -> Any:
     """What :class:`CompiledUsv` steps: the plant's kernels built ahead of time (:mod:`uvpilot.kernels.aot`,
     part ``usv-plant``) when they are, else numba's under the same names, compiled or loaded now
-    (:func:`uvpilot.vehicles.usv.kernel_warmup.built_or_jit_kernels`)."""
+    (:func:`uvpilot.vehicles.kernel_warmup.built_or_jit_kernels`)."""
     return built_or_jit_kernels("usv-plant", "plant", log)
 
 

@@ -1,4 +1,4 @@
-"""Compile or load the USV kernels a process needs before its loop runs, saying so when the cache is cold."""
+"""Compile or load the kernels a process needs before its loop runs (any kind's), saying so when the cache is cold."""
 
 from __future__ import annotations
 
