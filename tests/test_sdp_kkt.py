@@ -71,7 +71,7 @@ def test_blocks_that_hold_some_of_the_variables_solve_as_cvxopts_own(seed: int, 
     g[28:, :5] = 0.0
     i, j = np.nonzero(g)
     G = spmatrix(g[i, j].tolist(), i.tolist(), j.tolist(), g.shape)
-    blocks = sdp_kkt._blocks(G, dims)
+    blocks = sdp_kkt._blocks(sdp_kkt._csr(G), dims)
     assert [b.vars.tolist() for b in blocks] == [list(range(8)), list(range(5, 12))]
     _solves_as_cvxopts_own(rng, G, dims)
 

@@ -108,13 +108,13 @@ def schur_complement(l_rows: Any, blocks: list[_Block], d_inv: np.ndarray, rtis:
 
 
 def _csr(G: Any) -> sp.csr_array:
+    """conelp's ``G`` (a cvxopt spmatrix) as a scipy CSR array."""
     coo = sp.coo_array((np.array(G.V).ravel(), (np.array(G.I).ravel(), np.array(G.J).ravel())), shape=G.size)
     return coo.tocsr()
 
 
-def _blocks(G: Any, dims: dict[str, Any]) -> list[_Block]:
-    """The 's' blocks of conelp's ``G`` (a cvxopt spmatrix), in order, each with its nonzeros."""
-    csr = _csr(G)
+def _blocks(csr: sp.csr_array, dims: dict[str, Any]) -> list[_Block]:
+    """The 's' blocks of conelp's ``G`` (:func:`_csr`), in order, each with its nonzeros."""
     blocks = []
     start = dims["l"]
     for k in dims["s"]:
@@ -136,7 +136,7 @@ def sparse_lmi_kktsolver(c: Any, G: Any, h: Any, dims: dict[str, Any], A: Any, b
     csr = _csr(G)
     n_l = dims["l"]
     l_rows = csr[:n_l] if n_l else None
-    blocks = _blocks(G, dims)
+    blocks = _blocks(csr, dims)
     K = matrix(0.0, (n, n))
     offsets = list(n_l + np.cumsum([0] + [k * k for k in dims["s"]])[:-1])
 
