@@ -71,5 +71,29 @@ def test_a_sitls_first_step_imports_nothing(mission: str) -> None:
     assert r.stdout.split() == ["-"], r.stdout
 
 
+_GNC_PROBE = textwrap.dedent("""
+    import sys
+    from uvpilot.loading.missions import load_mission
+    import uvpilot.service.daemon  # noqa: F401  (what a daemon has imported before its loop)
+    m = load_mission(sys.argv[1])
+    params = m.kind.load_params(m.kind.params_name(m))
+    gnc, plant = m.kind.pipeline(params, m), m.kind.plant(params, m.sim)
+    gnc.start(m.route(), plant.nav())
+    before = set(sys.modules)
+    gnc.step(plant.nav(), plant.dt_s)
+    print(type(gnc).__name__, " ".join(sorted(set(sys.modules) - before)) or "-")
+""")
+
+
+@pytest.mark.parametrize("mission", ["missions/thesis/alos-scenario1.yaml", "missions/thesis/sf-scenario1.yaml"])
+def test_a_boats_first_gnc_step_imports_nothing(mission: str) -> None:
+    # 3.2's laws step sf_control's np.dot, which reaches BLAS through scipy's wrappers on its first call; their
+    # design imports scipy when the pipeline is built, so the first step in the loop does not
+    r = subprocess.run([sys.executable, "-c", _GNC_PROBE, str(ROOT / mission)], capture_output=True, text=True,
+                       timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["CompiledGncPipeline", "-"], r.stdout
+
+
 def test_the_law_names_configurations_are_checked_against_are_the_quadrotors_laws() -> None:
     assert tuple(QUAD_CONTROLLERS) == QUAD_CONTROL_LAWS

@@ -151,8 +151,8 @@ class PartKernels:
 #: cython_lapack) on the first call of a function that uses them, 0.2-0.3 s; :func:`load` imports them, so
 #: a daemon's or a SITL's first step (in its loop, armed) does not (tests/test_daemon_imports.py). The USV's
 #: gnc part is not here: its ALOS steps use neither, and a daemon flying its 4.4 laws imports scipy at start
-#: with the reference law (uvpilot.control.lpv_ftc); its 3.2 laws' first step (sf_control's np.dot) is not
-#: checked yet
+#: with the reference law (uvpilot.control.lpv_ftc), one flying its 3.2 laws with their design (so their first
+#: step, sf_control's np.dot, imports nothing: tests/test_daemon_imports.py)
 LAPACK_PARTS = frozenset({"quadrotor", "fixedwing"})
 
 
